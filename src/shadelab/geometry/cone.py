@@ -1,0 +1,203 @@
+"""A right elliptic cone cut by a plane: the body, its rims and its exact measures.
+
+Model space: base ellipse (x/a)^2 + (y/b)^2 <= 1 in z = 0, apex P = (0, 0, h).
+A generatrix joins the base point B(t) = (a cos t, b sin t, 0) to P; the cut
+plane f(X) = A x + B y + C z + D = 0 must cross every generatrix strictly
+between B(t) and P, and the part holding the base is kept.
+
+We work with g = sign(f(P)) * f, so that g(P) > 0 > g(B(t)) for every t:
+    g(B(t)) = alpha cos t + beta sin t + delta,
+and the generatrix meets the plane at T(t) = P + mu(t) (B(t) - P) with
+    mu(t) = g(P) / (g(P) - g(B(t)))  in (0, 1).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import SceneError
+
+__all__ = ["TruncatedEllipticCone", "MAX_SEGMENTS"]
+
+MAX_SEGMENTS = 1_000_000  # a tolerance that needs more segments is refused
+
+# Plane values this close to zero (relative to the terms summed) count as touching:
+# below it, mu would round to 0 or 1 and the caps would degenerate.
+_TOUCH = 1e-9
+
+
+def _check_size(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+        raise SceneError(f"body.{name} = {value!r}: must be a finite number > 0")
+    return float(value)
+
+
+class TruncatedEllipticCone:
+    """The body. ``plane`` is (A, B, C, D); a plane that does not cut every
+    generatrix strictly between base and apex raises SceneError saying why."""
+
+    kind = "truncated_elliptic_cone"
+
+    def __init__(self, a: float, b: float, height: float, plane):
+        self.a = _check_size("a", a)
+        self.b = _check_size("b", b)
+        self.height = _check_size("height", height)
+        try:
+            coeffs = tuple(float(c) for c in plane)
+        except (TypeError, ValueError):
+            raise SceneError(f"body.plane = {plane!r}: must be a list of 4 finite numbers") from None
+        if len(coeffs) != 4 or not all(math.isfinite(c) for c in coeffs):
+            raise SceneError(f"body.plane = {list(plane)!r}: must be a list of 4 finite numbers")
+        self.plane = coeffs
+        self._classify_plane()
+
+    # ---- the plane ---------------------------------------------------------
+    def _classify_plane(self) -> None:
+        A, B, C, D = self.plane
+        a, b, h = self.a, self.b, self.height
+        norm = math.sqrt(A * A + B * B + C * C)
+        shown = "[" + ", ".join(repr(c) for c in self.plane) + "]"
+        if norm == 0.0:
+            raise SceneError(f"body.plane = {shown}: is degenerate (A = B = C = 0); "
+                             "the plane must cross every generatrix strictly between the base and the apex")
+        f_apex = C * h + D
+        rim = math.hypot(A * a, B * b)  # f on the base rim ranges over D -/+ rim
+        # "Zero" is relative to the size of the terms that are summed, where rounding lives.
+        apex_zero = _TOUCH * (abs(C * h) + abs(D))
+        rim_zero = _TOUCH * (rim + abs(D))
+        why = None
+        if abs(f_apex) <= apex_zero:
+            why = "passes through (or touches the cone at) the apex"
+        else:
+            s = 1.0 if f_apex > 0 else -1.0
+            g_rim_max, g_rim_min = s * D + rim, s * D - rim
+            if g_rim_min > rim_zero:
+                z_axis = -D / C if C != 0 else math.nan
+                if z_axis < 0:
+                    why = "misses the cone: it lies below the base"
+                elif z_axis > h:
+                    why = "misses the cone: it lies above the apex"
+                else:
+                    why = "misses the cone"
+            elif abs(g_rim_min) <= rim_zero and abs(g_rim_max) <= rim_zero:
+                why = "lies in the base plane"
+            elif abs(g_rim_min) <= rim_zero or abs(g_rim_max) <= rim_zero:
+                why = "touches the base rim"
+            elif g_rim_max > 0:
+                why = "crosses the base"
+        if why:
+            raise SceneError(f"body.plane = {shown}: {why}; "
+                             "the plane must cross every generatrix strictly between the base and the apex")
+        self._sign = 1.0 if f_apex > 0 else -1.0
+        self._g_apex = abs(f_apex)
+        self._alpha = self._sign * A * a
+        self._beta = self._sign * B * b
+        self._delta = self._sign * D
+        n = self._sign * np.array([A, B, C]) / norm
+        self.cap_normal = n  # outward normal of the cut cap (points to the apex side)
+
+    # ---- rims and their derivatives (t may be an array) ---------------------
+    def g_base(self, t):
+        return self._alpha * np.cos(t) + self._beta * np.sin(t) + self._delta
+
+    def mu(self, t):
+        return self._g_apex / (self._g_apex - self.g_base(t))
+
+    def base_point(self, t) -> np.ndarray:
+        """(..., 3) points B(t) on the base rim."""
+        t = np.asarray(t, dtype=float)
+        return np.stack([self.a * np.cos(t), self.b * np.sin(t), np.zeros_like(t)], axis=-1)
+
+    def top_point(self, t) -> np.ndarray:
+        """(..., 3) points T(t) where the generatrix through B(t) meets the plane.
+
+        Computed as P + mu (B - P), the exact intersection of the line with the plane."""
+        t = np.asarray(t, dtype=float)
+        mu = self.mu(t)
+        return np.stack([mu * self.a * np.cos(t), mu * self.b * np.sin(t), self.height * (1.0 - mu)], axis=-1)
+
+    def base_tangent(self, t) -> np.ndarray:
+        t = np.asarray(t, dtype=float)
+        return np.stack([-self.a * np.sin(t), self.b * np.cos(t), np.zeros_like(t)], axis=-1)
+
+    def top_tangent(self, t) -> np.ndarray:
+        """dT/dt = mu' (B - P) + mu B'."""
+        t = np.asarray(t, dtype=float)
+        gb = self.g_base(t)
+        dgb = -self._alpha * np.sin(t) + self._beta * np.cos(t)
+        gap = self._g_apex - gb
+        mu = self._g_apex / gap
+        dmu = mu * (dgb / gap)  # g(P) g_B' / gap^2, without overflowing gap^2
+        b_minus_p = self.base_point(t) - np.array([0.0, 0.0, self.height])
+        return dmu[..., None] * b_minus_p + mu[..., None] * self.base_tangent(t)
+
+    def lateral_normal(self, t) -> np.ndarray:
+        """(..., 3) unit outward normals of the lateral surface along generatrix t.
+
+        grad((x/a)^2 + (y/b)^2 - (1 - z/h)^2) is proportional to
+        (cos t / a, sin t / b, 1 / h) all along the generatrix."""
+        t = np.asarray(t, dtype=float)
+        n = np.stack([np.cos(t) / self.a, np.sin(t) / self.b, np.full_like(t, 1.0 / self.height)], axis=-1)
+        return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+    # ---- exact measures of the true body --------------------------------------
+    def _mu_squared_integral(self) -> float:
+        """Integral of mu(t)^2 over [0, 2 pi], closed form:
+        g(P) - g(B(t)) = p - r cos(t - phi) with p = g(P) - delta, r = |(alpha, beta)|,
+        and the integral of (p - r cos u)^-2 is 2 pi p / (p^2 - r^2)^(3/2)."""
+        p = self._g_apex - self._delta
+        r = math.hypot(self._alpha, self._beta)
+        return self._g_apex ** 2 * 2.0 * math.pi * p / (p * p - r * r) ** 1.5
+
+    def top_cap_area(self) -> float:
+        """The cut ellipse's area: its xy-projection is the base ellipse scaled radially by
+        mu(t), whose area is (ab / 2) * integral of mu^2; divide by |cos| of the plane's tilt."""
+        projected = 0.5 * self.a * self.b * self._mu_squared_integral()
+        return projected / abs(self.cap_normal[2])
+
+    def volume(self) -> float:
+        """Exact: divergence theorem about the apex. The lateral surface contains P and
+        adds nothing; V = (h * area(base) - dist(P, plane) * area(top)) / 3."""
+        dist_apex = self._g_apex / math.sqrt(sum(c * c for c in self.plane[:3]))
+        return (self.height * math.pi * self.a * self.b - dist_apex * self.top_cap_area()) / 3.0
+
+    def lateral_area(self, rtol: float = 1e-13) -> float:
+        """Lateral area between base and cut: integral of |(B - P) x B'| (1 - mu^2) / 2 dt.
+
+        The integrand is smooth and 2 pi-periodic, so the trapezoidal rule converges
+        geometrically; points are doubled until two estimates agree to ``rtol``."""
+        apex = np.array([0.0, 0.0, self.height])
+        n, prev = 64, None
+        while True:
+            t = np.arange(n) * (2.0 * math.pi / n)
+            cross = np.cross(self.base_point(t) - apex, self.base_tangent(t))
+            value = float(np.sum(0.5 * np.linalg.norm(cross, axis=-1) * (1.0 - self.mu(t) ** 2)) * 2 * math.pi / n)
+            if prev is not None and abs(value - prev) <= rtol * abs(value) or n > 1 << 22:
+                return value
+            prev, n = value, n * 2
+
+    def area(self) -> float:
+        return math.pi * self.a * self.b + self.top_cap_area() + self.lateral_area()
+
+    def centre(self) -> np.ndarray:
+        """The point the object turns about: the middle of the body's bounding box."""
+        t = np.linspace(0.0, 2.0 * math.pi, 721)
+        pts = np.concatenate([self.base_point(t), self.top_point(t)])
+        return 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+
+    # ---- accuracy --------------------------------------------------------------
+    def check_tolerance(self, tolerance: float) -> None:
+        from .tessellate import segments_for_tolerance  # tessellate imports this module
+
+        segments_for_tolerance(self, tolerance, estimate_only=True)
+
+    def tessellate(self, tolerance: float | None = None, segments: int | None = None):
+        """The certified polyhedron (a Mesh). Exactly one of tolerance / segments."""
+        from .tessellate import tessellate
+
+        return tessellate(self, tolerance=tolerance, segments=segments)
+
+    def __repr__(self) -> str:
+        return (f"TruncatedEllipticCone(a={self.a!r}, b={self.b!r}, height={self.height!r}, "
+                f"plane={list(self.plane)!r})")

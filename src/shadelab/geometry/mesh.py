@@ -1,0 +1,114 @@
+"""The polyhedron as drawn: render vertices, triangles, and the polygons they came from."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+__all__ = ["Mesh"]
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """A polyhedral mesh in model space.
+
+    positions (N, 3) float64 and normals (N, 3) float64 (unit) per render vertex;
+    triangles (T, 3) int64 counter-clockwise seen from outside; triangle_polygon (T,)
+    the polygon each triangle belongs to; polygons in CSR form: polygon k is
+    polygon_indices[polygon_offsets[k]:polygon_offsets[k + 1]]; vertex_ids (N,) maps
+    render vertices to geometric vertices (copies of a rim point share an id);
+    angles (n,) the rim parameters; max_deviation the certified bound (model units)."""
+
+    positions: np.ndarray
+    normals: np.ndarray
+    triangles: np.ndarray
+    triangle_polygon: np.ndarray
+    polygon_indices: np.ndarray
+    polygon_offsets: np.ndarray
+    vertex_ids: np.ndarray
+    angles: np.ndarray
+    max_deviation: float
+    tolerance: float | None
+    body: object = None
+
+    @property
+    def segments(self) -> int:
+        return len(self.angles)
+
+    @property
+    def polygons(self) -> list[np.ndarray]:
+        return np.split(self.polygon_indices, self.polygon_offsets[1:-1])
+
+    @cached_property
+    def edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """Polygon edges, each once: ((E, 2) render vertex indices, (E, 2) the two polygons).
+
+        Edges are matched by geometric vertex, so a rim edge (whose cap and side copies
+        are different render vertices) is one edge between its two faces."""
+        idx, off = self.polygon_indices, self.polygon_offsets
+        counts = np.diff(off)
+        poly_of = np.repeat(np.arange(len(counts)), counts)
+        nxt = np.arange(len(idx)) + 1
+        nxt[off[1:] - 1] = off[:-1]  # close each polygon
+        a, b = idx, idx[nxt]
+        ga, gb = self.vertex_ids[a], self.vertex_ids[b]
+        key = np.minimum(ga, gb) * (int(self.vertex_ids.max()) + 1) + np.maximum(ga, gb)
+        order = np.argsort(key, kind="stable")
+        key_sorted = key[order]
+        first = np.concatenate([[True], key_sorted[1:] != key_sorted[:-1]])
+        starts = order[first]
+        group = np.cumsum(first) - 1
+        faces = np.full((len(starts), 2), -1, dtype=np.int64)
+        faces[:, 0] = poly_of[starts]
+        second = ~first
+        faces[group[second], 1] = poly_of[order[second]]
+        return np.stack([a[starts], b[starts]], axis=1), faces
+
+    def merged(self):
+        """(V, 3) geometric vertex positions and (T, 3) triangles over them."""
+        count = int(self.vertex_ids.max()) + 1
+        pos = np.empty((count, 3))
+        pos[self.vertex_ids] = self.positions
+        return pos, self.vertex_ids[self.triangles]
+
+    def to_trimesh(self, merge: bool = False):
+        """A trimesh.Trimesh; split render vertices with their normals, or merged."""
+        import trimesh
+
+        if merge:
+            pos, tri = self.merged()
+            return trimesh.Trimesh(pos, tri, process=False)
+        return trimesh.Trimesh(self.positions, self.triangles, vertex_normals=self.normals, process=False)
+
+    def volume(self) -> float:
+        p = self.positions[self.triangles]
+        return float(np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6.0)
+
+    def area(self) -> float:
+        p = self.positions[self.triangles]
+        return float(0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum())
+
+    def statistics(self) -> dict:
+        """The certificate: counts, accuracy, measures, and trimesh's checks."""
+        merged = self.to_trimesh(merge=True)
+        edges, _ = self.edges
+        stats = {
+            "segments": self.segments,
+            "vertices": int(self.vertex_ids.max()) + 1,
+            "render_vertices": len(self.positions),
+            "edges": len(edges),
+            "faces": len(self.polygon_offsets) - 1,
+            "triangles": len(self.triangles),
+            "tolerance": self.tolerance,
+            "max_deviation": self.max_deviation,
+            "volume": self.volume(),
+            "area": self.area(),
+            "watertight": bool(merged.is_watertight),
+            "convex": bool(merged.is_convex),
+            "euler_characteristic": int(merged.euler_number),
+        }
+        if self.body is not None:
+            stats["true_volume"] = float(self.body.volume())
+            stats["true_area"] = float(self.body.area())
+        return stats

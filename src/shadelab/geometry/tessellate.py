@@ -1,0 +1,140 @@
+"""From the body to its certified polyhedron: where the vertices go, and the Mesh.
+
+With a tolerance, vertices are placed so that every segment's rim deviation is
+about the same (curvature-equalised): a short arc of a curve X(t) departs from
+its chord by its sagitta, about kappa |X'|^2 dt^2 / 8, so segments of equal
+sagitta have dt proportional to 1 / w(t) with w = sqrt(kappa |X'|^2) =
+sqrt(|X' x X''| / |X'|). We take w as the larger of the base and top rims'
+weights, space the points evenly in the integral of w, and then check the
+certified bound of ``deviation.py``; if any segment is over the tolerance
+(higher-order terms), the count grows and the placement is redone.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import SceneError
+from .cone import MAX_SEGMENTS
+from .deviation import segment_deviations
+from .mesh import Mesh
+
+__all__ = ["tessellate", "segments_for_tolerance", "uniform_angles", "equalised_angles"]
+
+_GRID = 1 << 14  # samples of the weight w(t); w is smooth, so the placement is accurate far beyond need
+
+
+def uniform_angles(n: int) -> np.ndarray:
+    return np.arange(n) * (2.0 * math.pi / n)
+
+
+def _weight(body, t: np.ndarray) -> np.ndarray:
+    """sqrt(kappa |X'|^2) of the base and the top rim, whichever is larger."""
+    w_base = np.sqrt(body.a * body.b / np.linalg.norm(body.base_tangent(t), axis=-1))
+    step = 1e-5
+    d1 = body.top_tangent(t)
+    d2 = (body.top_tangent(t + step) - body.top_tangent(t - step)) / (2 * step)
+    w_top = np.sqrt(np.linalg.norm(np.cross(d1, d2), axis=-1) / np.linalg.norm(d1, axis=-1))
+    return np.maximum(w_base, w_top)
+
+
+def _weight_integral(body) -> tuple[np.ndarray, np.ndarray]:
+    t = np.linspace(0.0, 2.0 * math.pi, _GRID + 1)
+    w = _weight(body, t)
+    cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(t))])
+    return t, cumulative
+
+
+def equalised_angles(body, n: int, grid=None) -> np.ndarray:
+    """n angles, evenly spaced in the integral of the weight, starting at t = 0."""
+    t, cumulative = grid if grid is not None else _weight_integral(body)
+    return np.interp(np.arange(n) * (cumulative[-1] / n), cumulative, t)
+
+
+def _too_many(tolerance: float, count: float) -> SceneError:
+    return SceneError(f"tessellation.tolerance = {tolerance!r}: would need about {int(math.ceil(count)):,} "
+                      f"segments; at most {MAX_SEGMENTS:,} are allowed (use a larger tolerance)")
+
+
+def segments_for_tolerance(body, tolerance: float, estimate_only: bool = False):
+    """The angles of the fewest-segment equalised placement within ``tolerance``.
+
+    Returns (angles, base_dev, top_dev); with estimate_only, only refuses a tolerance
+    that would need more than MAX_SEGMENTS and returns None."""
+    if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) \
+            or not math.isfinite(tolerance) or tolerance <= 0:
+        raise SceneError(f"tessellation.tolerance = {tolerance!r}: must be a finite number > 0")
+    grid = _weight_integral(body)
+    estimate = grid[1][-1] / math.sqrt(8.0 * tolerance)
+    if not math.isfinite(estimate):
+        raise SceneError(f"tessellation.tolerance = {tolerance!r}: cannot be certified for this body "
+                         "(its sizes overflow double precision)")
+    n = max(3, math.ceil(estimate))
+    if n > MAX_SEGMENTS:
+        raise _too_many(tolerance, n)
+    if estimate_only:
+        return None
+    while True:
+        t = equalised_angles(body, n, grid)
+        d_base, d_top = segment_deviations(body, t)
+        worst = max(d_base.max(), d_top.max())
+        if worst <= tolerance:
+            return t, d_base, d_top
+        n = max(n + 1, math.ceil(n * math.sqrt(worst / tolerance)))
+        if n > MAX_SEGMENTS:
+            raise _too_many(tolerance, n)
+
+
+def tessellate(body, tolerance: float | None = None, segments: int | None = None) -> Mesh:
+    """The convex polyhedron of ``body`` with a certified deviation. Exactly one of
+    ``tolerance`` (model units) or ``segments`` (uniform in angle, >= 3)."""
+    if (tolerance is None) == (segments is None):
+        raise SceneError("tessellation: give exactly one of tolerance or segments")
+    if segments is not None:
+        if isinstance(segments, bool) or not isinstance(segments, (int, np.integer)) or segments < 3:
+            raise SceneError(f"tessellation.segments = {segments!r}: must be an integer >= 3")
+        if segments > MAX_SEGMENTS:
+            raise SceneError(f"tessellation.segments = {segments!r}: must be an integer <= {MAX_SEGMENTS}")
+        t = uniform_angles(int(segments))
+        d_base, d_top = segment_deviations(body, t)
+    else:
+        t, d_base, d_top = segments_for_tolerance(body, tolerance)
+    return build_mesh(body, t, float(max(d_base.max(), d_top.max())), tolerance)
+
+
+def build_mesh(body, t: np.ndarray, max_deviation: float, tolerance: float | None) -> Mesh:
+    """Vertices, polygons and triangles of the polyhedron with rim angles ``t``.
+
+    Render vertices are split at the rims (4n of them): the side uses the cone's
+    analytic normals, each cap its plane's normal; every copy of a rim point is
+    the same float64 triple, so neighbouring faces meet bit for bit."""
+    n = len(t)
+    base = body.base_point(t)
+    top = body.top_point(t)
+    side_normals = body.lateral_normal(t)
+    positions = np.concatenate([base, top, base, top])
+    normals = np.concatenate([
+        side_normals, side_normals,
+        np.broadcast_to([0.0, 0.0, -1.0], (n, 3)),
+        np.broadcast_to(body.cap_normal, (n, 3)),
+    ])
+    i = np.arange(n)
+    j = (i + 1) % n
+    side_b, side_t, cap_b, cap_t = i, n + i, 2 * n + i, 3 * n + i
+    # Polygons, counter-clockwise seen from outside: side quads, then base (reversed), then top.
+    quads = np.stack([side_b, side_b[j], side_t[j], side_t], axis=1)
+    polygon_indices = np.concatenate([quads.ravel(), cap_b[::-1], cap_t])
+    polygon_offsets = np.concatenate([np.arange(n + 1) * 4, [5 * n, 6 * n]])
+    tri_side = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    fan = np.arange(1, n - 1)
+    base_ring = cap_b[::-1]
+    tri_base = np.stack([np.full(n - 2, base_ring[0]), base_ring[fan], base_ring[fan + 1]], axis=1)
+    tri_top = np.stack([np.full(n - 2, cap_t[0]), cap_t[fan], cap_t[fan + 1]], axis=1)
+    triangles = np.concatenate([tri_side, tri_base, tri_top]).astype(np.int64)
+    triangle_polygon = np.concatenate([i, i, np.full(n - 2, n), np.full(n - 2, n + 1)]).astype(np.int64)
+    vertex_ids = np.concatenate([i, n + i, i, n + i])  # render vertex -> geometric vertex
+    return Mesh(positions=positions, normals=np.ascontiguousarray(normals), triangles=triangles,
+                triangle_polygon=triangle_polygon, polygon_indices=polygon_indices.astype(np.int64),
+                polygon_offsets=polygon_offsets.astype(np.int64), vertex_ids=vertex_ids,
+                angles=np.asarray(t, dtype=float), max_deviation=max_deviation, tolerance=tolerance, body=body)

@@ -1,0 +1,393 @@
+"""The scene: every TOML table of a scene file, validated key by key.
+
+A scene is an immutable mapping of dotted keys (``"body.a"``) to validated
+values. ``SCHEMA`` describes each key once; loading a file, ``--set`` on the
+command line, ``Scene.updated`` and the viewer's panel all go through the same
+``_validate_key``, so a value is refused the same way wherever it comes from.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Iterable, Mapping
+
+from .errors import SceneError
+from .shading.presets import PRESET_KEYS, PRESETS
+
+__all__ = ["Scene", "SceneError", "SCHEMA", "Key", "parse_assignment"]
+
+MAX_SIZE = 16384  # render.width / render.height upper bound, pixels
+
+
+@dataclass(frozen=True)
+class Key:
+    """One scene key: its type, default, allowed range and a one-line doc."""
+
+    name: str
+    kind: str  # float | int | bool | enum | vec3 | rgb | rgb_hdr | plane
+    default: Any
+    doc: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] = ()
+    optional: bool = False  # absent means "not given" (tessellation choice, preset overrides)
+
+    @property
+    def section(self) -> str:
+        return self.name.split(".", 1)[0]
+
+    @property
+    def leaf(self) -> str:
+        return self.name.split(".", 1)[1]
+
+    def allowed(self) -> str:
+        """What is allowed, in words, for error messages and tooltips."""
+        if self.kind == "enum":
+            return "one of " + ", ".join(f'"{c}"' for c in self.choices)
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind in ("vec3", "plane"):
+            n = 4 if self.kind == "plane" else 3
+            return f"a list of {n} finite numbers"
+        if self.kind == "rgb":
+            return "a list of 3 numbers in [0, 1]"
+        if self.kind == "rgb_hdr":
+            return "a list of 3 finite numbers >= 0"
+        what = "an integer" if self.kind == "int" else "a finite number"
+        parts = []
+        if self.lo is not None:
+            parts.append(f"{'>' if self.lo_open else '>='} {_fmt(self.lo)}")
+        if self.hi is not None:
+            parts.append(f"{'<' if self.hi_open else '<='} {_fmt(self.hi)}")
+        return what + (" " + " and ".join(parts) if parts else "")
+
+
+def _fmt(x: float) -> str:
+    return str(int(x)) if float(x).is_integer() and abs(x) < 1e15 else repr(x)
+
+
+_MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
+
+SCHEMA: dict[str, Key] = {k.name: k for k in [
+    Key("body.kind", "enum", "truncated_elliptic_cone", "the solid", choices=("truncated_elliptic_cone",)),
+    Key("body.a", "float", 1.0, "base ellipse semi-axis along x (model units)", lo=0, lo_open=True),
+    Key("body.b", "float", 0.6, "base ellipse semi-axis along y (model units)", lo=0, lo_open=True),
+    Key("body.height", "float", 2.0, "apex height above the base plane z = 0", lo=0, lo_open=True),
+    Key("body.plane", "plane", (0.0, 0.3, 1.0, -1.2),
+        "cutting plane [A, B, C, D] of A*x + B*y + C*z + D = 0; the part holding the base is kept"),
+    Key("tessellation.tolerance", "float", 0.002,
+        "max distance between the polyhedron and the true surface (model units)",
+        lo=0, lo_open=True, optional=True),
+    Key("tessellation.segments", "int", None,
+        "segments uniform in the parametric angle (instead of tolerance)", lo=3, optional=True),
+    Key("object.rotation", "vec3", (-65.0, 0.0, 25.0),
+        "X, Y, Z angles in degrees, applied X first, then Y, then Z, about the world axes"),
+    Key("object.scale", "float", 1.0, "uniform scale about the body's centre", lo=0, lo_open=True),
+    Key("object.translation", "vec3", (0.0, 0.0, 0.0), "where the body's centre is placed (world units)"),
+    Key("camera.projection", "enum", "perspective", "projection", choices=("perspective", "orthographic")),
+    Key("camera.fov", "float", 35.0, "vertical field of view in degrees (perspective; orthographic frames the same)",
+        lo=1, hi=170),
+    Key("camera.distance", "float", 6.0, "eye distance from the origin along +Z (world units)",
+        lo=0, lo_open=True),
+    Key("light.position", "vec3", (3.0, 4.0, 5.0), "point light position (world units; stays put as the body turns)"),
+    Key("light.ambient", "rgb_hdr", (0.3, 0.3, 0.3), "light ambient intensity Ia (RGB, >= 0, may exceed 1)"),
+    Key("light.diffuse", "rgb_hdr", (1.0, 1.0, 1.0), "light diffuse intensity Id (RGB, >= 0)"),
+    Key("light.specular", "rgb_hdr", (1.0, 1.0, 1.0), "light specular intensity Is (RGB, >= 0)"),
+    Key("material.preset", "enum", "gold", "published material; explicit keys below override it",
+        choices=("none",) + tuple(PRESETS)),
+    Key("material.model", "enum", "cook_torrance", "lighting model", choices=_MODELS),
+    Key("material.ambient", "rgb", (0.2, 0.2, 0.2), "ambient reflectance ka (RGB in [0, 1])", optional=True),
+    Key("material.diffuse", "rgb", (0.6, 0.6, 0.6), "diffuse reflectance kd (RGB in [0, 1])", optional=True),
+    Key("material.specular", "rgb", (0.5, 0.5, 0.5), "specular reflectance ks (RGB in [0, 1])", optional=True),
+    Key("material.shininess", "float", 32.0, "Phong / Blinn-Phong exponent", lo=0, hi=10000, optional=True),
+    Key("material.roughness", "float", 0.3, "Cook-Torrance microfacet roughness m", lo=0, hi=1,
+        lo_open=True, optional=True),
+    Key("material.f0", "float", 0.04, "Fresnel reflectance at normal incidence", lo=0, hi=1, optional=True),
+    Key("material.distribution", "enum", "beckmann", "Cook-Torrance D term", choices=("beckmann", "ggx")),
+    Key("material.geometry", "enum", "v_cavity", "Cook-Torrance G term", choices=("v_cavity", "smith")),
+    Key("material.fresnel", "enum", "schlick", "Cook-Torrance F term", choices=("schlick", "schlick_vh", "simple")),
+    Key("material.normalization", "enum", "text", "Cook-Torrance normalisation: the lab's formula or physical",
+        choices=("text", "physical")),
+    Key("render.width", "int", 800, "image width in pixels", lo=1, hi=MAX_SIZE),
+    Key("render.height", "int", 600, "image height in pixels", lo=1, hi=MAX_SIZE),
+    Key("render.shading", "enum", "phong", "interpolation: per polygon, per vertex or per pixel",
+        choices=("flat", "gouraud", "phong")),
+    Key("render.mode", "enum", "shaded", "what is drawn",
+        choices=("shaded", "wireframe", "hidden_line", "shaded_edges")),
+    Key("render.background", "rgb", (0.12, 0.12, 0.14), "background colour (RGB in [0, 1])"),
+    Key("render.srgb", "bool", False, "encode the output as sRGB (false: values written as computed)"),
+    Key("render.ssaa", "int", 1, "k x k supersampling", lo=1, hi=8),
+    Key("render.cull", "bool", True, "back-face culling (false leaves only the z-buffer)"),
+]}
+
+SECTIONS: tuple[str, ...] = tuple(dict.fromkeys(k.section for k in SCHEMA.values()))
+
+
+def _number(key: Key, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
+    return x
+
+
+def _show(value: Any) -> str:
+    if isinstance(value, str):
+        return f'"{value}"'
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_show(v) for v in value) + "]"
+    return repr(value) if isinstance(value, float) else str(value)
+
+
+def _in_range(key: Key, x: float, shown: Any) -> None:
+    bad = ((key.lo is not None and (x < key.lo or (key.lo_open and x == key.lo)))
+           or (key.hi is not None and (x > key.hi or (key.hi_open and x == key.hi))))
+    if bad:
+        raise SceneError(f"{key.name} = {_show(shown)}: must be {key.allowed()}")
+
+
+def _validate_key(key: Key, value: Any) -> Any:
+    """The value in canonical form (floats, tuples), or SceneError."""
+    if key.kind == "float":
+        x = _number(key, value)
+        _in_range(key, x, value)
+        return x
+    if key.kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
+        _in_range(key, value, value)
+        return int(value)
+    if key.kind == "bool":
+        if not isinstance(value, bool):
+            raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
+        return value
+    if key.kind == "enum":
+        if not isinstance(value, str) or value not in key.choices:
+            raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
+        return value
+    n = 4 if key.kind == "plane" else 3
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
+    xs = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+            raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
+        x = float(v)
+        if (key.kind == "rgb" and not 0.0 <= x <= 1.0) or (key.kind == "rgb_hdr" and x < 0.0):
+            raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
+        xs.append(x)
+    return tuple(xs)
+
+
+class _Section:
+    """Read-only attribute view of one table: ``scene.body.a``."""
+
+    def __init__(self, scene: "Scene", name: str):
+        self._scene, self._name = scene, name
+
+    def __getattr__(self, leaf: str) -> Any:
+        try:
+            return self._scene[f"{self._name}.{leaf}"]
+        except KeyError:
+            raise AttributeError(leaf) from None
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated scene: ``values`` holds every key, except optional keys not given
+    (the unused accuracy key, material keys left to the preset)."""
+
+    values: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "values", MappingProxyType(dict(self.values)))
+
+    # ---- construction -------------------------------------------------
+    @classmethod
+    def default(cls) -> "Scene":
+        return cls.from_dict({})
+
+    @classmethod
+    def from_dict(cls, tables: Mapping[str, Any]) -> "Scene":
+        """From nested tables as tomllib gives them; every value validated."""
+        if not isinstance(tables, Mapping):
+            raise SceneError("scene must be a table of tables")
+        flat: dict[str, Any] = {}
+        for section, table in tables.items():
+            if section not in SECTIONS:
+                raise SceneError(f"unknown table [{section}]: allowed tables are "
+                                 + ", ".join(f"[{s}]" for s in SECTIONS))
+            if not isinstance(table, Mapping):
+                raise SceneError(f"{section} = {_show(table)}: must be a table [{section}]")
+            for leaf, value in table.items():
+                flat[f"{section}.{leaf}"] = value
+        if "tessellation.tolerance" in flat and "tessellation.segments" in flat:
+            raise SceneError("tessellation: give either tolerance or segments, not both")
+        return cls._build(flat)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "Scene":
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise SceneError(f"scene file {str(p)!r}: no such file") from None
+        except (OSError, UnicodeDecodeError) as e:
+            raise SceneError(f"scene file {str(p)!r}: cannot be read ({e.__class__.__name__})") from None
+        try:
+            tables = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            raise SceneError(f"scene file {str(p)!r}: not valid TOML ({e})") from None
+        return cls.from_dict(tables)
+
+    @classmethod
+    def _build(cls, flat: Mapping[str, Any]) -> "Scene":
+        values: dict[str, Any] = {}
+        for name, value in flat.items():
+            key = SCHEMA.get(name)
+            if key is None:
+                section = name.split(".", 1)[0]
+                allowed = [k.leaf for k in SCHEMA.values() if k.section == section]
+                if not allowed:
+                    raise SceneError(f"unknown key {name!r}: allowed tables are " + ", ".join(SECTIONS))
+                raise SceneError(f"unknown key {name!r}: allowed keys in [{section}] are " + ", ".join(allowed))
+            if value is None:
+                continue
+            values[name] = _validate_key(key, value)
+        for name, key in SCHEMA.items():  # canonical: every non-optional key present
+            if not key.optional:
+                values.setdefault(name, key.default)
+        if "tessellation.tolerance" not in values and "tessellation.segments" not in values:
+            values["tessellation.tolerance"] = SCHEMA["tessellation.tolerance"].default
+        scene = cls(values)
+        scene._check_cross_keys()
+        return scene
+
+    def _check_cross_keys(self) -> None:
+        from .geometry.cone import TruncatedEllipticCone  # geometry never imports scene
+
+        body = TruncatedEllipticCone(self["body.a"], self["body.b"], self["body.height"], self["body.plane"])
+        tol = self["tessellation.tolerance"]
+        if tol is not None:
+            body.check_tolerance(tol)
+
+    # ---- access ---------------------------------------------------------
+    def __getitem__(self, name: str) -> Any:
+        key = SCHEMA[name]
+        if name in self.values:
+            return self.values[name]
+        return None if key.optional else key.default
+
+    def __getattr__(self, section: str) -> _Section:
+        if section in SECTIONS:
+            return _Section(self, section)
+        raise AttributeError(section)
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """Nested tables of every non-absent key, defaults filled in (tuples as lists)."""
+        out: dict[str, dict[str, Any]] = {s: {} for s in SECTIONS}
+        for name, key in SCHEMA.items():
+            v = self[name]
+            if v is not None:
+                out[key.section][key.leaf] = list(v) if isinstance(v, tuple) else v
+        return out
+
+    def material(self) -> dict[str, Any]:
+        """Every material parameter, the preset resolved and explicit keys on top."""
+        preset = PRESETS.get(self["material.preset"], {})
+        out = {}
+        for name, key in SCHEMA.items():
+            if key.section != "material" or key.leaf == "preset":
+                continue
+            v = self[name]
+            if v is None:
+                v = preset.get(key.leaf, key.default)
+            out[key.leaf] = tuple(v) if isinstance(v, (list, tuple)) else v
+        return out
+
+    # ---- changes -------------------------------------------------------------
+    def updated(self, changes: Mapping[str, Any]) -> "Scene":
+        """A changed copy, validated exactly like a file.
+
+        Setting one of tessellation.tolerance / segments replaces the other;
+        setting material.preset drops explicit overrides not set in the same call;
+        a value of None removes an optional key.
+        """
+        flat = dict(self.values)
+        if "tessellation.tolerance" in changes:
+            flat.pop("tessellation.segments", None)
+        if "tessellation.segments" in changes:
+            flat.pop("tessellation.tolerance", None)
+        if "material.preset" in changes:
+            for leaf in PRESET_KEYS:
+                flat.pop(f"material.{leaf}", None)
+        if "tessellation.tolerance" in changes and "tessellation.segments" in changes \
+                and changes["tessellation.tolerance"] is not None and changes["tessellation.segments"] is not None:
+            raise SceneError("tessellation: give either tolerance or segments, not both")
+        for name, value in changes.items():
+            if value is None and name in SCHEMA and not SCHEMA[name].optional:
+                raise SceneError(f"{name} cannot be removed: it is not optional")
+            flat[name] = value
+        return self._build(flat)
+
+    # ---- output ----------------------------------------------------------
+    def to_toml(self) -> str:
+        """The whole scene as TOML with a comment per key; loads back unchanged."""
+        import tomlkit
+
+        doc = tomlkit.document()
+        doc.add(tomlkit.comment("shadelab scene. Every key can be overridden with --set section.key=value."))
+        preset = PRESETS.get(self["material.preset"], {})
+        for section in SECTIONS:
+            table = tomlkit.table()
+            for name, key in SCHEMA.items():
+                if key.section != section:
+                    continue
+                v = self[name]
+                if v is None:
+                    shown = preset.get(key.leaf) if section == "material" else None
+                    if shown is None:
+                        shown = key.default if key.default is not None else 64
+                    note = "from the preset; uncomment to override" if section == "material" \
+                        else "alternative; uncomment to use instead"
+                    table.add(tomlkit.comment(f"{key.leaf} = {_toml_value(shown)}  # {key.doc} ({note})"))
+                    continue
+                item = tomlkit.item(list(v) if isinstance(v, tuple) else v)
+                item.comment(f"{key.doc}; {key.allowed()}")
+                table.add(key.leaf, item)
+            doc.add(section, table)
+        return tomlkit.dumps(doc)
+
+
+def _toml_value(v: Any) -> str:
+    import tomlkit
+
+    return tomlkit.item(list(v) if isinstance(v, tuple) else v).as_string()
+
+
+def parse_assignment(text: str) -> tuple[str, Any]:
+    """``section.key=value`` with a TOML value; a bare word is taken as a string."""
+    name, sep, raw = text.partition("=")
+    name = name.strip()
+    if not sep or "." not in name:
+        raise SceneError(f"--set {text!r}: expected section.key=value")
+    raw = raw.strip()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return name, value
+
+
+def apply_assignments(scene: Scene, assignments: Iterable[str]) -> Scene:
+    changes = dict(parse_assignment(a) for a in assignments)
+    return scene.updated(changes) if changes else scene

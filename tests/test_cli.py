@@ -1,0 +1,118 @@
+"""The command line, through the installed console script."""
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+SCRIPT = shutil.which("shadelab", path=str(Path(sys.executable).parent)) or shutil.which("shadelab")
+
+
+def run(*args, cwd=None):
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
+    return subprocess.run([SCRIPT, *args], capture_output=True, text=True, cwd=cwd, env=env, timeout=300)
+
+
+def assert_user_error(result, *words):
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, result.stderr
+    assert lines[0].startswith("shadelab: error: ")
+    assert "Traceback" not in result.stderr
+    for w in words:
+        assert w in lines[0]
+
+
+def test_console_script_is_installed():
+    assert SCRIPT is not None
+
+
+def test_info_json_has_the_documented_keys():
+    r = run("info", "--json")
+    assert r.returncode == 0, r.stderr
+    info = json.loads(r.stdout)
+    for key in ("segments", "vertices", "edges", "faces", "triangles", "tolerance", "max_deviation",
+                "volume", "area", "true_volume", "true_area", "watertight", "convex"):
+        assert key in info
+    assert info["watertight"] and info["convex"]
+    assert info["max_deviation"] <= info["tolerance"] == 0.002
+    n = info["segments"]
+    assert (info["vertices"], info["edges"], info["faces"], info["triangles"]) == (2 * n, 3 * n, n + 2, 4 * n - 4)
+    assert info["vertices"] - info["edges"] + info["faces"] == 2
+
+
+def test_info_with_segments_set_reports_null_tolerance():
+    r = run("info", "--json", "--set", "tessellation.segments=8")
+    info = json.loads(r.stdout)
+    assert info["segments"] == 8 and info["tolerance"] is None
+
+
+def test_scene_prints_toml_that_loads_back(tmp_path):
+    r = run("scene", "--set", "body.a=1.5")
+    assert r.returncode == 0
+    path = tmp_path / "s.toml"
+    path.write_text(r.stdout)
+    r2 = run("scene", str(path))
+    assert r2.stdout == r.stdout
+    assert "a = 1.5" in r.stdout
+
+
+@pytest.mark.parametrize("ext", ["obj", "ply", "stl", "glb"])
+def test_mesh_export_formats(tmp_path, ext):
+    out = tmp_path / f"cone.{ext}"
+    r = run("mesh", "-o", str(out), "--set", "tessellation.segments=16")
+    assert r.returncode == 0, r.stderr
+    loaded = trimesh.load(out, force="mesh", process=True)
+    loaded.merge_vertices()
+    assert len(loaded.vertices) == 32 and loaded.is_watertight
+    assert loaded.volume == pytest.approx(json.loads(run("info", "--json", "--set", "tessellation.segments=16")
+                                                     .stdout)["volume"], rel=1e-5)
+    assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_ply_carries_vertex_normals(tmp_path):
+    out = tmp_path / "cone.ply"
+    run("mesh", "-o", str(out), "--set", "tessellation.segments=16")
+    header = out.read_bytes().split(b"end_header")[0]
+    assert b"property float nx" in header
+
+
+@pytest.mark.parametrize("args, words", [
+    (["info", "--set", "body.a=-1"], ["body.a", "-1", "> 0"]),
+    (["info", "--set", "body.plane=[0,0,1,5]"], ["body.plane", "below the base"]),
+    (["info", "--set", "body.plane=[0,0,0,0]"], ["body.plane", "degenerate"]),
+    (["info", "--set", "tessellation.segments=2.5"], ["tessellation.segments", "integer"]),
+    (["info", "--set", "tessellation.tolerance=1e-13"], ["tessellation.tolerance", "would need about"]),
+    (["info", "--set", "body.a=nan"], ["body.a", "nan"]),
+    (["info", "--set", "render.mode=sketch"], ["render.mode", "sketch"]),
+    (["info", "--set", "nonsense"], ["--set"]),
+    (["info", "no-such-scene.toml"], ["no-such-scene.toml", "no such file"]),
+    (["mesh", "-o", "x.xyz"], [".xyz", ".obj"]),
+    (["mesh", "-o", "/no/such/dir/x.obj"], ["/no/such/dir/x.obj", "cannot write"]),
+    (["frobnicate"], ["frobnicate"]),
+    (["mesh"], ["-o"]),
+])
+def test_user_errors_are_one_line_and_status_2(tmp_path, args, words):
+    assert_user_error(run(*args, cwd=tmp_path), *words)
+
+
+def test_malformed_scene_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[body]\na = = 1\n")
+    assert_user_error(run("info", str(bad)), "bad.toml", "not valid TOML")
+    unknown = tmp_path / "unknown.toml"
+    unknown.write_text("[body]\nradius = 1\n")
+    assert_user_error(run("info", str(unknown)), "body.radius")
+
+
+def test_existing_output_is_not_damaged_by_a_failed_run(tmp_path):
+    out = tmp_path / "keep.obj"
+    out.write_text("precious")
+    assert_user_error(run("mesh", "-o", str(out), "--set", "body.b=0"), "body.b")
+    assert out.read_text() == "precious"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.obj"]
