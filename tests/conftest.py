@@ -36,3 +36,20 @@ def default_body():
     from shadelab import TruncatedEllipticCone
 
     return TruncatedEllipticCone(1.0, 0.6, 2.0, (0.0, 0.3, 1.0, -1.2))
+
+
+def pytest_addoption(parser):
+    parser.addoption("--update-golden", action="store_true", default=False,
+                     help="rewrite tests/golden/*.png from the current renderer (look at them first!)")
+
+
+@pytest.fixture
+def update_golden(request):
+    return request.config.getoption("--update-golden")
+
+
+@pytest.fixture(scope="session")
+def renderer():
+    from shadelab.pipeline import Renderer
+
+    return Renderer()

@@ -1,0 +1,60 @@
+"""The camera: the eye on +Z looking at the origin, its view and projection matrices,
+and near/far planes fitted to the object's bounding sphere."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .linalg import look_at, orthographic, perspective
+
+__all__ = ["Camera", "fit_near_far"]
+
+# The near plane never comes closer than this fraction of the far one: depth precision
+# in float32 NDC falls off as far / near grows.
+_NEAR_FLOOR = 1e-4
+
+
+def fit_near_far(distance_to_centre: float, radius: float) -> tuple[float, float]:
+    """Planes that enclose the bounding sphere with a 5% margin, the near one kept in front
+    of the eye (a body around or behind the eye is clipped, never mirrored)."""
+    far = max(distance_to_centre + 1.05 * radius, 1e-6)
+    near = max(distance_to_centre - 1.05 * radius, _NEAR_FLOOR * far)
+    return near, far
+
+
+@dataclass(frozen=True)
+class Camera:
+    projection: str  # "perspective" | "orthographic"
+    fov: float  # vertical, degrees
+    distance: float  # eye at (0, 0, distance), world units
+    near: float
+    far: float
+    aspect: float
+
+    @classmethod
+    def for_scene(cls, scene, centre_world, radius_world: float, aspect: float) -> "Camera":
+        # Only depth along the view axis matters for the planes.
+        depth = scene["camera.distance"] - float(centre_world[2])
+        near, far = fit_near_far(depth, radius_world)
+        return cls(scene["camera.projection"], scene["camera.fov"], scene["camera.distance"], near, far, aspect)
+
+    @property
+    def eye_world(self) -> np.ndarray:
+        return np.array([0.0, 0.0, self.distance])
+
+    def view_from_world(self) -> np.ndarray:
+        return look_at(self.eye_world, (0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+
+    def clip_from_view(self) -> np.ndarray:
+        if self.projection == "perspective":
+            return perspective(self.fov, self.aspect, self.near, self.far)
+        # Orthographic frames what the perspective camera sees at the target's distance.
+        half_h = self.distance * math.tan(math.radians(self.fov) / 2.0)
+        half_w = half_h * self.aspect
+        return orthographic(-half_w, half_w, -half_h, half_h, self.near, self.far)
+
+    def view_dir_world(self):
+        """Orthographic: the constant unit direction towards the viewer; perspective: None."""
+        return np.array([0.0, 0.0, 1.0]) if self.projection == "orthographic" else None

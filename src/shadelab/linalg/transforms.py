@@ -1,0 +1,89 @@
+"""4x4 homogeneous matrices, column-vector convention: p' = M @ p, so
+``clip_from_model = clip_from_view @ view_from_world @ world_from_model`` reads
+right to left. Angles in degrees. Projections follow OpenGL: NDC in [-1, 1]^3,
+the camera looking down its -Z axis."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["rotate_x", "rotate_y", "rotate_z", "scale", "translate", "look_at", "perspective", "orthographic",
+           "viewport"]
+
+
+def _cos_sin(degrees: float) -> tuple[float, float]:
+    r = math.radians(degrees)
+    return math.cos(r), math.sin(r)
+
+
+def rotate_x(degrees: float) -> np.ndarray:
+    c, s = _cos_sin(degrees)
+    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]], dtype=float)
+
+
+def rotate_y(degrees: float) -> np.ndarray:
+    c, s = _cos_sin(degrees)
+    return np.array([[c, 0, s, 0], [0, 1, 0, 0], [-s, 0, c, 0], [0, 0, 0, 1]], dtype=float)
+
+
+def rotate_z(degrees: float) -> np.ndarray:
+    c, s = _cos_sin(degrees)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], dtype=float)
+
+
+def scale(factor: float) -> np.ndarray:
+    """Uniform scale about the origin."""
+    return np.diag([factor, factor, factor, 1.0])
+
+
+def translate(offset) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = offset
+    return m
+
+
+def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
+    """view_from_world: the eye at the origin looking down -Z, ``up`` towards +Y."""
+    eye, target, up = (np.asarray(v, dtype=float) for v in (eye, target, up))
+    forward = target - eye
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    true_up = np.cross(right, forward)
+    m = np.eye(4)
+    m[0, :3], m[1, :3], m[2, :3] = right, true_up, -forward
+    m[:3, 3] = -m[:3, :3] @ eye
+    return m
+
+
+def perspective(fov_y_degrees: float, aspect: float, near: float, far: float) -> np.ndarray:
+    """clip_from_view, as gluPerspective: z_ndc = -1 at the near plane, +1 at the far one."""
+    f = 1.0 / math.tan(math.radians(fov_y_degrees) / 2.0)
+    return np.array([
+        [f / aspect, 0, 0, 0],
+        [0, f, 0, 0],
+        [0, 0, (far + near) / (near - far), 2.0 * far * near / (near - far)],
+        [0, 0, -1, 0],
+    ], dtype=float)
+
+
+def orthographic(left: float, right: float, bottom: float, top: float, near: float, far: float) -> np.ndarray:
+    """clip_from_view, as glOrtho."""
+    return np.array([
+        [2.0 / (right - left), 0, 0, -(right + left) / (right - left)],
+        [0, 2.0 / (top - bottom), 0, -(top + bottom) / (top - bottom)],
+        [0, 0, -2.0 / (far - near), -(far + near) / (far - near)],
+        [0, 0, 0, 1],
+    ], dtype=float)
+
+
+def viewport(width: int, height: int) -> np.ndarray:
+    """window_from_ndc: x_w = (x + 1) / 2 * width, y_w = (1 - y) / 2 * height (row 0 at the
+    top), z_w = (z + 1) / 2 in [0, 1]. Pixel centres are at half-integers."""
+    return np.array([
+        [width / 2.0, 0, 0, width / 2.0],
+        [0, -height / 2.0, 0, height / 2.0],
+        [0, 0, 0.5, 0.5],
+        [0, 0, 0, 1],
+    ], dtype=float)

@@ -1,0 +1,52 @@
+"""The light marker the viewer draws into a frame: a disc at the light, depth-tested
+against the z-buffer, and a line from the light down to the origin (dimmed where the
+body hides it), so the light's place in 3D can be read."""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .lines import draw_lines
+from .vertex_stage import to_clip
+
+__all__ = ["draw_light_marker"]
+
+_MARKER_RGB = np.array([1.0, 0.85, 0.2], np.float32)
+
+
+@njit(cache=True)
+def _disc(colour, depth, cx, cy, z, radius, rgb, rgb_hidden):
+    height, width = depth.shape
+    r = int(radius) + 1
+    for y in range(max(0, int(cy) - r), min(height, int(cy) + r + 1)):
+        for x in range(max(0, int(cx) - r), min(width, int(cx) + r + 1)):
+            dx, dy = x + 0.5 - cx, y + 0.5 - cy
+            if dx * dx + dy * dy > radius * radius:
+                continue
+            hidden = z > depth[y, x]
+            c = rgb_hidden if hidden else rgb
+            edge = dx * dx + dy * dy > (radius - 1.5) ** 2
+            for k in range(3):
+                colour[y, x, k] = 0.0 if edge and not hidden else c[k]
+
+
+def draw_light_marker(frame, fb, tri_i, k: int) -> None:
+    """Draw the marker into fb.colour (samples, k = ssaa factor)."""
+    light = np.asarray(frame.light["position"], float)
+    points = np.stack([light, np.zeros(3)])
+    p_clip = to_clip(frame.clip_from_world, points)
+    faces = np.full((1, 2), -1, np.int64)
+    # The guide line: drawn depth-tested over a fainter copy, so its hidden part reads as hidden.
+    faint = (0.45 * _MARKER_RGB).astype(np.float32)
+    seg = np.array([[0, 1]], np.int64)
+    empty = np.zeros(1, np.int64)
+    draw_lines(p_clip, seg, faces, k, False, 0.0, fb.depth, fb.vis_tri, tri_i, empty, fb.colour, faint)
+    draw_lines(p_clip, seg, faces, k, True, 0.0, fb.depth, fb.vis_tri, tri_i, empty, fb.colour, _MARKER_RGB)
+    c = p_clip[0]
+    if c[3] <= 0 or not (-c[3] <= c[2] <= c[3]):
+        return  # the light is behind the eye or outside the depth range
+    w, h = fb.width, fb.height
+    x = (c[0] / c[3] + 1) * 0.5 * w
+    y = (1 - c[1] / c[3]) * 0.5 * h
+    z = (c[2] / c[3] + 1) * 0.5
+    _disc(fb.colour, fb.depth, x, y, z, 7.0 * k, _MARKER_RGB, faint)

@@ -1,0 +1,100 @@
+"""The rasterizer: exact integer edge functions, analytic row spans, a z-buffer, and a
+visibility buffer, in horizontal bands that run in parallel (numba prange).
+
+Coverage: pixel centre p is inside a triangle (stored with positive area) when every edge
+function E_ab(p) = (xb - xa)(py - ya) - (yb - ya)(px - xa) is > 0, or = 0 on an edge the
+triangle owns. An edge owns its points when it runs upwards (dy < 0) or is horizontal
+and runs right (dy = 0, dx > 0): exactly one of the two triangles sharing an edge (which
+run it in opposite directions) owns it, so a pixel on a shared edge is drawn exactly
+once. With window rows growing downwards and triangles stored with positive area (they
+run clockwise on the screen), these are the left and the top edges: the top-left rule. Coordinates are integers (1/256 pixel), so the
+edge functions are exact and each row's span is found by exact integer division, not by
+testing the bounding box.
+
+Depth: z in window space is affine in screen space and is interpolated from the screen
+barycentrics; smaller is nearer. Equal depths go to the lower triangle index, so the
+result does not depend on the order in which triangles arrive.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from .setup import ROW_HI, ROW_LO, SUB, X0, X1, X2, Y0, Y1, Y2, Z0, Z1, Z2
+
+__all__ = ["raster_bands", "DEPTH_CLEAR"]
+
+# Cleared depth: finite (fastmath code may assume no infinities) and beyond any z in [0, 1].
+DEPTH_CLEAR = np.float32(2.0)
+
+
+@njit(cache=True, inline="always")
+def _edge(xa, ya, xb, yb, py):
+    """(E at the centre of column 0 of row py, step per column, owner bias) for edge a->b."""
+    dx, dy = xb - xa, yb - ya
+    start = dx * (py - ya) - dy * (SUB // 2 - xa)
+    bias = 0 if (dy < 0 or (dy == 0 and dx > 0)) else -1
+    return start + bias, -dy * SUB, bias
+
+
+@njit(cache=True, inline="always")
+def _clamp_span(value, step, lo, hi):
+    """Narrow [lo, hi] to the columns i with value + step * i >= 0 (exact integers)."""
+    if step > 0:
+        lo = max(lo, -(value // step))
+    elif step < 0:
+        hi = min(hi, value // (-step))
+    elif value < 0:
+        hi = -1
+    return lo, hi
+
+
+@njit(cache=True)
+def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, width, depth, vis_tri, vis_l1, vis_l2):
+    x0, y0, x1, y1, x2, y2 = tri_i[t, X0], tri_i[t, Y0], tri_i[t, X1], tri_i[t, Y1], tri_i[t, X2], tri_i[t, Y2]
+    inv_area = 1.0 / float((x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0))
+    z0 = tri_f[t, Z0]
+    dz1, dz2 = tri_f[t, Z1] - z0, tri_f[t, Z2] - z0
+    first = max(tri_i[t, ROW_LO], y_lo)
+    last = min(tri_i[t, ROW_HI], y_hi - 1)
+    for row in range(first, last + 1):
+        py = row * SUB + SUB // 2
+        e0, s0, b0 = _edge(x1, y1, x2, y2, py)  # opposite vertex 0
+        e1, s1, b1 = _edge(x2, y2, x0, y0, py)  # opposite vertex 1 -> lambda 1
+        e2, s2, b2 = _edge(x0, y0, x1, y1, py)  # opposite vertex 2 -> lambda 2
+        lo, hi = 0, width - 1
+        lo, hi = _clamp_span(e0, s0, lo, hi)
+        lo, hi = _clamp_span(e1, s1, lo, hi)
+        lo, hi = _clamp_span(e2, s2, lo, hi)
+        if lo > hi:
+            continue
+        # Barycentrics from the unbiased edge values, stepped along the row.
+        l1 = float(e1 - b1 + s1 * lo) * inv_area
+        l2 = float(e2 - b2 + s2 * lo) * inv_area
+        dl1, dl2 = float(s1) * inv_area, float(s2) * inv_area
+        for i in range(lo, hi + 1):
+            z = np.float32(z0 + l1 * dz1 + l2 * dz2)
+            d = depth[row, i]
+            if z < d or (z == d and t < vis_tri[row, i]):
+                depth[row, i] = z
+                vis_tri[row, i] = t
+                vis_l1[row, i] = l1
+                vis_l2[row, i] = l2
+            l1 += dl1
+            l2 += dl2
+
+
+@njit(cache=True, parallel=True)
+def raster_bands(tri_i, tri_f, starts, entries, band_height, width, height, depth, vis_tri, vis_l1, vis_l2):
+    """Clear and fill the depth and visibility buffers, band by band in parallel.
+
+    depth (H, W) float32; vis_tri (H, W) int32, -1 where empty; vis_l1, vis_l2 (H, W)
+    float32 screen-space barycentrics of vertices 1 and 2 of triangle vis_tri."""
+    n_bands = starts.shape[0] - 1
+    for band in prange(n_bands):
+        y_lo = band * band_height
+        y_hi = min(height, y_lo + band_height)
+        depth[y_lo:y_hi, :] = DEPTH_CLEAR
+        vis_tri[y_lo:y_hi, :] = -1
+        for k in range(starts[band], starts[band + 1]):
+            _raster_triangle(entries[k], tri_i, tri_f, y_lo, y_hi, width, depth, vis_tri, vis_l1, vis_l2)

@@ -1,0 +1,241 @@
+"""The renderer: one frame through the whole pipeline.
+
+    scene -> Mesh (cached) -> vertex stage -> clip / cull / set-up -> bin into bands
+          -> raster (z-buffer + visibility buffer) -> shade -> edges -> resolve -> image
+
+A Renderer is kept across frames: the mesh is re-tessellated only when the body or the
+accuracy changes, buffers are reused while the size stays, and the kernels are compiled
+once (and cached on disk by numba).
+"""
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..camera import Camera
+from ..errors import SceneError
+from ..linalg import Quaternion, scale, translate, viewport
+from ..shading.models import pack_params
+from ..solid import body_of
+from .framebuffer import MAX_SAMPLES, Framebuffer, resolve
+from .lines import draw_lines
+from .raster import raster_bands
+from .setup import bin_triangles, setup_triangles
+from .shade_pass import FLAT, GOURAUD, PHONG, shade_pixels, shade_points, world_positions
+from .vertex_stage import MeshData, to_clip, transform_directions, transform_points
+
+__all__ = ["Renderer", "Frame"]
+
+BAND_HEIGHT = 8  # rows per band: small enough to balance two to sixteen threads
+_MODES = {"flat": FLAT, "gouraud": GOURAUD, "phong": PHONG}
+_BODY_KEYS = ("body.a", "body.b", "body.height", "body.plane", "tessellation.tolerance", "tessellation.segments")
+_EDGE_BIAS = 0.01  # line depth-test bias, as a fraction of the body's radius in view depth
+
+
+@dataclass(frozen=True)
+class Frame:
+    """Everything a frame was made of, in the spaces the names say."""
+
+    width: int  # output pixels
+    height: int
+    ssaa: int
+    world_from_model: np.ndarray
+    view_from_world: np.ndarray
+    clip_from_view: np.ndarray
+    camera: Camera
+    params: np.ndarray  # the shading parameter block
+    material: dict
+    light: dict
+
+    @property
+    def clip_from_world(self) -> np.ndarray:
+        return self.clip_from_view @ self.view_from_world
+
+
+def _compile_notice(delay: float = 1.0) -> threading.Timer:
+    """Say so on stderr if the first frame is slow because numba is compiling."""
+    timer = threading.Timer(delay, lambda: sys.stderr.write(
+        "shadelab: compiling the rendering kernels (first run only; cached on disk afterwards)...\n"))
+    timer.daemon = True
+    timer.start()
+    return timer
+
+
+class Renderer:
+    """Renders scenes to (height, width, 3) uint8 arrays. Keep one across frames."""
+
+    _warm = False  # kernels compiled in this process
+
+    def __init__(self):
+        self._mesh_key = None
+        self.mesh_data: MeshData | None = None
+        self._framebuffer: Framebuffer | None = None
+        self.frame: Frame | None = None
+        self._last = None
+
+    # ---- the solid ------------------------------------------------------------
+    def mesh_for(self, scene, mesh=None) -> MeshData:
+        """The scene's polyhedron (re-tessellated only when the body or accuracy changed),
+        or ``mesh``, any closed or open Mesh, turned about its bounding-box centre."""
+        if mesh is not None:
+            if self.mesh_data is None or self.mesh_data.mesh is not mesh:
+                centre = 0.5 * (mesh.positions.min(axis=0) + mesh.positions.max(axis=0))
+                self.mesh_data = MeshData.of(mesh, centre)
+                self._mesh_key = None
+            return self.mesh_data
+        key = tuple(scene[k] for k in _BODY_KEYS)
+        if key != self._mesh_key:
+            body = body_of(scene)
+            mesh = body.tessellate(tolerance=scene["tessellation.tolerance"],
+                                   segments=scene["tessellation.segments"])
+            self.mesh_data = MeshData.of(mesh, body.centre())
+            self._mesh_key = key
+        return self.mesh_data
+
+    @property
+    def mesh(self):
+        return self.mesh_data.mesh if self.mesh_data else None
+
+    # ---- the frame ------------------------------------------------------------
+    def frame_for(self, scene, width: int | None = None, height: int | None = None, mesh=None,
+                  fit_light: bool = False) -> Frame:
+        """Matrices and parameters of a frame. fit_light: the depth range also holds the light."""
+        data = self.mesh_for(scene, mesh)
+        width = width or scene["render.width"]
+        height = height or scene["render.height"]
+        rotation = Quaternion.from_euler_xyz(scene["object.rotation"])
+        s = scene["object.scale"]
+        # Turn and scale about the body's centre, then place the centre at the translation.
+        world_from_model = (translate(scene["object.translation"]) @ scale(s) @ rotation.matrix()
+                            @ translate(-data.centre))
+        centre, radius = np.asarray(scene["object.translation"], float), s * data.radius
+        if fit_light:  # the smallest sphere holding the body's sphere and the light
+            light = np.asarray(scene["light.position"], float)
+            gap = float(np.linalg.norm(light - centre))
+            if gap > radius:
+                new_radius = 0.5 * (gap + radius)
+                centre = centre + (light - centre) * ((new_radius - radius) / gap)
+                radius = new_radius
+        camera = Camera.for_scene(scene, centre, radius, width / height)
+        material = dict(scene.material(), model=scene["material.model"])
+        light = {k: scene[f"light.{k}"] for k in ("position", "ambient", "diffuse", "specular")}
+        params = pack_params(material, light, camera.eye_world, camera.view_dir_world())
+        return Frame(width, height, scene["render.ssaa"], world_from_model, camera.view_from_world(),
+                     camera.clip_from_view(), camera, params, material, light)
+
+    def _buffers(self, width: int, height: int) -> Framebuffer:
+        fb = self._framebuffer
+        if fb is None or (fb.width, fb.height) != (width, height):
+            fb = self._framebuffer = Framebuffer(width, height)
+        return fb
+
+    def render(self, scene, width: int | None = None, height: int | None = None,
+               light_marker: bool = False, mesh=None) -> np.ndarray:
+        """The scene as a (height, width, 3) uint8 image (size from the scene unless given).
+        light_marker: draw the light (the viewer's overlay); mesh: draw this Mesh instead
+        of the scene's body."""
+        timer = None if Renderer._warm else _compile_notice()
+        try:
+            image = self._render(scene, width, height, light_marker, mesh)
+        finally:
+            if timer is not None:
+                timer.cancel()
+        Renderer._warm = True
+        return image
+
+    def _render(self, scene, width, height, light_marker, mesh) -> np.ndarray:
+        frame = self.frame = self.frame_for(scene, width, height, mesh, fit_light=light_marker)
+        k = frame.ssaa
+        w, h = frame.width * k, frame.height * k
+        if w * h > MAX_SAMPLES:
+            raise SceneError(f"render.ssaa = {k}: width x height x ssaa^2 = {w * h:,} samples; "
+                             f"at most {MAX_SAMPLES:,} are allowed")
+        data = self.mesh_data
+        mesh = data.mesh
+        fb = self._buffers(w, h)
+        mode = scene["render.mode"]
+        p_world = transform_points(frame.world_from_model, mesh.positions)
+        p_clip = to_clip(frame.clip_from_world, p_world)
+        tri_i, tri_f, weights = setup_triangles(p_clip, mesh.triangles, w, h, bool(scene["render.cull"]))
+        self._last = (p_world, tri_i, tri_f, weights)
+        n_bands = -(-h // BAND_HEIGHT)
+        starts, entries = bin_triangles(tri_i, BAND_HEIGHT, n_bands)
+        raster_bands(tri_i, tri_f, starts, entries, BAND_HEIGHT, w, h, fb.depth, fb.vis_tri, fb.vis_l1, fb.vis_l2)
+        background = np.asarray(scene["render.background"], np.float32)
+        if mode in ("shaded", "shaded_edges"):
+            self._shade(scene, frame, data, p_world, tri_i, tri_f, weights, fb, background)
+        else:
+            fb.colour[:] = background
+        if mode != "shaded":
+            self._draw_edges(frame, data, p_clip, tri_i, fb, mode, background, k)
+        if light_marker:
+            from .overlay import draw_light_marker
+
+            draw_light_marker(frame, fb, tri_i, k)
+        return resolve(fb.colour, k, bool(scene["render.srgb"]))
+
+    @property
+    def framebuffer(self) -> Framebuffer | None:
+        """The last frame's buffers, in samples (ssaa x the output size)."""
+        return self._framebuffer
+
+    def world_positions(self) -> np.ndarray:
+        """(H, W, 3) world point seen at each sample of the last frame; NaN where none."""
+        p_world, tri_i, tri_f, weights = self._last
+        fb = self._framebuffer
+        out = np.empty((fb.height, fb.width, 3))
+        world_positions(fb.vis_tri, fb.vis_l1, fb.vis_l2, tri_i, tri_f, weights, self.mesh.triangles, p_world, out)
+        return out
+
+    def _shade(self, scene, frame, data, p_world, tri_i, tri_f, weights, fb, background):
+        mesh = data.mesh
+        mode = _MODES[scene["render.shading"]]
+        n_world = transform_directions(frame.world_from_model, mesh.normals)
+        face_n_world = transform_directions(frame.world_from_model, data.polygon_normals)
+        two_sided = not scene["render.cull"]
+        vertex_colour = np.zeros((2, 1, 3))
+        polygon_colour = np.zeros((2, 1, 3))
+        if mode == GOURAUD:
+            vertex_colour = self._lit(frame.params, n_world, p_world, two_sided)
+        elif mode == FLAT:
+            centroids = transform_points(frame.world_from_model, data.polygon_centroids)
+            polygon_colour = self._lit(frame.params, face_n_world, centroids, two_sided)
+        shade_pixels(fb.vis_tri, fb.vis_l1, fb.vis_l2, tri_i, tri_f, weights, mesh.triangles,
+                     mesh.triangle_polygon, mode, p_world, n_world, face_n_world, vertex_colour, polygon_colour,
+                     frame.params, background, fb.colour)
+
+    @staticmethod
+    def _lit(params, normals, points, two_sided) -> np.ndarray:
+        out = np.zeros((2, len(normals), 3))
+        shade_points(params, normals, points, False, out[0])
+        if two_sided:
+            shade_points(params, normals, points, True, out[1])
+        return out
+
+    def _draw_edges(self, frame, data, p_clip, tri_i, fb, mode, background, k):
+        if mode == "shaded_edges":
+            rgb = np.zeros(3, np.float32)
+        else:  # lines in the colour that stands out from the background
+            luminance = float(np.dot(background, [0.2126, 0.7152, 0.0722]))
+            rgb = np.full(3, 0.0 if luminance > 0.5 else 0.92, np.float32)
+        depth_test = mode != "wireframe"
+        bias = self._edge_bias(frame, data)
+        draw_lines(p_clip, data.edges, data.edge_faces, k, depth_test, bias, fb.depth, fb.vis_tri, tri_i,
+                   data.mesh.triangle_polygon, fb.colour, rgb)
+
+    @staticmethod
+    def _edge_bias(frame, data) -> float:
+        """_EDGE_BIAS of the body's radius, as a window-depth difference at its centre."""
+        cam = frame.camera
+        s = float(np.cbrt(abs(np.linalg.det(frame.world_from_model[:3, :3]))))
+        delta = _EDGE_BIAS * s * data.radius
+        n, f = cam.near, cam.far
+        if cam.projection == "orthographic":
+            return delta / (f - n)
+        d = max(n, cam.distance - frame.world_from_model[2, 3])
+        return f * n * delta / ((f - n) * d * d)

@@ -1,0 +1,245 @@
+"""Primitive assembly: clipping in homogeneous clip space, the perspective divide, the
+viewport, back-face culling, and triangle setup for the rasterizer (numba).
+
+Clipping runs against the near and far planes and a guard band (|x|, |y| <= GUARD * w)
+that keeps window coordinates small enough for exact 64-bit edge functions. A
+triangle with no vertex outside any plane takes the fast path; a triangle wholly
+outside one plane is dropped early. Clipped vertices are kept as barycentric weights
+over the *original* triangle, so every attribute is interpolated from the mesh's own
+vertices and the visibility buffer can name original triangles.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+__all__ = ["SUB", "GUARD", "setup_triangles", "bin_triangles", "TRI_I_COLS", "TRI_F_COLS"]
+
+SUB = 256  # sub-pixel steps per pixel: window coordinates are snapped to 1/256 pixel, as GPUs do
+GUARD = 4.0  # guard band, in NDC units: primitives are clipped at |x|, |y| <= GUARD * w
+
+# Per output triangle, int64: fixed-point window x, y of 3 vertices, the original triangle
+# (negative -1 - t when back-facing), the weights reference (-1 identity, -2 vertices 1 and 2
+# swapped, k >= 0 a row of ``weights``), and the first and last pixel rows it covers.
+X0, Y0, X1, Y1, X2, Y2, ORIG, WREF, ROW_LO, ROW_HI = range(10)
+TRI_I_COLS = 10
+# float64: window depth z in [0, 1] and 1/w of the three vertices.
+Z0, Z1, Z2, IW0, IW1, IW2 = range(6)
+TRI_F_COLS = 6
+_MAX_OUT = 7  # a triangle clipped by 6 planes is at most a 9-gon: 7 triangles
+
+
+@njit(cache=True)
+def _plane_distance(k, x, y, z, w):
+    """Signed distance-like value to clip plane k; >= 0 is inside."""
+    if k == 0:
+        return w + z  # near: z >= -w
+    if k == 1:
+        return w - z  # far
+    if k == 2:
+        return GUARD * w + x
+    if k == 3:
+        return GUARD * w - x
+    if k == 4:
+        return GUARD * w + y
+    return GUARD * w - y
+
+
+@njit(cache=True)
+def _outcode(x, y, z, w):
+    code = 0
+    for k in range(6):
+        if _plane_distance(k, x, y, z, w) < 0.0:
+            code |= 1 << k
+    return code
+
+
+@njit(cache=True)
+def _lex_less(p, i, j):
+    """p[i] < p[j] comparing (x, y, z, w): a canonical order for an edge's endpoints."""
+    for c in range(4):
+        if p[i, c] != p[j, c]:
+            return p[i, c] < p[j, c]
+    return False
+
+
+@njit(cache=True)
+def _clip_polygon(poly, count, planes, scratch):
+    """Sutherland-Hodgman against each plane bit in ``planes``. poly: (16, 7) rows of
+    x, y, z, w, b0, b1, b2. The intersection on an edge is computed from its endpoints
+    in canonical order, so two triangles sharing an edge get bit-identical new vertices."""
+    src, dst = poly, scratch
+    in_scratch = False
+    for k in range(6):
+        if not planes & (1 << k) or count == 0:
+            continue
+        n = 0
+        for i in range(count):
+            j = (i + 1) % count
+            di = _plane_distance(k, src[i, 0], src[i, 1], src[i, 2], src[i, 3])
+            dj = _plane_distance(k, src[j, 0], src[j, 1], src[j, 2], src[j, 3])
+            if di >= 0.0:
+                dst[n, :] = src[i, :]
+                n += 1
+            if (di >= 0.0) != (dj >= 0.0):
+                a, b, da, db = i, j, di, dj
+                if _lex_less(src, j, i):
+                    a, b, da, db = j, i, dj, di
+                t = da / (da - db)
+                for c in range(7):
+                    dst[n, c] = src[a, c] + t * (src[b, c] - src[a, c])
+                n += 1
+        count = n
+        src, dst = dst, src
+        in_scratch = not in_scratch
+    if in_scratch:
+        poly[:count, :] = src[:count, :]
+    return count
+
+
+@njit(cache=True)
+def _emit(out_i, out_f, slot, v, width, height, cull, orig, wref):
+    """Project 3 clip-space rows of v and write one set-up triangle; False if dropped."""
+    fx = np.empty(3, np.int64)
+    fy = np.empty(3, np.int64)
+    zw = np.empty(3)
+    iw = np.empty(3)
+    for k in range(3):
+        inv_w = 1.0 / v[k, 3]
+        x_ndc, y_ndc, z_ndc = v[k, 0] * inv_w, v[k, 1] * inv_w, v[k, 2] * inv_w
+        fx[k] = np.int64(math.floor((x_ndc + 1.0) * 0.5 * width * SUB + 0.5))
+        fy[k] = np.int64(math.floor((1.0 - y_ndc) * 0.5 * height * SUB + 0.5))
+        zw[k] = min(max((z_ndc + 1.0) * 0.5, 0.0), 1.0)
+        iw[k] = inv_w
+    area = (fx[1] - fx[0]) * (fy[2] - fy[0]) - (fy[1] - fy[0]) * (fx[2] - fx[0])
+    if area == 0:
+        return False
+    front = area < 0  # counter-clockwise in NDC (y up) is clockwise in window rows (y down)
+    if cull and not front:
+        return False
+    if front:  # make every stored triangle positive in window coordinates
+        fx[1], fx[2] = fx[2], fx[1]
+        fy[1], fy[2] = fy[2], fy[1]
+        zw[1], zw[2] = zw[2], zw[1]
+        iw[1], iw[2] = iw[2], iw[1]
+    half = SUB // 2
+    # Rows and columns whose pixel centres (k + 1/2) can fall inside the triangle.
+    row_lo = max(0, (min(fy[0], fy[1], fy[2]) - half + SUB - 1) // SUB)
+    row_hi = min(height - 1, (max(fy[0], fy[1], fy[2]) - half) // SUB)
+    col_lo = max(0, (min(fx[0], fx[1], fx[2]) - half + SUB - 1) // SUB)
+    col_hi = min(width - 1, (max(fx[0], fx[1], fx[2]) - half) // SUB)
+    if row_lo > row_hi or col_lo > col_hi:
+        return False
+    out_i[slot, X0], out_i[slot, Y0] = fx[0], fy[0]
+    out_i[slot, X1], out_i[slot, Y1] = fx[1], fy[1]
+    out_i[slot, X2], out_i[slot, Y2] = fx[2], fy[2]
+    out_i[slot, ORIG] = orig if front else -1 - orig
+    out_i[slot, WREF] = wref
+    out_i[slot, ROW_LO], out_i[slot, ROW_HI] = row_lo, row_hi
+    out_f[slot, Z0], out_f[slot, Z1], out_f[slot, Z2] = zw[0], zw[1], zw[2]
+    out_f[slot, IW0], out_f[slot, IW1], out_f[slot, IW2] = iw[0], iw[1], iw[2]
+    return True
+
+
+@njit(cache=True, parallel=True)
+def _classify(p_clip, tris):
+    """Per triangle: 0 dropped (wholly outside a plane), 1 fast path, 2 needs clipping."""
+    n = tris.shape[0]
+    kind = np.empty(n, np.int8)
+    for t in prange(n):
+        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
+        ca = _outcode(p_clip[a, 0], p_clip[a, 1], p_clip[a, 2], p_clip[a, 3])
+        cb = _outcode(p_clip[b, 0], p_clip[b, 1], p_clip[b, 2], p_clip[b, 3])
+        cc = _outcode(p_clip[c, 0], p_clip[c, 1], p_clip[c, 2], p_clip[c, 3])
+        if ca & cb & cc:
+            kind[t] = 0
+        elif ca | cb | cc:
+            kind[t] = 2
+        else:
+            kind[t] = 1
+    return kind
+
+
+@njit(cache=True, parallel=True)
+def _assemble(p_clip, tris, kind, slot_of, clip_of, width, height, cull, out_i, out_f, weights):
+    n = tris.shape[0]
+    for t in prange(n):
+        if kind[t] == 0:
+            continue
+        v = np.empty((16, 7))
+        for k in range(3):
+            v[k, :4] = p_clip[tris[t, k]]
+            v[k, 4:] = 0.0
+            v[k, 4 + k] = 1.0
+        slot = slot_of[t]
+        if kind[t] == 1:
+            if not _emit(out_i, out_f, slot, v, width, height, cull, t, -1):
+                out_i[slot, ROW_LO], out_i[slot, ROW_HI] = 1, 0
+            elif out_i[slot, ORIG] >= 0:
+                out_i[slot, WREF] = -2  # front faces were stored with vertices 1 and 2 swapped
+            continue
+        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
+        planes = (_outcode(p_clip[a, 0], p_clip[a, 1], p_clip[a, 2], p_clip[a, 3])
+                  | _outcode(p_clip[b, 0], p_clip[b, 1], p_clip[b, 2], p_clip[b, 3])
+                  | _outcode(p_clip[c, 0], p_clip[c, 1], p_clip[c, 2], p_clip[c, 3]))
+        count = _clip_polygon(v, 3, planes, np.empty((16, 7)))
+        tri = np.empty((3, 7))
+        for k in range(_MAX_OUT):
+            s = slot + k
+            out_i[s, ROW_LO], out_i[s, ROW_HI] = 1, 0
+            if k + 2 >= count:
+                continue
+            tri[0, :], tri[1, :], tri[2, :] = v[0, :], v[k + 1, :], v[k + 2, :]
+            w = clip_of[t] * _MAX_OUT + k
+            if _emit(out_i, out_f, s, tri, width, height, cull, t, w):
+                front = out_i[s, ORIG] >= 0
+                for r in range(3):
+                    src = r if not front or r == 0 else 3 - r
+                    weights[w, r, :] = tri[src, 4:]
+
+
+def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: int, cull: bool):
+    """Clip, project, cull and set up triangles.
+
+    p_clip: (N, 4) float64 clip coordinates; tris: (T, 3) int64. Returns
+    (tri_i (M, 10) int64, tri_f (M, 6) float64, weights (K, 3, 3) float64); rows with
+    ROW_LO > ROW_HI are empty slots."""
+    kind = _classify(p_clip, tris)
+    per = np.where(kind == 1, 1, np.where(kind == 2, _MAX_OUT, 0))
+    slot_of = np.concatenate([[0], np.cumsum(per)[:-1]]) if len(per) else np.zeros(0, np.int64)
+    total = int(per.sum())
+    clipped = kind == 2
+    clip_of = np.cumsum(clipped) - 1
+    out_i = np.empty((total, TRI_I_COLS), np.int64)
+    out_f = np.empty((total, TRI_F_COLS))
+    weights = np.empty((int(clipped.sum()) * _MAX_OUT, 3, 3))
+    if total:
+        _assemble(p_clip, tris, kind, slot_of.astype(np.int64), clip_of.astype(np.int64),
+                  width, height, cull, out_i, out_f, weights)
+    return out_i, out_f, weights
+
+
+@njit(cache=True)
+def bin_triangles(tri_i, band_height, n_bands):
+    """Counting sort of triangles into horizontal bands of ``band_height`` rows:
+    (starts (n_bands + 1,), triangle indices). A triangle goes into every band it touches."""
+    counts = np.zeros(n_bands + 1, np.int64)
+    for t in range(tri_i.shape[0]):
+        lo, hi = tri_i[t, ROW_LO], tri_i[t, ROW_HI]
+        if lo > hi:
+            continue
+        for band in range(lo // band_height, hi // band_height + 1):
+            counts[band + 1] += 1
+    starts = np.cumsum(counts)
+    fill = starts[:-1].copy()
+    entries = np.empty(starts[-1], np.int64)
+    for t in range(tri_i.shape[0]):
+        lo, hi = tri_i[t, ROW_LO], tri_i[t, ROW_HI]
+        if lo > hi:
+            continue
+        for band in range(lo // band_height, hi // band_height + 1):
+            entries[fill[band]] = t
+            fill[band] += 1
+    return starts, entries

@@ -1,0 +1,117 @@
+"""Deferred shading over the visibility buffer: per pixel, the original triangle and its
+perspective-correct barycentrics give the interpolated attributes, then the colour.
+
+Interpolation modes:
+  flat     one colour per polygon (lit at its centroid with its plane's normal)
+  gouraud  colours lit and clamped at the vertices, interpolated
+  phong    normal and position interpolated, the normal renormalised, lit per pixel
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from numba import njit, prange
+
+from ..shading.models import clamp01, shade
+from .setup import IW0, IW1, IW2, ORIG, WREF
+
+__all__ = ["shade_pixels", "shade_points", "world_positions", "FLAT", "GOURAUD", "PHONG"]
+
+FLAT, GOURAUD, PHONG = 0, 1, 2
+
+
+@njit(cache=True, parallel=True)
+def shade_points(params, normals, points, flip, out):
+    """Clamped colours of points (n, 3) with unit normals (n, 3), normals negated if flip."""
+    sign = -1.0 if flip else 1.0
+    for k in prange(normals.shape[0]):
+        r, g, b = shade(params, sign * normals[k, 0], sign * normals[k, 1], sign * normals[k, 2],
+                        points[k, 0], points[k, 1], points[k, 2])
+        out[k, 0], out[k, 1], out[k, 2] = clamp01(r), clamp01(g), clamp01(b)
+
+
+@njit(cache=True, inline="always")
+def _original_barycentrics(t, l1, l2, tri_i, tri_f, weights):
+    """Perspective-correct weights over the original triangle's vertices."""
+    q0 = (1.0 - l1 - l2) * tri_f[t, IW0]
+    q1 = l1 * tri_f[t, IW1]
+    q2 = l2 * tri_f[t, IW2]
+    inv = 1.0 / (q0 + q1 + q2)
+    q0, q1, q2 = q0 * inv, q1 * inv, q2 * inv
+    w = tri_i[t, WREF]
+    if w == -1:
+        return q0, q1, q2
+    if w == -2:
+        return q0, q2, q1
+    return (q0 * weights[w, 0, 0] + q1 * weights[w, 1, 0] + q2 * weights[w, 2, 0],
+            q0 * weights[w, 0, 1] + q1 * weights[w, 1, 1] + q2 * weights[w, 2, 1],
+            q0 * weights[w, 0, 2] + q1 * weights[w, 1, 2] + q2 * weights[w, 2, 2])
+
+
+@njit(cache=True, parallel=True)
+def shade_pixels(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly, mode,
+                 pos_world, nrm_world, face_nrm_world, vertex_colour, polygon_colour, params, background, colour):
+    """Fill colour (H, W, 3) float32. vertex_colour / polygon_colour: (2, n, 3), front then
+    back-face colours (back faces, seen only without culling, are lit from behind their
+    surface: two-sided lighting)."""
+    height, width = vis_tri.shape
+    for y in prange(height):
+        for x in range(width):
+            t = vis_tri[y, x]
+            if t < 0:
+                colour[y, x, 0], colour[y, x, 1], colour[y, x, 2] = background[0], background[1], background[2]
+                continue
+            orig = tri_i[t, ORIG]
+            side = 0
+            if orig < 0:
+                orig, side = -1 - orig, 1
+            if mode == FLAT:
+                p = tri_poly[orig]
+                for c in range(3):
+                    colour[y, x, c] = polygon_colour[side, p, c]
+                continue
+            b0, b1, b2 = _original_barycentrics(t, vis_l1[y, x], vis_l2[y, x], tri_i, tri_f, weights)
+            i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
+            if mode == GOURAUD:
+                for c in range(3):
+                    colour[y, x, c] = (b0 * vertex_colour[side, i0, c] + b1 * vertex_colour[side, i1, c]
+                                       + b2 * vertex_colour[side, i2, c])
+                continue
+            nx = b0 * nrm_world[i0, 0] + b1 * nrm_world[i1, 0] + b2 * nrm_world[i2, 0]
+            ny = b0 * nrm_world[i0, 1] + b1 * nrm_world[i1, 1] + b2 * nrm_world[i2, 1]
+            nz = b0 * nrm_world[i0, 2] + b1 * nrm_world[i1, 2] + b2 * nrm_world[i2, 2]
+            length = math.sqrt(nx * nx + ny * ny + nz * nz)
+            if length > 1e-12:
+                nx, ny, nz = nx / length, ny / length, nz / length
+            else:  # opposite vertex normals cancel: fall back to the face's own normal
+                p = tri_poly[orig]
+                nx, ny, nz = face_nrm_world[p, 0], face_nrm_world[p, 1], face_nrm_world[p, 2]
+            if side == 1:
+                nx, ny, nz = -nx, -ny, -nz
+            px = b0 * pos_world[i0, 0] + b1 * pos_world[i1, 0] + b2 * pos_world[i2, 0]
+            py = b0 * pos_world[i0, 1] + b1 * pos_world[i1, 1] + b2 * pos_world[i2, 1]
+            pz = b0 * pos_world[i0, 2] + b1 * pos_world[i1, 2] + b2 * pos_world[i2, 2]
+            r, g, b = shade(params, nx, ny, nz, px, py, pz)
+            colour[y, x, 0], colour[y, x, 1], colour[y, x, 2] = clamp01(r), clamp01(g), clamp01(b)
+
+
+@njit(cache=True, parallel=True)
+def world_positions(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, pos_world, out):
+    """(H, W, 3) interpolated world position of the surface seen at each pixel (NaN where
+    there is none): what the picker and the tests read back."""
+    height, width = vis_tri.shape
+    for y in prange(height):
+        for x in range(width):
+            t = vis_tri[y, x]
+            if t < 0:
+                out[y, x, 0] = out[y, x, 1] = out[y, x, 2] = np.nan
+                continue
+            orig = tri_i[t, ORIG]
+            if orig < 0:
+                orig = -1 - orig
+            b0, b1, b2 = _original_barycentrics(t, vis_l1[y, x], vis_l2[y, x], tri_i, tri_f, weights)
+            i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
+            for c in range(3):
+                out[y, x, c] = b0 * pos_world[i0, c] + b1 * pos_world[i1, c] + b2 * pos_world[i2, c]

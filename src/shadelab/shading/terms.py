@@ -1,0 +1,105 @@
+"""The microfacet terms, one small pure function each (numba, scalar float64).
+
+Symbols are the papers': c = n.h (cosine of the half-vector angle), m the
+roughness, x a cosine against the normal. Each function is finite for every
+argument in its documented range; the guards say where and why.
+"""
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+__all__ = ["d_beckmann_text", "d_beckmann", "d_ggx", "g_v_cavity", "g1_smith_ggx", "g1_smith_beckmann",
+           "f_schlick", "f_simple", "M_MIN"]
+
+# Roughness below this is treated as this: D tends to a delta as m -> 0, and m^2 c^4 in
+# the denominators would underflow to 0 (inf colours). At 1e-3 the Beckmann peak is 2.5e5.
+M_MIN = 1e-3
+
+
+@njit(cache=True)
+def d_beckmann_text(c, m):
+    """Beckmann distribution as the lab text writes it (Cook & Torrance 1982, eq. 4's form):
+    D = exp((c^2 - 1) / (m^2 c^2)) / (4 m^2 c^4).
+
+    The lab's code computes exp(c^2 - 1 / (m^2 c^2)), an operator-precedence slip;
+    this is the formula. c <= 0 (half vector below the surface) gives 0."""
+    if c <= 0.0:
+        return 0.0
+    m2 = max(m, M_MIN) ** 2
+    c2 = c * c
+    return math.exp((c2 - 1.0) / (m2 * c2)) / (4.0 * m2 * c2 * c2)
+
+
+@njit(cache=True)
+def d_beckmann(c, m):
+    """Normalised Beckmann distribution (Beckmann & Spizzichino 1963; Walter et al. 2007, eq. 25):
+    D = exp((c^2 - 1) / (m^2 c^2)) / (pi m^2 c^4); its projected integral over the hemisphere is 1."""
+    if c <= 0.0:
+        return 0.0
+    m2 = max(m, M_MIN) ** 2
+    c2 = c * c
+    return math.exp((c2 - 1.0) / (m2 * c2)) / (math.pi * m2 * c2 * c2)
+
+
+@njit(cache=True)
+def d_ggx(c, m):
+    """GGX / Trowbridge-Reitz (Walter et al. 2007, eq. 33, with alpha = m):
+    D = m^2 / (pi ((m^2 - 1) c^2 + 1)^2)."""
+    if c <= 0.0:
+        return 0.0
+    m2 = max(m, M_MIN) ** 2
+    t = (m2 - 1.0) * c * c + 1.0
+    return m2 / (math.pi * t * t)
+
+
+@njit(cache=True)
+def g_v_cavity(nh, nv, nl, vh):
+    """Cook & Torrance's (1982) V-cavity shadowing-masking, after Blinn 1977:
+    G = min(1, 2 (n.h)(n.v) / (v.h), 2 (n.h)(n.l) / (v.h)).
+
+    v.h = cos of half the angle between l and v, so it is >= 0 and is 0 only for
+    l = -v; there both ratios are unbounded and G = 1."""
+    if vh <= 1e-12:
+        return 1.0
+    return min(1.0, 2.0 * nh * nv / vh, 2.0 * nh * nl / vh)
+
+
+@njit(cache=True)
+def g1_smith_ggx(x, m):
+    """Smith masking for GGX (Walter et al. 2007, eq. 34, in cosines):
+    G1 = 2x / (x + sqrt(m^2 + (1 - m^2) x^2)); x = n.v or n.l, in (0, 1]."""
+    if x <= 0.0:
+        return 0.0
+    m2 = max(m, M_MIN) ** 2
+    return 2.0 * x / (x + math.sqrt(m2 + (1.0 - m2) * x * x))
+
+
+@njit(cache=True)
+def g1_smith_beckmann(x, m):
+    """Smith masking for Beckmann, Walter et al. 2007 eq. 27's rational approximation:
+    a = x / (m sqrt(1 - x^2)); G1 = (3.535 a + 2.181 a^2) / (1 + 2.276 a + 2.577 a^2)
+    for a < 1.6, else 1. At x = 1, a is infinite: G1 = 1."""
+    if x <= 0.0:
+        return 0.0
+    s = math.sqrt(max(0.0, 1.0 - x * x))
+    mm = max(m, M_MIN)
+    if x >= 1.6 * mm * s:  # a >= 1.6, written without dividing by s
+        return 1.0
+    a = x / (mm * s)
+    return (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a)
+
+
+@njit(cache=True)
+def f_schlick(cos_theta, f0):
+    """Schlick's (1994) approximation of Fresnel reflectance: F0 + (1 - F0)(1 - cos)^5."""
+    k = 1.0 - min(max(cos_theta, 0.0), 1.0)
+    k2 = k * k
+    return f0 + (1.0 - f0) * k2 * k2 * k
+
+
+@njit(cache=True)
+def f_simple(nv):
+    """The lab text's cheap substitute: F = 1 / (1 + n.v) (no parameter, suits metals)."""
+    return 1.0 / (1.0 + max(nv, 0.0))

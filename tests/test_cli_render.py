@@ -1,0 +1,44 @@
+"""`shadelab render` and its frame record, through the console script."""
+import json
+
+import numpy as np
+from PIL import Image
+
+from test_cli import assert_user_error, run
+
+
+def test_render_writes_a_png_and_a_frame_record(tmp_path):
+    out, record = tmp_path / "f.png", tmp_path / "f.json"
+    r = run("render", "-o", str(out), "--frame-json", str(record),
+            "--set", "render.width=160", "--set", "render.height=120", "--set", "tessellation.segments=20")
+    assert r.returncode == 0, r.stderr
+    img = np.asarray(Image.open(out).convert("RGB"))
+    assert img.shape == (120, 160, 3)
+    frame = json.loads(record.read_text())
+    for key in ("width", "height", "model", "view", "projection", "eye", "light", "material", "render", "mesh"):
+        assert key in frame
+    for key in ("positions", "normals", "triangles", "polygons", "triangle_polygon"):
+        assert key in frame["mesh"]
+    assert frame["material"]["preset"] == "gold" and frame["material"]["roughness"] == 0.25
+    assert len(frame["mesh"]["polygons"]) == 22 and len(frame["mesh"]["triangles"]) == 76
+
+    # Reproduce the silhouette from the record alone: project the vertices with its matrices.
+    m = np.array(frame["projection"]) @ np.array(frame["view"]) @ np.array(frame["model"])
+    p = np.array(frame["mesh"]["positions"])
+    clip = np.c_[p, np.ones(len(p))] @ m.T
+    x = (clip[:, 0] / clip[:, 3] + 1) / 2 * frame["width"]
+    y = (1 - clip[:, 1] / clip[:, 3]) / 2 * frame["height"]
+    bg = np.round(np.array(frame["render"]["background"]) * 255)
+    ys, xs = np.nonzero((np.abs(img - bg) > 1).any(axis=2))
+    assert abs(xs.min() - x.min()) <= 1.5 and abs(xs.max() + 1 - x.max()) <= 1.5
+    assert abs(ys.min() - y.min()) <= 1.5 and abs(ys.max() + 1 - y.max()) <= 1.5
+
+
+def test_render_errors(tmp_path):
+    assert_user_error(run("render", "-o", str(tmp_path / "x.jpg")), ".jpg", ".png")
+    assert_user_error(run("render", "-o", str(tmp_path / "x.png"), "--set", "render.ssaa=9"), "render.ssaa")
+    assert_user_error(run("render", "-o", str(tmp_path / "x.png"), "--set", "material.roughness=0"),
+                      "material.roughness", "> 0")
+    assert_user_error(run("render", "-o", str(tmp_path / "x.png"), "--set", "render.width=16384",
+                          "--set", "render.height=16384", "--set", "render.ssaa=2"), "render.ssaa", "samples")
+    assert not list(tmp_path.iterdir())

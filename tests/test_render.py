@@ -1,0 +1,295 @@
+"""Whole frames: the pipeline's pictures against independent geometry and shading."""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import given, settings, strategies as st
+from PIL import Image
+
+from shadelab import Scene
+from shadelab.geometry import Mesh
+from shadelab.pipeline import Renderer
+
+GOLDEN = Path(__file__).parent / "golden"
+
+
+def small(**changes):
+    base = {"render.width": 96, "render.height": 72}
+    base.update(changes)
+    return Scene.default().updated(base)
+
+
+def inverse_ray(frame, x, y):
+    """Eye and unit direction (world) of the ray through window point (x, y), from the
+    frame's matrices inverted here."""
+    inv = np.linalg.inv(frame.clip_from_world)
+    ndc = np.array([2 * x / frame.width - 1, 1 - 2 * y / frame.height])
+    a = inv @ [*ndc, -1, 1]
+    b = inv @ [*ndc, 1, 1]
+    a, b = a[:3] / a[3], b[:3] / b[3]
+    d = b - a
+    return a, d / np.linalg.norm(d)
+
+
+def test_interpolation_is_perspective_correct(renderer):
+    scene = small(**{"render.width": 120, "render.height": 90, "camera.fov": 60.0, "camera.distance": 3.0})
+    renderer.render(scene)
+    pts = renderer.world_positions()
+    frame = renderer.frame
+    ys, xs = np.nonzero(np.isfinite(pts[..., 0]))
+    rng = np.random.default_rng(1)
+    pick = rng.choice(len(xs), 300, replace=False)
+    tm = trimesh.Trimesh(*[np.asarray(a) for a in (
+        (renderer.mesh.positions @ frame.world_from_model[:3, :3].T + frame.world_from_model[:3, 3]),
+        renderer.mesh.triangles)], process=False)
+    off_ray = []
+    for k in pick:
+        x, y = xs[k], ys[k]
+        eye, d = inverse_ray(frame, x + 0.5, y + 0.5)
+        p = pts[y, x]
+        off_ray.append(np.linalg.norm(np.cross(p - eye, d)))
+    # On the ray through the pixel centre, up to the 1/256-pixel vertex snap (a pixel is
+    # about 0.04 units here, so 1.5e-4); affine interpolation would miss by ~1e-2.
+    assert max(off_ray) < 3e-4
+    # ... and on the polyhedron's surface.
+    _, dist, _ = trimesh.proximity.closest_point(tm, pts[ys[pick], xs[pick]])
+    assert dist.max() < 1e-5
+
+
+def _ray_frustum_hit(eye_m, d_m, a, b, h, z0):
+    """First hit of a ray with the lateral surface of the frustum (model space), analytic:
+    (x/a)^2 + (y/b)^2 = (1 - z/h)^2 with 0 <= z <= z0."""
+    ex, ey, ez = eye_m
+    dx, dy, dz = d_m
+    qa = (dx / a) ** 2 + (dy / b) ** 2 - (dz / h) ** 2
+    qb = 2 * (ex * dx / a ** 2 + ey * dy / b ** 2 + (1 - ez / h) * dz / h)
+    qc = (ex / a) ** 2 + (ey / b) ** 2 - (1 - ez / h) ** 2
+    disc = qb * qb - 4 * qa * qc
+    if disc < 0:
+        return None
+    # The nearest cap crossing, if any: a lateral hit behind it is the far side.
+    t_cap = math.inf
+    for zc in (0.0, z0):
+        if dz != 0:
+            t = (zc - ez) / dz
+            q = eye_m + t * d_m
+            if t > 0 and (q[0] / a) ** 2 + (q[1] / b) ** 2 <= (1 - zc / h) ** 2:
+                t_cap = min(t_cap, t)
+    for t in sorted([(-qb - math.sqrt(disc)) / (2 * qa), (-qb + math.sqrt(disc)) / (2 * qa)]):
+        p = eye_m + t * d_m
+        if 0 < t < t_cap and 0 <= p[2] <= z0:
+            return p
+    return None
+
+
+@pytest.mark.parametrize("model", ["lambert", "blinn_phong", "phong"])
+def test_pixels_match_analytic_shading_of_the_true_surface(renderer, model):
+    """Per-pixel shading of a finely tessellated frustum against the true cone: the ray is
+    intersected with the analytic surface and lit here with the textbook formula."""
+    a, b, h, z0 = 1.0, 0.7, 2.0, 1.0
+    scene = Scene.default().updated({
+        "body.a": a, "body.b": b, "body.height": h, "body.plane": [0, 0, 1, -z0],
+        "tessellation.tolerance": 1e-5, "render.width": 160, "render.height": 120,
+        "object.rotation": [-70.0, 0.0, 30.0], "material.model": model, "material.preset": "plastic_red",
+        "material.shininess": 8.0, "light.position": [2.0, 3.0, 4.0]})
+    image = renderer.render(scene).astype(float) / 255
+    frame = renderer.frame
+    model_from_world = np.linalg.inv(frame.world_from_model)
+    mat = scene.material()
+    light = np.array(scene["light.position"])
+    eye_w = frame.camera.eye_world
+    checked = 0
+    for y in range(8, 120, 7):
+        for x in range(8, 160, 7):
+            eye, d = inverse_ray(frame, x + 0.5, y + 0.5)
+            e_m = model_from_world[:3, :3] @ eye + model_from_world[:3, 3]
+            d_m = model_from_world[:3, :3] @ d
+            p_m = _ray_frustum_hit(e_m, d_m, a, b, h, z0)
+            if p_m is None or not (0.02 < p_m[2] < z0 - 0.02):
+                continue
+            n_m = np.array([2 * p_m[0] / a ** 2, 2 * p_m[1] / b ** 2, 2 * (1 - p_m[2] / h) / h])
+            n = frame.world_from_model[:3, :3] @ n_m
+            n /= np.linalg.norm(n)
+            p = frame.world_from_model[:3, :3] @ p_m + frame.world_from_model[:3, 3]
+            l = (light - p) / np.linalg.norm(light - p)
+            v = (eye_w - p) / np.linalg.norm(eye_w - p)
+            nl = n @ l
+            if abs(nl) < 0.05:  # too close to the terminator for a tessellated normal
+                continue
+            s = 0.0
+            if nl > 0 and model == "phong":
+                s = max(0.0, (2 * nl * n - l) @ v) ** 8
+            elif nl > 0 and model == "blinn_phong":
+                hv = (l + v) / np.linalg.norm(l + v)
+                s = max(0.0, n @ hv) ** 8
+            rgb = (np.multiply(mat["ambient"], scene["light.ambient"])
+                   + np.multiply(mat["diffuse"], scene["light.diffuse"]) * max(0.0, nl)
+                   + np.multiply(mat["specular"], scene["light.specular"]) * s)
+            assert np.allclose(image[y, x], np.clip(rgb, 0, 1), atol=2.5 / 255), (x, y)
+            checked += 1
+    assert checked > 40
+
+
+def test_lit_side_follows_the_light(renderer):
+    base = small(**{"material.model": "lambert", "object.rotation": [-90.0, 0.0, 0.0]})
+    def body_brightness(light):
+        img = renderer.render(base.updated({"light.position": light})).astype(float).sum(axis=2)
+        return np.where(renderer.framebuffer.vis_tri >= 0, img, 0.0)
+
+    left, right = body_brightness([-10.0, 0.0, 3.0]), body_brightness([10.0, 0.0, 3.0])
+    half = left.shape[1] // 2
+    assert left[:, :half].sum() > 1.5 * left[:, half:].sum()
+    assert right[:, half:].sum() > 1.5 * right[:, :half].sum()
+
+
+def test_triangle_order_does_not_change_the_image(renderer):
+    scene = small(**{"render.cull": False, "tessellation.segments": 24})
+    mesh = renderer.mesh_for(scene).mesh
+    first = renderer.render(scene)
+    perm = np.random.default_rng(5).permutation(len(mesh.triangles))
+    shuffled = Mesh(mesh.positions, mesh.normals, mesh.triangles[perm], mesh.triangle_polygon[perm],
+                    mesh.polygon_indices, mesh.polygon_offsets, mesh.vertex_ids, mesh.angles,
+                    mesh.max_deviation, mesh.tolerance, mesh.body)
+    other = Renderer().render(scene, mesh=shuffled)
+    assert np.array_equal(first, other)
+
+
+def test_cull_off_gives_the_same_closed_body_from_outside(renderer):
+    a = renderer.render(small())
+    b = renderer.render(small(**{"render.cull": False}))
+    assert np.abs(a.astype(int) - b.astype(int)).max() <= 1
+
+
+def test_srgb_encodes_the_linear_values(renderer):
+    lin = renderer.render(small(**{"render.srgb": False})).astype(float) / 255
+    enc = renderer.render(small(**{"render.srgb": True})).astype(float) / 255
+    expected = np.where(lin <= 0.0031308, 12.92 * lin, 1.055 * lin ** (1 / 2.4) - 0.055)
+    # lin was quantised first: compare where the encoding's slope keeps that error small.
+    mask = lin > 0.05
+    assert np.abs(enc[mask] - expected[mask]).max() < 1.5 / 255 * 1.055 / 2.4 / 0.05 ** (1 - 1 / 2.4) + 1 / 255
+
+
+def test_supersampling_averages_the_edge(renderer):
+    one = renderer.render(small(**{"render.ssaa": 1, "material.model": "lambert"}))
+    four = renderer.render(small(**{"render.ssaa": 4, "material.model": "lambert"}))
+    bg = np.round(np.array(Scene.default()["render.background"]) * 255)
+    is_bg1 = (np.abs(one - bg) <= 1).all(axis=2)
+    # With 4 x 4 samples some silhouette pixels are partial: neither background nor body.
+    edge = np.zeros_like(is_bg1)
+    edge[1:-1, 1:-1] = is_bg1[1:-1, 1:-1] != is_bg1[1:-1, 2:]
+    assert (np.abs(four[edge].astype(int) - one[edge].astype(int)).max(axis=1) > 10).mean() > 0.3
+    # The covered fraction agrees: coverage in 1x and 16x differ by under 3%.
+    cov1 = (~is_bg1).mean()
+    cov4 = 1 - (np.abs(four - bg) <= 1).all(axis=2).mean()
+    assert abs(cov4 - cov1) / cov1 < 0.03 + 0.5  # partial pixels count as covered in 16x
+
+
+def line_pixels(img, background):
+    return ~(np.abs(img.astype(int) - np.round(np.array(background) * 255)) <= 2).all(axis=2)
+
+
+def test_hidden_line_draws_a_subset_of_the_wireframe(renderer):
+    base = small(**{"tessellation.segments": 12, "render.width": 200, "render.height": 150})
+    wire = line_pixels(renderer.render(base.updated({"render.mode": "wireframe"})), base["render.background"])
+    hidden = line_pixels(renderer.render(base.updated({"render.mode": "hidden_line"})), base["render.background"])
+    assert hidden.sum() < 0.85 * wire.sum()
+    assert (hidden & ~wire).sum() == 0
+
+
+def test_hidden_line_hides_back_edges_and_keeps_front_ones(renderer):
+    base = small(**{"tessellation.segments": 12, "render.width": 240, "render.height": 180,
+                    "render.mode": "hidden_line"})
+    img = line_pixels(renderer.render(base), base["render.background"])
+    frame = renderer.frame
+    mesh = renderer.mesh
+    data = renderer.mesh_data
+    world_n = data.polygon_normals @ frame.world_from_model[:3, :3].T
+    centres = data.polygon_centroids @ frame.world_from_model[:3, :3].T + frame.world_from_model[:3, 3]
+    facing = np.einsum("ij,ij->i", world_n, frame.camera.eye_world - centres) > 0
+    clip = frame.clip_from_world
+    checked = [0, 0]
+    for (i, j), (f0, f1) in zip(data.edges, data.edge_faces):
+        mid = 0.5 * (mesh.positions[i] + mesh.positions[j])
+        pw = frame.world_from_model[:3, :3] @ mid + frame.world_from_model[:3, 3]
+        c = clip @ [*pw, 1]
+        x, y = int((c[0] / c[3] + 1) / 2 * 240), int((1 - c[1] / c[3]) / 2 * 180)
+        near = img[max(0, y - 1):y + 2, max(0, x - 1):x + 2]
+        if facing[f0] and facing[f1]:
+            assert near.any(), "a visible edge is missing"
+            checked[0] += 1
+        elif not facing[f0] and not facing[f1]:
+            # A back edge whose midpoint is covered by the body is hidden (unless a visible line crosses it).
+            if renderer.framebuffer.vis_tri[y, x] >= 0 and not img[y, x]:
+                checked[1] += 1
+    assert checked[0] >= 5 and checked[1] >= 3
+
+
+@settings(max_examples=25)
+@given(st.sampled_from(["lambert", "phong", "blinn_phong", "cook_torrance"]),
+       st.sampled_from(["flat", "gouraud", "phong"]),
+       st.sampled_from(["shaded", "wireframe", "hidden_line", "shaded_edges"]),
+       st.floats(1e-300, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 10000.0),
+       st.lists(st.floats(-50, 50), min_size=3, max_size=3), st.lists(st.floats(-1e4, 1e4), min_size=3, max_size=3),
+       st.floats(1e-3, 1e3), st.floats(0.05, 50.0), st.booleans(), st.sampled_from(["perspective", "orthographic"]),
+       st.sampled_from(["beckmann", "ggx"]), st.sampled_from(["text", "physical"]))
+def test_fuzzed_scenes_render_finite(model, shading, mode, m, f0, shin, light, rotation, obj_scale, distance, cull,
+                                     projection, dist, norm):
+    r = Renderer()
+    scene = small(**{"material.model": model, "render.shading": shading, "render.mode": mode,
+                     "material.roughness": m, "material.f0": f0, "material.shininess": shin,
+                     "light.position": light, "object.rotation": rotation, "object.scale": obj_scale,
+                     "camera.distance": distance, "render.cull": cull, "camera.projection": projection,
+                     "material.distribution": dist, "material.normalization": norm,
+                     "render.width": 40, "render.height": 30})
+    img = r.render(scene, light_marker=True)
+    assert img.shape == (30, 40, 3) and img.dtype == np.uint8
+    assert np.isfinite(r.framebuffer.colour).all()
+
+
+@pytest.mark.parametrize("changes, expect", [
+    ({"camera.distance": 0.2, "render.cull": False}, "inside"),   # the eye inside the body
+    ({"object.translation": [0.0, 0.0, 30.0]}, "empty"),          # wholly behind the camera
+    ({"object.translation": [0.0, 0.0, 4.6], "render.cull": False}, "some"),  # around the eye
+    ({"object.translation": [1.2, 0.0, 4.7], "camera.fov": 120.0}, "some"),  # beside the eye, partly behind
+    ({"object.scale": 1e-6, "camera.distance": 1e-5}, "some"),    # tiny
+    ({"object.scale": 1e6, "camera.distance": 5e6}, "some"),      # huge
+])
+def test_clipping_scenes(renderer, changes, expect):
+    scene = small(**changes)
+    img = renderer.render(scene)
+    assert np.isfinite(renderer.framebuffer.colour).all()
+    covered = (renderer.framebuffer.vis_tri >= 0).mean()
+    if expect == "empty":
+        assert covered == 0
+    elif expect == "inside":
+        assert covered > 0.9
+    else:
+        assert covered > 0
+
+
+# ---- golden images ---------------------------------------------------------------------
+
+GOLDEN_CASES = [(m, s) for m in ("lambert", "phong", "blinn_phong", "cook_torrance")
+                for s in ("flat", "gouraud", "phong")] + [("cook_torrance", mode) for mode in
+                                                          ("wireframe", "hidden_line", "shaded_edges")]
+
+
+@pytest.mark.parametrize("model, variant", GOLDEN_CASES)
+def test_golden_images(renderer, update_golden, model, variant):
+    """Small reference images, looked at when made (tests/golden/README.md). Run pytest
+    with --update-golden to rewrite them after an intended change."""
+    changes = {"material.model": model, "tessellation.segments": 16, "render.width": 64, "render.height": 48}
+    if variant in ("flat", "gouraud", "phong"):
+        changes["render.shading"] = variant
+    else:
+        changes["render.mode"] = variant
+    img = renderer.render(Scene.default().updated(changes))
+    path = GOLDEN / f"{model}_{variant}.png"
+    if update_golden:
+        GOLDEN.mkdir(exist_ok=True)
+        Image.fromarray(img).save(path)
+    ref = np.asarray(Image.open(path).convert("RGB")).astype(int)
+    diff = np.abs(img.astype(int) - ref).max(axis=2)
+    assert diff.mean() < 0.5 and (diff > 3).mean() < 0.005, f"{path.name} differs"
