@@ -116,3 +116,14 @@ def test_existing_output_is_not_damaged_by_a_failed_run(tmp_path):
     assert_user_error(run("mesh", "-o", str(out), "--set", "body.b=0"), "body.b")
     assert out.read_text() == "precious"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.obj"]
+
+
+def test_written_files_get_ordinary_permissions(tmp_path):
+    out = tmp_path / "cone.obj"
+    run("mesh", "-o", str(out), "--set", "tessellation.segments=8")
+    mask = os.umask(0)
+    os.umask(mask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~mask
+    out.chmod(0o640)  # an existing file keeps its mode
+    run("mesh", "-o", str(out), "--set", "tessellation.segments=9")
+    assert out.stat().st_mode & 0o777 == 0o640

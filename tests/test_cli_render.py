@@ -39,6 +39,4 @@ def test_render_errors(tmp_path):
     assert_user_error(run("render", "-o", str(tmp_path / "x.png"), "--set", "render.ssaa=9"), "render.ssaa")
     assert_user_error(run("render", "-o", str(tmp_path / "x.png"), "--set", "material.roughness=0"),
                       "material.roughness", "> 0")
-    assert_user_error(run("render", "-o", str(tmp_path / "x.png"), "--set", "render.width=16384",
-                          "--set", "render.height=16384", "--set", "render.ssaa=2"), "render.ssaa", "samples")
     assert not list(tmp_path.iterdir())

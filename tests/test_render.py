@@ -293,3 +293,18 @@ def test_golden_images(renderer, update_golden, model, variant):
     ref = np.asarray(Image.open(path).convert("RGB")).astype(int)
     diff = np.abs(img.astype(int) - ref).max(axis=2)
     assert diff.mean() < 0.5 and (diff > 3).mean() < 0.005, f"{path.name} differs"
+
+
+def test_tiled_frames_match_whole_frames(renderer, monkeypatch):
+    import shadelab.pipeline.renderer as rmod
+
+    scene = small(**{"render.width": 150, "render.height": 110, "render.mode": "shaded_edges"})
+    whole = renderer.render(scene)
+    calls = []
+    monkeypatch.setattr(rmod, "TILE_SAMPLES", 1000)
+    tiled = Renderer()._render_tiled(scene, 150, 110, None, lambda d, t: calls.append((d, t)), 64)
+    assert calls[-1] == (6, 6)
+    differ = (np.abs(whole.astype(int) - tiled.astype(int)).max(axis=2) > 2).mean()
+    assert differ < 0.002
+    # Cancelling stops early.
+    assert Renderer()._render_tiled(scene, 150, 110, None, lambda d, t: False, 64) is None

@@ -2,12 +2,22 @@
 from __future__ import annotations
 
 import os
+import stat
 import tempfile
 from pathlib import Path
 
 from .errors import SceneError
 
 __all__ = ["write_atomic"]
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+_DEFAULT_MODE = 0o666 & ~_umask()  # what open() would have given a new file
 
 
 def write_atomic(path: str | os.PathLike, data: bytes) -> None:
@@ -19,6 +29,8 @@ def write_atomic(path: str | os.PathLike, data: bytes) -> None:
     except OSError as e:
         raise SceneError(f"output {str(p)!r}: cannot write there ({e.strerror or e})") from None
     try:
+        # mkstemp makes the file private (0600); give it the mode a plain write would have.
+        os.fchmod(fd, stat.S_IMODE(os.stat(p).st_mode) if p.is_file() else _DEFAULT_MODE)
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()

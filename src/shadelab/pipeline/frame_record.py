@@ -10,7 +10,7 @@ __all__ = ["frame_record"]
 
 def frame_record(renderer, scene) -> dict:
     """The record of the renderer's last frame of ``scene``."""
-    frame = renderer.frame or renderer.frame_for(scene)
+    frame = renderer.frame_for(scene)  # the whole frame, even if it was drawn in tiles
     mesh = renderer.mesh
     cam = frame.camera
     return {

@@ -6,10 +6,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["Framebuffer", "resolve", "MAX_SAMPLES"]
-
-# width * height * ssaa^2 at most: 16384 x 16384 at 1 sample, about 7.5 GB of buffers.
-MAX_SAMPLES = 1 << 28
+__all__ = ["Framebuffer", "resolve"]
 
 
 class Framebuffer:
@@ -33,7 +30,7 @@ def _encode_srgb(x):
     return 1.055 * x ** (1.0 / 2.4) - 0.055
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def _resolve(colour, k, srgb, out):
     height, width = out.shape[0], out.shape[1]
     inv = 1.0 / (k * k)

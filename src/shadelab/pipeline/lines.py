@@ -70,7 +70,7 @@ def _visible(px, py, z, face0, face1, bias, depth, vis_tri, tri_i, tri_poly):
     return poly == face0 or poly == face1
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def draw_lines(p_clip, segments, faces, thickness, depth_test, bias, depth, vis_tri, tri_i, tri_poly,
                colour, rgb):
     """Draw segments (E, 2) of vertex indices into colour (H, W, 3); faces (E, 2) are the

@@ -14,7 +14,7 @@ __all__ = ["draw_light_marker"]
 _MARKER_RGB = np.array([1.0, 0.85, 0.2], np.float32)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _disc(colour, depth, cx, cy, z, radius, rgb, rgb_hidden):
     height, width = depth.shape
     r = int(radius) + 1

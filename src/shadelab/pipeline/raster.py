@@ -84,7 +84,7 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, width, depth, vis_tri, vis_l1,
             l2 += dl2
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def raster_bands(tri_i, tri_f, starts, entries, band_height, width, height, depth, vis_tri, vis_l1, vis_l2):
     """Clear and fill the depth and visibility buffers, band by band in parallel.
 

@@ -18,11 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..camera import Camera
-from ..errors import SceneError
 from ..linalg import Quaternion, scale, translate, viewport
 from ..shading.models import pack_params
 from ..solid import body_of
-from .framebuffer import MAX_SAMPLES, Framebuffer, resolve
+from .framebuffer import Framebuffer, resolve
 from .lines import draw_lines
 from .raster import raster_bands
 from .setup import bin_triangles, setup_triangles
@@ -32,6 +31,7 @@ from .vertex_stage import MeshData, to_clip, transform_directions, transform_poi
 __all__ = ["Renderer", "Frame"]
 
 BAND_HEIGHT = 8  # rows per band: small enough to balance two to sixteen threads
+TILE_SAMPLES = 1 << 24  # larger frames are rendered in tiles of at most this many samples
 _MODES = {"flat": FLAT, "gouraud": GOURAUD, "phong": PHONG}
 _BODY_KEYS = ("body.a", "body.b", "body.height", "body.plane", "tessellation.tolerance", "tessellation.segments")
 _EDGE_BIAS = 0.01  # line depth-test bias, as a fraction of the body's radius in view depth
@@ -55,6 +55,17 @@ class Frame:
     @property
     def clip_from_world(self) -> np.ndarray:
         return self.clip_from_view @ self.view_from_world
+
+
+def _ndc_from_tile(x0, y0, x1, y1, width, height) -> np.ndarray:
+    """Maps the NDC rectangle of window pixels [x0, x1) x [y0, y1) onto [-1, 1]^2, so a
+    tile renders exactly as its part of the whole frame (applied to clip coordinates)."""
+    nx0, nx1 = 2.0 * x0 / width - 1.0, 2.0 * x1 / width - 1.0
+    ny0, ny1 = 1.0 - 2.0 * y1 / height, 1.0 - 2.0 * y0 / height  # NDC y grows upwards
+    m = np.eye(4)
+    m[0, 0], m[0, 3] = 2.0 / (nx1 - nx0), -(nx1 + nx0) / (nx1 - nx0)
+    m[1, 1], m[1, 3] = 2.0 / (ny1 - ny0), -(ny1 + ny0) / (ny1 - ny0)
+    return m  # x_clip' = a x_clip + b w_clip: row 3 (w) is untouched
 
 
 def _compile_notice(delay: float = 1.0) -> threading.Timer:
@@ -103,8 +114,9 @@ class Renderer:
 
     # ---- the frame ------------------------------------------------------------
     def frame_for(self, scene, width: int | None = None, height: int | None = None, mesh=None,
-                  fit_light: bool = False) -> Frame:
-        """Matrices and parameters of a frame. fit_light: the depth range also holds the light."""
+                  fit_light: bool = False, tile=None) -> Frame:
+        """Matrices and parameters of a frame. fit_light: the depth range also holds the
+        light; tile: (x0, y0, x1, y1), the part of the width x height image to draw."""
         data = self.mesh_for(scene, mesh)
         width = width or scene["render.width"]
         height = height or scene["render.height"]
@@ -125,8 +137,13 @@ class Renderer:
         material = dict(scene.material(), model=scene["material.model"])
         light = {k: scene[f"light.{k}"] for k in ("position", "ambient", "diffuse", "specular")}
         params = pack_params(material, light, camera.eye_world, camera.view_dir_world())
+        clip_from_view = camera.clip_from_view()
+        if tile is not None:
+            x0, y0, x1, y1 = tile
+            clip_from_view = _ndc_from_tile(x0, y0, x1, y1, width, height) @ clip_from_view
+            width, height = x1 - x0, y1 - y0
         return Frame(width, height, scene["render.ssaa"], world_from_model, camera.view_from_world(),
-                     camera.clip_from_view(), camera, params, material, light)
+                     clip_from_view, camera, params, material, light)
 
     def _buffers(self, width: int, height: int) -> Framebuffer:
         fb = self._framebuffer
@@ -135,26 +152,46 @@ class Renderer:
         return fb
 
     def render(self, scene, width: int | None = None, height: int | None = None,
-               light_marker: bool = False, mesh=None) -> np.ndarray:
+               light_marker: bool = False, mesh=None, progress=None) -> np.ndarray:
         """The scene as a (height, width, 3) uint8 image (size from the scene unless given).
+
         light_marker: draw the light (the viewer's overlay); mesh: draw this Mesh instead
-        of the scene's body."""
+        of the scene's body. Frames over TILE_SAMPLES samples are drawn tile by tile, and
+        ``progress(done, total)`` is called after each tile; if it returns False the render
+        stops and returns None."""
+        width = width or scene["render.width"]
+        height = height or scene["render.height"]
+        k = scene["render.ssaa"]
         timer = None if Renderer._warm else _compile_notice()
         try:
-            image = self._render(scene, width, height, light_marker, mesh)
+            if width * height * k * k <= TILE_SAMPLES:
+                image = self._render(scene, width, height, light_marker, mesh)
+                if progress is not None:
+                    progress(1, 1)
+            else:
+                image = self._render_tiled(scene, width, height, mesh, progress, max(1, 4096 // k))
         finally:
             if timer is not None:
                 timer.cancel()
         Renderer._warm = True
         return image
 
-    def _render(self, scene, width, height, light_marker, mesh) -> np.ndarray:
-        frame = self.frame = self.frame_for(scene, width, height, mesh, fit_light=light_marker)
+    def _render_tiled(self, scene, width, height, mesh, progress, size):
+        out = np.empty((height, width, 3), np.uint8)
+        tiles = [(x, y, min(width, x + size), min(height, y + size))
+                 for y in range(0, height, size) for x in range(0, width, size)]
+        for done, tile in enumerate(tiles, 1):
+            x0, y0, x1, y1 = tile
+            out[y0:y1, x0:x1] = self._render(scene, width, height, False, mesh, tile)
+            if progress is not None and progress(done, len(tiles)) is False:
+                return None
+        self._framebuffer = None  # tile-sized buffers are not worth keeping
+        return out
+
+    def _render(self, scene, width, height, light_marker, mesh, tile=None) -> np.ndarray:
+        frame = self.frame = self.frame_for(scene, width, height, mesh, fit_light=light_marker, tile=tile)
         k = frame.ssaa
         w, h = frame.width * k, frame.height * k
-        if w * h > MAX_SAMPLES:
-            raise SceneError(f"render.ssaa = {k}: width x height x ssaa^2 = {w * h:,} samples; "
-                             f"at most {MAX_SAMPLES:,} are allowed")
         data = self.mesh_data
         mesh = data.mesh
         fb = self._buffers(w, h)

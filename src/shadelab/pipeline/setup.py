@@ -143,7 +143,7 @@ def _emit(out_i, out_f, slot, v, width, height, cull, orig, wref):
     return True
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def _classify(p_clip, tris):
     """Per triangle: 0 dropped (wholly outside a plane), 1 fast path, 2 needs clipping."""
     n = tris.shape[0]
@@ -162,7 +162,7 @@ def _classify(p_clip, tris):
     return kind
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def _assemble(p_clip, tris, kind, slot_of, clip_of, width, height, cull, out_i, out_f, weights):
     n = tris.shape[0]
     for t in prange(n):
@@ -221,7 +221,7 @@ def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: in
     return out_i, out_f, weights
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def bin_triangles(tri_i, band_height, n_bands):
     """Counting sort of triangles into horizontal bands of ``band_height`` rows:
     (starts (n_bands + 1,), triangle indices). A triangle goes into every band it touches."""

@@ -22,7 +22,7 @@ __all__ = ["shade_pixels", "shade_points", "world_positions", "FLAT", "GOURAUD",
 FLAT, GOURAUD, PHONG = 0, 1, 2
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def shade_points(params, normals, points, flip, out):
     """Clamped colours of points (n, 3) with unit normals (n, 3), normals negated if flip."""
     sign = -1.0 if flip else 1.0
@@ -50,7 +50,7 @@ def _original_barycentrics(t, l1, l2, tri_i, tri_f, weights):
             q0 * weights[w, 0, 2] + q1 * weights[w, 1, 2] + q2 * weights[w, 2, 2])
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def shade_pixels(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly, mode,
                  pos_world, nrm_world, face_nrm_world, vertex_colour, polygon_colour, params, background, colour):
     """Fill colour (H, W, 3) float32. vertex_colour / polygon_colour: (2, n, 3), front then
@@ -97,7 +97,7 @@ def shade_pixels(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly,
             colour[y, x, 0], colour[y, x, 1], colour[y, x, 2] = clamp01(r), clamp01(g), clamp01(b)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def world_positions(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, pos_world, out):
     """(H, W, 3) interpolated world position of the surface seen at each pixel (NaN where
     there is none): what the picker and the tests read back."""

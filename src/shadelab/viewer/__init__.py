@@ -1,0 +1,1 @@
+"""The desktop viewer (PySide6): the only package of shadelab that imports Qt."""

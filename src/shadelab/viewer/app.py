@@ -1,0 +1,62 @@
+"""Starting the viewer: the display check, the application, the screenshot mode."""
+from __future__ import annotations
+
+import os
+import sys
+
+from ..errors import SceneError
+
+__all__ = ["run_viewer", "has_display"]
+
+_HEADLESS_PLATFORMS = ("offscreen", "minimal", "vnc", "eglfs", "linuxfb")
+
+
+def has_display() -> bool:
+    """Whether Qt has somewhere to open a window (checked before Qt can abort on it)."""
+    platform = os.environ.get("QT_QPA_PLATFORM", "").split(":")[0]
+    if platform in _HEADLESS_PLATFORMS:
+        return True
+    if sys.platform.startswith("linux"):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+def run_viewer(scene, scene_path: str | None = None, screenshot: str | None = None) -> int:
+    if not has_display():
+        raise SceneError("no display to open the viewer on (DISPLAY is not set); render headless with "
+                         "'shadelab render [SCENE] -o out.png', or run the viewer under xvfb-run")
+    from PySide6.QtWidgets import QApplication
+
+    from .window import MainWindow
+
+    app = QApplication.instance() or QApplication(sys.argv[:1])
+    app.setApplicationName("shadelab")
+    app.setOrganizationName("shadelab")
+    window = MainWindow(scene, scene_path)
+    window.show()
+    if screenshot:
+        return save_screenshot(window, screenshot)
+    return app.exec()
+
+
+def save_screenshot(window, path: str) -> int:
+    """Render, grab the whole window (at least 640 x 480) and write it atomically."""
+    from PySide6.QtCore import QBuffer, QIODevice
+    from PySide6.QtWidgets import QApplication
+
+    from ..files import write_atomic
+
+    if not path.lower().endswith(".png"):
+        raise SceneError(f"--screenshot {path!r}: unknown extension; allowed is .png")
+    window.resize(max(window.width(), 1200), max(window.height(), 800))
+    window.dirty = False  # nothing to save on the way out
+    if not window.render_now():
+        raise SceneError("--screenshot: the first frame did not arrive in time")
+    QApplication.processEvents()
+    pixmap = window.grab()
+    buf = QBuffer()
+    buf.open(QIODevice.WriteOnly)
+    pixmap.save(buf, "PNG")
+    write_atomic(path, bytes(buf.data()))
+    window.close()
+    return 0

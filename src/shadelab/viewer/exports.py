@@ -1,0 +1,96 @@
+"""Exporting from the viewer: an image at a chosen size (with a progress dialog), a mesh."""
+from __future__ import annotations
+
+import threading
+
+from PySide6.QtCore import QObject, Qt, Signal
+from PySide6.QtWidgets import (QApplication, QDialog, QDialogButtonBox, QFormLayout, QMessageBox, QProgressDialog,
+                               QSpinBox)
+
+from ..errors import SceneError
+from ..files import write_atomic
+from ..geometry import export_mesh
+from ..image_io import encode_png
+from ..pipeline import Renderer
+from ..scene import MAX_SIZE
+
+__all__ = ["ExportImageDialog", "export_image", "export_mesh_file"]
+
+
+class ExportImageDialog(QDialog):
+    """Width, height and supersampling of the exported image, from the scene's [render]."""
+
+    def __init__(self, scene, parent=None):
+        super().__init__(parent)
+        self.setWindowTitle("Export image")
+        form = QFormLayout(self)
+        self.width_box, self.height_box, self.ssaa_box = QSpinBox(), QSpinBox(), QSpinBox()
+        for box, key, hi, tip in ((self.width_box, "render.width", MAX_SIZE, "image width in pixels"),
+                                  (self.height_box, "render.height", MAX_SIZE, "image height in pixels"),
+                                  (self.ssaa_box, "render.ssaa", 8, "k x k samples per pixel")):
+            box.setRange(1, hi)
+            box.setValue(scene[key])
+            box.setToolTip(f"{key}: {tip}, 1 to {hi}")
+            form.addRow(key.split(".")[1], box)
+        buttons = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel)
+        buttons.accepted.connect(self.accept)
+        buttons.rejected.connect(self.reject)
+        form.addRow(buttons)
+
+    def changes(self) -> dict:
+        return {"render.width": self.width_box.value(), "render.height": self.height_box.value(),
+                "render.ssaa": self.ssaa_box.value()}
+
+
+class _Progress(QObject):
+    step = Signal(int, int)
+    done = Signal(object)
+
+
+def export_image(parent, scene, path: str) -> bool:
+    """Render ``scene`` at its [render] size in a thread, tile by tile, with a progress
+    dialog that can cancel; write the PNG atomically. True when written."""
+    dialog = QProgressDialog("Rendering...", "Cancel", 0, 1, parent)
+    dialog.setWindowTitle("Export image")
+    dialog.setWindowModality(Qt.WindowModal)
+    dialog.setMinimumDuration(300)
+    relay = _Progress()
+    relay.step.connect(lambda done, total: (dialog.setMaximum(total), dialog.setValue(done)))
+    outcome = {}
+    relay.done.connect(lambda result: outcome.setdefault("result", result))
+
+    def work():
+        try:
+            image = Renderer().render(scene, progress=lambda d, t: (relay.step.emit(d, t),
+                                                                     not dialog.wasCanceled())[1])
+            relay.done.emit(image)
+        except Exception as e:  # shown to the user, never a crash of the window
+            relay.done.emit(e)
+
+    thread = threading.Thread(target=work, daemon=True)
+    thread.start()
+    while "result" not in outcome:
+        QApplication.processEvents()
+        thread.join(0.01)
+    dialog.close()
+    result = outcome["result"]
+    if isinstance(result, Exception):
+        QMessageBox.warning(parent, "Export failed", str(result))
+        return False
+    if result is None:  # cancelled
+        return False
+    try:
+        write_atomic(path, encode_png(result))
+    except SceneError as e:
+        QMessageBox.warning(parent, "Export failed", str(e))
+        return False
+    return True
+
+
+def export_mesh_file(parent, mesh, path: str) -> bool:
+    try:
+        export_mesh(mesh, path)
+    except SceneError as e:
+        QMessageBox.warning(parent, "Export failed", str(e))
+        return False
+    return True
