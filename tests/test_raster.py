@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
-from shadelab.pipeline.raster import raster_bands
+from shadelab.pipeline.raster import band_layout, raster_bands
 from shadelab.pipeline.setup import GUARD, ROW_HI, ROW_LO, SUB, bin_triangles, setup_triangles
 
 
@@ -15,13 +15,13 @@ def rasterize(p_clip, tris, width, height, cull=False):
     """Run set-up, binning and raster; returns (vis_tri (H, W), depth, tri_i)."""
     tri_i, tri_f, weights = setup_triangles(np.asarray(p_clip, float), np.asarray(tris, np.int64),
                                             width, height, cull)
-    band = 4
-    starts, entries = bin_triangles(tri_i, band, -(-height // band))
+    band, order = band_layout(height, 2)
+    starts, entries = bin_triangles(tri_i, band, len(order))
     depth = np.empty((height, width), np.float32)
     vis = np.empty((height, width), np.int32)
     l1 = np.empty((height, width), np.float32)
     l2 = np.empty((height, width), np.float32)
-    raster_bands(tri_i, tri_f, starts, entries, band, width, height, depth, vis, l1, l2)
+    raster_bands(tri_i, tri_f, starts, entries, band, order, width, height, depth, vis, l1, l2)
     return vis, depth, tri_i
 
 

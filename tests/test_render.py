@@ -233,19 +233,21 @@ def test_hidden_line_hides_back_edges_and_keeps_front_ones(renderer):
        st.floats(1e-300, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 10000.0),
        st.lists(st.floats(-50, 50), min_size=3, max_size=3), st.lists(st.floats(-1e4, 1e4), min_size=3, max_size=3),
        st.floats(1e-3, 1e3), st.floats(0.05, 50.0), st.booleans(), st.sampled_from(["perspective", "orthographic"]),
-       st.sampled_from(["beckmann", "ggx"]), st.sampled_from(["text", "physical"]))
+       st.sampled_from(["beckmann", "ggx"]), st.sampled_from(["text", "physical"]), st.sampled_from([1, 2]))
 def test_fuzzed_scenes_render_finite(model, shading, mode, m, f0, shin, light, rotation, obj_scale, distance, cull,
-                                     projection, dist, norm):
+                                     projection, dist, norm, ssaa):
     r = Renderer()
     scene = small(**{"material.model": model, "render.shading": shading, "render.mode": mode,
                      "material.roughness": m, "material.f0": f0, "material.shininess": shin,
                      "light.position": light, "object.rotation": rotation, "object.scale": obj_scale,
                      "camera.distance": distance, "render.cull": cull, "camera.projection": projection,
                      "material.distribution": dist, "material.normalization": norm,
-                     "render.width": 40, "render.height": 30})
+                     "render.width": 40, "render.height": 30, "render.ssaa": ssaa,
+                     "render.srgb": True})  # keeps the float colours, to look at them before 8 bits
     img = r.render(scene, light_marker=True)
     assert img.shape == (30, 40, 3) and img.dtype == np.uint8
-    assert np.isfinite(r.framebuffer.colour).all()
+    colour = r.framebuffer.colour
+    assert colour.shape == (30 * ssaa, 40 * ssaa, 3) and np.isfinite(colour).all()
 
 
 @pytest.mark.parametrize("changes, expect", [
@@ -257,9 +259,9 @@ def test_fuzzed_scenes_render_finite(model, shading, mode, m, f0, shin, light, r
     ({"object.scale": 1e6, "camera.distance": 5e6}, "some"),      # huge
 ])
 def test_clipping_scenes(renderer, changes, expect):
-    scene = small(**changes)
+    scene = small(**changes, **{"render.srgb": True})  # float colours kept: checked finite
     img = renderer.render(scene)
-    assert np.isfinite(renderer.framebuffer.colour).all()
+    assert np.isfinite(renderer.framebuffer.colour).all() and renderer.framebuffer.colour.shape[0] == 72
     covered = (renderer.framebuffer.vis_tri >= 0).mean()
     if expect == "empty":
         assert covered == 0

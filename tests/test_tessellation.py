@@ -253,3 +253,28 @@ def test_bad_accuracy_refused(default_body, mode, words):
 
 def test_huge_tolerance_gives_three_segments(default_body):
     assert default_body.tessellate(tolerance=100.0).segments == 3
+
+
+@given(st.integers(3, 5000))
+def test_balanced_cap_triangulation_tiles_the_polygon(n):
+    from shadelab.geometry.tessellate import balanced_triangulation
+
+    t = balanced_triangulation(n)
+    assert t.shape == (n - 2, 3)
+    a = np.arange(n) * 2 * np.pi / n
+    p = np.c_[np.cos(a), np.sin(a)]
+    q = p[t]
+    area = 0.5 * ((q[:, 1, 0] - q[:, 0, 0]) * (q[:, 2, 1] - q[:, 0, 1])
+                  - (q[:, 1, 1] - q[:, 0, 1]) * (q[:, 2, 0] - q[:, 0, 0]))
+    # All counter-clockwise and adding up to the polygon: a tiling of the convex n-gon.
+    assert (area > 0).all()
+    assert area.sum() == pytest.approx(0.5 * n * np.sin(2 * np.pi / n), rel=1e-9)
+
+
+def test_balanced_triangulation_is_shallow():
+    from shadelab.geometry.tessellate import balanced_triangulation
+
+    # No vertex of the 4096-gon is a corner of more than about 2 log2(n) triangles
+    # (a fan's vertex 0 is a corner of all 4094).
+    t = balanced_triangulation(4096)
+    assert np.bincount(t.ravel()).max() <= 2 * 12 + 3

@@ -103,6 +103,27 @@ def tessellate(body, tolerance: float | None = None, segments: int | None = None
     return build_mesh(body, t, float(max(d_base.max(), d_top.max())), tolerance)
 
 
+def balanced_triangulation(n: int) -> np.ndarray:
+    """(n - 2, 3) corners, as positions along a convex n-gon's ring, of a triangulation by
+    recursive halving: one triangle across the middle, then each remaining arc split at
+    its midpoint. A fan's n - 2 slivers each reach across the whole cap; here a row of
+    pixels meets O(log n) triangles instead of O(n), and the rasterizer walks that many
+    fewer rows. Corners keep the ring's order, so every triangle keeps its winding."""
+    if n == 3:
+        return np.array([[0, 1, 2]])
+    a, b = n // 3, (2 * n) // 3
+    triangles = [np.array([[0, a, b]])]
+    lo = np.array([0, a, b])
+    hi = np.array([a, b, n])
+    while len(lo):
+        keep = hi - lo >= 2
+        lo, hi = lo[keep], hi[keep]
+        mid = (lo + hi) // 2
+        triangles.append(np.stack([lo, mid, hi], axis=1))
+        lo, hi = np.concatenate([lo, mid]), np.concatenate([mid, hi])
+    return np.concatenate(triangles) % n
+
+
 def build_mesh(body, t: np.ndarray, max_deviation: float, tolerance: float | None) -> Mesh:
     """Vertices, polygons and triangles of the polyhedron with rim angles ``t``.
 
@@ -127,10 +148,9 @@ def build_mesh(body, t: np.ndarray, max_deviation: float, tolerance: float | Non
     polygon_indices = np.concatenate([quads.ravel(), cap_b[::-1], cap_t])
     polygon_offsets = np.concatenate([np.arange(n + 1) * 4, [5 * n, 6 * n]])
     tri_side = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
-    fan = np.arange(1, n - 1)
-    base_ring = cap_b[::-1]
-    tri_base = np.stack([np.full(n - 2, base_ring[0]), base_ring[fan], base_ring[fan + 1]], axis=1)
-    tri_top = np.stack([np.full(n - 2, cap_t[0]), cap_t[fan], cap_t[fan + 1]], axis=1)
+    cap = balanced_triangulation(n)
+    tri_base = cap_b[::-1][cap]
+    tri_top = cap_t[cap]
     triangles = np.concatenate([tri_side, tri_base, tri_top]).astype(np.int64)
     triangle_polygon = np.concatenate([i, i, np.full(n - 2, n), np.full(n - 2, n + 1)]).astype(np.int64)
     vertex_ids = np.concatenate([i, n + i, i, n + i])  # render vertex -> geometric vertex

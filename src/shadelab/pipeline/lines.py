@@ -12,12 +12,13 @@ import math
 
 from numba import njit
 
+from .framebuffer import store_rgb
 from .setup import GUARD, ORIG
 
 __all__ = ["draw_lines"]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _distance(k, p):
     if k == 0:
         return p[3] + p[2]
@@ -32,7 +33,7 @@ def _distance(k, p):
     return GUARD * p[3] - p[1]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _clip_segment(a, b):
     """Parametric range [t0, t1] of segment a-b (clip space) inside all six planes."""
     t0, t1 = 0.0, 1.0
@@ -47,7 +48,7 @@ def _clip_segment(a, b):
     return t0, t1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _to_window(a, b, t, width, height):
     w = a[3] + t * (b[3] - a[3])
     x = (a[0] + t * (b[0] - a[0])) / w
@@ -56,7 +57,7 @@ def _to_window(a, b, t, width, height):
     return (x + 1.0) * 0.5 * width, (1.0 - y) * 0.5 * height, (z + 1.0) * 0.5
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _visible(px, py, z, face0, face1, bias, depth, vis_tri, tri_i, tri_poly):
     if z <= depth[py, px] + bias:
         return True
@@ -70,12 +71,13 @@ def _visible(px, py, z, face0, face1, bias, depth, vis_tri, tri_i, tri_poly):
     return poly == face0 or poly == face1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, error_model="numpy", nogil=True)
 def draw_lines(p_clip, segments, faces, thickness, depth_test, bias, depth, vis_tri, tri_i, tri_poly,
-               colour, rgb):
-    """Draw segments (E, 2) of vertex indices into colour (H, W, 3); faces (E, 2) are the
-    polygons beside each segment (-1 for none). thickness in pixels (the ssaa factor)."""
-    height, width = colour.shape[0], colour.shape[1]
+               colour, image, direct, rgb):
+    """Draw segments (E, 2) of vertex indices into the frame (see store_rgb); faces (E, 2)
+    are the polygons beside each segment (-1 for none). thickness in samples (the ssaa
+    factor)."""
+    height, width = depth.shape
     half = thickness // 2
     for e in range(segments.shape[0]):
         a, b = p_clip[segments[e, 0]], p_clip[segments[e, 1]]
@@ -101,4 +103,4 @@ def draw_lines(p_clip, segments, faces, thickness, depth_test, bias, depth, vis_
                     if depth_test and not _visible(px, py, z, faces[e, 0], faces[e, 1], bias, depth,
                                                    vis_tri, tri_i, tri_poly):
                         continue
-                    colour[py, px, 0], colour[py, px, 1], colour[py, px, 2] = rgb[0], rgb[1], rgb[2]
+                    store_rgb(colour, image, direct, py, px, rgb[0], rgb[1], rgb[2])

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .framebuffer import store_rgb
 from .lines import draw_lines
 from .vertex_stage import to_clip
 
@@ -14,8 +15,8 @@ __all__ = ["draw_light_marker"]
 _MARKER_RGB = np.array([1.0, 0.85, 0.2], np.float32)
 
 
-@njit(cache=True, nogil=True)
-def _disc(colour, depth, cx, cy, z, radius, rgb, rgb_hidden):
+@njit(cache=True, error_model="numpy", nogil=True)
+def _disc(colour, image, direct, depth, cx, cy, z, radius, rgb, rgb_hidden):
     height, width = depth.shape
     r = int(radius) + 1
     for y in range(max(0, int(cy) - r), min(height, int(cy) + r + 1)):
@@ -25,9 +26,10 @@ def _disc(colour, depth, cx, cy, z, radius, rgb, rgb_hidden):
                 continue
             hidden = z > depth[y, x]
             c = rgb_hidden if hidden else rgb
-            edge = dx * dx + dy * dy > (radius - 1.5) ** 2
-            for k in range(3):
-                colour[y, x, k] = 0.0 if edge and not hidden else c[k]
+            if dx * dx + dy * dy > (radius - 1.5) ** 2 and not hidden:  # a dark rim
+                store_rgb(colour, image, direct, y, x, 0.0, 0.0, 0.0)
+            else:
+                store_rgb(colour, image, direct, y, x, c[0], c[1], c[2])
 
 
 def draw_light_marker(frame, fb, tri_i, k: int) -> None:
@@ -40,8 +42,9 @@ def draw_light_marker(frame, fb, tri_i, k: int) -> None:
     faint = (0.45 * _MARKER_RGB).astype(np.float32)
     seg = np.array([[0, 1]], np.int64)
     empty = np.zeros(1, np.int64)
-    draw_lines(p_clip, seg, faces, k, False, 0.0, fb.depth, fb.vis_tri, tri_i, empty, fb.colour, faint)
-    draw_lines(p_clip, seg, faces, k, True, 0.0, fb.depth, fb.vis_tri, tri_i, empty, fb.colour, _MARKER_RGB)
+    targets = (fb.colour, fb.target, fb.direct)
+    draw_lines(p_clip, seg, faces, k, False, 0.0, fb.depth, fb.vis_tri, tri_i, empty, *targets, faint)
+    draw_lines(p_clip, seg, faces, k, True, 0.0, fb.depth, fb.vis_tri, tri_i, empty, *targets, _MARKER_RGB)
     c = p_clip[0]
     if c[3] <= 0 or not (-c[3] <= c[2] <= c[3]):
         return  # the light is behind the eye or outside the depth range
@@ -49,4 +52,4 @@ def draw_light_marker(frame, fb, tri_i, k: int) -> None:
     x = (c[0] / c[3] + 1) * 0.5 * w
     y = (1 - c[1] / c[3]) * 0.5 * h
     z = (c[2] / c[3] + 1) * 0.5
-    _disc(fb.colour, fb.depth, x, y, z, 7.0 * k, _MARKER_RGB, faint)
+    _disc(fb.colour, fb.target, fb.direct, fb.depth, x, y, z, 7.0 * k, _MARKER_RGB, faint)

@@ -9,7 +9,7 @@ run it in opposite directions) owns it, so a pixel on a shared edge is drawn exa
 once. With window rows growing downwards and triangles stored with positive area (they
 run clockwise on the screen), these are the left and the top edges: the top-left rule. Coordinates are integers (1/256 pixel), so the
 edge functions are exact and each row's span is found by exact integer division, not by
-testing the bounding box.
+testing the bounding box (see _clamp_span).
 
 Depth: z in window space is affine in screen space and is interpolated from the screen
 barycentrics; smaller is nearer. Equal depths go to the lower triangle index, so the
@@ -17,18 +17,31 @@ result does not depend on the order in which triangles arrive.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
 from .setup import ROW_HI, ROW_LO, SUB, X0, X1, X2, Y0, Y1, Y2, Z0, Z1, Z2
 
-__all__ = ["raster_bands", "DEPTH_CLEAR"]
+__all__ = ["raster_bands", "band_layout", "DEPTH_CLEAR"]
 
 # Cleared depth: finite (fastmath code may assume no infinities) and beyond any z in [0, 1].
 DEPTH_CLEAR = np.float32(2.0)
 
 
-@njit(cache=True, inline="always")
+def band_layout(height: int, threads: int) -> tuple[int, np.ndarray]:
+    """(rows per band, the order bands are handed out in). About eight bands a thread:
+    tall enough that a slender triangle is set up a few times only, small enough to
+    balance. prange gives each thread a contiguous run of iterations, so the order
+    deals bands out round-robin: the body, wherever it is, is shared between threads."""
+    band_height = max(8, -(-height // (8 * threads)))
+    n_bands = -(-height // band_height)
+    order = np.concatenate([np.arange(k, n_bands, threads) for k in range(threads)])
+    return band_height, order.astype(np.int64)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _edge(xa, ya, xb, yb, py):
     """(E at the centre of column 0 of row py, step per column, owner bias) for edge a->b."""
     dx, dy = xb - xa, yb - ya
@@ -37,19 +50,33 @@ def _edge(xa, ya, xb, yb, py):
     return start + bias, -dy * SUB, bias
 
 
-@njit(cache=True, inline="always")
-def _clamp_span(value, step, lo, hi):
-    """Narrow [lo, hi] to the columns i with value + step * i >= 0 (exact integers)."""
+@njit(cache=True, error_model="numpy", inline="always")
+def _clamp_span(value, step, inv_step, lo, hi):
+    """Narrow [lo, hi] to the columns i with value + step * i >= 0, exactly.
+
+    A 64-bit integer division per edge and row is the rasterizer's cost on slender
+    triangles, so the boundary is estimated in floating point (off by at most one:
+    the quotient is far below 2^52) and then settled with exact integer tests."""
     if step > 0:
-        lo = max(lo, -(value // step))
+        i = np.int64(math.ceil(-value * inv_step))
+        if value + step * i < 0:
+            i += 1
+        elif value + step * (i - 1) >= 0:
+            i -= 1
+        lo = max(lo, i)
     elif step < 0:
-        hi = min(hi, value // (-step))
+        i = np.int64(math.floor(-value * inv_step))
+        if value + step * i < 0:
+            i -= 1
+        elif value + step * (i + 1) >= 0:
+            i += 1
+        hi = min(hi, i)
     elif value < 0:
         hi = -1
     return lo, hi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, width, depth, vis_tri, vis_l1, vis_l2):
     x0, y0, x1, y1, x2, y2 = tri_i[t, X0], tri_i[t, Y0], tri_i[t, X1], tri_i[t, Y1], tri_i[t, X2], tri_i[t, Y2]
     inv_area = 1.0 / float((x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0))
@@ -57,41 +84,52 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, width, depth, vis_tri, vis_l1,
     dz1, dz2 = tri_f[t, Z1] - z0, tri_f[t, Z2] - z0
     first = max(tri_i[t, ROW_LO], y_lo)
     last = min(tri_i[t, ROW_HI], y_hi - 1)
+    if first > last:
+        return
+    # Edge functions at column 0 of the first row (biased by the fill rule), their step
+    # per column (s) and per row (r = dx * SUB): after this, a row costs additions.
+    py = first * SUB + SUB // 2
+    e0, s0, b0 = _edge(x1, y1, x2, y2, py)  # opposite vertex 0
+    e1, s1, b1 = _edge(x2, y2, x0, y0, py)  # opposite vertex 1 -> lambda 1
+    e2, s2, b2 = _edge(x0, y0, x1, y1, py)  # opposite vertex 2 -> lambda 2
+    r0, r1, r2 = (x2 - x1) * SUB, (x0 - x2) * SUB, (x1 - x0) * SUB
+    inv0 = 1.0 / float(s0) if s0 != 0 else 0.0
+    inv1 = 1.0 / float(s1) if s1 != 0 else 0.0
+    inv2 = 1.0 / float(s2) if s2 != 0 else 0.0
+    dl1, dl2 = float(s1) * inv_area, float(s2) * inv_area
     for row in range(first, last + 1):
-        py = row * SUB + SUB // 2
-        e0, s0, b0 = _edge(x1, y1, x2, y2, py)  # opposite vertex 0
-        e1, s1, b1 = _edge(x2, y2, x0, y0, py)  # opposite vertex 1 -> lambda 1
-        e2, s2, b2 = _edge(x0, y0, x1, y1, py)  # opposite vertex 2 -> lambda 2
         lo, hi = 0, width - 1
-        lo, hi = _clamp_span(e0, s0, lo, hi)
-        lo, hi = _clamp_span(e1, s1, lo, hi)
-        lo, hi = _clamp_span(e2, s2, lo, hi)
-        if lo > hi:
-            continue
-        # Barycentrics from the unbiased edge values, stepped along the row.
-        l1 = float(e1 - b1 + s1 * lo) * inv_area
-        l2 = float(e2 - b2 + s2 * lo) * inv_area
-        dl1, dl2 = float(s1) * inv_area, float(s2) * inv_area
-        for i in range(lo, hi + 1):
-            z = np.float32(z0 + l1 * dz1 + l2 * dz2)
-            d = depth[row, i]
-            if z < d or (z == d and t < vis_tri[row, i]):
-                depth[row, i] = z
-                vis_tri[row, i] = t
-                vis_l1[row, i] = l1
-                vis_l2[row, i] = l2
-            l1 += dl1
-            l2 += dl2
+        lo, hi = _clamp_span(e0, s0, inv0, lo, hi)
+        lo, hi = _clamp_span(e1, s1, inv1, lo, hi)
+        lo, hi = _clamp_span(e2, s2, inv2, lo, hi)
+        if lo <= hi:
+            # Barycentrics from the unbiased edge values, stepped along the row.
+            l1 = float(e1 - b1 + s1 * lo) * inv_area
+            l2 = float(e2 - b2 + s2 * lo) * inv_area
+            for i in range(lo, hi + 1):
+                z = np.float32(z0 + l1 * dz1 + l2 * dz2)
+                d = depth[row, i]
+                if z < d or (z == d and t < vis_tri[row, i]):
+                    depth[row, i] = z
+                    vis_tri[row, i] = t
+                    vis_l1[row, i] = l1
+                    vis_l2[row, i] = l2
+                l1 += dl1
+                l2 += dl2
+        e0 += r0
+        e1 += r1
+        e2 += r2
 
 
-@njit(cache=True, parallel=True, nogil=True)
-def raster_bands(tri_i, tri_f, starts, entries, band_height, width, height, depth, vis_tri, vis_l1, vis_l2):
-    """Clear and fill the depth and visibility buffers, band by band in parallel.
+@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
+def raster_bands(tri_i, tri_f, starts, entries, band_height, order, width, height, depth, vis_tri, vis_l1, vis_l2):
+    """Clear and fill the depth and visibility buffers, band by band in parallel; ``order``
+    lists the bands so that each thread's share is spread over the frame (band_order).
 
     depth (H, W) float32; vis_tri (H, W) int32, -1 where empty; vis_l1, vis_l2 (H, W)
     float32 screen-space barycentrics of vertices 1 and 2 of triangle vis_tri."""
-    n_bands = starts.shape[0] - 1
-    for band in prange(n_bands):
+    for j in prange(order.shape[0]):
+        band = order[j]
         y_lo = band * band_height
         y_hi = min(height, y_lo + band_height)
         depth[y_lo:y_hi, :] = DEPTH_CLEAR

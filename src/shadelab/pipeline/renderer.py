@@ -15,22 +15,22 @@ import threading
 import time
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from ..camera import Camera
 from ..linalg import Quaternion, scale, translate, viewport
 from ..shading.models import pack_params
 from ..solid import body_of
-from .framebuffer import Framebuffer, resolve
+from .framebuffer import Framebuffer
 from .lines import draw_lines
-from .raster import raster_bands
+from .raster import band_layout, raster_bands
 from .setup import bin_triangles, setup_triangles
 from .shade_pass import FLAT, GOURAUD, PHONG, shade_pixels, shade_points, world_positions
 from .vertex_stage import MeshData, to_clip, transform_directions, transform_points
 
 __all__ = ["Renderer", "Frame"]
 
-BAND_HEIGHT = 8  # rows per band: small enough to balance two to sixteen threads
 TILE_SAMPLES = 1 << 24  # larger frames are rendered in tiles of at most this many samples
 _MODES = {"flat": FLAT, "gouraud": GOURAUD, "phong": PHONG}
 _BODY_KEYS = ("body.a", "body.b", "body.height", "body.plane", "tessellation.tolerance", "tessellation.segments")
@@ -200,21 +200,24 @@ class Renderer:
         p_clip = to_clip(frame.clip_from_world, p_world)
         tri_i, tri_f, weights = setup_triangles(p_clip, mesh.triangles, w, h, bool(scene["render.cull"]))
         self._last = (p_world, tri_i, tri_f, weights)
-        n_bands = -(-h // BAND_HEIGHT)
-        starts, entries = bin_triangles(tri_i, BAND_HEIGHT, n_bands)
-        raster_bands(tri_i, tri_f, starts, entries, BAND_HEIGHT, w, h, fb.depth, fb.vis_tri, fb.vis_l1, fb.vis_l2)
-        background = np.asarray(scene["render.background"], np.float32)
+        band_height, order = band_layout(h, numba.get_num_threads())
+        starts, entries = bin_triangles(tri_i, band_height, len(order))
+        raster_bands(tri_i, tri_f, starts, entries, band_height, order, w, h, fb.depth, fb.vis_tri, fb.vis_l1,
+                     fb.vis_l2)
+        background = np.asarray(scene["render.background"], np.float64)
+        srgb = bool(scene["render.srgb"])
+        fb.begin(direct=(k == 1 and not srgb))
         if mode in ("shaded", "shaded_edges"):
             self._shade(scene, frame, data, p_world, tri_i, tri_f, weights, fb, background)
         else:
-            fb.colour[:] = background
+            fb.fill(background)
         if mode != "shaded":
             self._draw_edges(frame, data, p_clip, tri_i, fb, mode, background, k)
         if light_marker:
             from .overlay import draw_light_marker
 
             draw_light_marker(frame, fb, tri_i, k)
-        return resolve(fb.colour, k, bool(scene["render.srgb"]))
+        return fb.finish(k, srgb)
 
     @property
     def framebuffer(self) -> Framebuffer | None:
@@ -244,7 +247,7 @@ class Renderer:
             polygon_colour = self._lit(frame.params, face_n_world, centroids, two_sided)
         shade_pixels(fb.vis_tri, fb.vis_l1, fb.vis_l2, tri_i, tri_f, weights, mesh.triangles,
                      mesh.triangle_polygon, mode, p_world, n_world, face_n_world, vertex_colour, polygon_colour,
-                     frame.params, background, fb.colour)
+                     frame.params, background, fb.colour, fb.target, fb.direct)
 
     @staticmethod
     def _lit(params, normals, points, two_sided) -> np.ndarray:
@@ -263,7 +266,7 @@ class Renderer:
         depth_test = mode != "wireframe"
         bias = self._edge_bias(frame, data)
         draw_lines(p_clip, data.edges, data.edge_faces, k, depth_test, bias, fb.depth, fb.vis_tri, tri_i,
-                   data.mesh.triangle_polygon, fb.colour, rgb)
+                   data.mesh.triangle_polygon, fb.colour, fb.target, fb.direct, rgb)
 
     @staticmethod
     def _edge_bias(frame, data) -> float:

@@ -31,7 +31,7 @@ TRI_F_COLS = 6
 _MAX_OUT = 7  # a triangle clipped by 6 planes is at most a 9-gon: 7 triangles
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _plane_distance(k, x, y, z, w):
     """Signed distance-like value to clip plane k; >= 0 is inside."""
     if k == 0:
@@ -47,7 +47,7 @@ def _plane_distance(k, x, y, z, w):
     return GUARD * w - y
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _outcode(x, y, z, w):
     code = 0
     for k in range(6):
@@ -56,7 +56,7 @@ def _outcode(x, y, z, w):
     return code
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _lex_less(p, i, j):
     """p[i] < p[j] comparing (x, y, z, w): a canonical order for an edge's endpoints."""
     for c in range(4):
@@ -65,7 +65,7 @@ def _lex_less(p, i, j):
     return False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _clip_polygon(poly, count, planes, scratch):
     """Sutherland-Hodgman against each plane bit in ``planes``. poly: (16, 7) rows of
     x, y, z, w, b0, b1, b2. The intersection on an edge is computed from its endpoints
@@ -99,51 +99,50 @@ def _clip_polygon(poly, count, planes, scratch):
     return count
 
 
-@njit(cache=True)
-def _emit(out_i, out_f, slot, v, width, height, cull, orig, wref):
-    """Project 3 clip-space rows of v and write one set-up triangle; False if dropped."""
-    fx = np.empty(3, np.int64)
-    fy = np.empty(3, np.int64)
-    zw = np.empty(3)
-    iw = np.empty(3)
-    for k in range(3):
-        inv_w = 1.0 / v[k, 3]
-        x_ndc, y_ndc, z_ndc = v[k, 0] * inv_w, v[k, 1] * inv_w, v[k, 2] * inv_w
-        fx[k] = np.int64(math.floor((x_ndc + 1.0) * 0.5 * width * SUB + 0.5))
-        fy[k] = np.int64(math.floor((1.0 - y_ndc) * 0.5 * height * SUB + 0.5))
-        zw[k] = min(max((z_ndc + 1.0) * 0.5, 0.0), 1.0)
-        iw[k] = inv_w
-    area = (fx[1] - fx[0]) * (fy[2] - fy[0]) - (fy[1] - fy[0]) * (fx[2] - fx[0])
+@njit(cache=True, error_model="numpy", inline="always")
+def _project(v, r, width, height):
+    """Window x, y (fixed point), depth and 1/w of clip-space row r of v."""
+    inv_w = 1.0 / v[r, 3]
+    fx = np.int64(math.floor((v[r, 0] * inv_w + 1.0) * 0.5 * width * SUB + 0.5))
+    fy = np.int64(math.floor((1.0 - v[r, 1] * inv_w) * 0.5 * height * SUB + 0.5))
+    return fx, fy, min(max((v[r, 2] * inv_w + 1.0) * 0.5, 0.0), 1.0), inv_w
+
+
+@njit(cache=True, error_model="numpy")
+def _emit(out_i, out_f, slot, v, r0, r1, r2, width, height, cull, orig, wref):
+    """Project rows r0, r1, r2 of v (clip x, y, z, w first) and write one set-up
+    triangle; False if it is dropped (degenerate, culled or off screen)."""
+    x0, y0, z0, w0 = _project(v, r0, width, height)
+    x1, y1, z1, w1 = _project(v, r1, width, height)
+    x2, y2, z2, w2 = _project(v, r2, width, height)
+    area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
     if area == 0:
         return False
     front = area < 0  # counter-clockwise in NDC (y up) is clockwise in window rows (y down)
     if cull and not front:
         return False
     if front:  # make every stored triangle positive in window coordinates
-        fx[1], fx[2] = fx[2], fx[1]
-        fy[1], fy[2] = fy[2], fy[1]
-        zw[1], zw[2] = zw[2], zw[1]
-        iw[1], iw[2] = iw[2], iw[1]
+        x1, y1, z1, w1, x2, y2, z2, w2 = x2, y2, z2, w2, x1, y1, z1, w1
     half = SUB // 2
     # Rows and columns whose pixel centres (k + 1/2) can fall inside the triangle.
-    row_lo = max(0, (min(fy[0], fy[1], fy[2]) - half + SUB - 1) // SUB)
-    row_hi = min(height - 1, (max(fy[0], fy[1], fy[2]) - half) // SUB)
-    col_lo = max(0, (min(fx[0], fx[1], fx[2]) - half + SUB - 1) // SUB)
-    col_hi = min(width - 1, (max(fx[0], fx[1], fx[2]) - half) // SUB)
+    row_lo = max(0, (min(y0, y1, y2) - half + SUB - 1) // SUB)
+    row_hi = min(height - 1, (max(y0, y1, y2) - half) // SUB)
+    col_lo = max(0, (min(x0, x1, x2) - half + SUB - 1) // SUB)
+    col_hi = min(width - 1, (max(x0, x1, x2) - half) // SUB)
     if row_lo > row_hi or col_lo > col_hi:
         return False
-    out_i[slot, X0], out_i[slot, Y0] = fx[0], fy[0]
-    out_i[slot, X1], out_i[slot, Y1] = fx[1], fy[1]
-    out_i[slot, X2], out_i[slot, Y2] = fx[2], fy[2]
+    out_i[slot, X0], out_i[slot, Y0] = x0, y0
+    out_i[slot, X1], out_i[slot, Y1] = x1, y1
+    out_i[slot, X2], out_i[slot, Y2] = x2, y2
     out_i[slot, ORIG] = orig if front else -1 - orig
     out_i[slot, WREF] = wref
     out_i[slot, ROW_LO], out_i[slot, ROW_HI] = row_lo, row_hi
-    out_f[slot, Z0], out_f[slot, Z1], out_f[slot, Z2] = zw[0], zw[1], zw[2]
-    out_f[slot, IW0], out_f[slot, IW1], out_f[slot, IW2] = iw[0], iw[1], iw[2]
+    out_f[slot, Z0], out_f[slot, Z1], out_f[slot, Z2] = z0, z1, z2
+    out_f[slot, IW0], out_f[slot, IW1], out_f[slot, IW2] = w0, w1, w2
     return True
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def _classify(p_clip, tris):
     """Per triangle: 0 dropped (wholly outside a plane), 1 fast path, 2 needs clipping."""
     n = tris.shape[0]
@@ -162,42 +161,40 @@ def _classify(p_clip, tris):
     return kind
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def _assemble(p_clip, tris, kind, slot_of, clip_of, width, height, cull, out_i, out_f, weights):
     n = tris.shape[0]
     for t in prange(n):
         if kind[t] == 0:
+            continue
+        slot = slot_of[t]
+        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
+        if kind[t] == 1:  # the fast path: straight from the vertex stage, nothing allocated
+            if not _emit(out_i, out_f, slot, p_clip, a, b, c, width, height, cull, t, -1):
+                out_i[slot, ROW_LO], out_i[slot, ROW_HI] = 1, 0
+            elif out_i[slot, ORIG] >= 0:
+                out_i[slot, WREF] = -2  # front faces were stored with vertices 1 and 2 swapped
             continue
         v = np.empty((16, 7))
         for k in range(3):
             v[k, :4] = p_clip[tris[t, k]]
             v[k, 4:] = 0.0
             v[k, 4 + k] = 1.0
-        slot = slot_of[t]
-        if kind[t] == 1:
-            if not _emit(out_i, out_f, slot, v, width, height, cull, t, -1):
-                out_i[slot, ROW_LO], out_i[slot, ROW_HI] = 1, 0
-            elif out_i[slot, ORIG] >= 0:
-                out_i[slot, WREF] = -2  # front faces were stored with vertices 1 and 2 swapped
-            continue
-        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
         planes = (_outcode(p_clip[a, 0], p_clip[a, 1], p_clip[a, 2], p_clip[a, 3])
                   | _outcode(p_clip[b, 0], p_clip[b, 1], p_clip[b, 2], p_clip[b, 3])
                   | _outcode(p_clip[c, 0], p_clip[c, 1], p_clip[c, 2], p_clip[c, 3]))
         count = _clip_polygon(v, 3, planes, np.empty((16, 7)))
-        tri = np.empty((3, 7))
-        for k in range(_MAX_OUT):
+        for k in range(_MAX_OUT):  # a fan over the clipped polygon
             s = slot + k
             out_i[s, ROW_LO], out_i[s, ROW_HI] = 1, 0
             if k + 2 >= count:
                 continue
-            tri[0, :], tri[1, :], tri[2, :] = v[0, :], v[k + 1, :], v[k + 2, :]
             w = clip_of[t] * _MAX_OUT + k
-            if _emit(out_i, out_f, s, tri, width, height, cull, t, w):
+            if _emit(out_i, out_f, s, v, 0, k + 1, k + 2, width, height, cull, t, w):
                 front = out_i[s, ORIG] >= 0
+                rows = (0, k + 2, k + 1) if front else (0, k + 1, k + 2)  # as stored
                 for r in range(3):
-                    src = r if not front or r == 0 else 3 - r
-                    weights[w, r, :] = tri[src, 4:]
+                    weights[w, r, :] = v[rows[r], 4:]
 
 
 def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: int, cull: bool):
@@ -221,7 +218,7 @@ def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: in
     return out_i, out_f, weights
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, error_model="numpy", nogil=True)
 def bin_triangles(tri_i, band_height, n_bands):
     """Counting sort of triangles into horizontal bands of ``band_height`` rows:
     (starts (n_bands + 1,), triangle indices). A triangle goes into every band it touches."""

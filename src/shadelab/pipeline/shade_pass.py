@@ -14,7 +14,8 @@ import numpy as np
 
 from numba import njit, prange
 
-from ..shading.models import clamp01, shade
+from ..shading.models import MODEL, clamp01, shade, shade_row, shade_row_cook_torrance
+from .framebuffer import store_rgb
 from .setup import IW0, IW1, IW2, ORIG, WREF
 
 __all__ = ["shade_pixels", "shade_points", "world_positions", "FLAT", "GOURAUD", "PHONG"]
@@ -22,7 +23,7 @@ __all__ = ["shade_pixels", "shade_points", "world_positions", "FLAT", "GOURAUD",
 FLAT, GOURAUD, PHONG = 0, 1, 2
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def shade_points(params, normals, points, flip, out):
     """Clamped colours of points (n, 3) with unit normals (n, 3), normals negated if flip."""
     sign = -1.0 if flip else 1.0
@@ -32,7 +33,7 @@ def shade_points(params, normals, points, flip, out):
         out[k, 0], out[k, 1], out[k, 2] = clamp01(r), clamp01(g), clamp01(b)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _original_barycentrics(t, l1, l2, tri_i, tri_f, weights):
     """Perspective-correct weights over the original triangle's vertices."""
     q0 = (1.0 - l1 - l2) * tri_f[t, IW0]
@@ -50,18 +51,30 @@ def _original_barycentrics(t, l1, l2, tri_i, tri_f, weights):
             q0 * weights[w, 0, 2] + q1 * weights[w, 1, 2] + q2 * weights[w, 2, 2])
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def shade_pixels(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly, mode,
-                 pos_world, nrm_world, face_nrm_world, vertex_colour, polygon_colour, params, background, colour):
-    """Fill colour (H, W, 3) float32. vertex_colour / polygon_colour: (2, n, 3), front then
+                 pos_world, nrm_world, face_nrm_world, vertex_colour, polygon_colour, params, background,
+                 colour, image, direct):
+    """Fill the frame: image (H, W, 3) uint8 when direct, else colour (H, W, 3) float32. vertex_colour / polygon_colour: (2, n, 3), front then
     back-face colours (back faces, seen only without culling, are lit from behind their
-    surface: two-sided lighting)."""
+    surface: two-sided lighting).
+
+    Per pixel ("phong") shading runs row by row in two steps: the interpolated normals and
+    positions of the row's covered pixels are gathered into arrays, then one lighting loop
+    runs over them, which the compiler can vectorise."""
     height, width = vis_tri.shape
+    cook_torrance = params[MODEL] == 3.0
     for y in prange(height):
+        # Separate arrays per row: slices of one shared scratch array stop vectorisation.
+        columns = np.empty(width, np.int64)
+        normals = np.empty((3, width))
+        points = np.empty((3, width))
+        lit = np.empty((3, width))
+        count = 0
         for x in range(width):
             t = vis_tri[y, x]
             if t < 0:
-                colour[y, x, 0], colour[y, x, 1], colour[y, x, 2] = background[0], background[1], background[2]
+                store_rgb(colour, image, direct, y, x, background[0], background[1], background[2])
                 continue
             orig = tri_i[t, ORIG]
             side = 0
@@ -69,15 +82,17 @@ def shade_pixels(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly,
                 orig, side = -1 - orig, 1
             if mode == FLAT:
                 p = tri_poly[orig]
-                for c in range(3):
-                    colour[y, x, c] = polygon_colour[side, p, c]
+                store_rgb(colour, image, direct, y, x, polygon_colour[side, p, 0], polygon_colour[side, p, 1],
+                          polygon_colour[side, p, 2])
                 continue
             b0, b1, b2 = _original_barycentrics(t, vis_l1[y, x], vis_l2[y, x], tri_i, tri_f, weights)
             i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
             if mode == GOURAUD:
-                for c in range(3):
-                    colour[y, x, c] = (b0 * vertex_colour[side, i0, c] + b1 * vertex_colour[side, i1, c]
-                                       + b2 * vertex_colour[side, i2, c])
+                vc = vertex_colour[side]
+                store_rgb(colour, image, direct, y, x,
+                          b0 * vc[i0, 0] + b1 * vc[i1, 0] + b2 * vc[i2, 0],
+                          b0 * vc[i0, 1] + b1 * vc[i1, 1] + b2 * vc[i2, 1],
+                          b0 * vc[i0, 2] + b1 * vc[i1, 2] + b2 * vc[i2, 2])
                 continue
             nx = b0 * nrm_world[i0, 0] + b1 * nrm_world[i1, 0] + b2 * nrm_world[i2, 0]
             ny = b0 * nrm_world[i0, 1] + b1 * nrm_world[i1, 1] + b2 * nrm_world[i2, 1]
@@ -88,16 +103,24 @@ def shade_pixels(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly,
             else:  # opposite vertex normals cancel: fall back to the face's own normal
                 p = tri_poly[orig]
                 nx, ny, nz = face_nrm_world[p, 0], face_nrm_world[p, 1], face_nrm_world[p, 2]
-            if side == 1:
-                nx, ny, nz = -nx, -ny, -nz
-            px = b0 * pos_world[i0, 0] + b1 * pos_world[i1, 0] + b2 * pos_world[i2, 0]
-            py = b0 * pos_world[i0, 1] + b1 * pos_world[i1, 1] + b2 * pos_world[i2, 1]
-            pz = b0 * pos_world[i0, 2] + b1 * pos_world[i1, 2] + b2 * pos_world[i2, 2]
-            r, g, b = shade(params, nx, ny, nz, px, py, pz)
-            colour[y, x, 0], colour[y, x, 1], colour[y, x, 2] = clamp01(r), clamp01(g), clamp01(b)
+            sign = -1.0 if side == 1 else 1.0
+            normals[0, count], normals[1, count], normals[2, count] = sign * nx, sign * ny, sign * nz
+            for c in range(3):
+                points[c, count] = b0 * pos_world[i0, c] + b1 * pos_world[i1, c] + b2 * pos_world[i2, c]
+            columns[count] = x
+            count += 1
+        if count == 0:
+            continue
+        if cook_torrance:
+            shade_row_cook_torrance(params, count, normals, points, lit)
+        else:
+            shade_row(params, count, normals, points, lit)
+        for i in range(count):
+            store_rgb(colour, image, direct, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
+                      clamp01(lit[2, i]))
 
 
-@njit(cache=True, parallel=True, nogil=True)
+@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def world_positions(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, pos_world, out):
     """(H, W, 3) interpolated world position of the surface seen at each pixel (NaN where
     there is none): what the picker and the tests read back."""

@@ -11,39 +11,60 @@ import math
 from numba import njit
 
 __all__ = ["d_beckmann_text", "d_beckmann", "d_ggx", "g_v_cavity", "g1_smith_ggx", "g1_smith_beckmann",
-           "f_schlick", "f_simple", "M_MIN"]
+           "f_schlick", "f_simple", "exp_neg", "M_MIN"]
 
 # Roughness below this is treated as this: D tends to a delta as m -> 0, and m^2 c^4 in
 # the denominators would underflow to 0 (inf colours). At 1e-3 the Beckmann peak is 2.5e5.
 M_MIN = 1e-3
 
 
-@njit(cache=True)
+# Below this exponent D is under 1e-30 for every m and c (exp(-87) = 1.6e-38, and
+# m^2 c^4 >= 1e-6 * 1e-4 there), so it is taken as 0.
+_EXP_FLOOR = -87.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def exp_neg(x):
+    """exp(x) for x <= 0, as plain arithmetic so that loops over pixels vectorise (numba has
+    no vector exp without Intel's SVML): exp(x) = exp(x / 256)^256, the small exponential
+    by its degree-8 Taylor polynomial (relative error < 3e-10 on [-0.34, 0]), then 8
+    squarings: relative error below 1e-7 on [-87, 0]. Callers treat x < -87 as exp = 0."""
+    y = max(x, _EXP_FLOOR) * (1.0 / 256.0)
+    p = 1.0 + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y * (1.0 / 24.0 + y * (1.0 / 120.0 + y * (
+        1.0 / 720.0 + y * (1.0 / 5040.0 + y * (1.0 / 40320.0))))))))
+    for _ in range(8):
+        p = p * p
+    return p
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _beckmann_shape(c, m):
+    """exp((c^2 - 1) / (m^2 c^2)) / (m^2 c^4), and 0 where c <= 0 or the exponential is 0."""
+    m2 = max(m, M_MIN) ** 2
+    c2 = c * c
+    x = (c2 - 1.0) / (m2 * max(c2, 1e-300))
+    value = exp_neg(x) / (m2 * max(c2 * c2, 1e-300))
+    return value if c > 0.0 and x > _EXP_FLOOR else 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def d_beckmann_text(c, m):
     """Beckmann distribution as the lab text writes it (Cook & Torrance 1982, eq. 4's form):
     D = exp((c^2 - 1) / (m^2 c^2)) / (4 m^2 c^4).
 
     The lab's code computes exp(c^2 - 1 / (m^2 c^2)), an operator-precedence slip;
     this is the formula. c <= 0 (half vector below the surface) gives 0."""
-    if c <= 0.0:
-        return 0.0
-    m2 = max(m, M_MIN) ** 2
-    c2 = c * c
-    return math.exp((c2 - 1.0) / (m2 * c2)) / (4.0 * m2 * c2 * c2)
+    return 0.25 * _beckmann_shape(c, m)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def d_beckmann(c, m):
     """Normalised Beckmann distribution (Beckmann & Spizzichino 1963; Walter et al. 2007, eq. 25):
     D = exp((c^2 - 1) / (m^2 c^2)) / (pi m^2 c^4); its projected integral over the hemisphere is 1."""
-    if c <= 0.0:
-        return 0.0
-    m2 = max(m, M_MIN) ** 2
-    c2 = c * c
-    return math.exp((c2 - 1.0) / (m2 * c2)) / (math.pi * m2 * c2 * c2)
+    return _beckmann_shape(c, m) * (1.0 / math.pi)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def d_ggx(c, m):
     """GGX / Trowbridge-Reitz (Walter et al. 2007, eq. 33, with alpha = m):
     D = m^2 / (pi ((m^2 - 1) c^2 + 1)^2)."""
@@ -54,7 +75,7 @@ def d_ggx(c, m):
     return m2 / (math.pi * t * t)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def g_v_cavity(nh, nv, nl, vh):
     """Cook & Torrance's (1982) V-cavity shadowing-masking, after Blinn 1977:
     G = min(1, 2 (n.h)(n.v) / (v.h), 2 (n.h)(n.l) / (v.h)).
@@ -66,7 +87,7 @@ def g_v_cavity(nh, nv, nl, vh):
     return min(1.0, 2.0 * nh * nv / vh, 2.0 * nh * nl / vh)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def g1_smith_ggx(x, m):
     """Smith masking for GGX (Walter et al. 2007, eq. 34, in cosines):
     G1 = 2x / (x + sqrt(m^2 + (1 - m^2) x^2)); x = n.v or n.l, in (0, 1]."""
@@ -76,7 +97,7 @@ def g1_smith_ggx(x, m):
     return 2.0 * x / (x + math.sqrt(m2 + (1.0 - m2) * x * x))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def g1_smith_beckmann(x, m):
     """Smith masking for Beckmann, Walter et al. 2007 eq. 27's rational approximation:
     a = x / (m sqrt(1 - x^2)); G1 = (3.535 a + 2.181 a^2) / (1 + 2.276 a + 2.577 a^2)
@@ -91,7 +112,7 @@ def g1_smith_beckmann(x, m):
     return (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def f_schlick(cos_theta, f0):
     """Schlick's (1994) approximation of Fresnel reflectance: F0 + (1 - F0)(1 - cos)^5."""
     k = 1.0 - min(max(cos_theta, 0.0), 1.0)
@@ -99,7 +120,7 @@ def f_schlick(cos_theta, f0):
     return f0 + (1.0 - f0) * k2 * k2 * k
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def f_simple(nv):
     """The lab text's cheap substitute: F = 1 / (1 + n.v) (no parameter, suits metals)."""
     return 1.0 / (1.0 + max(nv, 0.0))
