@@ -97,11 +97,24 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, width, depth, vis_tri, vis_l1,
     inv1 = 1.0 / float(s1) if s1 != 0 else 0.0
     inv2 = 1.0 / float(s2) if s2 != 0 else 0.0
     dl1, dl2 = float(s1) * inv_area, float(s2) * inv_area
+    # Above the middle vertex the edge joining the middle and bottom vertices (opposite the
+    # top one) cannot bind, below it the edge opposite the bottom one: strictly inside
+    # either part, the other two edges' wedge lies wholly on its inner side.
+    y_mid = max(min(y0, y1), min(max(y0, y1), y2))
+    top = 0 if y0 <= y1 and y0 <= y2 else (1 if y1 <= y2 else 2)
+    bottom = 0 if y0 > y1 and y0 > y2 else (1 if y1 > y2 else 2)
+    if bottom == top:  # a horizontal triangle is degenerate and never stored; keep all edges
+        bottom = -1
+    py = first * SUB + SUB // 2
     for row in range(first, last + 1):
         lo, hi = 0, width - 1
-        lo, hi = _clamp_span(e0, s0, inv0, lo, hi)
-        lo, hi = _clamp_span(e1, s1, inv1, lo, hi)
-        lo, hi = _clamp_span(e2, s2, inv2, lo, hi)
+        skip = top if py < y_mid else (bottom if py > y_mid else -1)
+        if skip != 0:
+            lo, hi = _clamp_span(e0, s0, inv0, lo, hi)
+        if skip != 1:
+            lo, hi = _clamp_span(e1, s1, inv1, lo, hi)
+        if skip != 2:
+            lo, hi = _clamp_span(e2, s2, inv2, lo, hi)
         if lo <= hi:
             # Barycentrics from the unbiased edge values, stepped along the row.
             l1 = float(e1 - b1 + s1 * lo) * inv_area
@@ -119,6 +132,7 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, width, depth, vis_tri, vis_l1,
         e0 += r0
         e1 += r1
         e2 += r2
+        py += SUB
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)

@@ -27,7 +27,7 @@ from .lines import draw_lines
 from .raster import band_layout, raster_bands
 from .setup import bin_triangles, setup_triangles
 from .shade_pass import FLAT, GOURAUD, PHONG, shade_pixels, shade_points, world_positions
-from .vertex_stage import MeshData, to_clip, transform_directions, transform_points
+from .vertex_stage import MeshData, transform_directions, transform_points, vertex_stage
 
 __all__ = ["Renderer", "Frame"]
 
@@ -196,8 +196,8 @@ class Renderer:
         mesh = data.mesh
         fb = self._buffers(w, h)
         mode = scene["render.mode"]
-        p_world = transform_points(frame.world_from_model, mesh.positions)
-        p_clip = to_clip(frame.clip_from_world, p_world)
+        p_world, p_clip, n_world = vertex_stage(frame.world_from_model, frame.clip_from_world, mesh.positions,
+                                                mesh.normals)
         tri_i, tri_f, weights = setup_triangles(p_clip, mesh.triangles, w, h, bool(scene["render.cull"]))
         self._last = (p_world, tri_i, tri_f, weights)
         band_height, order = band_layout(h, numba.get_num_threads())
@@ -208,7 +208,7 @@ class Renderer:
         srgb = bool(scene["render.srgb"])
         fb.begin(direct=(k == 1 and not srgb))
         if mode in ("shaded", "shaded_edges"):
-            self._shade(scene, frame, data, p_world, tri_i, tri_f, weights, fb, background)
+            self._shade(scene, frame, data, p_world, n_world, tri_i, tri_f, weights, fb, background)
         else:
             fb.fill(background)
         if mode != "shaded":
@@ -232,10 +232,9 @@ class Renderer:
         world_positions(fb.vis_tri, fb.vis_l1, fb.vis_l2, tri_i, tri_f, weights, self.mesh.triangles, p_world, out)
         return out
 
-    def _shade(self, scene, frame, data, p_world, tri_i, tri_f, weights, fb, background):
+    def _shade(self, scene, frame, data, p_world, n_world, tri_i, tri_f, weights, fb, background):
         mesh = data.mesh
         mode = _MODES[scene["render.shading"]]
-        n_world = transform_directions(frame.world_from_model, mesh.normals)
         face_n_world = transform_directions(frame.world_from_model, data.polygon_normals)
         two_sided = not scene["render.cull"]
         vertex_colour = np.zeros((2, 1, 3))
