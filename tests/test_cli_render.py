@@ -4,7 +4,7 @@ import json
 import numpy as np
 from PIL import Image
 
-from test_cli import assert_user_error, run
+from test_cli import SCRIPT, assert_user_error, run
 
 
 def test_render_writes_a_png_and_a_frame_record(tmp_path):
@@ -40,3 +40,19 @@ def test_render_errors(tmp_path):
     assert_user_error(run("render", "-o", str(tmp_path / "x.png"), "--set", "material.roughness=0"),
                       "material.roughness", "> 0")
     assert not list(tmp_path.iterdir())
+
+
+def test_first_ever_compile_says_so(tmp_path):
+    """With an empty kernel cache the first frame compiles for a while, and says so."""
+    import os
+    import subprocess
+
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    r = subprocess.run([SCRIPT, "render", "-o", str(tmp_path / "a.png"), "--set", "render.width=32",
+                        "--set", "render.height=24"], env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "compiling the rendering kernels" in r.stderr
+    # The second process finds them cached and is quiet.
+    r = subprocess.run([SCRIPT, "render", "-o", str(tmp_path / "b.png"), "--set", "render.width=32",
+                        "--set", "render.height=24"], env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0 and r.stderr == ""

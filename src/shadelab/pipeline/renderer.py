@@ -246,7 +246,7 @@ class Renderer:
             polygon_colour = self._lit(frame.params, face_n_world, centroids, two_sided)
         shade_pixels(fb.vis_tri, fb.vis_l1, fb.vis_l2, tri_i, tri_f, weights, mesh.triangles,
                      mesh.triangle_polygon, mode, p_world, n_world, face_n_world, vertex_colour, polygon_colour,
-                     frame.params, background, fb.colour, fb.target, fb.direct)
+                     frame.params, background, fb.colour, fb.target, fb.direct, 4 * numba.get_num_threads())
 
     @staticmethod
     def _lit(params, normals, points, two_sided) -> np.ndarray:

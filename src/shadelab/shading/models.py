@@ -73,9 +73,8 @@ def pack_params(material: dict, light: dict, eye_world, view_dir_world=None) -> 
 @njit(cache=True, error_model="numpy", inline="always")
 def _normalize(x, y, z):
     length = math.sqrt(x * x + y * y + z * z)
-    if length < _TINY:
-        return 0.0, 0.0, 0.0, False
-    return x / length, y / length, z / length, True
+    inv = 1.0 / max(length, _TINY)  # one division, three products
+    return x * inv, y * inv, z * inv, length >= _TINY
 
 
 @njit(cache=True, error_model="numpy", inline="always")

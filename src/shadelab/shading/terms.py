@@ -40,10 +40,11 @@ def exp_neg(x):
 @njit(cache=True, error_model="numpy", inline="always")
 def _beckmann_shape(c, m):
     """exp((c^2 - 1) / (m^2 c^2)) / (m^2 c^4), and 0 where c <= 0 or the exponential is 0."""
-    m2 = max(m, M_MIN) ** 2
+    inv_m2 = 1.0 / max(m, M_MIN) ** 2
     c2 = c * c
-    x = (c2 - 1.0) / (m2 * max(c2, 1e-300))
-    value = exp_neg(x) / (m2 * max(c2 * c2, 1e-300))
+    inv_c2 = 1.0 / max(c2, 1e-150)  # one division serves both quotients
+    x = (c2 - 1.0) * inv_m2 * inv_c2
+    value = exp_neg(x) * inv_m2 * inv_c2 * inv_c2
     return value if c > 0.0 and x > _EXP_FLOOR else 0.0
 
 
@@ -82,9 +83,8 @@ def g_v_cavity(nh, nv, nl, vh):
 
     v.h = cos of half the angle between l and v, so it is >= 0 and is 0 only for
     l = -v; there both ratios are unbounded and G = 1."""
-    if vh <= 1e-12:
-        return 1.0
-    return min(1.0, 2.0 * nh * nv / vh, 2.0 * nh * nl / vh)
+    k = 2.0 * nh / max(vh, 1e-12)
+    return min(1.0, k * nv, k * nl) if vh > 1e-12 else 1.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")

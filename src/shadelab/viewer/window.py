@@ -46,7 +46,8 @@ class MainWindow(QMainWindow):
         self.dirty = False
         self.view_home = {k: scene[k] for k in _VIEW_KEYS}
         self.last_frame = None
-        self.last_ms = None
+        self.last_ms = None  # predicted time of a full-size frame
+        self._frames_shown = 0
         self.shown_serial = 0
         self._serial = 0
         self.worker = RenderWorker()
@@ -120,8 +121,11 @@ class MainWindow(QMainWindow):
             return
         self.viewport.show_frame(result.image)
         self.last_frame = result.frame
-        if not result.request.interactive:
-            self.last_ms = result.ms
+        if self._frames_shown:  # the first frame also loads the kernels: no guide to speed
+            # Predict a full-size frame from this one, whatever size it was drawn at.
+            full = self.viewport.render_size(None)
+            self.last_ms = result.ms * (full[0] * full[1]) / (result.image.shape[0] * result.image.shape[1])
+        self._frames_shown += 1
         mesh = result.mesh
         self.panel.show_mesh(mesh)
         fps = 1000.0 / result.ms if result.ms > 0 else float("inf")
