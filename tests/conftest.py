@@ -4,7 +4,6 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 import math
 
-import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings, strategies as st
 

@@ -3,7 +3,6 @@ the same frame: the same pixels covered and the same colours, to within a level.
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))

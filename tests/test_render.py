@@ -260,7 +260,7 @@ def test_fuzzed_scenes_render_finite(model, shading, mode, m, f0, shin, light, r
 ])
 def test_clipping_scenes(renderer, changes, expect):
     scene = small(**changes, **{"render.srgb": True})  # float colours kept: checked finite
-    img = renderer.render(scene)
+    renderer.render(scene)
     assert np.isfinite(renderer.framebuffer.colour).all() and renderer.framebuffer.colour.shape[0] == 72
     covered = (renderer.framebuffer.vis_tri >= 0).mean()
     if expect == "empty":
@@ -310,3 +310,18 @@ def test_tiled_frames_match_whole_frames(renderer, monkeypatch):
     assert differ < 0.002
     # Cancelling stops early.
     assert Renderer()._render_tiled(scene, 150, 110, None, lambda d, t: False, 64) is None
+
+
+def test_renderer_re_tessellates_only_when_the_body_changes():
+    r = Renderer()
+    scene = small()
+    r.render(scene)
+    mesh = r.mesh
+    r.render(scene.updated({"object.rotation": [10.0, 20.0, 30.0], "material.model": "phong",
+                            "render.width": 50, "render.height": 40}))
+    assert r.mesh is mesh
+    r.render(scene.updated({"body.a": 1.1}))
+    assert r.mesh is not mesh and r.mesh.body.a == 1.1
+    mesh = r.mesh
+    r.render(scene.updated({"body.a": 1.1, "tessellation.segments": 10}))
+    assert r.mesh is not mesh and r.mesh.segments == 10

@@ -193,7 +193,7 @@ CONTEXT = {
 
 
 def new_value(editor, name, current):
-    from shadelab.viewer.controls import BoolEditor, ChoiceEditor, ColourEditor, NumberEditor, VectorEditor
+    from shadelab.viewer.controls import BoolEditor, ChoiceEditor, ColourEditor, VectorEditor
 
     if isinstance(editor, ChoiceEditor):
         choices = editor.key.choices

@@ -9,17 +9,15 @@ once (and cached on disk by numba).
 """
 from __future__ import annotations
 
-import math
 import sys
 import threading
-import time
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from ..camera import Camera
-from ..linalg import Quaternion, scale, translate, viewport
+from ..linalg import Quaternion, scale, translate
 from ..shading.models import pack_params
 from ..solid import body_of
 from .framebuffer import Framebuffer
