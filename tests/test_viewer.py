@@ -265,6 +265,13 @@ def test_invalid_value_keeps_the_last_valid_body_and_says_why(window):
     assert window.scene["body.a"] == 1.2 and not editor.error.isVisibleTo(window)
 
 
+def test_editing_one_component_keeps_the_others_exact(window):
+    window.apply({"body.plane": [0.012345, 0.3, 1.0, -1.2]})
+    plane = window.panel.editors["body.plane"]
+    plane.boxes[3].setValue(-1.25)  # as a person typing in D
+    assert window.scene["body.plane"] == (0.012345, 0.3, 1.0, -1.25)
+
+
 def test_rotation_fields_follow_the_mouse(window):
     vp = window.viewport
     send_drag(vp, Qt.LeftButton, (vp.width() / 2, vp.height() / 2), (vp.width() / 2 + 30, vp.height() / 2 + 10))

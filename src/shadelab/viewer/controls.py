@@ -98,20 +98,32 @@ class NumberEditor(Editor):
 
 
 class VectorEditor(Editor):
+    """Three or four components in a row. The full-precision values are kept, and an edit
+    replaces only its own component: the boxes show three decimals, and editing X must
+    not round Y and Z to what is shown."""
+
     def __init__(self, key: Key, labels):
         super().__init__(key)
         self.boxes = []
-        for label in labels:
+        self._values = [0.0] * len(labels)
+        for k, label in enumerate(labels):
             box = _spin(key, -_BIG, _BIG)
+            box.setDecimals(3)  # three or four to a row: keep them readable
             box.setPrefix(f"{label} ")
-            box.valueChanged.connect(self._emit)
+            box.valueChanged.connect(lambda v, k=k: self._component(k, v))
             self.row.addWidget(box)
             self.boxes.append(box)
 
+    def _component(self, k, v):
+        if not self._setting:
+            self._values[k] = v
+            self._emit()
+
     def value(self):
-        return [b.value() for b in self.boxes]
+        return list(self._values)
 
     def _set(self, value):
+        self._values = [float(v) for v in value]
         for b, v in zip(self.boxes, value):
             b.setValue(v)
 
