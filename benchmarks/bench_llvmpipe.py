@@ -163,7 +163,7 @@ def machine() -> dict:
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--frames", type=int, default=30, help="timed frames per row (at least 20)")
+    parser.add_argument("--frames", type=int, default=60, help="timed frames per row (at least 20)")
     parser.add_argument("--json", default=str(Path(__file__).with_name("last_run.json")), help="where to write JSON")
     parser.add_argument("--no-viewer", action="store_true", help="skip the viewer drag measurement")
     args = parser.parse_args()

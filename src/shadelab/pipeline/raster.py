@@ -78,12 +78,15 @@ def _clamp_span(value, step, inv_step, lo, hi):
 
 @njit(cache=True, error_model="numpy")
 def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, width, depth, vis_tri, vis_l1, vis_l2):
-    x0, y0, x1, y1, x2, y2 = tri_i[t, X0], tri_i[t, Y0], tri_i[t, X1], tri_i[t, Y1], tri_i[t, X2], tri_i[t, Y2]
+    # Stored as int32 (half the memory traffic); the edge functions need 64 bits.
+    x0, y0 = np.int64(tri_i[t, X0]), np.int64(tri_i[t, Y0])
+    x1, y1 = np.int64(tri_i[t, X1]), np.int64(tri_i[t, Y1])
+    x2, y2 = np.int64(tri_i[t, X2]), np.int64(tri_i[t, Y2])
     inv_area = 1.0 / float((x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0))
     z0 = tri_f[t, Z0]
     dz1, dz2 = tri_f[t, Z1] - z0, tri_f[t, Z2] - z0
-    first = max(tri_i[t, ROW_LO], y_lo)
-    last = min(tri_i[t, ROW_HI], y_hi - 1)
+    first = max(np.int64(tri_i[t, ROW_LO]), y_lo)
+    last = min(np.int64(tri_i[t, ROW_HI]), y_hi - 1)
     if first > last:
         return
     # Edge functions at column 0 of the first row (biased by the fill rule), their step

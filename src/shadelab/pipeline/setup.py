@@ -20,7 +20,8 @@ __all__ = ["SUB", "GUARD", "setup_triangles", "bin_triangles", "TRI_I_COLS", "TR
 SUB = 256  # sub-pixel steps per pixel: window coordinates are snapped to 1/256 pixel, as GPUs do
 GUARD = 4.0  # guard band, in NDC units: primitives are clipped at |x|, |y| <= GUARD * w
 
-# Per output triangle, int64: fixed-point window x, y of 3 vertices, the original triangle
+# Per output triangle, int32 (window coordinates stay below 2^28 inside the guard band
+# at 16384 x 8 samples): fixed-point window x, y of 3 vertices, the original triangle
 # (negative -1 - t when back-facing), the weights reference (-1 identity, -2 vertices 1 and 2
 # swapped, k >= 0 a row of ``weights``), and the first and last pixel rows it covers.
 X0, Y0, X1, Y1, X2, Y2, ORIG, WREF, ROW_LO, ROW_HI = range(10)
@@ -201,7 +202,7 @@ def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: in
     """Clip, project, cull and set up triangles.
 
     p_clip: (N, 4) float64 clip coordinates; tris: (T, 3) int64. Returns
-    (tri_i (M, 10) int64, tri_f (M, 6) float64, weights (K, 3, 3) float64); rows with
+    (tri_i (M, 10) int32, tri_f (M, 6) float64, weights (K, 3, 3) float64); rows with
     ROW_LO > ROW_HI are empty slots."""
     kind = _classify(p_clip, tris)
     per = np.where(kind == 1, 1, np.where(kind == 2, _MAX_OUT, 0))
@@ -209,7 +210,7 @@ def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: in
     total = int(per.sum())
     clipped = kind == 2
     clip_of = np.cumsum(clipped) - 1
-    out_i = np.empty((total, TRI_I_COLS), np.int64)
+    out_i = np.empty((total, TRI_I_COLS), np.int32)
     out_f = np.empty((total, TRI_F_COLS))
     weights = np.empty((int(clipped.sum()) * _MAX_OUT, 3, 3))
     if total:
