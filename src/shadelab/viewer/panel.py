@@ -69,12 +69,13 @@ class Panel(QScrollArea):
         name = f"tessellation.{which}"
         self.changed.emit({name: self.editors[name].value()})
 
-    def show_scene(self, scene, skip: str | None = None) -> None:
-        """Put the scene's values into every control (but ``skip``, being edited)."""
+    def show_scene(self, scene, skip: str | None = None, only=None) -> None:
+        """Put the scene's values into every control (or those in ``only``), but ``skip``,
+        the one being edited; every refusal mark is cleared."""
         material = scene.material()
         for name, editor in self.editors.items():
             editor.show_error(None)
-            if name == skip:
+            if name == skip or (only is not None and name not in only):
                 continue
             if name.startswith("material.") and name != "material.preset":
                 value = material[name.split(".", 1)[1]]

@@ -88,7 +88,9 @@ class MainWindow(QMainWindow):
         self.scene = scene
         self.dirty = True
         edited = next(iter(changes)) if from_panel and len(changes) == 1 else None
-        self.panel.show_scene(scene, skip=edited if edited != "material.preset" else None)
+        # A gesture changes a key or two, dozens of times a second: refresh just those.
+        only = None if from_panel or "material.preset" in changes else set(changes)
+        self.panel.show_scene(scene, skip=edited if edited != "material.preset" else None, only=only)
         self._update_title()
         self.request_render()
         return True
