@@ -107,9 +107,11 @@ def startup_seconds(repeats=3) -> float:
 
 
 def viewer_drag_fps(seconds=3.0) -> dict:
-    """Frames per second the viewer shows at 800 x 600 while a drag moves at 120 events/s."""
+    """Frames per second the viewer shows at 800 x 600 while a drag sends 120 mouse moves a
+    second, from a timer in Qt's own event loop (so the GUI thread idles between events,
+    as it does under a person's hand)."""
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
-    from PySide6.QtCore import QEvent, QPointF, Qt
+    from PySide6.QtCore import QEvent, QEventLoop, QPointF, Qt, QTimer
     from PySide6.QtGui import QMouseEvent
     from PySide6.QtWidgets import QApplication
 
@@ -120,10 +122,11 @@ def viewer_drag_fps(seconds=3.0) -> dict:
     window.show()
     window.viewport.setFixedSize(800, 600)
     window.render_now()
+    window.render_now()  # the first frame also loads the kernels
     vp = window.viewport
     shown = []
-    window.worker.finished.connect(lambda r: shown.append((time.perf_counter(), r.request.interactive,
-                                                           r.image.shape if r.image is not None else None)))
+    window.worker.finished.connect(lambda r: shown.append((time.perf_counter(),
+                                                           r.image.shape[:2] if r.image is not None else None)))
 
     def send(kind, x, buttons):
         p = QPointF(x, 300)
@@ -131,18 +134,19 @@ def viewer_drag_fps(seconds=3.0) -> dict:
                                                buttons, Qt.NoModifier))
 
     send(QEvent.MouseButtonPress, 200, Qt.LeftButton)
+    moves = iter(range(10 ** 9))
+    timer = QTimer()
+    timer.setTimerType(Qt.PreciseTimer)
+    timer.timeout.connect(lambda: send(QEvent.MouseMove, 200 + next(moves) % 400, Qt.LeftButton))
+    loop = QEventLoop()
     start = time.perf_counter()
-    k = 0
-    while time.perf_counter() - start < seconds:
-        k += 1
-        send(QEvent.MouseMove, 200 + (k % 400), Qt.LeftButton)
-        end = time.perf_counter() + 1 / 120
-        while time.perf_counter() < end:
-            app.processEvents()
-            time.sleep(0.0005)
+    timer.start(1000 // 120)
+    QTimer.singleShot(int(seconds * 1000), loop.quit)
+    loop.exec()
+    timer.stop()
     send(QEvent.MouseButtonRelease, 200, Qt.NoButton)
-    during = [s for s in shown if s[0] <= start + seconds]
-    sizes = sorted({s[2][:2] for s in during if s[2]})
+    during = [t for t in shown if start <= t[0] <= start + seconds]
+    sizes = sorted({tuple(t[1]) for t in during if t[1]})
     window.dirty = False
     window.close()
     return {"fps": len(during) / seconds, "frame_sizes": [list(s) for s in sizes]}

@@ -250,7 +250,7 @@ class Scene:
         return cls.from_dict(tables)
 
     @classmethod
-    def _build(cls, flat: Mapping[str, Any]) -> "Scene":
+    def _build(cls, flat: Mapping[str, Any], check_body: bool = True) -> "Scene":
         values: dict[str, Any] = {}
         for name, value in flat.items():
             key = SCHEMA.get(name)
@@ -269,7 +269,8 @@ class Scene:
         if "tessellation.tolerance" not in values and "tessellation.segments" not in values:
             values["tessellation.tolerance"] = SCHEMA["tessellation.tolerance"].default
         scene = cls(values)
-        scene._check_cross_keys()
+        if check_body:
+            scene._check_cross_keys()
         return scene
 
     def _check_cross_keys(self) -> None:
@@ -337,7 +338,9 @@ class Scene:
             if value is None and name in SCHEMA and not SCHEMA[name].optional:
                 raise SceneError(f"{name} cannot be removed: it is not optional")
             flat[name] = value
-        return self._build(flat)
+        # This scene's body was checked already; a drag that only turns it need not redo that.
+        body_changed = any(name.split(".", 1)[0] in ("body", "tessellation") for name in changes)
+        return self._build(flat, check_body=body_changed)
 
     # ---- output ----------------------------------------------------------
     def to_toml(self) -> str:

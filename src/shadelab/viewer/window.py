@@ -126,7 +126,9 @@ class MainWindow(QMainWindow):
         if self._frames_shown:  # the first frame also loads the kernels: no guide to speed
             # Predict a full-size frame from this one, whatever size it was drawn at.
             full = self.viewport.render_size(None)
-            self.last_ms = result.ms * (full[0] * full[1]) / (result.image.shape[0] * result.image.shape[1])
+            predicted = result.ms * (full[0] * full[1]) / (result.image.shape[0] * result.image.shape[1])
+            # Smoothed, so that one slow frame does not throw the next one to a quarter size.
+            self.last_ms = predicted if self.last_ms is None else 0.7 * self.last_ms + 0.3 * predicted
         self._frames_shown += 1
         mesh = result.mesh
         self.panel.show_mesh(mesh)
