@@ -7,9 +7,10 @@ triangle owns. An edge owns its points when it runs upwards (dy < 0) or is horiz
 and runs right (dy = 0, dx > 0): exactly one of the two triangles sharing an edge (which
 run it in opposite directions) owns it, so a pixel on a shared edge is drawn exactly
 once. With window rows growing downwards and triangles stored with positive area (they
-run clockwise on the screen), these are the left and the top edges: the top-left rule. Coordinates are integers (1/256 pixel), so the
-edge functions are exact and each row's span is found by exact integer division, not by
-testing the bounding box (see _clamp_span).
+run clockwise on the screen), these are the left and the top edges: the top-left rule.
+Coordinates are integers (1/256 pixel), so the edge functions are exact, and each row's
+span is found exactly (a floating-point estimate settled by integer tests, see
+_clamp_span), not by testing the bounding box.
 
 Depth: z in window space is affine in screen space and is interpolated from the screen
 barycentrics; smaller is nearer. Equal depths go to the lower triangle index, so the
