@@ -1,12 +1,18 @@
-"""shadelab against Mesa's llvmpipe on the same frames, side by side in one process.
+"""shadelab against Mesa's llvmpipe on the same frames, in one process, in blocks.
 
-    .venv/bin/python benchmarks/bench_llvmpipe.py [--frames 30] [--json benchmarks/last_run.json]
+    .venv/bin/python benchmarks/bench_llvmpipe.py [--frames 15] [--rounds 5] [--json benchmarks/last_run.json]
 
-For each row: per-pixel ("phong") shading, Cook-Torrance, culling on, perspective, the
-body filling about 40% of the frame, its rotation changing every frame. shadelab's time
-is one ``Renderer.render(scene)`` (vertex stage to uint8 image); llvmpipe's is the draw
-plus the read-back into NumPy. Both run in turn, frame by frame, after a warm-up; the
-medians are compared. The last frame of each row is also compared pixel by pixel.
+For each row: per-pixel ("phong") interpolation, culling on, perspective, the body filling
+about 40% of the frame, its rotation changing every frame; Cook-Torrance in the size rows,
+and Lambert, Phong and Blinn-Phong at 800x600 and 512 segments beside Cook-Torrance there.
+shadelab's time is one ``Renderer.render(scene)`` (vertex stage to uint8 image); llvmpipe's
+is the draw plus the read-back into NumPy.
+
+Method (issue 14): frames are timed in blocks, ``--frames`` shadelab frames, then as many
+llvmpipe frames, for ``--rounds`` rounds; each side's figure is its best block's median.
+Interleaving single frames made numba's thread pool and llvmpipe's threads fight over the
+cores and slowed both. The spread of the block medians over the rounds is printed, and the
+ratio of each round's medians. The last frame of each row is also compared pixel by pixel.
 """
 from __future__ import annotations
 
@@ -21,18 +27,22 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from gl_reference import GLReference  # noqa: E402
+from gl_reference import GLReference  # noqa: E402  (the tests' OpenGL oracle)
 
 from shadelab import Renderer, Scene  # noqa: E402
 
-ROWS = [  # width, height, segments, ratio at most
-    (800, 600, 64, 1.0),
-    (800, 600, 512, 0.6),
-    (800, 600, 4096, 0.45),
-    (1920, 1080, 64, 1.2),
-    (1920, 1080, 4096, 0.6),
+CT = "cook_torrance"
+ROWS = [  # width, height, segments, model, ratio at most
+    (800, 600, 64, CT, 1.0),
+    (800, 600, 512, CT, 0.6),
+    (800, 600, 512, "lambert", None),
+    (800, 600, 512, "phong", None),
+    (800, 600, 512, "blinn_phong", None),
+    (800, 600, 4096, CT, 0.45),
+    (1920, 1080, 64, CT, 1.2),
+    (1920, 1080, 4096, CT, 0.6),
 ]
 TARGET_COVERAGE = 0.40
 WARM_UP = 5
@@ -42,10 +52,10 @@ def rotation(k: int):
     return [-60.0 + 7.0 * k, 13.0 * k, 20.0 + 5.0 * k]
 
 
-def base_scene(width, height, segments, distance=5.0):
+def base_scene(width, height, segments, distance=5.0, model=CT):
     return Scene.default().updated({
         "render.width": width, "render.height": height, "tessellation.segments": segments,
-        "render.shading": "phong", "material.model": "cook_torrance", "render.cull": True,
+        "render.shading": "phong", "material.model": model, "render.cull": True,
         "camera.projection": "perspective", "camera.distance": distance, "render.mode": "shaded",
         "render.ssaa": 1, "render.srgb": False})
 
@@ -72,27 +82,51 @@ def compare(a: np.ndarray, b: np.ndarray, background) -> dict:
     return {"iou": float(iou), "mean_diff": mean}
 
 
-def run_row(renderer, gl, width, height, segments, frames):
-    distance = fit_distance(renderer, width, height, segments)
-    scene = base_scene(width, height, segments, distance)
-    ours, theirs, coverage = [], [], []
+def _block(draw, scenes) -> float:
+    """Median seconds of draw(scene) over the block."""
+    times = []
+    for s in scenes:
+        t = time.perf_counter()
+        draw(s)
+        times.append(time.perf_counter() - t)
+    return float(np.median(times))
+
+
+def run_row(renderer, gl, width, height, segments, model, frames, rounds, distances):
+    key = (width, height, segments)
+    if key not in distances:
+        distances[key] = fit_distance(renderer, width, height, segments)
+    scene = base_scene(width, height, segments, distances[key], model)
+    scenes = [scene.updated({"object.rotation": rotation(k)}) for k in range(frames)]
+    background = scene["render.background"]
     mesh = renderer.mesh_for(scene).mesh
-    for k in range(WARM_UP + frames):
-        s = scene.updated({"object.rotation": rotation(k)})
+
+    def ours(s):
+        renderer.render(s)
+
+    def theirs(s):
+        gl.set_frame(renderer.frame_for(s))  # uniforms only (outside the timed draw); the mesh was uploaded once
         t = time.perf_counter()
-        image = renderer.render(s)
-        ours.append(time.perf_counter() - t)
-        coverage.append((renderer.framebuffer.vis_tri >= 0).mean())
-        gl.set_frame(renderer.frame, mesh)  # uniforms only; the mesh was uploaded once
-        t = time.perf_counter()
-        reference = gl.draw(s["render.background"])
-        theirs.append(time.perf_counter() - t)
-    ms_ours = 1000 * float(np.median(ours[WARM_UP:]))
-    ms_gl = 1000 * float(np.median(theirs[WARM_UP:]))
-    return {"width": width, "height": height, "segments": segments, "triangles": len(mesh.triangles),
-            "camera_distance": distance, "coverage": float(np.mean(coverage)), "frames": frames,
-            "shadelab_ms": ms_ours, "llvmpipe_ms": ms_gl, "ratio": ms_ours / ms_gl,
-            **compare(image, reference, s["render.background"])}
+        gl.draw(background)
+        return time.perf_counter() - t
+
+    for s in scenes[:WARM_UP]:
+        ours(s)
+        theirs(s)
+    ms_ours, ms_gl = [], []
+    for _ in range(rounds):
+        ms_ours.append(1000 * _block(ours, scenes))
+        ms_gl.append(1000 * float(np.median([theirs(s) for s in scenes])))
+    image = renderer.render(scenes[-1])
+    coverage = float((renderer.framebuffer.vis_tri >= 0).mean())
+    gl.set_frame(renderer.frame)
+    reference = gl.draw(background)
+    best_ours, best_gl = min(ms_ours), min(ms_gl)
+    return {"width": width, "height": height, "segments": segments, "model": model,
+            "triangles": len(mesh.triangles), "camera_distance": distances[key], "coverage": coverage,
+            "frames": frames, "rounds": rounds, "shadelab_ms": best_ours, "llvmpipe_ms": best_gl,
+            "shadelab_round_ms": ms_ours, "llvmpipe_round_ms": ms_gl, "ratio": best_ours / best_gl,
+            "round_ratios": [a / b for a, b in zip(ms_ours, ms_gl)], **compare(image, reference, background)}
 
 
 def startup_seconds(repeats=3) -> float:
@@ -167,26 +201,33 @@ def machine() -> dict:
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--frames", type=int, default=60, help="timed frames per row (at least 20)")
+    parser.add_argument("--frames", type=int, default=15, help="frames per block (at least 5)")
+    parser.add_argument("--rounds", type=int, default=5, help="blocks per renderer and row")
     parser.add_argument("--json", default=str(Path(__file__).with_name("last_run.json")), help="where to write JSON")
     parser.add_argument("--no-viewer", action="store_true", help="skip the viewer drag measurement")
     args = parser.parse_args()
     renderer = Renderer()
     renderer.render(base_scene(64, 48, 16))  # compile (or load) the kernels before timing
     gl = GLReference()
-    rows = []
-    print(f"shadelab vs {gl.renderer_name}, median of {args.frames} frames after {WARM_UP} warm-up\n")
-    print(f"{'frame':>10} {'segments':>8} {'triangles':>9} {'cover':>6} {'shadelab ms':>12} {'llvmpipe ms':>12} "
-          f"{'ratio':>6} {'target':>6} {'IoU':>7} {'mean diff':>9}")
-    for width, height, segments, target in ROWS:
-        row = run_row(renderer, gl, width, height, segments, args.frames)
+    rows, distances = [], {}
+    print(f"shadelab vs {gl.renderer_name}: {args.rounds} rounds of {args.frames}-frame blocks per renderer; "
+          f"best block median (min-max of the rounds' medians)\n")
+    print(f"{'frame':>10} {'segments':>8} {'model':>13} {'cover':>5} {'shadelab ms':>20} {'llvmpipe ms':>20} "
+          f"{'ratio':>5} {'per round':>11} {'vs CT':>5} {'IoU':>6} {'diff':>5}")
+    for width, height, segments, model, target in ROWS:
+        row = run_row(renderer, gl, width, height, segments, model, args.frames, args.rounds, distances)
         row["target"] = target
-        row["met"] = row["ratio"] <= target
+        ct = next((r for r in rows if (r["width"], r["height"], r["segments"], r["model"])
+                   == (width, height, segments, CT)), None)
+        row["vs_cook_torrance"] = row["shadelab_ms"] / ct["shadelab_ms"] if ct and model != CT else None
         rows.append(row)
-        print(f"{width:>5}x{height:<4} {segments:>8} {row['triangles']:>9} {row['coverage']:>6.2f} "
-              f"{row['shadelab_ms']:>12.2f} {row['llvmpipe_ms']:>12.2f} {row['ratio']:>6.2f} {target:>6.2f} "
-              f"{row['iou']:>7.4f} {row['mean_diff']:>9.3f}{'' if row['met'] else '  MISSED'}")
-    result = {"machine": machine() | {"gl_renderer": gl.renderer_name}, "rows": rows,
+        rr = row["round_ratios"]
+        vs = f"{row['vs_cook_torrance']:.2f}" if row["vs_cook_torrance"] else ""
+        print(f"{width:>5}x{height:<4} {segments:>8} {model:>13} {row['coverage']:>5.2f} "
+              f"{row['shadelab_ms']:>7.2f} ({min(row['shadelab_round_ms']):.2f}-{max(row['shadelab_round_ms']):.2f}) "
+              f"{row['llvmpipe_ms']:>7.2f} ({min(row['llvmpipe_round_ms']):.2f}-{max(row['llvmpipe_round_ms']):.2f}) "
+              f"{row['ratio']:>5.2f} {min(rr):.2f}-{max(rr):.2f} {vs:>5} {row['iou']:>6.4f} {row['mean_diff']:>5.3f}")
+    result = {"machine": machine() | {"gl_renderer": gl.renderer_name}, "method": "blocks", "rows": rows,
               "startup_to_first_frame_s": startup_seconds()}
     print(f"\nprocess start to first frame (cache warm): {result['startup_to_first_frame_s']:.2f} s")
     if not args.no_viewer:

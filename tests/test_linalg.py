@@ -99,11 +99,7 @@ def test_viewport_puts_row_zero_at_the_top():
 
 
 def test_orthographic_frames_like_perspective_at_the_target():
-    class S(dict):
-        pass
-    base = {"camera.projection": "perspective", "camera.fov": 40.0, "camera.distance": 5.0}
-    cams = [Camera.for_scene(S(base, **{"camera.projection": p}), np.zeros(3), 1.0, 1.0)
-            for p in ("perspective", "orthographic")]
+    cams = [Camera.fitted(p, 40.0, 5.0, np.zeros(3), 1.0, 1.0) for p in ("perspective", "orthographic")]
     y_top = 5.0 * math.tan(math.radians(20))
     for cam in cams:
         c = cam.clip_from_view() @ cam.view_from_world() @ [0, y_top, 0, 1]

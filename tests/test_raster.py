@@ -6,22 +6,19 @@ from fractions import Fraction
 import numpy as np
 from hypothesis import given, strategies as st
 
+from shadelab.pipeline.framebuffer import VisBuffer
 from shadelab.pipeline.raster import band_layout, raster_bands
-from shadelab.pipeline.setup import GUARD, ROW_HI, ROW_LO, SUB, bin_triangles, setup_triangles
+from shadelab.pipeline.setup import GUARD, ROW_HI, ROW_LO, SUB, Bands, bin_triangles, setup_triangles
 
 
 def rasterize(p_clip, tris, width, height, cull=False):
     """Run set-up, binning and raster; returns (vis_tri (H, W), depth, tri_i)."""
-    tri_i, tri_f, weights = setup_triangles(np.asarray(p_clip, float), np.asarray(tris, np.int64),
-                                            width, height, cull)
+    setup = setup_triangles(np.asarray(p_clip, float), np.asarray(tris, np.int64), width, height, cull)
     band, order = band_layout(height, 2)
-    starts, entries = bin_triangles(tri_i, band, len(order))
-    depth = np.empty((height, width), np.float32)
-    vis = np.empty((height, width), np.int32)
-    l1 = np.empty((height, width), np.float32)
-    l2 = np.empty((height, width), np.float32)
-    raster_bands(tri_i, tri_f, starts, entries, band, order, width, height, depth, vis, l1, l2)
-    return vis, depth, tri_i
+    starts, entries = bin_triangles(setup.tri_i, band, len(order))
+    buffers = VisBuffer(*(np.empty((height, width), t) for t in (np.float32, np.int32, np.float32, np.float32)))
+    raster_bands(setup, Bands(starts, entries, band, order), buffers)
+    return buffers.tri, buffers.depth, setup.tri_i
 
 
 def ndc_from_window(x, y, w, h):
@@ -125,7 +122,7 @@ def test_depth_test_keeps_the_nearest_in_any_order():
 def test_triangles_wholly_outside_are_dropped_early():
     outside = [(-3, -3, 0, 1), (-2, -3, 0, 1), (-3, -2, 0, 1)]  # left of the viewport, inside the guard band
     behind = [(0, 0, -2, 1), (1, 0, -2, 1), (0, 1, -2, 1)]    # in front of the near plane: z < -w
-    tri_i, _, _ = setup_triangles(np.array(outside + behind, float), np.array([[0, 1, 2], [3, 4, 5]]), 16, 16, False)
+    tri_i = setup_triangles(np.array(outside + behind, float), np.array([[0, 1, 2], [3, 4, 5]]), 16, 16, False).tri_i
     assert (tri_i[:, ROW_LO] > tri_i[:, ROW_HI]).all()
     assert len(tri_i) <= 1  # the behind one never got a slot
 

@@ -33,14 +33,29 @@ def inverse_ray(frame, x, y):
     return a, d / np.linalg.norm(d)
 
 
+def _seen_world_point(renderer, x, y):
+    """The world point the last frame's visibility buffer names at pixel (x, y)."""
+    from shadelab.pipeline.setup import ORIG
+    from shadelab.pipeline.shade_pass import original_barycentrics
+
+    fb, drawn = renderer.framebuffer, renderer.drawn
+    t = int(fb.vis_tri[y, x])
+    orig = int(drawn.setup.tri_i[t, ORIG])
+    orig = orig if orig >= 0 else -1 - orig
+    q = original_barycentrics(t, fb.vis_l1[y, x], fb.vis_l2[y, x], drawn.setup)
+    return np.asarray(q) @ drawn.p_world[renderer.mesh.triangles[orig]]
+
+
 def test_interpolation_is_perspective_correct(renderer):
     scene = small(**{"render.width": 120, "render.height": 90, "camera.fov": 60.0, "camera.distance": 3.0})
     renderer.render(scene)
-    pts = renderer.world_positions()
     frame = renderer.frame
-    ys, xs = np.nonzero(np.isfinite(pts[..., 0]))
+    ys, xs = np.nonzero(renderer.framebuffer.vis_tri >= 0)
     rng = np.random.default_rng(1)
     pick = rng.choice(len(xs), 300, replace=False)
+    pts = np.full((90, 120, 3), np.nan)
+    for k in pick:
+        pts[ys[k], xs[k]] = _seen_world_point(renderer, xs[k], ys[k])
     tm = trimesh.Trimesh(*[np.asarray(a) for a in (
         (renderer.mesh.positions @ frame.world_from_model[:3, :3].T + frame.world_from_model[:3, 3]),
         renderer.mesh.triangles)], process=False)
@@ -304,12 +319,12 @@ def test_tiled_frames_match_whole_frames(renderer, monkeypatch):
     whole = renderer.render(scene)
     calls = []
     monkeypatch.setattr(rmod, "TILE_SAMPLES", 1000)
-    tiled = Renderer()._render_tiled(scene, 150, 110, None, lambda d, t: calls.append((d, t)), 64)
+    tiled = Renderer()._render_tiled(renderer.frame_for(scene), lambda d, t: calls.append((d, t)), 64)
     assert calls[-1] == (6, 6)
     differ = (np.abs(whole.astype(int) - tiled.astype(int)).max(axis=2) > 2).mean()
     assert differ < 0.002
     # Cancelling stops early.
-    assert Renderer()._render_tiled(scene, 150, 110, None, lambda d, t: False, 64) is None
+    assert Renderer()._render_tiled(renderer.frame_for(scene), lambda d, t: False, 64) is None
 
 
 def test_renderer_re_tessellates_only_when_the_body_changes():

@@ -34,11 +34,12 @@ class Camera:
     aspect: float
 
     @classmethod
-    def for_scene(cls, scene, centre_world, radius_world: float, aspect: float) -> "Camera":
+    def fitted(cls, projection: str, fov: float, distance: float, centre_world, radius_world: float,
+               aspect: float) -> "Camera":
+        """The camera with near and far planes around the sphere (centre, radius), world units."""
         # Only depth along the view axis matters for the planes.
-        depth = scene["camera.distance"] - float(centre_world[2])
-        near, far = fit_near_far(depth, radius_world)
-        return cls(scene["camera.projection"], scene["camera.fov"], scene["camera.distance"], near, far, aspect)
+        near, far = fit_near_far(distance - float(centre_world[2]), radius_world)
+        return cls(projection, fov, distance, near, far, aspect)
 
     @property
     def eye_world(self) -> np.ndarray:

@@ -96,7 +96,7 @@ def _cmd_render(args) -> None:
     image = renderer.render(scene)
     write_atomic(out, encode_png(image))
     if args.frame_json:
-        write_atomic(Path(args.frame_json), json.dumps(frame_record(renderer, scene)).encode("utf-8"))
+        write_atomic(Path(args.frame_json), json.dumps(frame_record(renderer.frame)).encode("utf-8"))
 
 
 def _cmd_view(args) -> int:

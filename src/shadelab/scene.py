@@ -126,6 +126,8 @@ SCHEMA: dict[str, Key] = {k.name: k for k in [
     Key("render.cull", "bool", True, "back-face culling (false leaves only the z-buffer)"),
 ]}
 
+# The tables that make the solid: a change in them re-validates and re-tessellates the body.
+BODY_SECTIONS = ("body", "tessellation")
 SECTIONS: tuple[str, ...] = tuple(dict.fromkeys(k.section for k in SCHEMA.values()))
 
 
@@ -274,9 +276,9 @@ class Scene:
         return scene
 
     def _check_cross_keys(self) -> None:
-        from .geometry.cone import TruncatedEllipticCone  # geometry never imports scene
+        from .solid import body_of  # geometry never imports scene
 
-        body = TruncatedEllipticCone(self["body.a"], self["body.b"], self["body.height"], self["body.plane"])
+        body = body_of(self)
         tol = self["tessellation.tolerance"]
         if tol is not None:
             body.check_tolerance(tol)
@@ -301,6 +303,10 @@ class Scene:
             if v is not None:
                 out[key.section][key.leaf] = list(v) if isinstance(v, tuple) else v
         return out
+
+    def body_key(self) -> tuple:
+        """The values that make the body and its polyhedron: equal keys, the same solid."""
+        return tuple(self[name] for name, key in SCHEMA.items() if key.section in BODY_SECTIONS)
 
     def material(self) -> dict[str, Any]:
         """Every material parameter, the preset resolved and explicit keys on top."""
@@ -339,7 +345,7 @@ class Scene:
                 raise SceneError(f"{name} cannot be removed: it is not optional")
             flat[name] = value
         # This scene's body was checked already; a drag that only turns it need not redo that.
-        body_changed = any(name.split(".", 1)[0] in ("body", "tessellation") for name in changes)
+        body_changed = any(name.split(".", 1)[0] in BODY_SECTIONS for name in changes)
         return self._build(flat, check_body=body_changed)
 
     # ---- output ----------------------------------------------------------

@@ -1,4 +1,5 @@
 """shadelab's own rendering pipeline: no OpenGL, no Qt; renders headless anywhere."""
-from .renderer import Frame, Renderer
+from .frame import Frame, Light, RenderSettings
+from .renderer import Renderer
 
-__all__ = ["Renderer", "Frame"]
+__all__ = ["Renderer", "Frame", "RenderSettings", "Light"]

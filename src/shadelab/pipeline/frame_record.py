@@ -5,14 +5,20 @@ x = (x_ndc + 1) / 2 * width, y = (1 - y_ndc) / 2 * height (row 0 at the top), pi
 centres at +0.5. Matrices are row-major nested lists."""
 from __future__ import annotations
 
+from .frame import INTERPOLATIONS
+
 __all__ = ["frame_record"]
 
 
-def frame_record(renderer, scene) -> dict:
-    """The record of the renderer's last frame of ``scene``."""
-    frame = renderer.frame_for(scene)  # the whole frame, even if it was drawn in tiles
-    mesh = renderer.mesh
+def _plain(v):
+    return v.tolist() if hasattr(v, "tolist") else (list(v) if isinstance(v, tuple) else v)
+
+
+def frame_record(frame) -> dict:
+    """The record of a Frame (Renderer.frame: the whole frame, even if drawn in tiles)."""
+    mesh = frame.mesh.mesh
     cam = frame.camera
+    settings = frame.settings
     return {
         "width": frame.width,
         "height": frame.height,
@@ -22,11 +28,11 @@ def frame_record(renderer, scene) -> dict:
         "camera": {"projection": cam.projection, "fov": cam.fov, "distance": cam.distance,
                    "near": cam.near, "far": cam.far, "aspect": cam.aspect},
         "eye": cam.eye_world.tolist(),
-        "light": {k: list(v) for k, v in frame.light.items()},
-        "material": {k: (list(v) if isinstance(v, tuple) else v) for k, v in frame.material.items()}
-        | {"preset": scene["material.preset"]},
-        "render": {k: (list(scene[f"render.{k}"]) if k == "background" else scene[f"render.{k}"])
-                   for k in ("shading", "mode", "srgb", "ssaa", "cull", "background")},
+        "light": {k: _plain(getattr(frame.light, k)) for k in ("position", "ambient", "diffuse", "specular")},
+        "material": {k: _plain(v) for k, v in frame.material.items()},
+        "render": {"shading": INTERPOLATIONS[settings.interpolation], "mode": settings.mode,
+                   "srgb": settings.srgb, "ssaa": settings.ssaa, "cull": settings.cull,
+                   "background": _plain(settings.background)},
         "mesh": {
             "positions": mesh.positions.tolist(),
             "normals": mesh.normals.tolist(),

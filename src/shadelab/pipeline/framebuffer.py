@@ -1,12 +1,31 @@
 """Buffers of one frame, and the resolve: supersample average, optional sRGB, 8 bits."""
 from __future__ import annotations
 
-import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["Framebuffer", "resolve", "store_rgb"]
+__all__ = ["Framebuffer", "VisBuffer", "Target", "resolve", "store_rgb", "to_8bit"]
+
+
+class VisBuffer(NamedTuple):
+    """The z-buffer and the visibility buffer, (H, W) samples each: what the raster pass
+    writes and the shading, edge and marker passes read."""
+
+    depth: np.ndarray  # float32 window depth, smaller is nearer
+    tri: np.ndarray  # int32 set-up triangle seen, -1 where none
+    l1: np.ndarray  # float32 screen-space barycentrics of its vertices 1 and 2
+    l2: np.ndarray
+
+
+class Target(NamedTuple):
+    """Where samples go: straight to 8 bits (``direct``) or to float colour for the resolve;
+    the unused one is a 1 x 1 placeholder."""
+
+    colour: np.ndarray  # (H, W, 3) float32
+    image: np.ndarray  # (H, W, 3) uint8
+    direct: bool
 
 
 class Framebuffer:
@@ -36,18 +55,23 @@ class Framebuffer:
             self._colour = np.empty((self.height, self.width, 3), np.float32)
 
     @property
-    def colour(self) -> np.ndarray:
-        """Float colour (the resolve's input); a 1 x 1 placeholder in direct frames."""
-        return self._colour if not self.direct else _PLACEHOLDER_F
+    def colour(self) -> np.ndarray | None:
+        """The float colour samples (the resolve's input); None in direct frames."""
+        return None if self.direct else self._colour
 
     @property
-    def target(self) -> np.ndarray:
-        """The 8-bit image (direct frames); a 1 x 1 placeholder otherwise."""
-        return self.image if self.direct else _PLACEHOLDER_U8
+    def vis(self) -> VisBuffer:
+        return VisBuffer(self.depth, self.vis_tri, self.vis_l1, self.vis_l2)
+
+    @property
+    def target(self) -> Target:
+        if self.direct:
+            return Target(_PLACEHOLDER_F, self.image, True)
+        return Target(self._colour, _PLACEHOLDER_U8, False)
 
     def fill(self, rgb: np.ndarray) -> None:
         if self.direct:
-            self.image[:] = np.floor(np.clip(rgb, 0, 1) * 255 + 0.5).astype(np.uint8)
+            self.image[:] = [to_8bit(c) for c in rgb]
         else:
             self._colour[:] = rgb
 
@@ -59,15 +83,19 @@ _PLACEHOLDER_F = np.zeros((1, 1, 3), np.float32)
 _PLACEHOLDER_U8 = np.zeros((1, 1, 3), np.uint8)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def store_rgb(colour, image, direct, y, x, r, g, b):
+@njit(cache=True, error_model="numpy")
+def to_8bit(v):
+    """[0, 1] -> 0..255, rounded to nearest (out-of-range values clamped)."""
+    return np.uint8(min(max(v, 0.0), 1.0) * 255.0 + 0.5)
+
+
+@njit(cache=True, error_model="numpy")
+def store_rgb(target, y, x, r, g, b):
     """Write one sample: quantised to 8 bits (direct) or kept as float for the resolve."""
-    if direct:
-        image[y, x, 0] = np.uint8(min(max(r, 0.0), 1.0) * 255.0 + 0.5)
-        image[y, x, 1] = np.uint8(min(max(g, 0.0), 1.0) * 255.0 + 0.5)
-        image[y, x, 2] = np.uint8(min(max(b, 0.0), 1.0) * 255.0 + 0.5)
+    if target.direct:
+        target.image[y, x, 0], target.image[y, x, 1], target.image[y, x, 2] = to_8bit(r), to_8bit(g), to_8bit(b)
     else:
-        colour[y, x, 0], colour[y, x, 1], colour[y, x, 2] = r, g, b
+        target.colour[y, x, 0], target.colour[y, x, 1], target.colour[y, x, 2] = r, g, b
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -92,7 +120,7 @@ def _resolve(colour, k, srgb, out):
                 v = min(max(acc * inv, 0.0), 1.0)  # averaged in linear light
                 if srgb:
                     v = _encode_srgb(v)
-                out[y, x, c] = np.uint8(math.floor(v * 255.0 + 0.5))
+                out[y, x, c] = to_8bit(v)
 
 
 def resolve(colour: np.ndarray, k: int, srgb: bool) -> np.ndarray:

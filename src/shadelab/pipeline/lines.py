@@ -73,7 +73,7 @@ def _visible(px, py, z, face0, face1, bias, depth, vis_tri, tri_i, tri_poly):
 
 @njit(cache=True, error_model="numpy", nogil=True)
 def draw_lines(p_clip, segments, faces, thickness, depth_test, bias, depth, vis_tri, tri_i, tri_poly,
-               colour, image, direct, rgb):
+               target, rgb):
     """Draw segments (E, 2) of vertex indices into the frame (see store_rgb); faces (E, 2)
     are the polygons beside each segment (-1 for none). thickness in samples (the ssaa
     factor)."""
@@ -103,4 +103,4 @@ def draw_lines(p_clip, segments, faces, thickness, depth_test, bias, depth, vis_
                     if depth_test and not _visible(px, py, z, faces[e, 0], faces[e, 1], bias, depth,
                                                    vis_tri, tri_i, tri_poly):
                         continue
-                    store_rgb(colour, image, direct, py, px, rgb[0], rgb[1], rgb[2])
+                    store_rgb(target, py, px, rgb[0], rgb[1], rgb[2])

@@ -16,7 +16,7 @@ _MARKER_RGB = np.array([1.0, 0.85, 0.2], np.float32)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _disc(colour, image, direct, depth, cx, cy, z, radius, rgb, rgb_hidden):
+def _disc(target, depth, cx, cy, z, radius, rgb, rgb_hidden):
     height, width = depth.shape
     r = int(radius) + 1
     for y in range(max(0, int(cy) - r), min(height, int(cy) + r + 1)):
@@ -27,14 +27,15 @@ def _disc(colour, image, direct, depth, cx, cy, z, radius, rgb, rgb_hidden):
             hidden = z > depth[y, x]
             c = rgb_hidden if hidden else rgb
             if dx * dx + dy * dy > (radius - 1.5) ** 2 and not hidden:  # a dark rim
-                store_rgb(colour, image, direct, y, x, 0.0, 0.0, 0.0)
+                store_rgb(target, y, x, 0.0, 0.0, 0.0)
             else:
-                store_rgb(colour, image, direct, y, x, c[0], c[1], c[2])
+                store_rgb(target, y, x, c[0], c[1], c[2])
 
 
-def draw_light_marker(frame, fb, tri_i, k: int) -> None:
-    """Draw the marker into fb.colour (samples, k = ssaa factor)."""
-    light = np.asarray(frame.light["position"], float)
+def draw_light_marker(frame, fb, tri_i) -> None:
+    """Draw the marker into the frame's buffers (samples: ssaa times the pixels)."""
+    k = frame.settings.ssaa
+    light = frame.light.position
     points = np.stack([light, np.zeros(3)])
     p_clip = to_clip(frame.clip_from_world, points)
     faces = np.full((1, 2), -1, np.int64)
@@ -42,9 +43,8 @@ def draw_light_marker(frame, fb, tri_i, k: int) -> None:
     faint = (0.45 * _MARKER_RGB).astype(np.float32)
     seg = np.array([[0, 1]], np.int64)
     empty = np.zeros(1, np.int64)
-    targets = (fb.colour, fb.target, fb.direct)
-    draw_lines(p_clip, seg, faces, k, False, 0.0, fb.depth, fb.vis_tri, tri_i, empty, *targets, faint)
-    draw_lines(p_clip, seg, faces, k, True, 0.0, fb.depth, fb.vis_tri, tri_i, empty, *targets, _MARKER_RGB)
+    draw_lines(p_clip, seg, faces, k, False, 0.0, fb.depth, fb.vis_tri, tri_i, empty, fb.target, faint)
+    draw_lines(p_clip, seg, faces, k, True, 0.0, fb.depth, fb.vis_tri, tri_i, empty, fb.target, _MARKER_RGB)
     c = p_clip[0]
     if c[3] <= 0 or not (-c[3] <= c[2] <= c[3]):
         return  # the light is behind the eye or outside the depth range
@@ -52,4 +52,4 @@ def draw_light_marker(frame, fb, tri_i, k: int) -> None:
     x = (c[0] / c[3] + 1) * 0.5 * w
     y = (1 - c[1] / c[3]) * 0.5 * h
     z = (c[2] / c[3] + 1) * 0.5
-    _disc(fb.colour, fb.target, fb.direct, fb.depth, x, y, z, 7.0 * k, _MARKER_RGB, faint)
+    _disc(fb.target, fb.depth, x, y, z, 7.0 * k, _MARKER_RGB, faint)

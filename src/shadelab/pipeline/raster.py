@@ -78,7 +78,9 @@ def _clamp_span(value, step, inv_step, lo, hi):
 
 
 @njit(cache=True, error_model="numpy")
-def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, width, depth, vis_tri, vis_l1, vis_l2):
+def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, vis):
+    depth, vis_tri, vis_l1, vis_l2 = vis.depth, vis.tri, vis.l1, vis.l2
+    width = depth.shape[1]
     # Stored as int32 (half the memory traffic); the edge functions need 64 bits.
     x0, y0 = np.int64(tri_i[t, X0]), np.int64(tri_i[t, Y0])
     x1, y1 = np.int64(tri_i[t, X1]), np.int64(tri_i[t, Y1])
@@ -140,17 +142,23 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, width, depth, vis_tri, vis_l1,
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def raster_bands(tri_i, tri_f, starts, entries, band_height, order, width, height, depth, vis_tri, vis_l1, vis_l2):
-    """Clear and fill the depth and visibility buffers, band by band in parallel; ``order``
-    lists the bands so that each thread's share is spread over the frame (band_order).
-
-    depth (H, W) float32; vis_tri (H, W) int32, -1 where empty; vis_l1, vis_l2 (H, W)
-    float32 screen-space barycentrics of vertices 1 and 2 of triangle vis_tri."""
+def raster_bands(setup, bands, vis):
+    """Clear and fill the depth and visibility buffers (framebuffer.VisBuffer), band by
+    band in parallel; ``bands.order`` lists the bands so that each thread's share is
+    spread over the frame (band_layout)."""
+    # Bundles are unpacked before the parallel loop: numba 0.6x loses stores made through a
+    # tuple's field inside prange (``vis.depth[y, x] = ...``), though calls that take it work.
+    depth, vis_tri, order, starts, entries, band_height = (vis.depth, vis.tri, bands.order, bands.starts,
+                                                           bands.entries, bands.height)
+    tri_i, tri_f = setup.tri_i, setup.tri_f
+    height, width = depth.shape
     for j in prange(order.shape[0]):
         band = order[j]
         y_lo = band * band_height
         y_hi = min(height, y_lo + band_height)
-        depth[y_lo:y_hi, :] = DEPTH_CLEAR
-        vis_tri[y_lo:y_hi, :] = -1
+        for y in range(y_lo, y_hi):
+            for x in range(width):
+                depth[y, x] = DEPTH_CLEAR
+                vis_tri[y, x] = -1
         for k in range(starts[band], starts[band + 1]):
-            _raster_triangle(entries[k], tri_i, tri_f, y_lo, y_hi, width, depth, vis_tri, vis_l1, vis_l2)
+            _raster_triangle(entries[k], tri_i, tri_f, y_lo, y_hi, vis)

@@ -1,7 +1,8 @@
 """The renderer: one frame through the whole pipeline.
 
-    scene -> Mesh (cached) -> vertex stage -> clip / cull / set-up -> bin into bands
-          -> raster (z-buffer + visibility buffer) -> shade -> edges -> resolve -> image
+    scene -> Frame (frame_for: the only place the scene is read) -> vertex stage
+          -> clip / cull / set-up -> bin into bands -> raster (z-buffer + visibility buffer)
+          -> shade -> edges -> resolve -> image
 
 A Renderer is kept across frames: the mesh is re-tessellated only when the body or the
 accuracy changes, buffers are reused while the size stays, and the kernels are compiled
@@ -11,59 +12,35 @@ from __future__ import annotations
 
 import sys
 import threading
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
-from ..camera import Camera
-from ..linalg import Quaternion, scale, translate
-from ..shading.models import pack_params
-from ..solid import body_of
+from ..shading.specialise import call_keyed
+from ..solid import body_of, mesh_of
+from .frame import FLAT, GOURAUD, Frame, frame_from_scene
 from .framebuffer import Framebuffer
 from .lines import draw_lines
 from .raster import band_layout, raster_bands
-from .setup import bin_triangles, setup_triangles
-from .shade_pass import FLAT, GOURAUD, PHONG, shade_pixels, shade_points, world_positions
+from .setup import Bands, Triangles, bin_triangles, setup_triangles
+from .shade_pass import Surface, shade_interpolated, shade_per_pixel
 from .vertex_stage import MeshData, transform_directions, transform_points, vertex_stage
 
-__all__ = ["Renderer", "Frame"]
+__all__ = ["Renderer", "Frame", "Drawn"]
 
 TILE_SAMPLES = 1 << 24  # larger frames are rendered in tiles of at most this many samples
-_MODES = {"flat": FLAT, "gouraud": GOURAUD, "phong": PHONG}
-_BODY_KEYS = ("body.a", "body.b", "body.height", "body.plane", "tessellation.tolerance", "tessellation.segments")
 _EDGE_BIAS = 0.01  # line depth-test bias, as a fraction of the body's radius in view depth
+_NO_COLOURS = np.zeros((2, 1, 3))
 
 
-@dataclass(frozen=True)
-class Frame:
-    """Everything a frame was made of, in the spaces the names say."""
+class Drawn(NamedTuple):
+    """What the last frame (or tile) drew, in the spaces the names say."""
 
-    width: int  # output pixels
-    height: int
-    ssaa: int
-    world_from_model: np.ndarray
-    view_from_world: np.ndarray
-    clip_from_view: np.ndarray
-    camera: Camera
-    params: np.ndarray  # the shading parameter block
-    material: dict
-    light: dict
-
-    @property
-    def clip_from_world(self) -> np.ndarray:
-        return self.clip_from_view @ self.view_from_world
-
-
-def _ndc_from_tile(x0, y0, x1, y1, width, height) -> np.ndarray:
-    """Maps the NDC rectangle of window pixels [x0, x1) x [y0, y1) onto [-1, 1]^2, so a
-    tile renders exactly as its part of the whole frame (applied to clip coordinates)."""
-    nx0, nx1 = 2.0 * x0 / width - 1.0, 2.0 * x1 / width - 1.0
-    ny0, ny1 = 1.0 - 2.0 * y1 / height, 1.0 - 2.0 * y0 / height  # NDC y grows upwards
-    m = np.eye(4)
-    m[0, 0], m[0, 3] = 2.0 / (nx1 - nx0), -(nx1 + nx0) / (nx1 - nx0)
-    m[1, 1], m[1, 3] = 2.0 / (ny1 - ny0), -(ny1 + ny0) / (ny1 - ny0)
-    return m  # x_clip' = a x_clip + b w_clip: row 3 (w) is untouched
+    p_world: np.ndarray  # (N, 3) render vertices
+    p_clip: np.ndarray  # (N, 4)
+    n_world: np.ndarray  # (N, 3) unit
+    setup: Triangles
 
 
 def _compile_notice(delay: float = 1.0) -> threading.Timer:
@@ -81,13 +58,13 @@ class Renderer:
     _warm = False  # kernels compiled in this process
 
     def __init__(self):
-        self._mesh_key = None
+        self._body_key = None
         self.mesh_data: MeshData | None = None
         self._framebuffer: Framebuffer | None = None
-        self.frame: Frame | None = None
-        self._last = None
+        self.frame: Frame | None = None  # the last frame rendered (whole, even if drawn in tiles)
+        self.drawn: Drawn | None = None
 
-    # ---- the solid ------------------------------------------------------------
+    # ---- the scene, read here only -----------------------------------------------
     def mesh_for(self, scene, mesh=None) -> MeshData:
         """The scene's polyhedron (re-tessellated only when the body or accuracy changed),
         or ``mesh``, any closed or open Mesh, turned about its bounding-box centre."""
@@ -95,53 +72,65 @@ class Renderer:
             if self.mesh_data is None or self.mesh_data.mesh is not mesh:
                 centre = 0.5 * (mesh.positions.min(axis=0) + mesh.positions.max(axis=0))
                 self.mesh_data = MeshData.of(mesh, centre)
-                self._mesh_key = None
+                self._body_key = None
             return self.mesh_data
-        key = tuple(scene[k] for k in _BODY_KEYS)
-        if key != self._mesh_key:
+        key = scene.body_key()
+        if key != self._body_key:
             body = body_of(scene)
-            mesh = body.tessellate(tolerance=scene["tessellation.tolerance"],
-                                   segments=scene["tessellation.segments"])
-            self.mesh_data = MeshData.of(mesh, body.centre())
-            self._mesh_key = key
+            self.mesh_data = MeshData.of(mesh_of(scene, body), body.centre())
+            self._body_key = key
         return self.mesh_data
+
+    def frame_for(self, scene, width: int | None = None, height: int | None = None, mesh=None,
+                  light_marker: bool = False) -> Frame:
+        """The typed Frame of ``scene`` (at its size unless given): matrices, camera, render
+        settings, light, material and shader, and the mesh. Nothing after this reads the
+        scene. light_marker: draw the viewer's light marker (the depth range holds it)."""
+        return frame_from_scene(scene, self.mesh_for(scene, mesh), width, height, light_marker)
 
     @property
     def mesh(self):
         return self.mesh_data.mesh if self.mesh_data else None
 
-    # ---- the frame ------------------------------------------------------------
-    def frame_for(self, scene, width: int | None = None, height: int | None = None, mesh=None,
-                  fit_light: bool = False, tile=None) -> Frame:
-        """Matrices and parameters of a frame. fit_light: the depth range also holds the
-        light; tile: (x0, y0, x1, y1), the part of the width x height image to draw."""
-        data = self.mesh_for(scene, mesh)
-        width = width or scene["render.width"]
-        height = height or scene["render.height"]
-        rotation = Quaternion.from_euler_xyz(scene["object.rotation"])
-        s = scene["object.scale"]
-        # Turn and scale about the body's centre, then place the centre at the translation.
-        world_from_model = (translate(scene["object.translation"]) @ scale(s) @ rotation.matrix()
-                            @ translate(-data.centre))
-        centre, radius = np.asarray(scene["object.translation"], float), s * data.radius
-        if fit_light:  # the smallest sphere holding the body's sphere and the light
-            light = np.asarray(scene["light.position"], float)
-            gap = float(np.linalg.norm(light - centre))
-            if gap > radius:
-                new_radius = 0.5 * (gap + radius)
-                centre = centre + (light - centre) * ((new_radius - radius) / gap)
-                radius = new_radius
-        camera = Camera.for_scene(scene, centre, radius, width / height)
-        material = dict(scene.material(), model=scene["material.model"])
-        light = {k: scene[f"light.{k}"] for k in ("position", "ambient", "diffuse", "specular")}
-        params = pack_params(material, light, camera.eye_world, camera.view_dir_world())
-        clip_from_view = camera.clip_from_view()
-        if tile is not None:
-            x0, y0, x1, y1 = tile
-            clip_from_view = _ndc_from_tile(x0, y0, x1, y1, width, height) @ clip_from_view
-            width, height = x1 - x0, y1 - y0
-        return Frame(width, height, scene["render.ssaa"], world_from_model, camera.view_from_world(),
-                     clip_from_view, camera, params, material, light)
+    # ---- the frame ------------------------------------------------------------------
+    def render(self, scene, width: int | None = None, height: int | None = None,
+               light_marker: bool = False, mesh=None, progress=None) -> np.ndarray:
+        """The scene as a (height, width, 3) uint8 image (size from the scene unless given).
+
+        light_marker: draw the light (the viewer's overlay); mesh: draw this Mesh instead
+        of the scene's body. See render_frame for ``progress``."""
+        return self.render_frame(self.frame_for(scene, width, height, mesh, light_marker), progress)
+
+    def render_frame(self, frame: Frame, progress=None) -> np.ndarray | None:
+        """The frame as a (height, width, 3) uint8 image. Frames over TILE_SAMPLES samples
+        are drawn tile by tile, and ``progress(done, total)`` is called after each tile; if
+        it returns False the render stops and returns None."""
+        self.frame = frame
+        k = frame.settings.ssaa
+        timer = None if Renderer._warm else _compile_notice()
+        try:
+            if frame.width * frame.height * k * k <= TILE_SAMPLES:
+                image = self._render(frame)
+                if progress is not None:
+                    progress(1, 1)
+            else:
+                image = self._render_tiled(frame, progress, max(1, 4096 // k))
+        finally:
+            if timer is not None:
+                timer.cancel()
+        Renderer._warm = True
+        return image
+
+    def _render_tiled(self, frame, progress, size):
+        out = np.empty((frame.height, frame.width, 3), np.uint8)
+        tiles = [(x, y, min(frame.width, x + size), min(frame.height, y + size))
+                 for y in range(0, frame.height, size) for x in range(0, frame.width, size)]
+        for done, (x0, y0, x1, y1) in enumerate(tiles, 1):
+            out[y0:y1, x0:x1] = self._render(frame.tile(x0, y0, x1, y1))
+            if progress is not None and progress(done, len(tiles)) is False:
+                return None
+        self._framebuffer = None  # tile-sized buffers are not worth keeping
+        return out
 
     def _buffers(self, width: int, height: int) -> Framebuffer:
         fb = self._framebuffer
@@ -149,128 +138,79 @@ class Renderer:
             fb = self._framebuffer = Framebuffer(width, height)
         return fb
 
-    def render(self, scene, width: int | None = None, height: int | None = None,
-               light_marker: bool = False, mesh=None, progress=None) -> np.ndarray:
-        """The scene as a (height, width, 3) uint8 image (size from the scene unless given).
-
-        light_marker: draw the light (the viewer's overlay); mesh: draw this Mesh instead
-        of the scene's body. Frames over TILE_SAMPLES samples are drawn tile by tile, and
-        ``progress(done, total)`` is called after each tile; if it returns False the render
-        stops and returns None."""
-        width = width or scene["render.width"]
-        height = height or scene["render.height"]
-        k = scene["render.ssaa"]
-        timer = None if Renderer._warm else _compile_notice()
-        try:
-            if width * height * k * k <= TILE_SAMPLES:
-                image = self._render(scene, width, height, light_marker, mesh)
-                if progress is not None:
-                    progress(1, 1)
-            else:
-                image = self._render_tiled(scene, width, height, mesh, progress, max(1, 4096 // k))
-        finally:
-            if timer is not None:
-                timer.cancel()
-        Renderer._warm = True
-        return image
-
-    def _render_tiled(self, scene, width, height, mesh, progress, size):
-        out = np.empty((height, width, 3), np.uint8)
-        tiles = [(x, y, min(width, x + size), min(height, y + size))
-                 for y in range(0, height, size) for x in range(0, width, size)]
-        for done, tile in enumerate(tiles, 1):
-            x0, y0, x1, y1 = tile
-            out[y0:y1, x0:x1] = self._render(scene, width, height, False, mesh, tile)
-            if progress is not None and progress(done, len(tiles)) is False:
-                return None
-        self._framebuffer = None  # tile-sized buffers are not worth keeping
-        return out
-
-    def _render(self, scene, width, height, light_marker, mesh, tile=None) -> np.ndarray:
-        frame = self.frame = self.frame_for(scene, width, height, mesh, fit_light=light_marker, tile=tile)
-        k = frame.ssaa
-        w, h = frame.width * k, frame.height * k
-        data = self.mesh_data
-        mesh = data.mesh
+    def _render(self, frame: Frame) -> np.ndarray:
+        settings, data = frame.settings, frame.mesh
+        w, h = frame.samples
         fb = self._buffers(w, h)
-        mode = scene["render.mode"]
-        p_world, p_clip, n_world = vertex_stage(frame.world_from_model, frame.clip_from_world, mesh.positions,
-                                                mesh.normals)
-        tri_i, tri_f, weights = setup_triangles(p_clip, mesh.triangles, w, h, bool(scene["render.cull"]))
-        self._last = (p_world, tri_i, tri_f, weights)
+        p_world, p_clip, n_world = vertex_stage(frame.world_from_model, frame.clip_from_world,
+                                                data.mesh.positions, data.mesh.normals)
+        setup = setup_triangles(p_clip, data.mesh.triangles, w, h, settings.cull)
+        self.drawn = Drawn(p_world, p_clip, n_world, setup)
         band_height, order = band_layout(h, numba.get_num_threads())
-        starts, entries = bin_triangles(tri_i, band_height, len(order))
-        raster_bands(tri_i, tri_f, starts, entries, band_height, order, w, h, fb.depth, fb.vis_tri, fb.vis_l1,
-                     fb.vis_l2)
-        background = np.asarray(scene["render.background"], np.float64)
-        srgb = bool(scene["render.srgb"])
-        fb.begin(direct=(k == 1 and not srgb))
-        if mode in ("shaded", "shaded_edges"):
-            self._shade(scene, frame, data, p_world, n_world, tri_i, tri_f, weights, fb, background)
+        starts, entries = bin_triangles(setup.tri_i, band_height, len(order))
+        raster_bands(setup, Bands(starts, entries, band_height, order), fb.vis)
+        fb.begin(direct=(settings.ssaa == 1 and not settings.srgb))
+        if settings.fills:
+            self._shade(frame, p_world, n_world, setup, fb)
         else:
-            fb.fill(background)
-        if mode != "shaded":
-            self._draw_edges(frame, data, p_clip, tri_i, fb, mode, background, k)
-        if light_marker:
+            fb.fill(settings.background)
+        if settings.edges:
+            self._draw_edges(frame, p_clip, setup, fb)
+        if frame.light_marker:
             from .overlay import draw_light_marker
 
-            draw_light_marker(frame, fb, tri_i, k)
-        return fb.finish(k, srgb)
+            draw_light_marker(frame, fb, setup.tri_i)
+        return fb.finish(settings.ssaa, settings.srgb)
 
     @property
     def framebuffer(self) -> Framebuffer | None:
         """The last frame's buffers, in samples (ssaa x the output size)."""
         return self._framebuffer
 
-    def world_positions(self) -> np.ndarray:
-        """(H, W, 3) world point seen at each sample of the last frame; NaN where none."""
-        p_world, tri_i, tri_f, weights = self._last
-        fb = self._framebuffer
-        out = np.empty((fb.height, fb.width, 3))
-        world_positions(fb.vis_tri, fb.vis_l1, fb.vis_l2, tri_i, tri_f, weights, self.mesh.triangles, p_world, out)
-        return out
-
-    def _shade(self, scene, frame, data, p_world, n_world, tri_i, tri_f, weights, fb, background):
-        mesh = data.mesh
-        mode = _MODES[scene["render.shading"]]
+    def _shade(self, frame, p_world, n_world, setup, fb):
+        data, settings, shader = frame.mesh, frame.settings, frame.shader
         face_n_world = transform_directions(frame.world_from_model, data.polygon_normals)
-        two_sided = not scene["render.cull"]
-        vertex_colour = np.zeros((2, 1, 3))
-        polygon_colour = np.zeros((2, 1, 3))
+        mode = settings.interpolation
+        vertex_colour = polygon_colour = _NO_COLOURS
         if mode == GOURAUD:
-            vertex_colour = self._lit(frame.params, n_world, p_world, two_sided)
+            vertex_colour = self._lit(shader, n_world, p_world, not settings.cull)
         elif mode == FLAT:
             centroids = transform_points(frame.world_from_model, data.polygon_centroids)
-            polygon_colour = self._lit(frame.params, face_n_world, centroids, two_sided)
-        shade_pixels(fb.vis_tri, fb.vis_l1, fb.vis_l2, tri_i, tri_f, weights, mesh.triangles,
-                     mesh.triangle_polygon, mode, p_world, n_world, face_n_world, vertex_colour, polygon_colour,
-                     frame.params, background, fb.colour, fb.target, fb.direct, 4 * numba.get_num_threads())
+            polygon_colour = self._lit(shader, face_n_world, centroids, not settings.cull)
+        surface = Surface(data.mesh.triangles, data.mesh.triangle_polygon, p_world, n_world, face_n_world,
+                          vertex_colour, polygon_colour)
+        if mode in (FLAT, GOURAUD):
+            shade_interpolated(fb.vis, setup, surface, fb.target, mode == FLAT, settings.background)
+        else:
+            call_keyed(shade_per_pixel, 4, fb.vis, setup, surface, fb.target, shader.key, shader.params,
+                       settings.background, 4 * numba.get_num_threads())
 
     @staticmethod
-    def _lit(params, normals, points, two_sided) -> np.ndarray:
+    def _lit(shader, normals, points, two_sided) -> np.ndarray:
+        """(2, n, 3): front-face colours, then back-face ones (lit from behind) if two-sided."""
         out = np.zeros((2, len(normals), 3))
-        shade_points(params, normals, points, False, out[0])
+        out[0] = shader.shade_points(normals, points)
         if two_sided:
-            shade_points(params, normals, points, True, out[1])
+            out[1] = shader.shade_points(normals, points, flip=True)
         return out
 
-    def _draw_edges(self, frame, data, p_clip, tri_i, fb, mode, background, k):
-        if mode == "shaded_edges":
+    def _draw_edges(self, frame, p_clip, setup, fb):
+        data, settings = frame.mesh, frame.settings
+        if settings.mode == "shaded_edges":
             rgb = np.zeros(3, np.float32)
         else:  # lines in the colour that stands out from the background
-            luminance = float(np.dot(background, [0.2126, 0.7152, 0.0722]))
+            luminance = float(np.dot(settings.background, [0.2126, 0.7152, 0.0722]))
             rgb = np.full(3, 0.0 if luminance > 0.5 else 0.92, np.float32)
-        depth_test = mode != "wireframe"
-        bias = self._edge_bias(frame, data)
-        draw_lines(p_clip, data.edges, data.edge_faces, k, depth_test, bias, fb.depth, fb.vis_tri, tri_i,
-                   data.mesh.triangle_polygon, fb.colour, fb.target, fb.direct, rgb)
+        depth_test = settings.mode != "wireframe"
+        draw_lines(p_clip, data.edges, data.edge_faces, settings.ssaa, depth_test, self._edge_bias(frame),
+                   fb.depth, fb.vis_tri, setup.tri_i, data.mesh.triangle_polygon, fb.target, rgb)
 
     @staticmethod
-    def _edge_bias(frame, data) -> float:
+    def _edge_bias(frame) -> float:
         """_EDGE_BIAS of the body's radius, as a window-depth difference at its centre."""
         cam = frame.camera
         s = float(np.cbrt(abs(np.linalg.det(frame.world_from_model[:3, :3]))))
-        delta = _EDGE_BIAS * s * data.radius
+        delta = _EDGE_BIAS * s * frame.mesh.radius
         n, f = cam.near, cam.far
         if cam.projection == "orthographic":
             return delta / (f - n)

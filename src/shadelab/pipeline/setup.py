@@ -11,11 +11,13 @@ vertices and the visibility buffer can name original triangles.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["SUB", "GUARD", "setup_triangles", "bin_triangles", "TRI_I_COLS", "TRI_F_COLS"]
+__all__ = ["SUB", "GUARD", "Triangles", "Bands", "setup_triangles", "bin_triangles", "plane_distance",
+           "TRI_I_COLS", "TRI_F_COLS"]
 
 SUB = 256  # sub-pixel steps per pixel: window coordinates are snapped to 1/256 pixel, as GPUs do
 GUARD = 4.0  # guard band, in NDC units: primitives are clipped at |x|, |y| <= GUARD * w
@@ -32,9 +34,27 @@ TRI_F_COLS = 6
 _MAX_OUT = 7  # a triangle clipped by 6 planes is at most a 9-gon: 7 triangles
 
 
+class Triangles(NamedTuple):
+    """Set-up triangles: rows with ROW_LO > ROW_HI are empty slots."""
+
+    tri_i: np.ndarray  # (M, TRI_I_COLS) int32
+    tri_f: np.ndarray  # (M, TRI_F_COLS) float64
+    weights: np.ndarray  # (K, 3, 3) float64: clipped vertices as weights over the original's
+
+
+class Bands(NamedTuple):
+    """Triangles binned into horizontal bands of ``height`` rows, handed out in ``order``."""
+
+    starts: np.ndarray  # (n_bands + 1,) int64 offsets into entries
+    entries: np.ndarray  # int64 triangle indices
+    height: int
+    order: np.ndarray  # int64 band indices
+
+
 @njit(cache=True, error_model="numpy")
-def _plane_distance(k, x, y, z, w):
-    """Signed distance-like value to clip plane k; >= 0 is inside."""
+def plane_distance(k, x, y, z, w):
+    """Signed distance-like value of clip-space (x, y, z, w) to clip plane k (0 near,
+    1 far, 2..5 the guard band's left, right, bottom, top); >= 0 is inside."""
     if k == 0:
         return w + z  # near: z >= -w
     if k == 1:
@@ -52,7 +72,7 @@ def _plane_distance(k, x, y, z, w):
 def _outcode(x, y, z, w):
     code = 0
     for k in range(6):
-        if _plane_distance(k, x, y, z, w) < 0.0:
+        if plane_distance(k, x, y, z, w) < 0.0:
             code |= 1 << k
     return code
 
@@ -79,10 +99,11 @@ def _clip_polygon(poly, count, planes, scratch):
         n = 0
         for i in range(count):
             j = (i + 1) % count
-            di = _plane_distance(k, src[i, 0], src[i, 1], src[i, 2], src[i, 3])
-            dj = _plane_distance(k, src[j, 0], src[j, 1], src[j, 2], src[j, 3])
+            di = plane_distance(k, src[i, 0], src[i, 1], src[i, 2], src[i, 3])
+            dj = plane_distance(k, src[j, 0], src[j, 1], src[j, 2], src[j, 3])
             if di >= 0.0:
-                dst[n, :] = src[i, :]
+                for c in range(7):
+                    dst[n, c] = src[i, c]
                 n += 1
             if (di >= 0.0) != (dj >= 0.0):
                 a, b, da, db = i, j, di, dj
@@ -96,7 +117,9 @@ def _clip_polygon(poly, count, planes, scratch):
         src, dst = dst, src
         in_scratch = not in_scratch
     if in_scratch:
-        poly[:count, :] = src[:count, :]
+        for i in range(count):
+            for c in range(7):
+                poly[i, c] = src[i, c]
     return count
 
 
@@ -163,60 +186,61 @@ def _classify(p_clip, tris):
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def _assemble(p_clip, tris, kind, slot_of, clip_of, width, height, cull, out_i, out_f, weights):
+def _assemble(p_clip, tris, kind, slot_of, clip_of, width, height, cull, out):
+    out_i, out_f, weights = out.tri_i, out.tri_f, out.weights
     n = tris.shape[0]
+    # Typed int64, not literals: a literal argument compiles a callee once more for its value.
+    n_in, identity, first = np.int64(3), np.int64(-1), np.int64(0)
     for t in prange(n):
         if kind[t] == 0:
             continue
         slot = slot_of[t]
         a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
         if kind[t] == 1:  # the fast path: straight from the vertex stage, nothing allocated
-            if not _emit(out_i, out_f, slot, p_clip, a, b, c, width, height, cull, t, -1):
+            if not _emit(out_i, out_f, slot, p_clip, a, b, c, width, height, cull, t, identity):
                 out_i[slot, ROW_LO], out_i[slot, ROW_HI] = 1, 0
             elif out_i[slot, ORIG] >= 0:
                 out_i[slot, WREF] = -2  # front faces were stored with vertices 1 and 2 swapped
             continue
         v = np.empty((16, 7))
         for k in range(3):
-            v[k, :4] = p_clip[tris[t, k]]
-            v[k, 4:] = 0.0
-            v[k, 4 + k] = 1.0
+            for j in range(4):
+                v[k, j] = p_clip[tris[t, k], j]
+            for j in range(3):
+                v[k, 4 + j] = 1.0 if j == k else 0.0
         planes = (_outcode(p_clip[a, 0], p_clip[a, 1], p_clip[a, 2], p_clip[a, 3])
                   | _outcode(p_clip[b, 0], p_clip[b, 1], p_clip[b, 2], p_clip[b, 3])
                   | _outcode(p_clip[c, 0], p_clip[c, 1], p_clip[c, 2], p_clip[c, 3]))
-        count = _clip_polygon(v, 3, planes, np.empty((16, 7)))
+        count = _clip_polygon(v, n_in, planes, np.empty((16, 7)))
         for k in range(_MAX_OUT):  # a fan over the clipped polygon
             s = slot + k
             out_i[s, ROW_LO], out_i[s, ROW_HI] = 1, 0
             if k + 2 >= count:
                 continue
             w = clip_of[t] * _MAX_OUT + k
-            if _emit(out_i, out_f, s, v, 0, k + 1, k + 2, width, height, cull, t, w):
+            if _emit(out_i, out_f, s, v, first, k + 1, k + 2, width, height, cull, t, w):
                 front = out_i[s, ORIG] >= 0
                 rows = (0, k + 2, k + 1) if front else (0, k + 1, k + 2)  # as stored
                 for r in range(3):
-                    weights[w, r, :] = v[rows[r], 4:]
+                    for j in range(3):
+                        weights[w, r, j] = v[rows[r], 4 + j]
 
 
 def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: int, cull: bool):
     """Clip, project, cull and set up triangles.
 
-    p_clip: (N, 4) float64 clip coordinates; tris: (T, 3) int64. Returns
-    (tri_i (M, 10) int32, tri_f (M, 6) float64, weights (K, 3, 3) float64); rows with
-    ROW_LO > ROW_HI are empty slots."""
+    p_clip: (N, 4) float64 clip coordinates; tris: (T, 3) int64. Returns Triangles."""
     kind = _classify(p_clip, tris)
     per = np.where(kind == 1, 1, np.where(kind == 2, _MAX_OUT, 0))
     slot_of = np.concatenate([[0], np.cumsum(per)[:-1]]) if len(per) else np.zeros(0, np.int64)
     total = int(per.sum())
     clipped = kind == 2
     clip_of = np.cumsum(clipped) - 1
-    out_i = np.empty((total, TRI_I_COLS), np.int32)
-    out_f = np.empty((total, TRI_F_COLS))
-    weights = np.empty((int(clipped.sum()) * _MAX_OUT, 3, 3))
+    out = Triangles(np.empty((total, TRI_I_COLS), np.int32), np.empty((total, TRI_F_COLS)),
+                    np.empty((int(clipped.sum()) * _MAX_OUT, 3, 3)))
     if total:
-        _assemble(p_clip, tris, kind, slot_of.astype(np.int64), clip_of.astype(np.int64),
-                  width, height, cull, out_i, out_f, weights)
-    return out_i, out_f, weights
+        _assemble(p_clip, tris, kind, slot_of.astype(np.int64), clip_of.astype(np.int64), width, height, cull, out)
+    return out
 
 
 @njit(cache=True, error_model="numpy", nogil=True)

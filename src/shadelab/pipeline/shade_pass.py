@@ -1,41 +1,46 @@
-"""Deferred shading over the visibility buffer: per pixel, the original triangle and its
+"""Deferred shading over the visibility buffer: per sample, the original triangle and its
 perspective-correct barycentrics give the interpolated attributes, then the colour.
 
-Interpolation modes:
-  flat     one colour per polygon (lit at its centroid with its plane's normal)
-  gouraud  colours lit and clamped at the vertices, interpolated
-  phong    normal and position interpolated, the normal renormalised, lit per pixel
+Interpolation (RenderSettings.interpolation):
+  FLAT       one colour per polygon (lit at its centroid with its plane's normal)
+  GOURAUD    colours lit and clamped at the vertices, interpolated
+  PER_PIXEL  normal and position interpolated, the normal renormalised, lit per sample
+             ("phong" in the scene: Phong's interpolation, whatever the lighting model)
+
+Both kernels take bundles: the visibility buffer (framebuffer.VisBuffer), the set-up
+triangles (setup.Triangles), the surface (Surface) and the target (framebuffer.Target).
 """
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
+from numba import literally, njit, prange
 
-from numba import njit, prange
-
-from ..shading.models import MODEL, clamp01, shade, shade_row, shade_row_cook_torrance
-from .framebuffer import store_rgb
+from ..shading.models import clamp01, shade_samples
+from .framebuffer import store_rgb, to_8bit
 from .setup import IW0, IW1, IW2, ORIG, WREF
 
-__all__ = ["shade_pixels", "shade_points", "world_positions", "FLAT", "GOURAUD", "PHONG"]
-
-FLAT, GOURAUD, PHONG = 0, 1, 2
+__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics"]
 
 
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def shade_points(params, normals, points, flip, out):
-    """Clamped colours of points (n, 3) with unit normals (n, 3), normals negated if flip."""
-    sign = -1.0 if flip else 1.0
-    for k in prange(normals.shape[0]):
-        r, g, b = shade(params, sign * normals[k, 0], sign * normals[k, 1], sign * normals[k, 2],
-                        points[k, 0], points[k, 1], points[k, 2])
-        out[k, 0], out[k, 1], out[k, 2] = clamp01(r), clamp01(g), clamp01(b)
+class Surface(NamedTuple):
+    """The mesh as the shading pass reads it, world space."""
+
+    triangles: np.ndarray  # (T, 3) int64 render-vertex indices
+    triangle_polygon: np.ndarray  # (T,) int64
+    p_world: np.ndarray  # (N, 3) render-vertex positions
+    n_world: np.ndarray  # (N, 3) unit render-vertex normals
+    face_n_world: np.ndarray  # (P, 3) unit polygon normals
+    vertex_colour: np.ndarray  # (2, N, 3) Gouraud colours, front then back faces; (2, 1, 3) unused
+    polygon_colour: np.ndarray  # (2, P, 3) flat colours, likewise
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _original_barycentrics(t, l1, l2, tri_i, tri_f, weights):
-    """Perspective-correct weights over the original triangle's vertices."""
+@njit(cache=True, error_model="numpy")
+def original_barycentrics(t, l1, l2, setup):
+    """Perspective-correct weights (q0, q1, q2) over set-up triangle t's original triangle."""
+    tri_i, tri_f, weights = setup.tri_i, setup.tri_f, setup.weights
     q0 = (1.0 - l1 - l2) * tri_f[t, IW0]
     q1 = l1 * tri_f[t, IW1]
     q2 = l2 * tri_f[t, IW2]
@@ -51,22 +56,67 @@ def _original_barycentrics(t, l1, l2, tri_i, tri_f, weights):
             q0 * weights[w, 0, 2] + q1 * weights[w, 1, 2] + q2 * weights[w, 2, 2])
 
 
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def shade_pixels(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly, mode,
-                 pos_world, nrm_world, face_nrm_world, vertex_colour, polygon_colour, params, background,
-                 colour, image, direct, chunks):
-    """Fill the frame: image (H, W, 3) uint8 when direct, else colour (H, W, 3) float32. vertex_colour / polygon_colour: (2, n, 3), front then
-    back-face colours (back faces, seen only without culling, are lit from behind their
-    surface: two-sided lighting).
+@njit(cache=True, error_model="numpy")
+def _sample(vis, setup, surface, y, x):
+    """(original triangle, side (1 = back face), q0, q1, q2) of the sample at (y, x)."""
+    t = vis.tri[y, x]
+    orig = setup.tri_i[t, ORIG]
+    side = 0
+    if orig < 0:
+        orig, side = -1 - orig, 1
+    q0, q1, q2 = original_barycentrics(t, vis.l1[y, x], vis.l2[y, x], setup)
+    return orig, side, q0, q1, q2
 
-    Per pixel ("phong") shading runs row by row in two steps: the interpolated normals and
-    positions of the row's covered pixels are gathered into arrays, then one lighting loop
-    runs over them, which the compiler can vectorise."""
+
+@njit(cache=True, error_model="numpy")
+def _store_background(target, y, x, background, bg):
+    if target.direct:
+        target.image[y, x, 0], target.image[y, x, 1], target.image[y, x, 2] = bg[0], bg[1], bg[2]
+    else:
+        target.colour[y, x, 0], target.colour[y, x, 1], target.colour[y, x, 2] = \
+            background[0], background[1], background[2]
+
+
+@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
+def shade_interpolated(vis, setup, surface, target, flat, background):
+    """Flat (polygon colours) or Gouraud (vertex colours, interpolated) over the frame."""
+    # Fields are read into locals before prange: numba loses stores through a tuple's field
+    # inside a parallel loop, so no bundle field is touched there directly (calls are fine).
+    vis_tri, polygon_colour, vertex_colour, tri_poly, tris = (vis.tri, surface.polygon_colour, surface.vertex_colour,
+                                                             surface.triangle_polygon, surface.triangles)
     height, width = vis_tri.shape
-    cook_torrance = params[MODEL] == 3.0
     bg = np.empty(3, np.uint8)
     for c in range(3):
-        bg[c] = np.uint8(min(max(background[c], 0.0), 1.0) * 255.0 + 0.5)
+        bg[c] = to_8bit(background[c])
+    for y in prange(height):
+        for x in range(width):
+            if vis_tri[y, x] < 0:
+                _store_background(target, y, x, background, bg)
+                continue
+            orig, side, q0, q1, q2 = _sample(vis, setup, surface, y, x)
+            if flat:
+                pc = polygon_colour[side, tri_poly[orig]]
+                store_rgb(target, y, x, pc[0], pc[1], pc[2])
+                continue
+            vc = vertex_colour[side]
+            i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
+            store_rgb(target, y, x, q0 * vc[i0, 0] + q1 * vc[i1, 0] + q2 * vc[i2, 0],
+                      q0 * vc[i0, 1] + q1 * vc[i1, 1] + q2 * vc[i2, 1],
+                      q0 * vc[i0, 2] + q1 * vc[i1, 2] + q2 * vc[i2, 2])
+
+
+@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
+def shade_per_pixel(vis, setup, surface, target, key, params, background, chunks):
+    """Per-sample lighting with the row kernel ``key`` names (shading.models.kernel_key,
+    a compile-time literal: one specialisation per key, holding only its own terms).
+
+    Row by row in two steps: the interpolated normals and positions of the row's covered
+    samples are gathered into arrays, then the row kernel runs over them (vectorised)."""
+    literally(key)
+    height, width = vis.tri.shape
+    bg = np.empty(3, np.uint8)
+    for c in range(3):
+        bg[c] = to_8bit(background[c])
     chunks = min(height, chunks)  # about four per thread
     for chunk in prange(chunks):
         # Scratch rows, one set per chunk: separate arrays (slices of one shared array
@@ -76,83 +126,38 @@ def shade_pixels(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly,
         points = np.empty((3, width))
         lit = np.empty((3, width))
         for y in range(chunk, height, chunks):  # rows dealt round-robin over the frame
-            _shade_row(y, vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly, mode, pos_world,
-                       nrm_world, face_nrm_world, vertex_colour, polygon_colour, params, background, bg, colour,
-                       image, direct, cook_torrance, columns, normals, points, lit)
+            count = _gather_row(vis, setup, surface, target, background, bg, y, columns, normals, points)
+            shade_samples(key, params, count, normals, points, lit)
+            for i in range(count):
+                store_rgb(target, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]), clamp01(lit[2, i]))
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _shade_row(y, vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly, mode, pos_world, nrm_world,
-               face_nrm_world, vertex_colour, polygon_colour, params, background, bg, colour, image, direct,
-               cook_torrance, columns, normals, points, lit):
-    width = vis_tri.shape[1]
+def _gather_row(vis, setup, surface, target, background, bg, y, columns, normals, points):
+    """Background where nothing is seen; elsewhere the interpolated unit normal (flipped on
+    back faces) and world position into the scratch rows. Returns how many were gathered."""
+    width = vis.tri.shape[1]
+    nrm, pos, tris = surface.n_world, surface.p_world, surface.triangles
     count = 0
     for x in range(width):
-        t = vis_tri[y, x]
-        if t < 0:
-            if direct:
-                image[y, x, 0], image[y, x, 1], image[y, x, 2] = bg[0], bg[1], bg[2]
-            else:
-                colour[y, x, 0], colour[y, x, 1], colour[y, x, 2] = background[0], background[1], background[2]
+        if vis.tri[y, x] < 0:
+            _store_background(target, y, x, background, bg)
             continue
-        orig = tri_i[t, ORIG]
-        side = 0
-        if orig < 0:
-            orig, side = -1 - orig, 1
-        if mode == FLAT:
-            p = tri_poly[orig]
-            store_rgb(colour, image, direct, y, x, polygon_colour[side, p, 0], polygon_colour[side, p, 1],
-                      polygon_colour[side, p, 2])
-            continue
-        b0, b1, b2 = _original_barycentrics(t, vis_l1[y, x], vis_l2[y, x], tri_i, tri_f, weights)
+        orig, side, q0, q1, q2 = _sample(vis, setup, surface, y, x)
         i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
-        if mode == GOURAUD:
-            vc = vertex_colour[side]
-            store_rgb(colour, image, direct, y, x,
-                      b0 * vc[i0, 0] + b1 * vc[i1, 0] + b2 * vc[i2, 0],
-                      b0 * vc[i0, 1] + b1 * vc[i1, 1] + b2 * vc[i2, 1],
-                      b0 * vc[i0, 2] + b1 * vc[i1, 2] + b2 * vc[i2, 2])
-            continue
-        nx = b0 * nrm_world[i0, 0] + b1 * nrm_world[i1, 0] + b2 * nrm_world[i2, 0]
-        ny = b0 * nrm_world[i0, 1] + b1 * nrm_world[i1, 1] + b2 * nrm_world[i2, 1]
-        nz = b0 * nrm_world[i0, 2] + b1 * nrm_world[i1, 2] + b2 * nrm_world[i2, 2]
+        nx = q0 * nrm[i0, 0] + q1 * nrm[i1, 0] + q2 * nrm[i2, 0]
+        ny = q0 * nrm[i0, 1] + q1 * nrm[i1, 1] + q2 * nrm[i2, 1]
+        nz = q0 * nrm[i0, 2] + q1 * nrm[i1, 2] + q2 * nrm[i2, 2]
         length = math.sqrt(nx * nx + ny * ny + nz * nz)
         if length > 1e-12:
             nx, ny, nz = nx / length, ny / length, nz / length
         else:  # opposite vertex normals cancel: fall back to the face's own normal
-            p = tri_poly[orig]
-            nx, ny, nz = face_nrm_world[p, 0], face_nrm_world[p, 1], face_nrm_world[p, 2]
+            face = surface.face_n_world[surface.triangle_polygon[orig]]
+            nx, ny, nz = face[0], face[1], face[2]
         sign = -1.0 if side == 1 else 1.0
         normals[0, count], normals[1, count], normals[2, count] = sign * nx, sign * ny, sign * nz
         for c in range(3):
-            points[c, count] = b0 * pos_world[i0, c] + b1 * pos_world[i1, c] + b2 * pos_world[i2, c]
+            points[c, count] = q0 * pos[i0, c] + q1 * pos[i1, c] + q2 * pos[i2, c]
         columns[count] = x
         count += 1
-    if count == 0:
-        return
-    if cook_torrance:
-        shade_row_cook_torrance(params, count, normals, points, lit)
-    else:
-        shade_row(params, count, normals, points, lit)
-    for i in range(count):
-        store_rgb(colour, image, direct, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]), clamp01(lit[2, i]))
-
-
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def world_positions(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, pos_world, out):
-    """(H, W, 3) interpolated world position of the surface seen at each pixel (NaN where
-    there is none): what the picker and the tests read back."""
-    height, width = vis_tri.shape
-    for y in prange(height):
-        for x in range(width):
-            t = vis_tri[y, x]
-            if t < 0:
-                out[y, x, 0] = out[y, x, 1] = out[y, x, 2] = np.nan
-                continue
-            orig = tri_i[t, ORIG]
-            if orig < 0:
-                orig = -1 - orig
-            b0, b1, b2 = _original_barycentrics(t, vis_l1[y, x], vis_l2[y, x], tri_i, tri_f, weights)
-            i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
-            for c in range(3):
-                out[y, x, c] = b0 * pos_world[i0, c] + b1 * pos_world[i1, c] + b2 * pos_world[i2, c]
+    return count

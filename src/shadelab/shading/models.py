@@ -1,10 +1,6 @@
-"""The four lighting models behind one numba function, and their parameter block.
+"""The four lighting models: the parameter block, the scalar path and the row kernels.
 
-The pipeline knows only ``shade(params, n, p)``: a packed float64 parameter block
-(built here by ``pack_params`` from the light, the material and the eye) and a
-world-space point with its unit normal. It returns the colour before clamping:
-
-    colour = ka Ia + kd Id max(0, n.l) + ks Is S        (per channel)
+    colour = ka Ia + kd Id max(0, n.l) + ks Is S        (per channel, before clamping)
 
 with S by model (zero wherever n.l <= 0):
     lambert        S = 0
@@ -13,27 +9,41 @@ with S by model (zero wherever n.l <= 0):
     cook_torrance  S = F G D / ((n.v)(n.l)), 0 where n.v <= 0  (Cook & Torrance 1982)
                    "physical": S = pi F G D / (4 n.v), D normalised
                    (the microfacet BRDF times pi n.l: the same convention as kd (n.l)).
+
+Two paths share every term (terms.py) and every formula below:
+- the scalar path, ``shade`` and ``specular_factor``, reads the model's choices from the
+  parameter block at run time (for plots, flat and Gouraud vertices, tests);
+- the row kernel ``shade_samples(key, ...)`` is specialised explicitly per choice: the
+  kernel key (``kernel_key``, e.g. "cook_torrance/ggx/smith/schlick_vh/physical") is a
+  compile-time literal (numba.literally), and ``specular``'s overload picks the chosen
+  terms while typing, so a kernel holds only its own terms (every other one is never
+  even compiled) and its loop has no branch on the choice: LLVM vectorises it.
 """
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
-from numba import njit
+from numba import literally, njit, types
+from numba.core.errors import TypingError
+from numba.extending import overload
 
 from .terms import (d_beckmann, d_beckmann_text, d_ggx, f_schlick, f_simple, g1_smith_beckmann, g1_smith_ggx,
-                    g_v_cavity)
+                    g_v_cavity, pow_unit)
 
-__all__ = ["pack_params", "shade", "shade_row", "shade_row_cook_torrance", "MODELS", "N_PARAMS", "S_MAX"]
+__all__ = ["pack_params", "kernel_key", "KERNEL_KEYS", "shade", "specular_factor", "shade_samples", "clamp01",
+           "MODELS", "N_PARAMS", "S_MAX", "ROW_FASTMATH"]
 
 MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
-_DISTRIBUTIONS = ("beckmann", "ggx")
-_GEOMETRIES = ("v_cavity", "smith")
-_FRESNELS = ("schlick", "schlick_vh", "simple")
-_NORMALIZATIONS = ("text", "physical")
+DISTRIBUTIONS = ("beckmann", "ggx")
+GEOMETRIES = ("v_cavity", "smith")
+FRESNELS = ("schlick", "schlick_vh", "simple")
+NORMALIZATIONS = ("text", "physical")
 
 # Parameter block layout (float64): eye, ortho flag, view direction, light, intensities,
-# reflectances, scalars, then the model's choices as small integers.
+# reflectances, scalars, then the model's choices as indices into the tuples above (the
+# scalar path reads them; the row kernels are chosen by key instead).
 EYE, ORTHO, VIEW_DIR, LIGHT = 0, 3, 4, 7
 IA, ID, IS, KA, KD, KS = 10, 13, 16, 19, 22, 25
 SHININESS, ROUGHNESS, F0 = 28, 29, 30
@@ -49,67 +59,53 @@ _TINY = 1e-300
 ROW_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
-def pack_params(material: dict, light: dict, eye_world, view_dir_world=None) -> np.ndarray:
-    """The parameter block. ``material``: the resolved material (Scene.material());
-    ``light``: position, ambient, diffuse, specular; ``view_dir_world``: for an
-    orthographic camera, the unit direction towards the viewer (V is then constant)."""
+def _field(light, name):
+    return light[name] if isinstance(light, Mapping) else getattr(light, name)
+
+
+def pack_params(material: dict, light, eye_world, view_dir_world=None) -> np.ndarray:
+    """The parameter block. ``material``: the resolved material (Scene.material() plus
+    "model"); ``light``: position, ambient, diffuse, specular (a mapping or the Frame's
+    Light); ``view_dir_world``: for an orthographic camera, the unit direction towards
+    the viewer (V is then constant)."""
     p = np.zeros(N_PARAMS)
     p[EYE:EYE + 3] = eye_world
     if view_dir_world is not None:
         p[ORTHO] = 1.0
         p[VIEW_DIR:VIEW_DIR + 3] = view_dir_world
-    p[LIGHT:LIGHT + 3] = light["position"]
-    p[IA:IA + 3], p[ID:ID + 3], p[IS:IS + 3] = light["ambient"], light["diffuse"], light["specular"]
+    p[LIGHT:LIGHT + 3] = _field(light, "position")
+    p[IA:IA + 3], p[ID:ID + 3], p[IS:IS + 3] = (_field(light, k) for k in ("ambient", "diffuse", "specular"))
     p[KA:KA + 3], p[KD:KD + 3], p[KS:KS + 3] = material["ambient"], material["diffuse"], material["specular"]
     p[SHININESS], p[ROUGHNESS], p[F0] = material["shininess"], material["roughness"], material["f0"]
     p[MODEL] = MODELS.index(material["model"])
-    p[DISTRIBUTION] = _DISTRIBUTIONS.index(material["distribution"])
-    p[GEOMETRY] = _GEOMETRIES.index(material["geometry"])
-    p[FRESNEL] = _FRESNELS.index(material["fresnel"])
-    p[NORMALIZATION] = _NORMALIZATIONS.index(material["normalization"])
+    p[DISTRIBUTION] = DISTRIBUTIONS.index(material["distribution"])
+    p[GEOMETRY] = GEOMETRIES.index(material["geometry"])
+    p[FRESNEL] = FRESNELS.index(material["fresnel"])
+    p[NORMALIZATION] = NORMALIZATIONS.index(material["normalization"])
     return p
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+def kernel_key(material: dict) -> str:
+    """The row kernel's key: the model, and for Cook-Torrance its D, G, F and normalisation."""
+    if material["model"] != "cook_torrance":
+        return material["model"]
+    return "/".join(("cook_torrance", material["distribution"], material["geometry"], material["fresnel"],
+                     material["normalization"]))
+
+
+KERNEL_KEYS = MODELS[:3] + tuple(f"cook_torrance/{d}/{g}/{f}/{n}" for d in DISTRIBUTIONS for g in GEOMETRIES
+                                 for f in FRESNELS for n in NORMALIZATIONS)
+
+
+# ---- the formulas, one definition each, for both paths ----------------------------------
+@njit(cache=True, error_model="numpy")
 def _normalize(x, y, z):
     length = math.sqrt(x * x + y * y + z * z)
     inv = 1.0 / max(length, _TINY)  # one division, three products
     return x * inv, y * inv, z * inv, length >= _TINY
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def cook_torrance(nl, nv, nh, vh, m, f0, distribution, geometry, fresnel, physical):
-    """S for the Cook-Torrance model; finite for every input (n.l > 0 assumed).
-    distribution: 0 Beckmann, 1 GGX; geometry: 0 V-cavity, 1 Smith; fresnel: 0 Schlick
-    with n.v, 1 with v.h, 2 the simple 1 / (1 + n.v); physical: the normalised form."""
-    if distribution == 1.0:
-        d = d_ggx(nh, m)
-    elif physical:
-        d = d_beckmann(nh, m)
-    else:
-        d = d_beckmann_text(nh, m)
-    if geometry == 1.0:
-        if distribution == 1.0:
-            g = g1_smith_ggx(nl, m) * g1_smith_ggx(nv, m)
-        else:
-            g = g1_smith_beckmann(nl, m) * g1_smith_beckmann(nv, m)
-    else:
-        g = g_v_cavity(nh, nv, nl, vh)
-    if fresnel == 0.0:
-        f = f_schlick(nv, f0)
-    elif fresnel == 1.0:
-        f = f_schlick(vh, f0)
-    else:
-        f = f_simple(nv)
-    # Floors keep the division finite where the result is discarded (n.v <= 0) or capped.
-    if physical:
-        s = math.pi * f * g * d / (4.0 * max(nv, _TINY))
-    else:
-        s = f * g * d / max(nv * nl, _TINY)
-    return min(s, S_MAX) if nv > 0.0 else 0.0
-
-
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _directions(params, nx, ny, nz, px, py, pz):
     """Unit l and v at p (the guards: light on the point -> l = n; orthographic -> v fixed)."""
     lx, ly, lz, ok = _normalize(params[LIGHT] - px, params[LIGHT + 1] - py, params[LIGHT + 2] - pz)
@@ -124,7 +120,7 @@ def _directions(params, nx, ny, nz, px, py, pz):
     return lx, ly, lz, vx, vy, vz
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _half(nx, ny, nz, lx, ly, lz, vx, vy, vz):
     """n.h and v.h; l = -v has no half vector, and the normal is the only direction left."""
     hx, hy, hz, ok = _normalize(lx + vx, ly + vy, lz + vz)
@@ -133,25 +129,154 @@ def _half(nx, ny, nz, lx, ly, lz, vx, vy, vz):
     return nx * hx + ny * hy + nz * hz, max(0.0, vx * hx + vy * hy + vz * hz)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def specular_factor(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    """S of the chosen model for unit n, l, v (0 where n.l <= 0)."""
-    model = params[MODEL]
+@njit(cache=True, error_model="numpy")
+def _phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     nl = nx * lx + ny * ly + nz * lz
-    if model == 0.0 or nl <= 0.0:
+    rv = 2.0 * nl * (nx * vx + ny * vy + nz * vz) - (lx * vx + ly * vy + lz * vz)  # r = 2(n.l)n - l
+    s = pow_unit(min(max(0.0, rv), 1.0), params[SHININESS])
+    return s if nl > 0.0 else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _blinn_phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    nl = nx * lx + ny * ly + nz * lz
+    nh, _ = _half(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+    s = pow_unit(min(max(0.0, nh), 1.0), params[SHININESS])
+    return s if nl > 0.0 else 0.0
+
+
+# Uniform signatures for the Cook-Torrance terms, so that a kernel can be put together
+# from any D, G and F: D(c, m), G(nh, nv, nl, vh, m), F(nv, vh, f0), S(f, g, d, nv, nl).
+@njit(cache=True, error_model="numpy")
+def _g_v_cavity(nh, nv, nl, vh, m):
+    return g_v_cavity(nh, nv, nl, vh)
+
+
+@njit(cache=True, error_model="numpy")
+def _g_smith_beckmann(nh, nv, nl, vh, m):
+    return g1_smith_beckmann(nl, m) * g1_smith_beckmann(nv, m)
+
+
+@njit(cache=True, error_model="numpy")
+def _g_smith_ggx(nh, nv, nl, vh, m):
+    return g1_smith_ggx(nl, m) * g1_smith_ggx(nv, m)
+
+
+@njit(cache=True, error_model="numpy")
+def _f_schlick_nv(nv, vh, f0):
+    return f_schlick(nv, f0)
+
+
+@njit(cache=True, error_model="numpy")
+def _f_schlick_vh(nv, vh, f0):
+    return f_schlick(vh, f0)
+
+
+@njit(cache=True, error_model="numpy")
+def _f_simple(nv, vh, f0):
+    return f_simple(nv)
+
+
+# Floors keep the divisions finite where the result is discarded (n.v <= 0) or capped.
+@njit(cache=True, error_model="numpy")
+def _s_text(f, g, d, nv, nl):
+    return min(f * g * d / max(nv * nl, _TINY), S_MAX) if nv > 0.0 else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _s_physical(f, g, d, nv, nl):
+    return min(math.pi * f * g * d / (4.0 * max(nv, _TINY)), S_MAX) if nv > 0.0 else 0.0
+
+
+_D = {("beckmann", "text"): d_beckmann_text, ("beckmann", "physical"): d_beckmann,
+      ("ggx", "text"): d_ggx, ("ggx", "physical"): d_ggx}
+_G = {("v_cavity", "beckmann"): _g_v_cavity, ("v_cavity", "ggx"): _g_v_cavity,
+      ("smith", "beckmann"): _g_smith_beckmann, ("smith", "ggx"): _g_smith_ggx}
+_F = {"schlick": _f_schlick_nv, "schlick_vh": _f_schlick_vh, "simple": _f_simple}
+_S = {"text": _s_text, "physical": _s_physical}
+
+
+def _cook_torrance_with(d_term, g_term, f_term, s_term):
+    """S of Cook-Torrance put together from the given terms (unit n, l, v; 0 where n.l <= 0)."""
+    def s(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+        m, f0 = params[ROUGHNESS], params[F0]
+        nl = nx * lx + ny * ly + nz * lz
+        nv = nx * vx + ny * vy + nz * vz
+        nh, vh = _half(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        value = s_term(f_term(nv, vh, f0), g_term(nh, nv, nl, vh, m), d_term(nh, m), nv, nl)
+        return value if nl > 0.0 else 0.0
+    return s
+
+
+def _with_key(term):
+    """``term`` with the overload's signature (the key leading)."""
+    def s(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+        return term(params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
+    return s
+
+
+def _lambert(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    return 0.0
+
+
+def _specular_of(key: str):
+    """The S function a kernel key names (plain Python, compiled where it is used)."""
+    if key == "lambert":
+        return _lambert
+    if key == "phong":
+        return _with_key(_phong)
+    if key == "blinn_phong":
+        return _with_key(_blinn_phong)
+    _, d, g, f, n = key.split("/")
+    return _cook_torrance_with(_D[d, n], _G[g, d], _F[f], _S[n])
+
+
+def specular(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    """S of the model ``key`` names, a compile-time literal (callable in numba code only)."""
+    raise NotImplementedError("specular is numba-only: use specular_factor")
+
+
+@overload(specular, prefer_literal=True, jit_options={"error_model": "numpy", "fastmath": ROW_FASTMATH})
+def _specular_overload(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    if not isinstance(key, types.StringLiteral) or key.literal_value not in KERNEL_KEYS:
+        raise TypingError(f"specular: the key must be a literal, one of {KERNEL_KEYS}, not {key}")
+    return _specular_of(key.literal_value)
+
+
+# ---- the scalar path: choices read from the parameter block at run time -----------------
+@njit(cache=True, error_model="numpy")
+def _cook_torrance_runtime(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    m, f0 = params[ROUGHNESS], params[F0]
+    ggx, physical = params[DISTRIBUTION] == 1.0, params[NORMALIZATION] == 1.0
+    nl = nx * lx + ny * ly + nz * lz
+    nv = nx * vx + ny * vy + nz * vz
+    nh, vh = _half(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+    d = d_ggx(nh, m) if ggx else (d_beckmann(nh, m) if physical else d_beckmann_text(nh, m))
+    if params[GEOMETRY] == 0.0:
+        g = _g_v_cavity(nh, nv, nl, vh, m)
+    else:
+        g = _g_smith_ggx(nh, nv, nl, vh, m) if ggx else _g_smith_beckmann(nh, nv, nl, vh, m)
+    fresnel = params[FRESNEL]
+    f = _f_schlick_nv(nv, vh, f0) if fresnel == 0.0 else (_f_schlick_vh(nv, vh, f0) if fresnel == 1.0
+                                                          else _f_simple(nv, vh, f0))
+    value = _s_physical(f, g, d, nv, nl) if physical else _s_text(f, g, d, nv, nl)
+    return value if nl > 0.0 else 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def specular_factor(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    """S of the block's model for unit n, l, v (0 where n.l <= 0): the public scalar entry."""
+    model = params[MODEL]
+    if model == 0.0:
         return 0.0
     if model == 1.0:
-        rv = 2.0 * nl * (nx * vx + ny * vy + nz * vz) - (lx * vx + ly * vy + lz * vz)  # r = 2(n.l)n - l
-        return max(0.0, rv) ** params[SHININESS]
-    nh, vh = _half(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        return _phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
     if model == 2.0:
-        return max(0.0, nh) ** params[SHININESS]
-    nv = nx * vx + ny * vy + nz * vz
-    return cook_torrance(nl, nv, nh, vh, params[ROUGHNESS], params[F0], params[DISTRIBUTION], params[GEOMETRY],
-                         params[FRESNEL], params[NORMALIZATION] == 1.0)
+        return _blinn_phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
+    return _cook_torrance_runtime(params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _combine(params, c, diffuse, s):
     """Channel c of ka Ia + kd Id max(0, n.l) + ks Is S."""
     return (params[KA + c] * params[IA + c] + params[KD + c] * params[ID + c] * diffuse
@@ -167,48 +292,23 @@ def shade(params, nx, ny, nz, px, py, pz):
     return _combine(params, 0, diffuse, s), _combine(params, 1, diffuse, s), _combine(params, 2, diffuse, s)
 
 
-@njit(cache=True, error_model="numpy", inline="always", fastmath=ROW_FASTMATH)
-def _cook_torrance_loop(params, count, n, p, out, dist, geom):
-    m, f0, fres = params[ROUGHNESS], params[F0], params[FRESNEL]
-    physical = params[NORMALIZATION] == 1.0
+# ---- the row kernel ---------------------------------------------------------------------
+@njit(cache=True, error_model="numpy", nogil=True, fastmath=ROW_FASTMATH)
+def shade_samples(key, params, count, n, p, out):
+    """The model ``key`` names over ``count`` samples: n, p (3, count) unit normals and
+    world points, out (3, count) colours before clamping. One loop without calls or
+    branches on the model, which LLVM vectorises; compiled once per key."""
+    literally(key)
     for i in range(count):
         nx, ny, nz = n[0, i], n[1, i], n[2, i]
         lx, ly, lz, vx, vy, vz = _directions(params, nx, ny, nz, p[0, i], p[1, i], p[2, i])
-        nl = nx * lx + ny * ly + nz * lz
-        nh, vh = _half(nx, ny, nz, lx, ly, lz, vx, vy, vz)
-        s = cook_torrance(nl, nx * vx + ny * vy + nz * vz, nh, vh, m, f0, dist, geom, fres, physical)
-        s = s if nl > 0.0 else 0.0
-        diffuse = max(0.0, nl)
+        s = specular(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        diffuse = max(0.0, nx * lx + ny * ly + nz * lz)
         for c in range(3):
             out[c, i] = _combine(params, c, diffuse, s)
 
 
-@njit(cache=True, error_model="numpy", nogil=True, fastmath=ROW_FASTMATH)
-def shade_row_cook_torrance(params, count, n, p, out):
-    """Cook-Torrance over ``count`` pixels of a row: n, p (3, count) unit normals and world
-    points, out (3, count) colours before clamping. The same terms as ``shade``, inlined
-    into loops without calls, which LLVM vectorises. One loop per choice of D and G, so
-    that each computes only its own terms (with the choices as run-time branches, every
-    lane would compute all of them)."""
-    dist, geom = params[DISTRIBUTION], params[GEOMETRY]
-    if dist == 0.0 and geom == 0.0:
-        _cook_torrance_loop(params, count, n, p, out, 0.0, 0.0)
-    elif dist == 0.0:
-        _cook_torrance_loop(params, count, n, p, out, 0.0, 1.0)
-    elif geom == 0.0:
-        _cook_torrance_loop(params, count, n, p, out, 1.0, 0.0)
-    else:
-        _cook_torrance_loop(params, count, n, p, out, 1.0, 1.0)
-
-
-@njit(cache=True, error_model="numpy", nogil=True)
-def shade_row(params, count, n, p, out):
-    """Any model over a row, one pixel at a time (Lambert, Phong, Blinn-Phong)."""
-    for i in range(count):
-        out[0, i], out[1, i], out[2, i] = shade(params, n[0, i], n[1, i], n[2, i], p[0, i], p[1, i], p[2, i])
-
-
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def clamp01(x):
     """Clamp to [0, 1]; NaN (which the models never make) would map to 0."""
     if x > 1.0:

@@ -11,7 +11,7 @@ import math
 from numba import njit
 
 __all__ = ["d_beckmann_text", "d_beckmann", "d_ggx", "g_v_cavity", "g1_smith_ggx", "g1_smith_beckmann",
-           "f_schlick", "f_simple", "exp_neg", "M_MIN"]
+           "f_schlick", "f_simple", "exp_neg", "pow_unit", "M_MIN"]
 
 # Roughness below this is treated as this: D tends to a delta as m -> 0, and m^2 c^4 in
 # the denominators would underflow to 0 (inf colours). At 1e-3 the Beckmann peak is 2.5e5.
@@ -23,7 +23,7 @@ M_MIN = 1e-3
 _EXP_FLOOR = -87.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def exp_neg(x):
     """exp(x) for x <= 0, as plain arithmetic so that loops over pixels vectorise (numba has
     no vector exp without Intel's SVML): exp(x) = exp(x / 256)^256, the small exponential
@@ -37,7 +37,7 @@ def exp_neg(x):
     return p
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _beckmann_shape(c, m):
     """exp((c^2 - 1) / (m^2 c^2)) / (m^2 c^4), and 0 where c <= 0 or the exponential is 0."""
     inv_m2 = 1.0 / max(m, M_MIN) ** 2
@@ -48,7 +48,7 @@ def _beckmann_shape(c, m):
     return value if c > 0.0 and x > _EXP_FLOOR else 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def d_beckmann_text(c, m):
     """Beckmann distribution as the lab text writes it (Cook & Torrance 1982, eq. 4's form):
     D = exp((c^2 - 1) / (m^2 c^2)) / (4 m^2 c^4).
@@ -58,14 +58,14 @@ def d_beckmann_text(c, m):
     return 0.25 * _beckmann_shape(c, m)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def d_beckmann(c, m):
     """Normalised Beckmann distribution (Beckmann & Spizzichino 1963; Walter et al. 2007, eq. 25):
     D = exp((c^2 - 1) / (m^2 c^2)) / (pi m^2 c^4); its projected integral over the hemisphere is 1."""
     return _beckmann_shape(c, m) * (1.0 / math.pi)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def d_ggx(c, m):
     """GGX / Trowbridge-Reitz (Walter et al. 2007, eq. 33, with alpha = m):
     D = m^2 / (pi ((m^2 - 1) c^2 + 1)^2)."""
@@ -76,7 +76,7 @@ def d_ggx(c, m):
     return m2 / (math.pi * t * t)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def g_v_cavity(nh, nv, nl, vh):
     """Cook & Torrance's (1982) V-cavity shadowing-masking, after Blinn 1977:
     G = min(1, 2 (n.h)(n.v) / (v.h), 2 (n.h)(n.l) / (v.h)).
@@ -87,7 +87,7 @@ def g_v_cavity(nh, nv, nl, vh):
     return min(1.0, k * nv, k * nl) if vh > 1e-12 else 1.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def g1_smith_ggx(x, m):
     """Smith masking for GGX (Walter et al. 2007, eq. 34, in cosines):
     G1 = 2x / (x + sqrt(m^2 + (1 - m^2) x^2)); x = n.v or n.l, in (0, 1]."""
@@ -97,7 +97,7 @@ def g1_smith_ggx(x, m):
     return 2.0 * x / (x + math.sqrt(m2 + (1.0 - m2) * x * x))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def g1_smith_beckmann(x, m):
     """Smith masking for Beckmann, Walter et al. 2007 eq. 27's rational approximation:
     a = x / (m sqrt(1 - x^2)); G1 = (3.535 a + 2.181 a^2) / (1 + 2.276 a + 2.577 a^2)
@@ -112,7 +112,7 @@ def g1_smith_beckmann(x, m):
     return (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def f_schlick(cos_theta, f0):
     """Schlick's (1994) approximation of Fresnel reflectance: F0 + (1 - F0)(1 - cos)^5."""
     k = 1.0 - min(max(cos_theta, 0.0), 1.0)
@@ -120,7 +120,39 @@ def f_schlick(cos_theta, f0):
     return f0 + (1.0 - f0) * k2 * k2 * k
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def f_simple(nv):
     """The lab text's cheap substitute: F = 1 / (1 + n.v) (no parameter, suits metals)."""
     return 1.0 / (1.0 + max(nv, 0.0))
+
+
+_LN2 = 0.6931471805599453
+_SQRT_HALF = 0.7071067811865476
+
+
+@njit(cache=True, error_model="numpy")
+def pow_unit(x, s):
+    """x^s for x in [0, 1] and s >= 0 (the Phong and Blinn-Phong lobes), as plain
+    arithmetic so that loops over pixels vectorise (a call to pow stops LLVM):
+    x = m 2^e with m in [sqrt(1/2), sqrt(2)) by a fixed ladder of exact scalings by powers
+    of two, ln m = 2 atanh(u), u = (m - 1) / (m + 1) (|u| < 0.172, 8 terms: relative error
+    < 1e-12), then exp_neg(s ln x): relative error below 1e-7 overall. 0^s is 0 for s > 0,
+    x^0 is 1 (also 0^0, as Python's pow)."""
+    m = max(x, 1e-300)  # below 1e-300, x^s is taken as (1e-300)^s: under 1e-30 unless s < 0.1
+    e = 0.0
+    for k in (512, 256, 128, 64, 32, 16, 8, 4, 2, 1):  # unrolled by numba's literal tuple loop
+        scaled = m < 2.0 ** -k
+        m = m * 2.0 ** k if scaled else m
+        e = e - k if scaled else e
+    low = m < _SQRT_HALF
+    m = m * 2.0 if low else m
+    e = e - 1.0 if low else e
+    u = (m - 1.0) / (m + 1.0)
+    u2 = u * u
+    ln_m = 2.0 * u * (1.0 + u2 * (1.0 / 3.0 + u2 * (1.0 / 5.0 + u2 * (1.0 / 7.0 + u2 * (
+        1.0 / 9.0 + u2 * (1.0 / 11.0 + u2 * (1.0 / 13.0 + u2 * (1.0 / 15.0))))))))
+    y = min(s * (ln_m + e * _LN2), 0.0)
+    value = exp_neg(y) if y > _EXP_FLOOR else 0.0
+    if s == 0.0:
+        return 1.0
+    return value if x > 0.0 else 0.0

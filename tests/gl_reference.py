@@ -1,6 +1,7 @@
 """The same frame through OpenGL 4.5 on Mesa's llvmpipe (moderngl, standalone EGL context):
 the strongest CPU rasterizer there is, as a yardstick for speed and a second opinion on the
-image. Benchmark-only: shadelab itself never imports this.
+image. A test oracle (tests/test_llvmpipe_agreement.py) and the benchmark's yardstick
+(benchmarks/bench_llvmpipe.py); shadelab itself never imports this.
 
 It draws exactly the triangles shadelab draws, with the matrices of shadelab's Frame, and
 lights them per pixel with the same formulas (a GLSL port of shading/models.py)."""
@@ -126,11 +127,11 @@ class GLReference:
         self._fbo = self.ctx.framebuffer(color_attachments=[colour], depth_attachment=depth)
         self._size = (width, height)
 
-    def set_frame(self, frame, mesh, cull: bool = True):
-        """Upload the mesh (once) and every uniform of ``frame``."""
+    def set_frame(self, frame):
+        """Upload the frame's mesh (once) and every uniform of the Frame."""
         import moderngl
 
-        self._bind_mesh(mesh)
+        self._bind_mesh(frame.mesh.mesh)
         self._bind_size(frame.width, frame.height)
         p = self.program
         p["world_from_model"].write(frame.world_from_model.T.astype("f4").tobytes())
@@ -139,8 +140,8 @@ class GLReference:
         p["normal_from_model"].write((linear / np.cbrt(np.linalg.det(linear))).T.astype("f4").tobytes())
         p["eye"].value = tuple(frame.camera.eye_world)
         light, mat = frame.light, frame.material
-        p["light_pos"].value = tuple(light["position"])
-        for name, value in (("Ia", light["ambient"]), ("Id", light["diffuse"]), ("Is", light["specular"]),
+        p["light_pos"].value = tuple(light.position)
+        for name, value in (("Ia", light.ambient), ("Id", light.diffuse), ("Is", light.specular),
                             ("ka", mat["ambient"]), ("kd", mat["diffuse"]), ("ks", mat["specular"])):
             p[name].value = tuple(value)
         for name in ("shininess", "roughness", "f0"):
@@ -148,7 +149,7 @@ class GLReference:
         for uniform, choices in _CODES.items():
             p[uniform].value = choices.index(mat[_MATERIAL_KEY[uniform]])
         self.ctx.enable(moderngl.DEPTH_TEST)
-        if cull:
+        if frame.settings.cull:
             self.ctx.enable(moderngl.CULL_FACE)
         else:
             self.ctx.disable(moderngl.CULL_FACE)

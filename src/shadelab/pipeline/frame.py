@@ -1,0 +1,138 @@
+"""The Frame: everything one frame is made of, typed, and the one place that reads a Scene.
+
+``frame_from_scene`` turns the scene's dotted keys into typed values once; every stage
+after it (the tiles, the shading pass, the edges, the light marker, the frame record,
+the viewer) reads the Frame, never the scene.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..camera import Camera
+from ..linalg import Quaternion, scale, translate
+from ..shading import Shader, shader_for
+from .vertex_stage import MeshData
+
+__all__ = ["Frame", "RenderSettings", "Light", "frame_from_scene", "FLAT", "GOURAUD", "PER_PIXEL", "MODES",
+           "INTERPOLATIONS"]
+
+# Interpolation of the lighting over a triangle (scene key render.shading).
+FLAT, GOURAUD, PER_PIXEL = 0, 1, 2
+INTERPOLATIONS = ("flat", "gouraud", "phong")  # the scene's names, indexed by the constants
+MODES = ("shaded", "wireframe", "hidden_line", "shaded_edges")
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """How a frame is drawn (the scene's [render] table, typed)."""
+
+    mode: str  # one of MODES
+    interpolation: int  # FLAT, GOURAUD or PER_PIXEL
+    cull: bool  # back faces dropped; False leaves only the z-buffer and lights back faces two-sided
+    ssaa: int  # k x k samples per pixel
+    srgb: bool
+    background: np.ndarray  # (3,) linear RGB in [0, 1]
+
+    @property
+    def fills(self) -> bool:
+        return self.mode in ("shaded", "shaded_edges")
+
+    @property
+    def edges(self) -> bool:
+        return self.mode != "shaded"
+
+
+@dataclass(frozen=True)
+class Light:
+    """The point light, world space; intensities RGB (may exceed 1)."""
+
+    position: np.ndarray
+    ambient: np.ndarray
+    diffuse: np.ndarray
+    specular: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """Everything a frame is made of, in the spaces the names say. ``width`` x ``height``
+    are output pixels of this frame (of the tile, for a tile)."""
+
+    width: int
+    height: int
+    world_from_model: np.ndarray
+    view_from_world: np.ndarray
+    clip_from_view: np.ndarray
+    camera: Camera
+    settings: RenderSettings
+    light: Light
+    material: dict  # every material parameter, preset resolved (plus "model" and "preset")
+    shader: Shader
+    mesh: MeshData
+    light_marker: bool = False  # draw the viewer's light marker
+
+    @property
+    def clip_from_world(self) -> np.ndarray:
+        return self.clip_from_view @ self.view_from_world
+
+    @property
+    def samples(self) -> tuple[int, int]:
+        """(width, height) in samples: the buffers' size."""
+        k = self.settings.ssaa
+        return self.width * k, self.height * k
+
+    def tile(self, x0: int, y0: int, x1: int, y1: int) -> "Frame":
+        """The part [x0, x1) x [y0, y1) of this frame's pixels, as a frame of its own that
+        renders exactly as its part of the whole."""
+        ndc_from_ndc = _ndc_from_tile(x0, y0, x1, y1, self.width, self.height)
+        return replace(self, width=x1 - x0, height=y1 - y0, clip_from_view=ndc_from_ndc @ self.clip_from_view,
+                       light_marker=False)
+
+
+def _ndc_from_tile(x0, y0, x1, y1, width, height) -> np.ndarray:
+    """Maps the NDC rectangle of window pixels [x0, x1) x [y0, y1) onto [-1, 1]^2 (applied
+    to clip coordinates; row 3, w, is untouched)."""
+    nx0, nx1 = 2.0 * x0 / width - 1.0, 2.0 * x1 / width - 1.0
+    ny0, ny1 = 1.0 - 2.0 * y1 / height, 1.0 - 2.0 * y0 / height  # NDC y grows upwards
+    m = np.eye(4)
+    m[0, 0], m[0, 3] = 2.0 / (nx1 - nx0), -(nx1 + nx0) / (nx1 - nx0)
+    m[1, 1], m[1, 3] = 2.0 / (ny1 - ny0), -(ny1 + ny0) / (ny1 - ny0)
+    return m
+
+
+def _light_of(scene) -> Light:
+    return Light(*(np.asarray(scene[f"light.{k}"], float) for k in ("position", "ambient", "diffuse", "specular")))
+
+
+def _settings_of(scene) -> RenderSettings:
+    return RenderSettings(scene["render.mode"], INTERPOLATIONS.index(scene["render.shading"]), bool(scene["render.cull"]),
+                          int(scene["render.ssaa"]), bool(scene["render.srgb"]),
+                          np.asarray(scene["render.background"], float))
+
+
+def frame_from_scene(scene, data: MeshData, width: int | None = None, height: int | None = None,
+                     light_marker: bool = False) -> Frame:
+    """The frame of ``scene`` drawing ``data`` (its polyhedron, or any mesh), at the
+    scene's size unless given. light_marker: the depth range also holds the light."""
+    width = width or scene["render.width"]
+    height = height or scene["render.height"]
+    translation = np.asarray(scene["object.translation"], float)
+    s = scene["object.scale"]
+    rotation = Quaternion.from_euler_xyz(scene["object.rotation"])
+    # Turn and scale about the body's centre, then place the centre at the translation.
+    world_from_model = translate(translation) @ scale(s) @ rotation.matrix() @ translate(-data.centre)
+    light = _light_of(scene)
+    centre, radius = translation, s * data.radius
+    if light_marker:  # the smallest sphere holding the body's sphere and the light
+        gap = float(np.linalg.norm(light.position - centre))
+        if gap > radius:
+            new_radius = 0.5 * (gap + radius)
+            centre = centre + (light.position - centre) * ((new_radius - radius) / gap)
+            radius = new_radius
+    camera = Camera.fitted(scene["camera.projection"], scene["camera.fov"], scene["camera.distance"],
+                           centre, radius, width / height)
+    material = dict(scene.material(), model=scene["material.model"], preset=scene["material.preset"])
+    shader = shader_for(material, light, camera.eye_world, camera.view_dir_world())
+    return Frame(width, height, world_from_model, camera.view_from_world(), camera.clip_from_view(), camera,
+                 _settings_of(scene), light, material, shader, data, light_marker)
