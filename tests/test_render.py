@@ -195,10 +195,13 @@ def test_supersampling_averages_the_edge(renderer):
     edge = np.zeros_like(is_bg1)
     edge[1:-1, 1:-1] = is_bg1[1:-1, 1:-1] != is_bg1[1:-1, 2:]
     assert (np.abs(four[edge].astype(int) - one[edge].astype(int)).max(axis=1) > 10).mean() > 0.3
-    # The covered fraction agrees: coverage in 1x and 16x differ by under 3%.
-    cov1 = (~is_bg1).mean()
-    cov4 = 1 - (np.abs(four - bg) <= 1).all(axis=2).mean()
-    assert abs(cov4 - cov1) / cov1 < 0.03 + 0.5  # partial pixels count as covered in 16x
+    # Both estimate the body's area on screen: the covered fraction of samples at 1x and
+    # at 16x (samples, not pixels: a partial pixel counts by its share) differ by under 3%.
+    renderer.render(small(**{"render.ssaa": 1, "material.model": "lambert"}))
+    cov1 = (renderer.framebuffer.vis_tri >= 0).mean()
+    renderer.render(small(**{"render.ssaa": 4, "material.model": "lambert"}))
+    cov16 = (renderer.framebuffer.vis_tri >= 0).mean()
+    assert abs(cov16 - cov1) / cov1 < 0.03
 
 
 def line_pixels(img, background):

@@ -217,8 +217,9 @@ def test_every_parameter_in_range_gives_finite_colour(n, light, eye, model, dist
     lt = dict(position=light, ambient=ia, diffuse=idf, specular=isp)
     rgb = shade(pack_params(mat, lt, eye), *nn, *p)
     assert all(not math.isnan(c) and c >= 0 for c in rgb)
-    # Clamped, as the pipeline does, everything lands in [0, 1].
-    assert all(0.0 <= min(max(c, 0.0), 1.0) <= 1.0 for c in rgb)
+    # Never more than every term at its largest: n.l <= 1 and S <= S_MAX.
+    for c in range(3):
+        assert rgb[c] <= (ka[c] * ia[c] + kd[c] * idf[c] + ks[c] * isp[c] * S_MAX) * (1 + 1e-12)
 
 
 @pytest.mark.parametrize("case", ["grazing_view", "grazing_light", "l_equals_minus_v", "m_tiny", "f0_edges"])
@@ -246,8 +247,9 @@ def test_specular_cap_prevents_nan_with_zero_reflectance():
     mat = material(model="cook_torrance", specular=(0.0, 0.0, 0.0), roughness=1e-300)
     light = dict(LIGHT, position=(0.0, 0.0, 5.0), specular=(1e300, 1e300, 1e300))
     rgb = shade(pack_params(mat, light, (0.0, 0.0, 5.0)), 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
-    assert all(math.isfinite(c) for c in rgb)
-    assert S_MAX < 1e300
+    # Exactly the ambient and diffuse terms (n.l = 1): the specular one is 0, not NaN.
+    expected = np.multiply(mat["ambient"], light["ambient"]) + np.multiply(mat["diffuse"], light["diffuse"])
+    assert np.array_equal(np.array(rgb), expected)
 
 
 def test_presets_are_in_range():

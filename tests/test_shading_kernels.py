@@ -1,0 +1,121 @@
+"""The row kernels against the scalar path, for every model x D x G x F x normalisation;
+reciprocity of the physical BRDF; the renderer uses the kernel its frame names."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from numba import types
+
+from shadelab.shading import shader_for
+from shadelab.shading.models import KERNEL_KEYS, kernel_key, pack_params, shade, specular_factor
+
+
+def material_of(key, roughness=0.3, f0=0.5, shininess=10.0):
+    parts = key.split("/")
+    m = dict(model=parts[0], ambient=(0.1, 0.2, 0.3), diffuse=(0.5, 0.4, 0.3), specular=(0.9, 0.8, 0.7),
+             shininess=shininess, roughness=roughness, f0=f0, distribution="beckmann", geometry="v_cavity",
+             fresnel="schlick", normalization="text")
+    if len(parts) > 1:
+        m.update(distribution=parts[1], geometry=parts[2], fresnel=parts[3], normalization=parts[4])
+    return m
+
+
+LIGHT = dict(position=(0.0, 3.0, 4.0), ambient=(0.2, 0.2, 0.2), diffuse=(1.0, 0.9, 0.8), specular=(1.0, 1.0, 1.0))
+
+
+def unit(v):
+    return v / np.linalg.norm(v, axis=0, keepdims=True)
+
+
+def samples(rng, light, eye, count=96):
+    """(n, p) (3, count): random unit normals and points, a third of them grazing: the normal
+    turned to within 1e-2 .. 1e-6 rad of perpendicular to l or v."""
+    p = rng.uniform(-1, 1, (3, count))
+    n = unit(rng.normal(size=(3, count)))
+    for i in range(count // 3):
+        towards = unit(np.asarray(light if i % 2 else eye, float)[:, None] - p[:, i:i + 1])[:, 0]
+        side = np.cross(towards, rng.normal(size=3))
+        side /= np.linalg.norm(side)
+        eps = 10.0 ** rng.uniform(-6, -2)
+        n[:, i] = unit((side + eps * towards)[:, None])[:, 0]
+    return n, p
+
+
+@pytest.mark.parametrize("key", KERNEL_KEYS)
+@settings(max_examples=8)
+@given(st.floats(0.01, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 500.0), st.booleans(), st.integers(0, 2 ** 31))
+def test_row_kernel_equals_the_scalar_path(key, roughness, f0, shininess, ortho, seed):
+    rng = np.random.default_rng(seed)
+    light = dict(LIGHT, position=tuple(rng.uniform(-5, 5, 3)))
+    eye = tuple(rng.uniform(-5, 5, 3))
+    view_dir = tuple(unit(rng.normal(size=(3, 1)))[:, 0]) if ortho else None
+    mat = material_of(key, roughness, f0, shininess)
+    shader = shader_for(mat, light, eye, view_dir)
+    assert shader.key == key == kernel_key(mat)
+    n, p = samples(rng, light["position"], eye)
+    out = np.empty_like(n)
+    shader.shade_rows(n, p, out)
+    expected = np.array([shade(shader.params, *n[:, i], *p[:, i]) for i in range(n.shape[1])]).T
+    # The row loop runs with fast-math (contractions, reassociation): equal to rounding,
+    # amplified at most by the text formula's 1 / ((n.v)(n.l)) at grazing angles.
+    assert np.allclose(out, expected, rtol=1e-6, atol=1e-9)
+    assert np.isfinite(out).all()
+
+
+def _random_unit(draw):
+    v = np.array([draw(st.floats(-1, 1)) for _ in range(3)])
+    return v / np.linalg.norm(v) if np.linalg.norm(v) > 1e-3 else np.array([0.0, 0.0, 1.0])
+
+
+@pytest.mark.parametrize("dist", ["beckmann", "ggx"])
+@pytest.mark.parametrize("geom", ["v_cavity", "smith"])
+@given(st.data(), st.floats(0.05, 1.0))
+def test_physical_brdf_is_reciprocal(dist, geom, data, roughness):
+    """f_r(l, v) = f_r(v, l) (Helmholtz): with S = pi f_r (n.l), S(l, v) / (n.l) is
+    symmetric. Fresnel on v.h (schlick_vh) is the symmetric choice."""
+    n = np.array([0.0, 0.0, 1.0])
+    l, v = _random_unit(data.draw), _random_unit(data.draw)
+    if n @ l < 0.05 or n @ v < 0.05:
+        return
+    key = f"cook_torrance/{dist}/{geom}/schlick_vh/physical"
+    params = pack_params(material_of(key, roughness), LIGHT, (0.0, 0.0, 5.0))
+    forward = specular_factor(params, *n, *l, *v) / (n @ l)
+    backward = specular_factor(params, *n, *v, *l) / (n @ v)
+    assert forward == pytest.approx(backward, rel=1e-9, abs=1e-12)
+    # Not vacuous: the swap changes n.l and n.v, so an unbalanced S would show.
+    if forward > 1e-6:
+        assert specular_factor(params, *n, *l, *v) != pytest.approx(specular_factor(params, *n, *v, *l), rel=1e-3) \
+            or abs(n @ l - n @ v) < 1e-3
+
+
+@pytest.mark.parametrize("key", ["phong", "cook_torrance/ggx/smith/simple/physical"])
+def test_the_renderer_runs_the_kernel_its_frame_names(key):
+    """The frame's shader carries the key of its material; the per-pixel pass ran the
+    specialisation of exactly that key; its pixels are the scalar path's colours."""
+    from shadelab import Renderer, Scene
+    from shadelab.pipeline.setup import ORIG
+    from shadelab.pipeline.shade_pass import original_barycentrics, shade_per_pixel
+    from shadelab.shading.specialise import _ENTRIES
+
+    parts = key.split("/")
+    changes = {"material.model": parts[0], "render.width": 64, "render.height": 48}
+    if len(parts) > 1:
+        changes.update({"material.distribution": parts[1], "material.geometry": parts[2],
+                        "material.fresnel": parts[3], "material.normalization": parts[4]})
+    r = Renderer()
+    image = r.render(Scene.default().updated(changes))
+    assert r.frame.shader.key == key
+    used = [t for kernel, t in _ENTRIES if kernel is shade_per_pixel]
+    assert any(t[4] == types.literal(key) for t in used)
+    # Pixels against the scalar path at the interpolated normal and point.
+    fb, drawn, mesh = r.framebuffer, r.drawn, r.mesh
+    ys, xs = np.nonzero(fb.vis_tri >= 0)
+    for y, x in list(zip(ys, xs))[::37]:
+        t = int(fb.vis_tri[y, x])
+        orig = int(drawn.setup.tri_i[t, ORIG])
+        q = np.asarray(original_barycentrics(t, fb.vis_l1[y, x], fb.vis_l2[y, x], drawn.setup))
+        idx = mesh.triangles[orig]
+        nrm = q @ drawn.n_world[idx]
+        rgb = np.clip(shade(r.frame.shader.params, *(nrm / np.linalg.norm(nrm)), *(q @ drawn.p_world[idx])), 0, 1)
+        assert np.abs(np.floor(rgb * 255 + 0.5) - image[y, x]).max() <= 1
