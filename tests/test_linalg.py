@@ -7,25 +7,9 @@ from hypothesis import given, strategies as st
 from scipy.spatial.transform import Rotation
 
 from shadelab.camera import Camera, fit_near_far
-from shadelab.linalg import (Quaternion, look_at, orthographic, perspective, rotate_x, rotate_y, rotate_z, scale,
-                             translate, viewport)
+from shadelab.linalg import Quaternion, look_at, orthographic, perspective, scale, translate, window_from_ndc
 
 angles = st.floats(-720, 720, allow_nan=False)
-
-
-@given(angles)
-def test_axis_rotations_match_scipy(deg):
-    for fn, axis in ((rotate_x, "x"), (rotate_y, "y"), (rotate_z, "z")):
-        m = fn(deg)
-        assert np.allclose(m[:3, :3], Rotation.from_euler(axis, deg, degrees=True).as_matrix(), atol=1e-12)
-        assert np.allclose(m[3], [0, 0, 0, 1]) and np.allclose(m[:3, 3], 0)
-
-
-def test_rotation_closed_forms():
-    # 90 degrees about Z takes x to y; about X takes y to z; about Y takes z to x.
-    assert np.allclose(rotate_z(90) @ [1, 0, 0, 1], [0, 1, 0, 1])
-    assert np.allclose(rotate_x(90) @ [0, 1, 0, 1], [0, 0, 1, 1])
-    assert np.allclose(rotate_y(90) @ [0, 0, 1, 1], [1, 0, 0, 1])
 
 
 def test_scale_and_translate():
@@ -39,7 +23,13 @@ def test_quaternion_from_euler_matches_scipy_extrinsic_xyz(xyz):
     q = Quaternion.from_euler_xyz(xyz)
     expected = Rotation.from_euler("xyz", xyz, degrees=True).as_matrix()  # extrinsic: X first
     assert np.allclose(q.matrix3(), expected, atol=1e-12)
-    assert np.allclose(q.matrix3(), (rotate_z(xyz[2]) @ rotate_y(xyz[1]) @ rotate_x(xyz[0]))[:3, :3], atol=1e-12)
+
+
+def test_quarter_turns_by_hand():
+    # 90 degrees about Z takes x to y; about X takes y to z; about Y takes z to x.
+    assert np.allclose(Quaternion.from_euler_xyz([0, 0, 90]).matrix3() @ [1, 0, 0], [0, 1, 0])
+    assert np.allclose(Quaternion.from_euler_xyz([90, 0, 0]).matrix3() @ [0, 1, 0], [0, 0, 1])
+    assert np.allclose(Quaternion.from_euler_xyz([0, 90, 0]).matrix3() @ [0, 0, 1], [1, 0, 0])
 
 
 @given(st.lists(angles, min_size=3, max_size=3))
@@ -92,10 +82,12 @@ def test_orthographic_maps_the_box_to_the_cube():
     assert np.allclose(o @ [4, 3, -10, 1], [1, 1, 1, 1])
 
 
-def test_viewport_puts_row_zero_at_the_top():
-    v = viewport(800, 600)
-    assert np.allclose(v @ [-1, 1, -1, 1], [0, 0, 0, 1])
-    assert np.allclose(v @ [1, -1, 1, 1], [800, 600, 1, 1])
+def test_window_puts_row_zero_at_the_top():
+    assert window_from_ndc(-1.0, 1.0, -1.0, 800, 600) == (0.0, 0.0, 0.0)
+    assert window_from_ndc(1.0, -1.0, 1.0, 800, 600) == (800.0, 600.0, 1.0)
+    # The centre of pixel (0, 0) is at NDC (-1 + 1/800, 1 - 1/600).
+    x, y, _ = window_from_ndc(-1 + 1 / 800, 1 - 1 / 600, 0.0, 800, 600)
+    assert x == pytest.approx(0.5) and y == pytest.approx(0.5)
 
 
 def test_orthographic_frames_like_perspective_at_the_target():

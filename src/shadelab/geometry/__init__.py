@@ -1,7 +1,7 @@
 """Bodies, their certified tessellation, the Mesh, and mesh export."""
-from .cone import MAX_SEGMENTS, TruncatedEllipticCone
+from .cone import TruncatedEllipticCone
 from .export import MESH_FORMATS, export_mesh
 from .mesh import Mesh
-from .tessellate import tessellate
+from .tessellate import MAX_SEGMENTS, tessellate
 
 __all__ = ["TruncatedEllipticCone", "Mesh", "tessellate", "export_mesh", "MESH_FORMATS", "MAX_SEGMENTS"]

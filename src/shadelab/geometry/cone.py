@@ -17,10 +17,9 @@ import math
 import numpy as np
 
 from ..errors import SceneError
+from .tessellate import segments_for_tolerance, tessellate
 
-__all__ = ["TruncatedEllipticCone", "MAX_SEGMENTS"]
-
-MAX_SEGMENTS = 1_000_000  # a tolerance that needs more segments is refused
+__all__ = ["TruncatedEllipticCone"]
 
 # Plane values this close to zero (relative to the terms summed) count as touching:
 # below it, mu would round to 0 or 1 and the caps would degenerate.
@@ -96,6 +95,17 @@ class TruncatedEllipticCone:
         self._delta = self._sign * D
         n = self._sign * np.array([A, B, C]) / norm
         self.cap_normal = n  # outward normal of the cut cap (points to the apex side)
+
+    # ---- the plane in the body's terms (see the module docstring) ----------------
+    @property
+    def g_apex(self) -> float:
+        """g(P) > 0, the signed plane value at the apex."""
+        return self._g_apex
+
+    @property
+    def rim_coefficients(self) -> tuple[float, float, float]:
+        """(alpha, beta, delta) of g(B(t)) = alpha cos t + beta sin t + delta < 0."""
+        return self._alpha, self._beta, self._delta
 
     # ---- rims and their derivatives (t may be an array) ---------------------
     def g_base(self, t):
@@ -188,14 +198,11 @@ class TruncatedEllipticCone:
 
     # ---- accuracy --------------------------------------------------------------
     def check_tolerance(self, tolerance: float) -> None:
-        from .tessellate import segments_for_tolerance  # tessellate imports this module
-
+        """Raise SceneError if ``tolerance`` needs more than MAX_SEGMENTS segments."""
         segments_for_tolerance(self, tolerance, estimate_only=True)
 
     def tessellate(self, tolerance: float | None = None, segments: int | None = None):
         """The certified polyhedron (a Mesh). Exactly one of tolerance / segments."""
-        from .tessellate import tessellate
-
         return tessellate(self, tolerance=tolerance, segments=segments)
 
     def __repr__(self) -> str:

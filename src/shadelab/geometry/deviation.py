@@ -102,7 +102,8 @@ def segment_deviations(body, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     d_base = np.maximum(_sinusoid_max(a * nu[:, 0], b * nu[:, 1], -c, t0, t1), 0.0)
 
     # Top: mu(t) d(t) scaled by the ratio of the sines of the side plane's angles.
-    mu_max = body._g_apex / (body._g_apex - _sinusoid_max(body._alpha, body._beta, body._delta, t0, t1))
+    g_apex, (alpha, beta, delta) = body.g_apex, body.rim_coefficients
+    mu_max = g_apex / (g_apex - _sinusoid_max(alpha, beta, delta, t0, t1))
     n_side = np.cross(b0 - apex, b1 - apex)
     n_side /= np.linalg.norm(n_side, axis=1, keepdims=True)
     sin_base = np.linalg.norm(np.cross(n_side, [0.0, 0.0, 1.0]), axis=1)
@@ -125,9 +126,10 @@ def segment_deviations(body, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _top_speed_bound(body) -> float:
     """An upper bound on |dT/dt| = |mu' (B - P) + mu B'| over all t."""
-    r = math.hypot(body._alpha, body._beta)
-    g_max = body._delta + r
-    dmu = body._g_apex * r / (body._g_apex - g_max) ** 2
-    mu_max = body._g_apex / (body._g_apex - g_max)
+    (alpha, beta, delta), g_apex = body.rim_coefficients, body.g_apex
+    r = math.hypot(alpha, beta)
+    g_max = delta + r
+    dmu = g_apex * r / (g_apex - g_max) ** 2
+    mu_max = g_apex / (g_apex - g_max)
     reach = math.hypot(max(body.a, body.b), body.height)
     return dmu * reach + mu_max * max(body.a, body.b)

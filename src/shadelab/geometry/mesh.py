@@ -41,6 +41,15 @@ class Mesh:
         return np.split(self.polygon_indices, self.polygon_offsets[1:-1])
 
     @cached_property
+    def polygon_next(self) -> np.ndarray:
+        """For each entry of polygon_indices, the position of the next vertex of its polygon
+        (the last one closes back to the first): polygon_indices[polygon_next] follows."""
+        off = self.polygon_offsets
+        nxt = np.arange(len(self.polygon_indices)) + 1
+        nxt[off[1:] - 1] = off[:-1]
+        return nxt
+
+    @cached_property
     def edges(self) -> tuple[np.ndarray, np.ndarray]:
         """Polygon edges, each once: ((E, 2) render vertex indices, (E, 2) the two polygons).
 
@@ -49,9 +58,7 @@ class Mesh:
         idx, off = self.polygon_indices, self.polygon_offsets
         counts = np.diff(off)
         poly_of = np.repeat(np.arange(len(counts)), counts)
-        nxt = np.arange(len(idx)) + 1
-        nxt[off[1:] - 1] = off[:-1]  # close each polygon
-        a, b = idx, idx[nxt]
+        a, b = idx, idx[self.polygon_next]
         ga, gb = self.vertex_ids[a], self.vertex_ids[b]
         key = np.minimum(ga, gb) * (int(self.vertex_ids.max()) + 1) + np.maximum(ga, gb)
         order = np.argsort(key, kind="stable")

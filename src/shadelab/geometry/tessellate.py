@@ -16,13 +16,15 @@ import math
 import numpy as np
 
 from ..errors import SceneError
-from .cone import MAX_SEGMENTS
 from .deviation import segment_deviations
 from .mesh import Mesh
 
-__all__ = ["tessellate", "segments_for_tolerance", "uniform_angles", "equalised_angles"]
+__all__ = ["tessellate", "segments_for_tolerance", "uniform_angles", "equalised_angles", "MAX_SEGMENTS"]
 
 _GRID = 1 << 14  # samples of the weight w(t); w is smooth, so the placement is accurate far beyond need
+
+
+MAX_SEGMENTS = 1_000_000  # a tolerance that needs more segments is refused
 
 
 def uniform_angles(n: int) -> np.ndarray:

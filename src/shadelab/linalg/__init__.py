@@ -1,7 +1,5 @@
-"""4x4 homogeneous transforms (column vectors) and unit quaternions."""
+"""4x4 homogeneous transforms (column vectors), unit quaternions, the window mapping."""
 from .quaternion import Quaternion
-from .transforms import (look_at, orthographic, perspective, rotate_x, rotate_y, rotate_z, scale, translate,
-                         viewport)
+from .transforms import look_at, orthographic, perspective, scale, translate, window_from_ndc
 
-__all__ = ["Quaternion", "rotate_x", "rotate_y", "rotate_z", "scale", "translate", "look_at", "perspective",
-           "orthographic", "viewport"]
+__all__ = ["Quaternion", "scale", "translate", "look_at", "perspective", "orthographic", "window_from_ndc"]

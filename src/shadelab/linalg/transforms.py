@@ -8,28 +8,7 @@ import math
 
 import numpy as np
 
-__all__ = ["rotate_x", "rotate_y", "rotate_z", "scale", "translate", "look_at", "perspective", "orthographic",
-           "viewport"]
-
-
-def _cos_sin(degrees: float) -> tuple[float, float]:
-    r = math.radians(degrees)
-    return math.cos(r), math.sin(r)
-
-
-def rotate_x(degrees: float) -> np.ndarray:
-    c, s = _cos_sin(degrees)
-    return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]], dtype=float)
-
-
-def rotate_y(degrees: float) -> np.ndarray:
-    c, s = _cos_sin(degrees)
-    return np.array([[c, 0, s, 0], [0, 1, 0, 0], [-s, 0, c, 0], [0, 0, 0, 1]], dtype=float)
-
-
-def rotate_z(degrees: float) -> np.ndarray:
-    c, s = _cos_sin(degrees)
-    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], dtype=float)
+__all__ = ["scale", "translate", "look_at", "perspective", "orthographic", "window_from_ndc"]
 
 
 def scale(factor: float) -> np.ndarray:
@@ -78,12 +57,9 @@ def orthographic(left: float, right: float, bottom: float, top: float, near: flo
     ], dtype=float)
 
 
-def viewport(width: int, height: int) -> np.ndarray:
-    """window_from_ndc: x_w = (x + 1) / 2 * width, y_w = (1 - y) / 2 * height (row 0 at the
-    top), z_w = (z + 1) / 2 in [0, 1]. Pixel centres are at half-integers."""
-    return np.array([
-        [width / 2.0, 0, 0, width / 2.0],
-        [0, -height / 2.0, 0, height / 2.0],
-        [0, 0, 0.5, 0.5],
-        [0, 0, 0, 1],
-    ], dtype=float)
+def window_from_ndc(x_ndc, y_ndc, z_ndc, width, height):
+    """Window coordinates of NDC (x, y, z) (scalars or arrays; numba compiles it too):
+    x_w = (x + 1) / 2 * width, y_w = (1 - y) / 2 * height (row 0 at the top),
+    z_w = (z + 1) / 2 in [0, 1]. Pixel centres are at half-integers. The one definition
+    of this mapping: set-up, lines, the light marker and the viewer all use it."""
+    return (x_ndc + 1.0) * 0.5 * width, (1.0 - y_ndc) * 0.5 * height, (z_ndc + 1.0) * 0.5

@@ -98,7 +98,7 @@ def store_rgb(target, y, x, r, g, b):
         target.colour[y, x, 0], target.colour[y, x, 1], target.colour[y, x, 2] = r, g, b
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _encode_srgb(x):
     """IEC 61966-2-1 sRGB transfer function for x in [0, 1]."""
     if x <= 0.0031308:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..linalg import window_from_ndc
 from .framebuffer import store_rgb
 from .lines import draw_lines
 from .vertex_stage import to_clip
@@ -48,8 +49,5 @@ def draw_light_marker(frame, fb, tri_i) -> None:
     c = p_clip[0]
     if c[3] <= 0 or not (-c[3] <= c[2] <= c[3]):
         return  # the light is behind the eye or outside the depth range
-    w, h = fb.width, fb.height
-    x = (c[0] / c[3] + 1) * 0.5 * w
-    y = (1 - c[1] / c[3]) * 0.5 * h
-    z = (c[2] / c[3] + 1) * 0.5
+    x, y, z = window_from_ndc(c[0] / c[3], c[1] / c[3], c[2] / c[3], fb.width, fb.height)
     _disc(fb.target, fb.depth, x, y, z, 7.0 * k, _MARKER_RGB, faint)

@@ -42,7 +42,7 @@ def band_layout(height: int, threads: int) -> tuple[int, np.ndarray]:
     return band_height, order.astype(np.int64)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _edge(xa, ya, xb, yb, py):
     """(E at the centre of column 0 of row py, step per column, owner bias) for edge a->b."""
     dx, dy = xb - xa, yb - ya
@@ -51,7 +51,7 @@ def _edge(xa, ya, xb, yb, py):
     return start + bias, -dy * SUB, bias
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _clamp_span(value, step, inv_step, lo, hi):
     """Narrow [lo, hi] to the columns i with value + step * i >= 0, exactly.
 

@@ -16,7 +16,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["SUB", "GUARD", "Triangles", "Bands", "setup_triangles", "bin_triangles", "plane_distance",
+from ..linalg import window_from_ndc
+
+__all__ = ["SUB", "GUARD", "Triangles", "Bands", "setup_triangles", "bin_triangles", "plane_distance", "window_xyz",
            "TRI_I_COLS", "TRI_F_COLS"]
 
 SUB = 256  # sub-pixel steps per pixel: window coordinates are snapped to 1/256 pixel, as GPUs do
@@ -31,6 +33,7 @@ TRI_I_COLS = 10
 # float64: window depth z in [0, 1] and 1/w of the three vertices.
 Z0, Z1, Z2, IW0, IW1, IW2 = range(6)
 TRI_F_COLS = 6
+window_xyz = njit(cache=True, error_model="numpy")(window_from_ndc)  # for the kernels here and in lines.py
 _MAX_OUT = 7  # a triangle clipped by 6 planes is at most a 9-gon: 7 triangles
 
 
@@ -123,13 +126,14 @@ def _clip_polygon(poly, count, planes, scratch):
     return count
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def _project(v, r, width, height):
     """Window x, y (fixed point), depth and 1/w of clip-space row r of v."""
     inv_w = 1.0 / v[r, 3]
-    fx = np.int64(math.floor((v[r, 0] * inv_w + 1.0) * 0.5 * width * SUB + 0.5))
-    fy = np.int64(math.floor((1.0 - v[r, 1] * inv_w) * 0.5 * height * SUB + 0.5))
-    return fx, fy, min(max((v[r, 2] * inv_w + 1.0) * 0.5, 0.0), 1.0), inv_w
+    x, y, z = window_xyz(v[r, 0] * inv_w, v[r, 1] * inv_w, v[r, 2] * inv_w, width, height)
+    fx = np.int64(math.floor(x * SUB + 0.5))
+    fy = np.int64(math.floor(y * SUB + 0.5))
+    return fx, fy, min(max(z, 0.0), 1.0), inv_w
 
 
 @njit(cache=True, error_model="numpy")

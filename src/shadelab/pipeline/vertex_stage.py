@@ -73,9 +73,7 @@ class MeshData:
     def of(cls, mesh, centre) -> "MeshData":
         idx, off = mesh.polygon_indices, mesh.polygon_offsets
         p = mesh.positions[idx]
-        nxt = np.arange(len(idx)) + 1
-        nxt[off[1:] - 1] = off[:-1]
-        q = mesh.positions[idx[nxt]]
+        q = mesh.positions[idx[mesh.polygon_next]]
         # Newell's method: the exact plane normal of a planar polygon, robust for slivers.
         newell = np.stack([(p[:, 1] - q[:, 1]) * (p[:, 2] + q[:, 2]),
                            (p[:, 2] - q[:, 2]) * (p[:, 0] + q[:, 0]),

@@ -13,7 +13,7 @@ from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
 from PySide6.QtGui import QImage, QPainter
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
-from ..linalg import Quaternion
+from ..linalg import Quaternion, window_from_ndc
 from .interaction import arcball, roll, sphere_point, view_plane_delta
 
 __all__ = ["Viewport"]
@@ -77,10 +77,11 @@ class Viewport(QWidget):
         frame = self.controller.last_frame
         if frame is None:
             return None
-        c = frame.clip_from_world @ np.array([*self.controller.scene["light.position"], 1.0])
+        c = frame.clip_from_world @ np.array([*frame.light.position, 1.0])
         if c[3] <= 0:
             return None
-        return QPointF((c[0] / c[3] + 1) / 2 * self.width(), (1 - c[1] / c[3]) / 2 * self.height())
+        x, y, _ = window_from_ndc(c[0] / c[3], c[1] / c[3], c[2] / c[3], self.width(), self.height())
+        return QPointF(x, y)
 
     def mousePressEvent(self, event):
         pos, mods, button = event.position(), event.modifiers(), event.button()
