@@ -48,6 +48,10 @@ def _build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("mesh", help="write the polyhedron (.obj, .ply, .stl, .glb)")
     _scene_args(p)
     p.add_argument("-o", "--output", required=True, metavar="FILE", help="mesh file; format by extension")
+    p.add_argument("--closed", action="store_true", help="one vertex per polyhedron vertex and no normals: "
+                   "watertight (.ply, .glb; .obj and .stl are closed anyway)")
+    p.add_argument("--polygons", action="store_true", help="the caps and side quads instead of triangles "
+                   "(.obj, .ply)")
 
     p = sub.add_parser("info", help="counts and accuracy certificate of the polyhedron")
     _scene_args(p)
@@ -59,10 +63,12 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_mesh(args) -> None:
-    from .geometry import export_mesh
+    from .geometry import MeshForm, PbrMaterial, export_mesh
     from .solid import mesh_of
 
-    export_mesh(mesh_of(_load_scene(args)), args.output)
+    scene = _load_scene(args)
+    export_mesh(mesh_of(scene), args.output, MeshForm(closed=args.closed, polygons=args.polygons),
+                PbrMaterial.from_scene(scene))
 
 
 def _cmd_info(args) -> None:

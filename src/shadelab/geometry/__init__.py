@@ -1,7 +1,8 @@
 """Bodies, their certified tessellation, the Mesh, and mesh export."""
 from .cone import MAX_SEGMENTS, TruncatedEllipticCone
-from .export import MESH_FORMATS, export_mesh
+from .export import MESH_FORMATS, MeshForm, PbrMaterial, export_mesh
 from .mesh import Mesh
 from .tessellate import tessellate
 
-__all__ = ["TruncatedEllipticCone", "Mesh", "tessellate", "export_mesh", "MESH_FORMATS", "MAX_SEGMENTS"]
+__all__ = ["TruncatedEllipticCone", "Mesh", "tessellate", "export_mesh", "MeshForm", "PbrMaterial", "MESH_FORMATS",
+           "MAX_SEGMENTS"]

@@ -17,7 +17,7 @@ like its name under the default light (polished metals 0.2-0.3, plastic 0.35).
 """
 from __future__ import annotations
 
-__all__ = ["PRESETS", "PRESET_KEYS"]
+__all__ = ["PRESETS", "PRESET_KEYS", "METAL_PRESETS"]
 
 # The material keys a preset provides; any of them given explicitly wins.
 PRESET_KEYS = ("ambient", "diffuse", "specular", "shininess", "roughness", "f0")
@@ -48,3 +48,6 @@ PRESETS: dict[str, dict[str, object]] = {
                          specular=(0.50196078, 0.50196078, 0.50196078), shininess=32.0,
                          roughness=0.35, f0=0.04),
 }
+
+# The presets that are conductors: a glTF export gives them metallicFactor 1, the rest 0.
+METAL_PRESETS = frozenset({"gold", "copper", "silver", "brass", "chrome"})
