@@ -1,20 +1,21 @@
-"""Exporting from the viewer: an image at a chosen size (with a progress dialog), a mesh."""
+"""Exporting from the viewer: an image at a chosen size (with a progress dialog), a mesh
+in the form chosen in the file dialog, with the scene's material."""
 from __future__ import annotations
 
 import threading
 
 from PySide6.QtCore import QObject, Qt, Signal
-from PySide6.QtWidgets import (QApplication, QDialog, QDialogButtonBox, QFormLayout, QMessageBox, QProgressDialog,
-                               QSpinBox)
+from PySide6.QtWidgets import (QApplication, QDialog, QDialogButtonBox, QFileDialog, QFormLayout, QMessageBox,
+                               QProgressDialog, QSpinBox)
 
 from ..errors import SceneError
 from ..files import write_atomic
-from ..geometry import export_mesh
+from ..geometry import MeshForm, PbrMaterial, export_mesh
 from ..image_io import encode_png
 from ..pipeline import Renderer
 from ..scene import MAX_SIZE
 
-__all__ = ["ExportImageDialog", "export_image", "export_mesh_file"]
+__all__ = ["ExportImageDialog", "export_image", "export_mesh_file", "export_mesh_dialog", "MESH_FILTERS"]
 
 
 class ExportImageDialog(QDialog):
@@ -87,10 +88,28 @@ def export_image(parent, scene, path: str) -> bool:
     return True
 
 
-def export_mesh_file(parent, mesh, path: str) -> bool:
+# The file dialog's type filters double as the choice of form (what `shadelab mesh` takes
+# as --closed and --polygons), so the export needs no dialog of its own.
+MESH_FILTERS = {
+    "Meshes with normals, sharp rims (*.obj *.ply *.glb *.stl)": MeshForm(),
+    "Closed meshes: shared vertices, no normals (*.obj *.ply *.glb *.stl)": MeshForm(closed=True),
+    "Polygons: caps and side quads (*.obj *.ply)": MeshForm(polygons=True),
+}
+
+
+def export_mesh_file(parent, mesh, path: str, form: MeshForm = MeshForm(),
+                     material: PbrMaterial | None = None) -> bool:
     try:
-        export_mesh(mesh, path)
+        export_mesh(mesh, path, form, material)
     except SceneError as e:
         QMessageBox.warning(parent, "Export failed", str(e))
         return False
     return True
+
+
+def export_mesh_dialog(parent, mesh, scene) -> bool:
+    """Ask for a file and a form, then write ``mesh`` with ``scene``'s material. True when written."""
+    path, chosen = QFileDialog.getSaveFileName(parent, "Export mesh", "cone.ply", ";;".join(MESH_FILTERS))
+    if not path:
+        return False
+    return export_mesh_file(parent, mesh, path, MESH_FILTERS.get(chosen, MeshForm()), PbrMaterial.from_scene(scene))

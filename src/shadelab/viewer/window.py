@@ -11,7 +11,7 @@ from PySide6.QtWidgets import QApplication, QDockWidget, QFileDialog, QLabel, QM
 from ..errors import SceneError
 from ..files import write_atomic
 from ..scene import Scene
-from .exports import ExportImageDialog, export_image, export_mesh_file
+from .exports import ExportImageDialog, export_image, export_mesh_dialog
 from .panel import Panel
 from .render_worker import RenderRequest, RenderWorker
 from .viewport import Viewport
@@ -261,10 +261,7 @@ class MainWindow(QMainWindow):
                 export_image(self, self.scene.updated(dialog.changes()), path)
 
     def export_mesh(self):
-        path, _ = QFileDialog.getSaveFileName(self, "Export mesh", "cone.ply",
-                                              "Meshes (*.obj *.ply *.stl *.glb)")
-        if path:
-            export_mesh_file(self, self.worker.renderer.mesh, path)
+        export_mesh_dialog(self, self.worker.renderer.mesh, self.scene)
 
     # ---- layout -------------------------------------------------------------------------
     def _restore_layout(self):
