@@ -13,23 +13,26 @@ import numpy as np
 __all__ = ["obj_text"]
 
 
+_CHUNK = 1 << 16  # rows formatted per call: fast, and a fine mesh never needs a tuple of all its numbers
+
+
+def _formatted(row: str, numbers: np.ndarray) -> str:
+    """``row % numbers[i]`` for every row i of a 2-D array, joined, in chunked calls."""
+    return "".join((row * len(part)) % tuple(part.ravel().tolist())
+                   for part in (numbers[i:i + _CHUNK] for i in range(0, len(numbers), _CHUNK)))
+
+
 def _rows(tag: str, values: np.ndarray) -> str:
-    """``tag x y z`` lines for an (N, 3) float array, formatted in one call."""
-    row = f"{tag} %.17g %.17g %.17g\n"
-    return (row * len(values)) % tuple(values.ravel().tolist())
+    """``tag x y z`` lines for an (N, 3) float array."""
+    return _formatted(f"{tag} %.17g %.17g %.17g\n", values)
 
 
 def _face_rows(v_ids: np.ndarray, vn_ids: np.ndarray | None) -> str:
     """``f`` lines for an (F, k) block of 0-based position indices (and normal indices)."""
-    if v_ids.size == 0:
-        return ""
+    k = v_ids.shape[1]
     if vn_ids is None:
-        row = "f" + " %d" * v_ids.shape[1] + "\n"
-        numbers = v_ids + 1
-    else:
-        row = "f" + " %d//%d" * v_ids.shape[1] + "\n"
-        numbers = np.stack([v_ids + 1, vn_ids + 1], axis=-1)
-    return (row * len(v_ids)) % tuple(numbers.ravel().tolist())
+        return _formatted("f" + " %d" * k + "\n", v_ids + 1)
+    return _formatted("f" + " %d//%d" * k + "\n", np.stack([v_ids + 1, vn_ids + 1], axis=-1).reshape(len(v_ids), -1))
 
 
 def obj_text(positions: np.ndarray, faces: list[tuple[np.ndarray, np.ndarray | None]],
