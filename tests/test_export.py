@@ -344,16 +344,17 @@ EDGE_BODIES = [((1.0, 0.6, 2.0, (0, 0.3, 1, -1.2)), 3), ((4.0, 0.25, 0.5, (0, 0,
                ((50.0, 30.0, 80.0, (-0.01, 0.01, 1, -40)), 40), ((0.01, 0.02, 0.05, (0, 0.5, 1, -0.02)), 5)]
 
 
-def test_meshlab_reads_every_obj_as_one_closed_piece(tmp_path):
+def test_meshlab_reads_obj_closed_ply_and_stl_as_one_closed_piece(tmp_path):
     meshes = [TruncatedEllipticCone(*params).tessellate(segments=n) for params, n in EDGE_BODIES]
     paths = []
     for i, mesh in enumerate(meshes):
-        paths += [tmp_path / f"c{i}.obj", tmp_path / f"c{i}.ply"]
-        export_mesh(mesh, paths[-2])
-        export_mesh(mesh, paths[-1], MeshForm(closed=True))
+        paths += [tmp_path / f"c{i}.obj", tmp_path / f"c{i}.ply", tmp_path / f"c{i}.stl"]
+        export_mesh(mesh, paths[-3])
+        export_mesh(mesh, paths[-2], MeshForm(closed=True))
+        export_mesh(mesh, paths[-1])
     read = meshlab(*paths)
-    for mesh, obj, ply in zip(meshes, read[0::2], read[1::2]):
-        for got, rel in ((obj, 1e-12), (ply, 1e-5)):
+    for mesh, obj, ply, stl in zip(meshes, read[0::3], read[1::3], read[2::3]):
+        for got, rel in ((obj, 1e-12), (ply, 1e-5), (stl, 1e-5)):
             assert got["vertices"] == 2 * mesh.segments and got["components"] == 1
             assert got["boundary_edges"] == 0 and got["manifold"]
             assert got["volume"] == pytest.approx(mesh.volume(), rel=rel)
