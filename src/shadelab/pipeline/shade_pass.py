@@ -37,6 +37,14 @@ class Surface(NamedTuple):
     polygon_colour: np.ndarray  # (2, P, 3) flat colours, likewise
 
 
+class RowScratch(NamedTuple):
+    """One row's gathered samples: their columns, unit normals and world points (3, W)."""
+
+    columns: np.ndarray
+    normals: np.ndarray
+    points: np.ndarray
+
+
 @njit(cache=True, error_model="numpy")
 def original_barycentrics(t, l1, l2, setup):
     """Perspective-correct weights (q0, q1, q2) over set-up triangle t's original triangle."""
@@ -125,17 +133,19 @@ def shade_per_pixel(vis, setup, surface, target, key, params, background, chunks
         normals = np.empty((3, width))
         points = np.empty((3, width))
         lit = np.empty((3, width))
+        row = RowScratch(columns, normals, points)
         for y in range(chunk, height, chunks):  # rows dealt round-robin over the frame
-            count = _gather_row(vis, setup, surface, target, background, bg, y, columns, normals, points)
+            count = _gather_row(vis, setup, surface, target, background, bg, y, row)
             shade_samples(key, params, count, normals, points, lit)
             for i in range(count):
                 store_rgb(target, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]), clamp01(lit[2, i]))
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _gather_row(vis, setup, surface, target, background, bg, y, columns, normals, points):
+def _gather_row(vis, setup, surface, target, background, bg, y, row):
     """Background where nothing is seen; elsewhere the interpolated unit normal (flipped on
-    back faces) and world position into the scratch rows. Returns how many were gathered."""
+    back faces) and world position into the scratch row. Returns how many were gathered."""
+    columns, normals, points = row.columns, row.normals, row.points
     width = vis.tri.shape[1]
     nrm, pos, tris = surface.n_world, surface.p_world, surface.triangles
     count = 0
