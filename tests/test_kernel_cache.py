@@ -43,8 +43,8 @@ def probe(cache, *assignments):
 
 @pytest.mark.parametrize("choice, wanted, unwanted", [
     (["material.model=cook_torrance", "material.distribution=ggx", "material.geometry=smith"],
-     {"d_ggx", "g1_smith_ggx", "f_schlick"}, {"d_beckmann", "d_beckmann_text", "g_v_cavity", "pow_unit"}),
-    (["material.model=phong"], {"pow_unit"}, {"d_ggx", "d_beckmann_text", "g_v_cavity", "f_schlick"}),
+     {"d_ggx", "g1_smith_ggx", "f_schlick"}, {"d_beckmann", "d_beckmann_text", "g_v_cavity", "g1_smith_beckmann"}),
+    (["material.model=phong"], set(), {"d_ggx", "d_beckmann_text", "g_v_cavity", "f_schlick"}),
 ])
 def test_only_the_chosen_kernel_compiles_and_the_cache_holds_it(tmp_path, choice, wanted, unwanted):
     first = probe(tmp_path, *choice)

@@ -28,9 +28,10 @@ import numpy as np
 from numba import literally, njit, types
 from numba.core.errors import TypingError
 from numba.extending import overload
+from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from .terms import (d_beckmann, d_beckmann_text, d_ggx, f_schlick, f_simple, g1_smith_beckmann, g1_smith_ggx,
-                    g_v_cavity, pow_unit)
+                    g_v_cavity)
 
 __all__ = ["pack_params", "kernel_key", "KERNEL_KEYS", "shade", "specular_factor", "shade_samples", "clamp01",
            "MODELS", "N_PARAMS", "S_MAX", "ROW_FASTMATH"]
@@ -133,7 +134,7 @@ def _half(nx, ny, nz, lx, ly, lz, vx, vy, vz):
 def _phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     nl = nx * lx + ny * ly + nz * lz
     rv = 2.0 * nl * (nx * vx + ny * vy + nz * vz) - (lx * vx + ly * vy + lz * vz)  # r = 2(n.l)n - l
-    s = pow_unit(min(max(0.0, rv), 1.0), params[SHININESS])
+    s = min(max(0.0, rv), 1.0) ** params[SHININESS]
     return s if nl > 0.0 else 0.0
 
 
@@ -141,7 +142,7 @@ def _phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 def _blinn_phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     nl = nx * lx + ny * ly + nz * lz
     nh, _ = _half(nx, ny, nz, lx, ly, lz, vx, vy, vz)
-    s = pow_unit(min(max(0.0, nh), 1.0), params[SHININESS])
+    s = min(max(0.0, nh), 1.0) ** params[SHININESS]
     return s if nl > 0.0 else 0.0
 
 
@@ -299,13 +300,16 @@ def shade_samples(key, params, count, n, p, out):
     world points, out (3, count) colours before clamping. One loop without calls or
     branches on the model, which LLVM vectorises; compiled once per key."""
     literally(key)
+    # The block as a tuple of scalars: read from an array, every parameter would have to be
+    # re-read after each store to ``out`` (they might alias), and the loop would not vectorise.
+    block = to_fixed_tuple(params, N_PARAMS)
     for i in range(count):
         nx, ny, nz = n[0, i], n[1, i], n[2, i]
-        lx, ly, lz, vx, vy, vz = _directions(params, nx, ny, nz, p[0, i], p[1, i], p[2, i])
-        s = specular(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        lx, ly, lz, vx, vy, vz = _directions(block, nx, ny, nz, p[0, i], p[1, i], p[2, i])
+        s = specular(key, block, nx, ny, nz, lx, ly, lz, vx, vy, vz)
         diffuse = max(0.0, nx * lx + ny * ly + nz * lz)
         for c in range(3):
-            out[c, i] = _combine(params, c, diffuse, s)
+            out[c, i] = _combine(block, c, diffuse, s)
 
 
 @njit(cache=True, error_model="numpy")

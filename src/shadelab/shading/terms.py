@@ -11,7 +11,7 @@ import math
 from numba import njit
 
 __all__ = ["d_beckmann_text", "d_beckmann", "d_ggx", "g_v_cavity", "g1_smith_ggx", "g1_smith_beckmann",
-           "f_schlick", "f_simple", "exp_neg", "pow_unit", "M_MIN"]
+           "f_schlick", "f_simple", "M_MIN"]
 
 # Roughness below this is treated as this: D tends to a delta as m -> 0, and m^2 c^4 in
 # the denominators would underflow to 0 (inf colours). At 1e-3 the Beckmann peak is 2.5e5.
@@ -19,22 +19,9 @@ M_MIN = 1e-3
 
 
 # Below this exponent D is under 1e-30 for every m and c (exp(-87) = 1.6e-38, and
-# m^2 c^4 >= 1e-6 * 1e-4 there), so it is taken as 0.
+# m^2 c^4 >= 1e-6 * 1e-4 there), so it is taken as 0 (and exp never underflows to a
+# subnormal, which is slow).
 _EXP_FLOOR = -87.0
-
-
-@njit(cache=True, error_model="numpy")
-def exp_neg(x):
-    """exp(x) for x <= 0, as plain arithmetic so that loops over pixels vectorise (numba has
-    no vector exp without Intel's SVML): exp(x) = exp(x / 256)^256, the small exponential
-    by its degree-8 Taylor polynomial (relative error < 3e-10 on [-0.34, 0]), then 8
-    squarings: relative error below 1e-7 on [-87, 0]. Callers treat x < -87 as exp = 0."""
-    y = max(x, _EXP_FLOOR) * (1.0 / 256.0)
-    p = 1.0 + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y * (1.0 / 24.0 + y * (1.0 / 120.0 + y * (
-        1.0 / 720.0 + y * (1.0 / 5040.0 + y * (1.0 / 40320.0))))))))
-    for _ in range(8):
-        p = p * p
-    return p
 
 
 @njit(cache=True, error_model="numpy")
@@ -44,7 +31,9 @@ def _beckmann_shape(c, m):
     c2 = c * c
     inv_c2 = 1.0 / max(c2, 1e-150)  # one division serves both quotients
     x = (c2 - 1.0) * inv_m2 * inv_c2
-    value = exp_neg(x) * inv_m2 * inv_c2 * inv_c2
+    # libm's exp: measured faster in the row loops than a polynomial written to vectorise
+    # (that made the loop too large for LLVM to vectorise at all).
+    value = math.exp(max(x, _EXP_FLOOR)) * inv_m2 * inv_c2 * inv_c2
     return value if c > 0.0 and x > _EXP_FLOOR else 0.0
 
 
@@ -102,14 +91,12 @@ def g1_smith_beckmann(x, m):
     """Smith masking for Beckmann, Walter et al. 2007 eq. 27's rational approximation:
     a = x / (m sqrt(1 - x^2)); G1 = (3.535 a + 2.181 a^2) / (1 + 2.276 a + 2.577 a^2)
     for a < 1.6, else 1. At x = 1, a is infinite: G1 = 1."""
-    if x <= 0.0:
-        return 0.0
     s = math.sqrt(max(0.0, 1.0 - x * x))
     mm = max(m, M_MIN)
-    if x >= 1.6 * mm * s:  # a >= 1.6, written without dividing by s
-        return 1.0
-    a = x / (mm * s)
-    return (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a)
+    a = x / max(mm * s, 1e-300)  # computed everywhere and selected: no branch in the pixel loops
+    rational = (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a)
+    value = 1.0 if x >= 1.6 * mm * s else rational  # a >= 1.6, tested without dividing by s
+    return value if x > 0.0 else 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -125,34 +112,3 @@ def f_simple(nv):
     """The lab text's cheap substitute: F = 1 / (1 + n.v) (no parameter, suits metals)."""
     return 1.0 / (1.0 + max(nv, 0.0))
 
-
-_LN2 = 0.6931471805599453
-_SQRT_HALF = 0.7071067811865476
-
-
-@njit(cache=True, error_model="numpy")
-def pow_unit(x, s):
-    """x^s for x in [0, 1] and s >= 0 (the Phong and Blinn-Phong lobes), as plain
-    arithmetic so that loops over pixels vectorise (a call to pow stops LLVM):
-    x = m 2^e with m in [sqrt(1/2), sqrt(2)) by a fixed ladder of exact scalings by powers
-    of two, ln m = 2 atanh(u), u = (m - 1) / (m + 1) (|u| < 0.172, 8 terms: relative error
-    < 1e-12), then exp_neg(s ln x): relative error below 1e-7 overall. 0^s is 0 for s > 0,
-    x^0 is 1 (also 0^0, as Python's pow)."""
-    m = max(x, 1e-300)  # below 1e-300, x^s is taken as (1e-300)^s: under 1e-30 unless s < 0.1
-    e = 0.0
-    for k in (512, 256, 128, 64, 32, 16, 8, 4, 2, 1):  # unrolled by numba's literal tuple loop
-        scaled = m < 2.0 ** -k
-        m = m * 2.0 ** k if scaled else m
-        e = e - k if scaled else e
-    low = m < _SQRT_HALF
-    m = m * 2.0 if low else m
-    e = e - 1.0 if low else e
-    u = (m - 1.0) / (m + 1.0)
-    u2 = u * u
-    ln_m = 2.0 * u * (1.0 + u2 * (1.0 / 3.0 + u2 * (1.0 / 5.0 + u2 * (1.0 / 7.0 + u2 * (
-        1.0 / 9.0 + u2 * (1.0 / 11.0 + u2 * (1.0 / 13.0 + u2 * (1.0 / 15.0))))))))
-    y = min(s * (ln_m + e * _LN2), 0.0)
-    value = exp_neg(y) if y > _EXP_FLOOR else 0.0
-    if s == 0.0:
-        return 1.0
-    return value if x > 0.0 else 0.0
