@@ -1,4 +1,5 @@
 """Whole frames: the pipeline's pictures against independent geometry and shading."""
+import dataclasses
 import math
 from pathlib import Path
 
@@ -9,7 +10,6 @@ from hypothesis import given, settings, strategies as st
 from PIL import Image
 
 from shadelab import Scene
-from shadelab.geometry import Mesh
 from shadelab.pipeline import Renderer
 
 GOLDEN = Path(__file__).parent / "golden"
@@ -149,9 +149,7 @@ def test_triangle_order_does_not_change_the_image(renderer):
     mesh = renderer.mesh_for(scene).mesh
     first = renderer.render(scene)
     perm = np.random.default_rng(5).permutation(len(mesh.triangles))
-    shuffled = Mesh(mesh.positions, mesh.normals, mesh.triangles[perm], mesh.triangle_polygon[perm],
-                    mesh.polygon_indices, mesh.polygon_offsets, mesh.vertex_ids, mesh.angles,
-                    mesh.max_deviation, mesh.tolerance, mesh.body)
+    shuffled = dataclasses.replace(mesh, triangles=mesh.triangles[perm], triangle_polygon=mesh.triangle_polygon[perm])
     other = Renderer().render(scene, mesh=shuffled)
     assert np.array_equal(first, other)
 

@@ -13,7 +13,11 @@ __all__ = ["Mesh"]
 class Mesh:
     """A polyhedral mesh in model space.
 
-    positions (N, 3) float64 and normals (N, 3) float64 (unit) per render vertex;
+    positions (N, 3) float64 and normals (N, 3) float64 (unit) per render vertex: the
+    surface's normals, what mesh files carry; interpolation_normals (N, 3) float64: what
+    per-pixel shading interpolates linearly and renormalises (on the cone's side, the top
+    rim's normals are shortened so that the interpolation runs along the generatrices, see
+    tessellate.py; the same as normals where nothing is weighted, and by default);
     triangles (T, 3) int64 counter-clockwise seen from outside; triangle_polygon (T,)
     the polygon each triangle belongs to; polygons in CSR form: polygon k is
     polygon_indices[polygon_offsets[k]:polygon_offsets[k + 1]]; vertex_ids (N,) maps
@@ -31,6 +35,11 @@ class Mesh:
     max_deviation: float
     tolerance: float | None
     body: object = None
+    interpolation_normals: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.interpolation_normals is None:
+            object.__setattr__(self, "interpolation_normals", self.normals)
 
     @property
     def segments(self) -> int:

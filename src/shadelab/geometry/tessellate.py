@@ -124,6 +124,28 @@ def balanced_triangulation(n: int) -> np.ndarray:
     return np.concatenate(triangles) % n
 
 
+# Why the top rim's side normals are weighted by mu = |T - P| / |B - P| (P the apex, B a
+# base rim point, T = P + mu (B - P) the top rim point on its generatrix):
+#
+# A side quad B0 B1 T1 T0 lies in the plane of the triangle P B0 B1. Every point X of that
+# plane is X = P + l0 (B0 - P) + l1 (B1 - P), where (1 - l0 - l1, l0, l1) are X's
+# barycentric coordinates in P B0 B1: affine functions of X. X lies on the line from P
+# through B(t) = (1 - t) B0 + t B1 exactly when l0 : l1 = (1 - t) : t, i.e.
+# t = l1 / (l0 + l1), with l0 + l1 > 0 on the quad. So the generatrix interpolation
+#     N(X) ~ (1 - t) N0 + t N1 ~ l0 N0 + l1 N1 =: F(X)      (equal up to the factor l0 + l1 > 0)
+# and F is affine on the plane. F takes the values B0 -> N0 (l0 = 1), B1 -> N1,
+# T0 = P + mu0 (B0 - P) -> mu0 N0 and T1 -> mu1 N1. A triangle's linear interpolation of
+# its three vertex values is the one affine function that takes them at its vertices,
+# so each of the quad's two triangles, given N0, N1, mu0 N0, mu1 N1 at its corners,
+# interpolates F itself: normalize(F) = normalize((1 - t) N0 + t N1), the same on both
+# sides of the diagonal and constant along every line through the apex. The rasterizer's
+# barycentrics are perspective-correct, i.e. the model-space affine ones, so this holds
+# per pixel; the vertex stage must transform normals by the linear map alone (no
+# per-vertex renormalisation), as OpenGL's normal matrix does, or the weights are lost.
+# Across a side edge N0 (or N1) is shared by both quads, so the normal is continuous.
+# Only the interpolation normals are weighted: Gouraud lights the unit normals.
+
+
 def build_mesh(body, t: np.ndarray, max_deviation: float, tolerance: float | None) -> Mesh:
     """Vertices, polygons and triangles of the polyhedron with rim angles ``t``.
 
@@ -154,7 +176,10 @@ def build_mesh(body, t: np.ndarray, max_deviation: float, tolerance: float | Non
     triangles = np.concatenate([tri_side, tri_base, tri_top]).astype(np.int64)
     triangle_polygon = np.concatenate([i, i, np.full(n - 2, n), np.full(n - 2, n + 1)]).astype(np.int64)
     vertex_ids = np.concatenate([i, n + i, i, n + i])  # render vertex -> geometric vertex
+    interpolation_normals = normals.copy()
+    interpolation_normals[n:2 * n] *= body.mu(t)[:, None]  # see the proof above build_mesh
     return Mesh(positions=positions, normals=np.ascontiguousarray(normals), triangles=triangles,
                 triangle_polygon=triangle_polygon, polygon_indices=polygon_indices.astype(np.int64),
                 polygon_offsets=polygon_offsets.astype(np.int64), vertex_ids=vertex_ids,
-                angles=np.asarray(t, dtype=float), max_deviation=max_deviation, tolerance=tolerance, body=body)
+                angles=np.asarray(t, dtype=float), max_deviation=max_deviation, tolerance=tolerance, body=body,
+                interpolation_normals=np.ascontiguousarray(interpolation_normals))

@@ -5,6 +5,8 @@ x = (x_ndc + 1) / 2 * width, y = (1 - y_ndc) / 2 * height (row 0 at the top), pi
 centres at +0.5. Matrices are row-major nested lists."""
 from __future__ import annotations
 
+from .renderer import vertex_normals
+
 __all__ = ["frame_record"]
 
 
@@ -26,10 +28,10 @@ def frame_record(renderer, scene) -> dict:
         "material": {k: (list(v) if isinstance(v, tuple) else v) for k, v in frame.material.items()}
         | {"preset": scene["material.preset"]},
         "render": {k: (list(scene[f"render.{k}"]) if k == "background" else scene[f"render.{k}"])
-                   for k in ("shading", "mode", "srgb", "ssaa", "cull", "background")},
+                   for k in ("shading", "side_interpolation", "mode", "srgb", "ssaa", "cull", "background")},
         "mesh": {
             "positions": mesh.positions.tolist(),
-            "normals": mesh.normals.tolist(),
+            "normals": vertex_normals(mesh, scene).tolist(),  # as interpolated: OpenGL draws the same
             "triangles": mesh.triangles.tolist(),
             "polygons": [p.tolist() for p in mesh.polygons],
             "triangle_polygon": mesh.triangle_polygon.tolist(),

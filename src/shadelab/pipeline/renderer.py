@@ -27,7 +27,7 @@ from .setup import bin_triangles, setup_triangles
 from .shade_pass import FLAT, GOURAUD, PHONG, shade_pixels, shade_points, world_positions
 from .vertex_stage import MeshData, transform_directions, transform_points, vertex_stage
 
-__all__ = ["Renderer", "Frame"]
+__all__ = ["Renderer", "Frame", "vertex_normals"]
 
 TILE_SAMPLES = 1 << 24  # larger frames are rendered in tiles of at most this many samples
 _MODES = {"flat": FLAT, "gouraud": GOURAUD, "phong": PHONG}
@@ -53,6 +53,15 @@ class Frame:
     @property
     def clip_from_world(self) -> np.ndarray:
         return self.clip_from_view @ self.view_from_world
+
+
+def vertex_normals(mesh, scene) -> np.ndarray:
+    """(N, 3) the model-space vertex normals the frame interpolates: per-pixel shading with
+    render.side_interpolation = "generatrix" takes the weighted ones (geometry/tessellate.py),
+    everything else the unit normals (Gouraud lights them at the vertices)."""
+    if scene["render.shading"] == "phong" and scene["render.side_interpolation"] == "generatrix":
+        return mesh.interpolation_normals
+    return mesh.normals
 
 
 def _ndc_from_tile(x0, y0, x1, y1, width, height) -> np.ndarray:
@@ -195,7 +204,7 @@ class Renderer:
         fb = self._buffers(w, h)
         mode = scene["render.mode"]
         p_world, p_clip, n_world = vertex_stage(frame.world_from_model, frame.clip_from_world, mesh.positions,
-                                                mesh.normals)
+                                                vertex_normals(mesh, scene))
         tri_i, tri_f, weights = setup_triangles(p_clip, mesh.triangles, w, h, bool(scene["render.cull"]))
         self._last = (p_world, tri_i, tri_f, weights)
         band_height, order = band_layout(h, numba.get_num_threads())

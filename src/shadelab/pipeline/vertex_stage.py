@@ -3,7 +3,6 @@
 (polygon normals, centroids, edges)."""
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -13,7 +12,7 @@ __all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "v
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def _vertex_stage(world_from_model, clip_from_world, positions, normals, p_world, p_clip, n_world):
+def _vertex_stage(world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip, n_world):
     m, c = world_from_model, clip_from_world
     for i in prange(positions.shape[0]):
         x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
@@ -23,19 +22,22 @@ def _vertex_stage(world_from_model, clip_from_world, positions, normals, p_world
         for r in range(4):
             p_clip[i, r] = c[r, 0] * wx + c[r, 1] * wy + c[r, 2] * wz + c[r, 3]
         nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
-        # Rotation times uniform scale: the inverse transpose is the matrix itself up to scale.
+        # Rotation times uniform scale: the inverse transpose is the matrix itself up to
+        # scale. One factor for all vertices, not a per-vertex renormalisation: lengths
+        # carry the generatrix weights (tessellate.py), as with OpenGL's normal matrix.
         ax = m[0, 0] * nx + m[0, 1] * ny + m[0, 2] * nz
         ay = m[1, 0] * nx + m[1, 1] * ny + m[1, 2] * nz
         az = m[2, 0] * nx + m[2, 1] * ny + m[2, 2] * nz
-        inv = 1.0 / math.sqrt(ax * ax + ay * ay + az * az)
-        n_world[i, 0], n_world[i, 1], n_world[i, 2] = ax * inv, ay * inv, az * inv
+        n_world[i, 0], n_world[i, 1], n_world[i, 2] = ax * normal_scale, ay * normal_scale, az * normal_scale
 
 
 def vertex_stage(world_from_model, clip_from_world, positions, normals):
-    """(p_world (N, 3), p_clip (N, 4), n_world (N, 3)) of the mesh's render vertices."""
+    """(p_world (N, 3), p_clip (N, 4), n_world (N, 3)) of the mesh's render vertices.
+    n_world keeps the lengths of ``normals`` (unit normals stay unit)."""
     n = len(positions)
     p_world, p_clip, n_world = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3))
-    _vertex_stage(world_from_model, clip_from_world, positions, normals, p_world, p_clip, n_world)
+    normal_scale = 1.0 / float(np.cbrt(abs(np.linalg.det(world_from_model[:3, :3]))))
+    _vertex_stage(world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip, n_world)
     return p_world, p_clip, n_world
 
 
