@@ -6,9 +6,11 @@ It draws exactly the triangles shadelab draws, with the matrices of shadelab's F
 lights them per pixel with the same formulas (a GLSL port of shading/models.py)."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
-__all__ = ["GLReference"]
+__all__ = ["GLReference", "from_record"]
 
 _VERTEX = """
 #version 330
@@ -32,9 +34,9 @@ _FRAGMENT = """
 const float PI = 3.14159265358979;
 const float M_MIN = 1e-3;
 const float S_MAX = 1e30;
-uniform vec3 eye, light_pos, Ia, Id, Is, ka, kd, ks;
+uniform vec3 eye, view_dir, light_pos, Ia, Id, Is, ka, kd, ks;
 uniform float shininess, roughness, f0;
-uniform int model, dist, geom, fres, norm_mode;
+uniform int model, dist, geom, fres, norm_mode, ortho;
 in vec3 p_world;
 in vec3 n_world;
 out vec4 colour;
@@ -80,7 +82,7 @@ float spec(vec3 n, vec3 l, vec3 v) {
 void main() {
     vec3 n = normalize(n_world);
     vec3 l = normalize(light_pos - p_world);
-    vec3 v = normalize(eye - p_world);
+    vec3 v = ortho == 1 ? view_dir : normalize(eye - p_world);  // orthographic: V is constant
     float nl = dot(n, l);
     float s = nl > 0.0 ? spec(n, l, v) : 0.0;
     colour = vec4(clamp(ka * Ia + kd * Id * max(0.0, nl) + ks * Is * s, 0.0, 1.0), 1.0);
@@ -138,6 +140,11 @@ class GLReference:
         linear = frame.world_from_model[:3, :3]
         p["normal_from_model"].write((linear / np.cbrt(np.linalg.det(linear))).T.astype("f4").tobytes())
         p["eye"].value = tuple(frame.camera.eye_world)
+        ortho = frame.camera.projection == "orthographic"
+        p["ortho"].value = int(ortho)
+        # The direction towards the viewer: view space's +z axis, in world coordinates.
+        toward = frame.view_from_world[2, :3]
+        p["view_dir"].value = tuple(toward / np.linalg.norm(toward))
         light, mat = frame.light, frame.material
         p["light_pos"].value = tuple(light["position"])
         for name, value in (("Ia", light["ambient"]), ("Id", light["diffuse"]), ("Is", light["specular"]),
@@ -161,3 +168,18 @@ class GLReference:
         w, h = self._size
         data = self._fbo.read(components=3, alignment=1)
         return np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]  # GL rows start at the bottom
+
+
+def from_record(record: dict):
+    """(frame, mesh) for ``GLReference.set_frame`` built from a frame record
+    (``shadelab render --frame-json``) alone: its matrices, camera, light, material and
+    mesh, with the record's normals as the vertex normals."""
+    world_from_model, view, projection = (np.array(record[k], float) for k in ("model", "view", "projection"))
+    camera = SimpleNamespace(eye_world=np.array(record["eye"], float), projection=record["camera"]["projection"])
+    frame = SimpleNamespace(width=record["width"], height=record["height"], world_from_model=world_from_model,
+                            view_from_world=view, clip_from_world=projection @ view, camera=camera,
+                            light=record["light"], material=record["material"])
+    m = record["mesh"]
+    mesh = SimpleNamespace(positions=np.array(m["positions"], float), normals=np.array(m["normals"], float),
+                           triangles=np.array(m["triangles"], np.int64))
+    return frame, mesh

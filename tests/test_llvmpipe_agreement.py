@@ -1,16 +1,20 @@
 """shadelab and Mesa's llvmpipe (OpenGL through moderngl, the benchmark's yardstick) draw
 the same frame: the same pixels covered and the same colours, to within a level."""
+import json
+import math
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 from bench_llvmpipe import base_scene, compare, rotation  # noqa: E402
-from gl_reference import GLReference  # noqa: E402
+from gl_reference import GLReference, from_record  # noqa: E402
 
-from shadelab import Renderer  # noqa: E402
+from shadelab import Renderer, Scene  # noqa: E402
+from shadelab.pipeline.frame_record import frame_record  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -46,3 +50,54 @@ def test_every_model_agrees(gl):
         gl.set_frame(r.frame, r.mesh)
         agreement = compare(ours, gl.draw(scene["render.background"]), scene["render.background"])
         assert agreement["iou"] >= 0.999 and agreement["mean_diff"] < 1.0, model
+
+
+# ---- the frame record drawn by OpenGL: the side's weighted normals reproduce the image -----
+
+def agreement_stats(ours, theirs, background) -> dict:
+    """PSNR (dB) and the share of pixels within 3 levels, over the pixels either image covers."""
+    bg = np.round(np.asarray(background) * 255)
+    covered = (np.abs(ours.astype(int) - bg) > 0).any(axis=2) | (np.abs(theirs.astype(int) - bg) > 0).any(axis=2)
+    diff = ours[covered].astype(float) - theirs[covered].astype(float)
+    mse = float((diff ** 2).mean())
+    psnr = math.inf if mse == 0 else 10 * math.log10(255.0 ** 2 / mse)
+    within = float((np.abs(diff).max(axis=1) <= 3).mean())
+    return {"psnr": psnr, "within3": within, "pixels": int(covered.sum())}
+
+
+RECORD_CASES = [  # (id, scene changes)
+    ("default-cook-torrance-44", {"tessellation.segments": 44}),
+    ("default-phong-16", {"tessellation.segments": 16, "material.model": "phong"}),
+    ("wide-steep-blinn-11-ortho", {"body.a": 2.0, "body.b": 0.5, "body.plane": [0.3, 0.0, 1.0, -0.9],
+                                   "tessellation.segments": 11, "material.model": "blinn_phong",
+                                   "camera.projection": "orthographic", "object.rotation": [-100.0, 30.0, 0.0]}),
+    ("tall-lambert-24", {"body.a": 0.6, "body.b": 0.9, "body.height": 4.0, "body.plane": [0.0, -0.4, 1.0, -2.5],
+                         "tessellation.segments": 24, "material.model": "lambert",
+                         "object.rotation": [-50.0, -20.0, 140.0]}),
+    ("ggx-smith-physical-32-ortho", {"tessellation.segments": 32, "material.distribution": "ggx",
+                                     "material.geometry": "smith", "material.normalization": "physical",
+                                     "material.fresnel": "schlick_vh", "camera.projection": "orthographic",
+                                     "object.rotation": [-80.0, 10.0, 60.0], "material.preset": "silver"}),
+    ("plastic-phong-13-close", {"tessellation.segments": 13, "material.model": "phong",
+                                "material.preset": "plastic_red", "camera.distance": 3.2,
+                                "object.rotation": [-65.0, 15.0, -30.0], "light.position": [-1.0, 2.0, 2.0]}),
+]
+
+
+@pytest.mark.parametrize("changes", [c for _, c in RECORD_CASES], ids=[i for i, _ in RECORD_CASES])
+def test_frame_record_drawn_by_opengl_matches(gl, changes):
+    r = Renderer()
+    scene = Scene.default().updated({"render.width": 240, "render.height": 180, "camera.distance": 3.5, **changes})
+    ours = r.render(scene)
+    record = json.loads(json.dumps(frame_record(r, scene)))  # what --frame-json writes
+    frame, mesh = from_record(record)
+    gl.set_frame(frame, mesh)
+    theirs = gl.draw(scene["render.background"])
+    stats = agreement_stats(ours, theirs, scene["render.background"])
+    assert stats["pixels"] > 0.15 * 240 * 180
+    assert stats["psnr"] >= 40.0 and stats["within3"] >= 0.998, stats
+    # Not a match any normals would give: OpenGL with the unit normals draws the crease.
+    mesh.normals = r.mesh.normals
+    gl.set_frame(frame, mesh)
+    unit = agreement_stats(ours, gl.draw(scene["render.background"]), scene["render.background"])
+    assert unit["within3"] < 0.95, unit
