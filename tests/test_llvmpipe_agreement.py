@@ -4,6 +4,7 @@ import json
 import math
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -97,7 +98,6 @@ def test_frame_record_drawn_by_opengl_matches(gl, changes):
     assert stats["pixels"] > 0.15 * 240 * 180
     assert stats["psnr"] >= 40.0 and stats["within3"] >= 0.998, stats
     # Not a match any normals would give: OpenGL with the unit normals draws the crease.
-    mesh.normals = r.mesh.normals
-    gl.set_frame(frame, mesh)
+    gl.set_frame(frame, SimpleNamespace(positions=mesh.positions, normals=r.mesh.normals, triangles=mesh.triangles))
     unit = agreement_stats(ours, gl.draw(scene["render.background"]), scene["render.background"])
     assert unit["within3"] < 0.95, unit
