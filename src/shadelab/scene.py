@@ -125,6 +125,11 @@ SCHEMA: dict[str, Key] = {k.name: k for k in [
         choices=("shaded", "wireframe", "hidden_line", "shaded_edges")),
     Key("render.background", "rgb", (0.12, 0.12, 0.14), "background colour (RGB in [0, 1])"),
     Key("render.srgb", "bool", False, "encode the output as sRGB (false: values written as computed)"),
+    Key("render.tonemap", "enum", "clamp",
+        "tone mapping of the lit colour in linear light: per-channel clamp (the lab), Reinhard, ACES filmic",
+        choices=("clamp", "reinhard", "aces")),
+    Key("render.exposure", "float", 0.0, "exposure in stops: the lit colour is scaled by 2^exposure before tone mapping",
+        lo=-16, hi=16),
     Key("render.ssaa", "int", 1, "k x k supersampling", lo=1, hi=8),
     Key("render.cull", "bool", True, "back-face culling (false leaves only the z-buffer)"),
 ]}

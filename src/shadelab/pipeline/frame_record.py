@@ -28,7 +28,8 @@ def frame_record(renderer, scene) -> dict:
         "material": {k: (list(v) if isinstance(v, tuple) else v) for k, v in frame.material.items()}
         | {"preset": scene["material.preset"]},
         "render": {k: (list(scene[f"render.{k}"]) if k == "background" else scene[f"render.{k}"])
-                   for k in ("shading", "side_interpolation", "mode", "srgb", "ssaa", "cull", "background")},
+                   for k in ("shading", "side_interpolation", "mode", "tonemap", "exposure", "srgb", "ssaa", "cull",
+                             "background")},
         "mesh": {
             "positions": mesh.positions.tolist(),
             "normals": vertex_normals(mesh, scene).tolist(),  # as interpolated: OpenGL draws the same

@@ -25,6 +25,7 @@ from .lines import draw_lines
 from .raster import band_layout, raster_bands
 from .setup import bin_triangles, setup_triangles
 from .shade_pass import FLAT, GOURAUD, PHONG, shade_pixels, shade_points, world_positions
+from .tonemap import tone_settings
 from .vertex_stage import MeshData, transform_directions, transform_points, vertex_stage
 
 __all__ = ["Renderer", "Frame", "vertex_normals"]
@@ -244,23 +245,24 @@ class Renderer:
         mode = _MODES[scene["render.shading"]]
         face_n_world = transform_directions(frame.world_from_model, data.polygon_normals)
         two_sided = not scene["render.cull"]
+        tone = tone_settings(scene)
         vertex_colour = np.zeros((2, 1, 3))
         polygon_colour = np.zeros((2, 1, 3))
         if mode == GOURAUD:
-            vertex_colour = self._lit(frame.params, n_world, p_world, two_sided)
+            vertex_colour = self._lit(frame.params, tone, n_world, p_world, two_sided)
         elif mode == FLAT:
             centroids = transform_points(frame.world_from_model, data.polygon_centroids)
-            polygon_colour = self._lit(frame.params, face_n_world, centroids, two_sided)
+            polygon_colour = self._lit(frame.params, tone, face_n_world, centroids, two_sided)
         shade_pixels(fb.vis_tri, fb.vis_l1, fb.vis_l2, tri_i, tri_f, weights, mesh.triangles,
                      mesh.triangle_polygon, mode, p_world, n_world, face_n_world, vertex_colour, polygon_colour,
-                     frame.params, background, fb.colour, fb.target, fb.direct, 4 * numba.get_num_threads())
+                     frame.params, tone, background, fb.colour, fb.target, fb.direct, 4 * numba.get_num_threads())
 
     @staticmethod
-    def _lit(params, normals, points, two_sided) -> np.ndarray:
+    def _lit(params, tone, normals, points, two_sided) -> np.ndarray:
         out = np.zeros((2, len(normals), 3))
-        shade_points(params, normals, points, False, out[0])
+        shade_points(params, normals, points, False, tone, out[0])
         if two_sided:
-            shade_points(params, normals, points, True, out[1])
+            shade_points(params, normals, points, True, tone, out[1])
         return out
 
     def _draw_edges(self, frame, data, p_clip, tri_i, fb, mode, background, k):

@@ -3,7 +3,7 @@ perspective-correct barycentrics give the interpolated attributes, then the colo
 
 Interpolation modes:
   flat     one colour per polygon (lit at its centroid with its plane's normal)
-  gouraud  colours lit and clamped at the vertices, interpolated
+  gouraud  colours lit and tone-mapped (the lab: clamped) at the vertices, interpolated
   phong    normal and position interpolated, the normal renormalised, lit per pixel
 """
 from __future__ import annotations
@@ -14,9 +14,10 @@ import numpy as np
 
 from numba import njit, prange
 
-from ..shading.models import MODEL, clamp01, shade, shade_row, shade_row_cook_torrance
+from ..shading.models import MODEL, shade, shade_row, shade_row_cook_torrance
 from .framebuffer import store_rgb
 from .setup import IW0, IW1, IW2, ORIG, WREF
+from .tonemap import tone_map
 
 __all__ = ["shade_pixels", "shade_points", "world_positions", "FLAT", "GOURAUD", "PHONG"]
 
@@ -24,13 +25,13 @@ FLAT, GOURAUD, PHONG = 0, 1, 2
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def shade_points(params, normals, points, flip, out):
-    """Clamped colours of points (n, 3) with unit normals (n, 3), normals negated if flip."""
+def shade_points(params, normals, points, flip, tone, out):
+    """Tone-mapped colours of points (n, 3) with unit normals (n, 3), normals negated if flip."""
     sign = -1.0 if flip else 1.0
     for k in prange(normals.shape[0]):
         r, g, b = shade(params, sign * normals[k, 0], sign * normals[k, 1], sign * normals[k, 2],
                         points[k, 0], points[k, 1], points[k, 2])
-        out[k, 0], out[k, 1], out[k, 2] = clamp01(r), clamp01(g), clamp01(b)
+        out[k, 0], out[k, 1], out[k, 2] = tone_map(r, tone), tone_map(g, tone), tone_map(b, tone)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -53,11 +54,11 @@ def _original_barycentrics(t, l1, l2, tri_i, tri_f, weights):
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def shade_pixels(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly, mode,
-                 pos_world, nrm_world, face_nrm_world, vertex_colour, polygon_colour, params, background,
+                 pos_world, nrm_world, face_nrm_world, vertex_colour, polygon_colour, params, tone, background,
                  colour, image, direct, chunks):
     """Fill the frame: image (H, W, 3) uint8 when direct, else colour (H, W, 3) float32. vertex_colour / polygon_colour: (2, n, 3), front then
     back-face colours (back faces, seen only without culling, are lit from behind their
-    surface: two-sided lighting).
+    surface: two-sided lighting), already tone-mapped; tone: see tonemap.tone_settings.
 
     Per pixel ("phong") shading runs row by row in two steps: the interpolated normals and
     positions of the row's covered pixels are gathered into arrays, then one lighting loop
@@ -77,13 +78,13 @@ def shade_pixels(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly,
         lit = np.empty((3, width))
         for y in range(chunk, height, chunks):  # rows dealt round-robin over the frame
             _shade_row(y, vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly, mode, pos_world,
-                       nrm_world, face_nrm_world, vertex_colour, polygon_colour, params, background, bg, colour,
-                       image, direct, cook_torrance, columns, normals, points, lit)
+                       nrm_world, face_nrm_world, vertex_colour, polygon_colour, params, tone, background, bg,
+                       colour, image, direct, cook_torrance, columns, normals, points, lit)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
 def _shade_row(y, vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly, mode, pos_world, nrm_world,
-               face_nrm_world, vertex_colour, polygon_colour, params, background, bg, colour, image, direct,
+               face_nrm_world, vertex_colour, polygon_colour, params, tone, background, bg, colour, image, direct,
                cook_torrance, columns, normals, points, lit):
     width = vis_tri.shape[1]
     count = 0
@@ -135,7 +136,8 @@ def _shade_row(y, vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly
     else:
         shade_row(params, count, normals, points, lit)
     for i in range(count):
-        store_rgb(colour, image, direct, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]), clamp01(lit[2, i]))
+        store_rgb(colour, image, direct, y, columns[i], tone_map(lit[0, i], tone), tone_map(lit[1, i], tone),
+                  tone_map(lit[2, i], tone))
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
