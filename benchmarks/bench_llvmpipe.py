@@ -23,9 +23,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from gl_reference import GLReference  # noqa: E402
+from gl_reference import GLReference, as_drawn  # noqa: E402
 
 from shadelab import Renderer, Scene  # noqa: E402
+from shadelab.pipeline.renderer import vertex_normals  # noqa: E402
 
 ROWS = [  # width, height, segments, ratio at most
     (800, 600, 64, 1.0),
@@ -77,13 +78,14 @@ def run_row(renderer, gl, width, height, segments, frames):
     scene = base_scene(width, height, segments, distance)
     ours, theirs, coverage = [], [], []
     mesh = renderer.mesh_for(scene).mesh
+    drawn = as_drawn(mesh, vertex_normals(mesh, scene))
     for k in range(WARM_UP + frames):
         s = scene.updated({"object.rotation": rotation(k)})
         t = time.perf_counter()
         image = renderer.render(s)
         ours.append(time.perf_counter() - t)
         coverage.append((renderer.framebuffer.vis_tri >= 0).mean())
-        gl.set_frame(renderer.frame, mesh)  # uniforms only; the mesh was uploaded once
+        gl.set_frame(renderer.frame, drawn)  # uniforms only; the mesh was uploaded once
         t = time.perf_counter()
         reference = gl.draw(s["render.background"])
         theirs.append(time.perf_counter() - t)

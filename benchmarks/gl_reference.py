@@ -10,7 +10,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-__all__ = ["GLReference", "from_record"]
+__all__ = ["GLReference", "from_record", "as_drawn"]
 
 _VERTEX = """
 #version 330
@@ -36,7 +36,8 @@ const float M_MIN = 1e-3;
 const float S_MAX = 1e30;
 uniform vec3 eye, view_dir, light_pos, Ia, Id, Is, ka, kd, ks;
 uniform float shininess, roughness, f0;
-uniform int model, dist, geom, fres, norm_mode, ortho;
+uniform int model, dist, geom, fres, norm_mode, ortho, tonemap;
+uniform float exposure_gain;
 in vec3 p_world;
 in vec3 n_world;
 out vec4 colour;
@@ -79,13 +80,19 @@ float spec(vec3 n, vec3 l, vec3 v) {
     float s = norm_mode == 1 ? PI * f * g * d / (4.0 * nv) : f * g * d / (nv * nl);
     return min(s, S_MAX);
 }
+vec3 tone_map(vec3 x) {  // pipeline/tonemap.py: clamp, Reinhard 2002, Narkowicz's ACES fit
+    x = max(x * exposure_gain, 0.0);
+    if (tonemap == 1) return x / (1.0 + x);
+    if (tonemap == 2) return clamp(x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
+    return min(x, 1.0);
+}
 void main() {
     vec3 n = normalize(n_world);
     vec3 l = normalize(light_pos - p_world);
     vec3 v = ortho == 1 ? view_dir : normalize(eye - p_world);  // orthographic: V is constant
     float nl = dot(n, l);
     float s = nl > 0.0 ? spec(n, l, v) : 0.0;
-    colour = vec4(clamp(ka * Ia + kd * Id * max(0.0, nl) + ks * Is * s, 0.0, 1.0), 1.0);
+    colour = vec4(tone_map(ka * Ia + kd * Id * max(0.0, nl) + ks * Is * s), 1.0);
 }
 """
 
@@ -128,8 +135,9 @@ class GLReference:
         self._fbo = self.ctx.framebuffer(color_attachments=[colour], depth_attachment=depth)
         self._size = (width, height)
 
-    def set_frame(self, frame, mesh, cull: bool = True):
-        """Upload the mesh (once) and every uniform of ``frame``."""
+    def set_frame(self, frame, mesh, cull: bool = True, tonemap: str = "clamp", exposure: float = 0.0):
+        """Upload the mesh (once) and every uniform of ``frame``; tonemap and exposure as
+        render.tonemap and render.exposure."""
         import moderngl
 
         self._bind_mesh(mesh)
@@ -152,6 +160,8 @@ class GLReference:
             p[name].value = tuple(value)
         for name in ("shininess", "roughness", "f0"):
             p[name].value = float(mat[name])
+        p["tonemap"].value = ("clamp", "reinhard", "aces").index(tonemap)
+        p["exposure_gain"].value = 2.0 ** exposure
         for uniform, choices in _CODES.items():
             p[uniform].value = choices.index(mat[_MATERIAL_KEY[uniform]])
         self.ctx.enable(moderngl.DEPTH_TEST)
@@ -170,10 +180,16 @@ class GLReference:
         return np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]  # GL rows start at the bottom
 
 
+def as_drawn(mesh, normals):
+    """``mesh`` with the vertex normals the frame interpolates (renderer.vertex_normals):
+    weighted on the side for per-pixel shading, so OpenGL interpolates the same thing."""
+    return SimpleNamespace(positions=mesh.positions, normals=normals, triangles=mesh.triangles)
+
+
 def from_record(record: dict):
-    """(frame, mesh) for ``GLReference.set_frame`` built from a frame record
-    (``shadelab render --frame-json``) alone: its matrices, camera, light, material and
-    mesh, with the record's normals as the vertex normals."""
+    """(frame, mesh, tone) for ``GLReference.set_frame(frame, mesh, **tone)`` built from a
+    frame record (``shadelab render --frame-json``) alone: its matrices, camera, light,
+    material and mesh, with the record's normals as the vertex normals, and its tone map."""
     world_from_model, view, projection = (np.array(record[k], float) for k in ("model", "view", "projection"))
     camera = SimpleNamespace(eye_world=np.array(record["eye"], float), projection=record["camera"]["projection"])
     frame = SimpleNamespace(width=record["width"], height=record["height"], world_from_model=world_from_model,
@@ -182,4 +198,5 @@ def from_record(record: dict):
     m = record["mesh"]
     mesh = SimpleNamespace(positions=np.array(m["positions"], float), normals=np.array(m["normals"], float),
                            triangles=np.array(m["triangles"], np.int64))
-    return frame, mesh
+    tone = {"tonemap": record["render"]["tonemap"], "exposure": record["render"]["exposure"]}
+    return frame, mesh, tone

@@ -4,7 +4,6 @@ import json
 import math
 import sys
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -12,10 +11,11 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 from bench_llvmpipe import base_scene, compare, rotation  # noqa: E402
-from gl_reference import GLReference, from_record  # noqa: E402
+from gl_reference import GLReference, as_drawn, from_record  # noqa: E402
 
 from shadelab import Renderer, Scene  # noqa: E402
 from shadelab.pipeline.frame_record import frame_record  # noqa: E402
+from shadelab.pipeline.renderer import vertex_normals  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +31,7 @@ def test_same_frame_same_pixels(gl, segments, k):
     r = Renderer()
     scene = base_scene(320, 240, segments, 3.0).updated({"object.rotation": rotation(k)})
     ours = r.render(scene)
-    gl.set_frame(r.frame, r.mesh)
+    gl.set_frame(r.frame, as_drawn(r.mesh, vertex_normals(r.mesh, scene)))
     theirs = gl.draw(scene["render.background"])
     agreement = compare(ours, theirs, scene["render.background"])
     assert agreement["iou"] >= 0.999
@@ -48,7 +48,7 @@ def test_every_model_agrees(gl):
                                             "material.normalization": "physical", "material.fresnel": "schlick_vh"})]:
         scene = base_scene(200, 150, 128, 3.0).updated({"material.model": model, **extra})
         ours = r.render(scene)
-        gl.set_frame(r.frame, r.mesh)
+        gl.set_frame(r.frame, as_drawn(r.mesh, vertex_normals(r.mesh, scene)))
         agreement = compare(ours, gl.draw(scene["render.background"]), scene["render.background"])
         assert agreement["iou"] >= 0.999 and agreement["mean_diff"] < 1.0, model
 
@@ -82,6 +82,11 @@ RECORD_CASES = [  # (id, scene changes)
     ("plastic-phong-13-close", {"tessellation.segments": 13, "material.model": "phong",
                                 "material.preset": "plastic_red", "camera.distance": 3.2,
                                 "object.rotation": [-65.0, 15.0, -30.0], "light.position": [-1.0, 2.0, 2.0]}),
+    ("triangle-side-phong-12", {"tessellation.segments": 12, "render.side_interpolation": "triangle",
+                                "material.model": "phong", "object.rotation": [-80.0, 0.0, 20.0]}),
+    ("reinhard-exposed-20", {"tessellation.segments": 20, "render.tonemap": "reinhard", "render.exposure": 1.5}),
+    ("aces-blinn-28-ortho", {"tessellation.segments": 28, "render.tonemap": "aces", "render.exposure": 0.5,
+                             "material.model": "blinn_phong", "camera.projection": "orthographic"}),
 ]
 
 
@@ -91,13 +96,16 @@ def test_frame_record_drawn_by_opengl_matches(gl, changes):
     scene = Scene.default().updated({"render.width": 240, "render.height": 180, "camera.distance": 3.5, **changes})
     ours = r.render(scene)
     record = json.loads(json.dumps(frame_record(r, scene)))  # what --frame-json writes
-    frame, mesh = from_record(record)
-    gl.set_frame(frame, mesh)
+    frame, mesh, tone = from_record(record)
+    gl.set_frame(frame, mesh, **tone)
     theirs = gl.draw(scene["render.background"])
     stats = agreement_stats(ours, theirs, scene["render.background"])
     assert stats["pixels"] > 0.15 * 240 * 180
     assert stats["psnr"] >= 40.0 and stats["within3"] >= 0.998, stats
-    # Not a match any normals would give: OpenGL with the unit normals draws the crease.
-    gl.set_frame(frame, SimpleNamespace(positions=mesh.positions, normals=r.mesh.normals, triangles=mesh.triangles))
-    unit = agreement_stats(ours, gl.draw(scene["render.background"]), scene["render.background"])
-    assert unit["within3"] < 0.95, unit
+    # Not a match any normals would give: OpenGL with the other normals (the unit ones
+    # draw the crease; the weighted ones remove the crease "triangle" keeps) differs.
+    weighted = scene["render.side_interpolation"] == "generatrix"
+    other = r.mesh.normals if weighted else r.mesh.interpolation_normals
+    gl.set_frame(frame, as_drawn(mesh, other), **tone)
+    control = agreement_stats(ours, gl.draw(scene["render.background"]), scene["render.background"])
+    assert control["within3"] < 0.95, control
