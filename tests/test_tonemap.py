@@ -27,13 +27,13 @@ def tone(op: str, exposure: float = 0.0) -> np.ndarray:
     ("clamp", 0, 0.0, 0.0), ("reinhard", 0, 0.0, 0.0), ("aces", 0, 0.0, 0.0),
 ])
 def test_each_tone_map_is_its_formula(op, exposure, x, expected):
-    assert tone_map(x, tone(op, exposure)) == pytest.approx(expected, rel=1e-12, abs=1e-15)
+    assert tone_map(x, *tone(op, exposure)) == pytest.approx(expected, rel=1e-12, abs=1e-15)
 
 
 @given(st.sampled_from(TONEMAPS), st.floats(-16, 16), st.floats(0, 1e300), st.floats(0, 1e300))
 def test_tone_maps_are_monotone_and_in_range(op, exposure, x, y):
     t = tone(op, exposure)
-    a, b = tone_map(min(x, y), t), tone_map(max(x, y), t)
+    a, b = tone_map(min(x, y), *t), tone_map(max(x, y), *t)
     assert 0.0 <= a <= b <= 1.0
 
 

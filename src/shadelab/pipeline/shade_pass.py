@@ -14,10 +14,10 @@ import numpy as np
 
 from numba import njit, prange
 
-from ..shading.models import MODEL, shade, shade_row, shade_row_cook_torrance
+from ..shading.models import MODEL, clamp01, shade, shade_row, shade_row_cook_torrance
 from .framebuffer import store_rgb
 from .setup import IW0, IW1, IW2, ORIG, WREF
-from .tonemap import tone_map
+from .tonemap import is_plain_clamp, tone_map
 
 __all__ = ["shade_pixels", "shade_points", "world_positions", "FLAT", "GOURAUD", "PHONG"]
 
@@ -28,10 +28,11 @@ FLAT, GOURAUD, PHONG = 0, 1, 2
 def shade_points(params, normals, points, flip, tone, out):
     """Tone-mapped colours of points (n, 3) with unit normals (n, 3), normals negated if flip."""
     sign = -1.0 if flip else 1.0
+    op, gain = tone[0], tone[1]
     for k in prange(normals.shape[0]):
         r, g, b = shade(params, sign * normals[k, 0], sign * normals[k, 1], sign * normals[k, 2],
                         points[k, 0], points[k, 1], points[k, 2])
-        out[k, 0], out[k, 1], out[k, 2] = tone_map(r, tone), tone_map(g, tone), tone_map(b, tone)
+        out[k, 0], out[k, 1], out[k, 2] = tone_map(r, op, gain), tone_map(g, op, gain), tone_map(b, op, gain)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -65,6 +66,7 @@ def shade_pixels(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly,
     runs over them, which the compiler can vectorise."""
     height, width = vis_tri.shape
     cook_torrance = params[MODEL] == 3.0
+    plain_clamp = is_plain_clamp(tone)
     bg = np.empty(3, np.uint8)
     for c in range(3):
         bg[c] = np.uint8(min(max(background[c], 0.0), 1.0) * 255.0 + 0.5)
@@ -78,14 +80,14 @@ def shade_pixels(vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly,
         lit = np.empty((3, width))
         for y in range(chunk, height, chunks):  # rows dealt round-robin over the frame
             _shade_row(y, vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly, mode, pos_world,
-                       nrm_world, face_nrm_world, vertex_colour, polygon_colour, params, tone, background, bg,
-                       colour, image, direct, cook_torrance, columns, normals, points, lit)
+                       nrm_world, face_nrm_world, vertex_colour, polygon_colour, params, tone, plain_clamp,
+                       background, bg, colour, image, direct, cook_torrance, columns, normals, points, lit)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
 def _shade_row(y, vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly, mode, pos_world, nrm_world,
-               face_nrm_world, vertex_colour, polygon_colour, params, tone, background, bg, colour, image, direct,
-               cook_torrance, columns, normals, points, lit):
+               face_nrm_world, vertex_colour, polygon_colour, params, tone, plain_clamp, background, bg, colour,
+               image, direct, cook_torrance, columns, normals, points, lit):
     width = vis_tri.shape[1]
     count = 0
     for x in range(width):
@@ -135,9 +137,20 @@ def _shade_row(y, vis_tri, vis_l1, vis_l2, tri_i, tri_f, weights, tris, tri_poly
         shade_row_cook_torrance(params, count, normals, points, lit)
     else:
         shade_row(params, count, normals, points, lit)
+    if not plain_clamp:  # tone-map in place; the store below clamps, which then changes nothing
+        _tone_map_row(lit, count, tone)
     for i in range(count):
-        store_rgb(colour, image, direct, y, columns[i], tone_map(lit[0, i], tone), tone_map(lit[1, i], tone),
-                  tone_map(lit[2, i], tone))
+        store_rgb(colour, image, direct, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
+                  clamp01(lit[2, i]))
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _tone_map_row(lit, count, tone):
+    """Kept out of _shade_row: a second store loop there cost the default path 15%."""
+    op, gain = tone[0], tone[1]
+    for c in range(3):
+        for i in range(count):
+            lit[c, i] = tone_map(lit[c, i], op, gain)
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)

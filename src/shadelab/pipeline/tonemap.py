@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["TONEMAPS", "tone_settings", "tone_map"]
+__all__ = ["TONEMAPS", "tone_settings", "tone_map", "is_plain_clamp"]
 
 TONEMAPS = ("clamp", "reinhard", "aces")
 CLAMP, REINHARD, ACES = 0, 1, 2
@@ -32,10 +32,16 @@ def tone_settings(scene) -> np.ndarray:
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def tone_map(x, tone):
-    """One channel of linear colour x >= 0 (possibly inf) to [0, 1]."""
-    x = max(x * tone[1], 0.0)
-    op = tone[0]
+def is_plain_clamp(tone) -> bool:
+    """The lab's clamp at exposure 0: the pixel loops keep their old, branch-free store."""
+    return tone[0] == CLAMP and tone[1] == 1.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def tone_map(x, op, gain):
+    """One channel of linear colour x >= 0 (possibly inf) to [0, 1]; op and gain as in
+    tone_settings."""
+    x = max(x * gain, 0.0)
     if op == CLAMP:
         return min(x, 1.0)
     if op == REINHARD:

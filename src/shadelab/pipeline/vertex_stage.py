@@ -36,7 +36,7 @@ def vertex_stage(world_from_model, clip_from_world, positions, normals):
     n_world keeps the lengths of ``normals`` (unit normals stay unit)."""
     n = len(positions)
     p_world, p_clip, n_world = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3))
-    normal_scale = 1.0 / float(np.cbrt(abs(np.linalg.det(world_from_model[:3, :3]))))
+    normal_scale = 1.0 / float(np.linalg.norm(world_from_model[:3, 0]))  # 1 / the uniform scale
     _vertex_stage(world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip, n_world)
     return p_world, p_clip, n_world
 
