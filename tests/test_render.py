@@ -231,16 +231,18 @@ def test_hidden_line_hides_back_edges_and_keeps_front_ones(renderer):
        st.floats(1e-300, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 10000.0),
        st.lists(st.floats(-50, 50), min_size=3, max_size=3), st.lists(st.floats(-1e4, 1e4), min_size=3, max_size=3),
        st.floats(1e-3, 1e3), st.floats(0.05, 50.0), st.booleans(), st.sampled_from(["perspective", "orthographic"]),
-       st.sampled_from(["beckmann", "ggx"]), st.sampled_from(["text", "physical"]), st.sampled_from([1, 2]))
+       st.sampled_from(["beckmann", "ggx"]), st.sampled_from(["text", "physical"]), st.sampled_from([1, 2]),
+       st.sampled_from(["clamp", "reinhard", "aces"]), st.floats(-16, 16), st.sampled_from(["generatrix", "triangle"]))
 def test_fuzzed_scenes_render_finite(model, shading, mode, m, f0, shin, light, rotation, obj_scale, distance, cull,
-                                     projection, dist, norm, ssaa):
+                                     projection, dist, norm, ssaa, tonemap, exposure, side):
     r = Renderer()
     scene = small(**{"material.model": model, "render.shading": shading, "render.mode": mode,
                      "material.roughness": m, "material.f0": f0, "material.shininess": shin,
                      "light.position": light, "object.rotation": rotation, "object.scale": obj_scale,
                      "camera.distance": distance, "render.cull": cull, "camera.projection": projection,
                      "material.distribution": dist, "material.normalization": norm,
-                     "render.width": 40, "render.height": 30, "render.ssaa": ssaa,
+                     "render.width": 40, "render.height": 30, "render.ssaa": ssaa, "render.tonemap": tonemap,
+                     "render.exposure": exposure, "render.side_interpolation": side,
                      "render.srgb": True})  # keeps the float colours, to look at them before 8 bits
     img = r.render(scene, light_marker=True)
     assert img.shape == (30, 40, 3) and img.dtype == np.uint8
