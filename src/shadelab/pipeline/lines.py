@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .setup import GUARD, ORIG
 
@@ -80,17 +80,74 @@ def _box_overlap(centre, lo, hi):
 @njit(cache=True, error_model="numpy", inline="always")
 def _blend(colour, image, direct, y, x, alpha, rgb):
     """The line over what is there, by coverage alpha, in linear light (the direct image
-    holds linear 8-bit values)."""
-    if direct:
+    holds linear 8-bit values). Stays in [0, 1]: a convex combination of two colours in it."""
+    if direct:  # in levels: v + alpha (255 rgb - v), rounded
         for c in range(3):
-            v = image[y, x, c] / 255.0
-            image[y, x, c] = np.uint8(min(max(v + alpha * (rgb[c] - v), 0.0), 1.0) * 255.0 + 0.5)
+            v = np.float32(image[y, x, c])
+            image[y, x, c] = np.uint8(v + np.float32(alpha) * (np.float32(255.0) * rgb[c] - v) + np.float32(0.5))
     else:
         for c in range(3):
             colour[y, x, c] += alpha * (rgb[c] - colour[y, x, c])
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+@njit(cache=True, error_model="numpy", inline="always")
+def _draw_segment(xa, ya, za, xb, yb, zb, row_lo, row_hi, half_width, face0, face1, depth_test, bias, depth,
+                  vis_tri, tri_i, tri_poly, colour, image, direct, rgb):
+    """One anti-aliased segment between window points, only into rows [row_lo, row_hi)."""
+    width = depth.shape[1]
+    dx, dy = xb - xa, yb - ya
+    length = math.sqrt(dx * dx + dy * dy)
+    if length < 1e-9:
+        return
+    ux, uy = dx / length, dy / length
+    major_x = abs(dx) >= abs(dy)
+    # Walk the major axis; across it, the samples within (half width + half a sample) of
+    # the line measured perpendicularly: that much / cos(angle) along the minor axis.
+    if major_x:
+        ma, na, slope, cos_angle, lo, hi = xa, ya, dy / dx, abs(ux), min(xa, xb), max(xa, xb)
+    else:
+        ma, na, slope, cos_angle, lo, hi = ya, xa, dx / dy, abs(uy), min(ya, yb), max(ya, yb)
+    reach = (half_width + 0.5) / cos_angle
+    lo, hi = lo - reach, hi + reach
+    if major_x:
+        if abs(slope) > 1e-12:  # only the columns whose samples can fall in the band's rows
+            c0 = xa + (row_lo - reach - ya) / slope
+            c1 = xa + (row_hi + reach - ya) / slope
+            lo, hi = max(lo, min(c0, c1)), min(hi, max(c0, c1))
+        elif not (row_lo - reach <= ya <= row_hi + reach):
+            return
+    else:
+        lo, hi = max(lo, row_lo - 0.5), min(hi, row_hi + 0.5)
+    m_first, m_last = (0, width - 1) if major_x else (row_lo, row_hi - 1)
+    n_first, n_last = (row_lo, row_hi - 1) if major_x else (0, width - 1)
+    m0 = max(int(math.floor(lo)), m_first)
+    m1 = min(int(math.ceil(hi)), m_last)
+    # Moving one sample along the minor axis moves the perpendicular offset by cos(angle)
+    # and the foot along the line by the direction's minor component.
+    along_step = uy if major_x else ux
+    along_m = ux if major_x else uy
+    along_n0 = (0.5 - xa) * ux + (0.5 - ya) * uy  # the foot of sample (0, 0)
+    for m in range(m0, m1 + 1):
+        minor_at = na + (m + 0.5 - ma) * slope
+        n0 = max(int(math.floor(minor_at - reach - 0.5)), n_first)
+        n1 = min(int(math.ceil(minor_at + reach - 0.5)), n_last)
+        offset = (n0 + 0.5 - minor_at) * cos_angle
+        along = along_n0 + m * along_m + n0 * along_step
+        for n in range(n0, n1 + 1):
+            alpha = _box_overlap(offset, -half_width, half_width) * _box_overlap(along, 0.0, length)
+            if alpha > 0.0:
+                px, py = (m, n) if major_x else (n, m)
+                visible = True
+                if depth_test:
+                    z = za + min(max(along / length, 0.0), 1.0) * (zb - za)  # z / w is affine along the line
+                    visible = _visible(px, py, z, face0, face1, bias, depth, vis_tri, tri_i, tri_poly)
+                if visible:
+                    _blend(colour, image, direct, py, px, alpha, rgb)
+            offset += cos_angle
+            along += along_step
+
+
+@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
 def draw_lines(p_clip, segments, faces, thickness, depth_test, bias, depth, vis_tri, tri_i, tri_poly,
                colour, image, direct, rgb):
     """Draw segments (E, 2) of vertex indices into the frame, anti-aliased; faces (E, 2)
@@ -103,50 +160,32 @@ def draw_lines(p_clip, segments, faces, thickness, depth_test, bias, depth, vis_
     over the frame by that coverage. Lines that crowd together (side edges near a
     silhouette) so add up to what they really cover instead of each painting whole
     samples. Every sample is visited once per segment and depth-tested at its foot on
-    the segment."""
+    the segment.
+
+    Bands of rows are drawn in parallel, each with every segment in order, so a sample's
+    blends happen in the same order whatever the number of threads."""
     height, width = depth.shape
     half_width = 0.5 * thickness
-    for e in range(segments.shape[0]):
+    count = segments.shape[0]
+    windows = np.empty((count, 6))
+    for e in range(count):
         a, b = p_clip[segments[e, 0]], p_clip[segments[e, 1]]
         t0, t1 = _clip_segment(a, b)
         if t0 > t1:
+            windows[e, 0] = np.nan  # wholly outside
             continue
-        xa, ya, za = _to_window(a, b, t0, width, height)
-        xb, yb, zb = _to_window(a, b, t1, width, height)
-        dx, dy = xb - xa, yb - ya
-        length = math.sqrt(dx * dx + dy * dy)
-        if length < 1e-9:
-            continue
-        ux, uy = dx / length, dy / length
-        major_x = abs(dx) >= abs(dy)
-        # Along the major axis, the samples whose centres lie within the rectangle's reach;
-        # across it, those within (half width + half a sample) of the line, measured
-        # perpendicularly, which is that much / cos(angle) along the minor axis.
-        slope = dy / dx if major_x else dx / dy
-        cos_angle = abs(ux) if major_x else abs(uy)
-        reach = (half_width + 0.5) / cos_angle
-        lo_major = min(xa, xb) if major_x else min(ya, yb)
-        hi_major = max(xa, xb) if major_x else max(ya, yb)
-        m0 = int(math.floor(lo_major - reach))
-        m1 = int(math.ceil(hi_major + reach))
-        for m in range(m0, m1 + 1):
-            mc = m + 0.5
-            minor_at = (ya + (mc - xa) * slope) if major_x else (xa + (mc - ya) * slope)
-            n0 = int(math.floor(minor_at - reach - 0.5))
-            n1 = int(math.ceil(minor_at + reach - 0.5))
-            for nn in range(n0, n1 + 1):
-                px, py = (m, nn) if major_x else (nn, m)
-                if px < 0 or px >= width or py < 0 or py >= height:
-                    continue
-                cx, cy = px + 0.5 - xa, py + 0.5 - ya
-                along = cx * ux + cy * uy
-                across = -cx * uy + cy * ux
-                alpha = _box_overlap(across, -half_width, half_width) * _box_overlap(along, 0.0, length)
-                if alpha <= 0.0:
-                    continue
-                f = min(max(along / length, 0.0), 1.0)
-                z = za + f * (zb - za)  # z / w is affine along the projected line
-                if depth_test and not _visible(px, py, z, faces[e, 0], faces[e, 1], bias, depth,
-                                               vis_tri, tri_i, tri_poly):
-                    continue
-                _blend(colour, image, direct, py, px, alpha, rgb)
+        windows[e, 0], windows[e, 1], windows[e, 2] = _to_window(a, b, t0, width, height)
+        windows[e, 3], windows[e, 4], windows[e, 5] = _to_window(a, b, t1, width, height)
+    bands = min(height, 64)
+    for band in prange(bands):
+        row_lo = band * height // bands
+        row_hi = (band + 1) * height // bands
+        for e in range(count):
+            w = windows[e]
+            if math.isnan(w[0]):
+                continue
+            if max(w[1], w[4]) < row_lo - 2.0 * thickness or min(w[1], w[4]) > row_hi + 2.0 * thickness:
+                continue  # the segment keeps well clear of the band (its reach is under 2 widths)
+            _draw_segment(w[0], w[1], w[2], w[3], w[4], w[5], row_lo, row_hi, half_width, faces[e, 0],
+                          faces[e, 1], depth_test, bias, depth, vis_tri, tri_i, tri_poly, colour, image, direct,
+                          rgb)
