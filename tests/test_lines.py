@@ -27,12 +27,13 @@ def _draw_one(xa, ya, xb, yb):
 @given(st.floats(0, 2 * math.pi), st.floats(8, 30), st.floats(20, 44), st.floats(14, 34))
 def test_a_line_covers_its_length_once(angle, length, cx, cy):
     """A one-pixel-wide segment well inside the frame: its coverage sums to its area (length
-    x 1) to within what a one-pixel box filter can miss at the two square ends, never
-    exceeds 1 anywhere, and takes intermediate values (it is anti-aliased)."""
+    x 1) whatever its angle and sub-pixel position, to within half a pixel's area that the
+    two square ends can gain or lose; it never exceeds 1 anywhere, and takes intermediate
+    values (it is anti-aliased)."""
     dx, dy = 0.5 * length * math.cos(angle), 0.5 * length * math.sin(angle)
     cov = _draw_one(cx - dx, cy - dy, cx + dx, cy + dy)
     assert cov.max() <= 1.0 + 1e-6
-    assert abs(cov.sum() - length) <= 0.06 * length + 0.3
+    assert abs(cov.sum() - length) <= 0.5
     off_axis = abs(math.remainder(angle, math.pi / 2)) > 0.1  # a slanted line has no whole pixels to stay on
     partial = ((cov > 0.05) & (cov < 0.95)).sum()
     assert partial >= 0.5 * length or not off_axis

@@ -78,13 +78,14 @@ def _box_overlap(centre, lo, hi):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _blend(colour, image, direct, y, x, alpha, rgb):
+def _blend(colour, image, direct, y, x, alpha, rgb, levels):
     """The line over what is there, by coverage alpha, in linear light (the direct image
     holds linear 8-bit values). Stays in [0, 1]: a convex combination of two colours in it."""
-    if direct:  # in levels: v + alpha (255 rgb - v), rounded
+    if direct:  # in levels, alpha in 1/256ths: v + alpha (line - v), rounded
+        a = np.int32(alpha * 256.0 + 0.5)
         for c in range(3):
-            v = np.float32(image[y, x, c])
-            image[y, x, c] = np.uint8(v + np.float32(alpha) * (np.float32(255.0) * rgb[c] - v) + np.float32(0.5))
+            v = np.int32(image[y, x, c])
+            image[y, x, c] = np.uint8(v + (((np.int32(levels[c]) - v) * a + 128) >> 8))
     else:
         for c in range(3):
             colour[y, x, c] += alpha * (rgb[c] - colour[y, x, c])
@@ -92,7 +93,7 @@ def _blend(colour, image, direct, y, x, alpha, rgb):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _draw_segment(xa, ya, za, xb, yb, zb, row_lo, row_hi, half_width, face0, face1, depth_test, bias, depth,
-                  vis_tri, tri_i, tri_poly, colour, image, direct, rgb):
+                  vis_tri, tri_i, tri_poly, colour, image, direct, rgb, levels):
     """One anti-aliased segment between window points, only into rows [row_lo, row_hi)."""
     width = depth.shape[1]
     dx, dy = xb - xa, yb - ya
@@ -101,13 +102,18 @@ def _draw_segment(xa, ya, za, xb, yb, zb, row_lo, row_hi, half_width, face0, fac
         return
     ux, uy = dx / length, dy / length
     major_x = abs(dx) >= abs(dy)
-    # Walk the major axis; across it, the samples within (half width + half a sample) of
-    # the line measured perpendicularly: that much / cos(angle) along the minor axis.
+    # Walk the major axis. In each column (row, for a steep line) the line spans
+    # half_width / cos(angle) either side of its centre along the minor axis, and a
+    # sample's coverage across the line is the overlap of its own unit interval with that
+    # span: the exact area of the sample under the line's two edges wherever they cross it
+    # (a trapezoid's area is its height at the middle), and a column's samples add up to
+    # exactly the span, so a line is equally bright at every angle and sub-pixel position.
     if major_x:
         ma, na, slope, cos_angle, lo, hi = xa, ya, dy / dx, abs(ux), min(xa, xb), max(xa, xb)
     else:
         ma, na, slope, cos_angle, lo, hi = ya, xa, dx / dy, abs(uy), min(ya, yb), max(ya, yb)
-    reach = (half_width + 0.5) / cos_angle
+    span = half_width / cos_angle
+    reach = span + 0.5  # along the minor axis, from the line's centre to the farthest covered sample centre
     lo, hi = lo - reach, hi + reach
     if major_x:
         if abs(slope) > 1e-12:  # only the columns whose samples can fall in the band's rows
@@ -122,8 +128,8 @@ def _draw_segment(xa, ya, za, xb, yb, zb, row_lo, row_hi, half_width, face0, fac
     n_first, n_last = (row_lo, row_hi - 1) if major_x else (0, width - 1)
     m0 = max(int(math.floor(lo)), m_first)
     m1 = min(int(math.ceil(hi)), m_last)
-    # Moving one sample along the minor axis moves the perpendicular offset by cos(angle)
-    # and the foot along the line by the direction's minor component.
+    # Moving one sample along the minor axis moves the foot along the line by the
+    # direction's minor component.
     along_step = uy if major_x else ux
     along_m = ux if major_x else uy
     along_n0 = (0.5 - xa) * ux + (0.5 - ya) * uy  # the foot of sample (0, 0)
@@ -131,10 +137,10 @@ def _draw_segment(xa, ya, za, xb, yb, zb, row_lo, row_hi, half_width, face0, fac
         minor_at = na + (m + 0.5 - ma) * slope
         n0 = max(int(math.floor(minor_at - reach - 0.5)), n_first)
         n1 = min(int(math.ceil(minor_at + reach - 0.5)), n_last)
-        offset = (n0 + 0.5 - minor_at) * cos_angle
+        offset = n0 + 0.5 - minor_at
         along = along_n0 + m * along_m + n0 * along_step
         for n in range(n0, n1 + 1):
-            alpha = _box_overlap(offset, -half_width, half_width) * _box_overlap(along, 0.0, length)
+            alpha = _box_overlap(offset, -span, span) * _box_overlap(along, 0.0, length)
             if alpha > 0.0:
                 px, py = (m, n) if major_x else (n, m)
                 visible = True
@@ -142,8 +148,8 @@ def _draw_segment(xa, ya, za, xb, yb, zb, row_lo, row_hi, half_width, face0, fac
                     z = za + min(max(along / length, 0.0), 1.0) * (zb - za)  # z / w is affine along the line
                     visible = _visible(px, py, z, face0, face1, bias, depth, vis_tri, tri_i, tri_poly)
                 if visible:
-                    _blend(colour, image, direct, py, px, alpha, rgb)
-            offset += cos_angle
+                    _blend(colour, image, direct, py, px, alpha, rgb, levels)
+            offset += 1.0
             along += along_step
 
 
@@ -154,10 +160,10 @@ def draw_lines(p_clip, segments, faces, thickness, depth_test, bias, depth, vis_
     are the polygons beside each segment (-1 for none). thickness: the line's width in
     samples (the ssaa factor, so one output pixel).
 
-    Each line is a rectangle ``thickness`` wide along the segment, prefiltered with a
-    one-sample box: a sample's coverage is the overlap of the box around its centre with
-    the rectangle, across the line times along it (separable), and the line is blended
-    over the frame by that coverage. Lines that crowd together (side edges near a
+    Each line is a rectangle ``thickness`` wide along the segment; a sample's coverage is
+    its area under the rectangle (across the line: exact where the line's edges cross the
+    sample, see _draw_segment; at the two ends, times a one-sample box along the line),
+    and the line is blended over the frame by that coverage. Lines that crowd together (side edges near a
     silhouette) so add up to what they really cover instead of each painting whole
     samples. Every sample is visited once per segment and depth-tested at its foot on
     the segment.
@@ -176,6 +182,9 @@ def draw_lines(p_clip, segments, faces, thickness, depth_test, bias, depth, vis_
             continue
         windows[e, 0], windows[e, 1], windows[e, 2] = _to_window(a, b, t0, width, height)
         windows[e, 3], windows[e, 4], windows[e, 5] = _to_window(a, b, t1, width, height)
+    levels = np.empty(3, np.int32)  # the line colour in 8-bit levels, for direct frames
+    for c in range(3):
+        levels[c] = np.int32(min(max(rgb[c], 0.0), 1.0) * 255.0 + 0.5)
     bands = min(height, 64)
     for band in prange(bands):
         row_lo = band * height // bands
@@ -188,4 +197,4 @@ def draw_lines(p_clip, segments, faces, thickness, depth_test, bias, depth, vis_
                 continue  # the segment keeps well clear of the band (its reach is under 2 widths)
             _draw_segment(w[0], w[1], w[2], w[3], w[4], w[5], row_lo, row_hi, half_width, faces[e, 0],
                           faces[e, 1], depth_test, bias, depth, vis_tri, tri_i, tri_poly, colour, image, direct,
-                          rgb)
+                          rgb, levels)
