@@ -13,6 +13,7 @@ import numpy as np
 from ..camera import Camera
 from ..linalg import Quaternion, scale, translate
 from ..shading import Shader, shader_for
+from .tonemap import tone_settings
 from .vertex_stage import MeshData
 
 __all__ = ["Frame", "RenderSettings", "Light", "frame_from_scene", "FLAT", "GOURAUD", "PER_PIXEL", "MODES",
@@ -30,10 +31,23 @@ class RenderSettings:
 
     mode: str  # one of MODES
     interpolation: int  # FLAT, GOURAUD or PER_PIXEL
+    side_interpolation: str  # "generatrix" | "triangle": per-pixel normals on the cone's side
+    tonemap: str  # one of tonemap.TONEMAPS
+    exposure: float  # stops
     cull: bool  # back faces dropped; False leaves only the z-buffer and lights back faces two-sided
     ssaa: int  # k x k samples per pixel
     srgb: bool
     background: np.ndarray  # (3,) linear RGB in [0, 1]
+
+    @property
+    def tone(self) -> np.ndarray:
+        """(2,) the tone map's operator code and gain, as the kernels take them."""
+        return tone_settings(self.tonemap, self.exposure)
+
+    @property
+    def weighted_side_normals(self) -> bool:
+        """Per-pixel shading along the generatrices (Mesh.interpolation_normals)."""
+        return self.interpolation == PER_PIXEL and self.side_interpolation == "generatrix"
 
     @property
     def fills(self) -> bool:
@@ -77,6 +91,14 @@ class Frame:
         return self.clip_from_view @ self.view_from_world
 
     @property
+    def vertex_normals(self) -> np.ndarray:
+        """(N, 3) the model-space vertex normals this frame interpolates: the weighted ones
+        (geometry/tessellate.py) for per-pixel shading along the generatrices, otherwise
+        the unit normals (Gouraud lights them at the vertices)."""
+        mesh = self.mesh.mesh
+        return mesh.interpolation_normals if self.settings.weighted_side_normals else mesh.normals
+
+    @property
     def samples(self) -> tuple[int, int]:
         """(width, height) in samples: the buffers' size."""
         k = self.settings.ssaa
@@ -106,8 +128,9 @@ def _light_of(scene) -> Light:
 
 
 def _settings_of(scene) -> RenderSettings:
-    return RenderSettings(scene["render.mode"], INTERPOLATIONS.index(scene["render.shading"]), bool(scene["render.cull"]),
-                          int(scene["render.ssaa"]), bool(scene["render.srgb"]),
+    return RenderSettings(scene["render.mode"], INTERPOLATIONS.index(scene["render.shading"]),
+                          scene["render.side_interpolation"], scene["render.tonemap"], float(scene["render.exposure"]),
+                          bool(scene["render.cull"]), int(scene["render.ssaa"]), bool(scene["render.srgb"]),
                           np.asarray(scene["render.background"], float))
 
 

@@ -21,10 +21,11 @@ from ..shading.specialise import call_keyed
 from ..solid import body_of, mesh_of
 from .frame import FLAT, GOURAUD, Frame, frame_from_scene
 from .framebuffer import Framebuffer
-from .lines import draw_lines
+from .lines import LineStyle, draw_lines
 from .raster import band_layout, raster_bands
 from .setup import Bands, Triangles, bin_triangles, setup_triangles
 from .shade_pass import Surface, shade_interpolated, shade_per_pixel
+from .tonemap import tone_map_rows
 from .vertex_stage import MeshData, transform_directions, transform_points, vertex_stage
 
 __all__ = ["Renderer", "Frame", "Drawn"]
@@ -143,7 +144,7 @@ class Renderer:
         w, h = frame.samples
         fb = self._buffers(w, h)
         p_world, p_clip, n_world = vertex_stage(frame.world_from_model, frame.clip_from_world,
-                                                data.mesh.positions, data.mesh.normals)
+                                                data.mesh.positions, frame.vertex_normals)
         setup = setup_triangles(p_clip, data.mesh.triangles, w, h, settings.cull)
         self.drawn = Drawn(p_world, p_clip, n_world, setup)
         band_height, order = band_layout(h, numba.get_num_threads())
@@ -172,26 +173,29 @@ class Renderer:
         face_n_world = transform_directions(frame.world_from_model, data.polygon_normals)
         mode = settings.interpolation
         vertex_colour = polygon_colour = _NO_COLOURS
+        tone = settings.tone
         if mode == GOURAUD:
-            vertex_colour = self._lit(shader, n_world, p_world, not settings.cull)
+            vertex_colour = self._lit(shader, tone, n_world, p_world, not settings.cull)
         elif mode == FLAT:
             centroids = transform_points(frame.world_from_model, data.polygon_centroids)
-            polygon_colour = self._lit(shader, face_n_world, centroids, not settings.cull)
+            polygon_colour = self._lit(shader, tone, face_n_world, centroids, not settings.cull)
         surface = Surface(data.mesh.triangles, data.mesh.triangle_polygon, p_world, n_world, face_n_world,
                           vertex_colour, polygon_colour)
         if mode in (FLAT, GOURAUD):
             shade_interpolated(fb.vis, setup, surface, fb.target, mode == FLAT, settings.background)
         else:
-            call_keyed(shade_per_pixel, 4, fb.vis, setup, surface, fb.target, shader.key, shader.params,
+            call_keyed(shade_per_pixel, 4, fb.vis, setup, surface, fb.target, shader.key, shader.params, tone,
                        settings.background, 4 * numba.get_num_threads())
 
     @staticmethod
-    def _lit(shader, normals, points, two_sided) -> np.ndarray:
-        """(2, n, 3): front-face colours, then back-face ones (lit from behind) if two-sided."""
+    def _lit(shader, tone, normals, points, two_sided) -> np.ndarray:
+        """(2, n, 3) tone-mapped colours: front faces, then back faces (lit from behind) if
+        two-sided."""
         out = np.zeros((2, len(normals), 3))
-        out[0] = shader.shade_points(normals, points)
-        if two_sided:
-            out[1] = shader.shade_points(normals, points, flip=True)
+        for side in range(2 if two_sided else 1):
+            lit = shader.lit_points(normals, points, flip=side == 1)
+            tone_map_rows(lit, lit.shape[1], tone)
+            out[side] = lit.T
         return out
 
     def _draw_edges(self, frame, p_clip, setup, fb):
@@ -201,9 +205,9 @@ class Renderer:
         else:  # lines in the colour that stands out from the background
             luminance = float(np.dot(settings.background, [0.2126, 0.7152, 0.0722]))
             rgb = np.full(3, 0.0 if luminance > 0.5 else 0.92, np.float32)
-        depth_test = settings.mode != "wireframe"
-        draw_lines(p_clip, data.edges, data.edge_faces, settings.ssaa, depth_test, self._edge_bias(frame),
-                   fb.depth, fb.vis_tri, setup.tri_i, data.mesh.triangle_polygon, fb.target, rgb)
+        style = LineStyle(settings.ssaa, settings.mode != "wireframe", self._edge_bias(frame), rgb)
+        draw_lines(p_clip, data.edges, data.edge_faces, style, fb.vis, setup.tri_i, data.mesh.triangle_polygon,
+                   fb.target)
 
     @staticmethod
     def _edge_bias(frame) -> float:

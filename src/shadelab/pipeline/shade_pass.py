@@ -3,7 +3,7 @@ perspective-correct barycentrics give the interpolated attributes, then the colo
 
 Interpolation (RenderSettings.interpolation):
   FLAT       one colour per polygon (lit at its centroid with its plane's normal)
-  GOURAUD    colours lit and clamped at the vertices, interpolated
+  GOURAUD    colours lit and tone-mapped (the lab: clamped) at the vertices, interpolated
   PER_PIXEL  normal and position interpolated, the normal renormalised, lit per sample
              ("phong" in the scene: Phong's interpolation, whatever the lighting model)
 
@@ -21,6 +21,7 @@ from numba import literally, njit, prange
 from ..shading.models import clamp01, shade_samples
 from .framebuffer import store_rgb, to_8bit
 from .setup import IW0, IW1, IW2, ORIG, WREF
+from .tonemap import is_plain_clamp, tone_map_rows
 
 __all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics"]
 
@@ -114,14 +115,16 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def shade_per_pixel(vis, setup, surface, target, key, params, background, chunks):
+def shade_per_pixel(vis, setup, surface, target, key, params, tone, background, chunks):
     """Per-sample lighting with the row kernel ``key`` names (shading.models.kernel_key,
     a compile-time literal: one specialisation per key, holding only its own terms).
 
     Row by row in two steps: the interpolated normals and positions of the row's covered
-    samples are gathered into arrays, then the row kernel runs over them (vectorised)."""
+    samples are gathered into arrays, then the row kernel runs over them (vectorised), then
+    the tone map (tonemap.py; skipped for the lab's plain clamp, which the store does)."""
     literally(key)
     height, width = vis.tri.shape
+    plain_clamp = is_plain_clamp(tone)
     bg = np.empty(3, np.uint8)
     for c in range(3):
         bg[c] = to_8bit(background[c])
@@ -137,6 +140,8 @@ def shade_per_pixel(vis, setup, surface, target, key, params, background, chunks
         for y in range(chunk, height, chunks):  # rows dealt round-robin over the frame
             count = _gather_row(vis, setup, surface, target, background, bg, y, row)
             shade_samples(key, params, count, normals, points, lit)
+            if not plain_clamp:  # in place; the store's clamp then changes nothing
+                tone_map_rows(lit, count, tone)
             for i in range(count):
                 store_rgb(target, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]), clamp01(lit[2, i]))
 

@@ -23,13 +23,13 @@ class Shader:
         """The row kernel over n, p (3, k) unit normals and world points into out (3, k)."""
         call_keyed(shade_samples, 0, self.key, self.params, n.shape[1], n, p, out)
 
-    def shade_points(self, normals: np.ndarray, points: np.ndarray, flip: bool = False) -> np.ndarray:
-        """Clamped colours (k, 3) of points (k, 3) with unit normals (k, 3), negated if
-        flip: the point kernel (flat polygons, Gouraud vertices) is the row kernel."""
+    def lit_points(self, normals: np.ndarray, points: np.ndarray, flip: bool = False) -> np.ndarray:
+        """Colours before tone mapping, (3, k), of points (k, 3) with unit normals (k, 3),
+        negated if flip: the point kernel (flat polygons, Gouraud vertices) is the row kernel."""
         n = np.ascontiguousarray(-normals.T if flip else normals.T, dtype=np.float64)
         out = np.empty_like(n)
         self.shade_rows(n, np.ascontiguousarray(points.T, dtype=np.float64), out)
-        return np.clip(out.T, 0.0, 1.0)
+        return out
 
 
 def shader_for(material: dict, light, eye_world, view_dir_world=None) -> Shader:
