@@ -113,7 +113,7 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, vis):
         bottom = -1
     py = first * SUB + SUB // 2
     for row in range(first, last + 1):
-        lo, hi = 0, width - 1
+        lo, hi = np.int64(0), width - 1  # typed, not a literal 0: one _clamp_span, not two
         skip = top if py < y_mid else (bottom if py > y_mid else -1)
         if skip != 0:
             lo, hi = _clamp_span(e0, s0, inv0, lo, hi)

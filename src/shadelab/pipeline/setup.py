@@ -170,12 +170,13 @@ def _emit(out_i, out_f, slot, v, r0, r1, r2, width, height, cull, orig, wref):
     return True
 
 
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
+@njit(cache=True, error_model="numpy", nogil=True)
 def _classify(p_clip, tris):
-    """Per triangle: 0 dropped (wholly outside a plane), 1 fast path, 2 needs clipping."""
+    """Per triangle: 0 dropped (wholly outside a plane), 1 fast path, 2 needs clipping.
+    Sequential: 0.2 ms at 16,000 triangles, and a parallel loop costs seconds to compile."""
     n = tris.shape[0]
     kind = np.empty(n, np.int8)
-    for t in prange(n):
+    for t in range(n):
         a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
         ca = _outcode(p_clip[a, 0], p_clip[a, 1], p_clip[a, 2], p_clip[a, 3])
         cb = _outcode(p_clip[b, 0], p_clip[b, 1], p_clip[b, 2], p_clip[b, 3])
@@ -195,7 +196,8 @@ def _assemble(p_clip, tris, kind, slot_of, clip_of, width, height, cull, out):
     n = tris.shape[0]
     # Typed int64, not literals: a literal argument compiles a callee once more for its value.
     n_in, identity, first = np.int64(3), np.int64(-1), np.int64(0)
-    for t in prange(n):
+    for u in prange(n):
+        t = np.int64(u)  # prange's index is unsigned: one type for every call below (else two _emit)
         if kind[t] == 0:
             continue
         slot = slot_of[t]
