@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+from .cli_analysis import add_commands as add_analysis_commands
 from .errors import SceneError
 from .scene import Scene, apply_assignments
 
@@ -55,6 +56,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("scene", help="print the scene as TOML (the default scene, with --set applied)")
     _scene_args(p)
+    add_analysis_commands(sub, _scene_args)  # plot lobe, plot albedo, compare
     return parser
 
 
@@ -114,6 +116,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     args = parser.parse_args(argv or ["view"])
     try:
+        if hasattr(args, "handler"):  # the instruments (cli_analysis)
+            return args.handler(args, _load_scene) or 0
         return _COMMANDS[args.command](args) or 0
     except SceneError as e:
         sys.stderr.write(f"shadelab: error: {e}\n")

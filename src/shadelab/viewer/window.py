@@ -13,6 +13,8 @@ from ..files import write_atomic
 from ..scene import Scene
 from .exports import ExportImageDialog, export_image, export_mesh_file
 from .panel import Panel
+from .plots_dock import PlotsDock
+from .reference import ReferenceCompare
 from .render_worker import RenderRequest, RenderWorker
 from .viewport import Viewport
 
@@ -65,6 +67,8 @@ class MainWindow(QMainWindow):
         self.addDockWidget(Qt.RightDockWidgetArea, dock)
         self.status = QLabel()
         self.statusBar().addPermanentWidget(self.status, 1)
+        self.plots = PlotsDock.install(self)  # lobe and albedo of the material on screen
+        self.reference = ReferenceCompare.install(self)  # pin, wipe, difference map, PSNR / dE
         self._build_menus()
         self.panel.show_scene(scene)
         self.resize(1200, 800)
@@ -121,7 +125,8 @@ class MainWindow(QMainWindow):
         if result.image is None:
             self.statusBar().showMessage(f"render failed: {result.error}", 10000)
             return
-        self.viewport.show_frame(result.image)
+        self.viewport.show_frame(self.reference.compose(result.image, result.request.scene))
+        self.plots.scene_shown(result.request.scene)
         self.last_frame = result.frame
         if self._frames_shown:  # the first frame also loads the kernels: no guide to speed
             # Predict a full-size frame from this one, whatever size it was drawn at.

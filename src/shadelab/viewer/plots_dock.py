@@ -1,0 +1,146 @@
+"""The Plots dock: the lobe and the albedo of the current material, kept live.
+
+Curves are computed off the GUI thread (the numba kernels release the GIL), 150 ms after
+the last material change; a newer request supersedes an older one, whose result is
+dropped. The light angle is the probe's when one is pinned (``set_probe_theta_l``),
+else 45 degrees.
+"""
+from __future__ import annotations
+
+import threading
+
+from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
+from matplotlib.figure import Figure
+from PySide6.QtCore import QObject, Qt, QTimer, Signal
+from PySide6.QtWidgets import QComboBox, QDockWidget, QLabel, QVBoxLayout, QWidget
+
+from ..analysis import albedo, lobe, plots, selection
+
+__all__ = ["PlotsDock"]
+
+_DEBOUNCE_MS = 150
+_LOBE_STEP = 1.0  # degrees between lobe samples
+_ALBEDO_STEP = 2.0  # degrees between albedo samples (the CLI uses 0.5)
+
+
+class _Curves(QObject):
+    """One background thread computing curves; ``ready(serial, result)`` on the GUI thread."""
+
+    ready = Signal(int, object)
+
+    def __init__(self):
+        super().__init__()
+        self._cv = threading.Condition()
+        self._job = None
+        self._thread = threading.Thread(target=self._loop, name="shadelab-plots", daemon=True)
+        self._thread.start()
+
+    def submit(self, serial: int, material: dict, models: list[str], theta_l: float) -> None:
+        with self._cv:
+            self._job = (serial, material, models, theta_l)
+            self._cv.notify()
+
+    def _loop(self) -> None:
+        while True:
+            with self._cv:
+                while self._job is None:
+                    self._cv.wait()
+                (serial, material, models, theta_l), self._job = self._job, None
+            theta_v = lobe.theta_v_signed_grid(_LOBE_STEP)
+            lobe_curves = lobe.lobe_curves(selection.lobe_materials(material, models), theta_l, theta_v)
+            theta_a = albedo.theta_v_grid(_ALBEDO_STEP)
+            albedo_curves = albedo.albedo_curves(selection.albedo_materials(material, models), theta_a)
+            self.ready.emit(serial, (material, theta_l, theta_v, lobe_curves, theta_a, albedo_curves))
+
+
+class PlotsDock(QDockWidget):
+    """Lobe (polar) above, albedo below, for the material of the frame on screen."""
+
+    def __init__(self, parent=None):
+        super().__init__("Plots", parent)
+        self.setObjectName("plots")
+        self.setFeatures(QDockWidget.DockWidgetMovable | QDockWidget.DockWidgetFloatable
+                         | QDockWidget.DockWidgetClosable)
+        body = QWidget()
+        column = QVBoxLayout(body)
+        self.models = QComboBox()
+        self.models.addItems(["this model", "all models"])
+        self.models.setToolTip("Curves of the scene's model only, or of all four (Cook-Torrance's albedo is "
+                               "always shown under both normalisations)")
+        self.models.currentIndexChanged.connect(lambda _: self._schedule())
+        column.addWidget(self.models)
+        self.figure = Figure(figsize=(4.2, 6.4), layout="constrained")
+        self.canvas = FigureCanvasQTAgg(self.figure)
+        self.canvas.setMinimumSize(360, 520)
+        column.addWidget(self.canvas, 1)
+        self.note = QLabel()
+        self.note.setWordWrap(True)
+        self.note.setStyleSheet("color: #666; font-size: 10px")
+        column.addWidget(self.note)
+        self.setWidget(body)
+        self.theta_l_probe: float | None = None
+        self.material: dict | None = None  # the material of the curves on screen
+        self.shown = None  # (material, theta_l, models) the curves on screen were made for
+        self._wanted: dict | None = None
+        self._serial = 0
+        self._worker = _Curves()
+        self._worker.ready.connect(self._draw)
+        self._timer = QTimer(self, singleShot=True, interval=_DEBOUNCE_MS)
+        self._timer.timeout.connect(self._compute)
+
+    @classmethod
+    def install(cls, window) -> "PlotsDock":
+        dock = cls(window)
+        window.addDockWidget(Qt.RightDockWidgetArea, dock)
+        return dock
+
+    # ---- inputs -----------------------------------------------------------------
+    def scene_shown(self, scene) -> None:
+        """The frame on screen was drawn from ``scene``: follow its material."""
+        material = scene.material()
+        if material != self._wanted:
+            self._wanted = material
+            self._schedule()
+
+    def set_probe_theta_l(self, theta_l_deg: float | None) -> None:
+        """The hook for the pixel probe: its light angle (degrees from the normal), or
+        None when no probe is pinned (45 degrees is used)."""
+        self.theta_l_probe = theta_l_deg
+        self._schedule()
+
+    @property
+    def theta_l(self) -> float:
+        return lobe.DEFAULT_THETA_L if self.theta_l_probe is None else float(self.theta_l_probe)
+
+    def wanted_models(self) -> list[str]:
+        scene_model = (self._wanted or {}).get("model", "cook_torrance")
+        return selection.parse_models("all" if self.models.currentIndex() == 1 else None, scene_model)
+
+    # ---- computing and drawing ------------------------------------------------------
+    def _schedule(self) -> None:
+        if self._wanted is not None:
+            self._timer.start()
+
+    def _compute(self) -> None:
+        self._serial += 1
+        self._worker.submit(self._serial, dict(self._wanted), self.wanted_models(), self.theta_l)
+
+    def _draw(self, serial: int, result) -> None:
+        if serial != self._serial:
+            return  # a newer request is on its way
+        material, theta_l, theta_v, lobe_curves, theta_a, albedo_curves = result
+        self.figure.clear()
+        polar = self.figure.add_subplot(2, 1, 1, projection="polar")
+        axes = self.figure.add_subplot(2, 1, 2)
+        plots.draw_lobe(polar, None, theta_l, theta_v, lobe_curves)
+        polar.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, -0.05), ncol=2, frameon=False)
+        plots.draw_albedo(axes, theta_a, albedo_curves)
+        for text in (axes.xaxis.label, axes.yaxis.label):
+            text.set_fontsize(8)
+        self.canvas.draw_idle()
+        self.material = material
+        self.shown = (material, theta_l, list(lobe_curves))
+        self.lobe_curves, self.albedo_curves = lobe_curves, albedo_curves
+        source = "the probe's" if self.theta_l_probe is not None else "default"
+        self.note.setText(f"Lobe: light at θ_L = {theta_l:g}° ({source}); S against the view angle in the "
+                          f"plane of incidence. Albedo: (1/π)∫S dω_L, {plots.material_summary(material)}.")
