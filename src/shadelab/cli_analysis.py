@@ -102,7 +102,7 @@ def _cmd_albedo(args, load_scene) -> None:
     theta_v = albedo.theta_v_grid()
     curves = albedo.albedo_curves(materials, theta_v)
     payload = {"theta_v": theta_v.tolist(), "albedo": curves, "method": albedo.METHOD}
-    _emit(args, payload, lambda: plots.albedo_figure(theta_v, curves, material, albedo.METHOD))
+    _emit(args, payload, lambda: plots.albedo_figure(theta_v, curves, material, albedo.METHOD_SHORT))
 
 
 def _b_scene(scene_a, assignments):

@@ -39,11 +39,12 @@ from numba import njit
 
 from .factor import _s, material_params
 
-__all__ = ["albedo", "albedo_curves", "lobe_width", "theta_v_grid", "METHOD"]
+__all__ = ["albedo", "albedo_curves", "lobe_width", "theta_v_grid", "METHOD", "METHOD_SHORT"]
 
 METHOD = ("Gauss-Legendre panels over the hemisphere in half-vector polar coordinates (Phong: about the "
           "mirror direction), graded from the lobe width, broken at the horizon and at G's kinks; "
           "within 2.1e-5 absolute of scipy adaptive quadrature")
+METHOD_SHORT = "Gauss-Legendre panels in half-vector coordinates (Phong: about the mirror), horizon exact; error < 2.1e-5"
 
 _NODES_THETA = 24  # Gauss-Legendre nodes per theta panel
 _NODES_PHI = 12  # Gauss-Legendre nodes per phi panel

@@ -104,13 +104,8 @@ def albedo_figure(theta_v, curves: dict, material: dict, method: str, title: str
     draw_albedo(ax, theta_v, curves)
     fig.suptitle(f"{title}directional albedo of the specular term (white furnace)\n{material_summary(material)}",
                  fontsize=10)
-    ax.set_title(method_note(method), fontsize=7, color="#555555")
+    ax.set_title("integration: " + method, fontsize=7, color="#555555")
     return fig
-
-
-def method_note(method: str) -> str:
-    """The integration method, shortened to the line a figure can hold."""
-    return "integration: " + method.split(";")[0] + ("; " + method.split(";")[-1].strip() if ";" in method else "")
 
 
 def comparison_figure(a: np.ndarray, b: np.ndarray, comparison, map_kind: str, titles=("A", "B")) -> Figure:

@@ -12,7 +12,7 @@ import threading
 from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
 from matplotlib.figure import Figure
 from PySide6.QtCore import QObject, Qt, QTimer, Signal
-from PySide6.QtWidgets import QComboBox, QDockWidget, QLabel, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QComboBox, QDockWidget, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from ..analysis import albedo, lobe, plots, selection
 
@@ -54,7 +54,8 @@ class _Curves(QObject):
 
 
 class PlotsDock(QDockWidget):
-    """Lobe (polar) above, albedo below, for the material of the frame on screen."""
+    """Lobe (polar) and albedo side by side, for the material of the frame on screen.
+    It sits below the viewport: the polar half-disc is twice as wide as it is high."""
 
     def __init__(self, parent=None):
         super().__init__("Plots", parent)
@@ -63,20 +64,22 @@ class PlotsDock(QDockWidget):
                          | QDockWidget.DockWidgetClosable)
         body = QWidget()
         column = QVBoxLayout(body)
+        column.setContentsMargins(4, 2, 4, 2)
+        top = QHBoxLayout()
         self.models = QComboBox()
         self.models.addItems(["this model", "all models"])
         self.models.setToolTip("Curves of the scene's model only, or of all four (Cook-Torrance's albedo is "
                                "always shown under both normalisations)")
         self.models.currentIndexChanged.connect(lambda _: self._schedule())
-        column.addWidget(self.models)
-        self.figure = Figure(figsize=(4.2, 6.4), layout="constrained")
-        self.canvas = FigureCanvasQTAgg(self.figure)
-        self.canvas.setMinimumSize(360, 520)
-        column.addWidget(self.canvas, 1)
         self.note = QLabel()
-        self.note.setWordWrap(True)
-        self.note.setStyleSheet("color: #666; font-size: 10px")
-        column.addWidget(self.note)
+        self.note.setStyleSheet("color: #555")
+        top.addWidget(self.models)
+        top.addWidget(self.note, 1)
+        column.addLayout(top)
+        self.figure = Figure(figsize=(8.0, 2.8), layout="constrained")
+        self.canvas = FigureCanvasQTAgg(self.figure)
+        self.canvas.setMinimumSize(520, 240)
+        column.addWidget(self.canvas, 1)
         self.setWidget(body)
         self.theta_l_probe: float | None = None
         self.material: dict | None = None  # the material of the curves on screen
@@ -91,7 +94,7 @@ class PlotsDock(QDockWidget):
     @classmethod
     def install(cls, window) -> "PlotsDock":
         dock = cls(window)
-        window.addDockWidget(Qt.RightDockWidgetArea, dock)
+        window.addDockWidget(Qt.BottomDockWidgetArea, dock)
         return dock
 
     # ---- inputs -----------------------------------------------------------------
@@ -130,11 +133,15 @@ class PlotsDock(QDockWidget):
             return  # a newer request is on its way
         material, theta_l, theta_v, lobe_curves, theta_a, albedo_curves = result
         self.figure.clear()
-        polar = self.figure.add_subplot(2, 1, 1, projection="polar")
-        axes = self.figure.add_subplot(2, 1, 2)
+        grid = self.figure.add_gridspec(1, 2, width_ratios=(1.25, 1))
+        polar = self.figure.add_subplot(grid[0], projection="polar")
+        axes = self.figure.add_subplot(grid[1])
         plots.draw_lobe(polar, None, theta_l, theta_v, lobe_curves)
-        polar.legend(fontsize=7, loc="lower center", bbox_to_anchor=(0.5, -0.05), ncol=2, frameon=False)
+        polar.set_title("")  # the note above the canvas says what the lobe is
+        polar.legend(fontsize=7, loc="upper left", bbox_to_anchor=(-0.12, 1.12), frameon=False)
         plots.draw_albedo(axes, theta_a, albedo_curves)
+        for ax in (polar, axes):
+            ax.tick_params(labelsize=7)
         for text in (axes.xaxis.label, axes.yaxis.label):
             text.set_fontsize(8)
         self.canvas.draw_idle()
@@ -142,5 +149,5 @@ class PlotsDock(QDockWidget):
         self.shown = (material, theta_l, list(lobe_curves))
         self.lobe_curves, self.albedo_curves = lobe_curves, albedo_curves
         source = "the probe's" if self.theta_l_probe is not None else "default"
-        self.note.setText(f"Lobe: light at θ_L = {theta_l:g}° ({source}); S against the view angle in the "
-                          f"plane of incidence. Albedo: (1/π)∫S dω_L, {plots.material_summary(material)}.")
+        self.note.setText(f"lobe: S in the plane of incidence, light at θ_L = {theta_l:g}° ({source}) · "
+                          f"albedo: (1/π)∫S dω_L · {plots.material_summary(material)}")

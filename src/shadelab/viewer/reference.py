@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib import colormaps
 from PySide6.QtCore import QObject, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QKeySequence
-from PySide6.QtWidgets import (QCheckBox, QDockWidget, QLabel, QPushButton, QSlider, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import QCheckBox, QLabel, QPushButton, QSlider, QToolBar
 
 from ..analysis.compare import delta_e, difference_levels, psnr
 from ..analysis.plots import DIFFERENCE_CMAP
@@ -59,7 +59,7 @@ class _Measures(QObject):
 
 
 class ReferenceCompare(QObject):
-    """The Compare dock and what the viewport shows while a reference is pinned."""
+    """The Compare toolbar and what the viewport shows while a reference is pinned."""
 
     def __init__(self, window):
         super().__init__(window)
@@ -77,7 +77,7 @@ class ReferenceCompare(QObject):
         self._measures.ready.connect(self._measured)
         self._timer = QTimer(self, singleShot=True, interval=_METRICS_DELAY_MS)
         self._timer.timeout.connect(self._measure)
-        self._build_dock()
+        self._build_toolbar()
         self.status = QLabel()
         window.statusBar().addPermanentWidget(self.status)
 
@@ -85,9 +85,10 @@ class ReferenceCompare(QObject):
     def install(cls, window) -> "ReferenceCompare":
         return cls(window)
 
-    def _build_dock(self):
-        body = QWidget()
-        column = QVBoxLayout(body)
+    def _build_toolbar(self):
+        """A toolbar, not a dock: a button, a slider and a toggle need no column of their own."""
+        bar = QToolBar("Compare", self.window)
+        bar.setObjectName("compare")
         self.pin_button = QPushButton("Pin as reference")
         self.pin_button.setToolTip("Freeze the frame on screen and its scene, to compare the live view with "
                                    "(Ctrl+Shift+P)")
@@ -97,24 +98,18 @@ class ReferenceCompare(QObject):
         self.split = QSlider(Qt.Horizontal)
         self.split.setRange(0, _SPLIT_STEPS)
         self.split.setValue(_SPLIT_STEPS // 2)
+        self.split.setFixedWidth(220)
         self.split.setToolTip("Wipe: the live view left of the line, the pinned reference right of it")
         self.split.valueChanged.connect(lambda _: self.refresh())
-        self.difference = QCheckBox("Difference map (D)")
+        self.difference = QCheckBox("Difference (D)")
         self.difference.setToolTip("Show |live - reference| in false colour (magma: black = equal)")
-        self.difference.toggled.connect(lambda _: self.refresh())
+        self.difference.toggled.connect(lambda _: (self._enable(), self.refresh()))
         self.legend = QLabel()
-        self.legend.setWordWrap(True)
-        for w in (self.pin_button, self.clear_button, QLabel("split: live | reference"), self.split,
+        for w in (self.pin_button, self.clear_button, QLabel(" live "), self.split, QLabel(" reference  "),
                   self.difference, self.legend):
-            column.addWidget(w)
-        column.addStretch(1)
-        dock = QDockWidget("Compare", self.window)
-        dock.setObjectName("compare")
-        dock.setWidget(body)
-        dock.setFeatures(QDockWidget.DockWidgetMovable | QDockWidget.DockWidgetFloatable
-                         | QDockWidget.DockWidgetClosable)
-        self.window.addDockWidget(Qt.RightDockWidgetArea, dock)
-        self.dock = dock
+            bar.addWidget(w)
+        self.window.addToolBar(Qt.TopToolBarArea, bar)
+        self.toolbar = bar
         for text, slot, key in (("Pin as reference", self.pin, "Ctrl+Shift+P"),
                                 ("Difference map", self.difference.toggle, "D")):
             action = QAction(text, self.window)
@@ -125,8 +120,9 @@ class ReferenceCompare(QObject):
 
     def _enable(self):
         on = self.pinned is not None
-        for w in (self.clear_button, self.split, self.difference):
+        for w in (self.clear_button, self.difference):
             w.setEnabled(on)
+        self.split.setEnabled(on and not self.difference.isChecked())  # the map has no split
 
     # ---- pinning ------------------------------------------------------------------
     def pin(self) -> None:
@@ -171,8 +167,7 @@ class ReferenceCompare(QObject):
         self.measures = None  # until this frame's are in
         if self.difference.isChecked():
             self.shown, self.difference_top = difference_image(image, self.pinned)
-            self.legend.setText(f"difference: black = equal, brightest = {self.difference_top} levels "
-                                "(max over R, G, B)")
+            self.legend.setText(f"  black = equal … brightest = {self.difference_top} levels (max over R, G, B)")
         else:
             self.shown = wipe_image(image, self.pinned, self.split.value() / _SPLIT_STEPS)
             self.legend.setText("")
