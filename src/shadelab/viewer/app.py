@@ -52,6 +52,7 @@ def save_screenshot(window, path: str) -> int:
     window.dirty = False  # nothing to save on the way out
     if not window.render_now():
         raise SceneError("--screenshot: the first frame did not arrive in time")
+    window.plots.wait_drawn()
     QApplication.processEvents()
     pixmap = window.grab()
     buf = QBuffer()

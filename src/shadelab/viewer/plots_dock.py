@@ -119,6 +119,18 @@ class PlotsDock(QDockWidget):
         scene_model = (self._wanted or {}).get("model", "cook_torrance")
         return selection.parse_models("all" if self.models.currentIndex() == 1 else None, scene_model)
 
+    def wait_drawn(self, timeout: float = 120.0) -> bool:
+        """Process events until the curves asked for are on screen (screenshots, tests)."""
+        import time
+
+        from PySide6.QtWidgets import QApplication
+
+        end = time.monotonic() + timeout
+        while time.monotonic() < end and (self._timer.isActive() or self.material != self._wanted):
+            QApplication.processEvents()
+            time.sleep(0.005)
+        return self.material == self._wanted
+
     # ---- computing and drawing ------------------------------------------------------
     def _schedule(self) -> None:
         if self._wanted is not None:
