@@ -14,6 +14,15 @@ from brdf_reference import s_reference
 ANGLES = st.floats(0.0, 89.0)
 
 
+def close_to_power(s, base, n):
+    """s == base^n, allowing for the renderer's base (a dot product) being rounded by
+    ~1e-15: near base = 0 a fractional power magnifies that (sqrt(1e-15) = 3e-8)."""
+    base = np.maximum(0.0, base)
+    expected = base ** n
+    tol = np.abs((base + 1e-15) ** n - expected) + 1e-9 * expected + 1e-300
+    return np.all(np.abs(s - expected) <= tol)
+
+
 def material(**changes):
     return Scene.default().updated({f"material.{k}": v for k, v in changes.items()}).material()
 
@@ -22,8 +31,7 @@ def material(**changes):
 def test_phong_lobe_is_cos_of_the_angle_from_the_mirror_direction(theta_l, n):
     theta_v = theta_v_signed_grid(2.0)
     s = lobe(material(model="phong", shininess=n), theta_l, theta_v)
-    expected = np.maximum(0.0, np.cos(np.radians(theta_v - theta_l))) ** n
-    assert np.allclose(s, expected, rtol=1e-9, atol=1e-12)
+    assert close_to_power(s, np.cos(np.radians(theta_v - theta_l)), n)
 
 
 @given(theta_l=ANGLES, n=st.floats(0.5, 2000.0))
@@ -31,8 +39,7 @@ def test_blinn_phong_lobe_is_cos_of_half_the_angle(theta_l, n):
     # In the plane of incidence h lies halfway between l (at -theta_l) and v (at theta_v).
     theta_v = theta_v_signed_grid(2.0)
     s = lobe(material(model="blinn_phong", shininess=n), theta_l, theta_v)
-    expected = np.cos(np.radians(theta_v - theta_l) / 2) ** n
-    assert np.allclose(s, expected, rtol=1e-9, atol=1e-12)
+    assert close_to_power(s, np.cos(np.radians(theta_v - theta_l) / 2), n)
 
 
 @given(theta_l=ANGLES, m=st.floats(0.01, 1.0), f0=st.floats(0.0, 1.0),
