@@ -6,9 +6,11 @@ It draws exactly the triangles shadelab draws, with the matrices of shadelab's F
 lights them per pixel with the same formulas (a GLSL port of shading/models.py)."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
-__all__ = ["GLReference"]
+__all__ = ["GLReference", "from_record", "as_drawn"]
 
 _VERTEX = """
 #version 330
@@ -32,9 +34,10 @@ _FRAGMENT = """
 const float PI = 3.14159265358979;
 const float M_MIN = 1e-3;
 const float S_MAX = 1e30;
-uniform vec3 eye, light_pos, Ia, Id, Is, ka, kd, ks;
+uniform vec3 eye, view_dir, light_pos, Ia, Id, Is, ka, kd, ks;
 uniform float shininess, roughness, f0;
-uniform int model, dist, geom, fres, norm_mode;
+uniform int model, dist, geom, fres, norm_mode, ortho, tonemap;
+uniform float exposure_gain;
 in vec3 p_world;
 in vec3 n_world;
 out vec4 colour;
@@ -77,13 +80,19 @@ float spec(vec3 n, vec3 l, vec3 v) {
     float s = norm_mode == 1 ? PI * f * g * d / (4.0 * nv) : f * g * d / (nv * nl);
     return min(s, S_MAX);
 }
+vec3 tone_map(vec3 x) {  // pipeline/tonemap.py: clamp, Reinhard 2002, Narkowicz's ACES fit
+    x = max(x * exposure_gain, 0.0);
+    if (tonemap == 1) return x / (1.0 + x);
+    if (tonemap == 2) return clamp(x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
+    return min(x, 1.0);
+}
 void main() {
     vec3 n = normalize(n_world);
     vec3 l = normalize(light_pos - p_world);
-    vec3 v = normalize(eye - p_world);
+    vec3 v = ortho == 1 ? view_dir : normalize(eye - p_world);  // orthographic: V is constant
     float nl = dot(n, l);
     float s = nl > 0.0 ? spec(n, l, v) : 0.0;
-    colour = vec4(clamp(ka * Ia + kd * Id * max(0.0, nl) + ks * Is * s, 0.0, 1.0), 1.0);
+    colour = vec4(tone_map(ka * Ia + kd * Id * max(0.0, nl) + ks * Is * s), 1.0);
 }
 """
 
@@ -126,8 +135,9 @@ class GLReference:
         self._fbo = self.ctx.framebuffer(color_attachments=[colour], depth_attachment=depth)
         self._size = (width, height)
 
-    def set_frame(self, frame, mesh, cull: bool = True):
-        """Upload the mesh (once) and every uniform of ``frame``."""
+    def set_frame(self, frame, mesh, cull: bool = True, tonemap: str = "clamp", exposure: float = 0.0):
+        """Upload the mesh (once) and every uniform of ``frame``; tonemap and exposure as
+        render.tonemap and render.exposure."""
         import moderngl
 
         self._bind_mesh(mesh)
@@ -138,6 +148,11 @@ class GLReference:
         linear = frame.world_from_model[:3, :3]
         p["normal_from_model"].write((linear / np.cbrt(np.linalg.det(linear))).T.astype("f4").tobytes())
         p["eye"].value = tuple(frame.camera.eye_world)
+        ortho = frame.camera.projection == "orthographic"
+        p["ortho"].value = int(ortho)
+        # The direction towards the viewer: view space's +z axis, in world coordinates.
+        toward = frame.view_from_world[2, :3]
+        p["view_dir"].value = tuple(toward / np.linalg.norm(toward))
         light, mat = frame.light, frame.material
         p["light_pos"].value = tuple(light["position"])
         for name, value in (("Ia", light["ambient"]), ("Id", light["diffuse"]), ("Is", light["specular"]),
@@ -145,6 +160,8 @@ class GLReference:
             p[name].value = tuple(value)
         for name in ("shininess", "roughness", "f0"):
             p[name].value = float(mat[name])
+        p["tonemap"].value = ("clamp", "reinhard", "aces").index(tonemap)
+        p["exposure_gain"].value = 2.0 ** exposure
         for uniform, choices in _CODES.items():
             p[uniform].value = choices.index(mat[_MATERIAL_KEY[uniform]])
         self.ctx.enable(moderngl.DEPTH_TEST)
@@ -161,3 +178,25 @@ class GLReference:
         w, h = self._size
         data = self._fbo.read(components=3, alignment=1)
         return np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]  # GL rows start at the bottom
+
+
+def as_drawn(mesh, normals):
+    """``mesh`` with the vertex normals the frame interpolates (renderer.vertex_normals):
+    weighted on the side for per-pixel shading, so OpenGL interpolates the same thing."""
+    return SimpleNamespace(positions=mesh.positions, normals=normals, triangles=mesh.triangles)
+
+
+def from_record(record: dict):
+    """(frame, mesh, tone) for ``GLReference.set_frame(frame, mesh, **tone)`` built from a
+    frame record (``shadelab render --frame-json``) alone: its matrices, camera, light,
+    material and mesh, with the record's normals as the vertex normals, and its tone map."""
+    world_from_model, view, projection = (np.array(record[k], float) for k in ("model", "view", "projection"))
+    camera = SimpleNamespace(eye_world=np.array(record["eye"], float), projection=record["camera"]["projection"])
+    frame = SimpleNamespace(width=record["width"], height=record["height"], world_from_model=world_from_model,
+                            view_from_world=view, clip_from_world=projection @ view, camera=camera,
+                            light=record["light"], material=record["material"])
+    m = record["mesh"]
+    mesh = SimpleNamespace(positions=np.array(m["positions"], float), normals=np.array(m["normals"], float),
+                           triangles=np.array(m["triangles"], np.int64))
+    tone = {"tonemap": record["render"]["tonemap"], "exposure": record["render"]["exposure"]}
+    return frame, mesh, tone

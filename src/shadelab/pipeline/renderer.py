@@ -25,9 +25,10 @@ from .lines import draw_lines
 from .raster import band_layout, raster_bands
 from .setup import bin_triangles, setup_triangles
 from .shade_pass import FLAT, GOURAUD, PHONG, shade_pixels, shade_points, world_positions
+from .tonemap import tone_settings
 from .vertex_stage import MeshData, transform_directions, transform_points, vertex_stage
 
-__all__ = ["Renderer", "Frame"]
+__all__ = ["Renderer", "Frame", "vertex_normals"]
 
 TILE_SAMPLES = 1 << 24  # larger frames are rendered in tiles of at most this many samples
 _MODES = {"flat": FLAT, "gouraud": GOURAUD, "phong": PHONG}
@@ -53,6 +54,15 @@ class Frame:
     @property
     def clip_from_world(self) -> np.ndarray:
         return self.clip_from_view @ self.view_from_world
+
+
+def vertex_normals(mesh, scene) -> np.ndarray:
+    """(N, 3) the model-space vertex normals the frame interpolates: per-pixel shading with
+    render.side_interpolation = "generatrix" takes the weighted ones (geometry/tessellate.py),
+    everything else the unit normals (Gouraud lights them at the vertices)."""
+    if scene["render.shading"] == "phong" and scene["render.side_interpolation"] == "generatrix":
+        return mesh.interpolation_normals
+    return mesh.normals
 
 
 def _ndc_from_tile(x0, y0, x1, y1, width, height) -> np.ndarray:
@@ -195,7 +205,7 @@ class Renderer:
         fb = self._buffers(w, h)
         mode = scene["render.mode"]
         p_world, p_clip, n_world = vertex_stage(frame.world_from_model, frame.clip_from_world, mesh.positions,
-                                                mesh.normals)
+                                                vertex_normals(mesh, scene))
         tri_i, tri_f, weights = setup_triangles(p_clip, mesh.triangles, w, h, bool(scene["render.cull"]))
         self._last = (p_world, tri_i, tri_f, weights)
         band_height, order = band_layout(h, numba.get_num_threads())
@@ -235,23 +245,24 @@ class Renderer:
         mode = _MODES[scene["render.shading"]]
         face_n_world = transform_directions(frame.world_from_model, data.polygon_normals)
         two_sided = not scene["render.cull"]
+        tone = tone_settings(scene)
         vertex_colour = np.zeros((2, 1, 3))
         polygon_colour = np.zeros((2, 1, 3))
         if mode == GOURAUD:
-            vertex_colour = self._lit(frame.params, n_world, p_world, two_sided)
+            vertex_colour = self._lit(frame.params, tone, n_world, p_world, two_sided)
         elif mode == FLAT:
             centroids = transform_points(frame.world_from_model, data.polygon_centroids)
-            polygon_colour = self._lit(frame.params, face_n_world, centroids, two_sided)
+            polygon_colour = self._lit(frame.params, tone, face_n_world, centroids, two_sided)
         shade_pixels(fb.vis_tri, fb.vis_l1, fb.vis_l2, tri_i, tri_f, weights, mesh.triangles,
                      mesh.triangle_polygon, mode, p_world, n_world, face_n_world, vertex_colour, polygon_colour,
-                     frame.params, background, fb.colour, fb.target, fb.direct, 4 * numba.get_num_threads())
+                     frame.params, tone, background, fb.colour, fb.target, fb.direct, 4 * numba.get_num_threads())
 
     @staticmethod
-    def _lit(params, normals, points, two_sided) -> np.ndarray:
+    def _lit(params, tone, normals, points, two_sided) -> np.ndarray:
         out = np.zeros((2, len(normals), 3))
-        shade_points(params, normals, points, False, out[0])
+        shade_points(params, normals, points, False, tone, out[0])
         if two_sided:
-            shade_points(params, normals, points, True, out[1])
+            shade_points(params, normals, points, True, tone, out[1])
         return out
 
     def _draw_edges(self, frame, data, p_clip, tri_i, fb, mode, background, k):
