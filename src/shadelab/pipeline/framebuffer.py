@@ -83,13 +83,13 @@ _PLACEHOLDER_F = np.zeros((1, 1, 3), np.float32)
 _PLACEHOLDER_U8 = np.zeros((1, 1, 3), np.uint8)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def to_8bit(v):
     """[0, 1] -> 0..255, rounded to nearest (out-of-range values clamped)."""
     return np.uint8(min(max(v, 0.0), 1.0) * 255.0 + 0.5)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def store_rgb(target, y, x, r, g, b):
     """Write one sample: quantised to 8 bits (direct) or kept as float for the resolve."""
     if target.direct:

@@ -46,7 +46,7 @@ class RowScratch(NamedTuple):
     points: np.ndarray
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def original_barycentrics(t, l1, l2, setup):
     """Perspective-correct weights (q0, q1, q2) over set-up triangle t's original triangle."""
     tri_i, tri_f, weights = setup.tri_i, setup.tri_f, setup.weights
@@ -65,7 +65,7 @@ def original_barycentrics(t, l1, l2, setup):
             q0 * weights[w, 0, 2] + q1 * weights[w, 1, 2] + q2 * weights[w, 2, 2])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _sample(vis, setup, surface, y, x):
     """(original triangle, side (1 = back face), q0, q1, q2) of the sample at (y, x)."""
     t = vis.tri[y, x]
@@ -77,7 +77,7 @@ def _sample(vis, setup, surface, y, x):
     return orig, side, q0, q1, q2
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _store_background(target, y, x, background, bg):
     if target.direct:
         target.image[y, x, 0], target.image[y, x, 1], target.image[y, x, 2] = bg[0], bg[1], bg[2]
@@ -146,7 +146,7 @@ def shade_per_pixel(vis, setup, surface, target, key, params, tone, background, 
                 store_rgb(target, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]), clamp01(lit[2, i]))
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+@njit(cache=True, error_model="numpy", nogil=True, inline="always")
 def _gather_row(vis, setup, surface, target, background, bg, y, row):
     """Background where nothing is seen; elsewhere the interpolated unit normal (flipped on
     back faces) and world position into the scratch row. Returns how many were gathered."""

@@ -312,7 +312,7 @@ def shade_samples(key, params, count, n, p, out):
             out[c, i] = _combine(block, c, diffuse, s)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def clamp01(x):
     """Clamp to [0, 1]; NaN (which the models never make) would map to 0."""
     if x > 1.0:
