@@ -6,7 +6,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["Framebuffer", "VisBuffer", "Target", "resolve", "store_rgb", "to_8bit"]
+__all__ = ["Framebuffer", "VisBuffer", "Target", "resolve", "store_rgb", "put_rgb", "to_8bit"]
 
 
 class VisBuffer(NamedTuple):
@@ -89,13 +89,26 @@ def to_8bit(v):
     return np.uint8(min(max(v, 0.0), 1.0) * 255.0 + 0.5)
 
 
+# Inlined into the per-pixel loops, with the target's arrays, not the bundle: a call per
+# pixel, or numba inlining a function that takes a tuple, cost the shading pass half its
+# speed (and the latter gave wrong colours).
 @njit(cache=True, error_model="numpy", inline="always")
-def store_rgb(target, y, x, r, g, b):
+def put_rgb(colour, image, direct, y, x, r, g, b):
     """Write one sample: quantised to 8 bits (direct) or kept as float for the resolve."""
-    if target.direct:
-        target.image[y, x, 0], target.image[y, x, 1], target.image[y, x, 2] = to_8bit(r), to_8bit(g), to_8bit(b)
+    if direct:
+        image[y, x, 0] = to_8bit(r)
+        image[y, x, 1] = to_8bit(g)
+        image[y, x, 2] = to_8bit(b)
     else:
-        target.colour[y, x, 0], target.colour[y, x, 1], target.colour[y, x, 2] = r, g, b
+        colour[y, x, 0] = r
+        colour[y, x, 1] = g
+        colour[y, x, 2] = b
+
+
+@njit(cache=True, error_model="numpy")
+def store_rgb(target, y, x, r, g, b):
+    """put_rgb into a Target (for the passes that write few samples: lines, the marker)."""
+    put_rgb(target.colour, target.image, target.direct, y, x, r, g, b)
 
 
 @njit(cache=True, error_model="numpy")

@@ -19,7 +19,7 @@ import numpy as np
 from numba import literally, njit, prange
 
 from ..shading.models import clamp01, shade_samples
-from .framebuffer import store_rgb, to_8bit
+from .framebuffer import put_rgb, to_8bit
 from .setup import IW0, IW1, IW2, ORIG, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
 
@@ -46,10 +46,12 @@ class RowScratch(NamedTuple):
     points: np.ndarray
 
 
+# The per-pixel helpers take arrays, not bundles, and are inlined: a call per pixel with
+# bundles passed by value halved the pass's speed, and numba's inlining of functions that
+# take a tuple gave wrong colours.
 @njit(cache=True, error_model="numpy", inline="always")
-def original_barycentrics(t, l1, l2, setup):
+def _weights(t, l1, l2, tri_i, tri_f, weights):
     """Perspective-correct weights (q0, q1, q2) over set-up triangle t's original triangle."""
-    tri_i, tri_f, weights = setup.tri_i, setup.tri_f, setup.weights
     q0 = (1.0 - l1 - l2) * tri_f[t, IW0]
     q1 = l1 * tri_f[t, IW1]
     q2 = l2 * tri_f[t, IW2]
@@ -65,53 +67,64 @@ def original_barycentrics(t, l1, l2, setup):
             q0 * weights[w, 0, 2] + q1 * weights[w, 1, 2] + q2 * weights[w, 2, 2])
 
 
+@njit(cache=True, error_model="numpy")
+def original_barycentrics(t, l1, l2, setup):
+    """Perspective-correct weights (q0, q1, q2) over set-up triangle t's original triangle."""
+    return _weights(t, l1, l2, setup.tri_i, setup.tri_f, setup.weights)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
-def _sample(vis, setup, surface, y, x):
-    """(original triangle, side (1 = back face), q0, q1, q2) of the sample at (y, x)."""
-    t = vis.tri[y, x]
-    orig = setup.tri_i[t, ORIG]
-    side = 0
+def _original(tri_i, t):
+    """(original triangle, side: 1 for a back face) of set-up triangle t."""
+    orig = tri_i[t, ORIG]
     if orig < 0:
-        orig, side = -1 - orig, 1
-    q0, q1, q2 = original_barycentrics(t, vis.l1[y, x], vis.l2[y, x], setup)
-    return orig, side, q0, q1, q2
+        return -1 - orig, 1
+    return orig, 0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _store_background(target, y, x, background, bg):
-    if target.direct:
-        target.image[y, x, 0], target.image[y, x, 1], target.image[y, x, 2] = bg[0], bg[1], bg[2]
+def _put_background(colour, image, direct, y, x, background, bg):
+    if direct:
+        image[y, x, 0] = bg[0]
+        image[y, x, 1] = bg[1]
+        image[y, x, 2] = bg[2]
     else:
-        target.colour[y, x, 0], target.colour[y, x, 1], target.colour[y, x, 2] = \
-            background[0], background[1], background[2]
+        colour[y, x, 0] = background[0]
+        colour[y, x, 1] = background[1]
+        colour[y, x, 2] = background[2]
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def shade_interpolated(vis, setup, surface, target, flat, background):
     """Flat (polygon colours) or Gouraud (vertex colours, interpolated) over the frame."""
-    # Fields are read into locals before prange: numba loses stores through a tuple's field
-    # inside a parallel loop, so no bundle field is touched there directly (calls are fine).
-    vis_tri, polygon_colour, vertex_colour, tri_poly, tris = (vis.tri, surface.polygon_colour, surface.vertex_colour,
-                                                             surface.triangle_polygon, surface.triangles)
+    # Bundles unpacked before prange: numba loses stores through a tuple's field inside a
+    # parallel loop; and the per-pixel helpers take arrays, so they inline.
+    vis_tri, l1s, l2s = vis.tri, vis.l1, vis.l2
+    tri_i, tri_f, weights = setup.tri_i, setup.tri_f, setup.weights
+    polygon_colour, vertex_colour, tri_poly, tris = (surface.polygon_colour, surface.vertex_colour,
+                                                     surface.triangle_polygon, surface.triangles)
+    colour, image, direct = target.colour, target.image, target.direct
     height, width = vis_tri.shape
     bg = np.empty(3, np.uint8)
     for c in range(3):
         bg[c] = to_8bit(background[c])
     for y in prange(height):
         for x in range(width):
-            if vis_tri[y, x] < 0:
-                _store_background(target, y, x, background, bg)
+            t = vis_tri[y, x]
+            if t < 0:
+                _put_background(colour, image, direct, y, x, background, bg)
                 continue
-            orig, side, q0, q1, q2 = _sample(vis, setup, surface, y, x)
+            orig, side = _original(tri_i, t)
             if flat:
                 pc = polygon_colour[side, tri_poly[orig]]
-                store_rgb(target, y, x, pc[0], pc[1], pc[2])
+                put_rgb(colour, image, direct, y, x, pc[0], pc[1], pc[2])
                 continue
+            q0, q1, q2 = _weights(t, l1s[y, x], l2s[y, x], tri_i, tri_f, weights)
             vc = vertex_colour[side]
             i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
-            store_rgb(target, y, x, q0 * vc[i0, 0] + q1 * vc[i1, 0] + q2 * vc[i2, 0],
-                      q0 * vc[i0, 1] + q1 * vc[i1, 1] + q2 * vc[i2, 1],
-                      q0 * vc[i0, 2] + q1 * vc[i1, 2] + q2 * vc[i2, 2])
+            put_rgb(colour, image, direct, y, x, q0 * vc[i0, 0] + q1 * vc[i1, 0] + q2 * vc[i2, 0],
+                    q0 * vc[i0, 1] + q1 * vc[i1, 1] + q2 * vc[i2, 1],
+                    q0 * vc[i0, 2] + q1 * vc[i1, 2] + q2 * vc[i2, 2])
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
@@ -124,6 +137,7 @@ def shade_per_pixel(vis, setup, surface, target, key, params, tone, background, 
     the tone map (tonemap.py; skipped for the lab's plain clamp, which the store does)."""
     literally(key)
     height, width = vis.tri.shape
+    colour, image, direct = target.colour, target.image, target.direct
     plain_clamp = is_plain_clamp(tone)
     bg = np.empty(3, np.uint8)
     for c in range(3):
@@ -143,22 +157,29 @@ def shade_per_pixel(vis, setup, surface, target, key, params, tone, background, 
             if not plain_clamp:  # in place; the store's clamp then changes nothing
                 tone_map_rows(lit, count, tone)
             for i in range(count):
-                store_rgb(target, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]), clamp01(lit[2, i]))
+                put_rgb(colour, image, direct, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
+                        clamp01(lit[2, i]))
 
 
-@njit(cache=True, error_model="numpy", nogil=True, inline="always")
+@njit(cache=True, error_model="numpy", nogil=True)
 def _gather_row(vis, setup, surface, target, background, bg, y, row):
     """Background where nothing is seen; elsewhere the interpolated unit normal (flipped on
     back faces) and world position into the scratch row. Returns how many were gathered."""
     columns, normals, points = row.columns, row.normals, row.points
-    width = vis.tri.shape[1]
-    nrm, pos, tris = surface.n_world, surface.p_world, surface.triangles
+    vis_tri, l1s, l2s = vis.tri, vis.l1, vis.l2
+    tri_i, tri_f, weights = setup.tri_i, setup.tri_f, setup.weights
+    nrm, pos, tris, tri_poly, face_n = (surface.n_world, surface.p_world, surface.triangles,
+                                        surface.triangle_polygon, surface.face_n_world)
+    colour, image, direct = target.colour, target.image, target.direct
+    width = vis_tri.shape[1]
     count = 0
     for x in range(width):
-        if vis.tri[y, x] < 0:
-            _store_background(target, y, x, background, bg)
+        t = vis_tri[y, x]
+        if t < 0:
+            _put_background(colour, image, direct, y, x, background, bg)
             continue
-        orig, side, q0, q1, q2 = _sample(vis, setup, surface, y, x)
+        orig, side = _original(tri_i, t)
+        q0, q1, q2 = _weights(t, l1s[y, x], l2s[y, x], tri_i, tri_f, weights)
         i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
         nx = q0 * nrm[i0, 0] + q1 * nrm[i1, 0] + q2 * nrm[i2, 0]
         ny = q0 * nrm[i0, 1] + q1 * nrm[i1, 1] + q2 * nrm[i2, 1]
@@ -167,8 +188,8 @@ def _gather_row(vis, setup, surface, target, background, bg, y, row):
         if length > 1e-12:
             nx, ny, nz = nx / length, ny / length, nz / length
         else:  # opposite vertex normals cancel: fall back to the face's own normal
-            face = surface.face_n_world[surface.triangle_polygon[orig]]
-            nx, ny, nz = face[0], face[1], face[2]
+            p = tri_poly[orig]
+            nx, ny, nz = face_n[p, 0], face_n[p, 1], face_n[p, 2]
         sign = -1.0 if side == 1 else 1.0
         normals[0, count], normals[1, count], normals[2, count] = sign * nx, sign * ny, sign * nz
         for c in range(3):
