@@ -69,15 +69,15 @@ def test_updated_is_a_copy():
 
 
 @pytest.mark.parametrize("key, value, words", [
-    ("body.a", -1.0, "> 0"), ("body.a", 0, "> 0"), ("body.a", math.nan, "finite"),
+    ("body.a", -1.0, ">= 1e-30"), ("body.a", 0, ">= 1e-30"), ("body.a", math.nan, "finite"),
     ("body.b", math.inf, "finite"), ("body.a", "big", "finite number"), ("body.a", True, "finite number"),
     ("body.plane", [0, 0, 1], "4 finite"), ("body.plane", [0, 0, 1, -3], "above the apex"),
     ("body.plane", [0, 0, math.nan, 1], "4 finite"),
     ("tessellation.tolerance", 0.0, "> 0"), ("tessellation.tolerance", 1e-15, "would need"),
     ("tessellation.segments", 2, ">= 3"), ("tessellation.segments", 3.5, "integer"),
-    ("object.rotation", [0, math.inf, 0], "finite"), ("object.scale", 0.0, "> 0"),
+    ("object.rotation", [0, math.inf, 0], "finite"), ("object.scale", 0.0, ">= 1e-30"),
     ("camera.fov", 0.5, ">= 1"), ("camera.projection", "fisheye", "perspective"),
-    ("light.ambient", [-0.1, 0, 0], ">= 0"), ("material.diffuse", [1.2, 0, 0], "[0, 1]"),
+    ("light.ambient", [-0.1, 0, 0], "[0, 1e30]"), ("material.diffuse", [1.2, 0, 0], "[0, 1]"),
     ("material.roughness", 0.0, "> 0"), ("material.f0", 1.5, "<= 1"),
     ("render.width", 0, ">= 1"), ("render.height", 20000, "<= 16384"), ("render.srgb", 1, "true or false"),
     ("render.ssaa", 0, ">= 1"), ("material.model", "toon", "cook_torrance"),
@@ -92,7 +92,7 @@ def test_bad_values_name_key_value_and_range(key, value, words):
 def test_unknown_tables_and_keys(tmp_path):
     with pytest.raises(SceneError, match=r"unknown table \[lights\]"):
         Scene.from_dict({"lights": {}})
-    with pytest.raises(SceneError, match="unknown key 'body.radius'.*a, b, height"):
+    with pytest.raises(SceneError, match='unknown key "body.radius".*a, b, height'):
         Scene.from_dict({"body": {"radius": 1}})
     with pytest.raises(SceneError, match="must be a table"):
         Scene.from_dict({"body": 3})
@@ -124,12 +124,12 @@ def test_any_float_for_a_size_is_valid_or_refused_cleanly(x):
     try:
         s = Scene.default().updated({"body.height": x})
     except SceneError as e:
-        if math.isfinite(x) and x > 0:
+        if math.isfinite(x) and 1e-30 <= x <= 1e30:  # the documented length range
             assert str(e).startswith("body.plane") and x < 1.3
         else:
             assert str(e).startswith("body.height")
     else:
-        assert math.isfinite(x) and x > 1.2 and s.body.height == x
+        assert math.isfinite(x) and 1.2 < x <= 1e30 and s.body.height == x
 
 
 @given(st.lists(st.floats(-1e6, 1e6), min_size=3, max_size=3))

@@ -8,19 +8,28 @@ command line, ``Scene.updated`` and the viewer's panel all go through the same
 from __future__ import annotations
 
 import math
+import numbers
 import os
-import tomllib
 from dataclasses import dataclass, field
-from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
-from .errors import SceneError
+import numpy as np
+
+from .errors import QUOTE_LIMIT, SceneError, quote
+from .geometry.cone import MAX_SEGMENTS
+from .scene_io import parse_assignment, read_scene_file
 from .shading.presets import PRESET_KEYS, PRESETS
 
-__all__ = ["Scene", "SceneError", "SCHEMA", "Key", "parse_assignment"]
+__all__ = ["Scene", "SceneError", "SCHEMA", "LIMITS", "Key", "Limit", "parse_assignment"]
 
 MAX_SIZE = 16384  # render.width / render.height upper bound, pixels
+MAX_SAMPLES = 1 << 28  # width x height x ssaa^2: 1 GiB of float32 depth, drawn in tiles
+# Every length a scene gives (body sizes, scale, distance, positions) lies within these:
+# world sizes then stay within 1e-60..1e60, so every product a frame needs (areas,
+# volumes, squared distances, depth-range terms: at most fourth powers) is a normal double.
+LENGTH_MIN, LENGTH_MAX = 1e-30, 1e30
+INTENSITY_MAX = 1e30  # light intensities: any larger saturates every pixel just the same
 
 
 @dataclass(frozen=True)
@@ -37,6 +46,7 @@ class Key:
     hi_open: bool = False
     choices: tuple[str, ...] = ()
     optional: bool = False  # absent means "not given" (tessellation choice, preset overrides)
+    bound: float | None = None  # vec3 / rgb_hdr: every component's magnitude at most this
 
     @property
     def section(self) -> str:
@@ -54,11 +64,13 @@ class Key:
             return "true or false"
         if self.kind in ("vec3", "plane"):
             n = 4 if self.kind == "plane" else 3
+            if self.bound is not None:
+                return f"a list of {n} numbers in [-{_fmt(self.bound)}, {_fmt(self.bound)}]"
             return f"a list of {n} finite numbers"
         if self.kind == "rgb":
             return "a list of 3 numbers in [0, 1]"
         if self.kind == "rgb_hdr":
-            return "a list of 3 finite numbers >= 0"
+            return f"a list of 3 numbers in [0, {_fmt(self.bound)}]"
         what = "an integer" if self.kind == "int" else "a finite number"
         parts = []
         if self.lo is not None:
@@ -69,36 +81,57 @@ class Key:
 
 
 def _fmt(x: float) -> str:
-    return str(int(x)) if float(x).is_integer() and abs(x) < 1e15 else repr(x)
+    return str(int(x)) if float(x).is_integer() and abs(x) < 1e15 else repr(float(x)).replace("e+", "e")
+
+
+@dataclass(frozen=True)
+class Limit:
+    """A rule over several keys, checked wherever a scene is made, like a key's range."""
+
+    keys: tuple[str, ...]
+    doc: str  # what is allowed, in words (``shadelab scene`` and the messages say it)
+    excess: Callable[[Mapping[str, Any]], str | None]  # what is wrong with these values, or None
+
+
+def _samples(values: Mapping[str, Any]) -> str | None:
+    w, h, k = values["render.width"], values["render.height"], values["render.ssaa"]
+    if w * h * k * k <= MAX_SAMPLES:
+        return None
+    return (f"render.width x render.height x render.ssaa^2 = {w} x {h} x {k}^2 = {w * h * k * k:,} samples: "
+            f"at most {MAX_SAMPLES:,} (2^28) are allowed")
 
 
 _MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
 
 SCHEMA: dict[str, Key] = {k.name: k for k in [
     Key("body.kind", "enum", "truncated_elliptic_cone", "the solid", choices=("truncated_elliptic_cone",)),
-    Key("body.a", "float", 1.0, "base ellipse semi-axis along x (model units)", lo=0, lo_open=True),
-    Key("body.b", "float", 0.6, "base ellipse semi-axis along y (model units)", lo=0, lo_open=True),
-    Key("body.height", "float", 2.0, "apex height above the base plane z = 0", lo=0, lo_open=True),
+    Key("body.a", "float", 1.0, "base ellipse semi-axis along x (model units)", lo=LENGTH_MIN, hi=LENGTH_MAX),
+    Key("body.b", "float", 0.6, "base ellipse semi-axis along y (model units)", lo=LENGTH_MIN, hi=LENGTH_MAX),
+    Key("body.height", "float", 2.0, "apex height above the base plane z = 0", lo=LENGTH_MIN, hi=LENGTH_MAX),
     Key("body.plane", "plane", (0.0, 0.3, 1.0, -1.2),
         "cutting plane [A, B, C, D] of A*x + B*y + C*z + D = 0; the part holding the base is kept"),
     Key("tessellation.tolerance", "float", 0.002,
         "max distance between the polyhedron and the true surface (model units)",
         lo=0, lo_open=True, optional=True),
     Key("tessellation.segments", "int", None,
-        "segments uniform in the parametric angle (instead of tolerance)", lo=3, optional=True),
+        "segments uniform in the parametric angle (instead of tolerance)", lo=3, hi=MAX_SEGMENTS,
+        optional=True),
     Key("object.rotation", "vec3", (-60.0, 0.0, 20.0),
         "X, Y, Z angles in degrees, applied X first, then Y, then Z, about the world axes"),
-    Key("object.scale", "float", 1.0, "uniform scale about the body's centre", lo=0, lo_open=True),
-    Key("object.translation", "vec3", (0.0, 0.0, 0.0), "where the body's centre is placed (world units)"),
+    Key("object.scale", "float", 1.0, "uniform scale about the body's centre", lo=LENGTH_MIN, hi=LENGTH_MAX),
+    Key("object.translation", "vec3", (0.0, 0.0, 0.0), "where the body's centre is placed (world units)",
+        bound=LENGTH_MAX),
     Key("camera.projection", "enum", "perspective", "projection", choices=("perspective", "orthographic")),
     Key("camera.fov", "float", 35.0, "vertical field of view in degrees (perspective; orthographic frames the same)",
         lo=1, hi=170),
     Key("camera.distance", "float", 5.0, "eye distance from the origin along +Z (world units)",
-        lo=0, lo_open=True),
-    Key("light.position", "vec3", (0.8, 0.6, 2.5), "point light position (world units; stays put as the body turns)"),
-    Key("light.ambient", "rgb_hdr", (0.3, 0.3, 0.3), "light ambient intensity Ia (RGB, >= 0, may exceed 1)"),
-    Key("light.diffuse", "rgb_hdr", (1.0, 1.0, 1.0), "light diffuse intensity Id (RGB, >= 0)"),
-    Key("light.specular", "rgb_hdr", (1.0, 1.0, 1.0), "light specular intensity Is (RGB, >= 0)"),
+        lo=LENGTH_MIN, hi=LENGTH_MAX),
+    Key("light.position", "vec3", (0.8, 0.6, 2.5), "point light position (world units; stays put as the body turns)",
+        bound=LENGTH_MAX),
+    Key("light.ambient", "rgb_hdr", (0.3, 0.3, 0.3), "light ambient intensity Ia (RGB, >= 0, may exceed 1)",
+        bound=INTENSITY_MAX),
+    Key("light.diffuse", "rgb_hdr", (1.0, 1.0, 1.0), "light diffuse intensity Id (RGB, >= 0)", bound=INTENSITY_MAX),
+    Key("light.specular", "rgb_hdr", (1.0, 1.0, 1.0), "light specular intensity Is (RGB, >= 0)", bound=INTENSITY_MAX),
     Key("material.preset", "enum", "gold", "published material; explicit keys below override it",
         choices=("none",) + tuple(PRESETS)),
     Key("material.model", "enum", "cook_torrance", "lighting model", choices=_MODELS),
@@ -128,64 +161,170 @@ SCHEMA: dict[str, Key] = {k.name: k for k in [
 
 SECTIONS: tuple[str, ...] = tuple(dict.fromkeys(k.section for k in SCHEMA.values()))
 
-
-def _number(key: Key, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
-    x = float(value)
-    if not math.isfinite(x):
-        raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
-    return x
+LIMITS: tuple[Limit, ...] = (
+    Limit(("render.width", "render.height", "render.ssaa"),
+          f"width x height x ssaa^2 <= {MAX_SAMPLES} (2^28) samples", _samples),
+)
 
 
-def _show(value: Any) -> str:
-    if isinstance(value, str):
-        return f'"{value}"'
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_show(v) for v in value) + "]"
-    return repr(value) if isinstance(value, float) else str(value)
+def _is_number(v: Any) -> bool:
+    """Python and numpy numbers (np.float32, np.int64, ...), never a bool."""
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+def _to_float(v: Any) -> float | None:
+    """float(v), or None where it is not a finite double (10**400, nan, inf)."""
+    try:
+        x = float(v)
+    except (OverflowError, ValueError, TypeError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def _refuse(key: Key, value: Any) -> SceneError:
+    return SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
+
+
+def _show(value: Any, limit: int = QUOTE_LIMIT) -> str:
+    """The value as TOML would write it, on one line and cut to about ``limit`` characters
+    (a million-element list is not echoed whole, nor walked whole to be shown)."""
+    parts: list[str] = []
+    budget = [limit + 1]
+
+    def put(text: str) -> None:
+        parts.append(text)
+        budget[0] -= len(text)
+
+    def walk(v: Any) -> None:
+        if budget[0] <= 0:
+            return
+        if isinstance(v, (str, np.str_)):
+            put(quote(v, limit=max(8, budget[0] - 2)))
+        elif isinstance(v, (bool, np.bool_)):
+            put("true" if v else "false")
+        elif isinstance(v, (list, tuple, np.ndarray)):
+            put("[")
+            for i, item in enumerate(v):
+                if budget[0] <= 0:
+                    put(f", … ({len(v):,} elements)")
+                    break
+                if i:
+                    put(", ")
+                walk(item)
+            put("]")
+        elif isinstance(v, numbers.Integral):
+            digits = int(v).bit_length() * 0.30103
+            put(str(int(v)) if digits < limit else f"(an integer of about {int(digits) + 1:,} digits)")
+        elif isinstance(v, numbers.Real):
+            put(repr(float(v)))
+        elif isinstance(v, Mapping):
+            put("{…}")
+        else:
+            put(quote(repr(v), limit=limit, marks=""))
+
+    walk(value)
+    return "".join(parts)
 
 
 def _in_range(key: Key, x: float, shown: Any) -> None:
     bad = ((key.lo is not None and (x < key.lo or (key.lo_open and x == key.lo)))
            or (key.hi is not None and (x > key.hi or (key.hi_open and x == key.hi))))
     if bad:
-        raise SceneError(f"{key.name} = {_show(shown)}: must be {key.allowed()}")
+        raise _refuse(key, shown)
 
 
 def _validate_key(key: Key, value: Any) -> Any:
-    """The value in canonical form (floats, tuples), or SceneError."""
+    """The value in canonical form (Python floats, ints, tuples), or SceneError. numpy
+    scalars and 1-D arrays are taken wherever numbers and lists are."""
     if key.kind == "float":
-        x = _number(key, value)
+        x = _to_float(value) if _is_number(value) else None
+        if x is None:
+            raise _refuse(key, value)
         _in_range(key, x, value)
         return x
     if key.kind == "int":
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
-        _in_range(key, value, value)
+        if not isinstance(value, numbers.Integral) or isinstance(value, (bool, np.bool_)):
+            raise _refuse(key, value)
+        _in_range(key, int(value), value)
         return int(value)
     if key.kind == "bool":
-        if not isinstance(value, bool):
-            raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
-        return value
+        if not isinstance(value, (bool, np.bool_)):
+            raise _refuse(key, value)
+        return bool(value)
     if key.kind == "enum":
         if not isinstance(value, str) or value not in key.choices:
-            raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
-        return value
+            raise _refuse(key, value)
+        return str(value)
     n = 4 if key.kind == "plane" else 3
-    if not isinstance(value, (list, tuple)) or len(value) != n:
-        raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
+    is_list = isinstance(value, (list, tuple)) or (isinstance(value, np.ndarray) and value.ndim == 1)
+    if not is_list or len(value) != n:
+        raise _refuse(key, value)
     xs = []
     for v in value:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-            raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
-        x = float(v)
-        if (key.kind == "rgb" and not 0.0 <= x <= 1.0) or (key.kind == "rgb_hdr" and x < 0.0):
-            raise SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
+        x = _to_float(v) if _is_number(v) else None
+        if x is None or (key.kind == "rgb" and not 0.0 <= x <= 1.0) or (key.kind == "rgb_hdr" and x < 0.0) \
+                or (key.bound is not None and abs(x) > key.bound):
+            raise _refuse(key, value)
         xs.append(x)
     return tuple(xs)
+
+
+def _unknown(name: Any) -> SceneError:
+    if not isinstance(name, str):
+        return SceneError(f"unknown key {_show(name)}: keys are strings such as \"body.a\"")
+    section = name.split(".", 1)[0]
+    allowed = [k.leaf for k in SCHEMA.values() if k.section == section]
+    if not allowed:
+        return SceneError(f"unknown key {_show(name)}: allowed tables are " + ", ".join(SECTIONS))
+    return SceneError(f"unknown key {_show(name)}: allowed keys in [{section}] are " + ", ".join(allowed))
+
+
+def _flatten(values: Any) -> dict[str, Any]:
+    """Dotted keys from a mapping of dotted keys, of tables, or of both."""
+    if not isinstance(values, Mapping):
+        raise SceneError(f"scene = {_show(values)}: must be a mapping of keys (\"body.a\") or tables")
+    flat: dict[str, Any] = {}
+    for name, value in values.items():
+        if isinstance(name, str) and name in SECTIONS and isinstance(value, Mapping):
+            for leaf, v in value.items():
+                flat[f"{name}.{leaf}" if isinstance(leaf, str) else leaf] = v
+        else:
+            flat[name] = value
+    return flat
+
+
+def _checked(flat: Mapping[Any, Any], check_body: bool) -> dict[str, Any]:
+    """Canonical values (every non-optional key present) or SceneError: each key against
+    its schema entry, then the LIMITS, then (check_body) the body and its accuracy."""
+    values: dict[str, Any] = {}
+    for name, value in flat.items():
+        key = SCHEMA.get(name) if isinstance(name, str) else None
+        if key is None:
+            raise _unknown(name)
+        if value is None:
+            continue
+        values[name] = _validate_key(key, value)
+    for name, key in SCHEMA.items():
+        if not key.optional:
+            values.setdefault(name, key.default)
+    if "tessellation.tolerance" not in values and "tessellation.segments" not in values:
+        values["tessellation.tolerance"] = SCHEMA["tessellation.tolerance"].default
+    for limit in LIMITS:
+        why = limit.excess(values)
+        if why:
+            raise SceneError(why)
+    if check_body:
+        _check_body(values)
+    return values
+
+
+def _check_body(values: Mapping[str, Any]) -> None:
+    from .geometry.cone import TruncatedEllipticCone  # geometry never imports scene
+
+    body = TruncatedEllipticCone(values["body.a"], values["body.b"], values["body.height"], values["body.plane"])
+    tol = values.get("tessellation.tolerance")
+    if tol is not None:
+        body.check_tolerance(tol)
 
 
 class _Section:
@@ -209,7 +348,19 @@ class Scene:
     values: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self):
-        object.__setattr__(self, "values", MappingProxyType(dict(self.values)))
+        # The public constructor validates like every other way in: Scene({"body.a": 2.0})
+        # or Scene({"body": {"a": 2.0}}) is checked exactly as a file would be.
+        flat = _flatten(self.values)
+        if "tessellation.tolerance" in flat and "tessellation.segments" in flat:
+            raise SceneError("tessellation: give either tolerance or segments, not both")
+        object.__setattr__(self, "values", MappingProxyType(_checked(flat, check_body=True)))
+
+    @classmethod
+    def _trusted(cls, values: dict[str, Any]) -> "Scene":
+        """A scene from values that ``_checked`` returned (no second validation)."""
+        scene = object.__new__(cls)
+        object.__setattr__(scene, "values", MappingProxyType(values))
+        return scene
 
     # ---- construction -------------------------------------------------
     @classmethod
@@ -224,7 +375,7 @@ class Scene:
         flat: dict[str, Any] = {}
         for section, table in tables.items():
             if section not in SECTIONS:
-                raise SceneError(f"unknown table [{section}]: allowed tables are "
+                raise SceneError(f"unknown table [{quote(str(section), marks='')}]: allowed tables are "
                                  + ", ".join(f"[{s}]" for s in SECTIONS))
             if not isinstance(table, Mapping):
                 raise SceneError(f"{section} = {_show(table)}: must be a table [{section}]")
@@ -232,54 +383,15 @@ class Scene:
                 flat[f"{section}.{leaf}"] = value
         if "tessellation.tolerance" in flat and "tessellation.segments" in flat:
             raise SceneError("tessellation: give either tolerance or segments, not both")
-        return cls._build(flat)
+        return cls._trusted(_checked(flat, check_body=True))
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Scene":
-        p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise SceneError(f"scene file {str(p)!r}: no such file") from None
-        except (OSError, UnicodeDecodeError) as e:
-            raise SceneError(f"scene file {str(p)!r}: cannot be read ({e.__class__.__name__})") from None
-        try:
-            tables = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as e:
-            raise SceneError(f"scene file {str(p)!r}: not valid TOML ({e})") from None
-        return cls.from_dict(tables)
-
-    @classmethod
-    def _build(cls, flat: Mapping[str, Any], check_body: bool = True) -> "Scene":
-        values: dict[str, Any] = {}
-        for name, value in flat.items():
-            key = SCHEMA.get(name)
-            if key is None:
-                section = name.split(".", 1)[0]
-                allowed = [k.leaf for k in SCHEMA.values() if k.section == section]
-                if not allowed:
-                    raise SceneError(f"unknown key {name!r}: allowed tables are " + ", ".join(SECTIONS))
-                raise SceneError(f"unknown key {name!r}: allowed keys in [{section}] are " + ", ".join(allowed))
-            if value is None:
-                continue
-            values[name] = _validate_key(key, value)
-        for name, key in SCHEMA.items():  # canonical: every non-optional key present
-            if not key.optional:
-                values.setdefault(name, key.default)
-        if "tessellation.tolerance" not in values and "tessellation.segments" not in values:
-            values["tessellation.tolerance"] = SCHEMA["tessellation.tolerance"].default
-        scene = cls(values)
-        if check_body:
-            scene._check_cross_keys()
-        return scene
+        """From a TOML file; anything wrong with the file is a SceneError naming it."""
+        return cls.from_dict(read_scene_file(path))
 
     def _check_cross_keys(self) -> None:
-        from .geometry.cone import TruncatedEllipticCone  # geometry never imports scene
-
-        body = TruncatedEllipticCone(self["body.a"], self["body.b"], self["body.height"], self["body.plane"])
-        tol = self["tessellation.tolerance"]
-        if tol is not None:
-            body.check_tolerance(tol)
+        _check_body(self.values)
 
     # ---- access ---------------------------------------------------------
     def __getitem__(self, name: str) -> Any:
@@ -323,6 +435,8 @@ class Scene:
         setting material.preset drops explicit overrides not set in the same call;
         a value of None removes an optional key.
         """
+        if not isinstance(changes, Mapping):
+            raise SceneError(f"changes = {_show(changes)}: must be a mapping of keys to values")
         flat = dict(self.values)
         if "tessellation.tolerance" in changes:
             flat.pop("tessellation.segments", None)
@@ -335,12 +449,13 @@ class Scene:
                 and changes["tessellation.tolerance"] is not None and changes["tessellation.segments"] is not None:
             raise SceneError("tessellation: give either tolerance or segments, not both")
         for name, value in changes.items():
-            if value is None and name in SCHEMA and not SCHEMA[name].optional:
+            if value is None and isinstance(name, str) and name in SCHEMA and not SCHEMA[name].optional:
                 raise SceneError(f"{name} cannot be removed: it is not optional")
             flat[name] = value
         # This scene's body was checked already; a drag that only turns it need not redo that.
-        body_changed = any(name.split(".", 1)[0] in ("body", "tessellation") for name in changes)
-        return self._build(flat, check_body=body_changed)
+        body_changed = any(not isinstance(name, str) or name.split(".", 1)[0] in ("body", "tessellation")
+                           for name in changes)
+        return self._trusted(_checked(flat, check_body=body_changed))
 
     # ---- output ----------------------------------------------------------
     def to_toml(self) -> str:
@@ -362,11 +477,15 @@ class Scene:
                         shown = key.default if key.default is not None else 64
                     note = "from the preset; uncomment to override" if section == "material" \
                         else "alternative; uncomment to use instead"
-                    table.add(tomlkit.comment(f"{key.leaf} = {_toml_value(shown)}  # {key.doc} ({note})"))
+                    table.add(tomlkit.comment(f"{key.leaf} = {_toml_value(shown)}  # {key.doc}; "
+                                              f"{key.allowed()} ({note})"))
                     continue
                 item = tomlkit.item(list(v) if isinstance(v, tuple) else v)
                 item.comment(f"{key.doc}; {key.allowed()}")
                 table.add(key.leaf, item)
+            for limit in LIMITS:
+                if limit.keys[0].split(".", 1)[0] == section:
+                    table.add(tomlkit.comment(f"limit: {limit.doc}"))
             doc.add(section, table)
         return tomlkit.dumps(doc)
 
@@ -375,20 +494,6 @@ def _toml_value(v: Any) -> str:
     import tomlkit
 
     return tomlkit.item(list(v) if isinstance(v, tuple) else v).as_string()
-
-
-def parse_assignment(text: str) -> tuple[str, Any]:
-    """``section.key=value`` with a TOML value; a bare word is taken as a string."""
-    name, sep, raw = text.partition("=")
-    name = name.strip()
-    if not sep or "." not in name:
-        raise SceneError(f"--set {text!r}: expected section.key=value")
-    raw = raw.strip()
-    try:
-        value = tomllib.loads(f"v = {raw}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw
-    return name, value
 
 
 def apply_assignments(scene: Scene, assignments: Iterable[str]) -> Scene:
