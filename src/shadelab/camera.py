@@ -14,14 +14,21 @@ __all__ = ["Camera", "fit_near_far"]
 # The near plane never comes closer than this fraction of the far one: depth precision
 # in float32 NDC falls off as far / near grows.
 _NEAR_FLOOR = 1e-4
+# ... nor further than this fraction of far short of it: a body 1e-20 the size of its
+# distance would otherwise give near == far in floating point (and a division by zero).
+# A body that thin in depth is far below a pixel in size, so nothing visible is lost.
+_SEPARATION = 1e-6
 
 
 def fit_near_far(distance_to_centre: float, radius: float) -> tuple[float, float]:
     """Planes that enclose the bounding sphere with a 5% margin, the near one kept in front
-    of the eye (a body around or behind the eye is clipped, never mirrored)."""
-    far = max(distance_to_centre + 1.05 * radius, 1e-6)
-    near = max(distance_to_centre - 1.05 * radius, _NEAR_FLOOR * far)
-    return near, far
+    of the eye (a body around or behind the eye is clipped, never mirrored). Every floor is
+    relative to the frame's own size, so any scale of the scene gives 0 < near < far."""
+    reach = 1.05 * radius
+    size = max(abs(distance_to_centre), reach)
+    far = max(distance_to_centre + reach, _SEPARATION * size)
+    near = max(distance_to_centre - reach, _NEAR_FLOOR * far)
+    return min(near, far * (1.0 - _SEPARATION)), far
 
 
 @dataclass(frozen=True)

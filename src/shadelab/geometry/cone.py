@@ -17,6 +17,7 @@ import math
 import numpy as np
 
 from ..errors import SceneError
+from ..linalg.vectors import normalized
 
 __all__ = ["TruncatedEllipticCone", "MAX_SEGMENTS"]
 
@@ -49,12 +50,17 @@ class TruncatedEllipticCone:
             raise SceneError(f"body.plane = {plane!r}: must be a list of 4 finite numbers") from None
         if len(coeffs) != 4 or not all(math.isfinite(c) for c in coeffs):
             raise SceneError(f"body.plane = {list(plane)!r}: must be a list of 4 finite numbers")
-        self.plane = coeffs
+        self.plane = coeffs  # as given
+        # The plane's scale is meaningless: everything below uses it divided by its largest
+        # coefficient, so [0, 3e299, 1e300, -1.2e300] and [0, 3e-301, 1e-300, -1.2e-300]
+        # are the default plane, neither overflowing nor underflowing.
+        largest = max(abs(c) for c in coeffs)
+        self._unit_plane = tuple(c / largest for c in coeffs) if largest > 0.0 else coeffs
         self._classify_plane()
 
     # ---- the plane ---------------------------------------------------------
     def _classify_plane(self) -> None:
-        A, B, C, D = self.plane
+        A, B, C, D = self._unit_plane
         a, b, h = self.a, self.b, self.height
         norm = math.sqrt(A * A + B * B + C * C)
         shown = "[" + ", ".join(repr(c) for c in self.plane) + "]"
@@ -138,8 +144,11 @@ class TruncatedEllipticCone:
         grad((x/a)^2 + (y/b)^2 - (1 - z/h)^2) is proportional to
         (cos t / a, sin t / b, 1 / h) all along the generatrix."""
         t = np.asarray(t, dtype=float)
-        n = np.stack([np.cos(t) / self.a, np.sin(t) / self.b, np.full_like(t, 1.0 / self.height)], axis=-1)
-        return n / np.linalg.norm(n, axis=-1, keepdims=True)
+        # Times the smallest size: no component overflows when a size is tiny, and
+        # normalized() scales before squaring, so none underflows either.
+        m = min(self.a, self.b, self.height)
+        n = np.stack([np.cos(t) * (m / self.a), np.sin(t) * (m / self.b), np.full_like(t, m / self.height)], axis=-1)
+        return normalized(n)
 
     # ---- exact measures of the true body --------------------------------------
     def _mu_squared_integral(self) -> float:
@@ -159,7 +168,7 @@ class TruncatedEllipticCone:
     def volume(self) -> float:
         """Exact: divergence theorem about the apex. The lateral surface contains P and
         adds nothing; V = (h * area(base) - dist(P, plane) * area(top)) / 3."""
-        dist_apex = self._g_apex / math.sqrt(sum(c * c for c in self.plane[:3]))
+        dist_apex = self._g_apex / math.sqrt(sum(c * c for c in self._unit_plane[:3]))
         return (self.height * math.pi * self.a * self.b - dist_apex * self.top_cap_area()) / 3.0
 
     def lateral_area(self, rtol: float = 1e-13) -> float:

@@ -2,6 +2,7 @@
 from .quaternion import Quaternion
 from .transforms import (look_at, orthographic, perspective, rotate_x, rotate_y, rotate_z, scale, translate,
                          viewport)
+from .vectors import normalized
 
 __all__ = ["Quaternion", "rotate_x", "rotate_y", "rotate_z", "scale", "translate", "look_at", "perspective",
-           "orthographic", "viewport"]
+           "orthographic", "viewport", "normalized"]

@@ -8,6 +8,8 @@ import math
 
 import numpy as np
 
+from .vectors import normalized
+
 __all__ = ["rotate_x", "rotate_y", "rotate_z", "scale", "translate", "look_at", "perspective", "orthographic",
            "viewport"]
 
@@ -46,10 +48,8 @@ def translate(offset) -> np.ndarray:
 def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     """view_from_world: the eye at the origin looking down -Z, ``up`` towards +Y."""
     eye, target, up = (np.asarray(v, dtype=float) for v in (eye, target, up))
-    forward = target - eye
-    forward /= np.linalg.norm(forward)
-    right = np.cross(forward, up)
-    right /= np.linalg.norm(right)
+    forward = normalized(target - eye)  # scaled first: an eye 1e-30 from the target is fine
+    right = normalized(np.cross(forward, up))
     true_up = np.cross(right, forward)
     m = np.eye(4)
     m[0, :3], m[1, :3], m[2, :3] = right, true_up, -forward
@@ -60,10 +60,12 @@ def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
 def perspective(fov_y_degrees: float, aspect: float, near: float, far: float) -> np.ndarray:
     """clip_from_view, as gluPerspective: z_ndc = -1 at the near plane, +1 at the far one."""
     f = 1.0 / math.tan(math.radians(fov_y_degrees) / 2.0)
+    # 2 far near / (near - far) as 2 near * (far / (near - far)): far * near alone
+    # overflows (or underflows) where the planes are 1e160 (1e-160) away.
     return np.array([
         [f / aspect, 0, 0, 0],
         [0, f, 0, 0],
-        [0, 0, (far + near) / (near - far), 2.0 * far * near / (near - far)],
+        [0, 0, (far + near) / (near - far), 2.0 * near * (far / (near - far))],
         [0, 0, -1, 0],
     ], dtype=float)
 

@@ -10,8 +10,9 @@ __all__ = ["frame_record"]
 
 def frame_record(renderer, scene) -> dict:
     """The record of the renderer's last frame of ``scene``."""
-    frame = renderer.frame_for(scene)  # the whole frame, even if it was drawn in tiles
-    mesh = renderer.mesh
+    with renderer.lock:  # the frame and its mesh from the same moment, whichever thread asks
+        frame = renderer.frame_for(scene)  # the whole frame, even if it was drawn in tiles
+        mesh = renderer.mesh
     cam = frame.camera
     return {
         "width": frame.width,

@@ -9,6 +9,8 @@ once (and cached on disk by numba).
 """
 from __future__ import annotations
 
+import functools
+import math
 import sys
 import threading
 from dataclasses import dataclass
@@ -17,6 +19,7 @@ import numba
 import numpy as np
 
 from ..camera import Camera
+from ..errors import SceneError
 from ..linalg import Quaternion, scale, translate
 from ..shading.models import pack_params
 from ..solid import body_of
@@ -66,6 +69,17 @@ def _ndc_from_tile(x0, y0, x1, y1, width, height) -> np.ndarray:
     return m  # x_clip' = a x_clip + b w_clip: row 3 (w) is untouched
 
 
+def _check_finite(frame: Frame) -> None:
+    """The scene's ranges keep every matrix finite; should a combination still escape
+    them, the frame is refused, naming what sets its scale, rather than drawn from NaN."""
+    matrices = (frame.world_from_model, frame.view_from_world, frame.clip_from_view, frame.params)
+    cam = frame.camera
+    if all(np.isfinite(m).all() for m in matrices) and 0.0 < cam.near < cam.far < math.inf:
+        return
+    raise SceneError("object.scale, object.translation, camera.distance: this combination gives a frame whose "
+                     "matrices are not finite; bring the sizes closer to each other")
+
+
 def _compile_notice(delay: float = 1.0) -> threading.Timer:
     """Say so on stderr if the first frame is slow because numba is compiling."""
     timer = threading.Timer(delay, lambda: sys.stderr.write(
@@ -75,12 +89,24 @@ def _compile_notice(delay: float = 1.0) -> threading.Timer:
     return timer
 
 
+def _locked(method):
+    """The method, run holding the renderer's lock."""
+    @functools.wraps(method)
+    def run(self, *args, **kwargs):
+        with self.lock:
+            return method(self, *args, **kwargs)
+    return run
+
+
 class Renderer:
     """Renders scenes to (height, width, 3) uint8 arrays. Keep one across frames."""
 
     _warm = False  # kernels compiled in this process
 
     def __init__(self):
+        # One frame at a time: a frame's buffers, mesh and records are this object's state,
+        # so threads sharing a Renderer take turns (compound reads hold it too: frame_record).
+        self.lock = threading.RLock()
         self._mesh_key = None
         self.mesh_data: MeshData | None = None
         self._framebuffer: Framebuffer | None = None
@@ -88,6 +114,7 @@ class Renderer:
         self._last = None
 
     # ---- the solid ------------------------------------------------------------
+    @_locked
     def mesh_for(self, scene, mesh=None) -> MeshData:
         """The scene's polyhedron (re-tessellated only when the body or accuracy changed),
         or ``mesh``, any closed or open Mesh, turned about its bounding-box centre."""
@@ -111,6 +138,7 @@ class Renderer:
         return self.mesh_data.mesh if self.mesh_data else None
 
     # ---- the frame ------------------------------------------------------------
+    @_locked
     def frame_for(self, scene, width: int | None = None, height: int | None = None, mesh=None,
                   fit_light: bool = False, tile=None) -> Frame:
         """Matrices and parameters of a frame. fit_light: the depth range also holds the
@@ -140,8 +168,10 @@ class Renderer:
             x0, y0, x1, y1 = tile
             clip_from_view = _ndc_from_tile(x0, y0, x1, y1, width, height) @ clip_from_view
             width, height = x1 - x0, y1 - y0
-        return Frame(width, height, scene["render.ssaa"], world_from_model, camera.view_from_world(),
-                     clip_from_view, camera, params, material, light)
+        frame = Frame(width, height, scene["render.ssaa"], world_from_model, camera.view_from_world(),
+                      clip_from_view, camera, params, material, light)
+        _check_finite(frame)
+        return frame
 
     def _buffers(self, width: int, height: int) -> Framebuffer:
         fb = self._framebuffer
@@ -149,6 +179,7 @@ class Renderer:
             fb = self._framebuffer = Framebuffer(width, height)
         return fb
 
+    @_locked
     def render(self, scene, width: int | None = None, height: int | None = None,
                light_marker: bool = False, mesh=None, progress=None) -> np.ndarray:
         """The scene as a (height, width, 3) uint8 image (size from the scene unless given).
@@ -222,6 +253,7 @@ class Renderer:
         """The last frame's buffers, in samples (ssaa x the output size)."""
         return self._framebuffer
 
+    @_locked
     def world_positions(self) -> np.ndarray:
         """(H, W, 3) world point seen at each sample of the last frame; NaN where none."""
         p_world, tri_i, tri_f, weights = self._last
@@ -275,4 +307,5 @@ class Renderer:
         if cam.projection == "orthographic":
             return delta / (f - n)
         d = max(n, cam.distance - frame.world_from_model[2, 3])
-        return f * n * delta / ((f - n) * d * d)
+        # f n delta / ((f - n) d^2), in factors that stay in range at any scale (d >= n).
+        return (delta / (f - n)) * (f / d) * (n / d)
