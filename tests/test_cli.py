@@ -82,7 +82,7 @@ def test_ply_carries_vertex_normals(tmp_path):
 
 
 @pytest.mark.parametrize("args, words", [
-    (["info", "--set", "body.a=-1"], ["body.a", "-1", "> 0"]),
+    (["info", "--set", "body.a=-1"], ["body.a", "-1", ">= 1e-30"]),
     (["info", "--set", "body.plane=[0,0,1,5]"], ["body.plane", "below the base"]),
     (["info", "--set", "body.plane=[0,0,0,0]"], ["body.plane", "degenerate"]),
     (["info", "--set", "tessellation.segments=2.5"], ["tessellation.segments", "integer"]),

@@ -2,22 +2,56 @@
 from __future__ import annotations
 
 import argparse
+import errno
 import json
+import os
+import re
 import sys
 from pathlib import Path
 
-from .errors import SceneError
+from .errors import SceneError, one_line, quote
 from .scene import Scene, apply_assignments
 
 __all__ = ["main"]
+
+_BROKEN_PIPE = 141  # 128 + SIGPIPE: what the shell reports for `yes | head`, without a message
+_INTERNAL = 70  # EX_SOFTWARE: a bug in shadelab, not the user's input
+
+
+class _StdoutFailed(Exception):
+    """Standard output could not be written (closed, full, a broken pipe)."""
+
+
+def _out(text: str) -> None:
+    """Write to standard output now, so that failing to is found here and reported."""
+    if sys.stdout is None:
+        raise _StdoutFailed(errno.EBADF)
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    except OSError as e:
+        raise _StdoutFailed(e.errno) from None
+    except ValueError:  # a closed file object
+        raise _StdoutFailed(errno.EBADF) from None
+
+
+def _short(message: str) -> str:
+    """argparse's message on one line, with any long token (a pasted value) cut short."""
+    return re.sub(r"\S{81,}", lambda m: quote(m.group(0), marks=""), one_line(message))
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse, but a usage error is one line and exit status 2, like every user error."""
 
     def error(self, message: str):  # noqa: D401 - argparse's hook
-        sys.stderr.write(f"shadelab: error: {message} (see 'shadelab --help')\n")
+        _err(f"shadelab: error: {_short(message)} (see 'shadelab --help')")
         raise SystemExit(2)
+
+    def _print_message(self, message, file=None):  # --help and --version go through _out
+        if message and (file is None or file is sys.stdout):
+            _out(message)
+        elif message:
+            _err(message.rstrip("\n"))
 
 
 def _scene_args(p: argparse.ArgumentParser) -> None:
@@ -70,33 +104,51 @@ def _cmd_info(args) -> None:
 
     stats = mesh_of(_load_scene(args)).statistics()
     if args.json:
-        print(json.dumps(stats, indent=2))
+        _out(_json(stats, indent=2) + "\n")
         return
     width = max(len(k) for k in stats)
+    lines = []
     for k, v in stats.items():
         shown = "null" if v is None else (f"{v:.12g}" if isinstance(v, float) else v)
-        print(f"{k:<{width}}  {shown}")
+        lines.append(f"{k:<{width}}  {shown}\n")
+    _out("".join(lines))
+
+
+def _json(data, **kwargs) -> str:
+    """Strict JSON: a NaN or an infinity is refused here, never written (the scene's ranges
+    keep every number finite; this is the last line of that defence)."""
+    try:
+        return json.dumps(data, allow_nan=False, **kwargs)
+    except ValueError:
+        raise SceneError("the result holds a number that is not finite; the scene's sizes are too far "
+                         "apart for double precision (bring object.scale, camera.distance and the body's "
+                         "sizes closer together)") from None
 
 
 def _cmd_scene(args) -> None:
-    sys.stdout.write(_load_scene(args).to_toml())
+    _out(_load_scene(args).to_toml())
 
 
 def _cmd_render(args) -> None:
-    from .files import write_atomic
-    from .pipeline.renderer import Renderer
-    from .pipeline.frame_record import frame_record
+    from .files import same_file, write_files
     from .image_io import encode_png
+    from .pipeline.frame_record import frame_record
+    from .pipeline.renderer import Renderer
 
-    scene = _load_scene(args)
     out = Path(args.output)
+    # Everything about the outputs that can be checked is checked before the frame is drawn.
     if out.suffix.lower() != ".png":
-        raise SceneError(f"output {args.output!r}: unknown extension {out.suffix!r}; allowed is .png")
+        raise SceneError(f"output {quote(args.output)}: unknown extension {quote(out.suffix)}; allowed is .png")
+    if args.frame_json and same_file(args.output, args.frame_json):
+        raise SceneError(f"--frame-json {quote(args.frame_json)}: is the same file as -o {quote(args.output)}; "
+                         "the image and the frame record need a file each")
+    scene = _load_scene(args)
     renderer = Renderer()
     image = renderer.render(scene)
-    write_atomic(out, encode_png(image))
+    files = [(out, encode_png(image))]
     if args.frame_json:
-        write_atomic(Path(args.frame_json), json.dumps(frame_record(renderer, scene)).encode("utf-8"))
+        files.append((Path(args.frame_json), _json(frame_record(renderer, scene)).encode("utf-8")))
+    write_files(files)  # the image and the record together, or neither
 
 
 def _cmd_view(args) -> int:
@@ -109,17 +161,50 @@ def _cmd_view(args) -> int:
 _COMMANDS = {"mesh": _cmd_mesh, "info": _cmd_info, "scene": _cmd_scene, "render": _cmd_render, "view": _cmd_view}
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = _build_parser()
-    argv = sys.argv[1:] if argv is None else argv
-    args = parser.parse_args(argv or ["view"])
+def _err(line: str) -> None:
     try:
+        sys.stderr.write(line + "\n")
+        sys.stderr.flush()
+    except (OSError, ValueError, AttributeError):  # no stderr either: the status says it
+        pass
+
+
+def _quiet_stdout() -> None:
+    """Point fd 1 at /dev/null, so that the interpreter's own flush at exit finds nothing
+    to fail on (and prints no "Exception ignored" lines)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        args = _build_parser().parse_args(argv or ["view"])
         return _COMMANDS[args.command](args) or 0
     except SceneError as e:
-        sys.stderr.write(f"shadelab: error: {e}\n")
+        _err(f"shadelab: error: {one_line(str(e))}")
+        return 2
+    except _StdoutFailed as e:
+        _quiet_stdout()
+        if e.args[0] == errno.EPIPE:  # the reader has gone (`| head`): nothing to say
+            return _BROKEN_PIPE
+        _err(f"shadelab: error: cannot write to standard output ({os.strerror(e.args[0])})")
         return 2
     except KeyboardInterrupt:
         return 130
+    except MemoryError:
+        _err("shadelab: error: out of memory")
+        return 2
+    except Exception as e:  # noqa: BLE001 - a bug must still not print a traceback at the user
+        if os.environ.get("SHADELAB_TRACEBACK"):
+            raise
+        _err(f"shadelab: internal error: {e.__class__.__name__}: {quote(str(e), marks='')} "
+             "(a bug in shadelab; SHADELAB_TRACEBACK=1 shows where)")
+        return _INTERNAL
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from ..errors import SceneError
+from ..errors import SceneError, quote
 from ..files import write_atomic
 
 __all__ = ["export_mesh", "MESH_FORMATS"]
@@ -18,7 +18,7 @@ def export_mesh(mesh, path: str | os.PathLike) -> None:
     p = Path(path)
     ext = p.suffix.lower().lstrip(".")
     if ext not in MESH_FORMATS:
-        raise SceneError(f"output {str(p)!r}: unknown extension {p.suffix!r}; allowed are "
+        raise SceneError(f"output {quote(os.fsdecode(p))}: unknown extension {quote(p.suffix)}; allowed are "
                          + ", ".join("." + f for f in MESH_FORMATS))
     tm = mesh.to_trimesh(merge=(ext == "stl"))
     data = tm.export(file_type=ext)
