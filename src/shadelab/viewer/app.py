@@ -1,30 +1,25 @@
 """Starting the viewer: the display check, the application, the screenshot mode."""
 from __future__ import annotations
 
-import os
 import sys
 
 from ..errors import SceneError
+from .display import display_problem
 
 __all__ = ["run_viewer", "has_display"]
 
-_HEADLESS_PLATFORMS = ("offscreen", "minimal", "vnc", "eglfs", "linuxfb")
+_ALTERNATIVE = "render headless with 'shadelab render [SCENE] -o out.png', or run the viewer under xvfb-run"
 
 
 def has_display() -> bool:
     """Whether Qt has somewhere to open a window (checked before Qt can abort on it)."""
-    platform = os.environ.get("QT_QPA_PLATFORM", "").split(":")[0]
-    if platform in _HEADLESS_PLATFORMS:
-        return True
-    if sys.platform.startswith("linux"):
-        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    return True
+    return display_problem() is None
 
 
 def run_viewer(scene, scene_path: str | None = None, screenshot: str | None = None) -> int:
-    if not has_display():
-        raise SceneError("no display to open the viewer on (DISPLAY is not set); render headless with "
-                         "'shadelab render [SCENE] -o out.png', or run the viewer under xvfb-run")
+    problem = display_problem()
+    if problem:
+        raise SceneError(f"{problem}; {_ALTERNATIVE}")
     from PySide6.QtWidgets import QApplication
 
     from .window import MainWindow

@@ -1,0 +1,79 @@
+"""Whether the viewer's window can be opened, found out before Qt can abort on it.
+
+Qt ends the process (status 134, four lines about platform plugins) when its platform
+cannot start: no X server at $DISPLAY, or the xcb plugin's libraries missing. So first
+the display itself is opened with Xlib through ctypes (fast, and it names the display),
+then Qt is started once in a child process: whatever stops it there is reported as one
+line, and the viewer's own process never meets the abort.
+"""
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+import re
+import subprocess
+import sys
+
+from ..errors import quote
+
+__all__ = ["display_problem", "HEADLESS_PLATFORMS"]
+
+HEADLESS_PLATFORMS = ("offscreen", "minimal", "vnc", "eglfs", "linuxfb", "minimalegl", "vkkhrdisplay")
+_PROBE = "from PySide6.QtGui import QGuiApplication as A; a = A(['shadelab']); print(a.platformName())"
+_PROBE_SECONDS = 30
+
+
+def _x_display_opens(display: str) -> bool | None:
+    """XOpenDisplay(display) != NULL, or None where Xlib is not installed."""
+    name = ctypes.util.find_library("X11")
+    if not name:
+        return None
+    try:
+        xlib = ctypes.CDLL(name)
+    except OSError:
+        return None
+    xlib.XOpenDisplay.restype = ctypes.c_void_p
+    xlib.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    xlib.XCloseDisplay.argtypes = [ctypes.c_void_p]
+    handle = xlib.XOpenDisplay(os.fsencode(display))
+    if not handle:
+        return False
+    xlib.XCloseDisplay(handle)
+    return True
+
+
+def _qt_starts(env: dict) -> str | None:
+    """None if Qt starts its platform in a child process, else why not (one line)."""
+    try:
+        run = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True, text=True,
+                             errors="replace", timeout=_PROBE_SECONDS)
+    except (OSError, subprocess.TimeoutExpired) as e:
+        return f"Qt could not be started to check ({e.__class__.__name__})"
+    if run.returncode == 0:
+        return None
+    missing = re.search(r"(lib[\w.+-]+\.so[\w.]*): cannot open shared object file", run.stderr)
+    if missing:
+        return f"Qt's platform plugin cannot be loaded: the system library {missing.group(1)} is missing"
+    connect = re.search(r"could not connect to display (\S*)", run.stderr)
+    if connect:
+        return f"Qt cannot connect to the display {quote(connect.group(1))}"
+    return "Qt's platform plugin could not be started"
+
+
+def display_problem() -> str | None:
+    """Why the viewer's window cannot be opened here (one line), or None."""
+    platform = os.environ.get("QT_QPA_PLATFORM", "").split(":")[0]
+    if platform in HEADLESS_PLATFORMS or not sys.platform.startswith("linux"):
+        return None
+    display, wayland = os.environ.get("DISPLAY", ""), os.environ.get("WAYLAND_DISPLAY", "")
+    uses_x = platform == "xcb" or (platform == "" and not wayland)
+    if uses_x:
+        if not display:
+            return "no display to open the viewer on (DISPLAY is not set)"
+        if _x_display_opens(display) is False:
+            return f"cannot open the display DISPLAY={quote(display)}: no X server accepts connections there"
+    elif not display and not wayland:
+        return "no display to open the viewer on (neither WAYLAND_DISPLAY nor DISPLAY is set)"
+    why = _qt_starts(dict(os.environ, QT_DEBUG_PLUGINS="1"))  # the debug lines name a missing library
+    return f"{why} (DISPLAY={quote(display)})" if why and uses_x else why
