@@ -29,6 +29,10 @@ MAX_SAMPLES = 1 << 28  # width x height x ssaa^2: 1 GiB of float32 depth, drawn 
 # world sizes then stay within 1e-60..1e60, so every product a frame needs (areas,
 # volumes, squared distances, depth-range terms: at most fourth powers) is a normal double.
 LENGTH_MIN, LENGTH_MAX = 1e-30, 1e30
+# A body whose largest size is more than this times its smallest is a needle or a sheet:
+# at 1e6 : 1 its thin side is 1/60 pixel when its long side fills a 16384-pixel frame,
+# and near 1e12 : 1 the convexity check of its double-precision vertices fails.
+MAX_PROPORTION = 1e6
 INTENSITY_MAX = 1e30  # light intensities: any larger saturates every pixel just the same
 
 
@@ -91,6 +95,14 @@ class Limit:
     keys: tuple[str, ...]
     doc: str  # what is allowed, in words (``shadelab scene`` and the messages say it)
     excess: Callable[[Mapping[str, Any]], str | None]  # what is wrong with these values, or None
+
+
+def _proportions(values: Mapping[str, Any]) -> str | None:
+    sizes = [values[k] for k in ("body.a", "body.b", "body.height")]
+    if max(sizes) <= MAX_PROPORTION * min(sizes):
+        return None
+    return (f"body.a, body.b, body.height = {', '.join(_fmt(x) for x in sizes)}: the largest may be at most "
+            f"{_fmt(MAX_PROPORTION)} times the smallest (a thinner needle or sheet cannot be shown)")
 
 
 def _samples(values: Mapping[str, Any]) -> str | None:
@@ -162,6 +174,8 @@ SCHEMA: dict[str, Key] = {k.name: k for k in [
 SECTIONS: tuple[str, ...] = tuple(dict.fromkeys(k.section for k in SCHEMA.values()))
 
 LIMITS: tuple[Limit, ...] = (
+    Limit(("body.a", "body.b", "body.height"),
+          f"the largest of a, b, height <= {_fmt(MAX_PROPORTION)} x the smallest", _proportions),
     Limit(("render.width", "render.height", "render.ssaa"),
           f"width x height x ssaa^2 <= {MAX_SAMPLES} (2^28) samples", _samples),
 )

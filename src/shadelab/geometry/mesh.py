@@ -1,6 +1,7 @@
 """The polyhedron as drawn: render vertices, triangles, and the polygons they came from."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -91,7 +92,14 @@ class Mesh:
 
     def statistics(self) -> dict:
         """The certificate: counts, accuracy, measures, and trimesh's checks."""
-        merged = self.to_trimesh(merge=True)
+        import trimesh
+
+        # trimesh's checks use absolute tolerances: look at the mesh scaled to about unit
+        # size (by a power of two, so that no coordinate is rounded), which they are made for.
+        pos, tri = self.merged()
+        extent = float(np.abs(pos).max())
+        unit = 2.0 ** -round(math.log2(extent)) if extent > 0 else 1.0
+        merged = trimesh.Trimesh(pos * unit, tri, process=False)
         edges, _ = self.edges
         stats = {
             "segments": self.segments,
