@@ -142,6 +142,10 @@ def _cmd_render(args) -> None:
     if args.frame_json and same_file(args.output, args.frame_json):
         raise SceneError(f"--frame-json {quote(args.frame_json)}: is the same file as -o {quote(args.output)}; "
                          "the image and the frame record need a file each")
+    for path in filter(None, (args.output, args.frame_json)):
+        folder = Path(path).parent
+        if not folder.is_dir():
+            raise SceneError(f"output {quote(path)}: no such folder {quote(os.fsdecode(folder))}")
     scene = _load_scene(args)
     renderer = Renderer()
     image = renderer.render(scene)
