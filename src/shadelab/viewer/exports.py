@@ -22,6 +22,7 @@ class ExportImageDialog(QDialog):
 
     def __init__(self, scene, parent=None):
         super().__init__(parent)
+        self.scene = scene
         self.setWindowTitle("Export image")
         form = QFormLayout(self)
         self.width_box, self.height_box, self.ssaa_box = QSpinBox(), QSpinBox(), QSpinBox()
@@ -36,6 +37,15 @@ class ExportImageDialog(QDialog):
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
         form.addRow(buttons)
+
+    def accept(self):
+        """Closes only on a size the scene accepts (the schema's sample limit, as everywhere)."""
+        try:
+            self.scene.updated(self.changes())
+        except SceneError as e:
+            QMessageBox.warning(self, "Export image", str(e))
+            return
+        super().accept()
 
     def changes(self) -> dict:
         return {"render.width": self.width_box.value(), "render.height": self.height_box.value(),
