@@ -15,7 +15,7 @@ import shutil
 import tempfile
 
 import numpy as np
-from hypothesis import given, settings, strategies as st
+from hypothesis import event, given, settings, strategies as st
 
 from conftest import valid_bodies
 from inprocess import assert_clean, run_main
@@ -52,6 +52,34 @@ KEYS = st.one_of(st.sampled_from(sorted(SCHEMA)), st.sampled_from(["body.radius"
                  st.text(max_size=12))
 
 
+@st.composite
+def edge_assignments(draw):
+    """A schema key with a value at, just inside or just outside its range (most are
+    accepted, unlike wholly random text), in TOML."""
+    key = draw(st.sampled_from(sorted(SCHEMA.values(), key=lambda k: k.name)))
+    if key.kind in ("float", "int"):
+        lo = key.lo if key.lo is not None else -1e30
+        hi = key.hi if key.hi is not None else 1e30
+        edges = [lo, hi, lo * (1 + 1e-15) if lo else 1e-300, hi * (1 - 1e-15), math.nextafter(lo, -math.inf),
+                 math.nextafter(hi, math.inf), math.sqrt(abs(lo * hi)) if lo > 0 else (lo + hi) / 2]
+        x = draw(st.one_of(st.sampled_from(edges), st.floats(lo, hi)))
+        text = str(int(x)) if key.kind == "int" and math.isfinite(x) and x == int(x) else repr(x)
+        if key.kind == "int" and draw(st.booleans()):
+            text = str(int(draw(st.sampled_from([lo, hi, lo - 1, hi + 1]))))
+    elif key.kind == "enum":
+        text = json.dumps(draw(st.one_of(st.sampled_from(key.choices), st.text(max_size=8))))
+    elif key.kind == "bool":
+        text = draw(st.sampled_from(["true", "false", "1", '"true"']))
+    else:
+        n = 4 if key.kind == "plane" else 3
+        bound = key.bound if key.bound is not None else (1.0 if key.kind == "rgb" else 1e300)
+        lo = 0.0 if key.kind in ("rgb", "rgb_hdr") else -bound
+        xs = draw(st.lists(st.one_of(st.floats(lo, bound), st.sampled_from([lo, bound, 0.0, bound * 1.0000001])),
+                           min_size=n, max_size=n))
+        text = "[" + ", ".join(map(repr, xs)) + "]"
+    return key.name, text
+
+
 def _fresh_dir():
     return tempfile.mkdtemp(prefix="shadelab-fuzz-")
 
@@ -59,6 +87,7 @@ def _fresh_dir():
 def _check(result, folder, outputs=()):
     """The run was clean; on failure every existing output is as it was; no stray files."""
     assert_clean(result)
+    event(f"exit status {result.status}")  # --hypothesis-show-statistics shows the mix
     if result.status != 0:
         for name in outputs:
             with open(os.path.join(folder, name), "rb") as f:
@@ -76,22 +105,36 @@ def _strict_and_finite(text: str):
 
 
 @fuzz
-@given(st.lists(st.tuples(KEYS, VALUES), min_size=1, max_size=4))
+@given(st.lists(st.one_of(st.tuples(KEYS, VALUES), edge_assignments()), min_size=1, max_size=4))
 def test_random_set_values_for_every_key(assignments):
     sets = [a for name, value in assignments for a in ("--set", f"{name}={value}")]
-    assert_clean(run_main("scene", *sets))
+    r = run_main("scene", *sets)
+    assert_clean(r)
+    event(f"scene: exit status {r.status}")
     r = run_main("info", "--json", *sets, *CHEAP)
     assert_clean(r)
+    event(f"info: exit status {r.status}")
     if r.status == 0:
         _strict_and_finite(r.out)
 
 
+def _as_tables(assignments):
+    tables = {}
+    for name, text in assignments:
+        section, leaf = name.split(".", 1)
+        tables.setdefault(section, {})[leaf] = text
+    return [(section, list(items.items())) for section, items in tables.items()]
+
+
+_random_tables = st.lists(st.tuples(
+    st.one_of(st.sampled_from(SECTIONS), st.text(max_size=8)),
+    st.lists(st.tuples(st.one_of(st.sampled_from(sorted({k.leaf for k in SCHEMA.values()})), st.text(max_size=8)),
+                       VALUES), max_size=5)), max_size=5)
+_edge_tables = st.lists(edge_assignments(), max_size=8).map(_as_tables)  # mostly valid documents
+
+
 @fuzz
-@given(st.lists(st.tuples(st.one_of(st.sampled_from(SECTIONS), st.text(max_size=8)),
-                          st.lists(st.tuples(st.one_of(st.sampled_from(sorted({k.leaf for k in SCHEMA.values()})),
-                                                       st.text(max_size=8)), VALUES), max_size=5)),
-                max_size=5),
-       st.sampled_from(["", "\ufeff", "\n\n", "# comment\n"]))
+@given(st.one_of(_random_tables, _edge_tables), st.sampled_from(["", "\ufeff", "\n\n", "# comment\n"]))
 def test_random_toml_documents(tables, prefix):
     lines = [prefix]
     for section, items in tables:
