@@ -125,11 +125,14 @@ def test_any_float_for_a_size_is_valid_or_refused_cleanly(x):
         s = Scene.default().updated({"body.height": x})
     except SceneError as e:
         if math.isfinite(x) and 1e-30 <= x <= 1e30:  # the documented length range
-            assert str(e).startswith("body.plane") and x < 1.3
+            if max(1.0, x) > 1e6 * min(0.6, x):  # ... and proportions (a = 1, b = 0.6)
+                assert str(e).startswith("body.a, body.b, body.height")
+            else:
+                assert str(e).startswith("body.plane") and x < 1.3
         else:
             assert str(e).startswith("body.height")
     else:
-        assert math.isfinite(x) and 1.2 < x <= 1e30 and s.body.height == x
+        assert math.isfinite(x) and 1.2 < x <= 6e5 and s.body.height == x
 
 
 @given(st.lists(st.floats(-1e6, 1e6), min_size=3, max_size=3))

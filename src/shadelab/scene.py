@@ -2,24 +2,22 @@
 
 A scene is an immutable mapping of dotted keys (``"body.a"``) to validated
 values. ``SCHEMA`` describes each key once; loading a file, ``--set`` on the
-command line, ``Scene.updated`` and the viewer's panel all go through the same
-``_validate_key``, so a value is refused the same way wherever it comes from.
+command line, ``Scene.updated``, ``Scene(...)`` and the viewer's panel all go through
+the same ``values.validate`` and the same ``LIMITS`` (rules over several keys), so a
+value is refused the same way wherever it comes from.
 """
 from __future__ import annotations
 
-import math
-import numbers
 import os
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Callable, Iterable, Mapping
 
-import numpy as np
-
-from .errors import QUOTE_LIMIT, SceneError, quote
+from .errors import SceneError, quote
 from .geometry.cone import MAX_SEGMENTS
 from .scene_io import parse_assignment, read_scene_file
 from .shading.presets import PRESET_KEYS, PRESETS
+from .values import show as _show, validate as _validate_key
 
 __all__ = ["Scene", "SceneError", "SCHEMA", "LIMITS", "Key", "Limit", "parse_assignment"]
 
@@ -179,108 +177,6 @@ LIMITS: tuple[Limit, ...] = (
     Limit(("render.width", "render.height", "render.ssaa"),
           f"width x height x ssaa^2 <= {MAX_SAMPLES} (2^28) samples", _samples),
 )
-
-
-def _is_number(v: Any) -> bool:
-    """Python and numpy numbers (np.float32, np.int64, ...), never a bool."""
-    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
-
-
-def _to_float(v: Any) -> float | None:
-    """float(v), or None where it is not a finite double (10**400, nan, inf)."""
-    try:
-        x = float(v)
-    except (OverflowError, ValueError, TypeError):
-        return None
-    return x if math.isfinite(x) else None
-
-
-def _refuse(key: Key, value: Any) -> SceneError:
-    return SceneError(f"{key.name} = {_show(value)}: must be {key.allowed()}")
-
-
-def _show(value: Any, limit: int = QUOTE_LIMIT) -> str:
-    """The value as TOML would write it, on one line and cut to about ``limit`` characters
-    (a million-element list is not echoed whole, nor walked whole to be shown)."""
-    parts: list[str] = []
-    budget = [limit + 1]
-
-    def put(text: str) -> None:
-        parts.append(text)
-        budget[0] -= len(text)
-
-    def walk(v: Any) -> None:
-        if budget[0] <= 0:
-            return
-        if isinstance(v, (str, np.str_)):
-            put(quote(v, limit=max(8, budget[0] - 2)))
-        elif isinstance(v, (bool, np.bool_)):
-            put("true" if v else "false")
-        elif isinstance(v, (list, tuple, np.ndarray)):
-            put("[")
-            for i, item in enumerate(v):
-                if budget[0] <= 0:
-                    put(f", … ({len(v):,} elements)")
-                    break
-                if i:
-                    put(", ")
-                walk(item)
-            put("]")
-        elif isinstance(v, numbers.Integral):
-            digits = int(v).bit_length() * 0.30103
-            put(str(int(v)) if digits < limit else f"(an integer of about {int(digits) + 1:,} digits)")
-        elif isinstance(v, numbers.Real):
-            put(repr(float(v)))
-        elif isinstance(v, Mapping):
-            put("{…}")
-        else:
-            put(quote(repr(v), limit=limit, marks=""))
-
-    walk(value)
-    return "".join(parts)
-
-
-def _in_range(key: Key, x: float, shown: Any) -> None:
-    bad = ((key.lo is not None and (x < key.lo or (key.lo_open and x == key.lo)))
-           or (key.hi is not None and (x > key.hi or (key.hi_open and x == key.hi))))
-    if bad:
-        raise _refuse(key, shown)
-
-
-def _validate_key(key: Key, value: Any) -> Any:
-    """The value in canonical form (Python floats, ints, tuples), or SceneError. numpy
-    scalars and 1-D arrays are taken wherever numbers and lists are."""
-    if key.kind == "float":
-        x = _to_float(value) if _is_number(value) else None
-        if x is None:
-            raise _refuse(key, value)
-        _in_range(key, x, value)
-        return x
-    if key.kind == "int":
-        if not isinstance(value, numbers.Integral) or isinstance(value, (bool, np.bool_)):
-            raise _refuse(key, value)
-        _in_range(key, int(value), value)
-        return int(value)
-    if key.kind == "bool":
-        if not isinstance(value, (bool, np.bool_)):
-            raise _refuse(key, value)
-        return bool(value)
-    if key.kind == "enum":
-        if not isinstance(value, str) or value not in key.choices:
-            raise _refuse(key, value)
-        return str(value)
-    n = 4 if key.kind == "plane" else 3
-    is_list = isinstance(value, (list, tuple)) or (isinstance(value, np.ndarray) and value.ndim == 1)
-    if not is_list or len(value) != n:
-        raise _refuse(key, value)
-    xs = []
-    for v in value:
-        x = _to_float(v) if _is_number(v) else None
-        if x is None or (key.kind == "rgb" and not 0.0 <= x <= 1.0) or (key.kind == "rgb_hdr" and x < 0.0) \
-                or (key.bound is not None and abs(x) > key.bound):
-            raise _refuse(key, value)
-        xs.append(x)
-    return tuple(xs)
 
 
 def _unknown(name: Any) -> SceneError:

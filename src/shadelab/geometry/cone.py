@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from ..errors import SceneError
+from ..errors import SceneError, quote
 from ..linalg.vectors import normalized
 
 __all__ = ["TruncatedEllipticCone", "MAX_SEGMENTS"]
@@ -47,9 +47,10 @@ class TruncatedEllipticCone:
         try:
             coeffs = tuple(float(c) for c in plane)
         except (TypeError, ValueError):
-            raise SceneError(f"body.plane = {plane!r}: must be a list of 4 finite numbers") from None
+            raise SceneError(f"body.plane = {quote(repr(plane), marks='')}: must be a list of 4 finite numbers") \
+                from None
         if len(coeffs) != 4 or not all(math.isfinite(c) for c in coeffs):
-            raise SceneError(f"body.plane = {list(plane)!r}: must be a list of 4 finite numbers")
+            raise SceneError(f"body.plane = {quote(repr(list(coeffs)), marks='')}: must be a list of 4 finite numbers")
         self.plane = coeffs  # as given
         # The plane's scale is meaningless: everything below uses it divided by its largest
         # coefficient, so [0, 3e299, 1e300, -1.2e300] and [0, 3e-301, 1e-300, -1.2e-300]

@@ -53,7 +53,8 @@ def equalised_angles(body, n: int, grid=None) -> np.ndarray:
 
 
 def _too_many(tolerance: float, count: float) -> SceneError:
-    return SceneError(f"tessellation.tolerance = {tolerance!r}: would need about {int(math.ceil(count)):,} "
+    shown = f"{int(math.ceil(count)):,}" if count < 1e12 else f"{count:.3g}"
+    return SceneError(f"tessellation.tolerance = {tolerance!r}: would need about {shown} "
                       f"segments; at most {MAX_SEGMENTS:,} are allowed (use a larger tolerance)")
 
 

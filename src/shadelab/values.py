@@ -1,0 +1,119 @@
+"""One scene value checked against its schema entry, and shown in an error message.
+
+Python and numpy numbers and lists are taken alike; whatever cannot be a finite double
+(10**400, nan, a string) is refused naming the key, the value (shown on one line and cut
+to about QUOTE_LIMIT characters, without walking a huge list whole) and what is allowed.
+"""
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Any, Mapping
+
+import numpy as np
+
+from .errors import QUOTE_LIMIT, SceneError, quote
+
+__all__ = ["validate", "show"]
+
+
+def _is_number(v: Any) -> bool:
+    """Python and numpy numbers (np.float32, np.int64, ...), never a bool."""
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+
+
+def _to_float(v: Any) -> float | None:
+    """float(v), or None where it is not a finite double (10**400, nan, inf)."""
+    try:
+        x = float(v)
+    except (OverflowError, ValueError, TypeError):
+        return None
+    return x if math.isfinite(x) else None
+
+
+def _refuse(key, value: Any) -> SceneError:
+    return SceneError(f"{key.name} = {show(value)}: must be {key.allowed()}")
+
+
+def show(value: Any, limit: int = QUOTE_LIMIT) -> str:
+    """The value as TOML would write it, on one line and cut to about ``limit`` characters
+    (a million-element list is not echoed whole, nor walked whole to be shown)."""
+    parts: list[str] = []
+    budget = [limit + 1]
+
+    def put(text: str) -> None:
+        parts.append(text)
+        budget[0] -= len(text)
+
+    def walk(v: Any) -> None:
+        if budget[0] <= 0:
+            return
+        if isinstance(v, (str, np.str_)):
+            put(quote(v, limit=max(8, budget[0] - 2)))
+        elif isinstance(v, (bool, np.bool_)):
+            put("true" if v else "false")
+        elif isinstance(v, (list, tuple, np.ndarray)):
+            put("[")
+            for i, item in enumerate(v):
+                if budget[0] <= 0:
+                    put(f", … ({len(v):,} elements)")
+                    break
+                if i:
+                    put(", ")
+                walk(item)
+            put("]")
+        elif isinstance(v, numbers.Integral):
+            digits = int(v).bit_length() * 0.30103
+            put(str(int(v)) if digits < limit else f"(an integer of about {int(digits) + 1:,} digits)")
+        elif isinstance(v, numbers.Real):
+            put(repr(float(v)))
+        elif isinstance(v, Mapping):
+            put("{…}")
+        else:
+            put(quote(repr(v), limit=limit, marks=""))
+
+    walk(value)
+    return "".join(parts)
+
+
+def _in_range(key, x: float, shown: Any) -> None:
+    bad = ((key.lo is not None and (x < key.lo or (key.lo_open and x == key.lo)))
+           or (key.hi is not None and (x > key.hi or (key.hi_open and x == key.hi))))
+    if bad:
+        raise _refuse(key, shown)
+
+
+def validate(key, value: Any) -> Any:
+    """The value in canonical form (Python floats, ints, tuples), or SceneError. numpy
+    scalars and 1-D arrays are taken wherever numbers and lists are."""
+    if key.kind == "float":
+        x = _to_float(value) if _is_number(value) else None
+        if x is None:
+            raise _refuse(key, value)
+        _in_range(key, x, value)
+        return x
+    if key.kind == "int":
+        if not isinstance(value, numbers.Integral) or isinstance(value, (bool, np.bool_)):
+            raise _refuse(key, value)
+        _in_range(key, int(value), value)
+        return int(value)
+    if key.kind == "bool":
+        if not isinstance(value, (bool, np.bool_)):
+            raise _refuse(key, value)
+        return bool(value)
+    if key.kind == "enum":
+        if not isinstance(value, str) or value not in key.choices:
+            raise _refuse(key, value)
+        return str(value)
+    n = 4 if key.kind == "plane" else 3
+    is_list = isinstance(value, (list, tuple)) or (isinstance(value, np.ndarray) and value.ndim == 1)
+    if not is_list or len(value) != n:
+        raise _refuse(key, value)
+    xs = []
+    for v in value:
+        x = _to_float(v) if _is_number(v) else None
+        if x is None or (key.kind == "rgb" and not 0.0 <= x <= 1.0) or (key.kind == "rgb_hdr" and x < 0.0) \
+                or (key.bound is not None and abs(x) > key.bound):
+            raise _refuse(key, value)
+        xs.append(x)
+    return tuple(xs)
