@@ -252,7 +252,7 @@ def test_invalid_value_keeps_the_last_valid_body_and_says_why(window):
     editor.set_value(0.0)
     editor._emit()
     assert window.scene["body.a"] == 1.0
-    assert editor.error.isVisibleTo(window) and "body.a" in editor.error.text() and "> 0" in editor.error.text()
+    assert editor.error.isVisibleTo(window) and "body.a" in editor.error.text() and ">= 1e-30" in editor.error.text()
     assert np.array_equal(frame(window), before)
     plane = window.panel.editors["body.plane"]
     plane.set_value([0.0, 0.0, 1.0, 1.0])
