@@ -304,3 +304,22 @@ def test_error_lines_quote_at_most_about_80_characters():
     assert len(line) < 300 and "100,000 characters" in line
     line = error_line("scene", "--set", 'material.model="a\nb\u2028c"')  # line breaks are escaped
     assert "\\n" in line and "\\u2028" in line
+
+
+# The last lines of defence: should a non-finite number still arise, it is refused, not written.
+def test_a_non_finite_matrix_is_refused_not_drawn(monkeypatch):
+    from shadelab.camera import Camera
+
+    monkeypatch.setattr(Camera, "clip_from_view", lambda self: np.full((4, 4), np.nan))
+    with pytest.raises(SceneError, match="not finite"):
+        Renderer().render(Scene.default().updated({"render.width": 8, "render.height": 8}))
+
+
+def test_a_non_finite_number_never_reaches_a_json_file(tmp_path, monkeypatch):
+    import shadelab.pipeline.frame_record as fr
+
+    monkeypatch.setattr(fr, "frame_record", lambda renderer, scene: {"near": math.nan})
+    image, record = tmp_path / "x.png", tmp_path / "x.json"
+    r = run_main("render", "-o", str(image), "--frame-json", str(record), *SMALL)
+    assert_clean(r)
+    assert r.status == 2 and "not finite" in r.err and os.listdir(tmp_path) == []
