@@ -111,7 +111,7 @@ def export_mesh(mesh, path: str | os.PathLike, form: MeshForm = MeshForm(),
         raise SceneError(f"output {quote(os.fsdecode(p))}: unknown extension {quote(p.suffix)}; allowed are "
                          + ", ".join("." + f for f in MESH_FORMATS))
     if form.polygons and ext not in POLYGON_FORMATS:
-        raise SceneError(f"output {quote(os.fsdecode(p))}: .{ext} stores triangles only; polygons (--polygons) can be "
-                         "written to " + " and ".join("." + f for f in POLYGON_FORMATS))
+        raise SceneError(f"output {quote(os.fsdecode(p))}: .{ext} stores triangles only; polygons (--polygons) "
+                         "can be written to " + " and ".join("." + f for f in POLYGON_FORMATS))
     data = _WRITERS[ext](mesh, form, material)
     write_atomic(p, data if isinstance(data, bytes) else data.encode("utf-8"))
