@@ -1,4 +1,5 @@
 """Whole frames: the pipeline's pictures against independent geometry and shading."""
+import dataclasses
 import math
 from pathlib import Path
 
@@ -9,7 +10,6 @@ from hypothesis import given, settings, strategies as st
 from PIL import Image
 
 from shadelab import Scene
-from shadelab.geometry import Mesh
 from shadelab.pipeline import Renderer
 
 GOLDEN = Path(__file__).parent / "golden"
@@ -149,9 +149,7 @@ def test_triangle_order_does_not_change_the_image(renderer):
     mesh = renderer.mesh_for(scene).mesh
     first = renderer.render(scene)
     perm = np.random.default_rng(5).permutation(len(mesh.triangles))
-    shuffled = Mesh(mesh.positions, mesh.normals, mesh.triangles[perm], mesh.triangle_polygon[perm],
-                    mesh.polygon_indices, mesh.polygon_offsets, mesh.vertex_ids, mesh.angles,
-                    mesh.max_deviation, mesh.tolerance, mesh.body)
+    shuffled = dataclasses.replace(mesh, triangles=mesh.triangles[perm], triangle_polygon=mesh.triangle_polygon[perm])
     other = Renderer().render(scene, mesh=shuffled)
     assert np.array_equal(first, other)
 
@@ -233,16 +231,18 @@ def test_hidden_line_hides_back_edges_and_keeps_front_ones(renderer):
        st.floats(1e-300, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 10000.0),
        st.lists(st.floats(-50, 50), min_size=3, max_size=3), st.lists(st.floats(-1e4, 1e4), min_size=3, max_size=3),
        st.floats(1e-3, 1e3), st.floats(0.05, 50.0), st.booleans(), st.sampled_from(["perspective", "orthographic"]),
-       st.sampled_from(["beckmann", "ggx"]), st.sampled_from(["text", "physical"]), st.sampled_from([1, 2]))
+       st.sampled_from(["beckmann", "ggx"]), st.sampled_from(["text", "physical"]), st.sampled_from([1, 2]),
+       st.sampled_from(["clamp", "reinhard", "aces"]), st.floats(-16, 16), st.sampled_from(["generatrix", "triangle"]))
 def test_fuzzed_scenes_render_finite(model, shading, mode, m, f0, shin, light, rotation, obj_scale, distance, cull,
-                                     projection, dist, norm, ssaa):
+                                     projection, dist, norm, ssaa, tonemap, exposure, side):
     r = Renderer()
     scene = small(**{"material.model": model, "render.shading": shading, "render.mode": mode,
                      "material.roughness": m, "material.f0": f0, "material.shininess": shin,
                      "light.position": light, "object.rotation": rotation, "object.scale": obj_scale,
                      "camera.distance": distance, "render.cull": cull, "camera.projection": projection,
                      "material.distribution": dist, "material.normalization": norm,
-                     "render.width": 40, "render.height": 30, "render.ssaa": ssaa,
+                     "render.width": 40, "render.height": 30, "render.ssaa": ssaa, "render.tonemap": tonemap,
+                     "render.exposure": exposure, "render.side_interpolation": side,
                      "render.srgb": True})  # keeps the float colours, to look at them before 8 bits
     img = r.render(scene, light_marker=True)
     assert img.shape == (30, 40, 3) and img.dtype == np.uint8

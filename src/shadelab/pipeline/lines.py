@@ -1,5 +1,5 @@
-"""Polygon edges as lines: clipped in homogeneous clip space, stepped along in the window,
-and depth-tested against the filled surface.
+"""Polygon edges as lines: clipped in homogeneous clip space, anti-aliased in the window
+(coverage-weighted), and depth-tested against the filled surface.
 
 A line pixel is visible when its depth is within ``bias`` of the z-buffer's, or when the
 z-buffer there holds one of the two polygons the edge belongs to (so a visible edge on a
@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+import numpy as np
+from numba import njit, prange
 
-from .framebuffer import store_rgb
 from .setup import GUARD, ORIG
 
 __all__ = ["draw_lines"]
@@ -71,36 +71,130 @@ def _visible(px, py, z, face0, face1, bias, depth, vis_tri, tri_i, tri_poly):
     return poly == face0 or poly == face1
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
+@njit(cache=True, error_model="numpy", inline="always")
+def _box_overlap(centre, lo, hi):
+    """Length of [centre - 1/2, centre + 1/2] inside [lo, hi]: a one-pixel box filter."""
+    return max(0.0, min(centre + 0.5, hi) - max(centre - 0.5, lo))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _blend(colour, image, direct, y, x, alpha, rgb, levels):
+    """The line over what is there, by coverage alpha, in linear light (the direct image
+    holds linear 8-bit values). Stays in [0, 1]: a convex combination of two colours in it."""
+    if direct:  # in levels, alpha in 1/256ths: v + alpha (line - v), rounded
+        a = np.int32(alpha * 256.0 + 0.5)
+        for c in range(3):
+            v = np.int32(image[y, x, c])
+            image[y, x, c] = np.uint8(v + (((np.int32(levels[c]) - v) * a + 128) >> 8))
+    else:
+        for c in range(3):
+            colour[y, x, c] += alpha * (rgb[c] - colour[y, x, c])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _draw_segment(xa, ya, za, xb, yb, zb, row_lo, row_hi, half_width, face0, face1, depth_test, bias, depth,
+                  vis_tri, tri_i, tri_poly, colour, image, direct, rgb, levels):
+    """One anti-aliased segment between window points, only into rows [row_lo, row_hi)."""
+    width = depth.shape[1]
+    dx, dy = xb - xa, yb - ya
+    length = math.sqrt(dx * dx + dy * dy)
+    if length < 1e-9:
+        return
+    ux, uy = dx / length, dy / length
+    major_x = abs(dx) >= abs(dy)
+    # Walk the major axis. In each column (row, for a steep line) the line spans
+    # half_width / cos(angle) either side of its centre along the minor axis, and a
+    # sample's coverage across the line is the overlap of its own unit interval with that
+    # span: the exact area of the sample under the line's two edges wherever they cross it
+    # (a trapezoid's area is its height at the middle), and a column's samples add up to
+    # exactly the span, so a line is equally bright at every angle and sub-pixel position.
+    if major_x:
+        ma, na, slope, cos_angle, lo, hi = xa, ya, dy / dx, abs(ux), min(xa, xb), max(xa, xb)
+    else:
+        ma, na, slope, cos_angle, lo, hi = ya, xa, dx / dy, abs(uy), min(ya, yb), max(ya, yb)
+    span = half_width / cos_angle
+    reach = span + 0.5  # along the minor axis, from the line's centre to the farthest covered sample centre
+    lo, hi = lo - reach, hi + reach
+    if major_x:
+        if abs(slope) > 1e-12:  # only the columns whose samples can fall in the band's rows
+            c0 = xa + (row_lo - reach - ya) / slope
+            c1 = xa + (row_hi + reach - ya) / slope
+            lo, hi = max(lo, min(c0, c1)), min(hi, max(c0, c1))
+        elif not (row_lo - reach <= ya <= row_hi + reach):
+            return
+    else:
+        lo, hi = max(lo, row_lo - 0.5), min(hi, row_hi + 0.5)
+    m_first, m_last = (0, width - 1) if major_x else (row_lo, row_hi - 1)
+    n_first, n_last = (row_lo, row_hi - 1) if major_x else (0, width - 1)
+    m0 = max(int(math.floor(lo)), m_first)
+    m1 = min(int(math.ceil(hi)), m_last)
+    # Moving one sample along the minor axis moves the foot along the line by the
+    # direction's minor component.
+    along_step = uy if major_x else ux
+    along_m = ux if major_x else uy
+    along_n0 = (0.5 - xa) * ux + (0.5 - ya) * uy  # the foot of sample (0, 0)
+    for m in range(m0, m1 + 1):
+        minor_at = na + (m + 0.5 - ma) * slope
+        n0 = max(int(math.floor(minor_at - reach - 0.5)), n_first)
+        n1 = min(int(math.ceil(minor_at + reach - 0.5)), n_last)
+        offset = n0 + 0.5 - minor_at
+        along = along_n0 + m * along_m + n0 * along_step
+        for n in range(n0, n1 + 1):
+            alpha = _box_overlap(offset, -span, span) * _box_overlap(along, 0.0, length)
+            if alpha > 0.0:
+                px, py = (m, n) if major_x else (n, m)
+                visible = True
+                if depth_test:
+                    z = za + min(max(along / length, 0.0), 1.0) * (zb - za)  # z / w is affine along the line
+                    visible = _visible(px, py, z, face0, face1, bias, depth, vis_tri, tri_i, tri_poly)
+                if visible:
+                    _blend(colour, image, direct, py, px, alpha, rgb, levels)
+            offset += 1.0
+            along += along_step
+
+
+@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
 def draw_lines(p_clip, segments, faces, thickness, depth_test, bias, depth, vis_tri, tri_i, tri_poly,
                colour, image, direct, rgb):
-    """Draw segments (E, 2) of vertex indices into the frame (see store_rgb); faces (E, 2)
-    are the polygons beside each segment (-1 for none). thickness in samples (the ssaa
-    factor)."""
+    """Draw segments (E, 2) of vertex indices into the frame, anti-aliased; faces (E, 2)
+    are the polygons beside each segment (-1 for none). thickness: the line's width in
+    samples (the ssaa factor, so one output pixel).
+
+    Each line is a rectangle ``thickness`` wide along the segment; a sample's coverage is
+    its area under the rectangle (across the line: exact where the line's edges cross the
+    sample, see _draw_segment; at the two ends, times a one-sample box along the line),
+    and the line is blended over the frame by that coverage. Lines that crowd together (side edges near a
+    silhouette) so add up to what they really cover instead of each painting whole
+    samples. Every sample is visited once per segment and depth-tested at its foot on
+    the segment.
+
+    Bands of rows are drawn in parallel, each with every segment in order, so a sample's
+    blends happen in the same order whatever the number of threads."""
     height, width = depth.shape
-    half = thickness // 2
-    for e in range(segments.shape[0]):
+    half_width = 0.5 * thickness
+    count = segments.shape[0]
+    windows = np.empty((count, 6))
+    for e in range(count):
         a, b = p_clip[segments[e, 0]], p_clip[segments[e, 1]]
         t0, t1 = _clip_segment(a, b)
         if t0 > t1:
+            windows[e, 0] = np.nan  # wholly outside
             continue
-        xa, ya, za = _to_window(a, b, t0, width, height)
-        xb, yb, zb = _to_window(a, b, t1, width, height)
-        steps = max(1, int(math.ceil(max(abs(xb - xa), abs(yb - ya)))))
-        for s in range(steps + 1):
-            f = s / steps
-            cx = int(math.floor(xa + f * (xb - xa))) - half
-            cy = int(math.floor(ya + f * (yb - ya))) - half
-            z = za + f * (zb - za)  # z / w is affine along the projected line
-            for dy in range(thickness):
-                py = cy + dy
-                if py < 0 or py >= height:
-                    continue
-                for dx in range(thickness):
-                    px = cx + dx
-                    if px < 0 or px >= width:
-                        continue
-                    if depth_test and not _visible(px, py, z, faces[e, 0], faces[e, 1], bias, depth,
-                                                   vis_tri, tri_i, tri_poly):
-                        continue
-                    store_rgb(colour, image, direct, py, px, rgb[0], rgb[1], rgb[2])
+        windows[e, 0], windows[e, 1], windows[e, 2] = _to_window(a, b, t0, width, height)
+        windows[e, 3], windows[e, 4], windows[e, 5] = _to_window(a, b, t1, width, height)
+    levels = np.empty(3, np.int32)  # the line colour in 8-bit levels, for direct frames
+    for c in range(3):
+        levels[c] = np.int32(min(max(rgb[c], 0.0), 1.0) * 255.0 + 0.5)
+    bands = min(height, 64)
+    for band in prange(bands):
+        row_lo = band * height // bands
+        row_hi = (band + 1) * height // bands
+        for e in range(count):
+            w = windows[e]
+            if math.isnan(w[0]):
+                continue
+            if max(w[1], w[4]) < row_lo - 2.0 * thickness or min(w[1], w[4]) > row_hi + 2.0 * thickness:
+                continue  # the segment keeps well clear of the band (its reach is under 2 widths)
+            _draw_segment(w[0], w[1], w[2], w[3], w[4], w[5], row_lo, row_hi, half_width, faces[e, 0],
+                          faces[e, 1], depth_test, bias, depth, vis_tri, tri_i, tri_poly, colour, image, direct,
+                          rgb, levels)
