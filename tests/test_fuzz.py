@@ -200,6 +200,9 @@ def valid_scenes(draw):
         "render.shading": draw(st.sampled_from(("flat", "gouraud", "phong"))),
         "render.mode": draw(st.sampled_from(SCHEMA["render.mode"].choices)),
         "render.ssaa": draw(st.integers(1, 3)), "render.srgb": draw(st.booleans()),
+        "render.tonemap": draw(st.sampled_from(SCHEMA["render.tonemap"].choices)),
+        "render.side_interpolation": draw(st.sampled_from(SCHEMA["render.side_interpolation"].choices)),
+        "render.exposure": draw(st.floats(-16, 16)),
         "render.cull": draw(st.booleans()),
         "render.width": draw(st.integers(1, 24)), "render.height": draw(st.integers(1, 24)),
     }
