@@ -45,7 +45,7 @@ def test_a_closed_stdout_is_one_line_and_status_2():
     assert "standard output" in one_error_line(r)
 
 
-@pytest.mark.parametrize("command", [["info"], ["scene"], ["info", "--json"], ["--help"]])
+@pytest.mark.parametrize("command", [["info"], ["scene"], ["info", "--json"], ["--help"], ["plot", "lobe", "--json"]])
 def test_a_broken_pipe_exits_quietly(command):
     read, write = os.pipe()
     os.close(read)  # the reader is gone before anything is written, as with `| head -0`

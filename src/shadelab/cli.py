@@ -9,6 +9,8 @@ import re
 import sys
 from pathlib import Path
 
+from .cli_analysis import add_commands as add_analysis_commands
+from .console import StdoutFailed as _StdoutFailed, write_stdout as _out
 from .errors import SceneError, one_line, quote
 from .scene import Scene, apply_assignments
 
@@ -16,23 +18,6 @@ __all__ = ["main"]
 
 _BROKEN_PIPE = 141  # 128 + SIGPIPE: what the shell reports for `yes | head`, without a message
 _INTERNAL = 70  # EX_SOFTWARE: a bug in shadelab, not the user's input
-
-
-class _StdoutFailed(Exception):
-    """Standard output could not be written (closed, full, a broken pipe)."""
-
-
-def _out(text: str) -> None:
-    """Write to standard output now, so that failing to is found here and reported."""
-    if sys.stdout is None:
-        raise _StdoutFailed(errno.EBADF)
-    try:
-        sys.stdout.write(text)
-        sys.stdout.flush()
-    except OSError as e:
-        raise _StdoutFailed(e.errno) from None
-    except ValueError:  # a closed file object
-        raise _StdoutFailed(errno.EBADF) from None
 
 
 def _short(message: str) -> str:
@@ -93,6 +78,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("scene", help="print the scene as TOML (the default scene, with --set applied)")
     _scene_args(p)
+    add_analysis_commands(sub, _scene_args)  # plot lobe, plot albedo, compare
     return parser
 
 
@@ -194,6 +180,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     try:
         args = _build_parser().parse_args(argv or ["view"])
+        if hasattr(args, "handler"):  # the instruments (cli_analysis)
+            return args.handler(args, _load_scene) or 0
         return _COMMANDS[args.command](args) or 0
     except SceneError as e:
         _err(f"shadelab: error: {one_line(str(e))}")
