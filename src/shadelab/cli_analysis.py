@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
+from .console import write_stdout  # a full or closed stdout is one error line, a broken pipe quiet
 from .errors import SceneError
 from .scene import parse_assignment
 
@@ -65,7 +65,7 @@ def _emit(args, payload: dict, figure) -> None:
         data = figure_bytes(figure(), args.output)  # the extension is checked before drawing
         write_atomic(Path(args.output), data)
     if args.json:
-        print(json.dumps(payload, allow_nan=False))
+        write_stdout(json.dumps(payload, allow_nan=False) + "\n")
 
 
 def _check_output(args) -> None:
@@ -137,6 +137,6 @@ def _cmd_compare(args, load_scene) -> None:
     figure = comparison_figure(image_a, image_b, comparison, args.map, (title_a, title_b))
     write_atomic(Path(args.output), figure_bytes(figure, args.output))
     if args.json:
-        print(json.dumps(comparison.metrics, allow_nan=False))
+        write_stdout(json.dumps(comparison.metrics, allow_nan=False) + "\n")
     else:
-        sys.stdout.write(metrics_line(comparison.metrics) + "\n")
+        write_stdout(metrics_line(comparison.metrics) + "\n")
