@@ -2,6 +2,7 @@
 import math
 import os
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -38,6 +39,11 @@ def window(qtbot):
 
 
 def frame(window) -> np.ndarray:
+    """The full-size frame of the current state (after a gesture has settled)."""
+    end = time.monotonic() + 5
+    while window.viewport.interacting and time.monotonic() < end:
+        QApplication.processEvents()
+        time.sleep(0.005)
     assert window.render_now()
     return window.viewport._array.copy()
 
@@ -223,7 +229,6 @@ def new_value(editor, name, current):
 def test_every_panel_control_changes_the_scene_and_the_image(window, monkeypatch):
     from shadelab.viewer.controls import ColourEditor
 
-    monkeypatch.setattr(QColorDialog, "getColor", staticmethod(lambda *a, **k: QColor.fromRgbF(0.2, 0.9, 0.4)))
     for name, editor in window.panel.editors.items():
         window.set_scene(Scene.default().updated({"tessellation.segments": 32}).updated(CONTEXT.get(name, {})), None)
         if name.startswith("material.") and name not in ("material.model", "material.preset") \
@@ -234,6 +239,8 @@ def test_every_panel_control_changes_the_scene_and_the_image(window, monkeypatch
             or name == "material.preset" else window.scene.material()[name.split(".")[1]]
         if isinstance(editor, ColourEditor):
             editor.button.click()
+            editor.dialog.setCurrentColor(QColor.fromRgbF(0.2, 0.9, 0.4))
+            editor.dialog.accept()
         else:
             value = new_value(editor, name, old if not isinstance(old, tuple) else list(old))
             editor.set_value(value)
@@ -243,6 +250,9 @@ def test_every_panel_control_changes_the_scene_and_the_image(window, monkeypatch
             else window.scene.material()[name.split(".")[1]]
         assert now != old, f"{name} did not change the scene"
         after = frame(window)
+        if name == "render.ssaa":  # what render and export use; the live view refines on its own
+            assert np.array_equal(before, after)
+            continue
         assert not np.array_equal(before, after), f"{name} did not change the image"
 
 

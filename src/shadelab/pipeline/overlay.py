@@ -32,8 +32,8 @@ def _disc(colour, image, direct, depth, cx, cy, z, radius, rgb, rgb_hidden):
                 store_rgb(colour, image, direct, y, x, c[0], c[1], c[2])
 
 
-def draw_light_marker(frame, fb, tri_i, k: int) -> None:
-    """Draw the marker into fb.colour (samples, k = ssaa factor)."""
+def draw_light_marker(frame, fb, tri_i, k: int, size: float = 1.0) -> None:
+    """Draw the marker into fb.colour (samples, k = ssaa factor; size scales the disc)."""
     light = np.asarray(frame.light["position"], float)
     points = np.stack([light, np.zeros(3)])
     p_clip = to_clip(frame.clip_from_world, points)
@@ -52,4 +52,4 @@ def draw_light_marker(frame, fb, tri_i, k: int) -> None:
     x = (c[0] / c[3] + 1) * 0.5 * w
     y = (1 - c[1] / c[3]) * 0.5 * h
     z = (c[2] / c[3] + 1) * 0.5
-    _disc(fb.colour, fb.target, fb.direct, fb.depth, x, y, z, 7.0 * k, _MARKER_RGB, faint)
+    _disc(fb.colour, fb.target, fb.direct, fb.depth, x, y, z, 7.0 * k * size, _MARKER_RGB, faint)

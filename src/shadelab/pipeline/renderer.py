@@ -150,10 +150,11 @@ class Renderer:
         return fb
 
     def render(self, scene, width: int | None = None, height: int | None = None,
-               light_marker: bool = False, mesh=None, progress=None) -> np.ndarray:
+               light_marker: bool | float = False, mesh=None, progress=None) -> np.ndarray:
         """The scene as a (height, width, 3) uint8 image (size from the scene unless given).
 
-        light_marker: draw the light (the viewer's overlay); mesh: draw this Mesh instead
+        light_marker: draw the light (the viewer's overlay), a number scaling its size (a
+        frame drawn at half size to be shown enlarged draws it at 0.5); mesh: draw this Mesh instead
         of the scene's body. Frames over TILE_SAMPLES samples are drawn tile by tile, and
         ``progress(done, total)`` is called after each tile; if it returns False the render
         stops and returns None."""
@@ -174,6 +175,14 @@ class Renderer:
         Renderer._warm = True
         return image
 
+    def render_tile(self, scene, width: int, height: int, tile, light_marker: bool | float = False) -> np.ndarray:
+        """Pixels [x0, x1) x [y0, y1) of the width x height frame, ``tile = (x0, y0, x1, y1)``,
+        exactly as they are in the whole frame (the viewer refines in strips, so that a new
+        gesture need not wait for a whole supersampled frame)."""
+        image = self._render(scene, width, height, light_marker, None, tuple(tile))
+        Renderer._warm = True
+        return image
+
     def _render_tiled(self, scene, width, height, mesh, progress, size):
         out = np.empty((height, width, 3), np.uint8)
         tiles = [(x, y, min(width, x + size), min(height, y + size))
@@ -187,7 +196,7 @@ class Renderer:
         return out
 
     def _render(self, scene, width, height, light_marker, mesh, tile=None) -> np.ndarray:
-        frame = self.frame = self.frame_for(scene, width, height, mesh, fit_light=light_marker, tile=tile)
+        frame = self.frame = self.frame_for(scene, width, height, mesh, fit_light=bool(light_marker), tile=tile)
         k = frame.ssaa
         w, h = frame.width * k, frame.height * k
         data = self.mesh_data
@@ -214,7 +223,7 @@ class Renderer:
         if light_marker:
             from .overlay import draw_light_marker
 
-            draw_light_marker(frame, fb, tri_i, k)
+            draw_light_marker(frame, fb, tri_i, k, 1.0 if light_marker is True else float(light_marker))
         return fb.finish(k, srgb)
 
     @property

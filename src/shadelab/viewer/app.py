@@ -50,7 +50,7 @@ def save_screenshot(window, path: str) -> int:
         raise SceneError(f"--screenshot {path!r}: unknown extension; allowed is .png")
     window.resize(max(window.width(), 1200), max(window.height(), 800))
     window.dirty = False  # nothing to save on the way out
-    if not window.render_now():
+    if not window.render_now(refined=True):
         raise SceneError("--screenshot: the first frame did not arrive in time")
     QApplication.processEvents()
     pixmap = window.grab()

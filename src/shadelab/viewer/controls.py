@@ -5,30 +5,31 @@ emitting), the ``edited`` signal, and ``show_error(text | None)``, which marks i
 place with the reason a value was refused."""
 from __future__ import annotations
 
-from PySide6.QtCore import Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QColor
-from PySide6.QtWidgets import (QCheckBox, QColorDialog, QComboBox, QDoubleSpinBox, QHBoxLayout, QLabel,
-                               QPushButton, QSizePolicy, QSpinBox, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (QCheckBox, QColorDialog, QComboBox, QHBoxLayout, QLabel, QPushButton, QSizePolicy,
+                               QSpinBox, QVBoxLayout, QWidget)
 
 from ..scene import Key
+from .fields import NumberBox
 
 __all__ = ["make_editor", "Editor"]
 
-_BIG = 1e9  # spin box bound where a key has none
+_INT_BOUND = 2 ** 31 - 1  # QSpinBox's own limit; the scene says what is allowed inside it
 
 
 def tooltip(key: Key) -> str:
     return f"{key.name}: {key.doc}.\nAllowed: {key.allowed()}."
 
 
-def _spin(key: Key, lo=None, hi=None) -> QDoubleSpinBox:
-    box = QDoubleSpinBox()
-    # Open bounds are allowed in the box so that a refused value is explained, not hidden.
-    box.setRange(lo if lo is not None else (key.lo if key.lo is not None else -_BIG),
-                 hi if hi is not None else (key.hi if key.hi is not None else _BIG))
-    box.setDecimals(6 if key.name in ("tessellation.tolerance", "material.roughness") else 4)
-    box.setStepType(QDoubleSpinBox.AdaptiveDecimalStepType)
-    box.setKeyboardTracking(False)
+def words(key: Key) -> str:
+    """The parameter in words, for titles: 'Material: diffuse reflectance kd'."""
+    return f"{key.section.capitalize()}: {key.doc.split(' (')[0]}"
+
+
+def _spin(key: Key) -> NumberBox:
+    box = NumberBox()
+    box.setFocusPolicy(Qt.StrongFocus)  # a wheel passing over it must not take the focus
     box.setToolTip(tooltip(key))
     # Share the row's width instead of asking for room for +-1e9 at full precision.
     box.setSizePolicy(QSizePolicy.Ignored, QSizePolicy.Fixed)
@@ -80,9 +81,11 @@ class NumberEditor(Editor):
         super().__init__(key)
         if key.kind == "int":
             self.box = QSpinBox()
-            self.box.setRange(int(key.lo if key.lo is not None else -2 ** 31 + 1),
-                              int(key.hi if key.hi is not None else 2 ** 31 - 1))
+            # The widest range the widget has: an out-of-range count is refused with the
+            # reason by the scene, never clamped here.
+            self.box.setRange(-_INT_BOUND, _INT_BOUND)
             self.box.setKeyboardTracking(False)
+            self.box.setFocusPolicy(Qt.StrongFocus)
             self.box.setToolTip(tooltip(key))
         else:
             self.box = _spin(key)
@@ -107,8 +110,7 @@ class VectorEditor(Editor):
         self.boxes = []
         self._values = [0.0] * len(labels)
         for k, label in enumerate(labels):
-            box = _spin(key, -_BIG, _BIG)
-            box.setDecimals(3)  # three or four to a row: keep them readable
+            box = _spin(key)
             box.setPrefix(f"{label} ")
             box.valueChanged.connect(lambda v, k=k: self._component(k, v))
             self.row.addWidget(box)
@@ -132,6 +134,7 @@ class ChoiceEditor(Editor):
     def __init__(self, key: Key):
         super().__init__(key)
         self.box = QComboBox()
+        self.box.setFocusPolicy(Qt.StrongFocus)
         self.box.addItems(list(key.choices))
         self.box.setToolTip(tooltip(key))
         self.box.currentTextChanged.connect(self._emit)
@@ -160,39 +163,59 @@ class BoolEditor(Editor):
 
 
 class ColourEditor(Editor):
-    """A colour button (Qt's colour picker) and, for light intensities that may exceed 1,
-    a multiplier: value = colour * intensity."""
+    """A colour button (Qt's colour picker, previewed live) and, for light intensities that
+    may exceed 1, a multiplier: value = colour * intensity."""
 
     def __init__(self, key: Key):
         super().__init__(key)
         self.button = QPushButton()
         self.button.setToolTip(tooltip(key))
         self.button.setMinimumWidth(64)
-        self.button.clicked.connect(self._pick)
+        self.button.clicked.connect(self.pick)
         self.row.addWidget(self.button)
         self.colour = (1.0, 1.0, 1.0)
+        self.dialog: QColorDialog | None = None
         self.intensity = None
         if key.kind == "rgb_hdr":
-            self.intensity = QDoubleSpinBox()
-            self.intensity.setRange(0.0, _BIG)
-            self.intensity.setDecimals(3)
-            self.intensity.setSingleStep(0.1)
+            self.intensity = NumberBox(digits=4)
+            self.intensity.setFocusPolicy(Qt.StrongFocus)
             self.intensity.setPrefix("x ")
-            self.intensity.setKeyboardTracking(False)
             self.intensity.setToolTip(f"{key.name}: intensity multiplier of the colour (>= 0, may exceed 1)")
             self.intensity.valueChanged.connect(self._emit)
             self.row.addWidget(self.intensity)
 
-    def _pick(self):
-        chosen = QColorDialog.getColor(QColor.fromRgbF(*self.colour), self, self.key.name)
-        if chosen.isValid():
-            self.set_colour((chosen.redF(), chosen.greenF(), chosen.blueF()))
+    def pick(self):
+        """Open the colour dialog (window-modal, not blocking): every colour tried is applied
+        at once, so the picture previews it; Cancel puts the colour back."""
+        before = self.colour
+        dialog = self.dialog = QColorDialog(QColor.fromRgbF(*self.colour), self)
+        dialog.setWindowTitle(words(self.key))
+        dialog.currentColorChanged.connect(lambda c: self._try((c.redF(), c.greenF(), c.blueF())))
+
+        def finished(accepted):
+            if accepted:
+                chosen = dialog.selectedColor()
+                self._try((chosen.redF(), chosen.greenF(), chosen.blueF()))
+            elif self.colour != before:
+                self._try(before)
+            self.dialog = None
+            dialog.deleteLater()
+
+        dialog.finished.connect(finished)
+        dialog.open()
+
+    def _try(self, rgb):
+        rgb = tuple(float(c) for c in rgb)
+        if rgb != self.colour:
+            self.set_colour(rgb)
             self._emit()
 
     def set_colour(self, rgb):
         self.colour = tuple(float(c) for c in rgb)
         r, g, b = (round(255 * c) for c in self.colour)
-        self.button.setStyleSheet(f"background-color: rgb({r}, {g}, {b});")
+        # Black or white text, whichever stands out more from the colour (WCAG luminance).
+        ink = "#000000" if _relative_luminance(self.colour) > 0.179 else "#ffffff"
+        self.button.setStyleSheet(f"background-color: rgb({r}, {g}, {b}); color: {ink};")
         self.button.setText(f"{self.colour[0]:.2f} {self.colour[1]:.2f} {self.colour[2]:.2f}")
 
     def value(self):
@@ -208,6 +231,12 @@ class ColourEditor(Editor):
             if self.intensity is not None:
                 self.intensity.setValue(1.0)
             self.set_colour(value)
+
+
+def _relative_luminance(rgb) -> float:
+    """WCAG 2 relative luminance of an sRGB colour given in [0, 1]."""
+    lin = [c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4 for c in rgb]
+    return 0.2126 * lin[0] + 0.7152 * lin[1] + 0.0722 * lin[2]
 
 
 def make_editor(key: Key) -> Editor:

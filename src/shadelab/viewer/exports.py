@@ -4,7 +4,7 @@ from __future__ import annotations
 import threading
 
 from PySide6.QtCore import QObject, Qt, Signal
-from PySide6.QtWidgets import (QApplication, QDialog, QDialogButtonBox, QFormLayout, QMessageBox, QProgressDialog,
+from PySide6.QtWidgets import (QApplication, QCheckBox, QDialog, QDialogButtonBox, QFormLayout, QMessageBox, QProgressDialog,
                                QSpinBox)
 
 from ..errors import SceneError
@@ -18,11 +18,15 @@ __all__ = ["ExportImageDialog", "export_image", "export_mesh_file"]
 
 
 class ExportImageDialog(QDialog):
-    """Width, height and supersampling of the exported image, from the scene's [render]."""
+    """Width, height and supersampling of the exported image: the width and ssaa from the
+    scene's [render], the height from the viewport's aspect (so the export frames what is
+    on screen); changing either size keeps that aspect while "keep the viewport's aspect"
+    is ticked."""
 
-    def __init__(self, scene, parent=None):
+    def __init__(self, scene, aspect: float, parent=None):
         super().__init__(parent)
         self.setWindowTitle("Export image")
+        self.aspect = aspect
         form = QFormLayout(self)
         self.width_box, self.height_box, self.ssaa_box = QSpinBox(), QSpinBox(), QSpinBox()
         for box, key, hi, tip in ((self.width_box, "render.width", MAX_SIZE, "image width in pixels"),
@@ -32,10 +36,24 @@ class ExportImageDialog(QDialog):
             box.setValue(scene[key])
             box.setToolTip(f"{key}: {tip}, 1 to {hi}")
             form.addRow(key.split(".")[1], box)
+        self.keep = QCheckBox("keep the viewport's aspect")
+        self.keep.setChecked(True)
+        form.addRow(self.keep)
+        self._following = False
+        self.width_box.valueChanged.connect(lambda v: self._follow(self.height_box, v / self.aspect))
+        self.height_box.valueChanged.connect(lambda v: self._follow(self.width_box, v * self.aspect))
+        self._follow(self.height_box, scene["render.width"] / aspect)
         buttons = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel)
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
         form.addRow(buttons)
+
+    def _follow(self, box, value):
+        if self._following or not self.keep.isChecked():
+            return
+        self._following = True
+        box.setValue(max(1, min(MAX_SIZE, round(value))))
+        self._following = False
 
     def changes(self) -> dict:
         return {"render.width": self.width_box.value(), "render.height": self.height_box.value(),

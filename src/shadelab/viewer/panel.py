@@ -23,7 +23,8 @@ GROUPS = [
 ]
 
 _LABELS = {"tessellation.tolerance": "tolerance", "tessellation.segments": "segments", "body.plane": "plane",
-           "light.position": "position", "object.rotation": "rotation (deg)", "render.ssaa": "ssaa (live)"}
+           "light.position": "position", "object.rotation": "rotation (deg)",
+           "render.ssaa": "ssaa (export)"}
 
 
 class Panel(QScrollArea):
@@ -35,7 +36,7 @@ class Panel(QScrollArea):
         super().__init__()
         self.setWidgetResizable(True)
         self.setHorizontalScrollBarPolicy(Qt.ScrollBarAlwaysOff)
-        self.setMinimumWidth(400)
+        self.setMinimumWidth(200)  # the dock can be narrowed; rows share what width there is
         inner = QWidget()
         column = QVBoxLayout(inner)
         self.editors = {}
@@ -59,6 +60,7 @@ class Panel(QScrollArea):
                 self.editors[name] = editor
             if title == "Accuracy":
                 self.stats = QLabel()
+                self.stats.setWordWrap(True)  # a long line wraps instead of widening the dock
                 self.stats.setToolTip("The certified maximum deviation achieved, and the polyhedron's counts")
                 form.addRow(self.stats)
             column.addWidget(box)
@@ -69,13 +71,12 @@ class Panel(QScrollArea):
         name = f"tessellation.{which}"
         self.changed.emit({name: self.editors[name].value()})
 
-    def show_scene(self, scene, skip: str | None = None, only=None) -> None:
-        """Put the scene's values into every control (or those in ``only``), but ``skip``,
-        the one being edited; every refusal mark is cleared."""
+    def show_scene(self, scene, skip=(), only=None) -> None:
+        """Put the scene's values into every control (or those in ``only``), but those in
+        ``skip`` (the one being edited, and refused ones, which keep what the user typed)."""
         material = scene.material()
         for name, editor in self.editors.items():
-            editor.show_error(None)
-            if name == skip or (only is not None and name not in only):
+            if name in skip or (only is not None and name not in only):
                 continue
             if name.startswith("material.") and name != "material.preset":
                 value = material[name.split(".", 1)[1]]
@@ -99,7 +100,7 @@ class Panel(QScrollArea):
         self.stats.setText(f"deviation {mesh.max_deviation:.3g} · {mesh.segments:,} segments · "
                            f"{len(mesh.triangles):,} triangles")
 
-    def show_error(self, name: str, message: str) -> None:
-        editor = self.editors.get(name)
-        if editor is not None:
-            editor.show_error(message)
+    def show_refusals(self, refused: dict) -> None:
+        """Mark each refused key in place with its reason; clear the marks of the others."""
+        for name, editor in self.editors.items():
+            editor.show_error(refused.get(name))

@@ -1,5 +1,10 @@
 """Frames are rendered off the GUI thread; requests made while one renders are coalesced
-(only the latest is drawn next, stale ones are skipped)."""
+(only the latest is drawn next, stale ones are skipped).
+
+Before the first frame the worker runs the kernels' compile steps (``pipeline.warmup``)
+and reports each one, so the window can say what is being prepared. A refinement (a
+supersampled copy of the frame on screen) is drawn in strips of rows and abandoned at
+the next strip boundary as soon as any new request arrives."""
 from __future__ import annotations
 
 import threading
@@ -7,11 +12,15 @@ import time
 import traceback
 from dataclasses import dataclass
 
+import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from ..pipeline import Renderer
+from ..pipeline.warmup import cache_is_warm, compile_steps
 
-__all__ = ["RenderRequest", "RenderResult", "RenderWorker"]
+__all__ = ["RenderRequest", "RenderResult", "RenderWorker", "STRIP_ROWS"]
+
+STRIP_ROWS = 32  # output rows per refinement strip: a few ms each, the delay a cancel can take
 
 
 @dataclass(frozen=True)
@@ -20,47 +29,89 @@ class RenderRequest:
     scene: object
     width: int
     height: int
-    light_marker: bool
+    light_marker: float  # 0: none; else the marker's size factor (frame pixels per screen pixel)
     interactive: bool  # drawn at reduced size during a gesture
+    samples: int = 1  # k: k x k samples per pixel; k > 1 is a refinement, drawn in strips
 
 
 @dataclass(frozen=True)
 class RenderResult:
     request: RenderRequest
-    image: object  # (h, w, 3) uint8, or None on error
+    image: object  # (h, w, 3) uint8, or None on error or when cancelled
     ms: float
     mesh: object
     frame: object = None  # the pipeline's Frame: matrices the viewport maps gestures with
     error: str | None = None
+    cancelled: bool = False
 
 
 class RenderWorker(QObject):
-    """One background thread and one Renderer; ``finished`` is delivered on the GUI thread."""
+    """One background thread and one Renderer; signals are delivered on the GUI thread.
+
+    ``preparing(done, total, what, cold)`` before each compile step and once more with
+    done == total when all are done; ``finished(RenderResult)`` for every frame."""
 
     finished = Signal(object)
+    preparing = Signal(int, int, str, bool)
 
-    def __init__(self):
+    def __init__(self, scene=None):
         super().__init__()
         self.renderer = Renderer()
         self._cv = threading.Condition()
         self._pending: RenderRequest | None = None
         self._stopping = False
+        self._cancelled = False
         self.busy = False
+        self.ready = False  # the compile steps are done
+        self._first_scene = scene
         self._thread = threading.Thread(target=self._loop, name="shadelab-render", daemon=True)
+
+    def start(self) -> None:
+        """Start the thread (after the signals are connected, so no report is lost)."""
         self._thread.start()
 
     def submit(self, request: RenderRequest) -> None:
         with self._cv:
-            self._pending = request  # replaces any request not yet started
+            self._pending = request  # replaces any request not yet started, cancels a refinement
             self._cv.notify()
+
+    def cancel(self) -> None:
+        """Abandon a refinement, under way (at its next strip) or waiting, without asking for a frame."""
+        with self._cv:
+            if self._pending is not None and self._pending.samples > 1:
+                self._pending = None
+            self._cancelled = True
 
     def stop(self) -> None:
         with self._cv:
             self._stopping = True
             self._cv.notify()
-        self._thread.join(timeout=30)
+        if self._thread.is_alive():
+            self._thread.join(timeout=30)
+
+    def _interrupted(self) -> bool:
+        return self._pending is not None or self._stopping or self._cancelled
+
+    def _prepare(self) -> None:
+        if self._first_scene is None:
+            self.ready = True
+            return
+        cold = cache_is_warm() is not True
+        steps = compile_steps(self._first_scene, self.renderer)
+        for done, (what, step) in enumerate(steps):
+            if self._stopping:
+                return
+            self.preparing.emit(done, len(steps), what, cold)
+            try:
+                step()
+            except Exception:  # a bug: the first frame will say so; never leave the window waiting
+                traceback.print_exc()
+                break
+        self.ready = True
+        self.preparing.emit(len(steps), len(steps), "", cold)
 
     def _loop(self) -> None:
+        self._prepare()
         while True:
             with self._cv:
                 while self._pending is None and not self._stopping:
@@ -68,15 +119,41 @@ class RenderWorker(QObject):
                 if self._stopping:
                     return
                 request, self._pending = self._pending, None
+                self._cancelled = False
                 self.busy = True
-            start = time.perf_counter()
-            try:
-                image = self.renderer.render(request.scene, request.width, request.height,
-                                             light_marker=request.light_marker)
-                result = RenderResult(request, image, 1000 * (time.perf_counter() - start), self.renderer.mesh,
-                                      self.renderer.frame)
-            except Exception as e:  # a bug, not a user error: keep the window alive and say so
-                traceback.print_exc()
-                result = RenderResult(request, None, 0.0, None, None, f"{e.__class__.__name__}: {e}")
+            result = self._render(request)
             self.busy = False
             self.finished.emit(result)
+
+    def _render(self, request: RenderRequest) -> RenderResult:
+        start = time.perf_counter()
+        try:
+            if request.samples > 1:
+                image = self._refine(request)
+                if image is None:
+                    return RenderResult(request, None, 0.0, self.renderer.mesh, cancelled=True)
+                frame = None  # the same frame as the one on screen
+            else:
+                # render.ssaa is what `shadelab render` and export use; the live view's
+                # samples are the request's (1, then the refinement levels).
+                scene = request.scene
+                if scene["render.ssaa"] != 1:
+                    scene = scene.updated({"render.ssaa": 1})
+                image = self.renderer.render(scene, request.width, request.height, light_marker=request.light_marker)
+                frame = self.renderer.frame
+            return RenderResult(request, image, 1000 * (time.perf_counter() - start), self.renderer.mesh, frame)
+        except Exception as e:  # a bug, not a user error: keep the window alive and say so
+            traceback.print_exc()
+            return RenderResult(request, None, 0.0, None, None, f"{e.__class__.__name__}: {e}")
+
+    def _refine(self, request: RenderRequest):
+        """The request's frame at k x k samples, strip by strip; None once interrupted."""
+        scene = request.scene.updated({"render.ssaa": request.samples})
+        w, h = request.width, request.height
+        out = np.empty((h, w, 3), np.uint8)
+        for y0 in range(0, h, STRIP_ROWS):
+            if self._interrupted():
+                return None
+            y1 = min(h, y0 + STRIP_ROWS)
+            out[y0:y1] = self.renderer.render_tile(scene, w, h, (0, y0, w, y1), request.light_marker)
+        return out

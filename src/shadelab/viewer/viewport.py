@@ -1,26 +1,46 @@
 """The viewport: shows the latest frame and turns mouse gestures into scene changes.
 
 Left-drag: arcball (two degrees of freedom). Right-drag: roll about the view axis (the
-third). Wheel: scale. Middle-drag or Shift+left-drag: move the object. Ctrl+drag, or a
-drag that starts on the light marker: move the light. Double-click: reset the view.
+third). Wheel: scale, within limits. Middle-drag or Shift+left-drag: move the object.
+Ctrl+drag, or a drag that starts on the light marker: move the light. Double-click:
+reset the view. Before the first frame it shows what is being prepared; over a frame,
+a banner while a panel value is refused.
 """
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
-from PySide6.QtGui import QImage, QPainter
+from PySide6.QtGui import QColor, QFont, QImage, QPainter
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
 from ..linalg import Quaternion
-from .interaction import arcball, roll, sphere_point, view_plane_delta
+from .interaction import arcball, roll, sphere_point, view_plane_delta, zoomed
 
-__all__ = ["Viewport"]
+__all__ = ["Viewport", "Preparation"]
 
 _MARKER_GRAB = 14.0  # pixels: a press this close to the light marker drags the light
 _INTERACTIVE_BUDGET_MS = 16.0  # aim for 60 frames per second while the user drags
-_REFINE_DELAY_MS = 180  # after the last gesture event, draw the full-size frame
+_SETTLE_MS = 180  # after the last gesture event, draw the full-size frame
+
+
+class Preparation:
+    """What the renderer is preparing before its first frame, for the viewport to show."""
+
+    def __init__(self):
+        self.start = time.monotonic()
+        self.done, self.total, self.what, self.cold = 0, 0, "", True
+
+    def lines(self) -> list[str]:
+        elapsed = time.monotonic() - self.start
+        head = ("Compiling the rendering kernels: first run only" if self.cold
+                else "Loading the rendering kernels")
+        step = f"step {min(self.done + 1, self.total)} of {self.total}: {self.what}" if self.total else "starting"
+        tail = ("numba compiles them once and caches them on disk; later starts take about a second"
+                if self.cold else "from numba's cache on disk")
+        return [head, step, f"{elapsed:.0f} s elapsed", tail, "The panel can be used meanwhile."]
 
 
 class Viewport(QWidget):
@@ -39,10 +59,15 @@ class Viewport(QWidget):
         self.image: QImage | None = None
         self._array = None  # keeps the pixels the QImage points at alive
         self.show_light = True
+        self.banner: str | None = None  # why the picture is not the panel's (a refused value)
+        self.preparation: Preparation | None = Preparation()
+        self._tick = QTimer(self, interval=250)  # the elapsed time while preparing
+        self._tick.timeout.connect(self.update)
+        self._tick.start()
         self._gesture = None  # (kind, start position, start scene)
         self.interacting = False
-        self._refine = QTimer(self, singleShot=True, interval=_REFINE_DELAY_MS)
-        self._refine.timeout.connect(self._end_interaction)
+        self._settle = QTimer(self, singleShot=True, interval=_SETTLE_MS)
+        self._settle.timeout.connect(self._end_interaction)
 
     # ---- frames -------------------------------------------------------------------
     def show_frame(self, image: np.ndarray) -> None:
@@ -51,10 +76,24 @@ class Viewport(QWidget):
         self.image = QImage(self._array.data, w, h, 3 * w, QImage.Format_RGB888)
         self.update()
 
+    def show_preparation(self, done: int, total: int, what: str, cold: bool) -> None:
+        p = self.preparation
+        if p is None:
+            return
+        if total and done >= total:
+            self.preparation = None
+            self._tick.stop()
+        else:
+            p.done, p.total, p.what, p.cold = done, total, what, cold
+        self.update()
+
+    def full_size(self) -> tuple[int, int]:
+        ratio = self.devicePixelRatioF()
+        return max(1, round(self.width() * ratio)), max(1, round(self.height() * ratio))
+
     def render_size(self, last_ms: float | None) -> tuple[int, int]:
         """Full size in device pixels, or reduced while interacting if frames are slow."""
-        ratio = self.devicePixelRatioF()
-        w, h = max(1, round(self.width() * ratio)), max(1, round(self.height() * ratio))
+        w, h = self.full_size()
         if self.interacting and last_ms and last_ms > _INTERACTIVE_BUDGET_MS:
             f = max(0.25, min(1.0, math.sqrt(_INTERACTIVE_BUDGET_MS / last_ms)))
             w, h = max(1, int(w * f)), max(1, int(h * f))
@@ -64,9 +103,42 @@ class Viewport(QWidget):
         painter = QPainter(self)
         painter.fillRect(self.rect(), Qt.black)
         if self.image is not None:
+            # A reduced frame is enlarged with bilinear filtering, not as blocks.
             painter.setRenderHint(QPainter.SmoothPixmapTransform, True)
             painter.drawImage(QRectF(self.rect()), self.image)
+        elif self.preparation is not None:
+            self._paint_preparation(painter)
+        if self.banner:
+            self._paint_banner(painter)
         painter.end()
+
+    def _paint_preparation(self, painter: QPainter) -> None:
+        p = self.preparation
+        lines = p.lines()
+        font = QFont(painter.font())
+        font.setPointSizeF(font.pointSizeF() * 1.3)
+        painter.setFont(font)
+        metrics = painter.fontMetrics()
+        step = metrics.height() * 1.5
+        top = self.height() / 2 - step * 2.5
+        for k, line in enumerate(lines):
+            painter.setPen(QColor(240, 240, 240) if k == 0 else QColor(170, 170, 175))
+            painter.drawText(QRectF(0, top + k * step, self.width(), step), Qt.AlignCenter, line)
+        # Progress: the steps done so far, of all of them.
+        bar = QRectF(self.width() * 0.25, top + len(lines) * step + 6, self.width() * 0.5, 8)
+        painter.setPen(QColor(90, 90, 95))
+        painter.drawRect(bar)
+        if p.total:
+            painter.fillRect(QRectF(bar.x(), bar.y(), bar.width() * p.done / p.total, bar.height()),
+                             QColor(230, 190, 60))
+
+    def _paint_banner(self, painter: QPainter) -> None:
+        metrics = painter.fontMetrics()
+        rect = QRectF(0, 0, self.width(), metrics.height() * 2.2)
+        painter.fillRect(rect, QColor(150, 30, 25, 220))
+        painter.setPen(QColor(255, 255, 255))
+        text = metrics.elidedText(self.banner, Qt.ElideRight, self.width() - 16)
+        painter.drawText(rect.adjusted(8, 0, -8, 0), Qt.AlignVCenter | Qt.AlignLeft, text)
 
     def resizeEvent(self, event):
         self.controller.request_render()
@@ -124,13 +196,13 @@ class Viewport(QWidget):
             d = view_plane_delta(pos.x() - start.x(), pos.y() - start.y(), depth, scene["camera.fov"], h,
                                  scene["camera.projection"], scene["camera.distance"])
             self.changed.emit({key: list(p + d)})
-        self._refine.stop()
+        self._settle.stop()
         event.accept()
 
     def mouseReleaseEvent(self, event):
         if self._gesture is not None:
             self._gesture = None
-            self._refine.start()
+            self._settle.start()
         event.accept()
 
     def mouseDoubleClickEvent(self, event):
@@ -141,13 +213,15 @@ class Viewport(QWidget):
         steps = event.angleDelta().y() / 120.0
         if steps:
             self._begin_interaction()
-            self.changed.emit({"object.scale": self.controller.scene["object.scale"] * 1.1 ** steps})
-            self._refine.start()
+            scale = self.controller.scene["object.scale"]
+            self.changed.emit({"object.scale": zoomed(scale, steps, self.controller.zoom_limits())})
+            self._settle.start()
         event.accept()
 
     def _begin_interaction(self):
         self.interacting = True
-        self._refine.stop()
+        self._settle.stop()
+        self.controller.cancel_refinement()
 
     def _end_interaction(self):
         if self._gesture is None:

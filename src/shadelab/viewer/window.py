@@ -1,37 +1,28 @@
 """The main window: the scene being edited, its viewport, panel, menus and files."""
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Qt
-from PySide6.QtGui import QAction, QKeySequence
-from PySide6.QtWidgets import QApplication, QDockWidget, QFileDialog, QLabel, QMainWindow, QMessageBox
+from PySide6.QtCore import QSettings, Qt, QTimer
+from PySide6.QtWidgets import QApplication, QDockWidget, QLabel, QMainWindow
 
 from ..errors import SceneError
-from ..files import write_atomic
 from ..scene import Scene
-from .exports import ExportImageDialog, export_image, export_mesh_file
+from .actions import LOOK_CHOICES, Actions, label, show_controls
+from .documents import Documents
+from .fields import FieldGuard
+from .interaction import View, framing_scale, scale_limits
 from .panel import Panel
 from .render_worker import RenderRequest, RenderWorker
 from .viewport import Viewport
 
-__all__ = ["MainWindow"]
+__all__ = ["MainWindow", "REFINE_LEVELS"]
 
 _VIEW_KEYS = ("object.rotation", "object.scale", "object.translation")
-_MAX_RECENT = 8
-
-# Single keys of the View menu: (key, scene key, value, menu text).
-_KEYS = [
-    ("S", "render.mode", "shaded", "Shaded"), ("W", "render.mode", "wireframe", "Wireframe"),
-    ("H", "render.mode", "hidden_line", "Hidden lines removed"), ("E", "render.mode", "shaded_edges",
-                                                                  "Shaded with edges"),
-    ("F", "render.shading", "flat", "Flat shading"), ("G", "render.shading", "gouraud", "Gouraud shading"),
-    ("P", "render.shading", "phong", "Phong shading (per pixel)"),
-    ("1", "material.model", "lambert", "Lambert"), ("2", "material.model", "phong", "Phong model"),
-    ("3", "material.model", "blinn_phong", "Blinn-Phong model"),
-    ("4", "material.model", "cook_torrance", "Cook-Torrance model"),
-]
+REFINE_LEVELS = (2, 3)  # k x k samples drawn at rest, in this order, after the 1 x 1 frame
+_REST_MS = 150  # a still picture this long is refined (a burst of edits is not)
 
 
 def settings() -> QSettings:
@@ -42,16 +33,21 @@ class MainWindow(QMainWindow):
     def __init__(self, scene: Scene, path: str | None = None):
         super().__init__()
         self.scene = scene
-        self.path = Path(path) if path else None
+        self.docs = Documents(self, path)
         self.dirty = False
         self.view_home = {k: scene[k] for k in _VIEW_KEYS}
+        self.light_home = scene["light.position"]
+        self.refused: dict[str, str] = {}  # panel key -> why its value was refused
         self.last_frame = None
         self.last_ms = None  # predicted time of a full-size frame
         self._frames_shown = 0
         self.shown_serial = 0
+        self.shown_level = 0  # k of the k x k frame on screen (0: none yet)
         self._serial = 0
-        self.worker = RenderWorker()
+        self._prepared_at = None
+        self.worker = RenderWorker(scene)
         self.worker.finished.connect(self._frame_done)
+        self.worker.preparing.connect(self._preparing)
         self.viewport = Viewport(self)
         self.viewport.changed.connect(self.apply)
         self.viewport.reset_requested.connect(self.reset_view)
@@ -63,212 +59,249 @@ class MainWindow(QMainWindow):
         dock.setWidget(self.panel)
         dock.setFeatures(QDockWidget.DockWidgetMovable | QDockWidget.DockWidgetFloatable)
         self.addDockWidget(Qt.RightDockWidgetArea, dock)
-        self.status = QLabel()
-        self.statusBar().addPermanentWidget(self.status, 1)
-        self._build_menus()
+        self.guard = FieldGuard(self.viewport, self.panel)
+        QApplication.instance().installEventFilter(self.guard)
+        self.state_label, self.refusal_label = QLabel(), QLabel()
+        self.refusal_label.setStyleSheet("color: #e0443e;")
+        self.statusBar().addPermanentWidget(self.refusal_label)
+        self.statusBar().addPermanentWidget(self.state_label, 1)
+        self._rest = QTimer(self, singleShot=True, interval=_REST_MS)
+        self._rest.timeout.connect(self._refine)
+        self.menus = Actions(self)
+        self.docs.refresh_recent()
         self.panel.show_scene(scene)
-        self.resize(1200, 800)
+        self.menus.sync(scene)
+        self._fit_to_screen(1200, 800)
         self._restore_layout()
         self._update_title()
+        self._preparing(0, 0, "", True)
+        self.worker.start()
         self.request_render()
 
     # ---- the scene ------------------------------------------------------------------
-    def apply(self, changes: dict, from_panel: bool = False) -> bool:
-        """Validate and apply; on a refused value keep the last valid scene, say why in place.
-        from_panel: the change came from one of its controls, which is left as the user has it."""
+    def apply(self, changes: dict, from_panel: bool = False, edit: bool | None = None) -> bool:
+        """Validate and apply; on a refused value keep the last valid scene and say why, in
+        place, over the picture and in the status bar. from_panel: the change came from one of
+        its controls, which is left as the user has it. edit: whether this marks the scene
+        modified; by default everything does but turning, scaling and moving the body."""
         try:
             scene = self.scene.updated(changes)
         except SceneError as e:
             message = str(e)
             named = message.split(" ", 1)[0]
             target = named if named in self.panel.editors else next(iter(changes))
-            self.panel.show_error(target, message)
-            self.statusBar().showMessage(message, 8000)
+            self.refused[target] = message
+            self._show_refusals()
             return False
+        if edit is None:
+            edit = from_panel or not set(changes) <= set(_VIEW_KEYS)
         self.scene = scene
-        self.dirty = True
+        self.dirty = self.dirty or edit
+        for name in changes:
+            self.refused.pop(name, None)
         edited = next(iter(changes)) if from_panel and len(changes) == 1 else None
         # A gesture changes a key or two, dozens of times a second: refresh just those.
         only = None if from_panel or "material.preset" in changes else set(changes)
-        self.panel.show_scene(scene, skip=edited if edited != "material.preset" else None, only=only)
+        skip = set(self.refused) | ({edited} if edited and edited != "material.preset" else set())
+        self.panel.show_scene(scene, skip=skip, only=only)
+        self._show_refusals()
+        self.menus.sync(scene)
         self._update_title()
         self.request_render()
         return True
 
+    def _show_refusals(self):
+        self.panel.show_refusals(self.refused)
+        if self.refused:
+            first = next(iter(self.refused.values()))
+            more = f" (and {len(self.refused) - 1} more)" if len(self.refused) > 1 else ""
+            self.viewport.banner = f"Showing the last valid scene: {first}{more}"
+            self.refusal_label.setText(f"refused: {len(self.refused)} value{'s' if len(self.refused) > 1 else ''}"
+                                       " · the picture is the last valid scene ·")
+            self.refusal_label.setToolTip("\n".join(self.refused.values()))
+        else:
+            self.viewport.banner = None
+            self.refusal_label.setText("")
+        self.viewport.update()
+
+    def choose(self, name: str, value: str):
+        """A View-menu choice; mode and interpolation are a way of looking, not an edit."""
+        self.apply({name: value}, edit=name not in LOOK_CHOICES)
+
     def reset_view(self):
-        self.apply(dict(self.view_home))
+        self.apply(dict(self.view_home), edit=False)
+
+    def reset_light(self):
+        self.apply({"light.position": list(self.light_home)})
+
+    def frame_body(self):
+        """Home: the body's centre to the origin, scaled so that its bounding sphere fills
+        most of the view's narrower side; the rotation is kept."""
+        data = self.worker.renderer.mesh_data
+        if data is None:
+            return
+        s = framing_scale(data.radius, View.of(self.scene, *self.viewport.full_size()))
+        self.apply({"object.translation": [0.0, 0.0, 0.0], "object.scale": s}, edit=False)
+
+    def zoom_limits(self) -> tuple[float, float]:
+        """The wheel's bounds on object.scale for the body and view on screen."""
+        data = self.worker.renderer.mesh_data
+        if data is None:
+            return 0.0, float("inf")
+        depth = self.scene["camera.distance"] - self.scene["object.translation"][2]
+        return scale_limits(data.radius, depth, View.of(self.scene, *self.viewport.full_size()))
 
     def set_scene(self, scene: Scene, path: str | None):
         self.scene = scene
-        self.path = Path(path) if path else None
+        self.docs.path = Path(path) if path else None
         self.dirty = False
+        self.refused.clear()
         self.view_home = {k: scene[k] for k in _VIEW_KEYS}
+        self.light_home = scene["light.position"]
         self.panel.show_scene(scene)
+        self._show_refusals()
+        self.menus.sync(scene)
         self._update_title()
         self.request_render()
 
+    @property
+    def path(self):
+        return self.docs.path
+
     # ---- frames ---------------------------------------------------------------------
     def request_render(self):
+        self._rest.stop()
         self._serial += 1
         w, h = self.viewport.render_size(self.last_ms)
-        self.worker.submit(RenderRequest(self._serial, self.scene, w, h, self.viewport.show_light,
-                                         self.viewport.interacting))
+        marker = w / self.viewport.full_size()[0] if self.viewport.show_light else 0.0
+        self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, self.viewport.interacting))
+
+    def cancel_refinement(self):
+        self._rest.stop()
+        self.worker.cancel()
+
+    def _refine(self):
+        """At rest: the frame on screen again with the next level's k x k samples."""
+        following = [k for k in REFINE_LEVELS if k > self.shown_level]
+        if not following or self.viewport.interacting:
+            return
+        w, h = self.viewport.full_size()
+        marker = 1.0 if self.viewport.show_light else 0.0
+        self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, False, following[0]))
 
     def _frame_done(self, result):
-        if result.request.serial < self.shown_serial:
+        request = result.request
+        stale = request.serial < self.shown_serial or (request.samples > 1 and request.serial != self._serial)
+        if result.cancelled or stale:
             return
-        self.shown_serial = result.request.serial
+        self.shown_serial = request.serial
         if result.image is None:
             self.statusBar().showMessage(f"render failed: {result.error}", 10000)
             return
         self.viewport.show_frame(result.image)
-        self.last_frame = result.frame
-        if self._frames_shown:  # the first frame also loads the kernels: no guide to speed
+        self.shown_level = request.samples
+        if result.frame is not None:
+            self.last_frame = result.frame
+        full = self.viewport.full_size()
+        at_full_size = (result.image.shape[1], result.image.shape[0]) == full
+        if request.samples == 1 and self._frames_shown:  # the first frame also loads kernels: no guide
             # Predict a full-size frame from this one, whatever size it was drawn at.
-            full = self.viewport.render_size(None)
             predicted = result.ms * (full[0] * full[1]) / (result.image.shape[0] * result.image.shape[1])
             # Smoothed, so that one slow frame does not throw the next one to a quarter size.
             self.last_ms = predicted if self.last_ms is None else 0.7 * self.last_ms + 0.3 * predicted
         self._frames_shown += 1
-        mesh = result.mesh
-        self.panel.show_mesh(mesh)
-        fps = 1000.0 / result.ms if result.ms > 0 else float("inf")
-        size = f"{result.image.shape[1]}x{result.image.shape[0]}"
-        self.status.setText(f"{result.ms:.1f} ms ({fps:.0f} fps) at {size} · {len(mesh.triangles):,} triangles · "
-                            f"deviation {mesh.max_deviation:.3g}")
+        self.panel.show_mesh(result.mesh)
+        self._show_state(result, at_full_size)
+        if at_full_size and not self.viewport.interacting and request.serial == self._serial:
+            self._rest.start()
 
-    def render_now(self, timeout: float = 120.0) -> bool:
-        """Render the current state and wait until it is on screen (tests, screenshots)."""
+    def _show_state(self, result, at_full_size: bool):
+        s, mesh, k = self.scene, result.mesh, result.request.samples
+        h, w = result.image.shape[:2]
+        level = f"{k}×{k} samples" if at_full_size else f"1×1 at {w}×{h}, reduced while moving"
+        state = " · ".join([label("render.mode", s["render.mode"]), label("material.model", s["material.model"]),
+                            label("render.shading", s["render.shading"]), level])
+        fps = 1000.0 / result.ms if result.ms > 0 else float("inf")
+        self.state_label.setText(f"{state}  |  {result.ms:.1f} ms ({fps:.0f} fps) · {len(mesh.triangles):,} "
+                                 f"triangles · deviation {mesh.max_deviation:.3g}")
+
+    def _preparing(self, done: int, total: int, what: str, cold: bool):
+        self.viewport.show_preparation(done, total, what, cold)
+        if total == 0:
+            self._prepared_at = time.monotonic()
+            self.state_label.setText("Preparing the renderer...")
+            return
+        elapsed = time.monotonic() - self._prepared_at
+        if done < total:
+            note = " (compiling: first run only)" if cold else ""
+            self.state_label.setText(f"Preparing the renderer{note}: step {done + 1} of {total}: {what}")
+        if cold:  # `make run` on a fresh clone shows it in the terminal too
+            line = (f"step {done + 1} of {total}: {what}" if done < total else f"kernels ready after {elapsed:.0f} s")
+            sys.stderr.write(f"shadelab: compiling the rendering kernels (first run only), {line}\n")
+
+    def render_now(self, timeout: float = 120.0, refined: bool = False) -> bool:
+        """Render the current state and wait until it is on screen (tests, screenshots);
+        refined: until the last refinement level is."""
         self.request_render()
         target = self._serial
         end = time.monotonic() + timeout
-        while self.shown_serial < target and time.monotonic() < end:
+        done = lambda: self.shown_serial >= target and (not refined or self.shown_level >= REFINE_LEVELS[-1])
+        while not done() and time.monotonic() < end:
             QApplication.processEvents()
             time.sleep(0.002)
-        return self.shown_serial >= target
+        return done()
 
-    # ---- menus ------------------------------------------------------------------------
-    def _action(self, menu, text, slot, shortcut=None, tip=None):
-        action = QAction(text, self)
-        if shortcut:
-            action.setShortcut(QKeySequence(shortcut))
-        if tip:
-            action.setToolTip(tip)
-            action.setStatusTip(tip)
-        action.triggered.connect(slot)
-        menu.addAction(action)
-        return action
-
-    def _build_menus(self):
-        bar = self.menuBar()
-        file = bar.addMenu("&File")
-        self._action(file, "&Open scene...", self.open_scene, QKeySequence.Open)
-        self.recent_menu = file.addMenu("Open &recent")
-        self._action(file, "&Save scene", self.save_scene, QKeySequence.Save)
-        self._action(file, "Save scene &as...", self.save_scene_as, QKeySequence("Ctrl+Shift+S"))
-        file.addSeparator()
-        self._action(file, "&Export image...", self.export_image, QKeySequence("Ctrl+E"))
-        self._action(file, "Export &mesh...", self.export_mesh, QKeySequence("Ctrl+M"))
-        file.addSeparator()
-        self._action(file, "&Quit", self.close, QKeySequence.Quit)
-        view = bar.addMenu("&View")
-        for key, name, value, text in _KEYS:
-            self._action(view, text, lambda _=False, n=name, v=value: self.apply({n: v}), key,
-                         f"{name} = \"{value}\"")
-        view.addSeparator()
-        self._action(view, "Show/hide the &light marker", self.toggle_light, "L")
-        self._action(view, "&Reset view", self.reset_view, "R", "Back to the scene's own rotation, scale and "
-                                                                "translation (also: double-click)")
-        self._refresh_recent()
-
+    # ---- menus and files ------------------------------------------------------------
     def toggle_light(self):
         self.viewport.show_light = not self.viewport.show_light
+        self.menus.light_marker.setChecked(self.viewport.show_light)
         self.request_render()
 
-    # ---- files ----------------------------------------------------------------------------
-    def _update_title(self):
-        name = self.path.name if self.path else "untitled"
-        self.setWindowTitle(f"{name}{' *' if self.dirty else ''} — shadelab")
-
-    def _settings(self):
-        return settings()
-
-    def _refresh_recent(self):
-        self.recent_menu.clear()
-        for p in self._settings().value("recent", [], list) or []:
-            self._action(self.recent_menu, p, lambda _=False, p=p: self.open_scene(p))
-
-    def _remember(self, path: Path):
-        s = self._settings()
-        recent = [str(path)] + [p for p in (s.value("recent", [], list) or []) if p != str(path)]
-        s.setValue("recent", recent[:_MAX_RECENT])
-        self._refresh_recent()
-
-    def maybe_keep_changes(self) -> bool:
-        """True when it is fine to drop the current scene (saved, discarded, or unchanged)."""
-        if not self.dirty:
-            return True
-        answer = QMessageBox.question(self, "Unsaved changes", "The scene has unsaved changes. Save them?",
-                                      QMessageBox.Save | QMessageBox.Discard | QMessageBox.Cancel)
-        if answer == QMessageBox.Save:
-            return self.save_scene()
-        return answer == QMessageBox.Discard
+    def show_controls(self):
+        self.controls_dialog = show_controls(self, self.menus.controls_html())
 
     def open_scene(self, path: str | None = None):
-        if not self.maybe_keep_changes():
-            return
-        if not path:
-            path, _ = QFileDialog.getOpenFileName(self, "Open scene", str(self.path or ""), "Scenes (*.toml)")
-            if not path:
-                return
-        try:
-            scene = Scene.load(path)
-        except SceneError as e:
-            QMessageBox.warning(self, "Cannot open scene", str(e))
-            return
-        self.set_scene(scene, path)
-        self._remember(Path(path))
+        self.docs.open_scene(path)
 
     def save_scene(self) -> bool:
-        if self.path is None:
-            return self.save_scene_as()
-        return self._write_scene(self.path)
+        return self.docs.save_scene()
 
     def save_scene_as(self) -> bool:
-        path, _ = QFileDialog.getSaveFileName(self, "Save scene", str(self.path or "scene.toml"), "Scenes (*.toml)")
-        if not path:
-            return False
-        if not path.endswith(".toml"):
-            path += ".toml"
-        return self._write_scene(Path(path))
-
-    def _write_scene(self, path: Path) -> bool:
-        try:
-            write_atomic(path, self.scene.to_toml().encode("utf-8"))
-        except SceneError as e:
-            QMessageBox.warning(self, "Cannot save scene", str(e))
-            return False
-        self.path, self.dirty = path, False
-        self._remember(path)
-        self._update_title()
-        return True
+        return self.docs.save_scene_as()
 
     def export_image(self):
-        dialog = ExportImageDialog(self.scene, self)
-        if dialog.exec():
-            path, _ = QFileDialog.getSaveFileName(self, "Export image", "shadelab.png", "PNG images (*.png)")
-            if path:
-                export_image(self, self.scene.updated(dialog.changes()), path)
+        self.docs.export_image()
 
     def export_mesh(self):
-        path, _ = QFileDialog.getSaveFileName(self, "Export mesh", "cone.ply",
-                                              "Meshes (*.obj *.ply *.stl *.glb)")
-        if path:
-            export_mesh_file(self, self.worker.renderer.mesh, path)
+        self.docs.export_mesh()
+
+    def _write_scene(self, path) -> bool:
+        return self.docs.write_scene(Path(path))
+
+    def _update_title(self):
+        name = self.path.name if self.path else "untitled"
+        self.setWindowTitle(f"{name}[*] — shadelab")
+        self.setWindowModified(self.dirty)
+
+    @property
+    def recent_menu(self):
+        return self.docs.recent_menu
+
+    @recent_menu.setter
+    def recent_menu(self, menu):
+        self.docs.recent_menu = menu
 
     # ---- layout -------------------------------------------------------------------------
+    def _fit_to_screen(self, width: int, height: int):
+        """The default size, but never taller or wider than the screen's free area (so the
+        status bar stays in view on a small screen)."""
+        screen = self.screen().availableGeometry() if self.screen() else None
+        if screen is not None and screen.height() > 0:
+            width, height = min(width, int(screen.width() * 0.95)), min(height, int(screen.height() * 0.92))
+        self.resize(width, height)
+
     def _restore_layout(self):
-        s = self._settings()
+        s = settings()
         geometry, state = s.value("geometry"), s.value("state")
         if geometry is not None:
             self.restoreGeometry(geometry)
@@ -276,11 +309,12 @@ class MainWindow(QMainWindow):
             self.restoreState(state)
 
     def closeEvent(self, event):
-        if not self.maybe_keep_changes():
+        if not self.docs.maybe_keep_changes():
             event.ignore()
             return
-        s = self._settings()
+        s = settings()
         s.setValue("geometry", self.saveGeometry())
         s.setValue("state", self.saveState())
+        QApplication.instance().removeEventFilter(self.guard)
         self.worker.stop()
         event.accept()
