@@ -95,7 +95,7 @@ SCHEMA: dict[str, Key] = {k.name: k for k in [
         lo=1, hi=170),
     Key("camera.distance", "float", 5.0, "eye distance from the origin along +Z (world units)",
         lo=0, lo_open=True),
-    Key("light.position", "vec3", (0.8, 0.6, 2.5), "point light position (world units; stays put as the body turns)"),
+    Key("light.position", "vec3", (0.5, 0.4, 1.5), "point light position (world units; stays put as the body turns)"),
     Key("light.ambient", "rgb_hdr", (0.3, 0.3, 0.3), "light ambient intensity Ia (RGB, >= 0, may exceed 1)"),
     Key("light.diffuse", "rgb_hdr", (1.0, 1.0, 1.0), "light diffuse intensity Id (RGB, >= 0)"),
     Key("light.specular", "rgb_hdr", (1.0, 1.0, 1.0), "light specular intensity Is (RGB, >= 0)"),

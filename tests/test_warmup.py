@@ -1,0 +1,61 @@
+"""The compile steps the viewer runs before its first frame (pipeline/warmup.py)."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from shadelab import Scene
+from shadelab.pipeline.warmup import compile_steps
+
+_PROBE = r"""
+import json, sys
+from shadelab import Scene
+from shadelab.pipeline import Renderer
+from shadelab.pipeline.warmup import cache_is_warm, cached_kernels, compile_steps
+scene = Scene.default().updated(json.loads(sys.argv[1]))
+renderer = Renderer()
+for _, step in compile_steps(scene, renderer):
+    step()
+count = lambda: {k.py_func.__qualname__: len(k.signatures) for k in cached_kernels()}
+after_steps = count()
+# What the viewer then draws: full frames with the marker, refinements at 2 x 2 and 3 x 3.
+renderer.render(scene, 160, 120, light_marker=True)
+renderer.render(scene.updated({"render.ssaa": 3}), 160, 120, light_marker=True)
+renderer.render_tile(scene.updated({"render.ssaa": 2}), 160, 120, (0, 32, 160, 64), 1.0)
+print(json.dumps({"steps": after_steps, "frames": count(), "warm": cache_is_warm()}))
+"""
+
+
+def test_steps_come_in_the_order_a_first_frame_needs_them():
+    names = [name for name, _ in compile_steps(Scene.default())]
+    assert names[:3] == ["vertex stage", "clipping and triangle set-up", "rasterizer"]
+    assert names[3] == "shading: cook-torrance, phong interpolation"
+    assert names[-2:] == ["light marker", "supersampling"]
+    wire = [name for name, _ in compile_steps(Scene.default().updated({"render.mode": "wireframe"}))]
+    assert not any(n.startswith("shading") for n in wire) and "edges (wireframe)" in wire
+
+
+@pytest.mark.parametrize("changes", [{}, {"render.mode": "shaded_edges", "render.shading": "gouraud",
+                                          "material.model": "lambert", "render.srgb": True}])
+def test_after_the_steps_the_viewers_frames_compile_nothing_more(changes):
+    """In a fresh process (so nothing is compiled yet): every kernel signature the viewer's
+    frames use was already made by the steps."""
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    r = subprocess.run([sys.executable, "-c", _PROBE, json.dumps(changes)], capture_output=True, text=True,
+                       env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert out["frames"] == out["steps"]
+    assert sum(out["steps"].values()) >= 5  # not vacuous: the top-level kernels are there
+    assert out["warm"] is True  # this checkout's cache holds them now
+
+
+def test_an_empty_cache_is_cold(tmp_path):
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), PYTHONPATH=os.pathsep.join(sys.path))
+    code = "from shadelab.pipeline.warmup import cache_is_warm; print(cache_is_warm())"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "False"
+    assert not any(p.is_file() for p in tmp_path.rglob("*"))  # asking compiled and cached nothing
