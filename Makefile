@@ -8,13 +8,19 @@ STAMP := $(VENV)/.installed
 
 .PHONY: run test bench clean
 
+# Each stage says what it does: on a fresh clone the installation takes minutes and the
+# first start compiles the kernels, and neither should look like a hang.
 $(STAMP): pyproject.toml
+	@echo "shadelab: [1/3] creating the virtual environment in $(VENV)"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,bench]'
+	@echo "shadelab: [2/3] installing shadelab and its dependencies (pip lists each package as it goes)"
+	$(BIN)/python -m pip install --progress-bar on -e '.[test,bench]'
 	touch $(STAMP)
 
 run: $(STAMP)
+	@echo "shadelab: [3/3] opening the viewer; on the first run it compiles its kernels (about a minute on two"
+	@echo "          cores) and reports each step here and in the window; later starts take about a second"
 	$(BIN)/shadelab
 
 test: $(STAMP)

@@ -304,11 +304,11 @@ def test_save_and_load_restore_the_scene_exactly(window, tmp_path):
     window.apply({"object.rotation": [12.5, -40.0, 7.0], "material.preset": "copper", "material.roughness": 0.55,
                   "light.specular": [2.0, 1.5, 1.0], "render.mode": "shaded_edges"})
     path = tmp_path / "saved.toml"
-    assert window._write_scene(path)
+    assert window.docs.write_scene(path)
     assert not window.dirty
     assert Scene.load(path).values == window.scene.values
     other = MainWindow(Scene.default())
-    other.open_scene(str(path))
+    other.docs.open_scene(str(path))
     assert other.scene.values == window.scene.values
     other.close()
 
@@ -319,10 +319,10 @@ def test_unsaved_changes_prompt_before_dropping(window, tmp_path, monkeypatch):
     window.apply({"body.b": 0.5})
     asked = []
     monkeypatch.setattr(QMessageBox, "question", lambda *a, **k: asked.append(1) or QMessageBox.Cancel)
-    window.open_scene(str(path))
+    window.docs.open_scene(str(path))
     assert asked and window.scene["body.b"] == 0.5  # cancelled: nothing lost
     monkeypatch.setattr(QMessageBox, "question", lambda *a, **k: QMessageBox.Discard)
-    window.open_scene(str(path))
+    window.docs.open_scene(str(path))
     assert window.scene["body.a"] == 1.7 and not window.dirty
 
 
@@ -340,10 +340,10 @@ def test_export_image_and_mesh(window, tmp_path):
 
 def test_layout_and_recent_files_are_remembered(window, tmp_path):
     path = tmp_path / "r.toml"
-    window._write_scene(path)
+    window.docs.write_scene(path)
     window.close()
     again = MainWindow(Scene.default())
-    assert [a.text() for a in again.recent_menu.actions()][0] == str(path)
+    assert [a.text() for a in again.docs.recent_menu.actions()][0] == str(path)
     again.close()
 
 

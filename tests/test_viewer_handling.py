@@ -138,10 +138,10 @@ def test_save_while_refused_says_what_and_saves_the_last_valid_scene_only_if_ask
     asked = []
     monkeypatch.setattr(QMessageBox, "question", lambda parent, title, text, *a: asked.append(text)
                         or QMessageBox.Cancel)
-    assert not window.save_scene() and not path.exists()
+    assert not window.docs.save_scene() and not path.exists()
     assert "body.a = -1.0" in asked[0]
     monkeypatch.setattr(QMessageBox, "question", lambda *a: QMessageBox.Save)
-    assert window.save_scene()
+    assert window.docs.save_scene()
     assert Scene.load(path)["body.a"] == 1.0  # the last valid value, as the dialog said
 
 

@@ -158,14 +158,14 @@ def test_export_follows_the_viewport_aspect_remembers_its_file_and_says_when_don
         return True
 
     monkeypatch.setattr(ExportImageDialog, "exec", accept_small)
-    window.export_image()
+    window.docs.export_image()
     assert chosen["offered"]["render.height"] == pytest.approx(800 * vh / vw, abs=1)
     assert chosen["small"]["render.height"] == pytest.approx(160 * vh / vw, abs=1)
     assert out.exists() and "Exported" in window.statusBar().currentMessage()
-    window.export_image()
+    window.docs.export_image()
     assert offered[-1] == str(out)  # starts from the last name and folder
     monkeypatch.setattr(QFileDialog, "getSaveFileName", lambda *a: ("", ""))
-    window.export_image()
+    window.docs.export_image()
     assert "cancelled" in window.statusBar().currentMessage()
 
 

@@ -53,15 +53,15 @@ class Actions:
         self.choices: dict[str, dict[str, QAction]] = {}
         self.all: list[QAction] = []
         bar = window.menuBar()
-        w = window
+        w, docs = window, window.docs
         file = bar.addMenu("&File")
-        self._add(file, "&Open scene...", w.open_scene, QKeySequence.Open)
-        window.recent_menu = file.addMenu("Open &recent")
-        self._add(file, "&Save scene", w.save_scene, QKeySequence.Save)
-        self._add(file, "Save scene &as...", w.save_scene_as, "Ctrl+Shift+S")
+        self._add(file, "&Open scene...", lambda: docs.open_scene(), QKeySequence.Open)
+        docs.recent_menu = file.addMenu("Open &recent")
+        self._add(file, "&Save scene", lambda: docs.save_scene(), QKeySequence.Save)
+        self._add(file, "Save scene &as...", lambda: docs.save_scene_as(), "Ctrl+Shift+S")
         file.addSeparator()
-        self._add(file, "&Export image...", w.export_image, "Ctrl+E")
-        self._add(file, "Export &mesh...", w.export_mesh, "Ctrl+M")
+        self._add(file, "&Export image...", lambda: docs.export_image(), "Ctrl+E")
+        self._add(file, "Export &mesh...", lambda: docs.export_mesh(), "Ctrl+M")
         file.addSeparator()
         self._add(file, "&Quit", w.close, QKeySequence.Quit)
         view = bar.addMenu("&View")

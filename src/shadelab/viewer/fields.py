@@ -138,8 +138,8 @@ class FieldGuard(QObject):
 
     def _shortcut_override(self, obj, event) -> bool:
         """True (the override is swallowed, so the shortcut fires) or False (the widget decides)."""
-        if not isinstance(obj, (QLineEdit, QAbstractSpinBox)):
-            return False
+        if not isinstance(obj, (QLineEdit, QAbstractSpinBox)) or not self.scroller.isAncestorOf(obj):
+            return False  # a dialog's text field (a file name, say) keeps every key
         mods = event.modifiers() & ~(Qt.KeypadModifier | Qt.ShiftModifier)
         if mods & (Qt.ControlModifier | Qt.AltModifier | Qt.MetaModifier):
             return True  # Ctrl+E exports, it does not move the cursor to the end of the line

@@ -221,9 +221,12 @@ class MainWindow(QMainWindow):
         level = f"{k}×{k} samples" if at_full_size else f"1×1 at {w}×{h}, reduced while moving"
         state = " · ".join([label("render.mode", s["render.mode"]), label("material.model", s["material.model"]),
                             label("render.shading", s["render.shading"]), level])
-        fps = 1000.0 / result.ms if result.ms > 0 else float("inf")
-        self.state_label.setText(f"{state}  |  {result.ms:.1f} ms ({fps:.0f} fps) · {len(mesh.triangles):,} "
-                                 f"triangles · deviation {mesh.max_deviation:.3g}")
+        if k > 1:  # drawn at rest, in strips: its time is no frame rate
+            timing = f"refined in {result.ms:.0f} ms"
+        else:
+            timing = f"{result.ms:.1f} ms ({1000.0 / max(result.ms, 1e-3):.0f} fps)"
+        self.state_label.setText(f"{state}  |  {timing} · {len(mesh.triangles):,} triangles · "
+                                 f"deviation {mesh.max_deviation:.3g}")
 
     def _preparing(self, done: int, total: int, what: str, cold: bool):
         self.viewport.show_preparation(done, total, what, cold)
@@ -260,36 +263,10 @@ class MainWindow(QMainWindow):
     def show_controls(self):
         self.controls_dialog = show_controls(self, self.menus.controls_html())
 
-    def open_scene(self, path: str | None = None):
-        self.docs.open_scene(path)
-
-    def save_scene(self) -> bool:
-        return self.docs.save_scene()
-
-    def save_scene_as(self) -> bool:
-        return self.docs.save_scene_as()
-
-    def export_image(self):
-        self.docs.export_image()
-
-    def export_mesh(self):
-        self.docs.export_mesh()
-
-    def _write_scene(self, path) -> bool:
-        return self.docs.write_scene(Path(path))
-
     def _update_title(self):
         name = self.path.name if self.path else "untitled"
         self.setWindowTitle(f"{name}[*] — shadelab")
         self.setWindowModified(self.dirty)
-
-    @property
-    def recent_menu(self):
-        return self.docs.recent_menu
-
-    @recent_menu.setter
-    def recent_menu(self, menu):
-        self.docs.recent_menu = menu
 
     # ---- layout -------------------------------------------------------------------------
     def _fit_to_screen(self, width: int, height: int):

@@ -1,0 +1,73 @@
+"""Time from starting the viewer to its first frame on screen, with an empty kernel cache
+(cold: numba compiles everything) and with the cache warm.
+
+    .venv/bin/python benchmarks/first_frame.py [--cold N] [--warm N]
+
+Each run is a fresh process that opens the real window (under the display in $DISPLAY, or
+offscreen), and reports when the first frame is shown; the time runs from just before the
+process is started, so it includes Python's start, the imports and Qt's. Cold runs use a
+new empty NUMBA_CACHE_DIR each; warm runs share one that a first run has filled."""
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+_CHILD = r"""
+import sys, time
+from PySide6.QtWidgets import QApplication
+app = QApplication(sys.argv[:1])
+from shadelab import Scene
+from shadelab.viewer.window import MainWindow
+w = MainWindow(Scene.default())
+w.show()
+def done(result):
+    if w.shown_level >= 1:
+        print(f"FIRST_FRAME {time.time():.6f}", flush=True)
+        w.dirty = False
+        app.quit()
+w.worker.finished.connect(done)
+app.exec()
+"""
+
+
+def one_run(cache_dir: str) -> float:
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, XDG_CONFIG_HOME=cache_dir)
+    start = time.time()
+    out = subprocess.run([sys.executable, "-c", _CHILD], env=env, capture_output=True, text=True, timeout=900)
+    for line in out.stdout.splitlines():
+        if line.startswith("FIRST_FRAME"):
+            return float(line.split()[1]) - start
+    raise RuntimeError(f"no first frame: {out.stderr[-2000:]}")
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cold", type=int, default=3)
+    ap.add_argument("--warm", type=int, default=5)
+    args = ap.parse_args()
+    results = {}
+    with tempfile.TemporaryDirectory() as shared:
+        cold = []
+        for _ in range(args.cold):
+            with tempfile.TemporaryDirectory() as empty:
+                cold.append(one_run(empty))
+                print(f"cold {cold[-1]:.1f} s", flush=True)
+        one_run(shared)  # fills the shared cache
+        warm = []
+        for _ in range(args.warm):
+            warm.append(one_run(shared))
+            print(f"warm {warm[-1]:.2f} s", flush=True)
+        results = {"cold": cold, "warm": warm}
+    for kind, xs in results.items():
+        if xs:
+            print(f"{kind}: median {statistics.median(xs):.2f} s, min {min(xs):.2f}, max {max(xs):.2f} (n = {len(xs)})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
