@@ -20,7 +20,9 @@ from ..pipeline.warmup import cache_is_warm, compile_steps
 
 __all__ = ["RenderRequest", "RenderResult", "RenderWorker", "STRIP_ROWS"]
 
-STRIP_ROWS = 32  # output rows per refinement strip: a few ms each, the delay a cancel can take
+STRIP_ROWS = 128  # output rows per refinement strip: the most a cancel waits for. Narrower strips
+# cost more than they save: at 880 x 720, 3 x 3, strips of 32 rows took 3 times as long as one
+# whole frame (each pass has a fixed cost per call), strips of 128 rows about as long.
 
 
 @dataclass(frozen=True)
