@@ -9,7 +9,7 @@ from PySide6.QtWidgets import QFileDialog, QMessageBox
 from ..errors import SceneError
 from ..files import write_atomic
 from ..scene import Scene
-from .exports import ExportImageDialog, export_image, export_mesh_file
+from .exports import ExportImageDialog, export_image, export_mesh_dialog
 
 __all__ = ["Documents"]
 
@@ -135,9 +135,10 @@ class Documents:
                                             else "Export image cancelled or failed: nothing written", 8000)
 
     def export_mesh(self):
-        path = self._export_path("export/mesh", "cone.ply", "Export mesh", "Meshes (*.obj *.ply *.stl *.glb)")
-        if not path:
-            self.window.statusBar().showMessage("Export mesh cancelled", 5000)
-            return
-        done = export_mesh_file(self.window, self.window.worker.renderer.mesh, path)
-        self.window.statusBar().showMessage(f"Exported the mesh to {path}" if done else "Export mesh failed", 8000)
+        """The file dialog's type chooses the form (sharp rims, closed, polygons)."""
+        last = self._settings().value("export/mesh", "") or str(Path.cwd() / "cone.ply")
+        path = export_mesh_dialog(self.window, self.window.worker.renderer.mesh, self.window.scene, last)
+        if path:
+            self._settings().setValue("export/mesh", path)
+        self.window.statusBar().showMessage(f"Exported the mesh to {path}" if path
+                                            else "Export mesh cancelled or failed: nothing written", 8000)
