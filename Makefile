@@ -29,8 +29,8 @@ $(NPM_STAMP):
 	else echo "make: npm not found; the glTF validator test will be skipped"; fi
 
 run: $(STAMP)
-	@echo "shadelab: [3/3] opening the viewer; on the first run it compiles its kernels (about a minute on two"
-	@echo "          cores) and reports each step here and in the window; later starts take about a second"
+	@echo "shadelab: [3/3] opening the viewer; on the first run it compiles its kernels (one to two minutes on"
+	@echo "          two cores) and reports each step here and in the window; later starts take a second or two"
 	$(BIN)/shadelab
 
 test: $(STAMP) $(NPM_STAMP)

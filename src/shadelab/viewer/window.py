@@ -263,6 +263,22 @@ class MainWindow(QMainWindow):
     def show_controls(self):
         self.controls_dialog = show_controls(self, self.menus.controls_html())
 
+    # The File menu's commands, kept on the window too (other modules and tests call them).
+    def open_scene(self, path: str | None = None):
+        self.docs.open_scene(path)
+
+    def save_scene(self) -> bool:
+        return self.docs.save_scene()
+
+    def save_scene_as(self) -> bool:
+        return self.docs.save_scene_as()
+
+    def export_image(self):
+        self.docs.export_image()
+
+    def export_mesh(self):
+        self.docs.export_mesh()
+
     def _update_title(self):
         name = self.path.name if self.path else "untitled"
         self.setWindowTitle(f"{name}[*] — shadelab")
