@@ -164,6 +164,22 @@ def test_navigation_leaves_the_scene_unmodified(window, qtbot, monkeypatch, tmp_
     qtbot.keyClick(vp, Qt.Key_3)  # the lighting model is part of the material
     # Qt shows the title's [*] as * while the window is modified.
     assert window.dirty and window.isWindowModified() and "[*]" in window.windowTitle()
+    qtbot.keyClick(vp, Qt.Key_4)  # back to the file's model: nothing to save any more
+    assert not window.dirty and not window.isWindowModified()
+
+
+def test_an_edit_undone_leaves_the_scene_unmodified(window):
+    editor = window.panel.editors["material.diffuse"]
+    editor.button.click()
+    editor.dialog.setCurrentColor(QColor.fromRgbF(0.1, 0.8, 0.3))
+    assert window.dirty  # previewed: the scene has that colour now
+    editor.dialog.reject()
+    assert not window.dirty
+    light = window.scene["light.position"]
+    window.apply({"light.position": [0.0, 1.0, 2.0]})
+    assert window.dirty
+    window.reset_light()
+    assert window.scene["light.position"] == light and not window.dirty
 
 
 def test_checked_actions_follow_the_keys_and_the_panel(window, qtbot):
@@ -216,7 +232,7 @@ def test_zoom_is_limited_so_that_the_body_stays_in_front_of_the_eye_and_in_sight
 
 
 def test_home_frames_the_body(window, qtbot):
-    window.apply({"object.translation": [1.6, -0.9, 0.0], "object.scale": 0.15}, edit=False)
+    window.apply({"object.translation": [1.6, -0.9, 0.0], "object.scale": 0.15})
     qtbot.keyClick(window.viewport, Qt.Key_L)  # the marker is not the body
     qtbot.keyClick(window.viewport, Qt.Key_Home)
     assert window.scene["object.translation"] == (0.0, 0.0, 0.0)

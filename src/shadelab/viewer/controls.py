@@ -24,7 +24,10 @@ def tooltip(key: Key) -> str:
 
 def words(key: Key) -> str:
     """The parameter in words, for titles: 'Material: diffuse reflectance kd'."""
-    return f"{key.section.capitalize()}: {key.doc.split(' (')[0]}"
+    doc = key.doc.split(" (")[0]
+    if doc.startswith(key.section + " "):  # "light ambient intensity Ia" under "Light:"
+        doc = doc[len(key.section) + 1:]
+    return f"{key.section.capitalize()}: {doc}"
 
 
 def _spin(key: Key) -> NumberBox:

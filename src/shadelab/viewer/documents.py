@@ -104,7 +104,8 @@ class Documents:
         except SceneError as e:
             QMessageBox.warning(self.window, "Cannot save scene", str(e))
             return False
-        self.path, self.window.dirty = path, False
+        self.path = path
+        self.window.mark_saved()
         self.remember(path)
         self.window._update_title()
         return True

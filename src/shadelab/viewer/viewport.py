@@ -38,7 +38,7 @@ class Preparation:
         head = ("Compiling the rendering kernels: first run only" if self.cold
                 else "Loading the rendering kernels")
         step = f"step {min(self.done + 1, self.total)} of {self.total}: {self.what}" if self.total else "starting"
-        tail = ("numba compiles them once and caches them on disk; later starts take about a second"
+        tail = ("numba compiles them once and caches them on disk; later starts take a second or two"
                 if self.cold else "from numba's cache on disk")
         return [head, step, f"{elapsed:.0f} s elapsed", tail, "The panel can be used meanwhile."]
 

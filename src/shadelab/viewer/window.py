@@ -21,6 +21,7 @@ from .viewport import Viewport
 __all__ = ["MainWindow", "REFINE_LEVELS"]
 
 _VIEW_KEYS = ("object.rotation", "object.scale", "object.translation")
+_LOOK_KEYS = frozenset(_VIEW_KEYS) | LOOK_CHOICES
 REFINE_LEVELS = (2, 3)  # k x k samples drawn at rest, in this order, after the 1 x 1 frame
 _REST_MS = 150  # a still picture this long is refined (a burst of edits is not)
 
@@ -34,7 +35,7 @@ class MainWindow(QMainWindow):
         super().__init__()
         self.scene = scene
         self.docs = Documents(self, path)
-        self.dirty = False
+        self.mark_saved()
         self.view_home = {k: scene[k] for k in _VIEW_KEYS}
         self.light_home = scene["light.position"]
         self.refused: dict[str, str] = {}  # panel key -> why its value was refused
@@ -79,11 +80,10 @@ class MainWindow(QMainWindow):
         self.request_render()
 
     # ---- the scene ------------------------------------------------------------------
-    def apply(self, changes: dict, from_panel: bool = False, edit: bool | None = None) -> bool:
+    def apply(self, changes: dict, from_panel: bool = False) -> bool:
         """Validate and apply; on a refused value keep the last valid scene and say why, in
         place, over the picture and in the status bar. from_panel: the change came from one of
-        its controls, which is left as the user has it. edit: whether this marks the scene
-        modified; by default everything does but turning, scaling and moving the body."""
+        its controls, which is left as the user has it."""
         try:
             scene = self.scene.updated(changes)
         except SceneError as e:
@@ -93,10 +93,8 @@ class MainWindow(QMainWindow):
             self.refused[target] = message
             self._show_refusals()
             return False
-        if edit is None:
-            edit = from_panel or not set(changes) <= set(_VIEW_KEYS)
         self.scene = scene
-        self.dirty = self.dirty or edit
+        self.dirty = self._modified()
         for name in changes:
             self.refused.pop(name, None)
         edited = next(iter(changes)) if from_panel and len(changes) == 1 else None
@@ -125,11 +123,27 @@ class MainWindow(QMainWindow):
         self.viewport.update()
 
     def choose(self, name: str, value: str):
-        """A View-menu choice; mode and interpolation are a way of looking, not an edit."""
-        self.apply({name: value}, edit=name not in LOOK_CHOICES)
+        """A View-menu choice (mode and interpolation are a way of looking: see _modified)."""
+        self.apply({name: value})
+
+    def mark_saved(self):
+        """The scene as it is now is the one in the file (opened or just saved)."""
+        self._saved = self.scene
+        self.dirty = False
+
+    def _modified(self) -> bool:
+        """Whether the scene differs from the file in anything but the way it is looked at:
+        rotation, scale and translation, mode and interpolation are saved with the scene but
+        never make it "modified" (whatever changed them: mouse, keys, menu or panel). A change
+        undone (a colour dialog cancelled, the light put back) leaves it unmodified again."""
+        def state(scene):  # material keys resolved: an override equal to the preset's is no change
+            rest = {k: v for k, v in scene.values.items() if k not in _LOOK_KEYS and not k.startswith("material.")}
+            return rest, scene.material(), scene["material.preset"], scene["material.model"]
+
+        return state(self.scene) != state(self._saved)
 
     def reset_view(self):
-        self.apply(dict(self.view_home), edit=False)
+        self.apply(dict(self.view_home))
 
     def reset_light(self):
         self.apply({"light.position": list(self.light_home)})
@@ -141,7 +155,7 @@ class MainWindow(QMainWindow):
         if data is None:
             return
         s = framing_scale(data.radius, View.of(self.scene, *self.viewport.full_size()))
-        self.apply({"object.translation": [0.0, 0.0, 0.0], "object.scale": s}, edit=False)
+        self.apply({"object.translation": [0.0, 0.0, 0.0], "object.scale": s})
 
     def zoom_limits(self) -> tuple[float, float]:
         """The wheel's bounds on object.scale for the body and view on screen."""
@@ -154,7 +168,7 @@ class MainWindow(QMainWindow):
     def set_scene(self, scene: Scene, path: str | None):
         self.scene = scene
         self.docs.path = Path(path) if path else None
-        self.dirty = False
+        self.mark_saved()
         self.refused.clear()
         self.view_home = {k: scene[k] for k in _VIEW_KEYS}
         self.light_home = scene["light.position"]
