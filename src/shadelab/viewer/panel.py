@@ -22,6 +22,22 @@ GROUPS = [
                 "render.ssaa"]),
 ]
 
+# Scene keys the panel leaves out: the one body there is, and the size of `shadelab render`
+# and export (the live view takes the window's size). Every other key of the schema is in
+# the panel: one not named in GROUPS goes at the end of its section's group.
+_NOT_IN_PANEL = frozenset({"body.kind", "render.width", "render.height"})
+
+
+def _groups():
+    named = {k for _, keys in GROUPS for k in keys}
+    title_of = {keys[0].split(".")[0]: title for title, keys in GROUPS}
+    extra = {}
+    for name in SCHEMA:
+        if name not in named and name not in _NOT_IN_PANEL:
+            extra.setdefault(title_of.get(name.split(".")[0], "Render"), []).append(name)
+    return [(title, keys + extra.get(title, [])) for title, keys in GROUPS]
+
+
 _LABELS = {"tessellation.tolerance": "tolerance", "tessellation.segments": "segments", "body.plane": "plane",
            "light.position": "position", "object.rotation": "rotation (deg)",
            "render.ssaa": "ssaa (export)"}
@@ -40,7 +56,7 @@ class Panel(QScrollArea):
         inner = QWidget()
         column = QVBoxLayout(inner)
         self.editors = {}
-        for title, keys in GROUPS:
+        for title, keys in _groups():
             box = QGroupBox(title)
             form = QFormLayout(box)
             if title == "Accuracy":
