@@ -111,10 +111,12 @@ class Actions:
 
     def controls_html(self) -> str:
         """Every control: each action with a shortcut (from the actions themselves), then the mouse."""
-        rows = []
-        for action in self.all:
-            if action.shortcut().isEmpty():
+        rows, seen = [], set()
+        # The menus' actions first, then any other the window has (the compare toolbar's, say).
+        for action in self.all + self.window.findChildren(QAction):
+            if action.shortcut().isEmpty() or id(action) in seen:
                 continue
+            seen.add(id(action))
             text = action.text().replace("&", "")
             keys = action.shortcut().toString(QKeySequence.NativeText)
             rows.append((keys, text))

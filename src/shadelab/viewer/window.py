@@ -15,6 +15,8 @@ from .documents import Documents
 from .fields import FieldGuard
 from .interaction import View, framing_scale, scale_limits
 from .panel import Panel
+from .plots_dock import PlotsDock
+from .reference import ReferenceCompare
 from .render_worker import RenderRequest, RenderWorker
 from .viewport import Viewport
 
@@ -68,6 +70,8 @@ class MainWindow(QMainWindow):
         self.statusBar().addPermanentWidget(self.state_label, 1)
         self._rest = QTimer(self, singleShot=True, interval=_REST_MS)
         self._rest.timeout.connect(self._refine)
+        self.plots = PlotsDock.install(self)  # lobe and albedo of the material on screen
+        self.reference = ReferenceCompare.install(self)  # pin, wipe, difference map, PSNR / dE
         self.menus = Actions(self)
         self.docs.refresh_recent()
         self.panel.show_scene(scene)
@@ -197,7 +201,9 @@ class MainWindow(QMainWindow):
     def _refine(self):
         """At rest: the frame on screen again with the next level's k x k samples."""
         following = [k for k in REFINE_LEVELS if k > self.shown_level]
-        if not following or self.viewport.interacting:
+        # Against a pinned reference (drawn 1 x 1) the live view stays 1 x 1 too, so that the
+        # wipe and the difference map compare like with like.
+        if not following or self.viewport.interacting or self.reference.pinned is not None:
             return
         w, h = self.viewport.full_size()
         marker = 1.0 if self.viewport.show_light else 0.0
@@ -212,7 +218,8 @@ class MainWindow(QMainWindow):
         if result.image is None:
             self.statusBar().showMessage(f"render failed: {result.error}", 10000)
             return
-        self.viewport.show_frame(result.image)
+        self.viewport.show_frame(self.reference.compose(result.image, request.scene))
+        self.plots.scene_shown(request.scene)
         self.shown_level = request.samples
         if result.frame is not None:
             self.last_frame = result.frame
