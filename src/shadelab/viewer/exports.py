@@ -26,6 +26,7 @@ class ExportImageDialog(QDialog):
 
     def __init__(self, scene, aspect: float, parent=None):
         super().__init__(parent)
+        self.scene = scene
         self.setWindowTitle("Export image")
         self.aspect = aspect
         form = QFormLayout(self)
@@ -55,6 +56,15 @@ class ExportImageDialog(QDialog):
         self._following = True
         box.setValue(max(1, min(MAX_SIZE, round(value))))
         self._following = False
+
+    def accept(self):
+        """Closes only on a size the scene accepts (the schema's sample limit, as everywhere)."""
+        try:
+            self.scene.updated(self.changes())
+        except SceneError as e:
+            QMessageBox.warning(self, "Export image", str(e))
+            return
+        super().accept()
 
     def changes(self) -> dict:
         return {"render.width": self.width_box.value(), "render.height": self.height_box.value(),
