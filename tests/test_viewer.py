@@ -251,7 +251,11 @@ def test_every_panel_control_changes_the_scene_and_the_image(window, monkeypatch
         assert now != old, f"{name} did not change the scene"
         after = frame(window)
         if name == "render.ssaa":  # what render and export use; the live view refines on its own
-            assert np.array_equal(before, after)
+            from shadelab.pipeline import Renderer
+
+            h, w = after.shape[:2]
+            one = Renderer().render(window.scene.updated({"render.ssaa": 1}), w, h, light_marker=True)
+            assert np.array_equal(after, one), np.argwhere(np.any(after != one, axis=2))[:5]
             continue
         assert not np.array_equal(before, after), f"{name} did not change the image"
 

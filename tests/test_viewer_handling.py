@@ -10,6 +10,7 @@ from PySide6.QtGui import QColor, QWheelEvent
 from PySide6.QtWidgets import QApplication, QMessageBox
 
 from shadelab import Scene
+from shadelab.scene import SCHEMA
 
 from test_viewer import frame, private_settings_and_no_modal_dialogs, send_drag, window  # noqa: F401 (fixtures)
 
@@ -101,7 +102,7 @@ def test_negative_a_is_refused_with_its_reason_and_stays_in_the_field(window, qt
     assert window.scene["body.a"] == 1.0  # the last valid scene is kept
     assert box.lineEdit().text() == "-1"  # neither clamped nor reverted
     assert editor.error.isVisibleTo(window)
-    assert "body.a = -1.0" in editor.error.text() and "> 0" in editor.error.text()
+    assert "body.a = -1.0" in editor.error.text() and SCHEMA["body.a"].allowed() in editor.error.text()
 
 
 def test_an_out_of_range_count_is_refused_not_clamped(window, qtbot):

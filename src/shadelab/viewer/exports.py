@@ -24,11 +24,12 @@ class ExportImageDialog(QDialog):
     on screen); changing either size keeps that aspect while "keep the viewport's aspect"
     is ticked."""
 
-    def __init__(self, scene, aspect: float, parent=None):
+    def __init__(self, scene, aspect: float | None = None, parent=None):
         super().__init__(parent)
         self.scene = scene
         self.setWindowTitle("Export image")
-        self.aspect = aspect
+        # No viewport to follow (a dialog on its own): the scene's own size and aspect.
+        self.aspect = aspect if aspect else scene["render.width"] / scene["render.height"]
         form = QFormLayout(self)
         self.width_box, self.height_box, self.ssaa_box = QSpinBox(), QSpinBox(), QSpinBox()
         for box, key, hi, tip in ((self.width_box, "render.width", MAX_SIZE, "image width in pixels"),
@@ -44,7 +45,7 @@ class ExportImageDialog(QDialog):
         self._following = False
         self.width_box.valueChanged.connect(lambda v: self._follow(self.height_box, v / self.aspect))
         self.height_box.valueChanged.connect(lambda v: self._follow(self.width_box, v * self.aspect))
-        self._follow(self.height_box, scene["render.width"] / aspect)
+        self._follow(self.height_box, scene["render.width"] / self.aspect)
         buttons = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel)
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
