@@ -221,9 +221,18 @@ def test_zoom_is_limited_so_that_the_body_stays_in_front_of_the_eye_and_in_sight
     for _ in range(60):
         wheel(vp, 1)
     s = window.scene["object.scale"]
-    assert s * radius < 0.95 * window.scene["camera.distance"]  # the bounding sphere is in front of the eye
+    d = window.scene["camera.distance"]
+    assert s * radius < 0.95 * d  # the bounding sphere is in front of the eye
+    # On screen at most three viewports across: the sphere's silhouette, in closed form.
+    w, h = window.viewport.full_size()
+    r = s * radius
+    diameter = h * (r / math.sqrt(d * d - r * r)) / math.tan(math.radians(window.scene["camera.fov"] / 2))
+    assert diameter <= 3 * max(w, h) * (1 + 1e-9)
     near = frame(window)
-    assert body_mask(near).mean() > 0.6  # a close view of the body, not black, not empty
+    mask = body_mask(near)
+    # A close view of the body (perhaps of its shadowed side), not the background that an
+    # eye inside the body sees through the culled faces.
+    assert mask.mean() > 0.25
     for _ in range(120):
         wheel(vp, -1)
     far = body_mask(frame(window))
