@@ -12,10 +12,14 @@ GLTF_VALIDATOR := gltf-validator@2.0.0-dev.3.10
 
 .PHONY: run test bench clean
 
+# Each stage says what it does: on a fresh clone the installation takes minutes and the
+# first start compiles the kernels, and neither should look like a hang.
 $(STAMP): pyproject.toml
+	@echo "shadelab: [1/3] creating the virtual environment in $(VENV)"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test,bench]'
+	@echo "shadelab: [2/3] installing shadelab and its dependencies (pip lists each package as it goes)"
+	$(BIN)/python -m pip install --progress-bar on -e '.[test,bench]'
 	touch $(STAMP)
 
 $(NPM_STAMP):
@@ -25,6 +29,8 @@ $(NPM_STAMP):
 	else echo "make: npm not found; the glTF validator test will be skipped"; fi
 
 run: $(STAMP)
+	@echo "shadelab: [3/3] opening the viewer; on the first run it compiles its kernels (one to two minutes on"
+	@echo "          two cores) and reports each step here and in the window; later starts take a second or two"
 	$(BIN)/shadelab
 
 test: $(STAMP) $(NPM_STAMP)

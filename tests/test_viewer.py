@@ -2,6 +2,7 @@
 import math
 import os
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -38,6 +39,11 @@ def window(qtbot):
 
 
 def frame(window) -> np.ndarray:
+    """The full-size frame of the current state (after a gesture has settled)."""
+    end = time.monotonic() + 5
+    while window.viewport.interacting and time.monotonic() < end:
+        QApplication.processEvents()
+        time.sleep(0.005)
     assert window.render_now()
     return window.viewport._array.copy()
 
@@ -223,7 +229,6 @@ def new_value(editor, name, current):
 def test_every_panel_control_changes_the_scene_and_the_image(window, monkeypatch):
     from shadelab.viewer.controls import ColourEditor
 
-    monkeypatch.setattr(QColorDialog, "getColor", staticmethod(lambda *a, **k: QColor.fromRgbF(0.2, 0.9, 0.4)))
     for name, editor in window.panel.editors.items():
         window.set_scene(Scene.default().updated({"tessellation.segments": 32}).updated(CONTEXT.get(name, {})), None)
         if name.startswith("material.") and name not in ("material.model", "material.preset") \
@@ -234,6 +239,8 @@ def test_every_panel_control_changes_the_scene_and_the_image(window, monkeypatch
             or name == "material.preset" else window.scene.material()[name.split(".")[1]]
         if isinstance(editor, ColourEditor):
             editor.button.click()
+            editor.dialog.setCurrentColor(QColor.fromRgbF(0.2, 0.9, 0.4))
+            editor.dialog.accept()
         else:
             value = new_value(editor, name, old if not isinstance(old, tuple) else list(old))
             editor.set_value(value)
@@ -243,6 +250,13 @@ def test_every_panel_control_changes_the_scene_and_the_image(window, monkeypatch
             else window.scene.material()[name.split(".")[1]]
         assert now != old, f"{name} did not change the scene"
         after = frame(window)
+        if name == "render.ssaa":  # what render and export use; the live view refines on its own
+            from shadelab.pipeline import Renderer
+
+            h, w = after.shape[:2]
+            one = Renderer().render(window.scene.updated({"render.ssaa": 1}), w, h, light_marker=True)
+            assert np.array_equal(after, one), np.argwhere(np.any(after != one, axis=2))[:5]
+            continue
         assert not np.array_equal(before, after), f"{name} did not change the image"
 
 
@@ -294,11 +308,11 @@ def test_save_and_load_restore_the_scene_exactly(window, tmp_path):
     window.apply({"object.rotation": [12.5, -40.0, 7.0], "material.preset": "copper", "material.roughness": 0.55,
                   "light.specular": [2.0, 1.5, 1.0], "render.mode": "shaded_edges"})
     path = tmp_path / "saved.toml"
-    assert window._write_scene(path)
+    assert window.docs.write_scene(path)
     assert not window.dirty
     assert Scene.load(path).values == window.scene.values
     other = MainWindow(Scene.default())
-    other.open_scene(str(path))
+    other.docs.open_scene(str(path))
     assert other.scene.values == window.scene.values
     other.close()
 
@@ -309,10 +323,10 @@ def test_unsaved_changes_prompt_before_dropping(window, tmp_path, monkeypatch):
     window.apply({"body.b": 0.5})
     asked = []
     monkeypatch.setattr(QMessageBox, "question", lambda *a, **k: asked.append(1) or QMessageBox.Cancel)
-    window.open_scene(str(path))
+    window.docs.open_scene(str(path))
     assert asked and window.scene["body.b"] == 0.5  # cancelled: nothing lost
     monkeypatch.setattr(QMessageBox, "question", lambda *a, **k: QMessageBox.Discard)
-    window.open_scene(str(path))
+    window.docs.open_scene(str(path))
     assert window.scene["body.a"] == 1.7 and not window.dirty
 
 
@@ -330,10 +344,10 @@ def test_export_image_and_mesh(window, tmp_path):
 
 def test_layout_and_recent_files_are_remembered(window, tmp_path):
     path = tmp_path / "r.toml"
-    window._write_scene(path)
+    window.docs.write_scene(path)
     window.close()
     again = MainWindow(Scene.default())
-    assert [a.text() for a in again.recent_menu.actions()][0] == str(path)
+    assert [a.text() for a in again.docs.recent_menu.actions()][0] == str(path)
     again.close()
 
 

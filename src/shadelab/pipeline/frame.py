@@ -84,7 +84,7 @@ class Frame:
     material: dict  # every material parameter, preset resolved (plus "model" and "preset")
     shader: Shader
     mesh: MeshData
-    light_marker: bool = False  # draw the viewer's light marker
+    light_marker: float = 0.0  # draw the viewer's light marker, at this size (1: full; 0: not at all)
 
     @property
     def clip_from_world(self) -> np.ndarray:
@@ -108,8 +108,7 @@ class Frame:
         """The part [x0, x1) x [y0, y1) of this frame's pixels, as a frame of its own that
         renders exactly as its part of the whole."""
         ndc_from_ndc = _ndc_from_tile(x0, y0, x1, y1, self.width, self.height)
-        return replace(self, width=x1 - x0, height=y1 - y0, clip_from_view=ndc_from_ndc @ self.clip_from_view,
-                       light_marker=False)
+        return replace(self, width=x1 - x0, height=y1 - y0, clip_from_view=ndc_from_ndc @ self.clip_from_view)
 
 
 def _ndc_from_tile(x0, y0, x1, y1, width, height) -> np.ndarray:
@@ -135,9 +134,11 @@ def _settings_of(scene) -> RenderSettings:
 
 
 def frame_from_scene(scene, data: MeshData, width: int | None = None, height: int | None = None,
-                     light_marker: bool = False) -> Frame:
+                     light_marker: bool | float = False) -> Frame:
     """The frame of ``scene`` drawing ``data`` (its polyhedron, or any mesh), at the
-    scene's size unless given. light_marker: the depth range also holds the light."""
+    scene's size unless given. light_marker: draw the light's marker (a number scales its
+    size: a frame drawn at half size to be shown enlarged draws it at 0.5); the depth range
+    then also holds the light."""
     width = width or scene["render.width"]
     height = height or scene["render.height"]
     translation = np.asarray(scene["object.translation"], float)
@@ -158,4 +159,5 @@ def frame_from_scene(scene, data: MeshData, width: int | None = None, height: in
     material = dict(scene.material(), model=scene["material.model"], preset=scene["material.preset"])
     shader = shader_for(material, light, camera.eye_world, camera.view_dir_world())
     return Frame(width, height, world_from_model, camera.view_from_world(), camera.clip_from_view(), camera,
-                 _settings_of(scene), light, material, shader, data, light_marker)
+                 _settings_of(scene), light, material, shader, data,
+                 (1.0 if light_marker is True else float(light_marker)))

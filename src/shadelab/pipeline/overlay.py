@@ -34,7 +34,8 @@ def _disc(target, depth, cx, cy, z, radius, rgb, rgb_hidden):
 
 
 def draw_light_marker(frame, fb, tri_i) -> None:
-    """Draw the marker into the frame's buffers (samples: ssaa times the pixels)."""
+    """Draw the marker into the frame's buffers (samples: ssaa times the pixels), its disc
+    scaled by frame.light_marker."""
     k = frame.settings.ssaa
     light = frame.light.position
     points = np.stack([light, np.zeros(3)])
@@ -50,4 +51,4 @@ def draw_light_marker(frame, fb, tri_i) -> None:
     if c[3] <= 0 or not (-c[3] <= c[2] <= c[3]):
         return  # the light is behind the eye or outside the depth range
     x, y, z = window_from_ndc(c[0] / c[3], c[1] / c[3], c[2] / c[3], fb.width, fb.height)
-    _disc(fb.target, fb.depth, x, y, z, 7.0 * k, _MARKER_RGB, faint)
+    _disc(fb.target, fb.depth, x, y, z, 7.0 * k * frame.light_marker, _MARKER_RGB, faint)

@@ -14,6 +14,7 @@ import functools
 import math
 import sys
 import threading
+from dataclasses import replace
 from typing import NamedTuple
 
 import numba
@@ -111,7 +112,7 @@ class Renderer:
 
     @_locked
     def frame_for(self, scene, width: int | None = None, height: int | None = None, mesh=None,
-                  light_marker: bool = False) -> Frame:
+                  light_marker: bool | float = False) -> Frame:
         """The typed Frame of ``scene`` (at its size unless given): matrices, camera, render
         settings, light, material and shader, and the mesh. Nothing after this reads the
         scene. light_marker: draw the viewer's light marker (the depth range holds it)."""
@@ -126,12 +127,23 @@ class Renderer:
     # ---- the frame ------------------------------------------------------------------
     @_locked
     def render(self, scene, width: int | None = None, height: int | None = None,
-               light_marker: bool = False, mesh=None, progress=None) -> np.ndarray:
+               light_marker: bool | float = False, mesh=None, progress=None) -> np.ndarray:
         """The scene as a (height, width, 3) uint8 image (size from the scene unless given).
 
-        light_marker: draw the light (the viewer's overlay); mesh: draw this Mesh instead
-        of the scene's body. See render_frame for ``progress``."""
+        light_marker: draw the light (the viewer's overlay), a number scaling its size (a
+        frame drawn at half size to be shown enlarged draws it at 0.5); mesh: draw this Mesh
+        instead of the scene's body. See render_frame for ``progress``."""
         return self.render_frame(self.frame_for(scene, width, height, mesh, light_marker), progress)
+
+    @_locked
+    def render_tile(self, scene, width: int, height: int, tile, light_marker: bool | float = False) -> np.ndarray:
+        """Pixels [x0, x1) x [y0, y1) of the width x height frame, ``tile = (x0, y0, x1, y1)``,
+        exactly as they are in the whole frame (the viewer refines in strips, so that a new
+        gesture need not wait for a whole supersampled frame)."""
+        frame = self.frame = self.frame_for(scene, width, height, None, light_marker)
+        image = self._render(frame.tile(*tile))
+        Renderer._warm = True
+        return image
 
     @_locked
     def render_frame(self, frame: Frame, progress=None) -> np.ndarray | None:
@@ -159,7 +171,7 @@ class Renderer:
         tiles = [(x, y, min(frame.width, x + size), min(frame.height, y + size))
                  for y in range(0, frame.height, size) for x in range(0, frame.width, size)]
         for done, (x0, y0, x1, y1) in enumerate(tiles, 1):
-            out[y0:y1, x0:x1] = self._render(frame.tile(x0, y0, x1, y1))
+            out[y0:y1, x0:x1] = self._render(replace(frame.tile(x0, y0, x1, y1), light_marker=0.0))
             if progress is not None and progress(done, len(tiles)) is False:
                 return None
         self._framebuffer = None  # tile-sized buffers are not worth keeping

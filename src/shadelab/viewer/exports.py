@@ -5,8 +5,8 @@ from __future__ import annotations
 import threading
 
 from PySide6.QtCore import QObject, Qt, Signal
-from PySide6.QtWidgets import (QApplication, QDialog, QDialogButtonBox, QFileDialog, QFormLayout, QMessageBox,
-                               QProgressDialog, QSpinBox)
+from PySide6.QtWidgets import (QApplication, QCheckBox, QDialog, QDialogButtonBox, QFileDialog, QFormLayout,
+                               QMessageBox, QProgressDialog, QSpinBox)
 
 from ..errors import SceneError
 from ..files import write_atomic
@@ -19,12 +19,17 @@ __all__ = ["ExportImageDialog", "export_image", "export_mesh_file", "export_mesh
 
 
 class ExportImageDialog(QDialog):
-    """Width, height and supersampling of the exported image, from the scene's [render]."""
+    """Width, height and supersampling of the exported image: the width and ssaa from the
+    scene's [render], the height from the viewport's aspect (so the export frames what is
+    on screen); changing either size keeps that aspect while "keep the viewport's aspect"
+    is ticked."""
 
-    def __init__(self, scene, parent=None):
+    def __init__(self, scene, aspect: float | None = None, parent=None):
         super().__init__(parent)
         self.scene = scene
         self.setWindowTitle("Export image")
+        # No viewport to follow (a dialog on its own): the scene's own size and aspect.
+        self.aspect = aspect if aspect else scene["render.width"] / scene["render.height"]
         form = QFormLayout(self)
         self.width_box, self.height_box, self.ssaa_box = QSpinBox(), QSpinBox(), QSpinBox()
         for box, key, hi, tip in ((self.width_box, "render.width", MAX_SIZE, "image width in pixels"),
@@ -34,10 +39,24 @@ class ExportImageDialog(QDialog):
             box.setValue(scene[key])
             box.setToolTip(f"{key}: {tip}, 1 to {hi}")
             form.addRow(key.split(".")[1], box)
+        self.keep = QCheckBox("keep the viewport's aspect")
+        self.keep.setChecked(True)
+        form.addRow(self.keep)
+        self._following = False
+        self.width_box.valueChanged.connect(lambda v: self._follow(self.height_box, v / self.aspect))
+        self.height_box.valueChanged.connect(lambda v: self._follow(self.width_box, v * self.aspect))
+        self._follow(self.height_box, scene["render.width"] / self.aspect)
         buttons = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel)
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
         form.addRow(buttons)
+
+    def _follow(self, box, value):
+        if self._following or not self.keep.isChecked():
+            return
+        self._following = True
+        box.setValue(max(1, min(MAX_SIZE, round(value))))
+        self._following = False
 
     def accept(self):
         """Closes only on a size the scene accepts (the schema's sample limit, as everywhere)."""
@@ -117,9 +136,11 @@ def export_mesh_file(parent, mesh, path: str, form: MeshForm = MeshForm(),
     return True
 
 
-def export_mesh_dialog(parent, mesh, scene) -> bool:
-    """Ask for a file and a form, then write ``mesh`` with ``scene``'s material. True when written."""
-    path, chosen = QFileDialog.getSaveFileName(parent, "Export mesh", "cone.ply", ";;".join(MESH_FILTERS))
+def export_mesh_dialog(parent, mesh, scene, start: str = "cone.ply") -> str | None:
+    """Ask for a file (starting at ``start``) and a form, then write ``mesh`` with ``scene``'s
+    material. The path written, or None (cancelled or failed, the latter said in a box)."""
+    path, chosen = QFileDialog.getSaveFileName(parent, "Export mesh", start, ";;".join(MESH_FILTERS))
     if not path:
-        return False
-    return export_mesh_file(parent, mesh, path, MESH_FILTERS.get(chosen, MeshForm()), PbrMaterial.from_scene(scene))
+        return None
+    done = export_mesh_file(parent, mesh, path, MESH_FILTERS.get(chosen, MeshForm()), PbrMaterial.from_scene(scene))
+    return path if done else None
