@@ -71,7 +71,7 @@ class Framebuffer:
 
     def fill(self, rgb: np.ndarray) -> None:
         if self.direct:
-            self.image[:] = [to_8bit(c) for c in rgb]
+            self.image[:] = [to_8bit(np.float32(c)) for c in rgb]
         else:
             self._colour[:] = rgb
 
@@ -91,9 +91,13 @@ def to_8bit(v):
 
 @njit(cache=True, error_model="numpy")
 def store_rgb(target, y, x, r, g, b):
-    """Write one sample: quantised to 8 bits (direct) or kept as float for the resolve."""
+    """Write one sample: quantised to 8 bits (direct) or kept as float for the resolve.
+    Direct samples are rounded to float32 first, as the float colour buffer stores them,
+    so that a pixel is the same 8 bits either way (and equals the float buffers' colour)."""
     if target.direct:
-        target.image[y, x, 0], target.image[y, x, 1], target.image[y, x, 2] = to_8bit(r), to_8bit(g), to_8bit(b)
+        target.image[y, x, 0] = to_8bit(np.float32(r))
+        target.image[y, x, 1] = to_8bit(np.float32(g))
+        target.image[y, x, 2] = to_8bit(np.float32(b))
     else:
         target.colour[y, x, 0], target.colour[y, x, 1], target.colour[y, x, 2] = r, g, b
 

@@ -101,6 +101,13 @@ class Renderer:
         of the scene's body. See render_frame for ``progress``."""
         return self.render_frame(self.frame_for(scene, width, height, mesh, light_marker), progress)
 
+    def render_buffers(self, scene, width: int | None = None, height: int | None = None, mesh=None) -> dict:
+        """The float buffers of the scene's frame (pipeline/buffers.py: keys, dtypes and
+        what each means), one sample per pixel at the pixel centre."""
+        from .buffers import frame_buffers
+
+        return frame_buffers(self, self.frame_for(scene, width, height, mesh))
+
     def render_frame(self, frame: Frame, progress=None) -> np.ndarray | None:
         """The frame as a (height, width, 3) uint8 image. Frames over TILE_SAMPLES samples
         are drawn tile by tile, and ``progress(done, total)`` is called after each tile; if

@@ -87,7 +87,7 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
     height, width = vis_tri.shape
     bg = np.empty(3, np.uint8)
     for c in range(3):
-        bg[c] = to_8bit(background[c])
+        bg[c] = to_8bit(np.float32(background[c]))  # as store_rgb rounds
     for y in prange(height):
         for x in range(width):
             if vis_tri[y, x] < 0:
@@ -116,7 +116,7 @@ def shade_per_pixel(vis, setup, surface, target, key, params, background, chunks
     height, width = vis.tri.shape
     bg = np.empty(3, np.uint8)
     for c in range(3):
-        bg[c] = to_8bit(background[c])
+        bg[c] = to_8bit(np.float32(background[c]))  # as store_rgb rounds
     chunks = min(height, chunks)  # about four per thread
     for chunk in prange(chunks):
         # Scratch rows, one set per chunk: separate arrays (slices of one shared array

@@ -33,6 +33,7 @@ from .terms import (d_beckmann, d_beckmann_text, d_ggx, f_schlick, f_simple, g1_
                     g_v_cavity, pow_unit)
 
 __all__ = ["pack_params", "kernel_key", "KERNEL_KEYS", "shade", "specular_factor", "shade_samples", "clamp01",
+           "specular_terms", "half_vector", "directions", "KA", "KD", "KS", "IA", "ID", "IS",
            "MODELS", "N_PARAMS", "S_MAX", "ROW_FASTMATH"]
 
 MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
@@ -121,11 +122,19 @@ def _directions(params, nx, ny, nz, px, py, pz):
 
 
 @njit(cache=True, error_model="numpy")
-def _half(nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    """n.h and v.h; l = -v has no half vector, and the normal is the only direction left."""
+def half_vector(nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    """Unit h = normalize(l + v); l = -v has no half vector, and the normal is the only
+    direction left."""
     hx, hy, hz, ok = _normalize(lx + vx, ly + vy, lz + vz)
     if not ok:
         hx, hy, hz = nx, ny, nz
+    return hx, hy, hz
+
+
+@njit(cache=True, error_model="numpy")
+def _half(nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    """n.h and v.h (v.h >= 0 by construction; the max only absorbs rounding)."""
+    hx, hy, hz = half_vector(nx, ny, nz, lx, ly, lz, vx, vy, vz)
     return nx * hx + ny * hy + nz * hz, max(0.0, vx * hx + vy * hy + vz * hz)
 
 
@@ -231,6 +240,45 @@ def _specular_of(key: str):
     return _cook_torrance_with(_D[d, n], _G[g, d], _F[f], _S[n])
 
 
+def _terms_with(d_term, g_term, f_term, s_term):
+    """(D, F, G, S) of Cook-Torrance from the given terms: the very calls ``_cook_torrance_with``
+    makes, returned instead of combined, so the probe's numbers are the image's."""
+    def t(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+        m, f0 = params[ROUGHNESS], params[F0]
+        nl = nx * lx + ny * ly + nz * lz
+        nv = nx * vx + ny * vy + nz * vz
+        nh, vh = _half(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        d, f, g = d_term(nh, m), f_term(nv, vh, f0), g_term(nh, nv, nl, vh, m)
+        value = s_term(f, g, d, nv, nl)
+        return d, f, g, (value if nl > 0.0 else 0.0)
+    return t
+
+
+def _terms_of(key: str):
+    """The (D, F, G, S) function a kernel key names: D, F and G are NaN where the model
+    has none (every model but Cook-Torrance), S is the model's own ``_specular_of``."""
+    if not key.startswith("cook_torrance/"):
+        s_of = njit(_specular_of(key), error_model="numpy", fastmath=ROW_FASTMATH)
+
+        def t(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+            return math.nan, math.nan, math.nan, s_of(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        return t
+    _, d, g, f, n = key.split("/")
+    return _terms_with(_D[d, n], _G[g, d], _F[f], _S[n])
+
+
+def specular_terms(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    """(D, F, G, S) of the model ``key`` names, a compile-time literal (numba code only)."""
+    raise NotImplementedError("specular_terms is numba-only: see shading.term_kernel")
+
+
+@overload(specular_terms, prefer_literal=True, jit_options={"error_model": "numpy", "fastmath": ROW_FASTMATH})
+def _specular_terms_overload(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    if not isinstance(key, types.StringLiteral) or key.literal_value not in KERNEL_KEYS:
+        raise TypingError(f"specular_terms: the key must be a literal, one of {KERNEL_KEYS}, not {key}")
+    return _terms_of(key.literal_value)
+
+
 def specular(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     """S of the model ``key`` names, a compile-time literal (callable in numba code only)."""
     raise NotImplementedError("specular is numba-only: use specular_factor")
@@ -316,3 +364,7 @@ def clamp01(x):
     if x >= 0.0:
         return x
     return 0.0
+
+
+# The per-sample step the term kernel (term_kernel.py) shares with shade_samples.
+directions = _directions

@@ -1,0 +1,175 @@
+"""Float buffers of a frame: what every pixel's colour was made of.
+
+The frame is rendered as the image is (same raster, same visibility buffer), then each
+covered pixel is read back through the shading pass's own gather (``_gather_row``) and
+the Frame's shader: the row kernel ``shade_samples`` for the colour, its twin
+``shade_terms`` (shading/term_kernel.py) for the terms. By interpolation:
+
+- phong (per pixel): the terms at the pixel, from its interpolated, renormalised normal;
+- flat: the terms of the polygon, lit at its centroid with its plane's normal (as drawn);
+- gouraud: the terms of the triangle's three vertices, interpolated with the pixel's
+  perspective-correct barycentrics (vectors renormalised); ``colour`` interpolates the
+  vertex colours each clamped at its vertex, which is what Gouraud draws.
+
+One sample per pixel, at the pixel centre: the buffers are rendered at ssaa 1 whatever
+``render.ssaa`` says (with ssaa 1 the image's pixel is exactly the encoded ``colour``).
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from numba import literally, njit
+
+from ..errors import SceneError
+from ..shading.models import shade_samples
+from ..shading.term_kernel import N_TERM_ROWS, TERM_ROWS, shade_terms, terms_of
+from ..shading.specialise import call_keyed
+from .frame import FLAT, GOURAUD, Frame
+from .framebuffer import Target, resolve
+from .setup import ORIG
+from .shade_pass import Surface, _gather_row, _sample
+from .vertex_stage import transform_directions, transform_points
+
+__all__ = ["frame_buffers", "encode_colour", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
+
+BUFFER_KEYS = ("mask", "triangle", "polygon", "depth", "position", "normal", "L", "V", "H", "n_dot_l", "n_dot_v",
+               "n_dot_h", "v_dot_h", "D", "F", "G", "S", "ambient", "diffuse", "specular", "colour")
+MAX_BUFFER_PIXELS = 1 << 24  # about 100 float32 values a pixel: 6.4 GB at this size
+_NO_TERM = ("D", "F", "G")  # NaN where the model has none
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _read_back(vis, setup, surface, key, params, scratch, out_q, out_n, out_p, out_terms, out_lit):
+    """Every covered pixel, row by row as shade_per_pixel runs: the perspective-correct
+    barycentrics q (4, k: original triangle index, then q0..q2), the gathered unit normal
+    and world point (3, k), and the row kernel's terms and colour at them."""
+    literally(key)
+    height, width = vis.tri.shape
+    columns = np.empty(width, np.int64)
+    normals = np.empty((3, width))
+    points = np.empty((3, width))
+    lit = np.empty((3, width))
+    terms = np.empty((N_TERM_ROWS, width))
+    bg, background = np.zeros(3, np.uint8), np.zeros(3)  # the scratch target's background: unused
+    k = 0
+    for y in range(height):
+        count = _gather_row(vis, setup, surface, scratch, background, bg, y, columns, normals, points)
+        shade_samples(key, params, count, normals, points, lit)
+        shade_terms(key, params, count, normals, points, terms)
+        for i in range(count):
+            orig, side, q0, q1, q2 = _sample(vis, setup, surface, y, columns[i])
+            out_q[0, k], out_q[1, k], out_q[2, k], out_q[3, k] = orig + 0.0, q0, q1, q2
+            for c in range(3):
+                out_n[c, k], out_p[c, k], out_lit[c, k] = normals[c, i], points[c, i], lit[c, i]
+            for r in range(N_TERM_ROWS):
+                out_terms[r, k] = terms[r, i]
+            k += 1
+
+
+def _scalar_and_vectors(terms: np.ndarray) -> dict[str, np.ndarray]:
+    """TERM_ROWS of (N_TERM_ROWS, k) terms as (k,) and (k, 3) arrays."""
+    return {name: (terms[a] if w == 1 else terms[a:a + w].T) for name, (a, w) in TERM_ROWS.items()}
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.maximum(length, 1e-300)
+
+
+def _flat_terms(frame: Frame, polygon: np.ndarray, side: np.ndarray):
+    """Per pixel: the terms and colour of its polygon's side, lit as renderer._lit lights it."""
+    shader, data = frame.shader, frame.mesh
+    face_n = transform_directions(frame.world_from_model, data.polygon_normals)
+    centroids = transform_points(frame.world_from_model, data.polygon_centroids)
+    picked_terms, picked_colour, picked_n = [], [], []
+    for sign in (1.0, -1.0):
+        n = face_n * sign
+        picked_terms.append(terms_of(shader, n, centroids))
+        out = np.empty((3, len(n)))
+        shader.shade_rows(np.ascontiguousarray(n.T), np.ascontiguousarray(centroids.T), out)
+        picked_colour.append(out)
+        picked_n.append(n)
+    terms = np.where(side == 0, picked_terms[0][:, polygon], picked_terms[1][:, polygon])
+    colour = np.where(side == 0, picked_colour[0][:, polygon], picked_colour[1][:, polygon])
+    normal = np.where((side == 0)[:, None], picked_n[0][polygon], picked_n[1][polygon])
+    return _scalar_and_vectors(terms), colour.T, normal
+
+
+def _gouraud_terms(frame: Frame, triangle: np.ndarray, side: np.ndarray, q: np.ndarray, drawn):
+    """Per pixel: its triangle's vertex terms interpolated with its barycentrics q (3, k);
+    the colour from the vertex colours clamped at the vertices, as shade_interpolated draws."""
+    shader = frame.shader
+    corners = frame.mesh.mesh.triangles[triangle]  # (k, 3)
+    out_terms = np.zeros((N_TERM_ROWS, len(triangle)))
+    out_colour = np.zeros((len(triangle), 3))
+    for s, sign in ((0, 1.0), (1, -1.0)):
+        at = side == s
+        if not at.any():
+            continue
+        n = drawn.n_world * sign
+        vt = terms_of(shader, n, drawn.p_world)
+        vc = shader.shade_points(drawn.n_world, drawn.p_world, flip=sign < 0)
+        i0, i1, i2 = corners[at, 0], corners[at, 1], corners[at, 2]
+        q0, q1, q2 = q[0, at], q[1, at], q[2, at]
+        out_terms[:, at] = q0 * vt[:, i0] + q1 * vt[:, i1] + q2 * vt[:, i2]
+        out_colour[at] = q0[:, None] * vc[i0] + q1[:, None] * vc[i1] + q2[:, None] * vc[i2]
+    terms = _scalar_and_vectors(out_terms)
+    for name in ("L", "V", "H"):
+        terms[name] = _unit(terms[name])
+    return terms, out_colour
+
+
+def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
+    """The float buffers (BUFFER_KEYS, the README's table) of ``frame``, rendered at ssaa 1."""
+    frame = replace(frame, settings=replace(frame.settings, ssaa=1), light_marker=False)
+    if frame.width * frame.height > MAX_BUFFER_PIXELS:
+        raise SceneError(f"render.width x render.height = {frame.width} x {frame.height}: float buffers are "
+                         f"made for at most {MAX_BUFFER_PIXELS} pixels")
+    renderer.render_frame(frame)
+    fb, drawn, data, settings = renderer.framebuffer, renderer.drawn, frame.mesh, frame.settings
+    vis, h, w = fb.vis, frame.height, frame.width
+    mask = vis.tri >= 0
+    count = int(mask.sum())
+    q, n_px, p_px = np.empty((4, count)), np.empty((3, count)), np.empty((3, count))
+    terms, lit = np.empty((N_TERM_ROWS, count)), np.empty((3, count))
+    surface = Surface(data.mesh.triangles, data.mesh.triangle_polygon, drawn.p_world, drawn.n_world,
+                      transform_directions(frame.world_from_model, data.polygon_normals),
+                      np.zeros((2, 1, 3)), np.zeros((2, 1, 3)))
+    scratch = Target(np.zeros((1, 1, 3), np.float32), np.empty((h, w, 3), np.uint8), True)
+    call_keyed(_read_back, 3, vis, drawn.setup, surface, frame.shader.key, frame.shader.params, scratch,
+               q, n_px, p_px, terms, lit)
+    triangle = q[0].astype(np.int64)
+    side = (drawn.setup.tri_i[vis.tri[mask], ORIG] < 0).astype(np.int64)
+    polygon = data.mesh.triangle_polygon[triangle]
+    if settings.interpolation == FLAT:
+        values, colour, normal = _flat_terms(frame, polygon, side)
+    elif settings.interpolation == GOURAUD:
+        values, colour = _gouraud_terms(frame, triangle, side, q[1:], drawn)
+        normal = n_px.T
+    else:
+        values, colour, normal = _scalar_and_vectors(terms), lit.T, n_px.T
+    p_view = transform_points(frame.view_from_world, p_px.T)
+    on_body = {"position": p_px.T, "normal": normal, "depth": -p_view[:, 2], "colour": colour} | values
+    out = {"mask": mask, "triangle": _full(mask, triangle, -1, np.int32), "polygon": _full(mask, polygon, -1, np.int32)}
+    no_terms = frame.material["model"] != "cook_torrance"
+    for key in BUFFER_KEYS[3:]:
+        value = on_body[key]
+        fill = np.inf if key == "depth" else (np.nan if key in _NO_TERM and no_terms else 0.0)
+        out[key] = _full(mask, value, fill, np.float32)
+    out["colour"][~mask] = settings.background
+    return out
+
+
+def _full(mask: np.ndarray, values: np.ndarray, fill, dtype) -> np.ndarray:
+    """An (H, W[, 3]) array holding ``values`` at the mask's pixels (row-major order) and ``fill`` elsewhere."""
+    shape = mask.shape + values.shape[1:]
+    out = np.full(shape, fill, dtype)
+    out[mask] = values
+    return out
+
+
+def encode_colour(colour: np.ndarray, srgb: bool) -> np.ndarray:
+    """(H, W, 3) float32 linear colour -> the 8-bit pixels the pipeline writes for it: the
+    resolve pass itself with one sample per pixel (clamp, optional sRGB, quantise)."""
+    return resolve(np.ascontiguousarray(colour, np.float32), 1, srgb)

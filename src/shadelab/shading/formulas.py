@@ -1,0 +1,56 @@
+"""The formula of each term under a material's choices, as text for the probe: the same
+formulas terms.py and models.py compute (their docstrings cite the sources), written with
+the probe's symbols: c = n.h, m = roughness, F0 = f0, s = shininess."""
+from __future__ import annotations
+
+__all__ = ["formulas"]
+
+COLOUR = "colour = ambient + diffuse + specular (linear, before tone mapping and clamping)"
+AMBIENT = "ambient = ka * Ia"
+DIFFUSE = "diffuse = kd * Id * max(0, n.l)"
+SPECULAR = "specular = ks * Is * S"
+
+# S of the models other than Cook-Torrance (models._phong, models._blinn_phong).
+S_OF_MODEL = {
+    "lambert": "S = 0",
+    "phong": "S = max(0, r.v)^s, r = 2(n.l)n - l; 0 where n.l <= 0",
+    "blinn_phong": "S = max(0, n.h)^s; 0 where n.l <= 0",
+}
+# terms.d_beckmann_text, d_beckmann, d_ggx (by distribution and normalisation).
+D = {
+    ("beckmann", "text"): "D = exp((c^2 - 1) / (m^2 c^2)) / (4 m^2 c^4), c = n.h; 0 where c <= 0",
+    ("beckmann", "physical"): "D = exp((c^2 - 1) / (m^2 c^2)) / (pi m^2 c^4), c = n.h; 0 where c <= 0",
+    ("ggx", "text"): "D = m^2 / (pi ((m^2 - 1) c^2 + 1)^2), c = n.h; 0 where c <= 0",
+    ("ggx", "physical"): "D = m^2 / (pi ((m^2 - 1) c^2 + 1)^2), c = n.h; 0 where c <= 0",
+}
+# terms.g_v_cavity, g1_smith_beckmann, g1_smith_ggx.
+G = {
+    ("v_cavity", "beckmann"): "G = min(1, 2 (n.h)(n.v) / (v.h), 2 (n.h)(n.l) / (v.h))",
+    ("v_cavity", "ggx"): "G = min(1, 2 (n.h)(n.v) / (v.h), 2 (n.h)(n.l) / (v.h))",
+    ("smith", "beckmann"): "G = G1(n.l) G1(n.v), a = x / (m sqrt(1 - x^2)), "
+                           "G1 = (3.535 a + 2.181 a^2) / (1 + 2.276 a + 2.577 a^2) for a < 1.6, else 1",
+    ("smith", "ggx"): "G = G1(n.l) G1(n.v), G1(x) = 2x / (x + sqrt(m^2 + (1 - m^2) x^2))",
+}
+# terms.f_schlick (with n.v or v.h), f_simple.
+F = {
+    "schlick": "F = F0 + (1 - F0)(1 - n.v)^5",
+    "schlick_vh": "F = F0 + (1 - F0)(1 - v.h)^5",
+    "simple": "F = 1 / (1 + n.v)",
+}
+# models._s_text, _s_physical.
+S_COOK_TORRANCE = {
+    "text": "S = F G D / ((n.v)(n.l)); 0 where n.l <= 0 or n.v <= 0; at most 1e30",
+    "physical": "S = pi F G D / (4 n.v); 0 where n.l <= 0 or n.v <= 0; at most 1e30",
+}
+NONE = "none: the model has no such term"
+
+
+def formulas(material: dict) -> dict[str, str]:
+    """{"colour", "ambient", "diffuse", "specular", "S", "D", "F", "G"} -> formula text of
+    the resolved material (with "model") as the shader computes it."""
+    out = {"colour": COLOUR, "ambient": AMBIENT, "diffuse": DIFFUSE, "specular": SPECULAR}
+    model = material["model"]
+    if model != "cook_torrance":
+        return out | {"S": S_OF_MODEL[model], "D": NONE, "F": NONE, "G": NONE}
+    d, g, n = material["distribution"], material["geometry"], material["normalization"]
+    return out | {"S": S_COOK_TORRANCE[n], "D": D[d, n], "F": F[material["fresnel"]], "G": G[g, d]}

@@ -1,0 +1,60 @@
+"""The term kernel: every intermediate quantity of the lighting, per sample, from the same
+functions and the same specialisation as the row kernel ``models.shade_samples``.
+
+``shade_terms(key, ...)`` is ``shade_samples`` with its intermediate values kept: the
+directions come from ``models.directions``, the half vector from ``models.half_vector``,
+D, F, G and S from ``models.specular_terms`` (the overload that puts them together from
+the very term functions ``specular`` uses, chosen by the same literal key), and the three
+summands of ``models.combine`` kept apart. The probe, the float buffers and the term views read
+it; the image's colour comes from ``shade_samples`` itself.
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import literally, njit
+
+from .models import IA, ID, IS, KA, KD, KS, ROW_FASTMATH, directions, half_vector, specular_terms
+from .specialise import call_keyed
+
+__all__ = ["shade_terms", "terms_of", "TERM_ROWS", "N_TERM_ROWS"]
+
+# Rows of the kernel's output, (N_TERM_ROWS, count): name -> (first row, width).
+TERM_ROWS = {"L": (0, 3), "V": (3, 3), "H": (6, 3), "n_dot_l": (9, 1), "n_dot_v": (10, 1), "n_dot_h": (11, 1),
+             "v_dot_h": (12, 1), "D": (13, 1), "F": (14, 1), "G": (15, 1), "S": (16, 1), "ambient": (17, 3),
+             "diffuse": (20, 3), "specular": (23, 3)}
+N_TERM_ROWS = 26
+
+
+@njit(cache=True, error_model="numpy", nogil=True, fastmath=ROW_FASTMATH)
+def shade_terms(key, params, count, n, p, out):
+    """The model ``key`` names over ``count`` samples, n, p (3, count) unit normals and
+    world points: out (N_TERM_ROWS, count) as TERM_ROWS lays out."""
+    literally(key)
+    for i in range(count):
+        nx, ny, nz = n[0, i], n[1, i], n[2, i]
+        lx, ly, lz, vx, vy, vz = directions(params, nx, ny, nz, p[0, i], p[1, i], p[2, i])
+        hx, hy, hz = half_vector(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        d, f, g, s = specular_terms(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        nl = nx * lx + ny * ly + nz * lz
+        diffuse = max(0.0, nl)
+        out[0, i], out[1, i], out[2, i] = lx, ly, lz
+        out[3, i], out[4, i], out[5, i] = vx, vy, vz
+        out[6, i], out[7, i], out[8, i] = hx, hy, hz
+        out[9, i] = nl
+        out[10, i] = nx * vx + ny * vy + nz * vz
+        out[11, i] = nx * hx + ny * hy + nz * hz
+        out[12, i] = vx * hx + vy * hy + vz * hz
+        out[13, i], out[14, i], out[15, i], out[16, i] = d, f, g, s
+        for c in range(3):  # the three summands of models.combine, kept apart
+            out[17 + c, i] = params[KA + c] * params[IA + c]
+            out[20 + c, i] = params[KD + c] * params[ID + c] * diffuse
+            out[23 + c, i] = params[KS + c] * params[IS + c] * s
+
+
+def terms_of(shader, normals: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(N_TERM_ROWS, k) terms of points (k, 3) with unit normals (k, 3) under ``shader``."""
+    n = np.ascontiguousarray(normals.T, dtype=np.float64)
+    p = np.ascontiguousarray(points.T, dtype=np.float64)
+    out = np.empty((N_TERM_ROWS, n.shape[1]))
+    call_keyed(shade_terms, 0, shader.key, shader.params, n.shape[1], n, p, out)
+    return out
