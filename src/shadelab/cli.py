@@ -42,8 +42,14 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("render", help="render headless to a PNG")
     _scene_args(p)
-    p.add_argument("-o", "--output", required=True, metavar="FILE", help="PNG to write")
+    p.add_argument("-o", "--output", required=True, metavar="FILE",
+                   help="file to write, format by extension: .png the image, .npz the float buffers")
     p.add_argument("--frame-json", metavar="FILE", help="also write what the frame was made of (JSON)")
+
+    p = sub.add_parser("probe", help="every term of one pixel's colour")
+    _scene_args(p)
+    p.add_argument("--pixel", required=True, metavar="X,Y", help="the pixel, X from the left, Y from the top")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
 
     p = sub.add_parser("mesh", help="write the polyhedron (.obj, .ply, .stl, .glb)")
     _scene_args(p)
@@ -96,13 +102,43 @@ def _cmd_render(args) -> None:
 
     scene = _load_scene(args)
     out = Path(args.output)
-    if out.suffix.lower() != ".png":
-        raise SceneError(f"output {args.output!r}: unknown extension {out.suffix!r}; allowed is .png")
+    kind = out.suffix.lower()
+    if kind not in (".png", ".npz"):
+        raise SceneError(f"output {args.output!r}: unknown extension {out.suffix!r}; allowed are .png, .npz")
     renderer = Renderer()
-    image = renderer.render(scene)
-    write_atomic(out, encode_png(image))
+    if kind == ".npz":
+        write_atomic(out, _npz_bytes(renderer.render_buffers(scene)))
+    else:
+        image = renderer.render(scene)
+        if renderer.frame.settings.legend and renderer.legend is not None:
+            from .pipeline.legend import burn_legend
+
+            image = burn_legend(image, renderer.legend)
+        write_atomic(out, encode_png(image))
     if args.frame_json:
         write_atomic(Path(args.frame_json), json.dumps(frame_record(renderer.frame)).encode("utf-8"))
+
+
+def _npz_bytes(buffers: dict) -> bytes:
+    import io
+
+    import numpy as np
+
+    data = io.BytesIO()
+    np.savez_compressed(data, **buffers)
+    return data.getvalue()
+
+
+def _cmd_probe(args) -> None:
+    from .pipeline.renderer import Renderer
+    from .probe import format_record, parse_pixel, probe_record
+
+    scene = _load_scene(args)
+    x, y = parse_pixel(args.pixel, scene["render.width"], scene["render.height"])
+    renderer = Renderer()
+    image = renderer.render(scene.updated({"render.show": "colour"}))  # the colour image's pixel
+    record = probe_record(renderer.render_buffers(scene), image, renderer.frame.material, x, y)
+    sys.stdout.write(json.dumps(record, indent=2) + "\n" if args.json else format_record(record))
 
 
 def _cmd_view(args) -> int:
@@ -112,7 +148,7 @@ def _cmd_view(args) -> int:
     return run_viewer(scene, scene_path=args.scene, screenshot=args.screenshot)
 
 
-_COMMANDS = {"mesh": _cmd_mesh, "info": _cmd_info, "scene": _cmd_scene, "render": _cmd_render, "view": _cmd_view}
+_COMMANDS = {"probe": _cmd_probe, "mesh": _cmd_mesh, "info": _cmd_info, "scene": _cmd_scene, "render": _cmd_render, "view": _cmd_view}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -124,6 +124,12 @@ SCHEMA: dict[str, Key] = {k.name: k for k in [
     Key("render.srgb", "bool", False, "encode the output as sRGB (false: values written as computed)"),
     Key("render.ssaa", "int", 1, "k x k supersampling", lo=1, hi=8),
     Key("render.cull", "bool", True, "back-face culling (false leaves only the z-buffer)"),
+    Key("render.show", "enum", "colour", "what the image shows: the colour, or one term in false colour",
+        choices=("colour", "normal", "depth", "n_dot_l", "n_dot_v", "n_dot_h", "D", "F", "G", "S", "diffuse",
+                 "specular", "clipped", "polygons")),
+    Key("render.show_scale", "enum", "auto", "scale of a scalar term view (auto: log for D and S, else linear)",
+        choices=("auto", "linear", "log")),
+    Key("render.legend", "bool", False, "burn the term view's legend (colour bar, range, units) into the image"),
 ]}
 
 # The tables that make the solid: a change in them re-validates and re-tessellates the body.

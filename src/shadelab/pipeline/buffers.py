@@ -28,7 +28,7 @@ from ..shading.specialise import call_keyed
 from .frame import FLAT, GOURAUD, Frame
 from .framebuffer import Target, resolve
 from .setup import ORIG
-from .shade_pass import Surface, _gather_row, _sample
+from .shade_pass import RowScratch, Surface, _gather_row, _sample
 from .vertex_stage import transform_directions, transform_points
 
 __all__ = ["frame_buffers", "encode_colour", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
@@ -52,9 +52,10 @@ def _read_back(vis, setup, surface, key, params, scratch, out_q, out_n, out_p, o
     lit = np.empty((3, width))
     terms = np.empty((N_TERM_ROWS, width))
     bg, background = np.zeros(3, np.uint8), np.zeros(3)  # the scratch target's background: unused
+    row = RowScratch(columns, normals, points)
     k = 0
     for y in range(height):
-        count = _gather_row(vis, setup, surface, scratch, background, bg, y, columns, normals, points)
+        count = _gather_row(vis, setup, surface, scratch, background, bg, y, row)
         shade_samples(key, params, count, normals, points, lit)
         shade_terms(key, params, count, normals, points, terms)
         for i in range(count):
@@ -122,7 +123,7 @@ def _gouraud_terms(frame: Frame, triangle: np.ndarray, side: np.ndarray, q: np.n
 
 def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
     """The float buffers (BUFFER_KEYS, the README's table) of ``frame``, rendered at ssaa 1."""
-    frame = replace(frame, settings=replace(frame.settings, ssaa=1), light_marker=False)
+    frame = replace(frame, settings=replace(frame.settings, ssaa=1, show="colour"), light_marker=False)
     if frame.width * frame.height > MAX_BUFFER_PIXELS:
         raise SceneError(f"render.width x render.height = {frame.width} x {frame.height}: float buffers are "
                          f"made for at most {MAX_BUFFER_PIXELS} pixels")

@@ -34,6 +34,9 @@ class RenderSettings:
     ssaa: int  # k x k samples per pixel
     srgb: bool
     background: np.ndarray  # (3,) linear RGB in [0, 1]
+    show: str = "colour"  # the colour image, or a term view (pipeline/term_views.py)
+    show_scale: str = "auto"
+    legend: bool = False  # shadelab render burns the term view's legend in
 
     @property
     def fills(self) -> bool:
@@ -108,7 +111,8 @@ def _light_of(scene) -> Light:
 def _settings_of(scene) -> RenderSettings:
     return RenderSettings(scene["render.mode"], INTERPOLATIONS.index(scene["render.shading"]), bool(scene["render.cull"]),
                           int(scene["render.ssaa"]), bool(scene["render.srgb"]),
-                          np.asarray(scene["render.background"], float))
+                          np.asarray(scene["render.background"], float), scene["render.show"],
+                          scene["render.show_scale"], bool(scene["render.legend"]))
 
 
 def frame_from_scene(scene, data: MeshData, width: int | None = None, height: int | None = None,

@@ -63,6 +63,7 @@ class Renderer:
         self._framebuffer: Framebuffer | None = None
         self.frame: Frame | None = None  # the last frame rendered (whole, even if drawn in tiles)
         self.drawn: Drawn | None = None
+        self.legend = None  # the last term view's legend (pipeline/term_views.Legend), None for colour
 
     # ---- the scene, read here only -----------------------------------------------
     def mesh_for(self, scene, mesh=None) -> MeshData:
@@ -112,7 +113,10 @@ class Renderer:
         """The frame as a (height, width, 3) uint8 image. Frames over TILE_SAMPLES samples
         are drawn tile by tile, and ``progress(done, total)`` is called after each tile; if
         it returns False the render stops and returns None."""
+        if frame.settings.show != "colour":
+            return self._render_term_view(frame)
         self.frame = frame
+        self.legend = None
         k = frame.settings.ssaa
         timer = None if Renderer._warm else _compile_notice()
         try:
@@ -127,6 +131,18 @@ class Renderer:
                 timer.cancel()
         Renderer._warm = True
         return image
+
+    def _render_term_view(self, frame: Frame) -> np.ndarray:
+        """The frame's term view (render.show) as 8 bits; its legend is left in self.legend."""
+        from .buffers import encode_colour, frame_buffers
+        from .term_views import term_view
+
+        settings = frame.settings
+        buffers = frame_buffers(self, frame)
+        view, self.legend = term_view(buffers, settings.show, settings.show_scale, settings.background,
+                                      frame.material["model"])
+        self.frame = frame
+        return encode_colour(view, False)  # colour-map values are display values already
 
     def _render_tiled(self, frame, progress, size):
         out = np.empty((frame.height, frame.width, 3), np.uint8)

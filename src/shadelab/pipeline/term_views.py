@@ -1,0 +1,130 @@
+"""False-colour term views (``render.show``): a float buffer mapped to colours, with the
+legend that explains them. Scalars use matplotlib's perceptually uniform viridis; D and S
+on a log scale by default (``render.show_scale``); normals as 0.5 + 0.5 N.
+
+Everything is mapped from Renderer.render_buffers, so a view shows exactly the numbers the
+probe reports and the colour image was made of."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..scene import SCHEMA
+
+__all__ = ["SHOWS", "SCALES", "Legend", "term_view"]
+
+SHOWS = SCHEMA["render.show"].choices  # "colour" first: the image itself
+SCALES = SCHEMA["render.show_scale"].choices
+COLOUR_MAP = "viridis"
+_LOG_SPAN = 1e6  # a log view covers at most six decades below its maximum
+_NO_TERM_GREY = 0.35
+_LUMA = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709 luminance of linear RGB
+
+# View -> (title, units, fixed range or None for the data's own).
+_SCALARS = {
+    "depth": ("depth: distance from the eye's plane", "world units", None),
+    "n_dot_l": ("N·L", "cosine", (-1.0, 1.0)),
+    "n_dot_v": ("N·V", "cosine", (-1.0, 1.0)),
+    "n_dot_h": ("N·H", "cosine", (-1.0, 1.0)),
+    "D": ("D: microfacet distribution", "1/sr", None),
+    "F": ("F: Fresnel reflectance", "fraction", (0.0, 1.0)),
+    "G": ("G: shadowing-masking", "fraction", (0.0, 1.0)),
+    "S": ("S: specular factor", "dimensionless", None),
+    "diffuse": ("diffuse: kd·Id·max(0, N·L), luminance", "linear RGB", None),
+    "specular": ("specular: ks·Is·S, luminance", "linear RGB", None),
+}
+
+
+@dataclass(frozen=True)
+class Legend:
+    """What a view's colours mean. ``colour_map`` None: no bar (the colour image);
+    ``swatches``: discrete colours instead of a bar (polygons, normal axes)."""
+
+    title: str
+    units: str = ""
+    lo: float = 0.0
+    hi: float = 1.0
+    scale: str = "linear"
+    colour_map: str | None = None
+    note: str = ""
+    swatches: tuple = ()
+
+
+def _lut(name: str) -> np.ndarray:
+    from matplotlib import colormaps
+
+    return colormaps[name](np.linspace(0.0, 1.0, 256))[:, :3]
+
+
+def _scalar_view(values, mask, title, units, fixed, scale):
+    body = values[mask].astype(np.float64)
+    finite_hi = float(body.max()) if body.size else 1.0
+    if scale == "log":
+        positive = body[body > 0.0]
+        hi = float(positive.max()) if positive.size else 1.0
+        lo = max(float(positive.min()) if positive.size else hi / _LOG_SPAN, hi / _LOG_SPAN)
+        t = (np.log10(np.maximum(body, lo)) - np.log10(lo)) / max(np.log10(hi) - np.log10(lo), 1e-12)
+    else:
+        lo, hi = fixed if fixed else ((float(body.min()) if body.size else 0.0), finite_hi)
+        if fixed is None and units != "world units":
+            lo = min(lo, 0.0)
+        t = (body - lo) / max(hi - lo, 1e-30)
+    index = np.clip(np.rint(np.clip(t, 0.0, 1.0) * 255.0), 0, 255).astype(np.int64)
+    return _lut(COLOUR_MAP)[index], Legend(title, units, lo, hi, scale, COLOUR_MAP)
+
+
+def _clipped(colour, mask):
+    """Channels over 1 lit by how far over (black: at most 1; the body's luminance dimmed
+    underneath so its shape still shows); a channel never goes below 0 (every term >= 0)."""
+    c = colour[mask].astype(np.float64)
+    excess = np.maximum(c - 1.0, 0.0)
+    top = float(excess.max()) if excess.size else 0.0
+    rgb = np.where(excess > 0.0, 0.25 + 0.75 * excess / max(top, 1e-30), 0.0)
+    dim = 0.25 * np.clip(c @ _LUMA, 0.0, 1.0)[:, None]
+    rgb = np.where((excess > 0.0).any(axis=1)[:, None], rgb, dim)
+    legend = Legend("clipped: colour - 1 per channel (R, G, B lit where it clamps)", "linear colour", 0.0, top,
+                    "linear", "gray", note=f"{(excess > 0).any(axis=1).mean():.1%} of the body clips")
+    return rgb, legend
+
+
+def _polygons(polygon, mask):
+    """Each polygon its own colour: tab20 stepped by 7 so neighbouring indices differ."""
+    lut = _lut_discrete()
+    index = polygon[mask].astype(np.int64)
+    legend = Legend("polygons: index mod 20 (neighbours differ)", "index", 0, int(index.max()) if index.size else 0,
+                    swatches=tuple(tuple(c) for c in lut))
+    return lut[(index * 7) % 20], legend
+
+
+def _lut_discrete():
+    from matplotlib import colormaps
+
+    return np.asarray(colormaps["tab20"].colors)[:, :3]
+
+
+def term_view(buffers: dict, show: str, scale: str, background, model: str) -> tuple[np.ndarray, Legend]:
+    """(H, W, 3) float linear colours in [0, 1] of the view ``show`` (not "colour"), and its
+    legend. Off the body: the background."""
+    mask = buffers["mask"]
+    out = np.empty(mask.shape + (3,))
+    out[:] = background
+    if show == "normal":
+        out[mask] = 0.5 + 0.5 * buffers["normal"][mask]
+        legend = Legend("normal: RGB = 0.5 + 0.5·N (world x, y, z)", "unit vector", -1.0, 1.0,
+                        swatches=((1, 0.5, 0.5), (0.5, 1, 0.5), (0.5, 0.5, 1)))
+    elif show == "clipped":
+        out[mask], legend = _clipped(buffers["colour"], mask)
+    elif show == "polygons":
+        out[mask], legend = _polygons(buffers["polygon"], mask)
+    else:
+        title, units, fixed = _SCALARS[show]
+        values = buffers[show]
+        if values.ndim == 3:  # diffuse, specular: their luminance
+            values = values @ _LUMA.astype(np.float32)
+        if np.isnan(values[mask]).all() and mask.any():
+            out[mask] = _NO_TERM_GREY
+            return out, Legend(title, note=f"the {model} model has no {show}")
+        chosen = scale if scale != "auto" else ("log" if show in ("D", "S") else "linear")
+        out[mask], legend = _scalar_view(values, mask, title, units, fixed, chosen)
+    return out, legend
