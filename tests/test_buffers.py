@@ -1,0 +1,286 @@
+"""The float buffers and the probe against independent computations: the published
+formulas in numpy, the ray through the pixel centre from the frame's own matrices, and the
+triangle's plane from the mesh. For every model x interpolation."""
+import math
+
+import numpy as np
+import pytest
+
+from shadelab import Scene
+from shadelab.pipeline.buffers import BUFFER_KEYS, encode_colour
+from shadelab.probe import probe_record
+
+MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
+INTERPOLATIONS = ("flat", "gouraud", "phong")
+CT_VARIANTS = [("beckmann", "v_cavity", "schlick", "text"), ("ggx", "smith", "schlick_vh", "physical"),
+               ("beckmann", "smith", "simple", "physical"), ("ggx", "v_cavity", "simple", "text")]
+
+
+def scene_of(model, interpolation, variant=CT_VARIANTS[0], **more):
+    d, g, f, n = variant
+    return Scene.default().updated({"material.model": model, "render.shading": interpolation,
+                                    "material.distribution": d, "material.geometry": g, "material.fresnel": f,
+                                    "material.normalization": n, "render.width": 96, "render.height": 72,
+                                    "tessellation.segments": 24, "object.scale": 1.6, **more})
+
+
+# ---- the published formulas, written again in numpy -------------------------------------
+def d_formula(c, m, distribution, normalization):
+    c = np.asarray(c, float)
+    if distribution == "ggx":  # Walter et al. 2007, eq. 33
+        return np.where(c > 0, m * m / (np.pi * ((m * m - 1) * c * c + 1) ** 2), 0.0)
+    norm = 4.0 if normalization == "text" else np.pi  # Cook & Torrance 1982; Walter et al. eq. 25
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        d = np.exp((c * c - 1) / (m * m * c * c)) / (norm * m * m * c ** 4)
+    return np.where(c > 0, d, 0.0)
+
+
+def g1_formula(x, m, distribution):
+    x = np.asarray(x, float)
+    if distribution == "ggx":  # Walter et al. 2007, eq. 34
+        return np.where(x > 0, 2 * x / (x + np.sqrt(m * m + (1 - m * m) * x * x)), 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = x / (m * np.sqrt(1 - x * x))  # Walter et al. 2007, eq. 27
+        g = np.where(a < 1.6, (3.535 * a + 2.181 * a * a) / (1 + 2.276 * a + 2.577 * a * a), 1.0)
+    return np.where(x > 0, g, 0.0)
+
+
+def g_formula(nh, nv, nl, vh, m, geometry, distribution):
+    if geometry == "smith":
+        return g1_formula(nl, m, distribution) * g1_formula(nv, m, distribution)
+    return np.minimum(1.0, np.minimum(2 * nh * nv / vh, 2 * nh * nl / vh))  # Blinn 1977
+
+
+def f_formula(nv, vh, f0, fresnel):
+    if fresnel == "simple":
+        return 1.0 / (1.0 + nv)
+    c = nv if fresnel == "schlick" else vh  # Schlick 1994
+    return f0 + (1 - f0) * (1 - c) ** 5
+
+
+def s_formula(b, material, r_dot_v):
+    """S of the model from the buffers' dot products (and R.V for Phong)."""
+    nl, nv, nh, vh = (b[k].astype(float) for k in ("n_dot_l", "n_dot_v", "n_dot_h", "v_dot_h"))
+    model = material["model"]
+    if model == "lambert":
+        return np.zeros_like(nl)
+    if model == "phong":
+        return np.where(nl > 0, np.maximum(r_dot_v, 0) ** material["shininess"], 0.0)
+    if model == "blinn_phong":
+        return np.where(nl > 0, np.maximum(nh, 0) ** material["shininess"], 0.0)
+    d, f, g = b["D"].astype(float), b["F"].astype(float), b["G"].astype(float)
+    if material["normalization"] == "text":
+        s = f * g * d / (nv * nl)
+    else:
+        s = np.pi * f * g * d / (4 * nv)
+    return np.where((nl > 0) & (nv > 0), s, 0.0)
+
+
+# ---- helpers ------------------------------------------------------------------------------
+def body_pixels(mask, count=40, seed=1):
+    """Pixels spread over the whole body: a fixed-seed sample of the covered ones."""
+    ys, xs = np.nonzero(mask)
+    pick = np.random.default_rng(seed).choice(len(ys), size=min(count, len(ys)), replace=False)
+    return list(zip(xs[pick], ys[pick]))
+
+
+def pixel_ray(frame, x, y):
+    """World-space origin and unit direction of the ray through pixel (x, y)'s centre, by
+    unprojecting two NDC points with the frame's clip_from_world (README's window map)."""
+    x_ndc, y_ndc = 2 * (x + 0.5) / frame.width - 1, 1 - 2 * (y + 0.5) / frame.height
+    inv = np.linalg.inv(frame.clip_from_world)
+    a, b = (inv @ [x_ndc, y_ndc, z, 1.0] for z in (-1.0, 1.0))
+    a, b = a[:3] / a[3], b[:3] / b[3]
+    return a, (b - a) / np.linalg.norm(b - a)
+
+
+def world_triangle(frame, t):
+    mesh = frame.mesh.mesh
+    p = mesh.positions[mesh.triangles[t]]
+    return (np.c_[p, np.ones(3)] @ frame.world_from_model.T)[:, :3]
+
+
+@pytest.fixture(scope="module")
+def rendered():
+    """(scene, image, buffers, frame) per case, rendered once for the module."""
+    from shadelab.pipeline import Renderer
+
+    r, cache = Renderer(), {}
+
+    def get(model, interpolation, variant=CT_VARIANTS[0]):
+        key = (model, interpolation, variant)
+        if key not in cache:
+            scene = scene_of(model, interpolation, variant)
+            image = r.render(scene)
+            buffers = r.render_buffers(scene)
+            cache[key] = (scene, image, buffers, r.frame)
+        return cache[key]
+    return get
+
+
+CASES = [(m, i, CT_VARIANTS[0]) for m in MODELS for i in INTERPOLATIONS] + \
+        [("cook_torrance", i, v) for v in CT_VARIANTS[1:] for i in ("phong", "gouraud")]
+
+
+@pytest.mark.parametrize("model, interpolation, variant", CASES)
+def test_probe_equals_buffers_and_png(rendered, model, interpolation, variant):
+    scene, image, b, frame = rendered(model, interpolation, variant)
+    assert set(b) == set(BUFFER_KEYS)
+    assert b["mask"].sum() > 300
+    # The whole PNG is the encoded colour buffer, exactly (shaded mode, ssaa 1).
+    assert np.array_equal(encode_colour(b["colour"], False), image)
+    for x, y in body_pixels(b["mask"]):
+        record = probe_record(b, image, frame.material, int(x), int(y))
+        assert record["hit"] and record["pixel"] == [x, y]
+        assert record["colour_8bit"] == list(image[y, x])
+        for key in BUFFER_KEYS[1:]:
+            value = b[key][y, x]
+            got = record[key]
+            if isinstance(got, list):
+                assert np.array_equal(np.float32(got), value), key
+            elif got is None:
+                assert np.isnan(value) and model != "cook_torrance", key
+            else:
+                assert got == value, key
+
+
+@pytest.mark.parametrize("model, interpolation, variant", CASES)
+def test_position_on_the_pixel_ray_and_the_triangle_plane(rendered, model, interpolation, variant):
+    scene, image, b, frame = rendered(model, interpolation, variant)
+    radius = frame.mesh.radius * 1.6
+    for x, y in body_pixels(b["mask"], seed=2):
+        p = b["position"][y, x].astype(float)
+        origin, direction = pixel_ray(frame, x, y)
+        off_ray = np.linalg.norm(np.cross(p - origin, direction))
+        # The rasterizer snaps vertices to 1/256 pixel (README), so the point is the
+        # triangle's at barycentrics up to 1/512 pixel off in x and y: 1/256 of a pixel's
+        # world size at that depth bounds it (a pixel is ~1/25 of the body's radius here).
+        pixel_world = 2 * b["depth"][y, x] * math.tan(math.radians(frame.camera.fov) / 2) / frame.height
+        assert off_ray < pixel_world / 256
+        a, bb, c = world_triangle(frame, b["triangle"][y, x])
+        n = np.cross(bb - a, c - a)
+        assert abs(np.dot(p - a, n / np.linalg.norm(n))) < 2e-6 * radius
+        assert frame.mesh.mesh.triangle_polygon[b["triangle"][y, x]] == b["polygon"][y, x]
+        # depth: distance from the eye's plane (the camera looks down -z from z = distance)
+        eye_z = frame.camera.eye_world[2]
+        assert abs(b["depth"][y, x] - (eye_z - p[2])) < 1e-5 * eye_z
+    assert np.all(np.isinf(b["depth"][~b["mask"]])) and np.all(b["triangle"][~b["mask"]] == -1)
+
+
+def _independent_terms(b, material, sel):
+    """D, F, G, S, ambient, diffuse and specular from dot products by the formulas above."""
+    m, f0 = material["roughness"], material["f0"]
+    dots = {k: b[k][sel].astype(float) for k in ("n_dot_l", "n_dot_v", "n_dot_h", "v_dot_h")}
+    n, l, v = (b[k][sel].astype(float) for k in ("normal", "L", "V"))
+    r_dot_v = np.einsum("ij,ij->i", 2 * dots["n_dot_l"][:, None] * n - l, v)
+    out = {}
+    if material["model"] == "cook_torrance":
+        d, g, f, norm = (material[k] for k in ("distribution", "geometry", "fresnel", "normalization"))
+        out["D"] = d_formula(dots["n_dot_h"], m, d, norm)
+        out["F"] = f_formula(dots["n_dot_v"], dots["v_dot_h"], f0, f)
+        out["G"] = g_formula(dots["n_dot_h"], dots["n_dot_v"], dots["n_dot_l"], dots["v_dot_h"], m, g, d)
+    sub = {k: b[k][sel] for k in ("n_dot_l", "n_dot_v", "n_dot_h", "v_dot_h", "D", "F", "G")}
+    out["S"] = s_formula(sub, material, r_dot_v)
+    return out
+
+
+@pytest.mark.parametrize("model, interpolation, variant", CASES)
+def test_terms_equal_the_formulas_of_the_dot_products(rendered, model, interpolation, variant):
+    scene, image, b, frame = rendered(model, interpolation, variant)
+    material, mask = frame.material, b["mask"]
+    # Cosines near 0 lose their relative precision in float32; S divides by them.
+    sel = mask & (b["n_dot_l"] > 0.02) & (b["n_dot_v"] > 0.02)
+    if interpolation == "gouraud":
+        return check_gouraud_is_interpolated(b, frame, sel)
+    want = _independent_terms(b, material, sel)
+    for key, value in want.items():
+        np.testing.assert_allclose(b[key][sel], value, rtol=3e-4, atol=1e-6, err_msg=key)
+    if model != "cook_torrance":
+        assert np.isnan(b["D"]).all() and np.isnan(b["F"]).all() and np.isnan(b["G"]).all()
+    light = frame.light
+    np.testing.assert_allclose(b["ambient"][mask], np.broadcast_to(np.multiply(material["ambient"], light.ambient),
+                                                                   b["ambient"][mask].shape), rtol=1e-6)
+    np.testing.assert_allclose(b["diffuse"][mask], np.multiply(material["diffuse"], light.diffuse)
+                               * np.maximum(0, b["n_dot_l"][mask])[:, None], rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(b["specular"][mask], np.multiply(material["specular"], light.specular)
+                               * b["S"][mask][:, None], rtol=1e-5, atol=1e-7)
+    np.testing.assert_allclose(b["colour"][mask], b["ambient"][mask] + b["diffuse"][mask] + b["specular"][mask],
+                               rtol=1e-5, atol=1e-6)
+    # The vectors: unit, and L, V towards the light and the eye from the shading point
+    # (the pixel's point per pixel; the polygon's centroid when flat).
+    point = b["position"][mask].astype(float)
+    if interpolation == "flat":
+        centroids = (np.c_[frame.mesh.polygon_centroids, np.ones(len(frame.mesh.polygon_centroids))]
+                     @ frame.world_from_model.T)[:, :3]
+        point = centroids[b["polygon"][mask]]
+    unit = lambda a: a / np.linalg.norm(a, axis=-1, keepdims=True)  # noqa: E731
+    np.testing.assert_allclose(b["L"][mask], unit(light.position - point), atol=2e-6)
+    np.testing.assert_allclose(b["V"][mask], unit(frame.camera.eye_world - point), atol=2e-6)
+    np.testing.assert_allclose(b["H"][mask], unit(b["L"][mask] + b["V"][mask].astype(float)), atol=2e-6)
+    np.testing.assert_allclose(np.einsum("ij,ij->i", b["normal"][mask], b["L"][mask]), b["n_dot_l"][mask], atol=2e-6)
+
+
+def check_gouraud_is_interpolated(b, frame, sel):
+    """Gouraud lights the vertices: each pixel's terms are its triangle's vertex terms
+    (formulas at the vertices, computed here from the mesh) weighted by the pixel's
+    barycentrics of its world position (equal to the perspective-correct ones)."""
+    material, light, mesh = frame.material, frame.light, frame.mesh.mesh
+    ys, xs = np.nonzero(sel)
+    pick = np.random.default_rng(3).choice(len(ys), size=min(40, len(ys)), replace=False)
+    for y, x in zip(ys[pick], xs[pick]):
+        t = b["triangle"][y, x]
+        corners = world_triangle(frame, t)
+        rot = frame.world_from_model[:3, :3]
+        n = mesh.normals[mesh.triangles[t]] @ rot.T
+        n = n / np.linalg.norm(n, axis=1, keepdims=True)
+        l = light.position - corners
+        v = frame.camera.eye_world - corners
+        l, v = (a / np.linalg.norm(a, axis=1, keepdims=True) for a in (l, v))
+        h = (l + v) / np.linalg.norm(l + v, axis=1, keepdims=True)
+        vertex = {"n_dot_l": np.sum(n * l, 1), "n_dot_v": np.sum(n * v, 1), "n_dot_h": np.sum(n * h, 1),
+                  "v_dot_h": np.sum(v * h, 1), "normal": n, "L": l, "V": v}
+        if material["model"] == "cook_torrance":
+            d, g, f, norm = (material[k] for k in ("distribution", "geometry", "fresnel", "normalization"))
+            m = material["roughness"]
+            vertex["D"] = d_formula(vertex["n_dot_h"], m, d, norm)
+            vertex["F"] = f_formula(vertex["n_dot_v"], vertex["v_dot_h"], material["f0"], f)
+            vertex["G"] = g_formula(vertex["n_dot_h"], vertex["n_dot_v"], vertex["n_dot_l"], vertex["v_dot_h"],
+                                    m, g, d)
+        else:
+            vertex.update(D=np.full(3, np.nan), F=np.full(3, np.nan), G=np.full(3, np.nan))
+        r_dot_v = np.sum((2 * vertex["n_dot_l"][:, None] * n - l) * v, 1)
+        vertex["S"] = s_formula(vertex, material, r_dot_v)
+        # barycentrics of the pixel's world position in its triangle
+        p = b["position"][y, x].astype(float)
+        a, bb, c = corners
+        area = np.cross(bb - a, c - a)
+        w1 = np.dot(np.cross(p - a, c - a), area) / np.dot(area, area)
+        w2 = np.dot(np.cross(bb - a, p - a), area) / np.dot(area, area)
+        w = np.array([1 - w1 - w2, w1, w2])
+        for key in ("n_dot_l", "n_dot_v", "n_dot_h", "v_dot_h", "D", "F", "G", "S"):
+            want = float(w @ vertex[key])
+            if math.isnan(want):
+                assert np.isnan(b[key][y, x]), key
+            else:
+                assert abs(b[key][y, x] - want) <= 2e-4 * abs(want) + 2e-5, (key, b[key][y, x], want)
+
+
+def test_buffers_at_ssaa_are_one_sample_per_pixel(renderer):
+    scene = scene_of("cook_torrance", "phong", **{"render.ssaa": 3})
+    b = renderer.render_buffers(scene)
+    assert b["mask"].shape == (72, 96) and b["colour"].shape == (72, 96, 3)
+    one = renderer.render_buffers(scene.updated({"render.ssaa": 1}))
+    assert all(np.array_equal(b[k], one[k], equal_nan=True) for k in BUFFER_KEYS)
+
+
+def test_buffers_are_finite_but_depth_and_missing_terms(renderer):
+    b = renderer.render_buffers(scene_of("phong", "phong"))
+    for key in BUFFER_KEYS:
+        if key in ("D", "F", "G"):
+            assert np.isnan(b[key]).all()
+        elif key == "depth":
+            assert np.isfinite(b[key][b["mask"]]).all() and np.isposinf(b[key][~b["mask"]]).all()
+        else:
+            assert np.isfinite(b[key]).all(), key
+    assert b["mask"].dtype == bool and b["triangle"].dtype == np.int32 and b["position"].dtype == np.float32
+    np.testing.assert_allclose(np.linalg.norm(b["normal"][b["mask"]], axis=1), 1.0, atol=1e-6)

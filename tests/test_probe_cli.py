@@ -1,0 +1,77 @@
+"""`shadelab probe` and `shadelab render -o frame.npz`, through the console script."""
+import json
+
+import numpy as np
+from PIL import Image
+
+from shadelab.pipeline.buffers import BUFFER_KEYS
+from test_cli import assert_user_error, run
+
+SMALL = ["--set", "render.width=80", "--set", "render.height=60", "--set", "tessellation.segments=20",
+         "--set", "object.scale=1.6"]
+
+
+def test_npz_holds_the_buffers_and_the_png_is_their_encoded_colour(tmp_path):
+    r = run("render", "-o", str(tmp_path / "f.npz"), *SMALL)
+    assert r.returncode == 0, r.stderr
+    r = run("render", "-o", str(tmp_path / "f.png"), *SMALL)
+    assert r.returncode == 0, r.stderr
+    with np.load(tmp_path / "f.npz") as data:
+        b = {k: data[k] for k in data.files}
+    assert set(b) == set(BUFFER_KEYS)
+    assert b["mask"].shape == (60, 80) and b["mask"].dtype == bool
+    assert b["triangle"].dtype == np.int32 and b["polygon"].dtype == np.int32
+    assert all(b[k].dtype == np.float32 for k in BUFFER_KEYS[3:])
+    assert b["colour"].shape == (60, 80, 3) and b["n_dot_l"].shape == (60, 80)
+    png = np.asarray(Image.open(tmp_path / "f.png").convert("RGB"))
+    # linear output, no tone map: clamp, then x * 255 rounded to nearest
+    encoded = (np.clip(b["colour"].astype(np.float64), 0, 1) * 255 + 0.5).astype(np.uint8)
+    assert np.array_equal(encoded, png)
+    assert not list(tmp_path.glob(".*tmp"))  # written atomically: no temporary left behind
+
+
+def test_probe_json_matches_the_npz_and_the_png(tmp_path):
+    run("render", "-o", str(tmp_path / "f.npz"), *SMALL)
+    run("render", "-o", str(tmp_path / "f.png"), *SMALL)
+    b = np.load(tmp_path / "f.npz")
+    png = np.asarray(Image.open(tmp_path / "f.png").convert("RGB"))
+    ys, xs = np.nonzero(b["mask"])
+    x, y = int(xs[len(xs) // 2]), int(ys[len(ys) // 2])
+    r = run("probe", "--pixel", f"{x},{y}", "--json", *SMALL)
+    assert r.returncode == 0, r.stderr
+    rec = json.loads(r.stdout)
+    assert rec["hit"] is True and rec["pixel"] == [x, y]
+    for key in BUFFER_KEYS[1:]:
+        assert np.array_equal(np.asarray(rec[key], np.float32 if key not in ("triangle", "polygon") else np.int32),
+                              b[key][y, x]), key
+    assert rec["colour_8bit"] == png[y, x].tolist()
+    for key in ("R", "theta_l", "theta_v", "theta_h", "theta_d", "formulas"):
+        assert key in rec
+    n, l = np.array(rec["normal"]), np.array(rec["L"])
+    np.testing.assert_allclose(rec["R"], 2 * np.dot(n, l) * n - l, atol=1e-9)
+    assert abs(np.cos(np.radians(rec["theta_l"])) - rec["n_dot_l"]) < 1e-6
+    assert abs(np.cos(np.radians(rec["theta_d"])) - np.dot(l, rec["H"])) < 1e-6
+    assert abs(np.cos(np.radians(rec["theta_d"])) - rec["v_dot_h"]) < 1e-5  # l.h = v.h: h bisects them
+    assert rec["formulas"]["D"].startswith("D = exp((c^2 - 1) / (m^2 c^2)) / (4 m^2 c^4)")  # the default
+
+
+def test_probe_off_the_body_says_only_so_and_json_has_no_nan():
+    r = run("probe", "--pixel", "0,0", "--json", *SMALL)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout) == {"pixel": [0, 0], "hit": False}
+    r = run("probe", "--pixel", "40,30", "--json", "--set", "material.model=phong", *SMALL)
+    assert "NaN" not in r.stdout
+    rec = json.loads(r.stdout)
+    assert rec["hit"] and rec["D"] is None and rec["F"] is None and rec["G"] is None
+    assert rec["formulas"]["S"].startswith("S = max(0, r.v)^s")
+    text = run("probe", "--pixel", "40,30", *SMALL).stdout
+    assert "colour_8bit" in text and "formula S" in text
+
+
+def test_bad_pixel_and_bad_term_view_are_user_errors(tmp_path):
+    for bad in ("80,0", "-1,3", "3", "a,b", "1,2,3", "0,60"):
+        assert_user_error(run("probe", f"--pixel={bad}", *SMALL), "--pixel", "0 <= X < 80")
+    assert_user_error(run("render", "-o", str(tmp_path / "x.png"), "--set", "render.show=nope"), "render.show",
+                      '"clipped"')
+    assert_user_error(run("render", "-o", str(tmp_path / "x.npz"), "--set", "render.show_scale=cubic"),
+                      "render.show_scale")
