@@ -11,7 +11,7 @@ from .errors import SceneError
 from .pipeline.buffers import BUFFER_KEYS
 from .shading.formulas import formulas
 
-__all__ = ["probe_record", "parse_pixel", "format_record", "ANGLES"]
+__all__ = ["probe_record", "parse_pixel", "format_record", "format_value", "ANGLES"]
 
 # Angle name -> the two unit vectors it is between (degrees in the record). theta_d is the
 # "difference angle" of Rusinkiewicz (1998) and Burley (2012): between l and h (= v and h).
@@ -66,22 +66,20 @@ def probe_record(buffers: dict, image: np.ndarray, material: dict, x: int, y: in
     return record
 
 
+def format_value(value) -> str:
+    """One record value as text: 6 significant digits, lists in brackets."""
+    if isinstance(value, list):
+        return "[" + ", ".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in value) + "]"
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if value is None:
+        return "none (the model has no such term)"
+    return str(value).lower() if isinstance(value, bool) else str(value)
+
+
 def format_record(record: dict) -> str:
     """The record as an aligned text table (the CLI's output without --json)."""
-    lines = []
-    width = max(len(k) for k in record)
-    for key, value in record.items():
-        if key == "formulas":
-            continue
-        if isinstance(value, list):
-            shown = "[" + ", ".join(f"{v:.6g}" if isinstance(v, float) else str(v) for v in value) + "]"
-        elif isinstance(value, float):
-            shown = f"{value:.6g}"
-        elif value is None:
-            shown = "none (the model has no such term)"
-        else:
-            shown = str(value).lower() if isinstance(value, bool) else str(value)
-        lines.append(f"{key:<{width}}  {shown}")
-    for term, text in record.get("formulas", {}).items():
-        lines.append(f"{'formula ' + term:<{width}}  {text}")
-    return "\n".join(lines) + "\n"
+    rows = [(k, format_value(v)) for k, v in record.items() if k != "formulas"]
+    rows += [(f"formula {k}", v) for k, v in record.get("formulas", {}).items()]
+    width = max(len(k) for k, _ in rows)
+    return "".join(f"{k:<{width}}  {v}\n" for k, v in rows)

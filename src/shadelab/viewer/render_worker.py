@@ -32,6 +32,7 @@ class RenderResult:
     mesh: object
     frame: object = None  # the pipeline's Frame: matrices the viewport maps gestures with
     error: str | None = None
+    legend: object = None  # the term view's legend (pipeline.term_views.Legend), None for the colour image
 
 
 class RenderWorker(QObject):
@@ -74,7 +75,7 @@ class RenderWorker(QObject):
                 image = self.renderer.render(request.scene, request.width, request.height,
                                              light_marker=request.light_marker)
                 result = RenderResult(request, image, 1000 * (time.perf_counter() - start), self.renderer.mesh,
-                                      self.renderer.frame)
+                                      self.renderer.frame, legend=self.renderer.legend)
             except Exception as e:  # a bug, not a user error: keep the window alive and say so
                 traceback.print_exc()
                 result = RenderResult(request, None, 0.0, None, None, f"{e.__class__.__name__}: {e}")

@@ -28,6 +28,7 @@ class Viewport(QWidget):
 
     changed = Signal(dict)
     reset_requested = Signal()
+    probe_requested = Signal(QPointF)  # Alt+click, or a click with the probe tool on
 
     def __init__(self, controller, parent=None):
         super().__init__(parent)
@@ -43,6 +44,8 @@ class Viewport(QWidget):
         self.interacting = False
         self._refine = QTimer(self, singleShot=True, interval=_REFINE_DELAY_MS)
         self._refine.timeout.connect(self._end_interaction)
+        self.overlays = []  # callables (painter, viewport) drawn over the frame (the probe's arrows)
+        self.probe_tool_active = lambda: False
 
     # ---- frames -------------------------------------------------------------------
     def show_frame(self, image: np.ndarray) -> None:
@@ -66,6 +69,8 @@ class Viewport(QWidget):
         if self.image is not None:
             painter.setRenderHint(QPainter.SmoothPixmapTransform, True)
             painter.drawImage(QRectF(self.rect()), self.image)
+        for overlay in self.overlays:
+            overlay(painter, self)
         painter.end()
 
     def resizeEvent(self, event):
@@ -86,6 +91,10 @@ class Viewport(QWidget):
     def mousePressEvent(self, event):
         pos, mods, button = event.position(), event.modifiers(), event.button()
         kind = None
+        if button == Qt.LeftButton and (mods & Qt.AltModifier or self.probe_tool_active()):
+            self.probe_requested.emit(pos)
+            event.accept()
+            return
         if button == Qt.LeftButton:
             marker = self._light_on_screen() if self.show_light else None
             on_marker = marker is not None and math.hypot(pos.x() - marker.x(), pos.y() - marker.y()) < _MARKER_GRAB

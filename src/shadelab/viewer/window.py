@@ -13,7 +13,9 @@ from ..files import write_atomic
 from ..scene import Scene
 from .exports import ExportImageDialog, export_image, export_mesh_dialog
 from .panel import Panel
+from .probe_dock import install_probe
 from .render_worker import RenderRequest, RenderWorker
+from .term_view_dock import install_term_views
 from .viewport import Viewport
 
 __all__ = ["MainWindow"]
@@ -66,6 +68,7 @@ class MainWindow(QMainWindow):
         self.status = QLabel()
         self.statusBar().addPermanentWidget(self.status, 1)
         self._build_menus()
+        self.probe = install_probe(self)
         self.panel.show_scene(scene)
         self.resize(1200, 800)
         self._restore_layout()
@@ -123,6 +126,8 @@ class MainWindow(QMainWindow):
             return
         self.viewport.show_frame(result.image)
         self.last_frame = result.frame
+        self.term_views.frame_shown(result.legend)
+        self.probe.frame_shown(result.frame)
         if self._frames_shown:  # the first frame also loads the kernels: no guide to speed
             # Predict a full-size frame from this one, whatever size it was drawn at.
             full = self.viewport.render_size(None)
@@ -176,6 +181,7 @@ class MainWindow(QMainWindow):
             self._action(view, text, lambda _=False, n=name, v=value: self.apply({n: v}), key,
                          f"{name} = \"{value}\"")
         view.addSeparator()
+        self.term_views = install_term_views(self, view)
         self._action(view, "Show/hide the &light marker", self.toggle_light, "L")
         self._action(view, "&Reset view", self.reset_view, "R", "Back to the scene's own rotation, scale and "
                                                                 "translation (also: double-click)")
@@ -280,4 +286,5 @@ class MainWindow(QMainWindow):
         s.setValue("geometry", self.saveGeometry())
         s.setValue("state", self.saveState())
         self.worker.stop()
+        self.probe.stop()
         event.accept()

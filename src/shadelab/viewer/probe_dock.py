@@ -1,0 +1,172 @@
+"""The probe tool: pin a probe on the body (Alt+click, or click with the toolbar's Probe
+tool on), see every term of that pixel in a dock, kept live as anything changes.
+
+The pinned point is kept in model space, so it stays on the body as the body turns: each
+shown frame re-projects it with the frame's matrices and probes the pixel it falls on
+(ProbeWorker, the same code as ``shadelab probe``). Where the body hides the point, the
+table shows the pixel in front of it and says so; the arrows are then dashed."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from PySide6.QtCore import QObject, QPointF, Qt, Signal
+from PySide6.QtGui import QAction
+from PySide6.QtWidgets import (QDockWidget, QHeaderView, QLabel, QTableWidget, QTableWidgetItem, QVBoxLayout,
+                               QWidget)
+
+from ..linalg import window_from_ndc
+from ..probe import format_value
+from .probe_overlay import draw_probe
+from .probe_worker import ProbeJob, ProbeWorker, model_from_world
+
+__all__ = ["ProbeDock", "ProbeTool", "install_probe"]
+
+_HIDDEN_TOLERANCE = 1e-3  # window depth: the pinned point counts as seen within this
+
+
+class ProbeDock(QDockWidget):
+    """The table: one row per value of the probe record, then the formulas."""
+
+    def __init__(self, parent=None):
+        super().__init__("Probe", parent)
+        self.setObjectName("probe")
+        body = QWidget()
+        layout = QVBoxLayout(body)
+        self.status = QLabel("Alt+click the body (or use the Probe tool) to pin a probe.")
+        self.status.setWordWrap(True)
+        self.table = QTableWidget(0, 2)
+        self.table.setHorizontalHeaderLabels(["term", "value"])
+        self.table.horizontalHeader().setSectionResizeMode(1, QHeaderView.Stretch)
+        self.table.verticalHeader().setVisible(False)
+        self.table.setEditTriggers(QTableWidget.NoEditTriggers)
+        layout.addWidget(self.status)
+        layout.addWidget(self.table)
+        self.setWidget(body)
+
+    def show_record(self, record: dict | None, note: str = "") -> None:
+        rows = [] if record is None else [(k, format_value(v)) for k, v in record.items() if k != "formulas"]
+        if record is not None:
+            rows += [(f"formula {k}", v) for k, v in record.get("formulas", {}).items()]
+        self.table.setRowCount(len(rows))
+        for i, (key, text) in enumerate(rows):
+            self.table.setItem(i, 0, QTableWidgetItem(key))
+            item = QTableWidgetItem(text)
+            item.setToolTip(text)
+            self.table.setItem(i, 1, item)
+        self.status.setText(note)
+
+    def value(self, key: str) -> str | None:
+        """The shown text of ``key`` (tests)."""
+        for i in range(self.table.rowCount()):
+            if self.table.item(i, 0).text() == key:
+                return self.table.item(i, 1).text()
+        return None
+
+
+class ProbeTool(QObject):
+    """The pinned point and its probe; the window feeds it frames, it feeds the dock."""
+
+    updated = Signal(object)  # the latest probe record (or None): the Plots dock's hook
+
+    def __init__(self, window):
+        super().__init__(window)
+        self.window = window
+        self.dock = ProbeDock(window)
+        self.worker = ProbeWorker()
+        self.worker.finished.connect(self._done)
+        self.p_model: np.ndarray | None = None  # the pinned point, model space
+        self.pin_pixel: tuple[int, int] | None = None  # a pin waiting for its first probe
+        self.record: dict | None = None
+        self.frame = None
+        self.hidden = False
+        self._serial = 0
+        self.action = QAction("Probe", window, checkable=True)
+        self.action.setToolTip("Probe tool: click the body to pin a probe (also Alt+click)")
+
+    # ---- pinning ---------------------------------------------------------------------
+    def pin_at(self, pos: QPointF) -> None:
+        """Pin at a viewport position (widget pixels)."""
+        w, h = self._size()
+        vp = self.window.viewport
+        x = min(w - 1, max(0, int(pos.x() * w / max(vp.width(), 1))))
+        y = min(h - 1, max(0, int(pos.y() * h / max(vp.height(), 1))))
+        self.p_model, self.pin_pixel = None, (x, y)
+        self._submit((x, y))
+
+    def unpin(self) -> None:
+        self.p_model = self.pin_pixel = self.record = None
+        self.dock.show_record(None, "No probe pinned.")
+        self.window.viewport.update()
+
+    def _size(self) -> tuple[int, int]:
+        return self.window.viewport.render_size(None)
+
+    def _submit(self, pixel) -> None:
+        self._serial += 1
+        w, h = self._size()
+        self.worker.submit(ProbeJob(self._serial, self.window.scene, w, h, pixel))
+
+    def frame_shown(self, frame) -> None:
+        """A new frame is on screen: re-project the pinned point and probe it again."""
+        if self.p_model is None or frame is None:
+            return
+        w, h = self._size()
+        p_world = frame.world_from_model @ np.array([*self.p_model, 1.0])
+        c = frame.clip_from_world @ p_world
+        if c[3] <= 1e-9:
+            return
+        x, y, _ = window_from_ndc(c[0] / c[3], c[1] / c[3], c[2] / c[3], w, h)
+        if not (0 <= x < w and 0 <= y < h):
+            self.dock.show_record(self.record, "The pinned point is outside the view.")
+            return
+        self._submit((int(math.floor(x)), int(math.floor(y))))
+
+    # ---- results ---------------------------------------------------------------------
+    def _done(self, result) -> None:
+        if result.job.serial != self._serial:
+            return  # a newer probe is on its way
+        if result.record is None:
+            self.dock.show_record(None, f"probe failed: {result.error}")
+            return
+        record, frame = result.record, result.frame
+        if self.pin_pixel is not None:  # the first probe of a new pin
+            self.pin_pixel = None
+            if not record["hit"]:
+                self.p_model = None
+                self.dock.show_record(record, "Nothing of the body at that pixel: no probe pinned.")
+                return
+            self.p_model = model_from_world(frame, record["position"])
+        note = "Pinned at pixel ({}, {}); the point stays on the body as it turns.".format(*record["pixel"])
+        self.hidden = False
+        if record["hit"] and self.p_model is not None:
+            c = frame.clip_from_world @ (frame.world_from_model @ np.array([*self.p_model, 1.0]))
+            z_window = (c[2] / c[3] + 1.0) * 0.5
+            self.hidden = result.depth_window is not None and result.depth_window < z_window - _HIDDEN_TOLERANCE
+        if self.hidden or not record["hit"]:
+            note = "The pinned point is hidden: the table shows what is in front of it."
+        self.record, self.frame = record, frame
+        self.dock.show_record(record, note)
+        self.updated.emit(record)
+        self.window.viewport.update()
+
+    def paint(self, painter, viewport) -> None:
+        """The viewport's overlay hook: the ring and arrows of the pinned probe."""
+        if self.record is not None and self.record.get("hit") and self.frame is not None and self.p_model is not None:
+            draw_probe(painter, self.frame, self.record, viewport.width(), viewport.height(), self.hidden)
+
+    def stop(self) -> None:
+        self.worker.stop()
+
+
+def install_probe(window) -> ProbeTool:
+    """Add the probe tool to the window: dock, toolbar toggle and the viewport's hooks."""
+    tool = ProbeTool(window)
+    window.addDockWidget(Qt.RightDockWidgetArea, tool.dock)
+    toolbar = window.addToolBar("Tools")
+    toolbar.setObjectName("tools")
+    toolbar.addAction(tool.action)
+    window.viewport.overlays.append(tool.paint)
+    window.viewport.probe_requested.connect(tool.pin_at)
+    window.viewport.probe_tool_active = tool.action.isChecked
+    return tool

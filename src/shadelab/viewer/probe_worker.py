@@ -1,0 +1,88 @@
+"""The viewer's probe, computed off the GUI thread with its own Renderer: the float
+buffers and the colour image of the frame as shown, then the probe record of one pixel,
+exactly as ``shadelab probe`` makes it. Requests are coalesced like frames."""
+from __future__ import annotations
+
+import threading
+import traceback
+from dataclasses import dataclass
+
+import numpy as np
+from PySide6.QtCore import QObject, Signal
+
+from ..pipeline import Renderer
+from ..probe import probe_record
+
+__all__ = ["ProbeJob", "ProbeResult", "ProbeWorker"]
+
+
+@dataclass(frozen=True)
+class ProbeJob:
+    serial: int
+    scene: object
+    width: int  # the full-size frame, in pixels
+    height: int
+    pixel: tuple[int, int]
+
+
+@dataclass(frozen=True)
+class ProbeResult:
+    job: ProbeJob
+    record: dict | None  # probe.probe_record's; None on error
+    frame: object = None  # the probed frame (its matrices place the arrows)
+    depth_window: float | None = None  # the z-buffer's window depth at the pixel
+    error: str | None = None
+
+
+class ProbeWorker(QObject):
+    """One thread, one Renderer; ``finished`` arrives on the GUI thread."""
+
+    finished = Signal(object)
+
+    def __init__(self):
+        super().__init__()
+        self.renderer = Renderer()
+        self._cv = threading.Condition()
+        self._pending: ProbeJob | None = None
+        self._stopping = False
+        self._thread = threading.Thread(target=self._loop, name="shadelab-probe", daemon=True)
+        self._thread.start()
+
+    def submit(self, job: ProbeJob) -> None:
+        with self._cv:
+            self._pending = job
+            self._cv.notify()
+
+    def stop(self) -> None:
+        with self._cv:
+            self._stopping = True
+            self._cv.notify()
+        self._thread.join(timeout=30)
+
+    def _loop(self) -> None:
+        while True:
+            with self._cv:
+                while self._pending is None and not self._stopping:
+                    self._cv.wait()
+                if self._stopping:
+                    return
+                job, self._pending = self._pending, None
+            try:
+                result = self._probe(job)
+            except Exception as e:  # a bug, not a user error: keep the window alive and say so
+                traceback.print_exc()
+                result = ProbeResult(job, None, error=f"{e.__class__.__name__}: {e}")
+            self.finished.emit(result)
+
+    def _probe(self, job: ProbeJob) -> ProbeResult:
+        r, (x, y) = self.renderer, job.pixel
+        image = r.render(job.scene.updated({"render.show": "colour"}), job.width, job.height)
+        buffers = r.render_buffers(job.scene, job.width, job.height)
+        record = probe_record(buffers, image, r.frame.material, x, y)
+        depth = float(r.framebuffer.depth[y, x]) if record["hit"] else None
+        return ProbeResult(job, record, r.frame, depth)
+
+
+def model_from_world(frame, p_world) -> np.ndarray:
+    """The model-space point of a world point under the frame's world_from_model."""
+    return (np.linalg.inv(frame.world_from_model) @ np.array([*p_world, 1.0]))[:3]
