@@ -163,9 +163,16 @@ def install_probe(window) -> ProbeTool:
     """Add the probe tool to the window: dock, toolbar toggle and the viewport's hooks."""
     tool = ProbeTool(window)
     window.addDockWidget(Qt.RightDockWidgetArea, tool.dock)
+    parameters = window.findChild(QDockWidget, "parameters")
+    if parameters is not None:  # the table needs room: share the right side evenly
+        window.resizeDocks([parameters, tool.dock], [1, 1], Qt.Vertical)
     toolbar = window.addToolBar("Tools")
     toolbar.setObjectName("tools")
     toolbar.addAction(tool.action)
+    unpin = QAction("Unpin", window)
+    unpin.setToolTip("Remove the pinned probe")
+    unpin.triggered.connect(tool.unpin)
+    toolbar.addAction(unpin)
     window.viewport.overlays.append(tool.paint)
     window.viewport.probe_requested.connect(tool.pin_at)
     window.viewport.probe_tool_active = tool.action.isChecked

@@ -46,7 +46,8 @@ def draw_probe(painter, frame, record: dict, width: int, height: int, hidden: bo
         angle = math.atan2(tip.y() - at.y(), tip.x() - at.x())
         for side in (-0.45, 0.45):
             painter.drawLine(tip, QPointF(tip.x() - 9 * math.cos(angle + side), tip.y() - 9 * math.sin(angle + side)))
-        painter.drawText(QPointF(tip.x() + 4 * math.cos(angle) - 4, tip.y() + 4 * math.sin(angle) + 4), label)
+        # the label just beyond the tip, centred on the arrow's line
+        painter.drawText(QPointF(tip.x() + 11 * math.cos(angle) - 4, tip.y() + 11 * math.sin(angle) + 5), label)
     painter.setPen(QPen(QColor("#ff2020"), 2.0))
     painter.setBrush(Qt.NoBrush)
     painter.drawEllipse(at, 5.0, 5.0)
