@@ -128,7 +128,7 @@ def test_probe_equals_buffers_and_png(rendered, model, interpolation, variant):
     assert set(b) == set(BUFFER_KEYS)
     assert b["mask"].sum() > 300
     # The whole PNG is the encoded colour buffer, exactly (shaded mode, ssaa 1).
-    assert np.array_equal(encode_colour(b["colour"], False), image)
+    assert np.array_equal(encode_colour(b["colour"], b["mask"], frame.settings), image)
     for x, y in body_pixels(b["mask"]):
         record = probe_record(b, image, frame.material, int(x), int(y))
         assert record["hit"] and record["pixel"] == [x, y]
@@ -263,6 +263,29 @@ def check_gouraud_is_interpolated(b, frame, sel):
                 assert np.isnan(b[key][y, x]), key
             else:
                 assert abs(b[key][y, x] - want) <= 2e-4 * abs(want) + 2e-5, (key, b[key][y, x], want)
+
+
+@pytest.mark.parametrize("interpolation", INTERPOLATIONS)
+@pytest.mark.parametrize("tonemap, exposure, srgb", [("clamp", 0.0, True), ("clamp", 1.5, False),
+                                                     ("reinhard", 0.0, False), ("reinhard", 2.0, True),
+                                                     ("aces", 1.0, False)])
+def test_png_is_the_encoded_colour_under_every_tone_map(renderer, interpolation, tonemap, exposure, srgb):
+    scene = scene_of("cook_torrance", interpolation, **{"render.tonemap": tonemap, "render.exposure": exposure,
+                                                       "render.srgb": srgb})
+    image = renderer.render(scene)
+    b = renderer.render_buffers(scene)
+    settings = renderer.frame.settings
+    assert np.array_equal(encode_colour(b["colour"], b["mask"], settings), image)
+    if interpolation != "gouraud":  # linear colour: the tone map is applied by the encoding, not before
+        np.testing.assert_allclose(b["colour"][b["mask"]], (b["ambient"] + b["diffuse"] + b["specular"])[b["mask"]],
+                                   rtol=1e-5, atol=1e-6)
+    # An independent encoding for the plain clamp: min(1, 2^e x), sRGB (IEC 61966-2-1), x 255 rounded.
+    if tonemap == "clamp" and interpolation != "gouraud":
+        x = np.clip(b["colour"].astype(np.float64) * 2.0 ** exposure, 0, 1)
+        x[~b["mask"]] = np.clip(b["colour"][~b["mask"]], 0, 1)  # the background is not exposed
+        if srgb:
+            x = np.where(x <= 0.0031308, 12.92 * x, 1.055 * x ** (1 / 2.4) - 0.055)
+        assert np.abs((x * 255 + 0.5).astype(np.uint8).astype(int) - image).max() <= 1
 
 
 def test_buffers_at_ssaa_are_one_sample_per_pixel(renderer):

@@ -1,4 +1,5 @@
 """Whole frames: the pipeline's pictures against independent geometry and shading."""
+import dataclasses
 import math
 from pathlib import Path
 
@@ -8,8 +9,9 @@ import trimesh
 from hypothesis import given, settings, strategies as st
 from PIL import Image
 
+from pixels import seen_world_points
+
 from shadelab import Scene
-from shadelab.geometry import Mesh
 from shadelab.pipeline import Renderer
 
 GOLDEN = Path(__file__).parent / "golden"
@@ -33,19 +35,6 @@ def inverse_ray(frame, x, y):
     return a, d / np.linalg.norm(d)
 
 
-def _seen_world_point(renderer, x, y):
-    """The world point the last frame's visibility buffer names at pixel (x, y)."""
-    from shadelab.pipeline.setup import ORIG
-    from shadelab.pipeline.shade_pass import original_barycentrics
-
-    fb, drawn = renderer.framebuffer, renderer.drawn
-    t = int(fb.vis_tri[y, x])
-    orig = int(drawn.setup.tri_i[t, ORIG])
-    orig = orig if orig >= 0 else -1 - orig
-    q = original_barycentrics(t, fb.vis_l1[y, x], fb.vis_l2[y, x], drawn.setup)
-    return np.asarray(q) @ drawn.p_world[renderer.mesh.triangles[orig]]
-
-
 def test_interpolation_is_perspective_correct(renderer):
     scene = small(**{"render.width": 120, "render.height": 90, "camera.fov": 60.0, "camera.distance": 3.0})
     renderer.render(scene)
@@ -54,8 +43,7 @@ def test_interpolation_is_perspective_correct(renderer):
     rng = np.random.default_rng(1)
     pick = rng.choice(len(xs), 300, replace=False)
     pts = np.full((90, 120, 3), np.nan)
-    for k in pick:
-        pts[ys[k], xs[k]] = _seen_world_point(renderer, xs[k], ys[k])
+    pts[ys[pick], xs[pick]] = seen_world_points(renderer, ys[pick], xs[pick])
     tm = trimesh.Trimesh(*[np.asarray(a) for a in (
         (renderer.mesh.positions @ frame.world_from_model[:3, :3].T + frame.world_from_model[:3, 3]),
         renderer.mesh.triangles)], process=False)
@@ -164,9 +152,7 @@ def test_triangle_order_does_not_change_the_image(renderer):
     mesh = renderer.mesh_for(scene).mesh
     first = renderer.render(scene)
     perm = np.random.default_rng(5).permutation(len(mesh.triangles))
-    shuffled = Mesh(mesh.positions, mesh.normals, mesh.triangles[perm], mesh.triangle_polygon[perm],
-                    mesh.polygon_indices, mesh.polygon_offsets, mesh.vertex_ids, mesh.angles,
-                    mesh.max_deviation, mesh.tolerance, mesh.body)
+    shuffled = dataclasses.replace(mesh, triangles=mesh.triangles[perm], triangle_polygon=mesh.triangle_polygon[perm])
     other = Renderer().render(scene, mesh=shuffled)
     assert np.array_equal(first, other)
 
@@ -251,16 +237,18 @@ def test_hidden_line_hides_back_edges_and_keeps_front_ones(renderer):
        st.floats(1e-300, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 10000.0),
        st.lists(st.floats(-50, 50), min_size=3, max_size=3), st.lists(st.floats(-1e4, 1e4), min_size=3, max_size=3),
        st.floats(1e-3, 1e3), st.floats(0.05, 50.0), st.booleans(), st.sampled_from(["perspective", "orthographic"]),
-       st.sampled_from(["beckmann", "ggx"]), st.sampled_from(["text", "physical"]), st.sampled_from([1, 2]))
+       st.sampled_from(["beckmann", "ggx"]), st.sampled_from(["text", "physical"]), st.sampled_from([1, 2]),
+       st.sampled_from(["clamp", "reinhard", "aces"]), st.floats(-16, 16), st.sampled_from(["generatrix", "triangle"]))
 def test_fuzzed_scenes_render_finite(model, shading, mode, m, f0, shin, light, rotation, obj_scale, distance, cull,
-                                     projection, dist, norm, ssaa):
+                                     projection, dist, norm, ssaa, tonemap, exposure, side):
     r = Renderer()
     scene = small(**{"material.model": model, "render.shading": shading, "render.mode": mode,
                      "material.roughness": m, "material.f0": f0, "material.shininess": shin,
                      "light.position": light, "object.rotation": rotation, "object.scale": obj_scale,
                      "camera.distance": distance, "render.cull": cull, "camera.projection": projection,
                      "material.distribution": dist, "material.normalization": norm,
-                     "render.width": 40, "render.height": 30, "render.ssaa": ssaa,
+                     "render.width": 40, "render.height": 30, "render.ssaa": ssaa, "render.tonemap": tonemap,
+                     "render.exposure": exposure, "render.side_interpolation": side,
                      "render.srgb": True})  # keeps the float colours, to look at them before 8 bits
     img = r.render(scene, light_marker=True)
     assert img.shape == (30, 40, 3) and img.dtype == np.uint8

@@ -9,7 +9,11 @@ the Frame's shader: the row kernel ``shade_samples`` for the colour, its twin
 - flat: the terms of the polygon, lit at its centroid with its plane's normal (as drawn);
 - gouraud: the terms of the triangle's three vertices, interpolated with the pixel's
   perspective-correct barycentrics (vectors renormalised); ``colour`` interpolates the
-  vertex colours each clamped at its vertex, which is what Gouraud draws.
+  vertex colours each tone-mapped (the lab: clamped) at its vertex, which is what
+  Gouraud draws, so it is display-referred already.
+
+``colour`` is otherwise linear, before the tone map and clamp; ``encode_colour`` turns it
+into exactly the image's 8 bits with the pipeline's own tone map and resolve.
 
 One sample per pixel, at the pixel centre: the buffers are rendered at ssaa 1 whatever
 ``render.ssaa`` says (with ssaa 1 the image's pixel is exactly the encoded ``colour``).
@@ -28,10 +32,11 @@ from ..shading.specialise import call_keyed
 from .frame import FLAT, GOURAUD, Frame
 from .framebuffer import Target, resolve
 from .setup import ORIG
+from .tonemap import tone_map_rows
 from .shade_pass import RowScratch, Surface, _gather_row, _sample
 from .vertex_stage import transform_directions, transform_points
 
-__all__ = ["frame_buffers", "encode_colour", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
+__all__ = ["frame_buffers", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
 
 BUFFER_KEYS = ("mask", "triangle", "polygon", "depth", "position", "normal", "L", "V", "H", "n_dot_l", "n_dot_v",
                "n_dot_h", "v_dot_h", "D", "F", "G", "S", "ambient", "diffuse", "specular", "colour")
@@ -79,38 +84,37 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def _flat_terms(frame: Frame, polygon: np.ndarray, side: np.ndarray):
-    """Per pixel: the terms and colour of its polygon's side, lit as renderer._lit lights it."""
+    """Per pixel: the terms and linear colour of its polygon's side, lit as Renderer._lit
+    lights it (its centroid, its plane's normal; negated on back faces)."""
     shader, data = frame.shader, frame.mesh
     face_n = transform_directions(frame.world_from_model, data.polygon_normals)
     centroids = transform_points(frame.world_from_model, data.polygon_centroids)
-    picked_terms, picked_colour, picked_n = [], [], []
-    for sign in (1.0, -1.0):
-        n = face_n * sign
-        picked_terms.append(terms_of(shader, n, centroids))
-        out = np.empty((3, len(n)))
-        shader.shade_rows(np.ascontiguousarray(n.T), np.ascontiguousarray(centroids.T), out)
-        picked_colour.append(out)
-        picked_n.append(n)
-    terms = np.where(side == 0, picked_terms[0][:, polygon], picked_terms[1][:, polygon])
-    colour = np.where(side == 0, picked_colour[0][:, polygon], picked_colour[1][:, polygon])
-    normal = np.where((side == 0)[:, None], picked_n[0][polygon], picked_n[1][polygon])
+    picked = [(terms_of(shader, face_n * sign, centroids), shader.lit_points(face_n, centroids, flip=sign < 0),
+               face_n * sign) for sign in (1.0, -1.0)]
+    front = side == 0
+    terms = np.where(front, picked[0][0][:, polygon], picked[1][0][:, polygon])
+    colour = np.where(front, picked[0][1][:, polygon], picked[1][1][:, polygon])
+    normal = np.where(front[:, None], picked[0][2][polygon], picked[1][2][polygon])
     return _scalar_and_vectors(terms), colour.T, normal
 
 
 def _gouraud_terms(frame: Frame, triangle: np.ndarray, side: np.ndarray, q: np.ndarray, drawn):
     """Per pixel: its triangle's vertex terms interpolated with its barycentrics q (3, k);
-    the colour from the vertex colours clamped at the vertices, as shade_interpolated draws."""
+    the colour from the vertex colours as Renderer._lit makes them (tone-mapped at the
+    vertices), interpolated as shade_interpolated interpolates them."""
+    from .renderer import Renderer
+
     shader = frame.shader
     corners = frame.mesh.mesh.triangles[triangle]  # (k, 3)
+    vertex_colour = Renderer._lit(shader, frame.settings.tone, drawn.n_world, drawn.p_world, not frame.settings.cull)
     out_terms = np.zeros((N_TERM_ROWS, len(triangle)))
     out_colour = np.zeros((len(triangle), 3))
     for s, sign in ((0, 1.0), (1, -1.0)):
         at = side == s
         if not at.any():
             continue
-        n = drawn.n_world * sign
-        vt = terms_of(shader, n, drawn.p_world)
-        vc = shader.shade_points(drawn.n_world, drawn.p_world, flip=sign < 0)
+        vt = terms_of(shader, drawn.n_world * sign, drawn.p_world)
+        vc = vertex_colour[s]
         i0, i1, i2 = corners[at, 0], corners[at, 1], corners[at, 2]
         q0, q1, q2 = q[0, at], q[1, at], q[2, at]
         out_terms[:, at] = q0 * vt[:, i0] + q1 * vt[:, i1] + q2 * vt[:, i2]
@@ -170,7 +174,21 @@ def _full(mask: np.ndarray, values: np.ndarray, fill, dtype) -> np.ndarray:
     return out
 
 
-def encode_colour(colour: np.ndarray, srgb: bool) -> np.ndarray:
-    """(H, W, 3) float32 linear colour -> the 8-bit pixels the pipeline writes for it: the
-    resolve pass itself with one sample per pixel (clamp, optional sRGB, quantise)."""
-    return resolve(np.ascontiguousarray(colour, np.float32), 1, srgb)
+def encode_colour(colour: np.ndarray, mask: np.ndarray, settings) -> np.ndarray:
+    """(H, W, 3) float32 ``colour`` buffer -> the 8-bit pixels the pipeline writes for it
+    (shaded mode, ssaa 1): on the body (``mask``) the tone map (tonemap.tone_map_rows, the
+    pipeline's own; not for Gouraud, whose colour is tone-mapped at the vertices already;
+    never the background, a display colour), then the resolve pass itself with one
+    sample per pixel (clamp, optional sRGB, quantise)."""
+    c = np.array(colour, np.float32)
+    if settings.interpolation != GOURAUD:
+        rows = np.ascontiguousarray(c[mask].T, dtype=np.float64)
+        tone_map_rows(rows, rows.shape[1], settings.tone)
+        c[mask] = rows.T
+    return resolve(c, 1, settings.srgb)
+
+
+def encode_view(view: np.ndarray) -> np.ndarray:
+    """A term view's display colours (H, W, 3) in [0, 1] -> 8 bits: no tone map, no sRGB
+    (colour-map values are display values already)."""
+    return resolve(np.ascontiguousarray(view, np.float32), 1, False)

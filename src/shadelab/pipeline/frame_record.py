@@ -30,12 +30,13 @@ def frame_record(frame) -> dict:
         "eye": cam.eye_world.tolist(),
         "light": {k: _plain(getattr(frame.light, k)) for k in ("position", "ambient", "diffuse", "specular")},
         "material": {k: _plain(v) for k, v in frame.material.items()},
-        "render": {"shading": INTERPOLATIONS[settings.interpolation], "mode": settings.mode,
-                   "srgb": settings.srgb, "ssaa": settings.ssaa, "cull": settings.cull,
-                   "background": _plain(settings.background)},
+        "render": {"shading": INTERPOLATIONS[settings.interpolation],
+                   "side_interpolation": settings.side_interpolation, "mode": settings.mode,
+                   "tonemap": settings.tonemap, "exposure": settings.exposure, "srgb": settings.srgb,
+                   "ssaa": settings.ssaa, "cull": settings.cull, "background": _plain(settings.background)},
         "mesh": {
             "positions": mesh.positions.tolist(),
-            "normals": mesh.normals.tolist(),
+            "normals": frame.vertex_normals.tolist(),  # as interpolated: OpenGL draws the same
             "triangles": mesh.triangles.tolist(),
             "polygons": [p.tolist() for p in mesh.polygons],
             "triangle_polygon": mesh.triangle_polygon.tolist(),

@@ -74,16 +74,18 @@ def _scalar_view(values, mask, title, units, fixed, scale):
     return _lut(COLOUR_MAP)[index], Legend(title, units, lo, hi, scale, COLOUR_MAP)
 
 
-def _clipped(colour, mask):
+def _clipped(colour, mask, gain):
     """Channels over 1 lit by how far over (black: at most 1; the body's luminance dimmed
-    underneath so its shape still shows); a channel never goes below 0 (every term >= 0)."""
-    c = colour[mask].astype(np.float64)
+    underneath so its shape still shows); a channel never goes below 0 (every term >= 0).
+    ``colour`` is scaled by the exposure's gain first: what the tone map receives."""
+    c = colour[mask].astype(np.float64) * gain
     excess = np.maximum(c - 1.0, 0.0)
     top = float(excess.max()) if excess.size else 0.0
     rgb = np.where(excess > 0.0, 0.25 + 0.75 * excess / max(top, 1e-30), 0.0)
     dim = 0.25 * np.clip(c @ _LUMA, 0.0, 1.0)[:, None]
     rgb = np.where((excess > 0.0).any(axis=1)[:, None], rgb, dim)
-    legend = Legend("clipped: colour - 1 per channel (R, G, B lit where it clamps)", "linear colour", 0.0, top,
+    legend = Legend("clipped: 2^exposure colour - 1 per channel (R, G, B lit where it clamps)", "linear colour",
+                    0.0, top,
                     "linear", "gray", note=f"{(excess > 0).any(axis=1).mean():.1%} of the body clips")
     return rgb, legend
 
@@ -103,9 +105,10 @@ def _lut_discrete():
     return np.asarray(colormaps["tab20"].colors)[:, :3]
 
 
-def term_view(buffers: dict, show: str, scale: str, background, model: str) -> tuple[np.ndarray, Legend]:
-    """(H, W, 3) float linear colours in [0, 1] of the view ``show`` (not "colour"), and its
-    legend. Off the body: the background."""
+def term_view(buffers: dict, show: str, scale: str, background, model: str,
+              gain: float = 1.0) -> tuple[np.ndarray, Legend]:
+    """(H, W, 3) display colours in [0, 1] of the view ``show`` (not "colour"), and its
+    legend. Off the body: the background. gain: the exposure's 2^exposure (for "clipped")."""
     mask = buffers["mask"]
     out = np.empty(mask.shape + (3,))
     out[:] = background
@@ -114,7 +117,7 @@ def term_view(buffers: dict, show: str, scale: str, background, model: str) -> t
         legend = Legend("normal: RGB = 0.5 + 0.5·N (world x, y, z)", "unit vector", -1.0, 1.0,
                         swatches=((1, 0.5, 0.5), (0.5, 1, 0.5), (0.5, 0.5, 1)))
     elif show == "clipped":
-        out[mask], legend = _clipped(buffers["colour"], mask)
+        out[mask], legend = _clipped(buffers["colour"], mask, gain)
     elif show == "polygons":
         out[mask], legend = _polygons(buffers["polygon"], mask)
     else:
