@@ -49,6 +49,7 @@ def test_pinned_probe_follows_material_changes_and_matches_the_cli_probe(window,
     qtbot.waitUntil(lambda: tool.record is not None and tool.record["hit"], timeout=60000)
     assert tool.p_model is not None
     assert window.probe.dock.value("formula D").startswith("D = exp(")
+    assert window.plots.theta_l == tool.record["theta_l"] != 45.0  # the Plots dock's lobe uses the probe's angle
     s_before = window.probe.dock.value("S")
 
     window.apply({"material.model": "phong"})
@@ -91,3 +92,11 @@ def test_t_cycles_term_views_and_shows_the_legend(window, qtbot):
     window.term_views.cycle(-1)
     assert window.render_now()
     assert window.scene["render.show"] == "colour" and not window.term_views.dock.isVisible()
+
+
+def test_unpin_clears_the_table_and_the_plots_angle(window, qtbot):
+    tool = window.probe
+    alt_click(window.viewport, *body_centre(window))
+    qtbot.waitUntil(lambda: tool.record is not None and tool.record["hit"], timeout=60000)
+    tool.unpin()
+    assert tool.dock.table.rowCount() == 0 and window.plots.theta_l_probe is None

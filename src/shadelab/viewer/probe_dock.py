@@ -97,6 +97,7 @@ class ProbeTool(QObject):
     def unpin(self) -> None:
         self.p_model = self.pin_pixel = self.record = None
         self.dock.show_record(None, "No probe pinned.")
+        self.updated.emit(None)
         self.window.viewport.update()
 
     def _size(self) -> tuple[int, int]:
@@ -133,8 +134,9 @@ class ProbeTool(QObject):
         if self.pin_pixel is not None:  # the first probe of a new pin
             self.pin_pixel = None
             if not record["hit"]:
-                self.p_model = None
+                self.p_model = self.record = None
                 self.dock.show_record(record, "Nothing of the body at that pixel: no probe pinned.")
+                self.updated.emit(None)
                 return
             self.p_model = model_from_world(frame, record["position"])
         note = "Pinned at pixel ({}, {}); the point stays on the body as it turns.".format(*record["pixel"])

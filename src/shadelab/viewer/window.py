@@ -13,7 +13,9 @@ from ..files import write_atomic
 from ..scene import Scene
 from .exports import ExportImageDialog, export_image, export_mesh_dialog
 from .panel import Panel
+from .plots_dock import PlotsDock
 from .probe_dock import install_probe
+from .reference import ReferenceCompare
 from .render_worker import RenderRequest, RenderWorker
 from .term_view_dock import install_term_views
 from .viewport import Viewport
@@ -67,8 +69,12 @@ class MainWindow(QMainWindow):
         self.addDockWidget(Qt.RightDockWidgetArea, dock)
         self.status = QLabel()
         self.statusBar().addPermanentWidget(self.status, 1)
+        self.plots = PlotsDock.install(self)  # lobe and albedo of the material on screen
+        self.reference = ReferenceCompare.install(self)  # pin, wipe, difference map, PSNR / dE
         self._build_menus()
         self.probe = install_probe(self)
+        # The Plots dock draws its lobe at the pinned probe's light angle.
+        self.probe.updated.connect(lambda r: self.plots.set_probe_theta_l(r["theta_l"] if r and r["hit"] else None))
         self.panel.show_scene(scene)
         self.resize(1200, 800)
         self._restore_layout()
@@ -124,7 +130,8 @@ class MainWindow(QMainWindow):
         if result.image is None:
             self.statusBar().showMessage(f"render failed: {result.error}", 10000)
             return
-        self.viewport.show_frame(result.image)
+        self.viewport.show_frame(self.reference.compose(result.image, result.request.scene))
+        self.plots.scene_shown(result.request.scene)
         self.last_frame = result.frame
         self.term_views.frame_shown(result.legend)
         self.probe.frame_shown(result.frame)
