@@ -33,7 +33,8 @@ def frame_record(frame) -> dict:
         "render": {"shading": INTERPOLATIONS[settings.interpolation],
                    "side_interpolation": settings.side_interpolation, "mode": settings.mode,
                    "tonemap": settings.tonemap, "exposure": settings.exposure, "srgb": settings.srgb,
-                   "ssaa": settings.ssaa, "cull": settings.cull, "background": _plain(settings.background)},
+                   "ssaa": settings.ssaa, "cull": settings.cull, "background": _plain(settings.background),
+                   "show": settings.show, "show_scale": settings.show_scale, "legend": settings.legend},
         "mesh": {
             "positions": mesh.positions.tolist(),
             "normals": frame.vertex_normals.tolist(),  # as interpolated: OpenGL draws the same

@@ -64,7 +64,7 @@ def legend_image(legend: Legend, width: int = 150, height: int = 240) -> np.ndar
         else:
             draw.text((31, bar_top), f"{legend.lo:g} … {legend.hi:g}", fill=_TEXT, font=font)
     if legend.units:
-        draw.text((5, height - size - 6 - (size + 2 if legend.note else 0)), legend.units + f" ({legend.scale})",
+        draw.text((5, height - size - 6 - (size + 2 if legend.note else 0)), legend.units + (", log scale" if legend.scale == "log" else ""),
                   fill=_TEXT, font=font)
     if legend.note:
         draw.text((5, height - size - 4), legend.note, fill=_TEXT, font=font)

@@ -84,7 +84,8 @@ def _clipped(colour, mask, gain):
     rgb = np.where(excess > 0.0, 0.25 + 0.75 * excess / max(top, 1e-30), 0.0)
     dim = 0.25 * np.clip(c @ _LUMA, 0.0, 1.0)[:, None]
     rgb = np.where((excess > 0.0).any(axis=1)[:, None], rgb, dim)
-    legend = Legend("clipped: 2^exposure colour - 1 per channel (R, G, B lit where it clamps)", "linear colour",
+    legend = Legend("clipped: how far 2^exposure x colour exceeds 1, per channel (R, G, B lit where it clamps)",
+                    "linear colour above 1",
                     0.0, top,
                     "linear", "gray", note=f"{(excess > 0).any(axis=1).mean():.1%} of the body clips")
     return rgb, legend

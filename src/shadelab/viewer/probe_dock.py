@@ -164,14 +164,14 @@ class ProbeTool(QObject):
 def install_probe(window) -> ProbeTool:
     """Add the probe tool to the window: dock, toolbar toggle and the viewport's hooks."""
     tool = ProbeTool(window)
-    window.addDockWidget(Qt.RightDockWidgetArea, tool.dock)
-    parameters = window.findChild(QDockWidget, "parameters")
-    if parameters is not None:  # the table needs room: share the right side evenly
-        window.resizeDocks([parameters, tool.dock], [1, 1], Qt.Vertical)
+    # Left of the view: the right holds the parameters, the bottom the plots, and the
+    # table needs the height (about 35 rows).
+    window.addDockWidget(Qt.LeftDockWidgetArea, tool.dock)
+    window.resizeDocks([tool.dock], [330], Qt.Horizontal)
     toolbar = window.addToolBar("Tools")
     toolbar.setObjectName("tools")
     toolbar.addAction(tool.action)
-    unpin = QAction("Unpin", window)
+    unpin = QAction("Unpin probe", window)
     unpin.setToolTip("Remove the pinned probe")
     unpin.triggered.connect(tool.unpin)
     toolbar.addAction(unpin)
