@@ -307,3 +307,25 @@ def test_buffers_are_finite_but_depth_and_missing_terms(renderer):
             assert np.isfinite(b[key]).all(), key
     assert b["mask"].dtype == bool and b["triangle"].dtype == np.int32 and b["position"].dtype == np.float32
     np.testing.assert_allclose(np.linalg.norm(b["normal"][b["mask"]], axis=1), 1.0, atol=1e-6)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=12)
+@given(rotation=st.tuples(*[st.floats(-180, 180)] * 3), light=st.tuples(st.floats(-3, 3), st.floats(-3, 3),
+                                                                       st.floats(0.5, 4)),
+       model=st.sampled_from(MODELS), interpolation=st.sampled_from(INTERPOLATIONS),
+       roughness=st.floats(0.05, 1.0), cull=st.booleans())
+def test_any_view_and_light_the_png_is_the_encoded_colour_and_the_buffers_are_finite(
+        renderer, rotation, light, model, interpolation, roughness, cull):
+    scene = scene_of(model, interpolation, **{"object.rotation": list(rotation), "light.position": list(light),
+                                              "material.roughness": roughness, "render.cull": cull,
+                                              "render.width": 48, "render.height": 36})
+    image = renderer.render(scene)
+    b = renderer.render_buffers(scene)
+    assert np.array_equal(encode_colour(b["colour"], b["mask"], renderer.frame.settings), image)
+    for key in BUFFER_KEYS:
+        finite = np.isfinite(b[key][b["mask"]]) if key not in ("D", "F", "G") or model == "cook_torrance" \
+            else ~np.isfinite(b[key]).any(keepdims=True)
+        assert finite.all(), key
