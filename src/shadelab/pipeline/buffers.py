@@ -21,6 +21,7 @@ One sample per pixel, at the pixel centre: the buffers are rendered at ssaa 1 wh
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import NamedTuple
 
 import numpy as np
 from numba import literally, njit
@@ -44,12 +45,22 @@ MAX_BUFFER_PIXELS = 1 << 24  # about 100 float32 values a pixel: 6.4 GB at this 
 _NO_TERM = ("D", "F", "G")  # NaN where the model has none
 
 
+class ReadBack(NamedTuple):
+    """Per covered pixel k, in row-major order (what _read_back fills)."""
+
+    q: np.ndarray  # (4, k) original triangle index, then its perspective-correct q0, q1, q2
+    n: np.ndarray  # (3, k) the gathered unit normal, world space
+    p: np.ndarray  # (3, k) the gathered world point
+    terms: np.ndarray  # (N_TERM_ROWS, k) shade_terms at them
+    lit: np.ndarray  # (3, k) shade_samples at them: the colour before the tone map
+
+
 @njit(cache=True, error_model="numpy", nogil=True)
-def _read_back(vis, setup, surface, key, params, scratch, out_q, out_n, out_p, out_terms, out_lit):
-    """Every covered pixel, row by row as shade_per_pixel runs: the perspective-correct
-    barycentrics q (4, k: original triangle index, then q0..q2), the gathered unit normal
-    and world point (3, k), and the row kernel's terms and colour at them."""
+def _read_back(vis, setup, surface, key, params, scratch, out):
+    """Every covered pixel into ``out`` (a ReadBack), row by row as shade_per_pixel runs:
+    the same gather, the same row kernel on the same rows (so the same rounding)."""
     literally(key)
+    out_q, out_n, out_p, out_terms, out_lit = out.q, out.n, out.p, out.terms, out.lit
     height, width = vis.tri.shape
     columns = np.empty(width, np.int64)
     normals = np.empty((3, width))
@@ -136,14 +147,15 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
     vis, h, w = fb.vis, frame.height, frame.width
     mask = vis.tri >= 0
     count = int(mask.sum())
-    q, n_px, p_px = np.empty((4, count)), np.empty((3, count)), np.empty((3, count))
-    terms, lit = np.empty((N_TERM_ROWS, count)), np.empty((3, count))
+    read = ReadBack(np.empty((4, count)), np.empty((3, count)), np.empty((3, count)),
+                    np.empty((N_TERM_ROWS, count)), np.empty((3, count)))
+    q, n_px, p_px, terms, lit = read
     surface = Surface(data.mesh.triangles, data.mesh.triangle_polygon, drawn.p_world, drawn.n_world,
                       transform_directions(frame.world_from_model, data.polygon_normals),
                       np.zeros((2, 1, 3)), np.zeros((2, 1, 3)))
     scratch = Target(np.zeros((1, 1, 3), np.float32), np.empty((h, w, 3), np.uint8), True)
     call_keyed(_read_back, 3, vis, drawn.setup, surface, frame.shader.key, frame.shader.params, scratch,
-               q, n_px, p_px, terms, lit)
+               read)
     triangle = q[0].astype(np.int64)
     side = (drawn.setup.tri_i[vis.tri[mask], ORIG] < 0).astype(np.int64)
     polygon = data.mesh.triangle_polygon[triangle]
