@@ -34,7 +34,7 @@ from .frame import FLAT, GOURAUD, Frame
 from .framebuffer import Target, resolve
 from .setup import ORIG
 from .tonemap import tone_map_rows
-from .shade_pass import RowScratch, Surface, _gather_row, _sample
+from .shade_pass import RowScratch, Surface, _gather_row, _original, _weights
 from .vertex_stage import transform_directions, transform_points
 
 __all__ = ["frame_buffers", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
@@ -75,7 +75,10 @@ def _read_back(vis, setup, surface, key, params, scratch, out):
         shade_samples(key, params, count, normals, points, lit)
         shade_terms(key, params, count, normals, points, terms)
         for i in range(count):
-            orig, side, q0, q1, q2 = _sample(vis, setup, surface, y, columns[i])
+            x = columns[i]
+            t = vis.tri[y, x]
+            orig, _ = _original(setup.tri_i, t)
+            q0, q1, q2 = _weights(t, vis.l1[y, x], vis.l2[y, x], setup.tri_i, setup.tri_f, setup.weights)
             out_q[0, k], out_q[1, k], out_q[2, k], out_q[3, k] = orig + 0.0, q0, q1, q2
             for c in range(3):
                 out_n[c, k], out_p[c, k], out_lit[c, k] = normals[c, i], points[c, i], lit[c, i]

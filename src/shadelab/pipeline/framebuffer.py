@@ -6,7 +6,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["Framebuffer", "VisBuffer", "Target", "resolve", "store_rgb", "to_8bit"]
+__all__ = ["Framebuffer", "VisBuffer", "Target", "resolve", "store_rgb", "put_rgb", "to_8bit"]
 
 
 class VisBuffer(NamedTuple):
@@ -83,23 +83,34 @@ _PLACEHOLDER_F = np.zeros((1, 1, 3), np.float32)
 _PLACEHOLDER_U8 = np.zeros((1, 1, 3), np.uint8)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def to_8bit(v):
     """[0, 1] -> 0..255, rounded to nearest (out-of-range values clamped)."""
     return np.uint8(min(max(v, 0.0), 1.0) * 255.0 + 0.5)
 
 
-@njit(cache=True, error_model="numpy")
-def store_rgb(target, y, x, r, g, b):
+# Inlined into the per-pixel loops, with the target's arrays, not the bundle: a call per
+# pixel, or numba inlining a function that takes a tuple, cost the shading pass half its
+# speed (and the latter gave wrong colours).
+@njit(cache=True, error_model="numpy", inline="always")
+def put_rgb(colour, image, direct, y, x, r, g, b):
     """Write one sample: quantised to 8 bits (direct) or kept as float for the resolve.
     Direct samples are rounded to float32 first, as the float colour buffer stores them,
     so that a pixel is the same 8 bits either way (and equals the float buffers' colour)."""
-    if target.direct:
-        target.image[y, x, 0] = to_8bit(np.float32(r))
-        target.image[y, x, 1] = to_8bit(np.float32(g))
-        target.image[y, x, 2] = to_8bit(np.float32(b))
+    if direct:
+        image[y, x, 0] = to_8bit(np.float32(r))
+        image[y, x, 1] = to_8bit(np.float32(g))
+        image[y, x, 2] = to_8bit(np.float32(b))
     else:
-        target.colour[y, x, 0], target.colour[y, x, 1], target.colour[y, x, 2] = r, g, b
+        colour[y, x, 0] = r
+        colour[y, x, 1] = g
+        colour[y, x, 2] = b
+
+
+@njit(cache=True, error_model="numpy")
+def store_rgb(target, y, x, r, g, b):
+    """put_rgb into a Target (for the passes that write few samples: lines, the marker)."""
+    put_rgb(target.colour, target.image, target.direct, y, x, r, g, b)
 
 
 @njit(cache=True, error_model="numpy")
