@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from .errors import SceneError
+from .errors import SceneError, quote
 from .pipeline.buffers import BUFFER_KEYS
 from .shading.formulas import formulas
 
@@ -27,7 +27,7 @@ def parse_pixel(text: str, width: int, height: int) -> tuple[int, int]:
     except ValueError:
         x = y = None
     if x is None or not (0 <= x < width and 0 <= y < height):
-        raise SceneError(f"--pixel = {text!r}: {allowed}")
+        raise SceneError(f"--pixel = {quote(text)}: {allowed}")
     return x, y
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SceneError
+from ..errors import SceneError, quote
 from ..files import write_atomic
 from .gltf_export import PbrMaterial, glb_bytes
 from .obj_writer import obj_text
@@ -108,10 +108,10 @@ def export_mesh(mesh, path: str | os.PathLike, form: MeshForm = MeshForm(),
     p = Path(path)
     ext = p.suffix.lower().lstrip(".")
     if ext not in MESH_FORMATS:
-        raise SceneError(f"output {str(p)!r}: unknown extension {p.suffix!r}; allowed are "
+        raise SceneError(f"output {quote(os.fsdecode(p))}: unknown extension {quote(p.suffix)}; allowed are "
                          + ", ".join("." + f for f in MESH_FORMATS))
     if form.polygons and ext not in POLYGON_FORMATS:
-        raise SceneError(f"output {str(p)!r}: .{ext} stores triangles only; polygons (--polygons) can be "
-                         "written to " + " and ".join("." + f for f in POLYGON_FORMATS))
+        raise SceneError(f"output {quote(os.fsdecode(p))}: .{ext} stores triangles only; polygons (--polygons) "
+                         "can be written to " + " and ".join("." + f for f in POLYGON_FORMATS))
     data = _WRITERS[ext](mesh, form, material)
     write_atomic(p, data if isinstance(data, bytes) else data.encode("utf-8"))

@@ -10,6 +10,8 @@ once (and cached on disk by numba).
 """
 from __future__ import annotations
 
+import functools
+import math
 import sys
 import threading
 from typing import NamedTuple
@@ -17,6 +19,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from ..errors import SceneError
 from ..shading.specialise import call_keyed
 from ..solid import body_of, mesh_of
 from .frame import FLAT, GOURAUD, Frame, frame_from_scene
@@ -44,6 +47,26 @@ class Drawn(NamedTuple):
     setup: Triangles
 
 
+def _check_finite(frame: Frame) -> None:
+    """The scene's ranges keep every matrix finite; should a combination still escape
+    them, the frame is refused, naming what sets its scale, rather than drawn from NaN."""
+    matrices = (frame.world_from_model, frame.view_from_world, frame.clip_from_view, frame.shader.params)
+    cam = frame.camera
+    if all(np.isfinite(m).all() for m in matrices) and 0.0 < cam.near < cam.far < math.inf:
+        return
+    raise SceneError("object.scale, object.translation, camera.distance: this combination gives a frame whose "
+                     "matrices are not finite; bring the sizes closer to each other")
+
+
+def _locked(method):
+    """The method, run holding the renderer's lock."""
+    @functools.wraps(method)
+    def run(self, *args, **kwargs):
+        with self.lock:
+            return method(self, *args, **kwargs)
+    return run
+
+
 def _compile_notice(delay: float = 1.0) -> threading.Timer:
     """Say so on stderr if the first frame is slow because numba is compiling."""
     timer = threading.Timer(delay, lambda: sys.stderr.write(
@@ -59,6 +82,9 @@ class Renderer:
     _warm = False  # kernels compiled in this process
 
     def __init__(self):
+        # One frame at a time: a frame's buffers, mesh and records are this object's state,
+        # so threads sharing a Renderer take turns. A Frame itself is an immutable snapshot.
+        self.lock = threading.RLock()
         self._body_key = None
         self.mesh_data: MeshData | None = None
         self._framebuffer: Framebuffer | None = None
@@ -67,6 +93,7 @@ class Renderer:
         self.legend = None  # the last term view's legend (pipeline/term_views.Legend), None for colour
 
     # ---- the scene, read here only -----------------------------------------------
+    @_locked
     def mesh_for(self, scene, mesh=None) -> MeshData:
         """The scene's polyhedron (re-tessellated only when the body or accuracy changed),
         or ``mesh``, any closed or open Mesh, turned about its bounding-box centre."""
@@ -83,18 +110,22 @@ class Renderer:
             self._body_key = key
         return self.mesh_data
 
+    @_locked
     def frame_for(self, scene, width: int | None = None, height: int | None = None, mesh=None,
                   light_marker: bool = False) -> Frame:
         """The typed Frame of ``scene`` (at its size unless given): matrices, camera, render
         settings, light, material and shader, and the mesh. Nothing after this reads the
         scene. light_marker: draw the viewer's light marker (the depth range holds it)."""
-        return frame_from_scene(scene, self.mesh_for(scene, mesh), width, height, light_marker)
+        frame = frame_from_scene(scene, self.mesh_for(scene, mesh), width, height, light_marker)
+        _check_finite(frame)
+        return frame
 
     @property
     def mesh(self):
         return self.mesh_data.mesh if self.mesh_data else None
 
     # ---- the frame ------------------------------------------------------------------
+    @_locked
     def render(self, scene, width: int | None = None, height: int | None = None,
                light_marker: bool = False, mesh=None, progress=None) -> np.ndarray:
         """The scene as a (height, width, 3) uint8 image (size from the scene unless given).
@@ -103,6 +134,7 @@ class Renderer:
         of the scene's body. See render_frame for ``progress``."""
         return self.render_frame(self.frame_for(scene, width, height, mesh, light_marker), progress)
 
+    @_locked
     def render_buffers(self, scene, width: int | None = None, height: int | None = None, mesh=None) -> dict:
         """The float buffers of the scene's frame (pipeline/buffers.py: keys, dtypes and
         what each means), one sample per pixel at the pixel centre."""
@@ -110,6 +142,7 @@ class Renderer:
 
         return frame_buffers(self, self.frame_for(scene, width, height, mesh))
 
+    @_locked
     def render_frame(self, frame: Frame, progress=None) -> np.ndarray | None:
         """The frame as a (height, width, 3) uint8 image. Frames over TILE_SAMPLES samples
         are drawn tile by tile, and ``progress(done, total)`` is called after each tile; if
