@@ -38,7 +38,7 @@ class TermViews:
         if legend is None:
             self.dock.hide()
             return
-        self._pixels = np.ascontiguousarray(legend_image(legend, 170, 300))
+        self._pixels = np.ascontiguousarray(legend_image(legend, 170, 220))  # short: the probe table shares the side
         h, w, _ = self._pixels.shape
         self.label.setPixmap(QPixmap.fromImage(QImage(self._pixels.data, w, h, 3 * w, QImage.Format_RGB888)))
         self.dock.show()
