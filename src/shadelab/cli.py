@@ -61,8 +61,14 @@ def _build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("render", help="render headless to a PNG")
     _scene_args(p)
-    p.add_argument("-o", "--output", required=True, metavar="FILE", help="PNG to write")
+    p.add_argument("-o", "--output", required=True, metavar="FILE",
+                   help="file to write, format by extension: .png the image, .npz the float buffers")
     p.add_argument("--frame-json", metavar="FILE", help="also write what the frame was made of (JSON)")
+
+    p = sub.add_parser("probe", help="every term of one pixel's colour")
+    _scene_args(p)
+    p.add_argument("--pixel", required=True, metavar="X,Y", help="the pixel, X from the left, Y from the top")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
 
     p = sub.add_parser("mesh", help="write the polyhedron (.obj, .ply, .stl, .glb)")
     _scene_args(p)
@@ -129,8 +135,10 @@ def _cmd_render(args) -> None:
 
     out = Path(args.output)
     # Everything about the outputs that can be checked is checked before the frame is drawn.
-    if out.suffix.lower() != ".png":
-        raise SceneError(f"output {quote(args.output)}: unknown extension {quote(out.suffix)}; allowed is .png")
+    kind = out.suffix.lower()
+    if kind not in (".png", ".npz"):
+        raise SceneError(f"output {quote(args.output)}: unknown extension {quote(out.suffix)}; "
+                         "allowed are .png (the image), .npz (the float buffers)")
     if args.frame_json and same_file(args.output, args.frame_json):
         raise SceneError(f"--frame-json {quote(args.frame_json)}: is the same file as -o {quote(args.output)}; "
                          "the image and the frame record need a file each")
@@ -140,11 +148,40 @@ def _cmd_render(args) -> None:
             raise SceneError(f"output {quote(path)}: no such folder {quote(os.fsdecode(folder))}")
     scene = _load_scene(args)
     renderer = Renderer()
-    image = renderer.render(scene)
-    files = [(out, encode_png(image))]
+    if kind == ".npz":
+        files = [(out, _npz_bytes(renderer.render_buffers(scene)))]
+    else:
+        image = renderer.render(scene)
+        if renderer.frame.settings.legend and renderer.legend is not None:
+            from .pipeline.legend import burn_legend
+
+            image = burn_legend(image, renderer.legend)
+        files = [(out, encode_png(image))]
     if args.frame_json:
         files.append((Path(args.frame_json), _json(frame_record(renderer.frame)).encode("utf-8")))
     write_files(files)  # the image and the record together, or neither
+
+
+def _npz_bytes(buffers: dict) -> bytes:
+    import io
+
+    import numpy as np
+
+    data = io.BytesIO()
+    np.savez_compressed(data, **buffers)
+    return data.getvalue()
+
+
+def _cmd_probe(args) -> None:
+    from .pipeline.renderer import Renderer
+    from .probe import format_record, parse_pixel, probe_record
+
+    scene = _load_scene(args)
+    x, y = parse_pixel(args.pixel, scene["render.width"], scene["render.height"])
+    renderer = Renderer()
+    image = renderer.render(scene.updated({"render.show": "colour"}))  # the colour image's pixel
+    record = probe_record(renderer.render_buffers(scene), image, renderer.frame.material, x, y)
+    _out(_json(record, indent=2) + "\n" if args.json else format_record(record))
 
 
 def _cmd_view(args) -> int:
@@ -154,7 +191,7 @@ def _cmd_view(args) -> int:
     return run_viewer(scene, scene_path=args.scene, screenshot=args.screenshot)
 
 
-_COMMANDS = {"mesh": _cmd_mesh, "info": _cmd_info, "scene": _cmd_scene, "render": _cmd_render, "view": _cmd_view}
+_COMMANDS = {"probe": _cmd_probe, "mesh": _cmd_mesh, "info": _cmd_info, "scene": _cmd_scene, "render": _cmd_render, "view": _cmd_view}
 
 
 def _err(line: str) -> None:

@@ -155,7 +155,7 @@ def _albedo_kernel(params, theta_v, w0, kinks, x_t, w_t, x_p, w_p, out):
                 u = 0.5 * (x_t[q] + 1.0)
                 th = a + (b - a) * u * u * (3.0 - 2.0 * u)
                 wth = 0.5 * w_t[q] * (b - a) * 6.0 * u * (1.0 - u)
-                sth, cth = math.sin(th), math.cos(th)
+                sth = math.sin(th)
                 inner = _phi_integral(params, sv, cv, th, floor, x_p, w_p)
                 total += wth * sth * inner
         out[i] = 2.0 * total / math.pi  # both halves of the circle, then the 1/pi

@@ -71,7 +71,7 @@ class Framebuffer:
 
     def fill(self, rgb: np.ndarray) -> None:
         if self.direct:
-            self.image[:] = [to_8bit(c) for c in rgb]
+            self.image[:] = [to_8bit(np.float32(c)) for c in rgb]
         else:
             self._colour[:] = rgb
 
@@ -94,11 +94,13 @@ def to_8bit(v):
 # speed (and the latter gave wrong colours).
 @njit(cache=True, error_model="numpy", inline="always")
 def put_rgb(colour, image, direct, y, x, r, g, b):
-    """Write one sample: quantised to 8 bits (direct) or kept as float for the resolve."""
+    """Write one sample: quantised to 8 bits (direct) or kept as float for the resolve.
+    Direct samples are rounded to float32 first, as the float colour buffer stores them,
+    so that a pixel is the same 8 bits either way (and equals the float buffers' colour)."""
     if direct:
-        image[y, x, 0] = to_8bit(r)
-        image[y, x, 1] = to_8bit(g)
-        image[y, x, 2] = to_8bit(b)
+        image[y, x, 0] = to_8bit(np.float32(r))
+        image[y, x, 1] = to_8bit(np.float32(g))
+        image[y, x, 2] = to_8bit(np.float32(b))
     else:
         colour[y, x, 0] = r
         colour[y, x, 1] = g

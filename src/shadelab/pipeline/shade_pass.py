@@ -107,7 +107,7 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
     height, width = vis_tri.shape
     bg = np.empty(3, np.uint8)
     for c in range(3):
-        bg[c] = to_8bit(background[c])
+        bg[c] = to_8bit(np.float32(background[c]))  # as put_rgb rounds
     for y in prange(height):
         for x in range(width):
             t = vis_tri[y, x]
@@ -141,7 +141,7 @@ def shade_per_pixel(vis, setup, surface, target, key, params, tone, background, 
     plain_clamp = is_plain_clamp(tone)
     bg = np.empty(3, np.uint8)
     for c in range(3):
-        bg[c] = to_8bit(background[c])
+        bg[c] = to_8bit(np.float32(background[c]))  # as put_rgb rounds
     chunks = min(height, chunks)  # about four per thread
     for chunk in prange(chunks):
         # Scratch rows, one set per chunk: separate arrays (slices of one shared array

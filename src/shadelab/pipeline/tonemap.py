@@ -57,4 +57,6 @@ def tone_map_rows(lit, count, tone):
     op, gain = tone[0], tone[1]
     for c in range(3):
         for i in range(count):
-            lit[c, i] = tone_map(lit[c, i], op, gain)
+            # From the float32 value the float buffers store (pipeline/buffers.py), so
+            # that their colour, tone-mapped, is exactly the image's.
+            lit[c, i] = tone_map(np.float32(lit[c, i]), op, gain)

@@ -64,7 +64,7 @@ class Actions:
         self._add(file, "Export &mesh...", lambda: docs.export_mesh(), "Ctrl+M")
         file.addSeparator()
         self._add(file, "&Quit", w.close, QKeySequence.Quit)
-        view = bar.addMenu("&View")
+        view = self.view_menu = bar.addMenu("&View")
         for name, title, entries in CHOICES:
             section = view.addMenu(title)
             group = QActionGroup(window)
@@ -87,6 +87,10 @@ class Actions:
         self._add(view, "Reset the l&ight", w.reset_light, "Shift+L", "Back to the scene's own light position")
         help_menu = bar.addMenu("&Help")
         self._add(help_menu, "&Keyboard and mouse", w.show_controls, QKeySequence.HelpContents)
+
+    def add(self, menu, text, slot, shortcut=None, tip=None) -> QAction:
+        """An action in ``menu``; its shortcut works wherever the focus is, and F1 lists it."""
+        return self._add(menu, text, slot, shortcut, tip)
 
     def _add(self, menu, text, slot, shortcut=None, tip=None) -> QAction:
         action = QAction(text, self.window)

@@ -45,6 +45,7 @@ class RenderResult:
     frame: object = None  # the pipeline's Frame: matrices the viewport maps gestures with
     error: str | None = None
     cancelled: bool = False
+    legend: object = None  # the term view's legend (pipeline.term_views.Legend), None for the colour image
 
 
 class RenderWorker(QObject):
@@ -143,7 +144,8 @@ class RenderWorker(QObject):
                     scene = scene.updated({"render.ssaa": 1})
                 image = self.renderer.render(scene, request.width, request.height, light_marker=request.light_marker)
                 frame = self.renderer.frame
-            return RenderResult(request, image, 1000 * (time.perf_counter() - start), self.renderer.mesh, frame)
+            return RenderResult(request, image, 1000 * (time.perf_counter() - start), self.renderer.mesh, frame,
+                                legend=self.renderer.legend)
         except Exception as e:  # a bug, not a user error: keep the window alive and say so
             traceback.print_exc()
             return RenderResult(request, None, 0.0, None, None, f"{e.__class__.__name__}: {e}")

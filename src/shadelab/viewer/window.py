@@ -16,14 +16,17 @@ from .fields import FieldGuard
 from .interaction import View, framing_scale, scale_limits
 from .panel import Panel
 from .plots_dock import PlotsDock
+from .probe_dock import install_probe
 from .reference import ReferenceCompare
 from .render_worker import RenderRequest, RenderWorker
+from .term_view_dock import install_term_views
 from .viewport import Viewport
 
 __all__ = ["MainWindow", "REFINE_LEVELS"]
 
 _VIEW_KEYS = ("object.rotation", "object.scale", "object.translation")
-_LOOK_KEYS = frozenset(_VIEW_KEYS) | LOOK_CHOICES
+# Ways of looking: saved with the scene, but never "modified" (the term view is one too).
+_LOOK_KEYS = frozenset(_VIEW_KEYS) | LOOK_CHOICES | {"render.show"}
 REFINE_LEVELS = (2, 3)  # k x k samples drawn at rest, in this order, after the 1 x 1 frame
 _REST_MS = 150  # a still picture this long is refined (a burst of edits is not)
 
@@ -74,6 +77,10 @@ class MainWindow(QMainWindow):
         self.reference = ReferenceCompare.install(self)  # pin, wipe, difference map, PSNR / dE
         self.menus = Actions(self)
         self.docs.refresh_recent()
+        self.term_views = install_term_views(self, self.menus)  # T / Shift+T, the legend dock
+        self.probe = install_probe(self)
+        # The Plots dock draws its lobe at the pinned probe's light angle.
+        self.probe.updated.connect(lambda r: self.plots.set_probe_theta_l(r["theta_l"] if r and r["hit"] else None))
         self.panel.show_scene(scene)
         self.menus.sync(scene)
         self._fit_to_screen(1200, 800)
@@ -203,7 +210,9 @@ class MainWindow(QMainWindow):
         following = [k for k in REFINE_LEVELS if k > self.shown_level]
         # Against a pinned reference (drawn 1 x 1) the live view stays 1 x 1 too, so that the
         # wipe and the difference map compare like with like.
-        if not following or self.viewport.interacting or self.reference.pinned is not None:
+        # A term view is one sample per pixel by definition (its buffers are): nothing to refine.
+        if (not following or self.viewport.interacting or self.reference.pinned is not None
+                or self.scene["render.show"] != "colour"):
             return
         w, h = self.viewport.full_size()
         marker = 1.0 if self.viewport.show_light else 0.0
@@ -223,6 +232,8 @@ class MainWindow(QMainWindow):
         self.shown_level = request.samples
         if result.frame is not None:
             self.last_frame = result.frame
+            self.term_views.frame_shown(result.legend)
+            self.probe.frame_shown(result.frame)
         full = self.viewport.full_size()
         at_full_size = (result.image.shape[1], result.image.shape[0]) == full
         if request.samples == 1 and self._frames_shown:  # the first frame also loads kernels: no guide
@@ -331,4 +342,5 @@ class MainWindow(QMainWindow):
         s.setValue("state", self.saveState())
         QApplication.instance().removeEventFilter(self.guard)
         self.worker.stop()
+        self.probe.stop()
         event.accept()
