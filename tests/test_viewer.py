@@ -195,6 +195,8 @@ CONTEXT = {
     "tessellation.segments": {"tessellation.segments": 12},
     "tessellation.tolerance": {"tessellation.tolerance": 0.004},
     "material.specular": {"material.model": "blinn_phong", "material.shininess": 8.0},
+    # Scale and legend belong to the term views: they change nothing in the colour image.
+    "render.show_scale": {"render.show": "D"}, "render.legend": {"render.show": "n_dot_l"},
 }
 
 

@@ -151,12 +151,7 @@ def _cmd_render(args) -> None:
     if kind == ".npz":
         files = [(out, _npz_bytes(renderer.render_buffers(scene)))]
     else:
-        image = renderer.render(scene)
-        if renderer.frame.settings.legend and renderer.legend is not None:
-            from .pipeline.legend import burn_legend
-
-            image = burn_legend(image, renderer.legend)
-        files = [(out, encode_png(image))]
+        files = [(out, encode_png(renderer.render(scene)))]
     if args.frame_json:
         files.append((Path(args.frame_json), _json(frame_record(renderer.frame)).encode("utf-8")))
     write_files(files)  # the image and the record together, or neither

@@ -181,6 +181,7 @@ class Renderer:
     def _render_term_view(self, frame: Frame) -> np.ndarray:
         """The frame's term view (render.show) as 8 bits; its legend is left in self.legend."""
         from .buffers import encode_view, frame_buffers
+        from .legend import burn_legend
         from .term_views import term_view
 
         settings = frame.settings
@@ -188,7 +189,9 @@ class Renderer:
         view, self.legend = term_view(buffers, settings.show, settings.show_scale, settings.background,
                                       frame.material["model"], 2.0 ** settings.exposure)
         self.frame = frame
-        return encode_view(view)
+        image = encode_view(view)
+        # Burnt in here, so `shadelab render`, image export and the live view agree.
+        return burn_legend(image, self.legend) if settings.legend else image
 
     def _render_tiled(self, frame, progress, size):
         out = np.empty((frame.height, frame.width, 3), np.uint8)
