@@ -5,26 +5,19 @@ import struct
 
 import pytest
 import trimesh
-from PySide6.QtCore import QSettings
 from PySide6.QtWidgets import QFileDialog, QMessageBox
 
 from shadelab import Scene
 from shadelab.viewer.exports import MESH_FILTERS
-from shadelab.viewer.window import MainWindow
+from viewer_support import isolate, shown_window
 
 
 @pytest.fixture
 def window(qtbot, tmp_path, monkeypatch):
-    QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, str(tmp_path / "settings"))
-    monkeypatch.setattr(QMessageBox, "warning", lambda *a, **k: pytest.fail(f"unexpected warning {a[1:]}"))
-    w = MainWindow(Scene.default().updated({"tessellation.segments": 16, "material.preset": "copper"}))
-    qtbot.addWidget(w)
-    w.show()
-    qtbot.waitExposed(w)
-    assert w.render_now()
-    yield w
-    w.dirty = False
-    w.close()
+    isolate(tmp_path, monkeypatch)
+    with shown_window(qtbot, Scene.default().updated({"tessellation.segments": 16, "material.preset": "copper"}),
+                      size=None) as w:
+        yield w
 
 
 def choose(monkeypatch, path, label):

@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QEvent, QPoint, QPointF, QSettings, Qt
+from PySide6.QtCore import QEvent, QPoint, QPointF, Qt
 from PySide6.QtGui import QColor, QMouseEvent, QWheelEvent
 from PySide6.QtWidgets import QApplication, QColorDialog, QMessageBox
 
@@ -15,27 +15,18 @@ from shadelab.linalg import Quaternion
 from shadelab.viewer.window import MainWindow
 
 from test_cli import SCRIPT
+from viewer_support import isolate, shown_window
 
 
 @pytest.fixture(autouse=True)
 def private_settings_and_no_modal_dialogs(tmp_path, monkeypatch):
-    QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, str(tmp_path / "settings"))
-    # A modal box would wait for a person; tests that care about the answer set their own.
-    monkeypatch.setattr(QMessageBox, "question", lambda *a, **k: QMessageBox.Discard)
-    monkeypatch.setattr(QMessageBox, "warning", lambda *a, **k: pytest.fail(f"unexpected warning {a[1:]}"))
+    isolate(tmp_path, monkeypatch)
 
 
 @pytest.fixture
 def window(qtbot):
-    w = MainWindow(Scene.default().updated({"tessellation.segments": 32}))
-    qtbot.addWidget(w)
-    w.resize(900, 640)
-    w.show()
-    qtbot.waitExposed(w)
-    assert w.render_now()
-    yield w
-    w.dirty = False
-    w.close()
+    with shown_window(qtbot, Scene.default().updated({"tessellation.segments": 32})) as w:
+        yield w
 
 
 def frame(window) -> np.ndarray:

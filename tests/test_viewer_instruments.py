@@ -5,32 +5,22 @@ import math
 import numpy as np
 import pytest
 from matplotlib import colormaps
-from PySide6.QtCore import QSettings
-from PySide6.QtWidgets import QMessageBox
 from skimage.color import deltaE_ciede2000, rgb2lab
 from skimage.metrics import peak_signal_noise_ratio
 
 from shadelab import Scene
-from shadelab.viewer.window import MainWindow
+from viewer_support import isolate, shown_window
 
 
 @pytest.fixture(autouse=True)
 def private_settings(tmp_path, monkeypatch):
-    QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, str(tmp_path / "settings"))
-    monkeypatch.setattr(QMessageBox, "question", lambda *a, **k: QMessageBox.Discard)
+    isolate(tmp_path, monkeypatch, warnings_fail=False)
 
 
 @pytest.fixture
 def window(qtbot):
-    w = MainWindow(Scene.default().updated({"tessellation.segments": 32}))
-    qtbot.addWidget(w)
-    w.resize(900, 640)
-    w.show()
-    qtbot.waitExposed(w)
-    assert w.render_now()
-    yield w
-    w.dirty = False
-    w.close()
+    with shown_window(qtbot, Scene.default().updated({"tessellation.segments": 32})) as w:
+        yield w
 
 
 def shown(window):

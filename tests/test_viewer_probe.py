@@ -7,21 +7,14 @@ from PySide6.QtWidgets import QApplication
 
 from shadelab import Scene
 from shadelab.probe import probe_record
-from shadelab.viewer.window import MainWindow
 from test_viewer import private_settings_and_no_modal_dialogs  # noqa: F401 - autouse fixture
+from viewer_support import shown_window
 
 
 @pytest.fixture
 def window(qtbot):
-    w = MainWindow(Scene.default().updated({"tessellation.segments": 32, "object.scale": 1.5}))
-    qtbot.addWidget(w)
-    w.resize(900, 640)
-    w.show()
-    qtbot.waitExposed(w)
-    assert w.render_now()
-    yield w
-    w.dirty = False
-    w.close()
+    with shown_window(qtbot, Scene.default().updated({"tessellation.segments": 32, "object.scale": 1.5})) as w:
+        yield w
 
 
 def alt_click(widget, x, y):
