@@ -70,6 +70,7 @@ def main() -> None:
     parser.add_argument("new_src", nargs="?", default=str(Path(__file__).resolve().parents[1] / "src"))
     parser.add_argument("--frames", type=int, default=15)
     parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--segments", type=int, action="append", help="only the rows with these segments")
     parser.add_argument("--json", help="write the figures here")
     args = parser.parse_args()
     workers = {"old": Worker(args.old_src), "new": Worker(args.new_src)}
@@ -78,7 +79,7 @@ def main() -> None:
     print("| frame | segments | model | old ms | new ms | new / old (per round) |")
     print("|---|---|---|---|---|---|")
     results = []
-    for row in ROWS:
+    for row in [r for r in ROWS if not args.segments or r[2] in args.segments]:
         for worker in workers.values():  # compile (first row) and settle the caches
             worker.block(row, 3, 2)
         medians = {"old": [], "new": []}

@@ -6,17 +6,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 __all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "vertex_stage"]
 
 
-# Sequential: a mesh has at most a few ten thousand vertices (0.2 ms), and a parallel loop
-# costs seconds to compile on the first run.
-@njit(cache=True, error_model="numpy", nogil=True)
+# Parallel: at 4096 segments (16,000 vertices) the sequential loop cost 0.07 ms a frame more,
+# against 0.3 s more of the first compile (bench_versions.py and an empty NUMBA_CACHE_DIR).
+@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def _vertex_stage(world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip, n_world):
     m, c = world_from_model, clip_from_world
-    for i in range(positions.shape[0]):
+    for i in prange(positions.shape[0]):
         x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
         for r in range(3):
             p_world[i, r] = m[r, 0] * x + m[r, 1] * y + m[r, 2] * z + m[r, 3]
