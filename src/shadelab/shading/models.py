@@ -268,6 +268,14 @@ def _terms_of(key: str):
     return _terms_with(_D[d, n], _G[g, d], _F[f], _S[n])
 
 
+def _literal_key(name: str, key) -> str:
+    """The kernel key a numba overload was typed with; a key that is not a literal, or not
+    one of KERNEL_KEYS, is a typing error naming ``name``."""
+    if not isinstance(key, types.StringLiteral) or key.literal_value not in KERNEL_KEYS:
+        raise TypingError(f"{name}: the key must be a literal, one of {KERNEL_KEYS}, not {key}")
+    return key.literal_value
+
+
 def specular_terms(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     """(D, F, G, S) of the model ``key`` names, a compile-time literal (numba code only)."""
     raise NotImplementedError("specular_terms is numba-only: see shading.term_kernel")
@@ -275,9 +283,7 @@ def specular_terms(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 
 @overload(specular_terms, prefer_literal=True, jit_options={"error_model": "numpy", "fastmath": ROW_FASTMATH})
 def _specular_terms_overload(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    if not isinstance(key, types.StringLiteral) or key.literal_value not in KERNEL_KEYS:
-        raise TypingError(f"specular_terms: the key must be a literal, one of {KERNEL_KEYS}, not {key}")
-    return _terms_of(key.literal_value)
+    return _terms_of(_literal_key("specular_terms", key))
 
 
 def specular(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
@@ -287,9 +293,7 @@ def specular(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 
 @overload(specular, prefer_literal=True, jit_options={"error_model": "numpy", "fastmath": ROW_FASTMATH})
 def _specular_overload(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    if not isinstance(key, types.StringLiteral) or key.literal_value not in KERNEL_KEYS:
-        raise TypingError(f"specular: the key must be a literal, one of {KERNEL_KEYS}, not {key}")
-    return _specular_of(key.literal_value)
+    return _specular_of(_literal_key("specular", key))
 
 
 # ---- the scalar path: choices read from the parameter block at run time -----------------

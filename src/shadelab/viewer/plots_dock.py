@@ -15,6 +15,7 @@ from PySide6.QtCore import QObject, Qt, QTimer, Signal
 from PySide6.QtWidgets import QComboBox, QDockWidget, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from ..analysis import albedo, lobe, plots, selection
+from .latest_job import LatestJob
 
 __all__ = ["PlotsDock"]
 
@@ -30,22 +31,16 @@ class _Curves(QObject):
 
     def __init__(self):
         super().__init__()
-        self._cv = threading.Condition()
-        self._job = None
+        self._slot = LatestJob()
         self._thread = threading.Thread(target=self._loop, name="shadelab-plots", daemon=True)
         self._thread.start()
 
     def submit(self, serial: int, material: dict, models: list[str], theta_l: float) -> None:
-        with self._cv:
-            self._job = (serial, material, models, theta_l)
-            self._cv.notify()
+        self._slot.put((serial, material, models, theta_l))
 
     def _loop(self) -> None:
         while True:
-            with self._cv:
-                while self._job is None:
-                    self._cv.wait()
-                (serial, material, models, theta_l), self._job = self._job, None
+            serial, material, models, theta_l = self._slot.take()  # never stopped: a daemon thread
             theta_v = lobe.theta_v_signed_grid(_LOBE_STEP)
             lobe_curves = lobe.lobe_curves(selection.lobe_materials(material, models), theta_l, theta_v)
             theta_a = albedo.theta_v_grid(_ALBEDO_STEP)

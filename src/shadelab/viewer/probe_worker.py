@@ -12,6 +12,7 @@ from PySide6.QtCore import QObject, Signal
 
 from ..pipeline import Renderer
 from ..probe import probe_record
+from .latest_job import LatestJob
 
 __all__ = ["ProbeJob", "ProbeResult", "ProbeWorker"]
 
@@ -42,31 +43,22 @@ class ProbeWorker(QObject):
     def __init__(self):
         super().__init__()
         self.renderer = Renderer()
-        self._cv = threading.Condition()
-        self._pending: ProbeJob | None = None
-        self._stopping = False
+        self._slot = LatestJob()  # the ProbeJob to run next
         self._thread = threading.Thread(target=self._loop, name="shadelab-probe", daemon=True)
         self._thread.start()
 
     def submit(self, job: ProbeJob) -> None:
-        with self._cv:
-            self._pending = job
-            self._cv.notify()
+        self._slot.put(job)
 
     def stop(self) -> None:
-        with self._cv:
-            self._stopping = True
-            self._cv.notify()
+        self._slot.stop()
         self._thread.join(timeout=30)
 
     def _loop(self) -> None:
         while True:
-            with self._cv:
-                while self._pending is None and not self._stopping:
-                    self._cv.wait()
-                if self._stopping:
-                    return
-                job, self._pending = self._pending, None
+            job = self._slot.take()
+            if job is None:
+                return
             try:
                 result = self._probe(job)
             except Exception as e:  # a bug, not a user error: keep the window alive and say so

@@ -17,6 +17,7 @@ from PySide6.QtCore import QObject, Signal
 
 from ..pipeline import Renderer
 from ..pipeline.warmup import cache_is_warm, compile_steps
+from .latest_job import LatestJob
 
 __all__ = ["RenderRequest", "RenderResult", "RenderWorker", "STRIP_ROWS"]
 
@@ -60,9 +61,7 @@ class RenderWorker(QObject):
     def __init__(self, scene=None):
         super().__init__()
         self.renderer = Renderer()
-        self._cv = threading.Condition()
-        self._pending: RenderRequest | None = None
-        self._stopping = False
+        self._slot = LatestJob()  # the RenderRequest to draw next
         self._cancelled = False
         self.busy = False
         self.ready = False  # the compile steps are done
@@ -74,26 +73,23 @@ class RenderWorker(QObject):
         self._thread.start()
 
     def submit(self, request: RenderRequest) -> None:
-        with self._cv:
-            self._pending = request  # replaces any request not yet started, cancels a refinement
-            self._cv.notify()
+        self._slot.put(request)  # replaces any request not yet started, cancels a refinement
 
     def cancel(self) -> None:
         """Abandon a refinement, under way (at its next strip) or waiting, without asking for a frame."""
-        with self._cv:
-            if self._pending is not None and self._pending.samples > 1:
-                self._pending = None
+        slot = self._slot
+        with slot.cond:
+            if slot.job is not None and slot.job.samples > 1:
+                slot.job = None
             self._cancelled = True
 
     def stop(self) -> None:
-        with self._cv:
-            self._stopping = True
-            self._cv.notify()
+        self._slot.stop()
         if self._thread.is_alive():
             self._thread.join(timeout=30)
 
     def _interrupted(self) -> bool:
-        return self._pending is not None or self._stopping or self._cancelled
+        return self._slot.job is not None or self._slot.stopping or self._cancelled
 
     def _prepare(self) -> None:
         if self._first_scene is None:
@@ -102,7 +98,7 @@ class RenderWorker(QObject):
         cold = cache_is_warm() is not True
         steps = compile_steps(self._first_scene, self.renderer)
         for done, (what, step) in enumerate(steps):
-            if self._stopping:
+            if self._slot.stopping:
                 return
             self.preparing.emit(done, len(steps), what, cold)
             try:
@@ -116,17 +112,16 @@ class RenderWorker(QObject):
     def _loop(self) -> None:
         self._prepare()
         while True:
-            with self._cv:
-                while self._pending is None and not self._stopping:
-                    self._cv.wait()
-                if self._stopping:
-                    return
-                request, self._pending = self._pending, None
-                self._cancelled = False
-                self.busy = True
+            request = self._slot.take(self._taken)
+            if request is None:
+                return
             result = self._render(request)
             self.busy = False
             self.finished.emit(result)
+
+    def _taken(self, request: RenderRequest) -> None:
+        self._cancelled = False  # under the slot's lock: a cancel() after this one counts
+        self.busy = True
 
     def _render(self, request: RenderRequest) -> RenderResult:
         start = time.perf_counter()
