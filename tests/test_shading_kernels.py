@@ -96,7 +96,7 @@ def test_the_renderer_runs_the_kernel_its_frame_names(key):
     from shadelab import Renderer, Scene
     from shadelab.pipeline.setup import ORIG
     from shadelab.pipeline.shade_pass import original_barycentrics, shade_per_pixel
-    from shadelab.shading.specialise import _ENTRIES
+    from shadelab.shading.specialise import specialisations_used
 
     parts = key.split("/")
     changes = {"material.model": parts[0], "render.width": 64, "render.height": 48}
@@ -106,8 +106,7 @@ def test_the_renderer_runs_the_kernel_its_frame_names(key):
     r = Renderer()
     image = r.render(Scene.default().updated(changes))
     assert r.frame.shader.key == key
-    used = [t for kernel, t in _ENTRIES if kernel is shade_per_pixel]
-    assert any(t[4] == types.literal(key) for t in used)
+    assert any(t[4] == types.literal(key) for t in specialisations_used(shade_per_pixel))
     # Pixels against the scalar path at the interpolated normal and point.
     fb, drawn, mesh = r.framebuffer, r.drawn, r.mesh
     ys, xs = np.nonzero(fb.vis_tri >= 0)

@@ -186,6 +186,10 @@ SCHEMA: dict[str, Key] = {k.name: k for k in [
 # The tables that make the solid: a change in them re-validates and re-tessellates the body.
 BODY_SECTIONS = ("body", "tessellation")
 SECTIONS: tuple[str, ...] = tuple(dict.fromkeys(k.section for k in SCHEMA.values()))
+# Read on every frame (Renderer.frame_for), so listed once rather than filtered each time.
+_BODY_NAMES = tuple(name for name, key in SCHEMA.items() if key.section in BODY_SECTIONS)
+_MATERIAL_KEYS = tuple((name, key) for name, key in SCHEMA.items()
+                       if key.section == "material" and key.leaf != "preset")
 
 LIMITS: tuple[Limit, ...] = (
     Limit(("body.a", "body.b", "body.height"),
@@ -342,15 +346,13 @@ class Scene:
 
     def body_key(self) -> tuple:
         """The values that make the body and its polyhedron: equal keys, the same solid."""
-        return tuple(self[name] for name, key in SCHEMA.items() if key.section in BODY_SECTIONS)
+        return tuple(self[name] for name in _BODY_NAMES)
 
     def material(self) -> dict[str, Any]:
         """Every material parameter, the preset resolved and explicit keys on top."""
         preset = PRESETS.get(self["material.preset"], {})
         out = {}
-        for name, key in SCHEMA.items():
-            if key.section != "material" or key.leaf == "preset":
-                continue
+        for name, key in _MATERIAL_KEYS:
             v = self[name]
             if v is None:
                 v = preset.get(key.leaf, key.default)

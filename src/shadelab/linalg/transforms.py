@@ -28,12 +28,17 @@ def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
     """view_from_world: the eye at the origin looking down -Z, ``up`` towards +Y."""
     eye, target, up = (np.asarray(v, dtype=float) for v in (eye, target, up))
     forward = normalized(target - eye)  # scaled first: an eye 1e-30 from the target is fine
-    right = normalized(np.cross(forward, up))
-    true_up = np.cross(right, forward)
+    right = normalized(_cross(forward, up))
+    true_up = _cross(right, forward)
     m = np.eye(4)
     m[0, :3], m[1, :3], m[2, :3] = right, true_up, -forward
     m[:3, 3] = -m[:3, :3] @ eye
     return m
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors (np.cross costs ten times as much for one pair, every frame)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def perspective(fov_y_degrees: float, aspect: float, near: float, far: float) -> np.ndarray:

@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from ..errors import SceneError
-from ..shading.specialise import call_keyed
+from ..shading.specialise import call_fast, call_keyed
 from ..solid import body_of, mesh_of
 from .frame import FLAT, GOURAUD, Frame, frame_from_scene
 from .framebuffer import Framebuffer
@@ -220,7 +220,7 @@ class Renderer:
         self.drawn = Drawn(p_world, p_clip, n_world, setup)
         band_height, order = band_layout(h, numba.get_num_threads())
         starts, entries = bin_triangles(setup.tri_i, band_height, len(order))
-        raster_bands(setup, Bands(starts, entries, band_height, order), fb.vis)
+        call_fast(raster_bands, setup, Bands(starts, entries, band_height, order), fb.vis)
         fb.begin(direct=(settings.ssaa == 1 and not settings.srgb))
         if settings.fills:
             self._shade(frame, p_world, n_world, setup, fb)
@@ -253,7 +253,7 @@ class Renderer:
         surface = Surface(data.mesh.triangles, data.mesh.triangle_polygon, p_world, n_world, face_n_world,
                           vertex_colour, polygon_colour)
         if mode in (FLAT, GOURAUD):
-            shade_interpolated(fb.vis, setup, surface, fb.target, mode == FLAT, settings.background)
+            call_fast(shade_interpolated, fb.vis, setup, surface, fb.target, mode == FLAT, settings.background)
         else:
             call_keyed(shade_per_pixel, 4, fb.vis, setup, surface, fb.target, shader.key, shader.params, tone,
                        settings.background, 4 * numba.get_num_threads())
@@ -277,7 +277,7 @@ class Renderer:
             luminance = float(np.dot(settings.background, [0.2126, 0.7152, 0.0722]))
             rgb = np.full(3, 0.0 if luminance > 0.5 else 0.92, np.float32)
         style = LineStyle(settings.ssaa, settings.mode != "wireframe", self._edge_bias(frame), rgb)
-        draw_lines(p_clip, data.edges, data.edge_faces, style, fb.vis, setup.tri_i, data.mesh.triangle_polygon,
+        call_fast(draw_lines, p_clip, data.edges, data.edge_faces, style, fb.vis, setup.tri_i, data.mesh.triangle_polygon,
                    fb.target)
 
     @staticmethod

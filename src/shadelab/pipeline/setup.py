@@ -17,6 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..linalg import window_from_ndc
+from ..shading.specialise import call_fast
 
 __all__ = ["SUB", "GUARD", "Triangles", "Bands", "setup_triangles", "bin_triangles", "plane_distance", "window_xyz",
            "TRI_I_COLS", "TRI_F_COLS"]
@@ -246,7 +247,7 @@ def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: in
     out = Triangles(np.empty((total, TRI_I_COLS), np.int32), np.empty((total, TRI_F_COLS)),
                     np.empty((int(clipped.sum()) * _MAX_OUT, 3, 3)))
     if total:
-        _assemble(p_clip, tris, kind, slot_of.astype(np.int64), clip_of.astype(np.int64), width, height, cull, out)
+        call_fast(_assemble, p_clip, tris, kind, slot_of.astype(np.int64), clip_of.astype(np.int64), width, height, cull, out)
     return out
 
 

@@ -1,30 +1,64 @@
-"""Calling a kernel specialised on a literal key, without numba's per-call dispatch cost.
+"""Calling numba kernels from Python without numba's per-call dispatch cost.
 
-A kernel that calls ``numba.literally(key)`` is compiled once per key (and cached on disk
-like any other), but numba reaches that specialisation from Python through a failed
-typing attempt on every call (about 0.1 s). ``call_keyed`` finds the specialisation once
-per key and argument types and calls its compiled entry point directly after that."""
+numba's dispatcher types every argument on every call. For arrays and scalars it does so
+in C, but for a tuple (our bundles: VisBuffer, Triangles, Surface, Target, ...) it falls
+back to Python and builds numba types field by field: about 0.1 ms a bundle, 0.5 ms a
+frame, a tenth of a small frame's time. And a kernel that calls ``numba.literally(key)``
+is compiled once per key, but numba reaches that specialisation from Python through a
+failed typing attempt on every call (about 0.1 s).
+
+``call_fast`` and ``call_keyed`` find the compiled specialisation once per kernel and
+argument *fingerprint* (for arrays: dtype, dimensions, layout, writeability, alignment,
+what numba's array type holds) and call its compiled entry point directly after that."""
 from __future__ import annotations
 
 import threading
 
+import numpy as np
 from numba import typeof, types
 
-__all__ = ["call_keyed"]
+__all__ = ["call_fast", "call_keyed", "specialisations_used"]
 
-_ENTRIES: dict = {}
+_ENTRIES: dict = {}  # (kernel, fingerprint) -> (compiled entry point, numba argument types)
 _LOCK = threading.Lock()
+
+
+def _fingerprint(value):
+    """What numba's type of ``value`` depends on, cheaply (a hashable tuple)."""
+    if isinstance(value, np.ndarray):
+        f = value.flags
+        return value.dtype, value.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned
+    if isinstance(value, tuple):
+        return (type(value),) + tuple(_fingerprint(v) for v in value)
+    if isinstance(value, int) and not isinstance(value, bool) and not -2 ** 63 <= value < 2 ** 63:
+        return int, "wide"  # typed uint64 or refused: not cached below
+    return type(value)
+
+
+def _call(kernel, key_at, args):
+    fingerprint = tuple(a if i == key_at else _fingerprint(a) for i, a in enumerate(args))
+    found = _ENTRIES.get((kernel, fingerprint))
+    if found is not None:
+        return found[0](*args)
+    with _LOCK:  # the first call compiles (or loads) the specialisation
+        result = kernel(*args)
+        arg_types = tuple(types.literal(a) if i == key_at else typeof(a) for i, a in enumerate(args))
+        for sig, compiled in kernel.overloads.items():
+            if tuple(sig) == arg_types:  # else (numba converted an argument): not cached, still correct
+                _ENTRIES[kernel, fingerprint] = (compiled.entry_point, arg_types)
+    return result
+
+
+def call_fast(kernel, *args):
+    """kernel(*args), for a numba kernel called once or more a frame."""
+    return _call(kernel, -1, args)
 
 
 def call_keyed(kernel, key_at: int, *args):
     """kernel(*args), where args[key_at] is the literal key (a str)."""
-    arg_types = tuple(types.literal(a) if i == key_at else typeof(a) for i, a in enumerate(args))
-    entry = _ENTRIES.get((kernel, arg_types))
-    if entry is not None:
-        return entry(*args)
-    with _LOCK:  # the first call compiles (or loads) the specialisation
-        result = kernel(*args)
-        for sig, compiled in kernel.overloads.items():
-            if tuple(sig) == arg_types:
-                _ENTRIES[kernel, arg_types] = compiled.entry_point
-    return result
+    return _call(kernel, key_at, args)
+
+
+def specialisations_used(kernel) -> list[tuple]:
+    """The numba argument types of each specialisation of ``kernel`` called through here."""
+    return [arg_types for (k, _), (_, arg_types) in list(_ENTRIES.items()) if k is kernel]
