@@ -36,6 +36,8 @@ def _fingerprint(value):
 
 
 def _call(kernel, key_at, args):
+    if not hasattr(kernel, "overloads"):  # not a numba dispatcher (NUMBA_DISABLE_JIT, a wrapper)
+        return kernel(*args)
     fingerprint = tuple(a if i == key_at else _fingerprint(a) for i, a in enumerate(args))
     found = _ENTRIES.get((kernel, fingerprint))
     if found is not None:
