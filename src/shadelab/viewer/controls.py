@@ -61,8 +61,15 @@ class Editor(QWidget):
         self.error.hide()
         outer.addWidget(self.error)
         self._setting = False
+        self._error: str | None = None
 
     def show_error(self, text: str | None) -> None:
+        # Called for every control on every gesture step: setStyleSheet re-polishes the
+        # widget even when the sheet is the same, and at 120 steps a second that took the
+        # GUI thread a core's worth of time, starving the render thread of the GIL.
+        if (text or None) == self._error:
+            return
+        self._error = text or None
         self.error.setText(text or "")
         self.error.setVisible(bool(text))
         self.setStyleSheet("QAbstractSpinBox, QComboBox { border: 1px solid #e0443e; }" if text else "")

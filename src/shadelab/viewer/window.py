@@ -121,15 +121,19 @@ class MainWindow(QMainWindow):
 
     def _show_refusals(self):
         self.panel.show_refusals(self.refused)
+        banner = None
         if self.refused:
             first = next(iter(self.refused.values()))
             more = f" (and {len(self.refused) - 1} more)" if len(self.refused) > 1 else ""
-            self.viewport.banner = f"Showing the last valid scene: {first}{more}"
+            banner = f"Showing the last valid scene: {first}{more}"
+        if banner == self.viewport.banner:  # every gesture step comes here: repaint only on a change
+            return
+        self.viewport.banner = banner
+        if self.refused:
             self.refusal_label.setText(f"refused: {len(self.refused)} value{'s' if len(self.refused) > 1 else ''}"
                                        " · the picture is the last valid scene ·")
             self.refusal_label.setToolTip("\n".join(self.refused.values()))
         else:
-            self.viewport.banner = None
             self.refusal_label.setText("")
         self.viewport.update()
 
