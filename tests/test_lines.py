@@ -111,3 +111,27 @@ def test_crowded_edges_near_a_silhouette_blend(renderer):
     ratio = edges.sum(axis=2)[darkened] / shaded.sum(axis=2)[darkened]
     assert ((ratio > 0.1) & (ratio < 0.9)).mean() > 0.3  # blended, neither untouched nor black
     assert (ratio < 0.02).mean() < 0.5
+
+
+def test_a_line_of_no_polygon_is_depth_tested_alone_and_reads_no_polygon_table():
+    """The light marker's guide line belongs to no polygon (faces -1) and comes with an
+    empty polygon table. Behind the surface it is hidden, wherever the pixel's triangle
+    is, and the table is never indexed (numba checks no bounds: a read past its end made
+    the marker flicker with the memory there). Run as plain Python, which does check."""
+    from shadelab.pipeline.lines import _visible
+    from shadelab.pipeline.setup import ORIG, TRI_I_COLS
+
+    depth = np.full((2, 2), 0.25, np.float32)
+    tri = np.array([[0, 5], [-1, 7]], np.int32)  # triangle 7 is far past a table of one entry
+    vis = VisBuffer(depth, tri, np.zeros((2, 2), np.float32), np.zeros((2, 2), np.float32))
+    tri_i = np.zeros((8, TRI_I_COLS), np.int32)
+    tri_i[:, ORIG] = np.arange(8)
+    no_table = np.zeros(0, np.int64)
+    for px, py in ((0, 0), (1, 0), (1, 1)):
+        assert not _visible.py_func(px, py, 0.5, -1, -1, 0.0, vis, tri_i, no_table)  # behind: hidden
+        assert _visible.py_func(px, py, 0.2, -1, -1, 0.0, vis, tri_i, no_table)  # in front: seen
+    assert _visible.py_func(0, 1, 0.5, -1, -1, 0.0, vis, tri_i, no_table)  # no surface there
+    # An edge of polygon 3 stays visible on its own polygon's triangle (the table is read).
+    table = np.array([0, 0, 0, 0, 0, 3, 0, 9])
+    assert _visible.py_func(1, 0, 0.5, 3, -1, 0.0, vis, tri_i, table)
+    assert not _visible.py_func(1, 1, 0.5, 3, -1, 0.0, vis, tri_i, table)

@@ -57,6 +57,11 @@ def _visible(px, py, z, face0, face1, bias, vis, tri_i, tri_poly):
     t = vis.tri[py, px]
     if t < 0:
         return True
+    if face0 < 0 and face1 < 0:
+        # A line of no polygon (the light marker's guide): depth alone. Its caller passes
+        # no polygon table, which must not be read (unchecked, it read past its end, and
+        # the marker flickered with whatever memory lay there).
+        return False
     o = tri_i[t, ORIG]
     if o < 0:
         o = -1 - o
