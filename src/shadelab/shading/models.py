@@ -149,9 +149,18 @@ def _phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 
 @njit(cache=True, error_model="numpy")
 def _blinn_phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    """max(0, n.h) ** shininess, h = normalize(l + v), taken as ((n.(l + v))^2 / |l + v|^2)
+    ** (shininess / 2): the same number without normalising h (a square root and a
+    division per sample; the row kernels are bound by those). Where l + v vanishes
+    (|l + v|^2 <= 1e-200) h is the normal, as in half_vector."""
     nl = nx * lx + ny * ly + nz * lz
-    nh, _ = _half(nx, ny, nz, lx, ly, lz, vx, vy, vz)
-    s = min(max(0.0, nh), 1.0) ** params[SHININESS]
+    hx, hy, hz = lx + vx, ly + vy, lz + vz
+    hh = hx * hx + hy * hy + hz * hz
+    nh_hh = nx * hx + ny * hy + nz * hz  # |l + v| n.h
+    ok = hh > 1e-200
+    c2 = min(nh_hh * nh_hh / (hh if ok else 1.0), 1.0) if ok else 1.0  # (n.h)^2
+    base = c2 if nh_hh > 0.0 or not ok else 0.0
+    s = base ** (0.5 * params[SHININESS])
     return s if nl > 0.0 else 0.0
 
 
