@@ -1,10 +1,13 @@
 """shadelab against Mesa's llvmpipe on the same frames, in one process, in blocks.
 
     .venv/bin/python benchmarks/bench_llvmpipe.py [--frames 15] [--rounds 5] [--json benchmarks/last_run.json]
+    .venv/bin/python benchmarks/bench_llvmpipe.py --only 800x600/64      (some rows only, no viewer)
 
 For each row: per-pixel ("phong") interpolation, culling on, perspective, the body filling
-about 40% of the frame, its rotation changing every frame; Cook-Torrance in the size rows,
-and Lambert, Phong and Blinn-Phong at 800x600 and 512 segments beside Cook-Torrance there.
+about 40-50% of the frame, its rotation changing every frame; Cook-Torrance and Phong in
+every size row (issue 14's target: ratio <= 0.5 for both), and Lambert and Blinn-Phong at
+800x600 and 512 segments beside them. Then the viewer while dragging, at 800x600 (the
+default scene) and at 1920x1080 with 512 segments (issue 14: 60 frames/s at full size).
 shadelab's time is one ``Renderer.render(scene)`` (vertex stage to uint8 image); llvmpipe's
 is the draw plus the read-back into NumPy.
 
@@ -34,16 +37,11 @@ from gl_reference import GLReference  # noqa: E402  (the tests' OpenGL oracle)
 from shadelab import Renderer, Scene  # noqa: E402
 
 CT = "cook_torrance"
-ROWS = [  # width, height, segments, model, ratio at most
-    (800, 600, 64, CT, 1.0),
-    (800, 600, 512, CT, 0.6),
-    (800, 600, 512, "lambert", None),
-    (800, 600, 512, "phong", None),
-    (800, 600, 512, "blinn_phong", None),
-    (800, 600, 4096, CT, 0.45),
-    (1920, 1080, 64, CT, 1.2),
-    (1920, 1080, 4096, CT, 0.6),
-]
+TARGET = 0.5  # issue 14: shadelab's time at most half llvmpipe's, for Cook-Torrance and Phong
+SIZES = [(800, 600, 64), (800, 600, 512), (800, 600, 4096), (1920, 1080, 64), (1920, 1080, 4096)]
+# width, height, segments, model, ratio at most (None: printed, no target)
+ROWS = ([(w, h, n, model, TARGET) for w, h, n in SIZES for model in (CT, "phong")]
+        + [(800, 600, 512, model, None) for model in ("lambert", "blinn_phong")])
 TARGET_COVERAGE = 0.40
 WARM_UP = 5
 
@@ -140,10 +138,12 @@ def startup_seconds(repeats=3) -> float:
     return best
 
 
-def viewer_drag_fps(seconds=3.0) -> dict:
-    """Frames per second the viewer shows at 800 x 600 while a drag sends 120 mouse moves a
-    second, from a timer in Qt's own event loop (so the GUI thread idles between events,
-    as it does under a person's hand)."""
+def viewer_drag_fps(width=800, height=600, segments=None, seconds=3.0) -> dict:
+    """Frames per second the viewer shows at width x height (the default scene, at
+    ``segments`` if given) while a drag sends 120 mouse moves a second, from a timer in
+    Qt's own event loop (so the GUI thread idles between events, as it does under a
+    person's hand); ``full_size_fps`` counts only the frames drawn at the viewport's size
+    (while a drag outruns it, the viewer shows reduced frames)."""
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     from PySide6.QtCore import QEvent, QEventLoop, QPointF, Qt, QTimer
     from PySide6.QtGui import QMouseEvent
@@ -152,9 +152,12 @@ def viewer_drag_fps(seconds=3.0) -> dict:
     from shadelab.viewer.window import MainWindow
 
     app = QApplication.instance() or QApplication([])
-    window = MainWindow(Scene.default())
+    scene = Scene.default()
+    if segments is not None:
+        scene = scene.updated({"tessellation.segments": segments})
+    window = MainWindow(scene)
     window.show()
-    window.viewport.setFixedSize(800, 600)
+    window.viewport.setFixedSize(width, height)
     window.render_now()
     window.render_now()  # the first frame also loads the kernels
     vp = window.viewport
@@ -163,7 +166,7 @@ def viewer_drag_fps(seconds=3.0) -> dict:
                                                            r.image.shape[:2] if r.image is not None else None)))
 
     def send(kind, x, buttons):
-        p = QPointF(x, 300)
+        p = QPointF(x, height // 2)
         QApplication.sendEvent(vp, QMouseEvent(kind, p, p, Qt.LeftButton if kind != QEvent.MouseMove else Qt.NoButton,
                                                buttons, Qt.NoModifier))
 
@@ -171,7 +174,7 @@ def viewer_drag_fps(seconds=3.0) -> dict:
     moves = iter(range(10 ** 9))
     timer = QTimer()
     timer.setTimerType(Qt.PreciseTimer)
-    timer.timeout.connect(lambda: send(QEvent.MouseMove, 200 + next(moves) % 400, Qt.LeftButton))
+    timer.timeout.connect(lambda: send(QEvent.MouseMove, 200 + next(moves) % (width // 2), Qt.LeftButton))
     loop = QEventLoop()
     start = time.perf_counter()
     timer.start(1000 // 120)
@@ -183,7 +186,10 @@ def viewer_drag_fps(seconds=3.0) -> dict:
     sizes = sorted({tuple(t[1]) for t in during if t[1]})
     window.dirty = False
     window.close()
-    return {"fps": len(during) / seconds, "frame_sizes": [list(s) for s in sizes]}
+    full = [t for t in during if t[1] is not None and tuple(t[1]) == (height, width)]
+    return {"width": width, "height": height, "segments": segments if segments is not None else scene["tessellation.segments"],
+            "fps": len(during) / seconds, "full_size_fps": len(full) / seconds,
+            "frame_sizes": [list(s) for s in sizes]}
 
 
 def machine() -> dict:
@@ -203,9 +209,15 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=15, help="frames per block (at least 5)")
     parser.add_argument("--rounds", type=int, default=5, help="blocks per renderer and row")
-    parser.add_argument("--json", default=str(Path(__file__).with_name("last_run.json")), help="where to write JSON")
-    parser.add_argument("--no-viewer", action="store_true", help="skip the viewer drag measurement")
+    parser.add_argument("--json", default=None, help="where to write JSON (default: benchmarks/last_run.json "
+                        "for a full run)")
+    parser.add_argument("--no-viewer", action="store_true", help="skip the viewer drag measurements")
+    parser.add_argument("--only", default="", help="run only the rows whose 'WIDTHxHEIGHT/SEGMENTS/MODEL' "
+                        "contains this, e.g. 800x600/64 (no viewer, no JSON unless --json is given)")
     args = parser.parse_args()
+    if args.json is None and not args.only:
+        args.json = str(Path(__file__).with_name("last_run.json"))
+    rows_to_run = [r for r in ROWS if args.only in f"{r[0]}x{r[1]}/{r[2]}/{r[3]}"]
     renderer = Renderer()
     renderer.render(base_scene(64, 48, 16))  # compile (or load) the kernels before timing
     gl = GLReference()
@@ -214,7 +226,7 @@ def main():
           f"best block median (min-max of the rounds' medians)\n")
     print(f"{'frame':>10} {'segments':>8} {'model':>13} {'cover':>5} {'shadelab ms':>20} {'llvmpipe ms':>20} "
           f"{'ratio':>5} {'per round':>11} {'vs CT':>5} {'IoU':>6} {'diff':>5}")
-    for width, height, segments, model, target in ROWS:
+    for width, height, segments, model, target in rows_to_run:
         row = run_row(renderer, gl, width, height, segments, model, args.frames, args.rounds, distances)
         row["target"] = target
         ct = next((r for r in rows if (r["width"], r["height"], r["segments"], r["model"])
@@ -227,16 +239,22 @@ def main():
               f"{row['shadelab_ms']:>7.2f} ({min(row['shadelab_round_ms']):.2f}-{max(row['shadelab_round_ms']):.2f}) "
               f"{row['llvmpipe_ms']:>7.2f} ({min(row['llvmpipe_round_ms']):.2f}-{max(row['llvmpipe_round_ms']):.2f}) "
               f"{row['ratio']:>5.2f} {min(rr):.2f}-{max(rr):.2f} {vs:>5} {row['iou']:>6.4f} {row['mean_diff']:>5.3f}")
-    result = {"machine": machine() | {"gl_renderer": gl.renderer_name}, "method": "blocks", "rows": rows,
-              "startup_to_first_frame_s": startup_seconds()}
-    print(f"\nprocess start to first frame (cache warm): {result['startup_to_first_frame_s']:.2f} s")
-    if not args.no_viewer:
-        result["viewer_drag"] = viewer_drag_fps()
-        print(f"viewer at 800x600 while dragging: {result['viewer_drag']['fps']:.1f} frames/s shown "
-              f"(frame sizes {result['viewer_drag']['frame_sizes']})")
+    met = [r for r in rows if r["target"] is not None]
+    print(f"\nratio <= {TARGET}: {sum(r['ratio'] <= r['target'] for r in met)} of {len(met)} rows")
+    result = {"machine": machine() | {"gl_renderer": gl.renderer_name}, "method": "blocks", "rows": rows}
+    if not args.only:
+        result["startup_to_first_frame_s"] = startup_seconds()
+        print(f"process start to first frame (cache warm): {result['startup_to_first_frame_s']:.2f} s")
+    if not args.no_viewer and not args.only:
+        result["viewer_drag"] = [viewer_drag_fps(), viewer_drag_fps(1920, 1080, 512)]
+        for drag in result["viewer_drag"]:
+            print(f"viewer at {drag['width']}x{drag['height']}, {drag['segments']} segments, while dragging: "
+                  f"{drag['fps']:.1f} frames/s shown, {drag['full_size_fps']:.1f} of them at full size "
+                  f"(frame sizes {drag['frame_sizes']})")
     print("machine:", json.dumps(result["machine"]))
-    Path(args.json).write_text(json.dumps(result, indent=2))
-    print(f"wrote {args.json}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=2))
+        print(f"wrote {args.json}")
 
 
 if __name__ == "__main__":
