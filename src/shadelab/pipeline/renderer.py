@@ -277,8 +277,8 @@ class Renderer:
             luminance = float(np.dot(settings.background, [0.2126, 0.7152, 0.0722]))
             rgb = np.full(3, 0.0 if luminance > 0.5 else 0.92, np.float32)
         style = LineStyle(settings.ssaa, settings.mode != "wireframe", self._edge_bias(frame), rgb)
-        call_fast(draw_lines, p_clip, data.edges, data.edge_faces, style, fb.vis, setup.tri_i, data.mesh.triangle_polygon,
-                   fb.target)
+        call_fast(draw_lines, p_clip, data.edges, data.edge_faces, style, fb.vis, setup.tri_i,
+                  data.mesh.triangle_polygon, fb.target)
 
     @staticmethod
     def _edge_bias(frame) -> float:

@@ -247,7 +247,8 @@ def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: in
     out = Triangles(np.empty((total, TRI_I_COLS), np.int32), np.empty((total, TRI_F_COLS)),
                     np.empty((int(clipped.sum()) * _MAX_OUT, 3, 3)))
     if total:
-        call_fast(_assemble, p_clip, tris, kind, slot_of.astype(np.int64), clip_of.astype(np.int64), width, height, cull, out)
+        call_fast(_assemble, p_clip, tris, kind, slot_of.astype(np.int64), clip_of.astype(np.int64), width, height,
+                  cull, out)
     return out
 
 

@@ -64,9 +64,10 @@ class Editor(QWidget):
         self._error: str | None = None
 
     def show_error(self, text: str | None) -> None:
-        # Called for every control on every gesture step: setStyleSheet re-polishes the
-        # widget even when the sheet is the same, and at 120 steps a second that took the
-        # GUI thread a core's worth of time, starving the render thread of the GIL.
+        # Called for every control on every gesture step (up to 120 a second), and
+        # setStyleSheet re-polishes the widget even when the sheet is the same: only
+        # changes are worth that. (The GUI thread's load during a drag slows the render
+        # thread, which needs the GIL between kernels.)
         if (text or None) == self._error:
             return
         self._error = text or None
