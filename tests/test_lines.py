@@ -3,7 +3,7 @@ that stay hidden where the surface hides them."""
 import math
 
 import numpy as np
-from hypothesis import given, strategies as st
+from hypothesis import assume, example, given, strategies as st
 
 from shadelab import Scene
 from shadelab.pipeline.framebuffer import Target, VisBuffer
@@ -27,12 +27,17 @@ def _draw_one(xa, ya, xb, yb):
 
 
 @given(st.floats(0, 2 * math.pi), st.floats(8, 30), st.floats(20, 44), st.floats(14, 34))
+@example(1.5, 29.0, 20.0, 16.2)  # steep and long, 1.7 pixels from the top
 def test_a_line_covers_its_length_once(angle, length, cx, cy):
     """A one-pixel-wide segment well inside the frame: its coverage sums to its area (length
     x 1) whatever its angle and sub-pixel position, to within half a pixel's area that the
     two square ends can gain or lose; it never exceeds 1 anywhere, and takes intermediate
     values (it is anti-aliased)."""
     dx, dy = 0.5 * length * math.cos(angle), 0.5 * length * math.sin(angle)
+    # Well inside: both ends and the line's width a pixel clear of the edges (a steep line
+    # of length 30 about cy = 14 reaches y = -1, and the frame clips what lies outside).
+    assume(all(1.5 <= x <= W - 1.5 for x in (cx - dx, cx + dx))
+           and all(1.5 <= y <= H - 1.5 for y in (cy - dy, cy + dy)))
     cov = _draw_one(cx - dx, cy - dy, cx + dx, cy + dy)
     assert cov.max() <= 1.0 + 1e-6
     assert abs(cov.sum() - length) <= 0.5
