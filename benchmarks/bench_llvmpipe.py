@@ -187,7 +187,7 @@ def viewer_drag_fps(width=800, height=600, segments=None, seconds=3.0) -> dict:
     window.dirty = False
     window.close()
     full = [t for t in during if t[1] is not None and tuple(t[1]) == (height, width)]
-    return {"width": width, "height": height, "segments": segments if segments is not None else scene["tessellation.segments"],
+    return {"width": width, "height": height, "segments": segments,  # None: the default scene's tolerance
             "fps": len(during) / seconds, "full_size_fps": len(full) / seconds,
             "frame_sizes": [list(s) for s in sizes]}
 
@@ -248,7 +248,8 @@ def main():
     if not args.no_viewer and not args.only:
         result["viewer_drag"] = [viewer_drag_fps(), viewer_drag_fps(1920, 1080, 512)]
         for drag in result["viewer_drag"]:
-            print(f"viewer at {drag['width']}x{drag['height']}, {drag['segments']} segments, while dragging: "
+            accuracy = f"{drag['segments']} segments" if drag["segments"] else "the default tolerance"
+            print(f"viewer at {drag['width']}x{drag['height']}, {accuracy}, while dragging: "
                   f"{drag['fps']:.1f} frames/s shown, {drag['full_size_fps']:.1f} of them at full size "
                   f"(frame sizes {drag['frame_sizes']})")
     print("machine:", json.dumps(result["machine"]))
