@@ -107,6 +107,28 @@ V = np.array([0.6, 0, 0.8])
 H = (np.array([0, 0.6, 0.8]) + V) / np.linalg.norm(np.array([0, 0.6, 0.8]) + V)
 
 
+@given(st.floats(0.0, 1.0), st.floats(0.0, 10000.0))
+def test_pow01_is_pow_within_its_error_bound(x, y):
+    # exp2(y log2 x): t = y log2 x carries about 2 ulps of |t| (log2, the product), exp2
+    # one more; so |pow01 - x**y| <= (|t| + 2) 2^-52 x**y wherever x**y is a normal number.
+    exact = x ** y
+    got = terms.pow01(x, y)
+    if exact >= 2.3e-308:
+        t = abs(math.log2(exact))
+        assert abs(got - exact) <= (t + 2) * 2.0 ** -52 * exact
+    else:  # 0, or below the normal range: nothing a pixel can show
+        assert 0.0 <= got < 2.3e-308
+
+
+def test_pow01_exact_cases():
+    assert terms.pow01(0.0, 0.0) == 1.0  # as pow: the lobe of shininess 0 is 1 everywhere
+    assert terms.pow01(0.0, 3.0) == 0.0
+    assert terms.pow01(0.25, 0.0) == 1.0
+    assert terms.pow01(1.0, 7.5) == 1.0
+    assert terms.pow01(0.5, 16.0) == 2.0 ** -16
+    assert terms.pow01(0.5, 5000.0) == 0.0  # 2^-5000: no subnormal detour
+
+
 def test_lambert():
     assert np.allclose(shade_here(material(model="lambert")), expected_colour(material(), 0.0))
 

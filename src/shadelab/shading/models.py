@@ -31,7 +31,7 @@ from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from .terms import (d_beckmann, d_beckmann_text, d_ggx, f_schlick, f_simple, g1_smith_beckmann, g1_smith_ggx,
-                    g_v_cavity)
+                    g_v_cavity, pow01)
 
 __all__ = ["pack_params", "kernel_key", "KERNEL_KEYS", "shade", "specular_factor", "shade_samples", "clamp01",
            "specular_terms", "half_vector", "directions", "KA", "KD", "KS", "IA", "ID", "IS",
@@ -143,7 +143,7 @@ def _half(nx, ny, nz, lx, ly, lz, vx, vy, vz):
 def _phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     nl = nx * lx + ny * ly + nz * lz
     rv = 2.0 * nl * (nx * vx + ny * vy + nz * vz) - (lx * vx + ly * vy + lz * vz)  # r = 2(n.l)n - l
-    s = min(max(0.0, rv), 1.0) ** params[SHININESS]
+    s = pow01(min(max(0.0, rv), 1.0), params[SHININESS])
     return s if nl > 0.0 else 0.0
 
 
@@ -160,7 +160,7 @@ def _blinn_phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     ok = hh > 1e-200
     c2 = min(nh_hh * nh_hh / (hh if ok else 1.0), 1.0) if ok else 1.0  # (n.h)^2
     base = c2 if nh_hh > 0.0 or not ok else 0.0
-    s = base ** (0.5 * params[SHININESS])
+    s = pow01(base, 0.5 * params[SHININESS])
     return s if nl > 0.0 else 0.0
 
 

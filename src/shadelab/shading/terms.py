@@ -10,7 +10,7 @@ import math
 
 from numba import njit
 
-__all__ = ["d_beckmann_text", "d_beckmann", "d_ggx", "g_v_cavity", "g1_smith_ggx", "g1_smith_beckmann",
+__all__ = ["pow01", "d_beckmann_text", "d_beckmann", "d_ggx", "g_v_cavity", "g1_smith_ggx", "g1_smith_beckmann",
            "f_schlick", "f_simple", "M_MIN"]
 
 # Roughness below this is treated as this: D tends to a delta as m -> 0, and m^2 c^4 in
@@ -22,6 +22,20 @@ M_MIN = 1e-3
 # m^2 c^4 >= 1e-6 * 1e-4 there), so it is taken as 0 (and exp never underflows to a
 # subnormal, which is slow).
 _EXP_FLOOR = -87.0
+
+
+@njit(cache=True, error_model="numpy")
+def pow01(x, y):
+    """x ** y for x in [0, 1] and y >= 0, as exp2(y log2 x) (0 ** 0 = 1, as pow).
+
+    The lighting exponents' one power: libm's pow costs 24-25 ns a call on the 2-core
+    AMD VM, log2 and exp2 together 17 (the row loops are bound by these calls). The
+    relative error grows with |t| = |log2 of the result|: at most (|t| + 2) 2^-52, under
+    2.4e-13 for every normal result. Below t = -1100 the result is taken as 0 at once (exp2
+    would take its slow subnormal path); where x = 0, t is -inf or NaN and is not used."""
+    t = y * math.log2(x)
+    value = 2.0 ** max(t, -1100.0)  # LLVM makes 2 ** t a call to exp2
+    return value if x > 0.0 else (1.0 if y == 0.0 else 0.0)
 
 
 @njit(cache=True, error_model="numpy")
