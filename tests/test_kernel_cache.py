@@ -53,3 +53,54 @@ def test_only_the_chosen_kernel_compiles_and_the_cache_holds_it(tmp_path, choice
     assert wanted <= set(first["terms"]) and not (unwanted & set(first["terms"])), first["terms"]
     second = probe(tmp_path, *choice)
     assert second["misses"] == [], f"recompiled with a warm cache: {second['misses']}"
+
+
+# A cached kernel of shading/models.py that calls one of shading/terms.py: V-cavity G at
+# n.h = 0.9, n.v = 0.3, n.l = 0.5, v.h = 0.9 is min(1, 2 (0.9)(0.3) / 0.9, ...) = 0.6.
+_CALLER = r"""
+import json
+from shadelab.shading.models import _g_v_cavity
+value = _g_v_cavity(0.9, 0.3, 0.5, 0.9, 0.3)
+print(json.dumps({"value": value, "misses": len(_g_v_cavity.stats.cache_misses)}))
+"""
+_G_LINE = "    return min(1.0, k * nv, k * nl) if vh > 1e-12 else 1.0\n"
+
+
+def test_a_kernel_is_recompiled_when_a_kernel_it_calls_changes(tmp_path):
+    # numba alone stamps a kernel with its own file: after terms.py changed, models.py's
+    # kernel would keep the old G inlined. shadelab.kernel_cache stamps it with every
+    # module outside viewer/.
+    import shutil
+    from shadelab.kernel_cache import PACKAGE_ROOT
+
+    src = tmp_path / "src"
+    shutil.copytree(PACKAGE_ROOT, src / "shadelab", ignore=shutil.ignore_patterns("__pycache__"))
+    env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+
+    def run():
+        r = subprocess.run([sys.executable, "-c", _CALLER], env=env, capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        return json.loads(r.stdout.strip().splitlines()[-1])
+
+    assert run() == {"value": pytest.approx(0.6), "misses": 1}
+    assert run()["misses"] == 0  # cached
+    terms = src / "shadelab" / "shading" / "terms.py"
+    text = terms.read_text()
+    assert text.count(_G_LINE) == 1
+    terms.write_text(text.replace(_G_LINE, "    return 0.25\n"))
+    assert run() == {"value": 0.25, "misses": 1}  # recompiled with the new G, not served stale
+    viewer = src / "shadelab" / "viewer" / "window.py"
+    viewer.write_text(viewer.read_text() + "\n# an edit of the viewer\n")
+    assert run() == {"value": 0.25, "misses": 0}  # the viewer holds no kernel the pipeline calls
+
+
+def test_every_cached_kernel_is_stamped_with_the_package():
+    from shadelab import kernel_cache
+    from shadelab.pipeline.warmup import cached_kernels
+
+    kernels = cached_kernels()
+    assert kernels
+    for kernel in kernels:
+        locator = kernel._cache._impl.locator
+        assert isinstance(locator, kernel_cache.LOCATORS), kernel
+        assert locator.get_source_stamp()[1] == kernel_cache.sources_stamp()

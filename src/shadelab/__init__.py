@@ -1,8 +1,13 @@
 """shadelab: see how a lit, tessellated solid comes to look the way it does."""
-from .errors import SceneError
-from .geometry import MAX_SEGMENTS, Mesh, TruncatedEllipticCone, export_mesh
-from .pipeline import Renderer
-from .scene import Scene
+from . import kernel_cache
+
+kernel_cache.install()  # before any kernel is defined: numba picks a kernel's locator then
+
+# The public names, imported after install (hence not at the top):
+from .errors import SceneError  # noqa: E402
+from .geometry import MAX_SEGMENTS, Mesh, TruncatedEllipticCone, export_mesh  # noqa: E402
+from .pipeline import Renderer  # noqa: E402
+from .scene import Scene  # noqa: E402
 
 __all__ = ["SceneError", "Scene", "Renderer", "TruncatedEllipticCone", "Mesh", "export_mesh", "MAX_SEGMENTS"]
 __version__ = "0.1.0"

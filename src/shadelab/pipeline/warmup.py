@@ -31,6 +31,9 @@ __all__ = ["compile_steps", "cache_is_warm", "cached_kernels"]
 # models' row kernels, the tone map: specialised per kernel key inside the shading pass),
 # so no cache index of their own says whether a first frame is ready.
 _CALLEE_MODULES = ("warmup", "terms", "models", "tonemap", "specialise", "shader")
+# Modules of the instruments (float buffers, probe, term views): compiled the first time
+# one is used, a few seconds, never by a first frame, so not part of "warm".
+_INSTRUMENT_MODULES = ("term_kernel", "buffers")
 _TINY = (8, 6)  # pixels: big enough to cover the body, small enough to cost nothing
 
 
@@ -103,18 +106,22 @@ def cached_kernels() -> list[CPUDispatcher]:
 
 
 def cache_is_warm() -> bool | None:
-    """True when the on-disk cache holds machine code, fresh for its source, in every module
-    that has kernels, so that a first frame loads rather than compiles; None when numba
-    cannot say. Cheap: it reads small index files and compiles nothing.
+    """True when the on-disk cache holds machine code, fresh for the sources, in every module
+    with kernels a first frame uses (not the instruments'), so that a first frame loads
+    rather than compiles; None when numba cannot say. Cheap: it reads small index files
+    and compiles nothing.
 
-    Per module, because numba invalidates a file's kernels when that file changes; not per
-    kernel, because some kernels are compiled only when a scene needs them (flat and Gouraud
-    lighting at the vertices, say), which the default first frame never does."""
+    Per module: a module counts as warm when any of its kernels is cached for the current
+    sources (kernel_cache.py: a change anywhere outside viewer/ makes every index stale).
+    Not per kernel, because some kernels are compiled only when a scene needs them (flat
+    and Gouraud lighting at the vertices, say), which the default first frame never does."""
     try:
         fresh: dict[str, bool] = {}
         for kernel in cached_kernels():
-            # numba's own index reader, which also checks the source file's time stamp and
-            # numba's version: an empty dict means nothing usable is cached.
+            if kernel.py_func.__module__.rsplit(".", 1)[-1] in _INSTRUMENT_MODULES:
+                continue
+            # numba's own index reader, which also checks the sources' stamp and numba's
+            # version: an empty dict means nothing usable is cached.
             cached = bool(kernel._cache._cache_file._load_index())
             fresh[kernel.py_func.__module__] = fresh.get(kernel.py_func.__module__, False) or cached
         return bool(fresh) and all(fresh.values())
