@@ -29,12 +29,12 @@ from numba import literally, njit
 from ..errors import SceneError
 from ..shading.models import shade_samples
 from ..shading.term_kernel import N_TERM_ROWS, TERM_ROWS, shade_terms, terms_of
-from ..shading.specialise import call_keyed
+from ..shading.specialise import call_fast, call_keyed
 from .frame import FLAT, GOURAUD, Frame
 from .framebuffer import Target, resolve
 from .setup import ORIG
 from .tonemap import tone_map_rows
-from .shade_pass import RowScratch, Surface, _gather_row, _original, _weights
+from .shade_pass import Surface, _gather_row, _original, _weights, corner_table, row_scratch
 from .vertex_stage import transform_directions, transform_points
 
 __all__ = ["frame_buffers", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
@@ -56,22 +56,20 @@ class ReadBack(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _read_back(vis, setup, surface, key, params, scratch, out):
+def _read_back(vis, setup, corners, key, params, scratch, out):
     """Every covered pixel into ``out`` (a ReadBack), row by row as shade_per_pixel runs:
     the same gather, the same row kernel on the same rows (so the same rounding)."""
     literally(key)
     out_q, out_n, out_p, out_terms, out_lit = out.q, out.n, out.p, out.terms, out.lit
     height, width = vis.tri.shape
-    columns = np.empty(width, np.int64)
-    normals = np.empty((3, width))
-    points = np.empty((3, width))
+    row = row_scratch(width)
+    columns, normals, points = row.columns, row.normals, row.points
     lit = np.empty((3, width))
     terms = np.empty((N_TERM_ROWS, width))
     bg, background = np.zeros(3, np.uint8), np.zeros(3)  # the scratch target's background: unused
-    row = RowScratch(columns, normals, points)
     k = 0
     for y in range(height):
-        count = _gather_row(vis, setup, surface, scratch, background, bg, y, row)
+        count = _gather_row(vis, corners, scratch, background, bg, y, row)
         shade_samples(key, params, count, normals, points, lit)
         shade_terms(key, params, count, normals, points, terms)
         for i in range(count):
@@ -157,7 +155,8 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
                       transform_directions(frame.world_from_model, data.polygon_normals),
                       np.zeros((2, 1, 3)), np.zeros((2, 1, 3)))
     scratch = Target(np.zeros((1, 1, 3), np.float32), np.empty((h, w, 3), np.uint8), True)
-    call_keyed(_read_back, 3, vis, drawn.setup, surface, frame.shader.key, frame.shader.params, scratch,
+    corners = call_fast(corner_table, drawn.setup, surface)
+    call_keyed(_read_back, 3, vis, drawn.setup, corners, frame.shader.key, frame.shader.params, scratch,
                read)
     triangle = q[0].astype(np.int64)
     side = (drawn.setup.tri_i[vis.tri[mask], ORIG] < 0).astype(np.int64)
