@@ -7,6 +7,7 @@ supersampled copy of the frame on screen) is drawn in strips of rows and abandon
 the next strip boundary as soon as any new request arrives."""
 from __future__ import annotations
 
+import sys
 import threading
 import time
 import traceback
@@ -20,6 +21,8 @@ from ..pipeline.warmup import cache_is_warm, compile_steps
 from .latest_job import LatestJob
 
 __all__ = ["RenderRequest", "RenderResult", "RenderWorker", "STRIP_ROWS"]
+
+_SWITCH_INTERVAL_S = 0.0005  # the GIL's hand-over interval while the viewer runs (see start)
 
 STRIP_ROWS = 128  # output rows per refinement strip: the most a cancel waits for. Narrower strips
 # cost more than they save: at 880 x 720, 3 x 3, strips of 32 rows took 3 times as long as one
@@ -70,6 +73,12 @@ class RenderWorker(QObject):
 
     def start(self) -> None:
         """Start the thread (after the signals are connected, so no report is lost)."""
+        # The render thread and the GUI thread share the GIL. At Python's default 5 ms switch
+        # interval, a render thread coming back from a kernel (several times a frame) waits
+        # up to 5 ms for the GUI thread's Python (mouse moves, painting) to hand it over.
+        # Dragging at 1920 x 1080 / 512 segments, 5 interleaved runs on the 2-core VM:
+        # 13-17 frames/s shown at 5 ms, 17-31 at 0.5 ms (1 ms and 0.2 ms were in between).
+        sys.setswitchinterval(min(sys.getswitchinterval(), _SWITCH_INTERVAL_S))
         self._thread.start()
 
     def submit(self, request: RenderRequest) -> None:
