@@ -127,6 +127,32 @@ def run_row(renderer, gl, width, height, segments, model, frames, rounds, distan
             "round_ratios": [a / b for a, b in zip(ms_ours, ms_gl)], **compare(image, reference, background)}
 
 
+MODELS_FRAME = (800, 600, 512)  # where the models are compared with Cook-Torrance (issue 11)
+MODELS = (CT, "lambert", "phong", "blinn_phong")
+
+
+def models_side_by_side(renderer, frames, rounds, distances) -> dict:
+    """Each model's time over Cook-Torrance's on the same frames, measured side by side:
+    per round one block of each model in turn, so that a change in the host's speed
+    between rows does not enter the ratio. Per model: its best block's median over
+    Cook-Torrance's, and the range of the per-round ratios."""
+    width, height, segments = MODELS_FRAME
+    key = (width, height, segments)
+    if key not in distances:
+        distances[key] = fit_distance(renderer, width, height, segments)
+    scenes = {m: [base_scene(width, height, segments, distances[key], m).updated({"object.rotation": rotation(k)})
+                  for k in range(frames)] for m in MODELS}
+    for m in MODELS:
+        for s in scenes[m][:WARM_UP]:
+            renderer.render(s)
+    ms = {m: [] for m in MODELS}
+    for _ in range(rounds):
+        for m in MODELS:
+            ms[m].append(1000 * _block(renderer.render, scenes[m]))
+    return {m: {"ms": min(ms[m]), "round_ms": ms[m], "vs_cook_torrance": min(ms[m]) / min(ms[CT]),
+                "round_ratios": [a / b for a, b in zip(ms[m], ms[CT])]} for m in MODELS}
+
+
 def startup_seconds(repeats=3) -> float:
     """Process start to the first 800 x 600 frame, kernel cache warm (best of a few)."""
     code = "from shadelab import Renderer, Scene; Renderer().render(Scene.default())"
@@ -213,7 +239,8 @@ def main():
                         "for a full run)")
     parser.add_argument("--no-viewer", action="store_true", help="skip the viewer drag measurements")
     parser.add_argument("--only", default="", help="run only the rows whose 'WIDTHxHEIGHT/SEGMENTS/MODEL' "
-                        "contains this, e.g. 800x600/64 (no viewer, no JSON unless --json is given)")
+                        "contains this, e.g. 800x600/64, or 'models' for the models side by side alone "
+                        "(no viewer, no JSON unless --json is given)")
     args = parser.parse_args()
     if args.json is None and not args.only:
         args.json = str(Path(__file__).with_name("last_run.json"))
@@ -242,6 +269,14 @@ def main():
     met = [r for r in rows if r["target"] is not None]
     print(f"\nratio <= {TARGET}: {sum(r['ratio'] <= r['target'] for r in met)} of {len(met)} rows")
     result = {"machine": machine() | {"gl_renderer": gl.renderer_name}, "method": "blocks", "rows": rows}
+    if not args.only or args.only == "models":
+        w, h, n = MODELS_FRAME
+        result["models"] = models_side_by_side(renderer, args.frames, args.rounds, distances)
+        print(f"\nmodels side by side at {w}x{h}, {n} segments ({args.rounds} rounds, one block of each "
+              f"model per round): time over Cook-Torrance's, best blocks (range of the per-round ratios)")
+        for m, r in result["models"].items():
+            print(f"{m:>14} {r['ms']:7.2f} ms  {r['vs_cook_torrance']:.2f} "
+                  f"({min(r['round_ratios']):.2f}-{max(r['round_ratios']):.2f})")
     if not args.only:
         result["startup_to_first_frame_s"] = startup_seconds()
         print(f"process start to first frame (cache warm): {result['startup_to_first_frame_s']:.2f} s")
