@@ -1,5 +1,6 @@
 """`shadelab render` and its frame record, through the console script."""
 import json
+import sys
 
 import numpy as np
 from PIL import Image
@@ -56,3 +57,16 @@ def test_first_ever_compile_says_so(tmp_path):
     r = subprocess.run([SCRIPT, "render", "-o", str(tmp_path / "b.png"), "--set", "render.width=32",
                         "--set", "render.height=24"], env=env, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0 and r.stderr == ""
+    # Quiet however long loading takes (on a busy machine it took 1.5-2.5 s, more than the
+    # notice's delay): loading the cached kernels is not compiling; a real compile is.
+    probe = ("from numba import njit\n"
+             "from shadelab import Scene\n"
+             "from shadelab.pipeline import renderer\n"
+             "notice = renderer._CompileNotice(delay=3600.0)\n"
+             "renderer.Renderer().render(Scene.default().updated({'render.width': 32, 'render.height': 24}))\n"
+             "loaded = notice.compiled\n"
+             "njit(lambda x: x + 1)(1)\n"
+             "print(loaded, notice.compiled)\n"
+             "notice.stop()\n")
+    r = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0 and r.stdout.split() == ["False", "True"], r.stdout + r.stderr

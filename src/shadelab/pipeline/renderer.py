@@ -19,6 +19,8 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
+from numba import types
+from numba.core import event
 
 from ..errors import SceneError
 from ..shading.specialise import call_fast, call_keyed
@@ -68,13 +70,37 @@ def _locked(method):
     return run
 
 
-def _compile_notice(delay: float = 1.0) -> threading.Timer:
-    """Say so on stderr if the first frame is slow because numba is compiling."""
-    timer = threading.Timer(delay, lambda: sys.stderr.write(
-        "shadelab: compiling the rendering kernels (first run only; cached on disk afterwards)...\n"))
-    timer.daemon = True
-    timer.start()
-    return timer
+class _CompileNotice(event.Listener):
+    """Says on stderr that the first frame is slow because numba is compiling, if it still
+    runs after ``delay`` seconds and numba has compiled something meanwhile; not when it
+    only loads cached kernels, which took 1.5-2.5 s on the busy 2-core VM (and said
+    "compiling" on every run there). A listener on numba's compile event, which a load
+    from the disk cache does not fire; the first try of a literal-keyed kernel, typed with
+    a plain str and abandoned at once, is no compilation."""
+
+    TEXT = "shadelab: compiling the rendering kernels (first run only; cached on disk afterwards)...\n"
+
+    def __init__(self, delay: float = 1.0):
+        self.compiled = False
+        self._timer = threading.Timer(delay, self._say)
+        self._timer.daemon = True
+        event.register("numba:compile", self)
+        self._timer.start()
+
+    def on_start(self, ev):
+        if not any(t == types.unicode_type for t in ev.data.get("args", ())):
+            self.compiled = True
+
+    def on_end(self, ev):
+        pass
+
+    def _say(self):
+        if self.compiled:
+            sys.stderr.write(self.TEXT)
+
+    def stop(self):
+        self._timer.cancel()
+        event.unregister("numba:compile", self)
 
 
 class Renderer:
@@ -164,7 +190,7 @@ class Renderer:
         self.frame = frame
         self.legend = None
         k = frame.settings.ssaa
-        timer = None if Renderer._warm else _compile_notice()
+        notice = None if Renderer._warm else _CompileNotice()
         try:
             if frame.width * frame.height * k * k <= TILE_SAMPLES:
                 image = self._render(frame)
@@ -173,8 +199,8 @@ class Renderer:
             else:
                 image = self._render_tiled(frame, progress, max(1, 4096 // k))
         finally:
-            if timer is not None:
-                timer.cancel()
+            if notice is not None:
+                notice.stop()
         Renderer._warm = True
         return image
 
