@@ -247,12 +247,13 @@ def main():
     rows_to_run = [r for r in ROWS if args.only in f"{r[0]}x{r[1]}/{r[2]}/{r[3]}"]
     renderer = Renderer()
     renderer.render(base_scene(64, 48, 16))  # compile (or load) the kernels before timing
-    gl = GLReference()
+    gl = GLReference() if rows_to_run else None
     rows, distances = [], {}
-    print(f"shadelab vs {gl.renderer_name}: {args.rounds} rounds of {args.frames}-frame blocks per renderer; "
-          f"best block median (min-max of the rounds' medians)\n")
-    print(f"{'frame':>10} {'segments':>8} {'model':>13} {'cover':>5} {'shadelab ms':>20} {'llvmpipe ms':>20} "
-          f"{'ratio':>5} {'per round':>11} {'vs CT':>5} {'IoU':>6} {'diff':>5}")
+    if rows_to_run:
+        print(f"shadelab vs {gl.renderer_name}: {args.rounds} rounds of {args.frames}-frame blocks per renderer; "
+              f"best block median (min-max of the rounds' medians)\n")
+        print(f"{'frame':>10} {'segments':>8} {'model':>13} {'cover':>5} {'shadelab ms':>20} {'llvmpipe ms':>20} "
+              f"{'ratio':>5} {'per round':>11} {'vs CT':>5} {'IoU':>6} {'diff':>5}")
     for width, height, segments, model, target in rows_to_run:
         row = run_row(renderer, gl, width, height, segments, model, args.frames, args.rounds, distances)
         row["target"] = target
@@ -267,8 +268,10 @@ def main():
               f"{row['llvmpipe_ms']:>7.2f} ({min(row['llvmpipe_round_ms']):.2f}-{max(row['llvmpipe_round_ms']):.2f}) "
               f"{row['ratio']:>5.2f} {min(rr):.2f}-{max(rr):.2f} {vs:>5} {row['iou']:>6.4f} {row['mean_diff']:>5.3f}")
     met = [r for r in rows if r["target"] is not None]
-    print(f"\nratio <= {TARGET}: {sum(r['ratio'] <= r['target'] for r in met)} of {len(met)} rows")
-    result = {"machine": machine() | {"gl_renderer": gl.renderer_name}, "method": "blocks", "rows": rows}
+    if met:
+        print(f"\nratio <= {TARGET}: {sum(r['ratio'] <= r['target'] for r in met)} of {len(met)} rows")
+    result = {"machine": machine() | {"gl_renderer": gl.renderer_name if gl else None}, "method": "blocks",
+              "rows": rows}
     if not args.only or args.only == "models":
         w, h, n = MODELS_FRAME
         result["models"] = models_side_by_side(renderer, args.frames, args.rounds, distances)

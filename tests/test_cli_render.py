@@ -67,6 +67,14 @@ def test_first_ever_compile_says_so(tmp_path):
              "loaded = notice.compiled\n"
              "njit(lambda x: x + 1)(1)\n"
              "print(loaded, notice.compiled)\n"
-             "notice.stop()\n")
+             "notice.stop()\n"
+             # A compile that starts after the delay has passed is announced then, once.
+             "import time\n"
+             "late = renderer._CompileNotice(delay=0.0)\n"
+             "time.sleep(0.1)\n"
+             "njit(lambda x: x * 2)(3)\n"
+             "njit(lambda x: x * 3)(3)\n"
+             "late.stop()\n")
     r = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0 and r.stdout.split() == ["False", "True"], r.stdout + r.stderr
+    assert r.stderr.count("compiling the rendering kernels") == 1, r.stderr

@@ -94,13 +94,22 @@ def test_a_kernel_is_recompiled_when_a_kernel_it_calls_changes(tmp_path):
     assert run() == {"value": 0.25, "misses": 0}  # the viewer holds no kernel the pipeline calls
 
 
-def test_every_cached_kernel_is_stamped_with_the_package():
+def test_every_cached_kernel_is_stamped_with_its_file_and_the_package():
+    import hashlib
+    from pathlib import Path
+
     from shadelab import kernel_cache
     from shadelab.pipeline.warmup import cached_kernels
 
+    # The package's stamp as kernel_cache.py documents it, computed again here.
+    root = kernel_cache.PACKAGE_ROOT
+    digest = hashlib.sha256()
+    for path in sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] != "viewer"):
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     kernels = cached_kernels()
-    assert kernels
+    assert len(kernels) >= 10
     for kernel in kernels:
         locator = kernel._cache._impl.locator
         assert isinstance(locator, kernel_cache.LOCATORS), kernel
-        assert locator.get_source_stamp()[1] == kernel_cache.sources_stamp()
+        own = hashlib.sha256(Path(kernel.py_func.__code__.co_filename).read_bytes()).digest()
+        assert locator.get_source_stamp() == (own, digest.hexdigest()), kernel

@@ -126,7 +126,8 @@ def test_pow01_exact_cases():
     assert terms.pow01(0.25, 0.0) == 1.0
     assert terms.pow01(1.0, 7.5) == 1.0
     assert terms.pow01(0.5, 16.0) == 2.0 ** -16
-    assert terms.pow01(0.5, 5000.0) == 0.0  # 2^-5000: no subnormal detour
+    assert terms.pow01(0.5, 5000.0) == 0.0  # 2^-5000 underflows
+    assert terms.pow01(0.5, 1074.0) == 2.0 ** -1074  # the least subnormal, exactly
 
 
 def test_lambert():

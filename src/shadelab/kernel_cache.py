@@ -13,6 +13,10 @@ in front of numba's own for shadelab's files: the same cache directories, but ea
 stamped with its own file and a hash of every module outside viewer/ (the viewer's files
 hold no kernel the pipeline calls). Any change there recompiles all kernels once; the
 first frame shows its progress as on a first run.
+
+Limits: the stamp is taken once a process, when the first kernel is defined (files that
+change while a process runs are seen by the next one). A package imported from a zip file,
+or a NUMBA_CACHE_LOCATOR_CLASSES setting, leaves numba's own per-file stamps in force.
 """
 from __future__ import annotations
 

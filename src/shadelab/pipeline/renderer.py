@@ -71,31 +71,45 @@ def _locked(method):
 
 
 class _CompileNotice(event.Listener):
-    """Says on stderr that the first frame is slow because numba is compiling, if it still
-    runs after ``delay`` seconds and numba has compiled something meanwhile; not when it
-    only loads cached kernels, which took 1.5-2.5 s on the busy 2-core VM (and said
-    "compiling" on every run there). A listener on numba's compile event, which a load
-    from the disk cache does not fire; the first try of a literal-keyed kernel, typed with
-    a plain str and abandoned at once, is no compilation."""
+    """Says on stderr that the first frame is slow because numba is compiling: once the
+    frame has run for ``delay`` seconds and numba has compiled something meanwhile (at
+    the delay, or at a compile that starts later). Not when it only loads cached kernels,
+    which took 1.5-2.5 s on the busy 2-core VM (and said "compiling" on every run there).
+    A listener on numba's compile event, which a load from the disk cache does not fire;
+    the first try of a literal-keyed kernel, typed with a plain str and abandoned at once,
+    is no compilation. The event is process-wide: a compile in another thread during the
+    first frame counts as well (the viewer's warm-up steps say their own progress)."""
 
     TEXT = "shadelab: compiling the rendering kernels (first run only; cached on disk afterwards)...\n"
 
     def __init__(self, delay: float = 1.0):
         self.compiled = False
-        self._timer = threading.Timer(delay, self._say)
+        self._due = self._said = False
+        self._lock = threading.Lock()
+        self._timer = threading.Timer(delay, self._delay_passed)
         self._timer.daemon = True
         event.register("numba:compile", self)
         self._timer.start()
 
     def on_start(self, ev):
         if not any(t == types.unicode_type for t in ev.data.get("args", ())):
-            self.compiled = True
+            with self._lock:
+                self.compiled = True
+            self._say_if_due()
 
     def on_end(self, ev):
         pass
 
-    def _say(self):
-        if self.compiled:
+    def _delay_passed(self):
+        with self._lock:
+            self._due = True
+        self._say_if_due()
+
+    def _say_if_due(self):
+        with self._lock:
+            say = self._due and self.compiled and not self._said
+            self._said = self._said or say
+        if say:
             sys.stderr.write(self.TEXT)
 
     def stop(self):

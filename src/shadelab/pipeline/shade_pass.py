@@ -7,9 +7,10 @@ Interpolation (RenderSettings.interpolation):
   PER_PIXEL  normal and position interpolated, the normal renormalised, lit per sample
              ("phong" in the scene: Phong's interpolation, whatever the lighting model)
 
-Both kernels take bundles: the visibility buffer (framebuffer.VisBuffer), the set-up
-triangles (setup.Triangles), the surface (Surface) and the target (framebuffer.Target);
-the per-pixel pass reads the surface through the corner table (``corner_table``).
+Both kernels take bundles: the visibility buffer (framebuffer.VisBuffer) and the target
+(framebuffer.Target); ``shade_interpolated`` the set-up triangles (setup.Triangles) and
+the surface (Surface) too, ``shade_per_pixel`` instead their corner table
+(``corner_table``, made from those two).
 """
 from __future__ import annotations
 
@@ -24,8 +25,7 @@ from .framebuffer import put_rgb, to_8bit
 from .setup import IW0, IW1, IW2, ORIG, ROW_HI, ROW_LO, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
 
-__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics", "corner_table",
-           "CORNER_COLS"]
+__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics", "corner_table"]
 
 
 class Surface(NamedTuple):

@@ -31,10 +31,9 @@ def pow01(x, y):
     The lighting exponents' one power: libm's pow costs 24-25 ns a call on the 2-core
     AMD VM, log2 and exp2 together 17 (the row loops are bound by these calls). The
     relative error grows with |t| = |log2 of the result|: at most (|t| + 2) 2^-52, under
-    2.4e-13 for every normal result. Below t = -1100 the result is taken as 0 at once (exp2
-    would take its slow subnormal path); where x = 0, t is -inf or NaN and is not used."""
+    2.4e-13 for every normal result. Where x = 0, t is -inf or NaN, and is not used."""
     t = y * math.log2(x)
-    value = 2.0 ** max(t, -1100.0)  # LLVM makes 2 ** t a call to exp2
+    value = 2.0 ** t  # LLVM makes 2 ** t a call to exp2
     return value if x > 0.0 else (1.0 if y == 0.0 else 0.0)
 
 

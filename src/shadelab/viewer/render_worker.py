@@ -22,7 +22,7 @@ from .latest_job import LatestJob
 
 __all__ = ["RenderRequest", "RenderResult", "RenderWorker", "STRIP_ROWS"]
 
-_SWITCH_INTERVAL_S = 0.0005  # the GIL's hand-over interval while the viewer runs (see start)
+_SWITCH_INTERVAL_S = 0.0005  # the GIL's hand-over interval while the render thread runs (see start)
 
 STRIP_ROWS = 128  # output rows per refinement strip: the most a cancel waits for. Narrower strips
 # cost more than they save: at 880 x 720, 3 x 3, strips of 32 rows took 3 times as long as one
@@ -70,6 +70,7 @@ class RenderWorker(QObject):
         self.ready = False  # the compile steps are done
         self._first_scene = scene
         self._thread = threading.Thread(target=self._loop, name="shadelab-render", daemon=True)
+        self._switch_interval = None  # Python's, while the thread runs (see start)
 
     def start(self) -> None:
         """Start the thread (after the signals are connected, so no report is lost)."""
@@ -78,7 +79,8 @@ class RenderWorker(QObject):
         # up to 5 ms for the GUI thread's Python (mouse moves, painting) to hand it over.
         # Dragging at 1920 x 1080 / 512 segments, 5 interleaved runs on the 2-core VM:
         # 13-17 frames/s shown at 5 ms, 17-31 at 0.5 ms (1 ms and 0.2 ms were in between).
-        sys.setswitchinterval(min(sys.getswitchinterval(), _SWITCH_INTERVAL_S))
+        self._switch_interval = sys.getswitchinterval()  # process-wide: put back on stop
+        sys.setswitchinterval(min(self._switch_interval, _SWITCH_INTERVAL_S))
         self._thread.start()
 
     def submit(self, request: RenderRequest) -> None:
@@ -96,6 +98,9 @@ class RenderWorker(QObject):
         self._slot.stop()
         if self._thread.is_alive():
             self._thread.join(timeout=30)
+        if self._switch_interval is not None:
+            sys.setswitchinterval(self._switch_interval)
+            self._switch_interval = None
 
     def _interrupted(self) -> bool:
         return self._slot.job is not None or self._slot.stopping or self._cancelled
