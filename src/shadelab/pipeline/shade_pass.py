@@ -185,14 +185,17 @@ def shade_per_pixel(vis, corners, target, key, params, tone, background, chunks)
                         clamp01(lit[2, i]))
 
 
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
+@njit(cache=True, error_model="numpy", nogil=True)
 def corner_table(setup, surface):
-    """The (M, CORNER_COLS) corner table of the set-up triangles (empty slots left 0)."""
+    """The (M, CORNER_COLS) corner table of the set-up triangles (empty slots left 0).
+
+    One thread: as a parallel loop it compiled in 3.1 s, which the first-ever render
+    (25 s here) paid once more in full, for 0.35 ms a frame at 16,380 triangles."""
     tri_i, tri_f, weights = setup.tri_i, setup.tri_f, setup.weights
     nrm, pos, tris, tri_poly, face_n = (surface.n_world, surface.p_world, surface.triangles,
                                         surface.triangle_polygon, surface.face_n_world)
     table = np.zeros((tri_i.shape[0], CORNER_COLS))
-    for t in prange(tri_i.shape[0]):
+    for t in range(tri_i.shape[0]):
         if tri_i[t, ROW_LO] > tri_i[t, ROW_HI]:
             continue
         orig, side = _original(tri_i, t)
