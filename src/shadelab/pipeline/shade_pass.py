@@ -190,31 +190,34 @@ def corner_table(setup, surface):
     """The (M, CORNER_COLS) corner table of the set-up triangles (empty slots left 0).
 
     One thread: as a parallel loop it compiled in 3.1 s, which the first-ever render
-    (25 s here) paid once more in full, for 0.35 ms a frame at 16,380 triangles."""
+    (25 s here) paid in full, to save about half of its 0.37 ms at 16,380 slots (minimum
+    of 7 blocks; 0.52 ms before unclipped triangles were copied rather than weighted)."""
     tri_i, tri_f, weights = setup.tri_i, setup.tri_f, setup.weights
     nrm, pos, tris, tri_poly, face_n = (surface.n_world, surface.p_world, surface.triangles,
                                         surface.triangle_polygon, surface.face_n_world)
-    table = np.zeros((tri_i.shape[0], CORNER_COLS))
+    table = np.empty((tri_i.shape[0], CORNER_COLS))  # not zeroed: 3 MB at 16,380 slots
     for t in range(tri_i.shape[0]):
         if tri_i[t, ROW_LO] > tri_i[t, ROW_HI]:
+            table[t] = 0.0
             continue
         orig, side = _original(tri_i, t)
         sign = -1.0 if side == 1 else 1.0
         w = tri_i[t, WREF]
-        i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
         for k in range(3):
-            # Set-up vertex k as weights (a0, a1, a2) over the original's vertices: a row of
-            # the clipping weights, or (-1) the vertex itself, or (-2) 1 and 2 swapped.
-            if w >= 0:
-                a0, a1, a2 = weights[w, k, 0], weights[w, k, 1], weights[w, k, 2]
-            else:
-                j = 3 - k if w == -2 and k > 0 else k
-                a0, a1, a2 = (1.0 if j == 0 else 0.0), (1.0 if j == 1 else 0.0), (1.0 if j == 2 else 0.0)
             at = CORNER_STRIDE * k
+            table[t, at + CORNER_IW] = tri_f[t, IW0 + k]
+            if w < 0:  # unclipped: set-up vertex k is the original's vertex j (-2: 1 and 2 swapped)
+                v = tris[orig, 3 - k if w == -2 and k > 0 else k]
+                for c in range(3):
+                    table[t, at + CORNER_N + c] = sign * nrm[v, c]
+                    table[t, at + CORNER_P + c] = pos[v, c]
+                continue
+            # clipped: set-up vertex k is row k of the clipping weights over the original's vertices
+            a0, a1, a2 = weights[w, k, 0], weights[w, k, 1], weights[w, k, 2]
+            i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
             for c in range(3):
                 table[t, at + CORNER_N + c] = sign * (a0 * nrm[i0, c] + a1 * nrm[i1, c] + a2 * nrm[i2, c])
                 table[t, at + CORNER_P + c] = a0 * pos[i0, c] + a1 * pos[i1, c] + a2 * pos[i2, c]
-            table[t, at + CORNER_IW] = tri_f[t, IW0 + k]
         p = tri_poly[orig]
         for c in range(3):
             table[t, FACE_N + c] = sign * face_n[p, c]
