@@ -88,8 +88,12 @@ def test_random_fans_cover_each_pixel_once(n, cx, cy, seed):
     count = coverage_count(fan(c, ring), width, height)
     assert count.max() <= 1
     for tri in fan(c, ring):
-        for y in range(height):
-            for x in range(width):
+        # Only the pixel centres within the triangle's bounding box can be inside it.
+        half = Fraction(1, 2)
+        xs, ys = [v[0] for v in tri], [v[1] for v in tri]
+        x_range = range(max(0, math.floor(min(xs) - half)), min(width, math.ceil(max(xs) - half) + 1))
+        for y in range(max(0, math.floor(min(ys) - half)), min(height, math.ceil(max(ys) - half) + 1)):
+            for x in x_range:
                 if inside_convex(list(tri), Fraction(2 * x + 1, 2), Fraction(2 * y + 1, 2)) == 1:
                     assert count[y, x] == 1
 
