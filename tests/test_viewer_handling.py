@@ -131,6 +131,20 @@ def test_a_refusal_shows_a_banner_and_the_status_bar_says_so(window):
     assert window.viewport.banner is None and window.refusal_label.text() == ""
 
 
+def test_the_status_bar_tooltip_lists_every_refusal_as_it_is_now(window):
+    # Two refusals, then the second refused again with another value: the banner (first
+    # refusal, count) is unchanged, but the tooltip must name the new value.
+    for key, value in (("body.a", -1.0), ("body.b", -2.0), ("body.b", -3.0)):
+        window.panel.editors[key].set_value(value)
+        window.panel.editors[key]._emit()
+    tip = window.refusal_label.toolTip()
+    assert "body.a = -1.0" in tip and "body.b = -3.0" in tip and "body.b = -2.0" not in tip
+    for key in ("body.a", "body.b"):
+        window.panel.editors[key].set_value(1.0)
+        window.panel.editors[key]._emit()
+    assert window.refusal_label.text() == "" and window.refusal_label.toolTip() == ""
+
+
 def test_save_while_refused_says_what_and_saves_the_last_valid_scene_only_if_asked(window, tmp_path, monkeypatch):
     path = tmp_path / "s.toml"
     window.docs.path = path

@@ -151,7 +151,7 @@ def _phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 def _blinn_phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     """max(0, n.h) ** shininess, h = normalize(l + v), taken as ((n.(l + v))^2 / |l + v|^2)
     ** (shininess / 2): the same number without normalising h (a square root and a
-    division per sample; the row kernels are bound by those). Where l + v vanishes
+    division fewer per sample). Where l + v vanishes
     (|l + v|^2 <= 1e-200) h is the normal, as in half_vector."""
     nl = nx * lx + ny * ly + nz * lz
     hx, hy, hz = lx + vx, ly + vy, lz + vz

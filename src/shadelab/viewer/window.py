@@ -126,16 +126,16 @@ class MainWindow(QMainWindow):
             first = next(iter(self.refused.values()))
             more = f" (and {len(self.refused) - 1} more)" if len(self.refused) > 1 else ""
             banner = f"Showing the last valid scene: {first}{more}"
-        if banner == self.viewport.banner:  # every gesture step comes here: repaint only on a change
-            return
-        self.viewport.banner = banner
-        if self.refused:
-            self.refusal_label.setText(f"refused: {len(self.refused)} value{'s' if len(self.refused) > 1 else ''}"
-                                       " · the picture is the last valid scene ·")
-            self.refusal_label.setToolTip("\n".join(self.refused.values()))
-        else:
-            self.refusal_label.setText("")
-        self.viewport.update()
+        # The status-bar note always (QLabel ignores an unchanged text; the tooltip lists every
+        # refusal, which can change while the banner does not); the banner's repaint only on a
+        # change, since every gesture step comes here.
+        count = len(self.refused)
+        self.refusal_label.setText(f"refused: {count} value{'s' if count > 1 else ''} · the picture is the last "
+                                   "valid scene ·" if count else "")
+        self.refusal_label.setToolTip("\n".join(self.refused.values()))
+        if banner != self.viewport.banner:
+            self.viewport.banner = banner
+            self.viewport.update()
 
     def choose(self, name: str, value: str):
         """A View-menu choice (mode and interpolation are a way of looking: see _modified)."""
