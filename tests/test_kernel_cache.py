@@ -7,8 +7,8 @@ import sys
 
 import pytest
 
-# Renders one small frame, then lists every shadelab kernel numba had to compile (cache
-# misses; the aborted first try of a literal-keyed kernel, typed with a plain str, is not
+# Renders one small frame, then lists every shadelab kernel (and float32 twin) numba had to
+# compile (cache misses; the aborted first try of a literal-keyed kernel, typed with a plain str, is not
 # a compilation) and which terms got compiled at all.
 _PROBE = r"""
 import json, sys
@@ -19,16 +19,21 @@ from shadelab.scene import apply_assignments
 import shadelab.shading.terms as terms
 scene = apply_assignments(Scene.default(), sys.argv[1:] + ["render.width=48", "render.height=36"])
 Renderer().render(scene)
+from shadelab.shading.single import made_twins
+twins = made_twins()  # the per-pixel pass's float32 twins (shading/single.py), counted as their kernels
 compiled, misses = [], []
 for name, mod in list(sys.modules.items()):
     if not name.startswith("shadelab"):
         continue
     for attr, f in vars(mod).items():
         if isinstance(f, CPUDispatcher) and f.py_func.__module__ == name:
-            real = [s for s in f.stats.cache_misses if not any(t == numba.types.unicode_type for t in s)]
-            misses += [f"{name}.{attr}"] * len(real)
-            if f.signatures and mod is terms:
-                compiled.append(attr)
+            for g in (f, twins.get(f)):
+                if not isinstance(g, CPUDispatcher):
+                    continue
+                real = [s for s in g.stats.cache_misses if not any(t == numba.types.unicode_type for t in s)]
+                misses += [f"{name}.{g.py_func.__name__}"] * len(real)
+                if g.signatures and mod is terms:
+                    compiled.append(attr)
 print(json.dumps({"misses": sorted(set(misses)), "terms": sorted(set(compiled))}))
 """
 

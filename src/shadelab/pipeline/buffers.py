@@ -3,7 +3,8 @@
 The frame is rendered as the image is (same raster, same visibility buffer), then each
 covered pixel is read back through the shading pass's own gather (``_gather_row``) and
 the Frame's shader: the row kernel ``shade_samples`` for the colour, its twin
-``shade_terms`` (shading/term_kernel.py) for the terms. By interpolation:
+``shade_terms`` (shading/term_kernel.py) for the terms, both in float32 as the pass lights
+(shading/single.py); flat and Gouraud buffers light vertices in float64, as those modes do. By interpolation:
 
 - phong (per pixel): the terms at the pixel, from its interpolated, renormalised normal;
 - flat: the terms of the polygon, lit at its centroid with its plane's normal (as drawn);
@@ -27,17 +28,21 @@ import numpy as np
 from numba import literally, njit
 
 from ..errors import SceneError
-from ..shading.models import shade_samples
+from ..shading.single import single
 from ..shading.term_kernel import N_TERM_ROWS, TERM_ROWS, shade_terms, terms_of
 from ..shading.specialise import call_fast, call_keyed
 from .frame import FLAT, GOURAUD, Frame
 from .framebuffer import Target, resolve
 from .setup import ORIG
 from .tonemap import tone_map_rows
-from .shade_pass import Surface, _gather_row, _original, _weights, corner_table, row_scratch
+from .shade_pass import (Surface, _gather_row, _original, _weights, corner_table, row_scratch, shade_samples_single,
+                         single_frame)
 from .vertex_stage import transform_directions, transform_points
 
 __all__ = ["frame_buffers", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
+
+# The per-pixel pass lights in float32: its terms come from the term kernel's float32 twin.
+shade_terms_single = single(shade_terms)
 
 BUFFER_KEYS = ("mask", "triangle", "polygon", "depth", "position", "normal", "L", "V", "H", "n_dot_l", "n_dot_v",
                "n_dot_h", "v_dot_h", "D", "F", "G", "S", "ambient", "diffuse", "specular", "colour")
@@ -56,22 +61,24 @@ class ReadBack(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _read_back(vis, setup, corners, key, params, scratch, out):
+def _read_back(vis, setup, corners, key, frame, scratch, out):
     """Every covered pixel into ``out`` (a ReadBack), row by row as shade_per_pixel runs:
-    the same gather, the same row kernel on the same rows (so the same rounding)."""
+    the same gather, the same float32 row kernel on the same rows (so the same rounding),
+    in the same SingleFrame ``frame``; the points are put back into world space."""
     literally(key)
+    params, origin, inv_scale = frame.params, frame.origin, 1.0 / frame.scale
     out_q, out_n, out_p, out_terms, out_lit = out.q, out.n, out.p, out.terms, out.lit
     height, width = vis.tri.shape
     row = row_scratch(width)
     columns, normals, points = row.columns, row.normals, row.points
-    lit = np.empty((3, width))
-    terms = np.empty((N_TERM_ROWS, width))
+    lit = np.empty((3, width), np.float32)
+    terms = np.empty((N_TERM_ROWS, width), np.float32)
     bg, background = np.zeros(3, np.uint8), np.zeros(3)  # the scratch target's background: unused
     k = 0
     for y in range(height):
         count = _gather_row(vis, corners, scratch, background, bg, y, row)
-        shade_samples(key, params, count, normals, points, lit)
-        shade_terms(key, params, count, normals, points, terms)
+        shade_samples_single(key, params, count, normals, points, lit)
+        shade_terms_single(key, params, count, normals, points, terms)
         for i in range(count):
             x = columns[i]
             t = vis.tri[y, x]
@@ -79,7 +86,8 @@ def _read_back(vis, setup, corners, key, params, scratch, out):
             q0, q1, q2 = _weights(t, vis.l1[y, x], vis.l2[y, x], setup.tri_i, setup.tri_f, setup.weights)
             out_q[0, k], out_q[1, k], out_q[2, k], out_q[3, k] = orig + 0.0, q0, q1, q2
             for c in range(3):
-                out_n[c, k], out_p[c, k], out_lit[c, k] = normals[c, i], points[c, i], lit[c, i]
+                out_n[c, k], out_lit[c, k] = normals[c, i], lit[c, i]
+                out_p[c, k] = origin[c] + points[c, i] * inv_scale
             for r in range(N_TERM_ROWS):
                 out_terms[r, k] = terms[r, i]
             k += 1
@@ -155,8 +163,9 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
                       transform_directions(frame.world_from_model, data.polygon_normals),
                       np.zeros((2, 1, 3)), np.zeros((2, 1, 3)))
     scratch = Target(np.zeros((1, 1, 3), np.float32), np.empty((h, w, 3), np.uint8), True)
-    corners = call_fast(corner_table, drawn.setup, surface)
-    call_keyed(_read_back, 3, vis, drawn.setup, corners, frame.shader.key, frame.shader.params, scratch,
+    single = single_frame(frame.shader.params, drawn.p_world)
+    corners = call_fast(corner_table, drawn.setup, surface, single)
+    call_keyed(_read_back, 3, vis, drawn.setup, corners, frame.shader.key, single, scratch,
                read)
     triangle = q[0].astype(np.int64)
     side = (drawn.setup.tri_i[vis.tri[mask], ORIG] < 0).astype(np.int64)

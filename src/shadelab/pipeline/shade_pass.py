@@ -20,12 +20,19 @@ from typing import NamedTuple
 import numpy as np
 from numba import literally, njit, prange
 
-from ..shading.models import clamp01, shade_samples
+from ..shading.models import EYE, LIGHT, clamp01, shade_samples
+from ..shading.single import single
 from .framebuffer import put_rgb, to_8bit
 from .setup import IW0, IW1, IW2, ORIG, ROW_HI, ROW_LO, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
 
-__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics", "corner_table"]
+__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics", "corner_table",
+           "shade_samples_single", "SingleFrame", "single_frame"]
+
+# The per-pixel pass lights in float32 (shading/single.py): the row kernel's float32 twin.
+shade_samples_single = single(shade_samples)
+_ONE = np.float32(1.0)
+_NORMAL_MIN = np.float32(1e-12)
 
 
 class Surface(NamedTuple):
@@ -40,9 +47,45 @@ class Surface(NamedTuple):
     polygon_colour: np.ndarray  # (2, P, 3) flat colours, likewise
 
 
+class SingleFrame(NamedTuple):
+    """Where the float32 pass works: world points p as (p - origin) * scale. Scene lengths
+    reach 1e60 and 1e-60 (scene.LENGTH_MAX, _MIN, times the scale), which float32 holds
+    neither of, nor their squares; in this frame the eye is at 0 and the farthest vertex at
+    distance 1. l and v are unit vectors, the same in either frame: the lighting does not
+    change, only its rounding."""
+
+    origin: np.ndarray  # (3,) float64, the eye
+    scale: float
+    params: np.ndarray  # the parameter block in this frame, float32
+
+
+# A light this far (in the frame's units: times the body's reach) is taken as this far:
+# its direction from any vertex then changes by under 1e-12 rad, far below float32's
+# 6e-8, and its squared distance (1e24) stays finite in float32.
+LIGHT_FAR = 1e12
+
+
+def single_frame(params: np.ndarray, p_world: np.ndarray) -> SingleFrame:
+    """The float32 pass's frame for the parameter block ``params`` (shading.models) and
+    the render vertices p_world (N, 3)."""
+    origin = np.array(params[EYE:EYE + 3], np.float64)
+    offsets = p_world - origin  # squares within 4e120: a normal double (scene.LENGTH_MAX)
+    reach = math.sqrt(float(np.einsum("ij,ij->i", offsets, offsets).max())) if len(p_world) else 0.0
+    scale = 1.0 / reach if reach > 0.0 else 1.0
+    light = (params[LIGHT:LIGHT + 3] - origin) * scale
+    distance = float(np.linalg.norm(light))
+    if distance > LIGHT_FAR:
+        light *= LIGHT_FAR / distance
+    single_params = params.astype(np.float32)
+    single_params[EYE:EYE + 3] = 0.0
+    single_params[LIGHT:LIGHT + 3] = light
+    return SingleFrame(origin, scale, single_params)
+
+
 class RowScratch(NamedTuple):
-    """One row's gathered samples: their columns, unit normals and world points (3, W);
-    and, on the way, their set-up triangles and screen-space barycentrics l1, l2 (2, W)."""
+    """One row's gathered samples: their columns, unit normals and world points (3, W,
+    float32); and, on the way, their set-up triangles and screen-space barycentrics l1, l2
+    (2, W, float32, as the visibility buffer holds them)."""
 
     columns: np.ndarray
     normals: np.ndarray
@@ -54,8 +97,8 @@ class RowScratch(NamedTuple):
 @njit(cache=True)
 def row_scratch(width):
     """Scratch for one row of ``width`` samples."""
-    return RowScratch(np.empty(width, np.int64), np.empty((3, width)), np.empty((3, width)),
-                      np.empty(width, np.int64), np.empty((2, width)))
+    return RowScratch(np.empty(width, np.int64), np.empty((3, width), np.float32),
+                      np.empty((3, width), np.float32), np.empty(width, np.int64), np.empty((2, width), np.float32))
 
 
 # The corner table: per set-up triangle, what a sample's gather reads, so that it reads one
@@ -160,7 +203,10 @@ def shade_per_pixel(vis, corners, target, key, params, tone, background, chunks)
 
     Row by row in two steps: the interpolated normals and positions of the row's covered
     samples are gathered into arrays, then the row kernel runs over them (vectorised), then
-    the tone map (tonemap.py; skipped for the lab's plain clamp, which the store does)."""
+    the tone map (tonemap.py; skipped for the lab's plain clamp, which the store does).
+    Gather and lighting are float32 (the row kernel's twin, ``shade_samples_single``), in
+    the corners' SingleFrame, whose float32 parameter block ``params`` is; the tone map
+    and the store round as the float buffers' encode does."""
     literally(key)
     height, width = vis.tri.shape
     colour, image, direct = target.colour, target.image, target.direct
@@ -174,10 +220,10 @@ def shade_per_pixel(vis, corners, target, key, params, tone, background, chunks)
         # stopped the lighting loop from vectorising), allocated once, not once a row.
         row = row_scratch(width)
         columns, normals, points = row.columns, row.normals, row.points
-        lit = np.empty((3, width))
+        lit = np.empty((3, width), np.float32)
         for y in range(chunk, height, chunks):  # rows dealt round-robin over the frame
             count = _gather_row(vis, corners, target, background, bg, y, row)
-            shade_samples(key, params, count, normals, points, lit)
+            shade_samples_single(key, params, count, normals, points, lit)
             if not plain_clamp:  # in place; the store's clamp then changes nothing
                 tone_map_rows(lit, count, tone)
             for i in range(count):
@@ -186,8 +232,9 @@ def shade_per_pixel(vis, corners, target, key, params, tone, background, chunks)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def corner_table(setup, surface):
-    """The (M, CORNER_COLS) corner table of the set-up triangles (empty slots left 0).
+def corner_table(setup, surface, frame):
+    """The (M, CORNER_COLS) float32 corner table of the set-up triangles (empty slots 0),
+    its points in the SingleFrame ``frame``.
 
     One thread: as a parallel loop it compiled in 3.1 s, which the first-ever render
     (25 s here) paid in full, to save about half of its 0.37 ms at 16,380 slots (minimum
@@ -195,7 +242,8 @@ def corner_table(setup, surface):
     tri_i, tri_f, weights = setup.tri_i, setup.tri_f, setup.weights
     nrm, pos, tris, tri_poly, face_n = (surface.n_world, surface.p_world, surface.triangles,
                                         surface.triangle_polygon, surface.face_n_world)
-    table = np.empty((tri_i.shape[0], CORNER_COLS))  # not zeroed: 3 MB at 16,380 slots
+    origin, scale = frame.origin, frame.scale
+    table = np.empty((tri_i.shape[0], CORNER_COLS), np.float32)  # not zeroed: 1.5 MB at 16,380 slots
     for t in range(tri_i.shape[0]):
         if tri_i[t, ROW_LO] > tri_i[t, ROW_HI]:
             table[t] = 0.0
@@ -203,21 +251,25 @@ def corner_table(setup, surface):
         orig, side = _original(tri_i, t)
         sign = -1.0 if side == 1 else 1.0
         w = tri_i[t, WREF]
+        # 1/w relative to the triangle's largest: the weights need only their ratios, and
+        # 1/w itself reaches 1e-60 (scene.LENGTH_MAX), 0 in float32; the ratios are at
+        # least near / far >= 1e-4 (camera._NEAR_FLOOR).
+        iw_max = max(tri_f[t, IW0], tri_f[t, IW1], tri_f[t, IW2])
         for k in range(3):
             at = CORNER_STRIDE * k
-            table[t, at + CORNER_IW] = tri_f[t, IW0 + k]
+            table[t, at + CORNER_IW] = tri_f[t, IW0 + k] / iw_max
             if w < 0:  # unclipped: set-up vertex k is the original's vertex j (-2: 1 and 2 swapped)
                 v = tris[orig, 3 - k if w == -2 and k > 0 else k]
                 for c in range(3):
                     table[t, at + CORNER_N + c] = sign * nrm[v, c]
-                    table[t, at + CORNER_P + c] = pos[v, c]
+                    table[t, at + CORNER_P + c] = (pos[v, c] - origin[c]) * scale
                 continue
             # clipped: set-up vertex k is row k of the clipping weights over the original's vertices
             a0, a1, a2 = weights[w, k, 0], weights[w, k, 1], weights[w, k, 2]
             i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
             for c in range(3):
                 table[t, at + CORNER_N + c] = sign * (a0 * nrm[i0, c] + a1 * nrm[i1, c] + a2 * nrm[i2, c])
-                table[t, at + CORNER_P + c] = a0 * pos[i0, c] + a1 * pos[i1, c] + a2 * pos[i2, c]
+                table[t, at + CORNER_P + c] = (a0 * pos[i0, c] + a1 * pos[i1, c] + a2 * pos[i2, c] - origin[c]) * scale
         p = tri_poly[orig]
         for c in range(3):
             table[t, FACE_N + c] = sign * face_n[p, c]
@@ -247,18 +299,18 @@ def _gather_row(vis, corners, target, background, bg, y, row):
         c = corners[tris[i]]
         l1, l2 = lambdas[0, i], lambdas[1, i]
         # Perspective-correct weights over the set-up triangle's vertices (as _weights).
-        q0 = (1.0 - l1 - l2) * c[CORNER_IW]
+        q0 = (_ONE - l1 - l2) * c[CORNER_IW]
         q1 = l1 * c[CORNER_STRIDE + CORNER_IW]
         q2 = l2 * c[2 * CORNER_STRIDE + CORNER_IW]
-        inv = 1.0 / (q0 + q1 + q2)
+        inv = _ONE / (q0 + q1 + q2)
         q0, q1, q2 = q0 * inv, q1 * inv, q2 * inv
         nx = q0 * c[0] + q1 * c[CORNER_STRIDE] + q2 * c[2 * CORNER_STRIDE]
         ny = q0 * c[1] + q1 * c[CORNER_STRIDE + 1] + q2 * c[2 * CORNER_STRIDE + 1]
         nz = q0 * c[2] + q1 * c[CORNER_STRIDE + 2] + q2 * c[2 * CORNER_STRIDE + 2]
         fx, fy, fz = c[FACE_N], c[FACE_N + 1], c[FACE_N + 2]  # read unconditionally: no branch
         length = math.sqrt(nx * nx + ny * ny + nz * nz)
-        ok = length > 1e-12  # else opposite vertex normals cancel: the face's own normal
-        scale = 1.0 / (length if ok else 1.0)
+        ok = length > _NORMAL_MIN  # else opposite vertex normals cancel: the face's own normal
+        scale = _ONE / (length if ok else _ONE)
         normals[0, i] = nx * scale if ok else fx
         normals[1, i] = ny * scale if ok else fy
         normals[2, i] = nz * scale if ok else fz

@@ -56,6 +56,9 @@ N_PARAMS = 36
 # text formula's 1 / ((n.v)(n.l)) grows without bound. Any S this large saturates.
 S_MAX = 1e30
 _TINY = 1e-300
+_HH_MIN = 1e-200  # |l + v|^2 below this: l = -v, no half vector
+# Their values in the float32 twins (shading/single.py): float32's least normal number.
+FLOAT32 = {"_TINY": float(np.finfo(np.float32).tiny), "_HH_MIN": float(np.finfo(np.float32).tiny)}
 # Fast-math for the pixel loops, but without "no NaNs" and "no infinities": the guards
 # above compare against them, and the compiler must not assume them away.
 ROW_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
@@ -152,12 +155,12 @@ def _blinn_phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     """max(0, n.h) ** shininess, h = normalize(l + v), taken as ((n.(l + v))^2 / |l + v|^2)
     ** (shininess / 2): the same number without normalising h (a square root and a
     division fewer per sample). Where l + v vanishes
-    (|l + v|^2 <= 1e-200) h is the normal, as in half_vector."""
+    (|l + v|^2 <= _HH_MIN) h is the normal, as in half_vector."""
     nl = nx * lx + ny * ly + nz * lz
     hx, hy, hz = lx + vx, ly + vy, lz + vz
     hh = hx * hx + hy * hy + hz * hz
     nh_hh = nx * hx + ny * hy + nz * hz  # |l + v| n.h
-    ok = hh > 1e-200
+    ok = hh > _HH_MIN
     c2 = min(nh_hh * nh_hh / (hh if ok else 1.0), 1.0) if ok else 1.0  # (n.h)^2
     base = c2 if nh_hh > 0.0 or not ok else 0.0
     s = pow01(base, 0.5 * params[SHININESS])
@@ -285,6 +288,13 @@ def _literal_key(name: str, key) -> str:
     return key.literal_value
 
 
+def _precision_of(nx, impl):
+    """``impl``, or its float32 twin (shading/single.py) where the normal is float32."""
+    from .single import is_single, single
+
+    return single(impl) if is_single(nx) else impl
+
+
 def specular_terms(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     """(D, F, G, S) of the model ``key`` names, a compile-time literal (numba code only)."""
     raise NotImplementedError("specular_terms is numba-only: see shading.term_kernel")
@@ -292,7 +302,7 @@ def specular_terms(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 
 @overload(specular_terms, prefer_literal=True, jit_options={"error_model": "numpy", "fastmath": ROW_FASTMATH})
 def _specular_terms_overload(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    return _terms_of(_literal_key("specular_terms", key))
+    return _precision_of(nx, _terms_of(_literal_key("specular_terms", key)))
 
 
 def specular(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
@@ -302,7 +312,7 @@ def specular(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 
 @overload(specular, prefer_literal=True, jit_options={"error_model": "numpy", "fastmath": ROW_FASTMATH})
 def _specular_overload(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    return _specular_of(_literal_key("specular", key))
+    return _precision_of(nx, _specular_of(_literal_key("specular", key)))
 
 
 # ---- the scalar path: choices read from the parameter block at run time -----------------

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 __all__ = ["pow01", "d_beckmann_text", "d_beckmann", "d_ggx", "g_v_cavity", "g1_smith_ggx", "g1_smith_beckmann",
@@ -22,6 +23,12 @@ M_MIN = 1e-3
 # m^2 c^4 >= 1e-6 * 1e-4 there), so it is taken as 0 (and exp never underflows to a
 # subnormal, which is slow).
 _EXP_FLOOR = -87.0
+_C2_MIN = 1e-150  # (n.h)^2 below this is taken as this: one division serves both quotients
+_POSITIVE_MIN = 1e-300
+# Their values in the float32 twins (shading/single.py): float32's least normal number.
+# (-87 holds in float32 too: exp(-87) = 1.6e-38 is normal there.)
+_F32_TINY = float(np.finfo(np.float32).tiny)
+FLOAT32 = {"_C2_MIN": _F32_TINY, "_POSITIVE_MIN": _F32_TINY}
 
 
 @njit(cache=True, error_model="numpy")
@@ -42,7 +49,7 @@ def _beckmann_shape(c, m):
     """exp((c^2 - 1) / (m^2 c^2)) / (m^2 c^4), and 0 where c <= 0 or the exponential is 0."""
     inv_m2 = 1.0 / max(m, M_MIN) ** 2
     c2 = c * c
-    inv_c2 = 1.0 / max(c2, 1e-150)  # one division serves both quotients
+    inv_c2 = 1.0 / max(c2, _C2_MIN)
     x = (c2 - 1.0) * inv_m2 * inv_c2
     # libm's exp: measured faster in the row loops than a polynomial written to vectorise
     # (that made the loop too large for LLVM to vectorise at all).
@@ -106,7 +113,7 @@ def g1_smith_beckmann(x, m):
     for a < 1.6, else 1. At x = 1, a is infinite: G1 = 1."""
     s = math.sqrt(max(0.0, 1.0 - x * x))
     mm = max(m, M_MIN)
-    a = x / max(mm * s, 1e-300)  # computed everywhere and selected: no branch in the pixel loops
+    a = x / max(mm * s, _POSITIVE_MIN)  # computed everywhere and selected: no branch in the pixel loops
     rational = (3.535 * a + 2.181 * a * a) / (1.0 + 2.276 * a + 2.577 * a * a)
     value = 1.0 if x >= 1.6 * mm * s else rational  # a >= 1.6, tested without dividing by s
     return value if x > 0.0 else 0.0
