@@ -11,9 +11,10 @@ recompiles the kernel's own source with
   the value the module's ``FLOAT32`` mapping gives, else the constant rounded to float32;
   a constant or literal that float32 cannot hold as a normal number (1e-300 rounds to 0)
   is an error here, so that no guard silently becomes 0;
-- every shadelab lighting kernel it calls (a numba dispatcher, or a plain function such as
-  the Cook-Torrance closures ``models.specular`` compiles) replaced by its own twin, the
-  same way; the ``specular`` overloads choose the twins for float32 arguments.
+- every lighting kernel it calls (a numba dispatcher of TWINNED_MODULES) replaced by its
+  own twin, made the same way. The overloads ``models.specular`` and ``specular_terms``
+  return the twin of the terms they put together (plain functions, compiled where they are
+  called) when their arguments are float32.
 
 The twin keeps the kernel's jit options (cache included: it is cached under the name
 ``<kernel>_float32``, stamped as the kernel's own file) and its line numbers.
@@ -56,7 +57,7 @@ def _as_single(value: float, where: str) -> np.float32:
 
 
 class _Literals(ast.NodeTransformer):
-    """Float literals and math.pi / math.e -> __single_f32(value)."""
+    """Float literals and math.pi, e, inf, nan -> __single_f32(value)."""
 
     def __init__(self, where: str):
         self.where = where
@@ -126,7 +127,8 @@ def _compile_twin(fn):
 
 
 def single(fn):
-    """The float32 twin of the lighting kernel ``fn`` (made once, then the same object)."""
+    """The float32 twin of the lighting kernel ``fn``, a numba dispatcher or a plain
+    function (made once, then the same object)."""
     with _LOCK:
         twin = _TWINS.get(fn)
         if twin is None:
