@@ -83,7 +83,10 @@ def test_the_twin_equals_the_float64_kernel_within_float32_rounding(key, roughne
     towards_eye = unit(rng.normal(size=(3, 1)))[:, 0]
     eye = tuple(5.0 * towards_eye)
     view_dir = tuple(towards_eye) if ortho else None
-    light = dict(LIGHT, position=tuple(5.0 * unit((towards_eye + 0.5 * rng.normal(size=3))[:, None])[:, 0]))
+    # The light within 37 degrees of the eye (as seen from the body) and normals around their
+    # bisector: nearly all samples face both (at least 568 of 600 over 3000 seeds tried).
+    away = unit(rng.normal(size=(3, 1)))[:, 0]
+    light = dict(LIGHT, position=tuple(5.0 * unit((towards_eye + 0.6 * away)[:, None])[:, 0]))
     shader = shader_for(material_of(key, roughness, f0, shininess), light, eye, view_dir)
     p = rng.uniform(-0.5, 0.5, (3, 600))
     to_l = unit(np.asarray(light["position"])[:, None] - p)
