@@ -11,7 +11,8 @@ from numba import njit
 
 from shadelab.pipeline.shade_pass import shade_samples_single
 from shadelab.shading import shader_for
-from shadelab.shading.models import KERNEL_KEYS, shade_samples
+from shadelab.shading.models import EYE as EYE_AT, IA, IS, KA, KERNEL_KEYS, KS, LIGHT as LIGHT_AT, shade_samples
+from shadelab.shading.models import VIEW_DIR as VIEW_AT
 from shadelab.shading.single import single
 from shadelab.shading.specialise import call_keyed
 from shadelab.shading.term_kernel import N_TERM_ROWS, shade_terms
@@ -32,11 +33,20 @@ def _single(n, p, params):
             np.asarray(params, np.float32))
 
 
-@pytest.mark.parametrize("key", KERNEL_KEYS)
+# Keys that between them hold every term function (D: Beckmann text and normalised, GGX;
+# G: V-cavity, Smith-Beckmann, Smith-GGX; F: Schlick on n.v and v.h, simple; S: text,
+# physical) and every model: a term's twin is the same code in whichever key holds it.
+EVERY_TERM = ("lambert", "phong", "blinn_phong", "cook_torrance/beckmann/v_cavity/schlick/text",
+              "cook_torrance/beckmann/smith/schlick_vh/physical", "cook_torrance/ggx/smith/simple/text",
+              "cook_torrance/ggx/v_cavity/schlick/physical")
+
+
+@pytest.mark.parametrize("key", EVERY_TERM)
 def test_the_twins_compute_in_float32(key):
-    """No double-precision arithmetic or math call in the row kernel's twin, for every
-    kernel key (and in the term kernel's, for two): a float literal or constant left
-    float64 would promote its whole formula."""
+    """No double-precision arithmetic or math call in the row kernel's twin (and in the
+    term kernel's, for two keys), over keys that hold every term: a float literal or
+    constant left float64 would promote its whole formula. (Each is compiled afresh,
+    uncached, to be inspected: a few seconds a key.)"""
     shader = shader_for(material_of(key), LIGHT, (0.0, 0.0, 5.0))
     n, p = samples(np.random.default_rng(0), LIGHT["position"], (0.0, 0.0, 5.0), 8)
     n, p, params = _single(n, p, shader.params)
@@ -95,24 +105,30 @@ def test_the_twin_equals_the_float64_kernel_within_float32_rounding(key, roughne
     n32, p32, params32 = _single(n, p, shader.params)
     n64, p64 = n32.astype(np.float64), p32.astype(np.float64)
     params64 = params32.astype(np.float64)
-    terms = _rows(shade_terms, key, params64, n64, p64, N_TERM_ROWS)
-    keep = (terms[9] >= 0.1) & (terms[10] >= 0.1)
+    # The bound's quantities, from the same inputs in numpy (float64).
+    lv = unit(params64[LIGHT_AT:LIGHT_AT + 3, None] - p64)
+    vv = unit(params64[EYE_AT:EYE_AT + 3, None] - p64) if view_dir is None else unit(params64[VIEW_AT:VIEW_AT + 3, None])
+    nl, nv, nh = (n64 * lv).sum(0), (n64 * vv).sum(0), (n64 * unit(lv + vv)).sum(0)
+    keep = (nl >= 0.1) & (nv >= 0.1)
     assert keep.sum() > 50
+    nl, nv, nh, lv_dot_v = nl[keep], nv[keep], nh[keep], (lv * vv).sum(0)[keep]
     c64 = _rows(shade_samples, key, params64, n64, p64)[:, keep]
     c32 = _rows(shade_samples_single, key, params32, n32, p32)[:, keep].astype(np.float64)
-    nh, s = terms[11, keep], terms[16, keep]
     m = max(roughness, 1e-3)
     x = np.zeros_like(nh)
     if "beckmann" in key:
         x = (nh * nh - 1.0) / (m * m * nh * nh)
-    elif key in ("phong", "blinn_phong"):
-        x = np.log2(np.maximum(s, 1e-300))
+    elif key == "phong":  # log2 S, S = max(0, r.v)^s with r.v = 2 (n.l)(n.v) - l.v
+        x = shininess * np.log2(np.clip(2 * nl * nv - lv_dot_v, 1e-300, 1.0))
+    elif key == "blinn_phong":  # S = max(0, n.h)^s
+        x = shininess * np.log2(np.clip(nh, 1e-300, 1.0))
     power = shininess if key in ("phong", "blinn_phong") else 0.0
-    ks_is = terms[23:26, keep] / np.maximum(s, 1e-300)  # specular summand / S: ks Is per channel
+    ks_is = (params64[KS:KS + 3] * params64[IS:IS + 3])[:, None]
+    ambient = (params64[KA:KA + 3] * params64[IA:IA + 3])[:, None]
     amplification = 64 + 4 * np.abs(x)
     if key.startswith("cook_torrance"):
-        amplification += 16 / (m * m * np.maximum(nh, 1e-3) ** 3) + 8 / terms[10, keep] + 8 / terms[9, keep]
-    bound = amplification * EPS32 * np.abs(c64) + 8 * power * EPS32 * ks_is + EPS32 * terms[17:20, keep]
+        amplification += 16 / (m * m * np.maximum(nh, 1e-3) ** 3) + 8 / nv + 8 / nl
+    bound = amplification * EPS32 * np.abs(c64) + 8 * power * EPS32 * ks_is + EPS32 * ambient
     assert np.all(np.abs(c32 - c64) <= bound), np.max(np.abs(c32 - c64) / bound)
 
 
@@ -133,8 +149,9 @@ def test_the_twin_is_finite_at_grazing_angles_and_degenerate_directions(key):
         assert np.isfinite(out).all()
         ambient = (np.asarray(material_of(key)["ambient"]) * np.asarray(LIGHT["ambient"]))[:, None]
         assert np.all(out >= ambient.astype(np.float32) * (1 - 4 * EPS32))
-        terms = _rows(single(shade_terms), key, params32, n32, p32, N_TERM_ROWS)
-        assert np.isfinite(terms[16]).all() and np.isfinite(terms[:13]).all()
+        if key in EVERY_TERM:  # the term kernel's twin: the same terms, kept apart
+            terms = _rows(single(shade_terms), key, params32, n32, p32, N_TERM_ROWS)
+            assert np.isfinite(terms[16]).all() and np.isfinite(terms[:13]).all()
 
 
 _NEEDS_A_NAME = """
