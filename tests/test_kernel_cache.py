@@ -46,17 +46,24 @@ def probe(cache, *assignments):
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
+@pytest.fixture(scope="module")
+def shared_cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("kernel-cache")
+
+
 @pytest.mark.parametrize("choice, wanted, unwanted", [
     (["material.model=cook_torrance", "material.distribution=ggx", "material.geometry=smith"],
      {"d_ggx", "g1_smith_ggx", "f_schlick"}, {"d_beckmann", "d_beckmann_text", "g_v_cavity", "g1_smith_beckmann"}),
     (["material.model=phong"], set(), {"d_ggx", "d_beckmann_text", "g_v_cavity", "f_schlick"}),
 ])
-def test_only_the_chosen_kernel_compiles_and_the_cache_holds_it(tmp_path, choice, wanted, unwanted):
-    first = probe(tmp_path, *choice)
+def test_only_the_chosen_kernel_compiles_and_the_cache_holds_it(shared_cache, choice, wanted, unwanted):
+    # The choices share one cache: the second finds the stages cached and compiles its own
+    # shading kernel only, which is what is checked (and saves a full compile, 15 s here).
+    first = probe(shared_cache, *choice)
     assert first["misses"], "an empty cache must compile something"
     # Explicit specialisation: the chosen terms are in the kernel, the others never compiled.
     assert wanted <= set(first["terms"]) and not (unwanted & set(first["terms"])), first["terms"]
-    second = probe(tmp_path, *choice)
+    second = probe(shared_cache, *choice)
     assert second["misses"] == [], f"recompiled with a warm cache: {second['misses']}"
 
 

@@ -35,10 +35,10 @@ def _single(n, p, params):
 
 # Keys that between them hold every term function (D: Beckmann text and normalised, GGX;
 # G: V-cavity, Smith-Beckmann, Smith-GGX; F: Schlick on n.v and v.h, simple; S: text,
-# physical) and every model: a term's twin is the same code in whichever key holds it.
-EVERY_TERM = ("lambert", "phong", "blinn_phong", "cook_torrance/beckmann/v_cavity/schlick/text",
-              "cook_torrance/beckmann/smith/schlick_vh/physical", "cook_torrance/ggx/smith/simple/text",
-              "cook_torrance/ggx/v_cavity/schlick/physical")
+# physical) and every model's own (Lambert has none): a term's twin is the same code in
+# whichever key holds it.
+EVERY_TERM = ("phong", "blinn_phong", "cook_torrance/beckmann/v_cavity/schlick/text",
+              "cook_torrance/beckmann/smith/schlick_vh/physical", "cook_torrance/ggx/smith/simple/text")
 
 
 @pytest.mark.parametrize("key", EVERY_TERM)
@@ -58,7 +58,7 @@ def test_the_twins_compute_in_float32(key):
         return ir
 
     twins = [(shade_samples_single, 3)]
-    if key in ("phong", "cook_torrance/ggx/smith/schlick_vh/physical"):
+    if key in ("phong", "cook_torrance/beckmann/smith/schlick_vh/physical"):
         twins.append((single(shade_terms), N_TERM_ROWS))
     for kernel, rows in twins:
         ir = machine_code(kernel, params, n, p, rows)
