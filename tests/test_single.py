@@ -19,7 +19,9 @@ from shadelab.shading.term_kernel import N_TERM_ROWS, shade_terms
 from test_shading_kernels import LIGHT, material_of, samples, unit
 
 EPS32 = 2.0 ** -24  # float32's unit roundoff
-_DOUBLE_OP = re.compile(r"= (?:fadd|fsub|fmul|fdiv|frem|fneg|fcmp \w+|fpext)[^\n]*\bdouble\b|@llvm\.\w+\.(?:v\d+)?f64\b")
+# A double-precision instruction (arithmetic, compare, widening) or math intrinsic in LLVM IR.
+_DOUBLE_OP = re.compile(r"= (?:fadd|fsub|fmul|fdiv|frem|fneg|fcmp \w+|fpext)[^\n]*\bdouble\b"
+                        r"|@llvm\.\w+\.(?:v\d+)?f64\b")
 
 
 def _rows(kernel, key, params, n, p, rows=3):
@@ -107,7 +109,8 @@ def test_the_twin_equals_the_float64_kernel_within_float32_rounding(key, roughne
     params64 = params32.astype(np.float64)
     # The bound's quantities, from the same inputs in numpy (float64).
     lv = unit(params64[LIGHT_AT:LIGHT_AT + 3, None] - p64)
-    vv = unit(params64[EYE_AT:EYE_AT + 3, None] - p64) if view_dir is None else unit(params64[VIEW_AT:VIEW_AT + 3, None])
+    vv = (unit(params64[EYE_AT:EYE_AT + 3, None] - p64) if view_dir is None
+          else unit(params64[VIEW_AT:VIEW_AT + 3, None]))
     nl, nv, nh = (n64 * lv).sum(0), (n64 * vv).sum(0), (n64 * unit(lv + vv)).sum(0)
     keep = (nl >= 0.1) & (nv >= 0.1)
     assert keep.sum() > 50

@@ -4,7 +4,8 @@ The frame is rendered as the image is (same raster, same visibility buffer), the
 covered pixel is read back through the shading pass's own gather (``_gather_row``) and
 the Frame's shader: the row kernel ``shade_samples`` for the colour, its twin
 ``shade_terms`` (shading/term_kernel.py) for the terms, both in float32 as the pass lights
-(shading/single.py); flat and Gouraud buffers light vertices in float64, as those modes do. By interpolation:
+(shading/single.py; flat and Gouraud light their vertices in float64, and so do their
+buffers). By interpolation:
 
 - phong (per pixel): the terms at the pixel, from its interpolated, renormalised normal;
 - flat: the terms of the polygon, lit at its centroid with its plane's normal (as drawn);
@@ -163,9 +164,9 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
                       transform_directions(frame.world_from_model, data.polygon_normals),
                       np.zeros((2, 1, 3)), np.zeros((2, 1, 3)))
     scratch = Target(np.zeros((1, 1, 3), np.float32), np.empty((h, w, 3), np.uint8), True)
-    single = single_frame(frame.shader.params, drawn.p_world)
-    corners = call_fast(corner_table, drawn.setup, surface, single)
-    call_keyed(_read_back, 3, vis, drawn.setup, corners, frame.shader.key, single, scratch,
+    single_space = single_frame(frame.shader.params, drawn.p_world)
+    corners = call_fast(corner_table, drawn.setup, surface, single_space)
+    call_keyed(_read_back, 3, vis, drawn.setup, corners, frame.shader.key, single_space, scratch,
                read)
     triangle = q[0].astype(np.int64)
     side = (drawn.setup.tri_i[vis.tri[mask], ORIG] < 0).astype(np.int64)

@@ -295,9 +295,9 @@ class Renderer:
         if mode in (FLAT, GOURAUD):
             call_fast(shade_interpolated, fb.vis, setup, surface, fb.target, mode == FLAT, settings.background)
         else:
-            single = single_frame(shader.params, p_world)
-            corners = call_fast(corner_table, setup, surface, single)
-            call_keyed(shade_per_pixel, 3, fb.vis, corners, fb.target, shader.key, single.params, tone,
+            single_space = single_frame(shader.params, p_world)
+            corners = call_fast(corner_table, setup, surface, single_space)
+            call_keyed(shade_per_pixel, 3, fb.vis, corners, fb.target, shader.key, single_space.params, tone,
                        settings.background, 4 * numba.get_num_threads())
 
     @staticmethod
