@@ -31,13 +31,13 @@ from numba import literally, njit
 from ..errors import SceneError
 from ..shading.single import single
 from ..shading.term_kernel import N_TERM_ROWS, TERM_ROWS, shade_terms, terms_of
-from ..shading.specialise import call_fast, call_keyed
+from ..shading.specialise import call_keyed
 from .frame import FLAT, GOURAUD, Frame
 from .framebuffer import Target, resolve
 from .setup import ORIG
 from .tonemap import tone_map_rows
-from .shade_pass import (Surface, _gather_row, _original, _weights, corner_table, row_scratch, shade_samples_single,
-                         single_frame)
+from .shade_pass import (Surface, _gather_row, _original, _weights, per_pixel_inputs, row_scratch,
+                         shade_samples_single)
 from .vertex_stage import transform_directions, transform_points
 
 __all__ = ["frame_buffers", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
@@ -164,8 +164,7 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
                       transform_directions(frame.world_from_model, data.polygon_normals),
                       np.zeros((2, 1, 3)), np.zeros((2, 1, 3)))
     scratch = Target(np.zeros((1, 1, 3), np.float32), np.empty((h, w, 3), np.uint8), True)
-    single_space = single_frame(frame.shader.params, drawn.p_world)
-    corners = call_fast(corner_table, drawn.setup, surface, single_space)
+    single_space, corners = per_pixel_inputs(frame.shader.params, drawn.setup, surface)
     call_keyed(_read_back, 3, vis, drawn.setup, corners, frame.shader.key, single_space, scratch,
                read)
     triangle = q[0].astype(np.int64)

@@ -30,7 +30,7 @@ from .framebuffer import Framebuffer
 from .lines import LineStyle, draw_lines
 from .raster import band_layout, raster_bands
 from .setup import Bands, Triangles, bin_triangles, setup_triangles
-from .shade_pass import Surface, corner_table, shade_interpolated, shade_per_pixel, single_frame
+from .shade_pass import Surface, per_pixel_inputs, shade_interpolated, shade_per_pixel
 from .tonemap import tone_map_rows
 from .vertex_stage import MeshData, transform_directions, transform_points, vertex_stage
 
@@ -295,8 +295,7 @@ class Renderer:
         if mode in (FLAT, GOURAUD):
             call_fast(shade_interpolated, fb.vis, setup, surface, fb.target, mode == FLAT, settings.background)
         else:
-            single_space = single_frame(shader.params, p_world)
-            corners = call_fast(corner_table, setup, surface, single_space)
+            single_space, corners = per_pixel_inputs(shader.params, setup, surface)
             call_keyed(shade_per_pixel, 3, fb.vis, corners, fb.target, shader.key, single_space.params, tone,
                        settings.background, 4 * numba.get_num_threads())
 

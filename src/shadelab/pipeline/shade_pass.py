@@ -22,12 +22,13 @@ from numba import literally, njit, prange
 
 from ..shading.models import EYE, LIGHT, clamp01, shade_samples
 from ..shading.single import single
+from ..shading.specialise import call_fast
 from .framebuffer import put_rgb, to_8bit
 from .setup import IW0, IW1, IW2, ORIG, ROW_HI, ROW_LO, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
 
 __all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics", "corner_table",
-           "shade_samples_single", "SingleFrame", "single_frame"]
+           "shade_samples_single", "SingleFrame", "single_frame", "per_pixel_inputs"]
 
 # The per-pixel pass lights in float32 (shading/single.py): the row kernel's float32 twin.
 shade_samples_single = single(shade_samples)
@@ -80,6 +81,13 @@ def single_frame(params: np.ndarray, p_world: np.ndarray) -> SingleFrame:
     single_params[EYE:EYE + 3] = 0.0
     single_params[LIGHT:LIGHT + 3] = light
     return SingleFrame(origin, scale, single_params)
+
+
+def per_pixel_inputs(params: np.ndarray, setup, surface) -> tuple[SingleFrame, np.ndarray]:
+    """(the SingleFrame, the corner table in it) the float32 pass reads: one place, for the
+    image (Renderer) and the float buffers' read-back alike, so that both round the same."""
+    space = single_frame(params, surface.p_world)
+    return space, call_fast(corner_table, setup, surface, space)
 
 
 class RowScratch(NamedTuple):

@@ -30,6 +30,7 @@ from numba.core.errors import TypingError
 from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
+from .single import is_single, single
 from .terms import (d_beckmann, d_beckmann_text, d_ggx, f_schlick, f_simple, g1_smith_beckmann, g1_smith_ggx,
                     g_v_cavity, pow01)
 
@@ -290,8 +291,6 @@ def _literal_key(name: str, key) -> str:
 
 def _precision_of(nx, impl):
     """``impl``, or its float32 twin (shading/single.py) where the normal is float32."""
-    from .single import is_single, single
-
     return single(impl) if is_single(nx) else impl
 
 
