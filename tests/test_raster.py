@@ -16,7 +16,7 @@ def rasterize(p_clip, tris, width, height, cull=False):
     setup = setup_triangles(np.asarray(p_clip, float), np.asarray(tris, np.int64), width, height, cull)
     band, order = band_layout(height, 2)
     starts, entries = bin_triangles(setup.tri_i, band, len(order))
-    buffers = VisBuffer(*(np.empty((height, width), t) for t in (np.float32, np.int32, np.float32, np.float32)))
+    buffers = VisBuffer.cleared(height, width)
     raster_bands(setup, Bands(starts, entries, band, order), buffers)
     return buffers.tri, buffers.depth, setup.tri_i
 
@@ -165,3 +165,35 @@ def test_culling_drops_clockwise_triangles():
     assert not (vis >= 0).any()
     vis, _, _ = rasterize(ccw, [[0, 2, 1]], 16, 16, cull=False)
     assert (vis >= 0).any()
+
+
+def _random_triangles(rng, count):
+    """count triangles of random depths, some partly off screen or behind the eye."""
+    p = np.column_stack([rng.uniform(-1.6, 1.6, (3 * count, 2)), rng.uniform(-1.2, 1.2, 3 * count),
+                         rng.uniform(0.3, 2.0, 3 * count)])
+    p[:, :3] *= p[:, 3:]  # clip coordinates: x, y, z = ndc * w
+    return p, np.arange(3 * count).reshape(count, 3)
+
+
+@given(st.integers(0, 2 ** 16), st.lists(st.integers(0, 12), min_size=2, max_size=5), st.integers(3, 40),
+       st.integers(3, 40))
+def test_buffers_reused_across_frames_hold_what_fresh_buffers_do(seed, counts, width, height):
+    """The raster clears only the last frame's spans (VisBuffer): frame after frame into one
+    VisBuffer, each frame's depth and visibility are those of a fresh buffer, and every
+    drawn sample lies in its row's span."""
+    rng = np.random.default_rng(seed)
+    reused = VisBuffer.cleared(height, width)
+    band, order = band_layout(height, 2)
+    for count in counts:
+        p, tris = _random_triangles(rng, count)
+        setup = setup_triangles(p, tris, width, height, False)
+        starts, entries = bin_triangles(setup.tri_i, band, len(order))
+        fresh = VisBuffer.cleared(height, width)
+        for buffers in (reused, fresh):
+            raster_bands(setup, Bands(starts, entries, band, order), buffers)
+        assert np.array_equal(reused.tri, fresh.tri)
+        assert np.array_equal(reused.depth, fresh.depth)
+        drawn = fresh.tri >= 0
+        assert np.array_equal(reused.l1[drawn], fresh.l1[drawn]) and np.array_equal(reused.l2[drawn], fresh.l2[drawn])
+        ys, xs = np.nonzero(reused.tri >= 0)
+        assert (reused.spans[ys, 0] <= xs).all() and (xs <= reused.spans[ys, 1]).all()

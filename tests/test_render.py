@@ -331,3 +331,31 @@ def test_renderer_re_tessellates_only_when_the_body_changes():
     mesh = r.mesh
     r.render(scene.updated({"body.a": 1.1, "tessellation.segments": 10}))
     assert r.mesh is not mesh and r.mesh.segments == 10
+
+
+_FRAME_CHANGES = st.fixed_dictionaries({
+    "render.shading": st.sampled_from(["flat", "gouraud", "phong"]),
+    "render.mode": st.sampled_from(["shaded", "shaded_edges", "wireframe", "hidden_line"]),
+    "render.ssaa": st.sampled_from([1, 2]),
+    "render.srgb": st.booleans(),
+    "render.background": st.lists(st.floats(0.0, 1.0), min_size=3, max_size=3),
+    "object.rotation": st.lists(st.floats(-180.0, 180.0), min_size=3, max_size=3),
+    "object.scale": st.floats(0.2, 4.0),
+})
+
+
+@settings(max_examples=25)
+@given(st.lists(_FRAME_CHANGES, min_size=2, max_size=4), st.sampled_from([(64, 48), (40, 70)]))
+def test_a_renderer_reused_across_frames_draws_each_as_a_fresh_one(frames, size):
+    """Buffers are kept between frames, and only the last frame's spans cleared
+    (framebuffer.VisBuffer): each frame must come out as from a new Renderer. Where
+    nothing is drawn, a shaded frame is the background's 8 bits exactly."""
+    reused = Renderer()
+    for changes in frames:
+        scene = small(**changes, **{"render.width": size[0], "render.height": size[1]})
+        image = reused.render(scene)
+        assert np.array_equal(image, Renderer().render(scene))
+        if changes["render.ssaa"] == 1 and changes["render.mode"] == "shaded" and not changes["render.srgb"]:
+            empty = reused.framebuffer.vis_tri < 0
+            expected = np.floor(np.float32(changes["render.background"]).astype(np.float64) * 255 + 0.5)
+            assert empty.any() and (image[empty] == expected.astype(np.uint8)).all()

@@ -33,7 +33,7 @@ from ..shading.single import single
 from ..shading.term_kernel import N_TERM_ROWS, TERM_ROWS, shade_terms, terms_of
 from ..shading.specialise import call_keyed
 from .frame import FLAT, GOURAUD, Frame
-from .framebuffer import Target, resolve
+from .framebuffer import Background, Target, resolve
 from .setup import ORIG
 from .tonemap import tone_map_rows
 from .shade_pass import (Surface, _gather_row, _original, _weights, per_pixel_inputs, row_scratch,
@@ -62,7 +62,7 @@ class ReadBack(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _read_back(vis, setup, corners, key, frame, scratch, out):
+def _read_back(vis, setup, corners, key, frame, scratch, background, out):
     """Every covered pixel into ``out`` (a ReadBack), row by row as shade_per_pixel runs:
     the same gather, the same float32 row kernel on the same rows (so the same rounding),
     in the same SingleFrame ``frame``; the points are put back into world space."""
@@ -74,10 +74,9 @@ def _read_back(vis, setup, corners, key, frame, scratch, out):
     columns, normals, points = row.columns, row.normals, row.points
     lit = np.empty((3, width), np.float32)
     terms = np.empty((N_TERM_ROWS, width), np.float32)
-    bg, background = np.zeros(3, np.uint8), np.zeros(3)  # the scratch target's background: unused
     k = 0
     for y in range(height):
-        count = _gather_row(vis, corners, scratch, background, bg, y, row)
+        count = _gather_row(vis, corners, scratch, background, y, row)
         shade_samples_single(key, params, count, normals, points, lit)
         shade_terms_single(key, params, count, normals, points, terms)
         for i in range(count):
@@ -166,7 +165,7 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
     scratch = Target(np.zeros((1, 1, 3), np.float32), np.empty((h, w, 3), np.uint8), True)
     single_space, corners = per_pixel_inputs(frame.shader.params, drawn.setup, surface)
     call_keyed(_read_back, 3, vis, drawn.setup, corners, frame.shader.key, single_space, scratch,
-               read)
+               Background.of(np.zeros(3), w), read)
     triangle = q[0].astype(np.int64)
     side = (drawn.setup.tri_i[vis.tri[mask], ORIG] < 0).astype(np.int64)
     polygon = data.mesh.triangle_polygon[triangle]

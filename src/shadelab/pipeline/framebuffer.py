@@ -6,17 +6,51 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-__all__ = ["Framebuffer", "VisBuffer", "Target", "resolve", "store_rgb", "put_rgb", "to_8bit"]
+__all__ = ["Framebuffer", "VisBuffer", "Target", "Background", "resolve", "store_rgb", "put_rgb", "to_8bit",
+           "fill_background", "DEPTH_CLEAR"]
+
+# Cleared depth: finite (fastmath code may assume no infinities) and beyond any z in [0, 1].
+DEPTH_CLEAR = np.float32(2.0)
 
 
 class VisBuffer(NamedTuple):
     """The z-buffer and the visibility buffer, (H, W) samples each: what the raster pass
-    writes and the shading, edge and marker passes read."""
+    writes and the shading, edge and marker passes read.
+
+    ``spans`` bounds what the raster drew: outside columns [spans[y, 0], spans[y, 1]] of
+    row y (none where first > last), depth is DEPTH_CLEAR and tri -1, always. So the
+    raster clears only the last frame's spans, and the shading passes fill the rest of a
+    row with the background in one copy, reading no sample there. The viewer's default
+    scene at 1920 x 1080 covers 6% of the frame: clearing and reading every sample had
+    cost it 1.7-2.0 ms of 11.5-12.2 (two runs interleaved with the code before)."""
 
     depth: np.ndarray  # float32 window depth, smaller is nearer
     tri: np.ndarray  # int32 set-up triangle seen, -1 where none
     l1: np.ndarray  # float32 screen-space barycentrics of its vertices 1 and 2
     l2: np.ndarray
+    spans: np.ndarray  # (H, 2) int64 first and last column the raster may have drawn in each row
+
+    @classmethod
+    def cleared(cls, height: int, width: int) -> "VisBuffer":
+        """Buffers with nothing drawn (l1, l2 are read only where tri >= 0: not cleared)."""
+        spans = np.empty((height, 2), np.int64)
+        spans[:, 0], spans[:, 1] = width, -1
+        return cls(np.full((height, width), DEPTH_CLEAR, np.float32), np.full((height, width), -1, np.int32),
+                   np.empty((height, width), np.float32), np.empty((height, width), np.float32), spans)
+
+
+class Background(NamedTuple):
+    """One row of the background colour, as each kind of target stores it: the shading
+    passes copy stretches of it into the frame (``fill_background``)."""
+
+    row_8bit: np.ndarray  # (3 W,) uint8, channels interleaved, rounded as put_rgb rounds
+    row_float: np.ndarray  # (3 W,) float32, likewise
+
+    @classmethod
+    def of(cls, rgb, width: int) -> "Background":
+        as_float = np.asarray(rgb, np.float64).astype(np.float32)  # as the float colour buffer holds it
+        as_8bit = np.array([to_8bit(c) for c in as_float], np.uint8)
+        return cls(np.tile(as_8bit, width), np.tile(as_float, width))
 
 
 class Target(NamedTuple):
@@ -38,10 +72,8 @@ class Framebuffer:
 
     def __init__(self, width: int, height: int):
         self.width, self.height = width, height
-        self.depth = np.empty((height, width), np.float32)
-        self.vis_tri = np.empty((height, width), np.int32)
-        self.vis_l1 = np.empty((height, width), np.float32)
-        self.vis_l2 = np.empty((height, width), np.float32)
+        self._vis = VisBuffer.cleared(height, width)
+        self.depth, self.vis_tri, self.vis_l1, self.vis_l2, _ = self._vis
         self._colour = None
         self.direct = True
         self.image = None
@@ -61,7 +93,7 @@ class Framebuffer:
 
     @property
     def vis(self) -> VisBuffer:
-        return VisBuffer(self.depth, self.vis_tri, self.vis_l1, self.vis_l2)
+        return self._vis
 
     @property
     def target(self) -> Target:
@@ -105,6 +137,24 @@ def put_rgb(colour, image, direct, y, x, r, g, b):
         colour[y, x, 0] = r
         colour[y, x, 1] = g
         colour[y, x, 2] = b
+
+
+# A flat copy of the row's interleaved channels, which LLVM makes a vector copy: a loop over
+# pixels and channels took 1.3 ms to fill a 1920 x 1080 frame on the 2-core VM, this 0.2.
+# A call per stretch of a row, not inlined: it takes a bundle.
+@njit(cache=True, error_model="numpy", nogil=True)
+def fill_background(target, background, y, x0, x1):
+    """Samples [x0, x1) of row y of the Target to the Background."""
+    if target.direct:
+        image, row = target.image, background.row_8bit
+        flat = image.reshape((image.shape[0], 3 * image.shape[1]))
+        for i in range(3 * x0, 3 * x1):
+            flat[y, i] = row[i]
+    else:
+        colour, row_f = target.colour, background.row_float
+        flat_f = colour.reshape((colour.shape[0], 3 * colour.shape[1]))
+        for i in range(3 * x0, 3 * x1):
+            flat_f[y, i] = row_f[i]
 
 
 @njit(cache=True, error_model="numpy")

@@ -23,12 +23,10 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .framebuffer import DEPTH_CLEAR
 from .setup import ROW_HI, ROW_LO, SUB, X0, X1, X2, Y0, Y1, Y2, Z0, Z1, Z2
 
 __all__ = ["raster_bands", "band_layout", "DEPTH_CLEAR"]
-
-# Cleared depth: finite (fastmath code may assume no infinities) and beyond any z in [0, 1].
-DEPTH_CLEAR = np.float32(2.0)
 
 
 def band_layout(height: int, threads: int) -> tuple[int, np.ndarray]:
@@ -79,7 +77,7 @@ def _clamp_span(value, step, inv_step, lo, hi):
 
 @njit(cache=True, error_model="numpy")
 def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, vis):
-    depth, vis_tri, vis_l1, vis_l2 = vis.depth, vis.tri, vis.l1, vis.l2
+    depth, vis_tri, vis_l1, vis_l2, spans = vis.depth, vis.tri, vis.l1, vis.l2, vis.spans
     width = depth.shape[1]
     # Stored as int32 (half the memory traffic); the edge functions need 64 bits.
     x0, y0 = np.int64(tri_i[t, X0]), np.int64(tri_i[t, Y0])
@@ -122,6 +120,8 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, vis):
         if skip != 2:
             lo, hi = _clamp_span(e2, s2, inv2, lo, hi)
         if lo <= hi:
+            spans[row, 0] = min(spans[row, 0], lo)
+            spans[row, 1] = max(spans[row, 1], hi)
             # Barycentrics from the unbiased edge values, stepped along the row.
             l1 = float(e1 - b1 + s1 * lo) * inv_area
             l2 = float(e2 - b2 + s2 * lo) * inv_area
@@ -145,11 +145,12 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, vis):
 def raster_bands(setup, bands, vis):
     """Clear and fill the depth and visibility buffers (framebuffer.VisBuffer), band by
     band in parallel; ``bands.order`` lists the bands so that each thread's share is
-    spread over the frame (band_layout)."""
+    spread over the frame (band_layout). Only the spans of the last frame are cleared:
+    everything else is clear already (VisBuffer)."""
     # Bundles are unpacked before the parallel loop: numba 0.6x loses stores made through a
     # tuple's field inside prange (``vis.depth[y, x] = ...``), though calls that take it work.
-    depth, vis_tri, order, starts, entries, band_height = (vis.depth, vis.tri, bands.order, bands.starts,
-                                                           bands.entries, bands.height)
+    depth, vis_tri, spans, order, starts, entries, band_height = (vis.depth, vis.tri, vis.spans, bands.order,
+                                                                  bands.starts, bands.entries, bands.height)
     tri_i, tri_f = setup.tri_i, setup.tri_f
     height, width = depth.shape
     for j in prange(order.shape[0]):
@@ -157,8 +158,9 @@ def raster_bands(setup, bands, vis):
         y_lo = band * band_height
         y_hi = min(height, y_lo + band_height)
         for y in range(y_lo, y_hi):
-            for x in range(width):
+            for x in range(spans[y, 0], spans[y, 1] + 1):
                 depth[y, x] = DEPTH_CLEAR
                 vis_tri[y, x] = -1
+            spans[y, 0], spans[y, 1] = width, -1
         for k in range(starts[band], starts[band + 1]):
             _raster_triangle(entries[k], tri_i, tri_f, y_lo, y_hi, vis)

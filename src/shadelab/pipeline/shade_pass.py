@@ -23,7 +23,7 @@ from numba import literally, njit, prange
 from ..shading.models import EYE, LIGHT, clamp01, shade_samples
 from ..shading.single import single
 from ..shading.specialise import call_fast
-from .framebuffer import put_rgb, to_8bit
+from .framebuffer import fill_background, put_rgb
 from .setup import IW0, IW1, IW2, ORIG, ROW_HI, ROW_LO, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
 
@@ -160,20 +160,36 @@ def _original(tri_i, t):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _put_background(colour, image, direct, y, x, background, bg):
+def _put_background(colour, image, direct, y, x, row_8bit, row_float):
+    """One sample of the background (framebuffer.Background's rows) inside a span."""
     if direct:
-        image[y, x, 0] = bg[0]
-        image[y, x, 1] = bg[1]
-        image[y, x, 2] = bg[2]
+        image[y, x, 0] = row_8bit[0]
+        image[y, x, 1] = row_8bit[1]
+        image[y, x, 2] = row_8bit[2]
     else:
-        colour[y, x, 0] = background[0]
-        colour[y, x, 1] = background[1]
-        colour[y, x, 2] = background[2]
+        colour[y, x, 0] = row_float[0]
+        colour[y, x, 1] = row_float[1]
+        colour[y, x, 2] = row_float[2]
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _row_span(vis, target, background, y):
+    """(first, last + 1) columns of row y that the raster may have drawn; the rest of the
+    row is filled with the background here (framebuffer.VisBuffer.spans)."""
+    width = vis.tri.shape[1]
+    lo, hi = vis.spans[y, 0], vis.spans[y, 1] + 1
+    if lo >= hi:
+        fill_background(target, background, y, 0, width)
+        return 0, 0
+    fill_background(target, background, y, 0, lo)
+    fill_background(target, background, y, hi, width)
+    return lo, hi
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def shade_interpolated(vis, setup, surface, target, flat, background):
-    """Flat (polygon colours) or Gouraud (vertex colours, interpolated) over the frame."""
+    """Flat (polygon colours) or Gouraud (vertex colours, interpolated) over the frame,
+    the background (framebuffer.Background) where nothing is seen."""
     # Bundles unpacked before prange: numba loses stores through a tuple's field inside a
     # parallel loop; and the per-pixel helpers take arrays, so they inline.
     vis_tri, l1s, l2s = vis.tri, vis.l1, vis.l2
@@ -181,15 +197,14 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
     polygon_colour, vertex_colour, tri_poly, tris = (surface.polygon_colour, surface.vertex_colour,
                                                      surface.triangle_polygon, surface.triangles)
     colour, image, direct = target.colour, target.image, target.direct
-    height, width = vis_tri.shape
-    bg = np.empty(3, np.uint8)
-    for c in range(3):
-        bg[c] = to_8bit(np.float32(background[c]))  # as put_rgb rounds
+    row_8bit, row_float = background.row_8bit, background.row_float
+    height = vis_tri.shape[0]
     for y in prange(height):
-        for x in range(width):
+        lo, hi = _row_span(vis, target, background, y)
+        for x in range(lo, hi):
             t = vis_tri[y, x]
             if t < 0:
-                _put_background(colour, image, direct, y, x, background, bg)
+                _put_background(colour, image, direct, y, x, row_8bit, row_float)
                 continue
             orig, side = _original(tri_i, t)
             if flat:
@@ -214,14 +229,12 @@ def shade_per_pixel(vis, corners, target, key, params, tone, background, chunks)
     the tone map (tonemap.py; skipped for the lab's plain clamp, which the store does).
     Gather and lighting are float32 (the row kernel's twin, ``shade_samples_single``), in
     the corners' SingleFrame, whose float32 parameter block ``params`` is; the tone map
-    and the store round as the float buffers' encode does."""
+    and the store round as the float buffers' encode does. The background is a
+    framebuffer.Background."""
     literally(key)
     height, width = vis.tri.shape
     colour, image, direct = target.colour, target.image, target.direct
     plain_clamp = is_plain_clamp(tone)
-    bg = np.empty(3, np.uint8)
-    for c in range(3):
-        bg[c] = to_8bit(np.float32(background[c]))  # as put_rgb rounds
     chunks = min(height, chunks)  # about four per thread
     for chunk in prange(chunks):
         # Scratch rows, one set per chunk: separate arrays (slices of one shared array
@@ -230,7 +243,9 @@ def shade_per_pixel(vis, corners, target, key, params, tone, background, chunks)
         columns, normals, points = row.columns, row.normals, row.points
         lit = np.empty((3, width), np.float32)
         for y in range(chunk, height, chunks):  # rows dealt round-robin over the frame
-            count = _gather_row(vis, corners, target, background, bg, y, row)
+            count = _gather_row(vis, corners, target, background, y, row)
+            if count == 0:
+                continue
             shade_samples_single(key, params, count, normals, points, lit)
             if not plain_clamp:  # in place; the store's clamp then changes nothing
                 tone_map_rows(lit, count, tone)
@@ -285,20 +300,23 @@ def corner_table(setup, surface, frame):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _gather_row(vis, corners, target, background, bg, y, row):
-    """Background where nothing is seen; elsewhere the interpolated unit normal (flipped on
-    back faces) and world position into the scratch row. Returns how many were gathered.
+def _gather_row(vis, corners, target, background, y, row):
+    """Background (a framebuffer.Background) where nothing is seen; elsewhere the
+    interpolated unit normal (flipped on back faces) and world position into the scratch
+    row. Returns how many were gathered.
 
     In two loops: the covered samples are listed first, so that the second, which
     interpolates, runs without a branch on coverage and reads only the corner table."""
     columns, normals, points, tris, lambdas = row.columns, row.normals, row.points, row.triangles, row.lambdas
     vis_tri, l1s, l2s = vis.tri, vis.l1, vis.l2
     colour, image, direct = target.colour, target.image, target.direct
+    row_8bit, row_float = background.row_8bit, background.row_float
     count = 0
-    for x in range(vis_tri.shape[1]):
+    lo, hi = _row_span(vis, target, background, y)
+    for x in range(lo, hi):
         t = vis_tri[y, x]
         if t < 0:
-            _put_background(colour, image, direct, y, x, background, bg)
+            _put_background(colour, image, direct, y, x, row_8bit, row_float)
             continue
         columns[count], tris[count] = x, t
         lambdas[0, count], lambdas[1, count] = l1s[y, x], l2s[y, x]
