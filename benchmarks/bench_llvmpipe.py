@@ -186,6 +186,10 @@ def viewer_drag_fps(width=800, height=600, segments=None, seconds=3.0) -> dict:
     window.viewport.setFixedSize(width, height)
     window.render_now()
     window.render_now()  # the first frame also loads the kernels
+    # The plots dock computes and draws its curves once a window opens (on a cache that
+    # another version's sources left, its thread compiles them for 9 s first): the drag
+    # starts on the settled window, not during that.
+    window.plots.wait_drawn()
     vp = window.viewport
     shown = []
     window.worker.finished.connect(lambda r: shown.append((time.perf_counter(),

@@ -359,3 +359,14 @@ def test_a_renderer_reused_across_frames_draws_each_as_a_fresh_one(frames, size)
             empty = reused.framebuffer.vis_tri < 0
             expected = np.floor(np.float32(changes["render.background"]).astype(np.float64) * 255 + 0.5)
             assert empty.any() and (image[empty] == expected.astype(np.uint8)).all()
+
+
+@pytest.mark.parametrize("changes", [{}, {"render.ssaa": 2}, {"render.show": "n_dot_l"}])
+def test_each_frame_is_a_new_array_that_later_frames_leave_alone(renderer, changes):
+    """The viewer keeps the frame on screen without copying it (reference.compose): a
+    Renderer must never write into an image it has returned."""
+    first = renderer.render(small(**changes))
+    kept = first.copy()
+    second = renderer.render(small(**changes, **{"object.rotation": [40.0, 70.0, 10.0]}))
+    assert second is not first and not np.shares_memory(first, second)
+    assert np.array_equal(first, kept) and not np.array_equal(second, kept)

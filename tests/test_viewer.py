@@ -286,6 +286,22 @@ def test_rotation_fields_follow_the_mouse(window):
     assert np.allclose(shown, window.scene["object.rotation"], atol=1e-4)
 
 
+def test_a_drag_refreshes_the_panel_per_frame_not_per_move(window, monkeypatch):
+    """Each step turns the scene (and asks for its frame) at once; the panel, which only shows
+    it, is refreshed when a frame comes back and at the drag's end: 24 moves sent with no
+    frame delivered in between refresh it once, at the release, to the final rotation."""
+    vp, steps = window.viewport, 24
+    refreshed, turned = [], []
+    show_scene = window.panel.show_scene
+    monkeypatch.setattr(window.panel, "show_scene", lambda *a, **k: (refreshed.append(1), show_scene(*a, **k)))
+    vp.moved.connect(lambda changes: turned.append(window.scene["object.rotation"]))
+    send_drag(vp, Qt.LeftButton, (vp.width() / 2, vp.height() / 2), (vp.width() / 2 + 60, vp.height() / 2 - 20),
+              steps=steps)
+    assert len(turned) == steps and len(set(turned)) == steps  # the scene followed every step
+    assert len(refreshed) == 1
+    assert np.allclose(window.panel.editors["object.rotation"].value(), window.scene["object.rotation"], atol=1e-4)
+
+
 def test_accuracy_switch_and_live_counts(window):
     panel = window.panel
     panel.accuracy.setCurrentText("tolerance")

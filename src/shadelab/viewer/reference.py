@@ -158,8 +158,9 @@ class ReferenceCompare(QObject):
     # ---- the frame on screen ----------------------------------------------------
     def compose(self, image: np.ndarray, scene) -> np.ndarray:
         """What the viewport shows for the live frame ``image`` drawn from ``scene``."""
-        # A copy: the renderer reuses its output buffer for the next frame.
-        self.live, self.live_scene = image.copy(), scene
+        # Kept as it is: every frame is a new array (Framebuffer.begin), which nothing writes
+        # to afterwards; a copy cost the GUI thread 1-2 ms a frame at 1920 x 1080.
+        self.live, self.live_scene = image, scene
         if self.pinned is None:
             self.shown = image
             return image

@@ -44,9 +44,13 @@ class Preparation:
 
 
 class Viewport(QWidget):
-    """Draws frames from the controller's renderer; emits ``changed`` with scene updates."""
+    """Draws frames from the controller's renderer; emits ``changed`` with scene updates,
+    ``moved`` with a drag's steps (each absolute, from the scene the drag started on: the
+    controller may apply only the latest of them) and ``released`` at its end."""
 
     changed = Signal(dict)
+    moved = Signal(dict)
+    released = Signal()
     reset_requested = Signal()
     probe_requested = Signal(QPointF)  # Alt+click, or a click with the probe tool on
 
@@ -198,20 +202,21 @@ class Viewport(QWidget):
                 q = roll(start.x(), start.y(), pos.x(), pos.y(), w, h)
             # View axes are world axes here, so the gesture's rotation is applied in world space.
             q0 = Quaternion.from_euler_xyz(scene["object.rotation"])
-            self.changed.emit({"object.rotation": list((q * q0).to_euler_xyz())})
+            self.moved.emit({"object.rotation": list((q * q0).to_euler_xyz())})
         else:
             key = "light.position" if kind == "light" else "object.translation"
             p = np.array(scene[key])
             depth = scene["camera.distance"] - p[2]
             d = view_plane_delta(pos.x() - start.x(), pos.y() - start.y(), depth, scene["camera.fov"], h,
                                  scene["camera.projection"], scene["camera.distance"])
-            self.changed.emit({key: list(p + d)})
+            self.moved.emit({key: list(p + d)})
         self._settle.stop()
         event.accept()
 
     def mouseReleaseEvent(self, event):
         if self._gesture is not None:
             self._gesture = None
+            self.released.emit()
             self._settle.start()
         event.accept()
 

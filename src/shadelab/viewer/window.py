@@ -50,12 +50,15 @@ class MainWindow(QMainWindow):
         self.shown_serial = 0
         self.shown_level = 0  # k of the k x k frame on screen (0: none yet)
         self._serial = 0
+        self._unshown: set = set()  # keys drag steps changed that the panel does not show yet
         self._prepared_at = None
         self.worker = RenderWorker(scene)
         self.worker.finished.connect(self._frame_done)
         self.worker.preparing.connect(self._preparing)
         self.viewport = Viewport(self)
         self.viewport.changed.connect(self.apply)
+        self.viewport.moved.connect(self.apply_drag_step)
+        self.viewport.released.connect(self.show_drag_steps)
         self.viewport.reset_requested.connect(self.reset_view)
         self.setCentralWidget(self.viewport)
         self.panel = Panel()
@@ -95,6 +98,31 @@ class MainWindow(QMainWindow):
         """Validate and apply; on a refused value keep the last valid scene and say why, in
         place, over the picture and in the status bar. from_panel: the change came from one of
         its controls, which is left as the user has it."""
+        if not self._set_scene(changes):
+            return False
+        edited = next(iter(changes)) if from_panel and len(changes) == 1 else None
+        # A gesture changes a key or two, dozens of times a second: refresh just those.
+        only = None if from_panel or "material.preset" in changes else set(changes)
+        self._show_scene(only, edited)
+        return True
+
+    def apply_drag_step(self, changes: dict) -> None:
+        """A drag's step: the scene and its frame at once, the panel, menus and title that
+        show it only when a frame comes back (and at the drag's end). A drag sends 120
+        moves a second, and refreshing those for each kept the GUI thread busy most of the
+        time on the 2-core VM, competing with the render thread for the cores and the GIL;
+        no frame would have shown most of them."""
+        if self._set_scene(changes):
+            self._unshown |= set(changes)
+
+    def show_drag_steps(self) -> None:
+        """Refresh the panel, menus and title for the drag steps applied since the last time."""
+        if self._unshown:
+            only, self._unshown = self._unshown, set()
+            self._show_scene(only, None)
+
+    def _set_scene(self, changes: dict) -> bool:
+        """The scene with ``changes``, and its frame requested; False (the refusal said) if refused."""
         try:
             scene = self.scene.updated(changes)
         except SceneError as e:
@@ -105,19 +133,20 @@ class MainWindow(QMainWindow):
             self._show_refusals()
             return False
         self.scene = scene
-        self.dirty = self._modified()
         for name in changes:
             self.refused.pop(name, None)
-        edited = next(iter(changes)) if from_panel and len(changes) == 1 else None
-        # A gesture changes a key or two, dozens of times a second: refresh just those.
-        only = None if from_panel or "material.preset" in changes else set(changes)
-        skip = set(self.refused) | ({edited} if edited and edited != "material.preset" else set())
-        self.panel.show_scene(scene, skip=skip, only=only)
-        self._show_refusals()
-        self.menus.sync(scene)
-        self._update_title()
         self.request_render()
         return True
+
+    def _show_scene(self, only: set | None, edited: str | None) -> None:
+        """The panel (the keys in ``only``, or all; not the one being ``edited``), refusals,
+        menus and title for the scene as it is now."""
+        self.dirty = self._modified()
+        skip = set(self.refused) | ({edited} if edited and edited != "material.preset" else set())
+        self.panel.show_scene(self.scene, skip=skip, only=only)
+        self._show_refusals()
+        self.menus.sync(self.scene)
+        self._update_title()
 
     def _show_refusals(self):
         self.panel.show_refusals(self.refused)
@@ -223,6 +252,7 @@ class MainWindow(QMainWindow):
         self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, False, following[0]))
 
     def _frame_done(self, result):
+        self.show_drag_steps()
         request = result.request
         stale = request.serial < self.shown_serial or (request.samples > 1 and request.serial != self._serial)
         if result.cancelled or stale:
