@@ -7,7 +7,7 @@ import numpy as np
 from numba import njit, prange
 
 __all__ = ["Framebuffer", "VisBuffer", "Target", "Background", "resolve", "store_rgb", "put_rgb", "to_8bit",
-           "fill_background", "DEPTH_CLEAR"]
+           "flat_rows", "fill_row", "DEPTH_CLEAR"]
 
 # Cleared depth: finite (fastmath code may assume no infinities) and beyond any z in [0, 1].
 DEPTH_CLEAR = np.float32(2.0)
@@ -19,10 +19,8 @@ class VisBuffer(NamedTuple):
 
     ``spans`` bounds what the raster drew: outside columns [spans[y, 0], spans[y, 1]] of
     row y (none where first > last), depth is DEPTH_CLEAR and tri -1, always. So the
-    raster clears only the last frame's spans, and the shading passes fill the rest of a
-    row with the background in one copy, reading no sample there. The viewer's default
-    scene at 1920 x 1080 covers 6% of the frame: clearing and reading every sample had
-    cost it 1.7-2.0 ms of 11.5-12.2 (two runs interleaved with the code before)."""
+    raster clears only the last frame's spans, and the shading passes fill a row where
+    nothing was drawn with the background in one copy, reading none of its samples."""
 
     depth: np.ndarray  # float32 window depth, smaller is nearer
     tri: np.ndarray  # int32 set-up triangle seen, -1 where none
@@ -41,7 +39,7 @@ class VisBuffer(NamedTuple):
 
 class Background(NamedTuple):
     """One row of the background colour, as each kind of target stores it: the shading
-    passes copy stretches of it into the frame (``fill_background``)."""
+    passes copy it into the rows where nothing was drawn (``fill_row``)."""
 
     row_8bit: np.ndarray  # (3 W,) uint8, channels interleaved, rounded as put_rgb rounds
     row_float: np.ndarray  # (3 W,) float32, likewise
@@ -139,22 +137,29 @@ def put_rgb(colour, image, direct, y, x, r, g, b):
         colour[y, x, 2] = b
 
 
-# A flat copy of the row's interleaved channels, which LLVM makes a vector copy: a loop over
-# pixels and channels took 1.3 ms to fill a 1920 x 1080 frame on the 2-core VM, this 0.2.
-# A call per stretch of a row, not inlined: it takes a bundle.
 @njit(cache=True, error_model="numpy", nogil=True)
-def fill_background(target, background, y, x0, x1):
-    """Samples [x0, x1) of row y of the Target to the Background."""
-    if target.direct:
-        image, row = target.image, background.row_8bit
-        flat = image.reshape((image.shape[0], 3 * image.shape[1]))
-        for i in range(3 * x0, 3 * x1):
-            flat[y, i] = row[i]
+def flat_rows(target):
+    """The Target's 8-bit and float arrays as (H, 3 W) views, each row's channels
+    interleaved: what ``fill_row`` copies a Background row into."""
+    image, colour = target.image, target.colour
+    return (image.reshape((image.shape[0], 3 * image.shape[1])),
+            colour.reshape((colour.shape[0], 3 * colour.shape[1])))
+
+
+# A flat copy, which LLVM makes a vector copy: a loop over pixels and channels took 1.3 ms
+# to fill a 1920 x 1080 frame on the 2-core VM, this 0.2. Arrays only, and the views made
+# once per pass (flat_rows), outside its parallel loop: a reshape, or a call taking the
+# bundles, in the per-row code defeated numba's pruning of reference counts, and the
+# atomic counts both threads then updated cost the 800 x 600, 64-segment frame 1 ms.
+@njit(cache=True, error_model="numpy", inline="always")
+def fill_row(flat_8bit, flat_float, direct, background_8bit, background_float, y):
+    """Row y of the frame (flat_rows' views) to the background (a Background's rows)."""
+    if direct:
+        for i in range(flat_8bit.shape[1]):
+            flat_8bit[y, i] = background_8bit[i]
     else:
-        colour, row_f = target.colour, background.row_float
-        flat_f = colour.reshape((colour.shape[0], 3 * colour.shape[1]))
-        for i in range(3 * x0, 3 * x1):
-            flat_f[y, i] = row_f[i]
+        for i in range(flat_float.shape[1]):
+            flat_float[y, i] = background_float[i]
 
 
 @njit(cache=True, error_model="numpy")

@@ -23,7 +23,7 @@ from numba import literally, njit, prange
 from ..shading.models import EYE, LIGHT, clamp01, shade_samples
 from ..shading.single import single
 from ..shading.specialise import call_fast
-from .framebuffer import fill_background, put_rgb
+from .framebuffer import fill_row, flat_rows, put_rgb
 from .setup import IW0, IW1, IW2, ORIG, ROW_HI, ROW_LO, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
 
@@ -172,20 +172,6 @@ def _put_background(colour, image, direct, y, x, row_8bit, row_float):
         colour[y, x, 2] = row_float[2]
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
-def _row_span(vis, target, background, y):
-    """(first, last + 1) columns of row y that the raster may have drawn; the rest of the
-    row is filled with the background here (framebuffer.VisBuffer.spans)."""
-    width = vis.tri.shape[1]
-    lo, hi = vis.spans[y, 0], vis.spans[y, 1] + 1
-    if lo >= hi:
-        fill_background(target, background, y, 0, width)
-        return 0, 0
-    fill_background(target, background, y, 0, lo)
-    fill_background(target, background, y, hi, width)
-    return lo, hi
-
-
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def shade_interpolated(vis, setup, surface, target, flat, background):
     """Flat (polygon colours) or Gouraud (vertex colours, interpolated) over the frame,
@@ -197,11 +183,14 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
     polygon_colour, vertex_colour, tri_poly, tris = (surface.polygon_colour, surface.vertex_colour,
                                                      surface.triangle_polygon, surface.triangles)
     colour, image, direct = target.colour, target.image, target.direct
-    row_8bit, row_float = background.row_8bit, background.row_float
-    height = vis_tri.shape[0]
+    spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
+    flat_8bit, flat_float = flat_rows(target)
+    height, width = vis_tri.shape
     for y in prange(height):
-        lo, hi = _row_span(vis, target, background, y)
-        for x in range(lo, hi):
+        if spans[y, 0] > spans[y, 1]:  # nothing drawn in this row
+            fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
+            continue
+        for x in range(width):
             t = vis_tri[y, x]
             if t < 0:
                 _put_background(colour, image, direct, y, x, row_8bit, row_float)
@@ -234,6 +223,8 @@ def shade_per_pixel(vis, corners, target, key, params, tone, background, chunks)
     literally(key)
     height, width = vis.tri.shape
     colour, image, direct = target.colour, target.image, target.direct
+    spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
+    flat_8bit, flat_float = flat_rows(target)
     plain_clamp = is_plain_clamp(tone)
     chunks = min(height, chunks)  # about four per thread
     for chunk in prange(chunks):
@@ -243,15 +234,16 @@ def shade_per_pixel(vis, corners, target, key, params, tone, background, chunks)
         columns, normals, points = row.columns, row.normals, row.points
         lit = np.empty((3, width), np.float32)
         for y in range(chunk, height, chunks):  # rows dealt round-robin over the frame
-            count = _gather_row(vis, corners, target, background, y, row)
-            if count == 0:
-                continue
-            shade_samples_single(key, params, count, normals, points, lit)
-            if not plain_clamp:  # in place; the store's clamp then changes nothing
-                tone_map_rows(lit, count, tone)
-            for i in range(count):
-                put_rgb(colour, image, direct, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
-                        clamp01(lit[2, i]))
+            if spans[y, 0] > spans[y, 1]:  # nothing drawn in this row
+                fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
+            else:
+                count = _gather_row(vis, corners, target, background, y, row)
+                shade_samples_single(key, params, count, normals, points, lit)
+                if not plain_clamp:  # in place; the store's clamp then changes nothing
+                    tone_map_rows(lit, count, tone)
+                for i in range(count):
+                    put_rgb(colour, image, direct, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
+                            clamp01(lit[2, i]))
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -312,8 +304,9 @@ def _gather_row(vis, corners, target, background, y, row):
     colour, image, direct = target.colour, target.image, target.direct
     row_8bit, row_float = background.row_8bit, background.row_float
     count = 0
-    lo, hi = _row_span(vis, target, background, y)
-    for x in range(lo, hi):
+    # The whole row, not its span (VisBuffer.spans): bounded by the span, this loop took
+    # half as long again over the 800 x 600, 64-segment frame (in-process A/B, unexplained).
+    for x in range(vis_tri.shape[1]):
         t = vis_tri[y, x]
         if t < 0:
             _put_background(colour, image, direct, y, x, row_8bit, row_float)
