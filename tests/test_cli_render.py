@@ -44,18 +44,21 @@ def test_render_errors(tmp_path):
 
 
 def test_first_ever_compile_says_so(tmp_path):
-    """With an empty kernel cache the first frame compiles for a while, and says so."""
+    """With an empty kernel cache the first frame compiles for a while, and says so. A
+    wireframe frame: it compiles the stages without the shading kernels (the say-so does not
+    depend on which kernels): 24 s here against 32 for the default frame."""
     import os
     import subprocess
 
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
-    r = subprocess.run([SCRIPT, "render", "-o", str(tmp_path / "a.png"), "--set", "render.width=32",
-                        "--set", "render.height=24"], env=env, capture_output=True, text=True, timeout=600)
+    frame = ["--set", "render.width=32", "--set", "render.height=24", "--set", "render.mode=wireframe"]
+    r = subprocess.run([SCRIPT, "render", "-o", str(tmp_path / "a.png"), *frame], env=env, capture_output=True,
+                       text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     assert "compiling the rendering kernels" in r.stderr
     # The second process finds them cached and is quiet.
-    r = subprocess.run([SCRIPT, "render", "-o", str(tmp_path / "b.png"), "--set", "render.width=32",
-                        "--set", "render.height=24"], env=env, capture_output=True, text=True, timeout=600)
+    r = subprocess.run([SCRIPT, "render", "-o", str(tmp_path / "b.png"), *frame], env=env, capture_output=True,
+                       text=True, timeout=600)
     assert r.returncode == 0 and r.stderr == ""
     # Quiet however long loading takes (on a busy machine it took 1.5-2.5 s, more than the
     # notice's delay): loading the cached kernels is not compiling; a real compile is.
@@ -63,7 +66,8 @@ def test_first_ever_compile_says_so(tmp_path):
              "from shadelab import Scene\n"
              "from shadelab.pipeline import renderer\n"
              "notice = renderer._CompileNotice(delay=3600.0)\n"
-             "renderer.Renderer().render(Scene.default().updated({'render.width': 32, 'render.height': 24}))\n"
+             "renderer.Renderer().render(Scene.default().updated({'render.width': 32, 'render.height': 24,\n"
+             "                                                    'render.mode': 'wireframe'}))\n"
              "loaded = notice.compiled\n"
              "njit(lambda x: x + 1)(1)\n"
              "print(loaded, notice.compiled)\n"

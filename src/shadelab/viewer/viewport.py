@@ -45,8 +45,8 @@ class Preparation:
 
 class Viewport(QWidget):
     """Draws frames from the controller's renderer; emits ``changed`` with scene updates,
-    ``moved`` with a drag's steps (each absolute, from the scene the drag started on: the
-    controller may apply only the latest of them) and ``released`` at its end."""
+    ``moved`` with a drag's steps (dozens a second, each absolute from the scene the drag
+    started on: the controller need only show the latest) and ``released`` at its end."""
 
     changed = Signal(dict)
     moved = Signal(dict)
