@@ -161,7 +161,8 @@ def _original(tri_i, t):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _put_background(colour, image, direct, y, x, row_8bit, row_float):
-    """One sample of the background (framebuffer.Background's rows) inside a span."""
+    """One sample of the background (framebuffer.Background's rows), in a row where
+    something was drawn (the other rows are filled whole: fill_row)."""
     if direct:
         image[y, x, 0] = row_8bit[0]
         image[y, x, 1] = row_8bit[1]
