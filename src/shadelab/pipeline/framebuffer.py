@@ -75,6 +75,7 @@ class Framebuffer:
         self._colour = None
         self.direct = True
         self.image = None
+        self._background = None  # (rgb, Background) of the last frame
 
     def begin(self, direct: bool) -> None:
         """Start a frame: a fresh 8-bit image (the caller keeps it), float colour if needed."""
@@ -99,11 +100,21 @@ class Framebuffer:
             return Target(_PLACEHOLDER_F, self.image, True)
         return Target(self._colour, _PLACEHOLDER_U8, False)
 
-    def fill(self, rgb: np.ndarray) -> None:
+    def background(self, rgb) -> Background:
+        """The Background of ``rgb`` at this width, kept while the colour stays: it is the
+        same frame after frame, and making it took 44-55 us (0.7% of a 64-segment frame)."""
+        key = tuple(float(c) for c in rgb)
+        if self._background is None or self._background[0] != key:
+            self._background = (key, Background.of(key, self.width))
+        return self._background[1]
+
+    def fill(self, rgb) -> None:
+        """Every sample to the background ``rgb`` (a frame without fills)."""
+        row = self.background(rgb)
         if self.direct:
-            self.image[:] = [to_8bit(np.float32(c)) for c in rgb]
+            self.image[:] = row.row_8bit.reshape(1, self.width, 3)
         else:
-            self._colour[:] = rgb
+            self._colour[:] = row.row_float.reshape(1, self.width, 3)
 
     def finish(self, k: int, srgb: bool) -> np.ndarray:
         return self.image if self.direct else resolve(self._colour, k, srgb)

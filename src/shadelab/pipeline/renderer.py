@@ -26,7 +26,7 @@ from ..errors import SceneError
 from ..shading.specialise import call_fast, call_keyed
 from ..solid import body_of, mesh_of
 from .frame import FLAT, GOURAUD, Frame, frame_from_scene
-from .framebuffer import Background, Framebuffer
+from .framebuffer import Framebuffer
 from .lines import LineStyle, draw_lines
 from .raster import band_layout, raster_bands
 from .setup import Bands, Triangles, bin_triangles, setup_triangles
@@ -292,7 +292,7 @@ class Renderer:
             polygon_colour = self._lit(shader, tone, face_n_world, centroids, not settings.cull)
         surface = Surface(data.mesh.triangles, data.mesh.triangle_polygon, p_world, n_world, face_n_world,
                           vertex_colour, polygon_colour)
-        background = Background.of(settings.background, fb.width)
+        background = fb.background(settings.background)
         if mode in (FLAT, GOURAUD):
             call_fast(shade_interpolated, fb.vis, setup, surface, fb.target, mode == FLAT, background)
         else:
