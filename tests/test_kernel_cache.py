@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-# Renders one small frame, then lists every shadelab kernel (and float32 twin) numba had to
+# Renders one small frame, then lists every shadelab kernel (float32 twin, entry point) numba had to
 # compile (cache misses; the aborted first try of a literal-keyed kernel, typed with a plain str, is not
 # a compilation) and which terms got compiled at all.
 _PROBE = r"""
@@ -34,6 +34,9 @@ for name, mod in list(sys.modules.items()):
                 misses += [f"{name}.{g.py_func.__name__}"] * len(real)
                 if g.signatures and mod is terms:
                     compiled.append(attr)
+from shadelab.shading.entry_points import made_entries  # the row kernels' entry points, compiled on their own
+misses += [f"shadelab.shading.entry_points.{kind}_entry({key})" for (kind, key), entry in made_entries().items()
+           if entry.cache_hits == 0]
 print(json.dumps({"misses": sorted(set(misses)), "terms": sorted(set(compiled))}))
 """
 
@@ -61,6 +64,7 @@ def test_only_the_chosen_kernel_compiles_and_the_cache_holds_it(shared_cache, ch
     # shading kernel only, which is what is checked (and saves a full compile, 15 s here).
     first = probe(shared_cache, *choice)
     assert first["misses"], "an empty cache must compile something"
+    assert any(".entry_points.lit_entry(" in m for m in first["misses"]), first["misses"]  # counted, so checked below
     # Explicit specialisation: the chosen terms are in the kernel, the others never compiled.
     assert wanted <= set(first["terms"]) and not (unwanted & set(first["terms"])), first["terms"]
     second = probe(shared_cache, *choice)

@@ -5,7 +5,6 @@ import math
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
-from numba import types
 
 from shadelab.shading import shader_for
 from shadelab.shading.models import KERNEL_KEYS, kernel_key, pack_params, shade, specular_factor
@@ -90,23 +89,34 @@ def test_physical_brdf_is_reciprocal(dist, geom, data, roughness):
 
 
 @pytest.mark.parametrize("key", ["phong", "cook_torrance/ggx/smith/simple/physical"])
-def test_the_renderer_runs_the_kernel_its_frame_names(key):
-    """The frame's shader carries the key of its material; the per-pixel pass ran the
-    specialisation of exactly that key; its pixels are the scalar path's colours."""
+def test_the_renderer_runs_the_kernel_its_frame_names(key, monkeypatch):
+    """The frame's shader carries the key of its material; the per-pixel pass was given
+    the entry point of exactly that key's row kernel; its pixels are the scalar path's colours."""
     from shadelab import Renderer, Scene
+    from shadelab.pipeline import renderer
     from shadelab.pipeline.setup import ORIG
     from shadelab.pipeline.shade_pass import original_barycentrics, shade_per_pixel
-    from shadelab.shading.specialise import specialisations_used
+    from shadelab.shading.entry_points import lit_entry
 
     parts = key.split("/")
     changes = {"material.model": parts[0], "render.width": 64, "render.height": 48}
     if len(parts) > 1:
         changes.update({"material.distribution": parts[1], "material.geometry": parts[2],
                         "material.fresnel": parts[3], "material.normalization": parts[4]})
+    passed = []
+
+    def spy(kernel, *args):
+        if kernel is shade_per_pixel:
+            passed.append(args[3])
+        return call_fast(kernel, *args)
+
+    call_fast = renderer.call_fast
+    monkeypatch.setattr(renderer, "call_fast", spy)
     r = Renderer()
     image = r.render(Scene.default().updated(changes))
     assert r.frame.shader.key == key
-    assert any(t[3] == types.literal(key) for t in specialisations_used(shade_per_pixel))
+    assert passed == [lit_entry(key)]
+    assert lit_entry("cook_torrance/beckmann/v_cavity/schlick/text") != passed[0]  # the default's is another
     # Pixels against the scalar path at the interpolated normal and point.
     fb, drawn, mesh = r.framebuffer, r.drawn, r.mesh
     ys, xs = np.nonzero(fb.vis_tri >= 0)
@@ -152,3 +162,34 @@ def test_the_gather_is_the_original_triangles_attributes_interpolated():
             assert b["position"][y, x] == pytest.approx(p, rel=1e-6, abs=1e-6)
     # Not vacuous: back faces, clipped triangles and both unclipped orders were sampled.
     assert {(-1.0, "clipped"), (1.0, "clipped")} <= kinds and {-1, -2} <= {w for _, w in kinds}, kinds
+
+
+@pytest.mark.parametrize("key", ["blinn_phong", "cook_torrance/ggx/smith/simple/physical"])
+def test_an_entry_point_is_its_twin_called_directly(key):
+    """shading/entry_points: the passes call the float32 row and term kernels through
+    their addresses; the entry point must be the twin itself, on rows wider than count
+    (the passes' scratch rows), writing only the first count columns."""
+    from numba import njit
+
+    from shadelab.pipeline.shade_pass import shade_samples_single
+    from shadelab.shading.entry_points import call_rows, lit_entry, terms_entry
+    from shadelab.shading.single import single
+    from shadelab.shading.term_kernel import N_TERM_ROWS, shade_terms
+
+    @njit
+    def through(entry, params, count, n, p, out):
+        call_rows(entry, params, count, n, p, out)
+
+    rng = np.random.default_rng(7)
+    width, count = 37, 29
+    n = rng.normal(size=(3, width))
+    n = (n / np.linalg.norm(n, axis=0)).astype(np.float32)
+    p = rng.uniform(-1, 1, size=(3, width)).astype(np.float32)
+    params = pack_params(material_of(key), LIGHT, (0.0, 0.0, 5.0)).astype(np.float32)
+    for entry, twin, rows in ((lit_entry(key), shade_samples_single, 3),
+                              (terms_entry(key), single(shade_terms), N_TERM_ROWS)):
+        direct, via = np.full((rows, width), -7.0, np.float32), np.full((rows, width), -7.0, np.float32)
+        twin(key, params, count, n, p, direct)
+        through(entry, params, count, n, p, via)
+        assert np.array_equal(via, direct, equal_nan=True)
+        assert (via[:, count:] == -7.0).all() and not (via[:, :count] == -7.0).all()

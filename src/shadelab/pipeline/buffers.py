@@ -4,8 +4,8 @@ The frame is rendered as the image is (same raster, same visibility buffer), the
 covered pixel is read back through the shading pass's own gather (``_gather_row``) and
 the Frame's shader: the row kernel ``shade_samples`` for the colour, its twin
 ``shade_terms`` (shading/term_kernel.py) for the terms, both in float32 as the pass lights
-(shading/single.py; flat and Gouraud light their vertices in float64, and so do their
-buffers). By interpolation:
+(shading/single.py) and through the same entry points (shading/entry_points.py); flat
+and Gouraud light their vertices in float64, and so do their buffers. By interpolation:
 
 - phong (per pixel): the terms at the pixel, from its interpolated, renormalised normal;
 - flat: the terms of the polygon, lit at its centroid with its plane's normal (as drawn);
@@ -26,24 +26,20 @@ from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
-from numba import literally, njit
+from numba import njit
 
 from ..errors import SceneError
-from ..shading.single import single
-from ..shading.term_kernel import N_TERM_ROWS, TERM_ROWS, shade_terms, terms_of
-from ..shading.specialise import call_keyed
+from ..shading.entry_points import call_rows, lit_entry, terms_entry
+from ..shading.term_kernel import N_TERM_ROWS, TERM_ROWS, terms_of
+from ..shading.specialise import call_fast
 from .frame import FLAT, GOURAUD, Frame
 from .framebuffer import Background, Target, resolve
 from .setup import ORIG
 from .tonemap import tone_map_rows
-from .shade_pass import (Surface, _gather_row, _original, _weights, per_pixel_inputs, row_scratch,
-                         shade_samples_single)
+from .shade_pass import Surface, _gather_row, _original, _weights, per_pixel_inputs, row_scratch
 from .vertex_stage import transform_directions, transform_points
 
 __all__ = ["frame_buffers", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
-
-# The per-pixel pass lights in float32: its terms come from the term kernel's float32 twin.
-shade_terms_single = single(shade_terms)
 
 BUFFER_KEYS = ("mask", "triangle", "polygon", "depth", "position", "normal", "L", "V", "H", "n_dot_l", "n_dot_v",
                "n_dot_h", "v_dot_h", "D", "F", "G", "S", "ambient", "diffuse", "specular", "colour")
@@ -62,11 +58,12 @@ class ReadBack(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _read_back(vis, setup, corners, key, frame, scratch, background, out):
+def _read_back(vis, setup, corners, entries, frame, scratch, background, out):
     """Every covered pixel into ``out`` (a ReadBack), row by row as shade_per_pixel runs:
     the same gather, the same float32 row kernel on the same rows (so the same rounding),
-    in the same SingleFrame ``frame``; the points are put back into world space."""
-    literally(key)
+    in the same SingleFrame ``frame``; the points are put back into world space.
+    ``entries``: the (lit, terms) entry points of the frame's key (shading/entry_points.py)."""
+    lit_at, terms_at = entries
     params, origin, inv_scale = frame.params, frame.origin, 1.0 / frame.scale
     out_q, out_n, out_p, out_terms, out_lit = out.q, out.n, out.p, out.terms, out.lit
     height, width = vis.tri.shape
@@ -77,8 +74,8 @@ def _read_back(vis, setup, corners, key, frame, scratch, background, out):
     k = 0
     for y in range(height):
         count = _gather_row(vis, corners, scratch, background, y, row)
-        shade_samples_single(key, params, count, normals, points, lit)
-        shade_terms_single(key, params, count, normals, points, terms)
+        call_rows(lit_at, params, count, normals, points, lit)
+        call_rows(terms_at, params, count, normals, points, terms)
         for i in range(count):
             x = columns[i]
             t = vis.tri[y, x]
@@ -164,8 +161,9 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
                       np.zeros((2, 1, 3)), np.zeros((2, 1, 3)))
     scratch = Target(np.zeros((1, 1, 3), np.float32), np.empty((h, w, 3), np.uint8), True)
     single_space, corners = per_pixel_inputs(frame.shader.params, drawn.setup, surface)
-    call_keyed(_read_back, 3, vis, drawn.setup, corners, frame.shader.key, single_space, scratch,
-               Background.of(np.zeros(3), w), read)
+    key = frame.shader.key
+    call_fast(_read_back, vis, drawn.setup, corners, (lit_entry(key), terms_entry(key)), single_space, scratch,
+              Background.of(np.zeros(3), w), read)
     triangle = q[0].astype(np.int64)
     side = (drawn.setup.tri_i[vis.tri[mask], ORIG] < 0).astype(np.int64)
     polygon = data.mesh.triangle_polygon[triangle]

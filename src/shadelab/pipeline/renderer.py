@@ -23,7 +23,8 @@ from numba import types
 from numba.core import event
 
 from ..errors import SceneError
-from ..shading.specialise import call_fast, call_keyed
+from ..shading.entry_points import lit_entry
+from ..shading.specialise import call_fast
 from ..solid import body_of, mesh_of
 from .frame import FLAT, GOURAUD, Frame, frame_from_scene
 from .framebuffer import Framebuffer
@@ -297,8 +298,8 @@ class Renderer:
             call_fast(shade_interpolated, fb.vis, setup, surface, fb.target, mode == FLAT, background)
         else:
             single_space, corners = per_pixel_inputs(shader.params, setup, surface)
-            call_keyed(shade_per_pixel, 3, fb.vis, corners, fb.target, shader.key, single_space.params, tone,
-                       background, 4 * numba.get_num_threads())
+            call_fast(shade_per_pixel, fb.vis, corners, fb.target, lit_entry(shader.key), single_space.params, tone,
+                      background, 4 * numba.get_num_threads())
 
     @staticmethod
     def _lit(shader, tone, normals, points, two_sided) -> np.ndarray:

@@ -18,9 +18,10 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import literally, njit, prange
+from numba import njit, prange
 
 from ..shading.models import EYE, LIGHT, clamp01, shade_samples
+from ..shading.entry_points import call_rows
 from ..shading.single import single
 from ..shading.specialise import call_fast
 from .framebuffer import fill_row, flat_rows, put_rgb
@@ -30,7 +31,8 @@ from .tonemap import is_plain_clamp, tone_map_rows
 __all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics", "corner_table",
            "shade_samples_single", "SingleFrame", "single_frame", "per_pixel_inputs"]
 
-# The per-pixel pass lights in float32 (shading/single.py): the row kernel's float32 twin.
+# The per-pixel pass lights in float32 (shading/single.py): the row kernel's float32 twin,
+# which it calls through its entry point (shading/entry_points.py).
 shade_samples_single = single(shade_samples)
 _ONE = np.float32(1.0)
 _NORMAL_MIN = np.float32(1e-12)
@@ -210,18 +212,18 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def shade_per_pixel(vis, corners, target, key, params, tone, background, chunks):
-    """Per-sample lighting with the row kernel ``key`` names (shading.models.kernel_key,
-    a compile-time literal: one specialisation per key, holding only its own terms).
+def shade_per_pixel(vis, corners, target, entry, params, tone, background, chunks):
+    """Per-sample lighting with the float32 row kernel at ``entry`` (the address
+    shading.entry_points.lit_entry gives for the frame's kernel key: the row kernel is
+    specialised on its key, and this pass is compiled once for all keys).
 
     Row by row in two steps: the interpolated normals and positions of the row's covered
     samples are gathered into arrays, then the row kernel runs over them (vectorised), then
     the tone map (tonemap.py; skipped for the lab's plain clamp, which the store does).
-    Gather and lighting are float32 (the row kernel's twin, ``shade_samples_single``), in
-    the corners' SingleFrame, whose float32 parameter block ``params`` is; the tone map
-    and the store round as the float buffers' encode does. The background is a
+    Gather and lighting are float32 (the row kernel is ``shade_samples``' twin), in the
+    corners' SingleFrame, whose float32 parameter block ``params`` is; the tone map and
+    the store round as the float buffers' encode does. The background is a
     framebuffer.Background."""
-    literally(key)
     height, width = vis.tri.shape
     colour, image, direct = target.colour, target.image, target.direct
     spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
@@ -239,7 +241,7 @@ def shade_per_pixel(vis, corners, target, key, params, tone, background, chunks)
                 fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
             else:
                 count = _gather_row(vis, corners, target, background, y, row)
-                shade_samples_single(key, params, count, normals, points, lit)
+                call_rows(entry, params, count, normals, points, lit)
                 if not plain_clamp:  # in place; the store's clamp then changes nothing
                     tone_map_rows(lit, count, tone)
                 for i in range(count):
