@@ -3,6 +3,9 @@ import os
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 import math
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, settings, strategies as st
@@ -52,3 +55,51 @@ def renderer():
     from shadelab.pipeline import Renderer
 
     return Renderer()
+
+
+# ---- slow subprocess work started with the session ----------------------------------------
+# A few tests spend half a minute or more in subprocesses that compile every kernel into an
+# empty cache, one core busy and the other idle. Marked ``@pytest.mark.early(job=f)``, such a
+# test's ``f(folder)`` (the subprocess runs, no assertions about the product) is started
+# when collection ends, in one background thread, and the test asserts on its result (the
+# ``early`` fixture waits for it). Jobs run one after another, in collection order; items
+# sharing a job function share one run; a job that raises makes its tests error. Only
+# selected tests' jobs run.
+_EARLY: dict = {}  # job function -> Future of its result
+_EARLY_FOLDERS: list = []
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "early(job=f): f(folder) runs in the background from the session's "
+                                       "start; the test reads its result from the `early` fixture")
+
+
+def pytest_collection_finish(session):
+    jobs = []
+    for item in session.items:
+        marker = item.get_closest_marker("early")
+        if marker is not None and marker.kwargs["job"] not in jobs:
+            jobs.append(marker.kwargs["job"])
+    if not jobs:
+        return
+    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="early")
+    for job in jobs:
+        folder = tempfile.TemporaryDirectory(prefix=f"shadelab-{job.__name__}-")
+        _EARLY_FOLDERS.append(folder)
+        _EARLY[job] = pool.submit(job, Path(folder.name))
+    pool.shutdown(wait=False)
+
+
+def pytest_sessionfinish(session):
+    for future in _EARLY.values():
+        future.cancel()
+        if not future.cancelled():
+            future.exception()  # a running job is waited for before its folder goes
+    for folder in _EARLY_FOLDERS:
+        folder.cleanup()
+
+
+@pytest.fixture
+def early(request):
+    """The result of the test's ``early`` job (its exception, if it raised)."""
+    return _EARLY[request.node.get_closest_marker("early").kwargs["job"]].result(timeout=1800)

@@ -3,6 +3,7 @@ import json
 import sys
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from test_cli import SCRIPT, assert_user_error, run
@@ -43,23 +44,18 @@ def test_render_errors(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
-def test_first_ever_compile_says_so(tmp_path):
-    """With an empty kernel cache the first frame compiles for a while, and says so. A
-    wireframe frame: it compiles the stages without the shading kernels (the say-so does not
-    depend on which kernels): 24 s here against 32 for the default frame."""
+def _first_runs_into_an_empty_cache(folder):
+    """The processes test_first_ever_compile_says_so reads: a first render into an empty
+    cache, a second one, then the notice's own probe. Started with the session (conftest.py).
+    A wireframe frame: it compiles the stages without the shading kernels (the say-so does
+    not depend on which kernels): 24 s here against 32 for the default frame."""
     import os
     import subprocess
 
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(folder / "cache"))
     frame = ["--set", "render.width=32", "--set", "render.height=24", "--set", "render.mode=wireframe"]
-    r = subprocess.run([SCRIPT, "render", "-o", str(tmp_path / "a.png"), *frame], env=env, capture_output=True,
-                       text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
-    assert "compiling the rendering kernels" in r.stderr
-    # The second process finds them cached and is quiet.
-    r = subprocess.run([SCRIPT, "render", "-o", str(tmp_path / "b.png"), *frame], env=env, capture_output=True,
-                       text=True, timeout=600)
-    assert r.returncode == 0 and r.stderr == ""
+    renders = [subprocess.run([SCRIPT, "render", "-o", str(folder / name), *frame], env=env, capture_output=True,
+                              text=True, timeout=600) for name in ("a.png", "b.png")]
     # Quiet however long loading takes (on a busy machine it took 1.5-2.5 s, more than the
     # notice's delay): loading the cached kernels is not compiling; a real compile is.
     probe = ("from numba import njit\n"
@@ -79,6 +75,17 @@ def test_first_ever_compile_says_so(tmp_path):
              "njit(lambda x: x * 2)(3)\n"
              "njit(lambda x: x * 3)(3)\n"
              "late.stop()\n")
-    r = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0 and r.stdout.split() == ["False", "True"], r.stdout + r.stderr
-    assert r.stderr.count("compiling the rendering kernels") == 1, r.stderr
+    return renders + [subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True,
+                                     timeout=600)]
+
+
+@pytest.mark.early(job=_first_runs_into_an_empty_cache)
+def test_first_ever_compile_says_so(early):
+    """With an empty kernel cache the first frame compiles for a while, and says so."""
+    first, second, probe = early
+    assert first.returncode == 0, first.stderr
+    assert "compiling the rendering kernels" in first.stderr
+    # The second process finds them cached and is quiet.
+    assert second.returncode == 0 and second.stderr == ""
+    assert probe.returncode == 0 and probe.stdout.split() == ["False", "True"], probe.stdout + probe.stderr
+    assert probe.stderr.count("compiling the rendering kernels") == 1, probe.stderr

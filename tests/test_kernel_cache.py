@@ -49,25 +49,28 @@ def probe(cache, *assignments):
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
-@pytest.fixture(scope="module")
-def shared_cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("kernel-cache")
-
-
-@pytest.mark.parametrize("choice, wanted, unwanted", [
+CHOICES = [
     (["material.model=cook_torrance", "material.distribution=ggx", "material.geometry=smith"],
      {"d_ggx", "g1_smith_ggx", "f_schlick"}, {"d_beckmann", "d_beckmann_text", "g_v_cavity", "g1_smith_beckmann"}),
     (["material.model=phong"], set(), {"d_ggx", "d_beckmann_text", "g_v_cavity", "f_schlick"}),
-])
-def test_only_the_chosen_kernel_compiles_and_the_cache_holds_it(shared_cache, choice, wanted, unwanted):
-    # The choices share one cache: the second finds the stages cached and compiles its own
-    # shading kernel only, which is what is checked (and saves a full compile, 15 s here).
-    first = probe(shared_cache, *choice)
+]
+
+
+def _probe_each_choice_twice(cache):
+    """(first, second) probe per choice, in order, into one cache: the second choice finds
+    the stages cached and compiles its own shading kernel only, which is what is checked
+    (and saves a full compile). Started with the session (conftest.py: early)."""
+    return {tuple(choice): (probe(cache, *choice), probe(cache, *choice)) for choice, _, _ in CHOICES}
+
+
+@pytest.mark.early(job=_probe_each_choice_twice)
+@pytest.mark.parametrize("choice, wanted, unwanted", CHOICES)
+def test_only_the_chosen_kernel_compiles_and_the_cache_holds_it(early, choice, wanted, unwanted):
+    first, second = early[tuple(choice)]
     assert first["misses"], "an empty cache must compile something"
     assert any(".entry_points.lit_entry(" in m for m in first["misses"]), first["misses"]  # counted, so checked below
     # Explicit specialisation: the chosen terms are in the kernel, the others never compiled.
     assert wanted <= set(first["terms"]) and not (unwanted & set(first["terms"])), first["terms"]
-    second = probe(shared_cache, *choice)
     assert second["misses"] == [], f"recompiled with a warm cache: {second['misses']}"
 
 
@@ -82,32 +85,42 @@ print(json.dumps({"value": value, "misses": len(_g_v_cavity.stats.cache_misses)}
 _G_LINE = "    return min(1.0, k * nv, k * nl) if vh > 1e-12 else 1.0\n"
 
 
-def test_a_kernel_is_recompiled_when_a_kernel_it_calls_changes(tmp_path):
-    # numba alone stamps a kernel with its own file: after terms.py changed, models.py's
-    # kernel would keep the old G inlined. shadelab.kernel_cache stamps it with every
-    # module outside viewer/.
+def _edit_a_callee_then_the_viewer(folder):
+    """_CALLER's results: run twice on a copy of the package, then after an edit of
+    terms.py's G, then after an edit of the viewer. Started with the session (conftest.py)."""
     import shutil
     from shadelab.kernel_cache import PACKAGE_ROOT
 
-    src = tmp_path / "src"
+    src = folder / "src"
     shutil.copytree(PACKAGE_ROOT, src / "shadelab", ignore=shutil.ignore_patterns("__pycache__"))
-    env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env = dict(os.environ, PYTHONPATH=str(src), NUMBA_CACHE_DIR=str(folder / "cache"))
 
     def run():
         r = subprocess.run([sys.executable, "-c", _CALLER], env=env, capture_output=True, text=True, timeout=300)
         assert r.returncode == 0, r.stderr
         return json.loads(r.stdout.strip().splitlines()[-1])
 
-    assert run() == {"value": pytest.approx(0.6), "misses": 1}
-    assert run()["misses"] == 0  # cached
+    results = [run(), run()]
     terms = src / "shadelab" / "shading" / "terms.py"
     text = terms.read_text()
-    assert text.count(_G_LINE) == 1
+    assert text.count(_G_LINE) == 1, "the G line this test edits has changed"
     terms.write_text(text.replace(_G_LINE, "    return 0.25\n"))
-    assert run() == {"value": 0.25, "misses": 1}  # recompiled with the new G, not served stale
+    results.append(run())
     viewer = src / "shadelab" / "viewer" / "window.py"
     viewer.write_text(viewer.read_text() + "\n# an edit of the viewer\n")
-    assert run() == {"value": 0.25, "misses": 0}  # the viewer holds no kernel the pipeline calls
+    return results + [run()]
+
+
+@pytest.mark.early(job=_edit_a_callee_then_the_viewer)
+def test_a_kernel_is_recompiled_when_a_kernel_it_calls_changes(early):
+    # numba alone stamps a kernel with its own file: after terms.py changed, models.py's
+    # kernel would keep the old G inlined. shadelab.kernel_cache stamps it with every
+    # module outside viewer/.
+    first, again, edited, viewer_edited = early
+    assert first == {"value": pytest.approx(0.6), "misses": 1}
+    assert again["misses"] == 0  # cached
+    assert edited == {"value": 0.25, "misses": 1}  # recompiled with the new G, not served stale
+    assert viewer_edited == {"value": 0.25, "misses": 0}  # the viewer holds no kernel the pipeline calls
 
 
 def test_every_cached_kernel_is_stamped_with_its_file_and_the_package():
