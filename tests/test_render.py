@@ -356,9 +356,10 @@ def test_a_renderer_reused_across_frames_draws_each_as_a_fresh_one(frames, size)
         image = reused.render(scene)
         assert np.array_equal(image, Renderer().render(scene))
         if changes["render.ssaa"] == 1 and changes["render.mode"] == "shaded" and not changes["render.srgb"]:
+            # (A body scaled up may cover the whole frame: then there is no background to check.)
             empty = reused.framebuffer.vis_tri < 0
             expected = np.floor(np.float32(changes["render.background"]).astype(np.float64) * 255 + 0.5)
-            assert empty.any() and (image[empty] == expected.astype(np.uint8)).all()
+            assert (image[empty] == expected.astype(np.uint8)).all()
 
 
 @pytest.mark.parametrize("changes", [{}, {"render.ssaa": 2}, {"render.show": "n_dot_l"}])
