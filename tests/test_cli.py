@@ -1,4 +1,5 @@
-"""The command line, through the installed console script."""
+"""The command line: its main as a user's command runs it, and the installed console script."""
+import contextlib
 import json
 import os
 import shutil
@@ -9,10 +10,23 @@ from pathlib import Path
 import pytest
 import trimesh
 
+from inprocess import run_main
+
 SCRIPT = shutil.which("shadelab", path=str(Path(sys.executable).parent)) or shutil.which("shadelab")
 
 
 def run(*args, cwd=None):
+    """``shadelab ARGS`` run as a user's command runs, in this process (inprocess.run_main:
+    the same main, stdout and stderr captured, SystemExit caught, a warning an error), in
+    ``cwd``: a subprocess.CompletedProcess, as ``run_script`` gives. A subprocess spent
+    1.3-2.5 s a call importing and loading kernels, which the suite's 45 calls paid."""
+    with contextlib.chdir(cwd or os.getcwd()):
+        r = run_main(*args)
+    return subprocess.CompletedProcess(["shadelab", *args], r.status, r.out, r.err)
+
+
+def run_script(*args, cwd=None):
+    """``shadelab ARGS`` through the installed console script, in a process of its own."""
     env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
     return subprocess.run([SCRIPT, *args], capture_output=True, text=True, cwd=cwd, env=env, timeout=300)
 
@@ -27,8 +41,11 @@ def assert_user_error(result, *words):
         assert w in lines[0]
 
 
-def test_console_script_is_installed():
+def test_console_script_is_installed_and_runs():
     assert SCRIPT is not None
+    r = run_script("info", "--json", "--set", "tessellation.segments=8")
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+    assert json.loads(r.stdout) == json.loads(run("info", "--json", "--set", "tessellation.segments=8").stdout)
 
 
 def test_info_json_has_the_documented_keys():

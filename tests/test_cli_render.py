@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from test_cli import SCRIPT, assert_user_error, run
+from test_cli import SCRIPT, assert_user_error, run, run_script
 
 
 def test_render_writes_a_png_and_a_frame_record(tmp_path):
     out, record = tmp_path / "f.png", tmp_path / "f.json"
-    r = run("render", "-o", str(out), "--frame-json", str(record),
+    r = run_script("render", "-o", str(out), "--frame-json", str(record),
             "--set", "render.width=160", "--set", "render.height=120", "--set", "tessellation.segments=20")
     assert r.returncode == 0, r.stderr
     img = np.asarray(Image.open(out).convert("RGB"))
