@@ -2,6 +2,7 @@
 and near/far planes fitted to the object's bounding sphere."""
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -31,6 +32,15 @@ def fit_near_far(distance_to_centre: float, radius: float) -> tuple[float, float
     return min(near, far * (1.0 - _SEPARATION)), far
 
 
+@functools.lru_cache(maxsize=64)
+def _view_from_world(distance: float) -> np.ndarray:
+    """The view matrix of the eye at (0, 0, distance): the same frame after frame while the
+    distance stays, and look_at's small numpy steps took 0.1-0.2 ms of every frame's set-up."""
+    m = look_at((0.0, 0.0, distance), (0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+    m.setflags(write=False)  # callers get copies
+    return m
+
+
 @dataclass(frozen=True)
 class Camera:
     projection: str  # "perspective" | "orthographic"
@@ -53,7 +63,7 @@ class Camera:
         return np.array([0.0, 0.0, self.distance])
 
     def view_from_world(self) -> np.ndarray:
-        return look_at(self.eye_world, (0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+        return _view_from_world(self.distance).copy()
 
     def clip_from_view(self) -> np.ndarray:
         if self.projection == "perspective":

@@ -21,13 +21,15 @@ class Quaternion:
 
     @classmethod
     def from_axis_angle(cls, axis, degrees: float) -> "Quaternion":
-        axis = np.asarray(axis, dtype=float)
-        n = np.linalg.norm(axis)
+        # Plain floats, not numpy: three of these make every frame's orientation, and
+        # np.asarray with np.linalg.norm took 10-30 us of the frame's set-up each.
+        x, y, z = float(axis[0]), float(axis[1]), float(axis[2])
+        n = math.sqrt(x * x + y * y + z * z)
         if n == 0.0 or not math.isfinite(degrees):
             return cls()
         half = math.radians(degrees) / 2.0
         s = math.sin(half) / n
-        return cls(math.cos(half), axis[0] * s, axis[1] * s, axis[2] * s).normalized()
+        return cls(math.cos(half), x * s, y * s, z * s).normalized()
 
     @classmethod
     def from_euler_xyz(cls, angles) -> "Quaternion":

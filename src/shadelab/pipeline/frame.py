@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..camera import Camera
-from ..linalg import Quaternion, scale, translate
+from ..linalg import Quaternion, translate
 from ..shading import Shader, shader_for
 from .tonemap import tone_settings
 from .vertex_stage import MeshData
@@ -147,9 +147,16 @@ def frame_from_scene(scene, data: MeshData, width: int | None = None, height: in
     height = height or scene["render.height"]
     translation = np.asarray(scene["object.translation"], float)
     s = scene["object.scale"]
-    rotation = Quaternion.from_euler_xyz(scene["object.rotation"])
-    # Turn and scale about the body's centre, then place the centre at the translation.
-    world_from_model = translate(translation) @ scale(s) @ rotation.matrix() @ translate(-data.centre)
+    rotation = Quaternion.from_euler_xyz(scene["object.rotation"]).matrix3()
+    # Turn and scale about the body's centre, then place the centre at the translation:
+    # translate(translation) @ scale(s) @ rotation @ translate(-centre), the first three
+    # made at once. They are exactly s R and the translation (the products' other terms are
+    # zeros; "+ 0.0" makes a -0 entry +0, as their sum does), and four small numpy products
+    # cost more than the rest of the frame's set-up.
+    placed = np.eye(4)
+    placed[:3, :3] = s * rotation + 0.0
+    placed[:3, 3] = translation
+    world_from_model = placed @ translate(-data.centre)
     light = _light_of(scene)
     centre, radius = translation, s * data.radius
     if light_marker:  # the smallest sphere holding the body's sphere and the light

@@ -56,7 +56,7 @@ def _check_finite(frame: Frame) -> None:
     them, the frame is refused, naming what sets its scale, rather than drawn from NaN."""
     matrices = (frame.world_from_model, frame.view_from_world, frame.clip_from_view, frame.shader.params)
     cam = frame.camera
-    if all(np.isfinite(m).all() for m in matrices) and 0.0 < cam.near < cam.far < math.inf:
+    if np.isfinite(np.concatenate([m.ravel() for m in matrices])).all() and 0.0 < cam.near < cam.far < math.inf:
         return
     raise SceneError("object.scale, object.translation, camera.distance: this combination gives a frame whose "
                      "matrices are not finite; bring the sizes closer to each other")
