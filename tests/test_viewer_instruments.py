@@ -55,6 +55,20 @@ def test_pin_freezes_the_frame_and_its_scene(window, qtbot):
     assert np.array_equal(shown(window), ref.live) and ref.status.text() == ""
 
 
+def test_a_measure_of_an_earlier_frame_landing_late_is_dropped(window):
+    """The measures run off the GUI thread: the pinned frame's ("identical"), still running
+    when the next frame is composed, must not stand as that frame's."""
+    ref = window.reference
+    assert window.render_now()
+    ref.pin()
+    ref._measure()  # as the timer does, for the frame on screen (live == pinned)
+    earlier = ref._serial
+    window.apply({"material.model": "phong"})
+    assert window.render_now()
+    ref._measured(earlier, None, 0.0, 0.0)  # its result arrives now
+    assert ref.measures is None and "identical" not in ref.status.text()
+
+
 @pytest.mark.parametrize("split", [0.0, 0.5, 1.0])
 def test_wipe_shows_live_left_and_the_reference_right(window, split):
     ref, first = pinned_then_changed(window)

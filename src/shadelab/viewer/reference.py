@@ -165,7 +165,11 @@ class ReferenceCompare(QObject):
             self.shown = image
             return image
         self.pinned = self._pinned_at(image.shape)
-        self.measures = None  # until this frame's are in
+        # Until this frame's are in; and a measure still running for an earlier frame is
+        # dropped when it lands (a slow render let the pinned frame's "identical" arrive
+        # after the next frame was on screen, and stand as that frame's).
+        self.measures = None
+        self._serial += 1
         if self.difference.isChecked():
             self.shown, self.difference_top = difference_image(image, self.pinned)
             self.legend.setText(f"  black = equal … brightest = {self.difference_top} levels (max over R, G, B)")
