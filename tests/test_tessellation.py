@@ -278,3 +278,22 @@ def test_balanced_triangulation_is_shallow():
     # (a fan's vertex 0 is a corner of all 4094).
     t = balanced_triangulation(4096)
     assert np.bincount(t.ravel()).max() <= 2 * 12 + 3
+
+
+def test_a_mesh_holds_its_arrays_in_c_order():
+    """The pipeline's kernels are compiled per array layout: a Mesh made from Fortran-order
+    arrays keeps their values in C order (else its first frame compiles the passes again)."""
+    from dataclasses import replace
+
+    from shadelab import Scene
+    from shadelab.solid import body_of, mesh_of
+
+    scene = Scene.default().updated({"tessellation.segments": 12})
+    mesh = mesh_of(scene, body_of(scene))
+    names = ("positions", "normals", "triangles", "triangle_polygon")
+    given = {n: np.asfortranarray(getattr(mesh, n)) for n in names}
+    assert not given["triangles"].flags.c_contiguous and not given["positions"].flags.c_contiguous
+    made = replace(mesh, **given, interpolation_normals=None)
+    for n in names:
+        assert getattr(made, n).flags.c_contiguous and np.array_equal(getattr(made, n), getattr(mesh, n))
+    assert made.interpolation_normals is made.normals
