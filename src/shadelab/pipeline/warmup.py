@@ -28,8 +28,9 @@ from .vertex_stage import vertex_stage
 __all__ = ["compile_steps", "cache_is_warm", "cached_kernels"]
 
 # Modules whose kernels are compiled into their callers' machine code (the terms, the
-# models' row kernels, the tone map: specialised per kernel key inside the shading pass),
-# so no cache index of their own says whether a first frame is ready.
+# models' row kernels, the tone map: specialised per kernel key inside the row kernels'
+# entry points, shading/entry_points.py, or inside the passes), so no cache index of
+# their own says whether a first frame is ready.
 _CALLEE_MODULES = ("warmup", "terms", "models", "tonemap", "specialise", "shader")
 # Modules of the instruments (float buffers, probe, term views): compiled the first time
 # one is used, a few seconds, never by a first frame, so not part of "warm".
