@@ -193,3 +193,11 @@ def test_an_entry_point_is_its_twin_called_directly(key):
         through(entry, params, count, n, p, via)
         assert np.array_equal(via, direct, equal_nan=True)
         assert (via[:, count:] == -7.0).all() and not (via[:, :count] == -7.0).all()
+
+
+def test_an_entry_point_is_made_only_for_a_kernel_key():
+    from shadelab.shading.entry_points import lit_entry, terms_entry
+
+    for entry in (lit_entry, terms_entry):
+        with pytest.raises(ValueError, match="KERNEL_KEYS"):
+            entry("phong'); import os; ('")

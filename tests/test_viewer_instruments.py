@@ -65,8 +65,9 @@ def test_a_measure_of_an_earlier_frame_landing_late_is_dropped(window):
     earlier = ref._serial
     window.apply({"material.model": "phong"})
     assert window.render_now()
+    before = ref.status.text()  # (the last frame's line stays until this frame's measures are in)
     ref._measured(earlier, None, 0.0, 0.0)  # its result arrives now
-    assert ref.measures is None and "identical" not in ref.status.text()
+    assert ref.measures is None and ref.status.text() == before
 
 
 @pytest.mark.parametrize("split", [0.0, 0.5, 1.0])

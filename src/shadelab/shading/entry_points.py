@@ -11,7 +11,8 @@ Here each key's float32 row kernel (``shade_samples``' twin) and term kernel
 any kernel, and a pass takes its address (``lit_entry(key)``, ``terms_entry(key)``) as
 a plain integer and calls it through ``call_rows``: the pass is compiled once for every
 key, and the row kernel is still specialised on its key (only its terms, no branch on
-the choice). One indirect call a row: the 800 x 600 frame took the same time either way.
+the choice). One indirect call a row: 800 x 600 frames at 64 and 512 segments took the
+same time either way (at 4096 segments about 6% more, not understood; README).
 
 Every entry point views its arrays as (rows, width) float32, C order, with ``width``
 the normals' second dimension: the passes give it their scratch rows, all of one width.
@@ -25,7 +26,7 @@ from numba import carray, cfunc, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from .models import N_PARAMS, shade_samples
+from .models import KERNEL_KEYS, N_PARAMS, shade_samples
 from .single import single
 from .term_kernel import N_TERM_ROWS, shade_terms
 
@@ -52,6 +53,8 @@ def _entry(kind: str, key: str):
     with _LOCK:
         made = _MADE.get((kind, key))
         if made is None:
+            if key not in KERNEL_KEYS:  # it becomes source and a name below
+                raise ValueError(f"kernel key {key!r}: not one of shading.models.KERNEL_KEYS")
             kernel, rows = _KINDS[kind]
             name = f"{kind}_entry__" + key.replace("/", "__")
             namespace = {"kernel": kernel, "carray": carray, "N_PARAMS": N_PARAMS, "ROWS": rows}
