@@ -33,7 +33,7 @@ from ..shading.entry_points import call_rows, lit_entry, terms_entry
 from ..shading.term_kernel import N_TERM_ROWS, TERM_ROWS, terms_of
 from ..shading.specialise import call_fast
 from .frame import FLAT, GOURAUD, Frame
-from .framebuffer import Background, Target, resolve
+from .framebuffer import resolve
 from .setup import ORIG
 from .tonemap import tone_map_rows
 from .shade_pass import Surface, _gather_row, _original, _weights, per_pixel_inputs, row_scratch
@@ -58,7 +58,7 @@ class ReadBack(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _read_back(vis, setup, corners, entries, frame, scratch, background, out):
+def _read_back(vis, setup, corners, entries, frame, out):
     """Every covered pixel into ``out`` (a ReadBack), row by row as shade_per_pixel runs:
     the same gather, the same float32 row kernel on the same rows (so the same rounding),
     in the same SingleFrame ``frame``; the points are put back into world space.
@@ -73,7 +73,7 @@ def _read_back(vis, setup, corners, entries, frame, scratch, background, out):
     terms = np.empty((N_TERM_ROWS, width), np.float32)
     k = 0
     for y in range(height):
-        count = _gather_row(vis, corners, scratch, background, y, row)
+        count = _gather_row(vis, corners, y, row)
         call_rows(lit_at, params, count, normals, points, lit)
         call_rows(terms_at, params, count, normals, points, terms)
         for i in range(count):
@@ -159,11 +159,9 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
     surface = Surface(data.mesh.triangles, data.mesh.triangle_polygon, drawn.p_world, drawn.n_world,
                       transform_directions(frame.world_from_model, data.polygon_normals),
                       np.zeros((2, 1, 3)), np.zeros((2, 1, 3)))
-    scratch = Target(np.zeros((1, 1, 3), np.float32), np.empty((h, w, 3), np.uint8), True)
     single_space, corners = per_pixel_inputs(frame.shader.params, drawn.setup, surface)
     key = frame.shader.key
-    call_fast(_read_back, vis, drawn.setup, corners, (lit_entry(key), terms_entry(key)), single_space, scratch,
-              Background.of(np.zeros(3), w), read)
+    call_fast(_read_back, vis, drawn.setup, corners, (lit_entry(key), terms_entry(key)), single_space, read)
     triangle = q[0].astype(np.int64)
     side = (drawn.setup.tri_i[vis.tri[mask], ORIG] < 0).astype(np.int64)
     polygon = data.mesh.triangle_polygon[triangle]

@@ -161,20 +161,6 @@ def _original(tri_i, t):
     return orig, 0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _put_background(colour, image, direct, y, x, row_8bit, row_float):
-    """One sample of the background (framebuffer.Background's rows), in a row where
-    something was drawn (the other rows are filled whole: fill_row)."""
-    if direct:
-        image[y, x, 0] = row_8bit[0]
-        image[y, x, 1] = row_8bit[1]
-        image[y, x, 2] = row_8bit[2]
-    else:
-        colour[y, x, 0] = row_float[0]
-        colour[y, x, 1] = row_float[1]
-        colour[y, x, 2] = row_float[2]
-
-
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def shade_interpolated(vis, setup, surface, target, flat, background):
     """Flat (polygon colours) or Gouraud (vertex colours, interpolated) over the frame,
@@ -190,13 +176,10 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
     flat_8bit, flat_float = flat_rows(target)
     height, width = vis_tri.shape
     for y in prange(height):
-        if spans[y, 0] > spans[y, 1]:  # nothing drawn in this row
-            fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
-            continue
-        for x in range(width):
+        fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)  # then the samples drawn over it
+        for x in range(spans[y, 0], spans[y, 1] + 1):
             t = vis_tri[y, x]
             if t < 0:
-                _put_background(colour, image, direct, y, x, row_8bit, row_float)
                 continue
             orig, side = _original(tri_i, t)
             if flat:
@@ -237,10 +220,13 @@ def shade_per_pixel(vis, corners, target, entry, params, tone, background, chunk
         columns, normals, points = row.columns, row.normals, row.points
         lit = np.empty((3, width), np.float32)
         for y in range(chunk, height, chunks):  # rows dealt round-robin over the frame
-            if spans[y, 0] > spans[y, 1]:  # nothing drawn in this row
-                fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
-            else:
-                count = _gather_row(vis, corners, target, background, y, row)
+            # The whole row to the background in one vector copy, then the covered samples
+            # over it: per sample, the background cost the gather's listing loop a store
+            # and a branch across the whole row (at 1920 x 1080 and 512 segments, 10%
+            # covered, the pass took 7.5 ms that way and 6.7 ms this, in-process A/B).
+            fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
+            if spans[y, 0] <= spans[y, 1]:
+                count = _gather_row(vis, corners, y, row)
                 call_rows(entry, params, count, normals, points, lit)
                 if not plain_clamp:  # in place; the store's clamp then changes nothing
                     tone_map_rows(lit, count, tone)
@@ -295,28 +281,22 @@ def corner_table(setup, surface, frame):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _gather_row(vis, corners, target, background, y, row):
-    """Background (a framebuffer.Background) where nothing is seen; elsewhere the
-    interpolated unit normal (flipped on back faces) and world position into the scratch
-    row. Returns how many were gathered.
+def _gather_row(vis, corners, y, row):
+    """The covered samples of row y into the scratch row: their columns, and their
+    interpolated unit normals (flipped on back faces) and world points. Returns how many.
 
-    In two loops: the covered samples are listed first, so that the second, which
-    interpolates, runs without a branch on coverage and reads only the corner table."""
+    In two loops: the covered samples of the row's span (VisBuffer.spans) are listed
+    first, so that the second, which interpolates, runs without a branch on coverage and
+    reads only the corner table."""
     columns, normals, points, tris, lambdas = row.columns, row.normals, row.points, row.triangles, row.lambdas
     vis_tri, l1s, l2s = vis.tri, vis.l1, vis.l2
-    colour, image, direct = target.colour, target.image, target.direct
-    row_8bit, row_float = background.row_8bit, background.row_float
     count = 0
-    # The whole row, not its span (VisBuffer.spans): bounded by the span, this loop took
-    # half as long again over the 800 x 600, 64-segment frame (in-process A/B, unexplained).
-    for x in range(vis_tri.shape[1]):
+    for x in range(vis.spans[y, 0], vis.spans[y, 1] + 1):
         t = vis_tri[y, x]
-        if t < 0:
-            _put_background(colour, image, direct, y, x, row_8bit, row_float)
-            continue
-        columns[count], tris[count] = x, t
-        lambdas[0, count], lambdas[1, count] = l1s[y, x], l2s[y, x]
-        count += 1
+        if t >= 0:
+            columns[count], tris[count] = x, t
+            lambdas[0, count], lambdas[1, count] = l1s[y, x], l2s[y, x]
+            count += 1
     for i in range(count):
         c = corners[tris[i]]
         l1, l2 = lambdas[0, i], lambdas[1, i]
