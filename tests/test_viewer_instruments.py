@@ -112,6 +112,17 @@ def test_a_resized_window_re_renders_the_reference_at_the_new_size(window, qtbot
     assert np.array_equal(ref.pinned, ref.live)  # the same scene rendered at the same size
 
 
+def test_wait_drawn_returns_once_matplotlib_has_drawn_the_new_curves(window):
+    # draw_idle only schedules the Agg draw; the viewer benchmark's drag used to start
+    # with it still pending and paid 1.3 s of it on the GUI thread.
+    dock = window.plots
+    window.apply({"material.model": "blinn_phong", "material.shininess": 25.0})
+    assert window.render_now()
+    assert dock.wait_drawn()
+    assert dock.material["model"] == "blinn_phong" and dock.material["shininess"] == 25.0
+    assert not dock.figure.stale  # a figure whose artists changed is stale until drawn
+
+
 def test_plots_follow_the_material_and_the_probe_angle(window, qtbot):
     dock = window.plots
     window.apply({"material.model": "phong", "material.shininess": 10.0})

@@ -85,6 +85,11 @@ class PlotsDock(QDockWidget):
         self._worker.ready.connect(self._draw)
         self._timer = QTimer(self, singleShot=True, interval=_DEBOUNCE_MS)
         self._timer.timeout.connect(self._compute)
+        # draw_idle only schedules the Agg draw: it runs later in the event loop, and the
+        # first one took 1.3 s (constrained layout, mathtext). wait_drawn waits for it.
+        self.drawn_at = 0  # self._serial of the curves last drawn on the canvas
+        self._drawing = 0  # self._serial of the curves handed to draw_idle
+        self.canvas.mpl_connect("draw_event", self._canvas_drawn)
 
     @classmethod
     def install(cls, window) -> "PlotsDock":
@@ -115,16 +120,26 @@ class PlotsDock(QDockWidget):
         return selection.parse_models("all" if self.models.currentIndex() == 1 else None, scene_model)
 
     def wait_drawn(self, timeout: float = 120.0) -> bool:
-        """Process events until the curves asked for are on screen (screenshots, tests)."""
+        """Process events until the curves asked for are on screen, drawn by matplotlib
+        (screenshots, tests, the viewer benchmark: whose drag must not pay for the draw)."""
         import time
 
         from PySide6.QtWidgets import QApplication
 
         end = time.monotonic() + timeout
-        while time.monotonic() < end and (self._timer.isActive() or self.material != self._wanted):
+        while time.monotonic() < end and not self._on_screen():
             QApplication.processEvents()
             time.sleep(0.005)
-        return self.material == self._wanted
+        return self._on_screen()
+
+    def _on_screen(self) -> bool:
+        # A canvas out of sight (the dock closed) draws when it is next painted, not now.
+        visible = self.canvas.isVisible() and self.canvas.width() > 0 and self.canvas.height() > 0
+        return (not self._timer.isActive() and self.material == self._wanted
+                and (self.drawn_at == self._drawing or not visible))
+
+    def _canvas_drawn(self, _event) -> None:
+        self.drawn_at = self._drawing
 
     # ---- computing and drawing ------------------------------------------------------
     def _schedule(self) -> None:
@@ -151,6 +166,7 @@ class PlotsDock(QDockWidget):
             ax.tick_params(labelsize=7)
         for text in (axes.xaxis.label, axes.yaxis.label):
             text.set_fontsize(8)
+        self._drawing = serial
         self.canvas.draw_idle()
         self.material = material
         self.shown = (material, theta_l, list(lobe_curves))

@@ -12,7 +12,7 @@ import math
 import time
 
 import numpy as np
-from PySide6.QtCore import QPointF, QRectF, Qt, QTimer, Signal
+from PySide6.QtCore import QPointF, QRectF, QSize, Qt, QTimer, Signal
 from PySide6.QtGui import QColor, QFont, QImage, QPainter
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
@@ -61,6 +61,11 @@ class Viewport(QWidget):
         self.setMinimumSize(320, 240)
         self.setFocusPolicy(Qt.StrongFocus)
         self.setMouseTracking(False)
+        # paintEvent covers every pixel, so Qt need not fill the parent's background first:
+        # at 1920 x 1080 that fill took about 2 ms a frame on the GUI thread. QPainter holds
+        # Python's GIL while it paints, and the render thread needs the GIL between its
+        # kernels: every millisecond of painting can stall the next frame as long.
+        self.setAttribute(Qt.WA_OpaquePaintEvent, True)
         self.image: QImage | None = None
         self._array = None  # keeps the pixels the QImage points at alive
         self.show_light = True
@@ -81,6 +86,7 @@ class Viewport(QWidget):
         self._array = np.ascontiguousarray(image)
         h, w, _ = self._array.shape
         self.image = QImage(self._array.data, w, h, 3 * w, QImage.Format_RGB888)
+        self.image.setDevicePixelRatio(self.devicePixelRatioF())  # drawn at a point: one pixel a device pixel
         self.update()
 
     def show_preparation(self, done: int, total: int, what: str, cold: bool) -> None:
@@ -108,15 +114,21 @@ class Viewport(QWidget):
 
     def paintEvent(self, event):
         painter = QPainter(self)
-        painter.fillRect(self.rect(), Qt.black)
-        if self.image is not None:
-            # A reduced frame is enlarged with bilinear filtering, not as blocks.
-            painter.setRenderHint(QPainter.SmoothPixmapTransform, True)
-            painter.drawImage(QRectF(self.rect()), self.image)
+        if self.image is not None:  # it covers the whole widget: no fill under it
+            if self.image.size() == QSize(*self.full_size()):
+                # One image pixel a device pixel: a plain copy. The same image drawn into
+                # the widget's rectangle took QPainter's scaling path, about 1.3 ms more
+                # a 1920 x 1080 frame, holding the GIL as every paint does (see __init__).
+                painter.drawImage(QPointF(0.0, 0.0), self.image)
+            else:  # a reduced frame (or the widget resized since): enlarged bilinearly, not as blocks
+                painter.setRenderHint(QPainter.SmoothPixmapTransform, True)
+                painter.drawImage(QRectF(self.rect()), self.image)
             for overlay in self.overlays:
                 overlay(painter, self)
-        elif self.preparation is not None:
-            self._paint_preparation(painter)
+        else:
+            painter.fillRect(self.rect(), Qt.black)
+            if self.preparation is not None:
+                self._paint_preparation(painter)
         if self.banner:
             self._paint_banner(painter)
         painter.end()
