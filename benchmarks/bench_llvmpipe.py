@@ -23,6 +23,7 @@ import argparse
 import json
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import time
@@ -164,13 +165,36 @@ def startup_seconds(repeats=3) -> float:
     return best
 
 
-def viewer_drag_fps(width=800, height=600, segments=None, seconds=3.0) -> dict:
+def viewer_drag_fps(width=800, height=600, segments=None, seconds=3.0, rounds=3) -> dict:
+    """``rounds`` drags of ``_drag_once`` in one process of its own, set up as ``shadelab
+    view`` sets up its own (viewer.app.prepare_process: OpenMP's threads sleep between
+    loops, which OpenMP reads once, when numba first starts it: this process has started
+    it for the renderer's rows). ``fps`` and ``full_size_fps`` are the rounds' medians."""
+    job = json.dumps([width, height, segments, seconds, rounds])
+    env = dict(os.environ, QT_QPA_PLATFORM=os.environ.get("QT_QPA_PLATFORM", "offscreen"))
+    child = subprocess.run([sys.executable, __file__, "--viewer-child", job], capture_output=True, text=True,
+                           check=True, env=env)
+    return json.loads(child.stdout.strip().splitlines()[-1])
+
+
+def _drag_rounds(width, height, segments, seconds, rounds) -> dict:
+    from shadelab.viewer.app import prepare_process
+
+    prepare_process()
+    drags = [_drag_once(width, height, segments, seconds) for _ in range(rounds)]
+    return {"width": width, "height": height, "segments": segments,
+            "fps": statistics.median(d["fps"] for d in drags),
+            "full_size_fps": statistics.median(d["full_size_fps"] for d in drags),
+            "rounds": [{"fps": d["fps"], "full_size_fps": d["full_size_fps"]} for d in drags],
+            "frame_sizes": sorted({tuple(s) for d in drags for s in d["frame_sizes"]})}
+
+
+def _drag_once(width, height, segments, seconds) -> dict:
     """Frames per second the viewer shows at width x height (the default scene, at
     ``segments`` if given) while a drag sends 120 mouse moves a second, from a timer in
     Qt's own event loop (so the GUI thread idles between events, as it does under a
     person's hand); ``full_size_fps`` counts only the frames drawn at the viewport's size
     (while a drag outruns it, the viewer shows reduced frames)."""
-    os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     from PySide6.QtCore import QEvent, QEventLoop, QPointF, Qt, QTimer
     from PySide6.QtGui import QMouseEvent
     from PySide6.QtWidgets import QApplication
@@ -242,10 +266,14 @@ def main():
     parser.add_argument("--json", default=None, help="where to write JSON (default: benchmarks/last_run.json "
                         "for a full run)")
     parser.add_argument("--no-viewer", action="store_true", help="skip the viewer drag measurements")
+    parser.add_argument("--viewer-child", default=None, help=argparse.SUPPRESS)  # viewer_drag_fps's process
     parser.add_argument("--only", default="", help="run only the rows whose 'WIDTHxHEIGHT/SEGMENTS/MODEL' "
                         "contains this, e.g. 800x600/64, or 'models' for the models side by side alone "
                         "(no viewer, no JSON unless --json is given)")
     args = parser.parse_args()
+    if args.viewer_child:
+        print(json.dumps(_drag_rounds(*json.loads(args.viewer_child))))
+        return
     if args.json is None and not args.only:
         args.json = str(Path(__file__).with_name("last_run.json"))
     rows_to_run = [r for r in ROWS if args.only in f"{r[0]}x{r[1]}/{r[2]}/{r[3]}"]
@@ -291,9 +319,14 @@ def main():
         result["viewer_drag"] = [viewer_drag_fps(), viewer_drag_fps(1920, 1080, 512)]
         for drag in result["viewer_drag"]:
             accuracy = f"{drag['segments']} segments" if drag["segments"] else "the default tolerance"
-            print(f"viewer at {drag['width']}x{drag['height']}, {accuracy}, while dragging: "
-                  f"{drag['fps']:.1f} frames/s shown, {drag['full_size_fps']:.1f} of them at full size "
-                  f"(frame sizes {drag['frame_sizes']})")
+            shown = [r["fps"] for r in drag["rounds"]]
+            full = [r["full_size_fps"] for r in drag["rounds"]]
+            sizes = ["x".join(map(str, size[::-1])) for size in drag["frame_sizes"]]
+            drawn = f"{sizes[0]} to {sizes[-1]}, {len(sizes)} sizes" if len(sizes) > 1 else (sizes or ["none"])[0]
+            print(f"viewer at {drag['width']}x{drag['height']}, {accuracy}, while dragging ({len(shown)} drags, "
+                  f"median (min-max)): {drag['fps']:.1f} ({min(shown):.1f}-{max(shown):.1f}) frames/s shown, "
+                  f"{drag['full_size_fps']:.1f} ({min(full):.1f}-{max(full):.1f}) of them at full size "
+                  f"(frames drawn at {drawn})")
     print("machine:", json.dumps(result["machine"]))
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2))

@@ -19,6 +19,8 @@ import time
 
 _CHILD = r"""
 import sys, time
+from shadelab.viewer.app import prepare_process
+prepare_process()  # as `shadelab view` does
 from PySide6.QtWidgets import QApplication
 app = QApplication(sys.argv[:1])
 from shadelab import Scene

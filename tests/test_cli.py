@@ -143,3 +143,19 @@ def test_written_files_get_ordinary_permissions(tmp_path):
     out.chmod(0o640)  # an existing file keeps its mode
     run("mesh", "-o", str(out), "--set", "tessellation.segments=9")
     assert out.stat().st_mode & 0o777 == 0o640
+
+
+def test_the_viewer_lets_openmps_threads_sleep_between_loops_unless_the_user_said_otherwise(monkeypatch):
+    # Spinning between parallel loops took the cores from the GUI thread (viewer.app.
+    # prepare_process); OpenMP reads the variable once, so it must be set before the scene
+    # is even loaded.
+    from shadelab.viewer import app
+
+    seen = []
+    monkeypatch.setattr(app, "run_viewer", lambda scene, **_: seen.append(os.environ.get("OMP_WAIT_POLICY")) or 0)
+    monkeypatch.setenv("OMP_WAIT_POLICY", "")  # recorded, so that what the viewer sets is undone
+    monkeypatch.delenv("OMP_WAIT_POLICY")
+    assert run("view").returncode == 0
+    monkeypatch.setenv("OMP_WAIT_POLICY", "ACTIVE")
+    assert run("view").returncode == 0
+    assert seen == ["PASSIVE", "ACTIVE"]

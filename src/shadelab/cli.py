@@ -180,8 +180,10 @@ def _cmd_probe(args) -> None:
 
 
 def _cmd_view(args) -> int:
+    from .viewer.app import prepare_process, run_viewer  # the only place the command line touches Qt
+
+    prepare_process()  # before anything could start numba's threads
     scene = _load_scene(args)
-    from .viewer.app import run_viewer  # the only place the command line touches Qt
 
     return run_viewer(scene, scene_path=args.scene, screenshot=args.screenshot)
 

@@ -1,12 +1,13 @@
 """Starting the viewer: the display check, the application, the screenshot mode."""
 from __future__ import annotations
 
+import os
 import sys
 
 from ..errors import SceneError
 from .display import display_problem
 
-__all__ = ["run_viewer", "has_display"]
+__all__ = ["run_viewer", "has_display", "prepare_process"]
 
 _ALTERNATIVE = "render headless with 'shadelab render [SCENE] -o out.png', or run the viewer under xvfb-run"
 
@@ -16,7 +17,22 @@ def has_display() -> bool:
     return display_problem() is None
 
 
+def prepare_process() -> None:
+    """Process-wide settings the viewer wants, made before numba starts its threads.
+
+    OpenMP's worker threads (numba's "omp" threading layer) spin between parallel loops
+    by default, so that the next loop starts at once. In the viewer that spinning takes
+    the cores from the GUI thread and from the render thread's Python between its kernels:
+    dragging the default scene on the 2-core VM, 10 alternated runs each, it showed 15-19
+    frames a second at 1920 x 1080 / 512 segments and 28-34 at 800 x 600 spinning, 19-25
+    and 33-42 with OMP_WAIT_POLICY=PASSIVE (the threads sleep at once). OpenMP reads the
+    variable once, when numba first loads it: this must run before any parallel kernel.
+    A value the user set is kept; the other threading layers (tbb, workqueue) ignore it."""
+    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+
 def run_viewer(scene, scene_path: str | None = None, screenshot: str | None = None) -> int:
+    prepare_process()  # in case the caller did not (the command line does, before the scene is loaded)
     problem = display_problem()
     if problem:
         raise SceneError(f"{problem}; {_ALTERNATIVE}")
