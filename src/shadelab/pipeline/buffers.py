@@ -150,7 +150,7 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
                          f"made for at most {MAX_BUFFER_PIXELS} pixels")
     renderer.render_frame(frame)
     fb, drawn, data, settings = renderer.framebuffer, renderer.drawn, frame.mesh, frame.settings
-    vis, h, w = fb.vis, frame.height, frame.width
+    vis = fb.vis
     mask = vis.tri >= 0
     count = int(mask.sum())
     read = ReadBack(np.empty((4, count)), np.empty((3, count)), np.empty((3, count)),

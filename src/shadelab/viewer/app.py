@@ -23,11 +23,12 @@ def prepare_process() -> None:
     OpenMP's worker threads (numba's "omp" threading layer) spin between parallel loops
     by default, so that the next loop starts at once. In the viewer that spinning takes
     the cores from the GUI thread and from the render thread's Python between its kernels:
-    dragging the default scene on the 2-core VM, 10 alternated runs each, it showed 15-19
-    frames a second at 1920 x 1080 / 512 segments and 28-34 at 800 x 600 spinning, 19-25
-    and 33-42 with OMP_WAIT_POLICY=PASSIVE (the threads sleep at once). OpenMP reads the
-    variable once, when numba first loads it: this must run before any parallel kernel.
-    A value the user set is kept; the other threading layers (tbb, workqueue) ignore it."""
+    dragging the default scene on the 2-core VM, in alternated processes (10 pairs at
+    1920 x 1080 / 512 segments, 4 at 800 x 600), it showed 15-19 and 28-34 frames a second
+    spinning, 19-25 and 33-42 with OMP_WAIT_POLICY=PASSIVE (the threads sleep at once).
+    OpenMP reads the variable once, when numba first loads it: this must run before any
+    parallel kernel. A value the user set is kept; the other threading layers (tbb,
+    workqueue) ignore it."""
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
