@@ -42,10 +42,11 @@ class Mesh:
         # C order, whatever made them: the pipeline's kernels are compiled per array layout,
         # and a mesh whose triangles came out in Fortran order (a random scene of the fuzz
         # test did) made its first frame compile the set-up and shading passes again, 16 s.
-        same = self.interpolation_normals is None or self.interpolation_normals is self.normals
-        for name in ("positions", "normals", "triangles", "triangle_polygon", "interpolation_normals"):
-            value = self.normals if name == "interpolation_normals" and same else getattr(self, name)
-            object.__setattr__(self, name, np.ascontiguousarray(value))
+        shared = self.interpolation_normals is None or self.interpolation_normals is self.normals
+        for name in ("positions", "normals", "triangles", "triangle_polygon"):
+            object.__setattr__(self, name, np.ascontiguousarray(getattr(self, name)))
+        object.__setattr__(self, "interpolation_normals",
+                           self.normals if shared else np.ascontiguousarray(self.interpolation_normals))
 
     @property
     def segments(self) -> int:

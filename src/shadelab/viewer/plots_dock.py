@@ -87,7 +87,7 @@ class PlotsDock(QDockWidget):
         self._timer.timeout.connect(self._compute)
         # draw_idle only schedules the Agg draw: it runs later in the event loop, and the
         # first one took 1.3 s (constrained layout, mathtext). wait_drawn waits for it.
-        self.drawn_at = 0  # self._serial of the curves last drawn on the canvas
+        self._drawn = 0  # self._serial of the curves last drawn on the canvas
         self._drawing = 0  # self._serial of the curves handed to draw_idle
         self.canvas.mpl_connect("draw_event", self._canvas_drawn)
 
@@ -136,10 +136,10 @@ class PlotsDock(QDockWidget):
         # A canvas out of sight (the dock closed) draws when it is next painted, not now.
         visible = self.canvas.isVisible() and self.canvas.width() > 0 and self.canvas.height() > 0
         return (not self._timer.isActive() and self.material == self._wanted
-                and (self.drawn_at == self._drawing or not visible))
+                and (self._drawn == self._drawing or not visible))
 
     def _canvas_drawn(self, _event) -> None:
-        self.drawn_at = self._drawing
+        self._drawn = self._drawing
 
     # ---- computing and drawing ------------------------------------------------------
     def _schedule(self) -> None:
