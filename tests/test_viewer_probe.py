@@ -52,7 +52,7 @@ def test_pinned_probe_follows_material_changes_and_matches_the_cli_probe(window,
 
     # The table is the library's probe of the same scene, size and pixel.
     x, y = tool.record["pixel"]
-    w, h = window.viewport.render_size(None)
+    w, h = window.viewport.full_size()
     r = window.probe.worker.renderer
     scene = window.scene
     want = probe_record(r.render_buffers(scene, w, h), r.render(scene, w, h), r.frame.material, x, y)

@@ -11,6 +11,7 @@ from PySide6.QtWidgets import QApplication, QFileDialog
 from shadelab import Scene
 from shadelab.pipeline import Renderer
 from shadelab.viewer import window as window_module
+from shadelab.viewer.frame_size import FULL_FRAMES_KEPT
 
 from test_viewer import frame, private_settings_and_no_modal_dialogs, window  # noqa: F401 (fixtures)
 
@@ -90,7 +91,9 @@ def test_the_light_marker_keeps_its_size_on_screen_in_a_reduced_frame(window):
     yellow = lambda img: ((img[..., 0] > 200) & (img[..., 1] > 160) & (img[..., 2] < 100)).sum()
     full = frame(window)
     vp = window.viewport
-    vp.interacting, window.last_ms = True, 64.0  # a slow machine mid-drag: frames at half size
+    vp.interacting = True
+    for _ in range(FULL_FRAMES_KEPT):  # a slow machine mid-drag: frames at half size
+        window.sizer.observe((4, 4), (4, 4), 64.0)
     window.render_now()
     reduced = vp._array
     vp.interacting = False

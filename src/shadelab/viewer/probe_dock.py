@@ -101,7 +101,7 @@ class ProbeTool(QObject):
         self.window.viewport.update()
 
     def _size(self) -> tuple[int, int]:
-        return self.window.viewport.render_size(None)
+        return self.window.viewport.full_size()
 
     def _submit(self, pixel) -> None:
         self._serial += 1

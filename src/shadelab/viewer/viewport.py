@@ -22,7 +22,6 @@ from .interaction import arcball, roll, sphere_point, view_plane_delta, zoomed
 __all__ = ["Viewport", "Preparation"]
 
 _MARKER_GRAB = 14.0  # pixels: a press this close to the light marker drags the light
-_INTERACTIVE_BUDGET_MS = 16.0  # aim for 60 frames per second while the user drags
 _SETTLE_MS = 180  # after the last gesture event, draw the full-size frame
 
 
@@ -103,14 +102,6 @@ class Viewport(QWidget):
     def full_size(self) -> tuple[int, int]:
         ratio = self.devicePixelRatioF()
         return max(1, round(self.width() * ratio)), max(1, round(self.height() * ratio))
-
-    def render_size(self, last_ms: float | None) -> tuple[int, int]:
-        """Full size in device pixels, or reduced while interacting if frames are slow."""
-        w, h = self.full_size()
-        if self.interacting and last_ms and last_ms > _INTERACTIVE_BUDGET_MS:
-            f = max(0.25, min(1.0, math.sqrt(_INTERACTIVE_BUDGET_MS / last_ms)))
-            w, h = max(1, int(w * f)), max(1, int(h * f))
-        return w, h
 
     def paintEvent(self, event):
         painter = QPainter(self)

@@ -13,6 +13,7 @@ from ..scene import Scene
 from .actions import LOOK_CHOICES, Actions, label, show_controls
 from .documents import Documents
 from .fields import FieldGuard
+from .frame_size import FrameSizer
 from .interaction import View, framing_scale, scale_limits
 from .panel import Panel
 from .plots_dock import PlotsDock
@@ -45,7 +46,7 @@ class MainWindow(QMainWindow):
         self.light_home = scene["light.position"]
         self.refused: dict[str, str] = {}  # panel key -> why its value was refused
         self.last_frame = None
-        self.last_ms = None  # predicted time of a full-size frame
+        self.sizer = FrameSizer()  # how large to draw frames during a gesture
         self._frames_shown = 0
         self.shown_serial = 0
         self.shown_level = 0  # k of the k x k frame on screen (0: none yet)
@@ -230,7 +231,7 @@ class MainWindow(QMainWindow):
     def request_render(self):
         self._rest.stop()
         self._serial += 1
-        w, h = self.viewport.render_size(self.last_ms)
+        w, h = self.sizer.size(self.viewport.full_size(), self.viewport.interacting)
         marker = w / self.viewport.full_size()[0] if self.viewport.show_light else 0.0
         self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, self.viewport.interacting))
 
@@ -271,10 +272,7 @@ class MainWindow(QMainWindow):
         full = self.viewport.full_size()
         at_full_size = (result.image.shape[1], result.image.shape[0]) == full
         if request.samples == 1 and self._frames_shown:  # the first frame also loads kernels: no guide
-            # Predict a full-size frame from this one, whatever size it was drawn at.
-            predicted = result.ms * (full[0] * full[1]) / (result.image.shape[0] * result.image.shape[1])
-            # Smoothed, so that one slow frame does not throw the next one to a quarter size.
-            self.last_ms = predicted if self.last_ms is None else 0.7 * self.last_ms + 0.3 * predicted
+            self.sizer.observe((result.image.shape[1], result.image.shape[0]), full, result.ms)
         self._frames_shown += 1
         self.panel.show_mesh(result.mesh)
         self._show_state(result, at_full_size)

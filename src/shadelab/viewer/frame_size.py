@@ -1,0 +1,73 @@
+"""How large the viewer draws its frames during a gesture: at full size while full-size
+frames keep within the budget, reduced while they do not, and back at full size as soon
+as they would keep within it again.
+
+Full-size frames are timed on their own. A reduced frame says little about a full one:
+it has the same fixed costs, and it costs the GUI thread an enlargement when it is
+painted, which the next frame waits for (the GIL). Extrapolating full-size times from
+reduced frames (time x area ratio) overestimated them, so that one slow frame at the
+start of a drag kept the whole drag reduced: on the 2-core VM a 1920 x 1080 / 512-segment
+drag showed under one full-size frame a second that way, and 78-80 when forced to full
+size (benchmarks/bench_llvmpipe.py's drag, 2026-12-20). So while reduced, every
+``PROBE_EVERY``-th frame is drawn at full size again to measure it afresh, and the
+decision follows the median of the last few full-size frames, which one hiccup (a
+garbage collection, a dock's first draw) does not move. No Qt here: the viewport and
+window hold one and ask it."""
+from __future__ import annotations
+
+import math
+from collections import deque
+from statistics import median
+
+__all__ = ["FrameSizer", "BUDGET_MS", "MIN_FACTOR", "PROBE_EVERY", "FULL_FRAMES_KEPT"]
+
+BUDGET_MS = 16.0  # aim for 60 frames per second while the user drags
+MIN_FACTOR = 0.25  # a reduced frame keeps at least a quarter of each side
+PROBE_EVERY = 8  # at most this many reduced frames in a row; then one at full size re-measures it
+FULL_FRAMES_KEPT = 3  # the decision is the median of this many latest full-size frame times
+
+
+class FrameSizer:
+    """``size(full, interacting)`` is the size to draw the next frame at; ``observe(size,
+    full, ms)`` reports a frame drawn (one sample per pixel) and how long it took."""
+
+    def __init__(self, budget_ms: float = BUDGET_MS):
+        self.budget_ms = budget_ms
+        self._full_ms = deque(maxlen=FULL_FRAMES_KEPT)  # the latest full-size frames' times
+        self._factor = 1.0  # side factor of the reduced frames
+        self._reduced_run = 0  # reduced frames drawn since the last full-size one
+
+    @property
+    def full_ms(self) -> float | None:
+        """What a full-size frame takes: the median of the latest ones, None before any."""
+        return median(self._full_ms) if self._full_ms else None
+
+    def size(self, full: tuple[int, int], interacting: bool) -> tuple[int, int]:
+        w, h = full
+        full_ms = self.full_ms
+        if not interacting or full_ms is None or full_ms <= self.budget_ms or self._reduced_run >= PROBE_EVERY:
+            return w, h
+        return max(1, int(w * self._factor)), max(1, int(h * self._factor))
+
+    def observe(self, size: tuple[int, int], full: tuple[int, int], ms: float) -> None:
+        if not (math.isfinite(ms) and ms > 0.0):
+            return
+        if tuple(size) == tuple(full):
+            self._full_ms.append(ms)
+            self._reduced_run = 0
+            if self._factor >= 1.0 or self.full_ms <= self.budget_ms:
+                # A fresh start for the reduced size: the factor at which a full-size
+                # frame's time, scaled by area, meets the budget. Between reductions the
+                # factor is kept: the reduced frames have found a better one since.
+                self._factor = _clamp(math.sqrt(self.budget_ms / self.full_ms))
+            return
+        self._reduced_run += 1
+        # A reduced frame over (under) the budget shrinks (grows) the next one by the same
+        # rule, halfway, so that the size settles rather than swings with each frame's time.
+        area = (size[0] * size[1]) / max(1, full[0] * full[1])
+        wanted = math.sqrt(area * self.budget_ms / ms)
+        self._factor = _clamp(math.sqrt(self._factor * wanted))
+
+
+def _clamp(factor: float) -> float:
+    return max(MIN_FACTOR, min(1.0, factor))
