@@ -13,7 +13,7 @@ import re
 
 from PySide6.QtCore import QEvent, QObject, Qt, QTimer
 from PySide6.QtGui import QValidator
-from PySide6.QtWidgets import QAbstractSpinBox, QApplication, QComboBox, QDoubleSpinBox, QLineEdit
+from PySide6.QtWidgets import QAbstractSpinBox, QApplication, QComboBox, QDoubleSpinBox, QLineEdit, QWidget
 
 __all__ = ["NumberBox", "format_number", "FieldGuard", "NUMBER_CHARACTERS"]
 
@@ -103,7 +103,7 @@ def _field_of(widget):
 
 
 class FieldGuard(QObject):
-    """One event filter for the whole application:
+    """One event filter for the fields of ``scroller`` (``watch``):
 
     - shortcuts fire wherever the focus is, except that a focused text field keeps the
       keys a number is typed and edited with (digits, '.', 'e', signs, the cursor keys);
@@ -115,6 +115,15 @@ class FieldGuard(QObject):
     def __init__(self, home, scroller):
         super().__init__(home)
         self.home, self.scroller = home, scroller
+
+    def watch(self, panel) -> None:
+        """Filter the events of the panel's fields and their line edits (all made with the
+        panel). Not the whole application's: an application filter is a Python call, with
+        the GIL, for every event anywhere (3,500 a second while a drag draws 80 frames),
+        and the render thread needs the GIL between its kernels."""
+        for widget in panel.findChildren(QWidget):
+            if isinstance(widget, (QLineEdit, QAbstractSpinBox, QComboBox)):
+                widget.installEventFilter(self)
 
     def eventFilter(self, obj, event) -> bool:
         kind = event.type()
