@@ -12,6 +12,7 @@ from PySide6.QtWidgets import QApplication, QColorDialog, QMessageBox
 
 from shadelab import Scene
 from shadelab.linalg import Quaternion
+from shadelab.viewer.frame_size import FrameSizer
 from shadelab.viewer.window import MainWindow
 
 from test_cli import SCRIPT
@@ -300,6 +301,31 @@ def test_a_drag_refreshes_the_panel_per_frame_not_per_move(window, monkeypatch):
     assert len(turned) == steps and len(set(turned)) == steps  # the scene followed every step
     assert len(refreshed) == 1
     assert np.allclose(window.panel.editors["object.rotation"].value(), window.scene["object.rotation"], atol=1e-4)
+
+
+def test_during_a_gesture_frames_refresh_the_panel_and_status_line_at_most_once_an_interval(window, qtbot):
+    """The first frame of a gesture refreshes the panel and the status line at once; frames
+    within the interval after it only go on screen; when the interval ends, the latest
+    frame's values are shown."""
+    vp, rotation = window.viewport, window.panel.editors["object.rotation"]
+    frame(window)
+    window._gesture_refresh.setInterval(3_600_000)  # the interval ends when the test says so
+    window.sizer = FrameSizer()  # nothing measured: the gesture's first frame is at full size
+    vp.interacting = True
+    window.apply_drag_step({"object.rotation": [10.0, 20.0, 30.0]})
+    assert window.render_now()
+    assert np.allclose(rotation.value(), [10.0, 20.0, 30.0]) and "reduced" not in window.state_label.text()
+    status = window.state_label.text()
+    window.apply_drag_step({"object.rotation": [11.0, 21.0, 31.0]})
+    window.sizer.observe((4, 4), (4, 4), 100.0)  # slow frames from now on: the next is reduced
+    window.sizer.observe((4, 4), (4, 4), 100.0)
+    assert window.render_now()
+    assert window.viewport._array.shape[1] < vp.full_size()[0]  # that frame is on screen
+    assert np.allclose(rotation.value(), [10.0, 20.0, 30.0]) and window.state_label.text() == status
+    window._gesture_refresh.start(0)  # the interval ends
+    qtbot.waitUntil(lambda: np.allclose(rotation.value(), [11.0, 21.0, 31.0]), timeout=5000)
+    assert "reduced while moving" in window.state_label.text()
+    vp.interacting = False
 
 
 def test_accuracy_switch_and_live_counts(window):

@@ -30,6 +30,11 @@ _VIEW_KEYS = ("object.rotation", "object.scale", "object.translation")
 _LOOK_KEYS = frozenset(_VIEW_KEYS) | LOOK_CHOICES | {"render.show"}
 REFINE_LEVELS = (2, 3)  # k x k samples drawn at rest, in this order, after the 1 x 1 frame
 _REST_MS = 150  # a still picture this long is refined (a burst of edits is not)
+# During a gesture the panel, menus, title and status line are refreshed at most this
+# often (and once more after the last frame): at 60-100 frames a second their text
+# layout and repaints kept the GUI thread busy, which the render thread's two threads
+# share the two cores with (see _frame_done).
+_GESTURE_REFRESH_MS = 100
 
 
 def settings() -> QSettings:
@@ -77,6 +82,9 @@ class MainWindow(QMainWindow):
         self.statusBar().addPermanentWidget(self.state_label, 1)
         self._rest = QTimer(self, singleShot=True, interval=_REST_MS)
         self._rest.timeout.connect(self._refine)
+        self._shown_result = None  # the frame shown whose panel and status line are not yet
+        self._gesture_refresh = QTimer(self, singleShot=True, interval=_GESTURE_REFRESH_MS)
+        self._gesture_refresh.timeout.connect(self._refresh_shown)
         self.plots = PlotsDock.install(self)  # lobe and albedo of the material on screen
         self.reference = ReferenceCompare.install(self)  # pin, wipe, difference map, PSNR / dE
         self.menus = Actions(self)
@@ -253,7 +261,6 @@ class MainWindow(QMainWindow):
         self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, False, following[0]))
 
     def _frame_done(self, result):
-        self.show_drag_steps()
         request = result.request
         stale = request.serial < self.shown_serial or (request.samples > 1 and request.serial != self._serial)
         if result.cancelled or stale:
@@ -274,10 +281,23 @@ class MainWindow(QMainWindow):
         if request.samples == 1 and self._frames_shown:  # the first frame also loads kernels: no guide
             self.sizer.observe((result.image.shape[1], result.image.shape[0]), full, result.ms)
         self._frames_shown += 1
-        self.panel.show_mesh(result.mesh)
-        self._show_state(result, at_full_size)
+        self._shown_result = (result, at_full_size)
+        if not self.viewport.interacting:
+            self._refresh_shown()
+        elif not self._gesture_refresh.isActive():  # the first frame now, the next after the interval
+            self._refresh_shown()
+            self._gesture_refresh.start()
         if at_full_size and not self.viewport.interacting and request.serial == self._serial:
             self._rest.start()
+
+    def _refresh_shown(self) -> None:
+        """The panel, menus, title and status line for the frame on screen."""
+        self.show_drag_steps()
+        if self._shown_result is not None:
+            result, at_full_size = self._shown_result
+            self._shown_result = None
+            self.panel.show_mesh(result.mesh)
+            self._show_state(result, at_full_size)
 
     def _show_state(self, result, at_full_size: bool):
         s, mesh, k = self.scene, result.mesh, result.request.samples
