@@ -11,7 +11,7 @@ from PySide6.QtWidgets import QApplication, QFileDialog
 from shadelab import Scene
 from shadelab.pipeline import Renderer
 from shadelab.viewer import window as window_module
-from shadelab.viewer.frame_size import FULL_FRAMES_KEPT
+from shadelab.viewer.frame_size import FrameSizer
 
 from test_viewer import frame, private_settings_and_no_modal_dialogs, window  # noqa: F401 (fixtures)
 
@@ -92,8 +92,8 @@ def test_the_light_marker_keeps_its_size_on_screen_in_a_reduced_frame(window):
     full = frame(window)
     vp = window.viewport
     vp.interacting = True
-    for _ in range(FULL_FRAMES_KEPT):  # a slow machine mid-drag: frames at half size
-        window.sizer.observe((4, 4), (4, 4), 64.0)
+    window.sizer = FrameSizer()  # a slow machine mid-drag: full-size frames of 64 ms, so half size
+    window.sizer.observe((4, 4), (4, 4), 64.0)
     window.render_now()
     reduced = vp._array
     vp.interacting = False

@@ -85,6 +85,12 @@ class Viewport(QWidget):
         self._array = np.ascontiguousarray(image)
         h, w, _ = self._array.shape
         self.image = QImage(self._array.data, w, h, 3 * w, QImage.Format_RGB888)
+        if (w, h) != self.full_size():
+            # To be enlarged when painted: QPainter's smooth scaling holds the GIL about 5 ms
+            # at 1920 x 1080 from 24-bit pixels, 3.3 from 32-bit ones, which this conversion
+            # makes in 0.35 ms (1530 x 860, offscreen; a reduced frame is a new array, so
+            # the copy is the QImage's own).
+            self.image = self.image.convertToFormat(QImage.Format_RGB32)
         self.image.setDevicePixelRatio(self.devicePixelRatioF())  # drawn at a point: one pixel a device pixel
         self.update()
 
