@@ -345,13 +345,14 @@ _FRAME_CHANGES = st.fixed_dictionaries({
 
 
 @settings(max_examples=25)
-@given(st.lists(_FRAME_CHANGES, min_size=2, max_size=4), st.sampled_from([(64, 48), (40, 70)]))
-def test_a_renderer_reused_across_frames_draws_each_as_a_fresh_one(frames, size):
+@given(st.lists(st.tuples(_FRAME_CHANGES, st.sampled_from([(64, 48), (40, 70), (23, 17)])), min_size=2, max_size=5))
+def test_a_renderer_reused_across_frames_draws_each_as_a_fresh_one(frames):
     """Buffers are kept between frames, and only the last frame's spans cleared
-    (framebuffer.VisBuffer): each frame must come out as from a new Renderer. Where
-    nothing is drawn, a shaded frame is the background's 8 bits exactly."""
+    (framebuffer.VisBuffer); a new size reuses their memory (the viewer's reduced frames):
+    each frame must come out as from a new Renderer. Where nothing is drawn, a shaded
+    frame is the background's 8 bits exactly."""
     reused = Renderer()
-    for changes in frames:
+    for changes, size in frames:
         scene = small(**changes, **{"render.width": size[0], "render.height": size[1]})
         image = reused.render(scene)
         assert np.array_equal(image, Renderer().render(scene))
@@ -360,6 +361,19 @@ def test_a_renderer_reused_across_frames_draws_each_as_a_fresh_one(frames, size)
             empty = reused.framebuffer.vis_tri < 0
             expected = np.floor(np.float32(changes["render.background"]).astype(np.float64) * 255 + 0.5)
             assert (image[empty] == expected.astype(np.uint8)).all()
+
+
+def test_a_smaller_frame_reuses_the_buffers_memory_and_a_larger_one_grows_it():
+    """Framebuffer.resize: a frame size the memory holds draws into it (no fresh pages to
+    fault in on the frame's time); one it does not hold gets new memory of its size."""
+    r = Renderer()
+    r.render(small(**{"render.width": 64, "render.height": 48}))
+    depth, tri = r.framebuffer.depth, r.framebuffer.vis_tri
+    r.render(small(**{"render.width": 40, "render.height": 30}))
+    assert r.framebuffer.depth.shape == (30, 40) and r.framebuffer.vis_tri.shape == (30, 40)
+    assert np.shares_memory(depth, r.framebuffer.depth) and np.shares_memory(tri, r.framebuffer.vis_tri)
+    r.render(small(**{"render.width": 80, "render.height": 60}))
+    assert r.framebuffer.depth.shape == (60, 80) and not np.shares_memory(depth, r.framebuffer.depth)
 
 
 @pytest.mark.parametrize("changes", [{}, {"render.ssaa": 2}, {"render.show": "n_dot_l"}])

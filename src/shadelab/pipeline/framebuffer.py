@@ -29,12 +29,41 @@ class VisBuffer(NamedTuple):
     spans: np.ndarray  # (H, 2) int64 first and last column the raster may have drawn in each row
 
     @classmethod
-    def cleared(cls, height: int, width: int) -> "VisBuffer":
-        """Buffers with nothing drawn (l1, l2 are read only where tri >= 0: not cleared)."""
-        spans = np.empty((height, 2), np.int64)
-        spans[:, 0], spans[:, 1] = width, -1
-        return cls(np.full((height, width), DEPTH_CLEAR, np.float32), np.full((height, width), -1, np.int32),
-                   np.empty((height, width), np.float32), np.empty((height, width), np.float32), spans)
+    def cleared(cls, height: int, width: int, memory: "_Memory | None" = None) -> "VisBuffer":
+        """Buffers with nothing drawn (l1, l2 are read only where tri >= 0: not cleared),
+        cut from ``memory`` where given (its arrays are reused when they are large enough)."""
+        memory = memory or _Memory()
+        shape = (height, width)
+        buffers = cls(memory.view("depth", np.float32, shape), memory.view("tri", np.int32, shape),
+                      memory.view("l1", np.float32, shape), memory.view("l2", np.float32, shape),
+                      memory.view("spans", np.int64, (height, 2)))
+        buffers.depth.fill(DEPTH_CLEAR)
+        buffers.tri.fill(-1)
+        buffers.spans[:, 0], buffers.spans[:, 1] = width, -1
+        return buffers
+
+
+class _Memory:
+    """Flat arrays, one per buffer, that buffers of any size up to theirs are views of.
+
+    The viewer alternates frame sizes during a drag (reduced frames, and a full-size one
+    now and then to re-measure it). Fresh arrays for each new size cost the page faults of
+    first touching them, on the frame's own time. At 1920 x 1080 / 512 segments on the
+    2-core VM (3 rounds of 15 frames, 2026-12-20), a full-size frame after a reduced one
+    took 10.2-12.6 ms against 7.4-8.3 without one between, and frames at 0.5-0.84 of a
+    side 7.8-9.6; cut from memory already touched, 8.7-8.9 and 4.8-6.5 (the clear left:
+    0.4 ms at full size)."""
+
+    def __init__(self):
+        self._flat: dict[str, np.ndarray] = {}
+
+    def view(self, name: str, dtype, shape: tuple[int, ...]) -> np.ndarray:
+        """A C-contiguous array of ``shape``, uninitialised, at the start of ``name``'s memory."""
+        size = int(np.prod(shape))
+        flat = self._flat.get(name)
+        if flat is None or flat.size < size:
+            flat = self._flat[name] = np.empty(size, dtype)
+        return flat[:size].reshape(shape)
 
 
 class Background(NamedTuple):
@@ -62,19 +91,24 @@ class Target(NamedTuple):
 
 class Framebuffer:
     """Depth, visibility and colour buffers of (height, width) samples, reused while the
-    size stays the same.
+    size stays the same, and their memory reused for a smaller size (``resize``).
 
     Colours go straight to 8 bits when nothing is left to do with them (one sample per
     pixel, linear output): ``direct``. Otherwise they are kept as float32 in ``colour``
     for the resolve (supersample average, sRGB encoding)."""
 
     def __init__(self, width: int, height: int):
-        self.width, self.height = width, height
-        self._vis = VisBuffer.cleared(height, width)
-        self.depth, self.vis_tri, self.vis_l1, self.vis_l2, _ = self._vis
-        self._colour = None
+        self._memory = _Memory()
         self.direct = True
         self.image = None
+        self.resize(width, height)
+
+    def resize(self, width: int, height: int) -> None:
+        """Buffers of a new size, nothing drawn, in the memory of the old ones where it fits."""
+        self.width, self.height = width, height
+        self._vis = VisBuffer.cleared(height, width, self._memory)
+        self.depth, self.vis_tri, self.vis_l1, self.vis_l2, _ = self._vis
+        self._colour = None
         self._background = None  # (rgb, Background) of the last frame
 
     def begin(self, direct: bool) -> None:
@@ -83,7 +117,7 @@ class Framebuffer:
         if direct:
             self.image = np.empty((self.height, self.width, 3), np.uint8)
         elif self._colour is None:
-            self._colour = np.empty((self.height, self.width, 3), np.float32)
+            self._colour = self._memory.view("colour", np.float32, (self.height, self.width, 3))
 
     @property
     def colour(self) -> np.ndarray | None:

@@ -247,8 +247,10 @@ class Renderer:
 
     def _buffers(self, width: int, height: int) -> Framebuffer:
         fb = self._framebuffer
-        if fb is None or (fb.width, fb.height) != (width, height):
+        if fb is None:
             fb = self._framebuffer = Framebuffer(width, height)
+        elif (fb.width, fb.height) != (width, height):
+            fb.resize(width, height)
         return fb
 
     def _render(self, frame: Frame) -> np.ndarray:
