@@ -1,6 +1,6 @@
 """The viewer's frame size during a gesture (viewer/frame_size.py): full size while
-full-size frames keep within the budget, reduced by the closed-form factor while they do
-not, a full-size frame again every PROBE_EVERY frames, and a size that settles where a
+full-size frames keep within REDUCE_OVER budgets, reduced by the closed-form factor while
+they do not, a full-size frame again every PROBE_EVERY frames, and a size that settles where a
 frame's cost meets the budget."""
 import math
 
@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from shadelab.viewer.frame_size import BUDGET_MS, FULL_FRAMES_KEPT, MIN_FACTOR, PROBE_EVERY, FrameSizer
+from shadelab.viewer.frame_size import BUDGET_MS, FULL_FRAMES_KEPT, MIN_FACTOR, PROBE_EVERY, REDUCE_OVER, FrameSizer
 
 FULL = (1920, 1080)
 
@@ -31,13 +31,13 @@ def test_at_rest_and_before_any_frame_it_is_full_size():
     assert sizer.size(FULL, True) != FULL
 
 
-@given(ms=st.floats(0.5, BUDGET_MS))
-def test_full_size_frames_within_the_budget_stay_full_size(ms):
+@given(ms=st.floats(0.5, BUDGET_MS * REDUCE_OVER))
+def test_full_size_frames_not_clearly_over_the_budget_stay_full_size(ms):
     sizer = FrameSizer()
     assert all(size == FULL for size in drawn(sizer, lambda a: ms, 40))
 
 
-@given(ms=st.floats(BUDGET_MS * 1.01, 1000.0), w=st.integers(16, 4000), h=st.integers(16, 3000))
+@given(ms=st.floats(BUDGET_MS * REDUCE_OVER * 1.01, 1000.0), w=st.integers(16, 4000), h=st.integers(16, 3000))
 def test_a_slow_full_size_frame_reduces_the_next_by_the_square_root_of_budget_over_time(ms, w, h):
     sizer = FrameSizer()
     sizer.observe((w, h), (w, h), ms)
@@ -64,18 +64,18 @@ def test_reduced_frames_are_interrupted_by_a_full_size_one_that_measures_it_agai
     sizer.observe(FULL, FULL, 40.0)
     sizes = drawn(sizer, lambda a: 20.0 * a, PROBE_EVERY + 1)  # reduced frames: fast
     assert all(s != FULL for s in sizes[:PROBE_EVERY]) and sizes[PROBE_EVERY] == FULL
-    # That frame took 20 ms and the median of 40 and 20 is over the budget: reduced again.
-    assert sizer.size(FULL, True) != FULL
-    # Two more full-size measurements at 12 ms bring the median within it: full size from then on.
-    for _ in range(2):
-        drawn(sizer, lambda a: 20.0 * a, PROBE_EVERY)
-        sizer.observe(FULL, FULL, 12.0)
-    assert sizer.full_ms == 12.0
+    # That frame took 20 ms and the median of 40 and 20 is over REDUCE_OVER budgets: reduced again.
+    assert sizer.full_ms > BUDGET_MS * REDUCE_OVER and sizer.size(FULL, True) != FULL
+    # Eight reduced frames later, one more at full size, 12 ms, brings the median of
+    # (40, 20, 12) to 20 ms, within REDUCE_OVER budgets: full size from then on.
+    assert all(s != FULL for s in drawn(sizer, lambda a: 20.0 * a, PROBE_EVERY))
+    sizer.observe(FULL, FULL, 12.0)
+    assert sizer.full_ms == 20.0
     assert all(s == FULL for s in drawn(sizer, lambda a: 12.0, 30))
 
 
 @settings(deadline=None)
-@given(cost=st.floats(BUDGET_MS * 1.05, 15 * BUDGET_MS), fixed=st.floats(0.0, 0.5 * BUDGET_MS))
+@given(cost=st.floats(BUDGET_MS * REDUCE_OVER * 1.05, 15 * BUDGET_MS), fixed=st.floats(0.0, 0.5 * BUDGET_MS))
 def test_reduced_frames_settle_where_their_cost_meets_the_budget(cost, fixed):
     # A frame costs fixed + (cost - fixed) x its area fraction; full size is over the budget.
     ms = lambda a: fixed + (cost - fixed) * a

@@ -11,17 +11,26 @@ drag showed under one full-size frame a second that way, and 78-80 when forced t
 size (benchmarks/bench_llvmpipe.py's drag, 2026-12-20). So while reduced, every
 ``PROBE_EVERY``-th frame is drawn at full size again to measure it afresh, and the
 decision follows the median of the last few full-size frames, which one hiccup (a
-garbage collection, a dock's first draw) does not move. No Qt here: the viewport and
-window hold one and ask it."""
+garbage collection, a dock's first draw) does not move.
+
+Frames are reduced only once full-size ones fall clearly behind the budget (a median over
+``REDUCE_OVER`` times it, under 48 frames a second), not as soon as they exceed it. Near
+the budget a reduced frame costs about what a full one does: its enlargement on screen
+holds the GIL 3-4 ms (QPainter's smooth scaling), which the render thread waits for. On
+the 2-core VM, dragging 1920 x 1080 / 512 segments, whose full-size frames took 9-15 ms
+(medians of 3-s drags), reducing at the budget gave 23-90 full-size frames a second and
+reduced frames of 12-17 ms; never reducing gave 73-102 (3 alternated processes of 3
+drags each, 2026-12-20). No Qt here: the viewport and window hold one and ask it."""
 from __future__ import annotations
 
 import math
 from collections import deque
 from statistics import median
 
-__all__ = ["FrameSizer", "BUDGET_MS", "MIN_FACTOR", "PROBE_EVERY", "FULL_FRAMES_KEPT"]
+__all__ = ["FrameSizer", "BUDGET_MS", "REDUCE_OVER", "MIN_FACTOR", "PROBE_EVERY", "FULL_FRAMES_KEPT"]
 
 BUDGET_MS = 16.0  # aim for 60 frames per second while the user drags
+REDUCE_OVER = 1.3  # reduce once full-size frames take this many budgets (20.8 ms), then aim for the budget
 MIN_FACTOR = 0.25  # a reduced frame keeps at least a quarter of each side
 PROBE_EVERY = 8  # at most this many reduced frames in a row; then one at full size re-measures it
 FULL_FRAMES_KEPT = 3  # the decision is the median of this many latest full-size frame times
@@ -45,7 +54,8 @@ class FrameSizer:
     def size(self, full: tuple[int, int], interacting: bool) -> tuple[int, int]:
         w, h = full
         full_ms = self.full_ms
-        if not interacting or full_ms is None or full_ms <= self.budget_ms or self._reduced_run >= PROBE_EVERY:
+        if (not interacting or full_ms is None or full_ms <= self.budget_ms * REDUCE_OVER
+                or self._reduced_run >= PROBE_EVERY):
             return w, h
         return max(1, int(w * self._factor)), max(1, int(h * self._factor))
 
@@ -54,11 +64,11 @@ class FrameSizer:
             return
         if tuple(size) == tuple(full):
             self._full_ms.append(ms)
-            self._reduced_run = 0
-            if self._factor >= 1.0 or self.full_ms <= self.budget_ms:
+            reducing, self._reduced_run = self._reduced_run > 0, 0
+            if not reducing or self.full_ms <= self.budget_ms * REDUCE_OVER:
                 # A fresh start for the reduced size: the factor at which a full-size
-                # frame's time, scaled by area, meets the budget. Between reductions the
-                # factor is kept: the reduced frames have found a better one since.
+                # frame's time, scaled by area, meets the budget. Between reduced frames
+                # the factor is kept: they have found a better one since.
                 self._factor = _clamp(math.sqrt(self.budget_ms / self.full_ms))
             return
         self._reduced_run += 1
