@@ -26,6 +26,7 @@ import platform
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -169,11 +170,18 @@ def viewer_drag_fps(width=800, height=600, segments=None, seconds=3.0, rounds=3)
     """``rounds`` drags of ``_drag_once`` in one process of its own, set up as ``shadelab
     view`` sets up its own (viewer.app.prepare_process: OpenMP's threads sleep between
     loops, which OpenMP reads once, when numba first starts it: this process has started
-    it for the renderer's rows). ``fps`` and ``full_size_fps`` are the rounds' medians."""
+    it for the renderer's rows). ``fps`` and ``full_size_fps`` are the rounds' medians.
+
+    The window's settings are the child's own (XDG_CONFIG_HOME, a new directory, as in
+    first_frame.py): the user's saved layout (which docks are open, and how large) would
+    change what the drag measures, and closing the window would overwrite it with the
+    benchmark's."""
     job = json.dumps([width, height, segments, seconds, rounds])
-    env = dict(os.environ, QT_QPA_PLATFORM=os.environ.get("QT_QPA_PLATFORM", "offscreen"))
-    child = subprocess.run([sys.executable, __file__, "--viewer-child", job], capture_output=True, text=True,
-                           check=True, env=env)
+    with tempfile.TemporaryDirectory(prefix="shadelab-bench-") as config:
+        env = dict(os.environ, QT_QPA_PLATFORM=os.environ.get("QT_QPA_PLATFORM", "offscreen"),
+                   XDG_CONFIG_HOME=config)
+        child = subprocess.run([sys.executable, __file__, "--viewer-child", job], capture_output=True, text=True,
+                               check=True, env=env)
     return json.loads(child.stdout.strip().splitlines()[-1])
 
 
