@@ -103,7 +103,7 @@ def _field_of(widget):
 
 
 class FieldGuard(QObject):
-    """One event filter for the fields of ``scroller`` (``watch``):
+    """One event filter for the fields of ``scroller`` (the panel):
 
     - shortcuts fire wherever the focus is, except that a focused text field keeps the
       keys a number is typed and edited with (digits, '.', 'e', signs, the cursor keys);
@@ -115,13 +115,11 @@ class FieldGuard(QObject):
     def __init__(self, home, scroller):
         super().__init__(home)
         self.home, self.scroller = home, scroller
-
-    def watch(self, panel) -> None:
-        """Filter the events of the panel's fields and their line edits (all made with the
-        panel). Not the whole application's: an application filter is a Python call, with
-        the GIL, for every event anywhere (3,500 a second while a drag draws 80 frames),
-        and the render thread needs the GIL between its kernels."""
-        for widget in panel.findChildren(QWidget):
+        # The panel's fields and their line edits only (all made with the panel), not the
+        # whole application's events: an application filter is a Python call, with the
+        # GIL, for every event anywhere (3,500 a second while a drag draws 80 frames), and
+        # the render thread needs the GIL between its kernels.
+        for widget in scroller.findChildren(QWidget):
             if isinstance(widget, (QLineEdit, QAbstractSpinBox, QComboBox)):
                 widget.installEventFilter(self)
 

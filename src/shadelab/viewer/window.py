@@ -75,14 +75,13 @@ class MainWindow(QMainWindow):
         dock.setFeatures(QDockWidget.DockWidgetMovable | QDockWidget.DockWidgetFloatable)
         self.addDockWidget(Qt.RightDockWidgetArea, dock)
         self.guard = FieldGuard(self.viewport, self.panel)
-        self.guard.watch(self.panel)
         self.state_label, self.refusal_label = QLabel(), QLabel()
         self.refusal_label.setStyleSheet("color: #e0443e;")
         self.statusBar().addPermanentWidget(self.refusal_label)
         self.statusBar().addPermanentWidget(self.state_label, 1)
         self._rest = QTimer(self, singleShot=True, interval=_REST_MS)
         self._rest.timeout.connect(self._refine)
-        self._shown_result = None  # the frame shown whose panel and status line are not yet
+        self._shown_result = None  # (result, at full size) shown, its panel and status line not yet refreshed
         self._gesture_refresh = QTimer(self, singleShot=True, interval=_GESTURE_REFRESH_MS)
         self._gesture_refresh.timeout.connect(self._refresh_shown)
         self.plots = PlotsDock.install(self)  # lobe and albedo of the material on screen
