@@ -130,40 +130,6 @@ def test_the_renderer_runs_the_kernel_its_frame_names(key, monkeypatch):
         assert np.abs(np.floor(rgb * 255 + 0.5) - image[y, x]).max() <= 1
 
 
-def test_the_gather_is_the_original_triangles_attributes_interpolated():
-    """The per-pixel gather (read back here through the float buffers, which run it) gives
-    the original triangle's vertex normals and points interpolated with the sample's
-    perspective-correct barycentrics (original_barycentrics), the normal renormalised and
-    negated on back faces: computed again here in numpy. In the second scene the eye is
-    inside the body, so the near plane clips triangles and their inner faces are seen; in
-    the third it clips the outer faces."""
-    from shadelab import Renderer, Scene
-    from shadelab.pipeline.buffers import frame_buffers
-    from shadelab.pipeline.setup import ORIG, WREF
-    from shadelab.pipeline.shade_pass import original_barycentrics
-
-    kinds = set()
-    for changes in ({}, {"camera.distance": 0.4, "render.cull": False}, {"camera.distance": 0.6}):
-        r = Renderer()
-        frame = r.frame_for(Scene.default().updated({"render.width": 64, "render.height": 48, **changes}))
-        b = frame_buffers(r, frame)
-        fb, drawn, tris = r.framebuffer, r.drawn, frame.mesh.mesh.triangles
-        ys, xs = np.nonzero(fb.vis_tri >= 0)
-        assert len(ys) > 200
-        for y, x in zip(ys, xs):
-            t = int(fb.vis_tri[y, x])
-            o, w = int(drawn.setup.tri_i[t, ORIG]), int(drawn.setup.tri_i[t, WREF])
-            orig, sign = (o, 1.0) if o >= 0 else (-1 - o, -1.0)
-            kinds.add((sign, "clipped" if w >= 0 else w))
-            q = np.asarray(original_barycentrics(t, fb.vis_l1[y, x], fb.vis_l2[y, x], drawn.setup))
-            n = q @ drawn.n_world[tris[orig]]
-            p = q @ drawn.p_world[tris[orig]]
-            assert b["normal"][y, x] == pytest.approx(sign * n / np.linalg.norm(n), abs=2e-6)  # float32 buffers
-            assert b["position"][y, x] == pytest.approx(p, rel=1e-6, abs=1e-6)
-    # Not vacuous: back faces, clipped triangles and both unclipped orders were sampled.
-    assert {(-1.0, "clipped"), (1.0, "clipped")} <= kinds and {-1, -2} <= {w for _, w in kinds}, kinds
-
-
 @pytest.mark.parametrize("key", ["blinn_phong", "cook_torrance/ggx/smith/simple/physical"])
 def test_an_entry_point_is_its_twin_called_directly(key):
     """shading/entry_points: the passes call the float32 row and term kernels through

@@ -183,6 +183,10 @@ def test_dragging_the_marker_moves_the_light(window):
 CONTEXT = {
     "material.shininess": {"material.model": "phong"},
     "material.roughness": {}, "material.f0": {"material.fresnel": "schlick"},
+    # Schlick with n.v against v.h (the next choice): they part where the light is far
+    # from the eye, and show where f0 is small (at the default light they differed by one
+    # level at a few pixels, or none: too fine an edge for a test of the control).
+    "material.fresnel": {"material.f0": 0.05, "light.position": [5.0, 0.0, 0.0]},
     "render.cull": {"camera.distance": 0.05},
     "tessellation.segments": {"tessellation.segments": 12},
     "tessellation.tolerance": {"tessellation.tolerance": 0.004},

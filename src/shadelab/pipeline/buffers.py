@@ -1,7 +1,7 @@
 """Float buffers of a frame: what every pixel's colour was made of.
 
 The frame is rendered as the image is (same raster, same visibility buffer), then each
-covered pixel is read back through the shading pass's own gather (``_gather_row``) and
+covered pixel is read back through the shading pass's own gather (``gather_span``) and
 the Frame's shader: the row kernel ``shade_samples`` for the colour, its twin
 ``shade_terms`` (shading/term_kernel.py) for the terms, both in float32 as the pass lights
 (shading/single.py) and through the same entry points (shading/entry_points.py); flat
@@ -36,7 +36,8 @@ from .frame import FLAT, GOURAUD, Frame
 from .framebuffer import resolve
 from .setup import ORIG
 from .tonemap import tone_map_rows
-from .shade_pass import Surface, _gather_row, _original, _weights, per_pixel_inputs, row_scratch
+from .attribute_planes import gather_span, gathered, original_of
+from .shade_pass import Surface, _weights, per_pixel_inputs
 from .vertex_stage import transform_directions, transform_points
 
 __all__ = ["frame_buffers", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
@@ -58,36 +59,40 @@ class ReadBack(NamedTuple):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _read_back(vis, setup, corners, entries, frame, out):
+def _read_back(vis, setup, planes, entries, frame, out):
     """Every covered pixel into ``out`` (a ReadBack), row by row as shade_per_pixel runs:
-    the same gather, the same float32 row kernel on the same rows (so the same rounding),
-    in the same SingleFrame ``frame``; the points are put back into world space.
-    ``entries``: the (lit, terms) entry points of the frame's key (shading/entry_points.py)."""
+    the same gather from the same attribute planes, the same float32 row kernel (so the
+    same rounding), in the same SingleFrame ``frame``; the points are put back into world
+    space. ``entries``: the (lit, terms) entry points of the frame's key
+    (shading/entry_points.py)."""
     lit_at, terms_at = entries
     params, origin, inv_scale = frame.params, frame.origin, 1.0 / frame.scale
     out_q, out_n, out_p, out_terms, out_lit = out.q, out.n, out.p, out.terms, out.lit
-    height, width = vis.tri.shape
-    row = row_scratch(width)
-    columns, normals, points = row.columns, row.normals, row.points
-    lit = np.empty((3, width), np.float32)
-    terms = np.empty((N_TERM_ROWS, width), np.float32)
+    height = vis.tri.shape[0]
+    scratch = gathered()
+    columns, normals, points = scratch.columns, scratch.normals, scratch.points
+    lit = np.empty(normals.shape, np.float32)
+    terms = np.empty((N_TERM_ROWS, normals.shape[1]), np.float32)
     k = 0
     for y in range(height):
-        count = _gather_row(vis, corners, y, row)
-        call_rows(lit_at, params, count, normals, points, lit)
-        call_rows(terms_at, params, count, normals, points, terms)
-        for i in range(count):
-            x = columns[i]
-            t = vis.tri[y, x]
-            orig, _ = _original(setup.tri_i, t)
-            q0, q1, q2 = _weights(t, vis.l1[y, x], vis.l2[y, x], setup.tri_i, setup.tri_f, setup.weights)
-            out_q[0, k], out_q[1, k], out_q[2, k], out_q[3, k] = orig + 0.0, q0, q1, q2
-            for c in range(3):
-                out_n[c, k], out_lit[c, k] = normals[c, i], lit[c, i]
-                out_p[c, k] = origin[c] + points[c, i] * inv_scale
-            for r in range(N_TERM_ROWS):
-                out_terms[r, k] = terms[r, i]
-            k += 1
+        x, last = vis.spans[y, 0], vis.spans[y, 1]
+        while x <= last:
+            count, x = gather_span(vis, planes, y, x, last, scratch)
+            call_rows(lit_at, params, count, normals, points, lit)
+            call_rows(terms_at, params, count, normals, points, terms)
+            for i in range(count):
+                column = columns[i]
+                t = vis.tri[y, column]
+                orig, _ = original_of(setup.tri_i, t)
+                q0, q1, q2 = _weights(t, vis.l1[y, column], vis.l2[y, column], setup.tri_i, setup.tri_f,
+                                      setup.weights)
+                out_q[0, k], out_q[1, k], out_q[2, k], out_q[3, k] = orig + 0.0, q0, q1, q2
+                for c in range(3):
+                    out_n[c, k], out_lit[c, k] = normals[c, i], lit[c, i]
+                    out_p[c, k] = origin[c] + points[c, i] * inv_scale
+                for r in range(N_TERM_ROWS):
+                    out_terms[r, k] = terms[r, i]
+                k += 1
 
 
 def _scalar_and_vectors(terms: np.ndarray) -> dict[str, np.ndarray]:
@@ -159,9 +164,9 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
     surface = Surface(data.mesh.triangles, data.mesh.triangle_polygon, drawn.p_world, drawn.n_world,
                       transform_directions(frame.world_from_model, data.polygon_normals),
                       np.zeros((2, 1, 3)), np.zeros((2, 1, 3)))
-    single_space, corners = per_pixel_inputs(frame.shader.params, drawn.setup, surface)
+    single_space, planes = per_pixel_inputs(frame, drawn, surface)
     key = frame.shader.key
-    call_fast(_read_back, vis, drawn.setup, corners, (lit_entry(key), terms_entry(key)), single_space, read)
+    call_fast(_read_back, vis, drawn.setup, planes, (lit_entry(key), terms_entry(key)), single_space, read)
     triangle = q[0].astype(np.int64)
     side = (drawn.setup.tri_i[vis.tri[mask], ORIG] < 0).astype(np.int64)
     polygon = data.mesh.triangle_polygon[triangle]
@@ -169,7 +174,13 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
         values, colour, normal = _flat_terms(frame, polygon, side)
     elif settings.interpolation == GOURAUD:
         values, colour = _gouraud_terms(frame, triangle, side, q[1:], drawn)
-        normal = n_px.T
+        # Gouraud's image weights its vertices with the raster's barycentrics q: its point
+        # and normal are those same weights' (the gather's are where the pixel's ray meets
+        # the plane; they differ by the vertices' snapping to 1/256 pixel).
+        corners = data.mesh.triangles[triangle]
+        p_px = np.einsum("ij,ijc->ci", q[1:].T, drawn.p_world[corners])
+        n_px = np.einsum("ij,ijc->ci", q[1:].T, drawn.n_world[corners]) * np.where(side == 1, -1.0, 1.0)
+        normal = _unit(n_px.T)
     else:
         values, colour, normal = _scalar_and_vectors(terms), lit.T, n_px.T
     p_view = transform_points(frame.view_from_world, p_px.T)

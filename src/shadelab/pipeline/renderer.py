@@ -299,8 +299,8 @@ class Renderer:
         if mode in (FLAT, GOURAUD):
             call_fast(shade_interpolated, fb.vis, setup, surface, fb.target, mode == FLAT, background)
         else:
-            single_space, corners = per_pixel_inputs(shader.params, setup, surface)
-            call_fast(shade_per_pixel, fb.vis, corners, fb.target, lit_entry(shader.key), single_space.params, tone,
+            single_space, planes = per_pixel_inputs(frame, self.drawn, surface)
+            call_fast(shade_per_pixel, fb.vis, planes, fb.target, lit_entry(shader.key), single_space.params, tone,
                       background, 4 * numba.get_num_threads())
 
     @staticmethod

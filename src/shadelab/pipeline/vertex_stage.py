@@ -3,10 +3,12 @@
 (polygon normals, centroids, edges)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numba import njit, prange
+
+from .attribute_planes import PlaneKeys, plane_keys
 
 __all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "vertex_stage"]
 
@@ -72,6 +74,16 @@ class MeshData:
     edge_faces: np.ndarray
     centre: np.ndarray
     radius: float
+    _keys: dict = field(default_factory=dict, repr=False)
+
+    def plane_keys(self, weighted: bool) -> PlaneKeys:
+        """The PlaneKeys (attribute_planes.py) for the mesh's weighted interpolation
+        normals (``weighted``) or its unit normals."""
+        keys = self._keys.get(weighted)
+        if keys is None:
+            mesh = self.mesh
+            keys = self._keys[weighted] = plane_keys(mesh, mesh.interpolation_normals if weighted else mesh.normals)
+        return keys
 
     @classmethod
     def of(cls, mesh, centre) -> "MeshData":
