@@ -63,6 +63,9 @@ FLOAT32 = {"_TINY": float(np.finfo(np.float32).tiny), "_HH_MIN": float(np.finfo(
 # Fast-math for the pixel loops, but without "no NaNs" and "no infinities": the guards
 # above compare against them, and the compiler must not assume them away.
 ROW_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
+# The overloads' options. forceinline: LLVM's inliner left the Cook-Torrance S out of the
+# row loop once its exp was fast_math's polynomial, and the call kept the loop scalar.
+_OVERLOAD_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "forceinline": True}
 
 
 def _field(light, name):
@@ -299,7 +302,7 @@ def specular_terms(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     raise NotImplementedError("specular_terms is numba-only: see shading.term_kernel")
 
 
-@overload(specular_terms, prefer_literal=True, jit_options={"error_model": "numpy", "fastmath": ROW_FASTMATH})
+@overload(specular_terms, prefer_literal=True, jit_options=_OVERLOAD_OPTIONS)
 def _specular_terms_overload(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     return _precision_of(nx, _terms_of(_literal_key("specular_terms", key)))
 
@@ -309,7 +312,7 @@ def specular(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     raise NotImplementedError("specular is numba-only: use specular_factor")
 
 
-@overload(specular, prefer_literal=True, jit_options={"error_model": "numpy", "fastmath": ROW_FASTMATH})
+@overload(specular, prefer_literal=True, jit_options=_OVERLOAD_OPTIONS)
 def _specular_overload(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     return _precision_of(nx, _specular_of(_literal_key("specular", key)))
 

@@ -12,7 +12,8 @@ recompiles the kernel's own source with
   a constant or literal that float32 cannot hold as a normal number (1e-300 rounds to 0)
   is an error here, so that no guard silently becomes 0;
 - every lighting kernel it calls (a numba dispatcher of TWINNED_MODULES) replaced by its
-  own twin, made the same way. The overloads ``models.specular`` and ``specular_terms``
+  own twin, made the same way, or by the float32 version its module's ``SINGLE``
+  mapping names (terms.py: the vectorisable exp2, log2 and exp of fast_math.py). The overloads ``models.specular`` and ``specular_terms``
   return the twin of the terms they put together (plain functions, compiled where they are
   called) when their arguments are float32.
 
@@ -88,6 +89,7 @@ def _single_globals(py_func) -> dict:
     float constants as float32, twinned kernels as their twins."""
     module = sys.modules[py_func.__module__]
     overrides = getattr(module, "FLOAT32", {})
+    own_twins = getattr(module, "SINGLE", {})
     names = dict(py_func.__globals__)
     if py_func.__closure__:
         names.update(zip(py_func.__code__.co_freevars, (c.cell_contents for c in py_func.__closure__)))
@@ -96,6 +98,8 @@ def _single_globals(py_func) -> dict:
         value = names.get(name)
         if name in overrides:
             out[name] = np.float32(overrides[name])
+        elif name in own_twins:  # a kernel whose float32 version the module writes itself
+            out[name] = own_twins[name]
         elif isinstance(value, float):
             out[name] = _as_single(value, f"{py_func.__module__}.{name}")
         elif _is_twinned(value):

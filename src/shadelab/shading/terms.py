@@ -11,6 +11,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .fast_math import exp2_f32, exp_f32, log2_f32
+
 __all__ = ["pow01", "d_beckmann_text", "d_beckmann", "d_ggx", "g_v_cavity", "g1_smith_ggx", "g1_smith_beckmann",
            "f_schlick", "f_simple", "M_MIN"]
 
@@ -31,7 +33,30 @@ _F32_TINY = float(np.finfo(np.float32).tiny)
 FLOAT32 = {"_C2_MIN": _F32_TINY, "_POSITIVE_MIN": _F32_TINY}
 
 
-@njit(cache=True, error_model="numpy")
+# The terms' transcendental functions: libm's in float64; in the float32 twins, which
+# light the image, fast_math's (SINGLE: single.py puts them in the twins' place), so that
+# the row loops vectorise (a libm call kept them scalar).
+@njit(cache=True, error_model="numpy", inline="always")
+def _log2(x):
+    return math.log2(x)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _exp2(t):
+    return 2.0 ** t  # LLVM makes 2 ** t a call to exp2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _exp(x):
+    return math.exp(x)
+
+
+SINGLE = {"_log2": log2_f32, "_exp2": exp2_f32, "_exp": exp_f32}
+
+
+# Inlined in numba's IR: with fast_math's polynomials in the twins, LLVM no longer inlined
+# the call itself, and a call in the row loop keeps it scalar.
+@njit(cache=True, error_model="numpy", inline="always")
 def pow01(x, y):
     """x ** y for x in [0, 1] and y >= 0, as exp2(y log2 x) (0 ** 0 = 1, as pow).
 
@@ -39,21 +64,19 @@ def pow01(x, y):
     AMD VM, log2 and exp2 together 17 (the row loops are bound by these calls). The
     relative error grows with |t| = |log2 of the result|: at most (|t| + 2) 2^-52, under
     2.4e-13 for every normal result. Where x = 0, t is -inf or NaN, and is not used."""
-    t = y * math.log2(x)
-    value = 2.0 ** t  # LLVM makes 2 ** t a call to exp2
+    t = y * _log2(x)
+    value = _exp2(t)
     return value if x > 0.0 else (1.0 if y == 0.0 else 0.0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")  # as pow01
 def _beckmann_shape(c, m):
     """exp((c^2 - 1) / (m^2 c^2)) / (m^2 c^4), and 0 where c <= 0 or the exponential is 0."""
     inv_m2 = 1.0 / max(m, M_MIN) ** 2
     c2 = c * c
     inv_c2 = 1.0 / max(c2, _C2_MIN)
     x = (c2 - 1.0) * inv_m2 * inv_c2
-    # libm's exp: measured faster in the row loops than a polynomial written to vectorise
-    # (that made the loop too large for LLVM to vectorise at all).
-    value = math.exp(max(x, _EXP_FLOOR)) * inv_m2 * inv_c2 * inv_c2
+    value = _exp(max(x, _EXP_FLOOR)) * inv_m2 * inv_c2 * inv_c2
     return value if c > 0.0 and x > _EXP_FLOOR else 0.0
 
 
