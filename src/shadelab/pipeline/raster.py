@@ -75,6 +75,25 @@ def _clamp_span(value, step, inv_step, lo, hi):
     return lo, hi
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _fill_span(depth, tri, l1s, l2s, lo, n, t, z0, dz1, dz2, l1_lo, l2_lo, dl1, dl2):
+    """The depth test and the writes over n columns of one row from column lo: every
+    column read and written back, the winner chosen by selects, so that the loop has no
+    branch and LLVM vectorises it."""
+    at = np.uint64(lo)  # unsigned: numba's negative-index wrap would hide the stride from LLVM
+    for k in range(n):
+        i = at + np.uint64(k)
+        l1 = l1_lo + dl1 * k
+        l2 = l2_lo + dl2 * k
+        z = np.float32(z0 + l1 * dz1 + l2 * dz2)
+        d, old = depth[i], tri[i]
+        win = (z < d) | ((z == d) & (t < old))
+        depth[i] = z if win else d
+        tri[i] = t if win else old
+        l1s[i] = np.float32(l1) if win else l1s[i]
+        l2s[i] = np.float32(l2) if win else l2s[i]
+
+
 @njit(cache=True, error_model="numpy")
 def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, vis):
     depth, vis_tri, vis_l1, vis_l2, spans = vis.depth, vis.tri, vis.l1, vis.l2, vis.spans
@@ -122,19 +141,12 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, vis):
         if lo <= hi:
             spans[row, 0] = min(spans[row, 0], lo)
             spans[row, 1] = max(spans[row, 1], hi)
-            # Barycentrics from the unbiased edge values, stepped along the row.
-            l1 = float(e1 - b1 + s1 * lo) * inv_area
-            l2 = float(e2 - b2 + s2 * lo) * inv_area
-            for i in range(lo, hi + 1):
-                z = np.float32(z0 + l1 * dz1 + l2 * dz2)
-                d = depth[row, i]
-                if z < d or (z == d and t < vis_tri[row, i]):
-                    depth[row, i] = z
-                    vis_tri[row, i] = t
-                    vis_l1[row, i] = l1
-                    vis_l2[row, i] = l2
-                l1 += dl1
-                l2 += dl2
+            # Barycentrics from the unbiased edge values at the span's first column, then
+            # per column as first + step * k (not summed: no chain from column to column).
+            l1_lo = float(e1 - b1 + s1 * lo) * inv_area
+            l2_lo = float(e2 - b2 + s2 * lo) * inv_area
+            _fill_span(depth[row], vis_tri[row], vis_l1[row], vis_l2[row], lo, hi - lo + 1, t, z0, dz1, dz2,
+                       l1_lo, l2_lo, dl1, dl2)
         e0 += r0
         e1 += r1
         e2 += r2
