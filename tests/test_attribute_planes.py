@@ -145,14 +145,15 @@ def _gather_all(vis, planes):
     return out
 
 
-def test_ill_conditioned_planes_fall_back_to_the_rasters_interpolation():
+@pytest.mark.parametrize("changes", [{}, {"camera.distance": 0.6}])  # the second clips the triangles seen
+def test_ill_conditioned_planes_fall_back_to_the_rasters_interpolation(changes):
     """Where a key's representative triangle is degenerate in window space (here made so:
     its three vertices given one clip position), each of the key's set-up triangles gets
     planes of its own: the raster's perspective-correct barycentric interpolation
-    (original_barycentrics, from the visibility buffer's l1, l2); the other keys keep
-    their shared planes."""
+    (original_barycentrics, from the visibility buffer's l1, l2), clipped triangles
+    included; the other keys keep their shared planes."""
     r = Renderer()
-    frame = r.frame_for(Scene.default().updated({"render.width": 160, "render.height": 120}))
+    frame = r.frame_for(Scene.default().updated({"render.width": 160, "render.height": 120, **changes}))
     r.render_frame(frame)
     vis, setup, tris = r.framebuffer.vis, r.drawn.setup, frame.mesh.mesh.triangles
     planes, space, keys = _planes_of(r, frame)
@@ -171,7 +172,7 @@ def test_ill_conditioned_planes_fall_back_to_the_rasters_interpolation():
     # Keys whose own representative shares a moved vertex change too: left out below.
     touched = np.isin(tris[keys.representative], tris[rep]).any(axis=1)
     ys, xs = np.nonzero(vis.tri >= 0)
-    on_key, elsewhere = 0, 0
+    on_key, elsewhere, clipped = 0, 0, 0
     for y, x in zip(ys, xs):
         t = int(vis.tri[y, x])
         o = int(setup.tri_i[t, ORIG])
@@ -179,6 +180,7 @@ def test_ill_conditioned_planes_fall_back_to_the_rasters_interpolation():
         n_got, p_got = got[y, x]
         if keys.key[orig_t] == key:
             on_key += 1
+            clipped += int(setup.tri_i[t, WREF] >= 0)
             q = np.asarray(original_barycentrics(t, vis.l1[y, x], vis.l2[y, x], setup))
             n = sign * (q @ r.drawn.n_world[tris[orig_t]])
             p = (q @ r.drawn.p_world[tris[orig_t]] - space.origin) * space.scale
@@ -188,6 +190,7 @@ def test_ill_conditioned_planes_fall_back_to_the_rasters_interpolation():
             elsewhere += 1
             assert np.array_equal(n_got, shared[y, x][0]) and np.array_equal(p_got, shared[y, x][1])
     assert on_key > 50 and elsewhere > 50
+    assert (clipped > 0) == bool(changes)  # not vacuous: clipped triangles fell back too
     assert len(fallback.planes) > len(planes.planes)  # rows of their own
 
 

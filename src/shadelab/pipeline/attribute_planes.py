@@ -146,109 +146,98 @@ def original_of(tri_i, t):
     return orig, 0
 
 
-@njit(cache=True, error_model="numpy")
-def setup_vertex(t, k, setup, surface, out):
-    """Set-up triangle t's vertex k: its normal (negated on a back face) and world point,
-    resolved through the clipping weights onto the original triangle, into out[0:6]."""
-    tri_i, weights, tris = setup.tri_i, setup.weights, surface.triangles
-    nrm, pos = surface.n_world, surface.p_world
-    orig, side = original_of(tri_i, t)
-    sign = -1.0 if side == 1 else 1.0
-    w = tri_i[t, WREF]
-    if w < 0:  # unclipped: set-up vertex k is the original's vertex j (-2: 1 and 2 swapped)
-        v = tris[orig, 3 - k if w == -2 and k > 0 else k]
-        for c in range(3):
-            out[c] = sign * nrm[v, c]
-            out[3 + c] = pos[v, c]
-        return
-    a0, a1, a2 = weights[w, k, 0], weights[w, k, 1], weights[w, k, 2]
-    i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
-    for c in range(3):
-        out[c] = sign * (a0 * nrm[i0, c] + a1 * nrm[i1, c] + a2 * nrm[i2, c])
-        out[3 + c] = a0 * pos[i0, c] + a1 * pos[i1, c] + a2 * pos[i2, c]
+@njit(cache=True, error_model="numpy", inline="always")
+def _store_planes(planes, r, f, cx, cy, c1):
+    planes[r, 3 * f], planes[r, 3 * f + 1], planes[r, 3 * f + 2] = cx, cy, c1
 
 
+# The two solvers are written in scalars (no small arrays): numba's compile of this file is
+# part of the first-ever render's wait.
 @njit(cache=True, error_model="numpy")
 def _solve_key(rep, sign, surface, p_clip, frame, width, height, planes, r):
     """The planes of key triangle ``rep`` (side sign) into planes[r], solved in
     homogeneous window coordinates; False where they are ill-conditioned."""
     tris, nrm, pos = surface.triangles, surface.n_world, surface.p_world
     origin, scale = frame.origin, frame.scale
-    m = np.empty((3, 3))
-    row_scale = np.empty(3)
-    for j in range(3):
-        v = tris[rep, j]
-        xc, yc, wc = p_clip[v, 0], p_clip[v, 1], p_clip[v, 3]
-        # window x * w and y * w (transforms.window_from_ndc, times w), and w
-        m[j, 0], m[j, 1], m[j, 2] = (xc + wc) * 0.5 * width, (wc - yc) * 0.5 * height, wc
-        length = math.sqrt(m[j, 0] ** 2 + m[j, 1] ** 2 + m[j, 2] ** 2)
-        if not (length > 0.0 and length < math.inf):
-            return False
-        row_scale[j] = 1.0 / length
-        for c in range(3):
-            m[j, c] *= row_scale[j]
-    c00 = m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1]
-    c01 = m[1, 2] * m[2, 0] - m[1, 0] * m[2, 2]
-    c02 = m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0]
-    det = m[0, 0] * c00 + m[0, 1] * c01 + m[0, 2] * c02
+    v0, v1, v2 = tris[rep, 0], tris[rep, 1], tris[rep, 2]
+    # Rows: window x * w and y * w (transforms.window_from_ndc, times w), and w; each
+    # normalised (its equation scaled with it), so that the determinant is a sine.
+    a0, a1, a2 = (p_clip[v0, 0] + p_clip[v0, 3]) * 0.5 * width, (p_clip[v0, 3] - p_clip[v0, 1]) * 0.5 * height, p_clip[v0, 3]
+    b0, b1, b2 = (p_clip[v1, 0] + p_clip[v1, 3]) * 0.5 * width, (p_clip[v1, 3] - p_clip[v1, 1]) * 0.5 * height, p_clip[v1, 3]
+    c0, c1, c2 = (p_clip[v2, 0] + p_clip[v2, 3]) * 0.5 * width, (p_clip[v2, 3] - p_clip[v2, 1]) * 0.5 * height, p_clip[v2, 3]
+    sa = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    sb = math.sqrt(b0 * b0 + b1 * b1 + b2 * b2)
+    sc = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
+    if not (sa > 0.0 and sb > 0.0 and sc > 0.0 and sa < math.inf and sb < math.inf and sc < math.inf):
+        return False
+    sa, sb, sc = 1.0 / sa, 1.0 / sb, 1.0 / sc
+    a0, a1, a2, b0, b1, b2, c0, c1, c2 = a0 * sa, a1 * sa, a2 * sa, b0 * sb, b1 * sb, b2 * sb, c0 * sc, c1 * sc, c2 * sc
+    # The inverse's columns (the adjugate over the determinant): coefficients = inv @ values.
+    k00, k10, k20 = b1 * c2 - b2 * c1, b2 * c0 - b0 * c2, b0 * c1 - b1 * c0
+    det = a0 * k00 + a1 * k10 + a2 * k20
     if not abs(det) >= _MIN_SINE:
         return False
-    inv = np.empty((3, 3))  # the inverse: the adjugate over the determinant
-    inv[0, 0], inv[1, 0], inv[2, 0] = c00 / det, c01 / det, c02 / det
-    inv[0, 1] = (m[0, 2] * m[2, 1] - m[0, 1] * m[2, 2]) / det
-    inv[1, 1] = (m[0, 0] * m[2, 2] - m[0, 2] * m[2, 0]) / det
-    inv[2, 1] = (m[0, 1] * m[2, 0] - m[0, 0] * m[2, 1]) / det
-    inv[0, 2] = (m[0, 1] * m[1, 2] - m[0, 2] * m[1, 1]) / det
-    inv[1, 2] = (m[0, 2] * m[1, 0] - m[0, 0] * m[1, 2]) / det
-    inv[2, 2] = (m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]) / det
-    values = np.empty(3)
-    for f in range(7):
-        for j in range(3):  # vertex j's value of function f, scaled as its row was
-            v = tris[rep, j]
-            if f < 3:
-                value = sign * nrm[v, f]
-            elif f < 6:
-                value = (pos[v, f - 3] - origin[f - 3]) * scale
-            else:
-                value = 1.0
-            values[j] = value * row_scale[j]
-        for c in range(3):  # (cx, cy, c1) = inv @ values
-            planes[r, 3 * f + c] = inv[c, 0] * values[0] + inv[c, 1] * values[1] + inv[c, 2] * values[2]
+    k01, k11, k21 = a2 * c1 - a1 * c2, a0 * c2 - a2 * c0, a1 * c0 - a0 * c1
+    k02, k12, k22 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    inv_det = 1.0 / det
+    for f in range(7):  # vertex values of function f, each scaled as its row was
+        if f < 3:
+            u0, u1, u2 = sign * nrm[v0, f] * sa, sign * nrm[v1, f] * sb, sign * nrm[v2, f] * sc
+        elif f < 6:
+            o = origin[f - 3]
+            u0, u1, u2 = (pos[v0, f - 3] - o) * scale * sa, (pos[v1, f - 3] - o) * scale * sb, (pos[v2, f - 3] - o) * scale * sc
+        else:
+            u0, u1, u2 = sa, sb, sc
+        _store_planes(planes, r, f, (k00 * u0 + k01 * u1 + k02 * u2) * inv_det,
+                      (k10 * u0 + k11 * u1 + k12 * u2) * inv_det, (k20 * u0 + k21 * u1 + k22 * u2) * inv_det)
     planes[r, OX], planes[r, OY] = 0.0, 0.0
-    v0 = tris[rep, 0]
     for c in range(3):
         planes[r, ANCHOR + c] = (pos[v0, c] - origin[c]) * scale
     return True
 
 
 @njit(cache=True, error_model="numpy")
-def _fit_setup_triangle(t, setup, surface, frame, planes, r, corner):
+def _fit_setup_triangle(t, setup, surface, frame, planes, r):
     """Planes of set-up triangle t alone into planes[r]: the affine functions through its
     snapped window vertices of a/w and 1/w (1/w relative to its largest, as float32
-    needs), which is what its barycentric interpolation computes."""
-    tri_i, tri_f = setup.tri_i, setup.tri_f
-    origin, scale = frame.origin, frame.scale
+    needs), which is what its perspective-correct barycentric interpolation computes.
+    A vertex is resolved through the clipping weights onto the original triangle."""
+    tri_i, tri_f, weights, tris = setup.tri_i, setup.tri_f, setup.weights, surface.triangles
+    orig, side = original_of(tri_i, t)
+    sign = -1.0 if side == 1 else 1.0
+    w = tri_i[t, WREF]
     iw_max = max(tri_f[t, IW0], tri_f[t, IW0 + 1], tri_f[t, IW0 + 2])
     ox, oy = tri_i[t, X0] / SUB, tri_i[t, Y0] / SUB
     dx1, dy1 = tri_i[t, X0 + 2] / SUB - ox, tri_i[t, Y0 + 2] / SUB - oy
     dx2, dy2 = tri_i[t, X0 + 4] / SUB - ox, tri_i[t, Y0 + 4] / SUB - oy
-    det = dx1 * dy2 - dx2 * dy1  # twice the area: never 0 for a set-up triangle
-    u = np.empty((3, 7))
-    for k in range(3):
-        setup_vertex(t, k, setup, surface, corner)
-        iw = tri_f[t, IW0 + k] / iw_max
-        for c in range(3):
-            u[k, c] = corner[c] * iw
-            u[k, 3 + c] = (corner[3 + c] - origin[c]) * scale * iw
-        u[k, _IW] = iw
-        if k == 0:
-            for c in range(3):
-                planes[r, ANCHOR + c] = (corner[3 + c] - origin[c]) * scale
+    inv_det = 1.0 / (dx1 * dy2 - dx2 * dy1)  # twice the area: never 0 for a set-up triangle
+    i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
     for f in range(7):
-        d1, d2 = u[1, f] - u[0, f], u[2, f] - u[0, f]
-        planes[r, 3 * f] = (d1 * dy2 - d2 * dy1) / det
-        planes[r, 3 * f + 1] = (dx1 * d2 - dx2 * d1) / det
-        planes[r, 3 * f + 2] = u[0, f]
+        u0 = u1 = u2 = 0.0
+        for k in range(3):  # set-up vertex k's value of function f, times its relative 1/w
+            if w < 0:  # unclipped: the original's vertex j (-2: 1 and 2 swapped)
+                j = 3 - k if w == -2 and k > 0 else k
+                g0, g1, g2 = (1.0 if j == 0 else 0.0), (1.0 if j == 1 else 0.0), (1.0 if j == 2 else 0.0)
+            else:  # clipped: row k of the clipping weights over the original's vertices
+                g0, g1, g2 = weights[w, k, 0], weights[w, k, 1], weights[w, k, 2]
+            if f < 3:
+                value = sign * (g0 * surface.n_world[i0, f] + g1 * surface.n_world[i1, f] + g2 * surface.n_world[i2, f])
+            elif f < 6:
+                p = surface.p_world
+                value = (g0 * p[i0, f - 3] + g1 * p[i1, f - 3] + g2 * p[i2, f - 3] - frame.origin[f - 3]) * frame.scale
+                if k == 0:
+                    planes[r, ANCHOR + f - 3] = value
+            else:
+                value = 1.0
+            value *= tri_f[t, IW0 + k] / iw_max
+            if k == 0:
+                u0 = value
+            elif k == 1:
+                u1 = value
+            else:
+                u2 = value
+        d1, d2 = u1 - u0, u2 - u0
+        _store_planes(planes, r, f, (d1 * dy2 - d2 * dy1) * inv_det, (dx1 * d2 - dx2 * d1) * inv_det, u0)
     planes[r, OX], planes[r, OY] = ox, oy
 
 
@@ -261,7 +250,6 @@ def attribute_planes(setup, surface, keys, p_clip, frame, width, height):
     row_of = np.full(2 * keys.representative.shape[0], -1, np.int64)  # per key and side; -2: ill-conditioned
     row = np.empty(n, np.int32)
     planes = np.empty((n, PLANE_COLS))  # at most one row per set-up triangle
-    corner = np.empty(6)
     count = 0
     for t in range(n):
         if tri_i[t, ROW_LO] > tri_i[t, ROW_HI]:
@@ -277,7 +265,7 @@ def attribute_planes(setup, surface, keys, p_clip, frame, width, height):
                 r = count
             row_of[slot] = r if r >= 0 else -2
         if r < 0:  # the key's planes are ill-conditioned: this triangle's own
-            _fit_setup_triangle(t, setup, surface, frame, planes, count, corner)
+            _fit_setup_triangle(t, setup, surface, frame, planes, count)
             r = count
         if r == count:
             polygon = surface.triangle_polygon[orig]
