@@ -305,29 +305,38 @@ def _start(value):
     return np.float32(-_START_MAX)
 
 
+# forceinline (LLVM's): numba's own inlining does not reach a call inside a function it
+# inlines (_run), and a call left in the loop keeps it scalar.
+@njit(cache=True, error_model="numpy", forceinline=True)
+def _sample(i, s, nx, ny, nz, px, py, pz, uw, fx, fy, fz):
+    """Slot i of the scratch from the functions' values at a sample: the normal (n/w,
+    relative) renormalised, or the face's normal where it vanishes; the point divided by
+    the relative 1/w uw, clamped."""
+    inv = _ONE / uw
+    length = math.sqrt(nx * nx + ny * ny + nz * nz)
+    # The normal is n / w relative: its length against the floor in the same units.
+    ok = (length > max(_NORMAL_MIN * uw, _LENGTH_MIN)) & (length <= _NORMAL_MAX)  # no branch: it vectorises
+    scale = _ONE / (length if ok else _ONE)
+    s[_N[0] + i] = nx * scale if ok else fx
+    s[_N[1] + i] = ny * scale if ok else fy
+    s[_N[2] + i] = nz * scale if ok else fz
+    s[_P[0] + i] = min(max(px * inv, -_POINT_MAX), _POINT_MAX)
+    s[_P[1] + i] = min(max(py * inv, -_POINT_MAX), _POINT_MAX)
+    s[_P[2] + i] = min(max(pz * inv, -_POINT_MAX), _POINT_MAX)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _run(n, at, s, start, step, face):
     """n samples from slot ``at`` on: per function f, start[f] + step[f] * j, 1/w
-    relative to the run's first sample; the normal renormalised, the point divided."""
+    relative to the run's first sample."""
     s_nx, s_ny, s_nz, s_px, s_py, s_pz, s_w = start
     d_nx, d_ny, d_nz, d_px, d_py, d_pz, d_w = step
     fx, fy, fz = face
     for j in range(n):
-        i = at + np.uint64(j)  # unsigned: numba's negative-index wrap would hide the stride from LLVM
         jf = np.float32(j)
-        uw = max(s_w + d_w * jf, _W_MIN)
-        inv = _ONE / uw
-        nx, ny, nz = s_nx + d_nx * jf, s_ny + d_ny * jf, s_nz + d_nz * jf
-        length = math.sqrt(nx * nx + ny * ny + nz * nz)
-        # The normal is n / w relative: its length against the floor in the same units.
-        ok = (length > max(_NORMAL_MIN * uw, _LENGTH_MIN)) & (length <= _NORMAL_MAX)  # no branch: it vectorises
-        scale = _ONE / (length if ok else _ONE)
-        s[_N[0] + i] = nx * scale if ok else fx
-        s[_N[1] + i] = ny * scale if ok else fy
-        s[_N[2] + i] = nz * scale if ok else fz
-        s[_P[0] + i] = min(max((s_px + d_px * jf) * inv, -_POINT_MAX), _POINT_MAX)
-        s[_P[1] + i] = min(max((s_py + d_py * jf) * inv, -_POINT_MAX), _POINT_MAX)
-        s[_P[2] + i] = min(max((s_pz + d_pz * jf) * inv, -_POINT_MAX), _POINT_MAX)
+        # unsigned slot: numba's negative-index wrap would hide the stride from LLVM
+        _sample(at + np.uint64(j), s, s_nx + d_nx * jf, s_ny + d_ny * jf, s_nz + d_nz * jf, s_px + d_px * jf,
+                s_py + d_py * jf, s_pz + d_pz * jf, max(s_w + d_w * jf, _W_MIN), fx, fy, fz)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -366,10 +375,14 @@ def gather_span(vis, planes, y, x, last, scratch):
                          _start((rows[k, 9] * dx + rows[k, 10] * dy + rows[k, 11]) * rel),
                          _start((rows[k, 12] * dx + rows[k, 13] * dy + rows[k, 14]) * rel),
                          _start((rows[k, 15] * dx + rows[k, 16] * dy + rows[k, 17]) * rel), _ONE)
-                step = (_start(rows[k, 0] * rel), _start(rows[k, 3] * rel), _start(rows[k, 6] * rel),
-                        _start(rows[k, 9] * rel), _start(rows[k, 12] * rel), _start(rows[k, 15] * rel),
-                        _start(rows[k, 3 * _IW] * rel))
-                _run(n, np.uint64(count), s, start, step, face)
+                if n == 1:  # most runs between slivers: the loop's set-up and the steps skipped
+                    _sample(np.uint64(count), s, start[0], start[1], start[2], start[3], start[4], start[5], _ONE,
+                            face[0], face[1], face[2])
+                else:
+                    step = (_start(rows[k, 0] * rel), _start(rows[k, 3] * rel), _start(rows[k, 6] * rel),
+                            _start(rows[k, 9] * rel), _start(rows[k, 12] * rel), _start(rows[k, 15] * rel),
+                            _start(rows[k, 3 * _IW] * rel))
+                    _run(n, np.uint64(count), s, start, step, face)
             else:  # planes that cannot be evaluated here: the face's normal at its anchor
                 for j in range(n):
                     i = count + j
