@@ -13,8 +13,8 @@ the pixel centre's ray meets the polygon's plane (the raster's barycentrics are 
 vertices snapped to 1/256 pixel).
 
 A run of samples on one polygon is then one loop over the run with no per-sample lookup,
-which LLVM vectorises. The fan of thin triangles a cap is cut into, and the two triangles
-of a side quad, are one run where the triangles were many.
+which LLVM vectorises. The triangles a cap is cut into, and the two triangles of a side
+quad, are one run where they were many.
 
 Which polygons get one key (``PlaneKeys``): those whose vertex normals (the frame's,
 weighted along the generatrices or not: Frame.vertex_normals) and points are one affine
