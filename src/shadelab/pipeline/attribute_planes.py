@@ -38,7 +38,7 @@ from numba import njit
 
 from .setup import IW0, ORIG, ROW_HI, ROW_LO, SUB, WREF, X0, Y0
 
-__all__ = ["PlaneKeys", "plane_keys", "AttributePlanes", "attribute_planes", "Gathered", "gathered",
+__all__ = ["PlaneKeys", "plane_keys", "AttributePlanes", "attribute_planes", "original_of", "Gathered", "gathered",
            "gather_span", "GATHER", "PLANE_COLS"]
 
 # Samples gathered, lit and stored at a time. The scratch's rows lie GATHER apart in one
