@@ -14,6 +14,6 @@ def seen_world_points(renderer, ys, xs) -> np.ndarray:
         t = int(fb.vis_tri[y, x])
         orig = int(drawn.setup.tri_i[t, ORIG])
         orig = orig if orig >= 0 else -1 - orig
-        q = np.asarray(original_barycentrics(t, fb.vis_l1[y, x], fb.vis_l2[y, x], drawn.setup))
+        q = np.asarray(original_barycentrics(drawn.setup, t, x, y))
         out[i] = q @ drawn.p_world[tris[orig]]
     return out

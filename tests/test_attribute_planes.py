@@ -150,7 +150,7 @@ def test_ill_conditioned_planes_fall_back_to_the_rasters_interpolation(changes):
     """Where a key's representative triangle is degenerate in window space (here made so:
     its three vertices given one clip position), each of the key's set-up triangles gets
     planes of its own: the raster's perspective-correct barycentric interpolation
-    (original_barycentrics, from the visibility buffer's l1, l2), clipped triangles
+    (original_barycentrics, from the raster's edge functions at the sample), clipped triangles
     included; the other keys keep their shared planes."""
     r = Renderer()
     frame = r.frame_for(Scene.default().updated({"render.width": 160, "render.height": 120, **changes}))
@@ -181,7 +181,7 @@ def test_ill_conditioned_planes_fall_back_to_the_rasters_interpolation(changes):
         if keys.key[orig_t] == key:
             on_key += 1
             clipped += int(setup.tri_i[t, WREF] >= 0)
-            q = np.asarray(original_barycentrics(t, vis.l1[y, x], vis.l2[y, x], setup))
+            q = np.asarray(original_barycentrics(setup, t, x, y))
             n = sign * (q @ r.drawn.n_world[tris[orig_t]])
             p = (q @ r.drawn.p_world[tris[orig_t]] - space.origin) * space.scale
             assert np.abs(n_got - n / np.linalg.norm(n)).max() < 2e-6

@@ -20,8 +20,7 @@ def _draw_one(xa, ya, xb, yb):
     depth = np.ones((H, W), np.float32)
     vis = np.full((H, W), -1, np.int32)
     empty_i = np.zeros((1, 10), np.int32)
-    buffers = VisBuffer(depth, vis, np.zeros((H, W), np.float32), np.zeros((H, W), np.float32),
-                        np.tile([W, -1], (H, 1)))
+    buffers = VisBuffer(depth, vis, np.tile([W, -1], (H, 1)))
     draw_lines(p_clip, np.array([[0, 1]]), np.full((1, 2), -1), LineStyle(1, False, 0.0, np.ones(3, np.float32)),
                buffers, empty_i, np.zeros(1, np.int64), Target(colour, np.zeros((1, 1, 3), np.uint8), False))
     return colour[..., 0].astype(float)
@@ -129,7 +128,7 @@ def test_a_line_of_no_polygon_is_depth_tested_alone_and_reads_no_polygon_table()
 
     depth = np.full((2, 2), 0.25, np.float32)
     tri = np.array([[0, 5], [-1, 7]], np.int32)  # triangle 7 is far past a table of one entry
-    vis = VisBuffer(depth, tri, np.zeros((2, 2), np.float32), np.zeros((2, 2), np.float32), np.array([[0, 1], [0, 1]]))
+    vis = VisBuffer(depth, tri, np.array([[0, 1], [0, 1]]))
     tri_i = np.zeros((8, TRI_I_COLS), np.int32)
     tri_i[:, ORIG] = np.arange(8)
     no_table = np.zeros(0, np.int64)

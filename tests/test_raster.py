@@ -7,8 +7,9 @@ import numpy as np
 from hypothesis import given, strategies as st
 
 from shadelab.pipeline.framebuffer import VisBuffer
-from shadelab.pipeline.raster import band_layout, raster_bands
-from shadelab.pipeline.setup import GUARD, ROW_HI, ROW_LO, SUB, Bands, bin_triangles, setup_triangles
+from shadelab.pipeline.raster import band_layout, raster_bands, screen_barycentrics
+from shadelab.pipeline.setup import (GUARD, ROW_HI, ROW_LO, SUB, X0, Y0, X1, Y1, X2, Y2, Z0, Z1, Z2, Bands,
+                                     bin_triangles, setup_triangles)
 
 
 def rasterize(p_clip, tris, width, height, cull=False):
@@ -193,7 +194,30 @@ def test_buffers_reused_across_frames_hold_what_fresh_buffers_do(seed, counts, w
             raster_bands(setup, Bands(starts, entries, band, order), buffers)
         assert np.array_equal(reused.tri, fresh.tri)
         assert np.array_equal(reused.depth, fresh.depth)
-        drawn = fresh.tri >= 0
-        assert np.array_equal(reused.l1[drawn], fresh.l1[drawn]) and np.array_equal(reused.l2[drawn], fresh.l2[drawn])
         ys, xs = np.nonzero(reused.tri >= 0)
         assert (reused.spans[ys, 0] <= xs).all() and (xs <= reused.spans[ys, 1]).all()
+
+
+@given(st.integers(0, 2 ** 16), st.integers(1, 12), st.integers(3, 40), st.integers(3, 40))
+def test_screen_barycentrics_locate_each_drawn_sample_and_give_its_depth(seed, count, width, height):
+    """screen_barycentrics (which the raster keeps none of: the Gouraud pass and the float
+    buffers ask it) at every drawn sample: in float64, by a linear solve of the sample's
+    centre in the snapped window triangle, the same weights to 1e-9; inside the triangle;
+    and the raster's stored depth is the window depth these weights interpolate."""
+    rng = np.random.default_rng(seed)
+    p, tris = _random_triangles(rng, count)
+    setup = setup_triangles(p, tris, width, height, False)
+    band, order = band_layout(height, 2)
+    starts, entries = bin_triangles(setup.tri_i, band, len(order))
+    vis = VisBuffer.cleared(height, width)
+    raster_bands(setup, Bands(starts, entries, band, order), vis)
+    for y, x in zip(*np.nonzero(vis.tri >= 0)):
+        t = int(vis.tri[y, x])
+        ti, tf = setup.tri_i[t].astype(float), setup.tri_f[t]
+        v0, v1, v2 = (np.array([ti[a], ti[b]]) / SUB for a, b in ((X0, Y0), (X1, Y1), (X2, Y2)))
+        expected = np.linalg.solve(np.column_stack([v1 - v0, v2 - v0]), np.array([x + 0.5, y + 0.5]) - v0)
+        l1, l2 = screen_barycentrics(setup.tri_i, t, x, y)
+        assert np.allclose([l1, l2], expected, rtol=0, atol=1e-9)
+        assert min(l1, l2, 1.0 - l1 - l2) >= -1e-9
+        z = tf[Z0] + l1 * (tf[Z1] - tf[Z0]) + l2 * (tf[Z2] - tf[Z0])
+        assert abs(float(vis.depth[y, x]) - z) <= 1e-6 * max(1.0, abs(z))

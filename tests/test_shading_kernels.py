@@ -123,7 +123,7 @@ def test_the_renderer_runs_the_kernel_its_frame_names(key, monkeypatch):
     for y, x in list(zip(ys, xs))[::37]:
         t = int(fb.vis_tri[y, x])
         orig = int(drawn.setup.tri_i[t, ORIG])
-        q = np.asarray(original_barycentrics(t, fb.vis_l1[y, x], fb.vis_l2[y, x], drawn.setup))
+        q = np.asarray(original_barycentrics(drawn.setup, t, x, y))
         idx = mesh.triangles[orig]
         nrm = q @ drawn.n_world[idx]
         rgb = np.clip(shade(r.frame.shader.params, *(nrm / np.linalg.norm(nrm)), *(q @ drawn.p_world[idx])), 0, 1)

@@ -224,7 +224,7 @@ def test_the_float32_pass_draws_every_scene_scale_as_float64_lighting_does(chang
         t = int(fb.vis_tri[y, x])
         o = int(drawn.setup.tri_i[t, ORIG])
         orig, sign = (o, 1.0) if o >= 0 else (-1 - o, -1.0)
-        q = np.asarray(original_barycentrics(t, fb.vis_l1[y, x], fb.vis_l2[y, x], drawn.setup))
+        q = np.asarray(original_barycentrics(drawn.setup, t, x, y))
         n = sign * (q @ drawn.n_world[tris[orig]])
         rgb = np.clip(shade(r.frame.shader.params, *(n / np.linalg.norm(n)), *(q @ drawn.p_world[tris[orig]])), 0, 1)
         assert np.abs(np.floor(rgb * 255 + 0.5) - image[y, x]).max() <= 1, (y, x)

@@ -37,7 +37,7 @@ from .framebuffer import resolve
 from .setup import ORIG
 from .tonemap import tone_map_rows
 from .attribute_planes import gather_span, gathered, original_of
-from .shade_pass import Surface, _weights, per_pixel_inputs
+from .shade_pass import Surface, per_pixel_inputs, sample_weights
 from .vertex_stage import transform_directions, transform_points
 
 __all__ = ["frame_buffers", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
@@ -84,8 +84,7 @@ def _read_back(vis, setup, planes, entries, frame, out):
                 column = columns[i]
                 t = vis.tri[y, column]
                 orig, _ = original_of(setup.tri_i, t)
-                q0, q1, q2 = _weights(t, vis.l1[y, column], vis.l2[y, column], setup.tri_i, setup.tri_f,
-                                      setup.weights)
+                q0, q1, q2 = sample_weights(t, column, y, setup.tri_i, setup.tri_f, setup.weights)
                 out_q[0, k], out_q[1, k], out_q[2, k], out_q[3, k] = orig + 0.0, q0, q1, q2
                 for c in range(3):
                     out_n[c, k], out_lit[c, k] = normals[c, i], lit[c, i]

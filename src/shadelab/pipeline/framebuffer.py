@@ -23,19 +23,16 @@ class VisBuffer(NamedTuple):
     nothing was drawn with the background in one copy, reading none of its samples."""
 
     depth: np.ndarray  # float32 window depth, smaller is nearer
-    tri: np.ndarray  # int32 set-up triangle seen, -1 where none
-    l1: np.ndarray  # float32 screen-space barycentrics of its vertices 1 and 2
-    l2: np.ndarray
+    tri: np.ndarray  # int32 set-up triangle seen, -1 where none (its barycentrics: raster.screen_barycentrics)
     spans: np.ndarray  # (H, 2) int64 first and last column the raster may have drawn in each row
 
     @classmethod
     def cleared(cls, height: int, width: int, memory: "_Memory | None" = None) -> "VisBuffer":
-        """Buffers with nothing drawn (l1, l2 are read only where tri >= 0: not cleared),
-        cut from ``memory`` where given (its arrays are reused when they are large enough)."""
+        """Buffers with nothing drawn, cut from ``memory`` where given (its arrays are
+        reused when they are large enough)."""
         memory = memory or _Memory()
         shape = (height, width)
         buffers = cls(memory.view("depth", np.float32, shape), memory.view("tri", np.int32, shape),
-                      memory.view("l1", np.float32, shape), memory.view("l2", np.float32, shape),
                       memory.view("spans", np.int64, (height, 2)))
         buffers.depth.fill(DEPTH_CLEAR)
         buffers.tri.fill(-1)
@@ -107,7 +104,7 @@ class Framebuffer:
         """Buffers of a new size, nothing drawn, in the memory of the old ones where it fits."""
         self.width, self.height = width, height
         self._vis = VisBuffer.cleared(height, width, self._memory)
-        self.depth, self.vis_tri, self.vis_l1, self.vis_l2, _ = self._vis
+        self.depth, self.vis_tri, _ = self._vis
         self._colour = None
         self._background = None  # (rgb, Background) of the last frame
 

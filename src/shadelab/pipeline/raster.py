@@ -26,7 +26,7 @@ from numba import njit, prange
 from .framebuffer import DEPTH_CLEAR
 from .setup import ROW_HI, ROW_LO, SUB, X0, X1, X2, Y0, Y1, Y2, Z0, Z1, Z2
 
-__all__ = ["raster_bands", "band_layout", "DEPTH_CLEAR"]
+__all__ = ["raster_bands", "band_layout", "screen_barycentrics", "DEPTH_CLEAR"]
 
 
 def band_layout(height: int, threads: int) -> tuple[int, np.ndarray]:
@@ -47,6 +47,25 @@ def _edge(xa, ya, xb, yb, py):
     start = dx * (py - ya) - dy * (SUB // 2 - xa)
     bias = 0 if (dy < 0 or (dy == 0 and dx > 0)) else -1
     return start + bias, -dy * SUB, bias
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def screen_barycentrics(tri_i, t, x, y):
+    """(l1, l2): the screen-space barycentrics of set-up triangle t's vertices 1 and 2 at
+    the centre of sample (x, y), from the raster's own exact edge functions (E over twice
+    the area, unbiased). The raster keeps no barycentrics: the passes that need them (the
+    Gouraud pass, the float buffers, the tests) ask here, for the samples they read,
+    which saves the raster writing two float32 buffers (8 bytes a sample) that it never
+    reads: at 800 x 600 / 64 segments the raster took 0.33-0.51 ms against 0.61-0.85 with
+    them (the round medians of 3 alternated processes, 2-core VM, 2026-12-20)."""
+    x0, y0 = np.int64(tri_i[t, X0]), np.int64(tri_i[t, Y0])
+    x1, y1 = np.int64(tri_i[t, X1]), np.int64(tri_i[t, Y1])
+    x2, y2 = np.int64(tri_i[t, X2]), np.int64(tri_i[t, Y2])
+    px, py = np.int64(x) * SUB + SUB // 2, np.int64(y) * SUB + SUB // 2
+    inv_area = 1.0 / float((x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0))
+    e1 = (x0 - x2) * (py - y2) - (y0 - y2) * (px - x2)  # _edge(x2, y2, x0, y0) at column x, no bias
+    e2 = (x1 - x0) * (py - y0) - (y1 - y0) * (px - x0)  # _edge(x0, y0, x1, y1)
+    return float(e1) * inv_area, float(e2) * inv_area
 
 
 @njit(cache=True, error_model="numpy")
@@ -76,7 +95,7 @@ def _clamp_span(value, step, inv_step, lo, hi):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _fill_span(depth, tri, l1s, l2s, lo, n, t, z0, dz1, dz2, l1_lo, l2_lo, dl1, dl2):
+def _fill_span(depth, tri, lo, n, t, z0, dz1, dz2, l1_lo, l2_lo, dl1, dl2):
     """The depth test and the writes over n columns of one row from column lo: every
     column read and written back, the winner chosen by selects, so that the loop has no
     branch and LLVM vectorises it."""
@@ -90,13 +109,11 @@ def _fill_span(depth, tri, l1s, l2s, lo, n, t, z0, dz1, dz2, l1_lo, l2_lo, dl1, 
         win = (z < d) | ((z == d) & (t < old))
         depth[i] = z if win else d
         tri[i] = t if win else old
-        l1s[i] = np.float32(l1) if win else l1s[i]
-        l2s[i] = np.float32(l2) if win else l2s[i]
 
 
 @njit(cache=True, error_model="numpy")
 def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, vis):
-    depth, vis_tri, vis_l1, vis_l2, spans = vis.depth, vis.tri, vis.l1, vis.l2, vis.spans
+    depth, vis_tri, spans = vis.depth, vis.tri, vis.spans
     width = depth.shape[1]
     # Stored as int32 (half the memory traffic); the edge functions need 64 bits.
     x0, y0 = np.int64(tri_i[t, X0]), np.int64(tri_i[t, Y0])
@@ -141,12 +158,12 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, vis):
         if lo <= hi:
             spans[row, 0] = min(spans[row, 0], lo)
             spans[row, 1] = max(spans[row, 1], hi)
-            # Barycentrics from the unbiased edge values at the span's first column, then
-            # per column as first + step * k (not summed: no chain from column to column).
+            # Barycentrics (for the depth) from the unbiased edge values at the span's first
+            # column, then per column as first + step * k (not summed: no chain from column
+            # to column).
             l1_lo = float(e1 - b1 + s1 * lo) * inv_area
             l2_lo = float(e2 - b2 + s2 * lo) * inv_area
-            _fill_span(depth[row], vis_tri[row], vis_l1[row], vis_l2[row], lo, hi - lo + 1, t, z0, dz1, dz2,
-                       l1_lo, l2_lo, dl1, dl2)
+            _fill_span(depth[row], vis_tri[row], lo, hi - lo + 1, t, z0, dz1, dz2, l1_lo, l2_lo, dl1, dl2)
         e0 += r0
         e1 += r1
         e2 += r2

@@ -27,10 +27,11 @@ from ..shading.single import single
 from ..shading.specialise import call_fast
 from .attribute_planes import AttributePlanes, original_of, attribute_planes, gather_span, gathered
 from .framebuffer import fill_row, flat_rows, put_rgb
+from .raster import screen_barycentrics
 from .setup import IW0, IW1, IW2, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
 
-__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics",
+__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics", "sample_weights",
            "shade_samples_single", "SingleFrame", "single_frame", "per_pixel_inputs"]
 
 # The per-pixel pass lights in float32 (shading/single.py): the row kernel's float32 twin,
@@ -117,10 +118,18 @@ def _weights(t, l1, l2, tri_i, tri_f, weights):
             q0 * weights[w, 0, 2] + q1 * weights[w, 1, 2] + q2 * weights[w, 2, 2])
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def sample_weights(t, x, y, tri_i, tri_f, weights):
+    """_weights at the centre of sample (x, y), which set-up triangle t covers."""
+    l1, l2 = screen_barycentrics(tri_i, t, x, y)
+    return _weights(t, l1, l2, tri_i, tri_f, weights)
+
+
 @njit(cache=True, error_model="numpy")
-def original_barycentrics(t, l1, l2, setup):
-    """Perspective-correct weights (q0, q1, q2) over set-up triangle t's original triangle."""
-    return _weights(t, l1, l2, setup.tri_i, setup.tri_f, setup.weights)
+def original_barycentrics(setup, t, x, y):
+    """Perspective-correct weights (q0, q1, q2) over set-up triangle t's original triangle
+    at the centre of sample (x, y)."""
+    return sample_weights(t, x, y, setup.tri_i, setup.tri_f, setup.weights)
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
@@ -129,7 +138,7 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
     the background (framebuffer.Background) where nothing is seen."""
     # Bundles unpacked before prange: numba loses stores through a tuple's field inside a
     # parallel loop; and the per-pixel helpers take arrays, so they inline.
-    vis_tri, l1s, l2s = vis.tri, vis.l1, vis.l2
+    vis_tri = vis.tri
     tri_i, tri_f, weights = setup.tri_i, setup.tri_f, setup.weights
     polygon_colour, vertex_colour, tri_poly, tris = (surface.polygon_colour, surface.vertex_colour,
                                                      surface.triangle_polygon, surface.triangles)
@@ -148,7 +157,7 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
                 pc = polygon_colour[side, tri_poly[orig]]
                 put_rgb(colour, image, direct, y, x, pc[0], pc[1], pc[2])
                 continue
-            q0, q1, q2 = _weights(t, l1s[y, x], l2s[y, x], tri_i, tri_f, weights)
+            q0, q1, q2 = sample_weights(t, x, y, tri_i, tri_f, weights)
             vc = vertex_colour[side]
             i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
             put_rgb(colour, image, direct, y, x, q0 * vc[i0, 0] + q1 * vc[i1, 0] + q2 * vc[i2, 0],
