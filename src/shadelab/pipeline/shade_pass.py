@@ -26,7 +26,7 @@ from ..shading.entry_points import call_rows
 from ..shading.single import single
 from ..shading.specialise import call_fast
 from .attribute_planes import AttributePlanes, original_of, attribute_planes, gather_span, gathered
-from .framebuffer import fill_row, flat_rows, put_rgb
+from .framebuffer import fill_row, flat_rows, put_rgb, to_8bit
 from .raster import screen_barycentrics
 from .setup import IW0, IW1, IW2, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
@@ -165,6 +165,25 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
                     q0 * vc[i0, 2] + q1 * vc[i1, 2] + q2 * vc[i2, 2])
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _store_8bit(flat_8bit, y, columns, lit, count, codes):
+    """put_rgb's direct store of ``count`` lit samples (lit: (3, >= count) float32) into
+    row y (flat_rows' view) at ``columns``, each rounded as put_rgb rounds it: quantised
+    channel by channel into ``codes`` first, in loops LLVM vectorises, then interleaved
+    into the row. With put_rgb per sample (three conversions between three scattered
+    stores) the pass took 2.0-2.3 ms at 800 x 600 / 64 segments, this way 1.5-1.9 (the
+    round medians of 3 alternated processes on the benchmark's frames, 2-core VM,
+    2026-12-20)."""
+    for c in range(3):
+        for i in range(count):
+            codes[c, i] = to_8bit(np.float32(clamp01(lit[c, i])))
+    for i in range(count):
+        at = np.uint64(3) * np.uint64(columns[i])  # unsigned, as the gather's slots (no wrap check)
+        flat_8bit[y, at] = codes[0, i]
+        flat_8bit[y, at + np.uint64(1)] = codes[1, i]
+        flat_8bit[y, at + np.uint64(2)] = codes[2, i]
+
+
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks):
     """Per-sample lighting with the float32 row kernel at ``entry`` (the address
@@ -190,6 +209,7 @@ def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks
         scratch = gathered()
         columns, normals, points = scratch.columns, scratch.normals, scratch.points
         lit = np.empty(normals.shape, np.float32)
+        codes = np.empty(normals.shape, np.uint8)
         for y in range(chunk, height, chunks):  # rows dealt round-robin over the frame
             # The whole row to the background in one vector copy, then the covered samples
             # over it: per sample, the background cost the gather's listing loop a store
@@ -202,6 +222,9 @@ def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks
                 call_rows(entry, params, count, normals, points, lit)
                 if not plain_clamp:  # in place; the store's clamp then changes nothing
                     tone_map_rows(lit, count, tone)
+                if direct:
+                    _store_8bit(flat_8bit, y, columns, lit, count, codes)
+                    continue
                 for i in range(count):
-                    put_rgb(colour, image, direct, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
+                    put_rgb(colour, image, False, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
                             clamp01(lit[2, i]))
