@@ -18,6 +18,7 @@ result does not depend on the order in which triangles arrive.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -29,15 +30,18 @@ from .setup import ROW_HI, ROW_LO, SUB, X0, X1, X2, Y0, Y1, Y2, Z0, Z1, Z2
 __all__ = ["raster_bands", "band_layout", "screen_barycentrics", "DEPTH_CLEAR"]
 
 
+@functools.lru_cache(maxsize=16)
 def band_layout(height: int, threads: int) -> tuple[int, np.ndarray]:
     """(rows per band, the order bands are handed out in). About eight bands a thread:
     tall enough that a slender triangle is set up a few times only, small enough to
     balance. prange gives each thread a contiguous run of iterations, so the order
-    deals bands out round-robin: the body, wherever it is, is shared between threads."""
+    deals bands out round-robin: the body, wherever it is, is shared between threads.
+    Kept per (height, threads) and shared, so not to be written to: the same every frame.
+    (Not flagged read-only: numba would type, and compile, raster_bands once more for it.)"""
     band_height = max(8, -(-height // (8 * threads)))
     n_bands = -(-height // band_height)
-    order = np.concatenate([np.arange(k, n_bands, threads) for k in range(threads)])
-    return band_height, order.astype(np.int64)
+    order = np.concatenate([np.arange(k, n_bands, threads) for k in range(threads)]).astype(np.int64)
+    return band_height, order
 
 
 @njit(cache=True, error_model="numpy")

@@ -262,7 +262,7 @@ class Renderer:
         setup = setup_triangles(p_clip, data.mesh.triangles, w, h, settings.cull)
         self.drawn = Drawn(p_world, p_clip, n_world, setup)
         band_height, order = band_layout(h, numba.get_num_threads())
-        starts, entries = bin_triangles(setup.tri_i, band_height, len(order))
+        starts, entries = call_fast(bin_triangles, setup.tri_i, band_height, len(order))
         call_fast(raster_bands, setup, Bands(starts, entries, band_height, order), fb.vis)
         fb.begin(direct=(settings.ssaa == 1 and not settings.srgb))
         if settings.fills:

@@ -234,21 +234,37 @@ def _assemble(p_clip, tris, kind, slot_of, clip_of, width, height, cull, out):
                         weights[w, r, j] = v[rows[r], 4 + j]
 
 
+@njit(cache=True, error_model="numpy", nogil=True)
+def _slots(kind):
+    """(first output slot of each triangle, index among the clipped ones, slots in all,
+    clipped triangles): one slot a triangle on the fast path, _MAX_OUT a clipped one, none
+    a dropped one. One pass: with nine numpy calls instead, setup_triangles took
+    0.06-0.09 ms of the 800 x 600 / 64-segment frame, with this 0.04-0.05 (alternated
+    processes, 2-core VM, 2026-12-20)."""
+    n = kind.shape[0]
+    slot_of, clip_of = np.empty(n, np.int64), np.empty(n, np.int64)
+    total = clipped = 0
+    for t in range(n):
+        slot_of[t] = total
+        clip_of[t] = clipped - 1 if kind[t] != 2 else clipped
+        if kind[t] == 1:
+            total += 1
+        elif kind[t] == 2:
+            total += _MAX_OUT
+            clipped += 1
+    return slot_of, clip_of, total, clipped
+
+
 def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: int, cull: bool):
     """Clip, project, cull and set up triangles.
 
     p_clip: (N, 4) float64 clip coordinates; tris: (T, 3) int64. Returns Triangles."""
-    kind = _classify(p_clip, tris)
-    per = np.where(kind == 1, 1, np.where(kind == 2, _MAX_OUT, 0))
-    slot_of = np.concatenate([[0], np.cumsum(per)[:-1]]) if len(per) else np.zeros(0, np.int64)
-    total = int(per.sum())
-    clipped = kind == 2
-    clip_of = np.cumsum(clipped) - 1
+    kind = call_fast(_classify, p_clip, tris)
+    slot_of, clip_of, total, clipped = call_fast(_slots, kind)
     out = Triangles(np.empty((total, TRI_I_COLS), np.int32), np.empty((total, TRI_F_COLS)),
-                    np.empty((int(clipped.sum()) * _MAX_OUT, 3, 3)))
+                    np.empty((clipped * _MAX_OUT, 3, 3)))
     if total:
-        call_fast(_assemble, p_clip, tris, kind, slot_of.astype(np.int64), clip_of.astype(np.int64), width, height,
-                  cull, out)
+        call_fast(_assemble, p_clip, tris, kind, slot_of, clip_of, width, height, cull, out)
     return out
 
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
+from ..shading.specialise import call_fast
 from .attribute_planes import PlaneKeys, plane_keys
 
 __all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "vertex_stage"]
@@ -41,7 +42,8 @@ def vertex_stage(world_from_model, clip_from_world, positions, normals):
     n = len(positions)
     p_world, p_clip, n_world = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3))
     normal_scale = 1.0 / float(np.linalg.norm(world_from_model[:3, 0]))  # 1 / the uniform scale
-    _vertex_stage(world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip, n_world)
+    call_fast(_vertex_stage, world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip,
+              n_world)
     return p_world, p_clip, n_world
 
 
