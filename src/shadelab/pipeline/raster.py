@@ -25,6 +25,7 @@ import numpy as np
 from numba import njit, prange
 
 from .framebuffer import DEPTH_CLEAR
+from .work_queue import new_queue, take
 from .setup import ROW_HI, ROW_LO, SUB, X0, X1, X2, Y0, Y1, Y2, Z0, Z1, Z2
 
 __all__ = ["raster_bands", "band_layout", "screen_barycentrics", "DEPTH_CLEAR"]
@@ -186,14 +187,21 @@ def raster_bands(setup, bands, vis):
                                                                   bands.starts, bands.entries, bands.height)
     tri_i, tri_f = setup.tri_i, setup.tri_f
     height, width = depth.shape
-    for j in prange(order.shape[0]):
-        band = order[j]
-        y_lo = band * band_height
-        y_hi = min(height, y_lo + band_height)
-        for y in range(y_lo, y_hi):
-            for x in range(spans[y, 0], spans[y, 1] + 1):
-                depth[y, x] = DEPTH_CLEAR
-                vis_tri[y, x] = -1
-            spans[y, 0], spans[y, 1] = width, -1
-        for k in range(starts[band], starts[band + 1]):
-            _raster_triangle(entries[k], tri_i, tri_f, y_lo, y_hi, vis)
+    n_bands = order.shape[0]
+    queue = new_queue()
+    # The bands dealt dynamically, in ``order``: the first iteration a thread runs takes
+    # bands from the queue until none is left, its others find it empty (work_queue.py).
+    for _ in prange(n_bands):
+        j = take(queue)
+        while j < n_bands:
+            band = order[j]
+            y_lo = band * band_height
+            y_hi = min(height, y_lo + band_height)
+            for y in range(y_lo, y_hi):
+                for x in range(spans[y, 0], spans[y, 1] + 1):
+                    depth[y, x] = DEPTH_CLEAR
+                    vis_tri[y, x] = -1
+                spans[y, 0], spans[y, 1] = width, -1
+            for k in range(starts[band], starts[band + 1]):
+                _raster_triangle(entries[k], tri_i, tri_f, y_lo, y_hi, vis)
+            j = take(queue)

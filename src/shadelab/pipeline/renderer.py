@@ -300,8 +300,10 @@ class Renderer:
             call_fast(shade_interpolated, fb.vis, setup, surface, fb.target, mode == FLAT, background)
         else:
             single_space, planes = per_pixel_inputs(frame, self.drawn, surface)
+            # Chunks of rows, taken by the threads as they come free (work_queue.py): many
+            # small ones, so that a thread delayed near the end holds up little.
             call_fast(shade_per_pixel, fb.vis, planes, fb.target, lit_entry(shader.key), single_space.params, tone,
-                      background, 4 * numba.get_num_threads())
+                      background, 16 * numba.get_num_threads())
 
     @staticmethod
     def _lit(shader, tone, normals, points, two_sided) -> np.ndarray:

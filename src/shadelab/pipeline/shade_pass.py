@@ -30,6 +30,7 @@ from .framebuffer import fill_row, flat_rows, put_rgb, to_8bit
 from .raster import screen_barycentrics
 from .setup import IW0, IW1, IW2, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
+from .work_queue import new_queue, take
 
 __all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics", "sample_weights",
            "shade_samples_single", "SingleFrame", "single_frame", "per_pixel_inputs"]
@@ -190,7 +191,8 @@ def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks
     shading.entry_points.lit_entry gives for the frame's kernel key: the row kernel is
     specialised on its key, and this pass is compiled once for all keys).
 
-    Row by row, up to attribute_planes.GATHER samples at a time, in steps: the
+    In ``chunks`` chunks of rows spread over the frame, which the threads take from a
+    queue (work_queue.py); row by row, up to attribute_planes.GATHER samples at a time: the
     interpolated normals and positions of the covered samples are gathered into arrays
     from the attribute planes ``planes``, then the row kernel runs over them (vectorised),
     then the tone map (tonemap.py; skipped for the lab's plain clamp, which the store
@@ -203,28 +205,36 @@ def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks
     spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
     flat_8bit, flat_float = flat_rows(target)
     plain_clamp = is_plain_clamp(tone)
-    chunks = min(height, chunks)  # about four per thread
-    for chunk in prange(chunks):
-        # Scratch, one set per chunk, allocated once, not once a row.
+    chunks = min(height, chunks)
+    queue = new_queue()
+    # The chunks dealt dynamically: the first iteration a thread runs takes chunks from the
+    # queue until none is left, its others find it empty (work_queue.py).
+    for _ in prange(chunks):
+        chunk = take(queue)
+        if chunk >= chunks:
+            continue
+        # Scratch, one set per thread, allocated once, not once a row.
         scratch = gathered()
         columns, normals, points = scratch.columns, scratch.normals, scratch.points
         lit = np.empty(normals.shape, np.float32)
         codes = np.empty(normals.shape, np.uint8)
-        for y in range(chunk, height, chunks):  # rows dealt round-robin over the frame
-            # The whole row to the background in one vector copy, then the covered samples
-            # over it: per sample, the background cost the gather's listing loop a store
-            # and a branch across the whole row (at 1920 x 1080 and 512 segments, 10%
-            # covered, the pass took 7.5 ms that way and 6.7 ms this, in-process A/B).
-            fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
-            x, last = spans[y, 0], spans[y, 1]
-            while x <= last:
-                count, x = gather_span(vis, planes, y, x, last, scratch)
-                call_rows(entry, params, count, normals, points, lit)
-                if not plain_clamp:  # in place; the store's clamp then changes nothing
-                    tone_map_rows(lit, count, tone)
-                if direct:
-                    _store_8bit(flat_8bit, y, columns, lit, count, codes)
-                    continue
-                for i in range(count):
-                    put_rgb(colour, image, False, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
-                            clamp01(lit[2, i]))
+        while chunk < chunks:
+            for y in range(chunk, height, chunks):  # a chunk's rows spread over the frame
+                # The whole row to the background in one vector copy, then the covered
+                # samples over it: per sample, the background cost the gather's listing
+                # loop a store and a branch across the whole row (at 1920 x 1080 and 512
+                # segments, 10% covered, the pass took 7.5 ms that way and 6.7 ms this).
+                fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
+                x, last = spans[y, 0], spans[y, 1]
+                while x <= last:
+                    count, x = gather_span(vis, planes, y, x, last, scratch)
+                    call_rows(entry, params, count, normals, points, lit)
+                    if not plain_clamp:  # in place; the store's clamp then changes nothing
+                        tone_map_rows(lit, count, tone)
+                    if direct:
+                        _store_8bit(flat_8bit, y, columns, lit, count, codes)
+                        continue
+                    for i in range(count):
+                        put_rgb(colour, image, False, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
+                                clamp01(lit[2, i]))
+            chunk = take(queue)
