@@ -1,5 +1,5 @@
 """The parallel passes' work queue (pipeline/work_queue.py): every item taken exactly
-once, whatever the number of items and threads, and the raster and the per-pixel pass
+once, whatever the number of items and threads, and the raster and the shading passes
 that use it give the same buffers and image with one thread as with two."""
 import numba
 import numpy as np
@@ -48,7 +48,8 @@ def _frame(threads, **changes):
 def test_one_thread_and_two_draw_the_same_frame():
     if numba.config.NUMBA_NUM_THREADS < 2:
         return  # one thread only on this machine: nothing to compare
-    for changes in ({}, {"tessellation.segments": 512, "object.rotation": [30.0, 40.0, 10.0]}):
+    for changes in ({}, {"tessellation.segments": 512, "object.rotation": [30.0, 40.0, 10.0]},
+                    {"render.shading": "gouraud"}, {"render.shading": "flat"}):
         one, two = _frame(1, **changes), _frame(2, **changes)
         for a, b in zip(one, two):
             assert np.array_equal(a, b)

@@ -147,23 +147,27 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
     spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
     flat_8bit, flat_float = flat_rows(target)
     height, width = vis_tri.shape
-    for y in prange(height):
-        fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)  # then the samples drawn over it
-        for x in range(spans[y, 0], spans[y, 1] + 1):
-            t = vis_tri[y, x]
-            if t < 0:
-                continue
-            orig, side = original_of(tri_i, t)
-            if flat:
-                pc = polygon_colour[side, tri_poly[orig]]
-                put_rgb(colour, image, direct, y, x, pc[0], pc[1], pc[2])
-                continue
-            q0, q1, q2 = sample_weights(t, x, y, tri_i, tri_f, weights)
-            vc = vertex_colour[side]
-            i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
-            put_rgb(colour, image, direct, y, x, q0 * vc[i0, 0] + q1 * vc[i1, 0] + q2 * vc[i2, 0],
-                    q0 * vc[i0, 1] + q1 * vc[i1, 1] + q2 * vc[i2, 1],
-                    q0 * vc[i0, 2] + q1 * vc[i1, 2] + q2 * vc[i2, 2])
+    queue = new_queue()
+    for _ in prange(height):  # rows taken one at a time from the queue (work_queue.py)
+        y = take(queue)
+        while y < height:
+            fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)  # then the samples drawn over it
+            for x in range(spans[y, 0], spans[y, 1] + 1):
+                t = vis_tri[y, x]
+                if t < 0:
+                    continue
+                orig, side = original_of(tri_i, t)
+                if flat:
+                    pc = polygon_colour[side, tri_poly[orig]]
+                    put_rgb(colour, image, direct, y, x, pc[0], pc[1], pc[2])
+                    continue
+                q0, q1, q2 = sample_weights(t, x, y, tri_i, tri_f, weights)
+                vc = vertex_colour[side]
+                i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
+                put_rgb(colour, image, direct, y, x, q0 * vc[i0, 0] + q1 * vc[i1, 0] + q2 * vc[i2, 0],
+                        q0 * vc[i0, 1] + q1 * vc[i1, 1] + q2 * vc[i2, 1],
+                        q0 * vc[i0, 2] + q1 * vc[i1, 2] + q2 * vc[i2, 2])
+            y = take(queue)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
