@@ -3,6 +3,7 @@ once, whatever the number of items and threads, and the raster and the shading p
 that use it give the same buffers and image with one thread as with two."""
 import numba
 import numpy as np
+import pytest
 from hypothesis import given, settings, strategies as st
 from numba import njit, prange
 
@@ -47,8 +48,9 @@ def _frame(threads, **changes):
 
 def test_one_thread_and_two_draw_the_same_frame():
     if numba.config.NUMBA_NUM_THREADS < 2:
-        return  # one thread only on this machine: nothing to compare
+        pytest.skip("numba has one thread here: nothing to compare")
     for changes in ({}, {"tessellation.segments": 512, "object.rotation": [30.0, 40.0, 10.0]},
+                    {"render.ssaa": 3, "render.srgb": True},  # the float colour target and the resolve
                     {"render.shading": "gouraud"}, {"render.shading": "flat"}):
         one, two = _frame(1, **changes), _frame(2, **changes)
         for a, b in zip(one, two):

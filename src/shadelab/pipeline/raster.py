@@ -33,10 +33,11 @@ __all__ = ["raster_bands", "band_layout", "screen_barycentrics", "DEPTH_CLEAR"]
 
 @functools.lru_cache(maxsize=16)
 def band_layout(height: int, threads: int) -> tuple[int, np.ndarray]:
-    """(rows per band, the order bands are handed out in). About eight bands a thread:
-    tall enough that a slender triangle is set up a few times only, small enough to
-    balance. prange gives each thread a contiguous run of iterations, so the order
-    deals bands out round-robin: the body, wherever it is, is shared between threads.
+    """(rows per band, the order the work queue hands bands out in). About eight bands a
+    thread: tall enough that a slender triangle is set up a few times only, small enough
+    to balance. The order is every threads-th band, then the ones between: made when each
+    thread had a fixed contiguous share of it, so that the body was shared between them;
+    with the queue (work_queue.py) it only decides which bands are taken last.
     Kept per (height, threads) and shared, so not to be written to: the same every frame.
     (Not flagged read-only: numba would type, and compile, raster_bands once more for it.)"""
     band_height = max(8, -(-height // (8 * threads)))
@@ -178,9 +179,9 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, vis):
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def raster_bands(setup, bands, vis):
     """Clear and fill the depth and visibility buffers (framebuffer.VisBuffer), band by
-    band in parallel; ``bands.order`` lists the bands so that each thread's share is
-    spread over the frame (band_layout). Only the spans of the last frame are cleared:
-    everything else is clear already (VisBuffer)."""
+    band in parallel, the threads taking bands in ``bands.order`` (band_layout) from a
+    queue as they come free. Only the spans of the last frame are cleared: everything
+    else is clear already (VisBuffer)."""
     # Bundles are unpacked before the parallel loop: numba 0.6x loses stores made through a
     # tuple's field inside prange (``vis.depth[y, x] = ...``), though calls that take it work.
     depth, vis_tri, spans, order, starts, entries, band_height = (vis.depth, vis.tri, vis.spans, bands.order,
