@@ -36,7 +36,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .setup import IW0, ORIG, ROW_HI, ROW_LO, SUB, WREF, X0, Y0
+from .setup import IW0, ORIG, ROW_HI, ROW_LO, SUB, WREF, X0, X1, X2, Y0, Y1, Y2
 
 __all__ = ["PlaneKeys", "plane_keys", "AttributePlanes", "attribute_planes", "original_of", "Gathered", "gathered",
            "gather_span", "GATHER", "PLANE_COLS"]
@@ -208,8 +208,8 @@ def _fit_setup_triangle(t, setup, surface, frame, planes, r):
     w = tri_i[t, WREF]
     iw_max = max(tri_f[t, IW0], tri_f[t, IW0 + 1], tri_f[t, IW0 + 2])
     ox, oy = tri_i[t, X0] / SUB, tri_i[t, Y0] / SUB
-    dx1, dy1 = tri_i[t, X0 + 2] / SUB - ox, tri_i[t, Y0 + 2] / SUB - oy
-    dx2, dy2 = tri_i[t, X0 + 4] / SUB - ox, tri_i[t, Y0 + 4] / SUB - oy
+    dx1, dy1 = tri_i[t, X1] / SUB - ox, tri_i[t, Y1] / SUB - oy
+    dx2, dy2 = tri_i[t, X2] / SUB - ox, tri_i[t, Y2] / SUB - oy
     inv_det = 1.0 / (dx1 * dy2 - dx2 * dy1)  # twice the area: never 0 for a set-up triangle
     i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
     for f in range(7):

@@ -25,8 +25,8 @@ import numpy as np
 from numba import njit, prange
 
 from .framebuffer import DEPTH_CLEAR
-from .work_queue import new_queue, take
 from .setup import ROW_HI, ROW_LO, SUB, X0, X1, X2, Y0, Y1, Y2, Z0, Z1, Z2
+from .work_queue import new_queue, take
 
 __all__ = ["raster_bands", "band_layout", "screen_barycentrics", "DEPTH_CLEAR"]
 

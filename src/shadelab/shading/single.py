@@ -13,9 +13,10 @@ recompiles the kernel's own source with
   is an error here, so that no guard silently becomes 0;
 - every lighting kernel it calls (a numba dispatcher of TWINNED_MODULES) replaced by its
   own twin, made the same way, or by the float32 version its module's ``SINGLE``
-  mapping names (terms.py: the vectorisable exp2, log2 and exp of fast_math.py). The overloads ``models.specular`` and ``specular_terms``
-  return the twin of the terms they put together (plain functions, compiled where they are
-  called) when their arguments are float32.
+  mapping names (terms.py: the vectorisable exp2, log2 and exp of fast_math.py). The
+  overloads ``models.specular`` and ``specular_terms`` return the twin of the terms they
+  put together (plain functions, compiled where they are called) when their arguments
+  are float32.
 
 The twin keeps the kernel's jit options (cache included: it is cached under the name
 ``<kernel>_float32``, stamped as the kernel's own file) and its line numbers.
