@@ -57,37 +57,58 @@ def renderer():
     return Renderer()
 
 
-# ---- slow subprocess work started with the session ----------------------------------------
+# ---- slow subprocess work started when the tests start -------------------------------------
 # A few tests spend half a minute or more in subprocesses that compile every kernel into an
 # empty cache, one core busy and the other idle. Marked ``@pytest.mark.early(job=f)``, such a
-# test's ``f(folder)`` (the subprocess runs, no assertions about the product) is started
-# when collection ends, in one background thread, and the test asserts on its result (the
-# ``early`` fixture waits for it). Jobs run one after another, in collection order; items
-# sharing a job function share one run; a job that raises makes its tests error. Only
-# selected tests' jobs run.
+# test's ``f(folder)`` (the subprocess runs, no assertions about the product) runs in one
+# background thread, and the test asserts on its result (the ``early`` fixture waits for it).
+# The jobs start when the first test starts, not at collection, so ``pytest --collect-only``
+# (and a run whose selection has no such test, e.g. ``-m "not slow"``) starts none and waits
+# for none. Jobs run one after another, in collection order; items sharing a job function
+# share one run; a job that raises makes its tests error. Only selected tests' jobs run.
+# Under pytest-xdist a worker runs only some of the tests it collected, so there each job
+# starts when its first test needs it instead.
 _EARLY: dict = {}  # job function -> Future of its result
 _EARLY_FOLDERS: list = []
+_EARLY_JOBS: list = []  # the selected tests' job functions, in collection order
+_EARLY_POOL: list = []  # the one background thread's pool, once made
 
 
 def pytest_configure(config):
-    config.addinivalue_line("markers", "early(job=f): f(folder) runs in the background from the session's "
-                                       "start; the test reads its result from the `early` fixture")
+    config.addinivalue_line("markers", "early(job=f): f(folder) runs in the background once the tests start; "
+                                       "the test reads its result from the `early` fixture")
+    config.addinivalue_line("markers", "slow: takes many seconds (subprocesses, empty kernel caches, "
+                                       "OpenGL, long property runs); `make test-fast` (-m \"not slow\") leaves it out")
 
 
 def pytest_collection_finish(session):
-    jobs = []
+    _EARLY_JOBS.clear()
     for item in session.items:
         marker = item.get_closest_marker("early")
-        if marker is not None and marker.kwargs["job"] not in jobs:
-            jobs.append(marker.kwargs["job"])
-    if not jobs:
+        if marker is not None and marker.kwargs["job"] not in _EARLY_JOBS:
+            _EARLY_JOBS.append(marker.kwargs["job"])
+
+
+def _start_early(job) -> None:
+    """Submit ``job`` to the background thread unless it has been already."""
+    if job in _EARLY:
         return
-    pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="early")
-    for job in jobs:
-        folder = tempfile.TemporaryDirectory(prefix=f"shadelab-{job.__name__}-")
-        _EARLY_FOLDERS.append(folder)
-        _EARLY[job] = pool.submit(job, Path(folder.name))
-    pool.shutdown(wait=False)
+    if not _EARLY_POOL:
+        _EARLY_POOL.append(ThreadPoolExecutor(max_workers=1, thread_name_prefix="early"))
+    folder = tempfile.TemporaryDirectory(prefix=f"shadelab-{job.__name__}-")
+    _EARLY_FOLDERS.append(folder)
+    _EARLY[job] = _EARLY_POOL[0].submit(job, Path(folder.name))
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtestloop(session):
+    # Runs only when tests are to run (not for --collect-only); the jobs then overlap the
+    # other tests, as they did when they started at collection.
+    if session.config.option.collectonly or hasattr(session.config, "workerinput"):
+        return None
+    for job in _EARLY_JOBS:
+        _start_early(job)
+    return None
 
 
 def pytest_sessionfinish(session):
@@ -95,6 +116,8 @@ def pytest_sessionfinish(session):
         future.cancel()
         if not future.cancelled():
             future.exception()  # a running job is waited for before its folder goes
+    for pool in _EARLY_POOL:
+        pool.shutdown(wait=False)
     for folder in _EARLY_FOLDERS:
         folder.cleanup()
 
@@ -102,4 +125,6 @@ def pytest_sessionfinish(session):
 @pytest.fixture
 def early(request):
     """The result of the test's ``early`` job (its exception, if it raised)."""
-    return _EARLY[request.node.get_closest_marker("early").kwargs["job"]].result(timeout=1800)
+    job = request.node.get_closest_marker("early").kwargs["job"]
+    _start_early(job)
+    return _EARLY[job].result(timeout=1800)
