@@ -2,11 +2,14 @@
 import sys
 from pathlib import Path
 
+import pytest
+
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 import bench_llvmpipe  # noqa: E402
 
 
+@pytest.mark.slow  # a viewer drag
 def test_the_benchmark_drag_leaves_the_users_viewer_settings_alone(tmp_path, monkeypatch):
     """The window the drag opens would restore the user's saved layout (what it measures
     would depend on it) and overwrite it on closing: its settings live elsewhere."""

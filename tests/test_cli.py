@@ -41,6 +41,7 @@ def assert_user_error(result, *words):
         assert w in lines[0]
 
 
+@pytest.mark.slow  # the console script in a process of its own
 def test_console_script_is_installed_and_runs():
     assert SCRIPT is not None
     r = run_script("info", "--json", "--set", "tessellation.segments=8")

@@ -79,6 +79,7 @@ def _first_runs_into_an_empty_cache(folder):
                                      timeout=600)]
 
 
+@pytest.mark.slow  # every kernel compiled into an empty cache
 @pytest.mark.early(job=_first_runs_into_an_empty_cache)
 def test_first_ever_compile_says_so(early):
     """With an empty kernel cache the first frame compiles for a while, and says so."""

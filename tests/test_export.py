@@ -225,6 +225,7 @@ def validator_report(path):
     return json.loads(r.stdout)
 
 
+@pytest.mark.slow  # node and the Khronos validator
 @pytest.mark.parametrize("preset, closed", [("gold", False), ("plastic_red", True), ("none", False)])
 def test_khronos_validator_finds_nothing(tmp_path, preset, closed):
     path, mesh = export(tmp_path, "cone.glb", Scene.default().updated({"material.preset": preset}),
@@ -344,6 +345,7 @@ EDGE_BODIES = [((1.0, 0.6, 2.0, (0, 0.3, 1, -1.2)), 3), ((4.0, 0.25, 0.5, (0, 0,
                ((50.0, 30.0, 80.0, (-0.01, 0.01, 1, -40)), 40), ((0.01, 0.02, 0.05, (0, 0.5, 1, -0.02)), 5)]
 
 
+@pytest.mark.slow  # pymeshlab in a process of its own
 def test_meshlab_reads_obj_closed_ply_and_stl_as_one_closed_piece(tmp_path):
     meshes = [TruncatedEllipticCone(*params).tessellate(segments=n) for params, n in EDGE_BODIES]
     paths = []

@@ -32,12 +32,14 @@ def one_error_line(r) -> str:
 
 
 # 11. Standard output ---------------------------------------------------------------------------
+@pytest.mark.slow  # real processes
 def test_a_full_stdout_is_one_line_and_status_2():
     with open("/dev/full", "w") as full:
         r = shadelab("scene", stdout=full, stderr=subprocess.PIPE, text=True)
     assert "No space left on device" in one_error_line(r)
 
 
+@pytest.mark.slow  # real processes
 def test_a_closed_stdout_is_one_line_and_status_2():
     r = subprocess.run(["sh", "-c", f'exec "$0" -c "$1" info >&-', sys.executable,
                         "import sys; from shadelab.cli import main; sys.exit(main())"],
@@ -45,6 +47,7 @@ def test_a_closed_stdout_is_one_line_and_status_2():
     assert "standard output" in one_error_line(r)
 
 
+@pytest.mark.slow  # real processes
 @pytest.mark.parametrize("command", [["info"], ["scene"], ["info", "--json"], ["--help"], ["plot", "lobe", "--json"]])
 def test_a_broken_pipe_exits_quietly(command):
     read, write = os.pipe()
@@ -57,6 +60,7 @@ def test_a_broken_pipe_exits_quietly(command):
 
 
 # 12. A display that cannot be opened ------------------------------------------------------------
+@pytest.mark.slow  # real processes
 def test_a_display_with_no_server_is_one_line_naming_it():
     free = next(n for n in range(170, 400) if not os.path.exists(f"/tmp/.X11-unix/X{n}"))
     env = {k: v for k, v in os.environ.items() if k not in ("QT_QPA_PLATFORM", "WAYLAND_DISPLAY")}
@@ -81,6 +85,7 @@ _SLOW_WRITER = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow  # real processes
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
 def test_a_signal_during_a_write_removes_the_temporary_file(tmp_path, signum):
     target = tmp_path / "out.png"

@@ -7,6 +7,8 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.slow  # every kernel compiled into empty caches, in subprocesses
+
 # Renders one small frame, then lists every shadelab kernel (float32 twin, entry point) numba had to
 # compile (cache misses; the aborted first try of a literal-keyed kernel, typed with a plain str, is not
 # a compilation) and which terms got compiled at all.

@@ -11,6 +11,8 @@ from gl_reference import GLReference, as_drawn, from_record
 from shadelab import Renderer, Scene
 from shadelab.pipeline.frame_record import frame_record
 
+pytestmark = pytest.mark.slow  # OpenGL on llvmpipe beside shadelab, up to 4096 segments
+
 
 @pytest.fixture(scope="module")
 def gl():

@@ -392,6 +392,7 @@ def test_layout_and_recent_files_are_remembered(window, tmp_path):
 
 # ---- the command line ----------------------------------------------------------------------
 
+@pytest.mark.slow  # the console script in a process of its own
 def test_screenshot_option(tmp_path):
     from PIL import Image
     out = tmp_path / "shot.png"
@@ -403,6 +404,7 @@ def test_screenshot_option(tmp_path):
     assert w >= 640 and h >= 480
 
 
+@pytest.mark.slow  # processes of their own
 def test_no_display_is_one_line_and_status_2():
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM")}
     for args in ([], ["view"]):  # no arguments is the viewer too

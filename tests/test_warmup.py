@@ -39,6 +39,7 @@ def test_steps_come_in_the_order_a_first_frame_needs_them():
 
 @pytest.mark.parametrize("changes", [{}, {"render.mode": "shaded_edges", "render.shading": "gouraud",
                                           "material.model": "lambert", "render.srgb": True}])
+@pytest.mark.slow  # a subprocess compiles the steps
 def test_after_the_steps_the_viewers_frames_compile_nothing_more(changes):
     """In a fresh process (so nothing is compiled yet): every kernel signature the viewer's
     frames use was already made by the steps."""
@@ -52,6 +53,7 @@ def test_after_the_steps_the_viewers_frames_compile_nothing_more(changes):
     assert out["warm"] is True  # this checkout's cache holds them now
 
 
+@pytest.mark.slow  # a subprocess
 def test_an_empty_cache_is_cold(tmp_path):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), PYTHONPATH=os.pathsep.join(sys.path))
     code = "from shadelab.pipeline.warmup import cache_is_warm; print(cache_is_warm())"
