@@ -3,6 +3,9 @@
     .venv/bin/python benchmarks/bench_llvmpipe.py [--frames 15] [--rounds 5] [--json benchmarks/last_run.json]
     .venv/bin/python benchmarks/bench_llvmpipe.py --only 800x600/64      (some rows only, no viewer)
 
+A full run (no --only) also writes its table into docs/performance.md, between the
+markers of benchmarks/bench_page.py; --page PATH writes it for any run, --page '' never.
+
 For each row: per-pixel ("phong") interpolation, culling on, perspective, the body filling
 about 40-50% of the frame, its rotation changing every frame; Cook-Torrance and Phong in
 every size row (issue 14's target: ratio <= 0.5 for both), and Lambert and Blinn-Phong at
@@ -35,6 +38,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 from gl_reference import GLReference  # noqa: E402  (the tests' OpenGL oracle)
+
+import bench_page  # noqa: E402  (benchmarks/: the page's table)
 
 from shadelab import Renderer, Scene  # noqa: E402
 
@@ -267,6 +272,17 @@ def machine() -> dict:
             "threading_layer": numba.threading_layer()}
 
 
+def run_provenance() -> dict:
+    """When and on what code the run started, and how busy the machine was then."""
+    try:
+        commit = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True, text=True,
+                                cwd=Path(__file__).parent, timeout=10).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    return {"when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "commit": commit,
+            "load_average": list(os.getloadavg())}
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=15, help="frames per block (at least 5)")
@@ -274,6 +290,8 @@ def main():
     parser.add_argument("--json", default=None, help="where to write JSON (default: benchmarks/last_run.json "
                         "for a full run)")
     parser.add_argument("--no-viewer", action="store_true", help="skip the viewer drag measurements")
+    parser.add_argument("--page", default=None, help="the page whose marked block gets the table (default: "
+                        "docs/performance.md for a full run; '' for none)")
     parser.add_argument("--viewer-child", default=None, help=argparse.SUPPRESS)  # viewer_drag_fps's process
     parser.add_argument("--only", default="", help="run only the rows whose 'WIDTHxHEIGHT/SEGMENTS/MODEL' "
                         "contains this, e.g. 800x600/64, or 'models' for the models side by side alone "
@@ -284,7 +302,10 @@ def main():
         return
     if args.json is None and not args.only:
         args.json = str(Path(__file__).with_name("last_run.json"))
+    if args.page is None and not args.only:
+        args.page = str(bench_page.PAGE)
     rows_to_run = [r for r in ROWS if args.only in f"{r[0]}x{r[1]}/{r[2]}/{r[3]}"]
+    provenance = run_provenance()
     renderer = Renderer()
     renderer.render(base_scene(64, 48, 16))  # compile (or load) the kernels before timing
     gl = GLReference() if rows_to_run else None
@@ -311,7 +332,7 @@ def main():
     if met:
         print(f"\nratio <= {TARGET}: {sum(r['ratio'] <= r['target'] for r in met)} of {len(met)} rows")
     result = {"machine": machine() | {"gl_renderer": gl.renderer_name if gl else None}, "method": "blocks",
-              "rows": rows}
+              **provenance, "rows": rows}
     if not args.only or args.only == "models":
         w, h, n = MODELS_FRAME
         result["models"] = models_side_by_side(renderer, args.frames, args.rounds, distances)
@@ -339,6 +360,9 @@ def main():
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=2))
         print(f"wrote {args.json}")
+    if args.page:
+        bench_page.update_page(result, Path(args.page))
+        print(f"wrote the table into {args.page}")
 
 
 if __name__ == "__main__":
