@@ -1,26 +1,43 @@
 # Two commands do all the set-up on a fresh machine with Python 3.11+:
-#   make run    the viewer on the default scene
-#   make test   the whole test suite
+#   make run        the viewer on the default scene (installs what the viewer needs, nothing more)
+#   make test       the whole test suite (adds the test extra: pytest, scipy, MeshLab, OpenGL, ...)
+#   make test-fast  the fast subset, pytest -m "not slow" (docs/testing.md)
+#   make bench      the benchmarks; rewrites docs/performance.md's table
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
-STAMP := $(VENV)/.installed
+# One stamp per set of extras, each remade when pyproject.toml changes.
+STAMP_RUN := $(VENV)/.installed-run
+STAMP_TEST := $(VENV)/.installed-test
+STAMP_BENCH := $(VENV)/.installed-bench
 # The Khronos glTF validator (npm), for tests/test_export.py; without npm that test is skipped.
 NPM_TOOLS := .npm-tools
 NPM_STAMP := $(NPM_TOOLS)/.installed
 GLTF_VALIDATOR := gltf-validator@2.0.0-dev.3.10
 
-.PHONY: run test bench clean
+.PHONY: run test test-fast bench clean
 
-# Each stage says what it does: on a fresh clone the installation takes minutes and the
+# Each stage says what it does: on a fresh clone the installation takes a while and the
 # first start compiles the kernels, and neither should look like a hang.
-$(STAMP): pyproject.toml
-	@echo "shadelab: [1/3] creating the virtual environment in $(VENV)"
+$(BIN)/python:
+	@echo "shadelab: creating the virtual environment in $(VENV)"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	@echo "shadelab: [2/3] installing shadelab and its dependencies (pip lists each package as it goes)"
-	$(BIN)/python -m pip install --progress-bar on -e '.[test,bench]'
-	touch $(STAMP)
+
+$(STAMP_RUN): pyproject.toml | $(BIN)/python
+	@echo "shadelab: installing shadelab and what the viewer needs (pip lists each package as it goes)"
+	$(BIN)/python -m pip install --progress-bar on -e .
+	touch $@
+
+$(STAMP_TEST): pyproject.toml | $(BIN)/python
+	@echo "shadelab: installing shadelab with its test extra (pip lists each package as it goes)"
+	$(BIN)/python -m pip install --progress-bar on -e '.[test]'
+	touch $@ $(STAMP_RUN) $(STAMP_BENCH)
+
+$(STAMP_BENCH): pyproject.toml | $(BIN)/python
+	@echo "shadelab: installing shadelab with its benchmark extra"
+	$(BIN)/python -m pip install --progress-bar on -e '.[bench]'
+	touch $@ $(STAMP_RUN)
 
 $(NPM_STAMP):
 	@if command -v npm >/dev/null 2>&1; then \
@@ -28,15 +45,21 @@ $(NPM_STAMP):
 		|| echo "make: npm could not install $(GLTF_VALIDATOR); the glTF validator test will be skipped"; \
 	else echo "make: npm not found; the glTF validator test will be skipped"; fi
 
-run: $(STAMP)
-	@echo "shadelab: [3/3] opening the viewer; on the first run it compiles its kernels (one to two minutes on"
-	@echo "          two cores) and reports each step here and in the window; later starts take a second or two"
+# The Qt check names any missing X11 system library and its Debian/Ubuntu package, and
+# stops here with the apt-get line, rather than letting Qt abort with a file name.
+run: $(STAMP_RUN)
+	@$(BIN)/python scripts/check_qt_libs.py
+	@echo "shadelab: opening the viewer; on the first run it compiles its kernels and reports each step"
+	@echo "          here and in the window; later starts take a second or two"
 	$(BIN)/shadelab
 
-test: $(STAMP) $(NPM_STAMP)
+test: $(STAMP_TEST) $(NPM_STAMP)
 	QT_QPA_PLATFORM=offscreen $(BIN)/python -m pytest -q
 
-bench: $(STAMP)
+test-fast: $(STAMP_TEST)
+	QT_QPA_PLATFORM=offscreen $(BIN)/python -m pytest -q -m "not slow"
+
+bench: $(STAMP_BENCH)
 	$(BIN)/python benchmarks/bench_llvmpipe.py
 
 clean:
