@@ -81,6 +81,7 @@ CASES = [
 ]
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @pytest.mark.parametrize("name,changes", CASES, ids=[c[0] for c in CASES])
 def test_cli_json_albedo_equals_scipy_adaptive_quadrature(name, changes, capsys):
     sets = []
@@ -99,6 +100,7 @@ def test_cli_json_albedo_equals_scipy_adaptive_quadrature(name, changes, capsys)
             assert abs(curve[theta_v] - ref) < TOL, (theta_v, curve[theta_v], ref)
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @settings(max_examples=25)
 @given(m=st.floats(1e-3, 1.0), f0=st.floats(0.0, 1.0), d=st.sampled_from(["beckmann", "ggx"]),
        g=st.sampled_from(["v_cavity", "smith"]), f=st.sampled_from(["schlick", "schlick_vh", "simple"]))

@@ -91,6 +91,7 @@ def test_the_gather_is_where_the_pixel_ray_meets_the_surface(changes):
     assert (-1.0 in set(sign)) == (changes.get("render.cull") is False)
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @settings(max_examples=25, deadline=None)
 @given(a=st.floats(0.3, 3.0), b=st.floats(0.3, 3.0), height=st.floats(0.5, 4.0),
        plane=st.tuples(st.floats(-0.5, 0.5), st.floats(-0.5, 0.5), st.just(1.0), st.floats(-0.9, -0.1)))
@@ -194,6 +195,7 @@ def test_ill_conditioned_planes_fall_back_to_the_rasters_interpolation(changes):
     assert len(fallback.planes) > len(planes.planes)  # rows of their own
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @settings(max_examples=60, deadline=None)
 @given(rows=st.lists(st.lists(st.one_of(st.floats(allow_nan=False, allow_infinity=False),
                                         st.sampled_from([0.0, 1e300, -1e300, 1e-300])),

@@ -312,6 +312,7 @@ def test_buffers_are_finite_but_depth_and_missing_terms(renderer):
 from hypothesis import given, settings, strategies as st  # noqa: E402
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @settings(max_examples=12)
 @given(rotation=st.tuples(*[st.floats(-180, 180)] * 3), light=st.tuples(st.floats(-3, 3), st.floats(-3, 3),
                                                                        st.floats(0.5, 4)),

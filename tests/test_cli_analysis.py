@@ -30,6 +30,7 @@ def render(tmp_path, name, *sets):
     return np.asarray(Image.open(out).convert("RGB"))
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @pytest.mark.parametrize("b", [["material.model=blinn_phong"], ["material.roughness=0.6", "light.position=[2,1,3]"]])
 def test_compare_numbers_equal_those_recomputed_from_two_renders(tmp_path, b):
     sets_b = [a for x in b for a in ("--set", x)]
@@ -56,6 +57,7 @@ def test_compare_numbers_equal_those_recomputed_from_two_renders(tmp_path, b):
     assert picture.shape[1] >= 3 * 96  # A | B | difference side by side
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_compare_of_identical_images_reports_null_psnr(tmp_path):
     r = run("compare", "-o", str(tmp_path / "same.png"), "--json", *SMALL)
     assert r.returncode == 0, r.stderr
@@ -66,12 +68,14 @@ def test_compare_of_identical_images_reports_null_psnr(tmp_path):
     assert r.returncode == 0 and "identical" in r.stdout
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_compare_flip_map_and_svg(tmp_path):
     r = run("compare", "-o", str(tmp_path / "f.svg"), "--map", "flip", *SMALL, "--b", "material.model=phong")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "f.svg").read_text().lstrip().startswith("<?xml")
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_plot_lobe_json_and_files(tmp_path):
     r = run("plot", "lobe", "--json", "--models", "all", "--theta-l", "30", "-o", str(tmp_path / "l.pdf"),
             "--set", "material.normalization=physical")
@@ -86,6 +90,7 @@ def test_plot_lobe_json_and_files(tmp_path):
     assert (tmp_path / "l.pdf").read_bytes().startswith(b"%PDF")
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_plot_albedo_json_labels_and_png(tmp_path):
     out = tmp_path / "a.png"
     r = run("plot", "albedo", "--json", "-o", str(out))

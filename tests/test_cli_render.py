@@ -9,6 +9,7 @@ from PIL import Image
 from test_cli import SCRIPT, assert_user_error, run, run_script
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_render_writes_a_png_and_a_frame_record(tmp_path):
     out, record = tmp_path / "f.png", tmp_path / "f.json"
     r = run_script("render", "-o", str(out), "--frame-json", str(record),

@@ -2,6 +2,7 @@
 float32's last place over the range the lighting uses, exp within that times (1 + |x|)
 (the rounding of x log2 e), and the stated limits; the loops that call them vectorise."""
 import numpy as np
+import pytest
 from hypothesis import given, settings, strategies as st
 from numba import njit
 
@@ -38,6 +39,7 @@ def ulps(got, want):
     return np.abs(got.astype(np.float64) - want) / np.spacing(np.abs(want.astype(np.float32))).astype(np.float64)
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @settings(max_examples=200)
 @given(st.lists(st.floats(-126.0, 127.0, width=32), min_size=1, max_size=64))
 def test_exp2_is_within_two_ulps(t):
@@ -45,6 +47,7 @@ def test_exp2_is_within_two_ulps(t):
     assert ulps(run(_exp2_rows, t), np.exp2(t.astype(np.float64))).max() <= 2.0
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @settings(max_examples=200)
 @given(st.lists(st.floats(float(np.float32(1e-45)), float(np.float32(3e38)), width=32), min_size=1, max_size=64))
 def test_log2_is_within_two_ulps_subnormals_included(x):
@@ -56,6 +59,7 @@ def test_log2_is_within_two_ulps_subnormals_included(x):
     assert (ulps(got, want) <= 2.0).all()
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @settings(max_examples=200)
 @given(st.lists(st.floats(-87.0, 0.0, width=32), min_size=1, max_size=64))
 def test_exp_is_within_two_ulps_times_one_plus_x(x):

@@ -15,6 +15,7 @@ import shutil
 import tempfile
 
 import numpy as np
+import pytest
 from hypothesis import event, given, settings, strategies as st
 
 from conftest import valid_bodies
@@ -104,6 +105,7 @@ def _strict_and_finite(text: str):
     return data
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @fuzz
 @given(st.lists(st.one_of(st.tuples(KEYS, VALUES), edge_assignments()), min_size=1, max_size=4))
 def test_random_set_values_for_every_key(assignments):
@@ -133,6 +135,7 @@ _random_tables = st.lists(st.tuples(
 _edge_tables = st.lists(edge_assignments(), max_size=8).map(_as_tables)  # mostly valid documents
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @fuzz
 @given(st.one_of(_random_tables, _edge_tables), st.sampled_from(["", "\ufeff", "\n\n", "# comment\n"]))
 def test_random_toml_documents(tables, prefix):
@@ -154,6 +157,7 @@ def test_random_toml_documents(tables, prefix):
         shutil.rmtree(folder)
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @fuzz
 @given(st.one_of(st.binary(max_size=400),
                  st.tuples(st.integers(0, 200), st.binary(min_size=1, max_size=4)).map(
@@ -219,6 +223,7 @@ def _toml(value) -> str:
     return repr(value)
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @fuzz
 @given(valid_scenes())
 def test_random_valid_scenes_give_strict_finite_frame_records(fields):

@@ -237,6 +237,7 @@ def test_needles_and_sheets_are_refused_naming_the_sizes():
 
 
 # 8. Threads sharing a Renderer ----------------------------------------------------------------
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_threads_sharing_a_renderer_get_the_single_threaded_frames():
     from concurrent.futures import ThreadPoolExecutor
 
@@ -296,6 +297,7 @@ def test_the_constructor_validates():
     assert Scene({"body": {"a": 2.0}}).values == Scene.default().updated({"body.a": 2.0}).values
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_error_lines_quote_at_most_about_80_characters():
     big = "[" + ", ".join(["1.0"] * 1_000_000) + "]"
     line = error_line("scene", "--set", f"body.plane={big}")

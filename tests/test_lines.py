@@ -3,6 +3,7 @@ that stay hidden where the surface hides them."""
 import math
 
 import numpy as np
+import pytest
 from hypothesis import assume, example, given, strategies as st
 
 from shadelab import Scene
@@ -26,6 +27,7 @@ def _draw_one(xa, ya, xb, yb):
     return colour[..., 0].astype(float)
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @given(st.floats(0, 2 * math.pi), st.floats(8, 30), st.floats(20, 44), st.floats(14, 34))
 @example(1.5, 29.0, 20.0, 16.2)  # steep and long, 1.7 pixels from the top
 def test_a_line_covers_its_length_once(angle, length, cx, cy):

@@ -4,6 +4,7 @@ import math
 from fractions import Fraction
 
 import numpy as np
+import pytest
 from hypothesis import given, strategies as st
 
 from shadelab.pipeline.framebuffer import VisBuffer
@@ -64,6 +65,7 @@ def check_fan(centre, ring, width, height):
                 assert count[y, x] == 0
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_fan_with_edges_through_pixel_centres_covers_each_pixel_once():
     # Centre and ring on pixel centres: every spoke passes through many pixel centres.
     c = (16.5, 16.5)
@@ -72,6 +74,7 @@ def test_fan_with_edges_through_pixel_centres_covers_each_pixel_once():
     check_fan(c, [(Fraction(x), Fraction(y)) for x, y in ring], 33, 33)
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @given(st.integers(3, 40), st.floats(0, 1), st.floats(0, 1), st.integers(0, 2 ** 16))
 def test_random_fans_cover_each_pixel_once(n, cx, cy, seed):
     rng = np.random.default_rng(seed)
@@ -176,6 +179,7 @@ def _random_triangles(rng, count):
     return p, np.arange(3 * count).reshape(count, 3)
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @given(st.integers(0, 2 ** 16), st.lists(st.integers(0, 12), min_size=2, max_size=5), st.integers(3, 40),
        st.integers(3, 40))
 def test_buffers_reused_across_frames_hold_what_fresh_buffers_do(seed, counts, width, height):
@@ -198,6 +202,7 @@ def test_buffers_reused_across_frames_hold_what_fresh_buffers_do(seed, counts, w
         assert (reused.spans[ys, 0] <= xs).all() and (xs <= reused.spans[ys, 1]).all()
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @given(st.integers(0, 2 ** 16), st.integers(1, 12), st.integers(3, 40), st.integers(3, 40))
 def test_screen_barycentrics_locate_each_drawn_sample_and_give_its_depth(seed, count, width, height):
     """screen_barycentrics (which the raster keeps none of: the Gouraud pass and the float

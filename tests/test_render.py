@@ -230,6 +230,7 @@ def test_hidden_line_hides_back_edges_and_keeps_front_ones(renderer):
     assert checked[0] >= 5 and checked[1] >= 3
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @settings(max_examples=25)
 @given(st.sampled_from(["lambert", "phong", "blinn_phong", "cook_torrance"]),
        st.sampled_from(["flat", "gouraud", "phong"]),
@@ -344,6 +345,7 @@ _FRAME_CHANGES = st.fixed_dictionaries({
 })
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @settings(max_examples=25)
 @given(st.lists(st.tuples(_FRAME_CHANGES, st.sampled_from([(64, 48), (40, 70), (23, 17)])), min_size=2, max_size=5))
 def test_a_renderer_reused_across_frames_draws_each_as_a_fresh_one(frames):

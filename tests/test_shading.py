@@ -191,6 +191,7 @@ def test_cook_torrance_zero_where_the_eye_is_below():
     assert np.allclose(got, expected)
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @pytest.mark.parametrize("theta_v", [0.0, 30.0, 60.0, 80.0])
 @pytest.mark.parametrize("dist", ["beckmann", "ggx"])
 def test_physical_cook_torrance_conserves_energy(theta_v, dist):

@@ -43,6 +43,7 @@ EVERY_TERM = ("phong", "blinn_phong", "cook_torrance/beckmann/v_cavity/schlick/t
               "cook_torrance/beckmann/smith/schlick_vh/physical", "cook_torrance/ggx/smith/simple/text")
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @pytest.mark.parametrize("key", EVERY_TERM)
 def test_the_twins_compute_in_float32(key):
     """No double-precision arithmetic or math call in the row kernel's twin (and in the

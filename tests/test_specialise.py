@@ -27,6 +27,7 @@ def _arrays():
     return [base, base.astype(np.float32), base[:, ::2], base.T, base.ravel(), base.astype(np.int32)]
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @pytest.mark.parametrize("first", range(6))
 def test_each_array_type_reaches_its_own_specialisation(first):
     """Whatever was called before, each array type gets what numba's dispatcher gives it."""

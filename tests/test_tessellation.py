@@ -153,6 +153,7 @@ def _distance_to_true_surface(body, x):
     (1.0, 0.6, 2.0, (0, 0.3, 1, -1.2), dict(segments=7)),
     (3.0, 0.5, 1.0, (0.22, 0.0, 1, -0.7), dict(segments=5)),      # coarse, steep: exercises the fallback
 ])
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_deviation_bound_holds_both_ways(a, b, h, plane, mode):
     body = TruncatedEllipticCone(a, b, h, plane)
     mesh = body.tessellate(**mode)
@@ -194,6 +195,7 @@ def _fewest_uniform(body, eps):
     return lo
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @pytest.mark.parametrize("eps", [1e-2, 1e-3, 1e-4, 1e-5])
 def test_placement_beats_uniform_for_a_4_to_1_ellipse(eps):
     body = TruncatedEllipticCone(4.0, 1.0, 2.0, (0, 0, 1, -1.0))

@@ -26,6 +26,7 @@ def _taken_by(n, workers):
     return times, by
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @settings(deadline=None, max_examples=60)
 @given(st.integers(0, 5000), st.integers(1, 8))
 def test_each_item_is_taken_exactly_once(n, workers):
@@ -46,6 +47,7 @@ def _frame(threads, **changes):
         numba.set_num_threads(before)
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_one_thread_and_two_draw_the_same_frame():
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("numba has one thread here: nothing to compare")
