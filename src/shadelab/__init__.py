@@ -9,5 +9,13 @@ from .geometry import MAX_SEGMENTS, Mesh, TruncatedEllipticCone, export_mesh  # 
 from .pipeline import Renderer  # noqa: E402
 from .scene import Scene  # noqa: E402
 
-__all__ = ["SceneError", "Scene", "Renderer", "TruncatedEllipticCone", "Mesh", "export_mesh", "MAX_SEGMENTS"]
+
+def show(scene, width: int = 640, height: int = 480):
+    """The interactive view of ``scene`` in a notebook (``shadelab[notebook]``)."""
+    from .notebook import show as _show
+
+    return _show(scene, width, height)
+
+
+__all__ = ["SceneError", "Scene", "Renderer", "TruncatedEllipticCone", "Mesh", "export_mesh", "MAX_SEGMENTS", "show"]
 __version__ = "0.1.0"

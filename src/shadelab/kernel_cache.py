@@ -10,8 +10,8 @@ checkout would see the same after a pull.
 
 ``install`` (run by shadelab/__init__.py, before any kernel is defined) puts a locator
 in front of numba's own for shadelab's files: the same cache directories, but each kernel
-stamped with its own file and a hash of every module outside viewer/ (the viewer's files
-hold no kernel the pipeline calls). Any change there recompiles all kernels once; the
+stamped with its own file and a hash of every module outside viewer/ and notebook/ (their
+files hold no kernel the pipeline calls). Any change there recompiles all kernels once; the
 first frame shows its progress as on a first run.
 
 Limits: the stamp is taken once a process, when the first kernel is defined (files that
@@ -36,13 +36,16 @@ def _numba(name: str):
     return getattr(caching, name, None) or getattr(caching, "_" + name)
 
 
+_NO_KERNELS = ("viewer", "notebook")  # packages that only call the pipeline: editing them recompiles nothing
+
+
 def _kernel_sources(root: Path) -> list[Path]:
-    return sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] != "viewer")
+    return sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] not in _NO_KERNELS)
 
 
 @functools.lru_cache(maxsize=None)
 def sources_stamp(root: Path = PACKAGE_ROOT) -> str:
-    """SHA-256 over the relative path and bytes of every .py under ``root`` but viewer/."""
+    """SHA-256 over the relative path and bytes of every .py under ``root`` but viewer/ and notebook/."""
     digest = hashlib.sha256()
     for path in _kernel_sources(root):
         digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")

@@ -389,6 +389,28 @@ class Scene:
                            for name in changes)
         return self._trusted(_checked(flat, check_body=body_changed))
 
+    def replace(self, **changes: Any) -> "Scene":
+        """``updated`` with keywords, the table and the key joined by a double underscore:
+        ``scene.replace(material__model="phong", light__position=(1, 2, 3))``."""
+        return self.updated({name.replace("__", ".", 1): value for name, value in changes.items()})
+
+    # ---- notebooks: the IPython display protocol and the interactive view (notebook/) ----
+    def _repr_png_(self) -> bytes:
+        from .notebook.display import scene_png
+
+        return scene_png(self)
+
+    def _repr_html_(self) -> str:
+        from .notebook.display import scene_html
+
+        return scene_html(self)
+
+    def show(self, width: int = 640, height: int = 480):
+        """The interactive view in a notebook (``shadelab[notebook]``)."""
+        from .notebook import show
+
+        return show(self, width, height)
+
     # ---- output ----------------------------------------------------------
     def to_toml(self) -> str:
         """The whole scene as TOML with a comment per key; loads back unchanged."""

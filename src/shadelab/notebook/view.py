@@ -1,0 +1,239 @@
+"""The interactive view of a scene in a notebook: ``scene.show()`` / ``shadelab.show(scene)``.
+
+A jupyter_rfb frame buffer (numpy frames sent as JPEG while they change, a lossless PNG
+when they settle; no X server, no GPU, no OpenGL) with ipywidgets controls beside it:
+
+- drag to turn (arcball), right-drag or Shift+drag to roll, the wheel to zoom
+  (``gestures.py``, the desktop viewer's math);
+- sliders for the light's position and the material (shininess, roughness, f0) and the
+  exposure; the model, the interpolation and the preset from lists;
+- a click probes the pixel: the probe record's terms (``probe.probe_record``, what
+  ``shadelab probe`` prints) in a table below.
+
+``View.scene`` is the current scene, ``View.image`` the last frame (a numpy array).
+Exported notebooks keep the last frame: the view's display carries it as a PNG
+(``text/html`` and ``image/png`` beside the widget), see ``export.py``.
+"""
+from __future__ import annotations
+
+import html
+import time
+from collections import deque
+
+import ipywidgets as widgets
+import numpy as np
+from jupyter_rfb import RemoteFrameBuffer
+
+from ..errors import SceneError
+from ..image_io import encode_png
+from ..pipeline import Renderer
+from ..probe import format_value, probe_record
+from ..scene import SCHEMA
+from ..shading.presets import PRESETS
+from .display import image_html, table_html
+from .gestures import Gestures
+
+__all__ = ["View", "show", "SNAPSHOT_CLASS"]
+
+SNAPSHOT_CLASS = "shadelab-view-snapshot"  # marks the exported last frame (export.py looks for it)
+_FPS_WINDOW = 30  # frames the status line's rate is the mean over
+_LIGHT_RANGE = 6.0  # the light sliders' reach, world units (the body is about 2 across)
+
+
+class _Canvas(RemoteFrameBuffer):
+    """The frame buffer: its events go to the View, its frames come from it."""
+
+    def __init__(self, view: "View", width: int, height: int):
+        super().__init__(css_width=f"{width}px", css_height=f"{height}px", resizable=False)
+        self._view = view
+
+    def handle_event(self, event):
+        self._view.handle_event(event)
+
+    def get_frame(self):
+        return self._view.frame()
+
+
+class View(widgets.HBox):
+    """The scene's interactive view (an ipywidgets box). ``handle_event`` takes
+    jupyter_rfb's event dicts, so tests and benchmarks drive it without a browser."""
+
+    def __init__(self, scene, width: int = 640, height: int = 480):
+        from .arrays import as_index
+        from ..scene import MAX_SIZE
+
+        self.width = as_index("width", width, 1, MAX_SIZE + 1)
+        self.height = as_index("height", height, 1, MAX_SIZE + 1)
+        self.scene = scene
+        self.renderer = Renderer()  # its own: the displays' renderer keeps their mesh
+        self.gestures = Gestures()
+        self.image: np.ndarray | None = None
+        self.record: dict | None = None  # the last probe's record
+        self.frame_times: deque = deque(maxlen=_FPS_WINDOW)
+        self._display_size = (self.width, self.height)  # what the browser shows the frame at
+        self._syncing = False
+        self.canvas = _Canvas(self, self.width, self.height)
+        self.controls = self._make_controls()
+        self.status = widgets.HTML()
+        self.probe_table = widgets.HTML("<i>click the body to probe a pixel</i>")
+        left = widgets.VBox([self.canvas, self.status, self.probe_table])
+        super().__init__([left, widgets.VBox(list(self.controls.values()))])
+        self._sync_controls()
+        self.frame()  # the first frame now, so that the view shows (and exports) an image at once
+
+    # ---- controls ---------------------------------------------------------------
+    def _make_controls(self) -> dict[str, widgets.Widget]:
+        style = {"description_width": "90px"}
+        layout = widgets.Layout(width="320px")
+
+        def slider(cls, desc, **kw):
+            return cls(description=desc, continuous_update=True, style=style, layout=layout, **kw)
+
+        def dropdown(desc, key):
+            return widgets.Dropdown(description=desc, options=SCHEMA[key].choices, style=style, layout=layout)
+
+        controls = {
+            "material.model": dropdown("model", "material.model"),
+            "render.shading": dropdown("interpolation", "render.shading"),
+            "material.preset": dropdown("preset", "material.preset"),
+            "light.position.0": slider(widgets.FloatSlider, "light x", min=-_LIGHT_RANGE, max=_LIGHT_RANGE, step=0.05),
+            "light.position.1": slider(widgets.FloatSlider, "light y", min=-_LIGHT_RANGE, max=_LIGHT_RANGE, step=0.05),
+            "light.position.2": slider(widgets.FloatSlider, "light z", min=-_LIGHT_RANGE, max=_LIGHT_RANGE, step=0.05),
+            "material.shininess": slider(widgets.FloatLogSlider, "shininess", base=10, min=0, max=3, step=0.01),
+            "material.roughness": slider(widgets.FloatSlider, "roughness", min=0.02, max=1.0, step=0.01),
+            "material.f0": slider(widgets.FloatSlider, "f0", min=0.0, max=1.0, step=0.005),
+            "render.exposure": slider(widgets.FloatSlider, "exposure", min=-4.0, max=4.0, step=0.1),
+        }
+        for name, control in controls.items():
+            control.observe(lambda change, name=name: self._control_changed(name, change["new"]), names="value")
+        return controls
+
+    def _control_values(self) -> dict:
+        material = self.scene.material()
+        light = self.scene["light.position"]
+        values = {name: self.scene[name] for name in ("material.model", "render.shading", "material.preset",
+                                                      "render.exposure")}
+        values.update({f"light.position.{i}": light[i] for i in range(3)})
+        values.update({f"material.{k}": material[k] for k in ("shininess", "roughness", "f0")})
+        return values
+
+    def _sync_controls(self) -> None:
+        """The controls show the scene (after a change from elsewhere: a preset, set())."""
+        self._syncing = True
+        try:
+            for name, value in self._control_values().items():
+                if self.controls[name].value != value:
+                    self.controls[name].value = value
+        finally:
+            self._syncing = False
+
+    def _control_changed(self, name: str, value) -> None:
+        if self._syncing:
+            return
+        if name.startswith("light.position."):
+            light = list(self.scene["light.position"])
+            light[int(name[-1])] = float(value)
+            self.set({"light.position": light})
+        else:
+            self.set({name: value})
+
+    # ---- changes and events ------------------------------------------------------
+    def set(self, changes: dict, probe_again: bool = True) -> None:
+        """Apply scene changes (dotted keys), as the controls and gestures do; a refused
+        value leaves the scene as it was and says why in the status line."""
+        try:
+            self.scene = self.scene.updated(changes)
+        except SceneError as e:
+            self.status.value = f"<span style='color:#b00'>{html.escape(str(e))}</span>"
+            self._sync_controls()
+            return
+        self._sync_controls()
+        if probe_again and self.record is not None:
+            self.probe(*self.record["pixel"])
+        self.canvas.request_draw()
+
+    def handle_event(self, event: dict) -> None:
+        """One jupyter_rfb event: a resize, a drag step, a wheel notch, a click."""
+        kind = event.get("type", event.get("event_type"))
+        if kind == "resize":
+            self._display_size = (max(1.0, float(event["width"])), max(1.0, float(event["height"])))
+            return
+        event = self._in_frame_pixels(event)
+        radius = self.renderer.mesh_data.radius if self.renderer.mesh_data is not None else None
+        action = self.gestures.handle(event, self.scene, self.width, self.height, radius)
+        if action.changes:
+            # A drag probes again when it ends, not at every step (a probe is a second frame).
+            self.set(action.changes, probe_again=kind != "pointer_move")
+        if action.probe is not None:
+            self.probe(*action.probe)
+        if kind == "pointer_up" and self.record is not None and action.probe is None:
+            self.probe(*self.record["pixel"])
+
+    def _in_frame_pixels(self, event: dict) -> dict:
+        """The event's x, y in frame pixels (the browser may show the frame smaller)."""
+        sx, sy = self.width / self._display_size[0], self.height / self._display_size[1]
+        if (sx, sy) == (1.0, 1.0) or "x" not in event:
+            return event
+        return dict(event, x=event["x"] * sx, y=event["y"] * sy)
+
+    # ---- frames and probes ---------------------------------------------------------
+    def frame(self) -> np.ndarray:
+        """The current scene rendered at the view's size (with the light's marker)."""
+        t0 = time.perf_counter()
+        image = self.renderer.render(self.scene, self.width, self.height, light_marker=True)
+        self.frame_times.append(time.perf_counter() - t0)
+        self.image = self._mark_probe(image)
+        mean = sum(self.frame_times) / len(self.frame_times)
+        self.status.value = (f"<small>{self.width}×{self.height} · render {1e3 * mean:.0f} ms a frame "
+                             f"(mean of the last {len(self.frame_times)}) · drag: turn, right-drag or "
+                             f"Shift+drag: roll, wheel: zoom, click: probe</small>")
+        return self.image
+
+    def _mark_probe(self, image: np.ndarray) -> np.ndarray:
+        """A small cross at the probed pixel (on a copy: the frame itself stays as drawn)."""
+        if self.record is None:
+            return image
+        x, y = self.record["pixel"]
+        out = image.copy()
+        colour = np.array([255, 40, 200], np.uint8)
+        out[y, max(0, x - 6):max(0, x - 1)] = out[y, x + 2:x + 7] = colour
+        out[max(0, y - 6):max(0, y - 1), x] = out[y + 2:y + 7, x] = colour
+        return out
+
+    def probe(self, x: int, y: int) -> dict:
+        """Probe pixel (x, y) of the view's frame; the record is shown and returned."""
+        r = self.renderer
+        image = r.render(self.scene.updated({"render.show": "colour"}), self.width, self.height)
+        frame_buffers = r.render_buffers(self.scene, self.width, self.height)
+        self.record = probe_record(frame_buffers, image, r.frame.material, int(x), int(y))
+        self.probe_table.value = probe_html(self.record)
+        self.canvas.request_draw()
+        return self.record
+
+    # ---- display -------------------------------------------------------------------
+    def snapshot_html(self) -> str:
+        image = self.image if self.image is not None else self.frame()
+        return (f'<div class="{SNAPSHOT_CLASS}">{image_html(encode_png(image), self.width, self.height, "shadelab view")}'
+                f'<div><small>shadelab view: the last frame (interactive in a live notebook)</small></div></div>')
+
+    def _repr_mimebundle_(self, **kwargs):
+        bundle = super()._repr_mimebundle_(**kwargs)
+        data = bundle[0] if isinstance(bundle, tuple) else bundle
+        if data is not None:
+            data["text/html"] = self.snapshot_html()
+            data["image/png"] = encode_png(self.image)
+        return bundle
+
+
+def probe_html(record: dict) -> str:
+    """The probe record as an HTML table (the rows of ``shadelab probe``)."""
+    if not record["hit"]:
+        return f"<b>pixel {record['pixel']}</b>: off the body"
+    rows = [(k, format_value(v)) for k, v in record.items() if k != "formulas"]
+    rows += [(f"formula {k}", v) for k, v in record.get("formulas", {}).items()]
+    return table_html(rows)
+
+
+def show(scene, width: int = 640, height: int = 480) -> View:
+    """The interactive view of ``scene`` (the last expression of a cell shows it)."""
+    return View(scene, width, height)
