@@ -16,6 +16,7 @@ Exported notebooks keep the last frame: the view's display carries it as a PNG
 """
 from __future__ import annotations
 
+import asyncio
 import html
 import time
 from collections import deque
@@ -30,14 +31,14 @@ from ..pipeline import Renderer
 from ..probe import format_value, probe_record
 from ..scene import SCHEMA
 from ..shading.presets import PRESETS
-from .display import image_html, table_html
+from .display import SNAPSHOT_CLASS, image_html, table_html
 from .gestures import Gestures
 
 __all__ = ["View", "show", "SNAPSHOT_CLASS"]
 
-SNAPSHOT_CLASS = "shadelab-view-snapshot"  # marks the exported last frame (export.py looks for it)
 _FPS_WINDOW = 30  # frames the status line's rate is the mean over
 _LIGHT_RANGE = 6.0  # the light sliders' reach, world units (the body is about 2 across)
+_SNAPSHOT_DELAY_S = 0.3  # the output's last frame is refreshed once changes pause this long
 
 
 class _Canvas(RemoteFrameBuffer):
@@ -72,6 +73,9 @@ class View(widgets.HBox):
         self.frame_times: deque = deque(maxlen=_FPS_WINDOW)
         self._display_size = (self.width, self.height)  # what the browser shows the frame at
         self._syncing = False
+        self._stale = True  # the scene changed since self.image was drawn
+        self._handle = None  # the DisplayHandle of the view's output, once displayed
+        self._snapshot_timer = None
         self.canvas = _Canvas(self, self.width, self.height)
         self.controls = self._make_controls()
         self.status = widgets.HTML()
@@ -147,10 +151,13 @@ class View(widgets.HBox):
             self.status.value = f"<span style='color:#b00'>{html.escape(str(e))}</span>"
             self._sync_controls()
             return
+        self._stale = True
         self._sync_controls()
         if probe_again and self.record is not None:
             self.probe(*self.record["pixel"])
         self.canvas.request_draw()
+        if probe_again:  # not at every drag step: the output's frame follows when the drag ends
+            self._schedule_snapshot()
 
     def handle_event(self, event: dict) -> None:
         """One jupyter_rfb event: a resize, a drag step, a wheel notch, a click."""
@@ -166,8 +173,11 @@ class View(widgets.HBox):
             self.set(action.changes, probe_again=kind != "pointer_move")
         if action.probe is not None:
             self.probe(*action.probe)
-        if kind == "pointer_up" and self.record is not None and action.probe is None:
-            self.probe(*self.record["pixel"])
+            self.refresh_snapshot()
+        if kind == "pointer_up" and action.probe is None:
+            if self.record is not None:
+                self.probe(*self.record["pixel"])
+            self.refresh_snapshot()  # a drag ended: once per drag, so not put off
 
     def _in_frame_pixels(self, event: dict) -> dict:
         """The event's x, y in frame pixels (the browser may show the frame smaller)."""
@@ -182,6 +192,7 @@ class View(widgets.HBox):
         t0 = time.perf_counter()
         image = self.renderer.render(self.scene, self.width, self.height, light_marker=True)
         self.frame_times.append(time.perf_counter() - t0)
+        self._stale = False
         self.image = self._mark_probe(image)
         mean = sum(self.frame_times) / len(self.frame_times)
         self.status.value = (f"<small>{self.width}×{self.height} · render {1e3 * mean:.0f} ms a frame "
@@ -207,22 +218,54 @@ class View(widgets.HBox):
         frame_buffers = r.render_buffers(self.scene, self.width, self.height)
         self.record = probe_record(frame_buffers, image, r.frame.material, int(x), int(y))
         self.probe_table.value = probe_html(self.record)
+        self._stale = True  # the frame's probe mark moved
         self.canvas.request_draw()
         return self.record
 
-    # ---- display -------------------------------------------------------------------
+    # ---- display: the live widget, and its last frame for exported notebooks --------------
     def snapshot_html(self) -> str:
-        image = self.image if self.image is not None else self.frame()
+        """The last frame as an HTML image (a PNG data URI), marked for export.py."""
+        image = self.frame() if self._stale or self.image is None else self.image
         return (f'<div class="{SNAPSHOT_CLASS}">{image_html(encode_png(image), self.width, self.height, "shadelab view")}'
                 f'<div><small>shadelab view: the last frame (interactive in a live notebook)</small></div></div>')
 
+    def bundle(self) -> dict:
+        """The view's output: the widget, and beside it the last frame (text/html, image/png)."""
+        data = super()._repr_mimebundle_()
+        data = dict(data[0] if isinstance(data, tuple) else data)
+        data["text/html"] = self.snapshot_html()
+        data["image/png"] = encode_png(self.image)
+        return data
+
     def _repr_mimebundle_(self, **kwargs):
-        bundle = super()._repr_mimebundle_(**kwargs)
-        data = bundle[0] if isinstance(bundle, tuple) else bundle
-        if data is not None:
-            data["text/html"] = self.snapshot_html()
-            data["image/png"] = encode_png(self.image)
-        return bundle
+        return self.bundle()
+
+    def _ipython_display_(self):
+        """Displayed with an id, so that the output's last frame can be refreshed."""
+        from IPython.display import display
+
+        self._handle = display(self.bundle(), raw=True, display_id=True)
+
+    def refresh_snapshot(self) -> None:
+        """Put the current frame into the view's output (what a saved notebook keeps)."""
+        if self._snapshot_timer is not None:
+            self._snapshot_timer.cancel()
+            self._snapshot_timer = None
+        if self._handle is not None:
+            self._handle.update(self.bundle(), raw=True)
+
+    def _schedule_snapshot(self) -> None:
+        """refresh_snapshot once changes pause (at once where no event loop runs)."""
+        if self._handle is None:
+            return
+        if self._snapshot_timer is not None:
+            self._snapshot_timer.cancel()
+        try:
+            loop = asyncio.get_running_loop()
+        except RuntimeError:
+            self.refresh_snapshot()
+            return
+        self._snapshot_timer = loop.call_later(_SNAPSHOT_DELAY_S, self.refresh_snapshot)
 
 
 def probe_html(record: dict) -> str:
