@@ -243,9 +243,7 @@ def test_the_controls_change_the_scene_and_a_preset_resets_the_sliders(view):
     assert view.controls["material.shininess"].value == pytest.approx(PRESETS["copper"]["shininess"])
 
 
-def test_the_views_output_carries_its_last_frame_and_export_keeps_only_that(view):
-    from shadelab.notebook.export import WIDGET_VIEW, drop_live_views
-
+def test_the_views_last_frame_output_is_refreshed_and_shown_only_on_an_exported_page(view):
     class Handle:
         bundles = []
 
@@ -258,12 +256,9 @@ def test_the_views_output_carries_its_last_frame_and_export_keeps_only_that(view
     finally:
         view._handle = None
     (data,) = Handle.bundles  # refreshed at once where no event loop runs
-    frame = view.image
     assert view.scene["object.scale"] == pytest.approx(1 / 1.1)
-    assert np.array_equal(frame, Renderer().render(view.scene, 160, 120, light_marker=True))
+    frame = Renderer().render(view.scene, 160, 120, light_marker=True)
     assert [np.array_equal(_decode_png(p), frame) for p in _data_uris(data["text/html"])] == [True]
-    assert np.array_equal(_decode_png(data["image/png"]), frame) and WIDGET_VIEW in data
-    outputs = [{"output_type": "display_data", "data": data}, {"output_type": "display_data",
-                                                              "data": {WIDGET_VIEW: {}, "text/plain": "x"}}]
-    assert drop_live_views(outputs) == 1
-    assert WIDGET_VIEW not in outputs[0]["data"] and WIDGET_VIEW in outputs[1]["data"]
+    # Hidden in a live notebook, where the widget is; shown under nbconvert's lab template.
+    assert '<div class="shadelab-view-snapshot" style="display:none">' in data["text/html"]
+    assert "body.jp-Notebook .shadelab-view-snapshot {display: block !important}" in data["text/html"]

@@ -25,20 +25,18 @@ _PNG = re.compile(r'src="data:image/png;base64,([A-Za-z0-9+/=\s]+)"')
 
 def _run_and_export(folder: Path) -> dict:
     """Copies of the notebooks executed in place by nbmake (--overwrite keeps the outputs),
-    then each exported twice: plain, and with shadelab's LastFrames preprocessor."""
+    then each exported by ``jupyter nbconvert --to html``."""
     for name in NOTEBOOKS:
         shutil.copy(EXAMPLES / name, folder / name)
     env = dict(os.environ, MPLBACKEND="module://matplotlib_inline.backend_inline")
     run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--nbmake", "--overwrite",
                           *NOTEBOOKS], cwd=folder, env=env, capture_output=True, text=True, timeout=1800)
-    out = {"rc": run.returncode, "log": (run.stdout + run.stderr)[-6000:], "executed": {}, "html": {}, "frames": {}}
+    out = {"rc": run.returncode, "log": (run.stdout + run.stderr)[-6000:], "executed": {}, "html": {}}
     for name in NOTEBOOKS:
-        stem = name[:-len(".ipynb")]
         out["executed"][name] = json.loads((folder / name).read_text())
-        for key, extra in (("html", []), ("frames", ["--Exporter.preprocessors=shadelab.notebook.export.LastFrames"])):
-            subprocess.run([sys.executable, "-m", "nbconvert", "--to", "html", *extra, "--output", f"{stem}-{key}",
-                            name], cwd=folder, env=env, check=True, capture_output=True, timeout=300)
-            out[key][name] = (folder / f"{stem}-{key}.html").read_text()
+        subprocess.run([sys.executable, "-m", "nbconvert", "--to", "html", name], cwd=folder, env=env, check=True,
+                       capture_output=True, timeout=300)
+        out["html"][name] = (folder / name.replace(".ipynb", ".html")).read_text()
     return out
 
 
@@ -96,8 +94,9 @@ def test_the_exported_view_shows_its_last_frame(early):
     (line,) = [_text(o["text"]) for o in _outputs(nb) if o["output_type"] == "stream"
                and "rotation after the drag" in _text(o["text"])]
     rotation = ast.literal_eval(line.split(":", 1)[1].strip())
-    page = early["frames"]["lab_walkthrough.ipynb"]
-    (snapshot,) = re.findall(r'<div class="shadelab-view-snapshot">.*?</div></div>', page, re.S)
+    page = early["html"]["lab_walkthrough.ipynb"]
+    (snapshot,) = re.findall(r'<div class="shadelab-view-snapshot".*?</div></div>', page, re.S)
+    assert '<body class="jp-Notebook"' in page  # which the snapshot's style rule shows it under
     scene = Scene.default().replace(render__width=320, render__height=240, object__rotation=rotation)
     expected = Renderer().render(scene, 320, 240, light_marker=True)
     assert np.array_equal(_decode(_PNG.findall(snapshot)[0]), expected)

@@ -23,7 +23,7 @@ from ..image_io import encode_png
 
 __all__ = ["Shown", "shown", "scene_png", "scene_html", "shared_renderer", "summary_rows", "SNAPSHOT_CLASS"]
 
-SNAPSHOT_CLASS = "shadelab-view-snapshot"  # marks a view's last frame in its output (export.py)
+SNAPSHOT_CLASS = "shadelab-view-snapshot"  # a view's last frame in its output (view.py)
 
 _CACHE_SIZE = 4  # scenes kept: a cell shows one, a comparison a handful
 _lock = threading.Lock()

@@ -11,8 +11,9 @@ when they settle; no X server, no GPU, no OpenGL) with ipywidgets controls besid
   ``shadelab probe`` prints) in a table below.
 
 ``View.scene`` is the current scene, ``View.image`` the last frame (a numpy array).
-Exported notebooks keep the last frame: the view's display carries it as a PNG
-(``text/html`` and ``image/png`` beside the widget), see ``export.py``.
+Exported notebooks keep the last frame: the view's display is the widget and, as an
+output of its own, the last frame as a PNG, refreshed when a drag ends or the controls
+pause; it is hidden where the widget is live and shown on nbconvert's page.
 """
 from __future__ import annotations
 
@@ -224,27 +225,27 @@ class View(widgets.HBox):
 
     # ---- display: the live widget, and its last frame for exported notebooks --------------
     def snapshot_html(self) -> str:
-        """The last frame as an HTML image (a PNG data URI), marked for export.py."""
+        """The last frame as an HTML image (a PNG data URI). Hidden where the widget is
+        live; shown on the page ``jupyter nbconvert --to html`` makes (its template's
+        body is ``.jp-Notebook``, which no live frontend's body is), where the widget,
+        without a kernel, is blank."""
         image = self.frame() if self._stale or self.image is None else self.image
-        return (f'<div class="{SNAPSHOT_CLASS}">{image_html(encode_png(image), self.width, self.height, "shadelab view")}'
-                f'<div><small>shadelab view: the last frame (interactive in a live notebook)</small></div></div>')
+        return (f'<div class="{SNAPSHOT_CLASS}" style="display:none">'
+                f'{image_html(encode_png(image), self.width, self.height, "shadelab view")}'
+                f'<div><small>shadelab view: the last frame (interactive in a live notebook)</small></div></div>'
+                f'<style>body.jp-Notebook .{SNAPSHOT_CLASS} {{display: block !important}}</style>')
 
-    def bundle(self) -> dict:
-        """The view's output: the widget, and beside it the last frame (text/html, image/png)."""
-        data = super()._repr_mimebundle_()
-        data = dict(data[0] if isinstance(data, tuple) else data)
-        data["text/html"] = self.snapshot_html()
-        data["image/png"] = encode_png(self.image)
-        return data
-
-    def _repr_mimebundle_(self, **kwargs):
-        return self.bundle()
+    def _snapshot_bundle(self) -> dict:
+        return {"text/html": self.snapshot_html(),
+                "text/plain": "shadelab view: its last frame, shown in exported notebooks"}
 
     def _ipython_display_(self):
-        """Displayed with an id, so that the output's last frame can be refreshed."""
+        """The widget, then its last frame as an output of its own (with an id, so that
+        refresh_snapshot can replace it: what a saved and exported notebook keeps)."""
         from IPython.display import display
 
-        self._handle = display(self.bundle(), raw=True, display_id=True)
+        display(super()._repr_mimebundle_(), raw=True)
+        self._handle = display(self._snapshot_bundle(), raw=True, display_id=True)
 
     def refresh_snapshot(self) -> None:
         """Put the current frame into the view's output (what a saved notebook keeps)."""
@@ -252,7 +253,7 @@ class View(widgets.HBox):
             self._snapshot_timer.cancel()
             self._snapshot_timer = None
         if self._handle is not None:
-            self._handle.update(self.bundle(), raw=True)
+            self._handle.update(self._snapshot_bundle(), raw=True)
 
     def _schedule_snapshot(self) -> None:
         """refresh_snapshot once changes pause (at once where no event loop runs)."""
