@@ -111,6 +111,13 @@ def test_replace_joins_table_and_key_with_a_double_underscore():
         scene.replace(material__model="gauss")
 
 
+def test_replace_takes_0d_arrays_as_the_numbers_they_hold():
+    # Scene validation's 0-d arrays are #33's (values.py); this is the notebook's side of it.
+    changed = Scene(SMALL).replace(body__a=np.array(1.5), render__height=np.array(40), material__model=np.array("phong"))
+    assert (changed["body.a"], changed["render.height"], changed["material.model"]) == (1.5, 40, "phong")
+    assert type(changed["render.height"]) is int
+
+
 def test_render_buffers_and_probe_take_numpy_integers():
     from shadelab.notebook import buffers, probe, render
 

@@ -39,7 +39,7 @@ __all__ = ["View", "show", "SNAPSHOT_CLASS"]
 
 _FPS_WINDOW = 30  # frames the status line's rate is the mean over
 _LIGHT_RANGE = 6.0  # the light sliders' reach, world units (the body is about 2 across)
-_SNAPSHOT_DELAY_S = 0.3  # the output's last frame is refreshed once changes pause this long
+_SETTLE_DELAY_S = 0.3  # the probe and the output's last frame follow once changes pause this long
 
 
 class _Canvas(RemoteFrameBuffer):
@@ -76,7 +76,7 @@ class View(widgets.HBox):
         self._syncing = False
         self._stale = True  # the scene changed since self.image was drawn
         self._handle = None  # the DisplayHandle of the view's output, once displayed
-        self._snapshot_timer = None
+        self._settle_timer = None
         self.canvas = _Canvas(self, self.width, self.height)
         self.controls = self._make_controls()
         self.status = widgets.HTML()
@@ -143,9 +143,11 @@ class View(widgets.HBox):
             self.set({name: value})
 
     # ---- changes and events ------------------------------------------------------
-    def set(self, changes: dict, probe_again: bool = True) -> None:
+    def set(self, changes: dict, settle: bool = True) -> None:
         """Apply scene changes (dotted keys), as the controls and gestures do; a refused
-        value leaves the scene as it was and says why in the status line."""
+        value leaves the scene as it was and says why in the status line. ``settle``: once
+        changes pause, probe the pinned pixel again and refresh the output's last frame
+        (a drag's steps leave that to the drag's end)."""
         try:
             self.scene = self.scene.updated(changes)
         except SceneError as e:
@@ -154,11 +156,9 @@ class View(widgets.HBox):
             return
         self._stale = True
         self._sync_controls()
-        if probe_again and self.record is not None:
-            self.probe(*self.record["pixel"])
         self.canvas.request_draw()
-        if probe_again:  # not at every drag step: the output's frame follows when the drag ends
-            self._schedule_snapshot()
+        if settle:
+            self._schedule_settle()
 
     def handle_event(self, event: dict) -> None:
         """One jupyter_rfb event: a resize, a drag step, a wheel notch, a click."""
@@ -170,15 +170,12 @@ class View(widgets.HBox):
         radius = self.renderer.mesh_data.radius if self.renderer.mesh_data is not None else None
         action = self.gestures.handle(event, self.scene, self.width, self.height, radius)
         if action.changes:
-            # A drag probes again when it ends, not at every step (a probe is a second frame).
-            self.set(action.changes, probe_again=kind != "pointer_move")
+            self.set(action.changes, settle=kind != "pointer_move")
         if action.probe is not None:
             self.probe(*action.probe)
             self.refresh_snapshot()
-        if kind == "pointer_up" and action.probe is None:
-            if self.record is not None:
-                self.probe(*self.record["pixel"])
-            self.refresh_snapshot()  # a drag ended: once per drag, so not put off
+        elif kind == "pointer_up":
+            self.settle()  # a drag ended: once per drag, so not put off
 
     def _in_frame_pixels(self, event: dict) -> dict:
         """The event's x, y in frame pixels (the browser may show the frame smaller)."""
@@ -249,24 +246,29 @@ class View(widgets.HBox):
 
     def refresh_snapshot(self) -> None:
         """Put the current frame into the view's output (what a saved notebook keeps)."""
-        if self._snapshot_timer is not None:
-            self._snapshot_timer.cancel()
-            self._snapshot_timer = None
         if self._handle is not None:
             self._handle.update(self._snapshot_bundle(), raw=True)
 
-    def _schedule_snapshot(self) -> None:
-        """refresh_snapshot once changes pause (at once where no event loop runs)."""
-        if self._handle is None:
-            return
-        if self._snapshot_timer is not None:
-            self._snapshot_timer.cancel()
+    def settle(self) -> None:
+        """After a change: the pinned pixel probed again (a probe is two more frames, so
+        not at every step of a gesture) and the output's last frame refreshed."""
+        if self._settle_timer is not None:
+            self._settle_timer.cancel()
+            self._settle_timer = None
+        if self.record is not None:
+            self.probe(*self.record["pixel"])
+        self.refresh_snapshot()
+
+    def _schedule_settle(self) -> None:
+        """settle once changes pause for _SETTLE_DELAY_S (at once where no event loop runs)."""
+        if self._settle_timer is not None:
+            self._settle_timer.cancel()
         try:
             loop = asyncio.get_running_loop()
         except RuntimeError:
-            self.refresh_snapshot()
+            self.settle()
             return
-        self._snapshot_timer = loop.call_later(_SNAPSHOT_DELAY_S, self.refresh_snapshot)
+        self._settle_timer = loop.call_later(_SETTLE_DELAY_S, self.settle)
 
 
 def probe_html(record: dict) -> str:
