@@ -268,4 +268,4 @@ def test_the_views_last_frame_output_is_refreshed_and_shown_only_on_an_exported_
     assert [np.array_equal(_decode_png(p), frame) for p in _data_uris(data["text/html"])] == [True]
     # Hidden in a live notebook, where the widget is; shown under nbconvert's lab template.
     assert '<div class="shadelab-view-snapshot" style="display:none">' in data["text/html"]
-    assert "body.jp-Notebook .shadelab-view-snapshot {display: block !important}" in data["text/html"]
+    assert "body.jp-Notebook:not([data-voila]) .shadelab-view-snapshot {display: block !important}" in data["text/html"]

@@ -224,13 +224,13 @@ class View(widgets.HBox):
     def snapshot_html(self) -> str:
         """The last frame as an HTML image (a PNG data URI). Hidden where the widget is
         live; shown on the page ``jupyter nbconvert --to html`` makes (its template's
-        body is ``.jp-Notebook``, which no live frontend's body is), where the widget,
-        without a kernel, is blank."""
+        body is ``.jp-Notebook``, which no live frontend's body is but Voila's, marked
+        ``data-voila``), where the widget, without a kernel, is blank."""
         image = self.frame() if self._stale or self.image is None else self.image
         return (f'<div class="{SNAPSHOT_CLASS}" style="display:none">'
                 f'{image_html(encode_png(image), self.width, self.height, "shadelab view")}'
                 f'<div><small>shadelab view: the last frame (interactive in a live notebook)</small></div></div>'
-                f'<style>body.jp-Notebook .{SNAPSHOT_CLASS} {{display: block !important}}</style>')
+                f'<style>body.jp-Notebook:not([data-voila]) .{SNAPSHOT_CLASS} {{display: block !important}}</style>')
 
     def _snapshot_bundle(self) -> dict:
         return {"text/html": self.snapshot_html(),
