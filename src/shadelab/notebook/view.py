@@ -24,6 +24,7 @@ from collections import deque
 
 import ipywidgets as widgets
 import numpy as np
+from IPython.utils.capture import capture_output
 from jupyter_rfb import RemoteFrameBuffer
 
 from ..errors import SceneError
@@ -31,7 +32,6 @@ from ..image_io import encode_png
 from ..pipeline import Renderer
 from ..probe import format_value, probe_record
 from ..scene import SCHEMA
-from ..shading.presets import PRESETS
 from .display import SNAPSHOT_CLASS, image_html, table_html
 from .gestures import Gestures
 
@@ -77,11 +77,14 @@ class View(widgets.HBox):
         self._stale = True  # the scene changed since self.image was drawn
         self._handle = None  # the DisplayHandle of the view's output, once displayed
         self._settle_timer = None
-        self.canvas = _Canvas(self, self.width, self.height)
+        # jupyter_rfb displays the output area its callbacks' errors go to as it is made;
+        # it is put under the frame instead, as part of the view.
+        with capture_output():
+            self.canvas = _Canvas(self, self.width, self.height)
         self.controls = self._make_controls()
         self.status = widgets.HTML()
         self.probe_table = widgets.HTML("<i>click the body to probe a pixel</i>")
-        left = widgets.VBox([self.canvas, self.status, self.probe_table])
+        left = widgets.VBox([self.canvas, self.canvas._output_context, self.status, self.probe_table])
         super().__init__([left, widgets.VBox(list(self.controls.values()))])
         self._sync_controls()
         self.frame()  # the first frame now, so that the view shows (and exports) an image at once
