@@ -8,7 +8,9 @@ Each frame is what the view does for one event in a live notebook: the event goe
 changes, then jupyter_rfb's ``get_frame`` (``View.frame``: the scene rendered at 640x480
 with the light's marker), then the JPEG that jupyter_rfb sends while the frame changes
 (its own ``array2compressed`` at the widget's quality). Sending over the websocket and the
-browser's decoding are not in it. Rows are measured side by side: every round runs one
+browser's decoding are not in it. "CPU ms a frame" is the process's CPU time (all its
+threads) per frame, which the rest of the machine's load changes far less than the wall
+clock. Rows are measured side by side: every round runs one
 block of ``--frames`` frames of each row, in turn; a row's figure is the median of its
 blocks' frame rates, with their range. The table is written into docs/notebook.md.
 """
@@ -83,7 +85,7 @@ def block(view, gesture, frames: int) -> dict:
     from jupyter_rfb._utils import array2compressed
 
     event_s = render_s = encode_s = 0.0
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     n = 0
     for send in gesture(view, frames):
         t0 = time.perf_counter()
@@ -95,9 +97,11 @@ def block(view, gesture, frames: int) -> dict:
         t3 = time.perf_counter()
         assert mimetype == "image/jpeg" and frame.shape == (HEIGHT, WIDTH, 3) and len(data) > 1000
         event_s, render_s, encode_s, n = event_s + t1 - t0, render_s + t2 - t1, encode_s + t3 - t2, n + 1
-    total = time.perf_counter() - start
+    total, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    # CPU time of the whole process (every thread) a frame: what the frame costs whatever
+    # else the machine runs, where the wall-clock rate depends on how much of it is ours.
     return {"fps": n / total, "event_ms": 1e3 * event_s / n, "render_ms": 1e3 * render_s / n,
-            "encode_ms": 1e3 * encode_s / n}
+            "encode_ms": 1e3 * encode_s / n, "cpu_ms": 1e3 * cpu / n}
 
 
 def run(rounds: int, frames: int) -> dict:
@@ -127,8 +131,8 @@ def table(result: dict) -> str:
              f"Python {m['python']}, numba {m['numba']}; no X server, no GPU; load average "
              f"{min(result['load_average']):.1f}–{max(result['load_average']):.1f} during the run "
              f"(`benchmarks/notebook_widget.py`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}).", "",
-             "| row | frames/s, median (min–max of the blocks) | event ms | render ms | JPEG ms |",
-             "|---|---|---|---|---|"]
+             "| row | frames/s, median (min–max of the blocks) | event ms | render ms | JPEG ms | CPU ms a frame |",
+             "|---|---|---|---|---|---|"]
     for label, blocks in result["rows"].items():
         fps = [b["fps"] for b in blocks]
 
@@ -136,7 +140,8 @@ def table(result: dict) -> str:
             return statistics.median(b[key] for b in blocks)
 
         lines.append(f"| {label} | **{statistics.median(fps):.1f}** ({min(fps):.1f}–{max(fps):.1f}) | "
-                     f"{med('event_ms'):.2f} | {med('render_ms'):.1f} | {med('encode_ms'):.1f} |")
+                     f"{med('event_ms'):.2f} | {med('render_ms'):.1f} | {med('encode_ms'):.1f} | "
+                     f"{med('cpu_ms'):.1f} |")
     return "\n".join(lines)
 
 

@@ -269,3 +269,11 @@ def test_the_views_last_frame_output_is_refreshed_and_shown_only_on_an_exported_
     # Hidden in a live notebook, where the widget is; shown under nbconvert's lab template.
     assert '<div class="shadelab-view-snapshot" style="display:none">' in data["text/html"]
     assert "body.jp-Notebook:not([data-voila]) .shadelab-view-snapshot {display: block !important}" in data["text/html"]
+
+
+def test_a_probe_outside_the_views_frame_is_refused_not_wrapped_round(view):
+    with pytest.raises(SceneError, match=r"^x = -1: must be an integer >= 0 and < 160$"):
+        view.probe(-1, 0)
+    with pytest.raises(SceneError, match=r"^y = 120: must be an integer >= 0 and < 120$"):
+        view.probe(0, np.int64(120))
+    assert view.record is None

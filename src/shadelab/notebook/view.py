@@ -31,7 +31,8 @@ from ..errors import SceneError
 from ..image_io import encode_png
 from ..pipeline import Renderer
 from ..probe import format_value, probe_record
-from ..scene import SCHEMA
+from ..scene import MAX_SIZE, SCHEMA
+from .arrays import as_index
 from .display import SNAPSHOT_CLASS, image_html, table_html
 from .gestures import Gestures
 
@@ -61,9 +62,6 @@ class View(widgets.HBox):
     jupyter_rfb's event dicts, so tests and benchmarks drive it without a browser."""
 
     def __init__(self, scene, width: int = 640, height: int = 480):
-        from .arrays import as_index
-        from ..scene import MAX_SIZE
-
         self.width = as_index("width", width, 1, MAX_SIZE + 1)
         self.height = as_index("height", height, 1, MAX_SIZE + 1)
         self.scene = scene
@@ -214,10 +212,11 @@ class View(widgets.HBox):
 
     def probe(self, x: int, y: int) -> dict:
         """Probe pixel (x, y) of the view's frame; the record is shown and returned."""
+        x, y = as_index("x", x, 0, self.width), as_index("y", y, 0, self.height)
         r = self.renderer
         image = r.render(self.scene.updated({"render.show": "colour"}), self.width, self.height)
         frame_buffers = r.render_buffers(self.scene, self.width, self.height)
-        self.record = probe_record(frame_buffers, image, r.frame.material, int(x), int(y))
+        self.record = probe_record(frame_buffers, image, r.frame.material, x, y)
         self.probe_table.value = probe_html(self.record)
         self._stale = True  # the frame's probe mark moved
         self.canvas.request_draw()
