@@ -12,6 +12,8 @@ def isolate(tmp_path, monkeypatch, warnings_fail: bool = True) -> None:
     """QSettings in tmp_path; a modal question answered "discard" (a box would wait for a
     person; tests that care about the answer set their own); a warning box fails the test."""
     QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, str(tmp_path / "settings"))
+    # No background warm-up: each window would draw every kernel (tests of it turn it on).
+    monkeypatch.setattr(MainWindow, "background_warmup", False)
     monkeypatch.setattr(QMessageBox, "question", lambda *a, **k: QMessageBox.Discard)
     if warnings_fail:
         monkeypatch.setattr(QMessageBox, "warning", lambda *a, **k: pytest.fail(f"unexpected warning {a[1:]}"))

@@ -5,6 +5,12 @@ with PSNR and CIEDE2000 in the status bar (analysis.compare, the CLI's own measu
 The pinned scene is kept so that when the live frame has another size (the window was
 resized, or a gesture draws it smaller), the reference is re-rendered at that size from
 its scene rather than resampled: compared pixels are always rendered pixels.
+
+Only the shading is compared. The reference is drawn from its scene (never grabbed from
+the screen, which may hold a refined 3 x 3 frame) at one sample per pixel, as the live
+view is drawn while a reference is pinned, and neither has the light marker in its
+pixels: while comparing, the window draws the marker as a painted overlay, like the
+probe's arrows, over the composed picture. So an unchanged scene reads "identical".
 """
 from __future__ import annotations
 
@@ -12,12 +18,13 @@ import threading
 
 import numpy as np
 from matplotlib import colormaps
-from PySide6.QtCore import QObject, Qt, QTimer, Signal
-from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtCore import QObject, QPointF, Qt, QTimer, Signal
+from PySide6.QtGui import QAction, QColor, QKeySequence, QPainter, QPen
 from PySide6.QtWidgets import QCheckBox, QLabel, QPushButton, QSlider, QToolBar
 
 from ..analysis.compare import delta_e, difference_levels, psnr
 from ..analysis.plots import DIFFERENCE_CMAP
+from ..linalg import window_from_ndc
 from ..pipeline import Renderer
 
 __all__ = ["ReferenceCompare", "difference_image", "wipe_image"]
@@ -71,6 +78,7 @@ class ReferenceCompare(QObject):
         self.live: np.ndarray | None = None
         self.shown: np.ndarray | None = None
         self.difference_top = 0
+        self._comparable = True
         self.measures = None  # (psnr or None, delta_e mean, delta_e max) of the frame on screen
         self._serial = 0
         self._measures = _Measures()
@@ -83,7 +91,30 @@ class ReferenceCompare(QObject):
 
     @classmethod
     def install(cls, window) -> "ReferenceCompare":
-        return cls(window)
+        compare = cls(window)
+        window.viewport.overlays.append(compare.paint_marker)
+        return compare
+
+    def paint_marker(self, painter, viewport) -> None:
+        """While comparing, the light marker as a painted overlay (a ring at the light, a
+        line to the origin): over the picture, never in the compared pixels."""
+        frame = self.window.last_frame
+        if self.pinned is None or not viewport.show_light or frame is None:
+            return
+        w, h = viewport.width(), viewport.height()
+        ends = []
+        for p_world in (frame.light.position, (0.0, 0.0, 0.0)):
+            c = frame.clip_from_world @ np.array([*p_world, 1.0])
+            if c[3] <= 1e-9:
+                return
+            x, y, _ = window_from_ndc(c[0] / c[3], c[1] / c[3], c[2] / c[3], w, h)
+            ends.append(QPointF(x, y))
+        painter.setRenderHint(QPainter.Antialiasing, True)
+        painter.setPen(QPen(QColor(255, 214, 0, 150), 1.0, Qt.DashLine))
+        painter.drawLine(ends[0], ends[1])
+        painter.setPen(QPen(QColor(40, 40, 40), 1.5))
+        painter.setBrush(QColor(255, 214, 0))
+        painter.drawEllipse(ends[0], 6.0, 6.0)
 
     def _build_toolbar(self):
         """A toolbar, not a dock: a button, a slider and a toggle need no column of their own."""
@@ -113,10 +144,22 @@ class ReferenceCompare(QObject):
         for text, slot, key in (("Pin as reference", self.pin, "Ctrl+Shift+P"),
                                 ("Difference map", self.difference.toggle, "D")):
             action = QAction(text, self.window)
+            if key == "D":
+                slot = self.toggle_difference
             action.setShortcut(QKeySequence(key))
             action.triggered.connect(slot)
             self.window.addAction(action)
         self._enable()
+
+    def toggle_difference(self) -> None:
+        """D: the difference map on or off; without a reference there is nothing to take the
+        difference with, and the status bar says so (the box stays as it is)."""
+        if self.pinned is None:
+            self.window.statusBar().showMessage(
+                "D shows the difference from a pinned reference, and none is pinned: pin one first "
+                "(Ctrl+Shift+P, or Pin as reference)", 8000)
+            return
+        self.difference.toggle()
 
     def _enable(self):
         on = self.pinned is not None
@@ -128,15 +171,18 @@ class ReferenceCompare(QObject):
     def pin(self) -> None:
         if self.live is None:
             return
-        self.pinned = self.live.copy()
         self.pinned_scene = self.live_scene
-        self._pinned_by_size = {self.pinned.shape: self.pinned}
+        self._pinned_by_size = {}
+        self.pinned = self._pinned_at(self.live.shape)
         self._enable()
-        self.refresh()
+        # The live view is drawn again as it is compared: one sample per pixel, no marker.
+        self.window.request_render()
 
     def clear(self) -> None:
         self.pinned = self.pinned_scene = None
         self._pinned_by_size = {}
+        self.difference.setChecked(False)
+        self.window.request_render()  # with the light marker in its pixels again
         self.measures = None
         self.status.setText("")
         self.legend.setText("")
@@ -148,16 +194,21 @@ class ReferenceCompare(QObject):
         if image is None:
             if self._renderer is None:
                 self._renderer = Renderer()
-            image = self._renderer.render(self.pinned_scene, shape[1], shape[0],
-                                          light_marker=self.window.viewport.show_light).copy()
+            # As the live view is drawn while a reference is pinned: 1 x 1, no light marker.
+            scene = self.pinned_scene
+            if scene["render.ssaa"] != 1:
+                scene = scene.updated({"render.ssaa": 1})
+            image = self._renderer.render(scene, shape[1], shape[0]).copy()
             if len(self._pinned_by_size) > 4:
                 self._pinned_by_size.clear()
             self._pinned_by_size[shape] = image
         return image
 
     # ---- the frame on screen ----------------------------------------------------
-    def compose(self, image: np.ndarray, scene) -> np.ndarray:
-        """What the viewport shows for the live frame ``image`` drawn from ``scene``."""
+    def compose(self, image: np.ndarray, scene, comparable: bool = True) -> np.ndarray:
+        """What the viewport shows for the live frame ``image`` drawn from ``scene``;
+        ``comparable``: drawn as the reference is (1 x 1, no marker), else not measured (a
+        frame asked for before the pin, still on its way)."""
         # Kept as it is: every frame is a new array (Framebuffer.begin), which nothing writes
         # to afterwards; a copy cost the GUI thread 1-2 ms a frame at 1920 x 1080.
         self.live, self.live_scene = image, scene
@@ -176,17 +227,21 @@ class ReferenceCompare(QObject):
         else:
             self.shown = wipe_image(image, self.pinned, self.split.value() / _SPLIT_STEPS)
             self.legend.setText("")
-        self._timer.start()
+        self._comparable = comparable
+        if comparable:
+            self._timer.start()
+        else:
+            self.status.setText("vs reference: waiting for a frame drawn as the reference is")
         return self.shown
 
     def refresh(self) -> None:
         """Recompose the last live frame (a slider or toggle changed; no re-render)."""
         if self.live is not None:
-            self.window.viewport.show_frame(self.compose(self.live, self.live_scene))
+            self.window.viewport.show_frame(self.compose(self.live, self.live_scene, self._comparable))
 
     # ---- measures ---------------------------------------------------------------------
     def _measure(self) -> None:
-        if self.pinned is None or self.live is None:
+        if self.pinned is None or self.live is None or not self._comparable:
             return
         self._serial += 1
         self._measures.start(self._serial, self.live, self.pinned)

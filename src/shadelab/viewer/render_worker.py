@@ -11,13 +11,14 @@ import sys
 import threading
 import time
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from ..pipeline import Renderer
 from ..pipeline.warmup import cache_is_warm, compile_steps
+from .compile_watch import CompileWatch
 from .latest_job import LatestJob
 
 __all__ = ["RenderRequest", "RenderResult", "RenderWorker", "STRIP_ROWS"]
@@ -38,6 +39,7 @@ class RenderRequest:
     light_marker: float  # 0: none; else the marker's size factor (frame pixels per screen pixel)
     interactive: bool  # drawn at reduced size during a gesture
     samples: int = 1  # k: k x k samples per pixel; k > 1 is a refinement, drawn in strips
+    waits_for: frozenset = frozenset()  # kernel uses (kernel_uses.py) not drawn yet when it was asked for
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,7 @@ class RenderResult:
     error: str | None = None
     cancelled: bool = False
     legend: object = None  # the term view's legend (pipeline.term_views.Legend), None for the colour image
+    compiled: int = 0  # kernels numba compiled for this frame: then ``ms`` is no frame time
 
 
 class RenderWorker(QObject):
@@ -68,6 +71,7 @@ class RenderWorker(QObject):
         self._cancelled = False
         self.busy = False
         self.ready = False  # the compile steps are done
+        self.defer_marker = False  # the first frame is drawn without the light marker
         self._first_scene = scene
         self._thread = threading.Thread(target=self._loop, name="shadelab-render", daemon=True)
         self._switch_interval = None  # Python's, while the thread runs (see start)
@@ -110,7 +114,11 @@ class RenderWorker(QObject):
             self.ready = True
             return
         cold = cache_is_warm() is not True
-        steps = compile_steps(self._first_scene, self.renderer)
+        # The first frame is one sample per pixel, without the light marker: the refinement's
+        # resolve pass and the marker are left to the background warm-up (background_warmup.py),
+        # like every other first use, unless the window draws the marker at once.
+        skipped = {"supersampling", "light marker"} if self.defer_marker else {"supersampling"}
+        steps = [s for s in compile_steps(self._first_scene, self.renderer) if s[0] not in skipped]
         for done, (what, step) in enumerate(steps):
             if self._slot.stopping:
                 return
@@ -129,7 +137,10 @@ class RenderWorker(QObject):
             request = self._slot.take(self._taken)
             if request is None:
                 return
-            result = self._render(request)
+            with CompileWatch() as watch:
+                result = self._render(request)
+            if watch.here:
+                result = replace(result, compiled=watch.here)
             self.busy = False
             self.finished.emit(result)
 

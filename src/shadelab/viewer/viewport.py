@@ -17,6 +17,7 @@ from PySide6.QtGui import QColor, QFont, QImage, QPainter
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
 from ..linalg import Quaternion, window_from_ndc
+from .compile_watch import compiles_so_far
 from .interaction import arcball, roll, sphere_point, view_plane_delta, zoomed
 
 __all__ = ["Viewport", "Preparation"]
@@ -26,14 +27,27 @@ _SETTLE_MS = 180  # after the last gesture event, draw the full-size frame
 
 
 class Preparation:
-    """What the renderer is preparing before its first frame, for the viewport to show."""
+    """What the renderer is preparing, for the viewport to show: the first start's compile
+    steps (before any frame), or later, the kernels a requested frame waits for (a model,
+    interpolation, mode or term view drawn for the first time in this process)."""
 
-    def __init__(self):
+    def __init__(self, waiting_for: str | None = None, compiling: bool = True):
         self.start = time.monotonic()
+        self._compiles_at_start = compiles_so_far()[1]
         self.done, self.total, self.what, self.cold = 0, 0, "", True
+        self.waiting_for = waiting_for  # None: the first start
+        self.compiling = compiling  # numba compiles (rather than loads from its disk cache)
 
     def lines(self) -> list[str]:
         elapsed = time.monotonic() - self.start
+        if self.waiting_for is not None:
+            # numba says whether it compiles now (a load from its disk cache fires no event).
+            compiling = self.compiling or compiles_so_far()[1] > self._compiles_at_start
+            head = ("Compiling the rendering kernels: first use only" if compiling
+                    else "Loading the rendering kernels")
+            return [head, f"for {self.waiting_for}", f"{elapsed:.0f} s elapsed",
+                    "numba compiles each kernel once and caches it on disk; the next frame follows",
+                    "The panel can be used meanwhile."]
         head = ("Compiling the rendering kernels: first run only" if self.cold
                 else "Loading the rendering kernels")
         step = f"step {min(self.done + 1, self.total)} of {self.total}: {self.what}" if self.total else "starting"
@@ -70,6 +84,7 @@ class Viewport(QWidget):
         self.show_light = True
         self.banner: str | None = None  # why the picture is not the panel's (a refused value)
         self.preparation: Preparation | None = Preparation()
+        self.waiting: Preparation | None = None  # a later compile the next frame waits for
         self._tick = QTimer(self, interval=250)  # the elapsed time while preparing
         self._tick.timeout.connect(self.update)
         self._tick.start()
@@ -100,9 +115,27 @@ class Viewport(QWidget):
             return
         if total and done >= total:
             self.preparation = None
-            self._tick.stop()
+            if self.waiting is None:
+                self._tick.stop()
         else:
             p.done, p.total, p.what, p.cold = done, total, what, cold
+        self.update()
+
+    def show_waiting(self, what: str | None, compiling: bool = True) -> None:
+        """Over the frame on screen, the same preparation overlay as the first start's, for
+        the kernels the next frame waits for (``what``, in words); None takes it away."""
+        if what is None:
+            if self.waiting is not None:
+                self.waiting = None
+                if self.preparation is None:
+                    self._tick.stop()
+                self.update()
+            return
+        if self.waiting is None or self.waiting.waiting_for != what:
+            self.waiting = Preparation(what, compiling)
+        self.waiting.compiling = compiling
+        if not self._tick.isActive():
+            self._tick.start()
         self.update()
 
     def full_size(self) -> tuple[int, int]:
@@ -122,6 +155,9 @@ class Viewport(QWidget):
                 painter.drawImage(QRectF(self.rect()), self.image)
             for overlay in self.overlays:
                 overlay(painter, self)
+            if self.waiting is not None:
+                painter.fillRect(self.rect(), QColor(0, 0, 0, 170))  # the old frame, dimmed, under the words
+                self._paint_preparation(painter, self.waiting)
         else:
             painter.fillRect(self.rect(), Qt.black)
             if self.preparation is not None:
@@ -130,23 +166,34 @@ class Viewport(QWidget):
             self._paint_banner(painter)
         painter.end()
 
-    def _paint_preparation(self, painter: QPainter) -> None:
-        p = self.preparation
+    def _paint_preparation(self, painter: QPainter, p: Preparation | None = None) -> None:
+        p = p or self.preparation
         lines = p.lines()
         font = QFont(painter.font())
         font.setPointSizeF(font.pointSizeF() * 1.3)
         painter.setFont(font)
         metrics = painter.fontMetrics()
-        step = metrics.height() * 1.5
-        top = self.height() / 2 - step * 2.5
-        for k, line in enumerate(lines):
+        # Each line wraps within the viewport (a narrow window, a long kernel name).
+        width = max(40.0, self.width() - 24.0)
+        flags = int(Qt.AlignHCenter | Qt.AlignTop | Qt.TextWordWrap)
+        heights = [metrics.boundingRect(QRectF(0, 0, width, 1e4).toRect(), flags, line).height() + metrics.height() * 0.5
+                   for line in lines]
+        top = max(4.0, self.height() / 2 - sum(heights) / 2)
+        y = top
+        for k, (line, height) in enumerate(zip(lines, heights)):
             painter.setPen(QColor(240, 240, 240) if k == 0 else QColor(170, 170, 175))
-            painter.drawText(QRectF(0, top + k * step, self.width(), step), Qt.AlignCenter, line)
+            painter.drawText(QRectF(12, y, width, height), flags, line)
+            y += height
+        top = y - 6
         # Progress: the steps done so far, of all of them.
-        bar = QRectF(self.width() * 0.25, top + len(lines) * step + 6, self.width() * 0.5, 8)
+        bar = QRectF(self.width() * 0.25, top + 6, self.width() * 0.5, 8)
         painter.setPen(QColor(90, 90, 95))
         painter.drawRect(bar)
-        if p.total:
+        if p.waiting_for is not None:  # one compile of unknown length: a bar that sweeps
+            x = (time.monotonic() - p.start) * 0.5 % 1.0
+            painter.fillRect(QRectF(bar.x() + bar.width() * x * 0.8, bar.y(), bar.width() * 0.2, bar.height()),
+                             QColor(230, 190, 60))
+        elif p.total:
             painter.fillRect(QRectF(bar.x(), bar.y(), bar.width() * p.done / p.total, bar.height()),
                              QColor(230, 190, 60))
 

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import sys
 import time
+from collections import deque
 from pathlib import Path
 
 from PySide6.QtCore import QSettings, Qt, QTimer
@@ -11,10 +12,12 @@ from PySide6.QtWidgets import QApplication, QDockWidget, QLabel, QMainWindow
 from ..errors import SceneError
 from ..scene import Scene
 from .actions import LOOK_CHOICES, Actions, label, show_controls
+from .background_warmup import KernelWarmup, ReadyUses
 from .documents import Documents
 from .fields import FieldGuard
 from .frame_size import FrameSizer
 from .interaction import View, framing_scale, scale_limits
+from .kernel_uses import describe, uses_of
 from .panel import Panel
 from .plots_dock import PlotsDock
 from .probe_dock import install_probe
@@ -35,6 +38,10 @@ _REST_MS = 150  # a still picture this long is refined (a burst of edits is not)
 # layout and repaints kept the GUI thread busy, which the render thread's two threads
 # share the two cores with (see _frame_done).
 _GESTURE_REFRESH_MS = 100
+# A frame that waits for a kernel longer than this gets the preparation overlay (a frame
+# whose kernels only load from the disk cache is usually in before it: no flash).
+_WAIT_NOTICE_MS = 150
+_RATE_WINDOW_S = 1.0  # the frame rate shown: frames put on screen over the last second of a gesture
 
 
 def settings() -> QSettings:
@@ -42,6 +49,11 @@ def settings() -> QSettings:
 
 
 class MainWindow(QMainWindow):
+    # After the first frame, draw the kernels of every other model, interpolation, mode and
+    # term view in the background (background_warmup.py). The tests turn it off: each of
+    # their windows would load every kernel, seconds of the suite's two cores.
+    background_warmup = True
+
     def __init__(self, scene: Scene, path: str | None = None):
         super().__init__()
         self.scene = scene
@@ -58,7 +70,18 @@ class MainWindow(QMainWindow):
         self._serial = 0
         self._unshown: set = set()  # keys drag steps changed that the panel does not show yet
         self._prepared_at = None
+        self._cold = False  # the first start compiled (an empty or stale kernel cache)
+        self.ready_uses = ReadyUses()  # kernel uses drawn in this process (kernel_uses.py)
+        self.warmup = KernelWarmup(self.ready_uses, hold=self._warmup_held)
+        self.warmup.advanced.connect(self._warmup_advanced)
+        self._waiting = None  # (serial, uses): the frame asked for waits for these kernels
+        self._waiting_notice = QTimer(self, singleShot=True, interval=_WAIT_NOTICE_MS)
+        self._waiting_notice.timeout.connect(self._show_waiting)
+        self._state_of = None  # (result, at full size) the status line describes
+        self._shown_at = deque(maxlen=240)  # when gesture frames were put on screen: the frame rate
+        self._marker_pending = False  # frames leave the light marker out until its kernels are drawn
         self.worker = RenderWorker(scene)
+        self.worker.defer_marker = self.background_warmup
         self.worker.finished.connect(self._frame_done)
         self.worker.preparing.connect(self._preparing)
         self.viewport = Viewport(self)
@@ -239,8 +262,56 @@ class MainWindow(QMainWindow):
         self._rest.stop()
         self._serial += 1
         w, h = self.sizer.size(self.viewport.full_size(), self.viewport.interacting)
-        marker = w / self.viewport.full_size()[0] if self.viewport.show_light else 0.0
-        self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, self.viewport.interacting))
+        marker = w / self.viewport.full_size()[0] if self._marker_shown() else 0.0
+        waits_for = self._kernels_missing(uses_of(self.scene, 1, marker > 0))
+        self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, self.viewport.interacting,
+                                         waits_for=waits_for))
+
+    def _marker_shown(self) -> bool:
+        """Whether frames draw the light marker now. With the background warm-up on, the
+        first frames leave it out until the warm-up has drawn its kernels (its first item):
+        the first frame compiles only what it draws, and the marker follows a moment later."""
+        if not self.viewport.show_light or getattr(self, "reference", None) and self.reference.pinned is not None:
+            return False  # while comparing, the marker is painted over the picture (viewport.py)
+        shown = not self.background_warmup or ("light marker",) in self.ready_uses
+        self._marker_pending = not shown
+        return shown
+
+    def _kernels_missing(self, uses) -> frozenset:
+        """The uses of the frame just asked for that no frame of this process has drawn yet;
+        if any, the viewport says so once the frame is late (the first start has its own
+        overlay)."""
+        if not self._frames_shown:
+            return frozenset()
+        missing = self.ready_uses.missing(uses)
+        if missing or self._waiting is not None:  # a frame behind one that waits waits too
+            missing |= self._waiting[1] if self._waiting is not None else frozenset()
+            if self._waiting is None:
+                self._waiting_notice.start()
+            self._waiting = (self._serial, missing)
+            self.warmup.nudge()
+        return missing
+
+    def _warmup_held(self) -> bool:
+        """The background warm-up waits while the user drags and while a frame waits for its
+        own kernels: numba compiles one kernel at a time, and the one on screen comes first."""
+        return self.viewport.interacting or self._waiting is not None
+
+    def _show_waiting(self):
+        if self._waiting is not None:
+            what = ", ".join(describe(u) for u in sorted(self._waiting[1])) or "the next frame"
+            self.viewport.show_waiting(what, compiling=self._cold)
+            self.state_label.setText(f"Preparing the rendering kernels for {what}: the frame follows")
+
+    def _warmup_advanced(self, what: str, done: int, total: int):
+        if self._marker_pending and ("light marker",) in self.ready_uses:
+            self.request_render()  # the frames left it out until now
+        # The refinement at rest waits for the supersampling kernels (see _refine).
+        if (("supersampling",) in self.ready_uses and self.shown_level == 1 and not self.viewport.interacting
+                and self.shown_serial == self._serial):
+            self._rest.start()
+        if self._state_of is not None:  # the "n of m" in the status line
+            self._show_state(*self._state_of)
 
     def cancel_refinement(self):
         self._rest.stop()
@@ -255,8 +326,10 @@ class MainWindow(QMainWindow):
         if (not following or self.viewport.interacting or self.reference.pinned is not None
                 or self.scene["render.show"] != "colour"):
             return
+        if self.warmup.total and ("supersampling",) not in self.ready_uses:
+            return  # the warm-up draws its kernels first (then _warmup_advanced starts this again)
         w, h = self.viewport.full_size()
-        marker = 1.0 if self.viewport.show_light else 0.0
+        marker = 1.0 if self._marker_shown() else 0.0
         self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, False, following[0]))
 
     def _frame_done(self, result):
@@ -265,10 +338,19 @@ class MainWindow(QMainWindow):
         if result.cancelled or stale:
             return
         self.shown_serial = request.serial
+        if self._waiting is not None and request.serial >= self._waiting[0]:
+            self._waiting = None
+            self._waiting_notice.stop()
+            self.viewport.show_waiting(None)
+            self.warmup.nudge()
         if result.image is None:
             self.statusBar().showMessage(f"render failed: {result.error}", 10000)
             return
-        self.viewport.show_frame(self.reference.compose(result.image, request.scene))
+        self.ready_uses.add(uses_of(request.scene, request.samples, request.light_marker > 0))
+        if not self._frames_shown and self.background_warmup:
+            self.warmup.start(request.scene)
+        comparable = request.samples == 1 and not request.light_marker
+        self.viewport.show_frame(self.reference.compose(result.image, request.scene, comparable))
         self.plots.scene_shown(request.scene)
         self.shown_level = request.samples
         if result.frame is not None:
@@ -277,8 +359,15 @@ class MainWindow(QMainWindow):
             self.probe.frame_shown(result.frame)
         full = self.viewport.full_size()
         at_full_size = (result.image.shape[1], result.image.shape[0]) == full
-        if request.samples == 1 and self._frames_shown:  # the first frame also loads kernels: no guide
+        # The first frame also loads kernels, and a frame that compiled or waited for a kernel
+        # took a compile's time: neither says what a frame costs.
+        timed = self._frames_shown and not (result.compiled or request.waits_for)
+        if request.samples == 1 and timed:
             self.sizer.observe((result.image.shape[1], result.image.shape[0]), full, result.ms)
+        if self.viewport.interacting and request.samples == 1:
+            self._shown_at.append(time.monotonic())
+        else:
+            self._shown_at.clear()
         self._frames_shown += 1
         self._shown_result = (result, at_full_size)
         if not self.viewport.interacting:
@@ -298,16 +387,39 @@ class MainWindow(QMainWindow):
             self.panel.show_mesh(result.mesh)
             self._show_state(result, at_full_size)
 
+    def frame_rate(self) -> float | None:
+        """Frames put on screen a second over the last second of the gesture under way (None
+        at rest, or before two frames): what the user sees, not 1 / the render time."""
+        now = time.monotonic()
+        recent = [t for t in self._shown_at if now - t <= _RATE_WINDOW_S]
+        if len(recent) < 2 or recent[-1] <= recent[0]:
+            return None
+        return (len(recent) - 1) / (recent[-1] - recent[0])
+
     def _show_state(self, result, at_full_size: bool):
-        s, mesh, k = self.scene, result.mesh, result.request.samples
+        self._state_of = (result, at_full_size)
+        request = result.request
+        s, mesh, k = request.scene, result.mesh, request.samples
         h, w = result.image.shape[:2]
         level = f"{k}×{k} samples" if at_full_size else f"1×1 at {w}×{h}, reduced while moving"
-        state = " · ".join([label("render.mode", s["render.mode"]), label("material.model", s["material.model"]),
-                            label("render.shading", s["render.shading"]), level])
-        if k > 1:  # drawn at rest, in strips: its time is no frame rate
+        if s["render.show"] != "colour":  # a term view is no shaded picture
+            parts = [f"term view {s['render.show']}", label("material.model", s["material.model"]),
+                     "1 sample per pixel"]
+        else:
+            parts = [label("render.mode", s["render.mode"]), label("material.model", s["material.model"]),
+                     label("render.shading", s["render.shading"]), level]
+        state = " · ".join(parts)
+        if result.compiled or request.waits_for:  # a compile's time, not a frame's
+            what = f"compiling {result.compiled} kernel{'s' if result.compiled != 1 else ''}" if result.compiled \
+                else "the kernels"
+            timing = f"drawn after {what}: {result.ms / 1000:.1f} s, no frame time"
+        elif k > 1:  # drawn at rest, in strips: its time is no frame rate
             timing = f"refined in {result.ms:.0f} ms"
         else:
-            timing = f"{result.ms:.1f} ms ({1000.0 / max(result.ms, 1e-3):.0f} fps)"
+            rate = self.frame_rate()
+            timing = f"{result.ms:.1f} ms to render" + (f" · {rate:.0f} frames/s on screen" if rate else "")
+        if self.warmup.total and not self.warmup.finished:
+            timing += f" · preparing the other kernels in the background ({self.warmup.done} of {self.warmup.total})"
         self.state_label.setText(f"{state}  |  {timing} · {len(mesh.triangles):,} triangles · "
                                  f"deviation {mesh.max_deviation:.3g}")
 
@@ -321,6 +433,7 @@ class MainWindow(QMainWindow):
         if done < total:
             note = " (compiling: first run only)" if cold else ""
             self.state_label.setText(f"Preparing the renderer{note}: step {done + 1} of {total}: {what}")
+        self._cold = self._cold or cold
         if cold:  # `make run` on a fresh clone shows it in the terminal too
             line = (f"step {done + 1} of {total}: {what}" if done < total else f"kernels ready after {elapsed:.0f} s")
             sys.stderr.write(f"shadelab: compiling the rendering kernels (first run only), {line}\n")
@@ -391,6 +504,7 @@ class MainWindow(QMainWindow):
         s = settings()
         s.setValue("geometry", self.saveGeometry())
         s.setValue("state", self.saveState())
+        self.warmup.stop()
         self.worker.stop()
         self.probe.stop()
         event.accept()

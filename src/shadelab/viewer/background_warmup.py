@@ -1,0 +1,111 @@
+"""After the first frame, the kernels of everything else a lab session asks for are made
+ready in the background: small real frames drawn through a Renderer of their own, on a
+thread of their own, in ``kernel_uses.lab_order``.
+
+Each item is a frame like any other (``Renderer.render`` of the scene with a change or
+two, 16 x 12 pixels): numba specialises on argument types, never on sizes, so it
+compiles exactly the machine code the full-size frame will run, or loads it from the
+disk cache. The warm-up holds back while a gesture is under way and while the live view
+waits for a compile of its own (``hold``), so that it never competes with a frame the
+user is looking at for the compiler lock; an item already started finishes first.
+
+``ReadyUses`` is the set of uses drawn in this process (by the warm-up or by the live
+view): the window asks it whether a frame will have to wait.
+"""
+from __future__ import annotations
+
+import threading
+import traceback
+
+from PySide6.QtCore import QObject, Signal
+
+from ..pipeline import Renderer
+from .kernel_uses import lab_order
+
+__all__ = ["ReadyUses", "KernelWarmup", "WARMUP_SIZE"]
+
+WARMUP_SIZE = (16, 12)  # pixels: enough to cover the body, nothing to draw
+_WARMUP_SEGMENTS = 16  # a coarse body: the same kernels, little vertex work
+
+
+class ReadyUses:
+    """Uses (kernel_uses) some frame of this process has drawn; safe across threads."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._ready: set = set()
+
+    def add(self, uses) -> None:
+        with self._lock:
+            self._ready |= set(uses)
+
+    def missing(self, uses) -> frozenset:
+        with self._lock:
+            return frozenset(uses) - self._ready
+
+    def __contains__(self, use) -> bool:
+        with self._lock:
+            return use in self._ready
+
+
+class KernelWarmup(QObject):
+    """``advanced(what, done, total)`` after each item (on the GUI thread); ``idle`` once
+    every item is drawn."""
+
+    advanced = Signal(str, int, int)
+
+    def __init__(self, ready: ReadyUses, hold=lambda: False):
+        super().__init__()
+        self.ready = ready
+        self.hold = hold  # True while the warm-up must not start an item
+        self._wake = threading.Condition()
+        self._stopping = False
+        self.current: str | None = None  # what is being drawn now
+        self.done = self.total = 0
+        self._thread: threading.Thread | None = None
+
+    def start(self, scene) -> None:
+        base = scene.updated({"tessellation.segments": _WARMUP_SEGMENTS})
+        items = lab_order(base)
+        self.total = len(items)
+        self._thread = threading.Thread(target=self._loop, args=(items,), name="shadelab-warmup", daemon=True)
+        self._thread.start()
+
+    def nudge(self) -> None:
+        """The hold may have been lifted: look again."""
+        with self._wake:
+            self._wake.notify()
+
+    def stop(self) -> None:
+        with self._wake:
+            self._stopping = True
+            self._wake.notify()
+        if self._thread is not None and self._thread.is_alive():
+            self._thread.join(timeout=60)
+
+    @property
+    def finished(self) -> bool:
+        return self._thread is not None and not self._thread.is_alive()
+
+    def _loop(self, items) -> None:
+        renderer = Renderer()
+        width, height = WARMUP_SIZE
+        for done, item in enumerate(items, 1):
+            with self._wake:
+                while not self._stopping and self.hold():
+                    self._wake.wait(0.1)
+                if self._stopping:
+                    return
+            if not self.ready.missing(item.uses):
+                self.done = done
+                continue
+            self.current = item.what
+            try:
+                renderer.render(item.scene.updated({"render.ssaa": item.samples}), width, height,
+                                light_marker=item.light_marker)
+                self.ready.add(item.uses)
+            except Exception:  # a bug: the live view will meet it too and say so; go on
+                traceback.print_exc()
+            self.current = None
+            self.done = done
+            self.advanced.emit(item.what, done, len(items))
