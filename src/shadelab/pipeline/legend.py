@@ -14,6 +14,7 @@ __all__ = ["legend_image", "burn_legend"]
 
 _PANEL = (24, 24, 28)
 _TEXT = (235, 235, 235)
+_END_GAP = 0.1  # of the bar's length: the least room between two tick labels, a label's height at 120 px
 
 
 def _ticks(legend: Legend) -> list[tuple[float, str]]:
@@ -24,6 +25,8 @@ def _ticks(legend: Legend) -> list[tuple[float, str]]:
         decades = [d for d in range(math.ceil(a), math.floor(b) + 1)]
         step = max(1, len(decades) // 5)
         picked = {(d - a) / max(b - a, 1e-12): f"1e{d}" for d in decades[::step]}
+        # A decade this close to an end would print over that end's own label ("1e0" on "1.65").
+        picked = {t: text for t, text in picked.items() if _END_GAP <= t <= 1.0 - _END_GAP}
         picked[0.0], picked[1.0] = f"{lo:.3g}", f"{hi:.3g}"
         return sorted(picked.items())
     return [(t, f"{lo + t * (hi - lo):.3g}") for t in (0.0, 0.25, 0.5, 0.75, 1.0)]

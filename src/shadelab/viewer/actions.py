@@ -30,6 +30,9 @@ MOUSE_CONTROLS = [
     ("middle-drag, Shift+left-drag", "moves the body in the view plane"),
     ("Ctrl+left-drag, or a drag from the light marker", "moves the light in the view plane at its depth"),
     ("double-click", "resets the view (as R)"),
+    ("Ctrl+Shift+click, or click with the toolbar's Probe tool on",
+     "pins a probe on the body: the Probe dock shows every term of that pixel (Alt+click too, where the "
+     "window manager does not take it to move windows)"),
     ("wheel over the panel", "scrolls the panel; a field's value changes by the wheel only once it has the focus"),
     ("Enter / Escape in a field", "commits / abandons the edit and gives the keys back to the viewport"),
 ]
@@ -55,6 +58,8 @@ class Actions:
         bar = window.menuBar()
         w, docs = window, window.docs
         file = bar.addMenu("&File")
+        self._add(file, "&New scene", lambda: docs.new_scene(), QKeySequence.New,
+                  "The default scene, untitled (unsaved changes are asked about first)")
         self._add(file, "&Open scene...", lambda: docs.open_scene(), QKeySequence.Open)
         docs.recent_menu = file.addMenu("Open &recent")
         self._add(file, "&Save scene", lambda: docs.save_scene(), QKeySequence.Save)
@@ -85,6 +90,8 @@ class Actions:
         self._add(view, "&Frame the body", w.frame_body, "Home",
                   "Centre the body and fit it to the view, keeping its rotation")
         self._add(view, "Reset the l&ight", w.reset_light, "Shift+L", "Back to the scene's own light position")
+        view.addSeparator()
+        self.panels_menu = view.addMenu("&Panels")  # filled by add_panels, once every dock exists
         help_menu = bar.addMenu("&Help")
         self._add(help_menu, "&Keyboard and mouse", w.show_controls, QKeySequence.HelpContents)
 
@@ -105,6 +112,17 @@ class Actions:
         menu.addAction(action)
         self.all.append(action)
         return action
+
+    def add_panels(self) -> None:
+        """View -> Panels: a check entry for every dock and toolbar of the window, to close
+        and bring back each one (Qt's own toggle actions)."""
+        from PySide6.QtWidgets import QDockWidget, QToolBar
+
+        self.panels_menu.clear()
+        for kind in (QDockWidget, QToolBar):
+            for widget in self.window.findChildren(kind):
+                if widget.parent() is self.window:
+                    self.panels_menu.addAction(widget.toggleViewAction())
 
     def sync(self, scene) -> None:
         """Check the entries that match the scene (whatever changed it: key, menu or panel)."""

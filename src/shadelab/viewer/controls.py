@@ -5,7 +5,7 @@ emitting), the ``edited`` signal, and ``show_error(text | None)``, which marks i
 place with the reason a value was refused."""
 from __future__ import annotations
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QPoint, QRect, Qt, Signal
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import (QCheckBox, QColorDialog, QComboBox, QHBoxLayout, QLabel, QPushButton, QSizePolicy,
                                QSpinBox, QVBoxLayout, QWidget)
@@ -13,7 +13,7 @@ from PySide6.QtWidgets import (QCheckBox, QColorDialog, QComboBox, QHBoxLayout, 
 from ..scene import Key
 from .fields import NumberBox
 
-__all__ = ["make_editor", "Editor"]
+__all__ = ["make_editor", "Editor", "place_beside"]
 
 _INT_BOUND = 2 ** 31 - 1  # QSpinBox's own limit; the scene says what is allowed inside it
 
@@ -100,6 +100,7 @@ class NumberEditor(Editor):
             self.box.setToolTip(tooltip(key))
         else:
             self.box = _spin(key)
+            self.box.beyond.connect(self.edited.emit)  # refused by the scene, with its reason
         self.box.valueChanged.connect(self._emit)
         self.row.addWidget(self.box)
 
@@ -124,6 +125,7 @@ class VectorEditor(Editor):
             box = _spin(key)
             box.setPrefix(f"{label} ")
             box.valueChanged.connect(lambda v, k=k: self._component(k, v))
+            box.beyond.connect(lambda v, k=k: self.edited.emit([v if i == k else c for i, c in enumerate(self._values)]))
             self.row.addWidget(box)
             self.boxes.append(box)
 
@@ -193,6 +195,7 @@ class ColourEditor(Editor):
             self.intensity.setPrefix("x ")
             self.intensity.setToolTip(f"{key.name}: intensity multiplier of the colour (>= 0, may exceed 1)")
             self.intensity.valueChanged.connect(self._emit)
+            self.intensity.beyond.connect(lambda v: self.edited.emit([c * v if c else 0.0 for c in self.colour]))
             self.row.addWidget(self.intensity)
 
     def pick(self):
@@ -214,6 +217,17 @@ class ColourEditor(Editor):
 
         dialog.finished.connect(finished)
         dialog.open()
+        self._place(dialog)
+
+    def _place(self, dialog) -> None:
+        """Beside the picture it previews, not over it (Qt centres it on the window)."""
+        viewport = getattr(self.window(), "viewport", None)
+        screen = self.screen()
+        if viewport is None or screen is None:
+            return
+        avoid = QRect(viewport.mapToGlobal(QPoint(0, 0)), viewport.size())
+        size = dialog.frameGeometry().size().expandedTo(dialog.sizeHint())
+        dialog.move(place_beside(size, avoid, screen.availableGeometry()))
 
     def _try(self, rgb):
         rgb = tuple(float(c) for c in rgb)
@@ -242,6 +256,25 @@ class ColourEditor(Editor):
             if self.intensity is not None:
                 self.intensity.setValue(1.0)
             self.set_colour(value)
+
+
+def place_beside(size, avoid: QRect, screen: QRect) -> QPoint:
+    """Top-left corner for a window of ``size`` inside ``screen`` that keeps clear of
+    ``avoid`` (global coordinates): right of it, else left, below, above; where none is
+    clear, the one that covers least of it."""
+    w, h = size.width(), size.height()
+
+    def clamp(x, y):
+        return QPoint(max(screen.left(), min(x, screen.right() - w + 1)),
+                      max(screen.top(), min(y, screen.bottom() - h + 1)))
+
+    candidates = [clamp(avoid.right() + 1, avoid.top()), clamp(avoid.left() - w, avoid.top()),
+                  clamp(avoid.left(), avoid.bottom() + 1), clamp(avoid.left(), avoid.top() - h)]
+
+    def covered(p):
+        r = QRect(p, size).intersected(avoid)
+        return r.width() * r.height() if r.isValid() else 0
+    return min(candidates, key=covered)  # min keeps the first of equals: right of it first
 
 
 def _relative_luminance(rgb) -> float:

@@ -53,6 +53,11 @@ class Documents:
             return self.save_scene()
         return answer == QMessageBox.Discard
 
+    def new_scene(self):
+        """File -> New: the default scene, untitled."""
+        if self.maybe_keep_changes():
+            self.window.set_scene(Scene.default(), None)
+
     def open_scene(self, path: str | None = None):
         if not self.maybe_keep_changes():
             return
@@ -121,7 +126,8 @@ class Documents:
 
     def export_image(self):
         w, h = self.window.viewport.full_size()
-        dialog = ExportImageDialog(self.window.scene, w / h, self.window)
+        settings = self._settings()
+        dialog = ExportImageDialog(self.window.scene, w / h, self.window, remembered=settings.value("export/size"))
         if not dialog.exec():
             self.window.statusBar().showMessage("Export image cancelled", 5000)
             return
@@ -130,6 +136,7 @@ class Documents:
             self.window.statusBar().showMessage("Export image cancelled", 5000)
             return
         changes = dialog.changes()
+        settings.setValue("export/size", dialog.remembered())  # offered again next time
         done = export_image(self.window, self.window.scene.updated(changes), path)
         size = f"{changes['render.width']}×{changes['render.height']}"
         self.window.statusBar().showMessage(f"Exported a {size} image to {path}" if done
@@ -137,7 +144,9 @@ class Documents:
 
     def export_mesh(self):
         """The file dialog's type chooses the form (sharp rims, closed, polygons)."""
-        last = self._settings().value("export/mesh", "") or str(Path.cwd() / "cone.ply")
+        # The default: a glTF binary, which every glTF viewer opens with its normals and the
+        # scene's material (a .ply of the default form has open, split rims there).
+        last = self._settings().value("export/mesh", "") or str(Path.cwd() / "cone.glb")
         path = export_mesh_dialog(self.window, self.window.worker.renderer.mesh, self.window.scene, last)
         if path:
             self._settings().setValue("export/mesh", path)

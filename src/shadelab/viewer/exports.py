@@ -24,7 +24,7 @@ class ExportImageDialog(QDialog):
     on screen); changing either size keeps that aspect while "keep the viewport's aspect"
     is ticked."""
 
-    def __init__(self, scene, aspect: float | None = None, parent=None):
+    def __init__(self, scene, aspect: float | None = None, parent=None, remembered=None):
         super().__init__(parent)
         self.scene = scene
         self.setWindowTitle("Export image")
@@ -45,11 +45,30 @@ class ExportImageDialog(QDialog):
         self._following = False
         self.width_box.valueChanged.connect(lambda v: self._follow(self.height_box, v / self.aspect))
         self.height_box.valueChanged.connect(lambda v: self._follow(self.width_box, v * self.aspect))
-        self._follow(self.height_box, scene["render.width"] / self.aspect)
+        self._restore(remembered)
+        self._follow(self.height_box, self.width_box.value() / self.aspect)
         buttons = QDialogButtonBox(QDialogButtonBox.Ok | QDialogButtonBox.Cancel)
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
         form.addRow(buttons)
+
+    def remembered(self) -> str:
+        """What the next export offers again: "width height ssaa keep" (QSettings text)."""
+        return " ".join(str(v) for v in (self.width_box.value(), self.height_box.value(), self.ssaa_box.value(),
+                                         int(self.keep.isChecked())))
+
+    def _restore(self, text) -> None:
+        """The last export's choices (``remembered``); anything unreadable is ignored."""
+        try:
+            width, height, ssaa, keep = (int(v) for v in str(text).split())
+        except (TypeError, ValueError):
+            return
+        self.keep.setChecked(bool(keep))
+        for box, value in ((self.width_box, width), (self.height_box, height), (self.ssaa_box, ssaa)):
+            if box.minimum() <= value <= box.maximum():
+                box.blockSignals(True)
+                box.setValue(value)
+                box.blockSignals(False)
 
     def _follow(self, box, value):
         if self._following or not self.keep.isChecked():
@@ -136,7 +155,7 @@ def export_mesh_file(parent, mesh, path: str, form: MeshForm = MeshForm(),
     return True
 
 
-def export_mesh_dialog(parent, mesh, scene, start: str = "cone.ply") -> str | None:
+def export_mesh_dialog(parent, mesh, scene, start: str = "cone.glb") -> str | None:
     """Ask for a file (starting at ``start``) and a form, then write ``mesh`` with ``scene``'s
     material. The path written, or None (cancelled or failed, the latter said in a box)."""
     path, chosen = QFileDialog.getSaveFileName(parent, "Export mesh", start, ";;".join(MESH_FILTERS))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import re
 
-from PySide6.QtCore import QEvent, QObject, Qt, QTimer
+from PySide6.QtCore import QEvent, QObject, Qt, QTimer, Signal
 from PySide6.QtGui import QValidator
 from PySide6.QtWidgets import QAbstractSpinBox, QApplication, QComboBox, QDoubleSpinBox, QLineEdit, QWidget
 
@@ -33,12 +33,29 @@ def format_number(value: float, digits: int = 6) -> str:
     return text
 
 
+def _beyond(text: str) -> float | None:
+    """The number a complete text means when no float the box can hold is it (``1e400``:
+    inf, ``-2e300``), else None."""
+    if not _FULL.fullmatch(text):
+        return None
+    value = float(text)  # the pattern is a float literal: no ValueError
+    return value if not math.isfinite(value) or abs(value) >= _BIG else None
+
+
 class NumberBox(QDoubleSpinBox):
     """A spin box for one float: any finite value, scientific notation, negative input.
-    The arrows and the wheel (when focused) step by a tenth of the value's magnitude."""
+    The arrows and the wheel (when focused) step by a tenth of the value's magnitude.
+
+    A number beyond what a float holds (``1e400``) is no value the box can take, but it is
+    no typo either: it is kept as typed and sent on by ``beyond(value)`` (inf, say) when the
+    edit is committed, so that the scene refuses it with its reason like any other
+    out-of-range value, instead of the box putting the old value back unsaid."""
+
+    beyond = Signal(float)
 
     def __init__(self, digits: int = 6, zero_step: float = 0.1):
         super().__init__()
+        self.editingFinished.connect(self._finished)
         self._digits = digits
         self._zero_step = zero_step
         self._shown = ("", 0.0)
@@ -67,22 +84,23 @@ class NumberBox(QDoubleSpinBox):
             value = float(s)
         except ValueError:
             return self.value()
-        return value if math.isfinite(value) else self.value()
+        return value if math.isfinite(value) and abs(value) < _BIG else self.value()  # beyond: see _finished
 
     def validate(self, text: str, pos: int):
         s = self._strip(text)
-        if _FULL.fullmatch(s):
-            try:
-                ok = math.isfinite(float(s)) and abs(float(s)) < _BIG
-            except ValueError:
-                ok = False
-            return (QValidator.Acceptable if ok else QValidator.Intermediate), text, pos
+        if _FULL.fullmatch(s):  # a complete number, one beyond a float's range included (see beyond)
+            return QValidator.Acceptable, text, pos
         if _PARTIAL.fullmatch(s):
             return QValidator.Intermediate, text, pos
         return QValidator.Invalid, text, pos
 
     def fixup(self, text: str) -> str:
         return text
+
+    def _finished(self) -> None:
+        value = _beyond(self._strip(self.lineEdit().text()))
+        if value is not None:
+            self.beyond.emit(value)
 
     def stepBy(self, steps: int) -> None:
         v = self.value()
@@ -122,6 +140,10 @@ class FieldGuard(QObject):
         for widget in scroller.findChildren(QWidget):
             if isinstance(widget, (QLineEdit, QAbstractSpinBox, QComboBox)):
                 widget.installEventFilter(self)
+            if isinstance(widget, (QAbstractSpinBox, QComboBox)):
+                # Qt's default for a combo box is WheelFocus: a wheel passing over it took the
+                # focus first, so the check below saw a focused field and let the wheel change it.
+                widget.setFocusPolicy(Qt.StrongFocus)
 
     def eventFilter(self, obj, event) -> bool:
         kind = event.type()

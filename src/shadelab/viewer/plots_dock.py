@@ -20,6 +20,20 @@ from .latest_job import LatestJob
 __all__ = ["PlotsDock"]
 
 _DEBOUNCE_MS = 150
+_MODEL_NAMES = {"lambert": "Lambert", "phong": "Phong", "blinn_phong": "Blinn-Phong", "cook_torrance": "Cook-Torrance"}
+
+
+def model_header(material: dict, models: list[str]) -> str:
+    """What the curves are of, with the parameters that those models read only: a Lambert
+    lobe under Cook-Torrance's D, G and F said the plots were of another model."""
+    def one(model):
+        if model == "lambert":
+            return "Lambert (no parameter but kd)"
+        if model in ("phong", "blinn_phong"):
+            return f"{_MODEL_NAMES[model]}, shininess {material['shininess']:g}"
+        return (f"Cook-Torrance, roughness {material['roughness']:g}, f0 {material['f0']:g}, "
+                f"D {material['distribution']}, G {material['geometry']}, F {material['fresnel']}")
+    return "; ".join(one(m) for m in models)
 _LOBE_STEP = 1.0  # degrees between lobe samples
 _ALBEDO_STEP = 2.0  # degrees between albedo samples (the CLI uses 0.5)
 
@@ -66,14 +80,17 @@ class PlotsDock(QDockWidget):
         self.models.setToolTip("Curves of the scene's model only, or of all four (Cook-Torrance's albedo is "
                                "always shown under both normalisations)")
         self.models.currentIndexChanged.connect(lambda _: self._schedule())
-        self.note = QLabel()
+        self.note = QLabel("computing the lobe and albedo...")
         self.note.setStyleSheet("color: #555")
+        # Wrapped: on one line its width was the window's minimum (1065 px with the dock open).
+        self.note.setWordWrap(True)
+        self.note.setMinimumWidth(40)
         top.addWidget(self.models)
         top.addWidget(self.note, 1)
         column.addLayout(top)
         self.figure = Figure(figsize=(8.0, 2.8), layout="constrained")
         self.canvas = FigureCanvasQTAgg(self.figure)
-        self.canvas.setMinimumSize(520, 240)
+        self.canvas.setMinimumSize(240, 120)  # the window shrinks to 800 x 500 with the dock open
         column.addWidget(self.canvas, 1)
         self.setWidget(body)
         self.theta_l_probe: float | None = None
@@ -81,6 +98,7 @@ class PlotsDock(QDockWidget):
         self.shown = None  # (material, theta_l, models) the curves on screen were made for
         self._wanted: dict | None = None
         self._serial = 0
+        self._models_asked: list[str] = []
         self._worker = _Curves()
         self._worker.ready.connect(self._draw)
         self._timer = QTimer(self, singleShot=True, interval=_DEBOUNCE_MS)
@@ -148,7 +166,14 @@ class PlotsDock(QDockWidget):
 
     def _compute(self) -> None:
         self._serial += 1
+        # Said at once: the first curves take seconds (their kernels compile on first use).
+        # The figure is cleared, so that no curves of another material stand under it meanwhile.
+        if self.material != self._wanted or self.models.currentIndex() != getattr(self, "_drawn_index", None):
+            self.figure.clear()
+            self.canvas.draw_idle()
+        self.note.setText(f"computing the lobe and albedo of {model_header(self._wanted, self.wanted_models())}...")
         self._worker.submit(self._serial, dict(self._wanted), self.wanted_models(), self.theta_l)
+        self._models_asked = self.wanted_models()
 
     def _draw(self, serial: int, result) -> None:
         if serial != self._serial:
@@ -169,8 +194,9 @@ class PlotsDock(QDockWidget):
         self._drawing = serial
         self.canvas.draw_idle()
         self.material = material
+        self._drawn_index = self.models.currentIndex()
         self.shown = (material, theta_l, list(lobe_curves))
         self.lobe_curves, self.albedo_curves = lobe_curves, albedo_curves
         source = "the probe's" if self.theta_l_probe is not None else "default"
         self.note.setText(f"lobe: S in the plane of incidence, light at θ_L = {theta_l:g}° ({source}) · "
-                          f"albedo: (1/π)∫S dω_L · {plots.material_summary(material)}")
+                          f"albedo: (1/π)∫S dω_L · {model_header(material, self._models_asked)}")

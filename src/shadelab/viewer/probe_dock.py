@@ -1,5 +1,5 @@
-"""The probe tool: pin a probe on the body (Alt+click, or click with the toolbar's Probe
-tool on), see every term of that pixel in a dock, kept live as anything changes.
+"""The probe tool: pin a probe on the body (Ctrl+Shift+click, or click with the toolbar's
+Probe tool on), see every term of that pixel in a dock, kept live as anything changes.
 
 The pinned point is kept in model space, so it stays on the body as the body turns: each
 shown frame re-projects it with the frame's matrices and probes the pixel it falls on
@@ -33,7 +33,7 @@ class ProbeDock(QDockWidget):
         self.setObjectName("probe")
         body = QWidget()
         layout = QVBoxLayout(body)
-        self.status = QLabel("Alt+click the body (or use the Probe tool) to pin a probe.")
+        self.status = QLabel("Ctrl+Shift+click the body (or click it with the Probe tool on) to pin a probe.")
         self.status.setWordWrap(True)
         self.table = QTableWidget(0, 2)
         self.table.setHorizontalHeaderLabels(["term", "value"])
@@ -82,7 +82,7 @@ class ProbeTool(QObject):
         self.hidden = False
         self._serial = 0
         self.action = QAction("Probe", window, checkable=True)
-        self.action.setToolTip("Probe tool: click the body to pin a probe (also Alt+click)")
+        self.action.setToolTip("Probe tool: click the body to pin a probe (also Ctrl+Shift+click)")
 
     # ---- pinning ---------------------------------------------------------------------
     def pin_at(self, pos: QPointF) -> None:

@@ -130,13 +130,17 @@ class ReferenceCompare(QObject):
         self.split.setRange(0, _SPLIT_STEPS)
         self.split.setValue(_SPLIT_STEPS // 2)
         self.split.setFixedWidth(220)
-        self.split.setToolTip("Wipe: the live view left of the line, the pinned reference right of it")
+        self.split.setToolTip("Wipe: the live view left of the line, the pinned reference right of it "
+                              "(slide right for more of the live view)")
         self.split.valueChanged.connect(lambda _: self.refresh())
         self.difference = QCheckBox("Difference (D)")
         self.difference.setToolTip("Show |live - reference| in false colour (magma: black = equal)")
         self.difference.toggled.connect(lambda _: (self._enable(), self.refresh()))
         self.legend = QLabel()
-        for w in (self.pin_button, self.clear_button, QLabel(" live "), self.split, QLabel(" reference  "),
+        # Each end of the slider is labelled with what fills the view when the line is there:
+        # at the left end the whole view is the reference, at the right end all of it is live.
+        self.split_labels = (QLabel(" reference "), QLabel(" live  "))
+        for w in (self.pin_button, self.clear_button, self.split_labels[0], self.split, self.split_labels[1],
                   self.difference, self.legend):
             bar.addWidget(w)
         self.window.addToolBar(Qt.TopToolBarArea, bar)

@@ -2,7 +2,8 @@
 
 Left-drag: arcball (two degrees of freedom). Right-drag: roll about the view axis (the
 third). Wheel: scale, within limits. Middle-drag or Shift+left-drag: move the object.
-Ctrl+drag, or a drag that starts on the light marker: move the light. Double-click:
+Ctrl+drag, or a drag that starts on the light marker: move the light. Ctrl+Shift+click
+(or Alt+click, where the window manager passes it on): pin a probe. Double-click:
 reset the view. Before the first frame it shows what is being prepared; over a frame,
 a banner while a panel value is refused.
 """
@@ -65,7 +66,7 @@ class Viewport(QWidget):
     moved = Signal(dict)
     released = Signal()
     reset_requested = Signal()
-    probe_requested = Signal(QPointF)  # Alt+click, or a click with the probe tool on
+    probe_requested = Signal(QPointF)  # Ctrl+Shift+click (Alt+click), or a click with the probe tool on
 
     def __init__(self, controller, parent=None):
         super().__init__(parent)
@@ -223,7 +224,10 @@ class Viewport(QWidget):
     def mousePressEvent(self, event):
         pos, mods, button = event.position(), event.modifiers(), event.button()
         kind = None
-        if button == Qt.LeftButton and (mods & Qt.AltModifier or self.probe_tool_active()):
+        # Ctrl+Shift+click: window managers leave it to the window (openbox, Xfce, MATE,
+        # Cinnamon and LXDE move the window on Alt+drag, so Alt+click never arrives there).
+        probe_keys = (mods & Qt.ControlModifier and mods & Qt.ShiftModifier) or mods & Qt.AltModifier
+        if button == Qt.LeftButton and (probe_keys or self.probe_tool_active()):
             self.probe_requested.emit(pos)
             event.accept()
             return

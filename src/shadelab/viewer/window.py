@@ -58,9 +58,7 @@ class MainWindow(QMainWindow):
         super().__init__()
         self.scene = scene
         self.docs = Documents(self, path)
-        self.mark_saved()
-        self.view_home = {k: scene[k] for k in _VIEW_KEYS}
-        self.light_home = scene["light.position"]
+        self.mark_saved()  # also the view and light that R and Shift+L go back to
         self.refused: dict[str, str] = {}  # panel key -> why its value was refused
         self.last_frame = None
         self.sizer = FrameSizer()  # how large to draw frames during a gesture
@@ -95,13 +93,19 @@ class MainWindow(QMainWindow):
         dock = QDockWidget("Parameters", self)
         dock.setObjectName("parameters")
         dock.setWidget(self.panel)
-        dock.setFeatures(QDockWidget.DockWidgetMovable | QDockWidget.DockWidgetFloatable)
+        dock.setFeatures(QDockWidget.DockWidgetMovable | QDockWidget.DockWidgetFloatable
+                         | QDockWidget.DockWidgetClosable)  # View -> Panels brings it back
         self.addDockWidget(Qt.RightDockWidgetArea, dock)
+        self.parameters_dock = dock
         self.guard = FieldGuard(self.viewport, self.panel)
         self.state_label, self.refusal_label = QLabel(), QLabel()
         self.refusal_label.setStyleSheet("color: #e0443e;")
         self.statusBar().addPermanentWidget(self.refusal_label)
-        self.statusBar().addPermanentWidget(self.state_label, 1)
+        # A normal widget, not a permanent one: a temporary message ("Exported ...") takes its
+        # place for the message's whole time. As a permanent widget with stretch it left the
+        # message no width at all.
+        self.state_label.setMinimumWidth(1)  # its long line never widens the window
+        self.statusBar().addWidget(self.state_label, 1)
         self._rest = QTimer(self, singleShot=True, interval=_REST_MS)
         self._rest.timeout.connect(self._refine)
         self._shown_result = None  # (result, at full size) shown, its panel and status line not yet refreshed
@@ -115,6 +119,7 @@ class MainWindow(QMainWindow):
         self.probe = install_probe(self)
         # The Plots dock draws its lobe at the pinned probe's light angle.
         self.probe.updated.connect(lambda r: self.plots.set_probe_theta_l(r["theta_l"] if r and r["hit"] else None))
+        self.menus.add_panels()
         self.panel.show_scene(scene)
         self.menus.sync(scene)
         self._fit_to_screen(1200, 800)
@@ -202,9 +207,12 @@ class MainWindow(QMainWindow):
         self.apply({name: value})
 
     def mark_saved(self):
-        """The scene as it is now is the one in the file (opened or just saved)."""
+        """The scene as it is now is the one in the file (opened or just saved): R and
+        Shift+L go back to its view and light from now on."""
         self._saved = self.scene
         self.dirty = False
+        self.view_home = {k: self.scene[k] for k in _VIEW_KEYS}
+        self.light_home = self.scene["light.position"]
 
     def _modified(self) -> bool:
         """Whether the scene differs from the file in anything but the way it is looked at:
@@ -245,8 +253,6 @@ class MainWindow(QMainWindow):
         self.docs.path = Path(path) if path else None
         self.mark_saved()
         self.refused.clear()
-        self.view_home = {k: scene[k] for k in _VIEW_KEYS}
-        self.light_home = scene["light.position"]
         self.panel.show_scene(scene)
         self._show_refusals()
         self.menus.sync(scene)
