@@ -1,14 +1,14 @@
 """The viewer's frame size during a gesture (viewer/frame_size.py): full size while
 full-size frames keep within REDUCE_OVER budgets, reduced by the closed-form factor while
-they do not, a full-size frame again every PROBE_EVERY frames, and a size that settles where a
-frame's cost meets the budget."""
+they do not, one size through a gesture (changed at most once, down), and a size that
+settles, gesture by gesture, where a frame's cost meets the budget."""
 import math
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from shadelab.viewer.frame_size import BUDGET_MS, FULL_FRAMES_KEPT, MIN_FACTOR, PROBE_EVERY, REDUCE_OVER, FrameSizer
+from shadelab.viewer.frame_size import BUDGET_MS, FULL_FRAMES_KEPT, MIN_FACTOR, REDUCE_OVER, FrameSizer
 
 FULL = (1920, 1080)
 
@@ -59,19 +59,41 @@ def test_the_median_follows_the_latest_full_size_frames_only():
     assert sizer.full_ms == 12.0
 
 
-def test_reduced_frames_are_interrupted_by_a_full_size_one_that_measures_it_again():
+def gestures(sizer, cost_ms, count, frames, full=FULL):
+    """``count`` gestures of ``frames`` frames, each ended by a full-size frame at rest."""
+    out = []
+    for _ in range(count):
+        out.append(drawn(sizer, cost_ms, frames, full))
+        assert sizer.size(full, False) == full
+        sizer.observe(full, full, cost_ms(1.0))
+    return out
+
+
+@settings(deadline=None)
+@given(cost=st.floats(BUDGET_MS * REDUCE_OVER * 1.05, 15 * BUDGET_MS),
+       noise=st.lists(st.floats(0.4, 2.5), min_size=12, max_size=12))
+def test_a_gesture_keeps_one_frame_size_however_its_frame_times_vary(cost, noise):
     sizer = FrameSizer()
-    sizer.observe(FULL, FULL, 40.0)
-    sizes = drawn(sizer, lambda a: 20.0 * a, PROBE_EVERY + 1)  # reduced frames: fast
-    assert all(s != FULL for s in sizes[:PROBE_EVERY]) and sizes[PROBE_EVERY] == FULL
-    # That frame took 20 ms and the median of 40 and 20 is over REDUCE_OVER budgets: reduced again.
-    assert sizer.full_ms > BUDGET_MS * REDUCE_OVER and sizer.size(FULL, True) != FULL
-    # Eight reduced frames later, one more at full size, 12 ms, brings the median of
-    # (40, 20, 12) to 20 ms, within REDUCE_OVER budgets: full size from then on.
-    assert all(s != FULL for s in drawn(sizer, lambda a: 20.0 * a, PROBE_EVERY))
-    sizer.observe(FULL, FULL, 12.0)
-    assert sizer.full_ms == 20.0
-    assert all(s == FULL for s in drawn(sizer, lambda a: 12.0, 30))
+    sizer.observe(FULL, FULL, cost)  # at rest: full size is over the budget
+    times = iter(noise * 10)
+    for sizes in gestures(sizer, lambda a: cost * a * next(times), 3, 12):
+        # one size, or (a rest frame under the budget having started it at full size) one
+        # change, down, and then that size to the end
+        changes = [k for k in range(1, len(sizes)) if sizes[k] != sizes[k - 1]]
+        assert len(changes) <= 1
+        if changes:
+            assert sizes[0] == FULL
+
+
+def test_a_gesture_that_starts_at_full_size_reduces_once_when_full_frames_fall_behind():
+    sizer = FrameSizer()
+    sizer.observe(FULL, FULL, 10.0)
+    assert sizer.size(FULL, True) == FULL
+    sizes = drawn(sizer, lambda a: 60.0 * a, 20)  # the machine got busy mid-gesture
+    changes = [k for k in range(1, len(sizes)) if sizes[k] != sizes[k - 1]]
+    assert len(changes) == 1 and sizes[-1][0] < FULL[0]
+    # the reduced frames' sides, from full size: down only, once
+    assert sizes[changes[0] - 1] == FULL
 
 
 @settings(deadline=None)
@@ -80,17 +102,15 @@ def test_reduced_frames_settle_where_their_cost_meets_the_budget(cost, fixed):
     # A frame costs fixed + (cost - fixed) x its area fraction; full size is over the budget.
     ms = lambda a: fixed + (cost - fixed) * a
     sizer = FrameSizer()
-    sizes = drawn(sizer, ms, 200)
-    reduced = [s for s in sizes[100:] if s != FULL]
-    # Between two full-size frames that re-measure it, at most PROBE_EVERY reduced ones.
-    assert len(reduced) >= len(sizes[100:]) * PROBE_EVERY / (PROBE_EVERY + 1) - 1
+    sizer.observe(FULL, FULL, ms(1.0))
+    last = gestures(sizer, ms, 25, 8)[-1]
     wanted = max(MIN_FACTOR, math.sqrt((BUDGET_MS - fixed) / (cost - fixed)))  # closed form
-    for w, h in reduced[-5:]:
-        f = w / FULL[0]
-        if wanted == MIN_FACTOR:
-            assert f == pytest.approx(MIN_FACTOR, abs=2 / FULL[0])
-        else:  # the cost at that size is within 15% of the budget
-            assert ms(f * f) == pytest.approx(BUDGET_MS, rel=0.15)
+    w, h = last[0]
+    f = w / FULL[0]
+    if wanted == MIN_FACTOR:
+        assert f == pytest.approx(MIN_FACTOR, abs=2 / FULL[0])
+    else:  # the cost at that size is within 15% of the budget
+        assert ms(f * f) == pytest.approx(BUDGET_MS, rel=0.15)
 
 
 @pytest.mark.parametrize("ms", [math.nan, math.inf, -1.0, 0.0])

@@ -28,7 +28,9 @@ def _disc(target, depth, cx, cy, z, radius, rgb, rgb_hidden):
                 continue
             hidden = z > depth[y, x]
             c = rgb_hidden if hidden else rgb
-            if dx * dx + dy * dy > (radius - 1.5) ** 2 and not hidden:  # a dark rim
+            # A dark rim, a fifth of the radius (1.5 of 7 pixels at full size): a fixed 1.5 made
+            # the whole disc rim, a black square, in a frame drawn at a quarter size.
+            if dx * dx + dy * dy > (radius * (1.0 - 1.5 / 7.0)) ** 2 and not hidden:
                 store_rgb(target, y, x, 0.0, 0.0, 0.0)
             else:
                 store_rgb(target, y, x, c[0], c[1], c[2])

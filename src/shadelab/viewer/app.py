@@ -5,11 +5,13 @@ import os
 import sys
 
 from ..errors import SceneError
-from .display import display_problem
+from .display import MissingLibraries, display_problem
 
 __all__ = ["run_viewer", "has_display", "prepare_process"]
 
 _ALTERNATIVE = "render headless with 'shadelab render [SCENE] -o out.png', or run the viewer under xvfb-run"
+# Missing libraries: xvfb-run gives a display, not the libraries, so it is not suggested.
+_HEADLESS = "meanwhile, 'shadelab render [SCENE] -o out.png' renders without a window"
 
 
 def has_display() -> bool:
@@ -36,7 +38,7 @@ def run_viewer(scene, scene_path: str | None = None, screenshot: str | None = No
     prepare_process()  # in case the caller did not (the command line does, before the scene is loaded)
     problem = display_problem()
     if problem:
-        raise SceneError(f"{problem}; {_ALTERNATIVE}")
+        raise SceneError(f"{problem}; {_HEADLESS if isinstance(problem, MissingLibraries) else _ALTERNATIVE}")
     from PySide6.QtWidgets import QApplication
 
     from .window import MainWindow

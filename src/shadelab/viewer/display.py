@@ -17,11 +17,73 @@ import sys
 
 from ..errors import quote
 
-__all__ = ["display_problem", "HEADLESS_PLATFORMS"]
+__all__ = ["display_problem", "HEADLESS_PLATFORMS", "debian_packages", "missing_xcb_libraries", "MissingLibraries"]
 
 HEADLESS_PLATFORMS = ("offscreen", "minimal", "vnc", "eglfs", "linuxfb", "minimalegl", "vkkhrdisplay")
 _PROBE = "from PySide6.QtGui import QGuiApplication as A; a = A(['shadelab']); print(a.platformName())"
 _PROBE_SECONDS = 30
+
+
+# Debian / Ubuntu package of each shared library Qt's xcb plugin loads whose package name
+# is not the library's name with its soname version appended (see debian_packages).
+_PACKAGE_OF = {"libglib-2.0.so.0": "libglib2.0-0", "libGL.so.1": "libgl1", "libEGL.so.1": "libegl1",
+               "libOpenGL.so.0": "libopengl0", "libGLX.so.0": "libglx0"}
+
+
+class MissingLibraries(str):
+    """A display problem that no display can solve: system libraries to install (the
+    caller then suggests no xvfb-run, which needs the same libraries)."""
+
+
+def debian_packages(libraries) -> list[str]:
+    """The Debian / Ubuntu packages that ship ``libraries`` (sonames such as
+    ``libxcb-icccm.so.4``), in order, once each. Debian names a library package after its
+    soname: ``libxcb-icccm.so.4`` is in ``libxcb-icccm4``, and a name that ends in a digit
+    takes a hyphen first (``libxkbcommon-x11.so.0``: ``libxkbcommon-x11-0``)."""
+    out = []
+    for soname in libraries:
+        package = _PACKAGE_OF.get(soname)
+        if package is None:
+            name, _, version = soname.partition(".so")
+            version = version.lstrip(".").split(".")[0]
+            package = (name + ("-" if name[-1:].isdigit() else "") + version).lower()
+        if package not in out:
+            out.append(package)
+    return out
+
+
+def missing_xcb_libraries() -> list[str]:
+    """The sonames that Qt's xcb platform plugin (and its Qt library) need and the system
+    lacks, all of them at once, as ``ldd`` lists them ("not found"); [] where ldd or the
+    plugin is not there. (Qt's own debug output names only the first one it failed on.)"""
+    try:
+        import PySide6
+
+        qt = os.path.join(os.path.dirname(PySide6.__file__), "Qt")
+    except ImportError:
+        return []
+    found: list[str] = []
+    for path in (os.path.join(qt, "plugins", "platforms", "libqxcb.so"), os.path.join(qt, "lib", "libQt6XcbQpa.so.6")):
+        if not os.path.exists(path):
+            continue
+        try:
+            run = subprocess.run(["ldd", path], capture_output=True, text=True, errors="replace", timeout=20)
+        except (OSError, subprocess.TimeoutExpired):
+            return found
+        for soname in re.findall(r"^\s*(\S+) => not found", run.stdout, re.MULTILINE):
+            if soname not in found:
+                found.append(soname)
+    return found
+
+
+def _missing_message(first: str) -> MissingLibraries:
+    """One line: which libraries are missing, their packages, and the one command."""
+    libraries = missing_xcb_libraries() or [first]
+    packages = debian_packages(libraries)
+    return MissingLibraries(
+        f"Qt's window system plugin (xcb) cannot be loaded: the system {'libraries' if len(libraries) > 1 else 'library'} "
+        f"{', '.join(libraries)} {'are' if len(libraries) > 1 else 'is'} missing; on Debian or Ubuntu install "
+        f"{'them' if len(libraries) > 1 else 'it'} with: sudo apt-get install {' '.join(packages)}")
 
 
 def _x_display_opens(display: str) -> bool | None:
@@ -54,7 +116,7 @@ def _qt_starts(env: dict) -> str | None:
         return None
     missing = re.search(r"(lib[\w.+-]+\.so[\w.]*): cannot open shared object file", run.stderr)
     if missing:
-        return f"Qt's platform plugin cannot be loaded: the system library {missing.group(1)} is missing"
+        return _missing_message(missing.group(1))
     connect = re.search(r"could not connect to display (\S*)", run.stderr)
     if connect:
         return f"Qt cannot connect to the display {quote(connect.group(1))}"
@@ -76,4 +138,6 @@ def display_problem() -> str | None:
     elif not display and not wayland:
         return "no display to open the viewer on (neither WAYLAND_DISPLAY nor DISPLAY is set)"
     why = _qt_starts(dict(os.environ, QT_DEBUG_PLUGINS="1"))  # the debug lines name a missing library
+    if isinstance(why, MissingLibraries):
+        return why
     return f"{why} (DISPLAY={quote(display)})" if why and uses_x else why

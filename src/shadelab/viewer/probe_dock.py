@@ -17,7 +17,7 @@ from PySide6.QtWidgets import (QDockWidget, QHeaderView, QLabel, QTableWidget, Q
 
 from ..linalg import window_from_ndc
 from ..probe import format_value
-from .probe_overlay import draw_probe
+from .probe_overlay import draw_probe, draw_ring
 from .probe_worker import ProbeJob, ProbeWorker, model_from_world
 
 __all__ = ["ProbeDock", "ProbeTool", "install_probe"]
@@ -152,10 +152,29 @@ class ProbeTool(QObject):
         self.updated.emit(record)
         self.window.viewport.update()
 
+    def arrows_current(self) -> bool:
+        """Whether the probe on hand was made for the frame on screen (the same matrices).
+        (Not the projection: the light marker widens the live frame's depth range.) During a
+        drag the probe comes back frames late: its arrows then point from where the
+        body was, so they are left out until it catches up, and the ring alone follows."""
+        shown = self.window.last_frame
+        return (shown is not None and self.frame is not None
+                and np.array_equal(shown.world_from_model, self.frame.world_from_model)
+                and np.array_equal(shown.view_from_world, self.frame.view_from_world)
+                and np.array_equal(shown.light.position, self.frame.light.position))
+
     def paint(self, painter, viewport) -> None:
-        """The viewport's overlay hook: the ring and arrows of the pinned probe."""
-        if self.record is not None and self.record.get("hit") and self.frame is not None and self.p_model is not None:
+        """The viewport's overlay hook: the ring and arrows of the pinned probe, or, while
+        the probe is behind the frame on screen, the ring at the pinned point as that frame
+        projects it."""
+        if self.record is None or not self.record.get("hit") or self.frame is None or self.p_model is None:
+            return
+        if self.arrows_current():
             draw_probe(painter, self.frame, self.record, viewport.width(), viewport.height(), self.hidden)
+            return
+        shown = self.window.last_frame
+        p_world = (shown.world_from_model @ np.array([*self.p_model, 1.0]))[:3]
+        draw_ring(painter, shown, p_world, viewport.width(), viewport.height())
 
     def stop(self) -> None:
         self.worker.stop()

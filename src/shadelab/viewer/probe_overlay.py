@@ -10,7 +10,7 @@ from PySide6.QtGui import QColor, QPen
 
 from ..linalg import window_from_ndc
 
-__all__ = ["draw_probe", "ARROWS"]
+__all__ = ["draw_probe", "draw_ring", "ARROWS"]
 
 # Buffer or record key -> (label, colour).
 ARROWS = {"normal": ("N", "#ffffff"), "L": ("L", "#ffd400"), "V": ("V", "#35d0ff"), "H": ("H", "#ff5cf0"),
@@ -48,6 +48,18 @@ def draw_probe(painter, frame, record: dict, width: int, height: int, hidden: bo
             painter.drawLine(tip, QPointF(tip.x() - 9 * math.cos(angle + side), tip.y() - 9 * math.sin(angle + side)))
         # the label just beyond the tip, centred on the arrow's line
         painter.drawText(QPointF(tip.x() + 11 * math.cos(angle) - 4, tip.y() + 11 * math.sin(angle) + 5), label)
+    _ring(painter, at)
+
+
+def draw_ring(painter, frame, p_world, width: int, height: int) -> None:
+    """The ring alone, at a world point (the pinned point while its arrows are not current)."""
+    at = _to_widget(frame, p_world, width, height)
+    if at is not None:
+        painter.setRenderHint(painter.RenderHint.Antialiasing, True)
+        _ring(painter, at)
+
+
+def _ring(painter, at) -> None:
     painter.setPen(QPen(QColor("#ff2020"), 2.0))
     painter.setBrush(Qt.NoBrush)
     painter.drawEllipse(at, 5.0, 5.0)

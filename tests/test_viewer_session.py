@@ -1,0 +1,516 @@
+"""The viewer through a lab session (issue 32): kernels ready or announced, comparisons of
+the shading only, the start-up message for missing Qt libraries, and the handling faults
+found by a new student. Offscreen, driven by synthetic events (pytest-qt)."""
+import threading
+import time
+
+import numpy as np
+import pytest
+from PySide6.QtCore import QPoint, QPointF, QRect, QSize, Qt
+from PySide6.QtWidgets import QApplication, QDialog, QFileDialog, QMessageBox
+
+from shadelab import Scene
+from shadelab.pipeline.legend import _ticks
+from shadelab.pipeline.term_views import SHOWS, Legend
+from shadelab.viewer import display
+from shadelab.viewer.actions import CHOICES
+from shadelab.viewer.compile_watch import CompileWatch
+from shadelab.viewer.controls import place_beside
+from shadelab.viewer.fields import NumberBox
+from shadelab.viewer.kernel_uses import lab_order, uses_of
+from shadelab.viewer.window import MainWindow
+
+from test_viewer import private_settings_and_no_modal_dialogs, send_drag, window  # noqa: F401 (fixtures)
+from test_viewer_handling import focus_field, type_into, wheel
+
+
+def settle(window, qtbot, timeout=20000):
+    qtbot.waitUntil(lambda: not window.viewport.interacting, timeout=timeout)
+    assert window.render_now()
+
+
+# ---- 1. kernels ready, or said to be coming ------------------------------------------------
+
+def _all_choices():
+    return [[value for _, value, _ in entries] for _, _, entries in CHOICES]
+
+
+def test_the_lab_order_covers_every_choice_of_the_view_menu_and_every_term_view():
+    """Whatever a session presses (S/W/H/E x F/G/P x 1-4, or T through the term views),
+    its frame's kernel uses are among those the background warm-up draws."""
+    scene = Scene.default()
+    covered = set().union(*(item.uses for item in lab_order(scene)))
+    modes, interpolations, models = _all_choices()
+    assert len(modes) == 4 and len(interpolations) == 3 and len(models) == 4
+    for mode in modes:
+        for interpolation in interpolations:
+            for model in models:
+                s = scene.updated({"render.mode": mode, "render.shading": interpolation, "material.model": model})
+                assert uses_of(s, 1, True) <= covered, (mode, interpolation, model)
+                assert uses_of(s, 2, True) <= covered  # the refinement at rest
+    for show in SHOWS:
+        assert uses_of(scene.updated({"render.show": show})) <= covered, show
+
+
+def test_the_lab_order_starts_with_what_a_session_needs_first():
+    items = lab_order(Scene.default())
+    firsts = [sorted(u for u in item.uses if u[0] != "geometry") for item in items[:4]]
+    assert ("light marker",) in firsts[0]  # the first frame left it out
+    assert ("supersampling",) in firsts[1]  # the refinement at rest, 150 ms after a frame
+    # then the scene's model at the other interpolations (G, F)
+    assert {u[2] for f in firsts[2:4] for u in f if u[0] == "shading"} == {"gouraud", "flat"}
+    # each item adds a use: none is a repeat
+    seen = set()
+    for item in items:
+        assert not item.uses <= seen
+        seen |= item.uses
+
+
+def test_a_compile_is_counted_in_the_thread_that_compiles_it():
+    import numba
+
+    @numba.njit
+    def fresh(x):  # never compiled before this test
+        return x * 2.5 + 1.0
+
+    other = {}
+
+    def compile_there():
+        with CompileWatch() as w:
+            fresh(3.0)
+        other["here"], other["anywhere"] = w.here, w.anywhere
+
+    with CompileWatch() as mine:
+        t = threading.Thread(target=compile_there)
+        t.start()
+        t.join()
+    assert other["here"] >= 1 and other["anywhere"] >= 1
+    assert mine.here == 0 and mine.anywhere >= 1
+    with CompileWatch() as again:
+        fresh(4.0)  # compiled: runs at once
+    assert again.here == 0
+
+
+class _Gate:
+    """Holds the render thread's next frame until released (a compile that takes long)."""
+
+    def __init__(self, renderer, monkeypatch):
+        self.release, self.entered = threading.Event(), threading.Event()
+        original = renderer.render
+
+        def render(*args, **kwargs):
+            self.entered.set()
+            self.release.wait(20)
+            return original(*args, **kwargs)
+        monkeypatch.setattr(renderer, "render", render)
+
+
+def test_a_frame_that_waits_for_kernels_shows_the_preparation_overlay_and_no_frame_time(window, qtbot, monkeypatch):
+    assert window.viewport.waiting is None and window.viewport.preparation is None
+    gate = _Gate(window.worker.renderer, monkeypatch)
+    model = "lambert"
+    assert window.ready_uses.missing(uses_of(window.scene.updated({"material.model": model})))
+    qtbot.keyClick(window.viewport, Qt.Key_1)
+    assert gate.entered.wait(10)
+    # Past the notice delay the overlay names what is compiled, over the old frame.
+    qtbot.waitUntil(lambda: window.viewport.waiting is not None, timeout=3000)
+    lines = window.viewport.waiting.lines()
+    assert "Lambert model" in lines[1] and "rendering kernels" in lines[0]
+    assert "Lambert" in window.state_label.text()
+    gate.release.set()
+    qtbot.waitUntil(lambda: window.viewport.waiting is None, timeout=20000)
+    text = window.state_label.text()
+    assert "no frame time" in text and "frames/s" not in text
+    # The next frame of the same kernels is ready at once: timed, no overlay.
+    assert not window.ready_uses.missing(uses_of(window.scene, 1, window.viewport.show_light))
+    window.apply({"light.position": [1.0, 2.0, 3.0]})
+    assert window.render_now()
+    assert "ms to render" in window.state_label.text() and window.viewport.waiting is None
+
+
+def test_a_compiled_frame_is_not_a_frame_time_for_the_sizer(window, monkeypatch):
+    """The FrameSizer is told only of frames that compiled nothing and waited for nothing."""
+    seen = []
+    monkeypatch.setattr(window.sizer, "observe", lambda *a: seen.append(a))
+    window.apply({"material.model": "blinn_phong"})  # not drawn in this window yet: waits for kernels
+    assert window.render_now()
+    assert seen == []
+    window.apply({"light.position": [1.5, 2.0, 3.0]})
+    assert window.render_now()
+    assert len(seen) == 1
+
+
+@pytest.mark.slow
+def test_the_background_warm_up_makes_every_session_key_ready(qtbot, monkeypatch):
+    """With the warm-up on: the first frame leaves the marker out until its kernels are
+    drawn, then every model and interpolation key is drawn without waiting or compiling."""
+    monkeypatch.setattr(MainWindow, "background_warmup", True)
+    w = MainWindow(Scene.default().updated({"tessellation.segments": 32}))
+    qtbot.addWidget(w)
+    w.show()
+    qtbot.waitExposed(w)
+    try:
+        assert w.render_now()
+        qtbot.waitUntil(lambda: w.warmup.finished, timeout=300000)
+        assert w.warmup.done == w.warmup.total == len(lab_order(w.scene))
+        assert ("light marker",) in w.ready_uses
+        for key in (Qt.Key_G, Qt.Key_F, Qt.Key_2, Qt.Key_3, Qt.Key_4, Qt.Key_1, Qt.Key_W, Qt.Key_T):
+            qtbot.keyClick(w.viewport, key)
+            assert w.render_now()
+            assert w.viewport.waiting is None
+            assert "no frame time" not in w.state_label.text(), key
+    finally:
+        w.dirty = False
+        w.close()
+
+
+# ---- 2. comparisons of the shading only ----------------------------------------------------
+
+def _measured(window, qtbot):
+    ref = window.reference
+    qtbot.waitUntil(lambda: ref.measures is not None, timeout=20000)
+    return ref.measures
+
+
+def test_an_unchanged_scene_compares_identical_after_refinement_and_with_the_marker(window, qtbot):
+    assert window.viewport.show_light
+    assert window.render_now(refined=True)  # a 3 x 3 frame with the marker on screen
+    assert window.shown_level == 3
+    window.reference.pin()
+    assert window.render_now()
+    psnr, de_mean, de_max = _measured(window, qtbot)
+    assert psnr is None and de_mean == 0.0 and de_max == 0.0
+    assert "identical" in window.reference.status.text()
+    for _ in range(2):  # L twice: the marker is no part of either image
+        qtbot.keyClick(window.viewport, Qt.Key_L)
+        assert window.render_now()
+        assert _measured(window, qtbot)[0] is None
+    assert np.array_equal(window.reference.live, window.reference.pinned)
+
+
+def test_the_light_marker_does_not_move_the_measures(window, qtbot):
+    window.reference.pin()
+    qtbot.keyClick(window.viewport, Qt.Key_3)  # Blinn-Phong against the pinned Cook-Torrance
+    assert window.render_now()
+    shown = _measured(window, qtbot)
+    assert shown[0] is not None and shown[0] < 60
+    qtbot.keyClick(window.viewport, Qt.Key_L)  # marker off
+    assert window.render_now()
+    hidden = _measured(window, qtbot)
+    assert hidden == shown
+
+
+def test_d_without_a_reference_says_why_and_ticks_nothing(window, qtbot):
+    qtbot.keyClick(window.viewport, Qt.Key_D)
+    assert not window.reference.difference.isChecked()
+    assert "none is pinned" in window.statusBar().currentMessage()
+    window.reference.pin()
+    assert window.render_now()
+    qtbot.keyClick(window.viewport, Qt.Key_D)
+    assert window.reference.difference.isChecked()
+    # an unchanged scene: the map is all black, not the viewport gone black by accident
+    assert window.reference.difference_top == 1 and "1 levels" in window.reference.legend.text()
+
+
+def test_the_wipe_labels_name_what_each_end_of_the_slider_shows(window, qtbot):
+    ref = window.reference
+    ref.pin()
+    qtbot.keyClick(window.viewport, Qt.Key_1)
+    assert window.render_now()
+    left, right = ref.split_labels
+    bar = ref.toolbar
+    assert bar.widgetForAction(bar.actions()[2]) is left and bar.widgetForAction(bar.actions()[4]) is right
+    ref.split.setValue(ref.split.maximum())
+    assert np.array_equal(ref.shown, ref.live) and "live" in right.text()
+    ref.split.setValue(ref.split.minimum())
+    assert np.array_equal(ref.shown, ref.pinned) and "reference" in left.text()
+
+
+# ---- 3. the missing-library message --------------------------------------------------------
+
+def test_debian_packages_are_named_after_the_libraries_sonames():
+    # Debian / Ubuntu (bookworm, jammy) package names of Qt 6's xcb plugin's libraries
+    assert display.debian_packages(["libxcb-icccm.so.4", "libxcb-cursor.so.0", "libxkbcommon-x11.so.0",
+                                    "libxcb-render-util.so.0", "libxcb-keysyms.so.1", "libxcb-image.so.0",
+                                    "libdbus-1.so.3", "libxcb-icccm.so.4"]) == [
+        "libxcb-icccm4", "libxcb-cursor0", "libxkbcommon-x11-0", "libxcb-render-util0", "libxcb-keysyms1",
+        "libxcb-image0", "libdbus-1-3"]
+
+
+def test_missing_qt_libraries_are_named_with_their_packages_and_one_apt_get_line(monkeypatch):
+    class Run:
+        returncode = 1
+        stderr = ("qt.core.library: Cannot load library libqxcb.so: (libxcb-icccm.so.4: cannot open shared "
+                  "object file: No such file or directory)")
+    monkeypatch.setattr(display.subprocess, "run", lambda *a, **k: Run())
+    monkeypatch.setattr(display, "missing_xcb_libraries", lambda: ["libxcb-icccm.so.4", "libxcb-cursor.so.0"])
+    why = display._qt_starts({})
+    assert isinstance(why, display.MissingLibraries) and "\n" not in why
+    assert why.count("apt-get install") == 1
+    assert why.endswith("sudo apt-get install libxcb-icccm4 libxcb-cursor0")
+    from shadelab.errors import SceneError
+    from shadelab.viewer import app
+    monkeypatch.setattr(app, "display_problem", lambda: why)
+    with pytest.raises(SceneError) as e:
+        app.run_viewer(Scene.default())
+    assert "xvfb-run" not in str(e.value) and "apt-get install libxcb-icccm4 libxcb-cursor0" in str(e.value)
+
+
+def test_ldd_lists_every_missing_library_of_the_plugin(monkeypatch, tmp_path):
+    import PySide6
+
+    class Run:
+        stdout = ("\tlibQt6Gui.so.6 => /x/libQt6Gui.so.6 (0x1)\n\tlibxcb-icccm.so.4 => not found\n"
+                  "\tlibxcb-cursor.so.0 => not found\n")
+    calls = []
+    monkeypatch.setattr(display.subprocess, "run", lambda args, **k: calls.append(args) or Run())
+    found = display.missing_xcb_libraries()
+    if not calls:
+        pytest.skip(f"no xcb plugin in {PySide6.__file__}")
+    assert found == ["libxcb-icccm.so.4", "libxcb-cursor.so.0"]
+
+
+# ---- 4. handling ---------------------------------------------------------------------------
+
+def test_the_wheel_over_the_unfocused_accuracy_combo_scrolls_the_panel(window, qtbot):
+    window.resize(900, 420)
+    qtbot.waitUntil(lambda: window.panel.verticalScrollBar().maximum() > 0, timeout=2000)
+    window.viewport.setFocus()
+    combo = window.panel.accuracy
+    bar = window.panel.verticalScrollBar()
+    bar.setValue(0)
+    before = dict(window.scene.values)
+    for _ in range(3):
+        wheel(combo, -1)
+    assert window.scene.values == before and combo.currentText() == "tolerance"
+    assert bar.value() > 0 and not combo.hasFocus()
+    for box in window.panel.findChildren(NumberBox):  # every field is wheel-safe the same way
+        assert box.focusPolicy() == Qt.StrongFocus
+
+
+def test_a_temporary_status_message_has_room_for_its_whole_text(window, qtbot, monkeypatch):
+    from shadelab.viewer import documents
+    monkeypatch.setattr(documents.ExportImageDialog, "exec", lambda self: QDialog.Rejected)
+    window.docs.export_image()
+    bar = window.statusBar()
+    text = bar.currentMessage()
+    assert text == "Export image cancelled"
+    QApplication.processEvents()
+    assert not window.state_label.isVisible()  # the message is shown in its place
+    permanent = sum(w.width() for w in (window.refusal_label, window.reference.status) if w.isVisible())
+    assert bar.width() - permanent >= bar.fontMetrics().horizontalAdvance(text)
+
+
+def test_ctrl_shift_click_pins_a_probe_and_f1_lists_it(window, qtbot):
+    from PySide6.QtCore import QEvent
+    from PySide6.QtGui import QMouseEvent
+    vp = window.viewport
+    centre = QPointF(vp.width() / 2, vp.height() / 2)
+    mods = Qt.ControlModifier | Qt.ShiftModifier
+    for kind, buttons in ((QEvent.MouseButtonPress, Qt.LeftButton), (QEvent.MouseButtonRelease, Qt.NoButton)):
+        QApplication.sendEvent(vp, QMouseEvent(kind, centre, QPointF(vp.mapToGlobal(centre.toPoint())),
+                                               Qt.LeftButton, buttons, mods))
+    qtbot.waitUntil(lambda: window.probe.record is not None, timeout=30000)
+    assert window.probe.record["hit"] and window.probe.p_model is not None
+    assert window.scene["light.position"] == Scene.default()["light.position"]  # not a light drag
+    assert "Ctrl+Shift+click" in window.menus.controls_html()
+
+
+def test_the_window_shrinks_to_800_by_500_with_every_dock_open(window, qtbot):
+    window.term_views.dock.show()
+    for dock in (window.parameters_dock, window.plots, window.probe.dock, window.term_views.dock):
+        dock.show()
+    window.resize(800, 500)
+    QApplication.processEvents()
+    qtbot.waitUntil(lambda: window.width() <= 800 and window.height() <= 500, timeout=3000)
+    assert all(d.isVisible() for d in (window.parameters_dock, window.plots, window.probe.dock))
+
+
+def test_at_the_default_size_every_number_in_the_panel_is_shown_whole(qtbot):
+    from viewer_support import shown_window
+    with shown_window(qtbot, Scene.default().updated({"tessellation.segments": 32}), size=None) as w:
+        assert (w.width(), w.height()) == (1200, 800)
+        QApplication.processEvents()
+        cut = []
+        for box in w.panel.findChildren(NumberBox):
+            edit = box.lineEdit()
+            need = edit.fontMetrics().horizontalAdvance(edit.text())
+            if box.isVisible() and edit.width() < need + 2:
+                cut.append((edit.text(), edit.width(), need))
+        assert cut == []
+
+
+def test_1e400_reaches_the_scene_and_is_refused_with_its_reason(window, qtbot):
+    box = focus_field(window, qtbot, "body.a")
+    type_into(qtbot, box, "1e400")
+    assert window.scene["body.a"] == 1.0
+    reason = window.refused.get("body.a")
+    assert reason is not None and "inf" in reason and "finite" in reason
+    assert box.lineEdit().text() == "1e400"  # kept as typed, marked
+    assert window.panel.editors["body.a"].error.text() == reason
+    vector = focus_field(window, qtbot, "light.position", 1)
+    type_into(qtbot, vector, "-1e999")
+    assert "light.position" in window.refused and window.scene["light.position"] == Scene.default()["light.position"]
+
+
+def test_shift_l_and_r_after_save_as_go_back_to_the_saved_scene(window, qtbot, tmp_path, monkeypatch):
+    path = tmp_path / "mine.toml"
+    monkeypatch.setattr(QFileDialog, "getSaveFileName", lambda *a, **k: (str(path), ""))
+    window.apply({"light.position": [2.0, 1.0, 4.0], "object.scale": 0.7})
+    assert window.save_scene_as()
+    window.apply({"light.position": [-3.0, 0.0, 2.0], "object.scale": 1.3})
+    qtbot.keyClick(window.viewport, Qt.Key_L, Qt.ShiftModifier)
+    assert window.scene["light.position"] == (2.0, 1.0, 4.0)
+    qtbot.keyClick(window.viewport, Qt.Key_R)
+    assert window.scene["object.scale"] == 0.7
+
+
+def test_view_panels_lists_every_dock_and_brings_a_closed_one_back(window, qtbot):
+    entries = {a.text().replace("&", ""): a for a in window.menus.panels_menu.actions()}
+    assert {"Parameters", "Plots", "Probe", "Legend", "Compare"} <= set(entries)
+    window.plots.close()
+    assert not window.plots.isVisible()
+    entries["Plots"].trigger()
+    assert window.plots.isVisible()
+    window.parameters_dock.close()
+    entries["Parameters"].trigger()
+    assert window.parameters_dock.isVisible()
+
+
+def test_file_new_opens_the_default_scene_untitled(window, qtbot, monkeypatch):
+    window.apply({"body.a": 0.4})
+    asked = []
+    monkeypatch.setattr(QMessageBox, "question", lambda *a, **k: asked.append(1) or QMessageBox.Discard)
+    new = next(a for a in window.menus.all if a.text().replace("&", "") == "New scene")
+    new.trigger()
+    assert asked == [1]  # the unsaved change was asked about
+    assert window.scene == Scene.default() and window.path is None and not window.dirty
+
+
+def test_the_status_line_of_a_term_view_names_the_view(window, qtbot):
+    qtbot.keyClick(window.viewport, Qt.Key_T)
+    assert window.render_now()
+    text = window.state_label.text()
+    assert text.startswith(f"term view {SHOWS[1]}") and "Shaded" not in text
+
+
+def test_the_frame_rate_is_frames_on_screen_not_one_over_the_render_time(window, qtbot):
+    assert window.frame_rate() is None  # at rest: one frame has no rate
+    text = window.state_label.text()
+    assert "ms to render" in text and "fps" not in text and "frames/s" not in text
+    vp = window.viewport
+    start = time.monotonic()
+    shown_before = window._frames_shown
+    for k in range(40):
+        send_drag(vp, Qt.LeftButton, (200 + k, 200), (210 + k, 205), steps=1)
+        window.viewport._begin_interaction()
+        QApplication.processEvents()
+        time.sleep(0.01)
+    elapsed = time.monotonic() - start
+    rate = window.frame_rate()
+    frames = window._frames_shown - shown_before
+    if rate is not None:  # frames put on screen in the last second: at most those shown over the drag
+        assert rate <= frames / min(elapsed, 1.0) + 1e-6 + 1.0 / min(elapsed, 1.0)
+    settle(window, qtbot)
+
+
+def test_the_probe_arrows_are_drawn_only_for_the_frame_they_were_made_for(window, qtbot):
+    vp = window.viewport
+    window.probe.pin_at(QPointF(vp.width() / 2, vp.height() / 2))
+    qtbot.waitUntil(lambda: window.probe.record is not None and window.probe.arrows_current(), timeout=30000)
+    window.probe.worker.submit = lambda job: None  # the probe falls behind, as during a fast drag
+    window.apply({"object.rotation": [-40.0, 25.0, 20.0]})
+    assert window.render_now()
+    assert not window.probe.arrows_current()
+
+
+def test_the_export_dialog_offers_the_last_size_and_supersampling_again(window, tmp_path, monkeypatch):
+    from shadelab.viewer import documents
+    offered = []
+
+    def exec_(dialog):
+        offered.append((dialog.width_box.value(), dialog.ssaa_box.value()))
+        dialog.keep.setChecked(False)
+        dialog.width_box.setValue(640)
+        dialog.height_box.setValue(360)
+        dialog.ssaa_box.setValue(3)
+        return QDialog.Accepted
+    monkeypatch.setattr(documents.ExportImageDialog, "exec", exec_)
+    monkeypatch.setattr(window.docs, "_export_path", lambda *a: str(tmp_path / "x.png"))
+    monkeypatch.setattr(documents, "export_image", lambda *a: True)
+    window.docs.export_image()
+    window.docs.export_image()
+    assert offered[0] == (Scene.default()["render.width"], Scene.default()["render.ssaa"])
+    assert offered[1] == (640, 3)
+
+
+def test_the_default_mesh_name_is_a_gltf_binary(window, monkeypatch):
+    started = []
+    monkeypatch.setattr(QFileDialog, "getSaveFileName", lambda parent, title, start, filters: started.append(start)
+                        or ("", ""))
+    window.docs.export_mesh()
+    assert started[0].endswith("cone.glb")
+
+
+def test_the_plots_dock_says_computing_and_names_the_model_it_draws(window, qtbot):
+    plots = window.plots
+    qtbot.keyClick(window.viewport, Qt.Key_1)
+    assert window.render_now()
+    qtbot.waitUntil(lambda: plots._timer.isActive() is False and plots.note.text().startswith("computing"),
+                    timeout=5000)
+    assert "Lambert" in plots.note.text()
+    assert plots.wait_drawn()
+    note = plots.note.text()
+    assert "Lambert" in note and "beckmann" not in note and "Cook-Torrance" not in note
+
+
+def test_the_colour_dialog_opens_beside_the_picture():
+    avoid = QRect(300, 100, 600, 500)
+    screen = QRect(0, 0, 1600, 1000)
+    p = place_beside(QSize(500, 400), avoid, screen)
+    assert not QRect(p, QSize(500, 400)).intersects(avoid) and screen.contains(QRect(p, QSize(500, 400)))
+    p = place_beside(QSize(500, 400), QRect(0, 0, 1600, 560), screen)  # only below is clear
+    assert p.y() >= 560
+    p = place_beside(QSize(500, 400), QRect(0, 0, 1600, 1000), screen)  # none is: still on screen
+    assert screen.contains(QRect(p, QSize(500, 400)))
+
+
+def test_the_colour_dialog_of_the_panel_is_placed_off_the_viewport(window, qtbot):
+    window.resize(700, 500)
+    editor = window.panel.editors["material.diffuse"]
+    editor.pick()
+    dialog = editor.dialog
+    qtbot.waitUntil(dialog.isVisible, timeout=3000)
+    vp = window.viewport
+    avoid = QRect(vp.mapToGlobal(QPoint(0, 0)), vp.size())
+    screen = window.screen().availableGeometry()
+    expected = place_beside(dialog.frameGeometry().size().expandedTo(dialog.sizeHint()), avoid, screen)
+    assert dialog.pos() == expected
+    dialog.reject()
+
+
+def test_log_legend_labels_keep_apart():
+    for lo, hi in ((0.02, 1.65), (0.9, 1.2e3), (1e-6, 0.011), (0.5, 1.05)):
+        positions = [t for t, _ in _ticks(Legend("t", "", lo, hi, "log", "magma"))]
+        gaps = np.diff(sorted(positions))
+        assert gaps.min() >= 0.1 - 1e-12, (lo, hi, positions)
+
+
+def test_the_light_marker_of_a_reduced_frame_is_a_yellow_disc_not_a_black_square(window):
+    from shadelab.pipeline import Renderer
+    scene = window.scene
+    r = Renderer()
+    w, h = 200, 150
+    for factor in (1.0, 0.25):
+        image = r.render(scene, w, h, light_marker=factor)
+        plain = r.render(scene, w, h)
+        marked = np.abs(image.astype(int) - plain.astype(int)).max(axis=2) > 0
+        frame = r.frame_for(scene, w, h, light_marker=factor)
+        c = frame.clip_from_world @ np.array([*frame.light.position, 1.0])
+        from shadelab.linalg import window_from_ndc
+        x, y, _ = window_from_ndc(c[0] / c[3], c[1] / c[3], c[2] / c[3], w, h)
+        half = 1 if factor == 1.0 else 0  # the middle 3 x 3 pixels at full size, the middle one at 1/4
+        disc = image[int(y) - half:int(y) + half + 1, int(x) - half:int(x) + half + 1].reshape(-1, 3)
+        assert marked[int(y), int(x)]
+        # the disc's middle is the marker's yellow (1, 0.85, 0.2), not its dark rim
+        assert (disc[:, 0] > 180).all() and (disc[:, 2] < 120).all(), (factor, disc)
