@@ -275,11 +275,13 @@ def test_ldd_lists_every_missing_library_of_the_plugin(monkeypatch, tmp_path):
 def test_the_wheel_over_the_unfocused_accuracy_combo_scrolls_the_panel(window, qtbot):
     window.resize(900, 420)
     qtbot.waitUntil(lambda: window.panel.verticalScrollBar().maximum() > 0, timeout=2000)
+    window.apply({"tessellation.tolerance": 0.002})  # "by tolerance": a wheel down would pick "segments"
     window.viewport.setFocus()
     combo = window.panel.accuracy
     bar = window.panel.verticalScrollBar()
     bar.setValue(0)
     before = dict(window.scene.values)
+    assert combo.currentText() == "tolerance"
     for _ in range(3):
         wheel(combo, -1)
     assert window.scene.values == before and combo.currentText() == "tolerance"
@@ -328,8 +330,11 @@ def test_the_window_shrinks_to_800_by_500_with_every_dock_open(window, qtbot):
 
 def test_at_the_default_size_every_number_in_the_panel_is_shown_whole(qtbot):
     from viewer_support import shown_window
-    with shown_window(qtbot, Scene.default().updated({"tessellation.segments": 32}), size=None) as w:
-        assert (w.width(), w.height()) == (1200, 800)
+    with shown_window(qtbot, Scene.default().updated({"tessellation.segments": 32}), size=(1200, 800)) as w:
+        assert (w.width(), w.height()) == (1200, 800)  # the default (offscreen, the screen is smaller)
+        # numbers as a drag leaves them: six significant digits, signs
+        w.apply({"object.rotation": [-123.457, 89.9999, -0.000123457], "light.position": [-12.3457, 3.14159, 27.1828],
+                 "object.translation": [-0.123457, 0.654321, -1.23457]})
         QApplication.processEvents()
         cut = []
         for box in w.panel.findChildren(NumberBox):
@@ -403,7 +408,6 @@ def test_the_frame_rate_is_frames_on_screen_not_one_over_the_render_time(window,
     shown_before = window._frames_shown
     for k in range(40):
         send_drag(vp, Qt.LeftButton, (200 + k, 200), (210 + k, 205), steps=1)
-        window.viewport._begin_interaction()
         QApplication.processEvents()
         time.sleep(0.01)
     elapsed = time.monotonic() - start

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from PySide6.QtCore import QPoint, QRect, Qt, Signal
 from PySide6.QtGui import QColor
-from PySide6.QtWidgets import (QCheckBox, QColorDialog, QComboBox, QHBoxLayout, QLabel, QPushButton, QSizePolicy,
+from PySide6.QtWidgets import (QCheckBox, QColorDialog, QComboBox, QGridLayout, QHBoxLayout, QLabel, QPushButton, QSizePolicy,
                                QSpinBox, QVBoxLayout, QWidget)
 
 from ..scene import Key
@@ -121,13 +121,39 @@ class VectorEditor(Editor):
         super().__init__(key)
         self.boxes = []
         self._values = [0.0] * len(labels)
+        # As many components a row as show their numbers whole (re-laid as the panel's width
+        # or the numbers change): in one row at the panel's default width each box cut its
+        # number ("D -1.2" shown as "D -1.", "X -123.457" as "X -12").
+        self.grid = QGridLayout()
+        self.grid.setContentsMargins(0, 0, 0, 0)
+        self.grid.setSpacing(4)
+        self.row.addLayout(self.grid)
+        self._per_row = 0
         for k, label in enumerate(labels):
             box = _spin(key)
             box.setPrefix(f"{label} ")
             box.valueChanged.connect(lambda v, k=k: self._component(k, v))
             box.beyond.connect(lambda v, k=k: self.edited.emit([v if i == k else c for i, c in enumerate(self._values)]))
-            self.row.addWidget(box)
+            box.lineEdit().textEdited.connect(lambda _: self._relayout())
             self.boxes.append(box)
+        self._relayout()
+
+    def resizeEvent(self, event):
+        super().resizeEvent(event)
+        self._relayout()
+
+    def _relayout(self) -> None:
+        edit = self.boxes[0].lineEdit()
+        # the widest number, its prefix and the arrows' room (the spin box's frame and buttons)
+        need = max(edit.fontMetrics().horizontalAdvance(b.lineEdit().text()) for b in self.boxes) + 34
+        per_row = max(1, min(len(self.boxes), (self.width() + 4) // (need + 4)))
+        if per_row == self._per_row:
+            return
+        self._per_row = per_row
+        for box in self.boxes:
+            self.grid.removeWidget(box)
+        for k, box in enumerate(self.boxes):
+            self.grid.addWidget(box, k // per_row, k % per_row)
 
     def _component(self, k, v):
         if not self._setting:
@@ -141,6 +167,7 @@ class VectorEditor(Editor):
         self._values = [float(v) for v in value]
         for b, v in zip(self.boxes, value):
             b.setValue(v)
+        self._relayout()
 
 
 class ChoiceEditor(Editor):

@@ -55,7 +55,7 @@ class NumberBox(QDoubleSpinBox):
 
     def __init__(self, digits: int = 6, zero_step: float = 0.1):
         super().__init__()
-        self.editingFinished.connect(self._finished)
+        self._sent_beyond = None  # the beyond text last sent on (sent once, kept on screen)
         self._digits = digits
         self._zero_step = zero_step
         self._shown = ("", 0.0)
@@ -97,9 +97,27 @@ class NumberBox(QDoubleSpinBox):
     def fixup(self, text: str) -> str:
         return text
 
-    def _finished(self) -> None:
-        value = _beyond(self._strip(self.lineEdit().text()))
-        if value is not None:
+    # The spin box puts its value's text back as it commits (before editingFinished), so
+    # a beyond text is read, sent on and put back on screen around the commit itself.
+    def keyPressEvent(self, event) -> None:
+        if event.key() in (Qt.Key_Return, Qt.Key_Enter):
+            self._commit_beyond(lambda: super(NumberBox, self).keyPressEvent(event))
+        else:
+            super().keyPressEvent(event)
+
+    def focusOutEvent(self, event) -> None:
+        self._commit_beyond(lambda: super(NumberBox, self).focusOutEvent(event))
+
+    def _commit_beyond(self, commit) -> None:
+        text = self.lineEdit().text()
+        value = _beyond(self._strip(text))
+        commit()
+        if value is None:
+            self._sent_beyond = None
+            return
+        self.lineEdit().setText(text)  # kept as typed, and marked with the scene's reason
+        if text != self._sent_beyond:
+            self._sent_beyond = text
             self.beyond.emit(value)
 
     def stepBy(self, steps: int) -> None:

@@ -40,6 +40,7 @@ class RenderRequest:
     interactive: bool  # drawn at reduced size during a gesture
     samples: int = 1  # k: k x k samples per pixel; k > 1 is a refinement, drawn in strips
     waits_for: frozenset = frozenset()  # kernel uses (kernel_uses.py) not drawn yet when it was asked for
+    coarse_segments: int | None = None  # during a gesture on a heavy mesh: this coarser tessellation instead
 
 
 @dataclass(frozen=True)
@@ -67,6 +68,10 @@ class RenderWorker(QObject):
     def __init__(self, scene=None):
         super().__init__()
         self.renderer = Renderer()
+        # The coarse tessellation drawn during gestures on heavy meshes, kept in a Renderer of
+        # its own: one Renderer re-tessellated the full mesh (seconds at 250k triangles) after
+        # every gesture.
+        self.coarse_renderer = Renderer()
         self._slot = LatestJob()  # the RenderRequest to draw next
         self._cancelled = False
         self.busy = False
@@ -159,11 +164,16 @@ class RenderWorker(QObject):
             else:
                 # render.ssaa is what `shadelab render` and export use; the live view's
                 # samples are the request's (1, then the refinement levels).
-                scene = request.scene
+                scene, renderer = request.scene, self.renderer
                 if scene["render.ssaa"] != 1:
                     scene = scene.updated({"render.ssaa": 1})
-                image = self.renderer.render(scene, request.width, request.height, light_marker=request.light_marker)
-                frame = self.renderer.frame
+                if request.coarse_segments:
+                    scene = scene.updated({"tessellation.segments": request.coarse_segments})
+                    renderer = self.coarse_renderer
+                image = renderer.render(scene, request.width, request.height, light_marker=request.light_marker)
+                frame = renderer.frame
+                return RenderResult(request, image, 1000 * (time.perf_counter() - start), renderer.mesh, frame,
+                                    legend=renderer.legend)
             return RenderResult(request, image, 1000 * (time.perf_counter() - start), self.renderer.mesh, frame,
                                 legend=self.renderer.legend)
         except Exception as e:  # a bug, not a user error: keep the window alive and say so

@@ -15,7 +15,7 @@ from .actions import LOOK_CHOICES, Actions, label, show_controls
 from .background_warmup import KernelWarmup, ReadyUses
 from .documents import Documents
 from .fields import FieldGuard
-from .frame_size import FrameSizer
+from .frame_size import REDUCE_OVER, FrameSizer
 from .interaction import View, framing_scale, scale_limits
 from .kernel_uses import describe, uses_of
 from .panel import Panel
@@ -41,7 +41,13 @@ _GESTURE_REFRESH_MS = 100
 # A frame that waits for a kernel longer than this gets the preparation overlay (a frame
 # whose kernels only load from the disk cache is usually in before it: no flash).
 _WAIT_NOTICE_MS = 150
-_RATE_WINDOW_S = 1.0  # the frame rate shown: frames put on screen over the last second of a gesture
+# Heavy meshes during a gesture: where the vertex stage dominates (more triangles than this,
+# whose full-size frames fall behind the budget), a coarser tessellation of the same body is
+# drawn while moving; the full mesh returns at rest.
+COARSE_ABOVE = 50_000  # triangles
+COARSE_SEGMENTS = 4096  # about 16k triangles for the cone
+_RATE_WINDOW_S = 1.0
+_PANEL_WIDTH = 340  # pixels: two number boxes a row show "X -123.457" whole  # the frame rate shown: frames put on screen over the last second of a gesture
 
 
 def settings() -> QSettings:
@@ -62,6 +68,7 @@ class MainWindow(QMainWindow):
         self.refused: dict[str, str] = {}  # panel key -> why its value was refused
         self.last_frame = None
         self.sizer = FrameSizer()  # how large to draw frames during a gesture
+        self.coarse_sizer = FrameSizer()  # the same for the coarse tessellation
         self._frames_shown = 0
         self.shown_serial = 0
         self.shown_level = 0  # k of the k x k frame on screen (0: none yet)
@@ -96,6 +103,7 @@ class MainWindow(QMainWindow):
         dock.setFeatures(QDockWidget.DockWidgetMovable | QDockWidget.DockWidgetFloatable
                          | QDockWidget.DockWidgetClosable)  # View -> Panels brings it back
         self.addDockWidget(Qt.RightDockWidgetArea, dock)
+        self.resizeDocks([dock], [_PANEL_WIDTH], Qt.Horizontal)
         self.parameters_dock = dock
         self.guard = FieldGuard(self.viewport, self.panel)
         self.state_label, self.refusal_label = QLabel(), QLabel()
@@ -267,11 +275,31 @@ class MainWindow(QMainWindow):
     def request_render(self):
         self._rest.stop()
         self._serial += 1
-        w, h = self.sizer.size(self.viewport.full_size(), self.viewport.interacting)
+        coarse = self._coarse_segments() if self.viewport.interacting else None
+        sizer = self.coarse_sizer if coarse else self.sizer
+        if not self.viewport.interacting:
+            self.coarse_sizer.size(self.viewport.full_size(), False)  # its next gesture chooses afresh too
+        w, h = sizer.size(self.viewport.full_size(), self.viewport.interacting)
         marker = w / self.viewport.full_size()[0] if self._marker_shown() else 0.0
         waits_for = self._kernels_missing(uses_of(self.scene, 1, marker > 0))
         self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, self.viewport.interacting,
-                                         waits_for=waits_for))
+                                         waits_for=waits_for, coarse_segments=coarse))
+
+    def _coarse_segments(self) -> int | None:
+        """Segments of the coarser tessellation to draw during this gesture, or None (the
+        full mesh): only for a mesh of over COARSE_ABOVE triangles whose full-size frames
+        at rest fell behind the budget (so fewer pixels would not help: the cost is in
+        the vertices), and only if the scene takes that accuracy."""
+        mesh = self.worker.renderer.mesh
+        full_ms = self.sizer.full_ms
+        if (mesh is None or len(mesh.triangles) <= COARSE_ABOVE or full_ms is None
+                or full_ms <= self.sizer.budget_ms * REDUCE_OVER or mesh.segments <= 2 * COARSE_SEGMENTS):
+            return None
+        try:
+            self.scene.updated({"tessellation.segments": COARSE_SEGMENTS})
+        except SceneError:
+            return None
+        return COARSE_SEGMENTS
 
     def _marker_shown(self) -> bool:
         """Whether frames draw the light marker now. With the background warm-up on, the
@@ -355,7 +383,7 @@ class MainWindow(QMainWindow):
         self.ready_uses.add(uses_of(request.scene, request.samples, request.light_marker > 0))
         if not self._frames_shown and self.background_warmup:
             self.warmup.start(request.scene)
-        comparable = request.samples == 1 and not request.light_marker
+        comparable = request.samples == 1 and not request.light_marker and not request.coarse_segments
         self.viewport.show_frame(self.reference.compose(result.image, request.scene, comparable))
         self.plots.scene_shown(request.scene)
         self.shown_level = request.samples
@@ -369,7 +397,8 @@ class MainWindow(QMainWindow):
         # took a compile's time: neither says what a frame costs.
         timed = self._frames_shown and not (result.compiled or request.waits_for)
         if request.samples == 1 and timed:
-            self.sizer.observe((result.image.shape[1], result.image.shape[0]), full, result.ms)
+            sizer = self.coarse_sizer if request.coarse_segments else self.sizer
+            sizer.observe((result.image.shape[1], result.image.shape[0]), full, result.ms)
         if self.viewport.interacting and request.samples == 1:
             self._shown_at.append(time.monotonic())
         else:
@@ -390,7 +419,8 @@ class MainWindow(QMainWindow):
         if self._shown_result is not None:
             result, at_full_size = self._shown_result
             self._shown_result = None
-            self.panel.show_mesh(result.mesh)
+            if not result.request.coarse_segments:  # the panel's certificate is the full mesh's
+                self.panel.show_mesh(result.mesh)
             self._show_state(result, at_full_size)
 
     def frame_rate(self) -> float | None:
@@ -426,8 +456,12 @@ class MainWindow(QMainWindow):
             timing = f"{result.ms:.1f} ms to render" + (f" · {rate:.0f} frames/s on screen" if rate else "")
         if self.warmup.total and not self.warmup.finished:
             timing += f" · preparing the other kernels in the background ({self.warmup.done} of {self.warmup.total})"
-        self.state_label.setText(f"{state}  |  {timing} · {len(mesh.triangles):,} triangles · "
-                                 f"deviation {mesh.max_deviation:.3g}")
+        if request.coarse_segments:  # the certificate of what is on screen, and that it is not the scene's
+            certificate = (f"coarse while moving: {mesh.segments:,} segments, {len(mesh.triangles):,} triangles, "
+                           f"deviation {mesh.max_deviation:.3g} (the full mesh at rest)")
+        else:
+            certificate = f"{len(mesh.triangles):,} triangles · deviation {mesh.max_deviation:.3g}"
+        self.state_label.setText(f"{state}  |  {timing} · {certificate}")
 
     def _preparing(self, done: int, total: int, what: str, cold: bool):
         self.viewport.show_preparation(done, total, what, cold)
