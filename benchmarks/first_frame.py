@@ -16,6 +16,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 _CHILD = r"""
 import sys, time
@@ -27,6 +28,8 @@ from shadelab import Scene
 from shadelab.viewer.window import MainWindow
 w = MainWindow(Scene.default())
 w.show()
+app.processEvents()
+print(f"WINDOW_SHOWN {time.time():.6f}", flush=True)
 def done(result):
     if w.shown_level >= 1:
         print(f"FIRST_FRAME {time.time():.6f}", flush=True)
@@ -37,21 +40,48 @@ app.exec()
 """
 
 
-def one_run(cache_dir: str) -> float:
+def one_run(cache_dir: str, src: str | None = None, after_window: bool = False):
+    """Seconds from the process's start to the first frame (and, ``after_window``, also
+    from the window's showing: a pair); ``src``: the package's source folder to run."""
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir, XDG_CONFIG_HOME=cache_dir)
+    if src:
+        env["PYTHONPATH"] = src
     start = time.time()
-    out = subprocess.run([sys.executable, "-c", _CHILD], env=env, capture_output=True, text=True, timeout=900)
-    for line in out.stdout.splitlines():
-        if line.startswith("FIRST_FRAME"):
-            return float(line.split()[1]) - start
+    out = subprocess.run([sys.executable, "-c", _CHILD], env=env, capture_output=True, text=True, timeout=1800)
+    marks = dict(line.split()[:2] for line in out.stdout.splitlines() if line.startswith(("FIRST_FRAME", "WINDOW_SHOWN")))
+    if "FIRST_FRAME" in marks:
+        first = float(marks["FIRST_FRAME"])
+        return (first - start, first - float(marks["WINDOW_SHOWN"])) if after_window else first - start
     raise RuntimeError(f"no first frame: {out.stderr[-2000:]}")
+
+
+def alternated(baseline: str, cold: int) -> int:
+    """Cold runs of ``baseline`` (a src folder) and of this checkout in turn, each timed
+    from the process's start and from the window's showing."""
+    here = str(Path(__file__).resolve().parent.parent / "src")
+    print(f"load average at the start: {os.getloadavg()[0]:.1f}", flush=True)
+    times: dict = {}
+    for k in range(cold):
+        for name, src in (("baseline", baseline), ("this", here)):
+            with tempfile.TemporaryDirectory() as empty:
+                total, shown = one_run(empty, src, after_window=True)
+            times.setdefault(name, []).append((total, shown))
+            print(f"round {k + 1} {name}: {total:.1f} s from the start, {shown:.1f} s from the window "
+                  f"(load {os.getloadavg()[0]:.1f})", flush=True)
+    for name, xs in times.items():
+        print(f"{name}: from the start median {statistics.median(x[0] for x in xs):.1f} s, from the window median "
+              f"{statistics.median(x[1] for x in xs):.1f} s (n = {len(xs)})")
+    return 0
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cold", type=int, default=3)
     ap.add_argument("--warm", type=int, default=5)
+    ap.add_argument("--baseline", default=None, help="a src folder to alternate cold runs with (e.g. main's)")
     args = ap.parse_args()
+    if args.baseline:
+        return alternated(args.baseline, args.cold)
     results = {}
     with tempfile.TemporaryDirectory() as shared:
         cold = []

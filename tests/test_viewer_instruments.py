@@ -31,8 +31,12 @@ def pinned_then_changed(window):
     """Pin the default frame, then switch to Phong: live and pinned now differ."""
     ref = window.reference
     assert window.render_now()
-    first = shown(window)
     ref.pin()
+    # The reference is drawn from the scene as the live view is drawn while comparing (one
+    # sample per pixel, no light marker in the pixels: issue 32), by a Renderer of its own:
+    # the next live frame of the same scene is the same image.
+    assert window.render_now()
+    first = ref.live.copy()
     assert np.array_equal(ref.pinned, first) and ref.pinned_scene is window.scene
     window.apply({"material.model": "phong"})
     assert window.render_now()
@@ -105,7 +109,7 @@ def test_difference_toggle_shows_the_false_colour_difference(window):
 def test_a_resized_window_re_renders_the_reference_at_the_new_size(window, qtbot):
     ref, first = pinned_then_changed(window)
     window.apply({"material.model": "cook_torrance"})  # live = pinned scene again
-    window.resize(760, 560)
+    window.resize(1150, 820)  # (larger: at 900 x 640 the docks already hold the view at its least size)
     qtbot.waitUntil(lambda: ref.live is not None and ref.live.shape != first.shape, timeout=10000)
     assert window.render_now()
     assert ref.pinned.shape == ref.live.shape != first.shape
