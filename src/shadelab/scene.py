@@ -14,6 +14,7 @@ from types import MappingProxyType
 from typing import Any, Callable, Iterable, Mapping
 
 from .errors import SceneError, quote
+from .geometry.bodies import KINDS as BODY_KINDS, MAX_PLANES, MAX_SIDES, PRESETS as BODY_PRESETS
 from .geometry.tessellate import MAX_SEGMENTS
 from .scene_io import parse_assignment, read_scene_file
 from .shading.presets import PRESET_KEYS, PRESETS
@@ -64,6 +65,10 @@ class Key:
             return "one of " + ", ".join(f'"{c}"' for c in self.choices)
         if self.kind == "bool":
             return "true or false"
+        if self.kind == "planes":
+            return f"a list of at most {int(self.hi)} planes [A, B, C, D], each of 4 finite numbers"
+        if self.kind == "path":
+            return "a file name (a non-empty string)"
         if self.kind in ("vec3", "plane"):
             n = 4 if self.kind == "plane" else 3
             if self.bound is not None:
@@ -114,12 +119,22 @@ def _samples(values: Mapping[str, Any]) -> str | None:
 _MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
 
 SCHEMA: dict[str, Key] = {k.name: k for k in [
-    Key("body.kind", "enum", "truncated_elliptic_cone", "the solid", choices=("truncated_elliptic_cone",)),
+    Key("body.preset", "enum", "none", "a lab variant's body; body keys given with it override it",
+        choices=("none",) + tuple(BODY_PRESETS)),
+    Key("body.kind", "enum", "truncated_elliptic_cone", "the solid (docs/bodies.md says what each is)",
+        choices=tuple(BODY_KINDS)),
     Key("body.a", "float", 1.0, "base ellipse semi-axis along x (model units)", lo=LENGTH_MIN, hi=LENGTH_MAX),
     Key("body.b", "float", 0.6, "base ellipse semi-axis along y (model units)", lo=LENGTH_MIN, hi=LENGTH_MAX),
     Key("body.height", "float", 2.0, "apex height above the base plane z = 0", lo=LENGTH_MIN, hi=LENGTH_MAX),
     Key("body.plane", "plane", (0.0, 0.3, 1.0, -1.2),
-        "cutting plane [A, B, C, D] of A*x + B*y + C*z + D = 0; the part holding the base is kept"),
+        "cutting plane [A, B, C, D] of A*x + B*y + C*z + D = 0 of the truncated_elliptic_cone; "
+        "the side without the apex is kept"),
+    Key("body.planes", "planes", (), "further cuts [[A, B, C, D], ...]: each keeps A*x + B*y + C*z + D <= 0 "
+        "(the normal points out of the kept part)", hi=MAX_PLANES),
+    Key("body.angle", "float", 90.0, "sector angle in degrees about the axis (cone_sector, cylinder_sector); "
+        "wider than 180 is not convex", lo=0, lo_open=True, hi=180),
+    Key("body.sides", "int", 6, "sides of the regular base polygon (prism, pyramid)", lo=3, hi=MAX_SIDES),
+    Key("body.file", "path", None, "mesh file for body.kind = \"mesh\" (OBJ, PLY, STL, glTF)", optional=True),
     Key("tessellation.tolerance", "float", 0.002,
         "max distance between the polyhedron and the true surface (model units)",
         lo=0, lo_open=True, optional=True),
@@ -234,6 +249,8 @@ def _checked(flat: Mapping[Any, Any], check_body: bool) -> dict[str, Any]:
         if value is None:
             continue
         values[name] = _validate_key(key, value)
+    for name, value in BODY_PRESETS.get(values.get("body.preset", "none"), {}).items():
+        values.setdefault(name, value)
     for name, key in SCHEMA.items():
         if not key.optional:
             values.setdefault(name, key.default)
@@ -252,6 +269,8 @@ def _check_body(values: Mapping[str, Any]) -> None:
     from .solid import body_of  # geometry never imports scene
 
     body = body_of(values)
+    if values.get("body.kind") == "mesh":
+        return
     tol = values.get("tessellation.tolerance")
     if tol is not None:
         body.check_tolerance(tol)
@@ -341,7 +360,7 @@ class Scene:
         for name, key in SCHEMA.items():
             v = self[name]
             if v is not None:
-                out[key.section][key.leaf] = list(v) if isinstance(v, tuple) else v
+                out[key.section][key.leaf] = _plain(v)
         return out
 
     def body_key(self) -> tuple:
@@ -374,6 +393,10 @@ class Scene:
             flat.pop("tessellation.segments", None)
         if "tessellation.segments" in changes:
             flat.pop("tessellation.tolerance", None)
+        if "body.preset" in changes:  # the preset's body, with only the body keys given beside it
+            for name in list(flat):
+                if isinstance(name, str) and name.startswith("body.") and name not in changes:
+                    flat.pop(name)
         if "material.preset" in changes:
             for leaf in PRESET_KEYS:
                 flat.pop(f"material.{leaf}", None)
@@ -412,7 +435,7 @@ class Scene:
                     table.add(tomlkit.comment(f"{key.leaf} = {_toml_value(shown)}  # {key.doc}; "
                                               f"{key.allowed()} ({note})"))
                     continue
-                item = tomlkit.item(list(v) if isinstance(v, tuple) else v)
+                item = tomlkit.item(_plain(v))
                 item.comment(f"{key.doc}; {key.allowed()}")
                 table.add(key.leaf, item)
             for limit in LIMITS:
@@ -422,10 +445,15 @@ class Scene:
         return tomlkit.dumps(doc)
 
 
+def _plain(v: Any) -> Any:
+    """Tuples (nested too) as lists, as TOML and JSON write them."""
+    return [_plain(x) for x in v] if isinstance(v, (tuple, list)) else v
+
+
 def _toml_value(v: Any) -> str:
     import tomlkit
 
-    return tomlkit.item(list(v) if isinstance(v, tuple) else v).as_string()
+    return tomlkit.item(_plain(v)).as_string()
 
 
 def apply_assignments(scene: Scene, assignments: Iterable[str]) -> Scene:

@@ -2,16 +2,28 @@
 builds them from the scene's keys)."""
 from __future__ import annotations
 
-from .geometry import Mesh, TruncatedEllipticCone
+from .geometry import Mesh
+from .geometry.bodies import build_body
 
 __all__ = ["body_of", "mesh_of"]
 
+_BODY_KEYS = ("body.kind", "body.a", "body.b", "body.height", "body.plane", "body.planes", "body.angle",
+              "body.sides", "body.file")
 
-def body_of(scene) -> TruncatedEllipticCone:
-    return TruncatedEllipticCone(scene["body.a"], scene["body.b"], scene["body.height"], scene["body.plane"])
+
+def body_of(scene):
+    """The scene's body: a geometry.ConvexBody (or MeshBody for body.kind = "mesh")."""
+    return build_body({name: _get(scene, name) for name in _BODY_KEYS})
 
 
-def mesh_of(scene, body: TruncatedEllipticCone | None = None) -> Mesh:
+def _get(scene, name):
+    try:
+        return scene[name]
+    except KeyError:  # a mapping of checked values leaves optional keys out
+        return None
+
+
+def mesh_of(scene, body=None) -> Mesh:
     """The scene's polyhedron (of ``body`` if given: the scene's body, already built)."""
     body = body if body is not None else body_of(scene)
     return body.tessellate(tolerance=scene["tessellation.tolerance"], segments=scene["tessellation.segments"])

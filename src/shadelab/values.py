@@ -76,6 +76,28 @@ def show(value: Any, limit: int = QUOTE_LIMIT) -> str:
     return "".join(parts)
 
 
+def _is_row(row: Any) -> bool:
+    return isinstance(row, (list, tuple, np.ndarray)) and len(row) == 4 \
+        and all(_is_number(v) and _to_float(v) is not None for v in row)
+
+
+def _raise(error: Exception):
+    raise error
+
+
+class _Row:
+    """The schema of one row of a "planes" value (a plane of 4 finite numbers)."""
+
+    name, kind, bound = "body.planes[i]", "plane", None
+
+    @staticmethod
+    def allowed() -> str:
+        return "a list of 4 finite numbers"
+
+
+_PLANE_ROW = _Row()
+
+
 def _in_range(key, x: float, shown: Any) -> None:
     bad = ((key.lo is not None and (x < key.lo or (key.lo_open and x == key.lo)))
            or (key.hi is not None and (x > key.hi or (key.hi_open and x == key.hi))))
@@ -105,6 +127,15 @@ def validate(key, value: Any) -> Any:
         if not isinstance(value, str) or value not in key.choices:
             raise _refuse(key, value)
         return str(value)
+    if key.kind == "path":
+        if not isinstance(value, str) or not value or "\0" in value:
+            raise _refuse(key, value)
+        return str(value)
+    if key.kind == "planes":
+        # A list of planes, each checked as a "plane" value; at most key.hi of them.
+        if not isinstance(value, (list, tuple)) or len(value) > key.hi:
+            raise _refuse(key, value)
+        return tuple(validate(_PLANE_ROW, row) if _is_row(row) else _raise(_refuse(key, value)) for row in value)
     n = 4 if key.kind == "plane" else 3
     is_list = isinstance(value, (list, tuple)) or (isinstance(value, np.ndarray) and value.ndim == 1)
     if not is_list or len(value) != n:

@@ -33,7 +33,7 @@ class Mesh:
     polygon_offsets: np.ndarray
     vertex_ids: np.ndarray
     angles: np.ndarray
-    max_deviation: float
+    max_deviation: float | None
     tolerance: float | None
     body: object = None
     interpolation_normals: np.ndarray | None = None
@@ -138,7 +138,7 @@ class Mesh:
             "convex": bool(merged.is_convex),
             "euler_characteristic": int(merged.euler_number),
         }
-        if self.body is not None:
+        if self.body is not None and self.body.volume() is not None:
             stats["true_volume"] = float(self.body.volume())
             stats["true_area"] = float(self.body.area())
         return stats
