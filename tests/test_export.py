@@ -16,6 +16,8 @@ import pytest
 import trimesh
 from hypothesis import given, settings, strategies as st
 
+DEFAULT_PLANE = (0.0, 0.3, 1.0, -1.2)  # the default scene's body.plane
+
 from shadelab import Scene, SceneError, TruncatedEllipticCone
 from shadelab.geometry import MeshForm, PbrMaterial, export_mesh
 from shadelab.solid import mesh_of
@@ -70,13 +72,13 @@ def glb_attribute(path, name):
 def cone_normal(body, p):
     """Outward unit normals of the cone's side at points p: the gradient of
     (x/a)^2 + (y/b)^2 - (1 - z/h)^2."""
-    g = np.stack([2 * p[:, 0] / body.a ** 2, 2 * p[:, 1] / body.b ** 2,
-                  2 * (1 - p[:, 2] / body.height) / body.height], axis=1)
+    g = np.stack([2 * p[:, 0] / body.quadric.a ** 2, 2 * p[:, 1] / body.quadric.b ** 2,
+                  2 * (1 - p[:, 2] / body.quadric.h) / body.quadric.h], axis=1)
     return g / np.linalg.norm(g, axis=1, keepdims=True)
 
 
 def on_cut(body, p, tol):
-    A, B, C, D = body.plane
+    A, B, C, D = DEFAULT_PLANE
     return np.abs(p @ np.array([A, B, C]) + D) <= tol * math.sqrt(A * A + B * B + C * C)
 
 
@@ -111,7 +113,7 @@ def test_obj_is_one_closed_piece_with_sharp_normals(tmp_path):
     side = ~in_base & ~in_cut
     assert in_base.sum() == in_cut.sum() == mesh.segments - 2 and side.sum() == 2 * mesh.segments
     np.testing.assert_allclose(corner_normals[in_base], np.broadcast_to([0, 0, -1], corners[in_base].shape), atol=1e-12)
-    cut_normal = np.array(body.plane[:3]) * np.sign(body.plane[2]) / np.linalg.norm(body.plane[:3])
+    cut_normal = np.array(DEFAULT_PLANE[:3]) * np.sign(DEFAULT_PLANE[2]) / np.linalg.norm(DEFAULT_PLANE[:3])
     np.testing.assert_allclose(corner_normals[in_cut], np.broadcast_to(cut_normal, corners[in_cut].shape), atol=1e-12)
     np.testing.assert_allclose(corner_normals[side].reshape(-1, 3), cone_normal(body, corners[side].reshape(-1, 3)),
                                atol=1e-12)
@@ -165,16 +167,16 @@ def test_glb_is_y_up_with_the_apex_towards_plus_y(tmp_path):
     base = np.abs(p[:, 1]) <= 1e-7
     assert base.sum() == 2 * mesh.segments  # the base rim's cap and side copies
     # the base ellipse lies in the x-z plane: x up to a, z up to b
-    assert np.abs(p[base, 0]).max() == pytest.approx(body.a, rel=1e-6)
-    assert np.abs(p[base, 2]).max() == pytest.approx(body.b, rel=1e-3)
-    assert (p[~base, 1] > 0).all() and p[:, 1].max() < body.height
+    assert np.abs(p[base, 0]).max() == pytest.approx(body.quadric.a, rel=1e-6)
+    assert np.abs(p[base, 2]).max() == pytest.approx(body.quadric.b, rel=1e-3)
+    assert (p[~base, 1] > 0).all() and p[:, 1].max() < body.quadric.h
     # every side face lies in a plane through the apex, which is (0, height, 0) in glTF
     corners = p[tri]
     side = ~np.all(np.abs(corners[..., 1]) <= 1e-7, axis=1)
     side &= np.ptp(corners[..., 1], axis=1) > 0.1 * corners[..., 1].max(axis=1)  # not a cut-cap triangle
     normal = np.cross(corners[side, 1] - corners[side, 0], corners[side, 2] - corners[side, 0])
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-    apex = np.array([0.0, body.height, 0.0])
+    apex = np.array([0.0, body.quadric.h, 0.0])
     assert np.abs(np.einsum("ij,ij->i", normal, apex - corners[side, 0])).max() < 1e-5
     # outward windings survive (a reflection would flip the volume's sign): a rotation
     assert trimesh.Trimesh(p, tri, process=False).volume == pytest.approx(mesh.volume(), rel=1e-6)
@@ -253,7 +255,7 @@ def check_polygons(path, mesh, closed):
     p = ml["positions"]
     sizes = sorted(len(poly) for poly in ml["polygons"])
     assert sizes == sorted([4] * n + [n, n])
-    apex = np.array([0.0, 0.0, body.height])
+    apex = np.array([0.0, 0.0, body.quadric.h])
     for poly in ml["polygons"]:
         q = p[poly]
         if len(poly) == 4 and not (np.abs(q[:, 2]).max() < 1e-9 or on_cut(body, q, 1e-9).all()):

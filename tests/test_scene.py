@@ -148,11 +148,11 @@ def test_toml_output_is_valid_toml_for_every_preset():
 
 def test_turning_the_body_does_not_revalidate_it(monkeypatch):
     # A drag updates the rotation dozens of times a second; the body was checked already.
-    from shadelab.geometry.cone import TruncatedEllipticCone
+    from shadelab.geometry.convex_body import ConvexBody
 
     scene = Scene.default()
     calls = []
-    monkeypatch.setattr(TruncatedEllipticCone, "check_tolerance", lambda self, tol: calls.append(tol))
+    monkeypatch.setattr(ConvexBody, "check_tolerance", lambda self, tol: calls.append(tol))
     scene.updated({"object.rotation": [1.0, 2.0, 3.0], "light.position": [0.0, 1.0, 2.0]})
     assert calls == []
     scene.updated({"body.a": 1.1})

@@ -91,6 +91,17 @@ def _legacy_plane(plane, h) -> tuple[float, ...]:
     return tuple(sign * c for c in (A, B, C, D))
 
 
+def _legacy_refusal(plane, h, error: SceneError) -> SceneError:
+    """The refusal of a truncated_elliptic_cone, in terms of its body.plane."""
+    A, B, C, D = plane
+    where = ""
+    if C != 0 and A == 0 and B == 0:
+        z = -D / C
+        where = " (it lies above the apex)" if z >= h else (" (it lies below the base)" if z <= 0 else "")
+    reason = str(error).split(": ", 1)[1] if ": " in str(error) else str(error)
+    return SceneError(f"body.plane = {list(plane)!r}: the side without the apex{where}: {reason}")
+
+
 def build_body(values) -> ConvexBody:
     """The body a scene's values describe (``values`` maps "body.kind" etc. to validated values)."""
     kind = values["body.kind"]
@@ -109,7 +120,12 @@ def build_body(values) -> ConvexBody:
         elif kind == "cone_sector":
             extra = _sector_planes(values["body.angle"])
             words = f"cone sector of {values['body.angle']:g} degrees"
-        return ConvexBody(EllipticCone(a, b, h), [base] + extra + planes, kind, words)
+        try:
+            return ConvexBody(EllipticCone(a, b, h), [base] + extra + planes, kind, words)
+        except SceneError as error:
+            if kind != "truncated_elliptic_cone" or planes:
+                raise
+            raise _legacy_refusal(values["body.plane"], h, error) from None
     if kind in ("cylinder", "cylinder_sector"):
         extra = _sector_planes(values["body.angle"]) if kind == "cylinder_sector" else []
         if kind == "cylinder_sector":
