@@ -173,8 +173,9 @@ class ConvexBody:
         for t0, t1 in zip(bounds[:-1], bounds[1:]):
             lo, hi, L, H = self._interval(np.array([0.5 * (t0 + t1)]), cons)
             lo, hi = float(lo[0]), float(hi[0])
-            empty = not (hi - lo > 1e-12 * (1.0 + abs(lo) + abs(hi)))
-            if not empty and (math.isinf(lo) or math.isinf(hi)):
+            unbounded = hi > lo and (math.isinf(lo) or math.isinf(hi))
+            empty = not unbounded and not (hi - lo > 1e-12 * (1.0 + abs(lo) + abs(hi)))
+            if unbounded:
                 raise SceneError(f"body ({self.words}): is unbounded along the {q.name}'s axis: "
                                  "add planes (body.planes) that close it")
             pieces.append(Piece(t0, t1, int(L[0]), int(H[0]), empty))

@@ -1,0 +1,360 @@
+"""The general body (geometry/convex_body.py): every kind, cut by random planes.
+
+Expected values come from outside the code under test: the cone's closed-form volume
+(TruncatedEllipticCone), sector and prism volumes and areas in closed form, scipy's
+adaptive quadrature of the kept height over the base, trimesh's closest points (surface to
+polyhedron) and a dense search over the generatrices (polyhedron to surface)."""
+import math
+
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import given, settings, strategies as st
+from scipy import integrate
+
+from shadelab import Scene, TruncatedEllipticCone
+from shadelab.errors import SceneError
+from shadelab.geometry.bodies import build_body
+from shadelab.geometry.convex_body import APEX, MIN_THICKNESS, ConvexBody
+from shadelab.geometry.quadric import EllipticCone, EllipticCylinder
+
+CONE = EllipticCone(1.0, 0.6, 2.0)
+BASE = (0.0, 0.0, -1.0, 0.0)
+REASONS = ("nothing is left", "a sliver")
+
+
+def random_plane_through(rng, quadric, lo_z, hi_z, keep_apex_side=None):
+    """A plane through a random point inside the solid, with a random normal."""
+    while True:
+        p = rng.uniform([-quadric.a, -quadric.b, lo_z], [quadric.a, quadric.b, hi_z])
+        if quadric.inside(p[None], 0.0)[0] and (not hasattr(quadric, "h") or p[2] < quadric.h):
+            break
+    n = rng.normal(size=3)
+    n /= np.linalg.norm(n)
+    d = -float(n @ p)
+    if keep_apex_side is False and n @ [0, 0, quadric.h] + d < 0:
+        n, d = -n, -d  # the default cone's convention: the side without the apex is kept
+    return (*n, d)
+
+
+def default_cone_with(rng):
+    return ConvexBody(CONE, [BASE, random_plane_through(rng, CONE, 0.0, 2.0, keep_apex_side=False)], "cone")
+
+
+def _planes_of_default_cone(count, seed):
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        out.append(random_plane_through(rng, CONE, 0.0, 2.0, keep_apex_side=False))
+    return out
+
+
+def _body_or_reason(plane):
+    try:
+        return ConvexBody(CONE, [BASE, plane], "cone"), None
+    except SceneError as error:
+        return None, str(error)
+
+
+@pytest.mark.slow
+def test_all_2000_random_planes_through_the_default_cone_give_a_body_or_a_reason():
+    outcomes = [_body_or_reason(p) for p in _planes_of_default_cone(2000, seed=27)]
+    reasons = [r for b, r in outcomes if b is None]
+    assert all(any(w in r for w in REASONS) for r in reasons), reasons
+    # Every body made is a solid: positive volume and at least the smallest thickness.
+    for body, _ in outcomes:
+        if body is not None:
+            assert 2 * body.volume() / body.area() > MIN_THICKNESS * body.size
+    assert len(reasons) < 20  # a random interior point leaves a slice of the cone on its far side
+
+
+def test_random_planes_through_the_default_cone_give_a_body_or_a_reason():
+    outcomes = [_body_or_reason(p) for p in _planes_of_default_cone(60, seed=3)]
+    assert all(b is not None or any(w in r for w in REASONS) for b, r in outcomes)
+    assert sum(b is not None for b, _ in outcomes) >= 55
+    crossing = [b for b, _ in outcomes if b is not None and len(b.pieces) > 1]
+    assert len(crossing) > 30  # most of them cross the base: the old refusal
+
+
+def test_nothing_left_and_a_sliver_are_refused_with_the_reason():
+    with pytest.raises(SceneError, match="nothing is left"):
+        ConvexBody(CONE, [BASE, (0.0, 0.0, -1.0, 2.5)], "cone")  # keeps z >= 2.5, above the apex
+    with pytest.raises(SceneError, match="sliver"):
+        ConvexBody(CONE, [BASE, (0.0, 0.0, 1.0, -1e-9)], "cone")  # 1e-9 thick slab at the base
+    with pytest.raises(SceneError, match="unbounded"):
+        ConvexBody(EllipticCylinder(1.0, 1.0), [(0.0, 0.0, 1.0, 0.0)], "cylinder")
+    with pytest.raises(SceneError, match="bounded polyhedron"):
+        ConvexBody(None, [BASE, (1, 0, 0, -1), (0, 1, 0, -1), (-1, -1, 0, -1)], "polyhedron")
+
+
+# ---- exact measures against independent computations ----------------------------------------
+def test_the_default_cone_matches_the_closed_form_body():
+    old = TruncatedEllipticCone(1.0, 0.6, 2.0, (0.0, 0.3, 1.0, -1.2))
+    new = build_body(Scene.default().values)
+    assert new.volume() == pytest.approx(old.volume(), rel=1e-13)
+    assert new.area() == pytest.approx(old.area(), rel=1e-12)
+    for tol in (1e-2, 1e-3):
+        a, b = new.tessellate(tolerance=tol), old.tessellate(tolerance=tol)
+        assert a.segments == b.segments
+        assert a.max_deviation == pytest.approx(b.max_deviation, rel=1e-6)
+
+
+def _sliced_volume(plane):
+    """Volume of cone ∩ {z >= 0} ∩ {n . X + d <= 0} by scipy: each slice z is the ellipse
+    of semi-axes (a r, b r), r = 1 - z / h, cut by a line; mapped to the unit disc it is
+    a circular segment, area pi - acos(delta) + delta sqrt(1 - delta^2)."""
+    a, b, h = CONE.a, CONE.b, CONE.h
+    nx, ny, nz, d = plane
+
+    def area(z):
+        r = 1.0 - z / h
+        c = -(nz * z + d)
+        w = math.hypot(nx * a * r, ny * b * r)
+        if w == 0.0:
+            return math.pi * a * b * r * r if c >= 0 else 0.0
+        delta = max(-1.0, min(1.0, c / w))
+        return a * b * r * r * (math.pi - math.acos(delta) + delta * math.sqrt(1.0 - delta * delta))
+
+    value, _ = integrate.quad(area, 0.0, h, epsabs=1e-13, epsrel=1e-12, limit=400)
+    return value
+
+
+@pytest.mark.parametrize("plane", [(0.7, -0.2, 0.5, -0.2), (-0.3, 0.5, 0.4, -0.1), (0.9, 0.1, -0.2, -0.5)])
+def test_volume_of_a_cone_cut_across_its_base_matches_scipy(plane):
+    n = np.array(plane[:3]) / np.linalg.norm(plane[:3])
+    plane = (*n, plane[3] / np.linalg.norm(plane[:3]))
+    body = ConvexBody(CONE, [BASE, plane], "cone")
+    assert len(body.pieces) > 1  # it does cross the base
+    assert body.volume() == pytest.approx(_sliced_volume(plane), rel=1e-6)
+
+
+def test_sectors_and_prisms_have_their_closed_form_measures():
+    values = dict(Scene.default().values)
+    values.update({"body.kind": "cylinder_sector", "body.a": 1.0, "body.b": 1.0, "body.height": 1.2,
+                   "body.angle": 150.0})
+    cyl = build_body(values)
+    f = 150.0 / 360.0
+    assert cyl.volume() == pytest.approx(f * math.pi * 1.2, rel=1e-12)
+    assert cyl.area() == pytest.approx(2 * f * math.pi + f * 2 * math.pi * 1.2 + 2 * 1.2, rel=1e-12)
+    values.update({"body.kind": "cone_sector", "body.height": 1.6, "body.angle": 120.0})
+    cone = build_body(values)
+    slant = math.hypot(1.0, 1.6)
+    assert cone.volume() == pytest.approx(math.pi * 1.6 / 3 / 3, rel=1e-12)
+    assert cone.area() == pytest.approx(math.pi / 3 + math.pi * slant / 3 + 2 * 0.5 * 1.6, rel=1e-12)
+    values.update({"body.kind": "prism", "body.sides": 6, "body.height": 1.2})
+    prism = build_body(values)
+    assert prism.volume() == pytest.approx(3 * math.sqrt(3) / 2 * 1.2, rel=1e-12)
+    mesh = prism.tessellate(tolerance=1e-3)
+    assert mesh.max_deviation == 0.0 and mesh.volume() == pytest.approx(prism.volume(), rel=1e-12)
+    values.update({"body.kind": "pyramid", "body.sides": 4, "body.height": 1.5})
+    pyramid = build_body(values)
+    assert pyramid.volume() == pytest.approx(2.0 * 1.5 / 3, rel=1e-12)
+
+
+# ---- random bodies of every kind: the certificate holds -------------------------------------
+@st.composite
+def random_bodies(draw):
+    kind = draw(st.sampled_from(["cone", "cone", "cylinder", "cone_sector", "cylinder_sector", "polyhedron"]))
+    seed = draw(st.integers(0, 2 ** 32 - 1))
+    cuts = draw(st.integers(0, 3))
+    rng = np.random.default_rng(seed)
+    a, b = rng.uniform(0.3, 2.0, size=2)
+    h = rng.uniform(0.5, 3.0)
+    if kind.startswith("cone"):
+        q, planes = EllipticCone(a, b, h), [BASE]
+        lo, hi = 0.0, h
+    elif kind.startswith("cylinder"):
+        q, planes = EllipticCylinder(a, b), [BASE, (0.0, 0.0, 1.0, -h)]
+        lo, hi = 0.0, h
+    else:
+        q, planes = None, [BASE, (0.0, 0.0, 1.0, -h)] + [
+            (math.cos(u), math.sin(u), 0.0, -1.0) for u in np.sort(rng.uniform(0, 2 * math.pi, 5))] + [
+            (math.cos(u), math.sin(u), 0.0, -1.0) for u in (0.0, 2.1, 4.2)]
+    if kind.endswith("sector"):
+        half = math.radians(rng.uniform(10.0, 180.0)) / 2
+        planes += [(-math.sin(half), math.cos(half), 0.0, 0.0), (-math.sin(half), -math.cos(half), 0.0, 0.0)]
+    if q is not None:
+        planes += [random_plane_through(rng, q, lo, hi) for _ in range(cuts)]
+    try:
+        return ConvexBody(q, planes, kind)
+    except SceneError as error:
+        assert any(w in str(error) for w in REASONS), str(error)
+        return None
+
+
+def distance_to_boundary(body, x):
+    """dist(x, boundary of K) for points x inside K: the least distance to a plane or to the
+    quadric's surface; the quadric's found by a dense search over the generatrices t (the
+    nearest point of each generatrix line in closed form)."""
+    d = np.min(-(x @ body.planes[:, :3].T + body.planes[:, 3]), axis=1)
+    q = body.quadric
+    if q is None:
+        return d
+    t = np.linspace(0.0, 2 * math.pi, 8192, endpoint=False)
+    if isinstance(q, EllipticCone):
+        origin, direction = np.broadcast_to(q.apex, (len(t), 3)), q.unit(t) - q.apex
+    else:
+        origin, direction = q.unit(t), np.broadcast_to([0.0, 0.0, 1.0], (len(t), 3))
+    def line_distance(points, tt):
+        """Distance from points (P, 3) to the generatrices tt (P, T)."""
+        if isinstance(q, EllipticCone):
+            o, dr = np.broadcast_to(q.apex, tt.shape + (3,)), q.unit(tt) - q.apex
+        else:
+            o, dr = q.unit(tt), np.broadcast_to([0.0, 0.0, 1.0], tt.shape + (3,))
+        w = points[:, None, :] - o
+        s = np.einsum("ptk,ptk->pt", w, dr) / np.einsum("ptk,ptk->pt", dr, dr)
+        if isinstance(q, EllipticCone):
+            s = np.maximum(s, 0.0)
+        return np.linalg.norm(w - s[..., None] * dr, axis=-1)
+
+    best = np.full(len(x), np.inf)
+    step = t[1] - t[0]
+    for chunk in np.array_split(np.arange(len(x)), max(1, len(x) // 64)):
+        pts = x[chunk]
+        grid = line_distance(pts, np.broadcast_to(t, (len(pts), len(t))))
+        lo = t[np.argmin(grid, axis=1)] - step
+        hi = lo + 2 * step
+        g = (math.sqrt(5) - 1) / 2
+        for _ in range(40):  # golden section about the grid's best generatrix
+            m1, m2 = hi - g * (hi - lo), lo + g * (hi - lo)
+            f1, f2 = line_distance(pts, m1[:, None])[:, 0], line_distance(pts, m2[:, None])[:, 0]
+            lo, hi = np.where(f1 < f2, lo, m1), np.where(f1 < f2, m2, hi)
+        best[chunk] = np.minimum(grid.min(axis=1), line_distance(pts, (0.5 * (lo + hi))[:, None])[:, 0])
+    return np.minimum(d, best)
+
+
+def surface_samples(body, per_piece=150):
+    """Points of the true surface: rims densely, and the side between them."""
+    pts = []
+    for pc in body.pieces:
+        if pc.empty:
+            continue
+        t = np.linspace(pc.t0, pc.t1, per_piece)
+        lo, hi = body.s_on(pc.lo, t)[0], body.s_on(pc.hi, t)[0]
+        for f in (0.0, 1.0, 0.37):
+            pts.append(body.quadric.points(t, lo + f * (hi - lo)))
+    return np.concatenate(pts) if pts else np.zeros((0, 3))
+
+
+@settings(max_examples=12)
+@given(random_bodies(), st.sampled_from([3e-2, 1e-2, 3e-3]))
+def test_random_bodies_are_watertight_outward_convex_and_within_their_bound(body, tol):
+    if body is None:
+        return
+    mesh = body.tessellate(tolerance=tol)
+    stats = mesh.statistics()
+    assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
+    assert mesh.max_deviation <= tol
+    # Outward: every polygon's normal points away from the body's centroid side.
+    pos, tri = mesh.merged()
+    centre = pos.mean(axis=0)
+    p = pos[tri]
+    normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    area = np.linalg.norm(normal, axis=1)
+    big = area > 1e-12 * body.size ** 2
+    assert np.all(np.einsum("ij,ij->i", normal[big], p[big, 0] - centre) > 0)
+    # Surface to polyhedron (trimesh's closest points) and polyhedron to surface.
+    surf = surface_samples(body)
+    tm = trimesh.Trimesh(pos, tri, process=False)
+    if len(surf):
+        _, dist, _ = trimesh.proximity.closest_point(tm, surf)
+        assert dist.max() <= mesh.max_deviation * (1 + 1e-9) + 1e-12 * body.size
+    rng = np.random.default_rng(0)
+    w = rng.dirichlet([1, 1, 1], size=len(tri))
+    inner = np.einsum("tk,tkj->tj", w, p)
+    assert distance_to_boundary(body, inner).max() <= mesh.max_deviation * (1 + 1e-9) + 1e-9 * body.size
+    # Inscribed: volume and area below the true ones, the volume by at most area x bound.
+    assert -1e-12 * body.volume() <= body.volume() - mesh.volume() <= body.area() * mesh.max_deviation * (1 + 1e-9) \
+        + 1e-12 * body.volume()
+    assert mesh.area() <= body.area() * (1 + 1e-12)
+
+
+@settings(max_examples=8)
+@given(random_bodies())
+def test_volume_and_area_converge_as_the_tolerance_falls(body):
+    if body is None or body.quadric is None:
+        return
+    errors = []
+    for tol in (1e-2, 1e-3, 1e-4):
+        mesh = body.tessellate(tolerance=tol)
+        errors.append((body.volume() - mesh.volume(), body.area() - mesh.area()))
+    (v1, a1), (v2, a2), (v3, a3) = errors
+    assert v1 > v2 > v3 >= 0 and a1 > a2 > a3 >= -1e-12 * body.area()
+    assert v3 <= 1e-4 * body.area() and a3 <= 1e-3 * body.area()
+
+
+# ---- counts near the asymptotic optimum -----------------------------------------------------------
+@pytest.mark.parametrize("a, b", [(1.0, 0.6), (2.0, 0.5)])
+@pytest.mark.parametrize("tol", [1e-2, 1e-3, 1e-4])
+def test_rim_counts_are_near_the_optimum(a, b, tol):
+    """A cone with its base only: one rim, the ellipse; the optimum n = int sqrt(kappa) ds /
+    sqrt(8 eps), kappa ds = a b / |X'|^2 dt, integrated by scipy."""
+    body = ConvexBody(EllipticCone(a, b, 1.5), [BASE], "cone")
+    integral, _ = integrate.quad(lambda t: math.sqrt(a * b) / math.hypot(a * math.sin(t), b * math.cos(t)) ** 0.5,
+                                 0.0, 2 * math.pi, epsabs=1e-12)
+    optimum = integral / math.sqrt(8 * tol)
+    n = body.tessellate(tolerance=tol).segments
+    assert abs(n - optimum) <= 0.05 * optimum, (n, optimum)
+
+
+# ---- smooth shading: the interpolated normal follows the surface --------------------------------
+@settings(max_examples=15)
+@given(random_bodies())
+def test_side_quads_interpolate_one_affine_normal_along_the_generatrices(body):
+    """No crease on a quad's diagonal: its fourth corner's interpolation normal is the affine
+    extension of the other three's. At every side vertex the normal is the true surface's
+    (the implicit gradient, computed here)."""
+    if body is None or body.quadric is None:
+        return
+    mesh = body.tessellate(segments=24)
+    q = body.quadric
+    sides = 0
+    for k in range(len(mesh.polygon_offsets) - 1):
+        ring = mesh.polygon_indices[mesh.polygon_offsets[k]:mesh.polygon_offsets[k + 1]]
+        n = mesh.interpolation_normals[ring]
+        x = mesh.positions[ring]
+        face = np.cross(x[1] - x[0], x[2] - x[0])
+        face /= np.linalg.norm(face)
+        if np.allclose(np.abs(body.planes[:, :3] @ face).max(), 1.0, atol=1e-9) and \
+                np.allclose(mesh.normals[ring], mesh.normals[ring[0]]):
+            continue  # a plane face
+        sides += 1
+        if len(ring) == 4:
+            m = np.stack([x[1] - x[0], x[2] - x[0]], axis=1)
+            l12 = np.linalg.lstsq(m, x[3] - x[0], rcond=None)[0]
+            lam = np.array([1 - l12.sum(), *l12])
+            np.testing.assert_allclose(lam @ n[:3], n[3], atol=1e-9 * max(1.0, np.abs(n).max()))
+        for corner, xx in zip(n, x):
+            if np.linalg.norm(corner) == 0:
+                continue  # the apex: weighted to nothing
+            if isinstance(q, EllipticCone):
+                g = np.array([xx[0] / q.a ** 2, xx[1] / q.b ** 2, (1 - xx[2] / q.h) / q.h])
+            else:
+                g = np.array([xx[0] / q.a ** 2, xx[1] / q.b ** 2, 0.0])
+            np.testing.assert_allclose(corner / np.linalg.norm(corner), g / np.linalg.norm(g), atol=1e-9)
+    assert sides > 0
+
+
+def test_scene_keys_presets_and_old_files():
+    scene = Scene.default()
+    assert scene["body.kind"] == "truncated_elliptic_cone" and scene["body.planes"] == ()
+    crossing = scene.updated({"body.plane": [0.3, 0.5, 1.0, -0.5]})  # crosses the base: refused before
+    assert build_body(crossing.values).volume() > 0
+    for preset in ("cone_sector", "cylinder_sector", "prism", "pyramid", "truncated_pyramid", "elliptic_cylinder"):
+        s = scene.updated({"body.preset": preset})
+        assert s["body.preset"] == preset
+        mesh = build_body(s.values).tessellate(tolerance=1e-3)
+        assert mesh.statistics()["watertight"]
+        back = Scene.from_dict(__import__("tomllib").loads(s.to_toml()))
+        assert back.body_key() == s.body_key()
+    s = scene.updated({"body.preset": "cone_sector", "body.angle": 60.0})
+    assert s["body.angle"] == 60.0 and s["body.kind"] == "cone_sector"
+    with pytest.raises(SceneError, match=r"body.angle = 200.0: must be .* <= 180"):
+        scene.updated({"body.kind": "cone_sector", "body.angle": 200.0})
+    with pytest.raises(SceneError, match=r"body.planes"):
+        scene.updated({"body.planes": [[0, 0, 1]]})
+    s = scene.updated({"body.kind": "cone", "body.planes": [[0.0, 0.0, 1.0, -1.0], [1.0, 0.0, 0.0, -0.3]]})
+    body = build_body(s.values)
+    mesh = body.tessellate(tolerance=1e-3)
+    assert mesh.positions[:, 2].max() <= 1.0 + 1e-12 and mesh.positions[:, 0].max() <= 0.3 + 1e-12
+    assert APEX == -1
