@@ -16,6 +16,7 @@ from shadelab import Scene, TruncatedEllipticCone
 from shadelab.errors import SceneError
 from shadelab.geometry.bodies import build_body
 from shadelab.geometry.convex_body import APEX, MIN_THICKNESS, ConvexBody
+from shadelab.geometry.ellipsoid import Ellipsoid
 from shadelab.geometry.quadric import EllipticCone, EllipticCylinder
 
 CONE = EllipticCone(1.0, 0.6, 2.0)
@@ -35,6 +36,31 @@ def random_plane_through(rng, quadric, lo_z, hi_z, keep_apex_side=None):
     if keep_apex_side is False and n @ [0, 0, quadric.h] + d < 0:
         n, d = -n, -d  # the default cone's convention: the side without the apex is kept
     return (*n, d)
+
+
+def random_plane_through_ellipsoid(rng, q):
+    u = rng.normal(size=3)
+    u *= rng.uniform(0, 1) ** (1 / 3) / np.linalg.norm(u)
+    p = u * q.axes
+    n = rng.normal(size=3)
+    n /= np.linalg.norm(n)
+    return (*n, -float(n @ p))
+
+
+def distance_to_ellipsoid(q, x):
+    """Distance from points x inside the ellipsoid to its surface: the nearest point is
+    a_i^2 x_i / (a_i^2 + t) with t in (-min a_i^2, 0] the root of sum (a_i x_i / (a_i^2 + t))^2 = 1,
+    found by bisection (the sum falls monotonically in t)."""
+    a2 = q.axes ** 2
+    lo = np.full(len(x), -a2.min() * (1 - 1e-15))
+    hi = np.zeros(len(x))
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        f = ((q.axes * x / (a2 + mid[:, None])) ** 2).sum(axis=1) - 1.0
+        lo, hi = np.where(f > 0, mid, lo), np.where(f > 0, hi, mid)
+    t = 0.5 * (lo + hi)
+    y = a2 * x / (a2 + t[:, None])
+    return np.linalg.norm(x - y, axis=1)
 
 
 def default_cone_with(rng):
@@ -154,7 +180,8 @@ def test_sectors_and_prisms_have_their_closed_form_measures():
 # ---- random bodies of every kind: the certificate holds -------------------------------------
 @st.composite
 def random_bodies(draw):
-    kind = draw(st.sampled_from(["cone", "cone", "cylinder", "cone_sector", "cylinder_sector", "polyhedron"]))
+    kind = draw(st.sampled_from(["cone", "cone", "cylinder", "cone_sector", "cylinder_sector", "polyhedron",
+                                 "ellipsoid", "sphere"]))
     seed = draw(st.integers(0, 2 ** 32 - 1))
     cuts = draw(st.integers(0, 3))
     rng = np.random.default_rng(seed)
@@ -166,6 +193,9 @@ def random_bodies(draw):
     elif kind.startswith("cylinder"):
         q, planes = EllipticCylinder(a, b), [BASE, (0.0, 0.0, 1.0, -h)]
         lo, hi = 0.0, h
+    elif kind in ("ellipsoid", "sphere"):
+        q, planes = (Ellipsoid(a, b, h / 2) if kind == "ellipsoid" else Ellipsoid(a, a, a)), []
+        planes = [random_plane_through_ellipsoid(rng, q) for _ in range(cuts)]
     else:
         q, planes = None, [BASE, (0.0, 0.0, 1.0, -h)] + [
             (math.cos(u), math.sin(u), 0.0, -1.0) for u in np.sort(rng.uniform(0, 2 * math.pi, 5))] + [
@@ -173,7 +203,7 @@ def random_bodies(draw):
     if kind.endswith("sector"):
         half = math.radians(rng.uniform(10.0, 180.0)) / 2
         planes += [(-math.sin(half), math.cos(half), 0.0, 0.0), (-math.sin(half), -math.cos(half), 0.0, 0.0)]
-    if q is not None:
+    if q is not None and not isinstance(q, Ellipsoid):
         planes += [random_plane_through(rng, q, lo, hi) for _ in range(cuts)]
     try:
         return ConvexBody(q, planes, kind)
@@ -186,10 +216,12 @@ def distance_to_boundary(body, x):
     """dist(x, boundary of K) for points x inside K: the least distance to a plane or to the
     quadric's surface; the quadric's found by a dense search over the generatrices t (the
     nearest point of each generatrix line in closed form)."""
-    d = np.min(-(x @ body.planes[:, :3].T + body.planes[:, 3]), axis=1)
+    d = np.min(-(x @ body.planes[:, :3].T + body.planes[:, 3]), axis=1, initial=np.inf)
     q = body.quadric
     if q is None:
         return d
+    if isinstance(q, Ellipsoid):
+        return np.minimum(d, distance_to_ellipsoid(q, x))
     t = np.linspace(0.0, 2 * math.pi, 8192, endpoint=False)
     if isinstance(q, EllipticCone):
         origin, direction = np.broadcast_to(q.apex, (len(t), 3)), q.unit(t) - q.apex
@@ -226,6 +258,11 @@ def distance_to_boundary(body, x):
 def surface_samples(body, per_piece=150):
     """Points of the true surface: rims densely, and the side between them."""
     pts = []
+    if isinstance(body.quadric, Ellipsoid):
+        u = np.random.default_rng(1).normal(size=(3000, 3))
+        x = u / np.linalg.norm(u, axis=1, keepdims=True) * body.quadric.axes
+        keep = np.all(x @ body.planes[:, :3].T + body.planes[:, 3] <= 0, axis=1)
+        return x[keep]
     for pc in body.pieces:
         if pc.empty:
             continue
@@ -272,8 +309,8 @@ def test_random_bodies_are_watertight_outward_convex_and_within_their_bound(body
 @settings(max_examples=8)
 @given(random_bodies())
 def test_volume_and_area_converge_as_the_tolerance_falls(body):
-    if body is None or body.quadric is None:
-        return
+    if body is None or body.quadric is None or isinstance(body.quadric, Ellipsoid):
+        return  # the ellipsoid's convergence: test_ellipsoid_measures_match_closed_forms
     errors = []
     for tol in (1e-2, 1e-3, 1e-4):
         mesh = body.tessellate(tolerance=tol)
@@ -304,7 +341,7 @@ def test_side_quads_interpolate_one_affine_normal_along_the_generatrices(body):
     """No crease on a quad's diagonal: its fourth corner's interpolation normal is the affine
     extension of the other three's. At every side vertex the normal is the true surface's
     (the implicit gradient, computed here)."""
-    if body is None or body.quadric is None:
+    if body is None or body.quadric is None or isinstance(body.quadric, Ellipsoid):
         return
     mesh = body.tessellate(segments=24)
     q = body.quadric
@@ -358,3 +395,39 @@ def test_scene_keys_presets_and_old_files():
     mesh = body.tessellate(tolerance=1e-3)
     assert mesh.positions[:, 2].max() <= 1.0 + 1e-12 and mesh.positions[:, 0].max() <= 0.3 + 1e-12
     assert APEX == -1
+
+
+def test_ellipsoid_measures_match_closed_forms():
+    from scipy.special import ellipeinc, ellipkinc
+
+    sphere = Ellipsoid(1.0, 1.0, 1.0)
+    for planes, volume, area in [
+        ([], 4 / 3 * math.pi, 4 * math.pi),
+        ([(0, 0, 1, -0.4)], math.pi * 1.4 ** 2 * (3 - 1.4) / 3, 2 * math.pi * 1.4 + math.pi * (1 - 0.16)),
+        ([(0, 0, 1, -0.4), (0, 0, -1, -0.2)], math.pi * (0.4 - 0.4 ** 3 / 3 + 0.2 - 0.2 ** 3 / 3),
+         2 * math.pi * 0.6 + math.pi * (1 - 0.16) + math.pi * (1 - 0.04)),
+        ([(1, 0, 0, 0), (0, 1, 0, 0)], math.pi / 3, 2 * math.pi),  # a quarter: a lune of 90 degrees
+    ]:
+        body = ConvexBody(sphere, planes, "sphere")
+        assert body.volume() == pytest.approx(volume, rel=1e-12)
+        assert body.area() == pytest.approx(area, rel=1e-12)
+    a, b, c = 1.2, 0.8, 0.7
+    phi = math.acos(c / a)
+    k2 = a * a * (b * b - c * c) / (b * b * (a * a - c * c))
+    closed = 2 * math.pi * c * c + 2 * math.pi * a * b / math.sin(phi) * (
+        ellipeinc(phi, k2) * math.sin(phi) ** 2 + ellipkinc(phi, k2) * math.cos(phi) ** 2)
+    ellipsoid = ConvexBody(Ellipsoid(a, b, c), [], "ellipsoid")
+    assert ellipsoid.volume() == pytest.approx(4 / 3 * math.pi * a * b * c, rel=1e-12)
+    assert ellipsoid.area() == pytest.approx(closed, rel=1e-8)
+    # A cut ellipsoid is the sphere's image: its volume scales by abc exactly.
+    cut = ConvexBody(Ellipsoid(a, b, c), [(0, 0, 1, -0.4 * c)], "segment")
+    assert cut.volume() == pytest.approx(a * b * c * math.pi * 1.4 ** 2 * (3 - 1.4) / 3, rel=1e-12)
+    previous = None
+    for tol in (1e-2, 1e-3):
+        mesh = cut.tessellate(tolerance=tol)
+        stats = mesh.statistics()
+        assert stats["watertight"] and stats["convex"] and mesh.max_deviation <= tol
+        error = cut.volume() - mesh.volume()
+        assert 0 <= error <= cut.area() * mesh.max_deviation
+        assert previous is None or error < previous
+        previous = error

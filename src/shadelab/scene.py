@@ -133,6 +133,8 @@ SCHEMA: dict[str, Key] = {k.name: k for k in [
         "(the normal points out of the kept part)", hi=MAX_PLANES),
     Key("body.angle", "float", 90.0, "sector angle in degrees about the axis (cone_sector, cylinder_sector); "
         "wider than 180 is not convex", lo=0, lo_open=True, hi=180),
+    Key("body.cut", "float", 0.0, "cutting height z of a segment (spherical_segment, ellipsoid_segment): "
+        "the part below it is kept", lo=-LENGTH_MAX, hi=LENGTH_MAX),
     Key("body.sides", "int", 6, "sides of the regular base polygon (prism, pyramid)", lo=3, hi=MAX_SIDES),
     Key("body.file", "path", None, "mesh file for body.kind = \"mesh\" (OBJ, PLY, STL, glTF)", optional=True),
     Key("tessellation.tolerance", "float", 0.002,

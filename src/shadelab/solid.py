@@ -8,7 +8,7 @@ from .geometry.bodies import build_body
 __all__ = ["body_of", "mesh_of"]
 
 _BODY_KEYS = ("body.kind", "body.a", "body.b", "body.height", "body.plane", "body.planes", "body.angle",
-              "body.sides", "body.file")
+              "body.sides", "body.cut", "body.file")
 
 
 def body_of(scene):

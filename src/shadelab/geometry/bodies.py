@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import SceneError
 from .convex_body import ConvexBody
+from .ellipsoid import Ellipsoid
 from .quadric import EllipticCone, EllipticCylinder
 
 __all__ = ["KINDS", "PRESETS", "build_body", "MAX_PLANES", "MAX_SIDES"]
@@ -30,6 +31,10 @@ KINDS = {
     "cylinder_sector": "sector of the elliptic cylinder, body.angle degrees wide (at most 180)",
     "prism": "right prism: base a regular body.sides-gon inscribed in the ellipse a, b, height",
     "pyramid": "pyramid: base a regular body.sides-gon inscribed in the ellipse a, b, apex at height",
+    "ellipsoid": "ellipsoid of semi-axes a, b, height / 2 about the origin (a sphere where they are equal), "
+                 "cut by body.planes",
+    "spherical_segment": "segment of the sphere of radius a: the part below z = body.cut (a plane across it)",
+    "ellipsoid_segment": "segment of the ellipsoid a, b, height / 2: the part below z = body.cut",
     "polyhedron": "convex polyhedron given by body.planes only",
     "mesh": "any mesh file (body.file: OBJ, PLY, STL, glTF), drawn as it is",
 }
@@ -44,6 +49,10 @@ PRESETS = {
                         "body.angle": 150.0},
     "elliptic_cylinder": {"body.kind": "cylinder", "body.a": 1.0, "body.b": 0.6, "body.height": 1.5,
                           "body.planes": ((0.0, 0.5, 1.0, -1.5),)},
+    "sphere": {"body.kind": "ellipsoid", "body.a": 1.0, "body.b": 1.0, "body.height": 2.0},
+    "spherical_segment": {"body.kind": "spherical_segment", "body.a": 1.0, "body.cut": 0.4},
+    "ellipsoid_segment": {"body.kind": "ellipsoid_segment", "body.a": 1.2, "body.b": 0.8, "body.height": 1.4,
+                          "body.cut": 0.3},
     "prism": {"body.kind": "prism", "body.a": 1.0, "body.b": 1.0, "body.height": 1.2, "body.sides": 6},
     "pyramid": {"body.kind": "pyramid", "body.a": 1.0, "body.b": 1.0, "body.height": 1.5, "body.sides": 4},
     "truncated_pyramid": {"body.kind": "pyramid", "body.a": 1.0, "body.b": 1.0, "body.height": 2.0,
@@ -131,6 +140,16 @@ def build_body(values) -> ConvexBody:
         if kind == "cylinder_sector":
             words = f"cylinder sector of {values['body.angle']:g} degrees"
         return ConvexBody(EllipticCylinder(a, b), [base, top] + extra + planes, kind, words)
+    if kind in ("ellipsoid", "spherical_segment", "ellipsoid_segment"):
+        c = h / 2.0
+        if kind == "spherical_segment":
+            b, c = a, a
+        extra = []
+        if kind != "ellipsoid":
+            cut = values["body.cut"]
+            extra = [(0.0, 0.0, 1.0, -cut)]
+            words = f"{words} below z = {cut:g}"
+        return ConvexBody(Ellipsoid(a, b, c), extra + planes, kind, words)
     if kind == "prism":
         n = values["body.sides"]
         return ConvexBody(None, [base, top] + _polygon_planes(a, b, n) + planes, kind, f"{n}-sided prism")

@@ -130,6 +130,9 @@ class ConvexBody:
         self.planes = p / norm[:, None]
         self.size = float(quadric.size) if quadric is not None else self._polyhedron_size()
         self._tol = _LABEL_TOL * self.size
+        if getattr(quadric, "doubly_curved", False):
+            self._init_doubly_curved()
+            return
         self.pieces = self._pieces() if quadric is not None else []
         self._corners = self._plane_corners()
         if quadric is not None and all(pc.empty for pc in self.pieces) and not self._corners_inside():
@@ -142,6 +145,80 @@ class ConvexBody:
             what = "nothing is left" if volume <= 0 else f"what is left is a sliver about {thickness:.3g} thick"
             raise SceneError(f"body ({self.words}): {what}, under {MIN_THICKNESS:g} of the body's size "
                              f"{self.size:.6g} (2 x volume / area is the thickness measured)")
+
+    # ---- the doubly curved case (ellipsoid.py) --------------------------------------------
+    _REFERENCE_EPS = 4e-3  # sphere-space facet tolerance of the polyhedron the measures use
+
+    def _init_doubly_curved(self):
+        from .ellipsoid import SphereSpaceBody
+
+        self.pieces = []
+        self._sphere = SphereSpaceBody(self.quadric, self.planes, self.words)
+        verts, labs, curved, polygons, chords = self._sphere.hull(self._REFERENCE_EPS)
+        self._reference_hull = verts * self.quadric.axes
+        self._measures = self._sphere.measures(verts, curved, polygons, chords)
+        volume, area = self._measures
+        thickness = 2.0 * volume / area if area > 0 else 0.0
+        if not thickness > MIN_THICKNESS * self.size:
+            what = "nothing is left" if volume <= 0 else f"what is left is a sliver about {thickness:.3g} thick"
+            raise SceneError(f"body ({self.words}): {what}, under {MIN_THICKNESS:g} of the body's size "
+                             f"{self.size:.6g} (2 x volume / area is the thickness measured)")
+
+    def _doubly_curved_mesh(self, tolerance, segments) -> Mesh:
+        q, sph = self.quadric, self._sphere
+        sigma = float(q.axes.max())
+        eps = (1.0 - math.cos(math.pi / segments)) if segments is not None else tolerance / sigma
+        best = None
+        # The facet size follows the certified bound both ways (the bound is nearly
+        # proportional to eps): refine while over the tolerance, coarsen while well under,
+        # keep the coarsest certified one.
+        for _ in range(12):
+            verts, labs, curved, polygons, chords = sph.hull(eps)
+            bounds = sph.facet_bounds(verts, curved) if len(curved) else np.zeros(1)
+            worst = float(np.max(bounds))
+            if segments is not None:
+                best = (verts, curved, polygons, worst)
+                break
+            if worst <= tolerance and (best is None or len(curved) < len(best[1])):
+                best = (verts, curved, polygons, worst)
+            if best is not None and 0.9 * tolerance <= worst <= tolerance:
+                break
+            eps *= 0.97 * (tolerance / worst) if worst > tolerance or best is None else 0.985 * tolerance / worst
+            if 4 * math.pi / (2.6 * eps) > 4 * MAX_SEGMENTS:
+                raise SceneError(f"tessellation.tolerance = {tolerance!r}: needs more than "
+                                 f"{4 * MAX_SEGMENTS:,} facets (use a larger tolerance)")
+        if best is None:
+            raise SceneError(f"tessellation.tolerance = {tolerance!r}: could not be certified for this body")
+        verts, curved, polygons, worst = best
+        real = verts * q.axes
+        positions, normals, vertex_ids, polys = [], [], [], []
+        smooth = q.normal_at(real)
+        # Curved facets share their vertices (one smooth normal each); plane faces copy theirs.
+        positions.append(real)
+        normals.append(smooth)
+        vertex_ids.append(np.arange(len(real)))
+        polys.extend(list(curved))
+        count = len(real)
+        for i, ids in polygons:
+            positions.append(real[ids])
+            normals.append(np.broadcast_to(self.planes[sph.real_index[i], :3], (len(ids), 3)))
+            vertex_ids.append(ids)
+            polys.append(count + np.arange(len(ids)))
+            count += len(ids)
+        tris, tri_poly = [], []
+        for k, poly in enumerate(polys):
+            poly = np.asarray(poly)
+            corner = balanced_triangulation(len(poly)) if len(poly) > 3 else np.array([[0, 1, 2]])
+            tris.append(poly[corner])
+            tri_poly.append(np.full(len(corner), k))
+        offsets = np.concatenate([[0], np.cumsum([len(p) for p in polys])])
+        positions = np.concatenate(positions)
+        normals = np.ascontiguousarray(np.concatenate(normals))
+        return Mesh(positions=positions, normals=normals, triangles=np.concatenate(tris).astype(np.int64),
+                    triangle_polygon=np.concatenate(tri_poly).astype(np.int64),
+                    polygon_indices=np.concatenate([np.asarray(p) for p in polys]).astype(np.int64),
+                    polygon_offsets=offsets.astype(np.int64), vertex_ids=np.concatenate(vertex_ids).astype(np.int64),
+                    angles=np.zeros(0), max_deviation=worst, tolerance=tolerance, body=self)
 
     # ---- the structure --------------------------------------------------------------
     def _constraints(self):
@@ -575,7 +652,13 @@ class ConvexBody:
     # ---- public ---------------------------------------------------------------------------
     def check_tolerance(self, tolerance: float) -> None:
         _check_tolerance_value(tolerance)
-        if self.quadric is not None:
+        if getattr(self.quadric, "doubly_curved", False):
+            eps = tolerance / float(self.quadric.axes.max())
+            if 4 * math.pi / (2.6 * eps) > 4 * MAX_SEGMENTS:
+                raise SceneError(f"tessellation.tolerance = {tolerance!r}: would need about "
+                                 f"{int(4 * math.pi / (2.6 * eps)):,} facets; at most {4 * MAX_SEGMENTS:,} "
+                                 "are allowed (use a larger tolerance)")
+        elif self.quadric is not None:
             self._placement(tolerance, None, estimate_only=True)
 
     def tessellate(self, tolerance: float | None = None, segments: int | None = None) -> Mesh:
@@ -589,6 +672,8 @@ class ConvexBody:
             segments = int(segments)
         else:
             _check_tolerance_value(tolerance)
+        if getattr(self.quadric, "doubly_curved", False):
+            return self._doubly_curved_mesh(tolerance, segments)
         angles = self._placement(tolerance, segments) if self.quadric is not None else []
         worst = max([self.segment_bounds(pc, a).max() for pc, a in zip(self._live(), angles)], default=0.0)
         return self.mesh(self._assemble(angles), worst, tolerance)
@@ -647,6 +732,9 @@ class ConvexBody:
     def centre(self) -> np.ndarray:
         """The point the object turns about: the middle of the body's bounding box (its
         rims sampled at 720 a turn, and its corners)."""
+        if getattr(self.quadric, "doubly_curved", False):
+            pos = self._reference_hull
+            return 0.5 * (pos.min(axis=0) + pos.max(axis=0))
         pts = [np.array(self._reference.positions).reshape(-1, 3)]
         for pc in self._live():
             t = np.linspace(pc.t0, pc.t1, max(2, int(720 * (pc.t1 - pc.t0) / (2 * math.pi)) + 2))
