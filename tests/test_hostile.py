@@ -291,7 +291,7 @@ def test_the_constructor_validates():
         Scene({"body.a": -1.0})
     with pytest.raises(SceneError, match="unknown key"):
         Scene({"body.radius": 1.0})
-    with pytest.raises(SceneError, match="crosses the base|misses"):
+    with pytest.raises(SceneError, match="nothing is left|crosses the base|misses"):
         Scene({"body": {"plane": [0, 0, 1, 5]}})
     assert Scene({"body": {"a": 2.0}}).values == Scene.default().updated({"body.a": 2.0}).values
 

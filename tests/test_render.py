@@ -327,7 +327,7 @@ def test_renderer_re_tessellates_only_when_the_body_changes():
                             "render.width": 50, "render.height": 40}))
     assert r.mesh is mesh
     r.render(scene.updated({"body.a": 1.1}))
-    assert r.mesh is not mesh and r.mesh.body.a == 1.1
+    assert r.mesh is not mesh and r.mesh.body.quadric.a == 1.1
     mesh = r.mesh
     r.render(scene.updated({"body.a": 1.1, "tessellation.segments": 10}))
     assert r.mesh is not mesh and r.mesh.segments == 10

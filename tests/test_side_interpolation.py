@@ -159,7 +159,8 @@ def _side_pixels(renderer, scene):
     theta0 = mesh.angles[quad]
     theta1 = np.where(quad == n - 1, 2 * math.pi, mesh.angles[(quad + 1) % n])
     body = renderer.mesh.body
-    n_model = generatrix_normal(body.a, body.b, body.height, theta0, theta1, p_model)
+    q = body.quadric
+    n_model = generatrix_normal(q.a, q.b, q.h, theta0, theta1, p_model)
     n_world = n_model @ m[:3, :3].T
     n_world /= np.linalg.norm(n_world, axis=1, keepdims=True)
     expected = np.full(img.shape, np.nan)

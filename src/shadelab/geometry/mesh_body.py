@@ -48,7 +48,8 @@ class MeshBody:
         extent = float(np.ptp(vertices, axis=0).max())
         if not extent > 0:
             raise SceneError(f"body.file = {shown}: all its vertices are one point")
-        self._trimesh = loaded
+        # Merged by position alone: a file's split normals or texture seams are not holes.
+        self._trimesh = trimesh.Trimesh(vertices, faces, process=True)
         self.words = f"mesh {os.path.basename(self.path)}"
 
     def check_tolerance(self, tolerance) -> None:
@@ -60,7 +61,7 @@ class MeshBody:
         tri = np.asarray(m.faces, np.int64)
         # Split per triangle, with its face normal: a mesh file's own smoothing is unknown,
         # so each triangle is its own polygon and is lit flat by its plane.
-        normals = np.asarray(m.face_normals, float)
+        normals = np.array(m.face_normals, float)
         ok = np.isfinite(normals).all(axis=1) & (np.linalg.norm(normals, axis=1) > 0.5)
         normals[~ok] = (0.0, 0.0, 1.0)
         positions = pos[tri].reshape(-1, 3)
