@@ -1,0 +1,260 @@
+"""What a report shows, gathered once: every number and picture comes from the library
+functions the command line's ``info``, ``render``, ``probe``, ``plot`` and ``compare`` call
+(nothing is recomputed here), so the report and those commands agree to the last bit.
+
+``gather`` is the one entry point; its result, ``Content``, is plain data (JSON-ready
+dicts and PNG bytes) that the HTML and PDF writers lay out, each in its language.
+"""
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..errors import SceneError
+from .pixels import default_pixels
+
+__all__ = ["Content", "ReportRequest", "gather", "MODES", "INTERPOLATIONS", "TERMS", "Cancelled"]
+
+MODES = ("wireframe", "hidden_line", "shaded")
+INTERPOLATIONS = ("flat", "gouraud", "phong")
+TERMS = ("D", "F", "G", "n_dot_l")
+MODEL_NAMES = ("lambert", "phong", "blinn_phong", "cook_torrance")
+# The compare section: A is the scene under Phong, B the same under Blinn-Phong, as in
+# `shadelab compare SCENE --set material.model=phong --b material.model=blinn_phong`.
+COMPARE_A = {"material.model": "phong"}
+COMPARE_B = {"material.model": "blinn_phong"}
+# Albedo angles the table lists (each is a point of albedo.theta_v_grid, so the value is
+# an element of `plot albedo --json`'s curve, not an interpolation).
+ALBEDO_ANGLES = (0.0, 30.0, 60.0, 80.0, 89.5)
+GRID_DIVISOR = 3  # the 4 x 3 grid's frames are a third of the scene's size each way
+
+
+class Cancelled(Exception):
+    """The progress callback asked to stop (the viewer's Cancel)."""
+
+
+@dataclass(frozen=True)
+class ReportRequest:
+    """What to report on: the scene, the file it came from (None: the default scene), the
+    --set assignments, the pixels to probe (None: chosen from the float buffers), and the
+    command that asked (shown under Reproducibility)."""
+
+    scene: object
+    scene_path: str | None = None
+    assignments: tuple[str, ...] = ()
+    pixels: tuple[tuple[int, int], ...] | None = None
+    command: str = ""
+    lang: str = "en"
+
+
+@dataclass
+class Content:
+    request: ReportRequest
+    scene_text: str  # the scene file itself (or `shadelab scene`'s TOML of the scene reported)
+    scene_text_kind: str  # "file" | "default" | "effective"
+    body: dict  # the body's keys and values
+    accuracy: dict  # {"tolerance": x} or {"segments": n}
+    info: dict  # shadelab info --json
+    material: dict  # the resolved material (the frame record's)
+    light: dict  # the frame record's light
+    images: dict[str, bytes] = field(default_factory=dict)  # name -> PNG
+    image_sizes: dict[str, tuple[int, int]] = field(default_factory=dict)
+    grid_size: tuple[int, int] = (0, 0)
+    lobe: dict = field(default_factory=dict)  # plot lobe --models all --json
+    albedo: dict = field(default_factory=dict)  # plot albedo --models all --json
+    compare: dict = field(default_factory=dict)  # compare --json
+    probes: list = field(default_factory=list)  # [(reason, probe --json record)]
+    frame_record: dict = field(default_factory=dict)  # render --frame-json, the scene's frame
+    versions: dict = field(default_factory=dict)
+
+
+def _png(image: np.ndarray) -> bytes:
+    from ..image_io import encode_png
+
+    return encode_png(image)
+
+
+def _figure_png(fig) -> bytes:
+    from ..analysis.plots import figure_bytes
+
+    return figure_bytes(fig, "figure.png")
+
+
+def _scene_text(request: ReportRequest) -> tuple[str, str]:
+    if request.scene_path and not request.assignments:
+        try:
+            with open(request.scene_path, encoding="utf-8") as f:
+                return f.read(), "file"
+        except (OSError, UnicodeDecodeError) as e:  # read once already by Scene.load: a race
+            raise SceneError(f"scene {request.scene_path!r}: cannot be read again ({e})") from None
+    return request.scene.to_toml(), "default" if not request.scene_path and not request.assignments \
+        else "effective"
+
+
+class _Steps:
+    """Counts the steps for ``progress(done, total)``; a False answer cancels."""
+
+    TOTAL = 10
+
+    def __init__(self, progress: Callable[[int, int], bool] | None):
+        self.progress = progress
+        self.done = 0
+
+    def step(self) -> None:
+        self.done += 1
+        if self.progress is not None and self.progress(self.done, self.TOTAL) is False:
+            raise Cancelled
+
+
+def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None = None) -> Content:
+    """Everything the report shows, for ``request``; ``progress(done, total)`` after each
+    step (return False to stop: raises Cancelled)."""
+    from .. import __version__
+    from ..pipeline.frame_record import frame_record
+    from ..pipeline.renderer import Renderer
+    from ..solid import mesh_of
+
+    scene = request.scene
+    steps = _Steps(progress)
+    text, kind = _scene_text(request)
+    body = {k: scene[f"body.{k}"] for k in ("kind", "a", "b", "height", "plane")}
+    accuracy = ({"tolerance": scene["tessellation.tolerance"]} if scene["tessellation.tolerance"] is not None
+                else {"segments": scene["tessellation.segments"]})
+    info = mesh_of(scene).statistics()  # shadelab info --json
+    steps.step()
+
+    renderer = Renderer()
+    image = renderer.render(scene)  # the scene's own frame: its record is render --frame-json's
+    record = json.loads(json.dumps(frame_record(renderer.frame), allow_nan=False))
+    content = Content(request, text, kind, body, accuracy, info, record["material"], record["light"],
+                      frame_record=record)
+    content.versions = _versions(__version__)
+    content.images["scene"] = _png(image)
+    steps.step()
+
+    for mode in MODES:
+        _add(content, f"mode_{mode}", renderer.render(scene.updated({"render.mode": mode, "render.show": "colour"})))
+    steps.step()
+
+    w, h = scene["render.width"], scene["render.height"]
+    gw, gh = max(1, w // GRID_DIVISOR), max(1, h // GRID_DIVISOR)
+    content.grid_size = (gw, gh)
+    for model in MODEL_NAMES:
+        for interp in INTERPOLATIONS:
+            s = scene.updated({"material.model": model, "render.shading": interp, "render.mode": "shaded",
+                               "render.show": "colour"})
+            _add(content, f"grid_{model}_{interp}", renderer.render(s, gw, gh))
+    steps.step()
+
+    for term in TERMS:
+        _add(content, f"term_{term}", renderer.render(scene.updated({"render.show": term, "render.legend": True})))
+    steps.step()
+
+    _probes(content, renderer, request)
+    steps.step()
+
+    _lobe(content, request.lang)
+    steps.step()
+    _albedo(content, request.lang)
+    steps.step()
+    _compare(content, renderer, request.lang)
+    steps.step()
+    steps.step()  # the writer's turn is the last step
+    return content
+
+
+def _add(content: Content, name: str, image: np.ndarray) -> None:
+    content.images[name] = _png(image)
+    content.image_sizes[name] = (int(image.shape[1]), int(image.shape[0]))
+
+
+def _versions(version: str) -> dict:
+    import platform
+
+    import numba
+
+    return {"shadelab": version, "python": platform.python_version(), "numpy": np.__version__,
+            "numba": numba.__version__}
+
+
+def _probes(content: Content, renderer, request: ReportRequest) -> None:
+    """probe --json at each pixel: the same buffers, image and record as `shadelab probe`."""
+    from ..probe import probe_record
+
+    scene = request.scene
+    image = renderer.render(scene.updated({"render.show": "colour"}))  # the colour image's pixel
+    buffers = renderer.render_buffers(scene)
+    material = renderer.frame.material
+    if request.pixels is None:
+        chosen = default_pixels(buffers, renderer.mesh)
+    else:
+        chosen = [("given", p) for p in request.pixels]
+    content.probes = [(reason, probe_record(buffers, image, material, x, y)) for reason, (x, y) in chosen]
+    content.images["probe_marks"] = _png(_marked(image, [p for _, p in chosen]))
+
+
+def _marked(image: np.ndarray, pixels) -> np.ndarray:
+    """The colour image with a numbered ring around each probed pixel."""
+    from PIL import Image, ImageDraw
+
+    picture = Image.fromarray(np.ascontiguousarray(image))
+    draw = ImageDraw.Draw(picture)
+    r = max(6, min(picture.size) // 40)
+    for i, (x, y) in enumerate(pixels, 1):
+        for colour, width in (((0, 0, 0), 4), ((255, 255, 255), 2)):
+            draw.ellipse((x - r, y - r, x + r, y + r), outline=colour, width=width)
+        draw.text((x + r + 2, y - r - 2), str(i), fill=(255, 255, 255), stroke_width=2, stroke_fill=(0, 0, 0))
+    return np.asarray(picture)
+
+
+def _lobe(content: Content, lang: str) -> None:
+    """plot lobe --models all --json, and its figure."""
+    from ..analysis import lobe, selection
+    from .figures import lobe_figure
+
+    material = content.request.scene.material()
+    materials = selection.lobe_materials(material, selection.parse_models("all", material["model"]))
+    theta_l = lobe.DEFAULT_THETA_L
+    theta_v = lobe.theta_v_signed_grid()
+    curves = lobe.lobe_curves(materials, theta_l, theta_v)
+    content.lobe = {"theta_l": theta_l, "theta_v": theta_v.tolist(), "S": curves}
+    content.images["lobe"] = _figure_png(lobe_figure(theta_l, theta_v, curves, material, lang))
+
+
+def _albedo(content: Content, lang: str) -> None:
+    """plot albedo --models all --json, and its figure."""
+    from ..analysis import albedo, selection
+    from .figures import albedo_figure
+
+    material = content.request.scene.material()
+    materials = selection.albedo_materials(material, selection.parse_models("all", material["model"]))
+    theta_v = albedo.theta_v_grid()
+    curves = albedo.albedo_curves(materials, theta_v)
+    content.albedo = {"theta_v": theta_v.tolist(), "albedo": curves, "method": albedo.METHOD}
+    content.images["albedo"] = _figure_png(albedo_figure(theta_v, curves, material, lang))
+
+
+def _compare(content: Content, renderer, lang: str) -> None:
+    """compare --set material.model=phong --b material.model=blinn_phong --json."""
+    from ..analysis.compare import compare_images
+    from .figures import comparison_figure
+
+    scene_a = content.request.scene.updated(COMPARE_A)
+    scene_b = scene_a.updated(COMPARE_B)
+    image_a = renderer.render(scene_a).copy()
+    image_b = renderer.render(scene_b).copy()
+    comparison = compare_images(image_a, image_b, with_flip=True)
+    content.compare = dict(comparison.metrics)
+    content.images["compare"] = _figure_png(comparison_figure(image_a, image_b, comparison, lang))
+
+
+def png_size(data: bytes) -> tuple[int, int]:
+    """(width, height) of a PNG, from its header."""
+    from PIL import Image
+
+    with Image.open(io.BytesIO(data)) as im:
+        return im.size

@@ -1,0 +1,272 @@
+"""The report as a list of blocks (headings, paragraphs, tables, figures, formulas, code),
+built once from the gathered Content in one language; html.py and pdf.py only lay the
+blocks out. Every number is a ``Num`` that remembers where it came from (``src``: the
+command's JSON and key) and its exact value, so the HTML can carry both and a test can
+check them against the commands."""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+
+from . import formulas as fm
+from .content import INTERPOLATIONS, MODEL_NAMES, MODES, TERMS, ALBEDO_ANGLES, COMPARE_A, COMPARE_B, Content
+from .strings import Strings
+
+__all__ = ["Num", "Heading", "Para", "Table", "Figure", "Math", "Code", "Attachment", "build"]
+
+
+@dataclass(frozen=True)
+class Num:
+    text: str  # as shown
+    src: str  # e.g. "info.max_deviation", "probe[1].normal", "compare.psnr"
+    value: object  # the JSON value
+
+
+@dataclass(frozen=True)
+class Heading:
+    level: int
+    text: str
+    anchor: str = ""
+
+
+@dataclass(frozen=True)
+class Para:
+    text: str  # `code` in backquotes
+
+
+@dataclass(frozen=True)
+class Table:
+    caption: str
+    header: list
+    rows: list  # of lists of str | Num
+    widths: tuple = ()  # relative column widths (PDF)
+
+
+@dataclass(frozen=True)
+class Figure:
+    caption: str
+    images: list  # [(image name, label)]
+    columns: int = 1
+    row_labels: list = field(default_factory=list)  # a grid: one label per row
+    column_labels: list = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Math:
+    title: str
+    equations: list  # [(latex, typst, note)]
+
+
+@dataclass(frozen=True)
+class Code:
+    text: str
+
+
+@dataclass(frozen=True)
+class Attachment:
+    name: str
+    data: bytes
+    label: str
+
+
+def numbers(blocks: list) -> dict[int, int]:
+    """id(block) -> its number: tables and figures each counted from 1, in order."""
+    out, count = {}, {Table: 0, Figure: 0}
+    for b in blocks:
+        if type(b) in count:
+            count[type(b)] += 1
+            out[id(b)] = count[type(b)]
+    return out
+
+
+def build(c: Content, t: Strings) -> list:
+    blocks: list = [Heading(0, t["title"]),
+                    Para(t["subtitle"].format(version=c.versions["shadelab"],
+                                              scene=c.request.scene_path or t["scene_default"]))]
+    blocks += _task(c, t)
+    blocks += _theory(c, t)
+    blocks += _result(c, t)
+    blocks += _repro(c, t)
+    return blocks
+
+
+def _n(t: Strings, value, src: str) -> Num:
+    return Num(t.num(value), src, value)
+
+
+# ---- 1. the task -------------------------------------------------------------------------
+def _task(c: Content, t: Strings) -> list:
+    b = c.body
+    body_rows = [[t["body_kind"], t["kind_" + b["kind"]]]]
+    for key in ("a", "b", "height", "plane"):
+        value = list(b[key]) if isinstance(b[key], tuple) else b[key]
+        body_rows.append([t["body_" + key], _n(t, value, f"scene.body.{key}")])
+    info = c.info
+    accuracy = (t["accuracy_tolerance"].format(value=t.num(c.accuracy["tolerance"])) if "tolerance" in c.accuracy
+                else t["accuracy_segments"].format(value=t.num(c.accuracy["segments"])))
+    rows = [[t["info_" + k], _n(t, v, f"info.{k}")] for k, v in info.items()]
+    checks = []
+    if info.get("tolerance") is not None:
+        checks.append([t["check_deviation"], t["yes" if info["max_deviation"] <= info["tolerance"] else "no"]])
+    checks += [[t["check_volume"], t["yes" if info["volume"] <= info["true_volume"] else "no"]],
+               [t["check_area"], t["yes" if info["area"] <= info["true_area"] else "no"]],
+               [t["check_euler"], t["yes" if info["euler_characteristic"] == 2 else "no"]]]
+    path = c.request.scene_path or ""
+    return [
+        Heading(1, t["task"], "task"),
+        Heading(2, t["goal_heading"]), Para(t["goal"]),
+        Heading(2, t["body_heading"]), Para(t["body_text"]),
+        Table(t["body_heading"], [t["quantity"], t["value"]], body_rows, (3, 2)),
+        Heading(2, t["accuracy_heading"]), Para(accuracy), Para(t["certificate_text"]),
+        Table("shadelab info --json", [t["quantity"], t["value"]], rows, (3, 2)),
+        Table(t["check"], [t["check"], t["value"]], checks, (3, 2)),
+        Heading(2, t["scene_file_heading"]),
+        Para(t["scene_file_" + c.scene_text_kind].format(path=path)),
+        Code(c.scene_text),
+    ]
+
+
+# ---- 2. the theory -----------------------------------------------------------------------
+def _equations(eqs, values, t: Strings) -> list:
+    out = []
+    for eq in eqs:
+        symbolic = (eq.latex({}, t.num), eq.typst({}, t.num))
+        note = t[eq.note] if eq.note else ""
+        out.append((symbolic[0], symbolic[1], note))
+        with_values = (eq.latex(values, t.num), eq.typst(values, t.num))
+        if with_values != symbolic:
+            out.append((with_values[0], with_values[1], t["with_values"]))
+    return out
+
+
+def _theory(c: Content, t: Strings) -> list:
+    material = c.material
+    values = fm.parameters(material)
+    blocks = [Heading(1, t["theory"], "theory"), Para(t["theory_intro"]),
+              Math(t["vectors_heading"], _equations([fm.HALF, fm.REFLECT], {}, t))]
+    chosen = material["model"]
+    for model in [chosen] + [m for m in MODEL_NAMES if m != chosen]:
+        m = dict(material, model=model)
+        title = f"{t.models[model][:1].upper()}{t.models[model][1:]} ({t['chosen'] if model == chosen else t['other_model']})"
+        blocks.append(Math(title, _equations(fm.model_equations(m), values, t)))
+    L = c.light
+    rows = [[t["param_ka"], _n(t, material["ambient"], "frame.material.ambient")],
+            [t["param_kd"], _n(t, material["diffuse"], "frame.material.diffuse")],
+            [t["param_ks"], _n(t, material["specular"], "frame.material.specular")],
+            [t["param_ia"], _n(t, L["ambient"], "frame.light.ambient")],
+            [t["param_id"], _n(t, L["diffuse"], "frame.light.diffuse")],
+            [t["param_is"], _n(t, L["specular"], "frame.light.specular")],
+            [t["param_position"], _n(t, L["position"], "frame.light.position")],
+            [t["param_shininess"], _n(t, material["shininess"], "frame.material.shininess")],
+            [t["param_roughness"], _n(t, material["roughness"], "frame.material.roughness")],
+            [t["param_f0"], _n(t, material["f0"], "frame.material.f0")]]
+    for key in ("distribution", "geometry", "fresnel", "normalization"):
+        rows.append([t["param_" + key], t.names[material[key]]])
+    blocks += [Heading(2, t["parameters_heading"]), Table(t["parameters_heading"], [t["quantity"], t["value"]],
+                                                          rows, (3, 2)),
+               Heading(2, t["interp_heading"]), Para(t["interp_text"])]
+    return blocks
+
+
+# ---- 3. the result -----------------------------------------------------------------------
+def _result(c: Content, t: Strings) -> list:
+    blocks = [Heading(1, t["result"], "result"),
+              Heading(2, t["modes_heading"]),
+              Figure(t["modes_heading"], [(f"mode_{m}", t.names[m]) for m in MODES], 3)]
+    gw, gh = c.grid_size
+    grid = [(f"grid_{m}_{i}", "") for m in MODEL_NAMES for i in INTERPOLATIONS]
+    blocks += [Heading(2, t["grid_heading"]),
+               Figure(t["grid_caption"].format(w=gw, h=gh), grid, 3,
+                      row_labels=[t.models[m] for m in MODEL_NAMES],
+                      column_labels=[t.names[i] for i in INTERPOLATIONS])]
+    blocks += [Heading(2, t["terms_heading"]),
+               Figure(t["terms_caption"], [(f"term_{k}", t.names[k]) for k in TERMS], 2)]
+    blocks += _lobe(c, t) + _albedo(c, t) + _compare(c, t) + _probe(c, t)
+    return blocks
+
+
+def _lobe(c: Content, t: Strings) -> list:
+    theta_v = c.lobe["theta_v"]
+    theta_l = c.lobe["theta_l"]
+    mirror = theta_v.index(theta_l)
+    rows = []
+    for label, s in c.lobe["S"].items():
+        k = max(range(len(s)), key=s.__getitem__)  # the first of equal maxima
+        rows.append([t.models.get(label, label), _n(t, s[k], f"lobe.S.{label}[{k}]"),
+                     _n(t, theta_v[k], f"lobe.theta_v[{k}]"), _n(t, s[mirror], f"lobe.S.{label}[{mirror}]")])
+    return [Heading(2, t["lobe_heading"]),
+            Figure(t["lobe_caption"].format(theta_l=t.num(theta_l)), [("lobe", "")], 1),
+            Table(t["lobe_heading"], [t["curve"], t["lobe_peak"], t["lobe_peak_at"], t["lobe_mirror"]], rows,
+                  (3, 2, 2, 2))]
+
+
+def _albedo(c: Content, t: Strings) -> list:
+    theta_v = c.albedo["theta_v"]
+    columns = [theta_v.index(a) for a in ALBEDO_ANGLES]
+    header = [t["curve"]] + [f"θ_V = {t.num(theta_v[k])}°" for k in columns]
+    rows = []
+    for label, a in c.albedo["albedo"].items():
+        rows.append([t.models.get(label, label)] + [_n(t, a[k], f"albedo.albedo.{label}[{k}]") for k in columns])
+    return [Heading(2, t["albedo_heading"]), Figure(t["albedo_caption"], [("albedo", "")], 1),
+            Table(t["albedo_heading"], header, rows, (3,) + (2,) * len(columns))]
+
+
+def _compare(c: Content, t: Strings) -> list:
+    rows = []
+    for key, value in c.compare.items():
+        shown = _n(t, value, f"compare.{key}") if value is not None else t["compare_identical"]
+        rows.append([t["compare_" + key], shown])
+    return [Heading(2, t["compare_heading"]), Figure(t["compare_caption"], [("compare", "")], 1),
+            Table(t["compare_heading"], [t["quantity"], t["value"]], rows, (3, 2))]
+
+
+def _probe(c: Content, t: Strings) -> list:
+    probes = c.probes
+    header = [t["quantity"]] + [f"{i}: {t['probe_reason_' + reason]}" for i, (reason, _) in enumerate(probes, 1)]
+    keys = []
+    for _, record in probes:
+        keys += [k for k in record if k != "formulas" and k not in keys]
+    rows = []
+    for key in keys:
+        row = [t.probe.get(key, key)]
+        for i, (_, record) in enumerate(probes):
+            if key in record:
+                row.append(_n(t, record[key], f"probe[{i}].{key}"))
+            else:
+                row.append(t["probe_miss"] if key != "hit" else t["no"])
+        rows.append(row)
+    return [Heading(2, t["probe_heading"]), Figure(t["probe_caption"], [("probe_marks", "")], 1),
+            Table(t["probe_heading"], header, rows, (2,) + (3,) * len(probes))]
+
+
+# ---- 4. reproducibility --------------------------------------------------------------------
+def _numbers_commands(c: Content) -> str:
+    r = c.request
+    base = "shadelab {cmd}" + (f" {r.scene_path}" if r.scene_path else "") + "".join(
+        f" --set {a}" for a in r.assignments)
+    lines = [base.format(cmd="info") + " --json",
+             base.format(cmd="render") + " -o frame.png --frame-json frame.json"]
+    lines += [base.format(cmd="probe") + f" --pixel {rec['pixel'][0]},{rec['pixel'][1]} --json" for _, rec in c.probes]
+    lines += [base.format(cmd="plot lobe") + " --models all --json",
+              base.format(cmd="plot albedo") + " --models all --json",
+              base.format(cmd="compare") + "".join(f" --set {k}={v}" for k, v in COMPARE_A.items())
+              + "".join(f" --b {k}={v}" for k, v in COMPARE_B.items()) + " -o compare.png --json"]
+    return "\n".join(lines)
+
+
+def _repro(c: Content, t: Strings) -> list:
+    record = c.frame_record
+    summary = {k: v for k, v in record.items() if k != "mesh"}
+    mesh = record["mesh"]
+    versions = [[k, v] for k, v in c.versions.items()]
+    return [
+        Heading(1, t["repro"], "repro"),
+        Table(t["repro_versions"], [t["quantity"], t["value"]], versions, (1, 1)),
+        Heading(2, t["repro_command"]), Code(c.request.command),
+        Heading(2, t["repro_numbers"]), Code(_numbers_commands(c)),
+        Heading(2, t["repro_frame"]), Para(t["repro_frame_text"]),
+        Para(t["repro_mesh"].format(positions=len(mesh["positions"]), triangles=len(mesh["triangles"]),
+                                    polygons=len(mesh["polygons"]))),
+        Code("\n".join(f"{json.dumps(k)}: {json.dumps(v, allow_nan=False)}" for k, v in summary.items())),
+        Attachment("frame.json", json.dumps(record, allow_nan=False).encode("utf-8"), t["repro_frame_attach"]),
+    ]

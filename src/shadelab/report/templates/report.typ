@@ -1,0 +1,85 @@
+// The shadelab report: the blocks come as JSON (sys.inputs.data), the images as files
+// beside this one. Page layout of GOST 7.32-2017: A4, margins left 30 mm, right 15 mm,
+// top and bottom 20 mm, page numbers at the bottom centre, 1.25 cm paragraph indent.
+#let data = json(bytes(sys.inputs.data))
+#let t = data.strings
+
+#set document(title: data.title, author: "shadelab", date: none)
+#set page(paper: "a4", margin: (left: 30mm, right: 15mm, top: 20mm, bottom: 20mm),
+          numbering: "1", number-align: center + bottom)
+#set text(font: "Libertinus Serif", size: 12pt, lang: data.lang, hyphenate: true)
+#set par(justify: true, first-line-indent: (amount: 1.25cm, all: true), leading: 0.75em, spacing: 0.9em)
+#show raw: set text(font: "DejaVu Sans Mono", size: 7pt)
+#show raw.where(block: true): set par(justify: false)
+#show math.equation: set text(font: "New Computer Modern Math")
+#set heading(numbering: "1.1")
+#show heading: set block(above: 1.4em, below: 0.8em)
+#show heading.where(level: 1): set text(size: 14pt)
+#show heading.where(level: 2): set text(size: 12.5pt)
+#set figure(numbering: "1")
+#set figure.caption(separator: [ — ])
+#show figure.where(kind: table): set figure.caption(position: top)
+#show figure.where(kind: table): set align(left)
+#show figure: set block(breakable: true)
+#set table(stroke: 0.5pt + luma(150), inset: (x: 4pt, y: 3pt))
+#show table: set text(size: 9pt)
+#show table: set par(justify: false, first-line-indent: 0pt)
+
+#let inline(segments) = segments.map(s => if s.code { raw(s.text) } else { s.text }).join()
+
+// A block equation, scaled down to the line where it is wider (it could not break).
+#let fitted(body) = layout(size => {
+  let m = measure(body)
+  if m.width > size.width { scale(size.width / m.width * 100%, reflow: true, body) } else { body }
+})
+
+#let images(b) = {
+  let pic(name) = image(name + ".png", width: 100%)
+  if b.row_labels.len() > 0 {
+    let cells = ([],) + b.column_labels.map(c => align(center, text(size: 9pt, c)))
+    for (r, row) in b.row_labels.enumerate() {
+      cells.push(align(horizon, text(size: 9pt, row)))
+      for name in b.images.slice(r * b.columns, (r + 1) * b.columns) { cells.push(pic(name.at(0))) }
+    }
+    grid(columns: (2.6cm,) + (1fr,) * b.columns, gutter: 3pt, ..cells)
+  } else {
+    grid(columns: (1fr,) * b.columns, gutter: 6pt,
+      ..b.images.map(im => {
+        pic(im.at(0))
+        if im.at(1) != "" { align(center, text(size: 9pt, im.at(1))) }
+      }))
+  }
+}
+
+#for b in data.blocks {
+  if b.kind == "title" {
+    align(center, block(below: 1.5em, text(size: 16pt, weight: "bold", b.text)))
+  } else if b.kind == "subtitle" {
+    align(center, block(below: 2em, text(size: 11pt, b.text)))
+    outline(title: t.contents, depth: 2)
+    pagebreak()
+  } else if b.kind == "heading" {
+    heading(level: b.level, b.text)
+  } else if b.kind == "para" {
+    par(inline(b.segments))
+  } else if b.kind == "code" {
+    block(width: 100%, fill: luma(246), inset: 5pt, radius: 2pt, raw(b.text, block: true))
+  } else if b.kind == "table" {
+    figure(kind: table, supplement: t.table, caption: b.caption,
+      table(columns: b.widths.map(w => w * 1fr), table.header(..b.header.map(h => strong(h))),
+            ..b.rows.flatten()))
+  } else if b.kind == "figure" {
+    figure(kind: image, supplement: t.figure, caption: b.caption, images(b))
+  } else if b.kind == "math" {
+    block(above: 1.2em, below: 0.4em, strong(b.title))
+    for eq in b.equations {
+      block(breakable: false, {
+        fitted(math.equation(block: true, eval(eq.at(1), mode: "math")))
+        if eq.at(2) != "" { align(center, text(size: 9.5pt, fill: luma(80), eq.at(2))) }
+      })
+    }
+  } else if b.kind == "attachment" {
+    pdf.attach(b.name, read(b.name, encoding: none), mime-type: "application/json", description: b.label)
+    par(first-line-indent: 0pt, [📎 ] + raw(b.name) + [ — ] + b.label)
+  }
+}
