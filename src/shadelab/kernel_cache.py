@@ -36,8 +36,12 @@ def _numba(name: str):
     return getattr(caching, name, None) or getattr(caching, "_" + name)
 
 
+# Packages that define no kernel the pipeline calls: editing them recompiles nothing.
+NO_KERNELS = ("viewer", "report")
+
+
 def _kernel_sources(root: Path) -> list[Path]:
-    return sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] != "viewer")
+    return sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] not in NO_KERNELS)
 
 
 @functools.lru_cache(maxsize=None)

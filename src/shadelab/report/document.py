@@ -128,14 +128,17 @@ def _task(c: Content, t: Strings) -> list:
 
 # ---- 2. the theory -----------------------------------------------------------------------
 def _equations(eqs, values, t: Strings) -> list:
+    """[(LaTeX lines, typst, note)]: each equation in symbols and, where the scene's
+    values change it, again with them (one aligned typst equation, two MathML lines)."""
     out = []
     for eq in eqs:
-        symbolic = (eq.latex({}, t.num), eq.typst({}, t.num))
-        note = t[eq.note] if eq.note else ""
-        out.append((symbolic[0], symbolic[1], note))
-        with_values = (eq.latex(values, t.num), eq.typst(values, t.num))
-        if with_values != symbolic:
-            out.append((with_values[0], with_values[1], t["with_values"]))
+        latex = [eq.latex({}, t.num)]
+        lhs, rhs = eq.lhs.split("|")[1], eq.rhs.typst({}, t.num)
+        typst = f"{lhs} &= {rhs}"
+        if eq.latex(values, t.num) != latex[0]:
+            latex.append(eq.latex(values, t.num))
+            typst += f" \\ &= {eq.rhs.typst(values, t.num)}"
+        out.append((latex, typst, t[eq.note] if eq.note else ""))
     return out
 
 

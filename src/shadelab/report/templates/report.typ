@@ -30,7 +30,8 @@
 // A block equation, scaled down to the line where it is wider (it could not break).
 #let fitted(body) = layout(size => {
   let m = measure(body)
-  if m.width > size.width { scale(size.width / m.width * 100%, reflow: true, body) } else { body }
+  let shown = if m.width > size.width { scale(size.width / m.width * 100%, reflow: true, body) } else { body }
+  block(width: 100%, above: 0.6em, below: 0.4em, align(center, shown))
 })
 
 #let images(b) = {
@@ -74,8 +75,8 @@
     block(above: 1.2em, below: 0.4em, strong(b.title))
     for eq in b.equations {
       block(breakable: false, {
-        fitted(math.equation(block: true, eval(eq.at(1), mode: "math")))
-        if eq.at(2) != "" { align(center, text(size: 9.5pt, fill: luma(80), eq.at(2))) }
+        fitted(math.equation(block: false, math.display(eval(eq.at(1), mode: "math"))))
+        if eq.at(2) != "" { align(center, block(text(size: 9.5pt, fill: luma(80), eq.at(2)))) }
       })
     }
   } else if b.kind == "attachment" {
