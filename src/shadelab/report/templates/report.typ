@@ -7,8 +7,9 @@
 #set document(title: data.title, author: "shadelab", date: none)
 #set page(paper: "a4", margin: (left: 30mm, right: 15mm, top: 20mm, bottom: 20mm),
           numbering: "1", number-align: center + bottom)
-#set text(font: "Libertinus Serif", size: 12pt, lang: data.lang, hyphenate: true)
-#set par(justify: true, first-line-indent: (amount: 1.25cm, all: true), leading: 0.75em, spacing: 0.9em)
+#set text(font: "Libertinus Serif", size: 12pt, lang: data.lang, hyphenate: true,
+          top-edge: "ascender", bottom-edge: "descender", overhang: false)  // glyph boxes inside the text area
+#set par(justify: true, first-line-indent: (amount: 1.25cm, all: true), leading: 0.45em, spacing: 0.9em)
 #show raw: set text(font: "DejaVu Sans Mono", size: 7pt)
 #show raw.where(block: true): set par(justify: false)
 #show math.equation: set text(font: "New Computer Modern Math")
@@ -54,7 +55,7 @@
 
 #for b in data.blocks {
   if b.kind == "title" {
-    align(center, block(below: 1.5em, text(size: 16pt, weight: "bold", b.text)))
+    align(center, block(below: 1.5em, text(size: 16pt, weight: "bold", hyphenate: false, b.text)))
   } else if b.kind == "subtitle" {
     align(center, block(below: 2em, text(size: 11pt, b.text)))
     outline(title: t.contents, depth: 2)

@@ -1,0 +1,322 @@
+"""``shadelab report``: every number in the report equals what ``info``, ``render
+--frame-json``, ``probe``, ``plot`` and ``compare`` print for the same scene (the HTML's
+tagged numbers and the PDF's text), the PDF's page size and GOST margins measured, the
+HTML opened in headless Chromium with the network blocked, and byte identity of reruns."""
+from __future__ import annotations
+
+import base64
+import json
+import math
+import re
+import shutil
+import subprocess
+import tomllib
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+
+from inprocess import assert_clean, run_main
+
+# A small frame keeps the reports quick; every command below gets the same --set.
+SCENE = ("--set", "render.width=200", "--set", "render.height=150")
+MM = 72.0 / 25.4  # PDF points per millimetre
+A4 = (210 * MM, 297 * MM)
+MARGINS = {"left": 30 * MM, "right": 15 * MM, "top": 20 * MM, "bottom": 20 * MM}
+MINUS = "\u2212"
+
+
+def _report(tmp: Path, name: str, *extra: str) -> bytes:
+    path = tmp / name
+    result = run_main("report", *SCENE, *extra, "-o", str(path))
+    assert_clean(result)
+    assert result.status == 0, result.err
+    return path.read_bytes()
+
+
+def _json(*args: str):
+    result = run_main(*args)
+    assert result.status == 0, result.err
+    return json.loads(result.out)
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory):
+    return tmp_path_factory.mktemp("report")
+
+
+@pytest.fixture(scope="module")
+def html_en(folder):
+    return _report(folder, "report.html").decode("utf-8")
+
+
+@pytest.fixture(scope="module")
+def pdf_ru(folder):
+    return _report(folder, "report.pdf", "--lang", "ru")
+
+
+@pytest.fixture(scope="module")
+def commands(folder):
+    """What the other commands say about the same scene."""
+    frame_json = folder / "frame.json"
+    assert run_main("render", *SCENE, "-o", str(folder / "frame.png"), "--frame-json", str(frame_json)).status == 0
+    scene = tomllib.loads(run_main("scene", *SCENE).out)
+    return {
+        "info": _json("info", *SCENE, "--json"),
+        "frame": json.loads(frame_json.read_text()),
+        "frame_bytes": frame_json.read_bytes(),
+        "scene": scene,
+        "lobe": _json("plot", "lobe", *SCENE, "--models", "all", "--json"),
+        "albedo": _json("plot", "albedo", *SCENE, "--models", "all", "--json"),
+        "compare": _json("compare", *SCENE, "--set", "material.model=phong", "--b", "material.model=blinn_phong",
+                         "-o", str(folder / "cmp.png"), "--json"),
+    }
+
+
+class _Spans(HTMLParser):
+    """Every <span class="num" data-src data-value>text</span>, every img src / a href."""
+
+    def __init__(self):
+        super().__init__()
+        self.nums, self.urls, self._open = [], [], None
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "span" and a.get("class") == "num":
+            self._open = [a["data-src"], json.loads(a["data-value"]), ""]
+        for key in ("src", "href"):
+            if key in a:
+                self.urls.append(a[key])
+
+    def handle_data(self, data):
+        if self._open is not None:
+            self._open[2] += data
+
+    def handle_endtag(self, tag):
+        if tag == "span" and self._open is not None:
+            self.nums.append(tuple(self._open))
+            self._open = None
+
+
+def _spans(html: str) -> _Spans:
+    p = _Spans()
+    p.feed(html)
+    return p
+
+
+def _shown(value, lang: str) -> str:
+    """How the report must write a JSON value (written here independently of strings.py)."""
+    if isinstance(value, bool):
+        return {"en": {True: "yes", False: "no"}, "ru": {True: "да", False: "нет"}}[lang][value]
+    if isinstance(value, list):
+        return "[" + ("; " if lang == "ru" else ", ").join(_shown(v, lang) for v in value) + "]"
+    text = str(value) if isinstance(value, int) else format(value, ".6g")
+    text = text.replace("-", MINUS)
+    return text.replace(".", ",") if lang == "ru" else text
+
+
+def _path(data, path: str):
+    """'S.phong[12]' -> data['S']['phong'][12]."""
+    for part in re.findall(r"[^.\[\]]+|\[\d+\]", path):
+        data = data[int(part[1:-1])] if part.startswith("[") else data[part]
+    return data
+
+
+def _expected(src: str, commands: dict, probes: dict):
+    head, _, rest = src.partition(".")
+    if head == "scene":
+        return commands["scene"][rest.split(".")[0]][rest.split(".")[1]]
+    if head.startswith("probe["):
+        return _path(probes[int(head[6:-1])], rest)
+    return _path(commands[head], rest)
+
+
+def _probe_records(nums) -> dict:
+    """probe --json at each pixel the report probed (its pixel from the report itself)."""
+    out = {}
+    for src, value, _ in nums:
+        m = re.fullmatch(r"probe\[(\d+)\]\.pixel", src)
+        if m:
+            x, y = value
+            out[int(m.group(1))] = _json("probe", *SCENE, "--pixel", f"{x},{y}", "--json")
+    return out
+
+
+def test_every_number_in_the_html_is_the_commands(html_en, commands):
+    nums = _spans(html_en).nums
+    probes = _probe_records(nums)
+    assert len(probes) == 3  # the highlight, a grazing pixel, the cap
+    for src, value, text in nums:
+        expected = _expected(src, commands, probes)
+        assert value == expected, (src, value, expected)
+        assert text == _shown(expected, "en"), (src, text)
+    sources = {src for src, _, _ in nums}
+    assert {f"info.{k}" for k in commands["info"]} <= sources
+    assert {f"compare.{k}" for k, v in commands["compare"].items() if v is not None} <= sources
+    for i, record in probes.items():
+        assert {f"probe[{i}].{k}" for k in record if k != "formulas"} <= sources
+    assert len(nums) > 150
+
+
+def test_the_default_pixels_are_what_they_claim(html_en, commands):
+    nums = _spans(html_en).nums
+    probes = _probe_records(nums)
+    highlight, grazing, cap = (probes[i] for i in range(3))
+    # The highlight's specular luminance is the largest of the three, the grazing pixel's N.V
+    # the smallest, and the cap pixel's normal is the cutting plane's, turned into the world.
+    luma = [0.2126, 0.7152, 0.0722]
+    spec = [sum(c * w for c, w in zip(p["specular"], luma)) for p in (highlight, grazing, cap)]
+    assert spec[0] >= max(spec)
+    assert grazing["n_dot_v"] < 0.25 and grazing["n_dot_l"] > 0
+    A, B, C, _ = commands["scene"]["body"]["plane"]
+    plane = [A, B, C]
+    norm = math.sqrt(sum(c * c for c in plane))
+    model = [[r[i] for i in range(3)] for r in commands["frame"]["model"][:3]]
+    # The kept part holds the base (the origin, where the plane's value is D): the
+    # outward normal points away from it.
+    sign = 1.0 if commands["scene"]["body"]["plane"][3] < 0 else -1.0
+    world = [sum(model[r][c] * sign * plane[c] / norm for c in range(3)) for r in range(3)]
+    length = math.sqrt(sum(w * w for w in world))
+    assert sum(a * b / length for a, b in zip(world, cap["normal"])) == pytest.approx(1.0, abs=1e-4)
+
+
+def test_the_html_attaches_the_frame_record_byte_for_byte(html_en, commands):
+    urls = _spans(html_en).urls
+    records = [u for u in urls if u.startswith("data:application/json;base64,")]
+    assert len(records) == 1
+    assert base64.b64decode(records[0].split(",", 1)[1]) == commands["frame_bytes"]
+
+
+def test_the_html_fetches_nothing(html_en):
+    urls = _spans(html_en).urls
+    assert urls and all(u.startswith("data:") for u in urls), [u[:40] for u in urls if not u.startswith("data:")]
+    assert not re.search(r"(?i)(https?:)?//[a-z0-9.-]+\.[a-z]{2,}/", html_en.replace("http://www.w3.org/1998/Math"
+                                                                                    "/MathML", ""))
+    assert "<script" not in html_en and "<link" not in html_en
+    # MathML for the formulas: H, R, and every model's colour and S at least (2 + 4 x 2)
+    assert html_en.count("<math") >= 10 and "<mfrac>" in html_en
+
+
+def _pdf_text(pdf: bytes) -> str:
+    import io
+
+    from pypdf import PdfReader
+
+    return "".join(page.extract_text() for page in PdfReader(io.BytesIO(pdf)).pages)
+
+
+def _squeezed(text: str) -> str:
+    return re.sub(r"\s+", "", text)
+
+
+def test_every_number_in_the_pdf_is_the_commands(pdf_ru, html_en, commands):
+    """The Russian PDF writes the numbers the HTML tags (the same sources), in Russian."""
+    text = _squeezed(_pdf_text(pdf_ru))
+    nums = _spans(html_en).nums
+    probes = _probe_records(nums)
+    missing = []
+    for src, _, _ in nums:
+        shown = _squeezed(_shown(_expected(src, commands, probes), "ru"))
+        if shown not in text:
+            missing.append((src, shown))
+    assert not missing, missing[:10]
+    # and a value that is not there is found missing: the check can fail
+    assert _squeezed(_shown(commands["info"]["max_deviation"] * 1.001, "ru")) not in text
+
+
+def test_the_pdf_is_russian(pdf_ru):
+    text = _pdf_text(pdf_ru)
+    # typst's hyphen (a break opportunity) extracts as U+00AD where a word was hyphenated
+    # across lines and in some headings: compare without hyphens
+    squeezed = _squeezed(text).replace("\xad", "").replace("-", "")
+    for phrase in ("Модель Кука-Торренса", "Модель Фонга", "Модель Блинна-Фонга", "вектор полупути", "нормаль",
+                   "Ламбертово отражение", "Задание", "Воспроизводимость"):
+        assert _squeezed(phrase).replace("-", "") in squeezed, phrase
+    from shadelab.report.strings import EN
+
+    for key in ("goal", "theory_intro", "interp_text", "certificate_text"):  # no English prose left
+        assert _squeezed(EN[key]).replace("-", "")[:30] not in squeezed, key
+
+
+def test_pdf_pages_are_a4_with_gost_margins(pdf_ru):
+    import io
+
+    import pdfplumber
+
+    with pdfplumber.open(io.BytesIO(pdf_ru)) as pdf:
+        assert len(pdf.pages) >= 5
+        for number, page in enumerate(pdf.pages, 1):
+            assert (float(page.width), float(page.height)) == pytest.approx(A4, abs=0.05)
+            inner = (MARGINS["left"] - 0.5, MARGINS["top"] - 0.5, page.width - MARGINS["right"] + 0.5,
+                     page.height - MARGINS["bottom"] + 0.5)
+            footer = []
+            for ch in page.chars:
+                if ch["text"].isspace():  # a line's trailing space draws nothing
+                    continue
+                box = (ch["x0"], ch["top"], ch["x1"], ch["bottom"])
+                if box[1] >= inner[3]:
+                    footer.append(ch)
+                    continue
+                assert inner[0] <= box[0] and box[2] <= inner[2] and inner[1] <= box[1], (number, ch["text"], box)
+            for im in page.images:
+                box = (im["x0"], im["top"], im["x1"], im["bottom"])
+                assert inner[0] <= box[0] and box[2] <= inner[2] and inner[1] <= box[1] and box[3] <= inner[3], \
+                    (number, box)
+            # the only thing below the text area is the page number, centred in the text width
+            assert "".join(c["text"] for c in footer) == str(number)
+            middle = (min(c["x0"] for c in footer) + max(c["x1"] for c in footer)) / 2
+            assert middle == pytest.approx((MARGINS["left"] + page.width - MARGINS["right"]) / 2, abs=1.0)
+        assert sum(len(p.images) for p in pdf.pages) >= 20
+
+
+def test_bad_output_is_one_error_line(tmp_path):
+    for args, words in ((("-o", str(tmp_path / "r.docx")), ".docx"),
+                        (("-o", str(tmp_path / "nowhere" / "r.pdf")), "no such folder"),
+                        (("--probe", "9999,1", "-o", str(tmp_path / "r.pdf")), "--probe"),
+                        (("--lang", "de", "-o", str(tmp_path / "r.pdf")), "--lang")):
+        result = run_main("report", *SCENE, *args)
+        assert result.status == 2 and len(result.lines) == 1, result.err
+        assert result.lines[0].startswith("shadelab: error: ") and words in result.lines[0], result.err
+    assert list(tmp_path.iterdir()) == []  # nothing written, no temporary left
+
+
+@pytest.mark.slow
+def test_reruns_are_byte_identical(folder, html_en, pdf_ru):
+    """The same command (the report shows it, -o included) gives the same bytes."""
+    assert _report(folder, "report.html").decode("utf-8") == html_en
+    assert _report(folder, "report.pdf", "--lang", "ru") == pdf_ru
+
+
+@pytest.mark.slow
+def test_given_probe_pixels_are_probed(folder):
+    html = _report(folder, "given.html", "--probe", "100,75", "3,3").decode("utf-8")
+    nums = _spans(html).nums
+    pixels = [value for src, value, _ in nums if src.endswith(".pixel")]
+    assert pixels == [[100, 75], [3, 3]]
+    hits = [value for src, value, _ in nums if src.endswith(".hit")]
+    assert hits == [True, False]  # the corner is off the body
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("chromium") is None, reason="Debian's chromium package is not installed")
+def test_html_opens_in_chromium_offline_with_every_image(folder, html_en):
+    """The report, with a script added that counts loaded images (naturalWidth > 0) after
+    the load event, opened with every host unresolvable and a dead proxy."""
+    script = ("<script>addEventListener('load', () => { const i = [...document.images]; const p ="
+              " document.createElement('pre'); p.id = 'loaded'; p.textContent = i.length + ' ' +"
+              " i.filter(x => x.complete && x.naturalWidth > 0).length + ' ' + document.querySelectorAll('math')"
+              ".length; document.body.append(p); });</script>")
+    page = html_en.replace("style-src 'unsafe-inline'", "style-src 'unsafe-inline'; script-src 'unsafe-inline'")
+    page = page.replace("</body>", script + "</body>")
+    path = folder / "chromium.html"
+    path.write_text(page, encoding="utf-8")
+    result = subprocess.run(["chromium", "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                             "--proxy-server=127.0.0.1:9", "--host-resolver-rules=MAP * ~NOTFOUND",
+                             "--virtual-time-budget=10000", "--dump-dom", path.as_uri()],
+                            capture_output=True, text=True, timeout=180)
+    match = re.search(r'<pre id="loaded">(\d+) (\d+) (\d+)</pre>', result.stdout)
+    assert match, result.stderr[-2000:]
+    total, loaded, maths = map(int, match.groups())
+    assert total == html_en.count("<img ") and total >= 20
+    assert loaded == total
+    assert maths == html_en.count("<math ")
