@@ -47,7 +47,7 @@ def _kernel_sources(root: Path) -> list[Path]:
 
 @functools.lru_cache(maxsize=None)
 def sources_stamp(root: Path = PACKAGE_ROOT) -> str:
-    """SHA-256 over the relative path and bytes of every .py under ``root`` but viewer/ and notebook/."""
+    """SHA-256 over the relative path and bytes of every .py under ``root`` but the NO_KERNELS packages."""
     digest = hashlib.sha256()
     for path in _kernel_sources(root):
         digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
