@@ -85,6 +85,9 @@ def _build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("scene", help="print the scene as TOML (the default scene, with --set applied)")
     _scene_args(p)
     add_analysis_commands(sub, _scene_args)  # plot lobe, plot albedo, compare
+    from .grade.command import register as add_grade_commands
+
+    add_grade_commands(sub)  # grade, warmup
     return parser
 
 

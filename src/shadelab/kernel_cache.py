@@ -36,13 +36,18 @@ def _numba(name: str):
     return getattr(caching, name, None) or getattr(caching, "_" + name)
 
 
+# Packages that define no numba kernel and that no kernel calls: an edit there recompiles
+# nothing (the grader, grade/, only calls the Renderer and analysis/factor.py).
+KERNEL_FREE = ("viewer", "grade")
+
+
 def _kernel_sources(root: Path) -> list[Path]:
-    return sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] != "viewer")
+    return sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] not in KERNEL_FREE)
 
 
 @functools.lru_cache(maxsize=None)
 def sources_stamp(root: Path = PACKAGE_ROOT) -> str:
-    """SHA-256 over the relative path and bytes of every .py under ``root`` but viewer/."""
+    """SHA-256 over the relative path and bytes of every .py under ``root`` but KERNEL_FREE's."""
     digest = hashlib.sha256()
     for path in _kernel_sources(root):
         digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
