@@ -72,6 +72,7 @@ _EARLY_FOLDERS: list = []
 def pytest_configure(config):
     config.addinivalue_line("markers", "early(job=f): f(folder) runs in the background from the session's "
                                        "start; the test reads its result from the `early` fixture")
+    config.addinivalue_line("markers", "slow: a long test, left out of the fast subset (-m 'not slow')")
 
 
 def pytest_collection_finish(session):

@@ -11,44 +11,28 @@ from types import SimpleNamespace
 
 import numpy as np
 
-__all__ = ["GLReference", "from_record", "as_drawn"]
+__all__ = ["GLReference", "from_record", "as_drawn", "MISTAKE_FLAGS", "srgb_encode", "face_attributes"]
 
-_VERTEX = """
-#version 330
-uniform mat4 world_from_model;
-uniform mat4 clip_from_world;
-uniform mat3 normal_from_model;
-in vec3 in_position;
-in vec3 in_normal;
-out vec3 p_world;
-out vec3 n_world;
-void main() {
-    vec4 p = world_from_model * vec4(in_position, 1.0);
-    p_world = p.xyz;
-    n_world = normal_from_model * in_normal;
-    gl_Position = clip_from_world * p;
-}
-"""
-
-_FRAGMENT = """
-#version 330
+# The lighting, shared by the vertex shader (Gouraud and flat: lit at the vertices or the
+# polygon's centroid) and the fragment shader (per pixel). ``flags`` injects the known
+# mistakes of the grader's library (shadelab grade), each written here in GLSL on its own:
+# MISTAKE_FLAGS names the bits.
+_LIGHTING = """
 const float PI = 3.14159265358979;
 const float M_MIN = 1e-3;
 const float S_MAX = 1e30;
 uniform vec3 eye, view_dir, light_pos, Ia, Id, Is, ka, kd, ks;
 uniform float shininess, roughness, f0;
-uniform int model, dist, geom, fres, norm_mode, ortho, tonemap;
+uniform int model, dist, geom, fres, norm_mode, ortho, tonemap, flags;
 uniform float exposure_gain;
-in vec3 p_world;
-in vec3 n_world;
-out vec4 colour;
 
 float d_term(float c, float m) {
     if (c <= 0.0) return 0.0;
     float m2 = max(m, M_MIN) * max(m, M_MIN);
     float c2 = c * c;
-    if (dist == 1) { float t = (m2 - 1.0) * c2 + 1.0; return m2 / (PI * t * t); }
-    float k = norm_mode == 1 ? PI : 4.0;
+    float pi = (flags & 16) != 0 ? 1.0 : PI;  // D without its 1/pi
+    if (dist == 1) { float t = (m2 - 1.0) * c2 + 1.0; return m2 / (pi * t * t); }
+    float k = norm_mode == 1 ? pi : 4.0;
     return exp((c2 - 1.0) / (m2 * c2)) / (k * m2 * c2 * c2);
 }
 float g1(float x, float m) {
@@ -63,11 +47,14 @@ float g1(float x, float m) {
 float spec(vec3 n, vec3 l, vec3 v) {
     float nl = dot(n, l);
     if (model == 0) return 0.0;
-    if (model == 1) return pow(max(0.0, dot(2.0 * nl * n - l, v)), shininess);
+    if (model == 1) {  // 64: reflect(l, n) = l - 2 (n.l) n, the reflection reversed
+        vec3 r = (flags & 64) != 0 ? l - 2.0 * nl * n : 2.0 * nl * n - l;
+        return pow(max(0.0, dot(r, v)), shininess);
+    }
     vec3 hs = l + v;
     vec3 h = dot(hs, hs) < 1e-30 ? n : normalize(hs);
     float nh = dot(n, h);
-    if (model == 2) return pow(max(0.0, nh), shininess);
+    if (model == 2) return pow(max(0.0, (flags & 1) != 0 ? dot(n, hs) : nh), shininess);  // H unnormalised
     float nv = dot(n, v);
     if (nv <= 0.0) return 0.0;
     float vh = max(0.0, dot(v, h));
@@ -87,15 +74,75 @@ vec3 tone_map(vec3 x) {  // pipeline/tonemap.py: clamp, Reinhard 2002, Narkowicz
     if (tonemap == 2) return clamp(x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14), 0.0, 1.0);
     return min(x, 1.0);
 }
-void main() {
-    vec3 n = normalize(n_world);
-    vec3 l = normalize(light_pos - p_world);
-    vec3 v = ortho == 1 ? view_dir : normalize(eye - p_world);  // orthographic: V is constant
+vec3 lit(vec3 n_in, vec3 p) {  // tone-mapped colour at world point p with (any length) normal n_in
+    vec3 n = normalize(n_in);
+    if ((flags & 32) != 0) n = -n;  // normals flipped
+    vec3 l = normalize(light_pos - p);
+    if ((flags & 8) != 0) l = -l;  // the light vector reversed
+    vec3 v = ortho == 1 ? view_dir : normalize(eye - p);  // orthographic: V is constant
     float nl = dot(n, l);
-    float s = nl > 0.0 ? spec(n, l, v) : 0.0;
-    colour = vec4(tone_map(ka * Ia + kd * Id * max(0.0, nl) + ks * Is * s), 1.0);
+    float s = (nl > 0.0 || (flags & 4) != 0) ? spec(n, l, v) : 0.0;  // 4: the specular's guard missing
+    float diffuse = (flags & 2) != 0 ? nl : max(0.0, nl);  // 2: max(0, n.l) missing
+    return tone_map(ka * Ia + kd * Id * diffuse + ks * Is * s);
 }
 """
+
+_VERTEX = """
+#version 330
+uniform mat4 world_from_model;
+uniform mat4 clip_from_world;
+uniform mat3 normal_from_model;
+uniform int lighting;  // 0 per pixel, 1 Gouraud (at the vertices), 2 flat (at the polygon's centroid)
+in vec3 in_position;
+in vec3 in_normal;
+in vec3 in_face_normal;
+in vec3 in_face_centroid;
+out vec3 p_world;
+out vec3 n_world;
+out vec3 v_colour;
+""" + _LIGHTING + """
+void main() {
+    vec4 p = world_from_model * vec4(in_position, 1.0);
+    p_world = p.xyz;
+    n_world = normal_from_model * in_normal;
+    v_colour = vec3(0.0);
+    if (lighting == 1) v_colour = lit(n_world, p_world);
+    if (lighting == 2) v_colour = lit(normal_from_model * in_face_normal,
+                                      (world_from_model * vec4(in_face_centroid, 1.0)).xyz);
+    gl_Position = clip_from_world * p;
+}
+"""
+
+_FRAGMENT = """
+#version 330
+uniform int lighting;
+uniform int srgb_count;  // sRGB encodings of the body's colour: 0, 1, or 2 (the mistake)
+in vec3 p_world;
+in vec3 n_world;
+in vec3 v_colour;
+out vec4 colour;
+""" + _LIGHTING + """
+vec3 srgb(vec3 x) {
+    x = clamp(x, 0.0, 1.0);
+    return mix(12.92 * x, 1.055 * pow(x, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), x));
+}
+void main() {
+    vec3 c = lighting == 0 ? lit(n_world, p_world) : v_colour;
+    for (int i = 0; i < srgb_count; ++i) c = srgb(c);
+    colour = vec4(c, 1.0);
+}
+"""
+
+# The mistakes the shaders can inject (``set_frame(..., flags=...)``): their bits.
+MISTAKE_FLAGS = {"h_not_normalised": 1, "n_dot_l_unclamped": 2, "specular_unclamped": 4, "light_reversed": 8,
+                 "ct_without_pi": 16, "normals_flipped": 32, "reflection_reversed": 64}
+
+
+def srgb_encode(x):
+    """IEC 61966-2-1, numpy (the background's encoding, for clearing)."""
+    x = np.clip(np.asarray(x, float), 0.0, 1.0)
+    return np.where(x <= 0.0031308, 12.92 * x, 1.055 * x ** (1 / 2.4) - 0.055)
+
 
 _CODES = {"model": ("lambert", "phong", "blinn_phong", "cook_torrance"), "dist": ("beckmann", "ggx"),
           "geom": ("v_cavity", "smith"), "fres": ("schlick", "schlick_vh", "simple"),
@@ -119,13 +166,19 @@ class GLReference:
         self._size = None
 
     def _bind_mesh(self, mesh):
+        """One vertex per triangle corner: position, normal, and its polygon's normal and
+        centroid (model space; the flat lighting's), from face_attributes."""
         if self._mesh is mesh:
             return
-        vertices = np.hstack([mesh.positions, mesh.normals]).astype("f4")
+        tri = np.asarray(mesh.triangles, np.int64)
+        face_n, face_c = face_attributes(mesh)
+        corners = tri.ravel()
+        per_triangle = np.repeat(np.arange(len(tri)), 3)
+        vertices = np.hstack([np.asarray(mesh.positions, float)[corners], np.asarray(mesh.normals, float)[corners],
+                              face_n[per_triangle], face_c[per_triangle]]).astype("f4")
         vbo = self.ctx.buffer(vertices.tobytes())
-        ibo = self.ctx.buffer(mesh.triangles.astype("i4").tobytes())
-        self._vao = self.ctx.vertex_array(self.program, [(vbo, "3f 3f", "in_position", "in_normal")],
-                                          index_buffer=ibo)
+        self._vao = self.ctx.vertex_array(self.program, [(vbo, "3f 3f 3f 3f", "in_position", "in_normal",
+                                                          "in_face_normal", "in_face_centroid")])
         self._mesh = mesh
 
     def _bind_size(self, width, height):
@@ -137,7 +190,8 @@ class GLReference:
         self._size = (width, height)
 
     def set_frame(self, frame, mesh=None, cull: bool | None = None, tonemap: str | None = None,
-                  exposure: float | None = None):
+                  exposure: float | None = None, flags: int = 0, lighting: str = "phong", srgb_count: int = 0,
+                  front_face: str = "ccw"):
         """Upload the mesh (once) and every uniform of ``frame``: a shadelab Frame (its mesh
         with the normals it interpolates, its culling and tone map), or a frame built from a
         record (from_record) with its mesh and tone given; explicit arguments win."""
@@ -175,6 +229,10 @@ class GLReference:
             p[name].value = float(mat[name])
         p["tonemap"].value = ("clamp", "reinhard", "aces").index(tonemap)
         p["exposure_gain"].value = 2.0 ** exposure
+        p["flags"].value = int(flags)
+        p["lighting"].value = ("phong", "gouraud", "flat").index(lighting)
+        p["srgb_count"].value = int(srgb_count)
+        self.ctx.front_face = front_face
         for uniform, choices in _CODES.items():
             p[uniform].value = choices.index(mat[_MATERIAL_KEY[uniform]])
         self.ctx.enable(moderngl.DEPTH_TEST)
@@ -187,10 +245,39 @@ class GLReference:
         """Draw and read back: the timed part."""
         self._fbo.use()
         self._fbo.clear(*background, 1.0, depth=1.0)
-        self._vao.render()
+        self._vao.render(moderngl_triangles())
         w, h = self._size
         data = self._fbo.read(components=3, alignment=1)
         return np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]  # GL rows start at the bottom
+
+
+def moderngl_triangles():
+    import moderngl
+
+    return moderngl.TRIANGLES
+
+
+def face_attributes(mesh):
+    """(T, 3) per triangle its polygon's unit normal (Newell's method over the polygon's
+    vertices) and centroid (the mean of its vertices), model space: what flat shading
+    lights. A mesh without polygons (``polygons`` and ``triangle_polygon``) uses each
+    triangle as its own polygon."""
+    positions = np.asarray(mesh.positions, float)
+    tri = np.asarray(mesh.triangles, np.int64)
+    polygons = getattr(mesh, "polygons", None)
+    owner = getattr(mesh, "triangle_polygon", None)
+    if polygons is None or owner is None:
+        polygons, owner = [list(t) for t in tri], np.arange(len(tri))
+    normals, centroids = [], []
+    for poly in polygons:
+        p = positions[np.asarray(poly, np.int64)]
+        q = np.roll(p, -1, axis=0)
+        n = np.array([((p[:, 1] - q[:, 1]) * (p[:, 2] + q[:, 2])).sum(), ((p[:, 2] - q[:, 2]) * (p[:, 0] + q[:, 0])).sum(),
+                      ((p[:, 0] - q[:, 0]) * (p[:, 1] + q[:, 1])).sum()])
+        normals.append(n / np.linalg.norm(n))
+        centroids.append(p.mean(axis=0))
+    owner = np.asarray(owner, np.int64)
+    return np.asarray(normals)[owner], np.asarray(centroids)[owner]
 
 
 def _light(light, name):
@@ -201,7 +288,9 @@ def _light(light, name):
 def as_drawn(mesh, normals):
     """``mesh`` with the vertex normals the frame interpolates (Frame.vertex_normals):
     weighted on the side for per-pixel shading, so OpenGL interpolates the same thing."""
-    return SimpleNamespace(positions=mesh.positions, normals=normals, triangles=mesh.triangles)
+    return SimpleNamespace(positions=mesh.positions, normals=normals, triangles=mesh.triangles,
+                           polygons=getattr(mesh, "polygons", None),
+                           triangle_polygon=getattr(mesh, "triangle_polygon", None))
 
 
 def from_record(record: dict):
@@ -215,6 +304,7 @@ def from_record(record: dict):
                             light=record["light"], material=record["material"])
     m = record["mesh"]
     mesh = SimpleNamespace(positions=np.array(m["positions"], float), normals=np.array(m["normals"], float),
-                           triangles=np.array(m["triangles"], np.int64))
+                           triangles=np.array(m["triangles"], np.int64), polygons=m["polygons"],
+                           triangle_polygon=np.array(m["triangle_polygon"], np.int64))
     tone = {"tonemap": record["render"]["tonemap"], "exposure": record["render"]["exposure"]}
     return frame, mesh, tone

@@ -136,6 +136,15 @@ def _specular_unguarded(ctx: Context) -> np.ndarray:
     return _encode(ctx, np.maximum(0.0, nl), s)
 
 
+def _reflection_reversed(ctx: Context) -> np.ndarray:
+    """Phong with r = reflect(l, n) = l - 2 (n.l) n, GLSL's reflect given l instead of -l: -r."""
+    nl, nv = _on_body(ctx, "n_dot_l"), _on_body(ctx, "n_dot_v")
+    lv = np.einsum("ij,ij->i", _on_body(ctx, "L"), _on_body(ctx, "V"))
+    base = lv - 2.0 * nl * nv  # (-r).v
+    s = np.where(nl > 0.0, np.maximum(0.0, np.minimum(base, 1.0)) ** _shininess(ctx), 0.0)
+    return _encode(ctx, np.maximum(0.0, nl), s)
+
+
 def _light_reversed(ctx: Context) -> np.ndarray:
     n, l, v = (_on_body(ctx, k) for k in ("normal", "L", "V"))
     return _encode(ctx, np.maximum(0.0, -_on_body(ctx, "n_dot_l")), _renderer_s(ctx, n, -l, v))
@@ -217,6 +226,12 @@ MISTAKES: tuple[Mistake, ...] = (
             lambda c: c.model in ("phong", "blinn_phong") and _not_gouraud(c), _specular_unguarded),
     Mistake("phong_blinn_swapped", "Phong's R·V used for Blinn-Phong's N·H with the same exponent (or the reverse)",
             lambda c: c.model in ("phong", "blinn_phong"), _other_model),
+    Mistake("phong_exponent_for_blinn", "Phong's exponent used for Blinn-Phong: n where Blinn-Phong needs about 4n "
+            "for the same highlight (the highlight too wide)",
+            lambda c: c.model == "blinn_phong",
+            lambda c: _rendered(c, {"material.shininess": _shininess(c) / 4.0})),
+    Mistake("reflection_reversed", "Phong's reflection vector reversed: reflect(L, N) instead of reflect(−L, N)",
+            lambda c: c.model == "phong" and _not_gouraud(c), _reflection_reversed),
     Mistake("vertex_lighting", "lit at the vertices (Gouraud) instead of per pixel",
             lambda c: c.interpolation != "gouraud", lambda c: _rendered(c, {"render.shading": "gouraud"})),
     Mistake("flat_shading", "flat (one colour per polygon) instead of smooth shading",

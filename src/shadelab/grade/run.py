@@ -28,6 +28,7 @@ class Diagnosis:
 
     ranked: tuple[tuple[str, str, float], ...]
     reference_distance: float
+    tied: tuple[str, ...] = ()  # the names whose variants are the same image as the closest one
 
     @property
     def closest(self) -> tuple[str, str, float] | None:
@@ -72,15 +73,19 @@ def diagnose(reference, submission: np.ndarray) -> Diagnosis:
     submission; a variant the scene cannot tell from the reference (under 0.05 levels
     apart) is left out, as it names nothing."""
     ref_d = forgiving_distance(reference.image, submission)
-    ranked = []
-    for name, image in reference.variants().items():
+    ranked, images = [], reference.variants()
+    for name, image in images.items():
         if image.shape != submission.shape:
             continue
-        if forgiving_distance(reference.image, image) < 0.05:
+        if forgiving_distance(reference.image, image) < VISIBLE:
             continue
         ranked.append((name, mistake_named(name).title, forgiving_distance(image, submission)))
     ranked.sort(key=lambda r: r[2])
-    return Diagnosis(tuple(ranked), ref_d)
+    tied = tuple(n for n, _, _ in ranked[1:] if np.array_equal(images[n], images[ranked[0][0]])) if ranked else ()
+    return Diagnosis(tuple(ranked), ref_d, tied)
+
+
+VISIBLE = 0.01  # levels: a variant closer than this to the reference is not a mistake this scene can show
 
 
 def _fmt(x: float) -> str:
@@ -118,6 +123,8 @@ def _image_test(spec: TestSpec, folder: Path, maker: ReferenceMaker, keep_images
             name, title, d = diagnosis.closest
             values["closest_mistake"] = name
             values["closest_mistake_distance"] = d
+            if diagnosis.tied:
+                title += " (this scene draws exactly the same image for " + ", ".join(diagnosis.tied) + ")"
             lines.append(f"Closest known mistake: {title} [{name}], {_fmt(d)} levels from your image "
                          f"(the correct image is {_fmt(diagnosis.reference_distance)} levels from it; mean "
                          "level difference, a one-pixel shift forgiven).")

@@ -1,0 +1,218 @@
+"""The grader's corpus: known mistakes rendered by the INDEPENDENT OpenGL replay
+(gl_reference.py, the mistakes injected in its GLSL or in what it draws), never by the
+code under test, and diagnosed by shadelab's grader (shadelab.grade). Shared by
+tests/test_grade_corpus.py and benchmarks/grade_corpus.py.
+
+Each scene is lit from the side, so that part of the visible body is unlit (where a
+missing max(0, N.L), a reversed light or flipped normals show), sRGB-encoded (so that
+sRGB missing is a mistake there), and drawn per pixel.
+"""
+from __future__ import annotations
+
+import json
+import math
+from types import SimpleNamespace
+
+import numpy as np
+
+from gl_reference import MISTAKE_FLAGS, from_record, srgb_encode
+
+from shadelab import Scene
+from shadelab.linalg import orthographic, perspective, translate
+from shadelab.pipeline.frame_record import frame_record
+
+SIZE = {"render.width": 200, "render.height": 150}
+
+_BASE = {**SIZE, "render.srgb": True, "render.shading": "phong", "camera.distance": 4.2,
+         "material.ambient": [0.35, 0.35, 0.35]}  # the unlit side above black: its changes show
+
+SCENES = [  # (id, changes to the default scene); each shows at least 12 of the mistakes
+    ("blinn-red-side", {"material.model": "blinn_phong", "material.preset": "plastic_red", "material.shininess": 8.0,
+                        "light.position": [3.0, 1.0, 1.0]}),
+    ("blinn-white-left", {"material.model": "blinn_phong", "material.preset": "plastic_white",
+                          "material.shininess": 8.0, "light.position": [-2.5, 2.0, 0.5],
+                          "object.rotation": [-60.0, -20.0, -30.0]}),
+    ("blinn-cyan-ortho-behind", {"material.model": "blinn_phong", "material.preset": "plastic_cyan",
+                                 "material.shininess": 3.0, "camera.projection": "orthographic",
+                                 "light.position": [2.5, -1.5, -0.5], "object.rotation": [-50.0, -10.0, 120.0]}),
+    ("phong-red-side", {"material.model": "phong", "material.preset": "plastic_red", "material.shininess": 6.0,
+                        "light.position": [3.0, 1.5, 0.5]}),
+    ("phong-copper-tilted", {"material.model": "phong", "material.preset": "copper", "material.shininess": 20.0,
+                             "light.position": [-2.0, 0.5, 2.5], "object.rotation": [-100.0, 30.0, 10.0]}),
+    ("phong-white-wide", {"material.model": "phong", "material.preset": "plastic_white", "material.shininess": 5.0,
+                          "body.a": 1.4, "body.b": 0.5, "light.position": [0.5, 3.0, 0.5],
+                          "object.rotation": [-80.0, 0.0, 30.0]}),
+    ("ct-gold-ggx", {"material.model": "cook_torrance", "material.preset": "gold", "material.distribution": "ggx",
+                     "light.position": [2.5, 2.0, 1.5]}),
+    ("ct-silver-physical", {"material.model": "cook_torrance", "material.preset": "silver",
+                            "material.normalization": "physical", "light.position": [-2.5, 1.5, 1.5],
+                            "object.rotation": [-65.0, 15.0, -40.0]}),
+    ("ct-copper-ggx-smith", {"material.model": "cook_torrance", "material.preset": "copper",
+                             "material.distribution": "ggx", "material.geometry": "smith",
+                             "material.fresnel": "schlick_vh", "light.position": [3.0, -1.0, 2.0],
+                             "object.rotation": [-40.0, -20.0, 80.0]}),
+    ("ct-brass-physical-ortho", {"material.model": "cook_torrance", "material.preset": "brass",
+                                 "material.normalization": "physical", "material.distribution": "ggx",
+                                 "camera.projection": "orthographic", "light.position": [-2.0, -0.5, 2.5],
+                                 "object.rotation": [-75.0, 5.0, 160.0]}),
+]
+
+
+def scene_of(changes: dict) -> Scene:
+    scene = Scene.default().updated(changes)  # the preset first, then the base's overrides
+    return scene.updated(_BASE)
+
+
+# ---- the other side of the cut, built here from the cone's formulas ---------------------
+def apex_piece_independent(scene: Scene, angles: np.ndarray):
+    """The piece of the cone on the apex's side of the cut, from the body's formulas alone:
+    T(t) = P + mu (B(t) - P), mu = g(P) / (g(P) - g(B)); side normals (cos t / a, sin t / b,
+    1 / h) normalised, the apex's normal zero (interpolation along the generatrices), the
+    cut face's outward normal pointing away from the apex. Triangles counter-clockwise
+    from outside."""
+    a, b, h = scene["body.a"], scene["body.b"], scene["body.height"]
+    A, B, C, D = scene["body.plane"]
+    t = np.asarray(angles, float)
+    base = np.stack([a * np.cos(t), b * np.sin(t), np.zeros_like(t)], axis=1)
+    apex = np.array([0.0, 0.0, h])
+    g = lambda x: x @ np.array([A, B, C]) + D  # noqa: E731
+    mu = g(apex) / (g(apex) - g(base))
+    top = apex + mu[:, None] * (base - apex)
+    side_n = np.stack([np.cos(t) / a, np.sin(t) / b, np.full_like(t, 1.0 / h)], axis=1)
+    side_n /= np.linalg.norm(side_n, axis=1, keepdims=True)
+    plane_n = np.array([A, B, C]) / np.linalg.norm([A, B, C])
+    cap_n = plane_n if np.dot(plane_n, top.mean(axis=0) - apex) > 0 else -plane_n  # away from the apex
+    n = len(t)
+    positions = np.concatenate([top, top, np.repeat(apex[None], n, axis=0)])
+    normals = np.concatenate([np.repeat(cap_n[None], n, axis=0), side_n, np.zeros((n, 3))])
+    tris, owner = [], []
+    for i in range(1, n - 1):
+        tris.append((0, i, i + 1))
+        owner.append(0)
+    for i in range(n):
+        tris.append((2 * n + i, n + i, n + (i + 1) % n))
+        owner.append(1 + i)
+    tris = np.array(tris)
+    p = positions[tris]
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    outward = np.where(np.array(owner)[:, None] == 0, cap_n, p.mean(axis=1) - p.mean(axis=(0, 1)))
+    flip = np.einsum("ij,ij->i", cross, outward) < 0
+    tris[flip] = tris[flip][:, ::-1]
+    polygons = [list(range(n))] + [list(tri) for tri in tris[n - 2:]]
+    return SimpleNamespace(positions=positions, normals=normals, triangles=tris, polygons=polygons,
+                           triangle_polygon=np.array(owner))
+
+
+def _recentred(frame, record: dict, scene: Scene, body_centre: np.ndarray, mesh) -> None:
+    """The frame turned about ``mesh``'s bounding-box centre (what shadelab does for any
+    mesh drawn in place of the body), with a depth range wide enough for it."""
+    placed = frame.world_from_model @ translate(body_centre)
+    centre = 0.5 * (mesh.positions.min(axis=0) + mesh.positions.max(axis=0))
+    frame.world_from_model = placed @ translate(-centre)
+    cam = record["camera"]
+    d = cam["distance"]
+    near, far = d * 0.05, d * 4.0
+    aspect = record["width"] / record["height"]
+    if cam["projection"] == "perspective":
+        proj = perspective(cam["fov"], aspect, near, far)
+    else:
+        half_h = d * math.tan(math.radians(cam["fov"]) / 2.0)
+        proj = orthographic(-half_h * aspect, half_h * aspect, -half_h, half_h, near, far)
+    frame.clip_from_world = proj @ frame.view_from_world
+
+
+def gl_image(gl, renderer, scene: Scene, mistake: str | None) -> np.ndarray:
+    """The scene drawn by OpenGL from shadelab's frame record, with ``mistake`` made (None:
+    correctly)."""
+    if mistake == "tessellation_too_coarse":
+        renderer.render(scene)
+        n = renderer.mesh.segments
+        renderer.render(scene.updated({"tessellation.segments": max(3, n // 4)}))
+    else:
+        renderer.render(scene)
+    record = json.loads(json.dumps(frame_record(renderer.frame)))
+    frame, mesh, tone = from_record(record)
+    srgb = bool(scene["render.srgb"])
+    bg = np.asarray(scene["render.background"], float)
+    options = dict(tone, srgb_count=int(srgb))
+    clear = srgb_encode(bg) if srgb else bg
+    if mistake in MISTAKE_FLAGS:
+        options["flags"] = MISTAKE_FLAGS[mistake]
+    elif mistake == "phong_blinn_swapped":
+        frame.material = dict(frame.material, model="blinn_phong" if frame.material["model"] == "phong" else "phong")
+    elif mistake == "phong_exponent_for_blinn":
+        frame.material = dict(frame.material, shininess=frame.material["shininess"] / 4.0)
+    elif mistake == "ct_other_normalisation":
+        other = "text" if frame.material["normalization"] == "physical" else "physical"
+        frame.material = dict(frame.material, normalization=other)
+    elif mistake == "vertex_lighting":
+        options["lighting"] = "gouraud"
+    elif mistake == "flat_shading":
+        options["lighting"] = "flat"
+    elif mistake == "srgb_missing":
+        options["srgb_count"], clear = 0, bg
+    elif mistake == "srgb_twice":
+        options["srgb_count"] = int(srgb) + 1
+    elif mistake == "back_faces_drawn":
+        options["front_face"] = "cw"
+    elif mistake == "other_side_kept":
+        from shadelab.solid import body_of
+
+        mesh = apex_piece_independent(scene, renderer.mesh.angles)
+        _recentred(frame, record, scene, body_of(scene).centre(), mesh)
+    elif mistake not in (None, "tessellation_too_coarse"):
+        raise KeyError(mistake)
+    gl.set_frame(frame, mesh, **options)
+    return gl.draw(clear).copy()
+
+
+def _measures(reference, image, regions) -> dict:
+    from shadelab.grade.measure import measure
+
+    return {metric: measure(metric, reference, image, regions, level) for metric, level in
+            (("flip", 4), ("ciede2000", 4), ("share_beyond", 8), ("rms", 4))}
+
+
+def right(case: dict) -> bool:
+    """The injected mistake named first, or drawn by this scene as exactly the same image
+    as the one named first (the grader then names both)."""
+    return case["named"] == case["mistake"] or case["mistake"] in case["tied"]
+
+
+def run_corpus(gl, scene_ids=None):
+    """[{scene, mistake, named, distance, runner_up, failed}] for every mistake the grader
+    applies to each scene, and [{scene, passed, values}] for the correct GL renders, graded
+    under every metric at the example rubric's thresholds."""
+    from shadelab.grade.measure import regions_of
+    from shadelab.grade.reference import ReferenceMaker
+    from shadelab.grade.run import diagnose
+
+    maker = ReferenceMaker()
+    renderer = maker.renderer
+    cases, correct = [], []
+    for sid, changes in SCENES:
+        if scene_ids is not None and sid not in scene_ids:
+            continue
+        scene = scene_of(changes)
+        ref = maker.reference(scene, scene["render.width"], scene["render.height"])
+        regions = regions_of(ref.mask)
+        good = gl_image(gl, renderer, scene, None)
+        values = _measures(ref.image, good, regions)
+        ok = all(m.inside <= THRESHOLDS[k] and m.outside <= THRESHOLDS[k] for k, m in values.items())
+        correct.append({"scene": sid, "passed": ok,
+                        "values": {k: (m.inside, m.outside) for k, m in values.items()}})
+        for name in ref.variants():
+            image = gl_image(gl, renderer, scene, name)
+            diagnosis = diagnose(ref, image)
+            named = diagnosis.closest
+            cases.append({"scene": sid, "mistake": name, "named": named[0] if named else None,
+                          "tied": diagnosis.tied,
+                          "distance": named[2] if named else None,
+                          "runner_up": diagnosis.ranked[1][:3:2] if len(diagnosis.ranked) > 1 else None,
+                          "failed": any(m.inside > THRESHOLDS[k] or m.outside > THRESHOLDS[k]
+                                        for k, m in _measures(ref.image, image, regions).items())})
+    return cases, correct
+
+
+# The example rubric's thresholds (examples/grading/rubric.toml), share_beyond at 8 levels.
+THRESHOLDS = {"flip": 0.05, "ciede2000": 2.0, "share_beyond": 0.01, "rms": 4.0}
