@@ -88,6 +88,9 @@ def _build_parser() -> argparse.ArgumentParser:
     from .report.cli import register as add_report_command
 
     add_report_command(sub, _scene_args)  # report
+    from .grade.command import register as add_grade_commands
+
+    add_grade_commands(sub)  # grade, warmup
     return parser
 
 
