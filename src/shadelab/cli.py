@@ -6,12 +6,14 @@ import errno
 import json
 import os
 import re
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from .cli_analysis import add_commands as add_analysis_commands
 from .console import StdoutFailed as _StdoutFailed, write_stdout as _out
-from .errors import SceneError, one_line, quote
+from .errors import SceneError, error_line, one_line, quote
 from .scene import Scene, apply_assignments
 
 __all__ = ["main"]
@@ -29,7 +31,7 @@ class _Parser(argparse.ArgumentParser):
     """argparse, but a usage error is one line and exit status 2, like every user error."""
 
     def error(self, message: str):  # noqa: D401 - argparse's hook
-        _err(f"shadelab: error: {_short(message)} (see 'shadelab --help')")
+        _err(error_line("shadelab: error: ", f"{_short(message)} (see 'shadelab --help')"))
         raise SystemExit(2)
 
     def _print_message(self, message, file=None):  # --help and --version go through _out
@@ -46,7 +48,9 @@ def _scene_args(p: argparse.ArgumentParser) -> None:
 
 
 def _load_scene(args) -> Scene:
-    scene = Scene.load(args.scene) if args.scene else Scene.default()
+    if args.scene == "":
+        raise SceneError('scene file "": the path is empty; give a file name, or leave SCENE out for the default')
+    scene = Scene.load(args.scene) if args.scene is not None else Scene.default()
     return apply_assignments(scene, args.assignments)
 
 
@@ -92,6 +96,9 @@ def _cmd_mesh(args) -> None:
     from .geometry import MeshForm, PbrMaterial, export_mesh
     from .solid import mesh_of
 
+    from .files import check_targets
+
+    check_targets([("-o", args.output)], [("the scene file", args.scene)])
     scene = _load_scene(args)
     export_mesh(mesh_of(scene), args.output, MeshForm(closed=args.closed, polygons=args.polygons),
                 PbrMaterial.from_scene(scene))
@@ -128,7 +135,7 @@ def _cmd_scene(args) -> None:
 
 
 def _cmd_render(args) -> None:
-    from .files import same_file, write_files
+    from .files import check_targets, write_files
     from .image_io import encode_png
     from .pipeline.frame_record import frame_record
     from .pipeline.renderer import Renderer
@@ -139,13 +146,7 @@ def _cmd_render(args) -> None:
     if kind not in (".png", ".npz"):
         raise SceneError(f"output {quote(args.output)}: unknown extension {quote(out.suffix)}; "
                          "allowed are .png (the image), .npz (the float buffers)")
-    if args.frame_json and same_file(args.output, args.frame_json):
-        raise SceneError(f"--frame-json {quote(args.frame_json)}: is the same file as -o {quote(args.output)}; "
-                         "the image and the frame record need a file each")
-    for path in filter(None, (args.output, args.frame_json)):
-        folder = Path(path).parent
-        if not folder.is_dir():
-            raise SceneError(f"output {quote(path)}: no such folder {quote(os.fsdecode(folder))}")
+    check_targets([("-o", args.output), ("--frame-json", args.frame_json)], [("the scene file", args.scene)])
     scene = _load_scene(args)
     renderer = Renderer()
     if kind == ".npz":
@@ -182,7 +183,10 @@ def _cmd_probe(args) -> None:
 def _cmd_view(args) -> int:
     from .viewer.app import prepare_process, run_viewer  # the only place the command line touches Qt
 
+    from .files import check_targets
+
     prepare_process()  # before anything could start numba's threads
+    check_targets([("--screenshot", args.screenshot)], [("the scene file", args.scene)])
     scene = _load_scene(args)
 
     return run_viewer(scene, scene_path=args.scene, screenshot=args.screenshot)
@@ -193,7 +197,11 @@ _COMMANDS = {"probe": _cmd_probe, "mesh": _cmd_mesh, "info": _cmd_info, "scene":
 
 def _err(line: str) -> None:
     try:
-        sys.stderr.write(line + "\n")
+        try:
+            sys.stderr.write(line + "\n")
+        except UnicodeEncodeError:  # PYTHONIOENCODING=ascii:strict: the line with backslash escapes
+            encoding = getattr(sys.stderr, "encoding", None) or "ascii"
+            sys.stderr.write((line + "\n").encode(encoding, "backslashreplace").decode(encoding, "replace"))
         sys.stderr.flush()
     except (OSError, ValueError, AttributeError):  # no stderr either: the status says it
         pass
@@ -210,15 +218,32 @@ def _quiet_stdout() -> None:
         pass
 
 
+def _interrupted(signum, frame):
+    """Ctrl-C: KeyboardInterrupt once (the cleanup runs); a second Ctrl-C while that runs,
+    or while the interpreter shuts down, is ignored rather than printed as a traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, _interrupted) if in_main_thread else None
+    try:
+        return _main(argv)
+    finally:
+        if previous is not None and signal.getsignal(signal.SIGINT) is _interrupted:
+            signal.signal(signal.SIGINT, previous)  # not interrupted: the caller's handler back
+
+
+def _main(argv: list[str]) -> int:
     try:
         args = _build_parser().parse_args(argv or ["view"])
         if hasattr(args, "handler"):  # the instruments (cli_analysis)
             return args.handler(args, _load_scene) or 0
         return _COMMANDS[args.command](args) or 0
     except SceneError as e:
-        _err(f"shadelab: error: {one_line(str(e))}")
+        _err(error_line("shadelab: error: ", str(e)))
         return 2
     except _StdoutFailed as e:
         _quiet_stdout()

@@ -10,7 +10,7 @@ import math
 from pathlib import Path
 
 from .console import write_stdout  # a full or closed stdout is one error line, a broken pipe quiet
-from .errors import SceneError
+from .errors import SceneError, quote
 from .scene import parse_assignment
 
 __all__ = ["add_commands"]
@@ -70,10 +70,12 @@ def _emit(args, payload: dict, figure) -> None:
 
 def _check_output(args) -> None:
     from .analysis.plots import FIGURE_FORMATS
+    from .files import check_targets
 
+    check_targets([("-o", args.output)], [("the scene file", args.scene)])
     if args.output and Path(args.output).suffix.lower() not in FIGURE_FORMATS:
-        raise SceneError(f"output {args.output!r}: unknown extension {Path(args.output).suffix!r}; allowed are "
-                         + ", ".join(FIGURE_FORMATS))
+        raise SceneError(f"output {quote(args.output)}: unknown extension {quote(Path(args.output).suffix)}; "
+                         "allowed are " + ", ".join(FIGURE_FORMATS))
 
 
 def _cmd_lobe(args, load_scene) -> None:
@@ -111,7 +113,7 @@ def _b_scene(scene_a, assignments):
         try:
             name, value = parse_assignment(text)
         except SceneError:
-            raise SceneError(f"--b {text!r}: expected section.key=value") from None
+            raise SceneError(f"--b {quote(text)}: expected section.key=value") from None
         changes[name] = value
     for name in ("render.width", "render.height"):
         if name in changes:

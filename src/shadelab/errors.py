@@ -2,9 +2,10 @@
 a user's value is shown in its message: on one line, and short."""
 from __future__ import annotations
 
-__all__ = ["SceneError", "quote", "one_line", "QUOTE_LIMIT"]
+__all__ = ["SceneError", "quote", "one_line", "shorten", "error_line", "QUOTE_LIMIT", "LINE_LIMIT"]
 
 QUOTE_LIMIT = 80  # characters of a value an error line shows; a 1M-element list is not echoed whole
+LINE_LIMIT = 200  # characters of a whole error line, whatever it quotes (several values, a long path)
 
 
 class SceneError(ValueError):
@@ -19,10 +20,26 @@ def one_line(text: str) -> str:
     return "".join(c if c.isprintable() else c.encode("unicode_escape").decode("ascii") for c in text)
 
 
+def shorten(shown: str, limit: int, length: int | None = None) -> str:
+    """``shown`` cut in the middle to about ``limit`` characters, saying how long it was
+    (``length``: the original's length, where ``shown`` is its escaped form): both ends of
+    a value tell more than its start alone (a path's file name, a list's last element)."""
+    if len(shown) <= limit:
+        return shown
+    said = f"…({length if length is not None else len(shown):,} characters)…"
+    keep = max(2, limit - len(said))
+    head = (keep + 1) // 2
+    return shown[:head] + said + shown[len(shown) - (keep - head):]
+
+
 def quote(text: str, limit: int = QUOTE_LIMIT, marks: str = '"') -> str:
-    """``text`` in quotes, escaped to one line, cut to about ``limit`` characters with the
-    length said where it was cut."""
-    shown = one_line(str(text))
-    if len(shown) > limit:
-        shown = f"{shown[:limit - 1]}…({len(text):,} characters)"
-    return f"{marks}{shown}{marks}"
+    """``text`` in quotes, escaped to one line, cut in the middle to about ``limit``
+    characters with the length said where it was cut."""
+    text = str(text)
+    return f"{marks}{shorten(one_line(text), limit, len(text))}{marks}"
+
+
+def error_line(prefix: str, message: str) -> str:
+    """``prefix`` + the message on one line and under about LINE_LIMIT characters: the
+    last guard, for a message that quotes several long values or a long path."""
+    return shorten(prefix + one_line(message), LINE_LIMIT)

@@ -51,6 +51,13 @@ def probe_record(buffers: dict, image: np.ndarray, material: dict, x: int, y: in
     """The probe at pixel (x, y): ``hit`` false (and nothing else) off the body; else every
     buffer value, R = 2(n.l)n - l, theta_l/v/h/d in degrees, colour_8bit (the image's
     pixel) and the formulas of the material's model."""
+    height, width = buffers["mask"].shape
+    if isinstance(x, bool) or isinstance(y, bool) or not (isinstance(x, (int, np.integer))
+                                                          and isinstance(y, (int, np.integer))) \
+            or not (0 <= x < width and 0 <= y < height):  # -1 would index from the far edge
+        raise SceneError(f"pixel ({quote(repr(x), marks='')}, {quote(repr(y), marks='')}): must be integers with "
+                         f"0 <= x < {width} and 0 <= y < {height}")
+    x, y = int(x), int(y)
     record = {"pixel": [x, y], "hit": bool(buffers["mask"][y, x])}
     if not record["hit"]:
         return record

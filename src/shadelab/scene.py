@@ -14,24 +14,27 @@ from types import MappingProxyType
 from typing import Any, Callable, Iterable, Mapping
 
 from .errors import SceneError, quote
+from .limits import LENGTH_MAX, LENGTH_MIN, MAX_PROPORTION, fmt as _fmt, proportion_excess
 from .geometry.tessellate import MAX_SEGMENTS
 from .scene_io import parse_assignment, read_scene_file
 from .shading.presets import PRESET_KEYS, PRESETS
 from .values import show as _show, validate as _validate_key
 
-__all__ = ["Scene", "SceneError", "SCHEMA", "LIMITS", "Key", "Limit", "parse_assignment"]
+__all__ = ["Scene", "SceneError", "SCHEMA", "LIMITS", "Key", "Limit", "parse_assignment", "frame_size", "check_tile"]
 
 MAX_SIZE = 16384  # render.width / render.height upper bound, pixels
 MAX_SAMPLES = 1 << 28  # width x height x ssaa^2: 1 GiB of float32 depth, drawn in tiles
-# Every length a scene gives (body sizes, scale, distance, positions) lies within these:
-# world sizes then stay within 1e-60..1e60, so every product a frame needs (areas,
-# volumes, squared distances, depth-range terms: at most fourth powers) is a normal double.
-LENGTH_MIN, LENGTH_MAX = 1e-30, 1e30
-# A body whose largest size is more than this times its smallest is a needle or a sheet:
-# at 1e6 : 1 its thin side is 1/60 pixel when its long side fills a 16384-pixel frame,
-# and near 1e12 : 1 the convexity check of its double-precision vertices fails.
-MAX_PROPORTION = 1e6
+# LENGTH_MIN, LENGTH_MAX, MAX_PROPORTION: see limits.py (the body class checks them too).
 INTENSITY_MAX = 1e30  # light intensities: any larger saturates every pixel just the same
+# Derived limits, so that every valid scene draws finite numbers. The float buffers
+# (pipeline/buffers.py) hold world positions, depths and the lit colour in float32, whose
+# largest number is 3.4e38: the body's world size (object.scale x its largest size) stays
+# within WORLD_MAX (with translations and distances up to 1e30, every world coordinate is
+# then under 3e30), and the lit colour, ka Ia + kd Id + ks Is S with S capped at
+# shading.models.S_MAX = 1e30, within COLOUR_MAX.
+WORLD_MAX = 1e30
+COLOUR_MAX = 1e38
+S_MAX = 1e30  # shading.models.S_MAX (not imported: the scene does not load numba); a test ties them
 
 
 @dataclass(frozen=True)
@@ -82,10 +85,6 @@ class Key:
         return what + (" " + " and ".join(parts) if parts else "")
 
 
-def _fmt(x: float) -> str:
-    return str(int(x)) if float(x).is_integer() and abs(x) < 1e15 else repr(float(x)).replace("e+", "e")
-
-
 @dataclass(frozen=True)
 class Limit:
     """A rule over several keys, checked wherever a scene is made, like a key's range."""
@@ -96,11 +95,7 @@ class Limit:
 
 
 def _proportions(values: Mapping[str, Any]) -> str | None:
-    sizes = [values[k] for k in ("body.a", "body.b", "body.height")]
-    if max(sizes) <= MAX_PROPORTION * min(sizes):
-        return None
-    return (f"body.a, body.b, body.height = {', '.join(_fmt(x) for x in sizes)}: the largest may be at most "
-            f"{_fmt(MAX_PROPORTION)} times the smallest (a thinner needle or sheet cannot be shown)")
+    return proportion_excess(*(values[k] for k in ("body.a", "body.b", "body.height")))
 
 
 def _samples(values: Mapping[str, Any]) -> str | None:
@@ -109,6 +104,36 @@ def _samples(values: Mapping[str, Any]) -> str | None:
         return None
     return (f"render.width x render.height x render.ssaa^2 = {w} x {h} x {k}^2 = {w * h * k * k:,} samples: "
             f"at most {MAX_SAMPLES:,} (2^28) are allowed")
+
+
+def _world_size(values: Mapping[str, Any]) -> str | None:
+    s, size = values["object.scale"], max(values[k] for k in ("body.a", "body.b", "body.height"))
+    if s * size <= WORLD_MAX:
+        return None
+    return (f"object.scale x the body's largest size (body.a, body.b, body.height) = {_fmt(s)} x {_fmt(size)} = "
+            f"{_fmt(s * size)}: at most {_fmt(WORLD_MAX)} (the float buffers hold world lengths in float32)")
+
+
+def _reflectance(values: Mapping[str, Any], leaf: str) -> tuple:
+    """material.<leaf> as the frame will use it: given, else the preset's, else the default."""
+    given = values.get(f"material.{leaf}")
+    if given is not None:
+        return given
+    return tuple(PRESETS.get(values["material.preset"], {}).get(leaf, SCHEMA[f"material.{leaf}"].default))
+
+
+def _lit_colour(values: Mapping[str, Any]) -> str | None:
+    light = {k: values[f"light.{k}"] for k in ("ambient", "diffuse", "specular")}
+    k = {leaf: _reflectance(values, leaf) for leaf in ("ambient", "diffuse", "specular")}
+    for c in range(3):
+        specular = light["specular"][c] * k["specular"][c] * S_MAX
+        total = light["ambient"][c] * k["ambient"][c] + light["diffuse"][c] * k["diffuse"][c] + specular
+        if total > COLOUR_MAX:
+            return (f"light.specular x material.specular x the largest S ({_fmt(S_MAX)}) = "
+                    f"{_fmt(light['specular'][c])} x {_fmt(k['specular'][c])} x {_fmt(S_MAX)} (channel {'RGB'[c]}) "
+                    f"with the ambient and diffuse terms = {total:.3g}: the lit colour may be at most "
+                    f"{_fmt(COLOUR_MAX)} (the colour buffer is float32; any colour over 1 saturates alike)")
+    return None
 
 
 _MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
@@ -196,6 +221,11 @@ LIMITS: tuple[Limit, ...] = (
           f"the largest of a, b, height <= {_fmt(MAX_PROPORTION)} x the smallest", _proportions),
     Limit(("render.width", "render.height", "render.ssaa"),
           f"width x height x ssaa^2 <= {MAX_SAMPLES} (2^28) samples", _samples),
+    Limit(("object.scale", "body.a", "body.b", "body.height"),
+          f"scale x the largest of a, b, height <= {_fmt(WORLD_MAX)}", _world_size),
+    Limit(("light.ambient", "light.diffuse", "light.specular", "material.ambient", "material.diffuse",
+           "material.specular"),
+          f"per channel, Ia ka + Id kd + Is ks x {_fmt(S_MAX)} (the largest S) <= {_fmt(COLOUR_MAX)}", _lit_colour),
 )
 
 
@@ -231,7 +261,10 @@ def _checked(flat: Mapping[Any, Any], check_body: bool) -> dict[str, Any]:
         key = SCHEMA.get(name) if isinstance(name, str) else None
         if key is None:
             raise _unknown(name)
-        if value is None:
+        if value is None:  # None removes an optional key; the others cannot be removed
+            if not key.optional:
+                raise SceneError(f"{name} cannot be removed (None): it is not optional; "
+                                 f"give {key.allowed()}")
             continue
         values[name] = _validate_key(key, value)
     for name, key in SCHEMA.items():
@@ -428,6 +461,50 @@ def _toml_value(v: Any) -> str:
     return tomlkit.item(list(v) if isinstance(v, tuple) else v).as_string()
 
 
+def frame_size(scene: "Scene", width: Any = None, height: Any = None) -> tuple[int, int]:
+    """(width, height) of a frame of ``scene`` drawn at the size given (the scene's where
+    None), checked as the scene's keys are: the library's Renderer.render(scene, width=2**31)
+    is refused like ``--set render.width=2147483648``, never run until killed."""
+    values = {"render.width": scene["render.width"] if width is None else width,
+              "render.height": scene["render.height"] if height is None else height,
+              "render.ssaa": scene["render.ssaa"]}
+    checked = {name: _validate_key(SCHEMA[name], v) for name, v in values.items()}
+    why = _samples(checked)
+    if why:
+        raise SceneError(why)
+    return checked["render.width"], checked["render.height"]
+
+
+def check_tile(tile: Any, width: int, height: int) -> tuple[int, int, int, int]:
+    """``tile = (x0, y0, x1, y1)`` as integers with 0 <= x0 < x1 <= width and 0 <= y0 < y1 <= height."""
+    import numbers
+
+    ok = isinstance(tile, (list, tuple)) and len(tile) == 4 and all(
+        isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in tile)
+    if ok:
+        x0, y0, x1, y1 = (int(v) for v in tile)
+        ok = 0 <= x0 < x1 <= width and 0 <= y0 < y1 <= height
+    if not ok:
+        raise SceneError(f"tile = {_show(tile)}: must be (x0, y0, x1, y1), integers with 0 <= x0 < x1 <= {width} "
+                         f"and 0 <= y0 < y1 <= {height} (at least one pixel)")
+    return x0, y0, x1, y1
+
+
+# Keys that exclude each other: setting one drops the others (a later --set wins).
+EXCLUSIVE = (("tessellation.tolerance", "tessellation.segments"),)
+
+
 def apply_assignments(scene: Scene, assignments: Iterable[str]) -> Scene:
-    changes = dict(parse_assignment(a) for a in assignments)
+    """``--set`` assignments in order: a later one replaces an earlier one of the same key
+    or of a key it excludes (``tolerance`` then ``segments``: segments), as the viewer's
+    "by" choice does."""
+    changes: dict[str, Any] = {}
+    for text in assignments:
+        name, value = parse_assignment(text)
+        for group in EXCLUSIVE:
+            if name in group:
+                for other in group:
+                    changes.pop(other, None)
+        changes.pop(name, None)  # re-inserted last, so the order of changes is the order given
+        changes[name] = value
     return scene.updated(changes) if changes else scene

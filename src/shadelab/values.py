@@ -14,7 +14,21 @@ import numpy as np
 
 from .errors import QUOTE_LIMIT, SceneError, quote
 
-__all__ = ["validate", "show"]
+__all__ = ["validate", "show", "finite_number"]
+
+
+def _scalar(v: Any) -> Any:
+    """A numpy 0-d array as the scalar it holds (np.array(1.5) is 1.5, as np.float64(1.5)
+    is); anything else unchanged."""
+    return v[()] if isinstance(v, np.ndarray) and v.ndim == 0 else v
+
+
+def finite_number(v: Any) -> float | None:
+    """``v`` as a finite double if it is a Python or numpy number (0-d arrays included, never
+    a bool) that one can hold, else None: for checks outside the schema (the public body
+    class, the tessellation) that must take and refuse what the schema does."""
+    v = _scalar(v)
+    return _to_float(v) if _is_number(v) else None
 
 
 def _is_number(v: Any) -> bool:
@@ -48,6 +62,7 @@ def show(value: Any, limit: int = QUOTE_LIMIT) -> str:
     def walk(v: Any) -> None:
         if budget[0] <= 0:
             return
+        v = _scalar(v)
         if isinstance(v, (str, np.str_)):
             put(quote(v, limit=max(8, budget[0] - 2)))
         elif isinstance(v, (bool, np.bool_)):
@@ -85,7 +100,8 @@ def _in_range(key, x: float, shown: Any) -> None:
 
 def validate(key, value: Any) -> Any:
     """The value in canonical form (Python floats, ints, tuples), or SceneError. numpy
-    scalars and 1-D arrays are taken wherever numbers and lists are."""
+    scalars, 0-d arrays and 1-D arrays are taken wherever numbers and lists are."""
+    value = _scalar(value)
     if key.kind == "float":
         x = _to_float(value) if _is_number(value) else None
         if x is None:
@@ -111,7 +127,7 @@ def validate(key, value: Any) -> Any:
         raise _refuse(key, value)
     xs = []
     for v in value:
-        x = _to_float(v) if _is_number(v) else None
+        x = finite_number(v)
         if x is None or (key.kind == "rgb" and not 0.0 <= x <= 1.0) or (key.kind == "rgb_hdr" and x < 0.0) \
                 or (key.bound is not None and abs(x) > key.bound):
             raise _refuse(key, value)

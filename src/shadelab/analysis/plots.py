@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..errors import SceneError
+from ..errors import SceneError, quote
 
 __all__ = ["draw_lobe", "draw_albedo", "lobe_figure", "albedo_figure", "comparison_figure", "figure_bytes",
-           "material_summary", "FIGURE_FORMATS", "DIFFERENCE_CMAP"]
+           "material_summary", "as_written", "FIGURE_FORMATS", "DIFFERENCE_CMAP"]
 
 FIGURE_FORMATS = (".png", ".svg", ".pdf")
 DIFFERENCE_CMAP = "magma"  # perceptually uniform, dark = no difference (FLIP's own map too)
@@ -21,6 +21,14 @@ _STYLES = {"lambert": ("#7f7f7f", ":"), "phong": ("#1f77b4", "-"), "blinn_phong"
            "cook_torrance": ("#d62728", "-"), "cook_torrance/physical": ("#9467bd", "--")}
 # Curves above this are drawn off the top, with their peak written in the legend.
 _ALBEDO_TOP = 2.5
+
+
+def as_written(text: str) -> str:
+    """``text`` that matplotlib shows as written, for text that is partly shadelab's own
+    mathtext: every '$' escaped, so a user's file name, key or value ('cone$$.toml',
+    'a_$\\x$') is never parsed as math. Text that is wholly the user's is drawn with
+    parse_math=False instead."""
+    return str(text).replace("$", r"\$")
 
 
 def _style(label: str) -> dict:
@@ -93,7 +101,7 @@ def lobe_figure(theta_l: float, theta_v, curves: dict, material: dict, title: st
     polar = fig.add_subplot(grid[0], projection="polar")
     cart = fig.add_subplot(grid[1])
     draw_lobe(polar, cart, theta_l, theta_v, curves)
-    fig.suptitle(f"{title}specular factor S in the plane of incidence, light at "
+    fig.suptitle(f"{as_written(title)}specular factor S in the plane of incidence, light at "
                  rf"$\theta_L$ = {theta_l:g}°" + "\n" + material_summary(material), fontsize=10)
     return fig
 
@@ -103,7 +111,7 @@ def albedo_figure(theta_v, curves: dict, material: dict, method: str, title: str
     ax = fig.add_subplot(1, 1, 1)
     draw_albedo(ax, theta_v, curves)
     fig.suptitle(f"{title}directional albedo of the specular term (white furnace)\n{material_summary(material)}",
-                 fontsize=10)
+                 fontsize=10, parse_math=False)
     ax.set_title("integration: " + method, fontsize=7, color="#555555")
     return fig
 
@@ -116,7 +124,7 @@ def comparison_figure(a: np.ndarray, b: np.ndarray, comparison, map_kind: str, t
     axes = fig.subplots(1, 3)
     for ax, image, title in zip(axes, (a, b), titles):
         ax.imshow(image, interpolation="nearest")
-        ax.set_title(title, fontsize=9)
+        ax.set_title(title, fontsize=9, parse_math=False)  # file names and --set values, as typed
     if map_kind == "flip":
         shown, vmax, what = comparison.flip_map, 1.0, "ꟻLIP error (0 = none, 1 = largest)"
     else:
@@ -129,7 +137,7 @@ def comparison_figure(a: np.ndarray, b: np.ndarray, comparison, map_kind: str, t
         ax.set_xticks([])
         ax.set_yticks([])
     fig.colorbar(image, ax=axes[2], fraction=0.046, pad=0.02).set_label(what, fontsize=8)
-    fig.suptitle(metrics_line(comparison.metrics), fontsize=9)
+    fig.suptitle(metrics_line(comparison.metrics), fontsize=9, parse_math=False)
     return fig
 
 
@@ -147,7 +155,7 @@ def figure_bytes(fig: Figure, path: str) -> bytes:
 
     suffix = Path(path).suffix.lower()
     if suffix not in FIGURE_FORMATS:
-        raise SceneError(f"output {str(path)!r}: unknown extension {suffix!r}; allowed are "
+        raise SceneError(f"output {quote(str(path))}: unknown extension {quote(suffix)}; allowed are "
                          + ", ".join(FIGURE_FORMATS))
     FigureCanvasAgg(fig)
     buf = io.BytesIO()

@@ -16,8 +16,10 @@ import math
 
 import numpy as np
 
-from ..errors import SceneError, quote
+from ..errors import SceneError
+from ..limits import LENGTH_MAX, LENGTH_MIN, MIN_THICKNESS, fmt, proportion_excess
 from ..linalg.vectors import normalized
+from ..values import finite_number, show
 from .tessellate import segments_for_tolerance, tessellate
 
 __all__ = ["TruncatedEllipticCone"]
@@ -27,10 +29,22 @@ __all__ = ["TruncatedEllipticCone"]
 _TOUCH = 1e-9
 
 
-def _check_size(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise SceneError(f"body.{name} = {value!r}: must be a finite number > 0")
-    return float(value)
+def _check_size(name: str, value) -> float:
+    """The size as the scene's schema takes it (numpy numbers too), in its length range."""
+    x = finite_number(value)
+    if x is None or not LENGTH_MIN <= x <= LENGTH_MAX:
+        raise SceneError(f"body.{name} = {show(value)}: must be a finite number >= {fmt(LENGTH_MIN)} "
+                         f"and <= {fmt(LENGTH_MAX)}")
+    return x
+
+
+def _check_plane(plane) -> tuple[float, ...]:
+    coeffs = None
+    if isinstance(plane, (list, tuple)) or (isinstance(plane, np.ndarray) and plane.ndim == 1):
+        coeffs = tuple(finite_number(c) for c in plane)
+    if coeffs is None or len(coeffs) != 4 or None in coeffs:
+        raise SceneError(f"body.plane = {show(plane)}: must be a list of 4 finite numbers")
+    return coeffs
 
 
 class TruncatedEllipticCone:
@@ -43,13 +57,10 @@ class TruncatedEllipticCone:
         self.a = _check_size("a", a)
         self.b = _check_size("b", b)
         self.height = _check_size("height", height)
-        try:
-            coeffs = tuple(float(c) for c in plane)
-        except (TypeError, ValueError):
-            raise SceneError(f"body.plane = {quote(repr(plane), marks='')}: must be a list of 4 finite numbers") \
-                from None
-        if len(coeffs) != 4 or not all(math.isfinite(c) for c in coeffs):
-            raise SceneError(f"body.plane = {quote(repr(list(coeffs)), marks='')}: must be a list of 4 finite numbers")
+        why = proportion_excess(self.a, self.b, self.height)
+        if why:
+            raise SceneError(why)
+        coeffs = _check_plane(plane)
         self.plane = coeffs  # as given
         # The plane's scale is meaningless: everything below uses it divided by its largest
         # coefficient, so [0, 3e299, 1e300, -1.2e300] and [0, 3e-301, 1e-300, -1.2e-300]
@@ -102,6 +113,17 @@ class TruncatedEllipticCone:
         self._delta = self._sign * D
         n = self._sign * np.array([A, B, C]) / norm
         self.cap_normal = n  # outward normal of the cut cap (points to the apex side)
+        self._check_thickness(shown, g_rim_max)
+
+    def _check_thickness(self, shown: str, g_rim_max: float) -> None:
+        """Refuse a cut that leaves a sliver: along the generatrix the cut comes nearest the
+        base (where g(B(t)) is largest, g_rim_max < 0), the kept part is the fraction
+        1 - mu = -g_B / (g(P) - g_B) of it; under MIN_THICKNESS the caps all but coincide
+        (volume 0). Measured by what is left, with no division that can fail."""
+        thinnest = -g_rim_max / (self._g_apex - g_rim_max)  # g(P) > 0 > g_rim_max: no 0 / 0
+        if thinnest < MIN_THICKNESS:
+            raise SceneError(f"body.plane = {shown}: leaves a sliver (its thinnest part is {thinnest:.3g} of the "
+                             f"generatrix; at least {fmt(MIN_THICKNESS)} is needed): move the cut away from the base")
 
     # ---- the plane in the body's terms (see the module docstring) ----------------
     @property

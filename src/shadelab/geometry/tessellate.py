@@ -13,9 +13,12 @@ from __future__ import annotations
 
 import math
 
+import numbers
+
 import numpy as np
 
 from ..errors import SceneError
+from ..values import finite_number, show
 from .deviation import segment_deviations
 from .mesh import Mesh
 
@@ -60,14 +63,30 @@ def _too_many(tolerance: float, count: float) -> SceneError:
                       f"segments; at most {MAX_SEGMENTS:,} are allowed (use a larger tolerance)")
 
 
+def _checked_tolerance(tolerance) -> float:
+    """The tolerance as the scene's schema takes it (numpy numbers too): finite and > 0."""
+    x = finite_number(tolerance)
+    if x is None or x <= 0:
+        raise SceneError(f"tessellation.tolerance = {show(tolerance)}: must be a finite number > 0")
+    return x
+
+
+def _checked_segments(segments) -> int:
+    """The segment count as the schema takes it: an integer (numpy's too) in [3, MAX_SEGMENTS]."""
+    if isinstance(segments, np.ndarray) and segments.ndim == 0:
+        segments = segments[()]
+    if isinstance(segments, (bool, np.bool_)) or not isinstance(segments, numbers.Integral) \
+            or not 3 <= segments <= MAX_SEGMENTS:
+        raise SceneError(f"tessellation.segments = {show(segments)}: must be an integer >= 3 and <= {MAX_SEGMENTS}")
+    return int(segments)
+
+
 def segments_for_tolerance(body, tolerance: float, estimate_only: bool = False):
     """The angles of the fewest-segment equalised placement within ``tolerance``.
 
     Returns (angles, base_dev, top_dev); with estimate_only, only refuses a tolerance
     that would need more than MAX_SEGMENTS and returns None."""
-    if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) \
-            or not math.isfinite(tolerance) or tolerance <= 0:
-        raise SceneError(f"tessellation.tolerance = {tolerance!r}: must be a finite number > 0")
+    tolerance = _checked_tolerance(tolerance)
     grid = _weight_integral(body)
     estimate = grid[1][-1] / math.sqrt(8.0 * tolerance)
     if not math.isfinite(estimate):
@@ -95,13 +114,10 @@ def tessellate(body, tolerance: float | None = None, segments: int | None = None
     if (tolerance is None) == (segments is None):
         raise SceneError("tessellation: give exactly one of tolerance or segments")
     if segments is not None:
-        if isinstance(segments, bool) or not isinstance(segments, (int, np.integer)) or segments < 3:
-            raise SceneError(f"tessellation.segments = {segments!r}: must be an integer >= 3")
-        if segments > MAX_SEGMENTS:
-            raise SceneError(f"tessellation.segments = {segments!r}: must be an integer <= {MAX_SEGMENTS}")
-        t = uniform_angles(int(segments))
+        t = uniform_angles(_checked_segments(segments))
         d_base, d_top = segment_deviations(body, t)
     else:
+        tolerance = _checked_tolerance(tolerance)
         t, d_base, d_top = segments_for_tolerance(body, tolerance)
     return build_mesh(body, t, float(max(d_base.max(), d_top.max())), tolerance)
 

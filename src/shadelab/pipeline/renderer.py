@@ -23,6 +23,8 @@ from numba import types
 from numba.core import event
 
 from ..errors import SceneError
+from ..scene import check_tile, frame_size
+from ..threading_layer import renderer_lock
 from ..shading.entry_points import lit_entry
 from ..shading.specialise import call_fast
 from ..solid import body_of, mesh_of
@@ -126,7 +128,7 @@ class Renderer:
     def __init__(self):
         # One frame at a time: a frame's buffers, mesh and records are this object's state,
         # so threads sharing a Renderer take turns. A Frame itself is an immutable snapshot.
-        self.lock = threading.RLock()
+        self.lock = renderer_lock()  # under numba's workqueue layer, one lock for all Renderers
         self._body_key = None
         self.mesh_data: MeshData | None = None
         self._framebuffer: Framebuffer | None = None
@@ -158,6 +160,7 @@ class Renderer:
         """The typed Frame of ``scene`` (at its size unless given): matrices, camera, render
         settings, light, material and shader, and the mesh. Nothing after this reads the
         scene. light_marker: draw the viewer's light marker (the depth range holds it)."""
+        width, height = frame_size(scene, width, height)  # the library is checked as the CLI is
         frame = frame_from_scene(scene, self.mesh_for(scene, mesh), width, height, light_marker)
         _check_finite(frame)
         return frame
@@ -183,7 +186,7 @@ class Renderer:
         exactly as they are in the whole frame (the viewer refines in strips, so that a new
         gesture need not wait for a whole supersampled frame)."""
         frame = self.frame = self.frame_for(scene, width, height, None, light_marker)
-        image = self._render(frame.tile(*tile))
+        image = self._render(frame.tile(*check_tile(tile, frame.width, frame.height)))
         Renderer._warm = True
         return image
 

@@ -6,6 +6,7 @@ Everything is mapped from Renderer.render_buffers, so a view shows exactly the n
 probe reports and the colour image was made of."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,17 +60,30 @@ def _lut(name: str) -> np.ndarray:
 
 def _scalar_view(values, mask, title, units, fixed, scale):
     body = values[mask].astype(np.float64)
-    finite_hi = float(body.max()) if body.size else 1.0
+    # The range from the finite values only: a term the model has not at some pixels (NaN)
+    # or a clamp's infinity must not make the whole view NaN; those pixels take the ends.
+    finite = body[np.isfinite(body)]
+    body = np.nan_to_num(body, nan=0.0)  # +inf -> the largest double: the top of the bar
     if scale == "log":
-        positive = body[body > 0.0]
+        positive = finite[finite > 0.0]
         hi = float(positive.max()) if positive.size else 1.0
         lo = max(float(positive.min()) if positive.size else hi / _LOG_SPAN, hi / _LOG_SPAN)
-        t = (np.log10(np.maximum(body, lo)) - np.log10(lo)) / max(np.log10(hi) - np.log10(lo), 1e-12)
+        if not lo > 0.0:  # hi a subnormal: hi / 1e6 is 0
+            lo = hi
+        decades = math.log10(hi) - math.log10(lo)
+        t = (np.log10(np.clip(body, lo, hi)) - math.log10(lo)) / decades if decades > 0.0 \
+            else np.ones_like(body)
     else:
-        lo, hi = fixed if fixed else ((float(body.min()) if body.size else 0.0), finite_hi)
-        if fixed is None and units != "world units":
-            lo = min(lo, 0.0)
-        t = (body - lo) / max(hi - lo, 1e-30)
+        if fixed:
+            lo, hi = fixed
+        else:
+            lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+            if units != "world units":
+                lo = min(lo, 0.0)
+        span = hi - lo
+        # Halved first where hi - lo overflows (values of both signs near the double's range).
+        t = (np.clip(body, lo, hi) - lo) / span if 0.0 < span < math.inf else \
+            ((np.clip(body, lo, hi) * 0.5 - lo * 0.5) / (hi * 0.5 - lo * 0.5) if span > 0.0 else np.zeros_like(body))
     index = np.clip(np.rint(np.clip(t, 0.0, 1.0) * 255.0), 0, 255).astype(np.int64)
     return _lut(COLOUR_MAP)[index], Legend(title, units, lo, hi, scale, COLOUR_MAP)
 
@@ -78,16 +92,16 @@ def _clipped(colour, mask, gain):
     """Channels over 1 lit by how far over (black: at most 1; the body's luminance dimmed
     underneath so its shape still shows); a channel never goes below 0 (every term >= 0).
     ``colour`` is scaled by the exposure's gain first: what the tone map receives."""
-    c = colour[mask].astype(np.float64) * gain
+    c = np.nan_to_num(colour[mask].astype(np.float64) * gain, nan=0.0, posinf=1e300)  # inf: far over 1
     excess = np.maximum(c - 1.0, 0.0)
     top = float(excess.max()) if excess.size else 0.0
-    rgb = np.where(excess > 0.0, 0.25 + 0.75 * excess / max(top, 1e-30), 0.0)
+    rgb = np.where(excess > 0.0, 0.25 + 0.75 * (excess / top if top > 0.0 else 0.0), 0.0)
     dim = 0.25 * np.clip(c @ _LUMA, 0.0, 1.0)[:, None]
     rgb = np.where((excess > 0.0).any(axis=1)[:, None], rgb, dim)
     legend = Legend("clipped: how far 2^exposure x colour exceeds 1, per channel (R, G, B lit where it clamps)",
                     "linear colour above 1",
                     0.0, top,
-                    "linear", "gray", note=f"{(excess > 0).any(axis=1).mean():.1%} of the body clips")
+                    "linear", "gray", note=f"{(excess > 0).any(axis=1).mean() if excess.size else 0.0:.1%} of the body clips")
     return rgb, legend
 
 

@@ -4,12 +4,12 @@ from __future__ import annotations
 import os
 import sys
 
-from ..errors import SceneError
+from ..errors import SceneError, quote
 from .display import display_problem
 
-__all__ = ["run_viewer", "has_display", "prepare_process"]
+__all__ = ["run_viewer", "has_display", "prepare_process", "quiet_qt_messages"]
 
-_ALTERNATIVE = "render headless with 'shadelab render [SCENE] -o out.png', or run the viewer under xvfb-run"
+_ALTERNATIVE = "draw headless with 'shadelab render SCENE -o out.png', or run the viewer under xvfb-run"
 
 
 def has_display() -> bool:
@@ -32,6 +32,21 @@ def prepare_process() -> None:
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
+def _qt_message(mode, context, message) -> None:
+    """Qt's own debug and warning lines (the offscreen plugin's "This plugin does not support
+    propagateSizeHints()" on every screenshot) are not the user's business: shadelab's
+    stderr holds only its own lines. SHADELAB_QT_MESSAGES=1 shows them, for debugging."""
+    if os.environ.get("SHADELAB_QT_MESSAGES"):
+        sys.stderr.write(f"qt: {message}\n")
+
+
+def quiet_qt_messages() -> None:
+    """Route Qt's messages through _qt_message (before the application is made)."""
+    from PySide6.QtCore import qInstallMessageHandler
+
+    qInstallMessageHandler(_qt_message)
+
+
 def run_viewer(scene, scene_path: str | None = None, screenshot: str | None = None) -> int:
     prepare_process()  # in case the caller did not (the command line does, before the scene is loaded)
     problem = display_problem()
@@ -41,6 +56,7 @@ def run_viewer(scene, scene_path: str | None = None, screenshot: str | None = No
 
     from .window import MainWindow
 
+    quiet_qt_messages()
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setApplicationName("shadelab")
     app.setOrganizationName("shadelab")
@@ -59,7 +75,7 @@ def save_screenshot(window, path: str) -> int:
     from ..files import write_atomic
 
     if not path.lower().endswith(".png"):
-        raise SceneError(f"--screenshot {path!r}: unknown extension; allowed is .png")
+        raise SceneError(f"--screenshot {quote(path)}: unknown extension; allowed is .png")
     window.resize(max(window.width(), 1200), max(window.height(), 800))
     window.dirty = False  # nothing to save on the way out
     if not window.render_now(refined=True):

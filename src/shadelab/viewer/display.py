@@ -20,6 +20,10 @@ from ..errors import quote
 __all__ = ["display_problem", "HEADLESS_PLATFORMS"]
 
 HEADLESS_PLATFORMS = ("offscreen", "minimal", "vnc", "eglfs", "linuxfb", "minimalegl", "vkkhrdisplay")
+# Platforms that start anywhere (no device, no server): not worth a child process. Every
+# other one is started once in a child first: eglfs with no DRM device, minimalegl with no
+# EGL, wayland with no compositor and a misspelt name all abort the process (SIGABRT).
+_ALWAYS_START = ("offscreen", "minimal")
 _PROBE = "from PySide6.QtGui import QGuiApplication as A; a = A(['shadelab']); print(a.platformName())"
 _PROBE_SECONDS = 30
 
@@ -58,14 +62,21 @@ def _qt_starts(env: dict) -> str | None:
     connect = re.search(r"could not connect to display (\S*)", run.stderr)
     if connect:
         return f"Qt cannot connect to the display {quote(connect.group(1))}"
-    return "Qt's platform plugin could not be started"
+    said = [line.strip() for line in run.stderr.splitlines()
+            if line.strip() and not re.match(r"(qt\.core\.|QFactoryLoader|Got keys|checking directory|looking at|"
+                                             r"Found metadata|loaded library|Available platform plugins)",
+                                             line.strip())]
+    reason = f" ({quote(said[0], limit=40, marks='')})" if said else ""
+    return f"Qt's platform plugin {quote(env.get('QT_QPA_PLATFORM') or 'default')} could not be started{reason}"
 
 
 def display_problem() -> str | None:
     """Why the viewer's window cannot be opened here (one line), or None."""
     platform = os.environ.get("QT_QPA_PLATFORM", "").split(":")[0]
-    if platform in HEADLESS_PLATFORMS or not sys.platform.startswith("linux"):
+    if platform in _ALWAYS_START or not sys.platform.startswith("linux"):
         return None
+    if platform and platform != "xcb":  # eglfs, linuxfb, vnc, wayland, ...: whether it starts here
+        return _qt_starts(dict(os.environ))
     display, wayland = os.environ.get("DISPLAY", ""), os.environ.get("WAYLAND_DISPLAY", "")
     uses_x = platform == "xcb" or (platform == "" and not wayland)
     if uses_x:

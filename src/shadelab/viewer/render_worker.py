@@ -161,8 +161,10 @@ class RenderWorker(QObject):
 
     def _refine(self, request: RenderRequest):
         """The request's frame at k x k samples, strip by strip; None once interrupted."""
-        scene = request.scene.updated({"render.ssaa": request.samples})
         w, h = request.width, request.height
+        # The sample limit is about what is drawn: the window's frame, not the scene's export
+        # size (8192 x 4096 at 3 x 3 is over it; the window at 3 x 3 is not).
+        scene = request.scene.updated({"render.ssaa": request.samples, "render.width": w, "render.height": h})
         out = np.empty((h, w, 3), np.uint8)
         for y0 in range(0, h, STRIP_ROWS):
             if self._interrupted():

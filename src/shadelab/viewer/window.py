@@ -9,7 +9,7 @@ from PySide6.QtCore import QSettings, Qt, QTimer
 from PySide6.QtWidgets import QApplication, QDockWidget, QLabel, QMainWindow
 
 from ..errors import SceneError
-from ..scene import Scene
+from ..scene import MAX_SAMPLES, Scene
 from .actions import LOOK_CHOICES, Actions, label, show_controls
 from .documents import Documents
 from .fields import FieldGuard
@@ -248,16 +248,22 @@ class MainWindow(QMainWindow):
 
     def _refine(self):
         """At rest: the frame on screen again with the next level's k x k samples."""
-        following = [k for k in REFINE_LEVELS if k > self.shown_level]
-        # Against a pinned reference (drawn 1 x 1) the live view stays 1 x 1 too, so that the
-        # wipe and the difference map compare like with like.
-        # A term view is one sample per pixel by definition (its buffers are): nothing to refine.
-        if (not following or self.viewport.interacting or self.reference.pinned is not None
-                or self.scene["render.show"] != "colour"):
+        following = [k for k in self._refine_levels() if k > self.shown_level]
+        if not following or self.viewport.interacting:
             return
         w, h = self.viewport.full_size()
         marker = 1.0 if self.viewport.show_light else 0.0
         self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, False, following[0]))
+
+    def _refine_levels(self) -> list[int]:
+        """The refinement levels the frame on screen gets at rest (none: it is final at 1 x 1)."""
+        # Against a pinned reference (drawn 1 x 1) the live view stays 1 x 1 too, so that the
+        # wipe and the difference map compare like with like.
+        # A term view is one sample per pixel by definition (its buffers are): nothing to refine.
+        if self.reference.pinned is not None or self.scene["render.show"] != "colour":
+            return []
+        w, h = self.viewport.full_size()
+        return [k for k in REFINE_LEVELS if w * h * k * k <= MAX_SAMPLES]  # the schema's sample limit
 
     def _frame_done(self, result):
         request = result.request
@@ -331,7 +337,8 @@ class MainWindow(QMainWindow):
         self.request_render()
         target = self._serial
         end = time.monotonic() + timeout
-        done = lambda: self.shown_serial >= target and (not refined or self.shown_level >= REFINE_LEVELS[-1])
+        last = max(self._refine_levels(), default=1) if refined else 1  # a term view: its first frame
+        done = lambda: self.shown_serial >= target and self.shown_level >= last
         while not done() and time.monotonic() < end:
             QApplication.processEvents()
             time.sleep(0.002)
