@@ -10,7 +10,7 @@ from PySide6.QtCore import QSettings, Qt, QTimer
 from PySide6.QtWidgets import QApplication, QDockWidget, QLabel, QMainWindow
 
 from ..errors import SceneError
-from ..scene import Scene
+from ..scene import MAX_SAMPLES, Scene
 from .actions import LOOK_CHOICES, Actions, label, show_controls
 from .background_warmup import KernelWarmup, ReadyUses
 from .documents import Documents
@@ -353,18 +353,24 @@ class MainWindow(QMainWindow):
 
     def _refine(self):
         """At rest: the frame on screen again with the next level's k x k samples."""
-        following = [k for k in REFINE_LEVELS if k > self.shown_level]
-        # Against a pinned reference (drawn 1 x 1) the live view stays 1 x 1 too, so that the
-        # wipe and the difference map compare like with like.
-        # A term view is one sample per pixel by definition (its buffers are): nothing to refine.
-        if (not following or self.viewport.interacting or self.reference.pinned is not None
-                or self.scene["render.show"] != "colour"):
+        following = [k for k in self._refine_levels() if k > self.shown_level]
+        if not following or self.viewport.interacting:
             return
         if self.warmup.total and ("supersampling",) not in self.ready_uses:
             return  # the warm-up draws its kernels first (then _warmup_advanced starts this again)
         w, h = self.viewport.full_size()
         marker = 1.0 if self._marker_shown() else 0.0
         self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, False, following[0]))
+
+    def _refine_levels(self) -> list[int]:
+        """The refinement levels the frame on screen gets at rest (none: it is final at 1 x 1)."""
+        # Against a pinned reference (drawn 1 x 1) the live view stays 1 x 1 too, so that the
+        # wipe and the difference map compare like with like.
+        # A term view is one sample per pixel by definition (its buffers are): nothing to refine.
+        if self.reference.pinned is not None or self.scene["render.show"] != "colour":
+            return []
+        w, h = self.viewport.full_size()
+        return [k for k in REFINE_LEVELS if w * h * k * k <= MAX_SAMPLES]  # the schema's sample limit
 
     def _frame_done(self, result):
         request = result.request
@@ -484,7 +490,8 @@ class MainWindow(QMainWindow):
         self.request_render()
         target = self._serial
         end = time.monotonic() + timeout
-        done = lambda: self.shown_serial >= target and (not refined or self.shown_level >= REFINE_LEVELS[-1])
+        last = max(self._refine_levels(), default=1) if refined else 1  # a term view: its first frame
+        done = lambda: self.shown_serial >= target and self.shown_level >= last
         while not done() and time.monotonic() < end:
             QApplication.processEvents()
             time.sleep(0.002)
