@@ -77,18 +77,16 @@ _EARLY_POOL: list = []  # the one background thread's pool, once made
 def pytest_configure(config):
     config.addinivalue_line("markers", "early(job=f): f(folder) runs in the background once the tests start; "
                                        "the test reads its result from the `early` fixture")
-    config.addinivalue_line("markers", "slow: takes seconds (subprocesses, empty kernel caches, OpenGL, "
-                                       "Qt windows, long property runs); `make test-fast` (-m \"not slow\") "
-                                       "leaves it out")
 
 
 @pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items):
     # Every test that opens Qt widgets (pytest-qt's qtbot) takes a second or more to set a
-    # window up and tear it down: all of them are slow, so a new viewer test is too
-    # without being marked by hand. tryfirst: before -m deselects by marker.
+    # window up and tear it down, and every test of an ``early`` job waits for subprocesses:
+    # all of them are slow, so a new one is too without being marked by hand. tryfirst:
+    # before -m deselects by marker.
     for item in items:
-        if "qtbot" in getattr(item, "fixturenames", ()):
+        if "qtbot" in getattr(item, "fixturenames", ()) or item.get_closest_marker("early") is not None:
             item.add_marker(pytest.mark.slow)
 
 
