@@ -29,6 +29,7 @@ MINUS = "\u2212"
 # All but one test read the report this module's fixtures write (tens of seconds): slow.
 pytestmark = pytest.mark.slow
 
+
 def _report(tmp: Path, name: str, *extra: str) -> bytes:
     path = tmp / name
     result = run_main("report", *SCENE, *extra, "-o", str(path))
