@@ -9,33 +9,33 @@ from scipy import integrate
 def s_reference(mat, l, v):
     """S for unit l, v about n = +z, as the README's table defines it."""
     nl, nv = l[2], v[2]
-    if mat["model"] == "lambert" or nl <= 0.0:
+    if mat.model == "lambert" or nl <= 0.0:
         return 0.0
-    if mat["model"] == "phong":
+    if mat.model == "phong":
         r = (-l[0], -l[1], 2 * nl - l[2])  # 2 (n.l) n - l with n = +z
-        return max(0.0, r[0] * v[0] + r[1] * v[1] + r[2] * v[2]) ** mat["shininess"]
+        return max(0.0, r[0] * v[0] + r[1] * v[1] + r[2] * v[2]) ** mat.shininess
     hx, hy, hz = l[0] + v[0], l[1] + v[1], l[2] + v[2]
     hn = math.sqrt(hx * hx + hy * hy + hz * hz)
     h = (hx / hn, hy / hn, hz / hn) if hn > 1e-300 else (0.0, 0.0, 1.0)
     nh, vh = h[2], max(0.0, v[0] * h[0] + v[1] * h[1] + v[2] * h[2])
-    if mat["model"] == "blinn_phong":
-        return max(0.0, nh) ** mat["shininess"]
+    if mat.model == "blinn_phong":
+        return max(0.0, nh) ** mat.blinn_shininess
     if nv <= 0.0:
         return 0.0
-    m = max(mat["roughness"], 1e-3)
-    physical = mat["normalization"] == "physical"
-    if mat["distribution"] == "ggx":
+    m = max(mat.roughness, 1e-3)
+    physical = mat.normalization == "physical"
+    if mat.distribution == "ggx":
         d = m * m / (math.pi * ((m * m - 1) * nh * nh + 1) ** 2) if nh > 0 else 0.0
     else:
         d = math.exp((nh * nh - 1) / (m * m * nh * nh)) / (m * m * nh ** 4) if nh > 0 else 0.0
         d /= math.pi if physical else 4.0
-    if mat["geometry"] == "v_cavity":
+    if mat.geometry == "v_cavity":
         g = min(1.0, 2 * nh * nv / vh, 2 * nh * nl / vh) if vh > 1e-12 else 1.0
     else:
-        g = _g1(nl, m, mat["distribution"]) * _g1(nv, m, mat["distribution"])
-    f0 = mat["f0"]
+        g = _g1(nl, m, mat.distribution) * _g1(nv, m, mat.distribution)
+    f0 = mat.f0
     f = {"schlick": lambda: f0 + (1 - f0) * (1 - nv) ** 5, "schlick_vh": lambda: f0 + (1 - f0) * (1 - vh) ** 5,
-         "simple": lambda: 1 / (1 + nv)}[mat["fresnel"]]()
+         "simple": lambda: 1 / (1 + nv)}[mat.fresnel]()
     return math.pi * f * g * d / (4 * nv) if physical else f * g * d / (nv * nl)
 
 

@@ -36,7 +36,7 @@ const float PI = 3.14159265358979;
 const float M_MIN = 1e-3;
 const float S_MAX = 1e30;
 uniform vec3 eye, view_dir, light_pos, Ia, Id, Is, ka, kd, ks;
-uniform float shininess, roughness, f0;
+uniform float shininess, blinn_shininess, roughness, f0;
 uniform int model, dist, geom, fres, norm_mode, ortho, tonemap;
 uniform float exposure_gain;
 in vec3 p_world;
@@ -67,7 +67,7 @@ float spec(vec3 n, vec3 l, vec3 v) {
     vec3 hs = l + v;
     vec3 h = dot(hs, hs) < 1e-30 ? n : normalize(hs);
     float nh = dot(n, h);
-    if (model == 2) return pow(max(0.0, nh), shininess);
+    if (model == 2) return pow(max(0.0, nh), blinn_shininess);
     float nv = dot(n, v);
     if (nv <= 0.0) return 0.0;
     float vh = max(0.0, dot(v, h));
@@ -169,14 +169,15 @@ class GLReference:
         p["light_pos"].value = tuple(_light(light, "position"))
         for name, value in (("Ia", _light(light, "ambient")), ("Id", _light(light, "diffuse")),
                             ("Is", _light(light, "specular")),
-                            ("ka", mat["ambient"]), ("kd", mat["diffuse"]), ("ks", mat["specular"])):
+                            ("ka", _light(mat, "ambient")), ("kd", _light(mat, "diffuse")),
+                            ("ks", _light(mat, "specular"))):
             p[name].value = tuple(value)
-        for name in ("shininess", "roughness", "f0"):
-            p[name].value = float(mat[name])
+        for name in ("shininess", "blinn_shininess", "roughness", "f0"):
+            p[name].value = float(_light(mat, name))
         p["tonemap"].value = ("clamp", "reinhard", "aces").index(tonemap)
         p["exposure_gain"].value = 2.0 ** exposure
         for uniform, choices in _CODES.items():
-            p[uniform].value = choices.index(mat[_MATERIAL_KEY[uniform]])
+            p[uniform].value = choices.index(_light(mat, _MATERIAL_KEY[uniform]))
         self.ctx.enable(moderngl.DEPTH_TEST)
         if cull:
             self.ctx.enable(moderngl.CULL_FACE)
@@ -194,7 +195,7 @@ class GLReference:
 
 
 def _light(light, name):
-    """A field of the Frame's Light, or of a record's light table."""
+    """A field of the Frame's Light or Material, or of a record's light or material table."""
     return light[name] if isinstance(light, dict) else getattr(light, name)
 
 

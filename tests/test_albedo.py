@@ -89,8 +89,8 @@ def test_cli_json_albedo_equals_scipy_adaptive_quadrature(name, changes, capsys)
     assert main(["plot", "albedo", "--json", *sets]) == 0
     out = json.loads(capsys.readouterr().out)
     mat = material(**changes)
-    label = "cook_torrance/physical" if mat["normalization"] == "physical" and mat["model"] == "cook_torrance" \
-        else mat["model"]
+    label = "cook_torrance/physical" if mat.normalization == "physical" and mat.model == "cook_torrance" \
+        else mat.model
     curve = dict(zip(out["theta_v"], out["albedo"][label]))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # quad's round-off notices at 1e-9 tolerances

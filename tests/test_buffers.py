@@ -61,15 +61,15 @@ def f_formula(nv, vh, f0, fresnel):
 def s_formula(b, material, r_dot_v):
     """S of the model from the buffers' dot products (and R.V for Phong)."""
     nl, nv, nh, vh = (b[k].astype(float) for k in ("n_dot_l", "n_dot_v", "n_dot_h", "v_dot_h"))
-    model = material["model"]
+    model = material.model
     if model == "lambert":
         return np.zeros_like(nl)
     if model == "phong":
-        return np.where(nl > 0, np.maximum(r_dot_v, 0) ** material["shininess"], 0.0)
+        return np.where(nl > 0, np.maximum(r_dot_v, 0) ** material.shininess, 0.0)
     if model == "blinn_phong":
-        return np.where(nl > 0, np.maximum(nh, 0) ** material["shininess"], 0.0)
+        return np.where(nl > 0, np.maximum(nh, 0) ** material.blinn_shininess, 0.0)
     d, f, g = b["D"].astype(float), b["F"].astype(float), b["G"].astype(float)
-    if material["normalization"] == "text":
+    if material.normalization == "text":
         s = f * g * d / (nv * nl)
     else:
         s = np.pi * f * g * d / (4 * nv)
@@ -169,13 +169,13 @@ def test_position_on_the_pixel_ray_and_the_triangle_plane(rendered, model, inter
 
 def _independent_terms(b, material, sel):
     """D, F, G, S, ambient, diffuse and specular from dot products by the formulas above."""
-    m, f0 = material["roughness"], material["f0"]
+    m, f0 = material.roughness, material.f0
     dots = {k: b[k][sel].astype(float) for k in ("n_dot_l", "n_dot_v", "n_dot_h", "v_dot_h")}
     n, l, v = (b[k][sel].astype(float) for k in ("normal", "L", "V"))
     r_dot_v = np.einsum("ij,ij->i", 2 * dots["n_dot_l"][:, None] * n - l, v)
     out = {}
-    if material["model"] == "cook_torrance":
-        d, g, f, norm = (material[k] for k in ("distribution", "geometry", "fresnel", "normalization"))
+    if material.model == "cook_torrance":
+        d, g, f, norm = (getattr(material, k) for k in ("distribution", "geometry", "fresnel", "normalization"))
         out["D"] = d_formula(dots["n_dot_h"], m, d, norm)
         out["F"] = f_formula(dots["n_dot_v"], dots["v_dot_h"], f0, f)
         out["G"] = g_formula(dots["n_dot_h"], dots["n_dot_v"], dots["n_dot_l"], dots["v_dot_h"], m, g, d)
@@ -198,11 +198,11 @@ def test_terms_equal_the_formulas_of_the_dot_products(rendered, model, interpola
     if model != "cook_torrance":
         assert np.isnan(b["D"]).all() and np.isnan(b["F"]).all() and np.isnan(b["G"]).all()
     light = frame.light
-    np.testing.assert_allclose(b["ambient"][mask], np.broadcast_to(np.multiply(material["ambient"], light.ambient),
+    np.testing.assert_allclose(b["ambient"][mask], np.broadcast_to(np.multiply(material.ambient, light.ambient),
                                                                    b["ambient"][mask].shape), rtol=1e-6)
-    np.testing.assert_allclose(b["diffuse"][mask], np.multiply(material["diffuse"], light.diffuse)
+    np.testing.assert_allclose(b["diffuse"][mask], np.multiply(material.diffuse, light.diffuse)
                                * np.maximum(0, b["n_dot_l"][mask])[:, None], rtol=1e-5, atol=1e-7)
-    np.testing.assert_allclose(b["specular"][mask], np.multiply(material["specular"], light.specular)
+    np.testing.assert_allclose(b["specular"][mask], np.multiply(material.specular, light.specular)
                                * b["S"][mask][:, None], rtol=1e-5, atol=1e-7)
     np.testing.assert_allclose(b["colour"][mask], b["ambient"][mask] + b["diffuse"][mask] + b["specular"][mask],
                                rtol=1e-5, atol=1e-6)
@@ -239,11 +239,11 @@ def check_gouraud_is_interpolated(b, frame, sel):
         h = (l + v) / np.linalg.norm(l + v, axis=1, keepdims=True)
         vertex = {"n_dot_l": np.sum(n * l, 1), "n_dot_v": np.sum(n * v, 1), "n_dot_h": np.sum(n * h, 1),
                   "v_dot_h": np.sum(v * h, 1), "normal": n, "L": l, "V": v}
-        if material["model"] == "cook_torrance":
-            d, g, f, norm = (material[k] for k in ("distribution", "geometry", "fresnel", "normalization"))
-            m = material["roughness"]
+        if material.model == "cook_torrance":
+            d, g, f, norm = (getattr(material, k) for k in ("distribution", "geometry", "fresnel", "normalization"))
+            m = material.roughness
             vertex["D"] = d_formula(vertex["n_dot_h"], m, d, norm)
-            vertex["F"] = f_formula(vertex["n_dot_v"], vertex["v_dot_h"], material["f0"], f)
+            vertex["F"] = f_formula(vertex["n_dot_v"], vertex["v_dot_h"], material.f0, f)
             vertex["G"] = g_formula(vertex["n_dot_h"], vertex["n_dot_v"], vertex["n_dot_l"], vertex["v_dot_h"],
                                     m, g, d)
         else:

@@ -79,10 +79,20 @@ def test_plot_lobe_json_and_files(tmp_path):
     got = strict_json(r.stdout)
     assert got["theta_l"] == 30.0
     assert got["theta_v"][0] == -90.0 and got["theta_v"][-1] == 90.0
-    assert list(got["S"]) == ["lambert", "phong", "blinn_phong", "cook_torrance/physical"]
+    assert list(got["S"]) == ["lambert", "phong", "blinn_phong", "cook_torrance/physical", "blinn_phong/b=4a"]
     assert all(len(v) == len(got["theta_v"]) for v in got["S"].values())
     i = got["theta_v"].index(30.0)
     assert got["S"]["phong"][i] == pytest.approx(1.0) and got["S"]["blinn_phong"][i] == pytest.approx(1.0)
+    # The gold preset's a = 51.2: Blinn-Phong at b = 4a is as wide as Phong near the mirror
+    # direction (both ~ exp(-a d^2 / 2) for a view d off it), Blinn-Phong at b = a twice as wide.
+    a, d = 51.2, math.radians(6.0)
+    j = got["theta_v"].index(36.0)
+    assert got["S"]["phong"][j] == pytest.approx(math.cos(d) ** a)
+    assert got["S"]["blinn_phong/b=4a"][j] == pytest.approx(math.cos(d / 2) ** (4 * a))
+    assert got["S"]["blinn_phong/b=4a"][j] == pytest.approx(got["S"]["phong"][j], rel=0.01)
+    k = got["theta_v"].index(50.0)  # 20 degrees off the mirror: b = a is ten times Phong's value
+    assert got["S"]["blinn_phong"][k] == pytest.approx(math.cos(math.radians(10.0)) ** a)
+    assert got["S"]["blinn_phong"][k] > 10 * got["S"]["phong"][k]
     assert (tmp_path / "l.pdf").read_bytes().startswith(b"%PDF")
 
 

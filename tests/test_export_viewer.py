@@ -41,7 +41,7 @@ def test_closed_filter_writes_a_closed_glb_with_the_material(window, tmp_path, m
     data = out.read_bytes()
     (json_len,) = struct.unpack_from("<I", data, 12)
     pbr = json.loads(data[20:20 + json_len])["materials"][0]["pbrMetallicRoughness"]
-    assert pbr["baseColorFactor"] == [*window.scene.material()["diffuse"], 1.0] and pbr["metallicFactor"] == 1.0
+    assert pbr["baseColorFactor"] == [*window.scene.material().diffuse, 1.0] and pbr["metallicFactor"] == 1.0
 
 
 def test_polygon_filter_writes_polygons(window, tmp_path, monkeypatch):

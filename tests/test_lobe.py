@@ -1,5 +1,6 @@
 """The lobe: S in the plane of incidence, against closed forms and the renderer's own shade()."""
 import math
+from dataclasses import replace
 
 import numpy as np
 from hypothesis import given, strategies as st
@@ -66,7 +67,7 @@ def test_lobe_is_what_the_renderer_shades():
     light and the eye along l and v from a point with normal +z."""
     theta_l, theta_v = 35.0, np.array([-70.0, -10.0, 20.0, 35.0, 50.0, 80.0])
     for model in ("phong", "blinn_phong", "cook_torrance"):
-        mat = dict(material(model=model), ambient=(0, 0, 0), diffuse=(0, 0, 0), specular=(1, 1, 1))
+        mat = replace(material(model=model), ambient=(0, 0, 0), diffuse=(0, 0, 0), specular=(1, 1, 1))
         s = lobe(mat, theta_l, theta_v)
         tl = math.radians(theta_l)
         light = {"position": (-1e3 * math.sin(tl), 0.0, 1e3 * math.cos(tl)), "ambient": (0,) * 3,

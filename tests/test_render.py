@@ -127,9 +127,9 @@ def test_pixels_match_analytic_shading_of_the_true_surface(renderer, model):
             elif nl > 0 and model == "blinn_phong":
                 hv = (l + v) / np.linalg.norm(l + v)
                 s = max(0.0, n @ hv) ** 8
-            rgb = (np.multiply(mat["ambient"], scene["light.ambient"])
-                   + np.multiply(mat["diffuse"], scene["light.diffuse"]) * max(0.0, nl)
-                   + np.multiply(mat["specular"], scene["light.specular"]) * s)
+            rgb = (np.multiply(mat.ambient, scene["light.ambient"])
+                   + np.multiply(mat.diffuse, scene["light.diffuse"]) * max(0.0, nl)
+                   + np.multiply(mat.specular, scene["light.specular"]) * s)
             assert np.allclose(image[y, x], np.clip(rgb, 0, 1), atol=2.5 / 255), (x, y)
             checked += 1
     assert checked > 40

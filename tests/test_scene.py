@@ -53,13 +53,13 @@ def test_updated_with_one_accuracy_key_replaces_the_other():
 
 def test_preset_resolution_and_overrides():
     s = Scene.default().updated({"material.preset": "silver"})
-    assert s.material()["diffuse"] == (0.50754, 0.50754, 0.50754)
+    assert s.material().diffuse == (0.50754, 0.50754, 0.50754)
     s = s.updated({"material.diffuse": [0.1, 0.2, 0.3]})
-    assert s.material()["diffuse"] == (0.1, 0.2, 0.3)
-    assert s.material()["shininess"] == 51.2  # the preset's, still
+    assert s.material().diffuse == (0.1, 0.2, 0.3)
+    assert s.material().shininess == 51.2  # the preset's, still
     # Choosing a preset again drops the explicit override.
     s = s.updated({"material.preset": "gold"})
-    assert s.material()["diffuse"] == (0.75164, 0.60648, 0.22648)
+    assert s.material().diffuse == (0.75164, 0.60648, 0.22648)
 
 
 def test_updated_is_a_copy():

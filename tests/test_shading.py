@@ -1,11 +1,13 @@
 """Lighting terms and models against hand computations, published properties and
 boundary cases; fuzzed for finiteness over the whole parameter space."""
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 from hypothesis import given, strategies as st
 
+from shadelab.shading.material import Material
 from shadelab.shading import terms
 from shadelab.shading.models import S_MAX, pack_params, shade
 from shadelab.shading.presets import PRESETS
@@ -81,7 +83,7 @@ def material(**kw):
              shininess=10.0, roughness=0.3, f0=0.5, distribution="beckmann", geometry="v_cavity",
              fresnel="schlick", normalization="text")
     m.update(kw)
-    return m
+    return Material.of(m)
 
 
 LIGHT = dict(position=(0.0, 3.0, 4.0), ambient=(0.2, 0.2, 0.2), diffuse=(1.0, 0.9, 0.8), specular=(1.0, 1.0, 1.0))
@@ -92,8 +94,8 @@ def expected_colour(mat, spec):
     """ka Ia + kd Id (n.l) + ks Is S at p = 0, n = z, for the LIGHT and EYE above."""
     l = np.array(LIGHT["position"]) / 5.0
     nl = l[2]
-    return (np.multiply(mat["ambient"], LIGHT["ambient"]) + np.multiply(mat["diffuse"], LIGHT["diffuse"]) * nl
-            + np.multiply(mat["specular"], LIGHT["specular"]) * spec)
+    return (np.multiply(mat.ambient, LIGHT["ambient"]) + np.multiply(mat.diffuse, LIGHT["diffuse"]) * nl
+            + np.multiply(mat.specular, LIGHT["specular"]) * spec)
 
 
 def shade_here(mat):
@@ -180,13 +182,13 @@ def test_no_specular_where_the_light_is_behind():
     for model in ("phong", "blinn_phong", "cook_torrance"):
         params = pack_params(material(model=model), lit_from_below, EYE)
         got = np.array(shade(params, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0))
-        assert np.allclose(got, np.multiply(material()["ambient"], LIGHT["ambient"]))
+        assert np.allclose(got, np.multiply(material().ambient, LIGHT["ambient"]))
 
 
 def test_cook_torrance_zero_where_the_eye_is_below():
     params = pack_params(material(model="cook_torrance"), LIGHT, (3.0, 0.0, -4.0))
     got = np.array(shade(params, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0))
-    expected = np.multiply(material()["ambient"], LIGHT["ambient"]) + np.multiply(material()["diffuse"],
+    expected = np.multiply(material().ambient, LIGHT["ambient"]) + np.multiply(material().diffuse,
                                                                                  LIGHT["diffuse"]) * N_L
     assert np.allclose(got, expected)
 
@@ -235,8 +237,8 @@ def test_every_parameter_in_range_gives_finite_colour(n, light, eye, model, dist
     length = math.sqrt(sum(c * c for c in n))
     nn = tuple(c / length for c in n) if length > 1e-3 else (0.0, 0.0, 1.0)
     p = light if on_surface else (0.0, 0.0, 0.0)  # the light exactly on the surface point
-    mat = dict(model=model, ambient=ka, diffuse=kd, specular=ks, shininess=shin, roughness=m, f0=f0,
-               distribution=dist, geometry=geom, fresnel=fres, normalization=norm)
+    mat = Material(model=model, ambient=ka, diffuse=kd, specular=ks, shininess=shin, blinn_shininess=shin,
+                   roughness=m, f0=f0, distribution=dist, geometry=geom, fresnel=fres, normalization=norm)
     lt = dict(position=light, ambient=ia, diffuse=idf, specular=isp)
     rgb = shade(pack_params(mat, lt, eye), *nn, *p)
     assert all(not math.isnan(c) and c >= 0 for c in rgb)
@@ -260,7 +262,7 @@ def test_named_boundary_cases_are_finite(case):
     for f0 in ((0.0, 1.0) if case == "f0_edges" else (0.5,)):
         for norm in ("text", "physical"):
             for dist in ("beckmann", "ggx"):
-                m = dict(mat, f0=f0, normalization=norm, distribution=dist)
+                m = replace(mat, f0=f0, normalization=norm, distribution=dist)
                 rgb = shade(pack_params(m, light, eye), *n, 0.0, 0.0, 0.0)
                 assert all(math.isfinite(c) for c in rgb)
 
@@ -271,7 +273,7 @@ def test_specular_cap_prevents_nan_with_zero_reflectance():
     light = dict(LIGHT, position=(0.0, 0.0, 5.0), specular=(1e300, 1e300, 1e300))
     rgb = shade(pack_params(mat, light, (0.0, 0.0, 5.0)), 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
     # Exactly the ambient and diffuse terms (n.l = 1): the specular one is 0, not NaN.
-    expected = np.multiply(mat["ambient"], light["ambient"]) + np.multiply(mat["diffuse"], light["diffuse"])
+    expected = np.multiply(mat.ambient, light["ambient"]) + np.multiply(mat.diffuse, light["diffuse"])
     assert np.array_equal(np.array(rgb), expected)
 
 

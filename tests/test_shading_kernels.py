@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
+from shadelab.shading.material import Material
 from shadelab.shading import shader_for
 from shadelab.shading.models import KERNEL_KEYS, kernel_key, pack_params, shade, specular_factor
 
@@ -17,7 +18,7 @@ def material_of(key, roughness=0.3, f0=0.5, shininess=10.0):
              fresnel="schlick", normalization="text")
     if len(parts) > 1:
         m.update(distribution=parts[1], geometry=parts[2], fresnel=parts[3], normalization=parts[4])
-    return m
+    return Material.of(m)
 
 
 LIGHT = dict(position=(0.0, 3.0, 4.0), ambient=(0.2, 0.2, 0.2), diffuse=(1.0, 0.9, 0.8), specular=(1.0, 1.0, 1.0))

@@ -134,10 +134,10 @@ def _phong_colour(scene, frame, n_world, p_world):
     v /= np.linalg.norm(v, axis=1, keepdims=True)
     nl = np.einsum("ij,ij->i", n_world, l)
     r = 2 * nl[:, None] * n_world - l
-    spec = np.where(nl > 0, np.maximum(0, np.einsum("ij,ij->i", r, v)) ** mat["shininess"], 0.0)
-    rgb = (np.multiply(mat["ambient"], scene["light.ambient"])
-           + np.multiply(mat["diffuse"], scene["light.diffuse"]) * np.maximum(0, nl)[:, None]
-           + np.multiply(mat["specular"], scene["light.specular"]) * spec[:, None])
+    spec = np.where(nl > 0, np.maximum(0, np.einsum("ij,ij->i", r, v)) ** mat.shininess, 0.0)
+    rgb = (np.multiply(mat.ambient, scene["light.ambient"])
+           + np.multiply(mat.diffuse, scene["light.diffuse"]) * np.maximum(0, nl)[:, None]
+           + np.multiply(mat.specular, scene["light.specular"]) * spec[:, None])
     return np.clip(rgb, 0, 1)
 
 

@@ -234,7 +234,7 @@ def test_every_panel_control_changes_the_scene_and_the_image(window, monkeypatch
             window.apply({"material.model": "cook_torrance"})
         before = frame(window)
         old = window.scene[name] if not name.startswith("material.") or name == "material.model" \
-            or name == "material.preset" else window.scene.material()[name.split(".")[1]]
+            or name == "material.preset" else getattr(window.scene.material(), name.split(".")[1])
         if isinstance(editor, ColourEditor):
             editor.button.click()
             editor.dialog.setCurrentColor(QColor.fromRgbF(0.2, 0.9, 0.4))
@@ -245,7 +245,7 @@ def test_every_panel_control_changes_the_scene_and_the_image(window, monkeypatch
             editor._emit()
         now = window.scene[name] if not name.startswith("material.") or name in ("material.model",
                                                                                   "material.preset") \
-            else window.scene.material()[name.split(".")[1]]
+            else getattr(window.scene.material(), name.split(".")[1])
         assert now != old, f"{name} did not change the scene"
         after = frame(window)
         if name == "render.ssaa":  # what render and export use; the live view refines on its own

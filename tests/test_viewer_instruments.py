@@ -119,7 +119,7 @@ def test_wait_drawn_returns_once_matplotlib_has_drawn_the_new_curves(window):
     window.apply({"material.model": "blinn_phong", "material.shininess": 25.0})
     assert window.render_now()
     assert dock.wait_drawn()
-    assert dock.material["model"] == "blinn_phong" and dock.material["shininess"] == 25.0
+    assert dock.material.model == "blinn_phong" and dock.material.shininess == 25.0
     assert not dock.figure.stale  # a figure whose artists changed is stale until drawn
 
 
@@ -127,8 +127,8 @@ def test_plots_follow_the_material_and_the_probe_angle(window, qtbot):
     dock = window.plots
     window.apply({"material.model": "phong", "material.shininess": 10.0})
     assert window.render_now()
-    qtbot.waitUntil(lambda: dock.material is not None and dock.material["model"] == "phong"
-                    and dock.material["shininess"] == 10.0, timeout=120000)
+    qtbot.waitUntil(lambda: dock.material is not None and dock.material.model == "phong"
+                    and dock.material.shininess == 10.0, timeout=120000)
     theta_v = np.arange(-90.0, 90.5, 1.0)
     expected = np.maximum(0, np.cos(np.radians(theta_v - 45.0))) ** 10
     assert np.allclose(dock.lobe_curves["phong"], expected, atol=1e-12)

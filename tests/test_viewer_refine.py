@@ -124,14 +124,14 @@ def test_colour_buttons_keep_a_readable_label(window, rgb):
 
 def test_the_colour_dialog_previews_live_names_the_parameter_and_cancel_restores(window):
     editor = window.panel.editors["material.diffuse"]
-    before = window.scene.material()["diffuse"]
+    before = window.scene.material().diffuse
     editor.button.click()
     dialog = editor.dialog
     assert dialog.windowTitle() == "Material: diffuse reflectance kd"
     dialog.setCurrentColor(QColor.fromRgbF(0.1, 0.8, 0.3))
-    assert window.scene.material()["diffuse"] == pytest.approx((0.1, 0.8, 0.3), abs=1 / 255)  # live
+    assert window.scene.material().diffuse == pytest.approx((0.1, 0.8, 0.3), abs=1 / 255)  # live
     dialog.reject()
-    assert window.scene.material()["diffuse"] == pytest.approx(before)
+    assert window.scene.material().diffuse == pytest.approx(before)
 
 
 def test_the_dock_can_be_narrowed_and_the_statistics_wrap(window):

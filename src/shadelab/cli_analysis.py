@@ -85,7 +85,7 @@ def _cmd_lobe(args, load_scene) -> None:
         raise SceneError(f"--theta-l {args.theta_l!r}: must be a number of degrees in [0, 90)")
     _check_output(args)
     material = scene.material()
-    materials = selection.lobe_materials(material, selection.parse_models(args.models, material["model"]))
+    materials = selection.lobe_materials(material, selection.parse_models(args.models, material.model))
     theta_v = lobe.theta_v_signed_grid()
     curves = lobe.lobe_curves(materials, theta_l, theta_v)
     payload = {"theta_l": theta_l, "theta_v": theta_v.tolist(), "S": curves}
@@ -98,7 +98,7 @@ def _cmd_albedo(args, load_scene) -> None:
     scene = load_scene(args)
     _check_output(args)
     material = scene.material()
-    materials = selection.albedo_materials(material, selection.parse_models(args.models, material["model"]))
+    materials = selection.albedo_materials(material, selection.parse_models(args.models, material.model))
     theta_v = albedo.theta_v_grid()
     curves = albedo.albedo_curves(materials, theta_v)
     payload = {"theta_v": theta_v.tolist(), "albedo": curves, "method": albedo.METHOD}

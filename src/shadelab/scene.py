@@ -16,6 +16,7 @@ from typing import Any, Callable, Iterable, Mapping
 from .errors import SceneError, quote
 from .geometry.tessellate import MAX_SEGMENTS
 from .scene_io import parse_assignment, read_scene_file
+from .shading.material import DISTRIBUTIONS, FRESNELS, GEOMETRIES, MODELS, NORMALIZATIONS, RANGES, Material
 from .shading.presets import PRESET_KEYS, PRESETS
 from .values import show as _show, validate as _validate_key
 
@@ -111,7 +112,6 @@ def _samples(values: Mapping[str, Any]) -> str | None:
             f"at most {MAX_SAMPLES:,} (2^28) are allowed")
 
 
-_MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
 
 SCHEMA: dict[str, Key] = {k.name: k for k in [
     Key("body.kind", "enum", "truncated_elliptic_cone", "the solid", choices=("truncated_elliptic_cone",)),
@@ -144,19 +144,24 @@ SCHEMA: dict[str, Key] = {k.name: k for k in [
     Key("light.specular", "rgb_hdr", (1.0, 1.0, 1.0), "light specular intensity Is (RGB, >= 0)", bound=INTENSITY_MAX),
     Key("material.preset", "enum", "gold", "published material; explicit keys below override it",
         choices=("none",) + tuple(PRESETS)),
-    Key("material.model", "enum", "cook_torrance", "lighting model", choices=_MODELS),
+    Key("material.model", "enum", "cook_torrance", "lighting model", choices=MODELS),
     Key("material.ambient", "rgb", (0.2, 0.2, 0.2), "ambient reflectance ka (RGB in [0, 1])", optional=True),
     Key("material.diffuse", "rgb", (0.6, 0.6, 0.6), "diffuse reflectance kd (RGB in [0, 1])", optional=True),
     Key("material.specular", "rgb", (0.5, 0.5, 0.5), "specular reflectance ks (RGB in [0, 1])", optional=True),
-    Key("material.shininess", "float", 32.0, "Phong / Blinn-Phong exponent", lo=0, hi=10000, optional=True),
-    Key("material.roughness", "float", 0.3, "Cook-Torrance microfacet roughness m", lo=0, hi=1,
-        lo_open=True, optional=True),
-    Key("material.f0", "float", 0.04, "Fresnel reflectance at normal incidence", lo=0, hi=1, optional=True),
-    Key("material.distribution", "enum", "beckmann", "Cook-Torrance D term", choices=("beckmann", "ggx")),
-    Key("material.geometry", "enum", "v_cavity", "Cook-Torrance G term", choices=("v_cavity", "smith")),
-    Key("material.fresnel", "enum", "schlick", "Cook-Torrance F term", choices=("schlick", "schlick_vh", "simple")),
+    Key("material.shininess", "float", 32.0, "Phong exponent a in (R·V)^a (Blinn-Phong's too unless blinn_shininess "
+        "is given)", lo=RANGES["shininess"][0], hi=RANGES["shininess"][1], optional=True),
+    Key("material.blinn_shininess", "float", None, "Blinn-Phong exponent b in (H·N)^b (the lab's b; absent: equal "
+        "to shininess; b = 4 x shininess gives Phong's highlight width in the plane of the light)",
+        lo=RANGES["blinn_shininess"][0], hi=RANGES["blinn_shininess"][1], optional=True),
+    Key("material.roughness", "float", 0.3, "Cook-Torrance microfacet roughness m", lo=RANGES["roughness"][0],
+        hi=RANGES["roughness"][1], lo_open=RANGES["roughness"][2], optional=True),
+    Key("material.f0", "float", 0.04, "Fresnel reflectance at normal incidence", lo=RANGES["f0"][0],
+        hi=RANGES["f0"][1], optional=True),
+    Key("material.distribution", "enum", "beckmann", "Cook-Torrance D term", choices=DISTRIBUTIONS),
+    Key("material.geometry", "enum", "v_cavity", "Cook-Torrance G term", choices=GEOMETRIES),
+    Key("material.fresnel", "enum", "schlick", "Cook-Torrance F term", choices=FRESNELS),
     Key("material.normalization", "enum", "text", "Cook-Torrance normalisation: the lab's formula or physical",
-        choices=("text", "physical")),
+        choices=NORMALIZATIONS),
     Key("render.width", "int", 800, "image width in pixels", lo=1, hi=MAX_SIZE),
     Key("render.height", "int", 600, "image height in pixels", lo=1, hi=MAX_SIZE),
     Key("render.shading", "enum", "phong", "interpolation: per polygon, per vertex or per pixel",
@@ -320,9 +325,6 @@ class Scene:
         """From a TOML file; anything wrong with the file is a SceneError naming it."""
         return cls.from_dict(read_scene_file(path))
 
-    def _check_cross_keys(self) -> None:
-        _check_body(self.values)
-
     # ---- access ---------------------------------------------------------
     def __getitem__(self, name: str) -> Any:
         key = SCHEMA[name]
@@ -348,16 +350,17 @@ class Scene:
         """The values that make the body and its polyhedron: equal keys, the same solid."""
         return tuple(self[name] for name in _BODY_NAMES)
 
-    def material(self) -> dict[str, Any]:
-        """Every material parameter, the preset resolved and explicit keys on top."""
+    def material(self) -> Material:
+        """The typed Material: the preset resolved, explicit keys on top (blinn_shininess,
+        when not given, equal to the resolved shininess)."""
         preset = PRESETS.get(self["material.preset"], {})
-        out = {}
+        out: dict[str, Any] = {"preset": self["material.preset"]}
         for name, key in _MATERIAL_KEYS:
             v = self[name]
             if v is None:
                 v = preset.get(key.leaf, key.default)
             out[key.leaf] = tuple(v) if isinstance(v, (list, tuple)) else v
-        return out
+        return Material.of(out)
 
     # ---- changes -------------------------------------------------------------
     def updated(self, changes: Mapping[str, Any]) -> "Scene":
@@ -396,7 +399,7 @@ class Scene:
 
         doc = tomlkit.document()
         doc.add(tomlkit.comment("shadelab scene. Every key can be overridden with --set section.key=value."))
-        preset = PRESETS.get(self["material.preset"], {})
+        material = self.material()
         for section in SECTIONS:
             table = tomlkit.table()
             for name, key in SCHEMA.items():
@@ -404,11 +407,13 @@ class Scene:
                     continue
                 v = self[name]
                 if v is None:
-                    shown = preset.get(key.leaf) if section == "material" else None
-                    if shown is None:
+                    if section == "material":  # the resolved value: the preset's, or shininess for b
+                        shown = getattr(material, key.leaf)
+                        note = ("equal to shininess" if key.leaf == "blinn_shininess" else "from the preset") \
+                            + "; uncomment to override"
+                    else:
                         shown = key.default if key.default is not None else 64
-                    note = "from the preset; uncomment to override" if section == "material" \
-                        else "alternative; uncomment to use instead"
+                        note = "alternative; uncomment to use instead"
                     table.add(tomlkit.comment(f"{key.leaf} = {_toml_value(shown)}  # {key.doc}; "
                                               f"{key.allowed()} ({note})"))
                     continue

@@ -57,11 +57,11 @@ def theta_v_grid(step: float = 0.5) -> np.ndarray:
     return np.arange(0.0, 90.0 - 1e-9, step)
 
 
-def lobe_width(material: dict) -> float:
+def lobe_width(material) -> float:
     """Angular width (radians) of the lobe about h = n: where the quadrature is graded."""
-    if material["model"] == "cook_torrance":
-        return max(float(material["roughness"]), 1e-3)
-    return 1.0 / math.sqrt(max(float(material["shininess"]), 1.0))
+    if material.model == "cook_torrance":
+        return max(float(material.roughness), 1e-3)
+    return 1.0 / math.sqrt(max(float(material.exponent), 1.0))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -222,7 +222,7 @@ def _albedo_mirror_kernel(params, theta_v, w0, x_t, w_t, x_p, w_p, out):
         out[i] = 2.0 * total / math.pi
 
 
-def _theta_kinks(material: dict, theta_v: np.ndarray) -> np.ndarray:
+def _theta_kinks(material, theta_v: np.ndarray) -> np.ndarray:
     """Half-vector polar angles where Cook-Torrance's G has a kink at the edge of the phi
     range (phi = 0 or pi, h in the plane of incidence), for each theta_v: there the inner
     integral's derivative jumps, so the theta panels must break there.
@@ -232,16 +232,16 @@ def _theta_kinks(material: dict, theta_v: np.ndarray) -> np.ndarray:
     2 (n.h)(n.v) = v.h or n.l = n.v; the Beckmann-Smith approximation where n.l reaches
     its a = 1.6 point. Roots by sign changes on a fine grid, refined by linear interpolation
     (misplacing a kink by ~1e-6 rad costs nothing visible)."""
-    if material["model"] != "cook_torrance":
+    if material.model != "cook_torrance":
         return np.zeros((theta_v.size, 0))
     t = np.linspace(-0.5 * math.pi, 0.5 * math.pi, 4097)[None, :]
     tv = theta_v[:, None]
     nl, nh, vh, nv = np.cos(2 * t - tv), np.cos(t), np.cos(tv - t), np.cos(tv)
     conditions = []
-    if material["geometry"] == "v_cavity":
+    if material.geometry == "v_cavity":
         conditions += [2 * nh * nl - vh, 2 * nh * nv - vh, nl - nv]
-    elif material["distribution"] == "beckmann":
-        m = max(float(material["roughness"]), 1e-3)
+    elif material.distribution == "beckmann":
+        m = max(float(material.roughness), 1e-3)
         conditions += [nl - 1.6 * m / math.sqrt(1 + 2.56 * m * m)]
     roots = [np.zeros((theta_v.size, 0))]
     for g in conditions:
@@ -255,7 +255,7 @@ def _theta_kinks(material: dict, theta_v: np.ndarray) -> np.ndarray:
     return np.nan_to_num(out[:, keep], nan=-1.0)
 
 
-def albedo(material: dict, theta_v_deg) -> np.ndarray:
+def albedo(material, theta_v_deg) -> np.ndarray:
     """A(theta_v) for the resolved material at each angle (degrees, in [0, 90))."""
     theta = np.radians(np.atleast_1d(np.asarray(theta_v_deg, dtype=np.float64)))
     if np.any(theta < 0) or np.any(theta >= 0.5 * math.pi):
@@ -264,7 +264,7 @@ def albedo(material: dict, theta_v_deg) -> np.ndarray:
     x_p, w_p = np.polynomial.legendre.leggauss(_NODES_PHI)
     out = np.empty(theta.size)
     params, w0 = material_params(material), 0.25 * lobe_width(material)
-    if material["model"] == "phong":
+    if material.model == "phong":
         _albedo_mirror_kernel(params, theta, w0, x_t, w_t, x_p, w_p, out)
     else:
         _albedo_kernel(params, theta, w0, _theta_kinks(material, theta), x_t, w_t, x_p, w_p, out)

@@ -21,7 +21,7 @@ __all__ = ["material_params", "s_at", "s_many"]
 _NO_LIGHT = {"position": (0.0, 0.0, 1.0), "ambient": (0.0,) * 3, "diffuse": (0.0,) * 3, "specular": (1.0,) * 3}
 
 
-def material_params(material: dict) -> np.ndarray:
+def material_params(material) -> np.ndarray:
     """The renderer's parameter block for a resolved material (``Scene.material()``)."""
     return pack_params(material, _NO_LIGHT, (0.0, 0.0, 1.0))
 

@@ -24,7 +24,7 @@ def theta_v_signed_grid(step: float = 0.5) -> np.ndarray:
     return np.linspace(-90.0, 90.0, n + 1)
 
 
-def lobe(material: dict, theta_l_deg: float, theta_v_deg) -> np.ndarray:
+def lobe(material, theta_l_deg: float, theta_v_deg) -> np.ndarray:
     """S at each signed view angle (degrees) for the light at theta_l_deg."""
     tl = math.radians(theta_l_deg)
     tv = np.radians(np.asarray(theta_v_deg, dtype=np.float64))
@@ -33,6 +33,6 @@ def lobe(material: dict, theta_l_deg: float, theta_v_deg) -> np.ndarray:
     return s_many(material_params(material), l, v)
 
 
-def lobe_curves(materials: dict[str, dict], theta_l_deg: float, theta_v_deg) -> dict[str, list[float]]:
+def lobe_curves(materials: dict, theta_l_deg: float, theta_v_deg) -> dict[str, list[float]]:
     """{label: S at each angle} for labelled resolved materials."""
     return {label: lobe(m, theta_l_deg, theta_v_deg).tolist() for label, m in materials.items()}

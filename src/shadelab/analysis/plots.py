@@ -18,7 +18,8 @@ __all__ = ["draw_lobe", "draw_albedo", "lobe_figure", "albedo_figure", "comparis
 FIGURE_FORMATS = (".png", ".svg", ".pdf")
 DIFFERENCE_CMAP = "magma"  # perceptually uniform, dark = no difference (FLIP's own map too)
 _STYLES = {"lambert": ("#7f7f7f", ":"), "phong": ("#1f77b4", "-"), "blinn_phong": ("#2ca02c", "-"),
-           "cook_torrance": ("#d62728", "-"), "cook_torrance/physical": ("#9467bd", "--")}
+           "cook_torrance": ("#d62728", "-"), "cook_torrance/physical": ("#9467bd", "--"),
+           "blinn_phong/b=4a": ("#2ca02c", "--")}
 # Curves above this are drawn off the top, with their peak written in the legend.
 _ALBEDO_TOP = 2.5
 
@@ -28,9 +29,10 @@ def _style(label: str) -> dict:
     return {"color": colour, "linestyle": dash, "linewidth": 1.6}
 
 
-def material_summary(material: dict) -> str:
-    return (f"shininess {material['shininess']:g}, roughness {material['roughness']:g}, f0 {material['f0']:g}; "
-            f"D {material['distribution']}, G {material['geometry']}, F {material['fresnel']}")
+def material_summary(material) -> str:
+    return (f"shininess a {material.shininess:g}, blinn_shininess b {material.blinn_shininess:g}, "
+            f"roughness {material.roughness:g}, f0 {material.f0:g}; "
+            f"D {material.distribution}, G {material.geometry}, F {material.fresnel}")
 
 
 def draw_lobe(polar_ax, cart_ax, theta_l: float, theta_v, curves: dict) -> None:
@@ -87,7 +89,7 @@ def draw_albedo(ax, theta_v, curves: dict) -> None:
     ax.legend(fontsize=8, loc="upper left")
 
 
-def lobe_figure(theta_l: float, theta_v, curves: dict, material: dict, title: str = "") -> Figure:
+def lobe_figure(theta_l: float, theta_v, curves: dict, material, title: str = "") -> Figure:
     fig = Figure(figsize=(12, 4.8), layout="constrained")
     grid = fig.add_gridspec(1, 2, width_ratios=(1.15, 1))
     polar = fig.add_subplot(grid[0], projection="polar")
@@ -98,7 +100,7 @@ def lobe_figure(theta_l: float, theta_v, curves: dict, material: dict, title: st
     return fig
 
 
-def albedo_figure(theta_v, curves: dict, material: dict, method: str, title: str = "") -> Figure:
+def albedo_figure(theta_v, curves: dict, material, method: str, title: str = "") -> Figure:
     fig = Figure(figsize=(8, 5), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
     draw_albedo(ax, theta_v, curves)

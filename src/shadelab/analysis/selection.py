@@ -6,9 +6,11 @@ Cook-Torrance has) "/physical" is appended.
 from __future__ import annotations
 
 from ..errors import SceneError
-from ..shading.models import MODELS
+from ..shading.material import BLINN_MATCHING_FACTOR, MODELS, RANGES
 
-__all__ = ["parse_models", "label", "lobe_materials", "albedo_materials"]
+__all__ = ["parse_models", "label", "lobe_materials", "albedo_materials", "BLINN_MATCHED"]
+
+BLINN_MATCHED = "blinn_phong/b=4a"  # the lobe plot's Blinn-Phong at four times Phong's exponent
 
 
 def parse_models(text: str | None, scene_model: str) -> list[str]:
@@ -25,27 +27,32 @@ def parse_models(text: str | None, scene_model: str) -> list[str]:
     return list(dict.fromkeys(names))
 
 
-def label(material: dict) -> str:
-    if material["model"] == "cook_torrance" and material["normalization"] == "physical":
+def label(material) -> str:
+    if material.model == "cook_torrance" and material.normalization == "physical":
         return "cook_torrance/physical"
-    return material["model"]
+    return material.model
 
 
-def lobe_materials(material: dict, models: list[str]) -> dict[str, dict]:
+def lobe_materials(material, models: list[str]) -> dict:
     """The scene's material under each model (its own normalisation)."""
     out = {}
     for model in models:
-        m = dict(material, model=model)
+        m = material.with_model(model)
         out[label(m)] = m
+    # Phong's a and Blinn-Phong's b side by side: with both models shown, also Blinn-Phong
+    # at b = 4a, where its highlight is as wide as Phong's in this plane (material.py).
+    matched = min(BLINN_MATCHING_FACTOR * material.shininess, RANGES["blinn_shininess"][1])
+    if {"phong", "blinn_phong"} <= set(models) and matched != material.blinn_shininess:
+        out[BLINN_MATCHED] = material.with_model("blinn_phong", blinn_shininess=matched)
     return out
 
 
-def albedo_materials(material: dict, models: list[str]) -> dict[str, dict]:
+def albedo_materials(material, models: list[str]) -> dict:
     """Each model; Cook-Torrance under both normalisations, text and physical."""
     out = {}
     for model in models:
-        norms = ("text", "physical") if model == "cook_torrance" else (material["normalization"],)
+        norms = ("text", "physical") if model == "cook_torrance" else (material.normalization,)
         for norm in norms:
-            m = dict(material, model=model, normalization=norm)
+            m = material.with_model(model, normalization=norm)
             out[label(m)] = m
     return out

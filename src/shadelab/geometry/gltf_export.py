@@ -40,11 +40,9 @@ class PbrMaterial:
         """baseColorFactor = diffuse (the renderer's kd, used as linear RGB), metallic 1
         for the metal presets and 0 otherwise, roughnessFactor = roughness unchanged."""
         material = scene.material()
-        preset = scene["material.preset"]
-        return cls(name=preset if preset != "none" else "shadelab",
-                   base_color=tuple(float(c) for c in material["diffuse"]),
-                   metallic=1.0 if preset in METAL_PRESETS else 0.0,
-                   roughness=float(material["roughness"]))
+        preset = material.preset
+        return cls(name=preset if preset != "none" else "shadelab", base_color=material.diffuse,
+                   metallic=1.0 if preset in METAL_PRESETS else 0.0, roughness=material.roughness)
 
 
 def _set_targets_and_colour(tree: dict, material: PbrMaterial | None) -> None:

@@ -185,7 +185,7 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
     p_view = transform_points(frame.view_from_world, p_px.T)
     on_body = {"position": p_px.T, "normal": normal, "depth": -p_view[:, 2], "colour": colour} | values
     out = {"mask": mask, "triangle": _full(mask, triangle, -1, np.int32), "polygon": _full(mask, polygon, -1, np.int32)}
-    no_terms = frame.material["model"] != "cook_torrance"
+    no_terms = not frame.material.has_microfacet_terms
     for key in BUFFER_KEYS[3:]:
         value = on_body[key]
         fill = np.inf if key == "depth" else (np.nan if key in _NO_TERM and no_terms else 0.0)

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..camera import Camera
 from ..linalg import Quaternion, translate
-from ..shading import Shader, shader_for
+from ..shading import Material, Shader, shader_for
 from .tonemap import tone_settings
 from .vertex_stage import MeshData
 
@@ -84,7 +84,7 @@ class Frame:
     camera: Camera
     settings: RenderSettings
     light: Light
-    material: dict  # every material parameter, preset resolved (plus "model" and "preset")
+    material: Material  # every material value, preset resolved (shading/material.py)
     shader: Shader
     mesh: MeshData
     light_marker: float = 0.0  # draw the viewer's light marker, at this size (1: full; 0: not at all)
@@ -167,7 +167,7 @@ def frame_from_scene(scene, data: MeshData, width: int | None = None, height: in
             radius = new_radius
     camera = Camera.fitted(scene["camera.projection"], scene["camera.fov"], scene["camera.distance"],
                            centre, radius, width / height)
-    material = dict(scene.material(), model=scene["material.model"], preset=scene["material.preset"])
+    material = scene.material()
     shader = shader_for(material, light, camera.eye_world, camera.view_dir_world())
     return Frame(width, height, world_from_model, camera.view_from_world(), camera.clip_from_view(), camera,
                  _settings_of(scene), light, material, shader, data,

@@ -5,6 +5,8 @@ x = (x_ndc + 1) / 2 * width, y = (1 - y_ndc) / 2 * height (row 0 at the top), pi
 centres at +0.5. Matrices are row-major nested lists."""
 from __future__ import annotations
 
+from dataclasses import asdict
+
 from .frame import INTERPOLATIONS
 
 __all__ = ["frame_record"]
@@ -29,7 +31,7 @@ def frame_record(frame) -> dict:
                    "near": cam.near, "far": cam.far, "aspect": cam.aspect},
         "eye": cam.eye_world.tolist(),
         "light": {k: _plain(getattr(frame.light, k)) for k in ("position", "ambient", "diffuse", "specular")},
-        "material": {k: _plain(v) for k, v in frame.material.items()},
+        "material": {k: _plain(v) for k, v in asdict(frame.material).items()},
         "render": {"shading": INTERPOLATIONS[settings.interpolation],
                    "side_interpolation": settings.side_interpolation, "mode": settings.mode,
                    "tonemap": settings.tonemap, "exposure": settings.exposure, "srgb": settings.srgb,

@@ -228,7 +228,7 @@ class Renderer:
         settings = frame.settings
         buffers = frame_buffers(self, frame)
         view, self.legend = term_view(buffers, settings.show, settings.show_scale, settings.background,
-                                      frame.material["model"], 2.0 ** settings.exposure)
+                                      frame.material.model, 2.0 ** settings.exposure)
         self.frame = frame
         image = encode_view(view)
         # Burnt in here, so `shadelab render`, image export and the live view agree.

@@ -1,6 +1,9 @@
 """The formula of each term under a material's choices, as text for the probe: the same
 formulas terms.py and models.py compute (their docstrings cite the sources), written with
-the probe's symbols: c = n.h, m = roughness, F0 = f0, s = shininess."""
+the probe's symbols: c = n.h, m = roughness, F0 = f0, a = shininess (Phong), b =
+blinn_shininess (Blinn-Phong). Every clamp and floor the code applies is written out,
+so that each formula, evaluated with the probe's printed numbers, gives its printed value
+(tests/test_probe_cli.py does so)."""
 from __future__ import annotations
 
 __all__ = ["formulas"]
@@ -13,8 +16,8 @@ SPECULAR = "specular = ks * Is * S"
 # S of the models other than Cook-Torrance (models._phong, models._blinn_phong).
 S_OF_MODEL = {
     "lambert": "S = 0",
-    "phong": "S = max(0, r.v)^s, r = 2(n.l)n - l; 0 where n.l <= 0",
-    "blinn_phong": "S = max(0, n.h)^s; 0 where n.l <= 0",
+    "phong": "S = min(max(0, r.v), 1)^a, r = 2(n.l)n - l; 0 where n.l <= 0",
+    "blinn_phong": "S = min(max(0, n.h), 1)^b; 0 where n.l <= 0",
 }
 # terms.d_beckmann_text, d_beckmann, d_ggx (by distribution and normalisation).
 D = {
@@ -33,9 +36,9 @@ G = {
 }
 # terms.f_schlick (with n.v or v.h), f_simple.
 F = {
-    "schlick": "F = F0 + (1 - F0)(1 - n.v)^5",
-    "schlick_vh": "F = F0 + (1 - F0)(1 - v.h)^5",
-    "simple": "F = 1 / (1 + n.v)",
+    "schlick": "F = F0 + (1 - F0)(1 - min(max(n.v, 0), 1))^5",
+    "schlick_vh": "F = F0 + (1 - F0)(1 - min(max(v.h, 0), 1))^5",
+    "simple": "F = 1 / (1 + max(n.v, 0))",
 }
 # models._s_text, _s_physical.
 S_COOK_TORRANCE = {
@@ -45,12 +48,11 @@ S_COOK_TORRANCE = {
 NONE = "none: the model has no such term"
 
 
-def formulas(material: dict) -> dict[str, str]:
+def formulas(material) -> dict[str, str]:
     """{"colour", "ambient", "diffuse", "specular", "S", "D", "F", "G"} -> formula text of
-    the resolved material (with "model") as the shader computes it."""
+    the Material (material.py) as the shader computes it."""
     out = {"colour": COLOUR, "ambient": AMBIENT, "diffuse": DIFFUSE, "specular": SPECULAR}
-    model = material["model"]
-    if model != "cook_torrance":
-        return out | {"S": S_OF_MODEL[model], "D": NONE, "F": NONE, "G": NONE}
-    d, g, n = material["distribution"], material["geometry"], material["normalization"]
-    return out | {"S": S_COOK_TORRANCE[n], "D": D[d, n], "F": F[material["fresnel"]], "G": G[g, d]}
+    if not material.has_microfacet_terms:
+        return out | {"S": S_OF_MODEL[material.model], "D": NONE, "F": NONE, "G": NONE}
+    d, g, n = material.distribution, material.geometry, material.normalization
+    return out | {"S": S_COOK_TORRANCE[n], "D": D[d, n], "F": F[material.fresnel], "G": G[g, d]}

@@ -5,7 +5,7 @@
 with S by model (zero wherever n.l <= 0):
     lambert        S = 0
     phong          S = max(0, r.v)^shininess                   (Phong 1975)
-    blinn_phong    S = max(0, n.h)^shininess                   (Blinn 1977)
+    blinn_phong    S = max(0, n.h)^blinn_shininess             (Blinn 1977)
     cook_torrance  S = F G D / ((n.v)(n.l)), 0 where n.v <= 0  (Cook & Torrance 1982)
                    "physical": S = pi F G D / (4 n.v), D normalised
                    (the microfacet BRDF times pi n.l: the same convention as kd (n.l)).
@@ -30,6 +30,7 @@ from numba.core.errors import TypingError
 from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
+from .material import DISTRIBUTIONS, FRESNELS, GEOMETRIES, MODELS, NORMALIZATIONS, Material
 from .single import is_single, single
 from .terms import (d_beckmann, d_beckmann_text, d_ggx, f_schlick, f_simple, g1_smith_beckmann, g1_smith_ggx,
                     g_v_cavity, pow01)
@@ -38,11 +39,6 @@ __all__ = ["pack_params", "kernel_key", "KERNEL_KEYS", "shade", "specular_factor
            "specular_terms", "half_vector", "directions", "KA", "KD", "KS", "IA", "ID", "IS",
            "MODELS", "N_PARAMS", "S_MAX", "ROW_FASTMATH"]
 
-MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
-DISTRIBUTIONS = ("beckmann", "ggx")
-GEOMETRIES = ("v_cavity", "smith")
-FRESNELS = ("schlick", "schlick_vh", "simple")
-NORMALIZATIONS = ("text", "physical")
 
 # Parameter block layout (float64): eye, ortho flag, view direction, light, intensities,
 # reflectances, scalars, then the model's choices as indices into the tuples above (the
@@ -51,7 +47,8 @@ EYE, ORTHO, VIEW_DIR, LIGHT = 0, 3, 4, 7
 IA, ID, IS, KA, KD, KS = 10, 13, 16, 19, 22, 25
 SHININESS, ROUGHNESS, F0 = 28, 29, 30
 MODEL, DISTRIBUTION, GEOMETRY, FRESNEL, NORMALIZATION = 31, 32, 33, 34, 35
-N_PARAMS = 36
+BLINN_SHININESS = 36  # Blinn-Phong's own exponent b (SHININESS is Phong's a)
+N_PARAMS = 37
 
 # S is capped here so that ks * Is * S is never 0 * inf (NaN): at grazing angles the
 # text formula's 1 / ((n.v)(n.l)) grows without bound. Any S this large saturates.
@@ -72,11 +69,10 @@ def _field(light, name):
     return light[name] if isinstance(light, Mapping) else getattr(light, name)
 
 
-def pack_params(material: dict, light, eye_world, view_dir_world=None) -> np.ndarray:
-    """The parameter block. ``material``: the resolved material (Scene.material() plus
-    "model"); ``light``: position, ambient, diffuse, specular (a mapping or the Frame's
-    Light); ``view_dir_world``: for an orthographic camera, the unit direction towards
-    the viewer (V is then constant)."""
+def pack_params(material: Material, light, eye_world, view_dir_world=None) -> np.ndarray:
+    """The parameter block. ``material``: the Material; ``light``: position, ambient,
+    diffuse, specular (a mapping or the Frame's Light); ``view_dir_world``: for an
+    orthographic camera, the unit direction towards the viewer (V is then constant)."""
     p = np.zeros(N_PARAMS)
     p[EYE:EYE + 3] = eye_world
     if view_dir_world is not None:
@@ -84,22 +80,23 @@ def pack_params(material: dict, light, eye_world, view_dir_world=None) -> np.nda
         p[VIEW_DIR:VIEW_DIR + 3] = view_dir_world
     p[LIGHT:LIGHT + 3] = _field(light, "position")
     p[IA:IA + 3], p[ID:ID + 3], p[IS:IS + 3] = (_field(light, k) for k in ("ambient", "diffuse", "specular"))
-    p[KA:KA + 3], p[KD:KD + 3], p[KS:KS + 3] = material["ambient"], material["diffuse"], material["specular"]
-    p[SHININESS], p[ROUGHNESS], p[F0] = material["shininess"], material["roughness"], material["f0"]
-    p[MODEL] = MODELS.index(material["model"])
-    p[DISTRIBUTION] = DISTRIBUTIONS.index(material["distribution"])
-    p[GEOMETRY] = GEOMETRIES.index(material["geometry"])
-    p[FRESNEL] = FRESNELS.index(material["fresnel"])
-    p[NORMALIZATION] = NORMALIZATIONS.index(material["normalization"])
+    p[KA:KA + 3], p[KD:KD + 3], p[KS:KS + 3] = material.ambient, material.diffuse, material.specular
+    p[SHININESS], p[ROUGHNESS], p[F0] = material.shininess, material.roughness, material.f0
+    p[BLINN_SHININESS] = material.blinn_shininess
+    p[MODEL] = MODELS.index(material.model)
+    p[DISTRIBUTION] = DISTRIBUTIONS.index(material.distribution)
+    p[GEOMETRY] = GEOMETRIES.index(material.geometry)
+    p[FRESNEL] = FRESNELS.index(material.fresnel)
+    p[NORMALIZATION] = NORMALIZATIONS.index(material.normalization)
     return p
 
 
-def kernel_key(material: dict) -> str:
+def kernel_key(material: Material) -> str:
     """The row kernel's key: the model, and for Cook-Torrance its D, G, F and normalisation."""
-    if material["model"] != "cook_torrance":
-        return material["model"]
-    return "/".join(("cook_torrance", material["distribution"], material["geometry"], material["fresnel"],
-                     material["normalization"]))
+    if material.model != "cook_torrance":
+        return material.model
+    return "/".join(("cook_torrance", material.distribution, material.geometry, material.fresnel,
+                     material.normalization))
 
 
 KERNEL_KEYS = MODELS[:3] + tuple(f"cook_torrance/{d}/{g}/{f}/{n}" for d in DISTRIBUTIONS for g in GEOMETRIES
@@ -156,8 +153,8 @@ def _phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 
 @njit(cache=True, error_model="numpy")
 def _blinn_phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    """max(0, n.h) ** shininess, h = normalize(l + v), taken as ((n.(l + v))^2 / |l + v|^2)
-    ** (shininess / 2): the same number without normalising h (a square root and a
+    """max(0, n.h) ** b (b: the block's BLINN_SHININESS, the lab's own Blinn-Phong exponent),
+    h = normalize(l + v), taken as ((n.(l + v))^2 / |l + v|^2) ** (b / 2): the same number without normalising h (a square root and a
     division fewer per sample). Where l + v vanishes
     (|l + v|^2 <= _HH_MIN) h is the normal, as in half_vector."""
     nl = nx * lx + ny * ly + nz * lz
@@ -167,7 +164,7 @@ def _blinn_phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     ok = hh > _HH_MIN
     c2 = min(nh_hh * nh_hh / (hh if ok else 1.0), 1.0) if ok else 1.0  # (n.h)^2
     base = c2 if nh_hh > 0.0 or not ok else 0.0
-    s = pow01(base, 0.5 * params[SHININESS])
+    s = pow01(base, 0.5 * params[BLINN_SHININESS])
     return s if nl > 0.0 else 0.0
 
 

@@ -32,6 +32,6 @@ class Shader:
         return out
 
 
-def shader_for(material: dict, light, eye_world, view_dir_world=None) -> Shader:
-    """The shader of a resolved material (with "model") lit by ``light``, seen from the eye."""
+def shader_for(material, light, eye_world, view_dir_world=None) -> Shader:
+    """The shader of a Material lit by ``light``, seen from the eye."""
     return Shader(kernel_key(material), pack_params(material, light, eye_world, view_dir_world))

@@ -95,7 +95,7 @@ class Panel(QScrollArea):
             if name in skip or (only is not None and name not in only):
                 continue
             if name.startswith("material.") and name != "material.preset":
-                value = material[name.split(".", 1)[1]]
+                value = getattr(material, name.split(".", 1)[1])
             elif name == "tessellation.tolerance" and scene[name] is None:
                 value = SCHEMA[name].default  # ready for the switch back to a tolerance
             else:
