@@ -8,10 +8,10 @@ import pytest
 from hypothesis import assume, given, settings, strategies as st
 
 from shadelab import Renderer, Scene
+from shadelab.pipeline import FrameRequest
 from shadelab.errors import SceneError
 from shadelab.pipeline.attribute_planes import (GATHER, PLANE_COLS, AttributePlanes, attribute_planes, gather_span,
                                                 gathered, plane_keys)
-from shadelab.pipeline.buffers import frame_buffers
 from shadelab.pipeline.setup import ORIG, WREF
 from shadelab.pipeline.shade_pass import Surface, original_barycentrics, single_frame
 from shadelab.pipeline.vertex_stage import transform_directions
@@ -77,12 +77,12 @@ def test_the_gather_is_where_the_pixel_ray_meets_the_surface(changes):
     float32's rounding."""
     r = Renderer()
     frame = r.frame_for(Scene.default().updated({**SMALL, **changes}))
-    b = frame_buffers(r, frame)
+    b = r.render_frame(frame, FrameRequest(buffers=True)).buffers
     ys, xs = np.nonzero(r.framebuffer.vis_tri >= 0)
     assert len(ys) > 200
     hit, n, sign, kind = ray_hits(frame, _Drawn(r), ys, xs)
     assert np.abs(b["normal"][ys, xs] - n).max() < 2e-6
-    space = single_frame(frame.shader.params, r.drawn.p_world)  # the float32 pass's frame: its unit is this
+    space = single_frame(frame.shader, r.drawn.p_world)  # the float32 pass's frame: its unit is this
     reach = 1.0 / space.scale
     assert np.abs(b["position"][ys, xs] - hit).max() < 1e-6 * reach
     # Not vacuous: clipped triangles, and the inner faces (back faces) were sampled.
@@ -125,7 +125,7 @@ def _planes_of(r, frame, p_clip=None):
     surface = Surface(data.mesh.triangles, data.mesh.triangle_polygon, drawn.p_world, drawn.n_world,
                       transform_directions(frame.world_from_model, data.polygon_normals),
                       np.zeros((2, 1, 3)), np.zeros((2, 1, 3)))
-    space = single_frame(frame.shader.params, drawn.p_world)
+    space = single_frame(frame.shader, drawn.p_world)
     keys = data.plane_keys(frame.settings.weighted_side_normals)
     width, height = frame.samples
     planes = attribute_planes(drawn.setup, surface, keys, drawn.p_clip if p_clip is None else p_clip, space,

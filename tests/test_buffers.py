@@ -103,7 +103,7 @@ def world_triangle(frame, t):
 @pytest.fixture(scope="module")
 def rendered():
     """(scene, image, buffers, frame) per case, rendered once for the module."""
-    from shadelab.pipeline import Renderer
+    from shadelab.pipeline import FrameRequest, Renderer
 
     r, cache = Renderer(), {}
 
@@ -112,8 +112,8 @@ def rendered():
         if key not in cache:
             scene = scene_of(model, interpolation, variant)
             image = r.render(scene)
-            buffers = r.render_buffers(scene)
-            cache[key] = (scene, image, buffers, r.frame)
+            result = r.render_frame(r.frame_for(scene), FrameRequest(buffers=True))
+            cache[key] = (scene, image, result.buffers, result.frame, result)
         return cache[key]
     return get
 
@@ -124,13 +124,13 @@ CASES = [(m, i, CT_VARIANTS[0]) for m in MODELS for i in INTERPOLATIONS] + \
 
 @pytest.mark.parametrize("model, interpolation, variant", CASES)
 def test_probe_equals_buffers_and_png(rendered, model, interpolation, variant):
-    scene, image, b, frame = rendered(model, interpolation, variant)
+    scene, image, b, frame, result = rendered(model, interpolation, variant)
     assert set(b) == set(BUFFER_KEYS)
     assert b["mask"].sum() > 300
     # The whole PNG is the encoded colour buffer, exactly (shaded mode, ssaa 1).
     assert np.array_equal(encode_colour(b["colour"], b["mask"], frame.settings), image)
     for x, y in body_pixels(b["mask"]):
-        record = probe_record(b, image, frame.material, int(x), int(y))
+        record = probe_record(result, int(x), int(y))
         assert record["hit"] and record["pixel"] == [x, y]
         assert record["colour_8bit"] == list(image[y, x])
         for key in BUFFER_KEYS[1:]:
@@ -146,7 +146,7 @@ def test_probe_equals_buffers_and_png(rendered, model, interpolation, variant):
 
 @pytest.mark.parametrize("model, interpolation, variant", CASES)
 def test_position_on_the_pixel_ray_and_the_triangle_plane(rendered, model, interpolation, variant):
-    scene, image, b, frame = rendered(model, interpolation, variant)
+    scene, image, b, frame, _ = rendered(model, interpolation, variant)
     radius = frame.mesh.radius * 1.6
     for x, y in body_pixels(b["mask"], seed=2):
         p = b["position"][y, x].astype(float)
@@ -186,7 +186,7 @@ def _independent_terms(b, material, sel):
 
 @pytest.mark.parametrize("model, interpolation, variant", CASES)
 def test_terms_equal_the_formulas_of_the_dot_products(rendered, model, interpolation, variant):
-    scene, image, b, frame = rendered(model, interpolation, variant)
+    scene, image, b, frame, _ = rendered(model, interpolation, variant)
     material, mask = frame.material, b["mask"]
     # Cosines near 0 lose their relative precision in float32; S divides by them.
     sel = mask & (b["n_dot_l"] > 0.02) & (b["n_dot_v"] > 0.02)

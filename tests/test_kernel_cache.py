@@ -19,8 +19,8 @@ from shadelab.scene import apply_assignments
 import shadelab.shading.terms as terms
 scene = apply_assignments(Scene.default(), sys.argv[1:] + ["render.width=48", "render.height=36"])
 Renderer().render(scene)
-from shadelab.shading.single import made_twins
-twins = made_twins()  # the per-pixel pass's float32 twins (shading/single.py), counted as their kernels
+from shadelab.jit.twins import made_twins
+twins = made_twins()  # the per-pixel pass's float32 twins (jit/twins.py), counted as their kernels
 compiled, misses = [], []
 for name, mod in list(sys.modules.items()):
     if not name.startswith("shadelab"):
@@ -89,7 +89,7 @@ def _edit_a_callee_then_the_viewer(folder):
     """_CALLER's results: run twice on a copy of the package, then after an edit of
     terms.py's G, then after an edit of the viewer. Started with the session (conftest.py)."""
     import shutil
-    from shadelab.kernel_cache import PACKAGE_ROOT
+    from shadelab.jit.kernel_cache import PACKAGE_ROOT
 
     src = folder / "src"
     shutil.copytree(PACKAGE_ROOT, src / "shadelab", ignore=shutil.ignore_patterns("__pycache__"))
@@ -127,7 +127,7 @@ def test_every_cached_kernel_is_stamped_with_its_file_and_the_package():
     import hashlib
     from pathlib import Path
 
-    from shadelab import kernel_cache
+    from shadelab.jit import kernel_cache
     from shadelab.pipeline.warmup import cached_kernels
 
     # The package's stamp as kernel_cache.py documents it, computed again here.

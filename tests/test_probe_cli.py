@@ -48,7 +48,7 @@ def test_probe_json_matches_the_npz_and_the_png(tmp_path):
     for key in ("R", "theta_l", "theta_v", "theta_h", "theta_d", "formulas"):
         assert key in rec
     n, l = np.array(rec["normal"]), np.array(rec["L"])
-    np.testing.assert_allclose(rec["R"], 2 * np.dot(n, l) * n - l, atol=1e-9)
+    np.testing.assert_allclose(rec["R"], 2 * rec["n_dot_l"] * n - l, atol=1e-9)  # from the printed n.l
     assert abs(np.cos(np.radians(rec["theta_l"])) - rec["n_dot_l"]) < 1e-6
     assert abs(np.cos(np.radians(rec["theta_d"])) - np.dot(l, rec["H"])) < 1e-6
     assert abs(np.cos(np.radians(rec["theta_d"])) - rec["v_dot_h"]) < 1e-5  # l.h = v.h: h bisects them
@@ -63,7 +63,7 @@ def test_probe_off_the_body_says_only_so_and_json_has_no_nan():
     assert "NaN" not in r.stdout
     rec = json.loads(r.stdout)
     assert rec["hit"] and rec["D"] is None and rec["F"] is None and rec["G"] is None
-    assert rec["formulas"]["S"].startswith("S = max(0, r.v)^s")
+    assert rec["formulas"]["S"].startswith("S = min(max(0, r.v), 1)^a")
     text = run("probe", "--pixel", "40,30", *SMALL).stdout
     assert "colour_8bit" in text and "formula S" in text
 

@@ -310,12 +310,14 @@ def test_tiled_frames_match_whole_frames(renderer, monkeypatch):
     whole = renderer.render(scene)
     calls = []
     monkeypatch.setattr(rmod, "TILE_SAMPLES", 1000)
-    tiled = Renderer()._render_tiled(renderer.frame_for(scene), lambda d, t: calls.append((d, t)), 64)
+    monkeypatch.setattr(rmod, "TILE_SIDE", 64)
+    tiled = Renderer().render(scene, progress=lambda d, t: calls.append((d, t)))
     assert calls[-1] == (6, 6)
     differ = (np.abs(whole.astype(int) - tiled.astype(int)).max(axis=2) > 2).mean()
     assert differ < 0.002
-    # Cancelling stops early.
-    assert Renderer()._render_tiled(renderer.frame_for(scene), lambda d, t: False, 64) is None
+    # Cancelling stops early: the result says so.
+    result = Renderer().render_frame(renderer.frame_for(scene), rmod.FrameRequest(progress=lambda d, t: False))
+    assert result.cancelled and result.image is None
 
 
 def test_renderer_re_tessellates_only_when_the_body_changes():

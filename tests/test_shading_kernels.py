@@ -54,8 +54,7 @@ def test_row_kernel_equals_the_scalar_path(key, roughness, f0, shininess, ortho,
     shader = shader_for(mat, light, eye, view_dir)
     assert shader.key == key == kernel_key(mat)
     n, p = samples(rng, light["position"], eye)
-    out = np.empty_like(n)
-    shader.shade_rows(n, p, out)
+    out = shader.lit_points(n.T, p.T)
     expected = np.array([shade(shader.params, *n[:, i], *p[:, i]) for i in range(n.shape[1])]).T
     # The row loop runs with fast-math (contractions, reassociation): equal to rounding,
     # amplified at most by the text formula's 1 / ((n.v)(n.l)) at grazing angles.
@@ -94,7 +93,7 @@ def test_the_renderer_runs_the_kernel_its_frame_names(key, monkeypatch):
     """The frame's shader carries the key of its material; the per-pixel pass was given
     the entry point of exactly that key's row kernel; its pixels are the scalar path's colours."""
     from shadelab import Renderer, Scene
-    from shadelab.pipeline import renderer
+    from shadelab.pipeline import draw
     from shadelab.pipeline.setup import ORIG
     from shadelab.pipeline.shade_pass import original_barycentrics, shade_per_pixel
     from shadelab.shading.entry_points import lit_entry
@@ -111,8 +110,8 @@ def test_the_renderer_runs_the_kernel_its_frame_names(key, monkeypatch):
             passed.append(args[3])
         return call_fast(kernel, *args)
 
-    call_fast = renderer.call_fast
-    monkeypatch.setattr(renderer, "call_fast", spy)
+    call_fast = draw.call_fast
+    monkeypatch.setattr(draw, "call_fast", spy)
     r = Renderer()
     image = r.render(Scene.default().updated(changes))
     assert r.frame.shader.key == key
@@ -138,9 +137,9 @@ def test_an_entry_point_is_its_twin_called_directly(key):
     (the passes' scratch rows), writing only the first count columns."""
     from numba import njit
 
-    from shadelab.pipeline.shade_pass import shade_samples_single
+    from shadelab.shading.models import shade_samples
     from shadelab.shading.entry_points import call_rows, lit_entry, terms_entry
-    from shadelab.shading.single import single
+    from shadelab.jit.twins import single
     from shadelab.shading.term_kernel import N_TERM_ROWS, shade_terms
 
     @njit
@@ -153,7 +152,7 @@ def test_an_entry_point_is_its_twin_called_directly(key):
     n = (n / np.linalg.norm(n, axis=0)).astype(np.float32)
     p = rng.uniform(-1, 1, size=(3, width)).astype(np.float32)
     params = pack_params(material_of(key), LIGHT, (0.0, 0.0, 5.0)).astype(np.float32)
-    for entry, twin, rows in ((lit_entry(key), shade_samples_single, 3),
+    for entry, twin, rows in ((lit_entry(key), single(shade_samples), 3),
                               (terms_entry(key), single(shade_terms), N_TERM_ROWS)):
         direct, via = np.full((rows, width), -7.0, np.float32), np.full((rows, width), -7.0, np.float32)
         twin(key, params, count, n, p, direct)

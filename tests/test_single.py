@@ -1,4 +1,4 @@
-"""The float32 twins of the lighting kernels (shading/single.py): they compute in float32
+"""The float32 twins of the lighting kernels (jit/twins.py): they compute in float32
 (no double arithmetic is left in their machine code), agree with the float64 kernels
 within float32's error bounds, stay finite where the float64 guards would have rounded to
 0, and a guard float32 cannot hold is refused rather than silently zeroed."""
@@ -9,12 +9,15 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from numba import njit
 
-from shadelab.pipeline.shade_pass import shade_samples_single
+from shadelab.shading.models import shade_samples as _shade_samples
+from shadelab.jit.twins import single as _single
+
+shade_samples_single = _single(_shade_samples)
 from shadelab.shading import shader_for
 from shadelab.shading.models import EYE as EYE_AT, IA, IS, KA, KERNEL_KEYS, KS, LIGHT as LIGHT_AT, shade_samples
 from shadelab.shading.models import VIEW_DIR as VIEW_AT
-from shadelab.shading.single import single
-from shadelab.shading.specialise import call_keyed
+from shadelab.jit.twins import single
+from shadelab.jit.specialise import call_keyed
 from shadelab.shading.term_kernel import N_TERM_ROWS, shade_terms
 from test_shading_kernels import LIGHT, material_of, samples, unit
 
@@ -142,7 +145,9 @@ def test_the_twin_is_finite_at_grazing_angles_and_degenerate_directions(key):
     float32 values (FLOAT32 in models and terms) keep every colour finite and >= ambient."""
     eye = (0.0, 0.5, 3.0)
     light = dict(LIGHT, position=(0.0, 3.0, 4.0))
-    for roughness in (0.0, 1e-3, 0.3, 1.0):
+    # 5e-324: the least positive double (a Material refuses 0, as the scene does); in the
+    # float32 block the twins read it is 0, the M_MIN guard's case.
+    for roughness in (5e-324, 1e-3, 0.3, 1.0):
         shader = shader_for(material_of(key, roughness, 0.5, 500.0), light, eye)
         n, p = samples(np.random.default_rng(1), light["position"], eye, 300)
         p[:, 0], p[:, 1] = light["position"], eye  # the light and the eye on the point
@@ -178,7 +183,7 @@ def _module(tmp_path, monkeypatch, name, text):
     import importlib
     import sys
 
-    import shadelab.shading.single as single_module
+    import shadelab.jit.twins as single_module
 
     (tmp_path / f"{name}.py").write_text(text)
     monkeypatch.syspath_prepend(str(tmp_path))

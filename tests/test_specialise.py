@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from numba import njit
 
-from shadelab.shading.specialise import call_fast, specialisations_used
+from shadelab.jit.specialise import call_fast, specialisations_used
 
 
 class Pair(NamedTuple):

@@ -6,7 +6,7 @@ from PySide6.QtGui import QMouseEvent
 from PySide6.QtWidgets import QApplication
 
 from shadelab import Scene
-from shadelab.probe import probe_record
+from shadelab.probe import probe_pixel
 from test_viewer import private_settings_and_no_modal_dialogs  # noqa: F401 - autouse fixture
 from viewer_support import shown_window
 
@@ -47,7 +47,7 @@ def test_pinned_probe_follows_material_changes_and_matches_the_cli_probe(window,
 
     window.apply({"material.model": "phong"})
     qtbot.waitUntil(lambda: tool.dock.value("formula S") is not None
-                    and tool.dock.value("formula S").startswith("S = max(0, r.v)^s"), timeout=60000)
+                    and tool.dock.value("formula S").startswith("S = min(max(0, r.v), 1)^a"), timeout=60000)
     assert tool.dock.value("D").startswith("none") and tool.dock.value("S") != s_before
 
     # The table is the library's probe of the same scene, size and pixel.
@@ -55,7 +55,7 @@ def test_pinned_probe_follows_material_changes_and_matches_the_cli_probe(window,
     w, h = window.viewport.full_size()
     r = window.probe.worker.renderer
     scene = window.scene
-    want = probe_record(r.render_buffers(scene, w, h), r.render(scene, w, h), r.frame.material, x, y)
+    want, _ = probe_pixel(r, r.frame_for(scene, w, h), x, y)
     assert want == tool.record
 
 

@@ -43,15 +43,19 @@ def test_at_rest_the_view_is_refined_to_2x2_then_3x3_as_supersampled(window, qtb
 def test_any_input_cancels_the_refinement_at_once(window, qtbot, monkeypatch):
     """A refinement under way stops at the strip it is drawing; its result is never shown."""
     strips, started, release = [], threading.Event(), threading.Event()
-    real = window.worker.renderer.render_tile
+    real = window.worker.renderer.render_frame
 
-    def slow_strip(*args, **kwargs):
-        strips.append(args[0]["render.ssaa"])
+    def slow_strip(frame, request):
+        if request.tile is None:  # a whole frame, not a refinement's strip
+            return real(frame, request)
+        strips.append(frame.settings.ssaa)
         started.set()
         release.wait(5)  # hold the refinement inside its first strip until the input has come
-        return real(*args, **kwargs)
+        return real(frame, request)
 
-    monkeypatch.setattr(window.worker.renderer, "render_tile", slow_strip)
+    monkeypatch.setattr(window.worker.renderer, "render_frame", slow_strip)
+    results = []
+    window.worker.finished.connect(results.append)
     frame(window)
     qtbot.waitUntil(started.is_set, timeout=10000)
     levels_before = window.shown_level
@@ -66,8 +70,10 @@ def test_any_input_cancels_the_refinement_at_once(window, qtbot, monkeypatch):
     qtbot.waitUntil(started.is_set, timeout=10000)
     window.viewport._begin_interaction()
     release.set()
+    # The worker says the refinement was abandoned (after the strip under way), and the
+    # window still shows the 1 x 1 frame.
+    qtbot.waitUntil(lambda: any(r.cancelled and r.request.samples == 2 for r in results), timeout=10000)
     QApplication.processEvents()
-    qtbot.wait(300)
     assert window.shown_level == 1 and strips.count(2) == 2
 
 

@@ -30,11 +30,35 @@ print(json.dumps({"steps": after_steps, "frames": count(), "warm": cache_is_warm
 
 def test_steps_come_in_the_order_a_first_frame_needs_them():
     names = [name for name, _ in compile_steps(Scene.default())]
-    assert names[:3] == ["vertex stage", "clipping and triangle set-up", "rasterizer"]
-    assert names[3] == "shading: cook-torrance, phong interpolation"
-    assert names[-2:] == ["light marker", "supersampling"]
+    assert names == ["vertex stage, rasterizer and shading: cook-torrance, phong interpolation", "light marker",
+                     "supersampling"]
     wire = [name for name, _ in compile_steps(Scene.default().updated({"render.mode": "wireframe"}))]
-    assert not any(n.startswith("shading") for n in wire) and "edges (wireframe)" in wire
+    assert wire == ["vertex stage, rasterizer and edges (wireframe)", "light marker", "supersampling"]
+    both = [name for name, _ in compile_steps(Scene.default().updated({"render.mode": "shaded_edges",
+                                                                        "render.shading": "gouraud"}))]
+    assert both[:2] == ["vertex stage, rasterizer and shading: cook-torrance, gouraud interpolation",
+                        "edges (shaded edges)"]
+
+
+def test_every_step_draws_a_real_frame_through_render_frame(monkeypatch):
+    """No hand replay of the stages: each step is one Renderer.render_frame of a tiny
+    frame, and the steps' frames differ as their names say."""
+    from shadelab.pipeline.renderer import Renderer
+
+    seen = []
+    real = Renderer.render_frame
+
+    def spy(self, frame, request=None):
+        seen.append((frame.width, frame.height, frame.settings.mode, frame.settings.ssaa, frame.light_marker))
+        return real(self, frame, request) if request is not None else real(self, frame)
+
+    monkeypatch.setattr(Renderer, "render_frame", spy)
+    r = Renderer()
+    for _, step in compile_steps(Scene.default().updated({"render.mode": "shaded_edges"}), r):
+        step()
+    assert seen == [(8, 6, "shaded", 1, 0.0), (8, 6, "shaded_edges", 1, 0.0), (8, 6, "shaded_edges", 1, 1.0),
+                    (8, 6, "shaded_edges", 2, 1.0)]
+    assert r.last.image.shape == (6, 8, 3)
 
 
 @pytest.mark.parametrize("changes", [{}, {"render.mode": "shaded_edges", "render.shading": "gouraud",

@@ -1,5 +1,5 @@
 """shadelab: see how a lit, tessellated solid comes to look the way it does."""
-from . import kernel_cache
+from .jit import kernel_cache
 
 kernel_cache.install()  # before any kernel is defined: numba picks a kernel's locator then
 

@@ -169,13 +169,13 @@ def _npz_bytes(buffers: dict) -> bytes:
 
 def _cmd_probe(args) -> None:
     from .pipeline.renderer import Renderer
-    from .probe import format_record, parse_pixel, probe_record
+    from .probe import format_record, parse_pixel, probe_pixel
 
     scene = _load_scene(args)
-    x, y = parse_pixel(args.pixel, scene["render.width"], scene["render.height"])
     renderer = Renderer()
-    image = renderer.render(scene.updated({"render.show": "colour"}))  # the colour image's pixel
-    record = probe_record(renderer.render_buffers(scene), image, renderer.frame.material, x, y)
+    frame = renderer.frame_for(scene)
+    x, y = parse_pixel(args.pixel, frame.width, frame.height)
+    record, _ = probe_pixel(renderer, frame, x, y)
     _out(_json(record, indent=2) + "\n" if args.json else format_record(record))
 
 

@@ -1,6 +1,7 @@
 """The pixel probe: every float buffer's value at one pixel, the reflection vector, the
 angles and the formula of each term, as one record (the CLI's ``probe``, the viewer's
-probe dock). It only reads what Renderer.render_buffers and Renderer.render made."""
+probe dock), made by ``probe_pixel``, the one probe both call: one render_frame of the
+frame with its float buffers, then only reads of what that made."""
 from __future__ import annotations
 
 import math
@@ -8,15 +9,34 @@ import math
 import numpy as np
 
 from .errors import SceneError, quote
-from .pipeline.buffers import BUFFER_KEYS
+from .pipeline.buffers import BUFFER_KEYS, vertex_values
+from .pipeline.frame import GOURAUD, INTERPOLATIONS
 from .shading.formulas import formulas
 
-__all__ = ["probe_record", "parse_pixel", "format_record", "format_value", "ANGLES"]
+__all__ = ["probe_pixel", "probe_record", "record_rows", "parse_pixel", "format_record", "format_value", "ANGLES",
+           "DERIVED"]
 
-# Angle name -> the two unit vectors it is between (degrees in the record). theta_d is the
-# "difference angle" of Rusinkiewicz (1998) and Burley (2012): between l and h (= v and h).
-ANGLES = {"theta_l": ("normal", "L"), "theta_v": ("normal", "V"), "theta_h": ("normal", "H"), "theta_d": ("L", "H")}
-
+# Angle name -> the printed dot product it is the arccosine of (degrees in the record), so
+# that the angles agree with the table's numbers in every interpolation (under Gouraud the
+# dot products are interpolated, and are not those of the renormalised vectors). theta_d is
+# the "difference angle" of Rusinkiewicz (1998) and Burley (2012): between l and h, whose
+# cosine l.h equals v.h (h bisects l and v).
+ANGLES = {"theta_l": "n_dot_l", "theta_v": "n_dot_v", "theta_h": "n_dot_h", "theta_d": "v_dot_h"}
+# The probe's own derived values, written as they are computed.
+DERIVED = {"R": "R = 2 (n.l) normal - L", **{k: f"{k} = acos({v.replace('_dot_', '.')})" for k, v in ANGLES.items()}}
+# What each interpolation's numbers are (the record's "values" row).
+VALUES = {
+    "flat": "flat: every term is its polygon's, lit at the centroid with the plane's normal (as drawn)",
+    "gouraud": "gouraud: every value is its triangle's three vertex values (\"vertices\", each lit by the "
+               "formulas) interpolated with the pixel's weights, x = w0 x0 + w1 x1 + w2 x2; L, V, H and normal "
+               "renormalised after; colour is the vertices' tone-mapped colours interpolated (as drawn)",
+    "phong": "phong: every term lit at this pixel's interpolated, renormalised normal and its point (float32, "
+             "as drawn)",
+}
+GOURAUD_COLOUR = ("colour = w0 c0 + w1 c1 + w2 c2, vertex i's c = the tone map of its ambient + diffuse + "
+                  "specular (the lab's clamp: min(max(x, 0), 1))")
+_VERTEX_KEYS = ("L", "V", "H", "n_dot_l", "n_dot_v", "n_dot_h", "v_dot_h", "D", "F", "G", "S", "ambient", "diffuse",
+                "specular")
 
 def parse_pixel(text: str, width: int, height: int) -> tuple[int, int]:
     """"X,Y" -> (x, y), X from the left and Y from the top, inside the frame, or SceneError."""
@@ -43,27 +63,56 @@ def _value(a: np.ndarray):
     return None if math.isnan(v) else v
 
 
-def _angle(a, b) -> float:
-    return math.degrees(math.acos(min(1.0, max(-1.0, float(np.dot(a, b))))))
+def _angle(cosine: float) -> float:
+    return math.degrees(math.acos(min(1.0, max(-1.0, cosine))))
 
 
-def probe_record(buffers: dict, image: np.ndarray, material: dict, x: int, y: int) -> dict:
-    """The probe at pixel (x, y): ``hit`` false (and nothing else) off the body; else every
-    buffer value, R = 2(n.l)n - l, theta_l/v/h/d in degrees, colour_8bit (the image's
-    pixel) and the formulas of the material's model."""
+def probe_pixel(renderer, frame, x: int, y: int):
+    """(record, FrameResult): the probe at pixel (x, y) of ``frame`` (Renderer.frame_for's),
+    from one render_frame with the float buffers."""
+    from .pipeline.renderer import FrameRequest
+
+    result = renderer.render_frame(frame, FrameRequest(buffers=True))
+    return probe_record(result, x, y), result
+
+
+def probe_record(result, x: int, y: int) -> dict:
+    """The probe at pixel (x, y) of a FrameResult with buffers: ``hit`` false (and nothing
+    else) off the body; else what the values are ("values", by interpolation), every
+    buffer value, R and the angles from the printed numbers (DERIVED), colour_8bit (the
+    pixel of the colour image the buffers were read from), under Gouraud the three
+    "vertices" the values interpolate, and the formulas of the frame's material."""
+    buffers, frame = result.buffers, result.frame
     record = {"pixel": [x, y], "hit": bool(buffers["mask"][y, x])}
     if not record["hit"]:
         return record
+    interpolation = INTERPOLATIONS[frame.settings.interpolation]
+    record["values"] = VALUES[interpolation]
     record.update({k: _value(buffers[k][y, x]) for k in BUFFER_KEYS if k != "mask"})
-    n = buffers["normal"][y, x].astype(np.float64)
-    vec = {k: buffers[k][y, x].astype(np.float64) for k in ("normal", "L", "V", "H")}
-    r = 2.0 * float(np.dot(n, vec["L"])) * n - vec["L"]
-    record["R"] = [float(v) for v in r]
-    for name, (a, b) in ANGLES.items():
-        record[name] = _angle(vec[a], vec[b])
-    record["colour_8bit"] = [int(v) for v in image[y, x]]
-    record["formulas"] = formulas(material)
+    n, l = (np.asarray(record[k], np.float64) for k in ("normal", "L"))
+    record["R"] = [float(v) for v in 2.0 * record["n_dot_l"] * n - l]
+    for name, cosine in ANGLES.items():
+        record[name] = _angle(record[cosine])
+    record["colour_8bit"] = [int(v) for v in result.colour_image[y, x]]
+    if frame.settings.interpolation == GOURAUD:
+        record["vertices"] = _vertices(result, record)
+    record["formulas"] = formulas(frame.material) | DERIVED
+    if frame.settings.interpolation == GOURAUD:
+        record["formulas"]["colour"] = GOURAUD_COLOUR
     return record
+
+
+def _vertices(result, record: dict) -> list[dict]:
+    """Gouraud: the pixel's triangle's three vertices, each with its weight, its terms
+    and its tone-mapped colour (buffers.vertex_values: what the buffers interpolate)."""
+    frame, drawn = result.frame, result.drawn
+    corners = frame.mesh.mesh.triangles[record["triangle"]]
+    weights = np.asarray(record["weights"], np.float64)
+    # Back faces are lit from behind: the buffer's normal is then the negated interpolation.
+    side = int(np.dot(weights @ drawn.n_world[corners], record["normal"]) < 0.0)
+    terms, colours = vertex_values(frame, drawn, corners, side)
+    return [{"vertex": int(v), "weight": float(w), **{k: _value(np.asarray(terms[k][i])) for k in _VERTEX_KEYS},
+             "colour": [float(c) for c in colours[i]]} for i, (v, w) in enumerate(zip(corners, weights))]
 
 
 def format_value(value) -> str:
@@ -77,9 +126,20 @@ def format_value(value) -> str:
     return str(value).lower() if isinstance(value, bool) else str(value)
 
 
+def record_rows(record: dict, with_formulas: bool = True) -> list[tuple[str, str]]:
+    """The record as (name, text) rows: values, then each vertex quantity as one row of
+    the three vertices' values ("vertices ..."), then the formulas."""
+    rows = [(k, format_value(v)) for k, v in record.items() if k not in ("formulas", "vertices")]
+    vertices = record.get("vertices", [])
+    for key in (vertices[0] if vertices else {}):
+        rows.append((f"vertices {key}", "; ".join(format_value(v[key]) for v in vertices)))
+    if with_formulas:
+        rows += [(f"formula {k}", v) for k, v in record.get("formulas", {}).items()]
+    return rows
+
+
 def format_record(record: dict) -> str:
     """The record as an aligned text table (the CLI's output without --json)."""
-    rows = [(k, format_value(v)) for k, v in record.items() if k != "formulas"]
-    rows += [(f"formula {k}", v) for k, v in record.get("formulas", {}).items()]
+    rows = record_rows(record)
     width = max(len(k) for k, _ in rows)
     return "".join(f"{k:<{width}}  {v}\n" for k, v in rows)

@@ -1,5 +1,8 @@
-"""shadelab's own rendering pipeline: no OpenGL, no Qt; renders headless anywhere."""
-from .frame import Frame, Light, RenderSettings
-from .renderer import Renderer
+"""shadelab's own rendering pipeline: no OpenGL, no Qt; renders headless anywhere.
 
-__all__ = ["Renderer", "Frame", "RenderSettings", "Light"]
+The one way in: ``render_frame(frame, request) -> FrameResult`` (renderer.py), with the
+Frame from ``Renderer.frame_for(scene)``; docs/architecture.md maps the modules."""
+from .frame import Frame, Light, RenderSettings
+from .renderer import FrameRequest, FrameResult, Renderer, render_frame
+
+__all__ = ["Renderer", "Frame", "RenderSettings", "Light", "FrameRequest", "FrameResult", "render_frame"]

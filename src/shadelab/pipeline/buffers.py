@@ -1,11 +1,10 @@
 """Float buffers of a frame: what every pixel's colour was made of.
 
-The frame is rendered as the image is (same raster, same visibility buffer), then each
-covered pixel is read back through the shading pass's own gather (``gather_span``) and
-the Frame's shader: the row kernel ``shade_samples`` for the colour, its twin
-``shade_terms`` (shading/term_kernel.py) for the terms, both in float32 as the pass lights
-(shading/single.py) and through the same entry points (shading/entry_points.py); flat
-and Gouraud light their vertices in float64, and so do their buffers. By interpolation:
+The frame is drawn as the image is (draw.py: same raster, same visibility buffer), then
+each covered pixel is read back through the shading pass's own gather (``gather_span``)
+and the Frame's shader (shading/shader.py): its lit entry for the colour, its terms
+entry for the terms, both in float32 as the pass lights; flat and Gouraud light their
+vertices in float64 (Shader.lit_points, term_points), and so do their buffers. By interpolation:
 
 - phong (per pixel): the terms at the pixel, from its interpolated, renormalised normal;
 - flat: the terms of the polygon, lit at its centroid with its plane's normal (as drawn);
@@ -17,8 +16,9 @@ and Gouraud light their vertices in float64, and so do their buffers. By interpo
 ``colour`` is otherwise linear, before the tone map and clamp; ``encode_colour`` turns it
 into exactly the image's 8 bits with the pipeline's own tone map and resolve.
 
-One sample per pixel, at the pixel centre: the buffers are rendered at ssaa 1 whatever
-``render.ssaa`` says (with ssaa 1 the image's pixel is exactly the encoded ``colour``).
+One sample per pixel, at the pixel centre: the buffers are read from the frame drawn at
+ssaa 1 whatever ``render.ssaa`` says (renderer.py's instruments' pass; that pass's image
+is exactly the encoded ``colour``). This module reads what draw.py drew; it never draws.
 """
 from __future__ import annotations
 
@@ -28,22 +28,23 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..errors import SceneError
-from ..shading.entry_points import call_rows, lit_entry, terms_entry
-from ..shading.term_kernel import N_TERM_ROWS, TERM_ROWS, terms_of
-from ..shading.specialise import call_fast
-from .frame import FLAT, GOURAUD, Frame
-from .framebuffer import resolve
-from .setup import ORIG
-from .tonemap import tone_map_rows
+from ..shading.shader import N_TERM_ROWS, TERM_ROWS, call_rows
+from ..jit.specialise import call_fast
 from .attribute_planes import gather_span, gathered, original_of
-from .shade_pass import Surface, per_pixel_inputs, sample_weights
+from .draw import Drawn, lit_sides, surface_of
+from .frame import FLAT, GOURAUD, Frame
+from .framebuffer import Framebuffer, resolve
+from .setup import ORIG
+from .shade_pass import per_pixel_inputs, sample_weights
+from .tonemap import tone_map_rows
 from .vertex_stage import transform_directions, transform_points
 
-__all__ = ["frame_buffers", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
+__all__ = ["read_buffers", "vertex_values", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
 
-BUFFER_KEYS = ("mask", "triangle", "polygon", "depth", "position", "normal", "L", "V", "H", "n_dot_l", "n_dot_v",
-               "n_dot_h", "v_dot_h", "D", "F", "G", "S", "ambient", "diffuse", "specular", "colour")
+# weights: the pixel's perspective-correct barycentric weights q over its triangle's three
+# vertices (Gouraud interpolates the vertex values with them; the probe shows them).
+BUFFER_KEYS = ("mask", "triangle", "polygon", "weights", "depth", "position", "normal", "L", "V", "H", "n_dot_l",
+               "n_dot_v", "n_dot_h", "v_dot_h", "D", "F", "G", "S", "ambient", "diffuse", "specular", "colour")
 MAX_BUFFER_PIXELS = 1 << 24  # about 100 float32 values a pixel: 6.4 GB at this size
 _NO_TERM = ("D", "F", "G")  # NaN where the model has none
 
@@ -105,12 +106,12 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def _flat_terms(frame: Frame, polygon: np.ndarray, side: np.ndarray):
-    """Per pixel: the terms and linear colour of its polygon's side, lit as Renderer._lit
-    lights it (its centroid, its plane's normal; negated on back faces)."""
+    """Per pixel: the terms and linear colour of its polygon's side, lit as draw.lit_sides
+    lights it (its centroid, its plane's normal; negated on back faces), before the tone map."""
     shader, data = frame.shader, frame.mesh
     face_n = transform_directions(frame.world_from_model, data.polygon_normals)
     centroids = transform_points(frame.world_from_model, data.polygon_centroids)
-    picked = [(terms_of(shader, face_n * sign, centroids), shader.lit_points(face_n, centroids, flip=sign < 0),
+    picked = [(shader.term_points(face_n * sign, centroids), shader.lit_points(face_n, centroids, flip=sign < 0),
                face_n * sign) for sign in (1.0, -1.0)]
     front = side == 0
     terms = np.where(front, picked[0][0][:, polygon], picked[1][0][:, polygon])
@@ -119,22 +120,20 @@ def _flat_terms(frame: Frame, polygon: np.ndarray, side: np.ndarray):
     return _scalar_and_vectors(terms), colour.T, normal
 
 
-def _gouraud_terms(frame: Frame, triangle: np.ndarray, side: np.ndarray, q: np.ndarray, drawn):
+def _gouraud_terms(frame: Frame, triangle: np.ndarray, side: np.ndarray, q: np.ndarray, drawn: Drawn):
     """Per pixel: its triangle's vertex terms interpolated with its barycentrics q (3, k);
-    the colour from the vertex colours as Renderer._lit makes them (tone-mapped at the
+    the colour from the vertex colours as draw.lit_sides makes them (tone-mapped at the
     vertices), interpolated as shade_interpolated interpolates them."""
-    from .renderer import Renderer
-
     shader = frame.shader
     corners = frame.mesh.mesh.triangles[triangle]  # (k, 3)
-    vertex_colour = Renderer._lit(shader, frame.settings.tone, drawn.n_world, drawn.p_world, not frame.settings.cull)
+    vertex_colour = lit_sides(frame, drawn.n_world, drawn.p_world)
     out_terms = np.zeros((N_TERM_ROWS, len(triangle)))
     out_colour = np.zeros((len(triangle), 3))
     for s, sign in ((0, 1.0), (1, -1.0)):
         at = side == s
         if not at.any():
             continue
-        vt = terms_of(shader, drawn.n_world * sign, drawn.p_world)
+        vt = shader.term_points(drawn.n_world * sign, drawn.p_world)
         vc = vertex_colour[s]
         i0, i1, i2 = corners[at, 0], corners[at, 1], corners[at, 2]
         q0, q1, q2 = q[0, at], q[1, at], q[2, at]
@@ -146,26 +145,30 @@ def _gouraud_terms(frame: Frame, triangle: np.ndarray, side: np.ndarray, q: np.n
     return terms, out_colour
 
 
-def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
-    """The float buffers (BUFFER_KEYS, the README's table) of ``frame``, rendered at ssaa 1."""
-    frame = replace(frame, settings=replace(frame.settings, ssaa=1, show="colour"), light_marker=False)
-    if frame.width * frame.height > MAX_BUFFER_PIXELS:
-        raise SceneError(f"render.width x render.height = {frame.width} x {frame.height}: float buffers are "
-                         f"made for at most {MAX_BUFFER_PIXELS} pixels")
-    renderer.render_frame(frame)
-    fb, drawn, data, settings = renderer.framebuffer, renderer.drawn, frame.mesh, frame.settings
+def vertex_values(frame: Frame, drawn: Drawn, corners: np.ndarray, side: int) -> tuple[dict, np.ndarray]:
+    """At render vertices ``corners`` (k,) seen from the front (side 0) or lit from
+    behind (side 1: normals negated): their terms (TERM_ROWS' names, (k,) or (k, 3)) and
+    their tone-mapped colours (k, 3), as Gouraud lights them (what _gouraud_terms
+    interpolates; the probe shows them)."""
+    n, p = drawn.n_world[corners], drawn.p_world[corners]
+    terms = _scalar_and_vectors(frame.shader.term_points(-n if side else n, p))
+    return terms, lit_sides(frame, n, p)[side]
+
+
+def read_buffers(frame: Frame, drawn: Drawn, fb: Framebuffer) -> dict[str, np.ndarray]:
+    """The float buffers (BUFFER_KEYS, the README's table) of ``frame``, which draw.draw
+    has just drawn (as ``drawn``) into ``fb`` at one sample per pixel (renderer.py's
+    instruments' pass): read back, never drawn again."""
+    data, settings = frame.mesh, frame.settings
     vis = fb.vis
     mask = vis.tri >= 0
     count = int(mask.sum())
     read = ReadBack(np.empty((4, count)), np.empty((3, count)), np.empty((3, count)),
                     np.empty((N_TERM_ROWS, count)), np.empty((3, count)))
     q, n_px, p_px, terms, lit = read
-    surface = Surface(data.mesh.triangles, data.mesh.triangle_polygon, drawn.p_world, drawn.n_world,
-                      transform_directions(frame.world_from_model, data.polygon_normals),
-                      np.zeros((2, 1, 3)), np.zeros((2, 1, 3)))
-    single_space, planes = per_pixel_inputs(frame, drawn, surface)
-    key = frame.shader.key
-    call_fast(_read_back, vis, drawn.setup, planes, (lit_entry(key), terms_entry(key)), single_space, read)
+    single_space, planes = per_pixel_inputs(frame, drawn, surface_of(frame, drawn))
+    entries = (frame.shader.lit_entry, frame.shader.terms_entry)
+    call_fast(_read_back, vis, drawn.setup, planes, entries, single_space, read)
     triangle = q[0].astype(np.int64)
     side = (drawn.setup.tri_i[vis.tri[mask], ORIG] < 0).astype(np.int64)
     polygon = data.mesh.triangle_polygon[triangle]
@@ -183,7 +186,8 @@ def frame_buffers(renderer, frame: Frame) -> dict[str, np.ndarray]:
     else:
         values, colour, normal = _scalar_and_vectors(terms), lit.T, n_px.T
     p_view = transform_points(frame.view_from_world, p_px.T)
-    on_body = {"position": p_px.T, "normal": normal, "depth": -p_view[:, 2], "colour": colour} | values
+    on_body = {"position": p_px.T, "normal": normal, "depth": -p_view[:, 2], "colour": colour,
+               "weights": q[1:].T} | values
     out = {"mask": mask, "triangle": _full(mask, triangle, -1, np.int32), "polygon": _full(mask, polygon, -1, np.int32)}
     no_terms = not frame.material.has_microfacet_terms
     for key in BUFFER_KEYS[3:]:

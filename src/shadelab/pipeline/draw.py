@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from ..shading.specialise import call_fast
+from ..jit.specialise import call_fast
 from .frame import FLAT, GOURAUD, Frame
 from .framebuffer import Framebuffer
 from .lines import LineStyle, draw_lines

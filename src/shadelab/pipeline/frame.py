@@ -16,8 +16,8 @@ from ..shading import Material, Shader, shader_for
 from .tonemap import tone_settings
 from .vertex_stage import MeshData
 
-__all__ = ["Frame", "RenderSettings", "Light", "frame_from_scene", "FLAT", "GOURAUD", "PER_PIXEL", "MODES",
-           "INTERPOLATIONS"]
+__all__ = ["Frame", "RenderSettings", "Light", "frame_from_scene", "settings_of", "FLAT", "GOURAUD", "PER_PIXEL",
+           "MODES", "INTERPOLATIONS"]
 
 # Interpolation of the lighting over a triangle (scene key render.shading).
 FLAT, GOURAUD, PER_PIXEL = 0, 1, 2
@@ -129,7 +129,8 @@ def _light_of(scene) -> Light:
     return Light(*(np.asarray(scene[f"light.{k}"], float) for k in ("position", "ambient", "diffuse", "specular")))
 
 
-def _settings_of(scene) -> RenderSettings:
+def settings_of(scene) -> RenderSettings:
+    """The scene's [render] table, typed (a builder: it reads the scene's keys)."""
     return RenderSettings(scene["render.mode"], INTERPOLATIONS.index(scene["render.shading"]),
                           scene["render.side_interpolation"], scene["render.tonemap"], float(scene["render.exposure"]),
                           bool(scene["render.cull"]), int(scene["render.ssaa"]), bool(scene["render.srgb"]),
@@ -170,5 +171,5 @@ def frame_from_scene(scene, data: MeshData, width: int | None = None, height: in
     material = scene.material()
     shader = shader_for(material, light, camera.eye_world, camera.view_dir_world())
     return Frame(width, height, world_from_model, camera.view_from_world(), camera.clip_from_view(), camera,
-                 _settings_of(scene), light, material, shader, data,
+                 settings_of(scene), light, material, shader, data,
                  (1.0 if light_marker is True else float(light_marker)))

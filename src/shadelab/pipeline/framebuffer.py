@@ -156,6 +156,16 @@ _PLACEHOLDER_U8 = np.zeros((1, 1, 3), np.uint8)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def clamp01(x):
+    """Clamp to [0, 1]; NaN (which the shaders never make) would map to 0."""
+    if x > 1.0:
+        return 1.0
+    if x >= 0.0:
+        return x
+    return 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def to_8bit(v):
     """[0, 1] -> 0..255, rounded to nearest (out-of-range values clamped)."""
     return np.uint8(min(max(v, 0.0), 1.0) * 255.0 + 0.5)

@@ -7,7 +7,7 @@ import numpy as np
 from numba import njit
 
 from ..linalg import window_from_ndc
-from ..shading.specialise import call_fast
+from ..jit.specialise import call_fast
 from .framebuffer import store_rgb
 from .lines import LineStyle, draw_lines
 from .vertex_stage import to_clip

@@ -1,8 +1,14 @@
-"""The renderer: one frame through the whole pipeline.
+"""The renderer: the one way to draw a frame, ``render_frame(frame, request) -> FrameResult``.
 
-    scene -> Frame (frame_for: the only place the scene is read) -> vertex stage
-          -> clip / cull / set-up -> bin into bands -> raster (z-buffer + visibility buffer)
-          -> shade -> edges -> resolve -> image
+    scene -> Frame (frame_for: the only place the scene is read)
+          -> render_frame(frame, request): draw.py's stages, then the image, a tile of it,
+             the float buffers or a term view, as the request asks
+
+Every way of drawing goes through ``Renderer.render_frame``: the image (``render``), a
+tile or strip (``render_tile``: the viewer's refinement, export tiles), the float buffers
+(``render_buffers``), term views, the probe (probe.py) and the warm-up (warmup.py). They
+vary only the FrameRequest. The instruments read the FrameResult; nothing calls back
+into the renderer.
 
 A Renderer is kept across frames: the mesh is re-tessellated only when the body or the
 accuracy changes, buffers are reused while the size stays, and the kernels are compiled
@@ -14,41 +20,66 @@ import functools
 import math
 import sys
 import threading
-from dataclasses import replace
-from typing import NamedTuple
+from dataclasses import dataclass, replace
+from typing import Callable
 
-import numba
 import numpy as np
 from numba import types
 from numba.core import event
 
 from ..errors import SceneError
-from ..shading.entry_points import lit_entry
-from ..shading.specialise import call_fast
 from ..solid import body_of, mesh_of
-from .frame import FLAT, GOURAUD, Frame, frame_from_scene
+from .buffers import MAX_BUFFER_PIXELS, encode_view, read_buffers
+from .draw import Drawn, draw
+from .frame import Frame, frame_from_scene
 from .framebuffer import Framebuffer
-from .lines import LineStyle, draw_lines
-from .raster import band_layout, raster_bands
-from .setup import Bands, Triangles, bin_triangles, setup_triangles
-from .shade_pass import Surface, per_pixel_inputs, shade_interpolated, shade_per_pixel
-from .tonemap import tone_map_rows
-from .vertex_stage import MeshData, transform_directions, transform_points, vertex_stage
+from .legend import burn_legend
+from .term_views import Legend, term_view
+from .vertex_stage import MeshData
 
-__all__ = ["Renderer", "Frame", "Drawn"]
+__all__ = ["Renderer", "Frame", "Drawn", "FrameRequest", "FrameResult", "render_frame", "TILE_SAMPLES"]
 
 TILE_SAMPLES = 1 << 24  # larger frames are rendered in tiles of at most this many samples
-_EDGE_BIAS = 0.01  # line depth-test bias, as a fraction of the body's radius in view depth
-_NO_COLOURS = np.zeros((2, 1, 3))
+TILE_SIDE = 4096  # samples: the side of those tiles
 
 
-class Drawn(NamedTuple):
-    """What the last frame (or tile) drew, in the spaces the names say."""
+@dataclass(frozen=True)
+class FrameRequest:
+    """What a caller asks of a frame; every way of drawing is one of these.
 
-    p_world: np.ndarray  # (N, 3) render vertices
-    p_clip: np.ndarray  # (N, 4)
-    n_world: np.ndarray  # (N, 3) unit
-    setup: Triangles
+    tile: output pixels (x0, y0, x1, y1) of the frame, drawn exactly as they are in the
+    whole frame (None: the whole frame). buffers: the float buffers too (buffers.py), with
+    the colour image they were read from; the frame is then drawn at one sample per pixel,
+    as the buffers are. progress(done, total): called after each tile of a frame over
+    TILE_SAMPLES samples; returning False stops the render (the result is cancelled)."""
+
+    tile: tuple[int, int, int, int] | None = None
+    buffers: bool = False
+    progress: Callable[[int, int], bool | None] | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class FrameResult:
+    """What render_frame made of a frame.
+
+    image: (h, w, 3) uint8, what frame.settings.show names (the colour image or a term
+    view), of the tile if one was asked; None when cancelled. legend: the term view's
+    (None for the colour image). buffers: the float buffers (BUFFER_KEYS), when asked or
+    needed by a term view; colour_image: the colour image, one sample per pixel, they
+    were read from; window_depth: its z-buffer (window depth per pixel, inf off the body).
+    drawn: the vertices and set-up triangles of the last pass drawn."""
+
+    frame: Frame
+    image: np.ndarray | None
+    legend: Legend | None = None
+    buffers: dict | None = None
+    colour_image: np.ndarray | None = None
+    window_depth: np.ndarray | None = None
+    drawn: Drawn | None = None
+
+    @property
+    def cancelled(self) -> bool:
+        return self.image is None
 
 
 def _check_finite(frame: Frame) -> None:
@@ -119,7 +150,7 @@ class _CompileNotice(event.Listener):
 
 
 class Renderer:
-    """Renders scenes to (height, width, 3) uint8 arrays. Keep one across frames."""
+    """Draws Frames (render_frame); keep one across frames."""
 
     _warm = False  # kernels compiled in this process
 
@@ -130,9 +161,8 @@ class Renderer:
         self._body_key = None
         self.mesh_data: MeshData | None = None
         self._framebuffer: Framebuffer | None = None
-        self.frame: Frame | None = None  # the last frame rendered (whole, even if drawn in tiles)
-        self.drawn: Drawn | None = None
-        self.legend = None  # the last term view's legend (pipeline/term_views.Legend), None for colour
+        self.last: FrameResult | None = None  # the last frame's result
+        self.drawn: Drawn | None = None  # the last pass's vertices and set-up triangles
 
     # ---- the scene, read here only -----------------------------------------------
     @_locked
@@ -166,175 +196,126 @@ class Renderer:
     def mesh(self):
         return self.mesh_data.mesh if self.mesh_data else None
 
-    # ---- the frame ------------------------------------------------------------------
+    # ---- the one way in -------------------------------------------------------------
     @_locked
-    def render(self, scene, width: int | None = None, height: int | None = None,
-               light_marker: bool | float = False, mesh=None, progress=None) -> np.ndarray:
-        """The scene as a (height, width, 3) uint8 image (size from the scene unless given).
-
-        light_marker: draw the light (the viewer's overlay), a number scaling its size (a
-        frame drawn at half size to be shown enlarged draws it at 0.5); mesh: draw this Mesh
-        instead of the scene's body. See render_frame for ``progress``."""
-        return self.render_frame(self.frame_for(scene, width, height, mesh, light_marker), progress)
-
-    @_locked
-    def render_tile(self, scene, width: int, height: int, tile, light_marker: bool | float = False) -> np.ndarray:
-        """Pixels [x0, x1) x [y0, y1) of the width x height frame, ``tile = (x0, y0, x1, y1)``,
-        exactly as they are in the whole frame (the viewer refines in strips, so that a new
-        gesture need not wait for a whole supersampled frame)."""
-        frame = self.frame = self.frame_for(scene, width, height, None, light_marker)
-        image = self._render(frame.tile(*tile))
-        Renderer._warm = True
-        return image
-
-    @_locked
-    def render_buffers(self, scene, width: int | None = None, height: int | None = None, mesh=None) -> dict:
-        """The float buffers of the scene's frame (pipeline/buffers.py: keys, dtypes and
-        what each means), one sample per pixel at the pixel centre."""
-        from .buffers import frame_buffers
-
-        return frame_buffers(self, self.frame_for(scene, width, height, mesh))
-
-    @_locked
-    def render_frame(self, frame: Frame, progress=None) -> np.ndarray | None:
-        """The frame as a (height, width, 3) uint8 image. Frames over TILE_SAMPLES samples
-        are drawn tile by tile, and ``progress(done, total)`` is called after each tile; if
-        it returns False the render stops and returns None."""
-        if frame.settings.show != "colour":
-            return self._render_term_view(frame)
-        self.frame = frame
-        self.legend = None
-        k = frame.settings.ssaa
+    def render_frame(self, frame: Frame, request: FrameRequest = FrameRequest()) -> FrameResult:
+        """Draw ``frame`` as ``request`` asks (see FrameRequest and FrameResult)."""
         notice = None if Renderer._warm else _CompileNotice()
         try:
-            if frame.width * frame.height * k * k <= TILE_SAMPLES:
-                image = self._render(frame)
-                if progress is not None:
-                    progress(1, 1)
+            if request.buffers or frame.settings.show != "colour":
+                result = self._instruments(frame, request.tile)
             else:
-                image = self._render_tiled(frame, progress, max(1, 4096 // k))
+                image = self._colour(frame, request.tile, request.progress)
+                result = FrameResult(frame, image, drawn=self.drawn)
         finally:
             if notice is not None:
                 notice.stop()
         Renderer._warm = True
-        return image
+        self.last = result
+        return result
 
-    def _render_term_view(self, frame: Frame) -> np.ndarray:
-        """The frame's term view (render.show) as 8 bits; its legend is left in self.legend."""
-        from .buffers import encode_view, frame_buffers
-        from .legend import burn_legend
-        from .term_views import term_view
-
-        settings = frame.settings
-        buffers = frame_buffers(self, frame)
-        view, self.legend = term_view(buffers, settings.show, settings.show_scale, settings.background,
-                                      frame.material.model, 2.0 ** settings.exposure)
-        self.frame = frame
-        image = encode_view(view)
-        # Burnt in here, so `shadelab render`, image export and the live view agree.
-        return burn_legend(image, self.legend) if settings.legend else image
-
-    def _render_tiled(self, frame, progress, size):
+    def _colour(self, frame: Frame, tile, progress) -> np.ndarray | None:
+        """The colour image of the frame (or of its tile): in tiles of at most TILE_SAMPLES."""
+        if tile is not None:
+            frame = frame.tile(*tile)
+        k = frame.settings.ssaa
+        if frame.width * frame.height * k * k <= TILE_SAMPLES:
+            image = self._drawn(frame)[1]
+            if progress is not None:
+                progress(1, 1)
+            return image
+        size = max(1, TILE_SIDE // k)
         out = np.empty((frame.height, frame.width, 3), np.uint8)
         tiles = [(x, y, min(frame.width, x + size), min(frame.height, y + size))
                  for y in range(0, frame.height, size) for x in range(0, frame.width, size)]
         for done, (x0, y0, x1, y1) in enumerate(tiles, 1):
-            out[y0:y1, x0:x1] = self._render(replace(frame.tile(x0, y0, x1, y1), light_marker=0.0))
+            out[y0:y1, x0:x1] = self._drawn(replace(frame.tile(x0, y0, x1, y1), light_marker=0.0))[1]
             if progress is not None and progress(done, len(tiles)) is False:
                 return None
         self._framebuffer = None  # tile-sized buffers are not worth keeping
         return out
 
-    def _buffers(self, width: int, height: int) -> Framebuffer:
+    def _instruments(self, frame: Frame, tile) -> FrameResult:
+        """The instruments' pass: the whole frame at one sample per pixel, its float
+        buffers read back, and the image the frame shows (the term view, whose ranges are
+        the whole frame's, or the colour image); a tile is cut from them."""
+        if frame.width * frame.height > MAX_BUFFER_PIXELS:
+            raise SceneError(f"render.width x render.height = {frame.width} x {frame.height}: float buffers are "
+                             f"made for at most {MAX_BUFFER_PIXELS} pixels")
+        settings = frame.settings
+        one = replace(frame, settings=replace(settings, ssaa=1, show="colour"), light_marker=0.0)
+        drawn, colour = self._drawn(one)
+        fb = self._framebuffer
+        buffers = read_buffers(one, drawn, fb)
+        depth = np.array(fb.depth, np.float32)
+        legend = None
+        if settings.show == "colour":
+            image = colour
+        else:
+            view, legend = term_view(buffers, settings.show, settings.show_scale, settings.background,
+                                     frame.material.model, 2.0 ** settings.exposure)
+            image = encode_view(view)
+            # Burnt in here, so `shadelab render`, image export and the live view agree.
+            image = burn_legend(image, legend) if settings.legend else image
+        if tile is not None:
+            x0, y0, x1, y1 = tile
+            image = np.ascontiguousarray(image[y0:y1, x0:x1])
+        return FrameResult(frame, image, legend, buffers, colour, depth, drawn)
+
+    def _drawn(self, frame: Frame) -> tuple[Drawn, np.ndarray]:
+        """draw.py's stages into this renderer's buffers, and the resolved image."""
+        w, h = frame.samples
         fb = self._framebuffer
         if fb is None:
-            fb = self._framebuffer = Framebuffer(width, height)
-        elif (fb.width, fb.height) != (width, height):
-            fb.resize(width, height)
-        return fb
+            fb = self._framebuffer = Framebuffer(w, h)
+        elif (fb.width, fb.height) != (w, h):
+            fb.resize(w, h)
+        drawn = draw(frame, fb)
+        self.drawn = drawn
+        return drawn, fb.finish(frame.settings.ssaa, frame.settings.srgb)
 
-    def _render(self, frame: Frame) -> np.ndarray:
-        settings, data = frame.settings, frame.mesh
-        w, h = frame.samples
-        fb = self._buffers(w, h)
-        p_world, p_clip, n_world = vertex_stage(frame.world_from_model, frame.clip_from_world,
-                                                data.mesh.positions, frame.vertex_normals)
-        setup = setup_triangles(p_clip, data.mesh.triangles, w, h, settings.cull)
-        self.drawn = Drawn(p_world, p_clip, n_world, setup)
-        band_height, order = band_layout(h, numba.get_num_threads())
-        starts, entries = call_fast(bin_triangles, setup.tri_i, band_height, len(order))
-        call_fast(raster_bands, setup, Bands(starts, entries, band_height, order), fb.vis)
-        fb.begin(direct=(settings.ssaa == 1 and not settings.srgb))
-        if settings.fills:
-            self._shade(frame, p_world, n_world, setup, fb)
-        else:
-            fb.fill(settings.background)
-        if settings.edges:
-            self._draw_edges(frame, p_clip, setup, fb)
-        if frame.light_marker:
-            from .overlay import draw_light_marker
+    # ---- thin doors over render_frame (no second path behind them) -------------------
+    @_locked
+    def render(self, scene, width: int | None = None, height: int | None = None,
+               light_marker: bool | float = False, mesh=None, progress=None) -> np.ndarray | None:
+        """The scene as a (height, width, 3) uint8 image (size from the scene unless given):
+        render_frame's image. light_marker: draw the light (the viewer's overlay), a number
+        scaling its size; mesh: draw this Mesh instead of the scene's body; progress: see
+        FrameRequest."""
+        frame = self.frame_for(scene, width, height, mesh, light_marker)
+        return self.render_frame(frame, FrameRequest(progress=progress)).image
 
-            draw_light_marker(frame, fb, setup.tri_i)
-        return fb.finish(settings.ssaa, settings.srgb)
+    @_locked
+    def render_tile(self, scene, width: int, height: int, tile, light_marker: bool | float = False) -> np.ndarray:
+        """Pixels [x0, x1) x [y0, y1) of the width x height frame, ``tile = (x0, y0, x1, y1)``,
+        exactly as they are in the whole frame (its term view too, when render.show asks)."""
+        frame = self.frame_for(scene, width, height, None, light_marker)
+        return self.render_frame(frame, FrameRequest(tile=tuple(tile))).image
+
+    @_locked
+    def render_buffers(self, scene, width: int | None = None, height: int | None = None, mesh=None) -> dict:
+        """The float buffers of the scene's frame (pipeline/buffers.py: keys, dtypes and
+        what each means), one sample per pixel at the pixel centre."""
+        return self.render_frame(self.frame_for(scene, width, height, mesh), FrameRequest(buffers=True)).buffers
+
+    # ---- the last frame, for callers that keep only the Renderer ----------------------
+    @property
+    def frame(self) -> Frame | None:
+        """The last frame rendered (whole, even if a tile was asked)."""
+        return self.last.frame if self.last else None
+
+    @property
+    def legend(self) -> Legend | None:
+        """The last frame's term-view legend (None for the colour image)."""
+        return self.last.legend if self.last else None
 
     @property
     def framebuffer(self) -> Framebuffer | None:
-        """The last frame's buffers, in samples (ssaa x the output size)."""
+        """The last pass's buffers, in samples (ssaa x the output size)."""
         return self._framebuffer
 
-    def _shade(self, frame, p_world, n_world, setup, fb):
-        data, settings, shader = frame.mesh, frame.settings, frame.shader
-        face_n_world = transform_directions(frame.world_from_model, data.polygon_normals)
-        mode = settings.interpolation
-        vertex_colour = polygon_colour = _NO_COLOURS
-        tone = settings.tone
-        if mode == GOURAUD:
-            vertex_colour = self._lit(shader, tone, n_world, p_world, not settings.cull)
-        elif mode == FLAT:
-            centroids = transform_points(frame.world_from_model, data.polygon_centroids)
-            polygon_colour = self._lit(shader, tone, face_n_world, centroids, not settings.cull)
-        surface = Surface(data.mesh.triangles, data.mesh.triangle_polygon, p_world, n_world, face_n_world,
-                          vertex_colour, polygon_colour)
-        background = fb.background(settings.background)
-        if mode in (FLAT, GOURAUD):
-            call_fast(shade_interpolated, fb.vis, setup, surface, fb.target, mode == FLAT, background)
-        else:
-            single_space, planes = per_pixel_inputs(frame, self.drawn, surface)
-            # Chunks of rows, taken by the threads as they come free (work_queue.py): many
-            # small ones, so that a thread delayed near the end holds up little.
-            call_fast(shade_per_pixel, fb.vis, planes, fb.target, lit_entry(shader.key), single_space.params, tone,
-                      background, 16 * numba.get_num_threads())
 
-    @staticmethod
-    def _lit(shader, tone, normals, points, two_sided) -> np.ndarray:
-        """(2, n, 3) tone-mapped colours: front faces, then back faces (lit from behind) if
-        two-sided."""
-        out = np.zeros((2, len(normals), 3))
-        for side in range(2 if two_sided else 1):
-            lit = shader.lit_points(normals, points, flip=side == 1)
-            tone_map_rows(lit, lit.shape[1], tone)
-            out[side] = lit.T
-        return out
-
-    def _draw_edges(self, frame, p_clip, setup, fb):
-        data, settings = frame.mesh, frame.settings
-        if settings.mode == "shaded_edges":
-            rgb = np.zeros(3, np.float32)
-        else:  # lines in the colour that stands out from the background
-            luminance = float(np.dot(settings.background, [0.2126, 0.7152, 0.0722]))
-            rgb = np.full(3, 0.0 if luminance > 0.5 else 0.92, np.float32)
-        style = LineStyle(settings.ssaa, settings.mode != "wireframe", self._edge_bias(frame), rgb)
-        call_fast(draw_lines, p_clip, data.edges, data.edge_faces, style, fb.vis, setup.tri_i,
-                  data.mesh.triangle_polygon, fb.target)
-
-    @staticmethod
-    def _edge_bias(frame) -> float:
-        """_EDGE_BIAS of the body's radius, as a window-depth difference at its centre."""
-        cam = frame.camera
-        s = float(np.cbrt(abs(np.linalg.det(frame.world_from_model[:3, :3]))))
-        delta = _EDGE_BIAS * s * frame.mesh.radius
-        n, f = cam.near, cam.far
-        if cam.projection == "orthographic":
-            return delta / (f - n)
-        d = max(n, cam.distance - frame.world_from_model[2, 3])
-        return f * n * delta / ((f - n) * d * d)
+def render_frame(frame: Frame, request: FrameRequest = FrameRequest(), renderer: Renderer | None = None
+                 ) -> FrameResult:
+    """``renderer.render_frame(frame, request)``, with a Renderer of its own if none is given."""
+    return (renderer if renderer is not None else Renderer()).render_frame(frame, request)

@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..linalg import window_from_ndc
-from ..shading.specialise import call_fast
+from ..jit.specialise import call_fast
 
 __all__ = ["SUB", "GUARD", "Triangles", "Bands", "setup_triangles", "bin_triangles", "plane_distance", "window_xyz",
            "TRI_I_COLS", "TRI_F_COLS"]

@@ -21,23 +21,17 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, prange
 
-from ..shading.models import EYE, LIGHT, clamp01, shade_samples
-from ..shading.entry_points import call_rows
-from ..shading.single import single
-from ..shading.specialise import call_fast
+from ..shading.shader import call_rows
+from ..jit.specialise import call_fast
 from .attribute_planes import AttributePlanes, original_of, attribute_planes, gather_span, gathered
-from .framebuffer import fill_row, flat_rows, put_rgb, to_8bit
+from .framebuffer import clamp01, fill_row, flat_rows, put_rgb, to_8bit
 from .raster import screen_barycentrics
 from .setup import IW0, IW1, IW2, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
 from .work_queue import new_queue, take
 
 __all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics", "sample_weights",
-           "shade_samples_single", "SingleFrame", "single_frame", "per_pixel_inputs"]
-
-# The per-pixel pass lights in float32 (shading/single.py): the row kernel's float32 twin,
-# which it calls through its entry point (shading/entry_points.py).
-shade_samples_single = single(shade_samples)
+           "SingleFrame", "single_frame", "per_pixel_inputs"]
 
 
 class Surface(NamedTuple):
@@ -64,35 +58,22 @@ class SingleFrame(NamedTuple):
     params: np.ndarray  # the parameter block in this frame, float32
 
 
-# A light this far (in the frame's units: times the body's reach) is taken as this far:
-# its direction from any vertex then changes by under 1e-12 rad, far below float32's
-# 6e-8, and its squared distance (1e24) stays finite in float32.
-LIGHT_FAR = 1e12
-
-
-def single_frame(params: np.ndarray, p_world: np.ndarray) -> SingleFrame:
-    """The float32 pass's frame for the parameter block ``params`` (shading.models) and
-    the render vertices p_world (N, 3)."""
-    origin = np.array(params[EYE:EYE + 3], np.float64)
+def single_frame(shader, p_world: np.ndarray) -> SingleFrame:
+    """The float32 pass's frame for ``shader`` (shading/shader.py) and the render
+    vertices p_world (N, 3): the origin at the shader's eye, the farthest vertex at 1."""
+    origin = shader.eye
     offsets = p_world - origin  # squares within 4e120: a normal double (scene.LENGTH_MAX)
     reach = math.sqrt(float(np.einsum("ij,ij->i", offsets, offsets).max())) if len(p_world) else 0.0
     scale = 1.0 / reach if reach > 0.0 else 1.0
-    light = (params[LIGHT:LIGHT + 3] - origin) * scale
-    distance = float(np.linalg.norm(light))
-    if distance > LIGHT_FAR:
-        light *= LIGHT_FAR / distance
-    single_params = params.astype(np.float32)
-    single_params[EYE:EYE + 3] = 0.0
-    single_params[LIGHT:LIGHT + 3] = light
-    return SingleFrame(origin, scale, single_params)
+    return SingleFrame(origin, scale, shader.single_params(origin, scale))
 
 
 def per_pixel_inputs(frame, drawn, surface) -> tuple[SingleFrame, AttributePlanes]:
     """(the SingleFrame, the attribute planes in it) the float32 pass reads for ``frame``
-    (a Frame) as ``drawn`` (renderer.Drawn: its vertices and set-up triangles) and
-    ``surface`` (the Surface made of them): one place, for the image (Renderer) and the
+    (a Frame) as ``drawn`` (draw.Drawn: its vertices and set-up triangles) and
+    ``surface`` (the Surface made of them): one place, for the image (draw.py) and the
     float buffers' read-back alike, so that both round the same."""
-    space = single_frame(frame.shader.params, surface.p_world)
+    space = single_frame(frame.shader, surface.p_world)
     keys = frame.mesh.plane_keys(frame.settings.weighted_side_normals)
     width, height = frame.samples
     return space, call_fast(attribute_planes, drawn.setup, surface, keys, drawn.p_clip, space, width, height)
@@ -191,9 +172,9 @@ def _store_8bit(flat_8bit, y, columns, lit, count, codes):
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks):
-    """Per-sample lighting with the float32 row kernel at ``entry`` (the address
-    shading.entry_points.lit_entry gives for the frame's kernel key: the row kernel is
-    specialised on its key, and this pass is compiled once for all keys).
+    """Per-sample lighting with the float32 row kernel at ``entry`` (the frame's
+    Shader.lit_entry, shading/shader.py: a C entry point, so this pass is compiled once
+    for every shader).
 
     In ``chunks`` chunks of rows spread over the frame, which the threads take from a
     queue (work_queue.py); row by row, up to attribute_planes.GATHER samples at a time: the

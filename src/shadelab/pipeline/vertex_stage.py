@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit, prange
 
-from ..shading.specialise import call_fast
+from ..jit.specialise import call_fast
 from .attribute_planes import PlaneKeys, plane_keys
 
 __all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "vertex_stage"]

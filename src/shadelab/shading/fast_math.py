@@ -1,6 +1,6 @@
 """exp2, log2 and exp in float32, written so that LLVM vectorises the loops that call them.
 
-The float32 twins of the lighting kernels (single.py) call these where the float64
+The float32 twins of the lighting kernels (jit/twins.py) call these where the float64
 kernels call libm (terms.SINGLE names them): a call to libm's expf or log2f inside a row
 loop keeps the whole loop scalar, and these are a few multiplications and additions,
 inlined. Range reduction is exact (the exponent's bits); the polynomials are Cephes'

@@ -21,18 +21,22 @@ S_OF_MODEL = {
 }
 # terms.d_beckmann_text, d_beckmann, d_ggx (by distribution and normalisation).
 D = {
-    ("beckmann", "text"): "D = exp((c^2 - 1) / (m^2 c^2)) / (4 m^2 c^4), c = n.h; 0 where c <= 0",
-    ("beckmann", "physical"): "D = exp((c^2 - 1) / (m^2 c^2)) / (pi m^2 c^4), c = n.h; 0 where c <= 0",
-    ("ggx", "text"): "D = m^2 / (pi ((m^2 - 1) c^2 + 1)^2), c = n.h; 0 where c <= 0",
-    ("ggx", "physical"): "D = m^2 / (pi ((m^2 - 1) c^2 + 1)^2), c = n.h; 0 where c <= 0",
+    ("beckmann", "text"): "D = exp((c^2 - 1) / (m^2 c^2)) / (4 m^2 c^4), c = n.h, m = max(roughness, 0.001); "
+                          "0 where c <= 0 or the exponent < -87",
+    ("beckmann", "physical"): "D = exp((c^2 - 1) / (m^2 c^2)) / (pi m^2 c^4), c = n.h, m = max(roughness, 0.001); "
+                              "0 where c <= 0 or the exponent < -87",
+    ("ggx", "text"): "D = m^2 / (pi ((m^2 - 1) c^2 + 1)^2), c = n.h, m = max(roughness, 0.001); 0 where c <= 0",
+    ("ggx", "physical"): "D = m^2 / (pi ((m^2 - 1) c^2 + 1)^2), c = n.h, m = max(roughness, 0.001); 0 where c <= 0",
 }
 # terms.g_v_cavity, g1_smith_beckmann, g1_smith_ggx.
 G = {
-    ("v_cavity", "beckmann"): "G = min(1, 2 (n.h)(n.v) / (v.h), 2 (n.h)(n.l) / (v.h))",
-    ("v_cavity", "ggx"): "G = min(1, 2 (n.h)(n.v) / (v.h), 2 (n.h)(n.l) / (v.h))",
-    ("smith", "beckmann"): "G = G1(n.l) G1(n.v), a = x / (m sqrt(1 - x^2)), "
-                           "G1 = (3.535 a + 2.181 a^2) / (1 + 2.276 a + 2.577 a^2) for a < 1.6, else 1",
-    ("smith", "ggx"): "G = G1(n.l) G1(n.v), G1(x) = 2x / (x + sqrt(m^2 + (1 - m^2) x^2))",
+    ("v_cavity", "beckmann"): "G = min(1, 2 (n.h)(n.v) / (v.h), 2 (n.h)(n.l) / (v.h)); 1 where v.h = 0",
+    ("v_cavity", "ggx"): "G = min(1, 2 (n.h)(n.v) / (v.h), 2 (n.h)(n.l) / (v.h)); 1 where v.h = 0",
+    ("smith", "beckmann"): "G = G1(n.l) G1(n.v), a = x / (m sqrt(1 - x^2)), m = max(roughness, 0.001), "
+                           "G1 = (3.535 a + 2.181 a^2) / (1 + 2.276 a + 2.577 a^2) for a < 1.6, else 1; "
+                           "G1 = 0 where x <= 0",
+    ("smith", "ggx"): "G = G1(n.l) G1(n.v), G1(x) = 2x / (x + sqrt(m^2 + (1 - m^2) x^2)), m = max(roughness, 0.001); "
+                      "G1 = 0 where x <= 0",
 }
 # terms.f_schlick (with n.v or v.h), f_simple.
 F = {

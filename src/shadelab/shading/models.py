@@ -31,12 +31,12 @@ from numba.extending import overload
 from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from .material import DISTRIBUTIONS, FRESNELS, GEOMETRIES, MODELS, NORMALIZATIONS, Material
-from .single import is_single, single
+from ..jit.twins import is_single, single
 from .terms import (d_beckmann, d_beckmann_text, d_ggx, f_schlick, f_simple, g1_smith_beckmann, g1_smith_ggx,
                     g_v_cavity, pow01)
 
-__all__ = ["pack_params", "kernel_key", "KERNEL_KEYS", "shade", "specular_factor", "shade_samples", "clamp01",
-           "specular_terms", "half_vector", "directions", "KA", "KD", "KS", "IA", "ID", "IS",
+__all__ = ["pack_params", "kernel_key", "KERNEL_KEYS", "shade", "specular_factor", "shade_samples",
+           "specular_terms", "summands", "half_vector", "directions", "KA", "KD", "KS", "IA", "ID", "IS",
            "MODELS", "N_PARAMS", "S_MAX", "ROW_FASTMATH"]
 
 
@@ -55,7 +55,7 @@ N_PARAMS = 37
 S_MAX = 1e30
 _TINY = 1e-300
 _HH_MIN = 1e-200  # |l + v|^2 below this: l = -v, no half vector
-# Their values in the float32 twins (shading/single.py): float32's least normal number.
+# Their values in the float32 twins (jit/twins.py): float32's least normal number.
 FLOAT32 = {"_TINY": float(np.finfo(np.float32).tiny), "_HH_MIN": float(np.finfo(np.float32).tiny)}
 # Fast-math for the pixel loops, but without "no NaNs" and "no infinities": the guards
 # above compare against them, and the compiler must not assume them away.
@@ -153,10 +153,10 @@ def _phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 
 @njit(cache=True, error_model="numpy")
 def _blinn_phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    """max(0, n.h) ** b (b: the block's BLINN_SHININESS, the lab's own Blinn-Phong exponent),
-    h = normalize(l + v), taken as ((n.(l + v))^2 / |l + v|^2) ** (b / 2): the same number without normalising h (a square root and a
-    division fewer per sample). Where l + v vanishes
-    (|l + v|^2 <= _HH_MIN) h is the normal, as in half_vector."""
+    """max(0, n.h) ** b (b: the block's BLINN_SHININESS, the lab's own Blinn-Phong
+    exponent), h = normalize(l + v), taken as ((n.(l + v))^2 / |l + v|^2) ** (b / 2): the
+    same number without normalising h (a square root and a division fewer per sample).
+    Where l + v vanishes (|l + v|^2 <= _HH_MIN) h is the normal, as in half_vector."""
     nl = nx * lx + ny * ly + nz * lz
     hx, hy, hz = lx + vx, ly + vy, lz + vz
     hh = hx * hx + hy * hy + hz * hz
@@ -219,16 +219,13 @@ _F = {"schlick": _f_schlick_nv, "schlick_vh": _f_schlick_vh, "simple": _f_simple
 _S = {"text": _s_text, "physical": _s_physical}
 
 
-def _cook_torrance_with(d_term, g_term, f_term, s_term):
-    """S of Cook-Torrance put together from the given terms (unit n, l, v; 0 where n.l <= 0)."""
-    def s(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-        m, f0 = params[ROUGHNESS], params[F0]
-        nl = nx * lx + ny * ly + nz * lz
-        nv = nx * vx + ny * vy + nz * vz
-        nh, vh = _half(nx, ny, nz, lx, ly, lz, vx, vy, vz)
-        value = s_term(f_term(nv, vh, f0), g_term(nh, nv, nl, vh, m), d_term(nh, m), nv, nl)
-        return value if nl > 0.0 else 0.0
-    return s
+@njit(cache=True, error_model="numpy", inline="always")
+def _cook_torrance_inputs(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    """What every Cook-Torrance term reads: m, F0, n.l, n.v, n.h, v.h (unit n, l, v)."""
+    nl = nx * lx + ny * ly + nz * lz
+    nv = nx * vx + ny * vy + nz * vz
+    nh, vh = _half(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+    return params[ROUGHNESS], params[F0], nl, nv, nh, vh
 
 
 def _with_key(term):
@@ -250,18 +247,20 @@ def _specular_of(key: str):
         return _with_key(_phong)
     if key == "blinn_phong":
         return _with_key(_blinn_phong)
-    _, d, g, f, n = key.split("/")
-    return _cook_torrance_with(_D[d, n], _G[g, d], _F[f], _S[n])
+    return _cook_torrance_s
+
+
+def _cook_torrance_s(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    """Cook-Torrance's S: the S of ``specular_terms``, the one composition of its terms."""
+    return specular_terms(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz)[3]
 
 
 def _terms_with(d_term, g_term, f_term, s_term):
-    """(D, F, G, S) of Cook-Torrance from the given terms: the very calls ``_cook_torrance_with``
-    makes, returned instead of combined, so the probe's numbers are the image's."""
+    """(D, F, G, S) of Cook-Torrance put together from the given terms (unit n, l, v; S is
+    0 where n.l <= 0): the one composition, which the image's S (``specular``), the term
+    kernel and the probe all use."""
     def t(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-        m, f0 = params[ROUGHNESS], params[F0]
-        nl = nx * lx + ny * ly + nz * lz
-        nv = nx * vx + ny * vy + nz * vz
-        nh, vh = _half(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        m, f0, nl, nv, nh, vh = _cook_torrance_inputs(params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
         d, f, g = d_term(nh, m), f_term(nv, vh, f0), g_term(nh, nv, nl, vh, m)
         value = s_term(f, g, d, nv, nl)
         return d, f, g, (value if nl > 0.0 else 0.0)
@@ -290,7 +289,7 @@ def _literal_key(name: str, key) -> str:
 
 
 def _precision_of(nx, impl):
-    """``impl``, or its float32 twin (shading/single.py) where the normal is float32."""
+    """``impl``, or its float32 twin (jit/twins.py) where the normal is float32."""
     return single(impl) if is_single(nx) else impl
 
 
@@ -317,11 +316,10 @@ def _specular_overload(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 # ---- the scalar path: choices read from the parameter block at run time -----------------
 @njit(cache=True, error_model="numpy")
 def _cook_torrance_runtime(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    m, f0 = params[ROUGHNESS], params[F0]
+    """Cook-Torrance's S with its terms chosen from the block at run time: the inputs and
+    the terms of ``_terms_with``'s composition, picked by branches instead of by key."""
+    m, f0, nl, nv, nh, vh = _cook_torrance_inputs(params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
     ggx, physical = params[DISTRIBUTION] == 1.0, params[NORMALIZATION] == 1.0
-    nl = nx * lx + ny * ly + nz * lz
-    nv = nx * vx + ny * vy + nz * vz
-    nh, vh = _half(nx, ny, nz, lx, ly, lz, vx, vy, vz)
     d = d_ggx(nh, m) if ggx else (d_beckmann(nh, m) if physical else d_beckmann_text(nh, m))
     if params[GEOMETRY] == 0.0:
         g = _g_v_cavity(nh, nv, nl, vh, m)
@@ -347,11 +345,19 @@ def specular_factor(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     return _cook_torrance_runtime(params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
+def summands(params, c, diffuse, s):
+    """Channel c of ka Ia, kd Id max(0, n.l) and ks Is S (``diffuse`` = max(0, n.l)): the
+    three parts of the colour, which the term kernel keeps apart."""
+    return (params[KA + c] * params[IA + c], params[KD + c] * params[ID + c] * diffuse,
+            params[KS + c] * params[IS + c] * s)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _combine(params, c, diffuse, s):
     """Channel c of ka Ia + kd Id max(0, n.l) + ks Is S."""
-    return (params[KA + c] * params[IA + c] + params[KD + c] * params[ID + c] * diffuse
-            + params[KS + c] * params[IS + c] * s)
+    ambient, diffuse_part, specular_part = summands(params, c, diffuse, s)
+    return ambient + diffuse_part + specular_part
 
 
 @njit(cache=True, error_model="numpy")
@@ -380,16 +386,6 @@ def shade_samples(key, params, count, n, p, out):
         diffuse = max(0.0, nx * lx + ny * ly + nz * lz)
         for c in range(3):
             out[c, i] = _combine(block, c, diffuse, s)
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def clamp01(x):
-    """Clamp to [0, 1]; NaN (which the models never make) would map to 0."""
-    if x > 1.0:
-        return 1.0
-    if x >= 0.0:
-        return x
-    return 0.0
 
 
 # The per-sample step the term kernel (term_kernel.py) shares with shade_samples.

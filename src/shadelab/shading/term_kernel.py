@@ -5,18 +5,17 @@ functions and the same specialisation as the row kernel ``models.shade_samples``
 directions come from ``models.directions``, the half vector from ``models.half_vector``,
 D, F, G and S from ``models.specular_terms`` (the overload that puts them together from
 the very term functions ``specular`` uses, chosen by the same literal key), and the three
-summands of ``models.combine`` kept apart. The probe, the float buffers and the term views read
-it; the image's colour comes from ``shade_samples`` itself.
+summands of the colour (``models.summands``: ka Ia, kd Id max(0, n.l), ks Is S) kept apart. The
+probe, the float buffers and the term views read it (through Shader.term_points and
+Shader.terms_entry); the image's colour comes from ``shade_samples`` itself.
 """
 from __future__ import annotations
 
-import numpy as np
 from numba import literally, njit
 
-from .models import IA, ID, IS, KA, KD, KS, ROW_FASTMATH, directions, half_vector, specular_terms
-from .specialise import call_keyed
+from .models import ROW_FASTMATH, directions, half_vector, specular_terms, summands
 
-__all__ = ["shade_terms", "terms_of", "TERM_ROWS", "N_TERM_ROWS"]
+__all__ = ["shade_terms", "TERM_ROWS", "N_TERM_ROWS"]
 
 # Rows of the kernel's output, (N_TERM_ROWS, count): name -> (first row, width).
 TERM_ROWS = {"L": (0, 3), "V": (3, 3), "H": (6, 3), "n_dot_l": (9, 1), "n_dot_v": (10, 1), "n_dot_h": (11, 1),
@@ -45,16 +44,5 @@ def shade_terms(key, params, count, n, p, out):
         out[11, i] = nx * hx + ny * hy + nz * hz
         out[12, i] = vx * hx + vy * hy + vz * hz
         out[13, i], out[14, i], out[15, i], out[16, i] = d, f, g, s
-        for c in range(3):  # the three summands of models.combine, kept apart
-            out[17 + c, i] = params[KA + c] * params[IA + c]
-            out[20 + c, i] = params[KD + c] * params[ID + c] * diffuse
-            out[23 + c, i] = params[KS + c] * params[IS + c] * s
-
-
-def terms_of(shader, normals: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """(N_TERM_ROWS, k) terms of points (k, 3) with unit normals (k, 3) under ``shader``."""
-    n = np.ascontiguousarray(normals.T, dtype=np.float64)
-    p = np.ascontiguousarray(points.T, dtype=np.float64)
-    out = np.empty((N_TERM_ROWS, n.shape[1]))
-    call_keyed(shade_terms, 0, shader.key, shader.params, n.shape[1], n, p, out)
-    return out
+        for c in range(3):  # the three summands of the colour, kept apart
+            out[17 + c, i], out[20 + c, i], out[23 + c, i] = summands(params, c, diffuse, s)

@@ -27,14 +27,14 @@ M_MIN = 1e-3
 _EXP_FLOOR = -87.0
 _C2_MIN = 1e-150  # (n.h)^2 below this is taken as this: one division serves both quotients
 _POSITIVE_MIN = 1e-300
-# Their values in the float32 twins (shading/single.py): float32's least normal number.
+# Their values in the float32 twins (jit/twins.py): float32's least normal number.
 # (-87 holds in float32 too: exp(-87) = 1.6e-38 is normal there.)
 _F32_TINY = float(np.finfo(np.float32).tiny)
 FLOAT32 = {"_C2_MIN": _F32_TINY, "_POSITIVE_MIN": _F32_TINY}
 
 
 # The terms' transcendental functions: libm's in float64; in the float32 twins, which
-# light the image, fast_math's (SINGLE: single.py puts them in the twins' place), so that
+# light the image, fast_math's (SINGLE: jit/twins.py puts them in the twins' place), so that
 # the row loops vectorise (a libm call kept them scalar).
 @njit(cache=True, error_model="numpy", inline="always")
 def _log2(x):

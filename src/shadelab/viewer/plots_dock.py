@@ -148,7 +148,7 @@ class PlotsDock(QDockWidget):
 
     def _compute(self) -> None:
         self._serial += 1
-        self._worker.submit(self._serial, dict(self._wanted), self.wanted_models(), self.theta_l)
+        self._worker.submit(self._serial, self._wanted, self.wanted_models(), self.theta_l)
 
     def _draw(self, serial: int, result) -> None:
         if serial != self._serial:

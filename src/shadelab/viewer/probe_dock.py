@@ -16,7 +16,7 @@ from PySide6.QtWidgets import (QDockWidget, QHeaderView, QLabel, QTableWidget, Q
                                QWidget)
 
 from ..linalg import window_from_ndc
-from ..probe import format_value
+from ..probe import record_rows
 from .probe_overlay import draw_probe
 from .probe_worker import ProbeJob, ProbeWorker, model_from_world
 
@@ -45,7 +45,7 @@ class ProbeDock(QDockWidget):
         self.setWidget(body)
 
     def show_record(self, record: dict | None, note: str = "") -> None:
-        rows = [] if record is None else [(k, format_value(v)) for k, v in record.items() if k != "formulas"]
+        rows = [] if record is None else record_rows(record, with_formulas=False)
         if record is not None:
             rows += [(f"formula {k}", v) for k, v in record.get("formulas", {}).items()]
         self.table.setRowCount(len(rows))

@@ -1,6 +1,6 @@
-"""The viewer's probe, computed off the GUI thread with its own Renderer: the float
-buffers and the colour image of the frame as shown, then the probe record of one pixel,
-exactly as ``shadelab probe`` makes it. Requests are coalesced like frames."""
+"""The viewer's probe, computed off the GUI thread with its own Renderer: probe.probe_pixel,
+the very function ``shadelab probe`` calls (one render_frame of the frame as shown, with
+its float buffers). Requests are coalesced like frames."""
 from __future__ import annotations
 
 import threading
@@ -11,7 +11,7 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from ..pipeline import Renderer
-from ..probe import probe_record
+from ..probe import probe_pixel
 from .latest_job import LatestJob
 
 __all__ = ["ProbeJob", "ProbeResult", "ProbeWorker"]
@@ -67,12 +67,11 @@ class ProbeWorker(QObject):
             self.finished.emit(result)
 
     def _probe(self, job: ProbeJob) -> ProbeResult:
-        r, (x, y) = self.renderer, job.pixel
-        image = r.render(job.scene.updated({"render.show": "colour"}), job.width, job.height)
-        buffers = r.render_buffers(job.scene, job.width, job.height)
-        record = probe_record(buffers, image, r.frame.material, x, y)
-        depth = float(r.framebuffer.depth[y, x]) if record["hit"] else None
-        return ProbeResult(job, record, r.frame, depth)
+        x, y = job.pixel
+        frame = self.renderer.frame_for(job.scene, job.width, job.height)
+        record, result = probe_pixel(self.renderer, frame, x, y)
+        depth = float(result.window_depth[y, x]) if record["hit"] else None
+        return ProbeResult(job, record, result.frame, depth)
 
 
 def model_from_world(frame, p_world) -> np.ndarray:

@@ -11,12 +11,13 @@ import sys
 import threading
 import time
 import traceback
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from ..pipeline import Renderer
+from ..pipeline.renderer import FrameRequest
 from ..pipeline.warmup import cache_is_warm, compile_steps
 from .latest_job import LatestJob
 
@@ -140,33 +141,37 @@ class RenderWorker(QObject):
     def _render(self, request: RenderRequest) -> RenderResult:
         start = time.perf_counter()
         try:
+            r = self.renderer
             if request.samples > 1:
                 image = self._refine(request)
                 if image is None:
-                    return RenderResult(request, None, 0.0, self.renderer.mesh, cancelled=True)
-                frame = None  # the same frame as the one on screen
+                    return RenderResult(request, None, 0.0, r.mesh, cancelled=True)
+                frame = legend = None  # the same frame as the one on screen
             else:
                 # render.ssaa is what `shadelab render` and export use; the live view's
                 # samples are the request's (1, then the refinement levels).
-                scene = request.scene
-                if scene["render.ssaa"] != 1:
-                    scene = scene.updated({"render.ssaa": 1})
-                image = self.renderer.render(scene, request.width, request.height, light_marker=request.light_marker)
-                frame = self.renderer.frame
-            return RenderResult(request, image, 1000 * (time.perf_counter() - start), self.renderer.mesh, frame,
-                                legend=self.renderer.legend)
+                frame = r.frame_for(request.scene, request.width, request.height, None, request.light_marker)
+                if frame.settings.ssaa != 1:
+                    frame = replace(frame, settings=replace(frame.settings, ssaa=1))
+                result = r.render_frame(frame, FrameRequest())
+                image, legend = result.image, result.legend
+            return RenderResult(request, image, 1000 * (time.perf_counter() - start), r.mesh, frame, legend=legend)
         except Exception as e:  # a bug, not a user error: keep the window alive and say so
             traceback.print_exc()
             return RenderResult(request, None, 0.0, None, None, f"{e.__class__.__name__}: {e}")
 
     def _refine(self, request: RenderRequest):
-        """The request's frame at k x k samples, strip by strip; None once interrupted."""
-        scene = request.scene.updated({"render.ssaa": request.samples})
-        w, h = request.width, request.height
+        """The request's frame at k x k samples, strip by strip (render_frame's tiles); None
+        once interrupted. A term view is one sample per pixel whatever k is: drawn once."""
+        r, w, h = self.renderer, request.width, request.height
+        frame = r.frame_for(request.scene, w, h, None, request.light_marker)
+        frame = replace(frame, settings=replace(frame.settings, ssaa=request.samples))
+        if frame.settings.show != "colour":
+            return None if self._interrupted() else r.render_frame(frame, FrameRequest()).image
         out = np.empty((h, w, 3), np.uint8)
         for y0 in range(0, h, STRIP_ROWS):
             if self._interrupted():
                 return None
             y1 = min(h, y0 + STRIP_ROWS)
-            out[y0:y1] = self.renderer.render_tile(scene, w, h, (0, y0, w, y1), request.light_marker)
+            out[y0:y1] = r.render_frame(frame, FrameRequest(tile=(0, y0, w, y1))).image
         return out

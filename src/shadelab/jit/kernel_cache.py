@@ -28,7 +28,7 @@ from numba.core import caching
 
 __all__ = ["install", "sources_stamp", "PACKAGE_ROOT"]
 
-PACKAGE_ROOT = Path(__file__).resolve().parent
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]  # shadelab/
 
 
 def _numba(name: str):
