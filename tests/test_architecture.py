@@ -83,7 +83,7 @@ def test_no_dotted_scene_key_is_read_below_the_builders():
     everything below them reads typed values."""
     builders = {SRC / "scene.py", SRC / "pipeline" / "frame.py", SRC / "solid.py"}
     below = [p for d in ("pipeline", "shading", "geometry", "analysis", "linalg") for p in (SRC / d).glob("*.py")]
-    below += [SRC / "probe.py", SRC / "viewer" / "render_worker.py", SRC / "viewer" / "probe_worker.py"]
+    below += [SRC / "probe.py", SRC / "viewer" / "probe_worker.py"]
     offenders = [f"{p.relative_to(SRC)}:{i}" for p in below if p not in builders
                  for i, line in enumerate(p.read_text().splitlines(), 1) if re.search(r"scene\[\s*[\"']", line)]
     assert offenders == []

@@ -7,6 +7,8 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.slow  # every kernel compiled into empty caches, in subprocesses
+
 # Renders one small frame, then lists every shadelab kernel (float32 twin, entry point) numba had to
 # compile (cache misses; the aborted first try of a literal-keyed kernel, typed with a plain str, is not
 # a compilation) and which terms got compiled at all.
@@ -133,7 +135,7 @@ def test_every_cached_kernel_is_stamped_with_its_file_and_the_package():
     # The package's stamp as kernel_cache.py documents it, computed again here.
     root = kernel_cache.PACKAGE_ROOT
     digest = hashlib.sha256()
-    for path in sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] != "viewer"):
+    for path in sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] not in ("viewer", "notebook", "report", "grade")):
         digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     kernels = cached_kernels()
     assert len(kernels) >= 10

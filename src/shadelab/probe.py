@@ -83,6 +83,13 @@ def probe_record(result, x: int, y: int) -> dict:
     pixel of the colour image the buffers were read from), under Gouraud the three
     "vertices" the values interpolate, and the formulas of the frame's material."""
     buffers, frame = result.buffers, result.frame
+    height, width = buffers["mask"].shape
+    if isinstance(x, bool) or isinstance(y, bool) or not (isinstance(x, (int, np.integer))
+                                                          and isinstance(y, (int, np.integer))) \
+            or not (0 <= x < width and 0 <= y < height):  # -1 would index from the far edge
+        raise SceneError(f"pixel ({quote(repr(x), marks='')}, {quote(repr(y), marks='')}): must be integers with "
+                         f"0 <= x < {width} and 0 <= y < {height}")
+    x, y = int(x), int(y)
     record = {"pixel": [x, y], "hit": bool(buffers["mask"][y, x])}
     if not record["hit"]:
         return record

@@ -28,7 +28,9 @@ from numba import types
 from numba.core import event
 
 from ..errors import SceneError
+from ..scene import check_tile, frame_size
 from ..solid import body_of, mesh_of
+from ..threading_layer import renderer_lock
 from .buffers import MAX_BUFFER_PIXELS, encode_view, read_buffers
 from .draw import Drawn, draw
 from .frame import Frame, frame_from_scene
@@ -157,7 +159,7 @@ class Renderer:
     def __init__(self):
         # One frame at a time: a frame's buffers, mesh and records are this object's state,
         # so threads sharing a Renderer take turns. A Frame itself is an immutable snapshot.
-        self.lock = threading.RLock()
+        self.lock = renderer_lock()  # under numba's workqueue layer, one lock for all Renderers
         self._body_key = None
         self.mesh_data: MeshData | None = None
         self._framebuffer: Framebuffer | None = None
@@ -188,6 +190,7 @@ class Renderer:
         """The typed Frame of ``scene`` (at its size unless given): matrices, camera, render
         settings, light, material and shader, and the mesh. Nothing after this reads the
         scene. light_marker: draw the viewer's light marker (the depth range holds it)."""
+        width, height = frame_size(scene, width, height)  # the library is checked as the CLI is
         frame = frame_from_scene(scene, self.mesh_for(scene, mesh), width, height, light_marker)
         _check_finite(frame)
         return frame
@@ -217,7 +220,7 @@ class Renderer:
     def _colour(self, frame: Frame, tile, progress) -> np.ndarray | None:
         """The colour image of the frame (or of its tile): in tiles of at most TILE_SAMPLES."""
         if tile is not None:
-            frame = frame.tile(*tile)
+            frame = frame.tile(*check_tile(tile, frame.width, frame.height))
         k = frame.settings.ssaa
         if frame.width * frame.height * k * k <= TILE_SAMPLES:
             image = self._drawn(frame)[1]
@@ -258,7 +261,7 @@ class Renderer:
             # Burnt in here, so `shadelab render`, image export and the live view agree.
             image = burn_legend(image, legend) if settings.legend else image
         if tile is not None:
-            x0, y0, x1, y1 = tile
+            x0, y0, x1, y1 = check_tile(tile, frame.width, frame.height)
             image = np.ascontiguousarray(image[y0:y1, x0:x1])
         return FrameResult(frame, image, legend, buffers, colour, depth, drawn)
 
@@ -290,7 +293,7 @@ class Renderer:
         """Pixels [x0, x1) x [y0, y1) of the width x height frame, ``tile = (x0, y0, x1, y1)``,
         exactly as they are in the whole frame (its term view too, when render.show asks)."""
         frame = self.frame_for(scene, width, height, None, light_marker)
-        return self.render_frame(frame, FrameRequest(tile=tuple(tile))).image
+        return self.render_frame(frame, FrameRequest(tile=tile)).image
 
     @_locked
     def render_buffers(self, scene, width: int | None = None, height: int | None = None, mesh=None) -> dict:

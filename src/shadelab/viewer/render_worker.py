@@ -19,6 +19,7 @@ from PySide6.QtCore import QObject, Signal
 from ..pipeline import Renderer
 from ..pipeline.renderer import FrameRequest
 from ..pipeline.warmup import cache_is_warm, compile_steps
+from .compile_watch import CompileWatch
 from .latest_job import LatestJob
 
 __all__ = ["RenderRequest", "RenderResult", "RenderWorker", "STRIP_ROWS"]
@@ -39,6 +40,8 @@ class RenderRequest:
     light_marker: float  # 0: none; else the marker's size factor (frame pixels per screen pixel)
     interactive: bool  # drawn at reduced size during a gesture
     samples: int = 1  # k: k x k samples per pixel; k > 1 is a refinement, drawn in strips
+    waits_for: frozenset = frozenset()  # kernel uses (kernel_uses.py) not drawn yet when it was asked for
+    coarse_segments: int | None = None  # during a gesture on a heavy mesh: this coarser tessellation instead
 
 
 @dataclass(frozen=True)
@@ -51,6 +54,7 @@ class RenderResult:
     error: str | None = None
     cancelled: bool = False
     legend: object = None  # the term view's legend (pipeline.term_views.Legend), None for the colour image
+    compiled: int = 0  # kernels numba compiled for this frame: then ``ms`` is no frame time
 
 
 class RenderWorker(QObject):
@@ -65,10 +69,15 @@ class RenderWorker(QObject):
     def __init__(self, scene=None):
         super().__init__()
         self.renderer = Renderer()
+        # The coarse tessellation drawn during gestures on heavy meshes, kept in a Renderer of
+        # its own: one Renderer re-tessellated the full mesh (seconds at 250k triangles) after
+        # every gesture.
+        self.coarse_renderer = Renderer()
         self._slot = LatestJob()  # the RenderRequest to draw next
         self._cancelled = False
         self.busy = False
         self.ready = False  # the compile steps are done
+        self.defer_marker = False  # the first frame is drawn without the light marker
         self._first_scene = scene
         self._thread = threading.Thread(target=self._loop, name="shadelab-render", daemon=True)
         self._switch_interval = None  # Python's, while the thread runs (see start)
@@ -111,7 +120,11 @@ class RenderWorker(QObject):
             self.ready = True
             return
         cold = cache_is_warm() is not True
-        steps = compile_steps(self._first_scene, self.renderer)
+        # The first frame is one sample per pixel, without the light marker: the refinement's
+        # resolve pass and the marker are left to the background warm-up (background_warmup.py),
+        # like every other first use, unless the window draws the marker at once.
+        skipped = {"supersampling", "light marker"} if self.defer_marker else {"supersampling"}
+        steps = [s for s in compile_steps(self._first_scene, self.renderer) if s[0] not in skipped]
         for done, (what, step) in enumerate(steps):
             if self._slot.stopping:
                 return
@@ -130,7 +143,10 @@ class RenderWorker(QObject):
             request = self._slot.take(self._taken)
             if request is None:
                 return
-            result = self._render(request)
+            with CompileWatch() as watch:
+                result = self._render(request)
+            if watch.here:
+                result = replace(result, compiled=watch.here)
             self.busy = False
             self.finished.emit(result)
 
@@ -141,21 +157,26 @@ class RenderWorker(QObject):
     def _render(self, request: RenderRequest) -> RenderResult:
         start = time.perf_counter()
         try:
-            r = self.renderer
+            renderer = self.renderer
             if request.samples > 1:
                 image = self._refine(request)
                 if image is None:
-                    return RenderResult(request, None, 0.0, r.mesh, cancelled=True)
+                    return RenderResult(request, None, 0.0, renderer.mesh, cancelled=True)
                 frame = legend = None  # the same frame as the one on screen
             else:
                 # render.ssaa is what `shadelab render` and export use; the live view's
                 # samples are the request's (1, then the refinement levels).
-                frame = r.frame_for(request.scene, request.width, request.height, None, request.light_marker)
-                if frame.settings.ssaa != 1:
-                    frame = replace(frame, settings=replace(frame.settings, ssaa=1))
-                result = r.render_frame(frame, FrameRequest())
+                scene = request.scene
+                if scene["render.ssaa"] != 1:
+                    scene = scene.updated({"render.ssaa": 1})
+                if request.coarse_segments:
+                    scene = scene.updated({"tessellation.segments": request.coarse_segments})
+                    renderer = self.coarse_renderer
+                frame = renderer.frame_for(scene, request.width, request.height, None, request.light_marker)
+                result = renderer.render_frame(frame, FrameRequest())
                 image, legend = result.image, result.legend
-            return RenderResult(request, image, 1000 * (time.perf_counter() - start), r.mesh, frame, legend=legend)
+            return RenderResult(request, image, 1000 * (time.perf_counter() - start), renderer.mesh, frame,
+                                legend=legend)
         except Exception as e:  # a bug, not a user error: keep the window alive and say so
             traceback.print_exc()
             return RenderResult(request, None, 0.0, None, None, f"{e.__class__.__name__}: {e}")
@@ -164,8 +185,10 @@ class RenderWorker(QObject):
         """The request's frame at k x k samples, strip by strip (render_frame's tiles); None
         once interrupted. A term view is one sample per pixel whatever k is: drawn once."""
         r, w, h = self.renderer, request.width, request.height
-        frame = r.frame_for(request.scene, w, h, None, request.light_marker)
-        frame = replace(frame, settings=replace(frame.settings, ssaa=request.samples))
+        # The sample limit is about what is drawn: the window's frame, not the scene's export
+        # size (8192 x 4096 at 3 x 3 is over it; the window at 3 x 3 is not).
+        scene = request.scene.updated({"render.ssaa": request.samples, "render.width": w, "render.height": h})
+        frame = r.frame_for(scene, w, h, None, request.light_marker)
         if frame.settings.show != "colour":
             return None if self._interrupted() else r.render_frame(frame, FrameRequest()).image
         out = np.empty((h, w, 3), np.uint8)
