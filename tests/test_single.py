@@ -155,7 +155,7 @@ def test_the_twin_is_finite_at_grazing_angles_and_degenerate_directions(key):
         n32, p32, params32 = _single(n, p, shader.params)
         out = _rows(shade_samples_single, key, params32, n32, p32)
         assert np.isfinite(out).all()
-        ambient = (np.asarray(material_of(key)["ambient"]) * np.asarray(LIGHT["ambient"]))[:, None]
+        ambient = (np.asarray(material_of(key).ambient) * np.asarray(LIGHT["ambient"]))[:, None]
         assert np.all(out >= ambient.astype(np.float32) * (1 - 4 * EPS32))
         if key in EVERY_TERM:  # the term kernel's twin: the same terms, kept apart
             terms = _rows(single(shade_terms), key, params32, n32, p32, N_TERM_ROWS)

@@ -136,7 +136,7 @@ class PlotsDock(QDockWidget):
         return lobe.DEFAULT_THETA_L if self.theta_l_probe is None else float(self.theta_l_probe)
 
     def wanted_models(self) -> list[str]:
-        scene_model = (self._wanted or {}).get("model", "cook_torrance")
+        scene_model = self._wanted.model if self._wanted is not None else "cook_torrance"
         return selection.parse_models("all" if self.models.currentIndex() == 1 else None, scene_model)
 
     def wait_drawn(self, timeout: float = 120.0) -> bool:
