@@ -69,7 +69,7 @@ def _not_gouraud(ctx: Context) -> bool:
 def _products(ctx: Context):
     """(kd Id, ks Is) of the frame's material and light, RGB."""
     m, light = ctx.frame.material, ctx.frame.light
-    return (np.asarray(m["diffuse"], float) * light.diffuse, np.asarray(m["specular"], float) * light.specular)
+    return (np.asarray(m.diffuse, float) * light.diffuse, np.asarray(m.specular, float) * light.specular)
 
 
 def _encode(ctx: Context, diffuse: np.ndarray, s: np.ndarray, specular_scale: float = 1.0) -> np.ndarray:
@@ -216,7 +216,7 @@ def _other_normalisation(ctx: Context) -> np.ndarray:
 
 def _d_has_pi(ctx: Context) -> bool:
     m = ctx.frame.material
-    return ctx.model == "cook_torrance" and (m["distribution"] == "ggx" or m["normalization"] == "physical") \
+    return ctx.model == "cook_torrance" and (m.distribution == "ggx" or m.normalization == "physical") \
         and _not_gouraud(ctx)
 
 

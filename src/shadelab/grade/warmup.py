@@ -58,5 +58,5 @@ def warm_up(say: Callable[[str], None] = lambda s: None) -> int:
             r.render_buffers(scene)
         say(f"[{i}/{len(scenes)}] {label} ({time.perf_counter() - start:.0f} s)")
     unit = np.array([[0.0, 0.0, 1.0]])
-    s_many(material_params(dict(Scene.default().material(), model="phong")), unit, unit)
+    s_many(material_params(Scene.default().material().with_model("phong")), unit, unit)
     return len(scenes)

@@ -95,9 +95,9 @@ def summary_rows(scene, mesh) -> tuple[tuple[str, str], ...]:
         model += (f" ({material.distribution}, {material.geometry}, {material.fresnel}, "
                   f"{material.normalization}; m = {_num(material.roughness)}, f0 = {_num(material.f0)})")
     elif model == "phong":
-        model += f" (shininess a = {_num(material.shininess)})"
+        model += f" (shininess {_num(material.shininess)})"
     elif model == "blinn_phong":
-        model += f" (blinn_shininess b = {_num(material.blinn_shininess)})"
+        model += f" (blinn_shininess {_num(material.blinn_shininess)})"
     model += f"; preset {material.preset}; {scene['render.shading']} interpolation"
     return (("body", body), ("certificate", certificate), ("model", model))
 

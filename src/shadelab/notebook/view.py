@@ -120,7 +120,7 @@ class View(widgets.HBox):
         values = {name: self.scene[name] for name in ("material.model", "render.shading", "material.preset",
                                                       "render.exposure")}
         values.update({f"light.position.{i}": light[i] for i in range(3)})
-        values.update({f"material.{k}": material[k] for k in ("shininess", "roughness", "f0")})
+        values.update({f"material.{k}": getattr(material, k) for k in ("shininess", "roughness", "f0")})
         return values
 
     def _sync_controls(self) -> None:
