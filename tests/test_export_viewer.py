@@ -34,7 +34,7 @@ def choose(monkeypatch, path, label):
 def test_closed_filter_writes_a_closed_glb_with_the_material(window, tmp_path, monkeypatch):
     out = tmp_path / "m.glb"
     offered = choose(monkeypatch, out, "Closed")
-    window.export_mesh()
+    window.docs.export_mesh()
     assert len(offered) == 3
     tm = trimesh.load(out, force="mesh", process=False)
     assert len(tm.vertices) == 32 and tm.is_watertight
@@ -47,7 +47,7 @@ def test_closed_filter_writes_a_closed_glb_with_the_material(window, tmp_path, m
 def test_polygon_filter_writes_polygons(window, tmp_path, monkeypatch):
     out = tmp_path / "m.obj"
     choose(monkeypatch, out, "Polygons")
-    window.export_mesh()
+    window.docs.export_mesh()
     faces = [line.split()[1:] for line in out.read_text().splitlines() if line.startswith("f ")]
     assert sorted(len(f) for f in faces) == [4] * 16 + [16, 16]
 
@@ -57,7 +57,7 @@ def test_polygons_into_stl_is_refused_with_a_message(window, tmp_path, monkeypat
     choose(monkeypatch, out, "Polygons")
     shown = []
     monkeypatch.setattr(QMessageBox, "warning", lambda parent, title, text: shown.append(text))
-    window.export_mesh()
+    window.docs.export_mesh()
     assert not out.exists() and len(shown) == 1 and "--polygons" in shown[0] and ".obj and .ply" in shown[0]
 
 

@@ -362,7 +362,7 @@ def test_shift_l_and_r_after_save_as_go_back_to_the_saved_scene(window, qtbot, t
     path = tmp_path / "mine.toml"
     monkeypatch.setattr(QFileDialog, "getSaveFileName", lambda *a, **k: (str(path), ""))
     window.apply({"light.position": [2.0, 1.0, 4.0], "object.scale": 0.7})
-    assert window.save_scene_as()
+    assert window.docs.save_scene_as()
     window.apply({"light.position": [-3.0, 0.0, 2.0], "object.scale": 1.3})
     qtbot.keyClick(window.viewport, Qt.Key_L, Qt.ShiftModifier)
     assert window.scene["light.position"] == (2.0, 1.0, 4.0)

@@ -6,8 +6,8 @@ import time
 from collections import deque
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Qt, QTimer
-from PySide6.QtWidgets import QApplication, QDockWidget, QLabel, QMainWindow
+from PySide6.QtCore import QEventLoop, QSettings, Qt, QTimer
+from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow
 
 from ..errors import SceneError
 from ..scene import MAX_SAMPLES, Scene
@@ -489,12 +489,19 @@ class MainWindow(QMainWindow):
         refined: until the last refinement level is."""
         self.request_render()
         target = self._serial
-        end = time.monotonic() + timeout
         last = max(self._refine_levels(), default=1) if refined else 1  # a term view: its first frame
         done = lambda: self.shown_serial >= target and self.shown_level >= last
-        while not done() and time.monotonic() < end:
-            QApplication.processEvents()
-            time.sleep(0.002)
+        if done():
+            return True
+        # Waited for in an event loop (the frames, refinement timers and paints all need it),
+        # which sleeps between events: checked on a coarse timer, quit at the deadline.
+        loop = QEventLoop()
+        check = QTimer()
+        check.timeout.connect(lambda: loop.quit() if done() else None)
+        check.start(10)
+        QTimer.singleShot(max(1, int(1000 * timeout)), loop.quit)
+        loop.exec()
+        check.stop()
         return done()
 
     # ---- menus and files ------------------------------------------------------------
@@ -505,22 +512,6 @@ class MainWindow(QMainWindow):
 
     def show_controls(self):
         self.controls_dialog = show_controls(self, self.menus.controls_html())
-
-    # The File menu's commands, kept on the window too (other modules and tests call them).
-    def open_scene(self, path: str | None = None):
-        self.docs.open_scene(path)
-
-    def save_scene(self) -> bool:
-        return self.docs.save_scene()
-
-    def save_scene_as(self) -> bool:
-        return self.docs.save_scene_as()
-
-    def export_image(self):
-        self.docs.export_image()
-
-    def export_mesh(self):
-        self.docs.export_mesh()
 
     def _update_title(self):
         name = self.path.name if self.path else "untitled"
