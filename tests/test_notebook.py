@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 from shadelab import Renderer, Scene, SceneError
-from shadelab.probe import probe_record
+from shadelab.probe import probe_pixel
 
 W, H = 96, 72  # small frames: the tests check pixels, not looks
 SMALL = {"render.width": W, "render.height": H}
@@ -130,7 +130,7 @@ def test_render_buffers_and_probe_take_numpy_integers():
     assert set(got) == set(want) and all(np.array_equal(got[k], want[k], equal_nan=True) for k in want)
     record = probe(scene, np.int64(32), np.array(24), 64, 48)
     colour = reference.render(scene, 64, 48)
-    assert record == probe_record(reference.render_buffers(scene, 64, 48), colour, reference.frame.material, 32, 24)
+    assert record == probe_pixel(reference, reference.frame_for(scene, 64, 48), 32, 24)[0]
     assert record["hit"] and record["colour_8bit"] == [int(v) for v in colour[24, 32]]
 
 
@@ -229,8 +229,7 @@ def test_a_click_on_the_view_shows_the_probe_record_of_that_pixel(view):
     view.handle_event({"type": "pointer_down", "x": 80.0, "y": 60.0, "button": 1, "modifiers": ()})
     view.handle_event({"type": "pointer_up", "x": 80.0, "y": 60.0, "button": 1, "modifiers": ()})
     r = Renderer()
-    colour = r.render(view.scene, 160, 120)
-    want = probe_record(r.render_buffers(view.scene, 160, 120), colour, r.frame.material, 80, 60)
+    want = probe_pixel(r, r.frame_for(view.scene, 160, 120), 80, 60)[0]
     assert view.record == want and want["hit"]
     assert f"{want['n_dot_h']:.6g}" in view.probe_table.value and "formula S" in view.probe_table.value
     # The record follows the scene: a model chosen from the list probes the pixel again.

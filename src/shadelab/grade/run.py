@@ -151,13 +151,13 @@ def _worst_probes(ref, error: np.ndarray, inside: np.ndarray, count: int = 5) ->
         return []
     scores = np.where(inside, error, -np.inf).ravel()
     order = np.argsort(scores)[::-1][:count]
-    material = ref.context.frame.material
+    result = ref.context and ref.result  # the one pass with the buffers that the probe reads
     records = []
     for idx in order:
         if not math.isfinite(scores[idx]):
             break
         y, x = divmod(int(idx), error.shape[1])
-        record = probe_record(ref.buffers, ref.image, material, x, y)
+        record = probe_record(result, x, y)
         record["error"] = float(error[y, x])
         records.append(record)
     return records

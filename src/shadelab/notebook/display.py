@@ -90,13 +90,15 @@ def summary_rows(scene, mesh) -> tuple[tuple[str, str], ...]:
                    f"{mesh.segments} segments, {len(mesh.polygon_offsets) - 1} polygons, "
                    f"{len(mesh.triangles)} triangles")
     material = scene.material()
-    model = material["model"]
+    model = material.model
     if model == "cook_torrance":
-        model += (f" ({material['distribution']}, {material['geometry']}, {material['fresnel']}, "
-                  f"{material['normalization']}; m = {_num(material['roughness'])}, f0 = {_num(material['f0'])})")
-    elif model in ("phong", "blinn_phong"):
-        model += f" (shininess {_num(material['shininess'])})"
-    model += f"; preset {scene['material.preset']}; {scene['render.shading']} interpolation"
+        model += (f" ({material.distribution}, {material.geometry}, {material.fresnel}, "
+                  f"{material.normalization}; m = {_num(material.roughness)}, f0 = {_num(material.f0)})")
+    elif model == "phong":
+        model += f" (shininess {_num(material.shininess)})"
+    elif model == "blinn_phong":
+        model += f" (blinn_shininess {_num(material.blinn_shininess)})"
+    model += f"; preset {material.preset}; {scene['render.shading']} interpolation"
     return (("body", body), ("certificate", certificate), ("model", model))
 
 

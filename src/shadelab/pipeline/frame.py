@@ -12,12 +12,12 @@ import numpy as np
 
 from ..camera import Camera
 from ..linalg import Quaternion, translate
-from ..shading import Shader, shader_for
+from ..shading import Material, Shader, shader_for
 from .tonemap import tone_settings
 from .vertex_stage import MeshData
 
-__all__ = ["Frame", "RenderSettings", "Light", "frame_from_scene", "FLAT", "GOURAUD", "PER_PIXEL", "MODES",
-           "INTERPOLATIONS"]
+__all__ = ["Frame", "RenderSettings", "Light", "frame_from_scene", "settings_of", "FLAT", "GOURAUD", "PER_PIXEL",
+           "MODES", "INTERPOLATIONS"]
 
 # Interpolation of the lighting over a triangle (scene key render.shading).
 FLAT, GOURAUD, PER_PIXEL = 0, 1, 2
@@ -84,7 +84,7 @@ class Frame:
     camera: Camera
     settings: RenderSettings
     light: Light
-    material: dict  # every material parameter, preset resolved (plus "model" and "preset")
+    material: Material  # every material value, preset resolved (shading/material.py)
     shader: Shader
     mesh: MeshData
     light_marker: float = 0.0  # draw the viewer's light marker, at this size (1: full; 0: not at all)
@@ -129,7 +129,8 @@ def _light_of(scene) -> Light:
     return Light(*(np.asarray(scene[f"light.{k}"], float) for k in ("position", "ambient", "diffuse", "specular")))
 
 
-def _settings_of(scene) -> RenderSettings:
+def settings_of(scene) -> RenderSettings:
+    """The scene's [render] table, typed (a builder: it reads the scene's keys)."""
     return RenderSettings(scene["render.mode"], INTERPOLATIONS.index(scene["render.shading"]),
                           scene["render.side_interpolation"], scene["render.tonemap"], float(scene["render.exposure"]),
                           bool(scene["render.cull"]), int(scene["render.ssaa"]), bool(scene["render.srgb"]),
@@ -167,8 +168,8 @@ def frame_from_scene(scene, data: MeshData, width: int | None = None, height: in
             radius = new_radius
     camera = Camera.fitted(scene["camera.projection"], scene["camera.fov"], scene["camera.distance"],
                            centre, radius, width / height)
-    material = dict(scene.material(), model=scene["material.model"], preset=scene["material.preset"])
+    material = scene.material()
     shader = shader_for(material, light, camera.eye_world, camera.view_dir_world())
     return Frame(width, height, world_from_model, camera.view_from_world(), camera.clip_from_view(), camera,
-                 _settings_of(scene), light, material, shader, data,
+                 settings_of(scene), light, material, shader, data,
                  (1.0 if light_marker is True else float(light_marker)))

@@ -183,17 +183,16 @@ def _versions(version: str) -> dict:
 
 def _probes(content: Content, renderer, request: ReportRequest) -> None:
     """probe --json at each pixel: the same buffers, image and record as `shadelab probe`."""
+    from ..pipeline.renderer import FrameRequest
     from ..probe import probe_record
 
-    scene = request.scene
-    image = renderer.render(scene.updated({"render.show": "colour"}))  # the colour image's pixel
-    buffers = renderer.render_buffers(scene)
-    material = renderer.frame.material
+    result = renderer.render_frame(renderer.frame_for(request.scene), FrameRequest(buffers=True))
+    buffers, image = result.buffers, result.colour_image  # one pass: the probe's own
     if request.pixels is None:
         chosen = default_pixels(buffers, renderer.mesh)
     else:
         chosen = [("given", p) for p in request.pixels]
-    content.probes = [(reason, probe_record(buffers, image, material, x, y)) for reason, (x, y) in chosen]
+    content.probes = [(reason, probe_record(result, x, y)) for reason, (x, y) in chosen]
     content.images["probe_marks"] = _png(_marked(image, [p for _, p in chosen]))
 
 
@@ -217,7 +216,7 @@ def _lobe(content: Content, lang: str) -> None:
     from .figures import lobe_figure
 
     material = content.request.scene.material()
-    materials = selection.lobe_materials(material, selection.parse_models("all", material["model"]))
+    materials = selection.lobe_materials(material, selection.parse_models("all", material.model))
     theta_l = lobe.DEFAULT_THETA_L
     theta_v = lobe.theta_v_signed_grid()
     curves = lobe.lobe_curves(materials, theta_l, theta_v)
@@ -231,7 +230,7 @@ def _albedo(content: Content, lang: str) -> None:
     from .figures import albedo_figure
 
     material = content.request.scene.material()
-    materials = selection.albedo_materials(material, selection.parse_models("all", material["model"]))
+    materials = selection.albedo_materials(material, selection.parse_models("all", material.model))
     theta_v = albedo.theta_v_grid()
     curves = albedo.albedo_curves(materials, theta_v)
     content.albedo = {"theta_v": theta_v.tolist(), "albedo": curves, "method": albedo.METHOD}

@@ -161,6 +161,7 @@ def _theory(c: Content, t: Strings) -> list:
             [t["param_is"], _n(t, L["specular"], "frame.light.specular")],
             [t["param_position"], _n(t, L["position"], "frame.light.position")],
             [t["param_shininess"], _n(t, material["shininess"], "frame.material.shininess")],
+            [t["param_blinn_shininess"], _n(t, fm.parameters(material)["b"], "frame.material.blinn_shininess")],
             [t["param_roughness"], _n(t, material["roughness"], "frame.material.roughness")],
             [t["param_f0"], _n(t, material["f0"], "frame.material.f0")]]
     for key in ("distribution", "geometry", "fresnel", "normalization"):
