@@ -369,7 +369,7 @@ def test_side_quads_interpolate_one_affine_normal_along_the_generatrices(body):
             else:
                 g = np.array([xx[0] / q.a ** 2, xx[1] / q.b ** 2, 0.0])
             np.testing.assert_allclose(corner / np.linalg.norm(corner), g / np.linalg.norm(g), atol=1e-9)
-    assert sides > 0
+    assert sides > 0 or all(pc.empty for pc in body.pieces)
 
 
 def test_scene_keys_presets_and_old_files():
@@ -431,3 +431,34 @@ def test_ellipsoid_measures_match_closed_forms():
         assert 0 <= error <= cut.area() * mesh.max_deviation
         assert previous is None or error < previous
         previous = error
+
+
+def test_paraboloid_and_hyperboloid_measures_and_certificate():
+    """Closed forms: the paraboloid z >= r^2 up to z = 1 has volume pi / 2 and side area
+    pi (5^1.5 - 1) / 6; the hyperboloid sheet (z/c)^2 - r^2/a^2 >= 1 up to z = H has volume
+    pi a^2 ((H^3 - c^3) / (3 c^2) - (H - c)). The measures are a stated quadrature (1e-5)."""
+    from shadelab.geometry.projective import HyperboloidSheet, Paraboloid
+
+    par = ConvexBody(Paraboloid(1.0, 1.0), [(0, 0, 1, -1)], "paraboloid")
+    assert par.volume() == pytest.approx(math.pi / 2, rel=1e-5)
+    assert par.area() == pytest.approx(math.pi * (5 ** 1.5 - 1) / 6 + math.pi, rel=1e-5)
+    a, c, top = 0.5, 0.8, 2.0
+    hyp = ConvexBody(HyperboloidSheet(a, a, c), [(0, 0, 1, -top)], "hyperboloid")
+    assert hyp.volume() == pytest.approx(math.pi * a * a * ((top ** 3 - c ** 3) / (3 * c * c) - (top - c)), rel=1e-5)
+    for body in (par, hyp, ConvexBody(Paraboloid(0.8, 0.5), [(0, 0, 1, -1.2), (0.6, 0.3, 0.2, -0.3)], "cut")):
+        for tol in (1e-2, 3e-3):
+            mesh = body.tessellate(tolerance=tol)
+            stats = mesh.statistics()
+            assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
+            assert mesh.max_deviation <= tol
+            assert -1e-5 * body.volume() <= body.volume() - mesh.volume() <= body.area() * tol + 1e-5 * body.volume()
+            # The true surface (images of sphere points kept) is within the bound of the polyhedron.
+            u = np.random.default_rng(2).normal(size=(4000, 3))
+            w = u / np.linalg.norm(u, axis=1, keepdims=True)
+            sph = body._sphere
+            w = w[np.all(w @ sph.planes[:, :3].T + sph.planes[:, 3] <= 0, axis=1)]
+            pos, tri = mesh.merged()
+            _, dist, _ = trimesh.proximity.closest_point(trimesh.Trimesh(pos, tri, process=False), sph.to_real(w))
+            assert dist.max() <= mesh.max_deviation * (1 + 1e-9)
+    with pytest.raises(SceneError, match="unbounded"):
+        ConvexBody(Paraboloid(1.0, 1.0), [(1, 0, 0, -1)], "open")

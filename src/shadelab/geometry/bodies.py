@@ -14,6 +14,7 @@ import numpy as np
 from ..errors import SceneError
 from .convex_body import ConvexBody
 from .ellipsoid import Ellipsoid
+from .projective import HyperboloidSheet, Paraboloid
 from .quadric import EllipticCone, EllipticCylinder
 
 __all__ = ["KINDS", "PRESETS", "build_body", "MAX_PLANES", "MAX_SIDES"]
@@ -35,6 +36,9 @@ KINDS = {
                  "cut by body.planes",
     "spherical_segment": "segment of the sphere of radius a: the part below z = body.cut (a plane across it)",
     "ellipsoid_segment": "segment of the ellipsoid a, b, height / 2: the part below z = body.cut",
+    "paraboloid_segment": "elliptic paraboloid z >= (x/a)^2 + (y/b)^2 up to z = height, cut by body.planes",
+    "truncated_hyperboloid": "one sheet of the two-sheet hyperboloid (z/c)^2 - (x/a)^2 - (y/b)^2 >= 1 "
+                             "(c = body.cut, its vertex height) up to z = height, cut by body.planes",
     "polyhedron": "convex polyhedron given by body.planes only",
     "mesh": "any mesh file (body.file: OBJ, PLY, STL, glTF), drawn as it is",
 }
@@ -53,6 +57,9 @@ PRESETS = {
     "spherical_segment": {"body.kind": "spherical_segment", "body.a": 1.0, "body.cut": 0.4},
     "ellipsoid_segment": {"body.kind": "ellipsoid_segment", "body.a": 1.2, "body.b": 0.8, "body.height": 1.4,
                           "body.cut": 0.3},
+    "paraboloid_segment": {"body.kind": "paraboloid_segment", "body.a": 0.8, "body.b": 0.6, "body.height": 1.5},
+    "truncated_hyperboloid": {"body.kind": "truncated_hyperboloid", "body.a": 0.5, "body.b": 0.5,
+                              "body.height": 2.0, "body.cut": 0.8},
     "prism": {"body.kind": "prism", "body.a": 1.0, "body.b": 1.0, "body.height": 1.2, "body.sides": 6},
     "pyramid": {"body.kind": "pyramid", "body.a": 1.0, "body.b": 1.0, "body.height": 1.5, "body.sides": 4},
     "truncated_pyramid": {"body.kind": "pyramid", "body.a": 1.0, "body.b": 1.0, "body.height": 2.0,
@@ -150,6 +157,15 @@ def build_body(values) -> ConvexBody:
             extra = [(0.0, 0.0, 1.0, -cut)]
             words = f"{words} below z = {cut:g}"
         return ConvexBody(Ellipsoid(a, b, c), extra + planes, kind, words)
+    if kind == "paraboloid_segment":
+        return ConvexBody(Paraboloid(a, b), [top] + planes, kind, f"paraboloid segment up to z = {h:g}")
+    if kind == "truncated_hyperboloid":
+        c = values["body.cut"]
+        if not 0 < c < h:
+            raise SceneError(f"body.cut = {c!r}: the hyperboloid's vertex height must lie between 0 and "
+                             f"body.height = {h!r}")
+        return ConvexBody(HyperboloidSheet(a, b, c), [top] + planes, kind,
+                          f"hyperboloid sheet from its vertex z = {c:g} up to z = {h:g}")
     if kind == "prism":
         n = values["body.sides"]
         return ConvexBody(None, [base, top] + _polygon_planes(a, b, n) + planes, kind, f"{n}-sided prism")

@@ -147,15 +147,13 @@ class ConvexBody:
                              f"{self.size:.6g} (2 x volume / area is the thickness measured)")
 
     # ---- the doubly curved case (ellipsoid.py) --------------------------------------------
-    _REFERENCE_EPS = 4e-3  # sphere-space facet tolerance of the polyhedron the measures use
+    _REFERENCE_EPS = 1.2e-2  # sphere-space facet tolerance of the polyhedron the measures use
 
     def _init_doubly_curved(self):
-        from .ellipsoid import SphereSpaceBody
-
         self.pieces = []
-        self._sphere = SphereSpaceBody(self.quadric, self.planes, self.words)
+        self._sphere = self.quadric.sphere_space(self.planes, self.words)
         verts, labs, curved, polygons, chords = self._sphere.hull(self._REFERENCE_EPS)
-        self._reference_hull = verts * self.quadric.axes
+        self._reference_hull = self._sphere.to_real(verts)
         self._measures = self._sphere.measures(verts, curved, polygons, chords)
         volume, area = self._measures
         thickness = 2.0 * volume / area if area > 0 else 0.0
@@ -166,7 +164,7 @@ class ConvexBody:
 
     def _doubly_curved_mesh(self, tolerance, segments) -> Mesh:
         q, sph = self.quadric, self._sphere
-        sigma = float(q.axes.max())
+        sigma = sph.scale_bound()
         eps = (1.0 - math.cos(math.pi / segments)) if segments is not None else tolerance / sigma
         best = None
         # The facet size follows the certified bound both ways (the bound is nearly
@@ -190,7 +188,7 @@ class ConvexBody:
         if best is None:
             raise SceneError(f"tessellation.tolerance = {tolerance!r}: could not be certified for this body")
         verts, curved, polygons, worst = best
-        real = verts * q.axes
+        real = sph.to_real(verts)
         positions, normals, vertex_ids, polys = [], [], [], []
         smooth = q.normal_at(real)
         # Curved facets share their vertices (one smooth normal each); plane faces copy theirs.
@@ -205,6 +203,8 @@ class ConvexBody:
             vertex_ids.append(ids)
             polys.append(count + np.arange(len(ids)))
             count += len(ids)
+        if hasattr(sph, "orientation") and sph.orientation() < 0:
+            polys = [np.asarray(poly)[::-1] for poly in polys]  # the map turned the sphere's winding
         tris, tri_poly = [], []
         for k, poly in enumerate(polys):
             poly = np.asarray(poly)
@@ -653,7 +653,7 @@ class ConvexBody:
     def check_tolerance(self, tolerance: float) -> None:
         _check_tolerance_value(tolerance)
         if getattr(self.quadric, "doubly_curved", False):
-            eps = tolerance / float(self.quadric.axes.max())
+            eps = tolerance / self._sphere.scale_bound()
             if 4 * math.pi / (2.6 * eps) > 4 * MAX_SEGMENTS:
                 raise SceneError(f"tessellation.tolerance = {tolerance!r}: would need about "
                                  f"{int(4 * math.pi / (2.6 * eps)):,} facets; at most {4 * MAX_SEGMENTS:,} "

@@ -75,6 +75,9 @@ class Ellipsoid:
         r = np.linalg.norm(x / self.axes, axis=-1)
         return r <= 1.0 + tol / min(self.a, self.b, self.c)
 
+    def sphere_space(self, planes, words):
+        return SphereSpaceBody(self, planes, words)
+
 
 def _fibonacci(n: int) -> np.ndarray:
     k = np.arange(n) + 0.5
@@ -98,11 +101,7 @@ class SphereSpaceBody:
 
     def __init__(self, quadric: Ellipsoid, planes_real: np.ndarray, words: str):
         self.q = quadric
-        A = quadric.axes
-        p = np.asarray(planes_real, float)
-        n = p[:, :3] * A
-        norm = np.linalg.norm(n, axis=1)
-        planes = np.concatenate([n / norm[:, None], (p[:, 3] / norm)[:, None]], axis=1)
+        planes = self.sphere_planes(np.asarray(planes_real, float).reshape(-1, 4))
         if np.any(planes[:, 3] >= 1.0 - 1e-12):
             raise SceneError(f"body ({words}): nothing is left: a plane keeps a side the {quadric.name} "
                              "does not reach")
@@ -112,6 +111,19 @@ class SphereSpaceBody:
         self.words = words
         self.arcs = self._arcs()  # per plane: list of (phi0, phi1)
         self.corners = self._corners()
+
+    def sphere_planes(self, p):
+        """The planes in sphere space (unit normals), row for row."""
+        n = p[:, :3] * self.q.axes
+        norm = np.linalg.norm(n, axis=1)
+        return np.concatenate([n / norm[:, None], (p[:, 3] / norm)[:, None]], axis=1)
+
+    def to_real(self, w):
+        return w * self.q.axes
+
+    def scale_bound(self) -> float:
+        """How much the map to the body's space stretches a length, at most."""
+        return float(self.q.axes.max())
 
     # ---- rims ----------------------------------------------------------------------------
     def frame(self, i):

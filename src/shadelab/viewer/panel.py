@@ -25,7 +25,8 @@ GROUPS = [
 # Scene keys the panel leaves out: the one body there is, and the size of `shadelab render`
 # and export (the live view takes the window's size). Every other key of the schema is in
 # the panel: one not named in GROUPS goes at the end of its section's group.
-_NOT_IN_PANEL = frozenset({"body.kind", "render.width", "render.height"})
+_NOT_IN_PANEL = frozenset({"body.kind", "render.width", "render.height",
+                           "body.preset", "body.planes", "body.file"})  # the body chooser has these
 
 
 def _groups():

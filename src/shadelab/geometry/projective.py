@@ -1,0 +1,354 @@
+"""The elliptic paraboloid and one sheet of a two-sheet hyperboloid, as projective images of
+the unit sphere: the rest of the doubly curved case of the general body.
+
+A projective map X = P(w) = (L w + l) / (k . w + k0) sends planes to planes, and, where its
+denominator keeps one sign, convex sets to convex sets and the convex hull of points to the
+convex hull of their images. With
+
+    paraboloid   z >= (x/a)^2 + (y/b)^2:            P(w) = (a u, b v, 1 + w3) / (1 - w3)
+    hyperboloid  (z/c)^2 - (x/a)^2 - (y/b)^2 >= 1,  z > 0:  P(w) = (a u, b v, c) / w3
+
+the unit ball (w3 < 1, resp. w3 > 0) maps onto the solid. So the body is P(K'), K' the ball
+cut by the planes' preimages, and the polyhedron is P of ellipsoid.py's sphere-space hull:
+its vertices on the true surface, its hull the image's hull (watertight, convex).
+
+The certificate: in sphere space, a point y' of the true surface and the point x' of a
+curved facet on the ray from c' (ellipsoid.py) are at most b' = s max_k |v_k - c'| / delta_c
+apart, both in the cap the facet's plane cuts off, which lies in the ball B(q, R) about the
+facet's circumcentre q (radius R, its circumradius). P maps that ray to a ray, and
+|P(y') - P(x')| <= max over B(q, R) of ||DP|| x b', where DP = (L - P(w) k^T) / (k . w + k0)
+gives ||DP|| <= ||L|| / d + (|L q + l| + ||L|| R) |k| / d^2 with d = k . q + k0 - |k| R > 0:
+a bound with a margin (the Lipschitz constant over the whole cap), in closed form.
+
+Measures by stated quadrature: the plane faces are their polygons plus, per rim chord, the
+area between chord and rim (the rim is P of a circle arc: composite Gauss-Legendre of the
+fan integral); the curved patch's area and its divergence term by its curved facets, each
+cut into 8 x 8 and 16 x 16 triangles projected onto the surface, Richardson-extrapolated.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SceneError
+from .ellipsoid import SphereSpaceBody
+
+__all__ = ["Paraboloid", "HyperboloidSheet"]
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(20)
+
+
+@dataclass(frozen=True)
+class Paraboloid:
+    """z >= (x/a)^2 + (y/b)^2: opens towards +z, vertex at the origin."""
+
+    a: float
+    b: float
+    name = "elliptic paraboloid"
+    doubly_curved = True
+    is_sphere = False
+
+    @property
+    def size(self) -> float:
+        return max(self.a, self.b)
+
+    def projective(self):
+        L = np.diag([self.a, self.b, 1.0])
+        return L, np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0]), 1.0
+
+    def normal_at(self, x):
+        g = np.stack([2 * x[..., 0] / self.a ** 2, 2 * x[..., 1] / self.b ** 2, -np.ones(x.shape[:-1])], axis=-1)
+        return g / np.linalg.norm(g, axis=-1, keepdims=True)
+
+    def inside(self, x, tol):
+        return (x[..., 0] / self.a) ** 2 + (x[..., 1] / self.b) ** 2 <= x[..., 2] + tol
+
+    def sphere_space(self, planes, words):
+        return ProjectiveBody(self, planes, words)
+
+
+@dataclass(frozen=True)
+class HyperboloidSheet:
+    """(z/c)^2 - (x/a)^2 - (y/b)^2 >= 1, z > 0: the upper sheet's convex inside, vertex (0, 0, c)."""
+
+    a: float
+    b: float
+    c: float
+    name = "hyperboloid sheet"
+    doubly_curved = True
+    is_sphere = False
+
+    @property
+    def size(self) -> float:
+        return max(self.a, self.b, self.c)
+
+    def projective(self):
+        L = np.diag([self.a, self.b, 0.0])
+        return L, np.array([0.0, 0.0, self.c]), np.array([0.0, 0.0, 1.0]), 0.0
+
+    def normal_at(self, x):
+        g = np.stack([x[..., 0] / self.a ** 2, x[..., 1] / self.b ** 2, -x[..., 2] / self.c ** 2], axis=-1)
+        return g / np.linalg.norm(g, axis=-1, keepdims=True)
+
+    def inside(self, x, tol):
+        return ((x[..., 2] / self.c) ** 2 - (x[..., 0] / self.a) ** 2 - (x[..., 1] / self.b) ** 2 >= 1 - tol / self.c) \
+            & (x[..., 2] > 0)
+
+    def sphere_space(self, planes, words):
+        return ProjectiveBody(self, planes, words)
+
+
+class ProjectiveBody(SphereSpaceBody):
+    """SphereSpaceBody whose body is the image under a projective map (module docstring)."""
+
+    def __init__(self, quadric, planes_real, words):
+        self.L, self.l, self.k, self.k0 = quadric.projective()
+        super().__init__(quadric, planes_real, words)
+        # The solid must stay clear of where the map is singular (the paraboloid's pole,
+        # the hyperboloid's equator): there the body would be unbounded.
+        if self._reaches_infinity():
+            raise SceneError(f"body ({words}): is unbounded: add planes (body.planes) that close the "
+                             f"{quadric.name}")
+
+    def sphere_planes(self, p):
+        n, d = p[:, :3], p[:, 3]
+        n2 = n @ self.L + d[:, None] * self.k[None, :]
+        d2 = n @ self.l + d * self.k0
+        norm = np.linalg.norm(n2, axis=1)
+        if np.any(norm == 0):
+            raise SceneError("body.planes: a plane that is the map's own plane at infinity cuts nothing")
+        return np.concatenate([n2 / norm[:, None], (d2 / norm)[:, None]], axis=1)
+
+    def _reaches_infinity(self) -> bool:
+        """Does K' meet the singular plane k . w + k0 = 0 (within the ball)?"""
+        kn = np.linalg.norm(self.k)
+        n0, d0 = self.k / kn, self.k0 / kn  # singular plane: n0 . w + d0 = 0
+        # Sample the disc where that plane meets the ball; a point of K' there means unbounded.
+        m = -d0 * n0
+        rho = math.sqrt(max(0.0, 1 - d0 * d0))
+        e1 = np.cross(n0, [1.0, 0.0, 0.0] if abs(n0[0]) < 0.9 else [0.0, 1.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(n0, e1)
+        r, t = np.meshgrid(np.linspace(0, 1, 64), np.linspace(0, 2 * math.pi, 256, endpoint=False))
+        pts = m + rho * (r.ravel()[:, None] * (np.cos(t.ravel())[:, None] * e1 + np.sin(t.ravel())[:, None] * e2))
+        if len(self.planes) == 0:
+            return True
+        return bool(np.any(np.all(pts @ self.planes[:, :3].T + self.planes[:, 3] <= 0, axis=1)))
+
+    def to_real(self, w):
+        w = np.asarray(w, float)
+        return (w @ self.L.T + self.l) / (w @ self.k + self.k0)[..., None]
+
+    def _jacobian(self, w, dw):
+        """DP(w) dw."""
+        den = (w @ self.k + self.k0)[..., None]
+        x = (w @ self.L.T + self.l) / den
+        return (dw @ self.L.T - x * (dw @ self.k)[..., None]) / den
+
+    def scale_bound(self) -> float:
+        """A rough stretch for the first facet size; the certificate does not rely on it."""
+        pts = self.to_real(self.corners) if len(self.corners) else np.zeros((1, 3))
+        return max(1.0, float(np.abs(pts).max()))
+
+    def facet_bounds(self, verts, curved) -> np.ndarray:
+        x = verts[curved]
+        e1, e2 = x[:, 1] - x[:, 0], x[:, 2] - x[:, 0]
+        normal = np.cross(e1, e2)
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+        delta0 = np.einsum("ij,ij->i", normal, x[:, 0])
+        s = 1.0 - delta0
+        c = verts.mean(axis=0)
+        delta_c = np.einsum("ij,ij->i", normal, x[:, 0] - c)
+        b_sphere = s * np.linalg.norm(x - c, axis=-1).max(axis=1) / np.maximum(delta_c, 1e-300)
+        # Circumcentre q and radius R of each facet (in its plane).
+        a2, b2 = np.einsum("ij,ij->i", e1, e1), np.einsum("ij,ij->i", e2, e2)
+        cr = np.cross(e1, e2)
+        cr2 = np.einsum("ij,ij->i", cr, cr)
+        q = x[:, 0] + (np.cross(cr, e1) * b2[:, None] + np.cross(e2, cr) * a2[:, None]) / (2 * cr2[:, None])
+        R = np.linalg.norm(q - x[:, 0], axis=1)
+        norm_L = np.linalg.norm(self.L, 2)
+        kn = np.linalg.norm(self.k)
+        d = q @ self.k + self.k0 - kn * R
+        top = np.linalg.norm(q @ self.L.T + self.l, axis=1) + norm_L * R
+        jac = np.where(d > 0, norm_L / np.maximum(d, 1e-300) + top * kn / np.maximum(d, 1e-300) ** 2, np.inf)
+        return b_sphere * jac
+
+    def orientation(self) -> float:
+        """+1 where the map keeps orientation, -1 where it turns it (the same everywhere
+        its denominator keeps its sign): the sign of det DP at an inner point."""
+        c = self.corners.mean(axis=0) if len(self.corners) else np.array([0.0, 0.0, 0.5])
+        jac = np.stack([self._jacobian(c, e) for e in np.eye(3)], axis=1)
+        return float(np.sign(np.linalg.det(jac)))
+
+    def measures(self, verts, curved, polygons, chords):
+        """(volume, area): each plane face exactly (its polygon plus, per rim chord, the
+        fan integral of the rim arc by Gauss-Legendre); the curved patch by its curved
+        facets cut into small triangles projected onto the sphere from an inner point,
+        mapped (module docstring), the small triangles that cross a rim clipped there."""
+        self._verts = verts
+        real = self.to_real(verts)
+        c = verts.mean(axis=0)
+        ref = self.to_real(c)
+        volume = area = 0.0
+        for i, ids in polygons:
+            p = real[ids]
+            newell = np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
+            n = newell / np.linalg.norm(newell)
+            if n @ (p[0] - ref) < 0:
+                n = -n
+            face = 0.5 * abs(newell @ n)
+            face += sum(self._fan(i, a, b, n) for j, a, b, dphi in chords if j == i)
+            area += face
+            volume += (n @ (p[0] - ref)) * face / 3.0
+        patch_area, patch_flux = patch_measures(self, verts, curved)
+        return volume + self.orientation() * patch_flux / 3.0, area + patch_area
+
+    def _fan(self, i, a, b, n):
+        m, rho, e1, e2 = self.frame(i)
+        va, vb = self._verts[a], self._verts[b]
+        pa = math.atan2((va - m) @ e2, (va - m) @ e1)
+        pb = math.atan2((vb - m) @ e2, (vb - m) @ e1)
+        if pb < pa:
+            pb += 2 * math.pi
+        if pb - pa > math.pi:  # the chord runs the other way round
+            pa, pb = pb, pa + 2 * math.pi
+        x0 = self.to_real(va)
+        total = 0.0
+        panels = 4
+        edges = np.linspace(pa, pb, panels + 1)
+        for t0, t1 in zip(edges[:-1], edges[1:]):
+            t = 0.5 * (t0 + t1) + 0.5 * (t1 - t0) * _GL_X
+            w = m + rho * (np.cos(t)[:, None] * e1 + np.sin(t)[:, None] * e2)
+            dw = rho * (-np.sin(t)[:, None] * e1 + np.cos(t)[:, None] * e2)
+            x = self.to_real(w)
+            dx = self._jacobian(w, dw)
+            total += 0.5 * (t1 - t0) * float((np.cross(x - x0, dx) @ n) @ _GL_W) * 0.5
+        return abs(total)
+
+    def hull(self, eps):
+        out = super().hull(eps)
+        self._verts = out[0]
+        return out
+
+
+
+def _small_triangles(k):
+    i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
+    keep = i + j <= k
+    bary = np.stack([k - i[keep] - j[keep], i[keep], j[keep]], axis=1) / k
+    index = -np.ones((k + 1, k + 1), np.int64)
+    index[i[keep], j[keep]] = np.arange(keep.sum())
+    small = []
+    for a in range(k):
+        for b in range(k - a):
+            small.append((index[a, b], index[a + 1, b], index[a, b + 1]))
+            if a + b < k - 1:
+                small.append((index[a + 1, b], index[a + 1, b + 1], index[a, b + 1]))
+    return bary, np.array(small)
+
+
+def patch_measures(body, verts, curved, levels=(8, 16)):
+    """Area and flux (about the image of the hull's centroid c) of the true curved patch:
+    the curved facets cut into k x k small triangles projected onto the unit sphere from c
+    and mapped by body.to_real; Richardson over two levels. Small triangles that reach past
+    a plane (near a rim the projection overshoots it) are clipped by the planes in sphere
+    space (a projective map keeps planes and flat triangles flat)."""
+    c = verts.mean(axis=0)
+    ref = body.to_real(c)
+    n, d = body.planes[:, :3], body.planes[:, 3]
+    results = []
+    for k in levels:
+        bary, small = _small_triangles(k)
+        area = flux = 0.0
+        for chunk in np.array_split(np.arange(len(curved)), max(1, len(curved) // 800)):
+            x = np.einsum("pk,tkj->tpj", bary, verts[curved[chunk]])
+            dx = x - c
+            bq = np.einsum("tpj,j->tp", dx, c)
+            aq = np.einsum("tpj,tpj->tp", dx, dx)
+            t = (-bq + np.sqrt(np.maximum(bq * bq - aq * (c @ c - 1.0), 0.0))) / aq
+            w = c + t[..., None] * dx
+            tri_w = w[:, small].reshape(-1, 3, 3)  # (small triangles, corners, xyz) in sphere space
+            if len(n):
+                g = tri_w @ n.T + d  # (S, 3, planes)
+                over = (g > 0).any(axis=1).any(axis=1)
+            else:
+                over = np.zeros(len(tri_w), bool)
+            inside = tri_w[~over]
+            y = body.to_real(inside)
+            cr = np.cross(y[:, 1] - y[:, 0], y[:, 2] - y[:, 0])
+            area += 0.5 * np.linalg.norm(cr, axis=-1).sum()
+            flux += 0.5 * np.einsum("sj,sj->", cr, y.mean(axis=1) - ref)
+            if over.any():
+                g_over = g[over]
+                single = (g_over > 0).any(axis=1).sum(axis=1) == 1
+                a1, f1 = _clip_single(body, tri_w[over][single], g_over[single], ref)
+                area += a1
+                flux += f1
+                rest = tri_w[over][~single]
+            else:
+                rest = tri_w[:0]
+            for tri in rest:
+                poly = list(tri)
+                for nn, dd in zip(n, d):
+                    poly = _clip(poly, nn, dd)
+                    if len(poly) < 3:
+                        break
+                if len(poly) < 3:
+                    continue
+                yp = body.to_real(np.array(poly))
+                for q1, q2 in zip(yp[1:-1], yp[2:]):
+                    cr1 = np.cross(q1 - yp[0], q2 - yp[0])
+                    area += 0.5 * np.linalg.norm(cr1)
+                    flux += 0.5 * cr1 @ ((yp[0] + q1 + q2) / 3 - ref)
+        results.append((area, flux))
+    (a1, f1), (a2, f2) = results
+    return (4 * a2 - a1) / 3, (4 * f2 - f1) / 3
+
+
+def _clip_single(body, tri, g, ref):
+    """Area and flux of the parts of sphere-space triangles (S, 3, 3) on the kept side of
+    the one plane each crosses (g: (S, 3, planes) plane values at the corners)."""
+    if len(tri) == 0:
+        return 0.0, 0.0
+    plane = np.argmax((g > 0).any(axis=1), axis=1)
+    gv = g[np.arange(len(tri)), :, plane]  # (S, 3)
+    out = gv > 0
+    count = out.sum(axis=1)
+    pieces = []
+    for want, odd_is_out in ((1, True), (2, False)):
+        sel = count == want
+        if not sel.any():
+            continue
+        t, gg, oo = tri[sel], gv[sel], out[sel]
+        odd = np.argmax(oo if odd_is_out else ~oo, axis=1)
+        order = (odd[:, None] + np.arange(3)[None, :]) % 3
+        t = np.take_along_axis(t, order[..., None], axis=1)
+        gg = np.take_along_axis(gg, order, axis=1)
+        a, b, c = t[:, 0], t[:, 1], t[:, 2]
+        ga, gb, gc = gg[:, 0:1], gg[:, 1:2], gg[:, 2:3]
+        ab = a + (b - a) * (ga / (ga - gb))
+        ac = a + (c - a) * (ga / (ga - gc))
+        if odd_is_out:  # a is out: the quad b, c, ac, ab
+            pieces += [np.stack([b, c, ac], axis=1), np.stack([b, ac, ab], axis=1)]
+        else:  # a alone is in: the triangle a, ab, ac
+            pieces.append(np.stack([a, ab, ac], axis=1))
+    if not pieces:
+        return 0.0, 0.0
+    y = body.to_real(np.concatenate(pieces))
+    cr = np.cross(y[:, 1] - y[:, 0], y[:, 2] - y[:, 0])
+    return 0.5 * float(np.linalg.norm(cr, axis=1).sum()), 0.5 * float(np.einsum("sj,sj->", cr, y.mean(axis=1) - ref))
+
+
+def _clip(poly, n, d):
+    """Sutherland-Hodgman: the part of a convex polygon with n . x + d <= 0."""
+    out = []
+    for i in range(len(poly)):
+        p, q = poly[i], poly[(i + 1) % len(poly)]
+        gp, gq = n @ p + d, n @ q + d
+        if gp <= 0:
+            out.append(p)
+        if (gp <= 0) != (gq <= 0):
+            out.append(p + (q - p) * (gp / (gp - gq)))
+    return out
