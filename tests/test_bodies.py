@@ -462,3 +462,32 @@ def test_paraboloid_and_hyperboloid_measures_and_certificate():
             assert dist.max() <= mesh.max_deviation * (1 + 1e-9)
     with pytest.raises(SceneError, match="unbounded"):
         ConvexBody(Paraboloid(1.0, 1.0), [(1, 0, 0, -1)], "open")
+
+
+def test_torus_hull_certificate_against_closed_forms_and_samples():
+    from shadelab.geometry.torus_hull import TorusHull
+
+    R, r = 1.0, 0.35
+    body = TorusHull(R, r)
+    previous = None
+    for tol in (1e-2, 1e-3):
+        mesh = body.tessellate(tolerance=tol)
+        stats = mesh.statistics()
+        assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
+        assert mesh.max_deviation <= tol
+        error = body.volume() - mesh.volume()
+        assert 0 <= error <= body.area() * mesh.max_deviation and (previous is None or error < previous)
+        previous = error
+        # Dense samples of the outer half-torus and the disc rims: within the bound (trimesh).
+        th, ph = np.meshgrid(np.linspace(0, 2 * math.pi, 300), np.linspace(-math.pi / 2, math.pi / 2, 60))
+        rho = R + r * np.cos(ph)
+        pts = np.stack([rho * np.cos(th), rho * np.sin(th), r * np.sin(ph)], axis=-1).reshape(-1, 3)
+        pos, tri = mesh.merged()
+        _, dist, _ = trimesh.proximity.closest_point(trimesh.Trimesh(pos, tri, process=False), pts)
+        assert dist.max() <= mesh.max_deviation * (1 + 1e-9)
+    # The closed forms against scipy: volume 2 pi int rho_max(z) ^ 2 / 2 dz, area of the
+    # discs plus 2 pi int rho ds over the tube's outer half-circle.
+    volume, _ = integrate.quad(lambda z: math.pi * (R + math.sqrt(r * r - z * z)) ** 2, -r, r, epsabs=1e-13)
+    side, _ = integrate.quad(lambda p: 2 * math.pi * (R + r * math.cos(p)) * r, -math.pi / 2, math.pi / 2)
+    assert body.volume() == pytest.approx(volume, rel=1e-12)
+    assert body.area() == pytest.approx(2 * math.pi * R * R + side, rel=1e-12)

@@ -39,6 +39,8 @@ KINDS = {
     "paraboloid_segment": "elliptic paraboloid z >= (x/a)^2 + (y/b)^2 up to z = height, cut by body.planes",
     "truncated_hyperboloid": "one sheet of the two-sheet hyperboloid (z/c)^2 - (x/a)^2 - (y/b)^2 >= 1 "
                              "(c = body.cut, its vertex height) up to z = height, cut by body.planes",
+    "torus_hull": "convex hull of the torus of major radius a and tube radius b (axis z): two discs and "
+                  "the outer half of the torus",
     "polyhedron": "convex polyhedron given by body.planes only",
     "mesh": "any mesh file (body.file: OBJ, PLY, STL, glTF), drawn as it is",
 }
@@ -60,6 +62,7 @@ PRESETS = {
     "paraboloid_segment": {"body.kind": "paraboloid_segment", "body.a": 0.8, "body.b": 0.6, "body.height": 1.5},
     "truncated_hyperboloid": {"body.kind": "truncated_hyperboloid", "body.a": 0.5, "body.b": 0.5,
                               "body.height": 2.0, "body.cut": 0.8},
+    "torus_hull": {"body.kind": "torus_hull", "body.a": 1.0, "body.b": 0.35},
     "prism": {"body.kind": "prism", "body.a": 1.0, "body.b": 1.0, "body.height": 1.2, "body.sides": 6},
     "pyramid": {"body.kind": "pyramid", "body.a": 1.0, "body.b": 1.0, "body.height": 1.5, "body.sides": 4},
     "truncated_pyramid": {"body.kind": "pyramid", "body.a": 1.0, "body.b": 1.0, "body.height": 2.0,
@@ -157,6 +160,13 @@ def build_body(values) -> ConvexBody:
             extra = [(0.0, 0.0, 1.0, -cut)]
             words = f"{words} below z = {cut:g}"
         return ConvexBody(Ellipsoid(a, b, c), extra + planes, kind, words)
+    if kind == "torus_hull":
+        if planes:
+            raise SceneError("body.planes: the torus hull takes no further planes (it is its own case); "
+                             "leave body.planes empty")
+        from .torus_hull import TorusHull
+
+        return TorusHull(a, b)
     if kind == "paraboloid_segment":
         return ConvexBody(Paraboloid(a, b), [top] + planes, kind, f"paraboloid segment up to z = {h:g}")
     if kind == "truncated_hyperboloid":
