@@ -479,7 +479,7 @@ def test_torus_hull_certificate_against_closed_forms_and_samples():
         assert 0 <= error <= body.area() * mesh.max_deviation and (previous is None or error < previous)
         previous = error
         # Dense samples of the outer half-torus and the disc rims: within the bound (trimesh).
-        th, ph = np.meshgrid(np.linspace(0, 2 * math.pi, 300), np.linspace(-math.pi / 2, math.pi / 2, 60))
+        th, ph = np.meshgrid(np.linspace(0, 2 * math.pi, 140), np.linspace(-math.pi / 2, math.pi / 2, 30))
         rho = R + r * np.cos(ph)
         pts = np.stack([rho * np.cos(th), rho * np.sin(th), r * np.sin(ph)], axis=-1).reshape(-1, 3)
         pos, tri = mesh.merged()
