@@ -3,18 +3,21 @@ from __future__ import annotations
 
 import sys
 import time
+from collections import deque
 from pathlib import Path
 
 from PySide6.QtCore import QSettings, Qt, QTimer
 from PySide6.QtWidgets import QApplication, QDockWidget, QLabel, QMainWindow
 
 from ..errors import SceneError
-from ..scene import Scene
+from ..scene import MAX_SAMPLES, Scene
 from .actions import LOOK_CHOICES, Actions, label, show_controls
+from .background_warmup import KernelWarmup, ReadyUses
 from .documents import Documents
 from .fields import FieldGuard
-from .frame_size import FrameSizer
+from .frame_size import REDUCE_OVER, FrameSizer
 from .interaction import View, framing_scale, scale_limits
+from .kernel_uses import describe, uses_of
 from .panel import Panel
 from .plots_dock import PlotsDock
 from .probe_dock import install_probe
@@ -35,6 +38,16 @@ _REST_MS = 150  # a still picture this long is refined (a burst of edits is not)
 # layout and repaints kept the GUI thread busy, which the render thread's two threads
 # share the two cores with (see _frame_done).
 _GESTURE_REFRESH_MS = 100
+# A frame that waits for a kernel longer than this gets the preparation overlay (a frame
+# whose kernels only load from the disk cache is usually in before it: no flash).
+_WAIT_NOTICE_MS = 150
+# Heavy meshes during a gesture: where the vertex stage dominates (more triangles than this,
+# whose full-size frames fall behind the budget), a coarser tessellation of the same body is
+# drawn while moving; the full mesh returns at rest.
+COARSE_ABOVE = 50_000  # triangles
+COARSE_SEGMENTS = 4096  # about 16k triangles for the cone
+_RATE_WINDOW_S = 1.0
+_PANEL_WIDTH = 340  # pixels: two number boxes a row show "X -123.457" whole  # the frame rate shown: frames put on screen over the last second of a gesture
 
 
 def settings() -> QSettings:
@@ -42,23 +55,38 @@ def settings() -> QSettings:
 
 
 class MainWindow(QMainWindow):
+    # After the first frame, draw the kernels of every other model, interpolation, mode and
+    # term view in the background (background_warmup.py). The tests turn it off: each of
+    # their windows would load every kernel, seconds of the suite's two cores.
+    background_warmup = True
+
     def __init__(self, scene: Scene, path: str | None = None):
         super().__init__()
         self.scene = scene
         self.docs = Documents(self, path)
-        self.mark_saved()
-        self.view_home = {k: scene[k] for k in _VIEW_KEYS}
-        self.light_home = scene["light.position"]
+        self.mark_saved()  # also the view and light that R and Shift+L go back to
         self.refused: dict[str, str] = {}  # panel key -> why its value was refused
         self.last_frame = None
         self.sizer = FrameSizer()  # how large to draw frames during a gesture
+        self.coarse_sizer = FrameSizer()  # the same for the coarse tessellation
         self._frames_shown = 0
         self.shown_serial = 0
         self.shown_level = 0  # k of the k x k frame on screen (0: none yet)
         self._serial = 0
         self._unshown: set = set()  # keys drag steps changed that the panel does not show yet
         self._prepared_at = None
+        self._cold = False  # the first start compiled (an empty or stale kernel cache)
+        self.ready_uses = ReadyUses()  # kernel uses drawn in this process (kernel_uses.py)
+        self.warmup = KernelWarmup(self.ready_uses, hold=self._warmup_held)
+        self.warmup.advanced.connect(self._warmup_advanced)
+        self._waiting = None  # (serial, uses): the frame asked for waits for these kernels
+        self._waiting_notice = QTimer(self, singleShot=True, interval=_WAIT_NOTICE_MS)
+        self._waiting_notice.timeout.connect(self._show_waiting)
+        self._state_of = None  # (result, at full size) the status line describes
+        self._shown_at = deque(maxlen=240)  # when gesture frames were put on screen: the frame rate
+        self._marker_pending = False  # frames leave the light marker out until its kernels are drawn
         self.worker = RenderWorker(scene)
+        self.worker.defer_marker = self.background_warmup
         self.worker.finished.connect(self._frame_done)
         self.worker.preparing.connect(self._preparing)
         self.viewport = Viewport(self)
@@ -72,13 +100,20 @@ class MainWindow(QMainWindow):
         dock = QDockWidget("Parameters", self)
         dock.setObjectName("parameters")
         dock.setWidget(self.panel)
-        dock.setFeatures(QDockWidget.DockWidgetMovable | QDockWidget.DockWidgetFloatable)
+        dock.setFeatures(QDockWidget.DockWidgetMovable | QDockWidget.DockWidgetFloatable
+                         | QDockWidget.DockWidgetClosable)  # View -> Panels brings it back
         self.addDockWidget(Qt.RightDockWidgetArea, dock)
+        self.resizeDocks([dock], [_PANEL_WIDTH], Qt.Horizontal)
+        self.parameters_dock = dock
         self.guard = FieldGuard(self.viewport, self.panel)
         self.state_label, self.refusal_label = QLabel(), QLabel()
         self.refusal_label.setStyleSheet("color: #e0443e;")
         self.statusBar().addPermanentWidget(self.refusal_label)
-        self.statusBar().addPermanentWidget(self.state_label, 1)
+        # A normal widget, not a permanent one: a temporary message ("Exported ...") takes its
+        # place for the message's whole time. As a permanent widget with stretch it left the
+        # message no width at all.
+        self.state_label.setMinimumWidth(1)  # its long line never widens the window
+        self.statusBar().addWidget(self.state_label, 1)
         self._rest = QTimer(self, singleShot=True, interval=_REST_MS)
         self._rest.timeout.connect(self._refine)
         self._shown_result = None  # (result, at full size) shown, its panel and status line not yet refreshed
@@ -92,6 +127,7 @@ class MainWindow(QMainWindow):
         self.probe = install_probe(self)
         # The Plots dock draws its lobe at the pinned probe's light angle.
         self.probe.updated.connect(lambda r: self.plots.set_probe_theta_l(r["theta_l"] if r and r["hit"] else None))
+        self.menus.add_panels()
         self.panel.show_scene(scene)
         self.menus.sync(scene)
         self._fit_to_screen(1200, 800)
@@ -179,9 +215,12 @@ class MainWindow(QMainWindow):
         self.apply({name: value})
 
     def mark_saved(self):
-        """The scene as it is now is the one in the file (opened or just saved)."""
+        """The scene as it is now is the one in the file (opened or just saved): R and
+        Shift+L go back to its view and light from now on."""
         self._saved = self.scene
         self.dirty = False
+        self.view_home = {k: self.scene[k] for k in _VIEW_KEYS}
+        self.light_home = self.scene["light.position"]
 
     def _modified(self) -> bool:
         """Whether the scene differs from the file in anything but the way it is looked at:
@@ -222,8 +261,6 @@ class MainWindow(QMainWindow):
         self.docs.path = Path(path) if path else None
         self.mark_saved()
         self.refused.clear()
-        self.view_home = {k: scene[k] for k in _VIEW_KEYS}
-        self.light_home = scene["light.position"]
         self.panel.show_scene(scene)
         self._show_refusals()
         self.menus.sync(scene)
@@ -238,9 +275,77 @@ class MainWindow(QMainWindow):
     def request_render(self):
         self._rest.stop()
         self._serial += 1
-        w, h = self.sizer.size(self.viewport.full_size(), self.viewport.interacting)
-        marker = w / self.viewport.full_size()[0] if self.viewport.show_light else 0.0
-        self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, self.viewport.interacting))
+        coarse = self._coarse_segments() if self.viewport.interacting else None
+        sizer = self.coarse_sizer if coarse else self.sizer
+        if not self.viewport.interacting:
+            self.coarse_sizer.size(self.viewport.full_size(), False)  # its next gesture chooses afresh too
+        w, h = sizer.size(self.viewport.full_size(), self.viewport.interacting)
+        marker = w / self.viewport.full_size()[0] if self._marker_shown() else 0.0
+        waits_for = self._kernels_missing(uses_of(self.scene, 1, marker > 0))
+        self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, self.viewport.interacting,
+                                         waits_for=waits_for, coarse_segments=coarse))
+
+    def _coarse_segments(self) -> int | None:
+        """Segments of the coarser tessellation to draw during this gesture, or None (the
+        full mesh): only for a mesh of over COARSE_ABOVE triangles whose full-size frames
+        at rest fell behind the budget (so fewer pixels would not help: the cost is in
+        the vertices), and only if the scene takes that accuracy."""
+        mesh = self.worker.renderer.mesh
+        full_ms = self.sizer.full_ms
+        if (mesh is None or len(mesh.triangles) <= COARSE_ABOVE or full_ms is None
+                or full_ms <= self.sizer.budget_ms * REDUCE_OVER or mesh.segments <= 2 * COARSE_SEGMENTS):
+            return None
+        try:
+            self.scene.updated({"tessellation.segments": COARSE_SEGMENTS})
+        except SceneError:
+            return None
+        return COARSE_SEGMENTS
+
+    def _marker_shown(self) -> bool:
+        """Whether frames draw the light marker now. With the background warm-up on, the
+        first frames leave it out until the warm-up has drawn its kernels (its first item):
+        the first frame compiles only what it draws, and the marker follows a moment later."""
+        if not self.viewport.show_light or getattr(self, "reference", None) and self.reference.pinned is not None:
+            return False  # while comparing, the marker is painted over the picture (viewport.py)
+        shown = not self.background_warmup or ("light marker",) in self.ready_uses
+        self._marker_pending = not shown
+        return shown
+
+    def _kernels_missing(self, uses) -> frozenset:
+        """The uses of the frame just asked for that no frame of this process has drawn yet;
+        if any, the viewport says so once the frame is late (the first start has its own
+        overlay)."""
+        if not self._frames_shown:
+            return frozenset()
+        missing = self.ready_uses.missing(uses)
+        if missing or self._waiting is not None:  # a frame behind one that waits waits too
+            missing |= self._waiting[1] if self._waiting is not None else frozenset()
+            if self._waiting is None:
+                self._waiting_notice.start()
+            self._waiting = (self._serial, missing)
+            self.warmup.nudge()
+        return missing
+
+    def _warmup_held(self) -> bool:
+        """The background warm-up waits while the user drags and while a frame waits for its
+        own kernels: numba compiles one kernel at a time, and the one on screen comes first."""
+        return self.viewport.interacting or self._waiting is not None
+
+    def _show_waiting(self):
+        if self._waiting is not None:
+            what = ", ".join(describe(u) for u in sorted(self._waiting[1])) or "the next frame"
+            self.viewport.show_waiting(what, compiling=self._cold)
+            self.state_label.setText(f"Preparing the rendering kernels for {what}: the frame follows")
+
+    def _warmup_advanced(self, what: str, done: int, total: int):
+        if self._marker_pending and ("light marker",) in self.ready_uses:
+            self.request_render()  # the frames left it out until now
+        # The refinement at rest waits for the supersampling kernels (see _refine).
+        if (("supersampling",) in self.ready_uses and self.shown_level == 1 and not self.viewport.interacting
+                and self.shown_serial == self._serial):
+            self._rest.start()
+        if self._state_of is not None:  # the "n of m" in the status line
+            self._show_state(*self._state_of)
 
     def cancel_refinement(self):
         self._rest.stop()
@@ -248,16 +353,24 @@ class MainWindow(QMainWindow):
 
     def _refine(self):
         """At rest: the frame on screen again with the next level's k x k samples."""
-        following = [k for k in REFINE_LEVELS if k > self.shown_level]
+        following = [k for k in self._refine_levels() if k > self.shown_level]
+        if not following or self.viewport.interacting:
+            return
+        if self.warmup.total and ("supersampling",) not in self.ready_uses:
+            return  # the warm-up draws its kernels first (then _warmup_advanced starts this again)
+        w, h = self.viewport.full_size()
+        marker = 1.0 if self._marker_shown() else 0.0
+        self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, False, following[0]))
+
+    def _refine_levels(self) -> list[int]:
+        """The refinement levels the frame on screen gets at rest (none: it is final at 1 x 1)."""
         # Against a pinned reference (drawn 1 x 1) the live view stays 1 x 1 too, so that the
         # wipe and the difference map compare like with like.
         # A term view is one sample per pixel by definition (its buffers are): nothing to refine.
-        if (not following or self.viewport.interacting or self.reference.pinned is not None
-                or self.scene["render.show"] != "colour"):
-            return
+        if self.reference.pinned is not None or self.scene["render.show"] != "colour":
+            return []
         w, h = self.viewport.full_size()
-        marker = 1.0 if self.viewport.show_light else 0.0
-        self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, False, following[0]))
+        return [k for k in REFINE_LEVELS if w * h * k * k <= MAX_SAMPLES]  # the schema's sample limit
 
     def _frame_done(self, result):
         request = result.request
@@ -265,10 +378,19 @@ class MainWindow(QMainWindow):
         if result.cancelled or stale:
             return
         self.shown_serial = request.serial
+        if self._waiting is not None and request.serial >= self._waiting[0]:
+            self._waiting = None
+            self._waiting_notice.stop()
+            self.viewport.show_waiting(None)
+            self.warmup.nudge()
         if result.image is None:
             self.statusBar().showMessage(f"render failed: {result.error}", 10000)
             return
-        self.viewport.show_frame(self.reference.compose(result.image, request.scene))
+        self.ready_uses.add(uses_of(request.scene, request.samples, request.light_marker > 0))
+        if not self._frames_shown and self.background_warmup:
+            self.warmup.start(request.scene)
+        comparable = request.samples == 1 and not request.light_marker and not request.coarse_segments
+        self.viewport.show_frame(self.reference.compose(result.image, request.scene, comparable))
         self.plots.scene_shown(request.scene)
         self.shown_level = request.samples
         if result.frame is not None:
@@ -277,8 +399,16 @@ class MainWindow(QMainWindow):
             self.probe.frame_shown(result.frame)
         full = self.viewport.full_size()
         at_full_size = (result.image.shape[1], result.image.shape[0]) == full
-        if request.samples == 1 and self._frames_shown:  # the first frame also loads kernels: no guide
-            self.sizer.observe((result.image.shape[1], result.image.shape[0]), full, result.ms)
+        # The first frame also loads kernels, and a frame that compiled or waited for a kernel
+        # took a compile's time: neither says what a frame costs.
+        timed = self._frames_shown and not (result.compiled or request.waits_for)
+        if request.samples == 1 and timed:
+            sizer = self.coarse_sizer if request.coarse_segments else self.sizer
+            sizer.observe((result.image.shape[1], result.image.shape[0]), full, result.ms)
+        if self.viewport.interacting and request.samples == 1:
+            self._shown_at.append(time.monotonic())
+        else:
+            self._shown_at.clear()
         self._frames_shown += 1
         self._shown_result = (result, at_full_size)
         if not self.viewport.interacting:
@@ -295,21 +425,49 @@ class MainWindow(QMainWindow):
         if self._shown_result is not None:
             result, at_full_size = self._shown_result
             self._shown_result = None
-            self.panel.show_mesh(result.mesh)
+            if not result.request.coarse_segments:  # the panel's certificate is the full mesh's
+                self.panel.show_mesh(result.mesh)
             self._show_state(result, at_full_size)
 
+    def frame_rate(self) -> float | None:
+        """Frames put on screen a second over the last second of the gesture under way (None
+        at rest, or before two frames): what the user sees, not 1 / the render time."""
+        now = time.monotonic()
+        recent = [t for t in self._shown_at if now - t <= _RATE_WINDOW_S]
+        if len(recent) < 2 or recent[-1] <= recent[0]:
+            return None
+        return (len(recent) - 1) / (recent[-1] - recent[0])
+
     def _show_state(self, result, at_full_size: bool):
-        s, mesh, k = self.scene, result.mesh, result.request.samples
+        self._state_of = (result, at_full_size)
+        request = result.request
+        s, mesh, k = request.scene, result.mesh, request.samples
         h, w = result.image.shape[:2]
         level = f"{k}×{k} samples" if at_full_size else f"1×1 at {w}×{h}, reduced while moving"
-        state = " · ".join([label("render.mode", s["render.mode"]), label("material.model", s["material.model"]),
-                            label("render.shading", s["render.shading"]), level])
-        if k > 1:  # drawn at rest, in strips: its time is no frame rate
+        if s["render.show"] != "colour":  # a term view is no shaded picture
+            parts = [f"term view {s['render.show']}", label("material.model", s["material.model"]),
+                     "1 sample per pixel"]
+        else:
+            parts = [label("render.mode", s["render.mode"]), label("material.model", s["material.model"]),
+                     label("render.shading", s["render.shading"]), level]
+        state = " · ".join(parts)
+        if result.compiled or request.waits_for:  # a compile's time, not a frame's
+            what = f"compiling {result.compiled} kernel{'s' if result.compiled != 1 else ''}" if result.compiled \
+                else "the kernels"
+            timing = f"drawn after {what}: {result.ms / 1000:.1f} s, no frame time"
+        elif k > 1:  # drawn at rest, in strips: its time is no frame rate
             timing = f"refined in {result.ms:.0f} ms"
         else:
-            timing = f"{result.ms:.1f} ms ({1000.0 / max(result.ms, 1e-3):.0f} fps)"
-        self.state_label.setText(f"{state}  |  {timing} · {len(mesh.triangles):,} triangles · "
-                                 f"deviation {mesh.max_deviation:.3g}")
+            rate = self.frame_rate()
+            timing = f"{result.ms:.1f} ms to render" + (f" · {rate:.0f} frames/s on screen" if rate else "")
+        if self.warmup.total and not self.warmup.finished:
+            timing += f" · preparing the other kernels in the background ({self.warmup.done} of {self.warmup.total})"
+        if request.coarse_segments:  # the certificate of what is on screen, and that it is not the scene's
+            certificate = (f"coarse while moving: {mesh.segments:,} segments, {len(mesh.triangles):,} triangles, "
+                           f"deviation {mesh.max_deviation:.3g} (the full mesh at rest)")
+        else:
+            certificate = f"{len(mesh.triangles):,} triangles · deviation {mesh.max_deviation:.3g}"
+        self.state_label.setText(f"{state}  |  {timing} · {certificate}")
 
     def _preparing(self, done: int, total: int, what: str, cold: bool):
         self.viewport.show_preparation(done, total, what, cold)
@@ -321,6 +479,7 @@ class MainWindow(QMainWindow):
         if done < total:
             note = " (compiling: first run only)" if cold else ""
             self.state_label.setText(f"Preparing the renderer{note}: step {done + 1} of {total}: {what}")
+        self._cold = self._cold or cold
         if cold:  # `make run` on a fresh clone shows it in the terminal too
             line = (f"step {done + 1} of {total}: {what}" if done < total else f"kernels ready after {elapsed:.0f} s")
             sys.stderr.write(f"shadelab: compiling the rendering kernels (first run only), {line}\n")
@@ -331,7 +490,8 @@ class MainWindow(QMainWindow):
         self.request_render()
         target = self._serial
         end = time.monotonic() + timeout
-        done = lambda: self.shown_serial >= target and (not refined or self.shown_level >= REFINE_LEVELS[-1])
+        last = max(self._refine_levels(), default=1) if refined else 1  # a term view: its first frame
+        done = lambda: self.shown_serial >= target and self.shown_level >= last
         while not done() and time.monotonic() < end:
             QApplication.processEvents()
             time.sleep(0.002)
@@ -391,6 +551,7 @@ class MainWindow(QMainWindow):
         s = settings()
         s.setValue("geometry", self.saveGeometry())
         s.setValue("state", self.saveState())
+        self.warmup.stop()
         self.worker.stop()
         self.probe.stop()
         event.accept()
