@@ -5,7 +5,7 @@ from __future__ import annotations
 from .geometry import Mesh
 from .geometry.bodies import build_body
 
-__all__ = ["body_of", "mesh_of"]
+__all__ = ["body_of", "mesh_of", "cone_of"]
 
 _BODY_KEYS = ("body.kind", "body.a", "body.b", "body.height", "body.plane", "body.planes", "body.angle",
               "body.sides", "body.cut", "body.file")
@@ -27,3 +27,17 @@ def mesh_of(scene, body=None) -> Mesh:
     """The scene's polyhedron (of ``body`` if given: the scene's body, already built)."""
     body = body if body is not None else body_of(scene)
     return body.tessellate(tolerance=scene["tessellation.tolerance"], segments=scene["tessellation.segments"])
+
+
+def cone_of(scene):
+    """The scene's truncated elliptic cone in the first version's terms (TruncatedEllipticCone:
+    its rims, mu, cap normal), for code written against that body (grading variant 1).
+    SceneError where the scene's body is not such a cone (another kind, or a plane the
+    general body accepts but that does not cross every generatrix)."""
+    from .errors import SceneError
+    from .geometry import TruncatedEllipticCone
+
+    if _get(scene, "body.kind") != "truncated_elliptic_cone" or _get(scene, "body.planes"):
+        raise SceneError("body.kind: this needs the lab's truncated elliptic cone (body.kind = "
+                         "\"truncated_elliptic_cone\" without body.planes)")
+    return TruncatedEllipticCone(scene["body.a"], scene["body.b"], scene["body.height"], scene["body.plane"])

@@ -180,10 +180,10 @@ def _srgb_extra(ctx: Context) -> np.ndarray:
 
 
 def _other_side(ctx: Context) -> np.ndarray:
-    from ..solid import body_of
+    from ..solid import cone_of
 
     r = ctx.renderer
-    body = body_of(ctx.scene)
+    body = cone_of(ctx.scene)
     mesh = apex_piece(body, ctx.frame.mesh.mesh)
     image = r.render_frame(r.frame_for(ctx.scene, mesh=mesh)).copy()
     return image

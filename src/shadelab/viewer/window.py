@@ -18,6 +18,7 @@ from .fields import FieldGuard
 from .frame_size import REDUCE_OVER, FrameSizer
 from .interaction import View, framing_scale, scale_limits
 from .kernel_uses import describe, uses_of
+from .body_chooser import install_body_chooser
 from .panel import Panel
 from .plots_dock import PlotsDock
 from .probe_dock import install_probe
@@ -125,6 +126,7 @@ class MainWindow(QMainWindow):
         self.docs.refresh_recent()
         self.term_views = install_term_views(self, self.menus)  # T / Shift+T, the legend dock
         self.probe = install_probe(self)
+        self.body_chooser = install_body_chooser(self)  # presets, kind, mesh file, cutting planes
         # The Plots dock draws its lobe at the pinned probe's light angle.
         self.probe.updated.connect(lambda r: self.plots.set_probe_theta_l(r["theta_l"] if r and r["hit"] else None))
         self.menus.add_panels()
