@@ -47,8 +47,12 @@ CT = "cook_torrance"
 TARGET = 0.5  # issue 14: shadelab's time at most half llvmpipe's, for Cook-Torrance and Phong
 SIZES = [(800, 600, 64), (800, 600, 512), (800, 600, 4096), (1920, 1080, 64), (1920, 1080, 4096)]
 # width, height, segments, model, ratio at most (None: printed, no target)
+# Bodies beside the cone (issue 27): "KIND:TOLERANCE" in place of the segment count.
+BODIES = {"ellipsoid": {"body.kind": "ellipsoid", "body.a": 1.0, "body.b": 0.6, "body.height": 1.6},
+          "torus_hull": {"body.kind": "torus_hull", "body.a": 1.0, "body.b": 0.35}}
 ROWS = ([(w, h, n, model, TARGET) for w, h, n in SIZES for model in (CT, "phong")]
-        + [(800, 600, 512, model, None) for model in ("lambert", "blinn_phong")])
+        + [(800, 600, 512, model, None) for model in ("lambert", "blinn_phong")]
+        + [(800, 600, f"{body}:{tol}", CT, TARGET) for body in BODIES for tol in ("1e-3", "1e-4")])
 TARGET_COVERAGE = 0.40
 WARM_UP = 5
 
@@ -58,8 +62,12 @@ def rotation(k: int):
 
 
 def base_scene(width, height, segments, distance=5.0, model=CT):
+    body = {"tessellation.segments": segments}
+    if isinstance(segments, str):  # "KIND:TOLERANCE": another body at a certified tolerance
+        kind, tol = segments.split(":")
+        body = dict(BODIES[kind], **{"tessellation.tolerance": float(tol)})
     return Scene.default().updated({
-        "render.width": width, "render.height": height, "tessellation.segments": segments,
+        "render.width": width, "render.height": height, **body,
         "render.shading": "phong", "material.model": model, "render.cull": True,
         "camera.projection": "perspective", "camera.distance": distance, "render.mode": "shaded",
         "render.ssaa": 1, "render.srgb": False})
