@@ -111,12 +111,18 @@ _KINDS = ((stat.S_ISDIR, "is a folder"), (stat.S_ISFIFO, "is a FIFO (named pipe)
 
 def _special(path) -> str | None:
     """What makes ``path`` no place for an output (a folder, a FIFO, a device, a socket:
-    renaming over it would replace it, and writing into it is not saving a file), or None."""
+    renaming over it would replace it, and writing into it is not saving a file; a name
+    the system refuses), or None."""
     try:
         mode = os.stat(path).st_mode
-    except (OSError, ValueError):
-        return None  # not there (yet): a new file
-    return next((why for test, why in _KINDS if test(mode)), None)
+    except (FileNotFoundError, NotADirectoryError):
+        return None  # not there (yet): a new file (a missing folder is said by the caller)
+    except OSError as e:
+        return f"cannot be written ({e.strerror or e.__class__.__name__})"
+    except ValueError:
+        return "holds a NUL character, which no file name can"
+    return next((f"{why}; an output must be a regular file (or a new name)" for test, why in _KINDS if test(mode)),
+                None)
 
 
 def check_targets(outputs, inputs=()) -> None:
@@ -131,9 +137,9 @@ def check_targets(outputs, inputs=()) -> None:
             raise SceneError(f"{flag} \"\": the path is empty; give a file name")
         why = _special(path)
         if why:
-            raise SceneError(f"{shown}: {why}; an output must be a regular file (or a new name)")
+            raise SceneError(f"{shown}: {why}")
         folder = Path(path).parent
-        if not folder.is_dir():
+        if not os.path.isdir(folder):
             raise SceneError(f"{shown}: no such folder {quote(os.fsdecode(folder))}")
         for other_flag, other in list(inputs) + outputs[:i]:
             if other is not None and os.fsdecode(other) and same_file(path, other):
@@ -157,7 +163,7 @@ def _write_temp(p: Path, data: bytes, temps: list[str]) -> None:
     directory = p.parent if str(p.parent) else Path(".")
     why = _special(p)  # checked again here: a writer that never called check_targets
     if why:
-        raise SceneError(f"output {quote(os.fsdecode(p))}: {why}; an output must be a regular file (or a new name)")
+        raise SceneError(f"output {quote(os.fsdecode(p))}: {why}")
     try:
         with _signals_held():
             fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(p), suffix=".tmp", dir=directory)

@@ -111,7 +111,7 @@ def _world_size(values: Mapping[str, Any]) -> str | None:
     if s * size <= WORLD_MAX:
         return None
     return (f"object.scale x the body's largest size (body.a, body.b, body.height) = {_fmt(s)} x {_fmt(size)} = "
-            f"{_fmt(s * size)}: at most {_fmt(WORLD_MAX)} (the float buffers hold world lengths in float32)")
+            f"{s * size:.3g}: at most {_fmt(WORLD_MAX)} (the float buffers hold world lengths in float32)")
 
 
 def _reflectance(values: Mapping[str, Any], leaf: str) -> tuple:
@@ -129,10 +129,9 @@ def _lit_colour(values: Mapping[str, Any]) -> str | None:
         specular = light["specular"][c] * k["specular"][c] * S_MAX
         total = light["ambient"][c] * k["ambient"][c] + light["diffuse"][c] * k["diffuse"][c] + specular
         if total > COLOUR_MAX:
-            return (f"light.specular x material.specular x the largest S ({_fmt(S_MAX)}) = "
-                    f"{_fmt(light['specular'][c])} x {_fmt(k['specular'][c])} x {_fmt(S_MAX)} (channel {'RGB'[c]}) "
-                    f"with the ambient and diffuse terms = {total:.3g}: the lit colour may be at most "
-                    f"{_fmt(COLOUR_MAX)} (the colour buffer is float32; any colour over 1 saturates alike)")
+            return (f"light.specular x material.specular x S (up to {_fmt(S_MAX)}) = {_fmt(light['specular'][c])} x "
+                    f"{_fmt(k['specular'][c])} x {_fmt(S_MAX)} (channel {'RGB'[c]}): the lit colour would reach "
+                    f"{total:.3g}; at most {_fmt(COLOUR_MAX)} fits the float32 colour buffer")
     return None
 
 

@@ -70,11 +70,11 @@ def show(value: Any, limit: int = QUOTE_LIMIT) -> str:
         elif isinstance(v, (list, tuple, np.ndarray)):
             put("[")
             for i, item in enumerate(v):
-                if budget[0] <= 0:
-                    put(f", … ({len(v):,} elements)")
-                    break
                 if i:
                     put(", ")
+                if budget[0] <= 0:
+                    put(f"… ({len(v):,} elements)")
+                    break
                 walk(item)
             put("]")
         elif isinstance(v, numbers.Integral):
