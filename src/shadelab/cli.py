@@ -142,11 +142,11 @@ def _cmd_render(args) -> None:
 
     out = Path(args.output)
     # Everything about the outputs that can be checked is checked before the frame is drawn.
+    check_targets([("-o", args.output), ("--frame-json", args.frame_json)], [("the scene file", args.scene)])
     kind = out.suffix.lower()
     if kind not in (".png", ".npz"):
         raise SceneError(f"output {quote(args.output)}: unknown extension {quote(out.suffix)}; "
                          "allowed are .png (the image), .npz (the float buffers)")
-    check_targets([("-o", args.output), ("--frame-json", args.frame_json)], [("the scene file", args.scene)])
     scene = _load_scene(args)
     renderer = Renderer()
     if kind == ".npz":

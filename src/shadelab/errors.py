@@ -2,6 +2,8 @@
 a user's value is shown in its message: on one line, and short."""
 from __future__ import annotations
 
+import re
+
 __all__ = ["SceneError", "quote", "one_line", "shorten", "error_line", "QUOTE_LIMIT", "LINE_LIMIT"]
 
 QUOTE_LIMIT = 80  # characters of a value an error line shows; a 1M-element list is not echoed whole
@@ -41,5 +43,18 @@ def quote(text: str, limit: int = QUOTE_LIMIT, marks: str = '"') -> str:
 
 def error_line(prefix: str, message: str) -> str:
     """``prefix`` + the message on one line and under about LINE_LIMIT characters: the
-    last guard, for a message that quotes several long values or a long path."""
-    return shorten(prefix + one_line(message), LINE_LIMIT)
+    last guard, for a message that quotes several long values or a long path. The quoted
+    values are cut further first (the longest first), so that the words around them, which
+    say what is wrong, stay whole; only then is the line itself cut in the middle."""
+    line = prefix + one_line(message)
+    quoted = sorted(re.finditer(r'"[^"]{40,}"', line), key=lambda m: -len(m.group(0)))
+    for m in quoted:
+        excess = len(line) - LINE_LIMIT
+        if excess <= 0:
+            break
+        inner = m.group(0)[1:-1]
+        said = re.search(r"…\(([\d,]+) characters\)…", inner)  # cut once already: keep its length
+        length = int(said.group(1).replace(",", "")) if said else None
+        cut = shorten(inner, max(30, len(inner) - excess - 2), length)
+        line = line.replace(m.group(0), f'"{cut}"', 1)
+    return shorten(line, LINE_LIMIT)

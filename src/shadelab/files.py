@@ -143,8 +143,8 @@ def check_targets(outputs, inputs=()) -> None:
             raise SceneError(f"{shown}: no such folder {quote(os.fsdecode(folder))}")
         for other_flag, other in list(inputs) + outputs[:i]:
             if other is not None and os.fsdecode(other) and same_file(path, other):
-                raise SceneError(f"{shown}: is the same file as {other_flag} {quote(os.fsdecode(other))}; "
-                                 "each output needs a file of its own, and an input is never overwritten")
+                raise SceneError(f"{shown}: is the same file as {other_flag}; each output needs a file of its "
+                                 "own, and an input is never overwritten")
 
 
 def _temp_prefix(p: Path) -> str:
