@@ -19,7 +19,7 @@ from hypothesis import event, given, settings, strategies as st
 
 from conftest import valid_bodies
 from inprocess import assert_clean, run_main
-from shadelab.scene import LENGTH_MAX, LENGTH_MIN, SCHEMA, SECTIONS
+from shadelab.scene import LENGTH_MAX, LENGTH_MIN, SCHEMA, SECTIONS, WORLD_MAX
 
 EXAMPLES = int(os.environ.get("SHADELAB_FUZZ_EXAMPLES", "40"))
 fuzz = settings(max_examples=EXAMPLES, deadline=None)
@@ -186,7 +186,8 @@ def valid_scenes(draw):
         "body.a": a * m, "body.b": b * m, "body.height": h * m, "body.plane": [*plane[:3], plane[3] * m],
         "tessellation.segments": draw(st.integers(3, 40)),
         "object.rotation": draw(st.lists(st.floats(-1e6, 1e6), min_size=3, max_size=3)),
-        "object.scale": draw(_lengths), "object.translation": draw(_vec),
+        # The body's world size (scale x its largest size) within the schema's WORLD_MAX.
+        "object.scale": min(draw(_lengths), WORLD_MAX / (max(a, b, h) * m)), "object.translation": draw(_vec),
         "camera.projection": draw(st.sampled_from(SCHEMA["camera.projection"].choices)),
         "camera.fov": draw(st.floats(1, 170)), "camera.distance": draw(_lengths),
         "light.position": draw(_vec),
@@ -205,6 +206,11 @@ def valid_scenes(draw):
         "render.exposure": draw(st.floats(-16, 16)),
         "render.cull": draw(st.booleans()),
         "render.width": draw(st.integers(1, 24)), "render.height": draw(st.integers(1, 24)),
+        # Term views and their legends (issue 33): at these sizes the legend is burnt into
+        # frames from 1 x 1 up.
+        "render.show": draw(st.sampled_from(SCHEMA["render.show"].choices)),
+        "render.show_scale": draw(st.sampled_from(SCHEMA["render.show_scale"].choices)),
+        "render.legend": draw(st.booleans()),
     }
     return fields
 
@@ -220,22 +226,38 @@ def _toml(value) -> str:
 
 
 @fuzz
-@given(valid_scenes())
-def test_random_valid_scenes_give_strict_finite_frame_records(fields):
+@given(valid_scenes(), st.sampled_from(["png", "npz"]))
+def test_random_valid_scenes_give_strict_finite_frame_records(fields, kind):
+    """Every valid scene renders (the image or, with -o frame.npz, the float buffers) with
+    a strict, finite frame record: no NaN or infinity on the body in any buffer (D, F, G
+    are NaN by design where the model has none), no warning, both files or neither."""
     folder = _fresh_dir()
     try:
-        image, record = os.path.join(folder, "out.png"), os.path.join(folder, "out.json")
+        image, record = os.path.join(folder, f"out.{kind}"), os.path.join(folder, "out.json")
         for path in (image, record):
             with open(path, "wb") as f:
                 f.write(OLD)
         sets = [a for name, value in fields.items() for a in ("--set", f"{name}={_toml(value)}")]
         r = run_main("render", "-o", image, "--frame-json", record, *sets)
-        _check(r, folder, ["out.png", "out.json"])
+        _check(r, folder, [f"out.{kind}", "out.json"])
         assert r.status == 0, r.err  # every value drawn is in range and the body is valid
+        event(f"show {fields['render.show']}")
         with open(record, encoding="utf-8") as f:
             data = _strict_and_finite(f.read())
         assert 0 < data["camera"]["near"] < data["camera"]["far"]
         assert np.isfinite(np.array(data["mesh"]["positions"])).all()
         assert np.isfinite(np.array(data["mesh"]["normals"])).all()
+        if kind == "npz":
+            with np.load(image) as buffers:
+                mask = buffers["mask"]
+                for key in buffers.files:
+                    if buffers[key].dtype.kind != "f":
+                        continue
+                    on_body = buffers[key][mask]
+                    if key in ("D", "F", "G") and fields["material.model"] != "cook_torrance":
+                        assert np.isnan(on_body).all(), key
+                    else:
+                        assert np.isfinite(on_body).all(), key
+                assert np.isfinite(buffers["colour"]).all()
     finally:
         shutil.rmtree(folder)

@@ -139,7 +139,7 @@ def test_near_and_far_are_apart_at_any_scale(exponent, ratio):
 
 @pytest.mark.parametrize("changes", [
     {"object.scale": 1e-20}, {"camera.distance": 1e17}, {"camera.distance": 1e-30},
-    {"object.scale": 1e30}, {"camera.distance": 1e30, "object.scale": 1e29},
+    {"object.scale": 5e29}, {"camera.distance": 1e30, "object.scale": 1e29},  # 5e29 x 2: the WORLD_MAX
     {"object.scale": 1e-30, "camera.distance": 1e-30}, {"object.translation": [1e30, -1e30, 1e30]},
     {"light.position": [1e30, 1e30, -1e30]}, {"camera.projection": "orthographic", "camera.distance": 1e-30},
 ])

@@ -269,8 +269,9 @@ def test_a_doubled_signal_leaves_no_temporary_file_and_no_traceback(tmp_path, si
     err = p.stderr.read()
     if signum == signal.SIGTERM:
         assert p.returncode == -signum and err == ""
-    else:  # Python's SIGINT: KeyboardInterrupt, which this bare script does not catch
-        assert p.returncode == 1 and err.count("KeyboardInterrupt") == 1 and "during handling" not in err
+    else:  # Python's SIGINT: KeyboardInterrupt, which this bare script does not catch (Python then
+        # ends itself with SIGINT): raised once, after the cleanup, not again inside it
+        assert p.returncode == -signum and err.count("KeyboardInterrupt") == 1 and "During handling" not in err
 
 
 _CLI_SLOW_WRITE = """

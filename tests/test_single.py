@@ -199,9 +199,10 @@ def test_a_guard_float32_cannot_hold_is_refused_and_a_named_one_takes_its_float3
     # World lengths near 1e30 (squares overflow float32) and 1e-30 (squares underflow):
     {"object.scale": 2e29, "camera.distance": 1e30, "light.position": [3e29, 4e29, 1e30]},
     {"object.scale": 1e-30, "camera.distance": 5e-30, "light.position": [3e-30, 4e-30, 5e-30]},
-    # World lengths near 1e60 seen from inside: 1/w of the far vertices underflows float32
+    # World lengths at the schema's WORLD_MAX (1e30; issue 33 refuses more, which the float
+    # buffers' float32 cannot hold) seen from inside, the far vertices 1e30 from the eye
     {"body.a": 5e29, "body.b": 3e29, "body.height": 1e30, "body.plane": [0.0, 0.3, 1.0, -6e29],
-     "tessellation.segments": 64, "object.scale": 1e30, "camera.distance": 1e30, "render.cull": False},
+     "tessellation.segments": 64, "object.scale": 1.0, "camera.distance": 1e29, "render.cull": False},
     {"light.position": [1e30, -1e30, 1e30]},  # a light 1e30 away from a body of size 1
     {"camera.distance": 0.4, "render.cull": False},  # the eye inside the body
 ])

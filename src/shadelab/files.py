@@ -2,8 +2,8 @@
 
 ``write_files`` writes several files all or nothing: every file is written in full to a
 temporary name first, and only then are the targets replaced, with SIGTERM, SIGHUP and
-SIGINT held back (``pthread_sigmask``) from the first rename to the last, so that a signal
-never lands between them: both files new or both old. Should a rename fail, the ones
+SIGINT held back from the first rename to the last, so that a signal never lands between
+them: both files new or both old. Should a rename fail, the ones
 already made are undone from hard-linked copies of the old files. A signal while the
 temporary files are written removes them first (a second signal waits until that is
 done), then takes its usual course (the process ends with the signal, as it would have).
@@ -24,7 +24,6 @@ __all__ = ["write_atomic", "write_files", "same_file", "check_targets"]
 
 _NAME_ROOM = 200  # bytes of the target's name kept in a temporary name: ".{name}.XXXXXXXX.tmp" fits 255
 _SIGNALS = tuple(getattr(signal, n) for n in ("SIGTERM", "SIGHUP", "SIGINT") if hasattr(signal, n))
-_CAN_MASK = hasattr(signal, "pthread_sigmask")
 
 
 def _umask() -> int:
@@ -44,64 +43,72 @@ class _Signalled(BaseException):
         self.signum = signum
 
 
-def _block(signals) -> set | None:
-    """Hold ``signals`` back (they wait, pending, until unblocked); the mask before, or None."""
-    return signal.pthread_sigmask(signal.SIG_BLOCK, signals) if _CAN_MASK and signals else None
+class _Guard:
+    """The handler of SIGTERM, SIGHUP and SIGINT while files are written (main thread).
+
+    Normally the first signal raises _Signalled, so that the cleanup runs; a second one
+    while it runs is ignored (a doubled SIGTERM or Ctrl-C does not cut the cleanup short).
+    Inside ``held()`` a signal is only noted, and raised once the block is done: the renames
+    of a commit are never separated. (A flag, not a signal mask: pthread_sigmask is the
+    calling thread's, and another thread of the process, numba's or OpenMP's, would take
+    the signal; Python runs its handler in the main thread all the same.)"""
+
+    def __init__(self):
+        self.signum: int | None = None  # the signal being handled
+        self.holding = False
+        self.pending: int | None = None  # arrived inside held()
+
+    def handler(self, signum, _frame):
+        if self.holding:
+            if self.pending is None:
+                self.pending = signum
+            return
+        if self.signum is not None:
+            return
+        self.signum = signum
+        raise _Signalled(signum)
+
+    @contextlib.contextmanager
+    def held(self):
+        self.holding = True
+        try:
+            yield
+        finally:
+            self.holding = False
+            if self.pending is not None:
+                self.signum, self.pending = self.pending, None
+                raise _Signalled(self.signum)
 
 
-def _unblock(mask) -> None:
-    if mask is not None:
-        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+_UNGUARDED = _Guard()  # outside the main thread: nothing can be held (no handler is ours)
 
 
 @contextlib.contextmanager
 def _signals_clean_up():
-    """While the block runs, SIGTERM, SIGHUP and SIGINT raise _Signalled (so that the
-    cleanup in the block runs), and are then delivered again to the handler that was there
-    before. From the first signal on, they are held back until the cleanup is done: a
-    doubled SIGTERM or Ctrl-C does not cut it short. Only the main thread can set
-    handlers; elsewhere the block runs as it is."""
+    """While the block runs, SIGTERM, SIGHUP and SIGINT go to a _Guard (yielded): the first
+    raises _Signalled, so that the cleanup in the block runs, and is then delivered again to
+    the handler that was there before. Only the main thread can set handlers; elsewhere the
+    block runs as it is."""
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield _UNGUARDED
         return
+    guard = _Guard()
     previous = {}
-    state: dict = {"mask": None, "signum": None}
-
-    def raise_signalled(signum, _frame):
-        if state["signum"] is not None:  # a second one, let through before the mask: the first decides
-            return
-        state["signum"] = signum
-        state["mask"] = _block(list(previous))
-        raise _Signalled(signum)
-
     for s in _SIGNALS:
         old = signal.getsignal(s)
         if old is not signal.SIG_IGN and old is not None:  # an ignored signal stays ignored
-            previous[s] = signal.signal(s, raise_signalled)
+            previous[s] = signal.signal(s, guard.handler)
     try:
-        yield
+        yield guard
     except _Signalled as e:
         for s, old in previous.items():
             signal.signal(s, old)
         previous = {}
-        signal.raise_signal(e.signum)  # pending while held back; the old handler gets it now:
-        _unblock(state["mask"])  # the default one ends the process here
+        signal.raise_signal(e.signum)  # the default handler ends the process here
         raise SystemExit(128 + e.signum) from None  # a Python handler returned: still stop
     finally:
         for s, old in previous.items():
             signal.signal(s, old)
-        _unblock(state["mask"])
-
-
-@contextlib.contextmanager
-def _signals_held():
-    """SIGTERM, SIGHUP and SIGINT wait until the block is done (main thread or not: the
-    mask is the calling thread's, and the others' handlers run in the main thread)."""
-    mask = _block(_SIGNALS)
-    try:
-        yield
-    finally:
-        _unblock(mask)
 
 
 _KINDS = ((stat.S_ISDIR, "is a folder"), (stat.S_ISFIFO, "is a FIFO (named pipe)"),
@@ -157,7 +164,7 @@ def _cannot(p: Path, e: OSError) -> SceneError:
     return SceneError(f"output {quote(os.fsdecode(p))}: cannot write there ({e.strerror or e})")
 
 
-def _write_temp(p: Path, data: bytes, temps: list[str]) -> None:
+def _write_temp(p: Path, data: bytes, temps: list[str], guard: _Guard) -> None:
     """``data`` in full in a new temporary file beside ``p``, its name added to ``temps``
     (at once, signals held: a signal never finds a temporary file that cleanup does not know)."""
     directory = p.parent if str(p.parent) else Path(".")
@@ -165,7 +172,7 @@ def _write_temp(p: Path, data: bytes, temps: list[str]) -> None:
     if why:
         raise SceneError(f"output {quote(os.fsdecode(p))}: {why}")
     try:
-        with _signals_held():
+        with guard.held():
             fd, tmp = tempfile.mkstemp(prefix=_temp_prefix(p), suffix=".tmp", dir=directory)
             temps.append(tmp)
     except OSError as e:
@@ -212,11 +219,11 @@ def _link_old(p: Path) -> str | None:
     return None
 
 
-def _commit(pairs: list[tuple[Path, str]]) -> None:
+def _commit(pairs: list[tuple[Path, str]], guard: _Guard) -> None:
     """Rename each (target, temporary) into place, signals held back throughout: the
     targets are all replaced, or (a rename failed) all as they were, and no temporary or
     backup file is left either way."""
-    with _signals_held():
+    with guard.held():
         several = len(pairs) > 1
         # One file is replaced atomically by the rename alone; with several, keep the old
         # ones until all are in place, so that a failed rename can be undone.
@@ -249,15 +256,15 @@ def write_files(items) -> None:
         if any(same_file(p, q) for q, _ in items[:i]):
             raise SceneError(f"output {quote(os.fsdecode(p))}: given twice; each output needs its own file")
     temps: list[str] = []
-    with _signals_clean_up():
+    with _signals_clean_up() as guard:
         try:
             for path, data in items:
-                _write_temp(path, data, temps)
+                _write_temp(path, data, temps, guard)
         except BaseException:
             for tmp in temps:
                 _unlink(tmp)
             raise
-        _commit([(path, tmp) for (path, _), tmp in zip(items, temps)])
+        _commit([(path, tmp) for (path, _), tmp in zip(items, temps)], guard)
 
 
 def write_atomic(path: str | os.PathLike, data: bytes) -> None:

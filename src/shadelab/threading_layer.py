@@ -53,7 +53,7 @@ def layer() -> str:
             return name.split("-")[0]
     available = [n for n in ("tbb", "omp", "workqueue") if _loads(n)]
     raise SceneError(f"NUMBA_THREADING_LAYER={quote(os.environ.get('NUMBA_THREADING_LAYER', requested))}: "
-                     f"no such threading layer can be loaded here; available are {', '.join(available)} "
+                     f"that threading layer cannot be loaded here; available are {', '.join(available)} "
                      "(or leave the variable unset)")
 
 
