@@ -98,17 +98,24 @@ def _signals_clean_up():
         old = signal.getsignal(s)
         if old is not signal.SIG_IGN and old is not None:  # an ignored signal stays ignored
             previous[s] = signal.signal(s, guard.handler)
+    signalled = None
     try:
         yield guard
     except _Signalled as e:
-        for s, old in previous.items():
-            signal.signal(s, old)
-        previous = {}
-        signal.raise_signal(e.signum)  # the default handler ends the process here
-        raise SystemExit(128 + e.signum) from None  # a Python handler returned: still stop
+        signalled = e.signum
     finally:
         for s, old in previous.items():
             signal.signal(s, old)
+    if signalled is not None:
+        old = previous.get(signalled)
+        if callable(old):  # a Python handler (SIGINT's raises KeyboardInterrupt): called as it would have been
+            try:
+                old(signalled, None)
+            except BaseException as e:
+                raise e from None  # not "during handling of" our own _Signalled
+        else:
+            signal.raise_signal(signalled)  # the default handler ends the process here
+        raise SystemExit(128 + signalled)  # a handler returned: still stop
 
 
 _KINDS = ((stat.S_ISDIR, "is a folder"), (stat.S_ISFIFO, "is a FIFO (named pipe)"),
