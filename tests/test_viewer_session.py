@@ -134,10 +134,12 @@ def test_a_compiled_frame_is_not_a_frame_time_for_the_sizer(window, monkeypatch)
     monkeypatch.setattr(window.sizer, "observe", lambda *a: seen.append(a))
     window.apply({"material.model": "blinn_phong"})  # not drawn in this window yet: waits for kernels
     assert window.render_now()
+    waited = window._state_of[0]
+    assert waited.request.waits_for and "no frame time" in window.state_label.text()
     assert seen == []
     window.apply({"light.position": [1.5, 2.0, 3.0]})
     assert window.render_now()
-    assert len(seen) == 1
+    assert seen and all(ms != waited.ms for _, _, ms in seen)
 
 
 @pytest.mark.slow

@@ -45,9 +45,9 @@ _WAIT_NOTICE_MS = 150
 # whose full-size frames fall behind the budget), a coarser tessellation of the same body is
 # drawn while moving; the full mesh returns at rest.
 COARSE_ABOVE = 50_000  # triangles
-COARSE_SEGMENTS = 4096  # about 16k triangles for the cone
-_RATE_WINDOW_S = 1.0
-_PANEL_WIDTH = 340  # pixels: two number boxes a row show "X -123.457" whole  # the frame rate shown: frames put on screen over the last second of a gesture
+COARSE_SEGMENTS = 1024  # about 4k triangles for the cone: under 0.01 px of silhouette error at 1000 px radius
+_RATE_WINDOW_S = 1.0  # the frame rate shown: frames put on screen over the last second of a gesture
+_PANEL_WIDTH = 340  # pixels: the parameters dock's width to start with
 
 
 def settings() -> QSettings:
@@ -454,7 +454,7 @@ class MainWindow(QMainWindow):
         else:
             rate = self.frame_rate()
             timing = f"{result.ms:.1f} ms to render" + (f" · {rate:.0f} frames/s on screen" if rate else "")
-        if self.warmup.total and not self.warmup.finished:
+        if self.warmup.done < self.warmup.total:
             timing += f" · preparing the other kernels in the background ({self.warmup.done} of {self.warmup.total})"
         if request.coarse_segments:  # the certificate of what is on screen, and that it is not the scene's
             certificate = (f"coarse while moving: {mesh.segments:,} segments, {len(mesh.triangles):,} triangles, "
