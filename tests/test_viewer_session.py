@@ -520,3 +520,44 @@ def test_the_light_marker_of_a_reduced_frame_is_a_yellow_disc_not_a_black_square
         assert marked[int(y), int(x)]
         # the disc's middle is the marker's yellow (1, 0.85, 0.2), not its dark rim
         assert (disc[:, 0] > 180).all() and (disc[:, 2] < 120).all(), (factor, disc)
+
+
+# ---- 5. heavy meshes during a gesture ------------------------------------------------------
+
+def test_a_heavy_mesh_is_drawn_coarse_while_moving_and_whole_at_rest(window, qtbot, monkeypatch):
+    """(Scaled down: "heavy" is made 100 triangles and the coarse mesh 16 segments, so that
+    the test draws small meshes; the decision and the hand-over are what is tested.)"""
+    from shadelab.viewer import window as window_module
+    monkeypatch.setattr(window_module, "COARSE_ABOVE", 100)
+    monkeypatch.setattr(window_module, "COARSE_SEGMENTS", 16)
+    window.apply({"tessellation.segments": 64})
+    assert window.render_now()
+    full_stats = window.panel.stats.text()
+    assert len(window.worker.renderer.mesh.triangles) == 4 * 64 - 4
+    vp = window.viewport
+    # Full-size frames at rest keep within the budget: no coarse mesh while moving.
+    window.sizer = window_module.FrameSizer()
+    window.sizer.observe((4, 4), (4, 4), 5.0)
+    vp.interacting = True
+    window.apply_drag_step({"object.rotation": [-50.0, 10.0, 20.0]})
+    assert window.render_now()
+    assert window._state_of[0].request.coarse_segments is None
+    # They fall behind it: the gesture draws the coarse tessellation of the same body.
+    for _ in range(3):
+        window.sizer.observe((4, 4), (4, 4), 80.0)
+    window._gesture_refresh.start(0)
+    window.apply_drag_step({"object.rotation": [-45.0, 12.0, 20.0]})
+    assert window.render_now()
+    qtbot.waitUntil(lambda: window._state_of[0].request.coarse_segments == 16, timeout=5000)
+    result = window._state_of[0]
+    assert len(result.mesh.triangles) == 4 * 16 - 4 and result.mesh.segments == 16
+    text = window.state_label.text()
+    assert "coarse while moving: 16 segments, 60 triangles" in text and f"{result.mesh.max_deviation:.3g}" in text
+    assert window.panel.stats.text() == full_stats  # the panel's certificate stays the full mesh's
+    assert window.scene["tessellation.segments"] == 64  # the scene is not changed
+    assert window.reference.pinned is None
+    # At rest the full mesh returns.
+    vp.interacting = False
+    assert window.render_now()
+    assert window._state_of[0].request.coarse_segments is None
+    assert len(window._state_of[0].mesh.triangles) == 4 * 64 - 4 and "coarse" not in window.state_label.text()
