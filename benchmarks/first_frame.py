@@ -33,6 +33,7 @@ print(f"WINDOW_SHOWN {time.time():.6f}", flush=True)
 def done(result):
     if w.shown_level >= 1:
         print(f"FIRST_FRAME {time.time():.6f}", flush=True)
+        print(f"CPU_SECONDS {time.process_time():.3f}", flush=True)  # all threads: less moved by the load
         w.dirty = False
         app.quit()
 w.worker.finished.connect(done)
@@ -48,10 +49,13 @@ def one_run(cache_dir: str, src: str | None = None, after_window: bool = False):
         env["PYTHONPATH"] = src
     start = time.time()
     out = subprocess.run([sys.executable, "-c", _CHILD], env=env, capture_output=True, text=True, timeout=1800)
-    marks = dict(line.split()[:2] for line in out.stdout.splitlines() if line.startswith(("FIRST_FRAME", "WINDOW_SHOWN")))
+    marks = dict(line.split()[:2] for line in out.stdout.splitlines()
+                 if line.startswith(("FIRST_FRAME", "WINDOW_SHOWN", "CPU_SECONDS")))
     if "FIRST_FRAME" in marks:
         first = float(marks["FIRST_FRAME"])
-        return (first - start, first - float(marks["WINDOW_SHOWN"])) if after_window else first - start
+        if after_window:
+            return first - start, first - float(marks["WINDOW_SHOWN"]), float(marks["CPU_SECONDS"])
+        return first - start
     raise RuntimeError(f"no first frame: {out.stderr[-2000:]}")
 
 
@@ -64,13 +68,14 @@ def alternated(baseline: str, cold: int) -> int:
     for k in range(cold):
         for name, src in (("baseline", baseline), ("this", here)):
             with tempfile.TemporaryDirectory() as empty:
-                total, shown = one_run(empty, src, after_window=True)
-            times.setdefault(name, []).append((total, shown))
-            print(f"round {k + 1} {name}: {total:.1f} s from the start, {shown:.1f} s from the window "
-                  f"(load {os.getloadavg()[0]:.1f})", flush=True)
+                total, shown, cpu = one_run(empty, src, after_window=True)
+            times.setdefault(name, []).append((total, shown, cpu))
+            print(f"round {k + 1} {name}: {total:.1f} s from the start, {shown:.1f} s from the window, "
+                  f"{cpu:.1f} CPU seconds in the process (load {os.getloadavg()[0]:.1f})", flush=True)
     for name, xs in times.items():
         print(f"{name}: from the start median {statistics.median(x[0] for x in xs):.1f} s, from the window median "
-              f"{statistics.median(x[1] for x in xs):.1f} s (n = {len(xs)})")
+              f"{statistics.median(x[1] for x in xs):.1f} s, CPU seconds median {statistics.median(x[2] for x in xs):.1f}"
+              f" (n = {len(xs)})")
     return 0
 
 
