@@ -168,7 +168,9 @@ class PlotsDock(QDockWidget):
         self._serial += 1
         # Said at once: the first curves take seconds (their kernels compile on first use).
         # The figure is cleared, so that no curves of another material stand under it meanwhile.
-        if self.material != self._wanted or self.models.currentIndex() != getattr(self, "_drawn_index", None):
+        # (Before the first curves there is nothing to clear: no draw of an empty figure.)
+        if self.material is not None and (self.material != self._wanted
+                                          or self.models.currentIndex() != getattr(self, "_drawn_index", None)):
             self.figure.clear()
             self.canvas.draw_idle()
         self.note.setText(f"computing the lobe and albedo of {model_header(self._wanted, self.wanted_models())}...")
