@@ -91,16 +91,27 @@ def test_a_compile_is_counted_in_the_thread_that_compiles_it():
     assert again.here == 0
 
 
+def _fresh_kernel():
+    """A numba function never compiled before: calling it compiles, in the calling thread."""
+    import numba
+
+    salt = time.perf_counter_ns()
+    return numba.njit(eval(f"lambda x: x * {salt % 1000 + 1.5} + 1.0"))
+
+
 class _Gate:
-    """Holds the render thread's next frame until released (a compile that takes long)."""
+    """Holds the render thread's next frame until released, and has it compile a kernel
+    first (a compile that takes long, as a first use's does)."""
 
     def __init__(self, renderer, monkeypatch):
         self.release, self.entered = threading.Event(), threading.Event()
         original = renderer.render
+        kernel = _fresh_kernel()
 
         def render(*args, **kwargs):
             self.entered.set()
             self.release.wait(20)
+            kernel(2.0)  # compiles (the first call only)
             return original(*args, **kwargs)
         monkeypatch.setattr(renderer, "render", render)
 
@@ -129,13 +140,16 @@ def test_a_frame_that_waits_for_kernels_shows_the_preparation_overlay_and_no_fra
 
 
 def test_a_compiled_frame_is_not_a_frame_time_for_the_sizer(window, monkeypatch):
-    """The FrameSizer is told only of frames that compiled nothing and waited for nothing."""
+    """The FrameSizer is told only of frames that compiled nothing: a frame whose render
+    compiles a kernel (counted by numba's compile events in the render thread) is not."""
     seen = []
     monkeypatch.setattr(window.sizer, "observe", lambda *a: seen.append(a))
-    window.apply({"material.model": "blinn_phong"})  # not drawn in this window yet: waits for kernels
+    original, kernel = window.worker.renderer.render, _fresh_kernel()
+    monkeypatch.setattr(window.worker.renderer, "render", lambda *a, **k: (kernel(1.0), original(*a, **k))[1])
+    window.apply({"material.model": "blinn_phong"})
     assert window.render_now()
     waited = window._state_of[0]
-    assert waited.request.waits_for and "no frame time" in window.state_label.text()
+    assert waited.compiled >= 1 and "no frame time" in window.state_label.text()
     assert seen == []
     window.apply({"light.position": [1.5, 2.0, 3.0]})
     assert window.render_now()
@@ -156,11 +170,15 @@ def test_the_background_warm_up_makes_every_session_key_ready(qtbot, monkeypatch
         qtbot.waitUntil(lambda: w.warmup.finished, timeout=300000)
         assert w.warmup.done == w.warmup.total == len(lab_order(w.scene))
         assert ("light marker",) in w.ready_uses
-        for key in (Qt.Key_G, Qt.Key_F, Qt.Key_2, Qt.Key_3, Qt.Key_4, Qt.Key_1, Qt.Key_W, Qt.Key_T):
+        # T first (the scene's model's term views are warmed), then the keys of the View menu
+        for key in (Qt.Key_T, Qt.Key_T, Qt.Key_G, Qt.Key_F, Qt.Key_2, Qt.Key_3, Qt.Key_4, Qt.Key_1, Qt.Key_W):
+            if key == Qt.Key_G:
+                w.apply({"render.show": "colour"})
             qtbot.keyClick(w.viewport, key)
             assert w.render_now()
-            assert w.viewport.waiting is None
-            assert "no frame time" not in w.state_label.text(), key
+            result = w._state_of[0]
+            assert not result.request.waits_for and not result.compiled, key  # ready, nothing compiled
+            assert w.viewport.waiting is None and "no frame time" not in w.state_label.text()
     finally:
         w.dirty = False
         w.close()

@@ -92,7 +92,8 @@ def lab_order(scene) -> list[WarmupItem]:
     """Frames to draw in the background after the first one, in the order a lab session
     asks for them: the refinement at rest (supersampling), the other interpolations of the
     scene's model, the other models (keys 1-4) at its interpolation, the edged modes, then
-    every model x interpolation left, then the term views (T) of the scene's model. Only
+    every model x interpolation left, then the term views (T) of the scene's model, then one
+    term view of each other model. Only
     the items that add a use not in the ones before them are kept."""
     base = scene.updated({"render.show": "colour", "render.mode": "shaded"})
     model, interpolation = scene["material.model"], scene["render.shading"]
@@ -102,6 +103,8 @@ def lab_order(scene) -> list[WarmupItem]:
     wanted += [({"render.mode": m}, 1, False) for m in _EDGED]
     wanted += [({"material.model": m, "render.shading": i}, 1, False) for m in _MODELS for i in _INTERPOLATIONS]
     wanted += [({"render.show": s}, 1, False) for s in SHOWS if s != "colour"]
+    # a term view's kernels are per model too: the other models' (their other views are cheap then)
+    wanted += [({"render.show": "normal", "material.model": m}, 1, False) for m in _MODELS if m != model]
     items, seen = [], set()
     for changes, samples, marker in wanted:
         item = WarmupItem(base, changes, samples, marker)

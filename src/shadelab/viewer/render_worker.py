@@ -54,6 +54,7 @@ class RenderResult:
     cancelled: bool = False
     legend: object = None  # the term view's legend (pipeline.term_views.Legend), None for the colour image
     compiled: int = 0  # kernels numba compiled for this frame: then ``ms`` is no frame time
+    compiled_elsewhere: int = 0  # compiles in other threads meanwhile (one this frame may have waited for)
 
 
 class RenderWorker(QObject):
@@ -144,8 +145,8 @@ class RenderWorker(QObject):
                 return
             with CompileWatch() as watch:
                 result = self._render(request)
-            if watch.here:
-                result = replace(result, compiled=watch.here)
+            if watch.anywhere:
+                result = replace(result, compiled=watch.here, compiled_elsewhere=watch.anywhere - watch.here)
             self.busy = False
             self.finished.emit(result)
 

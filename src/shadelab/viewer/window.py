@@ -401,7 +401,7 @@ class MainWindow(QMainWindow):
         at_full_size = (result.image.shape[1], result.image.shape[0]) == full
         # The first frame also loads kernels, and a frame that compiled or waited for a kernel
         # took a compile's time: neither says what a frame costs.
-        timed = self._frames_shown and not (result.compiled or request.waits_for)
+        timed = self._frames_shown and not self._compile_time(result)
         if request.samples == 1 and timed:
             sizer = self.coarse_sizer if request.coarse_segments else self.sizer
             sizer.observe((result.image.shape[1], result.image.shape[0]), full, result.ms)
@@ -429,6 +429,13 @@ class MainWindow(QMainWindow):
                 self.panel.show_mesh(result.mesh)
             self._show_state(result, at_full_size)
 
+    @staticmethod
+    def _compile_time(result) -> bool:
+        """Whether the frame's time is a compile's: it compiled a kernel, or it needed kernels
+        not drawn before while another thread compiled (numba compiles one at a time, so it
+        may have waited for that one)."""
+        return bool(result.compiled or (result.request.waits_for and result.compiled_elsewhere))
+
     def frame_rate(self) -> float | None:
         """Frames put on screen a second over the last second of the gesture under way (None
         at rest, or before two frames): what the user sees, not 1 / the render time."""
@@ -451,7 +458,7 @@ class MainWindow(QMainWindow):
             parts = [label("render.mode", s["render.mode"]), label("material.model", s["material.model"]),
                      label("render.shading", s["render.shading"]), level]
         state = " · ".join(parts)
-        if result.compiled or request.waits_for:  # a compile's time, not a frame's
+        if self._compile_time(result):  # a compile's time, not a frame's
             what = f"compiling {result.compiled} kernel{'s' if result.compiled != 1 else ''}" if result.compiled \
                 else "the kernels"
             timing = f"drawn after {what}: {result.ms / 1000:.1f} s, no frame time"
