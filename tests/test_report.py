@@ -78,12 +78,14 @@ class _Spans(HTMLParser):
 
     def __init__(self):
         super().__init__()
-        self.nums, self.urls, self._open = [], [], None
+        self.nums, self.urls, self.images, self._open = [], [], {}, None
 
     def handle_starttag(self, tag, attrs):
         a = dict(attrs)
         if tag == "span" and a.get("class") == "num":
             self._open = [a["data-src"], json.loads(a["data-value"]), ""]
+        if tag == "img" and "data-name" in a:
+            self.images[a["data-name"]] = a["src"]
         for key in ("src", "href"):
             if key in a:
                 self.urls.append(a[key])
@@ -185,6 +187,27 @@ def test_the_html_attaches_the_frame_record_byte_for_byte(html_en, commands):
     records = [u for u in urls if u.startswith("data:application/json;base64,")]
     assert len(records) == 1
     assert base64.b64decode(records[0].split(",", 1)[1]) == commands["frame_bytes"]
+
+
+def _png_array(data: bytes):
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(data)).convert("RGB"))
+
+
+@pytest.mark.parametrize("term", ["D", "F", "G", "n_dot_l"])
+def test_term_views_are_what_render_draws(html_en, folder, term):
+    """The report draws its term views from the probe's buffers: they must be the very
+    pixels of `shadelab render --set render.show=TERM --set render.legend=true`."""
+    uri = _spans(html_en).images[f"term_{term}"]
+    ours = _png_array(base64.b64decode(uri.split(",", 1)[1]))
+    out = folder / f"term_{term}.png"
+    assert run_main("render", *SCENE, "--set", f"render.show={term}", "--set", "render.legend=true",
+                    "-o", str(out)).status == 0
+    assert (ours == _png_array(out.read_bytes())).all()
 
 
 def test_the_html_fetches_nothing(html_en):

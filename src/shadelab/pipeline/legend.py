@@ -38,7 +38,7 @@ def legend_image(legend: Legend, width: int = 150, height: int = 240) -> np.ndar
     panel = Image.new("RGB", (width, height), _PANEL)
     draw = ImageDraw.Draw(panel)
     y = 4
-    for line in textwrap.wrap(legend.title, max(8, width // (size * 0.55)))[:4]:
+    for line in textwrap.wrap(legend.title, max(8, int(width // (size * 0.55))))[:4]:
         draw.text((5, y), line, fill=_TEXT, font=font)
         y += size + 2
     bar_top, bar_bottom = y + 6, height - (2 * size + 14 if legend.note else size + 12)

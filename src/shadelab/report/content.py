@@ -49,6 +49,7 @@ class ReportRequest:
     pixels: tuple[tuple[int, int], ...] | None = None
     command: str = ""
     lang: str = "en"
+    scene_edited: bool = False  # the scene differs from its file (changed in the viewer)
 
 
 @dataclass
@@ -85,14 +86,15 @@ def _figure_png(fig) -> bytes:
 
 
 def _scene_text(request: ReportRequest) -> tuple[str, str]:
-    if request.scene_path and not request.assignments:
+    if request.scene_path and not request.assignments and not request.scene_edited:
         try:
             with open(request.scene_path, encoding="utf-8") as f:
                 return f.read(), "file"
         except (OSError, UnicodeDecodeError) as e:  # read once already by Scene.load: a race
             raise SceneError(f"scene {request.scene_path!r}: cannot be read again ({e})") from None
-    return request.scene.to_toml(), "default" if not request.scene_path and not request.assignments \
-        else "effective"
+    if not request.scene_path and not request.assignments:
+        return request.scene.to_toml(), "default"
+    return request.scene.to_toml(), "edited" if request.scene_edited else "effective"
 
 
 class _Steps:
@@ -150,11 +152,9 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
             _add(content, f"grid_{model}_{interp}", renderer.render(s, gw, gh))
     steps.step()
 
-    for term in TERMS:
-        _add(content, f"term_{term}", renderer.render(scene.updated({"render.show": term, "render.legend": True})))
+    buffers = _probes(content, renderer, request)
     steps.step()
-
-    _probes(content, renderer, request)
+    _term_views(content, renderer, buffers, request.lang)
     steps.step()
 
     _lobe(content, request.lang)
@@ -195,19 +195,40 @@ def _probes(content: Content, renderer, request: ReportRequest) -> None:
         chosen = [("given", p) for p in request.pixels]
     content.probes = [(reason, probe_record(buffers, image, material, x, y)) for reason, (x, y) in chosen]
     content.images["probe_marks"] = _png(_marked(image, [p for _, p in chosen]))
+    return buffers
+
+
+def _term_views(content: Content, renderer, buffers: dict, lang: str) -> None:
+    """D, F, G and N.L with their legends burnt in, from the probe's buffers: what
+    Renderer.render draws for render.show = term, render.legend = true (the same three
+    calls; tests/test_report.py compares the images), with the legend's words in the
+    report's language."""
+    from ..pipeline.buffers import encode_view
+    from ..pipeline.legend import burn_legend
+    from ..pipeline.term_views import term_view
+    from .strings import localised_legend
+
+    frame = renderer.frame  # the buffers' frame
+    settings = frame.settings
+    for term in TERMS:
+        view, legend = term_view(buffers, term, settings.show_scale, settings.background, frame.material["model"],
+                                 2.0 ** settings.exposure)
+        _add(content, f"term_{term}", burn_legend(encode_view(view), localised_legend(legend, lang)))
 
 
 def _marked(image: np.ndarray, pixels) -> np.ndarray:
     """The colour image with a numbered ring around each probed pixel."""
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw, ImageFont
 
     picture = Image.fromarray(np.ascontiguousarray(image))
     draw = ImageDraw.Draw(picture)
     r = max(6, min(picture.size) // 40)
+    font = ImageFont.load_default(size=max(10, 3 * r))
     for i, (x, y) in enumerate(pixels, 1):
         for colour, width in (((0, 0, 0), 4), ((255, 255, 255), 2)):
             draw.ellipse((x - r, y - r, x + r, y + r), outline=colour, width=width)
-        draw.text((x + r + 2, y - r - 2), str(i), fill=(255, 255, 255), stroke_width=2, stroke_fill=(0, 0, 0))
+        draw.text((x + r + 2, y - r), str(i), fill=(255, 255, 255), font=font, anchor="ld", stroke_width=2,
+                  stroke_fill=(0, 0, 0))
     return np.asarray(picture)
 
 

@@ -49,6 +49,7 @@ class Figure:
     columns: int = 1
     row_labels: list = field(default_factory=list)  # a grid: one label per row
     column_labels: list = field(default_factory=list)
+    width: float = 1.0  # of the text width (PDF)
 
 
 @dataclass(frozen=True)
@@ -180,10 +181,10 @@ def _result(c: Content, t: Strings) -> list:
     grid = [(f"grid_{m}_{i}", "") for m in MODEL_NAMES for i in INTERPOLATIONS]
     blocks += [Heading(2, t["grid_heading"]),
                Figure(t["grid_caption"].format(w=gw, h=gh), grid, 3,
-                      row_labels=[t.models[m] for m in MODEL_NAMES],
+                      row_labels=[t.short_models[m] for m in MODEL_NAMES],
                       column_labels=[t.names[i] for i in INTERPOLATIONS])]
     blocks += [Heading(2, t["terms_heading"]),
-               Figure(t["terms_caption"], [(f"term_{k}", t.names[k]) for k in TERMS], 2)]
+               Figure(t["terms_caption"], [(f"term_{k}", t.names[k]) for k in TERMS], 2, width=0.9)]
     blocks += _lobe(c, t) + _albedo(c, t) + _compare(c, t) + _probe(c, t)
     return blocks
 
@@ -198,7 +199,7 @@ def _lobe(c: Content, t: Strings) -> list:
         rows.append([t.models.get(label, label), _n(t, s[k], f"lobe.S.{label}[{k}]"),
                      _n(t, theta_v[k], f"lobe.theta_v[{k}]"), _n(t, s[mirror], f"lobe.S.{label}[{mirror}]")])
     return [Heading(2, t["lobe_heading"]),
-            Figure(t["lobe_caption"].format(theta_l=t.num(theta_l)), [("lobe", "")], 1),
+            Figure(t["lobe_caption"].format(theta_l=t.num(theta_l)), [("lobe", "")], 1, width=1.0),
             Table(t["lobe_heading"], [t["curve"], t["lobe_peak"], t["lobe_peak_at"], t["lobe_mirror"]], rows,
                   (3, 2, 2, 2))]
 
@@ -210,7 +211,7 @@ def _albedo(c: Content, t: Strings) -> list:
     rows = []
     for label, a in c.albedo["albedo"].items():
         rows.append([t.models.get(label, label)] + [_n(t, a[k], f"albedo.albedo.{label}[{k}]") for k in columns])
-    return [Heading(2, t["albedo_heading"]), Figure(t["albedo_caption"], [("albedo", "")], 1),
+    return [Heading(2, t["albedo_heading"]), Figure(t["albedo_caption"], [("albedo", "")], 1, width=0.85),
             Table(t["albedo_heading"], header, rows, (3,) + (2,) * len(columns))]
 
 
@@ -238,14 +239,15 @@ def _probe(c: Content, t: Strings) -> list:
             else:
                 row.append(t["probe_miss"] if key != "hit" else t["no"])
         rows.append(row)
-    return [Heading(2, t["probe_heading"]), Figure(t["probe_caption"], [("probe_marks", "")], 1),
+    return [Heading(2, t["probe_heading"]), Figure(t["probe_caption"], [("probe_marks", "")], 1, width=0.7),
             Table(t["probe_heading"], header, rows, (2,) + (3,) * len(probes))]
 
 
 # ---- 4. reproducibility --------------------------------------------------------------------
 def _numbers_commands(c: Content) -> str:
     r = c.request
-    base = "shadelab {cmd}" + (f" {r.scene_path}" if r.scene_path else "") + "".join(
+    path = "scene.toml" if r.scene_edited else r.scene_path  # an edited scene: the listing above, saved
+    base = "shadelab {cmd}" + (f" {path}" if path else "") + "".join(
         f" --set {a}" for a in r.assignments)
     lines = [base.format(cmd="info") + " --json",
              base.format(cmd="render") + " -o frame.png --frame-json frame.json"]

@@ -45,7 +45,7 @@ def _block(b, number: dict) -> dict:
                 "rows": [[_cell(c) for c in row] for row in b.rows]}
     if isinstance(b, d.Figure):
         return {"kind": "figure", "caption": b.caption, "images": [list(i) for i in b.images], "columns": b.columns,
-                "row_labels": list(b.row_labels), "column_labels": list(b.column_labels)}
+                "row_labels": list(b.row_labels), "column_labels": list(b.column_labels), "width": b.width}
     if isinstance(b, d.Math):
         return {"kind": "math", "title": b.title, "equations": [list(e) for e in b.equations]}
     if isinstance(b, d.Attachment):

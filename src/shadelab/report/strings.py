@@ -68,6 +68,8 @@ EN = {
     "scene_file_file": "The scene file {path}, as given:",
     "scene_file_default": "The default scene, as `shadelab scene` prints it:",
     "scene_file_effective": "The scene reported ({path} with the --set assignments), as `shadelab scene` prints it:",
+    "scene_file_edited": ("The scene reported ({path} as edited in the viewer), as `shadelab scene` prints it; "
+                          "saved as scene.toml it gives the commands below:"),
     # 2. The theory
     "theory": "The theory as implemented",
     "theory_intro": ("The colour of a surface point lit by one point light is the sum of three components: "
@@ -238,6 +240,8 @@ RU = {
     "scene_file_file": "Файл сцены {path} в том виде, в каком он задан:",
     "scene_file_default": "Сцена по умолчанию в том виде, в каком её выводит `shadelab scene`:",
     "scene_file_effective": "Сцена отчёта ({path} с присваиваниями --set) в том виде, в каком её выводит `shadelab scene`:",
+    "scene_file_edited": ("Сцена отчёта ({path} с изменениями в окне программы) в том виде, в каком её выводит "
+                          "`shadelab scene`; сохранённая как scene.toml, она даёт команды ниже:"),
     "theory": "Теоретическая часть (как реализовано)",
     "theory_intro": ("Освещённость точки поверхности, освещаемой одним точечным источником, складывается из "
                      "трёх составляющих: фонового освещения, рассеянного света (ламбертово отражение) и "
@@ -304,7 +308,7 @@ RU = {
     "compare_flip_mean": "средняя ошибка FLIP",
     "compare_pixels_differing": "различающиеся пиксели",
     "compare_identical": "изображения совпадают",
-    "probe_heading": "Зонд",
+    "probe_heading": "Зонд: значения в пикселях",
     "probe_caption": "Исследуемые пиксели, пронумерованные как в таблице (X слева, Y сверху).",
     "probe_reason_highlight": "максимум блика",
     "probe_reason_grazing": "пиксель при скользящем взгляде",
@@ -376,6 +380,10 @@ PROBE_RU = {"pixel": "пиксель (X, Y)", "hit": "на теле", "triangle"
             "theta_h": "θ_H (град)", "theta_d": "θ_D (град)", "colour_8bit": "пиксель изображения"}
 
 
+SHORT_EN = {"lambert": "Lambert", "phong": "Phong", "blinn_phong": "Blinn-Phong", "cook_torrance": "Cook-Torrance"}
+SHORT_RU = {"lambert": "Ламберт", "phong": "Фонг", "blinn_phong": "Блинн-Фонг", "cook_torrance": "Кук-Торренс"}
+
+
 class Strings:
     """One language: ``t[key]``, names of models and choices, and its way of writing numbers."""
 
@@ -383,6 +391,7 @@ class Strings:
         self.lang = lang
         self.table = RU if lang == "ru" else EN
         self.models = MODEL_RU if lang == "ru" else MODEL_EN
+        self.short_models = SHORT_RU if lang == "ru" else SHORT_EN
         self.names = NAMES_RU if lang == "ru" else NAMES_EN
         self.probe = PROBE_RU if lang == "ru" else PROBE_EN
         self.curve_labels = self.models
@@ -416,6 +425,25 @@ class Strings:
             value, _, angle = rest.partition(" at ")
             rest = f"{value.replace('.', ',')} при {angle.replace(' deg', '').replace('.', ',')} град"
         return self.table["off_top"].format(rest=rest)
+
+
+# The term views' legends (pipeline/term_views.py's titles and units) in Russian.
+LEGEND_RU = {"D: microfacet distribution": "D: распределение микрограней", "F: Fresnel reflectance": "F: коэффициент Френеля",
+             "G: shadowing-masking": "G: геометрическое ослабление", "1/sr": "1/ср", "fraction": "доля",
+             "cosine": "косинус", "N·L": "N·L"}
+
+
+def localised_legend(legend, lang: str):
+    """A term view's Legend with its words in ``lang`` (numbers and colours unchanged)."""
+    if lang != "ru":
+        return legend
+    from dataclasses import replace
+
+    note = legend.note
+    if note.startswith("the ") and " model has no " in note:
+        note = "в этой модели нет члена " + note.rpartition(" model has no ")[2]
+    return replace(legend, title=LEGEND_RU.get(legend.title, legend.title), units=LEGEND_RU.get(legend.units,
+                   legend.units), note=note)
 
 
 def strings(lang: str) -> Strings:

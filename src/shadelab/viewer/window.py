@@ -89,6 +89,9 @@ class MainWindow(QMainWindow):
         self.menus = Actions(self)
         self.docs.refresh_recent()
         self.term_views = install_term_views(self, self.menus)  # T / Shift+T, the legend dock
+        from .report_action import install_report
+
+        self.report_action = install_report(self)  # File -> Report...
         self.probe = install_probe(self)
         # The Plots dock draws its lobe at the pinned probe's light angle.
         self.probe.updated.connect(lambda r: self.plots.set_probe_theta_l(r["theta_l"] if r and r["hit"] else None))

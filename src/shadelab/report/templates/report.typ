@@ -21,7 +21,8 @@
 #set figure.caption(separator: [ — ])
 #show figure.where(kind: table): set figure.caption(position: top)
 #show figure.where(kind: table): set align(left)
-#show figure: set block(breakable: true)
+#show figure.where(kind: table): set block(breakable: true)
+#show figure.caption.where(kind: table): it => block(sticky: true, it)  // never alone at a page's foot
 #set table(stroke: 0.5pt + luma(150), inset: (x: 4pt, y: 3pt))
 #show table: set text(size: 9pt)
 #show table: set par(justify: false, first-line-indent: 0pt)
@@ -32,7 +33,7 @@
 #let fitted(body) = layout(size => {
   let m = measure(body)
   let shown = if m.width > size.width { scale(size.width / m.width * 100%, reflow: true, body) } else { body }
-  block(width: 100%, above: 0.6em, below: 0.4em, align(center, shown))
+  block(width: 100%, above: 0.9em, below: 0.5em, align(center, shown))
 })
 
 #let images(b) = {
@@ -40,10 +41,10 @@
   if b.row_labels.len() > 0 {
     let cells = ([],) + b.column_labels.map(c => align(center, text(size: 9pt, c)))
     for (r, row) in b.row_labels.enumerate() {
-      cells.push(align(horizon, text(size: 9pt, row)))
+      cells.push(align(horizon, par(justify: false, first-line-indent: 0pt, text(size: 9pt, row))))
       for name in b.images.slice(r * b.columns, (r + 1) * b.columns) { cells.push(pic(name.at(0))) }
     }
-    grid(columns: (2.6cm,) + (1fr,) * b.columns, gutter: 3pt, ..cells)
+    grid(columns: (2.4cm,) + (1fr,) * b.columns, gutter: 3pt, ..cells)
   } else {
     grid(columns: (1fr,) * b.columns, gutter: 6pt,
       ..b.images.map(im => {
@@ -67,11 +68,13 @@
   } else if b.kind == "code" {
     block(width: 100%, fill: luma(246), inset: 5pt, radius: 2pt, raw(b.text, block: true))
   } else if b.kind == "table" {
+    // a short table moves whole (with its caption) to the next page; a long one breaks
+    show figure: set block(breakable: b.rows.len() > 16)
     figure(kind: table, supplement: t.table, caption: b.caption,
       table(columns: b.widths.map(w => w * 1fr), table.header(..b.header.map(h => strong(h))),
             ..b.rows.flatten()))
   } else if b.kind == "figure" {
-    figure(kind: image, supplement: t.figure, caption: b.caption, images(b))
+    figure(kind: image, supplement: t.figure, caption: b.caption, block(width: b.width * 100%, images(b)))
   } else if b.kind == "math" {
     block(above: 1.2em, below: 0.4em, strong(b.title))
     for eq in b.equations {
@@ -82,6 +85,6 @@
     }
   } else if b.kind == "attachment" {
     pdf.attach(b.name, read(b.name, encoding: none), mime-type: "application/json", description: b.label)
-    par(first-line-indent: 0pt, [📎 ] + raw(b.name) + [ — ] + b.label)
+    par(first-line-indent: 0pt, raw(b.name) + [ — ] + b.label)
   }
 }
