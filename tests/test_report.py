@@ -343,3 +343,18 @@ def test_html_opens_in_chromium_offline_with_every_image(folder, html_en):
     assert total == html_en.count("<img ") and total >= 20
     assert loaded == total
     assert maths == html_en.count("<math ")
+
+
+def test_every_body_kind_and_language_is_covered():
+    from shadelab.geometry.bodies import KINDS
+    from shadelab.report.content import BODY_KEYS
+    from shadelab.report.strings import EN, RU, strings
+
+    assert set(BODY_KEYS) == set(KINDS)
+    assert set(EN) == set(RU)
+    for lang in ("en", "ru"):
+        t = strings(lang)
+        assert set(t.kinds) == set(KINDS) and set(t.kind_descriptions) == set(KINDS)
+    cyrillic = re.compile("[а-яё]", re.I)
+    formulas_only = {"check_deviation", "check_euler", "none", "compare_psnr", "compare_bar", "compare_diff_title"}
+    assert [k for k, v in RU.items() if not cyrillic.search(v) and k not in formulas_only] == []

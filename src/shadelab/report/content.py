@@ -30,7 +30,22 @@ COMPARE_B = {"material.model": "blinn_phong"}
 # Albedo angles the table lists (each is a point of albedo.theta_v_grid, so the value is
 # an element of `plot albedo --json`'s curve, not an interpolation).
 ALBEDO_ANGLES = (0.0, 30.0, 60.0, 80.0, 89.5)
-GRID_DIVISOR = 3  # the 4 x 3 grid's frames are a third of the scene's size each way
+GRID_DIVISOR = 3
+# The body keys each body.kind reads (geometry/bodies.build_body), in the order shown.
+BODY_KEYS = {
+    "truncated_elliptic_cone": ("a", "b", "height", "plane", "planes"),
+    "cone": ("a", "b", "height", "planes"),
+    "cone_sector": ("a", "b", "height", "angle", "planes"),
+    "cylinder": ("a", "b", "height", "planes"),
+    "cylinder_sector": ("a", "b", "height", "angle", "planes"),
+    "prism": ("a", "b", "height", "sides", "planes"),
+    "pyramid": ("a", "b", "height", "sides", "planes"),
+    "ellipsoid": ("a", "b", "height", "planes"),
+    "spherical_segment": ("a", "cut", "planes"),
+    "ellipsoid_segment": ("a", "b", "height", "cut", "planes"),
+    "polyhedron": ("planes",),
+    "mesh": ("file",),
+}  # the 4 x 3 grid's frames are a third of the scene's size each way
 
 
 class Cancelled(Exception):
@@ -123,7 +138,9 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     scene = request.scene
     steps = _Steps(progress)
     text, kind = _scene_text(request)
-    body = {k: scene[f"body.{k}"] for k in ("kind", "a", "b", "height", "plane")}
+    body = {k: scene[f"body.{k}"] for k in ("kind",) + BODY_KEYS[scene["body.kind"]]}
+    if not body.get("planes", True):
+        del body["planes"]  # no further cuts: nothing to list
     accuracy = ({"tolerance": scene["tessellation.tolerance"]} if scene["tessellation.tolerance"] is not None
                 else {"segments": scene["tessellation.segments"]})
     info = mesh_of(scene).statistics()  # shadelab info --json

@@ -98,25 +98,35 @@ def _n(t: Strings, value, src: str) -> Num:
 # ---- 1. the task -------------------------------------------------------------------------
 def _task(c: Content, t: Strings) -> list:
     b = c.body
-    body_rows = [[t["body_kind"], t["kind_" + b["kind"]]]]
-    for key in ("a", "b", "height", "plane"):
-        value = list(b[key]) if isinstance(b[key], tuple) else b[key]
-        body_rows.append([t["body_" + key], _n(t, value, f"scene.body.{key}")])
+    kind = b["kind"]
+    body_rows = [[t["body_kind"], t.kinds.get(kind, kind)]]
+    for key, value in b.items():
+        if key == "kind":
+            continue
+        value = [list(v) if isinstance(v, tuple) else v for v in value] if isinstance(value, tuple) else value
+        body_rows.append([t.table.get("body_" + key, key), value if isinstance(value, str)
+                          else _n(t, value, f"scene.body.{key}")])
+    body_text = t["body_text"] if kind == "truncated_elliptic_cone" else t["body_text_other"].format(
+        description=t.kind_descriptions.get(kind, kind))
     info = c.info
     accuracy = (t["accuracy_tolerance"].format(value=t.num(c.accuracy["tolerance"])) if "tolerance" in c.accuracy
                 else t["accuracy_segments"].format(value=t.num(c.accuracy["segments"])))
-    rows = [[t["info_" + k], _n(t, v, f"info.{k}")] for k, v in info.items()]
+    rows = [[t.table.get("info_" + k, k), _n(t, v, f"info.{k}")] for k, v in info.items()]
     checks = []
     if info.get("tolerance") is not None:
         checks.append([t["check_deviation"], t["yes" if info["max_deviation"] <= info["tolerance"] else "no"]])
-    checks += [[t["check_volume"], t["yes" if info["volume"] <= info["true_volume"] else "no"]],
-               [t["check_area"], t["yes" if info["area"] <= info["true_area"] else "no"]],
-               [t["check_euler"], t["yes" if info["euler_characteristic"] == 2 else "no"]]]
+    # An inscribed convex polyhedron has at most the body's volume and area; a polyhedral
+    # body is its own polyhedron, equal up to rounding (hence the 1e-12).
+    for key in ("volume", "area"):
+        if info.get(f"true_{key}") is not None:
+            inside = info[key] <= info[f"true_{key}"] * (1.0 + 1e-12)
+            checks.append([t[f"check_{key}"], t["yes" if inside else "no"]])
+    checks.append([t["check_euler"], t["yes" if info.get("euler_characteristic") == 2 else "no"]])
     path = c.request.scene_path or ""
     return [
         Heading(1, t["task"], "task"),
         Heading(2, t["goal_heading"]), Para(t["goal"]),
-        Heading(2, t["body_heading"]), Para(t["body_text"]),
+        Heading(2, t["body_heading"]), Para(body_text),
         Table(t["body_heading"], [t["quantity"], t["value"]], body_rows, (3, 2)),
         Heading(2, t["accuracy_heading"]), Para(accuracy), Para(t["certificate_text"]),
         Table("shadelab info --json", [t["quantity"], t["value"]], rows, (3, 2)),

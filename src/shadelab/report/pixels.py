@@ -28,13 +28,23 @@ def _luminance(rgb: np.ndarray) -> np.ndarray:
     return np.asarray(rgb, dtype=np.float64) @ _LUMA
 
 
+def _cut_normal(body):
+    """The outward normal (model space) of the body's last cutting plane: a plane cutting a
+    curved body (body.planes after the first, which is a cone's or cylinder's base), the
+    truncated cone's body.plane included; None for a body with no such cut."""
+    planes = getattr(body, "planes", None)
+    if getattr(body, "quadric", None) is None or planes is None or len(planes) < 2:
+        return None
+    return np.asarray(planes[-1][:3], dtype=np.float64)
+
+
 def _cap_polygons(mesh) -> np.ndarray:
     """Indices of the polygons lying in the cutting plane (their vertices carry its normal)."""
-    cap_normal = getattr(getattr(mesh, "body", None), "cap_normal", None)
-    if cap_normal is None:
+    normal = _cut_normal(getattr(mesh, "body", None))
+    if normal is None:
         return np.zeros(0, dtype=np.int64)
     first = mesh.polygon_indices[mesh.polygon_offsets[:-1]]
-    alignment = mesh.normals[first] @ np.asarray(cap_normal, dtype=np.float64)
+    alignment = mesh.normals[first] @ (normal / np.linalg.norm(normal))
     return np.flatnonzero(alignment >= _CAP_ALIGNMENT)
 
 

@@ -26,8 +26,13 @@ EN = {
     "body_heading": "The body and its parameters",
     "body_text": ("A right elliptic cone with the base (x/a)² + (y/b)² ≤ 1 in the plane z = 0 and the apex "
                   "(0, 0, h), cut by the plane A·x + B·y + C·z + D = 0; the part holding the base is kept."),
+    "body_text_other": "The body: {description}.",
     "body_kind": "body",
-    "kind_truncated_elliptic_cone": "truncated right elliptic cone",
+    "body_angle": "sector angle (deg)",
+    "body_sides": "sides of the base polygon",
+    "body_cut": "cutting height z",
+    "body_planes": "further cutting planes [[A, B, C, D], …]",
+    "body_file": "mesh file",
     "body_a": "semi-axis a (along x)",
     "body_b": "semi-axis b (along y)",
     "body_height": "height h of the apex",
@@ -198,8 +203,13 @@ RU = {
     "body_text": ("Прямой эллиптический конус с основанием (x/a)² + (y/b)² ≤ 1 в плоскости z = 0 и вершиной "
                   "(0, 0, h), усечённый плоскостью A·x + B·y + C·z + D = 0; сохраняется часть, содержащая "
                   "основание."),
+    "body_text_other": "Тело: {description}.",
     "body_kind": "тело",
-    "kind_truncated_elliptic_cone": "прямой усечённый эллиптический конус",
+    "body_angle": "угол сектора (град)",
+    "body_sides": "число сторон основания",
+    "body_cut": "высота сечения z",
+    "body_planes": "дополнительные секущие плоскости [[A, B, C, D], …]",
+    "body_file": "файл сетки",
     "body_a": "полуось a (вдоль x)",
     "body_b": "полуось b (вдоль y)",
     "body_height": "высота вершины h",
@@ -380,6 +390,38 @@ PROBE_RU = {"pixel": "пиксель (X, Y)", "hit": "на теле", "triangle"
             "theta_h": "θ_H (град)", "theta_d": "θ_D (град)", "colour_8bit": "пиксель изображения"}
 
 
+# The bodies (geometry/bodies.KINDS): their names, and in Russian their descriptions too.
+KIND_NAMES_EN = {"truncated_elliptic_cone": "truncated right elliptic cone", "cone": "right elliptic cone",
+                 "cone_sector": "sector of an elliptic cone", "cylinder": "right elliptic cylinder",
+                 "cylinder_sector": "sector of an elliptic cylinder", "prism": "right prism", "pyramid": "pyramid",
+                 "ellipsoid": "ellipsoid", "spherical_segment": "spherical segment",
+                 "ellipsoid_segment": "segment of an ellipsoid", "polyhedron": "convex polyhedron",
+                 "mesh": "mesh from a file"}
+KIND_NAMES_RU = {"truncated_elliptic_cone": "прямой усечённый эллиптический конус", "cone": "прямой эллиптический конус",
+                 "cone_sector": "сектор эллиптического конуса", "cylinder": "прямой эллиптический цилиндр",
+                 "cylinder_sector": "сектор эллиптического цилиндра", "prism": "прямая призма",
+                 "pyramid": "пирамида", "ellipsoid": "эллипсоид", "spherical_segment": "шаровой сегмент",
+                 "ellipsoid_segment": "сегмент эллипсоида", "polyhedron": "выпуклый многогранник",
+                 "mesh": "сетка из файла"}
+KIND_DESCRIPTIONS_RU = {
+    "truncated_elliptic_cone": "прямой эллиптический конус (полуоси основания a, b, вершина на высоте h), усечённый "
+                               "плоскостью body.plane (сохраняется часть без вершины)",
+    "cone": "прямой эллиптический конус: полуоси основания a, b в плоскости z = 0, вершина при z = h",
+    "cone_sector": "сектор эллиптического конуса шириной body.angle градусов (не более 180) вокруг оси",
+    "cylinder": "прямой эллиптический цилиндр: полуоси a, b, от z = 0 до z = h",
+    "cylinder_sector": "сектор эллиптического цилиндра шириной body.angle градусов (не более 180)",
+    "prism": "прямая призма: основание — правильный многоугольник с body.sides сторонами, вписанный в эллипс a, b; "
+             "высота h",
+    "pyramid": "пирамида: основание — правильный многоугольник с body.sides сторонами, вписанный в эллипс a, b; "
+               "вершина на высоте h",
+    "ellipsoid": "эллипсоид с полуосями a, b, h / 2 с центром в начале координат (шар, если они равны), усечённый "
+                 "плоскостями body.planes",
+    "spherical_segment": "сегмент шара радиуса a: часть ниже плоскости z = body.cut",
+    "ellipsoid_segment": "сегмент эллипсоида a, b, h / 2: часть ниже плоскости z = body.cut",
+    "polyhedron": "выпуклый многогранник, заданный только плоскостями body.planes",
+    "mesh": "произвольная сетка из файла body.file (OBJ, PLY, STL, glTF), отображаемая как есть",
+}
+
 SHORT_EN = {"lambert": "Lambert", "phong": "Phong", "blinn_phong": "Blinn-Phong", "cook_torrance": "Cook-Torrance"}
 SHORT_RU = {"lambert": "Ламберт", "phong": "Фонг", "blinn_phong": "Блинн-Фонг", "cook_torrance": "Кук-Торренс"}
 
@@ -392,6 +434,8 @@ class Strings:
         self.table = RU if lang == "ru" else EN
         self.models = MODEL_RU if lang == "ru" else MODEL_EN
         self.short_models = SHORT_RU if lang == "ru" else SHORT_EN
+        self.kinds = KIND_NAMES_RU if lang == "ru" else KIND_NAMES_EN
+        self.kind_descriptions = KIND_DESCRIPTIONS_RU if lang == "ru" else _kinds_en()
         self.names = NAMES_RU if lang == "ru" else NAMES_EN
         self.probe = PROBE_RU if lang == "ru" else PROBE_EN
         self.curve_labels = self.models
@@ -444,6 +488,12 @@ def localised_legend(legend, lang: str):
         note = "в этой модели нет члена " + note.rpartition(" model has no ")[2]
     return replace(legend, title=LEGEND_RU.get(legend.title, legend.title), units=LEGEND_RU.get(legend.units,
                    legend.units), note=note)
+
+
+def _kinds_en() -> dict:
+    from ..geometry.bodies import KINDS
+
+    return KINDS
 
 
 def strings(lang: str) -> Strings:
