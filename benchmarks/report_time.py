@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -26,12 +27,18 @@ STEP_NAMES = ("certificate", "scene frame", "3 modes", "4 x 3 grid", "4 term vie
               "albedo", "compare (with FLIP)", "")
 
 
-def _cli(args, cwd) -> float:
+def _cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def _cli(args, cwd) -> tuple[float, float]:
+    """(wall seconds, CPU seconds of the process: user + system, all its threads)."""
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src"))
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), _cpu()
     subprocess.run([sys.executable, "-m", "shadelab.cli", "report", *args], cwd=cwd, env=env, check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return time.perf_counter() - start
+    return time.perf_counter() - start, _cpu() - cpu
 
 
 def _steps() -> list[tuple[str, float]]:
@@ -63,10 +70,15 @@ def main(rounds: int = 5) -> None:
     lines = ["# `shadelab report`: how long it takes", "",
              "Written by `benchmarks/report_time.py` (the default scene, 800 × 600, warm kernel cache).", "",
              f"Machine: {machine}.", "",
-             f"Whole command, a fresh process each time, {rounds} rounds after one warm-up (seconds):", "",
-             "| report | median | min | max |", "|---|---|---|---|"]
+             f"Whole command, a fresh process each time, {rounds} rounds after one warm-up (seconds). "
+             "Wall time depends on what else the machine runs; CPU time (user + system, both threads) "
+             "much less so: on an idle 2-core machine the wall time is about half of it at best.", "",
+             "| report | wall median | wall min | wall max | CPU median | CPU min | CPU max |",
+             "|---|---|---|---|---|---|---|"]
     for name, values in times.items():
-        lines.append(f"| {name} | {statistics.median(values):.2f} | {min(values):.2f} | {max(values):.2f} |")
+        wall, cpu = [v[0] for v in values], [v[1] for v in values]
+        lines.append(f"| {name} | {statistics.median(wall):.2f} | {min(wall):.2f} | {max(wall):.2f} | "
+                     f"{statistics.median(cpu):.2f} | {min(cpu):.2f} | {max(cpu):.2f} |")
     lines += ["", "One PDF report in process (the second of two; seconds per step):", "", "| step | s |", "|---|---|"]
     lines += [f"| {name} | {seconds:.2f} |" for name, seconds in steps]
     text = "\n".join(lines) + "\n"
