@@ -107,9 +107,11 @@ def _scene_text(request: ReportRequest) -> tuple[str, str]:
                 return f.read(), "file"
         except (OSError, UnicodeDecodeError) as e:  # read once already by Scene.load: a race
             raise SceneError(f"scene {request.scene_path!r}: cannot be read again ({e})") from None
+    if request.scene_edited:
+        return request.scene.to_toml(), "edited"
     if not request.scene_path and not request.assignments:
         return request.scene.to_toml(), "default"
-    return request.scene.to_toml(), "edited" if request.scene_edited else "effective"
+    return request.scene.to_toml(), "effective"
 
 
 class _Steps:

@@ -122,7 +122,7 @@ def _task(c: Content, t: Strings) -> list:
             inside = info[key] <= info[f"true_{key}"] * (1.0 + 1e-12)
             checks.append([t[f"check_{key}"], t["yes" if inside else "no"]])
     checks.append([t["check_euler"], t["yes" if info.get("euler_characteristic") == 2 else "no"]])
-    path = c.request.scene_path or ""
+    path = c.request.scene_path or t["untitled"]
     return [
         Heading(1, t["task"], "task"),
         Heading(2, t["goal_heading"]), Para(t["goal"]),

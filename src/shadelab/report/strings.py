@@ -15,6 +15,7 @@ EN = {
     "title": "Laboratory report: foundations of photorealistic images",
     "subtitle": "Made by shadelab {version} from {scene}",
     "scene_default": "the default scene",
+    "untitled": "untitled",
     "contents": "Contents",
     # 1. The task
     "task": "The task",
@@ -191,6 +192,7 @@ RU = {
     "title": "Отчёт по лабораторной работе: основы построения фотореалистичных изображений",
     "subtitle": "Составлен программой shadelab {version} по сцене: {scene}",
     "scene_default": "сцена по умолчанию",
+    "untitled": "без имени",
     "contents": "Содержание",
     "task": "Задание",
     "goal_heading": "Цель работы",

@@ -84,10 +84,9 @@ def start_report(window, path: str | None = None, lang: str | None = None) -> Re
         if not ok:
             return None
         lang = dict(_LANGS)[name]
-    edited = window.dirty or window.path is None
     request = ReportRequest(window.scene, window.path, (), None,
                             f"shadelab view {window.path or ''}".rstrip() + f", File → Report… → {Path(path).name}",
-                            lang, scene_edited=bool(window.path) and edited)
+                            lang, scene_edited=bool(window.dirty))
     job = ReportJob(request, path)
     dialog = QProgressDialog("Writing the report...", "Cancel", 0, 1, window)
     dialog.setWindowTitle("Report")
