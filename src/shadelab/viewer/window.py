@@ -125,6 +125,9 @@ class MainWindow(QMainWindow):
         self.menus = Actions(self)
         self.docs.refresh_recent()
         self.term_views = install_term_views(self, self.menus)  # T / Shift+T, the legend dock
+        from .report_action import install_report
+
+        self.report_action = install_report(self)  # File -> Report...
         self.probe = install_probe(self)
         self.body_chooser = install_body_chooser(self)  # presets, kind, mesh file, cutting planes
         # The Plots dock draws its lobe at the pinned probe's light angle.
