@@ -1,7 +1,6 @@
 """The ``grade`` and ``warmup`` sub-commands (registered by cli.py through ``register``)."""
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 from ..errors import SceneError, quote

@@ -175,8 +175,7 @@ def _srgb_extra(ctx: Context) -> np.ndarray:
     colour = np.array(b["colour"], np.float32)
     colour[mask] = _srgb_encode(rows.T)
     plain = replace(settings, tonemap="clamp", exposure=0.0)  # the identity on [0, 1]
-    out = encode_colour(colour, mask, plain)
-    return out
+    return encode_colour(colour, mask, plain)
 
 
 def _other_side(ctx: Context) -> np.ndarray:
@@ -185,8 +184,7 @@ def _other_side(ctx: Context) -> np.ndarray:
     r = ctx.renderer
     body = body_of(ctx.scene)
     mesh = apex_piece(body, ctx.frame.mesh.mesh)
-    image = r.render_frame(r.frame_for(ctx.scene, mesh=mesh)).copy()
-    return image
+    return r.render_frame(r.frame_for(ctx.scene, mesh=mesh)).copy()
 
 
 def _back_faces(ctx: Context) -> np.ndarray:

@@ -136,7 +136,7 @@ _STYLE = """body{font-family:system-ui,sans-serif;margin:1.5em;max-width:1400px}
 section{border-left:6px solid #999;padding:.2em 1em;margin:1em 0}
 section.pass{border-color:#2a8a2a}section.fail{border-color:#c0392b}
 .badge{font-size:.7em;padding:.1em .5em;border-radius:.3em;background:#eee}
-.row{display:flex;gap:1em;flex-wrap:wrap}figure{margin:0}img{image-rendering:pixelated;max-width:320px}
+.row{display:flex;gap:1em;flex-wrap:wrap}figure{margin:0}img{image-rendering:pixelated;max-width:300px}
 table{border-collapse:collapse;font-size:.85em}td,th{border:1px solid #ccc;padding:.2em .4em;text-align:left}
 pre{white-space:pre-wrap;background:#f6f6f6;padding:.5em}.scroll{overflow-x:auto}"""
 

@@ -25,7 +25,6 @@ key, the value and what is allowed).
 """
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 from dataclasses import dataclass
@@ -37,7 +36,7 @@ from ..scene import Scene
 from ..scene_io import read_scene_file
 
 __all__ = ["Rubric", "TestSpec", "load_rubric", "rubric_from_dict", "METRICS", "VISIBILITIES", "IMAGE_EXTENSIONS",
-           "MESH_EXTENSIONS", "scene_hash"]
+           "MESH_EXTENSIONS"]
 
 METRICS = {  # name -> (what it measures, its default threshold)
     "flip": ("mean LDR-FLIP error in [0, 1]", 0.05),
@@ -86,11 +85,6 @@ class Rubric:
     @property
     def max_score(self) -> float:
         return float(sum(t.points for t in self.tests))
-
-
-def scene_hash(scene: Scene) -> str:
-    """The hash a reference is cached under: of the scene's canonical TOML (every key)."""
-    return hashlib.sha256(scene.to_toml().encode("utf-8")).hexdigest()[:24]
 
 
 def load_rubric(path: str | os.PathLike) -> Rubric:

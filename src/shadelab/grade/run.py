@@ -12,7 +12,7 @@ import numpy as np
 from .measure import forgiving_distance, measure, regions_of
 from .mistakes import mistake_named
 from .reference import ReferenceMaker
-from .rubric import METRICS, Rubric, TestSpec
+from .rubric import Rubric, TestSpec
 from .submission import SubmissionProblem, read_image, read_mesh
 
 __all__ = ["TestResult", "GradeResult", "grade", "diagnose", "Diagnosis"]

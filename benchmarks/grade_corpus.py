@@ -1,0 +1,54 @@
+"""The grader's accuracy on its corpus: every known mistake the library applies, in the 10
+scenes of tests/grade_corpus.py, rendered by the independent OpenGL replay with the
+mistake injected, then diagnosed by `shadelab grade`'s diagnosis. Prints a table and
+writes docs/grading_corpus.md.
+
+    PYTHONPATH=src:tests .venv/bin/python benchmarks/grade_corpus.py
+"""
+from __future__ import annotations
+
+import platform
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+
+import grade_corpus as gc  # noqa: E402
+from gl_reference import GLReference  # noqa: E402
+
+
+def main() -> None:
+    gl = GLReference()
+    start = time.perf_counter()
+    cases, correct = gc.run_corpus(gl)
+    seconds = time.perf_counter() - start
+    shown = [c for c in cases if c["failed"]]
+    right = [c for c in shown if gc.right(c)]
+    per_mistake = Counter(c["mistake"] for c in shown)
+    right_per = Counter(c["mistake"] for c in right)
+    lines = ["# The grader's corpus: which mistake it names", "",
+             f"`PYTHONPATH=src:tests python benchmarks/grade_corpus.py`, {time.strftime('%Y-%m-%d %H:%M')} UTC, "
+             f"{platform.machine()} {platform.node()} ({seconds:.0f} s; a shared 2-core VM: the time is not a "
+             "benchmark). Each case: a scene of tests/grade_corpus.py drawn by the OpenGL replay "
+             "(tests/gl_reference.py on llvmpipe) with one mistake injected, diagnosed by shadelab grade.", "",
+             f"- correct OpenGL renders passing every metric (ꟻLIP 0.05, CIEDE2000 2, share beyond 8 levels 1%, "
+             f"RMS 4): **{sum(c['passed'] for c in correct)} of {len(correct)}**",
+             f"- mistakes applied: {len(cases)}; shown (their render fails some metric): {len(shown)}; "
+             f"top-1 named right: **{len(right)} of {len(shown)} ({len(right) / max(1, len(shown)):.1%})**",
+             f"- renders of a mistake that the scene does not show (they pass, so nothing is diagnosed): "
+             f"{len(cases) - len(shown)}", "",
+             "| mistake | shown | named right |", "|---|---|---|"]
+    lines += [f"| `{m}` | {n} | {right_per[m]} |" for m, n in sorted(per_mistake.items())]
+    wrong = [c for c in shown if not gc.right(c)]
+    if wrong:
+        lines += ["", "Named wrongly:", ""]
+        lines += [f"- {c['scene']}: `{c['mistake']}` named `{c['named']}` ({c['distance']:.3f} levels)" for c in wrong]
+    text = "\n".join(lines) + "\n"
+    print(text)
+    (Path(__file__).resolve().parent.parent / "docs" / "grading_corpus.md").write_text(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,41 @@
+"""The grader names the mistake: known mistakes rendered by the independent OpenGL replay
+(tests/gl_reference.py, the mistake injected in its GLSL or in what it draws, never by
+shadelab's pipeline), diagnosed by shadelab grade against its own variants. And the
+correct OpenGL renders pass every metric: no false failure. The whole corpus (10 scenes)
+is slow; one scene runs in the fast subset. benchmarks/grade_corpus.py prints the table."""
+import pytest
+
+import grade_corpus as gc
+from gl_reference import GLReference
+
+
+@pytest.fixture(scope="module")
+def gl():
+    try:
+        return GLReference()
+    except Exception as e:  # say what is missing rather than skip
+        pytest.fail(f"no OpenGL through EGL here (Mesa's libEGL and llvmpipe are needed): {e}")
+
+
+def _check(cases, correct, scenes):
+    assert [c["scene"] for c in correct] == scenes
+    for c in correct:  # no false failure
+        assert c["passed"], c
+    shown = [c for c in cases if c["failed"]]  # the mistakes this scene shows: their tests fail
+    for sid in scenes:
+        assert sum(c["scene"] == sid for c in shown) >= 12, (sid, [c["mistake"] for c in shown if c["scene"] == sid])
+    right = sum(gc.right(c) for c in shown)
+    assert right >= 0.9 * len(shown), [c for c in shown if not gc.right(c)]
+    return right, len(shown)
+
+
+def test_one_scene_of_the_corpus(gl):
+    scenes = ["blinn-cyan-ortho-behind"]
+    cases, correct = gc.run_corpus(gl, scenes)
+    _check(cases, correct, scenes)
+
+
+@pytest.mark.slow
+def test_the_whole_corpus(gl):
+    cases, correct = gc.run_corpus(gl)
+    _check(cases, correct, [sid for sid, _ in gc.SCENES])
