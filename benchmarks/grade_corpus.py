@@ -19,20 +19,17 @@ import grade_corpus as gc  # noqa: E402
 from gl_reference import GLReference  # noqa: E402
 
 
-def main() -> None:
-    gl = GLReference()
-    start = time.perf_counter()
-    cases, correct = gc.run_corpus(gl)
-    seconds = time.perf_counter() - start
+SHIFTS = [(0.0, 0.0), (0.3, 0.2)]
+
+
+def _block(cases, correct, shift) -> list[str]:
     shown = [c for c in cases if c["failed"]]
     right = [c for c in shown if gc.right(c)]
     per_mistake = Counter(c["mistake"] for c in shown)
     right_per = Counter(c["mistake"] for c in right)
-    lines = ["# The grader's corpus: which mistake it names", "",
-             f"`PYTHONPATH=src:tests python benchmarks/grade_corpus.py`, {time.strftime('%Y-%m-%d %H:%M')} UTC, "
-             f"{platform.machine()} {platform.node()} ({seconds:.0f} s; a shared 2-core VM: the time is not a "
-             "benchmark). Each case: a scene of tests/grade_corpus.py drawn by the OpenGL replay "
-             "(tests/gl_reference.py on llvmpipe) with one mistake injected, diagnosed by shadelab grade.", "",
+    title = "drawn as the frame record says" if shift == (0.0, 0.0) else \
+        f"moved by ({shift[0]}, {shift[1]}) pixel (another renderer's pixel conventions)"
+    lines = [f"## OpenGL {title}", "",
              f"- correct OpenGL renders passing every metric (ꟻLIP 0.05, CIEDE2000 2, share beyond 8 levels 1%, "
              f"RMS 4): **{sum(c['passed'] for c in correct)} of {len(correct)}**",
              f"- mistakes applied: {len(cases)}; shown (their render fails some metric): {len(shown)}; "
@@ -45,7 +42,23 @@ def main() -> None:
     if wrong:
         lines += ["", "Named wrongly:", ""]
         lines += [f"- {c['scene']}: `{c['mistake']}` named `{c['named']}` ({c['distance']:.3f} levels)" for c in wrong]
-    text = "\n".join(lines) + "\n"
+    return lines + [""]
+
+
+def main() -> None:
+    gl = GLReference()
+    start = time.perf_counter()
+    blocks = []
+    for shift in SHIFTS:
+        cases, correct = gc.run_corpus(gl, shift=shift)
+        blocks += _block(cases, correct, shift)
+    seconds = time.perf_counter() - start
+    lines = ["# The grader's corpus: which mistake it names", "",
+             f"`PYTHONPATH=src:tests python benchmarks/grade_corpus.py`, {time.strftime('%Y-%m-%d %H:%M')} UTC, "
+             f"{platform.machine()} ({seconds:.0f} s on a 2-core VM shared with other work: the time is not a "
+             "benchmark). Each case: a scene of tests/grade_corpus.py drawn by the OpenGL replay "
+             "(tests/gl_reference.py on llvmpipe) with one mistake injected, diagnosed by shadelab grade.", ""]
+    text = "\n".join(lines + blocks)
     print(text)
     (Path(__file__).resolve().parent.parent / "docs" / "grading_corpus.md").write_text(text)
 

@@ -121,9 +121,10 @@ def _recentred(frame, record: dict, scene: Scene, body_centre: np.ndarray, mesh)
     frame.clip_from_world = proj @ frame.view_from_world
 
 
-def gl_image(gl, renderer, scene: Scene, mistake: str | None) -> np.ndarray:
+def gl_image(gl, renderer, scene: Scene, mistake: str | None, shift=(0.0, 0.0)) -> np.ndarray:
     """The scene drawn by OpenGL from shadelab's frame record, with ``mistake`` made (None:
-    correctly)."""
+    correctly); ``shift``: the whole picture moved by (dx, dy) pixels (right, down), as a
+    renderer with other pixel-centre or raster conventions would draw it."""
     if mistake == "tessellation_too_coarse":
         renderer.render(scene)
         n = renderer.mesh.segments
@@ -162,6 +163,10 @@ def gl_image(gl, renderer, scene: Scene, mistake: str | None) -> np.ndarray:
         _recentred(frame, record, scene, body_of(scene).centre(), mesh)
     elif mistake not in (None, "tessellation_too_coarse"):
         raise KeyError(mistake)
+    if shift != (0.0, 0.0):
+        ndc = np.eye(4)
+        ndc[0, 3], ndc[1, 3] = 2.0 * shift[0] / record["width"], -2.0 * shift[1] / record["height"]
+        frame.clip_from_world = ndc @ frame.clip_from_world
     gl.set_frame(frame, mesh, **options)
     return gl.draw(clear).copy()
 
@@ -179,10 +184,10 @@ def right(case: dict) -> bool:
     return case["named"] == case["mistake"] or case["mistake"] in case["tied"]
 
 
-def run_corpus(gl, scene_ids=None):
+def run_corpus(gl, scene_ids=None, shift=(0.0, 0.0)):
     """[{scene, mistake, named, distance, runner_up, failed}] for every mistake the grader
     applies to each scene, and [{scene, passed, values}] for the correct GL renders, graded
-    under every metric at the example rubric's thresholds."""
+    under every metric at the example rubric's thresholds. ``shift``: see gl_image."""
     from shadelab.grade.measure import regions_of
     from shadelab.grade.reference import ReferenceMaker
     from shadelab.grade.run import diagnose
@@ -196,13 +201,13 @@ def run_corpus(gl, scene_ids=None):
         scene = scene_of(changes)
         ref = maker.reference(scene, scene["render.width"], scene["render.height"])
         regions = regions_of(ref.mask)
-        good = gl_image(gl, renderer, scene, None)
+        good = gl_image(gl, renderer, scene, None, shift)
         values = _measures(ref.image, good, regions)
         ok = all(m.inside <= THRESHOLDS[k] and m.outside <= THRESHOLDS[k] for k, m in values.items())
         correct.append({"scene": sid, "passed": ok,
                         "values": {k: (m.inside, m.outside) for k, m in values.items()}})
         for name in ref.variants():
-            image = gl_image(gl, renderer, scene, name)
+            image = gl_image(gl, renderer, scene, name, shift)
             diagnosis = diagnose(ref, image)
             named = diagnosis.closest
             cases.append({"scene": sid, "mistake": name, "named": named[0] if named else None,

@@ -292,3 +292,20 @@ def test_distance_to_the_body_is_exact_on_known_points():
     # nearer than the base and the cap (0.5 each).
     side = (1 - 0.5 / 2 - 0.6) * math.cos(math.atan(0.5))
     assert d[3] == pytest.approx(side, abs=1e-9)
+
+
+def test_warmup_draws_every_kernel_key_interpolation_mode_and_term_view():
+    """What `shadelab warmup` draws covers the scene schema's every choice: each kernel
+    key (shading.models.KERNEL_KEYS) under each interpolation, each mode, each term view."""
+    from shadelab.grade.warmup import warmup_scenes
+    from shadelab.pipeline.frame import INTERPOLATIONS, MODES
+    from shadelab.scene import SCHEMA
+    from shadelab.shading.models import KERNEL_KEYS, kernel_key
+
+    scenes = warmup_scenes()
+    drawn = {(kernel_key(dict(s.material(), model=s["material.model"])), s["render.shading"])
+             for _, s, buffers in scenes if buffers}
+    assert drawn == {(k, i) for k in KERNEL_KEYS for i in INTERPOLATIONS}
+    assert {s["render.mode"] for _, s, _ in scenes} == set(MODES)
+    assert {s["render.show"] for _, s, _ in scenes} == set(SCHEMA["render.show"].choices)
+    assert any(s["render.ssaa"] > 1 and s["render.srgb"] for _, s, _ in scenes)

@@ -29,13 +29,19 @@ def _check(cases, correct, scenes):
     return right, len(shown)
 
 
-def test_one_scene_of_the_corpus(gl):
+# As OpenGL draws the frame record, and moved by a fraction of a pixel: a renderer with
+# other pixel-centre or raster conventions, whose every edge and shade differs a little.
+SHIFTS = [(0.0, 0.0), (0.3, 0.2)]
+
+
+def test_one_scene_of_the_corpus_drawn_off_by_a_fraction_of_a_pixel(gl):
     scenes = ["blinn-cyan-ortho-behind"]
-    cases, correct = gc.run_corpus(gl, scenes)
+    cases, correct = gc.run_corpus(gl, scenes, shift=SHIFTS[1])
     _check(cases, correct, scenes)
 
 
 @pytest.mark.slow
-def test_the_whole_corpus(gl):
-    cases, correct = gc.run_corpus(gl)
+@pytest.mark.parametrize("shift", SHIFTS)
+def test_the_whole_corpus(gl, shift):
+    cases, correct = gc.run_corpus(gl, shift=shift)
     _check(cases, correct, [sid for sid, _ in gc.SCENES])
