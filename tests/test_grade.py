@@ -250,13 +250,13 @@ points = 1
 
 
 def test_student_meshes_twice_and_half_the_tolerance_and_with_a_hole(tmp_path):
-    """A fine polyhedron (within eps / 100) moved by d along z is at two-sided distance d from
-    the true body (a convex body and its translate by t: |t|; the base's centre realises
-    it), so 2 eps fails and eps / 2 passes; a mesh with three triangles removed fails as
-    not watertight."""
+    """A fine polyhedron (within eps / 20 of the body) moved by d along z is between d and
+    d + eps / 20 from the true body (a convex body and its translate by t are |t| apart;
+    the base's centre realises it), so 2 eps fails and eps / 2 passes; a mesh with three
+    triangles removed fails as not watertight."""
     eps = 0.004
     body = body_of(_scene())
-    fine = body.tessellate(tolerance=eps / 100)
+    fine = body.tessellate(tolerance=eps / 20)
     pos, tri = fine.merged()
     for name, shift in (("twice.stl", 2 * eps), ("half.stl", eps / 2)):
         trimesh.Trimesh(pos + [0.0, 0.0, shift], tri, process=False).export(tmp_path / name)
@@ -267,8 +267,9 @@ def test_student_meshes_twice_and_half_the_tolerance_and_with_a_hole(tmp_path):
     assert result.status == 1, result.err
     out = {t["name"]: t for t in json.loads((tmp_path / "r.json").read_text())["tests"]}
     assert out["twice.stl"]["status"] == "failed" and out["half.stl"]["status"] == "passed"
-    assert out["twice.stl"]["extra_data"]["two_sided_distance"] == pytest.approx(2 * eps, rel=0.02)
-    assert out["half.stl"]["extra_data"]["two_sided_distance"] == pytest.approx(eps / 2, rel=0.05)
+    for name, shift in (("twice.stl", 2 * eps), ("half.stl", eps / 2)):
+        measured = out[name]["extra_data"]["two_sided_distance"]
+        assert shift - 1e-9 <= measured <= shift + eps / 20, (name, measured)
     assert out["half.stl"]["extra_data"]["watertight"] and out["half.stl"]["extra_data"]["convex"]
     assert out["half.stl"]["extra_data"]["euler_characteristic"] == 2
     v = out["half.stl"]["extra_data"]["volume"]

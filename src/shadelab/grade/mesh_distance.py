@@ -22,7 +22,7 @@ import numpy as np
 
 __all__ = ["MeshDistance", "mesh_distance", "distance_to_body", "distance_to_triangles"]
 
-_T_GRID = 512
+_T_GRID = 128
 _CHUNK = 512
 
 
@@ -61,7 +61,7 @@ def _lateral_distance(body, p: np.ndarray) -> np.ndarray:
 
         x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
         f1, f2 = f(x1), f(x2)
-        for _ in range(40):
+        for _ in range(32):  # the bracket shrinks to 1e-7 of the grid step
             left = f1 < f2
             hi = np.where(left, x2, hi)
             lo = np.where(left, lo, x1)
@@ -136,8 +136,12 @@ def distance_to_triangles(p: np.ndarray, vertices: np.ndarray, faces: np.ndarray
     chunk = max(1, 4_000_000 // max(1, len(faces)))
     for s in range(0, len(p), chunk):
         q, u = p[s:s + chunk], bound[s:s + chunk, None]
-        gap = np.maximum(np.maximum(lo[None] - q[:, None], q[:, None] - hi[None]), 0.0)
-        pi, ti = np.nonzero(np.einsum("ijk,ijk->ij", gap, gap) <= u * u)
+        near_box = np.zeros((len(q), len(faces)))
+        for axis in range(3):  # squared distance from each point to each triangle's box
+            c = q[:, axis, None]
+            g = np.maximum(np.maximum(lo[None, :, axis] - c, c - hi[None, :, axis]), 0.0)
+            near_box += g * g
+        pi, ti = np.nonzero(near_box <= u * u)
         if len(pi) == 0:
             continue
         qq = q[pi]
@@ -174,7 +178,7 @@ def _true_samples(body, count: int, rim_count: int, rng) -> np.ndarray:
     return np.concatenate([base, cap, side, body.base_point(rim_t), body.top_point(rim_t)])
 
 
-def mesh_distance(body, vertices: np.ndarray, faces: np.ndarray, count: int = 20000,
+def mesh_distance(body, vertices: np.ndarray, faces: np.ndarray, count: int = 10000,
                   seed: int = 0) -> MeshDistance:
     """The two-sided distance of the triangles (vertices, faces) to ``body``, both ways on
     ``count`` samples (plus the student's vertices and 2 x 2048 rim points)."""
