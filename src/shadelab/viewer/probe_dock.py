@@ -1,5 +1,5 @@
-"""The probe tool: pin a probe on the body (Alt+click, or click with the toolbar's Probe
-tool on), see every term of that pixel in a dock, kept live as anything changes.
+"""The probe tool: pin a probe on the body (Ctrl+Shift+click, or click with the toolbar's
+Probe tool on), see every term of that pixel in a dock, kept live as anything changes.
 
 The pinned point is kept in model space, so it stays on the body as the body turns: each
 shown frame re-projects it with the frame's matrices and probes the pixel it falls on
@@ -17,7 +17,7 @@ from PySide6.QtWidgets import (QDockWidget, QHeaderView, QLabel, QTableWidget, Q
 
 from ..linalg import window_from_ndc
 from ..probe import format_value
-from .probe_overlay import draw_probe
+from .probe_overlay import draw_probe, draw_ring
 from .probe_worker import ProbeJob, ProbeWorker, model_from_world
 
 __all__ = ["ProbeDock", "ProbeTool", "install_probe"]
@@ -33,7 +33,7 @@ class ProbeDock(QDockWidget):
         self.setObjectName("probe")
         body = QWidget()
         layout = QVBoxLayout(body)
-        self.status = QLabel("Alt+click the body (or use the Probe tool) to pin a probe.")
+        self.status = QLabel("Ctrl+Shift+click the body (or click it with the Probe tool on) to pin a probe.")
         self.status.setWordWrap(True)
         self.table = QTableWidget(0, 2)
         self.table.setHorizontalHeaderLabels(["term", "value"])
@@ -82,7 +82,7 @@ class ProbeTool(QObject):
         self.hidden = False
         self._serial = 0
         self.action = QAction("Probe", window, checkable=True)
-        self.action.setToolTip("Probe tool: click the body to pin a probe (also Alt+click)")
+        self.action.setToolTip("Probe tool: click the body to pin a probe (also Ctrl+Shift+click)")
 
     # ---- pinning ---------------------------------------------------------------------
     def pin_at(self, pos: QPointF) -> None:
@@ -152,10 +152,29 @@ class ProbeTool(QObject):
         self.updated.emit(record)
         self.window.viewport.update()
 
+    def arrows_current(self) -> bool:
+        """Whether the probe on hand was made for the frame on screen (the same matrices).
+        (Not the projection: the light marker widens the live frame's depth range.) During a
+        drag the probe comes back frames late: its arrows then point from where the
+        body was, so they are left out until it catches up, and the ring alone follows."""
+        shown = self.window.last_frame
+        return (shown is not None and self.frame is not None
+                and np.array_equal(shown.world_from_model, self.frame.world_from_model)
+                and np.array_equal(shown.view_from_world, self.frame.view_from_world)
+                and np.array_equal(shown.light.position, self.frame.light.position))
+
     def paint(self, painter, viewport) -> None:
-        """The viewport's overlay hook: the ring and arrows of the pinned probe."""
-        if self.record is not None and self.record.get("hit") and self.frame is not None and self.p_model is not None:
+        """The viewport's overlay hook: the ring and arrows of the pinned probe, or, while
+        the probe is behind the frame on screen, the ring at the pinned point as that frame
+        projects it."""
+        if self.record is None or not self.record.get("hit") or self.frame is None or self.p_model is None:
+            return
+        if self.arrows_current():
             draw_probe(painter, self.frame, self.record, viewport.width(), viewport.height(), self.hidden)
+            return
+        shown = self.window.last_frame
+        p_world = (shown.world_from_model @ np.array([*self.p_model, 1.0]))[:3]
+        draw_ring(painter, shown, p_world, viewport.width(), viewport.height())
 
     def stop(self) -> None:
         self.worker.stop()
