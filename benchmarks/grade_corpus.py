@@ -32,6 +32,10 @@ def _block(cases, correct, shift) -> list[str]:
     lines = [f"## OpenGL {title}", "",
              f"- correct OpenGL renders passing every metric (ꟻLIP 0.05, CIEDE2000 2, share beyond 8 levels 1%, "
              f"RMS 4): **{sum(c['passed'] for c in correct)} of {len(correct)}**",
+             *[f"  - {c['scene']} fails: " + ", ".join(f"{k} {a:.4g} inside, {b:.4g} outside"
+                                                       for k, (a, b) in c["values"].items()
+                                                       if max(a, b) > gc.THRESHOLDS[k]) for c in correct
+               if not c["passed"]],
              f"- mistakes applied: {len(cases)}; shown (their render fails some metric): {len(shown)}; "
              f"top-1 named right: **{len(right)} of {len(shown)} ({len(right) / max(1, len(shown)):.1%})**",
              f"- renders of a mistake that the scene does not show (they pass, so nothing is diagnosed): "

@@ -10,15 +10,12 @@ sRGB missing is a mistake there), and drawn per pixel.
 from __future__ import annotations
 
 import json
-import math
-from types import SimpleNamespace
 
 import numpy as np
 
 from gl_reference import MISTAKE_FLAGS, from_record, srgb_encode
 
 from shadelab import Scene
-from shadelab.linalg import orthographic, perspective, translate
 from shadelab.pipeline.frame_record import frame_record
 
 SIZE = {"render.width": 200, "render.height": 150}
@@ -63,72 +60,21 @@ def scene_of(changes: dict) -> Scene:
     return scene.updated(_BASE)
 
 
-# ---- the other side of the cut, built here from the cone's formulas ---------------------
-def apex_piece_independent(scene: Scene, angles: np.ndarray):
-    """The piece of the cone on the apex's side of the cut, from the body's formulas alone:
-    T(t) = P + mu (B(t) - P), mu = g(P) / (g(P) - g(B)); side normals (cos t / a, sin t / b,
-    1 / h) normalised, the apex's normal zero (interpolation along the generatrices), the
-    cut face's outward normal pointing away from the apex. Triangles counter-clockwise
-    from outside."""
-    a, b, h = scene["body.a"], scene["body.b"], scene["body.height"]
-    A, B, C, D = scene["body.plane"]
-    t = np.asarray(angles, float)
-    base = np.stack([a * np.cos(t), b * np.sin(t), np.zeros_like(t)], axis=1)
-    apex = np.array([0.0, 0.0, h])
-    g = lambda x: x @ np.array([A, B, C]) + D  # noqa: E731
-    mu = g(apex) / (g(apex) - g(base))
-    top = apex + mu[:, None] * (base - apex)
-    side_n = np.stack([np.cos(t) / a, np.sin(t) / b, np.full_like(t, 1.0 / h)], axis=1)
-    side_n /= np.linalg.norm(side_n, axis=1, keepdims=True)
-    plane_n = np.array([A, B, C]) / np.linalg.norm([A, B, C])
-    cap_n = plane_n if np.dot(plane_n, top.mean(axis=0) - apex) > 0 else -plane_n  # away from the apex
-    n = len(t)
-    positions = np.concatenate([top, top, np.repeat(apex[None], n, axis=0)])
-    normals = np.concatenate([np.repeat(cap_n[None], n, axis=0), side_n, np.zeros((n, 3))])
-    tris, owner = [], []
-    for i in range(1, n - 1):
-        tris.append((0, i, i + 1))
-        owner.append(0)
-    for i in range(n):
-        tris.append((2 * n + i, n + i, n + (i + 1) % n))
-        owner.append(1 + i)
-    tris = np.array(tris)
-    p = positions[tris]
-    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    outward = np.where(np.array(owner)[:, None] == 0, cap_n, p.mean(axis=1) - p.mean(axis=(0, 1)))
-    flip = np.einsum("ij,ij->i", cross, outward) < 0
-    tris[flip] = tris[flip][:, ::-1]
-    polygons = [list(range(n))] + [list(tri) for tri in tris[n - 2:]]
-    return SimpleNamespace(positions=positions, normals=normals, triangles=tris, polygons=polygons,
-                           triangle_polygon=np.array(owner))
-
-
-def _recentred(frame, record: dict, scene: Scene, body_centre: np.ndarray, mesh) -> None:
-    """The frame turned about ``mesh``'s bounding-box centre (what shadelab does for any
-    mesh drawn in place of the body), with a depth range wide enough for it."""
-    placed = frame.world_from_model @ translate(body_centre)
-    centre = 0.5 * (mesh.positions.min(axis=0) + mesh.positions.max(axis=0))
-    frame.world_from_model = placed @ translate(-centre)
-    cam = record["camera"]
-    d = cam["distance"]
-    near, far = d * 0.05, d * 4.0
-    aspect = record["width"] / record["height"]
-    if cam["projection"] == "perspective":
-        proj = perspective(cam["fov"], aspect, near, far)
-    else:
-        half_h = d * math.tan(math.radians(cam["fov"]) / 2.0)
-        proj = orthographic(-half_h * aspect, half_h * aspect, -half_h, half_h, near, far)
-    frame.clip_from_world = proj @ frame.view_from_world
-
-
 def gl_image(gl, renderer, scene: Scene, mistake: str | None, shift=(0.0, 0.0)) -> np.ndarray:
     """The scene drawn by OpenGL from shadelab's frame record, with ``mistake`` made (None:
     correctly); ``shift``: the whole picture moved by (dx, dy) pixels (right, down), as a
     renderer with other pixel-centre or raster conventions would draw it."""
+    # The two mistakes of geometry draw another body: its polyhedron is shadelab's
+    # tessellation of the changed scene (what is drawn), the drawing OpenGL's.
     if mistake == "tessellation_too_coarse":
         renderer.render(scene)
         n = renderer.mesh.segments
         renderer.render(scene.updated({"tessellation.segments": max(3, n // 4)}))
+    elif mistake == "other_side_kept":
+        a, b, c, d = scene["body.plane"]  # the cone on the apex's side of the plane
+        side = 1.0 if c * scene["body.height"] + d > 0 else -1.0
+        renderer.render(scene.updated({"body.kind": "cone", "body.planes": [[-side * a, -side * b, -side * c,
+                                                                               -side * d]]}))
     else:
         renderer.render(scene)
     record = json.loads(json.dumps(frame_record(renderer.frame)))
@@ -156,12 +102,7 @@ def gl_image(gl, renderer, scene: Scene, mistake: str | None, shift=(0.0, 0.0)) 
         options["srgb_count"] = int(srgb) + 1
     elif mistake == "back_faces_drawn":
         options["front_face"] = "cw"
-    elif mistake == "other_side_kept":
-        from shadelab.solid import body_of
-
-        mesh = apex_piece_independent(scene, renderer.mesh.angles)
-        _recentred(frame, record, scene, body_of(scene).centre(), mesh)
-    elif mistake not in (None, "tessellation_too_coarse"):
+    elif mistake not in (None, "tessellation_too_coarse", "other_side_kept"):
         raise KeyError(mistake)
     if shift != (0.0, 0.0):
         ndc = np.eye(4)

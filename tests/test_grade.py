@@ -277,22 +277,22 @@ def test_student_meshes_twice_and_half_the_tolerance_and_with_a_hole(tmp_path):
     assert out["hole.ply"]["status"] == "failed" and "not watertight" in out["hole.ply"]["output"]
 
 
-def test_distance_to_the_body_is_exact_on_known_points():
-    """Closed forms: below the base's interior, |z|; beyond the base rim along the radius
-    in z = 0, the radial gap to the ellipse's vertex (the rim's closest point there, on
-    the axis of a circle-like cone); on the apex's side of the cut along the axis, the
-    distance to the cut plane."""
+def test_distance_to_the_body_agrees_with_closed_forms():
+    """Within the stand-in polyhedron's 1e-5: below the base's interior, |z|; beyond the
+    base rim along the radius in z = 0, the gap to the rim; on the apex's side of the cut
+    along the axis, the distance to the cut plane; inside near the side, the distance to
+    the cone's generatrix."""
     body = body_of(Scene.default().updated({"body.a": 1.0, "body.b": 1.0, "body.plane": [0.0, 0.0, 1.0, -1.0]}))
     p = np.array([[0.1, 0.2, -0.3], [1.5, 0.0, 0.0], [0.0, 0.0, 1.25], [0.6, 0.0, 0.5]])
     d = distance_to_body(body, p)
     # The circular cone r = 1 - z/2 leans inwards, so (1.5, 0, 0) is nearest the rim point (1, 0, 0).
-    assert d[0] == pytest.approx(0.3, abs=1e-12)
-    assert d[1] == pytest.approx(0.5, abs=1e-9)
-    assert d[2] == pytest.approx(0.25, abs=1e-12)
+    assert d[0] == pytest.approx(0.3, abs=2e-5)
+    assert d[1] == pytest.approx(0.5, abs=2e-5)
+    assert d[2] == pytest.approx(0.25, abs=2e-5)
     # (0.6, 0, 0.5), inside: the side is (r(z) - 0.6) cos(alpha) away, tan(alpha) = 1/2,
     # nearer than the base and the cap (0.5 each).
     side = (1 - 0.5 / 2 - 0.6) * math.cos(math.atan(0.5))
-    assert d[3] == pytest.approx(side, abs=1e-9)
+    assert d[3] == pytest.approx(side, abs=2e-5)
 
 
 def test_warmup_draws_every_kernel_key_interpolation_mode_and_term_view():

@@ -6,8 +6,8 @@ arithmetic is a post-process of the reference's float buffers (Renderer.render_b
 the colour recomputed from the buffers' N, L, V and dot products with the mistake made,
 the specular factor by the renderer's own scalar kernel (analysis/factor.py) where the
 mistake only changes a vector, then encoded by the pipeline's own ``encode_colour``. The
-geometry mistakes (back faces, the other side of the cut) draw another Mesh through the
-public Renderer. Nothing here edits a kernel of the pipeline.
+back faces draw the mesh with its winding reversed through the public Renderer; the
+other side of the cut is a scene change of the body's planes. Nothing here edits a kernel of the pipeline.
 
 Post-processes work on the per-pixel buffers, so they need a reference lit per pixel or
 per polygon (their buffers hold that pixel's or that polygon's N, L, V); under Gouraud
@@ -23,7 +23,7 @@ import numpy as np
 
 from ..pipeline.buffers import encode_colour
 from ..pipeline.tonemap import tone_map_rows
-from .other_side import apex_piece, reversed_winding
+from .winding import reversed_winding
 
 __all__ = ["Mistake", "MISTAKES", "Context", "variants", "mistake_named"]
 
@@ -178,13 +178,23 @@ def _srgb_extra(ctx: Context) -> np.ndarray:
     return encode_colour(colour, mask, plain)
 
 
-def _other_side(ctx: Context) -> np.ndarray:
-    from ..solid import body_of
+def other_side_changes(scene) -> dict | None:
+    """The scene changes that keep the other side of the cut: for the lab's truncated cone
+    the cone on the apex's side of body.plane (body.planes keep A x + B y + C z + D <= 0,
+    so the plane is oriented to hold the apex); for a body with further cuts, the first of
+    body.planes turned round. None where there is no cut to turn."""
+    planes = [list(p) for p in (scene["body.planes"] or ())]
+    if scene["body.kind"] == "truncated_elliptic_cone":
+        a, b, c, d = scene["body.plane"]
+        side = 1.0 if c * scene["body.height"] + d > 0 else -1.0
+        return {"body.kind": "cone", "body.planes": [[-side * a, -side * b, -side * c, -side * d]] + planes}
+    if planes:
+        return {"body.planes": [[-x for x in planes[0]]] + planes[1:]}
+    return None
 
-    r = ctx.renderer
-    body = body_of(ctx.scene)
-    mesh = apex_piece(body, ctx.frame.mesh.mesh)
-    return r.render_frame(r.frame_for(ctx.scene, mesh=mesh)).copy()
+
+def _other_side(ctx: Context) -> np.ndarray:
+    return _rendered(ctx, other_side_changes(ctx.scene))
 
 
 def _back_faces(ctx: Context) -> np.ndarray:
@@ -246,10 +256,10 @@ MISTAKES: tuple[Mistake, ...] = (
     Mistake("normals_flipped", "normals pointing inwards (flipped)", lambda c: _not_gouraud(c), _flipped_normals),
     Mistake("back_faces_drawn", "back faces drawn instead of front faces (the winding rule reversed)",
             lambda c: bool(c.scene["render.cull"]), _back_faces),
-    Mistake("other_side_kept", "the other side of the cut kept (the piece holding the apex)",
-            lambda c: True, _other_side),
+    Mistake("other_side_kept", "the other side of the cut kept (for the lab's cone: the piece holding the apex)",
+            lambda c: other_side_changes(c.scene) is not None, _other_side),
     Mistake("tessellation_too_coarse", "a tessellation too coarse for the tolerance asked (a quarter of the segments)",
-            lambda c: c.frame.mesh.mesh.segments >= 8, _too_coarse),
+            lambda c: c.frame.mesh.mesh.segments >= 8 and c.scene["body.kind"] != "mesh", _too_coarse),
 )
 
 

@@ -181,8 +181,9 @@ def _mesh_test(spec: TestSpec, folder: Path) -> TestResult:
     watertight, convex = bool(unit.is_watertight), bool(unit.is_convex)
     euler = int(unit.euler_number)
     volume = float(mesh.volume) if watertight else float("nan")
-    true_volume = float(body.volume())
-    distance = mesh_distance(body, vertices, faces)
+    exact = body.volume()
+    true_volume = float(exact) if exact is not None else None
+    distance = mesh_distance(body, vertices, faces, spec.tolerance)
     problems = []
     if not watertight:
         problems.append("not watertight (some edge does not join exactly two triangles)")
@@ -190,7 +191,7 @@ def _mesh_test(spec: TestSpec, folder: Path) -> TestResult:
         problems.append("not convex")
     if distance.two_sided > spec.tolerance:
         problems.append(f"two-sided distance {_fmt(distance.two_sided)} > tolerance {_fmt(spec.tolerance)}")
-    rel = abs(volume - true_volume) / true_volume if watertight else None
+    rel = abs(volume - true_volume) / true_volume if watertight and true_volume else None
     if spec.volume_rtol is not None and (rel is None or rel > spec.volume_rtol):
         problems.append("volume not measurable (open mesh)" if rel is None else
                         f"volume off by {rel:.3%} > {spec.volume_rtol:.3%}")
@@ -199,12 +200,14 @@ def _mesh_test(spec: TestSpec, folder: Path) -> TestResult:
              f"Two-sided distance to the true body {_fmt(distance.two_sided)} (model units; tolerance "
              f"{_fmt(spec.tolerance)}): your surface to the true one {_fmt(distance.student_to_true)} at "
              f"{distance.student_points} points, the true surface to yours {_fmt(distance.true_to_student)} at "
-             f"{distance.true_points} points (both rims included); measured densely at these points, so a "
-             f"lower bound short by at most about the spacing {_fmt(distance.spacing)} away from the rims.",
+             f"{distance.true_points} points (every vertex of the body's polyhedron, on its rims, included); "
+             f"measured densely at these points, so a lower bound, short by at most about the spacing "
+             f"{_fmt(distance.spacing)} away from the rims; the true surface stood in for by the body's own "
+             f"polyhedron within {_fmt(distance.fine)} of it.",
              f"Watertight: {'yes' if watertight else 'no'}; convex: {'yes' if convex else 'no'}; Euler "
              f"characteristic V - E + F = {euler} (2 for a closed polyhedron); "
              + (f"volume {_fmt(volume)} against the exact {_fmt(true_volume)} ({rel:+.3%})."
-                if rel is not None else f"volume not defined (open mesh); the exact one is {_fmt(true_volume)}.")]
+                if rel is not None else "volume not compared (an open mesh, or a body without an exact volume).")]
     values = {"two_sided_distance": distance.two_sided, "student_to_true": distance.student_to_true,
               "true_to_student": distance.true_to_student, "tolerance": spec.tolerance, "watertight": watertight,
               "convex": convex, "euler_characteristic": euler, "volume": volume if rel is not None else None,
