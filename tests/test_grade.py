@@ -106,6 +106,13 @@ def test_a_missing_rubric_or_folder_is_status_2(tmp_path):
                                                        visibility="visible"))
     result = run_main("grade", str(rubric), str(tmp_path / "nothing"))
     assert result.status == 2 and "SUBMISSION_DIR" in result.err
+    for flag in ("--json", "--html", "--junit"):  # refused before anything is graded
+        result = run_main("grade", str(rubric), str(tmp_path), flag, str(tmp_path / "no" / "out"))
+        assert_clean(result)
+        assert result.status == 2 and f"{flag} " in result.err and "no such folder" in result.err
+    result = run_main("grade", str(rubric), str(tmp_path), "--json", str(tmp_path / "x"), "--junit",
+                      str(tmp_path / "x"))
+    assert result.status == 2 and "the same file" in result.err
 
 
 # ---- the fair comparison ---------------------------------------------------------------
