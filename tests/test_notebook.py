@@ -97,6 +97,24 @@ def test_ipython_shows_a_loaded_scene_file_as_png_and_html(tmp_path):
     assert [np.array_equal(_decode_png(p), frame) for p in _data_uris(data["text/html"])] == [True]
 
 
+def test_a_refused_frame_shows_one_error_line_and_no_image(monkeypatch):
+    import threading
+
+    from shadelab.notebook import display
+
+    class Refusing:
+        lock = threading.RLock()
+
+        def render(self, scene):
+            raise SceneError("object.scale, camera.distance: this combination gives a frame that <is> not finite")
+
+    monkeypatch.setattr(display, "shared_renderer", Refusing)
+    scene = Scene(SMALL | {"object.scale": 3.5})  # not shown before, so not in the display's cache
+    assert scene._repr_png_() is None
+    assert scene._repr_html_() == ('<pre class="shadelab-error">shadelab: error: object.scale, camera.distance: '
+                                   'this combination gives a frame that &lt;is&gt; not finite</pre>')
+
+
 # ---- the numpy-first API ------------------------------------------------------------------
 def test_replace_joins_table_and_key_with_a_double_underscore():
     scene = Scene(SMALL)

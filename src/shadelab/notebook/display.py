@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import SceneError
 from ..image_io import encode_png
 
 __all__ = ["Shown", "shown", "scene_png", "scene_html", "shared_renderer", "summary_rows", "SNAPSHOT_CLASS"]
@@ -100,9 +101,13 @@ def summary_rows(scene, mesh) -> tuple[tuple[str, str], ...]:
     return (("body", body), ("certificate", certificate), ("model", model))
 
 
-def scene_png(scene) -> bytes:
-    """``Scene._repr_png_``: the rendered frame as PNG bytes."""
-    return shown(scene).png
+def scene_png(scene) -> bytes | None:
+    """``Scene._repr_png_``: the rendered frame as PNG bytes (None, so that IPython
+    shows the HTML's one error line, for a scene whose frame is refused)."""
+    try:
+        return shown(scene).png
+    except SceneError:
+        return None
 
 
 def png_data_uri(png: bytes) -> str:
@@ -121,8 +126,13 @@ def table_html(rows) -> str:
 
 
 def scene_html(scene) -> str:
-    """``Scene._repr_html_``: the PNG as a data URI over the body / certificate / model table."""
-    s = shown(scene)
+    """``Scene._repr_html_``: the PNG as a data URI over the body / certificate / model table;
+    for a scene whose frame is refused, the one line ``shadelab: error: ...`` saying why."""
+    try:
+        s = shown(scene)
+    except SceneError as e:
+        return f'<pre class="shadelab-error">shadelab: error: {html.escape(str(e))}</pre>'
+
     h, w = s.image.shape[:2]
     return (f'<figure class="shadelab-scene" style="margin:0">{image_html(s.png, w, h, "shadelab scene")}'
             f'<figcaption>{table_html(s.rows)}</figcaption></figure>')
