@@ -277,9 +277,11 @@ def probe_html(record: dict) -> str:
     """The probe record as an HTML table (the rows of ``shadelab probe``)."""
     if not record["hit"]:
         return f"<b>pixel {record['pixel']}</b>: off the body"
-    rows = [(k, format_value(v)) for k, v in record.items() if k != "formulas"]
-    rows += [(f"formula {k}", v) for k, v in record.get("formulas", {}).items()]
-    return table_html(rows)
+    values = [(k, format_value(v)) for k, v in record.items() if k != "formulas"]
+    formulas = [(f"formula {k}", v) for k, v in record.get("formulas", {}).items()]
+    half = (len(values) + 1) // 2  # the values in two columns, the formulas under them
+    return (f'<div style="font-size:85%"><div style="display:flex;gap:2em">{table_html(values[:half])}'
+            f'{table_html(values[half:])}</div>{table_html(formulas)}</div>')
 
 
 def show(scene, width: int = 640, height: int = 480) -> View:
