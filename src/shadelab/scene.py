@@ -14,24 +14,28 @@ from types import MappingProxyType
 from typing import Any, Callable, Iterable, Mapping
 
 from .errors import SceneError, quote
+from .geometry.bodies import KINDS as BODY_KINDS, MAX_PLANES, MAX_SIDES, PRESETS as BODY_PRESETS
+from .limits import LENGTH_MAX, LENGTH_MIN, MAX_PROPORTION, fmt as _fmt, proportion_excess
 from .geometry.tessellate import MAX_SEGMENTS
 from .scene_io import parse_assignment, read_scene_file
 from .shading.presets import PRESET_KEYS, PRESETS
 from .values import show as _show, validate as _validate_key
 
-__all__ = ["Scene", "SceneError", "SCHEMA", "LIMITS", "Key", "Limit", "parse_assignment"]
+__all__ = ["Scene", "SceneError", "SCHEMA", "LIMITS", "Key", "Limit", "parse_assignment", "frame_size", "check_tile"]
 
 MAX_SIZE = 16384  # render.width / render.height upper bound, pixels
 MAX_SAMPLES = 1 << 28  # width x height x ssaa^2: 1 GiB of float32 depth, drawn in tiles
-# Every length a scene gives (body sizes, scale, distance, positions) lies within these:
-# world sizes then stay within 1e-60..1e60, so every product a frame needs (areas,
-# volumes, squared distances, depth-range terms: at most fourth powers) is a normal double.
-LENGTH_MIN, LENGTH_MAX = 1e-30, 1e30
-# A body whose largest size is more than this times its smallest is a needle or a sheet:
-# at 1e6 : 1 its thin side is 1/60 pixel when its long side fills a 16384-pixel frame,
-# and near 1e12 : 1 the convexity check of its double-precision vertices fails.
-MAX_PROPORTION = 1e6
+# LENGTH_MIN, LENGTH_MAX, MAX_PROPORTION: see limits.py (the body class checks them too).
 INTENSITY_MAX = 1e30  # light intensities: any larger saturates every pixel just the same
+# Derived limits, so that every valid scene draws finite numbers. The float buffers
+# (pipeline/buffers.py) hold world positions, depths and the lit colour in float32, whose
+# largest number is 3.4e38: the body's world size (object.scale x its largest size) stays
+# within WORLD_MAX (with translations and distances up to 1e30, every world coordinate is
+# then under 3e30), and the lit colour, ka Ia + kd Id + ks Is S with S capped at
+# shading.models.S_MAX = 1e30, within COLOUR_MAX.
+WORLD_MAX = 1e30
+COLOUR_MAX = 1e38
+S_MAX = 1e30  # shading.models.S_MAX (not imported: the scene does not load numba); a test ties them
 
 
 @dataclass(frozen=True)
@@ -64,6 +68,10 @@ class Key:
             return "one of " + ", ".join(f'"{c}"' for c in self.choices)
         if self.kind == "bool":
             return "true or false"
+        if self.kind == "planes":
+            return f"a list of at most {int(self.hi)} planes [A, B, C, D], each of 4 finite numbers"
+        if self.kind == "path":
+            return "a file name (a non-empty string)"
         if self.kind in ("vec3", "plane"):
             n = 4 if self.kind == "plane" else 3
             if self.bound is not None:
@@ -82,10 +90,6 @@ class Key:
         return what + (" " + " and ".join(parts) if parts else "")
 
 
-def _fmt(x: float) -> str:
-    return str(int(x)) if float(x).is_integer() and abs(x) < 1e15 else repr(float(x)).replace("e+", "e")
-
-
 @dataclass(frozen=True)
 class Limit:
     """A rule over several keys, checked wherever a scene is made, like a key's range."""
@@ -96,11 +100,7 @@ class Limit:
 
 
 def _proportions(values: Mapping[str, Any]) -> str | None:
-    sizes = [values[k] for k in ("body.a", "body.b", "body.height")]
-    if max(sizes) <= MAX_PROPORTION * min(sizes):
-        return None
-    return (f"body.a, body.b, body.height = {', '.join(_fmt(x) for x in sizes)}: the largest may be at most "
-            f"{_fmt(MAX_PROPORTION)} times the smallest (a thinner needle or sheet cannot be shown)")
+    return proportion_excess(*(values[k] for k in ("body.a", "body.b", "body.height")))
 
 
 def _samples(values: Mapping[str, Any]) -> str | None:
@@ -111,15 +111,57 @@ def _samples(values: Mapping[str, Any]) -> str | None:
             f"at most {MAX_SAMPLES:,} (2^28) are allowed")
 
 
+def _world_size(values: Mapping[str, Any]) -> str | None:
+    s, size = values["object.scale"], max(values[k] for k in ("body.a", "body.b", "body.height"))
+    if s * size <= WORLD_MAX:
+        return None
+    return (f"object.scale x the body's largest size (body.a, body.b, body.height) = {_fmt(s)} x {_fmt(size)} = "
+            f"{_fmt(s * size)}: at most {_fmt(WORLD_MAX)} (the float buffers hold world lengths in float32)")
+
+
+def _reflectance(values: Mapping[str, Any], leaf: str) -> tuple:
+    """material.<leaf> as the frame will use it: given, else the preset's, else the default."""
+    given = values.get(f"material.{leaf}")
+    if given is not None:
+        return given
+    return tuple(PRESETS.get(values["material.preset"], {}).get(leaf, SCHEMA[f"material.{leaf}"].default))
+
+
+def _lit_colour(values: Mapping[str, Any]) -> str | None:
+    light = {k: values[f"light.{k}"] for k in ("ambient", "diffuse", "specular")}
+    k = {leaf: _reflectance(values, leaf) for leaf in ("ambient", "diffuse", "specular")}
+    for c in range(3):
+        specular = light["specular"][c] * k["specular"][c] * S_MAX
+        total = light["ambient"][c] * k["ambient"][c] + light["diffuse"][c] * k["diffuse"][c] + specular
+        if total > COLOUR_MAX:
+            return (f"light.specular x material.specular x the largest S ({_fmt(S_MAX)}) = "
+                    f"{_fmt(light['specular'][c])} x {_fmt(k['specular'][c])} x {_fmt(S_MAX)} (channel {'RGB'[c]}) "
+                    f"with the ambient and diffuse terms = {total:.3g}: the lit colour may be at most "
+                    f"{_fmt(COLOUR_MAX)} (the colour buffer is float32; any colour over 1 saturates alike)")
+    return None
+
+
 _MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
 
 SCHEMA: dict[str, Key] = {k.name: k for k in [
-    Key("body.kind", "enum", "truncated_elliptic_cone", "the solid", choices=("truncated_elliptic_cone",)),
+    Key("body.preset", "enum", "none", "a lab variant's body; body keys given with it override it",
+        choices=("none",) + tuple(BODY_PRESETS)),
+    Key("body.kind", "enum", "truncated_elliptic_cone", "the solid (docs/bodies.md says what each is)",
+        choices=tuple(BODY_KINDS)),
     Key("body.a", "float", 1.0, "base ellipse semi-axis along x (model units)", lo=LENGTH_MIN, hi=LENGTH_MAX),
     Key("body.b", "float", 0.6, "base ellipse semi-axis along y (model units)", lo=LENGTH_MIN, hi=LENGTH_MAX),
     Key("body.height", "float", 2.0, "apex height above the base plane z = 0", lo=LENGTH_MIN, hi=LENGTH_MAX),
     Key("body.plane", "plane", (0.0, 0.3, 1.0, -1.2),
-        "cutting plane [A, B, C, D] of A*x + B*y + C*z + D = 0; the part holding the base is kept"),
+        "cutting plane [A, B, C, D] of A*x + B*y + C*z + D = 0 of the truncated_elliptic_cone; "
+        "the side without the apex is kept"),
+    Key("body.planes", "planes", (), "further cuts [[A, B, C, D], ...]: each keeps A*x + B*y + C*z + D <= 0 "
+        "(the normal points out of the kept part)", hi=MAX_PLANES),
+    Key("body.angle", "float", 90.0, "sector angle in degrees about the axis (cone_sector, cylinder_sector); "
+        "wider than 180 is not convex", lo=0, lo_open=True, hi=180),
+    Key("body.cut", "float", 0.0, "cutting height z of a segment (spherical_segment, ellipsoid_segment): "
+        "the part below it is kept", lo=-LENGTH_MAX, hi=LENGTH_MAX),
+    Key("body.sides", "int", 6, "sides of the regular base polygon (prism, pyramid)", lo=3, hi=MAX_SIDES),
+    Key("body.file", "path", None, "mesh file for body.kind = \"mesh\" (OBJ, PLY, STL, glTF)", optional=True),
     Key("tessellation.tolerance", "float", 0.002,
         "max distance between the polyhedron and the true surface (model units)",
         lo=0, lo_open=True, optional=True),
@@ -196,6 +238,11 @@ LIMITS: tuple[Limit, ...] = (
           f"the largest of a, b, height <= {_fmt(MAX_PROPORTION)} x the smallest", _proportions),
     Limit(("render.width", "render.height", "render.ssaa"),
           f"width x height x ssaa^2 <= {MAX_SAMPLES} (2^28) samples", _samples),
+    Limit(("object.scale", "body.a", "body.b", "body.height"),
+          f"scale x the largest of a, b, height <= {_fmt(WORLD_MAX)}", _world_size),
+    Limit(("light.ambient", "light.diffuse", "light.specular", "material.ambient", "material.diffuse",
+           "material.specular"),
+          f"per channel, Ia ka + Id kd + Is ks x {_fmt(S_MAX)} (the largest S) <= {_fmt(COLOUR_MAX)}", _lit_colour),
 )
 
 
@@ -231,9 +278,14 @@ def _checked(flat: Mapping[Any, Any], check_body: bool) -> dict[str, Any]:
         key = SCHEMA.get(name) if isinstance(name, str) else None
         if key is None:
             raise _unknown(name)
-        if value is None:
+        if value is None:  # None removes an optional key; the others cannot be removed
+            if not key.optional:
+                raise SceneError(f"{name} cannot be removed (None): it is not optional; "
+                                 f"give {key.allowed()}")
             continue
         values[name] = _validate_key(key, value)
+    for name, value in BODY_PRESETS.get(values.get("body.preset", "none"), {}).items():
+        values.setdefault(name, value)
     for name, key in SCHEMA.items():
         if not key.optional:
             values.setdefault(name, key.default)
@@ -252,6 +304,8 @@ def _check_body(values: Mapping[str, Any]) -> None:
     from .solid import body_of  # geometry never imports scene
 
     body = body_of(values)
+    if values.get("body.kind") == "mesh":
+        return
     tol = values.get("tessellation.tolerance")
     if tol is not None:
         body.check_tolerance(tol)
@@ -341,7 +395,7 @@ class Scene:
         for name, key in SCHEMA.items():
             v = self[name]
             if v is not None:
-                out[key.section][key.leaf] = list(v) if isinstance(v, tuple) else v
+                out[key.section][key.leaf] = _plain(v)
         return out
 
     def body_key(self) -> tuple:
@@ -374,6 +428,10 @@ class Scene:
             flat.pop("tessellation.segments", None)
         if "tessellation.segments" in changes:
             flat.pop("tessellation.tolerance", None)
+        if "body.preset" in changes:  # the preset's body, with only the body keys given beside it
+            for name in list(flat):
+                if isinstance(name, str) and name.startswith("body.") and name not in changes:
+                    flat.pop(name)
         if "material.preset" in changes:
             for leaf in PRESET_KEYS:
                 flat.pop(f"material.{leaf}", None)
@@ -434,7 +492,7 @@ class Scene:
                     table.add(tomlkit.comment(f"{key.leaf} = {_toml_value(shown)}  # {key.doc}; "
                                               f"{key.allowed()} ({note})"))
                     continue
-                item = tomlkit.item(list(v) if isinstance(v, tuple) else v)
+                item = tomlkit.item(_plain(v))
                 item.comment(f"{key.doc}; {key.allowed()}")
                 table.add(key.leaf, item)
             for limit in LIMITS:
@@ -444,12 +502,61 @@ class Scene:
         return tomlkit.dumps(doc)
 
 
+def _plain(v: Any) -> Any:
+    """Tuples (nested too) as lists, as TOML and JSON write them."""
+    return [_plain(x) for x in v] if isinstance(v, (tuple, list)) else v
+
+
 def _toml_value(v: Any) -> str:
     import tomlkit
 
-    return tomlkit.item(list(v) if isinstance(v, tuple) else v).as_string()
+    return tomlkit.item(_plain(v)).as_string()
+
+
+def frame_size(scene: "Scene", width: Any = None, height: Any = None) -> tuple[int, int]:
+    """(width, height) of a frame of ``scene`` drawn at the size given (the scene's where
+    None), checked as the scene's keys are: the library's Renderer.render(scene, width=2**31)
+    is refused like ``--set render.width=2147483648``, never run until killed."""
+    values = {"render.width": scene["render.width"] if width is None else width,
+              "render.height": scene["render.height"] if height is None else height,
+              "render.ssaa": scene["render.ssaa"]}
+    checked = {name: _validate_key(SCHEMA[name], v) for name, v in values.items()}
+    why = _samples(checked)
+    if why:
+        raise SceneError(why)
+    return checked["render.width"], checked["render.height"]
+
+
+def check_tile(tile: Any, width: int, height: int) -> tuple[int, int, int, int]:
+    """``tile = (x0, y0, x1, y1)`` as integers with 0 <= x0 < x1 <= width and 0 <= y0 < y1 <= height."""
+    import numbers
+
+    ok = isinstance(tile, (list, tuple)) and len(tile) == 4 and all(
+        isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in tile)
+    if ok:
+        x0, y0, x1, y1 = (int(v) for v in tile)
+        ok = 0 <= x0 < x1 <= width and 0 <= y0 < y1 <= height
+    if not ok:
+        raise SceneError(f"tile = {_show(tile)}: must be (x0, y0, x1, y1), integers with 0 <= x0 < x1 <= {width} "
+                         f"and 0 <= y0 < y1 <= {height} (at least one pixel)")
+    return x0, y0, x1, y1
+
+
+# Keys that exclude each other: setting one drops the others (a later --set wins).
+EXCLUSIVE = (("tessellation.tolerance", "tessellation.segments"),)
 
 
 def apply_assignments(scene: Scene, assignments: Iterable[str]) -> Scene:
-    changes = dict(parse_assignment(a) for a in assignments)
+    """``--set`` assignments in order: a later one replaces an earlier one of the same key
+    or of a key it excludes (``tolerance`` then ``segments``: segments), as the viewer's
+    "by" choice does."""
+    changes: dict[str, Any] = {}
+    for text in assignments:
+        name, value = parse_assignment(text)
+        for group in EXCLUSIVE:
+            if name in group:
+                for other in group:
+                    changes.pop(other, None)
+        changes.pop(name, None)  # re-inserted last, so the order of changes is the order given
+        changes[name] = value
     return scene.updated(changes) if changes else scene
