@@ -85,6 +85,20 @@ def test_repr_html_holds_the_same_png_and_the_certificate_of_the_body():
     assert rows["model"].startswith("phong (shininess 51.2)")  # gold's shininess
 
 
+@pytest.mark.parametrize("preset, words", [("sphere", "ellipsoid: a = 1, b = 1, height = 2"),
+                                          ("truncated_pyramid", "5-sided pyramid: a = 1, b = 1, height = 2, "
+                                                                "1 cutting plane")])
+def test_the_table_describes_the_other_bodies_and_their_certificates(preset, words):
+    from shadelab.solid import body_of, mesh_of
+
+    scene = Scene(SMALL | {"body.preset": preset})
+    rows = dict(re.findall(r"<th[^>]*>(\w+)</th><td[^>]*>(.*?)</td>", scene._repr_html_()))
+    mesh = mesh_of(scene, body_of(scene))
+    assert rows["body"] == words
+    assert rows["certificate"] == (f"max deviation ≤ {mesh.max_deviation:.6g} (certified; asked: tolerance 0.002); "
+                                   f"{len(mesh.polygon_offsets) - 1} polygons, {len(mesh.triangles)} triangles")
+
+
 def test_ipython_shows_a_loaded_scene_file_as_png_and_html(tmp_path):
     from IPython.core.formatters import DisplayFormatter
 

@@ -80,16 +80,33 @@ def _num(x: float) -> str:
     return f"{x:.6g}"
 
 
+# The body kinds whose size keys are not all of a, b, height (geometry/bodies.py's KINDS).
+_SIZES_OF_KIND = {"spherical_segment": ("a",), "polyhedron": (), "mesh": ()}
+
+
 def summary_rows(scene, mesh) -> tuple[tuple[str, str], ...]:
     """(label, text) rows: the body, the certificate of its polyhedron, the model."""
-    plane = ", ".join(_num(c) for c in scene["body.plane"])
-    body = (f"truncated elliptic cone: a = {_num(scene['body.a'])}, b = {_num(scene['body.b'])}, "
-            f"height = {_num(scene['body.height'])}, cut by [{plane}]")
-    tol = scene["tessellation.tolerance"]
-    asked = f"tolerance {_num(tol)}" if tol is not None else f"{scene['tessellation.segments']} uniform segments"
-    certificate = (f"max deviation ≤ {_num(mesh.max_deviation)} (certified; asked: {asked}); "
-                   f"{mesh.segments} segments, {len(mesh.polygon_offsets) - 1} polygons, "
-                   f"{len(mesh.triangles)} triangles")
+    kind = scene["body.kind"]
+    if kind == "mesh":
+        body = f"mesh file {scene['body.file']}, drawn as it is"
+    else:
+        words = getattr(mesh.body, "words", kind.replace("_", " "))
+        sizes = ", ".join(f"{k} = {_num(scene['body.' + k])}" for k in _SIZES_OF_KIND.get(kind, ("a", "b", "height")))
+        body = words + (f": {sizes}" if sizes else "")
+        if kind == "truncated_elliptic_cone":
+            body += ", cut by [" + ", ".join(_num(c) for c in scene["body.plane"]) + "]"
+        planes = scene["body.planes"] or ()
+        if planes:
+            body += f", {len(planes)} cutting plane{'s' if len(planes) > 1 else ''}"
+    counts = f"{len(mesh.polygon_offsets) - 1} polygons, {len(mesh.triangles)} triangles"
+    if mesh.segments:  # the rim segments of a body of revolution's polyhedron
+        counts = f"{mesh.segments} segments, {counts}"
+    if mesh.max_deviation is None:
+        certificate = f"none: a mesh file is drawn as it is; {counts}"
+    else:
+        tol = scene["tessellation.tolerance"]
+        asked = f"tolerance {_num(tol)}" if tol is not None else f"{scene['tessellation.segments']} segments"
+        certificate = f"max deviation ≤ {_num(mesh.max_deviation)} (certified; asked: {asked}); {counts}"
     material = scene.material()
     model = material["model"]
     if model == "cook_torrance":
