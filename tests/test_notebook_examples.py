@@ -78,7 +78,7 @@ def test_the_html_export_holds_a_png_for_every_scene_shown(early, name):
     shown = [o for o in _outputs(early["executed"][name])
              if o["output_type"] in ("execute_result", "display_data")
              and _text(o["data"].get("text/plain", "")).startswith("Scene(")]
-    assert len(shown) >= (10 if name == "lab_walkthrough.ipynb" else 5)
+    assert len(shown) >= (11 if name == "lab_walkthrough.ipynb" else 5)
     figures = _FIGURE.findall(early["html"][name])
     assert len(figures) == len(shown)
     for figure in figures:
