@@ -223,6 +223,10 @@ class View(widgets.HBox):
         return self.record
 
     # ---- display: the live widget, and its last frame for exported notebooks --------------
+    def __repr__(self) -> str:
+        # The widget's text/plain, which an exported page shows where no widget state was saved.
+        return f"shadelab view, {self.width}×{self.height}"
+
     def snapshot_html(self) -> str:
         """The last frame as an HTML image (a PNG data URI). Hidden where the widget is
         live; shown on the page ``jupyter nbconvert --to html`` makes (its template's
