@@ -58,7 +58,7 @@ def _text(value) -> str:
     return "".join(value) if isinstance(value, list) else value
 
 
-pytestmark = pytest.mark.early(job=_run_and_export)
+pytestmark = [pytest.mark.slow, pytest.mark.early(job=_run_and_export)]  # about a minute of subprocesses
 
 
 def test_there_are_the_two_example_notebooks():
