@@ -83,7 +83,9 @@ class View(widgets.HBox):
         self.status = widgets.HTML()
         self.probe_table = widgets.HTML("<i>click the body to probe a pixel</i>")
         left = widgets.VBox([self.canvas, self.canvas._output_context, self.status, self.probe_table])
-        super().__init__([left, widgets.VBox(list(self.controls.values()))])
+        # The controls beside the frame, or under it where the notebook is narrower.
+        super().__init__([left, widgets.VBox(list(self.controls.values()))],
+                         layout=widgets.Layout(flex_flow="row wrap"))
         self._sync_controls()
         self.frame()  # the first frame now, so that the view shows (and exports) an image at once
 
