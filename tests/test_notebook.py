@@ -309,3 +309,11 @@ def test_a_probe_outside_the_views_frame_is_refused_not_wrapped_round(view):
     with pytest.raises(SceneError, match=r"^y = 120: must be an integer >= 0 and < 120$"):
         view.probe(0, np.int64(120))
     assert view.record is None
+
+
+def test_a_click_on_a_frame_shown_smaller_probes_the_frame_pixel_under_it(view):
+    # The browser showed the 160 x 120 frame at half size (jupyter_rfb's resize event says so).
+    view.handle_event({"type": "resize", "width": 80.0, "height": 60.0, "pixel_ratio": 1.0})
+    view.handle_event({"type": "pointer_down", "x": 40.0, "y": 30.0, "button": 1, "modifiers": ()})
+    view.handle_event({"type": "pointer_up", "x": 40.0, "y": 30.0, "button": 1, "modifiers": ()})
+    assert view.record["pixel"] == [80, 60]
