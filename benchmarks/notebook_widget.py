@@ -8,9 +8,10 @@ Each frame is what the view does for one event in a live notebook: the event goe
 changes, then jupyter_rfb's ``get_frame`` (``View.frame``: the scene rendered at 640x480
 with the light's marker), then the JPEG that jupyter_rfb sends while the frame changes
 (its own ``array2compressed`` at the widget's quality). Sending over the websocket and the
-browser's decoding are not in it. "CPU ms a frame" is the process's CPU time (all its
-threads) per frame, which the rest of the machine's load changes far less than the wall
-clock. Rows are measured side by side: every round runs one
+browser's decoding are not in it. The first two rows are the reference: ``Renderer.render``
+alone at 640x480, no view, no marker, no JPEG, in the same blocks, on one numba thread (the
+view's default) and on numba's default (every core); the last row is the view on every core. "CPU ms a frame" is the process's CPU time
+(all its threads) per frame. Rows are measured side by side: every round runs one
 block of ``--frames`` frames of each row, in turn; a row's figure is the median of its
 blocks' frame rates, with their range. The table is written into docs/notebook.md.
 """
@@ -69,14 +70,26 @@ def _light_slider(view, frames: int):
         yield lambda k=k: setattr(slider, "value", round(1.5 * math.sin(0.2 * k), 2))
 
 
-ROWS = [  # (label, scene changes, the gesture)
-    ("drag, Cook-Torrance", {"material.model": "cook_torrance"}, _drag),
-    ("drag, Blinn-Phong", {"material.model": "blinn_phong"}, _drag),
-    ("drag, Phong", {"material.model": "phong"}, _drag),
-    ("drag, Lambert", {"material.model": "lambert"}, _drag),
-    ("drag, Cook-Torrance, Gouraud", {"material.model": "cook_torrance", "render.shading": "gouraud"}, _drag),
-    ("wheel zoom, Cook-Torrance", {"material.model": "cook_torrance"}, _wheel),
-    ("light slider, Cook-Torrance", {"material.model": "cook_torrance"}, _light_slider),
+def _bare(view, frames: int):
+    """No view at all: the scene turned by a degree a frame and given to Renderer.render at
+    640x480 (no light marker, no JPEG), the reference the other rows are read against."""
+    for k in range(frames):
+        yield lambda k=k: setattr(view, "bare_scene", view.scene.updated({"object.rotation": (-60.0 + k, 0.0, 20.0)}))
+
+
+CT = {"material.model": "cook_torrance"}
+ALL_CORES = None  # numba's default thread count (every core)
+ROWS = [  # (label, scene changes, the gesture, the view's numba threads: 1 is show()'s default)
+    ("Renderer.render alone, 1 thread (reference)", CT, _bare, 1),
+    ("Renderer.render alone, numba's default threads", CT, _bare, ALL_CORES),
+    ("drag, Cook-Torrance", CT, _drag, 1),
+    ("drag, Blinn-Phong", {"material.model": "blinn_phong"}, _drag, 1),
+    ("drag, Phong", {"material.model": "phong"}, _drag, 1),
+    ("drag, Lambert", {"material.model": "lambert"}, _drag, 1),
+    ("drag, Cook-Torrance, Gouraud", {"material.model": "cook_torrance", "render.shading": "gouraud"}, _drag, 1),
+    ("wheel zoom, Cook-Torrance", CT, _wheel, 1),
+    ("light slider, Cook-Torrance", CT, _light_slider, 1),
+    ("drag, Cook-Torrance, `show(threads=None)`: numba's default threads", CT, _drag, ALL_CORES),
 ]
 
 
@@ -91,11 +104,17 @@ def block(view, gesture, frames: int) -> dict:
         t0 = time.perf_counter()
         send()
         t1 = time.perf_counter()
-        frame = view.canvas.get_frame()
-        t2 = time.perf_counter()
-        mimetype, data = array2compressed(frame, view.canvas.quality)
-        t3 = time.perf_counter()
-        assert mimetype == "image/jpeg" and frame.shape == (HEIGHT, WIDTH, 3) and len(data) > 1000
+        if gesture is _bare:
+            with view._numba_threads():
+                frame = view.renderer.render(view.bare_scene, WIDTH, HEIGHT)
+            t3 = t2 = time.perf_counter()
+        else:
+            frame = view.canvas.get_frame()
+            t2 = time.perf_counter()
+            mimetype, data = array2compressed(frame, view.canvas.quality)
+            t3 = time.perf_counter()
+            assert mimetype == "image/jpeg" and len(data) > 1000
+        assert frame.shape == (HEIGHT, WIDTH, 3)
         event_s, render_s, encode_s, n = event_s + t1 - t0, render_s + t2 - t1, encode_s + t3 - t2, n + 1
     total, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     # CPU time of the whole process (every thread) a frame: what the frame costs whatever
@@ -109,13 +128,13 @@ def run(rounds: int, frames: int) -> dict:
     from shadelab.notebook.view import View
 
     base = Scene.default()
-    views = [View(base.updated(changes), WIDTH, HEIGHT) for _, changes, _ in ROWS]
-    for view, (_, _, gesture) in zip(views, ROWS):  # compile (or load) every kernel before timing
+    views = [View(base.updated(changes), WIDTH, HEIGHT, threads) for _, changes, _, threads in ROWS]
+    for view, (_, _, gesture, _) in zip(views, ROWS):  # compile (or load) every kernel before timing
         block(view, gesture, 5)
-    results = {label: [] for label, _, _ in ROWS}
+    results = {label: [] for label, _, _, _ in ROWS}
     load = [os.getloadavg()[0]]
     for r in range(rounds):
-        for view, (label, _, gesture) in zip(views, ROWS):
+        for view, (label, _, gesture, _) in zip(views, ROWS):
             results[label].append(block(view, gesture, frames))
         load.append(os.getloadavg()[0])
         print(f"round {r + 1} of {rounds} done (load average {load[-1]:.1f})", flush=True)

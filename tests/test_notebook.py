@@ -317,3 +317,17 @@ def test_a_click_on_a_frame_shown_smaller_probes_the_frame_pixel_under_it(view):
     view.handle_event({"type": "pointer_down", "x": 40.0, "y": 30.0, "button": 1, "modifiers": ()})
     view.handle_event({"type": "pointer_up", "x": 40.0, "y": 30.0, "button": 1, "modifiers": ()})
     assert view.record["pixel"] == [80, 60]
+
+
+def test_a_view_on_one_numba_thread_draws_the_same_frame_and_leaves_the_setting_alone():
+    import numba
+
+    import shadelab
+
+    before = numba.get_num_threads()
+    view = shadelab.show(Scene(SMALL), 160, 120, threads=1)
+    _drag(view, [(80.0, 60.0), (95.0, 70.0)])
+    assert numba.get_num_threads() == before
+    assert np.array_equal(view.frame(), Renderer().render(view.scene, 160, 120, light_marker=True))
+    with pytest.raises(SceneError, match=r"^threads = 0: must be an integer >= 1"):
+        shadelab.show(Scene(SMALL), 160, 120, threads=0)

@@ -10,11 +10,11 @@ from .pipeline import Renderer  # noqa: E402
 from .scene import Scene  # noqa: E402
 
 
-def show(scene, width: int = 640, height: int = 480):
+def show(scene, width: int = 640, height: int = 480, **options):
     """The interactive view of ``scene`` in a notebook (``shadelab[notebook]``)."""
     from .notebook import show as _show
 
-    return _show(scene, width, height)
+    return _show(scene, width, height, **options)
 
 
 __all__ = ["SceneError", "Scene", "Renderer", "TruncatedEllipticCone", "Mesh", "export_mesh", "MAX_SEGMENTS", "show"]

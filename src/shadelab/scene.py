@@ -463,11 +463,11 @@ class Scene:
 
         return scene_html(self)
 
-    def show(self, width: int = 640, height: int = 480):
-        """The interactive view in a notebook (``shadelab[notebook]``)."""
+    def show(self, width: int = 640, height: int = 480, **options):
+        """The interactive view in a notebook (``shadelab[notebook]``; options: notebook.show's)."""
         from .notebook import show
 
-        return show(self, width, height)
+        return show(self, width, height, **options)
 
     # ---- output ----------------------------------------------------------
     def to_toml(self) -> str:

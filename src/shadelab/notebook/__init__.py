@@ -15,8 +15,10 @@ from .arrays import buffers, probe, render
 __all__ = ["show", "render", "buffers", "probe"]
 
 
-def show(scene, width: int = 640, height: int = 480):
-    """The interactive view of ``scene`` at width x height (an ipywidgets box)."""
+def show(scene, width: int = 640, height: int = 480, threads: int | None = 1):
+    """The interactive view of ``scene`` at width x height (an ipywidgets box); threads:
+    the numba threads its frames use (1 by default: a notebook's server is often busy
+    with other work, where more threads were far slower; None: numba's default, every core)."""
     from .view import show as _show
 
-    return _show(scene, width, height)
+    return _show(scene, width, height, threads)

@@ -22,7 +22,10 @@ import html
 import time
 from collections import deque
 
+import contextlib
+
 import ipywidgets as widgets
+import numba
 import numpy as np
 from IPython.utils.capture import capture_output
 from jupyter_rfb import RemoteFrameBuffer
@@ -61,9 +64,16 @@ class View(widgets.HBox):
     """The scene's interactive view (an ipywidgets box). ``handle_event`` takes
     jupyter_rfb's event dicts, so tests and benchmarks drive it without a browser."""
 
-    def __init__(self, scene, width: int = 640, height: int = 480):
+    def __init__(self, scene, width: int = 640, height: int = 480, threads: int | None = 1):
         self.width = as_index("width", width, 1, MAX_SIZE + 1)
         self.height = as_index("height", height, 1, MAX_SIZE + 1)
+        # numba threads for this view's frames (numba's setting is per calling thread, so
+        # nothing else changes; None: numba's default, every core). 1 by default: on the
+        # 2-core VM with other work keeping its cores busy (load 16), a 640x480 frame took
+        # about 14 ms on one thread and 75-230 ms on two, whose parallel regions wait for
+        # each other's time slices (docs/notebook.md, Frame rate); on idle cores one thread
+        # still draws such a frame in a few milliseconds.
+        self.threads = None if threads is None else as_index("threads", threads, 1, numba.config.NUMBA_NUM_THREADS + 1)
         self.scene = scene
         self.renderer = Renderer()  # its own: the displays' renderer keeps their mesh
         self.gestures = Gestures()
@@ -191,7 +201,8 @@ class View(widgets.HBox):
     def frame(self) -> np.ndarray:
         """The current scene rendered at the view's size (with the light's marker)."""
         t0 = time.perf_counter()
-        image = self.renderer.render(self.scene, self.width, self.height, light_marker=True)
+        with self._numba_threads():
+            image = self.renderer.render(self.scene, self.width, self.height, light_marker=True)
         self.frame_times.append(time.perf_counter() - t0)
         self._stale = False
         self.image = self._mark_probe(image)
@@ -200,6 +211,18 @@ class View(widgets.HBox):
                              f"(mean of the last {len(self.frame_times)}) · drag: turn, right-drag or "
                              f"Shift+drag: roll, wheel: zoom, click: probe</small>")
         return self.image
+
+    @contextlib.contextmanager
+    def _numba_threads(self):
+        if self.threads is None:
+            yield
+            return
+        before = numba.get_num_threads()
+        numba.set_num_threads(self.threads)
+        try:
+            yield
+        finally:
+            numba.set_num_threads(before)
 
     def _mark_probe(self, image: np.ndarray) -> np.ndarray:
         """A small cross at the probed pixel (on a copy: the frame itself stays as drawn)."""
@@ -216,8 +239,9 @@ class View(widgets.HBox):
         """Probe pixel (x, y) of the view's frame; the record is shown and returned."""
         x, y = as_index("x", x, 0, self.width), as_index("y", y, 0, self.height)
         r = self.renderer
-        image = r.render(self.scene.updated({"render.show": "colour"}), self.width, self.height)
-        frame_buffers = r.render_buffers(self.scene, self.width, self.height)
+        with self._numba_threads():
+            image = r.render(self.scene.updated({"render.show": "colour"}), self.width, self.height)
+            frame_buffers = r.render_buffers(self.scene, self.width, self.height)
         self.record = probe_record(frame_buffers, image, r.frame.material, x, y)
         self.probe_table.value = probe_html(self.record)
         self._stale = True  # the frame's probe mark moved
@@ -290,6 +314,6 @@ def probe_html(record: dict) -> str:
             f'{table_html(values[half:])}</div>{table_html(formulas)}</div>')
 
 
-def show(scene, width: int = 640, height: int = 480) -> View:
+def show(scene, width: int = 640, height: int = 480, threads: int | None = 1) -> View:
     """The interactive view of ``scene`` (the last expression of a cell shows it)."""
-    return View(scene, width, height)
+    return View(scene, width, height, threads)
