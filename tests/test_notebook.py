@@ -85,6 +85,20 @@ def test_repr_html_holds_the_same_png_and_the_certificate_of_the_body():
     assert rows["model"].startswith("phong (shininess 51.2)")  # gold's shininess
 
 
+@pytest.mark.parametrize("preset, words", [("sphere", "ellipsoid: a = 1, b = 1, height = 2"),
+                                          ("truncated_pyramid", "5-sided pyramid: a = 1, b = 1, height = 2, "
+                                                                "1 cutting plane")])
+def test_the_table_describes_the_other_bodies_and_their_certificates(preset, words):
+    from shadelab.solid import body_of, mesh_of
+
+    scene = Scene(SMALL | {"body.preset": preset})
+    rows = dict(re.findall(r"<th[^>]*>(\w+)</th><td[^>]*>(.*?)</td>", scene._repr_html_()))
+    mesh = mesh_of(scene, body_of(scene))
+    assert rows["body"] == words
+    assert rows["certificate"] == (f"max deviation ≤ {mesh.max_deviation:.6g} (certified; asked: tolerance 0.002); "
+                                   f"{len(mesh.polygon_offsets) - 1} polygons, {len(mesh.triangles)} triangles")
+
+
 def test_ipython_shows_a_loaded_scene_file_as_png_and_html(tmp_path):
     from IPython.core.formatters import DisplayFormatter
 
@@ -95,6 +109,24 @@ def test_ipython_shows_a_loaded_scene_file_as_png_and_html(tmp_path):
     frame = Renderer().render(scene)
     assert np.array_equal(_decode_png(data["image/png"]), frame)
     assert [np.array_equal(_decode_png(p), frame) for p in _data_uris(data["text/html"])] == [True]
+
+
+def test_a_refused_frame_shows_one_error_line_and_no_image(monkeypatch):
+    import threading
+
+    from shadelab.notebook import display
+
+    class Refusing:
+        lock = threading.RLock()
+
+        def render(self, scene):
+            raise SceneError("object.scale, camera.distance: this combination gives a frame that <is> not finite")
+
+    monkeypatch.setattr(display, "shared_renderer", Refusing)
+    scene = Scene(SMALL | {"object.scale": 3.5})  # not shown before, so not in the display's cache
+    assert scene._repr_png_() is None
+    assert scene._repr_html_() == ('<pre class="shadelab-error">shadelab: error: object.scale, camera.distance: '
+                                   'this combination gives a frame that &lt;is&gt; not finite</pre>')
 
 
 # ---- the numpy-first API ------------------------------------------------------------------
@@ -276,3 +308,25 @@ def test_a_probe_outside_the_views_frame_is_refused_not_wrapped_round(view):
     with pytest.raises(SceneError, match=r"^y = 120: must be an integer >= 0 and < 120$"):
         view.probe(0, np.int64(120))
     assert view.record is None
+
+
+def test_a_click_on_a_frame_shown_smaller_probes_the_frame_pixel_under_it(view):
+    # The browser showed the 160 x 120 frame at half size (jupyter_rfb's resize event says so).
+    view.handle_event({"type": "resize", "width": 80.0, "height": 60.0, "pixel_ratio": 1.0})
+    view.handle_event({"type": "pointer_down", "x": 40.0, "y": 30.0, "button": 1, "modifiers": ()})
+    view.handle_event({"type": "pointer_up", "x": 40.0, "y": 30.0, "button": 1, "modifiers": ()})
+    assert view.record["pixel"] == [80, 60]
+
+
+def test_a_view_on_one_numba_thread_draws_the_same_frame_and_leaves_the_setting_alone():
+    import numba
+
+    import shadelab
+
+    before = numba.get_num_threads()
+    view = shadelab.show(Scene(SMALL), 160, 120, threads=1)
+    _drag(view, [(80.0, 60.0), (95.0, 70.0)])
+    assert numba.get_num_threads() == before
+    assert np.array_equal(view.frame(), Renderer().render(view.scene, 160, 120, light_marker=True))
+    with pytest.raises(SceneError, match=r"^threads = 0: must be an integer >= 1"):
+        shadelab.show(Scene(SMALL), 160, 120, threads=0)
