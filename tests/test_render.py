@@ -127,9 +127,9 @@ def test_pixels_match_analytic_shading_of_the_true_surface(renderer, model):
             elif nl > 0 and model == "blinn_phong":
                 hv = (l + v) / np.linalg.norm(l + v)
                 s = max(0.0, n @ hv) ** 8
-            rgb = (np.multiply(mat["ambient"], scene["light.ambient"])
-                   + np.multiply(mat["diffuse"], scene["light.diffuse"]) * max(0.0, nl)
-                   + np.multiply(mat["specular"], scene["light.specular"]) * s)
+            rgb = (np.multiply(mat.ambient, scene["light.ambient"])
+                   + np.multiply(mat.diffuse, scene["light.diffuse"]) * max(0.0, nl)
+                   + np.multiply(mat.specular, scene["light.specular"]) * s)
             assert np.allclose(image[y, x], np.clip(rgb, 0, 1), atol=2.5 / 255), (x, y)
             checked += 1
     assert checked > 40
@@ -311,12 +311,14 @@ def test_tiled_frames_match_whole_frames(renderer, monkeypatch):
     whole = renderer.render(scene)
     calls = []
     monkeypatch.setattr(rmod, "TILE_SAMPLES", 1000)
-    tiled = Renderer()._render_tiled(renderer.frame_for(scene), lambda d, t: calls.append((d, t)), 64)
+    monkeypatch.setattr(rmod, "TILE_SIDE", 64)
+    tiled = Renderer().render(scene, progress=lambda d, t: calls.append((d, t)))
     assert calls[-1] == (6, 6)
     differ = (np.abs(whole.astype(int) - tiled.astype(int)).max(axis=2) > 2).mean()
     assert differ < 0.002
-    # Cancelling stops early.
-    assert Renderer()._render_tiled(renderer.frame_for(scene), lambda d, t: False, 64) is None
+    # Cancelling stops early: the result says so.
+    result = Renderer().render_frame(renderer.frame_for(scene), rmod.FrameRequest(progress=lambda d, t: False))
+    assert result.cancelled and result.image is None
 
 
 def test_renderer_re_tessellates_only_when_the_body_changes():

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..kernel_cache import sources_stamp
+from ..jit.kernel_cache import sources_stamp
 from .mistakes import Context, variants
 
 __all__ = ["Reference", "ReferenceMaker"]
@@ -31,13 +31,16 @@ class Reference:
         self.image, self.mask = image, mask
         self._variants = known
         self._context = None
+        self.result = None  # the FrameResult with the float buffers (the probe reads it), made with the context
 
     @property
     def context(self) -> Context:
         if self._context is None:
+            from ..pipeline.renderer import FrameRequest
+
             r = self._maker.renderer
-            buffers = r.render_buffers(self.scene)
-            self._context = Context(self.scene, r, r.frame, buffers)
+            self.result = r.render_frame(r.frame_for(self.scene), FrameRequest(buffers=True))
+            self._context = Context(self.scene, r, self.result.frame, self.result.buffers)
         return self._context
 
     @property

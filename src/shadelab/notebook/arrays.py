@@ -1,7 +1,7 @@
 """The numpy-first calls: a scene in, numpy arrays (or a probe record) out.
 
 Thin over ``Renderer``: the image is ``Renderer.render``, the buffers
-``Renderer.render_buffers``, the probe ``probe.probe_record`` on both, exactly as
+``Renderer.render_buffers``, the probe ``probe.probe_pixel`` (one frame), exactly as
 ``shadelab render`` / ``shadelab probe`` make them. Sizes and pixels may be Python or
 numpy integers, 0-d integer arrays included (``operator.index``); anything else is a
 SceneError naming it.
@@ -13,7 +13,7 @@ import operator
 import numpy as np
 
 from ..errors import SceneError
-from ..probe import probe_record
+from ..probe import probe_pixel
 from ..values import show as _show
 from .display import shared_renderer
 
@@ -60,7 +60,5 @@ def probe(scene, x, y, width=None, height=None, renderer=None) -> dict:
     w, h = _size(scene, width, height)
     px, py = as_index("x", x, 0, w), as_index("y", y, 0, h)
     r = renderer or shared_renderer()
-    with r.lock:  # the image, the buffers and the frame's material of one frame
-        image = r.render(scene.updated({"render.show": "colour"}), w, h)
-        frame_buffers = r.render_buffers(scene, w, h)
-        return probe_record(frame_buffers, image, r.frame.material, px, py)
+    with r.lock:
+        return probe_pixel(r, r.frame_for(scene, w, h), px, py)[0]

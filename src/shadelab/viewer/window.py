@@ -6,8 +6,8 @@ import time
 from collections import deque
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Qt, QTimer
-from PySide6.QtWidgets import QApplication, QDockWidget, QLabel, QMainWindow
+from PySide6.QtCore import QEventLoop, QSettings, Qt, QTimer
+from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow
 
 from ..errors import SceneError
 from ..scene import MAX_SAMPLES, Scene
@@ -18,6 +18,7 @@ from .fields import FieldGuard
 from .frame_size import REDUCE_OVER, FrameSizer
 from .interaction import View, framing_scale, scale_limits
 from .kernel_uses import describe, uses_of
+from .body_chooser import install_body_chooser
 from .panel import Panel
 from .plots_dock import PlotsDock
 from .probe_dock import install_probe
@@ -45,9 +46,9 @@ _WAIT_NOTICE_MS = 150
 # whose full-size frames fall behind the budget), a coarser tessellation of the same body is
 # drawn while moving; the full mesh returns at rest.
 COARSE_ABOVE = 50_000  # triangles
-COARSE_SEGMENTS = 4096  # about 16k triangles for the cone
-_RATE_WINDOW_S = 1.0
-_PANEL_WIDTH = 340  # pixels: two number boxes a row show "X -123.457" whole  # the frame rate shown: frames put on screen over the last second of a gesture
+COARSE_SEGMENTS = 1024  # about 4k triangles for the cone: under 0.01 px of silhouette error at 1000 px radius
+_RATE_WINDOW_S = 1.0  # the frame rate shown: frames put on screen over the last second of a gesture
+_PANEL_WIDTH = 340  # pixels: the parameters dock's width to start with
 
 
 def settings() -> QSettings:
@@ -124,7 +125,11 @@ class MainWindow(QMainWindow):
         self.menus = Actions(self)
         self.docs.refresh_recent()
         self.term_views = install_term_views(self, self.menus)  # T / Shift+T, the legend dock
+        from .report_action import install_report
+
+        self.report_action = install_report(self)  # File -> Report...
         self.probe = install_probe(self)
+        self.body_chooser = install_body_chooser(self)  # presets, kind, mesh file, cutting planes
         # The Plots dock draws its lobe at the pinned probe's light angle.
         self.probe.updated.connect(lambda r: self.plots.set_probe_theta_l(r["theta_l"] if r and r["hit"] else None))
         self.menus.add_panels()
@@ -401,7 +406,7 @@ class MainWindow(QMainWindow):
         at_full_size = (result.image.shape[1], result.image.shape[0]) == full
         # The first frame also loads kernels, and a frame that compiled or waited for a kernel
         # took a compile's time: neither says what a frame costs.
-        timed = self._frames_shown and not (result.compiled or request.waits_for)
+        timed = self._frames_shown and not self._compile_time(result)
         if request.samples == 1 and timed:
             sizer = self.coarse_sizer if request.coarse_segments else self.sizer
             sizer.observe((result.image.shape[1], result.image.shape[0]), full, result.ms)
@@ -429,6 +434,13 @@ class MainWindow(QMainWindow):
                 self.panel.show_mesh(result.mesh)
             self._show_state(result, at_full_size)
 
+    @staticmethod
+    def _compile_time(result) -> bool:
+        """Whether the frame's time is a compile's: it compiled a kernel, or it needed kernels
+        not drawn before while another thread compiled (numba compiles one at a time, so it
+        may have waited for that one)."""
+        return bool(result.compiled or (result.request.waits_for and result.compiled_elsewhere))
+
     def frame_rate(self) -> float | None:
         """Frames put on screen a second over the last second of the gesture under way (None
         at rest, or before two frames): what the user sees, not 1 / the render time."""
@@ -451,7 +463,7 @@ class MainWindow(QMainWindow):
             parts = [label("render.mode", s["render.mode"]), label("material.model", s["material.model"]),
                      label("render.shading", s["render.shading"]), level]
         state = " · ".join(parts)
-        if result.compiled or request.waits_for:  # a compile's time, not a frame's
+        if self._compile_time(result):  # a compile's time, not a frame's
             what = f"compiling {result.compiled} kernel{'s' if result.compiled != 1 else ''}" if result.compiled \
                 else "the kernels"
             timing = f"drawn after {what}: {result.ms / 1000:.1f} s, no frame time"
@@ -460,7 +472,7 @@ class MainWindow(QMainWindow):
         else:
             rate = self.frame_rate()
             timing = f"{result.ms:.1f} ms to render" + (f" · {rate:.0f} frames/s on screen" if rate else "")
-        if self.warmup.total and not self.warmup.finished:
+        if self.warmup.done < self.warmup.total:
             timing += f" · preparing the other kernels in the background ({self.warmup.done} of {self.warmup.total})"
         if request.coarse_segments:  # the certificate of what is on screen, and that it is not the scene's
             certificate = (f"coarse while moving: {mesh.segments:,} segments, {len(mesh.triangles):,} triangles, "
@@ -489,12 +501,19 @@ class MainWindow(QMainWindow):
         refined: until the last refinement level is."""
         self.request_render()
         target = self._serial
-        end = time.monotonic() + timeout
         last = max(self._refine_levels(), default=1) if refined else 1  # a term view: its first frame
         done = lambda: self.shown_serial >= target and self.shown_level >= last
-        while not done() and time.monotonic() < end:
-            QApplication.processEvents()
-            time.sleep(0.002)
+        if done():
+            return True
+        # Waited for in an event loop (the frames, refinement timers and paints all need it),
+        # which sleeps between events: checked on a coarse timer, quit at the deadline.
+        loop = QEventLoop()
+        check = QTimer()
+        check.timeout.connect(lambda: loop.quit() if done() else None)
+        check.start(10)
+        QTimer.singleShot(max(1, int(1000 * timeout)), loop.quit)
+        loop.exec()
+        check.stop()
         return done()
 
     # ---- menus and files ------------------------------------------------------------
@@ -505,22 +524,6 @@ class MainWindow(QMainWindow):
 
     def show_controls(self):
         self.controls_dialog = show_controls(self, self.menus.controls_html())
-
-    # The File menu's commands, kept on the window too (other modules and tests call them).
-    def open_scene(self, path: str | None = None):
-        self.docs.open_scene(path)
-
-    def save_scene(self) -> bool:
-        return self.docs.save_scene()
-
-    def save_scene_as(self) -> bool:
-        return self.docs.save_scene_as()
-
-    def export_image(self):
-        self.docs.export_image()
-
-    def export_mesh(self):
-        self.docs.export_mesh()
 
     def _update_title(self):
         name = self.path.name if self.path else "untitled"
