@@ -37,12 +37,14 @@ def _check(cases, correct, scenes, no_false_failure=True):
 SHIFTS = [(0.0, 0.0), (0.3, 0.2)]
 
 
+@pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
 def test_one_scene_of_the_corpus(gl):
     scenes = ["blinn-cyan-ortho-behind"]
     cases, correct = gc.run_corpus(gl, scenes)
     _check(cases, correct, scenes)
 
 
+@pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
 def test_one_scene_of_the_corpus_drawn_off_by_a_fraction_of_a_pixel(gl):
     scenes = ["ct-gold-ggx"]
     cases, correct = gc.run_corpus(gl, scenes, shift=SHIFTS[1])

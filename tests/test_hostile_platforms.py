@@ -36,6 +36,7 @@ def no_display_env(**extra):
 _PLATFORMS = ["eglfs", "bogus"] + (["minimalegl", "wayland", "xcb", "linuxfb:fb=/dev/no-such-fb"] if LONG else [])
 
 
+@pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
 @pytest.mark.parametrize("platform", _PLATFORMS)
 def test_a_qt_platform_that_cannot_start_is_one_line_and_status_2(platform):
     """eglfs with no DRM device aborted the process (SIGABRT, 'Could not find DRM device!');
@@ -71,6 +72,7 @@ def test_output_and_errors_are_written_in_any_encoding(encoding, tmp_path):
     assert "\\u2192" in said or "→" in said
 
 
+@pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
 def test_pythonioencoding_ascii_in_a_real_process(tmp_path):
     env = dict(os.environ, PYTHONIOENCODING="ascii")
     r = shadelab("compare", "-o", str(tmp_path / "c.png"), "--b", "body.a=1.5", *SMALL, env=env)
@@ -104,6 +106,7 @@ _TWO_THREADS = textwrap.dedent("""
 _LAYERS = ["workqueue"] + (["default", "omp", "threadsafe", "forksafe", "tbb", "safe"] if LONG else [])
 
 
+@pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
 @pytest.mark.parametrize("layer", _LAYERS)
 def test_renderers_in_two_threads_work_under_every_threading_layer(layer, tmp_path):
     """workqueue aborted the process with two threads drawing; shadelab now lets their

@@ -115,6 +115,7 @@ def scenes_at_the_limits(draw):
     }
 
 
+@pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
 @settings(max_examples=max(12, EXAMPLES // 3), deadline=None)
 @given(scenes_at_the_limits())
 def test_scenes_at_the_schemas_limits_draw_finite_numbers(renderer, fields):

@@ -32,6 +32,7 @@ def _texts(fig):
 _code = st.text(alphabet="$\\{}^_ab%#", min_size=1, max_size=10)
 
 
+@pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
 @settings(max_examples=max(8, EXAMPLES // 2), deadline=None)
 @given(_code, _code)
 def test_titles_with_dollars_backslashes_and_braces_are_drawn_as_written(tmp_path_factory, name, note):
@@ -203,6 +204,7 @@ _PAUSED_COMMIT = """
 """
 
 
+@pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
 def test_a_signal_while_two_files_are_replaced_leaves_both_new_or_both_old(tmp_path):
     """Signalled right after the first of the two renames, many times over (SIGTERM,
     SIGHUP, SIGINT, at several moments): both files new (the signal waits for the pair) or
@@ -252,6 +254,7 @@ _DOUBLE_SIGNAL = """
 """
 
 
+@pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
 def test_a_doubled_signal_leaves_no_temporary_file_and_no_traceback(tmp_path, signum):
     target = tmp_path / "out.png"
@@ -291,6 +294,7 @@ _CLI_SLOW_WRITE = """
 """
 
 
+@pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
 def test_a_doubled_ctrl_c_in_the_command_line_is_status_130_without_a_traceback(tmp_path):
     image = tmp_path / "x.png"
     p = _python(_CLI_SLOW_WRITE, "render", "-o", str(image), *SMALL)
