@@ -194,7 +194,7 @@ def test_glb_carries_the_material(tmp_path, preset):
     path, _ = export(tmp_path, "cone.glb", scene)
     tree, _ = glb_parts(path)
     (material,) = tree["materials"]
-    pbr = material.pbrMetallicRoughness
+    pbr = material["pbrMetallicRoughness"]
     expected = scene.material()
     assert pbr["baseColorFactor"] == [*expected["diffuse"], 1.0]
     assert pbr["metallicFactor"] == (1.0 if preset in METALS else 0.0)

@@ -229,7 +229,9 @@ def _probe(c: Content, t: Strings) -> list:
     header = [t["quantity"]] + [f"{i}: {t['probe_reason_' + reason]}" for i, (reason, _) in enumerate(probes, 1)]
     keys = []
     for _, record in probes:
-        keys += [k for k in record if k != "formulas" and k not in keys]
+        # The numbers only: the formulas, the "values" note and Gouraud's "vertices" table
+        # are not one number a pixel.
+        keys += [k for k in record if k not in ("formulas", "values", "vertices") and k not in keys]
     rows = []
     for key in keys:
         row = [t.probe.get(key, key)]
