@@ -14,6 +14,7 @@ from hypothesis import given, settings, strategies as st
 from inprocess import assert_clean, run_main
 from shadelab import Renderer, Scene, SceneError, TruncatedEllipticCone
 from shadelab.errors import LINE_LIMIT, quote
+from shadelab.pipeline import FrameRequest
 from shadelab.pipeline.buffers import BUFFER_KEYS
 from shadelab.pipeline.legend import burn_legend, legend_image
 from shadelab.pipeline.term_views import SHOWS, Legend, term_view
@@ -127,8 +128,8 @@ def test_scenes_at_the_schemas_limits_draw_finite_numbers(renderer, fields):
         from shadelab.pipeline.frame_record import frame_record
 
         strict(frame_record(renderer.frame))
-        buffers = renderer.render_buffers(scene)
-        colour = renderer.render(scene.updated({"render.show": "colour"}))
+        result = renderer.render_frame(renderer.frame_for(scene), FrameRequest(buffers=True))
+        buffers = result.buffers
     finally:
         ctx.__exit__(None, None, None)
     assert image.shape == (fields["render.height"], fields["render.width"], 3)
@@ -140,7 +141,7 @@ def test_scenes_at_the_schemas_limits_draw_finite_numbers(renderer, fields):
         else:
             assert np.isfinite(on_body).all(), key
     for y, x in zip(*np.nonzero(mask)):
-        strict(probe_record(buffers, colour, renderer.frame.material, int(x), int(y)))
+        strict(probe_record(result, int(x), int(y)))
         break
 
 
@@ -369,8 +370,8 @@ def test_none_removes_an_optional_key_and_is_refused_for_the_others():
     scene = Scene.default().updated({"material.shininess": 40.0})
     assert "material.shininess" not in scene.updated({"material.shininess": None}).values
     assert "material.shininess" not in Scene({"material.shininess": None}).values
-    assert Scene({"material.shininess": None}).material()["shininess"] == scene.updated(
-        {"material.shininess": None}).material()["shininess"]
+    assert Scene({"material.shininess": None}).material().shininess == scene.updated(
+        {"material.shininess": None}).material().shininess
     for make in (lambda: Scene({"body.a": None}), lambda: Scene.default().updated({"body.a": None})):
         with pytest.raises(SceneError, match="body.a cannot be removed"):
             make()
@@ -427,12 +428,11 @@ def test_tessellate_validates_like_the_scene(default_body, kwargs, ok):
 
 def test_probe_record_refuses_a_pixel_outside_the_frame(renderer):
     scene = Scene.default().updated({"render.width": 8, "render.height": 6, "tessellation.segments": 8})
-    buffers = renderer.render_buffers(scene)
-    image = renderer.render(scene)
+    result = renderer.render_frame(renderer.frame_for(scene), FrameRequest(buffers=True))
     for x, y in ((-1, -1), (8, 0), (0, 6), (-1, 3), (1.0, 2), (True, 0)):
         with pytest.raises(SceneError, match="0 <= x < 8 and 0 <= y < 6"):
-            probe_record(buffers, image, renderer.frame.material, x, y)
-    assert probe_record(buffers, image, renderer.frame.material, np.int64(7), 5)["pixel"] == [7, 5]
+            probe_record(result, x, y)
+    assert probe_record(result, np.int64(7), 5)["pixel"] == [7, 5]
 
 
 # 9. Every error line stays under about 200 characters ----------------------------------------

@@ -229,7 +229,7 @@ def _term_views(content: Content, renderer, buffers: dict, lang: str) -> None:
     frame = renderer.frame  # the buffers' frame
     settings = frame.settings
     for term in TERMS:
-        view, legend = term_view(buffers, term, settings.show_scale, settings.background, frame.material["model"],
+        view, legend = term_view(buffers, term, settings.show_scale, settings.background, frame.material.model,
                                  2.0 ** settings.exposure)
         _add(content, f"term_{term}", burn_legend(encode_view(view), localised_legend(legend, lang)))
 
