@@ -293,7 +293,8 @@ class Renderer:
         """Pixels [x0, x1) x [y0, y1) of the width x height frame, ``tile = (x0, y0, x1, y1)``,
         exactly as they are in the whole frame (its term view too, when render.show asks)."""
         frame = self.frame_for(scene, width, height, None, light_marker)
-        return self.render_frame(frame, FrameRequest(tile=tile)).image
+        # Checked here too: None, which asks render_frame for the whole frame, is no tile.
+        return self.render_frame(frame, FrameRequest(tile=check_tile(tile, frame.width, frame.height))).image
 
     @_locked
     def render_buffers(self, scene, width: int | None = None, height: int | None = None, mesh=None) -> dict:
