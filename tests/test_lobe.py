@@ -81,7 +81,14 @@ def test_labels_and_model_lists():
     mat = material(normalization="physical")
     assert parse_models(None, "phong") == ["phong"]
     assert parse_models("all", "phong") == ["lambert", "phong", "blinn_phong", "cook_torrance"]
-    assert list(lobe_materials(mat, parse_models("all", "x"))) == ["lambert", "phong", "blinn_phong",
-                                                                   "cook_torrance/physical"]
+    shown = lobe_materials(mat, parse_models("all", "x"))
+    assert list(shown) == ["lambert", "phong", "blinn_phong", "cook_torrance/physical", "blinn_phong/b=4a"]
+    # With Phong and Blinn-Phong both shown, Blinn-Phong also at b = 4a; not when b is 4a
+    # already, nor beside one of them alone.
+    assert shown["blinn_phong/b=4a"].blinn_shininess == 4 * mat.shininess
+    assert shown["blinn_phong/b=4a"].model == "blinn_phong" and shown["blinn_phong"].blinn_shininess == mat.shininess
+    assert "blinn_phong/b=4a" not in lobe_materials(replace(mat, blinn_shininess=4 * mat.shininess),
+                                                    ["phong", "blinn_phong"])
+    assert list(lobe_materials(mat, ["blinn_phong"])) == ["blinn_phong"]
     assert list(albedo_materials(mat, ["cook_torrance", "phong"])) == ["cook_torrance", "cook_torrance/physical",
                                                                        "phong"]
