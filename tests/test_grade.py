@@ -16,7 +16,7 @@ from shadelab import Renderer, Scene
 from shadelab.grade.measure import forgiving_distance, regions_of
 from shadelab.grade.mesh_distance import distance_to_body
 from shadelab.grade.mistakes import Context, mistake_named
-from shadelab.solid import body_of
+from shadelab.solid import cone_of
 
 SCENE = """
 [material]
@@ -255,7 +255,7 @@ def test_student_meshes_twice_and_half_the_tolerance_and_with_a_hole(tmp_path):
     it), so 2 eps fails and eps / 2 passes; a mesh with three triangles removed fails as
     not watertight."""
     eps = 0.004
-    body = body_of(_scene())
+    body = cone_of(_scene())
     fine = body.tessellate(tolerance=eps / 100)
     pos, tri = fine.merged()
     for name, shift in (("twice.stl", 2 * eps), ("half.stl", eps / 2)):
@@ -281,7 +281,7 @@ def test_distance_to_the_body_is_exact_on_known_points():
     in z = 0, the radial gap to the ellipse's vertex (the rim's closest point there, on
     the axis of a circle-like cone); on the apex's side of the cut along the axis, the
     distance to the cut plane."""
-    body = body_of(Scene.default().updated({"body.a": 1.0, "body.b": 1.0, "body.plane": [0.0, 0.0, 1.0, -1.0]}))
+    body = cone_of(Scene.default().updated({"body.a": 1.0, "body.b": 1.0, "body.plane": [0.0, 0.0, 1.0, -1.0]}))
     p = np.array([[0.1, 0.2, -0.3], [1.5, 0.0, 0.0], [0.0, 0.0, 1.25], [0.6, 0.0, 0.5]])
     d = distance_to_body(body, p)
     # The circular cone r = 1 - z/2 leans inwards, so (1.5, 0, 0) is nearest the rim point (1, 0, 0).
