@@ -1,0 +1,48 @@
+"""Smooth shading on the doubly curved bodies, measured as for the cone
+(tests/test_side_interpolation.py): the image against the Phong model evaluated by hand with
+the *analytic* normal of the true surface at each pixel's surface point (the seen point
+pushed onto the sphere along its radius). No crease on triangle edges: across every pair of
+horizontal neighbours in different triangles the colour steps as the analytic shading does,
+to within the rounding of two pixels."""
+import numpy as np
+import pytest
+
+from shadelab import Scene
+from pixels import seen_world_points
+from test_side_interpolation import _phong_colour
+from shadelab.pipeline.setup import ORIG
+
+SCENE = {"body.preset": "sphere", "render.width": 200, "render.height": 150, "material.model": "phong",
+         "render.shading": "phong", "light.position": [1.5, 1.0, 3.0]}
+
+
+@pytest.mark.parametrize("tol", [1e-2, 1e-3])
+def test_sphere_per_pixel_normal_follows_the_true_surface(renderer, tol):
+    scene = Scene.default().updated(SCENE | {"tessellation.tolerance": tol})
+    img = renderer.render(scene).astype(float)
+    frame = renderer.frame
+    vis = renderer.framebuffer.vis_tri
+    ys, xs = np.nonzero(vis >= 0)
+    p_world = seen_world_points(renderer, ys, xs)
+    m = frame.world_from_model
+    centre = m[:3, 3] + m[:3, :3] @ (np.zeros(3) - renderer.mesh_data.centre)  # the sphere's centre in world
+    n_world = p_world - centre
+    n_world /= np.linalg.norm(n_world, axis=1, keepdims=True)
+    on_surface = centre + n_world * np.linalg.norm(m[:3, 0])  # radius 1 times the scale
+    expected = np.full(img.shape, np.nan)
+    expected[ys, xs] = _phong_colour(scene, frame, n_world, on_surface) * 255
+    diff = np.abs(img[ys, xs] - expected[ys, xs])
+    tri_i = renderer.drawn.setup.tri_i
+    orig = np.where(vis >= 0, tri_i[np.maximum(vis, 0), ORIG], -1)
+    across = (orig[:, 1:] != orig[:, :-1]) & (vis[:, 1:] >= 0) & (vis[:, :-1] >= 0)
+    step = (img[:, 1:] - img[:, :-1]) - (expected[:, 1:] - expected[:, :-1])
+    jumps = np.abs(step[across])
+    print(f"tol {tol}: |image - analytic| max {diff.max():.1f}, mean {diff.mean():.2f} levels; "
+          f"edge jumps max {jumps.max():.1f} over {across.sum()} pairs")
+    assert across.sum() > 100
+    # On a sphere the vertex normals are the vertices' radial directions, so their linear
+    # interpolation is the seen point's radial direction: the analytic normal exactly, at
+    # any tolerance. What is left is the 8-bit rounding and the point's own offset (at most
+    # the tolerance) in L and V: within two levels everywhere, and no step at the edges.
+    assert diff.max() <= 2.0
+    assert jumps.max() <= 2.0
