@@ -30,6 +30,7 @@ def render(tmp_path, name, *sets):
     return np.asarray(Image.open(out).convert("RGB"))
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @pytest.mark.parametrize("b", [["material.model=blinn_phong"], ["material.roughness=0.6", "light.position=[2,1,3]"]])
 def test_compare_numbers_equal_those_recomputed_from_two_renders(tmp_path, b):
     sets_b = [a for x in b for a in ("--set", x)]
@@ -56,6 +57,7 @@ def test_compare_numbers_equal_those_recomputed_from_two_renders(tmp_path, b):
     assert picture.shape[1] >= 3 * 96  # A | B | difference side by side
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_compare_of_identical_images_reports_null_psnr(tmp_path):
     r = run("compare", "-o", str(tmp_path / "same.png"), "--json", *SMALL)
     assert r.returncode == 0, r.stderr
@@ -66,12 +68,14 @@ def test_compare_of_identical_images_reports_null_psnr(tmp_path):
     assert r.returncode == 0 and "identical" in r.stdout
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_compare_flip_map_and_svg(tmp_path):
     r = run("compare", "-o", str(tmp_path / "f.svg"), "--map", "flip", *SMALL, "--b", "material.model=phong")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "f.svg").read_text().lstrip().startswith("<?xml")
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_plot_lobe_json_and_files(tmp_path):
     r = run("plot", "lobe", "--json", "--models", "all", "--theta-l", "30", "-o", str(tmp_path / "l.pdf"),
             "--set", "material.normalization=physical")
@@ -79,13 +83,24 @@ def test_plot_lobe_json_and_files(tmp_path):
     got = strict_json(r.stdout)
     assert got["theta_l"] == 30.0
     assert got["theta_v"][0] == -90.0 and got["theta_v"][-1] == 90.0
-    assert list(got["S"]) == ["lambert", "phong", "blinn_phong", "cook_torrance/physical"]
+    assert list(got["S"]) == ["lambert", "phong", "blinn_phong", "cook_torrance/physical", "blinn_phong/b=4a"]
     assert all(len(v) == len(got["theta_v"]) for v in got["S"].values())
     i = got["theta_v"].index(30.0)
     assert got["S"]["phong"][i] == pytest.approx(1.0) and got["S"]["blinn_phong"][i] == pytest.approx(1.0)
+    # The gold preset's a = 51.2: Blinn-Phong at b = 4a is as wide as Phong near the mirror
+    # direction (both ~ exp(-a d^2 / 2) for a view d off it), Blinn-Phong at b = a twice as wide.
+    a, d = 51.2, math.radians(6.0)
+    j = got["theta_v"].index(36.0)
+    assert got["S"]["phong"][j] == pytest.approx(math.cos(d) ** a)
+    assert got["S"]["blinn_phong/b=4a"][j] == pytest.approx(math.cos(d / 2) ** (4 * a))
+    assert got["S"]["blinn_phong/b=4a"][j] == pytest.approx(got["S"]["phong"][j], rel=0.01)
+    k = got["theta_v"].index(50.0)  # 20 degrees off the mirror: b = a is ten times Phong's value
+    assert got["S"]["blinn_phong"][k] == pytest.approx(math.cos(math.radians(10.0)) ** a)
+    assert got["S"]["blinn_phong"][k] > 10 * got["S"]["phong"][k]
     assert (tmp_path / "l.pdf").read_bytes().startswith(b"%PDF")
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 def test_plot_albedo_json_labels_and_png(tmp_path):
     out = tmp_path / "a.png"
     r = run("plot", "albedo", "--json", "-o", str(out))

@@ -127,9 +127,9 @@ def test_pixels_match_analytic_shading_of_the_true_surface(renderer, model):
             elif nl > 0 and model == "blinn_phong":
                 hv = (l + v) / np.linalg.norm(l + v)
                 s = max(0.0, n @ hv) ** 8
-            rgb = (np.multiply(mat["ambient"], scene["light.ambient"])
-                   + np.multiply(mat["diffuse"], scene["light.diffuse"]) * max(0.0, nl)
-                   + np.multiply(mat["specular"], scene["light.specular"]) * s)
+            rgb = (np.multiply(mat.ambient, scene["light.ambient"])
+                   + np.multiply(mat.diffuse, scene["light.diffuse"]) * max(0.0, nl)
+                   + np.multiply(mat.specular, scene["light.specular"]) * s)
             assert np.allclose(image[y, x], np.clip(rgb, 0, 1), atol=2.5 / 255), (x, y)
             checked += 1
     assert checked > 40
@@ -230,6 +230,7 @@ def test_hidden_line_hides_back_edges_and_keeps_front_ones(renderer):
     assert checked[0] >= 5 and checked[1] >= 3
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @settings(max_examples=25)
 @given(st.sampled_from(["lambert", "phong", "blinn_phong", "cook_torrance"]),
        st.sampled_from(["flat", "gouraud", "phong"]),
@@ -310,12 +311,14 @@ def test_tiled_frames_match_whole_frames(renderer, monkeypatch):
     whole = renderer.render(scene)
     calls = []
     monkeypatch.setattr(rmod, "TILE_SAMPLES", 1000)
-    tiled = Renderer()._render_tiled(renderer.frame_for(scene), lambda d, t: calls.append((d, t)), 64)
+    monkeypatch.setattr(rmod, "TILE_SIDE", 64)
+    tiled = Renderer().render(scene, progress=lambda d, t: calls.append((d, t)))
     assert calls[-1] == (6, 6)
     differ = (np.abs(whole.astype(int) - tiled.astype(int)).max(axis=2) > 2).mean()
     assert differ < 0.002
-    # Cancelling stops early.
-    assert Renderer()._render_tiled(renderer.frame_for(scene), lambda d, t: False, 64) is None
+    # Cancelling stops early: the result says so.
+    result = Renderer().render_frame(renderer.frame_for(scene), rmod.FrameRequest(progress=lambda d, t: False))
+    assert result.cancelled and result.image is None
 
 
 def test_renderer_re_tessellates_only_when_the_body_changes():
@@ -344,6 +347,7 @@ _FRAME_CHANGES = st.fixed_dictionaries({
 })
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @settings(max_examples=25)
 @given(st.lists(st.tuples(_FRAME_CHANGES, st.sampled_from([(64, 48), (40, 70), (23, 17)])), min_size=2, max_size=5))
 def test_a_renderer_reused_across_frames_draws_each_as_a_fresh_one(frames):

@@ -1,4 +1,4 @@
-"""The float32 twins of the lighting kernels (shading/single.py): they compute in float32
+"""The float32 twins of the lighting kernels (jit/twins.py): they compute in float32
 (no double arithmetic is left in their machine code), agree with the float64 kernels
 within float32's error bounds, stay finite where the float64 guards would have rounded to
 0, and a guard float32 cannot hold is refused rather than silently zeroed."""
@@ -9,12 +9,15 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from numba import njit
 
-from shadelab.pipeline.shade_pass import shade_samples_single
+from shadelab.shading.models import shade_samples as _shade_samples
+from shadelab.jit.twins import single as _single
+
+shade_samples_single = _single(_shade_samples)
 from shadelab.shading import shader_for
 from shadelab.shading.models import EYE as EYE_AT, IA, IS, KA, KERNEL_KEYS, KS, LIGHT as LIGHT_AT, shade_samples
 from shadelab.shading.models import VIEW_DIR as VIEW_AT
-from shadelab.shading.single import single
-from shadelab.shading.specialise import call_keyed
+from shadelab.jit.twins import single
+from shadelab.jit.specialise import call_keyed
 from shadelab.shading.term_kernel import N_TERM_ROWS, shade_terms
 from test_shading_kernels import LIGHT, material_of, samples, unit
 
@@ -43,6 +46,7 @@ EVERY_TERM = ("phong", "blinn_phong", "cook_torrance/beckmann/v_cavity/schlick/t
               "cook_torrance/beckmann/smith/schlick_vh/physical", "cook_torrance/ggx/smith/simple/text")
 
 
+@pytest.mark.slow  # seconds of work: left out of `make test-fast`
 @pytest.mark.parametrize("key", EVERY_TERM)
 def test_the_twins_compute_in_float32(key):
     """No double-precision arithmetic or math call in the row kernel's twin (and in the
@@ -142,7 +146,9 @@ def test_the_twin_is_finite_at_grazing_angles_and_degenerate_directions(key):
     float32 values (FLOAT32 in models and terms) keep every colour finite and >= ambient."""
     eye = (0.0, 0.5, 3.0)
     light = dict(LIGHT, position=(0.0, 3.0, 4.0))
-    for roughness in (0.0, 1e-3, 0.3, 1.0):
+    # 5e-324: the least positive double (a Material refuses 0, as the scene does); in the
+    # float32 block the twins read it is 0, the M_MIN guard's case.
+    for roughness in (5e-324, 1e-3, 0.3, 1.0):
         shader = shader_for(material_of(key, roughness, 0.5, 500.0), light, eye)
         n, p = samples(np.random.default_rng(1), light["position"], eye, 300)
         p[:, 0], p[:, 1] = light["position"], eye  # the light and the eye on the point
@@ -150,7 +156,7 @@ def test_the_twin_is_finite_at_grazing_angles_and_degenerate_directions(key):
         n32, p32, params32 = _single(n, p, shader.params)
         out = _rows(shade_samples_single, key, params32, n32, p32)
         assert np.isfinite(out).all()
-        ambient = (np.asarray(material_of(key)["ambient"]) * np.asarray(LIGHT["ambient"]))[:, None]
+        ambient = (np.asarray(material_of(key).ambient) * np.asarray(LIGHT["ambient"]))[:, None]
         assert np.all(out >= ambient.astype(np.float32) * (1 - 4 * EPS32))
         if key in EVERY_TERM:  # the term kernel's twin: the same terms, kept apart
             terms = _rows(single(shade_terms), key, params32, n32, p32, N_TERM_ROWS)
@@ -178,7 +184,7 @@ def _module(tmp_path, monkeypatch, name, text):
     import importlib
     import sys
 
-    import shadelab.shading.single as single_module
+    import shadelab.jit.twins as single_module
 
     (tmp_path / f"{name}.py").write_text(text)
     monkeypatch.syspath_prepend(str(tmp_path))
@@ -199,9 +205,10 @@ def test_a_guard_float32_cannot_hold_is_refused_and_a_named_one_takes_its_float3
     # World lengths near 1e30 (squares overflow float32) and 1e-30 (squares underflow):
     {"object.scale": 2e29, "camera.distance": 1e30, "light.position": [3e29, 4e29, 1e30]},
     {"object.scale": 1e-30, "camera.distance": 5e-30, "light.position": [3e-30, 4e-30, 5e-30]},
-    # World lengths near 1e60 seen from inside: 1/w of the far vertices underflows float32
+    # World lengths at the schema's WORLD_MAX (1e30; issue 33 refuses more, which the float
+    # buffers' float32 cannot hold) seen from inside, the far vertices 1e30 from the eye
     {"body.a": 5e29, "body.b": 3e29, "body.height": 1e30, "body.plane": [0.0, 0.3, 1.0, -6e29],
-     "tessellation.segments": 64, "object.scale": 1e30, "camera.distance": 1e30, "render.cull": False},
+     "tessellation.segments": 64, "object.scale": 1.0, "camera.distance": 1e29, "render.cull": False},
     {"light.position": [1e30, -1e30, 1e30]},  # a light 1e30 away from a body of size 1
     {"camera.distance": 0.4, "render.cull": False},  # the eye inside the body
 ])

@@ -246,7 +246,8 @@ def dot(a: str, b: str) -> Sym:
 NL, NV, NH, VH, RV = dot("N", "L"), dot("N", "V"), dot("N", "H"), dot("V", "H"), dot("R", "V")
 M = Sym("m", "m", "m")
 F0 = Sym("f0", "F_0", "F_0")
-SHININESS = Sym("s", "s", "s")
+SHININESS = Sym("s", "s", "s")  # Phong's exponent a (material.shininess)
+BLINN_SHININESS = Sym("b", "b", "b")  # Blinn-Phong's own exponent (material.blinn_shininess)
 PI = Sym("pi", r"\pi", "pi")
 KA, KD, KS = Sym("ka", "k_a", "k_a"), Sym("kd", "k_d", "k_d"), Sym("ks", "k_s", "k_s")
 IA, ID, IS = Sym("ia", "I_a", "I_a"), Sym("id", "I_d", "I_d"), Sym("is", "I_s", "I_s")
@@ -276,7 +277,7 @@ def _nh_off(env):
 S_OF_MODEL = {
     "lambert": Equation("S|S", Num(0.0), "lambert_note", term="S"),
     "phong": Equation("S|S", call("max", 0, RV) ** SHININESS, "zero_if_nl", (_nl_off,), term="S"),
-    "blinn_phong": Equation("S|S", call("max", 0, NH) ** SHININESS, "zero_if_nl", (_nl_off,), term="S"),
+    "blinn_phong": Equation("S|S", call("max", 0, NH) ** BLINN_SHININESS, "zero_if_nl", (_nl_off,), term="S"),
 }
 _C2 = NH ** 2
 _BECKMANN_EXP = call("exp", Div(_C2 - 1, M ** 2 * _C2))
@@ -354,5 +355,8 @@ def model_equations(material: Mapping) -> list[Equation]:
 
 
 def parameters(material: Mapping) -> dict[str, float]:
-    """The scalar parameters substituted into the formulas: m, F0, s (and pi stays a symbol)."""
-    return {"m": float(material["roughness"]), "f0": float(material["f0"]), "s": float(material["shininess"])}
+    """The scalar parameters substituted into the formulas: m, F0, s, b (and pi stays a
+    symbol); b, Blinn-Phong's exponent, is s where the material leaves it out (as a scene does)."""
+    b = material.get("blinn_shininess")
+    return {"m": float(material["roughness"]), "f0": float(material["f0"]), "s": float(material["shininess"]),
+            "b": float(material["shininess"] if b is None else b)}
