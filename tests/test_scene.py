@@ -120,7 +120,7 @@ def test_parse_assignment(text, expected):
 
 @given(st.floats(allow_nan=True, allow_infinity=True))
 def test_any_float_for_a_size_is_valid_or_refused_cleanly(x):
-    # The default cut crosses the axis at z = 1.2: a lower apex makes the plane miss.
+    # The default cut crosses the axis at z = 1.2: a lower apex leaves nothing on the side without it.
     try:
         s = Scene.default().updated({"body.height": x})
     except SceneError as e:
@@ -132,7 +132,7 @@ def test_any_float_for_a_size_is_valid_or_refused_cleanly(x):
         else:
             assert str(e).startswith("body.height")
     else:
-        assert math.isfinite(x) and 1.2 < x <= 6e5 and s.body.height == x
+        assert math.isfinite(x) and 1.2 <= x <= 6e5 and s.body.height == x  # at 1.2 the plane cuts at the apex: the whole cone
 
 
 @given(st.lists(st.floats(-1e6, 1e6), min_size=3, max_size=3))
