@@ -194,18 +194,18 @@ def test_glb_carries_the_material(tmp_path, preset):
     path, _ = export(tmp_path, "cone.glb", scene)
     tree, _ = glb_parts(path)
     (material,) = tree["materials"]
-    pbr = material.pbrMetallicRoughness
+    pbr = material["pbrMetallicRoughness"]
     expected = scene.material()
-    assert pbr["baseColorFactor"] == [*expected["diffuse"], 1.0]
+    assert pbr["baseColorFactor"] == [*expected.diffuse, 1.0]
     assert pbr["metallicFactor"] == (1.0 if preset in METALS else 0.0)
-    assert pbr["roughnessFactor"] == expected["roughness"]
+    assert pbr["roughnessFactor"] == expected.roughness
     assert tree["meshes"][0]["primitives"][0]["material"] == 0
     assert tree["meshes"][0]["name"] == "truncated_elliptic_cone"
     # and trimesh's reader sees the same (its colours are 8-bit)
     loaded = trimesh.load(path, process=False)
     read = loaded.geometry["truncated_elliptic_cone"].visual.material
-    np.testing.assert_allclose(read.baseColorFactor[:3] / 255.0, expected["diffuse"], atol=0.5 / 255 + 1e-9)
-    assert read.metallicFactor == pbr["metallicFactor"] and read.roughnessFactor == pytest.approx(expected["roughness"])
+    np.testing.assert_allclose(read.baseColorFactor[:3] / 255.0, expected.diffuse, atol=0.5 / 255 + 1e-9)
+    assert read.metallicFactor == pbr["metallicFactor"] and read.roughnessFactor == pytest.approx(expected.roughness)
 
 
 def test_explicit_material_keys_win_in_the_glb(tmp_path):
