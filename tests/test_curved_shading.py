@@ -46,3 +46,33 @@ def test_sphere_per_pixel_normal_follows_the_true_surface(renderer, tol):
     # the tolerance) in L and V: within two levels everywhere, and no step at the edges.
     assert diff.max() <= 2.0
     assert jumps.max() <= 2.0
+
+
+def test_ellipsoid_per_pixel_shading_converges_to_the_analytic_one(renderer):
+    """On an ellipsoid the interpolated vertex normals are not the analytic normal: the
+    image is compared with the Phong model at each pixel's surface point (the seen point
+    carried onto the surface along the ray from the centre in sphere space) with the
+    implicit gradient there. The difference must shrink as the tolerance falls."""
+    axes = np.array([1.0, 0.6, 0.8])
+    errors = []
+    for tol in (1e-2, 1e-3):
+        scene = Scene.default().updated(SCENE | {"body.preset": "none", "body.kind": "ellipsoid", "body.a": 1.0,
+                                                 "body.b": 0.6, "body.height": 1.6, "tessellation.tolerance": tol})
+        img = renderer.render(scene).astype(float)
+        frame = renderer.frame
+        vis = renderer.framebuffer.vis_tri
+        ys, xs = np.nonzero(vis >= 0)
+        p_world = seen_world_points(renderer, ys, xs)
+        m = frame.world_from_model
+        lin = m[:3, :3]
+        p_model = np.linalg.solve(lin, (p_world - m[:3, 3]).T).T  # world_from_model holds the centre
+        u = p_model / axes
+        y_model = u / np.linalg.norm(u, axis=1, keepdims=True) * axes
+        n_model = y_model / axes ** 2
+        n_world = n_model @ np.linalg.inv(lin)  # normals by the inverse transpose
+        n_world /= np.linalg.norm(n_world, axis=1, keepdims=True)
+        expected = _phong_colour(scene, frame, n_world, y_model @ lin.T + m[:3, 3]) * 255
+        diff = np.abs(img[ys, xs] - expected)
+        errors.append((diff.max(), diff.mean()))
+        print(f"ellipsoid tol {tol}: |image - analytic| max {diff.max():.1f}, mean {diff.mean():.2f} levels")
+    assert errors[1][1] < errors[0][1] and errors[1][0] <= errors[0][0]
