@@ -140,16 +140,17 @@ def run(rounds: int, frames: int) -> dict:
         print(f"round {r + 1} of {rounds} done (load average {load[-1]:.1f})", flush=True)
     assert "PySide6" not in sys.modules, "the notebook view must not import Qt"
     return {"machine": machine(), "rounds": rounds, "frames": frames, "size": [WIDTH, HEIGHT],
-            "load_average": load, "rows": results}
+            "load_average": load, "rows": results, "finished": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
 
 
 def table(result: dict) -> str:
     m = result["machine"]
     lines = [f"{result['size'][0]}×{result['size'][1]}, {result['rounds']} rounds of {result['frames']}-frame blocks "
-             f"per row, rows side by side; {m['cpu']}, {m['cores']} cores, {m['numba_threads']} numba threads, "
+             f"per row, rows side by side; {m['cpu']}, {m['cores']} cores (numba's default: {m['numba_threads']} "
+             f"threads; the view's default and the rows not saying otherwise: 1), "
              f"Python {m['python']}, numba {m['numba']}; no X server, no GPU; load average "
              f"{min(result['load_average']):.1f}–{max(result['load_average']):.1f} during the run "
-             f"(`benchmarks/notebook_widget.py`, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}).", "",
+             f"(`benchmarks/notebook_widget.py`, {result['finished']}).", "",
              "| row | frames/s, median (min–max of the blocks) | event ms | render ms | JPEG ms | CPU ms a frame |",
              "|---|---|---|---|---|---|"]
     for label, blocks in result["rows"].items():
@@ -181,8 +182,9 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=60)
     ap.add_argument("--no-doc", action="store_true", help="print the table only")
     ap.add_argument("--json", default=None, help="also write the raw blocks here")
+    ap.add_argument("--table-from", default=None, help="no run: the table of a --json file written before")
     args = ap.parse_args()
-    result = run(args.rounds, args.frames)
+    result = json.loads(Path(args.table_from).read_text()) if args.table_from else run(args.rounds, args.frames)
     text = table(result)
     print(text)
     if args.json:
