@@ -148,11 +148,11 @@ def _cmd_render(args) -> None:
 
     out = Path(args.output)
     # Everything about the outputs that can be checked is checked before the frame is drawn.
+    check_targets([("-o", args.output), ("--frame-json", args.frame_json)], [("the scene file", args.scene)])
     kind = out.suffix.lower()
     if kind not in (".png", ".npz"):
         raise SceneError(f"output {quote(args.output)}: unknown extension {quote(out.suffix)}; "
                          "allowed are .png (the image), .npz (the float buffers)")
-    check_targets([("-o", args.output), ("--frame-json", args.frame_json)], [("the scene file", args.scene)])
     scene = _load_scene(args)
     renderer = Renderer()
     if kind == ".npz":
@@ -176,13 +176,13 @@ def _npz_bytes(buffers: dict) -> bytes:
 
 def _cmd_probe(args) -> None:
     from .pipeline.renderer import Renderer
-    from .probe import format_record, parse_pixel, probe_record
+    from .probe import format_record, parse_pixel, probe_pixel
 
     scene = _load_scene(args)
-    x, y = parse_pixel(args.pixel, scene["render.width"], scene["render.height"])
     renderer = Renderer()
-    image = renderer.render(scene.updated({"render.show": "colour"}))  # the colour image's pixel
-    record = probe_record(renderer.render_buffers(scene), image, renderer.frame.material, x, y)
+    frame = renderer.frame_for(scene)
+    x, y = parse_pixel(args.pixel, frame.width, frame.height)
+    record, _ = probe_pixel(renderer, frame, x, y)
     _out(_json(record, indent=2) + "\n" if args.json else format_record(record))
 
 

@@ -108,13 +108,15 @@ def summary_rows(scene, mesh) -> tuple[tuple[str, str], ...]:
         asked = f"tolerance {_num(tol)}" if tol is not None else f"{scene['tessellation.segments']} segments"
         certificate = f"max deviation ≤ {_num(mesh.max_deviation)} (certified; asked: {asked}); {counts}"
     material = scene.material()
-    model = material["model"]
+    model = material.model
     if model == "cook_torrance":
-        model += (f" ({material['distribution']}, {material['geometry']}, {material['fresnel']}, "
-                  f"{material['normalization']}; m = {_num(material['roughness'])}, f0 = {_num(material['f0'])})")
-    elif model in ("phong", "blinn_phong"):
-        model += f" (shininess {_num(material['shininess'])})"
-    model += f"; preset {scene['material.preset']}; {scene['render.shading']} interpolation"
+        model += (f" ({material.distribution}, {material.geometry}, {material.fresnel}, "
+                  f"{material.normalization}; m = {_num(material.roughness)}, f0 = {_num(material.f0)})")
+    elif model == "phong":
+        model += f" (shininess {_num(material.shininess)})"
+    elif model == "blinn_phong":
+        model += f" (blinn_shininess {_num(material.blinn_shininess)})"
+    model += f"; preset {material.preset}; {scene['render.shading']} interpolation"
     return (("body", body), ("certificate", certificate), ("model", model))
 
 

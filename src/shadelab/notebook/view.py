@@ -33,7 +33,7 @@ from jupyter_rfb import RemoteFrameBuffer
 from ..errors import SceneError
 from ..image_io import encode_png
 from ..pipeline import Renderer
-from ..probe import format_value, probe_record
+from ..probe import probe_pixel, record_rows
 from ..scene import MAX_SIZE, SCHEMA
 from .arrays import as_index
 from .display import SNAPSHOT_CLASS, image_html, table_html
@@ -132,7 +132,7 @@ class View(widgets.HBox):
         values = {name: self.scene[name] for name in ("material.model", "render.shading", "material.preset",
                                                       "render.exposure")}
         values.update({f"light.position.{i}": light[i] for i in range(3)})
-        values.update({f"material.{k}": material[k] for k in ("shininess", "roughness", "f0")})
+        values.update({f"material.{k}": getattr(material, k) for k in ("shininess", "roughness", "f0")})
         return values
 
     def _sync_controls(self) -> None:
@@ -240,9 +240,7 @@ class View(widgets.HBox):
         x, y = as_index("x", x, 0, self.width), as_index("y", y, 0, self.height)
         r = self.renderer
         with self._numba_threads():
-            image = r.render(self.scene.updated({"render.show": "colour"}), self.width, self.height)
-            frame_buffers = r.render_buffers(self.scene, self.width, self.height)
-        self.record = probe_record(frame_buffers, image, r.frame.material, x, y)
+            self.record = probe_pixel(r, r.frame_for(self.scene, self.width, self.height), x, y)[0]
         self.probe_table.value = probe_html(self.record)
         self._stale = True  # the frame's probe mark moved
         self.canvas.request_draw()
@@ -307,7 +305,7 @@ def probe_html(record: dict) -> str:
     """The probe record as an HTML table (the rows of ``shadelab probe``)."""
     if not record["hit"]:
         return f"<b>pixel {record['pixel']}</b>: off the body"
-    values = [(k, format_value(v)) for k, v in record.items() if k != "formulas"]
+    values = record_rows(record, with_formulas=False)
     formulas = [(f"formula {k}", v) for k, v in record.get("formulas", {}).items()]
     half = (len(values) + 1) // 2  # the values in two columns, the formulas under them
     return (f'<div style="font-size:85%"><div style="display:flex;gap:2em">{table_html(values[:half])}'

@@ -17,6 +17,7 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from ..pipeline import Renderer
+from ..pipeline.renderer import FrameRequest
 from ..pipeline.warmup import cache_is_warm, compile_steps
 from .compile_watch import CompileWatch
 from .latest_job import LatestJob
@@ -54,6 +55,7 @@ class RenderResult:
     cancelled: bool = False
     legend: object = None  # the term view's legend (pipeline.term_views.Legend), None for the colour image
     compiled: int = 0  # kernels numba compiled for this frame: then ``ms`` is no frame time
+    compiled_elsewhere: int = 0  # compiles in other threads meanwhile (one this frame may have waited for)
 
 
 class RenderWorker(QObject):
@@ -144,8 +146,8 @@ class RenderWorker(QObject):
                 return
             with CompileWatch() as watch:
                 result = self._render(request)
-            if watch.here:
-                result = replace(result, compiled=watch.here)
+            if watch.anywhere:
+                result = replace(result, compiled=watch.here, compiled_elsewhere=watch.anywhere - watch.here)
             self.busy = False
             self.finished.emit(result)
 
@@ -156,40 +158,44 @@ class RenderWorker(QObject):
     def _render(self, request: RenderRequest) -> RenderResult:
         start = time.perf_counter()
         try:
+            renderer = self.renderer
             if request.samples > 1:
                 image = self._refine(request)
                 if image is None:
-                    return RenderResult(request, None, 0.0, self.renderer.mesh, cancelled=True)
-                frame = None  # the same frame as the one on screen
+                    return RenderResult(request, None, 0.0, renderer.mesh, cancelled=True)
+                frame = legend = None  # the same frame as the one on screen
             else:
                 # render.ssaa is what `shadelab render` and export use; the live view's
                 # samples are the request's (1, then the refinement levels).
-                scene, renderer = request.scene, self.renderer
+                scene = request.scene
                 if scene["render.ssaa"] != 1:
                     scene = scene.updated({"render.ssaa": 1})
                 if request.coarse_segments:
                     scene = scene.updated({"tessellation.segments": request.coarse_segments})
                     renderer = self.coarse_renderer
-                image = renderer.render(scene, request.width, request.height, light_marker=request.light_marker)
-                frame = renderer.frame
-                return RenderResult(request, image, 1000 * (time.perf_counter() - start), renderer.mesh, frame,
-                                    legend=renderer.legend)
-            return RenderResult(request, image, 1000 * (time.perf_counter() - start), self.renderer.mesh, frame,
-                                legend=self.renderer.legend)
+                frame = renderer.frame_for(scene, request.width, request.height, None, request.light_marker)
+                result = renderer.render_frame(frame, FrameRequest())
+                image, legend = result.image, result.legend
+            return RenderResult(request, image, 1000 * (time.perf_counter() - start), renderer.mesh, frame,
+                                legend=legend)
         except Exception as e:  # a bug, not a user error: keep the window alive and say so
             traceback.print_exc()
             return RenderResult(request, None, 0.0, None, None, f"{e.__class__.__name__}: {e}")
 
     def _refine(self, request: RenderRequest):
-        """The request's frame at k x k samples, strip by strip; None once interrupted."""
-        w, h = request.width, request.height
+        """The request's frame at k x k samples, strip by strip (render_frame's tiles); None
+        once interrupted. A term view is one sample per pixel whatever k is: drawn once."""
+        r, w, h = self.renderer, request.width, request.height
         # The sample limit is about what is drawn: the window's frame, not the scene's export
         # size (8192 x 4096 at 3 x 3 is over it; the window at 3 x 3 is not).
         scene = request.scene.updated({"render.ssaa": request.samples, "render.width": w, "render.height": h})
+        frame = r.frame_for(scene, w, h, None, request.light_marker)
+        if frame.settings.show != "colour":
+            return None if self._interrupted() else r.render_frame(frame, FrameRequest()).image
         out = np.empty((h, w, 3), np.uint8)
         for y0 in range(0, h, STRIP_ROWS):
             if self._interrupted():
                 return None
             y1 = min(h, y0 + STRIP_ROWS)
-            out[y0:y1] = self.renderer.render_tile(scene, w, h, (0, y0, w, y1), request.light_marker)
+            out[y0:y1] = r.render_frame(frame, FrameRequest(tile=(0, y0, w, y1))).image
         return out
