@@ -160,7 +160,7 @@ def test_every_number_in_the_html_is_the_commands(html_en, commands):
     assert {f"info.{k}" for k in commands["info"]} <= sources
     assert {f"compare.{k}" for k, v in commands["compare"].items() if v is not None} <= sources
     for i, record in probes.items():
-        assert {f"probe[{i}].{k}" for k in record if k != "formulas"} <= sources
+        assert {f"probe[{i}].{k}" for k in record if k not in ("formulas", "values", "vertices")} <= sources
     assert len(nums) > 150
 
 

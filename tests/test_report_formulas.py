@@ -51,9 +51,11 @@ _MATERIALS = [{"model": m} for m in ("lambert", "phong", "blinn_phong")] + [
 @pytest.mark.parametrize("choice", _MATERIALS, ids=lambda c: "/".join(c.values()))
 @given(theta_l=st.floats(0.0, 1.45), phi_l=st.floats(0.0, 2 * math.pi), theta_v=st.floats(0.0, 1.45),
        phi_v=st.floats(0.0, 2 * math.pi), roughness=st.floats(0.05, 1.0), f0=st.floats(0.0, 1.0),
-       shininess=st.floats(1.0, 200.0))
-def test_the_typeset_s_is_the_kernels_s(choice, theta_l, phi_l, theta_v, phi_v, roughness, f0, shininess):
+       shininess=st.floats(1.0, 200.0), blinn_shininess=st.floats(1.0, 800.0))
+def test_the_typeset_s_is_the_kernels_s(choice, theta_l, phi_l, theta_v, phi_v, roughness, f0, shininess,
+                                        blinn_shininess):
     material = {"ambient": (0.1,) * 3, "diffuse": (0.5,) * 3, "specular": (0.5,) * 3, "shininess": shininess,
+                "blinn_shininess": blinn_shininess,
                 "roughness": roughness, "f0": f0, "distribution": "beckmann", "geometry": "v_cavity",
                 "fresnel": "schlick", "normalization": "text"} | choice
     l, v = _unit(theta_l, phi_l), _unit(theta_v, phi_v)

@@ -43,6 +43,9 @@ BODY_KEYS = {
     "ellipsoid": ("a", "b", "height", "planes"),
     "spherical_segment": ("a", "cut", "planes"),
     "ellipsoid_segment": ("a", "b", "height", "cut", "planes"),
+    "paraboloid_segment": ("a", "b", "height", "planes"),
+    "truncated_hyperboloid": ("a", "b", "cut", "height", "planes"),
+    "torus_hull": ("a", "b"),
     "polyhedron": ("planes",),
     "mesh": ("file",),
 }  # the 4 x 3 grid's frames are a third of the scene's size each way
@@ -171,9 +174,9 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
             _add(content, f"grid_{model}_{interp}", renderer.render(s, gw, gh))
     steps.step()
 
-    buffers = _probes(content, renderer, request)
+    result = _probes(content, renderer, request)
     steps.step()
-    _term_views(content, renderer, buffers, request.lang)
+    _term_views(content, result, request.lang)
     steps.step()
 
     _lobe(content, request.lang)
@@ -200,23 +203,24 @@ def _versions(version: str) -> dict:
             "numba": numba.__version__}
 
 
-def _probes(content: Content, renderer, request: ReportRequest) -> None:
-    """probe --json at each pixel: the same buffers, image and record as `shadelab probe`."""
+def _probes(content: Content, renderer, request: ReportRequest) -> dict:
+    """probe --json at each pixel: one render_frame with the float buffers, then
+    probe_record for each pixel, as `shadelab probe` (probe.probe_pixel) does."""
     from ..pipeline.renderer import FrameRequest
     from ..probe import probe_record
 
-    result = renderer.render_frame(renderer.frame_for(request.scene), FrameRequest(buffers=True))
-    buffers, image = result.buffers, result.colour_image  # one pass: the probe's own
+    frame = renderer.frame_for(request.scene)
+    result = renderer.render_frame(frame, FrameRequest(buffers=True))
     if request.pixels is None:
-        chosen = default_pixels(buffers, renderer.mesh)
+        chosen = default_pixels(result.buffers, renderer.mesh)
     else:
         chosen = [("given", p) for p in request.pixels]
     content.probes = [(reason, probe_record(result, x, y)) for reason, (x, y) in chosen]
-    content.images["probe_marks"] = _png(_marked(image, [p for _, p in chosen]))
-    return buffers
+    content.images["probe_marks"] = _png(_marked(result.colour_image, [p for _, p in chosen]))
+    return result
 
 
-def _term_views(content: Content, renderer, buffers: dict, lang: str) -> None:
+def _term_views(content: Content, result, lang: str) -> None:
     """D, F, G and N.L with their legends burnt in, from the probe's buffers: what
     Renderer.render draws for render.show = term, render.legend = true (the same three
     calls; tests/test_report.py compares the images), with the legend's words in the
@@ -226,10 +230,10 @@ def _term_views(content: Content, renderer, buffers: dict, lang: str) -> None:
     from ..pipeline.term_views import term_view
     from .strings import localised_legend
 
-    frame = renderer.frame  # the buffers' frame
+    frame = result.frame  # the buffers' frame
     settings = frame.settings
     for term in TERMS:
-        view, legend = term_view(buffers, term, settings.show_scale, settings.background, frame.material["model"],
+        view, legend = term_view(result.buffers, term, settings.show_scale, settings.background, frame.material.model,
                                  2.0 ** settings.exposure)
         _add(content, f"term_{term}", burn_legend(encode_view(view), localised_legend(legend, lang)))
 

@@ -235,6 +235,11 @@ def _compare(c: Content, t: Strings) -> list:
             Table(t["compare_heading"], [t["quantity"], t["value"]], rows, (3, 2))]
 
 
+# Probe record entries that are words, not numbers (what the values are; Gouraud's three
+# vertex records), left to `shadelab probe`: the table holds the numbers.
+_PROBE_TEXT = ("formulas", "values", "vertices")
+
+
 def _probe(c: Content, t: Strings) -> list:
     probes = c.probes
     header = [t["quantity"]] + [f"{i}: {t['probe_reason_' + reason]}" for i, (reason, _) in enumerate(probes, 1)]
@@ -243,6 +248,8 @@ def _probe(c: Content, t: Strings) -> list:
         keys += [k for k in record if k != "formulas" and k not in keys]
     rows = []
     for key in keys:
+        if key in _PROBE_TEXT:
+            continue
         row = [t.probe.get(key, key)]
         for i, (_, record) in enumerate(probes):
             if key in record:

@@ -246,8 +246,8 @@ def dot(a: str, b: str) -> Sym:
 NL, NV, NH, VH, RV = dot("N", "L"), dot("N", "V"), dot("N", "H"), dot("V", "H"), dot("R", "V")
 M = Sym("m", "m", "m")
 F0 = Sym("f0", "F_0", "F_0")
-SHININESS = Sym("s", "s", "s")  # Phong's exponent a (material.shininess)
-BLINN_SHININESS = Sym("b", "b", "b")  # Blinn-Phong's own exponent (material.blinn_shininess)
+SHININESS = Sym("s", "a", "a")  # Phong's exponent a (material.shininess)
+BLINN_SHININESS = Sym("b", "b", "b")  # Blinn-Phong's own exponent b (material.blinn_shininess)
 PI = Sym("pi", r"\pi", "pi")
 KA, KD, KS = Sym("ka", "k_a", "k_a"), Sym("kd", "k_d", "k_d"), Sym("ks", "k_s", "k_s")
 IA, ID, IS = Sym("ia", "I_a", "I_a"), Sym("id", "I_d", "I_d"), Sym("is", "I_s", "I_s")
@@ -274,18 +274,25 @@ def _nh_off(env):
     return env["nh"] <= 0.0
 
 
+def _exp_off(env):
+    """Beckmann's exponent below -87 (terms._EXP_FLOOR): D is taken as 0 there."""
+    c2 = env["nh"] ** 2
+    return c2 > 0.0 and (c2 - 1.0) / (max(env["m"], 1e-3) ** 2 * c2) < -87.0
+
+
 S_OF_MODEL = {
     "lambert": Equation("S|S", Num(0.0), "lambert_note", term="S"),
-    "phong": Equation("S|S", call("max", 0, RV) ** SHININESS, "zero_if_nl", (_nl_off,), term="S"),
-    "blinn_phong": Equation("S|S", call("max", 0, NH) ** BLINN_SHININESS, "zero_if_nl", (_nl_off,), term="S"),
+    "phong": Equation("S|S", call("min", call("max", 0, RV), 1) ** SHININESS, "zero_if_nl", (_nl_off,), term="S"),
+    "blinn_phong": Equation("S|S", call("min", call("max", 0, NH), 1) ** BLINN_SHININESS, "zero_if_nl", (_nl_off,),
+                            term="S"),
 }
 _C2 = NH ** 2
 _BECKMANN_EXP = call("exp", Div(_C2 - 1, M ** 2 * _C2))
 D = {
     ("beckmann", "text"): Equation("D|D", Div(_BECKMANN_EXP, Mul((Num(4.0), M ** 2, NH ** 4))),
-                                   "zero_if_nh", (_nh_off,), term="D"),
+                                   "zero_if_nh_exp", (_nh_off, _exp_off), term="D"),
     ("beckmann", "physical"): Equation("D|D", Div(_BECKMANN_EXP, Mul((PI, M ** 2, NH ** 4))),
-                                       "zero_if_nh", (_nh_off,), term="D"),
+                                       "zero_if_nh_exp", (_nh_off, _exp_off), term="D"),
     ("ggx", "text"): Equation("D|D", Div(M ** 2, PI * ((M ** 2 - 1) * _C2 + 1) ** 2), "zero_if_nh", (_nh_off,),
                               term="D"),
 }
@@ -340,23 +347,33 @@ def smith_beckmann_g1_value(x: float, m: float) -> float:
     return 1.0 if a >= 1.6 else SMITH_BECKMANN_G1.rhs.value({"a": a})
 
 
-def model_equations(material: Mapping) -> list[Equation]:
+def _field(material, name: str):
+    """A field of a Material, or of a mapping of its fields (a frame record's material)."""
+    return material[name] if isinstance(material, Mapping) else getattr(material, name)
+
+
+def model_equations(material) -> list[Equation]:
     """The equations of the material's model, in reading order: colour, S, then (for
     Cook-Torrance) D, G (and Smith-Beckmann's a and G1), F."""
-    model = material["model"]
+    model = _field(material, "model")
     out = [COLOUR]
     if model != "cook_torrance":
         return out + [S_OF_MODEL[model]]
-    d, g, f, n = material["distribution"], material["geometry"], material["fresnel"], material["normalization"]
+    d, g, f, n = (_field(material, k) for k in ("distribution", "geometry", "fresnel", "normalization"))
     out += [S_COOK_TORRANCE[n], D[d, n], G[g, d]]
     if (g, d) == ("smith", "beckmann"):
         out += [SMITH_BECKMANN_A, SMITH_BECKMANN_G1]
     return out + [F[f]]
 
 
-def parameters(material: Mapping) -> dict[str, float]:
-    """The scalar parameters substituted into the formulas: m, F0, s, b (and pi stays a
-    symbol); b, Blinn-Phong's exponent, is s where the material leaves it out (as a scene does)."""
-    b = material.get("blinn_shininess")
-    return {"m": float(material["roughness"]), "f0": float(material["f0"]), "s": float(material["shininess"]),
-            "b": float(material["shininess"] if b is None else b)}
+def parameters(material) -> dict[str, float]:
+    """The scalar parameters substituted into the formulas: m (the roughness as the terms
+    use it, at least terms.M_MIN = 0.001), F0, Phong's a (key "s") and Blinn-Phong's b, which
+    is a where the material leaves it out (as a scene does); pi stays a symbol."""
+    a, b = _field(material, "shininess"), _get(material, "blinn_shininess")
+    return {"m": max(float(_field(material, "roughness")), 1e-3), "f0": float(_field(material, "f0")),
+            "s": float(a), "b": float(a if b is None else b)}
+
+
+def _get(material, name: str):
+    return material.get(name) if isinstance(material, Mapping) else getattr(material, name, None)

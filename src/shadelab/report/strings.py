@@ -90,7 +90,8 @@ EN = {
     "reflect_note": "the reflection vector (Phong's model)",
     "colour_note": "linear colour, before tone mapping and clamping; per channel (RGB)",
     "zero_if_nl": "S = 0 where N·L ≤ 0",
-    "zero_if_nh": "D = 0 where N·H ≤ 0",
+    "zero_if_nh": "D = 0 where N·H ≤ 0; m = max(roughness, 0.001)",
+    "zero_if_nh_exp": "D = 0 where N·H ≤ 0 or the exponent is below −87; m = max(roughness, 0.001)",
     "zero_if_nl_nv": "S = 0 where N·L ≤ 0 or N·V ≤ 0; at most 10³⁰",
     "lambert_note": "no specular term: Lambertian reflection only",
     "smith_note": "Smith's separable shadowing-masking, G₁ of the light and of the view",
@@ -106,8 +107,8 @@ EN = {
     "param_id": "light: diffuse intensity I_d",
     "param_is": "light: specular intensity I_s",
     "param_position": "light position (world)",
-    "param_shininess": "shininess s (Phong)",
-    "param_blinn_shininess": "Blinn-Phong exponent b (the lab's (H·N)^b)",
+    "param_shininess": "Phong's exponent a (shininess)",
+    "param_blinn_shininess": "Blinn-Phong's exponent b (the lab's (H·N)^b)",
     "param_roughness": "roughness m (Cook-Torrance)",
     "param_f0": "Fresnel reflectance at normal incidence F₀",
     "param_distribution": "D term",
@@ -185,8 +186,10 @@ EN = {
 }
 
 MODEL_EN = {"lambert": "Lambertian reflection", "phong": "the Phong model", "blinn_phong": "the Blinn-Phong model",
+            "blinn_phong/b=4a": "Blinn-Phong, b = 4a",
             "cook_torrance": "the Cook-Torrance model", "cook_torrance/physical": "Cook-Torrance, physical"}
 MODEL_RU = {"lambert": "ламбертово отражение", "phong": "модель Фонга", "blinn_phong": "модель Блинна-Фонга",
+            "blinn_phong/b=4a": "Блинн-Фонг, b = 4a",
             "cook_torrance": "модель Кука-Торренса", "cook_torrance/physical": "Кук-Торренс, физическая нормировка"}
 
 RU = {
@@ -268,7 +271,8 @@ RU = {
     "reflect_note": "отражённый вектор (модель Фонга)",
     "colour_note": "линейный цвет до тональной компрессии и отсечения; для каждого канала (RGB)",
     "zero_if_nl": "S = 0 при N·L ≤ 0",
-    "zero_if_nh": "D = 0 при N·H ≤ 0",
+    "zero_if_nh": "D = 0 при N·H ≤ 0; m = max(шероховатость, 0,001)",
+    "zero_if_nh_exp": "D = 0 при N·H ≤ 0 или показателе экспоненты меньше −87; m = max(шероховатость, 0,001)",
     "zero_if_nl_nv": "S = 0 при N·L ≤ 0 или N·V ≤ 0; не более 10³⁰",
     "lambert_note": "зеркальной составляющей нет: только ламбертово отражение",
     "smith_note": "разделимое затенение по Смиту: G₁ для источника и для наблюдателя",
@@ -284,7 +288,7 @@ RU = {
     "param_id": "источник: диффузная интенсивность I_d",
     "param_is": "источник: зеркальная интенсивность I_s",
     "param_position": "положение источника (мировые координаты)",
-    "param_shininess": "показатель блеска s (модель Фонга)",
+    "param_shininess": "показатель блеска a (модель Фонга)",
     "param_blinn_shininess": "показатель b (модель Блинна-Фонга, (H·N)^b)",
     "param_roughness": "шероховатость m (модель Кука-Торренса)",
     "param_f0": "коэффициент Френеля при нормальном падении F₀",
@@ -399,13 +403,17 @@ KIND_NAMES_EN = {"truncated_elliptic_cone": "truncated right elliptic cone", "co
                  "cone_sector": "sector of an elliptic cone", "cylinder": "right elliptic cylinder",
                  "cylinder_sector": "sector of an elliptic cylinder", "prism": "right prism", "pyramid": "pyramid",
                  "ellipsoid": "ellipsoid", "spherical_segment": "spherical segment",
-                 "ellipsoid_segment": "segment of an ellipsoid", "polyhedron": "convex polyhedron",
+                 "ellipsoid_segment": "segment of an ellipsoid", "paraboloid_segment": "segment of a paraboloid",
+                 "truncated_hyperboloid": "truncated hyperboloid", "torus_hull": "convex hull of a torus",
+                 "polyhedron": "convex polyhedron",
                  "mesh": "mesh from a file"}
 KIND_NAMES_RU = {"truncated_elliptic_cone": "прямой усечённый эллиптический конус", "cone": "прямой эллиптический конус",
                  "cone_sector": "сектор эллиптического конуса", "cylinder": "прямой эллиптический цилиндр",
                  "cylinder_sector": "сектор эллиптического цилиндра", "prism": "прямая призма",
                  "pyramid": "пирамида", "ellipsoid": "эллипсоид", "spherical_segment": "шаровой сегмент",
-                 "ellipsoid_segment": "сегмент эллипсоида", "polyhedron": "выпуклый многогранник",
+                 "ellipsoid_segment": "сегмент эллипсоида", "paraboloid_segment": "сегмент параболоида",
+                 "truncated_hyperboloid": "усечённый гиперболоид", "torus_hull": "выпуклая оболочка тора",
+                 "polyhedron": "выпуклый многогранник",
                  "mesh": "сетка из файла"}
 KIND_DESCRIPTIONS_RU = {
     "truncated_elliptic_cone": "прямой эллиптический конус (полуоси основания a, b, вершина на высоте h), усечённый "
@@ -422,6 +430,12 @@ KIND_DESCRIPTIONS_RU = {
                  "плоскостями body.planes",
     "spherical_segment": "сегмент шара радиуса a: часть ниже плоскости z = body.cut",
     "ellipsoid_segment": "сегмент эллипсоида a, b, h / 2: часть ниже плоскости z = body.cut",
+    "paraboloid_segment": "эллиптический параболоид z ≥ (x/a)² + (y/b)² до плоскости z = h, усечённый "
+                          "плоскостями body.planes",
+    "truncated_hyperboloid": "полость двуполостного гиперболоида (z/c)² − (x/a)² − (y/b)² ≥ 1 (c = body.cut — "
+                             "высота вершины) до плоскости z = h, усечённая плоскостями body.planes",
+    "torus_hull": "выпуклая оболочка тора с радиусом a и радиусом трубки b (ось z): два круга и внешняя "
+                  "половина тора",
     "polyhedron": "выпуклый многогранник, заданный только плоскостями body.planes",
     "mesh": "произвольная сетка из файла body.file (OBJ, PLY, STL, glTF), отображаемая как есть",
 }
