@@ -349,7 +349,7 @@ RU = {
     "page": "страница",
     "mirror": "зеркально",
     "lobe_polar_title": "полярный график: радиус S, угол наблюдения θ_V",
-    "lobe_xlabel": "угол наблюдения θ_V со знаком (град; зеркальное направление при +θ_L)",
+    "lobe_xlabel": "угол наблюдения θ_V со знаком (град; зеркально при +θ_L)",
     "lobe_suptitle": "зеркальный множитель S в плоскости падения, источник при θ_L = {theta_l}°",
     "albedo_xlabel": "угол наблюдения θ_V (град от нормали)",
     "albedo_ylabel": "альбедо A(θ_V)",
@@ -487,25 +487,6 @@ class Strings:
             value, _, angle = rest.partition(" at ")
             rest = f"{value.replace('.', ',')} при {angle.replace(' deg', '').replace('.', ',')} град"
         return self.table["off_top"].format(rest=rest)
-
-
-# The term views' legends (pipeline/term_views.py's titles and units) in Russian.
-LEGEND_RU = {"D: microfacet distribution": "D: распределение микрограней", "F: Fresnel reflectance": "F: коэффициент Френеля",
-             "G: shadowing-masking": "G: геометрическое ослабление", "1/sr": "1/ср", "fraction": "доля",
-             "cosine": "косинус", "N·L": "N·L"}
-
-
-def localised_legend(legend, lang: str):
-    """A term view's Legend with its words in ``lang`` (numbers and colours unchanged)."""
-    if lang != "ru":
-        return legend
-    from dataclasses import replace
-
-    note = legend.note
-    if note.startswith("the ") and " model has no " in note:
-        note = "в этой модели нет члена " + note.rpartition(" model has no ")[2]
-    return replace(legend, title=LEGEND_RU.get(legend.title, legend.title), units=LEGEND_RU.get(legend.units,
-                   legend.units), note=note)
 
 
 def _kinds_en() -> dict:

@@ -76,7 +76,7 @@
   } else if b.kind == "figure" {
     figure(kind: image, supplement: t.figure, caption: b.caption, block(width: b.width * 100%, images(b)))
   } else if b.kind == "math" {
-    block(above: 1.2em, below: 0.4em, strong(b.title))
+    block(above: 1.2em, below: 0.4em, sticky: true, strong(b.title))  // never alone at a page's foot
     for eq in b.equations {
       block(breakable: false, {
         fitted(math.equation(block: false, math.display(eval(eq.at(1), mode: "math"))))
