@@ -23,8 +23,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 CASES = (("HTML (en)", ("-o", "report.html")), ("PDF (en)", ("-o", "report.pdf")),
          ("PDF (ru)", ("--lang", "ru", "-o", "report.pdf")))
-STEP_NAMES = ("certificate", "scene frame", "3 modes", "4 x 3 grid", "4 term views", "probe (3 pixels)", "lobe",
-              "albedo", "compare (with FLIP)", "")
+# In the order of content.gather's steps.
+STEP_NAMES = ("certificate", "scene frame", "3 modes", "4 x 3 grid", "probe (one pass with buffers, 3 pixels)",
+              "4 term views (from the probe's buffers)", "lobe", "albedo", "compare (with FLIP)", "")
 
 
 def _cpu() -> float:
