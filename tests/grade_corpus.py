@@ -86,9 +86,11 @@ def gl_image(gl, renderer, scene: Scene, mistake: str | None, shift=(0.0, 0.0)) 
     if mistake in MISTAKE_FLAGS:
         options["flags"] = MISTAKE_FLAGS[mistake]
     elif mistake == "phong_blinn_swapped":
-        frame.material = dict(frame.material, model="blinn_phong" if frame.material["model"] == "phong" else "phong")
+        m = frame.material  # the record's table; the swapped model keeps the same exponent
+        frame.material = (dict(m, model="blinn_phong", blinn_shininess=m["shininess"]) if m["model"] == "phong"
+                          else dict(m, model="phong", shininess=m["blinn_shininess"]))
     elif mistake == "phong_exponent_for_blinn":
-        frame.material = dict(frame.material, shininess=frame.material["shininess"] / 4.0)
+        frame.material = dict(frame.material, blinn_shininess=frame.material["blinn_shininess"] / 4.0)
     elif mistake == "ct_other_normalisation":
         other = "text" if frame.material["normalization"] == "physical" else "physical"
         frame.material = dict(frame.material, normalization=other)

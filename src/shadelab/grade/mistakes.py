@@ -69,7 +69,7 @@ def _not_gouraud(ctx: Context) -> bool:
 def _products(ctx: Context):
     """(kd Id, ks Is) of the frame's material and light, RGB."""
     m, light = ctx.frame.material, ctx.frame.light
-    return (np.asarray(m["diffuse"], float) * light.diffuse, np.asarray(m["specular"], float) * light.specular)
+    return (np.asarray(m.diffuse, float) * light.diffuse, np.asarray(m.specular, float) * light.specular)
 
 
 def _encode(ctx: Context, diffuse: np.ndarray, s: np.ndarray, specular_scale: float = 1.0) -> np.ndarray:
@@ -107,7 +107,8 @@ def _renderer_s(ctx: Context, n: np.ndarray, l: np.ndarray, v: np.ndarray) -> np
 
 
 def _shininess(ctx: Context) -> float:
-    return float(ctx.frame.material["shininess"])
+    """The model's exponent: Phong's a, or Blinn-Phong's own b (material.blinn_shininess)."""
+    return ctx.frame.material.exponent
 
 
 # ---- the post-processes ------------------------------------------------------------------
@@ -202,7 +203,7 @@ def _back_faces(ctx: Context) -> np.ndarray:
 
     data = ctx.frame.mesh
     flipped = MeshData.of(reversed_winding(data.mesh), data.centre)
-    return ctx.renderer.render_frame(replace(ctx.frame, mesh=flipped)).copy()
+    return ctx.renderer.render_frame(replace(ctx.frame, mesh=flipped)).image.copy()
 
 
 def _too_coarse(ctx: Context) -> np.ndarray:
@@ -211,17 +212,19 @@ def _too_coarse(ctx: Context) -> np.ndarray:
 
 
 def _other_model(ctx: Context) -> np.ndarray:
-    return _rendered(ctx, {"material.model": "blinn_phong" if ctx.model == "phong" else "phong"})
+    # The same exponent: the one the scene's model reads, given to the other model's key.
+    other, key = ("blinn_phong", "material.blinn_shininess") if ctx.model == "phong" else ("phong", "material.shininess")
+    return _rendered(ctx, {"material.model": other, key: _shininess(ctx)})
 
 
 def _other_normalisation(ctx: Context) -> np.ndarray:
-    other = "text" if ctx.frame.material["normalization"] == "physical" else "physical"
+    other = "text" if ctx.frame.material.normalization == "physical" else "physical"
     return _rendered(ctx, {"material.normalization": other})
 
 
 def _d_has_pi(ctx: Context) -> bool:
     m = ctx.frame.material
-    return ctx.model == "cook_torrance" and (m["distribution"] == "ggx" or m["normalization"] == "physical") \
+    return ctx.model == "cook_torrance" and (m.distribution == "ggx" or m.normalization == "physical") \
         and _not_gouraud(ctx)
 
 
@@ -237,7 +240,7 @@ MISTAKES: tuple[Mistake, ...] = (
     Mistake("phong_exponent_for_blinn", "Phong's exponent used for Blinn-Phong: n where Blinn-Phong needs about 4n "
             "for the same highlight (the highlight too wide)",
             lambda c: c.model == "blinn_phong",
-            lambda c: _rendered(c, {"material.shininess": _shininess(c) / 4.0})),
+            lambda c: _rendered(c, {"material.blinn_shininess": _shininess(c) / 4.0})),
     Mistake("reflection_reversed", "Phong's reflection vector reversed: reflect(L, N) instead of reflect(−L, N)",
             lambda c: c.model == "phong" and _not_gouraud(c), _reflection_reversed),
     Mistake("vertex_lighting", "lit at the vertices (Gouraud) instead of per pixel",

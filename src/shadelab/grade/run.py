@@ -151,13 +151,13 @@ def _worst_probes(ref, error: np.ndarray, inside: np.ndarray, count: int = 5) ->
         return []
     scores = np.where(inside, error, -np.inf).ravel()
     order = np.argsort(scores)[::-1][:count]
-    material = ref.context.frame.material
+    result = ref.context and ref.result  # the one pass with the buffers that the probe reads
     records = []
     for idx in order:
         if not math.isfinite(scores[idx]):
             break
         y, x = divmod(int(idx), error.shape[1])
-        record = probe_record(ref.buffers, ref.image, material, x, y)
+        record = probe_record(result, x, y)
         record["error"] = float(error[y, x])
         records.append(record)
     return records
@@ -166,14 +166,14 @@ def _worst_probes(ref, error: np.ndarray, inside: np.ndarray, count: int = 5) ->
 def _mesh_test(spec: TestSpec, folder: Path) -> TestResult:
     import trimesh
 
-    from ..solid import body_of
+    from ..solid import cone_of
     from .mesh_distance import mesh_distance
 
     try:
         vertices, faces = read_mesh(folder / spec.submission)
     except SubmissionProblem as e:
         return TestResult(spec, False, 0.0, f"FAIL: {e}.")
-    body = body_of(spec.scene)
+    body = cone_of(spec.scene)
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     # trimesh's checks use absolute tolerances; look at the mesh scaled to about unit size.
     extent = float(np.abs(vertices).max()) or 1.0

@@ -25,7 +25,8 @@ GROUPS = [
 # Scene keys the panel leaves out: the one body there is, and the size of `shadelab render`
 # and export (the live view takes the window's size). Every other key of the schema is in
 # the panel: one not named in GROUPS goes at the end of its section's group.
-_NOT_IN_PANEL = frozenset({"body.kind", "render.width", "render.height"})
+_NOT_IN_PANEL = frozenset({"body.kind", "render.width", "render.height",
+                           "body.preset", "body.planes", "body.file"})  # the body chooser has these
 
 
 def _groups():
@@ -95,7 +96,7 @@ class Panel(QScrollArea):
             if name in skip or (only is not None and name not in only):
                 continue
             if name.startswith("material.") and name != "material.preset":
-                value = material[name.split(".", 1)[1]]
+                value = getattr(material, name.split(".", 1)[1])
             elif name == "tessellation.tolerance" and scene[name] is None:
                 value = SCHEMA[name].default  # ready for the switch back to a tolerance
             else:
