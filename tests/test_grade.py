@@ -311,7 +311,7 @@ def test_warmup_draws_every_kernel_key_interpolation_mode_and_term_view():
     from shadelab.shading.models import KERNEL_KEYS, kernel_key
 
     scenes = warmup_scenes()
-    drawn = {(kernel_key(dict(s.material(), model=s["material.model"])), s["render.shading"])
+    drawn = {(kernel_key(s.material()), s["render.shading"])
              for _, s, buffers in scenes if buffers}
     assert drawn == {(k, i) for k in KERNEL_KEYS for i in INTERPOLATIONS}
     assert {s["render.mode"] for _, s, _ in scenes} == set(MODES)

@@ -166,14 +166,14 @@ def _worst_probes(ref, error: np.ndarray, inside: np.ndarray, count: int = 5) ->
 def _mesh_test(spec: TestSpec, folder: Path) -> TestResult:
     import trimesh
 
-    from ..solid import cone_of
+    from ..solid import body_of
     from .mesh_distance import mesh_distance
 
     try:
         vertices, faces = read_mesh(folder / spec.submission)
     except SubmissionProblem as e:
         return TestResult(spec, False, 0.0, f"FAIL: {e}.")
-    body = cone_of(spec.scene)
+    body = body_of(spec.scene)  # any kind: the distance is measured against its own fine polyhedron
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     # trimesh's checks use absolute tolerances; look at the mesh scaled to about unit size.
     extent = float(np.abs(vertices).max()) or 1.0
