@@ -191,10 +191,10 @@ def _mesh_test(spec: TestSpec, folder: Path) -> TestResult:
         problems.append("not convex")
     if distance.two_sided > spec.tolerance:
         problems.append(f"two-sided distance {_fmt(distance.two_sided)} > tolerance {_fmt(spec.tolerance)}")
-    rel = abs(volume - true_volume) / true_volume if watertight and true_volume else None
-    if spec.volume_rtol is not None and (rel is None or rel > spec.volume_rtol):
+    rel = (volume - true_volume) / true_volume if watertight and true_volume else None  # signed
+    if spec.volume_rtol is not None and (rel is None or abs(rel) > spec.volume_rtol):
         problems.append("volume not measurable (open mesh)" if rel is None else
-                        f"volume off by {rel:.3%} > {spec.volume_rtol:.3%}")
+                        f"volume off by {rel:+.3%} (more than {spec.volume_rtol:.3%})")
     passed = not problems
     lines = [("PASS" if passed else "FAIL: " + "; ".join(problems)) + ".",
              f"Two-sided distance to the true body {_fmt(distance.two_sided)} (model units; tolerance "
