@@ -486,6 +486,7 @@ def test_the_plots_dock_says_computing_and_names_the_model_it_draws(window, qtbo
     assert plots.wait_drawn()
     note = plots.note.text()
     assert "Lambert" in note and "beckmann" not in note and "Cook-Torrance" not in note
+    assert "S = 0" in note and max(max(v) for v in plots.lobe_curves.values()) == 0.0  # why the curves lie flat
 
 
 def test_the_colour_dialog_opens_beside_the_picture():

@@ -27,8 +27,8 @@ def model_header(material: dict, models: list[str]) -> str:
     """What the curves are of, with the parameters that those models read only: a Lambert
     lobe under Cook-Torrance's D, G and F said the plots were of another model."""
     def one(model):
-        if model == "lambert":
-            return "Lambert (no parameter but kd)"
+        if model == "lambert":  # its S is 0 everywhere: say why its curves lie on the axes
+            return "Lambert: no specular lobe, S = 0 at every angle (all its light is kd·(n·l))"
         if model in ("phong", "blinn_phong"):
             return f"{_MODEL_NAMES[model]}, shininess {material['shininess']:g}"
         return (f"Cook-Torrance, roughness {material['roughness']:g}, f0 {material['f0']:g}, "
