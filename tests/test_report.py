@@ -26,6 +26,10 @@ MARGINS = {"left": 30 * MM, "right": 15 * MM, "top": 20 * MM, "bottom": 20 * MM}
 MINUS = "\u2212"
 
 
+# All but one test read the report this module's fixtures write (tens of seconds): slow.
+pytestmark = pytest.mark.slow
+
+
 def _report(tmp: Path, name: str, *extra: str) -> bytes:
     path = tmp / name
     result = run_main("report", *SCENE, *extra, "-o", str(path))
@@ -78,12 +82,14 @@ class _Spans(HTMLParser):
 
     def __init__(self):
         super().__init__()
-        self.nums, self.urls, self._open = [], [], None
+        self.nums, self.urls, self.images, self._open = [], [], {}, None
 
     def handle_starttag(self, tag, attrs):
         a = dict(attrs)
         if tag == "span" and a.get("class") == "num":
             self._open = [a["data-src"], json.loads(a["data-value"]), ""]
+        if tag == "img" and "data-name" in a:
+            self.images[a["data-name"]] = a["src"]
         for key in ("src", "href"):
             if key in a:
                 self.urls.append(a[key])
@@ -185,6 +191,27 @@ def test_the_html_attaches_the_frame_record_byte_for_byte(html_en, commands):
     records = [u for u in urls if u.startswith("data:application/json;base64,")]
     assert len(records) == 1
     assert base64.b64decode(records[0].split(",", 1)[1]) == commands["frame_bytes"]
+
+
+def _png_array(data: bytes):
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(data)).convert("RGB"))
+
+
+@pytest.mark.parametrize("term", ["D", "F", "G", "n_dot_l"])
+def test_term_views_are_what_render_draws(html_en, folder, term):
+    """The report draws its term views from the probe's buffers: they must be the very
+    pixels of `shadelab render --set render.show=TERM --set render.legend=true`."""
+    uri = _spans(html_en).images[f"term_{term}"]
+    ours = _png_array(base64.b64decode(uri.split(",", 1)[1]))
+    out = folder / f"term_{term}.png"
+    assert run_main("render", *SCENE, "--set", f"render.show={term}", "--set", "render.legend=true",
+                    "-o", str(out)).status == 0
+    assert (ours == _png_array(out.read_bytes())).all()
 
 
 def test_the_html_fetches_nothing(html_en):
@@ -320,3 +347,18 @@ def test_html_opens_in_chromium_offline_with_every_image(folder, html_en):
     assert total == html_en.count("<img ") and total >= 20
     assert loaded == total
     assert maths == html_en.count("<math ")
+
+
+def test_every_body_kind_and_language_is_covered():
+    from shadelab.geometry.bodies import KINDS
+    from shadelab.report.content import BODY_KEYS
+    from shadelab.report.strings import EN, RU, strings
+
+    assert set(BODY_KEYS) == set(KINDS)
+    assert set(EN) == set(RU)
+    for lang in ("en", "ru"):
+        t = strings(lang)
+        assert set(t.kinds) == set(KINDS) and set(t.kind_descriptions) == set(KINDS)
+    cyrillic = re.compile("[а-яё]", re.I)
+    formulas_only = {"check_deviation", "check_euler", "none", "compare_psnr", "compare_bar", "compare_diff_title"}
+    assert [k for k, v in RU.items() if not cyrillic.search(v) and k not in formulas_only] == []

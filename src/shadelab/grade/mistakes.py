@@ -6,8 +6,8 @@ arithmetic is a post-process of the reference's float buffers (Renderer.render_b
 the colour recomputed from the buffers' N, L, V and dot products with the mistake made,
 the specular factor by the renderer's own scalar kernel (analysis/factor.py) where the
 mistake only changes a vector, then encoded by the pipeline's own ``encode_colour``. The
-geometry mistakes (back faces, the other side of the cut) draw another Mesh through the
-public Renderer. Nothing here edits a kernel of the pipeline.
+back faces draw the mesh with its winding reversed through the public Renderer; the
+other side of the cut is a scene change of the body's planes. Nothing here edits a kernel of the pipeline.
 
 Post-processes work on the per-pixel buffers, so they need a reference lit per pixel or
 per polygon (their buffers hold that pixel's or that polygon's N, L, V); under Gouraud
@@ -23,7 +23,7 @@ import numpy as np
 
 from ..pipeline.buffers import encode_colour
 from ..pipeline.tonemap import tone_map_rows
-from .other_side import apex_piece, reversed_winding
+from .winding import reversed_winding
 
 __all__ = ["Mistake", "MISTAKES", "Context", "variants", "mistake_named"]
 
@@ -69,7 +69,7 @@ def _not_gouraud(ctx: Context) -> bool:
 def _products(ctx: Context):
     """(kd Id, ks Is) of the frame's material and light, RGB."""
     m, light = ctx.frame.material, ctx.frame.light
-    return (np.asarray(m["diffuse"], float) * light.diffuse, np.asarray(m["specular"], float) * light.specular)
+    return (np.asarray(m.diffuse, float) * light.diffuse, np.asarray(m.specular, float) * light.specular)
 
 
 def _encode(ctx: Context, diffuse: np.ndarray, s: np.ndarray, specular_scale: float = 1.0) -> np.ndarray:
@@ -107,7 +107,8 @@ def _renderer_s(ctx: Context, n: np.ndarray, l: np.ndarray, v: np.ndarray) -> np
 
 
 def _shininess(ctx: Context) -> float:
-    return float(ctx.frame.material["shininess"])
+    """The model's exponent: Phong's a, or Blinn-Phong's own b (material.blinn_shininess)."""
+    return ctx.frame.material.exponent
 
 
 # ---- the post-processes ------------------------------------------------------------------
@@ -175,18 +176,26 @@ def _srgb_extra(ctx: Context) -> np.ndarray:
     colour = np.array(b["colour"], np.float32)
     colour[mask] = _srgb_encode(rows.T)
     plain = replace(settings, tonemap="clamp", exposure=0.0)  # the identity on [0, 1]
-    out = encode_colour(colour, mask, plain)
-    return out
+    return encode_colour(colour, mask, plain)
+
+
+def other_side_changes(scene) -> dict | None:
+    """The scene changes that keep the other side of the cut: for the lab's truncated cone
+    the cone on the apex's side of body.plane (body.planes keep A x + B y + C z + D <= 0,
+    so the plane is oriented to hold the apex); for a body with further cuts, the first of
+    body.planes turned round. None where there is no cut to turn."""
+    planes = [list(p) for p in (scene["body.planes"] or ())]
+    if scene["body.kind"] == "truncated_elliptic_cone":
+        a, b, c, d = scene["body.plane"]
+        side = 1.0 if c * scene["body.height"] + d > 0 else -1.0
+        return {"body.kind": "cone", "body.planes": [[-side * a, -side * b, -side * c, -side * d]] + planes}
+    if planes:
+        return {"body.planes": [[-x for x in planes[0]]] + planes[1:]}
+    return None
 
 
 def _other_side(ctx: Context) -> np.ndarray:
-    from ..solid import body_of
-
-    r = ctx.renderer
-    body = body_of(ctx.scene)
-    mesh = apex_piece(body, ctx.frame.mesh.mesh)
-    image = r.render_frame(r.frame_for(ctx.scene, mesh=mesh)).copy()
-    return image
+    return _rendered(ctx, other_side_changes(ctx.scene))
 
 
 def _back_faces(ctx: Context) -> np.ndarray:
@@ -194,7 +203,7 @@ def _back_faces(ctx: Context) -> np.ndarray:
 
     data = ctx.frame.mesh
     flipped = MeshData.of(reversed_winding(data.mesh), data.centre)
-    return ctx.renderer.render_frame(replace(ctx.frame, mesh=flipped)).copy()
+    return ctx.renderer.render_frame(replace(ctx.frame, mesh=flipped)).image.copy()
 
 
 def _too_coarse(ctx: Context) -> np.ndarray:
@@ -203,17 +212,19 @@ def _too_coarse(ctx: Context) -> np.ndarray:
 
 
 def _other_model(ctx: Context) -> np.ndarray:
-    return _rendered(ctx, {"material.model": "blinn_phong" if ctx.model == "phong" else "phong"})
+    # The same exponent: the one the scene's model reads, given to the other model's key.
+    other, key = ("blinn_phong", "material.blinn_shininess") if ctx.model == "phong" else ("phong", "material.shininess")
+    return _rendered(ctx, {"material.model": other, key: _shininess(ctx)})
 
 
 def _other_normalisation(ctx: Context) -> np.ndarray:
-    other = "text" if ctx.frame.material["normalization"] == "physical" else "physical"
+    other = "text" if ctx.frame.material.normalization == "physical" else "physical"
     return _rendered(ctx, {"material.normalization": other})
 
 
 def _d_has_pi(ctx: Context) -> bool:
     m = ctx.frame.material
-    return ctx.model == "cook_torrance" and (m["distribution"] == "ggx" or m["normalization"] == "physical") \
+    return ctx.model == "cook_torrance" and (m.distribution == "ggx" or m.normalization == "physical") \
         and _not_gouraud(ctx)
 
 
@@ -229,7 +240,7 @@ MISTAKES: tuple[Mistake, ...] = (
     Mistake("phong_exponent_for_blinn", "Phong's exponent used for Blinn-Phong: n where Blinn-Phong needs about 4n "
             "for the same highlight (the highlight too wide)",
             lambda c: c.model == "blinn_phong",
-            lambda c: _rendered(c, {"material.shininess": _shininess(c) / 4.0})),
+            lambda c: _rendered(c, {"material.blinn_shininess": _shininess(c) / 4.0})),
     Mistake("reflection_reversed", "Phong's reflection vector reversed: reflect(L, N) instead of reflect(−L, N)",
             lambda c: c.model == "phong" and _not_gouraud(c), _reflection_reversed),
     Mistake("vertex_lighting", "lit at the vertices (Gouraud) instead of per pixel",
@@ -248,10 +259,10 @@ MISTAKES: tuple[Mistake, ...] = (
     Mistake("normals_flipped", "normals pointing inwards (flipped)", lambda c: _not_gouraud(c), _flipped_normals),
     Mistake("back_faces_drawn", "back faces drawn instead of front faces (the winding rule reversed)",
             lambda c: bool(c.scene["render.cull"]), _back_faces),
-    Mistake("other_side_kept", "the other side of the cut kept (the piece holding the apex)",
-            lambda c: True, _other_side),
+    Mistake("other_side_kept", "the other side of the cut kept (for the lab's cone: the piece holding the apex)",
+            lambda c: other_side_changes(c.scene) is not None, _other_side),
     Mistake("tessellation_too_coarse", "a tessellation too coarse for the tolerance asked (a quarter of the segments)",
-            lambda c: c.frame.mesh.mesh.segments >= 8, _too_coarse),
+            lambda c: c.frame.mesh.mesh.segments >= 8 and c.scene["body.kind"] != "mesh", _too_coarse),
 )
 
 

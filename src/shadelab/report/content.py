@@ -30,7 +30,22 @@ COMPARE_B = {"material.model": "blinn_phong"}
 # Albedo angles the table lists (each is a point of albedo.theta_v_grid, so the value is
 # an element of `plot albedo --json`'s curve, not an interpolation).
 ALBEDO_ANGLES = (0.0, 30.0, 60.0, 80.0, 89.5)
-GRID_DIVISOR = 3  # the 4 x 3 grid's frames are a third of the scene's size each way
+GRID_DIVISOR = 3
+# The body keys each body.kind reads (geometry/bodies.build_body), in the order shown.
+BODY_KEYS = {
+    "truncated_elliptic_cone": ("a", "b", "height", "plane", "planes"),
+    "cone": ("a", "b", "height", "planes"),
+    "cone_sector": ("a", "b", "height", "angle", "planes"),
+    "cylinder": ("a", "b", "height", "planes"),
+    "cylinder_sector": ("a", "b", "height", "angle", "planes"),
+    "prism": ("a", "b", "height", "sides", "planes"),
+    "pyramid": ("a", "b", "height", "sides", "planes"),
+    "ellipsoid": ("a", "b", "height", "planes"),
+    "spherical_segment": ("a", "cut", "planes"),
+    "ellipsoid_segment": ("a", "b", "height", "cut", "planes"),
+    "polyhedron": ("planes",),
+    "mesh": ("file",),
+}  # the 4 x 3 grid's frames are a third of the scene's size each way
 
 
 class Cancelled(Exception):
@@ -49,6 +64,7 @@ class ReportRequest:
     pixels: tuple[tuple[int, int], ...] | None = None
     command: str = ""
     lang: str = "en"
+    scene_edited: bool = False  # the scene differs from its file (changed in the viewer)
 
 
 @dataclass
@@ -85,14 +101,17 @@ def _figure_png(fig) -> bytes:
 
 
 def _scene_text(request: ReportRequest) -> tuple[str, str]:
-    if request.scene_path and not request.assignments:
+    if request.scene_path and not request.assignments and not request.scene_edited:
         try:
             with open(request.scene_path, encoding="utf-8") as f:
                 return f.read(), "file"
         except (OSError, UnicodeDecodeError) as e:  # read once already by Scene.load: a race
             raise SceneError(f"scene {request.scene_path!r}: cannot be read again ({e})") from None
-    return request.scene.to_toml(), "default" if not request.scene_path and not request.assignments \
-        else "effective"
+    if request.scene_edited:
+        return request.scene.to_toml(), "edited"
+    if not request.scene_path and not request.assignments:
+        return request.scene.to_toml(), "default"
+    return request.scene.to_toml(), "effective"
 
 
 class _Steps:
@@ -121,7 +140,9 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     scene = request.scene
     steps = _Steps(progress)
     text, kind = _scene_text(request)
-    body = {k: scene[f"body.{k}"] for k in ("kind", "a", "b", "height", "plane")}
+    body = {k: scene[f"body.{k}"] for k in ("kind",) + BODY_KEYS[scene["body.kind"]]}
+    if not body.get("planes", True):
+        del body["planes"]  # no further cuts: nothing to list
     accuracy = ({"tolerance": scene["tessellation.tolerance"]} if scene["tessellation.tolerance"] is not None
                 else {"segments": scene["tessellation.segments"]})
     info = mesh_of(scene).statistics()  # shadelab info --json
@@ -150,11 +171,9 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
             _add(content, f"grid_{model}_{interp}", renderer.render(s, gw, gh))
     steps.step()
 
-    for term in TERMS:
-        _add(content, f"term_{term}", renderer.render(scene.updated({"render.show": term, "render.legend": True})))
+    buffers = _probes(content, renderer, request)
     steps.step()
-
-    _probes(content, renderer, request)
+    _term_views(content, renderer, buffers, request.lang)
     steps.step()
 
     _lobe(content, request.lang)
@@ -183,31 +202,51 @@ def _versions(version: str) -> dict:
 
 def _probes(content: Content, renderer, request: ReportRequest) -> None:
     """probe --json at each pixel: the same buffers, image and record as `shadelab probe`."""
+    from ..pipeline.renderer import FrameRequest
     from ..probe import probe_record
 
-    scene = request.scene
-    image = renderer.render(scene.updated({"render.show": "colour"}))  # the colour image's pixel
-    buffers = renderer.render_buffers(scene)
-    material = renderer.frame.material
+    result = renderer.render_frame(renderer.frame_for(request.scene), FrameRequest(buffers=True))
+    buffers, image = result.buffers, result.colour_image  # one pass: the probe's own
     if request.pixels is None:
         chosen = default_pixels(buffers, renderer.mesh)
     else:
         chosen = [("given", p) for p in request.pixels]
-    content.probes = [(reason, probe_record(buffers, image, material, x, y)) for reason, (x, y) in chosen]
+    content.probes = [(reason, probe_record(result, x, y)) for reason, (x, y) in chosen]
     content.images["probe_marks"] = _png(_marked(image, [p for _, p in chosen]))
+    return buffers
+
+
+def _term_views(content: Content, renderer, buffers: dict, lang: str) -> None:
+    """D, F, G and N.L with their legends burnt in, from the probe's buffers: what
+    Renderer.render draws for render.show = term, render.legend = true (the same three
+    calls; tests/test_report.py compares the images), with the legend's words in the
+    report's language."""
+    from ..pipeline.buffers import encode_view
+    from ..pipeline.legend import burn_legend
+    from ..pipeline.term_views import term_view
+    from .strings import localised_legend
+
+    frame = renderer.frame  # the buffers' frame
+    settings = frame.settings
+    for term in TERMS:
+        view, legend = term_view(buffers, term, settings.show_scale, settings.background, frame.material["model"],
+                                 2.0 ** settings.exposure)
+        _add(content, f"term_{term}", burn_legend(encode_view(view), localised_legend(legend, lang)))
 
 
 def _marked(image: np.ndarray, pixels) -> np.ndarray:
     """The colour image with a numbered ring around each probed pixel."""
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw, ImageFont
 
     picture = Image.fromarray(np.ascontiguousarray(image))
     draw = ImageDraw.Draw(picture)
     r = max(6, min(picture.size) // 40)
+    font = ImageFont.load_default(size=max(10, 3 * r))
     for i, (x, y) in enumerate(pixels, 1):
         for colour, width in (((0, 0, 0), 4), ((255, 255, 255), 2)):
             draw.ellipse((x - r, y - r, x + r, y + r), outline=colour, width=width)
-        draw.text((x + r + 2, y - r - 2), str(i), fill=(255, 255, 255), stroke_width=2, stroke_fill=(0, 0, 0))
+        draw.text((x + r + 2, y - r), str(i), fill=(255, 255, 255), font=font, anchor="ld", stroke_width=2,
+                  stroke_fill=(0, 0, 0))
     return np.asarray(picture)
 
 
@@ -217,7 +256,7 @@ def _lobe(content: Content, lang: str) -> None:
     from .figures import lobe_figure
 
     material = content.request.scene.material()
-    materials = selection.lobe_materials(material, selection.parse_models("all", material["model"]))
+    materials = selection.lobe_materials(material, selection.parse_models("all", material.model))
     theta_l = lobe.DEFAULT_THETA_L
     theta_v = lobe.theta_v_signed_grid()
     curves = lobe.lobe_curves(materials, theta_l, theta_v)
@@ -231,7 +270,7 @@ def _albedo(content: Content, lang: str) -> None:
     from .figures import albedo_figure
 
     material = content.request.scene.material()
-    materials = selection.albedo_materials(material, selection.parse_models("all", material["model"]))
+    materials = selection.albedo_materials(material, selection.parse_models("all", material.model))
     theta_v = albedo.theta_v_grid()
     curves = albedo.albedo_curves(materials, theta_v)
     content.albedo = {"theta_v": theta_v.tolist(), "albedo": curves, "method": albedo.METHOD}

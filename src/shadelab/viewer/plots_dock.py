@@ -29,10 +29,12 @@ def model_header(material: dict, models: list[str]) -> str:
     def one(model):
         if model == "lambert":  # its S is 0 everywhere: say why its curves lie on the axes
             return "Lambert: no specular lobe, S = 0 at every angle (all its light is kd·(n·l))"
-        if model in ("phong", "blinn_phong"):
-            return f"{_MODEL_NAMES[model]}, shininess {material['shininess']:g}"
-        return (f"Cook-Torrance, roughness {material['roughness']:g}, f0 {material['f0']:g}, "
-                f"D {material['distribution']}, G {material['geometry']}, F {material['fresnel']}")
+        if model == "phong":
+            return f"{_MODEL_NAMES[model]}, shininess a {material.shininess:g}"
+        if model == "blinn_phong":
+            return f"{_MODEL_NAMES[model]}, blinn_shininess b {material.blinn_shininess:g}"
+        return (f"Cook-Torrance, roughness {material.roughness:g}, f0 {material.f0:g}, "
+                f"D {material.distribution}, G {material.geometry}, F {material.fresnel}")
     return "; ".join(one(m) for m in models)
 _LOBE_STEP = 1.0  # degrees between lobe samples
 _ALBEDO_STEP = 2.0  # degrees between albedo samples (the CLI uses 0.5)
@@ -134,7 +136,7 @@ class PlotsDock(QDockWidget):
         return lobe.DEFAULT_THETA_L if self.theta_l_probe is None else float(self.theta_l_probe)
 
     def wanted_models(self) -> list[str]:
-        scene_model = (self._wanted or {}).get("model", "cook_torrance")
+        scene_model = self._wanted.model if self._wanted is not None else "cook_torrance"
         return selection.parse_models("all" if self.models.currentIndex() == 1 else None, scene_model)
 
     def wait_drawn(self, timeout: float = 120.0) -> bool:
@@ -174,7 +176,7 @@ class PlotsDock(QDockWidget):
             self.figure.clear()
             self.canvas.draw_idle()
         self.note.setText(f"computing the lobe and albedo of {model_header(self._wanted, self.wanted_models())}...")
-        self._worker.submit(self._serial, dict(self._wanted), self.wanted_models(), self.theta_l)
+        self._worker.submit(self._serial, self._wanted, self.wanted_models(), self.theta_l)
         self._models_asked = self.wanted_models()
 
     def _draw(self, serial: int, result) -> None:

@@ -6,8 +6,8 @@ import time
 from collections import deque
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Qt, QTimer
-from PySide6.QtWidgets import QApplication, QDockWidget, QLabel, QMainWindow
+from PySide6.QtCore import QEventLoop, QSettings, Qt, QTimer
+from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow
 
 from ..errors import SceneError
 from ..scene import MAX_SAMPLES, Scene
@@ -18,6 +18,7 @@ from .fields import FieldGuard
 from .frame_size import REDUCE_OVER, FrameSizer
 from .interaction import View, framing_scale, scale_limits
 from .kernel_uses import describe, uses_of
+from .body_chooser import install_body_chooser
 from .panel import Panel
 from .plots_dock import PlotsDock
 from .probe_dock import install_probe
@@ -124,7 +125,11 @@ class MainWindow(QMainWindow):
         self.menus = Actions(self)
         self.docs.refresh_recent()
         self.term_views = install_term_views(self, self.menus)  # T / Shift+T, the legend dock
+        from .report_action import install_report
+
+        self.report_action = install_report(self)  # File -> Report...
         self.probe = install_probe(self)
+        self.body_chooser = install_body_chooser(self)  # presets, kind, mesh file, cutting planes
         # The Plots dock draws its lobe at the pinned probe's light angle.
         self.probe.updated.connect(lambda r: self.plots.set_probe_theta_l(r["theta_l"] if r and r["hit"] else None))
         self.menus.add_panels()
@@ -496,12 +501,19 @@ class MainWindow(QMainWindow):
         refined: until the last refinement level is."""
         self.request_render()
         target = self._serial
-        end = time.monotonic() + timeout
         last = max(self._refine_levels(), default=1) if refined else 1  # a term view: its first frame
         done = lambda: self.shown_serial >= target and self.shown_level >= last
-        while not done() and time.monotonic() < end:
-            QApplication.processEvents()
-            time.sleep(0.002)
+        if done():
+            return True
+        # Waited for in an event loop (the frames, refinement timers and paints all need it),
+        # which sleeps between events: checked on a coarse timer, quit at the deadline.
+        loop = QEventLoop()
+        check = QTimer()
+        check.timeout.connect(lambda: loop.quit() if done() else None)
+        check.start(10)
+        QTimer.singleShot(max(1, int(1000 * timeout)), loop.quit)
+        loop.exec()
+        check.stop()
         return done()
 
     # ---- menus and files ------------------------------------------------------------
@@ -512,22 +524,6 @@ class MainWindow(QMainWindow):
 
     def show_controls(self):
         self.controls_dialog = show_controls(self, self.menus.controls_html())
-
-    # The File menu's commands, kept on the window too (other modules and tests call them).
-    def open_scene(self, path: str | None = None):
-        self.docs.open_scene(path)
-
-    def save_scene(self) -> bool:
-        return self.docs.save_scene()
-
-    def save_scene_as(self) -> bool:
-        return self.docs.save_scene_as()
-
-    def export_image(self):
-        self.docs.export_image()
-
-    def export_mesh(self):
-        self.docs.export_mesh()
 
     def _update_title(self):
         name = self.path.name if self.path else "untitled"
