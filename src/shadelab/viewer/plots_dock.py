@@ -92,7 +92,7 @@ class PlotsDock(QDockWidget):
         column.addLayout(top)
         self.figure = Figure(figsize=(8.0, 2.8), layout="constrained")
         self.canvas = FigureCanvasQTAgg(self.figure)
-        self.canvas.setMinimumSize(240, 120)  # the window shrinks to 800 x 500 with the dock open
+        self.canvas.setMinimumSize(240, 90)  # the window shrinks to 800 x 500 with the dock open
         column.addWidget(self.canvas, 1)
         self.setWidget(body)
         self.theta_l_probe: float | None = None

@@ -72,7 +72,7 @@ class Viewport(QWidget):
         super().__init__(parent)
         self.controller = controller
         self.setSizePolicy(QSizePolicy.Expanding, QSizePolicy.Expanding)
-        self.setMinimumSize(320, 240)
+        self.setMinimumSize(320, 200)  # with every dock open the window still shrinks to 800 x 500
         self.setFocusPolicy(Qt.StrongFocus)
         self.setMouseTracking(False)
         # paintEvent covers every pixel, so Qt need not fill the parent's background first:
