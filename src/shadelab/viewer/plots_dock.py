@@ -27,8 +27,8 @@ def model_header(material: dict, models: list[str]) -> str:
     """What the curves are of, with the parameters that those models read only: a Lambert
     lobe under Cook-Torrance's D, G and F said the plots were of another model."""
     def one(model):
-        if model == "lambert":
-            return "Lambert (no parameter but kd)"
+        if model == "lambert":  # its S is 0 everywhere: say why its curves lie on the axes
+            return "Lambert: no specular lobe, S = 0 at every angle (all its light is kd·(n·l))"
         if model == "phong":
             return f"{_MODEL_NAMES[model]}, shininess a {material.shininess:g}"
         if model == "blinn_phong":
@@ -92,7 +92,7 @@ class PlotsDock(QDockWidget):
         column.addLayout(top)
         self.figure = Figure(figsize=(8.0, 2.8), layout="constrained")
         self.canvas = FigureCanvasQTAgg(self.figure)
-        self.canvas.setMinimumSize(240, 120)  # the window shrinks to 800 x 500 with the dock open
+        self.canvas.setMinimumSize(240, 90)  # the window shrinks to 800 x 500 with the dock open
         column.addWidget(self.canvas, 1)
         self.setWidget(body)
         self.theta_l_probe: float | None = None
