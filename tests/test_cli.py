@@ -110,7 +110,7 @@ def test_ply_carries_vertex_normals(tmp_path):
     (["info", "--set", "nonsense"], ["--set"]),
     (["info", "no-such-scene.toml"], ["no-such-scene.toml", "no such file"]),
     (["mesh", "-o", "x.xyz"], [".xyz", ".obj"]),
-    (["mesh", "-o", "/no/such/dir/x.obj"], ["/no/such/dir/x.obj", "cannot write"]),
+    (["mesh", "-o", "/no/such/dir/x.obj"], ["/no/such/dir/x.obj", "no such folder"]),
     (["frobnicate"], ["frobnicate"]),
     (["mesh"], ["-o"]),
 ])

@@ -295,9 +295,11 @@ def test_a_cut_that_leaves_a_sliver_is_refused_by_its_thickness(plane):
         with pytest.raises(SceneError, match="leaves a sliver") as caught:
             TruncatedEllipticCone(1.0, 0.6, 2.0, plane)
     assert "at least 1e-06" in str(caught.value)
+    # The scene's body (geometry.bodies, the general convex body) refuses it by what is left
+    # too: nothing (the cut at 1e-300 counts as the base plane), or under 1e-6 of its size thick.
     r = run_main("info", "--set", f"body.plane={plane!r}")
     assert_clean(r)
-    assert r.status == 2 and "sliver" in r.err
+    assert r.status == 2 and any(w in r.err for w in ("sliver", "thick", "nothing is left")), r.err
 
 
 def test_a_thin_cut_just_over_the_bound_is_a_body_with_the_exact_volume():
