@@ -187,7 +187,8 @@ def valid_scenes(draw):
         "tessellation.segments": draw(st.integers(3, 40)),
         "object.rotation": draw(st.lists(st.floats(-1e6, 1e6), min_size=3, max_size=3)),
         # The body's world size (scale x its largest size) within the schema's WORLD_MAX.
-        "object.scale": min(draw(_lengths), WORLD_MAX / (max(a, b, h) * m)), "object.translation": draw(_vec),
+        "object.scale": min(draw(_lengths), WORLD_MAX / (max(a, b, h) * m) * (1 - 1e-12)),
+        "object.translation": draw(_vec),
         "camera.projection": draw(st.sampled_from(SCHEMA["camera.projection"].choices)),
         "camera.fov": draw(st.floats(1, 170)), "camera.distance": draw(_lengths),
         "light.position": draw(_vec),

@@ -89,7 +89,7 @@ def scenes_at_the_limits(draw):
     world = 10.0 ** draw(st.floats(-29.0, math.log10(WORLD_MAX)))  # the body's world size
     body_scale = 10.0 ** draw(st.integers(-28, 28))
     object_scale = min(max(world / (largest * body_scale), LENGTH_MIN), LENGTH_MAX)
-    body_scale = min(body_scale, WORLD_MAX / (largest * object_scale))
+    body_scale = min(body_scale, WORLD_MAX / (largest * object_scale) * (1 - 1e-12))  # rounding: stay under
     ks = draw(st.sampled_from([1.0, 0.5, 1e-3]))
     specular = draw(st.sampled_from([0.0, 1.0, COLOUR_MAX / S_MAX / ks * (1 - 1e-6)]))
     vec = st.lists(st.one_of(edge, edge.map(lambda x: -x), st.just(0.0)), min_size=3, max_size=3)
