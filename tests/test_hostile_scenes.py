@@ -254,6 +254,31 @@ def test_term_views_of_any_buffers_are_finite_and_silent(buffers, show, scale, g
     assert w >= 1
 
 
+@pytest.mark.parametrize("show", TERM_VIEWS)
+@pytest.mark.parametrize("body", ["empty", "one pixel", "constant"])
+def test_every_view_of_an_empty_one_pixel_or_constant_body_is_silent(show, body):
+    """The cases that warned: the clipped view of a frame with no body ("Mean of empty
+    slice"), and views whose range is one value (hi - lo = 0)."""
+    mask = np.zeros((3, 4), bool)
+    if body != "empty":
+        mask[1, 2] = True
+    if body == "constant":
+        mask[:] = True
+    buffers = {"mask": mask, "polygon": np.full((3, 4), 5), "normal": np.tile(np.float32([0, 0, 1]), (3, 4, 1))}
+    for key in ("depth", "n_dot_l", "n_dot_v", "n_dot_h", "D", "F", "G", "S"):
+        buffers[key] = np.full((3, 4), 0.5, np.float32)
+    for key in ("diffuse", "specular", "colour"):
+        buffers[key] = np.full((3, 4, 3), 2.0, np.float32)
+    ctx = quiet()
+    try:
+        for scale in ("auto", "linear", "log"):
+            view, legend = term_view(buffers, show, scale, (0.0, 0.0, 0.0), "cook_torrance", 1.0)
+            assert np.isfinite(view).all() and legend.lo <= legend.hi
+            burn_legend((view * 255).astype(np.uint8), legend)
+    finally:
+        ctx.__exit__(None, None, None)
+
+
 def test_every_term_view_renders_with_its_legend_at_tiny_and_odd_sizes(renderer, tmp_path):
     base = Scene.default().updated({"render.legend": True, "tessellation.segments": 8})
     ctx = quiet()
