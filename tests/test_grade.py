@@ -106,6 +106,13 @@ def test_a_missing_rubric_or_folder_is_status_2(tmp_path):
                                                        visibility="visible"))
     result = run_main("grade", str(rubric), str(tmp_path / "nothing"))
     assert result.status == 2 and "SUBMISSION_DIR" in result.err
+    for flag in ("--json", "--html", "--junit"):  # refused before anything is graded
+        result = run_main("grade", str(rubric), str(tmp_path), flag, str(tmp_path / "no" / "out"))
+        assert_clean(result)
+        assert result.status == 2 and f"{flag} " in result.err and "no such folder" in result.err
+    result = run_main("grade", str(rubric), str(tmp_path), "--json", str(tmp_path / "x"), "--junit",
+                      str(tmp_path / "x"))
+    assert result.status == 2 and "the same file" in result.err
 
 
 # ---- the fair comparison ---------------------------------------------------------------
@@ -250,13 +257,13 @@ points = 1
 
 
 def test_student_meshes_twice_and_half_the_tolerance_and_with_a_hole(tmp_path):
-    """A fine polyhedron (within eps / 100) moved by d along z is at two-sided distance d from
-    the true body (a convex body and its translate by t: |t|; the base's centre realises
-    it), so 2 eps fails and eps / 2 passes; a mesh with three triangles removed fails as
-    not watertight."""
+    """A fine polyhedron (within eps / 20 of the body) moved by d along z is between d and
+    d + eps / 20 from the true body (a convex body and its translate by t are |t| apart;
+    the base's centre realises it), so 2 eps fails and eps / 2 passes; a mesh with three
+    triangles removed fails as not watertight."""
     eps = 0.004
     body = body_of(_scene())
-    fine = body.tessellate(tolerance=eps / 100)
+    fine = body.tessellate(tolerance=eps / 20)
     pos, tri = fine.merged()
     for name, shift in (("twice.stl", 2 * eps), ("half.stl", eps / 2)):
         trimesh.Trimesh(pos + [0.0, 0.0, shift], tri, process=False).export(tmp_path / name)
@@ -267,8 +274,9 @@ def test_student_meshes_twice_and_half_the_tolerance_and_with_a_hole(tmp_path):
     assert result.status == 1, result.err
     out = {t["name"]: t for t in json.loads((tmp_path / "r.json").read_text())["tests"]}
     assert out["twice.stl"]["status"] == "failed" and out["half.stl"]["status"] == "passed"
-    assert out["twice.stl"]["extra_data"]["two_sided_distance"] == pytest.approx(2 * eps, rel=0.02)
-    assert out["half.stl"]["extra_data"]["two_sided_distance"] == pytest.approx(eps / 2, rel=0.05)
+    for name, shift in (("twice.stl", 2 * eps), ("half.stl", eps / 2)):
+        measured = out[name]["extra_data"]["two_sided_distance"]
+        assert shift - 1e-9 <= measured <= shift + eps / 20, (name, measured)
     assert out["half.stl"]["extra_data"]["watertight"] and out["half.stl"]["extra_data"]["convex"]
     assert out["half.stl"]["extra_data"]["euler_characteristic"] == 2
     v = out["half.stl"]["extra_data"]["volume"]
@@ -276,19 +284,36 @@ def test_student_meshes_twice_and_half_the_tolerance_and_with_a_hole(tmp_path):
     assert out["hole.ply"]["status"] == "failed" and "not watertight" in out["hole.ply"]["output"]
 
 
-def test_distance_to_the_body_is_exact_on_known_points():
-    """Closed forms: below the base's interior, |z|; beyond the base rim along the radius
-    in z = 0, the radial gap to the ellipse's vertex (the rim's closest point there, on
-    the axis of a circle-like cone); on the apex's side of the cut along the axis, the
-    distance to the cut plane."""
+def test_distance_to_the_body_agrees_with_closed_forms():
+    """Within the stand-in polyhedron's 1e-5: below the base's interior, |z|; beyond the
+    base rim along the radius in z = 0, the gap to the rim; on the apex's side of the cut
+    along the axis, the distance to the cut plane; inside near the side, the distance to
+    the cone's generatrix."""
     body = body_of(Scene.default().updated({"body.a": 1.0, "body.b": 1.0, "body.plane": [0.0, 0.0, 1.0, -1.0]}))
     p = np.array([[0.1, 0.2, -0.3], [1.5, 0.0, 0.0], [0.0, 0.0, 1.25], [0.6, 0.0, 0.5]])
     d = distance_to_body(body, p)
     # The circular cone r = 1 - z/2 leans inwards, so (1.5, 0, 0) is nearest the rim point (1, 0, 0).
-    assert d[0] == pytest.approx(0.3, abs=1e-12)
-    assert d[1] == pytest.approx(0.5, abs=1e-9)
-    assert d[2] == pytest.approx(0.25, abs=1e-12)
+    assert d[0] == pytest.approx(0.3, abs=2e-5)
+    assert d[1] == pytest.approx(0.5, abs=2e-5)
+    assert d[2] == pytest.approx(0.25, abs=2e-5)
     # (0.6, 0, 0.5), inside: the side is (r(z) - 0.6) cos(alpha) away, tan(alpha) = 1/2,
     # nearer than the base and the cap (0.5 each).
     side = (1 - 0.5 / 2 - 0.6) * math.cos(math.atan(0.5))
-    assert d[3] == pytest.approx(side, abs=1e-9)
+    assert d[3] == pytest.approx(side, abs=2e-5)
+
+
+def test_warmup_draws_every_kernel_key_interpolation_mode_and_term_view():
+    """What `shadelab warmup` draws covers the scene schema's every choice: each kernel
+    key (shading.models.KERNEL_KEYS) under each interpolation, each mode, each term view."""
+    from shadelab.grade.warmup import warmup_scenes
+    from shadelab.pipeline.frame import INTERPOLATIONS, MODES
+    from shadelab.scene import SCHEMA
+    from shadelab.shading.models import KERNEL_KEYS, kernel_key
+
+    scenes = warmup_scenes()
+    drawn = {(kernel_key(dict(s.material(), model=s["material.model"])), s["render.shading"])
+             for _, s, buffers in scenes if buffers}
+    assert drawn == {(k, i) for k in KERNEL_KEYS for i in INTERPOLATIONS}
+    assert {s["render.mode"] for _, s, _ in scenes} == set(MODES)
+    assert {s["render.show"] for _, s, _ in scenes} == set(SCHEMA["render.show"].choices)
+    assert any(s["render.ssaa"] > 1 and s["render.srgb"] for _, s, _ in scenes)

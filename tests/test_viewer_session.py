@@ -91,16 +91,27 @@ def test_a_compile_is_counted_in_the_thread_that_compiles_it():
     assert again.here == 0
 
 
+def _fresh_kernel():
+    """A numba function never compiled before: calling it compiles, in the calling thread."""
+    import numba
+
+    salt = time.perf_counter_ns()
+    return numba.njit(eval(f"lambda x: x * {salt % 1000 + 1.5} + 1.0"))
+
+
 class _Gate:
-    """Holds the render thread's next frame until released (a compile that takes long)."""
+    """Holds the render thread's next frame until released, and has it compile a kernel
+    first (a compile that takes long, as a first use's does)."""
 
     def __init__(self, renderer, monkeypatch):
         self.release, self.entered = threading.Event(), threading.Event()
         original = renderer.render
+        kernel = _fresh_kernel()
 
         def render(*args, **kwargs):
             self.entered.set()
             self.release.wait(20)
+            kernel(2.0)  # compiles (the first call only)
             return original(*args, **kwargs)
         monkeypatch.setattr(renderer, "render", render)
 
@@ -129,15 +140,20 @@ def test_a_frame_that_waits_for_kernels_shows_the_preparation_overlay_and_no_fra
 
 
 def test_a_compiled_frame_is_not_a_frame_time_for_the_sizer(window, monkeypatch):
-    """The FrameSizer is told only of frames that compiled nothing and waited for nothing."""
+    """The FrameSizer is told only of frames that compiled nothing: a frame whose render
+    compiles a kernel (counted by numba's compile events in the render thread) is not."""
     seen = []
     monkeypatch.setattr(window.sizer, "observe", lambda *a: seen.append(a))
-    window.apply({"material.model": "blinn_phong"})  # not drawn in this window yet: waits for kernels
+    original, kernel = window.worker.renderer.render, _fresh_kernel()
+    monkeypatch.setattr(window.worker.renderer, "render", lambda *a, **k: (kernel(1.0), original(*a, **k))[1])
+    window.apply({"material.model": "blinn_phong"})
     assert window.render_now()
+    waited = window._state_of[0]
+    assert waited.compiled >= 1 and "no frame time" in window.state_label.text()
     assert seen == []
     window.apply({"light.position": [1.5, 2.0, 3.0]})
     assert window.render_now()
-    assert len(seen) == 1
+    assert seen and all(ms != waited.ms for _, _, ms in seen)
 
 
 @pytest.mark.slow
@@ -154,11 +170,15 @@ def test_the_background_warm_up_makes_every_session_key_ready(qtbot, monkeypatch
         qtbot.waitUntil(lambda: w.warmup.finished, timeout=300000)
         assert w.warmup.done == w.warmup.total == len(lab_order(w.scene))
         assert ("light marker",) in w.ready_uses
-        for key in (Qt.Key_G, Qt.Key_F, Qt.Key_2, Qt.Key_3, Qt.Key_4, Qt.Key_1, Qt.Key_W, Qt.Key_T):
+        # T first (the scene's model's term views are warmed), then the keys of the View menu
+        for key in (Qt.Key_T, Qt.Key_T, Qt.Key_G, Qt.Key_F, Qt.Key_2, Qt.Key_3, Qt.Key_4, Qt.Key_1, Qt.Key_W):
+            if key == Qt.Key_G:
+                w.apply({"render.show": "colour"})
             qtbot.keyClick(w.viewport, key)
             assert w.render_now()
-            assert w.viewport.waiting is None
-            assert "no frame time" not in w.state_label.text(), key
+            result = w._state_of[0]
+            assert not result.request.waits_for and not result.compiled, key  # ready, nothing compiled
+            assert w.viewport.waiting is None and "no frame time" not in w.state_label.text()
     finally:
         w.dirty = False
         w.close()
@@ -362,7 +382,7 @@ def test_shift_l_and_r_after_save_as_go_back_to_the_saved_scene(window, qtbot, t
     path = tmp_path / "mine.toml"
     monkeypatch.setattr(QFileDialog, "getSaveFileName", lambda *a, **k: (str(path), ""))
     window.apply({"light.position": [2.0, 1.0, 4.0], "object.scale": 0.7})
-    assert window.save_scene_as()
+    assert window.docs.save_scene_as()
     window.apply({"light.position": [-3.0, 0.0, 2.0], "object.scale": 1.3})
     qtbot.keyClick(window.viewport, Qt.Key_L, Qt.ShiftModifier)
     assert window.scene["light.position"] == (2.0, 1.0, 4.0)
@@ -518,3 +538,44 @@ def test_the_light_marker_of_a_reduced_frame_is_a_yellow_disc_not_a_black_square
         assert marked[int(y), int(x)]
         # the disc's middle is the marker's yellow (1, 0.85, 0.2), not its dark rim
         assert (disc[:, 0] > 180).all() and (disc[:, 2] < 120).all(), (factor, disc)
+
+
+# ---- 5. heavy meshes during a gesture ------------------------------------------------------
+
+def test_a_heavy_mesh_is_drawn_coarse_while_moving_and_whole_at_rest(window, qtbot, monkeypatch):
+    """(Scaled down: "heavy" is made 100 triangles and the coarse mesh 16 segments, so that
+    the test draws small meshes; the decision and the hand-over are what is tested.)"""
+    from shadelab.viewer import window as window_module
+    monkeypatch.setattr(window_module, "COARSE_ABOVE", 100)
+    monkeypatch.setattr(window_module, "COARSE_SEGMENTS", 16)
+    window.apply({"tessellation.segments": 64})
+    assert window.render_now()
+    full_stats = window.panel.stats.text()
+    assert len(window.worker.renderer.mesh.triangles) == 4 * 64 - 4
+    vp = window.viewport
+    # Full-size frames at rest keep within the budget: no coarse mesh while moving.
+    window.sizer = window_module.FrameSizer()
+    window.sizer.observe((4, 4), (4, 4), 5.0)
+    vp.interacting = True
+    window.apply_drag_step({"object.rotation": [-50.0, 10.0, 20.0]})
+    assert window.render_now()
+    assert window._state_of[0].request.coarse_segments is None
+    # They fall behind it: the gesture draws the coarse tessellation of the same body.
+    for _ in range(3):
+        window.sizer.observe((4, 4), (4, 4), 80.0)
+    window._gesture_refresh.start(0)
+    window.apply_drag_step({"object.rotation": [-45.0, 12.0, 20.0]})
+    assert window.render_now()
+    qtbot.waitUntil(lambda: window._state_of[0].request.coarse_segments == 16, timeout=5000)
+    result = window._state_of[0]
+    assert len(result.mesh.triangles) == 4 * 16 - 4 and result.mesh.segments == 16
+    text = window.state_label.text()
+    assert "coarse while moving: 16 segments, 60 triangles" in text and f"{result.mesh.max_deviation:.3g}" in text
+    assert window.panel.stats.text() == full_stats  # the panel's certificate stays the full mesh's
+    assert window.scene["tessellation.segments"] == 64  # the scene is not changed
+    assert window.reference.pinned is None
+    # At rest the full mesh returns.
+    vp.interacting = False
+    assert window.render_now()
+    assert window._state_of[0].request.coarse_segments is None
+    assert len(window._state_of[0].mesh.triangles) == 4 * 64 - 4 and "coarse" not in window.state_label.text()

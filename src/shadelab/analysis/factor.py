@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..shading.material import Material
 from ..shading.models import pack_params, specular_factor
 
 __all__ = ["material_params", "s_at", "s_many"]
@@ -21,8 +22,11 @@ __all__ = ["material_params", "s_at", "s_many"]
 _NO_LIGHT = {"position": (0.0, 0.0, 1.0), "ambient": (0.0,) * 3, "diffuse": (0.0,) * 3, "specular": (1.0,) * 3}
 
 
-def material_params(material: dict) -> np.ndarray:
-    """The renderer's parameter block for a resolved material (``Scene.material()``)."""
+def material_params(material) -> np.ndarray:
+    """The renderer's parameter block for a Material (``Scene.material()``); a mapping of
+    its fields (a frame record's material table) is made into one, validated."""
+    if not isinstance(material, Material):
+        material = Material.of(material)
     return pack_params(material, _NO_LIGHT, (0.0, 0.0, 1.0))
 
 

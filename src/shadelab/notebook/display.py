@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import SceneError
 from ..image_io import encode_png
 
 __all__ = ["Shown", "shown", "scene_png", "scene_html", "shared_renderer", "summary_rows", "SNAPSHOT_CLASS"]
@@ -79,30 +80,53 @@ def _num(x: float) -> str:
     return f"{x:.6g}"
 
 
+# The body kinds whose size keys are not all of a, b, height (geometry/bodies.py's KINDS).
+_SIZES_OF_KIND = {"spherical_segment": ("a",), "polyhedron": (), "mesh": ()}
+
+
 def summary_rows(scene, mesh) -> tuple[tuple[str, str], ...]:
     """(label, text) rows: the body, the certificate of its polyhedron, the model."""
-    plane = ", ".join(_num(c) for c in scene["body.plane"])
-    body = (f"truncated elliptic cone: a = {_num(scene['body.a'])}, b = {_num(scene['body.b'])}, "
-            f"height = {_num(scene['body.height'])}, cut by [{plane}]")
-    tol = scene["tessellation.tolerance"]
-    asked = f"tolerance {_num(tol)}" if tol is not None else f"{scene['tessellation.segments']} uniform segments"
-    certificate = (f"max deviation ≤ {_num(mesh.max_deviation)} (certified; asked: {asked}); "
-                   f"{mesh.segments} segments, {len(mesh.polygon_offsets) - 1} polygons, "
-                   f"{len(mesh.triangles)} triangles")
+    kind = scene["body.kind"]
+    if kind == "mesh":
+        body = f"mesh file {scene['body.file']}, drawn as it is"
+    else:
+        words = getattr(mesh.body, "words", kind.replace("_", " "))
+        sizes = ", ".join(f"{k} = {_num(scene['body.' + k])}" for k in _SIZES_OF_KIND.get(kind, ("a", "b", "height")))
+        body = words + (f": {sizes}" if sizes else "")
+        if kind == "truncated_elliptic_cone":
+            body += ", cut by [" + ", ".join(_num(c) for c in scene["body.plane"]) + "]"
+        planes = scene["body.planes"] or ()
+        if planes:
+            body += f", {len(planes)} cutting plane{'s' if len(planes) > 1 else ''}"
+    counts = f"{len(mesh.polygon_offsets) - 1} polygons, {len(mesh.triangles)} triangles"
+    if mesh.segments:  # the rim segments of a body of revolution's polyhedron
+        counts = f"{mesh.segments} segments, {counts}"
+    if mesh.max_deviation is None:
+        certificate = f"none: a mesh file is drawn as it is; {counts}"
+    else:
+        tol = scene["tessellation.tolerance"]
+        asked = f"tolerance {_num(tol)}" if tol is not None else f"{scene['tessellation.segments']} segments"
+        certificate = f"max deviation ≤ {_num(mesh.max_deviation)} (certified; asked: {asked}); {counts}"
     material = scene.material()
-    model = material["model"]
+    model = material.model
     if model == "cook_torrance":
-        model += (f" ({material['distribution']}, {material['geometry']}, {material['fresnel']}, "
-                  f"{material['normalization']}; m = {_num(material['roughness'])}, f0 = {_num(material['f0'])})")
-    elif model in ("phong", "blinn_phong"):
-        model += f" (shininess {_num(material['shininess'])})"
-    model += f"; preset {scene['material.preset']}; {scene['render.shading']} interpolation"
+        model += (f" ({material.distribution}, {material.geometry}, {material.fresnel}, "
+                  f"{material.normalization}; m = {_num(material.roughness)}, f0 = {_num(material.f0)})")
+    elif model == "phong":
+        model += f" (shininess {_num(material.shininess)})"
+    elif model == "blinn_phong":
+        model += f" (blinn_shininess {_num(material.blinn_shininess)})"
+    model += f"; preset {material.preset}; {scene['render.shading']} interpolation"
     return (("body", body), ("certificate", certificate), ("model", model))
 
 
-def scene_png(scene) -> bytes:
-    """``Scene._repr_png_``: the rendered frame as PNG bytes."""
-    return shown(scene).png
+def scene_png(scene) -> bytes | None:
+    """``Scene._repr_png_``: the rendered frame as PNG bytes (None, so that IPython
+    shows the HTML's one error line, for a scene whose frame is refused)."""
+    try:
+        return shown(scene).png
+    except SceneError:
+        return None
 
 
 def png_data_uri(png: bytes) -> str:
@@ -121,8 +145,13 @@ def table_html(rows) -> str:
 
 
 def scene_html(scene) -> str:
-    """``Scene._repr_html_``: the PNG as a data URI over the body / certificate / model table."""
-    s = shown(scene)
+    """``Scene._repr_html_``: the PNG as a data URI over the body / certificate / model table;
+    for a scene whose frame is refused, the one line ``shadelab: error: ...`` saying why."""
+    try:
+        s = shown(scene)
+    except SceneError as e:
+        return f'<pre class="shadelab-error">shadelab: error: {html.escape(str(e))}</pre>'
+
     h, w = s.image.shape[:2]
     return (f'<figure class="shadelab-scene" style="margin:0">{image_html(s.png, w, h, "shadelab scene")}'
             f'<figcaption>{table_html(s.rows)}</figcaption></figure>')

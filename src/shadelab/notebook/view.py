@@ -22,7 +22,10 @@ import html
 import time
 from collections import deque
 
+import contextlib
+
 import ipywidgets as widgets
+import numba
 import numpy as np
 from IPython.utils.capture import capture_output
 from jupyter_rfb import RemoteFrameBuffer
@@ -30,7 +33,7 @@ from jupyter_rfb import RemoteFrameBuffer
 from ..errors import SceneError
 from ..image_io import encode_png
 from ..pipeline import Renderer
-from ..probe import format_value, probe_record
+from ..probe import probe_pixel, record_rows
 from ..scene import MAX_SIZE, SCHEMA
 from .arrays import as_index
 from .display import SNAPSHOT_CLASS, image_html, table_html
@@ -61,9 +64,16 @@ class View(widgets.HBox):
     """The scene's interactive view (an ipywidgets box). ``handle_event`` takes
     jupyter_rfb's event dicts, so tests and benchmarks drive it without a browser."""
 
-    def __init__(self, scene, width: int = 640, height: int = 480):
+    def __init__(self, scene, width: int = 640, height: int = 480, threads: int | None = 1):
         self.width = as_index("width", width, 1, MAX_SIZE + 1)
         self.height = as_index("height", height, 1, MAX_SIZE + 1)
+        # numba threads for this view's frames (numba's setting is per calling thread, so
+        # nothing else changes; None: numba's default, every core). 1 by default: on the
+        # 2-core VM with other work keeping its cores busy (load 16), a 640x480 frame took
+        # about 14 ms on one thread and 75-230 ms on two, whose parallel regions wait for
+        # each other's time slices (docs/notebook.md, Frame rate); on idle cores one thread
+        # still draws such a frame in a few milliseconds.
+        self.threads = None if threads is None else as_index("threads", threads, 1, numba.config.NUMBA_NUM_THREADS + 1)
         self.scene = scene
         self.renderer = Renderer()  # its own: the displays' renderer keeps their mesh
         self.gestures = Gestures()
@@ -83,7 +93,9 @@ class View(widgets.HBox):
         self.status = widgets.HTML()
         self.probe_table = widgets.HTML("<i>click the body to probe a pixel</i>")
         left = widgets.VBox([self.canvas, self.canvas._output_context, self.status, self.probe_table])
-        super().__init__([left, widgets.VBox(list(self.controls.values()))])
+        # The controls beside the frame, or under it where the notebook is narrower.
+        super().__init__([left, widgets.VBox(list(self.controls.values()))],
+                         layout=widgets.Layout(flex_flow="row wrap"))
         self._sync_controls()
         self.frame()  # the first frame now, so that the view shows (and exports) an image at once
 
@@ -120,7 +132,7 @@ class View(widgets.HBox):
         values = {name: self.scene[name] for name in ("material.model", "render.shading", "material.preset",
                                                       "render.exposure")}
         values.update({f"light.position.{i}": light[i] for i in range(3)})
-        values.update({f"material.{k}": material[k] for k in ("shininess", "roughness", "f0")})
+        values.update({f"material.{k}": getattr(material, k) for k in ("shininess", "roughness", "f0")})
         return values
 
     def _sync_controls(self) -> None:
@@ -189,7 +201,8 @@ class View(widgets.HBox):
     def frame(self) -> np.ndarray:
         """The current scene rendered at the view's size (with the light's marker)."""
         t0 = time.perf_counter()
-        image = self.renderer.render(self.scene, self.width, self.height, light_marker=True)
+        with self._numba_threads():
+            image = self.renderer.render(self.scene, self.width, self.height, light_marker=True)
         self.frame_times.append(time.perf_counter() - t0)
         self._stale = False
         self.image = self._mark_probe(image)
@@ -198,6 +211,18 @@ class View(widgets.HBox):
                              f"(mean of the last {len(self.frame_times)}) · drag: turn, right-drag or "
                              f"Shift+drag: roll, wheel: zoom, click: probe</small>")
         return self.image
+
+    @contextlib.contextmanager
+    def _numba_threads(self):
+        if self.threads is None:
+            yield
+            return
+        before = numba.get_num_threads()
+        numba.set_num_threads(self.threads)
+        try:
+            yield
+        finally:
+            numba.set_num_threads(before)
 
     def _mark_probe(self, image: np.ndarray) -> np.ndarray:
         """A small cross at the probed pixel (on a copy: the frame itself stays as drawn)."""
@@ -214,15 +239,18 @@ class View(widgets.HBox):
         """Probe pixel (x, y) of the view's frame; the record is shown and returned."""
         x, y = as_index("x", x, 0, self.width), as_index("y", y, 0, self.height)
         r = self.renderer
-        image = r.render(self.scene.updated({"render.show": "colour"}), self.width, self.height)
-        frame_buffers = r.render_buffers(self.scene, self.width, self.height)
-        self.record = probe_record(frame_buffers, image, r.frame.material, x, y)
+        with self._numba_threads():
+            self.record = probe_pixel(r, r.frame_for(self.scene, self.width, self.height), x, y)[0]
         self.probe_table.value = probe_html(self.record)
         self._stale = True  # the frame's probe mark moved
         self.canvas.request_draw()
         return self.record
 
     # ---- display: the live widget, and its last frame for exported notebooks --------------
+    def __repr__(self) -> str:
+        # The widget's text/plain, which an exported page shows where no widget state was saved.
+        return f"shadelab view, {self.width}×{self.height}"
+
     def snapshot_html(self) -> str:
         """The last frame as an HTML image (a PNG data URI). Hidden where the widget is
         live; shown on the page ``jupyter nbconvert --to html`` makes (its template's
@@ -277,11 +305,13 @@ def probe_html(record: dict) -> str:
     """The probe record as an HTML table (the rows of ``shadelab probe``)."""
     if not record["hit"]:
         return f"<b>pixel {record['pixel']}</b>: off the body"
-    rows = [(k, format_value(v)) for k, v in record.items() if k != "formulas"]
-    rows += [(f"formula {k}", v) for k, v in record.get("formulas", {}).items()]
-    return table_html(rows)
+    values = record_rows(record, with_formulas=False)
+    formulas = [(f"formula {k}", v) for k, v in record.get("formulas", {}).items()]
+    half = (len(values) + 1) // 2  # the values in two columns, the formulas under them
+    return (f'<div style="font-size:85%"><div style="display:flex;gap:2em">{table_html(values[:half])}'
+            f'{table_html(values[half:])}</div>{table_html(formulas)}</div>')
 
 
-def show(scene, width: int = 640, height: int = 480) -> View:
+def show(scene, width: int = 640, height: int = 480, threads: int | None = 1) -> View:
     """The interactive view of ``scene`` (the last expression of a cell shows it)."""
-    return View(scene, width, height)
+    return View(scene, width, height, threads)

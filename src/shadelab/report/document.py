@@ -49,6 +49,7 @@ class Figure:
     columns: int = 1
     row_labels: list = field(default_factory=list)  # a grid: one label per row
     column_labels: list = field(default_factory=list)
+    width: float = 1.0  # of the text width (PDF)
 
 
 @dataclass(frozen=True)
@@ -97,25 +98,35 @@ def _n(t: Strings, value, src: str) -> Num:
 # ---- 1. the task -------------------------------------------------------------------------
 def _task(c: Content, t: Strings) -> list:
     b = c.body
-    body_rows = [[t["body_kind"], t["kind_" + b["kind"]]]]
-    for key in ("a", "b", "height", "plane"):
-        value = list(b[key]) if isinstance(b[key], tuple) else b[key]
-        body_rows.append([t["body_" + key], _n(t, value, f"scene.body.{key}")])
+    kind = b["kind"]
+    body_rows = [[t["body_kind"], t.kinds.get(kind, kind)]]
+    for key, value in b.items():
+        if key == "kind":
+            continue
+        value = [list(v) if isinstance(v, tuple) else v for v in value] if isinstance(value, tuple) else value
+        body_rows.append([t.table.get("body_" + key, key), value if isinstance(value, str)
+                          else _n(t, value, f"scene.body.{key}")])
+    body_text = t["body_text"] if kind == "truncated_elliptic_cone" else t["body_text_other"].format(
+        description=t.kind_descriptions.get(kind, kind))
     info = c.info
     accuracy = (t["accuracy_tolerance"].format(value=t.num(c.accuracy["tolerance"])) if "tolerance" in c.accuracy
                 else t["accuracy_segments"].format(value=t.num(c.accuracy["segments"])))
-    rows = [[t["info_" + k], _n(t, v, f"info.{k}")] for k, v in info.items()]
+    rows = [[t.table.get("info_" + k, k), _n(t, v, f"info.{k}")] for k, v in info.items()]
     checks = []
     if info.get("tolerance") is not None:
         checks.append([t["check_deviation"], t["yes" if info["max_deviation"] <= info["tolerance"] else "no"]])
-    checks += [[t["check_volume"], t["yes" if info["volume"] <= info["true_volume"] else "no"]],
-               [t["check_area"], t["yes" if info["area"] <= info["true_area"] else "no"]],
-               [t["check_euler"], t["yes" if info["euler_characteristic"] == 2 else "no"]]]
-    path = c.request.scene_path or ""
+    # An inscribed convex polyhedron has at most the body's volume and area; a polyhedral
+    # body is its own polyhedron, equal up to rounding (hence the 1e-12).
+    for key in ("volume", "area"):
+        if info.get(f"true_{key}") is not None:
+            inside = info[key] <= info[f"true_{key}"] * (1.0 + 1e-12)
+            checks.append([t[f"check_{key}"], t["yes" if inside else "no"]])
+    checks.append([t["check_euler"], t["yes" if info.get("euler_characteristic") == 2 else "no"]])
+    path = c.request.scene_path or t["untitled"]
     return [
         Heading(1, t["task"], "task"),
         Heading(2, t["goal_heading"]), Para(t["goal"]),
-        Heading(2, t["body_heading"]), Para(t["body_text"]),
+        Heading(2, t["body_heading"]), Para(body_text),
         Table(t["body_heading"], [t["quantity"], t["value"]], body_rows, (3, 2)),
         Heading(2, t["accuracy_heading"]), Para(accuracy), Para(t["certificate_text"]),
         Table("shadelab info --json", [t["quantity"], t["value"]], rows, (3, 2)),
@@ -161,6 +172,7 @@ def _theory(c: Content, t: Strings) -> list:
             [t["param_is"], _n(t, L["specular"], "frame.light.specular")],
             [t["param_position"], _n(t, L["position"], "frame.light.position")],
             [t["param_shininess"], _n(t, material["shininess"], "frame.material.shininess")],
+            [t["param_blinn_shininess"], _n(t, fm.parameters(material)["b"], "frame.material.blinn_shininess")],
             [t["param_roughness"], _n(t, material["roughness"], "frame.material.roughness")],
             [t["param_f0"], _n(t, material["f0"], "frame.material.f0")]]
     for key in ("distribution", "geometry", "fresnel", "normalization"):
@@ -180,10 +192,10 @@ def _result(c: Content, t: Strings) -> list:
     grid = [(f"grid_{m}_{i}", "") for m in MODEL_NAMES for i in INTERPOLATIONS]
     blocks += [Heading(2, t["grid_heading"]),
                Figure(t["grid_caption"].format(w=gw, h=gh), grid, 3,
-                      row_labels=[t.models[m] for m in MODEL_NAMES],
+                      row_labels=[t.short_models[m] for m in MODEL_NAMES],
                       column_labels=[t.names[i] for i in INTERPOLATIONS])]
     blocks += [Heading(2, t["terms_heading"]),
-               Figure(t["terms_caption"], [(f"term_{k}", t.names[k]) for k in TERMS], 2)]
+               Figure(t["terms_caption"], [(f"term_{k}", t.names[k]) for k in TERMS], 2, width=0.9)]
     blocks += _lobe(c, t) + _albedo(c, t) + _compare(c, t) + _probe(c, t)
     return blocks
 
@@ -198,7 +210,7 @@ def _lobe(c: Content, t: Strings) -> list:
         rows.append([t.models.get(label, label), _n(t, s[k], f"lobe.S.{label}[{k}]"),
                      _n(t, theta_v[k], f"lobe.theta_v[{k}]"), _n(t, s[mirror], f"lobe.S.{label}[{mirror}]")])
     return [Heading(2, t["lobe_heading"]),
-            Figure(t["lobe_caption"].format(theta_l=t.num(theta_l)), [("lobe", "")], 1),
+            Figure(t["lobe_caption"].format(theta_l=t.num(theta_l)), [("lobe", "")], 1, width=1.0),
             Table(t["lobe_heading"], [t["curve"], t["lobe_peak"], t["lobe_peak_at"], t["lobe_mirror"]], rows,
                   (3, 2, 2, 2))]
 
@@ -210,7 +222,7 @@ def _albedo(c: Content, t: Strings) -> list:
     rows = []
     for label, a in c.albedo["albedo"].items():
         rows.append([t.models.get(label, label)] + [_n(t, a[k], f"albedo.albedo.{label}[{k}]") for k in columns])
-    return [Heading(2, t["albedo_heading"]), Figure(t["albedo_caption"], [("albedo", "")], 1),
+    return [Heading(2, t["albedo_heading"]), Figure(t["albedo_caption"], [("albedo", "")], 1, width=0.85),
             Table(t["albedo_heading"], header, rows, (3,) + (2,) * len(columns))]
 
 
@@ -238,14 +250,15 @@ def _probe(c: Content, t: Strings) -> list:
             else:
                 row.append(t["probe_miss"] if key != "hit" else t["no"])
         rows.append(row)
-    return [Heading(2, t["probe_heading"]), Figure(t["probe_caption"], [("probe_marks", "")], 1),
+    return [Heading(2, t["probe_heading"]), Figure(t["probe_caption"], [("probe_marks", "")], 1, width=0.7),
             Table(t["probe_heading"], header, rows, (2,) + (3,) * len(probes))]
 
 
 # ---- 4. reproducibility --------------------------------------------------------------------
 def _numbers_commands(c: Content) -> str:
     r = c.request
-    base = "shadelab {cmd}" + (f" {r.scene_path}" if r.scene_path else "") + "".join(
+    path = "scene.toml" if r.scene_edited else r.scene_path  # an edited scene: the listing above, saved
+    base = "shadelab {cmd}" + (f" {path}" if path else "") + "".join(
         f" --set {a}" for a in r.assignments)
     lines = [base.format(cmd="info") + " --json",
              base.format(cmd="render") + " -o frame.png --frame-json frame.json"]

@@ -29,10 +29,12 @@ def model_header(material: dict, models: list[str]) -> str:
     def one(model):
         if model == "lambert":
             return "Lambert (no parameter but kd)"
-        if model in ("phong", "blinn_phong"):
-            return f"{_MODEL_NAMES[model]}, shininess {material['shininess']:g}"
-        return (f"Cook-Torrance, roughness {material['roughness']:g}, f0 {material['f0']:g}, "
-                f"D {material['distribution']}, G {material['geometry']}, F {material['fresnel']}")
+        if model == "phong":
+            return f"{_MODEL_NAMES[model]}, shininess a {material.shininess:g}"
+        if model == "blinn_phong":
+            return f"{_MODEL_NAMES[model]}, blinn_shininess b {material.blinn_shininess:g}"
+        return (f"Cook-Torrance, roughness {material.roughness:g}, f0 {material.f0:g}, "
+                f"D {material.distribution}, G {material.geometry}, F {material.fresnel}")
     return "; ".join(one(m) for m in models)
 _LOBE_STEP = 1.0  # degrees between lobe samples
 _ALBEDO_STEP = 2.0  # degrees between albedo samples (the CLI uses 0.5)
@@ -134,7 +136,7 @@ class PlotsDock(QDockWidget):
         return lobe.DEFAULT_THETA_L if self.theta_l_probe is None else float(self.theta_l_probe)
 
     def wanted_models(self) -> list[str]:
-        scene_model = (self._wanted or {}).get("model", "cook_torrance")
+        scene_model = self._wanted.model if self._wanted is not None else "cook_torrance"
         return selection.parse_models("all" if self.models.currentIndex() == 1 else None, scene_model)
 
     def wait_drawn(self, timeout: float = 120.0) -> bool:
@@ -168,11 +170,13 @@ class PlotsDock(QDockWidget):
         self._serial += 1
         # Said at once: the first curves take seconds (their kernels compile on first use).
         # The figure is cleared, so that no curves of another material stand under it meanwhile.
-        if self.material != self._wanted or self.models.currentIndex() != getattr(self, "_drawn_index", None):
+        # (Before the first curves there is nothing to clear: no draw of an empty figure.)
+        if self.material is not None and (self.material != self._wanted
+                                          or self.models.currentIndex() != getattr(self, "_drawn_index", None)):
             self.figure.clear()
             self.canvas.draw_idle()
         self.note.setText(f"computing the lobe and albedo of {model_header(self._wanted, self.wanted_models())}...")
-        self._worker.submit(self._serial, dict(self._wanted), self.wanted_models(), self.theta_l)
+        self._worker.submit(self._serial, self._wanted, self.wanted_models(), self.theta_l)
         self._models_asked = self.wanted_models()
 
     def _draw(self, serial: int, result) -> None:
