@@ -396,8 +396,8 @@ def test_none_removes_an_optional_key_and_is_refused_for_the_others():
     scene = Scene.default().updated({"material.shininess": 40.0})
     assert "material.shininess" not in scene.updated({"material.shininess": None}).values
     assert "material.shininess" not in Scene({"material.shininess": None}).values
-    assert Scene({"material.shininess": None}).material()["shininess"] == scene.updated(
-        {"material.shininess": None}).material()["shininess"]
+    assert Scene({"material.shininess": None}).material().shininess == scene.updated(
+        {"material.shininess": None}).material().shininess
     for make in (lambda: Scene({"body.a": None}), lambda: Scene.default().updated({"body.a": None})):
         with pytest.raises(SceneError, match="body.a cannot be removed"):
             make()
