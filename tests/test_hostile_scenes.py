@@ -127,8 +127,10 @@ def test_scenes_at_the_schemas_limits_draw_finite_numbers(renderer, fields):
         from shadelab.pipeline.frame_record import frame_record
 
         strict(frame_record(renderer.frame))
-        buffers = renderer.render_buffers(scene)
-        colour = renderer.render(scene.updated({"render.show": "colour"}))
+        from shadelab.pipeline.renderer import FrameRequest
+
+        result = renderer.render_frame(renderer.frame_for(scene), FrameRequest(buffers=True))
+        buffers = result.buffers
     finally:
         ctx.__exit__(None, None, None)
     assert image.shape == (fields["render.height"], fields["render.width"], 3)
@@ -140,7 +142,7 @@ def test_scenes_at_the_schemas_limits_draw_finite_numbers(renderer, fields):
         else:
             assert np.isfinite(on_body).all(), key
     for y, x in zip(*np.nonzero(mask)):
-        strict(probe_record(buffers, colour, renderer.frame.material, int(x), int(y)))
+        strict(probe_record(result, int(x), int(y)))
         break
 
 
@@ -453,13 +455,14 @@ def test_tessellate_validates_like_the_scene(default_body, kwargs, ok):
 
 
 def test_probe_record_refuses_a_pixel_outside_the_frame(renderer):
+    from shadelab.pipeline.renderer import FrameRequest
+
     scene = Scene.default().updated({"render.width": 8, "render.height": 6, "tessellation.segments": 8})
-    buffers = renderer.render_buffers(scene)
-    image = renderer.render(scene)
+    result = renderer.render_frame(renderer.frame_for(scene), FrameRequest(buffers=True))
     for x, y in ((-1, -1), (8, 0), (0, 6), (-1, 3), (1.0, 2), (True, 0)):
         with pytest.raises(SceneError, match="0 <= x < 8 and 0 <= y < 6"):
-            probe_record(buffers, image, renderer.frame.material, x, y)
-    assert probe_record(buffers, image, renderer.frame.material, np.int64(7), 5)["pixel"] == [7, 5]
+            probe_record(result, x, y)
+    assert probe_record(result, np.int64(7), 5)["pixel"] == [7, 5]
 
 
 # 9. Every error line stays under about 200 characters ----------------------------------------

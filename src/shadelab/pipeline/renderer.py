@@ -293,6 +293,7 @@ class Renderer:
         """Pixels [x0, x1) x [y0, y1) of the width x height frame, ``tile = (x0, y0, x1, y1)``,
         exactly as they are in the whole frame (its term view too, when render.show asks)."""
         frame = self.frame_for(scene, width, height, None, light_marker)
+        tile = check_tile(tile, frame.width, frame.height)  # None, or an empty tile, is no tile
         return self.render_frame(frame, FrameRequest(tile=tile)).image
 
     @_locked
