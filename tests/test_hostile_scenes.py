@@ -90,7 +90,7 @@ def scenes_at_the_limits(draw):
     world = 10.0 ** draw(st.floats(-29.0, math.log10(WORLD_MAX)))  # the body's world size
     body_scale = 10.0 ** draw(st.integers(-28, 28))
     object_scale = min(max(world / (largest * body_scale), LENGTH_MIN), LENGTH_MAX)
-    body_scale = min(body_scale, WORLD_MAX / (largest * object_scale))
+    body_scale = min(body_scale, WORLD_MAX / (largest * object_scale) * (1 - 1e-12))  # rounding: stay under
     ks = draw(st.sampled_from([1.0, 0.5, 1e-3]))
     specular = draw(st.sampled_from([0.0, 1.0, COLOUR_MAX / S_MAX / ks * (1 - 1e-6)]))
     vec = st.lists(st.one_of(edge, edge.map(lambda x: -x), st.just(0.0)), min_size=3, max_size=3)
@@ -256,6 +256,31 @@ def test_term_views_of_any_buffers_are_finite_and_silent(buffers, show, scale, g
     assert w >= 1
 
 
+@pytest.mark.parametrize("show", TERM_VIEWS)
+@pytest.mark.parametrize("body", ["empty", "one pixel", "constant"])
+def test_every_view_of_an_empty_one_pixel_or_constant_body_is_silent(show, body):
+    """The cases that warned: the clipped view of a frame with no body ("Mean of empty
+    slice"), and views whose range is one value (hi - lo = 0)."""
+    mask = np.zeros((3, 4), bool)
+    if body != "empty":
+        mask[1, 2] = True
+    if body == "constant":
+        mask[:] = True
+    buffers = {"mask": mask, "polygon": np.full((3, 4), 5), "normal": np.tile(np.float32([0, 0, 1]), (3, 4, 1))}
+    for key in ("depth", "n_dot_l", "n_dot_v", "n_dot_h", "D", "F", "G", "S"):
+        buffers[key] = np.full((3, 4), 0.5, np.float32)
+    for key in ("diffuse", "specular", "colour"):
+        buffers[key] = np.full((3, 4, 3), 2.0, np.float32)
+    ctx = quiet()
+    try:
+        for scale in ("auto", "linear", "log"):
+            view, legend = term_view(buffers, show, scale, (0.0, 0.0, 0.0), "cook_torrance", 1.0)
+            assert np.isfinite(view).all() and legend.lo <= legend.hi
+            burn_legend((view * 255).astype(np.uint8), legend)
+    finally:
+        ctx.__exit__(None, None, None)
+
+
 def test_every_term_view_renders_with_its_legend_at_tiny_and_odd_sizes(renderer, tmp_path):
     base = Scene.default().updated({"render.legend": True, "tessellation.segments": 8})
     ctx = quiet()
@@ -297,9 +322,11 @@ def test_a_cut_that_leaves_a_sliver_is_refused_by_its_thickness(plane):
         with pytest.raises(SceneError, match="leaves a sliver") as caught:
             TruncatedEllipticCone(1.0, 0.6, 2.0, plane)
     assert "at least 1e-06" in str(caught.value)
+    # The scene's body (geometry.bodies, the general convex body) refuses it by what is left
+    # too: nothing (the cut at 1e-300 counts as the base plane), or under 1e-6 of its size thick.
     r = run_main("info", "--set", f"body.plane={plane!r}")
     assert_clean(r)
-    assert r.status == 2 and "sliver" in r.err
+    assert r.status == 2 and any(w in r.err for w in ("sliver", "thick", "nothing is left")), r.err
 
 
 def test_a_thin_cut_just_over_the_bound_is_a_body_with_the_exact_volume():
@@ -428,6 +455,8 @@ def test_tessellate_validates_like_the_scene(default_body, kwargs, ok):
 
 
 def test_probe_record_refuses_a_pixel_outside_the_frame(renderer):
+    from shadelab.pipeline.renderer import FrameRequest
+
     scene = Scene.default().updated({"render.width": 8, "render.height": 6, "tessellation.segments": 8})
     result = renderer.render_frame(renderer.frame_for(scene), FrameRequest(buffers=True))
     for x, y in ((-1, -1), (8, 0), (0, 6), (-1, 3), (1.0, 2), (True, 0)):
