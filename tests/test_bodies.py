@@ -316,7 +316,12 @@ def test_volume_and_area_converge_as_the_tolerance_falls(body):
         mesh = body.tessellate(tolerance=tol)
         errors.append((body.volume() - mesh.volume(), body.area() - mesh.area()))
     (v1, a1), (v2, a2), (v3, a3) = errors
-    assert v1 > v2 > v3 >= 0 and a1 > a2 > a3 >= -1e-12 * body.area()
+    rounding = 1e-12 * body.area()
+    if max(v1, a1) <= rounding:
+        # The planes cut the curved part away: a polyhedron, drawn exactly at every tolerance.
+        assert all(abs(v) <= rounding and abs(a) <= rounding for v, a in errors), errors
+        return
+    assert v1 > v2 > v3 >= -rounding and a1 > a2 > a3 >= -rounding
     assert v3 <= 1e-4 * body.area() and a3 <= 1e-3 * body.area()
 
 

@@ -84,8 +84,10 @@ def test_the_issues_names_are_titles_as_written(tmp_path, name):
         assert (title, False) in shown, shown  # drawn as typed, not parsed as math
     for suffix in (".png", ".svg", ".pdf"):
         assert figure_bytes(fig, str(tmp_path / f"x{suffix}"))
-    material = {"shininess": 32.0, "roughness": 0.3, "f0": 0.04, "distribution": "beckmann", "geometry": "v_cavity",
-                "fresnel": "schlick"}
+    from shadelab.shading.material import Material
+
+    material = Material.of({"shininess": 32.0, "roughness": 0.3, "f0": 0.04, "distribution": "beckmann",
+                            "geometry": "v_cavity", "fresnel": "schlick"})
     theta = np.linspace(-80.0, 80.0, 9)
     fig = albedo_figure(np.linspace(0.0, 80.0, 9), {"phong": list(np.ones(9))}, material, "m", f"{name}: ")
     assert any(text.startswith(f"{name}: ") and not math for text, math in _texts(fig)), _texts(fig)
