@@ -139,12 +139,16 @@ class ConvexBody:
             raise SceneError(f"body ({self.words}): nothing is left: the planes cut away all of the {quadric.name}")
         self._reference = self._assemble(self._reference_angles(_MIN_REFERENCE))
         self._measures = self._exact_measures()
+        self._check_thickness()
+
+    def _check_thickness(self) -> None:
+        """Refuses what is left when it is nothing or a sliver: its thickness 2 V / A under
+        MIN_THICKNESS of the body's size (measured, never a division that can fail)."""
         volume, area = self._measures
         thickness = 2.0 * volume / area if area > 0 else 0.0
         if not thickness > MIN_THICKNESS * self.size:
-            what = "nothing is left" if volume <= 0 else f"what is left is a sliver about {thickness:.3g} thick"
-            raise SceneError(f"body ({self.words}): {what}, under {MIN_THICKNESS:g} of the body's size "
-                             f"{self.size:.6g} (2 x volume / area is the thickness measured)")
+            what = "nothing is left" if volume <= 0 else f"a sliver is left, {thickness:.3g} thick (2V/A)"
+            raise SceneError(f"body ({self.words}): {what}, under {MIN_THICKNESS:g} of its size {self.size:.6g}")
 
     # ---- the doubly curved case (ellipsoid.py) --------------------------------------------
     _REFERENCE_EPS = 1.2e-2  # sphere-space facet tolerance of the polyhedron the measures use
@@ -155,12 +159,7 @@ class ConvexBody:
         verts, labs, curved, polygons, chords = self._sphere.hull(self._REFERENCE_EPS)
         self._reference_hull = self._sphere.to_real(verts)
         self._measures = self._sphere.measures(verts, curved, polygons, chords)
-        volume, area = self._measures
-        thickness = 2.0 * volume / area if area > 0 else 0.0
-        if not thickness > MIN_THICKNESS * self.size:
-            what = "nothing is left" if volume <= 0 else f"what is left is a sliver about {thickness:.3g} thick"
-            raise SceneError(f"body ({self.words}): {what}, under {MIN_THICKNESS:g} of the body's size "
-                             f"{self.size:.6g} (2 x volume / area is the thickness measured)")
+        self._check_thickness()
 
     def _doubly_curved_mesh(self, tolerance, segments) -> Mesh:
         q, sph = self.quadric, self._sphere
