@@ -507,3 +507,25 @@ def test_a_later_set_wins_for_keys_that_exclude_each_other():
     # In one call (a table, a dict) both at once stay ambiguous and refused.
     with pytest.raises(SceneError, match="not both"):
         Scene({"tessellation.tolerance": 0.01, "tessellation.segments": 9})
+
+
+@pytest.mark.parametrize("size, refused", [(1e28, False), (1e35, True)])
+def test_a_mesh_file_body_too_large_for_float32_is_refused_not_drawn(tmp_path, size, refused):
+    """The scene's world-size limit reads body.a, b and height; a mesh file's size is known
+    only once it is read, so the frame checks scale x radius against WORLD_MAX itself."""
+    import trimesh
+
+    path = tmp_path / "box.obj"
+    trimesh.creation.box(extents=(size, size, size)).export(path)
+    r = run_main("render", "--set", "body.kind=mesh", "--set", f"body.file={path}", "--set", "render.width=32",
+                 "--set", "render.height=24", "--set", "camera.distance=1e30", "-o", str(tmp_path / "x.npz"))
+    assert_clean(r)
+    if refused:
+        assert r.status == 2 and "object.scale x the body's radius" in r.err and f"{WORLD_MAX:g}" in r.err, r.err
+        assert not (tmp_path / "x.npz").exists()
+    else:
+        assert r.status == 0, r.err
+        with np.load(tmp_path / "x.npz") as buffers:
+            for key in buffers.files:
+                if buffers[key].dtype.kind == "f":
+                    assert np.isfinite(buffers[key][buffers["mask"]]).all(), key

@@ -34,7 +34,7 @@ class MeshBody:
         import trimesh
 
         try:
-            loaded = trimesh.load(self.path, force="mesh", process=True)
+            loaded = trimesh.load(self.path, force="mesh", process=False)
         except Exception as exc:  # trimesh raises many kinds for a broken file
             raise SceneError(f"body.file = {shown}: cannot be read as .{ext} ({type(exc).__name__})") from None
         faces = np.asarray(getattr(loaded, "faces", np.zeros((0, 3))))
@@ -49,7 +49,10 @@ class MeshBody:
         if not extent > 0:
             raise SceneError(f"body.file = {shown}: all its vertices are one point")
         # Merged by position alone: a file's split normals or texture seams are not holes.
-        self._trimesh = trimesh.Trimesh(vertices, faces, process=True)
+        # trimesh merges with an absolute tolerance (1e-8, rounded to int64), which overflows
+        # past about 1e10: merged at unit size, then scaled back.
+        merged = trimesh.Trimesh(vertices / extent, faces, process=True)
+        self._trimesh = trimesh.Trimesh(np.asarray(merged.vertices) * extent, merged.faces, process=False)
         self.words = f"mesh {os.path.basename(self.path)}"
 
     def check_tolerance(self, tolerance) -> None:

@@ -28,7 +28,7 @@ from numba import types
 from numba.core import event
 
 from ..errors import SceneError
-from ..scene import check_tile, frame_size
+from ..scene import WORLD_MAX, check_tile, frame_size
 from ..solid import body_of, mesh_of
 from ..threading_layer import renderer_lock
 from .buffers import MAX_BUFFER_PIXELS, encode_view, read_buffers
@@ -89,6 +89,11 @@ def _check_finite(frame: Frame) -> None:
     them, the frame is refused, naming what sets its scale, rather than drawn from NaN."""
     matrices = (frame.world_from_model, frame.view_from_world, frame.clip_from_view, frame.shader.params)
     cam = frame.camera
+    # The scene checks scale x the body's sizes; a mesh file's size is known only here.
+    scale = float(np.cbrt(abs(np.linalg.det(frame.world_from_model[:3, :3]))))
+    if not scale * frame.mesh.radius <= WORLD_MAX:
+        raise SceneError(f"object.scale x the body's radius = {scale:.6g} x {frame.mesh.radius:.6g}: at most "
+                         f"{WORLD_MAX:g} (the float buffers hold world lengths in float32)")
     if np.isfinite(np.concatenate([m.ravel() for m in matrices])).all() and 0.0 < cam.near < cam.far < math.inf:
         return
     raise SceneError("object.scale, object.translation, camera.distance: this combination gives a frame whose "
