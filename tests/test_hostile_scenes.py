@@ -529,3 +529,16 @@ def test_a_mesh_file_body_too_large_for_float32_is_refused_not_drawn(tmp_path, s
             for key in buffers.files:
                 if buffers[key].dtype.kind == "f":
                     assert np.isfinite(buffers[key][buffers["mask"]]).all(), key
+
+
+def test_a_refused_choice_lists_every_choice_whole():
+    """Fifteen body kinds make a line past LINE_LIMIT; what is allowed is never cut."""
+    from shadelab.errors import CHOICES_LINE_LIMIT
+    from shadelab.geometry.bodies import KINDS
+
+    r = run_main("info", "--set", "body.kind=" + "n" * 5000)
+    assert_clean(r)
+    line = r.err.rstrip("\n")
+    assert r.status == 2 and len(line) <= CHOICES_LINE_LIMIT, line
+    assert "(5,000 characters)" in line  # the value is still cut
+    assert all(f'"{kind}"' in line for kind in KINDS), line

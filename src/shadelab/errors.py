@@ -8,6 +8,7 @@ __all__ = ["SceneError", "quote", "one_line", "shorten", "error_line", "QUOTE_LI
 
 QUOTE_LIMIT = 80  # characters of a value an error line shows; a 1M-element list is not echoed whole
 LINE_LIMIT = 200  # characters of a whole error line, whatever it quotes (several values, a long path)
+CHOICES_LINE_LIMIT = 320  # a line ending in the list of a key's choices: the list is what is allowed
 
 
 class SceneError(ValueError):
@@ -57,4 +58,8 @@ def error_line(prefix: str, message: str) -> str:
         length = int(said.group(1).replace(",", "")) if said else None
         cut = shorten(inner, max(30, len(inner) - excess - 2), length)
         line = line.replace(m.group(0), f'"{cut}"', 1)
+    # What is allowed is never cut: a list of choices at the end (fifteen body kinds) may
+    # take the line to CHOICES_LINE_LIMIT.
+    if len(line) <= CHOICES_LINE_LIMIT and re.search(r'one of (?:"[^"\n]*"(?:, )?)+$', line):
+        return line
     return shorten(line, LINE_LIMIT)
