@@ -182,6 +182,7 @@ def test_dragging_the_marker_moves_the_light(window):
 
 CONTEXT = {
     "material.shininess": {"material.model": "phong"},
+    "material.blinn_shininess": {"material.model": "blinn_phong"},
     "material.roughness": {}, "material.f0": {"material.fresnel": "schlick"},
     # Schlick with n.v against v.h (the next choice): they part where the light is far
     # from the eye, and show where f0 is small (at the default light they differed by one
@@ -193,6 +194,9 @@ CONTEXT = {
     "material.specular": {"material.model": "blinn_phong", "material.shininess": 8.0},
     # Scale and legend belong to the term views: they change nothing in the colour image.
     "render.show_scale": {"render.show": "D"}, "render.legend": {"render.show": "n_dot_l"},
+    # Keys only some body kinds read: shown on a body of such a kind.
+    "body.angle": {"body.kind": "cone_sector"}, "body.sides": {"body.kind": "prism"},
+    "body.cut": {"body.kind": "spherical_segment"},
 }
 
 
@@ -230,7 +234,7 @@ def test_every_panel_control_changes_the_scene_and_the_image(window, monkeypatch
     for name, editor in window.panel.editors.items():
         window.set_scene(Scene.default().updated({"tessellation.segments": 32}).updated(CONTEXT.get(name, {})), None)
         if name.startswith("material.") and name not in ("material.model", "material.preset") \
-                and name not in ("material.shininess", "material.specular"):
+                and name not in ("material.shininess", "material.blinn_shininess", "material.specular"):
             window.apply({"material.model": "cook_torrance"})
         before = frame(window)
         old = window.scene[name] if not name.startswith("material.") or name == "material.model" \
