@@ -521,7 +521,7 @@ def test_a_mesh_file_body_too_large_for_float32_is_refused_not_drawn(tmp_path, s
                  "--set", "render.height=24", "--set", "camera.distance=1e30", "-o", str(tmp_path / "x.npz"))
     assert_clean(r)
     if refused:
-        assert r.status == 2 and "object.scale x the body's radius" in r.err and f"{WORLD_MAX:g}" in r.err, r.err
+        assert r.status == 2 and "object.scale x the body's radius" in r.err and "at most 1.73e+30" in r.err, r.err
         assert not (tmp_path / "x.npz").exists()
     else:
         assert r.status == 0, r.err

@@ -340,18 +340,7 @@ class SphereSpaceBody:
         c = verts.mean(axis=0)
 
         def projected(k):
-            i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
-            keep = i + j <= k
-            bary = np.stack([k - i[keep] - j[keep], i[keep], j[keep]], axis=1) / k
-            index = -np.ones((k + 1, k + 1), np.int64)
-            index[i[keep], j[keep]] = np.arange(keep.sum())
-            small = []
-            for a in range(k):
-                for b in range(k - a):
-                    small.append((index[a, b], index[a + 1, b], index[a, b + 1]))
-                    if a + b < k - 1:
-                        small.append((index[a + 1, b], index[a + 1, b + 1], index[a, b + 1]))
-            small = np.array(small)
+            bary, small = small_triangles(k)
             total = 0.0
             for chunk in np.array_split(np.arange(len(curved)), max(1, len(curved) // 2000)):
                 x = np.einsum("pk,tkj->tpj", bary, verts[curved[chunk]])  # (T, P, 3)
@@ -368,3 +357,20 @@ class SphereSpaceBody:
 
         s8, s16 = projected(8), projected(16)
         return (4.0 * s16 - s8) / 3.0
+
+
+def small_triangles(k: int) -> tuple[np.ndarray, np.ndarray]:
+    """A triangle cut into k x k small ones: the barycentric weights of the (k+1)(k+2)/2
+    points, and the small triangles as triples of point indices (the quadratures' grid)."""
+    i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
+    keep = i + j <= k
+    bary = np.stack([k - i[keep] - j[keep], i[keep], j[keep]], axis=1) / k
+    index = -np.ones((k + 1, k + 1), np.int64)
+    index[i[keep], j[keep]] = np.arange(keep.sum())
+    small = []
+    for a in range(k):
+        for b in range(k - a):
+            small.append((index[a, b], index[a + 1, b], index[a, b + 1]))
+            if a + b < k - 1:
+                small.append((index[a + 1, b], index[a + 1, b + 1], index[a, b + 1]))
+    return bary, np.array(small)

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SceneError
-from .ellipsoid import SphereSpaceBody
+from .ellipsoid import SphereSpaceBody, small_triangles
 
 __all__ = ["Paraboloid", "HyperboloidSheet"]
 
@@ -233,22 +233,6 @@ class ProjectiveBody(SphereSpaceBody):
         return out
 
 
-
-def _small_triangles(k):
-    i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
-    keep = i + j <= k
-    bary = np.stack([k - i[keep] - j[keep], i[keep], j[keep]], axis=1) / k
-    index = -np.ones((k + 1, k + 1), np.int64)
-    index[i[keep], j[keep]] = np.arange(keep.sum())
-    small = []
-    for a in range(k):
-        for b in range(k - a):
-            small.append((index[a, b], index[a + 1, b], index[a, b + 1]))
-            if a + b < k - 1:
-                small.append((index[a + 1, b], index[a + 1, b + 1], index[a, b + 1]))
-    return bary, np.array(small)
-
-
 def patch_measures(body, verts, curved, levels=(8, 16)):
     """Area and flux (about the image of the hull's centroid c) of the true curved patch:
     the curved facets cut into k x k small triangles projected onto the unit sphere from c
@@ -260,7 +244,7 @@ def patch_measures(body, verts, curved, levels=(8, 16)):
     n, d = body.planes[:, :3], body.planes[:, 3]
     results = []
     for k in levels:
-        bary, small = _small_triangles(k)
+        bary, small = small_triangles(k)
         area = flux = 0.0
         for chunk in np.array_split(np.arange(len(curved)), max(1, len(curved) // 800)):
             x = np.einsum("pk,tkj->tpj", bary, verts[curved[chunk]])

@@ -84,16 +84,21 @@ class FrameResult:
         return self.image is None
 
 
+_RADIUS_MAX = math.sqrt(3.0) * WORLD_MAX
+
+
 def _check_finite(frame: Frame) -> None:
     """The scene's ranges keep every matrix finite; should a combination still escape
     them, the frame is refused, naming what sets its scale, rather than drawn from NaN."""
     matrices = (frame.world_from_model, frame.view_from_world, frame.clip_from_view, frame.shader.params)
     cam = frame.camera
-    # The scene checks scale x the body's sizes; a mesh file's size is known only here.
+    # The scene checks scale x the body's largest size; a mesh file's size is known only
+    # here. A body the scene allows has a bounding radius of at most sqrt(3) x its largest
+    # size (its box's half-diagonal), which float32 still holds with room to spare.
     scale = float(np.cbrt(abs(np.linalg.det(frame.world_from_model[:3, :3]))))
-    if not scale * frame.mesh.radius <= WORLD_MAX:
+    if not scale * frame.mesh.radius <= _RADIUS_MAX:
         raise SceneError(f"object.scale x the body's radius = {scale:.6g} x {frame.mesh.radius:.6g}: at most "
-                         f"{WORLD_MAX:g} (the float buffers hold world lengths in float32)")
+                         f"{_RADIUS_MAX:.3g} (the float buffers hold world lengths in float32)")
     if np.isfinite(np.concatenate([m.ravel() for m in matrices])).all() and 0.0 < cam.near < cam.far < math.inf:
         return
     raise SceneError("object.scale, object.translation, camera.distance: this combination gives a frame whose "
