@@ -16,6 +16,14 @@ key, the value and what is allowed).
     visibility = "visible"                   # visible | hidden | after_due_date | after_published
 
     [[test]]
+    name = "Your Blinn-Phong, as a model file"
+    scene = "scenes/blinn.toml"              # the reference: the scene under its built-in model
+    submission = "blinn_phong_model.py"      # .py: a model test (the student's file drawn in its place)
+    user = { b = 64.0 }                      # model tests: the file's parameters (material.user.*)
+    s_rtol = 0.001                           # model tests: S within this of the reference's, x its peak
+    points = 2
+
+    [[test]]
     name = "The polyhedron"
     scene = { body = { a = 1.0 }, tessellation = { tolerance = 0.002 } }
     submission = "cone.obj"
@@ -48,10 +56,16 @@ DEFAULT_LEVEL = 4  # Blender's render tests: 0.016 of full scale, 4 of 255 level
 VISIBILITIES = ("visible", "hidden", "after_due_date", "after_published")
 IMAGE_EXTENSIONS = (".png",)
 MESH_EXTENSIONS = (".obj", ".ply", ".stl")
+MODEL_EXTENSIONS = (".py",)
 _TEST_KEYS = {"name", "scene", "submission", "metric", "threshold", "outside_threshold", "level", "points",
-              "visibility", "tolerance", "volume_rtol"}
+              "visibility", "tolerance", "volume_rtol", "user", "s_rtol"}
 _IMAGE_ONLY = ("metric", "threshold", "outside_threshold", "level")
 _MESH_ONLY = ("tolerance", "volume_rtol")
+_MODEL_ONLY = ("user", "s_rtol")
+# A model test draws the student's file with shadelab's own pipeline, beside the built-in
+# model it stands in for: the same pixels, so the same image within a level is asked
+# (the issue's "renders within one level"), and S within a thousandth of its peak.
+MODEL_METRIC, MODEL_LEVEL, MODEL_THRESHOLD, MODEL_S_RTOL = "share_beyond", 1, 0.0, 1e-3
 MAX_TESTS = 1000
 
 
@@ -75,6 +89,8 @@ class TestSpec:
     level: int = DEFAULT_LEVEL
     tolerance: float = 0.0
     volume_rtol: float | None = None
+    user: tuple[tuple[str, float], ...] = ()  # model tests: material.user.* for the student's file
+    s_rtol: float = MODEL_S_RTOL
 
 
 @dataclass(frozen=True)
@@ -148,13 +164,18 @@ def _test_of(i: int, table: Any, base: Path) -> TestSpec:
         kind = "image"
     elif ext in MESH_EXTENSIONS:
         kind = "mesh"
+    elif ext in MODEL_EXTENSIONS:
+        kind = "model"
     else:
         raise SceneError(f"{where}.submission = {quote(submission)}: unknown extension {quote(ext)}; allowed are "
-                         + ", ".join(IMAGE_EXTENSIONS + MESH_EXTENSIONS))
-    wrong = [k for k in (_MESH_ONLY if kind == "image" else _IMAGE_ONLY) if k in table]
+                         + ", ".join(IMAGE_EXTENSIONS + MESH_EXTENSIONS + MODEL_EXTENSIONS))
+    not_for = {"image": _MESH_ONLY + _MODEL_ONLY, "mesh": _IMAGE_ONLY + _MODEL_ONLY, "model": _MESH_ONLY}[kind]
+    wrong = [k for k in not_for if k in table]
     if wrong:
-        raise SceneError(f"{where}.{wrong[0]}: is for {'mesh' if kind == 'image' else 'image'} tests; "
-                         f"this test's submission {quote(submission)} is {'an' if kind == 'image' else 'a'} {kind}")
+        owner = "mesh" if wrong[0] in _MESH_ONLY else ("model" if wrong[0] in _MODEL_ONLY else "image and model")
+        what = {"image": "an image", "mesh": "a mesh", "model": "a model file"}[kind]
+        raise SceneError(f"{where}.{wrong[0]}: is for {owner} tests; this test's submission {quote(submission)} is "
+                         f"{what}")
     points = _number(where, "points", table["points"], 0.0, 1e6, lo_open=True)
     visibility = table.get("visibility", "visible")
     if visibility not in VISIBILITIES:
@@ -170,14 +191,16 @@ def _test_of(i: int, table: Any, base: Path) -> TestSpec:
         rtol = table.get("volume_rtol")
         rtol = None if rtol is None else _number(where, "volume_rtol", rtol, 0.0)
         return TestSpec(name, scene, submission, kind, points, visibility, tolerance=tolerance, volume_rtol=rtol)
-    metric = table.get("metric", "flip")
+    model = kind == "model"
+    metric = table.get("metric", MODEL_METRIC if model else "flip")
     if metric not in METRICS:
         raise SceneError(f"{where}.metric = {quote(repr(metric), marks='')}: must be one of "
                          + ", ".join(f'"{m}"' for m in METRICS))
     hi = 1.0 if metric in ("flip", "share_beyond") else (255.0 if metric == "rms" else 1000.0)
-    threshold = _number(where, "threshold", table.get("threshold", METRICS[metric][1]), 0.0, hi)
+    default = MODEL_THRESHOLD if model and metric == MODEL_METRIC else METRICS[metric][1]
+    threshold = _number(where, "threshold", table.get("threshold", default), 0.0, hi)
     outside = _number(where, "outside_threshold", table.get("outside_threshold", threshold), 0.0, hi)
-    level = table.get("level", DEFAULT_LEVEL)
+    level = table.get("level", MODEL_LEVEL if model else DEFAULT_LEVEL)
     if "level" in table and metric != "share_beyond":
         raise SceneError(f"{where}.level: is for the share_beyond metric only; this test's metric is {quote(metric)}")
     if isinstance(level, bool) or not isinstance(level, int) or not 0 <= level <= 254:
@@ -186,7 +209,27 @@ def _test_of(i: int, table: Any, base: Path) -> TestSpec:
         raise SceneError(f"{where}.scene: render.mode = {quote(scene['render.mode'])}, render.show = "
                          f"{quote(scene['render.show'])}: image tests grade the shaded colour image "
                          '(render.mode = "shaded", render.show = "colour")')
-    return TestSpec(name, scene, submission, kind, points, visibility, metric, threshold, outside, level)
+    if not model:
+        return TestSpec(name, scene, submission, kind, points, visibility, metric, threshold, outside, level)
+    s_rtol = _number(where, "s_rtol", table.get("s_rtol", MODEL_S_RTOL), 0.0, 1.0)
+    return TestSpec(name, scene, submission, kind, points, visibility, metric, threshold, outside, level,
+                    user=_user_values(where, table.get("user", {})), s_rtol=s_rtol)
+
+
+def _user_values(where: str, table: Any) -> tuple[tuple[str, float], ...]:
+    """The model file's parameters a model test sets: names and finite numbers (whether the
+    file defines them, and their ranges, is the file's to say: checked when it is loaded)."""
+    if not isinstance(table, Mapping):
+        raise SceneError(f"{where}.user = {quote(repr(table), marks='')}: must be a table of the model file's "
+                         "parameters, name = number")
+    out = []
+    for name, value in table.items():
+        if not str(name).isidentifier():
+            raise SceneError(f"{where}.user.{name}: must be a parameter's name (a Python identifier)")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise SceneError(f"{where}.user.{name} = {quote(repr(value), marks='')}: must be a finite number")
+        out.append((str(name), float(value)))
+    return tuple(out)
 
 
 def rubric_from_dict(tables: Mapping[str, Any], base: Path = Path(".")) -> Rubric:

@@ -102,21 +102,48 @@ def _image_test(spec: TestSpec, folder: Path, maker: ReferenceMaker, keep_images
         return TestResult(spec, False, 0.0, f"FAIL: the image {spec.submission!r} is {image.shape[1]} x "
                           f"{image.shape[0]} pixels; this test's scene is {w} x {h} (render.width x "
                           "render.height): render it at that size.")
+    return _judge_image(spec, image, maker.reference(spec.scene, w, h), keep_images)
+
+
+def _model_test(spec: TestSpec, folder: Path, maker: ReferenceMaker, keep_images: bool) -> TestResult:
+    """The student's model file drawn in the scene in place of its built-in model
+    (grade/model_test.py): judged as an image test, and S pixel by pixel."""
+    from .model_test import compare_s, student_model
+
+    w, h = spec.scene["render.width"], spec.scene["render.height"]
+    try:
+        student = student_model(spec, Path(folder), maker, w, h)
+    except SubmissionProblem as e:
+        return TestResult(spec, False, 0.0, f"FAIL: {e}")
     ref = maker.reference(spec.scene, w, h)
+    s = compare_s(ref.buffers, student.buffers, spec.s_rtol)
+    extra = {"s_max_difference": s.worst if s.worst != float("inf") else None, "s_allowed": s.allowed,
+             "s_peak": s.peak, "s_worst_pixel": s.at}
+    return _judge_image(spec, student.image, ref, keep_images, s_line=s.line, s_passed=s.passed, extra=extra)
+
+
+def _judge_image(spec: TestSpec, image: np.ndarray, ref, keep_images: bool, s_line: str = "", s_passed: bool = True,
+                 extra: dict | None = None) -> TestResult:
+    """An image against its reference by the test's metric, inside and outside the body;
+    a failure ranks the known mistakes. A model test adds its S comparison (``s_line``)."""
     regions = regions_of(ref.mask)
     m = measure(spec.metric, ref.image, image, regions, spec.level)
-    passed = m.inside <= spec.threshold and m.outside <= spec.outside_threshold
+    image_passed = m.inside <= spec.threshold and m.outside <= spec.outside_threshold
+    passed = image_passed and s_passed
     what = METRIC_NAMES[spec.metric] + (f" {spec.level} levels" if spec.metric == "share_beyond" else "")
     values = {"metric": spec.metric, "inside": m.inside, "outside": m.outside, "threshold": spec.threshold,
               "outside_threshold": spec.outside_threshold, "inside_pixels": m.inside_pixels,
               "outside_pixels": m.outside_pixels}
+    values.update(extra or {})
     lines = [f"{'PASS' if passed else 'FAIL'}: {what} inside the body {_fmt(m.inside)} "
              f"({'<=' if m.inside <= spec.threshold else '>'} {_fmt(spec.threshold)}), outside it "
              f"{_fmt(m.outside)} ({'<=' if m.outside <= spec.outside_threshold else '>'} "
              f"{_fmt(spec.outside_threshold)}); {m.inside_pixels} pixels inside, {m.outside_pixels} outside, "
              "the one-pixel band along the silhouette not counted."]
+    if s_line:
+        lines.append(s_line)
     diagnosis = None
-    if not passed:
+    if not image_passed:
         diagnosis = diagnose(ref, image)
         values["reference_distance"] = diagnosis.reference_distance
         if diagnosis.closest:
@@ -221,9 +248,10 @@ def grade(rubric: Rubric, folder: Path, references: Path | None = None, keep_ima
     maker = None
     results = []
     for spec in rubric.tests:
-        if spec.kind == "image":
+        if spec.kind in ("image", "model"):
             maker = maker or ReferenceMaker(references)
-            results.append(_image_test(spec, Path(folder), maker, keep_images))
+            test = _image_test if spec.kind == "image" else _model_test
+            results.append(test(spec, Path(folder), maker, keep_images))
         else:
             results.append(_mesh_test(spec, Path(folder)))
     return GradeResult(rubric, results, time.perf_counter() - start)

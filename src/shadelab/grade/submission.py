@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SubmissionProblem", "read_image", "read_mesh", "MAX_IMAGE_PIXELS", "MAX_FILE_BYTES"]
+__all__ = ["SubmissionProblem", "check_file", "read_image", "read_mesh", "MAX_IMAGE_PIXELS", "MAX_FILE_BYTES"]
 
 MAX_IMAGE_PIXELS = 1 << 24  # as the float buffers allow
 MAX_FILE_BYTES = 256 << 20
@@ -18,7 +18,8 @@ class SubmissionProblem(Exception):
     """What is wrong with a submitted file, in words for the student."""
 
 
-def _check_file(path: Path, what: str) -> None:
+def check_file(path: Path, what: str) -> None:
+    """SubmissionProblem unless ``path`` is a regular, non-empty file of a readable size."""
     if not path.exists():
         raise SubmissionProblem(f"the {what} {path.name!r} is missing from the submission")
     if not path.is_file():
@@ -35,7 +36,7 @@ def read_image(path: Path) -> np.ndarray:
     is dropped, 16-bit scaled to 8), or SubmissionProblem."""
     from PIL import Image
 
-    _check_file(path, "image")
+    check_file(path, "image")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error")  # a decompression bomb warning is a refusal here
@@ -64,7 +65,7 @@ def read_mesh(path: Path):
     where they coincide (trimesh's processing), or SubmissionProblem."""
     import trimesh
 
-    _check_file(path, "mesh")
+    check_file(path, "mesh")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")

@@ -19,6 +19,7 @@ from .frame_size import REDUCE_OVER, FrameSizer
 from .interaction import View, framing_scale, scale_limits
 from .kernel_uses import describe, uses_of
 from .body_chooser import install_body_chooser
+from .user_model_panel import install_user_model
 from .panel import Panel
 from .plots_dock import PlotsDock
 from .probe_dock import install_probe
@@ -130,6 +131,7 @@ class MainWindow(QMainWindow):
         self.report_action = install_report(self)  # File -> Report...
         self.probe = install_probe(self)
         self.body_chooser = install_body_chooser(self)  # presets, kind, mesh file, cutting planes
+        self.user_model = install_user_model(self)  # "user model…": the file, its parameters, reload
         # The Plots dock draws its lobe at the pinned probe's light angle.
         self.probe.updated.connect(lambda r: self.plots.set_probe_theta_l(r["theta_l"] if r and r["hit"] else None))
         self.menus.add_panels()
