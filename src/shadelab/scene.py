@@ -18,7 +18,8 @@ from .geometry.bodies import KINDS as BODY_KINDS, MAX_PLANES, MAX_SIDES, PRESETS
 from .limits import LENGTH_MAX, LENGTH_MIN, MAX_PROPORTION, fmt as _fmt, proportion_excess
 from .geometry.tessellate import MAX_SEGMENTS
 from .scene_io import parse_assignment, read_scene_file
-from .shading.material import DISTRIBUTIONS, FRESNELS, GEOMETRIES, MODELS, NORMALIZATIONS, RANGES, Material
+from .shading.material import DISTRIBUTIONS, FRESNELS, GEOMETRIES, MATERIAL_MODELS, NORMALIZATIONS, RANGES, Material
+from .usermodel import scene_keys as _user
 from .shading.presets import PRESET_KEYS, PRESETS
 from .values import show as _show, validate as _validate_key
 
@@ -73,6 +74,8 @@ class Key:
             return f"a list of at most {int(self.hi)} planes [A, B, C, D], each of 4 finite numbers"
         if self.kind == "path":
             return "a file name (a non-empty string)"
+        if self.kind == "params":
+            return "a table of the model file's parameters, name = number within the file's range"
         if self.kind in ("vec3", "plane"):
             n = 4 if self.kind == "plane" else 3
             if self.bound is not None:
@@ -184,7 +187,12 @@ SCHEMA: dict[str, Key] = {k.name: k for k in [
     Key("light.specular", "rgb_hdr", (1.0, 1.0, 1.0), "light specular intensity Is (RGB, >= 0)", bound=INTENSITY_MAX),
     Key("material.preset", "enum", "gold", "published material; explicit keys below override it",
         choices=("none",) + tuple(PRESETS)),
-    Key("material.model", "enum", "cook_torrance", "lighting model", choices=MODELS),
+    Key("material.model", "enum", "cook_torrance", "lighting model (\"user\": material.user_model's file)",
+        choices=MATERIAL_MODELS),
+    Key("material.user_model", "path", None, "the model file of material.model = \"user\" (docs/user-models.md; "
+        "relative to the scene file's folder)", optional=True),
+    Key("material.user", "params", None, "the model file's parameters, [material.user] name = number; missing "
+        "ones take the file's defaults", optional=True),
     Key("material.ambient", "rgb", (0.2, 0.2, 0.2), "ambient reflectance ka (RGB in [0, 1])", optional=True),
     Key("material.diffuse", "rgb", (0.6, 0.6, 0.6), "diffuse reflectance kd (RGB in [0, 1])", optional=True),
     Key("material.specular", "rgb", (0.5, 0.5, 0.5), "specular reflectance ks (RGB in [0, 1])", optional=True),
@@ -246,6 +254,9 @@ LIMITS: tuple[Limit, ...] = (
     Limit(("light.ambient", "light.diffuse", "light.specular", "material.ambient", "material.diffuse",
            "material.specular"),
           f"per channel, Ia ka + Id kd + Is ks x {_fmt(S_MAX)} (the largest S) <= {_fmt(COLOUR_MAX)}", _lit_colour),
+    Limit(("material.model", "material.user_model", "material.user"),
+          "material.model = \"user\" needs a model file that checks, and parameters it defines within its ranges",
+          _user.user_model_excess),
 )
 
 
@@ -277,6 +288,7 @@ def _checked(flat: Mapping[Any, Any], check_body: bool) -> dict[str, Any]:
     """Canonical values (every non-optional key present) or SceneError: each key against
     its schema entry, then the LIMITS, then (check_body) the body and its accuracy."""
     values: dict[str, Any] = {}
+    flat = _user.merge_dotted(flat)  # material.user.<name> = v into the material.user table
     for name, value in flat.items():
         key = SCHEMA.get(name) if isinstance(name, str) else None
         if key is None:
@@ -286,7 +298,12 @@ def _checked(flat: Mapping[Any, Any], check_body: bool) -> dict[str, Any]:
                 raise SceneError(f"{name} cannot be removed (None): it is not optional; "
                                  f"give {key.allowed()}")
             continue
-        values[name] = _validate_key(key, value)
+        if key.kind == "params":
+            values[name] = _user.validate_user(value)
+        elif name == _user.FILE_KEY:
+            values[name] = _user.canonical_file(value)
+        else:
+            values[name] = _validate_key(key, value)
     for name, value in BODY_PRESETS.get(values.get("body.preset", "none"), {}).items():
         values.setdefault(name, value)
     for name, key in SCHEMA.items():
@@ -375,7 +392,8 @@ class Scene:
     @classmethod
     def load(cls, path: str | os.PathLike) -> "Scene":
         """From a TOML file; anything wrong with the file is a SceneError naming it."""
-        return cls.from_dict(read_scene_file(path))
+        tables = read_scene_file(path)  # the model file is named from the scene file's folder
+        return cls.from_dict(_user.resolve_in_tables(tables, os.path.dirname(os.path.abspath(os.fsdecode(path)))))
 
     # ---- access ---------------------------------------------------------
     def __getitem__(self, name: str) -> Any:
@@ -395,7 +413,7 @@ class Scene:
         for name, key in SCHEMA.items():
             v = self[name]
             if v is not None:
-                out[key.section][key.leaf] = _plain(v)
+                out[key.section][key.leaf] = dict(v) if key.kind == "params" else _plain(v)
         return out
 
     def body_key(self) -> tuple:
@@ -408,10 +426,14 @@ class Scene:
         preset = PRESETS.get(self["material.preset"], {})
         out: dict[str, Any] = {"preset": self["material.preset"]}
         for name, key in _MATERIAL_KEYS:
+            if key.kind == "params" or name == _user.FILE_KEY:
+                continue
             v = self[name]
             if v is None:
                 v = preset.get(key.leaf, key.default)
             out[key.leaf] = tuple(v) if isinstance(v, (list, tuple)) else v
+        out["user_model"] = self[_user.FILE_KEY] or ""
+        out["user"] = _user.user_pairs(self.values)
         return Material.of(out)
 
     # ---- changes -------------------------------------------------------------
@@ -495,7 +517,7 @@ class Scene:
                     table.add(tomlkit.comment(f"{key.leaf} = {_toml_value(shown)}  # {key.doc}; "
                                               f"{key.allowed()} ({note})"))
                     continue
-                item = tomlkit.item(_plain(v))
+                item = tomlkit.item(dict(v) if key.kind == "params" else _plain(v))
                 item.comment(f"{key.doc}; {key.allowed()}")
                 table.add(key.leaf, item)
             for limit in LIMITS:

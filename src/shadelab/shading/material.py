@@ -20,10 +20,12 @@ from dataclasses import dataclass, fields, replace
 
 from ..errors import SceneError
 
-__all__ = ["Material", "MODELS", "DISTRIBUTIONS", "GEOMETRIES", "FRESNELS", "NORMALIZATIONS",
+__all__ = ["Material", "MODELS", "USER", "MATERIAL_MODELS", "DISTRIBUTIONS", "GEOMETRIES", "FRESNELS", "NORMALIZATIONS",
            "BLINN_MATCHING_FACTOR", "RANGES"]
 
-MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
+MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")  # the built-in four
+USER = "user"  # a model file of the student's own (usermodel/, issue #34)
+MATERIAL_MODELS = MODELS + (USER,)
 DISTRIBUTIONS = ("beckmann", "ggx")
 GEOMETRIES = ("v_cavity", "smith")
 FRESNELS = ("schlick", "schlick_vh", "simple")
@@ -31,7 +33,7 @@ NORMALIZATIONS = ("text", "physical")
 # b = BLINN_MATCHING_FACTOR x a: Blinn-Phong's highlight as wide as Phong's in the plane of the light.
 BLINN_MATCHING_FACTOR = 4.0
 
-_CHOICES = {"model": MODELS, "distribution": DISTRIBUTIONS, "geometry": GEOMETRIES, "fresnel": FRESNELS,
+_CHOICES = {"model": MATERIAL_MODELS, "distribution": DISTRIBUTIONS, "geometry": GEOMETRIES, "fresnel": FRESNELS,
             "normalization": NORMALIZATIONS}
 # name -> (lo, hi, lo open); scene.SCHEMA's keys take their ranges from here.
 RANGES = {"shininess": (0.0, 10000.0, False), "blinn_shininess": (0.0, 10000.0, False),
@@ -41,6 +43,25 @@ _COLOURS = ("ambient", "diffuse", "specular")
 
 def _refuse(name: str, value, allowed: str) -> SceneError:
     return SceneError(f"material.{name} = {value!r}: {allowed}")
+
+
+def _user_pairs(value) -> tuple[tuple[str, float], ...]:
+    """(name, value) pairs sorted by name from pairs or a mapping; finite numbers only."""
+    items = value.items() if isinstance(value, dict) else value
+    try:
+        pairs = [(k, v) for k, v in items]
+    except (TypeError, ValueError):
+        raise _refuse("user", value, "must be pairs (name, number)") from None
+    out = {}
+    for k, v in pairs:
+        try:
+            x = float(v)
+        except (TypeError, ValueError):
+            x = math.nan
+        if not isinstance(k, str) or not k.isidentifier() or isinstance(v, bool) or not math.isfinite(x):
+            raise _refuse(f"user.{k}", v, "must be a finite number named by the model file's PARAMETERS")
+        out[k] = x
+    return tuple(sorted(out.items()))
 
 
 @dataclass(frozen=True)
@@ -62,6 +83,11 @@ class Material:
     fresnel: str = "schlick"
     normalization: str = "text"
     preset: str = "none"
+    # The user model (model "user"): the file's absolute path, and every one of its
+    # parameters as (name, value) pairs sorted by name (Scene.material() fills in the
+    # file's defaults; the scene checked them against the file's ranges).
+    user_model: str = ""
+    user: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self):
         for name, choices in _CHOICES.items():
@@ -88,6 +114,11 @@ class Material:
             object.__setattr__(self, name, x)
         if not isinstance(self.preset, str):
             raise _refuse("preset", self.preset, "must be a preset's name or \"none\"")
+        if not isinstance(self.user_model, str) or "\0" in self.user_model:
+            raise _refuse("user_model", self.user_model, "must be a model file's name")
+        if self.model == USER and not self.user_model:
+            raise _refuse("user_model", self.user_model, 'material.model = "user" needs a model file')
+        object.__setattr__(self, "user", _user_pairs(self.user))
 
     @classmethod
     def of(cls, values: dict) -> "Material":
@@ -105,8 +136,13 @@ class Material:
 
     @property
     def has_microfacet_terms(self) -> bool:
-        """Whether the model has D, F and G terms (Cook-Torrance only)."""
+        """Whether the built-in model has D, F and G terms (Cook-Torrance only; a user
+        model's own D, F and G: UserModel.has_terms)."""
         return self.model == "cook_torrance"
+
+    def user_values(self) -> dict[str, float]:
+        """The user model's parameter values, name -> value."""
+        return dict(self.user)
 
     @property
     def exponent(self) -> float:

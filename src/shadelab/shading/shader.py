@@ -102,6 +102,11 @@ class Shader:
 
 def shader_for(material, light, eye_world, view_dir_world=None) -> Shader:
     """The shader of a Material lit by ``light``, seen from the eye (``view_dir_world``:
-    the direction towards the viewer of an orthographic camera)."""
+    the direction towards the viewer of an orthographic camera); model "user": the
+    model file's (usermodel/shader.py), with these same members."""
+    if material.model == "user":
+        from ..usermodel.shader import user_shader
+
+        return user_shader(material, light, eye_world, view_dir_world)
     return Shader(kernel_key(material), pack_params(material, light, eye_world, view_dir_world),
                   material.has_microfacet_terms)

@@ -26,7 +26,8 @@ GROUPS = [
 # and export (the live view takes the window's size). Every other key of the schema is in
 # the panel: one not named in GROUPS goes at the end of its section's group.
 _NOT_IN_PANEL = frozenset({"body.kind", "render.width", "render.height",
-                           "body.preset", "body.planes", "body.file"})  # the body chooser has these
+                           "body.preset", "body.planes", "body.file",  # the body chooser has these
+                           "material.user_model", "material.user"})  # the user model's own controls (#34)
 
 
 def _groups():
