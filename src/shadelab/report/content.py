@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import SceneError
 from .pixels import default_pixels
+from .user_model import compare_models, user_info
 
 __all__ = ["Content", "ReportRequest", "gather", "MODES", "INTERPOLATIONS", "TERMS", "Cancelled"]
 
@@ -89,6 +90,13 @@ class Content:
     probes: list = field(default_factory=list)  # [(reason, probe --json record)]
     frame_record: dict = field(default_factory=dict)  # render --frame-json, the scene's frame
     versions: dict = field(default_factory=dict)
+    user: dict | None = None  # the scene's model file (report/user_model.py), None for a built-in model
+    grid_models: tuple = MODEL_NAMES  # the grid's rows: the four, and the model file when it is the scene's
+
+    @property
+    def compare_changes(self) -> tuple[dict, dict]:
+        """The comparison's scene changes A, B (`compare --set A --b B`)."""
+        return compare_models(self.user)
 
 
 def _png(image: np.ndarray) -> bytes:
@@ -157,6 +165,9 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     content = Content(request, text, kind, body, accuracy, info, record["material"], record["light"],
                       frame_record=record)
     content.versions = _versions(__version__)
+    content.user = user_info(scene.material())
+    if content.user is not None:
+        content.grid_models = MODEL_NAMES + ("user",)
     content.images["scene"] = _png(image)
     steps.step()
 
@@ -167,7 +178,7 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     w, h = scene["render.width"], scene["render.height"]
     gw, gh = max(1, w // GRID_DIVISOR), max(1, h // GRID_DIVISOR)
     content.grid_size = (gw, gh)
-    for model in MODEL_NAMES:
+    for model in content.grid_models:
         for interp in INTERPOLATIONS:
             s = scene.updated({"material.model": model, "render.shading": interp, "render.mode": "shaded",
                                "render.show": "colour"})
@@ -259,7 +270,7 @@ def _lobe(content: Content, lang: str) -> None:
     from .figures import lobe_figure
 
     material = content.request.scene.material()
-    materials = selection.lobe_materials(material, selection.parse_models("all", material.model))
+    materials = selection.lobe_materials(material, _plotted(material))
     theta_l = lobe.DEFAULT_THETA_L
     theta_v = lobe.theta_v_signed_grid()
     curves = lobe.lobe_curves(materials, theta_l, theta_v)
@@ -273,25 +284,40 @@ def _albedo(content: Content, lang: str) -> None:
     from .figures import albedo_figure
 
     material = content.request.scene.material()
-    materials = selection.albedo_materials(material, selection.parse_models("all", material.model))
+    materials = selection.albedo_materials(material, _plotted(material))
     theta_v = albedo.theta_v_grid()
     curves = albedo.albedo_curves(materials, theta_v)
     content.albedo = {"theta_v": theta_v.tolist(), "albedo": curves, "method": albedo.METHOD}
     content.images["albedo"] = _figure_png(albedo_figure(theta_v, curves, material, lang))
 
 
+def _plotted(material) -> list[str]:
+    """The models of `plot lobe / albedo --models all`, and the model file when it is the scene's."""
+    from ..analysis import selection
+
+    models = selection.parse_models("all", material.model)
+    return models + ["user"] if material.model == "user" and "user" not in models else models
+
+
 def _compare(content: Content, renderer, lang: str) -> None:
-    """compare --set material.model=phong --b material.model=blinn_phong --json."""
+    """compare --set A --b B --json: Phong against Blinn-Phong, or the model file against
+    the built-in model of its name (report/user_model.py)."""
     from ..analysis.compare import compare_images
     from .figures import comparison_figure
 
-    scene_a = content.request.scene.updated(COMPARE_A)
-    scene_b = scene_a.updated(COMPARE_B)
+    changes_a, changes_b = content.compare_changes
+    scene_a = content.request.scene.updated(changes_a)
+    scene_b = scene_a.updated(changes_b)
     image_a = renderer.render(scene_a).copy()
     image_b = renderer.render(scene_b).copy()
     comparison = compare_images(image_a, image_b, with_flip=True)
     content.compare = dict(comparison.metrics)
-    content.images["compare"] = _figure_png(comparison_figure(image_a, image_b, comparison, lang))
+    labels = None
+    if content.user is not None:
+        from .strings import strings
+
+        labels = (f"A: {content.user['name']}", f"B: {strings(lang).short_models[content.user['family']]}")
+    content.images["compare"] = _figure_png(comparison_figure(image_a, image_b, comparison, lang, labels))
 
 
 def png_size(data: bytes) -> tuple[int, int]:

@@ -9,8 +9,9 @@ import json
 from dataclasses import dataclass, field
 
 from . import formulas as fm
-from .content import INTERPOLATIONS, MODEL_NAMES, MODES, TERMS, ALBEDO_ANGLES, COMPARE_A, COMPARE_B, Content
+from .content import INTERPOLATIONS, MODEL_NAMES, MODES, TERMS, ALBEDO_ANGLES, Content
 from .strings import Strings
+from .user_model import STRINGS as USER_STRINGS
 
 __all__ = ["Num", "Heading", "Para", "Table", "Figure", "Math", "Code", "Attachment", "build"]
 
@@ -159,9 +160,12 @@ def _theory(c: Content, t: Strings) -> list:
     blocks = [Heading(1, t["theory"], "theory"), Para(t["theory_intro"]),
               Math(t["vectors_heading"], _equations([fm.HALF, fm.REFLECT], {}, t))]
     chosen = material["model"]
-    for model in [chosen] + [m for m in MODEL_NAMES if m != chosen]:
+    if c.user is not None:
+        blocks += _user_theory(c, t)
+    other = USER_STRINGS[t.lang]["built_in"] if c.user is not None else t["other_model"]
+    for model in [m for m in [chosen] + [m for m in MODEL_NAMES if m != chosen] if m != "user"]:
         m = dict(material, model=model)
-        title = f"{t.models[model][:1].upper()}{t.models[model][1:]} ({t['chosen'] if model == chosen else t['other_model']})"
+        title = f"{t.models[model][:1].upper()}{t.models[model][1:]} ({t['chosen'] if model == chosen else other})"
         blocks.append(Math(title, _equations(fm.model_equations(m), values, t)))
     L = c.light
     rows = [[t["param_ka"], _n(t, material["ambient"], "frame.material.ambient")],
@@ -177,10 +181,34 @@ def _theory(c: Content, t: Strings) -> list:
             [t["param_f0"], _n(t, material["f0"], "frame.material.f0")]]
     for key in ("distribution", "geometry", "fresnel", "normalization"):
         rows.append([t["param_" + key], t.names[material[key]]])
+    if c.user is not None:  # the file's parameters at the scene's values, as material.user.* gives them
+        rows += [[f"{USER_STRINGS[t.lang]['user_row']}: {p['name']}", _n(t, p["value"], f"user.{p['name']}")]
+                 for p in c.user["parameters"]]
     blocks += [Heading(2, t["parameters_heading"]), Table(t["parameters_heading"], [t["quantity"], t["value"]],
                                                           rows, (3, 2)),
                Heading(2, t["interp_heading"]), Para(t["interp_text"])]
     return blocks
+
+
+def _user_theory(c: Content, t: Strings) -> list:
+    """The model file: what it computes, its formula line, its parameters at the scene's
+    values (with range and description), and its code."""
+    u, w = c.user, USER_STRINGS[t.lang]
+    rows = [[p["name"], _n(t, p["value"], f"user.{p['name']}"),
+             f"[{t.num(p['lo'])}, {t.num(p['hi'])}]", p["description"]] for p in u["parameters"]]
+    blocks = [Heading(2, w["user_heading"]),
+              Para(w["user_text"].format(file=f"`{u['file']}`", name=u["name"],
+                                         terms=w["user_terms"] if u["has_terms"] else "")),
+              Code(u["formula"] or w["user_no_formula"])]
+    if rows:
+        blocks.append(Table(w["user_parameters"], [w["user_parameter"], t["value"], w["user_range"],
+                                                   w["user_description"]], rows, (2, 2, 2, 5)))
+    blocks += [Heading(2, w["user_code"].format(file=u["file"], digest=u["digest"][:12])), Code(u["source"])]
+    return blocks
+
+
+def _model_label(c: Content, t: Strings, model: str) -> str:
+    return c.user["name"] if model == "user" and c.user is not None else t.short_models[model]
 
 
 # ---- 3. the result -----------------------------------------------------------------------
@@ -189,10 +217,10 @@ def _result(c: Content, t: Strings) -> list:
               Heading(2, t["modes_heading"]),
               Figure(t["modes_heading"], [(f"mode_{m}", t.names[m]) for m in MODES], 3)]
     gw, gh = c.grid_size
-    grid = [(f"grid_{m}_{i}", "") for m in MODEL_NAMES for i in INTERPOLATIONS]
+    grid = [(f"grid_{m}_{i}", "") for m in c.grid_models for i in INTERPOLATIONS]
     blocks += [Heading(2, t["grid_heading"]),
                Figure(t["grid_caption"].format(w=gw, h=gh), grid, 3,
-                      row_labels=[t.short_models[m] for m in MODEL_NAMES],
+                      row_labels=[_model_label(c, t, m) for m in c.grid_models],
                       column_labels=[t.names[i] for i in INTERPOLATIONS])]
     blocks += [Heading(2, t["terms_heading"]),
                Figure(t["terms_caption"], [(f"term_{k}", t.names[k]) for k in TERMS], 2, width=0.9)]
@@ -207,7 +235,7 @@ def _lobe(c: Content, t: Strings) -> list:
     rows = []
     for label, s in c.lobe["S"].items():
         k = max(range(len(s)), key=s.__getitem__)  # the first of equal maxima
-        rows.append([t.models.get(label, label), _n(t, s[k], f"lobe.S.{label}[{k}]"),
+        rows.append([_curve(c, t, label), _n(t, s[k], f"lobe.S.{label}[{k}]"),
                      _n(t, theta_v[k], f"lobe.theta_v[{k}]"), _n(t, s[mirror], f"lobe.S.{label}[{mirror}]")])
     return [Heading(2, t["lobe_heading"]),
             Figure(t["lobe_caption"].format(theta_l=t.num(theta_l)), [("lobe", "")], 1, width=1.0),
@@ -221,9 +249,16 @@ def _albedo(c: Content, t: Strings) -> list:
     header = [t["curve"]] + [f"θ_V = {t.num(theta_v[k])}°" for k in columns]
     rows = []
     for label, a in c.albedo["albedo"].items():
-        rows.append([t.models.get(label, label)] + [_n(t, a[k], f"albedo.albedo.{label}[{k}]") for k in columns])
+        rows.append([_curve(c, t, label)] + [_n(t, a[k], f"albedo.albedo.{label}[{k}]") for k in columns])
     return [Heading(2, t["albedo_heading"]), Figure(t["albedo_caption"], [("albedo", "")], 1, width=0.85),
             Table(t["albedo_heading"], header, rows, (3,) + (2,) * len(columns))]
+
+
+def _curve(c: Content, t: Strings, label: str) -> str:
+    """A lobe or albedo curve's name: the model's, or the model file's NAME."""
+    if c.user is not None and label.split("/")[0] == "user":
+        return c.user["name"]
+    return t.models.get(label, label)
 
 
 def _compare(c: Content, t: Strings) -> list:
@@ -231,8 +266,13 @@ def _compare(c: Content, t: Strings) -> list:
     for key, value in c.compare.items():
         shown = _n(t, value, f"compare.{key}") if value is not None else t["compare_identical"]
         rows.append([t["compare_" + key], shown])
-    return [Heading(2, t["compare_heading"]), Figure(t["compare_caption"], [("compare", "")], 1),
-            Table(t["compare_heading"], [t["quantity"], t["value"]], rows, (3, 2))]
+    heading, caption = t["compare_heading"], t["compare_caption"]
+    if c.user is not None:
+        w, family = USER_STRINGS[t.lang], t.short_models[c.user["family"]]
+        heading = w["compare_heading_user"].format(name=c.user["name"], family=family)
+        caption = w["compare_caption_user"].format(file=c.user["file"], family=family)
+    return [Heading(2, heading), Figure(caption, [("compare", "")], 1),
+            Table(heading, [t["quantity"], t["value"]], rows, (3, 2))]
 
 
 # Probe record entries that are words, not numbers (what the values are; Gouraud's three
@@ -274,8 +314,8 @@ def _numbers_commands(c: Content) -> str:
     lines += [base.format(cmd="probe") + f" --pixel {rec['pixel'][0]},{rec['pixel'][1]} --json" for _, rec in c.probes]
     lines += [base.format(cmd="plot lobe") + " --models all --json",
               base.format(cmd="plot albedo") + " --models all --json",
-              base.format(cmd="compare") + "".join(f" --set {k}={v}" for k, v in COMPARE_A.items())
-              + "".join(f" --b {k}={v}" for k, v in COMPARE_B.items()) + " -o compare.png --json"]
+              base.format(cmd="compare") + "".join(f" --set {k}={v}" for k, v in c.compare_changes[0].items())
+              + "".join(f" --b {k}={v}" for k, v in c.compare_changes[1].items()) + " -o compare.png --json"]
     return "\n".join(lines)
 
 

@@ -59,11 +59,11 @@ def albedo_figure(theta_v, curves, material, lang: str) -> Figure:
     return fig
 
 
-def comparison_figure(image_a, image_b, comparison, lang: str) -> Figure:
+def comparison_figure(image_a, image_b, comparison, lang: str, labels: tuple[str, str] | None = None) -> Figure:
     from ..analysis.plots import comparison_figure as draw
 
     t = strings(lang)
-    fig = draw(image_a, image_b, comparison, "levels", (t["compare_a"], t["compare_b"]))
+    fig = draw(image_a, image_b, comparison, "levels", labels or (t["compare_a"], t["compare_b"]))
     axes = fig.axes
     axes[2].set_title(t["compare_diff_title"], fontsize=9)
     for ax in axes[3:]:  # the colour bar
