@@ -1,0 +1,404 @@
+"""A checked model file compiled with numba: its functions, the row kernels the pipeline
+calls, and the check of its values over a grid of directions.
+
+The file is executed twice, into two namespaces: as written (float64: flat and Gouraud
+vertices, the probe's scalar path, the plots) and with every float literal, and every
+integer literal an operator meets, as an np.float32 constant (float32: the per-pixel
+pass, which lights in float32 as the built-in models' twins do, jit/twins.py). Every
+function the file defines is njit-ed in its namespace (fast-math as the built-in row
+kernels, without "no NaNs" and "no infinities"; forceinline, so that S is inlined into
+the row loop as the built-in terms are), then the row kernels are made from generated
+source in the built-in kernels' shape (models.shade_samples, term_kernel.shade_terms):
+the same ``directions`` and ``half_vector``, the same colour ka Ia + kd Id max(0, n.l) +
+ks Is S, S zero where n.l <= 0. The float32 ones become C entry points of the signature
+jit/entry_points.SIGNATURE, which the per-pixel pass and the float buffers call.
+
+A value of S that is not finite where n.l > 0 draws the pixel in ERROR_COLOUR (magenta,
+saturating under every tone map) and puts 0 in the S and specular rows; a D, F or G that
+is not finite is 0 there. ``check_directions`` finds such values before drawing: S, D, F
+and G over GRID directions, one bad direction named in the error.
+
+Compiled models are kept by the file's digest (sha256 of its text): an unchanged file is
+not compiled again in this process, an edited one is.
+"""
+from __future__ import annotations
+
+import ast
+import math
+import re
+import threading
+import traceback
+import warnings
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from numba import carray, cfunc, njit, types
+from numba.core import errors as numba_errors
+from numba.np.unsafe.ndarray import to_fixed_tuple
+
+from ..jit.entry_points import SIGNATURE
+from ..jit.twins import single
+from ..shading.models import N_PARAMS, ROW_FASTMATH, S_MAX, directions, half_vector, summands
+from ..shading.term_kernel import N_TERM_ROWS
+from .model_file import MODEL_FUNCTIONS, TERM_FUNCTIONS, ModelSource, UserModelError
+
+__all__ = ["compiled_model", "CompiledModel", "ERROR_COLOUR", "check_directions", "grid_directions",
+           "compiled_count"]
+
+# The colour (before the tone map) of a pixel whose S is NaN or inf: magenta, large
+# enough to saturate under every tone map and exposure (render.exposure >= -16), finite
+# in float32.
+ERROR_COLOUR = (1e30, 0.0, 1e30)
+_USER_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "forceinline": True}
+_ROW_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "nogil": True}
+_COMPILED: dict = {}  # digest -> CompiledModel
+_LOCK = threading.RLock()
+_COUNT = [0]  # models compiled in this process (tests: an unchanged file is not compiled again)
+
+
+def compiled_count() -> int:
+    """How many model files this process has compiled (each digest once)."""
+    return _COUNT[0]
+
+
+# ---- turning numba's and Python's failures into one line ---------------------------------
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+_MODULE = re.compile(r"Module\(<module '([\w.]+)'[^>]*>\)")
+
+
+_NOISE = ("Failed in", "During:", "File ", "^", "- Resolution failure", "<source elided>", "def ", "Enable logging",
+          "This error may have been caused")
+
+
+def _numba_reason(message: str) -> str:
+    """The first line of numba's message that says what is wrong, tidied."""
+    for x in (_ANSI.sub("", x).strip() for x in message.splitlines()):
+        if x and not x.startswith(_NOISE):
+            return _MODULE.sub(r"module \1", x).rstrip(":")
+    return "numba could not compile it"
+
+
+def _numba_line(message: str, shown: str) -> int | None:
+    for m in re.finditer(r'File "([^"]+)", line (\d+)', _ANSI.sub("", message)):
+        if m.group(1) == shown:
+            return int(m.group(2))
+    return None
+
+
+def _python_line(error: BaseException, shown: str) -> int:
+    if isinstance(error, SyntaxError) and error.filename == shown:
+        return error.lineno or 0
+    frames = [f for f in traceback.extract_tb(error.__traceback__) if f.filename == shown]
+    return frames[-1].lineno if frames else 0
+
+
+# ---- the float32 source -------------------------------------------------------------------
+_F32 = "__shadelab_f32"
+
+
+class _Single(ast.NodeTransformer):
+    """Float literals, math.pi / e / inf / nan, and integer operands of arithmetic as
+    float32 constants (np.float32(x)): the file's formulas computed in float32."""
+
+    def __init__(self, shown: str):
+        self.shown = shown
+
+    def _wrap(self, node, value):
+        x = np.float32(value)
+        if value != 0 and math.isfinite(value) and (not np.isfinite(x) or abs(x) < np.finfo(np.float32).tiny):
+            raise UserModelError(self.shown, getattr(node, "lineno", 0),
+                                 f"{value!r} is not a float32 number (the per-pixel pass lights in float32): use "
+                                 "one between 1.2e-38 and 3.4e38, or 0")
+        return ast.copy_location(ast.Call(ast.Name(_F32, ast.Load()), [ast.Constant(value)], []), node)
+
+    def visit_Constant(self, node):
+        if isinstance(node.value, float):
+            return self._wrap(node, node.value)
+        return node
+
+    def visit_Attribute(self, node):
+        if isinstance(node.value, ast.Name) and node.value.id == "math" and node.attr in ("pi", "e", "inf", "nan"):
+            return self._wrap(node, getattr(math, node.attr))
+        return self.generic_visit(node)
+
+    def visit_BinOp(self, node):
+        self.generic_visit(node)
+        for side in ("left", "right"):
+            operand = getattr(node, side)
+            if isinstance(operand, ast.Constant) and type(operand.value) is int and abs(operand.value) < 2 ** 24:
+                setattr(node, side, self._wrap(operand, float(operand.value)))
+        return node
+
+
+def _execute(source: ModelSource, single_precision: bool) -> dict:
+    """The file run into a fresh namespace, every function it defines njit-ed there."""
+    shown = str(source.model.path)
+    tree = ast.parse(source.text, filename=shown)
+    module = f"shadelab_user_model_{source.model.digest[:16]}_{'f32' if single_precision else 'f64'}"
+    if single_precision:
+        tree = ast.fix_missing_locations(_Single(shown).visit(tree))
+    namespace = {"__name__": module, "__file__": shown, _F32: np.float32}
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            exec(compile(tree, shown, "exec"), namespace)
+    except (KeyboardInterrupt, MemoryError):
+        raise
+    except BaseException as e:  # the file's own code failed as it ran (an import, a NameError, ...)
+        raise UserModelError(shown, _python_line(e, shown), f"running the file: {e.__class__.__name__}: "
+                                                            f"{str(e).splitlines()[0] if str(e) else ''}") from None
+    for fname in MODEL_FUNCTIONS:
+        if fname in source.arguments and not callable(namespace.get(fname)):
+            raise UserModelError(shown, source.lines[fname], f"{fname} is not a function once the file has run")
+    for name, value in list(namespace.items()):
+        code = getattr(value, "__code__", None)
+        if isinstance(value, type(_execute)) and code is not None and code.co_filename == shown:
+            namespace[name] = njit(**_USER_OPTIONS)(value)
+    return namespace
+
+
+def _compile_function(namespace: dict, source: ModelSource, fname: str, float_type) -> None:
+    """Compile ``fname`` for float arguments, or a UserModelError naming the line numba
+    points at; it must return one number."""
+    shown = str(source.model.path)
+    n_args = 4 + len(source.arguments[fname])
+    dispatcher = namespace[fname]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            dispatcher.compile((float_type,) * n_args)
+    except numba_errors.NumbaError as e:
+        line = _numba_line(str(e), shown) or source.lines[fname]
+        raise UserModelError(shown, line, f"numba cannot compile {fname}: {_numba_reason(str(e))}") from None
+    except (KeyboardInterrupt, MemoryError):
+        raise
+    except Exception as e:  # numba's lowering can fail with other errors
+        raise UserModelError(shown, source.lines[fname], f"numba cannot compile {fname}: {e.__class__.__name__}: "
+                                                         f"{str(e).splitlines()[0] if str(e) else ''}") from None
+    returned = dispatcher.overloads[dispatcher.signatures[-1]].signature.return_type
+    if not isinstance(returned, (types.Float, types.Integer, types.Boolean)):
+        what = "nothing (None)" if returned == types.none else f"a {returned}"
+        raise UserModelError(shown, source.lines[fname], f"{fname} returns {what}: it must return one number")
+
+
+# ---- the generated kernels ----------------------------------------------------------------
+def _call(source: ModelSource, fname: str, block: str) -> str:
+    index = {p.name: N_PARAMS + i for i, p in enumerate(source.model.parameters)}
+    args = "".join(f", {block}[{index[a]}]" for a in source.arguments[fname])
+    return f"USER_{fname}(nl, nv, nh, vh{args})"
+
+
+def _kernel_source(source: ModelSource) -> str:
+    n_block = N_PARAMS + len(source.model.parameters)
+    has_terms = source.model.has_terms
+    terms = "\n".join(f"        {t.lower()} = FLOAT({_call(source, t, 'block')})\n"
+                      f"        {t.lower()} = {t.lower()} if math.isfinite({t.lower()}) else ZERO" for t in TERM_FUNCTIONS) \
+        if has_terms else "        d = f = g = NAN"
+    return f'''
+def lit_rows(params, count, n, p, out):
+    block = to_fixed_tuple(params, {n_block})
+    for i in range(count):
+        nx, ny, nz = n[0, i], n[1, i], n[2, i]
+        lx, ly, lz, vx, vy, vz = directions(block, nx, ny, nz, p[0, i], p[1, i], p[2, i])
+        hx, hy, hz = half_vector(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        nl = nx * lx + ny * ly + nz * lz
+        nv = nx * vx + ny * vy + nz * vz
+        nh = nx * hx + ny * hy + nz * hz
+        vh = vx * hx + vy * hy + vz * hz
+        s = FLOAT({_call(source, "S", "block")})
+        lit = nl > ZERO
+        bad = lit and not math.isfinite(s)
+        s = min(s, S_MAX) if lit and not bad else ZERO
+        diffuse = max(ZERO, nl)
+        for c in range(3):
+            value = summands(block, c, diffuse, s)
+            out[c, i] = ERROR[c] if bad else value[0] + value[1] + value[2]
+
+
+def terms_rows(params, count, n, p, out):
+    block = to_fixed_tuple(params, {n_block})
+    for i in range(count):
+        nx, ny, nz = n[0, i], n[1, i], n[2, i]
+        lx, ly, lz, vx, vy, vz = directions(block, nx, ny, nz, p[0, i], p[1, i], p[2, i])
+        hx, hy, hz = half_vector(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        nl = nx * lx + ny * ly + nz * lz
+        nv = nx * vx + ny * vy + nz * vz
+        nh = nx * hx + ny * hy + nz * hz
+        vh = vx * hx + vy * hy + vz * hz
+        s = FLOAT({_call(source, "S", "block")})
+        s = min(s, S_MAX) if nl > ZERO and math.isfinite(s) else ZERO
+{terms}
+        out[0, i], out[1, i], out[2, i] = lx, ly, lz
+        out[3, i], out[4, i], out[5, i] = vx, vy, vz
+        out[6, i], out[7, i], out[8, i] = hx, hy, hz
+        out[9, i], out[10, i], out[11, i], out[12, i] = nl, nv, nh, vh
+        out[13, i], out[14, i], out[15, i], out[16, i] = d, f, g, s
+        diffuse = max(ZERO, nl)
+        for c in range(3):
+            out[17 + c, i], out[20 + c, i], out[23 + c, i] = summands(block, c, diffuse, s)
+
+
+def raw_values(params, dots, out):
+    """S, D, F, G as the file returns them (no guard) at (4, k) dot products."""
+    block = to_fixed_tuple(params, {n_block})
+    for i in range(dots.shape[1]):
+        nl, nv, nh, vh = dots[0, i], dots[1, i], dots[2, i], dots[3, i]
+        out[0, i] = FLOAT({_call(source, "S", "block")})
+''' + ("".join(f"        out[{k + 1}, i] = FLOAT({_call(source, t, 'block')})\n" for k, t in enumerate(TERM_FUNCTIONS))
+       if has_terms else "        out[1, i] = out[2, i] = out[3, i] = NAN\n") + f'''
+
+def s_frame(params, lx, ly, lz, vx, vy, vz):
+    """S about the normal n = +z for unit l and v: the analysis' S (plots), guarded as
+    the row kernels guard it (0 where n.l <= 0 or where it is not finite)."""
+    block = to_fixed_tuple(params, {n_block})
+    hx, hy, hz = half_vector(ZERO, ZERO, ONE, lx, ly, lz, vx, vy, vz)
+    nl, nv, nh = lz, vz, hz
+    vh = vx * hx + vy * hy + vz * hz
+    s = FLOAT({_call(source, "S", "block")})
+    return min(s, S_MAX) if nl > ZERO and math.isfinite(s) else ZERO
+'''
+
+
+_ENTRY_SOURCE = '''
+def {name}(params_at, count, normals_at, points_at, out_at, width):
+    kernel(carray(params_at, ({n_block},)), count, carray(normals_at, (3, width)),
+           carray(points_at, (3, width)), carray(out_at, ({rows}, width)))
+'''
+
+
+def _kernels(namespace: dict, source: ModelSource, single_precision: bool) -> dict:
+    """lit_rows, terms_rows, raw_values, s_frame njit-ed over the file's functions."""
+    f = np.float32 if single_precision else np.float64
+    names = {"math": math, "to_fixed_tuple": to_fixed_tuple, "FLOAT": f, "ZERO": f(0.0), "ONE": f(1.0),
+             "NAN": f(math.nan), "S_MAX": f(S_MAX), "ERROR": tuple(f(c) for c in ERROR_COLOUR),
+             "directions": single(directions) if single_precision else directions,
+             "half_vector": single(half_vector) if single_precision else half_vector,
+             "summands": single(summands) if single_precision else summands}
+    names.update({f"USER_{t}": namespace[t] for t in source.arguments})
+    where = f"<shadelab user model {source.model.digest[:16]} {'float32' if single_precision else 'float64'}>"
+    exec(compile(_kernel_source(source), where, "exec"), names)
+    return {k: njit(**_ROW_OPTIONS)(names[k]) for k in ("lit_rows", "terms_rows", "raw_values", "s_frame")}
+
+
+# ---- the grid of directions ---------------------------------------------------------------
+def grid_directions() -> np.ndarray:
+    """(4, k) dot products n.l, n.v, n.h, v.h over a grid of unit l and v about n: n.l
+    from 1 down to grazing (1e-6), n.v from 1 through 0 to -1 (an interpolated normal can
+    face away from the eye at a silhouette, where S is still called), the azimuth between
+    them 0..180 degrees; h = normalize(l + v), the normal where l = -v (as the kernels)."""
+    nl = np.array([1.0, 0.95, 0.8, 0.6, 0.4, 0.2, 0.1, 0.03, 1e-2, 1e-3, 1e-4, 1e-6])
+    nv = np.unique(np.concatenate([np.linspace(-1.0, 1.0, 41), [-1e-3, -1e-6, 0.0, 1e-6, 1e-3, 0.999, 0.99999]]))
+    phi = np.radians(np.arange(0.0, 181.0, 15.0))
+    a, b, c = np.meshgrid(nl, nv, phi, indexing="ij")
+    a, b, c = a.ravel(), b.ravel(), c.ravel()
+    l = np.stack([np.sqrt(1 - a * a), np.zeros_like(a), a])
+    sv = np.sqrt(np.maximum(0.0, 1 - b * b))
+    v = np.stack([sv * np.cos(c), sv * np.sin(c), b])
+    h = l + v
+    length = np.linalg.norm(h, axis=0)
+    ok = length > 1e-12
+    h = np.where(ok, h / np.where(ok, length, 1.0), np.array([[0.0], [0.0], [1.0]]))
+    return np.ascontiguousarray(np.stack([a, b, h[2], np.sum(v * h, axis=0)]))
+
+
+_GRID = grid_directions()
+
+
+@dataclass(eq=False)
+class CompiledModel:
+    """A model file's compiled functions and kernels (float64 and float32)."""
+
+    source: ModelSource
+    double: dict  # the float64 namespace (the file's njit-ed functions)
+    single_ns: dict  # the float32 namespace
+    _checked: dict = field(default_factory=dict)  # parameter values -> None (checked fine)
+
+    @cached_property
+    def kernels64(self) -> dict:
+        return _kernels(self.double, self.source, False)
+
+    @cached_property
+    def kernels32(self) -> dict:
+        return _kernels(self.single_ns, self.source, True)
+
+    def _entry(self, kind: str, rows: int):
+        n_block = N_PARAMS + len(self.source.model.parameters)
+        name = f"user_{kind}_entry__{self.source.model.digest[:16]}"
+        namespace = {"kernel": self.kernels32[f"{kind}_rows"], "carray": carray}
+        exec(compile(_ENTRY_SOURCE.format(name=name, n_block=n_block, rows=rows), f"<{name}>", "exec"), namespace)
+        return cfunc(SIGNATURE, nogil=True, error_model="numpy")(namespace[name])
+
+    @cached_property
+    def lit_cfunc(self):
+        return self._entry("lit", 3)
+
+    @cached_property
+    def terms_cfunc(self):
+        return self._entry("terms", N_TERM_ROWS)
+
+    def raw_values(self, params: np.ndarray, dots: np.ndarray) -> np.ndarray:
+        """(4, k) S, D, F, G (NaN where the file has no D, F, G) as the file's float64
+        functions return them at (4, k) dot products, unguarded."""
+        out = np.empty((4, dots.shape[1]))
+        self.kernels64["raw_values"](np.ascontiguousarray(params, np.float64),
+                                     np.ascontiguousarray(dots, np.float64), out)
+        return out
+
+    def check_directions(self, values: dict[str, float]) -> None:
+        """UserModelError naming one direction where S, D, F or G is not finite (n.l > 0),
+        at these parameter values (name -> value)."""
+        key = tuple(sorted(values.items()))
+        if key in self._checked:
+            return
+        model = self.source.model
+        params = np.zeros(N_PARAMS + len(model.parameters))
+        for i, p in enumerate(model.parameters):
+            params[N_PARAMS + i] = values.get(p.name, p.default)
+        with np.errstate(all="ignore"):
+            out = self.raw_values(params, _GRID)
+        lit = _GRID[0] > 0.0
+        for row, fname in enumerate(MODEL_FUNCTIONS):
+            if fname not in self.source.arguments:
+                continue
+            bad = np.flatnonzero(lit & ~np.isfinite(out[row]))
+            if bad.size:
+                k = bad[0]
+                nl, nv, nh, vh = _GRID[:, k]
+                at = ", ".join(f"{n} = {v:.6g}" for n, v in zip(("n.l", "n.v", "n.h", "v.h"), (nl, nv, nh, vh)))
+                shown_values = ", ".join(f"{p.name} = {values.get(p.name, p.default):g}" for p in model.parameters)
+                raise UserModelError(str(model.path), self.source.lines[fname],
+                                     f"{fname} returns {out[row, k]} at {at}"
+                                     + (f" ({shown_values})" if shown_values else "")
+                                     + f": it must be finite wherever n.l > 0 ({bad.size} of {int(lit.sum())} "
+                                       "directions tried)")
+        if len(self._checked) > 256:
+            self._checked.clear()
+        self._checked[key] = None
+
+
+def compiled_model(source: ModelSource) -> CompiledModel:
+    """The compiled model of a checked file (kept by digest), its functions compiled in
+    float64 and float32 and checked over the grid at the default parameters."""
+    key = (source.model.digest, str(source.model.path))
+    with _LOCK:
+        made = _COMPILED.get(key)
+        if made is not None:
+            return made
+        double = _execute(source, False)
+        single_ns = _execute(source, True)
+        for fname in source.arguments:
+            _compile_function(double, source, fname, types.float64)
+        for fname in source.arguments:
+            _compile_function(single_ns, source, fname, types.float32)
+        made = CompiledModel(source, double, single_ns)
+        made.check_directions(source.model.defaults())
+        _COMPILED[key] = made
+        _COUNT[0] += 1
+        return made
+
+
+def check_directions(source: ModelSource, values: dict[str, float]) -> None:
+    """The grid check at these parameter values (compiling the file if need be)."""
+    compiled_model(source).check_directions(values)
+
