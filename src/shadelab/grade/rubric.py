@@ -172,7 +172,7 @@ def _test_of(i: int, table: Any, base: Path) -> TestSpec:
     not_for = {"image": _MESH_ONLY + _MODEL_ONLY, "mesh": _IMAGE_ONLY + _MODEL_ONLY, "model": _MESH_ONLY}[kind]
     wrong = [k for k in not_for if k in table]
     if wrong:
-        owner = "mesh" if wrong[0] in _MESH_ONLY else ("model" if wrong[0] in _MODEL_ONLY else "image and model")
+        owner = "mesh" if wrong[0] in _MESH_ONLY else ("model" if wrong[0] in _MODEL_ONLY else "image")
         what = {"image": "an image", "mesh": "a mesh", "model": "a model file"}[kind]
         raise SceneError(f"{where}.{wrong[0]}: is for {owner} tests; this test's submission {quote(submission)} is "
                          f"{what}")
