@@ -182,7 +182,7 @@ def _theory(c: Content, t: Strings) -> list:
     for key in ("distribution", "geometry", "fresnel", "normalization"):
         rows.append([t["param_" + key], t.names[material[key]]])
     if c.user is not None:  # the file's parameters at the scene's values, as material.user.* gives them
-        rows += [[f"{USER_STRINGS[t.lang]['user_row']}: {p['name']}", _n(t, p["value"], f"user.{p['name']}")]
+        rows += [[f"{USER_STRINGS[t.lang]['user_row']}: {p['name']}", _n(t, p["value"], p["src"])]
                  for p in c.user["parameters"]]
     blocks += [Heading(2, t["parameters_heading"]), Table(t["parameters_heading"], [t["quantity"], t["value"]],
                                                           rows, (3, 2)),
@@ -194,7 +194,7 @@ def _user_theory(c: Content, t: Strings) -> list:
     """The model file: what it computes, its formula line, its parameters at the scene's
     values (with range and description), and its code."""
     u, w = c.user, USER_STRINGS[t.lang]
-    rows = [[p["name"], _n(t, p["value"], f"user.{p['name']}"),
+    rows = [[p["name"], _n(t, p["value"], p["src"]),
              f"[{t.num(p['lo'])}, {t.num(p['hi'])}]", p["description"]] for p in u["parameters"]]
     blocks = [Heading(2, w["user_heading"]),
               Para(w["user_text"].format(file=f"`{u['file']}`", name=u["name"],

@@ -46,8 +46,11 @@ def user_info(material) -> dict | None:
     model = load_user_model(material.user_model, compile=False)
     source = read_model_file(material.user_model).text
     values = material.user_values()
+    order = [name for name, _ in material.user]  # the frame record's material.user pairs, in this order
     parameters = [{"name": p.name, "value": values.get(p.name, p.default), "default": p.default, "lo": p.lo,
-                   "hi": p.hi, "description": p.description} for p in model.parameters]
+                   "hi": p.hi, "description": p.description,
+                   "src": f"frame.material.user[{order.index(p.name)}][1]" if p.name in order else ""}
+                  for p in model.parameters]
     return {"path": str(model.path), "file": model.path.name, "name": model.name, "formula": model.formula,
             "has_terms": model.has_terms, "parameters": parameters, "source": source, "digest": model.digest,
             "family": family_of(model)}
