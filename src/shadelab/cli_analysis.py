@@ -103,7 +103,8 @@ def _cmd_albedo(args, load_scene) -> None:
     materials = selection.albedo_materials(material, selection.parse_models(args.models, material.model))
     theta_v = albedo.theta_v_grid()
     curves = albedo.albedo_curves(materials, theta_v)
-    payload = {"theta_v": theta_v.tolist(), "albedo": curves, "method": albedo.METHOD}
+    payload = {"theta_v": theta_v.tolist(), "albedo": curves, "method": albedo.METHOD,
+               "returns_more_than_it_receives": albedo.over_one(curves, theta_v)}
     _emit(args, payload, lambda: plots.albedo_figure(theta_v, curves, material, albedo.METHOD_SHORT))
 
 

@@ -103,10 +103,19 @@ def probe_record(result, x: int, y: int) -> dict:
     record["colour_8bit"] = [int(v) for v in result.colour_image[y, x]]
     if frame.settings.interpolation == GOURAUD:
         record["vertices"] = _vertices(result, record)
+    if frame.material.model == "user" and _is_error_colour(record["colour"]):
+        record["error"] = ("the model file's S is not finite (NaN or inf) here: drawn in the error colour "
+                           "(magenta), S = 0 in the buffers")
     record["formulas"] = formulas(frame.material) | DERIVED
     if frame.settings.interpolation == GOURAUD:
         record["formulas"]["colour"] = GOURAUD_COLOUR
     return record
+
+
+def _is_error_colour(colour) -> bool:
+    """The lit colour a user model's kernels give where S is not finite (usermodel/compiled.py:
+    ERROR_COLOUR, 1e30 red and blue, no green: no finite S of a valid scene gives it)."""
+    return colour[0] > 1e29 and colour[1] == 0.0 and colour[2] > 1e29
 
 
 def _vertices(result, record: dict) -> list[dict]:

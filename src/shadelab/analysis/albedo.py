@@ -39,13 +39,14 @@ from numba import njit
 
 from .factor import _s, material_params
 
-__all__ = ["albedo", "albedo_curves", "lobe_width", "theta_v_grid", "METHOD", "METHOD_SHORT"]
+__all__ = ["albedo", "albedo_curves", "over_one", "OVER_ONE_MARGIN", "lobe_width", "theta_v_grid", "METHOD", "METHOD_SHORT"]
 
 METHOD = ("Gauss-Legendre panels over the hemisphere in half-vector polar coordinates (Phong: about the "
           "mirror direction), graded from the lobe width, broken at the horizon and at G's kinks; "
           "within 2.1e-5 absolute of scipy adaptive quadrature")
 METHOD_SHORT = "Gauss-Legendre panels in half-vector coordinates (Phong: about the mirror), horizon exact; error < 2.1e-5"
 
+OVER_ONE_MARGIN = 1e-4  # five times the quadrature's error bound: above it, A > 1 for sure
 _NODES_THETA = 24  # Gauss-Legendre nodes per theta panel
 _NODES_PHI = 12  # Gauss-Legendre nodes per phi panel
 _MAX_PANELS = 40
@@ -58,7 +59,12 @@ def theta_v_grid(step: float = 0.5) -> np.ndarray:
 
 
 def lobe_width(material) -> float:
-    """Angular width (radians) of the lobe about h = n: where the quadrature is graded."""
+    """Angular width (radians) of the lobe about h = n: where the quadrature is graded
+    (a model file's: estimated from its S, usermodel/analysis.py)."""
+    if material.model == "user":
+        from ..usermodel.analysis import user_lobe_width
+
+        return user_lobe_width(material)
     if material.model == "cook_torrance":
         return max(float(material.roughness), 1e-3)
     return 1.0 / math.sqrt(max(float(material.exponent), 1.0))
@@ -267,7 +273,26 @@ def albedo(material, theta_v_deg) -> np.ndarray:
     if material.model == "phong":
         _albedo_mirror_kernel(params, theta, w0, x_t, w_t, x_p, w_p, out)
     else:
-        _albedo_kernel(params, theta, w0, _theta_kinks(material, theta), x_t, w_t, x_p, w_p, out)
+        kernel = _albedo_kernel
+        if material.model == "user":  # the same quadrature over the model file's S
+            from ..usermodel.analysis import user_kernel
+
+            kernel = user_kernel(_albedo_kernel, material)
+        kernel(params, theta, w0, _theta_kinks(material, theta), x_t, w_t, x_p, w_p, out)
+    return out
+
+
+def over_one(curves: dict, theta_v_deg) -> dict[str, dict]:
+    """{label: {"max": A, "theta_v": angle}} for each curve whose albedo exceeds 1 (by
+    more than OVER_ONE_MARGIN, above the quadrature's error): it returns more than it
+    receives."""
+    theta = np.asarray(theta_v_deg, dtype=np.float64)
+    out = {}
+    for label, a in curves.items():
+        a = np.asarray(a, dtype=np.float64)
+        if a.size and a.max() > 1.0 + OVER_ONE_MARGIN:
+            i = int(a.argmax())
+            out[label] = {"max": float(a[i]), "theta_v": float(theta[i])}
     return out
 
 

@@ -24,9 +24,14 @@ _NO_LIGHT = {"position": (0.0, 0.0, 1.0), "ambient": (0.0,) * 3, "diffuse": (0.0
 
 def material_params(material) -> np.ndarray:
     """The renderer's parameter block for a Material (``Scene.material()``); a mapping of
-    its fields (a frame record's material table) is made into one, validated."""
+    its fields (a frame record's material table) is made into one, validated. A model
+    file's block (model "user") is usermodel/analysis.py's."""
     if not isinstance(material, Material):
         material = Material.of(material)
+    if material.model == "user":
+        from ..usermodel.analysis import analysis_params
+
+        return analysis_params(material)
     return pack_params(material, _NO_LIGHT, (0.0, 0.0, 1.0))
 
 
@@ -50,10 +55,16 @@ def _s_rows(params, l, v, out):
         out[i] = _s(params, l[i, 0], l[i, 1], l[i, 2], v[i, 0], v[i, 1], v[i, 2])
 
 
-def s_many(params: np.ndarray, l: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """S for (k, 3) arrays of unit l and v (n = +z)."""
+def s_many(params: np.ndarray, l: np.ndarray, v: np.ndarray, material=None) -> np.ndarray:
+    """S for (k, 3) arrays of unit l and v (n = +z); ``material`` of model "user": its
+    model file's S (usermodel/analysis.py), else the built-in kernel's."""
     l = np.ascontiguousarray(l, dtype=np.float64)
     v = np.ascontiguousarray(v, dtype=np.float64)
     out = np.empty(l.shape[0])
-    _s_rows(params, l, v, out)
+    rows = _s_rows
+    if material is not None and material.model == "user":
+        from ..usermodel.analysis import user_kernel
+
+        rows = user_kernel(_s_rows, material)
+    rows(params, l, v, out)
     return out

@@ -30,7 +30,7 @@ def lobe(material, theta_l_deg: float, theta_v_deg) -> np.ndarray:
     tv = np.radians(np.asarray(theta_v_deg, dtype=np.float64))
     v = np.stack([np.sin(tv), np.zeros_like(tv), np.cos(tv)], axis=1)
     l = np.tile([-math.sin(tl), 0.0, math.cos(tl)], (tv.size, 1))
-    return s_many(material_params(material), l, v)
+    return s_many(material_params(material), l, v, material)
 
 
 def lobe_curves(materials: dict, theta_l_deg: float, theta_v_deg) -> dict[str, list[float]]:

@@ -11,6 +11,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..errors import SceneError, quote
+from .albedo import OVER_ONE_MARGIN
 
 __all__ = ["draw_lobe", "draw_albedo", "lobe_figure", "albedo_figure", "comparison_figure", "figure_bytes",
            "material_summary", "as_written", "FIGURE_FORMATS", "DIFFERENCE_CMAP"]
@@ -38,6 +39,11 @@ def _style(label: str) -> dict:
 
 
 def material_summary(material) -> str:
+    if material.model == "user":  # a model file: its name and parameters
+        values = ", ".join(f"{k} {v:g}" for k, v in material.user_values().items())
+        from pathlib import Path
+
+        return f"model file {Path(material.user_model).name}" + (f": {values}" if values else "")
     return (f"shininess a {material.shininess:g}, blinn_shininess b {material.blinn_shininess:g}, "
             f"roughness {material.roughness:g}, f0 {material.f0:g}; "
             f"D {material.distribution}, G {material.geometry}, F {material.fresnel}")
@@ -85,6 +91,8 @@ def draw_albedo(ax, theta_v, curves: dict) -> None:
         if a.max() > _ALBEDO_TOP:
             i = int(a.argmax())
             shown = f"{label} (off the top: {a[i]:.3g} at {theta_v[i]:g} deg)"
+        if a.max() > 1.0 + OVER_ONE_MARGIN:  # the white furnace fails: say it on the curve
+            shown += f": returns more than it receives (A = {a.max():.4g})"
         top = max(top, min(a.max(), _ALBEDO_TOP) * 1.05)
         ax.plot(theta_v, a, label=shown, **_style(label))
     ax.axhline(1.0, color="black", linewidth=0.8, linestyle="-.", label="A = 1: returns all it receives")

@@ -14,20 +14,26 @@ BLINN_MATCHED = "blinn_phong/b=4a"  # the lobe plot's Blinn-Phong at four times 
 
 
 def parse_models(text: str | None, scene_model: str) -> list[str]:
-    """``None`` -> the scene's model; "all" -> the four; else a comma-separated list."""
+    """``None`` -> the scene's model; "all" -> the four (and the scene's model file); else a
+    comma-separated list ("user" where the scene's model is a model file)."""
+    known = list(MODELS) + (["user"] if scene_model == "user" else [])
     if text is None:
         return [scene_model]
     if text.strip() == "all":
-        return list(MODELS)
+        return known
     names = [t.strip() for t in text.split(",") if t.strip()]
-    bad = [n for n in names if n not in MODELS]
+    bad = [n for n in names if n not in known]
     if bad or not names:
         raise SceneError(f"--models {text!r}: must be \"all\" or a comma-separated list of "
-                         + ", ".join(MODELS))
+                         + ", ".join(known))
     return list(dict.fromkeys(names))
 
 
 def label(material) -> str:
+    if material.model == "user":  # the model file's display name (its NAME, else its stem)
+        from ..usermodel.model_file import read_model_file
+
+        return "user: " + read_model_file(material.user_model).model.name
     if material.model == "cook_torrance" and material.normalization == "physical":
         return "cook_torrance/physical"
     return material.model

@@ -38,7 +38,8 @@ def _numba(name: str):
 
 # Packages that define no kernel the pipeline calls (they only call it): editing them
 # recompiles nothing.
-NO_KERNELS = ("viewer", "notebook", "report", "grade")
+# usermodel/: its kernels (a student's model file) are never disk-cached.
+NO_KERNELS = ("viewer", "notebook", "report", "grade", "usermodel")
 
 
 def _kernel_sources(root: Path) -> list[Path]:

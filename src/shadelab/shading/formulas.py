@@ -56,6 +56,10 @@ def formulas(material) -> dict[str, str]:
     """{"colour", "ambient", "diffuse", "specular", "S", "D", "F", "G"} -> formula text of
     the Material (material.py) as the shader computes it."""
     out = {"colour": COLOUR, "ambient": AMBIENT, "diffuse": DIFFUSE, "specular": SPECULAR}
+    if material.model == "user":  # a model file's own lines (usermodel/formulas.py)
+        from ..usermodel.formulas import user_formulas
+
+        return out | user_formulas(material)
     if not material.has_microfacet_terms:
         return out | {"S": S_OF_MODEL[material.model], "D": NONE, "F": NONE, "G": NONE}
     d, g, n = material.distribution, material.geometry, material.normalization

@@ -86,6 +86,20 @@ def _numba_line(message: str, shown: str) -> int | None:
     return None
 
 
+def _line_naming(source: ModelSource, fname: str, message: str) -> int:
+    """The first line of ``fname``'s body naming what a message quotes ('powr'), else its def."""
+    quoted = re.findall(r"'([A-Za-z_]\w*)'", _ANSI.sub("", message))
+    lines = source.text.splitlines()
+    start = source.lines[fname]
+    end = next((source.lines[g] for g in sorted(source.lines, key=source.lines.get) if source.lines[g] > start),
+               len(lines) + 1)
+    for name in quoted:
+        for number in range(start + 1, min(end, len(lines) + 1)):
+            if re.search(rf"\b{re.escape(name)}\b", lines[number - 1]):
+                return number
+    return start
+
+
 def _python_line(error: BaseException, shown: str) -> int:
     if isinstance(error, SyntaxError) and error.filename == shown:
         return error.lineno or 0
@@ -169,12 +183,13 @@ def _compile_function(namespace: dict, source: ModelSource, fname: str, float_ty
             warnings.simplefilter("ignore")
             dispatcher.compile((float_type,) * n_args)
     except numba_errors.NumbaError as e:
-        line = _numba_line(str(e), shown) or source.lines[fname]
+        line = _numba_line(str(e), shown) or _line_naming(source, fname, str(e))
         raise UserModelError(shown, line, f"numba cannot compile {fname}: {_numba_reason(str(e))}") from None
     except (KeyboardInterrupt, MemoryError):
         raise
     except Exception as e:  # numba's lowering can fail with other errors
-        raise UserModelError(shown, source.lines[fname], f"numba cannot compile {fname}: {e.__class__.__name__}: "
+        raise UserModelError(shown, _line_naming(source, fname, str(e)),
+                             f"numba cannot compile {fname}: {e.__class__.__name__}: "
                                                          f"{str(e).splitlines()[0] if str(e) else ''}") from None
     returned = dispatcher.overloads[dispatcher.signatures[-1]].signature.return_type
     if not isinstance(returned, (types.Float, types.Integer, types.Boolean)):
@@ -363,7 +378,8 @@ class CompiledModel:
                 continue
             bad = np.flatnonzero(lit & ~np.isfinite(out[row]))
             if bad.size:
-                k = bad[0]
+                # The direction to name: in front of the eye if there is one, the light highest.
+                k = bad[np.lexsort((-_GRID[1, bad], -_GRID[0, bad], _GRID[1, bad] <= 0.0))[0]]
                 nl, nv, nh, vh = _GRID[:, k]
                 at = ", ".join(f"{n} = {v:.6g}" for n, v in zip(("n.l", "n.v", "n.h", "v.h"), (nl, nv, nh, vh)))
                 shown_values = ", ".join(f"{p.name} = {values.get(p.name, p.default):g}" for p in model.parameters)

@@ -1,0 +1,92 @@
+"""The plots' kernels for a user model: analysis/'s own kernels with the renderer's S
+(analysis.factor._s) replaced by the model file's (compiled.py's ``s_frame``, guarded as
+the row kernels guard S), so a lobe or an albedo of a model file runs the very
+quadrature of the built-in models. Each kernel that calls ``_s``, directly or through
+other kernels, is made again from its own Python function with that one global
+replaced (numba.njit over a copy of the function with new globals), once per model."""
+from __future__ import annotations
+
+import math
+import threading
+import types as pytypes
+
+import numpy as np
+from numba import njit
+from numba.core.registry import CPUDispatcher
+
+from .shader import compiled_for, user_params
+
+__all__ = ["user_kernel", "user_lobe_width", "analysis_params"]
+
+_MADE: dict = {}  # (id of the compiled model, kernel) -> rebound kernel
+_LOCK = threading.Lock()
+_NO_LIGHT = {"position": (0.0, 0.0, 1.0), "ambient": (0.0,) * 3, "diffuse": (0.0,) * 3, "specular": (1.0,) * 3}
+
+
+def analysis_params(material) -> np.ndarray:
+    """The block the plots pass to S (factor.material_params' twin for a model file)."""
+    return user_params(material, compiled_for(material), _NO_LIGHT, (0.0, 0.0, 1.0))
+
+
+def _calls(dispatcher, target, seen=None) -> bool:
+    """Whether ``dispatcher``'s function names ``target`` among its globals, or calls a
+    kernel that does."""
+    seen = set() if seen is None else seen
+    if id(dispatcher) in seen:
+        return False
+    seen.add(id(dispatcher))
+    g = dispatcher.py_func.__globals__
+    for name in dispatcher.py_func.__code__.co_names:
+        value = g.get(name)
+        if value is target or (isinstance(value, CPUDispatcher) and _calls(value, target, seen)):
+            return True
+    return False
+
+
+def _rebound(dispatcher, target, replacement, memo: dict):
+    if dispatcher in memo:
+        return memo[dispatcher]
+    f = dispatcher.py_func
+    g = dict(f.__globals__)
+    for name in f.__code__.co_names:
+        value = g.get(name)
+        if value is target:
+            g[name] = replacement
+        elif isinstance(value, CPUDispatcher) and _calls(value, target):
+            g[name] = _rebound(value, target, replacement, memo)
+    copy = pytypes.FunctionType(f.__code__, g, f.__name__, f.__defaults__, f.__closure__)
+    copy.__qualname__, copy.__doc__ = f.__qualname__ + "_user", f.__doc__
+    # Never cached: a copy is the model's, and its name is the built-in kernel's.
+    options = {k: v for k, v in dispatcher.targetoptions.items() if k not in ("nopython", "cache")}
+    memo[dispatcher] = njit(**options)(copy)
+    return memo[dispatcher]
+
+
+def user_kernel(kernel, material):
+    """``kernel`` (an analysis kernel calling factor._s) with the material's model file's
+    S in place of the renderer's built-in one."""
+    from ..analysis.factor import _s
+
+    made = compiled_for(material)
+    with _LOCK:
+        key = (id(made), kernel)
+        if key not in _MADE:
+            _MADE[key] = _rebound(kernel, _s, made.kernels64["s_frame"], {})
+        return _MADE[key]
+
+
+def user_lobe_width(material) -> float:
+    """The lobe's angular width about h = n (radians), where the albedo's quadrature is
+    graded (analysis.albedo.lobe_width's job; a model file says nothing of it): the angle
+    of h from the normal, seen along the normal and lit at twice that angle, at which S
+    falls to exp(-1/2) of its value at h = n, as 1 / sqrt(b) does for (n.h)^b (for large
+    b). Between 1e-3 and 1 rad; 1 where S does not fall (a flat or rising S)."""
+    s = compiled_for(material).kernels64["s_frame"]
+    params = analysis_params(material)
+    theta = np.geomspace(1e-3, 0.25 * math.pi, 400)
+    values = np.array([s(params, math.sin(2 * t), 0.0, math.cos(2 * t), 0.0, 0.0, 1.0) for t in theta])
+    peak = values[0]
+    if not peak > 0.0:
+        return 1.0
+    below = np.flatnonzero(values < peak * math.exp(-0.5))
+    return float(theta[below[0]]) if below.size else 1.0
