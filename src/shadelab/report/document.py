@@ -256,7 +256,7 @@ def _albedo(c: Content, t: Strings) -> list:
 
 def _curve(c: Content, t: Strings, label: str) -> str:
     """A lobe or albedo curve's name: the model's, or the model file's NAME."""
-    if c.user is not None and label.split("/")[0] == "user":
+    if c.user is not None and label.startswith("user"):
         return c.user["name"]
     return t.models.get(label, label)
 
