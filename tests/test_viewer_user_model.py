@@ -124,7 +124,7 @@ def test_choosing_a_file_shows_its_parameters_and_draws_it(qtbot, window, tmp_pa
     field = group.fields["b"]
     assert field.value() == 16.0  # the file's default
     assert "exponent b of the test's Blinn-Phong" in field.toolTip() and "1000" in field.toolTip()
-    assert "max(0, n.h)^(1.0 b)" in group.formula.text()
+    assert group.formula.text() == "S = max(0, n.h)^(1.0 b)"  # the file's FORMULA line
     shown = picture(window)
     assert level_difference(shown, built_in(window, 16.0)) <= 1
     assert level_difference(shown, before) > 8  # not Phong's picture any more

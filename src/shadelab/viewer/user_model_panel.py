@@ -325,6 +325,8 @@ class UserModelPanel(QGroupBox):
         self._clear_overlay()
         chosen, self._choosing = self._choosing, False
         if result.model is None:
+            if self.window._state_of is not None:  # the status line back to the frame on screen
+                self.window._show_state(*self.window._state_of)
             self._say_problem(result.error)
             if chosen:  # the model choice back to the model in effect
                 self.window.panel.show_scene(self.window.scene, only={"material.model"})
@@ -407,7 +409,7 @@ class UserModelPanel(QGroupBox):
             self.fields[p.name] = editor
             for widget in (editor.box, editor.box.lineEdit()):  # the panel's keyboard and wheel rules
                 widget.installEventFilter(self.window.guard)
-        self.formula.setText(f"S = {self.model.formula}" if self.model.formula else "")
+        self.formula.setText(self.model.formula)  # the file's FORMULA line, as written ("S = ...")
         self.formula.setVisible(bool(self.model.formula))
 
     def show_scene(self, scene, skip=()) -> None:
