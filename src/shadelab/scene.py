@@ -458,6 +458,7 @@ class Scene:
         if "material.preset" in changes:
             for leaf in PRESET_KEYS:
                 flat.pop(f"material.{leaf}", None)
+        _user.drop_other_files_values(flat, changes)  # a model file's parameters are that file's
         if "tessellation.tolerance" in changes and "tessellation.segments" in changes \
                 and changes["tessellation.tolerance"] is not None and changes["tessellation.segments"] is not None:
             raise SceneError("tessellation: give either tolerance or segments, not both")

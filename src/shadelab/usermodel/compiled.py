@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import ast
 import math
+import os
 import re
 import threading
 import traceback
@@ -72,17 +73,27 @@ _NOISE = ("Failed in", "During:", "File ", "^", "- Resolution failure", "<source
 
 
 def _numba_reason(message: str) -> str:
-    """The first line of numba's message that says what is wrong, tidied."""
-    for x in (_ANSI.sub("", x).strip() for x in message.splitlines()):
+    """The first line of numba's message that says what is wrong, tidied; for a call no
+    overload takes, the call with its argument types (">>> add(float64, unicode_type)")."""
+    lines = [_ANSI.sub("", x).strip() for x in message.splitlines()]
+    call = next((x[4:] for x in lines if x.startswith(">>> ")), None)
+    if call and any(x.startswith("No implementation of function") for x in lines):
+        return f"no implementation of {call} (the types numba found)"
+    for x in lines:
         if x and not x.startswith(_NOISE):
             return _MODULE.sub(r"module \1", x).rstrip(":")
     return "numba could not compile it"
 
 
 def _numba_line(message: str, shown: str) -> int | None:
-    for m in re.finditer(r'File "([^"]+)", line (\d+)', _ANSI.sub("", message)):
-        if m.group(1) == shown:
-            return int(m.group(2))
+    """The line of the model file numba's message points at (it names the file relative
+    to the current directory, or absolute)."""
+    text = _ANSI.sub("", message)
+    found = [(m.start(), m.group(1), m.group(2)) for m in re.finditer(r'File "([^"]+)", line (\d+)', text)]
+    found += [(m.start(), m.group(1), m.group(2)) for m in re.finditer(r" at (\S+) \((\d+)\)", text)]
+    for _, name, line in sorted(found):
+        if os.path.abspath(name) == os.path.abspath(shown):
+            return int(line)
     return None
 
 

@@ -27,7 +27,7 @@ import stat
 import warnings
 from dataclasses import dataclass
 
-from ..errors import SceneError, one_line
+from ..errors import LINE_LIMIT, SceneError, one_line, shorten
 
 __all__ = ["UserModelError", "Parameter", "UserModel", "read_model_file", "ModelSource", "MODEL_FUNCTIONS",
            "TERM_FUNCTIONS", "DOT_PRODUCTS", "MAX_MODEL_BYTES"]
@@ -44,8 +44,24 @@ class UserModelError(SceneError):
     where no line is to blame: the file missing, a function not defined)."""
 
     def __init__(self, path, line: int, reason: str):
-        self.path, self.line, self.reason = str(path), int(line), one_line(reason)
+        self.path, self.line, self.reason = _display(path), int(line), one_line(reason)
+        # The whole line within errors.LINE_LIMIT, so that the CLI's guard never cuts out
+        # the file and line: the reason gives way first, then the path's middle.
+        room = LINE_LIMIT - len("shadelab: error: ") - len(f":{self.line}: ")
+        self.reason = shorten(self.reason, max(60, room - min(len(self.path), 60)))
+        self.path = shorten(self.path, max(20, room - len(self.reason)))
         super().__init__(f"{self.path}:{self.line}: {self.reason}")
+
+
+def _display(path) -> str:
+    """A model file's path as messages show it: from the current directory when the file
+    lies under it (as the student named it), else absolute."""
+    text = os.fsdecode(path)
+    try:
+        relative = os.path.relpath(text)
+    except ValueError:  # another drive (Windows)
+        return text
+    return relative if not relative.startswith(os.pardir) else text
 
 
 @dataclass(frozen=True)
@@ -269,8 +285,8 @@ def _read_checked(resolved: pathlib.Path, shown: str) -> ModelSource:
     if "S" not in functions:
         near = [n for n in functions if n.lower() == "s" or n.upper().startswith("S")]
         hint = f" (found {', '.join(near)}: names are case-sensitive)" if near else ""
-        raise UserModelError(shown, 0, "no function S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, ...parameters): the "
-                                       f"specular factor must be defined{hint}")
+        raise UserModelError(shown, 0, f"no function S (the specular factor: def S(n_dot_l, n_dot_v, n_dot_h, "
+                                       f"v_dot_h, <parameters>)){hint}")
     terms = [t for t in TERM_FUNCTIONS if t in functions]
     if terms and len(terms) != 3:
         missing = [t for t in TERM_FUNCTIONS if t not in functions]

@@ -20,7 +20,7 @@ from . import resolve_model_path
 from .model_file import UserModelError, read_model_file
 
 __all__ = ["USER_KEY", "FILE_KEY", "PREFIX", "merge_dotted", "validate_user", "user_model_excess", "user_pairs",
-           "resolve_in_tables", "canonical_file"]
+           "resolve_in_tables", "canonical_file", "drop_other_files_values"]
 
 USER_KEY = "material.user"
 FILE_KEY = "material.user_model"
@@ -112,6 +112,20 @@ def user_model_excess(values: Mapping[str, Any]) -> str | None:
         if not parameter.lo <= v <= parameter.hi:
             return f"{PREFIX}{name} = {v!r}: {parameter.allowed()} ({_shown_file(path)})"
     return None
+
+
+def drop_other_files_values(flat: dict, changes: Mapping[Any, Any]) -> None:
+    """Setting material.user_model to another file drops the parameter values set for the
+    old one (they are that file's), unless the same change gives values too."""
+    if FILE_KEY not in changes or changes[FILE_KEY] == flat.get(FILE_KEY):
+        return
+    try:
+        same = flat.get(FILE_KEY) is not None and canonical_file(changes[FILE_KEY]) == flat.get(FILE_KEY)
+    except SceneError:
+        same = False  # refused later, naming the value
+    gives = any(isinstance(n, str) and (n == USER_KEY or n.startswith(PREFIX)) for n in changes)
+    if not same and not gives:
+        flat.pop(USER_KEY, None)
 
 
 def user_pairs(values: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:

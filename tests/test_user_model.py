@@ -1,0 +1,386 @@
+"""A lighting model written by the student in a Python file (issue #34, usermodel/).
+
+The Blinn-Phong model file (examples/blinn_phong_model.py) is checked against the built-in
+Blinn-Phong, an independent implementation of the same formula (shading/models.py
+computes (n.h)^b without normalising h, through its own power function), and against
+closed forms: S = max(0, n.h)^b from the directions by NumPy, A = 2 for S = 2 n.l,
+Ward's D from the buffers' own n.h. Every error is read from the real CLI.
+"""
+from __future__ import annotations
+
+import math
+import shutil
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
+from shadelab.cli import main
+from shadelab.scene import Scene, SceneError
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+BLINN = EXAMPLES / "blinn_phong_model.py"
+WARD = EXAMPLES / "ward_model.py"
+SMALL = {"render.width": 160, "render.height": 120}
+B = 51.2  # the gold preset's Blinn-Phong exponent: the built-in draws with it
+
+
+def _user(path, **values):
+    changes = {"material.model": "user", "material.user_model": str(path)}
+    changes.update({f"material.user.{k}": v for k, v in values.items()})
+    return changes
+
+
+def _write(folder: Path, name: str, text: str) -> Path:
+    path = folder / name
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+# ---- the same formula as the built-in --------------------------------------------------------
+@pytest.mark.parametrize("interpolation", ["flat", "gouraud", "phong"])
+def test_blinn_phong_file_draws_as_the_builtin(renderer, interpolation):
+    base = Scene.default().updated(SMALL | {"render.shading": interpolation})
+    mine = renderer.render(base.updated(_user(BLINN, b=B))).astype(int)
+    builtin = renderer.render(base.updated({"material.model": "blinn_phong"})).astype(int)
+    assert np.abs(mine - builtin).max() <= 1  # one 8-bit level
+    assert (mine != base["render.background"][0] * 255).any()  # a body was drawn (not two empty frames)
+
+
+def test_blinn_phong_probe_equals_the_builtin(renderer):
+    from shadelab.probe import probe_pixel
+
+    base = Scene.default().updated(SMALL)
+    records = []
+    for changes in (_user(BLINN, b=B), {"material.model": "blinn_phong"}):
+        scene = base.updated(changes)
+        record, _ = probe_pixel(renderer, renderer.frame_for(scene), 80, 50)
+        records.append(record)
+    mine, builtin = records
+    assert mine["hit"] and builtin["hit"]
+    for key in ("n_dot_l", "n_dot_v", "n_dot_h", "v_dot_h", "S", "colour", "specular", "L", "V", "H"):
+        # Per pixel both light in float32: the same within float32's rounding of a power of b.
+        np.testing.assert_allclose(mine[key], builtin[key], rtol=2e-5, atol=1e-7, err_msg=key)
+    assert mine["colour_8bit"] == builtin["colour_8bit"]
+    assert mine["D"] is None and mine["F"] is None and mine["G"] is None  # the file defines none
+    assert "max(0, n.h)^b" in mine["formulas"]["S"] and "blinn_phong_model.py:" in mine["formulas"]["S"]
+    # S itself from the record's n.h: the file's formula, evaluated here independently.
+    assert mine["S"] == pytest.approx(max(0.0, mine["n_dot_h"]) ** B, rel=1e-4)
+
+
+def test_blinn_phong_lobe_equals_the_builtin():
+    from shadelab.analysis import lobe
+
+    mine = Scene.default().updated(_user(BLINN, b=B)).material()
+    builtin = Scene.default().updated({"material.model": "blinn_phong"}).material()
+    theta_v = lobe.theta_v_signed_grid(2.0)
+    s_mine, s_builtin = lobe.lobe(mine, 30.0, theta_v), lobe.lobe(builtin, 30.0, theta_v)
+    np.testing.assert_allclose(s_mine, s_builtin, rtol=1e-12, atol=1e-300)
+    # and the closed form: h from l at -30 deg and v at theta_v in the plane, S = (n.h)^b.
+    tl, tv = math.radians(30.0), np.radians(theta_v)
+    hz = (math.cos(tl) + np.cos(tv)) / np.hypot(np.sin(tv) - math.sin(tl), math.cos(tl) + np.cos(tv))
+    np.testing.assert_allclose(s_mine, np.maximum(hz, 0.0) ** B, rtol=1e-12)
+
+
+@pytest.mark.slow  # compiles the albedo quadrature again over the file's S (10-20 s on the busy VM)
+def test_blinn_phong_albedo_equals_the_builtin():
+    from shadelab.analysis import albedo
+
+    mine = Scene.default().updated(_user(BLINN, b=B)).material()
+    builtin = Scene.default().updated({"material.model": "blinn_phong"}).material()
+    theta = np.array([0.0, 30.0, 60.0, 85.0, 89.5])
+    # The quadrature's panels start from the lobe width, estimated for a file (0.1405 rad,
+    # the built-in's 1 / sqrt(b) = 0.1398): both within 2.1e-5 of the integral.
+    np.testing.assert_allclose(albedo.albedo(mine, theta), albedo.albedo(builtin, theta), atol=1e-8)
+
+
+@pytest.mark.slow  # the albedo quadrature compiled over the file's S
+def test_an_albedo_over_one_is_flagged(tmp_path, capsys):
+    import json
+
+    path = _write(tmp_path, "twice.py", """
+        PARAMETERS = {"k": (2.0, 0.0, 4.0, "how many times Lambert's cosine")}
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, k):
+            return k * n_dot_l
+    """)
+    rc = main(["plot", "albedo", "--set", "material.model=user", "--set", f"material.user_model={path}", "--json"])
+    assert rc == 0
+    payload = json.loads(capsys.readouterr().out)
+    (label,) = payload["albedo"]
+    # (1/pi) * integral of k cos over the hemisphere = k, at every view angle.
+    np.testing.assert_allclose(payload["albedo"][label], 2.0, atol=1e-4)
+    assert payload["returns_more_than_it_receives"][label]["max"] == pytest.approx(2.0, abs=1e-4)
+    rc = main(["plot", "albedo", "--set", "material.model=user", "--set", f"material.user_model={path}",
+               "--set", "material.user.k=1", "--json"])
+    payload = json.loads(capsys.readouterr().out)
+    assert rc == 0 and payload["returns_more_than_it_receives"] == {}  # A = 1: all it receives, no more
+
+
+def test_ward_terms_fill_the_buffers(renderer):
+    alpha = 0.3
+    scene = Scene.default().updated(SMALL | _user(WARD, alpha=alpha))
+    buffers = renderer.render_frame(renderer.frame_for(scene), _buffers_request()).buffers
+    mask = buffers["mask"]
+    c = buffers["n_dot_h"][mask].astype(np.float64)
+    d = buffers["D"][mask].astype(np.float64)
+    lit = c > 0.2
+    expected = np.exp(-(1 - c * c) / (c * c) / alpha ** 2) / (math.pi * alpha ** 2 * c ** 4)
+    np.testing.assert_allclose(d[lit], expected[lit], rtol=1e-3, atol=1e-6)
+    np.testing.assert_allclose(buffers["F"][mask], 1.0)  # rho_s's default
+    for key in ("D", "F", "G", "S", "colour", "specular"):
+        assert np.isfinite(buffers[key][mask]).all(), key
+
+
+def _buffers_request():
+    from shadelab.pipeline.renderer import FrameRequest
+
+    return FrameRequest(buffers=True)
+
+
+def test_a_nan_draws_magenta_and_stays_out_of_the_buffers(renderer, tmp_path, monkeypatch):
+    from shadelab.probe import probe_record
+    from shadelab.usermodel.compiled import CompiledModel
+
+    # The grid check would refuse this file; the pixels' own guard is what is tested.
+    monkeypatch.setattr(CompiledModel, "check_directions", lambda self, values: None)
+    path = _write(tmp_path, "hole.py", """
+        import math
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h):
+            return math.nan if n_dot_h > 0.995 else n_dot_h ** 40
+    """)
+    scene = Scene.default().updated(SMALL | _user(path))
+    result = renderer.render_frame(renderer.frame_for(scene), _buffers_request())
+    image, buffers = result.colour_image, result.buffers
+    mask = buffers["mask"]
+    magenta = np.all(image == (255, 0, 255), axis=-1) & mask
+    assert magenta.any()
+    assert not np.all(image == (255, 0, 255), axis=-1)[~mask].any()
+    # Exactly where n.h > 0.995 (the float32 pass's own n.h, but for rounding at the edge).
+    nh = buffers["n_dot_h"]
+    assert magenta[nh > 0.9951].all() and not magenta[mask & (nh < 0.9949)].any()
+    for key in ("S", "specular", "colour"):
+        assert np.isfinite(buffers[key][mask]).all(), key
+    assert (buffers["S"][magenta] == 0.0).all()
+    y, x = np.argwhere(magenta)[0]
+    assert "not finite" in probe_record(result, int(x), int(y))["error"]
+
+
+# ---- errors the student can act on, from the real CLI ------------------------------------------
+_GOOD_S = """
+    PARAMETERS = {"b": (32.0, 0.0, 10000.0, "exponent")}
+
+    def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b):
+        return max(0.0, n_dot_h) ** b
+"""
+ERRORS = {
+    "typo": ("""
+        PARAMETERS = {"b": (32.0, 0.0, 10000.0, "exponent")}
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b)
+            return max(0.0, n_dot_h) ** b
+    """, 4, "syntax error"),
+    "not_compilable": ("""
+        import math
+        PARAMETERS = {"b": (32.0, 0.0, 10000.0, "exponent")}
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b):
+            c = max(0.0, n_dot_h)
+            return math.powr(c, b)
+    """, 7, "numba cannot compile S"),
+    "not_typable": ("""
+        PARAMETERS = {"b": (32.0, 0.0, 10000.0, "exponent")}
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b):
+            c = max(0.0, n_dot_h)
+            return c + "1"
+    """, 6, "numba cannot compile S"),
+    "missing": ("""
+        PARAMETERS = {"b": (32.0, 0.0, 10000.0, "exponent")}
+
+        def specular(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b):
+            return max(0.0, n_dot_h) ** b
+    """, 0, "no function S"),
+    "unknown_parameter": ("""
+        PARAMETERS = {"b": (32.0, 0.0, 10000.0, "exponent")}
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, shininess):
+            return max(0.0, n_dot_h) ** shininess
+    """, 4, "argument 'shininess' is not in PARAMETERS"),
+    "too_few_arguments": ("""
+        def S(n_dot_l, n_dot_h):
+            return n_dot_h
+    """, 2, "S takes 2 argument(s): it must take the four dot products"),
+    "unused_parameter": ("""
+        PARAMETERS = {"b": (32.0, 0.0, 10000.0, "exponent"), "m": (0.5, 0.0, 1.0, "roughness")}
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b):
+            return max(0.0, n_dot_h) ** b
+    """, 2, "parameter 'm' is taken by none of S"),
+    "nan_at_grazing": ("""
+        import math
+        PARAMETERS = {"b": (32.0, 0.0, 10000.0, "exponent")}
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b):
+            return max(0.0, n_dot_h) ** b / math.sqrt(n_dot_l - 0.001)
+    """, 5, "S returns"),
+    "lo_above_hi": ("""
+        PARAMETERS = {
+            "b": (32.0, 100.0, 10.0, "exponent"),
+        }
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b):
+            return n_dot_h ** b
+    """, 3, "lo = 100 > hi = 10"),
+    "default_outside": ("""
+        PARAMETERS = {"b": (-1.0, 0.0, 10.0, "exponent")}
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b):
+            return n_dot_h ** b
+    """, 2, "default -1 outside [0, 10]"),
+    "not_finite": ("""
+        PARAMETERS = {"b": (1.0, 0.0, 1e999, "exponent")}
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b):
+            return n_dot_h ** b
+    """, 2, "must be finite numbers"),
+    "some_terms": ("""
+        def D(n_dot_l, n_dot_v, n_dot_h, v_dot_h):
+            return 1.0
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h):
+            return n_dot_h
+    """, 2, "defines D but not F, G"),
+    "returns_a_pair": ("""
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h):
+            return n_dot_h, n_dot_l
+    """, 2, "S returns a UniTuple(float64 x 2): it must return one number"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(ERRORS))
+def test_each_error_is_one_line_naming_the_file_and_line(tmp_path, capsys, monkeypatch, case):
+    text, line, reason = ERRORS[case]
+    _write(tmp_path, f"{case}.py", text)
+    monkeypatch.chdir(tmp_path)  # the student's folder: the file is named as they named it
+    rc = main(["render", "--set", "material.model=user", "--set", f"material.user_model={case}.py",
+               "--set", "render.width=16", "--set", "render.height=12", "-o", str(tmp_path / "out.png")])
+    captured = capsys.readouterr()
+    assert rc == 2
+    (shown,) = captured.err.splitlines()  # one line: no traceback, no warning
+    assert shown.startswith(f"shadelab: error: {case}.py:{line}: "), shown
+    assert reason in shown, shown
+    assert not (tmp_path / "out.png").exists()
+
+
+def test_the_nan_message_names_a_direction_where_it_happens(tmp_path, capsys):
+    import re
+
+    text, _, _ = ERRORS["nan_at_grazing"]
+    path = _write(tmp_path, "grazing.py", text)
+    rc = main(["probe", "--set", "material.model=user", "--set", f"material.user_model={path}", "--pixel", "1,1"])
+    assert rc == 2
+    shown = capsys.readouterr().err
+    nl, nv, nh = (float(re.search(rf"{k} = ([-0-9.e+]+)", shown).group(1)) for k in ("n.l", "n.v", "n.h"))
+    # The direction named does make the formula's sqrt(n.l - 0.001) 0 or imaginary.
+    assert nl > 0.0 and nl - 0.001 <= 0.0 and nv > 0.0 and -1.0 <= nh <= 1.0
+
+
+def test_a_missing_file_and_a_folder(tmp_path, capsys):
+    for target, reason in ((tmp_path / "nowhere.py", "no such model file"), (tmp_path, "is not a regular file")):
+        rc = main(["scene", "--set", "material.model=user", "--set", f"material.user_model={target}"])
+        (shown,) = capsys.readouterr().err.splitlines()
+        assert rc == 2 and shown == f"shadelab: error: {target}:0: {reason}" + (
+            " (a model file is a .py file)" if target == tmp_path else "")
+
+
+def test_a_float32_literal_that_would_vanish_is_refused(tmp_path):
+    from shadelab.usermodel import UserModelError, load_user_model
+
+    path = _write(tmp_path, "tiny.py", """
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h):
+            return n_dot_h / max(n_dot_v, 1e-300)
+    """)
+    with pytest.raises(UserModelError) as error:
+        load_user_model(path)
+    assert error.value.line == 3 and "not a float32 number" in error.value.reason
+
+
+# ---- the scene keys -------------------------------------------------------------------------------
+def test_parameter_values_are_checked_against_the_file(tmp_path, capsys):
+    rc = main(["scene", "--set", "material.model=user", "--set", f"material.user_model={BLINN}",
+               "--set", "material.user.b=1e9"])
+    (shown,) = capsys.readouterr().err.splitlines()
+    assert rc == 2
+    assert shown == "shadelab: error: material.user.b = 1000000000.0: must be a number in [0, 10000] " \
+                    "(blinn_phong_model.py)"
+    with pytest.raises(SceneError, match=r"material.user.q: not a parameter of \"blinn_phong_model.py\""):
+        Scene.default().updated(_user(BLINN, q=1.0))
+
+
+def test_the_model_file_is_named_from_the_scene_files_folder(tmp_path, monkeypatch):
+    folder = tmp_path / "lab"
+    folder.mkdir()
+    shutil.copy(BLINN, folder / "mine.py")
+    (folder / "scene.toml").write_text('[material]\nmodel = "user"\nuser_model = "mine.py"\n\n'
+                                       '[material.user]\nb = 7.5\n')
+    monkeypatch.chdir(tmp_path)  # not the scene's folder
+    scene = Scene.load(folder / "scene.toml")
+    material = scene.material()
+    assert Path(material.user_model) == folder / "mine.py"
+    assert material.user_values() == {"b": 7.5}
+    assert Scene.from_dict(scene.to_dict()).material() == material  # the table round-trips
+    # Another file drops the old file's values; the defaults of the new one apply.
+    other = scene.updated({"material.user_model": str(WARD)}).material()
+    assert other.user_values() == {"alpha": 0.2, "rho_s": 1.0}
+
+
+@given(default=st.floats(allow_nan=False, allow_infinity=True, width=64),
+       lo=st.floats(-1e6, 1e6), hi=st.floats(-1e6, 1e6), value=st.floats(-2e6, 2e6))
+def test_parameter_ranges(tmp_path_factory, default, lo, hi, value):
+    from shadelab.usermodel import UserModelError, load_user_model
+
+    folder = tmp_path_factory.mktemp("ranges")
+    path = folder / "m.py"
+    shown = repr(default) if math.isfinite(default) else ("1e999" if default > 0 else "-1e999")  # a literal
+    path.write_text(f'PARAMETERS = {{"p": ({shown}, {lo!r}, {hi!r}, "a parameter")}}\n\n'
+                    "def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, p):\n    return p * n_dot_h\n")
+    ok = math.isfinite(default) and lo <= default <= hi
+    if not ok:
+        with pytest.raises(UserModelError) as error:
+            load_user_model(path, compile=False)
+        assert error.value.line == 1 and "PARAMETERS['p']" in error.value.reason
+        return
+    (p,) = load_user_model(path, compile=False).parameters
+    assert (p.default, p.lo, p.hi) == (default, lo, hi)
+    changes = {"material.model": "user", "material.user_model": str(path), "material.user.p": value}
+    if lo <= value <= hi:
+        assert Scene.default().updated(changes).material().user_values() == {"p": value}
+    else:
+        with pytest.raises(SceneError, match=r"must be a number in \["):
+            Scene.default().updated(changes)
+
+
+# ---- the cache: by the file's digest -------------------------------------------------------------
+def test_an_edit_recompiles_and_an_unchanged_file_does_not(tmp_path):
+    from shadelab.usermodel import load_user_model
+    from shadelab.usermodel.compiled import compiled_count, compiled_model
+    from shadelab.usermodel.model_file import read_model_file
+
+    path = _write(tmp_path, "m.py", _GOOD_S)
+    first = load_user_model(path)
+    count = compiled_count()
+    assert load_user_model(path).digest == first.digest and compiled_count() == count  # unchanged: kept
+    made = compiled_model(read_model_file(path))
+    dots = np.array([[0.5], [0.5], [0.9], [0.8]])
+    assert made.raw_values(np.zeros(38) + 32.0, dots)[0, 0] == pytest.approx(0.9 ** 32)
+    path.write_text(path.read_text().replace("** b", "** (2 * b)"))
+    second = load_user_model(path)
+    assert second.digest != first.digest and compiled_count() == count + 1  # edited: compiled again
+    made = compiled_model(read_model_file(path))
+    assert made.raw_values(np.zeros(38) + 32.0, dots)[0, 0] == pytest.approx(0.9 ** 64)
+    load_user_model(path)
+    assert compiled_count() == count + 1
