@@ -14,8 +14,10 @@ pi (n.l) (the built-in Cook-Torrance's convention), so here
 Written as microfacet terms (B. Walter, "Notes on the Ward BRDF", 2005): D is the
 Beckmann distribution exp(-tan^2 / alpha^2) / (pi alpha^2 (n.h)^4), F the constant rho_s,
 and G the shadowing Ward's normalisation implies, (n.h)^4 sqrt((n.l)(n.v)), so that
-S = pi F G D / (4 n.v). Ward's model is known not to conserve energy at grazing angles
-(its albedo exceeds 1 there for wide lobes): `shadelab plot albedo` shows it.
+S = pi F G D / (4 n.v). Its 1 / sqrt(n.v) grows without bound as the view grazes the
+surface (`shadelab plot lobe` shows the spike at 90 degrees); its albedo stays below 1 on
+0..89.5 degrees even at alpha = 1 (`shadelab plot albedo`: 0.26 at normal view, 0.68 at
+89.5 degrees).
 """
 import math
 

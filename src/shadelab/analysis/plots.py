@@ -81,8 +81,10 @@ def draw_lobe(polar_ax, cart_ax, theta_l: float, theta_v, curves: dict) -> None:
     cart_ax.legend(fontsize=8, loc="upper left")
 
 
-def draw_albedo(ax, theta_v, curves: dict) -> None:
-    """A(theta_v), with the white-furnace limit A = 1."""
+def draw_albedo(ax, theta_v, curves: dict, flag_over_one: bool = False) -> None:
+    """A(theta_v), with the white-furnace limit A = 1; ``flag_over_one``: a curve above 1
+    (by more than the quadrature's error) says "returns more than it receives" in the
+    legend (``shadelab plot albedo``; the report's translated legend does not say it yet)."""
     theta_v = np.asarray(theta_v, dtype=np.float64)
     top = 1.1
     for label, a in curves.items():
@@ -91,8 +93,9 @@ def draw_albedo(ax, theta_v, curves: dict) -> None:
         if a.max() > _ALBEDO_TOP:
             i = int(a.argmax())
             shown = f"{label} (off the top: {a[i]:.3g} at {theta_v[i]:g} deg)"
-        if a.max() > 1.0 + OVER_ONE_MARGIN:  # the white furnace fails: say it on the curve
-            shown += f": returns more than it receives (A = {a.max():.4g})"
+        if flag_over_one and a.max() > 1.0 + OVER_ONE_MARGIN:  # the white furnace fails: say it
+            i = int(a.argmax())
+            shown += f" — returns more than it receives: A = {a[i]:.4g} at {theta_v[i]:g} deg"
         top = max(top, min(a.max(), _ALBEDO_TOP) * 1.05)
         ax.plot(theta_v, a, label=shown, **_style(label))
     ax.axhline(1.0, color="black", linewidth=0.8, linestyle="-.", label="A = 1: returns all it receives")
@@ -119,7 +122,7 @@ def lobe_figure(theta_l: float, theta_v, curves: dict, material, title: str = ""
 def albedo_figure(theta_v, curves: dict, material, method: str, title: str = "") -> Figure:
     fig = Figure(figsize=(8, 5), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
-    draw_albedo(ax, theta_v, curves)
+    draw_albedo(ax, theta_v, curves, flag_over_one=True)
     fig.suptitle(f"{title}directional albedo of the specular term (white furnace)\n{material_summary(material)}",
                  fontsize=10, parse_math=False)
     ax.set_title("integration: " + method, fontsize=7, color="#555555")

@@ -1,0 +1,123 @@
+"""A model file draws as fast as the built-in model of the same formula (issue #34): Blinn-Phong
+written as a file (examples/blinn_phong_model.py) against the built-in Blinn-Phong, during
+a drag (the body turning a little each frame), side by side in one process.
+
+    PYTHONPATH=src .venv/bin/python benchmarks/user_model_drag.py [--rounds 5] [--frames 20] \
+        [--size 1600x1000] [--out docs/user-models.md]
+
+Each round draws, for each interpolation (per pixel, Gouraud, flat), a block of
+``--frames`` frames with the built-in model, then a block with the file (the order swaps
+every round, so that a drift of the machine's load favours neither), each frame turned
+by 1 degree, through the library's Renderer (the viewer's own frame path, without Qt).
+Before the rounds, each renderer draws its frames once (numba compiles or loads its
+kernels: not timed). The table gives each one's median frame time over the rounds'
+blocks (the block's mean per frame) and the file's against the built-in's; the target is
+within 10%. It names the machine and its load (1-minute load average before and after),
+writes its one table into ``--out`` between the markers, and prints it.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+MODEL = ROOT / "examples" / "blinn_phong_model.py"
+BEGIN, END = "<!-- user_model_drag: begin (benchmarks/user_model_drag.py writes this) -->", \
+    "<!-- user_model_drag: end -->"
+B = 51.2  # the default gold preset's Blinn-Phong exponent: both draw with it
+INTERPOLATIONS = ("phong", "gouraud", "flat")
+
+
+def _machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{platform.node()}: {cpu}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}"
+
+
+def _block(renderer, scene, frames: int, start: float) -> float:
+    """Mean seconds a frame over ``frames`` frames of a drag from ``start`` degrees."""
+    rotation = scene["object.rotation"]
+    t0 = time.perf_counter()
+    for k in range(frames):
+        turned = scene.updated({"object.rotation": (rotation[0], rotation[1], start + k)})
+        renderer.render(turned)
+    return (time.perf_counter() - t0) / frames
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--frames", type=int, default=20)
+    parser.add_argument("--size", default="1600x1000", help="WIDTHxHEIGHT (the viewer's viewport in viewer_drag.py)")
+    parser.add_argument("--out", default=str(ROOT / "docs" / "user-models.md"))
+    args = parser.parse_args(argv)
+    width, height = (int(v) for v in args.size.split("x"))
+
+    from shadelab.pipeline.renderer import Renderer
+    from shadelab.scene import Scene
+
+    base = Scene.default().updated({"render.width": width, "render.height": height})
+    scenes = {}
+    for interpolation in INTERPOLATIONS:
+        s = base.updated({"render.shading": interpolation})
+        scenes[interpolation, "built-in blinn_phong"] = s.updated({"material.model": "blinn_phong"})
+        scenes[interpolation, "model file"] = s.updated({"material.model": "user", "material.user_model": str(MODEL),
+                                                        "material.user.b": B})
+    renderer = Renderer()
+    for scene in scenes.values():  # compile or load every kernel: not timed
+        renderer.render(scene)
+    load_before = os.getloadavg()[0]
+    times: dict = {key: [] for key in scenes}
+    for r in range(args.rounds):
+        for interpolation in INTERPOLATIONS:
+            order = ["built-in blinn_phong", "model file"]
+            if r % 2:
+                order.reverse()
+            for who in order:
+                times[interpolation, who].append(_block(renderer, scenes[interpolation, who], args.frames, 20.0 + r))
+        print(f"round {r + 1}/{args.rounds} done", file=sys.stderr)
+    load_after = os.getloadavg()[0]
+
+    lines = [BEGIN, "",
+             f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {_machine()}; 1-minute load "
+             f"average {load_before:.1f} before, {load_after:.1f} after "
+             f"({'busy: other work shared the CPUs' if max(load_before, load_after) > 0.5 * (os.cpu_count() or 1) else 'idle'}). "
+             f"{width} x {height}, the default scene turning 1 degree a frame, {args.rounds} rounds x "
+             f"{args.frames} frames a block per renderer (built-in and file alternating first).", "",
+             "| interpolation | built-in Blinn-Phong, ms/frame | model file, ms/frame | file / built-in | "
+             "rounds' ratios (min-max) |",
+             "|---|---:|---:|---:|---:|"]
+    for interpolation in INTERPOLATIONS:
+        a, b = times[interpolation, "built-in blinn_phong"], times[interpolation, "model file"]
+        ratios = [y / x for x, y in zip(a, b)]
+        lines.append(f"| {interpolation} | {1e3 * statistics.median(a):.1f} | {1e3 * statistics.median(b):.1f} | "
+                     f"{statistics.median(b) / statistics.median(a):.3f} | {min(ratios):.3f}-{max(ratios):.3f} |")
+    lines += ["", END]
+    table = "\n".join(lines)
+    print(table)
+    out = Path(args.out)
+    text = out.read_text() if out.exists() else ""
+    if BEGIN in text and END in text:
+        head, rest = text.split(BEGIN, 1)
+        text = head + table + rest.split(END, 1)[1]
+    else:
+        text = text + ("\n" if text else "") + table + "\n"
+    tmp = out.with_suffix(out.suffix + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
