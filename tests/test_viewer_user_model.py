@@ -158,12 +158,15 @@ def test_an_edit_on_disk_reloads_a_broken_one_keeps_the_last_good_and_a_fix_reco
     path.write_text(model_text(k=1.0, default=16.0))
     choose(qtbot, window, path, monkeypatch)
     group = window.user_model
-    # Saved in place: the watcher reads it again, and the picture is the new exponent's.
+    group.fields["b"].box.setValue(10.0)
+    # Saved in place: the watcher reads it again, and the picture is the new exponent's,
+    # with the value given in the field kept.
     doubled = model_text(k=2.0, default=16.0)
     path.write_text(doubled)
     loaded(qtbot, window, sha(doubled))
-    at_32 = picture(window)
-    assert level_difference(at_32, built_in(window, 32.0)) <= 1
+    assert window.scene.material().user_values() == {"b": 10.0} and group.fields["b"].value() == 10.0
+    at_20 = picture(window)
+    assert level_difference(at_20, built_in(window, 20.0)) <= 1
     # A broken save, by rename as many editors do (the watched file is replaced).
     tmp = path.with_suffix(".swp")
     tmp.write_text(BROKEN.format(k=2.0, default=16.0))
@@ -173,7 +176,7 @@ def test_an_edit_on_disk_reloads_a_broken_one_keeps_the_last_good_and_a_fix_reco
     assert group.problem.isVisibleTo(group) and group.error in group.problem.text()
     assert "error" in group.status_note.text()
     assert group.model.digest == sha(doubled)  # the last good version is the scene's
-    assert level_difference(picture(window), at_32) == 0
+    assert level_difference(picture(window), at_20) == 0
     # Turning the body still draws (the scene names the good version, not the broken file).
     window.apply({"object.rotation": [10.0, 20.0, 0.0]})
     assert window.render_now() and not window.refused
@@ -184,7 +187,8 @@ def test_an_edit_on_disk_reloads_a_broken_one_keeps_the_last_good_and_a_fix_reco
     os.replace(tmp, path)
     loaded(qtbot, window, sha(tripled))
     assert group.error is None and not group.problem.isVisibleTo(group) and not group.status_note.text()
-    assert level_difference(picture(window), built_in(window, 48.0)) <= 1
+    assert window.scene.material().user_values() == {"b": 10.0}
+    assert level_difference(picture(window), built_in(window, 30.0)) <= 1
 
 
 def test_a_top_level_that_never_ends_is_stopped_and_the_scene_kept(qtbot, window, tmp_path, monkeypatch):

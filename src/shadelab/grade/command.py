@@ -9,7 +9,7 @@ __all__ = ["register"]
 
 
 def register(sub) -> None:
-    p = sub.add_parser("grade", help="grade a submission folder against a rubric (images and meshes)")
+    p = sub.add_parser("grade", help="grade a submission folder against a rubric (images, meshes and model files)")
     p.add_argument("rubric", metavar="RUBRIC", help="the rubric (TOML); see docs/grading.md")
     p.add_argument("submission", metavar="SUBMISSION_DIR", help="the folder holding the submitted files")
     p.add_argument("--json", metavar="FILE", dest="json_out", help="write Gradescope's results.json here")

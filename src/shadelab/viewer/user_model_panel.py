@@ -160,13 +160,13 @@ class ModelLoader(QObject):
 def _model_changes(scene, model, copy: Path) -> dict:
     """The scene changes that put ``model`` (loaded from ``copy``) in: the copy as the
     file, and of the values the scene gives for material.user.*, those the model still
-    defines within its ranges; the others are removed (they take the file's default)."""
+    defines within its ranges; the others are removed (they take the file's default).
+    A scene of another file (one chosen) has no values for this one: none are kept."""
     changes = {"material.model": "user", "material.user_model": str(copy)}
     given = dict(scene["material.user"] or ()) if scene["material.user_model"] else {}
-    for name, value in given.items():
+    for name, value in given.items():  # given again: another file's path alone drops its values
         p = model.parameter(name)
-        if p is None or not p.lo <= value <= p.hi:
-            changes[f"material.user.{name}"] = None
+        changes[f"material.user.{name}"] = value if p is not None and p.lo <= value <= p.hi else None
     return changes
 
 
@@ -332,7 +332,7 @@ class UserModelPanel(QGroupBox):
                 self.window.panel.show_scene(self.window.scene, only={"material.model"})
             return
         changes = _model_changes(self.window.scene, result.model, result.copy)
-        self._saved_with_copy(result.copy)
+        self._saved_with_copy(result.model, result.copy)
         previous, self.model = self.model, result.model
         before = dict(self.window.refused)
         if not self.window.apply(changes, from_panel=True):
@@ -435,13 +435,13 @@ class UserModelPanel(QGroupBox):
             if f"material.user.{name}" not in skip and name in values:
                 editor.set_value(values[name])
 
-    def _saved_with_copy(self, copy: Path) -> None:
+    def _saved_with_copy(self, model, copy: Path) -> None:
         """The scene as saved, naming the copy where it names its file: loading the file
         is no edit of the scene (the title's mark, the question on quit)."""
         saved = self.window._saved
         if saved["material.model"] == "user" and self.snapshots.file_of(saved["material.user_model"]) == self.path:
             try:
-                self.window._saved = saved.updated({"material.user_model": str(copy)})
+                self.window._saved = saved.updated(_model_changes(saved, model, copy))
             except SceneError:
                 pass  # the saved values do not fit this version: the scene is then modified indeed
 
