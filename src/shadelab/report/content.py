@@ -223,8 +223,8 @@ def _probes(content: Content, renderer, request: ReportRequest) -> dict:
 def _term_views(content: Content, result, lang: str) -> None:
     """D, F, G and N.L with their legends burnt in, from the probe's buffers: what
     Renderer.render draws for render.show = term, render.legend = true (the same three
-    calls; tests/test_report.py compares the images). The legends stay in English in
-    either language: legend.py's font has no Cyrillic glyphs."""
+    calls; tests/test_report.py compares the images), the legend's words in the report's
+    language (legend.py draws Russian in DejaVu Sans)."""
     from ..pipeline.buffers import encode_view
     from ..pipeline.legend import burn_legend
     from ..pipeline.term_views import term_view
@@ -234,7 +234,7 @@ def _term_views(content: Content, result, lang: str) -> None:
     for term in TERMS:
         view, legend = term_view(result.buffers, term, settings.show_scale, settings.background, frame.material.model,
                                  2.0 ** settings.exposure)
-        _add(content, f"term_{term}", burn_legend(encode_view(view), legend))
+        _add(content, f"term_{term}", burn_legend(encode_view(view), legend, lang))
 
 
 def _marked(image: np.ndarray, pixels) -> np.ndarray:
