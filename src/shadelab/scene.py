@@ -327,6 +327,11 @@ class _Section:
             raise AttributeError(leaf) from None
 
 
+# Tables a scene file may hold that are not part of the scene: [report], the report's title
+# page (student, group, ...), read from the file by report/titlepage.py.
+FOREIGN_TABLES = ("report",)
+
+
 @dataclass(frozen=True)
 class Scene:
     """A validated scene: ``values`` holds every key, except optional keys not given
@@ -361,6 +366,8 @@ class Scene:
             raise SceneError("scene must be a table of tables")
         flat: dict[str, Any] = {}
         for section, table in tables.items():
+            if section in FOREIGN_TABLES:  # not the scene: its reader checks it
+                continue
             if section not in SECTIONS:
                 raise SceneError(f"unknown table [{quote(str(section), marks='')}]: allowed tables are "
                                  + ", ".join(f"[{s}]" for s in SECTIONS))

@@ -21,6 +21,9 @@ def register(sub, scene_args) -> None:
     p.add_argument("--lang", choices=LANGS, default="en", help="the report's language (default en)")
     p.add_argument("--probe", action="extend", nargs="+", default=None, metavar="X,Y",
                    help="pixels to probe (default: the highlight's peak, a grazing pixel, a pixel of the cut cap)")
+    p.add_argument("--title-page", action="append", default=[], metavar="KEY=VALUE",
+                   help="a title-page field over the scene file's [report] table (student, group, teacher, "
+                        "university, ...; docs/report.md lists them)")
     p.set_defaults(handler=_cmd_report)
 
 
@@ -47,6 +50,8 @@ def _command(args) -> str:
         words += ["--probe", *args.probe]
     if args.lang != "en":
         words += ["--lang", args.lang]
+    for field in args.title_page:
+        words += ["--title-page", field]
     return shlex.join(words + ["-o", args.output])
 
 
@@ -61,7 +66,11 @@ def _cmd_report(args, load_scene) -> None:
                          ".html (one self-contained file), .pdf")
     if not out.parent.is_dir():
         raise SceneError(f"output {quote(args.output)}: no such folder {quote(os.fsdecode(out.parent))}")
+    from .titlepage import parse_assignment
+
+    title_page = tuple(parse_assignment(a) for a in args.title_page)
     scene = load_scene(args)
     pixels = _pixels(args.probe, scene["render.width"], scene["render.height"]) if args.probe else None
-    request = ReportRequest(scene, args.scene, tuple(args.assignments), pixels, _command(args), args.lang)
+    request = ReportRequest(scene, args.scene, tuple(args.assignments), pixels, _command(args), args.lang,
+                            title_page=title_page)
     write_atomic(out, make_report(request, kind))

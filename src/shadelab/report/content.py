@@ -68,6 +68,7 @@ class ReportRequest:
     command: str = ""
     lang: str = "en"
     scene_edited: bool = False  # the scene differs from its file (changed in the viewer)
+    title_page: tuple[tuple[str, str], ...] = ()  # (key, value) over the scene file's [report] table
 
 
 @dataclass
@@ -89,6 +90,9 @@ class Content:
     probes: list = field(default_factory=list)  # [(reason, probe --json record)]
     frame_record: dict = field(default_factory=dict)  # render --frame-json, the scene's frame
     versions: dict = field(default_factory=dict)
+    # Each picture's frame: name -> (the --set keys over the scene that make it, its record)
+    records: dict = field(default_factory=dict)
+    title_page: dict = field(default_factory=dict)  # titlepage.fields: key -> value or None
 
 
 def _png(image: np.ndarray) -> bytes:
@@ -136,7 +140,6 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     """Everything the report shows, for ``request``; ``progress(done, total)`` after each
     step (return False to stop: raises Cancelled)."""
     from .. import __version__
-    from ..pipeline.frame_record import frame_record
     from ..pipeline.renderer import Renderer
     from ..solid import mesh_of
 
@@ -153,15 +156,17 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
 
     renderer = Renderer()
     image = renderer.render(scene)  # the scene's own frame: its record is render --frame-json's
-    record = json.loads(json.dumps(frame_record(renderer.frame), allow_nan=False))
+    record = _record(renderer.frame)
     content = Content(request, text, kind, body, accuracy, info, record["material"], record["light"],
                       frame_record=record)
     content.versions = _versions(__version__)
+    content.title_page = title_page_fields(request)
     content.images["scene"] = _png(image)
+    content.records["scene"] = ({}, record)
     steps.step()
 
     for mode in MODES:
-        _add(content, f"mode_{mode}", renderer.render(scene.updated({"render.mode": mode, "render.show": "colour"})))
+        _render(content, renderer, f"mode_{mode}", {"render.mode": mode, "render.show": "colour"})
     steps.step()
 
     w, h = scene["render.width"], scene["render.height"]
@@ -169,14 +174,14 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     content.grid_size = (gw, gh)
     for model in MODEL_NAMES:
         for interp in INTERPOLATIONS:
-            s = scene.updated({"material.model": model, "render.shading": interp, "render.mode": "shaded",
-                               "render.show": "colour"})
-            _add(content, f"grid_{model}_{interp}", renderer.render(s, gw, gh))
+            _render(content, renderer, f"grid_{model}_{interp}",
+                    {"material.model": model, "render.shading": interp, "render.mode": "shaded",
+                     "render.show": "colour", "render.width": gw, "render.height": gh})
     steps.step()
 
     result = _probes(content, renderer, request)
     steps.step()
-    _term_views(content, result, request.lang)
+    _term_views(content, result, renderer, request.lang)
     steps.step()
 
     _lobe(content, request.lang)
@@ -187,6 +192,29 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     steps.step()
     steps.step()  # the writer's turn is the last step
     return content
+
+
+def _record(frame) -> dict:
+    """render --frame-json's record of ``frame`` (plain JSON values)."""
+    from ..pipeline.frame_record import frame_record
+
+    return json.loads(json.dumps(frame_record(frame), allow_nan=False))
+
+
+def _render(content: Content, renderer, name: str, keys: dict) -> np.ndarray:
+    """The picture ``name``: the scene with ``keys`` set (`shadelab render --set ...`),
+    kept with the keys and the frame's record."""
+    image = renderer.render(content.request.scene.updated(keys))
+    _add(content, name, image)
+    content.records[name] = (dict(keys), _record(renderer.frame))
+    return image
+
+
+def title_page_fields(request: ReportRequest) -> dict:
+    """The title page's fields: the scene file's [report] table, then the request's."""
+    from .titlepage import fields
+
+    return fields(request.scene_path, request.title_page)
 
 
 def _add(content: Content, name: str, image: np.ndarray) -> None:
@@ -217,10 +245,11 @@ def _probes(content: Content, renderer, request: ReportRequest) -> dict:
         chosen = [("given", p) for p in request.pixels]
     content.probes = [(reason, probe_record(result, x, y)) for reason, (x, y) in chosen]
     content.images["probe_marks"] = _png(_marked(result.colour_image, [p for _, p in chosen]))
+    content.records["probe_marks"] = ({}, _record(frame))  # the marks drawn over the scene's frame
     return result
 
 
-def _term_views(content: Content, result, lang: str) -> None:
+def _term_views(content: Content, result, renderer, lang: str) -> None:
     """D, F, G and N.L with their legends burnt in, from the probe's buffers: what
     Renderer.render draws for render.show = term, render.legend = true (the same three
     calls; tests/test_report.py compares the images), the legend's words in the report's
@@ -235,6 +264,9 @@ def _term_views(content: Content, result, lang: str) -> None:
         view, legend = term_view(result.buffers, term, settings.show_scale, settings.background, frame.material.model,
                                  2.0 ** settings.exposure)
         _add(content, f"term_{term}", burn_legend(encode_view(view), legend, lang))
+        # its record: the frame `render --set render.show=TERM --set render.legend=true` draws
+        keys = {"render.show": term, "render.legend": True}
+        content.records[f"term_{term}"] = (keys, _record(renderer.frame_for(content.request.scene.updated(keys))))
 
 
 def _marked(image: np.ndarray, pixels) -> np.ndarray:
@@ -285,13 +317,18 @@ def _compare(content: Content, renderer, lang: str) -> None:
     from ..analysis.compare import compare_images
     from .figures import comparison_figure
 
-    scene_a = content.request.scene.updated(COMPARE_A)
-    scene_b = scene_a.updated(COMPARE_B)
-    image_a = renderer.render(scene_a).copy()
-    image_b = renderer.render(scene_b).copy()
+    image_a = _frame(content, renderer, "compare_a", COMPARE_A).copy()
+    image_b = _frame(content, renderer, "compare_b", {**COMPARE_A, **COMPARE_B}).copy()
     comparison = compare_images(image_a, image_b, with_flip=True)
     content.compare = dict(comparison.metrics)
     content.images["compare"] = _figure_png(comparison_figure(image_a, image_b, comparison, lang))
+
+
+def _frame(content: Content, renderer, name: str, keys: dict) -> np.ndarray:
+    """A frame drawn into a figure (not shown alone), kept with its keys and record."""
+    image = renderer.render(content.request.scene.updated(keys))
+    content.records[name] = (dict(keys), _record(renderer.frame))
+    return image
 
 
 def png_size(data: bytes) -> tuple[int, int]:

@@ -6,13 +6,19 @@ check them against the commands."""
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass, field
 
 from . import formulas as fm
 from .content import INTERPOLATIONS, MODEL_NAMES, MODES, TERMS, ALBEDO_ANGLES, COMPARE_A, COMPARE_B, Content
 from .strings import Strings
 
-__all__ = ["Num", "Heading", "Para", "Table", "Figure", "Math", "Code", "Attachment", "build"]
+__all__ = ["Num", "Link", "Heading", "Para", "Table", "Figure", "Math", "Code", "Attachment", "Title", "build",
+           "plain"]
+
+# A text (a paragraph, a caption, a table cell) is a str, or a tuple of str and Num parts
+# where numbers stand in the words ("each frame 66 × 50 pixels"): every number the report
+# prints is a Num, and `plain` writes a text out.
 
 
 @dataclass(frozen=True)
@@ -20,6 +26,43 @@ class Num:
     text: str  # as shown
     src: str  # e.g. "info.max_deviation", "probe[1].normal", "compare.psnr"
     value: object  # the JSON value
+
+
+@dataclass(frozen=True)
+class Link:
+    """A table cell naming an attached file (the HTML links to it)."""
+
+    name: str
+
+
+@dataclass(frozen=True)
+class Title:
+    """The title page (titlepage.TitlePage) and the fields it shows."""
+
+    page: object
+    fields: dict
+
+
+def plain(text) -> str:
+    """A text as its shown characters."""
+    if isinstance(text, tuple):
+        return "".join(plain(p) for p in text)
+    if isinstance(text, Num):
+        return text.text
+    if isinstance(text, Link):
+        return text.name
+    return str(text)
+
+
+def _fill(template: str, **values) -> tuple:
+    """``template`` with each {name} replaced by values[name] (a Num or a str), as parts."""
+    parts = []
+    for i, piece in enumerate(re.split(r"\{(\w+)\}", template)):
+        if i % 2:
+            parts.append(values[piece])
+        elif piece:
+            parts.append(piece)
+    return tuple(parts)
 
 
 @dataclass(frozen=True)
@@ -68,6 +111,7 @@ class Attachment:
     name: str
     data: bytes
     label: str
+    quiet: bool = False  # attached only: a table lists it (as a Link)
 
 
 def numbers(blocks: list) -> dict[int, int]:
@@ -81,9 +125,9 @@ def numbers(blocks: list) -> dict[int, int]:
 
 
 def build(c: Content, t: Strings) -> list:
-    blocks: list = [Heading(0, t["title"]),
-                    Para(t["subtitle"].format(version=c.versions["shadelab"],
-                                              scene=c.request.scene_path or t["scene_default"]))]
+    blocks: list = [_title_page(c, t), Heading(0, t["title"]),
+                    Para(_fill(t["subtitle"], version=_version(c, "shadelab"),
+                               scene=f"`{c.request.scene_path}`" if c.request.scene_path else t["scene_default"]))]
     blocks += _task(c, t)
     blocks += _theory(c, t)
     blocks += _result(c, t)
@@ -93,6 +137,18 @@ def build(c: Content, t: Strings) -> list:
 
 def _n(t: Strings, value, src: str) -> Num:
     return Num(t.num(value), src, value)
+
+
+def _version(c: Content, name: str) -> Num:
+    """A library's version, as the report's Versions table and subtitle show it."""
+    return Num(c.versions[name], f"versions.{name}", c.versions[name])
+
+
+def _title_page(c: Content, t: Strings) -> Title:
+    from .titlepage import build as title_page
+
+    kind = c.body["kind"]
+    return Title(title_page(c.title_page, t, t.kinds.get(kind, kind)), dict(c.title_page))
 
 
 # ---- 1. the task -------------------------------------------------------------------------
@@ -109,8 +165,9 @@ def _task(c: Content, t: Strings) -> list:
     body_text = t["body_text"] if kind == "truncated_elliptic_cone" else t["body_text_other"].format(
         description=t.kind_descriptions.get(kind, kind))
     info = c.info
-    accuracy = (t["accuracy_tolerance"].format(value=t.num(c.accuracy["tolerance"])) if "tolerance" in c.accuracy
-                else t["accuracy_segments"].format(value=t.num(c.accuracy["segments"])))
+    accuracy = (_fill(t["accuracy_tolerance"], value=_n(t, c.accuracy["tolerance"], "scene.tessellation.tolerance"))
+                if "tolerance" in c.accuracy else
+                _fill(t["accuracy_segments"], value=_n(t, c.accuracy["segments"], "scene.tessellation.segments")))
     rows = [[t.table.get("info_" + k, k), _n(t, v, f"info.{k}")] for k, v in info.items()]
     checks = []
     if info.get("tolerance") is not None:
@@ -132,7 +189,7 @@ def _task(c: Content, t: Strings) -> list:
         Table("shadelab info --json", [t["quantity"], t["value"]], rows, (3, 2)),
         Table(t["check"], [t["check"], t["value"]], checks, (3, 2)),
         Heading(2, t["scene_file_heading"]),
-        Para(t["scene_file_" + c.scene_text_kind].format(path=path)),
+        Para(t["scene_file_" + c.scene_text_kind].format(path=f"`{path}`" if c.request.scene_path else path)),
         Code(c.scene_text),
     ]
 
@@ -190,8 +247,10 @@ def _result(c: Content, t: Strings) -> list:
               Figure(t["modes_heading"], [(f"mode_{m}", t.names[m]) for m in MODES], 3)]
     gw, gh = c.grid_size
     grid = [(f"grid_{m}_{i}", "") for m in MODEL_NAMES for i in INTERPOLATIONS]
+    first = grid[0][0]  # every grid frame has the same size: the first one's record says it
     blocks += [Heading(2, t["grid_heading"]),
-               Figure(t["grid_caption"].format(w=gw, h=gh), grid, 3,
+               Figure(_fill(t["grid_caption"], w=_n(t, gw, f"frames.{first}.width"),
+                            h=_n(t, gh, f"frames.{first}.height")), grid, 3,
                       row_labels=[t.short_models[m] for m in MODEL_NAMES],
                       column_labels=[t.names[i] for i in INTERPOLATIONS])]
     blocks += [Heading(2, t["terms_heading"]),
@@ -210,7 +269,7 @@ def _lobe(c: Content, t: Strings) -> list:
         rows.append([t.models.get(label, label), _n(t, s[k], f"lobe.S.{label}[{k}]"),
                      _n(t, theta_v[k], f"lobe.theta_v[{k}]"), _n(t, s[mirror], f"lobe.S.{label}[{mirror}]")])
     return [Heading(2, t["lobe_heading"]),
-            Figure(t["lobe_caption"].format(theta_l=t.num(theta_l)), [("lobe", "")], 1, width=1.0),
+            Figure(_fill(t["lobe_caption"], theta_l=_n(t, theta_l, "lobe.theta_l")), [("lobe", "")], 1, width=1.0),
             Table(t["lobe_heading"], [t["curve"], t["lobe_peak"], t["lobe_peak_at"], t["lobe_mirror"]], rows,
                   (3, 2, 2, 2))]
 
@@ -218,7 +277,7 @@ def _lobe(c: Content, t: Strings) -> list:
 def _albedo(c: Content, t: Strings) -> list:
     theta_v = c.albedo["theta_v"]
     columns = [theta_v.index(a) for a in ALBEDO_ANGLES]
-    header = [t["curve"]] + [f"θ_V = {t.num(theta_v[k])}°" for k in columns]
+    header = [t["curve"]] + [("θ_V = ", _n(t, theta_v[k], f"albedo.theta_v[{k}]"), "°") for k in columns]
     rows = []
     for label, a in c.albedo["albedo"].items():
         rows.append([t.models.get(label, label)] + [_n(t, a[k], f"albedo.albedo.{label}[{k}]") for k in columns])
@@ -283,15 +342,58 @@ def _repro(c: Content, t: Strings) -> list:
     record = c.frame_record
     summary = {k: v for k, v in record.items() if k != "mesh"}
     mesh = record["mesh"]
-    versions = [[k, v] for k, v in c.versions.items()]
+    versions = [[k, _version(c, k)] for k in c.versions]
     return [
         Heading(1, t["repro"], "repro"),
         Table(t["repro_versions"], [t["quantity"], t["value"]], versions, (1, 1)),
         Heading(2, t["repro_command"]), Code(c.request.command),
         Heading(2, t["repro_numbers"]), Code(_numbers_commands(c)),
         Heading(2, t["repro_frame"]), Para(t["repro_frame_text"]),
-        Para(t["repro_mesh"].format(positions=len(mesh["positions"]), triangles=len(mesh["triangles"]),
-                                    polygons=len(mesh["polygons"]))),
+        Para(_fill(t["repro_mesh"], **{k: _n(t, len(mesh[k]), f"frame.mesh.{k}#len")
+                                       for k in ("positions", "triangles", "polygons")})),
         Code("\n".join(f"{json.dumps(k)}: {json.dumps(v, allow_nan=False)}" for k, v in summary.items())),
-        Attachment("frame.json", json.dumps(record, allow_nan=False).encode("utf-8"), t["repro_frame_attach"]),
-    ]
+        Attachment("frame.json", record_bytes(record), t["repro_frame_attach"]),
+    ] + _records(c, t)
+
+
+def record_bytes(record: dict) -> bytes:
+    """A frame record as `render --frame-json` writes it."""
+    return json.dumps(record, allow_nan=False).encode("utf-8")
+
+
+def record_file(name: str) -> str:
+    return f"frame_{name}.json"
+
+
+def set_words(keys: dict) -> str:
+    """The --set assignments of ``keys``, as typed on a command line."""
+    def value(v):
+        return "true" if v is True else "false" if v is False else str(v)
+
+    return " ".join(f"--set {k}={value(v)}" for k, v in keys.items())
+
+
+def _picture_label(name: str, t: Strings) -> str:
+    kind, _, rest = name.partition("_")
+    if kind == "mode":
+        return t.names[rest]
+    if kind == "grid":
+        model, interp = rest.rsplit("_", 1)
+        return f"{t.short_models[model]}, {t.names[interp]}"
+    if kind == "term":
+        return t.names[rest]
+    if kind == "compare":
+        return t["repro_compare_picture"].format(side=rest.upper())
+    return t["repro_scene_picture"] if name == "scene" else t["repro_probe_picture"]
+
+
+def _records(c: Content, t: Strings) -> list:
+    """Every picture's frame record (`render --set KEYS --frame-json`), attached, and the table
+    that lists them with their keys."""
+    rows, files = [], []
+    for name, (keys, record) in c.records.items():
+        rows.append([_picture_label(name, t), f"`{set_words(keys)}`" if keys else t["none"], Link(record_file(name))])
+        files.append(Attachment(record_file(name), record_bytes(record), _picture_label(name, t), quiet=True))
+    return [Heading(2, t["repro_records"]), Para(t["repro_records_text"]),
+            Table(t["repro_records"], [t["repro_picture"], t["repro_keys"], t["repro_file"]], rows, (3, 5, 3)),
+            *files]

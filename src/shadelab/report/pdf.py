@@ -22,16 +22,33 @@ __all__ = ["render_pdf", "TIMESTAMP"]
 TIMESTAMP = 1259107200
 
 
-def _segments(text: str) -> list[dict]:
-    parts = re.split(r"`([^`]*)`", text)
+def _segments(text) -> list[dict]:
+    """A text (document.py) as typst's segments: `code` in backquotes as raw, numbers
+    written as the HTML writes them (Num.text: the one formatter)."""
+    if isinstance(text, tuple):
+        return [seg for part in text for seg in _segments(part)]
+    if isinstance(text, d.Link):
+        return [{"code": True, "text": text.name}]
+    if isinstance(text, d.Num):
+        return [{"code": False, "text": text.text}]
+    parts = re.split(r"`([^`]*)`", str(text))
     return [{"code": bool(i % 2), "text": p} for i, p in enumerate(parts) if p]
 
 
-def _cell(cell) -> str:
-    return cell.text if isinstance(cell, d.Num) else str(cell)
+def _title_lines(lines) -> list:
+    return [[{"text": text, "placeholder": placeholder} for text, placeholder in line] for line in lines]
+
+
+def _title_page(b: d.Title) -> dict:
+    page = b.page
+    return {"kind": "titlepage", "top": _title_lines(page.top), "middle": _title_lines(page.middle),
+            "topic": _title_lines([page.topic])[0], "variant": _title_lines([page.variant])[0],
+            "signatures": [_title_lines(row) for row in page.signatures], "foot": _title_lines([page.foot])[0]}
 
 
 def _block(b, number: dict) -> dict:
+    if isinstance(b, d.Title):
+        return _title_page(b)
     if isinstance(b, d.Heading):
         return {"kind": "title", "text": b.text} if b.level == 0 else {"kind": "heading", "level": b.level,
                                                                         "text": b.text}
@@ -41,15 +58,15 @@ def _block(b, number: dict) -> dict:
         return {"kind": "code", "text": b.text}
     if isinstance(b, d.Table):
         widths = list(b.widths) if b.widths else [1] * len(b.header)
-        return {"kind": "table", "caption": b.caption, "header": list(b.header), "widths": widths,
-                "rows": [[_cell(c) for c in row] for row in b.rows]}
+        return {"kind": "table", "caption": d.plain(b.caption), "header": [_segments(h) for h in b.header],
+                "widths": widths, "rows": [[_segments(c) for c in row] for row in b.rows]}
     if isinstance(b, d.Figure):
-        return {"kind": "figure", "caption": b.caption, "images": [list(i) for i in b.images], "columns": b.columns,
+        return {"kind": "figure", "caption": d.plain(b.caption), "images": [list(i) for i in b.images], "columns": b.columns,
                 "row_labels": list(b.row_labels), "column_labels": list(b.column_labels), "width": b.width}
     if isinstance(b, d.Math):
         return {"kind": "math", "title": b.title, "equations": [list(e) for e in b.equations]}
     if isinstance(b, d.Attachment):
-        return {"kind": "attachment", "name": b.name, "label": b.label}
+        return {"kind": "attachment", "name": b.name, "label": b.label, "quiet": b.quiet}
     raise TypeError(f"unknown block {b!r}")
 
 
@@ -63,10 +80,12 @@ def render_pdf(blocks: list, images: dict[str, bytes], t: Strings) -> bytes:
 
     number = d.numbers(blocks)
     out = [_block(b, number) for b in blocks]
-    if out and out[0]["kind"] == "title" and len(out) > 1 and out[1]["kind"] == "para":
-        out[1] = {"kind": "subtitle", "text": "".join(s["text"] for s in out[1]["segments"])}
-    data = {"lang": t.lang, "title": blocks[0].text, "blocks": out,
-            "strings": {"table": t["table"], "figure": t["figure"], "contents": t["contents"]}}
+    first = next(i for i, b in enumerate(out) if b["kind"] == "title")
+    if first + 1 < len(out) and out[first + 1]["kind"] == "para":
+        out[first + 1] = {"kind": "subtitle", "text": "".join(s["text"] for s in out[first + 1]["segments"])}
+    data = {"lang": t.lang, "title": t["title"], "blocks": out,
+            "strings": {"table": t["table"], "figure": t["figure"], "contents": t["contents"],
+                        "signature": t["title_signature"]}}
     template = resources.files(__package__).joinpath("templates/report.typ").read_bytes()
     with tempfile.TemporaryDirectory(prefix="shadelab-report-") as root:
         folder = Path(root)

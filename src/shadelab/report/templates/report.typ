@@ -29,6 +29,31 @@
 
 #let inline(segments) = segments.map(s => if s.code { raw(s.text) } else { s.text }).join()
 
+// The title page (GOST 7.32-2017, 5.1): the organisation at the top, the document and its
+// topic in the middle, the signatures below, the city and year at the foot. It is page 1,
+// counted but not numbered. Placeholders (fields not given) in grey italics.
+#let tline(parts) = parts.map(p => if p.placeholder { text(fill: luma(110), style: "italic", p.text) } else { p.text }).join()
+#let titlepage(b) = page(numbering: none, {
+  set par(justify: false, first-line-indent: 0pt, leading: 0.6em)
+  align(center, { for l in b.top { block(above: 0.4em, below: 0.4em, tline(l)) } })
+  v(1fr)
+  align(center, {
+    block(below: 0.6em, text(size: 16pt, weight: "bold", tline(b.middle.at(0))))
+    for l in b.middle.slice(1) { block(above: 0.4em, below: 0.4em, tline(l)) }
+    block(above: 1.2em, below: 1.2em, text(size: 14pt, weight: "bold", hyphenate: false, tline(b.topic)))
+    block(tline(b.variant))
+  })
+  v(1fr)
+  grid(columns: (1fr, 4cm, auto), column-gutter: 8pt, row-gutter: 14pt,
+    ..b.signatures.map(row => (
+      tline(row.at(0)) + if row.at(1).len() > 0 { linebreak() + tline(row.at(1)) },
+      align(bottom, box(width: 100%, stroke: (bottom: 0.5pt), height: 1.2em) + align(center, text(size: 8pt, t.signature))),
+      align(bottom, tline(row.at(2))),
+    )).flatten())
+  v(1fr)
+  align(center, tline(b.foot))
+})
+
 // A block equation, scaled down to the line where it is wider (it could not break).
 #let fitted(body) = layout(size => {
   let m = measure(body)
@@ -55,7 +80,9 @@
 }
 
 #for b in data.blocks {
-  if b.kind == "title" {
+  if b.kind == "titlepage" {
+    titlepage(b)
+  } else if b.kind == "title" {
     align(center, block(below: 1.5em, text(size: 16pt, weight: "bold", hyphenate: false, b.text)))
   } else if b.kind == "subtitle" {
     align(center, block(below: 2em, text(size: 11pt, b.text)))
@@ -71,8 +98,8 @@
     // a short table moves whole (with its caption) to the next page; a long one breaks
     show figure: set block(breakable: b.rows.len() > 16)
     figure(kind: table, supplement: t.table, caption: b.caption,
-      table(columns: b.widths.map(w => w * 1fr), table.header(..b.header.map(h => strong(h))),
-            ..b.rows.flatten()))
+      table(columns: b.widths.map(w => w * 1fr), table.header(..b.header.map(h => strong(inline(h)))),
+            ..b.rows.map(r => r.map(c => inline(c))).join()))
   } else if b.kind == "figure" {
     figure(kind: image, supplement: t.figure, caption: b.caption, block(width: b.width * 100%, images(b)))
   } else if b.kind == "math" {
@@ -85,6 +112,6 @@
     }
   } else if b.kind == "attachment" {
     pdf.attach(b.name, read(b.name, encoding: none), mime-type: "application/json", description: b.label)
-    par(first-line-indent: 0pt, raw(b.name) + [ — ] + b.label)
+    if not b.quiet { par(first-line-indent: 0pt, raw(b.name) + [ — ] + b.label) }
   }
 }
