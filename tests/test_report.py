@@ -77,31 +77,59 @@ def commands(folder):
     }
 
 
+# Where a number in the HTML's text need not be tagged: quoted inputs and commands (<pre>,
+# <code>: the scene file, command lines, the record's summary), formulas (<math>: checked on
+# their own below), the title page (the student's own fields), the page's <title> and styles.
+_UNTAGGED_ELEMENTS = {"pre", "code", "math", "style", "title", "header"}
+_VOID = {"meta", "img", "br", "hr", "input", "link", "col", "mspace", "mprescripts", "none"}
+
+
 class _Spans(HTMLParser):
-    """Every <span class="num" data-src data-value>text</span>, every img src / a href."""
+    """Every <span class="num" data-src data-value>text</span>, every img src / a href, the
+    record links (download name -> (keys, data URI)), and the text outside tagged numbers
+    and _UNTAGGED_ELEMENTS."""
 
     def __init__(self):
         super().__init__()
         self.nums, self.urls, self.images, self._open = [], [], {}, None
+        self.links, self.text, self.maths, self._stack = {}, [], [], []
 
     def handle_starttag(self, tag, attrs):
         a = dict(attrs)
+        if tag not in _VOID:
+            self._stack.append(tag)
         if tag == "span" and a.get("class") == "num":
             self._open = [a["data-src"], json.loads(a["data-value"]), ""]
         if tag == "img" and "data-name" in a:
             self.images[a["data-name"]] = a["src"]
+        if tag == "a" and "download" in a and "data-keys" in a:
+            self.links[a["download"]] = (json.loads(a["data-keys"]), a["href"])
+        if tag == "math":
+            self.maths.append([])
         for key in ("src", "href"):
             if key in a:
                 self.urls.append(a[key])
 
+    def handle_startendtag(self, tag, attrs):
+        self.handle_starttag(tag, attrs)
+        if tag not in _VOID:
+            self._stack.pop()
+
     def handle_data(self, data):
         if self._open is not None:
             self._open[2] += data
+        elif "mn" in self._stack:
+            self.maths[-1].append(data)
+        elif not _UNTAGGED_ELEMENTS & set(self._stack):
+            self.text.append((self._stack[-1] if self._stack else "", data))
 
     def handle_endtag(self, tag):
         if tag == "span" and self._open is not None:
             self.nums.append(tuple(self._open))
             self._open = None
+        if tag in self._stack:
+            while self._stack.pop() != tag:
+                pass
 
 
 def _spans(html: str) -> _Spans:
@@ -112,6 +140,8 @@ def _spans(html: str) -> _Spans:
 
 def _shown(value, lang: str) -> str:
     """How the report must write a JSON value (written here independently of strings.py)."""
+    if isinstance(value, str):  # a version
+        return value
     if isinstance(value, bool):
         return {"en": {True: "yes", False: "no"}, "ru": {True: "да", False: "нет"}}[lang][value]
     if isinstance(value, list):
@@ -122,18 +152,33 @@ def _shown(value, lang: str) -> str:
 
 
 def _path(data, path: str):
-    """'S.phong[12]' -> data['S']['phong'][12]."""
+    """'S.phong[12]' -> data['S']['phong'][12]; 'mesh.positions#len' -> len(...)."""
+    path, _, length = path.partition("#")
     for part in re.findall(r"[^.\[\]]+|\[\d+\]", path):
         data = data[int(part[1:-1])] if part.startswith("[") else data[part]
-    return data
+    return len(data) if length == "len" else data
 
 
-def _expected(src: str, commands: dict, probes: dict):
+def _versions() -> dict:
+    """The versions the report must show, asked of the installation itself."""
+    import platform
+    from importlib.metadata import version
+
+    return {"shadelab": version("shadelab"), "python": platform.python_version(), "numpy": version("numpy"),
+            "numba": version("numba")}
+
+
+def _expected(src: str, commands: dict, probes: dict, frames: dict | None = None):
     head, _, rest = src.partition(".")
     if head == "scene":
         return commands["scene"][rest.split(".")[0]][rest.split(".")[1]]
     if head.startswith("probe["):
         return _path(probes[int(head[6:-1])], rest)
+    if head == "versions":
+        return _versions()[rest]
+    if head == "frames":  # a picture's frame: what `render --set KEYS --frame-json` writes
+        name, _, rest = rest.partition(".")
+        return _path(frames[f"frame_{name}.json"]["record"], rest)
     return _path(commands[head], rest)
 
 
@@ -148,12 +193,27 @@ def _probe_records(nums) -> dict:
     return out
 
 
-def test_every_number_in_the_html_is_the_commands(html_en, commands):
+@pytest.fixture(scope="module")
+def frames(html_en, folder):
+    """For each picture's attached record: `shadelab render --set KEYS -o P.png --frame-json
+    P.json` with the keys the report lists for it, run here: the record's and image's bytes."""
+    out = {}
+    for name, (keys, uri) in _spans(html_en).links.items():
+        sets = [w for k, v in keys.items() for w in ("--set", f"{k}={json.dumps(v)}")]
+        png, record = folder / f"cli_{name}.png", folder / f"cli_{name}"
+        result = run_main("render", *SCENE, *sets, "-o", str(png), "--frame-json", str(record))
+        assert result.status == 0, result.err
+        out[name] = {"keys": keys, "attached": base64.b64decode(uri.split(",", 1)[1]), "bytes": record.read_bytes(),
+                     "record": json.loads(record.read_bytes()), "png": png.read_bytes()}
+    return out
+
+
+def test_every_number_in_the_html_is_the_commands(html_en, commands, frames):
     nums = _spans(html_en).nums
     probes = _probe_records(nums)
     assert len(probes) == 3  # the highlight, a grazing pixel, the cap
     for src, value, text in nums:
-        expected = _expected(src, commands, probes)
+        expected = _expected(src, commands, probes, frames)
         assert value == expected, (src, value, expected)
         assert text == _shown(expected, "en"), (src, text)
     sources = {src for src, _, _ in nums}
@@ -162,6 +222,61 @@ def test_every_number_in_the_html_is_the_commands(html_en, commands):
     for i, record in probes.items():
         assert {f"probe[{i}].{k}" for k in record if k not in ("formulas", "values", "vertices")} <= sources
     assert len(nums) > 150
+    # the numbers in the prose and captions are tagged too
+    assert {"scene.tessellation.tolerance", "lobe.theta_l", "frames.grid_lambert_flat.width",
+            "frame.mesh.positions#len", "versions.shadelab"} <= sources
+
+
+def _fixed_wording() -> list[str]:
+    """Every fixed piece of the report's words (strings.py's tables, split at their
+    {placeholders}): digits in these are wording ("4n − 4", "V − E + F = 2"), not data."""
+    from shadelab.report import strings
+
+    pieces = []
+    for table in vars(strings).values():
+        if isinstance(table, dict):
+            for v in table.values():
+                if isinstance(v, str):
+                    pieces += re.split(r"\{\w+\}", v)
+    return pieces
+
+
+# Numbers that are the document's own structure: "Table 3." / "Figure 2." before a caption,
+# and the probe table's column ordinals ("2: a grazing pixel", as numbered on the image).
+_STRUCTURE = re.compile(r"^(Table|Figure|Таблица|Рисунок) \d+\. |^\d+: ")
+
+
+def test_no_number_in_the_html_is_untagged(html_en, commands):
+    """Outside the tagged spans, a digit appears only in the fixed wording, in the
+    structure's numbers, in the curve names `plot lobe --json` gives, or in the places
+    _UNTAGGED_ELEMENTS lists."""
+    spans = _spans(html_en)
+    wording = _fixed_wording() + list(commands["lobe"]["S"])
+    untagged = []
+    for tag, text in spans.text:
+        text = _STRUCTURE.sub("", text.strip())
+        if re.search(r"\d", text) and not any(text in piece for piece in wording):
+            untagged.append((tag, text))
+    assert untagged == []
+    # and the check finds a number left in the prose
+    spans.text.append(("p", "each frame 66 × 50 pixels"))
+    assert any(re.search(r"\d", t) and not any(t in p for p in wording) for _, t in spans.text)
+
+
+def test_the_formulas_numbers_are_constants_or_the_scenes(html_en, commands):
+    """A formula with the scene's values put in shows the symbolic formula's constants and
+    the frame's material values (as the report writes them), nothing else."""
+    spans = _spans(html_en)
+    material = commands["frame"]["material"]
+    values = {_shown(v, "en") for v in material.values() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+    constants = {n for m in spans.maths for n in m}
+    # an equation's lines come in pairs (symbols, values); the constants of the symbolic lines
+    # are their small integers and the kernels' floors
+    assert constants, "no MathML numbers"
+    odd = [n for n in constants if n not in values and not re.fullmatch(r"\d|10|0\.001|1e−?\d+|87|" + MINUS + r"?\d", n)]
+    assert odd == [], odd
+    shown = {n for m in spans.maths for n in m} & values
+    assert {_shown(material["roughness"], "en"), _shown(material["f0"], "en")} <= shown
 
 
 def test_the_default_pixels_are_what_they_claim(html_en, commands):
@@ -189,8 +304,91 @@ def test_the_default_pixels_are_what_they_claim(html_en, commands):
 def test_the_html_attaches_the_frame_record_byte_for_byte(html_en, commands):
     urls = _spans(html_en).urls
     records = [u for u in urls if u.startswith("data:application/json;base64,")]
-    assert len(records) == 1
-    assert base64.b64decode(records[0].split(",", 1)[1]) == commands["frame_bytes"]
+    scene = [u for u in records if base64.b64decode(u.split(",", 1)[1]) == commands["frame_bytes"]]
+    assert len(scene) >= 1  # frame.json, and the probe marks' frame (the scene's)
+
+
+# Pictures that are plots, not frames: they have no frame record (their data is `plot --json`).
+_PLOTS = {"lobe", "albedo", "compare"}
+
+
+def test_every_picture_has_its_frame_record(html_en, frames):
+    """Each frame picture links its record, made by `render` with the keys listed; the
+    comparison figure links both of its frames."""
+    pictures = set(_spans(html_en).images) - _PLOTS
+    assert {f"frame_{p}.json" for p in pictures} | {"frame_compare_a.json", "frame_compare_b.json"} == set(frames)
+    for name, f in frames.items():
+        assert f["attached"] == f["bytes"], name  # byte for byte what `render --frame-json` writes
+
+
+def test_each_picture_is_what_its_keys_render(html_en, frames):
+    """The embedded picture is the very image `render --set KEYS` draws (the probe marks:
+    the scene's frame with rings drawn over, so only most pixels)."""
+    images = _spans(html_en).images
+    for name, f in frames.items():
+        picture = name.removeprefix("frame_").removesuffix(".json")
+        if picture not in images:
+            continue
+        ours, theirs = _png_array(base64.b64decode(images[picture].split(",", 1)[1])), _png_array(f["png"])
+        same = (ours == theirs).all(axis=2).mean()
+        assert same == 1.0 or (picture == "probe_marks" and same > 0.9), (picture, same)
+
+
+@pytest.fixture(scope="module")
+def gl():
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from gl_reference import GLReference
+
+    try:
+        return GLReference()
+    except Exception as e:  # say what is missing rather than skip
+        pytest.fail(f"no OpenGL through EGL here (Mesa's libEGL and llvmpipe are needed): {e}")
+
+
+def _redrawn(gl, record: dict):
+    """The frame drawn by OpenGL (tests/gl_reference.py) from its record alone."""
+    from gl_reference import from_record
+
+    frame, mesh, tone = from_record(record)
+    gl.set_frame(frame, mesh, lighting=record["render"]["shading"], **tone)
+    return gl.draw(record["render"]["background"])
+
+
+def _agreement(ours, theirs, background) -> tuple[float, float]:
+    """(PSNR in dB, share of pixels within 3 levels) over the pixels either image covers."""
+    import numpy as np
+
+    bg = np.round(np.asarray(background) * 255)
+    covered = (np.abs(ours.astype(int) - bg) > 0).any(axis=2) | (np.abs(theirs.astype(int) - bg) > 0).any(axis=2)
+    diff = ours[covered].astype(float) - theirs[covered].astype(float)
+    mse = float((diff ** 2).mean())
+    return (math.inf if mse == 0 else 10 * math.log10(255.0 ** 2 / mse)), float((np.abs(diff).max(axis=1) <= 3).mean())
+
+
+def test_each_shaded_record_redraws_its_picture_in_opengl(html_en, frames, gl):
+    """Every record of a shaded colour frame, drawn by OpenGL from the record alone, gives
+    the report's picture (the comparison's frames: `render`'s image of their keys)."""
+    images = _spans(html_en).images
+    drawn = 0
+    for name, f in frames.items():
+        record = f["record"]
+        if record["render"]["mode"] != "shaded" or record["render"]["show"] != "colour":
+            continue  # lines and term views: no OpenGL port; the test above holds them to `render`
+        picture = name.removeprefix("frame_").removesuffix(".json")
+        if picture == "probe_marks":
+            continue  # rings drawn over: its record is the scene's, whose frame is drawn as mode_shaded
+        ours = _png_array(base64.b64decode(images[picture].split(",", 1)[1])) if picture in images \
+            else _png_array(f["png"])
+        psnr, within3 = _agreement(ours, _redrawn(gl, json.loads(f["attached"])), record["render"]["background"])
+        assert psnr >= 40.0 and within3 >= 0.998, (picture, psnr, within3)
+        drawn += 1
+    assert drawn >= 14  # the shaded mode, the 12 grid frames, the comparison's two
+    # not a match any record would give: another model's record against this picture
+    other = json.loads(frames["frame_grid_lambert_phong.json"]["attached"])
+    ours = _png_array(base64.b64decode(images["grid_cook_torrance_phong"].split(",", 1)[1]))
+    assert _agreement(ours, _redrawn(gl, other), other["render"]["background"])[1] < 0.9
 
 
 def _png_array(data: bytes):
@@ -236,14 +434,14 @@ def _squeezed(text: str) -> str:
     return re.sub(r"\s+", "", text)
 
 
-def test_every_number_in_the_pdf_is_the_commands(pdf_ru, html_en, commands):
+def test_every_number_in_the_pdf_is_the_commands(pdf_ru, html_en, commands, frames):
     """The Russian PDF writes the numbers the HTML tags (the same sources), in Russian."""
     text = _squeezed(_pdf_text(pdf_ru))
     nums = _spans(html_en).nums
     probes = _probe_records(nums)
     missing = []
     for src, _, _ in nums:
-        shown = _squeezed(_shown(_expected(src, commands, probes), "ru"))
+        shown = _squeezed(_shown(_expected(src, commands, probes, frames), "ru"))
         if shown not in text:
             missing.append((src, shown))
     assert not missing, missing[:10]
@@ -263,6 +461,23 @@ def test_the_pdf_is_russian(pdf_ru):
 
     for key in ("goal", "theory_intro", "interp_text", "certificate_text"):  # no English prose left
         assert _squeezed(EN[key]).replace("-", "")[:30] not in squeezed, key
+
+
+def test_the_pdf_opens_with_a_gost_title_page(pdf_ru):
+    """Page 1: the organisation, the document, the topic, the signatures, the city and year,
+    the fields not given shown as placeholders; page 2 is the contents, numbered 2."""
+    import io
+
+    from pypdf import PdfReader
+
+    pages = PdfReader(io.BytesIO(pdf_ru)).pages
+    first = _squeezed(pages[0].extract_text())
+    for words in ("[министерство]", "[университет]", "Кафедра[кафедра]", "ОТЧЁТ", "олабораторнойработе№[номер]",
+                  "покурсу«Компьютернаяграфика»", "ОСНОВЫПОСТРОЕНИЯФОТОРЕАЛИСТИЧНЫХИЗОБРАЖЕНИЙ",
+                  "Вариант[вариант]:прямойусечённыйэллиптическийконус", "Выполнил:", "студентгруппы[группа]",
+                  "[ФамилияИ.О.студента]", "Проверил:", "[ФамилияИ.О.преподавателя]", "[город]"):
+        assert words in first, words
+    assert "Содержание" not in first and "Содержание" in pages[1].extract_text()
 
 
 def test_pdf_pages_are_a4_with_gost_margins(pdf_ru):
@@ -289,6 +504,9 @@ def test_pdf_pages_are_a4_with_gost_margins(pdf_ru):
                 box = (im["x0"], im["top"], im["x1"], im["bottom"])
                 assert inner[0] <= box[0] and box[2] <= inner[2] and inner[1] <= box[1] and box[3] <= inner[3], \
                     (number, box)
+            if number == 1:  # the title page: counted, not numbered (GOST 7.32-2017)
+                assert footer == [], "".join(c["text"] for c in footer)
+                continue
             # the only thing below the text area is the page number, centred in the text width
             assert "".join(c["text"] for c in footer) == str(number)
             middle = (min(c["x0"] for c in footer) + max(c["x1"] for c in footer)) / 2
@@ -300,7 +518,9 @@ def test_bad_output_is_one_error_line(tmp_path):
     for args, words in ((("-o", str(tmp_path / "r.docx")), ".docx"),
                         (("-o", str(tmp_path / "nowhere" / "r.pdf")), "no such folder"),
                         (("--probe", "9999,1", "-o", str(tmp_path / "r.pdf")), "--probe"),
-                        (("--lang", "de", "-o", str(tmp_path / "r.pdf")), "--lang")):
+                        (("--lang", "de", "-o", str(tmp_path / "r.pdf")), "--lang"),
+                        (("--title-page", "colour=red", "-o", str(tmp_path / "r.pdf")), "allowed are ministry"),
+                        (("--title-page", "student", "-o", str(tmp_path / "r.pdf")), "KEY=VALUE")):
         result = run_main("report", *SCENE, *args)
         assert result.status == 2 and len(result.lines) == 1, result.err
         assert result.lines[0].startswith("shadelab: error: ") and words in result.lines[0], result.err

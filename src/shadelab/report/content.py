@@ -162,7 +162,6 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     content.versions = _versions(__version__)
     content.title_page = title_page_fields(request)
     content.images["scene"] = _png(image)
-    content.records["scene"] = ({}, record)
     steps.step()
 
     for mode in MODES:

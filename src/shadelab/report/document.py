@@ -30,9 +30,11 @@ class Num:
 
 @dataclass(frozen=True)
 class Link:
-    """A table cell naming an attached file (the HTML links to it)."""
+    """A table cell naming an attached file (the HTML links to it); ``keys``: the scene keys
+    the file's frame changed (the HTML carries them for a reader, as data-keys)."""
 
     name: str
+    keys: dict = field(default_factory=dict, hash=False, compare=False)
 
 
 @dataclass(frozen=True)
@@ -392,7 +394,7 @@ def _records(c: Content, t: Strings) -> list:
     that lists them with their keys."""
     rows, files = [], []
     for name, (keys, record) in c.records.items():
-        rows.append([_picture_label(name, t), f"`{set_words(keys)}`" if keys else t["none"], Link(record_file(name))])
+        rows.append([_picture_label(name, t), f"`{set_words(keys)}`" if keys else t["none"], Link(record_file(name), dict(keys))])
         files.append(Attachment(record_file(name), record_bytes(record), _picture_label(name, t), quiet=True))
     return [Heading(2, t["repro_records"]), Para(t["repro_records_text"]),
             Table(t["repro_records"], [t["repro_picture"], t["repro_keys"], t["repro_file"]], rows, (3, 5, 3)),

@@ -58,7 +58,8 @@ def render_html(blocks: list, images: dict[str, bytes], t: Strings) -> bytes:
 
     def cell(c) -> Markup:
         if isinstance(c, d.Link):  # an attached file, downloadable under its name
-            return Markup('<a download="{}" href="{}"><code>{}</code></a>').format(c.name, attachments[c.name], c.name)
+            return Markup('<a download="{}" data-keys="{}" href="{}"><code>{}</code></a>').format(
+                c.name, json.dumps(c.keys, allow_nan=False), attachments[c.name], c.name)
         return _inline(c)
 
     env.filters.update(mathml=_mathml, inline=_inline, cell=cell, title_line=_title_line)
