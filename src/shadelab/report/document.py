@@ -397,5 +397,5 @@ def _records(c: Content, t: Strings) -> list:
         rows.append([_picture_label(name, t), f"`{set_words(keys)}`" if keys else t["none"], Link(record_file(name), dict(keys))])
         files.append(Attachment(record_file(name), record_bytes(record), _picture_label(name, t), quiet=True))
     return [Heading(2, t["repro_records"]), Para(t["repro_records_text"]),
-            Table(t["repro_records"], [t["repro_picture"], t["repro_keys"], t["repro_file"]], rows, (3, 5, 3)),
+            Table(t["repro_records"], [t["repro_picture"], t["repro_keys"], t["repro_file"]], rows, (3, 4.5, 4.5)),
             *files]
