@@ -449,6 +449,26 @@ def test_every_number_in_the_pdf_is_the_commands(pdf_ru, html_en, commands, fram
     assert _squeezed(_shown(commands["info"]["max_deviation"] * 1.001, "ru")) not in text
 
 
+def test_no_fraction_in_the_pdf_is_untagged(pdf_ru, html_en, commands, frames):
+    """Every number the Russian PDF writes with a decimal comma (data, as the report writes
+    it; code keeps the dot) is one the HTML tags, a formula's (the HTML's MathML), or the
+    fixed wording's."""
+    spans = _spans(html_en)
+    probes = _probe_records(spans.nums)
+    number = re.compile(r"\d+(?:,\d+)+(?:e[−-]?\d+)?")
+    allowed = set()
+    for src, _, _ in spans.nums:
+        allowed |= set(number.findall(_shown(_expected(src, commands, probes, frames), "ru")))
+    allowed |= {n.replace(".", ",") for m in spans.maths for n in m}
+    allowed |= {n for piece in _fixed_wording() for n in number.findall(piece)}
+    for code in re.findall(r"<pre><code>(.*?)</code></pre>", html_en, re.S):  # commands: --pixel X,Y
+        allowed |= set(number.findall(code))
+    found = set(number.findall(_pdf_text(pdf_ru)))
+    assert len(found) > 50
+    # a formula's exponent extracts glued to its base ("0,25²" as "0,252")
+    assert sorted(n for n in found - allowed if n[:-1] not in allowed) == []
+
+
 def test_the_pdf_is_russian(pdf_ru):
     text = _pdf_text(pdf_ru)
     # typst's hyphen (a break opportunity) extracts as U+00AD where a word was hyphenated
