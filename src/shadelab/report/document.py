@@ -76,12 +76,12 @@ class Heading:
 
 @dataclass(frozen=True)
 class Para:
-    text: str  # `code` in backquotes
+    text: object  # a text (str, or str and Num parts); `code` in backquotes
 
 
 @dataclass(frozen=True)
 class Table:
-    caption: str
+    caption: object  # a text
     header: list
     rows: list  # of lists of str | Num
     widths: tuple = ()  # relative column widths (PDF)
@@ -89,7 +89,7 @@ class Table:
 
 @dataclass(frozen=True)
 class Figure:
-    caption: str
+    caption: object  # a text
     images: list  # [(image name, label)]
     columns: int = 1
     row_labels: list = field(default_factory=list)  # a grid: one label per row
