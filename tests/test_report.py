@@ -602,3 +602,38 @@ def test_every_body_kind_and_language_is_covered():
     cyrillic = re.compile("[а-яё]", re.I)
     formulas_only = {"check_deviation", "check_euler", "none", "compare_psnr", "compare_bar", "compare_diff_title"}
     assert [k for k, v in RU.items() if not cyrillic.search(v) and k not in formulas_only] == []
+
+
+def test_the_russian_pdf_draws_russian_legends(pdf_ru):
+    """The term views in the Russian PDF (its images, read back by pypdf) carry legends whose
+    titles are the Russian words (drawn here as tests/test_report_language.py draws them),
+    and no English title."""
+    import io
+
+    import numpy as np
+    from pypdf import PdfReader
+
+    from shadelab.pipeline import legend as lg
+    from shadelab.pipeline.term_views import _SCALARS, Legend
+    from test_report_language import _dejavu, _title_band
+
+    from PIL import ImageFont
+
+    width, height = (int(v.split("=")[1]) for v in SCENE[1::2])
+    x0, y0, w, h = lg.legend_box(height, width)
+    size = 11 if w >= 120 else 9
+
+    def band(term, lang):
+        lines = lg.title_lines(Legend(_SCALARS[term][0]), w, lang)
+        font = _dejavu(size) if lang == "ru" else ImageFont.load_default(size)
+        return _title_band(lines, w, size, font)
+
+    pictures = [np.asarray(im.image.convert("RGB")) for page in PdfReader(io.BytesIO(pdf_ru)).pages
+                for im in page.images]
+    pictures = [p for p in pictures if p.shape[:2] == (height, width)]
+    for term in ("D", "F", "G", "n_dot_l"):
+        ru, en = band(term, "ru"), band(term, "en")
+        crops = [p[y0:y0 + ru.shape[0], x0:x0 + w] for p in pictures]
+        assert sum((c == ru).all() for c in crops) == 1, term
+        assert not any(p[y0:y0 + en.shape[0], x0:x0 + w].shape == en.shape
+                       and (p[y0:y0 + en.shape[0], x0:x0 + w] == en).all() for p in pictures), term
