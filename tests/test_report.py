@@ -637,3 +637,16 @@ def test_the_russian_pdf_draws_russian_legends(pdf_ru):
         assert sum((c == ru).all() for c in crops) == 1, term
         assert not any(p[y0:y0 + en.shape[0], x0:x0 + w].shape == en.shape
                        and (p[y0:y0 + en.shape[0], x0:x0 + w] == en).all() for p in pictures), term
+
+
+def test_the_pdf_attaches_every_pictures_record(pdf_ru, frames):
+    """The PDF carries the same records as file attachments, byte for byte `render
+    --frame-json`'s (the keys are the same in either language)."""
+    import io
+
+    from pypdf import PdfReader
+
+    attached = PdfReader(io.BytesIO(pdf_ru)).attachments
+    assert set(frames) | {"frame.json"} == set(attached)
+    for name, f in frames.items():
+        assert attached[name] == [f["bytes"]], name
