@@ -63,6 +63,18 @@ def distance_to_ellipsoid(q, x):
     return np.linalg.norm(x - y, axis=1)
 
 
+def sampled_distance(body, mesh, count, rng):
+    """Largest distance of ``count`` random true surface points of a doubly curved body (the
+    images of sphere-space directions its planes keep) from the polyhedron (trimesh)."""
+    u = rng.normal(size=(count, 3))
+    w = u / np.linalg.norm(u, axis=1, keepdims=True)
+    sph = body._sphere
+    w = w[np.all(w @ sph.planes[:, :3].T + sph.planes[:, 3] <= 0, axis=1)]
+    pos, tri = mesh.merged()
+    _, dist, _ = trimesh.proximity.closest_point(trimesh.Trimesh(pos, tri, process=False), sph.to_real(w))
+    return float(dist.max())
+
+
 def default_cone_with(rng):
     return ConvexBody(CONE, [BASE, random_plane_through(rng, CONE, 0.0, 2.0, keep_apex_side=False)], "cone")
 
@@ -458,13 +470,7 @@ def test_paraboloid_and_hyperboloid_measures_and_certificate():
             assert mesh.max_deviation <= tol
             assert -1e-5 * body.volume() <= body.volume() - mesh.volume() <= body.area() * tol + 1e-5 * body.volume()
             # The true surface (images of sphere points kept) is within the bound of the polyhedron.
-            u = np.random.default_rng(2).normal(size=(4000, 3))
-            w = u / np.linalg.norm(u, axis=1, keepdims=True)
-            sph = body._sphere
-            w = w[np.all(w @ sph.planes[:, :3].T + sph.planes[:, 3] <= 0, axis=1)]
-            pos, tri = mesh.merged()
-            _, dist, _ = trimesh.proximity.closest_point(trimesh.Trimesh(pos, tri, process=False), sph.to_real(w))
-            assert dist.max() <= mesh.max_deviation * (1 + 1e-9)
+            assert sampled_distance(body, mesh, 4000, np.random.default_rng(2)) <= mesh.max_deviation * (1 + 1e-9)
     with pytest.raises(SceneError, match="unbounded"):
         ConvexBody(Paraboloid(1.0, 1.0), [(1, 0, 0, -1)], "open")
 
@@ -496,3 +502,25 @@ def test_torus_hull_certificate_against_closed_forms_and_samples():
     side, _ = integrate.quad(lambda p: 2 * math.pi * (R + r * math.cos(p)) * r, -math.pi / 2, math.pi / 2)
     assert body.volume() == pytest.approx(volume, rel=1e-12)
     assert body.area() == pytest.approx(2 * math.pi * R * R + side, rel=1e-12)
+
+
+@pytest.mark.parametrize("quadric, top, factor", [
+    (("paraboloid", 0.8, 0.6, None), 1.5, 3.0),    # the paraboloid_segment preset
+    (("hyperboloid", 0.5, 0.5, 0.8), 2.0, 3.0),    # the truncated_hyperboloid preset
+    (("hyperboloid", 1.0, 0.6, 0.4), 2.0, 10.0),   # a flat sheet: slanted rays near its vertex
+])
+def test_projective_bounds_hold_and_are_within_a_stated_factor_of_the_measured(quadric, top, factor):
+    """The paraboloid's and hyperboloid's max_deviation against the densely sampled distance
+    (20,000 true surface points, trimesh's closest points): never under it, and at most
+    ``factor`` times it (docs/bodies.md states the factors)."""
+    from shadelab.geometry.projective import HyperboloidSheet, Paraboloid
+
+    kind, a, b, c = quadric
+    q = Paraboloid(a, b) if kind == "paraboloid" else HyperboloidSheet(a, b, c)
+    body = ConvexBody(q, [(0, 0, 1, -top)], kind)
+    rng = np.random.default_rng(7)
+    for tol in (1e-2, 3e-3):
+        mesh = body.tessellate(tolerance=tol)
+        measured = sampled_distance(body, mesh, 20000, rng)
+        assert measured <= mesh.max_deviation * (1 + 1e-9)
+        assert mesh.max_deviation <= factor * measured

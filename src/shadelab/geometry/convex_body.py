@@ -38,6 +38,7 @@ from itertools import combinations
 import numpy as np
 
 from ..errors import SceneError
+from .corners import plane_corners
 from .mesh import Mesh
 from .tessellate import MAX_SEGMENTS, balanced_triangulation
 
@@ -309,17 +310,8 @@ class ConvexBody:
 
     def _plane_corners(self) -> np.ndarray:
         """Points where three planes meet inside every half-space and Q."""
-        pts = []
-        p = self.planes
-        for i, j, k in combinations(range(len(p)), 3):
-            m = p[[i, j, k], :3]
-            if abs(np.linalg.det(m)) < 1e-12:
-                continue
-            x = np.linalg.solve(m, -p[[i, j, k], 3])
-            if np.all(p[:, :3] @ x + p[:, 3] <= self._tol) and \
-                    (self.quadric is None or self.quadric.inside(x, self._tol)):
-                pts.append(x)
-        return np.array(pts).reshape(-1, 3)
+        q = self.quadric
+        return plane_corners(self.planes, self._tol, None if q is None else (lambda x: q.inside(x, self._tol)))
 
     def _corners_inside(self) -> bool:
         return len(self._corners) >= 4

@@ -35,11 +35,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from itertools import combinations
 
 import numpy as np
 
 from ..errors import SceneError
+from .corners import plane_corners
 
 __all__ = ["Ellipsoid", "SphereSpaceBody"]
 
@@ -165,16 +165,7 @@ class SphereSpaceBody:
         return out
 
     def _corners(self):
-        pts = []
-        p = self.planes
-        for i, j, k in combinations(range(len(p)), 3):
-            m = p[[i, j, k], :3]
-            if abs(np.linalg.det(m)) < 1e-12:
-                continue
-            x = np.linalg.solve(m, -p[[i, j, k], 3])
-            if np.all(p[:, :3] @ x + p[:, 3] <= 1e-12) and x @ x <= 1.0 + 1e-12:
-                pts.append(x)
-        return np.array(pts).reshape(-1, 3)
+        return plane_corners(self.planes, 1e-12, lambda x: x @ x <= 1.0 + 1e-12)
 
     # ---- points and hull -------------------------------------------------------------------
     def points(self, eps: float):

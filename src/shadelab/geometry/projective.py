@@ -12,13 +12,28 @@ the unit ball (w3 < 1, resp. w3 > 0) maps onto the solid. So the body is P(K'), 
 cut by the planes' preimages, and the polyhedron is P of ellipsoid.py's sphere-space hull:
 its vertices on the true surface, its hull the image's hull (watertight, convex).
 
-The certificate: in sphere space, a point y' of the true surface and the point x' of a
-curved facet on the ray from c' (ellipsoid.py) are at most b' = s max_k |v_k - c'| / delta_c
-apart, both in the cap the facet's plane cuts off, which lies in the ball B(q, R) about the
-facet's circumcentre q (radius R, its circumradius). P maps that ray to a ray, and
-|P(y') - P(x')| <= max over B(q, R) of ||DP|| x b', where DP = (L - P(w) k^T) / (k . w + k0)
-gives ||DP|| <= ||L|| / d + (|L q + l| + ||L|| R) |k| / d^2 with d = k . q + k0 - |k| R > 0:
-a bound with a margin (the Lipschitz constant over the whole cap), in closed form.
+The certificate, per curved facet tau, the smaller of two proven bounds:
+
+* The cap bound (closed form, in the body's space). Let C be the mean of the real
+  vertices (inside the hull). A point y of the true surface lies on a ray from C that
+  leaves the hull at a point x of some face; if that face is on a cutting plane, y (in K)
+  is on that plane and y = x. Else it is a curved facet tau, with plane n . X = o (n
+  pointing away from C), and y is beyond that plane and in K, so n . y - o <= H, the
+  height of K's cap: H = max over K of n . X, minus o. Along the ray |y - x| =
+  (n . y - o) |x - C| / (o - n . C) <= H max_k |X_k - C| / delta_C (a norm is convex).
+  max over K of n . X: at the quadric's support point (the surface point whose outward
+  normal is n: closed form) where that point is in K; else the maximum lies on a plane face,
+  within that plane's rim ellipse, the image of a sphere-space circle on which n . P(w) is
+  linear-fractional, whose maximum is the larger root of a quadratic (rim_maxima).
+  The margin is the ray's slant, max |X_k - C| / delta_C: about 1 where the ray from C
+  meets the surface square on, several times that on a flat hyperboloid near its vertex.
+* The stretch bound: in sphere space, a point y' of the true surface and the point x' of
+  a curved facet on the ray from c' (ellipsoid.py) are at most b' = s max_k |v_k - c'| /
+  delta_c apart, both in the cap the facet's plane cuts off, which lies in the ball B(q, R)
+  about the facet's circumcentre q (radius R, its circumradius). P maps that ray to a ray,
+  and |P(y') - P(x')| <= max over B(q, R) of ||DP|| x b', where DP = (L - P(w) k^T) /
+  (k . w + k0) gives ||DP|| <= ||L|| / d + (|L q + l| + ||L|| R) |k| / d^2 with
+  d = k . q + k0 - |k| R > 0.
 
 Measures by stated quadrature: the plane faces are their polygons plus, per rim chord, the
 area between chord and rim (the rim is P of a circle arc: composite Gauss-Legendre of the
@@ -65,6 +80,15 @@ class Paraboloid:
     def inside(self, x, tol):
         return (x[..., 0] / self.a) ** 2 + (x[..., 1] / self.b) ** 2 <= x[..., 2] + tol
 
+    def support_point(self, n):
+        """Per unit row n, the point of the surface whose outward normal is n, where n . X
+        is largest over the solid: (-a^2 n_x, -b^2 n_y, (a^2 n_x^2 + b^2 n_y^2) / (2 n_z)) / (2 n_z),
+        n_z < 0 (elsewhere n . X is unbounded: nan)."""
+        n = np.asarray(n, float)
+        nz = np.where(n[..., 2] < 0, n[..., 2], np.nan)
+        x, y = -self.a ** 2 * n[..., 0] / (2 * nz), -self.b ** 2 * n[..., 1] / (2 * nz)
+        return np.stack([x, y, (x / self.a) ** 2 + (y / self.b) ** 2], axis=-1)
+
     def sphere_space(self, planes, words):
         return ProjectiveBody(self, planes, words)
 
@@ -96,6 +120,16 @@ class HyperboloidSheet:
         return ((x[..., 2] / self.c) ** 2 - (x[..., 0] / self.a) ** 2 - (x[..., 1] / self.b) ** 2 >= 1 - tol / self.c) \
             & (x[..., 2] > 0)
 
+    def support_point(self, n):
+        """Per unit row n, the point of the surface whose outward normal is n, where n . X
+        is largest over the solid: (a^2 n_x, b^2 n_y, -c^2 n_z) / sqrt(c^2 n_z^2 - a^2 n_x^2 -
+        b^2 n_y^2), for n_z < 0 inside the asymptotic cone's dual (elsewhere unbounded: nan)."""
+        n = np.asarray(n, float)
+        disc = (self.c * n[..., 2]) ** 2 - (self.a * n[..., 0]) ** 2 - (self.b * n[..., 1]) ** 2
+        root = np.where((n[..., 2] < 0) & (disc > 0), np.sqrt(np.maximum(disc, 0.0)), np.nan)
+        return np.stack([self.a ** 2 * n[..., 0], self.b ** 2 * n[..., 1], -self.c ** 2 * n[..., 2]], axis=-1) \
+            / root[..., None]
+
     def sphere_space(self, planes, words):
         return ProjectiveBody(self, planes, words)
 
@@ -106,6 +140,8 @@ class ProjectiveBody(SphereSpaceBody):
     def __init__(self, quadric, planes_real, words):
         self.L, self.l, self.k, self.k0 = quadric.projective()
         super().__init__(quadric, planes_real, words)
+        p = np.asarray(planes_real, float).reshape(-1, 4)[self.real_index]
+        self.real_planes = p / np.linalg.norm(p[:, :3], axis=1, keepdims=True)
         # The solid must stay clear of where the map is singular (the paraboloid's pole,
         # the hyperboloid's equator): there the body would be unbounded.
         if self._reaches_infinity():
@@ -153,6 +189,65 @@ class ProjectiveBody(SphereSpaceBody):
         return max(1.0, float(np.abs(pts).max()))
 
     def facet_bounds(self, verts, curved) -> np.ndarray:
+        """Per curved facet, the smaller of two proven bounds (module docstring): the
+        real-space cap bound H max_k |X_k - C| / delta_C, closed form, and the sphere-space
+        bound times the map's largest stretch over the cap's ball (where the first is
+        infinite: a facet whose normal the quadric's support function does not reach)."""
+        return np.minimum(self._cap_bounds(verts, curved), self._stretch_bounds(verts, curved))
+
+    def _cap_bounds(self, verts, curved) -> np.ndarray:
+        real = self.to_real(verts)
+        centre = real.mean(axis=0)  # inside the hull of the real vertices
+        x = real[curved]
+        normal = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+        offset = np.einsum("ij,ij->i", normal, x[:, 0])
+        delta_c = offset - normal @ centre
+        sign = np.where(delta_c < 0, -1.0, 1.0)  # the outward normal points away from C
+        normal, offset, delta_c = normal * sign[:, None], offset * sign, delta_c * sign
+        height = self._largest(normal) - offset  # the height of K's cap beyond the facet's plane
+        reach = np.linalg.norm(x - centre, axis=-1).max(axis=1)
+        out = np.maximum(height, 0.0) * reach / np.maximum(delta_c, 1e-300)
+        return np.where((delta_c > 0) & np.isfinite(out), out, np.inf)
+
+    def _largest(self, n) -> np.ndarray:
+        """Per unit row n, an upper bound on n . X over K (exact where it is attained on the
+        curved surface or a rim): at the quadric's support point where that point is in K;
+        elsewhere the maximum lies on a plane face, so it is at most the largest over the
+        planes' rim circles of the linear-fractional n . P(w), in closed form (rim_maxima)."""
+        point = self.q.support_point(n)
+        value = np.einsum("ij,ij->i", n, point)
+        inside = np.isfinite(value)
+        if len(self.real_planes):
+            inside &= np.all(np.nan_to_num(point, nan=np.inf) @ self.real_planes[:, :3].T + self.real_planes[:, 3]
+                             <= 1e-12 * self.q.size, axis=1)
+        if inside.all():
+            return value
+        rims = self.rim_maxima(n[~inside])
+        out = value.copy()
+        out[~inside] = rims
+        return out
+
+    def rim_maxima(self, n) -> np.ndarray:
+        """max over every plane's whole rim circle w = m + rho (cos t e1 + sin t e2) of
+        n . P(w) = (A0 + A1 cos t + A2 sin t) / (B0 + B1 cos t + B2 sin t): the largest
+        lambda for which N - lambda D has a root, the larger root of
+        (A0 - l B0)^2 - (A1 - l B1)^2 - (A2 - l B2)^2 = 0 (inf where D changes sign)."""
+        best = np.full(len(n), -np.inf)
+        for i in range(len(self.planes)):
+            m, rho, e1, e2 = self.frame(i)
+            nl = n @ self.L  # n . L w = (n L) . w
+            a0, a1, a2 = nl @ m + n @ self.l, rho * (nl @ e1), rho * (nl @ e2)
+            b0, b1, b2 = self.k @ m + self.k0, rho * (self.k @ e1), rho * (self.k @ e2)
+            lead = b0 * b0 - b1 * b1 - b2 * b2
+            if not (b0 > 0 and lead > 1e-12 * b0 * b0):
+                return np.full(len(n), np.inf)
+            half = a0 * b0 - a1 * b1 - a2 * b2
+            disc = half * half - lead * (a0 * a0 - a1 * a1 - a2 * a2)
+            best = np.maximum(best, (half + np.sqrt(np.maximum(disc, 0.0))) / lead)
+        return best
+
+    def _stretch_bounds(self, verts, curved) -> np.ndarray:
         x = verts[curved]
         e1, e2 = x[:, 1] - x[:, 0], x[:, 2] - x[:, 0]
         normal = np.cross(e1, e2)
