@@ -244,7 +244,12 @@ def check(kind: str, count: int, seed: int) -> dict:
             refusals[reason or text] += 1
             continue
         tol = float(rng.choice([3e-2, 1e-2, 3e-3]))
-        mesh = body.tessellate(tolerance=tol)
+        try:
+            mesh = body.tessellate(tolerance=tol)
+        except Exception as error:  # a crash is a failure to report, not the end of the run
+            out["FAILED"] += 1
+            refusals[f"CRASH at tolerance {tol}: {error!r}; planes {body.planes.tolist()}"] += 1
+            continue
         stats = mesh.statistics()
         ok = stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2 \
             and mesh.max_deviation <= tol

@@ -524,3 +524,18 @@ def test_projective_bounds_hold_and_are_within_a_stated_factor_of_the_measured(q
         measured = sampled_distance(body, mesh, 20000, rng)
         assert measured <= mesh.max_deviation * (1 + 1e-9)
         assert mesh.max_deviation <= factor * measured
+
+
+def test_a_lens_whose_rims_meet_at_both_ends_gets_a_volume_at_a_coarse_tolerance():
+    """Found by benchmarks/check_bodies.py: a small cone piece between two planes whose rims
+    meet at both ends was given one segment at tolerance 0.03 (two vertices, no face)."""
+    planes = [[0.0, 0.0, -1.0, 0.0], [-0.8308072422531126, -0.5056472917881174, -0.23255137610240112, 0.33675077091184324],
+              [-0.04449791763801956, 0.2622708453554189, -0.9639678101484687, 0.6057676205198955],
+              [0.6510270197690466, 0.5998433685434974, -0.4651362733060316, 0.12859320773633937]]
+    body = ConvexBody(EllipticCone(1.6789142307393938, 0.9602757804867905, 0.7212574366202941), planes, "cone")
+    for tol in (3e-2, 1e-2):
+        mesh = body.tessellate(tolerance=tol)
+        stats = mesh.statistics()
+        assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
+        assert 0 < mesh.volume() <= body.volume() and mesh.max_deviation <= tol
+    assert body.tessellate(segments=3).statistics()["watertight"]

@@ -76,3 +76,91 @@ def test_ellipsoid_per_pixel_shading_converges_to_the_analytic_one(renderer):
         errors.append((diff.max(), diff.mean()))
         print(f"ellipsoid tol {tol}: |image - analytic| max {diff.max():.1f}, mean {diff.mean():.2f} levels")
     assert errors[1][1] < errors[0][1] and errors[1][0] <= errors[0][0]
+
+
+def _paraboloid_surface(x, a, b, h):
+    """The seen model point carried onto z = (x/a)^2 + (y/b)^2 in sphere space (the inverse
+    of projective.py's map, pushed along the sphere's radius, mapped back), and the implicit
+    gradient there."""
+    w = np.stack([2 * x[:, 0] / (a * (x[:, 2] + 1)), 2 * x[:, 1] / (b * (x[:, 2] + 1)),
+                  (x[:, 2] - 1) / (x[:, 2] + 1)], axis=1)
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    y = np.stack([a * w[:, 0], b * w[:, 1], 1 + w[:, 2]], axis=1) / (1 - w[:, 2])[:, None]
+    n = np.stack([2 * y[:, 0] / a ** 2, 2 * y[:, 1] / b ** 2, -np.ones(len(y))], axis=1)
+    return y, n
+
+
+def _hyperboloid_surface(x, a, b, c):
+    """The same for (z/c)^2 - (x/a)^2 - (y/b)^2 = 1 (map w -> (a u, b v, c) / w3)."""
+    w = np.stack([x[:, 0] * c / (a * x[:, 2]), x[:, 1] * c / (b * x[:, 2]), c / x[:, 2]], axis=1)
+    w /= np.linalg.norm(w, axis=1, keepdims=True)
+    y = np.stack([a * w[:, 0], b * w[:, 1], np.full(len(w), c)], axis=1) / w[:, 2:3]
+    n = np.stack([y[:, 0] / a ** 2, y[:, 1] / b ** 2, -y[:, 2] / c ** 2], axis=1)
+    return y, n
+
+
+def _torus_surface(x, R, r):
+    """The seen point carried onto the outer half-torus along its tube circle's radius."""
+    rho = np.hypot(x[:, 0], x[:, 1])
+    e = np.stack([x[:, 0], x[:, 1], np.zeros(len(x))], axis=1) / rho[:, None]
+    d = (rho - R)[:, None] * e + x[:, 2:3] * np.array([0.0, 0.0, 1.0])
+    n = d / np.linalg.norm(d, axis=1, keepdims=True)
+    return R * e + r * n, n
+
+
+# (preset, surface, parameters, top plane heights with their normals: the discs and cut faces)
+CURVED = {
+    "paraboloid_segment": (_paraboloid_surface, (0.8, 0.6, 1.5), [(1.5, 1.0)]),
+    "truncated_hyperboloid": (_hyperboloid_surface, (0.5, 0.5, 0.8), [(2.0, 1.0)]),
+    "torus_hull": (_torus_surface, (1.0, 0.35), [(0.35, 1.0), (-0.35, -1.0)]),
+}
+
+
+def _measure_against_analytic(renderer, scene, surface, params, discs):
+    """(|image - analytic| per pixel, steps across triangle edges beyond the analytic ones, count
+    of such pairs): the analytic image is the Phong model with the true normal at each pixel's
+    surface point (the seen point carried onto the true surface; on a disc, the disc's own)."""
+    img = renderer.render(scene).astype(float)
+    frame = renderer.frame
+    vis = renderer.framebuffer.vis_tri
+    ys, xs = np.nonzero(vis >= 0)
+    p_world = seen_world_points(renderer, ys, xs)
+    m = frame.world_from_model
+    x = (np.c_[p_world, np.ones(len(p_world))] @ np.linalg.inv(m).T)[:, :3]
+    y, n = surface(x, *params)
+    size = float(np.abs(x).max())
+    for z, nz in discs:  # pixels on a flat face keep the face's point and normal
+        flat = np.abs(x[:, 2] - z) <= 1e-9 * size
+        y[flat], n[flat] = x[flat], np.array([0.0, 0.0, nz])
+    y_world = y @ m[:3, :3].T + m[:3, 3]
+    n_world = n @ np.linalg.inv(m[:3, :3])  # normals by the inverse transpose
+    n_world /= np.linalg.norm(n_world, axis=1, keepdims=True)
+    expected = np.full(img.shape, np.nan)
+    expected[ys, xs] = _phong_colour(scene, frame, n_world, y_world) * 255
+    diff = np.abs(img[ys, xs] - expected[ys, xs])
+    tri_i = renderer.drawn.setup.tri_i
+    orig = np.where(vis >= 0, tri_i[np.maximum(vis, 0), ORIG], -1)
+    across = (orig[:, 1:] != orig[:, :-1]) & (vis[:, 1:] >= 0) & (vis[:, :-1] >= 0)
+    step = (img[:, 1:] - img[:, :-1]) - (expected[:, 1:] - expected[:, :-1])
+    return diff, np.abs(step[across]), int(across.sum())
+
+
+@pytest.mark.parametrize("preset", sorted(CURVED))
+def test_curved_bodies_shade_as_their_analytic_normals(renderer, preset):
+    """Paraboloid, hyperboloid sheet, torus hull: the image against the analytic one, at
+    tolerances 1e-2 and 1e-3. No crease on triangle diagonals or edges and no seam at the
+    rims: every step between neighbours in different triangles is the analytic step within
+    a few levels, the whole image within a few levels, and the mean difference falls with
+    the tolerance (docs/bodies.md gives the measured figures)."""
+    surface, params, discs = CURVED[preset]
+    results = []
+    for tol in (1e-2, 1e-3):
+        scene = Scene.default().updated(SCENE | {"body.preset": preset, "tessellation.tolerance": tol})
+        diff, jumps, pairs = _measure_against_analytic(renderer, scene, surface, params, discs)
+        print(f"{preset} tol {tol}: |image - analytic| max {diff.max():.1f}, mean {diff.mean():.2f} levels; "
+              f"edge jumps max {jumps.max():.1f}, 99th percentile {np.percentile(jumps, 99):.1f} over {pairs} pairs")
+        assert pairs > 100
+        results.append((diff.max(), diff.mean(), jumps.max()))
+    assert results[1][1] <= results[0][1]
+    assert max(r[0] for r in results) <= 4.0
+    assert max(r[2] for r in results) <= 4.0

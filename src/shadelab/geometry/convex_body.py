@@ -379,6 +379,8 @@ class ConvexBody:
             out = []
             for pc in live:
                 inner = uniform[(uniform > pc.t0 + 1e-9) & (uniform < pc.t1 - 1e-9)]
+                if len(inner) == 0 and self._pinched(pc):
+                    inner = np.array([0.5 * (pc.t0 + pc.t1)])
                 out.append(np.concatenate([[pc.t0], inner, [pc.t1]]))
             return out
         grids = self.weight_integrals()
@@ -394,7 +396,9 @@ class ConvexBody:
         if estimate_only:
             return None
         minimum = 3 if closed and len(live) == 1 else 1
-        counts = [max(minimum, math.ceil(g[1][-1] / math.sqrt(8.0 * tolerance))) for g in grids]
+        # A piece whose two rims meet at both ends is a lens: one segment would leave it flat.
+        least = [max(minimum, 2 if self._pinched(pc) else 1) for pc in live]
+        counts = [max(m, math.ceil(g[1][-1] / math.sqrt(8.0 * tolerance))) for m, g in zip(least, grids)]
         for _ in range(60):
             angles = [np.interp(np.arange(n + 1) * (g[1][-1] / n), g[1], g[0]) for n, g in zip(counts, grids)]
             for a, pc in zip(angles, live):
@@ -408,6 +412,13 @@ class ConvexBody:
                 raise SceneError(f"tessellation.tolerance = {tolerance!r}: needs more than {MAX_SEGMENTS:,} "
                                  "segments (use a larger tolerance)")
         raise SceneError(f"tessellation.tolerance = {tolerance!r}: could not be certified for this body")
+
+    def _pinched(self, pc: Piece) -> bool:
+        """Do the piece's lower and upper rims meet at both of its ends?"""
+        ends = np.array([pc.t0, pc.t1])
+        lo, hi = self.s_on(pc.lo, ends)[0], self.s_on(pc.hi, ends)[0]
+        x_lo, x_hi = self.quadric.points(ends, lo), self.quadric.points(ends, hi)
+        return bool(np.all(np.linalg.norm(x_lo - x_hi, axis=1) <= self._tol))
 
     # ---- the certificate: rim chords ----------------------------------------------------
     def segment_bounds(self, pc: Piece, t) -> np.ndarray:
