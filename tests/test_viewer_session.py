@@ -340,16 +340,21 @@ def test_ctrl_shift_click_pins_a_probe_and_f1_lists_it(window, qtbot):
     assert "Ctrl+Shift+click" in window.menus.controls_html()
 
 
-@pytest.mark.xfail(reason="passed until the merge of main at 13:30; since then the window stops at 803 x 563 "
-                          "with every dock open (the parameters and Plots docks' minimum heights): issue 32, open")
-def test_the_window_shrinks_to_800_by_500_with_every_dock_open(window, qtbot):
-    window.term_views.dock.show()
-    for dock in (window.parameters_dock, window.plots, window.probe.dock, window.term_views.dock):
-        dock.show()
+def test_the_window_shrinks_to_800_by_500_with_every_dock_and_toolbar_open(window, qtbot):
+    """Every dock and toolbar shown (the Body dock tabbed with the parameters, as it
+    starts): the window still takes 800 x 500, and the view keeps a usable picture."""
+    from PySide6.QtWidgets import QDockWidget, QToolBar
+    docks = window.findChildren(QDockWidget)
+    bars = window.findChildren(QToolBar)
+    assert {d.objectName() for d in docks} >= {"parameters", "body_chooser", "plots", "probe", "legend"}
+    for widget in docks + bars:
+        widget.show()
     window.resize(800, 500)
     QApplication.processEvents()
     qtbot.waitUntil(lambda: window.width() <= 800 and window.height() <= 500, timeout=3000)
-    assert all(d.isVisible() for d in (window.parameters_dock, window.plots, window.probe.dock))
+    assert window.minimumSizeHint().width() <= 800 and window.minimumSizeHint().height() <= 500
+    assert all(not d.isHidden() for d in docks) and all(b.isVisible() for b in bars)
+    assert window.viewport.width() >= 320 and window.viewport.height() >= 200
 
 
 def test_at_the_default_size_every_number_in_the_panel_is_shown_whole(qtbot):

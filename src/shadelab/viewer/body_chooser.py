@@ -56,7 +56,9 @@ class BodyChooser(QWidget):
         form.addRow("", self.open_mesh)
         column = QVBoxLayout(self)
         column.addLayout(form)
-        column.addWidget(QLabel("Cutting planes: A, B, C, D keeps A·x + B·y + C·z + D ≤ 0"))
+        caption = QLabel("Cutting planes: A, B, C, D keeps A·x + B·y + C·z + D ≤ 0")
+        caption.setWordWrap(True)  # on one line it held the dock (and the window) 357 px wide
+        column.addWidget(caption)
         self.planes = QListWidget()
         self.planes.setToolTip("Double-click a plane to edit it")
         self.planes.itemChanged.connect(lambda _: self._send_planes())
