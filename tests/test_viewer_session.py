@@ -449,14 +449,45 @@ def test_the_frame_rate_is_frames_on_screen_not_one_over_the_render_time(window,
     settle(window, qtbot)
 
 
-def test_the_probe_arrows_are_drawn_only_for_the_frame_they_were_made_for(window, qtbot):
+def test_the_probe_arrows_follow_the_pinned_point_during_a_drag(window, qtbot, monkeypatch):
+    """The probe falls behind (as during a fast drag): the arrows are still drawn, at the
+    pinned point as the frame on screen places it, with the vectors that frame's probe
+    gives there (an independent probe_pixel of the new frame, at the point's pixel)."""
+    from shadelab.linalg import window_from_ndc
+    from shadelab.pipeline import Renderer
+    from shadelab.probe import probe_pixel
+    from shadelab.viewer import probe_dock
     vp = window.viewport
-    window.probe.pin_at(QPointF(vp.width() / 2, vp.height() / 2))
-    qtbot.waitUntil(lambda: window.probe.record is not None and window.probe.arrows_current(), timeout=30000)
-    window.probe.worker.submit = lambda job: None  # the probe falls behind, as during a fast drag
-    window.apply({"object.rotation": [-40.0, 25.0, 20.0]})
-    assert window.render_now()
-    assert not window.probe.arrows_current()
+    probe = window.probe
+    probe.pin_at(QPointF(vp.width() / 2, vp.height() / 2))
+    qtbot.waitUntil(lambda: probe.record is not None and probe.arrows_current(), timeout=30000)
+    assert probe.record["hit"] and not probe.hidden
+    before = dict(probe.record)
+    monkeypatch.setattr(probe.worker, "submit", lambda job: None)  # no probe of the new frames
+    send_drag(vp, Qt.LeftButton, (vp.width() / 2, vp.height() / 2), (vp.width() / 2 + 40, vp.height() / 2 - 25))
+    settle(window, qtbot)
+    shown = window.last_frame
+    assert not probe.arrows_current() and probe.record["position"] == before["position"]
+    drawn = []
+    monkeypatch.setattr(probe_dock, "draw_probe", lambda painter, frame, record, w, h, hidden:
+                        drawn.append((frame, record)))
+    vp.grab()  # paints the overlays
+    assert len(drawn) == 1 and drawn[0][0] is shown
+    arrows = drawn[0][1]
+    # The exact probe of the frame on screen at the pixel the pinned point falls on.
+    p_world = shown.world_from_model @ np.array([*probe.p_model, 1.0])
+    c = shown.clip_from_world @ p_world
+    w, h = vp.full_size()
+    x, y, _ = window_from_ndc(c[0] / c[3], c[1] / c[3], c[2] / c[3], w, h)
+    exact, _ = probe_pixel(Renderer(), Renderer().frame_for(window.scene, w, h), int(x), int(y))
+    assert exact["hit"]
+    assert np.allclose(arrows["position"], p_world[:3], atol=1e-12)
+    assert np.linalg.norm(np.asarray(exact["position"]) - p_world[:3]) < 0.02  # a pixel's width away at most
+    # (within 0.005: the exact probe is of the pixel's centre, up to 0.7 px from the point;
+    # the record made before the drag is 0.02-0.6 off in every one of them)
+    for key in ("normal", "L", "V", "H", "R"):
+        assert np.allclose(arrows[key], exact[key], atol=0.005), (key, arrows[key], exact[key])
+        assert not np.allclose(before[key], exact[key], atol=0.005), key  # the drag moved them all
 
 
 def test_the_export_dialog_offers_the_last_size_and_supersampling_again(window, tmp_path, monkeypatch):

@@ -17,6 +17,7 @@ from PySide6.QtWidgets import (QDockWidget, QHeaderView, QLabel, QTableWidget, Q
 
 from ..linalg import window_from_ndc
 from ..probe import record_rows
+from ..shading.term_kernel import TERM_ROWS
 from .probe_overlay import draw_probe, draw_ring
 from .probe_worker import ProbeJob, ProbeWorker, model_from_world
 
@@ -154,25 +155,51 @@ class ProbeTool(QObject):
 
     def arrows_current(self) -> bool:
         """Whether the probe on hand was made for the frame on screen (the same matrices).
-        (Not the projection: the light marker widens the live frame's depth range.) During a
-        drag the probe comes back frames late: its arrows then point from where the
-        body was, so they are left out until it catches up, and the ring alone follows."""
+        (Not the projection: the light marker widens the live frame's depth range.)"""
         shown = self.window.last_frame
         return (shown is not None and self.frame is not None
                 and np.array_equal(shown.world_from_model, self.frame.world_from_model)
                 and np.array_equal(shown.view_from_world, self.frame.view_from_world)
                 and np.array_equal(shown.light.position, self.frame.light.position))
 
+    def carried(self, shown) -> dict | None:
+        """The probe's arrows for the frame on screen while the probe itself is frames
+        behind (a drag): the pinned point where ``shown`` puts it, its normal turned with
+        the body (a point pinned on the surface keeps its model-space normal), and L, V and
+        H of that point and normal from ``shown``'s own shader (Shader.term_points, the
+        kernel the float buffers are read with), R = 2 (n.l) n - L as probe.py has it.
+        None where the shader differs from the probed frame's (its kernel may not be
+        compiled yet: the probe catches up instead)."""
+        # (A hidden point's record is the pixel in front of it: nothing of the point to carry.)
+        if self.record is None or not self.record.get("hit") or self.frame is None or self.p_model is None \
+                or self.hidden or shown is None or shown.shader.key != self.frame.shader.key:
+            return None
+        n_model = self.frame.world_from_model[:3, :3].T @ np.asarray(self.record["normal"], float)
+        n = np.linalg.solve(shown.world_from_model[:3, :3], np.eye(3)).T @ n_model  # the normal matrix
+        length = float(np.linalg.norm(n))
+        if not length > 0.0:
+            return None
+        n /= length
+        p = (shown.world_from_model @ np.array([*self.p_model, 1.0]))[:3]
+        terms = shown.shader.term_points(n[None, :], p[None, :])[:, 0]
+        l, v, h = (terms[TERM_ROWS[k][0]:TERM_ROWS[k][0] + 3] for k in ("L", "V", "H"))
+        return {"position": p, "normal": n, "L": l, "V": v, "H": h, "R": 2.0 * float(n @ l) * n - l}
+
     def paint(self, painter, viewport) -> None:
-        """The viewport's overlay hook: the ring and arrows of the pinned probe, or, while
-        the probe is behind the frame on screen, the ring at the pinned point as that frame
-        projects it."""
+        """The viewport's overlay hook: the ring and arrows of the pinned probe, for the
+        frame on screen. While the probe is behind that frame (during a drag), the arrows
+        follow the pinned point as that frame places it (``carried``); the table catches
+        up when the probe of the frame comes in."""
         if self.record is None or not self.record.get("hit") or self.frame is None or self.p_model is None:
             return
         if self.arrows_current():
             draw_probe(painter, self.frame, self.record, viewport.width(), viewport.height(), self.hidden)
             return
         shown = self.window.last_frame
+        arrows = self.carried(shown)
+        if arrows is not None:
+            draw_probe(painter, shown, arrows, viewport.width(), viewport.height(), self.hidden)
+            return
         p_world = (shown.world_from_model @ np.array([*self.p_model, 1.0]))[:3]
         draw_ring(painter, shown, p_world, viewport.width(), viewport.height())
 
