@@ -312,6 +312,30 @@ def test_the_wheel_over_the_unfocused_accuracy_combo_scrolls_the_panel(window, q
         assert box.focusPolicy() == Qt.StrongFocus
 
 
+def test_the_wheel_over_every_unfocused_editor_changes_nothing(window, qtbot):
+    """Every spin box and combo box of the panel and of the Body dock, one by one, gets
+    wheel notches both ways while the viewport has the focus: no value, no scene key moves
+    (the panel scrolls instead: the test above)."""
+    from PySide6.QtWidgets import QAbstractSpinBox, QComboBox
+    window.resize(900, 420)
+    window.body_chooser.parentWidget().show()  # the Body dock's tab, so its combos are shown
+    window.body_chooser.parentWidget().raise_()
+    editors = [w for w in window.panel.findChildren(QAbstractSpinBox) + window.panel.findChildren(QComboBox)
+               + window.body_chooser.findChildren(QComboBox)]
+    assert len(editors) > 30
+    before = dict(window.scene.values)
+    for editor in editors:
+        window.viewport.setFocus()
+        shown = editor.text() if isinstance(editor, QAbstractSpinBox) else editor.currentText()
+        for notches in (-1, 2, -1):
+            wheel(editor, notches)
+            if isinstance(editor, QAbstractSpinBox):
+                wheel(editor.lineEdit(), notches)
+        now = editor.text() if isinstance(editor, QAbstractSpinBox) else editor.currentText()
+        assert now == shown and not editor.hasFocus(), (editor.toolTip()[:40], shown, now)
+    assert window.scene.values == before
+
+
 def test_a_temporary_status_message_has_room_for_its_whole_text(window, qtbot, monkeypatch):
     from shadelab.viewer import documents
     monkeypatch.setattr(documents.ExportImageDialog, "exec", lambda self: QDialog.Rejected)
@@ -323,6 +347,12 @@ def test_a_temporary_status_message_has_room_for_its_whole_text(window, qtbot, m
     assert not window.state_label.isVisible()  # the message is shown in its place
     permanent = sum(w.width() for w in (window.refusal_label, window.reference.status) if w.isVisible())
     assert bar.width() - permanent >= bar.fontMetrics().horizontalAdvance(text)
+    # Frames that come in meanwhile (their state line updated) leave it on screen, whole.
+    for x in (1.0, 2.0):
+        window.apply({"light.position": [x, 2.0, 3.0]})
+        assert window.render_now()
+    QApplication.processEvents()
+    assert bar.currentMessage() == text and not window.state_label.isVisible()
 
 
 def test_ctrl_shift_click_pins_a_probe_and_f1_lists_it(window, qtbot):
@@ -400,8 +430,11 @@ def test_shift_l_and_r_after_save_as_go_back_to_the_saved_scene(window, qtbot, t
 
 
 def test_view_panels_lists_every_dock_and_brings_a_closed_one_back(window, qtbot):
+    from PySide6.QtWidgets import QDockWidget, QToolBar
     entries = {a.text().replace("&", ""): a for a in window.menus.panels_menu.actions()}
-    assert {"Parameters", "Plots", "Probe", "Legend", "Compare"} <= set(entries)
+    assert {"Parameters", "Body", "Plots", "Probe", "Legend", "Compare"} <= set(entries)
+    every = window.findChildren(QDockWidget) + window.findChildren(QToolBar)
+    assert {w.toggleViewAction() for w in every} <= set(window.menus.panels_menu.actions())
     window.plots.close()
     assert not window.plots.isVisible()
     entries["Plots"].trigger()
@@ -428,25 +461,43 @@ def test_the_status_line_of_a_term_view_names_the_view(window, qtbot):
     assert text.startswith(f"term view {SHOWS[1]}") and "Shaded" not in text
 
 
-def test_the_frame_rate_is_frames_on_screen_not_one_over_the_render_time(window, qtbot):
-    assert window.frame_rate() is None  # at rest: one frame has no rate
+def test_the_frame_rate_is_frames_put_on_screen_over_the_last_second(window, monkeypatch):
+    """frame_rate() against the closed form (n - 1) / span over the frames of the last
+    second, for shown-at times made up here (frames older than a second left out)."""
+    from shadelab.viewer import window as window_module
+    now = 1000.0
+    monkeypatch.setattr(window_module.time, "monotonic", lambda: now)
+    window._shown_at.clear()
+    assert window.frame_rate() is None  # no frame: no rate
+    window._shown_at.extend([now - 3.0, now - 1.5] + [now - 0.9 + 0.05 * k for k in range(15)])
+    # 15 frames in the last second, 0.05 s apart: 20 frames a second (the old two left out)
+    assert window.frame_rate() == pytest.approx(20.0, rel=1e-9)
+    window._shown_at.clear()
+    window._shown_at.extend([now - 0.5])
+    assert window.frame_rate() is None  # one frame has no rate
+
+
+def test_the_status_line_gives_frames_on_screen_during_a_gesture_and_no_fps(window, qtbot):
     text = window.state_label.text()
-    assert "ms to render" in text and "fps" not in text and "frames/s" not in text
+    assert "ms to render" in text and "fps" not in text and "frames/s" not in text  # at rest
     vp = window.viewport
-    arrived = []  # when each gesture frame arrived, seen from outside the window
-    window.worker.finished.connect(lambda r: arrived.append(time.monotonic()) if r.request.samples == 1
-                                   and vp.interacting else None)
-    for k in range(40):
-        send_drag(vp, Qt.LeftButton, (200 + k, 200), (210 + k, 205), steps=1)
-        QApplication.processEvents()
-        time.sleep(0.01)
-    rate, now = window.frame_rate(), time.monotonic()
-    recent = [t for t in arrived if now - t <= 1.0]
-    if len(recent) >= 2 and recent[-1] > recent[0]:
-        expected = (len(recent) - 1) / (recent[-1] - recent[0])  # frames on screen a second, last second
-        assert rate == pytest.approx(expected, rel=0.25, abs=1.0)
-        assert "frames/s on screen" in window.state_label.text() or window._gesture_refresh.isActive()
-    settle(window, qtbot)
+    lines = []
+    vp.interacting = True  # a gesture under way (the settle timer would end it between frames)
+    window._gesture_refresh.setInterval(0)  # the status line of every gesture frame
+    try:
+        for k in range(12):
+            window.apply_drag_step({"object.rotation": [-60.0 + 2 * k, 10.0, 20.0]})
+            assert window.render_now()
+            QApplication.processEvents()
+            lines.append(window.state_label.text())
+        # from the second gesture frame on, the rate of frames put on screen; never "fps"
+        assert all("frames/s on screen" in line for line in lines[2:]), lines
+        assert all("fps" not in line for line in lines)
+    finally:
+        vp.interacting = False
+        window._gesture_refresh.setInterval(100)
+    assert window.render_now()
+    assert "frames/s" not in window.state_label.text()  # at rest: the render time only
 
 
 def test_the_probe_arrows_follow_the_pinned_point_during_a_drag(window, qtbot, monkeypatch):

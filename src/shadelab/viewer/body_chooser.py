@@ -7,7 +7,7 @@ keeps A x + B y + C z + D <= 0.
 """
 from __future__ import annotations
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QEvent, QObject, Qt, Signal
 from PySide6.QtWidgets import (QComboBox, QDockWidget, QFileDialog, QFormLayout, QHBoxLayout, QLabel, QListWidget,
                                QListWidgetItem, QPushButton, QVBoxLayout, QWidget)
 
@@ -30,6 +30,14 @@ def parse_row(text: str):
     except ValueError:
         return None
     return values if len(values) == 4 else None
+
+
+class _WheelNeedsFocus(QObject):
+    """A wheel over a combo box that has no focus does nothing (Qt's combo box takes the
+    focus and changes its choice: a wheel passing over "variant" replaced the body)."""
+
+    def eventFilter(self, obj, event) -> bool:
+        return event.type() == QEvent.Wheel and not obj.hasFocus()
 
 
 class BodyChooser(QWidget):
@@ -77,6 +85,10 @@ class BodyChooser(QWidget):
         column.addWidget(self.problem)
         column.addStretch(1)
         self._height = 2.0
+        self._wheel_guard = _WheelNeedsFocus(self)
+        for combo in (self.preset, self.kind):
+            combo.setFocusPolicy(Qt.StrongFocus)  # not WheelFocus: a wheel passing over it takes no focus
+            combo.installEventFilter(self._wheel_guard)
 
     # ---- from the scene ------------------------------------------------------------------
     def show_scene(self, scene) -> None:
