@@ -673,3 +673,27 @@ def test_a_heavy_mesh_is_drawn_coarse_while_moving_and_whole_at_rest(window, qtb
     assert window.render_now()
     assert window._state_of[0].request.coarse_segments is None
     assert len(window._state_of[0].mesh.triangles) == 4 * 64 - 4 and "coarse" not in window.state_label.text()
+
+
+def test_a_gesture_draws_every_frame_at_one_reduced_size(window, qtbot):
+    """Full-size frames at rest fell behind the budget: every frame of the gesture that
+    follows has one reduced size, whatever the reduced frames' own times (here a few ms,
+    which would grow the size of the next gesture, not this one's), and rest is full size."""
+    from shadelab.viewer.frame_size import BUDGET_MS, MIN_FACTOR
+    full = window.viewport.full_size()
+    for _ in range(3):
+        window.sizer.observe(full, full, 6.0 * BUDGET_MS)
+    sizes = []
+    window.worker.finished.connect(lambda r: sizes.append(r.image.shape[1::-1]) if r.request.samples == 1
+                                   and window.viewport.interacting else None)
+    window.viewport.interacting = True
+    try:
+        for k in range(10):
+            window.apply_drag_step({"object.rotation": [-60.0 + 3 * k, 10.0, 20.0]})
+            assert window.render_now()
+    finally:
+        window.viewport.interacting = False
+    assert len(sizes) >= 5 and len(set(sizes)) == 1, sizes
+    f = max(MIN_FACTOR, (BUDGET_MS / (6.0 * BUDGET_MS)) ** 0.5)  # the closed-form first factor
+    assert sizes[0] == (int(full[0] * f), int(full[1] * f))
+    assert window.render_now() and window.viewport._array.shape[1::-1] == full
