@@ -92,3 +92,25 @@ def test_labels_and_model_lists():
     assert list(lobe_materials(mat, ["blinn_phong"])) == ["blinn_phong"]
     assert list(albedo_materials(mat, ["cook_torrance", "phong"])) == ["cook_torrance", "cook_torrance/physical",
                                                                        "phong"]
+
+
+@given(peak=st.floats(0.05, 500.0))
+def test_the_polar_lobe_radius_labels_keep_apart(peak):
+    """The radius labels along the half-disc's base of the viewer's Plots dock (2.8 in
+    high, as there): none overlaps the next, whatever the lobe's peak (matplotlib's default
+    eight ran together: "16141210 8 6 4 2 0")."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from shadelab.analysis.plots import draw_lobe
+    fig = Figure(figsize=(8.0, 2.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    polar = fig.add_subplot(1, 2, 1, projection="polar")
+    theta_v = np.linspace(-90.0, 90.0, 181)
+    draw_lobe(polar, None, 45.0, theta_v, {"model": peak * np.cos(np.radians(theta_v - 45.0)).clip(0.0)})
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    boxes = sorted((t.get_window_extent(renderer) for t in polar.yaxis.get_ticklabels()
+                    if t.get_visible() and t.get_text()), key=lambda b: b.x0)
+    assert len(boxes) >= 2
+    for left, right in zip(boxes, boxes[1:]):
+        assert left.x1 + 2 <= right.x0 or left.y1 + 1 <= right.y0 or right.y1 + 1 <= left.y0, (left, right)

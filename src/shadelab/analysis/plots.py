@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from ..errors import SceneError, quote
 
@@ -58,6 +59,9 @@ def draw_lobe(polar_ax, cart_ax, theta_l: float, theta_v, curves: dict) -> None:
         if cart_ax is not None:
             cart_ax.plot(theta_v, s, label=label, **_style(label))
     polar_ax.set_rlim(0.0, r_max)
+    # At most four radius labels: along the half-disc's base, matplotlib's default seven or
+    # eight ran into one another ("16141210 8 6 4 2 0") in the viewer's Plots dock.
+    polar_ax.yaxis.set_major_locator(MaxNLocator(nbins=3))
     for angle, text, style in ((-theta_l, "L", "-"), (theta_l, "mirror", ":")):
         polar_ax.plot([math.radians(angle)] * 2, [0.0, r_max], color="#ff9900", linestyle=style, linewidth=1.0)
         polar_ax.annotate(text, (math.radians(angle), r_max), ha="center", va="bottom", color="#cc7a00",
