@@ -234,6 +234,38 @@ def test_d_without_a_reference_says_why_and_ticks_nothing(window, qtbot):
     assert window.reference.difference_top == 1 and "1 levels" in window.reference.legend.text()
 
 
+def test_the_picture_names_the_live_side_left_of_the_wipe_line_and_the_reference_right(window, qtbot):
+    ref = window.reference
+    ref.pin()
+    qtbot.keyClick(window.viewport, Qt.Key_1)  # a different picture live
+    assert window.render_now()
+    vp = window.viewport
+    width = lambda text: 8 * len(text)
+    for value in (400, 500, 600):
+        ref.split.setValue(value)
+        column = int(round(value / 1000 * ref.pinned.shape[1]))  # where wipe_image puts the line
+        line = column * vp.width() / ref.pinned.shape[1]
+        labels = dict(ref.wipe_labels(vp.width(), vp.height(), width))
+        assert set(labels) == {"live", "reference"}
+        assert labels["live"].right() <= line <= labels["reference"].left()
+        # and it is the live picture left of the line, the pinned one right of it
+        assert np.array_equal(ref.shown[:, column - 1], ref.live[:, column - 1])
+        assert np.array_equal(ref.shown[:, column + 1], ref.pinned[:, column + 1])
+    ref.split.setValue(0)  # the reference fills the view: only it is named
+    assert [t for t, _ in ref.wipe_labels(vp.width(), vp.height(), width)] == ["reference"]
+    ref.difference.setChecked(True)  # the difference map has no sides
+    assert ref.wipe_labels(vp.width(), vp.height(), width) == []
+    ref.difference.setChecked(False)
+    ref.split.setValue(500)
+    labels = dict(ref.wipe_labels(vp.width(), vp.height(), vp.fontMetrics().horizontalAdvance))
+    grabbed = vp.grab().toImage()  # the overlay dims the picture under each word
+    for text, rect in labels.items():
+        x, y = int(rect.left()) + 1, int(rect.top()) + 1  # inside the box, clear of the word
+        scale = ref.shown.shape[1] / vp.width()
+        under = ref.shown[int(y * scale), int(x * scale)]
+        assert grabbed.pixelColor(x, y).red() < 0.8 * under[0] + 1, text
+
+
 def test_the_wipe_labels_name_what_each_end_of_the_slider_shows(window, qtbot):
     ref = window.reference
     ref.pin()

@@ -18,7 +18,7 @@ import threading
 
 import numpy as np
 from matplotlib import colormaps
-from PySide6.QtCore import QObject, QPointF, Qt, QTimer, Signal
+from PySide6.QtCore import QObject, QPointF, QRectF, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QColor, QKeySequence, QPainter, QPen
 from PySide6.QtWidgets import QCheckBox, QLabel, QPushButton, QSlider, QToolBar
 
@@ -31,6 +31,7 @@ __all__ = ["ReferenceCompare", "difference_image", "wipe_image"]
 
 _METRICS_DELAY_MS = 250  # measures after the frames settle: CIEDE2000 is ~0.1-0.5 s a frame
 _SPLIT_STEPS = 1000
+_LABEL_PAD = 5  # pixels each side of a wipe label's word
 _LINE = np.array([255, 255, 255], dtype=np.uint8)
 
 
@@ -93,7 +94,33 @@ class ReferenceCompare(QObject):
     def install(cls, window) -> "ReferenceCompare":
         compare = cls(window)
         window.viewport.overlays.append(compare.paint_marker)
+        window.viewport.overlays.append(compare.paint_wipe_labels)
         return compare
+
+    def wipe_labels(self, width: float, height: float, text_width) -> list[tuple[str, QRectF]]:
+        """Where the wipe's two sides are named in the picture: "live" just left of the line,
+        "reference" just right of it, at the bottom (a refusal's banner has the top); a side narrower than its word is not named
+        (at the slider's ends one side fills the view). text_width(text) -> pixels."""
+        if self.pinned is None or self.difference.isChecked():
+            return []
+        x = round(self.split.value() / _SPLIT_STEPS * self.pinned.shape[1]) * width / self.pinned.shape[1]
+        out = []
+        for text, left in (("live", True), ("reference", False)):
+            w = text_width(text) + 2 * _LABEL_PAD
+            top = height - 24
+            rect = QRectF(x - 4 - w, top, w, 18) if left else QRectF(x + 4, top, w, 18)
+            if rect.left() >= 0 and rect.right() <= width:
+                out.append((text, rect))
+        return out
+
+    def paint_wipe_labels(self, painter, viewport) -> None:
+        """The wipe's sides named over the picture (the slider's end labels say which end
+        shows which, but not which half of the picture is which)."""
+        metrics = painter.fontMetrics()
+        for text, rect in self.wipe_labels(viewport.width(), viewport.height(), metrics.horizontalAdvance):
+            painter.fillRect(rect, QColor(0, 0, 0, 150))
+            painter.setPen(QColor(235, 235, 235))
+            painter.drawText(rect, Qt.AlignCenter, text)
 
     def paint_marker(self, painter, viewport) -> None:
         """While comparing, the light marker as a painted overlay (a ring at the light, a
