@@ -310,6 +310,23 @@ def test_missing_qt_libraries_are_named_with_their_packages_and_one_apt_get_line
     assert "xvfb-run" not in str(e.value) and "apt-get install libxcb-icccm4 libxcb-cursor0" in str(e.value)
 
 
+def test_the_error_line_keeps_every_missing_library_and_the_whole_apt_get_command(monkeypatch):
+    """Six missing libraries (what a fresh Debian lacked): the one printed line names every
+    one and ends with the whole command (the 200-character guard cut both out of it)."""
+    from shadelab.errors import error_line
+    six = ["libxcb-cursor.so.0", "libxcb-icccm.so.4", "libxcb-image.so.0", "libxcb-keysyms.so.1",
+           "libxcb-render-util.so.0", "libxkbcommon-x11.so.0"]
+    monkeypatch.setattr(display, "missing_xcb_libraries", lambda: six)
+    line = error_line("shadelab: error: ", str(display._missing_message(six[0])))
+    assert "\n" not in line and "…" not in line
+    assert all(name in line for name in six)
+    assert line.endswith("sudo apt-get install libxcb-cursor0 libxcb-icccm4 libxcb-image0 libxcb-keysyms1 "
+                         "libxcb-render-util0 libxkbcommon-x11-0")
+    assert "xvfb-run" not in line and "shadelab render" in line
+    # any other long line is still cut to its limit
+    assert "…" in error_line("shadelab: error: ", "x" * 400)
+
+
 def test_ldd_lists_every_missing_library_of_the_plugin(monkeypatch, tmp_path):
     import PySide6
 

@@ -9,6 +9,7 @@ __all__ = ["SceneError", "quote", "one_line", "shorten", "error_line", "QUOTE_LI
 QUOTE_LIMIT = 80  # characters of a value an error line shows; a 1M-element list is not echoed whole
 LINE_LIMIT = 200  # characters of a whole error line, whatever it quotes (several values, a long path)
 CHOICES_LINE_LIMIT = 320  # a line ending in the list of a key's choices: the list is what is allowed
+COMMAND_LINE_LIMIT = 480  # a line ending in the apt-get command that installs what is missing
 
 
 class SceneError(ValueError):
@@ -61,5 +62,9 @@ def error_line(prefix: str, message: str) -> str:
     # What is allowed is never cut: a list of choices at the end (fifteen body kinds) may
     # take the line to CHOICES_LINE_LIMIT.
     if len(line) <= CHOICES_LINE_LIMIT and re.search(r'one of (?:"[^"\n]*"(?:, )?)+$', line):
+        return line
+    # Nor the command that fixes it: a closing apt-get line (the viewer's missing Qt
+    # libraries, up to seven packages) is the point of the line.
+    if len(line) <= COMMAND_LINE_LIMIT and re.search(r"apt-get install [\w.+-]+(?: [\w.+-]+)*$", line):
         return line
     return shorten(line, LINE_LIMIT)

@@ -10,8 +10,6 @@ from .display import MissingLibraries, display_problem
 __all__ = ["run_viewer", "has_display", "prepare_process", "quiet_qt_messages"]
 
 _ALTERNATIVE = "render headless with 'shadelab render [SCENE] -o out.png', or run the viewer under xvfb-run"
-# Missing libraries: xvfb-run gives a display, not the libraries, so it is not suggested.
-_HEADLESS = "meanwhile, 'shadelab render [SCENE] -o out.png' renders without a window"
 
 
 def has_display() -> bool:
@@ -53,7 +51,9 @@ def run_viewer(scene, scene_path: str | None = None, screenshot: str | None = No
     prepare_process()  # in case the caller did not (the command line does, before the scene is loaded)
     problem = display_problem()
     if problem:
-        raise SceneError(f"{problem}; {_HEADLESS if isinstance(problem, MissingLibraries) else _ALTERNATIVE}")
+        # Missing libraries: the message ends with the one apt-get command (and says what
+        # works meanwhile); xvfb-run gives a display, not the libraries, so it is not suggested.
+        raise SceneError(problem if isinstance(problem, MissingLibraries) else f"{problem}; {_ALTERNATIVE}")
     from PySide6.QtWidgets import QApplication
 
     from .window import MainWindow

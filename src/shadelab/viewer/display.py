@@ -81,13 +81,16 @@ def missing_xcb_libraries() -> list[str]:
 
 
 def _missing_message(first: str) -> MissingLibraries:
-    """One line: which libraries are missing, their packages, and the one command."""
+    """One line: which libraries are missing, what works without them, and last the one
+    command with their packages (errors.error_line never cuts a line's closing apt-get
+    command: it cut the package names out of the middle of this one)."""
     libraries = missing_xcb_libraries() or [first]
     packages = debian_packages(libraries)
+    many = len(libraries) > 1
     return MissingLibraries(
-        f"Qt's window system plugin (xcb) cannot be loaded: the system {'libraries' if len(libraries) > 1 else 'library'} "
-        f"{', '.join(libraries)} {'are' if len(libraries) > 1 else 'is'} missing; on Debian or Ubuntu install "
-        f"{'them' if len(libraries) > 1 else 'it'} with: sudo apt-get install {' '.join(packages)}")
+        f"Qt's window system plugin (xcb) cannot be loaded: the system {'libraries' if many else 'library'} "
+        f"{', '.join(libraries)} {'are' if many else 'is'} missing ('shadelab render [SCENE] -o out.png' needs "
+        f"none); on Debian or Ubuntu install {'them' if many else 'it'} with: sudo apt-get install {' '.join(packages)}")
 
 
 def _x_display_opens(display: str) -> bool | None:
