@@ -450,7 +450,25 @@ def test_at_the_default_size_every_number_in_the_panel_is_shown_whole(qtbot):
             need = edit.fontMetrics().horizontalAdvance(edit.text())
             if box.isVisible() and edit.width() < need + 2:
                 cut.append((edit.text(), edit.width(), need))
+        # the colour values on their buttons and the combo boxes' choices, and a refusal's
+        # reason (it wraps: every line of it within the panel)
+        from PySide6.QtWidgets import QComboBox, QPushButton
+        for button in w.panel.findChildren(QPushButton):
+            if button.isVisible() and button.width() < button.fontMetrics().horizontalAdvance(button.text()) + 8:
+                cut.append((button.text(), button.width()))
+        for combo in w.panel.findChildren(QComboBox):
+            need = combo.fontMetrics().horizontalAdvance(combo.currentText()) + 24  # the arrow's room
+            if combo.isVisible() and combo.width() < need:
+                cut.append((combo.currentText(), combo.width(), need))
         assert cut == []
+        w.apply({"body.a": -1.0}, from_panel=True)
+        error = w.panel.editors["body.a"].error
+        qtbot.waitUntil(error.isVisible, timeout=5000)
+        assert error.wordWrap() and "must be" in error.text()
+        # once laid out: within the panel, every line of it shown
+        right = lambda: error.mapTo(w.panel.viewport(), error.rect().topRight()).x()
+        qtbot.waitUntil(lambda: right() <= w.panel.viewport().width()
+                        and error.height() >= error.heightForWidth(error.width()) - 1, timeout=5000)
 
 
 def test_1e400_reaches_the_scene_and_is_refused_with_its_reason(window, qtbot):
