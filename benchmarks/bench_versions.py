@@ -34,12 +34,13 @@ for line in sys.stdin:
         "render.shading": "phong", "material.model": job["model"], "render.cull": True,
         "camera.projection": "perspective", "camera.distance": 5.0, "render.mode": "shaded",
         "render.ssaa": 1, "render.srgb": False})
+    clock = time.process_time if job["clock"] == "cpu" else time.perf_counter
     times = []
     for k in range(job["warm"] + job["frames"]):
         scene = base.updated({"object.rotation": rotation(k)})
-        start = time.perf_counter()
+        start = clock()
         r.render(scene)
-        times.append(1000.0 * (time.perf_counter() - start))
+        times.append(1000.0 * (clock() - start))
     print(json.dumps(times[job["warm"]:]), flush=True)
 """
 
@@ -56,10 +57,10 @@ class Worker:
         self.proc = subprocess.Popen([sys.executable, "-c", WORKER], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      text=True, env=env)
 
-    def block(self, row, frames: int, warm: int) -> list[float]:
+    def block(self, row, frames: int, warm: int, clock: str) -> list[float]:
         w, h, segments, model = row
         self.proc.stdin.write(json.dumps({"w": w, "h": h, "segments": segments, "model": model,
-                                          "frames": frames, "warm": warm}) + "\n")
+                                          "frames": frames, "warm": warm, "clock": clock}) + "\n")
         self.proc.stdin.flush()
         return json.loads(self.proc.stdout.readline())
 
@@ -71,21 +72,28 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=15)
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--segments", type=int, action="append", help="only the rows with these segments")
+    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                        help="wall: each frame's wall-clock time (the default; on an idle machine); cpu: the "
+                        "worker process's CPU time per frame, all threads together, which other processes on a "
+                        "busy machine disturb far less (best with NUMBA_NUM_THREADS=1 OMP_WAIT_POLICY=PASSIVE, so "
+                        "that no thread spins while it waits)")
     parser.add_argument("--json", help="write the figures here")
     args = parser.parse_args()
     workers = {"old": Worker(args.old_src), "new": Worker(args.new_src)}
     load = os.getloadavg()[0]
-    print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, load {load:.2f} at start")
+    threads = os.environ.get("NUMBA_NUM_THREADS", "numba's default")
+    print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, load {load:.2f} at start; "
+          f"{args.clock} clock, NUMBA_NUM_THREADS={threads}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', 'unset')}")
     print("| frame | segments | model | old ms | new ms | new / old (per round) |")
     print("|---|---|---|---|---|---|")
     results = []
     for row in [r for r in ROWS if not args.segments or r[2] in args.segments]:
         for worker in workers.values():  # compile (first row) and settle the caches
-            worker.block(row, 3, 2)
+            worker.block(row, 3, 2, args.clock)
         medians = {"old": [], "new": []}
         for _ in range(args.rounds):
             for name, worker in workers.items():
-                medians[name].append(statistics.median(worker.block(row, args.frames, 2)))
+                medians[name].append(statistics.median(worker.block(row, args.frames, 2, args.clock)))
         old, new = min(medians["old"]), min(medians["new"])
         per_round = [n / o for n, o in zip(medians["new"], medians["old"])]
         print(f"| {row[0]}×{row[1]} | {row[2]} | {row[3]} | {old:.2f} ({old:.2f}–{max(medians['old']):.2f}) | "
@@ -94,7 +102,8 @@ def main() -> None:
         results.append({"row": row, "old_medians": medians["old"], "new_medians": medians["new"]})
     print(f"load {os.getloadavg()[0]:.2f} at the end")
     if args.json:
-        Path(args.json).write_text(json.dumps({"load_start": load, "rows": results}, indent=1))
+        Path(args.json).write_text(json.dumps({"load_start": load, "load_end": os.getloadavg()[0], "clock": args.clock,
+                                               "rows": results}, indent=1))
     for worker in workers.values():
         worker.proc.stdin.close()
         worker.proc.wait()

@@ -34,8 +34,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
+from ..jit.specialise import call_fast
 from .setup import IW0, ORIG, ROW_HI, ROW_LO, SUB, WREF, X0, X1, X2, Y0, Y1, Y2
 
 __all__ = ["PlaneKeys", "plane_keys", "AttributePlanes", "attribute_planes", "original_of", "Gathered", "gathered",
@@ -242,37 +243,86 @@ def _fit_setup_triangle(t, setup, surface, frame, planes, r):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def attribute_planes(setup, surface, keys, p_clip, frame, width, height):
-    """The AttributePlanes of the set-up triangles (of a width x height sample grid),
-    their points in the SingleFrame ``frame``; ``keys`` the mesh's PlaneKeys."""
-    tri_i = setup.tri_i
-    n = tri_i.shape[0]
-    row_of = np.full(2 * keys.representative.shape[0], -1, np.int64)  # per key and side; -2: ill-conditioned
-    row = np.empty(n, np.int32)
-    planes = np.empty((n, PLANE_COLS))  # at most one row per set-up triangle
+def _assign_rows(tri_i, keys, row, first):
+    """Pass 1 of attribute_planes: each set-up triangle's row, one per key and side in the
+    order of their first triangles (``first[r]``, the triangle row r is solved from);
+    -1 for empty slots. Returns how many rows."""
+    row_of = np.full(2 * keys.representative.shape[0], -1, np.int64)  # per key and side
     count = 0
-    for t in range(n):
+    for t in range(tri_i.shape[0]):
         if tri_i[t, ROW_LO] > tri_i[t, ROW_HI]:
             row[t] = -1
             continue
         orig, side = original_of(tri_i, t)
-        key = keys.key[orig]
-        slot = 2 * key + side
-        sign = -1.0 if side == 1 else 1.0
+        slot = 2 * keys.key[orig] + side
         r = row_of[slot]
         if r == -1:
-            if _solve_key(keys.representative[key], sign, surface, p_clip, frame, width, height, planes, count):
-                r = count
-            row_of[slot] = r if r >= 0 else -2
-        if r < 0:  # the key's planes are ill-conditioned: this triangle's own
-            _fit_setup_triangle(t, setup, surface, frame, planes, count)
             r = count
-        if r == count:
-            polygon = surface.triangle_polygon[orig]
-            for c in range(3):
-                planes[r, FACE + c] = sign * surface.face_n_world[polygon, c]
+            row_of[slot] = r
+            first[r] = t
             count += 1
         row[t] = r
+    return count
+
+
+@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
+def _solve_rows(setup, surface, keys, p_clip, frame, width, height, first, count, planes, solved):
+    """Pass 2 of attribute_planes, in parallel: row r's planes from its key's triangle, or
+    (where those are ill-conditioned, ``solved[r]`` False) from its first set-up triangle
+    alone; then the polygon's face normal."""
+    tri_i = setup.tri_i
+    for u in prange(count):
+        r = np.int64(u)
+        t = first[r]
+        orig, side = original_of(tri_i, t)
+        sign = -1.0 if side == 1 else 1.0
+        solved[r] = _solve_key(keys.representative[keys.key[orig]], sign, surface, p_clip, frame, width, height,
+                               planes, r)
+        if not solved[r]:
+            _fit_setup_triangle(t, setup, surface, frame, planes, r)
+        polygon = surface.triangle_polygon[orig]
+        for c in range(3):
+            planes[r, FACE + c] = sign * surface.face_n_world[polygon, c]
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _own_rows(setup, surface, frame, row, first, count, planes, solved):
+    """Pass 3 of attribute_planes: the other set-up triangles of a key whose planes are
+    ill-conditioned (a polygon seen edge-on: rare) each get a row of their own, fitted to
+    them alone. Returns how many rows in all."""
+    tri_i = setup.tri_i
+    for t in range(tri_i.shape[0]):
+        r = row[t]
+        if r < 0 or solved[r] or first[r] == t:
+            continue
+        _fit_setup_triangle(t, setup, surface, frame, planes, count)
+        orig, side = original_of(tri_i, t)
+        sign = -1.0 if side == 1 else 1.0
+        polygon = surface.triangle_polygon[orig]
+        for c in range(3):
+            planes[count, FACE + c] = sign * surface.face_n_world[polygon, c]
+        row[t] = count
+        count += 1
+    return count
+
+
+def attribute_planes(setup, surface, keys, p_clip, frame, width, height) -> AttributePlanes:
+    """The AttributePlanes of the set-up triangles (of a width x height sample grid),
+    their points in the SingleFrame ``frame``; ``keys`` the mesh's PlaneKeys.
+
+    In three passes, so that the solves run in parallel: a curved body has a key per
+    triangle (tens of thousands), and solving them one after another took 4 ms of a
+    62,000-triangle frame on one core. Each row is solved from the same triangle and
+    inputs as in one sequential pass, so the planes do not depend on the threads."""
+    n = setup.tri_i.shape[0]
+    row, first = np.empty(n, np.int32), np.empty(n, np.int64)
+    planes = np.empty((n, PLANE_COLS))  # at most one row per set-up triangle
+    solved = np.empty(n, np.bool_)
+    count = call_fast(_assign_rows, setup.tri_i, keys, row, first)
+    if count:
+        call_fast(_solve_rows, setup, surface, keys, p_clip, frame, width, height, first, count, planes, solved)
+        if not solved[:count].all():
+            count = call_fast(_own_rows, setup, surface, frame, row, first, count, planes, solved)
     return AttributePlanes(row, planes[:count])
 
 

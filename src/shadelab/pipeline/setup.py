@@ -144,6 +144,15 @@ def _emit(out_i, out_f, slot, v, r0, r1, r2, width, height, cull, orig, wref):
     x0, y0, z0, w0 = _project(v, r0, width, height)
     x1, y1, z1, w1 = _project(v, r1, width, height)
     x2, y2, z2, w2 = _project(v, r2, width, height)
+    return _emit_window(out_i, out_f, slot, x0, y0, z0, w0, x1, y1, z1, w1, x2, y2, z2, w2, width, height, cull,
+                        orig, wref)
+
+
+@njit(cache=True, error_model="numpy")
+def _emit_window(out_i, out_f, slot, x0, y0, z0, w0, x1, y1, z1, w1, x2, y2, z2, w2, width, height, cull, orig,
+                 wref):
+    """Write one set-up triangle from its projected vertices (_project's values); False
+    if it is dropped (degenerate, culled or off screen)."""
     area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
     if area == 0:
         return False
@@ -172,17 +181,24 @@ def _emit(out_i, out_f, slot, v, r0, r1, r2, width, height, cull, orig, wref):
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def _classify(p_clip, tris):
-    """Per triangle: 0 dropped (wholly outside a plane), 1 fast path, 2 needs clipping.
-    Parallel: sequential, it cost 0.2 ms a frame more at 16,000 triangles, against 0.3 s
-    more of the first compile."""
+def _classify(p_clip, tris, width, height, codes, win_i, win_f):
+    """Per vertex: its outcode into ``codes``, and where that is 0 (inside every plane)
+    its projection (_project) into win_i (x, y fixed point) and win_f (depth, 1/w), once
+    for the six or so triangles that share it. Then per triangle: 0 dropped (wholly
+    outside a plane), 1 fast path, 2 needs clipping. Parallel: sequential, it cost 0.2 ms
+    a frame more at 16,000 triangles, against 0.3 s more of the first compile."""
+    for u in prange(p_clip.shape[0]):
+        v = np.int64(u)
+        code = _outcode(p_clip[v, 0], p_clip[v, 1], p_clip[v, 2], p_clip[v, 3])
+        codes[v] = code
+        if code == 0:
+            x, y, z, inv_w = _project(p_clip, v, width, height)
+            win_i[v, 0], win_i[v, 1] = x, y
+            win_f[v, 0], win_f[v, 1] = z, inv_w
     n = tris.shape[0]
     kind = np.empty(n, np.int8)
     for t in prange(n):
-        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
-        ca = _outcode(p_clip[a, 0], p_clip[a, 1], p_clip[a, 2], p_clip[a, 3])
-        cb = _outcode(p_clip[b, 0], p_clip[b, 1], p_clip[b, 2], p_clip[b, 3])
-        cc = _outcode(p_clip[c, 0], p_clip[c, 1], p_clip[c, 2], p_clip[c, 3])
+        ca, cb, cc = codes[tris[t, 0]], codes[tris[t, 1]], codes[tris[t, 2]]
         if ca & cb & cc:
             kind[t] = 0
         elif ca | cb | cc:
@@ -193,8 +209,9 @@ def _classify(p_clip, tris):
 
 
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def _assemble(p_clip, tris, kind, slot_of, clip_of, width, height, cull, out):
+def _assemble(p_clip, tris, kind, slot_of, clip_of, window, width, height, cull, out):
     out_i, out_f, weights = out.tri_i, out.tri_f, out.weights
+    codes, win_i, win_f = window
     n = tris.shape[0]
     # Typed int64, not literals: a literal argument compiles a callee once more for its value.
     n_in, identity, first = np.int64(3), np.int64(-1), np.int64(0)
@@ -204,8 +221,10 @@ def _assemble(p_clip, tris, kind, slot_of, clip_of, width, height, cull, out):
             continue
         slot = slot_of[t]
         a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
-        if kind[t] == 1:  # the fast path: straight from the vertex stage, nothing allocated
-            if not _emit(out_i, out_f, slot, p_clip, a, b, c, width, height, cull, t, identity):
+        if kind[t] == 1:  # the fast path: the vertices projected by _classify, nothing allocated
+            if not _emit_window(out_i, out_f, slot, win_i[a, 0], win_i[a, 1], win_f[a, 0], win_f[a, 1],
+                                win_i[b, 0], win_i[b, 1], win_f[b, 0], win_f[b, 1],
+                                win_i[c, 0], win_i[c, 1], win_f[c, 0], win_f[c, 1], width, height, cull, t, identity):
                 out_i[slot, ROW_LO], out_i[slot, ROW_HI] = 1, 0
             elif out_i[slot, ORIG] >= 0:
                 out_i[slot, WREF] = -2  # front faces were stored with vertices 1 and 2 swapped
@@ -216,9 +235,7 @@ def _assemble(p_clip, tris, kind, slot_of, clip_of, width, height, cull, out):
                 v[k, j] = p_clip[tris[t, k], j]
             for j in range(3):
                 v[k, 4 + j] = 1.0 if j == k else 0.0
-        planes = (_outcode(p_clip[a, 0], p_clip[a, 1], p_clip[a, 2], p_clip[a, 3])
-                  | _outcode(p_clip[b, 0], p_clip[b, 1], p_clip[b, 2], p_clip[b, 3])
-                  | _outcode(p_clip[c, 0], p_clip[c, 1], p_clip[c, 2], p_clip[c, 3]))
+        planes = np.int64(codes[a]) | np.int64(codes[b]) | np.int64(codes[c])
         count = _clip_polygon(v, n_in, planes, np.empty((16, 7)))
         for k in range(_MAX_OUT):  # a fan over the clipped polygon
             s = slot + k
@@ -259,12 +276,14 @@ def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: in
     """Clip, project, cull and set up triangles.
 
     p_clip: (N, 4) float64 clip coordinates; tris: (T, 3) int64. Returns Triangles."""
-    kind = call_fast(_classify, p_clip, tris)
+    n = len(p_clip)
+    window = (np.empty(n, np.int8), np.empty((n, 2), np.int64), np.empty((n, 2)))
+    kind = call_fast(_classify, p_clip, tris, width, height, *window)
     slot_of, clip_of, total, clipped = call_fast(_slots, kind)
     out = Triangles(np.empty((total, TRI_I_COLS), np.int32), np.empty((total, TRI_F_COLS)),
                     np.empty((clipped * _MAX_OUT, 3, 3)))
     if total:
-        call_fast(_assemble, p_clip, tris, kind, slot_of, clip_of, width, height, cull, out)
+        call_fast(_assemble, p_clip, tris, kind, slot_of, clip_of, window, width, height, cull, out)
     return out
 
 

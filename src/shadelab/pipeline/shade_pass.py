@@ -28,6 +28,7 @@ from .framebuffer import clamp01, fill_row, flat_rows, put_rgb, to_8bit
 from .raster import screen_barycentrics
 from .setup import IW0, IW1, IW2, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
+from .vertex_stage import max_offset_squared
 from .work_queue import new_queue, take
 
 __all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics", "sample_weights",
@@ -61,9 +62,10 @@ class SingleFrame(NamedTuple):
 def single_frame(shader, p_world: np.ndarray) -> SingleFrame:
     """The float32 pass's frame for ``shader`` (shading/shader.py) and the render
     vertices p_world (N, 3): the origin at the shader's eye, the farthest vertex at 1."""
-    origin = shader.eye
-    offsets = p_world - origin  # squares within 4e120: a normal double (scene.LENGTH_MAX)
-    reach = math.sqrt(float(np.einsum("ij,ij->i", offsets, offsets).max())) if len(p_world) else 0.0
+    origin = np.asarray(shader.eye, np.float64)
+    # Squares within 4e120: a normal double (scene.LENGTH_MAX). One numba loop, not numpy's
+    # offsets and einsum over every vertex (0.6 ms a frame at 31,000 vertices).
+    reach = math.sqrt(call_fast(max_offset_squared, p_world, origin))
     scale = 1.0 / reach if reach > 0.0 else 1.0
     return SingleFrame(origin, scale, shader.single_params(origin, scale))
 
@@ -76,7 +78,7 @@ def per_pixel_inputs(frame, drawn, surface) -> tuple[SingleFrame, AttributePlane
     space = single_frame(frame.shader, surface.p_world)
     keys = frame.mesh.plane_keys(frame.settings.weighted_side_normals)
     width, height = frame.samples
-    return space, call_fast(attribute_planes, drawn.setup, surface, keys, drawn.p_clip, space, width, height)
+    return space, attribute_planes(drawn.setup, surface, keys, drawn.p_clip, space, width, height)
 
 
 # The per-pixel helpers take arrays, not bundles, and are inlined: a call per pixel with
@@ -176,7 +178,7 @@ def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks
     Shader.lit_entry, shading/shader.py: a C entry point, so this pass is compiled once
     for every shader).
 
-    In ``chunks`` chunks of rows spread over the frame, which the threads take from a
+    In ``chunks`` chunks of adjacent rows, which the threads take from a
     queue (work_queue.py); row by row, up to attribute_planes.GATHER samples at a time: the
     interpolated normals and positions of the covered samples are gathered into arrays
     from the attribute planes ``planes``, then the row kernel runs over them (vectorised),
@@ -204,7 +206,11 @@ def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks
         lit = np.empty(normals.shape, np.float32)
         codes = np.empty(normals.shape, np.uint8)
         while chunk < chunks:
-            for y in range(chunk, height, chunks):  # a chunk's rows spread over the frame
+            # A chunk is a block of adjacent rows, which the queue deals dynamically: on a
+            # curved body's small triangles each attribute-plane row serves two or three
+            # sample rows, which then find it in the cache (rows spread over the frame,
+            # one chunk's 32 rows apart, read each plane row from memory each time).
+            for y in range(chunk * height // chunks, (chunk + 1) * height // chunks):
                 # The whole row to the background in one vector copy, then the covered
                 # samples over it: per sample, the background cost the gather's listing
                 # loop a store and a branch across the whole row (at 1920 x 1080 and 512

@@ -3,6 +3,7 @@
 (polygon normals, centroids, edges)."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -11,7 +12,7 @@ from numba import njit, prange
 from ..jit.specialise import call_fast
 from .attribute_planes import PlaneKeys, plane_keys
 
-__all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "vertex_stage"]
+__all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "vertex_stage", "max_offset_squared"]
 
 
 # Parallel: at 4096 segments (16,000 vertices) the sequential loop cost 0.07 ms a frame more,
@@ -52,11 +53,39 @@ def transform_points(m: np.ndarray, p: np.ndarray) -> np.ndarray:
     return p @ m[:3, :3].T + m[:3, 3]
 
 
+@njit(cache=True, error_model="numpy", nogil=True)
+def _transform_directions(m, d, out):
+    for i in range(d.shape[0]):
+        x, y, z = d[i, 0], d[i, 1], d[i, 2]
+        ax = m[0, 0] * x + m[0, 1] * y + m[0, 2] * z
+        ay = m[1, 0] * x + m[1, 1] * y + m[1, 2] * z
+        az = m[2, 0] * x + m[2, 1] * y + m[2, 2] * z
+        length = math.sqrt(ax * ax + ay * ay + az * az)
+        out[i, 0], out[i, 1], out[i, 2] = ax / length, ay / length, az / length
+
+
 def transform_directions(m: np.ndarray, d: np.ndarray) -> np.ndarray:
     """(n, 3) unit directions through m's linear part (a rotation times a uniform scale,
-    so the inverse transpose is the matrix itself up to scale), renormalised."""
-    out = d @ m[:3, :3].T
-    return out / np.linalg.norm(out, axis=1, keepdims=True)
+    so the inverse transpose is the matrix itself up to scale), renormalised.
+
+    One numba loop: a curved body has a polygon per triangle, and numpy's product, norm
+    and division over its 62,000 face normals (an ellipsoid at tolerance 1e-4) took 2 ms a
+    frame on an idle core, and 10-40 ms on a busy machine, where OpenBLAS's threads for
+    the product wait for a core."""
+    out = np.empty((len(d), 3))
+    call_fast(_transform_directions, np.ascontiguousarray(m, np.float64), np.ascontiguousarray(d, np.float64), out)
+    return out
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def max_offset_squared(points, origin):
+    """The largest squared distance of the (n, 3) points from ``origin`` (0 for none)."""
+    best = 0.0
+    ox, oy, oz = origin[0], origin[1], origin[2]
+    for i in range(points.shape[0]):
+        dx, dy, dz = points[i, 0] - ox, points[i, 1] - oy, points[i, 2] - oz
+        best = max(best, dx * dx + dy * dy + dz * dz)
+    return best
 
 
 def to_clip(clip_from_world: np.ndarray, p_world: np.ndarray) -> np.ndarray:
