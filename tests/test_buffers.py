@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from shadelab import Scene
-from shadelab.pipeline.buffers import BUFFER_KEYS, encode_colour
+from shadelab.pipeline.buffers import BUFFER_KEYS, DEPTH_OFF_BODY, encode_colour
 from shadelab.probe import probe_record
 
 MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
@@ -164,7 +164,7 @@ def test_position_on_the_pixel_ray_and_the_triangle_plane(rendered, model, inter
         # depth: distance from the eye's plane (the camera looks down -z from z = distance)
         eye_z = frame.camera.eye_world[2]
         assert abs(b["depth"][y, x] - (eye_z - p[2])) < 1e-5 * eye_z
-    assert np.all(np.isinf(b["depth"][~b["mask"]])) and np.all(b["triangle"][~b["mask"]] == -1)
+    assert np.all(b["depth"][~b["mask"]] == DEPTH_OFF_BODY) and np.all(b["triangle"][~b["mask"]] == -1)
 
 
 def _independent_terms(b, material, sel):
@@ -296,15 +296,21 @@ def test_buffers_at_ssaa_are_one_sample_per_pixel(renderer):
     assert all(np.array_equal(b[k], one[k], equal_nan=True) for k in BUFFER_KEYS)
 
 
-def test_buffers_are_finite_but_depth_and_missing_terms(renderer):
+def test_buffers_are_finite_but_missing_terms(renderer):
     b = renderer.render_buffers(scene_of("phong", "phong"))
+    assert b["mask"].any() and not b["mask"].all()  # body and background both in the frame
     for key in BUFFER_KEYS:
         if key in ("D", "F", "G"):
             assert np.isnan(b[key]).all()
-        elif key == "depth":
-            assert np.isfinite(b[key][b["mask"]]).all() and np.isposinf(b[key][~b["mask"]]).all()
         else:
             assert np.isfinite(b[key]).all(), key
+    # depth off the body is its finite sentinel, which no pixel of the body can hold: the
+    # body is beyond the near plane, so its depths exceed 0 (the sentinel) and the mask
+    # and the sentinel say the same.
+    assert DEPTH_OFF_BODY == 0.0
+    assert np.array_equal(b["depth"] != DEPTH_OFF_BODY, b["mask"])
+    near = renderer.frame.camera.near
+    assert b["depth"][b["mask"]].min() >= near * (1 - 1e-6)
     assert b["mask"].dtype == bool and b["triangle"].dtype == np.int32 and b["position"].dtype == np.float32
     np.testing.assert_allclose(np.linalg.norm(b["normal"][b["mask"]], axis=1), 1.0, atol=1e-6)
 

@@ -4,7 +4,7 @@ import json
 import numpy as np
 from PIL import Image
 
-from shadelab.pipeline.buffers import BUFFER_KEYS
+from shadelab.pipeline.buffers import BUFFER_KEYS, DEPTH_OFF_BODY
 from test_cli import assert_user_error, run
 
 SMALL = ["--set", "render.width=80", "--set", "render.height=60", "--set", "tessellation.segments=20",
@@ -23,6 +23,11 @@ def test_npz_holds_the_buffers_and_the_png_is_their_encoded_colour(tmp_path):
     assert b["triangle"].dtype == np.int32 and b["polygon"].dtype == np.int32
     assert all(b[k].dtype == np.float32 for k in BUFFER_KEYS[3:])
     assert b["colour"].shape == (60, 80, 3) and b["n_dot_l"].shape == (60, 80)
+    # Finite in the file too (the default model has D, F and G): off the body depth is the
+    # documented sentinel, and the body and the background are both in this frame.
+    assert b["mask"].any() and not b["mask"].all()
+    assert all(np.isfinite(b[k]).all() for k in BUFFER_KEYS[3:])
+    assert (b["depth"][~b["mask"]] == DEPTH_OFF_BODY).all() and (b["depth"][b["mask"]] > 0).all()
     png = np.asarray(Image.open(tmp_path / "f.png").convert("RGB"))
     # linear output, no tone map: clamp, then x * 255 rounded to nearest
     encoded = (np.clip(b["colour"].astype(np.float64), 0, 1) * 255 + 0.5).astype(np.uint8)

@@ -21,38 +21,24 @@ class Quaternion:
 
     @classmethod
     def from_axis_angle(cls, axis, degrees: float) -> "Quaternion":
-        # Plain floats, not numpy: three of these make every frame's orientation, and
-        # np.asarray with np.linalg.norm took 10-30 us of the frame's set-up each.
-        x, y, z = float(axis[0]), float(axis[1]), float(axis[2])
-        n = math.sqrt(x * x + y * y + z * z)
-        if n == 0.0 or not math.isfinite(degrees):
-            return cls()
-        half = math.radians(degrees) / 2.0
-        s = math.sin(half) / n
-        return cls(math.cos(half), x * s, y * s, z * s).normalized()
+        return cls(*_axis_angle(axis, degrees))
 
     @classmethod
     def from_euler_xyz(cls, angles) -> "Quaternion":
         x, y, z = angles
-        qx = cls.from_axis_angle((1, 0, 0), x)
-        qy = cls.from_axis_angle((0, 1, 0), y)
-        qz = cls.from_axis_angle((0, 0, 1), z)
-        return qz * qy * qx
+        # In plain tuples (the same operations as the methods'): seven frozen Quaternions
+        # cost 40-50 us of every frame's set-up.
+        qx = _axis_angle((1, 0, 0), x)
+        qy = _axis_angle((0, 1, 0), y)
+        qz = _axis_angle((0, 0, 1), z)
+        return cls(*_product(_product(qz, qy), qx))
 
     def __mul__(self, o: "Quaternion") -> "Quaternion":
         """Hamilton product: (self * o) rotates by o first, then by self."""
-        return Quaternion(
-            self.w * o.w - self.x * o.x - self.y * o.y - self.z * o.z,
-            self.w * o.x + self.x * o.w + self.y * o.z - self.z * o.y,
-            self.w * o.y - self.x * o.z + self.y * o.w + self.z * o.x,
-            self.w * o.z + self.x * o.y - self.y * o.x + self.z * o.w,
-        ).normalized()
+        return Quaternion(*_product((self.w, self.x, self.y, self.z), (o.w, o.x, o.y, o.z)))
 
     def normalized(self) -> "Quaternion":
-        n = math.sqrt(self.w ** 2 + self.x ** 2 + self.y ** 2 + self.z ** 2)
-        if n == 0.0 or not math.isfinite(n):
-            return Quaternion()
-        return Quaternion(self.w / n, self.x / n, self.y / n, self.z / n)
+        return Quaternion(*_normalized(self.w, self.x, self.y, self.z))
 
     def matrix3(self) -> np.ndarray:
         w, x, y, z = self.w, self.x, self.y, self.z
@@ -81,3 +67,32 @@ class Quaternion:
             x = math.degrees(math.atan2(r[2, 1], r[2, 2]))
             z = math.degrees(math.atan2(r[1, 0], r[0, 0]))
         return x, y, z
+
+
+def _normalized(w: float, x: float, y: float, z: float) -> tuple[float, float, float, float]:
+    n = math.sqrt(w ** 2 + x ** 2 + y ** 2 + z ** 2)
+    if n == 0.0 or not math.isfinite(n):
+        return 1.0, 0.0, 0.0, 0.0
+    return w / n, x / n, y / n, z / n
+
+
+def _axis_angle(axis, degrees: float) -> tuple[float, float, float, float]:
+    # Plain floats, not numpy: three of these make every frame's orientation, and
+    # np.asarray with np.linalg.norm took 10-30 us of the frame's set-up each.
+    x, y, z = float(axis[0]), float(axis[1]), float(axis[2])
+    n = math.sqrt(x * x + y * y + z * z)
+    if n == 0.0 or not math.isfinite(degrees):
+        return 1.0, 0.0, 0.0, 0.0
+    half = math.radians(degrees) / 2.0
+    s = math.sin(half) / n
+    return _normalized(math.cos(half), x * s, y * s, z * s)
+
+
+def _product(a, b) -> tuple[float, float, float, float]:
+    """The Hamilton product a * b, normalised."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return _normalized(aw * bw - ax * bx - ay * by - az * bz,
+                       aw * bx + ax * bw + ay * bz - az * by,
+                       aw * by - ax * bz + ay * bw + az * bx,
+                       aw * bz + ax * by - ay * bx + az * bw)

@@ -77,6 +77,9 @@ _LENGTH_MIN = np.float32(1e-18)
 # reaches this, and a clamp to it keeps any value an ill-conditioned run made finite.
 _POINT_MAX = np.float32(4.0)
 _START_MAX = 1e30  # a run's starts and steps, so that start + step * GATHER stays finite
+# Rows from which attribute_planes solves them in parallel: below, starting the threads
+# costs more than the solves (about 0.15 us a row).
+PARALLEL_ROWS = 2048
 
 
 class PlaneKeys(NamedTuple):
@@ -265,24 +268,35 @@ def _assign_rows(tri_i, keys, row, first):
     return count
 
 
+@njit(cache=True, error_model="numpy", nogil=True)
+def _solve_row(r, setup, surface, keys, p_clip, frame, width, height, first, planes, solved):
+    """Row r's planes from its key's triangle, or (where those are ill-conditioned,
+    ``solved[r]`` False) from its first set-up triangle alone; then the polygon's face
+    normal."""
+    t = first[r]
+    orig, side = original_of(setup.tri_i, t)
+    sign = -1.0 if side == 1 else 1.0
+    solved[r] = _solve_key(keys.representative[keys.key[orig]], sign, surface, p_clip, frame, width, height,
+                           planes, r)
+    if not solved[r]:
+        _fit_setup_triangle(t, setup, surface, frame, planes, r)
+    polygon = surface.triangle_polygon[orig]
+    for c in range(3):
+        planes[r, FACE + c] = sign * surface.face_n_world[polygon, c]
+
+
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
 def _solve_rows(setup, surface, keys, p_clip, frame, width, height, first, count, planes, solved):
-    """Pass 2 of attribute_planes, in parallel: row r's planes from its key's triangle, or
-    (where those are ill-conditioned, ``solved[r]`` False) from its first set-up triangle
-    alone; then the polygon's face normal."""
-    tri_i = setup.tri_i
+    """Pass 2 of attribute_planes, in parallel: _solve_row for each row."""
     for u in prange(count):
-        r = np.int64(u)
-        t = first[r]
-        orig, side = original_of(tri_i, t)
-        sign = -1.0 if side == 1 else 1.0
-        solved[r] = _solve_key(keys.representative[keys.key[orig]], sign, surface, p_clip, frame, width, height,
-                               planes, r)
-        if not solved[r]:
-            _fit_setup_triangle(t, setup, surface, frame, planes, r)
-        polygon = surface.triangle_polygon[orig]
-        for c in range(3):
-            planes[r, FACE + c] = sign * surface.face_n_world[polygon, c]
+        _solve_row(np.int64(u), setup, surface, keys, p_clip, frame, width, height, first, planes, solved)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _solve_rows_serial(setup, surface, keys, p_clip, frame, width, height, first, count, planes, solved):
+    """Pass 2 of attribute_planes for a few rows: where the threads' start would cost more."""
+    for r in range(count):
+        _solve_row(r, setup, surface, keys, p_clip, frame, width, height, first, planes, solved)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -320,7 +334,8 @@ def attribute_planes(setup, surface, keys, p_clip, frame, width, height) -> Attr
     solved = np.empty(n, np.bool_)
     count = call_fast(_assign_rows, setup.tri_i, keys, row, first)
     if count:
-        call_fast(_solve_rows, setup, surface, keys, p_clip, frame, width, height, first, count, planes, solved)
+        solve = _solve_rows if count >= PARALLEL_ROWS else _solve_rows_serial
+        call_fast(solve, setup, surface, keys, p_clip, frame, width, height, first, count, planes, solved)
         if not solved[:count].all():
             count = call_fast(_own_rows, setup, surface, frame, row, first, count, planes, solved)
     return AttributePlanes(row, planes[:count])

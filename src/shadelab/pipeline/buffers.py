@@ -39,7 +39,8 @@ from .shade_pass import per_pixel_inputs, sample_weights
 from .tonemap import tone_map_rows
 from .vertex_stage import transform_directions, transform_points
 
-__all__ = ["read_buffers", "vertex_values", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS"]
+__all__ = ["read_buffers", "vertex_values", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS",
+           "DEPTH_OFF_BODY"]
 
 # weights: the pixel's perspective-correct barycentric weights q over its triangle's three
 # vertices (Gouraud interpolates the vertex values with them; the probe shows them).
@@ -47,6 +48,10 @@ BUFFER_KEYS = ("mask", "triangle", "polygon", "weights", "depth", "position", "n
                "n_dot_v", "n_dot_h", "v_dot_h", "D", "F", "G", "S", "ambient", "diffuse", "specular", "colour")
 MAX_BUFFER_PIXELS = 1 << 24  # about 100 float32 values a pixel: 6.4 GB at this size
 _NO_TERM = ("D", "F", "G")  # NaN where the model has none
+# ``depth`` where there is no body: finite, like every buffer ("finite always": an inf
+# there reached .npz files and whatever read them), and no depth on the body can equal it
+# (the body lies beyond the near plane, at depth > 0). ``mask`` says where the body is.
+DEPTH_OFF_BODY = 0.0
 
 
 class ReadBack(NamedTuple):
@@ -192,7 +197,7 @@ def read_buffers(frame: Frame, drawn: Drawn, fb: Framebuffer) -> dict[str, np.nd
     no_terms = not frame.material.has_microfacet_terms
     for key in BUFFER_KEYS[3:]:
         value = on_body[key]
-        fill = np.inf if key == "depth" else (np.nan if key in _NO_TERM and no_terms else 0.0)
+        fill = DEPTH_OFF_BODY if key == "depth" else (np.nan if key in _NO_TERM and no_terms else 0.0)
         out[key] = _full(mask, value, fill, np.float32)
     out["colour"][~mask] = settings.background
     return out

@@ -44,9 +44,9 @@ def draw(frame: Frame, fb: Framebuffer) -> Drawn:
     """Draw ``frame`` into ``fb`` (sized to frame.samples); fb.finish then resolves it."""
     settings, data = frame.settings, frame.mesh
     w, h = frame.samples
-    p_world, p_clip, n_world = vertex_stage(frame.world_from_model, frame.clip_from_world,
-                                            data.mesh.positions, frame.vertex_normals)
-    setup = setup_triangles(p_clip, data.mesh.triangles, w, h, settings.cull)
+    p_world, p_clip, n_world, window = vertex_stage(frame.world_from_model, frame.clip_from_world,
+                                                    data.mesh.positions, frame.vertex_normals, w, h)
+    setup = setup_triangles(p_clip, data.mesh.triangles, w, h, settings.cull, window)
     drawn = Drawn(p_world, p_clip, n_world, setup)
     band_height, order = band_layout(h, numba.get_num_threads())
     starts, entries = call_fast(bin_triangles, setup.tri_i, band_height, len(order))

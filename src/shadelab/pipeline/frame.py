@@ -12,6 +12,7 @@ import numpy as np
 
 from ..camera import Camera
 from ..linalg import Quaternion, translate
+from ..scene import SCHEMA
 from ..shading import Material, Shader, shader_for
 from .tonemap import tone_settings
 from .vertex_stage import MeshData
@@ -168,8 +169,38 @@ def frame_from_scene(scene, data: MeshData, width: int | None = None, height: in
             radius = new_radius
     camera = Camera.fitted(scene["camera.projection"], scene["camera.fov"], scene["camera.distance"],
                            centre, radius, width / height)
-    material = scene.material()
+    material = _material_of(scene)
     shader = shader_for(material, light, camera.eye_world, camera.view_dir_world())
     return Frame(width, height, world_from_model, camera.view_from_world(), camera.clip_from_view(), camera,
                  settings_of(scene), light, material, shader, data,
                  (1.0 if light_marker is True else float(light_marker)))
+
+
+# Scene.material() builds and validates a Material (40-70 us, 2-4% of a small frame);
+# it is a function of the scene's material.* values alone, which change far less often
+# than the frames (a drag, an animation), so the last one is kept with its values.
+_MATERIAL_NAMES = tuple(name for name in SCHEMA if name.startswith("material."))
+_last_material: tuple = ((), None)
+
+
+def _frozen(value):
+    """``value`` as a hashable equal-comparing key (lists and tables as tuples)."""
+    if isinstance(value, (list, tuple)):
+        return tuple(_frozen(v) for v in value)
+    if isinstance(value, dict):
+        return tuple(sorted((k, _frozen(v)) for k, v in value.items()))
+    return type(value), value  # 1 and 1.0 and True stay apart
+
+
+def _material_of(scene) -> Material:
+    """scene.material(), the last one again while the scene's material values are the same."""
+    global _last_material
+    values = getattr(scene, "values", None)
+    if values is None:
+        return scene.material()
+    key = tuple(_frozen(values.get(name)) for name in _MATERIAL_NAMES)
+    last_key, material = _last_material
+    if material is None or key != last_key:
+        material = scene.material()
+        _last_material = (key, material)
+    return material

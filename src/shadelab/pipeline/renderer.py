@@ -68,7 +68,8 @@ class FrameResult:
     view), of the tile if one was asked; None when cancelled. legend: the term view's
     (None for the colour image). buffers: the float buffers (BUFFER_KEYS), when asked or
     needed by a term view; colour_image: the colour image, one sample per pixel, they
-    were read from; window_depth: its z-buffer (window depth per pixel, inf off the body).
+    were read from; window_depth: its z-buffer (window depth per pixel in [0, 1];
+    framebuffer.DEPTH_CLEAR, 2.0, off the body).
     drawn: the vertices and set-up triangles of the last pass drawn."""
 
     frame: Frame
@@ -90,16 +91,20 @@ _RADIUS_MAX = math.sqrt(3.0) * WORLD_MAX
 def _check_finite(frame: Frame) -> None:
     """The scene's ranges keep every matrix finite; should a combination still escape
     them, the frame is refused, naming what sets its scale, rather than drawn from NaN."""
-    matrices = (frame.world_from_model, frame.view_from_world, frame.clip_from_view, frame.shader.params)
+    m = frame.world_from_model
     cam = frame.camera
     # The scene checks scale x the body's largest size; a mesh file's size is known only
     # here. A body the scene allows has a bounding radius of at most sqrt(3) x its largest
-    # size (its box's half-diagonal), which float32 still holds with room to spare.
-    scale = float(np.cbrt(abs(np.linalg.det(frame.world_from_model[:3, :3]))))
+    # size (its box's half-diagonal), which float32 still holds with room to spare. The
+    # linear part is the scale times a rotation: its first column's length is the scale
+    # (plain floats: the determinant's cube root in numpy cost 10 us a frame).
+    x, y, z = m[0, 0].item(), m[1, 0].item(), m[2, 0].item()
+    scale = math.sqrt(x * x + y * y + z * z)
     if not scale * frame.mesh.radius <= _RADIUS_MAX:
         raise SceneError(f"object.scale x the body's radius = {scale:.6g} x {frame.mesh.radius:.6g}: at most "
                          f"{_RADIUS_MAX:.3g} (the float buffers hold world lengths in float32)")
-    if np.isfinite(np.concatenate([m.ravel() for m in matrices])).all() and 0.0 < cam.near < cam.far < math.inf:
+    if (0.0 < cam.near < cam.far < math.inf and all(np.isfinite(a).all() for a in (
+            m, frame.view_from_world, frame.clip_from_view, frame.shader.params))):
         return
     raise SceneError("object.scale, object.translation, camera.distance: this combination gives a frame whose "
                      "matrices are not finite; bring the sizes closer to each other")
@@ -200,7 +205,10 @@ class Renderer:
         """The typed Frame of ``scene`` (at its size unless given): matrices, camera, render
         settings, light, material and shader, and the mesh. Nothing after this reads the
         scene. light_marker: draw the viewer's light marker (the depth range holds it)."""
-        width, height = frame_size(scene, width, height)  # the library is checked as the CLI is
+        if width is not None or height is not None:  # the library is checked as the CLI is
+            width, height = frame_size(scene, width, height)
+        else:  # the scene's own size, checked (with the samples it makes) when the scene was
+            width, height = scene["render.width"], scene["render.height"]
         frame = frame_from_scene(scene, self.mesh_for(scene, mesh), width, height, light_marker)
         _check_finite(frame)
         return frame

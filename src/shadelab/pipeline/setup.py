@@ -19,7 +19,7 @@ from numba import njit, prange
 from ..linalg import window_from_ndc
 from ..jit.specialise import call_fast
 
-__all__ = ["SUB", "GUARD", "Triangles", "Bands", "setup_triangles", "bin_triangles", "plane_distance", "window_xyz",
+__all__ = ["SUB", "GUARD", "Triangles", "Bands", "setup_triangles", "window_vertex", "new_window", "bin_triangles", "plane_distance", "window_xyz",
            "TRI_I_COLS", "TRI_F_COLS"]
 
 SUB = 256  # sub-pixel steps per pixel: window coordinates are snapped to 1/256 pixel, as GPUs do
@@ -180,21 +180,38 @@ def _emit_window(out_i, out_f, slot, x0, y0, z0, w0, x1, y1, z1, w1, x2, y2, z2,
     return True
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def window_vertex(p_clip, v, width, height, codes, win_i, win_f):
+    """Vertex v's outcode into ``window``'s codes, and where that is 0 (inside every
+    plane) its projection (_project) into its win_i (x, y fixed point) and win_f (depth,
+    1/w): once per vertex, not once for each of the six or so triangles that share it.
+    The vertex stage calls this for each vertex it makes (vertex_stage.py). (The three
+    arrays apart, not a tuple: unpacked inside the vertex stage's parallel loop, a tuple
+    of them had its stores go astray.)"""
+    code = _outcode(p_clip[v, 0], p_clip[v, 1], p_clip[v, 2], p_clip[v, 3])
+    codes[v] = code
+    if code == 0:
+        x, y, z, inv_w = _project(p_clip, v, width, height)
+        win_i[v, 0], win_i[v, 1] = x, y
+        win_f[v, 0], win_f[v, 1] = z, inv_w
+
+
+def new_window(n: int) -> tuple:
+    """Room for n vertices' window_vertex values: (codes int8, win_i (n, 2) int64, win_f (n, 2))."""
+    return np.empty(n, np.int8), np.empty((n, 2), np.int64), np.empty((n, 2))
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _window_vertices(p_clip, width, height, codes, win_i, win_f):
+    for v in range(p_clip.shape[0]):
+        window_vertex(p_clip, np.int64(v), width, height, codes, win_i, win_f)
+
+
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def _classify(p_clip, tris, width, height, codes, win_i, win_f):
-    """Per vertex: its outcode into ``codes``, and where that is 0 (inside every plane)
-    its projection (_project) into win_i (x, y fixed point) and win_f (depth, 1/w), once
-    for the six or so triangles that share it. Then per triangle: 0 dropped (wholly
-    outside a plane), 1 fast path, 2 needs clipping. Parallel: sequential, it cost 0.2 ms
-    a frame more at 16,000 triangles, against 0.3 s more of the first compile."""
-    for u in prange(p_clip.shape[0]):
-        v = np.int64(u)
-        code = _outcode(p_clip[v, 0], p_clip[v, 1], p_clip[v, 2], p_clip[v, 3])
-        codes[v] = code
-        if code == 0:
-            x, y, z, inv_w = _project(p_clip, v, width, height)
-            win_i[v, 0], win_i[v, 1] = x, y
-            win_f[v, 0], win_f[v, 1] = z, inv_w
+def _classify(tris, codes):
+    """Per triangle, from its vertices' outcodes: 0 dropped (wholly outside a plane), 1
+    fast path, 2 needs clipping. Parallel: sequential, it cost 0.2 ms a frame more at
+    16,000 triangles, against 0.3 s more of the first compile."""
     n = tris.shape[0]
     kind = np.empty(n, np.int8)
     for t in prange(n):
@@ -221,7 +238,7 @@ def _assemble(p_clip, tris, kind, slot_of, clip_of, window, width, height, cull,
             continue
         slot = slot_of[t]
         a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
-        if kind[t] == 1:  # the fast path: the vertices projected by _classify, nothing allocated
+        if kind[t] == 1:  # the fast path: the vertices as window_vertex projected them, nothing allocated
             if not _emit_window(out_i, out_f, slot, win_i[a, 0], win_i[a, 1], win_f[a, 0], win_f[a, 1],
                                 win_i[b, 0], win_i[b, 1], win_f[b, 0], win_f[b, 1],
                                 win_i[c, 0], win_i[c, 1], win_f[c, 0], win_f[c, 1], width, height, cull, t, identity):
@@ -272,13 +289,16 @@ def _slots(kind):
     return slot_of, clip_of, total, clipped
 
 
-def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: int, cull: bool):
+def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: int, cull: bool, window=None):
     """Clip, project, cull and set up triangles.
 
-    p_clip: (N, 4) float64 clip coordinates; tris: (T, 3) int64. Returns Triangles."""
-    n = len(p_clip)
-    window = (np.empty(n, np.int8), np.empty((n, 2), np.int64), np.empty((n, 2)))
-    kind = call_fast(_classify, p_clip, tris, width, height, *window)
+    p_clip: (N, 4) float64 clip coordinates; tris: (T, 3) int64; window: the vertices'
+    outcodes and projections (window_vertex) as the vertex stage leaves them, made here
+    when not given. Returns Triangles."""
+    if window is None:
+        window = new_window(len(p_clip))
+        call_fast(_window_vertices, p_clip, width, height, *window)
+    kind = call_fast(_classify, tris, window[0])
     slot_of, clip_of, total, clipped = call_fast(_slots, kind)
     out = Triangles(np.empty((total, TRI_I_COLS), np.int32), np.empty((total, TRI_F_COLS)),
                     np.empty((clipped * _MAX_OUT, 3, 3)))

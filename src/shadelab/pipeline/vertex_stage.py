@@ -11,6 +11,7 @@ from numba import njit, prange
 
 from ..jit.specialise import call_fast
 from .attribute_planes import PlaneKeys, plane_keys
+from .setup import new_window, window_vertex
 
 __all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "vertex_stage", "max_offset_squared"]
 
@@ -18,9 +19,11 @@ __all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "v
 # Parallel: at 4096 segments (16,000 vertices) the sequential loop cost 0.07 ms a frame more,
 # against 0.3 s more of the first compile (bench_versions.py and an empty NUMBA_CACHE_DIR).
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def _vertex_stage(world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip, n_world):
+def _vertex_stage(world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip, n_world,
+                  width, height, codes, win_i, win_f):
     m, c = world_from_model, clip_from_world
-    for i in prange(positions.shape[0]):
+    for u in prange(positions.shape[0]):
+        i = np.int64(u)
         x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
         for r in range(3):
             p_world[i, r] = m[r, 0] * x + m[r, 1] * y + m[r, 2] * z + m[r, 3]
@@ -35,17 +38,21 @@ def _vertex_stage(world_from_model, clip_from_world, normal_scale, positions, no
         ay = m[1, 0] * nx + m[1, 1] * ny + m[1, 2] * nz
         az = m[2, 0] * nx + m[2, 1] * ny + m[2, 2] * nz
         n_world[i, 0], n_world[i, 1], n_world[i, 2] = ax * normal_scale, ay * normal_scale, az * normal_scale
+        window_vertex(p_clip, i, width, height, codes, win_i, win_f)  # for the set-up, while the vertex is at hand
 
 
-def vertex_stage(world_from_model, clip_from_world, positions, normals):
-    """(p_world (N, 3), p_clip (N, 4), n_world (N, 3)) of the mesh's render vertices.
-    n_world keeps the lengths of ``normals`` (unit normals stay unit)."""
+def vertex_stage(world_from_model, clip_from_world, positions, normals, width: int, height: int):
+    """(p_world (N, 3), p_clip (N, 4), n_world (N, 3), window) of the mesh's render
+    vertices in a width x height sample grid: window holds each vertex's outcode and
+    projection for the set-up (setup.window_vertex). n_world keeps the lengths of
+    ``normals`` (unit normals stay unit)."""
     n = len(positions)
     p_world, p_clip, n_world = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3))
+    window = new_window(n)
     normal_scale = 1.0 / float(np.linalg.norm(world_from_model[:3, 0]))  # 1 / the uniform scale
     call_fast(_vertex_stage, world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip,
-              n_world)
-    return p_world, p_clip, n_world
+              n_world, width, height, *window)
+    return p_world, p_clip, n_world, window
 
 
 def transform_points(m: np.ndarray, p: np.ndarray) -> np.ndarray:
