@@ -26,7 +26,9 @@ from numba import carray, cfunc, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["entry_point", "call_rows", "made_entries", "SIGNATURE"]
+from . import companion
+
+__all__ = ["entry_point", "entry_name", "call_rows", "made_entries", "SIGNATURE"]
 
 _F32_AT = types.CPointer(types.float32)
 # (params, count, normals, points, out, width): out is (rows, width).
@@ -43,10 +45,18 @@ _MADE: dict = {}  # (name, key) -> CFunc
 _LOCK = threading.Lock()
 
 
+def entry_name(name: str, key: str) -> str:
+    """How jit/companion.py names the entry point of (name, key)."""
+    return f"entry {name} {key}"
+
+
 def entry_point(name: str, kernel, rows: int, key: str, n_params: int):
     """The cfunc calling ``kernel`` (a keyed float32 row kernel writing ``rows`` rows) with
     the literal ``key``; made once per (name, key) and process, loaded from the disk cache
-    when it is there. ``key`` must be one the caller has checked (it becomes source)."""
+    when it is there (after the companion process, if it is compiling it: companion.py).
+    ``key`` must be one the caller has checked (it becomes source)."""
+    if (name, key) not in _MADE:
+        companion.wait_for(entry_name(name, key))
     with _LOCK:
         made = _MADE.get((name, key))
         if made is None:

@@ -17,6 +17,8 @@ import threading
 import numpy as np
 from numba import typeof, types
 
+from . import companion
+
 __all__ = ["call_fast", "call_keyed", "specialisations_used"]
 
 _ENTRIES: dict = {}  # (kernel, fingerprint) -> (compiled entry point, numba argument types)
@@ -42,6 +44,8 @@ def _call(kernel, key_at, args):
     found = _ENTRIES.get((kernel, fingerprint))
     if found is not None:
         return found[0](*args)
+    if companion.claimed():  # a kernel the companion process compiles is loaded, not compiled twice
+        companion.wait_for(companion.kernel_name(kernel))
     with _LOCK:  # the first call compiles (or loads) the specialisation
         result = kernel(*args)
         arg_types = tuple(types.literal(a) if i == key_at else typeof(a) for i, a in enumerate(args))

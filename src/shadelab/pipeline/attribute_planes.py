@@ -250,7 +250,9 @@ def attribute_planes(setup, surface, keys, p_clip, frame, width, height):
     row_of = np.full(2 * keys.representative.shape[0], -1, np.int64)  # per key and side; -2: ill-conditioned
     row = np.empty(n, np.int32)
     planes = np.empty((n, PLANE_COLS))  # at most one row per set-up triangle
-    count = 0
+    # Not ``count = 0``: numba would type the first calls below with count as the literal 0
+    # and compile _solve_key and _fit_setup_triangle twice (1.7 s of a cold first frame).
+    count = np.int64(0)
     for t in range(n):
         if tri_i[t, ROW_LO] > tri_i[t, ROW_HI]:
             row[t] = -1

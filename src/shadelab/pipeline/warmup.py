@@ -19,9 +19,22 @@ from ..jit.warm import cache_is_warm, cached_kernels
 from .frame import INTERPOLATIONS, Frame, settings_of
 from .renderer import Renderer, FrameRequest
 
-__all__ = ["compile_steps", "cache_is_warm", "cached_kernels"]  # the last two: jit/warm.py
+__all__ = ["compile_steps", "cache_is_warm", "cached_kernels", "start_companion"]  # cache_*: jit/warm.py
 
 _TINY = (8, 6)  # pixels: big enough to cover the body, small enough to cost nothing
+
+
+def start_companion(scene) -> bool:
+    """When the kernel cache cannot serve ``scene``'s first frame (cache_is_warm), start the
+    second process that compiles its per-pixel shading meanwhile (prefill.py); True if
+    one was started (at most one a process)."""
+    from ..shading.models import kernel_key
+    from . import prefill
+
+    if cache_is_warm() is True:
+        return False
+    settings = replace(settings_of(scene), ssaa=1)
+    return prefill.start_companion(settings, kernel_key(scene.material()))
 
 
 def compile_steps(scene, renderer: Renderer | None = None) -> list[tuple[str, Callable[[], None]]]:

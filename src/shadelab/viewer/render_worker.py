@@ -16,9 +16,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
+from ..jit import companion
 from ..pipeline import Renderer
 from ..pipeline.renderer import FrameRequest
-from ..pipeline.warmup import cache_is_warm, compile_steps
+from ..pipeline.warmup import cache_is_warm, compile_steps, start_companion
 from .compile_watch import CompileWatch
 from .latest_job import LatestJob
 
@@ -79,6 +80,7 @@ class RenderWorker(QObject):
         self.busy = False
         self.ready = False  # the compile steps are done
         self.defer_marker = False  # the first frame is drawn without the light marker
+        self.companion = True  # a cold first frame compiles its shading in a second process
         self._first_scene = scene
         self._thread = threading.Thread(target=self._loop, name="shadelab-render", daemon=True)
         self._switch_interval = None  # Python's, while the thread runs (see start)
@@ -106,6 +108,7 @@ class RenderWorker(QObject):
             self._cancelled = True
 
     def stop(self) -> None:
+        companion.stop()  # a window closed before its first frame: the second process too
         self._slot.stop()
         if self._thread.is_alive():
             self._thread.join(timeout=30)
@@ -121,6 +124,8 @@ class RenderWorker(QObject):
             self.ready = True
             return
         cold = cache_is_warm() is not True
+        if cold and self.companion:  # the first frame's shading compiled on the other core meanwhile
+            start_companion(self._first_scene)
         # The first frame is one sample per pixel, without the light marker: the refinement's
         # resolve pass and the marker are left to the background warm-up (background_warmup.py),
         # like every other first use, unless the window draws the marker at once.

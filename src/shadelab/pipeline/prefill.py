@@ -1,0 +1,72 @@
+"""The per-pixel shading kernels of a cold first frame, compiled in a second process (the
+companion, jit/companion.py) while the first compiles the vertex stage, set-up, raster and
+attribute planes.
+
+The per-pixel pass (``shade_per_pixel``) and its row kernel's entry point
+(shading/entry_points.py) are the last and the largest part of a first frame's compile:
+about 12.6 of its 29 CPU seconds on the 2-core VM. Here they are compiled by calling the
+pass on an empty frame (no triangle seen: nothing is lit), with arguments of exactly the
+types a real frame passes (``shading_arguments``: the same Framebuffer, Background and
+parameter block, the attribute planes of no triangle), so that the machine code in the
+disk cache is the one the real frame then loads. tests/test_prefill.py checks that a real
+frame after it compiles no second specialisation.
+
+    python -c "from shadelab.pipeline.prefill import main; main([KERNEL_KEY])"
+"""
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..jit.companion import kernel_name
+from ..jit.entry_points import entry_name
+from ..jit.specialise import call_fast
+from ..shading.entry_points import lit_entry
+from ..shading.models import KERNEL_KEYS, N_PARAMS
+from .attribute_planes import PLANE_COLS, AttributePlanes
+from .framebuffer import Framebuffer
+from .shade_pass import shade_per_pixel
+from .tonemap import tone_settings
+
+__all__ = ["claims", "compile_shading", "shading_arguments", "main", "start_companion"]
+
+
+def claims(key: str) -> list[str]:
+    """The kernels compile_shading(key) compiles (jit/companion.py's names)."""
+    return [kernel_name(shade_per_pixel), entry_name("lit", key)]
+
+
+def shading_arguments(key: str) -> tuple:
+    """shade_per_pixel's arguments for an empty 8 x 6 frame lit by ``key``'s row kernel:
+    the types draw.py's per-pixel call passes (draw._shade)."""
+    fb = Framebuffer(8, 6)
+    fb.begin(direct=True)  # the Target's types are the same either way (framebuffer.Target)
+    planes = AttributePlanes(np.full(0, -1, np.int32), np.empty((0, PLANE_COLS)))
+    params = np.zeros(N_PARAMS, np.float32)  # Shader.single_params' block
+    background = fb.background((0.0, 0.0, 0.0))
+    return (fb.vis, planes, fb.target, lit_entry(key), params, tone_settings("clamp", 0.0), background,
+            16 * numba.get_num_threads())
+
+
+def compile_shading(key: str) -> None:
+    """Compile (or load) the per-pixel pass and ``key``'s row-kernel entry point."""
+    if key not in KERNEL_KEYS:  # it becomes source (jit/entry_points.py)
+        raise ValueError(f"kernel key {key!r}: not one of shading.models.KERNEL_KEYS")
+    call_fast(shade_per_pixel, *shading_arguments(key))
+
+
+def start_companion(frame_settings, key: str) -> bool:
+    """Start the companion for a first frame of these RenderSettings lit by ``key``, if
+    that frame shades per pixel (the other interpolations and the edge-only modes are
+    cheap to compile: not worth a process). True if one was started."""
+    from .frame import PER_PIXEL
+    from ..jit import companion
+
+    if not (frame_settings.fills and frame_settings.interpolation == PER_PIXEL and key in KERNEL_KEYS):
+        return False
+    return companion.start(__name__, [key], claims(key))
+
+
+def main(argv: list[str]) -> int:
+    compile_shading(argv[0])
+    return 0

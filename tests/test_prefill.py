@@ -1,0 +1,122 @@
+"""The companion process that compiles a cold first frame's per-pixel shading while the
+viewer compiles the rest (jit/companion.py, pipeline/prefill.py)."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+from numba import typeof
+
+from shadelab import Scene
+from shadelab.jit.companion import Companion, kernel_name
+from shadelab.jit.entry_points import entry_name
+from shadelab.pipeline import Renderer, draw
+from shadelab.pipeline.prefill import claims, shading_arguments
+from shadelab.pipeline.shade_pass import shade_per_pixel
+from shadelab.shading.models import kernel_key
+
+
+@pytest.mark.parametrize("changes", [{}, {"render.srgb": True}, {"render.ssaa": 2},
+                                     {"material.model": "lambert", "render.tonemap": "aces"}])
+def test_the_prefill_passes_the_types_a_real_frame_passes(monkeypatch, changes):
+    """What the companion compiles is what the frame then loads: the pass's argument types
+    (numba specialises on them) are those of draw.py's real call, in direct and float
+    targets alike; only the entry point's address (an int64) differs by key."""
+    seen = []
+    real = draw.call_fast
+
+    def spy(kernel, *args):
+        if kernel is shade_per_pixel:
+            seen.append(tuple(typeof(a) for a in args))
+        return real(kernel, *args)
+
+    monkeypatch.setattr(draw, "call_fast", spy)
+    scene = Scene.default().updated(changes)
+    Renderer().render(scene, 8, 6)
+    assert len(seen) == 1
+    assert seen[0] == tuple(typeof(a) for a in shading_arguments(kernel_key(scene.material())))
+
+
+def test_the_claims_name_the_kernels_the_frame_waits_at():
+    key = kernel_key(Scene.default().material())
+    assert claims(key) == ["shadelab.pipeline.shade_pass.shade_per_pixel", f"entry lit {key}"]
+    assert claims(key) == [kernel_name(shade_per_pixel), entry_name("lit", key)]
+
+
+_SLOW_COMPANION = """
+import pathlib, time
+def main(argv):
+    time.sleep(float(argv[0]))
+    pathlib.Path(argv[1]).write_text("done")
+    return 0
+"""
+
+
+def test_a_claimed_kernel_waits_for_the_companion_and_an_other_does_not(tmp_path, monkeypatch):
+    (tmp_path / "slow_companion.py").write_text(_SLOW_COMPANION)
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+    done = tmp_path / "done"
+    c = Companion()
+    assert c.start("slow_companion", ["1.0", str(done)], ["some.kernel"])
+    assert not c.start("slow_companion", ["0", str(done)], ["other.kernel"])  # one a process
+    c.wait_for("other.kernel")  # not claimed: no wait (the companion sleeps a second first)
+    assert not done.exists() and c.returncode() is None
+    c.wait_for("some.kernel")
+    assert done.read_text() == "done" and c.returncode() == 0
+    assert c.claimed() == frozenset()  # from now on this process compiles whatever it meets
+
+
+def test_a_companion_past_its_time_is_ended_and_frees_its_claims(tmp_path, monkeypatch):
+    (tmp_path / "slow_companion.py").write_text(_SLOW_COMPANION)
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+    c = Companion(wait_s=0.5)
+    c.start("slow_companion", ["60", str(tmp_path / "done")], ["some.kernel"])
+    c.wait_for("some.kernel")
+    assert c.returncode() is not None and c.returncode() < 0  # killed, not finished
+    assert c.claimed() == frozenset() and not (tmp_path / "done").exists()
+
+
+_FRAME_AFTER = r"""
+import json, sys
+from numba.core import event
+from shadelab import Scene
+from shadelab.pipeline import Renderer
+from shadelab.jit.entry_points import made_entries
+from shadelab.shading.models import kernel_key
+compiled = []
+class Listener(event.Listener):
+    def on_start(self, ev):
+        compiled.append(ev.data["dispatcher"].py_func.__qualname__)
+    def on_end(self, ev):
+        pass
+event.register("numba:compile", Listener())
+Renderer().render(Scene.default(), 8, 6)
+entry = made_entries()[("lit", kernel_key(Scene.default().material()))]
+print(json.dumps({"compiled": compiled, "entry_cache_hits": entry.cache_hits}))
+"""
+
+
+def _companion_then_a_frame(folder):
+    """In an empty kernel cache: the companion's work alone, then a first frame in a
+    second process."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(folder), PYTHONPATH=os.pathsep.join(sys.path))
+    key = kernel_key(Scene.default().material())
+    prefill = subprocess.run([sys.executable, "-c", "import sys; from shadelab.pipeline.prefill import main; "
+                              "raise SystemExit(main(sys.argv[1:]))", key], capture_output=True, text=True,
+                             env=env, timeout=1200)
+    frame = subprocess.run([sys.executable, "-c", _FRAME_AFTER], capture_output=True, text=True, env=env,
+                           timeout=1200)
+    return prefill, frame
+
+
+@pytest.mark.slow  # two processes compile every kernel of a first frame into an empty cache
+@pytest.mark.early(job=_companion_then_a_frame)
+def test_the_frame_loads_what_the_companion_compiled(early):
+    prefill, frame = early
+    assert prefill.returncode == 0, prefill.stderr
+    assert frame.returncode == 0, frame.stderr
+    out = json.loads(frame.stdout.strip().splitlines()[-1])
+    assert "shade_per_pixel" not in out["compiled"]  # loaded from the companion's cache
+    assert out["entry_cache_hits"] == 1  # the row kernel's entry point too
+    assert {"raster_bands", "attribute_planes"} <= set(out["compiled"])  # the rest it compiled itself
