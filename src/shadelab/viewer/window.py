@@ -1,7 +1,6 @@
 """The main window: the scene being edited, its viewport, panel, menus and files."""
 from __future__ import annotations
 
-import sys
 import time
 from collections import deque
 from pathlib import Path
@@ -12,12 +11,12 @@ from PySide6.QtWidgets import QDockWidget, QLabel, QMainWindow
 from ..errors import SceneError
 from ..scene import MAX_SAMPLES, Scene
 from .actions import LOOK_CHOICES, Actions, label, show_controls
-from .background_warmup import KernelWarmup, ReadyUses
 from .documents import Documents
 from .fields import FieldGuard
 from .frame_size import REDUCE_OVER, FrameSizer
 from .interaction import View, framing_scale, scale_limits
-from .kernel_uses import describe, uses_of
+from .kernel_uses import uses_of
+from .kernel_wait import KernelWait
 from .body_chooser import install_body_chooser
 from .panel import Panel
 from .plots_dock import PlotsDock
@@ -39,9 +38,6 @@ _REST_MS = 150  # a still picture this long is refined (a burst of edits is not)
 # layout and repaints kept the GUI thread busy, which the render thread's two threads
 # share the two cores with (see _frame_done).
 _GESTURE_REFRESH_MS = 100
-# A frame that waits for a kernel longer than this gets the preparation overlay (a frame
-# whose kernels only load from the disk cache is usually in before it: no flash).
-_WAIT_NOTICE_MS = 150
 # Heavy meshes during a gesture: where the vertex stage dominates (more triangles than this,
 # whose full-size frames fall behind the budget), a coarser tessellation of the same body is
 # drawn while moving; the full mesh returns at rest.
@@ -70,27 +66,25 @@ class MainWindow(QMainWindow):
         self.last_frame = None
         self.sizer = FrameSizer()  # how large to draw frames during a gesture
         self.coarse_sizer = FrameSizer()  # the same for the coarse tessellation
-        self._frames_shown = 0
         self.shown_serial = 0
         self.shown_level = 0  # k of the k x k frame on screen (0: none yet)
         self._serial = 0
         self._unshown: set = set()  # keys drag steps changed that the panel does not show yet
-        self._prepared_at = None
-        self._cold = False  # the first start compiled (an empty or stale kernel cache)
-        self.ready_uses = ReadyUses()  # kernel uses drawn in this process (kernel_uses.py)
-        self.warmup = KernelWarmup(self.ready_uses, hold=self._warmup_held)
-        self.warmup.advanced.connect(self._warmup_advanced)
-        self._waiting = None  # (serial, uses): the frame asked for waits for these kernels
-        self._waiting_notice = QTimer(self, singleShot=True, interval=_WAIT_NOTICE_MS)
-        self._waiting_notice.timeout.connect(self._show_waiting)
         self._state_of = None  # (result, at full size) the status line describes
         self._shown_at = deque(maxlen=240)  # when gesture frames were put on screen: the frame rate
         self._marker_pending = False  # frames leave the light marker out until its kernels are drawn
         self.worker = RenderWorker(scene)
         self.worker.defer_marker = self.background_warmup
         self.worker.finished.connect(self._frame_done)
-        self.worker.preparing.connect(self._preparing)
         self.viewport = Viewport(self)
+        self.state_label, self.refusal_label = QLabel(), QLabel()
+        # The kernels: the first start's compile steps, a later frame's wait for a compile,
+        # the background warm-up (kernel_wait.py).
+        self.kernels = KernelWait(self, self.viewport, self.state_label.setText,
+                                  lambda: self.viewport.interacting, self.background_warmup)
+        self.ready_uses, self.warmup = self.kernels.ready_uses, self.kernels.warmup
+        self.kernels.warmed.connect(self._warmup_advanced)
+        self.worker.preparing.connect(self.kernels.preparing)
         self.viewport.changed.connect(self.apply)
         self.viewport.moved.connect(self.apply_drag_step)
         self.viewport.released.connect(self.show_drag_steps)
@@ -107,7 +101,6 @@ class MainWindow(QMainWindow):
         self.resizeDocks([dock], [_PANEL_WIDTH], Qt.Horizontal)
         self.parameters_dock = dock
         self.guard = FieldGuard(self.viewport, self.panel)
-        self.state_label, self.refusal_label = QLabel(), QLabel()
         self.refusal_label.setStyleSheet("color: #e0443e;")
         self.statusBar().addPermanentWidget(self.refusal_label)
         # A normal widget, not a permanent one: a temporary message ("Exported ...") takes its
@@ -138,7 +131,7 @@ class MainWindow(QMainWindow):
         self._fit_to_screen(1200, 800)
         self._restore_layout()
         self._update_title()
-        self._preparing(0, 0, "", True)
+        self.kernels.preparing(0, 0, "", True)
         self.worker.start()
         self.request_render()
 
@@ -286,7 +279,7 @@ class MainWindow(QMainWindow):
             self.coarse_sizer.size(self.viewport.full_size(), False)  # its next gesture chooses afresh too
         w, h = sizer.size(self.viewport.full_size(), self.viewport.interacting)
         marker = w / self.viewport.full_size()[0] if self._marker_shown() else 0.0
-        waits_for = self._kernels_missing(uses_of(self.scene, 1, marker > 0))
+        waits_for = self.kernels.missing_for(self._serial, uses_of(self.scene, 1, marker > 0))
         self.worker.submit(RenderRequest(self._serial, self.scene, w, h, marker, self.viewport.interacting,
                                          waits_for=waits_for, coarse_segments=coarse))
 
@@ -312,35 +305,9 @@ class MainWindow(QMainWindow):
         the first frame compiles only what it draws, and the marker follows a moment later."""
         if not self.viewport.show_light or getattr(self, "reference", None) and self.reference.pinned is not None:
             return False  # while comparing, the marker is painted over the picture (viewport.py)
-        shown = not self.background_warmup or ("light marker",) in self.ready_uses
+        shown = self.kernels.ready(("light marker",))
         self._marker_pending = not shown
         return shown
-
-    def _kernels_missing(self, uses) -> frozenset:
-        """The uses of the frame just asked for that no frame of this process has drawn yet;
-        if any, the viewport says so once the frame is late (the first start has its own
-        overlay)."""
-        if not self._frames_shown:
-            return frozenset()
-        missing = self.ready_uses.missing(uses)
-        if missing or self._waiting is not None:  # a frame behind one that waits waits too
-            missing |= self._waiting[1] if self._waiting is not None else frozenset()
-            if self._waiting is None:
-                self._waiting_notice.start()
-            self._waiting = (self._serial, missing)
-            self.warmup.nudge()
-        return missing
-
-    def _warmup_held(self) -> bool:
-        """The background warm-up waits while the user drags and while a frame waits for its
-        own kernels: numba compiles one kernel at a time, and the one on screen comes first."""
-        return self.viewport.interacting or self._waiting is not None
-
-    def _show_waiting(self):
-        if self._waiting is not None:
-            what = ", ".join(describe(u) for u in sorted(self._waiting[1])) or "the next frame"
-            self.viewport.show_waiting(what, compiling=self._cold)
-            self.state_label.setText(f"Preparing the rendering kernels for {what}: the frame follows")
 
     def _warmup_advanced(self, what: str, done: int, total: int):
         if self._marker_pending and ("light marker",) in self.ready_uses:
@@ -383,17 +350,12 @@ class MainWindow(QMainWindow):
         if result.cancelled or stale:
             return
         self.shown_serial = request.serial
-        if self._waiting is not None and request.serial >= self._waiting[0]:
-            self._waiting = None
-            self._waiting_notice.stop()
-            self.viewport.show_waiting(None)
-            self.warmup.nudge()
+        self.kernels.frame_done(request.serial)
         if result.image is None:
             self.statusBar().showMessage(f"render failed: {result.error}", 10000)
             return
-        self.ready_uses.add(uses_of(request.scene, request.samples, request.light_marker > 0))
-        if not self._frames_shown and self.background_warmup:
-            self.warmup.start(request.scene)
+        first = not self.kernels.frames_shown
+        self.kernels.frame_shown(request)
         comparable = request.samples == 1 and not request.light_marker and not request.coarse_segments
         self.viewport.show_frame(self.reference.compose(result.image, request.scene, comparable))
         self.plots.scene_shown(request.scene)
@@ -406,7 +368,7 @@ class MainWindow(QMainWindow):
         at_full_size = (result.image.shape[1], result.image.shape[0]) == full
         # The first frame also loads kernels, and a frame that compiled or waited for a kernel
         # took a compile's time: neither says what a frame costs.
-        timed = self._frames_shown and not self._compile_time(result)
+        timed = not first and not self.kernels.compile_time(result)
         if request.samples == 1 and timed:
             sizer = self.coarse_sizer if request.coarse_segments else self.sizer
             sizer.observe((result.image.shape[1], result.image.shape[0]), full, result.ms)
@@ -414,7 +376,6 @@ class MainWindow(QMainWindow):
             self._shown_at.append(time.monotonic())
         else:
             self._shown_at.clear()
-        self._frames_shown += 1
         self._shown_result = (result, at_full_size)
         if not self.viewport.interacting:
             self._refresh_shown()
@@ -433,13 +394,6 @@ class MainWindow(QMainWindow):
             if not result.request.coarse_segments:  # the panel's certificate is the full mesh's
                 self.panel.show_mesh(result.mesh)
             self._show_state(result, at_full_size)
-
-    @staticmethod
-    def _compile_time(result) -> bool:
-        """Whether the frame's time is a compile's: it compiled a kernel, or it needed kernels
-        not drawn before while another thread compiled (numba compiles one at a time, so it
-        may have waited for that one)."""
-        return bool(result.compiled or (result.request.waits_for and result.compiled_elsewhere))
 
     def frame_rate(self) -> float | None:
         """Frames put on screen a second over the last second of the gesture under way (None
@@ -463,7 +417,7 @@ class MainWindow(QMainWindow):
             parts = [label("render.mode", s["render.mode"]), label("material.model", s["material.model"]),
                      label("render.shading", s["render.shading"]), level]
         state = " · ".join(parts)
-        if self._compile_time(result):  # a compile's time, not a frame's
+        if self.kernels.compile_time(result):  # a compile's time, not a frame's
             what = f"compiling {result.compiled} kernel{'s' if result.compiled != 1 else ''}" if result.compiled \
                 else "the kernels"
             timing = f"drawn after {what}: {result.ms / 1000:.1f} s, no frame time"
@@ -472,29 +426,13 @@ class MainWindow(QMainWindow):
         else:
             rate = self.frame_rate()
             timing = f"{result.ms:.1f} ms to render" + (f" · {rate:.0f} frames/s on screen" if rate else "")
-        if self.warmup.done < self.warmup.total:
-            timing += f" · preparing the other kernels in the background ({self.warmup.done} of {self.warmup.total})"
+        timing += self.kernels.background_note()
         if request.coarse_segments:  # the certificate of what is on screen, and that it is not the scene's
             certificate = (f"coarse while moving: {mesh.segments:,} segments, {len(mesh.triangles):,} triangles, "
                            f"deviation {mesh.max_deviation:.3g} (the full mesh at rest)")
         else:
             certificate = f"{len(mesh.triangles):,} triangles · deviation {mesh.max_deviation:.3g}"
         self.state_label.setText(f"{state}  |  {timing} · {certificate}")
-
-    def _preparing(self, done: int, total: int, what: str, cold: bool):
-        self.viewport.show_preparation(done, total, what, cold)
-        if total == 0:
-            self._prepared_at = time.monotonic()
-            self.state_label.setText("Preparing the renderer...")
-            return
-        elapsed = time.monotonic() - self._prepared_at
-        if done < total:
-            note = " (compiling: first run only)" if cold else ""
-            self.state_label.setText(f"Preparing the renderer{note}: step {done + 1} of {total}: {what}")
-        self._cold = self._cold or cold
-        if cold:  # `make run` on a fresh clone shows it in the terminal too
-            line = (f"step {done + 1} of {total}: {what}" if done < total else f"kernels ready after {elapsed:.0f} s")
-            sys.stderr.write(f"shadelab: compiling the rendering kernels (first run only), {line}\n")
 
     def render_now(self, timeout: float = 120.0, refined: bool = False) -> bool:
         """Render the current state and wait until it is on screen (tests, screenshots);
@@ -554,7 +492,7 @@ class MainWindow(QMainWindow):
         s = settings()
         s.setValue("geometry", self.saveGeometry())
         s.setValue("state", self.saveState())
-        self.warmup.stop()
+        self.kernels.stop()
         self.worker.stop()
         self.probe.stop()
         event.accept()
