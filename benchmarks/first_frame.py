@@ -35,10 +35,15 @@ ROOT = Path(__file__).resolve().parent.parent
 _CHILD = r"""
 import resource, sys, time
 from shadelab.viewer.app import prepare_process
-prepare_process()  # as `shadelab view` does
+prepare_process()  # as `shadelab view` does (viewer/app.py's run_viewer), in its order
+from shadelab import Scene
+try:
+    from shadelab.pipeline.warmup import start_companion
+    start_companion(Scene.default())
+except ImportError:  # a checkout from before the companion
+    pass
 from PySide6.QtWidgets import QApplication
 app = QApplication(sys.argv[:1])
-from shadelab import Scene
 from shadelab.viewer.window import MainWindow
 w = MainWindow(Scene.default())
 w.show()

@@ -54,6 +54,11 @@ def run_viewer(scene, scene_path: str | None = None, screenshot: str | None = No
     problem = display_problem()
     if problem:
         raise SceneError(f"{problem}; {_HEADLESS if isinstance(problem, MissingLibraries) else _ALTERNATIVE}")
+    from ..pipeline.warmup import start_companion
+
+    # A cold cache: the second process starts compiling the first frame's shading now, while
+    # Qt loads and the window is built (jit/companion.py); the render thread finds it started.
+    start_companion(scene)
     from PySide6.QtWidgets import QApplication
 
     from .window import MainWindow
