@@ -154,6 +154,9 @@ def _cmd_render(args) -> None:
         raise SceneError(f"output {quote(args.output)}: unknown extension {quote(out.suffix)}; "
                          "allowed are .png (the image), .npz (the float buffers)")
     scene = _load_scene(args)
+    from .pipeline.warmup import start_companion
+
+    start_companion(scene)  # a cold cache: the per-pixel shading compiles on the other core (jit/companion.py)
     renderer = Renderer()
     if kind == ".npz":
         files = [(out, _npz_bytes(renderer.render_buffers(scene)))]
