@@ -24,8 +24,6 @@ MODES = ("wireframe", "hidden_line", "shaded")
 INTERPOLATIONS = ("flat", "gouraud", "phong")
 TERMS = ("D", "F", "G", "n_dot_l")
 MODEL_NAMES = ("lambert", "phong", "blinn_phong", "cook_torrance")
-# The compare section: A is the scene under Phong, B the same under Blinn-Phong, as in
-# `shadelab compare SCENE --set material.model=phong --b material.model=blinn_phong`.
 # Albedo angles the table lists (each is a point of albedo.theta_v_grid, so the value is
 # an element of `plot albedo --json`'s curve, not an interpolation).
 ALBEDO_ANGLES = (0.0, 30.0, 60.0, 80.0, 89.5)
