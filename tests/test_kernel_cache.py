@@ -81,7 +81,7 @@ def test_only_the_chosen_kernel_compiles_and_the_cache_holds_it(early, choice, w
 _CALLER = r"""
 import json
 from shadelab.shading.models import _g_v_cavity
-value = _g_v_cavity(0.9, 0.3, 0.5, 0.9, 0.3)
+value = _g_v_cavity(0.0, 0.9, 0.3, 0.5, 0.9, 0.3)  # (params: unread)
 print(json.dumps({"value": value, "misses": len(_g_v_cavity.stats.cache_misses)}))
 """
 _G_LINE = "    return min(1.0, k * nv, k * nl) if vh > 1e-12 else 1.0\n"

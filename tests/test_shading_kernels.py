@@ -1,5 +1,6 @@
 """The row kernels against the scalar path, for every model x D x G x F x normalisation;
-reciprocity of the physical BRDF; the renderer uses the kernel its frame names."""
+the scalar path, the rows and the term buffers against the published Cook-Torrance
+formulas; reciprocity of the physical BRDF; the renderer uses the kernel its frame names."""
 import math
 
 import numpy as np
@@ -9,6 +10,9 @@ from hypothesis import given, settings, strategies as st
 from shadelab.shading.material import Material
 from shadelab.shading import shader_for
 from shadelab.shading.models import KERNEL_KEYS, kernel_key, pack_params, shade, specular_factor
+from shadelab.shading.term_kernel import TERM_ROWS
+
+from brdf_reference import cook_torrance_reference
 
 
 def material_of(key, roughness=0.3, f0=0.5, shininess=10.0):
@@ -60,6 +64,53 @@ def test_row_kernel_equals_the_scalar_path(key, roughness, f0, shininess, ortho,
     # amplified at most by the text formula's 1 / ((n.v)(n.l)) at grazing angles.
     assert np.allclose(out, expected, rtol=1e-6, atol=1e-9)
     assert np.isfinite(out).all()
+
+
+COOK_TORRANCE_KEYS = tuple(k for k in KERNEL_KEYS if k.startswith("cook_torrance/"))
+# Term kernels that between them hold every D x normalisation, every G x D, every F and
+# both S (each key's term kernel is a compile of its own: a few seconds).
+TERM_KEYS = ("cook_torrance/beckmann/v_cavity/schlick/text", "cook_torrance/beckmann/smith/schlick_vh/physical",
+             "cook_torrance/ggx/smith/simple/text", "cook_torrance/ggx/v_cavity/schlick/physical")
+_ANGLE = st.floats(0.0, math.pi)
+_TURN = st.floats(0.0, 2 * math.pi)
+
+
+def _polar(theta, phi):
+    return np.array([math.sin(theta) * math.cos(phi), math.sin(theta) * math.sin(phi), math.cos(theta)])
+
+
+@pytest.mark.parametrize("key", COOK_TORRANCE_KEYS)
+@settings(max_examples=12)
+@given(st.floats(0.01, 1.0), st.floats(0.0, 1.0), st.lists(st.tuples(_ANGLE, _TURN, _ANGLE, _TURN), min_size=1,
+                                                            max_size=12))
+def test_scalar_path_rows_and_term_buffers_are_the_published_formulas(key, roughness, f0, directions):
+    """At random l and v about n = +z (below the horizon too): the scalar path's S, the row
+    kernel's colour (ka = kd = 0, ks Is = 1: the colour is S) and, for TERM_KEYS, the term
+    kernel's D, F, G and S equal an independent implementation of the published formulas
+    (tests/brdf_reference.py), for every D, G, F and normalisation. The three share one
+    composition of terms.py's functions (shading/models.py); a slip in it, in a term or
+    in the scalar path's choice of terms fails here."""
+    parts = key.split("/")
+    mat = Material.of(dict(model="cook_torrance", distribution=parts[1], geometry=parts[2], fresnel=parts[3],
+                           normalization=parts[4], ambient=(0.0,) * 3, diffuse=(0.0,) * 3, specular=(1.0,) * 3,
+                           roughness=roughness, f0=f0))
+    n = np.array([0.0, 0.0, 1.0])
+    zero = np.zeros((1, 3))
+    rows = [TERM_ROWS[name][0] for name in ("D", "F", "G", "S")]
+    for theta_l, phi_l, theta_v, phi_v in directions:
+        l, v = _polar(theta_l, phi_l), _polar(theta_v, phi_v)
+        if 0.0 < np.linalg.norm(l + v) < 1e-6:
+            continue  # l nearly -v: h = normalize(l + v) is lost to rounding (l = -v exactly is kept)
+        d, f, g, s = cook_torrance_reference(mat, l, v)
+        # The light and the eye along l and v from the point: the kernels' own l and v.
+        shader = shader_for(mat, dict(LIGHT, specular=(1.0,) * 3, position=tuple(4.0 * l)), tuple(4.0 * v))
+        assert shader.key == key
+        close = dict(rel=1e-9, abs=1e-20)  # abs: D below 1e-30 is taken as 0 (terms.py)
+        assert specular_factor(shader.params, *n, *l, *v) == pytest.approx(s, **close)
+        assert shader.lit_points(n[None, :], zero)[:, 0] == pytest.approx([s] * 3, **close)
+        if key in TERM_KEYS:
+            terms = shader.term_points(n[None, :], zero)[rows, 0]
+            assert terms == pytest.approx([d, f, g, s], **close)
 
 
 def _random_unit(draw):

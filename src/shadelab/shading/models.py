@@ -10,9 +10,12 @@ with S by model (zero wherever n.l <= 0):
                    "physical": S = pi F G D / (4 n.v), D normalised
                    (the microfacet BRDF times pi n.l: the same convention as kd (n.l)).
 
-Two paths share every term (terms.py) and every formula below:
+Two paths share every term (terms.py), every formula below and, for Cook-Torrance, the
+one composition of its terms (``_terms_with``):
 - the scalar path, ``shade`` and ``specular_factor``, reads the model's choices from the
-  parameter block at run time (for plots, flat and Gouraud vertices, tests);
+  parameter block at run time (for plots, flat and Gouraud vertices, tests): its
+  Cook-Torrance is the composition of terms that choose by the block's indices
+  (``CHOSEN_KEY``);
 - the row kernel ``shade_samples(key, ...)`` is specialised explicitly per choice: the
   kernel key (``kernel_key``, e.g. "cook_torrance/ggx/smith/schlick_vh/physical") is a
   compile-time literal (numba.literally), and ``specular``'s overload picks the chosen
@@ -168,55 +171,116 @@ def _blinn_phong(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     return s if nl > 0.0 else 0.0
 
 
-# Uniform signatures for the Cook-Torrance terms, so that a kernel can be put together
-# from any D, G and F: D(c, m), G(nh, nv, nl, vh, m), F(nv, vh, f0), S(f, g, d, nv, nl).
-@njit(cache=True, error_model="numpy")
-def _g_v_cavity(nh, nv, nl, vh, m):
+# Uniform signatures for the Cook-Torrance terms, so that one composition (``_terms_with``)
+# puts together any D, G and F: D(params, c, m), G(params, nh, nv, nl, vh, m),
+# F(params, nv, vh, f0), S(params, f, g, d, nv, nl). Each is one cited function of terms.py
+# (or S's formula); the block ``params`` is read only by the scalar path's terms, which
+# choose by the block's indices at run time (the ``_chosen`` ones below), and ignored by a keyed
+# one. Inlined in numba's IR: as separate functions, the adapters cost a fifth more compile
+# time than the composition with the cited functions called directly.
+@njit(cache=True, error_model="numpy", inline="always")
+def _d_beckmann_text(params, c, m):
+    return d_beckmann_text(c, m)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _d_beckmann(params, c, m):
+    return d_beckmann(c, m)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _d_ggx(params, c, m):
+    return d_ggx(c, m)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _g_v_cavity(params, nh, nv, nl, vh, m):
     return g_v_cavity(nh, nv, nl, vh)
 
 
-@njit(cache=True, error_model="numpy")
-def _g_smith_beckmann(nh, nv, nl, vh, m):
+@njit(cache=True, error_model="numpy", inline="always")
+def _g_smith_beckmann(params, nh, nv, nl, vh, m):
     return g1_smith_beckmann(nl, m) * g1_smith_beckmann(nv, m)
 
 
-@njit(cache=True, error_model="numpy")
-def _g_smith_ggx(nh, nv, nl, vh, m):
+@njit(cache=True, error_model="numpy", inline="always")
+def _g_smith_ggx(params, nh, nv, nl, vh, m):
     return g1_smith_ggx(nl, m) * g1_smith_ggx(nv, m)
 
 
-@njit(cache=True, error_model="numpy")
-def _f_schlick_nv(nv, vh, f0):
+@njit(cache=True, error_model="numpy", inline="always")
+def _f_schlick_nv(params, nv, vh, f0):
     return f_schlick(nv, f0)
 
 
-@njit(cache=True, error_model="numpy")
-def _f_schlick_vh(nv, vh, f0):
+@njit(cache=True, error_model="numpy", inline="always")
+def _f_schlick_vh(params, nv, vh, f0):
     return f_schlick(vh, f0)
 
 
-@njit(cache=True, error_model="numpy")
-def _f_simple(nv, vh, f0):
+@njit(cache=True, error_model="numpy", inline="always")
+def _f_simple(params, nv, vh, f0):
     return f_simple(nv)
 
 
 # Floors keep the divisions finite where the result is discarded (n.v <= 0) or capped.
-@njit(cache=True, error_model="numpy")
-def _s_text(f, g, d, nv, nl):
+@njit(cache=True, error_model="numpy", inline="always")
+def _s_text(params, f, g, d, nv, nl):
     return min(f * g * d / max(nv * nl, _TINY), S_MAX) if nv > 0.0 else 0.0
 
 
-@njit(cache=True, error_model="numpy")
-def _s_physical(f, g, d, nv, nl):
+@njit(cache=True, error_model="numpy", inline="always")
+def _s_physical(params, f, g, d, nv, nl):
     return min(math.pi * f * g * d / (4.0 * max(nv, _TINY)), S_MAX) if nv > 0.0 else 0.0
 
 
-_D = {("beckmann", "text"): d_beckmann_text, ("beckmann", "physical"): d_beckmann,
-      ("ggx", "text"): d_ggx, ("ggx", "physical"): d_ggx}
+_D = {("beckmann", "text"): _d_beckmann_text, ("beckmann", "physical"): _d_beckmann,
+      ("ggx", "text"): _d_ggx, ("ggx", "physical"): _d_ggx}
 _G = {("v_cavity", "beckmann"): _g_v_cavity, ("v_cavity", "ggx"): _g_v_cavity,
       ("smith", "beckmann"): _g_smith_beckmann, ("smith", "ggx"): _g_smith_ggx}
 _F = {"schlick": _f_schlick_nv, "schlick_vh": _f_schlick_vh, "simple": _f_simple}
 _S = {"text": _s_text, "physical": _s_physical}
+
+# The scalar path's terms: the same table entries, chosen by the block's indices
+# (pack_params: DISTRIBUTIONS.index(...) and so on) at run time instead of by key.
+_GGX, _PHYSICAL = float(DISTRIBUTIONS.index("ggx")), float(NORMALIZATIONS.index("physical"))
+_V_CAVITY = float(GEOMETRIES.index("v_cavity"))
+_SCHLICK, _SCHLICK_VH = float(FRESNELS.index("schlick")), float(FRESNELS.index("schlick_vh"))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _d_chosen(params, c, m):
+    if params[DISTRIBUTION] == _GGX:
+        return _d_ggx(params, c, m)
+    return _d_beckmann(params, c, m) if params[NORMALIZATION] == _PHYSICAL else _d_beckmann_text(params, c, m)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _g_chosen(params, nh, nv, nl, vh, m):
+    if params[GEOMETRY] == _V_CAVITY:
+        return _g_v_cavity(params, nh, nv, nl, vh, m)
+    if params[DISTRIBUTION] == _GGX:
+        return _g_smith_ggx(params, nh, nv, nl, vh, m)
+    return _g_smith_beckmann(params, nh, nv, nl, vh, m)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _f_chosen(params, nv, vh, f0):
+    fresnel = params[FRESNEL]
+    if fresnel == _SCHLICK:
+        return _f_schlick_nv(params, nv, vh, f0)
+    return _f_schlick_vh(params, nv, vh, f0) if fresnel == _SCHLICK_VH else _f_simple(params, nv, vh, f0)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _s_chosen(params, f, g, d, nv, nl):
+    if params[NORMALIZATION] == _PHYSICAL:
+        return _s_physical(params, f, g, d, nv, nl)
+    return _s_text(params, f, g, d, nv, nl)
+
+
+# The key of the scalar path's composition (not a row kernel's: not in KERNEL_KEYS).
+CHOSEN_KEY = "cook_torrance/chosen"
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -258,11 +322,11 @@ def _cook_torrance_s(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 def _terms_with(d_term, g_term, f_term, s_term):
     """(D, F, G, S) of Cook-Torrance put together from the given terms (unit n, l, v; S is
     0 where n.l <= 0): the one composition, which the image's S (``specular``), the term
-    kernel and the probe all use."""
+    kernel (the probe, the float buffers) and the scalar path (``CHOSEN_KEY``) all use."""
     def t(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
         m, f0, nl, nv, nh, vh = _cook_torrance_inputs(params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
-        d, f, g = d_term(nh, m), f_term(nv, vh, f0), g_term(nh, nv, nl, vh, m)
-        value = s_term(f, g, d, nv, nl)
+        d, f, g = d_term(params, nh, m), f_term(params, nv, vh, f0), g_term(params, nh, nv, nl, vh, m)
+        value = s_term(params, f, g, d, nv, nl)
         return d, f, g, (value if nl > 0.0 else 0.0)
     return t
 
@@ -276,14 +340,16 @@ def _terms_of(key: str):
         def t(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
             return math.nan, math.nan, math.nan, s_of(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
         return t
+    if key == CHOSEN_KEY:
+        return _terms_with(_d_chosen, _g_chosen, _f_chosen, _s_chosen)
     _, d, g, f, n = key.split("/")
     return _terms_with(_D[d, n], _G[g, d], _F[f], _S[n])
 
 
 def _literal_key(name: str, key) -> str:
     """The kernel key a numba overload was typed with; a key that is not a literal, or not
-    one of KERNEL_KEYS, is a typing error naming ``name``."""
-    if not isinstance(key, types.StringLiteral) or key.literal_value not in KERNEL_KEYS:
+    one of KERNEL_KEYS (or CHOSEN_KEY), is a typing error naming ``name``."""
+    if not isinstance(key, types.StringLiteral) or key.literal_value not in KERNEL_KEYS + (CHOSEN_KEY,):
         raise TypingError(f"{name}: the key must be a literal, one of {KERNEL_KEYS}, not {key}")
     return key.literal_value
 
@@ -316,20 +382,9 @@ def _specular_overload(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 # ---- the scalar path: choices read from the parameter block at run time -----------------
 @njit(cache=True, error_model="numpy")
 def _cook_torrance_runtime(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    """Cook-Torrance's S with its terms chosen from the block at run time: the inputs and
-    the terms of ``_terms_with``'s composition, picked by branches instead of by key."""
-    m, f0, nl, nv, nh, vh = _cook_torrance_inputs(params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
-    ggx, physical = params[DISTRIBUTION] == 1.0, params[NORMALIZATION] == 1.0
-    d = d_ggx(nh, m) if ggx else (d_beckmann(nh, m) if physical else d_beckmann_text(nh, m))
-    if params[GEOMETRY] == 0.0:
-        g = _g_v_cavity(nh, nv, nl, vh, m)
-    else:
-        g = _g_smith_ggx(nh, nv, nl, vh, m) if ggx else _g_smith_beckmann(nh, nv, nl, vh, m)
-    fresnel = params[FRESNEL]
-    f = _f_schlick_nv(nv, vh, f0) if fresnel == 0.0 else (_f_schlick_vh(nv, vh, f0) if fresnel == 1.0
-                                                          else _f_simple(nv, vh, f0))
-    value = _s_physical(f, g, d, nv, nl) if physical else _s_text(f, g, d, nv, nl)
-    return value if nl > 0.0 else 0.0
+    """Cook-Torrance's S with its terms chosen from the block at run time: ``_terms_with``'s
+    composition (the one the row and term kernels use) of the ``_chosen`` terms."""
+    return specular_terms(CHOSEN_KEY, params, nx, ny, nz, lx, ly, lz, vx, vy, vz)[3]
 
 
 @njit(cache=True, error_model="numpy")
