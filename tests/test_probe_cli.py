@@ -55,6 +55,26 @@ def test_probe_json_matches_the_npz_and_the_png(tmp_path):
     assert rec["formulas"]["D"].startswith("D = exp((c^2 - 1) / (m^2 c^2)) / (4 m^2 c^4)")  # the default
 
 
+def test_at_ssaa_above_one_colour_8bit_is_the_one_sample_pixel_not_the_pngs(tmp_path):
+    """The probe's numbers come from the one-sample pass its buffers were read from, and so
+    does colour_8bit (docs/instruments.md): at render.ssaa = 3 it is the pixel of the
+    one-sample image, where the PNG's averaged pixel differs (the silhouette, the highlight)."""
+    three = ["--set", "render.ssaa=3"]
+    for name, extra in (("one", []), ("three", three)):
+        assert run("render", "-o", str(tmp_path / f"{name}.png"), *SMALL, *extra).returncode == 0
+    assert run("render", "-o", str(tmp_path / "three.npz"), *SMALL, *three).returncode == 0
+    one, png = (np.asarray(Image.open(tmp_path / f"{n}.png").convert("RGB")) for n in ("one", "three"))
+    with np.load(tmp_path / "three.npz") as b:
+        mask = b["mask"]
+    ys, xs = np.nonzero(mask & (one != png).any(axis=-1))
+    assert len(xs) > 0  # not vacuous: the averaged image differs somewhere on the body
+    for x, y in list(zip(xs, ys))[::max(1, len(xs) // 3)][:3]:
+        r = run("probe", "--pixel", f"{x},{y}", "--json", *SMALL, *three)
+        assert r.returncode == 0, r.stderr
+        rec = json.loads(r.stdout)
+        assert rec["colour_8bit"] == one[y, x].tolist() != png[y, x].tolist()
+
+
 def test_probe_off_the_body_says_only_so_and_json_has_no_nan():
     r = run("probe", "--pixel", "0,0", "--json", *SMALL)
     assert r.returncode == 0, r.stderr
