@@ -38,6 +38,7 @@ def student_model(spec, folder: Path, maker, width: int, height: int) -> Student
     """The student's file drawn in the test's scene; SubmissionProblem (with the file's
     line where the loader names one) when it cannot be."""
     from ..pipeline.renderer import FrameRequest
+    from ..usermodel import UserModelError
 
     path = (folder / spec.submission).resolve()
     check_file(path, "model file")
@@ -52,7 +53,9 @@ def student_model(spec, folder: Path, maker, width: int, height: int) -> Student
         r = maker.renderer
         image = r.render(scene).copy()
         result = r.render_frame(r.frame_for(scene.updated({"render.ssaa": 1})), FrameRequest(buffers=True))
-    except SceneError as e:  # UserModelError among them: "file:line: reason"
+    except UserModelError as e:  # "file:line: reason", naming the submission as the rubric does
+        raise SubmissionProblem(f"{spec.submission}:{e.line}: {e.reason}") from None
+    except SceneError as e:
         raise SubmissionProblem(_named(str(e), path, spec.submission)) from None
     except Exception as e:  # noqa: BLE001 - whatever the student's code does is its test's failure
         raise SubmissionProblem(f"{spec.submission}:0: drawing it failed ({e.__class__.__name__}: "

@@ -144,16 +144,18 @@ class ModelLoader(QObject):
                 return copy, None, f"{path}:0: {reason}"
         try:
             model = load_user_model(copy, compile=True)
-        except UserModelError as e:
-            return copy, None, str(e)
+        except UserModelError as e:  # its line and reason, naming the student's file (not the copy)
+            return copy, None, f"{path}:{e.line}: {e.reason}"
         # A tiny real frame of the window's scene with this model: it compiles what the
         # full-size frame runs and meets what would fail there, here, off the GUI thread.
         try:
             trial = scene.updated(_model_changes(scene, model, copy) | {
                 "render.width": _PROBE_SIZE[0], "render.height": _PROBE_SIZE[1], "render.ssaa": 1})
             Renderer().render(trial)
-        except SceneError as e:  # UserModelError among them
-            return copy, None, str(e) if isinstance(e, UserModelError) else f"{path}:0: {e}"
+        except UserModelError as e:
+            return copy, None, f"{path}:{e.line}: {e.reason}"
+        except SceneError as e:
+            return copy, None, f"{path}:0: {e}"
         return copy, model, ""
 
 
