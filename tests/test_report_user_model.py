@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from inprocess import assert_clean, run_main
-from test_report import _json, _path, _png_array, _shown, _spans
+from test_report import _expected, _json, _png_array, _shown, _spans
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "blinn_phong_model.py"
 SCENE = ("--set", "render.width=120", "--set", "render.height=90", "--set", "material.model=user",
@@ -53,17 +53,21 @@ def commands(folder):
     }
 
 
-def _expected(src: str, commands: dict, probes: dict):
-    head, _, rest = src.partition(".")
-    if head == "scene":
-        section, key = rest.split(".", 1)
-        return commands["scene"][section][key]
-    if head.startswith("probe["):
-        return _path(probes[int(head[6:-1])], rest)
-    return _path(commands[head], rest)
+@pytest.fixture(scope="module")
+def frames(report, folder):
+    """Each picture's frame record as `render --set KEYS --frame-json` writes it, with the
+    keys the report lists for it (as tests/test_report.py's fixture, for this scene)."""
+    out = {}
+    for name, (keys, _) in _spans(report).links.items():
+        sets = [w for k, v in keys.items() for w in ("--set", f"{k}={json.dumps(v)}")]
+        record = folder / f"cli_{name}"
+        result = run_main("render", *SCENE, *sets, "-o", str(folder / f"cli_{name}.png"), "--frame-json", str(record))
+        assert result.status == 0, result.err
+        out[name] = {"record": json.loads(record.read_bytes())}
+    return out
 
 
-def test_every_number_is_the_commands_and_the_files_values_are_shown(report, commands):
+def test_every_number_is_the_commands_and_the_files_values_are_shown(report, commands, frames):
     nums = _spans(report).nums
     probes = {}
     for src, value, _ in nums:
@@ -72,7 +76,7 @@ def test_every_number_is_the_commands_and_the_files_values_are_shown(report, com
             probes[int(m.group(1))] = _json("probe", *SCENE, "--pixel", f"{value[0]},{value[1]}", "--json")
     assert probes
     for src, value, text in nums:
-        expected = _expected(src, commands, probes)
+        expected = _expected(src, commands, probes, frames)
         assert value == expected, (src, value, expected)
         # None: a term the file does not define (the probe's D, F, G of a file without them): a dash.
         assert text == ("—" if expected is None else _shown(expected, "en")), (src, text)

@@ -204,7 +204,8 @@ def new_value(editor, name, current):
     from shadelab.viewer.controls import BoolEditor, ChoiceEditor, ColourEditor, VectorEditor
 
     if isinstance(editor, ChoiceEditor):
-        choices = editor.key.choices
+        # "user" needs a model file, chosen through the file chooser: test_viewer_user_model.py
+        choices = tuple(c for c in editor.key.choices if c != "user")
         return choices[(choices.index(current) + 1) % len(choices)]
     if isinstance(editor, BoolEditor):
         return not current

@@ -415,13 +415,14 @@ def set_words(keys: dict) -> str:
     return " ".join(f"--set {k}={value(v)}" for k, v in keys.items())
 
 
-def _picture_label(name: str, t: Strings) -> str:
+def _picture_label(name: str, t: Strings, c: Content | None = None) -> str:
     kind, _, rest = name.partition("_")
     if kind == "mode":
         return t.names[rest]
     if kind == "grid":
         model, interp = rest.rsplit("_", 1)
-        return f"{t.short_models[model]}, {t.names[interp]}"
+        shown = _model_label(c, t, model) if c is not None else t.short_models[model]
+        return f"{shown}, {t.names[interp]}"
     if kind == "term":
         return t.names[rest]
     if kind == "compare":
@@ -434,8 +435,8 @@ def _records(c: Content, t: Strings) -> list:
     that lists them with their keys."""
     rows, files = [], []
     for name, (keys, record) in c.records.items():
-        rows.append([_picture_label(name, t), f"`{set_words(keys)}`" if keys else t["none"], Link(record_file(name), dict(keys))])
-        files.append(Attachment(record_file(name), record_bytes(record), _picture_label(name, t), quiet=True))
+        rows.append([_picture_label(name, t, c), f"`{set_words(keys)}`" if keys else t["none"], Link(record_file(name), dict(keys))])
+        files.append(Attachment(record_file(name), record_bytes(record), _picture_label(name, t, c), quiet=True))
     return [Heading(2, t["repro_records"]), Para(t["repro_records_text"]),
             Table(t["repro_records"], [t["repro_picture"], t["repro_keys"], t["repro_file"]], rows, (3, 4.5, 4.5)),
             *files]
