@@ -10,7 +10,8 @@ Each round draws, for each interpolation (per pixel, Gouraud, flat), a block of
 every round, so that a drift of the machine's load favours neither), each frame turned
 by 1 degree, through the library's Renderer (the viewer's own frame path, without Qt).
 Before the rounds, each renderer draws its frames once (numba compiles or loads its
-kernels: not timed). The table gives each one's median frame time over the rounds'
+kernels: not timed). Each round also times the per-pixel pass's float32 row kernel
+alone (the C entry point the pass calls), on the same 65,536 samples for both. The table gives each one's median frame time over the rounds'
 blocks (the block's mean per frame) and the file's against the built-in's; the target is
 within 10%. It names the machine and its load (1-minute load average before and after),
 writes its one table into ``--out`` between the markers, and prints it.
@@ -25,12 +26,15 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "examples" / "blinn_phong_model.py"
 BEGIN, END = "<!-- user_model_drag: begin (benchmarks/user_model_drag.py writes this) -->", \
     "<!-- user_model_drag: end -->"
 B = 51.2  # the default gold preset's Blinn-Phong exponent: both draw with it
 INTERPOLATIONS = ("phong", "gouraud", "flat")
+WHO = ("built-in blinn_phong", "model file")
 
 
 def _machine() -> str:
@@ -45,14 +49,52 @@ def _machine() -> str:
     return f"{platform.node()}: {cpu}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}"
 
 
-def _block(renderer, scene, frames: int, start: float) -> float:
-    """Mean seconds a frame over ``frames`` frames of a drag from ``start`` degrees."""
+def _block(renderer, scene, frames: int, start: float) -> tuple[float, float]:
+    """(wall, CPU) mean seconds a frame over ``frames`` frames of a drag from ``start``
+    degrees. CPU time (every thread of the process) is the fairer figure on a machine
+    that other work shares: it does not count the time others had the cores."""
     rotation = scene["object.rotation"]
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for k in range(frames):
         turned = scene.updated({"object.rotation": (rotation[0], rotation[1], start + k)})
         renderer.render(turned)
-    return (time.perf_counter() - t0) / frames
+    return (time.perf_counter() - t0) / frames, (time.process_time() - c0) / frames
+
+
+_ROWS = None
+
+
+def _row_kernel_block(shader, samples, reps: int) -> float:
+    """CPU seconds a sample of the shader's float32 lit entry point alone (what the
+    per-pixel pass calls per row), over ``reps`` passes over ``samples``."""
+    global _ROWS
+    if _ROWS is None:
+        from numba import njit
+        from shadelab.shading.shader import call_rows
+
+        @njit(nogil=True)
+        def rows(entry, params, n, p, out, reps):
+            for _ in range(reps):
+                call_rows(entry, params, n.shape[1], n, p, out)
+        _ROWS = rows
+    n, p = samples
+    out = np.empty_like(n)
+    params = shader.single_params(shader.eye, 1.0)
+    _ROWS(shader.lit_entry, params, n, p, out, 1)
+    c0 = time.process_time()
+    _ROWS(shader.lit_entry, params, n, p, out, reps)
+    return (time.process_time() - c0) / (reps * n.shape[1])
+
+
+def _samples(count: int):
+    """Unit normals over the hemisphere facing +z and points near the origin (float32,
+    (3, count)): the light and the eye of the default scene see most of them lit."""
+    rng = np.random.default_rng(1)
+    n = rng.normal(size=(3, count))
+    n[2] = np.abs(n[2])
+    n /= np.linalg.norm(n, axis=0)
+    p = rng.uniform(-0.5, 0.5, size=(3, count))
+    return np.ascontiguousarray(n, np.float32), np.ascontiguousarray(p, np.float32)
 
 
 def main(argv=None) -> int:
@@ -77,15 +119,18 @@ def main(argv=None) -> int:
     renderer = Renderer()
     for scene in scenes.values():  # compile or load every kernel: not timed
         renderer.render(scene)
+    shaders = {who: renderer.frame_for(scenes["phong", who]).shader for who in WHO}
+    samples = _samples(1 << 16)
     load_before = os.getloadavg()[0]
     times: dict = {key: [] for key in scenes}
+    rows: dict = {who: [] for who in WHO}
     for r in range(args.rounds):
+        order = list(WHO) if r % 2 == 0 else list(reversed(WHO))
         for interpolation in INTERPOLATIONS:
-            order = ["built-in blinn_phong", "model file"]
-            if r % 2:
-                order.reverse()
             for who in order:
                 times[interpolation, who].append(_block(renderer, scenes[interpolation, who], args.frames, 20.0 + r))
+        for who in order:
+            rows[who].append(_row_kernel_block(shaders[who], samples, 30))
         print(f"round {r + 1}/{args.rounds} done", file=sys.stderr)
     load_after = os.getloadavg()[0]
 
@@ -95,15 +140,26 @@ def main(argv=None) -> int:
              f"({'busy: other work shared the CPUs' if max(load_before, load_after) > 0.5 * (os.cpu_count() or 1) else 'idle'}). "
              f"{width} x {height}, the default scene turning 1 degree a frame, {args.rounds} rounds x "
              f"{args.frames} frames a block per renderer (built-in and file alternating first).", "",
-             "| interpolation | built-in Blinn-Phong, ms/frame | model file, ms/frame | file / built-in | "
-             "rounds' ratios (min-max) |",
+             "Frame times: the medians over the rounds' blocks, wall and CPU time (all threads); the ratio is "
+             "the median of the rounds' ratios of CPU time, with their range.", "",
+             "| interpolation | built-in, ms/frame wall / CPU | model file, ms/frame wall / CPU | file / built-in "
+             "(CPU) | rounds' ratios (min-max) |",
              "|---|---:|---:|---:|---:|"]
     for interpolation in INTERPOLATIONS:
-        a, b = times[interpolation, "built-in blinn_phong"], times[interpolation, "model file"]
-        ratios = [y / x for x, y in zip(a, b)]
-        lines.append(f"| {interpolation} | {1e3 * statistics.median(a):.1f} | {1e3 * statistics.median(b):.1f} | "
-                     f"{statistics.median(b) / statistics.median(a):.3f} | {min(ratios):.3f}-{max(ratios):.3f} |")
-    lines += ["", END]
+        a, b = times[interpolation, WHO[0]], times[interpolation, WHO[1]]
+        ratios = [y[1] / x[1] for x, y in zip(a, b)]
+        lines.append(f"| {interpolation} | {1e3 * statistics.median(x[0] for x in a):.1f} / "
+                     f"{1e3 * statistics.median(x[1] for x in a):.1f} | {1e3 * statistics.median(y[0] for y in b):.1f} / "
+                     f"{1e3 * statistics.median(y[1] for y in b):.1f} | {statistics.median(ratios):.3f} | "
+                     f"{min(ratios):.3f}-{max(ratios):.3f} |")
+    ratios = [y / x for x, y in zip(rows[WHO[0]], rows[WHO[1]])]
+    lines += ["", "The per-pixel pass's row kernel alone (the float32 C entry point, 65,536 samples a row, "
+              "30 passes a block; CPU time):", "",
+              "| row kernel | built-in, ns/sample | model file, ns/sample | file / built-in | rounds' ratios (min-max) |",
+              "|---|---:|---:|---:|---:|",
+              f"| lit (3 rows out) | {1e9 * statistics.median(rows[WHO[0]]):.2f} | "
+              f"{1e9 * statistics.median(rows[WHO[1]]):.2f} | {statistics.median(ratios):.3f} | "
+              f"{min(ratios):.3f}-{max(ratios):.3f} |", "", END]
     table = "\n".join(lines)
     print(table)
     out = Path(args.out)

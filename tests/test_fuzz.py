@@ -13,6 +13,7 @@ import math
 import os
 import shutil
 import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -217,6 +218,8 @@ def valid_scenes(draw):
         "render.show_scale": draw(st.sampled_from(SCHEMA["render.show_scale"].choices)),
         "render.legend": draw(st.booleans()),
     }
+    if fields["material.model"] == "user":  # a model file (issue #34): the example with D, F and G
+        fields["material.user_model"] = str(Path(__file__).resolve().parents[1] / "examples" / "ward_model.py")
     return fields
 
 
@@ -260,7 +263,8 @@ def test_random_valid_scenes_give_strict_finite_frame_records(fields, kind):
                     if buffers[key].dtype.kind != "f":
                         continue
                     on_body = buffers[key][mask]
-                    if key in ("D", "F", "G") and fields["material.model"] != "cook_torrance":
+                    # The example model file (ward_model.py) defines D, F and G.
+                    if key in ("D", "F", "G") and fields["material.model"] not in ("cook_torrance", "user"):
                         assert np.isnan(on_body).all(), key
                     else:
                         assert np.isfinite(on_body).all(), key

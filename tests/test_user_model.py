@@ -384,3 +384,27 @@ def test_an_edit_recompiles_and_an_unchanged_file_does_not(tmp_path):
     assert made.raw_values(np.zeros(38) + 32.0, dots)[0, 0] == pytest.approx(0.9 ** 64)
     load_user_model(path)
     assert compiled_count() == count + 1
+
+
+# ---- the float32 power the per-pixel pass uses in place of libm's ---------------------------------
+@given(x=st.one_of(st.floats(-20.0, 20.0), st.sampled_from([0.0, -0.0, 1.0, -1.0, -2.0, math.nan])),
+       y=st.one_of(st.floats(-6.0, 6.0), st.integers(-6, 6).map(float), st.sampled_from([0.0, 0.5, math.nan])))
+def test_the_float32_power_is_pythons_power(x, y):
+    from shadelab.usermodel.fast import pow_f32
+
+    got = float(pow_f32(np.float32(x), np.float32(y)))
+    x32, y32 = float(np.float32(x)), float(np.float32(y))
+    try:
+        want = x32 ** y32
+    except ZeroDivisionError:  # Python refuses 0 ** -1; numba's float power gives inf
+        want = math.inf
+    if isinstance(want, complex):  # a negative base, a fractional exponent
+        want = math.nan
+    if math.isnan(want):
+        assert math.isnan(got)
+    elif math.isinf(want) or abs(want) > 1e37 or (want != 0.0 and abs(want) < 1e-36):
+        return  # beyond the polynomial's clamped range (2^-126 .. 2^127), as the built-in models
+    else:
+        # exp2(y log2 x): the error grows with |log2 of the result| (shading/fast_math.py)
+        rel = 2e-6 * (1 + abs(math.log2(abs(want)))) if want else 0.0
+        assert got == pytest.approx(want, rel=rel, abs=1e-30)

@@ -42,6 +42,7 @@ from ..jit.entry_points import SIGNATURE
 from ..jit.twins import single
 from ..shading.models import N_PARAMS, ROW_FASTMATH, S_MAX, directions, half_vector, summands
 from ..shading.term_kernel import N_TERM_ROWS
+from .fast import FAST
 from .model_file import MODEL_FUNCTIONS, TERM_FUNCTIONS, ModelSource, UserModelError
 
 __all__ = ["compiled_model", "CompiledModel", "ERROR_COLOUR", "check_directions", "grid_directions",
@@ -120,6 +121,7 @@ def _python_line(error: BaseException, shown: str) -> int:
 
 # ---- the float32 source -------------------------------------------------------------------
 _F32 = "__shadelab_f32"
+_FAST = "__shadelab_fast_"
 
 
 class _Single(ast.NodeTransformer):
@@ -145,14 +147,23 @@ class _Single(ast.NodeTransformer):
     def visit_Attribute(self, node):
         if isinstance(node.value, ast.Name) and node.value.id == "math" and node.attr in ("pi", "e", "inf", "nan"):
             return self._wrap(node, getattr(math, node.attr))
+        if isinstance(node.value, ast.Name) and node.value.id == "math" and node.attr in FAST:
+            # math.exp, log, log2, pow: their vectorisable float32 versions (fast.py)
+            return ast.copy_location(ast.Name(f"{_FAST}{node.attr}", ast.Load()), node)
         return self.generic_visit(node)
 
     def visit_BinOp(self, node):
         self.generic_visit(node)
-        for side in ("left", "right"):
-            operand = getattr(node, side)
-            if isinstance(operand, ast.Constant) and type(operand.value) is int and abs(operand.value) < 2 ** 24:
-                setattr(node, side, self._wrap(operand, float(operand.value)))
+        small_int = [isinstance(v, ast.Constant) and type(v.value) is int and abs(v.value) < 2 ** 24
+                     for v in (node.left, node.right)]
+        if isinstance(node.op, ast.Pow):
+            if small_int[1] and 0 <= node.right.value <= 8:  # x ** 2: numba multiplies, LLVM vectorises
+                return node
+            # x ** y: the vectorisable float32 power (libm's powf keeps the row loop scalar)
+            return ast.copy_location(ast.Call(ast.Name(f"{_FAST}pow", ast.Load()), [node.left, node.right], []), node)
+        for side, is_int in zip(("left", "right"), small_int):
+            if is_int:
+                setattr(node, side, self._wrap(getattr(node, side), float(getattr(node, side).value)))
         return node
 
 
@@ -164,6 +175,8 @@ def _execute(source: ModelSource, single_precision: bool) -> dict:
     if single_precision:
         tree = ast.fix_missing_locations(_Single(shown).visit(tree))
     namespace = {"__name__": module, "__file__": shown, _F32: np.float32}
+    if single_precision:
+        namespace.update({f"{_FAST}{name}": f for name, f in FAST.items()})
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -233,13 +246,20 @@ def lit_rows(params, count, n, p, out):
         nh = nx * hx + ny * hy + nz * hz
         vh = vx * hx + vy * hy + vz * hz
         s = FLOAT({_call(source, "S", "block")})
+        # Selects only, no branch (bitwise &, the channels written out): LLVM vectorises
+        # the loop as it does the built-in one; a short-circuit "and" or a tuple indexed by
+        # the channel kept it scalar, 7 times slower a sample.
         lit = nl > ZERO
-        bad = lit and not math.isfinite(s)
-        s = min(s, S_MAX) if lit and not bad else ZERO
+        finite = math.isfinite(s)
+        bad = lit & (not finite)
+        s = min(s, S_MAX) if lit & finite else ZERO
         diffuse = max(ZERO, nl)
-        for c in range(3):
-            value = summands(block, c, diffuse, s)
-            out[c, i] = ERROR[c] if bad else value[0] + value[1] + value[2]
+        a0, d0, s0 = summands(block, 0, diffuse, s)
+        a1, d1, s1 = summands(block, 1, diffuse, s)
+        a2, d2, s2 = summands(block, 2, diffuse, s)
+        out[0, i] = ERROR_R if bad else a0 + d0 + s0
+        out[1, i] = ERROR_G if bad else a1 + d1 + s1
+        out[2, i] = ERROR_B if bad else a2 + d2 + s2
 
 
 def terms_rows(params, count, n, p, out):
@@ -253,7 +273,7 @@ def terms_rows(params, count, n, p, out):
         nh = nx * hx + ny * hy + nz * hz
         vh = vx * hx + vy * hy + vz * hz
         s = FLOAT({_call(source, "S", "block")})
-        s = min(s, S_MAX) if nl > ZERO and math.isfinite(s) else ZERO
+        s = min(s, S_MAX) if (nl > ZERO) & math.isfinite(s) else ZERO
 {terms}
         out[0, i], out[1, i], out[2, i] = lx, ly, lz
         out[3, i], out[4, i], out[5, i] = vx, vy, vz
@@ -282,7 +302,7 @@ def s_frame(params, lx, ly, lz, vx, vy, vz):
     nl, nv, nh = lz, vz, hz
     vh = vx * hx + vy * hy + vz * hz
     s = FLOAT({_call(source, "S", "block")})
-    return min(s, S_MAX) if nl > ZERO and math.isfinite(s) else ZERO
+    return min(s, S_MAX) if (nl > ZERO) & math.isfinite(s) else ZERO
 '''
 
 
@@ -297,14 +317,24 @@ def _kernels(namespace: dict, source: ModelSource, single_precision: bool) -> di
     """lit_rows, terms_rows, raw_values, s_frame njit-ed over the file's functions."""
     f = np.float32 if single_precision else np.float64
     names = {"math": math, "to_fixed_tuple": to_fixed_tuple, "FLOAT": f, "ZERO": f(0.0), "ONE": f(1.0),
-             "NAN": f(math.nan), "S_MAX": f(S_MAX), "ERROR": tuple(f(c) for c in ERROR_COLOUR),
+             "NAN": f(math.nan), "S_MAX": f(S_MAX), "ERROR_R": f(ERROR_COLOUR[0]), "ERROR_G": f(ERROR_COLOUR[1]),
+             "ERROR_B": f(ERROR_COLOUR[2]),
              "directions": single(directions) if single_precision else directions,
              "half_vector": single(half_vector) if single_precision else half_vector,
              "summands": single(summands) if single_precision else summands}
     names.update({f"USER_{t}": namespace[t] for t in source.arguments})
     where = f"<shadelab user model {source.model.digest[:16]} {'float32' if single_precision else 'float64'}>"
     exec(compile(_kernel_source(source), where, "exec"), names)
-    return {k: njit(**_ROW_OPTIONS)(names[k]) for k in ("lit_rows", "terms_rows", "raw_values", "s_frame")}
+    made = {k: njit(**_ROW_OPTIONS)(names[k]) for k in ("lit_rows", "terms_rows", "raw_values", "s_frame")}
+    if not single_precision:  # compiled now, for the arrays the shader passes (no warning escapes)
+        vector, rows = types.float64[::1], types.float64[:, ::1]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for k in ("lit_rows", "terms_rows"):
+                made[k].compile((vector, types.int64, rows, rows, rows))
+            made["raw_values"].compile((vector, rows, rows))
+            made["s_frame"].compile((vector,) + (types.float64,) * 6)
+    return made
 
 
 # ---- the grid of directions ---------------------------------------------------------------
@@ -353,7 +383,9 @@ class CompiledModel:
         name = f"user_{kind}_entry__{self.source.model.digest[:16]}"
         namespace = {"kernel": self.kernels32[f"{kind}_rows"], "carray": carray}
         exec(compile(_ENTRY_SOURCE.format(name=name, n_block=n_block, rows=rows), f"<{name}>", "exec"), namespace)
-        return cfunc(SIGNATURE, nogil=True, error_model="numpy")(namespace[name])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return cfunc(SIGNATURE, nogil=True, error_model="numpy")(namespace[name])
 
     @cached_property
     def lit_cfunc(self):
