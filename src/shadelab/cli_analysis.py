@@ -49,8 +49,8 @@ def add_commands(sub, scene_args) -> None:
 def _figure_args(p) -> None:
     p.add_argument("-o", "--output", metavar="FILE", help="figure to write: .png, .svg or .pdf")
     p.add_argument("--models", metavar="all|M[,M...]",
-                   help="'all' or a comma-separated list of lambert, phong, blinn_phong, cook_torrance "
-                        "(default: the scene's model)")
+                   help="'all' or a comma-separated list of lambert, phong, blinn_phong, cook_torrance, and user "
+                        "where the scene's model is a model file (default: the scene's model)")
     p.add_argument("--json", action="store_true", help="print the curves as one JSON object")
 
 
