@@ -177,8 +177,9 @@ def frame_from_scene(scene, data: MeshData, width: int | None = None, height: in
 
 
 # Scene.material() builds and validates a Material (40-70 us, 2-4% of a small frame);
-# it is a function of the scene's material.* values alone, which change far less often
-# than the frames (a drag, an animation), so the last one is kept with its values.
+# for the built-in models it is a function of the scene's material.* values alone, which
+# change far less often than the frames (a drag, an animation), so the last one is kept
+# with its values.
 _MATERIAL_NAMES = tuple(name for name in SCHEMA if name.startswith("material."))
 _last_material: tuple = ((), None)
 
@@ -196,7 +197,9 @@ def _material_of(scene) -> Material:
     """scene.material(), the last one again while the scene's material values are the same."""
     global _last_material
     values = getattr(scene, "values", None)
-    if values is None:
+    # A user model's Material also holds its file's defaults, which an edit of the file
+    # changes under the same keys: built anew each frame, as before.
+    if values is None or values.get("material.model") == "user":
         return scene.material()
     key = tuple(_frozen(values.get(name)) for name in _MATERIAL_NAMES)
     last_key, material = _last_material
