@@ -543,6 +543,8 @@ def frame_size(scene: "Scene", width: Any = None, height: Any = None) -> tuple[i
     """(width, height) of a frame of ``scene`` drawn at the size given (the scene's where
     None), checked as the scene's keys are: the library's Renderer.render(scene, width=2**31)
     is refused like ``--set render.width=2147483648``, never run until killed."""
+    if width is None and height is None:  # the scene's own, checked (samples too) when it was made
+        return scene["render.width"], scene["render.height"]
     values = {"render.width": scene["render.width"] if width is None else width,
               "render.height": scene["render.height"] if height is None else height,
               "render.ssaa": scene["render.ssaa"]}

@@ -205,10 +205,7 @@ class Renderer:
         """The typed Frame of ``scene`` (at its size unless given): matrices, camera, render
         settings, light, material and shader, and the mesh. Nothing after this reads the
         scene. light_marker: draw the viewer's light marker (the depth range holds it)."""
-        if width is not None or height is not None:  # the library is checked as the CLI is
-            width, height = frame_size(scene, width, height)
-        else:  # the scene's own size, checked (with the samples it makes) when the scene was
-            width, height = scene["render.width"], scene["render.height"]
+        width, height = frame_size(scene, width, height)  # the library is checked as the CLI is
         frame = frame_from_scene(scene, self.mesh_for(scene, mesh), width, height, light_marker)
         _check_finite(frame)
         return frame
