@@ -735,6 +735,18 @@ def test_a_heavy_mesh_is_drawn_coarse_while_moving_and_whole_at_rest(window, qtb
     assert window.panel.stats.text() == full_stats  # the panel's certificate stays the full mesh's
     assert window.scene["tessellation.segments"] == 64  # the scene is not changed
     assert window.reference.pinned is None
+    # Whether the scene takes the coarse accuracy is asked once a mesh, not every drag step
+    # (each ask re-validates the body: tens of ms on the GUI thread for a heavy one).
+    from shadelab.scene import Scene as SceneClass
+    asked = []
+    original = SceneClass.updated
+    monkeypatch.setattr(SceneClass, "updated", lambda self, changes: asked.append(set(changes))
+                        or original(self, changes))
+    for k in range(5):
+        window.apply_drag_step({"object.rotation": [-45.0 + k, 12.0, 20.0]})
+    assert window._coarse_segments() == 16
+    assert not [c for c in asked if "tessellation.segments" in c]
+    monkeypatch.setattr(SceneClass, "updated", original)
     # At rest the full mesh returns.
     vp.interacting = False
     assert window.render_now()
@@ -764,3 +776,17 @@ def test_a_gesture_draws_every_frame_at_one_reduced_size(window, qtbot):
     f = max(MIN_FACTOR, (BUDGET_MS / (6.0 * BUDGET_MS)) ** 0.5)  # the closed-form first factor
     assert sizes[0] == (int(full[0] * f), int(full[1] * f))
     assert window.render_now() and window.viewport._array.shape[1::-1] == full
+
+
+def test_the_coarse_scene_of_each_frame_is_the_scene_at_the_coarse_accuracy(window):
+    """The render worker validates the body at the coarse accuracy once and then applies
+    the gesture's keys to it: every scene it draws equals Scene.updated's at that accuracy,
+    through drags, a light move, and a material changed between gestures."""
+    worker, s = window.worker, Scene.default().updated({"tessellation.segments": 64})
+    scenes = [s, s.updated({"object.rotation": [10.0, 20.0, 30.0]}),
+              s.updated({"object.rotation": [10.0, 20.0, 30.0], "light.position": [1.0, -2.0, 3.0]}),
+              s.updated({"material.preset": "copper", "object.scale": 0.5}),
+              s.updated({"material.preset": "copper", "object.scale": 0.7, "light.ambient": [0.1, 0.1, 0.1]}),
+              s.updated({"body.a": 0.8, "object.translation": [0.1, 0.0, 0.0]}), s]
+    for scene in scenes:
+        assert worker._coarse_scene(scene, 16) == scene.updated({"tessellation.segments": 16})

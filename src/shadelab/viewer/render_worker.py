@@ -58,6 +58,9 @@ class RenderResult:
     compiled_elsewhere: int = 0  # compiles in other threads meanwhile (one this frame may have waited for)
 
 
+_GESTURE_KEYS = ("object.", "light.")  # what a gesture changes (the coarse scene follows them cheaply)
+
+
 class RenderWorker(QObject):
     """One background thread and one Renderer; signals are delivered on the GUI thread.
 
@@ -74,6 +77,7 @@ class RenderWorker(QObject):
         # its own: one Renderer re-tessellated the full mesh (seconds at 250k triangles) after
         # every gesture.
         self.coarse_renderer = Renderer()
+        self._coarse_base = None  # ((body key, segments), the scene at those segments)
         self._slot = LatestJob()  # the RenderRequest to draw next
         self._cancelled = False
         self.busy = False
@@ -171,7 +175,7 @@ class RenderWorker(QObject):
                 if scene["render.ssaa"] != 1:
                     scene = scene.updated({"render.ssaa": 1})
                 if request.coarse_segments:
-                    scene = scene.updated({"tessellation.segments": request.coarse_segments})
+                    scene = self._coarse_scene(scene, request.coarse_segments)
                     renderer = self.coarse_renderer
                 frame = renderer.frame_for(scene, request.width, request.height, None, request.light_marker)
                 result = renderer.render_frame(frame, FrameRequest())
@@ -181,6 +185,19 @@ class RenderWorker(QObject):
         except Exception as e:  # a bug, not a user error: keep the window alive and say so
             traceback.print_exc()
             return RenderResult(request, None, 0.0, None, None, f"{e.__class__.__name__}: {e}")
+
+    def _coarse_scene(self, scene, segments: int):
+        """``scene`` at ``segments``. Scene.updated re-validates the body when its accuracy
+        changes (46 ms for the 250k-triangle cone on the loaded VM, every frame of a drag
+        before): that is done once for everything but what gestures change (the object's
+        place and the light), which is then applied to it, cheaply, each frame."""
+        rest = tuple(sorted((k, repr(v)) for k, v in scene.values.items() if not k.startswith(_GESTURE_KEYS)))
+        if self._coarse_base is None or self._coarse_base[0] != (rest, segments):
+            self._coarse_base = ((rest, segments), scene.updated({"tessellation.segments": segments}))
+        base = self._coarse_base[1]
+        names = {k for k in (*scene.values, *base.values) if k.startswith(_GESTURE_KEYS)}
+        changes = {k: scene[k] for k in names if base[k] != scene[k]}
+        return base.updated(changes) if changes else base
 
     def _refine(self, request: RenderRequest):
         """The request's frame at k x k samples, strip by strip (render_frame's tiles); None

@@ -70,6 +70,7 @@ class MainWindow(QMainWindow):
         self.last_frame = None
         self.sizer = FrameSizer()  # how large to draw frames during a gesture
         self.coarse_sizer = FrameSizer()  # the same for the coarse tessellation
+        self._coarse_checked = None  # (mesh, whether the scene takes COARSE_SEGMENTS for it)
         self._frames_shown = 0
         self.shown_serial = 0
         self.shown_level = 0  # k of the k x k frame on screen (0: none yet)
@@ -300,11 +301,16 @@ class MainWindow(QMainWindow):
         if (mesh is None or len(mesh.triangles) <= COARSE_ABOVE or full_ms is None
                 or full_ms <= self.sizer.budget_ms * REDUCE_OVER or mesh.segments <= 2 * COARSE_SEGMENTS):
             return None
-        try:
-            self.scene.updated({"tessellation.segments": COARSE_SEGMENTS})
-        except SceneError:
-            return None
-        return COARSE_SEGMENTS
+        # Whether the scene takes that accuracy, asked once a mesh: the check re-validates the
+        # body (46 ms for the 250k-triangle cone on the loaded VM), and every mouse move of a
+        # drag comes here, which kept the GUI thread busy and the drag frozen.
+        if self._coarse_checked is None or self._coarse_checked[0] is not mesh:
+            try:
+                self.scene.updated({"tessellation.segments": COARSE_SEGMENTS})
+                self._coarse_checked = (mesh, True)
+            except SceneError:
+                self._coarse_checked = (mesh, False)
+        return COARSE_SEGMENTS if self._coarse_checked[1] else None
 
     def _marker_shown(self) -> bool:
         """Whether frames draw the light marker now. With the background warm-up on, the
