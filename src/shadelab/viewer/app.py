@@ -54,6 +54,11 @@ def run_viewer(scene, scene_path: str | None = None, screenshot: str | None = No
         # Missing libraries: the message ends with the one apt-get command (and says what
         # works meanwhile); xvfb-run gives a display, not the libraries, so it is not suggested.
         raise SceneError(problem if isinstance(problem, MissingLibraries) else f"{problem}; {_ALTERNATIVE}")
+    from ..pipeline.warmup import start_companion
+
+    # A cold cache: the second process starts compiling the first frame's shading now, while
+    # Qt loads and the window is built (jit/companion.py); the render thread finds it started.
+    start_companion(scene)
     from PySide6.QtWidgets import QApplication
 
     from .window import MainWindow
