@@ -197,6 +197,8 @@ CONTEXT = {
     # Keys only some body kinds read: shown on a body of such a kind.
     "body.angle": {"body.kind": "cone_sector"}, "body.sides": {"body.kind": "prism"},
     "body.cut": {"body.kind": "spherical_segment"},
+    # The next model after Cook-Torrance is "user", which needs a model file (tests of its own).
+    "material.model": {"material.model": "phong"},
 }
 
 
