@@ -544,7 +544,13 @@ def test_the_frame_rate_is_frames_put_on_screen_over_the_last_second(window, mon
     assert window.frame_rate() is None  # one frame has no rate
 
 
-def test_the_status_line_gives_frames_on_screen_during_a_gesture_and_no_fps(window, qtbot):
+def test_the_status_line_gives_frames_on_screen_during_a_gesture_and_no_fps(window, qtbot, monkeypatch):
+    import itertools
+    from shadelab.viewer import window as window_module
+    # A clock of its own (a millisecond a reading), so that the gesture's frames fall within
+    # the rate's one-second window however slowly the loaded machine draws them.
+    ticks = itertools.count()
+    monkeypatch.setattr(window_module.time, "monotonic", lambda: 1000.0 + 0.001 * next(ticks))
     text = window.state_label.text()
     assert "ms to render" in text and "fps" not in text and "frames/s" not in text  # at rest
     vp = window.viewport
@@ -790,3 +796,13 @@ def test_the_coarse_scene_of_each_frame_is_the_scene_at_the_coarse_accuracy(wind
               s.updated({"body.a": 0.8, "object.translation": [0.1, 0.0, 0.0]}), s]
     for scene in scenes:
         assert worker._coarse_scene(scene, 16) == scene.updated({"tessellation.segments": 16})
+
+
+def test_the_status_line_puts_the_warm_up_progress_last_and_its_whole_text_in_the_tooltip(window, monkeypatch):
+    note = " · preparing the other kernels in the background (3 of 30)"
+    monkeypatch.setattr(window.kernels, "background_note", lambda: note)
+    window.apply({"light.position": [1.0, 2.0, 2.5]})
+    assert window.render_now()
+    text = window.state_label.text()
+    assert text.endswith(note) and text.index("triangles · deviation") < text.index("preparing")
+    assert window.state_label.toolTip() == text

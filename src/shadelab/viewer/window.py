@@ -434,13 +434,16 @@ class MainWindow(QMainWindow):
         else:
             rate = self.frame_rate()
             timing = f"{result.ms:.1f} ms to render" + (f" · {rate:.0f} frames/s on screen" if rate else "")
-        timing += self.kernels.background_note()
         if request.coarse_segments:  # the certificate of what is on screen, and that it is not the scene's
             certificate = (f"coarse while moving: {mesh.segments:,} segments, {len(mesh.triangles):,} triangles, "
                            f"deviation {mesh.max_deviation:.3g} (the full mesh at rest)")
         else:
             certificate = f"{len(mesh.triangles):,} triangles · deviation {mesh.max_deviation:.3g}"
-        self.state_label.setText(f"{state}  |  {timing} · {certificate}")
+        # The background warm-up's progress last: it is passing, and a line too long for the
+        # window loses its end (the coarse mesh's certificate was cut off at 1200 px).
+        text = f"{state}  |  {timing} · {certificate}{self.kernels.background_note()}"
+        self.state_label.setText(text)
+        self.state_label.setToolTip(text)  # the whole line, where the window is too narrow for it
 
     def render_now(self, timeout: float = 120.0, refined: bool = False) -> bool:
         """Render the current state and wait until it is on screen (tests, screenshots);
