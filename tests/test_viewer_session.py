@@ -584,7 +584,8 @@ def test_the_probe_arrows_follow_the_pinned_point_during_a_drag(window, qtbot, m
     vp = window.viewport
     probe = window.probe
     probe.pin_at(QPointF(vp.width() / 2, vp.height() / 2))
-    qtbot.waitUntil(lambda: probe.record is not None and probe.arrows_current(), timeout=30000)
+    # (the first probe compiles the float buffers' kernels: minutes on the loaded VM, cold)
+    qtbot.waitUntil(lambda: probe.record is not None and probe.arrows_current(), timeout=180000)
     assert probe.record["hit"] and not probe.hidden
     before = dict(probe.record)
     monkeypatch.setattr(probe.worker, "submit", lambda job: None)  # no probe of the new frames
