@@ -544,7 +544,13 @@ def test_the_frame_rate_is_frames_put_on_screen_over_the_last_second(window, mon
     assert window.frame_rate() is None  # one frame has no rate
 
 
-def test_the_status_line_gives_frames_on_screen_during_a_gesture_and_no_fps(window, qtbot):
+def test_the_status_line_gives_frames_on_screen_during_a_gesture_and_no_fps(window, qtbot, monkeypatch):
+    import itertools
+    from shadelab.viewer import window as window_module
+    # A clock of its own (a millisecond a reading), so that the gesture's frames fall within
+    # the rate's one-second window however slowly the loaded machine draws them.
+    ticks = itertools.count()
+    monkeypatch.setattr(window_module.time, "monotonic", lambda: 1000.0 + 0.001 * next(ticks))
     text = window.state_label.text()
     assert "ms to render" in text and "fps" not in text and "frames/s" not in text  # at rest
     vp = window.viewport
@@ -578,7 +584,8 @@ def test_the_probe_arrows_follow_the_pinned_point_during_a_drag(window, qtbot, m
     vp = window.viewport
     probe = window.probe
     probe.pin_at(QPointF(vp.width() / 2, vp.height() / 2))
-    qtbot.waitUntil(lambda: probe.record is not None and probe.arrows_current(), timeout=30000)
+    # (the first probe compiles the float buffers' kernels: minutes on the loaded VM, cold)
+    qtbot.waitUntil(lambda: probe.record is not None and probe.arrows_current(), timeout=180000)
     assert probe.record["hit"] and not probe.hidden
     before = dict(probe.record)
     monkeypatch.setattr(probe.worker, "submit", lambda job: None)  # no probe of the new frames
@@ -735,6 +742,18 @@ def test_a_heavy_mesh_is_drawn_coarse_while_moving_and_whole_at_rest(window, qtb
     assert window.panel.stats.text() == full_stats  # the panel's certificate stays the full mesh's
     assert window.scene["tessellation.segments"] == 64  # the scene is not changed
     assert window.reference.pinned is None
+    # Whether the scene takes the coarse accuracy is asked once a mesh, not every drag step
+    # (each ask re-validates the body: tens of ms on the GUI thread for a heavy one).
+    from shadelab.scene import Scene as SceneClass
+    asked = []
+    original = SceneClass.updated
+    monkeypatch.setattr(SceneClass, "updated", lambda self, changes: asked.append(set(changes))
+                        or original(self, changes))
+    for k in range(5):
+        window.apply_drag_step({"object.rotation": [-45.0 + k, 12.0, 20.0]})
+    assert window._coarse_segments() == 16
+    assert not [c for c in asked if "tessellation.segments" in c]
+    monkeypatch.setattr(SceneClass, "updated", original)
     # At rest the full mesh returns.
     vp.interacting = False
     assert window.render_now()
@@ -764,3 +783,27 @@ def test_a_gesture_draws_every_frame_at_one_reduced_size(window, qtbot):
     f = max(MIN_FACTOR, (BUDGET_MS / (6.0 * BUDGET_MS)) ** 0.5)  # the closed-form first factor
     assert sizes[0] == (int(full[0] * f), int(full[1] * f))
     assert window.render_now() and window.viewport._array.shape[1::-1] == full
+
+
+def test_the_coarse_scene_of_each_frame_is_the_scene_at_the_coarse_accuracy(window):
+    """The render worker validates the body at the coarse accuracy once and then applies
+    the gesture's keys to it: every scene it draws equals Scene.updated's at that accuracy,
+    through drags, a light move, and a material changed between gestures."""
+    worker, s = window.worker, Scene.default().updated({"tessellation.segments": 64})
+    scenes = [s, s.updated({"object.rotation": [10.0, 20.0, 30.0]}),
+              s.updated({"object.rotation": [10.0, 20.0, 30.0], "light.position": [1.0, -2.0, 3.0]}),
+              s.updated({"material.preset": "copper", "object.scale": 0.5}),
+              s.updated({"material.preset": "copper", "object.scale": 0.7, "light.ambient": [0.1, 0.1, 0.1]}),
+              s.updated({"body.a": 0.8, "object.translation": [0.1, 0.0, 0.0]}), s]
+    for scene in scenes:
+        assert worker._coarse_scene(scene, 16) == scene.updated({"tessellation.segments": 16})
+
+
+def test_the_status_line_puts_the_warm_up_progress_last_and_its_whole_text_in_the_tooltip(window, monkeypatch):
+    note = " · preparing the other kernels in the background (3 of 30)"
+    monkeypatch.setattr(window.kernels, "background_note", lambda: note)
+    window.apply({"light.position": [1.0, 2.0, 2.5]})
+    assert window.render_now()
+    text = window.state_label.text()
+    assert text.endswith(note) and text.index("triangles · deviation") < text.index("preparing")
+    assert window.state_label.toolTip() == text

@@ -67,6 +67,7 @@ class MainWindow(QMainWindow):
         self.last_frame = None
         self.sizer = FrameSizer()  # how large to draw frames during a gesture
         self.coarse_sizer = FrameSizer()  # the same for the coarse tessellation
+        self._coarse_checked = None  # (mesh, whether the scene takes COARSE_SEGMENTS for it)
         self.shown_serial = 0
         self.shown_level = 0  # k of the k x k frame on screen (0: none yet)
         self._serial = 0
@@ -295,11 +296,16 @@ class MainWindow(QMainWindow):
         if (mesh is None or len(mesh.triangles) <= COARSE_ABOVE or full_ms is None
                 or full_ms <= self.sizer.budget_ms * REDUCE_OVER or mesh.segments <= 2 * COARSE_SEGMENTS):
             return None
-        try:
-            self.scene.updated({"tessellation.segments": COARSE_SEGMENTS})
-        except SceneError:
-            return None
-        return COARSE_SEGMENTS
+        # Whether the scene takes that accuracy, asked once a mesh: the check re-validates the
+        # body (46 ms for the 250k-triangle cone on the loaded VM), and every mouse move of a
+        # drag comes here, which kept the GUI thread busy and the drag frozen.
+        if self._coarse_checked is None or self._coarse_checked[0] is not mesh:
+            try:
+                self.scene.updated({"tessellation.segments": COARSE_SEGMENTS})
+                self._coarse_checked = (mesh, True)
+            except SceneError:
+                self._coarse_checked = (mesh, False)
+        return COARSE_SEGMENTS if self._coarse_checked[1] else None
 
     def _marker_shown(self) -> bool:
         """Whether frames draw the light marker now. With the background warm-up on, the
@@ -428,13 +434,16 @@ class MainWindow(QMainWindow):
         else:
             rate = self.frame_rate()
             timing = f"{result.ms:.1f} ms to render" + (f" · {rate:.0f} frames/s on screen" if rate else "")
-        timing += self.kernels.background_note()
         if request.coarse_segments:  # the certificate of what is on screen, and that it is not the scene's
             certificate = (f"coarse while moving: {mesh.segments:,} segments, {len(mesh.triangles):,} triangles, "
                            f"deviation {mesh.max_deviation:.3g} (the full mesh at rest)")
         else:
             certificate = f"{len(mesh.triangles):,} triangles · deviation {mesh.max_deviation:.3g}"
-        self.state_label.setText(f"{state}  |  {timing} · {certificate}")
+        # The background warm-up's progress last: it is passing, and a line too long for the
+        # window loses its end (the coarse mesh's certificate was cut off at 1200 px).
+        text = f"{state}  |  {timing} · {certificate}{self.kernels.background_note()}"
+        self.state_label.setText(text)
+        self.state_label.setToolTip(text)  # the whole line, where the window is too narrow for it
 
     def render_now(self, timeout: float = 120.0, refined: bool = False) -> bool:
         """Render the current state and wait until it is on screen (tests, screenshots);
