@@ -8,6 +8,7 @@ pipeline): the file S = max(0, n.h)^(k b) draws as Blinn-Phong with b' = k b, wi
 level, so a test can tell which version of the file is on screen."""
 import os
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -19,9 +20,9 @@ from shadelab.viewer import user_model_panel
 from shadelab.viewer.user_model_panel import USER_ITEM
 from shadelab.viewer.window import MainWindow
 
-from viewer_support import isolate, shown_window
+from viewer_support import isolate
 
-LOAD_S = 180  # a load checks the file in a child process and compiles it: seconds, more under load
+LOAD_S = 300  # a load checks the file in a child process and compiles it: seconds, more under load
 
 MODEL = '''NAME = "Blinn-Phong (test)"
 FORMULA = "S = max(0, n.h)^({k} b)"
@@ -45,12 +46,28 @@ def private_settings_and_no_modal_dialogs(tmp_path, monkeypatch):
     monkeypatch.setattr(MainWindow, "_refine_levels", lambda self: [])
 
 
+@contextmanager
+def opened(qtbot, scene):
+    """viewer_support.shown_window, with the first frame given LOAD_S: this module's first
+    window may compile every kernel cold on the loaded VM (over shown_window's 120 s)."""
+    w = MainWindow(scene)
+    qtbot.addWidget(w)
+    w.resize(640, 480)
+    w.show()
+    qtbot.waitExposed(w)
+    assert w.render_now(timeout=LOAD_S)
+    if w.viewport.show_light:
+        w.toggle_light()
+    try:
+        yield w
+    finally:
+        w.dirty = False
+        w.close()
+
+
 @pytest.fixture
 def window(qtbot):
-    scene = Scene.default().updated({"tessellation.segments": 24, "material.model": "phong"})
-    with shown_window(qtbot, scene, size=(640, 480)) as w:
-        if w.viewport.show_light:
-            w.toggle_light()
+    with opened(qtbot, Scene.default().updated({"tessellation.segments": 24, "material.model": "phong"})) as w:
         yield w
 
 
@@ -227,9 +244,7 @@ def test_save_writes_the_file_and_its_values_and_the_scene_reopens_with_them(qtb
     assert reopened["material.model"] == "user" and Path(reopened["material.user_model"]) == path
     assert reopened.material().user_values() == {"b": 8.0}
     window.dirty = False
-    with shown_window(qtbot, reopened, size=(640, 480)) as again:
-        if again.viewport.show_light:
-            again.toggle_light()
+    with opened(qtbot, reopened) as again:
         loaded(qtbot, again, sha(path.read_text()))
         assert again.user_model.fields["b"].value() == 8.0 and not again.dirty
         assert level_difference(picture(again), shown) == 0
