@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import SceneError
 from .pixels import default_pixels
+from .user_model import compare_models, user_info
 
 __all__ = ["Content", "ReportRequest", "gather", "MODES", "INTERPOLATIONS", "TERMS", "Cancelled"]
 
@@ -23,10 +24,6 @@ MODES = ("wireframe", "hidden_line", "shaded")
 INTERPOLATIONS = ("flat", "gouraud", "phong")
 TERMS = ("D", "F", "G", "n_dot_l")
 MODEL_NAMES = ("lambert", "phong", "blinn_phong", "cook_torrance")
-# The compare section: A is the scene under Phong, B the same under Blinn-Phong, as in
-# `shadelab compare SCENE --set material.model=phong --b material.model=blinn_phong`.
-COMPARE_A = {"material.model": "phong"}
-COMPARE_B = {"material.model": "blinn_phong"}
 # Albedo angles the table lists (each is a point of albedo.theta_v_grid, so the value is
 # an element of `plot albedo --json`'s curve, not an interpolation).
 ALBEDO_ANGLES = (0.0, 30.0, 60.0, 80.0, 89.5)
@@ -90,9 +87,16 @@ class Content:
     probes: list = field(default_factory=list)  # [(reason, probe --json record)]
     frame_record: dict = field(default_factory=dict)  # render --frame-json, the scene's frame
     versions: dict = field(default_factory=dict)
+    user: dict | None = None  # the scene's model file (report/user_model.py), None for a built-in model
+    grid_models: tuple = MODEL_NAMES  # the grid's rows: the four, and the model file when it is the scene's
     # Each picture's frame: name -> (the --set keys over the scene that make it, its record)
     records: dict = field(default_factory=dict)
     title_page: dict = field(default_factory=dict)  # titlepage.fields: key -> value or None
+
+    @property
+    def compare_changes(self) -> tuple[dict, dict]:
+        """The comparison's scene changes A, B (`compare --set A --b B`)."""
+        return compare_models(self.user)
 
 
 def _png(image: np.ndarray) -> bytes:
@@ -160,6 +164,9 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     content = Content(request, text, kind, body, accuracy, info, record["material"], record["light"],
                       frame_record=record)
     content.versions = _versions(__version__)
+    content.user = user_info(scene.material())
+    if content.user is not None:
+        content.grid_models = MODEL_NAMES + ("user",)
     content.title_page = title_page_fields(request)
     content.images["scene"] = _png(image)
     steps.step()
@@ -171,7 +178,7 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     w, h = scene["render.width"], scene["render.height"]
     gw, gh = max(1, w // GRID_DIVISOR), max(1, h // GRID_DIVISOR)
     content.grid_size = (gw, gh)
-    for model in MODEL_NAMES:
+    for model in content.grid_models:
         for interp in INTERPOLATIONS:
             _render(content, renderer, f"grid_{model}_{interp}",
                     {"material.model": model, "render.shading": interp, "render.mode": "shaded",
@@ -290,7 +297,7 @@ def _lobe(content: Content, lang: str) -> None:
     from .figures import lobe_figure
 
     material = content.request.scene.material()
-    materials = selection.lobe_materials(material, selection.parse_models("all", material.model))
+    materials = selection.lobe_materials(material, _plotted(material))
     theta_l = lobe.DEFAULT_THETA_L
     theta_v = lobe.theta_v_signed_grid()
     curves = lobe.lobe_curves(materials, theta_l, theta_v)
@@ -304,23 +311,38 @@ def _albedo(content: Content, lang: str) -> None:
     from .figures import albedo_figure
 
     material = content.request.scene.material()
-    materials = selection.albedo_materials(material, selection.parse_models("all", material.model))
+    materials = selection.albedo_materials(material, _plotted(material))
     theta_v = albedo.theta_v_grid()
     curves = albedo.albedo_curves(materials, theta_v)
     content.albedo = {"theta_v": theta_v.tolist(), "albedo": curves, "method": albedo.METHOD}
     content.images["albedo"] = _figure_png(albedo_figure(theta_v, curves, material, lang))
 
 
+def _plotted(material) -> list[str]:
+    """The models of `plot lobe / albedo --models all`, and the model file when it is the scene's."""
+    from ..analysis import selection
+
+    models = selection.parse_models("all", material.model)
+    return models + ["user"] if material.model == "user" and "user" not in models else models
+
+
 def _compare(content: Content, renderer, lang: str) -> None:
-    """compare --set material.model=phong --b material.model=blinn_phong --json."""
+    """compare --set A --b B --json: Phong against Blinn-Phong, or the model file against
+    the built-in model of its name (report/user_model.py)."""
     from ..analysis.compare import compare_images
     from .figures import comparison_figure
 
-    image_a = _frame(content, renderer, "compare_a", COMPARE_A).copy()
-    image_b = _frame(content, renderer, "compare_b", {**COMPARE_A, **COMPARE_B}).copy()
+    changes_a, changes_b = content.compare_changes
+    image_a = _frame(content, renderer, "compare_a", changes_a).copy()
+    image_b = _frame(content, renderer, "compare_b", {**changes_a, **changes_b}).copy()
     comparison = compare_images(image_a, image_b, with_flip=True)
     content.compare = dict(comparison.metrics)
-    content.images["compare"] = _figure_png(comparison_figure(image_a, image_b, comparison, lang))
+    labels = None
+    if content.user is not None:
+        from .strings import strings
+
+        labels = (f"A: {content.user['name']}", f"B: {strings(lang).short_models[content.user['family']]}")
+    content.images["compare"] = _figure_png(comparison_figure(image_a, image_b, comparison, lang, labels))
 
 
 def _frame(content: Content, renderer, name: str, keys: dict) -> np.ndarray:
