@@ -415,13 +415,13 @@ def set_words(keys: dict) -> str:
     return " ".join(f"--set {k}={value(v)}" for k, v in keys.items())
 
 
-def _picture_label(name: str, t: Strings) -> str:
+def _picture_label(c: Content, name: str, t: Strings) -> str:
     kind, _, rest = name.partition("_")
     if kind == "mode":
         return t.names[rest]
     if kind == "grid":
         model, interp = rest.rsplit("_", 1)
-        return f"{t.short_models[model]}, {t.names[interp]}"
+        return f"{_model_label(c, t, model)}, {t.names[interp]}"
     if kind == "term":
         return t.names[rest]
     if kind == "compare":
@@ -434,8 +434,9 @@ def _records(c: Content, t: Strings) -> list:
     that lists them with their keys."""
     rows, files = [], []
     for name, (keys, record) in c.records.items():
-        rows.append([_picture_label(name, t), f"`{set_words(keys)}`" if keys else t["none"], Link(record_file(name), dict(keys))])
-        files.append(Attachment(record_file(name), record_bytes(record), _picture_label(name, t), quiet=True))
+        label = _picture_label(c, name, t)
+        rows.append([label, f"`{set_words(keys)}`" if keys else t["none"], Link(record_file(name), dict(keys))])
+        files.append(Attachment(record_file(name), record_bytes(record), label, quiet=True))
     return [Heading(2, t["repro_records"]), Para(t["repro_records_text"]),
             Table(t["repro_records"], [t["repro_picture"], t["repro_keys"], t["repro_file"]], rows, (3, 4.5, 4.5)),
             *files]
