@@ -195,13 +195,18 @@ def _probe_records(nums) -> dict:
 
 @pytest.fixture(scope="module")
 def frames(html_en, folder):
-    """For each picture's attached record: `shadelab render --set KEYS -o P.png --frame-json
-    P.json` with the keys the report lists for it, run here: the record's and image's bytes."""
+    return cli_frames(html_en, folder, SCENE)
+
+
+def cli_frames(html: str, folder: Path, scene: tuple) -> dict:
+    """For each picture's attached record: `shadelab render SCENE --set KEYS -o P.png
+    --frame-json P.json` with the keys the report lists for it, run here: the record's and
+    image's bytes."""
     out = {}
-    for name, (keys, uri) in _spans(html_en).links.items():
+    for name, (keys, uri) in _spans(html).links.items():
         sets = [w for k, v in keys.items() for w in ("--set", f"{k}={json.dumps(v)}")]
         png, record = folder / f"cli_{name}.png", folder / f"cli_{name}"
-        result = run_main("render", *SCENE, *sets, "-o", str(png), "--frame-json", str(record))
+        result = run_main("render", *scene, *sets, "-o", str(png), "--frame-json", str(record))
         assert result.status == 0, result.err
         out[name] = {"keys": keys, "attached": base64.b64decode(uri.split(",", 1)[1]), "bytes": record.read_bytes(),
                      "record": json.loads(record.read_bytes()), "png": png.read_bytes()}

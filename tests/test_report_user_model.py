@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from inprocess import assert_clean, run_main
-from test_report import _json, _path, _png_array, _shown, _spans
+from test_report import _json, _path, _png_array, _shown, _spans, _versions, cli_frames
 
 EXAMPLE = Path(__file__).parent.parent / "examples" / "blinn_phong_model.py"
 SCENE = ("--set", "render.width=120", "--set", "render.height=90", "--set", "material.model=user",
@@ -53,8 +53,19 @@ def commands(folder):
     }
 
 
-def _expected(src: str, commands: dict, probes: dict):
+@pytest.fixture(scope="module")
+def frames(report, folder):
+    """`render --set KEYS --frame-json` of each picture's keys (test_report.cli_frames)."""
+    return cli_frames(report, folder, SCENE)
+
+
+def _expected(src: str, commands: dict, probes: dict, frames: dict):
     head, _, rest = src.partition(".")
+    if head == "versions":
+        return _versions()[rest]
+    if head == "frames":  # a picture's own frame record (the grid's size)
+        name, _, rest = rest.partition(".")
+        return _path(frames[f"frame_{name}.json"]["record"], rest)
     if head == "scene":
         section, key = rest.split(".", 1)
         return commands["scene"][section][key]
@@ -63,7 +74,7 @@ def _expected(src: str, commands: dict, probes: dict):
     return _path(commands[head], rest)
 
 
-def test_every_number_is_the_commands_and_the_files_values_are_shown(report, commands):
+def test_every_number_is_the_commands_and_the_files_values_are_shown(report, commands, frames):
     nums = _spans(report).nums
     probes = {}
     for src, value, _ in nums:
@@ -72,7 +83,7 @@ def test_every_number_is_the_commands_and_the_files_values_are_shown(report, com
             probes[int(m.group(1))] = _json("probe", *SCENE, "--pixel", f"{value[0]},{value[1]}", "--json")
     assert probes
     for src, value, text in nums:
-        expected = _expected(src, commands, probes)
+        expected = _expected(src, commands, probes, frames)
         assert value == expected, (src, value, expected)
         # None: a term the file does not define (the probe's D, F, G of a file without them): a dash.
         assert text == ("—" if expected is None else _shown(expected, "en")), (src, text)

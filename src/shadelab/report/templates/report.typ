@@ -12,7 +12,9 @@
 #set par(justify: true, first-line-indent: (amount: 1.25cm, all: true), leading: 0.45em, spacing: 0.9em)
 #show raw: set text(font: "DejaVu Sans Mono", size: 7pt)
 #show raw.where(block: true): set par(justify: false)
-#show math.equation: set text(font: "New Computer Modern Math")
+// A formula's line is as tall as what it draws (a fraction, a big parenthesis), so one at
+// the top of a page stays inside the top margin (the "ascender" edge of the text would not).
+#show math.equation: set text(font: "New Computer Modern Math", top-edge: "bounds", bottom-edge: "bounds")
 #set heading(numbering: "1.1")
 #show heading: set block(above: 1.4em, below: 0.8em)
 #show heading.where(level: 1): set text(size: 14pt)
@@ -58,7 +60,7 @@
 #let fitted(body) = layout(size => {
   let m = measure(body)
   let shown = if m.width > size.width { scale(size.width / m.width * 100%, reflow: true, body) } else { body }
-  block(width: 100%, above: 0.9em, below: 0.5em, align(center, shown))
+  block(width: 100%, above: 0.9em, below: 0.5em, inset: (top: 1pt), align(center, shown))
 })
 
 #let images(b) = {
