@@ -605,7 +605,8 @@ def test_every_body_kind_and_language_is_covered():
         t = strings(lang)
         assert set(t.kinds) == set(KINDS) and set(t.kind_descriptions) == set(KINDS)
     cyrillic = re.compile("[а-яё]", re.I)
-    formulas_only = {"check_deviation", "check_euler", "none", "compare_psnr", "compare_bar", "compare_diff_title"}
+    formulas_only = {"check_deviation", "check_euler", "none", "compare_psnr", "compare_bar", "compare_diff_title",
+                     "title_course_close"}
     assert [k for k, v in RU.items() if not cyrillic.search(v) and k not in formulas_only] == []
 
 

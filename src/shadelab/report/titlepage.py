@@ -99,7 +99,7 @@ def build(values: dict, t, body_name: str) -> TitlePage:
     return TitlePage(
         top=(line(f("ministry")), line(f("university")), line(t["title_department"] + " ", f("department"))),
         middle=(line(t["title_kind"]), line(t["title_lab"] + " ", f("lab")),
-                line(t["title_course"] + " «", course, "»")),
+                line(t["title_course"], course, t["title_course_close"])),
         topic=line(t["title_topic"]),
         variant=line(t["title_variant"] + " ", f("variant"), ": " + body_name),
         signatures=((line(t["title_done"]), line(t["title_student"] + " ", f("group")), line(f("student"))),
