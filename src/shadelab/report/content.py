@@ -150,6 +150,7 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     scene = request.scene
     steps = _Steps(progress)
     text, kind = _scene_text(request)
+    title_page = title_page_fields(request)  # checked before any frame is drawn
     body = {k: scene[f"body.{k}"] for k in ("kind",) + BODY_KEYS[scene["body.kind"]]}
     if not body.get("planes", True):
         del body["planes"]  # no further cuts: nothing to list
@@ -167,7 +168,7 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     content.user = user_info(scene.material())
     if content.user is not None:
         content.grid_models = MODEL_NAMES + ("user",)
-    content.title_page = title_page_fields(request)
+    content.title_page = title_page
     content.images["scene"] = _png(image)
     steps.step()
 
