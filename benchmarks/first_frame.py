@@ -53,7 +53,13 @@ def done(result):
     if w.shown_level >= 1:
         print(f"FIRST_FRAME {time.time():.6f}", flush=True)
         print(f"CPU_SECONDS {time.process_time():.3f}", flush=True)  # all threads of this process
-        children = resource.getrusage(resource.RUSAGE_CHILDREN)  # the companion, once waited for
+        try:  # the companion says "compiled" before it exits: its CPU counts once it is reaped
+            from shadelab.jit import companion
+            if companion._current._process is not None:
+                companion._current._process.wait(timeout=60)
+        except ImportError:
+            pass
+        children = resource.getrusage(resource.RUSAGE_CHILDREN)
         print(f"COMPANION_CPU {children.ru_utime + children.ru_stime:.3f}", flush=True)
         w.dirty = False
         app.quit()

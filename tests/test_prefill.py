@@ -67,6 +67,29 @@ def test_a_claimed_kernel_waits_for_the_companion_and_an_other_does_not(tmp_path
     assert c.claimed() == frozenset()  # from now on this process compiles whatever it meets
 
 
+_SAYS_THEN_SLEEPS = """
+import time
+def main(argv):
+    print("compiled some.kernel", flush=True)
+    time.sleep(60)
+    return 0
+"""
+
+
+def test_a_kernel_the_companion_says_it_compiled_is_waited_for_no_longer(tmp_path, monkeypatch):
+    (tmp_path / "says_companion.py").write_text(_SAYS_THEN_SLEEPS)
+    monkeypatch.setenv("PYTHONPATH", str(tmp_path))
+    c = Companion()
+    c.start("says_companion", [], ["some.kernel", "later.kernel"])
+    try:
+        c.wait_for("some.kernel")  # returns on the line, not at the exit a minute later
+        assert c.returncode() is None
+        assert c.claimed() == {"later.kernel"}  # the other claim stands while it runs
+    finally:
+        c.stop()
+    assert c.returncode() is not None and c.claimed() == frozenset()
+
+
 def test_a_companion_past_its_time_is_ended_and_frees_its_claims(tmp_path, monkeypatch):
     (tmp_path / "slow_companion.py").write_text(_SLOW_COMPANION)
     monkeypatch.setenv("PYTHONPATH", str(tmp_path))

@@ -9,9 +9,10 @@ the index again every time it is about to compile. So a companion process starte
 same time compiles the kernels the first frame needs last (its per-pixel shading:
 pipeline/prefill.py) while this one compiles those it needs first (the vertex stage,
 set-up, raster and attribute planes). When this process reaches a kernel the companion
-*claimed*, it waits for the companion to exit (``wait_for``, called where kernels are
-first called: jit/specialise.py and jit/entry_points.py) and then loads that kernel from
-the disk cache instead of compiling it a second time.
+*claimed*, it waits until the companion has said it is compiled (a line "compiled NAME"
+on its stdout; ``wait_for``, called where kernels are first called: jit/specialise.py
+and jit/entry_points.py) or has exited, and then loads that kernel from the disk cache
+instead of compiling it a second time.
 
 A companion that fails, or takes longer than ``WAIT_S``, costs only the wait: this
 process then compiles the kernel itself, as it would have without one. One companion a
@@ -47,6 +48,8 @@ class Companion:
         self._lock = threading.Lock()
         self._process: subprocess.Popen | None = None
         self._claims: frozenset = frozenset()
+        self._compiled: set = set()  # names the companion has said it compiled
+        self._said = threading.Condition(self._lock)
         self._started_at = 0.0
         self.waited_s = 0.0  # how long this process waited for it
 
@@ -60,31 +63,48 @@ class Companion:
             code = (f"import sys; sys.path.insert(0, {_PACKAGE_PARENT!r}); "
                     f"from {module} import main; raise SystemExit(main(sys.argv[1:]))")
             self._process = subprocess.Popen([sys.executable, "-c", code, *arguments], stdin=subprocess.DEVNULL,
-                                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
                                              env=dict(os.environ))
             self._claims = frozenset(claims)
             self._started_at = time.monotonic()
+            threading.Thread(target=self._listen, args=(self._process,), name="shadelab-companion",
+                             daemon=True).start()
             return True
+
+    def _listen(self, process) -> None:
+        """Collect the companion's "compiled NAME" lines until it exits."""
+        for line in process.stdout:
+            if line.startswith("compiled "):
+                with self._said:
+                    self._compiled.add(line[len("compiled "):].strip())
+                    self._said.notify_all()
+        process.wait()
+        with self._said:
+            self._said.notify_all()
 
     def claimed(self) -> frozenset:
         """What the companion still claims (nothing once this process has waited for it)."""
         return self._claims
 
     def wait_for(self, name: str) -> None:
-        """If the companion claimed ``name``, wait until it has exited (at most wait_s after
-        its start; then it is ended), so that the kernel is loaded from the disk cache
-        rather than compiled here; afterwards nothing is claimed."""
+        """If the companion claimed ``name``, wait until it has said it compiled it or has
+        exited (at most wait_s after its start; then it is ended), so that the kernel is
+        loaded from the disk cache rather than compiled here. Afterwards ``name`` is no
+        longer claimed, and after an exit nothing is."""
         process = self._process
         if name not in self._claims or process is None:
             return
         t = time.monotonic()
-        try:
-            process.wait(timeout=max(0.0, self.wait_s - (t - self._started_at)))
-        except subprocess.TimeoutExpired:
+        with self._said:
+            self._said.wait_for(lambda: name in self._compiled or process.poll() is not None,
+                                timeout=max(0.0, self.wait_s - (t - self._started_at)))
+            done = name in self._compiled
+        if not done and process.poll() is None:  # past its time
             process.kill()
             process.wait()
         with self._lock:
-            self._claims = frozenset()  # whatever it left undone is compiled here from now on
+            # whatever it left undone is compiled here from now on
+            self._claims = self._claims - {name} if process.poll() is None else frozenset()
             self.waited_s += time.monotonic() - t
 
     def stop(self) -> None:

@@ -68,5 +68,8 @@ def start_companion(frame_settings, key: str) -> bool:
 
 
 def main(argv: list[str]) -> int:
+    """The companion: compile, then say so (jit/companion.py waits for the line)."""
     compile_shading(argv[0])
+    for name in claims(argv[0]):
+        print(f"compiled {name}", flush=True)
     return 0
