@@ -185,9 +185,9 @@ def main() -> int:
                 results["warm"].append(one_run(shared))
                 print(f"warm: {results['warm'][-1]['window']:.2f} s from the window", flush=True)
     loads.append(os.getloadavg()[0])
-    command = "benchmarks/first_frame.py " + " ".join(
-        a if not a.startswith("/") else "SRC" for a in sys.argv[1:] if not a.startswith("--page"))
-    text = table(results, command.strip(), tuple(loads))
+    command = f"benchmarks/first_frame.py --cold {args.cold} --warm {args.warm}" + (
+        " --baseline SRC" if args.baseline else "")
+    text = table(results, command, tuple(loads))
     print(text)
     write_table(text, Path(args.page))
     return 0
