@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import SceneError
 from .pixels import default_pixels
+from .user_model import compare_models, user_info
 
 __all__ = ["Content", "ReportRequest", "gather", "MODES", "INTERPOLATIONS", "TERMS", "Cancelled"]
 
@@ -23,10 +24,6 @@ MODES = ("wireframe", "hidden_line", "shaded")
 INTERPOLATIONS = ("flat", "gouraud", "phong")
 TERMS = ("D", "F", "G", "n_dot_l")
 MODEL_NAMES = ("lambert", "phong", "blinn_phong", "cook_torrance")
-# The compare section: A is the scene under Phong, B the same under Blinn-Phong, as in
-# `shadelab compare SCENE --set material.model=phong --b material.model=blinn_phong`.
-COMPARE_A = {"material.model": "phong"}
-COMPARE_B = {"material.model": "blinn_phong"}
 # Albedo angles the table lists (each is a point of albedo.theta_v_grid, so the value is
 # an element of `plot albedo --json`'s curve, not an interpolation).
 ALBEDO_ANGLES = (0.0, 30.0, 60.0, 80.0, 89.5)
@@ -68,6 +65,7 @@ class ReportRequest:
     command: str = ""
     lang: str = "en"
     scene_edited: bool = False  # the scene differs from its file (changed in the viewer)
+    title_page: tuple[tuple[str, str], ...] = ()  # (key, value) over the scene file's [report] table
 
 
 @dataclass
@@ -89,6 +87,16 @@ class Content:
     probes: list = field(default_factory=list)  # [(reason, probe --json record)]
     frame_record: dict = field(default_factory=dict)  # render --frame-json, the scene's frame
     versions: dict = field(default_factory=dict)
+    user: dict | None = None  # the scene's model file (report/user_model.py), None for a built-in model
+    grid_models: tuple = MODEL_NAMES  # the grid's rows: the four, and the model file when it is the scene's
+    # Each picture's frame: name -> (the --set keys over the scene that make it, its record)
+    records: dict = field(default_factory=dict)
+    title_page: dict = field(default_factory=dict)  # titlepage.fields: key -> value or None
+
+    @property
+    def compare_changes(self) -> tuple[dict, dict]:
+        """The comparison's scene changes A, B (`compare --set A --b B`)."""
+        return compare_models(self.user)
 
 
 def _png(image: np.ndarray) -> bytes:
@@ -136,7 +144,6 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     """Everything the report shows, for ``request``; ``progress(done, total)`` after each
     step (return False to stop: raises Cancelled)."""
     from .. import __version__
-    from ..pipeline.frame_record import frame_record
     from ..pipeline.renderer import Renderer
     from ..solid import mesh_of
 
@@ -153,30 +160,34 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
 
     renderer = Renderer()
     image = renderer.render(scene)  # the scene's own frame: its record is render --frame-json's
-    record = json.loads(json.dumps(frame_record(renderer.frame), allow_nan=False))
+    record = _record(renderer.frame)
     content = Content(request, text, kind, body, accuracy, info, record["material"], record["light"],
                       frame_record=record)
     content.versions = _versions(__version__)
+    content.user = user_info(scene.material())
+    if content.user is not None:
+        content.grid_models = MODEL_NAMES + ("user",)
+    content.title_page = title_page_fields(request)
     content.images["scene"] = _png(image)
     steps.step()
 
     for mode in MODES:
-        _add(content, f"mode_{mode}", renderer.render(scene.updated({"render.mode": mode, "render.show": "colour"})))
+        _render(content, renderer, f"mode_{mode}", {"render.mode": mode, "render.show": "colour"})
     steps.step()
 
     w, h = scene["render.width"], scene["render.height"]
     gw, gh = max(1, w // GRID_DIVISOR), max(1, h // GRID_DIVISOR)
     content.grid_size = (gw, gh)
-    for model in MODEL_NAMES:
+    for model in content.grid_models:
         for interp in INTERPOLATIONS:
-            s = scene.updated({"material.model": model, "render.shading": interp, "render.mode": "shaded",
-                               "render.show": "colour"})
-            _add(content, f"grid_{model}_{interp}", renderer.render(s, gw, gh))
+            _render(content, renderer, f"grid_{model}_{interp}",
+                    {"material.model": model, "render.shading": interp, "render.mode": "shaded",
+                     "render.show": "colour", "render.width": gw, "render.height": gh})
     steps.step()
 
     result = _probes(content, renderer, request)
     steps.step()
-    _term_views(content, result, request.lang)
+    _term_views(content, result, renderer, request.lang)
     steps.step()
 
     _lobe(content, request.lang)
@@ -187,6 +198,29 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     steps.step()
     steps.step()  # the writer's turn is the last step
     return content
+
+
+def _record(frame) -> dict:
+    """render --frame-json's record of ``frame`` (plain JSON values)."""
+    from ..pipeline.frame_record import frame_record
+
+    return json.loads(json.dumps(frame_record(frame), allow_nan=False))
+
+
+def _render(content: Content, renderer, name: str, keys: dict) -> np.ndarray:
+    """The picture ``name``: the scene with ``keys`` set (`shadelab render --set ...`),
+    kept with the keys and the frame's record."""
+    image = renderer.render(content.request.scene.updated(keys))
+    _add(content, name, image)
+    content.records[name] = (dict(keys), _record(renderer.frame))
+    return image
+
+
+def title_page_fields(request: ReportRequest) -> dict:
+    """The title page's fields: the scene file's [report] table, then the request's."""
+    from .titlepage import fields
+
+    return fields(request.scene_path, request.title_page)
 
 
 def _add(content: Content, name: str, image: np.ndarray) -> None:
@@ -217,14 +251,15 @@ def _probes(content: Content, renderer, request: ReportRequest) -> dict:
         chosen = [("given", p) for p in request.pixels]
     content.probes = [(reason, probe_record(result, x, y)) for reason, (x, y) in chosen]
     content.images["probe_marks"] = _png(_marked(result.colour_image, [p for _, p in chosen]))
+    content.records["probe_marks"] = ({}, _record(frame))  # the marks drawn over the scene's frame
     return result
 
 
-def _term_views(content: Content, result, lang: str) -> None:
+def _term_views(content: Content, result, renderer, lang: str) -> None:
     """D, F, G and N.L with their legends burnt in, from the probe's buffers: what
     Renderer.render draws for render.show = term, render.legend = true (the same three
-    calls; tests/test_report.py compares the images). The legends stay in English in
-    either language: legend.py's font has no Cyrillic glyphs."""
+    calls; tests/test_report.py compares the images), the legend's words in the report's
+    language (legend.py draws Russian in DejaVu Sans)."""
     from ..pipeline.buffers import encode_view
     from ..pipeline.legend import burn_legend
     from ..pipeline.term_views import term_view
@@ -234,7 +269,10 @@ def _term_views(content: Content, result, lang: str) -> None:
     for term in TERMS:
         view, legend = term_view(result.buffers, term, settings.show_scale, settings.background, frame.material.model,
                                  2.0 ** settings.exposure)
-        _add(content, f"term_{term}", burn_legend(encode_view(view), legend))
+        _add(content, f"term_{term}", burn_legend(encode_view(view), legend, lang))
+        # its record: the frame `render --set render.show=TERM --set render.legend=true` draws
+        keys = {"render.show": term, "render.legend": True}
+        content.records[f"term_{term}"] = (keys, _record(renderer.frame_for(content.request.scene.updated(keys))))
 
 
 def _marked(image: np.ndarray, pixels) -> np.ndarray:
@@ -259,7 +297,7 @@ def _lobe(content: Content, lang: str) -> None:
     from .figures import lobe_figure
 
     material = content.request.scene.material()
-    materials = selection.lobe_materials(material, selection.parse_models("all", material.model))
+    materials = selection.lobe_materials(material, _plotted(material))
     theta_l = lobe.DEFAULT_THETA_L
     theta_v = lobe.theta_v_signed_grid()
     curves = lobe.lobe_curves(materials, theta_l, theta_v)
@@ -273,25 +311,45 @@ def _albedo(content: Content, lang: str) -> None:
     from .figures import albedo_figure
 
     material = content.request.scene.material()
-    materials = selection.albedo_materials(material, selection.parse_models("all", material.model))
+    materials = selection.albedo_materials(material, _plotted(material))
     theta_v = albedo.theta_v_grid()
     curves = albedo.albedo_curves(materials, theta_v)
     content.albedo = {"theta_v": theta_v.tolist(), "albedo": curves, "method": albedo.METHOD}
     content.images["albedo"] = _figure_png(albedo_figure(theta_v, curves, material, lang))
 
 
+def _plotted(material) -> list[str]:
+    """The models of `plot lobe / albedo --models all`, and the model file when it is the scene's."""
+    from ..analysis import selection
+
+    models = selection.parse_models("all", material.model)
+    return models + ["user"] if material.model == "user" and "user" not in models else models
+
+
 def _compare(content: Content, renderer, lang: str) -> None:
-    """compare --set material.model=phong --b material.model=blinn_phong --json."""
+    """compare --set A --b B --json: Phong against Blinn-Phong, or the model file against
+    the built-in model of its name (report/user_model.py)."""
     from ..analysis.compare import compare_images
     from .figures import comparison_figure
 
-    scene_a = content.request.scene.updated(COMPARE_A)
-    scene_b = scene_a.updated(COMPARE_B)
-    image_a = renderer.render(scene_a).copy()
-    image_b = renderer.render(scene_b).copy()
+    changes_a, changes_b = content.compare_changes
+    image_a = _frame(content, renderer, "compare_a", changes_a).copy()
+    image_b = _frame(content, renderer, "compare_b", {**changes_a, **changes_b}).copy()
     comparison = compare_images(image_a, image_b, with_flip=True)
     content.compare = dict(comparison.metrics)
-    content.images["compare"] = _figure_png(comparison_figure(image_a, image_b, comparison, lang))
+    labels = None
+    if content.user is not None:
+        from .strings import strings
+
+        labels = (f"A: {content.user['name']}", f"B: {strings(lang).short_models[content.user['family']]}")
+    content.images["compare"] = _figure_png(comparison_figure(image_a, image_b, comparison, lang, labels))
+
+
+def _frame(content: Content, renderer, name: str, keys: dict) -> np.ndarray:
+    """A frame drawn into a figure (not shown alone), kept with its keys and record."""
+    image = renderer.render(content.request.scene.updated(keys))
+    content.records[name] = (dict(keys), _record(renderer.frame))
+    return image
 
 
 def png_size(data: bytes) -> tuple[int, int]:
