@@ -12,7 +12,8 @@ from shadelab import Scene
 from shadelab.jit.companion import Companion, kernel_name
 from shadelab.jit.entry_points import entry_name
 from shadelab.pipeline import Renderer, draw
-from shadelab.pipeline.prefill import claims, shading_arguments
+from shadelab.pipeline.prefill import binning_arguments, claims, compile_steps, shading_arguments
+from shadelab.pipeline.setup import bin_triangles
 from shadelab.pipeline.shade_pass import shade_per_pixel
 from shadelab.shading.models import kernel_key
 
@@ -23,25 +24,29 @@ def test_the_prefill_passes_the_types_a_real_frame_passes(monkeypatch, changes):
     """What the companion compiles is what the frame then loads: the pass's argument types
     (numba specialises on them) are those of draw.py's real call, in direct and float
     targets alike; only the entry point's address (an int64) differs by key."""
-    seen = []
+    seen = {}
     real = draw.call_fast
 
     def spy(kernel, *args):
-        if kernel is shade_per_pixel:
-            seen.append(tuple(typeof(a) for a in args))
+        seen.setdefault(kernel, []).append(tuple(typeof(a) for a in args))
         return real(kernel, *args)
 
     monkeypatch.setattr(draw, "call_fast", spy)
     scene = Scene.default().updated(changes)
     Renderer().render(scene, 8, 6)
-    assert len(seen) == 1
-    assert seen[0] == tuple(typeof(a) for a in shading_arguments(kernel_key(scene.material())))
+    assert seen[shade_per_pixel] == [tuple(typeof(a) for a in shading_arguments(kernel_key(scene.material())))]
+    assert seen[bin_triangles] == [tuple(typeof(a) for a in binning_arguments())]
 
 
 def test_the_claims_name_the_kernels_the_frame_waits_at():
     key = kernel_key(Scene.default().material())
-    assert claims(key) == ["shadelab.pipeline.shade_pass.shade_per_pixel", f"entry lit {key}"]
-    assert claims(key) == [kernel_name(shade_per_pixel), entry_name("lit", key)]
+    assert claims(key) == ["shadelab.pipeline.setup.bin_triangles", "shadelab.pipeline.shade_pass.shade_per_pixel",
+                           f"entry lit {key}"]
+    assert claims(key) == [kernel_name(bin_triangles), kernel_name(shade_per_pixel), entry_name("lit", key)]
+    # every claim is said "compiled" by one of the companion's steps, the binning first
+    steps = compile_steps(key)
+    assert sorted(n for names, _ in steps for n in names) == sorted(claims(key))
+    assert steps[0][0] == [kernel_name(bin_triangles)]
 
 
 _SLOW_COMPANION = """
@@ -140,6 +145,6 @@ def test_the_frame_loads_what_the_companion_compiled(early):
     assert prefill.returncode == 0, prefill.stderr
     assert frame.returncode == 0, frame.stderr
     out = json.loads(frame.stdout.strip().splitlines()[-1])
-    assert "shade_per_pixel" not in out["compiled"]  # loaded from the companion's cache
+    assert "shade_per_pixel" not in out["compiled"] and "bin_triangles" not in out["compiled"]  # loaded
     assert out["entry_cache_hits"] == 1  # the row kernel's entry point too
-    assert {"raster_bands", "attribute_planes"} <= set(out["compiled"])  # the rest it compiled itself
+    assert {"raster_bands", "_assemble"} <= set(out["compiled"])  # the rest it compiled itself

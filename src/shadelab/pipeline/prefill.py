@@ -1,6 +1,6 @@
-"""The per-pixel shading kernels of a cold first frame, compiled in a second process (the
-companion, jit/companion.py) while the first compiles the vertex stage, set-up, raster and
-attribute planes.
+"""The per-pixel shading kernels of a cold first frame (and the triangles' binning),
+compiled in a second process (the companion, jit/companion.py) while the first compiles
+the vertex stage, set-up, raster and attribute planes.
 
 The per-pixel pass (``shade_per_pixel``) and its row kernel's entry point
 (shading/entry_points.py) are the last and the largest part of a first frame's compile:
@@ -9,7 +9,8 @@ pass on an empty frame (no triangle seen: nothing is lit), with arguments of exa
 types a real frame passes (``shading_arguments``: the same Framebuffer, Background and
 parameter block, the attribute planes of no triangle), so that the machine code in the
 disk cache is the one the real frame then loads. tests/test_prefill.py checks that a real
-frame after it compiles no second specialisation.
+frame after it compiles no second specialisation. ``bin_triangles`` comes first: the
+viewer needs it early, after the set-up (the companion says "compiled" after each step).
 
     python -c "from shadelab.pipeline.prefill import main; main([KERNEL_KEY])"
 """
@@ -25,15 +26,22 @@ from ..shading.entry_points import lit_entry
 from ..shading.models import KERNEL_KEYS, N_PARAMS
 from .attribute_planes import PLANE_COLS, AttributePlanes
 from .framebuffer import Framebuffer
+from .setup import TRI_I_COLS, bin_triangles
 from .shade_pass import shade_per_pixel
 from .tonemap import tone_settings
 
-__all__ = ["claims", "compile_shading", "shading_arguments", "main", "start_companion"]
+__all__ = ["claims", "compile_steps", "compile_shading", "shading_arguments", "binning_arguments", "main",
+           "start_companion"]
 
 
 def claims(key: str) -> list[str]:
-    """The kernels compile_shading(key) compiles (jit/companion.py's names)."""
-    return [kernel_name(shade_per_pixel), entry_name("lit", key)]
+    """The kernels the companion compiles for ``key`` (jit/companion.py's names)."""
+    return [kernel_name(bin_triangles), kernel_name(shade_per_pixel), entry_name("lit", key)]
+
+
+def binning_arguments() -> tuple:
+    """bin_triangles' arguments for no triangle: the types draw.py's call passes."""
+    return np.empty((0, TRI_I_COLS), np.int32), 8, 1
 
 
 def shading_arguments(key: str) -> tuple:
@@ -55,6 +63,12 @@ def compile_shading(key: str) -> None:
     call_fast(shade_per_pixel, *shading_arguments(key))
 
 
+def compile_steps(key: str) -> list[tuple[list[str], object]]:
+    """[(the claims it fulfils, step)] in the companion's order: the binning, then the shading."""
+    return [([kernel_name(bin_triangles)], lambda: call_fast(bin_triangles, *binning_arguments())),
+            ([entry_name("lit", key), kernel_name(shade_per_pixel)], lambda: compile_shading(key))]
+
+
 def start_companion(frame_settings, key: str) -> bool:
     """Start the companion for a first frame of these RenderSettings lit by ``key``, if
     that frame shades per pixel (the other interpolations and the edge-only modes are
@@ -69,7 +83,8 @@ def start_companion(frame_settings, key: str) -> bool:
 
 def main(argv: list[str]) -> int:
     """The companion: compile, then say so (jit/companion.py waits for the line)."""
-    compile_shading(argv[0])
-    for name in claims(argv[0]):
-        print(f"compiled {name}", flush=True)
+    for names, step in compile_steps(argv[0]):
+        step()
+        for name in names:
+            print(f"compiled {name}", flush=True)
     return 0
