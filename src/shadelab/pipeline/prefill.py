@@ -4,7 +4,7 @@ the vertex stage, set-up, raster and attribute planes.
 
 The per-pixel pass (``shade_per_pixel``) and its row kernel's entry point
 (shading/entry_points.py) are the last and the largest part of a first frame's compile:
-about 12.6 of its 29 CPU seconds on the 2-core VM. Here they are compiled by calling the
+about 15 of its 34 CPU seconds on the 2-core VM. Here they are compiled by calling the
 pass on an empty frame (no triangle seen: nothing is lit), with arguments of exactly the
 types a real frame passes (``shading_arguments``: the same Framebuffer, Background and
 parameter block, the attribute planes of no triangle), so that the machine code in the
