@@ -53,7 +53,13 @@ def done(result):
     if w.shown_level >= 1:
         print(f"FIRST_FRAME {time.time():.6f}", flush=True)
         print(f"CPU_SECONDS {time.process_time():.3f}", flush=True)  # all threads of this process
-        children = resource.getrusage(resource.RUSAGE_CHILDREN)  # the companion, once waited for
+        try:  # the companion says "compiled" before it exits: its CPU counts once it is reaped
+            from shadelab.jit import companion
+            if companion._current._process is not None:
+                companion._current._process.wait(timeout=60)
+        except ImportError:
+            pass
+        children = resource.getrusage(resource.RUSAGE_CHILDREN)
         print(f"COMPANION_CPU {children.ru_utime + children.ru_stime:.3f}", flush=True)
         w.dirty = False
         app.quit()
@@ -179,9 +185,9 @@ def main() -> int:
                 results["warm"].append(one_run(shared))
                 print(f"warm: {results['warm'][-1]['window']:.2f} s from the window", flush=True)
     loads.append(os.getloadavg()[0])
-    command = "benchmarks/first_frame.py " + " ".join(
-        a if not a.startswith("/") else "SRC" for a in sys.argv[1:] if not a.startswith("--page"))
-    text = table(results, command.strip(), tuple(loads))
+    command = f"benchmarks/first_frame.py --cold {args.cold} --warm {args.warm}" + (
+        " --baseline SRC" if args.baseline else "")
+    text = table(results, command, tuple(loads))
     print(text)
     write_table(text, Path(args.page))
     return 0
