@@ -22,8 +22,7 @@ import numpy as np
 from ..jit.companion import kernel_name
 from ..jit.entry_points import entry_name
 from ..jit.specialise import call_fast
-from ..shading.entry_points import lit_entry
-from ..shading.models import KERNEL_KEYS, N_PARAMS
+from ..shading.shader import BUILT_IN_KEYS, PARAMS_LENGTH, built_in_lit_entry
 from .attribute_planes import PLANE_COLS, AttributePlanes
 from .framebuffer import Framebuffer
 from .setup import TRI_I_COLS, bin_triangles
@@ -50,16 +49,16 @@ def shading_arguments(key: str) -> tuple:
     fb = Framebuffer(8, 6)
     fb.begin(direct=True)  # the Target's types are the same either way (framebuffer.Target)
     planes = AttributePlanes(np.full(0, -1, np.int32), np.empty((0, PLANE_COLS)))
-    params = np.zeros(N_PARAMS, np.float32)  # Shader.single_params' block
+    params = np.zeros(PARAMS_LENGTH, np.float32)  # Shader.single_params' block
     background = fb.background((0.0, 0.0, 0.0))
-    return (fb.vis, planes, fb.target, lit_entry(key), params, tone_settings("clamp", 0.0), background,
+    return (fb.vis, planes, fb.target, built_in_lit_entry(key), params, tone_settings("clamp", 0.0), background,
             16 * numba.get_num_threads())
 
 
 def compile_shading(key: str) -> None:
     """Compile (or load) the per-pixel pass and ``key``'s row-kernel entry point."""
-    if key not in KERNEL_KEYS:  # it becomes source (jit/entry_points.py)
-        raise ValueError(f"kernel key {key!r}: not one of shading.models.KERNEL_KEYS")
+    if key not in BUILT_IN_KEYS:  # it becomes source (jit/entry_points.py)
+        raise ValueError(f"kernel key {key!r}: not one of the built-in shaders' keys (shading.shader.BUILT_IN_KEYS)")
     call_fast(shade_per_pixel, *shading_arguments(key))
 
 
@@ -76,7 +75,7 @@ def start_companion(frame_settings, key: str) -> bool:
     from .frame import PER_PIXEL
     from ..jit import companion
 
-    if not (frame_settings.fills and frame_settings.interpolation == PER_PIXEL and key in KERNEL_KEYS):
+    if not (frame_settings.fills and frame_settings.interpolation == PER_PIXEL and key in BUILT_IN_KEYS):
         return False
     return companion.start(__name__, [key], claims(key))
 

@@ -28,13 +28,14 @@ def start_companion(scene) -> bool:
     """When the kernel cache cannot serve ``scene``'s first frame (cache_is_warm), start the
     second process that compiles its per-pixel shading meanwhile (prefill.py); True if
     one was started (at most one a process)."""
-    from ..shading.models import kernel_key
+    from ..shading.shader import built_in_key
     from . import prefill
 
-    if cache_is_warm() is True:
+    key = built_in_key(scene.material())
+    if key is None or cache_is_warm() is True:
         return False
     settings = replace(settings_of(scene), ssaa=1)
-    return prefill.start_companion(settings, kernel_key(scene.material()))
+    return prefill.start_companion(settings, key)
 
 
 def compile_steps(scene, renderer: Renderer | None = None) -> list[tuple[str, Callable[[], None]]]:

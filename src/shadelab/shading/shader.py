@@ -33,11 +33,11 @@ from functools import cached_property
 import numpy as np
 
 from .entry_points import call_rows, lit_entry, terms_entry
-from .models import EYE, LIGHT, kernel_key, pack_params, shade_samples
+from .models import EYE, KERNEL_KEYS, LIGHT, N_PARAMS, kernel_key, pack_params, shade_samples
 from ..jit.specialise import call_keyed
 from .term_kernel import N_TERM_ROWS, TERM_ROWS, shade_terms
 
-__all__ = ["Shader", "shader_for", "call_rows", "N_TERM_ROWS", "TERM_ROWS", "LIGHT_FAR"]
+__all__ = ["Shader", "shader_for", "built_in_key", "built_in_lit_entry", "BUILT_IN_KEYS", "PARAMS_LENGTH", "call_rows", "N_TERM_ROWS", "TERM_ROWS", "LIGHT_FAR"]
 
 # A light this far (in the float32 frame's units: times the body's reach) is taken as
 # this far: its direction from any vertex then changes by under 1e-12 rad, far below
@@ -110,3 +110,22 @@ def shader_for(material, light, eye_world, view_dir_world=None) -> Shader:
         return user_shader(material, light, eye_world, view_dir_world)
     return Shader(kernel_key(material), pack_params(material, light, eye_world, view_dir_world),
                   material.has_microfacet_terms)
+
+
+# What a second process may compile ahead of a cold first frame (pipeline/prefill.py), told
+# through the contract so that pipeline/ still never reads the models' module: the built-in
+# shaders' row-kernel keys and the length of their parameter block (single_params').
+BUILT_IN_KEYS = KERNEL_KEYS
+PARAMS_LENGTH = N_PARAMS
+
+
+def built_in_key(material) -> str | None:
+    """The row-kernel key of a built-in model's shader (``Shader.key``); None for a model
+    file, whose kernels are compiled when it is loaded."""
+    return None if material.model == "user" else kernel_key(material)
+
+
+def built_in_lit_entry(key: str) -> int:
+    """The float32 row kernel's C entry point of the built-in shader keyed ``key``
+    (``Shader.lit_entry`` without a parameter block: the companion compiles it ahead)."""
+    return lit_entry(key)
