@@ -1,16 +1,21 @@
 """Triangle counts against gmsh's OpenCASCADE meshing at the same *measured* two-sided
-distance to the true surface, for doubly curved bodies.
+distance to the true surface, for the doubly curved bodies: the sphere, an ellipsoid, the
+paraboloid segment, the hyperboloid sheet and the torus hull (the presets' sizes).
 
 gmsh (Mesh.MeshSizeFromCurvature = elements per 2 pi, swept) and shadelab (tessellation
 tolerance, swept) each give (triangles, measured distance); the distance is measured the
-same way for both: the true surface sampled (20,000 points) to the mesh by trimesh's
-closest points, and the mesh (5 points per triangle) to the true surface by the exact
-nearest point on the ellipsoid (bisection on the Lagrange multiplier). Counts are then
-interpolated in log-log at equal measured distance.
+same way for both, both ways:
+* the true surface (60,000 points spread over it by area, plus 4,000 on each rim) to the
+  mesh: the exact distance to the nearest triangle (check_bodies.surface_to_mesh);
+* the mesh (5 random points a triangle, its centroid and edge midpoints) to the true
+  surface: the exact nearest point on the body's boundary (the quadric's by bisection on
+  the Lagrange multiplier, the planes' feet, the torus tube's circle in closed form).
+Counts are then interpolated in log-log at equal measured distance.
 
-Only the ellipsoid family is compared: OpenCASCADE has the sphere primitive (dilated to an
-ellipsoid); a paraboloid, a hyperboloid sheet and the torus hull would need their own
-B-rep construction in gmsh, not done here.
+gmsh's solids: the sphere (dilated to an ellipsoid); the paraboloid's and hyperboloid's
+profiles (interpolating splines through 400 points of the exact curve, under 1e-9 from
+it) and the torus hull's (two segments, two quarter circles and the axis) revolved about
+z, then dilated to the elliptic section.
 
     PYTHONPATH=src python benchmarks/bodies_gmsh.py      (writes docs/bodies-gmsh.md)
 """
@@ -22,49 +27,201 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "src"))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from check_bodies import surface_to_mesh  # noqa: E402
 from shadelab.geometry.convex_body import ConvexBody  # noqa: E402
 from shadelab.geometry.ellipsoid import Ellipsoid  # noqa: E402
+from shadelab.geometry.projective import HyperboloidSheet, Paraboloid  # noqa: E402
+from shadelab.geometry.torus_hull import TorusHull  # noqa: E402
+
+GMSH_SIZES = [12, 20, 32, 50, 80, 130, 200]
+TOLERANCES = [3e-2, 1e-2, 3e-3, 1e-3, 3e-4]
+_RNG_SEED = 0
 
 
-def nearest_on_ellipsoid(axes, x):
-    a2 = axes ** 2
-    inside = ((x / axes) ** 2).sum(axis=1) <= 1
-    lo = np.where(inside, -a2.min() * (1 - 1e-15), 0.0)
-    hi = np.where(inside, 0.0, np.abs(x).max() * axes.max() * 4 + 1)
-    for _ in range(200):
+def _bisect(g, lo, hi, steps=200):
+    """Root of g (decreasing in t) between lo and hi, per row."""
+    for _ in range(steps):
         mid = 0.5 * (lo + hi)
-        f = ((axes * x / (a2 + mid[:, None])) ** 2).sum(axis=1) - 1.0
+        f = g(mid)
         lo, hi = np.where(f > 0, mid, lo), np.where(f > 0, hi, mid)
-    t = 0.5 * (lo + hi)
-    return a2 * x / (a2 + t[:, None])
+    return 0.5 * (lo + hi)
 
 
-def measured_distance(axes, pos, tri):
-    rng = np.random.default_rng(0)
-    u = rng.normal(size=(20000, 3))
-    surf = u / np.linalg.norm(u, axis=1, keepdims=True) * axes
-    _, d1, _ = trimesh.proximity.closest_point(trimesh.Trimesh(pos, tri, process=False), surf)
+class EllipsoidCase:
+    def __init__(self, a, b, c):
+        self.axes = np.array([a, b, c], float)
+        self.name = "sphere r = 1" if a == b == c else f"ellipsoid {a:g} x {b:g} x {c:g}"
+
+    def shadelab(self):
+        return ConvexBody(Ellipsoid(*self.axes), [], "ellipsoid")
+
+    def gmsh_solid(self, occ):
+        tag = occ.addSphere(0, 0, 0, 1.0)
+        occ.dilate([(3, tag)], 0, 0, 0, *self.axes)
+
+    def surface(self, rng, n):
+        u = rng.normal(size=(n, 3))
+        return u / np.linalg.norm(u, axis=1, keepdims=True) * self.axes
+
+    def distance_inside(self, x):
+        a2 = self.axes ** 2
+        inside = ((x / self.axes) ** 2).sum(axis=1) <= 1
+        lo = np.where(inside, -a2.min() * (1 - 1e-15), 0.0)
+        hi = np.where(inside, 0.0, np.abs(x).max() * self.axes.max() * 4 + 1)
+        t = _bisect(lambda t: ((self.axes * x / (a2 + t[:, None])) ** 2).sum(axis=1) - 1.0, lo, hi)
+        return np.linalg.norm(x - a2 * x / (a2 + t[:, None]), axis=1)
+
+
+class _Revolved:
+    """A solid of revolution about z from a profile (x(s), z(s)) from the axis at z0 out
+    to the rim (X, h), then the top segment back to the axis; dilated by b / a in y."""
+
+    def gmsh_solid(self, occ):
+        s = np.linspace(0.0, 1.0, 400)
+        px, pz = self.profile(s)
+        pts = [occ.addPoint(float(x), 0.0, float(z)) for x, z in zip(px, pz)]
+        top = occ.addPoint(0.0, 0.0, float(pz[-1]))
+        curve = occ.addSpline(pts)
+        loop = occ.addCurveLoop([curve, occ.addLine(pts[-1], top), occ.addLine(top, pts[0])])
+        face = occ.addPlaneSurface([loop])
+        out = occ.revolve([(2, face)], 0, 0, 0, 0, 0, 1, 2 * math.pi)
+        vol = [d for d in out if d[0] == 3]
+        occ.dilate(vol, 0, 0, 0, 1.0, self.b / self.a, 1.0)
+
+    def surface(self, rng, n):
+        u, theta = rng.uniform(size=n), rng.uniform(0, 2 * math.pi, n)
+        s = self.radial(u)
+        x, z = self.profile(s)
+        pts = [np.stack([x * np.cos(theta), self.b / self.a * x * np.sin(theta), z], axis=1)]
+        theta = np.linspace(0, 2 * math.pi, 4000, endpoint=False)
+        x, z = self.profile(np.ones(1))
+        pts.append(np.stack([x * np.cos(theta), self.b / self.a * x * np.sin(theta), np.full_like(theta, z[0])], axis=1))
+        return np.concatenate(pts)
+
+    def distance_inside(self, x):
+        t = _bisect(lambda t: self.level(self.foot(x, t)), np.full(len(x), self.t_min()), np.zeros(len(x)))
+        curved = np.linalg.norm(x - self.foot(x, t), axis=1)
+        return np.minimum(curved, np.abs(self.h - x[:, 2]))
+
+
+class ParaboloidCase(_Revolved):
+    """z >= (x/a)^2 + (y/b)^2 up to z = h."""
+
+    def __init__(self, a, b, h):
+        self.a, self.b, self.h = a, b, h
+        self.name = f"paraboloid segment a = {a:g}, b = {b:g}, height {h:g}"
+
+    def shadelab(self):
+        return ConvexBody(Paraboloid(self.a, self.b), [(0, 0, 1, -self.h)], "paraboloid")
+
+    def profile(self, s):
+        x = self.a * math.sqrt(self.h) * s
+        return x, (x / self.a) ** 2
+
+    def radial(self, u):
+        return np.sqrt(u)  # uniform over the projected disc
+
+    def foot(self, x, t):  # nearest point condition x - y = t grad F(y), F = (x/a)^2 + (y/b)^2 - z
+        return np.stack([x[:, 0] / (1 + 2 * t / self.a ** 2), x[:, 1] / (1 + 2 * t / self.b ** 2), x[:, 2] + t], axis=1)
+
+    def level(self, y):
+        return (y[:, 0] / self.a) ** 2 + (y[:, 1] / self.b) ** 2 - y[:, 2]
+
+    def t_min(self):
+        return -0.5 * min(self.a, self.b) ** 2 * (1 - 1e-15)
+
+
+class HyperboloidCase(_Revolved):
+    """(z/c)^2 - (x/a)^2 - (y/b)^2 >= 1, z > 0, up to z = h."""
+
+    def __init__(self, a, b, c, h):
+        self.a, self.b, self.c, self.h = a, b, c, h
+        self.name = f"hyperboloid sheet a = {a:g}, b = {b:g}, vertex {c:g}, height {h:g}"
+
+    def shadelab(self):
+        return ConvexBody(HyperboloidSheet(self.a, self.b, self.c), [(0, 0, 1, -self.h)], "hyperboloid")
+
+    def profile(self, s):
+        top = math.sqrt((self.h / self.c) ** 2 - 1)
+        return self.a * top * s, self.c * np.sqrt(1 + (top * s) ** 2)
+
+    def radial(self, u):
+        return np.sqrt(u)
+
+    def foot(self, x, t):  # F = (x/a)^2 + (y/b)^2 - (z/c)^2 + 1
+        return np.stack([x[:, 0] / (1 + t / self.a ** 2), x[:, 1] / (1 + t / self.b ** 2),
+                         x[:, 2] / (1 - t / self.c ** 2)], axis=1)
+
+    def level(self, y):
+        return (y[:, 0] / self.a) ** 2 + (y[:, 1] / self.b) ** 2 - (y[:, 2] / self.c) ** 2 + 1
+
+    def t_min(self):
+        return -min(self.a, self.b) ** 2 * (1 - 1e-15)
+
+
+class TorusHullCase:
+    def __init__(self, R, r):
+        self.R, self.r = R, r
+        self.name = f"torus hull R = {R:g}, r = {r:g}"
+
+    def shadelab(self):
+        return TorusHull(self.R, self.r)
+
+    def gmsh_solid(self, occ):
+        R, r = self.R, self.r
+        p = [occ.addPoint(0, 0, -r), occ.addPoint(R, 0, -r), occ.addPoint(R + r, 0, 0), occ.addPoint(R, 0, r),
+             occ.addPoint(0, 0, r)]
+        centre = occ.addPoint(R, 0, 0)
+        curves = [occ.addLine(p[0], p[1]), occ.addCircleArc(p[1], centre, p[2]), occ.addCircleArc(p[2], centre, p[3]),
+                  occ.addLine(p[3], p[4]), occ.addLine(p[4], p[0])]
+        face = occ.addPlaneSurface([occ.addCurveLoop(curves)])
+        occ.revolve([(2, face)], 0, 0, 0, 0, 0, 1, 2 * math.pi)
+
+    def surface(self, rng, n):
+        theta, phi = rng.uniform(0, 2 * math.pi, n), rng.uniform(-math.pi / 2, math.pi / 2, n)
+        rho = self.R + self.r * np.cos(phi)
+        pts = [np.stack([rho * np.cos(theta), rho * np.sin(theta), self.r * np.sin(phi)], axis=1)]
+        theta = np.linspace(0, 2 * math.pi, 4000, endpoint=False)
+        for z in (-self.r, self.r):
+            pts.append(np.stack([self.R * np.cos(theta), self.R * np.sin(theta), np.full_like(theta, z)], axis=1))
+        return np.concatenate(pts)
+
+    def distance_inside(self, x):
+        rho = np.hypot(x[:, 0], x[:, 1])
+        tube = np.hypot(rho - self.R, x[:, 2])
+        # Outside the axis' side the nearest boundary point is on the tube (r - tube) or a
+        # disc; inside it (rho < R) the curved part's nearest point is the rim circle.
+        curved = np.where(rho >= self.R, self.r - tube,
+                          np.minimum(np.hypot(rho - self.R, x[:, 2] - self.r), np.hypot(rho - self.R, x[:, 2] + self.r)))
+        discs = np.where(rho <= self.R, self.r - np.abs(x[:, 2]), np.inf)
+        return np.minimum(curved, discs)
+
+
+def measured_distance(case, pos, tri):
+    rng = np.random.default_rng(_RNG_SEED)
+    corners = pos[tri]
+    d1 = surface_to_mesh(case.surface(rng, 60000), corners)
     w = rng.dirichlet([1, 1, 1], size=(len(tri), 5))
-    pts = np.einsum("tsk,tkj->tsj", w, pos[tri]).reshape(-1, 3)
-    pts = np.concatenate([pts, pos[tri].mean(axis=1)])
-    d2 = np.linalg.norm(pts - nearest_on_ellipsoid(axes, pts), axis=1)
+    pts = np.einsum("tsk,tkj->tsj", w, corners).reshape(-1, 3)
+    mids = 0.5 * (corners + np.roll(corners, -1, axis=1))
+    pts = np.concatenate([pts, corners.mean(axis=1), mids.reshape(-1, 3)])
+    d2 = case.distance_inside(pts)
     return max(float(d1.max()), float(d2.max()))
 
 
-def gmsh_series(axes, sizes):
+def gmsh_series(case):
     import gmsh
 
     out = []
-    for n in sizes:
+    for n in GMSH_SIZES:
         gmsh.initialize(["-v", "0"])
         gmsh.option.setNumber("General.Terminal", 0)
-        tag = gmsh.model.occ.addSphere(0, 0, 0, 1.0)
-        gmsh.model.occ.dilate([(3, tag)], 0, 0, 0, *axes)
+        case.gmsh_solid(gmsh.model.occ)
         gmsh.model.occ.synchronize()
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", n)
         gmsh.option.setNumber("Mesh.MeshSizeMax", 10.0)
@@ -73,62 +230,72 @@ def gmsh_series(axes, sizes):
         gmsh.model.mesh.generate(2)
         tags, coords, _ = gmsh.model.mesh.getNodes()
         pos = coords.reshape(-1, 3)
-        index = {int(t): i for i, t in enumerate(tags)}
-        _, _, node_tags = gmsh.model.mesh.getElements(2)
-        tri = np.array([index[int(t)] for t in node_tags[0]]).reshape(-1, 3)
+        index = np.zeros(int(tags.max()) + 1, np.int64)
+        index[tags.astype(np.int64)] = np.arange(len(tags))
+        types, _, node_tags = gmsh.model.mesh.getElements(2)
+        tri = np.concatenate([index[nt.astype(np.int64)].reshape(-1, 3) for t, nt in zip(types, node_tags) if t == 2])
         gmsh.finalize()
-        out.append((len(tri), measured_distance(np.array(axes), pos, tri)))
+        out.append((len(tri), measured_distance(case, pos, tri)))
     return out
 
 
-def shadelab_series(axes, tolerances):
-    body = ConvexBody(Ellipsoid(*axes), [], "ellipsoid")
+def shadelab_series(case):
+    body = case.shadelab()
     out = []
-    for tol in tolerances:
+    for tol in TOLERANCES:
         mesh = body.tessellate(tolerance=tol)
         pos, tri = mesh.merged()
-        out.append((len(tri), measured_distance(np.array(axes), pos, tri), mesh.max_deviation))
+        out.append((len(tri), measured_distance(case, pos, tri), mesh.max_deviation))
     return out
 
 
 def count_at(series, distance):
-    """Triangles at ``distance`` by log-log interpolation of (distance, triangles)."""
+    """Triangles at ``distance`` by log-log interpolation of (distance, triangles); None
+    outside the series' range."""
     pts = sorted((d, n) for n, d, *_ in series)
     ds = np.log([p[0] for p in pts])
+    if not ds[0] <= math.log(distance) <= ds[-1]:
+        return None
     ns = np.log([p[1] for p in pts])
     return float(np.exp(np.interp(math.log(distance), ds, ns)))
 
 
+CASES = [EllipsoidCase(1.0, 1.0, 1.0), EllipsoidCase(1.0, 0.6, 0.8), ParaboloidCase(0.8, 0.6, 1.5),
+         HyperboloidCase(0.5, 0.5, 0.8, 2.0), TorusHullCase(1.0, 0.35)]
+
+
 def main():
-    cases = {"sphere r = 1": (1.0, 1.0, 1.0), "ellipsoid 1 x 0.6 x 0.8": (1.0, 0.6, 0.8)}
+    only = sys.argv[1:]
     lines = ["# Triangle counts against gmsh (OpenCASCADE, MeshSizeFromCurvature)", "",
-             "Written by `benchmarks/bodies_gmsh.py`. Both meshes measured the same way (20,000 points of",
-             "the true surface to the mesh, trimesh; 5 points a triangle plus centroids to the exact nearest",
-             "surface point). Counts interpolated in log-log at equal measured two-sided distance.",
-             f"Machine: {platform.machine()}, Python {platform.python_version()} (one run; counts do not",
-             "depend on the machine).", ""]
-    for name, axes in cases.items():
-        g = gmsh_series(axes, [12, 20, 32, 50, 80, 130, 200])
-        s = shadelab_series(axes, [3e-2, 1e-2, 3e-3, 1e-3, 3e-4])
-        lines += [f"## {name}", "", "| series | setting | triangles | measured distance | certified bound |",
+             "Written by `benchmarks/bodies_gmsh.py`. Both meshes measured the same way, both ways: 60,000",
+             "points of the true surface (spread by area, plus 4,000 on each rim) to the mesh, exactly; 5",
+             "random points a triangle, its centroid and edge midpoints to the exact nearest point of the",
+             "true surface. Counts interpolated in log-log at equal measured two-sided distance. gmsh's",
+             "solids: its sphere dilated; the paraboloid's and hyperboloid's exact profiles (interpolating",
+             "splines through 400 of their points) and the torus hull's revolved about z and dilated.",
+             f"Machine: {platform.machine()}, Python {platform.python_version()} (one run; counts and",
+             "distances do not depend on the machine).", ""]
+    for case in CASES:
+        if only and not any(o in case.name for o in only):
+            continue
+        g = gmsh_series(case)
+        s = shadelab_series(case)
+        lines += [f"## {case.name}", "", "| series | setting | triangles | measured distance | certified bound |",
                   "|---|---|---:|---:|---:|"]
-        for n, (tris, d) in zip([12, 20, 32, 50, 80, 130, 200], g):
+        for n, (tris, d) in zip(GMSH_SIZES, g):
             lines.append(f"| gmsh | {n} per 2π | {tris:,} | {d:.3g} | — |")
-        for tol, (tris, d, bound) in zip([3e-2, 1e-2, 3e-3, 1e-3, 3e-4], s):
+        for tol, (tris, d, bound) in zip(TOLERANCES, s):
             lines.append(f"| shadelab | tolerance {tol:g} | {tris:,} | {d:.3g} | {bound:.3g} |")
-        lines += ["", "| measured distance | gmsh triangles | shadelab triangles | shadelab / gmsh |", "|---:|---:|---:|---:|"]
+        lines += ["", "| measured distance | gmsh triangles | shadelab triangles | shadelab / gmsh |",
+                  "|---:|---:|---:|---:|"]
         for target in (1e-2, 3e-3, 1e-3):
-            try:
-                ng, ns = count_at(g, target), count_at(s, target)
-            except Exception:
+            ng, ns = count_at(g, target), count_at(s, target)
+            if ng is None or ns is None:
                 continue
             lines.append(f"| {target:g} | {ng:,.0f} | {ns:,.0f} | {ns / ng:.2f} |")
         lines.append("")
-        print("\n".join(lines[-12:]), flush=True)
-    lines += ["Not compared: the paraboloid segment, the hyperboloid sheet and the torus hull (no OpenCASCADE",
-              "primitive for them was built here). Their certified bounds have a larger margin (the sampled",
-              "distance is 0.1-0.25 of the bound: docs/bodies-check.md), so their counts are larger than needed.", ""]
-    target = ROOT / "docs" / "bodies-gmsh.md"
+        print("\n".join(lines[-22:]), flush=True)
+    target = ROOT / "docs" / "bodies-gmsh.md" if not only else Path("/tmp/bodies-gmsh-partial.md")
     tmp = target.with_suffix(".md.tmp")
     tmp.write_text("\n".join(lines))
     tmp.replace(target)
