@@ -4,7 +4,7 @@ import json
 import numpy as np
 from PIL import Image
 
-from shadelab.pipeline.buffers import BUFFER_KEYS
+from shadelab.pipeline.buffers import BUFFER_KEYS, DEPTH_OFF_BODY
 from test_cli import assert_user_error, run
 
 SMALL = ["--set", "render.width=80", "--set", "render.height=60", "--set", "tessellation.segments=20",
@@ -23,6 +23,11 @@ def test_npz_holds_the_buffers_and_the_png_is_their_encoded_colour(tmp_path):
     assert b["triangle"].dtype == np.int32 and b["polygon"].dtype == np.int32
     assert all(b[k].dtype == np.float32 for k in BUFFER_KEYS[3:])
     assert b["colour"].shape == (60, 80, 3) and b["n_dot_l"].shape == (60, 80)
+    # Finite in the file too (the default model has D, F and G): off the body depth is the
+    # documented sentinel, and the body and the background are both in this frame.
+    assert b["mask"].any() and not b["mask"].all()
+    assert all(np.isfinite(b[k]).all() for k in BUFFER_KEYS[3:])
+    assert (b["depth"][~b["mask"]] == DEPTH_OFF_BODY).all() and (b["depth"][b["mask"]] > 0).all()
     png = np.asarray(Image.open(tmp_path / "f.png").convert("RGB"))
     # linear output, no tone map: clamp, then x * 255 rounded to nearest
     encoded = (np.clip(b["colour"].astype(np.float64), 0, 1) * 255 + 0.5).astype(np.uint8)
@@ -53,6 +58,26 @@ def test_probe_json_matches_the_npz_and_the_png(tmp_path):
     assert abs(np.cos(np.radians(rec["theta_d"])) - np.dot(l, rec["H"])) < 1e-6
     assert abs(np.cos(np.radians(rec["theta_d"])) - rec["v_dot_h"]) < 1e-5  # l.h = v.h: h bisects them
     assert rec["formulas"]["D"].startswith("D = exp((c^2 - 1) / (m^2 c^2)) / (4 m^2 c^4)")  # the default
+
+
+def test_at_ssaa_above_one_colour_8bit_is_the_one_sample_pixel_not_the_pngs(tmp_path):
+    """The probe's numbers come from the one-sample pass its buffers were read from, and so
+    does colour_8bit (docs/instruments.md): at render.ssaa = 3 it is the pixel of the
+    one-sample image, where the PNG's averaged pixel differs (the silhouette, the highlight)."""
+    three = ["--set", "render.ssaa=3"]
+    for name, extra in (("one", []), ("three", three)):
+        assert run("render", "-o", str(tmp_path / f"{name}.png"), *SMALL, *extra).returncode == 0
+    assert run("render", "-o", str(tmp_path / "three.npz"), *SMALL, *three).returncode == 0
+    one, png = (np.asarray(Image.open(tmp_path / f"{n}.png").convert("RGB")) for n in ("one", "three"))
+    with np.load(tmp_path / "three.npz") as b:
+        mask = b["mask"]
+    ys, xs = np.nonzero(mask & (one != png).any(axis=-1))
+    assert len(xs) > 0  # not vacuous: the averaged image differs somewhere on the body
+    for x, y in list(zip(xs, ys))[::max(1, len(xs) // 3)][:3]:
+        r = run("probe", "--pixel", f"{x},{y}", "--json", *SMALL, *three)
+        assert r.returncode == 0, r.stderr
+        rec = json.loads(r.stdout)
+        assert rec["colour_8bit"] == one[y, x].tolist() != png[y, x].tolist()
 
 
 def test_probe_off_the_body_says_only_so_and_json_has_no_nan():
