@@ -232,8 +232,12 @@ def gmsh_series(case):
         pos = coords.reshape(-1, 3)
         index = np.zeros(int(tags.max()) + 1, np.int64)
         index[tags.astype(np.int64)] = np.arange(len(tags))
-        types, _, node_tags = gmsh.model.mesh.getElements(2)
-        tri = np.concatenate([index[nt.astype(np.int64)].reshape(-1, 3) for t, nt in zip(types, node_tags) if t == 2])
+        # Only the solid's boundary: a revolved profile leaves its own face inside as well.
+        tri = []
+        for dim, surf in gmsh.model.getBoundary(gmsh.model.getEntities(3), oriented=False):
+            types, _, node_tags = gmsh.model.mesh.getElements(dim, abs(surf))
+            tri += [index[nt.astype(np.int64)].reshape(-1, 3) for t, nt in zip(types, node_tags) if t == 2]
+        tri = np.concatenate(tri)
         gmsh.finalize()
         out.append((len(tri), measured_distance(case, pos, tri)))
     return out
@@ -260,8 +264,8 @@ def count_at(series, distance):
     return float(np.exp(np.interp(math.log(distance), ds, ns)))
 
 
-CASES = [EllipsoidCase(1.0, 1.0, 1.0), EllipsoidCase(1.0, 0.6, 0.8), ParaboloidCase(0.8, 0.6, 1.5),
-         HyperboloidCase(0.5, 0.5, 0.8, 2.0), TorusHullCase(1.0, 0.35)]
+CASES = [ParaboloidCase(0.8, 0.6, 1.5), HyperboloidCase(0.5, 0.5, 0.8, 2.0), TorusHullCase(1.0, 0.35),
+         EllipsoidCase(1.0, 1.0, 1.0), EllipsoidCase(1.0, 0.6, 0.8)]
 
 
 def main():
@@ -295,10 +299,11 @@ def main():
             lines.append(f"| {target:g} | {ng:,.0f} | {ns:,.0f} | {ns / ng:.2f} |")
         lines.append("")
         print("\n".join(lines[-22:]), flush=True)
-    target = ROOT / "docs" / "bodies-gmsh.md" if not only else Path("/tmp/bodies-gmsh-partial.md")
-    tmp = target.with_suffix(".md.tmp")
-    tmp.write_text("\n".join(lines))
-    tmp.replace(target)
+        # The page after every body, so that a run cut short still leaves what it measured.
+        target = ROOT / "docs" / "bodies-gmsh.md" if not only else Path("/tmp/bodies-gmsh-partial.md")
+        tmp = target.with_suffix(".md.tmp")
+        tmp.write_text("\n".join(lines))
+        tmp.replace(target)
 
 
 if __name__ == "__main__":

@@ -539,3 +539,8 @@ def test_a_lens_whose_rims_meet_at_both_ends_gets_a_volume_at_a_coarse_tolerance
         assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
         assert 0 < mesh.volume() <= body.volume() and mesh.max_deviation <= tol
     assert body.tessellate(segments=3).statistics()["watertight"]
+
+
+def test_the_torus_hull_refuses_further_cuts_with_the_reason():
+    with pytest.raises(SceneError, match=r"^body\.planes: the torus hull takes no further cuts: .*quartic"):
+        build_body({"body.kind": "torus_hull", "body.a": 1.0, "body.b": 0.35, "body.height": 1.0, "body.planes": [(0, 0, 1, -0.1)]})

@@ -162,8 +162,8 @@ def build_body(values) -> ConvexBody:
         return ConvexBody(Ellipsoid(a, b, c), extra + planes, kind, words)
     if kind == "torus_hull":
         if planes:
-            raise SceneError("body.planes: the torus hull takes no further planes (it is its own case); "
-                             "leave body.planes empty")
+            raise SceneError("body.planes: the torus hull takes no further cuts: a plane meets its tube in a "
+                             "quartic curve, which its certificate does not bound; leave body.planes empty")
         from .torus_hull import TorusHull
 
         return TorusHull(a, b)
