@@ -544,3 +544,18 @@ def test_a_lens_whose_rims_meet_at_both_ends_gets_a_volume_at_a_coarse_tolerance
 def test_the_torus_hull_refuses_further_cuts_with_the_reason():
     with pytest.raises(SceneError, match=r"^body\.planes: the torus hull takes no further cuts: .*quartic"):
         build_body({"body.kind": "torus_hull", "body.a": 1.0, "body.b": 0.35, "body.height": 1.0, "body.planes": [(0, 0, 1, -0.1)]})
+
+
+def test_a_paraboloid_whose_curved_part_vanishes_is_tessellated():
+    """Found by benchmarks/check_bodies.py: every curved facet's bound was 0 (the curved
+    part is vanishingly small) and the facet-size search divided by it."""
+    from shadelab.geometry.projective import Paraboloid
+
+    planes = [[0.0, 0.0, 1.0, -0.8461687285378703], [-0.33586020958124824, -0.4697990760577032, -0.8163863961111604, 0.362999025032613],
+              [0.8401759597149644, -0.4919181423831038, -0.22830001732675123, 0.24154810988820208],
+              [-0.07866375685694199, 0.9953450847510054, -0.055679220712631, -0.2056117830532797]]
+    body = ConvexBody(Paraboloid(1.4, 0.6), planes, "paraboloid")
+    mesh = body.tessellate(tolerance=3e-3)
+    stats = mesh.statistics()
+    assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
+    assert 0 <= body.volume() - mesh.volume() <= 1e-5 * body.volume() + body.area() * mesh.max_deviation

@@ -171,7 +171,15 @@ class ConvexBody:
         # proportional to eps): refine while over the tolerance, coarsen while well under,
         # keep the coarsest certified one.
         for _ in range(12):
-            verts, labs, curved, polygons, chords = sph.hull(eps)
+            try:
+                verts, labs, curved, polygons, chords = sph.hull(eps)
+            except SceneError:
+                # Facets coarser than the body (a small body at a coarse tolerance) leave
+                # too few points for a volume; the body itself was built finer: refine.
+                if eps <= self._REFERENCE_EPS:
+                    raise
+                eps = max(0.5 * eps, self._REFERENCE_EPS)
+                continue
             bounds = sph.facet_bounds(verts, curved) if len(curved) else np.zeros(1)
             worst = float(np.max(bounds))
             if segments is not None:
@@ -179,8 +187,8 @@ class ConvexBody:
                 break
             if worst <= tolerance and (best is None or len(curved) < len(best[1])):
                 best = (verts, curved, polygons, worst)
-            if best is not None and 0.9 * tolerance <= worst <= tolerance:
-                break
+            if best is not None and (0.9 * tolerance <= worst <= tolerance or worst <= 0.0):
+                break  # (a bound of 0: every curved facet lies on the body's boundary)
             eps *= 0.97 * (tolerance / worst) if worst > tolerance or best is None else 0.985 * tolerance / worst
             if 4 * math.pi / (2.6 * eps) > 4 * MAX_SEGMENTS:
                 raise SceneError(f"tessellation.tolerance = {tolerance!r}: needs more than "

@@ -22,9 +22,10 @@ The certificate, per curved facet tau, the smaller of two proven bounds:
   height of K's cap: H = max over K of n . X, minus o. Along the ray |y - x| =
   (n . y - o) |x - C| / (o - n . C) <= H max_k |X_k - C| / delta_C (a norm is convex).
   max over K of n . X: at the quadric's support point (the surface point whose outward
-  normal is n: closed form) where that point is in K; else the maximum lies on a plane face,
-  within that plane's rim ellipse, the image of a sphere-space circle on which n . P(w) is
-  linear-fractional, whose maximum is the larger root of a quadratic (rim_maxima).
+  normal is n: closed form) where that point is in K; else the maximum lies on a plane
+  face's boundary: at a corner, or on that plane's rim ellipse, the image of a sphere-space
+  circle on which n . P(w) is linear-fractional, whose maximum over the whole circle is the
+  larger root of a quadratic (rim_maxima).
   The margin is the ray's slant, max |X_k - C| / delta_C: about 1 where the ray from C
   meets the surface square on, several times that on a flat hyperboloid near its vertex.
 * The stretch bound: in sphere space, a point y' of the true surface and the point x' of
@@ -224,6 +225,8 @@ class ProjectiveBody(SphereSpaceBody):
         if inside.all():
             return value
         rims = self.rim_maxima(n[~inside])
+        if len(self.corners):  # a plane face's edges end at rim points or at corners
+            rims = np.maximum(rims, (n[~inside] @ self.to_real(self.corners).T).max(axis=1))
         out = value.copy()
         out[~inside] = rims
         return out
