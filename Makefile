@@ -53,11 +53,16 @@ run: $(STAMP_RUN)
 	@echo "          here and in the window; later starts take a second or two"
 	$(BIN)/shadelab
 
+# Two workers, a file each at a time (module fixtures run once; docs/testing.md); the 40
+# slowest steps are listed at the end. TEST_JOBS=0 runs in one process.
+TEST_JOBS ?= 2
+PYTEST := QT_QPA_PLATFORM=offscreen $(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadfile --durations=40
+
 test: $(STAMP_TEST) $(NPM_STAMP)
-	QT_QPA_PLATFORM=offscreen $(BIN)/python -m pytest -q
+	$(PYTEST)
 
 test-fast: $(STAMP_TEST)
-	QT_QPA_PLATFORM=offscreen $(BIN)/python -m pytest -q -m "not slow"
+	$(PYTEST) -m "not slow"
 
 bench: $(STAMP_BENCH)
 	$(BIN)/python benchmarks/bench_llvmpipe.py

@@ -88,6 +88,14 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "qtbot" in getattr(item, "fixturenames", ()) or item.get_closest_marker("early") is not None:
             item.add_marker(pytest.mark.slow)
+    if hasattr(config, "workerinput"):
+        # Under pytest-xdist (``make test``: -n 2 --dist loadfile) the files go to the workers
+        # in this order, and a file's early job starts when its first test asks for it: the
+        # files that wait for subprocesses go first, so that those run beside the other
+        # worker's tests rather than alone at the end. (Every worker sorts alike, as xdist
+        # requires.)
+        waits = {item.path for item in items if item.get_closest_marker("early") is not None}
+        items.sort(key=lambda item: item.path not in waits)
 
 
 def pytest_collection_finish(session):
