@@ -234,6 +234,38 @@ def test_d_without_a_reference_says_why_and_ticks_nothing(window, qtbot):
     assert window.reference.difference_top == 1 and "1 levels" in window.reference.legend.text()
 
 
+def test_the_picture_names_the_live_side_left_of_the_wipe_line_and_the_reference_right(window, qtbot):
+    ref = window.reference
+    ref.pin()
+    qtbot.keyClick(window.viewport, Qt.Key_1)  # a different picture live
+    assert window.render_now()
+    vp = window.viewport
+    width = lambda text: 8 * len(text)
+    for value in (400, 500, 600):
+        ref.split.setValue(value)
+        column = int(round(value / 1000 * ref.pinned.shape[1]))  # where wipe_image puts the line
+        line = column * vp.width() / ref.pinned.shape[1]
+        labels = dict(ref.wipe_labels(vp.width(), vp.height(), width))
+        assert set(labels) == {"live", "reference"}
+        assert labels["live"].right() <= line <= labels["reference"].left()
+        # and it is the live picture left of the line, the pinned one right of it
+        assert np.array_equal(ref.shown[:, column - 1], ref.live[:, column - 1])
+        assert np.array_equal(ref.shown[:, column + 1], ref.pinned[:, column + 1])
+    ref.split.setValue(0)  # the reference fills the view: only it is named
+    assert [t for t, _ in ref.wipe_labels(vp.width(), vp.height(), width)] == ["reference"]
+    ref.difference.setChecked(True)  # the difference map has no sides
+    assert ref.wipe_labels(vp.width(), vp.height(), width) == []
+    ref.difference.setChecked(False)
+    ref.split.setValue(500)
+    labels = dict(ref.wipe_labels(vp.width(), vp.height(), vp.fontMetrics().horizontalAdvance))
+    grabbed = vp.grab().toImage()  # the overlay dims the picture under each word
+    for text, rect in labels.items():
+        x, y = int(rect.left()) + 1, int(rect.top()) + 1  # inside the box, clear of the word
+        scale = ref.shown.shape[1] / vp.width()
+        under = ref.shown[int(y * scale), int(x * scale)]
+        assert grabbed.pixelColor(x, y).red() < 0.8 * under[0] + 1, text
+
+
 def test_the_wipe_labels_name_what_each_end_of_the_slider_shows(window, qtbot):
     ref = window.reference
     ref.pin()
@@ -278,6 +310,23 @@ def test_missing_qt_libraries_are_named_with_their_packages_and_one_apt_get_line
     assert "xvfb-run" not in str(e.value) and "apt-get install libxcb-icccm4 libxcb-cursor0" in str(e.value)
 
 
+def test_the_error_line_keeps_every_missing_library_and_the_whole_apt_get_command(monkeypatch):
+    """Six missing libraries (what a fresh Debian lacked): the one printed line names every
+    one and ends with the whole command (the 200-character guard cut both out of it)."""
+    from shadelab.errors import error_line
+    six = ["libxcb-cursor.so.0", "libxcb-icccm.so.4", "libxcb-image.so.0", "libxcb-keysyms.so.1",
+           "libxcb-render-util.so.0", "libxkbcommon-x11.so.0"]
+    monkeypatch.setattr(display, "missing_xcb_libraries", lambda: six)
+    line = error_line("shadelab: error: ", str(display._missing_message(six[0])))
+    assert "\n" not in line and "…" not in line
+    assert all(name in line for name in six)
+    assert line.endswith("sudo apt-get install libxcb-cursor0 libxcb-icccm4 libxcb-image0 libxcb-keysyms1 "
+                         "libxcb-render-util0 libxkbcommon-x11-0")
+    assert "xvfb-run" not in line and "shadelab render" in line
+    # any other long line is still cut to its limit
+    assert "…" in error_line("shadelab: error: ", "x" * 400)
+
+
 def test_ldd_lists_every_missing_library_of_the_plugin(monkeypatch, tmp_path):
     import PySide6
 
@@ -312,6 +361,30 @@ def test_the_wheel_over_the_unfocused_accuracy_combo_scrolls_the_panel(window, q
         assert box.focusPolicy() == Qt.StrongFocus
 
 
+def test_the_wheel_over_every_unfocused_editor_changes_nothing(window, qtbot):
+    """Every spin box and combo box of the panel and of the Body dock, one by one, gets
+    wheel notches both ways while the viewport has the focus: no value, no scene key moves
+    (the panel scrolls instead: the test above)."""
+    from PySide6.QtWidgets import QAbstractSpinBox, QComboBox
+    window.resize(900, 420)
+    window.body_chooser.parentWidget().show()  # the Body dock's tab, so its combos are shown
+    window.body_chooser.parentWidget().raise_()
+    editors = [w for w in window.panel.findChildren(QAbstractSpinBox) + window.panel.findChildren(QComboBox)
+               + window.body_chooser.findChildren(QComboBox)]
+    assert len(editors) > 30
+    before = dict(window.scene.values)
+    for editor in editors:
+        window.viewport.setFocus()
+        shown = editor.text() if isinstance(editor, QAbstractSpinBox) else editor.currentText()
+        for notches in (-1, 2, -1):
+            wheel(editor, notches)
+            if isinstance(editor, QAbstractSpinBox):
+                wheel(editor.lineEdit(), notches)
+        now = editor.text() if isinstance(editor, QAbstractSpinBox) else editor.currentText()
+        assert now == shown and not editor.hasFocus(), (editor.toolTip()[:40], shown, now)
+    assert window.scene.values == before
+
+
 def test_a_temporary_status_message_has_room_for_its_whole_text(window, qtbot, monkeypatch):
     from shadelab.viewer import documents
     monkeypatch.setattr(documents.ExportImageDialog, "exec", lambda self: QDialog.Rejected)
@@ -323,6 +396,12 @@ def test_a_temporary_status_message_has_room_for_its_whole_text(window, qtbot, m
     assert not window.state_label.isVisible()  # the message is shown in its place
     permanent = sum(w.width() for w in (window.refusal_label, window.reference.status) if w.isVisible())
     assert bar.width() - permanent >= bar.fontMetrics().horizontalAdvance(text)
+    # Frames that come in meanwhile (their state line updated) leave it on screen, whole.
+    for x in (1.0, 2.0):
+        window.apply({"light.position": [x, 2.0, 3.0]})
+        assert window.render_now()
+    QApplication.processEvents()
+    assert bar.currentMessage() == text and not window.state_label.isVisible()
 
 
 def test_ctrl_shift_click_pins_a_probe_and_f1_lists_it(window, qtbot):
@@ -340,16 +419,21 @@ def test_ctrl_shift_click_pins_a_probe_and_f1_lists_it(window, qtbot):
     assert "Ctrl+Shift+click" in window.menus.controls_html()
 
 
-@pytest.mark.xfail(reason="passed until the merge of main at 13:30; since then the window stops at 803 x 563 "
-                          "with every dock open (the parameters and Plots docks' minimum heights): issue 32, open")
-def test_the_window_shrinks_to_800_by_500_with_every_dock_open(window, qtbot):
-    window.term_views.dock.show()
-    for dock in (window.parameters_dock, window.plots, window.probe.dock, window.term_views.dock):
-        dock.show()
+def test_the_window_shrinks_to_800_by_500_with_every_dock_and_toolbar_open(window, qtbot):
+    """Every dock and toolbar shown (the Body dock tabbed with the parameters, as it
+    starts): the window still takes 800 x 500, and the view keeps a usable picture."""
+    from PySide6.QtWidgets import QDockWidget, QToolBar
+    docks = window.findChildren(QDockWidget)
+    bars = window.findChildren(QToolBar)
+    assert {d.objectName() for d in docks} >= {"parameters", "body_chooser", "plots", "probe", "legend"}
+    for widget in docks + bars:
+        widget.show()
     window.resize(800, 500)
     QApplication.processEvents()
     qtbot.waitUntil(lambda: window.width() <= 800 and window.height() <= 500, timeout=3000)
-    assert all(d.isVisible() for d in (window.parameters_dock, window.plots, window.probe.dock))
+    assert window.minimumSizeHint().width() <= 800 and window.minimumSizeHint().height() <= 500
+    assert all(not d.isHidden() for d in docks) and all(b.isVisible() for b in bars)
+    assert window.viewport.width() >= 320 and window.viewport.height() >= 200
 
 
 def test_at_the_default_size_every_number_in_the_panel_is_shown_whole(qtbot):
@@ -366,7 +450,25 @@ def test_at_the_default_size_every_number_in_the_panel_is_shown_whole(qtbot):
             need = edit.fontMetrics().horizontalAdvance(edit.text())
             if box.isVisible() and edit.width() < need + 2:
                 cut.append((edit.text(), edit.width(), need))
+        # the colour values on their buttons and the combo boxes' choices, and a refusal's
+        # reason (it wraps: every line of it within the panel)
+        from PySide6.QtWidgets import QComboBox, QPushButton
+        for button in w.panel.findChildren(QPushButton):
+            if button.isVisible() and button.width() < button.fontMetrics().horizontalAdvance(button.text()) + 8:
+                cut.append((button.text(), button.width()))
+        for combo in w.panel.findChildren(QComboBox):
+            need = combo.fontMetrics().horizontalAdvance(combo.currentText()) + 24  # the arrow's room
+            if combo.isVisible() and combo.width() < need:
+                cut.append((combo.currentText(), combo.width(), need))
         assert cut == []
+        w.apply({"body.a": -1.0}, from_panel=True)
+        error = w.panel.editors["body.a"].error
+        qtbot.waitUntil(error.isVisible, timeout=5000)
+        assert error.wordWrap() and "must be" in error.text()
+        # once laid out: within the panel, every line of it shown
+        right = lambda: error.mapTo(w.panel.viewport(), error.rect().topRight()).x()
+        qtbot.waitUntil(lambda: right() <= w.panel.viewport().width()
+                        and error.height() >= error.heightForWidth(error.width()) - 1, timeout=5000)
 
 
 def test_1e400_reaches_the_scene_and_is_refused_with_its_reason(window, qtbot):
@@ -395,8 +497,11 @@ def test_shift_l_and_r_after_save_as_go_back_to_the_saved_scene(window, qtbot, t
 
 
 def test_view_panels_lists_every_dock_and_brings_a_closed_one_back(window, qtbot):
+    from PySide6.QtWidgets import QDockWidget, QToolBar
     entries = {a.text().replace("&", ""): a for a in window.menus.panels_menu.actions()}
-    assert {"Parameters", "Plots", "Probe", "Legend", "Compare"} <= set(entries)
+    assert {"Parameters", "Body", "Plots", "Probe", "Legend", "Compare"} <= set(entries)
+    every = window.findChildren(QDockWidget) + window.findChildren(QToolBar)
+    assert {w.toggleViewAction() for w in every} <= set(window.menus.panels_menu.actions())
     window.plots.close()
     assert not window.plots.isVisible()
     entries["Plots"].trigger()
@@ -423,35 +528,84 @@ def test_the_status_line_of_a_term_view_names_the_view(window, qtbot):
     assert text.startswith(f"term view {SHOWS[1]}") and "Shaded" not in text
 
 
-def test_the_frame_rate_is_frames_on_screen_not_one_over_the_render_time(window, qtbot):
-    assert window.frame_rate() is None  # at rest: one frame has no rate
+def test_the_frame_rate_is_frames_put_on_screen_over_the_last_second(window, monkeypatch):
+    """frame_rate() against the closed form (n - 1) / span over the frames of the last
+    second, for shown-at times made up here (frames older than a second left out)."""
+    from shadelab.viewer import window as window_module
+    now = 1000.0
+    monkeypatch.setattr(window_module.time, "monotonic", lambda: now)
+    window._shown_at.clear()
+    assert window.frame_rate() is None  # no frame: no rate
+    window._shown_at.extend([now - 3.0, now - 1.5] + [now - 0.9 + 0.05 * k for k in range(15)])
+    # 15 frames in the last second, 0.05 s apart: 20 frames a second (the old two left out)
+    assert window.frame_rate() == pytest.approx(20.0, rel=1e-9)
+    window._shown_at.clear()
+    window._shown_at.extend([now - 0.5])
+    assert window.frame_rate() is None  # one frame has no rate
+
+
+def test_the_status_line_gives_frames_on_screen_during_a_gesture_and_no_fps(window, qtbot):
     text = window.state_label.text()
-    assert "ms to render" in text and "fps" not in text and "frames/s" not in text
+    assert "ms to render" in text and "fps" not in text and "frames/s" not in text  # at rest
     vp = window.viewport
-    arrived = []  # when each gesture frame arrived, seen from outside the window
-    window.worker.finished.connect(lambda r: arrived.append(time.monotonic()) if r.request.samples == 1
-                                   and vp.interacting else None)
-    for k in range(40):
-        send_drag(vp, Qt.LeftButton, (200 + k, 200), (210 + k, 205), steps=1)
-        QApplication.processEvents()
-        time.sleep(0.01)
-    rate, now = window.frame_rate(), time.monotonic()
-    recent = [t for t in arrived if now - t <= 1.0]
-    if len(recent) >= 2 and recent[-1] > recent[0]:
-        expected = (len(recent) - 1) / (recent[-1] - recent[0])  # frames on screen a second, last second
-        assert rate == pytest.approx(expected, rel=0.25, abs=1.0)
-        assert "frames/s on screen" in window.state_label.text() or window._gesture_refresh.isActive()
-    settle(window, qtbot)
-
-
-def test_the_probe_arrows_are_drawn_only_for_the_frame_they_were_made_for(window, qtbot):
-    vp = window.viewport
-    window.probe.pin_at(QPointF(vp.width() / 2, vp.height() / 2))
-    qtbot.waitUntil(lambda: window.probe.record is not None and window.probe.arrows_current(), timeout=30000)
-    window.probe.worker.submit = lambda job: None  # the probe falls behind, as during a fast drag
-    window.apply({"object.rotation": [-40.0, 25.0, 20.0]})
+    lines = []
+    vp.interacting = True  # a gesture under way (the settle timer would end it between frames)
+    window._gesture_refresh.setInterval(0)  # the status line of every gesture frame
+    try:
+        for k in range(12):
+            window.apply_drag_step({"object.rotation": [-60.0 + 2 * k, 10.0, 20.0]})
+            assert window.render_now()
+            QApplication.processEvents()
+            lines.append(window.state_label.text())
+        # from the second gesture frame on, the rate of frames put on screen; never "fps"
+        assert all("frames/s on screen" in line for line in lines[2:]), lines
+        assert all("fps" not in line for line in lines)
+    finally:
+        vp.interacting = False
+        window._gesture_refresh.setInterval(100)
     assert window.render_now()
-    assert not window.probe.arrows_current()
+    assert "frames/s" not in window.state_label.text()  # at rest: the render time only
+
+
+def test_the_probe_arrows_follow_the_pinned_point_during_a_drag(window, qtbot, monkeypatch):
+    """The probe falls behind (as during a fast drag): the arrows are still drawn, at the
+    pinned point as the frame on screen places it, with the vectors that frame's probe
+    gives there (an independent probe_pixel of the new frame, at the point's pixel)."""
+    from shadelab.linalg import window_from_ndc
+    from shadelab.pipeline import Renderer
+    from shadelab.probe import probe_pixel
+    from shadelab.viewer import probe_dock
+    vp = window.viewport
+    probe = window.probe
+    probe.pin_at(QPointF(vp.width() / 2, vp.height() / 2))
+    qtbot.waitUntil(lambda: probe.record is not None and probe.arrows_current(), timeout=30000)
+    assert probe.record["hit"] and not probe.hidden
+    before = dict(probe.record)
+    monkeypatch.setattr(probe.worker, "submit", lambda job: None)  # no probe of the new frames
+    send_drag(vp, Qt.LeftButton, (vp.width() / 2, vp.height() / 2), (vp.width() / 2 + 40, vp.height() / 2 - 25))
+    settle(window, qtbot)
+    shown = window.last_frame
+    assert not probe.arrows_current() and probe.record["position"] == before["position"]
+    drawn = []
+    monkeypatch.setattr(probe_dock, "draw_probe", lambda painter, frame, record, w, h, hidden:
+                        drawn.append((frame, record)))
+    vp.grab()  # paints the overlays
+    assert len(drawn) == 1 and drawn[0][0] is shown
+    arrows = drawn[0][1]
+    # The exact probe of the frame on screen at the pixel the pinned point falls on.
+    p_world = shown.world_from_model @ np.array([*probe.p_model, 1.0])
+    c = shown.clip_from_world @ p_world
+    w, h = vp.full_size()
+    x, y, _ = window_from_ndc(c[0] / c[3], c[1] / c[3], c[2] / c[3], w, h)
+    exact, _ = probe_pixel(Renderer(), Renderer().frame_for(window.scene, w, h), int(x), int(y))
+    assert exact["hit"]
+    assert np.allclose(arrows["position"], p_world[:3], atol=1e-12)
+    assert np.linalg.norm(np.asarray(exact["position"]) - p_world[:3]) < 0.02  # a pixel's width away at most
+    # (within 0.005: the exact probe is of the pixel's centre, up to 0.7 px from the point;
+    # the record made before the drag is 0.02-0.6 off in every one of them)
+    for key in ("normal", "L", "V", "H", "R"):
+        assert np.allclose(arrows[key], exact[key], atol=0.005), (key, arrows[key], exact[key])
+        assert not np.allclose(before[key], exact[key], atol=0.005), key  # the drag moved them all
 
 
 def test_the_export_dialog_offers_the_last_size_and_supersampling_again(window, tmp_path, monkeypatch):
@@ -586,3 +740,27 @@ def test_a_heavy_mesh_is_drawn_coarse_while_moving_and_whole_at_rest(window, qtb
     assert window.render_now()
     assert window._state_of[0].request.coarse_segments is None
     assert len(window._state_of[0].mesh.triangles) == 4 * 64 - 4 and "coarse" not in window.state_label.text()
+
+
+def test_a_gesture_draws_every_frame_at_one_reduced_size(window, qtbot):
+    """Full-size frames at rest fell behind the budget: every frame of the gesture that
+    follows has one reduced size, whatever the reduced frames' own times (here a few ms,
+    which would grow the size of the next gesture, not this one's), and rest is full size."""
+    from shadelab.viewer.frame_size import BUDGET_MS, MIN_FACTOR
+    full = window.viewport.full_size()
+    for _ in range(3):
+        window.sizer.observe(full, full, 6.0 * BUDGET_MS)
+    sizes = []
+    window.worker.finished.connect(lambda r: sizes.append(r.image.shape[1::-1]) if r.request.samples == 1
+                                   and window.viewport.interacting else None)
+    window.viewport.interacting = True
+    try:
+        for k in range(10):
+            window.apply_drag_step({"object.rotation": [-60.0 + 3 * k, 10.0, 20.0]})
+            assert window.render_now()
+    finally:
+        window.viewport.interacting = False
+    assert len(sizes) >= 5 and len(set(sizes)) == 1, sizes
+    f = max(MIN_FACTOR, (BUDGET_MS / (6.0 * BUDGET_MS)) ** 0.5)  # the closed-form first factor
+    assert sizes[0] == (int(full[0] * f), int(full[1] * f))
+    assert window.render_now() and window.viewport._array.shape[1::-1] == full

@@ -3,6 +3,7 @@
 (polygon normals, centroids, edges)."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -10,16 +11,19 @@ from numba import njit, prange
 
 from ..jit.specialise import call_fast
 from .attribute_planes import PlaneKeys, plane_keys
+from .setup import new_window, window_vertex
 
-__all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "vertex_stage"]
+__all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "vertex_stage", "max_offset_squared"]
 
 
 # Parallel: at 4096 segments (16,000 vertices) the sequential loop cost 0.07 ms a frame more,
 # against 0.3 s more of the first compile (bench_versions.py and an empty NUMBA_CACHE_DIR).
 @njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def _vertex_stage(world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip, n_world):
+def _vertex_stage(world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip, n_world,
+                  width, height, codes, win_i, win_f):
     m, c = world_from_model, clip_from_world
-    for i in prange(positions.shape[0]):
+    for u in prange(positions.shape[0]):
+        i = np.int64(u)
         x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
         for r in range(3):
             p_world[i, r] = m[r, 0] * x + m[r, 1] * y + m[r, 2] * z + m[r, 3]
@@ -34,17 +38,21 @@ def _vertex_stage(world_from_model, clip_from_world, normal_scale, positions, no
         ay = m[1, 0] * nx + m[1, 1] * ny + m[1, 2] * nz
         az = m[2, 0] * nx + m[2, 1] * ny + m[2, 2] * nz
         n_world[i, 0], n_world[i, 1], n_world[i, 2] = ax * normal_scale, ay * normal_scale, az * normal_scale
+        window_vertex(p_clip, i, width, height, codes, win_i, win_f)  # for the set-up, while the vertex is at hand
 
 
-def vertex_stage(world_from_model, clip_from_world, positions, normals):
-    """(p_world (N, 3), p_clip (N, 4), n_world (N, 3)) of the mesh's render vertices.
-    n_world keeps the lengths of ``normals`` (unit normals stay unit)."""
+def vertex_stage(world_from_model, clip_from_world, positions, normals, width: int, height: int):
+    """(p_world (N, 3), p_clip (N, 4), n_world (N, 3), window) of the mesh's render
+    vertices in a width x height sample grid: window holds each vertex's outcode and
+    projection for the set-up (setup.window_vertex). n_world keeps the lengths of
+    ``normals`` (unit normals stay unit)."""
     n = len(positions)
     p_world, p_clip, n_world = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3))
+    window = new_window(n)
     normal_scale = 1.0 / float(np.linalg.norm(world_from_model[:3, 0]))  # 1 / the uniform scale
     call_fast(_vertex_stage, world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip,
-              n_world)
-    return p_world, p_clip, n_world
+              n_world, width, height, *window)
+    return p_world, p_clip, n_world, window
 
 
 def transform_points(m: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -52,11 +60,39 @@ def transform_points(m: np.ndarray, p: np.ndarray) -> np.ndarray:
     return p @ m[:3, :3].T + m[:3, 3]
 
 
+@njit(cache=True, error_model="numpy", nogil=True)
+def _transform_directions(m, d, out):
+    for i in range(d.shape[0]):
+        x, y, z = d[i, 0], d[i, 1], d[i, 2]
+        ax = m[0, 0] * x + m[0, 1] * y + m[0, 2] * z
+        ay = m[1, 0] * x + m[1, 1] * y + m[1, 2] * z
+        az = m[2, 0] * x + m[2, 1] * y + m[2, 2] * z
+        length = math.sqrt(ax * ax + ay * ay + az * az)
+        out[i, 0], out[i, 1], out[i, 2] = ax / length, ay / length, az / length
+
+
 def transform_directions(m: np.ndarray, d: np.ndarray) -> np.ndarray:
     """(n, 3) unit directions through m's linear part (a rotation times a uniform scale,
-    so the inverse transpose is the matrix itself up to scale), renormalised."""
-    out = d @ m[:3, :3].T
-    return out / np.linalg.norm(out, axis=1, keepdims=True)
+    so the inverse transpose is the matrix itself up to scale), renormalised.
+
+    One numba loop: a curved body has a polygon per triangle, and numpy's product, norm
+    and division over its 62,000 face normals (an ellipsoid at tolerance 1e-4) took 2 ms a
+    frame on an idle core, and 10-40 ms on a busy machine, where OpenBLAS's threads for
+    the product wait for a core."""
+    out = np.empty((len(d), 3))
+    call_fast(_transform_directions, np.ascontiguousarray(m, np.float64), np.ascontiguousarray(d, np.float64), out)
+    return out
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def max_offset_squared(points, origin):
+    """The largest squared distance of the (n, 3) points from ``origin`` (0 for none)."""
+    best = 0.0
+    ox, oy, oz = origin[0], origin[1], origin[2]
+    for i in range(points.shape[0]):
+        dx, dy, dz = points[i, 0] - ox, points[i, 1] - oy, points[i, 2] - oz
+        best = max(best, dx * dx + dy * dy + dz * dz)
+    return best
 
 
 def to_clip(clip_from_world: np.ndarray, p_world: np.ndarray) -> np.ndarray:
