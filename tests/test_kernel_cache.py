@@ -144,3 +144,48 @@ def test_every_cached_kernel_is_stamped_with_its_file_and_the_package():
         assert isinstance(locator, kernel_cache.LOCATORS), kernel
         own = hashlib.sha256(Path(kernel.py_func.__code__.co_filename).read_bytes()).digest()
         assert locator.get_source_stamp() == (own, digest.hexdigest()), kernel
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="fcntl: no index lock on Windows")
+def test_the_cache_index_is_saved_and_loaded_under_a_lock(tmp_path):
+    """numba numbers a new specialisation's data file from the index it has just read: two
+    processes saving different specialisations of one kernel at once (pytest's two
+    workers, the viewer and a command) could take the same number, and the index would
+    point one signature at the other's machine code. kernel_cache holds an exclusive lock
+    on the index across a whole save and a shared one across a load: here another holder
+    (another open file) probes the lock from inside each step of numba's save and load."""
+    import fcntl
+
+    import shadelab  # noqa: F401  (installs the lock)
+    from numba.core.caching import IndexDataCacheFile
+
+    cache = IndexDataCacheFile(str(tmp_path), "kernel-1.py311", source_stamp="stamp")
+    seen = {"save": set(), "load": set()}
+    phase = []
+
+    def probing(method):
+        def run(*args):
+            with open(cache._index_path + ".lock", "ab") as other:
+                for kind, flag in (("exclusive", fcntl.LOCK_EX), ("shared", fcntl.LOCK_SH)):
+                    try:
+                        fcntl.flock(other, flag | fcntl.LOCK_NB)
+                        fcntl.flock(other, fcntl.LOCK_UN)
+                        seen[phase[-1]].add((method.__name__, kind, "free"))
+                    except BlockingIOError:
+                        seen[phase[-1]].add((method.__name__, kind, "held"))
+            return method(*args)
+        return run
+
+    for step in ("_load_index", "_save_index", "_save_data", "_load_data"):
+        setattr(cache, step, probing(getattr(cache, step)))
+    phase.append("save")
+    cache.save("signature A", ("code A",))
+    cache.save("signature B", ("code B",))
+    phase.append("load")
+    assert cache.load("signature A") == ("code A",) and cache.load("signature B") == ("code B",)
+    # Saving (reading the index, writing it, writing the data): no other holder at all.
+    assert seen["save"] == {(step, kind, "held") for step in ("_load_index", "_save_index", "_save_data")
+                            for kind in ("exclusive", "shared")}, seen
+    # Loading (the index, then the data): other readers, no writer.
+    assert seen["load"] == {(step, kind, state) for step in ("_load_index", "_load_data")
+                            for kind, state in (("exclusive", "held"), ("shared", "free"))}, seen

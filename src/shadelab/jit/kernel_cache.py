@@ -14,19 +14,31 @@ stamped with its own file and a hash of every module outside the packages in NO_
 (viewer/, notebook/, report/, grade/: their files hold no kernel). Any change there recompiles all kernels once; the
 first frame shows its progress as on a first run.
 
+Processes that share a cache (the viewer and a command beside it, pytest's workers and the
+subprocesses of its tests) take turns at each kernel's index (``lock_the_index``): numba
+numbers a new specialisation's data file by the index it read, so two processes saving
+different specialisations of one kernel at once could give both the same number, and the
+index would then point one signature at the other's machine code.
+
 Limits: the stamp is taken once a process, when the first kernel is defined (files that
 change while a process runs are seen by the next one). A package imported from a zip file,
 or a NUMBA_CACHE_LOCATOR_CLASSES setting, leaves numba's own per-file stamps in force.
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 from pathlib import Path
 
+try:
+    import fcntl
+except ImportError:  # Windows: numba's own unlocked index
+    fcntl = None
+
 from numba.core import caching
 
-__all__ = ["install", "sources_stamp", "PACKAGE_ROOT"]
+__all__ = ["install", "sources_stamp", "PACKAGE_ROOT", "index_lock"]
 
 PACKAGE_ROOT = Path(__file__).resolve().parents[1]  # shadelab/
 
@@ -85,8 +97,44 @@ class UserWideLocator(_PackageStamped, _numba("UserWideCacheLocator")):
 LOCATORS = (UserProvidedLocator, InTreeLocator, UserWideLocator)
 
 
+@contextlib.contextmanager
+def index_lock(cache_file, exclusive: bool):
+    """An advisory lock (flock) on ``<index>.lock`` beside a numba cache index while the
+    block runs: exclusive to save, shared to load. Where the file cannot be made (a
+    read-only cache folder) or there is no fcntl, no lock: numba's own behaviour."""
+    try:
+        handle = open(cache_file._index_path + ".lock", "ab") if fcntl is not None else None
+    except OSError:
+        handle = None
+    if handle is None:
+        yield
+        return
+    with handle:  # closing it releases the lock
+        fcntl.flock(handle, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        yield
+
+
+def _locked(method, exclusive: bool):
+    @functools.wraps(method)
+    def locked(self, *args, **kwargs):
+        with index_lock(self, exclusive):
+            return method(self, *args, **kwargs)
+    locked.shadelab_locked = True
+    return locked
+
+
+def lock_the_index() -> None:
+    """numba's index reads and writes (IndexDataCacheFile) under ``index_lock`` (idempotent)."""
+    cls = _numba("IndexDataCacheFile")
+    if not getattr(cls.save, "shadelab_locked", False):
+        cls.save, cls.flush = _locked(cls.save, True), _locked(cls.flush, True)
+        cls.load = _locked(cls.load, False)
+
+
 def install() -> None:
-    """Put the package-stamped locators first, in numba's own order (idempotent)."""
+    """Put the package-stamped locators first, in numba's own order, and lock the index
+    (idempotent)."""
     classes = _numba("CacheImpl")._locator_classes
     if classes[:len(LOCATORS)] != list(LOCATORS):
         classes[:0] = LOCATORS
+    lock_the_index()
