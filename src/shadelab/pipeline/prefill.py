@@ -1,15 +1,16 @@
-"""The per-pixel shading kernels of a cold first frame, compiled in a second process (the
-companion, jit/companion.py) while the first compiles the vertex stage, set-up, raster and
-attribute planes.
+"""The per-pixel shading kernels of a cold first frame (and the triangles' binning),
+compiled in a second process (the companion, jit/companion.py) while the first compiles
+the vertex stage, set-up, raster and attribute planes.
 
 The per-pixel pass (``shade_per_pixel``) and its row kernel's entry point
 (shading/entry_points.py) are the last and the largest part of a first frame's compile:
-about 12.6 of its 29 CPU seconds on the 2-core VM. Here they are compiled by calling the
+about 15 of its 34 CPU seconds on the 2-core VM. Here they are compiled by calling the
 pass on an empty frame (no triangle seen: nothing is lit), with arguments of exactly the
 types a real frame passes (``shading_arguments``: the same Framebuffer, Background and
 parameter block, the attribute planes of no triangle), so that the machine code in the
 disk cache is the one the real frame then loads. tests/test_prefill.py checks that a real
-frame after it compiles no second specialisation.
+frame after it compiles no second specialisation. ``bin_triangles`` comes first: the
+viewer needs it early, after the set-up (the companion says "compiled" after each step).
 
     python -c "from shadelab.pipeline.prefill import main; main([KERNEL_KEY])"
 """
@@ -21,19 +22,25 @@ import numpy as np
 from ..jit.companion import kernel_name
 from ..jit.entry_points import entry_name
 from ..jit.specialise import call_fast
-from ..shading.entry_points import lit_entry
-from ..shading.models import KERNEL_KEYS, N_PARAMS
+from ..shading.shader import BUILT_IN_KEYS, PARAMS_LENGTH, built_in_lit_entry
 from .attribute_planes import PLANE_COLS, AttributePlanes
 from .framebuffer import Framebuffer
+from .setup import TRI_I_COLS, bin_triangles
 from .shade_pass import shade_per_pixel
 from .tonemap import tone_settings
 
-__all__ = ["claims", "compile_shading", "shading_arguments", "main", "start_companion"]
+__all__ = ["claims", "compile_steps", "compile_shading", "shading_arguments", "binning_arguments", "main",
+           "start_companion"]
 
 
 def claims(key: str) -> list[str]:
-    """The kernels compile_shading(key) compiles (jit/companion.py's names)."""
-    return [kernel_name(shade_per_pixel), entry_name("lit", key)]
+    """The kernels the companion compiles for ``key`` (jit/companion.py's names)."""
+    return [kernel_name(bin_triangles), kernel_name(shade_per_pixel), entry_name("lit", key)]
+
+
+def binning_arguments() -> tuple:
+    """bin_triangles' arguments for no triangle: the types draw.py's call passes."""
+    return np.empty((0, TRI_I_COLS), np.int32), 8, 1
 
 
 def shading_arguments(key: str) -> tuple:
@@ -42,17 +49,23 @@ def shading_arguments(key: str) -> tuple:
     fb = Framebuffer(8, 6)
     fb.begin(direct=True)  # the Target's types are the same either way (framebuffer.Target)
     planes = AttributePlanes(np.full(0, -1, np.int32), np.empty((0, PLANE_COLS)))
-    params = np.zeros(N_PARAMS, np.float32)  # Shader.single_params' block
+    params = np.zeros(PARAMS_LENGTH, np.float32)  # Shader.single_params' block
     background = fb.background((0.0, 0.0, 0.0))
-    return (fb.vis, planes, fb.target, lit_entry(key), params, tone_settings("clamp", 0.0), background,
+    return (fb.vis, planes, fb.target, built_in_lit_entry(key), params, tone_settings("clamp", 0.0), background,
             16 * numba.get_num_threads())
 
 
 def compile_shading(key: str) -> None:
     """Compile (or load) the per-pixel pass and ``key``'s row-kernel entry point."""
-    if key not in KERNEL_KEYS:  # it becomes source (jit/entry_points.py)
-        raise ValueError(f"kernel key {key!r}: not one of shading.models.KERNEL_KEYS")
+    if key not in BUILT_IN_KEYS:  # it becomes source (jit/entry_points.py)
+        raise ValueError(f"kernel key {key!r}: not one of the built-in shaders' keys (shading.shader.BUILT_IN_KEYS)")
     call_fast(shade_per_pixel, *shading_arguments(key))
+
+
+def compile_steps(key: str) -> list[tuple[list[str], object]]:
+    """[(the claims it fulfils, step)] in the companion's order: the binning, then the shading."""
+    return [([kernel_name(bin_triangles)], lambda: call_fast(bin_triangles, *binning_arguments())),
+            ([entry_name("lit", key), kernel_name(shade_per_pixel)], lambda: compile_shading(key))]
 
 
 def start_companion(frame_settings, key: str) -> bool:
@@ -62,11 +75,15 @@ def start_companion(frame_settings, key: str) -> bool:
     from .frame import PER_PIXEL
     from ..jit import companion
 
-    if not (frame_settings.fills and frame_settings.interpolation == PER_PIXEL and key in KERNEL_KEYS):
+    if not (frame_settings.fills and frame_settings.interpolation == PER_PIXEL and key in BUILT_IN_KEYS):
         return False
     return companion.start(__name__, [key], claims(key))
 
 
 def main(argv: list[str]) -> int:
-    compile_shading(argv[0])
+    """The companion: compile, then say so (jit/companion.py waits for the line)."""
+    for names, step in compile_steps(argv[0]):
+        step()
+        for name in names:
+            print(f"compiled {name}", flush=True)
     return 0
