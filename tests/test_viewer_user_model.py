@@ -8,6 +8,7 @@ pipeline): the file S = max(0, n.h)^(k b) draws as Blinn-Phong with b' = k b, wi
 level, so a test can tell which version of the file is on screen."""
 import os
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -19,9 +20,9 @@ from shadelab.viewer import user_model_panel
 from shadelab.viewer.user_model_panel import USER_ITEM
 from shadelab.viewer.window import MainWindow
 
-from viewer_support import isolate, shown_window
+from viewer_support import isolate
 
-LOAD_S = 180  # a load checks the file in a child process and compiles it: seconds, more under load
+LOAD_S = 300  # a load checks the file in a child process and compiles it: seconds, more under load
 
 MODEL = '''NAME = "Blinn-Phong (test)"
 FORMULA = "S = max(0, n.h)^({k} b)"
@@ -45,12 +46,28 @@ def private_settings_and_no_modal_dialogs(tmp_path, monkeypatch):
     monkeypatch.setattr(MainWindow, "_refine_levels", lambda self: [])
 
 
+@contextmanager
+def opened(qtbot, scene):
+    """viewer_support.shown_window, with the first frame given LOAD_S: this module's first
+    window may compile every kernel cold on the loaded VM (over shown_window's 120 s)."""
+    w = MainWindow(scene)
+    qtbot.addWidget(w)
+    w.resize(640, 480)
+    w.show()
+    qtbot.waitExposed(w)
+    assert w.render_now(timeout=LOAD_S)
+    if w.viewport.show_light:
+        w.toggle_light()
+    try:
+        yield w
+    finally:
+        w.dirty = False
+        w.close()
+
+
 @pytest.fixture
 def window(qtbot):
-    scene = Scene.default().updated({"tessellation.segments": 24, "material.model": "phong"})
-    with shown_window(qtbot, scene, size=(640, 480)) as w:
-        if w.viewport.show_light:
-            w.toggle_light()
+    with opened(qtbot, Scene.default().updated({"tessellation.segments": 24, "material.model": "phong"})) as w:
         yield w
 
 
@@ -158,12 +175,15 @@ def test_an_edit_on_disk_reloads_a_broken_one_keeps_the_last_good_and_a_fix_reco
     path.write_text(model_text(k=1.0, default=16.0))
     choose(qtbot, window, path, monkeypatch)
     group = window.user_model
-    # Saved in place: the watcher reads it again, and the picture is the new exponent's.
+    group.fields["b"].box.setValue(10.0)
+    # Saved in place: the watcher reads it again, and the picture is the new exponent's,
+    # with the value given in the field kept.
     doubled = model_text(k=2.0, default=16.0)
     path.write_text(doubled)
     loaded(qtbot, window, sha(doubled))
-    at_32 = picture(window)
-    assert level_difference(at_32, built_in(window, 32.0)) <= 1
+    assert window.scene.material().user_values() == {"b": 10.0} and group.fields["b"].value() == 10.0
+    at_20 = picture(window)
+    assert level_difference(at_20, built_in(window, 20.0)) <= 1
     # A broken save, by rename as many editors do (the watched file is replaced).
     tmp = path.with_suffix(".swp")
     tmp.write_text(BROKEN.format(k=2.0, default=16.0))
@@ -173,7 +193,7 @@ def test_an_edit_on_disk_reloads_a_broken_one_keeps_the_last_good_and_a_fix_reco
     assert group.problem.isVisibleTo(group) and group.error in group.problem.text()
     assert "error" in group.status_note.text()
     assert group.model.digest == sha(doubled)  # the last good version is the scene's
-    assert level_difference(picture(window), at_32) == 0
+    assert level_difference(picture(window), at_20) == 0
     # Turning the body still draws (the scene names the good version, not the broken file).
     window.apply({"object.rotation": [10.0, 20.0, 0.0]})
     assert window.render_now() and not window.refused
@@ -184,7 +204,8 @@ def test_an_edit_on_disk_reloads_a_broken_one_keeps_the_last_good_and_a_fix_reco
     os.replace(tmp, path)
     loaded(qtbot, window, sha(tripled))
     assert group.error is None and not group.problem.isVisibleTo(group) and not group.status_note.text()
-    assert level_difference(picture(window), built_in(window, 48.0)) <= 1
+    assert window.scene.material().user_values() == {"b": 10.0}
+    assert level_difference(picture(window), built_in(window, 30.0)) <= 1
 
 
 def test_a_top_level_that_never_ends_is_stopped_and_the_scene_kept(qtbot, window, tmp_path, monkeypatch):
@@ -223,9 +244,7 @@ def test_save_writes_the_file_and_its_values_and_the_scene_reopens_with_them(qtb
     assert reopened["material.model"] == "user" and Path(reopened["material.user_model"]) == path
     assert reopened.material().user_values() == {"b": 8.0}
     window.dirty = False
-    with shown_window(qtbot, reopened, size=(640, 480)) as again:
-        if again.viewport.show_light:
-            again.toggle_light()
+    with opened(qtbot, reopened) as again:
         loaded(qtbot, again, sha(path.read_text()))
         assert again.user_model.fields["b"].value() == 8.0 and not again.dirty
         assert level_difference(picture(again), shown) == 0
