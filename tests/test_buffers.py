@@ -2,12 +2,13 @@
 formulas in numpy, the ray through the pixel centre from the frame's own matrices, and the
 triangle's plane from the mesh. For every model x interpolation."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from shadelab import Scene
-from shadelab.pipeline.buffers import BUFFER_KEYS, DEPTH_OFF_BODY, encode_colour
+from shadelab.pipeline.buffers import BUFFER_KEYS, DEPTH_OFF_BODY, FLAG_KEYS, TERM_KEYS, encode_colour
 from shadelab.probe import probe_record
 
 MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")
@@ -125,7 +126,7 @@ CASES = [(m, i, CT_VARIANTS[0]) for m in MODELS for i in INTERPOLATIONS] + \
 @pytest.mark.parametrize("model, interpolation, variant", CASES)
 def test_probe_equals_buffers_and_png(rendered, model, interpolation, variant):
     scene, image, b, frame, result = rendered(model, interpolation, variant)
-    assert set(b) == set(BUFFER_KEYS)
+    assert set(b) == set(BUFFER_KEYS) | set(FLAG_KEYS)
     assert b["mask"].sum() > 300
     # The whole PNG is the encoded colour buffer, exactly (shaded mode, ssaa 1).
     assert np.array_equal(encode_colour(b["colour"], b["mask"], frame.settings), image)
@@ -138,8 +139,8 @@ def test_probe_equals_buffers_and_png(rendered, model, interpolation, variant):
             got = record[key]
             if isinstance(got, list):
                 assert np.array_equal(np.float32(got), value), key
-            elif got is None:
-                assert np.isnan(value) and model != "cook_torrance", key
+            elif got is None:  # a term the model has not: null in the probe, 0 in its buffer
+                assert key in TERM_KEYS and model != "cook_torrance" and value == 0.0, key
             else:
                 assert got == value, key
 
@@ -195,8 +196,9 @@ def test_terms_equal_the_formulas_of_the_dot_products(rendered, model, interpola
     want = _independent_terms(b, material, sel)
     for key, value in want.items():
         np.testing.assert_allclose(b[key][sel], value, rtol=3e-4, atol=1e-6, err_msg=key)
+    assert bool(b["has_terms"]) == (model == "cook_torrance")
     if model != "cook_torrance":
-        assert np.isnan(b["D"]).all() and np.isnan(b["F"]).all() and np.isnan(b["G"]).all()
+        assert all((b[k] == 0.0).all() for k in TERM_KEYS)
     light = frame.light
     np.testing.assert_allclose(b["ambient"][mask], np.broadcast_to(np.multiply(material.ambient, light.ambient),
                                                                    b["ambient"][mask].shape), rtol=1e-6)
@@ -247,7 +249,7 @@ def check_gouraud_is_interpolated(b, frame, sel):
             vertex["G"] = g_formula(vertex["n_dot_h"], vertex["n_dot_v"], vertex["n_dot_l"], vertex["v_dot_h"],
                                     m, g, d)
         else:
-            vertex.update(D=np.full(3, np.nan), F=np.full(3, np.nan), G=np.full(3, np.nan))
+            vertex.update(D=np.zeros(3), F=np.zeros(3), G=np.zeros(3))  # no such terms: 0 (has_terms false)
         r_dot_v = np.sum((2 * vertex["n_dot_l"][:, None] * n - l) * v, 1)
         vertex["S"] = s_formula(vertex, material, r_dot_v)
         # barycentrics of the pixel's world position in its triangle
@@ -259,10 +261,7 @@ def check_gouraud_is_interpolated(b, frame, sel):
         w = np.array([1 - w1 - w2, w1, w2])
         for key in ("n_dot_l", "n_dot_v", "n_dot_h", "v_dot_h", "D", "F", "G", "S"):
             want = float(w @ vertex[key])
-            if math.isnan(want):
-                assert np.isnan(b[key][y, x]), key
-            else:
-                assert abs(b[key][y, x] - want) <= 2e-4 * abs(want) + 2e-5, (key, b[key][y, x], want)
+            assert abs(b[key][y, x] - want) <= 2e-4 * abs(want) + 2e-5, (key, b[key][y, x], want)
 
 
 @pytest.mark.parametrize("interpolation", INTERPOLATIONS)
@@ -293,17 +292,16 @@ def test_buffers_at_ssaa_are_one_sample_per_pixel(renderer):
     b = renderer.render_buffers(scene)
     assert b["mask"].shape == (72, 96) and b["colour"].shape == (72, 96, 3)
     one = renderer.render_buffers(scene.updated({"render.ssaa": 1}))
-    assert all(np.array_equal(b[k], one[k], equal_nan=True) for k in BUFFER_KEYS)
+    assert all(np.array_equal(b[k], one[k]) for k in BUFFER_KEYS + FLAG_KEYS)
 
 
-def test_buffers_are_finite_but_missing_terms(renderer):
+def test_buffers_are_finite_and_missing_terms_are_zero_and_flagged(renderer):
     b = renderer.render_buffers(scene_of("phong", "phong"))
     assert b["mask"].any() and not b["mask"].all()  # body and background both in the frame
     for key in BUFFER_KEYS:
-        if key in ("D", "F", "G"):
-            assert np.isnan(b[key]).all()
-        else:
-            assert np.isfinite(b[key]).all(), key
+        assert np.isfinite(b[key]).all(), key
+    assert b["has_terms"].dtype == bool and b["has_terms"].shape == () and not b["has_terms"]
+    assert all((b[k] == 0.0).all() for k in TERM_KEYS)
     # depth off the body is its finite sentinel, which no pixel of the body can hold: the
     # body is beyond the near plane, so its depths exceed 0 (the sentinel) and the mask
     # and the sentinel say the same.
@@ -333,6 +331,51 @@ def test_any_view_and_light_the_png_is_the_encoded_colour_and_the_buffers_are_fi
     b = renderer.render_buffers(scene)
     assert np.array_equal(encode_colour(b["colour"], b["mask"], renderer.frame.settings), image)
     for key in BUFFER_KEYS:
-        finite = np.isfinite(b[key][b["mask"]]) if key not in ("D", "F", "G") or model == "cook_torrance" \
-            else ~np.isfinite(b[key]).any(keepdims=True)
-        assert finite.all(), key
+        assert np.isfinite(b[key]).all(), key
+    assert bool(b["has_terms"]) == (model == "cook_torrance")
+
+
+# ---- finite always: every buffer of every model, and the flag ------------------------------
+_EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+# name -> (scene changes, whether the model has D, F and G: by its definition, the lab's
+# formulas and the two example files' source, not by what the code says)
+_ALL_MODELS = {
+    "lambert": ({"material.model": "lambert"}, False),
+    "phong": ({"material.model": "phong"}, False),
+    "blinn_phong": ({"material.model": "blinn_phong"}, False),
+    "cook_torrance": ({"material.model": "cook_torrance"}, True),
+    "ward_model.py": ({"material.model": "user", "material.user_model": str(_EXAMPLES / "ward_model.py")}, True),
+    "blinn_phong_model.py": ({"material.model": "user",
+                              "material.user_model": str(_EXAMPLES / "blinn_phong_model.py")}, False),
+}
+
+
+@pytest.mark.parametrize("interpolation", INTERPOLATIONS)
+@pytest.mark.parametrize("name", list(_ALL_MODELS))
+def test_every_buffer_of_every_model_is_finite_and_the_flag_is_the_models(renderer, name, interpolation):
+    changes, terms = _ALL_MODELS[name]
+    scene = Scene.default().updated({"render.width": 48, "render.height": 36, "tessellation.segments": 16,
+                                     "object.scale": 1.6, "render.shading": interpolation, **changes})
+    from shadelab.pipeline import FrameRequest
+
+    result = renderer.render_frame(renderer.frame_for(scene), FrameRequest(buffers=True))
+    b = result.buffers
+    assert set(b) == set(BUFFER_KEYS) | set(FLAG_KEYS)
+    mask = b["mask"]
+    assert mask.any() and not mask.all()  # the body and the background: both fills are checked
+    for key in BUFFER_KEYS:
+        assert np.isfinite(b[key]).all(), key  # on the body and off it
+    assert b["has_terms"].dtype == bool and b["has_terms"].shape == () and bool(b["has_terms"]) is terms
+    if terms:  # the terms are values: D > 0 where n.h > 0, F and G in (0, 1] somewhere lit
+        lit = mask & (b["n_dot_l"] > 0.1) & (b["n_dot_v"] > 0.1)
+        assert (b["D"][lit] > 0).all() and (b["F"][lit] > 0).any() and (b["G"][lit] > 0).any()
+    else:
+        assert all((b[k] == 0.0).all() for k in TERM_KEYS)
+    # Off the body every term is 0 (the flag says nothing about the background).
+    assert all((b[k][~mask] == 0.0).all() for k in TERM_KEYS)
+    x, y = (int(v[len(v) // 2]) for v in np.nonzero(mask)[::-1])
+    record = probe_record(result, x, y)  # the probe: null for a term the model has not, else the buffer's value
+    for key in TERM_KEYS:
+        assert (record[key] == b[key][y, x]) if terms else (record[key] is None), key
+    for vertex in record.get("vertices", ()):  # Gouraud: the three vertices say the same
+        assert all((vertex[k] is None) is not terms for k in TERM_KEYS)

@@ -238,8 +238,8 @@ def _toml(value) -> str:
 @given(valid_scenes(), st.sampled_from(["png", "npz"]))
 def test_random_valid_scenes_give_strict_finite_frame_records(fields, kind):
     """Every valid scene renders (the image or, with -o frame.npz, the float buffers) with
-    a strict, finite frame record: no NaN or infinity on the body in any buffer (D, F, G
-    are NaN by design where the model has none), no warning, both files or neither."""
+    a strict, finite frame record: no NaN or infinity anywhere in any buffer (D, F, G are 0
+    where the model has none, and has_terms says so), no warning, both files or neither."""
     folder = _fresh_dir()
     try:
         image, record = os.path.join(folder, f"out.{kind}"), os.path.join(folder, "out.json")
@@ -258,16 +258,12 @@ def test_random_valid_scenes_give_strict_finite_frame_records(fields, kind):
         assert np.isfinite(np.array(data["mesh"]["normals"])).all()
         if kind == "npz":
             with np.load(image) as buffers:
-                mask = buffers["mask"]
                 for key in buffers.files:
                     if buffers[key].dtype.kind != "f":
                         continue
-                    on_body = buffers[key][mask]
-                    # The example model file (ward_model.py) defines D, F and G.
-                    if key in ("D", "F", "G") and fields["material.model"] not in ("cook_torrance", "user"):
-                        assert np.isnan(on_body).all(), key
-                    else:
-                        assert np.isfinite(on_body).all(), key
+                    assert np.isfinite(buffers[key]).all(), key
+                # The example model file (ward_model.py) defines D, F and G.
+                assert bool(buffers["has_terms"]) == (fields["material.model"] in ("cook_torrance", "user"))
                 assert np.isfinite(buffers["colour"]).all()
     finally:
         shutil.rmtree(folder)

@@ -24,7 +24,7 @@ from shadelab.scene import COLOUR_MAX, LENGTH_MAX, LENGTH_MIN, MAX_SAMPLES, S_MA
 EXAMPLES = int(os.environ.get("SHADELAB_FUZZ_EXAMPLES", "40"))
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 TERM_VIEWS = [s for s in SHOWS if s != "colour"]
-_NO_TERM = ("D", "F", "G")  # NaN by design where the model has no such term (the buffers' README table)
+_NO_TERM = ("D", "F", "G")  # 0, and has_terms false, where the model has no such term (docs/instruments.md)
 
 
 def strict(data) -> str:
@@ -136,11 +136,8 @@ def test_scenes_at_the_schemas_limits_draw_finite_numbers(renderer, fields):
     assert image.shape == (fields["render.height"], fields["render.width"], 3)
     mask = buffers["mask"]
     for key in BUFFER_KEYS[3:]:
-        on_body = buffers[key][mask]
-        if key in _NO_TERM and fields["material.model"] != "cook_torrance":
-            assert np.isnan(on_body).all(), key
-        else:
-            assert np.isfinite(on_body).all(), key
+        assert np.isfinite(buffers[key]).all(), key
+    assert bool(buffers["has_terms"]) == (fields["material.model"] == "cook_torrance")
     for y, x in zip(*np.nonzero(mask)):
         strict(probe_record(result, int(x), int(y)))
         break
@@ -240,9 +237,10 @@ def buffer_sets(draw):
 @given(buffer_sets(), st.sampled_from(TERM_VIEWS), st.sampled_from(["auto", "linear", "log"]),
        st.sampled_from([2.0 ** -16, 1.0, 2.0 ** 16]), st.sampled_from(["cook_torrance", "lambert"]))
 def test_term_views_of_any_buffers_are_finite_and_silent(buffers, show, scale, gain, model):
+    buffers["has_terms"] = np.array(model != "lambert")
     if model == "lambert":
         for key in _NO_TERM:
-            buffers[key][:] = np.nan
+            buffers[key][:] = 0.0
     ctx = quiet()
     try:
         view, legend = term_view(buffers, show, scale, (0.1, 0.2, 0.3), model, gain)

@@ -4,7 +4,7 @@ import json
 import numpy as np
 from PIL import Image
 
-from shadelab.pipeline.buffers import BUFFER_KEYS, DEPTH_OFF_BODY
+from shadelab.pipeline.buffers import BUFFER_KEYS, DEPTH_OFF_BODY, FLAG_KEYS, TERM_KEYS
 from test_cli import assert_user_error, run
 
 SMALL = ["--set", "render.width=80", "--set", "render.height=60", "--set", "tessellation.segments=20",
@@ -18,7 +18,8 @@ def test_npz_holds_the_buffers_and_the_png_is_their_encoded_colour(tmp_path):
     assert r.returncode == 0, r.stderr
     with np.load(tmp_path / "f.npz") as data:
         b = {k: data[k] for k in data.files}
-    assert set(b) == set(BUFFER_KEYS)
+    assert set(b) == set(BUFFER_KEYS) | set(FLAG_KEYS)
+    assert b["has_terms"].dtype == bool and b["has_terms"].shape == () and b["has_terms"]  # Cook-Torrance
     assert b["mask"].shape == (60, 80) and b["mask"].dtype == bool
     assert b["triangle"].dtype == np.int32 and b["polygon"].dtype == np.int32
     assert all(b[k].dtype == np.float32 for k in BUFFER_KEYS[3:])
@@ -88,6 +89,19 @@ def test_probe_off_the_body_says_only_so_and_json_has_no_nan():
     assert "NaN" not in r.stdout
     rec = json.loads(r.stdout)
     assert rec["hit"] and rec["D"] is None and rec["F"] is None and rec["G"] is None
+
+
+def test_npz_of_a_model_without_terms_is_finite_and_says_so(tmp_path):
+    """Phong has no D, F, G: in the file they are 0 on every pixel (finite, like every
+    buffer) and ``has_terms`` is false, so a reader can tell the 0 from a value."""
+    r = run("render", "-o", str(tmp_path / "f.npz"), "--set", "material.model=phong", *SMALL)
+    assert r.returncode == 0, r.stderr
+    with np.load(tmp_path / "f.npz") as data:
+        assert set(data.files) == set(BUFFER_KEYS) | set(FLAG_KEYS)
+        assert data["has_terms"].shape == () and not data["has_terms"]
+        assert all(np.isfinite(data[k]).all() for k in BUFFER_KEYS[3:])
+        assert all((data[k] == 0.0).all() for k in TERM_KEYS)
+        assert data["mask"].any() and (data["S"][data["mask"]] > 0).any()  # the body is there and lit
     assert rec["formulas"]["S"].startswith("S = min(max(0, r.v), 1)^a")
     text = run("probe", "--pixel", "40,30", *SMALL).stdout
     assert "colour_8bit" in text and "formula S" in text

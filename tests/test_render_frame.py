@@ -12,7 +12,7 @@ import pytest
 
 from shadelab import Scene
 from shadelab.pipeline import FrameRequest, Renderer, render_frame
-from shadelab.pipeline.buffers import BUFFER_KEYS, encode_colour, encode_view
+from shadelab.pipeline.buffers import BUFFER_KEYS, FLAG_KEYS, encode_colour, encode_view
 from shadelab.pipeline.term_views import term_view
 from shadelab.probe import probe_pixel
 
@@ -36,7 +36,7 @@ def renderer():
 
 
 def equal_buffers(a: dict, b: dict) -> bool:
-    return set(a) == set(b) == set(BUFFER_KEYS) and all(np.array_equal(a[k], b[k], equal_nan=True) for k in a)
+    return set(a) == set(b) == set(BUFFER_KEYS) | set(FLAG_KEYS) and all(np.array_equal(a[k], b[k]) for k in a)
 
 
 @pytest.mark.parametrize("name", list(SCENES))

@@ -106,3 +106,27 @@ def test_burned_legend_changes_only_its_panel(renderer):
     column = panel[:, 12].astype(float)
     assert np.linalg.norm(column - VIRIDIS[-1], axis=1).min() < 2
     assert np.linalg.norm(column - VIRIDIS[0], axis=1).min() < 2
+
+
+def test_a_term_the_model_has_not_is_refused_by_the_flag_not_by_its_zeros(renderer):
+    """D under Phong: the buffer holds 0 (finite), has_terms is false, and the view says
+    "no D" in the flat grey rather than mapping the zeros as if they were D's values."""
+    from shadelab.pipeline.term_views import term_view
+
+    image, b, legend = view(renderer, "D", **{"material.model": "phong"})
+    assert not b["has_terms"] and np.isfinite(b["D"]).all() and (b["D"] == 0).all()
+    assert legend.note == "the phong model has no D" and legend.colour_map is None
+    grey = round(0.35 * 255)
+    assert (image[b["mask"]] == grey).all()  # the no-term grey on the whole body
+    # The flag decides: Cook-Torrance's buffers with D set to 0 are still a D view (a bar)
+    # and the same zeros with has_terms false are not.
+    _, ct, _ = view(renderer, "D")
+    zeros = dict(ct, D=np.zeros_like(ct["D"]))
+    _, as_value = term_view(zeros, "D", "linear", (0.0, 0.0, 0.0), "cook_torrance")
+    assert as_value.note == "" and as_value.colour_map == "viridis"
+    _, flagged = term_view(dict(zeros, has_terms=np.array(False)), "D", "linear", (0.0, 0.0, 0.0), "cook_torrance")
+    assert flagged.note == "the cook_torrance model has no D"
+    # An .npz written before the flag (NaN D, F, G, no has_terms) still reads as "no D".
+    old = {k: v for k, v in b.items() if k != "has_terms"} | {k: np.full_like(b[k], np.nan) for k in ("D", "F", "G")}
+    out, old_legend = term_view(old, "D", "auto", (0.0, 0.0, 0.0), "phong")
+    assert old_legend.note == "the phong model has no D" and np.isfinite(out).all()

@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from .errors import SceneError, quote
-from .pipeline.buffers import BUFFER_KEYS, vertex_values
+from .pipeline.buffers import BUFFER_KEYS, TERM_KEYS, has_terms, vertex_values
 from .pipeline.frame import GOURAUD, INTERPOLATIONS
 from .shading.formulas import formulas
 
@@ -52,15 +52,20 @@ def parse_pixel(text: str, width: int, height: int) -> tuple[int, int]:
 
 
 def _value(a: np.ndarray):
-    """A buffer value as JSON: numbers, lists; NaN (a term the model has not) as None."""
+    """A buffer value as JSON: numbers, lists (every buffer is finite)."""
     if a.dtype == bool:
         return bool(a)
     if a.dtype.kind == "i":
         return int(a)
     if a.ndim:
         return [float(v) for v in a]
-    v = float(a)
-    return None if math.isnan(v) else v
+    return float(a)
+
+
+def _no_terms(values: dict) -> dict:
+    """D, F and G as None (JSON null): the model has none (its buffers hold 0 there, and
+    the flag ``has_terms`` says so; 0 is a value D may take, so it is not printed)."""
+    return values | {k: None for k in TERM_KEYS}
 
 
 def _angle(cosine: float) -> float:
@@ -96,6 +101,8 @@ def probe_record(result, x: int, y: int) -> dict:
     interpolation = INTERPOLATIONS[frame.settings.interpolation]
     record["values"] = VALUES[interpolation]
     record.update({k: _value(buffers[k][y, x]) for k in BUFFER_KEYS if k != "mask"})
+    if not has_terms(buffers):
+        record.update(_no_terms(record))
     n, l = (np.asarray(record[k], np.float64) for k in ("normal", "L"))
     record["R"] = [float(v) for v in 2.0 * record["n_dot_l"] * n - l]
     for name, cosine in ANGLES.items():
@@ -127,8 +134,9 @@ def _vertices(result, record: dict) -> list[dict]:
     # Back faces are lit from behind: the buffer's normal is then the negated interpolation.
     side = int(np.dot(weights @ drawn.n_world[corners], record["normal"]) < 0.0)
     terms, colours = vertex_values(frame, drawn, corners, side)
-    return [{"vertex": int(v), "weight": float(w), **{k: _value(np.asarray(terms[k][i])) for k in _VERTEX_KEYS},
-             "colour": [float(c) for c in colours[i]]} for i, (v, w) in enumerate(zip(corners, weights))]
+    out = [{"vertex": int(v), "weight": float(w), **{k: _value(np.asarray(terms[k][i])) for k in _VERTEX_KEYS},
+            "colour": [float(c) for c in colours[i]]} for i, (v, w) in enumerate(zip(corners, weights))]
+    return out if has_terms(result.buffers) else [_no_terms(vertex) for vertex in out]
 
 
 def format_value(value) -> str:

@@ -39,15 +39,20 @@ from .shade_pass import per_pixel_inputs, sample_weights
 from .tonemap import tone_map_rows
 from .vertex_stage import transform_directions, transform_points
 
-__all__ = ["read_buffers", "vertex_values", "encode_colour", "encode_view", "BUFFER_KEYS", "MAX_BUFFER_PIXELS",
-           "DEPTH_OFF_BODY"]
+__all__ = ["read_buffers", "vertex_values", "encode_colour", "encode_view", "has_terms", "BUFFER_KEYS", "TERM_KEYS",
+           "FLAG_KEYS", "MAX_BUFFER_PIXELS", "DEPTH_OFF_BODY"]
 
 # weights: the pixel's perspective-correct barycentric weights q over its triangle's three
 # vertices (Gouraud interpolates the vertex values with them; the probe shows them).
 BUFFER_KEYS = ("mask", "triangle", "polygon", "weights", "depth", "position", "normal", "L", "V", "H", "n_dot_l",
                "n_dot_v", "n_dot_h", "v_dot_h", "D", "F", "G", "S", "ambient", "diffuse", "specular", "colour")
 MAX_BUFFER_PIXELS = 1 << 24  # about 100 float32 values a pixel: 6.4 GB at this size
-_NO_TERM = ("D", "F", "G")  # NaN where the model has none
+# D, F and G exist only where the frame's shader has them (Cook-Torrance, a model file
+# defining them). Elsewhere they are 0, a finite placeholder ("finite always": the NaN they
+# once held reached .npz files and every reader), and the flag ``has_terms`` (a 0-d bool,
+# FLAG_KEYS: not a per-pixel buffer) says whether they are values: 0 is a value D may take.
+TERM_KEYS = ("D", "F", "G")
+FLAG_KEYS = ("has_terms",)
 # ``depth`` where there is no body: finite, like every buffer ("finite always": an inf
 # there reached .npz files and whatever read them), and no depth on the body can equal it
 # (the body lies beyond the near plane, at depth > 0). ``mask`` says where the body is.
@@ -157,13 +162,25 @@ def vertex_values(frame: Frame, drawn: Drawn, corners: np.ndarray, side: int) ->
     interpolates; the probe shows them)."""
     n, p = drawn.n_world[corners], drawn.p_world[corners]
     terms = _scalar_and_vectors(frame.shader.term_points(-n if side else n, p))
+    if not frame.shader.has_terms:
+        terms.update({key: np.zeros_like(terms[key]) for key in TERM_KEYS})  # as in read_buffers
     return terms, lit_sides(frame, n, p)[side]
+
+
+def has_terms(buffers) -> bool:
+    """Whether D, F and G of ``buffers`` (read_buffers' dict, or an .npz of it) are the
+    model's terms; False: the model has none, and they hold 0. An .npz written before the
+    flag existed has no ``has_terms`` and held NaN on the whole frame instead."""
+    if "has_terms" in buffers:
+        return bool(buffers["has_terms"])
+    d = np.asarray(buffers["D"])
+    return not (d.size and np.isnan(d).all())
 
 
 def read_buffers(frame: Frame, drawn: Drawn, fb: Framebuffer) -> dict[str, np.ndarray]:
     """The float buffers (BUFFER_KEYS, the README's table) of ``frame``, which draw.draw
     has just drawn (as ``drawn``) into ``fb`` at one sample per pixel (renderer.py's
-    instruments' pass): read back, never drawn again."""
+    instruments' pass): read back, never drawn again; and the flag ``has_terms`` (FLAG_KEYS)."""
     data, settings = frame.mesh, frame.settings
     vis = fb.vis
     mask = vis.tri >= 0
@@ -194,12 +211,16 @@ def read_buffers(frame: Frame, drawn: Drawn, fb: Framebuffer) -> dict[str, np.nd
     on_body = {"position": p_px.T, "normal": normal, "depth": -p_view[:, 2], "colour": colour,
                "weights": q[1:].T} | values
     out = {"mask": mask, "triangle": _full(mask, triangle, -1, np.int32), "polygon": _full(mask, polygon, -1, np.int32)}
-    no_terms = not frame.material.has_microfacet_terms
+    # The shader decides, not the material's model name: a model file may define D, F, G.
+    terms_exist = bool(frame.shader.has_terms)
     for key in BUFFER_KEYS[3:]:
         value = on_body[key]
-        fill = DEPTH_OFF_BODY if key == "depth" else (np.nan if key in _NO_TERM and no_terms else 0.0)
+        if key in TERM_KEYS and not terms_exist:
+            value = np.zeros_like(value)  # the term kernels' NaN for "none" stops here
+        fill = DEPTH_OFF_BODY if key == "depth" else 0.0
         out[key] = _full(mask, value, fill, np.float32)
     out["colour"][~mask] = settings.background
+    out["has_terms"] = np.array(terms_exist)
     return out
 
 

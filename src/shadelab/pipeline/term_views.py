@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..scene import SCHEMA
+from .buffers import TERM_KEYS, has_terms
 
 __all__ = ["SHOWS", "SCALES", "Legend", "term_view"]
 
@@ -60,8 +61,8 @@ def _lut(name: str) -> np.ndarray:
 
 def _scalar_view(values, mask, title, units, fixed, scale):
     body = values[mask].astype(np.float64)
-    # The range from the finite values only: a term the model has not at some pixels (NaN)
-    # or a clamp's infinity must not make the whole view NaN; those pixels take the ends.
+    # The range from the finite values only (the buffers are finite; a caller's array may
+    # not be): a NaN or an infinity must not make the whole view NaN; those pixels take the ends.
     finite = body[np.isfinite(body)]
     body = np.nan_to_num(body, nan=0.0)  # +inf -> the largest double: the top of the bar
     if scale == "log":
@@ -140,7 +141,7 @@ def term_view(buffers: dict, show: str, scale: str, background, model: str,
         values = buffers[show]
         if values.ndim == 3:  # diffuse, specular: their luminance
             values = values @ _LUMA.astype(np.float32)
-        if np.isnan(values[mask]).all() and mask.any():
+        if show in TERM_KEYS and not has_terms(buffers):  # the flag: 0 there is no value
             out[mask] = _NO_TERM_GREY
             return out, Legend(title, note=f"the {model} model has no {show}")
         chosen = scale if scale != "auto" else ("log" if show in ("D", "S") else "linear")

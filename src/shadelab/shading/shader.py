@@ -15,7 +15,8 @@ parameter block or its kernel key:
   int64 width)`` lighting ``count`` samples of (3, width) float32 normals and points into
   (3, width) colours or (N_TERM_ROWS, width) terms; the per-pixel pass and the float
   buffers' read-back call them through ``call_rows``, compiled once for every shader.
-- ``has_terms``: whether D, F and G exist (else the buffers hold NaN there).
+- ``has_terms``: whether D, F and G exist (else the float buffers hold 0 there and their
+  ``has_terms`` flag is false; the term kernels' own NaN never leaves pipeline/buffers.py).
 
 The four built-in models are one Shader each, made from the parameter block and the
 keyed row kernels of models.py and term_kernel.py (entry points: entry_points.py). A
