@@ -366,9 +366,9 @@ def test_every_buffer_of_every_model_is_finite_and_the_flag_is_the_models(render
     for key in BUFFER_KEYS:
         assert np.isfinite(b[key]).all(), key  # on the body and off it
     assert b["has_terms"].dtype == bool and b["has_terms"].shape == () and bool(b["has_terms"]) is terms
-    if terms:  # the terms are values: D > 0 where n.h > 0, F and G in (0, 1] somewhere lit
+    if terms:  # the terms are values: D >= 0 (far from the highlight it underflows float32 to 0)
         lit = mask & (b["n_dot_l"] > 0.1) & (b["n_dot_v"] > 0.1)
-        assert (b["D"][lit] > 0).all() and (b["F"][lit] > 0).any() and (b["G"][lit] > 0).any()
+        assert (b["D"][lit] >= 0).all() and all((b[k][lit] > 0).any() for k in TERM_KEYS)
     else:
         assert all((b[k] == 0.0).all() for k in TERM_KEYS)
     # Off the body every term is 0 (the flag says nothing about the background).

@@ -89,6 +89,9 @@ def test_probe_off_the_body_says_only_so_and_json_has_no_nan():
     assert "NaN" not in r.stdout
     rec = json.loads(r.stdout)
     assert rec["hit"] and rec["D"] is None and rec["F"] is None and rec["G"] is None
+    assert rec["formulas"]["S"].startswith("S = min(max(0, r.v), 1)^a")
+    text = run("probe", "--pixel", "40,30", *SMALL).stdout
+    assert "colour_8bit" in text and "formula S" in text
 
 
 def test_npz_of_a_model_without_terms_is_finite_and_says_so(tmp_path):
@@ -102,9 +105,6 @@ def test_npz_of_a_model_without_terms_is_finite_and_says_so(tmp_path):
         assert all(np.isfinite(data[k]).all() for k in BUFFER_KEYS[3:])
         assert all((data[k] == 0.0).all() for k in TERM_KEYS)
         assert data["mask"].any() and (data["S"][data["mask"]] > 0).any()  # the body is there and lit
-    assert rec["formulas"]["S"].startswith("S = min(max(0, r.v), 1)^a")
-    text = run("probe", "--pixel", "40,30", *SMALL).stdout
-    assert "colour_8bit" in text and "formula S" in text
 
 
 def test_bad_pixel_and_bad_term_view_are_user_errors(tmp_path):
