@@ -408,3 +408,20 @@ def test_the_float32_power_is_pythons_power(x, y):
         # exp2(y log2 x): the error grows with |log2 of the result| (shading/fast_math.py)
         rel = 2e-6 * (1 + abs(math.log2(abs(want)))) if want else 0.0
         assert got == pytest.approx(want, rel=rel, abs=1e-30)
+
+
+def test_the_written_scene_keeps_the_commented_material_keys_in_material():
+    """to_toml writes the file's values inline (user = {b = 8}), so that a commented
+    material key after them, uncommented by the student, is read as a material key and
+    not as a parameter of the model file (which would be refused)."""
+    import re
+    import tomllib
+
+    scene = Scene.default().updated({"material.model": "user",
+                                     "material.user_model": str(EXAMPLES / "blinn_phong_model.py"),
+                                     "material.user.b": 8.0})
+    text = re.sub(r"^# (shininess = [^ ]+)  #.*$", r"\1", scene.to_toml(), flags=re.M)
+    tables = tomllib.loads(text)
+    assert tables["material"]["user"] == {"b": 8.0} and "shininess" in tables["material"]
+    again = Scene.from_dict(tables)
+    assert again["material.user"] == scene["material.user"] and again.material().user_values() == {"b": 8.0}

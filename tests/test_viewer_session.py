@@ -496,6 +496,29 @@ def test_shift_l_and_r_after_save_as_go_back_to_the_saved_scene(window, qtbot, t
     assert window.scene["object.scale"] == 0.7
 
 
+def test_save_and_save_as_keep_the_report_table_of_the_opened_file(window, qtbot, tmp_path, monkeypatch):
+    """The [report] table (the title page's student, group, ...) is not part of the scene,
+    but it is the student's: Save and Save As write it back, edited scene around it."""
+    import tomllib
+
+    opened = tmp_path / "variant.toml"
+    report = {"student": "Иванов И. И.", "group": "ИУ7-55Б", "variant": "3"}
+    text = Scene.default().to_toml() + '\n[report]\n' + "".join(f'{k} = "{v}"\n' for k, v in report.items())
+    opened.write_text(text, encoding="utf-8")
+    window.docs.open_scene(str(opened))
+    window.apply({"object.scale": 0.7})
+    assert window.docs.save_scene()
+    saved = tomllib.loads(opened.read_text(encoding="utf-8"))
+    assert saved["report"] == report and saved["object"]["scale"] == 0.7
+    other = tmp_path / "copy.toml"
+    monkeypatch.setattr(QFileDialog, "getSaveFileName", lambda *a, **k: (str(other), ""))
+    window.apply({"object.scale": 0.9})
+    assert window.docs.save_scene_as()
+    saved = tomllib.loads(other.read_text(encoding="utf-8"))
+    assert saved["report"] == report and saved["object"]["scale"] == 0.9
+    assert Scene.load(other)["object.scale"] == 0.9  # and the file still opens as a scene
+
+
 def test_view_panels_lists_every_dock_and_brings_a_closed_one_back(window, qtbot):
     from PySide6.QtWidgets import QDockWidget, QToolBar
     entries = {a.text().replace("&", ""): a for a in window.menus.panels_menu.actions()}
@@ -654,6 +677,21 @@ def test_the_plots_dock_says_computing_and_names_the_model_it_draws(window, qtbo
     note = plots.note.text()
     assert "Lambert" in note and "beckmann" not in note and "Cook-Torrance" not in note
     assert "S = 0" in note and max(max(v) for v in plots.lobe_curves.values()) == 0.0  # why the curves lie flat
+
+
+def test_the_plots_header_of_a_model_file_names_the_file_and_its_values():
+    """A model file's curves are headed by the file and the values drawn, not by the
+    Cook-Torrance parameters the material also holds."""
+    from pathlib import Path
+
+    from shadelab.viewer.plots_dock import model_header
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "blinn_phong_model.py"
+    material = Scene.default().updated({"material.model": "user", "material.user_model": str(example),
+                                        "material.user.b": 12.5}).material()
+    header = model_header(material, ["user"])
+    assert header == "model file blinn_phong_model.py, b 12.5"
+    assert "Cook-Torrance" not in model_header(material, ["user", "phong"])
 
 
 def test_the_colour_dialog_opens_beside_the_picture():

@@ -349,6 +349,24 @@ class _Section:
 FOREIGN_TABLES = ("report",)
 
 
+def foreign_tables_text(path: str | os.PathLike | None) -> str:
+    """The FOREIGN_TABLES of the scene file at ``path`` as TOML ("" if none, no file, or
+    the file no longer reads): what a viewer's Save appends to the scene it writes, so
+    that saving a scene never drops the report's title page from the student's file."""
+    if path is None:
+        return ""
+    try:
+        tables = read_scene_file(path)
+    except SceneError:
+        return ""
+    kept = {name: tables[name] for name in FOREIGN_TABLES if isinstance(tables.get(name), Mapping)}
+    if not kept:
+        return ""
+    import tomlkit
+
+    return "\n" + tomlkit.dumps(kept)
+
+
 @dataclass(frozen=True)
 class Scene:
     """A validated scene: ``values`` holds every key, except optional keys not given
@@ -525,7 +543,11 @@ class Scene:
                     table.add(tomlkit.comment(f"{key.leaf} = {_toml_value(shown)}  # {key.doc}; "
                                               f"{key.allowed()} ({note})"))
                     continue
-                item = tomlkit.item(dict(v) if key.kind == "params" else _plain(v))
+                if key.kind == "params":  # inline, so that the commented keys after it stay in [material]
+                    item = tomlkit.inline_table()
+                    item.update(dict(v))
+                else:
+                    item = tomlkit.item(_plain(v))
                 item.comment(f"{key.doc}; {key.allowed()}")
                 table.add(key.leaf, item)
             for limit in LIMITS:

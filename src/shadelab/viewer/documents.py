@@ -8,7 +8,7 @@ from PySide6.QtWidgets import QFileDialog, QMessageBox
 
 from ..errors import SceneError
 from ..files import write_atomic
-from ..scene import Scene
+from ..scene import Scene, foreign_tables_text
 from .exports import ExportImageDialog, export_image, export_mesh_dialog
 
 __all__ = ["Documents"]
@@ -103,9 +103,20 @@ class Documents:
             path += ".toml"
         return self.write_scene(Path(path))
 
+    def scene_text(self, path: Path) -> str:
+        """The TOML written at ``path``: the scene (``text_of_scene``: user_model_panel
+        names the model file itself there, not the window's copy), then the tables of the
+        file it came from that are not the scene ([report]: scene.FOREIGN_TABLES)."""
+        text = self.text_of_scene(self.window.scene, Path(path).parent)
+        return text + foreign_tables_text(self.path)
+
+    @staticmethod
+    def text_of_scene(scene, folder: Path) -> str:
+        return scene.to_toml()
+
     def write_scene(self, path: Path) -> bool:
         try:
-            write_atomic(path, self.window.scene.to_toml().encode("utf-8"))
+            write_atomic(path, self.scene_text(Path(path)).encode("utf-8"))
         except SceneError as e:
             QMessageBox.warning(self.window, "Cannot save scene", str(e))
             return False

@@ -7,6 +7,8 @@ else 45 degrees.
 """
 from __future__ import annotations
 
+import os
+
 import threading
 
 from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
@@ -33,9 +35,14 @@ def model_header(material: dict, models: list[str]) -> str:
             return f"{_MODEL_NAMES[model]}, shininess a {material.shininess:g}"
         if model == "blinn_phong":
             return f"{_MODEL_NAMES[model]}, blinn_shininess b {material.blinn_shininess:g}"
+        if model == "user":  # the file's curves: its name and the values it is drawn with
+            values = ", ".join(f"{k} {v:g}" for k, v in material.user_values().items())
+            return f"model file {os.path.basename(material.user_model)}" + (f", {values}" if values else "")
         return (f"Cook-Torrance, roughness {material.roughness:g}, f0 {material.f0:g}, "
                 f"D {material.distribution}, G {material.geometry}, F {material.fresnel}")
     return "; ".join(one(m) for m in models)
+
+
 _LOBE_STEP = 1.0  # degrees between lobe samples
 _ALBEDO_STEP = 2.0  # degrees between albedo samples (the CLI uses 0.5)
 

@@ -535,25 +535,4 @@ def install_user_model(window) -> UserModelPanel:
 
 def _hook_saving(window, group: UserModelPanel) -> None:
     """Save and Save as write the model file's own path (the window's scene names a copy)."""
-    from ..files import write_atomic
-
-    docs = window.docs
-
-    def write_scene(path: Path) -> bool:
-        if not group.snapshots.is_copy(window.scene["material.user_model"]):
-            return write(path)
-        try:
-            write_atomic(path, group.scene_text(window.scene, Path(path).parent).encode("utf-8"))
-        except SceneError as e:
-            from PySide6.QtWidgets import QMessageBox
-
-            QMessageBox.warning(window, "Cannot save scene", str(e))
-            return False
-        docs.path = Path(path)
-        window.mark_saved()
-        docs.remember(Path(path))
-        window._update_title()
-        return True
-
-    write = docs.write_scene
-    docs.write_scene = write_scene
+    window.docs.text_of_scene = group.scene_text
