@@ -135,7 +135,7 @@ def test_every_cached_kernel_is_stamped_with_its_file_and_the_package():
     # The package's stamp as kernel_cache.py documents it, computed again here.
     root = kernel_cache.PACKAGE_ROOT
     digest = hashlib.sha256()
-    for path in sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] not in ("viewer", "notebook", "report", "grade")):
+    for path in sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] not in ("viewer", "notebook", "report", "grade", "usermodel")):
         digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     kernels = cached_kernels()
     assert len(kernels) >= 10

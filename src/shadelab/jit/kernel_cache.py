@@ -11,7 +11,7 @@ checkout would see the same after a pull.
 ``install`` (run by shadelab/__init__.py, before any kernel is defined) puts a locator
 in front of numba's own for shadelab's files: the same cache directories, but each kernel
 stamped with its own file and a hash of every module outside the packages in NO_KERNELS
-(viewer/, notebook/, report/, grade/: their files hold no kernel). Any change there recompiles all kernels once; the
+(viewer/, notebook/, report/, grade/: their files hold no kernel; usermodel/: its kernels, a model file's, are compiled per file and never cached on disk). Any change there recompiles all kernels once; the
 first frame shows its progress as on a first run.
 
 Processes that share a cache (the viewer and a command beside it, pytest's workers and the

@@ -234,9 +234,8 @@ def _kernel_source(source: ModelSource) -> str:
     terms = "\n".join(f"        {t.lower()} = FLOAT({_call(source, t, 'block')})\n"
                       f"        {t.lower()} = {t.lower()} if math.isfinite({t.lower()}) else ZERO" for t in TERM_FUNCTIONS) \
         if has_terms else "        d = f = g = NAN"
-    return f'''
-def lit_rows(params, count, n, p, out):
-    block = to_fixed_tuple(params, {n_block})
+    # Both kernels' loop head: the sample's directions, dot products and the file's S.
+    loop = f"""    block = to_fixed_tuple(params, {n_block})
     for i in range(count):
         nx, ny, nz = n[0, i], n[1, i], n[2, i]
         lx, ly, lz, vx, vy, vz = directions(block, nx, ny, nz, p[0, i], p[1, i], p[2, i])
@@ -246,7 +245,10 @@ def lit_rows(params, count, n, p, out):
         nh = nx * hx + ny * hy + nz * hz
         vh = vx * hx + vy * hy + vz * hz
         s = FLOAT({_call(source, "S", "block")})
-        # Selects only, no branch (bitwise &, the channels written out): LLVM vectorises
+"""
+    return f'''
+def lit_rows(params, count, n, p, out):
+{loop}        # Selects only, no branch (bitwise &, the channels written out): LLVM vectorises
         # the loop as it does the built-in one; a short-circuit "and" or a tuple indexed by
         # the channel kept it scalar, 7 times slower a sample.
         lit = nl > ZERO
@@ -263,17 +265,7 @@ def lit_rows(params, count, n, p, out):
 
 
 def terms_rows(params, count, n, p, out):
-    block = to_fixed_tuple(params, {n_block})
-    for i in range(count):
-        nx, ny, nz = n[0, i], n[1, i], n[2, i]
-        lx, ly, lz, vx, vy, vz = directions(block, nx, ny, nz, p[0, i], p[1, i], p[2, i])
-        hx, hy, hz = half_vector(nx, ny, nz, lx, ly, lz, vx, vy, vz)
-        nl = nx * lx + ny * ly + nz * lz
-        nv = nx * vx + ny * vy + nz * vz
-        nh = nx * hx + ny * hy + nz * hz
-        vh = vx * hx + vy * hy + vz * hz
-        s = FLOAT({_call(source, "S", "block")})
-        s = min(s, S_MAX) if (nl > ZERO) & math.isfinite(s) else ZERO
+{loop}        s = min(s, S_MAX) if (nl > ZERO) & math.isfinite(s) else ZERO
 {terms}
         out[0, i], out[1, i], out[2, i] = lx, ly, lz
         out[3, i], out[4, i], out[5, i] = vx, vy, vz
