@@ -59,7 +59,16 @@ def _first_runs_into_an_empty_cache(folder):
                               text=True, timeout=600) for name in ("a.png", "b.png")]
     # Quiet however long loading takes (on a busy machine it took 1.5-2.5 s, more than the
     # notice's delay): loading the cached kernels is not compiling; a real compile is.
-    probe = ("from numba import njit\n"
+    # Kernels cached on disk (a module file: numba caches nothing made by -c or a lambda),
+    # and an uncached one, which is compiled on every run and so must not say "first run only".
+    (folder / "probe_kernels.py").write_text(
+        "from numba import njit\n"
+        + "".join(f"@njit(cache=True)\ndef {name}(x):\n    return x {op}\n" for name, op in
+                  (("plus_one", "+ 1"), ("twice", "* 2"), ("thrice", "* 3"))))
+    probe = ("import sys\n"
+             f"sys.path.insert(0, {str(folder)!r})\n"
+             "from numba import njit\n"
+             "from probe_kernels import plus_one, twice, thrice\n"
              "from shadelab import Scene\n"
              "from shadelab.pipeline import renderer\n"
              "notice = renderer._CompileNotice(delay=3600.0)\n"
@@ -67,14 +76,16 @@ def _first_runs_into_an_empty_cache(folder):
              "                                                    'render.mode': 'wireframe'}))\n"
              "loaded = notice.compiled\n"
              "njit(lambda x: x + 1)(1)\n"
-             "print(loaded, notice.compiled)\n"
+             "uncached = notice.compiled\n"
+             "plus_one(1)\n"
+             "print(loaded, uncached, notice.compiled)\n"
              "notice.stop()\n"
              # A compile that starts after the delay has passed is announced then, once.
              "import time\n"
              "late = renderer._CompileNotice(delay=0.0)\n"
              "time.sleep(0.1)\n"
-             "njit(lambda x: x * 2)(3)\n"
-             "njit(lambda x: x * 3)(3)\n"
+             "twice(3)\n"
+             "thrice(3)\n"
              "late.stop()\n")
     return renders + [subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True,
                                      timeout=600)]
@@ -89,5 +100,5 @@ def test_first_ever_compile_says_so(early):
     assert "compiling the rendering kernels" in first.stderr
     # The second process finds them cached and is quiet.
     assert second.returncode == 0 and second.stderr == ""
-    assert probe.returncode == 0 and probe.stdout.split() == ["False", "True"], probe.stdout + probe.stderr
+    assert probe.returncode == 0 and probe.stdout.split() == ["False", "False", "True"], probe.stdout + probe.stderr
     assert probe.stderr.count("compiling the rendering kernels") == 1, probe.stderr

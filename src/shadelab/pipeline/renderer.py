@@ -26,6 +26,7 @@ from typing import Callable
 import numpy as np
 from numba import types
 from numba.core import event
+from numba.core.caching import NullCache
 
 from ..errors import SceneError
 from ..scene import WORLD_MAX, check_tile, frame_size
@@ -141,6 +142,10 @@ class _CompileNotice(event.Listener):
         self._timer.start()
 
     def on_start(self, ev):
+        # Only a kernel cached on disk makes "first run only" true: a model file's kernels
+        # (usermodel/) are compiled in every process, and must not say it on every run.
+        if isinstance(getattr(ev.data.get("dispatcher"), "_cache", None), NullCache):
+            return
         if not any(t == types.unicode_type for t in ev.data.get("args", ())):
             with self._lock:
                 self.compiled = True
