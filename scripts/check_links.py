@@ -34,6 +34,7 @@ def main() -> int:
     bad, missing = [], set()
     for page in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
         text = re.sub(r"```.*?```", "", page.read_text(encoding="utf-8"), flags=re.S)
+        text = re.sub(r"`[^`\n]*`", "", text)  # inline code ("Literal[str](1)" is no link)
         for m in LINK.finditer(text):
             target = m.group(1) or m.group(2)
             if re.match(r"[a-z]+:", target):
