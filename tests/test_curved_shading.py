@@ -16,6 +16,23 @@ SCENE = {"body.preset": "sphere", "render.width": 200, "render.height": 150, "ma
          "render.shading": "phong", "light.position": [1.5, 1.0, 3.0]}
 
 
+def _against_analytic(renderer, img, scene, pixels, n_world, p_world):
+    """(|image - analytic| at the body's pixels, steps across triangle edges beyond the
+    analytic ones, count of such pairs) for the image the renderer just drew, the analytic
+    one being the Phong model with unit normals n_world at surface points p_world (world
+    space) of the pixels (ys, xs)."""
+    ys, xs = pixels
+    vis = renderer.framebuffer.vis_tri
+    expected = np.full(img.shape, np.nan)
+    expected[ys, xs] = _phong_colour(scene, renderer.frame, n_world, p_world) * 255
+    diff = np.abs(img[ys, xs] - expected[ys, xs])
+    tri_i = renderer.drawn.setup.tri_i
+    orig = np.where(vis >= 0, tri_i[np.maximum(vis, 0), ORIG], -1)
+    across = (orig[:, 1:] != orig[:, :-1]) & (vis[:, 1:] >= 0) & (vis[:, :-1] >= 0)
+    step = (img[:, 1:] - img[:, :-1]) - (expected[:, 1:] - expected[:, :-1])
+    return diff, np.abs(step[across]), int(across.sum())
+
+
 @pytest.mark.parametrize("tol", [1e-2, 1e-3])
 def test_sphere_per_pixel_normal_follows_the_true_surface(renderer, tol):
     scene = Scene.default().updated(SCENE | {"tessellation.tolerance": tol})
@@ -29,17 +46,10 @@ def test_sphere_per_pixel_normal_follows_the_true_surface(renderer, tol):
     n_world = p_world - centre
     n_world /= np.linalg.norm(n_world, axis=1, keepdims=True)
     on_surface = centre + n_world * np.linalg.norm(m[:3, 0])  # radius 1 times the scale
-    expected = np.full(img.shape, np.nan)
-    expected[ys, xs] = _phong_colour(scene, frame, n_world, on_surface) * 255
-    diff = np.abs(img[ys, xs] - expected[ys, xs])
-    tri_i = renderer.drawn.setup.tri_i
-    orig = np.where(vis >= 0, tri_i[np.maximum(vis, 0), ORIG], -1)
-    across = (orig[:, 1:] != orig[:, :-1]) & (vis[:, 1:] >= 0) & (vis[:, :-1] >= 0)
-    step = (img[:, 1:] - img[:, :-1]) - (expected[:, 1:] - expected[:, :-1])
-    jumps = np.abs(step[across])
+    diff, jumps, pairs = _against_analytic(renderer, img, scene, (ys, xs), n_world, on_surface)
     print(f"tol {tol}: |image - analytic| max {diff.max():.1f}, mean {diff.mean():.2f} levels; "
-          f"edge jumps max {jumps.max():.1f} over {across.sum()} pairs")
-    assert across.sum() > 100
+          f"edge jumps max {jumps.max():.1f} over {pairs} pairs")
+    assert pairs > 100
     # On a sphere the vertex normals are the vertices' radial directions, so their linear
     # interpolation is the seen point's radial direction: the analytic normal exactly, at
     # any tolerance. What is left is the 8-bit rounding and the point's own offset (at most
@@ -135,14 +145,7 @@ def _measure_against_analytic(renderer, scene, surface, params, discs):
     y_world = y @ m[:3, :3].T + m[:3, 3]
     n_world = n @ np.linalg.inv(m[:3, :3])  # normals by the inverse transpose
     n_world /= np.linalg.norm(n_world, axis=1, keepdims=True)
-    expected = np.full(img.shape, np.nan)
-    expected[ys, xs] = _phong_colour(scene, frame, n_world, y_world) * 255
-    diff = np.abs(img[ys, xs] - expected[ys, xs])
-    tri_i = renderer.drawn.setup.tri_i
-    orig = np.where(vis >= 0, tri_i[np.maximum(vis, 0), ORIG], -1)
-    across = (orig[:, 1:] != orig[:, :-1]) & (vis[:, 1:] >= 0) & (vis[:, :-1] >= 0)
-    step = (img[:, 1:] - img[:, :-1]) - (expected[:, 1:] - expected[:, :-1])
-    return diff, np.abs(step[across]), int(across.sum())
+    return _against_analytic(renderer, img, scene, (ys, xs), n_world, y_world)
 
 
 # The largest |image - analytic| and edge step (levels) allowed per body at 1e-2 and 1e-3.
