@@ -125,6 +125,31 @@ def test_a_kernel_is_recompiled_when_a_kernel_it_calls_changes(early):
     assert viewer_edited == {"value": 0.25, "misses": 0}  # the viewer holds no kernel the pipeline calls
 
 
+def test_the_packages_left_out_of_the_stamp_define_no_cached_kernel_and_kernels_import_none_of_them():
+    """NO_KERNELS is only safe while no disk-cached kernel lives in those packages and no
+    kernel module imports from them (a constant read there is frozen into the kernel)."""
+    import re
+
+    from shadelab.jit import kernel_cache
+
+    root = kernel_cache.PACKAGE_ROOT
+    left_out = [p for p in root.rglob("*.py") if p.relative_to(root).parts[0] in kernel_cache.NO_KERNELS]
+    assert any(p.relative_to(root).parts[0] == "geometry" for p in left_out)
+    for path in left_out:
+        if path.relative_to(root).parts[0] == "usermodel":
+            continue  # a model file's kernels, compiled per file (never cache=True)
+        assert not re.search(r"cache\s*=\s*True", path.read_text()), path
+    kernel_modules = [p for p in root.rglob("*.py") if p.relative_to(root).parts[0] not in kernel_cache.NO_KERNELS
+                      and re.search(r"@(numba\.)?(njit|jit|vectorize|cfunc)\b", p.read_text())]
+    assert len(kernel_modules) >= 8
+    # usermodel/ is imported (inside functions) by the passes that build a model file's own
+    # kernels, which are never disk-cached; the other packages must not be read at all.
+    others = [name for name in kernel_cache.NO_KERNELS if name != "usermodel"]
+    pattern = re.compile(r"^\s*from\s+(shadelab)?\.*(%s)\b" % "|".join(others), re.M)
+    for path in kernel_modules:
+        assert not pattern.search(path.read_text()), path
+
+
 def test_every_cached_kernel_is_stamped_with_its_file_and_the_package():
     import hashlib
     from pathlib import Path
@@ -135,7 +160,7 @@ def test_every_cached_kernel_is_stamped_with_its_file_and_the_package():
     # The package's stamp as kernel_cache.py documents it, computed again here.
     root = kernel_cache.PACKAGE_ROOT
     digest = hashlib.sha256()
-    for path in sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] not in ("viewer", "notebook", "report", "grade", "usermodel")):
+    for path in sorted(p for p in root.rglob("*.py") if p.relative_to(root).parts[0] not in ("viewer", "notebook", "report", "grade", "usermodel", "geometry")):
         digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     kernels = cached_kernels()
     assert len(kernels) >= 10

@@ -51,7 +51,9 @@ def _numba(name: str):
 # Packages that define no kernel the pipeline calls (they only call it): editing them
 # recompiles nothing.
 # usermodel/: its kernels (a student's model file) are never disk-cached.
-NO_KERNELS = ("viewer", "notebook", "report", "grade", "usermodel")
+# geometry/: plain NumPy; no kernel calls into it or reads its constants, and the bodies'
+# code is edited often (each edit used to recompile every kernel, ~30 CPU-s).
+NO_KERNELS = ("viewer", "notebook", "report", "grade", "usermodel", "geometry")
 
 
 def _kernel_sources(root: Path) -> list[Path]:
