@@ -156,13 +156,11 @@ def test_the_renderer_runs_the_kernel_its_frame_names(key, monkeypatch):
                         "material.fresnel": parts[3], "material.normalization": parts[4]})
     passed = []
 
-    def spy(kernel, *args):
-        if kernel is shade_per_pixel:
-            passed.append(args[3])
-        return call_fast(kernel, *args)
+    def spy(*args):
+        passed.append(args[3])
+        return shade_per_pixel(*args)
 
-    call_fast = draw.call_fast
-    monkeypatch.setattr(draw, "call_fast", spy)
+    monkeypatch.setattr(draw, "shade_per_pixel", spy)
     r = Renderer()
     image = r.render(Scene.default().updated(changes))
     assert r.frame.shader.key == key

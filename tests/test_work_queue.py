@@ -8,7 +8,7 @@ from hypothesis import given, settings, strategies as st
 from numba import njit, prange
 
 from shadelab import Renderer, Scene
-from shadelab.pipeline.work_queue import new_queue, take
+from shadelab.pipeline.work_queue import new_queue, run_shared, take
 
 
 @njit(parallel=True)
@@ -57,3 +57,61 @@ def test_one_thread_and_two_draw_the_same_frame():
         one, two = _frame(1, **changes), _frame(2, **changes)
         for a, b in zip(one, two):
             assert np.array_equal(a, b)
+
+
+@njit(nogil=True)
+def _take_all(queue, n, times):
+    """run_shared's kind of kernel: items from the shared queue until none is left."""
+    i = take(queue)
+    while i < n:
+        times[i] += 1
+        i = take(queue)
+
+
+@settings(deadline=None, max_examples=40)
+@given(st.integers(0, 3000), st.integers(1, 4))
+def test_run_shared_takes_each_item_exactly_once_in_as_many_threads_as_asked(n, threads):
+    """run_shared: every item once, whatever the threads; helpers started only where there
+    are items for them (min(items, threads) - 1 of them)."""
+    from shadelab.pipeline import work_queue
+
+    submitted = []
+    real_pool = work_queue._pool
+
+    class Counting:
+        def __init__(self, pool):
+            self.pool = pool
+
+        def submit(self, *args):
+            submitted.append(args[0])
+            return self.pool.submit(*args)
+
+    work_queue._pool = lambda helpers: Counting(real_pool(helpers))
+    before = numba.get_num_threads()
+    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    try:
+        times = np.zeros(n, np.int64)
+        run_shared(_take_all, n, n, times)
+        used = numba.get_num_threads()
+    finally:
+        numba.set_num_threads(before)
+        work_queue._pool = real_pool
+    assert (times == 1).all()
+    assert len(submitted) == max(0, min(n, used) - 1)
+
+
+@njit(nogil=True)
+def _fails_at(queue, n, bad):
+    i = take(queue)
+    while i < n:
+        if i == bad:
+            raise ValueError("item refused")
+        i = take(queue)
+
+
+def test_run_shared_raises_what_a_thread_raised():
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("numba has one thread here")
+    for bad in (0, 1, 999):  # the caller's item or a helper's (whichever takes it)
+        with pytest.raises(ValueError, match="item refused"):
+            run_shared(_fails_at, 1000, 1000, bad)

@@ -50,7 +50,7 @@ def draw(frame: Frame, fb: Framebuffer) -> Drawn:
     drawn = Drawn(p_world, p_clip, n_world, setup)
     band_height, order = band_layout(h, numba.get_num_threads())
     starts, entries = call_fast(bin_triangles, setup.tri_i, band_height, len(order))
-    call_fast(raster_bands, setup, Bands(starts, entries, band_height, order), fb.vis)
+    raster_bands(setup, Bands(starts, entries, band_height, order), fb.vis)
     fb.begin(direct=(settings.ssaa == 1 and not settings.srgb))
     if settings.fills:
         _shade(frame, drawn, fb)
@@ -104,8 +104,8 @@ def _shade(frame: Frame, drawn: Drawn, fb: Framebuffer) -> None:
         single_space, planes = per_pixel_inputs(frame, drawn, surface)
         # Chunks of rows, taken by the threads as they come free (work_queue.py): many
         # small ones, so that a thread delayed near the end holds up little.
-        call_fast(shade_per_pixel, fb.vis, planes, fb.target, frame.shader.lit_entry, single_space.params,
-                  settings.tone, background, 16 * numba.get_num_threads())
+        shade_per_pixel(fb.vis, planes, fb.target, frame.shader.lit_entry, single_space.params, settings.tone,
+                        background, 16 * numba.get_num_threads())
 
 
 def _draw_edges(frame: Frame, p_clip, setup, fb: Framebuffer) -> None:

@@ -26,7 +26,7 @@ from ..shading.shader import BUILT_IN_KEYS, PARAMS_LENGTH, built_in_lit_entry
 from .attribute_planes import PLANE_COLS, AttributePlanes
 from .framebuffer import Framebuffer
 from .setup import TRI_I_COLS, bin_triangles
-from .shade_pass import shade_per_pixel
+from .shade_pass import shade_chunks, shade_per_pixel
 from .tonemap import tone_settings
 
 __all__ = ["claims", "compile_steps", "compile_shading", "shading_arguments", "binning_arguments", "main",
@@ -35,7 +35,7 @@ __all__ = ["claims", "compile_steps", "compile_shading", "shading_arguments", "b
 
 def claims(key: str) -> list[str]:
     """The kernels the companion compiles for ``key`` (jit/companion.py's names)."""
-    return [kernel_name(bin_triangles), kernel_name(shade_per_pixel), entry_name("lit", key)]
+    return [kernel_name(bin_triangles), kernel_name(shade_chunks), entry_name("lit", key)]
 
 
 def binning_arguments() -> tuple:
@@ -59,13 +59,13 @@ def compile_shading(key: str) -> None:
     """Compile (or load) the per-pixel pass and ``key``'s row-kernel entry point."""
     if key not in BUILT_IN_KEYS:  # it becomes source (jit/entry_points.py)
         raise ValueError(f"kernel key {key!r}: not one of the built-in shaders' keys (shading.shader.BUILT_IN_KEYS)")
-    call_fast(shade_per_pixel, *shading_arguments(key))
+    shade_per_pixel(*shading_arguments(key))
 
 
 def compile_steps(key: str) -> list[tuple[list[str], object]]:
     """[(the claims it fulfils, step)] in the companion's order: the binning, then the shading."""
     return [([kernel_name(bin_triangles)], lambda: call_fast(bin_triangles, *binning_arguments())),
-            ([entry_name("lit", key), kernel_name(shade_per_pixel)], lambda: compile_shading(key))]
+            ([entry_name("lit", key), kernel_name(shade_chunks)], lambda: compile_shading(key))]
 
 
 def start_companion(frame_settings, key: str) -> bool:

@@ -1,5 +1,5 @@
 """The rasterizer: exact integer edge functions, analytic row spans, a z-buffer, and a
-visibility buffer, in horizontal bands that run in parallel (numba prange).
+visibility buffer, in horizontal bands that run in parallel (work_queue.run_shared).
 
 Coverage: pixel centre p is inside a triangle (stored with positive area) when every edge
 function E_ab(p) = (xb - xa)(py - ya) - (yb - ya)(px - xa) is > 0, or = 0 on an edge the
@@ -22,11 +22,11 @@ import functools
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .framebuffer import DEPTH_CLEAR
 from .setup import ROW_HI, ROW_LO, SUB, X0, X1, X2, Y0, Y1, Y2, Z0, Z1, Z2
-from .work_queue import new_queue, take
+from .work_queue import run_shared, take
 
 __all__ = ["raster_bands", "band_layout", "screen_barycentrics", "DEPTH_CLEAR"]
 
@@ -176,33 +176,35 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, vis):
         py += SUB
 
 
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def raster_bands(setup, bands, vis):
-    """Clear and fill the depth and visibility buffers (framebuffer.VisBuffer), band by
-    band in parallel, the threads taking bands in ``bands.order`` (band_layout) from a
-    queue as they come free. Only the spans of the last frame are cleared: everything
-    else is clear already (VisBuffer)."""
-    # Bundles are unpacked before the parallel loop: numba 0.6x loses stores made through a
-    # tuple's field inside prange (``vis.depth[y, x] = ...``), though calls that take it work.
+@njit(cache=True, error_model="numpy", nogil=True)
+def _raster_bands(queue, setup, bands, vis):
+    """raster_bands' work in one thread: bands taken from ``queue`` until none is left."""
+    # Bundles are unpacked once: numba 0.6x lost stores made through a tuple's field inside
+    # prange (``vis.depth[y, x] = ...``) when this was a parallel loop; the names stay.
     depth, vis_tri, spans, order, starts, entries, band_height = (vis.depth, vis.tri, vis.spans, bands.order,
                                                                   bands.starts, bands.entries, bands.height)
     tri_i, tri_f = setup.tri_i, setup.tri_f
     height, width = depth.shape
     n_bands = order.shape[0]
-    queue = new_queue()
-    # The bands dealt dynamically, in ``order``: the first iteration a thread runs takes
-    # bands from the queue until none is left, its others find it empty (work_queue.py).
-    for _ in prange(n_bands):
+    j = take(queue)
+    while j < n_bands:
+        band = order[j]
+        y_lo = band * band_height
+        y_hi = min(height, y_lo + band_height)
+        for y in range(y_lo, y_hi):
+            for x in range(spans[y, 0], spans[y, 1] + 1):
+                depth[y, x] = DEPTH_CLEAR
+                vis_tri[y, x] = -1
+            spans[y, 0], spans[y, 1] = width, -1
+        for k in range(starts[band], starts[band + 1]):
+            _raster_triangle(entries[k], tri_i, tri_f, y_lo, y_hi, vis)
         j = take(queue)
-        while j < n_bands:
-            band = order[j]
-            y_lo = band * band_height
-            y_hi = min(height, y_lo + band_height)
-            for y in range(y_lo, y_hi):
-                for x in range(spans[y, 0], spans[y, 1] + 1):
-                    depth[y, x] = DEPTH_CLEAR
-                    vis_tri[y, x] = -1
-                spans[y, 0], spans[y, 1] = width, -1
-            for k in range(starts[band], starts[band + 1]):
-                _raster_triangle(entries[k], tri_i, tri_f, y_lo, y_hi, vis)
-            j = take(queue)
+
+
+def raster_bands(setup, bands, vis) -> None:
+    """Clear and fill the depth and visibility buffers (framebuffer.VisBuffer), band by
+    band in parallel, the threads taking bands in ``bands.order`` (band_layout) from a
+    queue as they come free (work_queue.run_shared: serial kernels in a thread pool, not
+    numba's parallel loop, which cost a third more to compile). Only the spans of the
+    last frame are cleared: everything else is clear already (VisBuffer)."""
+    run_shared(_raster_bands, len(bands.order), setup, bands, vis)

@@ -14,10 +14,11 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..linalg import window_from_ndc
 from ..jit.specialise import call_fast
+from .work_queue import run_shared, take
 
 __all__ = ["SUB", "GUARD", "Triangles", "Bands", "setup_triangles", "window_vertex", "new_window", "bin_triangles", "plane_distance", "window_xyz",
            "TRI_I_COLS", "TRI_F_COLS"]
@@ -207,65 +208,75 @@ def _window_vertices(p_clip, width, height, codes, win_i, win_f):
         window_vertex(p_clip, np.int64(v), width, height, codes, win_i, win_f)
 
 
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def _classify(tris, codes):
-    """Per triangle, from its vertices' outcodes: 0 dropped (wholly outside a plane), 1
-    fast path, 2 needs clipping. Parallel: sequential, it cost 0.2 ms a frame more at
-    16,000 triangles, against 0.3 s more of the first compile."""
+# Triangles a work item of _classify and _assemble (work_queue.run_shared): the queue's
+# atomic add rare, a 16,000-triangle mesh shared between the threads.
+TRIANGLE_CHUNK = 2048
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _classify(queue, tris, codes, kind):
+    """Per triangle, from its vertices' outcodes, into ``kind``: 0 dropped (wholly outside
+    a plane), 1 fast path, 2 needs clipping. Parallel (chunks from ``queue``): sequential,
+    it cost 0.2 ms a frame more at 16,000 triangles."""
     n = tris.shape[0]
-    kind = np.empty(n, np.int8)
-    for t in prange(n):
-        ca, cb, cc = codes[tris[t, 0]], codes[tris[t, 1]], codes[tris[t, 2]]
-        if ca & cb & cc:
-            kind[t] = 0
-        elif ca | cb | cc:
-            kind[t] = 2
-        else:
-            kind[t] = 1
-    return kind
+    chunk = take(queue)
+    while chunk * TRIANGLE_CHUNK < n:
+        for t in range(chunk * TRIANGLE_CHUNK, min(n, (chunk + 1) * TRIANGLE_CHUNK)):
+            ca, cb, cc = codes[tris[t, 0]], codes[tris[t, 1]], codes[tris[t, 2]]
+            if ca & cb & cc:
+                kind[t] = 0
+            elif ca | cb | cc:
+                kind[t] = 2
+            else:
+                kind[t] = 1
+        chunk = take(queue)
 
 
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def _assemble(p_clip, tris, kind, slot_of, clip_of, window, width, height, cull, out):
+@njit(cache=True, error_model="numpy", nogil=True)
+def _assemble(queue, p_clip, tris, kind, slot_of, clip_of, window, width, height, cull, out):
+    """Clip, project, cull and set up the triangles of the chunks taken from ``queue``."""
     out_i, out_f, weights = out.tri_i, out.tri_f, out.weights
     codes, win_i, win_f = window
     n = tris.shape[0]
     # Typed int64, not literals: a literal argument compiles a callee once more for its value.
     n_in, identity, first = np.int64(3), np.int64(-1), np.int64(0)
-    for u in prange(n):
-        t = np.int64(u)  # prange's index is unsigned: one type for every call below (else two _emit)
-        if kind[t] == 0:
-            continue
-        slot = slot_of[t]
-        a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
-        if kind[t] == 1:  # the fast path: the vertices as window_vertex projected them, nothing allocated
-            if not _emit_window(out_i, out_f, slot, win_i[a, 0], win_i[a, 1], win_f[a, 0], win_f[a, 1],
-                                win_i[b, 0], win_i[b, 1], win_f[b, 0], win_f[b, 1],
-                                win_i[c, 0], win_i[c, 1], win_f[c, 0], win_f[c, 1], width, height, cull, t, identity):
-                out_i[slot, ROW_LO], out_i[slot, ROW_HI] = 1, 0
-            elif out_i[slot, ORIG] >= 0:
-                out_i[slot, WREF] = -2  # front faces were stored with vertices 1 and 2 swapped
-            continue
-        v = np.empty((16, 7))
-        for k in range(3):
-            for j in range(4):
-                v[k, j] = p_clip[tris[t, k], j]
-            for j in range(3):
-                v[k, 4 + j] = 1.0 if j == k else 0.0
-        planes = np.int64(codes[a]) | np.int64(codes[b]) | np.int64(codes[c])
-        count = _clip_polygon(v, n_in, planes, np.empty((16, 7)))
-        for k in range(_MAX_OUT):  # a fan over the clipped polygon
-            s = slot + k
-            out_i[s, ROW_LO], out_i[s, ROW_HI] = 1, 0
-            if k + 2 >= count:
+    chunk = take(queue)
+    while chunk * TRIANGLE_CHUNK < n:
+        for t in range(chunk * TRIANGLE_CHUNK, min(n, (chunk + 1) * TRIANGLE_CHUNK)):  # int64: one _emit
+            if kind[t] == 0:
                 continue
-            w = clip_of[t] * _MAX_OUT + k
-            if _emit(out_i, out_f, s, v, first, k + 1, k + 2, width, height, cull, t, w):
-                front = out_i[s, ORIG] >= 0
-                rows = (0, k + 2, k + 1) if front else (0, k + 1, k + 2)  # as stored
-                for r in range(3):
-                    for j in range(3):
-                        weights[w, r, j] = v[rows[r], 4 + j]
+            slot = slot_of[t]
+            a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
+            if kind[t] == 1:  # the fast path: the vertices as window_vertex projected them, nothing allocated
+                if not _emit_window(out_i, out_f, slot, win_i[a, 0], win_i[a, 1], win_f[a, 0], win_f[a, 1],
+                                    win_i[b, 0], win_i[b, 1], win_f[b, 0], win_f[b, 1],
+                                    win_i[c, 0], win_i[c, 1], win_f[c, 0], win_f[c, 1], width, height, cull, t,
+                                    identity):
+                    out_i[slot, ROW_LO], out_i[slot, ROW_HI] = 1, 0
+                elif out_i[slot, ORIG] >= 0:
+                    out_i[slot, WREF] = -2  # front faces were stored with vertices 1 and 2 swapped
+                continue
+            v = np.empty((16, 7))
+            for k in range(3):
+                for j in range(4):
+                    v[k, j] = p_clip[tris[t, k], j]
+                for j in range(3):
+                    v[k, 4 + j] = 1.0 if j == k else 0.0
+            planes = np.int64(codes[a]) | np.int64(codes[b]) | np.int64(codes[c])
+            count = _clip_polygon(v, n_in, planes, np.empty((16, 7)))
+            for k in range(_MAX_OUT):  # a fan over the clipped polygon
+                s = slot + k
+                out_i[s, ROW_LO], out_i[s, ROW_HI] = 1, 0
+                if k + 2 >= count:
+                    continue
+                w = clip_of[t] * _MAX_OUT + k
+                if _emit(out_i, out_f, s, v, first, k + 1, k + 2, width, height, cull, t, w):
+                    front = out_i[s, ORIG] >= 0
+                    rows = (0, k + 2, k + 1) if front else (0, k + 1, k + 2)  # as stored
+                    for r in range(3):
+                        for j in range(3):
+                            weights[w, r, j] = v[rows[r], 4 + j]
+        chunk = take(queue)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -298,12 +309,14 @@ def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: in
     if window is None:
         window = new_window(len(p_clip))
         call_fast(_window_vertices, p_clip, width, height, *window)
-    kind = call_fast(_classify, tris, window[0])
+    chunks = -(-len(tris) // TRIANGLE_CHUNK)
+    kind = np.empty(len(tris), np.int8)
+    run_shared(_classify, chunks, tris, window[0], kind)
     slot_of, clip_of, total, clipped = call_fast(_slots, kind)
     out = Triangles(np.empty((total, TRI_I_COLS), np.int32), np.empty((total, TRI_F_COLS)),
                     np.empty((clipped * _MAX_OUT, 3, 3)))
     if total:
-        call_fast(_assemble, p_clip, tris, kind, slot_of, clip_of, window, width, height, cull, out)
+        run_shared(_assemble, chunks, p_clip, tris, kind, slot_of, clip_of, window, width, height, cull, out)
     return out
 
 

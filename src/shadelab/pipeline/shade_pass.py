@@ -29,10 +29,10 @@ from .raster import screen_barycentrics
 from .setup import IW0, IW1, IW2, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
 from .vertex_stage import max_offset_squared
-from .work_queue import new_queue, take
+from .work_queue import new_queue, run_shared, take
 
-__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "original_barycentrics", "sample_weights",
-           "SingleFrame", "single_frame", "per_pixel_inputs"]
+__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "shade_chunks", "original_barycentrics",
+           "sample_weights", "SingleFrame", "single_frame", "per_pixel_inputs"]
 
 
 class Surface(NamedTuple):
@@ -172,60 +172,63 @@ def _store_8bit(flat_8bit, y, columns, lit, count, codes):
         flat_8bit[y, at + np.uint64(2)] = codes[2, i]
 
 
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks):
+def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks) -> None:
     """Per-sample lighting with the float32 row kernel at ``entry`` (the frame's
     Shader.lit_entry, shading/shader.py: a C entry point, so this pass is compiled once
     for every shader).
 
-    In ``chunks`` chunks of adjacent rows, which the threads take from a
-    queue (work_queue.py); row by row, up to attribute_planes.GATHER samples at a time: the
-    interpolated normals and positions of the covered samples are gathered into arrays
-    from the attribute planes ``planes``, then the row kernel runs over them (vectorised),
-    then the tone map (tonemap.py; skipped for the lab's plain clamp, which the store
-    does). Gather and lighting are float32 (the row kernel is ``shade_samples``' twin), in
-    the planes' SingleFrame, whose float32 parameter block ``params`` is; the tone map and
-    the store round as the float buffers' encode does. The background is a
-    framebuffer.Background."""
+    In ``chunks`` chunks of adjacent rows, which the threads take from a queue
+    (work_queue.run_shared: a serial kernel, ``shade_chunks``, in every thread, not
+    numba's parallel loop, which cost 2.5 of the pass's 8 CPU s of compile); row by row,
+    up to attribute_planes.GATHER samples at a time: the interpolated normals and
+    positions of the covered samples are gathered into arrays from the attribute planes
+    ``planes``, then the row kernel runs over them (vectorised), then the tone map
+    (tonemap.py; skipped for the lab's plain clamp, which the store does). Gather and
+    lighting are float32 (the row kernel is ``shade_samples``' twin), in the planes'
+    SingleFrame, whose float32 parameter block ``params`` is; the tone map and the store
+    round as the float buffers' encode does. The background is a framebuffer.Background."""
+    run_shared(shade_chunks, min(vis.tri.shape[0], chunks), vis, planes, target, entry, params, tone, background,
+               chunks)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def shade_chunks(queue, vis, planes, target, entry, params, tone, background, chunks):
+    """shade_per_pixel's work in one thread: chunks taken from ``queue`` until none is left."""
     height, width = vis.tri.shape
     colour, image, direct = target.colour, target.image, target.direct
     spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
     flat_8bit, flat_float = flat_rows(target)
     plain_clamp = is_plain_clamp(tone)
     chunks = min(height, chunks)
-    queue = new_queue()
-    # The chunks dealt dynamically: the first iteration a thread runs takes chunks from the
-    # queue until none is left, its others find it empty (work_queue.py).
-    for _ in prange(chunks):
+    chunk = take(queue)
+    if chunk >= chunks:
+        return
+    # Scratch, one set per thread, allocated once, not once a row.
+    scratch = gathered()
+    columns, normals, points = scratch.columns, scratch.normals, scratch.points
+    lit = np.empty(normals.shape, np.float32)
+    codes = np.empty(normals.shape, np.uint8)
+    while chunk < chunks:
+        # A chunk is a block of adjacent rows, which the queue deals dynamically: on a
+        # curved body's small triangles each attribute-plane row serves two or three
+        # sample rows, which then find it in the cache (rows spread over the frame,
+        # one chunk's 32 rows apart, read each plane row from memory each time).
+        for y in range(chunk * height // chunks, (chunk + 1) * height // chunks):
+            # The whole row to the background in one vector copy, then the covered
+            # samples over it: per sample, the background cost the gather's listing
+            # loop a store and a branch across the whole row (at 1920 x 1080 and 512
+            # segments, 10% covered, the pass took 7.5 ms that way and 6.7 ms this).
+            fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
+            x, last = spans[y, 0], spans[y, 1]
+            while x <= last:
+                count, x = gather_span(vis, planes, y, x, last, scratch)
+                call_rows(entry, params, count, normals, points, lit)
+                if not plain_clamp:  # in place; the store's clamp then changes nothing
+                    tone_map_rows(lit, count, tone)
+                if direct:
+                    _store_8bit(flat_8bit, y, columns, lit, count, codes)
+                    continue
+                for i in range(count):
+                    put_rgb(colour, image, False, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
+                            clamp01(lit[2, i]))
         chunk = take(queue)
-        if chunk >= chunks:
-            continue
-        # Scratch, one set per thread, allocated once, not once a row.
-        scratch = gathered()
-        columns, normals, points = scratch.columns, scratch.normals, scratch.points
-        lit = np.empty(normals.shape, np.float32)
-        codes = np.empty(normals.shape, np.uint8)
-        while chunk < chunks:
-            # A chunk is a block of adjacent rows, which the queue deals dynamically: on a
-            # curved body's small triangles each attribute-plane row serves two or three
-            # sample rows, which then find it in the cache (rows spread over the frame,
-            # one chunk's 32 rows apart, read each plane row from memory each time).
-            for y in range(chunk * height // chunks, (chunk + 1) * height // chunks):
-                # The whole row to the background in one vector copy, then the covered
-                # samples over it: per sample, the background cost the gather's listing
-                # loop a store and a branch across the whole row (at 1920 x 1080 and 512
-                # segments, 10% covered, the pass took 7.5 ms that way and 6.7 ms this).
-                fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
-                x, last = spans[y, 0], spans[y, 1]
-                while x <= last:
-                    count, x = gather_span(vis, planes, y, x, last, scratch)
-                    call_rows(entry, params, count, normals, points, lit)
-                    if not plain_clamp:  # in place; the store's clamp then changes nothing
-                        tone_map_rows(lit, count, tone)
-                    if direct:
-                        _store_8bit(flat_8bit, y, columns, lit, count, codes)
-                        continue
-                    for i in range(count):
-                        put_rgb(colour, image, False, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
-                                clamp01(lit[2, i]))
-            chunk = take(queue)

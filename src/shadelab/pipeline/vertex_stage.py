@@ -7,38 +7,48 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..jit.specialise import call_fast
 from .attribute_planes import PlaneKeys, plane_keys
 from .setup import new_window, window_vertex
+from .work_queue import run_shared, take
 
 __all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "vertex_stage", "max_offset_squared"]
 
 
-# Parallel: at 4096 segments (16,000 vertices) the sequential loop cost 0.07 ms a frame more,
-# against 0.3 s more of the first compile (bench_versions.py and an empty NUMBA_CACHE_DIR).
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def _vertex_stage(world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip, n_world,
-                  width, height, codes, win_i, win_f):
+# Vertices a work item: large enough that the queue's atomic add is rare, small enough
+# that a 16,000-vertex mesh is shared between threads. In parallel because at 4096
+# segments (16,000 vertices) the sequential loop cost 0.07 ms a frame more; in a thread
+# pool (work_queue.run_shared), not numba's prange, whose parfor lowering cost 1 CPU s
+# more of the first compile.
+VERTEX_CHUNK = 2048
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _vertex_stage(queue, world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip,
+                  n_world, width, height, codes, win_i, win_f):
     m, c = world_from_model, clip_from_world
-    for u in prange(positions.shape[0]):
-        i = np.int64(u)
-        x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
-        for r in range(3):
-            p_world[i, r] = m[r, 0] * x + m[r, 1] * y + m[r, 2] * z + m[r, 3]
-        wx, wy, wz = p_world[i, 0], p_world[i, 1], p_world[i, 2]
-        for r in range(4):
-            p_clip[i, r] = c[r, 0] * wx + c[r, 1] * wy + c[r, 2] * wz + c[r, 3]
-        nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
-        # Rotation times uniform scale: the inverse transpose is the matrix itself up to
-        # scale. One factor for all vertices, not a per-vertex renormalisation: lengths
-        # carry the generatrix weights (tessellate.py), as with OpenGL's normal matrix.
-        ax = m[0, 0] * nx + m[0, 1] * ny + m[0, 2] * nz
-        ay = m[1, 0] * nx + m[1, 1] * ny + m[1, 2] * nz
-        az = m[2, 0] * nx + m[2, 1] * ny + m[2, 2] * nz
-        n_world[i, 0], n_world[i, 1], n_world[i, 2] = ax * normal_scale, ay * normal_scale, az * normal_scale
-        window_vertex(p_clip, i, width, height, codes, win_i, win_f)  # for the set-up, while the vertex is at hand
+    n = positions.shape[0]
+    chunk = take(queue)
+    while chunk * VERTEX_CHUNK < n:
+        for i in range(chunk * VERTEX_CHUNK, min(n, (chunk + 1) * VERTEX_CHUNK)):
+            x, y, z = positions[i, 0], positions[i, 1], positions[i, 2]
+            for r in range(3):
+                p_world[i, r] = m[r, 0] * x + m[r, 1] * y + m[r, 2] * z + m[r, 3]
+            wx, wy, wz = p_world[i, 0], p_world[i, 1], p_world[i, 2]
+            for r in range(4):
+                p_clip[i, r] = c[r, 0] * wx + c[r, 1] * wy + c[r, 2] * wz + c[r, 3]
+            nx, ny, nz = normals[i, 0], normals[i, 1], normals[i, 2]
+            # Rotation times uniform scale: the inverse transpose is the matrix itself up to
+            # scale. One factor for all vertices, not a per-vertex renormalisation: lengths
+            # carry the generatrix weights (tessellate.py), as with OpenGL's normal matrix.
+            ax = m[0, 0] * nx + m[0, 1] * ny + m[0, 2] * nz
+            ay = m[1, 0] * nx + m[1, 1] * ny + m[1, 2] * nz
+            az = m[2, 0] * nx + m[2, 1] * ny + m[2, 2] * nz
+            n_world[i, 0], n_world[i, 1], n_world[i, 2] = ax * normal_scale, ay * normal_scale, az * normal_scale
+            window_vertex(p_clip, i, width, height, codes, win_i, win_f)  # for the set-up, while the vertex is at hand
+        chunk = take(queue)
 
 
 def vertex_stage(world_from_model, clip_from_world, positions, normals, width: int, height: int):
@@ -50,8 +60,8 @@ def vertex_stage(world_from_model, clip_from_world, positions, normals, width: i
     p_world, p_clip, n_world = np.empty((n, 3)), np.empty((n, 4)), np.empty((n, 3))
     window = new_window(n)
     normal_scale = 1.0 / float(np.linalg.norm(world_from_model[:3, 0]))  # 1 / the uniform scale
-    call_fast(_vertex_stage, world_from_model, clip_from_world, normal_scale, positions, normals, p_world, p_clip,
-              n_world, width, height, *window)
+    run_shared(_vertex_stage, -(-n // VERTEX_CHUNK), world_from_model, clip_from_world, normal_scale, positions,
+               normals, p_world, p_clip, n_world, width, height, *window)
     return p_world, p_clip, n_world, window
 
 
