@@ -12,7 +12,8 @@ from shadelab import Scene
 from shadelab.jit.companion import Companion, kernel_name
 from shadelab.jit.entry_points import entry_name
 from shadelab.pipeline import Renderer, draw
-from shadelab.pipeline.prefill import binning_arguments, claims, compile_steps, shading_arguments
+from shadelab.pipeline.prefill import binning_arguments, claims, compile_steps, raster_arguments, shading_arguments
+from shadelab.pipeline.raster import raster_bands, rasterize_bands
 from shadelab.pipeline.setup import bin_triangles
 from shadelab.pipeline.shade_pass import shade_chunks, shade_per_pixel
 from shadelab.shading.models import kernel_key
@@ -35,19 +36,26 @@ def test_the_prefill_passes_the_types_a_real_frame_passes(monkeypatch, changes):
         seen.setdefault(shade_per_pixel, []).append(tuple(typeof(a) for a in args))
         return shade_per_pixel(*args)
 
+    def spy_raster(*args):
+        seen.setdefault(raster_bands, []).append(tuple(typeof(a) for a in args))
+        return raster_bands(*args)
+
     monkeypatch.setattr(draw, "call_fast", spy)
     monkeypatch.setattr(draw, "shade_per_pixel", spy_shading)
+    monkeypatch.setattr(draw, "raster_bands", spy_raster)
     scene = Scene.default().updated(changes)
     Renderer().render(scene, 8, 6)
     assert seen[shade_per_pixel] == [tuple(typeof(a) for a in shading_arguments(kernel_key(scene.material())))]
     assert seen[bin_triangles] == [tuple(typeof(a) for a in binning_arguments())]
+    assert seen[raster_bands] == [tuple(typeof(a) for a in raster_arguments())]
 
 
 def test_the_claims_name_the_kernels_the_frame_waits_at():
     key = kernel_key(Scene.default().material())
-    assert claims(key) == ["shadelab.pipeline.setup.bin_triangles", "shadelab.pipeline.shade_pass.shade_chunks",
-                           f"entry lit {key}"]
-    assert claims(key) == [kernel_name(bin_triangles), kernel_name(shade_chunks), entry_name("lit", key)]
+    assert claims(key) == ["shadelab.pipeline.setup.bin_triangles", "shadelab.pipeline.raster.rasterize_bands",
+                           "shadelab.pipeline.shade_pass.shade_chunks", f"entry lit {key}"]
+    assert claims(key) == [kernel_name(bin_triangles), kernel_name(rasterize_bands), kernel_name(shade_chunks),
+                           entry_name("lit", key)]
     # every claim is said "compiled" by one of the companion's steps, the binning first
     steps = compile_steps(key)
     assert sorted(n for names, _ in steps for n in names) == sorted(claims(key))
@@ -150,6 +158,6 @@ def test_the_frame_loads_what_the_companion_compiled(early):
     assert prefill.returncode == 0, prefill.stderr
     assert frame.returncode == 0, frame.stderr
     out = json.loads(frame.stdout.strip().splitlines()[-1])
-    assert "shade_chunks" not in out["compiled"] and "bin_triangles" not in out["compiled"]  # loaded
+    assert not {"shade_chunks", "bin_triangles", "rasterize_bands"} & set(out["compiled"])  # loaded
     assert out["entry_cache_hits"] == 1  # the row kernel's entry point too
-    assert {"_raster_bands", "_assemble"} <= set(out["compiled"])  # the rest it compiled itself
+    assert {"_vertex_stage", "_assemble"} <= set(out["compiled"])  # the rest it compiled itself

@@ -28,7 +28,7 @@ from .framebuffer import DEPTH_CLEAR
 from .setup import ROW_HI, ROW_LO, SUB, X0, X1, X2, Y0, Y1, Y2, Z0, Z1, Z2
 from .work_queue import run_shared, take
 
-__all__ = ["raster_bands", "band_layout", "screen_barycentrics", "DEPTH_CLEAR"]
+__all__ = ["raster_bands", "rasterize_bands", "band_layout", "screen_barycentrics", "DEPTH_CLEAR"]
 
 
 @functools.lru_cache(maxsize=16)
@@ -177,7 +177,7 @@ def _raster_triangle(t, tri_i, tri_f, y_lo, y_hi, vis):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _raster_bands(queue, setup, bands, vis):
+def rasterize_bands(queue, setup, bands, vis):
     """raster_bands' work in one thread: bands taken from ``queue`` until none is left."""
     # Bundles are unpacked once: numba 0.6x lost stores made through a tuple's field inside
     # prange (``vis.depth[y, x] = ...``) when this was a parallel loop; the names stay.
@@ -207,4 +207,4 @@ def raster_bands(setup, bands, vis) -> None:
     queue as they come free (work_queue.run_shared: serial kernels in a thread pool, not
     numba's parallel loop, which cost a third more to compile). Only the spans of the
     last frame are cleared: everything else is clear already (VisBuffer)."""
-    run_shared(_raster_bands, len(bands.order), setup, bands, vis)
+    run_shared(rasterize_bands, len(bands.order), setup, bands, vis)
