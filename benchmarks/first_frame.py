@@ -12,8 +12,8 @@ from the window's showing, and CPU seconds: the viewer process's own, and its co
 (the second process that compiles the per-pixel shading meanwhile, jit/companion.py), which
 a loaded machine moves far less than wall-clock seconds. Cold runs use a new empty
 NUMBA_CACHE_DIR each; warm runs share one that a first run has filled. ``--baseline SRC``
-alternates each cold run with one of another checkout's src folder (say the commit
-before a change), so that the machine's load falls on both alike.
+alternates each cold and each warm run with one of another checkout's src folder (say
+the commit before a change), so that the machine's load falls on both alike.
 
 ``--make-run REPO`` clones REPO (a path or URL) into a temporary folder and times `make
 run` there, cold, from the command to the viewer's "first frame on screen" line: the
@@ -167,7 +167,7 @@ def main() -> int:
     if args.make_run:
         return make_run(args.make_run)
     loads = [os.getloadavg()[0]]
-    results: dict = {"empty (cold)": [], "empty (cold), baseline": [], "warm": []}
+    results: dict = {"empty (cold)": [], "empty (cold), baseline": [], "warm": [], "warm, baseline": []}
     for k in range(args.cold):
         for name, src in (("empty (cold)", None), ("empty (cold), baseline", args.baseline)):
             if name.endswith("baseline") and not args.baseline:
@@ -179,11 +179,14 @@ def main() -> int:
                   f"CPU {r['cpu']:.1f} s + companion {r['companion_cpu']:.1f} s (load {os.getloadavg()[0]:.1f})",
                   flush=True)
     if args.warm:
-        with tempfile.TemporaryDirectory() as shared:
-            one_run(shared)  # fills the shared cache
-            for _ in range(args.warm):
-                results["warm"].append(one_run(shared))
-                print(f"warm: {results['warm'][-1]['window']:.2f} s from the window", flush=True)
+        with tempfile.TemporaryDirectory() as shared:  # one cache for both: numba keys it by source path
+            sides = [("warm", None)] + ([("warm, baseline", args.baseline)] if args.baseline else [])
+            for _, src in sides:
+                one_run(shared, src)  # fills the shared cache
+            for _ in range(args.warm):  # alternated, as the cold runs
+                for name, src in sides:
+                    results[name].append(one_run(shared, src))
+                    print(f"{name}: {results[name][-1]['window']:.2f} s from the window", flush=True)
     loads.append(os.getloadavg()[0])
     command = f"benchmarks/first_frame.py --cold {args.cold} --warm {args.warm}" + (
         " --baseline SRC" if args.baseline else "")

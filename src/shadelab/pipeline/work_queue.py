@@ -106,5 +106,8 @@ def run_shared(kernel, items: int, *args) -> None:
     try:
         call_fast(kernel, queue, *args)
     finally:
-        for helper in helpers:  # a helper that starts late finds the queue empty and returns
-            helper.result()
+        # A helper not started yet would only find the queue empty: it is cancelled rather
+        # than waited for (its start needs the GIL, which the viewer's GUI thread may hold).
+        for helper in helpers:
+            if not helper.cancel():
+                helper.result()
