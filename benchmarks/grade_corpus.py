@@ -52,9 +52,9 @@ def _block(cases, correct, shift) -> list[str]:
 def main() -> None:
     gl = GLReference()
     start = time.perf_counter()
-    blocks = []
+    blocks, shared = [], gc.Shared()
     for shift in SHIFTS:
-        cases, correct = gc.run_corpus(gl, shift=shift)
+        cases, correct = gc.run_corpus(gl, shift=shift, shared=shared)
         blocks += _block(cases, correct, shift)
     seconds = time.perf_counter() - start
     lines = ["# The grader's corpus: which mistake it names", "",

@@ -60,12 +60,11 @@ def scene_of(changes: dict) -> Scene:
     return scene.updated(_BASE)
 
 
-def gl_image(gl, renderer, scene: Scene, mistake: str | None, shift=(0.0, 0.0)) -> np.ndarray:
-    """The scene drawn by OpenGL from shadelab's frame record, with ``mistake`` made (None:
-    correctly); ``shift``: the whole picture moved by (dx, dy) pixels (right, down), as a
-    renderer with other pixel-centre or raster conventions would draw it."""
-    # The two mistakes of geometry draw another body: its polyhedron is shadelab's
-    # tessellation of the changed scene (what is drawn), the drawing OpenGL's.
+def record_text(renderer, scene: Scene, mistake: str | None) -> str:
+    """The frame record (JSON text) that OpenGL draws for ``scene`` with ``mistake`` made:
+    shadelab's frame of the scene, or for the two mistakes of geometry the frame of the
+    other body (its polyhedron is shadelab's tessellation of the changed scene, what is
+    drawn; the drawing is OpenGL's)."""
     if mistake == "tessellation_too_coarse":
         renderer.render(scene)
         n = renderer.mesh.segments
@@ -77,7 +76,22 @@ def gl_image(gl, renderer, scene: Scene, mistake: str | None, shift=(0.0, 0.0)) 
                                                                                -side * d]]}))
     else:
         renderer.render(scene)
-    record = json.loads(json.dumps(frame_record(renderer.frame)))
+    return json.dumps(frame_record(renderer.frame))
+
+
+def gl_image(gl, renderer, scene: Scene, mistake: str | None, shift=(0.0, 0.0), records: dict | None = None
+             ) -> np.ndarray:
+    """The scene drawn by OpenGL from shadelab's frame record, with ``mistake`` made (None:
+    correctly); ``shift``: the whole picture moved by (dx, dy) pixels (right, down), as a
+    renderer with other pixel-centre or raster conventions would draw it. ``records``: the
+    record texts already made, by (scene, mistake); a shift changes only what OpenGL
+    draws, so the shifts of one scene share them."""
+    key = (scene.to_toml(), mistake)
+    if records is None or key not in records:
+        text = record_text(renderer, scene, mistake)
+        if records is not None:
+            records[key] = text
+    record = json.loads(records[key] if records is not None else text)
     frame, mesh, tone = from_record(record)
     srgb = bool(scene["render.srgb"])
     bg = np.asarray(scene["render.background"], float)
@@ -114,11 +128,26 @@ def gl_image(gl, renderer, scene: Scene, mistake: str | None, shift=(0.0, 0.0)) 
     return gl.draw(clear).copy()
 
 
+_METRICS = (("flip", 4), ("ciede2000", 4), ("share_beyond", 8), ("rms", 4))
+
+
 def _measures(reference, image, regions) -> dict:
     from shadelab.grade.measure import measure
 
-    return {metric: measure(metric, reference, image, regions, level) for metric, level in
-            (("flip", 4), ("ciede2000", 4), ("share_beyond", 8), ("rms", 4))}
+    return {metric: measure(metric, reference, image, regions, level) for metric, level in _METRICS}
+
+
+def _fails(reference, image, regions) -> bool:
+    """Whether any metric exceeds its threshold inside or outside: the cheap metrics
+    first, and ꟻLIP (most of the time) only where they all pass; the same answer as
+    measuring all four."""
+    from shadelab.grade.measure import measure
+
+    for metric, level in reversed(_METRICS):
+        m = measure(metric, reference, image, regions, level)
+        if m.inside > THRESHOLDS[metric] or m.outside > THRESHOLDS[metric]:
+            return True
+    return False
 
 
 def right(case: dict) -> bool:
@@ -127,15 +156,27 @@ def right(case: dict) -> bool:
     return case["named"] == case["mistake"] or case["mistake"] in case["tied"]
 
 
-def run_corpus(gl, scene_ids=None, shift=(0.0, 0.0)):
+class Shared:
+    """What runs of the corpus at different shifts can share: the references (with their
+    variants) and the frame records OpenGL draws; neither depends on the shift."""
+
+    def __init__(self):
+        from shadelab.grade.reference import ReferenceMaker
+
+        self.maker = ReferenceMaker()
+        self.records: dict = {}
+
+
+def run_corpus(gl, scene_ids=None, shift=(0.0, 0.0), shared: Shared | None = None):
     """[{scene, mistake, named, distance, runner_up, failed}] for every mistake the grader
     applies to each scene, and [{scene, passed, values}] for the correct GL renders, graded
-    under every metric at the example rubric's thresholds. ``shift``: see gl_image."""
+    under every metric at the example rubric's thresholds. ``shift``: see gl_image;
+    ``shared``: references and records kept from an earlier run (a new one if None)."""
     from shadelab.grade.measure import regions_of
-    from shadelab.grade.reference import ReferenceMaker
     from shadelab.grade.run import diagnose
 
-    maker = ReferenceMaker()
+    shared = shared or Shared()
+    maker, records = shared.maker, shared.records
     renderer = maker.renderer
     cases, correct = [], []
     for sid, changes in SCENES:
@@ -144,21 +185,20 @@ def run_corpus(gl, scene_ids=None, shift=(0.0, 0.0)):
         scene = scene_of(changes)
         ref = maker.reference(scene, scene["render.width"], scene["render.height"])
         regions = regions_of(ref.mask)
-        good = gl_image(gl, renderer, scene, None, shift)
+        good = gl_image(gl, renderer, scene, None, shift, records)
         values = _measures(ref.image, good, regions)
         ok = all(m.inside <= THRESHOLDS[k] and m.outside <= THRESHOLDS[k] for k, m in values.items())
         correct.append({"scene": sid, "passed": ok,
                         "values": {k: (m.inside, m.outside) for k, m in values.items()}})
         for name in ref.variants():
-            image = gl_image(gl, renderer, scene, name, shift)
+            image = gl_image(gl, renderer, scene, name, shift, records)
             diagnosis = diagnose(ref, image)
             named = diagnosis.closest
             cases.append({"scene": sid, "mistake": name, "named": named[0] if named else None,
                           "tied": diagnosis.tied,
                           "distance": named[2] if named else None,
                           "runner_up": diagnosis.ranked[1][:3:2] if len(diagnosis.ranked) > 1 else None,
-                          "failed": any(m.inside > THRESHOLDS[k] or m.outside > THRESHOLDS[k]
-                                        for k, m in _measures(ref.image, image, regions).items())})
+                          "failed": _fails(ref.image, image, regions)})
     return cases, correct
 
 

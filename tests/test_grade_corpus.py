@@ -2,7 +2,9 @@
 (tests/gl_reference.py, the mistake injected in its GLSL or in what it draws, never by
 shadelab's pipeline), diagnosed by shadelab grade against its own variants. And the
 correct OpenGL renders pass every metric: no false failure. The whole corpus (10 scenes)
-is slow; one scene runs in the fast subset. benchmarks/grade_corpus.py prints the table."""
+is slow; one scene runs in the fast subset. benchmarks/grade_corpus.py prints the table.
+The tests share one set of references and frame records (``shared``): a shift moves only
+what OpenGL draws, so both shifts of the corpus diagnose the same references."""
 import pytest
 
 import grade_corpus as gc
@@ -15,6 +17,11 @@ def gl():
         return GLReference()
     except Exception as e:  # say what is missing rather than skip
         pytest.fail(f"no OpenGL through EGL here (Mesa's libEGL and llvmpipe are needed): {e}")
+
+
+@pytest.fixture(scope="module")
+def shared():
+    return gc.Shared()
 
 
 def _check(cases, correct, scenes, no_false_failure=True):
@@ -38,21 +45,21 @@ SHIFTS = [(0.0, 0.0), (0.3, 0.2)]
 
 
 @pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
-def test_one_scene_of_the_corpus(gl):
+def test_one_scene_of_the_corpus(gl, shared):
     scenes = ["blinn-cyan-ortho-behind"]
-    cases, correct = gc.run_corpus(gl, scenes)
+    cases, correct = gc.run_corpus(gl, scenes, shared=shared)
     _check(cases, correct, scenes)
 
 
 @pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
-def test_one_scene_of_the_corpus_drawn_off_by_a_fraction_of_a_pixel(gl):
+def test_one_scene_of_the_corpus_drawn_off_by_a_fraction_of_a_pixel(gl, shared):
     scenes = ["ct-gold-ggx"]
-    cases, correct = gc.run_corpus(gl, scenes, shift=SHIFTS[1])
+    cases, correct = gc.run_corpus(gl, scenes, shift=SHIFTS[1], shared=shared)
     _check(cases, correct, scenes, no_false_failure=False)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("shift", SHIFTS)
-def test_the_whole_corpus(gl, shift):
-    cases, correct = gc.run_corpus(gl, shift=shift)
+def test_the_whole_corpus(gl, shared, shift):
+    cases, correct = gc.run_corpus(gl, shift=shift, shared=shared)
     _check(cases, correct, [sid for sid, _ in gc.SCENES], no_false_failure=shift == (0.0, 0.0))

@@ -78,11 +78,18 @@ def forgiving_distance(a: np.ndarray, b: np.ndarray) -> float:
     shift of an edge costs nothing (GMU's course grader forgives aliasing this way). The
     diagnosis's distance between a submission and each known mistake, in levels."""
     a16, b16 = a.astype(np.int16), b.astype(np.int16)
-    h, w = a.shape[:2]
+    h, w, channels = a16.shape
     padded = np.pad(a16, ((1, 1), (1, 1), (0, 0)), mode="edge")
-    best = None
+    best = np.full((h, w), np.iinfo(np.int16).max, np.int16)
+    d = np.empty_like(b16)
     for dy in range(3):
         for dx in range(3):
-            d = np.abs(padded[dy:dy + h, dx:dx + w] - b16).max(axis=2)
-            best = d if best is None else np.minimum(best, d)
+            np.subtract(padded[dy:dy + h, dx:dx + w], b16, out=d)
+            np.abs(d, out=d)
+            # The max over the channels one channel at a time: ndarray.max(axis=2) over a
+            # last axis of 3 was 18 times slower, and the grader calls this 50 times an image.
+            m = d[..., 0]
+            for k in range(1, channels):
+                m = np.maximum(m, d[..., k])
+            np.minimum(best, m, out=best)
     return float(best.mean())
