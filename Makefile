@@ -58,8 +58,14 @@ run: $(STAMP_RUN)
 TEST_JOBS ?= 2
 PYTEST := QT_QPA_PLATFORM=offscreen $(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadfile --durations=40
 
+# First the kernel cache is filled on both cores, each kernel compiled once
+# (tests/fill_kernel_cache.py: on a clean clone both workers compiled the same kernels at
+# once), then pytest; the recipe's wall time is printed at the end, pass or fail.
 test: $(STAMP_TEST) $(NPM_STAMP)
-	$(PYTEST)
+	@start=$$(date +%s); \
+	$(BIN)/python tests/fill_kernel_cache.py && $(PYTEST); status=$$?; \
+	echo "make test: $$(( $$(date +%s) - start )) s (kernel cache fill and pytest; the installs before not counted)"; \
+	exit $$status
 
 test-fast: $(STAMP_TEST)
 	$(PYTEST) -m "not slow"

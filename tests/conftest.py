@@ -90,12 +90,19 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.slow)
     if hasattr(config, "workerinput"):
         # Under pytest-xdist (``make test``: -n 2 --dist loadfile) the files go to the workers
-        # in this order, and a file's early job starts when its first test asks for it: the
-        # files that wait for subprocesses go first, so that those run beside the other
-        # worker's tests rather than alone at the end. (Every worker sorts alike, as xdist
-        # requires.)
+        # in this order, each worker taking the next file when it is done with one. Longest
+        # first, so that no long file is left to run alone at the end while the other worker
+        # idles; and a file's early job starts when its first test asks for it, so the files
+        # that wait for subprocesses go first of all, and those run beside the other
+        # worker's tests. (Every worker sorts alike, as xdist requires; sort is stable.)
         waits = {item.path for item in items if item.get_closest_marker("early") is not None}
-        items.sort(key=lambda item: item.path not in waits)
+        items.sort(key=lambda item: (item.path not in waits, -_FILE_SECONDS.get(item.path.name, 0.0)))
+
+
+# Seconds each of the longest files took (the sum of its tests' --durations, warm kernel
+# cache, one worker of `make test`): the order above, nothing else. A file not listed
+# comes after these; a stale figure costs only balance.
+_FILE_SECONDS = {}
 
 
 def pytest_collection_finish(session):

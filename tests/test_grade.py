@@ -9,6 +9,7 @@ import jsonschema
 import numpy as np
 import pytest
 import trimesh
+from hypothesis import given, settings, strategies as st
 from inprocess import assert_clean, run_main
 from PIL import Image
 
@@ -243,6 +244,23 @@ def test_a_post_process_that_changes_nothing_redraws_the_reference():
     assert np.abs(again.astype(int) - image)[lit | ~ctx.buffers["mask"]].max() <= 1
     # ... while a mistake that does change it does not (the check can fail).
     assert forgiving_distance(image, mistake_named("h_not_normalised").make(ctx)) > 5
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 7), st.integers(1, 7), st.sampled_from([1, 3, 4]), st.integers(0, 2**32 - 1))
+def test_forgiving_distance_is_the_mean_of_the_best_neighbour_pixel_by_pixel(h, w, channels, seed):
+    """Against the definition written out pixel by pixel: for each pixel of b, the least
+    over a's 3 x 3 neighbourhood (edges repeated) of the largest channel difference."""
+    rng = np.random.default_rng(seed)
+    a = rng.integers(0, 256, (h, w, channels), dtype=np.uint8)
+    b = np.where(rng.random((h, w, 1)) < 0.5, a, rng.integers(0, 256, (h, w, channels), dtype=np.uint8))
+    total = 0
+    for y in range(h):
+        for x in range(w):
+            total += min(max(abs(int(a[min(max(y + dy, 0), h - 1), min(max(x + dx, 0), w - 1), c]) - int(b[y, x, c]))
+                             for c in range(channels))
+                         for dy in (-1, 0, 1) for dx in (-1, 0, 1))
+    assert forgiving_distance(a, b) == total / (h * w)
 
 
 # ---- the polyhedron graded ---------------------------------------------------------------

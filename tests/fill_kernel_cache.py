@@ -1,0 +1,111 @@
+"""Fill the kernel cache before the test suite, on both cores, each kernel compiled once.
+
+On a clean clone (CI) the kernel cache is empty, and the suite's two pytest workers each
+compiled the kernels the first of their tests needed, often the same ones at the same
+moment (numba saves a kernel only once it is compiled, so neither finds the other's):
+the first frame of each worker cost 40 s, and the first test of each new model, buffer
+or term view paid its compile inside a test. ``make test`` runs this first
+(``python tests/fill_kernel_cache.py``): it draws tiny real frames (8 x 6 pixels: numba
+specialises on types, never on sizes, pipeline/warmup.py) through the one way in,
+``Renderer.render_frame``, in two processes whose work does not overlap:
+
+- this process: the stages (vertex stage, set-up, raster, attribute planes, the float
+  buffers' read-back, term views, edges, the light marker, supersampling, tone maps) with
+  the default scene's material, at every interpolation and mode;
+- the second (the companion of jit/companion.py, which this process waits for where
+  it claimed a kernel, as a cold viewer does): the binning and the per-pixel pass, then
+  the row kernels' entry points (``lit`` for the image, ``terms`` for the buffers) of
+  every built-in kernel key, which need no stage at all.
+
+What it leaves out (model files, the float64 test-only kernels, other array types) is
+compiled by the tests that use it, as before. It asserts nothing: the tests do. The
+tests that need an EMPTY cache make their own (NUMBA_CACHE_DIR in their subprocesses).
+
+    python tests/fill_kernel_cache.py     # prints its wall and CPU time
+"""
+from __future__ import annotations
+
+import os
+import resource
+import sys
+import time
+from pathlib import Path
+
+_SRC = Path(__file__).resolve().parents[1] / "src"
+
+
+def _keys_part(argv: list[str]) -> int:
+    """The companion's work (``main(["--keys", default_key])``): the default key's claims
+    first, saying "compiled NAME" after each (pipeline/prefill.py's steps), then every
+    other built-in key's entry points."""
+    from shadelab.jit.entry_points import entry_name
+    from shadelab.pipeline import prefill
+    from shadelab.shading.entry_points import lit_entry, terms_entry
+    from shadelab.shading.shader import BUILT_IN_KEYS
+
+    first = argv[0]
+    steps = prefill.compile_steps(first) + [([entry_name("terms", first)], lambda: terms_entry(first))]
+    for names, step in steps:
+        step()
+        for name in names:
+            print(f"compiled {name}", flush=True)
+    for key in BUILT_IN_KEYS:
+        if key != first:
+            lit_entry(key)
+            terms_entry(key)
+    return 0
+
+
+def _stages_part() -> None:
+    """The stages and instruments, drawn with the default scene's material."""
+    from shadelab import Scene
+    from shadelab.pipeline import FrameRequest, Renderer
+    from shadelab.pipeline.term_views import SHOWS
+
+    renderer = Renderer()
+    Renderer._warm = True  # this script says what it compiles: no "first run only" notice
+    base = Scene.default()
+    scenes = []
+    for shading in ("phong", "gouraud", "flat"):
+        for mode in ("shaded", "wireframe", "hidden_line", "shaded_edges"):
+            scenes.append({"render.shading": shading, "render.mode": mode})
+    scenes += [{"render.srgb": True}, {"render.ssaa": 2}, {"render.ssaa": 3}, {"render.tonemap": "reinhard"},
+               {"render.tonemap": "aces"}, {"render.side_interpolation": "triangle"},
+               {"camera.projection": "orthographic"}, {"render.cull": False}]
+    scenes += [{"render.show": show} for show in SHOWS if show != "colour"]
+    for changes in scenes:
+        scene = base.updated({"render.width": 8, "render.height": 6, **changes})
+        renderer.render_frame(renderer.frame_for(scene, 8, 6), FrameRequest(buffers=True))
+    # The light marker's lines (the viewer's frames), once.
+    renderer.render_frame(renderer.frame_for(base, 8, 6, None, True), FrameRequest())
+
+
+def main(argv: list[str]) -> int:
+    if argv[:1] == ["--keys"]:
+        return _keys_part(argv[1:])
+    start, cpu0 = time.perf_counter(), resource.getrusage(resource.RUSAGE_SELF)
+    from shadelab import Scene
+    from shadelab.jit import companion
+    from shadelab.jit.entry_points import entry_name
+    from shadelab.pipeline import prefill
+    from shadelab.shading.shader import built_in_key
+
+    key = built_in_key(Scene.default().material())
+    # The companion imports this file by its module name: tests/ on its path.
+    here = str(Path(__file__).resolve().parent)
+    os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (here, str(_SRC), os.environ.get("PYTHONPATH")) if p)
+    companion.start("fill_kernel_cache", ["--keys", key], prefill.claims(key) + [entry_name("terms", key)])
+    _stages_part()
+    # The rest of the keys: wait for the companion to finish them.
+    process = companion._current._process
+    status = process.wait() if process is not None else 0
+    me, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (me.ru_utime + me.ru_stime - cpu0.ru_utime - cpu0.ru_stime) + children.ru_utime + children.ru_stime
+    print(f"fill_kernel_cache: {time.perf_counter() - start:.0f} s wall, {cpu:.0f} s CPU (both processes)"
+          + ("" if status == 0 else f"; the second process failed ({status}): the tests compile what it left"))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(_SRC))
+    raise SystemExit(main(sys.argv[1:]))
