@@ -21,9 +21,15 @@ z, then dilated to the elliptic section.
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import os
 import platform
+import subprocess
 import sys
+import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -38,8 +44,14 @@ from shadelab.geometry.ellipsoid import Ellipsoid  # noqa: E402
 from shadelab.geometry.projective import HyperboloidSheet, Paraboloid  # noqa: E402
 from shadelab.geometry.torus_hull import TorusHull  # noqa: E402
 
-GMSH_SIZES = [12, 20, 32, 50, 80, 130, 200]
-TOLERANCES = [3e-2, 1e-2, 3e-3, 1e-3, 3e-4]
+# Wide enough that both series' measured distances cover 2e-2 .. 5e-4 on every body.
+GMSH_SIZES = [8, 12, 20, 32, 50, 80, 130, 200]
+TOLERANCES = [1e-1, 6e-2, 3e-2, 1e-2, 3e-3, 1e-3, 3e-4]
+TARGETS = [1e-2, 3e-3, 1e-3]
+GMSH_TIMEOUT_S = 600  # per gmsh mesh; a row past it is recorded as such, not waited for
+MEASURE_VERSION = "measure-2"  # bump when measured_distance changes: the saved rows are redone
+ROWS = ROOT / "benchmarks" / "bodies_gmsh_rows.json"
+PAGE = ROOT / "docs" / "bodies-gmsh.md"
 _RNG_SEED = 0
 
 
@@ -53,6 +65,8 @@ def _bisect(g, lo, hi, steps=200):
 
 
 class EllipsoidCase:
+    sources = ("ellipsoid.py",)
+    why_more = ""
     def __init__(self, a, b, c):
         self.axes = np.array([a, b, c], float)
         self.name = "sphere r = 1" if a == b == c else f"ellipsoid {a:g} x {b:g} x {c:g}"
@@ -80,6 +94,9 @@ class EllipsoidCase:
 class _Revolved:
     """A solid of revolution about z from a profile (x(s), z(s)) from the axis at z0 out
     to the rim (X, h), then the top segment back to the axis; dilated by b / a in y."""
+
+    sources = ("ellipsoid.py", "projective.py")
+    why_more = ""
 
     def gmsh_solid(self, occ):
         s = np.linspace(0.0, 1.0, 400)
@@ -165,6 +182,8 @@ class HyperboloidCase(_Revolved):
 
 
 class TorusHullCase:
+    sources = ("torus_hull.py",)
+    why_more = ""
     def __init__(self, R, r):
         self.R, self.r = R, r
         self.name = f"torus hull R = {R:g}, r = {r:g}"
@@ -202,10 +221,21 @@ class TorusHullCase:
         return np.minimum(curved, discs)
 
 
+def _largest_surface_to_mesh(points, corners):
+    """max over the points of their exact distance to the triangles, computing the exact
+    distance only where it can matter: each point's best of 8 near triangles is an upper
+    bound; the exact distances of the 256 largest of those give a lower bound L of the
+    maximum; only the points whose upper bound passes L are done exactly."""
+    upper = surface_to_mesh(points, corners, bound=np.inf)
+    top = np.argsort(upper)[-256:]
+    low = float(surface_to_mesh(points[top], corners).max())
+    return surface_to_mesh(points, corners, bound=low)
+
+
 def measured_distance(case, pos, tri):
     rng = np.random.default_rng(_RNG_SEED)
     corners = pos[tri]
-    d1 = surface_to_mesh(case.surface(rng, 60000), corners)
+    d1 = _largest_surface_to_mesh(case.surface(rng, 60000), corners)
     w = rng.dirichlet([1, 1, 1], size=(len(tri), 5))
     pts = np.einsum("tsk,tkj->tsj", w, corners).reshape(-1, 3)
     mids = 0.5 * (corners + np.roll(corners, -1, axis=1))
@@ -214,12 +244,12 @@ def measured_distance(case, pos, tri):
     return max(float(d1.max()), float(d2.max()))
 
 
-def gmsh_series(case):
+def gmsh_mesh(case, n):
+    """gmsh's surface mesh of ``case`` at ``n`` elements per 2 pi: (positions, triangles)."""
     import gmsh
 
-    out = []
-    for n in GMSH_SIZES:
-        gmsh.initialize(["-v", "0"])
+    gmsh.initialize(["-v", "0"])
+    try:
         gmsh.option.setNumber("General.Terminal", 0)
         case.gmsh_solid(gmsh.model.occ)
         gmsh.model.occ.synchronize()
@@ -237,26 +267,88 @@ def gmsh_series(case):
         for dim, surf in gmsh.model.getBoundary(gmsh.model.getEntities(3), oriented=False):
             types, _, node_tags = gmsh.model.mesh.getElements(dim, abs(surf))
             tri += [index[nt.astype(np.int64)].reshape(-1, 3) for t, nt in zip(types, node_tags) if t == 2]
-        tri = np.concatenate(tri)
+        return pos, np.concatenate(tri)
+    finally:
         gmsh.finalize()
-        out.append((len(tri), measured_distance(case, pos, tri)))
+
+
+def _gmsh_row(case_index, n):
+    """One gmsh row in a child process, so that a run past GMSH_TIMEOUT_S can be killed
+    (gmsh's mesher cannot be interrupted from Python): None when it ran out of time."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "mesh.npz"
+        try:
+            subprocess.run([sys.executable, __file__, "--gmsh-child", str(case_index), str(n), str(out)],
+                           check=True, timeout=GMSH_TIMEOUT_S)
+        except subprocess.TimeoutExpired:
+            return None
+        with np.load(out) as data:
+            return data["pos"], data["tri"]
+
+
+def _source_stamp(case):
+    """What a case's shadelab rows depend on: the source of the geometry modules it uses
+    and this script's measure."""
+    h = hashlib.sha256(MEASURE_VERSION.encode())
+    for name in ("convex_body.py", "corners.py", "deviation.py", "mesh.py", "tessellate.py") + case.sources:
+        h.update(name.encode() + (ROOT / "src" / "shadelab" / "geometry" / name).read_bytes())
+    return h.hexdigest()[:16]
+
+
+class Rows:
+    """The measured rows, saved after each one (write to a temporary name, rename), so
+    that a rerun resumes where a run was cut off; keyed by what each row depends on."""
+
+    def __init__(self, path):
+        self.path = path
+        self.data = json.loads(path.read_text()) if path.exists() else {}
+
+    def get(self, key, make):
+        if key not in self.data:
+            started = time.perf_counter()
+            self.data[key] = make()
+            print(f"  {key}: {self.data[key]} ({time.perf_counter() - started:.0f} s)", flush=True)
+            tmp = self.path.with_suffix(".json.tmp")
+            tmp.write_text(json.dumps(self.data, indent=1, sort_keys=True) + "\n")
+            tmp.replace(self.path)
+        return self.data[key]
+
+
+def gmsh_series(rows, case_index, case):
+    import gmsh
+
+    out = []
+    for n in GMSH_SIZES:
+        def make(n=n):
+            mesh = _gmsh_row(case_index, n)
+            if mesh is None:
+                return {"timeout": GMSH_TIMEOUT_S}
+            return {"triangles": int(len(mesh[1])), "distance": measured_distance(case, *mesh)}
+        row = rows.get(f"gmsh {gmsh.__version__} | {MEASURE_VERSION} | {case.name} | {n}", make)
+        out.append((n, row))
     return out
 
 
-def shadelab_series(case):
+def shadelab_series(rows, case):
     body = case.shadelab()
+    stamp = _source_stamp(case)
     out = []
     for tol in TOLERANCES:
-        mesh = body.tessellate(tolerance=tol)
-        pos, tri = mesh.merged()
-        out.append((len(tri), measured_distance(case, pos, tri), mesh.max_deviation))
+        def make(tol=tol):
+            mesh = body.tessellate(tolerance=tol)
+            pos, tri = mesh.merged()
+            return {"triangles": int(len(tri)), "distance": measured_distance(case, pos, tri),
+                    "bound": float(mesh.max_deviation)}
+        out.append((tol, rows.get(f"shadelab {stamp} | {case.name} | {tol:g}", make)))
     return out
 
 
 def count_at(series, distance):
-    """Triangles at ``distance`` by log-log interpolation of (distance, triangles); None
-    outside the series' range."""
-    pts = sorted((d, n) for n, d, *_ in series)
+    """Triangles at ``distance`` by log-log interpolation of the rows' (distance, triangles);
+    None outside the series' measured range (no extrapolation)."""
+    pts = sorted((r["distance"], r["triangles"]) for _, r in series if "distance" in r)
+    if len(pts) < 2:
+        return None
     ds = np.log([p[0] for p in pts])
     if not ds[0] <= math.log(distance) <= ds[-1]:
         return None
@@ -268,42 +360,95 @@ CASES = [ParaboloidCase(0.8, 0.6, 1.5), HyperboloidCase(0.5, 0.5, 0.8, 2.0), Tor
          EllipsoidCase(1.0, 1.0, 1.0), EllipsoidCase(1.0, 0.6, 0.8)]
 
 
+def _machine():
+    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                if line.startswith("model name")), platform.processor() or "unknown CPU") \
+        if Path("/proc/cpuinfo").exists() else platform.processor()
+    import gmsh
+
+    return (f"{cpu}, {os.cpu_count()} cores, {platform.machine()}, Python {platform.python_version()}, "
+            f"gmsh {gmsh.__version__}")
+
+
+def verdict(case, ratios):
+    """One sentence from the comparison rows: no more triangles than gmsh, or where not."""
+    if not ratios:
+        return (f"**{case.name}**: the two series' measured distances do not overlap at "
+                f"{', '.join(f'{t:g}' for t in TARGETS)}: no comparison.")
+    worse = [(t, r) for t, r in ratios if r > 1.0]
+    span = f"{min(r for _, r in ratios):.2f}–{max(r for _, r in ratios):.2f}" if len(ratios) > 1 else f"{ratios[0][1]:.2f}"
+    at = ", ".join(f"{t:g}" for t, _ in ratios)
+    if not worse:
+        return (f"**{case.name}**: shadelab uses no more triangles than gmsh at equal measured distance "
+                f"({span} of gmsh's count at {at}).")
+    return (f"**{case.name}**: shadelab uses MORE triangles than gmsh at "
+            f"{', '.join(f'{t:g} ({r:.2f}×)' for t, r in worse)}. {case.why_more}")
+
+
 def main():
-    only = sys.argv[1:]
+    args = sys.argv[1:]
+    if args[:1] == ["--gmsh-child"]:
+        pos, tri = gmsh_mesh(CASES[int(args[1])], int(args[2]))
+        np.savez(args[3], pos=pos, tri=tri)
+        return
+    os.nice(10)  # a benchmark of counts, not of time: leave the machine to the others
+    only = args
+    rows = Rows(ROWS)
     lines = ["# Triangle counts against gmsh (OpenCASCADE, MeshSizeFromCurvature)", "",
-             "Written by `benchmarks/bodies_gmsh.py`. Both meshes measured the same way, both ways: 60,000",
-             "points of the true surface (spread by area, plus 4,000 on each rim) to the mesh, exactly; 5",
-             "random points a triangle, its centroid and edge midpoints to the exact nearest point of the",
-             "true surface. Counts interpolated in log-log at equal measured two-sided distance. gmsh's",
-             "solids: its sphere dilated; the paraboloid's and hyperboloid's exact profiles (interpolating",
-             "splines through 400 of their points) and the torus hull's revolved about z and dilated.",
-             f"Machine: {platform.machine()}, Python {platform.python_version()} (one run; counts and",
-             "distances do not depend on the machine).", ""]
-    for case in CASES:
+             "Written by `benchmarks/bodies_gmsh.py` (`PYTHONPATH=src python benchmarks/bodies_gmsh.py`;",
+             "it keeps each measured row in `benchmarks/bodies_gmsh_rows.json`, keyed by gmsh's version and",
+             "shadelab's geometry source, so a rerun only measures what changed). Issue #27 asks: on the",
+             "doubly curved bodies, no more triangles than gmsh's OpenCASCADE meshing at the same measured",
+             "two-sided distance to the true surface.", "",
+             "Both meshes are measured the same way, both ways: 60,000 points of the true surface (spread",
+             "by area, plus 4,000 on each rim) to the mesh, exactly (nearest triangle); 5 random points a",
+             "triangle, its centroid and edge midpoints to the exact nearest point of the true surface.",
+             "gmsh sweeps `Mesh.MeshSizeFromCurvature` (elements per 2π; `MeshSizeMax` 10, no extension",
+             "from the boundary), shadelab its tessellation tolerance; the counts are interpolated in",
+             "log-log at equal measured distance, never extrapolated. gmsh's solids: its sphere dilated;",
+             "the paraboloid's and hyperboloid's exact profiles (interpolating splines through 400 of",
+             "their points, under 1e-9 from the curve) and the torus hull's revolved about z and dilated.",
+             f"Each gmsh mesh has {GMSH_TIMEOUT_S} s; one past it is listed as such.", "",
+             f"Machine: {_machine()}. One run; triangle counts and measured distances do not depend on",
+             "the machine or its load (no time is reported).", "", "## Verdict", "", "VERDICTS", ""]
+    verdicts = []
+    for index, case in enumerate(CASES):
         if only and not any(o in case.name for o in only):
             continue
-        g = gmsh_series(case)
-        s = shadelab_series(case)
-        lines += [f"## {case.name}", "", "| series | setting | triangles | measured distance | certified bound |",
-                  "|---|---|---:|---:|---:|"]
-        for n, (tris, d) in zip(GMSH_SIZES, g):
-            lines.append(f"| gmsh | {n} per 2π | {tris:,} | {d:.3g} | — |")
-        for tol, (tris, d, bound) in zip(TOLERANCES, s):
-            lines.append(f"| shadelab | tolerance {tol:g} | {tris:,} | {d:.3g} | {bound:.3g} |")
+        print(case.name, flush=True)
+        g = gmsh_series(rows, index, case)
+        s = shadelab_series(rows, case)
+        lines += [f"## {case.name}", "", "| series | setting | triangles | measured distance | certified bound | measured / bound |",
+                  "|---|---|---:|---:|---:|---:|"]
+        for n, r in g:
+            if "timeout" in r:
+                lines.append(f"| gmsh | {n} per 2π | over {r['timeout']} s | — | — | — |")
+            else:
+                lines.append(f"| gmsh | {n} per 2π | {r['triangles']:,} | {r['distance']:.3g} | — | — |")
+        for tol, r in s:
+            lines.append(f"| shadelab | tolerance {tol:g} | {r['triangles']:,} | {r['distance']:.3g} | "
+                         f"{r['bound']:.3g} | {r['distance'] / r['bound']:.2f} |")
         lines += ["", "| measured distance | gmsh triangles | shadelab triangles | shadelab / gmsh |",
                   "|---:|---:|---:|---:|"]
-        for target in (1e-2, 3e-3, 1e-3):
+        ratios = []
+        for target in TARGETS:
             ng, ns = count_at(g, target), count_at(s, target)
             if ng is None or ns is None:
+                lines.append(f"| {target:g} | {'—' if ng is None else f'{ng:,.0f}'} | "
+                             f"{'—' if ns is None else f'{ns:,.0f}'} | (outside a series' range) |")
                 continue
+            ratios.append((target, ns / ng))
             lines.append(f"| {target:g} | {ng:,.0f} | {ns:,.0f} | {ns / ng:.2f} |")
         lines.append("")
-        print("\n".join(lines[-22:]), flush=True)
-        # The page after every body, so that a run cut short still leaves what it measured.
-        target = ROOT / "docs" / "bodies-gmsh.md" if not only else Path("/tmp/bodies-gmsh-partial.md")
-        tmp = target.with_suffix(".md.tmp")
-        tmp.write_text("\n".join(lines))
-        tmp.replace(target)
+        verdicts.append(verdict(case, ratios))
+    if only:  # a partial run leaves the page alone
+        print("\n".join(lines).replace("VERDICTS", "\n\n".join(verdicts)))
+        return
+    text = "\n".join(lines).replace("VERDICTS", "\n\n".join(verdicts))
+    tmp = PAGE.with_suffix(".md.tmp")
+    tmp.write_text(text)
+    tmp.replace(PAGE)
+    print(text)
 
 
 if __name__ == "__main__":

@@ -504,26 +504,131 @@ def test_torus_hull_certificate_against_closed_forms_and_samples():
     assert body.area() == pytest.approx(2 * math.pi * R * R + side, rel=1e-12)
 
 
-@pytest.mark.parametrize("quadric, top, factor", [
-    (("paraboloid", 0.8, 0.6, None), 1.5, 3.0),    # the paraboloid_segment preset
-    (("hyperboloid", 0.5, 0.5, 0.8), 2.0, 3.0),    # the truncated_hyperboloid preset
-    (("hyperboloid", 1.0, 0.6, 0.4), 2.0, 10.0),   # a flat sheet: slanted rays near its vertex
+def distance_to_projective_surface(q, x):
+    """Distance from points x inside a paraboloid (F = (x/a)^2 + (y/b)^2 - z) or hyperboloid
+    sheet (F = (x/a)^2 + (y/b)^2 - (z/c)^2 + 1) to its surface: the nearest point y has
+    x - y = t grad F(y), in closed form per t, with t in (t_min, 0] the root of F(y(t)) = 0,
+    found by bisection (F(y(t)) falls monotonically in t there)."""
+    from shadelab.geometry.projective import Paraboloid
+
+    if isinstance(q, Paraboloid):
+        def foot(t):
+            return np.stack([x[:, 0] / (1 + 2 * t / q.a ** 2), x[:, 1] / (1 + 2 * t / q.b ** 2), x[:, 2] + t], axis=1)
+
+        def level(y):
+            return (y[:, 0] / q.a) ** 2 + (y[:, 1] / q.b) ** 2 - y[:, 2]
+        t_min = -0.5 * min(q.a, q.b) ** 2
+    else:
+        def foot(t):
+            return np.stack([x[:, 0] / (1 + t / q.a ** 2), x[:, 1] / (1 + t / q.b ** 2), x[:, 2] / (1 - t / q.c ** 2)],
+                            axis=1)
+
+        def level(y):
+            return (y[:, 0] / q.a) ** 2 + (y[:, 1] / q.b) ** 2 - (y[:, 2] / q.c) ** 2 + 1
+        t_min = -min(q.a, q.b) ** 2
+    lo, hi = np.full(len(x), t_min * (1 - 1e-15)), np.zeros(len(x))
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        above = level(foot(mid)) > 0
+        lo, hi = np.where(above, mid, lo), np.where(above, hi, mid)
+    return np.linalg.norm(x - foot(0.5 * (lo + hi)), axis=1)
+
+
+def projective_two_sided(body, mesh, rng, count=20000):
+    """The densely sampled two-sided distance of a paraboloid or hyperboloid body and its
+    polyhedron: (true surface to polyhedron: count images of uniform sphere-space points its
+    planes keep, plus 600 points on each rim arc, by trimesh's closest points; polyhedron to
+    true surface: 8 random points a triangle and its centroid to the nearest plane or the
+    quadric's exact nearest point)."""
+    sph = body._sphere
+    u = rng.normal(size=(count, 3))
+    w = u / np.linalg.norm(u, axis=1, keepdims=True)
+    w = [w[np.all(w @ sph.planes[:, :3].T + sph.planes[:, 3] <= 1e-12, axis=1)]]
+    for i, arcs in enumerate(sph.arcs):
+        for p0, p1 in arcs:
+            w.append(sph.circle(i, np.linspace(p0, p1, 600)))
+    pos, tri = mesh.merged()
+    _, out, _ = trimesh.proximity.closest_point(trimesh.Trimesh(pos, tri, process=False), sph.to_real(np.concatenate(w)))
+    corners = pos[tri]
+    inner = np.concatenate([np.einsum("tsk,tkj->tsj", rng.dirichlet([1, 1, 1], size=(len(tri), 8)), corners).reshape(-1, 3),
+                            corners.mean(axis=1)])
+    planes = np.asarray(body.planes, float)
+    planes = planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+    to_plane = np.min(-(inner @ planes[:, :3].T + planes[:, 3]), axis=1)
+    back = np.minimum(to_plane, distance_to_projective_surface(body.quadric, inner))
+    return float(out.max()), float(back.max())
+
+
+@st.composite
+def random_projective_bodies(draw):
+    """A paraboloid segment or hyperboloid sheet (random axes, random top) cut by up to two
+    random planes, each through a random point of the solid with a random normal."""
+    from shadelab.geometry.projective import HyperboloidSheet, Paraboloid
+
+    kind = draw(st.sampled_from(["paraboloid", "hyperboloid"]))
+    rng = np.random.default_rng(draw(st.integers(0, 2 ** 32 - 1)))
+    cuts = draw(st.integers(0, 2))
+    a, b = rng.uniform(0.3, 1.5, size=2)
+    if kind == "paraboloid":
+        q, bottom, top = Paraboloid(a, b), 0.0, rng.uniform(0.4, 2.5)
+
+        def radius(z):
+            return math.sqrt(z)
+    else:
+        c = rng.uniform(0.3, 1.5)
+        q, bottom, top = HyperboloidSheet(a, b, c), c, c * rng.uniform(1.2, 3.0)
+
+        def radius(z):
+            return math.sqrt((z / c) ** 2 - 1)
+    planes = [(0.0, 0.0, 1.0, -top)]
+    for _ in range(cuts):
+        z = rng.uniform(bottom, top)
+        r, phi = radius(z) * math.sqrt(rng.uniform()), rng.uniform(0, 2 * math.pi)
+        point = np.array([a * r * math.cos(phi), b * r * math.sin(phi), z])
+        n = rng.normal(size=3)
+        n /= np.linalg.norm(n)
+        planes.append((*n, -float(n @ point)))
+    try:
+        return ConvexBody(q, planes, kind)
+    except SceneError as error:
+        assert any(w in str(error) for w in REASONS), str(error)
+        return None
+
+
+@settings(max_examples=10)
+@given(random_projective_bodies(), st.sampled_from([3e-2, 1e-2]))
+def test_random_paraboloid_and_hyperboloid_bodies_stay_within_their_bound(body, tol):
+    """Both ways of the densely sampled distance never exceed max_deviation (the normal-cone
+    bound of projective.py, or the cap or stretch bound where it is larger)."""
+    if body is None:
+        return
+    mesh = body.tessellate(tolerance=tol)
+    assert mesh.max_deviation <= tol
+    out, back = projective_two_sided(body, mesh, np.random.default_rng(3))
+    assert out <= mesh.max_deviation * (1 + 1e-9) + 1e-12 * body.size
+    assert back <= mesh.max_deviation * (1 + 1e-9) + 1e-12 * body.size
+
+
+@pytest.mark.parametrize("quadric, top, least", [
+    (("paraboloid", 0.8, 0.6, None), 1.5, 0.9),    # the paraboloid_segment preset
+    (("hyperboloid", 0.5, 0.5, 0.8), 2.0, 0.9),    # the truncated_hyperboloid preset
+    (("hyperboloid", 1.0, 0.6, 0.4), 2.0, 0.7),    # a flat sheet: a sharp rim (21 degrees)
 ])
-def test_projective_bounds_hold_and_are_within_a_stated_factor_of_the_measured(quadric, top, factor):
-    """The paraboloid's and hyperboloid's max_deviation against the densely sampled distance
-    (20,000 true surface points, trimesh's closest points): never under it, and at most
-    ``factor`` times it (docs/bodies.md states the factors)."""
+def test_projective_bounds_hold_and_are_near_the_measured_distance(quadric, top, least):
+    """The paraboloid's and hyperboloid's max_deviation against the densely sampled
+    two-sided distance: never under it, and measured / bound at least ``least`` (the
+    normal-cone bound's margin is 1 / gamma, about 1.01 inside and a little more at rims;
+    docs/bodies-gmsh.md states the figures). The first version's cap bound gave 0.14-0.27."""
     from shadelab.geometry.projective import HyperboloidSheet, Paraboloid
 
     kind, a, b, c = quadric
     q = Paraboloid(a, b) if kind == "paraboloid" else HyperboloidSheet(a, b, c)
     body = ConvexBody(q, [(0, 0, 1, -top)], kind)
-    rng = np.random.default_rng(7)
     for tol in (1e-2, 3e-3):
         mesh = body.tessellate(tolerance=tol)
-        measured = sampled_distance(body, mesh, 20000, rng)
+        measured = max(projective_two_sided(body, mesh, np.random.default_rng(7)))
         assert measured <= mesh.max_deviation * (1 + 1e-9)
-        assert mesh.max_deviation <= factor * measured
+        assert measured >= least * mesh.max_deviation
 
 
 def test_a_lens_whose_rims_meet_at_both_ends_gets_a_volume_at_a_coarse_tolerance():

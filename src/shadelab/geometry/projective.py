@@ -12,29 +12,58 @@ the unit ball (w3 < 1, resp. w3 > 0) maps onto the solid. So the body is P(K'), 
 cut by the planes' preimages, and the polyhedron is P of ellipsoid.py's sphere-space hull:
 its vertices on the true surface, its hull the image's hull (watertight, convex).
 
-The certificate, per curved facet tau, the smaller of two proven bounds:
+The certificate: the polyhedron P (inscribed: its vertices lie on the body's boundary, so
+P is inside the convex body K) and K are two nested convex bodies, and for those the
+two-sided distance of their boundaries is the Hausdorff distance of the solids,
+d = max over unit u of h_K(u) - h_P(u) (h the support functions; a point x of P's boundary
+with outward normal u is at most h_K(u) - u . x from K's boundary along u, and a point of
+K's boundary outside P is its distance from P). Three proven upper bounds of d; the
+certificate is the least of the three (each one a whole, never mixed facet by facet: two
+of them pair surface points with facets along different rays):
 
-* The cap bound (closed form, in the body's space). Let C be the mean of the real
-  vertices (inside the hull). A point y of the true surface lies on a ray from C that
-  leaves the hull at a point x of some face; if that face is on a cutting plane, y (in K)
-  is on that plane and y = x. Else it is a curved facet tau, with plane n . X = o (n
-  pointing away from C), and y is beyond that plane and in K, so n . y - o <= H, the
-  height of K's cap: H = max over K of n . X, minus o. Along the ray |y - x| =
-  (n . y - o) |x - C| / (o - n . C) <= H max_k |X_k - C| / delta_C (a norm is convex).
-  max over K of n . X: at the quadric's support point (the surface point whose outward
-  normal is n: closed form) where that point is in K; else the maximum lies on a plane
-  face's boundary: at a corner, or on that plane's rim ellipse, the image of a sphere-space
-  circle on which n . P(w) is linear-fractional, whose maximum over the whole circle is the
-  larger root of a quadratic (rim_maxima).
-  The margin is the ray's slant, max |X_k - C| / delta_C: about 1 where the ray from C
-  meets the surface square on, several times that on a flat hyperboloid near its vertex.
+* The normal-cone bound (the tight one). Every unit u lies in the normal cone of some
+  vertex v of P, where h_P(u) = u . v; that cone is spanned by the outward unit normals n_i
+  of the faces at v (curved facets and plane faces), u = sum mu_i n_i, mu_i >= 0. The
+  function g(u) = h_K(u) - u . v is sublinear (a support function minus a linear one), so
+  g(u) <= sum mu_i g(n_i), and g(n_i) = h_K(n_i) - h_P(n_i) = H_i, the height of the cap
+  of K beyond face i's plane: 0 for a plane face (it lies on K's plane), in closed form for
+  a curved facet (below). With a unit m such that m . n_i >= gamma_v > 0 for the curved
+  facets at v and m . p_j >= 0 for the planes at v, 1 = |u| >= u . m >= gamma_v sum over
+  the curved mu_i, so g(u) <= max over curved facets at v of H_i / gamma_v. Hence
+  d <= max over curved facets tau of H_tau / min over tau's corners of gamma_v. m is the
+  mean of the curved normals at v (at a rim vertex turned into the planes' half-spaces,
+  projected onto a plane's or two planes' common tangent); gamma_v = cos of the angle
+  between neighbouring facet normals, about 1 - 0.01 at tolerance 1e-2: the margin over the
+  cap height, which is itself what a facet's deviation is (r - sqrt(r^2 - R^2) on a sphere).
+  At a rim vertex where the surface meets a plane at angle phi that margin grows to
+  1 / sin phi (the plane face's own H is 0): 2.8 on a flat hyperboloid's rim. There the
+  cone is cut into small ones instead (_rim_vertex_bounds): its generators projected onto
+  the plane m . x = 1 (m from C towards v, so m . u > 0 on the cone), their polygon fanned
+  into triangles, each cut into 12 x 12; a small cone of unit corners w_k has
+  g <= max_k g(w_k) / gamma_s (the same sublinearity, gamma_s = min_k w_k . their mean,
+  about 0.99), and g(w) = h_K(w) - w . v from the same upper bound of h_K as H (below).
+  The least of the two per vertex (both bound the same maximum of g over v's cone).
+  Since H_tau = h_K(n_tau) - h_P(n_tau) is itself one value of h_K - h_P, max H_tau is a
+  lower bound of d: the certificate is at most max 1 / gamma times the true distance.
+* The cap bound (the first version's). Let C be the mean of the real vertices. A point y
+  of the true surface lies on a ray from C that leaves the hull at a point x of some face;
+  on a plane face y = x; on a curved facet tau, |y - x| <= H_tau max_k |X_k - C| / delta_C
+  (delta_C the distance of C from tau's plane; a norm is convex). Its margin is the ray's
+  slant: several times H on a flat hyperboloid near its vertex.
 * The stretch bound: in sphere space, a point y' of the true surface and the point x' of
   a curved facet on the ray from c' (ellipsoid.py) are at most b' = s max_k |v_k - c'| /
   delta_c apart, both in the cap the facet's plane cuts off, which lies in the ball B(q, R)
   about the facet's circumcentre q (radius R, its circumradius). P maps that ray to a ray,
   and |P(y') - P(x')| <= max over B(q, R) of ||DP|| x b', where DP = (L - P(w) k^T) /
   (k . w + k0) gives ||DP|| <= ||L|| / d + (|L q + l| + ||L|| R) |k| / d^2 with
-  d = k . q + k0 - |k| R > 0.
+  d = k . q + k0 - |k| R > 0. (It stays finite where a facet's cap is unbounded.)
+
+H_tau, the cap height: max over K of n . X, minus the facet plane's offset o (n pointing
+away from C). max over K of n . X: at the quadric's support point (the surface point whose
+outward normal is n: closed form) where that point is in K; else the maximum lies on a
+plane face's boundary: at a corner, or on that plane's rim ellipse, the image of a
+sphere-space circle on which n . P(w) is linear-fractional, whose maximum over the whole
+circle is the larger root of a quadratic (rim_maxima).
 
 Measures by stated quadrature: the plane faces are their polygons plus, per rim chord, the
 area between chord and rim (the rim is P of a circle arc: composite Gauss-Legendre of the
@@ -190,13 +219,17 @@ class ProjectiveBody(SphereSpaceBody):
         return max(1.0, float(np.abs(pts).max()))
 
     def facet_bounds(self, verts, curved) -> np.ndarray:
-        """Per curved facet, the smaller of two proven bounds (module docstring): the
-        real-space cap bound H max_k |X_k - C| / delta_C, closed form, and the sphere-space
-        bound times the map's largest stretch over the cap's ball (where the first is
-        infinite: a facet whose normal the quadric's support function does not reach)."""
-        return np.minimum(self._cap_bounds(verts, curved), self._stretch_bounds(verts, curved))
+        """Per curved facet, the terms of the least of the three proven bounds of the module
+        docstring (normal-cone, cap, stretch): its maximum bounds the two-sided distance.
+        One bound's terms whole, never a facet-by-facet minimum of two (the cap and the
+        stretch bound pair a surface point with a facet along different rays)."""
+        candidates = [self._cone_bounds(verts, curved), self._cap_bounds(verts, curved),
+                      self._stretch_bounds(verts, curved)]
+        return min(candidates, key=lambda b: float(np.max(b)) if len(b) else 0.0)
 
-    def _cap_bounds(self, verts, curved) -> np.ndarray:
+    def _outward_facets(self, verts, curved):
+        """The curved facets in the body's space: (corners (T, 3, 3), outward unit normals,
+        plane offsets o = n . X, delta_C) with C the mean of the real vertices."""
         real = self.to_real(verts)
         centre = real.mean(axis=0)  # inside the hull of the real vertices
         x = real[curved]
@@ -205,7 +238,108 @@ class ProjectiveBody(SphereSpaceBody):
         offset = np.einsum("ij,ij->i", normal, x[:, 0])
         delta_c = offset - normal @ centre
         sign = np.where(delta_c < 0, -1.0, 1.0)  # the outward normal points away from C
-        normal, offset, delta_c = normal * sign[:, None], offset * sign, delta_c * sign
+        return x, normal * sign[:, None], offset * sign, delta_c * sign, centre
+
+    def _cone_bounds(self, verts, curved) -> np.ndarray:
+        """Per curved facet, the largest over its corners v of the normal-cone bound of the
+        max of g_v over v's normal cone (module docstring): H_v / gamma_v with H_v the
+        largest cap height of v's curved facets; at a vertex on a plane also the cone
+        cut into small ones (_rim_vertex_bounds), the smaller of the two."""
+        x, normal, offset, delta_c, centre = self._outward_facets(verts, curved)
+        height = np.maximum(self._largest(normal) - offset, 0.0)
+        if not (np.all(delta_c > 0) and np.all(np.isfinite(height))):
+            return np.full(len(curved), np.inf)
+        flat_ids = curved.ravel()
+        flat_normals = np.repeat(normal, 3, axis=0)
+        mean = np.zeros((len(verts), 3))
+        np.add.at(mean, flat_ids, flat_normals)
+        mean /= np.maximum(np.linalg.norm(mean, axis=1, keepdims=True), 1e-300)
+        gamma = np.full(len(verts), np.inf)
+        np.minimum.at(gamma, flat_ids, np.einsum("ij,ij->i", flat_normals, mean[flat_ids]))
+        top = np.zeros(len(verts))
+        np.maximum.at(top, flat_ids, np.repeat(height, 3))
+        touched = np.isfinite(gamma)
+        on = np.abs(verts @ self.planes[:, :3].T + self.planes[:, 3]) <= 1e-9 if len(self.planes) \
+            else np.zeros((len(verts), 0), bool)
+        rim = np.nonzero(on.any(axis=1) & touched)[0]
+        # At a vertex on planes the mean of the curved normals must also lie in every
+        # plane's half-space (m . p_j >= 0): else that simple bound is void there.
+        bound = np.where(touched & (gamma > 0), top / np.where(gamma > 0, gamma, 1.0), np.inf)
+        if len(rim):
+            real = self.to_real(verts)
+            simple = np.array([bound[v] if np.all(self.real_planes[on[v], :3] @ mean[v] >= 0) else np.inf
+                               for v in rim])
+            bound[rim] = np.minimum(simple, self._rim_vertex_bounds(rim, on, real, centre, curved, normal))
+        return bound[curved].max(axis=1)
+
+    _CONE_CUTS = 12  # each triangle of a rim vertex's normal cone cut into 12 x 12
+
+    def _rim_vertex_bounds(self, rim, on, real, centre, curved, normal) -> np.ndarray:
+        """max over v's normal cone of g_v(u) = h_K(u) - u . v, bounded by cutting the cone
+        into small ones: the cone's generators (v's curved facets' normals and its planes'
+        normals) projected onto the plane m . x = 1, m from C towards v (m . u > 0 on the
+        whole cone: C is inside P), their convex polygon fanned into triangles, each cut
+        into _CONE_CUTS^2; per small cone of unit corners w_k, g <= max_k g(w_k) / gamma
+        with gamma = min_k w_k . (their normalised mean) (sublinearity, as for the whole
+        cone); g(w) by _largest, an upper bound of h_K. inf where the polygon is degenerate."""
+        from scipy.spatial import ConvexHull
+
+        bary, small = small_triangles(self._CONE_CUTS)
+        order = np.argsort(curved.ravel(), kind="stable")
+        ids_sorted = curved.ravel()[order]
+        start = np.searchsorted(ids_sorted, rim)
+        stop = np.searchsorted(ids_sorted, rim, side="right")
+        directions, owners, n_small = [], [], []
+        for k, v in enumerate(rim):
+            gens = np.concatenate([normal[order[start[k]:stop[k]] // 3], self.real_planes[on[v], :3]])
+            m = real[v] - centre
+            m /= np.linalg.norm(m)
+            slope = gens @ m
+            if np.any(slope <= 1e-12):
+                directions.append(np.full((0, 3), np.nan)), owners.append(np.full(0, k)), n_small.append(-1)
+                continue
+            e1 = np.cross(m, [1.0, 0.0, 0.0] if abs(m[0]) < 0.9 else [0.0, 1.0, 0.0])
+            e1 /= np.linalg.norm(e1)
+            e2 = np.cross(m, e1)
+            flat = gens / slope[:, None]
+            q = np.stack([flat @ e1, flat @ e2], axis=1)
+            try:
+                hull = ConvexHull(q).vertices
+            except Exception:  # qhull: the generators span no polygon
+                directions.append(np.full((0, 3), np.nan)), owners.append(np.full(0, k)), n_small.append(-1)
+                continue
+            fan = np.stack([np.zeros(len(hull) - 2, np.int64), np.arange(1, len(hull) - 1),
+                            np.arange(2, len(hull))], axis=1)
+            corners = q[hull][fan]  # (triangles, 3, 2)
+            pts2 = np.einsum("pk,tkj->tpj", bary, corners).reshape(-1, 2)
+            w = m + pts2[:, :1] * e1 + pts2[:, 1:] * e2
+            directions.append(w / np.linalg.norm(w, axis=1, keepdims=True))
+            owners.append(np.full(len(w), k))
+            n_small.append(len(fan))
+        out = np.full(len(rim), np.inf)
+        if not any(n > 0 for n in n_small):
+            return out
+        w = np.concatenate(directions)
+        owner = np.concatenate(owners)
+        g = np.maximum(self._largest(w) - np.einsum("ij,ij->i", w, real[rim][owner]), 0.0)
+        base = 0
+        per = len(bary)
+        for k, count in enumerate(n_small):
+            if count <= 0:
+                continue
+            wk = w[base:base + count * per].reshape(count, per, 3)
+            gk = g[base:base + count * per].reshape(count, per)
+            base += count * per
+            tri_w = wk[:, small]  # (triangles, small, 3 corners, 3)
+            tri_g = gk[:, small].max(axis=-1)
+            mid = tri_w.sum(axis=2)
+            mid /= np.linalg.norm(mid, axis=-1, keepdims=True)
+            gam = np.einsum("tsck,tsk->tsc", tri_w, mid).min(axis=-1)
+            out[k] = float(np.max(tri_g / gam)) if np.all(np.isfinite(tri_g)) else np.inf
+        return out
+
+    def _cap_bounds(self, verts, curved) -> np.ndarray:
+        x, normal, offset, delta_c, centre = self._outward_facets(verts, curved)
         height = self._largest(normal) - offset  # the height of K's cap beyond the facet's plane
         reach = np.linalg.norm(x - centre, axis=-1).max(axis=1)
         out = np.maximum(height, 0.0) * reach / np.maximum(delta_c, 1e-300)
@@ -219,9 +353,9 @@ class ProjectiveBody(SphereSpaceBody):
         point = self.q.support_point(n)
         value = np.einsum("ij,ij->i", n, point)
         inside = np.isfinite(value)
-        if len(self.real_planes):
-            inside &= np.all(np.nan_to_num(point, nan=np.inf) @ self.real_planes[:, :3].T + self.real_planes[:, 3]
-                             <= 1e-12 * self.q.size, axis=1)
+        if len(self.real_planes) and inside.any():
+            inside[inside] = np.all(point[inside] @ self.real_planes[:, :3].T + self.real_planes[:, 3]
+                                    <= 1e-12 * self.q.size, axis=1)
         if inside.all():
             return value
         rims = self.rim_maxima(n[~inside])
