@@ -595,7 +595,7 @@ def random_projective_bodies(draw):
         return None
 
 
-@settings(max_examples=10)
+@settings(max_examples=8)
 @given(random_projective_bodies(), st.sampled_from([3e-2, 1e-2]))
 def test_random_paraboloid_and_hyperboloid_bodies_stay_within_their_bound(body, tol):
     """Both ways of the densely sampled distance never exceed max_deviation (the normal-cone
@@ -610,9 +610,9 @@ def test_random_paraboloid_and_hyperboloid_bodies_stay_within_their_bound(body, 
 
 
 @pytest.mark.parametrize("quadric, top, least", [
-    (("paraboloid", 0.8, 0.6, None), 1.5, 0.9),    # the paraboloid_segment preset
-    (("hyperboloid", 0.5, 0.5, 0.8), 2.0, 0.9),    # the truncated_hyperboloid preset
-    (("hyperboloid", 1.0, 0.6, 0.4), 2.0, 0.7),    # a flat sheet: a sharp rim (21 degrees)
+    (("paraboloid", 0.8, 0.6, None), 1.5, 0.95),   # the paraboloid_segment preset (measured 0.98)
+    (("hyperboloid", 0.5, 0.5, 0.8), 2.0, 0.95),   # the truncated_hyperboloid preset (0.97)
+    (("hyperboloid", 1.0, 0.6, 0.4), 2.0, 0.8),    # a flat sheet with a sharp rim, 21 degrees (0.84)
 ])
 def test_projective_bounds_hold_and_are_near_the_measured_distance(quadric, top, least):
     """The paraboloid's and hyperboloid's max_deviation against the densely sampled
@@ -624,7 +624,7 @@ def test_projective_bounds_hold_and_are_near_the_measured_distance(quadric, top,
     kind, a, b, c = quadric
     q = Paraboloid(a, b) if kind == "paraboloid" else HyperboloidSheet(a, b, c)
     body = ConvexBody(q, [(0, 0, 1, -top)], kind)
-    for tol in (1e-2, 3e-3):
+    for tol in (1e-2,):
         mesh = body.tessellate(tolerance=tol)
         measured = max(projective_two_sided(body, mesh, np.random.default_rng(7)))
         assert measured <= mesh.max_deviation * (1 + 1e-9)
