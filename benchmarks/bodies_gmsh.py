@@ -44,10 +44,10 @@ from shadelab.geometry.ellipsoid import Ellipsoid  # noqa: E402
 from shadelab.geometry.projective import HyperboloidSheet, Paraboloid  # noqa: E402
 from shadelab.geometry.torus_hull import TorusHull  # noqa: E402
 
-# Wide enough that both series' measured distances cover 2e-2 .. 5e-4 on every body.
+# Wide enough that both series' measured distances cover 1e-2 .. 3e-4 on every body.
 GMSH_SIZES = [8, 12, 20, 32, 50, 80, 130, 200]
 TOLERANCES = [1e-1, 6e-2, 3e-2, 1e-2, 3e-3, 1e-3, 3e-4]
-TARGETS = [1e-2, 3e-3, 1e-3]
+TARGETS = [1e-2, 3e-3, 1e-3, 3e-4]
 GMSH_TIMEOUT_S = 600  # per gmsh mesh; a row past it is recorded as such, not waited for
 MEASURE_VERSION = "measure-2"  # bump when measured_distance changes: the saved rows are redone
 ROWS = ROOT / "benchmarks" / "bodies_gmsh_rows.json"
@@ -409,8 +409,17 @@ def main():
              "the paraboloid's and hyperboloid's exact profiles (interpolating splines through 400 of",
              "their points, under 1e-9 from the curve) and the torus hull's revolved about z and dilated.",
              f"Each gmsh mesh has {GMSH_TIMEOUT_S} s; one past it is listed as such.", "",
-             f"Machine: {_machine()}. One run; triangle counts and measured distances do not depend on",
-             "the machine or its load (no time is reported).", "", "## Verdict", "", "VERDICTS", ""]
+             f"Machine: {_machine()}. One measurement a row (the rows file may hold rows of several runs:",
+             "triangle counts and measured distances do not depend on the machine or its load, and no time",
+             "is reported).", "",
+             "The certified bound (`max_deviation`, last columns) is what a tolerance buys: shadelab",
+             "tessellates until the bound reaches the tolerance, so the closer the bound is to the measured",
+             "distance, the fewer triangles a tolerance costs. The paraboloid's and hyperboloid's bound is",
+             "the normal-cone bound of `geometry/projective.py` (docs/bodies.md): measured / bound 0.87–1.00",
+             "here; their earlier cap bound gave 0.14–0.27, and at tolerance 1e-2 1,058 and 856 triangles",
+             "where now 448 and 300 (the earlier short run). At equal *measured* distance the counts were",
+             "already below gmsh's: the point lattice did not change, only how much of it a tolerance needs.",
+             "", "## Verdict", "", "VERDICTS", ""]
     verdicts = []
     for index, case in enumerate(CASES):
         if only and not any(o in case.name for o in only):
