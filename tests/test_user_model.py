@@ -425,3 +425,32 @@ def test_the_written_scene_keeps_the_commented_material_keys_in_material():
     assert tables["material"]["user"] == {"b": 8.0} and "shininess" in tables["material"]
     again = Scene.from_dict(tables)
     assert again["material.user"] == scene["material.user"] and again.material().user_values() == {"b": 8.0}
+
+
+# ---- the float32 half vector the per-pixel pass uses ------------------------------------------------
+def _unit(v):
+    v = np.asarray(v, np.float64)
+    return v / np.linalg.norm(v)
+
+
+_DIRECTION = st.tuples(*[st.floats(-1.0, 1.0, allow_nan=False)] * 3).filter(lambda v: np.linalg.norm(v) > 1e-3)
+
+
+@given(n=_DIRECTION, l=_DIRECTION, v=_DIRECTION)
+def test_the_float32_half_vector_is_normalize_l_plus_v(n, l, v):
+    """half_dots_f32 (1 / |l + v| as the CPU's reciprocal square root estimate and one
+    Newton step) against h = (l + v) / |l + v| in float64 from the same float32 inputs:
+    within 4 units of float32's last place of a unit vector (about 5e-7) for h, n.h, v.h;
+    h = n where l = -v."""
+    from shadelab.usermodel.fast import half_dots_f32
+
+    n32, l32, v32 = (np.float32(_unit(x)) for x in (n, l, v))
+    got = np.array(half_dots_f32(*n32, *l32, *v32), np.float64)
+    s = l32.astype(np.float64) + v32.astype(np.float64)
+    if np.linalg.norm(s) < 1e-3:  # near l = -v, float32's own sum is what counts: skip
+        return
+    h = s / np.linalg.norm(s)
+    want = np.array([*h, np.dot(n32, h), np.dot(v32, h)])
+    assert np.abs(got - want).max() < 4 * 2.0 ** -23 * (1 + 1e-3 / np.linalg.norm(s))
+    opposite = half_dots_f32(*n32, *l32, *(-l32))
+    assert np.allclose(opposite[:3], n32) and opposite[3] == 1.0

@@ -27,7 +27,9 @@ import ast
 import math
 import os
 import re
+import sys
 import threading
+import types as pytypes
 import traceback
 import warnings
 from dataclasses import dataclass, field
@@ -42,7 +44,8 @@ from ..jit.entry_points import SIGNATURE
 from ..jit.twins import single
 from ..shading.models import N_PARAMS, ROW_FASTMATH, S_MAX, directions, half_vector, summands
 from ..shading.term_kernel import N_TERM_ROWS
-from .fast import FAST
+from . import disk_cache
+from .fast import FAST, half_dots_f32
 from .model_file import MODEL_FUNCTIONS, TERM_FUNCTIONS, ModelSource, UserModelError
 
 __all__ = ["compiled_model", "CompiledModel", "ERROR_COLOUR", "check_directions", "grid_directions",
@@ -52,8 +55,10 @@ __all__ = ["compiled_model", "CompiledModel", "ERROR_COLOUR", "check_directions"
 # enough to saturate under every tone map and exposure (render.exposure >= -16), finite
 # in float32.
 ERROR_COLOUR = (1e30, 0.0, 1e30)
-_USER_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "forceinline": True}
-_ROW_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "nogil": True}
+# cache=True: kept on disk by the file's digest and shadelab's code (disk_cache.py).
+_USER_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "forceinline": True, "cache": True}
+_ROW_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "nogil": True, "cache": True}
+disk_cache.install()
 _COMPILED: dict = {}  # digest -> CompiledModel
 _LOCK = threading.RLock()
 _COUNT = [0]  # models compiled in this process (tests: an unchanged file is not compiled again)
@@ -167,14 +172,31 @@ class _Single(ast.NodeTransformer):
         return node
 
 
+def _module(source: ModelSource, part: str) -> str:
+    """The module name of one part of a model file's compiled code, registered with the
+    disk cache under the file's digest."""
+    module = f"{disk_cache.MODULE_PREFIX}{source.model.digest[:16]}_{part}"
+    disk_cache.register(module, source.model.digest)
+    return module
+
+
+def _module_dict(name: str, values: dict) -> dict:
+    """The namespace of a new module ``name`` in sys.modules, holding ``values``: numba
+    finds a cached function's globals by its module's name when it loads it from disk."""
+    module = pytypes.ModuleType(name)
+    module.__dict__.update(values)
+    sys.modules[name] = module
+    return module.__dict__
+
+
 def _execute(source: ModelSource, single_precision: bool) -> dict:
     """The file run into a fresh namespace, every function it defines njit-ed there."""
     shown = str(source.model.path)
     tree = ast.parse(source.text, filename=shown)
-    module = f"shadelab_user_model_{source.model.digest[:16]}_{'f32' if single_precision else 'f64'}"
+    module = _module(source, 'f32' if single_precision else 'f64')
     if single_precision:
         tree = ast.fix_missing_locations(_Single(shown).visit(tree))
-    namespace = {"__name__": module, "__file__": shown, _F32: np.float32}
+    namespace = _module_dict(module, {"__file__": shown, _F32: np.float32})
     if single_precision:
         namespace.update({f"{_FAST}{name}": f for name, f in FAST.items()})
     try:
@@ -239,11 +261,9 @@ def _kernel_source(source: ModelSource) -> str:
     for i in range(count):
         nx, ny, nz = n[0, i], n[1, i], n[2, i]
         lx, ly, lz, vx, vy, vz = directions(block, nx, ny, nz, p[0, i], p[1, i], p[2, i])
-        hx, hy, hz = half_vector(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        hx, hy, hz, nh, vh = half_dots(nx, ny, nz, lx, ly, lz, vx, vy, vz)
         nl = nx * lx + ny * ly + nz * lz
         nv = nx * vx + ny * vy + nz * vz
-        nh = nx * hx + ny * hy + nz * hz
-        vh = vx * hx + vy * hy + vz * hz
         s = FLOAT({_call(source, "S", "block")})
 """
     return f'''
@@ -298,6 +318,14 @@ def s_frame(params, lx, ly, lz, vx, vy, vz):
 '''
 
 
+@njit(error_model="numpy", inline="always")
+def _half_dots(nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    """(hx, hy, hz, n.h, v.h) in float64: models.half_vector, then the dot products (the
+    float32 pass's is fast.half_dots_f32)."""
+    hx, hy, hz = half_vector(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+    return hx, hy, hz, nx * hx + ny * hy + nz * hz, vx * hx + vy * hy + vz * hz
+
+
 _ENTRY_SOURCE = '''
 def {name}(params_at, count, normals_at, points_at, out_at, width):
     kernel(carray(params_at, ({n_block},)), count, carray(normals_at, (3, width)),
@@ -313,9 +341,11 @@ def _kernels(namespace: dict, source: ModelSource, single_precision: bool) -> di
              "ERROR_B": f(ERROR_COLOUR[2]),
              "directions": single(directions) if single_precision else directions,
              "half_vector": single(half_vector) if single_precision else half_vector,
+             "half_dots": half_dots_f32 if single_precision else _half_dots,
              "summands": single(summands) if single_precision else summands}
     names.update({f"USER_{t}": namespace[t] for t in source.arguments})
-    where = f"<shadelab user model {source.model.digest[:16]} {'float32' if single_precision else 'float64'}>"
+    names = _module_dict(_module(source, f"kernels_{'f32' if single_precision else 'f64'}"), names)
+    where = f"{names['__name__']}.py"  # no such file: the disk cache's locator keys it by digest
     exec(compile(_kernel_source(source), where, "exec"), names)
     made = {k: njit(**_ROW_OPTIONS)(names[k]) for k in ("lit_rows", "terms_rows", "raw_values", "s_frame")}
     if not single_precision:  # compiled now, for the arrays the shader passes (no warning escapes)
@@ -373,11 +403,31 @@ class CompiledModel:
     def _entry(self, kind: str, rows: int):
         n_block = N_PARAMS + len(self.source.model.parameters)
         name = f"user_{kind}_entry__{self.source.model.digest[:16]}"
-        namespace = {"kernel": self.kernels32[f"{kind}_rows"], "carray": carray}
-        exec(compile(_ENTRY_SOURCE.format(name=name, n_block=n_block, rows=rows), f"<{name}>", "exec"), namespace)
+        module = _module(self.source, f"entry_{kind}")
+        namespace = _module_dict(module, {"kernel": self.kernels32[f"{kind}_rows"], "carray": carray})
+        exec(compile(_ENTRY_SOURCE.format(name=name, n_block=n_block, rows=rows), f"{module}.py", "exec"), namespace)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return cfunc(SIGNATURE, nogil=True, error_model="numpy")(namespace[name])
+            return cfunc(SIGNATURE, nogil=True, error_model="numpy", cache=True)(namespace[name])
+
+    def cache_counts(self) -> tuple[int, int]:
+        """(loaded from disk, compiled) over every function of this model compiled so far
+        in this process (numba's own counts: tests of the disk cache)."""
+        hits = misses = 0
+        dispatchers = [v for ns in (self.double, self.single_ns) for v in ns.values()
+                       if getattr(getattr(v, "py_func", None), "__module__", "").startswith(disk_cache.MODULE_PREFIX)]
+        for name in ("kernels64", "kernels32"):
+            if name in self.__dict__:
+                dispatchers += list(self.__dict__[name].values())
+        for d in dispatchers:
+            hits += sum(d.stats.cache_hits.values())
+            misses += sum(d.stats.cache_misses.values())
+        for name in ("lit_cfunc", "terms_cfunc"):
+            if name in self.__dict__:
+                made = self.__dict__[name]
+                hits += made.cache_hits
+                misses += 0 if made.cache_hits else 1
+        return hits, misses
 
     @cached_property
     def lit_cfunc(self):

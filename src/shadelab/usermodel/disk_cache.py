@@ -1,0 +1,138 @@
+"""A model file's compiled kernels kept on disk, so that a second process loads them
+instead of compiling them again (1-3 CPU-s a process without it).
+
+Every function compiled for a model file (its own S, D, F, G in float64 and float32, the
+generated row kernels, their C entry points) lives in a module named
+``shadelab_user_model_<digest>_<part>`` (compiled.py names the namespaces so). A numba
+cache locator in front of numba's own (``install``) takes exactly those functions and
+keeps them in one folder per model under numba's cache folder:
+
+    <NUMBA_CACHE_DIR, else the user's cache folder>/numba/shadelab-user-models/<key>/
+
+(``SHADELAB_MODEL_CACHE_DIR`` replaces the whole path, for tests). The key, and numba's
+source stamp of every function there, is the sha256 of the file's text together with the
+code that turns a file into kernels: shadelab's kernel stamp (jit/kernel_cache.py, every
+kernel module numba inlines into them) and this package's own files (the generated
+kernels' template, the float32 rewriting, fast.py's functions), numba's and Python's
+versions. An edited file has another digest, so another key: it is compiled. Nothing
+else is ever read from there: a stale folder is simply never used again.
+
+``CHECKED`` files mark the keys whose grid check passed (compiled.py) so that a new
+process trusts a file another process has already checked.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+import sys
+import threading
+from pathlib import Path
+
+from numba.core import caching
+
+__all__ = ["install", "cache_root", "cache_key", "register", "MODULE_PREFIX", "ENV", "mark_checked", "is_checked"]
+
+MODULE_PREFIX = "shadelab_user_model_"
+ENV = "SHADELAB_MODEL_CACHE_DIR"
+_HERE = Path(__file__).resolve().parent
+_KEYS: dict[str, str] = {}  # module name -> cache key
+_LOCK = threading.Lock()
+
+
+def cache_root() -> Path:
+    """The folder holding one folder per model file's key."""
+    if os.environ.get(ENV):
+        return Path(os.environ[ENV])
+    from numba.core import config
+
+    if config.CACHE_DIR:
+        return Path(config.CACHE_DIR) / "shadelab-user-models"
+    from numba.misc.appdirs import AppDirs
+
+    return Path(AppDirs(appname="numba", appauthor=False).user_cache_dir) / "shadelab-user-models"
+
+
+@functools.lru_cache(maxsize=None)
+def code_stamp() -> str:
+    """sha256 over what turns a model file into kernels (see the module)."""
+    import numba
+
+    from ..jit.kernel_cache import sources_stamp
+
+    digest = hashlib.sha256()
+    digest.update(f"{sources_stamp()}\0{numba.__version__}\0{sys.version}\0".encode())
+    for path in sorted(_HERE.glob("*.py")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def cache_key(file_digest: str) -> str:
+    return hashlib.sha256(f"{file_digest}\0{code_stamp()}".encode()).hexdigest()[:40]
+
+
+def register(module: str, file_digest: str) -> None:
+    """Functions of module ``module`` (a model file's namespace) are cached under the key of
+    ``file_digest``."""
+    with _LOCK:
+        _KEYS[module] = cache_key(file_digest)
+
+
+def _marker(file_digest: str) -> Path:
+    return cache_root() / cache_key(file_digest) / "CHECKED"
+
+
+def mark_checked(file_digest: str, what: str) -> None:
+    """Note (best effort) that the file's grid check passed for ``what`` (a line of text)."""
+    try:
+        path = _marker(file_digest)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        lines = set(path.read_text().splitlines()) if path.exists() else set()
+        if what in lines:
+            return
+        tmp = path.with_name(f"CHECKED.{os.getpid()}.tmp")
+        tmp.write_text("\n".join(sorted(lines | {what})) + "\n")
+        tmp.replace(path)
+    except OSError:
+        pass
+
+
+def is_checked(file_digest: str, what: str) -> bool:
+    try:
+        return what in _marker(file_digest).read_text().splitlines()
+    except OSError:
+        return False
+
+
+class ModelFileLocator(caching._CacheLocator):
+    """numba's cache locator for a model file's functions (by their module's name)."""
+
+    def __init__(self, py_func, py_file, key: str, module: str):
+        self._py_file = py_file  # numba's warnings name it
+        self._key = key
+        self._module = module
+
+    def get_cache_path(self):
+        return str(cache_root() / self._key)
+
+    def get_source_stamp(self):
+        return self._key
+
+    def get_disambiguator(self):
+        return self._module[len(MODULE_PREFIX):]
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        module = getattr(py_func, "__module__", None) or ""
+        if not module.startswith(MODULE_PREFIX):
+            return None
+        with _LOCK:
+            key = _KEYS.get(module)
+        return None if key is None else cls(py_func, py_file, key, module)
+
+
+def install() -> None:
+    """The locator first among numba's (idempotent)."""
+    classes = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+    if ModelFileLocator not in classes._locator_classes:
+        classes._locator_classes.insert(0, ModelFileLocator)
