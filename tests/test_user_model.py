@@ -454,3 +454,184 @@ def test_the_float32_half_vector_is_normalize_l_plus_v(n, l, v):
     assert np.abs(got - want).max() < 4 * 2.0 ** -23 * (1 + 1e-3 / np.linalg.norm(s))
     opposite = half_dots_f32(*n32, *l32, *(-l32))
     assert np.allclose(opposite[:3], n32) and opposite[3] == 1.0
+
+
+# ---- the disk cache: a second process loads, an edit compiles -----------------------------------------
+_CACHE_PROBE = """
+import sys
+from shadelab.scene import Scene
+from shadelab.pipeline.renderer import Renderer
+from shadelab.usermodel.compiled import compiled_model
+from shadelab.usermodel.model_file import read_model_file
+scene = Scene.default().updated({"render.width": 24, "render.height": 16, "material.model": "user",
+                                 "material.user_model": sys.argv[1]})
+for shading in ("phong", "gouraud", "flat"):
+    Renderer().render(scene.updated({"render.shading": shading}))
+print(*compiled_model(read_model_file(sys.argv[1])).cache_counts())
+"""
+
+
+@pytest.mark.slow  # three processes, one compiling twice (seconds each)
+def test_a_second_process_loads_the_model_from_disk_and_an_edit_compiles(tmp_path):
+    """numba's own counts of each function's cache hits and misses, in fresh processes
+    sharing one model cache folder: the first compiles everything (no hit), the second
+    loads everything (no miss), and after an edit of the file the third compiles again."""
+    import os
+    import subprocess
+    import sys
+
+    path = _write(tmp_path, "m.py", _GOOD_S)
+    env = dict(os.environ, SHADELAB_MODEL_CACHE_DIR=str(tmp_path / "cache"),
+               PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+
+    def counts():
+        done = subprocess.run([sys.executable, "-c", _CACHE_PROBE, str(path)], capture_output=True, text=True,
+                              env=env, timeout=600)
+        assert done.returncode == 0, done.stderr
+        return tuple(int(x) for x in done.stdout.split()[-2:])
+
+    hits, misses = counts()
+    assert hits == 0 and misses >= 6
+    hits, misses = counts()
+    assert misses == 0 and hits >= 6
+    path.write_text(path.read_text().replace("** b", "** (b + 1)"))
+    hits, misses = counts()
+    assert hits == 0 and misses >= 6
+    assert len([p for p in (tmp_path / "cache").iterdir() if p.is_dir()]) == 2  # a folder per text
+
+
+# ---- a function that never returns; the grid check at the ends of the ranges ------------------------
+_ENDLESS = """
+    PARAMETERS = {"b": (32.0, 1.0, 100.0, "exponent")}
+
+    def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b):
+        x = n_dot_h
+        while n_dot_l < 0.5:  # never ends once the light is below 60 degrees
+            x = x + 1.0
+        return max(0.0, x) ** b
+"""
+
+
+@pytest.mark.slow  # a process of its own (the check's thread spins until it exits), 2 s limit
+def test_an_s_that_never_returns_is_one_error_line_naming_a_direction(tmp_path):
+    """The CLI in a child process, with the check's limit at 2 s: exit 2 within the time,
+    one line naming the file, S's line and the first direction of the grid with n.l < 0.5
+    (the grid runs n.l from 1 down: 0.4); and the viewer's child check says the same."""
+    import os
+    import re
+    import subprocess
+    import sys
+    import time
+
+    from shadelab.top_level_check import run_top_level
+
+    path = _write(tmp_path, "endless.py", _ENDLESS)
+    env = dict(os.environ, SHADELAB_MODEL_CHECK_S="2", SHADELAB_MODEL_CACHE_DIR=str(tmp_path / "cache"),
+               PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    start = time.monotonic()
+    done = subprocess.run([sys.executable, "-c", "from shadelab.cli import main; raise SystemExit(main())", "render",
+                           "--set", "material.model=user", "--set", "material.user_model=endless.py",
+                           "-o", str(tmp_path / "out.png")], capture_output=True, text=True, env=env, cwd=tmp_path,
+                          timeout=300)
+    assert done.returncode == 2 and time.monotonic() - start < 290
+    (shown,) = done.stderr.splitlines()
+    assert re.fullmatch(r"shadelab: error: endless\.py:4: S did not return within 2 s at n\.l = 0\.4, n\.v = [-0-9.e]+, "
+                        r"n\.h = [-0-9.e]+, v\.h = [-0-9.e]+ \(b = 32\): an endless loop\?", shown), shown
+    assert not (tmp_path / "out.png").exists()
+    os.environ["SHADELAB_MODEL_CHECK_S"] = "2"  # the child of run_top_level reads it
+    try:
+        reason = run_top_level(path, compile=True)
+    finally:
+        del os.environ["SHADELAB_MODEL_CHECK_S"]
+    assert reason.startswith(f"{path}:4: S did not return within 2 s at n.l = 0.4"), reason
+
+
+def test_the_grid_check_runs_at_each_parameters_ends(tmp_path, capsys):
+    """S = n.h ** (b - 1) / b is finite at the default b = 2 and at b's hi, but at b's lo
+    (0) it divides by zero. S = n.h ** (1 - max(0, 1 - c) (b - 2)) has a positive exponent
+    at the defaults, at each end of b or c alone, all at lo, all at hi and the corner b =
+    lo, c = hi, but a negative one (inf where n.h = 0) at the corner b = hi, c = lo. Each
+    message names the values."""
+    import re
+
+    path = _write(tmp_path, "ends.py", """
+        PARAMETERS = {"b": (2.0, 0.0, 8.0, "b"), "c": (1.0, 0.5, 100.0, "c")}
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b, c):
+            return max(n_dot_h, 0.0) ** (b - 1.0) / b + c * 0.0
+    """)
+    rc = main(["scene", "--set", "material.model=user", "--set", f"material.user_model={path}"])
+    shown = capsys.readouterr().err
+    assert rc == 2 and "b = 0 (its lo)" in shown and ": S returns" in shown, shown
+    path.write_text(path.read_text().replace("** (b - 1.0) / b + c * 0.0", "** (1.0 - max(0.0, 1.0 - c) * (b - 2.0))"))
+    rc = main(["scene", "--set", "material.model=user", "--set", f"material.user_model={path}"])
+    shown = capsys.readouterr().err
+    assert rc == 2 and re.search(r"S returns inf at .*\(b = 8 \(its hi\), c = 0\.5 \(its lo\)\)", shown), shown
+
+
+@pytest.mark.parametrize("interpolation", ["phong", "gouraud", "flat"])
+def test_the_probe_notes_a_non_finite_s_in_every_interpolation(renderer, tmp_path, monkeypatch, interpolation):
+    """S is NaN where n.h > 0.995. The probe's error note must be exactly where what lit
+    the pixel had n.h > 0.995: per pixel the pixel's own n.h, flat its face's (the buffers
+    hold the face's values), Gouraud any of its triangle's vertices with a weight > 0 (the
+    probe's vertex rows): judged from the n.h values, never from the colour. Pixels
+    within 1e-4 of the edge are left out (float32 against float64 rounding)."""
+    from shadelab.probe import probe_record
+    from shadelab.usermodel.compiled import CompiledModel
+
+    monkeypatch.setattr(CompiledModel, "check_directions", lambda self, values: None)
+    path = _write(tmp_path, "hole.py", """
+        import math
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h):
+            return math.nan if n_dot_h > 0.995 else max(n_dot_h, 0.0) ** 40
+    """)
+    scene = Scene.default().updated({"render.width": 64, "render.height": 48, "render.shading": interpolation}
+                                    | _user(path))
+    result = renderer.render_frame(renderer.frame_for(scene), _buffers_request())
+    mask, nh = result.buffers["mask"], result.buffers["n_dot_h"]
+    noted = clear = 0
+    for y, x in np.argwhere(mask & (nh > 0.9)):
+        record = probe_record(result, int(x), int(y))
+        lit = [v for v in record["vertices"] if v["weight"] > 0.0] if interpolation == "gouraud" else [record]
+        if any(abs(v["n_dot_h"] - 0.995) < 1e-4 for v in lit):
+            continue
+        want = any(v["n_dot_h"] > 0.995 and v["n_dot_l"] > 0.0 for v in lit)
+        assert ("error" in record) == want, (x, y, [v["n_dot_h"] for v in lit])
+        noted += "error" in record
+        clear += "error" not in record
+    assert noted > 0 and clear > 0
+
+
+def test_the_frame_record_holds_the_model_file_and_redraws_without_it(renderer, tmp_path):
+    """The record (through JSON) of a frame of the Blinn-Phong file at b = 8: its sha256 is
+    hashlib's of the file's bytes and of the recorded text, the values are the scene's (and
+    the file's defaults for the rest), and the recorded text, written to another file once
+    the original is gone, compiles to an S equal to max(0, n.h)^8 by NumPy over the grid."""
+    import hashlib
+    import json
+
+    from shadelab.pipeline.frame_record import frame_record
+    from shadelab.shading.models import N_PARAMS
+    from shadelab.usermodel.compiled import compiled_model, grid_directions
+    from shadelab.usermodel.model_file import read_model_file
+
+    original = tmp_path / "mine.py"
+    shutil.copy(BLINN, original)
+    scene = Scene.default().updated(SMALL | _user(original, b=8.0))
+    record = json.loads(json.dumps(frame_record(renderer.frame_for(scene))))
+    entry = record["model_file"]
+    assert entry["sha256"] == hashlib.sha256(original.read_bytes()).hexdigest()
+    assert hashlib.sha256(entry["source"].encode("utf-8")).hexdigest() == entry["sha256"]
+    assert entry["parameters"]["b"] == {"value": 8.0, "default": 32.0, "lo": 0.0, "hi": 10000.0}
+    original.unlink()
+    again = tmp_path / "from_record.py"
+    again.write_text(entry["source"], encoding="utf-8")
+    made = compiled_model(read_model_file(again))
+    params = np.zeros(N_PARAMS + 1)
+    params[N_PARAMS] = entry["parameters"]["b"]["value"]
+    dots = grid_directions()
+    s = made.raw_values(params, dots)[0]
+    want = np.clip(dots[2], 0.0, 1.0) ** 8.0
+    assert np.allclose(s, want, rtol=1e-12, atol=0.0)
+    assert "model_file" not in frame_record(renderer.frame_for(Scene.default().updated(SMALL)))

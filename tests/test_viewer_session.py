@@ -362,16 +362,18 @@ def test_the_wheel_over_the_unfocused_accuracy_combo_scrolls_the_panel(window, q
 
 
 def test_the_wheel_over_every_unfocused_editor_changes_nothing(window, qtbot):
-    """Every spin box and combo box of the panel and of the Body dock, one by one, gets
+    """Every spin box and combo box of the panel, of the Body dock and of the Plots dock, one by one, gets
     wheel notches both ways while the viewport has the focus: no value, no scene key moves
     (the panel scrolls instead: the test above)."""
     from PySide6.QtWidgets import QAbstractSpinBox, QComboBox
     window.resize(900, 420)
     window.body_chooser.parentWidget().show()  # the Body dock's tab, so its combos are shown
     window.body_chooser.parentWidget().raise_()
+    window.plots.show()  # the Plots dock's own combo (this model / all models) too
+    window.plots.raise_()
     editors = [w for w in window.panel.findChildren(QAbstractSpinBox) + window.panel.findChildren(QComboBox)
-               + window.body_chooser.findChildren(QComboBox)]
-    assert len(editors) > 30
+               + window.body_chooser.findChildren(QComboBox) + window.plots.findChildren(QComboBox)]
+    assert len(editors) > 30 and window.plots.models in editors
     before = dict(window.scene.values)
     for editor in editors:
         window.viewport.setFocus()

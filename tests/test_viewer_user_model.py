@@ -248,3 +248,23 @@ def test_save_writes_the_file_and_its_values_and_the_scene_reopens_with_them(qtb
         loaded(qtbot, again, sha(path.read_text()))
         assert again.user_model.fields["b"].value() == 8.0 and not again.dirty
         assert level_difference(picture(again), shown) == 0
+
+
+def test_the_report_from_the_viewer_names_the_users_file_not_the_windows_copy(qtbot, window, tmp_path, monkeypatch):
+    """File → Report…'s request: the scene text it shows and the model file's section name
+    the file the user chose, never the window's copy (which holds the same text)."""
+    from shadelab.report.content import _scene_text, shown_user_info
+    from shadelab.viewer.report_action import report_request
+
+    path = tmp_path / "lab" / "blinn_test.py"
+    path.parent.mkdir()
+    path.write_text(model_text(k=1.0, default=16.0))
+    choose(qtbot, window, path, monkeypatch)
+    copy = window.scene["material.user_model"]
+    assert Path(copy) != path and Path(copy).read_text() == path.read_text()  # the window draws a copy
+    request = report_request(window, str(tmp_path / "report.pdf"), "en")
+    text, kind = _scene_text(request)
+    assert kind in ("edited", "default") and str(copy) not in text and f'user_model = "{path}"' in text
+    info = shown_user_info(request)
+    assert info["path"] == str(path) and info["file"] == "blinn_test.py"
+    assert info["digest"] == sha(path.read_text())

@@ -110,9 +110,8 @@ def probe_record(result, x: int, y: int) -> dict:
     record["colour_8bit"] = [int(v) for v in result.colour_image[y, x]]
     if frame.settings.interpolation == GOURAUD:
         record["vertices"] = _vertices(result, record)
-    if frame.material.model == "user" and _is_error_colour(record["colour"]):
-        record["error"] = ("the model file's S is not finite (NaN or inf) here: drawn in the error colour "
-                           "(magenta), S = 0 in the buffers")
+    if frame.material.model == "user":
+        _note_not_finite(result, record)
     record["formulas"] = formulas(frame.material) | DERIVED
     if frame.settings.interpolation == GOURAUD:
         record["formulas"]["colour"] = GOURAUD_COLOUR
@@ -120,9 +119,34 @@ def probe_record(result, x: int, y: int) -> dict:
 
 
 def _is_error_colour(colour) -> bool:
-    """The lit colour a user model's kernels give where S is not finite (usermodel/compiled.py:
-    ERROR_COLOUR, 1e30 red and blue, no green: no finite S of a valid scene gives it)."""
-    return colour[0] > 1e29 and colour[1] == 0.0 and colour[2] > 1e29
+    """Whether a lit colour is exactly usermodel/compiled.py's ERROR_COLOUR (in float32 or
+    float64), which the user model's lit kernel writes where, and only where, its S is not
+    finite (a finite S is capped at 1e30 and adds the ambient and diffuse terms)."""
+    from .usermodel.compiled import ERROR_COLOUR
+
+    return any(all(float(c) == float(t(e)) for c, e in zip(colour, ERROR_COLOUR)) for t in (np.float32, np.float64))
+
+
+def _note_not_finite(result, record: dict) -> None:
+    """record["error"] where the model file's S is not finite at what lit this pixel: per
+    pixel and flat, the pass's own lit output at the pixel or its face (the kernel's flag,
+    carried as the exact error colour: nothing is interpolated); Gouraud, the shader's flag
+    at the triangle's vertices whose colour reaches the pixel (weight > 0)."""
+    frame = result.frame
+    if frame.settings.interpolation == GOURAUD:
+        drawn = result.drawn
+        corners = frame.mesh.mesh.triangles[record["triangle"]]
+        weights = np.asarray(record["weights"], np.float64)
+        side = int(np.dot(weights @ drawn.n_world[corners], record["normal"]) < 0.0)
+        n = drawn.n_world[corners]
+        bad = frame.shader.not_finite_points(-n if side else n, drawn.p_world[corners]) & (weights > 0.0)
+        if bad.any():
+            which = ", ".join(str(int(v)) for v in corners[bad])
+            record["error"] = (f"the model file's S is not finite (NaN or inf) at vertex {which} of this triangle: "
+                               "Gouraud interpolates the error colour (magenta) from it, S = 0 in the buffers")
+    elif _is_error_colour(record["colour"]):
+        record["error"] = ("the model file's S is not finite (NaN or inf) here: drawn in the error colour "
+                           "(magenta), S = 0 in the buffers")
 
 
 def _vertices(result, record: dict) -> list[dict]:

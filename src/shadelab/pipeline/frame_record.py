@@ -2,7 +2,9 @@
 
 clip = projection @ view @ model @ [x, y, z, 1]; NDC in [-1, 1]^3; window
 x = (x_ndc + 1) / 2 * width, y = (1 - y_ndc) / 2 * height (row 0 at the top), pixel
-centres at +0.5. Matrices are row-major nested lists."""
+centres at +0.5. Matrices are row-major nested lists. A model file's frame (material.model
+= "user") also holds "model_file": the file's source text, its sha256 and every
+parameter's value (docs/user-models.md: redrawing it elsewhere)."""
 from __future__ import annotations
 
 from dataclasses import asdict
@@ -14,6 +16,16 @@ __all__ = ["frame_record"]
 
 def _plain(v):
     return v.tolist() if hasattr(v, "tolist") else (list(v) if isinstance(v, tuple) else v)
+
+
+def _model_file(material) -> dict:
+    """{"model_file": ...} for a model file's frame (usermodel.record: its text, sha256 and
+    every parameter's value), so that the frame is redrawn without the file; else {}."""
+    if material.model != "user":
+        return {}
+    from ..usermodel.record import model_file_record
+
+    return {"model_file": model_file_record(material)}
 
 
 def frame_record(frame) -> dict:
@@ -32,6 +44,7 @@ def frame_record(frame) -> dict:
         "eye": cam.eye_world.tolist(),
         "light": {k: _plain(getattr(frame.light, k)) for k in ("position", "ambient", "diffuse", "specular")},
         "material": {k: _plain(v) for k, v in asdict(frame.material).items()},
+        **_model_file(frame.material),
         "render": {"shading": INTERPOLATIONS[settings.interpolation],
                    "side_interpolation": settings.side_interpolation, "mode": settings.mode,
                    "tonemap": settings.tonemap, "exposure": settings.exposure, "srgb": settings.srgb,

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import json
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -66,6 +67,10 @@ class ReportRequest:
     lang: str = "en"
     scene_edited: bool = False  # the scene differs from its file (changed in the viewer)
     title_page: tuple[tuple[str, str], ...] = ()  # (key, value) over the scene file's [report] table
+    # The viewer's scene names a copy of the model file (viewer/user_model_panel.py): the
+    # scene's text and the model file as the user knows them, shown in their place.
+    scene_text_shown: str | None = None
+    model_file_shown: str | None = None
 
 
 @dataclass
@@ -111,6 +116,14 @@ def _figure_png(fig) -> bytes:
     return figure_bytes(fig, "figure.png")
 
 
+def shown_user_info(request: ReportRequest) -> dict | None:
+    """user_info of the scene's model file, naming the file as the user knows it."""
+    info = user_info(request.scene.material())
+    if info is not None and request.model_file_shown:
+        info |= {"path": request.model_file_shown, "file": Path(request.model_file_shown).name}
+    return info
+
+
 def _scene_text(request: ReportRequest) -> tuple[str, str]:
     if request.scene_path and not request.assignments and not request.scene_edited:
         try:
@@ -118,11 +131,12 @@ def _scene_text(request: ReportRequest) -> tuple[str, str]:
                 return f.read(), "file"
         except (OSError, UnicodeDecodeError) as e:  # read once already by Scene.load: a race
             raise SceneError(f"scene {request.scene_path!r}: cannot be read again ({e})") from None
+    text = request.scene_text_shown or request.scene.to_toml()
     if request.scene_edited:
-        return request.scene.to_toml(), "edited"
+        return text, "edited"
     if not request.scene_path and not request.assignments:
-        return request.scene.to_toml(), "default"
-    return request.scene.to_toml(), "effective"
+        return text, "default"
+    return text, "effective"
 
 
 class _Steps:
@@ -165,7 +179,7 @@ def gather(request: ReportRequest, progress: Callable[[int, int], bool] | None =
     content = Content(request, text, kind, body, accuracy, info, record["material"], record["light"],
                       frame_record=record)
     content.versions = _versions(__version__)
-    content.user = user_info(scene.material())
+    content.user = shown_user_info(request)
     if content.user is not None:
         content.grid_models = MODEL_NAMES + ("user",)
     content.title_page = title_page

@@ -46,7 +46,7 @@ from ..shading.models import N_PARAMS, ROW_FASTMATH, S_MAX, directions, half_vec
 from ..shading.term_kernel import N_TERM_ROWS
 from . import disk_cache
 from .fast import FAST, half_dots_f32
-from .model_file import MODEL_FUNCTIONS, TERM_FUNCTIONS, ModelSource, UserModelError
+from .model_file import DOT_PRODUCTS, MODEL_FUNCTIONS, TERM_FUNCTIONS, ModelSource, UserModelError
 
 __all__ = ["compiled_model", "CompiledModel", "ERROR_COLOUR", "check_directions", "grid_directions",
            "compiled_count"]
@@ -59,6 +59,9 @@ ERROR_COLOUR = (1e30, 0.0, 1e30)
 _USER_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "forceinline": True, "cache": True}
 _ROW_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "nogil": True, "cache": True}
 disk_cache.install()
+# The grid check (7,332 directions: milliseconds) must return within this many seconds;
+# SHADELAB_MODEL_CHECK_S sets another (a very slow machine; the tests: a short one).
+CHECK_LIMIT_S = float(os.environ.get("SHADELAB_MODEL_CHECK_S", "") or 10.0)
 _COMPILED: dict = {}  # digest -> CompiledModel
 _LOCK = threading.RLock()
 _COUNT = [0]  # models compiled in this process (tests: an unchanged file is not compiled again)
@@ -284,6 +287,12 @@ def lit_rows(params, count, n, p, out):
         out[2, i] = ERROR_B if bad else a2 + d2 + s2
 
 
+def bad_rows(params, count, n, p, out):
+    """1 where lit_rows draws the error colour (S not finite where n.l > 0), else 0: the
+    shader's own flag, which the probe reads at Gouraud's vertices."""
+{loop}        out[i] = ONE if (nl > ZERO) & (not math.isfinite(s)) else ZERO
+
+
 def terms_rows(params, count, n, p, out):
 {loop}        s = min(s, S_MAX) if (nl > ZERO) & math.isfinite(s) else ZERO
 {terms}
@@ -297,13 +306,17 @@ def terms_rows(params, count, n, p, out):
             out[17 + c, i], out[20 + c, i], out[23 + c, i] = summands(block, c, diffuse, s)
 
 
-def raw_values(params, dots, out):
-    """S, D, F, G as the file returns them (no guard) at (4, k) dot products."""
+def raw_values(params, dots, out, progress):
+    """S, D, F, G as the file returns them (no guard) at (4, k) dot products; progress
+    holds the direction and the function (0 S, 1 D, 2 F, 3 G) being called, so that one
+    that never returns can be named (check_directions)."""
     block = to_fixed_tuple(params, {n_block})
     for i in range(dots.shape[1]):
         nl, nv, nh, vh = dots[0, i], dots[1, i], dots[2, i], dots[3, i]
+        progress[0], progress[1] = i, 0
         out[0, i] = FLOAT({_call(source, "S", "block")})
-''' + ("".join(f"        out[{k + 1}, i] = FLOAT({_call(source, t, 'block')})\n" for k, t in enumerate(TERM_FUNCTIONS))
+''' + ("".join(f"        progress[1] = {k + 1}\n        out[{k + 1}, i] = FLOAT({_call(source, t, 'block')})\n"
+               for k, t in enumerate(TERM_FUNCTIONS))
        if has_terms else "        out[1, i] = out[2, i] = out[3, i] = NAN\n") + f'''
 
 def s_frame(params, lx, ly, lz, vx, vy, vz):
@@ -347,14 +360,15 @@ def _kernels(namespace: dict, source: ModelSource, single_precision: bool) -> di
     names = _module_dict(_module(source, f"kernels_{'f32' if single_precision else 'f64'}"), names)
     where = f"{names['__name__']}.py"  # no such file: the disk cache's locator keys it by digest
     exec(compile(_kernel_source(source), where, "exec"), names)
-    made = {k: njit(**_ROW_OPTIONS)(names[k]) for k in ("lit_rows", "terms_rows", "raw_values", "s_frame")}
+    made = {k: njit(**_ROW_OPTIONS)(names[k]) for k in ("lit_rows", "bad_rows", "terms_rows", "raw_values", "s_frame")}
     if not single_precision:  # compiled now, for the arrays the shader passes (no warning escapes)
         vector, rows = types.float64[::1], types.float64[:, ::1]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             for k in ("lit_rows", "terms_rows"):
                 made[k].compile((vector, types.int64, rows, rows, rows))
-            made["raw_values"].compile((vector, rows, rows))
+            made["raw_values"].compile((vector, rows, rows, types.int64[::1]))
+            made["bad_rows"].compile((vector, types.int64, rows, rows, vector))
             made["s_frame"].compile((vector,) + (types.float64,) * 6)
     return made
 
@@ -437,12 +451,31 @@ class CompiledModel:
     def terms_cfunc(self):
         return self._entry("terms", N_TERM_ROWS)
 
-    def raw_values(self, params: np.ndarray, dots: np.ndarray) -> np.ndarray:
+    def raw_values(self, params: np.ndarray, dots: np.ndarray, limit: float | None = None) -> np.ndarray:
         """(4, k) S, D, F, G (NaN where the file has no D, F, G) as the file's float64
-        functions return them at (4, k) dot products, unguarded."""
+        functions return them at (4, k) dot products, unguarded. With ``limit`` (seconds)
+        the call runs on a thread of its own (numba's nogil: the GIL is free meanwhile),
+        and a function that has not returned by then is a UserModelError naming it and
+        the direction; that thread is left running in the file's loop (see the docs)."""
         out = np.empty((4, dots.shape[1]))
-        self.kernels64["raw_values"](np.ascontiguousarray(params, np.float64),
-                                     np.ascontiguousarray(dots, np.float64), out)
+        progress = np.zeros(2, np.int64)
+        kernel = self.kernels64["raw_values"]  # compiled here, not against the limit
+        args = (np.ascontiguousarray(params, np.float64), np.ascontiguousarray(dots, np.float64), out, progress)
+        if limit is None:
+            kernel(*args)
+            return out
+        worker = threading.Thread(target=kernel, args=args, daemon=True, name="shadelab-model-check")
+        worker.start()
+        worker.join(limit)
+        if worker.is_alive():
+            k, which = (int(v) for v in progress)
+            fname = MODEL_FUNCTIONS[which]
+            at = ", ".join(f"{n} = {v:.6g}" for n, v in zip(DOT_PRODUCTS, dots[:, k]))
+            model = self.source.model
+            values = ", ".join(f"{p.name} = {params[N_PARAMS + i]:g}" for i, p in enumerate(model.parameters))
+            raise UserModelError(str(model.path), self.source.lines[fname],
+                                 f"{fname} did not return within {limit:g} s at {at}"
+                                 + (f" ({values})" if values else "") + ": an endless loop?")
         return out
 
     def check_directions(self, values: dict[str, float]) -> None:
@@ -456,7 +489,7 @@ class CompiledModel:
         for i, p in enumerate(model.parameters):
             params[N_PARAMS + i] = values.get(p.name, p.default)
         with np.errstate(all="ignore"):
-            out = self.raw_values(params, _GRID)
+            out = self.raw_values(params, _GRID, CHECK_LIMIT_S)
         lit = _GRID[0] > 0.0
         for row, fname in enumerate(MODEL_FUNCTIONS):
             if fname not in self.source.arguments:
@@ -467,7 +500,7 @@ class CompiledModel:
                 k = bad[np.lexsort((-_GRID[1, bad], -_GRID[0, bad], _GRID[1, bad] <= 0.0))[0]]
                 nl, nv, nh, vh = _GRID[:, k]
                 at = ", ".join(f"{n} = {v:.6g}" for n, v in zip(("n.l", "n.v", "n.h", "v.h"), (nl, nv, nh, vh)))
-                shown_values = ", ".join(f"{p.name} = {values.get(p.name, p.default):g}" for p in model.parameters)
+                shown_values = ", ".join(_value_text(p, values.get(p.name, p.default)) for p in model.parameters)
                 raise UserModelError(str(model.path), self.source.lines[fname],
                                      f"{fname} returns {out[row, k]} at {at}"
                                      + (f" ({shown_values})" if shown_values else "")
@@ -476,6 +509,32 @@ class CompiledModel:
         if len(self._checked) > 256:
             self._checked.clear()
         self._checked[key] = None
+
+
+def _value_text(p, value: float) -> str:
+    """"b = 0 (its lo)": a parameter's value, said to be an end of its range where it is one
+    (and not the default)."""
+    end = " (its lo)" if value == p.lo != p.default else (" (its hi)" if value == p.hi != p.default else "")
+    return f"{p.name} = {value:g}{end}"
+
+
+def parameter_corners(model) -> list[dict[str, float]]:
+    """The parameter values the grid check tries when a file loads: the defaults, each
+    parameter at its lo and at its hi (the others at their defaults), all at lo, all at
+    hi, and, for up to 4 parameters, every corner of the box."""
+    defaults = model.defaults()
+    out = [defaults]
+    for p in model.parameters:
+        out += [defaults | {p.name: p.lo}, defaults | {p.name: p.hi}]
+    if model.parameters:
+        out += [{p.name: p.lo for p in model.parameters}, {p.name: p.hi for p in model.parameters}]
+    if 1 < len(model.parameters) <= 4:
+        import itertools
+
+        for ends in itertools.product(*[(p.lo, p.hi) for p in model.parameters]):
+            out.append({p.name: v for p, v in zip(model.parameters, ends)})
+    unique = {tuple(sorted(v.items())): v for v in out}
+    return list(unique.values())
 
 
 def compiled_model(source: ModelSource) -> CompiledModel:
@@ -493,7 +552,8 @@ def compiled_model(source: ModelSource) -> CompiledModel:
         for fname in source.arguments:
             _compile_function(single_ns, source, fname, types.float32)
         made = CompiledModel(source, double, single_ns)
-        made.check_directions(source.model.defaults())
+        for values in parameter_corners(source.model):
+            made.check_directions(values)
         _COMPILED[key] = made
         _COUNT[0] += 1
         return made

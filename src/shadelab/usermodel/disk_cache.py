@@ -37,6 +37,7 @@ MODULE_PREFIX = "shadelab_user_model_"
 ENV = "SHADELAB_MODEL_CACHE_DIR"
 _HERE = Path(__file__).resolve().parent
 _KEYS: dict[str, str] = {}  # module name -> cache key
+MAX_MODELS = 200  # key folders kept; beyond, the least recently used go (about 0.5 MB each)
 _LOCK = threading.Lock()
 
 
@@ -74,8 +75,33 @@ def cache_key(file_digest: str) -> str:
 def register(module: str, file_digest: str) -> None:
     """Functions of module ``module`` (a model file's namespace) are cached under the key of
     ``file_digest``."""
+    key = cache_key(file_digest)
     with _LOCK:
-        _KEYS[module] = cache_key(file_digest)
+        _KEYS[module] = key
+    folder = cache_root() / key
+    if folder.exists():
+        try:
+            os.utime(folder)  # used: the last to go
+        except OSError:
+            pass
+    else:
+        _prune(cache_root())
+
+
+def _prune(root: Path) -> None:
+    """Remove the least recently used key folders beyond MAX_MODELS (best effort: another
+    process may be pruning or loading at once; a folder it loses is compiled again)."""
+    import shutil
+
+    try:
+        folders = [p for p in root.iterdir() if p.is_dir()]
+    except OSError:
+        return
+    if len(folders) < MAX_MODELS:
+        return
+    folders.sort(key=lambda p: p.stat().st_mtime if p.exists() else 0.0)
+    for p in folders[:len(folders) - MAX_MODELS + 1]:
+        shutil.rmtree(p, ignore_errors=True)
 
 
 def _marker(file_digest: str) -> Path:

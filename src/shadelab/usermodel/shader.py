@@ -56,6 +56,15 @@ class UserShader(Shader):
                                           np.ascontiguousarray(points.T, dtype=np.float64), out)
         return out
 
+    def not_finite_points(self, normals: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """(k,) bool: where lit_points draws the error colour (the file's S not finite
+        where n.l > 0), from the kernel's own test, not from the colour."""
+        n = np.ascontiguousarray(normals.T, dtype=np.float64)
+        out = np.empty(n.shape[1])
+        self.made.kernels64["bad_rows"](self.params, n.shape[1], n, np.ascontiguousarray(points.T, dtype=np.float64),
+                                        out)
+        return out > 0.0
+
     @cached_property
     def lit_entry(self) -> int:
         return self.made.lit_cfunc.address

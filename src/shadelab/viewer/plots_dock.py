@@ -13,7 +13,7 @@ import threading
 
 from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
 from matplotlib.figure import Figure
-from PySide6.QtCore import QObject, Qt, QTimer, Signal
+from PySide6.QtCore import QEvent, QObject, Qt, QTimer, Signal
 from PySide6.QtWidgets import QComboBox, QDockWidget, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from ..analysis import albedo, lobe, plots, selection
@@ -45,6 +45,13 @@ def model_header(material: dict, models: list[str]) -> str:
 
 _LOBE_STEP = 1.0  # degrees between lobe samples
 _ALBEDO_STEP = 2.0  # degrees between albedo samples (the CLI uses 0.5)
+
+
+class _WheelNeedsFocus(QObject):
+    """A wheel over a combo box that has no focus does nothing (body_chooser.py's twin)."""
+
+    def eventFilter(self, obj, event) -> bool:
+        return event.type() == QEvent.Wheel and not obj.hasFocus()
 
 
 class _Curves(QObject):
@@ -89,6 +96,11 @@ class PlotsDock(QDockWidget):
         self.models.setToolTip("Curves of the scene's model only, or of all four (Cook-Torrance's albedo is "
                                "always shown under both normalisations)")
         self.models.currentIndexChanged.connect(lambda _: self._schedule())
+        # As every editor of the window: a wheel passing over it, unfocused, changes nothing
+        # (Qt's default WheelFocus took the focus and switched the curves).
+        self.models.setFocusPolicy(Qt.StrongFocus)
+        self._wheel_guard = _WheelNeedsFocus(self)
+        self.models.installEventFilter(self._wheel_guard)
         self.note = QLabel("computing the lobe and albedo...")
         self.note.setStyleSheet("color: #555")
         # Wrapped: on one line its width was the window's minimum (1065 px with the dock open).

@@ -10,7 +10,7 @@ from PySide6.QtCore import QObject, Qt, Signal
 from PySide6.QtGui import QAction
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QProgressDialog
 
-__all__ = ["ReportJob", "install_report", "start_report"]
+__all__ = ["ReportJob", "install_report", "start_report", "report_request"]
 
 _LANGS = (("English", "en"), ("Русский", "ru"))
 
@@ -66,10 +66,25 @@ def install_report(window) -> QAction:
     return action
 
 
+def report_request(window, path: str, lang: str):
+    """The ReportRequest of the window's scene, written to ``path`` in ``lang``."""
+    from ..report import ReportRequest
+
+    # The window's scene names a copy of a model file (user_model_panel.py): the report
+    # shows the user's own file, in the scene text as Save writes it and in the model's section.
+    folder = Path(window.path).parent if window.path else None
+    model_file_of = getattr(window.docs, "model_file_of", None)
+    shown = model_file_of(window.scene) if model_file_of is not None else None
+    return ReportRequest(window.scene, window.path, (), None,
+                         f"shadelab view {window.path or ''}".rstrip() + f", File → Report… → {Path(path).name}",
+                         lang, scene_edited=bool(window.dirty),
+                         scene_text_shown=window.docs.text_of_scene(window.scene, folder) if shown else None,
+                         model_file_shown=str(shown) if shown else None)
+
+
 def start_report(window, path: str | None = None, lang: str | None = None) -> ReportJob | None:
     """Ask for the file and the language (unless given), then make the report behind a
     progress dialog. Returns the job (None if the user backed out)."""
-    from ..report import ReportRequest
 
     if path is None:
         path, _ = QFileDialog.getSaveFileName(window, "Report", "report.pdf",
@@ -84,9 +99,7 @@ def start_report(window, path: str | None = None, lang: str | None = None) -> Re
         if not ok:
             return None
         lang = dict(_LANGS)[name]
-    request = ReportRequest(window.scene, window.path, (), None,
-                            f"shadelab view {window.path or ''}".rstrip() + f", File → Report… → {Path(path).name}",
-                            lang, scene_edited=bool(window.dirty))
+    request = report_request(window, path, lang)
     job = ReportJob(request, path)
     dialog = QProgressDialog("Writing the report...", "Cancel", 0, 1, window)
     dialog.setWindowTitle("Report")

@@ -7,7 +7,10 @@ the window or the scene with it:
 
 - Its top level is first run in a **child process** (``run_top_level``) with a time
   limit: an endless loop there, ``os._exit`` or a crash of the interpreter is reported as
-  one line and never reaches this process.
+  one line and never reaches this process. The child then compiles the file into the
+  disk cache (usermodel/disk_cache.py) and runs its grid check, whose time limit
+  (compiled.CHECK_LIMIT_S) names a function that never returns; the child is then ended,
+  and this process never runs that version.
 - Then, **off the GUI thread** (``ModelLoader``), it is checked and compiled by
   ``usermodel.load_user_model`` and drawn once in a tiny real frame through a Renderer of
   its own, which compiles every kernel the full-size frame will run (numba specialises on
@@ -139,9 +142,11 @@ class ModelLoader(QObject):
             return None, None, f"{path}:0: cannot be read ({e.strerror or e.__class__.__name__})"
         copy = self.snapshots.keep(path, data)
         if CHECK_TOP_LEVEL:
-            reason = run_top_level(copy)
+            # The child also compiles (into the disk cache: this process then only loads)
+            # and checks it, so that an S that never returns stops there, not here.
+            reason = run_top_level(copy, compile=True)
             if reason is not None:
-                return copy, None, f"{path}:0: {reason}"
+                return copy, None, reason if reason.startswith(str(copy) + ":") else f"{path}:0: {reason}"
         try:
             model = load_user_model(copy, compile=True)
         except UserModelError as e:  # its line and reason, naming the student's file (not the copy)
@@ -536,3 +541,10 @@ def install_user_model(window) -> UserModelPanel:
 def _hook_saving(window, group: UserModelPanel) -> None:
     """Save and Save as write the model file's own path (the window's scene names a copy)."""
     window.docs.text_of_scene = group.scene_text
+
+    def model_file_of(scene):
+        """The user's model file a scene's copy stands for (None: no copy in the scene)."""
+        path = scene["material.user_model"] if scene["material.model"] == "user" else None
+        return group.snapshots.file_of(path) if group.snapshots.is_copy(path) else None
+
+    window.docs.model_file_of = model_file_of  # File → Report… shows it (report_action.py)
