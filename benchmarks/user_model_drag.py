@@ -11,7 +11,9 @@ every round, so that a drift of the machine's load favours neither), each frame 
 by 1 degree, through the library's Renderer (the viewer's own frame path, without Qt).
 Before the rounds, each renderer draws its frames once (numba compiles or loads its
 kernels: not timed). Each round also times the per-pixel pass's float32 row kernel
-alone (the C entry point the pass calls), on the same 65,536 samples for both. The table gives each one's median frame time over the rounds'
+alone (the C entry point the pass calls), on the same 65,536 samples for both, and beside
+them the built-in Lambert's and that of the file with S taken of n.l (no half vector):
+where a sample's time goes. The table gives each one's median frame time over the rounds'
 blocks (the block's mean per frame) and the file's against the built-in's; the target is
 within 10%. It names the machine and its load (1-minute load average before and after),
 writes its one table into ``--out`` between the markers, and prints it.
@@ -35,6 +37,10 @@ BEGIN, END = "<!-- user_model_drag: begin (benchmarks/user_model_drag.py writes 
 B = 51.2  # the default gold preset's Blinn-Phong exponent: both draw with it
 INTERPOLATIONS = ("phong", "gouraud", "flat")
 WHO = ("built-in blinn_phong", "model file")
+# Row kernels timed beside the two, to show where a sample's time goes: the built-in
+# Lambert (the loop with no specular term: directions and colour only) and the file with
+# its S taken of n.l instead of n.h (the same power, no half vector).
+EXTRA_ROWS = ("built-in lambert", "model file, S of n.l (no half vector)")
 
 
 def _machine() -> str:
@@ -116,20 +122,29 @@ def main(argv=None) -> int:
         scenes[interpolation, "built-in blinn_phong"] = s.updated({"material.model": "blinn_phong"})
         scenes[interpolation, "model file"] = s.updated({"material.model": "user", "material.user_model": str(MODEL),
                                                         "material.user.b": B})
+    import tempfile
+
+    folder = tempfile.TemporaryDirectory(prefix="shadelab-bench-")
+    of_nl = Path(folder.name) / "blinn_phong_of_nl.py"
+    of_nl.write_text(MODEL.read_text().replace("max(n_dot_h, 0.0)", "max(n_dot_l, 0.0)"))
+    extra = {EXTRA_ROWS[0]: base.updated({"material.model": "lambert"}),
+             EXTRA_ROWS[1]: base.updated({"material.model": "user", "material.user_model": str(of_nl),
+                                          "material.user.b": B})}
     renderer = Renderer()
-    for scene in scenes.values():  # compile or load every kernel: not timed
+    for scene in list(scenes.values()) + list(extra.values()):  # compile or load every kernel: not timed
         renderer.render(scene)
     shaders = {who: renderer.frame_for(scenes["phong", who]).shader for who in WHO}
+    shaders.update({who: renderer.frame_for(scene).shader for who, scene in extra.items()})
     samples = _samples(1 << 16)
     load_before = os.getloadavg()[0]
     times: dict = {key: [] for key in scenes}
-    rows: dict = {who: [] for who in WHO}
+    rows: dict = {who: [] for who in WHO + EXTRA_ROWS}
     for r in range(args.rounds):
         order = list(WHO) if r % 2 == 0 else list(reversed(WHO))
         for interpolation in INTERPOLATIONS:
             for who in order:
                 times[interpolation, who].append(_block(renderer, scenes[interpolation, who], args.frames, 20.0 + r))
-        for who in order:
+        for who in order + (list(EXTRA_ROWS) if r % 2 == 0 else list(reversed(EXTRA_ROWS))):
             rows[who].append(_row_kernel_block(shaders[who], samples, 30))
         print(f"round {r + 1}/{args.rounds} done", file=sys.stderr)
     load_after = os.getloadavg()[0]
@@ -152,14 +167,17 @@ def main(argv=None) -> int:
                      f"{1e3 * statistics.median(x[1] for x in a):.1f} | {1e3 * statistics.median(y[0] for y in b):.1f} / "
                      f"{1e3 * statistics.median(y[1] for y in b):.1f} | {statistics.median(ratios):.3f} | "
                      f"{min(ratios):.3f}-{max(ratios):.3f} |")
-    ratios = [y / x for x, y in zip(rows[WHO[0]], rows[WHO[1]])]
-    lines += ["", "The per-pixel pass's row kernel alone (the float32 C entry point, 65,536 samples a row, "
-              "30 passes a block; CPU time):", "",
-              "| row kernel | built-in, ns/sample | model file, ns/sample | file / built-in | rounds' ratios (min-max) |",
-              "|---|---:|---:|---:|---:|",
-              f"| lit (3 rows out) | {1e9 * statistics.median(rows[WHO[0]]):.2f} | "
-              f"{1e9 * statistics.median(rows[WHO[1]]):.2f} | {statistics.median(ratios):.3f} | "
-              f"{min(ratios):.3f}-{max(ratios):.3f} |", "", END]
+    lines += ["", "The per-pixel pass's lit row kernel alone (the float32 C entry point, 65,536 samples a row, "
+              "30 passes a block; CPU time), beside two kernels that say where a sample's time goes: the built-in "
+              "Lambert (no specular term: the directions and the colour only) and the file with S taken of n.l "
+              "(the same power, no half vector):", "",
+              "| row kernel | ns/sample | against the built-in Blinn-Phong | rounds' ratios (min-max) |",
+              "|---|---:|---:|---:|"]
+    for who in WHO + EXTRA_ROWS:
+        ratios = [y / x for x, y in zip(rows[WHO[0]], rows[who])]
+        lines.append(f"| {who} | {1e9 * statistics.median(rows[who]):.2f} | {statistics.median(ratios):.3f} | "
+                     f"{min(ratios):.3f}-{max(ratios):.3f} |")
+    lines += ["", END]
     table = "\n".join(lines)
     print(table)
     out = Path(args.out)

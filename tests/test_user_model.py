@@ -546,7 +546,7 @@ def test_an_s_that_never_returns_is_one_error_line_naming_a_direction(tmp_path):
     assert reason.startswith(f"{path}:4: S did not return within 2 s at n.l = 0.4"), reason
 
 
-def test_the_grid_check_runs_at_each_parameters_ends(tmp_path, capsys):
+def test_the_grid_check_runs_at_each_parameters_ends(tmp_path, capsys, monkeypatch):
     """S = n.h ** (b - 1) / b is finite at the default b = 2 and at b's hi, but at b's lo
     (0) it divides by zero. S = n.h ** (1 - max(0, 1 - c) (b - 2)) has a positive exponent
     at the defaults, at each end of b or c alone, all at lo, all at hi and the corner b =
@@ -560,19 +560,23 @@ def test_the_grid_check_runs_at_each_parameters_ends(tmp_path, capsys):
         def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b, c):
             return max(n_dot_h, 0.0) ** (b - 1.0) / b + c * 0.0
     """)
-    rc = main(["scene", "--set", "material.model=user", "--set", f"material.user_model={path}"])
+    monkeypatch.chdir(tmp_path)  # the file named short: the message is cut to one line's room
+    render = ["render", "--set", "material.model=user", "--set", "material.user_model=ends.py", "--set",
+              "render.width=8", "--set", "render.height=6", "-o", str(tmp_path / "out.png")]
+    rc = main(render)
     shown = capsys.readouterr().err
     assert rc == 2 and "b = 0 (its lo)" in shown and ": S returns" in shown, shown
     path.write_text(path.read_text().replace("** (b - 1.0) / b + c * 0.0", "** (1.0 - max(0.0, 1.0 - c) * (b - 2.0))"))
-    rc = main(["scene", "--set", "material.model=user", "--set", f"material.user_model={path}"])
+    rc = main(render)
     shown = capsys.readouterr().err
-    assert rc == 2 and re.search(r"S returns inf at .*\(b = 8 \(its hi\), c = 0\.5 \(its lo\)\)", shown), shown
+    assert rc == 2 and not (tmp_path / "out.png").exists() and re.search(r"S returns inf at .*\(b = 8 \(its hi\), c = 0\.5 \(its lo\)\)", shown), shown
 
 
 @pytest.mark.parametrize("interpolation", ["phong", "gouraud", "flat"])
 def test_the_probe_notes_a_non_finite_s_in_every_interpolation(renderer, tmp_path, monkeypatch, interpolation):
-    """S is NaN where n.h > 0.995. The probe's error note must be exactly where what lit
-    the pixel had n.h > 0.995: per pixel the pixel's own n.h, flat its face's (the buffers
+    """S is NaN where n.h > T (0.995; flat 0.9: no face of the default tessellation turns
+    nearer the half vector than n.h = 0.92). The probe's error note must be exactly where what lit
+    the pixel had n.h > T: per pixel the pixel's own n.h, flat its face's (the buffers
     hold the face's values), Gouraud any of its triangle's vertices with a weight > 0 (the
     probe's vertex rows): judged from the n.h values, never from the colour. Pixels
     within 1e-4 of the edge are left out (float32 against float64 rounding)."""
@@ -580,23 +584,24 @@ def test_the_probe_notes_a_non_finite_s_in_every_interpolation(renderer, tmp_pat
     from shadelab.usermodel.compiled import CompiledModel
 
     monkeypatch.setattr(CompiledModel, "check_directions", lambda self, values: None)
-    path = _write(tmp_path, "hole.py", """
+    limit = 0.9 if interpolation == "flat" else 0.995
+    path = _write(tmp_path, "hole.py", f"""
         import math
 
         def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h):
-            return math.nan if n_dot_h > 0.995 else max(n_dot_h, 0.0) ** 40
+            return math.nan if n_dot_h > {limit} else max(n_dot_h, 0.0) ** 40
     """)
     scene = Scene.default().updated({"render.width": 64, "render.height": 48, "render.shading": interpolation}
                                     | _user(path))
     result = renderer.render_frame(renderer.frame_for(scene), _buffers_request())
     mask, nh = result.buffers["mask"], result.buffers["n_dot_h"]
     noted = clear = 0
-    for y, x in np.argwhere(mask & (nh > 0.9)):
+    for y, x in np.argwhere(mask & (nh > limit - 0.1)):
         record = probe_record(result, int(x), int(y))
         lit = [v for v in record["vertices"] if v["weight"] > 0.0] if interpolation == "gouraud" else [record]
-        if any(abs(v["n_dot_h"] - 0.995) < 1e-4 for v in lit):
+        if any(abs(v["n_dot_h"] - limit) < 1e-4 for v in lit):
             continue
-        want = any(v["n_dot_h"] > 0.995 and v["n_dot_l"] > 0.0 for v in lit)
+        want = any(v["n_dot_h"] > limit and v["n_dot_l"] > 0.0 for v in lit)
         assert ("error" in record) == want, (x, y, [v["n_dot_h"] for v in lit])
         noted += "error" in record
         clear += "error" not in record

@@ -19,7 +19,10 @@ is not finite is 0 there. ``check_directions`` finds such values before drawing:
 and G over GRID directions, one bad direction named in the error.
 
 Compiled models are kept by the file's digest (sha256 of its text): an unchanged file is
-not compiled again in this process, an edited one is.
+not compiled again in this process, nor in the next (every function is cached on disk,
+disk_cache.py), an edited one is. The grid check runs at the defaults and the ends of
+the parameters' ranges (parameter_corners), on a thread with a time limit
+(CHECK_LIMIT_S) that turns a function that never returns into an error naming it.
 """
 from __future__ import annotations
 

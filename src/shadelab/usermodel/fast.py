@@ -8,7 +8,8 @@ twins' own polynomials (shading/fast_math.py: about 1.5 units of float32's last 
 with Python's special cases kept: x ** 0 = 1 and 1 ** y = 1 (NaN too), 0 ** 0 = 1, 0 ** y = 0 (y > 0) or inf (y < 0), a
 negative base with an integer exponent signed by its parity, a negative base with a
 fractional exponent NaN, NaN in, NaN out; exp of NaN is NaN, log of 0 -inf, of x < 0 NaN.
-Nothing here is disk-cached (usermodel/ is outside the kernel-cache stamp)."""
+These are inlined into a model file's kernels, which disk_cache.py keeps on disk under a
+key that covers this file's text (usermodel/ is outside the kernel-cache stamp)."""
 from __future__ import annotations
 
 import math
