@@ -137,7 +137,7 @@ def test_the_packages_left_out_of_the_stamp_define_no_cached_kernel_and_kernels_
     assert any(p.relative_to(root).parts[0] == "geometry" for p in left_out)
     for path in left_out:
         if path.relative_to(root).parts[0] == "usermodel":
-            continue  # a model file's kernels, compiled per file (never cache=True)
+            continue  # a model file's kernels: cached under their own key, which covers usermodel/ (disk_cache.py)
         assert not re.search(r"cache\s*=\s*True", path.read_text()), path
     kernel_modules = [p for p in root.rglob("*.py") if p.relative_to(root).parts[0] not in kernel_cache.NO_KERNELS
                       and re.search(r"@(numba\.)?(njit|jit|vectorize|cfunc)\b", p.read_text())]

@@ -640,3 +640,25 @@ def test_the_frame_record_holds_the_model_file_and_redraws_without_it(renderer, 
     want = np.clip(dots[2], 0.0, 1.0) ** 8.0
     assert np.allclose(s, want, rtol=1e-12, atol=0.0)
     assert "model_file" not in frame_record(renderer.frame_for(Scene.default().updated(SMALL)))
+
+
+def test_the_disk_cache_keeps_the_most_recently_used_folders(tmp_path, monkeypatch):
+    """register() of a new key removes the least recently used key folders beyond
+    MAX_MODELS (by their times, set here), and an existing key's folder is touched."""
+    import os
+
+    from shadelab.usermodel import disk_cache
+
+    monkeypatch.setenv(disk_cache.ENV, str(tmp_path))
+    monkeypatch.setattr(disk_cache, "MAX_MODELS", 3)
+    for age, name in enumerate(["old", "older", "oldest"]):
+        (tmp_path / name).mkdir()
+        os.utime(tmp_path / name, (1e9 - age * 1e6, 1e9 - age * 1e6))
+    digest = "0" * 64
+    disk_cache.register("shadelab_user_model_test_a", digest)  # a new key: room made for it
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["old", "older"]
+    (tmp_path / disk_cache.cache_key(digest)).mkdir()
+    os.utime(tmp_path / disk_cache.cache_key(digest), (1.0, 1.0))
+    disk_cache.register("shadelab_user_model_test_a", digest)  # known: touched, nothing removed
+    assert (tmp_path / disk_cache.cache_key(digest)).stat().st_mtime > 1e9
+    assert len(list(tmp_path.iterdir())) == 3

@@ -16,9 +16,6 @@ kernel module numba inlines into them) and this package's own files (the generat
 kernels' template, the float32 rewriting, fast.py's functions), numba's and Python's
 versions. An edited file has another digest, so another key: it is compiled. Nothing
 else is ever read from there: a stale folder is simply never used again.
-
-``CHECKED`` files mark the keys whose grid check passed (compiled.py) so that a new
-process trusts a file another process has already checked.
 """
 from __future__ import annotations
 
@@ -31,7 +28,7 @@ from pathlib import Path
 
 from numba.core import caching
 
-__all__ = ["install", "cache_root", "cache_key", "register", "MODULE_PREFIX", "ENV", "mark_checked", "is_checked"]
+__all__ = ["install", "cache_root", "cache_key", "register", "MODULE_PREFIX", "ENV"]
 
 MODULE_PREFIX = "shadelab_user_model_"
 ENV = "SHADELAB_MODEL_CACHE_DIR"
@@ -102,32 +99,6 @@ def _prune(root: Path) -> None:
     folders.sort(key=lambda p: p.stat().st_mtime if p.exists() else 0.0)
     for p in folders[:len(folders) - MAX_MODELS + 1]:
         shutil.rmtree(p, ignore_errors=True)
-
-
-def _marker(file_digest: str) -> Path:
-    return cache_root() / cache_key(file_digest) / "CHECKED"
-
-
-def mark_checked(file_digest: str, what: str) -> None:
-    """Note (best effort) that the file's grid check passed for ``what`` (a line of text)."""
-    try:
-        path = _marker(file_digest)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        lines = set(path.read_text().splitlines()) if path.exists() else set()
-        if what in lines:
-            return
-        tmp = path.with_name(f"CHECKED.{os.getpid()}.tmp")
-        tmp.write_text("\n".join(sorted(lines | {what})) + "\n")
-        tmp.replace(path)
-    except OSError:
-        pass
-
-
-def is_checked(file_digest: str, what: str) -> bool:
-    try:
-        return what in _marker(file_digest).read_text().splitlines()
-    except OSError:
-        return False
 
 
 class ModelFileLocator(caching._CacheLocator):
