@@ -17,6 +17,7 @@ from PySide6.QtCore import QEvent, QObject, Qt, QTimer, Signal
 from PySide6.QtWidgets import QComboBox, QDockWidget, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from ..analysis import albedo, lobe, plots, selection
+from ..errors import SceneError
 from .latest_job import LatestJob
 
 __all__ = ["PlotsDock"]
@@ -71,10 +72,14 @@ class _Curves(QObject):
     def _loop(self) -> None:
         while True:
             serial, material, models, theta_l = self._slot.take()  # never stopped: a daemon thread
-            theta_v = lobe.theta_v_signed_grid(_LOBE_STEP)
-            lobe_curves = lobe.lobe_curves(selection.lobe_materials(material, models), theta_l, theta_v)
-            theta_a = albedo.theta_v_grid(_ALBEDO_STEP)
-            albedo_curves = albedo.albedo_curves(selection.albedo_materials(material, models), theta_a)
+            try:
+                theta_v = lobe.theta_v_signed_grid(_LOBE_STEP)
+                lobe_curves = lobe.lobe_curves(selection.lobe_materials(material, models), theta_l, theta_v)
+                theta_a = albedo.theta_v_grid(_ALBEDO_STEP)
+                albedo_curves = albedo.albedo_curves(selection.albedo_materials(material, models), theta_a)
+            except SceneError as e:  # a model file gone or refused (its copy removed as the window closed)
+                self.ready.emit(serial, str(e))  # the note says it; the thread lives on for the next
+                continue
             self.ready.emit(serial, (material, theta_l, theta_v, lobe_curves, theta_a, albedo_curves))
 
 
@@ -201,6 +206,9 @@ class PlotsDock(QDockWidget):
     def _draw(self, serial: int, result) -> None:
         if serial != self._serial:
             return  # a newer request is on its way
+        if isinstance(result, str):
+            self.note.setText(f"no curves: {result}")
+            return
         material, theta_l, theta_v, lobe_curves, theta_a, albedo_curves = result
         self.figure.clear()
         grid = self.figure.add_gridspec(1, 2, width_ratios=(1.25, 1))
