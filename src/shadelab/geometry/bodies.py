@@ -40,7 +40,7 @@ KINDS = {
     "truncated_hyperboloid": "one sheet of the two-sheet hyperboloid (z/c)^2 - (x/a)^2 - (y/b)^2 >= 1 "
                              "(c = body.cut, its vertex height) up to z = height, cut by body.planes",
     "torus_hull": "convex hull of the torus of major radius a and tube radius b (axis z): two discs and "
-                  "the outer half of the torus",
+                  "the outer half of the torus, cut by body.planes",
     "polyhedron": "convex polyhedron given by body.planes only",
     "mesh": "any mesh file (body.file: OBJ, PLY, STL, glTF), drawn as it is",
 }
@@ -161,12 +161,9 @@ def build_body(values) -> ConvexBody:
             words = f"{words} below z = {cut:g}"
         return ConvexBody(Ellipsoid(a, b, c), extra + planes, kind, words)
     if kind == "torus_hull":
-        if planes:
-            raise SceneError("body.planes: the torus hull takes no further cuts: a plane meets its tube in a "
-                             "quartic curve, which its certificate does not bound; leave body.planes empty")
         from .torus_hull import TorusHull
 
-        return TorusHull(a, b)
+        return TorusHull(a, b, planes)
     if kind == "paraboloid_segment":
         return ConvexBody(Paraboloid(a, b), [top] + planes, kind, f"paraboloid segment up to z = {h:g}")
     if kind == "truncated_hyperboloid":

@@ -1,7 +1,8 @@
 """The convex hull of a torus (major radius R, tube radius r, axis z): two discs of radius
 R at z = +-r and the outer half of the torus, a tube of circles. Its own case: a surface of
 revolution tessellated on a grid of meridians (angle theta about the axis) and tube angles
-phi in [-pi/2, pi/2]; planes are not supported on it.
+phi in [-pi/2, pi/2], cut by any planes (``planes``: rows [A, B, C, D], each keeping
+A x + B y + C z + D <= 0) that leave a solid.
 
 The polyhedron: vertices X(theta_i, phi_j) = ((R + r cos phi) cos theta, (...) sin theta,
 r sin phi). Each grid cell is an isosceles trapezoid (planar: symmetric about its middle
@@ -14,8 +15,27 @@ from the trapezoid (the trapezoid's section at M's height is the chord of M's pa
 circle); the sum bounds every point of the true surface, so (deviation.py) the two-sided
 distance.
 
-Exact measures (Pappus): volume 2 pi (r R^2 + pi r^2 R / 2 + 2 r^3 / 3), area
-2 pi R^2 + 2 pi^2 r R + 4 pi r^2.
+Cut by planes (H the intersection of their half-spaces, K = T n H the body, T the hull):
+the polyhedron is P = P_T n H, the grid's polyhedron P_T clipped by the planes
+(polyhedron_clip.py), so P is inside K. Its bound, proven with a stated margin: take X in
+K. The grid's bound b gives Y in P_T with |X - Y| <= b, so Y is outside each plane by at
+most b (f_i(Y) <= f_i(X) + b <= b, f_i(x) = n_i . x + D_i, |n_i| = 1). Let c be the mean
+of P's vertices (in P) and rho = min_i -f_i(c) > 0 its clearance from the planes. Then
+Z = (1 - t) Y + t c with t = b / (b + rho) is in P_T (convex) and f_i(Z) <= (1 - t) b -
+t rho = 0 for every i, so Z is in P, and
+    |X - Z| <= b + t |Y - c| <= b (1 + D_c / (b + rho)),
+(per plane: Y is outside plane i by at most beta_i = min(b, h_T(n_i) + D_i)^+, h_T(n) =
+R |n_xy| + r the hull's support function, and c clears it by rho_i, so t = max_i beta_i /
+(beta_i + rho_i) will do: a plane that leaves T whole costs nothing)
+D_c the largest distance from c of a vertex of P_T clipped by the planes moved out by b
+(which holds every such Y). So that is max_deviation, and the grid is refined (b down by
+the factor 1 + D_c / (b + rho), about the body's diameter over its clearance) until it is
+within the tolerance. The margin is that factor: a cut body needs about that many times
+the cells of the uncut hull at the same tolerance.
+
+Exact measures, uncut (Pappus): volume 2 pi (r R^2 + pi r^2 R / 2 + 2 r^3 / 3), area
+2 pi R^2 + 2 pi^2 r R + 4 pi r^2. Cut: by horizontal sections (torus_sections.py: an
+adaptive quadrature of closed-form sections, its error estimate stated).
 """
 from __future__ import annotations
 
@@ -25,7 +45,9 @@ import numpy as np
 
 from ..errors import SceneError
 from .mesh import Mesh
+from .polyhedron_clip import Polyhedron, clip
 from .tessellate import MAX_SEGMENTS, balanced_triangulation
+from .torus_sections import SectionMeasures
 
 __all__ = ["TorusHull"]
 
@@ -33,14 +55,21 @@ __all__ = ["TorusHull"]
 class TorusHull:
     kind = "torus_hull"
 
-    def __init__(self, major: float, minor: float):
+    def __init__(self, major: float, minor: float, planes=()):
         if not minor < major:
             raise SceneError(f"body.b = {minor!r}: the tube radius must be less than the major radius "
                              f"body.a = {major!r} (else the torus has no hole and is not this body)")
         self.R, self.r = float(major), float(minor)
         self.words = f"convex hull of the torus R = {major:g}, r = {minor:g}"
         self.size = 2 * (self.R + self.r)
+        self.planes = _unit_planes(planes)
+        self._eps = 1e-12 * self.size
+        self._measures = None
+        if len(self.planes):
+            self.words += f", cut by {len(self.planes)} plane{'s' if len(self.planes) > 1 else ''}"
+            self._measure_cut()
 
+    # ---- the grid ----------------------------------------------------------------------
     def bound(self, n_theta: int, n_phi: int) -> float:
         return (self.r * (1 - math.cos(math.pi / (2 * n_phi))) +
                 (self.R + self.r) * (1 - math.cos(math.pi / n_theta)))
@@ -57,67 +86,186 @@ class TorusHull:
                 best = (n_theta, n_phi)
         return best
 
-    def check_tolerance(self, tolerance) -> None:
-        n_theta, n_phi = self.counts(tolerance)
-        if n_theta > MAX_SEGMENTS or n_theta * n_phi > 4 * MAX_SEGMENTS:
-            raise SceneError(f"tessellation.tolerance = {tolerance!r}: would need {n_theta * n_phi:,} cells; "
-                             f"at most {4 * MAX_SEGMENTS:,} are allowed (use a larger tolerance)")
-
-    def tessellate(self, tolerance=None, segments=None) -> Mesh:
-        if segments is not None:
-            n_theta, n_phi = int(segments), max(2, int(segments) // 4)
-        else:
-            self.check_tolerance(tolerance)
-            n_theta, n_phi = self.counts(tolerance)
+    def _grid(self, n_theta, n_phi) -> Polyhedron:
+        """P_T: the grid's vertices and faces (tags: "tube", or the disc's normal z)."""
         theta = 2 * math.pi * np.arange(n_theta) / n_theta
         phi = -0.5 * math.pi + math.pi * np.arange(n_phi + 1) / n_phi
         th, ph = np.meshgrid(theta, phi, indexing="ij")  # (n_theta, n_phi + 1)
         rho = self.R + self.r * np.cos(ph)
         grid = np.stack([rho * np.cos(th), rho * np.sin(th), self.r * np.sin(ph)], axis=-1)
         grid[:, 0, 2], grid[:, -1, 2] = -self.r, self.r  # the rims exactly in the disc planes
-        normal = np.stack([np.cos(ph) * np.cos(th), np.cos(ph) * np.sin(th), np.sin(ph)], axis=-1)
         gid = np.arange(n_theta * (n_phi + 1)).reshape(n_theta, n_phi + 1)
-        positions = [grid.reshape(-1, 3)]
-        normals = [normal.reshape(-1, 3)]
-        vertex_ids = [gid.ravel()]
-        i = np.arange(n_theta)
-        j = np.arange(n_phi)
-        ii, jj = np.meshgrid(i, j, indexing="ij")
+        ii, jj = np.meshgrid(np.arange(n_theta), np.arange(n_phi), indexing="ij")
         i1 = (ii + 1) % n_theta
         # Counter-clockwise seen from outside: phi grows upwards, theta to the right.
         quads = np.stack([gid[ii, jj], gid[i1, jj], gid[i1, jj + 1], gid[ii, jj + 1]], axis=-1).reshape(-1, 4)
-        polys = list(quads)
-        count = len(positions[0])
-        for row, nz in ((0, -1.0), (n_phi, 1.0)):
-            ring = gid[:, row] if nz > 0 else gid[::-1, row]
-            positions.append(grid.reshape(-1, 3)[ring])
-            normals.append(np.broadcast_to([0.0, 0.0, nz], (n_theta, 3)))
-            vertex_ids.append(ring)
-            polys.append(count + np.arange(n_theta))
-            count += n_theta
+        faces = [list(q) for q in quads] + [list(gid[::-1, 0]), list(gid[:, n_phi])]
+        return Polyhedron(grid.reshape(-1, 3), faces, ["tube"] * len(quads) + [-1.0, 1.0])
+
+    def _clipped(self, n_theta, n_phi, offset=0.0) -> Polyhedron:
+        poly = self._grid(n_theta, n_phi)
+        for k, pl in enumerate(self.planes):
+            poly = clip(poly, (*pl[:3], pl[3] - offset), k, self._eps)
+            if not poly.faces:
+                break
+        return poly
+
+    def _cut_bound(self, n_theta, n_phi, poly) -> float:
+        """max_deviation of P = P_T n H (the proof in the module's docstring); inf where P
+        has no interior point clear of the planes."""
+        b = self.bound(n_theta, n_phi)
+        if not len(self.planes):
+            return b
+        if len(poly.points) < 4:
+            return math.inf
+        c = poly.points.mean(axis=0)
+        clearance = -(self.planes[:, :3] @ c + self.planes[:, 3])
+        if not np.all(clearance > 0):
+            return math.inf
+        # How far Y can be outside plane i: at most b, and at most how far T reaches past
+        # it (T's support function R |n_xy| + r |n|): a plane that leaves T whole adds nothing.
+        reach = self.R * np.hypot(self.planes[:, 0], self.planes[:, 1]) + self.r + self.planes[:, 3]
+        beyond = np.clip(reach, 0.0, b)
+        t = float(np.max(beyond / (beyond + clearance)))
+        if t == 0.0:
+            return b
+        wide = self._clipped(n_theta, n_phi, offset=b)
+        d_c = float(np.linalg.norm(wide.points - c, axis=1).max())
+        return b + t * d_c
+
+    def _certified(self, tolerance):
+        """(n_theta, n_phi, P, bound) with bound <= tolerance, the grid refined by the
+        cut's factor (a SceneError where that needs too many cells)."""
+        target = tolerance
+        for _ in range(12):
+            n_theta, n_phi = self.counts(target)
+            if n_theta > MAX_SEGMENTS or n_theta * n_phi > 4 * MAX_SEGMENTS:
+                raise SceneError(f"tessellation.tolerance = {tolerance!r}: would need {n_theta * n_phi:,} cells; "
+                                 f"at most {4 * MAX_SEGMENTS:,} are allowed (use a larger tolerance)")
+            poly = self._clipped(n_theta, n_phi)
+            worst = self._cut_bound(n_theta, n_phi, poly)
+            if worst <= tolerance:
+                return n_theta, n_phi, poly, worst
+            factor = worst / self.bound(n_theta, n_phi) if math.isfinite(worst) else 4.0
+            target = min(0.5 * target, 0.98 * tolerance / factor) if math.isfinite(worst) else 0.25 * target
+        raise SceneError(f"tessellation.tolerance = {tolerance!r}: could not be certified for this cut "
+                         "(use a larger tolerance)")
+
+    def check_tolerance(self, tolerance) -> None:
+        n_theta, n_phi = self.counts(tolerance)
+        if n_theta > MAX_SEGMENTS or n_theta * n_phi > 4 * MAX_SEGMENTS:
+            raise SceneError(f"tessellation.tolerance = {tolerance!r}: would need {n_theta * n_phi:,} cells; "
+                             f"at most {4 * MAX_SEGMENTS:,} are allowed (use a larger tolerance)")
+        if len(self.planes):
+            self._certified(tolerance)
+
+    def tessellate(self, tolerance=None, segments=None) -> Mesh:
+        if segments is not None:
+            n_theta, n_phi = int(segments), max(2, int(segments) // 4)
+            poly = self._clipped(n_theta, n_phi)
+            worst = self._cut_bound(n_theta, n_phi, poly)
+            if not poly.faces:
+                raise SceneError(f"tessellation.segments = {segments!r}: too coarse for this cut, nothing of its "
+                                 "polyhedron is left (use more segments or a tolerance)")
+        else:
+            n_theta, n_phi, poly, worst = self._certified(tolerance)
+        return self._mesh(poly, n_theta, worst, tolerance)
+
+    def surface_normals(self, x) -> np.ndarray:
+        """Unit normals of the outer half-torus at the points x (N, 3) carried onto it
+        along the tube circle's radius (exact at points of the surface)."""
+        x = np.asarray(x, float)
+        e = x[:, :2] / np.linalg.norm(x[:, :2], axis=1, keepdims=True)
+        d = np.c_[x[:, :2] - self.R * e, x[:, 2]]
+        return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+    def _mesh(self, poly: Polyhedron, n_theta, worst, tolerance) -> Mesh:
+        """Tube faces share their vertices (one smooth normal each); a disc or cut face
+        copies its corners with its plane's normal."""
+        pts = poly.points
+        positions, normals, vertex_ids, polys = [pts], [self.surface_normals(pts)], [np.arange(len(pts))], []
+        count = len(pts)
+        for face, tag in zip(poly.faces, poly.tags):
+            if tag == "tube":
+                polys.append(np.asarray(face))
+                continue
+            n = np.array([0.0, 0.0, tag]) if isinstance(tag, float) else self.planes[tag, :3]
+            positions.append(pts[face])
+            normals.append(np.broadcast_to(n, (len(face), 3)))
+            vertex_ids.append(np.asarray(face))
+            polys.append(count + np.arange(len(face)))
+            count += len(face)
         tris, tri_poly = [], []
-        for k, poly in enumerate(polys):
-            corner = np.array([[0, 1, 2], [0, 2, 3]]) if len(poly) == 4 else balanced_triangulation(len(poly))
-            tris.append(np.asarray(poly)[corner])
+        for k, ring in enumerate(polys):
+            corner = np.array([[0, 1, 2], [0, 2, 3]]) if len(ring) == 4 else balanced_triangulation(len(ring))
+            tris.append(ring[corner])
             tri_poly.append(np.full(len(corner), k))
         offsets = np.concatenate([[0], np.cumsum([len(p) for p in polys])])
+        theta = 2 * math.pi * np.arange(n_theta) / n_theta
         return Mesh(positions=np.concatenate(positions), normals=np.ascontiguousarray(np.concatenate(normals)),
                     triangles=np.concatenate(tris).astype(np.int64),
                     triangle_polygon=np.concatenate(tri_poly).astype(np.int64),
                     polygon_indices=np.concatenate(polys).astype(np.int64), polygon_offsets=offsets.astype(np.int64),
                     vertex_ids=np.concatenate(vertex_ids).astype(np.int64), angles=theta,
-                    max_deviation=self.bound(n_theta, n_phi), tolerance=tolerance, body=self)
+                    max_deviation=float(worst), tolerance=tolerance, body=self)
+
+    # ---- measures ------------------------------------------------------------------------
+    def _measure_cut(self) -> None:
+        """The cut body's measures by sections; refuses nothing or a sliver."""
+        from .convex_body import MIN_THICKNESS
+
+        breaks = [-self.r, self.r]
+        for tol in (1e-3, 1e-4):
+            poly = self._reference = self._clipped(*self.counts(tol * self.size))
+            if poly.faces:
+                breaks += [float(poly.points[:, 2].min()), float(poly.points[:, 2].max())]
+                for k in range(len(self.planes)):
+                    on = [v for f, t in zip(poly.faces, poly.tags) if t == k for v in f]
+                    if on:
+                        breaks += [float(poly.points[on, 2].min()), float(poly.points[on, 2].max())]
+                break
+        volume, area, faces, tube, discs, v_err, a_err = SectionMeasures(self.R, self.r, self.planes).measures(breaks)
+        self._measures = (volume, area)
+        self.measure_errors = (v_err, a_err)
+        self.face_areas, self.tube_area, self.disc_areas = faces, tube, discs
+        thickness = 2.0 * volume / area if area > 0 else 0.0
+        if not thickness > MIN_THICKNESS * self.size:
+            what = "nothing is left" if volume <= 1e-12 * self.size ** 3 else f"a sliver is left, {thickness:.3g} thick (2V/A)"
+            raise SceneError(f"body ({self.words}): {what}, under {MIN_THICKNESS:g} of its size {self.size:.6g}")
 
     def volume(self) -> float:
+        if self._measures is not None:
+            return self._measures[0]
         R, r = self.R, self.r
         return 2 * math.pi * (r * R * R + math.pi * r * r * R / 2 + 2 * r ** 3 / 3)
 
     def area(self) -> float:
+        if self._measures is not None:
+            return self._measures[1]
         R, r = self.R, self.r
         return 2 * math.pi * R * R + 2 * math.pi ** 2 * r * R + 4 * math.pi * r * r
 
     def centre(self) -> np.ndarray:
-        return np.zeros(3)
+        """The middle of the bounding box (of the fine polyhedron where cut)."""
+        if not len(self.planes):
+            return np.zeros(3)
+        poly = self._reference
+        pos = poly.points if len(poly.points) else np.zeros((1, 3))
+        return 0.5 * (pos.min(axis=0) + pos.max(axis=0))
 
     def __repr__(self) -> str:
-        return f"TorusHull(R={self.R!r}, r={self.r!r})"
+        return f"TorusHull(R={self.R!r}, r={self.r!r}, {len(self.planes)} planes)"
+
+
+def _unit_planes(planes) -> np.ndarray:
+    """The planes as unit-normal rows, exact duplicates dropped."""
+    p = np.asarray(planes, dtype=float).reshape(-1, 4)
+    norm = np.linalg.norm(p[:, :3], axis=1)
+    if np.any(norm == 0.0):
+        raise SceneError("body.planes: a plane with A = B = C = 0 has no side to keep")
+    p = p / norm[:, None]
+    keep = []
+    for row in p:
+        if not any(np.allclose(row, q, rtol=0, atol=1e-14) for q in keep):
+            keep.append(row)
+    return np.array(keep).reshape(-1, 4)

@@ -1,0 +1,113 @@
+"""A convex polyhedron (vertices, polygon faces with a tag each) cut by half-spaces, exactly
+in topology: every new vertex is the crossing of one old edge with the plane, made once per
+edge (a dict keyed by the edge), so the faces on both sides of an edge share it and the
+result stays watertight without merging points by distance.
+
+Each cut keeps n . x + d <= 0. A vertex within ``eps`` of the plane counts as on it (kept,
+and a corner of the new face there). The new face on the plane is the convex polygon of the
+vertices lying on it, in angular order about their mean (all of them are corners of that
+face: the polyhedron is convex).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Polyhedron", "clip"]
+
+
+@dataclass
+class Polyhedron:
+    """``points`` (N, 3); ``faces`` lists of indices into points, counter-clockwise seen
+    from outside; ``tags`` one per face (whatever the caller names its surfaces by)."""
+
+    points: np.ndarray
+    faces: list
+    tags: list
+
+    def compact(self) -> "Polyhedron":
+        """Drops the points no face uses."""
+        used = np.unique(np.concatenate([np.asarray(f) for f in self.faces])) if self.faces else np.zeros(0, int)
+        new = np.full(len(self.points), -1)
+        new[used] = np.arange(len(used))
+        return Polyhedron(self.points[used], [list(new[np.asarray(f)]) for f in self.faces], list(self.tags))
+
+
+def _ordered_on_plane(points, ids, normal):
+    """``ids`` (points on a plane of unit ``normal``) in counter-clockwise order about
+    ``normal``, duplicates by position removed."""
+    x = points[ids]
+    c = x.mean(axis=0)
+    u = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(normal, u)
+    ang = np.arctan2((x - c) @ v, (x - c) @ u)
+    return [ids[k] for k in np.argsort(ang, kind="stable")]
+
+
+def _area_vector(points, face):
+    p = points[np.asarray(face)]
+    return 0.5 * np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
+
+
+def clip(poly: Polyhedron, plane, tag, eps: float) -> Polyhedron:
+    """``poly`` cut by the half-space plane[:3] . x + plane[3] <= 0 (plane[:3] a unit
+    normal); the new face gets ``tag``. Faces left with no area are dropped; an empty
+    result has no faces."""
+    n, d = np.asarray(plane[:3], float), float(plane[3])
+    points = [p for p in poly.points]
+    f = poly.points @ n + d
+    outside = f > eps
+    on = np.abs(f) <= eps
+    if not outside.any():
+        return poly
+    crossings: dict = {}
+
+    def crossing(a, b):
+        key = (a, b) if a < b else (b, a)
+        if key not in crossings:
+            p, q = poly.points[key[0]], poly.points[key[1]]
+            fp, fq = f[key[0]], f[key[1]]
+            points.append(p + (fp / (fp - fq)) * (q - p))
+            crossings[key] = len(points) - 1
+        return crossings[key]
+
+    faces, tags = [], []
+    on_plane = set(np.nonzero(on)[0].tolist())
+    coplanar_face = False
+    for face, tag_ in zip(poly.faces, poly.tags):
+        if not outside[face].any():  # kept whole: most faces, away from the cut
+            faces.append(face)
+            tags.append(tag_)
+            if on[face].all():
+                coplanar_face = True
+            continue
+        if outside[face].all():
+            continue
+        out = []
+        k = len(face)
+        for i in range(k):
+            a, b = face[i], face[(i + 1) % k]
+            if not outside[a]:
+                out.append(a)
+            if (outside[a] and not outside[b] and not on[b]) or (not outside[a] and not on[a] and outside[b]):
+                c = crossing(a, b)
+                out.append(c)
+                on_plane.add(c)
+        if len(out) >= 3:
+            ring = np.array([points[v] for v in out])
+            if np.linalg.norm(_area_vector(ring, np.arange(len(out)))) > eps * eps:
+                faces.append(out)
+                tags.append(tag_)
+                if all(v in on_plane for v in out):
+                    coplanar_face = True
+    pts = np.array(points)
+    used = set(v for face in faces for v in face)
+    cap = [v for v in sorted(on_plane) if v in used]
+    if len(cap) >= 3 and not coplanar_face:
+        cap = _ordered_on_plane(pts, cap, n)
+        if np.linalg.norm(_area_vector(pts, cap)) > eps * eps:
+            faces.append(cap)
+            tags.append(tag)
+    return Polyhedron(pts, faces, tags).compact() if faces else Polyhedron(np.zeros((0, 3)), [], [])
