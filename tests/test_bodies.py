@@ -541,9 +541,152 @@ def test_a_lens_whose_rims_meet_at_both_ends_gets_a_volume_at_a_coarse_tolerance
     assert body.tessellate(segments=3).statistics()["watertight"]
 
 
-def test_the_torus_hull_refuses_further_cuts_with_the_reason():
-    with pytest.raises(SceneError, match=r"^body\.planes: the torus hull takes no further cuts: .*quartic"):
-        build_body({"body.kind": "torus_hull", "body.a": 1.0, "body.b": 0.35, "body.height": 1.0, "body.planes": [(0, 0, 1, -0.1)]})
+def _torus_surface_samples(R, r, planes, count, rng):
+    """True surface points of the cut torus hull that can be extreme: random points of the
+    outer half-torus (and its rim circles) that the planes keep, and points of each plane's
+    section curve (at each theta the tube angles phi with n . X(theta, phi) + D = 0, closed
+    form: alpha cos phi + beta sin phi + gamma = 0) that the other planes keep."""
+    planes = np.asarray(planes, float).reshape(-1, 4)
+    planes = planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+
+    def point(th, ph):
+        rho = R + r * np.cos(ph)
+        return np.stack([rho * np.cos(th), rho * np.sin(th), r * np.sin(ph)], axis=-1)
+
+    th = rng.uniform(0, 2 * math.pi, count)
+    ph = np.concatenate([rng.uniform(-math.pi / 2, math.pi / 2, count - count // 10),
+                         rng.choice([-math.pi / 2, math.pi / 2], count // 10)])
+    pts = [point(th, ph)]
+    for A, B, C, D in planes:
+        t = np.linspace(0, 2 * math.pi, count // 2, endpoint=False)
+        h = A * np.cos(t) + B * np.sin(t)
+        alpha, beta, gamma = h * r, C * r + 0 * t, h * R + D
+        amp = np.hypot(alpha, beta)
+        ok = amp > np.abs(gamma)
+        base, half = np.arctan2(beta, alpha), np.arccos(np.clip(-gamma / np.maximum(amp, 1e-300), -1, 1))
+        for sign in (1, -1):
+            p = (base + sign * half + math.pi) % (2 * math.pi) - math.pi
+            keep = ok & (np.abs(p) <= math.pi / 2)
+            pts.append(point(t[keep], p[keep]))
+    pts = np.concatenate(pts)
+    return pts[np.all(pts @ planes[:, :3].T + planes[:, 3] <= 1e-12, axis=1)]
+
+
+def _distance_inside_cut_torus_hull(R, r, planes, x):
+    """Distance of points x inside the cut hull K = T n H_1 n ... to its surface: K's
+    outside is the union of the outsides, so it is the least of the distances to the
+    boundary of T (in x's meridian half-plane: r - |z| over the discs' span, r - |(rho - R, z)|
+    beyond it) and to each plane."""
+    planes = np.asarray(planes, float).reshape(-1, 4)
+    planes = planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+    rho = np.hypot(x[:, 0], x[:, 1])
+    to_t = np.where(rho <= R, r - np.abs(x[:, 2]), r - np.hypot(rho - R, x[:, 2]))
+    to_planes = -(x @ planes[:, :3].T + planes[:, 3])
+    return np.minimum(to_t, to_planes.min(axis=1) if len(planes) else np.inf)
+
+
+@st.composite
+def torus_hulls_with_planes(draw):
+    """(R, r, planes): a random torus hull and one to three planes, each through a random
+    point inside it (so something is left near that point) with a random normal."""
+    R = draw(st.floats(0.5, 3.0))
+    r = draw(st.floats(0.1, 0.9)) * R
+    planes = []
+    for _ in range(draw(st.integers(1, 3))):
+        th = draw(st.floats(0, 2 * math.pi))
+        ph = draw(st.floats(-math.pi / 2, math.pi / 2))
+        depth = draw(st.floats(0.05, 1.0))  # from the surface towards the axis circle... and in
+        rho = (R + r * math.cos(ph)) * (1 - 0.9 * depth)
+        p = np.array([rho * math.cos(th), rho * math.sin(th), 0.9 * r * math.sin(ph)])
+        n = np.array([draw(st.floats(-1, 1)), draw(st.floats(-1, 1)), draw(st.floats(-1, 1))])
+        if np.linalg.norm(n) < 0.1:
+            n = np.array([0.0, 0.0, 1.0])
+        n /= np.linalg.norm(n)
+        planes.append((*n, -float(n @ p)))
+    return R, r, planes
+
+
+@settings(max_examples=8)
+@given(torus_hulls_with_planes())
+def test_random_planes_on_random_torus_hulls_give_certified_bodies(case):
+    """Every cut torus hull is a solid or a refusal with its reason; a solid's meshes are
+    watertight, convex, Euler 2, outward (positive volume); the true surface (dense samples
+    of the kept tube and of every section curve, trimesh's closest points) is within
+    max_deviation of the polyhedron, and the polyhedron's surface (trimesh's samples, their
+    exact distance to the body's surface) within it of the body; the volume and area lie
+    within what a convex P inside K with Hausdorff distance d allows (K in P + dB: Steiner),
+    and their errors fall with the tolerance."""
+    from shadelab.geometry.torus_hull import TorusHull
+
+    R, r, planes = case
+    try:
+        body = TorusHull(R, r, planes)
+    except SceneError as error:
+        assert any(w in str(error) for w in REASONS), str(error)
+        return
+    rng = np.random.default_rng(5)
+    V, A, D = body.volume(), body.area(), body.size
+    errors = []
+    for tol in (1e-2 * D, 3e-3 * D):
+        try:
+            mesh = body.tessellate(tolerance=tol)
+        except SceneError as error:  # a thin cut can need more cells than allowed: said so
+            assert "would need" in str(error) and tol < 1e-2 * D, str(error)
+            continue
+        stats = mesh.statistics()
+        assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
+        d = mesh.max_deviation
+        assert 0 < d <= tol
+        v, a = mesh.volume(), mesh.area()
+        assert -1e-9 * V <= V - v <= A * d + 2 * math.pi * D * d * d + 4.2 * d ** 3
+        assert -1e-9 * A <= A - a <= 4 * math.pi * D * d + 4 * math.pi * d * d
+        errors.append((V - v, A - a))
+        pos, tri = mesh.merged()
+        tm = trimesh.Trimesh(pos, tri, process=False)
+        true_pts = _torus_surface_samples(R, r, body.planes, 4000, rng)
+        if len(true_pts):  # (none where the planes' corners alone bound it: a polyhedron inside T)
+            _, dist, _ = trimesh.proximity.closest_point(tm, true_pts)
+            assert dist.max() <= d * (1 + 1e-9)
+        mesh_pts, _ = trimesh.sample.sample_surface(tm, 3000, seed=3)
+        assert _distance_inside_cut_torus_hull(R, r, body.planes, mesh_pts).max() <= d * (1 + 1e-9)
+        assert _distance_inside_cut_torus_hull(R, r, body.planes, mesh_pts).min() >= -1e-9 * D  # inside K
+    if len(errors) == 2:
+        assert errors[1][0] < errors[0][0] and errors[1][1] < errors[0][1]
+
+
+def test_cut_torus_hull_measures_against_closed_forms():
+    """Against integrals computed here from the solid of revolution: z <= z0 (volume
+    int pi rho_max(z)^2 dz; area: the two discs, the tube up to z0), the half x <= 0
+    (half of Pappus, plus the cut face: the profile twice), and a plane that misses the
+    hull (the uncut closed forms)."""
+    from shadelab.geometry.torus_hull import TorusHull
+
+    R, r, z0 = 1.0, 0.35, 0.1
+    body = TorusHull(R, r, [(0.0, 0.0, 2.0, -2 * z0)])
+    volume, _ = integrate.quad(lambda z: math.pi * (R + math.sqrt(r * r - z * z)) ** 2, -r, z0, epsabs=1e-13)
+    p0 = math.asin(z0 / r)
+    side, _ = integrate.quad(lambda p: 2 * math.pi * (R + r * math.cos(p)) * r, -math.pi / 2, p0)
+    top = math.pi * (R + r * math.cos(p0)) ** 2
+    assert body.volume() == pytest.approx(volume, rel=1e-10)
+    assert body.area() == pytest.approx(math.pi * R * R + side + top, rel=1e-10)
+    whole = TorusHull(R, r)
+    half = TorusHull(R, r, [(1.0, 0.0, 0.0, 0.0)])
+    profile = 2 * (2 * r * R + math.pi * r * r / 2)  # the meridian section, both sides of the axis
+    assert half.volume() == pytest.approx(whole.volume() / 2, rel=1e-10)
+    assert half.area() == pytest.approx(whole.area() / 2 + profile, rel=1e-10)
+    missing = TorusHull(R, r, [(1.0, 1.0, 0.0, -5.0)])
+    assert missing.volume() == pytest.approx(whole.volume(), rel=1e-12)
+    assert missing.area() == pytest.approx(whole.area(), rel=1e-12)
+    # A plane that leaves the hull whole costs no cells: the same polyhedron as uncut.
+    assert len(missing.tessellate(tolerance=1e-2).triangles) == len(whole.tessellate(tolerance=1e-2).triangles)
+
+
+def test_the_cut_torus_hull_refuses_nothing_or_a_sliver_with_the_reason():
+    for planes, reason in (([(0.0, 0.0, -1.0, 0.5)], "nothing is left"),  # keeps z >= 0.5 > r
+                           ([(0.0, 0.0, 1.0, 0.35 - 1e-9)], "nothing is left|a sliver")):
+        with pytest.raises(SceneError, match=rf"^body \(convex hull of the torus.*\): ({reason})"):
+            build_body({"body.kind": "torus_hull", "body.a": 1.0, "body.b": 0.35, "body.height": 1.0,
+                        "body.planes": planes})
 
 
 def test_a_paraboloid_whose_curved_part_vanishes_is_tessellated():

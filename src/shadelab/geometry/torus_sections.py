@@ -20,13 +20,14 @@ the measures are one-dimensional integrals over phi (dz = r cos(phi) dphi):
 
 The integrals are QUADPACK's adaptive Gauss-Kronrod (scipy.integrate.quad) with break
 points at the heights where the faces begin and end (from a reference polyhedron),
-asked for 1e-11 relative; the integrands are continuous and piecewise smooth (kinks where a
+asked for 1e-10 relative; the integrands are continuous and piecewise smooth (kinks where a
 polygon corner crosses the circle), and the error quad reports is returned with them (an
 estimate, not a proof).
 """
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from scipy import integrate
@@ -182,12 +183,17 @@ class SectionMeasures:
         pts = sorted({max(-1.0, min(1.0, z / r)) for z in breaks})
         pts = [math.asin(s) for s in pts if -1 < s < 1]
 
-        def quad(f):
-            value, err = integrate.quad(f, -math.pi / 2, math.pi / 2, points=pts or None, limit=400,
-                                        epsabs=1e-14, epsrel=1e-11)
-            return value, err
+        scale = self.R + r
 
-        volume, v_err = quad(lambda p: self.area_at(p) * r * math.cos(p))
+        def quad(f, power=2):
+            # Asked for 1e-10 relative; where float64 cannot give that (quad warns of
+            # roundoff) the estimate it returns says what it reached: never a warning line.
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", integrate.IntegrationWarning)
+                return integrate.quad(f, -math.pi / 2, math.pi / 2, points=pts or None, limit=400,
+                                      epsabs=1e-14 * scale ** power, epsrel=1e-10)
+
+        volume, v_err = quad(lambda p: self.area_at(p) * r * math.cos(p), 3)
         tube, a_err = quad(lambda p: self.angle_at(p) * (self.R + r * math.cos(p)) * r)
         discs = np.array([self.area_at(-math.pi / 2), self.area_at(math.pi / 2)])
         faces = np.zeros(len(self.planes))
