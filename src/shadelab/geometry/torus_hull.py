@@ -135,7 +135,16 @@ class TorusHull:
 
     def _certified(self, tolerance):
         """(n_theta, n_phi, P, bound) with bound <= tolerance, the grid refined by the
-        cut's factor (a SceneError where that needs too many cells)."""
+        cut's factor (a SceneError where that needs too many cells). The last one is kept:
+        a scene's check of its tolerance and its tessellation ask for the same."""
+        cached = getattr(self, "_last_certified", None)
+        if cached is not None and cached[0] == tolerance:
+            return cached[1]
+        result = self._certify(tolerance)
+        self._last_certified = (tolerance, result)
+        return result
+
+    def _certify(self, tolerance):
         target = tolerance
         for _ in range(12):
             n_theta, n_phi = self.counts(target)
