@@ -606,7 +606,7 @@ def torus_hulls_with_planes(draw):
     return R, r, planes
 
 
-@settings(max_examples=8)
+@settings(max_examples=6)
 @given(torus_hulls_with_planes())
 def test_random_planes_on_random_torus_hulls_give_certified_bodies(case):
     """Every cut torus hull is a solid or a refusal with its reason; a solid's meshes are

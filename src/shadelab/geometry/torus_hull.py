@@ -19,8 +19,9 @@ Cut by planes (H the intersection of their half-spaces, K = T n H the body, T th
 the polyhedron is P = P_T n H, the grid's polyhedron P_T clipped by the planes
 (polyhedron_clip.py), so P is inside K. Its bound, proven with a stated margin: take X in
 K. The grid's bound b gives Y in P_T with |X - Y| <= b, so Y is outside each plane by at
-most b (f_i(Y) <= f_i(X) + b <= b, f_i(x) = n_i . x + D_i, |n_i| = 1). Let c be the mean
-of P's vertices (in P) and rho = min_i -f_i(c) > 0 its clearance from the planes. Then
+most b (f_i(Y) <= f_i(X) + b <= b, f_i(x) = n_i . x + D_i, |n_i| = 1). Let c be a point of
+P (the mean of its vertices, or the point farthest from the nearest plane, whichever gives
+the smaller bound) and rho = min_i -f_i(c) > 0 its clearance from the planes. Then
 Z = (1 - t) Y + t c with t = b / (b + rho) is in P_T (convex) and f_i(Z) <= (1 - t) b -
 t rho = 0 for every i, so Z is in P, and
     |X - Z| <= b + t |Y - c| <= b (1 + D_c / (b + rho)),
@@ -118,20 +119,25 @@ class TorusHull:
             return b
         if len(poly.points) < 4:
             return math.inf
-        c = poly.points.mean(axis=0)
-        clearance = -(self.planes[:, :3] @ c + self.planes[:, 3])
-        if not np.all(clearance > 0):
-            return math.inf
         # How far Y can be outside plane i: at most b, and at most how far T reaches past
         # it (T's support function R |n_xy| + r |n|): a plane that leaves T whole adds nothing.
         reach = self.R * np.hypot(self.planes[:, 0], self.planes[:, 1]) + self.r + self.planes[:, 3]
         beyond = np.clip(reach, 0.0, b)
-        t = float(np.max(beyond / (beyond + clearance)))
-        if t == 0.0:
+        if not beyond.any():
             return b
-        wide = self._clipped(n_theta, n_phi, offset=b)
-        d_c = float(np.linalg.norm(wide.points - c, axis=1).max())
-        return b + t * d_c
+        wide = None
+        best = math.inf
+        for c in (poly.points.mean(axis=0), _deepest_point(poly, self.planes)):
+            if c is None:
+                continue
+            clearance = -(self.planes[:, :3] @ c + self.planes[:, 3])
+            if not np.all(clearance > 0):
+                continue
+            t = float(np.max(beyond / (beyond + clearance)))
+            wide = wide if wide is not None else self._clipped(n_theta, n_phi, offset=b)
+            d_c = float(np.linalg.norm(wide.points - c, axis=1).max())
+            best = min(best, b + t * d_c)
+        return best
 
     def _certified(self, tolerance):
         """(n_theta, n_phi, P, bound) with bound <= tolerance, the grid refined by the
@@ -155,8 +161,8 @@ class TorusHull:
             worst = self._cut_bound(n_theta, n_phi, poly)
             if worst <= tolerance:
                 return n_theta, n_phi, poly, worst
-            factor = worst / self.bound(n_theta, n_phi) if math.isfinite(worst) else 4.0
-            target = min(0.5 * target, 0.98 * tolerance / factor) if math.isfinite(worst) else 0.25 * target
+            # The bound is about proportional to the grid's: scale the grid's target by the excess.
+            target = min(0.98 * target, 0.98 * target * tolerance / worst) if math.isfinite(worst) else 0.25 * target
         raise SceneError(f"tessellation.tolerance = {tolerance!r}: could not be certified for this cut "
                          "(use a larger tolerance)")
 
@@ -264,6 +270,39 @@ class TorusHull:
 
     def __repr__(self) -> str:
         return f"TorusHull(R={self.R!r}, r={self.r!r}, {len(self.planes)} planes)"
+
+
+def _deepest_point(poly: Polyhedron, planes) -> np.ndarray | None:
+    """The point of the polyhedron farthest from its nearest cutting plane (a linear
+    programme over its faces' planes; scipy's HiGHS), or None if that fails. Any point of
+    P will do for the bound; this one makes its clearance the largest."""
+    from scipy.optimize import linprog
+
+    rows, rhs = [], []
+    pts = poly.points
+    for face in poly.faces:
+        p = pts[np.asarray(face)]
+        n = np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
+        length = np.linalg.norm(n)
+        if length == 0:
+            continue
+        n /= length
+        rows.append([*n, 0.0])  # n . c <= n . p0
+        rhs.append(float(n @ p.mean(axis=0)))
+    for pl in planes:
+        rows.append([*pl[:3], 1.0])  # n . c + D + rho <= 0
+        rhs.append(-float(pl[3]))
+    try:
+        res = linprog([0.0, 0.0, 0.0, -1.0], A_ub=np.array(rows), b_ub=np.array(rhs),
+                      bounds=[(None, None)] * 3 + [(0.0, None)], method="highs")
+    except ValueError:
+        return None
+    if res.status != 0:
+        return None
+    c = res.x[:3]
+    # Back inside P by the solver's own slack: a point a hair outside a face would not do.
+    return c if np.all(np.array(rows)[:len(rows) - len(planes), :3] @ c <= np.array(rhs[:len(rows) - len(planes)]) + 1e-12) \
+        else None
 
 
 def _unit_planes(planes) -> np.ndarray:

@@ -42,7 +42,7 @@ BODY_KEYS = {
     "ellipsoid_segment": ("a", "b", "height", "cut", "planes"),
     "paraboloid_segment": ("a", "b", "height", "planes"),
     "truncated_hyperboloid": ("a", "b", "cut", "height", "planes"),
-    "torus_hull": ("a", "b"),
+    "torus_hull": ("a", "b", "planes"),
     "polyhedron": ("planes",),
     "mesh": ("file",),
 }  # the 4 x 3 grid's frames are a third of the scene's size each way
