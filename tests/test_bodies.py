@@ -650,7 +650,7 @@ def test_random_planes_on_random_torus_hulls_give_certified_bodies(case):
         mesh_pts, _ = trimesh.sample.sample_surface(tm, 3000, seed=3)
         assert _distance_inside_cut_torus_hull(R, r, body.planes, mesh_pts).max() <= d * (1 + 1e-9)
         assert _distance_inside_cut_torus_hull(R, r, body.planes, mesh_pts).min() >= -1e-9 * D  # inside K
-    if len(errors) == 2:
+    if len(errors) == 2 and errors[0][0] > 1e-9 * V:  # (not a polyhedron inside T: exact at both)
         assert errors[1][0] < errors[0][0] and errors[1][1] < errors[0][1]
 
 

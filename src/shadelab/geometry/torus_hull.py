@@ -27,7 +27,20 @@ t rho = 0 for every i, so Z is in P, and
     |X - Z| <= b + t |Y - c| <= b (1 + D_c / (b + rho)),
 (per plane: Y is outside plane i by at most beta_i = min(b, h_T(n_i) + D_i)^+, h_T(n) =
 R |n_xy| + r the hull's support function, and c clears it by rho_i, so t = max_i beta_i /
-(beta_i + rho_i) will do: a plane that leaves T whole costs nothing)
+(beta_i + rho_i) will do: a plane that leaves T whole costs nothing).
+
+The same argument cell by cell is usually far tighter (both are proven; max_deviation is
+the smaller). K's extreme points are points of the tube (each on a grid cell C, whose
+trapezoid holds a Y within b) and points where three planes meet (the discs' z = +-r
+counted). On a cell whose four corners are kept the trapezoid is in P: b. On a cut cell,
+Y is outside plane i by at most beta_i = min(b, max over C's corners of f_i)^+ (f_i is
+linear on the trapezoid), and any c in P (checked against P_T's faces and the planes) near
+C gives b + t max_v |v - c| (v C's corners, t as above with c's clearances); c is tried
+along the planes' and the tube's inward normals, towards the body's centres, and halfway
+between, at a few distances. A cell whose corners are all more than b outside one plane
+holds no point of K (its patch is within b of its trapezoid). A meeting point of three
+planes is in P when it is in P_T (distance 0); if one lies in K but outside P_T only the
+global bound is used.
 D_c the largest distance from c of a vertex of P_T clipped by the planes moved out by b
 (which holds every such Y). So that is max_deviation, and the grid is refined (b down by
 the factor 1 + D_c / (b + rho), about the body's diameter over its clearance) until it is
@@ -112,13 +125,100 @@ class TorusHull:
         return poly
 
     def _cut_bound(self, n_theta, n_phi, poly) -> float:
-        """max_deviation of P = P_T n H (the proof in the module's docstring); inf where P
-        has no interior point clear of the planes."""
+        """max_deviation of P = P_T n H (the proof in the module's docstring): the local
+        bound over the cut cells, and the global one where a corner of the planes lies
+        outside P_T (or the local one finds no centre for some cell); inf where P has no
+        interior point clear of the planes."""
         b = self.bound(n_theta, n_phi)
         if not len(self.planes):
             return b
         if len(poly.points) < 4:
             return math.inf
+        grid = self._grid(n_theta, n_phi)
+        normals, offsets = _face_planes(grid)
+        centres = [c for c in (poly.points.mean(axis=0), _deepest_point(poly, self.planes)) if c is not None]
+        whole = self._global_bound(n_theta, n_phi, poly, b, centres)
+        if self._corner_outside(normals, offsets):
+            return whole
+        return min(whole, self._local_bound(grid, n_theta, normals, offsets, b, centres))  # both are proven
+
+    def _local_bound(self, grid, n_theta, normals, offsets, b, centres) -> float:
+        """max over the tube's cells of the bound for the points of K on the cell: b where
+        all four corners are kept (the trapezoid is in P); on a cut cell C,
+        b + t max_v |v - c| for a centre c in P near C (tried along the planes' inward
+        normals, the tube's inward normal and towards the body's centres, at a few
+        distances), t = max_i beta_i / (beta_i + rho_i), beta_i = min(b, max_v f_i(v))^+
+        (how far a point of C's trapezoid can be outside plane i), rho_i = -f_i(c)."""
+        pl = self.planes
+        quads = np.array(grid.faces[:-2])
+        corners = grid.points[quads]  # (F, 4, 3)
+        f = corners @ pl[:, :3].T + pl[:, 3]  # (F, 4, m)
+        fmax, fmin = f.max(axis=1), f.min(axis=1)
+        # Cut: a corner outside some plane; and not wholly outside one (the cell's surface
+        # patch is within b of its trapezoid, so f >= min_v f_v - b on it).
+        cut = (fmax > 0.0).any(axis=1) & ~(fmin > b).any(axis=1)
+        if not cut.any():
+            return b
+        corners, beta = corners[cut], np.clip(np.minimum(fmax[cut], b), 0.0, None)  # (K, 4, 3), (K, m)
+        mid = corners.mean(axis=1)
+        size = np.linalg.norm(corners - mid[:, None], axis=2).max(axis=1)
+        inward = -self.surface_normals(mid)
+        towards = [(c0 - mid) / np.maximum(np.linalg.norm(c0 - mid, axis=1, keepdims=True), 1e-300) for c0 in centres]
+        directions = [inward] + towards
+        for n in pl[:, :3]:
+            for other in [np.zeros_like(mid), inward] + towards:  # the plane's inward normal, and halfway
+                d = other - n
+                directions.append(d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-300))
+        strict = 1e-9 * self.size
+        best = np.full(len(mid), math.inf)
+        for d in directions:
+            for step in (0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0):
+                c = mid + (step * size)[:, None] * d
+                rho = -(c @ pl[:, :3].T + pl[:, 3])  # (K, m)
+                inside = np.all(rho > strict, axis=1) & self._in_grid(c, normals, offsets, strict, n_theta)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    t = np.max(np.where(beta > 0, beta / (beta + np.maximum(rho, strict)), 0.0), axis=1)
+                reach = np.linalg.norm(corners - c[:, None], axis=2).max(axis=1)
+                best = np.minimum(best, np.where(inside, b + t * reach, math.inf))
+        return float(max(b, best.max()))
+
+    def _in_grid(self, c, normals, offsets, strict, n_theta) -> np.ndarray:
+        """Whether the points c (K, 3) are inside P_T by at least ``strict``: against the discs
+        and the trapezoids of the column of meridians holding c's azimuth (within that wedge
+        P_T is exactly what lies under the column's trapezoids: each spans the wedge, its
+        two meridian edges on the wedge's sides)."""
+        n_cells = len(normals) - 2
+        n_phi = n_cells // n_theta
+        col = np.floor(np.arctan2(c[:, 1], c[:, 0]) % (2 * math.pi) / (2 * math.pi / n_theta)).astype(int) % n_theta
+        qn = normals[:n_cells].reshape(n_theta, n_phi, 3)[col]  # (K, n_phi, 3)
+        qo = offsets[:n_cells].reshape(n_theta, n_phi)[col]
+        ok = np.all(np.einsum("kjd,kd->kj", qn, c) - qo <= -strict, axis=1)
+        ok &= np.abs(c[:, 2]) <= self.r - strict
+        ok &= np.hypot(c[:, 0], c[:, 1]) > strict  # (the wedge of an axis point is any)
+        return ok
+
+    def _corner_outside(self, normals, offsets) -> bool:
+        """Whether a point of K where three planes meet (the cutting planes and the discs'
+        z = +-r) lies outside P_T: such a point is on no cell, and only the global bound
+        covers it."""
+        pl = np.vstack([self.planes, [[0.0, 0.0, 1.0, -self.r], [0.0, 0.0, -1.0, -self.r]]])
+        from itertools import combinations
+
+        for i, j, k in combinations(range(len(pl)), 3):
+            a = pl[[i, j, k], :3]
+            if abs(np.linalg.det(a)) < 1e-12:
+                continue
+            q = np.linalg.solve(a, -pl[[i, j, k], 3])
+            rho = math.hypot(q[0], q[1])
+            in_t = abs(q[2]) <= self.r + self._eps and rho <= self.R + math.sqrt(max(0.0, self.r ** 2 - q[2] ** 2)) + self._eps
+            if not in_t or np.any(pl[:, :3] @ q + pl[:, 3] > self._eps):
+                continue  # not a point of K
+            if np.any(normals @ q - offsets > self._eps):
+                return True
+        return False
+
+    def _global_bound(self, n_theta, n_phi, poly, b, centres) -> float:
+        """b + t D_c with one centre for all of K (the module's docstring)."""
         # How far Y can be outside plane i: at most b, and at most how far T reaches past
         # it (T's support function R |n_xy| + r |n|): a plane that leaves T whole adds nothing.
         reach = self.R * np.hypot(self.planes[:, 0], self.planes[:, 1]) + self.r + self.planes[:, 3]
@@ -127,9 +227,7 @@ class TorusHull:
             return b
         wide = None
         best = math.inf
-        for c in (poly.points.mean(axis=0), _deepest_point(poly, self.planes)):
-            if c is None:
-                continue
+        for c in centres:
             clearance = -(self.planes[:, :3] @ c + self.planes[:, 3])
             if not np.all(clearance > 0):
                 continue
@@ -270,6 +368,18 @@ class TorusHull:
 
     def __repr__(self) -> str:
         return f"TorusHull(R={self.R!r}, r={self.r!r}, {len(self.planes)} planes)"
+
+
+def _face_planes(poly: Polyhedron):
+    """(F, 3) outward unit normals and (F,) offsets (n . x <= offset inside) of the faces."""
+    normals, offsets = [], []
+    for face in poly.faces:
+        p = poly.points[np.asarray(face)]
+        n = np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
+        n /= np.linalg.norm(n)
+        normals.append(n)
+        offsets.append(float((p @ n).max()))
+    return np.array(normals), np.array(offsets)
 
 
 def _deepest_point(poly: Polyhedron, planes) -> np.ndarray | None:
