@@ -288,9 +288,13 @@ class TorusHull:
         """Unit normals of the outer half-torus at the points x (N, 3) carried onto it
         along the tube circle's radius (exact at points of the surface)."""
         x = np.asarray(x, float)
-        e = x[:, :2] / np.linalg.norm(x[:, :2], axis=1, keepdims=True)
+        rho = np.linalg.norm(x[:, :2], axis=1, keepdims=True)
+        # (A point on the axis, a corner of two cuts there, is on no tube face: any finite
+        # direction does for it.)
+        e = np.where(rho > 0, x[:, :2] / np.where(rho > 0, rho, 1.0), [1.0, 0.0])
         d = np.c_[x[:, :2] - self.R * e, x[:, 2]]
-        return d / np.linalg.norm(d, axis=1, keepdims=True)
+        length = np.linalg.norm(d, axis=1, keepdims=True)
+        return np.where(length > 0, d / np.where(length > 0, length, 1.0), [0.0, 0.0, 1.0])
 
     def _mesh(self, poly: Polyhedron, n_theta, worst, tolerance) -> Mesh:
         """Tube faces share their vertices (one smooth normal each); a disc or cut face
