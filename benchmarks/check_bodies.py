@@ -1,80 +1,106 @@
 """Random bodies of every kind, outside the test suite: each is built, tessellated at a
-random tolerance and checked: watertight, convex, Euler characteristic 2, max_deviation
-within the tolerance, the densely sampled two-sided distance within max_deviation, and the
-polyhedron inscribed (0 <= true volume - volume <= true area x max_deviation). A refusal
-must name a real reason.
+random tolerance and checked (docs/bodies-check.md says what, and shows the last run):
 
-The two-sided distance, both ways vectorised:
-* true surface -> polyhedron: dense points of the true surface, their distance to the
-  triangles with the 8 nearest centroids (a k-d tree), an upper bound; where that passes
-  max_deviation, the exact distance over every triangle whose centroid is within (that
-  bound) + (its own centroid radius) of the point.
-* polyhedron -> true surface: 7 points a triangle (centroid, edge midpoints, three inner
-  points); for each an upper bound of its distance to the true surface: the nearest of the
-  quadric's points along the facet's normal and along the quadric's gradient (a quadratic
-  in closed form), each plane's foot, kept only where in the body, and the nearest dense
-  true-surface sample. An upper bound, so the check can only be stricter than the truth.
+* the mesh: watertight, convex, Euler characteristic 2, outward (every facet's normal
+  points away from the body's inside), inscribed (every vertex in the body);
+* max_deviation within the tolerance, and the two-sided distance within max_deviation:
+  - true surface -> polyhedron: dense points of the true surface (rims and side at 1,200
+    generatrices a piece; 8,000 kept directions on a doubly curved one), their exact
+    distance to the triangle set (every triangle that can be nearest is tried);
+  - polyhedron -> true surface: 25 points a triangle (a barycentric grid of step 1/6),
+    their exact distance to the body's boundary. For a point x of a convex body
+    K = Q & H_1 & ... & H_m the largest ball about x inside K is the largest one inside Q
+    and inside every H_i, so dist(x, dK) = min(dist(x, dQ), dist(x, plane_i)); dist(x, dQ)
+    is the nearest point of the quadric X M X + 2 b.X + c = 0, y = (I - mu M)^-1 (x + mu b)
+    with F(y(mu)) = 0 on the one interval where I - mu M > 0 (F(y(mu)) increases there:
+    one root, found by bisection; that stationary point is the global nearest one of a
+    single quadratic constraint). No clipping to the kept region is needed, and the value
+    is checked against an independent upper bound (points of the true surface) per point;
+* the measures: 0 <= true volume - volume <= true area x max_deviation, and
+  area <= true area <= area + 2 d M + 4 pi d^2 (d = max_deviation, M the polyhedron's
+  integral mean curvature, 1/2 sum of edge length x exterior angle: Steiner's formula for
+  the polyhedron grown by d, which holds the body);
+* a refusal must name a real reason, and one saying "nothing is left" or "a sliver" is
+  checked: a point of the body found at depth r proves a thickness 2V/A >= 2r/3 (V >= r A/3
+  for a convex body), and a refusal below that is a bad one.
 
-    PYTHONPATH=src python benchmarks/check_bodies.py [--count N] [--jobs 2] [--out docs/bodies-check.md]
+Resumable: each chunk of 50 bodies of one kind is saved as JSON under --results; a rerun
+skips the chunks already there, and the table in --out is written from every chunk found.
+Every failing body is logged with its seed, kind, index, parameters, planes, tolerance and
+the check that failed with its numbers; it is rerun alone by --only KIND --index I.
 
-Writes its one table to docs/bodies-check.md.
+    PYTHONPATH=src python benchmarks/check_bodies.py --count 1000 --jobs 2
+    PYTHONPATH=src python benchmarks/check_bodies.py --only cylinder --index 17
 """
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import multiprocessing
+import os
 import platform
+import subprocess
 import sys
 import time
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
-import trimesh
 from scipy.spatial import cKDTree
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "src"))
 
 from shadelab.errors import SceneError  # noqa: E402
-from shadelab.geometry.convex_body import ConvexBody  # noqa: E402
+from shadelab.geometry.convex_body import MIN_THICKNESS, ConvexBody  # noqa: E402
 from shadelab.geometry.ellipsoid import Ellipsoid  # noqa: E402
 from shadelab.geometry.projective import HyperboloidSheet, Paraboloid  # noqa: E402
 from shadelab.geometry.quadric import EllipticCone, EllipticCylinder  # noqa: E402
 
+KINDS = ["cone", "cone_sector", "cylinder", "cylinder_sector", "polyhedron", "ellipsoid", "paraboloid", "hyperboloid"]
+CHUNK = 50
 BASE = (0.0, 0.0, -1.0, 0.0)
 REASONS = ("nothing is left", "sliver", "unbounded")
+SLACK = 1e-9  # relative: a measured distance may pass max_deviation by this much (float64)
 
 
 def _plane_through(rng, p):
     n = rng.normal(size=3)
     n /= np.linalg.norm(n)
-    return (*n, -float(n @ p))
+    return [*map(float, n), -float(n @ p)]
 
 
-def random_body(kind: str, rng):
-    a, b = rng.uniform(0.3, 2.0, size=2)
-    h = rng.uniform(0.5, 3.0)
+def random_spec(kind: str, rng) -> dict:
+    """One random body, as plain numbers: {"kind", "quadric": [args], "planes", "box"}."""
+    a, b = (float(v) for v in rng.uniform(0.3, 2.0, size=2))
+    h = float(rng.uniform(0.5, 3.0))
     cuts = int(rng.integers(0, 4))
+    box = [[-a, -b, 0.0], [a, b, h]]
     if kind in ("cone", "cone_sector"):
-        q, planes = EllipticCone(a, b, h), [BASE]
+        args, planes = [a, b, h], [BASE]
     elif kind in ("cylinder", "cylinder_sector"):
-        q, planes = EllipticCylinder(a, b), [BASE, (0.0, 0.0, 1.0, -h)]
+        args, planes = [a, b], [BASE, [0.0, 0.0, 1.0, -h]]
     elif kind == "ellipsoid":
-        q, planes = Ellipsoid(a, b, h / 2), []
+        args, planes = [a, b, h / 2], []
+        box = [[-a, -b, -h / 2], [a, b, h / 2]]
     elif kind == "paraboloid":
-        q, planes = Paraboloid(a, b), [(0.0, 0.0, 1.0, -h)]
+        args, planes = [a, b], [[0.0, 0.0, 1.0, -h]]
     elif kind == "hyperboloid":
-        c = rng.uniform(0.2, 0.8) * h
-        q, planes = HyperboloidSheet(a, b, c), [(0.0, 0.0, 1.0, -h)]
+        args, planes = [a, b, float(rng.uniform(0.2, 0.8) * h)], [[0.0, 0.0, 1.0, -h]]
+        box = [[-a * h / args[2], -b * h / args[2], 0.0], [a * h / args[2], b * h / args[2], h]]
     else:
-        q = None
+        args = None
         us = np.sort(rng.uniform(0, 2 * math.pi, int(rng.integers(3, 9))))
-        planes = [BASE, (0.0, 0.0, 1.0, -h)] + [(math.cos(u), math.sin(u), rng.uniform(-0.5, 0.5), -1.0) for u in us]
-        planes += [(math.cos(u), math.sin(u), 0.0, -1.5) for u in (0.0, 2.1, 4.2)]
+        planes = [BASE, [0.0, 0.0, 1.0, -h]] + [[math.cos(u), math.sin(u), float(rng.uniform(-0.5, 0.5)), -1.0]
+                                                 for u in us]
+        planes += [[math.cos(u), math.sin(u), 0.0, -1.5] for u in (0.0, 2.1, 4.2)]
+        box = [[-3.0, -3.0, 0.0], [3.0, 3.0, h]]
     if kind.endswith("sector"):
-        half = math.radians(rng.uniform(5.0, 180.0)) / 2
-        planes += [(-math.sin(half), math.cos(half), 0.0, 0.0), (-math.sin(half), -math.cos(half), 0.0, 0.0)]
+        half = math.radians(float(rng.uniform(5.0, 180.0))) / 2
+        planes += [[-math.sin(half), math.cos(half), 0.0, 0.0], [-math.sin(half), -math.cos(half), 0.0, 0.0]]
+    spec = {"kind": kind, "quadric": args, "planes": planes, "box": box}
+    q = make_quadric(spec)
     for _ in range(cuts):  # planes through a random point of the solid
         for _ in range(1000):
             p = rng.uniform([-a, -b, 0.0], [a, b, h])
@@ -83,7 +109,19 @@ def random_body(kind: str, rng):
             if q is None or q.inside(p, 0.0):
                 break
         planes.append(_plane_through(rng, p))
-    return ConvexBody(q, planes, kind)
+    spec["tolerance"] = float(rng.choice([3e-2, 1e-2, 3e-3]))
+    return spec
+
+
+def make_quadric(spec):
+    cls = {"cone": EllipticCone, "cone_sector": EllipticCone, "cylinder": EllipticCylinder,
+           "cylinder_sector": EllipticCylinder, "ellipsoid": Ellipsoid, "paraboloid": Paraboloid,
+           "hyperboloid": HyperboloidSheet}.get(spec["kind"])
+    return None if cls is None else cls(*spec["quadric"])
+
+
+def build(spec) -> ConvexBody:
+    return ConvexBody(make_quadric(spec), spec["planes"], spec["kind"])
 
 
 def surface_samples(body, rng, directions=8000, per_piece=1200):
@@ -179,160 +217,335 @@ def quadric_form(q):
     raise ValueError(name)
 
 
-def mesh_to_surface(body, corners, normals, samples):
-    """Upper bounds of the distance of 7 points a triangle to the true surface (module docstring)."""
-    bary = np.array([[1, 1, 1], [1, 1, 0], [0, 1, 1], [1, 0, 1], [4, 1, 1], [1, 4, 1], [1, 1, 4]], float)
-    bary /= bary.sum(axis=1, keepdims=True)
-    x = np.einsum("pk,tkj->tpj", bary, corners).reshape(-1, 3)
-    n_facet = np.repeat(normals, len(bary), axis=0)
-    size = body.size
-    planes = body.planes
+def quadric_depth(x, q):
+    """Exact distance of each point x (N, 3) inside the quadric solid to its surface
+    (module docstring): the root mu of F(y(mu)) = 0 on (0, 1 / max m) by bisection."""
+    M, b, c, _ = quadric_form(q)
+    m = np.diag(M)
+    i = int(np.argmax(m))
+    hi_mu = 1.0 / m[i]
+    out = np.empty(len(x))
+    for part in np.array_split(np.arange(len(x)), max(1, len(x) // 100_000)):
+        p = x[part]
 
-    def in_body(y, slack=1e-9):
-        ok = np.all(y @ planes[:, :3].T + planes[:, 3] <= slack * size, axis=1) if len(planes) else np.ones(len(y), bool)
-        if q is not None and sheet is not None:
-            ok &= sheet(y)
-        return ok
+        def foot(mu):
+            return (p + mu[:, None] * b) / (1.0 - mu[:, None] * m)
 
-    q = body.quadric
-    best = np.full(len(x), np.inf)
-    if len(samples):
-        best = cKDTree(samples).query(x)[0]
-    if q is not None:
-        M, b, c, sheet = quadric_form(q)
-        grad = x @ M + b
-        grad /= np.maximum(np.linalg.norm(grad, axis=1, keepdims=True), 1e-300)
-        for d in (n_facet, grad):
-            A = np.einsum("ij,jk,ik->i", d, M, d)
-            B = np.einsum("ij,jk,ik->i", d, M, x) + d @ b
-            C = np.einsum("ij,jk,ik->i", x, M, x) + 2 * x @ b + c
-            disc = np.sqrt(np.maximum(B * B - A * C, 0.0))
+        def F(y):
+            return y * y @ m + 2.0 * y @ b + c
+
+        lo, hi = np.zeros(len(p)), np.full(len(p), hi_mu)
+        for _ in range(80):
+            mid = 0.5 * (lo + hi)
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                up = ~(F(foot(mid)) < 0.0)  # nan/inf (mu at the pole) counts as past the root
+            hi = np.where(up, mid, hi)
+            lo = np.where(up, lo, mid)
+        y = foot(lo)
+        # F(y) < 0 at the pole's side: a point on (or at float64 distance from) the axis
+        # whose coordinate i is 0; the nearest points are then at mu = 1 / m_i with y_i
+        # free, set by F(y) = 0 (b_i = 0 for every quadric here).
+        pole = F(y) < -1e-9
+        if np.any(pole):
             with np.errstate(divide="ignore", invalid="ignore"):
-                roots = np.stack([(-B + disc) / A, (-B - disc) / A, np.where(B != 0, -C / (2 * B), np.inf)], axis=1)
-            roots = np.where(np.abs(A)[:, None] > 1e-14, roots, np.stack([roots[:, 2]] * 3, axis=1))
-            roots = np.where(np.isfinite(roots) & (roots >= 0), roots, np.inf)
-            for r in roots.T:
-                y = x + np.where(np.isfinite(r), r, 0.0)[:, None] * d
-                ok = np.isfinite(r) & in_body(y)
-                best = np.where(ok, np.minimum(best, r), best)
-    else:
-        sheet = None
-    for pl in planes:
-        g = x @ pl[:3] + pl[3]
-        y = x - g[:, None] * pl[:3]
-        ok = in_body(y)
-        if q is not None:
-            M, b, c, _ = quadric_form(q)
-            ok &= np.einsum("ij,jk,ik->i", y, M, y) + 2 * y @ b + c <= 1e-9
-        best = np.where(ok, np.minimum(best, np.abs(g)), best)
-    return best
-
-
-def check(kind: str, count: int, seed: int) -> dict:
-    rng = np.random.default_rng(seed)
-    out = Counter()
-    worst = {"surface": 0.0, "mesh": 0.0}
-    refusals = Counter()
-    start = time.process_time()
-    for _ in range(count):
-        try:
-            body = random_body(kind, rng)
-        except SceneError as error:
-            text = str(error)
-            reason = next((r for r in REASONS if r in text), None)
-            out["refused" if reason else "BAD refusal"] += 1
-            refusals[reason or text] += 1
-            continue
-        tol = float(rng.choice([3e-2, 1e-2, 3e-3]))
-        try:
-            mesh = body.tessellate(tolerance=tol)
-        except Exception as error:  # a crash is a failure to report, not the end of the run
-            out["FAILED"] += 1
-            refusals[f"CRASH at tolerance {tol}: {error!r}; planes {body.planes.tolist()}"] += 1
-            continue
-        stats = mesh.statistics()
-        ok = stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2 \
-            and mesh.max_deviation <= tol
-        pos, tri = mesh.merged()
-        corners = pos[tri]
-        normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
-        samples = surface_samples(body, rng)
-        if mesh.max_deviation > 0:
-            for side, dist in (("surface", surface_to_mesh(samples, corners, mesh.max_deviation)),
-                               ("mesh", mesh_to_surface(body, corners, normals, samples))):
-                ratio = float(dist.max() / mesh.max_deviation) if len(dist) else 0.0
-                worst[side] = max(worst[side], ratio)
-                ok = ok and ratio <= 1 + 1e-9
-        gap = body.volume() - mesh.volume()
-        rel = 1e-5 if getattr(body.quadric, "doubly_curved", False) and not getattr(body.quadric, "is_sphere", True) \
-            else 1e-9
-        ok = ok and -rel * body.volume() <= gap <= body.area() * mesh.max_deviation + rel * body.volume()
-        out["ok" if ok else "FAILED"] += 1
-    out["seconds"] = time.process_time() - start
-    out["surface"] = worst["surface"]
-    out["mesh"] = worst["mesh"]
-    out["refusal reasons"] = dict(refusals)
+                yp = (p[pole] + hi_mu * b) / np.where(np.arange(3) == i, 1.0, 1.0 - hi_mu * m)
+            yp[:, i] = 0.0
+            yp[:, i] = np.sqrt(np.maximum(-F(yp), 0.0) / m[i])
+            y[pole] = yp
+        out[part] = np.linalg.norm(y - p, axis=1)
     return out
 
 
-KINDS = ["cone", "cone_sector", "cylinder", "cylinder_sector", "polyhedron", "ellipsoid", "paraboloid", "hyperboloid"]
-CHUNK = 50
+def boundary_depth(body, x):
+    """Exact distance of each point x (N, 3) of the body to its boundary: the nearest of
+    the quadric's surface and the planes (module docstring)."""
+    depth = np.full(len(x), np.inf)
+    if len(body.planes):
+        depth = np.min(-(x @ body.planes[:, :3].T + body.planes[:, 3]), axis=1)
+    if body.quadric is not None:
+        depth = np.minimum(depth, quadric_depth(x, body.quadric))
+    return depth
 
 
-def _task(args):
-    kind, chunk, n = args
-    return kind, check(kind, n, seed=100_000 * (1 + KINDS.index(kind)) + chunk)
+def sample_triangles(corners, steps=6):
+    """Points of a barycentric grid of step 1/steps on every triangle, less the corners."""
+    ij = [(i, j) for i in range(steps + 1) for j in range(steps + 1 - i)]
+    bary = np.array([(i, j, steps - i - j) for i, j in ij if max(i, j, steps - i - j) < steps], float) / steps
+    return np.einsum("pk,tkj->tpj", bary, corners).reshape(-1, 3), len(bary)
+
+
+def mesh_to_surface(body, corners, samples):
+    """(exact distance of the grid points of every triangle to the body's boundary, the
+    worst excess of it over an upper bound: the nearest true-surface sample)."""
+    x, _ = sample_triangles(corners)
+    exact = boundary_depth(body, x)
+    excess = 0.0
+    if len(samples):
+        bound = cKDTree(samples).query(x)[0]
+        excess = float(np.max(exact - bound))
+    return np.abs(exact), excess
+
+
+def inside_excess(body, pos):
+    """How far outside the body the points are, at most (first order for the quadric)."""
+    worst = float(np.max(pos @ body.planes[:, :3].T + body.planes[:, 3])) if len(body.planes) else -np.inf
+    q = body.quadric
+    if q is not None:
+        M, b, c, sheet = quadric_form(q)
+        F = np.einsum("ij,jk,ik->i", pos, M, pos) + 2 * pos @ b + c
+        g = 2 * np.linalg.norm(pos @ M + b, axis=1)
+        worst = max(worst, float(np.max(F / np.maximum(g, 1e-300))))
+        if sheet is not None and not np.all(sheet(pos)):
+            worst = math.inf
+    return worst
+
+
+def mean_curvature_integral(pos, tri, normals):
+    """1/2 sum over edges of length x exterior angle of the closed convex polyhedron."""
+    e = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    f = np.tile(np.arange(len(tri)), 3)
+    key = np.sort(e, axis=1)
+    order = np.lexsort((key[:, 1], key[:, 0]))
+    key, f = key[order], f[order]
+    same = np.all(key[1:] == key[:-1], axis=1)
+    first = np.nonzero(same)[0]
+    cos = np.clip(np.einsum("ij,ij->i", normals[f[first]], normals[f[first + 1]]), -1.0, 1.0)
+    length = np.linalg.norm(pos[key[first, 0]] - pos[key[first, 1]], axis=1)
+    return 0.5 * float(np.sum(length * np.arccos(cos)))
+
+
+def deepest_point(spec, body, rng, n=20_000):
+    """The deepest of n random points of the spec's box that lie in the body (0: none)."""
+    lo, hi = np.array(spec["box"][0]), np.array(spec["box"][1])
+    x = rng.uniform(lo, hi, size=(n, 3))
+    planes = np.asarray(spec["planes"], float).reshape(-1, 4)
+    planes = planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+    ok = np.all(x @ planes[:, :3].T + planes[:, 3] < 0, axis=1) if len(planes) else np.ones(n, bool)
+    q = make_quadric(spec)
+    if q is not None:
+        ok &= q.inside(x, 0.0)
+    x = x[ok]
+    if not len(x):
+        return 0.0
+    depth = np.min(-(x @ planes[:, :3].T + planes[:, 3]), axis=1) if len(planes) else np.full(len(x), np.inf)
+    if q is not None:
+        depth = np.minimum(depth, quadric_depth(x, q))
+    return float(depth.max())
+
+
+def body_rng(seed: int, kind: str, index: int):
+    return np.random.default_rng([seed, KINDS.index(kind), index])
+
+
+def check_one(kind: str, index: int, seed: int) -> dict:
+    """One body: {"index", "status": ok|FAILED|refused|BAD refusal, "spec", "failed": [...],
+    "surface", "mesh" (distance / max_deviation), "reason"}."""
+    rng = body_rng(seed, kind, index)
+    spec = random_spec(kind, rng)
+    rec = {"index": index, "spec": spec, "failed": [], "surface": 0.0, "mesh": 0.0}
+    try:
+        body = build(spec)
+    except SceneError as error:
+        text = str(error)
+        reason = next((r for r in REASONS if r in text), None)
+        rec["reason"] = reason or text
+        rec["status"] = "refused" if reason else "BAD refusal"
+        if reason in ("nothing is left", "sliver"):
+            size = max(v for v in map(abs, np.ravel(spec["box"])))
+            size = make_quadric(spec).size if spec["quadric"] else size
+            depth = deepest_point(spec, None, rng)
+            rec["depth_found"] = depth
+            if 2 * depth / 3 > MIN_THICKNESS * size:
+                rec["status"] = "BAD refusal"
+                rec["failed"].append(f"refused ({text}) but a point of the body lies {depth:.3g} deep "
+                                     f"(thickness >= {2 * depth / 3:.3g} > {MIN_THICKNESS:g} x size {size:.4g})")
+        return rec
+    tol = spec["tolerance"]
+    try:
+        mesh = body.tessellate(tolerance=tol)
+    except Exception as error:  # a crash or a refusal at tessellation is a failure to report
+        rec["status"] = "FAILED"
+        rec["failed"].append(f"tessellate at tolerance {tol}: {error!r}")
+        return rec
+    fails = rec["failed"]
+    stats = mesh.statistics()
+    for key in ("watertight", "convex"):
+        if not stats[key]:
+            fails.append(f"{key}: False")
+    if stats["euler_characteristic"] != 2:
+        fails.append(f"euler_characteristic {stats['euler_characteristic']}")
+    dev = mesh.max_deviation
+    rec["max_deviation"] = dev
+    if not dev <= tol:
+        fails.append(f"max_deviation {dev!r} > tolerance {tol}")
+    pos, tri = mesh.merged()
+    corners = pos[tri]
+    normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+    # Outward: the body's inside (the mean of the vertices, inside a convex body) lies
+    # behind every facet.
+    behind = np.einsum("ij,ij->i", normals, corners.mean(axis=1) - pos.mean(axis=0))
+    if not np.all(behind > 0):
+        fails.append(f"outward: {int(np.sum(behind <= 0))} of {len(tri)} facets face inwards or hold the centre")
+    out = inside_excess(body, pos)
+    if out > 1e-9 * body.size:
+        fails.append(f"inscribed: a vertex {out:.3g} outside the body (size {body.size:.4g})")
+    samples = surface_samples(body, rng)
+    if dev > 0:
+        s2m = surface_to_mesh(samples, corners, dev)
+        m2s, excess = mesh_to_surface(body, corners, samples)
+        rec["surface"] = float(s2m.max() / dev) if len(s2m) else 0.0
+        rec["mesh"] = float(m2s.max() / dev)
+        for side in ("surface", "mesh"):
+            if rec[side] > 1 + SLACK:
+                fails.append(f"{side}-to-{'mesh' if side == 'surface' else 'surface'} distance "
+                             f"{rec[side] * dev:.6g} = {rec[side]:.6f} x max_deviation {dev:.6g}")
+        if excess > 1e-9 * body.size:
+            fails.append(f"the check's exact mesh-to-surface distance passes a true-surface point's by {excess:.3g}")
+    true_v, true_a = body.volume(), body.area()
+    vol, area = mesh.volume(), mesh.area()
+    rel = 1e-5 if getattr(body.quadric, "doubly_curved", False) and not getattr(body.quadric, "is_sphere", True) \
+        else 1e-9
+    rec["volume_gap"], rec["area_gap"] = (true_v - vol) / true_v, (true_a - area) / true_a
+    if not -rel * true_v <= true_v - vol <= true_a * dev + rel * true_v:
+        fails.append(f"volume: true {true_v!r}, mesh {vol!r}, allowed gap [0, {true_a * dev:.6g}]")
+    steiner = 2 * dev * mean_curvature_integral(pos, tri, normals) + 4 * math.pi * dev * dev
+    if not -rel * true_a <= true_a - area <= steiner + rel * true_a:
+        fails.append(f"area: true {true_a!r}, mesh {area!r}, allowed gap [0, {steiner:.6g}] (Steiner)")
+    rec["status"] = "FAILED" if fails else "ok"
+    return rec
+
+
+def git_commit() -> str:
+    try:
+        out = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(ROOT), "status", "--porcelain", "--", "src", "benchmarks/*.py"],
+                               capture_output=True, text=True, check=True).stdout.strip()
+        return out + ("+dirty" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def chunk_path(results: Path, seed: int, kind: str, chunk: int) -> Path:
+    return results / f"seed{seed}" / f"{kind}-{chunk:03d}.json"
+
+
+def run_chunk(args) -> tuple:
+    """Checks one chunk and saves it (to a temporary name, renamed into place)."""
+    kind, chunk, seed, results, commit = args
+    start, load0 = time.process_time(), os.getloadavg()[0]
+    counts, worst, reasons, logged = Counter(), {"surface": 0.0, "mesh": 0.0}, Counter(), []
+    for index in range(chunk * CHUNK, (chunk + 1) * CHUNK):
+        rec = check_one(kind, index, seed)
+        counts[rec["status"]] += 1
+        for side in worst:
+            worst[side] = max(worst[side], rec[side])
+        if "reason" in rec:
+            reasons[rec["reason"]] += 1
+        if rec["status"] not in ("ok", "refused"):
+            logged.append(rec)
+            print(f"{rec['status']}: {kind} --index {index} (seed {seed}): {'; '.join(rec['failed'])}\n"
+                  f"    {json.dumps(rec['spec'])}", flush=True)
+    result = {"kind": kind, "chunk": chunk, "seed": seed, "bodies": CHUNK, "commit": commit,
+              "machine": platform.node(), "cpu_s": time.process_time() - start,
+              "load": [load0, os.getloadavg()[0]], "counts": dict(counts), "worst": worst,
+              "refusal_reasons": dict(reasons), "logged": logged}
+    path = chunk_path(Path(results), seed, kind, chunk)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(result, indent=1))
+    tmp.replace(path)
+    return kind, chunk, result
+
+
+def write_table(results: Path, seed: int, count: int, out: Path, jobs: int, wall: float) -> str:
+    chunks = [json.loads(p.read_text()) for p in sorted((results / f"seed{seed}").glob("*.json"))]
+    chunks = [c for c in chunks if c["chunk"] < math.ceil(count / CHUNK)]
+    cols = ("ok", "FAILED", "refused", "BAD refusal")
+    lines = ["| kind | bodies checked | ok | failed | refused (with a real reason) | bad refusals "
+             "| worst surface-to-mesh / max_deviation | worst mesh-to-surface / max_deviation | CPU s |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    logged, reasons = [], {}
+    for kind in KINDS:
+        mine = [c for c in chunks if c["kind"] == kind]
+        n = Counter()
+        for c in mine:
+            n.update(c["counts"])
+        worst = {s: max([c["worst"][s] for c in mine], default=0.0) for s in ("surface", "mesh")}
+        cpu = sum(c["cpu_s"] for c in mine)
+        lines.append(f"| {kind} | {sum(n[k] for k in cols):,} of {count:,} | {n['ok']:,} | {n['FAILED']} | "
+                     f"{n['refused']} | {n['BAD refusal']} | {worst['surface']:.4f} | {worst['mesh']:.4f} | {cpu:.0f} |")
+        logged += [(kind, rec) for c in mine for rec in c["logged"]]
+        r = Counter()
+        for c in mine:
+            r.update(c["refusal_reasons"])
+        if r:
+            reasons[kind] = r
+    commits = Counter(c["commit"] for c in chunks)
+    loads = [v for c in chunks for v in c["load"]]
+    cpu = sum(c["cpu_s"] for c in chunks)
+    text = ["# Random bodies: the certificate checked outside the suite", "",
+            "Written by `benchmarks/check_bodies.py` (its docstring says every check and why it is exact);",
+            f"seed {seed}, {count:,} bodies a kind. Each body: random sizes, 0-3 random planes through a random",
+            "point of the solid (sectors 5-180 degrees), a random tolerance (3e-2, 1e-2 or 3e-3). Checked:",
+            "watertight, convex, Euler 2, outward, inscribed, max_deviation <= tolerance; the two-sided",
+            "distance within max_deviation (true surface to mesh: the exact distance of dense points of the",
+            "true surface; mesh to true surface: the exact distance of 25 points a triangle to the body's",
+            "boundary); 0 <= true volume - volume <= true area x max_deviation; area <= true area <= area +",
+            "Steiner's growth; every refusal names a real reason, and a \"nothing is left\" or \"sliver\" one is",
+            "bad when a point of the body is found deep enough to prove a thicker body.", "",
+            f"Machine: {platform.machine()} {platform.node()}, Python {platform.python_version()}, "
+            f"{os.cpu_count()} cores; load average {min(loads, default=0):.1f}-{max(loads, default=0):.1f} "
+            f"while the chunks ran; {jobs} processes at the last run"
+            + (f", {wall / 60:.0f} min wall" if wall else "") + f"; {cpu / 60:.0f} CPU-min in all. Code: "
+            + ", ".join(f"`{k}` ({v} chunks)" for k, v in commits.items()) + ".", ""] + lines
+    text += ["", "Refusal reasons: " + ("; ".join(f"{k}: " + ", ".join(f"{r} x{v}" for r, v in c.items())
+                                                   for k, c in reasons.items()) or "none") + ".", ""]
+    text += ["## Every body that failed", ""]
+    if not logged:
+        text += ["None.", ""]
+    for kind, rec in logged:
+        text += [f"- **{kind} --index {rec['index']}** ({rec['status']}): " + "; ".join(rec["failed"]),
+                 f"  `{json.dumps(rec['spec'])}`"]
+    text += ["", "Rerun one alone: `PYTHONPATH=src python benchmarks/check_bodies.py --only KIND --index I`", ""]
+    body = "\n".join(text)
+    out = Path(out)
+    tmp = out.with_suffix(".md.tmp")
+    tmp.write_text(body)
+    tmp.replace(out)
+    return body
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--count", type=int, default=1000, help="bodies per kind")
+    parser.add_argument("--count", type=int, default=1000, help="bodies per kind (a multiple of 50)")
     parser.add_argument("--jobs", type=int, default=2, help="processes (each runs chunks of 50 bodies)")
-    parser.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs" / "bodies-check.md"))
+    parser.add_argument("--seed", type=int, default=27, help="the run's seed (each body's: seed, kind, index)")
+    parser.add_argument("--kinds", default=",".join(KINDS), help="comma-separated kinds to run")
+    parser.add_argument("--only", choices=KINDS, help="check one body of this kind (with --index) and print it")
+    parser.add_argument("--index", type=int, default=0)
+    parser.add_argument("--results", default=str(ROOT / "benchmarks" / "results" / "check_bodies"))
+    parser.add_argument("--out", default=str(ROOT / "docs" / "bodies-check.md"))
     args = parser.parse_args()
-    tasks = [(kind, i, min(CHUNK, args.count - i * CHUNK)) for kind in KINDS
-             for i in range(math.ceil(args.count / CHUNK))]
-    totals = {kind: Counter() for kind in KINDS}
-    worst = {kind: {"surface": 0.0, "mesh": 0.0} for kind in KINDS}
-    reasons = {kind: Counter() for kind in KINDS}
+    if args.only:
+        rec = check_one(args.only, args.index, args.seed)
+        print(json.dumps(rec, indent=1))
+        return
+    results = Path(args.results)
+    kinds = args.kinds.split(",")
+    commit = git_commit()
+    todo = [(kind, i, args.seed, str(results), commit) for kind in kinds for i in range(math.ceil(args.count / CHUNK))
+            if not chunk_path(results, args.seed, kind, i).exists()]
+    print(f"{len(todo)} chunks to run ({args.count} a kind, chunks already saved are skipped)", flush=True)
     wall = time.perf_counter()
-    with multiprocessing.get_context("spawn").Pool(args.jobs) as pool:
-        for done, (kind, r) in enumerate(pool.imap_unordered(_task, tasks), 1):
-            for key in ("ok", "FAILED", "refused", "BAD refusal", "seconds"):
-                totals[kind][key] += r[key]
-            for side in ("surface", "mesh"):
-                worst[kind][side] = max(worst[kind][side], r[side])
-            reasons[kind].update(r["refusal reasons"])
-            print(f"{done}/{len(tasks)} {kind} {dict(r)}", flush=True)
+    if todo:
+        with multiprocessing.get_context("spawn").Pool(args.jobs) as pool:
+            for done, (kind, chunk, r) in enumerate(pool.imap_unordered(run_chunk, todo), 1):
+                print(f"{done}/{len(todo)} {kind} chunk {chunk}: {r['counts']} worst {r['worst']} "
+                      f"{r['cpu_s']:.0f} CPU s", flush=True)
     wall = time.perf_counter() - wall
-    cpu = sum(t["seconds"] for t in totals.values())
-    lines = ["# Random bodies: the certificate checked outside the suite", "",
-             "Written by `benchmarks/check_bodies.py` (seeded). Each body: random sizes, 0-3 random",
-             "planes through a random point of the solid (sectors 5-180 degrees), a random tolerance",
-             "(3e-2, 1e-2 or 3e-3). Checked: watertight, convex, Euler 2, max_deviation <= tolerance, the",
-             "polyhedron inscribed, and the two-sided distance within max_deviation: the true surface",
-             "(rims and side at 1,200 generatrices a piece; 8,000 directions on a doubly curved one) to the",
-             "polyhedron, exactly (every triangle that can be nearest); and 7 points a triangle of the",
-             "polyhedron to the true surface, an upper bound (the quadric along the facet's normal and its",
-             "gradient, the planes' feet, kept where in the body; the nearest true-surface sample).",
-             "", f"Machine: {platform.machine()}, Python {platform.python_version()}; a 2-core VM shared with "
-             f"seven other helpers' work; {args.jobs} processes, {wall / 60:.0f} min wall, {cpu / 60:.0f} CPU-min.",
-             "", "| kind | bodies | ok | failed | refused (with a real reason) | bad refusals "
-             "| worst surface-to-mesh / bound | worst mesh-to-surface / bound | CPU s |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
-    for kind in KINDS:
-        r = totals[kind]
-        n = r["ok"] + r["FAILED"] + r["refused"] + r["BAD refusal"]
-        lines.append(f"| {kind} | {n:,} | {r['ok']:,} | {r['FAILED']} | {r['refused']} | {r['BAD refusal']} | "
-                     f"{worst[kind]['surface']:.3f} | {worst[kind]['mesh']:.3f} | {r['seconds']:.0f} |")
-    seen = "; ".join(f"{kind}: " + ", ".join(f"{k} x{v}" for k, v in reasons[kind].items())
-                     for kind in KINDS if reasons[kind])
-    lines += ["", "Refusal reasons seen: " + (seen or "none"), ""]
-    tmp = Path(args.out).with_suffix(".md.tmp")
-    tmp.write_text("\n".join(lines))
-    tmp.replace(args.out)
-    print("\n".join(lines))
+    print(write_table(results, args.seed, args.count, Path(args.out), args.jobs, wall if todo else 0.0))
 
 
 if __name__ == "__main__":

@@ -559,3 +559,40 @@ def test_a_paraboloid_whose_curved_part_vanishes_is_tessellated():
     stats = mesh.statistics()
     assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
     assert 0 <= body.volume() - mesh.volume() <= 1e-5 * body.volume() + body.area() * mesh.max_deviation
+
+
+def test_a_small_cone_sector_with_no_side_left_has_its_volume_to_float_precision():
+    """Found by benchmarks/check_bodies.py: a tetrahedron 4e-4 across, cut from a cone sector
+    (no curved side left), 0.1 from the origin and 1.3 from the apex: its true volume, taken
+    about the apex, lost 9 digits and came out 3e-9 above the mesh's (max_deviation 0).
+    Checked against the tetrahedron's volume from its vertices, each solved in exact
+    rational arithmetic from the planes."""
+    import itertools
+    from fractions import Fraction
+
+    planes = [[0.0, 0.0, -1.0, 0.0], [-0.842146082185329, 0.5392494564298613, 0.0, 0.0],
+              [-0.842146082185329, -0.5392494564298613, 0.0, 0.0],
+              [0.6684827228705789, -0.7381448685221458, 0.09095604596705514, -0.15216873289423435],
+              [0.24852441942273035, 0.6766063977324509, 0.6931373568767675, -0.11483727285885702],
+              [0.21966959291779523, -0.6342509016266414, 0.7412631541720678, 0.0676389931090839]]
+    body = ConvexBody(EllipticCone(0.8129583645286886, 0.898858928301935, 1.269728421459529), planes, "cone_sector")
+    exact = [[Fraction(v) for v in p] for p in body.planes.tolist()]
+
+    def corner(rows):  # Cramer's rule in rationals
+        def det(m):
+            return (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                    + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))
+        a, rhs = [r[:3] for r in rows], [-r[3] for r in rows]
+        d = det(a)
+        return None if d == 0 else [det([[rhs[i] if j == k else a[i][j] for j in range(3)] for i in range(3)]) / d
+                                    for k in range(3)]
+
+    corners = [x for rows in itertools.combinations(exact, 3) if (x := corner(rows)) is not None
+               and all(sum(p[i] * x[i] for i in range(3)) + p[3] <= 0 for p in exact)]
+    assert len(corners) == 4  # a tetrahedron: the cone's side is cut away
+    u, v, w = ([c[i] - corners[0][i] for i in range(3)] for c in corners[1:])
+    volume = abs(u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0])
+                 + u[2] * (v[0] * w[1] - v[1] * w[0])) / 6
+    assert body.volume() == pytest.approx(float(volume), rel=1e-12, abs=0.0)
+    mesh = body.tessellate(tolerance=3e-3)
+    assert mesh.max_deviation == 0.0 and mesh.volume() == pytest.approx(float(volume), rel=1e-10, abs=0.0)

@@ -700,7 +700,7 @@ class ConvexBody:
         pos = np.array(build.positions).reshape(-1, 3)
         face_area = np.zeros(len(self.planes))
         for plane, ring in self._faces(build):
-            p = pos[ring]
+            p = pos[ring] - pos[ring[0]]  # about a corner: no cancellation for a face far from 0
             face_area[plane] += 0.5 * np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0) @ self.planes[plane, :3]
         lateral_area = lateral_volume = 0.0
         if self.quadric is not None:
@@ -723,8 +723,9 @@ class ConvexBody:
                                            atol=1e-16 * self.size ** 2)
                 lateral_volume += _integrate(lambda t: q.lateral_volume_density(t, *lo_hi(t)), pc.t0, pc.t1,
                                              atol=1e-16 * self.size ** 3)
-            ref = q.volume_reference()
-        else:
+        if self.quadric is not None and self._live():
+            ref = self.quadric.volume_reference()
+        else:  # no side: about the body's own middle (far from it, h . A cancels: a small body lost digits)
             ref = pos.mean(axis=0) if len(pos) else np.zeros(3)
         heights = -(self.planes[:, :3] @ ref + self.planes[:, 3])
         volume = (float(heights @ face_area) + lateral_volume) / 3.0
