@@ -535,7 +535,8 @@ def main():
     results = Path(args.results)
     kinds = args.kinds.split(",")
     commit = git_commit()
-    todo = [(kind, i, args.seed, str(results), commit) for kind in kinds for i in range(math.ceil(args.count / CHUNK))
+    # Chunk by chunk across the kinds, so that a run stopped early has checked every kind alike.
+    todo = [(kind, i, args.seed, str(results), commit) for i in range(math.ceil(args.count / CHUNK)) for kind in kinds
             if not chunk_path(results, args.seed, kind, i).exists()]
     print(f"{len(todo)} chunks to run ({args.count} a kind, chunks already saved are skipped)", flush=True)
     wall = time.perf_counter()
