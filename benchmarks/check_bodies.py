@@ -434,7 +434,7 @@ def chunk_path(results: Path, seed: int, kind: str, chunk: int) -> Path:
 def run_chunk(args) -> tuple:
     """Checks one chunk and saves it (to a temporary name, renamed into place)."""
     kind, chunk, seed, results, commit = args
-    start, load0 = time.process_time(), os.getloadavg()[0]
+    start, load0, t0 = time.process_time(), os.getloadavg()[0], time.time()
     counts, worst, reasons, logged = Counter(), {"surface": 0.0, "mesh": 0.0}, Counter(), []
     for index in range(chunk * CHUNK, (chunk + 1) * CHUNK):
         rec = check_one(kind, index, seed)
@@ -449,7 +449,7 @@ def run_chunk(args) -> tuple:
                   f"    {json.dumps(rec['spec'])}", flush=True)
     result = {"kind": kind, "chunk": chunk, "seed": seed, "bodies": CHUNK, "commit": commit,
               "machine": platform.node(), "cpu_s": time.process_time() - start,
-              "load": [load0, os.getloadavg()[0]], "counts": dict(counts), "worst": worst,
+              "load": [load0, os.getloadavg()[0]], "utc": [t0, time.time()], "counts": dict(counts), "worst": worst,
               "refusal_reasons": dict(reasons), "logged": logged}
     path = chunk_path(Path(results), seed, kind, chunk)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -457,6 +457,9 @@ def run_chunk(args) -> tuple:
     tmp.write_text(json.dumps(result, indent=1))
     tmp.replace(path)
     return kind, chunk, result
+
+
+BEGIN, END = "<!-- check_bodies.py writes from here -->", "<!-- to here -->"
 
 
 def write_table(results: Path, seed: int, count: int, out: Path, jobs: int, wall: float) -> str:
@@ -485,6 +488,9 @@ def write_table(results: Path, seed: int, count: int, out: Path, jobs: int, wall
     commits = Counter(c["commit"] for c in chunks)
     loads = [v for c in chunks for v in c["load"]]
     cpu = sum(c["cpu_s"] for c in chunks)
+    spans = [c["utc"] for c in chunks if "utc" in c]
+    when = (time.strftime("%Y-%m-%d %H:%M", time.gmtime(min(s[0] for s in spans))) + " to "
+            + time.strftime("%H:%M UTC", time.gmtime(max(s[1] for s in spans)))) if spans else "unknown times"
     text = ["# Random bodies: the certificate checked outside the suite", "",
             "Written by `benchmarks/check_bodies.py` (its docstring says every check and why it is exact);",
             f"seed {seed}, {count:,} bodies a kind. Each body: random sizes, 0-3 random planes through a random",
@@ -497,7 +503,7 @@ def write_table(results: Path, seed: int, count: int, out: Path, jobs: int, wall
             "bad when a point of the body is found deep enough to prove a thicker body.", "",
             f"Machine: {platform.machine()} {platform.node()}, Python {platform.python_version()}, "
             f"{os.cpu_count()} cores; load average {min(loads, default=0):.1f}-{max(loads, default=0):.1f} "
-            f"while the chunks ran; {jobs} processes at the last run"
+            f"while the chunks ran ({when}); {jobs} processes at the last run"
             + (f", {wall / 60:.0f} min wall" if wall else "") + f"; {cpu / 60:.0f} CPU-min in all. Code: "
             + ", ".join(f"`{k}` ({v} chunks)" for k, v in commits.items()) + ".", ""] + lines
     text += ["", "Refusal reasons: " + ("; ".join(f"{k}: " + ", ".join(f"{r} x{v}" for r, v in c.items())
@@ -511,8 +517,14 @@ def write_table(results: Path, seed: int, count: int, out: Path, jobs: int, wall
     text += ["", "Rerun one alone: `PYTHONPATH=src python benchmarks/check_bodies.py --only KIND --index I`", ""]
     body = "\n".join(text)
     out = Path(out)
+    page = out.read_text() if out.exists() else ""
+    if BEGIN in page and END in page:  # the page's own words around the table stay
+        head, rest = page.split(BEGIN, 1)
+        page = head + BEGIN + "\n" + body.split("\n", 2)[2] + "\n" + END + rest.split(END, 1)[1]
+    else:
+        page = body
     tmp = out.with_suffix(".md.tmp")
-    tmp.write_text(body)
+    tmp.write_text(page)
     tmp.replace(out)
     return body
 
@@ -525,6 +537,7 @@ def main():
     parser.add_argument("--kinds", default=",".join(KINDS), help="comma-separated kinds to run")
     parser.add_argument("--only", choices=KINDS, help="check one body of this kind (with --index) and print it")
     parser.add_argument("--index", type=int, default=0)
+    parser.add_argument("--table-only", action="store_true", help="write the table from the saved chunks, run none")
     parser.add_argument("--results", default=str(ROOT / "benchmarks" / "results" / "check_bodies"))
     parser.add_argument("--out", default=str(ROOT / "docs" / "bodies-check.md"))
     args = parser.parse_args()
@@ -538,6 +551,8 @@ def main():
     # Chunk by chunk across the kinds, so that a run stopped early has checked every kind alike.
     todo = [(kind, i, args.seed, str(results), commit) for i in range(math.ceil(args.count / CHUNK)) for kind in kinds
             if not chunk_path(results, args.seed, kind, i).exists()]
+    if args.table_only:
+        todo = []
     print(f"{len(todo)} chunks to run ({args.count} a kind, chunks already saved are skipped)", flush=True)
     wall = time.perf_counter()
     if todo:
