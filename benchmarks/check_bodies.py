@@ -40,6 +40,7 @@ import math
 import multiprocessing
 import os
 import platform
+import signal
 import subprocess
 import sys
 import time
@@ -555,11 +556,15 @@ def main():
         todo = []
     print(f"{len(todo)} chunks to run ({args.count} a kind, chunks already saved are skipped)", flush=True)
     wall = time.perf_counter()
-    if todo:
-        with multiprocessing.get_context("spawn").Pool(args.jobs) as pool:
-            for done, (kind, chunk, r) in enumerate(pool.imap_unordered(run_chunk, todo), 1):
-                print(f"{done}/{len(todo)} {kind} chunk {chunk}: {r['counts']} worst {r['worst']} "
-                      f"{r['cpu_s']:.0f} CPU s", flush=True)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)  # kill PID stops as Ctrl-C does
+    try:
+        if todo:
+            with multiprocessing.get_context("spawn").Pool(args.jobs) as pool:
+                for done, (kind, chunk, r) in enumerate(pool.imap_unordered(run_chunk, todo), 1):
+                    print(f"{done}/{len(todo)} {kind} chunk {chunk}: {r['counts']} worst {r['worst']} "
+                          f"{r['cpu_s']:.0f} CPU s", flush=True)
+    except KeyboardInterrupt:  # the chunks in flight are lost, every saved one stays
+        print("stopped: the saved chunks stay; the same command goes on from them", flush=True)
     wall = time.perf_counter() - wall
     print(write_table(results, args.seed, args.count, Path(args.out), args.jobs, wall if todo else 0.0))
 
