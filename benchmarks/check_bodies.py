@@ -334,6 +334,34 @@ def deepest_point(spec, body, rng, n=20_000):
     return float(depth.max())
 
 
+def selftest(n_points=300, n_rays=400_000) -> list:
+    """The exact distance to each quadric against an independent measurement: points of
+    the surface cast along 400,000 random rays from an inside point; for 300 inside points
+    the exact distance must never pass the nearest of them, and be within their spacing."""
+    rng = np.random.default_rng(1)
+    rows = []
+    for kind, args, origin in [("ellipsoid", [1.3, 0.5, 0.8], [0, 0, 0]), ("cylinder", [1.7, 0.4], [0, 0, 0]),
+                               ("cone", [1.2, 0.6, 2.0], [0, 0, 0.5]), ("paraboloid", [0.7, 1.5], [0, 0, 1.0]),
+                               ("hyperboloid", [0.6, 1.1, 0.9], [0, 0, 1.5])]:
+        q = make_quadric({"kind": kind, "quadric": args})
+        M, b, c, sheet = quadric_form(q)
+        o = np.array(origin, float)
+        d = rng.normal(size=(n_rays, 3))
+        d /= np.linalg.norm(d, axis=1, keepdims=True)
+        A, B, C = np.einsum("ij,jk,ik->i", d, M, d), d @ M @ o + d @ b, o @ M @ o + 2 * o @ b + c
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = np.where(np.abs(A) > 1e-12, (-B + np.sqrt(B * B - A * C)) / A, -C / (2 * B))
+        surface = o + t[:, None] * d
+        surface = surface[np.isfinite(surface).all(axis=1) & (np.linalg.norm(surface - o, axis=1) < 4)]
+        if sheet is not None:
+            surface = surface[sheet(surface)]
+        x = o + rng.uniform(-0.3, 0.3, size=(n_points, 3))
+        x = x[np.einsum("ij,jk,ik->i", x, M, x) + 2 * x @ b + c < 0]
+        exact, sampled = quadric_depth(x, q), cKDTree(surface).query(x)[0]
+        rows.append((kind, len(x), float(np.max(exact - sampled)), float(np.max(sampled - exact))))
+    return rows
+
+
 def body_rng(seed: int, kind: str, index: int):
     return np.random.default_rng([seed, KINDS.index(kind), index])
 
@@ -538,10 +566,16 @@ def main():
     parser.add_argument("--kinds", default=",".join(KINDS), help="comma-separated kinds to run")
     parser.add_argument("--only", choices=KINDS, help="check one body of this kind (with --index) and print it")
     parser.add_argument("--index", type=int, default=0)
+    parser.add_argument("--selftest", action="store_true", help="check the exact quadric distance, run nothing else")
     parser.add_argument("--table-only", action="store_true", help="write the table from the saved chunks, run none")
     parser.add_argument("--results", default=str(ROOT / "benchmarks" / "results" / "check_bodies"))
     parser.add_argument("--out", default=str(ROOT / "docs" / "bodies-check.md"))
     args = parser.parse_args()
+    if args.selftest:
+        rows = selftest()
+        for kind, n, over, under in rows:
+            print(f"{kind}: {n} points, exact - nearest sample <= {over:.3g}, nearest sample - exact <= {under:.3g}")
+        sys.exit(0 if all(over <= 1e-12 and under <= 1e-3 for _, _, over, under in rows) else 1)
     if args.only:
         rec = check_one(args.only, args.index, args.seed)
         print(json.dumps(rec, indent=1))
