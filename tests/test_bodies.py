@@ -596,3 +596,19 @@ def test_a_small_cone_sector_with_no_side_left_has_its_volume_to_float_precision
     assert body.volume() == pytest.approx(float(volume), rel=1e-12, abs=0.0)
     mesh = body.tessellate(tolerance=3e-3)
     assert mesh.max_deviation == 0.0 and mesh.volume() == pytest.approx(float(volume), rel=1e-10, abs=0.0)
+
+
+def test_an_ellipsoid_whose_hull_changes_in_steps_is_certified_at_a_coarse_tolerance():
+    """Found by benchmarks/check_bodies.py: at tolerance 0.03 the 8-facet hull of this cut
+    ellipsoid bounded 0.03002; the facet-size search shrank by 3% a try and met the same
+    hull 12 times (the hull changes only in steps), then refused."""
+    from shadelab.geometry.ellipsoid import Ellipsoid
+
+    planes = [[0.8414570897769152, 0.5363344946468855, -0.06553835454170616, 0.6373183937470543],
+              [-0.28369667062361287, -0.9170317596460068, -0.28030153563194343, 0.49915641114187315]]
+    body = ConvexBody(Ellipsoid(1.972824424998075, 1.385660374119836, 1.2120362166608645), planes, "ellipsoid")
+    mesh = body.tessellate(tolerance=3e-2)
+    stats = mesh.statistics()
+    assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
+    assert 0 < mesh.max_deviation <= 3e-2
+    assert sampled_distance(body, mesh, 20000, np.random.default_rng(3)) <= mesh.max_deviation * (1 + 1e-9)

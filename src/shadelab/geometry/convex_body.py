@@ -166,7 +166,7 @@ class ConvexBody:
         q, sph = self.quadric, self._sphere
         sigma = sph.scale_bound()
         eps = (1.0 - math.cos(math.pi / segments)) if segments is not None else tolerance / sigma
-        best = None
+        best, last = None, None
         # The facet size follows the certified bound both ways (the bound is nearly
         # proportional to eps): refine while over the tolerance, coarsen while well under,
         # keep the coarsest certified one.
@@ -189,7 +189,11 @@ class ConvexBody:
                 best = (verts, curved, polygons, worst)
             if best is not None and (0.9 * tolerance <= worst <= tolerance or worst <= 0.0):
                 break  # (a bound of 0: every curved facet lies on the body's boundary)
-            eps *= 0.97 * (tolerance / worst) if worst > tolerance or best is None else 0.985 * tolerance / worst
+            if worst > tolerance and worst == last:
+                eps *= 0.8  # the same hull again: a few facets change only in steps (check_bodies found it)
+            else:
+                eps *= 0.97 * (tolerance / worst) if worst > tolerance or best is None else 0.985 * tolerance / worst
+            last = worst
             if 4 * math.pi / (2.6 * eps) > 4 * MAX_SEGMENTS:
                 raise SceneError(f"tessellation.tolerance = {tolerance!r}: needs more than "
                                  f"{4 * MAX_SEGMENTS:,} facets (use a larger tolerance)")
