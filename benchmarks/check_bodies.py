@@ -537,7 +537,7 @@ def write_table(results: Path, seed: int, count: int, out: Path, jobs: int, wall
             + ", ".join(f"`{k}` ({v} chunks)" for k, v in commits.items()) + ".", ""] + lines
     text += ["", "Refusal reasons: " + ("; ".join(f"{k}: " + ", ".join(f"{r} x{v}" for r, v in c.items())
                                                    for k, c in reasons.items()) or "none") + ".", ""]
-    text += ["## Every body that failed", ""]
+    text += ["### Every body that failed", ""]
     if not logged:
         text += ["None.", ""]
     for kind, rec in logged:
