@@ -359,6 +359,13 @@ def selftest(n_points=300, n_rays=400_000) -> list:
         x = x[np.einsum("ij,jk,ik->i", x, M, x) + 2 * x @ b + c < 0]
         exact, sampled = quadric_depth(x, q), cKDTree(surface).query(x)[0]
         rows.append((kind, len(x), float(np.max(exact - sampled)), float(np.max(sampled - exact))))
+    # Points on an axis (the root sits at the pole, the nearest points are not unique): closed forms.
+    axis = np.array([[0.0, 0.0, 0.3], [0.0, 0.0, 1.0]])
+    for kind, args, x, want in [("cylinder", [1.7, 0.4], axis, [0.4, 0.4]),
+                                ("cone", [1.2, 0.6, 2.0], axis, (2.0 - axis[:, 2]) * 0.6 / math.hypot(2.0, 0.6)),
+                                ("ellipsoid", [1.3, 0.5, 0.8], np.zeros((1, 3)), [0.5])]:
+        err = np.abs(quadric_depth(x, make_quadric({"kind": kind, "quadric": args})) - want)
+        rows.append((f"{kind} on its axis", len(x), float(err.max()), float(err.max())))
     return rows
 
 
@@ -574,7 +581,8 @@ def main():
     if args.selftest:
         rows = selftest()
         for kind, n, over, under in rows:
-            print(f"{kind}: {n} points, exact - nearest sample <= {over:.3g}, nearest sample - exact <= {under:.3g}")
+            print(f"{kind}: {n} points, |exact - closed form| <= {over:.3g}" if "axis" in kind else
+                  f"{kind}: {n} points, exact - nearest sample <= {over:.3g}, nearest sample - exact <= {under:.3g}")
         sys.exit(0 if all(over <= 1e-12 and under <= 1e-3 for _, _, over, under in rows) else 1)
     if args.only:
         rec = check_one(args.only, args.index, args.seed)
