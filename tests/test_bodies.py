@@ -612,3 +612,29 @@ def test_an_ellipsoid_whose_hull_changes_in_steps_is_certified_at_a_coarse_toler
     assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
     assert 0 < mesh.max_deviation <= 3e-2
     assert sampled_distance(body, mesh, 20000, np.random.default_rng(3)) <= mesh.max_deviation * (1 + 1e-9)
+
+
+def test_a_small_cap_of_a_large_hyperboloid_is_a_body_not_a_sliver():
+    """Found by benchmarks/check_bodies.py: this cut of a hyperboloid sheet, 0.045 deep in
+    places, was refused as "a sliver, too thin to have a volume": at the reference facet
+    size all of its points lay on one plane. It is built now (a finer reference), with the
+    volume of a Monte Carlo count over its bounding box, and a certified mesh."""
+    from shadelab.geometry.projective import HyperboloidSheet
+
+    a, b, c = 1.2579855808009586, 1.6634501039516174, 1.5785552060453982
+    planes = np.array([[0.0, 0.0, 1.0, -2.5285021470541666],
+                       [-0.5591782983858766, -0.7651231425806037, 0.31922751651738407, -1.3471708381136125],
+                       [0.3307484713728173, -0.10569796354391509, 0.9377810987577078, -1.5355903405344289]])
+    body = ConvexBody(HyperboloidSheet(a, b, c), planes, "hyperboloid")
+    mesh = body.tessellate(tolerance=3e-3)
+    stats = mesh.statistics()
+    assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
+    assert 0 < mesh.max_deviation <= 3e-3
+    assert sampled_distance(body, mesh, 20000, np.random.default_rng(5)) <= mesh.max_deviation * (1 + 1e-9)
+    pos, _ = mesh.merged()
+    lo, hi = pos.min(axis=0) - 0.01, pos.max(axis=0) + 0.01  # the body is within max_deviation of the mesh
+    x = np.random.default_rng(6).uniform(lo, hi, size=(1_000_000, 3))
+    inside = np.all(x @ planes[:, :3].T + planes[:, 3] <= 0, axis=1) & (x[:, 2] > 0) \
+        & ((x[:, 2] / c) ** 2 - (x[:, 0] / a) ** 2 - (x[:, 1] / b) ** 2 >= 1)
+    p, box = inside.mean(), float(np.prod(hi - lo))
+    assert abs(body.volume() - p * box) <= 4 * box * math.sqrt(p * (1 - p) / len(x))

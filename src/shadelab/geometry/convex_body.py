@@ -157,7 +157,18 @@ class ConvexBody:
     def _init_doubly_curved(self):
         self.pieces = []
         self._sphere = self.quadric.sphere_space(self.planes, self.words)
-        verts, labs, curved, polygons, chords = self._sphere.hull(self._REFERENCE_EPS)
+        # A small patch of a large quadric can leave too few points at the reference facet
+        # size for a volume (all on one plane: a real body refused as a sliver, which
+        # check_bodies found): refine, and refuse only when the finest still has none.
+        self._reference_eps = self._REFERENCE_EPS
+        while True:
+            try:
+                verts, labs, curved, polygons, chords = self._sphere.hull(self._reference_eps)
+                break
+            except SceneError:
+                if self._reference_eps < self._REFERENCE_EPS / 60:
+                    raise
+                self._reference_eps *= 0.5
         self._reference_hull = self._sphere.to_real(verts)
         self._measures = self._sphere.measures(verts, curved, polygons, chords)
         self._check_thickness()
@@ -176,9 +187,9 @@ class ConvexBody:
             except SceneError:
                 # Facets coarser than the body (a small body at a coarse tolerance) leave
                 # too few points for a volume; the body itself was built finer: refine.
-                if eps <= self._REFERENCE_EPS:
+                if eps <= self._reference_eps:
                     raise
-                eps = max(0.5 * eps, self._REFERENCE_EPS)
+                eps = max(0.5 * eps, self._reference_eps)
                 continue
             bounds = sph.facet_bounds(verts, curved) if len(curved) else np.zeros(1)
             worst = float(np.max(bounds))
