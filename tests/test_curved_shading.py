@@ -150,13 +150,16 @@ def _measure_against_analytic(renderer, scene, surface, params, discs):
 
 # The largest |image - analytic| and edge step (levels) allowed per body at 1e-2 and 1e-3.
 # Paraboloid and hyperboloid: each triangle interpolates its corners' true normals, so what
-# is left is rounding (measured: at most 1.1 levels). The torus hull's trapezoids are split
+# is left is rounding and the interpolation across a triangle (measured: at most 1.1 levels
+# when the cap bound made 856 triangles of the hyperboloid at 1e-2; with the normal-cone
+# bound, 300 triangles at 1e-2, 2.4 levels at the highlight, mean 0.27; 1.9 on the
+# paraboloid's 448). The torus hull's trapezoids are split
 # into two triangles whose unit normals interpolate separately: a crease along the diagonal
 # of the order of the cell's two angles' product, seen at the specular highlight at 1e-2
 # (measured: 11.8 levels there, mean 0.38; 1.2 at 1e-3). A weighting that makes each
 # trapezoid one affine field (w = rho / cos phi) removes that crease but biases the normal
 # along phi (measured worse: 21 levels), so it is not used.
-LIMITS = {"paraboloid_segment": (2.0, 2.0), "truncated_hyperboloid": (2.0, 2.0), "torus_hull": (13.0, 2.0)}
+LIMITS = {"paraboloid_segment": (2.0, 2.0), "truncated_hyperboloid": (3.0, 2.0), "torus_hull": (13.0, 2.0)}
 
 
 @pytest.mark.slow  # six renders read back pixel by pixel (seen_world_points)
