@@ -609,6 +609,29 @@ def test_random_paraboloid_and_hyperboloid_bodies_stay_within_their_bound(body, 
     assert back <= mesh.max_deviation * (1 + 1e-9) + 1e-12 * body.size
 
 
+@settings(max_examples=15)
+@given(random_projective_bodies(), st.integers(0, 2 ** 32 - 1))
+def test_rim_maxima_are_the_largest_over_the_kept_arcs(body, seed):
+    """rim_maxima (closed form: arc ends and the two critical angles) against 4,000 points
+    of each kept rim arc mapped to the body's space: never under the sampled largest, and
+    within the sampling's reach above it."""
+    if body is None:
+        return
+    sph = body._sphere
+    n = np.random.default_rng(seed).normal(size=(6, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    samples = [sph.to_real(sph.circle(i, np.linspace(p0, p1, 4000))) for i, arcs in enumerate(sph.arcs)
+               for p0, p1 in arcs]
+    if not samples:
+        return
+    x = np.concatenate(samples)
+    sampled = (n @ x.T).max(axis=1)
+    closed = sph.rim_maxima(n)
+    scale = float(np.abs(x).max())
+    assert np.all(closed >= sampled - 1e-12 * scale), (closed, sampled)
+    assert np.all(closed <= sampled + 1e-6 * scale), (closed, sampled)
+
+
 @pytest.mark.parametrize("quadric, top, least", [
     (("paraboloid", 0.8, 0.6, None), 1.5, 0.95),   # the paraboloid_segment preset (measured 0.98)
     (("hyperboloid", 0.5, 0.5, 0.8), 2.0, 0.95),   # the truncated_hyperboloid preset (0.97)

@@ -61,9 +61,9 @@ of them pair surface points with facets along different rays):
 H_tau, the cap height: max over K of n . X, minus the facet plane's offset o (n pointing
 away from C). max over K of n . X: at the quadric's support point (the surface point whose
 outward normal is n: closed form) where that point is in K; else the maximum lies on a
-plane face's boundary: at a corner, or on that plane's rim ellipse, the image of a
-sphere-space circle on which n . P(w) is linear-fractional, whose maximum over the whole
-circle is the larger root of a quadratic (rim_maxima).
+plane face's boundary: at a corner, or on a kept rim arc, the image of a sphere-space
+circle arc on which n . P(w) is linear-fractional: its maximum at an arc's end or at one
+of two angles in closed form (rim_maxima).
 
 Measures by stated quadrature: the plane faces are their polygons plus, per rim chord, the
 area between chord and rim (the rim is P of a circle arc: composite Gauss-Legendre of the
@@ -348,8 +348,9 @@ class ProjectiveBody(SphereSpaceBody):
     def _largest(self, n) -> np.ndarray:
         """Per unit row n, an upper bound on n . X over K (exact where it is attained on the
         curved surface or a rim): at the quadric's support point where that point is in K;
-        elsewhere the maximum lies on a plane face, so it is at most the largest over the
-        planes' rim circles of the linear-fractional n . P(w), in closed form (rim_maxima)."""
+        elsewhere the maximum lies on a plane face's boundary: the largest over the kept rim
+        arcs of the linear-fractional n . P(w), in closed form (rim_maxima), and over the
+        corners (a face's straight edges end at arc ends or corners)."""
         point = self.q.support_point(n)
         value = np.einsum("ij,ij->i", n, point)
         inside = np.isfinite(value)
@@ -362,26 +363,41 @@ class ProjectiveBody(SphereSpaceBody):
         if len(self.corners):  # a plane face's edges end at rim points or at corners
             rims = np.maximum(rims, (n[~inside] @ self.to_real(self.corners).T).max(axis=1))
         out = value.copy()
-        out[~inside] = rims
+        out[~inside] = np.where(rims > -np.inf, rims, np.inf)  # no arc and no corner: no bound
         return out
 
     def rim_maxima(self, n) -> np.ndarray:
-        """max over every plane's whole rim circle w = m + rho (cos t e1 + sin t e2) of
-        n . P(w) = (A0 + A1 cos t + A2 sin t) / (B0 + B1 cos t + B2 sin t): the largest
-        lambda for which N - lambda D has a root, the larger root of
-        (A0 - l B0)^2 - (A1 - l B1)^2 - (A2 - l B2)^2 = 0 (inf where D changes sign)."""
+        """max over the kept rim arcs (self.arcs) of every plane, w = m + rho (cos t e1 +
+        sin t e2), of n . P(w) = N / D = (A0 + A1 cos t + A2 sin t) / (B0 + B1 cos t + B2 sin t).
+        D > 0 on the arcs (they lie in K', clear of the map's singular plane), so the
+        maximum is at an arc's end or where (N / D)' = 0, i.e. N' D - N D' =
+        (A0 B1 - A1 B0) sin t + (A2 B0 - A0 B2) cos t + (A2 B1 - A1 B2) = 0 (the cos t sin t
+        and squared terms cancel): two angles in closed form. Only the arcs: a whole rim
+        circle also runs outside K, where it may cross the singular plane."""
         best = np.full(len(n), -np.inf)
-        for i in range(len(self.planes)):
+        nl = n @ self.L  # n . L w = (n L) . w
+        for i, arcs in enumerate(self.arcs):
+            if not arcs:
+                continue
             m, rho, e1, e2 = self.frame(i)
-            nl = n @ self.L  # n . L w = (n L) . w
             a0, a1, a2 = nl @ m + n @ self.l, rho * (nl @ e1), rho * (nl @ e2)
             b0, b1, b2 = self.k @ m + self.k0, rho * (self.k @ e1), rho * (self.k @ e2)
-            lead = b0 * b0 - b1 * b1 - b2 * b2
-            if not (b0 > 0 and lead > 1e-12 * b0 * b0):
-                return np.full(len(n), np.inf)
-            half = a0 * b0 - a1 * b1 - a2 * b2
-            disc = half * half - lead * (a0 * a0 - a1 * a1 - a2 * a2)
-            best = np.maximum(best, (half + np.sqrt(np.maximum(disc, 0.0))) / lead)
+
+            def value(t):
+                return (a0 + a1 * np.cos(t) + a2 * np.sin(t)) / (b0 + b1 * np.cos(t) + b2 * np.sin(t))
+
+            c_sin, c_cos, c0 = a0 * b1 - a1 * b0, a2 * b0 - a0 * b2, a2 * b1 - a1 * b2
+            amp = np.hypot(c_sin, c_cos)
+            phase = np.arctan2(c_sin, c_cos)  # c_cos cos t + c_sin sin t = amp cos(t - phase)
+            # Clipped: where no root exists (or rounding lost a double one) the angles are
+            # still points of the circle, so their values never exceed the true maximum.
+            half = np.arccos(np.clip(-c0 / np.where(amp > 0, amp, 1.0), -1.0, 1.0))
+            roots = [phase + half, phase - half]
+            for p0, p1 in arcs:
+                best = np.maximum(best, np.maximum(value(np.full(len(n), p0)), value(np.full(len(n), p1))))
+                for t in roots:
+                    inside = np.mod(t - p0, 2 * math.pi) <= p1 - p0
+                    best = np.where(inside, np.maximum(best, value(t)), best)
         return best
 
     def _stretch_bounds(self, verts, curved) -> np.ndarray:
