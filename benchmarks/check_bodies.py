@@ -35,6 +35,7 @@ the check that failed with its numbers; it is rerun alone by --only KIND --index
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import multiprocessing
@@ -463,13 +464,33 @@ def git_commit() -> str:
         return "unknown"
 
 
+CHECK_VERSION = 2  # bumped whenever what a chunk checks changes
+
+
+def code_hash() -> str:
+    """What a saved chunk is valid for: the geometry's sources and the check's version. A
+    chunk saved by other code is run again (and left out of the table until it is)."""
+    digest = hashlib.sha256(str(CHECK_VERSION).encode())
+    for path in sorted((ROOT / "src" / "shadelab" / "geometry").glob("*.py")) + [ROOT / "src" / "shadelab" / "errors.py"]:
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def saved(results: Path, seed: int, kind: str, chunk: int, code: str) -> bool:
+    path = chunk_path(results, seed, kind, chunk)
+    try:
+        return json.loads(path.read_text()).get("code") == code
+    except (OSError, ValueError):
+        return False
+
+
 def chunk_path(results: Path, seed: int, kind: str, chunk: int) -> Path:
     return results / f"seed{seed}" / f"{kind}-{chunk:03d}.json"
 
 
 def run_chunk(args) -> tuple:
     """Checks one chunk and saves it (to a temporary name, renamed into place)."""
-    kind, chunk, seed, results, commit = args
+    kind, chunk, seed, results, commit, code = args
     start, load0, t0 = time.process_time(), os.getloadavg()[0], time.time()
     counts, worst, reasons, logged = Counter(), {"surface": 0.0, "mesh": 0.0}, Counter(), []
     for index in range(chunk * CHUNK, (chunk + 1) * CHUNK):
@@ -483,7 +504,7 @@ def run_chunk(args) -> tuple:
             logged.append(rec)
             print(f"{rec['status']}: {kind} --index {index} (seed {seed}): {'; '.join(rec['failed'])}\n"
                   f"    {json.dumps(rec['spec'])}", flush=True)
-    result = {"kind": kind, "chunk": chunk, "seed": seed, "bodies": CHUNK, "commit": commit,
+    result = {"kind": kind, "chunk": chunk, "seed": seed, "bodies": CHUNK, "commit": commit, "code": code,
               "machine": platform.node(), "cpu_s": time.process_time() - start,
               "load": [load0, os.getloadavg()[0]], "utc": [t0, time.time()], "counts": dict(counts), "worst": worst,
               "refusal_reasons": dict(reasons), "logged": logged}
@@ -501,6 +522,9 @@ BEGIN, END = "<!-- check_bodies.py writes from here -->", "<!-- to here -->"
 def write_table(results: Path, seed: int, count: int, out: Path, jobs: int, wall: float) -> str:
     chunks = [json.loads(p.read_text()) for p in sorted((results / f"seed{seed}").glob("*.json"))]
     chunks = [c for c in chunks if c["chunk"] < math.ceil(count / CHUNK)]
+    code = code_hash()
+    stale = sum(c.get("code") != code for c in chunks)
+    chunks = [c for c in chunks if c.get("code") == code]
     cols = ("ok", "FAILED", "refused", "BAD refusal")
     lines = ["| kind | bodies checked | ok | failed | refused (with a real reason) | bad refusals "
              "| worst surface-to-mesh / max_deviation | worst mesh-to-surface / max_deviation | CPU s |",
@@ -541,7 +565,9 @@ def write_table(results: Path, seed: int, count: int, out: Path, jobs: int, wall
             f"{os.cpu_count()} cores; load average {min(loads, default=0):.1f}-{max(loads, default=0):.1f} "
             f"while the chunks ran ({when}); {jobs} processes at the last run"
             + (f", {wall / 60:.0f} min wall" if wall else "") + f"; {cpu / 60:.0f} CPU-min in all. Code: "
-            + ", ".join(f"`{k}` ({v} chunks)" for k, v in commits.items()) + ".", ""] + lines
+            + ", ".join(f"`{k}` ({v} chunks)" for k, v in commits.items())
+            + f", geometry `{code}`" + (f" ({stale} chunks saved by other geometry code left out)" if stale else "")
+            + ".", ""] + lines
     text += ["", "Refusal reasons: " + ("; ".join(f"{k}: " + ", ".join(f"{r} x{v}" for r, v in c.items())
                                                    for k, c in reasons.items()) or "none") + ".", ""]
     text += ["### Every body that failed", ""]
@@ -592,11 +618,12 @@ def main():
     kinds = args.kinds.split(",")
     commit = git_commit()
     # Chunk by chunk across the kinds, so that a run stopped early has checked every kind alike.
-    todo = [(kind, i, args.seed, str(results), commit) for i in range(math.ceil(args.count / CHUNK)) for kind in kinds
-            if not chunk_path(results, args.seed, kind, i).exists()]
+    code = code_hash()
+    todo = [(kind, i, args.seed, str(results), commit, code) for i in range(math.ceil(args.count / CHUNK))
+            for kind in kinds if not saved(results, args.seed, kind, i, code)]
     if args.table_only:
         todo = []
-    print(f"{len(todo)} chunks to run ({args.count} a kind, chunks already saved are skipped)", flush=True)
+    print(f"{len(todo)} chunks to run ({args.count} a kind, those saved by this geometry code are skipped)", flush=True)
     wall = time.perf_counter()
     signal.signal(signal.SIGTERM, signal.default_int_handler)  # kill PID stops as Ctrl-C does
     try:
