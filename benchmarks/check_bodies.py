@@ -292,7 +292,19 @@ def inside_excess(body, pos):
     """How far outside the body the points are, at most (first order for the quadric)."""
     worst = float(np.max(pos @ body.planes[:, :3].T + body.planes[:, 3])) if len(body.planes) else -np.inf
     q = body.quadric
-    if q is not None:
+    if isinstance(q, EllipticCone):
+        # F's gradient vanishes at the apex (a vertex of most cones: F / |grad F| there is
+        # 0 / 0); G = r - (1 - z/h), r = |(x/a, y/b)|, is homogeneous about the apex and its
+        # gradient at least 1/h long.
+        u, v = pos[:, 0] / q.a, pos[:, 1] / q.b
+        r = np.hypot(u, v)
+        G = r - (1.0 - pos[:, 2] / q.h)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            g = np.sqrt(np.where(r > 0, (u / q.a) ** 2 + (v / q.b) ** 2, 0.0) / np.where(r > 0, r * r, 1.0) + q.h ** -2)
+        worst = max(worst, float(np.max(G / g)))
+        if not np.all(pos[:, 2] <= q.h * (1 + 1e-12)):
+            worst = math.inf
+    elif q is not None:
         M, b, c, sheet = quadric_form(q)
         F = np.einsum("ij,jk,ik->i", pos, M, pos) + 2 * pos @ b + c
         g = 2 * np.linalg.norm(pos @ M + b, axis=1)
@@ -464,7 +476,7 @@ def git_commit() -> str:
         return "unknown"
 
 
-CHECK_VERSION = 2  # bumped whenever what a chunk checks changes
+CHECK_VERSION = 3  # bumped whenever what a chunk checks changes
 
 
 def code_hash() -> str:
