@@ -629,7 +629,7 @@ def test_rim_maxima_are_the_largest_over_the_kept_arcs(body, seed):
     closed = sph.rim_maxima(n)
     scale = float(np.abs(x).max())
     assert np.all(closed >= sampled - 1e-12 * scale), (closed, sampled)
-    assert np.all(closed <= sampled + 1e-6 * scale), (closed, sampled)
+    assert np.all(closed <= sampled + 1e-5 * scale), (closed, sampled)  # 4,000 points: ~1e-6 apart in value
 
 
 @pytest.mark.parametrize("quadric, top, least", [
