@@ -157,7 +157,18 @@ class ConvexBody:
     def _init_doubly_curved(self):
         self.pieces = []
         self._sphere = self.quadric.sphere_space(self.planes, self.words)
-        verts, labs, curved, polygons, chords = self._sphere.hull(self._REFERENCE_EPS)
+        # A small patch of a large quadric can leave too few points at the reference facet
+        # size for a volume (all on one plane: a real body refused as a sliver, which
+        # check_bodies found): refine, and refuse only when the finest still has none.
+        self._reference_eps = self._REFERENCE_EPS
+        while True:
+            try:
+                verts, labs, curved, polygons, chords = self._sphere.hull(self._reference_eps)
+                break
+            except SceneError:
+                if self._reference_eps < self._REFERENCE_EPS / 60:
+                    raise
+                self._reference_eps *= 0.5
         self._reference_hull = self._sphere.to_real(verts)
         self._measures = self._sphere.measures(verts, curved, polygons, chords)
         self._check_thickness()
@@ -166,7 +177,7 @@ class ConvexBody:
         q, sph = self.quadric, self._sphere
         sigma = sph.scale_bound()
         eps = (1.0 - math.cos(math.pi / segments)) if segments is not None else tolerance / sigma
-        best = None
+        best, last = None, None
         # The facet size follows the certified bound both ways (the bound is nearly
         # proportional to eps): refine while over the tolerance, coarsen while well under,
         # keep the coarsest certified one.
@@ -176,9 +187,9 @@ class ConvexBody:
             except SceneError:
                 # Facets coarser than the body (a small body at a coarse tolerance) leave
                 # too few points for a volume; the body itself was built finer: refine.
-                if eps <= self._REFERENCE_EPS:
+                if eps <= self._reference_eps:
                     raise
-                eps = max(0.5 * eps, self._REFERENCE_EPS)
+                eps = max(0.5 * eps, self._reference_eps)
                 continue
             bounds = sph.facet_bounds(verts, curved) if len(curved) else np.zeros(1)
             worst = float(np.max(bounds))
@@ -189,7 +200,11 @@ class ConvexBody:
                 best = (verts, curved, polygons, worst)
             if best is not None and (0.9 * tolerance <= worst <= tolerance or worst <= 0.0):
                 break  # (a bound of 0: every curved facet lies on the body's boundary)
-            eps *= 0.97 * (tolerance / worst) if worst > tolerance or best is None else 0.985 * tolerance / worst
+            if worst > tolerance and worst == last:
+                eps *= 0.8  # the same hull again: a few facets change only in steps (check_bodies found it)
+            else:
+                eps *= 0.97 * (tolerance / worst) if worst > tolerance or best is None else 0.985 * tolerance / worst
+            last = worst
             if 4 * math.pi / (2.6 * eps) > 4 * MAX_SEGMENTS:
                 raise SceneError(f"tessellation.tolerance = {tolerance!r}: needs more than "
                                  f"{4 * MAX_SEGMENTS:,} facets (use a larger tolerance)")
@@ -700,7 +715,7 @@ class ConvexBody:
         pos = np.array(build.positions).reshape(-1, 3)
         face_area = np.zeros(len(self.planes))
         for plane, ring in self._faces(build):
-            p = pos[ring]
+            p = pos[ring] - pos[ring[0]]  # about a corner: no cancellation for a face far from 0
             face_area[plane] += 0.5 * np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0) @ self.planes[plane, :3]
         lateral_area = lateral_volume = 0.0
         if self.quadric is not None:
@@ -723,8 +738,9 @@ class ConvexBody:
                                            atol=1e-16 * self.size ** 2)
                 lateral_volume += _integrate(lambda t: q.lateral_volume_density(t, *lo_hi(t)), pc.t0, pc.t1,
                                              atol=1e-16 * self.size ** 3)
-            ref = q.volume_reference()
-        else:
+        if self.quadric is not None and self._live():
+            ref = self.quadric.volume_reference()
+        else:  # no side: about the body's own middle (far from it, h . A cancels: a small body lost digits)
             ref = pos.mean(axis=0) if len(pos) else np.zeros(3)
         heights = -(self.planes[:, :3] @ ref + self.planes[:, 3])
         volume = (float(heights @ face_area) + lateral_volume) / 3.0

@@ -19,7 +19,10 @@ is not finite is 0 there. ``check_directions`` finds such values before drawing:
 and G over GRID directions, one bad direction named in the error.
 
 Compiled models are kept by the file's digest (sha256 of its text): an unchanged file is
-not compiled again in this process, an edited one is.
+not compiled again in this process, nor in the next (every function is cached on disk,
+disk_cache.py), an edited one is. The grid check runs at the defaults and the ends of
+the parameters' ranges (parameter_corners), on a thread with a time limit
+(CHECK_LIMIT_S) that turns a function that never returns into an error naming it.
 """
 from __future__ import annotations
 
@@ -27,7 +30,9 @@ import ast
 import math
 import os
 import re
+import sys
 import threading
+import types as pytypes
 import traceback
 import warnings
 from dataclasses import dataclass, field
@@ -42,8 +47,9 @@ from ..jit.entry_points import SIGNATURE
 from ..jit.twins import single
 from ..shading.models import N_PARAMS, ROW_FASTMATH, S_MAX, directions, half_vector, summands
 from ..shading.term_kernel import N_TERM_ROWS
-from .fast import FAST
-from .model_file import MODEL_FUNCTIONS, TERM_FUNCTIONS, ModelSource, UserModelError
+from . import disk_cache
+from .fast import FAST, half_dots_f32
+from .model_file import DOT_PRODUCTS, MODEL_FUNCTIONS, TERM_FUNCTIONS, ModelSource, UserModelError
 
 __all__ = ["compiled_model", "CompiledModel", "ERROR_COLOUR", "check_directions", "grid_directions",
            "compiled_count"]
@@ -52,8 +58,13 @@ __all__ = ["compiled_model", "CompiledModel", "ERROR_COLOUR", "check_directions"
 # enough to saturate under every tone map and exposure (render.exposure >= -16), finite
 # in float32.
 ERROR_COLOUR = (1e30, 0.0, 1e30)
-_USER_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "forceinline": True}
-_ROW_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "nogil": True}
+# cache=True: kept on disk by the file's digest and shadelab's code (disk_cache.py).
+_USER_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "forceinline": True, "cache": True}
+_ROW_OPTIONS = {"error_model": "numpy", "fastmath": ROW_FASTMATH, "nogil": True, "cache": True}
+disk_cache.install()
+# The grid check (7,332 directions: milliseconds) must return within this many seconds;
+# SHADELAB_MODEL_CHECK_S sets another (a very slow machine; the tests: a short one).
+CHECK_LIMIT_S = float(os.environ.get("SHADELAB_MODEL_CHECK_S", "") or 10.0)
 _COMPILED: dict = {}  # digest -> CompiledModel
 _LOCK = threading.RLock()
 _COUNT = [0]  # models compiled in this process (tests: an unchanged file is not compiled again)
@@ -167,14 +178,31 @@ class _Single(ast.NodeTransformer):
         return node
 
 
+def _module(source: ModelSource, part: str) -> str:
+    """The module name of one part of a model file's compiled code, registered with the
+    disk cache under the file's digest."""
+    module = f"{disk_cache.MODULE_PREFIX}{source.model.digest[:16]}_{part}"
+    disk_cache.register(module, source.model.digest)
+    return module
+
+
+def _module_dict(name: str, values: dict) -> dict:
+    """The namespace of a new module ``name`` in sys.modules, holding ``values``: numba
+    finds a cached function's globals by its module's name when it loads it from disk."""
+    module = pytypes.ModuleType(name)
+    module.__dict__.update(values)
+    sys.modules[name] = module
+    return module.__dict__
+
+
 def _execute(source: ModelSource, single_precision: bool) -> dict:
     """The file run into a fresh namespace, every function it defines njit-ed there."""
     shown = str(source.model.path)
     tree = ast.parse(source.text, filename=shown)
-    module = f"shadelab_user_model_{source.model.digest[:16]}_{'f32' if single_precision else 'f64'}"
+    module = _module(source, 'f32' if single_precision else 'f64')
     if single_precision:
         tree = ast.fix_missing_locations(_Single(shown).visit(tree))
-    namespace = {"__name__": module, "__file__": shown, _F32: np.float32}
+    namespace = _module_dict(module, {"__file__": shown, _F32: np.float32})
     if single_precision:
         namespace.update({f"{_FAST}{name}": f for name, f in FAST.items()})
     try:
@@ -239,11 +267,9 @@ def _kernel_source(source: ModelSource) -> str:
     for i in range(count):
         nx, ny, nz = n[0, i], n[1, i], n[2, i]
         lx, ly, lz, vx, vy, vz = directions(block, nx, ny, nz, p[0, i], p[1, i], p[2, i])
-        hx, hy, hz = half_vector(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        hx, hy, hz, nh, vh = half_dots(nx, ny, nz, lx, ly, lz, vx, vy, vz)
         nl = nx * lx + ny * ly + nz * lz
         nv = nx * vx + ny * vy + nz * vz
-        nh = nx * hx + ny * hy + nz * hz
-        vh = vx * hx + vy * hy + vz * hz
         s = FLOAT({_call(source, "S", "block")})
 """
     return f'''
@@ -264,6 +290,12 @@ def lit_rows(params, count, n, p, out):
         out[2, i] = ERROR_B if bad else a2 + d2 + s2
 
 
+def bad_rows(params, count, n, p, out):
+    """1 where lit_rows draws the error colour (S not finite where n.l > 0), else 0: the
+    shader's own flag, which the probe reads at Gouraud's vertices."""
+{loop}        out[i] = ONE if (nl > ZERO) & (not math.isfinite(s)) else ZERO
+
+
 def terms_rows(params, count, n, p, out):
 {loop}        s = min(s, S_MAX) if (nl > ZERO) & math.isfinite(s) else ZERO
 {terms}
@@ -277,13 +309,17 @@ def terms_rows(params, count, n, p, out):
             out[17 + c, i], out[20 + c, i], out[23 + c, i] = summands(block, c, diffuse, s)
 
 
-def raw_values(params, dots, out):
-    """S, D, F, G as the file returns them (no guard) at (4, k) dot products."""
+def raw_values(params, dots, out, progress):
+    """S, D, F, G as the file returns them (no guard) at (4, k) dot products; progress
+    holds the direction and the function (0 S, 1 D, 2 F, 3 G) being called, so that one
+    that never returns can be named (check_directions)."""
     block = to_fixed_tuple(params, {n_block})
     for i in range(dots.shape[1]):
         nl, nv, nh, vh = dots[0, i], dots[1, i], dots[2, i], dots[3, i]
+        progress[0], progress[1] = i, 0
         out[0, i] = FLOAT({_call(source, "S", "block")})
-''' + ("".join(f"        out[{k + 1}, i] = FLOAT({_call(source, t, 'block')})\n" for k, t in enumerate(TERM_FUNCTIONS))
+''' + ("".join(f"        progress[1] = {k + 1}\n        out[{k + 1}, i] = FLOAT({_call(source, t, 'block')})\n"
+               for k, t in enumerate(TERM_FUNCTIONS))
        if has_terms else "        out[1, i] = out[2, i] = out[3, i] = NAN\n") + f'''
 
 def s_frame(params, lx, ly, lz, vx, vy, vz):
@@ -296,6 +332,14 @@ def s_frame(params, lx, ly, lz, vx, vy, vz):
     s = FLOAT({_call(source, "S", "block")})
     return min(s, S_MAX) if (nl > ZERO) & math.isfinite(s) else ZERO
 '''
+
+
+@njit(error_model="numpy", inline="always")
+def _half_dots(nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    """(hx, hy, hz, n.h, v.h) in float64: models.half_vector, then the dot products (the
+    float32 pass's is fast.half_dots_f32)."""
+    hx, hy, hz = half_vector(nx, ny, nz, lx, ly, lz, vx, vy, vz)
+    return hx, hy, hz, nx * hx + ny * hy + nz * hz, vx * hx + vy * hy + vz * hz
 
 
 _ENTRY_SOURCE = '''
@@ -313,18 +357,21 @@ def _kernels(namespace: dict, source: ModelSource, single_precision: bool) -> di
              "ERROR_B": f(ERROR_COLOUR[2]),
              "directions": single(directions) if single_precision else directions,
              "half_vector": single(half_vector) if single_precision else half_vector,
+             "half_dots": half_dots_f32 if single_precision else _half_dots,
              "summands": single(summands) if single_precision else summands}
     names.update({f"USER_{t}": namespace[t] for t in source.arguments})
-    where = f"<shadelab user model {source.model.digest[:16]} {'float32' if single_precision else 'float64'}>"
+    names = _module_dict(_module(source, f"kernels_{'f32' if single_precision else 'f64'}"), names)
+    where = f"{names['__name__']}.py"  # no such file: the disk cache's locator keys it by digest
     exec(compile(_kernel_source(source), where, "exec"), names)
-    made = {k: njit(**_ROW_OPTIONS)(names[k]) for k in ("lit_rows", "terms_rows", "raw_values", "s_frame")}
+    made = {k: njit(**_ROW_OPTIONS)(names[k]) for k in ("lit_rows", "bad_rows", "terms_rows", "raw_values", "s_frame")}
     if not single_precision:  # compiled now, for the arrays the shader passes (no warning escapes)
         vector, rows = types.float64[::1], types.float64[:, ::1]
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             for k in ("lit_rows", "terms_rows"):
                 made[k].compile((vector, types.int64, rows, rows, rows))
-            made["raw_values"].compile((vector, rows, rows))
+            made["raw_values"].compile((vector, rows, rows, types.int64[::1]))
+            made["bad_rows"].compile((vector, types.int64, rows, rows, vector))
             made["s_frame"].compile((vector,) + (types.float64,) * 6)
     return made
 
@@ -373,11 +420,31 @@ class CompiledModel:
     def _entry(self, kind: str, rows: int):
         n_block = N_PARAMS + len(self.source.model.parameters)
         name = f"user_{kind}_entry__{self.source.model.digest[:16]}"
-        namespace = {"kernel": self.kernels32[f"{kind}_rows"], "carray": carray}
-        exec(compile(_ENTRY_SOURCE.format(name=name, n_block=n_block, rows=rows), f"<{name}>", "exec"), namespace)
+        module = _module(self.source, f"entry_{kind}")
+        namespace = _module_dict(module, {"kernel": self.kernels32[f"{kind}_rows"], "carray": carray})
+        exec(compile(_ENTRY_SOURCE.format(name=name, n_block=n_block, rows=rows), f"{module}.py", "exec"), namespace)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return cfunc(SIGNATURE, nogil=True, error_model="numpy")(namespace[name])
+            return cfunc(SIGNATURE, nogil=True, error_model="numpy", cache=True)(namespace[name])
+
+    def cache_counts(self) -> tuple[int, int]:
+        """(loaded from disk, compiled) over every function of this model compiled so far
+        in this process (numba's own counts: tests of the disk cache)."""
+        hits = misses = 0
+        dispatchers = [v for ns in (self.double, self.single_ns) for v in ns.values()
+                       if getattr(getattr(v, "py_func", None), "__module__", "").startswith(disk_cache.MODULE_PREFIX)]
+        for name in ("kernels64", "kernels32"):
+            if name in self.__dict__:
+                dispatchers += list(self.__dict__[name].values())
+        for d in dispatchers:
+            hits += sum(d.stats.cache_hits.values())
+            misses += sum(d.stats.cache_misses.values())
+        for name in ("lit_cfunc", "terms_cfunc"):
+            if name in self.__dict__:
+                made = self.__dict__[name]
+                hits += made.cache_hits
+                misses += 0 if made.cache_hits else 1
+        return hits, misses
 
     @cached_property
     def lit_cfunc(self):
@@ -387,12 +454,31 @@ class CompiledModel:
     def terms_cfunc(self):
         return self._entry("terms", N_TERM_ROWS)
 
-    def raw_values(self, params: np.ndarray, dots: np.ndarray) -> np.ndarray:
+    def raw_values(self, params: np.ndarray, dots: np.ndarray, limit: float | None = None) -> np.ndarray:
         """(4, k) S, D, F, G (NaN where the file has no D, F, G) as the file's float64
-        functions return them at (4, k) dot products, unguarded."""
+        functions return them at (4, k) dot products, unguarded. With ``limit`` (seconds)
+        the call runs on a thread of its own (numba's nogil: the GIL is free meanwhile),
+        and a function that has not returned by then is a UserModelError naming it and
+        the direction; that thread is left running in the file's loop (see the docs)."""
         out = np.empty((4, dots.shape[1]))
-        self.kernels64["raw_values"](np.ascontiguousarray(params, np.float64),
-                                     np.ascontiguousarray(dots, np.float64), out)
+        progress = np.zeros(2, np.int64)
+        kernel = self.kernels64["raw_values"]  # compiled here, not against the limit
+        args = (np.ascontiguousarray(params, np.float64), np.ascontiguousarray(dots, np.float64), out, progress)
+        if limit is None:
+            kernel(*args)
+            return out
+        worker = threading.Thread(target=kernel, args=args, daemon=True, name="shadelab-model-check")
+        worker.start()
+        worker.join(limit)
+        if worker.is_alive():
+            k, which = (int(v) for v in progress)
+            fname = MODEL_FUNCTIONS[which]
+            at = ", ".join(f"{n} = {v:.6g}" for n, v in zip(DOT_PRODUCTS, dots[:, k]))
+            model = self.source.model
+            values = ", ".join(f"{p.name} = {params[N_PARAMS + i]:g}" for i, p in enumerate(model.parameters))
+            raise UserModelError(str(model.path), self.source.lines[fname],
+                                 f"{fname} did not return within {limit:g} s at {at}"
+                                 + (f" ({values})" if values else "") + ": an endless loop?")
         return out
 
     def check_directions(self, values: dict[str, float]) -> None:
@@ -406,7 +492,7 @@ class CompiledModel:
         for i, p in enumerate(model.parameters):
             params[N_PARAMS + i] = values.get(p.name, p.default)
         with np.errstate(all="ignore"):
-            out = self.raw_values(params, _GRID)
+            out = self.raw_values(params, _GRID, CHECK_LIMIT_S)
         lit = _GRID[0] > 0.0
         for row, fname in enumerate(MODEL_FUNCTIONS):
             if fname not in self.source.arguments:
@@ -417,7 +503,7 @@ class CompiledModel:
                 k = bad[np.lexsort((-_GRID[1, bad], -_GRID[0, bad], _GRID[1, bad] <= 0.0))[0]]
                 nl, nv, nh, vh = _GRID[:, k]
                 at = ", ".join(f"{n} = {v:.6g}" for n, v in zip(("n.l", "n.v", "n.h", "v.h"), (nl, nv, nh, vh)))
-                shown_values = ", ".join(f"{p.name} = {values.get(p.name, p.default):g}" for p in model.parameters)
+                shown_values = ", ".join(_value_text(p, values.get(p.name, p.default)) for p in model.parameters)
                 raise UserModelError(str(model.path), self.source.lines[fname],
                                      f"{fname} returns {out[row, k]} at {at}"
                                      + (f" ({shown_values})" if shown_values else "")
@@ -426,6 +512,32 @@ class CompiledModel:
         if len(self._checked) > 256:
             self._checked.clear()
         self._checked[key] = None
+
+
+def _value_text(p, value: float) -> str:
+    """"b = 0 (its lo)": a parameter's value, said to be an end of its range where it is one
+    (and not the default)."""
+    end = " (its lo)" if value == p.lo != p.default else (" (its hi)" if value == p.hi != p.default else "")
+    return f"{p.name} = {value:g}{end}"
+
+
+def parameter_corners(model) -> list[dict[str, float]]:
+    """The parameter values the grid check tries when a file loads: the defaults, each
+    parameter at its lo and at its hi (the others at their defaults), all at lo, all at
+    hi, and, for up to 4 parameters, every corner of the box."""
+    defaults = model.defaults()
+    out = [defaults]
+    for p in model.parameters:
+        out += [defaults | {p.name: p.lo}, defaults | {p.name: p.hi}]
+    if model.parameters:
+        out += [{p.name: p.lo for p in model.parameters}, {p.name: p.hi for p in model.parameters}]
+    if 1 < len(model.parameters) <= 4:
+        import itertools
+
+        for ends in itertools.product(*[(p.lo, p.hi) for p in model.parameters]):
+            out.append({p.name: v for p, v in zip(model.parameters, ends)})
+    unique = {tuple(sorted(v.items())): v for v in out}
+    return list(unique.values())
 
 
 def compiled_model(source: ModelSource) -> CompiledModel:
@@ -443,7 +555,8 @@ def compiled_model(source: ModelSource) -> CompiledModel:
         for fname in source.arguments:
             _compile_function(single_ns, source, fname, types.float32)
         made = CompiledModel(source, double, single_ns)
-        made.check_directions(source.model.defaults())
+        for values in parameter_corners(source.model):
+            made.check_directions(values)
         _COMPILED[key] = made
         _COUNT[0] += 1
         return made

@@ -13,10 +13,11 @@ import threading
 
 from matplotlib.backends.backend_qtagg import FigureCanvasQTAgg
 from matplotlib.figure import Figure
-from PySide6.QtCore import QObject, Qt, QTimer, Signal
+from PySide6.QtCore import QEvent, QObject, Qt, QTimer, Signal
 from PySide6.QtWidgets import QComboBox, QDockWidget, QHBoxLayout, QLabel, QVBoxLayout, QWidget
 
 from ..analysis import albedo, lobe, plots, selection
+from ..errors import SceneError
 from .latest_job import LatestJob
 
 __all__ = ["PlotsDock"]
@@ -47,6 +48,13 @@ _LOBE_STEP = 1.0  # degrees between lobe samples
 _ALBEDO_STEP = 2.0  # degrees between albedo samples (the CLI uses 0.5)
 
 
+class _WheelNeedsFocus(QObject):
+    """A wheel over a combo box that has no focus does nothing (body_chooser.py's twin)."""
+
+    def eventFilter(self, obj, event) -> bool:
+        return event.type() == QEvent.Wheel and not obj.hasFocus()
+
+
 class _Curves(QObject):
     """One background thread computing curves; ``ready(serial, result)`` on the GUI thread."""
 
@@ -64,10 +72,14 @@ class _Curves(QObject):
     def _loop(self) -> None:
         while True:
             serial, material, models, theta_l = self._slot.take()  # never stopped: a daemon thread
-            theta_v = lobe.theta_v_signed_grid(_LOBE_STEP)
-            lobe_curves = lobe.lobe_curves(selection.lobe_materials(material, models), theta_l, theta_v)
-            theta_a = albedo.theta_v_grid(_ALBEDO_STEP)
-            albedo_curves = albedo.albedo_curves(selection.albedo_materials(material, models), theta_a)
+            try:
+                theta_v = lobe.theta_v_signed_grid(_LOBE_STEP)
+                lobe_curves = lobe.lobe_curves(selection.lobe_materials(material, models), theta_l, theta_v)
+                theta_a = albedo.theta_v_grid(_ALBEDO_STEP)
+                albedo_curves = albedo.albedo_curves(selection.albedo_materials(material, models), theta_a)
+            except SceneError as e:  # a model file gone or refused (its copy removed as the window closed)
+                self.ready.emit(serial, str(e))  # the note says it; the thread lives on for the next
+                continue
             self.ready.emit(serial, (material, theta_l, theta_v, lobe_curves, theta_a, albedo_curves))
 
 
@@ -89,6 +101,11 @@ class PlotsDock(QDockWidget):
         self.models.setToolTip("Curves of the scene's model only, or of all four (Cook-Torrance's albedo is "
                                "always shown under both normalisations)")
         self.models.currentIndexChanged.connect(lambda _: self._schedule())
+        # As every editor of the window: a wheel passing over it, unfocused, changes nothing
+        # (Qt's default WheelFocus took the focus and switched the curves).
+        self.models.setFocusPolicy(Qt.StrongFocus)
+        self._wheel_guard = _WheelNeedsFocus(self)
+        self.models.installEventFilter(self._wheel_guard)
         self.note = QLabel("computing the lobe and albedo...")
         self.note.setStyleSheet("color: #555")
         # Wrapped: on one line its width was the window's minimum (1065 px with the dock open).
@@ -189,6 +206,9 @@ class PlotsDock(QDockWidget):
     def _draw(self, serial: int, result) -> None:
         if serial != self._serial:
             return  # a newer request is on its way
+        if isinstance(result, str):
+            self.note.setText(f"no curves: {result}")
+            return
         material, theta_l, theta_v, lobe_curves, theta_a, albedo_curves = result
         self.figure.clear()
         grid = self.figure.add_gridspec(1, 2, width_ratios=(1.25, 1))
