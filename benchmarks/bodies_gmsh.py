@@ -182,7 +182,7 @@ class HyperboloidCase(_Revolved):
 
 
 class TorusHullCase:
-    sources = ("torus_hull.py",)
+    sources = ("torus_hull.py", "torus_sections.py", "polyhedron_clip.py")
     why_more = ""
     def __init__(self, R, r):
         self.R, self.r = R, r
