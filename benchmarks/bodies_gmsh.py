@@ -303,14 +303,25 @@ class Rows:
         self.path = path
         self.data = json.loads(path.read_text()) if path.exists() else {}
 
+        self.used = set()
+
+    def prune(self):
+        """Keep only the rows this run used (a full run: the others are of older sources)."""
+        self.data = {k: v for k, v in self.data.items() if k in self.used}
+        self._save()
+
+    def _save(self):
+        tmp = self.path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(self.data, indent=1, sort_keys=True) + "\n")
+        tmp.replace(self.path)
+
     def get(self, key, make):
+        self.used.add(key)
         if key not in self.data:
             started = time.perf_counter()
             self.data[key] = make()
             print(f"  {key}: {self.data[key]} ({time.perf_counter() - started:.0f} s)", flush=True)
-            tmp = self.path.with_suffix(".json.tmp")
-            tmp.write_text(json.dumps(self.data, indent=1, sort_keys=True) + "\n")
-            tmp.replace(self.path)
+            self._save()
         return self.data[key]
 
 
@@ -415,12 +426,12 @@ def main():
              "The certified bound (`max_deviation`, last columns) is what a tolerance buys: shadelab",
              "tessellates until the bound reaches the tolerance, so the closer the bound is to the measured",
              "distance, the fewer triangles a tolerance costs. The paraboloid's and hyperboloid's bound is",
-             "the normal-cone bound of `geometry/projective.py` (docs/bodies.md): measured / bound 0.87–1.00",
+             "the normal-cone bound of `geometry/projective.py` (docs/bodies.md): measured / bound PROJECTIVE",
              "here; their earlier cap bound gave 0.14–0.27, and at tolerance 1e-2 1,058 and 856 triangles",
              "where now 448 and 300 (the earlier short run). At equal *measured* distance the counts were",
              "already below gmsh's: the point lattice did not change, only how much of it a tolerance needs.",
              "", "## Verdict", "", "VERDICTS", ""]
-    verdicts = []
+    verdicts, projective = [], []
     for index, case in enumerate(CASES):
         if only and not any(o in case.name for o in only):
             continue
@@ -434,6 +445,8 @@ def main():
                 lines.append(f"| gmsh | {n} per 2π | over {r['timeout']} s | — | — | — |")
             else:
                 lines.append(f"| gmsh | {n} per 2π | {r['triangles']:,} | {r['distance']:.3g} | — | — |")
+        if isinstance(case, _Revolved):
+            projective += [r["distance"] / r["bound"] for _, r in s]
         for tol, r in s:
             lines.append(f"| shadelab | tolerance {tol:g} | {r['triangles']:,} | {r['distance']:.3g} | "
                          f"{r['bound']:.3g} | {r['distance'] / r['bound']:.2f} |")
@@ -453,7 +466,9 @@ def main():
     if only:  # a partial run leaves the page alone
         print("\n".join(lines).replace("VERDICTS", "\n\n".join(verdicts)))
         return
+    rows.prune()
     text = "\n".join(lines).replace("VERDICTS", "\n\n".join(verdicts))
+    text = text.replace("PROJECTIVE", f"{min(projective):.2f}–{max(projective):.2f}")
     tmp = PAGE.with_suffix(".md.tmp")
     tmp.write_text(text)
     tmp.replace(PAGE)
