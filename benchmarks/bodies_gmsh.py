@@ -18,6 +18,13 @@ it) and the torus hull's (two segments, two quarter circles and the axis) revolv
 z, then dilated to the elliptic section.
 
     PYTHONPATH=src python benchmarks/bodies_gmsh.py      (writes docs/bodies-gmsh.md)
+    PYTHONPATH=src python benchmarks/bodies_gmsh.py torus   (only the bodies whose name has
+                                                             "torus": printed, page left alone)
+
+Each row is kept in benchmarks/bodies_gmsh_rows.json as soon as it is measured (keyed by
+gmsh's version, or by a hash of the shadelab geometry source the body uses), so a run cut
+short resumes; each gmsh mesh runs in a child process with GMSH_TIMEOUT_S; the run is
+niced (os.nice(10)).
 """
 from __future__ import annotations
 
@@ -408,7 +415,8 @@ def main():
     lines = ["# Triangle counts against gmsh (OpenCASCADE, MeshSizeFromCurvature)", "",
              "Written by `benchmarks/bodies_gmsh.py` (`PYTHONPATH=src python benchmarks/bodies_gmsh.py`;",
              "it keeps each measured row in `benchmarks/bodies_gmsh_rows.json`, keyed by gmsh's version and",
-             "shadelab's geometry source, so a rerun only measures what changed). Issue #27 asks: on the",
+             "shadelab's geometry source, so a rerun only measures what changed; delete it to measure all",
+             "again, about 25 minutes on a loaded 2-core VM). Issue #27 asks: on the",
              "doubly curved bodies, no more triangles than gmsh's OpenCASCADE meshing at the same measured",
              "two-sided distance to the true surface.", "",
              "Both meshes are measured the same way, both ways: 60,000 points of the true surface (spread",
