@@ -143,7 +143,7 @@ def test_the_packages_left_out_of_the_stamp_define_no_cached_kernel_and_kernels_
                       and re.search(r"@(numba\.)?(njit|jit|vectorize|cfunc)\b", p.read_text())]
     assert len(kernel_modules) >= 8
     # usermodel/ is imported (inside functions) by the passes that build a model file's own
-    # kernels, which are never disk-cached; the other packages must not be read at all.
+    # kernels, cached under their own key (usermodel/disk_cache.py); the other packages must not be read at all.
     others = [name for name in kernel_cache.NO_KERNELS if name != "usermodel"]
     pattern = re.compile(r"^\s*from\s+(shadelab)?\.*(%s)\b" % "|".join(others), re.M)
     for path in kernel_modules:

@@ -11,7 +11,7 @@ checkout would see the same after a pull.
 ``install`` (run by shadelab/__init__.py, before any kernel is defined) puts a locator
 in front of numba's own for shadelab's files: the same cache directories, but each kernel
 stamped with its own file and a hash of every module outside the packages in NO_KERNELS
-(viewer/, notebook/, report/, grade/: their files hold no kernel; usermodel/: its kernels, a model file's, are compiled per file and never cached on disk). Any change there recompiles all kernels once; the
+(viewer/, notebook/, report/, grade/: their files hold no kernel; usermodel/: its kernels, a model file's, are cached under a key of their own, usermodel/disk_cache.py: the file's sha256, this stamp and usermodel's sources). Any change there recompiles all kernels once; the
 first frame shows its progress as on a first run.
 
 Processes that share a cache (the viewer and a command beside it, pytest's workers and the
@@ -50,7 +50,8 @@ def _numba(name: str):
 
 # Packages that define no kernel the pipeline calls (they only call it): editing them
 # recompiles nothing.
-# usermodel/: its kernels (a student's model file) are never disk-cached.
+# usermodel/: its kernels (a student's model file) are cached under their own key, which
+# holds this stamp and usermodel's sources (usermodel/disk_cache.py).
 # geometry/: plain NumPy; no kernel calls into it or reads its constants, and the bodies'
 # code is edited often (each edit used to recompile every kernel, ~30 CPU-s).
 NO_KERNELS = ("viewer", "notebook", "report", "grade", "usermodel", "geometry")

@@ -142,8 +142,8 @@ class _CompileNotice(event.Listener):
         self._timer.start()
 
     def on_start(self, ev):
-        # Only a kernel cached on disk makes "first run only" true: a model file's kernels
-        # (usermodel/) are compiled in every process, and must not say it on every run.
+        # Only a kernel cached on disk makes "first run only" true: one without a disk
+        # cache is compiled in every process and must not say it on every run.
         if isinstance(getattr(ev.data.get("dispatcher"), "_cache", None), NullCache):
             return
         if not any(t == types.unicode_type for t in ev.data.get("args", ())):
