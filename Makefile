@@ -63,7 +63,7 @@ PYTEST := QT_QPA_PLATFORM=offscreen $(BIN)/python -m pytest -q -n $(TEST_JOBS) -
 # once), then pytest; the recipe's wall time is printed at the end, pass or fail.
 test: $(STAMP_TEST) $(NPM_STAMP)
 	@start=$$(date +%s); \
-	$(BIN)/python tests/fill_kernel_cache.py && $(PYTEST); status=$$?; \
+	$(BIN)/python tests/fill_kernel_cache.py; $(PYTEST); status=$$?; \
 	echo "make test: $$(( $$(date +%s) - start )) s (kernel cache fill and pytest; the installs before not counted)"; \
 	exit $$status
 

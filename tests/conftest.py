@@ -99,10 +99,37 @@ def pytest_collection_modifyitems(config, items):
         items.sort(key=lambda item: (item.path not in waits, -_FILE_SECONDS.get(item.path.name, 0.0)))
 
 
-# Seconds each of the longest files took (the sum of its tests' --durations, warm kernel
-# cache, one worker of `make test`): the order above, nothing else. A file not listed
-# comes after these; a stale figure costs only balance.
-_FILE_SECONDS = {}
+# The longest files: the sum of their tests' --durations (set-up waits for early jobs
+# included) in a full `-n 2 --dist loadfile` run after tests/fill_kernel_cache.py, on the
+# 2-core VM loaded by other work (2026-12-24, so about 5 times an idle machine's: only the
+# order counts). Used for the order above, nothing else: a file not listed comes after
+# these, and a stale figure costs only balance.
+_FILE_SECONDS = {
+    "test_viewer_user_model.py": 317,
+    "test_kernel_cache.py": 313,
+    "test_single.py": 299,
+    "test_user_model.py": 265,
+    "test_prefill.py": 264,
+    "test_buffers.py": 253,
+    "test_cli_render.py": 220,
+    "test_report.py": 202,
+    "test_hostile_targets.py": 181,
+    "test_grade_corpus.py": 170,
+    "test_grade_model.py": 143,
+    "test_viewer_session.py": 141,
+    "test_bodies.py": 141,
+    "test_hostile_io.py": 129,
+    "test_hostile_scenes.py": 113,
+    "test_shading_kernels.py": 112,
+    "test_viewer.py": 109,
+    "test_hostile.py": 86,
+    "test_notebook_examples.py": 81,
+    "test_albedo.py": 76,
+    "test_fuzz.py": 74,
+    "test_render.py": 73,
+    "test_lobe.py": 68,
+    "test_tessellation.py": 66,
+}
 
 
 def pytest_collection_finish(session):

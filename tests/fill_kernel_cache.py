@@ -15,7 +15,7 @@ specialises on types, never on sizes, pipeline/warmup.py) through the one way in
 - the second (the companion of jit/companion.py, which this process waits for where
   it claimed a kernel, as a cold viewer does): the binning and the per-pixel pass, then
   the row kernels' entry points (``lit`` for the image, ``terms`` for the buffers) of
-  every built-in kernel key, which need no stage at all.
+  the kernel keys the suite draws (LIT_KEYS, TERMS_KEYS), which need no stage at all.
 
 What it leaves out (model files, the float64 test-only kernels, other array types) is
 compiled by the tests that use it, as before. It asserts nothing: the tests do. The
@@ -41,7 +41,6 @@ def _keys_part(argv: list[str]) -> int:
     from shadelab.jit.entry_points import entry_name
     from shadelab.pipeline import prefill
     from shadelab.shading.entry_points import lit_entry, terms_entry
-    from shadelab.shading.shader import BUILT_IN_KEYS
 
     first = argv[0]
     steps = prefill.compile_steps(first) + [([entry_name("terms", first)], lambda: terms_entry(first))]
@@ -49,11 +48,27 @@ def _keys_part(argv: list[str]) -> int:
         step()
         for name in names:
             print(f"compiled {name}", flush=True)
-    for key in BUILT_IN_KEYS:
+    for key in LIT_KEYS:
         if key != first:
             lit_entry(key)
+    for key in TERMS_KEYS:
+        if key != first:
             terms_entry(key)
     return 0
+
+
+# The kernel keys whose entry points the suite makes (``made_entries()`` of both workers at
+# the end of a full run, 2026-12-24): 15 of the 27 for the image, 13 for the buffers. A key
+# a new test draws is compiled in that test, as before; one no test draws costs the fill a
+# compile (about 2 s) for nothing.
+_CT = "cook_torrance/"
+LIT_KEYS = ["lambert", "phong", "blinn_phong"] + [_CT + k for k in (
+    "beckmann/smith/schlick/text", "beckmann/smith/simple/physical", "beckmann/smith/simple/text",
+    "beckmann/v_cavity/schlick/physical", "beckmann/v_cavity/schlick/text", "beckmann/v_cavity/schlick_vh/text",
+    "ggx/smith/schlick_vh/physical", "ggx/smith/schlick_vh/text", "ggx/smith/simple/physical",
+    "ggx/v_cavity/schlick/physical", "ggx/v_cavity/schlick/text", "ggx/v_cavity/simple/text")]
+TERMS_KEYS = [k for k in LIT_KEYS if k not in (_CT + "beckmann/smith/schlick/text",
+                                                _CT + "beckmann/v_cavity/schlick_vh/text")]
 
 
 def _stages_part() -> None:
