@@ -2,7 +2,8 @@
 (tests/gl_reference.py, the mistake injected in its GLSL or in what it draws, never by
 shadelab's pipeline), diagnosed by shadelab grade against its own variants. And the
 correct OpenGL renders pass every metric: no false failure. The whole corpus (10 scenes)
-is slow; one scene runs in the fast subset. benchmarks/grade_corpus.py prints the table.
+is slow; one scene alone is the quicker check (all are slow: OpenGL on llvmpipe, left out of
+`make test-fast`). benchmarks/grade_corpus.py prints the table.
 The tests share one set of references and frame records (``shared``): a shift moves only
 what OpenGL draws, so both shifts of the corpus diagnose the same references."""
 import pytest
