@@ -67,7 +67,10 @@ test: $(STAMP_TEST) $(NPM_STAMP)
 	echo "make test: $$(( $$(date +%s) - start )) s (kernel cache fill and pytest; the installs before not counted)"; \
 	exit $$status
 
+# The fill costs about 4 s of CPU when the cache is warm, and after a kernel edit it
+# compiles on both cores what the subset would have compiled on one.
 test-fast: $(STAMP_TEST)
+	$(BIN)/python tests/fill_kernel_cache.py
 	$(PYTEST) -m "not slow"
 
 bench: $(STAMP_BENCH)

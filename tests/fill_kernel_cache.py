@@ -13,7 +13,8 @@ specialises on types, never on sizes, pipeline/warmup.py) through the one way in
   buffers' read-back, term views, edges, the light marker, supersampling, tone maps) with
   the default scene's material, at every interpolation and mode;
 - the second (the companion of jit/companion.py, which this process waits for where
-  it claimed a kernel, as a cold viewer does): the binning and the per-pixel pass, then
+  it claimed a kernel, as a cold viewer does): pipeline/prefill.py's steps (the binning,
+  the raster, the per-pixel pass) and the default key's buffers entry point, then
   the row kernels' entry points (``lit`` for the image, ``terms`` for the buffers) of
   the kernel keys the suite draws (LIT_KEYS, TERMS_KEYS), which need no stage at all.
 
