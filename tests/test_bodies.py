@@ -450,6 +450,7 @@ def test_ellipsoid_measures_match_closed_forms():
         previous = error
 
 
+@pytest.mark.slow  # 4-17 s in a warm-cache `make test-fast` (loaded VM): left out of it
 def test_paraboloid_and_hyperboloid_measures_and_certificate():
     """Closed forms: the paraboloid z >= r^2 up to z = 1 has volume pi / 2 and side area
     pi (5^1.5 - 1) / 6; the hyperboloid sheet (z/c)^2 - r^2/a^2 >= 1 up to z = H has volume
@@ -595,6 +596,7 @@ def random_projective_bodies(draw):
         return None
 
 
+@pytest.mark.slow  # 4-17 s in a warm-cache `make test-fast` (loaded VM): left out of it
 @settings(max_examples=8)
 @given(random_projective_bodies(), st.sampled_from([3e-2, 1e-2]))
 def test_random_paraboloid_and_hyperboloid_bodies_stay_within_their_bound(body, tol):
@@ -734,6 +736,7 @@ def torus_hulls_with_planes(draw):
     return R, r, planes
 
 
+@pytest.mark.slow  # 4-17 s in a warm-cache `make test-fast` (loaded VM): left out of it
 @settings(max_examples=6)
 @given(torus_hulls_with_planes())
 def test_random_planes_on_random_torus_hulls_give_certified_bodies(case):

@@ -87,6 +87,7 @@ def test_the_material_follows_the_scene_between_frames():
     assert changed.material.shininess == 50.0
 
 
+@pytest.mark.slow  # 4-17 s in a warm-cache `make test-fast` (loaded VM): left out of it
 @given(steps=st.lists(st.tuples(st.sampled_from(["none", "gold", "copper"]), st.sampled_from(
     ["cook_torrance", "phong", "blinn_phong", "lambert"]), st.floats(0.0, 200.0), st.floats(0.05, 1.0)),
     min_size=1, max_size=6))

@@ -274,6 +274,7 @@ points = 1
 """
 
 
+@pytest.mark.slow  # 4-17 s in a warm-cache `make test-fast` (loaded VM): left out of it
 def test_student_meshes_twice_and_half_the_tolerance_and_with_a_hole(tmp_path):
     """A fine polyhedron (within eps / 20 of the body) moved by d along z is between d and
     d + eps / 20 from the true body (a convex body and its translate by t are |t| apart;

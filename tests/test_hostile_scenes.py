@@ -178,6 +178,7 @@ def _legends():
             Legend("S", note="the lambert model has no S")]
 
 
+@pytest.mark.slow  # 4-17 s in a warm-cache `make test-fast` (loaded VM): left out of it
 def test_legends_burn_at_every_width_and_height_from_1_to_320():
     """The widths 47-61 were a TypeError (a float text width); every size must draw, the
     image keep its size and the pixels outside the legend stay as they were."""
@@ -233,6 +234,7 @@ def buffer_sets(draw):
     return buffers
 
 
+@pytest.mark.slow  # 4-17 s in a warm-cache `make test-fast` (loaded VM): left out of it
 @settings(max_examples=EXAMPLES * 2, deadline=None)
 @given(buffer_sets(), st.sampled_from(TERM_VIEWS), st.sampled_from(["auto", "linear", "log"]),
        st.sampled_from([2.0 ** -16, 1.0, 2.0 ** 16]), st.sampled_from(["cook_torrance", "lambert"]))

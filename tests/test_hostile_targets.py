@@ -67,6 +67,7 @@ def test_compare_with_the_issues_names_writes_its_figure(tmp_path):
     assert len(os.listdir(tmp_path)) == 6
 
 
+@pytest.mark.slow  # 4-17 s in a warm-cache `make test-fast` (loaded VM): left out of it
 @pytest.mark.parametrize("name", ["cone$$.toml", "x$^$.toml", "a_$\\x$.toml", "{}$\\frac{1}{0}$.toml"])
 def test_the_issues_names_are_titles_as_written(tmp_path, name):
     import numpy as np

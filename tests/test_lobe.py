@@ -3,6 +3,7 @@ import math
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from hypothesis import given, strategies as st
 
 from shadelab import Scene
@@ -94,6 +95,7 @@ def test_labels_and_model_lists():
                                                                        "phong"]
 
 
+@pytest.mark.slow  # 4-17 s in a warm-cache `make test-fast` (loaded VM): left out of it
 @given(peak=st.floats(0.05, 500.0))
 def test_the_polar_lobe_radius_labels_keep_apart(peak):
     """The radius labels along the half-disc's base of the viewer's Plots dock (2.8 in
