@@ -323,17 +323,29 @@ def test_random_bodies_are_watertight_outward_convex_and_within_their_bound(body
 def test_volume_and_area_converge_as_the_tolerance_falls(body):
     if body is None or body.quadric is None or isinstance(body.quadric, Ellipsoid):
         return  # the ellipsoid's convergence: test_ellipsoid_measures_match_closed_forms
-    errors = []
+    errors, counts, bounds = [], [], []
     for tol in (1e-2, 1e-3, 1e-4):
         mesh = body.tessellate(tolerance=tol)
         errors.append((body.volume() - mesh.volume(), body.area() - mesh.area()))
+        counts.append(len(mesh.triangles))
+        bounds.append(body.area() * mesh.max_deviation)
     (v1, a1), (v2, a2), (v3, a3) = errors
     rounding = 1e-12 * body.area()
     if max(v1, a1) <= rounding:
         # The planes cut the curved part away: a polyhedron, drawn exactly at every tolerance.
         assert all(abs(v) <= rounding and abs(a) <= rounding for v, a in errors), errors
         return
-    assert v1 > v2 > v3 >= -rounding and a1 > a2 > a3 >= -rounding
+    # A finer tolerance never makes a worse polyhedron, and one that changed the polyhedron
+    # made a better one. (A curved part so small that its rims already meet the finer
+    # tolerance keeps the same mesh, and the same errors: hypothesis found a cone sector cut
+    # by 4 planes whose volume error was 1.13e-8 at 1e-2 and 1e-3 alike.)
+    for (va, aa), (vb, ab), na, nb in zip(errors, errors[1:], counts, counts[1:]):
+        assert vb <= va + rounding and ab <= aa + rounding, (errors, counts)
+        if na != nb:
+            assert vb < va and ab < aa, (errors, counts)
+    assert counts[0] < counts[2], counts  # 1e-2 to 1e-4 always refines a curved part
+    assert v3 >= -rounding and a3 >= -rounding
+    assert all(v <= b * (1 + 1e-9) + rounding for (v, _), b in zip(errors, bounds)), (errors, bounds)
     assert v3 <= 1e-4 * body.area() and a3 <= 1e-3 * body.area()
 
 
