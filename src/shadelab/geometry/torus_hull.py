@@ -249,7 +249,11 @@ class TorusHull:
         return result
 
     def _certify(self, tolerance):
+        # A body thinner than the tolerance needs cells finer than its thickness (2V/A) to
+        # have a vertex inside it at all: start there rather than find it by halving.
         target = tolerance
+        if len(self.planes):
+            target = min(tolerance, 2.0 * self.volume() / self.area())
         for _ in range(12):
             n_theta, n_phi = self.counts(target)
             if n_theta > MAX_SEGMENTS or n_theta * n_phi > 4 * MAX_SEGMENTS:
@@ -376,14 +380,22 @@ class TorusHull:
 
 def _face_planes(poly: Polyhedron):
     """(F, 3) outward unit normals and (F,) offsets (n . x <= offset inside) of the faces."""
-    normals, offsets = [], []
-    for face in poly.faces:
-        p = poly.points[np.asarray(face)]
-        n = np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
-        n /= np.linalg.norm(n)
-        normals.append(n)
-        offsets.append(float((p @ n).max()))
-    return np.array(normals), np.array(offsets)
+    normals = np.zeros((len(poly.faces), 3))
+    offsets = np.zeros(len(poly.faces))
+    quads = [k for k, face in enumerate(poly.faces) if len(face) == 4]
+    if quads:  # the grid's trapezoids, all at once (Newell's normal)
+        p = poly.points[np.array([poly.faces[k] for k in quads])]  # (Q, 4, 3)
+        n = np.cross(p, np.roll(p, -1, axis=1)).sum(axis=1)
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        normals[quads] = n
+        offsets[quads] = np.einsum("qvd,qd->qv", p, n).max(axis=1)
+    for k, face in enumerate(poly.faces):
+        if len(face) != 4:
+            p = poly.points[np.asarray(face)]
+            n = np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
+            normals[k] = n / np.linalg.norm(n)
+            offsets[k] = float((p @ normals[k]).max())
+    return normals, offsets
 
 
 def _deepest_point(poly: Polyhedron, planes) -> np.ndarray | None:
