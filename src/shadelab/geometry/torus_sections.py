@@ -9,7 +9,8 @@ the half-plane A x + B y + (C z + D) <= 0 of it. So, with closed forms per secti
 * Theta(phi): the angle of the section circle the half-planes keep (its crossings with the
   polygon's edges, each arc's midpoint tested),
 * l_i(phi): the length of plane i's line in the cut disc (the line's chord of the circle,
-  clipped by the other half-planes),
+  clipped by the other half-planes; integrated only over the heights the plane reaches
+  within radius R + r, a thin band for a nearly horizontal plane),
 
 the measures are one-dimensional integrals over phi (dz = r cos(phi) dphi):
 
@@ -185,12 +186,13 @@ class SectionMeasures:
 
         scale = self.R + r
 
-        def quad(f, power=2):
+        def quad(f, power=2, lo=-math.pi / 2, hi=math.pi / 2):
             # Asked for 1e-10 relative; where float64 cannot give that (quad warns of
             # roundoff) the estimate it returns says what it reached: never a warning line.
+            inner = [p for p in pts if lo < p < hi]
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", integrate.IntegrationWarning)
-                return integrate.quad(f, -math.pi / 2, math.pi / 2, points=pts or None, limit=400,
+                return integrate.quad(f, lo, hi, points=inner or None, limit=400,
                                       epsabs=1e-14 * scale ** power, epsrel=1e-10)
 
         volume, v_err = quad(lambda p: self.area_at(p) * r * math.cos(p), 3)
@@ -204,7 +206,15 @@ class SectionMeasures:
                 if -r < z0 < r:
                     faces[i] = self.area_at(math.asin(z0 / r))
                 continue
-            value, err = quad(lambda p, i=i: self.chord_at(i, p) * r * math.cos(p))
+            # Only the heights the plane reaches within the hull's radius R + r: a nearly
+            # horizontal plane's face lies in a thin band of heights, which an integral over
+            # all of [-r, r] could step over.
+            z0, dz = -D / C if C else 0.0, h * scale / abs(C) if C else math.inf
+            lo, hi = (max(-r, z0 - dz), min(r, z0 + dz)) if C else (-r, r)
+            if not lo < hi:
+                continue
+            value, err = quad(lambda p, i=i: self.chord_at(i, p) * r * math.cos(p), 2,
+                              math.asin(max(-1.0, lo / r)), math.asin(min(1.0, hi / r)))
             faces[i] = value / h
             a_err += err / h
         area = tube + discs.sum() + faces.sum()
