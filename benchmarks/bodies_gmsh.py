@@ -18,6 +18,13 @@ it) and the torus hull's (two segments, two quarter circles and the axis) revolv
 z, then dilated to the elliptic section.
 
     PYTHONPATH=src python benchmarks/bodies_gmsh.py      (writes docs/bodies-gmsh.md)
+    PYTHONPATH=src python benchmarks/bodies_gmsh.py torus   (only the bodies whose name has
+                                                             "torus": printed, page left alone)
+
+Each row is kept in benchmarks/bodies_gmsh_rows.json as soon as it is measured (keyed by
+gmsh's version, or by a hash of the shadelab geometry source the body uses), so a run cut
+short resumes; each gmsh mesh runs in a child process with GMSH_TIMEOUT_S; the run is
+niced (os.nice(10)).
 """
 from __future__ import annotations
 
@@ -182,7 +189,7 @@ class HyperboloidCase(_Revolved):
 
 
 class TorusHullCase:
-    sources = ("torus_hull.py",)
+    sources = ("torus_hull.py", "torus_sections.py", "polyhedron_clip.py")
     why_more = ""
     def __init__(self, R, r):
         self.R, self.r = R, r
@@ -303,14 +310,25 @@ class Rows:
         self.path = path
         self.data = json.loads(path.read_text()) if path.exists() else {}
 
+        self.used = set()
+
+    def prune(self):
+        """Keep only the rows this run used (a full run: the others are of older sources)."""
+        self.data = {k: v for k, v in self.data.items() if k in self.used}
+        self._save()
+
+    def _save(self):
+        tmp = self.path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(self.data, indent=1, sort_keys=True) + "\n")
+        tmp.replace(self.path)
+
     def get(self, key, make):
+        self.used.add(key)
         if key not in self.data:
             started = time.perf_counter()
             self.data[key] = make()
             print(f"  {key}: {self.data[key]} ({time.perf_counter() - started:.0f} s)", flush=True)
-            tmp = self.path.with_suffix(".json.tmp")
-            tmp.write_text(json.dumps(self.data, indent=1, sort_keys=True) + "\n")
-            tmp.replace(self.path)
+            self._save()
         return self.data[key]
 
 
@@ -397,7 +415,8 @@ def main():
     lines = ["# Triangle counts against gmsh (OpenCASCADE, MeshSizeFromCurvature)", "",
              "Written by `benchmarks/bodies_gmsh.py` (`PYTHONPATH=src python benchmarks/bodies_gmsh.py`;",
              "it keeps each measured row in `benchmarks/bodies_gmsh_rows.json`, keyed by gmsh's version and",
-             "shadelab's geometry source, so a rerun only measures what changed). Issue #27 asks: on the",
+             "shadelab's geometry source, so a rerun only measures what changed; delete it to measure all",
+             "again, about 25 minutes on a loaded 2-core VM). Issue #27 asks: on the",
              "doubly curved bodies, no more triangles than gmsh's OpenCASCADE meshing at the same measured",
              "two-sided distance to the true surface.", "",
              "Both meshes are measured the same way, both ways: 60,000 points of the true surface (spread",
@@ -415,12 +434,12 @@ def main():
              "The certified bound (`max_deviation`, last columns) is what a tolerance buys: shadelab",
              "tessellates until the bound reaches the tolerance, so the closer the bound is to the measured",
              "distance, the fewer triangles a tolerance costs. The paraboloid's and hyperboloid's bound is",
-             "the normal-cone bound of `geometry/projective.py` (docs/bodies.md): measured / bound 0.87–1.00",
+             "the normal-cone bound of `geometry/projective.py` (docs/bodies.md): measured / bound PROJECTIVE",
              "here; their earlier cap bound gave 0.14–0.27, and at tolerance 1e-2 1,058 and 856 triangles",
              "where now 448 and 300 (the earlier short run). At equal *measured* distance the counts were",
              "already below gmsh's: the point lattice did not change, only how much of it a tolerance needs.",
              "", "## Verdict", "", "VERDICTS", ""]
-    verdicts = []
+    verdicts, projective = [], []
     for index, case in enumerate(CASES):
         if only and not any(o in case.name for o in only):
             continue
@@ -434,6 +453,8 @@ def main():
                 lines.append(f"| gmsh | {n} per 2π | over {r['timeout']} s | — | — | — |")
             else:
                 lines.append(f"| gmsh | {n} per 2π | {r['triangles']:,} | {r['distance']:.3g} | — | — |")
+        if isinstance(case, _Revolved):
+            projective += [r["distance"] / r["bound"] for _, r in s]
         for tol, r in s:
             lines.append(f"| shadelab | tolerance {tol:g} | {r['triangles']:,} | {r['distance']:.3g} | "
                          f"{r['bound']:.3g} | {r['distance'] / r['bound']:.2f} |")
@@ -453,7 +474,9 @@ def main():
     if only:  # a partial run leaves the page alone
         print("\n".join(lines).replace("VERDICTS", "\n\n".join(verdicts)))
         return
+    rows.prune()
     text = "\n".join(lines).replace("VERDICTS", "\n\n".join(verdicts))
+    text = text.replace("PROJECTIVE", f"{min(projective):.2f}–{max(projective):.2f}")
     tmp = PAGE.with_suffix(".md.tmp")
     tmp.write_text(text)
     tmp.replace(PAGE)

@@ -609,6 +609,29 @@ def test_random_paraboloid_and_hyperboloid_bodies_stay_within_their_bound(body, 
     assert back <= mesh.max_deviation * (1 + 1e-9) + 1e-12 * body.size
 
 
+@settings(max_examples=15)
+@given(random_projective_bodies(), st.integers(0, 2 ** 32 - 1))
+def test_rim_maxima_are_the_largest_over_the_kept_arcs(body, seed):
+    """rim_maxima (closed form: arc ends and the two critical angles) against 4,000 points
+    of each kept rim arc mapped to the body's space: never under the sampled largest, and
+    within the sampling's reach above it."""
+    if body is None:
+        return
+    sph = body._sphere
+    n = np.random.default_rng(seed).normal(size=(6, 3))
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    samples = [sph.to_real(sph.circle(i, np.linspace(p0, p1, 4000))) for i, arcs in enumerate(sph.arcs)
+               for p0, p1 in arcs]
+    if not samples:
+        return
+    x = np.concatenate(samples)
+    sampled = (n @ x.T).max(axis=1)
+    closed = sph.rim_maxima(n)
+    scale = float(np.abs(x).max())
+    assert np.all(closed >= sampled - 1e-12 * scale), (closed, sampled)
+    assert np.all(closed <= sampled + 1e-5 * scale), (closed, sampled)  # 4,000 points: ~1e-6 apart in value
+
+
 @pytest.mark.parametrize("quadric, top, least", [
     (("paraboloid", 0.8, 0.6, None), 1.5, 0.95),   # the paraboloid_segment preset (measured 0.98)
     (("hyperboloid", 0.5, 0.5, 0.8), 2.0, 0.95),   # the truncated_hyperboloid preset (0.97)
@@ -807,3 +830,82 @@ def test_a_paraboloid_whose_curved_part_vanishes_is_tessellated():
     stats = mesh.statistics()
     assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
     assert 0 <= body.volume() - mesh.volume() <= 1e-5 * body.volume() + body.area() * mesh.max_deviation
+
+
+def test_a_small_cone_sector_with_no_side_left_has_its_volume_to_float_precision():
+    """Found by benchmarks/check_bodies.py: a tetrahedron 4e-4 across, cut from a cone sector
+    (no curved side left), 0.1 from the origin and 1.3 from the apex: its true volume, taken
+    about the apex, lost 9 digits and came out 3e-9 above the mesh's (max_deviation 0).
+    Checked against the tetrahedron's volume from its vertices, each solved in exact
+    rational arithmetic from the planes."""
+    import itertools
+    from fractions import Fraction
+
+    planes = [[0.0, 0.0, -1.0, 0.0], [-0.842146082185329, 0.5392494564298613, 0.0, 0.0],
+              [-0.842146082185329, -0.5392494564298613, 0.0, 0.0],
+              [0.6684827228705789, -0.7381448685221458, 0.09095604596705514, -0.15216873289423435],
+              [0.24852441942273035, 0.6766063977324509, 0.6931373568767675, -0.11483727285885702],
+              [0.21966959291779523, -0.6342509016266414, 0.7412631541720678, 0.0676389931090839]]
+    body = ConvexBody(EllipticCone(0.8129583645286886, 0.898858928301935, 1.269728421459529), planes, "cone_sector")
+    exact = [[Fraction(v) for v in p] for p in body.planes.tolist()]
+
+    def corner(rows):  # Cramer's rule in rationals
+        def det(m):
+            return (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                    + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))
+        a, rhs = [r[:3] for r in rows], [-r[3] for r in rows]
+        d = det(a)
+        return None if d == 0 else [det([[rhs[i] if j == k else a[i][j] for j in range(3)] for i in range(3)]) / d
+                                    for k in range(3)]
+
+    corners = [x for rows in itertools.combinations(exact, 3) if (x := corner(rows)) is not None
+               and all(sum(p[i] * x[i] for i in range(3)) + p[3] <= 0 for p in exact)]
+    assert len(corners) == 4  # a tetrahedron: the cone's side is cut away
+    u, v, w = ([c[i] - corners[0][i] for i in range(3)] for c in corners[1:])
+    volume = abs(u[0] * (v[1] * w[2] - v[2] * w[1]) - u[1] * (v[0] * w[2] - v[2] * w[0])
+                 + u[2] * (v[0] * w[1] - v[1] * w[0])) / 6
+    assert body.volume() == pytest.approx(float(volume), rel=1e-12, abs=0.0)
+    mesh = body.tessellate(tolerance=3e-3)
+    assert mesh.max_deviation == 0.0 and mesh.volume() == pytest.approx(float(volume), rel=1e-10, abs=0.0)
+
+
+def test_an_ellipsoid_whose_hull_changes_in_steps_is_certified_at_a_coarse_tolerance():
+    """Found by benchmarks/check_bodies.py: at tolerance 0.03 the 8-facet hull of this cut
+    ellipsoid bounded 0.03002; the facet-size search shrank by 3% a try and met the same
+    hull 12 times (the hull changes only in steps), then refused."""
+    from shadelab.geometry.ellipsoid import Ellipsoid
+
+    planes = [[0.8414570897769152, 0.5363344946468855, -0.06553835454170616, 0.6373183937470543],
+              [-0.28369667062361287, -0.9170317596460068, -0.28030153563194343, 0.49915641114187315]]
+    body = ConvexBody(Ellipsoid(1.972824424998075, 1.385660374119836, 1.2120362166608645), planes, "ellipsoid")
+    mesh = body.tessellate(tolerance=3e-2)
+    stats = mesh.statistics()
+    assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
+    assert 0 < mesh.max_deviation <= 3e-2
+    assert sampled_distance(body, mesh, 20000, np.random.default_rng(3)) <= mesh.max_deviation * (1 + 1e-9)
+
+
+def test_a_small_cap_of_a_large_hyperboloid_is_a_body_not_a_sliver():
+    """Found by benchmarks/check_bodies.py: this cut of a hyperboloid sheet, 0.045 deep in
+    places, was refused as "a sliver, too thin to have a volume": at the reference facet
+    size all of its points lay on one plane. It is built now (a finer reference), with the
+    volume of a Monte Carlo count over its bounding box, and a certified mesh."""
+    from shadelab.geometry.projective import HyperboloidSheet
+
+    a, b, c = 1.2579855808009586, 1.6634501039516174, 1.5785552060453982
+    planes = np.array([[0.0, 0.0, 1.0, -2.5285021470541666],
+                       [-0.5591782983858766, -0.7651231425806037, 0.31922751651738407, -1.3471708381136125],
+                       [0.3307484713728173, -0.10569796354391509, 0.9377810987577078, -1.5355903405344289]])
+    body = ConvexBody(HyperboloidSheet(a, b, c), planes, "hyperboloid")
+    mesh = body.tessellate(tolerance=3e-3)
+    stats = mesh.statistics()
+    assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
+    assert 0 < mesh.max_deviation <= 3e-3
+    assert sampled_distance(body, mesh, 20000, np.random.default_rng(5)) <= mesh.max_deviation * (1 + 1e-9)
+    pos, _ = mesh.merged()
+    lo, hi = pos.min(axis=0) - 0.01, pos.max(axis=0) + 0.01  # the body is within max_deviation of the mesh
+    x = np.random.default_rng(6).uniform(lo, hi, size=(1_000_000, 3))
+    inside = np.all(x @ planes[:, :3].T + planes[:, 3] <= 0, axis=1) & (x[:, 2] > 0) \
+        & ((x[:, 2] / c) ** 2 - (x[:, 0] / a) ** 2 - (x[:, 1] / b) ** 2 >= 1)
+    p, box = inside.mean(), float(np.prod(hi - lo))
+    assert abs(body.volume() - p * box) <= 4 * box * math.sqrt(p * (1 - p) / len(x))
