@@ -209,8 +209,10 @@ class SectionMeasures:
             # Only the heights the plane reaches within the hull's radius R + r: a nearly
             # horizontal plane's face lies in a thin band of heights, which an integral over
             # all of [-r, r] could step over.
-            z0, dz = -D / C if C else 0.0, h * scale / abs(C) if C else math.inf
-            lo, hi = (max(-r, z0 - dz), min(r, z0 + dz)) if C else (-r, r)
+            lo, hi = -r, r
+            if abs(C) * 2 * r > h * scale:  # (else the band is wider than the hull: all heights)
+                z0, dz = -D / C, h * scale / abs(C)
+                lo, hi = max(-r, z0 - dz), min(r, z0 + dz)
             if not lo < hi:
                 continue
             value, err = quad(lambda p, i=i: self.chord_at(i, p) * r * math.cos(p), 2,
