@@ -52,7 +52,7 @@ def _keys_part(argv: list[str]) -> int:
     for key in LIT_KEYS:
         if key != first:
             lit_entry(key)
-    for key in TERMS_KEYS:
+    for key in TERMS_KEYS[:_TERMS_HERE]:
         if key != first:
             terms_entry(key)
     return 0
@@ -70,6 +70,7 @@ LIT_KEYS = ["lambert", "phong", "blinn_phong"] + [_CT + k for k in (
     "ggx/v_cavity/schlick/physical", "ggx/v_cavity/schlick/text", "ggx/v_cavity/simple/text")]
 TERMS_KEYS = [k for k in LIT_KEYS if k not in (_CT + "beckmann/smith/schlick/text",
                                                 _CT + "beckmann/v_cavity/schlick_vh/text")]
+_TERMS_HERE = 7  # TERMS_KEYS[:7] in the companion (the default key's among them), the rest in the first process
 
 
 def _stages_part() -> None:
@@ -94,6 +95,12 @@ def _stages_part() -> None:
         renderer.render_frame(renderer.frame_for(scene, 8, 6), FrameRequest(buffers=True))
     # The light marker's lines (the viewer's frames), once.
     renderer.render_frame(renderer.frame_for(base, 8, 6, None, True), FrameRequest())
+    # Then the second half of the buffers' entry points: alone, the companion's part took
+    # 44 s of CPU and this one about 28 (loaded VM, 2026-12-24), so this one takes some.
+    from shadelab.shading.entry_points import terms_entry
+
+    for key in TERMS_KEYS[_TERMS_HERE:]:
+        terms_entry(key)
 
 
 def main(argv: list[str]) -> int:
