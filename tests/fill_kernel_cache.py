@@ -13,9 +13,10 @@ specialises on types, never on sizes, pipeline/warmup.py) through the one way in
   buffers' read-back, term views, edges, the light marker, supersampling, tone maps) with
   the default scene's material, at every interpolation and mode;
 - the second (the companion of jit/companion.py, which this process waits for where
-  it claimed a kernel, as a cold viewer does): the binning and the per-pixel pass, then
+  it claimed a kernel, as a cold viewer does): pipeline/prefill.py's steps (the binning,
+  the raster, the per-pixel pass) and the default key's buffers entry point, then
   the row kernels' entry points (``lit`` for the image, ``terms`` for the buffers) of
-  every built-in kernel key, which need no stage at all.
+  the kernel keys the suite draws (LIT_KEYS, TERMS_KEYS), which need no stage at all.
 
 What it leaves out (model files, the float64 test-only kernels, other array types) is
 compiled by the tests that use it, as before. It asserts nothing: the tests do. The
@@ -41,7 +42,6 @@ def _keys_part(argv: list[str]) -> int:
     from shadelab.jit.entry_points import entry_name
     from shadelab.pipeline import prefill
     from shadelab.shading.entry_points import lit_entry, terms_entry
-    from shadelab.shading.shader import BUILT_IN_KEYS
 
     first = argv[0]
     steps = prefill.compile_steps(first) + [([entry_name("terms", first)], lambda: terms_entry(first))]
@@ -49,11 +49,28 @@ def _keys_part(argv: list[str]) -> int:
         step()
         for name in names:
             print(f"compiled {name}", flush=True)
-    for key in BUILT_IN_KEYS:
+    for key in LIT_KEYS:
         if key != first:
             lit_entry(key)
+    for key in TERMS_KEYS[:_TERMS_HERE]:
+        if key != first:
             terms_entry(key)
     return 0
+
+
+# The kernel keys whose entry points the suite makes (``made_entries()`` of both workers at
+# the end of a full run, 2026-12-24): 15 of the 27 for the image, 13 for the buffers. A key
+# a new test draws is compiled in that test, as before; one no test draws costs the fill a
+# compile (about 2 s) for nothing.
+_CT = "cook_torrance/"
+LIT_KEYS = ["lambert", "phong", "blinn_phong"] + [_CT + k for k in (
+    "beckmann/smith/schlick/text", "beckmann/smith/simple/physical", "beckmann/smith/simple/text",
+    "beckmann/v_cavity/schlick/physical", "beckmann/v_cavity/schlick/text", "beckmann/v_cavity/schlick_vh/text",
+    "ggx/smith/schlick_vh/physical", "ggx/smith/schlick_vh/text", "ggx/smith/simple/physical",
+    "ggx/v_cavity/schlick/physical", "ggx/v_cavity/schlick/text", "ggx/v_cavity/simple/text")]
+TERMS_KEYS = [k for k in LIT_KEYS if k not in (_CT + "beckmann/smith/schlick/text",
+                                                _CT + "beckmann/v_cavity/schlick_vh/text")]
+_TERMS_HERE = 7  # TERMS_KEYS[:7] in the companion (the default key's among them), the rest in the first process
 
 
 def _stages_part() -> None:
@@ -78,6 +95,12 @@ def _stages_part() -> None:
         renderer.render_frame(renderer.frame_for(scene, 8, 6), FrameRequest(buffers=True))
     # The light marker's lines (the viewer's frames), once.
     renderer.render_frame(renderer.frame_for(base, 8, 6, None, True), FrameRequest())
+    # Then the second half of the buffers' entry points: alone, the companion's part took
+    # 44 s of CPU and this one about 28 (loaded VM, 2026-12-24), so this one takes some.
+    from shadelab.shading.entry_points import terms_entry
+
+    for key in TERMS_KEYS[_TERMS_HERE:]:
+        terms_entry(key)
 
 
 def main(argv: list[str]) -> int:
