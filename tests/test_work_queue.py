@@ -115,3 +115,19 @@ def test_run_shared_raises_what_a_thread_raised():
     for bad in (0, 1, 999):  # the caller's item or a helper's (whichever takes it)
         with pytest.raises(ValueError, match="item refused"):
             run_shared(_fails_at, 1000, 1000, bad)
+
+
+def test_run_shared_does_the_work_alone_when_no_thread_can_be_started(monkeypatch):
+    """At the interpreter's exit a pool takes no new work (RuntimeError): a frame still
+    being drawn then has the calling thread take every item."""
+    from shadelab.pipeline import work_queue
+
+    class Closed:
+        def submit(self, *args):
+            raise RuntimeError("cannot schedule new futures after shutdown")
+
+    monkeypatch.setattr(work_queue, "_pool", lambda helpers: Closed())
+    monkeypatch.setattr(numba, "get_num_threads", lambda: 4)
+    times = np.zeros(100, np.int64)
+    run_shared(_take_all, 100, 100, times)
+    assert (times == 1).all()

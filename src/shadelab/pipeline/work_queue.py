@@ -102,7 +102,12 @@ def run_shared(kernel, items: int, *args) -> None:
     if threads <= 1:
         call_fast(kernel, queue, *args)
         return
-    helpers = [_pool(threads - 1).submit(call_fast, kernel, queue, *args) for _ in range(threads - 1)]
+    helpers = []
+    try:
+        pool = _pool(threads - 1)
+        helpers = [pool.submit(call_fast, kernel, queue, *args) for _ in range(threads - 1)]
+    except RuntimeError:  # the interpreter is exiting (no new futures): the caller does it all
+        pass
     try:
         call_fast(kernel, queue, *args)
     finally:
