@@ -104,7 +104,8 @@ def _row(name: str, runs: list[dict]) -> str:
 def table(results: dict, command: str, loads: tuple) -> str:
     lines = [f"First frame of the default scene in the viewer (`{command}`, "
              f"{time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC; {machine()}; load average {loads[0]:.1f} "
-             f"at the start, {loads[1]:.1f} at the end; a fresh process each run, cold ones alternated).", "",
+             f"at the start, {loads[1]:.1f} at the end; a fresh process each run, this checkout's and the "
+             "baseline's alternated).", "",
              "| kernel cache | runs | s from the window, median (min–max) | s from the process start "
              "| CPU s, viewer process | CPU s, companion process |",
              "|---|---|---|---|---|---|"]
