@@ -34,10 +34,11 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..jit.specialise import call_fast
 from .setup import IW0, ORIG, ROW_HI, ROW_LO, SUB, WREF, X0, X1, X2, Y0, Y1, Y2
+from .work_queue import run_shared, take
 
 __all__ = ["PlaneKeys", "plane_keys", "AttributePlanes", "attribute_planes", "original_of", "Gathered", "gathered",
            "gather_span", "GATHER", "PLANE_COLS"]
@@ -80,6 +81,7 @@ _START_MAX = 1e30  # a run's starts and steps, so that start + step * GATHER sta
 # Rows from which attribute_planes solves them in parallel: below, starting the threads
 # costs more than the solves (about 0.15 us a row).
 PARALLEL_ROWS = 2048
+ROW_CHUNK = 512  # rows a work item of the shared solve (work_queue.run_shared)
 
 
 class PlaneKeys(NamedTuple):
@@ -285,18 +287,16 @@ def _solve_row(r, setup, surface, keys, p_clip, frame, width, height, first, pla
         planes[r, FACE + c] = sign * surface.face_n_world[polygon, c]
 
 
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def _solve_rows(setup, surface, keys, p_clip, frame, width, height, first, count, planes, solved):
-    """Pass 2 of attribute_planes, in parallel: _solve_row for each row."""
-    for u in prange(count):
-        _solve_row(np.int64(u), setup, surface, keys, p_clip, frame, width, height, first, planes, solved)
-
-
 @njit(cache=True, error_model="numpy", nogil=True)
-def _solve_rows_serial(setup, surface, keys, p_clip, frame, width, height, first, count, planes, solved):
-    """Pass 2 of attribute_planes for a few rows: where the threads' start would cost more."""
-    for r in range(count):
-        _solve_row(r, setup, surface, keys, p_clip, frame, width, height, first, planes, solved)
+def _solve_rows(queue, setup, surface, keys, p_clip, frame, width, height, first, count, chunk_rows, planes,
+                solved):
+    """Pass 2 of attribute_planes: _solve_row for each row, in chunks of ``chunk_rows``
+    rows taken from ``queue`` (work_queue.run_shared)."""
+    chunk = take(queue)
+    while chunk * chunk_rows < count:
+        for r in range(chunk * chunk_rows, min(count, (chunk + 1) * chunk_rows)):
+            _solve_row(r, setup, surface, keys, p_clip, frame, width, height, first, planes, solved)
+        chunk = take(queue)
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -334,8 +334,9 @@ def attribute_planes(setup, surface, keys, p_clip, frame, width, height) -> Attr
     solved = np.empty(n, np.bool_)
     count = call_fast(_assign_rows, setup.tri_i, keys, row, first)
     if count:
-        solve = _solve_rows if count >= PARALLEL_ROWS else _solve_rows_serial
-        call_fast(solve, setup, surface, keys, p_clip, frame, width, height, first, count, planes, solved)
+        chunk_rows = ROW_CHUNK if count >= PARALLEL_ROWS else count  # one item: the caller alone
+        run_shared(_solve_rows, -(-count // chunk_rows), setup, surface, keys, p_clip, frame, width, height, first,
+                   count, chunk_rows, planes, solved)
         if not solved[:count].all():
             count = call_fast(_own_rows, setup, surface, frame, row, first, count, planes, solved)
     return AttributePlanes(row, planes[:count])

@@ -208,9 +208,9 @@ def _window_vertices(p_clip, width, height, codes, win_i, win_f):
         window_vertex(p_clip, np.int64(v), width, height, codes, win_i, win_f)
 
 
-# Triangles a work item of _classify and _assemble (work_queue.run_shared): the queue's
-# atomic add rare, a 16,000-triangle mesh shared between the threads.
-TRIANGLE_CHUNK = 2048
+# Triangles a work item of _classify and _assemble (work_queue.run_shared): a small mesh
+# done by the calling thread alone (no pool hand-off), a 16,000-triangle one shared.
+TRIANGLE_CHUNK = 8192
 
 
 @njit(cache=True, error_model="numpy", nogil=True)

@@ -17,12 +17,13 @@ from .work_queue import run_shared, take
 __all__ = ["MeshData", "transform_points", "transform_directions", "to_clip", "vertex_stage", "max_offset_squared"]
 
 
-# Vertices a work item: large enough that the queue's atomic add is rare, small enough
-# that a 16,000-vertex mesh is shared between threads. In parallel because at 4096
+# Vertices a work item: large enough that a small mesh (the default scene's) is done by
+# the calling thread alone, with no hand-off to the pool (tens of microseconds, more than
+# its work), small enough that a 16,000-vertex mesh is shared between threads. In parallel because at 4096
 # segments (16,000 vertices) the sequential loop cost 0.07 ms a frame more; in a thread
 # pool (work_queue.run_shared), not numba's prange, whose parfor lowering cost 1 CPU s
 # more of the first compile.
-VERTEX_CHUNK = 2048
+VERTEX_CHUNK = 8192
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
