@@ -26,9 +26,11 @@ The window knows nothing of this module but ``install_user_model(window)``.
 from __future__ import annotations
 
 import hashlib
+import shutil
 import tempfile
 import threading
 import time
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -65,8 +67,11 @@ class Snapshots:
     file whenever it is checked). Save writes the file's own path (``file_of``)."""
 
     def __init__(self):
-        self._folder = tempfile.TemporaryDirectory(prefix="shadelab-user-models-")
-        self.root = Path(self._folder.name).resolve()
+        # Removed when the Snapshots go (the window closes, or the interpreter exits),
+        # quietly: TemporaryDirectory's own clean-up warns (ResourceWarning) when it runs
+        # from the garbage collector, which a window destroyed without closeEvent leaves to.
+        self.root = Path(tempfile.mkdtemp(prefix="shadelab-user-models-")).resolve()
+        self._remove = weakref.finalize(self, shutil.rmtree, str(self.root), True)
         self.original: dict[str, Path] = {}  # a copy's path -> the file it was copied from
 
     def keep(self, original: Path, data: bytes) -> Path:
