@@ -924,3 +924,24 @@ def test_a_small_cap_of_a_large_hyperboloid_is_a_body_not_a_sliver():
         & ((x[:, 2] / c) ** 2 - (x[:, 0] / a) ** 2 - (x[:, 1] / b) ** 2 >= 1)
     p, box = inside.mean(), float(np.prod(hi - lo))
     assert abs(body.volume() - p * box) <= 4 * box * math.sqrt(p * (1 - p) / len(x))
+
+
+def test_a_tiny_face_of_a_polyhedron_is_kept_and_the_mesh_stays_closed():
+    """check_bodies' polyhedron 708: fourteen planes, one of whose faces is a triangle with
+    edges of 4e-5 and 6e-5 (area about 1e-9 of the body's size squared). It was taken for a
+    plane that only touches the body and dropped, leaving a hole (Euler characteristic 1).
+    Checked against scipy's half-space intersection: the same corners, the same volume."""
+    from scipy.spatial import ConvexHull, HalfspaceIntersection
+
+    planes = np.array([[0.0, 0.0, -1.0, 0.0], [0.0, 0.0, 1.0, -2.6535896144693916], [0.9661273750228851, 0.25806568007270847, -0.3163491481031949, -1.0], [-0.824562524748753, 0.5657708394570738, 0.14555378025130916, -1.0], [-0.9744615031076355, 0.22455462355784994, -0.40576037569251433, -1.0], [-0.9910241213193643, 0.13368317382221986, 0.4232130880274555, -1.0], [0.05484490900060649, -0.9984948852932173, 0.41420631060751756, -1.0], [0.879957363515524, -0.47505266907450155, -0.47283521958296715, -1.0], [0.8904901076099889, -0.4550026024637115, 0.03382733436277774, -1.0], [0.9839017655911328, -0.17871014427460896, 0.14685986723360223, -1.0], [1.0, 0.0, 0.0, -1.5], [-0.5048461045998576, 0.8632093666488737, 0.0, -1.5], [-0.4902608213406994, -0.8715757724135882, 0.0, -1.5], [0.9123997092257078, 0.31624003344556245, 0.2598442068840357, -0.5120913683290592]])
+    body = ConvexBody(None, planes, "polyhedron")
+    mesh = body.tessellate(tolerance=0.03)
+    stats = mesh.statistics()
+    assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2, stats
+    assert stats["faces"] == 9
+    inside = mesh.positions.mean(axis=0)  # any point strictly inside will do: checked
+    assert np.all(planes[:, :3] @ inside + planes[:, 3] < -1e-6)
+    hull = ConvexHull(HalfspaceIntersection(planes, inside).intersections)
+    assert mesh.volume() == pytest.approx(hull.volume, rel=1e-12)
+    assert body.volume() == pytest.approx(hull.volume, rel=1e-12)
+    assert mesh.area() == pytest.approx(hull.area, rel=1e-12)

@@ -619,9 +619,14 @@ class ConvexBody:
             ang = np.arctan2((x - c) @ v, (x - c) @ u)
             ids = [ids[j] for j in np.argsort(ang, kind="stable")]
             poly = pos[ids]
-            newell = np.cross(poly, np.roll(poly, -1, axis=0)).sum(axis=0) @ n
-            if newell <= (self._tol * self.size):
-                continue  # the plane only touches K (an edge or a point)
+            newell = np.cross(poly, np.roll(poly, -1, axis=0)).sum(axis=0) @ n  # twice its area
+            extent = float(np.max(np.linalg.norm(poly - poly[0], axis=1)))
+            if newell <= 2.0 * self._tol * extent:
+                # The plane only touches K (an edge or a point): its corners lie within the
+                # labels' tolerance of one line. Measured against the face's own extent, not
+                # the body's size: a real face of 1e-9 x size^2 (check_bodies' polyhedron 708,
+                # a triangle with edges of 4e-5 and 6e-5) was dropped, leaving a hole.
+                continue
             faces.append((i, ids))
         return faces
 
