@@ -844,7 +844,8 @@ def test_a_paraboloid_whose_curved_part_vanishes_is_tessellated():
     mesh = body.tessellate(tolerance=3e-3)
     stats = mesh.statistics()
     assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
-    assert 0 <= body.volume() - mesh.volume() <= 1e-5 * body.volume() + body.area() * mesh.max_deviation
+    # Inscribed, to float rounding (the polyhedral part is exact on both sides: equal to 1 ulp).
+    assert -1e-12 * body.volume() <= body.volume() - mesh.volume() <= 1e-5 * body.volume() + body.area() * mesh.max_deviation
 
 
 def test_a_small_cone_sector_with_no_side_left_has_its_volume_to_float_precision():
@@ -945,3 +946,23 @@ def test_a_tiny_face_of_a_polyhedron_is_kept_and_the_mesh_stays_closed():
     assert mesh.volume() == pytest.approx(hull.volume, rel=1e-12)
     assert body.volume() == pytest.approx(hull.volume, rel=1e-12)
     assert mesh.area() == pytest.approx(hull.area, rel=1e-12)
+
+
+def test_a_small_polyhedron_far_from_the_origin_keeps_its_volume_digits():
+    """check_bodies' polyhedron 740: fourteen planes leave a tetrahedron 2e-3 across at
+    z = 1.8. The mesh's volume, summed about the origin, lost six digits (2.3e-6 relative
+    below the true volume, with max_deviation 0); about the vertices' mean it keeps them.
+    Checked against |det| / 6 of its four corners (scipy's half-space intersection), about
+    its own first corner."""
+    from scipy.spatial import HalfspaceIntersection
+
+    planes = np.array([[0.0, 0.0, -1.0, 0.0], [0.0, 0.0, 1.0, -1.8153704408593168], [-0.5939209688873637, 0.804523388544979, 0.3791415832748821, -1.0], [-0.9963898982681849, -0.08489505656465533, 0.0988925478800795, -1.0], [-0.49167705008693163, -0.8707776285698967, -0.2920421719937165, -1.0], [0.062152865415288285, -0.9980666417232213, 0.43387561930286034, -1.0], [1.0, 0.0, 0.0, -1.5], [-0.5048461045998576, 0.8632093666488737, 0.0, -1.5], [-0.4902608213406994, -0.8715757724135882, 0.0, -1.5], [-0.8991341005388503, -0.17734568163107498, -0.4001329509738009, 2.339893772771618]])
+    body = ConvexBody(None, planes, "polyhedron")
+    mesh = body.tessellate(tolerance=0.01)
+    corners = HalfspaceIntersection(planes, mesh.positions.mean(axis=0)).intersections
+    corners = np.unique(np.round(corners, 15), axis=0)
+    assert len(corners) == 4
+    exact = abs(np.linalg.det(corners[1:] - corners[0])) / 6.0
+    assert mesh.max_deviation == 0.0
+    assert mesh.volume() == pytest.approx(exact, rel=1e-10)
+    assert body.volume() == pytest.approx(exact, rel=1e-10)

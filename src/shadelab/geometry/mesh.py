@@ -105,7 +105,10 @@ class Mesh:
         return trimesh.Trimesh(self.positions, self.triangles, vertex_normals=self.normals, process=False)
 
     def volume(self) -> float:
-        p = self.positions[self.triangles]
+        # About the vertices' mean, not the origin (the same for a closed mesh): a small body
+        # far from the origin lost six digits to cancellation (check_bodies' polyhedron 740,
+        # a tetrahedron 2e-3 across at z = 1.8: 2.3e-6 relative).
+        p = self.positions[self.triangles] - self.positions.mean(axis=0)
         return float(np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6.0)
 
     def area(self) -> float:
