@@ -26,7 +26,7 @@ import sys
 import threading
 from pathlib import Path
 
-from numba.core import caching
+from ..jit.kernel_cache import _numba
 
 __all__ = ["install", "cache_root", "cache_key", "register", "MODULE_PREFIX", "ENV"]
 
@@ -101,7 +101,7 @@ def _prune(root: Path) -> None:
         shutil.rmtree(p, ignore_errors=True)
 
 
-class ModelFileLocator(caching._CacheLocator):
+class ModelFileLocator(_numba("CacheLocator")):
     """numba's cache locator for a model file's functions (by their module's name)."""
 
     def __init__(self, py_func, py_file, key: str, module: str):
@@ -130,6 +130,6 @@ class ModelFileLocator(caching._CacheLocator):
 
 def install() -> None:
     """The locator first among numba's (idempotent)."""
-    classes = getattr(caching, "CacheImpl", None) or caching._CacheImpl
-    if ModelFileLocator not in classes._locator_classes:
-        classes._locator_classes.insert(0, ModelFileLocator)
+    classes = _numba("CacheImpl")._locator_classes
+    if ModelFileLocator not in classes:
+        classes.insert(0, ModelFileLocator)
