@@ -4,7 +4,9 @@ image. A test oracle (tests/test_llvmpipe_agreement.py) and the benchmark's yard
 (benchmarks/bench_llvmpipe.py); shadelab itself never imports this.
 
 It draws exactly the triangles shadelab draws, with the matrices of shadelab's Frame, and
-lights them per pixel with the same formulas (a GLSL port of shading/models.py)."""
+lights them per pixel with the same formulas (a GLSL port of shading/models.py); on a
+mesh's normal field (the torus hull's tube, geometry/normal_field.py) per pixel with the
+field's normal at the fragment's model point, as shadelab's gather evaluates it."""
 from __future__ import annotations
 
 from types import SimpleNamespace
@@ -97,14 +99,19 @@ in vec3 in_position;
 in vec3 in_normal;
 in vec3 in_face_normal;
 in vec3 in_face_centroid;
+in float in_tube;  // 1 on the normal field's triangles
 out vec3 p_world;
 out vec3 n_world;
 out vec3 v_colour;
+out vec3 p_model;
+flat out float v_tube;
 """ + _LIGHTING + """
 void main() {
     vec4 p = world_from_model * vec4(in_position, 1.0);
     p_world = p.xyz;
     n_world = normal_from_model * in_normal;
+    p_model = in_position;
+    v_tube = in_tube;
     v_colour = vec3(0.0);
     if (lighting == 1) v_colour = lit(n_world, p_world);
     if (lighting == 2) v_colour = lit(normal_from_model * in_face_normal,
@@ -117,17 +124,28 @@ _FRAGMENT = """
 #version 330
 uniform int lighting;
 uniform int srgb_count;  // sRGB encodings of the body's colour: 0, 1, or 2 (the mistake)
+uniform mat3 normal_from_model;
+uniform vec3 field_centre, field_axis;  // the torus tube's normal field, model space
+uniform float field_radius;
 in vec3 p_world;
 in vec3 n_world;
 in vec3 v_colour;
+in vec3 p_model;
+flat in float v_tube;
 out vec4 colour;
 """ + _LIGHTING + """
 vec3 srgb(vec3 x) {
     x = clamp(x, 0.0, 1.0);
     return mix(12.92 * x, 1.055 * pow(x, vec3(1.0 / 2.4)) - 0.055, step(vec3(0.0031308), x));
 }
+vec3 tube_normal(vec3 p) {  // geometry/normal_field.py: g - R q / |q|
+    vec3 g = p - field_centre;
+    vec3 q = g - dot(g, field_axis) * field_axis;
+    return g - field_radius * normalize(q);
+}
 void main() {
-    vec3 c = lighting == 0 ? lit(n_world, p_world) : v_colour;
+    vec3 n = v_tube > 0.5 ? normal_from_model * tube_normal(p_model) : n_world;
+    vec3 c = lighting == 0 ? lit(n, p_world) : v_colour;
     for (int i = 0; i < srgb_count; ++i) c = srgb(c);
     colour = vec4(c, 1.0);
 }
@@ -174,11 +192,13 @@ class GLReference:
         face_n, face_c = face_attributes(mesh)
         corners = tri.ravel()
         per_triangle = np.repeat(np.arange(len(tri)), 3)
+        field = getattr(mesh, "normal_field", None)
+        tube = np.zeros(len(tri)) if field is None else np.asarray(field.triangles, float)
         vertices = np.hstack([np.asarray(mesh.positions, float)[corners], np.asarray(mesh.normals, float)[corners],
-                              face_n[per_triangle], face_c[per_triangle]]).astype("f4")
+                              face_n[per_triangle], face_c[per_triangle], tube[per_triangle, None]]).astype("f4")
         vbo = self.ctx.buffer(vertices.tobytes())
-        self._vao = self.ctx.vertex_array(self.program, [(vbo, "3f 3f 3f 3f", "in_position", "in_normal",
-                                                          "in_face_normal", "in_face_centroid")])
+        self._vao = self.ctx.vertex_array(self.program, [(vbo, "3f 3f 3f 3f 1f", "in_position", "in_normal",
+                                                          "in_face_normal", "in_face_centroid", "in_tube")])
         self._mesh = mesh
 
     def _bind_size(self, width, height):
@@ -213,6 +233,10 @@ class GLReference:
         p["clip_from_world"].write(frame.clip_from_world.T.astype("f4").tobytes())
         linear = frame.world_from_model[:3, :3]
         p["normal_from_model"].write((linear / np.cbrt(np.linalg.det(linear))).T.astype("f4").tobytes())
+        field = getattr(mesh, "normal_field", None)
+        p["field_centre"].value = tuple(field.centre) if field is not None else (0.0, 0.0, 0.0)
+        p["field_axis"].value = tuple(field.axis) if field is not None else (0.0, 0.0, 1.0)
+        p["field_radius"].value = float(field.major_radius) if field is not None else 0.0
         p["eye"].value = tuple(frame.camera.eye_world)
         ortho = frame.camera.projection == "orthographic"
         p["ortho"].value = int(ortho)
@@ -291,13 +315,15 @@ def as_drawn(mesh, normals):
     weighted on the side for per-pixel shading, so OpenGL interpolates the same thing."""
     return SimpleNamespace(positions=mesh.positions, normals=normals, triangles=mesh.triangles,
                            polygons=getattr(mesh, "polygons", None),
-                           triangle_polygon=getattr(mesh, "triangle_polygon", None))
+                           triangle_polygon=getattr(mesh, "triangle_polygon", None),
+                           normal_field=getattr(mesh, "normal_field", None))
 
 
 def from_record(record: dict):
     """(frame, mesh, tone) for ``GLReference.set_frame(frame, mesh, **tone)`` built from a
     frame record (``shadelab render --frame-json``) alone: its matrices, camera, light,
-    material and mesh, with the record's normals as the vertex normals, and its tone map."""
+    material and mesh, with the record's normals as the vertex normals (and its normal
+    field, where it has one: the torus hull's tube), and its tone map."""
     world_from_model, view, projection = (np.array(record[k], float) for k in ("model", "view", "projection"))
     camera = SimpleNamespace(eye_world=np.array(record["eye"], float), projection=record["camera"]["projection"])
     frame = SimpleNamespace(width=record["width"], height=record["height"], world_from_model=world_from_model,
@@ -306,6 +332,20 @@ def from_record(record: dict):
     m = record["mesh"]
     mesh = SimpleNamespace(positions=np.array(m["positions"], float), normals=np.array(m["normals"], float),
                            triangles=np.array(m["triangles"], np.int64), polygons=m["polygons"],
-                           triangle_polygon=np.array(m["triangle_polygon"], np.int64))
+                           triangle_polygon=np.array(m["triangle_polygon"], np.int64),
+                           normal_field=_field_of(m.get("normal_field"), len(m["triangles"])))
     tone = {"tonemap": record["render"]["tonemap"], "exposure": record["render"]["exposure"]}
     return frame, mesh, tone
+
+
+def _field_of(field: dict | None, n_triangles: int):
+    """A record's mesh.normal_field (frame_record.py: kind "torus_tube", centre, axis,
+    major_radius, triangle indices) as the attributes _bind_mesh and set_frame read."""
+    if field is None:
+        return None
+    if field["kind"] != "torus_tube":
+        raise ValueError(f"normal_field kind {field['kind']!r}: only 'torus_tube' is drawn here")
+    on = np.zeros(n_triangles, bool)
+    on[np.asarray(field["triangles"], np.int64)] = True
+    return SimpleNamespace(centre=np.array(field["centre"], float), axis=np.array(field["axis"], float),
+                           major_radius=float(field["major_radius"]), triangles=on)

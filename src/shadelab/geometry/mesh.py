@@ -23,7 +23,10 @@ class Mesh:
     the polygon each triangle belongs to; polygons in CSR form: polygon k is
     polygon_indices[polygon_offsets[k]:polygon_offsets[k + 1]]; vertex_ids (N,) maps
     render vertices to geometric vertices (copies of a rim point share an id);
-    angles (n,) the rim parameters; max_deviation the certified bound (model units)."""
+    angles (n,) the rim parameters; max_deviation the certified bound (model units);
+    normal_field: None, or a field the per-pixel pass evaluates at each pixel's point
+    instead of interpolating normals, on the triangles it names (normal_field.TorusTube:
+    the torus hull's tube, whose normal no interpolation follows)."""
 
     positions: np.ndarray
     normals: np.ndarray
@@ -37,6 +40,7 @@ class Mesh:
     tolerance: float | None
     body: object = None
     interpolation_normals: np.ndarray | None = None
+    normal_field: object = None
 
     def __post_init__(self):
         # C order, whatever made them: the pipeline's kernels are compiled per array layout,

@@ -59,6 +59,7 @@ import numpy as np
 
 from ..errors import SceneError
 from .mesh import Mesh
+from .normal_field import TorusTube
 from .polyhedron_clip import Polyhedron, clip
 from .tessellate import MAX_SEGMENTS, balanced_triangulation
 from .torus_sections import SectionMeasures
@@ -302,7 +303,9 @@ class TorusHull:
 
     def _mesh(self, poly: Polyhedron, n_theta, worst, tolerance) -> Mesh:
         """Tube faces share their vertices (one smooth normal each); a disc or cut face
-        copies its corners with its plane's normal."""
+        copies its corners with its plane's normal. The tube's triangles carry the torus's
+        normal field (normal_field.TorusTube): per pixel it is evaluated at the seen point,
+        since no interpolation of vertex attributes follows it (docs/bodies.md)."""
         pts = poly.points
         positions, normals, vertex_ids, polys = [pts], [self.surface_normals(pts)], [np.arange(len(pts))], []
         count = len(pts)
@@ -317,18 +320,21 @@ class TorusHull:
             polys.append(count + np.arange(len(face)))
             count += len(face)
         tris, tri_poly = [], []
+        tube = np.array([tag == "tube" for tag in poly.tags], bool)  # per polygon, as polys
         for k, ring in enumerate(polys):
             corner = np.array([[0, 1, 2], [0, 2, 3]]) if len(ring) == 4 else balanced_triangulation(len(ring))
             tris.append(ring[corner])
             tri_poly.append(np.full(len(corner), k))
         offsets = np.concatenate([[0], np.cumsum([len(p) for p in polys])])
         theta = 2 * math.pi * np.arange(n_theta) / n_theta
+        triangle_polygon = np.concatenate(tri_poly).astype(np.int64)
+        field = TorusTube(np.zeros(3), np.array([0.0, 0.0, 1.0]), self.R, tube[triangle_polygon])
         return Mesh(positions=np.concatenate(positions), normals=np.ascontiguousarray(np.concatenate(normals)),
                     triangles=np.concatenate(tris).astype(np.int64),
-                    triangle_polygon=np.concatenate(tri_poly).astype(np.int64),
+                    triangle_polygon=triangle_polygon,
                     polygon_indices=np.concatenate(polys).astype(np.int64), polygon_offsets=offsets.astype(np.int64),
                     vertex_ids=np.concatenate(vertex_ids).astype(np.int64), angles=theta,
-                    max_deviation=float(worst), tolerance=tolerance, body=self)
+                    max_deviation=float(worst), tolerance=tolerance, body=self, normal_field=field)
 
     # ---- measures ------------------------------------------------------------------------
     def _measure_cut(self) -> None:

@@ -38,6 +38,7 @@ from numba import njit
 
 from ..jit.specialise import call_fast
 from .setup import IW0, ORIG, ROW_HI, ROW_LO, SUB, WREF, X0, X1, X2, Y0, Y1, Y2
+from .normal_field import field_normals
 from .work_queue import run_shared, take
 
 __all__ = ["PlaneKeys", "plane_keys", "AttributePlanes", "attribute_planes", "original_of", "Gathered", "gathered",
@@ -137,10 +138,13 @@ def plane_keys(mesh, normals: np.ndarray) -> PlaneKeys:
 
 
 class AttributePlanes(NamedTuple):
-    """One frame's planes: the row of each set-up triangle, and the rows."""
+    """One frame's planes: the row of each set-up triangle, and the rows; and the normal
+    field the gather evaluates instead of the interpolated normal (normal_field.py: None
+    for every body but the torus hull)."""
 
     row: np.ndarray  # (M,) int32 per set-up triangle (empty slots: -1)
     planes: np.ndarray  # (R, PLANE_COLS) float64
+    field: object = None  # None or a normal_field.TubeField
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -459,4 +463,5 @@ def gather_span(vis, planes, y, x, last, scratch):
                 columns[count + j] = x + j
             count += n
         x = end
+    field_normals(planes.field, vis_tri, y, scratch, count)  # nothing unless a field is there (normal_field.py)
     return count, x

@@ -4,7 +4,11 @@ clip = projection @ view @ model @ [x, y, z, 1]; NDC in [-1, 1]^3; window
 x = (x_ndc + 1) / 2 * width, y = (1 - y_ndc) / 2 * height (row 0 at the top), pixel
 centres at +0.5. Matrices are row-major nested lists. A model file's frame (material.model
 = "user") also holds "model_file": the file's source text, its sha256 and every
-parameter's value (docs/user-models.md: redrawing it elsewhere)."""
+parameter's value (docs/user-models.md: redrawing it elsewhere). A mesh with a normal
+field (the torus hull's tube: geometry/normal_field.py) holds it as mesh.normal_field:
+kind "torus_tube", model-space centre, unit axis, major_radius R, and the triangles it
+covers; per pixel, those triangles' normal at model point p is g - R q / |q| (g = p -
+centre, q = g - (g . axis) axis), not the interpolated one."""
 from __future__ import annotations
 
 from dataclasses import asdict
@@ -56,5 +60,6 @@ def frame_record(frame) -> dict:
             "triangles": mesh.triangles.tolist(),
             "polygons": [p.tolist() for p in mesh.polygons],
             "triangle_polygon": mesh.triangle_polygon.tolist(),
+            **({} if mesh.normal_field is None else {"normal_field": mesh.normal_field.record()}),
         },
     }

@@ -24,6 +24,7 @@ from numba import njit, prange
 from ..shading.shader import call_rows
 from ..jit.specialise import call_fast
 from .attribute_planes import AttributePlanes, original_of, attribute_planes, gather_span, gathered
+from .normal_field import tube_field
 from .framebuffer import clamp01, fill_row, flat_rows, put_rgb, to_8bit
 from .raster import screen_barycentrics
 from .setup import IW0, IW1, IW2, WREF
@@ -74,11 +75,13 @@ def per_pixel_inputs(frame, drawn, surface) -> tuple[SingleFrame, AttributePlane
     """(the SingleFrame, the attribute planes in it) the float32 pass reads for ``frame``
     (a Frame) as ``drawn`` (draw.Drawn: its vertices and set-up triangles) and
     ``surface`` (the Surface made of them): one place, for the image (draw.py) and the
-    float buffers' read-back alike, so that both round the same."""
+    float buffers' read-back alike, so that both round the same, and both see the same
+    normal field (the torus hull's tube: normal_field.py)."""
     space = single_frame(frame.shader, surface.p_world)
     keys = frame.mesh.plane_keys(frame.settings.weighted_side_normals)
     width, height = frame.samples
-    return space, attribute_planes(drawn.setup, surface, keys, drawn.p_clip, space, width, height)
+    planes = attribute_planes(drawn.setup, surface, keys, drawn.p_clip, space, width, height)
+    return space, planes._replace(field=tube_field(frame, drawn.setup, space))  # the torus's tube (normal_field.py)
 
 
 # The per-pixel helpers take arrays, not bundles, and are inlined: a call per pixel with
