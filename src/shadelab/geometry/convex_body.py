@@ -214,6 +214,14 @@ class ConvexBody:
         real = sph.to_real(verts)
         positions, normals, vertex_ids, polys = [], [], [], []
         smooth = q.normal_at(real)
+        # Per pixel, the curved vertices' gradients are interpolated (Mesh.interpolation_normals):
+        # the gradient is affine in the point, so over a triangle its interpolation is the
+        # gradient at the seen point itself, the normal of the level-set quadric through it;
+        # the unit normals' interpolation is not (unequal lengths): on the hyperboloid preset
+        # at 1e-2 (300 triangles) it was 1.2 degrees off, 2.4 levels at the highlight
+        # (tests/test_curved_shading.py). One scale for all, so that the lengths are about 1.
+        gradient = q.gradient(real)
+        gradient = gradient / np.linalg.norm(gradient, axis=1).max()
         # Curved facets share their vertices (one smooth normal each); plane faces copy theirs.
         positions.append(real)
         normals.append(smooth)
@@ -237,11 +245,14 @@ class ConvexBody:
         offsets = np.concatenate([[0], np.cumsum([len(p) for p in polys])])
         positions = np.concatenate(positions)
         normals = np.ascontiguousarray(np.concatenate(normals))
+        interpolated = normals.copy()  # plane faces: their unit normals
+        interpolated[:len(real)] = gradient
         return Mesh(positions=positions, normals=normals, triangles=np.concatenate(tris).astype(np.int64),
                     triangle_polygon=np.concatenate(tri_poly).astype(np.int64),
                     polygon_indices=np.concatenate([np.asarray(p) for p in polys]).astype(np.int64),
                     polygon_offsets=offsets.astype(np.int64), vertex_ids=np.concatenate(vertex_ids).astype(np.int64),
-                    angles=np.zeros(0), max_deviation=worst, tolerance=tolerance, body=self)
+                    angles=np.zeros(0), max_deviation=worst, tolerance=tolerance, body=self,
+                    interpolation_normals=interpolated)
 
     # ---- the structure --------------------------------------------------------------
     def _constraints(self):

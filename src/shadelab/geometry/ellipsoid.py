@@ -67,8 +67,14 @@ class Ellipsoid:
     def is_sphere(self) -> bool:
         return self.a == self.b == self.c
 
+    def gradient(self, x):
+        """The outward gradient of the implicit function at x, up to a constant factor:
+        affine in x, so its linear interpolation over a triangle is its value at the
+        interpolated point (what per-pixel shading interpolates: convex_body.py)."""
+        return x / self.axes ** 2 * min(self.a, self.b, self.c) ** 2
+
     def normal_at(self, x):
-        g = x / self.axes ** 2 * min(self.a, self.b, self.c) ** 2
+        g = self.gradient(x)
         return g / np.linalg.norm(g, axis=-1, keepdims=True)
 
     def inside(self, x, tol):

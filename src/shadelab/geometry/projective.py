@@ -103,8 +103,12 @@ class Paraboloid:
         L = np.diag([self.a, self.b, 1.0])
         return L, np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0]), 1.0
 
+    def gradient(self, x):
+        """The outward gradient of the implicit function at x (affine in x: Ellipsoid.gradient)."""
+        return np.stack([2 * x[..., 0] / self.a ** 2, 2 * x[..., 1] / self.b ** 2, -np.ones(x.shape[:-1])], axis=-1)
+
     def normal_at(self, x):
-        g = np.stack([2 * x[..., 0] / self.a ** 2, 2 * x[..., 1] / self.b ** 2, -np.ones(x.shape[:-1])], axis=-1)
+        g = self.gradient(x)
         return g / np.linalg.norm(g, axis=-1, keepdims=True)
 
     def inside(self, x, tol):
@@ -142,8 +146,12 @@ class HyperboloidSheet:
         L = np.diag([self.a, self.b, 0.0])
         return L, np.array([0.0, 0.0, self.c]), np.array([0.0, 0.0, 1.0]), 0.0
 
+    def gradient(self, x):
+        """The outward gradient of the implicit function at x (affine in x: Ellipsoid.gradient)."""
+        return np.stack([x[..., 0] / self.a ** 2, x[..., 1] / self.b ** 2, -x[..., 2] / self.c ** 2], axis=-1)
+
     def normal_at(self, x):
-        g = np.stack([x[..., 0] / self.a ** 2, x[..., 1] / self.b ** 2, -x[..., 2] / self.c ** 2], axis=-1)
+        g = self.gradient(x)
         return g / np.linalg.norm(g, axis=-1, keepdims=True)
 
     def inside(self, x, tol):
