@@ -7,7 +7,10 @@ to within the rounding of two pixels."""
 import numpy as np
 import pytest
 
+from dataclasses import replace
+
 from shadelab import Scene
+from shadelab.pipeline.buffers import encode_colour
 from pixels import seen_world_points
 from test_side_interpolation import _phong_colour
 from shadelab.pipeline.setup import ORIG
@@ -148,18 +151,17 @@ def _measure_against_analytic(renderer, scene, surface, params, discs):
     return _against_analytic(renderer, img, scene, (ys, xs), n_world, y_world)
 
 
-# The largest |image - analytic| and edge step (levels) allowed per body at 1e-2 and 1e-3.
-# Paraboloid and hyperboloid: each triangle interpolates its corners' true normals, so what
-# is left is rounding and the interpolation across a triangle (measured: at most 1.1 levels
-# when the cap bound made 856 triangles of the hyperboloid at 1e-2; with the normal-cone
-# bound, 300 triangles at 1e-2, 2.4 levels at the highlight, mean 0.27; 1.9 on the
-# paraboloid's 448). The torus hull's trapezoids are split
-# into two triangles whose unit normals interpolate separately: a crease along the diagonal
-# of the order of the cell's two angles' product, seen at the specular highlight at 1e-2
-# (measured: 11.8 levels there, mean 0.38; 1.2 at 1e-3). A weighting that makes each
-# trapezoid one affine field (w = rho / cos phi) removes that crease but biases the normal
-# along phi (measured worse: 21 levels), so it is not used.
-LIMITS = {"paraboloid_segment": (2.0, 2.0), "truncated_hyperboloid": (3.0, 2.0), "torus_hull": (13.0, 2.0)}
+# The largest |image - analytic| and edge step (levels) allowed per body at 1e-2 and 1e-3:
+# the sphere's two levels for all. Paraboloid and hyperboloid: per pixel interpolates the
+# implicit gradient (affine in the point, so exactly the gradient at the seen point:
+# convex_body.py), and what is left is rounding and the seen point's offset in L and V
+# (measured at 1e-2: hyperboloid 0.7 levels, paraboloid 0.8; with the unit normals
+# interpolated instead, 2.4 and 1.9: the unit normals' interpolation was 1.2 degrees off on
+# the hyperboloid's 300 triangles). The torus hull: per pixel its tube's normal is
+# evaluated at the seen point (geometry/normal_field.py: exactly the normal at the point
+# this test carries it to), not interpolated; with unit normals interpolated it creased
+# along the trapezoids' diagonals, 11.8 levels at 1e-2.
+LIMITS = {"paraboloid_segment": (2.0, 2.0), "truncated_hyperboloid": (2.0, 2.0), "torus_hull": (2.0, 2.0)}
 
 
 @pytest.mark.slow  # six renders read back pixel by pixel (seen_world_points)
@@ -168,7 +170,10 @@ def test_curved_bodies_shade_as_their_analytic_normals(renderer, preset):
     """Paraboloid, hyperboloid sheet, torus hull: the image against the analytic one, at
     tolerances 1e-2 and 1e-3: every pixel and every step between neighbours in different
     triangles (a crease on a diagonal, a seam at a rim) within LIMITS of the analytic one,
-    and the mean difference not growing as the tolerance falls."""
+    and the mean difference not growing as the tolerance falls. (At both tolerances the
+    mean is now the 8-bit rounding's own, about 0.25 levels: "not growing" allows its
+    sampling noise, four standard deviations of a mean of k uniform rounding errors,
+    4 x 0.29 / sqrt(k) levels.)"""
     surface, params, discs = CURVED[preset]
     results = []
     for tol, limit in zip((1e-2, 1e-3), LIMITS[preset]):
@@ -178,5 +183,66 @@ def test_curved_bodies_shade_as_their_analytic_normals(renderer, preset):
               f"edge jumps max {jumps.max():.1f}, 99th percentile {np.percentile(jumps, 99):.1f} over {pairs} pairs")
         assert pairs > 100
         assert diff.max() <= limit and jumps.max() <= limit
-        results.append(diff.mean())
-    assert results[1] <= results[0]
+        results.append((diff.mean(), diff.size))
+    assert results[1][0] <= results[0][0] + 4 * 0.29 * (1 / results[0][1] + 1 / results[1][1]) ** 0.5
+
+
+TORUS = SCENE | {"body.preset": "torus_hull", "tessellation.tolerance": 1e-2}
+
+
+def _tube_normals(x, R):
+    """The outer half-torus's unit normal at model points x (axis z, centre 0), by hand:
+    from the nearest point of the axis circle to x."""
+    e = x[:, :2] / np.hypot(x[:, 0], x[:, 1])[:, None]
+    d = np.c_[x[:, :2] - R * e, x[:, 2]]
+    return d / np.linalg.norm(d, axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("shading", ["gouraud", "flat", "phong"])
+def test_torus_normal_field_is_per_pixel_only(renderer, shading):
+    """Flat and Gouraud light vertex and face normals, exact there: the tube's normal field
+    changes nothing in them (the image is that of the same mesh without the field); per
+    pixel it does (the control: without it the diagonals crease, by more than 5 levels)."""
+    scene = Scene.default().updated(TORUS | {"render.shading": shading})
+    renderer.render(scene)
+    mesh = renderer.mesh
+    assert mesh.normal_field is not None and 0 < mesh.normal_field.triangles.sum() < len(mesh.triangles)
+    # Both drawn as given meshes (new objects): placed alike, about their bounding box's centre.
+    with_field = renderer.render(scene, mesh=replace(mesh)).astype(int)
+    without = renderer.render(scene, mesh=replace(mesh, normal_field=None)).astype(int)
+    difference = np.abs(with_field - without).max()
+    if shading == "phong":
+        assert difference > 5
+    else:
+        assert difference == 0
+
+
+def test_torus_buffers_hold_the_normal_the_image_used(renderer):
+    """One source of truth: the float buffers (and the probe, term views and report read
+    them) hold the tube's field normal at every tube pixel, the closed form at the
+    buffer's own point to float32 rounding, and not the interpolated one (the control:
+    that is up to 0.018 rad off at 1e-2); their colour encodes to the image exactly."""
+    scene = Scene.default().updated(TORUS)
+    image = renderer.render(scene)
+    b = renderer.render_buffers(scene)
+    mesh, frame = renderer.mesh, renderer.frame
+    assert np.array_equal(encode_colour(b["colour"], b["mask"], frame.settings), image)
+    mask = b["mask"]
+    triangle = np.where(mask, b["triangle"], 0).astype(np.int64)
+    tube = mask & mesh.normal_field.triangles[triangle]
+    assert tube.sum() > 1000
+    m = frame.world_from_model
+    p_world = b["position"][tube].astype(float)
+    x = (p_world - m[:3, 3]) @ np.linalg.inv(m[:3, :3]).T
+    want = _tube_normals(x, 1.0) @ m[:3, :3].T
+    want /= np.linalg.norm(want, axis=1, keepdims=True)
+    got = b["normal"][tube].astype(float)
+    assert np.abs(np.linalg.norm(got, axis=1) - 1).max() < 1e-5
+    assert np.linalg.norm(got - want, axis=1).max() < 2e-5  # float32 points and normals
+    # The interpolated unit normals at the same pixels (the buffers' own weights).
+    corners = mesh.triangles[triangle[tube]]
+    q = b["weights"][tube].astype(float)
+    n_model = np.einsum("kc,kcd->kd", q, mesh.normals[corners])
+    interpolated = n_model @ m[:3, :3].T
+    interpolated /= np.linalg.norm(interpolated, axis=1, keepdims=True)
+    assert np.linalg.norm(interpolated - want, axis=1).max() > 5e-3
