@@ -2,6 +2,7 @@
 the same frame: the same pixels covered and the same colours, to within a level."""
 import json
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -125,3 +126,37 @@ def test_frame_record_drawn_by_opengl_matches(gl, changes):
     gl.set_frame(frame, as_drawn(mesh, other), **tone)
     control = agreement_stats(ours, gl.draw(scene["render.background"]), scene["render.background"])
     assert control["within3"] < 0.95, control
+
+
+# ---- the torus hull: the record's normal field, which OpenGL's fragment shader evaluates ----
+
+TORUS_RECORD_CASES = [  # (id, scene changes), per pixel
+    ("torus-hull-phong-1e-2", {"tessellation.tolerance": 1e-2, "material.model": "phong"}),
+    ("torus-hull-cut-cook-torrance-32", {"tessellation.segments": 32, "body.planes": [[0.3, 0.2, 1.0, -0.15]],
+                                         "object.rotation": [-70.0, 10.0, 30.0]}),
+]
+
+
+@pytest.mark.parametrize("changes", [c for _, c in TORUS_RECORD_CASES], ids=[i for i, _ in TORUS_RECORD_CASES])
+def test_torus_hull_record_drawn_by_opengl_matches(gl, changes):
+    """The torus hull per pixel: its tube's normal is evaluated at each pixel's point
+    (geometry/normal_field.py), and the frame record holds the field (centre, axis, R,
+    the tube's triangles) that gl_reference's fragment shader evaluates: the same dB
+    thresholds as the other frames. The control: OpenGL interpolating the record's vertex
+    normals instead (the field left out) creases on the diagonals, far from our image."""
+    r = Renderer()
+    scene = Scene.default().updated({"body.preset": "torus_hull", "render.width": 240, "render.height": 180,
+                                     "camera.distance": 3.5, "render.shading": "phong", **changes})
+    ours = r.render(scene)
+    record = json.loads(json.dumps(frame_record(r.frame)))
+    assert record["mesh"]["normal_field"]["kind"] == "torus_tube"
+    frame, mesh, tone = from_record(record)
+    gl.set_frame(frame, mesh, **tone)
+    stats = agreement_stats(ours, gl.draw(scene["render.background"]), scene["render.background"])
+    assert stats["pixels"] > 0.15 * 240 * 180
+    assert stats["psnr"] >= 40.0 and stats["within3"] >= 0.998, stats
+    gl.set_frame(frame, SimpleNamespace(**{**vars(mesh), "normal_field": None}), **tone)
+    control_image = gl.draw(scene["render.background"])
+    control = agreement_stats(ours, control_image, scene["render.background"])
+    assert control["psnr"] < stats["psnr"] - 20.0, (control, stats)
+    assert np.abs(ours.astype(int) - control_image.astype(int)).max() >= 8
