@@ -3,13 +3,16 @@
 the *analytic* normal of the true surface at each pixel's surface point (the seen point
 pushed onto the sphere along its radius). No crease on triangle edges: across every pair of
 horizontal neighbours in different triangles the colour steps as the analytic shading does,
-to within the rounding of two pixels."""
-import numpy as np
-import pytest
-
+to within the rounding of two pixels. The torus hull's tube: its normal field
+(geometry/normal_field.py), per pixel only, in the float buffers as in the image."""
 from dataclasses import replace
 
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
 from shadelab import Scene
+from shadelab.geometry.normal_field import TorusTube
 from shadelab.pipeline.buffers import encode_colour
 from pixels import seen_world_points
 from test_side_interpolation import _phong_colour
@@ -246,3 +249,26 @@ def test_torus_buffers_hold_the_normal_the_image_used(renderer):
     interpolated = n_model @ m[:3, :3].T
     interpolated /= np.linalg.norm(interpolated, axis=1, keepdims=True)
     assert np.linalg.norm(interpolated - want, axis=1).max() > 5e-3
+
+
+@given(st.floats(0.5, 4.0), st.floats(0.05, 0.95), st.floats(0.0, 2 * np.pi), st.floats(-np.pi / 2, np.pi / 2),
+       st.floats(-0.9, 2.0), st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6))
+def test_tube_field_is_the_torus_normal_along_the_tube_radius(R, ratio, theta, phi, offset, frame):
+    """TorusTube.normals, the formula the per-pixel pass and OpenGL evaluate: at a point of
+    the torus (any centre, any axis) the outward normal in closed form
+    (cos phi e(theta) + sin phi a); at any point on the same tube radius (offset by
+    ``offset`` r, inside the tube or out) the same normal: so at the polyhedron's chord point
+    it is the true normal at the point carried to the surface along that radius."""
+    r = ratio * R
+    centre = np.array(frame[:3])
+    axis = np.array(frame[3:]) + np.array([0.0, 0.0, 1e-3])
+    axis /= np.linalg.norm(axis)
+    u = np.cross(axis, [1.0, 0.0, 0.0] if abs(axis[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    w = np.cross(axis, u)
+    e = np.cos(theta) * u + np.sin(theta) * w
+    normal = np.cos(phi) * e + np.sin(phi) * axis
+    field = TorusTube(centre, axis, R, np.ones(1, bool))
+    for scale in (1.0, 1.0 + offset):
+        x = centre + R * e + scale * r * normal
+        np.testing.assert_allclose(field.normals(x[None])[0], normal, atol=1e-9)
