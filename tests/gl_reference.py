@@ -219,9 +219,10 @@ class GLReference:
 
         settings = getattr(frame, "settings", None)
         if mesh is None:  # one drawn mesh per (mesh, normals): uploaded once, not every frame
-            key = (id(frame.mesh.mesh), id(frame.vertex_normals))
+            key = (id(frame.mesh.mesh), id(frame.vertex_normals), id(frame.normal_field))
             if getattr(self, "_drawn_key", None) != key:
-                self._drawn_key, self._drawn = key, as_drawn(frame.mesh.mesh, frame.vertex_normals)
+                self._drawn_key, self._drawn = key, as_drawn(frame.mesh.mesh, frame.vertex_normals,
+                                                             frame.normal_field)
             mesh = self._drawn
         cull = cull if cull is not None else (settings.cull if settings else True)
         tonemap = tonemap or (settings.tonemap if settings else "clamp")
@@ -310,13 +311,14 @@ def _light(light, name):
     return light[name] if isinstance(light, dict) else getattr(light, name)
 
 
-def as_drawn(mesh, normals):
+def as_drawn(mesh, normals, normal_field=None):
     """``mesh`` with the vertex normals the frame interpolates (Frame.vertex_normals):
-    weighted on the side for per-pixel shading, so OpenGL interpolates the same thing."""
+    weighted on the side for per-pixel shading, so OpenGL interpolates the same thing; and
+    the normal field the frame evaluates (Frame.normal_field), if any."""
     return SimpleNamespace(positions=mesh.positions, normals=normals, triangles=mesh.triangles,
                            polygons=getattr(mesh, "polygons", None),
                            triangle_polygon=getattr(mesh, "triangle_polygon", None),
-                           normal_field=getattr(mesh, "normal_field", None))
+                           normal_field=normal_field)
 
 
 def from_record(record: dict):

@@ -201,12 +201,15 @@ def _tube_normals(x, R):
     return d / np.linalg.norm(d, axis=1, keepdims=True)
 
 
-@pytest.mark.parametrize("shading", ["gouraud", "flat", "phong"])
-def test_torus_normal_field_is_per_pixel_only(renderer, shading):
+@pytest.mark.parametrize("shading, side, field_used", [("gouraud", "generatrix", False), ("flat", "generatrix", False),
+                                                     ("phong", "triangle", False), ("phong", "generatrix", True)])
+def test_torus_normal_field_is_per_pixel_only(renderer, shading, side, field_used):
     """Flat and Gouraud light vertex and face normals, exact there: the tube's normal field
-    changes nothing in them (the image is that of the same mesh without the field); per
-    pixel it does (the control: without it the diagonals crease, by more than 5 levels)."""
-    scene = Scene.default().updated(TORUS | {"render.shading": shading})
+    changes nothing in them (the image is that of the same mesh without the field); nor per
+    pixel with side interpolation "triangle" (unit normals interpolated on every body: the
+    crease shown). Per pixel by default it does (without it the diagonals crease, by more
+    than 5 levels)."""
+    scene = Scene.default().updated(TORUS | {"render.shading": shading, "render.side_interpolation": side})
     renderer.render(scene)
     mesh = renderer.mesh
     assert mesh.normal_field is not None and 0 < mesh.normal_field.triangles.sum() < len(mesh.triangles)
@@ -214,7 +217,7 @@ def test_torus_normal_field_is_per_pixel_only(renderer, shading):
     with_field = renderer.render(scene, mesh=replace(mesh)).astype(int)
     without = renderer.render(scene, mesh=replace(mesh, normal_field=None)).astype(int)
     difference = np.abs(with_field - without).max()
-    if shading == "phong":
+    if field_used:
         assert difference > 5
     else:
         assert difference == 0

@@ -103,6 +103,14 @@ class Frame:
         return mesh.interpolation_normals if self.settings.weighted_side_normals else mesh.normals
 
     @property
+    def normal_field(self):
+        """The mesh's normal field (geometry/normal_field.py: the torus hull's tube) where
+        this frame evaluates it per pixel: with the smooth interpolation, as vertex_normals'
+        weighted ones; None otherwise ("triangle" interpolates unit normals on every body,
+        and shows the torus's crease too)."""
+        return self.mesh.mesh.normal_field if self.settings.weighted_side_normals else None
+
+    @property
     def samples(self) -> tuple[int, int]:
         """(width, height) in samples: the buffers' size."""
         k = self.settings.ssaa

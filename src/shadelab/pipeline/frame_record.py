@@ -60,6 +60,6 @@ def frame_record(frame) -> dict:
             "triangles": mesh.triangles.tolist(),
             "polygons": [p.tolist() for p in mesh.polygons],
             "triangle_polygon": mesh.triangle_polygon.tolist(),
-            **({} if mesh.normal_field is None else {"normal_field": mesh.normal_field.record()}),
+            **({} if frame.normal_field is None else {"normal_field": frame.normal_field.record()}),  # as evaluated
         },
     }

@@ -45,8 +45,8 @@ class TubeField(NamedTuple):
 
 def tube_field(frame, setup, space) -> TubeField | None:
     """The TubeField of ``frame`` (a Frame) for its set-up triangles ``setup`` in the
-    SingleFrame ``space``, or None where its mesh has no normal field."""
-    field = frame.mesh.mesh.normal_field
+    SingleFrame ``space``, or None where the frame has no normal field (Frame.normal_field)."""
+    field = frame.normal_field
     if field is None:
         return None
     m = frame.world_from_model
