@@ -459,9 +459,9 @@ def gather_span(vis, planes, y, x, last, scratch):
                     for c in range(3):
                         s[c * GATHER + i] = face[c]
                         s[(3 + c) * GATHER + i] = np.float32(rows[k, ANCHOR + c])
+            field_normals(planes.field, k, s, np.uint64(count), n)  # nothing unless a field is there (normal_field.py)
             for j in range(n):
                 columns[count + j] = x + j
             count += n
         x = end
-    field_normals(planes.field, vis_tri, y, scratch, count)  # nothing unless a field is there (normal_field.py)
     return count, x

@@ -24,7 +24,7 @@ import numpy as np
 from numba import types
 from numba.extending import overload
 
-from .setup import ORIG, ROW_HI, ROW_LO
+from .setup import ORIG
 
 __all__ = ["TubeField", "tube_field", "field_normals"]
 
@@ -40,12 +40,14 @@ class TubeField(NamedTuple):
     centre: np.ndarray  # (3,) float64
     axis: np.ndarray  # (3,) float64, unit
     radius: float  # R in the SingleFrame's units
-    sign: np.ndarray  # (M,) int8 per set-up triangle: 1 front face on the tube, -1 back face, 0 elsewhere
+    row_sign: np.ndarray  # (R,) int8 per attribute-plane row: 1 a front face of the tube, -1 a back face, 0 not on it
 
 
-def tube_field(frame, setup, space) -> TubeField | None:
-    """The TubeField of ``frame`` (a Frame) for its set-up triangles ``setup`` in the
-    SingleFrame ``space``, or None where the frame has no normal field (Frame.normal_field)."""
+def tube_field(frame, setup, space, planes) -> TubeField | None:
+    """The TubeField of ``frame`` (a Frame) for its set-up triangles ``setup`` and their
+    attribute planes ``planes`` (attribute_planes.AttributePlanes) in the SingleFrame
+    ``space``, or None where the frame has no normal field (Frame.normal_field). A plane
+    row holds one polygon's (or one triangle's) side: on the tube or not, as a whole."""
     field = frame.normal_field
     if field is None:
         return None
@@ -53,55 +55,63 @@ def tube_field(frame, setup, space) -> TubeField | None:
     centre_world = m[:3, :3] @ field.centre + m[:3, 3]
     axis_world = m[:3, :3] @ field.axis
     scale = float(np.linalg.norm(m[:3, 0]))  # the uniform scale (vertex_stage.py)
-    tri_i = setup.tri_i
-    used = tri_i[:, ROW_LO] <= tri_i[:, ROW_HI]  # empty slots hold no triangle (setup.py)
-    orig = np.where(used, tri_i[:, ORIG], 0).astype(np.int64)
+    row = planes.row
+    used = row >= 0  # empty slots hold no triangle (setup.py)
+    orig = setup.tri_i[used, ORIG].astype(np.int64)
     front = orig >= 0
-    on_tube = used & field.triangles[np.where(front, orig, -1 - orig)]
-    sign = np.where(on_tube, np.where(front, 1, -1), 0).astype(np.int8)
+    on_tube = field.triangles[np.where(front, orig, -1 - orig)]
+    row_sign = np.zeros(len(planes.planes), np.int8)
+    row_sign[row[used]] = np.where(on_tube, np.where(front, 1, -1), 0)
     return TubeField((centre_world - space.origin) * space.scale, axis_world / np.linalg.norm(axis_world),
-                     field.major_radius * scale * space.scale, sign)
+                     field.major_radius * scale * space.scale, row_sign)
 
 
-def field_normals(field, vis_tri, y, scratch, count):
-    """Overwrite the normals of the ``count`` samples of row y gathered into ``scratch``
-    (attribute_planes.Gathered) that lie on the field's triangles (vis_tri: the
-    visibility buffer's set-up triangle per sample) with the field's normal at their
-    points. A numba overload: called from kernels only."""
+def field_normals(field, k, samples, at, n):
+    """Overwrite the normals of the ``n`` samples from slot ``at`` of the gather's scratch
+    (``samples``: attribute_planes.Gathered.samples), all on plane row ``k``, with the
+    field's normal at their points, if row k is on the field. A numba overload: called
+    from kernels only (the gather, once per run of samples)."""
     raise NotImplementedError("field_normals is called from numba kernels only")
 
 
-@overload(field_normals, jit_options={"error_model": "numpy"})
-def _field_normals(field, vis_tri, y, scratch, count):
+# forceinline: inlined into the gather's run loop, so that LLVM vectorises the loop below
+# as it does the gather's own (attribute_planes._sample).
+@overload(field_normals, jit_options={"error_model": "numpy", "forceinline": True})
+def _field_normals(field, k, samples, at, n):
     if isinstance(field, types.NoneType):
-        def no_field(field, vis_tri, y, scratch, count):
+        def no_field(field, k, samples, at, n):
             return None
 
         return no_field
 
-    def tube(field, vis_tri, y, scratch, count):
-        columns, normals, points = scratch.columns, scratch.normals, scratch.points
-        cx, cy, cz = field.centre[0], field.centre[1], field.centre[2]
-        ax, ay, az = field.axis[0], field.axis[1], field.axis[2]
-        radius, sign = field.radius, field.sign
-        least = _FIELD_MIN * radius
-        for i in range(count):
-            s = sign[vis_tri[y, columns[i]]]
-            if s == 0:
-                continue
-            # In float64: g = p - c, q = g - (g . a) a, n = g - R q / |q| (normal_field.py's proof).
-            gx, gy, gz = points[0, i] - cx, points[1, i] - cy, points[2, i] - cz
-            h = gx * ax + gy * ay + gz * az
-            qx, qy, qz = gx - h * ax, gy - h * ay, gz - h * az
-            lq = math.sqrt(qx * qx + qy * qy + qz * qz)
-            if not lq > least:
-                continue
-            k = radius / lq
-            nx, ny, nz = gx - k * qx, gy - k * qy, gz - k * qz
-            ln = math.sqrt(nx * nx + ny * ny + nz * nz)
-            if not (ln > least and ln < math.inf):
-                continue
-            ln = s / ln
-            normals[0, i], normals[1, i], normals[2, i] = nx * ln, ny * ln, nz * ln
+    from .attribute_planes import _N, _P  # the scratch's layout (imported when a kernel is typed)
+
+    def tube(field, k, samples, at, n):
+        sign = field.row_sign[k]
+        if sign == 0:
+            return
+        c0, c1, c2 = np.float32(field.centre[0]), np.float32(field.centre[1]), np.float32(field.centre[2])
+        a0, a1, a2 = np.float32(field.axis[0]), np.float32(field.axis[1]), np.float32(field.axis[2])
+        radius = np.float32(field.radius)
+        least = np.float32(_FIELD_MIN * field.radius)
+        flip = np.float32(sign)
+        s = samples
+        # float32 and branch-free, as the gather: g = p - c, q = g - (g . a) a,
+        # n = g - R q / |q| (geometry/normal_field.py); where |q| or |n| is below ``least``
+        # (no tube sample comes near) the interpolated normal stays.
+        for j in range(n):
+            i = at + np.uint64(j)  # unsigned slot: as the gather's (no wrap check)
+            g0, g1, g2 = s[_P[0] + i] - c0, s[_P[1] + i] - c1, s[_P[2] + i] - c2
+            h = g0 * a0 + g1 * a1 + g2 * a2
+            q0, q1, q2 = g0 - h * a0, g1 - h * a1, g2 - h * a2
+            lq = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
+            w = radius / max(lq, least)
+            n0, n1, n2 = g0 - w * q0, g1 - w * q1, g2 - w * q2
+            ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+            ok = (lq > least) & (ln > least)
+            inv = flip / max(ln, least)
+            s[_N[0] + i] = n0 * inv if ok else s[_N[0] + i]
+            s[_N[1] + i] = n1 * inv if ok else s[_N[1] + i]
+            s[_N[2] + i] = n2 * inv if ok else s[_N[2] + i]
 
     return tube
