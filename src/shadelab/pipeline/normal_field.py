@@ -3,7 +3,8 @@ the torus hull's tube), the normal of each sample on its triangles is evaluated 
 sample's interpolated point instead of interpolated from the vertices.
 
 The gather (attribute_planes.gather_span) interpolates normals and points as for every
-body, then calls ``field_normals`` on what it gathered. ``field_normals`` is a numba
+body, then calls ``field_normals`` on each run of samples it gathered (a run lies on one
+attribute-plane row: one polygon's or triangle's side, on the tube or not as a whole). ``field_normals`` is a numba
 overload chosen by the field's type: for ``None`` (every body without a field, and so the
 default scene's first frame) it is empty and compiles to nothing; for a ``TubeField`` it
 overwrites the tube samples' normals. The frame's gather is thus a separate
