@@ -37,8 +37,8 @@ import numpy as np
 from numba import njit
 
 from ..jit.specialise import call_fast
-from .setup import IW0, ORIG, ROW_HI, ROW_LO, SUB, WREF, X0, X1, X2, Y0, Y1, Y2
 from .normal_field import field_normals
+from .setup import IW0, ORIG, ROW_HI, ROW_LO, SUB, WREF, X0, X1, X2, Y0, Y1, Y2
 from .work_queue import run_shared, take
 
 __all__ = ["PlaneKeys", "plane_keys", "AttributePlanes", "attribute_planes", "original_of", "Gathered", "gathered",

@@ -4,11 +4,13 @@ sample's interpolated point instead of interpolated from the vertices.
 
 The gather (attribute_planes.gather_span) interpolates normals and points as for every
 body, then calls ``field_normals`` on each run of samples it gathered (a run lies on one
-attribute-plane row: one polygon's or triangle's side, on the tube or not as a whole). ``field_normals`` is a numba
-overload chosen by the field's type: for ``None`` (every body without a field, and so the
-default scene's first frame) it is empty and compiles to nothing; for a ``TubeField`` it
-overwrites the tube samples' normals. The frame's gather is thus a separate
-specialisation, compiled only when a torus hull is drawn per pixel. Since the image, the
+attribute-plane row: one polygon's or triangle's side, on the tube or not as a whole).
+``field_normals`` is a numba overload chosen by the field's type: for ``None`` (every body
+without a field, and so the default scene's first frame) it is empty and compiles to
+nothing; for a ``TubeField`` it overwrites the tube samples' normals. A frame with a field
+thus runs a specialisation of its own of the gather and the kernels that call it (the
+per-pixel pass, the float buffers' read-back), compiled only when a torus hull is drawn
+per pixel. Since the image, the
 float buffers (and through them the probe, the term views and the report's pixels) all
 read this one gather, they all see the same normal.
 
