@@ -101,7 +101,11 @@ class TorusHull:
         return best
 
     def _grid(self, n_theta, n_phi) -> Polyhedron:
-        """P_T: the grid's vertices and faces (tags: "tube", or the disc's normal z)."""
+        """P_T: the grid's vertices and faces (tags: "tube", or the disc's normal z). The
+        last one is kept: a certification step asks for it three times."""
+        cached = getattr(self, "_last_grid", None)
+        if cached is not None and cached[0] == (n_theta, n_phi):
+            return cached[1]
         theta = 2 * math.pi * np.arange(n_theta) / n_theta
         phi = -0.5 * math.pi + math.pi * np.arange(n_phi + 1) / n_phi
         th, ph = np.meshgrid(theta, phi, indexing="ij")  # (n_theta, n_phi + 1)
@@ -113,8 +117,36 @@ class TorusHull:
         i1 = (ii + 1) % n_theta
         # Counter-clockwise seen from outside: phi grows upwards, theta to the right.
         quads = np.stack([gid[ii, jj], gid[i1, jj], gid[i1, jj + 1], gid[ii, jj + 1]], axis=-1).reshape(-1, 4)
-        faces = [list(q) for q in quads] + [list(gid[::-1, 0]), list(gid[:, n_phi])]
-        return Polyhedron(grid.reshape(-1, 3), faces, ["tube"] * len(quads) + [-1.0, 1.0])
+        discs = [gid[::-1, 0], gid[:, n_phi]]
+        sizes = np.r_[np.full(len(quads), 4), n_theta, n_theta]
+        starts = np.r_[0, np.cumsum(sizes[:-1])]
+        flat = (np.concatenate([quads.ravel()] + discs), starts, sizes)
+        poly = Polyhedron(grid.reshape(-1, 3), list(quads) + discs, ["tube"] * len(quads) + [-1.0, 1.0], flat)
+        self._last_grid = ((n_theta, n_phi), poly, quads)
+        return poly
+
+    def _grid_planes(self, n_theta, n_phi):
+        """_face_planes of the grid P_T, from its arrays (kept with the grid)."""
+        cached = self._last_grid
+        if cached[0] != (n_theta, n_phi):
+            self._grid(n_theta, n_phi)
+            cached = self._last_grid
+        if len(cached) < 4:
+            # Column 0's trapezoids by Newell's normal; column i's are those turned by
+            # theta_i about the axis (the grid is invariant under that turn), at the same offsets.
+            poly, quads = cached[1], cached[2]
+            p = poly.points[quads[:n_phi]]  # (n_phi, 4, 3)
+            n0 = np.cross(p, np.roll(p, -1, axis=1)).sum(axis=1)
+            n0 /= np.linalg.norm(n0, axis=1, keepdims=True)
+            off0 = np.einsum("qvd,qd->qv", p, n0).max(axis=1)
+            theta = 2 * math.pi * np.arange(n_theta) / n_theta
+            c, s_ = np.cos(theta)[:, None], np.sin(theta)[:, None]
+            n = np.stack([c * n0[:, 0] - s_ * n0[:, 1], s_ * n0[:, 0] + c * n0[:, 1],
+                          np.broadcast_to(n0[:, 2], (n_theta, n_phi))], axis=-1).reshape(-1, 3)
+            normals = np.vstack([n, [[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]]])
+            offsets = np.r_[np.tile(off0, n_theta), self.r, self.r]
+            self._last_grid = cached = (*cached, (normals, offsets))
+        return cached[3]
 
     def _clipped(self, n_theta, n_phi, offset=0.0) -> Polyhedron:
         poly = self._grid(n_theta, n_phi)
@@ -135,14 +167,15 @@ class TorusHull:
         if len(poly.points) < 4:
             return math.inf
         grid = self._grid(n_theta, n_phi)
-        normals, offsets = _face_planes(grid)
+        quads = self._last_grid[2]  # (the grid's trapezoids as rows of point ids)
+        normals, offsets = self._grid_planes(n_theta, n_phi)
         centres = [c for c in (poly.points.mean(axis=0), _deepest_point(poly, self.planes)) if c is not None]
         whole = self._global_bound(n_theta, n_phi, poly, b, centres)
         if self._corner_outside(normals, offsets):
             return whole
-        return min(whole, self._local_bound(grid, n_theta, normals, offsets, b, centres))  # both are proven
+        return min(whole, self._local_bound(grid.points[quads], n_theta, normals, offsets, b, centres))  # both proven
 
-    def _local_bound(self, grid, n_theta, normals, offsets, b, centres) -> float:
+    def _local_bound(self, corners, n_theta, normals, offsets, b, centres) -> float:
         """max over the tube's cells of the bound for the points of K on the cell: b where
         all four corners are kept (the trapezoid is in P); on a cut cell C,
         b + t max_v |v - c| for a centre c in P near C (tried along the planes' inward
@@ -150,8 +183,7 @@ class TorusHull:
         distances), t = max_i beta_i / (beta_i + rho_i), beta_i = min(b, max_v f_i(v))^+
         (how far a point of C's trapezoid can be outside plane i), rho_i = -f_i(c)."""
         pl = self.planes
-        quads = np.array(grid.faces[:-2])
-        corners = grid.points[quads]  # (F, 4, 3)
+        # corners: (F, 4, 3), every trapezoid's
         f = corners @ pl[:, :3].T + pl[:, 3]  # (F, 4, m)
         fmax, fmin = f.max(axis=1), f.min(axis=1)
         # Cut: a corner outside some plane; and not wholly outside one (the cell's surface
@@ -376,26 +408,6 @@ class TorusHull:
 
     def __repr__(self) -> str:
         return f"TorusHull(R={self.R!r}, r={self.r!r}, {len(self.planes)} planes)"
-
-
-def _face_planes(poly: Polyhedron):
-    """(F, 3) outward unit normals and (F,) offsets (n . x <= offset inside) of the faces."""
-    normals = np.zeros((len(poly.faces), 3))
-    offsets = np.zeros(len(poly.faces))
-    quads = [k for k, face in enumerate(poly.faces) if len(face) == 4]
-    if quads:  # the grid's trapezoids, all at once (Newell's normal)
-        p = poly.points[np.array([poly.faces[k] for k in quads])]  # (Q, 4, 3)
-        n = np.cross(p, np.roll(p, -1, axis=1)).sum(axis=1)
-        n /= np.linalg.norm(n, axis=1, keepdims=True)
-        normals[quads] = n
-        offsets[quads] = np.einsum("qvd,qd->qv", p, n).max(axis=1)
-    for k, face in enumerate(poly.faces):
-        if len(face) != 4:
-            p = poly.points[np.asarray(face)]
-            n = np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
-            normals[k] = n / np.linalg.norm(n)
-            offsets[k] = float((p @ normals[k]).max())
-    return normals, offsets
 
 
 def _deepest_point(poly: Polyhedron, planes) -> np.ndarray | None:
