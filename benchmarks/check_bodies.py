@@ -41,6 +41,7 @@ import math
 import multiprocessing
 import os
 import platform
+import re
 import signal
 import subprocess
 import sys
@@ -59,8 +60,11 @@ from shadelab.geometry.convex_body import MIN_THICKNESS, ConvexBody  # noqa: E40
 from shadelab.geometry.ellipsoid import Ellipsoid  # noqa: E402
 from shadelab.geometry.projective import HyperboloidSheet, Paraboloid  # noqa: E402
 from shadelab.geometry.quadric import EllipticCone, EllipticCylinder  # noqa: E402
+from shadelab.geometry.torus_hull import TorusHull  # noqa: E402
 
-KINDS = ["cone", "cone_sector", "cylinder", "cylinder_sector", "polyhedron", "ellipsoid", "paraboloid", "hyperboloid"]
+# (Appended kinds keep the others' seeds: a body's seed is (run seed, index in KINDS, index).)
+KINDS = ["cone", "cone_sector", "cylinder", "cylinder_sector", "polyhedron", "ellipsoid", "paraboloid", "hyperboloid",
+         "torus_hull"]
 CHUNK = 50
 BASE = (0.0, 0.0, -1.0, 0.0)
 REASONS = ("nothing is left", "sliver", "unbounded")
@@ -79,6 +83,8 @@ def random_spec(kind: str, rng) -> dict:
     h = float(rng.uniform(0.5, 3.0))
     cuts = int(rng.integers(0, 4))
     box = [[-a, -b, 0.0], [a, b, h]]
+    if kind == "torus_hull":
+        return _random_torus_spec(rng, cuts)
     if kind in ("cone", "cone_sector"):
         args, planes = [a, b, h], [BASE]
     elif kind in ("cylinder", "cylinder_sector"):
@@ -115,6 +121,23 @@ def random_spec(kind: str, rng) -> dict:
     return spec
 
 
+def _random_torus_spec(rng, cuts) -> dict:
+    """A torus hull: R in [0.3, 2], r in [0.1, 0.9] R, 0-3 planes through a random point of
+    it, a random normal each (its own body: no quadric, "torus": [R, r])."""
+    R = float(rng.uniform(0.3, 2.0))
+    r = float(rng.uniform(0.1, 0.9) * R)
+    box = [[-(R + r), -(R + r), -r], [R + r, R + r, r]]
+    planes = []
+    for _ in range(cuts):
+        for _ in range(1000):
+            p = rng.uniform(box[0], box[1])
+            if torus_outside(p[None], R, r)[0] < 0:
+                break
+        planes.append(_plane_through(rng, p))
+    return {"kind": "torus_hull", "quadric": None, "torus": [R, r], "planes": planes, "box": box,
+            "tolerance": float(rng.choice([3e-2, 1e-2, 3e-3]))}
+
+
 def make_quadric(spec):
     cls = {"cone": EllipticCone, "cone_sector": EllipticCone, "cylinder": EllipticCylinder,
            "cylinder_sector": EllipticCylinder, "ellipsoid": Ellipsoid, "paraboloid": Paraboloid,
@@ -122,11 +145,87 @@ def make_quadric(spec):
     return None if cls is None else cls(*spec["quadric"])
 
 
-def build(spec) -> ConvexBody:
+def build(spec):
+    if spec["kind"] == "torus_hull":
+        return TorusHull(*spec["torus"], spec["planes"])
     return ConvexBody(make_quadric(spec), spec["planes"], spec["kind"])
 
 
+# ---- the torus hull T (R, r, axis z): in the meridian half-plane (rho, z) of a point its
+# profile is the half circle rho = R + r cos t, z = r sin t (|t| <= 90 degrees) and the
+# segments z = +-r, 0 <= rho <= R (the discs). The solid is a body of revolution, so the
+# nearest point of its boundary to x lies in x's own meridian half-plane (the distance to a
+# point (rho', z') at azimuth dtheta, rho^2 + rho'^2 - 2 rho rho' cos dtheta + dz^2, is least
+# at dtheta = 0): dist(x, dT) is the distance in that half-plane to the profile, closed form.
+
+def torus_boundary_distance(x, R, r):
+    """Exact distance of each point x (N, 3), inside or out, to the torus hull's boundary:
+    the least of the distances to the half circle (its nearest point along the ray from the
+    circle's centre (R, 0) when that ray points outwards, rho >= R, else the nearer end
+    (R, +-r)) and to the disc segments (the nearest point (clip(rho, 0, R), +-r))."""
+    rho, az = np.hypot(x[:, 0], x[:, 1]), np.abs(x[:, 2])
+    arc = np.where(rho >= R, np.abs(np.hypot(rho - R, x[:, 2]) - r), np.hypot(rho - R, az - r))
+    segment = np.hypot(rho - np.clip(rho, 0.0, R), az - r)
+    return np.minimum(arc, segment)
+
+
+def torus_outside(x, R, r):
+    """How far each point is outside the torus hull (negative inside): over rho <= R the
+    discs' |z| - r; beyond it the tube circle's |(rho - R, z)| - r. Outside, it is the exact
+    distance to the solid (the nearest point of the profile region, a convex set of the
+    half-plane: the disc's edge (R, +-r) is never nearer than the circle)."""
+    rho = np.hypot(x[:, 0], x[:, 1])
+    return np.where(rho <= R, np.abs(x[:, 2]) - r, np.hypot(rho - R, x[:, 2]) - r)
+
+
+def torus_samples(body, rng, per_circle=1200, rings=101, count=20_000, per_curve=4000):
+    """Points of the kept true surface where the surface-to-polyhedron distance can peak
+    (at K's extreme points: the tube, its rims and where the planes meet it, and the meeting
+    points of three planes, the discs' counted): a theta x phi grid of the tube (rims
+    included) and random tube points, each plane's section curve of the tube (at each
+    theta the phi with alpha cos phi + beta sin phi + gamma = 0, closed form), and the
+    three-plane points of K; those the planes keep."""
+    R, r, pl = body.R, body.r, body.planes
+
+    def point(th, ph):
+        rho = R + r * np.cos(ph)
+        return np.stack([rho * np.cos(th), rho * np.sin(th), r * np.sin(ph)], axis=-1)
+
+    th, ph = np.meshgrid(np.linspace(0, 2 * math.pi, per_circle, endpoint=False),
+                         np.linspace(-math.pi / 2, math.pi / 2, rings), indexing="ij")
+    pts = [point(th.ravel(), ph.ravel()),
+           point(rng.uniform(0, 2 * math.pi, count), rng.uniform(-math.pi / 2, math.pi / 2, count))]
+    t = np.linspace(0, 2 * math.pi, per_curve, endpoint=False)
+    for A, B, C, D in pl:
+        h = A * np.cos(t) + B * np.sin(t)
+        alpha, beta, gamma = h * r, np.full_like(t, C * r), h * R + D
+        amp = np.hypot(alpha, beta)
+        ok = amp > np.abs(gamma)
+        base = np.arctan2(beta, alpha)
+        half = np.arccos(np.clip(-gamma / np.maximum(amp, 1e-300), -1, 1))
+        for sign in (1, -1):
+            p = (base + sign * half + math.pi) % (2 * math.pi) - math.pi
+            keep = ok & (np.abs(p) <= math.pi / 2)
+            pts.append(point(t[keep], p[keep]))
+    from itertools import combinations
+
+    allp = np.vstack([pl.reshape(-1, 4), [[0.0, 0.0, 1.0, -r], [0.0, 0.0, -1.0, -r]]])
+    corners = []
+    for i, j, k in combinations(range(len(allp)), 3):
+        a = allp[[i, j, k], :3]
+        if abs(np.linalg.det(a)) > 1e-9:
+            q = np.linalg.solve(a, -allp[[i, j, k], 3])
+            if torus_outside(q[None], R, r)[0] <= 1e-12 * body.size:
+                corners.append(q)
+    pts = np.concatenate(pts + [np.array(corners).reshape(-1, 3)])
+    if len(pl):
+        pts = pts[np.all(pts @ pl[:, :3].T + pl[:, 3] <= 1e-12 * body.size, axis=1)]
+    return pts
+
+
 def surface_samples(body, rng, directions=8000, per_piece=1200):
+    if isinstance(body, TorusHull):
+        return torus_samples(body, rng)
     if body.quadric is not None and getattr(body.quadric, "doubly_curved", False):
         # Directions the planes keep, drawn in batches until there are `directions` (or 40
         # batches: a small kept patch); their images are points of the true surface.
@@ -264,7 +363,9 @@ def boundary_depth(body, x):
     depth = np.full(len(x), np.inf)
     if len(body.planes):
         depth = np.min(-(x @ body.planes[:, :3].T + body.planes[:, 3]), axis=1)
-    if body.quadric is not None:
+    if isinstance(body, TorusHull):
+        depth = np.minimum(depth, torus_boundary_distance(x, body.R, body.r))
+    elif body.quadric is not None:
         depth = np.minimum(depth, quadric_depth(x, body.quadric))
     return depth
 
@@ -291,6 +392,8 @@ def mesh_to_surface(body, corners, samples):
 def inside_excess(body, pos):
     """How far outside the body the points are, at most (first order for the quadric)."""
     worst = float(np.max(pos @ body.planes[:, :3].T + body.planes[:, 3])) if len(body.planes) else -np.inf
+    if isinstance(body, TorusHull):
+        return max(worst, float(np.max(torus_outside(pos, body.R, body.r))))
     q = body.quadric
     if isinstance(q, EllipticCone):
         # F's gradient vanishes at the apex (a vertex of most cones: F / |grad F| there is
@@ -338,12 +441,16 @@ def deepest_point(spec, body, rng, n=20_000):
     q = make_quadric(spec)
     if q is not None:
         ok &= q.inside(x, 0.0)
+    if spec["kind"] == "torus_hull":
+        ok &= torus_outside(x, *spec["torus"]) < 0
     x = x[ok]
     if not len(x):
         return 0.0
     depth = np.min(-(x @ planes[:, :3].T + planes[:, 3]), axis=1) if len(planes) else np.full(len(x), np.inf)
     if q is not None:
         depth = np.minimum(depth, quadric_depth(x, q))
+    if spec["kind"] == "torus_hull":
+        depth = np.minimum(depth, torus_boundary_distance(x, *spec["torus"]))
     return float(depth.max())
 
 
@@ -371,14 +478,48 @@ def selftest(n_points=300, n_rays=400_000) -> list:
         x = o + rng.uniform(-0.3, 0.3, size=(n_points, 3))
         x = x[np.einsum("ij,jk,ik->i", x, M, x) + 2 * x @ b + c < 0]
         exact, sampled = quadric_depth(x, q), cKDTree(surface).query(x)[0]
-        rows.append((kind, len(x), float(np.max(exact - sampled)), float(np.max(sampled - exact))))
+        rows.append((kind, len(x), float(np.max(exact - sampled)), float(np.max(sampled - exact)), 1e-3))
     # Points on an axis (the root sits at the pole, the nearest points are not unique): closed forms.
     axis = np.array([[0.0, 0.0, 0.3], [0.0, 0.0, 1.0]])
     for kind, args, x, want in [("cylinder", [1.7, 0.4], axis, [0.4, 0.4]),
                                 ("cone", [1.2, 0.6, 2.0], axis, (2.0 - axis[:, 2]) * 0.6 / math.hypot(2.0, 0.6)),
                                 ("ellipsoid", [1.3, 0.5, 0.8], np.zeros((1, 3)), [0.5])]:
         err = np.abs(quadric_depth(x, make_quadric({"kind": kind, "quadric": args})) - want)
-        rows.append((f"{kind} on its axis", len(x), float(err.max()), float(err.max())))
+        rows.append((f"{kind} on its axis", len(x), float(err.max()), float(err.max()), 1e-12))
+    rows += torus_selftest(rng)
+    return rows
+
+
+def torus_selftest(rng, n_points=2000) -> list:
+    """torus_boundary_distance against the nearest of a dense grid on the boundary (the
+    tube at 3,000 x 300 (theta, phi), each disc at 3,000 x 400 (theta, rho)): for points
+    inside and outside, never above the nearest grid point, and below it by at most the
+    grid's covering radius delta (half the diagonal of its largest cell); and closed forms
+    (the axis, the tube circle's centre, points straight out of the tube and over a disc)."""
+    rows = []
+    for R, r in ((1.0, 0.35), (0.6, 0.5), (2.0, 0.3)):
+        n, m, k = 3000, 300, 400
+        th = np.linspace(0, 2 * math.pi, n, endpoint=False)
+        t, ph = np.meshgrid(th, np.linspace(-math.pi / 2, math.pi / 2, m + 1), indexing="ij")
+        rho = R + r * np.cos(ph)
+        tube = np.stack([rho * np.cos(t), rho * np.sin(t), r * np.sin(ph)], axis=-1).reshape(-1, 3)
+        t, rad = np.meshgrid(th, np.linspace(0, R, k + 1), indexing="ij")
+        disc = np.stack([rad * np.cos(t), rad * np.sin(t), np.full_like(t, r)], axis=-1).reshape(-1, 3)
+        surface = np.vstack([tube, disc, disc * [1, 1, -1]])
+        step_theta, step_phi, step_rho = 2 * math.pi * (R + r) / n, math.pi * r / m, R / k
+        delta = 0.5 * max(math.hypot(step_theta, step_phi), math.hypot(step_theta, step_rho))
+        x = rng.uniform([-(R + r) * 1.2] * 2 + [-r * 1.5], [(R + r) * 1.2] * 2 + [r * 1.5], size=(n_points, 3))
+        exact, sampled = torus_boundary_distance(x, R, r), cKDTree(surface).query(x)[0]
+        rows.append((f"torus hull R = {R:g}, r = {r:g}", len(x), float(np.max(exact - sampled)),
+                     float(np.max(sampled - exact)), delta))
+        s = 0.1 * r
+        cases = [([0.0, 0.0, 0.3 * r], 0.7 * r), ([R, 0.0, 0.0], r), ([0.0, R, 0.0], r),
+                 ([R + r + s, 0.0, 0.0], s), ([(R + r * 0.6) / math.sqrt(2)] * 2 + [0.8 * r], 0.0),
+                 ([0.5 * R, 0.0, r + s], s), ([0.0, -0.2 * R, -r - s], s), ([0.3 * R, 0.0, 0.2 * r], 0.8 * r)]
+        got = torus_boundary_distance(np.array([c for c, _ in cases]), R, r)
+        err = np.abs(got - np.array([w for _, w in cases]))
+        rows.append((f"torus hull R = {R:g}, r = {r:g}, closed forms (axis, centre, out, on, over a disc)",
+                     len(cases), float(err.max()), float(err.max()), 1e-12))
     return rows
 
 
@@ -402,6 +543,7 @@ def check_one(kind: str, index: int, seed: int) -> dict:
         if reason in ("nothing is left", "sliver"):
             size = max(v for v in map(abs, np.ravel(spec["box"])))
             size = make_quadric(spec).size if spec["quadric"] else size
+            size = 2.0 * sum(spec["torus"]) if spec["kind"] == "torus_hull" else size  # (TorusHull.size)
             depth = deepest_point(spec, None, rng)
             rec["depth_found"] = depth
             if 2 * depth / 3 > MIN_THICKNESS * size:
@@ -452,17 +594,52 @@ def check_one(kind: str, index: int, seed: int) -> dict:
         if excess > 1e-9 * body.size:
             fails.append(f"the check's exact mesh-to-surface distance passes a true-surface point's by {excess:.3g}")
     true_v, true_a = body.volume(), body.area()
-    vol, area = mesh.volume(), mesh.area()
-    rel = 1e-5 if getattr(body.quadric, "doubly_curved", False) and not getattr(body.quadric, "is_sphere", True) \
-        else 1e-9
-    rec["volume_gap"], rec["area_gap"] = (true_v - vol) / true_v, (true_a - area) / true_a
-    if not -rel * true_v <= true_v - vol <= true_a * dev + rel * true_v:
-        fails.append(f"volume: true {true_v!r}, mesh {vol!r}, allowed gap [0, {true_a * dev:.6g}]")
-    steiner = 2 * dev * mean_curvature_integral(pos, tri, normals) + 4 * math.pi * dev * dev
-    if not -rel * true_a <= true_a - area <= steiner + rel * true_a:
-        fails.append(f"area: true {true_a!r}, mesh {area!r}, allowed gap [0, {steiner:.6g}] (Steiner)")
+    if isinstance(body, TorusHull):
+        # Uncut: Pappus's closed forms (float64). Cut: torus_sections.py's quadrature (scipy's
+        # quad asked for 1e-10 relative): an estimate, not a bound, so each side is allowed
+        # the error quad reports for it, besides float64's 1e-9.
+        err_v, err_a = getattr(body, "measure_errors", (0.0, 0.0))
+        rel_v, rel_a = 1e-9 + err_v / true_v, 1e-9 + err_a / true_a
+    else:
+        rel_v = rel_a = 1e-5 if getattr(body.quadric, "doubly_curved", False) and \
+            not getattr(body.quadric, "is_sphere", True) else 1e-9
+    gaps = measure_gaps(mesh, true_v, true_a, rel_v, rel_a, fails, pos, tri, normals)
+    rec["volume_gap"], rec["area_gap"] = gaps[0] / true_v, gaps[1] / true_a
+    if isinstance(body, TorusHull):
+        # Convergence: a quarter of the tolerance, within its own bounds, and no larger a gap
+        # (beyond float64 and the quadrature's estimate) than at the tolerance.
+        try:
+            fine = body.tessellate(tolerance=tol / 4)
+        except Exception as error:
+            fails.append(f"tessellate at tolerance {tol / 4}: {error!r}")
+        else:
+            if not fine.max_deviation <= tol / 4:
+                fails.append(f"max_deviation {fine.max_deviation!r} > tolerance {tol / 4}")
+            fpos, ftri = fine.merged()
+            fc = fpos[ftri]
+            fn = np.cross(fc[:, 1] - fc[:, 0], fc[:, 2] - fc[:, 0])
+            fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
+            fgaps = measure_gaps(fine, true_v, true_a, rel_v, rel_a, fails, fpos, ftri, fn, " (tolerance / 4)")
+            rec["volume_gap_fine"], rec["area_gap_fine"] = fgaps[0] / true_v, fgaps[1] / true_a
+            for what, g, f, slack in (("volume", gaps[0], fgaps[0], rel_v * true_v), ("area", gaps[1], fgaps[1], rel_a * true_a)):
+                if f > max(g, 0.0) + slack:
+                    fails.append(f"{what} does not converge: gap {g:.6g} at tolerance {tol}, {f:.6g} at {tol / 4}")
     rec["status"] = "FAILED" if fails else "ok"
     return rec
+
+
+def measure_gaps(mesh, true_v, true_a, rel_v, rel_a, fails, pos, tri, normals, note=""):
+    """(true volume - volume, true area - area), each checked against its bounds:
+    0 <= true volume - volume <= true area x d, 0 <= true area - area <= Steiner's growth
+    2 d M + 4 pi d^2 (module docstring), each with its slack rel x the true value."""
+    dev = mesh.max_deviation
+    vol, area = mesh.volume(), mesh.area()
+    if not -rel_v * true_v <= true_v - vol <= true_a * dev + rel_v * true_v:
+        fails.append(f"volume{note}: true {true_v!r}, mesh {vol!r}, allowed gap [0, {true_a * dev:.6g}]")
+    steiner = 2 * dev * mean_curvature_integral(pos, tri, normals) + 4 * math.pi * dev * dev
+    if not -rel_a * true_a <= true_a - area <= steiner + rel_a * true_a:
+        fails.append(f"area{note}: true {true_a!r}, mesh {area!r}, allowed gap [0, {steiner:.6g}] (Steiner)")
+    return true_v - vol, true_a - area
 
 
 def git_commit() -> str:
@@ -476,14 +653,32 @@ def git_commit() -> str:
         return "unknown"
 
 
-CHECK_VERSION = 3  # bumped whenever what a chunk checks changes
+CHECK_VERSION = 4  # bumped whenever what a chunk checks changes
+# The geometry modules a kind's bodies are made by (the check imports these); each one's
+# own imports within geometry/ are followed (function-level ones included).
+ENTRY_MODULES = {"torus_hull": ("torus_hull",)}
+QUADRIC_MODULES = ("convex_body", "ellipsoid", "projective", "quadric")
 
 
-def code_hash() -> str:
-    """What a saved chunk is valid for: the geometry's sources and the check's version. A
-    chunk saved by other code is run again (and left out of the table until it is)."""
+def geometry_sources(kind: str) -> list:
+    geometry = ROOT / "src" / "shadelab" / "geometry"
+    todo, seen = list(ENTRY_MODULES.get(kind, QUADRIC_MODULES)), set()
+    while todo:
+        name = todo.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        todo += re.findall(r"from \.(\w+) import", (geometry / f"{name}.py").read_text())
+    return sorted(geometry / f"{name}.py" for name in seen) + [ROOT / "src" / "shadelab" / "errors.py"]
+
+
+def code_hash(kind: str) -> str:
+    """What a saved chunk of this kind is valid for: the sources of the geometry modules its
+    bodies are made by and the check's version. A chunk saved by other code is run again
+    (and left out of the table until it is); an edit to the torus hull's modules leaves the
+    quadric kinds' chunks valid, and the other way round."""
     digest = hashlib.sha256(str(CHECK_VERSION).encode())
-    for path in sorted((ROOT / "src" / "shadelab" / "geometry").glob("*.py")) + [ROOT / "src" / "shadelab" / "errors.py"]:
+    for path in geometry_sources(kind):
         digest.update(path.name.encode() + b"\0" + path.read_bytes())
     return digest.hexdigest()[:16]
 
@@ -533,10 +728,10 @@ BEGIN, END = "<!-- check_bodies.py writes from here -->", "<!-- to here -->"
 
 def write_table(results: Path, seed: int, count: int, out: Path, jobs: int, wall: float) -> str:
     chunks = [json.loads(p.read_text()) for p in sorted((results / f"seed{seed}").glob("*.json"))]
-    chunks = [c for c in chunks if c["chunk"] < math.ceil(count / CHUNK)]
-    code = code_hash()
-    stale = sum(c.get("code") != code for c in chunks)
-    chunks = [c for c in chunks if c.get("code") == code]
+    chunks = [c for c in chunks if c["chunk"] < math.ceil(count / CHUNK) and c["kind"] in KINDS]
+    codes = {kind: code_hash(kind) for kind in KINDS}
+    stale = sum(c.get("code") != codes[c["kind"]] for c in chunks)
+    chunks = [c for c in chunks if c.get("code") == codes[c["kind"]]]
     cols = ("ok", "FAILED", "refused", "BAD refusal")
     lines = ["| kind | bodies checked | ok | failed | refused (with a real reason) | bad refusals "
              "| worst surface-to-mesh / max_deviation | worst mesh-to-surface / max_deviation | CPU s |",
@@ -578,7 +773,8 @@ def write_table(results: Path, seed: int, count: int, out: Path, jobs: int, wall
             f"while the chunks ran ({when}); {jobs} processes at the last run"
             + (f", {wall / 60:.0f} min wall" if wall else "") + f"; {cpu / 60:.0f} CPU-min in all. Code: "
             + ", ".join(f"`{k}` ({v} chunks)" for k, v in commits.items())
-            + f", geometry `{code}`" + (f" ({stale} chunks saved by other geometry code left out)" if stale else "")
+            + f"; geometry `{codes['cone']}` (quadric and polyhedron kinds), `{codes['torus_hull']}` (torus_hull)"
+            + (f" ({stale} chunks saved by other geometry code left out)" if stale else "")
             + ".", ""] + lines
     text += ["", "Refusal reasons: " + ("; ".join(f"{k}: " + ", ".join(f"{r} x{v}" for r, v in c.items())
                                                    for k, c in reasons.items()) or "none") + ".", ""]
@@ -611,17 +807,18 @@ def main():
     parser.add_argument("--kinds", default=",".join(KINDS), help="comma-separated kinds to run")
     parser.add_argument("--only", choices=KINDS, help="check one body of this kind (with --index) and print it")
     parser.add_argument("--index", type=int, default=0)
-    parser.add_argument("--selftest", action="store_true", help="check the exact quadric distance, run nothing else")
+    parser.add_argument("--selftest", action="store_true", help="check the exact distances (quadrics, torus hull), run nothing else")
     parser.add_argument("--table-only", action="store_true", help="write the table from the saved chunks, run none")
     parser.add_argument("--results", default=str(ROOT / "benchmarks" / "results" / "check_bodies"))
     parser.add_argument("--out", default=str(ROOT / "docs" / "bodies-check.md"))
     args = parser.parse_args()
     if args.selftest:
         rows = selftest()
-        for kind, n, over, under in rows:
-            print(f"{kind}: {n} points, |exact - closed form| <= {over:.3g}" if "axis" in kind else
-                  f"{kind}: {n} points, exact - nearest sample <= {over:.3g}, nearest sample - exact <= {under:.3g}")
-        sys.exit(0 if all(over <= 1e-12 and under <= 1e-3 for _, _, over, under in rows) else 1)
+        for kind, n, over, under, limit in rows:
+            print(f"{kind}: {n} points, |exact - closed form| <= {over:.3g}" if limit == 1e-12 else
+                  f"{kind}: {n} points, exact - nearest sample <= {over:.3g}, nearest sample - exact <= {under:.3g} "
+                  f"(allowed: the samples' spacing, {limit:.3g})")
+        sys.exit(0 if all(over <= 1e-12 and under <= limit for _, _, over, under, limit in rows) else 1)
     if args.only:
         rec = check_one(args.only, args.index, args.seed)
         print(json.dumps(rec, indent=1))
@@ -630,9 +827,9 @@ def main():
     kinds = args.kinds.split(",")
     commit = git_commit()
     # Chunk by chunk across the kinds, so that a run stopped early has checked every kind alike.
-    code = code_hash()
-    todo = [(kind, i, args.seed, str(results), commit, code) for i in range(math.ceil(args.count / CHUNK))
-            for kind in kinds if not saved(results, args.seed, kind, i, code)]
+    codes = {kind: code_hash(kind) for kind in kinds}
+    todo = [(kind, i, args.seed, str(results), commit, codes[kind]) for i in range(math.ceil(args.count / CHUNK))
+            for kind in kinds if not saved(results, args.seed, kind, i, codes[kind])]
     if args.table_only:
         todo = []
     print(f"{len(todo)} chunks to run ({args.count} a kind, those saved by this geometry code are skipped)", flush=True)
