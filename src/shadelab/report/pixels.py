@@ -13,6 +13,7 @@ __all__ = ["default_pixels", "REASONS"]
 REASONS = ("highlight", "grazing", "cap")
 _LUMA = np.array([0.2126, 0.7152, 0.0722])  # Rec. 709, as the term views weigh colours
 _CAP_ALIGNMENT = 1.0 - 1e-9  # a polygon is the cap where its normal is the cap plane's
+_CAP_PLACE = 1e-9  # ... and its corners lie on that plane (relative to the mesh's extent)
 
 
 def _first_argmax(score: np.ndarray, mask: np.ndarray) -> tuple[int, int] | None:
@@ -28,24 +29,35 @@ def _luminance(rgb: np.ndarray) -> np.ndarray:
     return np.asarray(rgb, dtype=np.float64) @ _LUMA
 
 
-def _cut_normal(body):
-    """The outward normal (model space) of the body's last cutting plane: a plane cutting a
-    curved body (body.planes after the first, which is a cone's or cylinder's base), the
-    truncated cone's body.plane included; None for a body with no such cut."""
+def _cut_plane(body):
+    """The body's last cutting plane [A, B, C, D] (model space, A x + B y + C z + D <= 0
+    kept, so (A, B, C) is its outward normal), or None for a body with no such cut: on a
+    quadric body body.planes after the first, which is a cone's or cylinder's base (the
+    truncated cone's body.plane included); on the torus hull every one of body.planes, none
+    of which is its own (the discs are not in it)."""
     planes = getattr(body, "planes", None)
-    if getattr(body, "quadric", None) is None or planes is None or len(planes) < 2:
+    torus = getattr(body, "kind", None) == "torus_hull"
+    if planes is None or not (torus or getattr(body, "quadric", None) is not None):
         return None
-    return np.asarray(planes[-1][:3], dtype=np.float64)
+    if len(planes) < (1 if torus else 2):
+        return None
+    return np.asarray(planes[-1][:4], dtype=np.float64)
 
 
 def _cap_polygons(mesh) -> np.ndarray:
-    """Indices of the polygons lying in the cutting plane (their vertices carry its normal)."""
-    normal = _cut_normal(getattr(mesh, "body", None))
-    if normal is None:
+    """Indices of the polygons lying in the cutting plane: their vertices carry its normal
+    and lie on it (a disc of the torus hull parallel to a plane that misses the body has
+    the normal but not the place)."""
+    plane = _cut_plane(getattr(mesh, "body", None))
+    if plane is None:
         return np.zeros(0, dtype=np.int64)
+    scale = float(np.linalg.norm(plane[:3]))
+    normal, offset = plane[:3] / scale, plane[3] / scale
     first = mesh.polygon_indices[mesh.polygon_offsets[:-1]]
-    alignment = mesh.normals[first] @ (normal / np.linalg.norm(normal))
-    return np.flatnonzero(alignment >= _CAP_ALIGNMENT)
+    alignment = mesh.normals[first] @ normal
+    extent = float(np.abs(mesh.positions).max()) if len(mesh.positions) else 1.0
+    on = np.abs(mesh.positions[first] @ normal + offset) <= _CAP_PLACE * max(extent, 1e-300)
+    return np.flatnonzero((alignment >= _CAP_ALIGNMENT) & on)
 
 
 def _cap_pixel(buffers: dict, mesh) -> tuple[int, int] | None:
