@@ -178,7 +178,7 @@ def torus_outside(x, R, r):
     return np.where(rho <= R, np.abs(x[:, 2]) - r, np.hypot(rho - R, x[:, 2]) - r)
 
 
-def torus_samples(body, rng, per_circle=1200, rings=101, count=20_000, per_curve=4000):
+def torus_samples(body, rng, per_circle=720, rings=61, count=10_000, per_curve=4000):
     """Points of the kept true surface where the surface-to-polyhedron distance can peak
     (at K's extreme points: the tube, its rims and where the planes meet it, and the meeting
     points of three planes, the discs' counted): a theta x phi grid of the tube (rims

@@ -59,7 +59,9 @@ def _ordered_on_plane(points, ids, normal):
 
 def _area_vector(points, face):
     p = points[np.asarray(face)]
-    return 0.5 * np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
+    q = p[np.r_[1:len(p), 0]]  # (the cross products written out: np.cross costs more on a few rows)
+    return 0.5 * np.array([(p[:, 1] * q[:, 2] - p[:, 2] * q[:, 1]).sum(), (p[:, 2] * q[:, 0] - p[:, 0] * q[:, 2]).sum(),
+                           (p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0]).sum()])
 
 
 def _flat(faces):

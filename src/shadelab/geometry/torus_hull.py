@@ -416,22 +416,21 @@ def _deepest_point(poly: Polyhedron, planes) -> np.ndarray | None:
     P will do for the bound; this one makes its clearance the largest."""
     from scipy.optimize import linprog
 
-    rows, rhs = [], []
-    pts = poly.points
-    for face in poly.faces:
-        p = pts[np.asarray(face)]
-        n = np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
-        length = np.linalg.norm(n)
-        if length == 0:
-            continue
-        n /= length
-        rows.append([*n, 0.0])  # n . c <= n . p0
-        rhs.append(float(n @ p.mean(axis=0)))
-    for pl in planes:
-        rows.append([*pl[:3], 1.0])  # n . c + D + rho <= 0
-        rhs.append(-float(pl[3]))
+    # Every face's plane at once: Newell's normal (the sum of p_i x p_i+1 around the face)
+    # and the face's mean, by sums over the faces' runs of the flat index array.
+    flat, starts, sizes = poly.flattened()
+    p = poly.points[flat]
+    following = np.arange(1, len(flat) + 1)
+    following[starts + sizes - 1] = starts
+    n = np.add.reduceat(np.cross(p, p[following]), starts)
+    mean = np.add.reduceat(p, starts) / sizes[:, None]
+    length = np.linalg.norm(n, axis=1)
+    n, mean = n[length > 0] / length[length > 0, None], mean[length > 0]
+    faces_a, faces_b = np.c_[n, np.zeros(len(n))], np.einsum("fd,fd->f", n, mean)  # n . c <= n . p0
+    rows = np.vstack([faces_a, np.c_[planes[:, :3], np.ones(len(planes))]])  # n . c + D + rho <= 0
+    rhs = np.r_[faces_b, -planes[:, 3]]
     try:
-        res = linprog([0.0, 0.0, 0.0, -1.0], A_ub=np.array(rows), b_ub=np.array(rhs),
+        res = linprog([0.0, 0.0, 0.0, -1.0], A_ub=rows, b_ub=rhs,
                       bounds=[(None, None)] * 3 + [(0.0, None)], method="highs")
     except ValueError:
         return None
@@ -439,8 +438,7 @@ def _deepest_point(poly: Polyhedron, planes) -> np.ndarray | None:
         return None
     c = res.x[:3]
     # Back inside P by the solver's own slack: a point a hair outside a face would not do.
-    return c if np.all(np.array(rows)[:len(rows) - len(planes), :3] @ c <= np.array(rhs[:len(rows) - len(planes)]) + 1e-12) \
-        else None
+    return c if np.all(faces_a[:, :3] @ c <= faces_b + 1e-12) else None
 
 
 def _unit_planes(planes) -> np.ndarray:
