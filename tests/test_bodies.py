@@ -832,6 +832,27 @@ def test_the_cut_torus_hull_refuses_nothing_or_a_sliver_with_the_reason():
                         "body.planes": planes})
 
 
+def test_three_planes_that_leave_nothing_of_a_torus_hull_are_refused_as_nothing_left():
+    """Found by benchmarks/check_bodies.py (torus_hull --index 47): the three half-spaces
+    meet outside the hull (no point of the hull is in all three: 2 million random points of
+    its box checked here), yet the sections' disc areas summed to float64 rounding (1e-17),
+    the volume and area came out 2e-17 and 6e-17, their ratio 2V/A = 0.89 passed as a
+    thickness, and the tessellation refused only after refining to 4.4 million cells."""
+    from shadelab.geometry.torus_hull import TorusHull
+
+    R, r = 1.3051914811580236, 0.2724650583258622
+    planes = [[0.07842382215572377, 0.9769441063623441, -0.1985696783559073, 0.4437627265239069],
+              [-0.9930605644970755, 0.02422310832685195, -0.11508238902514709, 0.24891031384083503],
+              [0.7404557973027511, 0.6663437389359752, 0.08781363118316078, 0.908840075482129]]
+    x = np.random.default_rng(0).uniform([-(R + r), -(R + r), -r], [R + r, R + r, r], size=(2_000_000, 3))
+    p = np.array(planes)
+    rho = np.hypot(x[:, 0], x[:, 1])
+    in_hull = np.where(rho <= R, np.abs(x[:, 2]) <= r, np.hypot(rho - R, x[:, 2]) <= r)
+    assert not np.any(in_hull & np.all(x @ p[:, :3].T + p[:, 3] <= 0, axis=1))
+    with pytest.raises(SceneError, match=r"^body \(convex hull of the torus.*\): nothing is left"):
+        TorusHull(R, r, planes)
+
+
 def test_a_paraboloid_whose_curved_part_vanishes_is_tessellated():
     """Found by benchmarks/check_bodies.py: every curved facet's bound was 0 (the curved
     part is vanishingly small) and the facet-size search divided by it."""

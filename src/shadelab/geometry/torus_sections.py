@@ -65,8 +65,29 @@ def _circle_crossings(p, q, rho):
     return sorted(t for t in ((-B - s) / (2 * A), (-B + s) / (2 * A)) if 0 < t < 1)
 
 
+def _misses_disc(poly, rho) -> bool:
+    """Whether the convex polygon (counter-clockwise) lies wholly outside the open disc
+    |x| < rho: the origin outside it and no edge nearer than rho. (The edge-by-edge sum
+    below would give float64's rounding, about 1e-17, for such a polygon, not 0: a volume
+    of rounding that a thickness 2V/A of rounding over rounding then took for a body.)"""
+    k = len(poly)
+    inside = True
+    for i in range(k):
+        p, q = poly[i], poly[(i + 1) % k]
+        d = q - p
+        if d[0] * (-p[1]) - d[1] * (-p[0]) < 0:
+            inside = False
+        t = min(1.0, max(0.0, float(-p @ d) / max(float(d @ d), 1e-300)))
+        if math.hypot(*(p + t * d)) < rho:
+            return False
+    return not inside
+
+
 def _disc_polygon_area(poly, rho):
-    """Area of the disc |x| <= rho within the convex polygon (counter-clockwise)."""
+    """Area of the disc |x| <= rho within the convex polygon (counter-clockwise); exactly 0
+    where they do not meet."""
+    if _misses_disc(poly, rho):
+        return 0.0
     total = 0.0
     k = len(poly)
     for i in range(k):
