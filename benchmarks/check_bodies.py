@@ -93,7 +93,10 @@ def random_spec(kind: str, rng) -> dict:
         args, planes = [a, b, h / 2], []
         box = [[-a, -b, -h / 2], [a, b, h / 2]]
     elif kind == "paraboloid":
+        # z >= x^2/a^2 + y^2/b^2 up to z = h: at the top |x| reaches a sqrt(h), more than a
+        # when h > 1 (the refusal check's random points fill this box).
         args, planes = [a, b], [[0.0, 0.0, 1.0, -h]]
+        box = [[-a * math.sqrt(h), -b * math.sqrt(h), 0.0], [a * math.sqrt(h), b * math.sqrt(h), h]]
     elif kind == "hyperboloid":
         args, planes = [a, b, float(rng.uniform(0.2, 0.8) * h)], [[0.0, 0.0, 1.0, -h]]
         box = [[-a * h / args[2], -b * h / args[2], 0.0], [a * h / args[2], b * h / args[2], h]]
@@ -487,6 +490,27 @@ def selftest(n_points=300, n_rays=400_000) -> list:
         err = np.abs(quadric_depth(x, make_quadric({"kind": kind, "quadric": args})) - want)
         rows.append((f"{kind} on its axis", len(x), float(err.max()), float(err.max()), 1e-12))
     rows += torus_selftest(rng)
+    rows += box_selftest()
+    return rows
+
+
+def box_selftest(per_kind=20) -> list:
+    """The refusal check looks for deep points in the spec's box: it must hold the body.
+    For random bodies of every kind (their own seeds), how far a vertex of the mesh at
+    tolerance 3e-2 lies outside the box (0 when it holds them all)."""
+    rows = []
+    for kind in KINDS:
+        worst, n = 0.0, 0
+        for index in range(per_kind):
+            spec = random_spec(kind, np.random.default_rng([999, KINDS.index(kind), index]))
+            try:
+                pos = build(spec).tessellate(tolerance=3e-2).positions
+            except SceneError:
+                continue
+            lo, hi = np.array(spec["box"][0]), np.array(spec["box"][1])
+            worst = max(worst, float(np.max(np.maximum(lo - pos, pos - hi))))
+            n += 1
+        rows.append((f"{kind}: the refusal check's box holds the mesh", n, max(worst, 0.0), max(worst, 0.0), 1e-12))
     return rows
 
 
@@ -815,7 +839,8 @@ def main():
     if args.selftest:
         rows = selftest()
         for kind, n, over, under, limit in rows:
-            print(f"{kind}: {n} points, |exact - closed form| <= {over:.3g}" if limit == 1e-12 else
+            print(f"{kind}: {n} {'bodies' if 'box' in kind else 'points'}, "
+                  f"{'outside the box by' if 'box' in kind else '|exact - closed form|'} <= {over:.3g}" if limit == 1e-12 else
                   f"{kind}: {n} points, exact - nearest sample <= {over:.3g}, nearest sample - exact <= {under:.3g} "
                   f"(allowed: the samples' spacing, {limit:.3g})")
         sys.exit(0 if all(over <= 1e-12 and under <= limit for _, _, over, under, limit in rows) else 1)
