@@ -24,13 +24,24 @@ random tolerance and checked (docs/bodies-check.md says what, and shows the last
   checked: a point of the body found at depth r proves a thickness 2V/A >= 2r/3 (V >= r A/3
   for a convex body), and a refusal below that is a bad one.
 
-Resumable: each chunk of 50 bodies of one kind is saved as JSON under --results; a rerun
-skips the chunks already there, and the table in --out is written from every chunk found.
+The torus hull (its own body, no quadric): its boundary's distance is exact in closed form
+in each point's meridian half-plane (torus_boundary_distance); the true-surface samples are
+a grid of the tube, random tube points, every plane's section curve and the three-plane
+points of K; its measures are Pappus's (uncut) or torus_sections.py's quadrature (cut: scipy
+quad at 1e-10 relative, an estimate, not a bound: each gap is allowed the error quad
+reports besides float64's), and they are checked again at a quarter of the tolerance, where
+neither gap may grow (they converge).
+
+Resumable: each chunk of 50 bodies of one kind is saved as JSON under --results, keyed by
+the sources of the geometry modules that kind's bodies are made by; a rerun skips the chunks
+saved by the same code, and the table in --out is written from every such chunk found.
 Every failing body is logged with its seed, kind, index, parameters, planes, tolerance and
 the check that failed with its numbers; it is rerun alone by --only KIND --index I.
 
     PYTHONPATH=src python benchmarks/check_bodies.py --count 1000 --jobs 2
+    PYTHONPATH=src python benchmarks/check_bodies.py --kinds torus_hull --count 1000 --jobs 1
     PYTHONPATH=src python benchmarks/check_bodies.py --only cylinder --index 17
+    PYTHONPATH=src python benchmarks/check_bodies.py --selftest
 """
 from __future__ import annotations
 
@@ -791,7 +802,10 @@ def write_table(results: Path, seed: int, count: int, out: Path, jobs: int, wall
             "true surface; mesh to true surface: the exact distance of 25 points a triangle to the body's",
             "boundary); 0 <= true volume - volume <= true area x max_deviation; area <= true area <= area +",
             "Steiner's growth; every refusal names a real reason, and a \"nothing is left\" or \"sliver\" one is",
-            "bad when a point of the body is found deep enough to prove a thicker body.", "",
+            "bad when a point of the body is found deep enough to prove a thicker body. The torus hull: the",
+            "exact distance to its boundary in each point's meridian half-plane; its measures against Pappus",
+            "(uncut) or torus_sections.py's quadrature (cut: an estimate, allowed its own reported error), and",
+            "again at a quarter of the tolerance, where neither gap may grow.", "",
             f"Machine: {platform.machine()} {platform.node()}, Python {platform.python_version()}, "
             f"{os.cpu_count()} cores; load average {min(loads, default=0):.1f}-{max(loads, default=0):.1f} "
             f"while the chunks ran ({when}); {jobs} processes at the last run"
