@@ -264,6 +264,7 @@ def _kernel_source(source: ModelSource) -> str:
         if has_terms else "        d = f = g = NAN"
     # Both kernels' loop head: the sample's directions, dot products and the file's S.
     loop = f"""    block = to_fixed_tuple(params, {n_block})
+    not_finite = ZERO
     for i in range(count):
         nx, ny, nz = n[0, i], n[1, i], n[2, i]
         lx, ly, lz, vx, vy, vz = directions(block, nx, ny, nz, p[0, i], p[1, i], p[2, i])
@@ -274,6 +275,28 @@ def _kernel_source(source: ModelSource) -> str:
 """
     return f'''
 def lit_rows(params, count, n, p, out):
+    """The colours; where the file's S is not finite at a lit sample, the error colour
+    (lit_rows_guarded, over the whole row again: a row with an error is rare)."""
+{loop}        # The guard costs one fused multiply-add a sample here: S * 0 is NaN exactly
+        # where S is NaN or inf (no "no NaNs" flag, so LLVM keeps it), and the sum is NaN
+        # once any sample's is. The error colour's selects (about 10 instructions a
+        # sample) run only on a row that needs them.
+        s = s if nl > ZERO else ZERO
+        not_finite += s * ZERO
+        s = min(s, S_MAX)
+        diffuse = max(ZERO, nl)
+        a0, d0, s0 = summands(block, 0, diffuse, s)
+        a1, d1, s1 = summands(block, 1, diffuse, s)
+        a2, d2, s2 = summands(block, 2, diffuse, s)
+        out[0, i] = a0 + d0 + s0
+        out[1, i] = a1 + d1 + s1
+        out[2, i] = a2 + d2 + s2
+    if not_finite != not_finite:
+        lit_rows_guarded(params, count, n, p, out)
+
+
+def lit_rows_guarded(params, count, n, p, out):
+    """lit_rows with the error colour where S is not finite at a lit sample."""
 {loop}        # Selects only, no branch (bitwise &, the channels written out): LLVM vectorises
         # the loop as it does the built-in one; a short-circuit "and" or a tuple indexed by
         # the channel kept it scalar, 7 times slower a sample.
@@ -363,7 +386,10 @@ def _kernels(namespace: dict, source: ModelSource, single_precision: bool) -> di
     names = _module_dict(_module(source, f"kernels_{'f32' if single_precision else 'f64'}"), names)
     where = f"{names['__name__']}.py"  # no such file: the disk cache's locator keys it by digest
     exec(compile(_kernel_source(source), where, "exec"), names)
+    # lit_rows calls lit_rows_guarded by its global name: njit-ed first, in the namespace.
+    names["lit_rows_guarded"] = njit(**_ROW_OPTIONS)(names["lit_rows_guarded"])
     made = {k: njit(**_ROW_OPTIONS)(names[k]) for k in ("lit_rows", "bad_rows", "terms_rows", "raw_values", "s_frame")}
+    made["lit_rows_guarded"] = names["lit_rows_guarded"]
     if not single_precision:  # compiled now, for the arrays the shader passes (no warning escapes)
         vector, rows = types.float64[::1], types.float64[:, ::1]
         with warnings.catch_warnings():

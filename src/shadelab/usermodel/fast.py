@@ -37,16 +37,17 @@ def pow_f32(x, y):
     boolean & and | the masks went through LLVM's <8 x i1> packing, about 30 instructions a
     sample: a sixth of the Blinn-Phong row (benchmarks/user_model_drag.py)."""
     x, y = _F(x), _F(y)
-    ax = abs(x)
-    positive = ax > _ZERO  # false for 0 and NaN
-    v = exp2_f32(y * log2_f32(ax if positive else _ONE))
+    # log2 of |x| unguarded: at 0 and NaN it is a finite number of no use, which the
+    # selects below replace (a select of |x| before the log, and the subnormal test
+    # then folded into it, cost about 10 instructions a sample: LLVM widened the
+    # exponent's offset to 64-bit lanes).
+    v = exp2_f32(y * log2_f32(abs(x)))
     zero_value = _ONE if y == _ZERO else (_ZERO if y > _ZERO else (_INF if y < _ZERO else _NAN))  # 0 ** y
     integer = np.floor(y) == y
     sign = (_ONE if np.floor(y * _HALF) == y * _HALF else -_ONE) if integer else _NAN  # of (-|x|) ** y
     at_nan = _ONE if y == _ZERO else _NAN  # NaN ** y
-    v = v if positive else zero_value
-    v = v * sign if x < _ZERO else v  # a fractional y (and y NaN) makes it NaN
-    v = v if x == x else at_nan
+    # x > 0, x < 0 (a fractional y, and y NaN, make it NaN), x = 0, x NaN: one select each
+    v = v if x > _ZERO else (v * sign if x < _ZERO else (zero_value if x == _ZERO else at_nan))
     v = v if y == y else _NAN
     return _ONE if x == _ONE else v  # 1 ** y = 1, even for y NaN
 
