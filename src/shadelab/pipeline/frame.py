@@ -14,6 +14,7 @@ from ..camera import Camera
 from ..linalg import Quaternion, translate
 from ..scene import SCHEMA
 from ..shading import Material, Shader, shader_for
+from ..usermodel.scene_keys import user_model_stamp
 from .tonemap import tone_settings
 from .vertex_stage import MeshData
 
@@ -197,11 +198,13 @@ def _material_of(scene) -> Material:
     """scene.material(), the last one again while the scene's material values are the same."""
     global _last_material
     values = getattr(scene, "values", None)
-    # A user model's Material also holds its file's defaults, which an edit of the file
-    # changes under the same keys: built anew each frame, as before.
-    if values is None or values.get("material.model") == "user":
+    if values is None:
         return scene.material()
     key = tuple(_frozen(values.get(name)) for name in _MATERIAL_NAMES)
+    # A user model's Material also holds its file's defaults, which an edit of the file
+    # changes under the same keys: the file's text (its digest) is part of the key.
+    if values.get("material.model") == "user":
+        key += (user_model_stamp(values),)
     last_key, material = _last_material
     if material is None or key != last_key:
         material = scene.material()

@@ -245,25 +245,36 @@ def _arguments(fn: ast.FunctionDef, parameters: tuple[Parameter, ...], shown: st
 
 
 _READ: dict = {}  # (path, inode, size, mtime_ns) -> ModelSource: the scene checks a file at every change
+_GIVEN: dict = {}  # (path as given, current directory) -> ((inode, size, mtime_ns), ModelSource)
 
 
 def read_model_file(path) -> ModelSource:
     """The model file at ``path`` parsed and checked (syntax, PARAMETERS, the functions
     and their arguments) without executing it; UserModelError otherwise."""
+    # Called several times a frame (the scene's material, the shader): a path seen before
+    # costs one stat (pathlib and abspath cost a drag frame about 0.1 ms, 2% of it).
+    given = (path, os.getcwd()) if isinstance(path, str) else None
+    try:
+        st = os.stat(path)
+        seen = (st.st_ino, st.st_size, st.st_mtime_ns)
+    except (OSError, ValueError, TypeError):
+        seen = None
+    hit = _GIVEN.get(given)
+    if hit is not None and seen is not None and hit[0] == seen:
+        return hit[1]
     shown = _shown(path)
     resolved = pathlib.Path(os.path.abspath(os.fsdecode(path)))
-    try:
-        st = os.stat(resolved)
-        stamp = (str(resolved), st.st_ino, st.st_size, st.st_mtime_ns)
-    except (OSError, ValueError):
-        stamp = None
-    if stamp in _READ:
-        return _READ[stamp]
-    source = _read_checked(resolved, shown)
+    stamp = (str(resolved),) + seen if seen is not None else None
+    source = _READ.get(stamp) if stamp is not None else None
+    if source is None:
+        source = _read_checked(resolved, shown)
     if stamp is not None:
         if len(_READ) > 64:
             _READ.clear()
+            _GIVEN.clear()
         _READ[stamp] = source
+        if given is not None:
+            _GIVEN[given] = (seen, source)
     return source
 
 

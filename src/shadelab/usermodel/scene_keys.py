@@ -20,6 +20,7 @@ from . import resolve_model_path
 from .model_file import UserModelError, read_model_file
 
 __all__ = ["USER_KEY", "FILE_KEY", "PREFIX", "merge_dotted", "validate_user", "user_model_excess", "user_pairs",
+           "user_model_stamp",
            "resolve_in_tables", "canonical_file", "drop_other_files_values"]
 
 USER_KEY = "material.user"
@@ -136,3 +137,12 @@ def user_pairs(values: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:
     if values.get("material.model") != "user" or not path:
         return tuple(sorted(given.items()))
     return tuple(sorted((read_model_file(path).model.defaults() | given).items()))
+
+
+def user_model_stamp(values: Mapping[str, Any]) -> str | None:
+    """What a scene's Material takes from its model file (the defaults of its parameters),
+    as a key: the sha256 of the file's text (read_model_file keeps it while the file is
+    unchanged on disk: one stat); None without a file. A file that does not read raises,
+    as Scene.material() would."""
+    path = values.get(FILE_KEY)
+    return read_model_file(path).model.digest if path else None

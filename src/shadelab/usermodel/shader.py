@@ -27,10 +27,22 @@ def compiled_for(material) -> CompiledModel:
     return made
 
 
+_LAMBERT: dict = {}  # Material -> the same material as Lambert (made once, not every frame: 26 us)
+
+
+def _as_lambert(material):
+    twin = _LAMBERT.get(material)
+    if twin is None:
+        if len(_LAMBERT) > 64:
+            _LAMBERT.clear()
+        twin = _LAMBERT[material] = material.with_model("lambert")
+    return twin
+
+
 def user_params(material, made: CompiledModel, light, eye_world, view_dir_world=None) -> np.ndarray:
     """The block: pack_params' (the material as if Lambert: S is the file's), then the
     file's parameters (the material's values, else the file's defaults)."""
-    base = pack_params(material.with_model("lambert"), light, eye_world, view_dir_world)
+    base = pack_params(_as_lambert(material), light, eye_world, view_dir_world)
     values = material.user_values()
     extra = [values.get(p.name, p.default) for p in made.source.model.parameters]
     return np.concatenate([base, np.asarray(extra, np.float64)])
