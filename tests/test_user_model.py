@@ -662,3 +662,70 @@ def test_the_disk_cache_keeps_the_most_recently_used_folders(tmp_path, monkeypat
     disk_cache.register("shadelab_user_model_test_a", digest)  # known: touched, nothing removed
     assert (tmp_path / disk_cache.cache_key(digest)).stat().st_mtime > 1e9
     assert len(list(tmp_path.iterdir())) == 3
+
+
+# ---- Ctrl-C while a kernel never returns (a loop the grid check does not meet) ---------------
+_LOOPS_OFF_GRID = """
+    PARAMETERS = {"b": (32.0, 0.0, 100.0, "exponent")}
+
+    def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b):
+        x = 0.0
+        while 0.5 < n_dot_l < 0.6:  # the grid's n.l are 1, 0.95, 0.8, 0.6, 0.4, ...: never met there
+            x += 1.0
+        return max(n_dot_h, 0.0) ** b + x
+"""
+
+# The CLI in a child, saying "drawing" on stdout as the per-pixel pass starts (the frame's
+# kernels then run the file's S at every pixel, and loop where 0.5 < n.l < 0.6).
+_ANNOUNCED = """
+import sys
+import shadelab.pipeline.shade_pass as shade_pass
+original = shade_pass.run_shared
+def announced(*args):
+    print("drawing", flush=True)
+    return original(*args)
+shade_pass.run_shared = announced
+from shadelab.cli import main
+raise SystemExit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.slow  # a child process that compiles the file and then spins until Ctrl-C
+def test_ctrl_c_ends_a_frame_whose_kernel_never_returns(tmp_path):
+    """The grid check passes the file (it never tries 0.5 < n.l < 0.6), the frame then
+    loops in the file's S inside the per-pixel kernel, where Python's own Ctrl-C handler
+    never runs: SIGINT still ends the command, with status 130 and one line, and writes
+    no image. Without the watcher (usermodel/interrupt.py) the child is still there at
+    the end of the wait, and the test fails on it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    from shadelab.usermodel.interrupt import GRACE_S, MESSAGE
+
+    _write(tmp_path, "loops.py", _LOOPS_OFF_GRID)
+    env = dict(os.environ, SHADELAB_MODEL_CACHE_DIR=str(tmp_path / "cache"),
+               PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    child = subprocess.Popen([sys.executable, "-c", _ANNOUNCED, "render", "--set", "material.model=user",
+                              "--set", "material.user_model=loops.py", "--set", "render.shading=phong",
+                              "-o", str(tmp_path / "out.png")], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, env=env, cwd=tmp_path)
+    try:
+        assert child.stdout.readline() == "drawing\n"
+        # The pass's kernel is entered a few bytecodes after the line; then Ctrl-C.
+        try:
+            child.wait(1.0)
+        except subprocess.TimeoutExpired:
+            pass
+        assert child.poll() is None, child.stderr.read()  # still in the loop
+        child.send_signal(signal.SIGINT)
+        status = child.wait(GRACE_S + 60)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    assert status == 130
+    lines = child.stderr.read().splitlines()  # the first frame's compile notice, then one line
+    assert [x for x in lines if not x.startswith("shadelab: compiling the rendering kernels")] == [MESSAGE], lines
+    assert not (tmp_path / "out.png").exists()

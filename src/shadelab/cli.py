@@ -239,10 +239,21 @@ def main(argv: list[str] | None = None) -> int:
     in_main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, _interrupted) if in_main_thread else None
     try:
-        return _main(argv)
+        with _interruptible(argv):
+            return _main(argv)
     finally:
         if previous is not None and signal.getsignal(signal.SIGINT) is _interrupted:
             signal.signal(signal.SIGINT, previous)  # not interrupted: the caller's handler back
+
+
+def _interruptible(argv: list[str]):
+    """Ctrl-C ends a command even in a kernel that never returns (usermodel/interrupt.py);
+    not the viewer, whose window handles its own signals."""
+    from contextlib import nullcontext
+
+    from .usermodel.interrupt import interruptible
+
+    return interruptible() if (argv or ["view"])[0] != "view" else nullcontext()
 
 
 def _main(argv: list[str]) -> int:
