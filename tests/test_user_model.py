@@ -676,9 +676,14 @@ _LOOPS_OFF_GRID = """
 """
 
 # The CLI in a child, saying "drawing" on stdout as the per-pixel pass starts (the frame's
-# kernels then run the file's S at every pixel, and loop where 0.5 < n.l < 0.6).
+# kernels then run the file's S at every pixel, and loop where 0.5 < n.l < 0.6). A tiny
+# built-in frame first, so that the pass's kernels are compiled (or loaded) before: a
+# compile after the line would take the Ctrl-C in Python, as it should, and the watcher
+# would not be what ends the command.
 _ANNOUNCED = """
 import sys
+from shadelab import Renderer, Scene
+Renderer().render(Scene.default().updated({"render.width": 16, "render.height": 12, "render.shading": "phong"}))
 import shadelab.pipeline.shade_pass as shade_pass
 original = shade_pass.run_shared
 def announced(*args):

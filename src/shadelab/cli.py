@@ -253,7 +253,9 @@ def _interruptible(argv: list[str]):
 
     from .usermodel.interrupt import interruptible
 
-    return interruptible() if (argv or ["view"])[0] != "view" else nullcontext()
+    if (argv or ["view"])[0] == "view":
+        return nullcontext()
+    return interruptible(lambda: signal.getsignal(signal.SIGINT) is _interrupted)
 
 
 def _main(argv: list[str]) -> int:

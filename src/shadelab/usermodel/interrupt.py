@@ -6,10 +6,12 @@ numba kernel (nogil) stuck in the file's loop never comes back, so Ctrl-C did no
 the CLI hung. The C-level handler still writes the signal's number to the wakeup fd
 (signal.set_wakeup_fd) wherever the main thread is: a watcher thread, which can run
 because the kernel does not hold the GIL, reads it and gives the main thread GRACE_S to
-stop as usual (KeyboardInterrupt, exit status 130, its cleanup); if the process is still
-there then, it says so in one line and ends it with status 130 (os._exit: the stuck
-thread cannot be stopped, and nothing is being written then: files are written after
-the frame, through a temporary name, files.py).
+take it as usual (KeyboardInterrupt, exit status 130, its cleanup: however long that
+takes, the watcher then does nothing); if Python's handler still has not run then, the
+main thread is in native code that does not return: the watcher says so in one line and
+ends the process with status 130 (os._exit: the stuck thread cannot be stopped, and no
+file is being written: files are written after the frame, files.py's guard holding the
+signal back while they are renamed into place).
 """
 from __future__ import annotations
 
@@ -26,16 +28,7 @@ MESSAGE = ("shadelab: interrupted: the frame did not stop within 2 s (a kernel s
            "function that never returns?)")
 
 
-def _writing_files() -> bool:
-    """Whether files.py is renaming files into place now: it holds SIGINT back until the
-    last rename (its guard is SIGINT's handler meanwhile), then raises it; nothing may end
-    the process before."""
-    from .. import files
-
-    return isinstance(getattr(signal.getsignal(signal.SIGINT), "__self__", None), files._Guard)
-
-
-def _watch(read_fd: int, done: threading.Event) -> None:
+def _watch(read_fd: int, done: threading.Event, pending) -> None:
     while not done.is_set():
         try:
             data = os.read(read_fd, 64)
@@ -45,10 +38,12 @@ def _watch(read_fd: int, done: threading.Event) -> None:
             return
         if signal.SIGINT not in data or done.wait(GRACE_S):
             continue
-        while _writing_files():  # then the guard raises KeyboardInterrupt: a grace again
+        seen = 0
+        while seen < 2:  # two looks 0.1 s apart: not a handler's hand-over (files.py's guard)
+            if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+                return  # the main thread took it (the CLI's handler ran): its cleanup runs
+            seen = seen + 1 if pending() else 0  # a guard of files.py: wait for it
             if done.wait(0.1):
-                return
-            if not _writing_files() and done.wait(GRACE_S):
                 return
         try:
             os.write(2, (MESSAGE + "\n").encode())
@@ -57,9 +52,12 @@ def _watch(read_fd: int, done: threading.Event) -> None:
 
 
 @contextmanager
-def interruptible():
-    """Within it, a Ctrl-C the main thread cannot take within GRACE_S ends the process
-    (status 130, one line on stderr). Only in the main thread (elsewhere: nothing)."""
+def interruptible(pending):
+    """Within it, a Ctrl-C the main thread has not taken GRACE_S later ends the process
+    (status 130, one line on stderr). ``pending()``: whether SIGINT's Python handler has
+    not run yet (the CLI's sets SIGINT to SIG_IGN when it runs; while files.py renames
+    files, its guard is the handler, and holds the signal back until the last rename).
+    Only in the main thread (elsewhere: nothing)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -73,7 +71,7 @@ def interruptible():
         yield
         return
     done = threading.Event()
-    watcher = threading.Thread(target=_watch, args=(read_fd, done), daemon=True, name="shadelab-interrupt")
+    watcher = threading.Thread(target=_watch, args=(read_fd, done, pending), daemon=True, name="shadelab-interrupt")
     watcher.start()
     try:
         yield
