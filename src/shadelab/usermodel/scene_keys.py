@@ -10,6 +10,7 @@
 """
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Mapping
 from typing import Any
@@ -75,7 +76,14 @@ def canonical_file(value: Any) -> str:
     """``material.user_model`` as an absolute path (relative: from the current directory)."""
     if not isinstance(value, str) or not value or "\0" in value:
         raise SceneError(f"{FILE_KEY} = {show(value)}: must be a file name (a non-empty string)")
-    return str(resolve_model_path(value))
+    return _canonical(value, os.getcwd(), os.environ.get("HOME"))
+
+
+@functools.lru_cache(maxsize=256)
+def _canonical(value: str, cwd: str, home) -> str:
+    """canonical_file's answer, kept: every Scene.updated checks the key again (a drag's
+    every frame), and pathlib costs tens of microseconds a call."""
+    return str(resolve_model_path(value, cwd))
 
 
 def resolve_in_tables(tables: Any, folder) -> Any:

@@ -86,8 +86,24 @@ class UserShader(Shader):
         return self.made.terms_cfunc.address
 
 
+_LAST: list = [None, None]  # [key, UserShader]: a drag's frames share their shader
+
+
+def _light_key(light) -> tuple:
+    get = light.get if isinstance(light, dict) else (lambda k: getattr(light, k))
+    return tuple(np.asarray(get(k), np.float64).tobytes() for k in ("position", "ambient", "diffuse", "specular"))
+
+
 def user_shader(material, light, eye_world, view_dir_world=None) -> UserShader:
-    """shading.shader_for's answer for model "user"."""
+    """shading.shader_for's answer for model "user": the last one again for the same
+    compiled file, material, light and eye (a drag turns the body, not the light or the
+    eye: the block is the same; made anew it cost a frame 20-100 us, 1-2% of it)."""
     made = compiled_for(material)
-    return UserShader("user", user_params(material, made, light, eye_world, view_dir_world), made.source.model.has_terms,
-                      made)
+    key = (made, material, _light_key(light), np.asarray(eye_world, np.float64).tobytes(),
+           None if view_dir_world is None else np.asarray(view_dir_world, np.float64).tobytes())
+    if _LAST[0] == key:
+        return _LAST[1]
+    shader = UserShader("user", user_params(material, made, light, eye_world, view_dir_world),
+                        made.source.model.has_terms, made)
+    _LAST[:] = [key, shader]
+    return shader
