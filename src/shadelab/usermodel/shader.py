@@ -86,7 +86,7 @@ class UserShader(Shader):
         return self.made.terms_cfunc.address
 
 
-_LAST: list = [None, None]  # [key, UserShader]: a drag's frames share their shader
+_LAST: list = [None]  # [(key, UserShader)], one tuple: read whole by each thread (the viewer's two)
 
 
 def _light_key(light) -> tuple:
@@ -101,9 +101,10 @@ def user_shader(material, light, eye_world, view_dir_world=None) -> UserShader:
     made = compiled_for(material)
     key = (made, material, _light_key(light), np.asarray(eye_world, np.float64).tobytes(),
            None if view_dir_world is None else np.asarray(view_dir_world, np.float64).tobytes())
-    if _LAST[0] == key:
-        return _LAST[1]
+    last = _LAST[0]
+    if last is not None and last[0] == key:
+        return last[1]
     shader = UserShader("user", user_params(material, made, light, eye_world, view_dir_world),
                         made.source.model.has_terms, made)
-    _LAST[:] = [key, shader]
+    _LAST[0] = (key, shader)
     return shader
