@@ -272,16 +272,13 @@ def _assign_rows(tri_i, keys, row, first):
 
 @njit(cache=True, error_model="numpy", nogil=True)
 def _solve_row(r, setup, surface, keys, p_clip, frame, width, height, first, planes, solved):
-    """Row r's planes from its key's triangle, or (where those are ill-conditioned,
-    ``solved[r]`` False) from its first set-up triangle alone; then the polygon's face
-    normal."""
+    """Row r's planes from its key's triangle (``solved[r]`` False where those are
+    ill-conditioned: _own_rows then fits them), and the polygon's face normal."""
     t = first[r]
     orig, side = original_of(setup.tri_i, t)
     sign = -1.0 if side == 1 else 1.0
     solved[r] = _solve_key(keys.representative[keys.key[orig]], sign, surface, p_clip, frame, width, height,
                            planes, r)
-    if not solved[r]:
-        _fit_setup_triangle(t, setup, surface, frame, planes, r)
     polygon = surface.triangle_polygon[orig]
     for c in range(3):
         planes[r, FACE + c] = sign * surface.face_n_world[polygon, c]
@@ -299,12 +296,19 @@ def _solve_rows(queue, setup, surface, keys, p_clip, frame, width, height, first
         chunk = take(queue)
 
 
+# The fallback fit is a pass of its own, not a branch of _solve_row: a frame that never
+# needs it (the default scene's first frame) does not compile it (1.5 of the attribute
+# planes' 4 CPU s of compile, docs/jit.md).
 @njit(cache=True, error_model="numpy", nogil=True)
 def _own_rows(setup, surface, frame, row, first, count, planes, solved):
-    """Pass 3 of attribute_planes: the other set-up triangles of a key whose planes are
-    ill-conditioned (a polygon seen edge-on: rare) each get a row of their own, fitted to
-    them alone. Returns how many rows in all."""
+    """Pass 3 of attribute_planes, where some key's planes are ill-conditioned (a polygon
+    seen edge-on: rare): such a row is fitted to its first set-up triangle alone, and the
+    key's other set-up triangles each get a row of their own, fitted to them alone (the
+    face normal as in _solve_row). Returns how many rows in all."""
     tri_i = setup.tri_i
+    for r in range(count):
+        if not solved[r]:  # _solve_key wrote nothing into the row
+            _fit_setup_triangle(first[r], setup, surface, frame, planes, r)
     for t in range(tri_i.shape[0]):
         r = row[t]
         if r < 0 or solved[r] or first[r] == t:
