@@ -364,7 +364,9 @@ def gathered():
                     samples[3 * GATHER:].reshape((3, GATHER)))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+# LLVM's inlining (forceinline), not numba's: gather_span calls it 13 times, and numba's
+# inline="always" typed and lowered a copy for each.
+@njit(cache=True, error_model="numpy", forceinline=True)
 def _start(value):
     """A float64 start or step as float32, within +-_START_MAX (NaN, which no finite
     frame makes, to the lower bound)."""
