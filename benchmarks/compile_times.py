@@ -75,6 +75,7 @@ def main():
     parser.add_argument("--top", type=int, default=15)
     parser.add_argument("--viewer", action="store_true")
     parser.add_argument("--then", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--all", action="store_true", help="every compilation, callees indented under their caller")
     args = parser.parse_args()
     if not os.environ.get("NUMBA_CACHE_DIR"):
         sys.exit("compile_times: set NUMBA_CACHE_DIR to an empty folder, or nothing is measured")
@@ -103,6 +104,10 @@ def main():
     print(f"{len(records)} compilations, {len(top)} top-level ones, {sum(r['cpu'] for r in top):.2f} CPU s in all:")
     for r in sorted(top, key=lambda r: -r["cpu"])[:args.top]:
         print(f"  {r['cpu']:7.2f} CPU s ({r['own']:5.2f} own)  {r['name']}")
+    if args.all:
+        print("every compilation, in the order finished (callees before their caller, indented):")
+        for r in records:
+            print(f"  {r['cpu']:7.2f} ({r['own']:5.2f} own)  {'  ' * r['depth']}{r['name']}")
     twice = {}
     for r in records:
         if not r["name"].startswith(("ol_", "impl", "array_", "_ol_")):

@@ -15,7 +15,7 @@ from shadelab.pipeline import Renderer, draw
 from shadelab.pipeline.prefill import binning_arguments, claims, compile_steps, raster_arguments, shading_arguments
 from shadelab.pipeline.raster import raster_bands, rasterize_bands
 from shadelab.pipeline.setup import bin_triangles
-from shadelab.pipeline.shade_pass import shade_chunks, shade_per_pixel
+from shadelab.pipeline.shade_pass import shade_chunks_plain, shade_per_pixel
 from shadelab.shading.models import kernel_key
 
 
@@ -53,8 +53,8 @@ def test_the_prefill_passes_the_types_a_real_frame_passes(monkeypatch, changes):
 def test_the_claims_name_the_kernels_the_frame_waits_at():
     key = kernel_key(Scene.default().material())
     assert claims(key) == ["shadelab.pipeline.setup.bin_triangles", "shadelab.pipeline.raster.rasterize_bands",
-                           "shadelab.pipeline.shade_pass.shade_chunks", f"entry lit {key}"]
-    assert claims(key) == [kernel_name(bin_triangles), kernel_name(rasterize_bands), kernel_name(shade_chunks),
+                           "shadelab.pipeline.shade_pass.shade_chunks_plain", f"entry lit {key}"]
+    assert claims(key) == [kernel_name(bin_triangles), kernel_name(rasterize_bands), kernel_name(shade_chunks_plain),
                            entry_name("lit", key)]
     # every claim is said "compiled" by one of the companion's steps, the binning first
     steps = compile_steps(key)
@@ -118,13 +118,9 @@ def test_a_companion_past_its_time_is_ended_and_frees_its_claims(tmp_path, monke
     assert c.claimed() == frozenset() and not (tmp_path / "done").exists()
 
 
-_FRAME_AFTER = r"""
+_LISTEN = r"""
 import json, sys
 from numba.core import event
-from shadelab import Scene
-from shadelab.pipeline import Renderer
-from shadelab.jit.entry_points import made_entries
-from shadelab.shading.models import kernel_key
 compiled = []
 class Listener(event.Listener):
     def on_start(self, ev):
@@ -132,10 +128,27 @@ class Listener(event.Listener):
     def on_end(self, ev):
         pass
 event.register("numba:compile", Listener())
-Renderer().render(Scene.default(), 8, 6)
+"""
+# The viewer's first frame (1 x 1 samples, no marker: what draw.py runs for it).
+_FRAME_AFTER = _LISTEN + r"""
+from shadelab import Scene
+from shadelab.pipeline import Renderer
+from shadelab.jit.entry_points import made_entries
+from shadelab.shading.models import kernel_key
+Renderer().render(Scene.default().updated({"render.ssaa": 1}), 8, 6)
 entry = made_entries()[("lit", kernel_key(Scene.default().material()))]
 print(json.dumps({"compiled": compiled, "entry_cache_hits": entry.cache_hits}))
 """
+_PREFILL = _LISTEN + r"""
+from shadelab.pipeline.prefill import main
+main(sys.argv[1:])
+print(json.dumps({"compiled": compiled}))
+"""
+# Kernels (and callees) of what the default first frame does not draw: the tone maps and
+# the float store (shade_chunks, not shade_chunks_plain), the planes' fallback fit, the
+# supersampled resolve, the other interpolations, the lines, the light marker.
+_NOT_DRAWN = {"shade_chunks", "tone_map_rows", "_fit_setup_triangle", "_own_rows", "_resolve", "shade_interpolated",
+              "draw_lines"}
 
 
 def _companion_then_a_frame(folder):
@@ -143,9 +156,8 @@ def _companion_then_a_frame(folder):
     second process."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(folder), PYTHONPATH=os.pathsep.join(sys.path))
     key = kernel_key(Scene.default().material())
-    prefill = subprocess.run([sys.executable, "-c", "import sys; from shadelab.pipeline.prefill import main; "
-                              "raise SystemExit(main(sys.argv[1:]))", key], capture_output=True, text=True,
-                             env=env, timeout=1200)
+    prefill = subprocess.run([sys.executable, "-c", _PREFILL, key], capture_output=True, text=True, env=env,
+                             timeout=1200)
     frame = subprocess.run([sys.executable, "-c", _FRAME_AFTER], capture_output=True, text=True, env=env,
                            timeout=1200)
     return prefill, frame
@@ -160,4 +172,10 @@ def test_the_frame_loads_what_the_companion_compiled(early):
     out = json.loads(frame.stdout.strip().splitlines()[-1])
     assert not {"shade_chunks", "bin_triangles", "rasterize_bands"} & set(out["compiled"])  # loaded
     assert out["entry_cache_hits"] == 1  # the row kernel's entry point too
-    assert {"_vertex_stage", "_assemble"} <= set(out["compiled"])  # the rest it compiled itself
+    assert {"_vertex_stage", "_assemble", "_solve_rows"} <= set(out["compiled"])  # the rest it compiled itself
+    # Between them the two compiled only what the frame draws (the names are those the
+    # kernels really have: the companion compiled the plain pass, the frame the solve).
+    companion = set(json.loads(prefill.stdout.strip().splitlines()[-1])["compiled"])
+    assert {"shade_chunks_plain", "gather_span", "rasterize_bands"} <= companion
+    assert "_solve_key" in out["compiled"]
+    assert not _NOT_DRAWN & (companion | set(out["compiled"]))

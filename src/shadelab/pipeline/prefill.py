@@ -4,7 +4,7 @@ the raster, the per-pixel pass and its row kernel's entry point; the viewer comp
 vertex stage, the set-up and the attribute planes meanwhile (docs/jit.md has the
 balance as measured).
 
-The per-pixel pass (``shade_per_pixel``'s kernel, ``shade_chunks``) and its row kernel's
+The per-pixel pass (``shade_per_pixel``'s kernel for the first frame, ``shade_chunks_plain``) and its row kernel's
 entry point (shading/entry_points.py) are the last and the largest part of a first
 frame's compile. Here every step calls its kernel on an empty frame (no triangle:
 nothing drawn, nothing lit), with arguments of exactly the types a real frame passes
@@ -30,7 +30,7 @@ from .attribute_planes import PLANE_COLS, AttributePlanes
 from .framebuffer import Framebuffer
 from .raster import band_layout, raster_bands, rasterize_bands
 from .setup import TRI_F_COLS, TRI_I_COLS, Bands, Triangles, bin_triangles
-from .shade_pass import shade_chunks, shade_per_pixel
+from .shade_pass import shade_chunks_plain, shade_per_pixel
 from .tonemap import tone_settings
 
 __all__ = ["claims", "compile_steps", "compile_shading", "shading_arguments", "binning_arguments",
@@ -39,7 +39,7 @@ __all__ = ["claims", "compile_steps", "compile_shading", "shading_arguments", "b
 
 def claims(key: str) -> list[str]:
     """The kernels the companion compiles for ``key`` (jit/companion.py's names)."""
-    return [kernel_name(bin_triangles), kernel_name(rasterize_bands), kernel_name(shade_chunks), entry_name("lit", key)]
+    return [kernel_name(bin_triangles), kernel_name(rasterize_bands), kernel_name(shade_chunks_plain), entry_name("lit", key)]
 
 
 def binning_arguments() -> tuple:
@@ -80,7 +80,7 @@ def compile_steps(key: str) -> list[tuple[list[str], object]]:
     them in: the binning, the raster, then the shading."""
     return [([kernel_name(bin_triangles)], lambda: call_fast(bin_triangles, *binning_arguments())),
             ([kernel_name(rasterize_bands)], lambda: raster_bands(*raster_arguments())),
-            ([entry_name("lit", key), kernel_name(shade_chunks)], lambda: compile_shading(key))]
+            ([entry_name("lit", key), kernel_name(shade_chunks_plain)], lambda: compile_shading(key))]
 
 
 def start_companion(frame_settings, key: str) -> bool:

@@ -31,7 +31,7 @@ from .tonemap import is_plain_clamp, tone_map_rows
 from .vertex_stage import max_offset_squared
 from .work_queue import new_queue, run_shared, take
 
-__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "shade_chunks", "original_barycentrics",
+__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "shade_chunks", "shade_chunks_plain", "original_barycentrics",
            "sample_weights", "SingleFrame", "single_frame", "per_pixel_inputs"]
 
 
@@ -186,49 +186,70 @@ def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks
     (tonemap.py; skipped for the lab's plain clamp, which the store does). Gather and
     lighting are float32 (the row kernel is ``shade_samples``' twin), in the planes'
     SingleFrame, whose float32 parameter block ``params`` is; the tone map and the store
-    round as the float buffers' encode does. The background is a framebuffer.Background."""
-    run_shared(shade_chunks, min(vis.tri.shape[0], chunks), vis, planes, target, entry, params, tone, background,
+    round as the float buffers' encode does. The background is a framebuffer.Background.
+
+    The lab's plain clamp into an 8-bit target (every 1 x 1 frame without a tone map:
+    the first frame's) runs ``shade_chunks_plain``, the same kernel without the tone map
+    and the float store, so that a first frame does not compile them."""
+    # (is_plain_clamp's Python function: the kernel's own test, without compiling it for Python)
+    kernel = shade_chunks_plain if target.direct and is_plain_clamp.py_func(tone) else shade_chunks
+    run_shared(kernel, min(vis.tri.shape[0], chunks), vis, planes, target, entry, params, tone, background,
                chunks)
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
-def shade_chunks(queue, vis, planes, target, entry, params, tone, background, chunks):
-    """shade_per_pixel's work in one thread: chunks taken from ``queue`` until none is left."""
-    height, width = vis.tri.shape
-    colour, image, direct = target.colour, target.image, target.direct
-    spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
-    flat_8bit, flat_float = flat_rows(target)
-    plain_clamp = is_plain_clamp(tone)
-    chunks = min(height, chunks)
-    chunk = take(queue)
-    if chunk >= chunks:
-        return
-    # Scratch, one set per thread, allocated once, not once a row.
-    scratch = gathered()
-    columns, normals, points = scratch.columns, scratch.normals, scratch.points
-    lit = np.empty(normals.shape, np.float32)
-    codes = np.empty(normals.shape, np.uint8)
-    while chunk < chunks:
-        # A chunk is a block of adjacent rows, which the queue deals dynamically: on a
-        # curved body's small triangles each attribute-plane row serves two or three
-        # sample rows, which then find it in the cache (rows spread over the frame,
-        # one chunk's 32 rows apart, read each plane row from memory each time).
-        for y in range(chunk * height // chunks, (chunk + 1) * height // chunks):
-            # The whole row to the background in one vector copy, then the covered
-            # samples over it: per sample, the background cost the gather's listing
-            # loop a store and a branch across the whole row (at 1920 x 1080 and 512
-            # segments, 10% covered, the pass took 7.5 ms that way and 6.7 ms this).
-            fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
-            x, last = spans[y, 0], spans[y, 1]
-            while x <= last:
-                count, x = gather_span(vis, planes, y, x, last, scratch)
-                call_rows(entry, params, count, normals, points, lit)
-                if not plain_clamp:  # in place; the store's clamp then changes nothing
-                    tone_map_rows(lit, count, tone)
-                if direct:
-                    _store_8bit(flat_8bit, y, columns, lit, count, codes)
-                    continue
-                for i in range(count):
-                    put_rgb(colour, image, False, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
-                            clamp01(lit[2, i]))
+def _shade_chunks_kernel(general: bool, name: str):
+    """shade_per_pixel's kernel: ``general`` with the tone map and both targets, else
+    for the lab's plain clamp into an 8-bit target only (``general`` is a constant of
+    the closure, so numba prunes the branches on it before typing: the plain kernel
+    holds neither the tone map nor the float store)."""
+
+    def kernel(queue, vis, planes, target, entry, params, tone, background, chunks):
+        """shade_per_pixel's work in one thread: chunks taken from ``queue`` until none is left."""
+        height, width = vis.tri.shape
+        colour, image, direct = target.colour, target.image, target.direct
+        spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
+        flat_8bit, flat_float = flat_rows(target)
+        plain_clamp = is_plain_clamp(tone)
+        chunks = min(height, chunks)
         chunk = take(queue)
+        if chunk >= chunks:
+            return
+        # Scratch, one set per thread, allocated once, not once a row.
+        scratch = gathered()
+        columns, normals, points = scratch.columns, scratch.normals, scratch.points
+        lit = np.empty(normals.shape, np.float32)
+        codes = np.empty(normals.shape, np.uint8)
+        while chunk < chunks:
+            # A chunk is a block of adjacent rows, which the queue deals dynamically: on a
+            # curved body's small triangles each attribute-plane row serves two or three
+            # sample rows, which then find it in the cache (rows spread over the frame,
+            # one chunk's 32 rows apart, read each plane row from memory each time).
+            for y in range(chunk * height // chunks, (chunk + 1) * height // chunks):
+                # The whole row to the background in one vector copy, then the covered
+                # samples over it: per sample, the background cost the gather's listing
+                # loop a store and a branch across the whole row (at 1920 x 1080 and 512
+                # segments, 10% covered, the pass took 7.5 ms that way and 6.7 ms this).
+                fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
+                x, last = spans[y, 0], spans[y, 1]
+                while x <= last:
+                    count, x = gather_span(vis, planes, y, x, last, scratch)
+                    call_rows(entry, params, count, normals, points, lit)
+                    if not general:  # plain clamp, direct: the store's clamp is the tone map
+                        _store_8bit(flat_8bit, y, columns, lit, count, codes)
+                        continue
+                    if not plain_clamp:  # in place; the store's clamp then changes nothing
+                        tone_map_rows(lit, count, tone)
+                    if direct:
+                        _store_8bit(flat_8bit, y, columns, lit, count, codes)
+                        continue
+                    for i in range(count):
+                        put_rgb(colour, image, False, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
+                                clamp01(lit[2, i]))
+            chunk = take(queue)
+
+    kernel.__name__ = kernel.__qualname__ = name  # its own name, in the disk cache and in claims
+    return njit(cache=True, error_model="numpy", nogil=True)(kernel)
+
+
+shade_chunks = _shade_chunks_kernel(True, "shade_chunks")
+shade_chunks_plain = _shade_chunks_kernel(False, "shade_chunks_plain")
