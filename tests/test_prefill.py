@@ -145,10 +145,12 @@ main(sys.argv[1:])
 print(json.dumps({"compiled": compiled}))
 """
 # Kernels (and callees) of what the default first frame does not draw: the tone maps and
-# the float store (shade_chunks, not shade_chunks_plain), the planes' fallback fit, the
+# the float store (shade_chunks, not shade_chunks_plain), clipping (_assemble, not
+# _assemble_unclipped: nothing of the default scene reaches past the guard band or the
+# near and far planes), the planes' fallback fit, the
 # supersampled resolve, the other interpolations, the lines, the light marker.
-_NOT_DRAWN = {"shade_chunks", "tone_map_rows", "_fit_setup_triangle", "_own_rows", "_resolve", "shade_interpolated",
-              "draw_lines"}
+_NOT_DRAWN = {"shade_chunks", "tone_map_rows", "_assemble", "_clip_polygon", "_fit_setup_triangle", "_own_rows",
+              "_resolve", "shade_interpolated", "draw_lines"}
 
 
 def _companion_then_a_frame(folder):
@@ -172,7 +174,7 @@ def test_the_frame_loads_what_the_companion_compiled(early):
     out = json.loads(frame.stdout.strip().splitlines()[-1])
     assert not {"shade_chunks", "bin_triangles", "rasterize_bands"} & set(out["compiled"])  # loaded
     assert out["entry_cache_hits"] == 1  # the row kernel's entry point too
-    assert {"_vertex_stage", "_assemble", "_solve_rows"} <= set(out["compiled"])  # the rest it compiled itself
+    assert {"_vertex_stage", "_assemble_unclipped", "_solve_rows"} <= set(out["compiled"])  # the rest it compiled itself
     # Between them the two compiled only what the frame draws (the names are those the
     # kernels really have: the companion compiled the plain pass, the frame the solve).
     companion = set(json.loads(prefill.stdout.strip().splitlines()[-1])["compiled"])

@@ -232,51 +232,65 @@ def _classify(queue, tris, codes, kind):
         chunk = take(queue)
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
-def _assemble(queue, p_clip, tris, kind, slot_of, clip_of, window, width, height, cull, out):
-    """Clip, project, cull and set up the triangles of the chunks taken from ``queue``."""
-    out_i, out_f, weights = out.tri_i, out.tri_f, out.weights
-    codes, win_i, win_f = window
-    n = tris.shape[0]
-    # Typed int64, not literals: a literal argument compiles a callee once more for its value.
-    n_in, identity, first = np.int64(3), np.int64(-1), np.int64(0)
-    chunk = take(queue)
-    while chunk * TRIANGLE_CHUNK < n:
-        for t in range(chunk * TRIANGLE_CHUNK, min(n, (chunk + 1) * TRIANGLE_CHUNK)):  # int64: one _emit
-            if kind[t] == 0:
-                continue
-            slot = slot_of[t]
-            a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
-            if kind[t] == 1:  # the fast path: the vertices as window_vertex projected them, nothing allocated
-                if not _emit_window(out_i, out_f, slot, win_i[a, 0], win_i[a, 1], win_f[a, 0], win_f[a, 1],
-                                    win_i[b, 0], win_i[b, 1], win_f[b, 0], win_f[b, 1],
-                                    win_i[c, 0], win_i[c, 1], win_f[c, 0], win_f[c, 1], width, height, cull, t,
-                                    identity):
-                    out_i[slot, ROW_LO], out_i[slot, ROW_HI] = 1, 0
-                elif out_i[slot, ORIG] >= 0:
-                    out_i[slot, WREF] = -2  # front faces were stored with vertices 1 and 2 swapped
-                continue
-            v = np.empty((16, 7))
-            for k in range(3):
-                for j in range(4):
-                    v[k, j] = p_clip[tris[t, k], j]
-                for j in range(3):
-                    v[k, 4 + j] = 1.0 if j == k else 0.0
-            planes = np.int64(codes[a]) | np.int64(codes[b]) | np.int64(codes[c])
-            count = _clip_polygon(v, n_in, planes, np.empty((16, 7)))
-            for k in range(_MAX_OUT):  # a fan over the clipped polygon
-                s = slot + k
-                out_i[s, ROW_LO], out_i[s, ROW_HI] = 1, 0
-                if k + 2 >= count:
-                    continue
-                w = clip_of[t] * _MAX_OUT + k
-                if _emit(out_i, out_f, s, v, first, k + 1, k + 2, width, height, cull, t, w):
-                    front = out_i[s, ORIG] >= 0
-                    rows = (0, k + 2, k + 1) if front else (0, k + 1, k + 2)  # as stored
-                    for r in range(3):
-                        for j in range(3):
-                            weights[w, r, j] = v[rows[r], 4 + j]
+def _assemble_kernel(clipping: bool, name: str):
+    """The set-up pass: ``clipping`` with the clipped triangles' path, else for frames
+    with none (a constant of the closure, so numba prunes the path before typing: the
+    guard band makes a frame without clipping the rule, and the default first frame does
+    not compile _clip_polygon and the fan's set-up, about 1.5 CPU s, docs/jit.md)."""
+
+    def kernel(queue, p_clip, tris, kind, slot_of, clip_of, window, width, height, cull, out):
+        """Clip, project, cull and set up the triangles of the chunks taken from ``queue``."""
+        out_i, out_f, weights = out.tri_i, out.tri_f, out.weights
+        codes, win_i, win_f = window
+        n = tris.shape[0]
+        # Typed int64, not literals: a literal argument compiles a callee once more for its value.
+        n_in, identity, first = np.int64(3), np.int64(-1), np.int64(0)
         chunk = take(queue)
+        while chunk * TRIANGLE_CHUNK < n:
+            for t in range(chunk * TRIANGLE_CHUNK, min(n, (chunk + 1) * TRIANGLE_CHUNK)):  # int64: one _emit
+                if kind[t] == 0:
+                    continue
+                slot = slot_of[t]
+                a, b, c = tris[t, 0], tris[t, 1], tris[t, 2]
+                if kind[t] == 1:  # the fast path: the vertices as window_vertex projected them, nothing allocated
+                    if not _emit_window(out_i, out_f, slot, win_i[a, 0], win_i[a, 1], win_f[a, 0], win_f[a, 1],
+                                        win_i[b, 0], win_i[b, 1], win_f[b, 0], win_f[b, 1],
+                                        win_i[c, 0], win_i[c, 1], win_f[c, 0], win_f[c, 1], width, height, cull, t,
+                                        identity):
+                        out_i[slot, ROW_LO], out_i[slot, ROW_HI] = 1, 0
+                    elif out_i[slot, ORIG] >= 0:
+                        out_i[slot, WREF] = -2  # front faces were stored with vertices 1 and 2 swapped
+                    continue
+                if not clipping:  # not reached: setup_triangles runs this kernel only where none clips
+                    continue
+                v = np.empty((16, 7))
+                for k in range(3):
+                    for j in range(4):
+                        v[k, j] = p_clip[tris[t, k], j]
+                    for j in range(3):
+                        v[k, 4 + j] = 1.0 if j == k else 0.0
+                planes = np.int64(codes[a]) | np.int64(codes[b]) | np.int64(codes[c])
+                count = _clip_polygon(v, n_in, planes, np.empty((16, 7)))
+                for k in range(_MAX_OUT):  # a fan over the clipped polygon
+                    s = slot + k
+                    out_i[s, ROW_LO], out_i[s, ROW_HI] = 1, 0
+                    if k + 2 >= count:
+                        continue
+                    w = clip_of[t] * _MAX_OUT + k
+                    if _emit(out_i, out_f, s, v, first, k + 1, k + 2, width, height, cull, t, w):
+                        front = out_i[s, ORIG] >= 0
+                        rows = (0, k + 2, k + 1) if front else (0, k + 1, k + 2)  # as stored
+                        for r in range(3):
+                            for j in range(3):
+                                weights[w, r, j] = v[rows[r], 4 + j]
+            chunk = take(queue)
+
+    kernel.__name__ = kernel.__qualname__ = name  # its own name, in the disk cache and in compile events
+    return njit(cache=True, error_model="numpy", nogil=True)(kernel)
+
+
+_assemble = _assemble_kernel(True, "_assemble")
+_assemble_unclipped = _assemble_kernel(False, "_assemble_unclipped")
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
@@ -316,7 +330,8 @@ def setup_triangles(p_clip: np.ndarray, tris: np.ndarray, width: int, height: in
     out = Triangles(np.empty((total, TRI_I_COLS), np.int32), np.empty((total, TRI_F_COLS)),
                     np.empty((clipped * _MAX_OUT, 3, 3)))
     if total:
-        run_shared(_assemble, chunks, p_clip, tris, kind, slot_of, clip_of, window, width, height, cull, out)
+        run_shared(_assemble if clipped else _assemble_unclipped, chunks, p_clip, tris, kind, slot_of, clip_of,
+                   window, width, height, cull, out)
     return out
 
 

@@ -209,7 +209,7 @@ def _shade_chunks_kernel(general: bool, name: str):
         colour, image, direct = target.colour, target.image, target.direct
         spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
         flat_8bit, flat_float = flat_rows(target)
-        plain_clamp = is_plain_clamp(tone)
+        plain_clamp = is_plain_clamp(tone) if general else True
         chunks = min(height, chunks)
         chunk = take(queue)
         if chunk >= chunks:
