@@ -12,9 +12,8 @@ from shadelab import Scene
 from shadelab.jit.companion import Companion, kernel_name
 from shadelab.jit.entry_points import entry_name
 from shadelab.pipeline import Renderer, draw
-from shadelab.pipeline.prefill import binning_arguments, claims, compile_steps, raster_arguments, shading_arguments
+from shadelab.pipeline.prefill import claims, compile_steps, raster_arguments, shading_arguments
 from shadelab.pipeline.raster import raster_bands, rasterize_bands
-from shadelab.pipeline.setup import bin_triangles
 from shadelab.pipeline.shade_pass import shade_chunks_plain, shade_per_pixel
 from shadelab.shading.models import kernel_key
 
@@ -46,20 +45,19 @@ def test_the_prefill_passes_the_types_a_real_frame_passes(monkeypatch, changes):
     scene = Scene.default().updated(changes)
     Renderer().render(scene, 8, 6)
     assert seen[shade_per_pixel] == [tuple(typeof(a) for a in shading_arguments(kernel_key(scene.material())))]
-    assert seen[bin_triangles] == [tuple(typeof(a) for a in binning_arguments())]
     assert seen[raster_bands] == [tuple(typeof(a) for a in raster_arguments())]
 
 
 def test_the_claims_name_the_kernels_the_frame_waits_at():
     key = kernel_key(Scene.default().material())
-    assert claims(key) == ["shadelab.pipeline.setup.bin_triangles", "shadelab.pipeline.raster.rasterize_bands",
-                           "shadelab.pipeline.shade_pass.shade_chunks_plain", f"entry lit {key}"]
-    assert claims(key) == [kernel_name(bin_triangles), kernel_name(rasterize_bands), kernel_name(shade_chunks_plain),
+    assert claims(key) == ["shadelab.pipeline.raster.rasterize_bands", "shadelab.pipeline.shade_pass.shade_chunks_plain",
+                           f"entry lit {key}"]
+    assert claims(key) == [kernel_name(rasterize_bands), kernel_name(shade_chunks_plain),
                            entry_name("lit", key)]
-    # every claim is said "compiled" by one of the companion's steps, the binning first
+    # every claim is said "compiled" by one of the companion's steps, the raster first
     steps = compile_steps(key)
     assert sorted(n for names, _ in steps for n in names) == sorted(claims(key))
-    assert steps[0][0] == [kernel_name(bin_triangles)]
+    assert steps[0][0] == [kernel_name(rasterize_bands)]
 
 
 _SLOW_COMPANION = """
@@ -150,7 +148,7 @@ print(json.dumps({"compiled": compiled}))
 # near and far planes), the planes' fallback fit, the
 # supersampled resolve, the other interpolations, the lines, the light marker.
 _NOT_DRAWN = {"shade_chunks", "tone_map_rows", "_assemble", "_clip_polygon", "_fit_setup_triangle", "_own_rows",
-              "_resolve", "shade_interpolated", "draw_lines"}
+              "_resolve", "shade_interpolated", "draw_lines", "_disc"}
 
 
 def _companion_then_a_frame(folder):
@@ -172,12 +170,13 @@ def test_the_frame_loads_what_the_companion_compiled(early):
     assert prefill.returncode == 0, prefill.stderr
     assert frame.returncode == 0, frame.stderr
     out = json.loads(frame.stdout.strip().splitlines()[-1])
-    assert not {"shade_chunks", "bin_triangles", "rasterize_bands"} & set(out["compiled"])  # loaded
+    assert not {"shade_chunks_plain", "gather_span", "rasterize_bands"} & set(out["compiled"])  # loaded
     assert out["entry_cache_hits"] == 1  # the row kernel's entry point too
-    assert {"_vertex_stage", "_assemble_unclipped", "_solve_rows"} <= set(out["compiled"])  # the rest it compiled itself
+    assert {"_vertex_stage", "_assemble_unclipped", "bin_triangles", "_solve_rows"} <= set(out["compiled"])  # the rest it compiled itself
     # Between them the two compiled only what the frame draws (the names are those the
     # kernels really have: the companion compiled the plain pass, the frame the solve).
     companion = set(json.loads(prefill.stdout.strip().splitlines()[-1])["compiled"])
     assert {"shade_chunks_plain", "gather_span", "rasterize_bands"} <= companion
+    assert not {"_vertex_stage", "_assemble_unclipped", "bin_triangles", "_solve_rows"} & companion
     assert "_solve_key" in out["compiled"]
     assert not _NOT_DRAWN & (companion | set(out["compiled"]))

@@ -1,14 +1,14 @@
 """The kernels of a cold first frame that a second process (the companion,
-jit/companion.py) compiles while the first compiles the others: the triangles' binning,
-the raster, the per-pixel pass and its row kernel's entry point; the viewer compiles the
-vertex stage, the set-up and the attribute planes meanwhile (docs/jit.md has the
-balance as measured).
+jit/companion.py) compiles while the first compiles the others: the raster, the
+per-pixel pass and its row kernel's entry point; the viewer compiles the vertex stage,
+the set-up, the triangles' binning and the attribute planes meanwhile (docs/jit.md has
+the balance as measured).
 
 The per-pixel pass (``shade_per_pixel``'s kernel for the first frame, ``shade_chunks_plain``) and its row kernel's
 entry point (shading/entry_points.py) are the last and the largest part of a first
 frame's compile. Here every step calls its kernel on an empty frame (no triangle:
 nothing drawn, nothing lit), with arguments of exactly the types a real frame passes
-(``binning_arguments``, ``raster_arguments``, ``shading_arguments``: the same
+(``raster_arguments``, ``shading_arguments``: the same
 Framebuffer, Background and parameter block, the set-up and attribute planes of no
 triangle), so that the machine code in the disk cache is the one the real frame then
 loads. tests/test_prefill.py checks that a real frame after it compiles no second
@@ -24,34 +24,29 @@ import numpy as np
 
 from ..jit.companion import kernel_name
 from ..jit.entry_points import entry_name
-from ..jit.specialise import call_fast
 from ..shading.shader import BUILT_IN_KEYS, PARAMS_LENGTH, built_in_lit_entry
 from .attribute_planes import PLANE_COLS, AttributePlanes
 from .framebuffer import Framebuffer
 from .raster import band_layout, raster_bands, rasterize_bands
-from .setup import TRI_F_COLS, TRI_I_COLS, Bands, Triangles, bin_triangles
+from .setup import TRI_F_COLS, TRI_I_COLS, Bands, Triangles
 from .shade_pass import shade_chunks_plain, shade_per_pixel
 from .tonemap import tone_settings
 
-__all__ = ["claims", "compile_steps", "compile_shading", "shading_arguments", "binning_arguments",
-           "raster_arguments", "main", "start_companion"]
+__all__ = ["claims", "compile_steps", "compile_shading", "shading_arguments", "raster_arguments", "main",
+           "start_companion"]
 
 
 def claims(key: str) -> list[str]:
     """The kernels the companion compiles for ``key`` (jit/companion.py's names)."""
-    return [kernel_name(bin_triangles), kernel_name(rasterize_bands), kernel_name(shade_chunks_plain), entry_name("lit", key)]
-
-
-def binning_arguments() -> tuple:
-    """bin_triangles' arguments for no triangle: the types draw.py's call passes."""
-    return np.empty((0, TRI_I_COLS), np.int32), 8, 1
+    return [kernel_name(rasterize_bands), kernel_name(shade_chunks_plain), entry_name("lit", key)]
 
 
 def raster_arguments() -> tuple:
     """raster_bands' arguments for no triangle on an 8 x 6 frame: the types draw.py's call
     passes (the set-up's Triangles, band_layout's Bands, the framebuffer's VisBuffer)."""
     band_height, order = band_layout(6, numba.get_num_threads())
-    starts, entries = bin_triangles(np.empty((0, TRI_I_COLS), np.int32), band_height, len(order))
+    # bin_triangles' result for no triangle, made here: the viewer compiles the binning
+    starts, entries = np.zeros(len(order) + 1, np.int64), np.empty(0, np.int64)
     setup = Triangles(np.empty((0, TRI_I_COLS), np.int32), np.empty((0, TRI_F_COLS)), np.empty((0, 3, 3)))
     return setup, Bands(starts, entries, band_height, order), Framebuffer(8, 6).vis
 
@@ -77,9 +72,8 @@ def compile_shading(key: str) -> None:
 
 def compile_steps(key: str) -> list[tuple[list[str], object]]:
     """[(the claims it fulfils, step)] in the companion's order, the order the frame needs
-    them in: the binning, the raster, then the shading."""
-    return [([kernel_name(bin_triangles)], lambda: call_fast(bin_triangles, *binning_arguments())),
-            ([kernel_name(rasterize_bands)], lambda: raster_bands(*raster_arguments())),
+    them in: the raster, then the shading."""
+    return [([kernel_name(rasterize_bands)], lambda: raster_bands(*raster_arguments())),
             ([entry_name("lit", key), kernel_name(shade_chunks_plain)], lambda: compile_shading(key))]
 
 
