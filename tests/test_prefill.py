@@ -50,8 +50,8 @@ def test_the_prefill_passes_the_types_a_real_frame_passes(monkeypatch, changes):
 
 def test_the_claims_name_the_kernels_the_frame_waits_at():
     key = kernel_key(Scene.default().material())
-    assert claims(key) == ["shadelab.pipeline.raster.rasterize_bands", "shadelab.pipeline.shade_pass.shade_chunks_plain",
-                           f"entry lit {key}"]
+    assert claims(key) == ["shadelab.pipeline.raster.rasterize_bands",
+                           "shadelab.pipeline.shade_pass.shade_chunks_plain", f"entry lit {key}"]
     assert claims(key) == [kernel_name(rasterize_bands), kernel_name(shade_chunks_plain),
                            entry_name("lit", key)]
     # every claim is said "compiled" by one of the companion's steps, the raster first
@@ -172,7 +172,8 @@ def test_the_frame_loads_what_the_companion_compiled(early):
     out = json.loads(frame.stdout.strip().splitlines()[-1])
     assert not {"shade_chunks_plain", "gather_span", "rasterize_bands"} & set(out["compiled"])  # loaded
     assert out["entry_cache_hits"] == 1  # the row kernel's entry point too
-    assert {"_vertex_stage", "_assemble_unclipped", "bin_triangles", "_solve_rows"} <= set(out["compiled"])  # the rest it compiled itself
+    # the rest it compiled itself
+    assert {"_vertex_stage", "_assemble_unclipped", "bin_triangles", "_solve_rows"} <= set(out["compiled"])
     # Between them the two compiled only what the frame draws (the names are those the
     # kernels really have: the companion compiled the plain pass, the frame the solve).
     companion = set(json.loads(prefill.stdout.strip().splitlines()[-1])["compiled"])

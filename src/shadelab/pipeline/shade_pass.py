@@ -31,8 +31,8 @@ from .tonemap import is_plain_clamp, tone_map_rows
 from .vertex_stage import max_offset_squared
 from .work_queue import new_queue, run_shared, take
 
-__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "shade_chunks", "shade_chunks_plain", "original_barycentrics",
-           "sample_weights", "SingleFrame", "single_frame", "per_pixel_inputs"]
+__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "shade_chunks", "shade_chunks_plain",
+           "original_barycentrics", "sample_weights", "SingleFrame", "single_frame", "per_pixel_inputs"]
 
 
 class Surface(NamedTuple):
