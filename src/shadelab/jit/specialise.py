@@ -19,7 +19,7 @@ from numba import typeof, types
 
 from . import companion
 
-__all__ = ["call_fast", "call_keyed", "specialisations_used"]
+__all__ = ["call_fast", "call_keyed", "call_fingerprinted", "fingerprint_of", "specialisations_used"]
 
 _ENTRIES: dict = {}  # (kernel, fingerprint) -> (compiled entry point, numba argument types)
 _LOCK = threading.Lock()
@@ -37,10 +37,17 @@ def _fingerprint(value):
     return type(value)
 
 
-def _call(kernel, key_at, args):
+def fingerprint_of(args) -> tuple:
+    """The fingerprint call_fast keys ``args`` by (for a caller that keys its own choice by
+    it too, work_queue.run_shared, and then calls ``call_fingerprinted``)."""
+    return tuple(_fingerprint(a) for a in args)
+
+
+def _call(kernel, key_at, args, fingerprint=None):
     if not hasattr(kernel, "overloads"):  # not a numba dispatcher (NUMBA_DISABLE_JIT, a wrapper)
         return kernel(*args)
-    fingerprint = tuple(a if i == key_at else _fingerprint(a) for i, a in enumerate(args))
+    if fingerprint is None:
+        fingerprint = tuple(a if i == key_at else _fingerprint(a) for i, a in enumerate(args))
     found = _ENTRIES.get((kernel, fingerprint))
     if found is not None:
         return found[0](*args)
@@ -58,6 +65,11 @@ def _call(kernel, key_at, args):
 def call_fast(kernel, *args):
     """kernel(*args), for a numba kernel called once or more a frame."""
     return _call(kernel, -1, args)
+
+
+def call_fingerprinted(kernel, fingerprint: tuple, *args):
+    """call_fast(kernel, *args) where ``fingerprint`` is fingerprint_of(args), already made."""
+    return _call(kernel, -1, args, fingerprint)
 
 
 def call_keyed(kernel, key_at: int, *args):

@@ -99,7 +99,7 @@ def _shade(frame: Frame, drawn: Drawn, fb: Framebuffer) -> None:
     surface = surface_of(frame, drawn, vertex_colour, polygon_colour)
     background = fb.background(settings.background)
     if mode in (FLAT, GOURAUD):
-        call_fast(shade_interpolated, fb.vis, drawn.setup, surface, fb.target, mode == FLAT, background)
+        shade_interpolated(fb.vis, drawn.setup, surface, fb.target, mode == FLAT, background)
     else:
         single_space, planes = per_pixel_inputs(frame, drawn, surface)
         # Chunks of rows, taken by the threads as they come free (work_queue.py): many
@@ -116,7 +116,7 @@ def _draw_edges(frame: Frame, p_clip, setup, fb: Framebuffer) -> None:
         luminance = float(np.dot(settings.background, [0.2126, 0.7152, 0.0722]))
         rgb = np.full(3, 0.0 if luminance > 0.5 else 0.92, np.float32)
     style = LineStyle(settings.ssaa, settings.mode != "wireframe", _edge_bias(frame), rgb)
-    call_fast(draw_lines, p_clip, data.edges, data.edge_faces, style, fb.vis, setup.tri_i,
+    draw_lines(p_clip, data.edges, data.edge_faces, style, fb.vis, setup.tri_i,
               data.mesh.triangle_polygon, fb.target)
 
 

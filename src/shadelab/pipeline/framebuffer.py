@@ -4,7 +4,9 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
+
+from .work_queue import run_shared, take
 
 __all__ = ["Framebuffer", "VisBuffer", "Target", "Background", "resolve", "store_rgb", "put_rgb", "to_8bit",
            "flat_rows", "fill_row", "DEPTH_CLEAR"]
@@ -228,11 +230,13 @@ def _encode_srgb(x):
     return 1.055 * x ** (1.0 / 2.4) - 0.055
 
 
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def _resolve(colour, k, srgb, out):
+@njit(cache=True, error_model="numpy", nogil=True)
+def _resolve_rows(queue, colour, k, srgb, out):
+    """resolve's work in one thread: output rows taken from ``queue`` until none is left."""
     height, width = out.shape[0], out.shape[1]
     inv = 1.0 / (k * k)
-    for y in prange(height):
+    y = take(queue)
+    while y < height:
         for x in range(width):
             for c in range(3):
                 acc = 0.0
@@ -243,10 +247,11 @@ def _resolve(colour, k, srgb, out):
                 if srgb:
                     v = _encode_srgb(v)
                 out[y, x, c] = to_8bit(v)
+        y = take(queue)
 
 
 def resolve(colour: np.ndarray, k: int, srgb: bool) -> np.ndarray:
     """(H k, W k, 3) float32 in [0, 1] -> (H, W, 3) uint8, box-filtered k x k."""
     out = np.empty((colour.shape[0] // k, colour.shape[1] // k, 3), np.uint8)
-    _resolve(colour, k, srgb, out)
+    run_shared(_resolve_rows, out.shape[0], colour, k, srgb, out)  # rows in parallel (work_queue.py)
     return out

@@ -12,10 +12,12 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
+from ..jit.specialise import call_fast
 from .framebuffer import to_8bit
 from .setup import ORIG, plane_distance, window_xyz
+from .work_queue import run_shared, take
 
 __all__ = ["draw_lines", "LineStyle"]
 
@@ -154,8 +156,7 @@ def _draw_segment(w, row_lo, row_hi, face0, face1, style, vis, tri_i, tri_poly, 
             along += along_step
 
 
-@njit(cache=True, error_model="numpy", nogil=True, parallel=True)
-def draw_lines(p_clip, segments, faces, style, vis, tri_i, tri_poly, target):
+def draw_lines(p_clip, segments, faces, style, vis, tri_i, tri_poly, target) -> None:
     """Draw segments (E, 2) of vertex indices into the frame (framebuffer.Target),
     anti-aliased and, if style.depth_test, tested against the visibility buffer; faces
     (E, 2) are the polygons beside each segment (-1 for none); tri_i the set-up triangles,
@@ -169,12 +170,18 @@ def draw_lines(p_clip, segments, faces, style, vis, tri_i, tri_poly, target):
     samples. Every sample is visited once per segment and depth-tested at its foot on
     the segment.
 
-    Bands of rows are drawn in parallel, each with every segment in order, so a sample's
-    blends happen in the same order whatever the number of threads."""
-    # Bundle fields are read here, before prange: numba loses stores through a tuple's
-    # field inside a parallel loop (calls that take the bundle are fine).
+    Bands of rows are drawn in parallel (work_queue.run_shared), each with every segment
+    in order, so a sample's blends happen in the same order whatever the number of threads."""
     height, width = vis.depth.shape
-    thickness, rgb = style.thickness, style.rgb
+    windows, levels = call_fast(_line_windows, p_clip, segments, style.rgb, width, height)
+    bands = min(height, 64)
+    run_shared(_draw_bands, bands, bands, windows, levels, faces, style, vis, tri_i, tri_poly, target)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _line_windows(p_clip, segments, rgb, width, height):
+    """(windows (E, 6): each segment's clipped ends in the window, NaN first where it is
+    wholly outside; levels: the line colour in 8-bit levels, for direct frames)."""
     count = segments.shape[0]
     windows = np.empty((count, 6))
     for e in range(count):
@@ -185,11 +192,20 @@ def draw_lines(p_clip, segments, faces, style, vis, tri_i, tri_poly, target):
             continue
         windows[e, 0], windows[e, 1], windows[e, 2] = _to_window(a, b, t0, width, height)
         windows[e, 3], windows[e, 4], windows[e, 5] = _to_window(a, b, t1, width, height)
-    levels = np.empty(3, np.int32)  # the line colour in 8-bit levels, for direct frames
+    levels = np.empty(3, np.int32)
     for c in range(3):
         levels[c] = np.int32(to_8bit(rgb[c]))
-    bands = min(height, 64)
-    for band in prange(bands):
+    return windows, levels
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _draw_bands(queue, bands, windows, levels, faces, style, vis, tri_i, tri_poly, target):
+    """draw_lines' work in one thread: bands taken from ``queue`` until none is left."""
+    height = vis.depth.shape[0]
+    thickness = style.thickness
+    count = windows.shape[0]
+    band = take(queue)
+    while band < bands:
         row_lo = band * height // bands
         row_hi = (band + 1) * height // bands
         for e in range(count):
@@ -199,3 +215,4 @@ def draw_lines(p_clip, segments, faces, style, vis, tri_i, tri_poly, target):
             if max(w[1], w[4]) < row_lo - 2.0 * thickness or min(w[1], w[4]) > row_hi + 2.0 * thickness:
                 continue  # the segment keeps well clear of the band (its reach is under 2 widths)
             _draw_segment(w, row_lo, row_hi, faces[e, 0], faces[e, 1], style, vis, tri_i, tri_poly, target, levels)
+        band = take(queue)

@@ -7,7 +7,6 @@ import numpy as np
 from numba import njit
 
 from ..linalg import window_from_ndc
-from ..jit.specialise import call_fast
 from .framebuffer import store_rgb
 from .lines import LineStyle, draw_lines
 from .vertex_stage import to_clip
@@ -48,8 +47,8 @@ def draw_light_marker(frame, fb, tri_i) -> None:
     faint = (0.45 * _MARKER_RGB).astype(np.float32)
     seg = np.array([[0, 1]], np.int64)
     empty = np.zeros(1, np.int64)
-    call_fast(draw_lines, p_clip, seg, faces, LineStyle(k, False, 0.0, faint), fb.vis, tri_i, empty, fb.target)
-    call_fast(draw_lines, p_clip, seg, faces, LineStyle(k, True, 0.0, _MARKER_RGB), fb.vis, tri_i, empty, fb.target)
+    draw_lines(p_clip, seg, faces, LineStyle(k, False, 0.0, faint), fb.vis, tri_i, empty, fb.target)
+    draw_lines(p_clip, seg, faces, LineStyle(k, True, 0.0, _MARKER_RGB), fb.vis, tri_i, empty, fb.target)
     c = p_clip[0]
     if c[3] <= 0 or not (-c[3] <= c[2] <= c[3]):
         return  # the light is behind the eye or outside the depth range

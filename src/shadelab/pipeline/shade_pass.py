@@ -19,7 +19,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..shading.shader import call_rows
 from ..jit.specialise import call_fast
@@ -29,9 +29,9 @@ from .raster import screen_barycentrics
 from .setup import IW0, IW1, IW2, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
 from .vertex_stage import max_offset_squared
-from .work_queue import new_queue, run_shared, take
+from .work_queue import run_shared, take
 
-__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "shade_chunks", "original_barycentrics",
+__all__ = ["Surface", "shade_interpolated", "shade_interpolated_rows", "shade_per_pixel", "shade_chunks", "original_barycentrics",
            "sample_weights", "SingleFrame", "single_frame", "per_pixel_inputs"]
 
 
@@ -116,12 +116,18 @@ def original_barycentrics(setup, t, x, y):
     return sample_weights(t, x, y, setup.tri_i, setup.tri_f, setup.weights)
 
 
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def shade_interpolated(vis, setup, surface, target, flat, background):
+def shade_interpolated(vis, setup, surface, target, flat, background) -> None:
     """Flat (polygon colours) or Gouraud (vertex colours, interpolated) over the frame,
-    the background (framebuffer.Background) where nothing is seen."""
-    # Bundles unpacked before prange: numba loses stores through a tuple's field inside a
-    # parallel loop; and the per-pixel helpers take arrays, so they inline.
+    the background (framebuffer.Background) where nothing is seen: rows taken one at a
+    time by the threads (work_queue.run_shared: the pool, or numba's threads once the
+    parallel twin is compiled)."""
+    run_shared(shade_interpolated_rows, vis.tri.shape[0], vis, setup, surface, target, flat, background)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def shade_interpolated_rows(queue, vis, setup, surface, target, flat, background):
+    """shade_interpolated's work in one thread: rows taken from ``queue`` until none is left."""
+    # The per-pixel helpers take arrays, so they inline.
     vis_tri = vis.tri
     tri_i, tri_f, weights = setup.tri_i, setup.tri_f, setup.weights
     polygon_colour, vertex_colour, tri_poly, tris = (surface.polygon_colour, surface.vertex_colour,
@@ -130,27 +136,25 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
     spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
     flat_8bit, flat_float = flat_rows(target)
     height, width = vis_tri.shape
-    queue = new_queue()
-    for _ in prange(height):  # rows taken one at a time from the queue (work_queue.py)
+    y = take(queue)
+    while y < height:
+        fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)  # then the samples drawn over it
+        for x in range(spans[y, 0], spans[y, 1] + 1):
+            t = vis_tri[y, x]
+            if t < 0:
+                continue
+            orig, side = original_of(tri_i, t)
+            if flat:
+                pc = polygon_colour[side, tri_poly[orig]]
+                put_rgb(colour, image, direct, y, x, pc[0], pc[1], pc[2])
+                continue
+            q0, q1, q2 = sample_weights(t, x, y, tri_i, tri_f, weights)
+            vc = vertex_colour[side]
+            i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
+            put_rgb(colour, image, direct, y, x, q0 * vc[i0, 0] + q1 * vc[i1, 0] + q2 * vc[i2, 0],
+                    q0 * vc[i0, 1] + q1 * vc[i1, 1] + q2 * vc[i2, 1],
+                    q0 * vc[i0, 2] + q1 * vc[i1, 2] + q2 * vc[i2, 2])
         y = take(queue)
-        while y < height:
-            fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)  # then the samples drawn over it
-            for x in range(spans[y, 0], spans[y, 1] + 1):
-                t = vis_tri[y, x]
-                if t < 0:
-                    continue
-                orig, side = original_of(tri_i, t)
-                if flat:
-                    pc = polygon_colour[side, tri_poly[orig]]
-                    put_rgb(colour, image, direct, y, x, pc[0], pc[1], pc[2])
-                    continue
-                q0, q1, q2 = sample_weights(t, x, y, tri_i, tri_f, weights)
-                vc = vertex_colour[side]
-                i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
-                put_rgb(colour, image, direct, y, x, q0 * vc[i0, 0] + q1 * vc[i1, 0] + q2 * vc[i2, 0],
-                        q0 * vc[i0, 1] + q1 * vc[i1, 1] + q2 * vc[i2, 1],
-                        q0 * vc[i0, 2] + q1 * vc[i1, 2] + q2 * vc[i2, 2])
-            y = take(queue)
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -34,18 +34,21 @@ threads the kernel just runs in the caller. The results do not depend on the thr
 each item is computed the same whichever thread takes it."""
 from __future__ import annotations
 
+import inspect
 import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numba
 import numpy as np
-from numba import njit, types
+from numba import njit, prange, typeof, types
 from numba.core import cgutils
+from numba.core.caching import NullCache
+from numba.core.compiler_lock import global_compiler_lock
 from numba.extending import intrinsic
 
-from ..jit.specialise import call_fast
+from ..jit.specialise import call_fingerprinted, fingerprint_of
 
-__all__ = ["take", "new_queue", "run_shared"]
+__all__ = ["take", "new_queue", "run_shared", "compile_parallel", "launches", "Launch"]
 
 
 @intrinsic
@@ -91,25 +94,156 @@ def _pool(helpers: int) -> ThreadPoolExecutor:
         return _POOL
 
 
+# The parallel twin of a serial kernel ``kernel(queue, *args)``: numba's parallel loop
+# over the threads, each iteration running the kernel's own take-loop on one shared
+# queue (the form the passes had before they became pool kernels: the first iteration a
+# thread runs does the work, numba's launch is the hand-off). Made from this source, with
+# this file as its file, so that numba caches it on disk like any kernel (stamped with
+# every kernel source, jit/kernel_cache.py).
+_TWIN_SOURCE = """
+def {name}(threads, {args}):
+    queue = new_queue()
+    for _ in prange(threads):
+        kernel(queue, {args})
+"""
+_TWINS: dict = {}  # serial kernel -> its parallel twin (a numba dispatcher, compiled only by compile_parallel)
+_TWINS_LOCK = threading.Lock()
+
+
+def _twin(kernel):
+    with _TWINS_LOCK:
+        twin = _TWINS.get(kernel)
+        if twin is None:
+            names = list(inspect.signature(kernel.py_func).parameters)[1:]
+            name = f"{kernel.py_func.__module__.rsplit('.', 1)[-1]}__{kernel.py_func.__name__}__parallel"
+            namespace = {"kernel": kernel, "new_queue": new_queue, "prange": prange}
+            exec(compile(_TWIN_SOURCE.format(name=name, args=", ".join(names)), __file__, "exec"), namespace)
+            function = namespace[name]
+            function.__module__ = __name__
+            options = dict(kernel.targetoptions)
+            for option in ("parallel", "nopython", "boundscheck"):
+                options.pop(option, None)
+            options["nogil"] = True
+            # A twin is cached on disk where its kernel is (a test's kernel of its own is not).
+            cache = not isinstance(kernel._cache, NullCache)
+            twin = _TWINS[kernel] = njit(parallel=True, cache=cache, **options)(function)
+        return twin
+
+
+class Launch:
+    """How run_shared launches one kernel for one argument fingerprint: ``parallel`` the
+    twin's compiled entry point (numba's threads) or None (the pool); ``arg_types`` the
+    numba types of the arguments after the queue, for compile_parallel."""
+
+    __slots__ = ("kernel", "arg_types", "parallel")
+
+    def __init__(self, kernel, arg_types, parallel):
+        self.kernel, self.arg_types, self.parallel = kernel, arg_types, parallel
+
+    @property
+    def signature(self) -> tuple:
+        return (types.int64,) + self.arg_types
+
+
+_LAUNCHES: dict = {}  # (kernel, fingerprint) -> Launch
+_QUEUE_FINGERPRINT = fingerprint_of((np.zeros(1, np.int64),))
+
+
+def _loaded(twin, signature):
+    """The twin's entry point for ``signature`` if it is compiled in this process or in the
+    disk cache (then loaded, as numba's own dispatcher loads it), never compiling; None if
+    neither; False if the compiler lock is held by another thread (a compile under way:
+    ask again at the next launch rather than wait for it)."""
+    existing = twin.overloads.get(signature)
+    if existing is not None:
+        return existing.entry_point
+    if isinstance(twin._cache, NullCache):
+        return None
+    if not global_compiler_lock._lock.acquire(blocking=False):
+        return False
+    try:
+        existing = twin.overloads.get(signature)
+        if existing is not None:
+            return existing.entry_point
+        cres = twin._cache.load_overload(signature, twin.targetctx)  # reads the index; compiles nothing
+        if cres is None:
+            return None
+        twin.targetctx.insert_user_function(cres.entry_point, cres.fndesc, [cres.library])
+        twin.add_overload(cres)
+        return cres.entry_point
+    except Exception:  # numba's private API moved: the pool, which is always right
+        return None
+    finally:
+        global_compiler_lock._lock.release()
+
+
+def _launch(kernel, fingerprint, args) -> Launch:
+    key = (kernel, fingerprint)
+    launch = _LAUNCHES.get(key)
+    if launch is not None:
+        return launch
+    arg_types = tuple(typeof(a) for a in args)
+    entry = _loaded(_twin(kernel), (types.int64,) + arg_types) if hasattr(kernel, "py_func") else None
+    launch = Launch(kernel, arg_types, entry or None)
+    if entry is not False:  # decided; a busy compiler lock is asked again next time
+        _LAUNCHES[key] = launch
+    return launch
+
+
+def launches() -> list[Launch]:
+    """Every kernel and argument types run_shared has launched in this process."""
+    return list(_LAUNCHES.values())
+
+
+def compile_parallel() -> int:
+    """Compile (or load from the disk cache) the parallel twin of every kernel and argument
+    types run_shared has launched in this process without one, and launch them with it
+    from now on; the number made. For the background warm-up's last step and the
+    benchmarks' warm-up: never called by a frame, so that a cold first frame compiles no
+    parallel kernel."""
+    made = 0
+    for launch in list(_LAUNCHES.values()):
+        if launch.parallel is None and hasattr(launch.kernel, "py_func"):
+            launch.parallel = _twin(launch.kernel).compile(launch.signature)
+            made += 1
+    return made
+
+
+def _call_queue(kernel, fingerprint, queue, args):
+    call_fingerprinted(kernel, fingerprint, queue, *args)
+
+
 def run_shared(kernel, items: int, *args) -> None:
-    """kernel(queue, *args) in min(items, numba.get_num_threads()) threads at once, the
-    calling thread one of them, all sharing one new queue: a serial ``nogil`` kernel that
-    takes its ``items`` work items from the queue (``take``) until it is empty. Called
-    through call_fast (no dispatch cost); returns when every thread has finished, raising
-    what any of them raised."""
-    queue = np.zeros(1, np.int64)
+    """kernel(queue, *args) in min(items, numba.get_num_threads()) threads at once, all
+    sharing one new queue: a serial ``nogil`` kernel that takes its ``items`` work items
+    from the queue (``take``) until it is empty; returns when every thread has finished,
+    raising what any of them raised.
+
+    Launched by the kernel's parallel twin (numba's threads, a launch of a few
+    microseconds) where one is compiled for these argument types in this process or in the
+    disk cache (compile_parallel made it), else by the calling thread and a small thread
+    pool (tens of microseconds a launch, but nothing more to compile); one item, or one
+    thread, is done by the caller alone either way. The results do not depend on which:
+    each item is computed the same whichever thread takes it."""
+    fingerprint = fingerprint_of(args)
+    launch = _LAUNCHES.get((kernel, fingerprint)) or _launch(kernel, fingerprint, args)
     threads = min(items, numba.get_num_threads())
+    if threads > 1 and launch.parallel is not None:
+        launch.parallel(threads, *args)
+        return
+    queue = np.zeros(1, np.int64)
+    fingerprint = _QUEUE_FINGERPRINT + fingerprint
     if threads <= 1:
-        call_fast(kernel, queue, *args)
+        call_fingerprinted(kernel, fingerprint, queue, *args)
         return
     helpers = []
     try:
         pool = _pool(threads - 1)
-        helpers = [pool.submit(call_fast, kernel, queue, *args) for _ in range(threads - 1)]
+        helpers = [pool.submit(_call_queue, kernel, fingerprint, queue, args) for _ in range(threads - 1)]
     except RuntimeError:  # the interpreter is exiting (no new futures): the caller does it all
         pass
     try:
-        call_fast(kernel, queue, *args)
+        call_fingerprinted(kernel, fingerprint, queue, *args)
     finally:
         # A helper not started yet would only find the queue empty: it is cancelled rather
         # than waited for (its start needs the GIL, which the viewer's GUI thread may hold).
