@@ -42,6 +42,7 @@ from gl_reference import GLReference  # noqa: E402  (the tests' OpenGL oracle)
 import bench_page  # noqa: E402  (benchmarks/: the page's table)
 
 from shadelab import Renderer, Scene  # noqa: E402
+from shadelab.pipeline.work_queue import compile_parallel  # noqa: E402
 
 CT = "cook_torrance"
 TARGET = 0.5  # issue 14: shadelab's time at most half llvmpipe's, for Cook-Torrance and Phong
@@ -126,6 +127,7 @@ def run_row(renderer, gl, width, height, segments, model, frames, rounds, distan
     for s in scenes[:WARM_UP]:
         ours(s)
         theirs(s)
+    compile_parallel()  # a body of its own may launch a pass with new argument types (nothing, else)
     ms_ours, ms_gl = [], []
     for _ in range(rounds):
         ms_ours.append(1000 * _block(ours, scenes))
@@ -316,6 +318,7 @@ def main():
     provenance = run_provenance()
     renderer = Renderer()
     renderer.render(base_scene(64, 48, 16))  # compile (or load) the kernels before timing
+    compile_parallel()  # and the passes' parallel launches (pipeline/work_queue.py), as the viewer's warm-up does
     gl = GLReference() if rows_to_run else None
     rows, distances = [], {}
     if rows_to_run:

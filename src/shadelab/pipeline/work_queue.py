@@ -48,7 +48,8 @@ from numba.extending import intrinsic
 
 from ..jit.specialise import call_fingerprinted, fingerprint_of
 
-__all__ = ["take", "new_queue", "run_shared", "compile_parallel", "launches", "Launch"]
+__all__ = ["take", "new_queue", "run_shared", "compile_parallel", "pending_parallel", "launches", "use_parallel",
+           "Launch"]
 
 
 @intrinsic
@@ -195,18 +196,34 @@ def launches() -> list[Launch]:
     return list(_LAUNCHES.values())
 
 
-def compile_parallel() -> int:
-    """Compile (or load from the disk cache) the parallel twin of every kernel and argument
-    types run_shared has launched in this process without one, and launch them with it
-    from now on; the number made. For the background warm-up's last step and the
-    benchmarks' warm-up: never called by a frame, so that a cold first frame compiles no
-    parallel kernel."""
+def pending_parallel() -> list[Launch]:
+    """The launches of this process that have no parallel twin yet (compile_parallel's work)."""
+    return [launch for launch in list(_LAUNCHES.values()) if launch.parallel is None and hasattr(launch.kernel, "py_func")]
+
+
+def compile_parallel(pending: list[Launch] | None = None) -> int:
+    """Compile (or load from the disk cache) the parallel twin of each launch in
+    ``pending`` (default: every kernel and argument types run_shared has launched in this
+    process without one), and launch them with it from now on; the number made. For the
+    background warm-up's last step and the benchmarks' warm-up: never called by a frame,
+    so that a cold first frame compiles no parallel kernel."""
     made = 0
-    for launch in list(_LAUNCHES.values()):
-        if launch.parallel is None and hasattr(launch.kernel, "py_func"):
+    for launch in pending_parallel() if pending is None else pending:
+        if launch.parallel is None:
             launch.parallel = _twin(launch.kernel).compile(launch.signature)
             made += 1
     return made
+
+
+_USE_PARALLEL = True
+
+
+def use_parallel(enabled: bool) -> bool:
+    """Launch by the parallel twins where they are compiled (True, the default) or by the
+    pool always (False: for comparing the two; the images are the same); the setting before."""
+    global _USE_PARALLEL
+    before, _USE_PARALLEL = _USE_PARALLEL, bool(enabled)
+    return before
 
 
 def _call_queue(kernel, fingerprint, queue, args):
@@ -228,7 +245,7 @@ def run_shared(kernel, items: int, *args) -> None:
     fingerprint = fingerprint_of(args)
     launch = _LAUNCHES.get((kernel, fingerprint)) or _launch(kernel, fingerprint, args)
     threads = min(items, numba.get_num_threads())
-    if threads > 1 and launch.parallel is not None:
+    if threads > 1 and launch.parallel is not None and _USE_PARALLEL:
         launch.parallel(threads, *args)
         return
     queue = np.zeros(1, np.int64)

@@ -9,6 +9,12 @@ disk cache. The warm-up holds back while a gesture is under way and while the li
 waits for a compile of its own (``hold``), so that it never competes with a frame the
 user is looking at for the compiler lock; an item already started finishes first.
 
+Last, after every item, the numba-parallel twins of the passes these frames launched
+(pipeline/work_queue.py's ``compile_parallel``, one at a time, holding back like the
+items): until then the passes run in the thread pool, as in the first frame, which
+compiled no parallel kernel; from then on by numba's threads, whose launch costs a few
+microseconds where the pool's costs tens.
+
 ``ReadyUses`` is the set of uses drawn in this process (by the warm-up or by the live
 view): the window asks it whether a frame will have to wait.
 """
@@ -20,6 +26,7 @@ import traceback
 from PySide6.QtCore import QObject, Signal
 
 from ..pipeline import Renderer
+from ..pipeline.work_queue import compile_parallel, pending_parallel
 from .kernel_uses import lab_order
 
 __all__ = ["ReadyUses", "KernelWarmup", "WARMUP_SIZE"]
@@ -67,7 +74,7 @@ class KernelWarmup(QObject):
     def start(self, scene) -> None:
         base = scene.updated({"tessellation.segments": _WARMUP_SEGMENTS})
         items = lab_order(base)
-        self.total = len(items)
+        self.total = len(items) + 1  # the parallel launches last
         self._thread = threading.Thread(target=self._loop, args=(items,), name="shadelab-warmup", daemon=True)
         self._thread.start()
 
@@ -87,15 +94,19 @@ class KernelWarmup(QObject):
     def finished(self) -> bool:
         return self._thread is not None and not self._thread.is_alive()
 
+    def _held(self) -> bool:
+        """Wait while the hold is on; True if stopping."""
+        with self._wake:
+            while not self._stopping and self.hold():
+                self._wake.wait(0.1)
+            return self._stopping
+
     def _loop(self, items) -> None:
         renderer = Renderer()
         width, height = WARMUP_SIZE
         for done, item in enumerate(items, 1):
-            with self._wake:
-                while not self._stopping and self.hold():
-                    self._wake.wait(0.1)
-                if self._stopping:
-                    return
+            if self._held():
+                return
             if not self.ready.missing(item.uses):
                 self.done = done
                 continue
@@ -108,4 +119,19 @@ class KernelWarmup(QObject):
                 traceback.print_exc()
             self.current = None
             self.done = done
-            self.advanced.emit(item.what, done, len(items))
+            self.advanced.emit(item.what, done, self.total)
+        self._parallel_launches(len(items) + 1)
+
+    def _parallel_launches(self, done: int) -> None:
+        what = "parallel launches of the passes"
+        self.current = what
+        for launch in pending_parallel():
+            if self._held():
+                return
+            try:
+                compile_parallel([launch])
+            except Exception:  # a bug: the pool goes on launching that pass, which is always right
+                traceback.print_exc()
+        self.current = None
+        self.done = done
+        self.advanced.emit(what, done, self.total)

@@ -1,0 +1,209 @@
+"""How a pass is launched (pipeline/work_queue.py): by the pool until its kernel's
+numba-parallel twin is compiled (compile_parallel, never by a frame), by the twin from
+then on, in this process or any process that finds it in the disk cache; the same bytes
+either way."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numba
+import numpy as np
+import pytest
+from numba import njit
+from numba.core import event
+
+from shadelab import Renderer, Scene
+from shadelab.pipeline import FrameRequest, work_queue
+from shadelab.pipeline.work_queue import compile_parallel, launches, run_shared, take, use_parallel
+
+needs_threads = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="numba has one thread here")
+
+
+class _Compiles(event.Listener):
+    """The qualified names of the dispatchers numba compiles while installed."""
+
+    def __init__(self):
+        self.names = []
+
+    def on_start(self, ev):
+        self.names.append(ev.data["dispatcher"].py_func.__qualname__)
+
+    def on_end(self, ev):
+        pass
+
+
+@njit(nogil=True)  # not disk-cached: its twin is not either, so every run of this test starts cold
+def _count_items(queue, n, times):
+    i = take(queue)
+    while i < n:
+        times[i] += 1
+        i = take(queue)
+
+
+class _CountingPool:
+    def __init__(self, real):
+        self.real, self.submitted = real, 0
+
+    def __call__(self, helpers):
+        pool = self.real(helpers)
+        outer = self
+
+        class Counting:
+            def submit(self, *args):
+                outer.submitted += 1
+                return pool.submit(*args)
+        return Counting()
+
+
+def _launch_of(kernel):
+    found = [launch for launch in launches() if launch.kernel is kernel]
+    assert len(found) == 1
+    return found[0]
+
+
+@needs_threads
+def test_the_pool_launches_until_compile_parallel_then_the_twin(monkeypatch):
+    """Not compiled: the pool (its helpers submitted), and no parallel kernel compiled by
+    the launch (numba's compile events). After compile_parallel (which does compile the
+    twin: the listener sees it): the twin, the pool untouched; use_parallel(False) goes
+    back to the pool. Every item exactly once each time."""
+    pool = _CountingPool(work_queue._pool)
+    monkeypatch.setattr(work_queue, "_pool", pool)
+    before = numba.get_num_threads()
+    numba.set_num_threads(2)
+    compiles = _Compiles()
+    try:
+        n = 5000
+        with event.install_listener("numba:compile", compiles):
+            times = np.zeros(n, np.int64)
+            run_shared(_count_items, n, n, times)
+        assert (times == 1).all()
+        assert pool.submitted == 1  # one helper beside the caller
+        assert not [name for name in compiles.names if name.endswith("__parallel")]
+        launch = _launch_of(_count_items)
+        assert launch.parallel is None and launch in work_queue.pending_parallel()
+
+        with event.install_listener("numba:compile", compiles):
+            assert compile_parallel([launch]) == 1
+        assert "test_parallel_launch___count_items__parallel" in compiles.names
+        twin_calls = []
+        entry = launch.parallel
+        launch.parallel = lambda *args: twin_calls.append(args[0]) or entry(*args)
+        times[:] = 0
+        run_shared(_count_items, n, n, times)
+        assert (times == 1).all() and twin_calls == [2] and pool.submitted == 1  # two threads, no pool
+        assert launch not in work_queue.pending_parallel()
+
+        previous = use_parallel(False)
+        try:
+            times[:] = 0
+            run_shared(_count_items, n, n, times)
+        finally:
+            use_parallel(previous)
+        assert (times == 1).all() and twin_calls == [2] and pool.submitted == 2
+
+        times[:] = 0
+        run_shared(_count_items, 1, n, times)  # one item: the caller alone, neither
+        assert (times == 1).all() and twin_calls == [2] and pool.submitted == 2
+    finally:
+        numba.set_num_threads(before)
+
+
+# ---- the pipeline's passes: the only test that compiles their twins ------------------------
+
+def _frames():
+    """(name, scene, light marker, buffers) covering every pass run_shared launches, with
+    meshes large enough that the vertex stage, the set-up and the planes' solve are shared
+    (over 8192 vertices and triangles, 2048 plane rows)."""
+    base = Scene.default().updated({"render.width": 160, "render.height": 120, "tessellation.segments": 48})
+    big = base.updated({"body.kind": "ellipsoid", "body.a": 1.0, "body.b": 0.6, "body.height": 1.6,
+                        "tessellation.tolerance": 1e-4})
+    return [("per-pixel", base, False, True), ("ellipsoid", big, False, True),
+            ("gouraud", base.updated({"render.shading": "gouraud"}), False, False),
+            ("flat", base.updated({"render.shading": "flat"}), False, False),
+            ("edges", base.updated({"render.mode": "shaded_edges"}), False, False),
+            ("wireframe", big.updated({"render.mode": "wireframe"}), False, False),
+            ("ssaa sRGB marker", base.updated({"render.ssaa": 2, "render.srgb": True}), True, False),
+            ("term view", base.updated({"render.show": "normal"}), False, False)]
+
+
+def _draw(renderer):
+    out = {}
+    for name, scene, marker, buffers in _frames():
+        frame = renderer.frame_for(scene, None, None, None, marker)
+        result = renderer.render_frame(frame, FrameRequest(buffers=buffers))
+        out[name] = (result.image.copy(), {k: v.copy() for k, v in (result.buffers or {}).items()})
+    return out
+
+
+_CACHED = r"""
+import json
+from numba.core import event
+from shadelab import Renderer, Scene
+from shadelab.pipeline import work_queue
+names = []
+class Listener(event.Listener):
+    def on_start(self, ev):
+        names.append(ev.data["dispatcher"].py_func.__qualname__)
+    def on_end(self, ev):
+        pass
+with event.install_listener("numba:compile", Listener()):
+    big = Scene.default().updated({"render.width": 160, "render.height": 120, "body.kind": "ellipsoid",
+        "body.a": 1.0, "body.b": 0.6, "body.height": 1.6,
+        "tessellation.tolerance": 1e-4})
+    Renderer().render(big)
+print(json.dumps({"compiled": names, "parallel": {l.kernel.py_func.__name__: l.parallel is not None
+                                                 for l in work_queue.launches()}}))
+"""
+
+
+@pytest.mark.slow
+@needs_threads
+def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_the_twins():
+    """Every frame kind (images and float buffers) drawn with every pass launched by the
+    pool, then by the twins (compile_parallel): byte-identical, and every twin was used.
+    Then a fresh process finds the twins in the disk cache: it launches by them and
+    compiles nothing."""
+    renderer = Renderer()
+    before = numba.get_num_threads()
+    numba.set_num_threads(2)
+    previous = use_parallel(False)
+    try:
+        by_pool = _draw(renderer)
+        use_parallel(True)
+        compile_parallel()
+        used = {}
+        for launch in launches():
+            entry, name = launch.parallel, launch.kernel.py_func.__name__
+            used.setdefault(name, 0)
+
+            def counted(*args, entry=entry, name=name):
+                used[name] += 1
+                return entry(*args)
+            launch.parallel = counted
+        by_twins = _draw(renderer)
+    finally:
+        use_parallel(previous)
+        numba.set_num_threads(before)
+    shared = {"_vertex_stage", "_classify", "_assemble", "rasterize_bands", "_solve_rows", "shade_chunks",
+              "shade_interpolated_rows", "_draw_bands", "_resolve_rows"}
+    assert {name for name, count in used.items() if count} == shared
+    for name, (image, buffers) in by_pool.items():
+        twin_image, twin_buffers = by_twins[name]
+        assert image.dtype == twin_image.dtype and np.array_equal(image, twin_image), name
+        assert set(buffers) == set(twin_buffers), name
+        for key, value in buffers.items():
+            assert value.dtype == twin_buffers[key].dtype and np.array_equal(value, twin_buffers[key]), (name, key)
+    assert by_pool["per-pixel"][1] and by_pool["ellipsoid"][1]  # the float buffers were compared
+
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"), NUMBA_NUM_THREADS="2")
+    r = subprocess.run([sys.executable, "-c", _CACHED], env=env, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert not out["compiled"]
+    assert {"_vertex_stage", "_assemble", "rasterize_bands", "_solve_rows", "shade_chunks"} <= set(out["parallel"])
+    assert all(out["parallel"].values())
