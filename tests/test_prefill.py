@@ -122,7 +122,7 @@ _FRAME_AFTER = r"""
 import json, sys
 from numba.core import event
 from shadelab import Scene
-from shadelab.pipeline import Renderer
+from shadelab.pipeline import Renderer, work_queue
 from shadelab.jit.entry_points import made_entries
 from shadelab.shading.models import kernel_key
 compiled = []
@@ -134,7 +134,8 @@ class Listener(event.Listener):
 event.register("numba:compile", Listener())
 Renderer().render(Scene.default(), 8, 6)
 entry = made_entries()[("lit", kernel_key(Scene.default().material()))]
-print(json.dumps({"compiled": compiled, "entry_cache_hits": entry.cache_hits}))
+print(json.dumps({"compiled": compiled, "entry_cache_hits": entry.cache_hits,
+                  "launches": {l.kernel.py_func.__name__: l.parallel is not None for l in work_queue.launches()}}))
 """
 
 
@@ -161,3 +162,7 @@ def test_the_frame_loads_what_the_companion_compiled(early):
     assert not {"shade_chunks", "bin_triangles", "rasterize_bands"} & set(out["compiled"])  # loaded
     assert out["entry_cache_hits"] == 1  # the row kernel's entry point too
     assert {"_vertex_stage", "_assemble"} <= set(out["compiled"])  # the rest it compiled itself
+    # A cold first frame compiles no parallel launch (work_queue.py): every pass by the pool.
+    assert not [name for name in out["compiled"] if name.endswith("__parallel")]
+    assert {"_vertex_stage", "rasterize_bands", "shade_chunks"} <= set(out["launches"])
+    assert not any(out["launches"].values())
