@@ -106,6 +106,16 @@ def _version(src: str) -> str:
     return commit + ("-dirty" if git("status", "--porcelain", "--untracked-files=no") else "")
 
 
+def _cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
 def update_page(page: Path, text: str) -> None:
     from shadelab.files import write_atomic
 
@@ -139,7 +149,7 @@ def main() -> None:
     load = os.getloadavg()[0]
     threads = os.environ.get("NUMBA_NUM_THREADS", "numba's default")
     started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    machine = f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores"
+    machine = f"{_cpu_name()}, {os.cpu_count()} cores"
     setting = (f"{args.clock} clock, NUMBA_NUM_THREADS={threads}, "
                f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', 'unset')}")
     print(f"{machine}, load {load:.2f} at start; {setting}")
