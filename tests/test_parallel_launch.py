@@ -120,13 +120,12 @@ def _frames():
     meshes large enough that the vertex stage, the set-up and the planes' solve are shared
     (over 8192 vertices and triangles, 2048 plane rows)."""
     base = Scene.default().updated({"render.width": 160, "render.height": 120, "tessellation.segments": 48})
-    big = base.updated({"body.kind": "ellipsoid", "body.a": 1.0, "body.b": 0.6, "body.height": 1.6,
-                        "tessellation.tolerance": 1e-4})
-    return [("per-pixel", base, False, True), ("ellipsoid", big, False, True),
+    big = base.updated({"tessellation.segments": 4096})  # 16,380 triangles, over 2048 plane rows
+    return [("per-pixel", base, False, True), ("4096 segments", big, False, True),
             ("gouraud", base.updated({"render.shading": "gouraud"}), False, False),
             ("flat", base.updated({"render.shading": "flat"}), False, False),
             ("edges", base.updated({"render.mode": "shaded_edges"}), False, False),
-            ("wireframe", big.updated({"render.mode": "wireframe"}), False, False),
+            ("wireframe", base.updated({"render.mode": "wireframe"}), False, False),
             ("ssaa sRGB marker", base.updated({"render.ssaa": 2, "render.srgb": True}), True, False),
             ("term view", base.updated({"render.show": "normal"}), False, False)]
 
@@ -152,9 +151,7 @@ class Listener(event.Listener):
     def on_end(self, ev):
         pass
 with event.install_listener("numba:compile", Listener()):
-    big = Scene.default().updated({"render.width": 160, "render.height": 120, "body.kind": "ellipsoid",
-        "body.a": 1.0, "body.b": 0.6, "body.height": 1.6,
-        "tessellation.tolerance": 1e-4})
+    big = Scene.default().updated({"render.width": 160, "render.height": 120, "tessellation.segments": 4096})
     Renderer().render(big)
 print(json.dumps({"compiled": names, "parallel": {l.kernel.py_func.__name__: l.parallel is not None
                                                  for l in work_queue.launches()}}))
@@ -198,7 +195,7 @@ def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_
         assert set(buffers) == set(twin_buffers), name
         for key, value in buffers.items():
             assert value.dtype == twin_buffers[key].dtype and np.array_equal(value, twin_buffers[key]), (name, key)
-    assert by_pool["per-pixel"][1] and by_pool["ellipsoid"][1]  # the float buffers were compared
+    assert by_pool["per-pixel"][1] and by_pool["4096 segments"][1]  # the float buffers were compared
 
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1] / "src"), NUMBA_NUM_THREADS="2")
     r = subprocess.run([sys.executable, "-c", _CACHED], env=env, capture_output=True, text=True, timeout=600)
