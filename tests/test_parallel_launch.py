@@ -90,6 +90,7 @@ def test_the_pool_launches_until_compile_parallel_then_the_twin(monkeypatch):
         with event.install_listener("numba:compile", compiles):
             assert compile_parallel([launch]) == 1
         assert "test_parallel_launch___count_items__parallel" in compiles.names
+        use_parallel(True)  # whatever the machine's load (the default, "auto", takes the pool when busy)
         twin_calls = []
         entry = launch.parallel
         launch.parallel = lambda *args: twin_calls.append(args[0]) or entry(*args)
@@ -98,19 +99,55 @@ def test_the_pool_launches_until_compile_parallel_then_the_twin(monkeypatch):
         assert (times == 1).all() and twin_calls == [2] and pool.submitted == 1  # two threads, no pool
         assert launch not in work_queue.pending_parallel()
 
-        previous = use_parallel(False)
-        try:
-            times[:] = 0
-            run_shared(_count_items, n, n, times)
-        finally:
-            use_parallel(previous)
+        use_parallel(False)
+        times[:] = 0
+        run_shared(_count_items, n, n, times)
         assert (times == 1).all() and twin_calls == [2] and pool.submitted == 2
 
         times[:] = 0
         run_shared(_count_items, 1, n, times)  # one item: the caller alone, neither
         assert (times == 1).all() and twin_calls == [2] and pool.submitted == 2
     finally:
+        use_parallel("auto")
         numba.set_num_threads(before)
+
+
+def test_auto_takes_the_pool_while_the_machine_is_busy(monkeypatch):
+    """"auto": the twin on an idle machine, the pool while the load average exceeds
+    BUSY_LOAD per core; True ignores the load."""
+    monkeypatch.setattr(work_queue, "_load", {"next": 0.0, "busy": False})
+    cores = os.cpu_count() or 1
+    load, clock = [0.0], [100.0]
+    monkeypatch.setattr(work_queue, "_load_average", lambda: (load[0], 0.0, 0.0))
+    monkeypatch.setattr(work_queue, "_now", lambda: clock[0])
+    load[0] = work_queue.BUSY_LOAD * cores - 0.01
+    assert not work_queue._busy()
+    load[0] = work_queue.BUSY_LOAD * cores + 0.01
+    assert not work_queue._busy()  # asked again only a second later
+    clock[0] += 1.0
+    assert work_queue._busy()
+
+    twin_calls, pool = [], _CountingPool(work_queue._pool)
+    monkeypatch.setattr(work_queue, "_pool", pool)
+    launch = work_queue.Launch(_count_items, (), lambda *args: twin_calls.append(args[0]))
+    fingerprint = work_queue.fingerprint_of((10, np.zeros(10, np.int64)))
+    monkeypatch.setitem(work_queue._LAUNCHES, (_count_items, fingerprint), launch)
+    monkeypatch.setattr(numba, "get_num_threads", lambda: 2)
+    previous = use_parallel("auto")
+    try:
+        times = np.zeros(10, np.int64)
+        run_shared(_count_items, 10, 10, times)  # busy: the pool
+        assert (times == 1).all() and pool.submitted == 1 and not twin_calls
+        use_parallel(True)
+        run_shared(_count_items, 10, 10, times)  # the twin (a stand-in here) whatever the load
+        assert twin_calls == [2] and pool.submitted == 1
+        use_parallel("auto")
+        load[0] = 0.5
+        clock[0] += 1.0
+        run_shared(_count_items, 10, 10, times)  # idle again: the twin
+        assert twin_calls == [2, 2] and pool.submitted == 1
+    finally:
+        use_parallel(previous)
 
 
 # ---- the pipeline's passes: the only test that compiles their twins ------------------------
@@ -171,7 +208,7 @@ def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_
     previous = use_parallel(False)
     try:
         by_pool = _draw(renderer)
-        use_parallel(True)
+        use_parallel(True)  # whatever the load
         compile_parallel()
         used = {}
         for launch in launches():

@@ -163,6 +163,7 @@ def test_the_background_warm_up_makes_every_session_key_ready(qtbot, monkeypatch
     """With the warm-up on: the first frame leaves the marker out until its kernels are
     drawn, then every model and interpolation key is drawn without waiting or compiling."""
     monkeypatch.setattr(MainWindow, "background_warmup", True)
+    from shadelab.pipeline import work_queue
     from shadelab.viewer import background_warmup
 
     parallel = []  # the last step's launches (compiled by tests/test_parallel_launch.py alone, not here)
@@ -175,8 +176,11 @@ def test_the_background_warm_up_makes_every_session_key_ready(qtbot, monkeypatch
         assert w.render_now()
         qtbot.waitUntil(lambda: w.warmup.finished, timeout=300000)
         assert w.warmup.done == w.warmup.total == len(lab_order(w.scene)) + 1  # the parallel launches last
-        assert {launch.kernel.py_func.__name__ for launch in parallel} >= {"_vertex_stage", "rasterize_bands",
-                                                                          "shade_chunks", "shade_interpolated_rows"}
+        # every launch of the session's passes has its twin asked for, or found it in the disk cache
+        made = work_queue.launches()
+        assert {launch.kernel.py_func.__name__ for launch in made} >= {"_vertex_stage", "rasterize_bands",
+                                                                       "shade_chunks", "shade_interpolated_rows"}
+        assert all(launch.parallel is not None or launch in parallel for launch in made)
         assert ("light marker",) in w.ready_uses
         # T first (the scene's model's term views are warmed), then the keys of the View menu
         for key in (Qt.Key_T, Qt.Key_T, Qt.Key_G, Qt.Key_F, Qt.Key_2, Qt.Key_3, Qt.Key_4, Qt.Key_1, Qt.Key_W):

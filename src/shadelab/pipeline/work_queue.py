@@ -35,7 +35,9 @@ each item is computed the same whichever thread takes it."""
 from __future__ import annotations
 
 import inspect
+import os
 import threading
+import time
 from concurrent.futures import ThreadPoolExecutor
 
 import numba
@@ -215,14 +217,42 @@ def compile_parallel(pending: list[Launch] | None = None) -> int:
     return made
 
 
-_USE_PARALLEL = True
+# "auto": the twins where compiled, unless the machine is oversubscribed (below); True:
+# the twins where compiled; False: the pool always.
+_USE_PARALLEL: bool | str = "auto"
+# On a machine busy with other work the twins lose badly: OpenMP's end-of-loop barrier
+# makes the caller wait until every thread has run its (often empty) iteration, and a
+# thread that has no core waits for a time slice; the pool cancels a helper that has not
+# started, so it never waits for one. Measured on the 2-core VM at load 11-13
+# (bench_versions.py, main's pool against the twins): the twins' frames took 2.8-6.7
+# times the pool's; idle, the twins' launch is 4 us against the pool's 40 (docs/jit.md).
+# So "auto" takes the pool while the 1-minute load average exceeds BUSY_LOAD per core
+# (this process alone, all its threads running, stays under it on 2 cores or more), asked
+# at most once a second.
+BUSY_LOAD = 1.5
+_load = {"next": 0.0, "busy": False}
+_now, _load_average = time.monotonic, os.getloadavg
 
 
-def use_parallel(enabled: bool) -> bool:
-    """Launch by the parallel twins where they are compiled (True, the default) or by the
-    pool always (False: for comparing the two; the images are the same); the setting before."""
+def _busy() -> bool:
+    now = _now()
+    if now >= _load["next"]:
+        _load["next"] = now + 1.0
+        try:
+            _load["busy"] = _load_average()[0] > BUSY_LOAD * (os.cpu_count() or 1)
+        except OSError:  # no load average here: assume an idle machine
+            _load["busy"] = False
+    return _load["busy"]
+
+
+def use_parallel(enabled: bool | str) -> bool | str:
+    """Launch by the parallel twins where they are compiled ("auto", the default: unless
+    the machine is busy, BUSY_LOAD; True: whatever the load) or by the pool always
+    (False: for comparing the two; the images are the same); the setting before."""
     global _USE_PARALLEL
-    before, _USE_PARALLEL = _USE_PARALLEL, bool(enabled)
+    if enabled not in (True, False, "auto"):
+        raise ValueError(f"use_parallel: {enabled!r} is not True, False or 'auto'")
+    before, _USE_PARALLEL = _USE_PARALLEL, enabled
     return before
 
 
@@ -238,14 +268,16 @@ def run_shared(kernel, items: int, *args) -> None:
 
     Launched by the kernel's parallel twin (numba's threads, a launch of a few
     microseconds) where one is compiled for these argument types in this process or in the
-    disk cache (compile_parallel made it), else by the calling thread and a small thread
-    pool (tens of microseconds a launch, but nothing more to compile); one item, or one
+    disk cache (compile_parallel made it) and the machine is not busy (use_parallel), else
+    by the calling thread and a small thread pool (tens of microseconds a launch, but
+    nothing more to compile); one item, or one
     thread, is done by the caller alone either way. The results do not depend on which:
     each item is computed the same whichever thread takes it."""
     fingerprint = fingerprint_of(args)
     launch = _LAUNCHES.get((kernel, fingerprint)) or _launch(kernel, fingerprint, args)
     threads = min(items, numba.get_num_threads())
-    if threads > 1 and launch.parallel is not None and _USE_PARALLEL:
+    if (threads > 1 and launch.parallel is not None and _USE_PARALLEL
+            and (_USE_PARALLEL is True or not _busy())):
         launch.parallel(threads, *args)
         return
     queue = np.zeros(1, np.int64)
