@@ -130,12 +130,13 @@ event.register("numba:compile", Listener())
 # The viewer's first frame (1 x 1 samples, no marker: what draw.py runs for it).
 _FRAME_AFTER = _LISTEN + r"""
 from shadelab import Scene
-from shadelab.pipeline import Renderer
+from shadelab.pipeline import Renderer, work_queue
 from shadelab.jit.entry_points import made_entries
 from shadelab.shading.models import kernel_key
 Renderer().render(Scene.default().updated({"render.ssaa": 1}), 8, 6)
 entry = made_entries()[("lit", kernel_key(Scene.default().material()))]
-print(json.dumps({"compiled": compiled, "entry_cache_hits": entry.cache_hits}))
+print(json.dumps({"compiled": compiled, "entry_cache_hits": entry.cache_hits,
+                  "launches": {l.kernel.py_func.__name__: l.parallel is not None for l in work_queue.launches()}}))
 """
 _PREFILL = _LISTEN + r"""
 from shadelab.pipeline.prefill import main
@@ -181,3 +182,7 @@ def test_the_frame_loads_what_the_companion_compiled(early):
     assert not {"_vertex_stage", "_assemble_unclipped", "bin_triangles", "_solve_rows"} & companion
     assert "_solve_key" in out["compiled"]
     assert not _NOT_DRAWN & (companion | set(out["compiled"]))
+    # A cold first frame compiles no parallel launch (work_queue.py): every pass by the pool.
+    assert not [name for name in set(out["compiled"]) | companion if name.endswith("__parallel")]
+    assert {"_vertex_stage", "rasterize_bands", "shade_chunks_plain"} <= set(out["launches"])
+    assert not any(out["launches"].values())
