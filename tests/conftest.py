@@ -2,8 +2,12 @@ import os
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
+import json
 import math
+import pickle
+import shutil
 import tempfile
+import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -43,6 +47,9 @@ def default_body():
 def pytest_addoption(parser):
     parser.addoption("--update-golden", action="store_true", default=False,
                      help="rewrite tests/golden/*.png from the current renderer (look at them first!)")
+    parser.addoption("--update-file-seconds", action="store_true", default=False,
+                     help="rewrite tests/file_seconds.json (the order the files go to xdist's workers) "
+                          "from this run's durations; run the whole suite")
 
 
 @pytest.fixture
@@ -58,25 +65,109 @@ def renderer():
 
 
 # ---- slow subprocess work started when the tests start -------------------------------------
-# A few tests spend half a minute or more in subprocesses that compile every kernel into an
-# empty cache, one core busy and the other idle. Marked ``@pytest.mark.early(job=f)``, such a
-# test's ``f(folder)`` (the subprocess runs, no assertions about the product) runs in one
-# background thread, and the test asserts on its result (the ``early`` fixture waits for it).
-# The jobs start when the first test starts, not at collection, so ``pytest --collect-only``
-# (and a run whose selection has no such test, e.g. ``-m "not slow"``) starts none and waits
-# for none. Jobs run one after another, in collection order; items sharing a job function
-# share one run; a job that raises makes its tests error. Only selected tests' jobs run.
-# Under pytest-xdist a worker runs only some of the tests it collected, so there each job
-# starts when its first test needs it instead.
-_EARLY: dict = {}  # job function -> Future of its result
-_EARLY_FOLDERS: list = []
-_EARLY_JOBS: list = []  # the selected tests' job functions, in collection order
+# A few tests assert on subprocess work of half a minute or more (every kernel compiled into
+# an empty cache, the notebooks executed). Marked ``@pytest.mark.early(job=f)``, such a test
+# reads ``f(folder)``'s result (the subprocess runs; no assertions about the product) from the
+# ``early`` fixture; tests in several files may name one job (tests/cold_cache.py), which then
+# runs once for all of them. The jobs start when the tests start, not at collection, so
+# ``pytest --collect-only`` (and a run whose selection has none of them, e.g. -m "not slow")
+# starts none and waits for none; only the selected tests' jobs run, one after another in one
+# background thread, their subprocesses beside the tests; a job that raises makes its tests
+# error.
+# Under pytest-xdist each worker's thread goes through the same list of jobs and runs each one
+# that no other worker has taken (a lock file in a folder the controller makes for the run,
+# pytest_configure_node), so the two workers run different jobs at once; a worker whose
+# test needs a job the other ran waits for that lock and reads the result from the folder.
+# The tests that read a job's result are sorted after the other files (below), so that by
+# then it is usually there.
+try:
+    import fcntl
+except ImportError:  # no lock: each process runs the jobs its tests need itself
+    fcntl = None
+
+_EARLY: dict = {}  # job function -> Future of (ok, result or exception), or _ELSEWHERE
+_ELSEWHERE = "another worker runs it"
+_EARLY_JOBS: list = []  # the selected tests' job functions, in the order the files run
 _EARLY_POOL: list = []  # the one background thread's pool, once made
+_EARLY_ROOT: list = []  # this run's folder for the jobs' files and results
+_EARLY_OWNED: list = []  # the TemporaryDirectory this process made (and removes)
 
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "early(job=f): f(folder) runs in the background once the tests start; "
                                        "the test reads its result from the `early` fixture")
+
+
+def _early_root(config) -> Path:
+    if not _EARLY_ROOT:
+        given = getattr(config, "workerinput", {}).get("shadelab_early_root")
+        if given is None:
+            _EARLY_OWNED.append(tempfile.TemporaryDirectory(prefix="shadelab-early-"))
+            given = _EARLY_OWNED[0].name
+        _EARLY_ROOT.append(Path(given))
+    return _EARLY_ROOT[0]
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_configure_node(node):
+    """pytest-xdist's controller, for each worker: the run's one folder for the jobs."""
+    node.workerinput["shadelab_early_root"] = str(_early_root(node.config))
+
+
+def _job_name(job) -> str:
+    return f"{job.__module__}.{job.__qualname__}"
+
+
+def _run_job(job, folder: Path) -> tuple:
+    try:
+        return True, job(folder)
+    except BaseException as error:  # the tests that read it error with it
+        return False, error
+
+
+def _store(path: Path, outcome: tuple) -> None:
+    try:
+        data = pickle.dumps(outcome)
+    except Exception:
+        data = pickle.dumps((False, RuntimeError(f"the early job's result could not be kept: {outcome!r:.2000}")))
+    part = path.with_suffix(".part")
+    part.write_bytes(data)
+    os.replace(part, path)
+
+
+def _claim_and_run(job, root: Path):
+    """In the background thread: run ``job`` unless another process has it (then _ELSEWHERE)."""
+    name = _job_name(job)
+    folder, result = root / name, root / f"{name}.pickle"
+    if fcntl is None:
+        folder.mkdir(exist_ok=True)
+        return _run_job(job, folder)
+    with open(root / f"{name}.lock", "ab") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return _ELSEWHERE
+        if result.exists():
+            return _ELSEWHERE  # done already
+        folder.mkdir()
+        outcome = _run_job(job, folder)
+        _store(result, outcome)
+        return outcome
+
+
+def _read_elsewhere(job, root: Path) -> tuple:
+    """Wait for the process running ``job`` (its lock), then read its result; run it here
+    if that process ended without one (a crashed worker)."""
+    name = _job_name(job)
+    result = root / f"{name}.pickle"
+    with open(root / f"{name}.lock", "ab") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not result.exists():
+            folder = root / name
+            shutil.rmtree(folder, ignore_errors=True)
+            folder.mkdir()
+            _store(result, _run_job(job, folder))
+        return pickle.loads(result.read_bytes())
 
 
 @pytest.hookimpl(tryfirst=True)
@@ -92,44 +183,36 @@ def pytest_collection_modifyitems(config, items):
         # Under pytest-xdist (``make test``: -n 2 --dist loadfile) the files go to the workers
         # in this order, each worker taking the next file when it is done with one. Longest
         # first, so that no long file is left to run alone at the end while the other worker
-        # idles; and a file's early job starts when its first test asks for it, so the files
-        # that wait for subprocesses go first of all, and those run beside the other
-        # worker's tests. (Every worker sorts alike, as xdist requires; sort is stable.)
+        # idles; the files that read an early job's result after the others, so that the
+        # jobs (started with the tests) are done by then. (Every worker sorts alike, as xdist
+        # requires; sort is stable.)
+        seconds = file_seconds()
         waits = {item.path for item in items if item.get_closest_marker("early") is not None}
-        items.sort(key=lambda item: (item.path not in waits, -_FILE_SECONDS.get(item.path.name, 0.0)))
+        items.sort(key=lambda item: (item.path in waits, -seconds.get(item.path.name, 0.0)))
 
 
-# The longest files: the sum of their tests' --durations (set-up waits for early jobs
-# included) in a full `-n 2 --dist loadfile` run after tests/fill_kernel_cache.py, on the
-# 2-core VM loaded by other work (2026-12-24, so about 5 times an idle machine's: only the
-# order counts). Used for the order above, nothing else: a file not listed comes after
-# these, and a stale figure costs only balance.
-_FILE_SECONDS = {
-    "test_viewer_user_model.py": 317,
-    "test_kernel_cache.py": 313,
-    "test_single.py": 299,
-    "test_user_model.py": 265,
-    "test_prefill.py": 264,
-    "test_buffers.py": 253,
-    "test_cli_render.py": 220,
-    "test_report.py": 202,
-    "test_hostile_targets.py": 181,
-    "test_grade_corpus.py": 170,
-    "test_grade_model.py": 143,
-    "test_viewer_session.py": 141,
-    "test_bodies.py": 141,
-    "test_hostile_io.py": 129,
-    "test_hostile_scenes.py": 113,
-    "test_shading_kernels.py": 112,
-    "test_viewer.py": 109,
-    "test_hostile.py": 86,
-    "test_notebook_examples.py": 81,
-    "test_albedo.py": 76,
-    "test_fuzz.py": 74,
-    "test_render.py": 73,
-    "test_lobe.py": 68,
-    "test_tessellation.py": 66,
-}
+FILE_SECONDS = Path(__file__).with_name("file_seconds.json")
+
+
+def file_seconds() -> dict:
+    """Each test file's seconds in a full run (tests/file_seconds.json, which
+    ``pytest --update-file-seconds`` rewrites): only the order counts, and a stale or
+    missing figure costs only balance."""
+    try:
+        return json.loads(FILE_SECONDS.read_text())["seconds"]
+    except (OSError, ValueError, KeyError):
+        return {}
+
+
+_RUN_SECONDS: dict = {}  # file name -> seconds of its tests in this run, early waits left out
+
+
+def pytest_runtest_logreport(report):
+    # In the controller under xdist (it receives every worker's reports), else in the run.
+    if report.when in ("setup", "call", "teardown"):
+        waited = sum(v for k, v in report.user_properties if k == "early_wait_s") if report.when == "setup" else 0.0
+        name = Path(report.fspath).name
+        _RUN_SECONDS[name] = _RUN_SECONDS.get(name, 0.0) + max(0.0, report.duration - waited)
 
 
 def pytest_collection_finish(session):
@@ -140,25 +223,22 @@ def pytest_collection_finish(session):
             _EARLY_JOBS.append(marker.kwargs["job"])
 
 
-def _start_early(job) -> None:
-    """Submit ``job`` to the background thread unless it has been already."""
-    if job in _EARLY:
+def _start_early(config) -> None:
+    """Submit the selected tests' jobs to the background thread, once."""
+    if _EARLY_POOL:
         return
-    if not _EARLY_POOL:
-        _EARLY_POOL.append(ThreadPoolExecutor(max_workers=1, thread_name_prefix="early"))
-    folder = tempfile.TemporaryDirectory(prefix=f"shadelab-{job.__name__}-")
-    _EARLY_FOLDERS.append(folder)
-    _EARLY[job] = _EARLY_POOL[0].submit(job, Path(folder.name))
+    _EARLY_POOL.append(ThreadPoolExecutor(max_workers=1, thread_name_prefix="early"))
+    root = _early_root(config)
+    for job in _EARLY_JOBS:
+        _EARLY[job] = _EARLY_POOL[0].submit(_claim_and_run, job, root)
 
 
 @pytest.hookimpl(tryfirst=True)
 def pytest_runtestloop(session):
     # Runs only when tests are to run (not for --collect-only); the jobs then overlap the
-    # other tests, as they did when they started at collection.
-    if session.config.option.collectonly or hasattr(session.config, "workerinput"):
-        return None
-    for job in _EARLY_JOBS:
-        _start_early(job)
+    # tests. (pytest-xdist's controller collects nothing: it has no jobs.)
+    if not session.config.option.collectonly and _EARLY_JOBS:
+        _start_early(session.config)
     return None
 
 
@@ -169,13 +249,37 @@ def pytest_sessionfinish(session):
             future.exception()  # a running job is waited for before its folder goes
     for pool in _EARLY_POOL:
         pool.shutdown(wait=False)
-    for folder in _EARLY_FOLDERS:
+    if session.config.getoption("--update-file-seconds") and not hasattr(session.config, "workerinput"):
+        _write_file_seconds(session)
+
+
+def pytest_unconfigure(config):
+    for folder in _EARLY_OWNED:  # under xdist the controller's: after every worker has ended
         folder.cleanup()
 
 
+def _write_file_seconds(session) -> None:
+    if session.testsfailed or not _RUN_SECONDS:
+        print("\n--update-file-seconds: not written (tests failed or none ran)")
+        return
+    table = {"about": "each test file's seconds in one full run, early-job waits left out; written by "
+                      "pytest --update-file-seconds; only the order counts (tests/conftest.py)",
+             "seconds": {name: round(s, 1) for name, s in sorted(_RUN_SECONDS.items(), key=lambda kv: -kv[1])}}
+    FILE_SECONDS.write_text(json.dumps(table, indent=1) + "\n")
+    print(f"\n--update-file-seconds: wrote {FILE_SECONDS}")
+
+
 @pytest.fixture
-def early(request):
+def early(request, record_property):
     """The result of the test's ``early`` job (its exception, if it raised)."""
     job = request.node.get_closest_marker("early").kwargs["job"]
-    _start_early(job)
-    return _EARLY[job].result(timeout=1800)
+    _start_early(request.config)  # a test run without pytest_runtestloop (e.g. in-process by a plugin)
+    start = time.perf_counter()
+    outcome = _EARLY[job].result(timeout=1800)
+    if outcome is _ELSEWHERE:
+        outcome = _read_elsewhere(job, _early_root(request.config))
+    record_property("early_wait_s", time.perf_counter() - start)
+    ok, value = outcome
+    if not ok:
+        raise value
+    return value

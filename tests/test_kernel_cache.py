@@ -1,5 +1,6 @@
 """The kernels are compiled per choice, only the chosen one, and cached on disk: a second
-process with the same cache compiles nothing. Run in subprocesses with an empty cache."""
+process with the same cache compiles nothing. Run in subprocesses with caches of their own,
+empty before them (tests/cold_cache.py)."""
 import json
 import os
 import subprocess
@@ -7,70 +8,23 @@ import sys
 
 import pytest
 
+from cold_cache import CHOICES, first_frames_into_an_empty_cache
+
 pytestmark = pytest.mark.slow  # every kernel compiled into empty caches, in subprocesses
 
-# Renders one small frame, then lists every shadelab kernel (float32 twin, entry point) numba had to
-# compile (cache misses; the aborted first try of a literal-keyed kernel, typed with a plain str, is not
-# a compilation) and which terms got compiled at all.
-_PROBE = r"""
-import json, sys
-import numba
-from numba.core.registry import CPUDispatcher
-from shadelab import Renderer, Scene
-from shadelab.scene import apply_assignments
-import shadelab.shading.terms as terms
-scene = apply_assignments(Scene.default(), sys.argv[1:] + ["render.width=48", "render.height=36"])
-Renderer().render(scene)
-from shadelab.jit.twins import made_twins
-twins = made_twins()  # the per-pixel pass's float32 twins (jit/twins.py), counted as their kernels
-compiled, misses = [], []
-for name, mod in list(sys.modules.items()):
-    if not name.startswith("shadelab"):
-        continue
-    for attr, f in vars(mod).items():
-        if isinstance(f, CPUDispatcher) and f.py_func.__module__ == name:
-            for g in (f, twins.get(f)):
-                if not isinstance(g, CPUDispatcher):
-                    continue
-                real = [s for s in g.stats.cache_misses if not any(t == numba.types.unicode_type for t in s)]
-                misses += [f"{name}.{g.py_func.__name__}"] * len(real)
-                if g.signatures and mod is terms:
-                    compiled.append(attr)
-from shadelab.shading.entry_points import made_entries  # the row kernels' entry points, compiled on their own
-misses += [f"shadelab.shading.entry_points.{kind}_entry({key})" for (kind, key), entry in made_entries().items()
-           if entry.cache_hits == 0]
-print(json.dumps({"misses": sorted(set(misses)), "terms": sorted(set(compiled))}))
-"""
 
-
-def probe(cache, *assignments):
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
-    r = subprocess.run([sys.executable, "-c", _PROBE, *assignments], env=env, capture_output=True, text=True,
-                       timeout=600)
-    assert r.returncode == 0, r.stderr
-    return json.loads(r.stdout.strip().splitlines()[-1])
-
-
-CHOICES = [
-    (["material.model=cook_torrance", "material.distribution=ggx", "material.geometry=smith"],
-     {"d_ggx", "g1_smith_ggx", "f_schlick"}, {"d_beckmann", "d_beckmann_text", "g_v_cavity", "g1_smith_beckmann"}),
-    (["material.model=phong"], set(), {"d_ggx", "d_beckmann_text", "g_v_cavity", "f_schlick"}),
-]
-
-
-def _probe_each_choice_twice(cache):
-    """(first, second) probe per choice, in order, into one cache: the second choice finds
-    the stages cached and compiles its own shading kernel only, which is what is checked
-    (and saves a full compile). Started with the session (conftest.py: early)."""
-    return {tuple(choice): (probe(cache, *choice), probe(cache, *choice)) for choice, _, _ in CHOICES}
-
-
-@pytest.mark.early(job=_probe_each_choice_twice)
+@pytest.mark.early(job=first_frames_into_an_empty_cache)
 @pytest.mark.parametrize("choice, wanted, unwanted", CHOICES)
 def test_only_the_chosen_kernel_compiles_and_the_cache_holds_it(early, choice, wanted, unwanted):
-    first, second = early[tuple(choice)]
-    assert first["misses"], "an empty cache must compile something"
+    """Per choice, two fresh processes draw a frame into one kernel cache, empty before
+    tests/cold_cache.py's steps (the companion's work and a first frame of the default
+    scene, then the choices in turn)."""
+    first, second = early["choices"][tuple(choice)]
+    assert first["misses"], "a new choice must compile something"
     assert any(".entry_points.lit_entry(" in m for m in first["misses"]), first["misses"]  # counted, so checked below
+    # The stages do not depend on the choice: the ones the frames before compiled are loaded.
+    assert not {"shadelab.pipeline.vertex_stage._vertex_stage", "shadelab.pipeline.setup.bin_triangles",
+                "shadelab.pipeline.shade_pass.shade_chunks"} & set(first["misses"]), first["misses"]
     # Explicit specialisation: the chosen terms are in the kernel, the others never compiled.
     assert wanted <= set(first["terms"]) and not (unwanted & set(first["terms"])), first["terms"]
     assert second["misses"] == [], f"recompiled with a warm cache: {second['misses']}"

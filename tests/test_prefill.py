@@ -1,9 +1,6 @@
 """The companion process that compiles a cold first frame's per-pixel shading while the
 viewer compiles the rest (jit/companion.py, pipeline/prefill.py)."""
 import json
-import os
-import subprocess
-import sys
 
 import pytest
 from numba import typeof
@@ -17,6 +14,8 @@ from shadelab.pipeline.raster import raster_bands, rasterize_bands
 from shadelab.pipeline.setup import bin_triangles
 from shadelab.pipeline.shade_pass import shade_chunks, shade_per_pixel
 from shadelab.shading.models import kernel_key
+
+from cold_cache import first_frames_into_an_empty_cache
 
 
 @pytest.mark.parametrize("changes", [{}, {"render.srgb": True}, {"render.ssaa": 2},
@@ -118,43 +117,12 @@ def test_a_companion_past_its_time_is_ended_and_frees_its_claims(tmp_path, monke
     assert c.claimed() == frozenset() and not (tmp_path / "done").exists()
 
 
-_FRAME_AFTER = r"""
-import json, sys
-from numba.core import event
-from shadelab import Scene
-from shadelab.pipeline import Renderer
-from shadelab.jit.entry_points import made_entries
-from shadelab.shading.models import kernel_key
-compiled = []
-class Listener(event.Listener):
-    def on_start(self, ev):
-        compiled.append(ev.data["dispatcher"].py_func.__qualname__)
-    def on_end(self, ev):
-        pass
-event.register("numba:compile", Listener())
-Renderer().render(Scene.default(), 8, 6)
-entry = made_entries()[("lit", kernel_key(Scene.default().material()))]
-print(json.dumps({"compiled": compiled, "entry_cache_hits": entry.cache_hits}))
-"""
-
-
-def _companion_then_a_frame(folder):
-    """In an empty kernel cache: the companion's work alone, then a first frame in a
-    second process."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(folder), PYTHONPATH=os.pathsep.join(sys.path))
-    key = kernel_key(Scene.default().material())
-    prefill = subprocess.run([sys.executable, "-c", "import sys; from shadelab.pipeline.prefill import main; "
-                              "raise SystemExit(main(sys.argv[1:]))", key], capture_output=True, text=True,
-                             env=env, timeout=1200)
-    frame = subprocess.run([sys.executable, "-c", _FRAME_AFTER], capture_output=True, text=True, env=env,
-                           timeout=1200)
-    return prefill, frame
-
-
 @pytest.mark.slow  # two processes compile every kernel of a first frame into an empty cache
-@pytest.mark.early(job=_companion_then_a_frame)
+@pytest.mark.early(job=first_frames_into_an_empty_cache)
 def test_the_frame_loads_what_the_companion_compiled(early):
-    prefill, frame = early
+    """In an empty kernel cache: the companion's work alone, then a first frame in a
+    second process (tests/cold_cache.py's first step)."""
+    prefill, frame = early["prefill"], early["frame"]
     assert prefill.returncode == 0, prefill.stderr
     assert frame.returncode == 0, frame.stderr
     out = json.loads(frame.stdout.strip().splitlines()[-1])

@@ -1,0 +1,112 @@
+"""One empty kernel cache, filled step by step by fresh processes, for the tests that check
+what a cold cache does: tests/test_prefill.py (the companion's split of a first frame)
+and tests/test_kernel_cache.py (each choice compiles its own kernels only, and a second
+process compiles nothing). Each first frame into an empty cache compiles the stages, about
+30 CPU-s; one cache serves both files, so the stages are compiled once instead of twice.
+
+The order is what each test's assertions need from the cache before it:
+1. the companion's work alone (``pipeline/prefill.py``'s main, the default kernel key),
+   then a first frame of the default scene: this frame must load what the companion
+   compiled and compile the rest (the vertex stage, the set-up) itself, so nothing before
+   it may have drawn a frame;
+2. per choice, a 48 x 36 frame twice: the first compiles that choice's own kernels (the
+   stages are cached by step 1, which test_kernel_cache checks too), the second nothing.
+The job runs once per test run (conftest.py's ``early`` marker), whichever of the two
+files asks first; under pytest-xdist the other worker reads its result."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+# Renders one small frame, then lists every shadelab kernel (float32 twin, entry point) numba had to
+# compile (cache misses; the aborted first try of a literal-keyed kernel, typed with a plain str, is not
+# a compilation) and which terms got compiled at all.
+PROBE = r"""
+import json, sys
+import numba
+from numba.core.registry import CPUDispatcher
+from shadelab import Renderer, Scene
+from shadelab.scene import apply_assignments
+import shadelab.shading.terms as terms
+scene = apply_assignments(Scene.default(), sys.argv[1:] + ["render.width=48", "render.height=36"])
+Renderer().render(scene)
+from shadelab.jit.twins import made_twins
+twins = made_twins()  # the per-pixel pass's float32 twins (jit/twins.py), counted as their kernels
+compiled, misses = [], []
+for name, mod in list(sys.modules.items()):
+    if not name.startswith("shadelab"):
+        continue
+    for attr, f in vars(mod).items():
+        if isinstance(f, CPUDispatcher) and f.py_func.__module__ == name:
+            for g in (f, twins.get(f)):
+                if not isinstance(g, CPUDispatcher):
+                    continue
+                real = [s for s in g.stats.cache_misses if not any(t == numba.types.unicode_type for t in s)]
+                misses += [f"{name}.{g.py_func.__name__}"] * len(real)
+                if g.signatures and mod is terms:
+                    compiled.append(attr)
+from shadelab.shading.entry_points import made_entries  # the row kernels' entry points, compiled on their own
+misses += [f"shadelab.shading.entry_points.{kind}_entry({key})" for (kind, key), entry in made_entries().items()
+           if entry.cache_hits == 0]
+print(json.dumps({"misses": sorted(set(misses)), "terms": sorted(set(compiled))}))
+"""
+
+# (assignments, the terms it must compile, terms it must not): test_kernel_cache.py's choices.
+CHOICES = [
+    (["material.model=cook_torrance", "material.distribution=ggx", "material.geometry=smith"],
+     {"d_ggx", "g1_smith_ggx", "f_schlick"}, {"d_beckmann", "d_beckmann_text", "g_v_cavity", "g1_smith_beckmann"}),
+    (["material.model=phong"], set(), {"d_ggx", "d_beckmann_text", "g_v_cavity", "f_schlick"}),
+]
+
+# A first frame after the companion: what it compiled itself, and whether it loaded the
+# companion's entry point.
+FRAME_AFTER = r"""
+import json, sys
+from numba.core import event
+from shadelab import Scene
+from shadelab.pipeline import Renderer
+from shadelab.jit.entry_points import made_entries
+from shadelab.shading.models import kernel_key
+compiled = []
+class Listener(event.Listener):
+    def on_start(self, ev):
+        compiled.append(ev.data["dispatcher"].py_func.__qualname__)
+    def on_end(self, ev):
+        pass
+event.register("numba:compile", Listener())
+Renderer().render(Scene.default(), 8, 6)
+entry = made_entries()[("lit", kernel_key(Scene.default().material()))]
+print(json.dumps({"compiled": compiled, "entry_cache_hits": entry.cache_hits}))
+"""
+
+
+def _environment(cache: Path) -> dict:
+    return dict(os.environ, NUMBA_CACHE_DIR=str(cache), PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+
+
+def probe(cache: Path, *assignments) -> dict:
+    r = subprocess.run([sys.executable, "-c", PROBE, *assignments], env=_environment(cache), capture_output=True,
+                       text=True, timeout=1200)
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
+def first_frames_into_an_empty_cache(folder: Path) -> dict:
+    """The module's steps in ``folder``/cache: {"prefill": the companion's process, "frame":
+    the first frame's, "choices": {tuple(assignments): (first probe, second probe)}}."""
+    from shadelab import Scene
+    from shadelab.shading.models import kernel_key
+
+    cache = folder / "cache"
+    env = _environment(cache)
+    key = kernel_key(Scene.default().material())
+    prefill = subprocess.run([sys.executable, "-c", "import sys; from shadelab.pipeline.prefill import main; "
+                              "raise SystemExit(main(sys.argv[1:]))", key], capture_output=True, text=True,
+                             env=env, timeout=1200)
+    frame = subprocess.run([sys.executable, "-c", FRAME_AFTER], capture_output=True, text=True, env=env,
+                           timeout=1200)
+    choices = {tuple(choice): (probe(cache, *choice), probe(cache, *choice)) for choice, _, _ in CHOICES}
+    return {"prefill": prefill, "frame": frame, "choices": choices}
