@@ -211,7 +211,7 @@ def pytest_runtest_logreport(report):
     # In the controller under xdist (it receives every worker's reports), else in the run.
     if report.when in ("setup", "call", "teardown"):
         waited = sum(v for k, v in report.user_properties if k == "early_wait_s") if report.when == "setup" else 0.0
-        name = Path(report.fspath).name
+        name = Path(report.nodeid.split("::")[0]).name
         _RUN_SECONDS[name] = _RUN_SECONDS.get(name, 0.0) + max(0.0, report.duration - waited)
 
 
@@ -262,8 +262,9 @@ def _write_file_seconds(session) -> None:
     if session.testsfailed or not _RUN_SECONDS:
         print("\n--update-file-seconds: not written (tests failed or none ran)")
         return
-    table = {"about": "each test file's seconds in one full run, early-job waits left out; written by "
-                      "pytest --update-file-seconds; only the order counts (tests/conftest.py)",
+    table = {"about": "each test file's seconds in one full run (-n 2 --dist loadfile after "
+                      "tests/fill_kernel_cache.py), early-job waits left out; written by pytest "
+                      "--update-file-seconds; only the order counts (tests/conftest.py)",
              "seconds": {name: round(s, 1) for name, s in sorted(_RUN_SECONDS.items(), key=lambda kv: -kv[1])}}
     FILE_SECONDS.write_text(json.dumps(table, indent=1) + "\n")
     print(f"\n--update-file-seconds: wrote {FILE_SECONDS}")

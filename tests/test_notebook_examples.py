@@ -25,17 +25,18 @@ _PNG = re.compile(r'src="data:image/png;base64,([A-Za-z0-9+/=\s]+)"')
 
 def _run_and_export(folder: Path) -> dict:
     """Copies of the notebooks executed in place by nbmake (--overwrite keeps the outputs),
-    then each exported by ``jupyter nbconvert --to html``."""
+    then exported by ``jupyter nbconvert --to html``."""
     for name in NOTEBOOKS:
         shutil.copy(EXAMPLES / name, folder / name)
     env = dict(os.environ, MPLBACKEND="module://matplotlib_inline.backend_inline")
     run = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "--nbmake", "--overwrite",
                           *NOTEBOOKS], cwd=folder, env=env, capture_output=True, text=True, timeout=1800)
     out = {"rc": run.returncode, "log": (run.stdout + run.stderr)[-6000:], "executed": {}, "html": {}}
+    # One nbconvert process exports them all (a process of its own cost 1-2 CPU-s to start).
+    subprocess.run([sys.executable, "-m", "nbconvert", "--to", "html", *NOTEBOOKS], cwd=folder, env=env, check=True,
+                   capture_output=True, timeout=300)
     for name in NOTEBOOKS:
         out["executed"][name] = json.loads((folder / name).read_text())
-        subprocess.run([sys.executable, "-m", "nbconvert", "--to", "html", name], cwd=folder, env=env, check=True,
-                       capture_output=True, timeout=300)
         out["html"][name] = (folder / name.replace(".ipynb", ".html")).read_text()
     return out
 
