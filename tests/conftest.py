@@ -196,8 +196,8 @@ FILE_SECONDS = Path(__file__).with_name("file_seconds.json")
 
 def file_seconds() -> dict:
     """Each test file's seconds in a full run (tests/file_seconds.json, which
-    ``pytest --update-file-seconds`` rewrites): only the order counts, and a stale or
-    missing figure costs only balance."""
+    ``pytest --update-file-seconds`` rewrites for the files it ran): only the order counts,
+    and a stale or missing figure costs only balance."""
     try:
         return json.loads(FILE_SECONDS.read_text())["seconds"]
     except (OSError, ValueError, KeyError):
@@ -262,10 +262,15 @@ def _write_file_seconds(session) -> None:
     if session.testsfailed or not _RUN_SECONDS:
         print("\n--update-file-seconds: not written (tests failed or none ran)")
         return
+    # The files this run ran replace their entries; the others are kept (a run of some files
+    # refreshes those). A file that no longer exists is dropped.
+    here = Path(__file__).parent
+    merged = {name: s for name, s in file_seconds().items() if (here / name).exists()}
+    merged.update(_RUN_SECONDS)
     table = {"about": "each test file's seconds in one full run (-n 2 --dist loadfile after "
                       "tests/fill_kernel_cache.py), early-job waits left out; written by pytest "
                       "--update-file-seconds; only the order counts (tests/conftest.py)",
-             "seconds": {name: round(s, 1) for name, s in sorted(_RUN_SECONDS.items(), key=lambda kv: -kv[1])}}
+             "seconds": {name: round(s, 1) for name, s in sorted(merged.items(), key=lambda kv: -kv[1])}}
     FILE_SECONDS.write_text(json.dumps(table, indent=1) + "\n")
     print(f"\n--update-file-seconds: wrote {FILE_SECONDS}")
 
