@@ -234,10 +234,7 @@ class GLReference:
         p["clip_from_world"].write(frame.clip_from_world.T.astype("f4").tobytes())
         linear = frame.world_from_model[:3, :3]
         p["normal_from_model"].write((linear / np.cbrt(np.linalg.det(linear))).T.astype("f4").tobytes())
-        field = getattr(mesh, "normal_field", None)
-        p["field_centre"].value = tuple(field.centre) if field is not None else (0.0, 0.0, 0.0)
-        p["field_axis"].value = tuple(field.axis) if field is not None else (0.0, 0.0, 1.0)
-        p["field_radius"].value = float(field.major_radius) if field is not None else 0.0
+        self._set_field(mesh)
         p["eye"].value = tuple(frame.camera.eye_world)
         ortho = frame.camera.projection == "orthographic"
         p["ortho"].value = int(ortho)
@@ -266,6 +263,13 @@ class GLReference:
             self.ctx.enable(moderngl.CULL_FACE)
         else:
             self.ctx.disable(moderngl.CULL_FACE)
+
+    def _set_field(self, mesh):
+        """The uniforms of ``mesh``'s normal field (the torus tube's; unused without one)."""
+        field, p = getattr(mesh, "normal_field", None), self.program
+        p["field_centre"].value = tuple(field.centre) if field is not None else (0.0, 0.0, 0.0)
+        p["field_axis"].value = tuple(field.axis) if field is not None else (0.0, 0.0, 1.0)
+        p["field_radius"].value = float(field.major_radius) if field is not None else 0.0
 
     def draw(self, background) -> np.ndarray:
         """Draw and read back: the timed part."""

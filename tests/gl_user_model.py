@@ -437,6 +437,7 @@ class UserModelGL(GLReference):
 
         self._bind_mesh(mesh)
         self._bind_size(frame.width, frame.height)
+        self._set_field(mesh)  # the torus hull's tube normal (gl_reference's fragment shader)
         p = self.program
         p["world_from_model"].write(frame.world_from_model.T.astype("f4").tobytes())
         p["clip_from_world"].write(frame.clip_from_world.T.astype("f4").tobytes())
