@@ -451,6 +451,10 @@ class UserModelGL(GLReference):
                   "ka": tuple(mat["ambient"]), "kd": tuple(mat["diffuse"]), "ks": tuple(mat["specular"]),
                   "tonemap": ("clamp", "reinhard", "aces").index(tonemap), "exposure_gain": 2.0 ** exposure,
                   "lighting": ("phong", "gouraud", "flat").index(lighting), "srgb_count": 0}
+        field = getattr(mesh, "normal_field", None)  # the torus tube's normals, as gl_reference sets them
+        if field is not None:
+            values.update({"field_centre": tuple(field.centre), "field_axis": tuple(field.axis),
+                           "field_radius": float(field.major_radius)})
         values.update({_name("p", name, 0): float(parameters[name]) for name in self.parameters})
         for name, value in values.items():
             self._set(name, value)

@@ -175,6 +175,9 @@ CASES = [  # (example file, its parameters, a wrong value for the control, scene
     ("ward_model.py", {"alpha": 0.2, "rho_s": 1.0}, {"alpha": 0.4, "rho_s": 1.0}, {}),
     ("ward_model.py", {"alpha": 0.35, "rho_s": 0.6}, {"alpha": 0.35, "rho_s": 0.2},
      {"render.tonemap": "reinhard", "render.exposure": 1.0, "object.rotation": [-65.0, 15.0, -30.0]}),
+    # the torus hull: per pixel, its tube's normal field (gl_reference's, set by UserModelGL too)
+    ("blinn_phong_model.py", {"b": 20.0}, {"b": 5.0}, {"body.preset": "torus_hull", "tessellation.tolerance": 1e-2,
+                                                      "tessellation.segments": None}),
 ]
 
 
