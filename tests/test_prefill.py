@@ -1,9 +1,6 @@
 """The companion process that compiles a cold first frame's per-pixel shading while the
 viewer compiles the rest (jit/companion.py, pipeline/prefill.py)."""
 import json
-import os
-import subprocess
-import sys
 
 import pytest
 from numba import typeof
@@ -16,6 +13,8 @@ from shadelab.pipeline.prefill import claims, compile_steps, raster_arguments, s
 from shadelab.pipeline.raster import raster_bands, rasterize_bands
 from shadelab.pipeline.shade_pass import shade_chunks_plain, shade_per_pixel
 from shadelab.shading.models import kernel_key
+
+from cold_cache import first_frames_into_an_empty_cache
 
 
 @pytest.mark.parametrize("changes", [{}, {"render.srgb": True}, {"render.ssaa": 2},
@@ -116,32 +115,6 @@ def test_a_companion_past_its_time_is_ended_and_frees_its_claims(tmp_path, monke
     assert c.claimed() == frozenset() and not (tmp_path / "done").exists()
 
 
-_LISTEN = r"""
-import json, sys
-from numba.core import event
-compiled = []
-class Listener(event.Listener):
-    def on_start(self, ev):
-        compiled.append(ev.data["dispatcher"].py_func.__qualname__)
-    def on_end(self, ev):
-        pass
-event.register("numba:compile", Listener())
-"""
-# The viewer's first frame (1 x 1 samples, no marker: what draw.py runs for it).
-_FRAME_AFTER = _LISTEN + r"""
-from shadelab import Scene
-from shadelab.pipeline import Renderer
-from shadelab.jit.entry_points import made_entries
-from shadelab.shading.models import kernel_key
-Renderer().render(Scene.default().updated({"render.ssaa": 1}), 8, 6)
-entry = made_entries()[("lit", kernel_key(Scene.default().material()))]
-print(json.dumps({"compiled": compiled, "entry_cache_hits": entry.cache_hits}))
-"""
-_PREFILL = _LISTEN + r"""
-from shadelab.pipeline.prefill import main
-main(sys.argv[1:])
-print(json.dumps({"compiled": compiled}))
-"""
 # Kernels (and callees) of what the default first frame does not draw: the tone maps and
 # the float store (shade_chunks, not shade_chunks_plain), clipping (_assemble, not
 # _assemble_unclipped: nothing of the default scene reaches past the guard band or the
@@ -151,22 +124,12 @@ _NOT_DRAWN = {"shade_chunks", "tone_map_rows", "_assemble", "_clip_polygon", "_f
               "_resolve", "shade_interpolated", "draw_lines", "_disc"}
 
 
-def _companion_then_a_frame(folder):
-    """In an empty kernel cache: the companion's work alone, then a first frame in a
-    second process."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(folder), PYTHONPATH=os.pathsep.join(sys.path))
-    key = kernel_key(Scene.default().material())
-    prefill = subprocess.run([sys.executable, "-c", _PREFILL, key], capture_output=True, text=True, env=env,
-                             timeout=1200)
-    frame = subprocess.run([sys.executable, "-c", _FRAME_AFTER], capture_output=True, text=True, env=env,
-                           timeout=1200)
-    return prefill, frame
-
-
 @pytest.mark.slow  # two processes compile every kernel of a first frame into an empty cache
-@pytest.mark.early(job=_companion_then_a_frame)
+@pytest.mark.early(job=first_frames_into_an_empty_cache)
 def test_the_frame_loads_what_the_companion_compiled(early):
-    prefill, frame = early
+    """In an empty kernel cache: the companion's work alone, then a first frame in a
+    second process (tests/cold_cache.py's first step)."""
+    prefill, frame = early["prefill"], early["frame"]
     assert prefill.returncode == 0, prefill.stderr
     assert frame.returncode == 0, frame.stderr
     out = json.loads(frame.stdout.strip().splitlines()[-1])
@@ -181,3 +144,7 @@ def test_the_frame_loads_what_the_companion_compiled(early):
     assert not {"_vertex_stage", "_assemble_unclipped", "bin_triangles", "_solve_rows"} & companion
     assert "_solve_key" in out["compiled"]
     assert not _NOT_DRAWN & (companion | set(out["compiled"]))
+    # A cold first frame compiles no parallel launch (work_queue.py): every pass by the pool.
+    assert not [name for name in set(out["compiled"]) | companion if name.endswith("__parallel")]
+    assert {"_vertex_stage", "rasterize_bands", "shade_chunks_plain"} <= set(out["launches"])
+    assert not any(out["launches"].values())

@@ -59,6 +59,7 @@ import numpy as np
 
 from ..errors import SceneError
 from .mesh import Mesh
+from .normal_field import TorusTube
 from .polyhedron_clip import Polyhedron, clip
 from .tessellate import MAX_SEGMENTS, balanced_triangulation
 from .torus_sections import SectionMeasures
@@ -101,7 +102,11 @@ class TorusHull:
         return best
 
     def _grid(self, n_theta, n_phi) -> Polyhedron:
-        """P_T: the grid's vertices and faces (tags: "tube", or the disc's normal z)."""
+        """P_T: the grid's vertices and faces (tags: "tube", or the disc's normal z). The
+        last one is kept: a certification step asks for it three times."""
+        cached = getattr(self, "_last_grid", None)
+        if cached is not None and cached[0] == (n_theta, n_phi):
+            return cached[1]
         theta = 2 * math.pi * np.arange(n_theta) / n_theta
         phi = -0.5 * math.pi + math.pi * np.arange(n_phi + 1) / n_phi
         th, ph = np.meshgrid(theta, phi, indexing="ij")  # (n_theta, n_phi + 1)
@@ -113,8 +118,36 @@ class TorusHull:
         i1 = (ii + 1) % n_theta
         # Counter-clockwise seen from outside: phi grows upwards, theta to the right.
         quads = np.stack([gid[ii, jj], gid[i1, jj], gid[i1, jj + 1], gid[ii, jj + 1]], axis=-1).reshape(-1, 4)
-        faces = [list(q) for q in quads] + [list(gid[::-1, 0]), list(gid[:, n_phi])]
-        return Polyhedron(grid.reshape(-1, 3), faces, ["tube"] * len(quads) + [-1.0, 1.0])
+        discs = [gid[::-1, 0], gid[:, n_phi]]
+        sizes = np.r_[np.full(len(quads), 4), n_theta, n_theta]
+        starts = np.r_[0, np.cumsum(sizes[:-1])]
+        flat = (np.concatenate([quads.ravel()] + discs), starts, sizes)
+        poly = Polyhedron(grid.reshape(-1, 3), list(quads) + discs, ["tube"] * len(quads) + [-1.0, 1.0], flat)
+        self._last_grid = ((n_theta, n_phi), poly, quads)
+        return poly
+
+    def _grid_planes(self, n_theta, n_phi):
+        """_face_planes of the grid P_T, from its arrays (kept with the grid)."""
+        cached = self._last_grid
+        if cached[0] != (n_theta, n_phi):
+            self._grid(n_theta, n_phi)
+            cached = self._last_grid
+        if len(cached) < 4:
+            # Column 0's trapezoids by Newell's normal; column i's are those turned by
+            # theta_i about the axis (the grid is invariant under that turn), at the same offsets.
+            poly, quads = cached[1], cached[2]
+            p = poly.points[quads[:n_phi]]  # (n_phi, 4, 3)
+            n0 = np.cross(p, np.roll(p, -1, axis=1)).sum(axis=1)
+            n0 /= np.linalg.norm(n0, axis=1, keepdims=True)
+            off0 = np.einsum("qvd,qd->qv", p, n0).max(axis=1)
+            theta = 2 * math.pi * np.arange(n_theta) / n_theta
+            c, s_ = np.cos(theta)[:, None], np.sin(theta)[:, None]
+            n = np.stack([c * n0[:, 0] - s_ * n0[:, 1], s_ * n0[:, 0] + c * n0[:, 1],
+                          np.broadcast_to(n0[:, 2], (n_theta, n_phi))], axis=-1).reshape(-1, 3)
+            normals = np.vstack([n, [[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]]])
+            offsets = np.r_[np.tile(off0, n_theta), self.r, self.r]
+            self._last_grid = cached = (*cached, (normals, offsets))
+        return cached[3]
 
     def _clipped(self, n_theta, n_phi, offset=0.0) -> Polyhedron:
         poly = self._grid(n_theta, n_phi)
@@ -135,14 +168,15 @@ class TorusHull:
         if len(poly.points) < 4:
             return math.inf
         grid = self._grid(n_theta, n_phi)
-        normals, offsets = _face_planes(grid)
+        quads = self._last_grid[2]  # (the grid's trapezoids as rows of point ids)
+        normals, offsets = self._grid_planes(n_theta, n_phi)
         centres = [c for c in (poly.points.mean(axis=0), _deepest_point(poly, self.planes)) if c is not None]
         whole = self._global_bound(n_theta, n_phi, poly, b, centres)
         if self._corner_outside(normals, offsets):
             return whole
-        return min(whole, self._local_bound(grid, n_theta, normals, offsets, b, centres))  # both are proven
+        return min(whole, self._local_bound(grid.points[quads], n_theta, normals, offsets, b, centres))  # both proven
 
-    def _local_bound(self, grid, n_theta, normals, offsets, b, centres) -> float:
+    def _local_bound(self, corners, n_theta, normals, offsets, b, centres) -> float:
         """max over the tube's cells of the bound for the points of K on the cell: b where
         all four corners are kept (the trapezoid is in P); on a cut cell C,
         b + t max_v |v - c| for a centre c in P near C (tried along the planes' inward
@@ -150,8 +184,7 @@ class TorusHull:
         distances), t = max_i beta_i / (beta_i + rho_i), beta_i = min(b, max_v f_i(v))^+
         (how far a point of C's trapezoid can be outside plane i), rho_i = -f_i(c)."""
         pl = self.planes
-        quads = np.array(grid.faces[:-2])
-        corners = grid.points[quads]  # (F, 4, 3)
+        # corners: (F, 4, 3), every trapezoid's
         f = corners @ pl[:, :3].T + pl[:, 3]  # (F, 4, m)
         fmax, fmin = f.max(axis=1), f.min(axis=1)
         # Cut: a corner outside some plane; and not wholly outside one (the cell's surface
@@ -302,7 +335,9 @@ class TorusHull:
 
     def _mesh(self, poly: Polyhedron, n_theta, worst, tolerance) -> Mesh:
         """Tube faces share their vertices (one smooth normal each); a disc or cut face
-        copies its corners with its plane's normal."""
+        copies its corners with its plane's normal. The tube's triangles carry the torus's
+        normal field (normal_field.TorusTube): per pixel it is evaluated at the seen point,
+        since no interpolation of vertex attributes follows it (docs/bodies.md)."""
         pts = poly.points
         positions, normals, vertex_ids, polys = [pts], [self.surface_normals(pts)], [np.arange(len(pts))], []
         count = len(pts)
@@ -317,18 +352,21 @@ class TorusHull:
             polys.append(count + np.arange(len(face)))
             count += len(face)
         tris, tri_poly = [], []
+        tube = np.array([tag == "tube" for tag in poly.tags], bool)  # per polygon, as polys
         for k, ring in enumerate(polys):
             corner = np.array([[0, 1, 2], [0, 2, 3]]) if len(ring) == 4 else balanced_triangulation(len(ring))
             tris.append(ring[corner])
             tri_poly.append(np.full(len(corner), k))
         offsets = np.concatenate([[0], np.cumsum([len(p) for p in polys])])
         theta = 2 * math.pi * np.arange(n_theta) / n_theta
+        triangle_polygon = np.concatenate(tri_poly).astype(np.int64)
+        field = TorusTube(np.zeros(3), np.array([0.0, 0.0, 1.0]), self.R, tube[triangle_polygon])
         return Mesh(positions=np.concatenate(positions), normals=np.ascontiguousarray(np.concatenate(normals)),
                     triangles=np.concatenate(tris).astype(np.int64),
-                    triangle_polygon=np.concatenate(tri_poly).astype(np.int64),
+                    triangle_polygon=triangle_polygon,
                     polygon_indices=np.concatenate(polys).astype(np.int64), polygon_offsets=offsets.astype(np.int64),
                     vertex_ids=np.concatenate(vertex_ids).astype(np.int64), angles=theta,
-                    max_deviation=float(worst), tolerance=tolerance, body=self)
+                    max_deviation=float(worst), tolerance=tolerance, body=self, normal_field=field)
 
     # ---- measures ------------------------------------------------------------------------
     def _measure_cut(self) -> None:
@@ -378,48 +416,27 @@ class TorusHull:
         return f"TorusHull(R={self.R!r}, r={self.r!r}, {len(self.planes)} planes)"
 
 
-def _face_planes(poly: Polyhedron):
-    """(F, 3) outward unit normals and (F,) offsets (n . x <= offset inside) of the faces."""
-    normals = np.zeros((len(poly.faces), 3))
-    offsets = np.zeros(len(poly.faces))
-    quads = [k for k, face in enumerate(poly.faces) if len(face) == 4]
-    if quads:  # the grid's trapezoids, all at once (Newell's normal)
-        p = poly.points[np.array([poly.faces[k] for k in quads])]  # (Q, 4, 3)
-        n = np.cross(p, np.roll(p, -1, axis=1)).sum(axis=1)
-        n /= np.linalg.norm(n, axis=1, keepdims=True)
-        normals[quads] = n
-        offsets[quads] = np.einsum("qvd,qd->qv", p, n).max(axis=1)
-    for k, face in enumerate(poly.faces):
-        if len(face) != 4:
-            p = poly.points[np.asarray(face)]
-            n = np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
-            normals[k] = n / np.linalg.norm(n)
-            offsets[k] = float((p @ normals[k]).max())
-    return normals, offsets
-
-
 def _deepest_point(poly: Polyhedron, planes) -> np.ndarray | None:
     """The point of the polyhedron farthest from its nearest cutting plane (a linear
     programme over its faces' planes; scipy's HiGHS), or None if that fails. Any point of
     P will do for the bound; this one makes its clearance the largest."""
     from scipy.optimize import linprog
 
-    rows, rhs = [], []
-    pts = poly.points
-    for face in poly.faces:
-        p = pts[np.asarray(face)]
-        n = np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
-        length = np.linalg.norm(n)
-        if length == 0:
-            continue
-        n /= length
-        rows.append([*n, 0.0])  # n . c <= n . p0
-        rhs.append(float(n @ p.mean(axis=0)))
-    for pl in planes:
-        rows.append([*pl[:3], 1.0])  # n . c + D + rho <= 0
-        rhs.append(-float(pl[3]))
+    # Every face's plane at once: Newell's normal (the sum of p_i x p_i+1 around the face)
+    # and the face's mean, by sums over the faces' runs of the flat index array.
+    flat, starts, sizes = poly.flattened()
+    p = poly.points[flat]
+    following = np.arange(1, len(flat) + 1)
+    following[starts + sizes - 1] = starts
+    n = np.add.reduceat(np.cross(p, p[following]), starts)
+    mean = np.add.reduceat(p, starts) / sizes[:, None]
+    length = np.linalg.norm(n, axis=1)
+    n, mean = n[length > 0] / length[length > 0, None], mean[length > 0]
+    faces_a, faces_b = np.c_[n, np.zeros(len(n))], np.einsum("fd,fd->f", n, mean)  # n . c <= n . p0
+    rows = np.vstack([faces_a, np.c_[planes[:, :3], np.ones(len(planes))]])  # n . c + D + rho <= 0
+    rhs = np.r_[faces_b, -planes[:, 3]]
     try:
-        res = linprog([0.0, 0.0, 0.0, -1.0], A_ub=np.array(rows), b_ub=np.array(rhs),
+        res = linprog([0.0, 0.0, 0.0, -1.0], A_ub=rows, b_ub=rhs,
                       bounds=[(None, None)] * 3 + [(0.0, None)], method="highs")
     except ValueError:
         return None
@@ -427,8 +444,7 @@ def _deepest_point(poly: Polyhedron, planes) -> np.ndarray | None:
         return None
     c = res.x[:3]
     # Back inside P by the solver's own slack: a point a hair outside a face would not do.
-    return c if np.all(np.array(rows)[:len(rows) - len(planes), :3] @ c <= np.array(rhs[:len(rows) - len(planes)]) + 1e-12) \
-        else None
+    return c if np.all(faces_a[:, :3] @ c <= faces_b + 1e-12) else None
 
 
 def _unit_planes(planes) -> np.ndarray:
