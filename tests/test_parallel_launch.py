@@ -164,7 +164,9 @@ def _frames():
             ("edges", base.updated({"render.mode": "shaded_edges"}), False, False),
             ("wireframe", base.updated({"render.mode": "wireframe"}), False, False),
             ("ssaa sRGB marker", base.updated({"render.ssaa": 2, "render.srgb": True}), True, False),
-            ("term view", base.updated({"render.show": "normal"}), False, False)]
+            ("term view", base.updated({"render.show": "normal"}), False, False),
+            # the set-up with clipping and the tone-mapped per-pixel pass are kernels of their own
+            ("clipped aces", big.updated({"camera.distance": 0.6, "render.tonemap": "aces"}), False, False)]
 
 
 def _draw(renderer):
@@ -223,8 +225,8 @@ def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_
     finally:
         use_parallel(previous)
         numba.set_num_threads(before)
-    shared = {"_vertex_stage", "_classify", "_assemble", "rasterize_bands", "_solve_rows", "shade_chunks",
-              "shade_interpolated_rows", "_draw_bands", "_resolve_rows"}
+    shared = {"_vertex_stage", "_classify", "_assemble", "_assemble_unclipped", "rasterize_bands", "_solve_rows",
+              "shade_chunks", "shade_chunks_plain", "shade_interpolated_rows", "_draw_bands", "_resolve_rows"}
     assert {name for name, count in used.items() if count} == shared
     for name, (image, buffers) in by_pool.items():
         twin_image, twin_buffers = by_twins[name]
@@ -239,5 +241,6 @@ def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout.strip().splitlines()[-1])
     assert not out["compiled"]
-    assert {"_vertex_stage", "_assemble", "rasterize_bands", "_solve_rows", "shade_chunks"} <= set(out["parallel"])
+    assert {"_vertex_stage", "_assemble_unclipped", "rasterize_bands", "_solve_rows", "shade_chunks_plain"} <= set(
+        out["parallel"])
     assert all(out["parallel"].values())
