@@ -24,7 +24,8 @@ def test_only_the_chosen_kernel_compiles_and_the_cache_holds_it(early, choice, w
     assert any(".entry_points.lit_entry(" in m for m in first["misses"]), first["misses"]  # counted, so checked below
     # The stages do not depend on the choice: the ones the frames before compiled are loaded.
     assert not {"shadelab.pipeline.vertex_stage._vertex_stage", "shadelab.pipeline.setup.bin_triangles",
-                "shadelab.pipeline.shade_pass.shade_chunks"} & set(first["misses"]), first["misses"]
+                "shadelab.pipeline.shade_pass.shade_chunks", "shadelab.pipeline.shade_pass.shade_chunks_plain",
+                "shadelab.pipeline.setup._assemble_unclipped"} & set(first["misses"]), first["misses"]
     # Explicit specialisation: the chosen terms are in the kernel, the others never compiled.
     assert wanted <= set(first["terms"]) and not (unwanted & set(first["terms"])), first["terms"]
     assert second["misses"] == [], f"recompiled with a warm cache: {second['misses']}"
