@@ -66,6 +66,23 @@ def test_the_lab_order_starts_with_what_a_session_needs_first():
         seen |= item.uses
 
 
+def test_the_lab_order_draws_the_clipping_set_up_that_the_scene_itself_does_not(monkeypatch):
+    """The set-up with clipping is a kernel of its own (pipeline/setup.py), which the
+    default scene never runs: one warm-up item draws a frame that runs it."""
+    from shadelab.pipeline import Renderer, setup
+
+    items = [item for item in lab_order(Scene.default()) if ("clipping",) in item.uses]
+    assert len(items) == 1
+    ran = []
+    real = setup.run_shared
+    monkeypatch.setattr(setup, "run_shared", lambda kernel, *args: (ran.append(kernel), real(kernel, *args))[1])
+    for scene, runs, not_runs in ((items[0].scene, setup._assemble, setup._assemble_unclipped),
+                                  (Scene.default(), setup._assemble_unclipped, setup._assemble)):
+        ran.clear()
+        Renderer().render(scene.updated({"tessellation.segments": 16}), 16, 12)
+        assert runs in ran and not_runs not in ran
+
+
 def test_a_compile_is_counted_in_the_thread_that_compiles_it():
     import numba
 

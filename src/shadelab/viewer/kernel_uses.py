@@ -25,6 +25,7 @@ _MODEL_NAMES = {"lambert": "Lambert", "phong": "Phong", "blinn_phong": "Blinn-Ph
 _INTERPOLATIONS = ("phong", "gouraud", "flat")  # P is the default; then G and F, as the lab's exercises go
 _MODELS = ("lambert", "phong", "blinn_phong", "cook_torrance")  # keys 1-4
 _EDGED = ("wireframe", "hidden_line", "shaded_edges")
+_CLIPPING_DISTANCE = 1e-3  # of the scene's eye distance: inside a body much smaller than the view
 
 
 def _key_of(scene, changes=None) -> str:
@@ -70,6 +71,8 @@ def describe(use: tuple) -> str:
         return f"term view {use[1]} ({_model_name(use[2])})"
     if kind == "geometry":
         return "vertex stage, set-up and rasterizer"
+    if kind == "clipping":
+        return "clipping at the near plane"
     return kind
 
 
@@ -78,10 +81,10 @@ class WarmupItem:
     ``samples`` per pixel, with or without the light marker, and the uses that frame
     makes ready."""
 
-    def __init__(self, scene, changes: dict, samples: int = 1, light_marker: bool = False):
+    def __init__(self, scene, changes: dict, samples: int = 1, light_marker: bool = False, adds=frozenset()):
         self.scene = scene.updated(changes) if changes else scene
         self.samples, self.light_marker = samples, light_marker
-        self.uses = uses_of(self.scene, samples, light_marker)
+        self.uses = uses_of(self.scene, samples, light_marker) | frozenset(adds)
 
     @property
     def what(self) -> str:
@@ -101,13 +104,16 @@ def lab_order(scene) -> list[WarmupItem]:
     wanted += [({"render.shading": i}, 1, False) for i in _INTERPOLATIONS if i != interpolation]
     wanted += [({"material.model": m}, 1, False) for m in _MODELS if m != model]
     wanted += [({"render.mode": m}, 1, False) for m in _EDGED]
+    # The eye inside the body: the set-up's clipping path, a kernel of its own that no frame
+    # of the scene as it is may use (pipeline/setup.py), ready before the first zoom that needs it.
+    wanted += [({"camera.distance": _CLIPPING_DISTANCE * scene["camera.distance"]}, 1, False)]
     wanted += [({"material.model": m, "render.shading": i}, 1, False) for m in _MODELS for i in _INTERPOLATIONS]
     wanted += [({"render.show": s}, 1, False) for s in SHOWS if s != "colour"]
     # a term view's kernels are per model too: the other models' (their other views are cheap then)
     wanted += [({"render.show": "normal", "material.model": m}, 1, False) for m in _MODELS if m != model]
     items, seen = [], set()
     for changes, samples, marker in wanted:
-        item = WarmupItem(base, changes, samples, marker)
+        item = WarmupItem(base, changes, samples, marker, {("clipping",)} if "camera.distance" in changes else ())
         if not item.uses <= seen:
             items.append(item)
             seen |= item.uses
