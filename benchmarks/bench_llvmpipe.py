@@ -42,7 +42,7 @@ from gl_reference import GLReference  # noqa: E402  (the tests' OpenGL oracle)
 import bench_page  # noqa: E402  (benchmarks/: the page's table)
 
 from shadelab import Renderer, Scene  # noqa: E402
-from shadelab.pipeline.work_queue import compile_parallel  # noqa: E402
+from shadelab.pipeline.work_queue import LAUNCH_COUNTS, compile_parallel  # noqa: E402
 
 CT = "cook_torrance"
 TARGET = 0.5  # issue 14: shadelab's time at most half llvmpipe's, for Cook-Torrance and Phong
@@ -339,11 +339,13 @@ def main():
               f"{row['shadelab_ms']:>7.2f} ({min(row['shadelab_round_ms']):.2f}-{max(row['shadelab_round_ms']):.2f}) "
               f"{row['llvmpipe_ms']:>7.2f} ({min(row['llvmpipe_round_ms']):.2f}-{max(row['llvmpipe_round_ms']):.2f}) "
               f"{row['ratio']:>5.2f} {min(rr):.2f}-{max(rr):.2f} {vs:>5} {row['iou']:>6.4f} {row['mean_diff']:>5.3f}")
+    if rows_to_run:  # numba's threads (the parallel twins), the pool (a busy machine), the caller alone
+        print(f"\nthe passes' launches (pipeline/work_queue.py): {LAUNCH_COUNTS}")
     met = [r for r in rows if r["target"] is not None]
     if met:
         print(f"\nratio <= {TARGET}: {sum(r['ratio'] <= r['target'] for r in met)} of {len(met)} rows")
     result = {"machine": machine() | {"gl_renderer": gl.renderer_name if gl else None}, "method": "blocks",
-              **provenance, "rows": rows}
+              **provenance, "rows": rows, "launches": dict(LAUNCH_COUNTS)}
     if not args.only or args.only == "models":
         w, h, n = MODELS_FRAME
         result["models"] = models_side_by_side(renderer, args.frames, args.rounds, distances)

@@ -38,6 +38,10 @@ try:
     from shadelab.pipeline.work_queue import compile_parallel
 except ImportError:  # a version without parallel twins
     compile_parallel = lambda: 0
+try:
+    from shadelab.pipeline.work_queue import LAUNCH_COUNTS
+except ImportError:  # a version that does not count them
+    LAUNCH_COUNTS = {}
 r = Renderer()
 def rotation(k):
     return [-60.0 + 7.0 * k, 13.0 * k, 20.0 + 5.0 * k]
@@ -54,13 +58,15 @@ for line in sys.stdin:
         r.render(base.updated({"object.rotation": rotation(k)}))
     compile_parallel()
     cpu = time.process_time()
+    counts = dict(LAUNCH_COUNTS)
     for k in range(job["warm"], job["warm"] + job["frames"]):
         scene = base.updated({"object.rotation": rotation(k)})
         start = clock()
         r.render(scene)
         times.append(1000.0 * (clock() - start))
     cpu = 1000.0 * (time.process_time() - cpu) / job["frames"]
-    print(json.dumps({"ms": times, "cpu_ms": cpu}), flush=True)
+    launched = {k: LAUNCH_COUNTS[k] - counts[k] for k in counts}
+    print(json.dumps({"ms": times, "cpu_ms": cpu, "launches": launched}), flush=True)
 """
 
 PP, SHADED = "phong", "shaded"  # per-pixel interpolation, no edges
@@ -84,7 +90,9 @@ class Worker:
                                      text=True, env=env)
 
     def block(self, row, frames: int, warm: int, clock: str) -> dict:
-        """{"ms": each frame's time, "cpu_ms": the block's CPU time a frame}"""
+        """{"ms": each frame's time, "cpu_ms": the block's CPU time a frame, "launches": how the
+        block's parallel passes were launched (pipeline/work_queue.py's counts; {} where the
+        version does not count them)}"""
         w, h, segments, model, shading, mode = row
         self.proc.stdin.write(json.dumps({"w": w, "h": h, "segments": segments, "model": model, "shading": shading,
                                           "mode": mode, "frames": frames, "warm": warm, "clock": clock}) + "\n")
@@ -104,6 +112,12 @@ def _version(src: str) -> str:
         return subprocess.run(["git", "-C", src, *a], capture_output=True, text=True).stdout.strip()
     commit = git("rev-parse", "--short", "HEAD") or "?"
     return commit + ("-dirty" if git("status", "--porcelain", "--untracked-files=no") else "")
+
+
+def _share(launched: dict) -> str:
+    """The parallel launches' share of those shared between threads (not the caller's alone)."""
+    shared = launched.get("parallel", 0) + launched.get("pool", 0)
+    return f"{100.0 * launched['parallel'] / shared:.0f}%" if shared else "-"
 
 
 def _cpu_name() -> str:
@@ -153,8 +167,8 @@ def main() -> None:
     setting = (f"{args.clock} clock, NUMBA_NUM_THREADS={threads}, "
                f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', 'unset')}")
     print(f"{machine}, load {load:.2f} at start; {setting}")
-    header = ["| frame | segments | model | old ms | new ms | new / old (per round) | CPU ms a frame, old / new |",
-              "|---|---|---|---|---|---|---|"]
+    header = ["| frame | segments | model | old ms | new ms | new / old (per round) | CPU ms a frame, old / new "
+              "| new's shared launches by numba's threads |", "|---|---|---|---|---|---|---|---|"]
     print("\n".join(header))
     lines, results = [], []
     for row in [r for r in ROWS if not args.segments or r[2] in args.segments]:
@@ -162,20 +176,25 @@ def main() -> None:
             worker.block(row, 3, 2, args.clock)
         medians = {"old": [], "new": []}
         cpu = {"old": [], "new": []}
+        launched = {}
         for _ in range(args.rounds):
             for name, worker in workers.items():
                 block = worker.block(row, args.frames, 2, args.clock)
                 medians[name].append(statistics.median(block["ms"]))
                 cpu[name].append(block["cpu_ms"])
+                if name == "new":
+                    for k, v in block.get("launches", {}).items():
+                        launched[k] = launched.get(k, 0) + v
         old, new = min(medians["old"]), min(medians["new"])
         per_round = [n / o for n, o in zip(medians["new"], medians["old"])]
         line = (f"{_label(row)} {old:.2f} ({old:.2f}–{max(medians['old']):.2f}) | "
                 f"{new:.2f} ({new:.2f}–{max(medians['new']):.2f}) | {new / old:.2f} "
-                f"({min(per_round):.2f}–{max(per_round):.2f}) | {min(cpu['old']):.2f} / {min(cpu['new']):.2f} |")
+                f"({min(per_round):.2f}–{max(per_round):.2f}) | {min(cpu['old']):.2f} / {min(cpu['new']):.2f} | "
+                f"{_share(launched)} |")
         print(line, flush=True)
         lines.append(line)
         results.append({"row": row, "old_medians": medians["old"], "new_medians": medians["new"],
-                        "old_cpu_ms": cpu["old"], "new_cpu_ms": cpu["new"]})
+                        "old_cpu_ms": cpu["old"], "new_cpu_ms": cpu["new"], "new_launches": launched})
     load_end = os.getloadavg()[0]
     print(f"load {load_end:.2f} at the end")
     if args.json:
@@ -191,7 +210,9 @@ def main() -> None:
                 f"{load_end:.2f} at the end.\nMachine: {machine}; Python {platform.python_version()}; {setting}.\n\n"
                 "Each side's figure is its best block's median, in brackets the range of the rounds' medians; "
                 "new / old of the best blocks, in brackets the range of the per-round ratios; the CPU column is "
-                "each side's least CPU time a frame over its blocks (the process, all threads).\n\n"
+                "each side's least CPU time a frame over its blocks (the process, all threads); the last, how many "
+                "of the new version's launches shared between threads were numba's (the parallel twins) rather "
+                "than the pool's (a busy machine takes the pool, docs/jit.md).\n\n"
                 + "\n".join(header + lines) + "\n\n"
                 f"New / old at most 1.00 in {sum(r <= 1.0 for r in ratios)} of {len(ratios)} rows "
                 f"(the largest {max(ratios):.2f}).\n")

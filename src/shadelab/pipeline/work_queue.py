@@ -51,7 +51,7 @@ from numba.extending import intrinsic
 from ..jit.specialise import call_fingerprinted, fingerprint_of
 
 __all__ = ["take", "new_queue", "run_shared", "compile_parallel", "pending_parallel", "launches", "use_parallel",
-           "Launch"]
+           "Launch", "LAUNCH_COUNTS"]
 
 
 @intrinsic
@@ -256,6 +256,11 @@ def use_parallel(enabled: bool | str) -> bool | str:
     return before
 
 
+# How many launches went which way in this process (for the benchmarks to say which way
+# their frames ran; counted without a lock, so approximate when two threads launch at once).
+LAUNCH_COUNTS = {"parallel": 0, "pool": 0, "caller": 0}
+
+
 def _call_queue(kernel, fingerprint, queue, args):
     call_fingerprinted(kernel, fingerprint, queue, *args)
 
@@ -278,13 +283,16 @@ def run_shared(kernel, items: int, *args) -> None:
     threads = min(items, numba.get_num_threads())
     if (threads > 1 and launch.parallel is not None and _USE_PARALLEL
             and (_USE_PARALLEL is True or not _busy())):
+        LAUNCH_COUNTS["parallel"] += 1
         launch.parallel(threads, *args)
         return
     queue = np.zeros(1, np.int64)
     fingerprint = _QUEUE_FINGERPRINT + fingerprint
     if threads <= 1:
+        LAUNCH_COUNTS["caller"] += 1
         call_fingerprinted(kernel, fingerprint, queue, *args)
         return
+    LAUNCH_COUNTS["pool"] += 1
     helpers = []
     try:
         pool = _pool(threads - 1)
