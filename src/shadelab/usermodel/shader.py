@@ -27,10 +27,22 @@ def compiled_for(material) -> CompiledModel:
     return made
 
 
+_LAMBERT: dict = {}  # Material -> the same material as Lambert (made once, not every frame: 26 us)
+
+
+def _as_lambert(material):
+    twin = _LAMBERT.get(material)
+    if twin is None:
+        if len(_LAMBERT) > 64:
+            _LAMBERT.clear()
+        twin = _LAMBERT[material] = material.with_model("lambert")
+    return twin
+
+
 def user_params(material, made: CompiledModel, light, eye_world, view_dir_world=None) -> np.ndarray:
     """The block: pack_params' (the material as if Lambert: S is the file's), then the
     file's parameters (the material's values, else the file's defaults)."""
-    base = pack_params(material.with_model("lambert"), light, eye_world, view_dir_world)
+    base = pack_params(_as_lambert(material), light, eye_world, view_dir_world)
     values = material.user_values()
     extra = [values.get(p.name, p.default) for p in made.source.model.parameters]
     return np.concatenate([base, np.asarray(extra, np.float64)])
@@ -74,8 +86,25 @@ class UserShader(Shader):
         return self.made.terms_cfunc.address
 
 
+_LAST: list = [None]  # [(key, UserShader)], one tuple: read whole by each thread (the viewer's two)
+
+
+def _light_key(light) -> tuple:
+    get = light.get if isinstance(light, dict) else (lambda k: getattr(light, k))
+    return tuple(np.asarray(get(k), np.float64).tobytes() for k in ("position", "ambient", "diffuse", "specular"))
+
+
 def user_shader(material, light, eye_world, view_dir_world=None) -> UserShader:
-    """shading.shader_for's answer for model "user"."""
+    """shading.shader_for's answer for model "user": the last one again for the same
+    compiled file, material, light and eye (a drag turns the body, not the light or the
+    eye: the block is the same; made anew it cost a frame 20-100 us, 1-2% of it)."""
     made = compiled_for(material)
-    return UserShader("user", user_params(material, made, light, eye_world, view_dir_world), made.source.model.has_terms,
-                      made)
+    key = (made, material, _light_key(light), np.asarray(eye_world, np.float64).tobytes(),
+           None if view_dir_world is None else np.asarray(view_dir_world, np.float64).tobytes())
+    last = _LAST[0]
+    if last is not None and last[0] == key:
+        return last[1]
+    shader = UserShader("user", user_params(material, made, light, eye_world, view_dir_world),
+                        made.source.model.has_terms, made)
+    _LAST[0] = (key, shader)
+    return shader
