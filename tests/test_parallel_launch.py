@@ -223,8 +223,10 @@ def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_
     finally:
         use_parallel(previous)
         numba.set_num_threads(before)
-    shared = {"_vertex_stage", "_classify", "_assemble", "rasterize_bands", "_solve_rows", "shade_chunks",
-              "shade_interpolated_rows", "_draw_bands", "_resolve_rows"}
+    # every pass shared between threads (the 8-bit 1 x 1 frames' plain shading, the
+    # supersampled frame's general one; unclipped triangles: nothing reaches the guard band)
+    shared = {"_vertex_stage", "_classify", "_assemble_unclipped", "rasterize_bands", "_solve_rows",
+              "shade_chunks_plain", "shade_chunks", "shade_interpolated_rows", "_draw_bands", "_resolve_rows"}
     assert {name for name, count in used.items() if count} == shared
     for name, (image, buffers) in by_pool.items():
         twin_image, twin_buffers = by_twins[name]
@@ -239,5 +241,6 @@ def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout.strip().splitlines()[-1])
     assert not out["compiled"]
-    assert {"_vertex_stage", "_assemble", "rasterize_bands", "_solve_rows", "shade_chunks"} <= set(out["parallel"])
+    assert {"_vertex_stage", "_assemble_unclipped", "rasterize_bands", "_solve_rows",
+            "shade_chunks_plain"} <= set(out["parallel"])
     assert all(out["parallel"].values())

@@ -121,7 +121,7 @@ def test_a_companion_past_its_time_is_ended_and_frees_its_claims(tmp_path, monke
 # near and far planes), the planes' fallback fit, the
 # supersampled resolve, the other interpolations, the lines, the light marker.
 _NOT_DRAWN = {"shade_chunks", "tone_map_rows", "_assemble", "_clip_polygon", "_fit_setup_triangle", "_own_rows",
-              "_resolve", "shade_interpolated", "draw_lines", "_disc"}
+              "_resolve_rows", "shade_interpolated_rows", "_draw_bands", "_line_windows", "_disc"}
 
 
 @pytest.mark.slow  # two processes compile every kernel of a first frame into an empty cache
