@@ -160,9 +160,10 @@ def _loaded(twin, signature):
     existing = twin.overloads.get(signature)
     if existing is not None:
         return existing.entry_point
-    if isinstance(twin._cache, NullCache):
+    lock = getattr(global_compiler_lock, "_lock", None)  # numba's private RLock
+    if isinstance(twin._cache, NullCache) or lock is None:
         return None
-    if not global_compiler_lock._lock.acquire(blocking=False):
+    if not lock.acquire(blocking=False):
         return False
     try:
         existing = twin.overloads.get(signature)
@@ -177,7 +178,7 @@ def _loaded(twin, signature):
     except Exception:  # numba's private API moved: the pool, which is always right
         return None
     finally:
-        global_compiler_lock._lock.release()
+        lock.release()
 
 
 def _launch(kernel, fingerprint, args) -> Launch:
