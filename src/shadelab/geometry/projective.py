@@ -428,7 +428,10 @@ class ProjectiveBody(SphereSpaceBody):
         kn = np.linalg.norm(self.k)
         d = q @ self.k + self.k0 - kn * R
         top = np.linalg.norm(q @ self.L.T + self.l, axis=1) + norm_L * R
-        jac = np.where(d > 0, norm_L / np.maximum(d, 1e-300) + top * kn / np.maximum(d, 1e-300) ** 2, np.inf)
+        # A facet whose nearest denominator is tiny gives no useful bound: its factor is
+        # inf there (the caller takes the better bound), so the overflow is no error.
+        with np.errstate(divide="ignore", over="ignore"):
+            jac = np.where(d > 0, norm_L / np.maximum(d, 1e-300) + top * kn / np.maximum(d, 1e-300) ** 2, np.inf)
         return b_sphere * jac
 
     def orientation(self) -> float:
