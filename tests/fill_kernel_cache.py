@@ -55,6 +55,7 @@ def _keys_part(argv: list[str]) -> int:
     for key in TERMS_KEYS[:_TERMS_HERE]:
         if key != first:
             terms_entry(key)
+    _float64_rows("lit", slice(_ROWS_HERE, None))
     return 0
 
 
@@ -71,6 +72,34 @@ LIT_KEYS = ["lambert", "phong", "blinn_phong"] + [_CT + k for k in (
 TERMS_KEYS = [k for k in LIT_KEYS if k not in (_CT + "beckmann/smith/schlick/text",
                                                 _CT + "beckmann/v_cavity/schlick_vh/text")]
 _TERMS_HERE = 7  # TERMS_KEYS[:7] in the companion (the default key's among them), the rest in the first process
+
+# The float64 row kernels (shading/models.py's shade_samples, term_kernel.py's shade_terms),
+# which the renderer calls only for the float buffers and the probe, and tests for every key
+# (tests/test_single.py and tests/test_shading_kernels.py each loop over all 27 keys, in the
+# same order, and the buffers' tests over the models: run side by side on two workers they
+# can meet the same key at the same moment, and each compiles it for itself). Keyed by a
+# literal, so compiled once per key: about 1-2 s of CPU each.
+_ROWS_HERE = 13  # KERNEL_KEYS[:13] in the first process, the rest in the companion
+_TERM_ROW_KEYS = list(dict.fromkeys(TERMS_KEYS + [  # the buffers' keys and test_shading_kernels' TERM_KEYS
+    _CT + "beckmann/v_cavity/schlick/text", _CT + "beckmann/smith/schlick_vh/physical", _CT + "ggx/smith/simple/text",
+    _CT + "ggx/v_cavity/schlick/physical"]))
+
+
+def _float64_rows(kind: str, keys: slice) -> None:
+    """Compile ``kind``'s float64 row kernel for those ``keys`` of its list with the argument types of
+    Shader.lit_points / term_points (C-ordered float64 arrays; no sample, so nothing is
+    computed)."""
+    import numpy as np
+
+    from shadelab.jit.specialise import call_keyed
+    from shadelab.shading.models import KERNEL_KEYS, N_PARAMS, shade_samples
+    from shadelab.shading.term_kernel import N_TERM_ROWS, shade_terms
+
+    kernel, rows, listed = ((shade_samples, 3, list(KERNEL_KEYS)) if kind == "lit"
+                            else (shade_terms, N_TERM_ROWS, _TERM_ROW_KEYS))
+    n, p, out = np.zeros((3, 0)), np.zeros((3, 0)), np.zeros((rows, 0))
+    for key in listed[keys]:
+        call_keyed(kernel, 0, key, np.zeros(N_PARAMS), 0, n, p, out)
 
 
 def _stages_part() -> None:
@@ -101,6 +130,8 @@ def _stages_part() -> None:
 
     for key in TERMS_KEYS[_TERMS_HERE:]:
         terms_entry(key)
+    _float64_rows("lit", slice(None, _ROWS_HERE))
+    _float64_rows("terms", slice(None))
 
 
 def main(argv: list[str]) -> int:
