@@ -61,15 +61,10 @@ CHOICES = [
     (["material.model=phong"], set(), {"d_ggx", "d_beckmann_text", "g_v_cavity", "f_schlick"}),
 ]
 
-# A first frame after the companion: what it compiled itself, and whether it loaded the
-# companion's entry point.
-FRAME_AFTER = r"""
+# numba's compile events: every kernel (and callee) a process compiles, by qualified name.
+LISTEN = r"""
 import json, sys
 from numba.core import event
-from shadelab import Scene
-from shadelab.pipeline import Renderer
-from shadelab.jit.entry_points import made_entries
-from shadelab.shading.models import kernel_key
 compiled = []
 class Listener(event.Listener):
     def on_start(self, ev):
@@ -77,9 +72,25 @@ class Listener(event.Listener):
     def on_end(self, ev):
         pass
 event.register("numba:compile", Listener())
-Renderer().render(Scene.default(), 8, 6)
+"""
+# A first frame after the companion (the viewer's: 1 x 1 samples, no marker, what draw.py
+# runs for it): what it compiled itself, whether it loaded the companion's entry point, and
+# how each pass was launched (work_queue.py: the pool or a numba-parallel twin).
+FRAME_AFTER = LISTEN + r"""
+from shadelab import Scene
+from shadelab.pipeline import Renderer, work_queue
+from shadelab.jit.entry_points import made_entries
+from shadelab.shading.models import kernel_key
+Renderer().render(Scene.default().updated({"render.ssaa": 1}), 8, 6)
 entry = made_entries()[("lit", kernel_key(Scene.default().material()))]
-print(json.dumps({"compiled": compiled, "entry_cache_hits": entry.cache_hits}))
+print(json.dumps({"compiled": compiled, "entry_cache_hits": entry.cache_hits,
+                  "launches": {l.kernel.py_func.__name__: l.parallel is not None for l in work_queue.launches()}}))
+"""
+# The companion's work alone, and what it compiled.
+PREFILL = LISTEN + r"""
+from shadelab.pipeline.prefill import main
+main(sys.argv[1:])
+print(json.dumps({"compiled": compiled}))
 """
 
 
@@ -103,9 +114,8 @@ def first_frames_into_an_empty_cache(folder: Path) -> dict:
     cache = folder / "cache"
     env = _environment(cache)
     key = kernel_key(Scene.default().material())
-    prefill = subprocess.run([sys.executable, "-c", "import sys; from shadelab.pipeline.prefill import main; "
-                              "raise SystemExit(main(sys.argv[1:]))", key], capture_output=True, text=True,
-                             env=env, timeout=1200)
+    prefill = subprocess.run([sys.executable, "-c", PREFILL, key], capture_output=True, text=True, env=env,
+                             timeout=1200)
     frame = subprocess.run([sys.executable, "-c", FRAME_AFTER], capture_output=True, text=True, env=env,
                            timeout=1200)
     choices = {tuple(choice): (probe(cache, *choice), probe(cache, *choice)) for choice, _, _ in CHOICES}
