@@ -54,9 +54,12 @@ run: $(STAMP_RUN)
 	$(BIN)/shadelab
 
 # Two workers, a file each at a time (module fixtures run once; docs/testing.md); the 40
-# slowest steps are listed at the end. TEST_JOBS=0 runs in one process.
+# slowest steps are listed at the end. TEST_JOBS=0 runs in one process; PYTEST_ARGS adds
+# to pytest's arguments (e.g. make test PYTEST_ARGS=--update-file-seconds: the files'
+# order for the workers refreshed from this run, tests/conftest.py).
 TEST_JOBS ?= 2
-PYTEST := QT_QPA_PLATFORM=offscreen $(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadfile --durations=40
+PYTEST_ARGS ?=
+PYTEST := QT_QPA_PLATFORM=offscreen $(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadfile --durations=40 $(PYTEST_ARGS)
 
 # First the kernel cache is filled on both cores, each kernel compiled once
 # (tests/fill_kernel_cache.py: on a clean clone both workers compiled the same kernels at
