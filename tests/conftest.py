@@ -188,7 +188,9 @@ def pytest_collection_modifyitems(config, items):
         # requires; sort is stable.)
         seconds = file_seconds()
         waits = {item.path for item in items if item.get_closest_marker("early") is not None}
-        items.sort(key=lambda item: (item.path in waits, -seconds.get(item.path.name, 0.0)))
+        # A file the table does not know yet (a new one) goes before the known ones: if it is
+        # short that costs nothing, if it is long it would have been the tail.
+        items.sort(key=lambda item: (item.path in waits, -seconds.get(item.path.name, math.inf)))
 
 
 FILE_SECONDS = Path(__file__).with_name("file_seconds.json")
