@@ -6,6 +6,8 @@ import json, sys, glob, collections, os
 d = sys.argv[1]; top = int(sys.argv[2]) if len(sys.argv) > 2 else 40
 rows = []
 for f in sorted(glob.glob(os.path.join(d, "gw*.jsonl")) + glob.glob(os.path.join(d, "main.jsonl"))):
+    if f.endswith(".compiles.jsonl"):
+        continue
     w = os.path.basename(f)[:-6]
     for line in open(f):
         r = json.loads(line); r["w"] = w; rows.append(r)
