@@ -437,6 +437,7 @@ class UserModelGL(GLReference):
 
         self._bind_mesh(mesh)
         self._bind_size(frame.width, frame.height)
+        self._set_field(mesh)  # the torus hull's tube normal (gl_reference's fragment shader)
         p = self.program
         p["world_from_model"].write(frame.world_from_model.T.astype("f4").tobytes())
         p["clip_from_world"].write(frame.clip_from_world.T.astype("f4").tobytes())
@@ -451,6 +452,10 @@ class UserModelGL(GLReference):
                   "ka": tuple(mat["ambient"]), "kd": tuple(mat["diffuse"]), "ks": tuple(mat["specular"]),
                   "tonemap": ("clamp", "reinhard", "aces").index(tonemap), "exposure_gain": 2.0 ** exposure,
                   "lighting": ("phong", "gouraud", "flat").index(lighting), "srgb_count": 0}
+        field = getattr(mesh, "normal_field", None)  # the torus tube's normals, as gl_reference sets them
+        if field is not None:
+            values.update({"field_centre": tuple(field.centre), "field_axis": tuple(field.axis),
+                           "field_radius": float(field.major_radius)})
         values.update({_name("p", name, 0): float(parameters[name]) for name in self.parameters})
         for name, value in values.items():
             self._set(name, value)
