@@ -1,9 +1,6 @@
 """The companion process that compiles a cold first frame's per-pixel shading while the
 viewer compiles the rest (jit/companion.py, pipeline/prefill.py)."""
 import json
-import os
-import subprocess
-import sys
 
 import pytest
 from numba import typeof
@@ -12,11 +9,12 @@ from shadelab import Scene
 from shadelab.jit.companion import Companion, kernel_name
 from shadelab.jit.entry_points import entry_name
 from shadelab.pipeline import Renderer, draw
-from shadelab.pipeline.prefill import binning_arguments, claims, compile_steps, raster_arguments, shading_arguments
+from shadelab.pipeline.prefill import claims, compile_steps, raster_arguments, shading_arguments
 from shadelab.pipeline.raster import raster_bands, rasterize_bands
-from shadelab.pipeline.setup import bin_triangles
-from shadelab.pipeline.shade_pass import shade_chunks, shade_per_pixel
+from shadelab.pipeline.shade_pass import shade_chunks_plain, shade_per_pixel
 from shadelab.shading.models import kernel_key
+
+from cold_cache import first_frames_into_an_empty_cache
 
 
 @pytest.mark.parametrize("changes", [{}, {"render.srgb": True}, {"render.ssaa": 2},
@@ -46,20 +44,19 @@ def test_the_prefill_passes_the_types_a_real_frame_passes(monkeypatch, changes):
     scene = Scene.default().updated(changes)
     Renderer().render(scene, 8, 6)
     assert seen[shade_per_pixel] == [tuple(typeof(a) for a in shading_arguments(kernel_key(scene.material())))]
-    assert seen[bin_triangles] == [tuple(typeof(a) for a in binning_arguments())]
     assert seen[raster_bands] == [tuple(typeof(a) for a in raster_arguments())]
 
 
 def test_the_claims_name_the_kernels_the_frame_waits_at():
     key = kernel_key(Scene.default().material())
-    assert claims(key) == ["shadelab.pipeline.setup.bin_triangles", "shadelab.pipeline.raster.rasterize_bands",
-                           "shadelab.pipeline.shade_pass.shade_chunks", f"entry lit {key}"]
-    assert claims(key) == [kernel_name(bin_triangles), kernel_name(rasterize_bands), kernel_name(shade_chunks),
+    assert claims(key) == ["shadelab.pipeline.raster.rasterize_bands",
+                           "shadelab.pipeline.shade_pass.shade_chunks_plain", f"entry lit {key}"]
+    assert claims(key) == [kernel_name(rasterize_bands), kernel_name(shade_chunks_plain),
                            entry_name("lit", key)]
-    # every claim is said "compiled" by one of the companion's steps, the binning first
+    # every claim is said "compiled" by one of the companion's steps, the raster first
     steps = compile_steps(key)
     assert sorted(n for names, _ in steps for n in names) == sorted(claims(key))
-    assert steps[0][0] == [kernel_name(bin_triangles)]
+    assert steps[0][0] == [kernel_name(rasterize_bands)]
 
 
 _SLOW_COMPANION = """
@@ -118,46 +115,36 @@ def test_a_companion_past_its_time_is_ended_and_frees_its_claims(tmp_path, monke
     assert c.claimed() == frozenset() and not (tmp_path / "done").exists()
 
 
-_FRAME_AFTER = r"""
-import json, sys
-from numba.core import event
-from shadelab import Scene
-from shadelab.pipeline import Renderer
-from shadelab.jit.entry_points import made_entries
-from shadelab.shading.models import kernel_key
-compiled = []
-class Listener(event.Listener):
-    def on_start(self, ev):
-        compiled.append(ev.data["dispatcher"].py_func.__qualname__)
-    def on_end(self, ev):
-        pass
-event.register("numba:compile", Listener())
-Renderer().render(Scene.default(), 8, 6)
-entry = made_entries()[("lit", kernel_key(Scene.default().material()))]
-print(json.dumps({"compiled": compiled, "entry_cache_hits": entry.cache_hits}))
-"""
-
-
-def _companion_then_a_frame(folder):
-    """In an empty kernel cache: the companion's work alone, then a first frame in a
-    second process."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(folder), PYTHONPATH=os.pathsep.join(sys.path))
-    key = kernel_key(Scene.default().material())
-    prefill = subprocess.run([sys.executable, "-c", "import sys; from shadelab.pipeline.prefill import main; "
-                              "raise SystemExit(main(sys.argv[1:]))", key], capture_output=True, text=True,
-                             env=env, timeout=1200)
-    frame = subprocess.run([sys.executable, "-c", _FRAME_AFTER], capture_output=True, text=True, env=env,
-                           timeout=1200)
-    return prefill, frame
+# Kernels (and callees) of what the default first frame does not draw: the tone maps and
+# the float store (shade_chunks, not shade_chunks_plain), clipping (_assemble, not
+# _assemble_unclipped: nothing of the default scene reaches past the guard band or the
+# near and far planes), the planes' fallback fit, the
+# supersampled resolve, the other interpolations, the lines, the light marker.
+_NOT_DRAWN = {"shade_chunks", "tone_map_rows", "_assemble", "_clip_polygon", "_fit_setup_triangle", "_own_rows",
+              "_resolve", "shade_interpolated", "draw_lines", "_disc"}
 
 
 @pytest.mark.slow  # two processes compile every kernel of a first frame into an empty cache
-@pytest.mark.early(job=_companion_then_a_frame)
+@pytest.mark.early(job=first_frames_into_an_empty_cache)
 def test_the_frame_loads_what_the_companion_compiled(early):
-    prefill, frame = early
+    """In an empty kernel cache: the companion's work alone, then a first frame in a
+    second process (tests/cold_cache.py's first step)."""
+    prefill, frame = early["prefill"], early["frame"]
     assert prefill.returncode == 0, prefill.stderr
     assert frame.returncode == 0, frame.stderr
     out = json.loads(frame.stdout.strip().splitlines()[-1])
-    assert not {"shade_chunks", "bin_triangles", "rasterize_bands"} & set(out["compiled"])  # loaded
+    assert not {"shade_chunks_plain", "gather_span", "rasterize_bands"} & set(out["compiled"])  # loaded
     assert out["entry_cache_hits"] == 1  # the row kernel's entry point too
-    assert {"_vertex_stage", "_assemble"} <= set(out["compiled"])  # the rest it compiled itself
+    # the rest it compiled itself
+    assert {"_vertex_stage", "_assemble_unclipped", "bin_triangles", "_solve_rows"} <= set(out["compiled"])
+    # Between them the two compiled only what the frame draws (the names are those the
+    # kernels really have: the companion compiled the plain pass, the frame the solve).
+    companion = set(json.loads(prefill.stdout.strip().splitlines()[-1])["compiled"])
+    assert {"shade_chunks_plain", "gather_span", "rasterize_bands"} <= companion
+    assert not {"_vertex_stage", "_assemble_unclipped", "bin_triangles", "_solve_rows"} & companion
+    assert "_solve_key" in out["compiled"]
+    assert not _NOT_DRAWN & (companion | set(out["compiled"]))
+    # A cold first frame compiles no parallel launch (work_queue.py): every pass by the pool.
+    assert not [name for name in set(out["compiled"]) | companion if name.endswith("__parallel")]
+    assert {"_vertex_stage", "rasterize_bands", "shade_chunks_plain"} <= set(out["launches"])
+    assert not any(out["launches"].values())

@@ -19,20 +19,22 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ..shading.shader import call_rows
 from ..jit.specialise import call_fast
 from .attribute_planes import AttributePlanes, original_of, attribute_planes, gather_span, gathered
+from .normal_field import tube_field
 from .framebuffer import clamp01, fill_row, flat_rows, put_rgb, to_8bit
 from .raster import screen_barycentrics
 from .setup import IW0, IW1, IW2, WREF
 from .tonemap import is_plain_clamp, tone_map_rows
 from .vertex_stage import max_offset_squared
-from .work_queue import new_queue, run_shared, take
+from .work_queue import run_shared, take
 
-__all__ = ["Surface", "shade_interpolated", "shade_per_pixel", "shade_chunks", "original_barycentrics",
-           "sample_weights", "SingleFrame", "single_frame", "per_pixel_inputs"]
+__all__ = ["Surface", "shade_interpolated", "shade_interpolated_rows", "shade_per_pixel", "shade_chunks",
+           "shade_chunks_plain", "original_barycentrics", "sample_weights", "SingleFrame", "single_frame",
+           "per_pixel_inputs"]
 
 
 class Surface(NamedTuple):
@@ -74,11 +76,13 @@ def per_pixel_inputs(frame, drawn, surface) -> tuple[SingleFrame, AttributePlane
     """(the SingleFrame, the attribute planes in it) the float32 pass reads for ``frame``
     (a Frame) as ``drawn`` (draw.Drawn: its vertices and set-up triangles) and
     ``surface`` (the Surface made of them): one place, for the image (draw.py) and the
-    float buffers' read-back alike, so that both round the same."""
+    float buffers' read-back alike, so that both round the same, and both see the same
+    normal field (the torus hull's tube: normal_field.py)."""
     space = single_frame(frame.shader, surface.p_world)
     keys = frame.mesh.plane_keys(frame.settings.weighted_side_normals)
     width, height = frame.samples
-    return space, attribute_planes(drawn.setup, surface, keys, drawn.p_clip, space, width, height)
+    planes = attribute_planes(drawn.setup, surface, keys, drawn.p_clip, space, width, height)
+    return space, planes._replace(field=tube_field(frame, drawn.setup, space, planes))  # the torus's tube (normal_field.py)
 
 
 # The per-pixel helpers take arrays, not bundles, and are inlined: a call per pixel with
@@ -116,12 +120,18 @@ def original_barycentrics(setup, t, x, y):
     return sample_weights(t, x, y, setup.tri_i, setup.tri_f, setup.weights)
 
 
-@njit(cache=True, error_model="numpy", parallel=True, nogil=True)
-def shade_interpolated(vis, setup, surface, target, flat, background):
+def shade_interpolated(vis, setup, surface, target, flat, background) -> None:
     """Flat (polygon colours) or Gouraud (vertex colours, interpolated) over the frame,
-    the background (framebuffer.Background) where nothing is seen."""
-    # Bundles unpacked before prange: numba loses stores through a tuple's field inside a
-    # parallel loop; and the per-pixel helpers take arrays, so they inline.
+    the background (framebuffer.Background) where nothing is seen: rows taken one at a
+    time by the threads (work_queue.run_shared: the pool, or numba's threads once the
+    parallel twin is compiled)."""
+    run_shared(shade_interpolated_rows, vis.tri.shape[0], vis, setup, surface, target, flat, background)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def shade_interpolated_rows(queue, vis, setup, surface, target, flat, background):
+    """shade_interpolated's work in one thread: rows taken from ``queue`` until none is left."""
+    # The per-pixel helpers take arrays, so they inline.
     vis_tri = vis.tri
     tri_i, tri_f, weights = setup.tri_i, setup.tri_f, setup.weights
     polygon_colour, vertex_colour, tri_poly, tris = (surface.polygon_colour, surface.vertex_colour,
@@ -130,27 +140,25 @@ def shade_interpolated(vis, setup, surface, target, flat, background):
     spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
     flat_8bit, flat_float = flat_rows(target)
     height, width = vis_tri.shape
-    queue = new_queue()
-    for _ in prange(height):  # rows taken one at a time from the queue (work_queue.py)
+    y = take(queue)
+    while y < height:
+        fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)  # then the samples drawn over it
+        for x in range(spans[y, 0], spans[y, 1] + 1):
+            t = vis_tri[y, x]
+            if t < 0:
+                continue
+            orig, side = original_of(tri_i, t)
+            if flat:
+                pc = polygon_colour[side, tri_poly[orig]]
+                put_rgb(colour, image, direct, y, x, pc[0], pc[1], pc[2])
+                continue
+            q0, q1, q2 = sample_weights(t, x, y, tri_i, tri_f, weights)
+            vc = vertex_colour[side]
+            i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
+            put_rgb(colour, image, direct, y, x, q0 * vc[i0, 0] + q1 * vc[i1, 0] + q2 * vc[i2, 0],
+                    q0 * vc[i0, 1] + q1 * vc[i1, 1] + q2 * vc[i2, 1],
+                    q0 * vc[i0, 2] + q1 * vc[i1, 2] + q2 * vc[i2, 2])
         y = take(queue)
-        while y < height:
-            fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)  # then the samples drawn over it
-            for x in range(spans[y, 0], spans[y, 1] + 1):
-                t = vis_tri[y, x]
-                if t < 0:
-                    continue
-                orig, side = original_of(tri_i, t)
-                if flat:
-                    pc = polygon_colour[side, tri_poly[orig]]
-                    put_rgb(colour, image, direct, y, x, pc[0], pc[1], pc[2])
-                    continue
-                q0, q1, q2 = sample_weights(t, x, y, tri_i, tri_f, weights)
-                vc = vertex_colour[side]
-                i0, i1, i2 = tris[orig, 0], tris[orig, 1], tris[orig, 2]
-                put_rgb(colour, image, direct, y, x, q0 * vc[i0, 0] + q1 * vc[i1, 0] + q2 * vc[i2, 0],
-                        q0 * vc[i0, 1] + q1 * vc[i1, 1] + q2 * vc[i2, 1],
-                        q0 * vc[i0, 2] + q1 * vc[i1, 2] + q2 * vc[i2, 2])
-            y = take(queue)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -186,49 +194,70 @@ def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks
     (tonemap.py; skipped for the lab's plain clamp, which the store does). Gather and
     lighting are float32 (the row kernel is ``shade_samples``' twin), in the planes'
     SingleFrame, whose float32 parameter block ``params`` is; the tone map and the store
-    round as the float buffers' encode does. The background is a framebuffer.Background."""
-    run_shared(shade_chunks, min(vis.tri.shape[0], chunks), vis, planes, target, entry, params, tone, background,
+    round as the float buffers' encode does. The background is a framebuffer.Background.
+
+    The lab's plain clamp into an 8-bit target (every 1 x 1 frame without a tone map:
+    the first frame's) runs ``shade_chunks_plain``, the same kernel without the tone map
+    and the float store, so that a first frame does not compile them."""
+    # (is_plain_clamp's Python function: the kernel's own test, without compiling it for Python)
+    kernel = shade_chunks_plain if target.direct and is_plain_clamp.py_func(tone) else shade_chunks
+    run_shared(kernel, min(vis.tri.shape[0], chunks), vis, planes, target, entry, params, tone, background,
                chunks)
 
 
-@njit(cache=True, error_model="numpy", nogil=True)
-def shade_chunks(queue, vis, planes, target, entry, params, tone, background, chunks):
-    """shade_per_pixel's work in one thread: chunks taken from ``queue`` until none is left."""
-    height, width = vis.tri.shape
-    colour, image, direct = target.colour, target.image, target.direct
-    spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
-    flat_8bit, flat_float = flat_rows(target)
-    plain_clamp = is_plain_clamp(tone)
-    chunks = min(height, chunks)
-    chunk = take(queue)
-    if chunk >= chunks:
-        return
-    # Scratch, one set per thread, allocated once, not once a row.
-    scratch = gathered()
-    columns, normals, points = scratch.columns, scratch.normals, scratch.points
-    lit = np.empty(normals.shape, np.float32)
-    codes = np.empty(normals.shape, np.uint8)
-    while chunk < chunks:
-        # A chunk is a block of adjacent rows, which the queue deals dynamically: on a
-        # curved body's small triangles each attribute-plane row serves two or three
-        # sample rows, which then find it in the cache (rows spread over the frame,
-        # one chunk's 32 rows apart, read each plane row from memory each time).
-        for y in range(chunk * height // chunks, (chunk + 1) * height // chunks):
-            # The whole row to the background in one vector copy, then the covered
-            # samples over it: per sample, the background cost the gather's listing
-            # loop a store and a branch across the whole row (at 1920 x 1080 and 512
-            # segments, 10% covered, the pass took 7.5 ms that way and 6.7 ms this).
-            fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
-            x, last = spans[y, 0], spans[y, 1]
-            while x <= last:
-                count, x = gather_span(vis, planes, y, x, last, scratch)
-                call_rows(entry, params, count, normals, points, lit)
-                if not plain_clamp:  # in place; the store's clamp then changes nothing
-                    tone_map_rows(lit, count, tone)
-                if direct:
-                    _store_8bit(flat_8bit, y, columns, lit, count, codes)
-                    continue
-                for i in range(count):
-                    put_rgb(colour, image, False, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
-                            clamp01(lit[2, i]))
+def _shade_chunks_kernel(general: bool, name: str):
+    """shade_per_pixel's kernel: ``general`` with the tone map and both targets, else
+    for the lab's plain clamp into an 8-bit target only (``general`` is a constant of
+    the closure, so numba prunes the branches on it before typing: the plain kernel
+    holds neither the tone map nor the float store)."""
+
+    def kernel(queue, vis, planes, target, entry, params, tone, background, chunks):
+        """shade_per_pixel's work in one thread: chunks taken from ``queue`` until none is left."""
+        height, width = vis.tri.shape
+        colour, image, direct = target.colour, target.image, target.direct
+        spans, row_8bit, row_float = vis.spans, background.row_8bit, background.row_float
+        flat_8bit, flat_float = flat_rows(target)
+        plain_clamp = is_plain_clamp(tone) if general else True
+        chunks = min(height, chunks)
         chunk = take(queue)
+        if chunk >= chunks:
+            return
+        # Scratch, one set per thread, allocated once, not once a row.
+        scratch = gathered()
+        columns, normals, points = scratch.columns, scratch.normals, scratch.points
+        lit = np.empty(normals.shape, np.float32)
+        codes = np.empty(normals.shape, np.uint8)
+        while chunk < chunks:
+            # A chunk is a block of adjacent rows, which the queue deals dynamically: on a
+            # curved body's small triangles each attribute-plane row serves two or three
+            # sample rows, which then find it in the cache (rows spread over the frame,
+            # one chunk's 32 rows apart, read each plane row from memory each time).
+            for y in range(chunk * height // chunks, (chunk + 1) * height // chunks):
+                # The whole row to the background in one vector copy, then the covered
+                # samples over it: per sample, the background cost the gather's listing
+                # loop a store and a branch across the whole row (at 1920 x 1080 and 512
+                # segments, 10% covered, the pass took 7.5 ms that way and 6.7 ms this).
+                fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
+                x, last = spans[y, 0], spans[y, 1]
+                while x <= last:
+                    count, x = gather_span(vis, planes, y, x, last, scratch)
+                    call_rows(entry, params, count, normals, points, lit)
+                    if not general:  # plain clamp, direct: the store's clamp is the tone map
+                        _store_8bit(flat_8bit, y, columns, lit, count, codes)
+                        continue
+                    if not plain_clamp:  # in place; the store's clamp then changes nothing
+                        tone_map_rows(lit, count, tone)
+                    if direct:
+                        _store_8bit(flat_8bit, y, columns, lit, count, codes)
+                        continue
+                    for i in range(count):
+                        put_rgb(colour, image, False, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
+                                clamp01(lit[2, i]))
+            chunk = take(queue)
+
+    kernel.__name__ = kernel.__qualname__ = name  # its own name, in the disk cache and in claims
+    return njit(cache=True, error_model="numpy", nogil=True)(kernel)
+
+
+shade_chunks = _shade_chunks_kernel(True, "shade_chunks")
+shade_chunks_plain = _shade_chunks_kernel(False, "shade_chunks_plain")

@@ -10,6 +10,7 @@
 """
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Mapping
 from typing import Any
@@ -20,6 +21,7 @@ from . import resolve_model_path
 from .model_file import UserModelError, read_model_file
 
 __all__ = ["USER_KEY", "FILE_KEY", "PREFIX", "merge_dotted", "validate_user", "user_model_excess", "user_pairs",
+           "user_model_stamp",
            "resolve_in_tables", "canonical_file", "drop_other_files_values"]
 
 USER_KEY = "material.user"
@@ -74,7 +76,14 @@ def canonical_file(value: Any) -> str:
     """``material.user_model`` as an absolute path (relative: from the current directory)."""
     if not isinstance(value, str) or not value or "\0" in value:
         raise SceneError(f"{FILE_KEY} = {show(value)}: must be a file name (a non-empty string)")
-    return str(resolve_model_path(value))
+    return _canonical(value, os.getcwd(), os.environ.get("HOME"))
+
+
+@functools.lru_cache(maxsize=256)
+def _canonical(value: str, cwd: str, home) -> str:
+    """canonical_file's answer, kept: every Scene.updated checks the key again (a drag's
+    every frame), and pathlib costs tens of microseconds a call."""
+    return str(resolve_model_path(value, cwd))
 
 
 def resolve_in_tables(tables: Any, folder) -> Any:
@@ -136,3 +145,12 @@ def user_pairs(values: Mapping[str, Any]) -> tuple[tuple[str, float], ...]:
     if values.get("material.model") != "user" or not path:
         return tuple(sorted(given.items()))
     return tuple(sorted((read_model_file(path).model.defaults() | given).items()))
+
+
+def user_model_stamp(values: Mapping[str, Any]) -> str | None:
+    """What a scene's Material takes from its model file (the defaults of its parameters),
+    as a key: the sha256 of the file's text (read_model_file keeps it while the file is
+    unchanged on disk: one stat); None without a file. A file that does not read raises,
+    as Scene.material() would."""
+    path = values.get(FILE_KEY)
+    return read_model_file(path).model.digest if path else None
