@@ -20,6 +20,8 @@ from shadelab import Renderer, Scene
 from shadelab.pipeline import FrameRequest, work_queue
 from shadelab.pipeline.work_queue import compile_parallel, launches, run_shared, take, use_parallel
 
+from cold_cache import LISTEN
+
 needs_threads = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="numba has one thread here")
 
 
@@ -178,22 +180,14 @@ def _draw(renderer):
     return out
 
 
-_CACHED = r"""
-import json
-from numba.core import event
+# (cold_cache.LISTEN: numba's compile events, by qualified name, in ``compiled``)
+_CACHED = LISTEN + r"""
 from shadelab import Renderer, Scene
 from shadelab.pipeline import work_queue
-names = []
-class Listener(event.Listener):
-    def on_start(self, ev):
-        names.append(ev.data["dispatcher"].py_func.__qualname__)
-    def on_end(self, ev):
-        pass
-with event.install_listener("numba:compile", Listener()):
-    big = Scene.default().updated({"render.width": 160, "render.height": 120, "tessellation.segments": 4096})
-    Renderer().render(big)
-print(json.dumps({"compiled": names, "parallel": {l.kernel.py_func.__name__: l.parallel is not None
-                                                 for l in work_queue.launches()}}))
+big = Scene.default().updated({"render.width": 160, "render.height": 120, "tessellation.segments": 4096})
+Renderer().render(big)
+print(json.dumps({"compiled": compiled, "parallel": {l.kernel.py_func.__name__: l.parallel is not None
+                                                    for l in work_queue.launches()}}))
 """
 
 
