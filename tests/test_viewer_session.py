@@ -156,6 +156,38 @@ def test_a_frame_that_waits_for_kernels_shows_the_preparation_overlay_and_no_fra
     assert "ms to render" in window.state_label.text() and window.viewport.waiting is None
 
 
+def test_a_frame_that_compiles_a_kernel_no_use_foresaw_shows_the_overlay_too(window, qtbot, monkeypatch):
+    """A frame whose uses were all drawn before may still compile (the torus hull's tube
+    normal, a first edge-on polygon's planes, the set-up's clipping before its warm-up):
+    the render thread's compile event tells the window, which shows the same overlay once
+    the frame is late, naming the kernel, and reports no frame time. Without the render
+    worker's ``compiling`` signal the overlay never shows and the wait fails."""
+    release, entered = threading.Event(), threading.Event()
+    original, kernel = window.worker.renderer.render_frame, _fresh_kernel()
+
+    def render_frame(*args, **kwargs):
+        kernel(2.0)  # compiles here, in the render thread, at the frame's start
+        entered.set()
+        release.wait(20)  # a compile that takes long
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(window.worker.renderer, "render_frame", render_frame)
+    window.apply({"light.position": [1.2, 2.0, 3.0]})  # nothing a use would call new
+    assert not window.kernels.ready_uses.missing(uses_of(window.scene, 1, window.viewport.show_light))
+    assert entered.wait(10)
+    qtbot.waitUntil(lambda: window.viewport.waiting is not None, timeout=3000)
+    lines = window.viewport.waiting.lines()
+    assert "rendering kernels" in lines[0] and "a kernel this frame uses first (<lambda>)" in lines[1], lines
+    release.set()
+    qtbot.waitUntil(lambda: window.viewport.waiting is None, timeout=20000)
+    text = window.state_label.text()
+    assert "no frame time" in text and "frames/s" not in text
+    monkeypatch.setattr(window.worker.renderer, "render_frame", original)
+    window.apply({"light.position": [1.4, 2.0, 3.0]})  # compiles nothing: no overlay, timed
+    assert window.render_now()
+    assert "ms to render" in window.state_label.text() and window.viewport.waiting is None
+
+
 def test_a_compiled_frame_is_not_a_frame_time_for_the_sizer(window, monkeypatch):
     """The FrameSizer is told only of frames that compiled nothing: a frame whose render
     compiles a kernel (counted by numba's compile events in the render thread) is not."""

@@ -13,10 +13,11 @@ import threading
 from numba import types
 from numba.core import event
 
-__all__ = ["CompileWatch", "compiles_so_far"]
+__all__ = ["CompileWatch", "compiles_so_far", "on_compile_in_this_thread"]
 
 _lock = threading.Lock()
 _counts: dict[int, int] = {}  # thread ident -> compiles started in it
+_callbacks: dict[int, object] = {}  # thread ident -> callable(kernel name), told of each compile it starts
 _listener = None
 
 
@@ -29,6 +30,10 @@ class _Listener(event.Listener):
         ident = threading.get_ident()
         with _lock:
             _counts[ident] = _counts.get(ident, 0) + 1
+            callback = _callbacks.get(ident)
+        if callback is not None:
+            dispatcher = ev.data.get("dispatcher")
+            callback(getattr(getattr(dispatcher, "py_func", None), "__name__", "a kernel"))
 
     def on_end(self, ev):
         pass
@@ -48,6 +53,18 @@ def compiles_so_far() -> tuple[int, int]:
     _install()
     with _lock:
         return _counts.get(threading.get_ident(), 0), sum(_counts.values())
+
+
+def on_compile_in_this_thread(callback) -> None:
+    """Call ``callback(kernel name)`` in this thread whenever numba starts compiling a kernel
+    here (None: no longer). The render worker uses it to tell the window, while the frame
+    is still compiling, that it waits for a kernel no use foresaw (kernel_wait.py)."""
+    _install()
+    with _lock:
+        if callback is None:
+            _callbacks.pop(threading.get_ident(), None)
+        else:
+            _callbacks[threading.get_ident()] = callback
 
 
 class CompileWatch:

@@ -73,7 +73,15 @@ def describe(use: tuple) -> str:
         return "vertex stage, set-up and rasterizer"
     if kind == "clipping":
         return "clipping at the near plane"
+    if kind == "kernel":  # a compile no use foresaw (kernel_wait.py), by its kernel's name
+        return _KERNEL_NAMES.get(use[1], f"a kernel this frame uses first ({use[1]})")
     return kind
+
+
+# Kernels a frame may compile although its uses were drawn before: what they are for.
+_KERNEL_NAMES = {"_assemble": "clipping at the near plane", "_clip_polygon": "clipping at the near plane",
+                 "_own_rows": "the attribute planes of edge-on polygons",
+                 "_fit_setup_triangle": "the attribute planes of edge-on polygons"}
 
 
 class WarmupItem:

@@ -54,6 +54,7 @@ class KernelWait(QObject):
         self._frames_shown = 0
         self._prepared_at = None
         self._waiting = None  # (serial, uses): the frame asked for waits for these kernels
+        self._done_serial = -1  # the newest frame that came back
         self._notice = QTimer(self, singleShot=True, interval=WAIT_NOTICE_MS)
         self._notice.timeout.connect(self._show_waiting)
 
@@ -93,6 +94,17 @@ class KernelWait(QObject):
             self.warmup.nudge()
         return missing
 
+    def compiling(self, serial: int, name: str) -> None:
+        """The render worker's ``compiling`` signal: frame ``serial`` has begun compiling the
+        kernel ``name``. A frame whose uses all looked ready (kernel_uses.py cannot foresee
+        every kernel: the torus hull's tube normal, a first edge-on polygon's fit, ...) gets
+        the same overlay once it is late, naming the kernel; one already waiting keeps its."""
+        if not self._frames_shown or self._waiting is not None or serial <= self._done_serial:
+            return
+        self._waiting = (serial, frozenset({("kernel", name)}))
+        self._notice.start()
+        self.warmup.nudge()
+
     @property
     def waiting(self) -> bool:
         """Whether a frame asked for waits for kernels."""
@@ -111,6 +123,7 @@ class KernelWait(QObject):
 
     def frame_done(self, serial: int) -> None:
         """A frame (image or failure) of ``serial`` came back: a wait it ends is over."""
+        self._done_serial = max(self._done_serial, serial)
         if self._waiting is not None and serial >= self._waiting[0]:
             self._waiting = None
             self._notice.stop()

@@ -20,7 +20,7 @@ from ..jit import companion
 from ..pipeline import Renderer
 from ..pipeline.renderer import FrameRequest
 from ..pipeline.warmup import cache_is_warm, compile_steps, start_companion
-from .compile_watch import CompileWatch
+from .compile_watch import CompileWatch, on_compile_in_this_thread
 from .latest_job import LatestJob
 
 __all__ = ["RenderRequest", "RenderResult", "RenderWorker", "STRIP_ROWS"]
@@ -70,6 +70,9 @@ class RenderWorker(QObject):
 
     finished = Signal(object)
     preparing = Signal(int, int, str, bool)
+    # (serial, kernel name): a frame after the first start began compiling a kernel (the
+    # first of the frame; a compile no use of kernel_uses.py foresaw gets the overlay too)
+    compiling = Signal(int, str)
 
     def __init__(self, scene=None):
         super().__init__()
@@ -86,6 +89,7 @@ class RenderWorker(QObject):
         self.defer_marker = False  # the first frame is drawn without the light marker
         self.companion = True  # a cold first frame compiles its shading in a second process
         self._first_scene = scene
+        self._current = self._told = None  # the frame being drawn, and the last one told as compiling
         self._thread = threading.Thread(target=self._loop, name="shadelab-render", daemon=True)
         self._switch_interval = None  # Python's, while the thread runs (see start)
 
@@ -149,16 +153,27 @@ class RenderWorker(QObject):
 
     def _loop(self) -> None:
         self._prepare()
+        on_compile_in_this_thread(self._compiling)
         while True:
             request = self._slot.take(self._taken)
             if request is None:
                 return
+            self._told = None
+            self._current = request.serial
             with CompileWatch() as watch:
                 result = self._render(request)
             if watch.anywhere:
                 result = replace(result, compiled=watch.here, compiled_elsewhere=watch.anywhere - watch.here)
             self.busy = False
             self.finished.emit(result)
+
+    def _compiling(self, name: str) -> None:
+        """numba starts compiling ``name`` in the render thread: the first of a frame is told
+        to the window (the render thread's own call, from numba's compile event)."""
+        serial = self._current
+        if serial is not None and self._told != serial:
+            self._told = serial
+            self.compiling.emit(serial, name)
 
     def _taken(self, request: RenderRequest) -> None:
         self._cancelled = False  # under the slot's lock: a cancel() after this one counts

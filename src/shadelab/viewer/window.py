@@ -87,6 +87,7 @@ class MainWindow(QMainWindow):
         self.ready_uses, self.warmup = self.kernels.ready_uses, self.kernels.warmup
         self.kernels.warmed.connect(self._warmup_advanced)
         self.worker.preparing.connect(self.kernels.preparing)
+        self.worker.compiling.connect(self.kernels.compiling)
         self.viewport.changed.connect(self.apply)
         self.viewport.moved.connect(self.apply_drag_step)
         self.viewport.released.connect(self.show_drag_steps)
