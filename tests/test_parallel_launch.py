@@ -168,7 +168,10 @@ def _frames():
             ("ssaa sRGB marker", base.updated({"render.ssaa": 2, "render.srgb": True}), True, False),
             ("term view", base.updated({"render.show": "normal"}), False, False),
             # the set-up with clipping and the tone-mapped per-pixel pass are kernels of their own
-            ("clipped aces", big.updated({"camera.distance": 0.6, "render.tonemap": "aces"}), False, False)]
+            ("clipped aces", big.updated({"camera.distance": 0.6, "render.tonemap": "aces"}), False, False),
+            # the tube's normal field rides in the per-pixel pass's planes (a tuple in a tuple,
+            # which numba's parallel loop cannot take): that one launch keeps the pool
+            ("torus hull", base.updated({"body.preset": "torus_hull", "tessellation.tolerance": 0.01}), False, True)]
 
 
 def _draw(renderer):
@@ -207,7 +210,12 @@ def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_
         use_parallel(True)  # whatever the load
         compile_parallel()
         used = {}
+        twinless = [launch for launch in launches() if launch.no_twin]
+        assert [launch.kernel.py_func.__name__ for launch in twinless] == ["shade_chunks_plain"]
+        assert "TubeField" in str(twinless[0].arg_types)  # the torus hull's frame's, not another
         for launch in launches():
+            if launch.no_twin:
+                continue
             entry, name = launch.parallel, launch.kernel.py_func.__name__
             used.setdefault(name, 0)
 

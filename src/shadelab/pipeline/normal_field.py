@@ -42,9 +42,7 @@ class TubeField(NamedTuple):
 
     centre: np.ndarray  # (3,) float64
     axis: np.ndarray  # (3,) float64, unit
-    # R in the SingleFrame's units, as a 1-element array: numba's parallel loops (the passes'
-    # twins, work_queue.py) take a tuple argument only if every field of it is an array.
-    radius: np.ndarray  # (1,) float64
+    radius: float  # R in the SingleFrame's units
     row_sign: np.ndarray  # (R,) int8 per attribute-plane row: 1 a front face of the tube, -1 a back face, 0 not on it
 
 
@@ -68,7 +66,7 @@ def tube_field(frame, setup, space, planes) -> TubeField | None:
     row_sign = np.zeros(len(planes.planes), np.int8)
     row_sign[row[used]] = np.where(on_tube, np.where(front, 1, -1), 0)
     return TubeField((centre_world - space.origin) * space.scale, axis_world / np.linalg.norm(axis_world),
-                     np.array([field.major_radius * scale * space.scale]), row_sign)
+                     field.major_radius * scale * space.scale, row_sign)
 
 
 def field_normals(field, k, samples, at, n):
@@ -97,8 +95,8 @@ def _field_normals(field, k, samples, at, n):
             return
         c0, c1, c2 = np.float32(field.centre[0]), np.float32(field.centre[1]), np.float32(field.centre[2])
         a0, a1, a2 = np.float32(field.axis[0]), np.float32(field.axis[1]), np.float32(field.axis[2])
-        radius = np.float32(field.radius[0])
-        least = np.float32(_FIELD_MIN * field.radius[0])
+        radius = np.float32(field.radius)
+        least = np.float32(_FIELD_MIN * field.radius)
         flip = np.float32(sign)
         s = samples
         # float32 and branch-free, as the gather: g = p - c, q = g - (g . a) a,

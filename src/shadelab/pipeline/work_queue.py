@@ -138,10 +138,11 @@ class Launch:
     twin's compiled entry point (numba's threads) or None (the pool); ``arg_types`` the
     numba types of the arguments after the queue, for compile_parallel."""
 
-    __slots__ = ("kernel", "arg_types", "parallel")
+    __slots__ = ("kernel", "arg_types", "parallel", "no_twin")
 
     def __init__(self, kernel, arg_types, parallel):
         self.kernel, self.arg_types, self.parallel = kernel, arg_types, parallel
+        self.no_twin = False  # numba cannot make a parallel loop of these arguments: the pool always
 
     @property
     def signature(self) -> tuple:
@@ -201,7 +202,8 @@ def launches() -> list[Launch]:
 
 def pending_parallel() -> list[Launch]:
     """The launches of this process that have no parallel twin yet (compile_parallel's work)."""
-    return [launch for launch in list(_LAUNCHES.values()) if launch.parallel is None and hasattr(launch.kernel, "py_func")]
+    return [launch for launch in list(_LAUNCHES.values())
+            if launch.parallel is None and not launch.no_twin and hasattr(launch.kernel, "py_func")]
 
 
 def compile_parallel(pending: list[Launch] | None = None) -> int:
@@ -212,8 +214,15 @@ def compile_parallel(pending: list[Launch] | None = None) -> int:
     so that a cold first frame compiles no parallel kernel."""
     made = 0
     for launch in pending_parallel() if pending is None else pending:
-        if launch.parallel is None:
-            launch.parallel = _twin(launch.kernel).compile(launch.signature)
+        if launch.parallel is None and not launch.no_twin:
+            try:
+                launch.parallel = _twin(launch.kernel).compile(launch.signature)
+            except TypeError:
+                # numba's parallel loop takes tuples of arrays, not a tuple inside one (the
+                # per-pixel pass of a torus hull: its AttributePlanes hold the tube's
+                # normal field, pipeline/normal_field.py): that launch keeps the pool.
+                launch.no_twin = True
+                continue
             made += 1
     return made
 
