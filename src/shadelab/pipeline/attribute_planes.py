@@ -465,7 +465,7 @@ def gather_span(vis, planes, y, x, last, scratch):
                     for c in range(3):
                         s[c * GATHER + i] = face[c]
                         s[(3 + c) * GATHER + i] = np.float32(rows[k, ANCHOR + c])
-            field_normals(planes.field, k, s, np.uint64(count), n)  # nothing unless a field is there (normal_field.py)
+            field_normals(planes.field, k, s, np.uint64(count), n, _N, _P)  # nothing unless a field is there (normal_field.py)
             for j in range(n):
                 columns[count + j] = x + j
             count += n

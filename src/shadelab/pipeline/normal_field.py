@@ -69,27 +69,28 @@ def tube_field(frame, setup, space, planes) -> TubeField | None:
                      field.major_radius * scale * space.scale, row_sign)
 
 
-def field_normals(field, k, samples, at, n):
+def field_normals(field, k, samples, at, n, normal_at, point_at):
     """Overwrite the normals of the ``n`` samples from slot ``at`` of the gather's scratch
     (``samples``: attribute_planes.Gathered.samples), all on plane row ``k``, with the
-    field's normal at their points, if row k is on the field. A numba overload: called
-    from kernels only (the gather, once per run of samples)."""
+    field's normal at their points, if row k is on the field. ``normal_at``, ``point_at``:
+    the scratch's layout, the offsets of the normal's and the point's three components
+    (attribute_planes._N, _P; passed in, so that this module imports nothing of the gather
+    that imports it). A numba overload: called from kernels only (the gather, once per run
+    of samples)."""
     raise NotImplementedError("field_normals is called from numba kernels only")
 
 
 # forceinline: inlined into the gather's run loop, so that LLVM vectorises the loop below
 # as it does the gather's own (attribute_planes._sample).
 @overload(field_normals, jit_options={"error_model": "numpy", "forceinline": True})
-def _field_normals(field, k, samples, at, n):
+def _field_normals(field, k, samples, at, n, normal_at, point_at):
     if isinstance(field, types.NoneType):
-        def no_field(field, k, samples, at, n):
+        def no_field(field, k, samples, at, n, normal_at, point_at):
             return None
 
         return no_field
 
-    from .attribute_planes import _N, _P  # the scratch's layout (imported when a kernel is typed)
-
-    def tube(field, k, samples, at, n):
+    def tube(field, k, samples, at, n, normal_at, point_at):
         sign = field.row_sign[k]
         if sign == 0:
             return
@@ -104,7 +105,7 @@ def _field_normals(field, k, samples, at, n):
         # (no tube sample comes near) the interpolated normal stays.
         for j in range(n):
             i = at + np.uint64(j)  # unsigned slot: as the gather's (no wrap check)
-            g0, g1, g2 = s[_P[0] + i] - c0, s[_P[1] + i] - c1, s[_P[2] + i] - c2
+            g0, g1, g2 = s[point_at[0] + i] - c0, s[point_at[1] + i] - c1, s[point_at[2] + i] - c2
             h = g0 * a0 + g1 * a1 + g2 * a2
             q0, q1, q2 = g0 - h * a0, g1 - h * a1, g2 - h * a2
             lq = math.sqrt(q0 * q0 + q1 * q1 + q2 * q2)
@@ -113,8 +114,8 @@ def _field_normals(field, k, samples, at, n):
             ln = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
             ok = (lq > least) & (ln > least)
             inv = flip / max(ln, least)
-            s[_N[0] + i] = n0 * inv if ok else s[_N[0] + i]
-            s[_N[1] + i] = n1 * inv if ok else s[_N[1] + i]
-            s[_N[2] + i] = n2 * inv if ok else s[_N[2] + i]
+            s[normal_at[0] + i] = n0 * inv if ok else s[normal_at[0] + i]
+            s[normal_at[1] + i] = n1 * inv if ok else s[normal_at[1] + i]
+            s[normal_at[2] + i] = n2 * inv if ok else s[normal_at[2] + i]
 
     return tube
