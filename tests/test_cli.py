@@ -160,3 +160,15 @@ def test_the_viewer_lets_openmps_threads_sleep_between_loops_unless_the_user_sai
     monkeypatch.setenv("OMP_WAIT_POLICY", "ACTIVE")
     assert run("view").returncode == 0
     assert seen == ["PASSIVE", "ACTIVE"]
+
+
+@pytest.mark.slow  # a process of its own
+def test_python_dash_m_shadelab_is_the_command_with_its_exit_status(tmp_path):
+    """``python -m shadelab`` (a checkout not installed) is the console script: an error
+    is its one line and status 2, not status 0 after the line."""
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen",
+               PYTHONPATH=os.pathsep.join([str(Path(__file__).parents[1] / "src"), os.environ.get("PYTHONPATH", "")]))
+    r = subprocess.run([sys.executable, "-m", "shadelab", "render", "--set", "material.shininess=-3",
+                        "-o", str(tmp_path / "a.png")], capture_output=True, text=True, env=env, timeout=300)
+    assert_user_error(r, "material.shininess", "-3", ">= 0")
+    assert not (tmp_path / "a.png").exists()
