@@ -1,7 +1,8 @@
 """shadelab: see how a lit, tessellated solid comes to look the way it does."""
-from .jit import kernel_cache
+from .jit import kernel_cache, wrappers
 
 kernel_cache.install()  # before any kernel is defined: numba picks a kernel's locator then
+wrappers.install()  # no C-callback wrapper for the kernels (jit/wrappers.py)
 
 # The public names, imported after install (hence not at the top):
 from .errors import SceneError  # noqa: E402

@@ -18,9 +18,12 @@ one composition of its terms (``_terms_with``):
   (``CHOSEN_KEY``);
 - the row kernel ``shade_samples(key, ...)`` is specialised explicitly per choice: the
   kernel key (``kernel_key``, e.g. "cook_torrance/ggx/smith/schlick_vh/physical") is a
-  compile-time literal (numba.literally), and ``specular``'s overload picks the chosen
-  terms while typing, so a kernel holds only its own terms (every other one is never
-  even compiled) and its loop has no branch on the choice: LLVM vectorises it.
+  compile-time literal (numba.literally), and ``specular_terms``' overload picks the
+  chosen terms while typing, so a kernel holds only its own terms (every other one is
+  never even compiled) and its loop has no branch on the choice: LLVM vectorises it.
+  The row kernel takes S from the same (D, F, G, S) function as the term kernel
+  (term_kernel.py), one compiled function per key and precision for both: a function of
+  its own for S alone was one more compile per key (docs/jit.md).
 """
 from __future__ import annotations
 
@@ -292,36 +295,9 @@ def _cook_torrance_inputs(params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     return params[ROUGHNESS], params[F0], nl, nv, nh, vh
 
 
-def _with_key(term):
-    """``term`` with the overload's signature (the key leading)."""
-    def s(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-        return term(params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
-    return s
-
-
-def _lambert(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    return 0.0
-
-
-def _specular_of(key: str):
-    """The S function a kernel key names (plain Python, compiled where it is used)."""
-    if key == "lambert":
-        return _lambert
-    if key == "phong":
-        return _with_key(_phong)
-    if key == "blinn_phong":
-        return _with_key(_blinn_phong)
-    return _cook_torrance_s
-
-
-def _cook_torrance_s(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    """Cook-Torrance's S: the S of ``specular_terms``, the one composition of its terms."""
-    return specular_terms(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz)[3]
-
-
 def _terms_with(d_term, g_term, f_term, s_term):
     """(D, F, G, S) of Cook-Torrance put together from the given terms (unit n, l, v; S is
-    0 where n.l <= 0): the one composition, which the image's S (``specular``), the term
+    0 where n.l <= 0): the one composition, which the image's S (``shade_samples``), the term
     kernel (the probe, the float buffers) and the scalar path (``CHOSEN_KEY``) all use."""
     def t(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
         m, f0, nl, nv, nh, vh = _cook_torrance_inputs(params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
@@ -331,15 +307,25 @@ def _terms_with(d_term, g_term, f_term, s_term):
     return t
 
 
+def _no_microfacets(s_term):
+    """(D, F, G, S) of a model without microfacet terms: D, F and G NaN, S its own."""
+    def t(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+        return math.nan, math.nan, math.nan, s_term(params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
+    return t
+
+
+def _lambert_terms(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
+    return math.nan, math.nan, math.nan, 0.0
+
+
 def _terms_of(key: str):
     """The (D, F, G, S) function a kernel key names: D, F and G are NaN where the model
-    has none (every model but Cook-Torrance), S is the model's own ``_specular_of``."""
-    if not key.startswith("cook_torrance/"):
-        s_of = njit(_specular_of(key), error_model="numpy", fastmath=ROW_FASTMATH)
-
-        def t(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-            return math.nan, math.nan, math.nan, s_of(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz)
-        return t
+    has none (every model but Cook-Torrance). Plain Python, compiled where it is called
+    (``specular_terms``), calling the model's S (``_phong``, ``_blinn_phong``) directly."""
+    if key == "lambert":
+        return _lambert_terms
+    if key in ("phong", "blinn_phong"):
+        return _no_microfacets(_phong if key == "phong" else _blinn_phong)
     if key == CHOSEN_KEY:
         return _terms_with(_d_chosen, _g_chosen, _f_chosen, _s_chosen)
     _, d, g, f, n = key.split("/")
@@ -367,16 +353,6 @@ def specular_terms(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
 @overload(specular_terms, prefer_literal=True, jit_options=_OVERLOAD_OPTIONS)
 def _specular_terms_overload(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
     return _precision_of(nx, _terms_of(_literal_key("specular_terms", key)))
-
-
-def specular(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    """S of the model ``key`` names, a compile-time literal (callable in numba code only)."""
-    raise NotImplementedError("specular is numba-only: use specular_factor")
-
-
-@overload(specular, prefer_literal=True, jit_options=_OVERLOAD_OPTIONS)
-def _specular_overload(key, params, nx, ny, nz, lx, ly, lz, vx, vy, vz):
-    return _precision_of(nx, _specular_of(_literal_key("specular", key)))
 
 
 # ---- the scalar path: choices read from the parameter block at run time -----------------
@@ -437,7 +413,8 @@ def shade_samples(key, params, count, n, p, out):
     for i in range(count):
         nx, ny, nz = n[0, i], n[1, i], n[2, i]
         lx, ly, lz, vx, vy, vz = _directions(block, nx, ny, nz, p[0, i], p[1, i], p[2, i])
-        s = specular(key, block, nx, ny, nz, lx, ly, lz, vx, vy, vz)
+        # S of the one (D, F, G, S) function of the key (its D, F and G, unused, are dead code to LLVM)
+        s = specular_terms(key, block, nx, ny, nz, lx, ly, lz, vx, vy, vz)[3]
         diffuse = max(0.0, nx * lx + ny * ly + nz * lz)
         for c in range(3):
             out[c, i] = _combine(block, c, diffuse, s)
