@@ -37,6 +37,8 @@ from numba import njit
 from numba.core.caching import NullCache
 from numba.core.registry import CPUDispatcher
 
+from . import wrappers
+
 __all__ = ["single", "is_single", "made_twins"]
 
 # Modules whose kernels get twins when a twin calls them (the lighting); everything else
@@ -128,7 +130,10 @@ def _compile_twin(fn):
     if disp is None:  # a plain function (compiled where it is called, as the original is)
         return twin
     options = {k: v for k, v in disp.targetoptions.items() if k != "nopython"}
-    return njit(cache=not isinstance(disp._cache, NullCache), **options)(twin)
+    twin_disp = njit(cache=not isinstance(disp._cache, NullCache), **options)(twin)
+    if wrappers.keeps_python_wrapper(disp):  # as its original (jit/wrappers.py)
+        wrappers.keep_python_wrapper(twin_disp)
+    return twin_disp
 
 
 def single(fn):

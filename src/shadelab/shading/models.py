@@ -38,6 +38,7 @@ from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from .material import DISTRIBUTIONS, FRESNELS, GEOMETRIES, MODELS, NORMALIZATIONS, Material
 from ..jit.twins import is_single, single
+from ..jit.wrappers import keep_python_wrapper
 from .terms import (d_beckmann, d_beckmann_text, d_ggx, f_schlick, f_simple, g1_smith_beckmann, g1_smith_ggx,
                     g_v_cavity, pow01)
 
@@ -419,6 +420,8 @@ def shade_samples(key, params, count, n, p, out):
         for c in range(3):
             out[c, i] = _combine(block, c, diffuse, s)
 
+
+keep_python_wrapper(shade_samples)  # called from Python too, with the entry points' types (jit/wrappers.py)
 
 # The per-sample step the term kernel (term_kernel.py) shares with shade_samples.
 directions = _directions

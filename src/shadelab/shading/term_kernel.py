@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from numba import literally, njit
 
+from ..jit.wrappers import keep_python_wrapper
 from .models import ROW_FASTMATH, directions, half_vector, specular_terms, summands
 
 __all__ = ["shade_terms", "TERM_ROWS", "N_TERM_ROWS"]
@@ -46,3 +47,6 @@ def shade_terms(key, params, count, n, p, out):
         out[13, i], out[14, i], out[15, i], out[16, i] = d, f, g, s
         for c in range(3):  # the three summands of the colour, kept apart
             out[17 + c, i], out[20 + c, i], out[23 + c, i] = summands(params, c, diffuse, s)
+
+
+keep_python_wrapper(shade_terms)  # as shade_samples (jit/wrappers.py)
