@@ -37,7 +37,7 @@ import numpy as np
 from numba import njit
 
 from ..jit.specialise import call_fast
-from .normal_field import field_normals
+from .normal_field import tube_normals, tube_off, tube_run, tube_sign
 from .setup import IW0, ORIG, ROW_HI, ROW_LO, SUB, WREF, X0, X1, X2, Y0, Y1, Y2
 from .work_queue import run_shared, take
 
@@ -69,6 +69,7 @@ _MIN_SINE = 1e-9
 _AFFINE_TOL = 1e-9
 
 _ONE = np.float32(1.0)
+_ZERO = np.float32(0.0)
 _NORMAL_MIN = np.float32(1e-12)
 _W_MIN = np.float32(1e-30)  # 1/w relative to the run's start: floored before the reciprocal
 _NORMAL_MAX = np.float32(np.finfo(np.float32).max)
@@ -78,6 +79,10 @@ _LENGTH_MIN = np.float32(1e-18)
 # The SingleFrame puts the body within distance 1 of the eye: no sample's coordinate
 # reaches this, and a clamp to it keeps any value an ill-conditioned run made finite.
 _POINT_MAX = np.float32(4.0)
+# What the tube's loops (normal_field.py) need of the gather's: the scratch's layout (its
+# seventh row holds each slot's tube sign, written only where a frame has a field), and
+# _run's floor of 1/w and clamp of the point.
+_TUBE_LAYOUT = (_N, _P, np.uint64(6 * GATHER), _W_MIN, _POINT_MAX)
 _START_MAX = 1e30  # a run's starts and steps, so that start + step * GATHER stays finite
 # Rows from which attribute_planes solves them in parallel: below, starting the threads
 # costs more than the solves (about 0.15 us a row).
@@ -140,11 +145,14 @@ def plane_keys(mesh, normals: np.ndarray) -> PlaneKeys:
 class AttributePlanes(NamedTuple):
     """One frame's planes: the row of each set-up triangle, and the rows; and the normal
     field the gather evaluates instead of the interpolated normal (normal_field.py: None
-    for every body but the torus hull)."""
+    for every body but the torus hull), as a TubeField's two arrays, members of their own:
+    the per-pixel pass's parallel twin (work_queue.py) takes arrays in a tuple, not a
+    tuple in a tuple."""
 
     row: np.ndarray  # (M,) int32 per set-up triangle (empty slots: -1)
     planes: np.ndarray  # (R, PLANE_COLS) float64
-    field: object = None  # None or a normal_field.TubeField
+    tube: object = None  # None or normal_field.TubeField.geometry: (TUBE_COLS,) float32
+    tube_sign: object = None  # None or normal_field.TubeField.row_sign: (R,) int8
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -363,9 +371,9 @@ class Gathered(NamedTuple):
 @njit(cache=True, error_model="numpy", nogil=True)
 def gathered():
     """Scratch for gather_span."""
-    samples = np.empty(6 * GATHER, np.float32)
+    samples = np.empty(7 * GATHER, np.float32)  # normals, points, the tube's signs (_TUBE_LAYOUT)
     return Gathered(np.empty(GATHER, np.int64), samples, samples[:3 * GATHER].reshape((3, GATHER)),
-                    samples[3 * GATHER:].reshape((3, GATHER)))
+                    samples[3 * GATHER:6 * GATHER].reshape((3, GATHER)))
 
 
 # LLVM's inlining (forceinline), not numba's: gather_span calls it 13 times, and numba's
@@ -440,6 +448,7 @@ def gather_span(vis, planes, y, x, last, scratch):
             end += 1
         if k >= 0:
             n = end - x
+            sign = tube_sign(planes.tube_sign, k)  # the constant 0 unless a field is there (normal_field.py)
             dx, dy = x + 0.5 - rows[k, OX], yc - rows[k, OY]
             w0 = rows[k, 3 * _IW] * dx + rows[k, 3 * _IW + 1] * dy + rows[k, 3 * _IW + 2]
             face = (np.float32(rows[k, FACE]), np.float32(rows[k, FACE + 1]), np.float32(rows[k, FACE + 2]))
@@ -451,23 +460,36 @@ def gather_span(vis, planes, y, x, last, scratch):
                          _start((rows[k, 9] * dx + rows[k, 10] * dy + rows[k, 11]) * rel),
                          _start((rows[k, 12] * dx + rows[k, 13] * dy + rows[k, 14]) * rel),
                          _start((rows[k, 15] * dx + rows[k, 16] * dy + rows[k, 17]) * rel), _ONE)
-                if n == 1:  # most runs between slivers: the loop's set-up and the steps skipped
+                if n == 1 and sign == 0:  # most runs between slivers: the loop's set-up and the steps skipped
                     _sample(np.uint64(count), s, start[0], start[1], start[2], start[3], start[4], start[5], _ONE,
                             face[0], face[1], face[2])
+                    tube_off(planes.tube, n, np.uint64(count), s, _TUBE_LAYOUT)
                 else:
                     step = (_start(rows[k, 0] * rel), _start(rows[k, 3] * rel), _start(rows[k, 6] * rel),
                             _start(rows[k, 9] * rel), _start(rows[k, 12] * rel), _start(rows[k, 15] * rel),
                             _start(rows[k, 3 * _IW] * rel))
-                    _run(n, np.uint64(count), s, start, step, face)
-            else:  # planes that cannot be evaluated here: the face's normal at its anchor
+                    if sign == 0:
+                        _run(n, np.uint64(count), s, start, step, face)
+                        tube_off(planes.tube, n, np.uint64(count), s, _TUBE_LAYOUT)
+                    else:  # the tube: the points, its normals later (normal_field.py)
+                        tube_run(planes.tube, sign, n, np.uint64(count), s, start, step, face, _TUBE_LAYOUT)
+            elif sign == 0:  # planes that cannot be evaluated here: the face's normal at its anchor
                 for j in range(n):
                     i = count + j
                     for c in range(3):
                         s[c * GATHER + i] = face[c]
                         s[(3 + c) * GATHER + i] = np.float32(rows[k, ANCHOR + c])
-            field_normals(planes.field, k, s, np.uint64(count), n, _N, _P)  # nothing unless a field is there (normal_field.py)
+                tube_off(planes.tube, n, np.uint64(count), s, _TUBE_LAYOUT)
+            else:  # the same on the tube: the field's normal at the anchor (tube_normals)
+                anchor = (_ONE, _ONE, _ONE, np.float32(rows[k, ANCHOR]), np.float32(rows[k, ANCHOR + 1]),
+                          np.float32(rows[k, ANCHOR + 2]), _ONE)
+                still = (_ZERO, _ZERO, _ZERO, _ZERO, _ZERO, _ZERO, _ZERO)
+                tube_run(planes.tube, sign, n, np.uint64(count), s, anchor, still, face, _TUBE_LAYOUT)
             for j in range(n):
                 columns[count + j] = x + j
             count += n
         x = end
+    # The tube's normals at the gathered points, in one loop over all of them (runs on it
+    # are short: normal_field.py); nothing unless a field is there.
+    tube_normals(planes.tube, count, s, _TUBE_LAYOUT)
     return count, x

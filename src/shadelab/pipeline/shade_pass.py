@@ -82,7 +82,10 @@ def per_pixel_inputs(frame, drawn, surface) -> tuple[SingleFrame, AttributePlane
     keys = frame.mesh.plane_keys(frame.settings.weighted_side_normals)
     width, height = frame.samples
     planes = attribute_planes(drawn.setup, surface, keys, drawn.p_clip, space, width, height)
-    return space, planes._replace(field=tube_field(frame, drawn.setup, space, planes))  # the torus's tube (normal_field.py)
+    field = tube_field(frame, drawn.setup, space, planes)  # the torus's tube (normal_field.py)
+    if field is not None:  # its arrays as plain members: the pass's parallel twin takes no nested tuple
+        planes = planes._replace(tube=field.geometry, tube_sign=field.row_sign)
+    return space, planes
 
 
 # The per-pixel helpers take arrays, not bundles, and are inlined: a call per pixel with
