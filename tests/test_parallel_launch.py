@@ -169,8 +169,8 @@ def _frames():
             ("term view", base.updated({"render.show": "normal"}), False, False),
             # the set-up with clipping and the tone-mapped per-pixel pass are kernels of their own
             ("clipped aces", big.updated({"camera.distance": 0.6, "render.tonemap": "aces"}), False, False),
-            # the tube's normal field rides in the per-pixel pass's planes (a tuple in a tuple,
-            # which numba's parallel loop cannot take): that one launch keeps the pool
+            # the tube's normal field rides in the per-pixel pass's planes as two plain arrays
+            # (normal_field.py): that pass's twin, too, is made and used
             ("torus hull", base.updated({"body.preset": "torus_hull", "tessellation.tolerance": 0.01}), False, True)]
 
 
@@ -210,13 +210,14 @@ def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_
         use_parallel(True)  # whatever the load
         compile_parallel()
         used = {}
-        twinless = [launch for launch in launches() if launch.no_twin]
-        assert [launch.kernel.py_func.__name__ for launch in twinless] == ["shade_chunks_plain"]
-        assert "TubeField" in str(twinless[0].arg_types)  # the torus hull's frame's, not another
+        assert not [launch.kernel.py_func.__name__ for launch in launches() if launch.no_twin]
+        # the torus hull's per-pixel pass is a launch of its own (its planes hold the tube's arrays)
+        tube_launches = [launch for launch in launches() if launch.kernel.py_func.__name__.startswith("shade_chunks")
+                         and str(launch.arg_types[1].types[2]) != "none"]  # AttributePlanes.tube
+        assert [launch.kernel.py_func.__name__ for launch in tube_launches] == ["shade_chunks_plain"]
+        assert tube_launches[0].parallel is not None
         for launch in launches():
-            if launch.no_twin:
-                continue
-            entry, name = launch.parallel, launch.kernel.py_func.__name__
+            entry, name = launch.parallel, launch.kernel.py_func.__name__ + (" tube" if launch in tube_launches else "")
             used.setdefault(name, 0)
 
             def counted(*args, entry=entry, name=name):
@@ -228,7 +229,8 @@ def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_
         use_parallel(previous)
         numba.set_num_threads(before)
     shared = {"_vertex_stage", "_classify", "_assemble", "_assemble_unclipped", "rasterize_bands", "_solve_rows",
-              "shade_chunks", "shade_chunks_plain", "shade_interpolated_rows", "_draw_bands", "_resolve_rows"}
+              "shade_chunks", "shade_chunks_plain", "shade_chunks_plain tube", "shade_interpolated_rows", "_draw_bands",
+              "_resolve_rows"}
     assert {name for name, count in used.items() if count} == shared
     for name, (image, buffers) in by_pool.items():
         twin_image, twin_buffers = by_twins[name]

@@ -17,6 +17,7 @@ from shadelab.viewer.actions import CHOICES
 from shadelab.viewer.compile_watch import CompileWatch
 from shadelab.viewer.controls import place_beside
 from shadelab.viewer.fields import NumberBox
+from shadelab.viewer.background_warmup import field_items
 from shadelab.viewer.kernel_uses import lab_order, uses_of
 from shadelab.viewer.window import MainWindow
 
@@ -224,7 +225,8 @@ def test_the_background_warm_up_makes_every_session_key_ready(qtbot, monkeypatch
     try:
         assert w.render_now()
         qtbot.waitUntil(lambda: w.warmup.finished, timeout=300000)
-        assert w.warmup.done == w.warmup.total == len(lab_order(w.scene)) + 1  # the parallel launches last
+        # the parallel launches after the scene's items; then the torus hull's and their launches
+        assert w.warmup.done == w.warmup.total == len(lab_order(w.scene)) + 1 + len(field_items(w.scene)) + 1
         # every launch of the session's passes has its twin asked for, or found it in the disk cache
         made = work_queue.launches()
         assert {launch.kernel.py_func.__name__ for launch in made} >= {"_vertex_stage", "rasterize_bands",
@@ -240,6 +242,12 @@ def test_the_background_warm_up_makes_every_session_key_ready(qtbot, monkeypatch
             result = w._state_of[0]
             assert not result.request.waits_for and not result.compiled, key  # ready, nothing compiled
             assert w.viewport.waiting is None and "no frame time" not in w.state_label.text()
+        # the torus hull per pixel, whose tube field is a pass of its own, was drawn too
+        w.apply({"render.show": "colour", "render.mode": "shaded", "render.shading": "phong",
+                 "body.preset": "torus_hull"})
+        assert w.render_now()
+        result = w._state_of[0]
+        assert not result.compiled and w.viewport.waiting is None
     finally:
         w.dirty = False
         w.close()

@@ -218,9 +218,10 @@ def compile_parallel(pending: list[Launch] | None = None) -> int:
             try:
                 launch.parallel = _twin(launch.kernel).compile(launch.signature)
             except TypeError:
-                # numba's parallel loop takes tuples of arrays, not a tuple inside one (the
-                # per-pixel pass of a torus hull: its AttributePlanes hold the tube's
-                # normal field, pipeline/normal_field.py): that launch keeps the pool.
+                # numba's parallel loop takes tuples of arrays, not a tuple inside one: a
+                # launch whose arguments hold one keeps the pool. (None does today: the
+                # torus hull's normal field travels as plain arrays for this reason,
+                # pipeline/normal_field.py.)
                 launch.no_twin = True
                 continue
             made += 1

@@ -9,11 +9,17 @@ disk cache. The warm-up holds back while a gesture is under way and while the li
 waits for a compile of its own (``hold``), so that it never competes with a frame the
 user is looking at for the compiler lock; an item already started finishes first.
 
-Last, after every item, the numba-parallel twins of the passes these frames launched
+After every item, the numba-parallel twins of the passes these frames launched
 (pipeline/work_queue.py's ``compile_parallel``, one at a time, holding back like the
 items): until then the passes run in the thread pool, as in the first frame, which
 compiled no parallel kernel; from then on by numba's threads, whose launch costs a few
 microseconds where the pool's costs tens.
+
+Last, once all of that is ready, the torus hull per pixel (``field_items``) and then its
+twins: its tube's normal field makes the per-pixel pass a specialisation of its own
+(pipeline/normal_field.py, about 5 CPU-s to compile), which the default body never runs.
+A lab session meets it when it picks the torus hull, later than anything above, so it
+comes after them and costs the scene's own kernels nothing.
 
 ``ReadyUses`` is the set of uses drawn in this process (by the warm-up or by the live
 view): the window asks it whether a frame will have to wait.
@@ -27,12 +33,30 @@ from PySide6.QtCore import QObject, Signal
 
 from ..pipeline import Renderer
 from ..pipeline.work_queue import compile_parallel, pending_parallel
-from .kernel_uses import lab_order
+from .kernel_uses import WarmupItem, lab_order
 
-__all__ = ["ReadyUses", "KernelWarmup", "WARMUP_SIZE"]
+__all__ = ["ReadyUses", "KernelWarmup", "WARMUP_SIZE", "field_items"]
 
 WARMUP_SIZE = (16, 12)  # pixels: enough to cover the body, nothing to draw
 _WARMUP_SEGMENTS = 16  # a coarse body: the same kernels, little vertex work
+
+
+# The torus hull's frames: what they make ready (besides the uses a frame of the same model
+# and interpolation has), so that a frame that drew them is not drawn again.
+FIELD_USE = ("the torus hull's normal field",)
+
+
+def field_items(scene) -> list[WarmupItem]:
+    """The torus hull per pixel, lit by ``scene``'s model, as the first two items of
+    lab_order draw a body (1 x 1 with the light marker: the lab's plain clamp; 2 x 2:
+    the general pass), where ``scene`` is not a torus hull already (then lab_order's own
+    items drew it)."""
+    if scene["body.kind"] == "torus_hull":
+        return []
+    torus = scene.updated({"body.preset": "torus_hull", "render.shading": "phong",
+                           "render.side_interpolation": "generatrix", "render.show": "colour",
+                           "render.mode": "shaded"})
+    return [WarmupItem(torus, {}, samples, True, {FIELD_USE + (samples,)}) for samples in (1, 2)]
 
 
 class ReadyUses:
@@ -73,9 +97,11 @@ class KernelWarmup(QObject):
 
     def start(self, scene) -> None:
         base = scene.updated({"tessellation.segments": _WARMUP_SEGMENTS})
-        items = lab_order(base)
-        self.total = len(items) + 1  # the parallel launches last
-        self._thread = threading.Thread(target=self._loop, args=(items,), name="shadelab-warmup", daemon=True)
+        items, later = lab_order(base), field_items(base)
+        # the parallel launches after the scene's items, and again after the torus's
+        self.total = len(items) + 1 + (len(later) + 1 if later else 0)
+        self._thread = threading.Thread(target=self._loop, args=(items, later), name="shadelab-warmup",
+                                        daemon=True)
         self._thread.start()
 
     def nudge(self) -> None:
@@ -101,33 +127,47 @@ class KernelWarmup(QObject):
                 self._wake.wait(0.1)
             return self._stopping
 
-    def _loop(self, items) -> None:
+    def _loop(self, items, later) -> None:
         renderer = Renderer()
-        width, height = WARMUP_SIZE
-        for done, item in enumerate(items, 1):
-            if self._held():
-                return
-            if not self.ready.missing(item.uses):
-                self.done = done
+        done = 0
+        for batch in (items, later):
+            if not batch:
                 continue
-            self.current = item.what
-            try:
-                renderer.render(item.scene.updated({"render.ssaa": item.samples}), width, height,
-                                light_marker=item.light_marker)
-                self.ready.add(item.uses)
-            except Exception:  # a bug: the live view will meet it too and say so; go on
-                traceback.print_exc()
-            self.current = None
-            self.done = done
-            self.advanced.emit(item.what, done, self.total)
-        self._parallel_launches(len(items) + 1)
+            for item in batch:
+                if not self._draw(renderer, item, done + 1):
+                    return
+                done += 1
+            if not self._parallel_launches(done + 1):
+                return
+            done += 1
 
-    def _parallel_launches(self, done: int) -> None:
+    def _draw(self, renderer, item, done: int) -> bool:
+        """Item ``done`` of the total drawn (or found ready); False if stopping."""
+        if self._held():
+            return False
+        if not self.ready.missing(item.uses):
+            self.done = done
+            return True
+        self.current = item.what
+        width, height = WARMUP_SIZE
+        try:
+            renderer.render(item.scene.updated({"render.ssaa": item.samples}), width, height,
+                            light_marker=item.light_marker)
+            self.ready.add(item.uses)
+        except Exception:  # a bug: the live view will meet it too and say so; go on
+            traceback.print_exc()
+        self.current = None
+        self.done = done
+        self.advanced.emit(item.what, done, self.total)
+        return True
+
+    def _parallel_launches(self, done: int) -> bool:
+        """The twins of every launch without one so far; False if stopping."""
         what = "parallel launches of the passes"
         self.current = what
         for launch in pending_parallel():
             if self._held():
-                return
+                return False
             try:
                 compile_parallel([launch])
             except Exception:  # a bug: the pool goes on launching that pass, which is always right
@@ -135,3 +175,4 @@ class KernelWarmup(QObject):
         self.current = None
         self.done = done
         self.advanced.emit(what, done, self.total)
+        return True
