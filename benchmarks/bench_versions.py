@@ -42,6 +42,11 @@ try:
     from shadelab.pipeline.work_queue import LAUNCH_COUNTS
 except ImportError:  # a version that does not count them
     LAUNCH_COUNTS = {}
+try:
+    from shadelab.pipeline.work_queue import use_parallel
+except ImportError:  # a version with one way to launch
+    use_parallel = lambda setting: None
+LAUNCH = {"auto": "auto", "twins": True, "pool": False}
 r = Renderer()
 def rotation(k):
     return [-60.0 + 7.0 * k, 13.0 * k, 20.0 + 5.0 * k]
@@ -52,6 +57,7 @@ for line in sys.stdin:
         "render.shading": job["shading"], "material.model": job["model"], "render.cull": True,
         "camera.projection": "perspective", "camera.distance": 5.0, "render.mode": job["mode"],
         "render.ssaa": 1, "render.srgb": False})
+    use_parallel(LAUNCH[job["launch"]])
     clock = time.process_time if job["clock"] == "cpu" else time.perf_counter
     times = []
     for k in range(job["warm"]):
@@ -89,13 +95,14 @@ class Worker:
         self.proc = subprocess.Popen([sys.executable, "-c", WORKER], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      text=True, env=env)
 
-    def block(self, row, frames: int, warm: int, clock: str) -> dict:
+    def block(self, row, frames: int, warm: int, clock: str, launch: str = "auto") -> dict:
         """{"ms": each frame's time, "cpu_ms": the block's CPU time a frame, "launches": how the
         block's parallel passes were launched (pipeline/work_queue.py's counts; {} where the
         version does not count them)}"""
         w, h, segments, model, shading, mode = row
         self.proc.stdin.write(json.dumps({"w": w, "h": h, "segments": segments, "model": model, "shading": shading,
-                                          "mode": mode, "frames": frames, "warm": warm, "clock": clock}) + "\n")
+                                          "mode": mode, "frames": frames, "warm": warm, "clock": clock,
+                                          "launch": launch}) + "\n")
         self.proc.stdin.flush()
         return json.loads(self.proc.stdout.readline())
 
@@ -153,33 +160,43 @@ def main() -> None:
                         "worker process's CPU time per frame, all threads together, which other processes on a "
                         "busy machine disturb far less (best with NUMBA_NUM_THREADS=1 OMP_WAIT_POLICY=PASSIVE, so "
                         "that no thread spins while it waits)")
+    parser.add_argument("--only", action="append", metavar="TEXT",
+                        help="only the rows whose label (as the table prints it) contains TEXT, e.g. gouraud, "
+                        "'| 512 |' or 'cook_torrance |'; repeatable (any of them)")
+    parser.add_argument("--launch", choices=("auto", "twins", "pool"), default="auto",
+                        help="how the versions that have both launch their parallel passes (work_queue.use_parallel): "
+                        "auto (the default, the library's own choice: the pool while the machine is busy), twins "
+                        "(numba's threads whatever the load: what an idle machine's frames run, to compare them on "
+                        "a busy one with --clock cpu), pool")
     parser.add_argument("--json", help="write the figures here")
     parser.add_argument("--page", default=None, help="the page whose marked block gets the table (default: "
                         "docs/performance.md for a run of every row with the wall clock; '' for none)")
     args = parser.parse_args()
     if args.page is None:
-        args.page = str(PAGE) if not args.segments and args.clock == "wall" else ""
+        args.page = str(PAGE) if not (args.segments or args.only) and args.clock == "wall" and args.launch == "auto" else ""
     workers = {"old": Worker(args.old_src), "new": Worker(args.new_src)}
     load = os.getloadavg()[0]
     threads = os.environ.get("NUMBA_NUM_THREADS", "numba's default")
     started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     machine = f"{_cpu_name()}, {os.cpu_count()} cores"
-    setting = (f"{args.clock} clock, NUMBA_NUM_THREADS={threads}, "
+    setting = (f"{args.clock} clock, launch {args.launch}, NUMBA_NUM_THREADS={threads}, "
                f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', 'unset')}")
     print(f"{machine}, load {load:.2f} at start; {setting}")
     header = ["| frame | segments | model | old ms | new ms | new / old (per round) | CPU ms a frame, old / new "
               "| new's shared launches by numba's threads |", "|---|---|---|---|---|---|---|---|"]
     print("\n".join(header))
     lines, results = [], []
-    for row in [r for r in ROWS if not args.segments or r[2] in args.segments]:
+    rows = [r for r in ROWS if (not args.segments or r[2] in args.segments)
+            and (not args.only or any(text in _label(r) for text in args.only))]
+    for row in rows:
         for worker in workers.values():  # compile (first row) and settle the caches
-            worker.block(row, 3, 2, args.clock)
+            worker.block(row, 3, 2, args.clock, args.launch)
         medians = {"old": [], "new": []}
         cpu = {"old": [], "new": []}
         launched = {}
         for _ in range(args.rounds):
             for name, worker in workers.items():
-                block = worker.block(row, args.frames, 2, args.clock)
+                block = worker.block(row, args.frames, 2, args.clock, args.launch)
                 medians[name].append(statistics.median(block["ms"]))
                 cpu[name].append(block["cpu_ms"])
                 if name == "new":

@@ -107,8 +107,13 @@ def test_the_pool_launches_until_compile_parallel_then_the_twin(monkeypatch):
         assert (times == 1).all() and twin_calls == [2] and pool.submitted == 2
 
         times[:] = 0
-        run_shared(_count_items, 1, n, times)  # one item: the caller alone, neither
+        run_shared(_count_items, 1, n, times)  # one item, no twin allowed: the caller alone, neither
         assert (times == 1).all() and twin_calls == [2] and pool.submitted == 2
+
+        use_parallel(True)
+        times[:] = 0
+        run_shared(_count_items, 1, n, times)  # one item with a twin: the twin, in one thread (its code is faster)
+        assert (times == 1).all() and twin_calls == [2, 1] and pool.submitted == 2
     finally:
         use_parallel("auto")
         numba.set_num_threads(before)

@@ -199,20 +199,31 @@ def _line_windows(p_clip, segments, rgb, width, height):
 
 
 @njit(cache=True, error_model="numpy", nogil=True)
-def _draw_bands(queue, bands, windows, levels, faces, style, vis, tri_i, tri_poly, target):
-    """draw_lines' work in one thread: bands taken from ``queue`` until none is left."""
+def _draw_band(band, bands, windows, levels, faces, style, vis, tri_i, tri_poly, target):
+    """Every segment into rows [band * height // bands, (band + 1) * height // bands)."""
     height = vis.depth.shape[0]
     thickness = style.thickness
-    count = windows.shape[0]
+    row_lo = band * height // bands
+    row_hi = (band + 1) * height // bands
+    for e in range(windows.shape[0]):
+        w = windows[e]
+        if math.isnan(w[0]):
+            continue
+        if max(w[1], w[4]) < row_lo - 2.0 * thickness or min(w[1], w[4]) > row_hi + 2.0 * thickness:
+            continue  # the segment keeps well clear of the band (its reach is under 2 widths)
+        _draw_segment(w, row_lo, row_hi, faces[e, 0], faces[e, 1], style, vis, tri_i, tri_poly, target, levels)
+
+
+@njit(cache=True, error_model="numpy", nogil=True)
+def _draw_bands(queue, bands, windows, levels, faces, style, vis, tri_i, tri_poly, target):
+    """draw_lines' work in one thread: bands taken from ``queue`` until none is left.
+
+    A band is a function of its own (_draw_band), not the loop's body: with the segment
+    loop in the same function as the queue's atomic take, the pass ran 14.4-15.8 ms
+    where the same loop without the take ran 10.4-11.1 (800 x 600 / 512 segments, shaded
+    with edges, one thread, the same inputs in one process, **loaded** 2-core VM, minima
+    of 15 calls, three rounds; not understood: LLVM's code for the segment loop differs)."""
     band = take(queue)
     while band < bands:
-        row_lo = band * height // bands
-        row_hi = (band + 1) * height // bands
-        for e in range(count):
-            w = windows[e]
-            if math.isnan(w[0]):
-                continue
-            if max(w[1], w[4]) < row_lo - 2.0 * thickness or min(w[1], w[4]) > row_hi + 2.0 * thickness:
-                continue  # the segment keeps well clear of the band (its reach is under 2 widths)
-            _draw_segment(w, row_lo, row_hi, faces[e, 0], faces[e, 1], style, vis, tri_i, tri_poly, target, levels)
+        _draw_band(band, bands, windows, levels, faces, style, vis, tri_i, tri_poly, target)
         band = take(queue)

@@ -103,6 +103,17 @@ def _pool(helpers: int) -> ThreadPoolExecutor:
 # thread runs does the work, numba's launch is the hand-off). Made from this source, with
 # this file as its file, so that numba caches it on disk like any kernel (stamped with
 # every kernel source, jit/kernel_cache.py).
+#
+# The kernel's body is inlined into the loop (an ``inline="always"`` copy of its Python
+# function: numba's IR inlining), not called, so that the twin is the parfor the pass was
+# before it became a pool kernel, and runs as fast. Called instead, the serial kernel's
+# machine code ran the same work 20-40% slower than the parfor body did: one thread,
+# 800 x 600 / 512 segments, the same inputs in one process, **loaded** 2-core VM, minima
+# of 30 calls, three rounds: Gouraud's rows 1.76-1.95 ms called, 1.39-1.50 inlined (the
+# old parfor 1.31-1.55); the edges 14.4-15.8 ms against 10.4-11.1 for 89963dd's parfor.
+# (Not understood: the parfor's gufunc gets the arrays as arguments of its own.) The
+# cost: the twin types and lowers the body again (it is compiled after the first frame,
+# by compile_parallel, never by a frame).
 _TWIN_SOURCE = """
 def {name}(threads, {args}):
     queue = new_queue()
@@ -119,14 +130,17 @@ def _twin(kernel):
         if twin is None:
             names = list(inspect.signature(kernel.py_func).parameters)[1:]
             name = f"{kernel.py_func.__module__.rsplit('.', 1)[-1]}__{kernel.py_func.__name__}__parallel"
-            namespace = {"kernel": kernel, "new_queue": new_queue, "prange": prange}
+            options = dict(kernel.targetoptions)
+            for option in ("parallel", "nopython", "boundscheck", "inline"):
+                options.pop(option, None)
+            options["nogil"] = True
+            # The kernel's body inlined into the parallel loop (numba's IR inlining), not
+            # called: see _TWIN_SOURCE.
+            body = njit(inline="always", **options)(kernel.py_func)
+            namespace = {"kernel": body, "new_queue": new_queue, "prange": prange}
             exec(compile(_TWIN_SOURCE.format(name=name, args=", ".join(names)), __file__, "exec"), namespace)
             function = namespace[name]
             function.__module__ = __name__
-            options = dict(kernel.targetoptions)
-            for option in ("parallel", "nopython", "boundscheck"):
-                options.pop(option, None)
-            options["nogil"] = True
             # A twin is cached on disk where its kernel is (a test's kernel of its own is not).
             cache = not isinstance(kernel._cache, NullCache)
             twin = _TWINS[kernel] = njit(parallel=True, cache=cache, **options)(function)
@@ -136,12 +150,13 @@ def _twin(kernel):
 class Launch:
     """How run_shared launches one kernel for one argument fingerprint: ``parallel`` the
     twin's compiled entry point (numba's threads) or None (the pool); ``arg_types`` the
-    numba types of the arguments after the queue, for compile_parallel."""
+    numba types of the arguments after the queue, for compile_parallel; ``serial`` the
+    serial kernel's fingerprint with the queue first (for call_fingerprinted)."""
 
-    __slots__ = ("kernel", "arg_types", "parallel", "no_twin")
+    __slots__ = ("kernel", "arg_types", "parallel", "no_twin", "serial")
 
-    def __init__(self, kernel, arg_types, parallel):
-        self.kernel, self.arg_types, self.parallel = kernel, arg_types, parallel
+    def __init__(self, kernel, arg_types, parallel, serial=()):
+        self.kernel, self.arg_types, self.parallel, self.serial = kernel, arg_types, parallel, serial
         self.no_twin = False  # numba cannot make a parallel loop of these arguments: the pool always
 
     @property
@@ -189,7 +204,7 @@ def _launch(kernel, fingerprint, args) -> Launch:
         return launch
     arg_types = tuple(typeof(a) for a in args)
     entry = _loaded(_twin(kernel), (types.int64,) + arg_types) if hasattr(kernel, "py_func") else None
-    launch = Launch(kernel, arg_types, entry or None)
+    launch = Launch(kernel, arg_types, entry or None, _QUEUE_FINGERPRINT + fingerprint)
     if entry is not False:  # decided; a busy compiler lock is asked again next time
         _LAUNCHES[key] = launch
     return launch
@@ -285,32 +300,33 @@ def run_shared(kernel, items: int, *args) -> None:
     microseconds) where one is compiled for these argument types in this process or in the
     disk cache (compile_parallel made it) and the machine is not busy (use_parallel), else
     by the calling thread and a small thread pool (tens of microseconds a launch, but
-    nothing more to compile); one item, or one
-    thread, is done by the caller alone either way. The results do not depend on which:
-    each item is computed the same whichever thread takes it."""
+    nothing more to compile), where one item, or one thread, is done by the caller alone.
+    With a twin, even one item or one thread is the twin's (in min(items, threads)
+    threads): its code is the faster (_TWIN_SOURCE), by more than its launch costs (the
+    vertex stage of 2,048 vertices: 25 us the twin's body, 52 the serial kernel's, one
+    thread, **loaded** VM). The results do not depend on which: each item is computed the
+    same whichever thread takes it."""
     fingerprint = fingerprint_of(args)
     launch = _LAUNCHES.get((kernel, fingerprint)) or _launch(kernel, fingerprint, args)
     threads = min(items, numba.get_num_threads())
-    if (threads > 1 and launch.parallel is not None and _USE_PARALLEL
-            and (_USE_PARALLEL is True or not _busy())):
+    if launch.parallel is not None and _USE_PARALLEL and (_USE_PARALLEL is True or not _busy()):
         LAUNCH_COUNTS["parallel"] += 1
-        launch.parallel(threads, *args)
+        launch.parallel(max(threads, 1), *args)
         return
     queue = np.zeros(1, np.int64)
-    fingerprint = _QUEUE_FINGERPRINT + fingerprint
     if threads <= 1:
         LAUNCH_COUNTS["caller"] += 1
-        call_fingerprinted(kernel, fingerprint, queue, *args)
+        call_fingerprinted(kernel, launch.serial, queue, *args)
         return
     LAUNCH_COUNTS["pool"] += 1
     helpers = []
     try:
         pool = _pool(threads - 1)
-        helpers = [pool.submit(_call_queue, kernel, fingerprint, queue, args) for _ in range(threads - 1)]
+        helpers = [pool.submit(_call_queue, kernel, launch.serial, queue, args) for _ in range(threads - 1)]
     except RuntimeError:  # the interpreter is exiting (no new futures): the caller does it all
         pass
     try:
-        call_fingerprinted(kernel, fingerprint, queue, *args)
+        call_fingerprinted(kernel, launch.serial, queue, *args)
     finally:
         # A helper not started yet would only find the queue empty: it is cancelled rather
         # than waited for (its start needs the GIL, which the viewer's GUI thread may hold).
