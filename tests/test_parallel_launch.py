@@ -98,22 +98,22 @@ def test_the_pool_launches_until_compile_parallel_then_the_twin(monkeypatch):
         launch.parallel = lambda *args: twin_calls.append(args[0]) or entry(*args)
         times[:] = 0
         run_shared(_count_items, n, n, times)
-        assert (times == 1).all() and twin_calls == [2] and pool.submitted == 1  # two threads, no pool
+        assert (times == 1).all() and twin_calls == [n] and pool.submitted == 1  # the twin over the n items, no pool
         assert launch not in work_queue.pending_parallel()
 
         use_parallel(False)
         times[:] = 0
         run_shared(_count_items, n, n, times)
-        assert (times == 1).all() and twin_calls == [2] and pool.submitted == 2
+        assert (times == 1).all() and twin_calls == [n] and pool.submitted == 2
 
         times[:] = 0
         run_shared(_count_items, 1, n, times)  # one item, no twin allowed: the caller alone, neither
-        assert (times == 1).all() and twin_calls == [2] and pool.submitted == 2
+        assert (times == 1).all() and twin_calls == [n] and pool.submitted == 2
 
         use_parallel(True)
         times[:] = 0
-        run_shared(_count_items, 1, n, times)  # one item with a twin: the twin, in one thread (its code is faster)
-        assert (times == 1).all() and twin_calls == [2, 1] and pool.submitted == 2
+        run_shared(_count_items, 1, n, times)  # one item with a twin: the twin (its code is faster)
+        assert (times == 1).all() and twin_calls == [n, 1] and pool.submitted == 2
     finally:
         use_parallel("auto")
         numba.set_num_threads(before)
@@ -147,12 +147,12 @@ def test_auto_takes_the_pool_while_the_machine_is_busy(monkeypatch):
         assert (times == 1).all() and pool.submitted == 1 and not twin_calls
         use_parallel(True)
         run_shared(_count_items, 10, 10, times)  # the twin (a stand-in here) whatever the load
-        assert twin_calls == [2] and pool.submitted == 1
+        assert twin_calls == [10] and pool.submitted == 1
         use_parallel("auto")
         load[0] = 0.5
         clock[0] += 1.0
         run_shared(_count_items, 10, 10, times)  # idle again: the twin
-        assert twin_calls == [2, 2] and pool.submitted == 1
+        assert twin_calls == [10, 10] and pool.submitted == 1
     finally:
         use_parallel(previous)
 

@@ -25,22 +25,37 @@ _ENTRIES: dict = {}  # (kernel, fingerprint) -> (compiled entry point, numba arg
 _LOCK = threading.Lock()
 
 
+# numpy's flag bits that numba's array type depends on (C and F contiguity, which make
+# its layout, alignment, writeability): one integer read, not four attribute reads.
+_FLAG_BITS = 0x0001 | 0x0002 | 0x0100 | 0x0400  # NPY_ARRAY_C_CONTIGUOUS, F_CONTIGUOUS, ALIGNED, WRITEABLE
+_NDARRAY = np.ndarray
+
+
 def _fingerprint(value):
-    """What numba's type of ``value`` depends on, cheaply (a hashable tuple)."""
-    if isinstance(value, np.ndarray):
-        f = value.flags
-        return value.dtype, value.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned
+    """What numba's type of ``value`` depends on, cheaply (a hashable tuple).
+
+    Called about 80 times a frame (every argument of every kernel call, bundles field by
+    field): the exact-type tests first, and map rather than a generator, took a frame's
+    argument lists' fingerprints from 38.5 to 22.8 us (16 arguments, two of them bundles of
+    four; **loaded** 2-core VM, timeit)."""
+    kind = type(value)
+    if kind is _NDARRAY:
+        return value.dtype, value.ndim, value.flags.num & _FLAG_BITS
+    if kind is float or kind is bool:
+        return kind
     if isinstance(value, tuple):
-        return (type(value),) + tuple(_fingerprint(v) for v in value)
+        return (kind, *map(_fingerprint, value))
+    if isinstance(value, np.ndarray):  # a subclass
+        return value.dtype, value.ndim, value.flags.num & _FLAG_BITS
     if isinstance(value, int) and not isinstance(value, bool) and not -2 ** 63 <= value < 2 ** 63:
         return int, "wide"  # typed uint64 or refused: not cached below
-    return type(value)
+    return kind
 
 
 def fingerprint_of(args) -> tuple:
     """The fingerprint call_fast keys ``args`` by (for a caller that keys its own choice by
     it too, work_queue.run_shared, and then calls ``call_fingerprinted``)."""
-    return tuple(_fingerprint(a) for a in args)
+    return tuple(map(_fingerprint, args))
 
 
 def _call(kernel, key_at, args, fingerprint=None):

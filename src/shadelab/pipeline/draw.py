@@ -48,12 +48,13 @@ def draw(frame: Frame, fb: Framebuffer) -> Drawn:
                                                     data.mesh.positions, frame.vertex_normals, w, h)
     setup = setup_triangles(p_clip, data.mesh.triangles, w, h, settings.cull, window)
     drawn = Drawn(p_world, p_clip, n_world, setup)
-    band_height, order = band_layout(h, numba.get_num_threads())
+    threads = numba.get_num_threads()  # asked once a frame (2 us a question)
+    band_height, order = band_layout(h, threads)
     starts, entries = call_fast(bin_triangles, setup.tri_i, band_height, len(order))
     raster_bands(setup, Bands(starts, entries, band_height, order), fb.vis)
     fb.begin(direct=(settings.ssaa == 1 and not settings.srgb))
     if settings.fills:
-        _shade(frame, drawn, fb)
+        _shade(frame, drawn, fb, threads)
     else:
         fb.fill(settings.background)
     if settings.edges:
@@ -86,7 +87,7 @@ def surface_of(frame: Frame, drawn: Drawn, vertex_colour=_NO_COLOURS, polygon_co
                    polygon_colour)
 
 
-def _shade(frame: Frame, drawn: Drawn, fb: Framebuffer) -> None:
+def _shade(frame: Frame, drawn: Drawn, fb: Framebuffer, threads: int) -> None:
     data, settings = frame.mesh, frame.settings
     mode = settings.interpolation
     vertex_colour = polygon_colour = _NO_COLOURS
@@ -105,7 +106,7 @@ def _shade(frame: Frame, drawn: Drawn, fb: Framebuffer) -> None:
         # Chunks of rows, taken by the threads as they come free (work_queue.py): many
         # small ones, so that a thread delayed near the end holds up little.
         shade_per_pixel(fb.vis, planes, fb.target, frame.shader.lit_entry, single_space.params, settings.tone,
-                        background, 16 * numba.get_num_threads())
+                        background, 16 * threads)
 
 
 def _draw_edges(frame: Frame, p_clip, setup, fb: Framebuffer) -> None:

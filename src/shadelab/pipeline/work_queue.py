@@ -98,26 +98,29 @@ def _pool(helpers: int) -> ThreadPoolExecutor:
 
 
 # The parallel twin of a serial kernel ``kernel(queue, *args)``: numba's parallel loop
-# over the threads, each iteration running the kernel's own take-loop on one shared
-# queue (the form the passes had before they became pool kernels: the first iteration a
-# thread runs does the work, numba's launch is the hand-off). Made from this source, with
-# this file as its file, so that numba caches it on disk like any kernel (stamped with
-# every kernel source, jit/kernel_cache.py).
+# over the items, each iteration running the kernel's own take-loop on one shared queue
+# (the form the passes had before they became pool kernels: the first iteration a thread
+# runs does the work, its others find the queue empty at once; numba's launch is the
+# hand-off, and numba's scheduler, not a Python question of 2 us a launch, decides how
+# many threads take part). Made from this source, with this file as its file, so that
+# numba caches it on disk like any kernel (stamped with every kernel source,
+# jit/kernel_cache.py).
 #
 # The kernel's body is inlined into the loop (an ``inline="always"`` copy of its Python
 # function: numba's IR inlining), not called, so that the twin is the parfor the pass was
 # before it became a pool kernel, and runs as fast. Called instead, the serial kernel's
-# machine code ran the same work 20-40% slower than the parfor body did: one thread,
-# 800 x 600 / 512 segments, the same inputs in one process, **loaded** 2-core VM, minima
-# of 30 calls, three rounds: Gouraud's rows 1.76-1.95 ms called, 1.39-1.50 inlined (the
-# old parfor 1.31-1.55); the edges 14.4-15.8 ms against 10.4-11.1 for 89963dd's parfor.
-# (Not understood: the parfor's gufunc gets the arrays as arguments of its own.) The
-# cost: the twin types and lowers the body again (it is compiled after the first frame,
-# by compile_parallel, never by a frame).
+# machine code ran the same work slower than the parfor body did (one thread, the same
+# inputs in one process, minima of 30-300 calls, three rounds, **loaded** 2-core VM):
+# Gouraud's rows at 800 x 600 / 512 segments 1.76-1.95 ms called, 1.39-1.50 inlined (the
+# old parfor 1.31-1.55); the vertex stage of 2,048 vertices 51-55 us, 25-27 as a parfor.
+# (Not understood: the parfor's gufunc gets its arrays as noalias arguments where numba
+# finds no alias, but that flag alone made the serial vertex stage only 6% faster;
+# docs/jit.md.) The cost: the twin types and lowers the body once more (it is compiled
+# after the first frame, by compile_parallel, never by a frame).
 _TWIN_SOURCE = """
-def {name}(threads, {args}):
+def {name}(items, {args}):
     queue = new_queue()
-    for _ in prange(threads):
+    for _ in prange(items):
         kernel(queue, {args})
 """
 _TWINS: dict = {}  # serial kernel -> its parallel twin (a numba dispatcher, compiled only by compile_parallel)
@@ -291,7 +294,7 @@ def _call_queue(kernel, fingerprint, queue, args):
 
 
 def run_shared(kernel, items: int, *args) -> None:
-    """kernel(queue, *args) in min(items, numba.get_num_threads()) threads at once, all
+    """kernel(queue, *args) in up to min(items, numba.get_num_threads()) threads at once, all
     sharing one new queue: a serial ``nogil`` kernel that takes its ``items`` work items
     from the queue (``take``) until it is empty; returns when every thread has finished,
     raising what any of them raised.
@@ -301,18 +304,17 @@ def run_shared(kernel, items: int, *args) -> None:
     disk cache (compile_parallel made it) and the machine is not busy (use_parallel), else
     by the calling thread and a small thread pool (tens of microseconds a launch, but
     nothing more to compile), where one item, or one thread, is done by the caller alone.
-    With a twin, even one item or one thread is the twin's (in min(items, threads)
-    threads): its code is the faster (_TWIN_SOURCE), by more than its launch costs (the
-    vertex stage of 2,048 vertices: 25 us the twin's body, 52 the serial kernel's, one
-    thread, **loaded** VM). The results do not depend on which: each item is computed the
-    same whichever thread takes it."""
+    With a twin, even one item or one thread is the twin's: its code is the faster
+    (_TWIN_SOURCE), by more than its launch costs (the vertex stage of 2,048 vertices: 25
+    us the twin's body, 52 the serial kernel's, one thread, **loaded** VM). The results
+    do not depend on which: each item is computed the same whichever thread takes it."""
     fingerprint = fingerprint_of(args)
     launch = _LAUNCHES.get((kernel, fingerprint)) or _launch(kernel, fingerprint, args)
-    threads = min(items, numba.get_num_threads())
     if launch.parallel is not None and _USE_PARALLEL and (_USE_PARALLEL is True or not _busy()):
         LAUNCH_COUNTS["parallel"] += 1
-        launch.parallel(max(threads, 1), *args)
+        launch.parallel(max(items, 1), *args)  # the kernel runs at least once, as below
         return
+    threads = min(items, numba.get_num_threads()) if items > 1 else 1
     queue = np.zeros(1, np.int64)
     if threads <= 1:
         LAUNCH_COUNTS["caller"] += 1
