@@ -96,6 +96,29 @@ def test_blinn_phong_albedo_equals_the_builtin():
     np.testing.assert_allclose(albedo.albedo(mine, theta), albedo.albedo(builtin, theta), atol=1e-8)
 
 
+def test_the_plots_copy_of_a_kernel_is_made_once_per_text_and_cached_with_the_model(tmp_path):
+    """The albedo kernel over a file's S (usermodel/analysis.py) is made once per text: a
+    copy of the Blinn-Phong file under another name gets the very same kernel, not a second
+    compile (the suite drew the example from several folders and compiled it each time,
+    2-3 CPU-s each). It is cached on disk in the model's own folder, whose key holds the
+    file's digest and the code of analysis/ and usermodel/ (disk_cache.py): a second
+    process loads it."""
+    from shadelab.analysis.albedo import _albedo_kernel
+    from shadelab.usermodel import disk_cache
+    from shadelab.usermodel.analysis import user_kernel
+    from shadelab.usermodel.shader import compiled_for
+
+    copy = tmp_path / "same_text.py"
+    copy.write_text(BLINN.read_text())
+    example, copied = (Scene.default().updated(_user(p, b=B)).material() for p in (BLINN, copy))
+    kernel = user_kernel(_albedo_kernel, example)  # made, not compiled (numba compiles at the first call)
+    assert user_kernel(_albedo_kernel, copied) is kernel
+    locator = kernel._cache._impl.locator  # an uncached dispatcher has a NullCache, without _impl
+    assert isinstance(locator, disk_cache.ModelFileLocator)
+    digest = compiled_for(example).source.model.digest
+    assert locator.get_cache_path() == str(disk_cache.cache_root() / disk_cache.cache_key(digest))
+
+
 @pytest.mark.slow  # the albedo quadrature compiled over the file's S
 def test_an_albedo_over_one_is_flagged(tmp_path, capsys):
     import json

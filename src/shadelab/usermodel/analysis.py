@@ -3,7 +3,11 @@
 the row kernels guard S), so a lobe or an albedo of a model file runs the very
 quadrature of the built-in models. Each kernel that calls ``_s``, directly or through
 other kernels, is made again from its own Python function with that one global
-replaced (numba.njit over a copy of the function with new globals), once per model."""
+replaced (numba.njit over a copy of the function with new globals), once per model
+file's text (its digest) and process, and cached on disk with the model's own
+functions (disk_cache.py: the key covers the file's text and the code of analysis/,
+usermodel/ and every kernel module), so a second process, or a copy of the file under
+another name, loads it instead of compiling it again (2-3 CPU-s a kernel)."""
 from __future__ import annotations
 
 import math
@@ -14,11 +18,14 @@ import numpy as np
 from numba import njit
 from numba.core.registry import CPUDispatcher
 
+from . import disk_cache
+from .compiled import _module_dict
 from .shader import compiled_for, user_params
 
 __all__ = ["user_kernel", "user_lobe_width", "analysis_params"]
 
-_MADE: dict = {}  # (id of the compiled model, kernel) -> rebound kernel
+_MADE: dict = {}  # (the model file's digest, kernel) -> rebound kernel
+_MEMO: dict = {}  # digest -> _rebound's memo (the copies and namespaces made for that model)
 _LOCK = threading.Lock()
 _NO_LIGHT = {"position": (0.0, 0.0, 1.0), "ambient": (0.0,) * 3, "diffuse": (0.0,) * 3, "specular": (1.0,) * 3}
 
@@ -43,22 +50,32 @@ def _calls(dispatcher, target, seen=None) -> bool:
     return False
 
 
-def _rebound(dispatcher, target, replacement, memo: dict):
+def _rebound(dispatcher, target, replacement, memo: dict, digest: str):
+    """``dispatcher`` made again with ``target`` replaced by ``replacement`` wherever it,
+    or a kernel it calls, names it. The copies of one module's functions share one
+    namespace, a module of the model file's (``<prefix><digest>_an_<module>``) that numba
+    finds by name when it loads them from the model's cache folder: the replacement of a
+    name is the same for every function that names it."""
     if dispatcher in memo:
         return memo[dispatcher]
     f = dispatcher.py_func
-    g = dict(f.__globals__)
+    module = f"{disk_cache.MODULE_PREFIX}{digest[:16]}_an_{f.__module__.replace('.', '_')}"
+    g = memo.get(module)
+    if g is None:
+        disk_cache.register(module, digest)
+        g = memo[module] = _module_dict(module, dict(f.__globals__))
+        g["__name__"] = module
     for name in f.__code__.co_names:
-        value = g.get(name)
+        value = f.__globals__.get(name)
         if value is target:
             g[name] = replacement
         elif isinstance(value, CPUDispatcher) and _calls(value, target):
-            g[name] = _rebound(value, target, replacement, memo)
+            g[name] = _rebound(value, target, replacement, memo, digest)
     copy = pytypes.FunctionType(f.__code__, g, f.__name__, f.__defaults__, f.__closure__)
     copy.__qualname__, copy.__doc__ = f.__qualname__ + "_user", f.__doc__
-    # Never cached: a copy is the model's, and its name is the built-in kernel's.
+    copy.__module__ = module  # the disk cache's locator keys it by the model's digest
     options = {k: v for k, v in dispatcher.targetoptions.items() if k not in ("nopython", "cache")}
-    memo[dispatcher] = njit(**options)(copy)
+    memo[dispatcher] = njit(cache=True, **options)(copy)
     return memo[dispatcher]
 
 
@@ -68,10 +85,11 @@ def user_kernel(kernel, material):
     from ..analysis.factor import _s
 
     made = compiled_for(material)
+    digest = made.source.model.digest
     with _LOCK:
-        key = (id(made), kernel)
+        key = (digest, kernel)  # the same text is the same S, whatever the file's name
         if key not in _MADE:
-            _MADE[key] = _rebound(kernel, _s, made.kernels64["s_frame"], {})
+            _MADE[key] = _rebound(kernel, _s, made.kernels64["s_frame"], _MEMO.setdefault(digest, {}), digest)
         return _MADE[key]
 
 
