@@ -10,8 +10,13 @@ The order is what each test's assertions need from the cache before it:
    compiled and compile the rest (the vertex stage, the set-up) itself, so nothing before
    it may have drawn a frame;
 2. per choice, a 48 x 36 frame twice: the first compiles that choice's own kernels (the
-   stages are cached by step 1, which test_kernel_cache checks too), the second nothing.
-The job runs once per test run (conftest.py's ``early`` marker), whichever of the two
+   stages are cached by step 1, which test_kernel_cache checks too), the second nothing;
+3. tests/test_cli_render.py's compile notice: ``shadelab render`` of a wireframe frame
+   twice through the console script (the first compiles the line kernels, which nothing
+   before drew, and says so; the second loads them and is quiet), then the notice's own
+   probe. (That test had an empty cache of its own, whose first wireframe frame compiled
+   every stage again: about 24 CPU-s.)
+The job runs once per test run (conftest.py's ``early`` marker), whichever of the
 files asks first; under pytest-xdist the other worker reads its result."""
 from __future__ import annotations
 
@@ -119,4 +124,51 @@ def first_frames_into_an_empty_cache(folder: Path) -> dict:
     frame = subprocess.run([sys.executable, "-c", FRAME_AFTER], capture_output=True, text=True, env=env,
                            timeout=1200)
     choices = {tuple(choice): (probe(cache, *choice), probe(cache, *choice)) for choice, _, _ in CHOICES}
-    return {"prefill": prefill, "frame": frame, "choices": choices}
+    return {"prefill": prefill, "frame": frame, "choices": choices, "notice": _notice_runs(folder, env)}
+
+
+# The compile notice's probe (renderer._CompileNotice), in a cache that holds the wireframe
+# frame's kernels. Quiet however long loading takes (on a busy machine it took 1.5-2.5 s,
+# more than the notice's delay): loading the cached kernels is not compiling; a real
+# compile is. Kernels cached on disk (a module file: numba caches nothing made by -c or a
+# lambda), and an uncached one, which is compiled on every run and so must not say "first
+# run only".
+NOTICE_PROBE = """
+import sys
+sys.path.insert(0, sys.argv[1])
+from numba import njit
+from probe_kernels import plus_one, twice, thrice
+from shadelab import Scene
+from shadelab.pipeline import renderer
+notice = renderer._CompileNotice(delay=3600.0)
+renderer.Renderer().render(Scene.default().updated({'render.width': 32, 'render.height': 24,
+                                                    'render.mode': 'wireframe'}))
+loaded = notice.compiled
+njit(lambda x: x + 1)(1)
+uncached = notice.compiled
+plus_one(1)
+print(loaded, uncached, notice.compiled)
+notice.stop()
+# A compile that starts after the delay has passed is announced then, once.
+import time
+late = renderer._CompileNotice(delay=0.0)
+time.sleep(0.1)
+twice(3)
+thrice(3)
+late.stop()
+"""
+
+
+def _notice_runs(folder: Path, env: dict) -> list:
+    """Step 3: [the first wireframe render, the second, the probe] (CompletedProcess each)."""
+    from test_cli import SCRIPT
+
+    frame = ["--set", "render.width=32", "--set", "render.height=24", "--set", "render.mode=wireframe"]
+    renders = [subprocess.run([SCRIPT, "render", "-o", str(folder / name), *frame], env=env, capture_output=True,
+                              text=True, timeout=600) for name in ("a.png", "b.png")]
+    (folder / "probe_kernels.py").write_text(
+        "from numba import njit\n"
+        + "".join(f"@njit(cache=True)\ndef {name}(x):\n    return x {op}\n" for name, op in
+                  (("plus_one", "+ 1"), ("twice", "* 2"), ("thrice", "* 3"))))
+    return renders + [subprocess.run([sys.executable, "-c", NOTICE_PROBE, str(folder)], env=env, capture_output=True,
+                                     text=True, timeout=600)]

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from cold_cache import first_frames_into_an_empty_cache
 from test_cli import SCRIPT, assert_user_error, run, run_script
 
 
@@ -45,57 +46,13 @@ def test_render_errors(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
-def _first_runs_into_an_empty_cache(folder):
-    """The processes test_first_ever_compile_says_so reads: a first render into an empty
-    cache, a second one, then the notice's own probe. Started with the session (conftest.py).
-    A wireframe frame: it compiles the stages without the shading kernels (the say-so does
-    not depend on which kernels): 24 s here against 32 for the default frame."""
-    import os
-    import subprocess
-
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(folder / "cache"))
-    frame = ["--set", "render.width=32", "--set", "render.height=24", "--set", "render.mode=wireframe"]
-    renders = [subprocess.run([SCRIPT, "render", "-o", str(folder / name), *frame], env=env, capture_output=True,
-                              text=True, timeout=600) for name in ("a.png", "b.png")]
-    # Quiet however long loading takes (on a busy machine it took 1.5-2.5 s, more than the
-    # notice's delay): loading the cached kernels is not compiling; a real compile is.
-    # Kernels cached on disk (a module file: numba caches nothing made by -c or a lambda),
-    # and an uncached one, which is compiled on every run and so must not say "first run only".
-    (folder / "probe_kernels.py").write_text(
-        "from numba import njit\n"
-        + "".join(f"@njit(cache=True)\ndef {name}(x):\n    return x {op}\n" for name, op in
-                  (("plus_one", "+ 1"), ("twice", "* 2"), ("thrice", "* 3"))))
-    probe = ("import sys\n"
-             f"sys.path.insert(0, {str(folder)!r})\n"
-             "from numba import njit\n"
-             "from probe_kernels import plus_one, twice, thrice\n"
-             "from shadelab import Scene\n"
-             "from shadelab.pipeline import renderer\n"
-             "notice = renderer._CompileNotice(delay=3600.0)\n"
-             "renderer.Renderer().render(Scene.default().updated({'render.width': 32, 'render.height': 24,\n"
-             "                                                    'render.mode': 'wireframe'}))\n"
-             "loaded = notice.compiled\n"
-             "njit(lambda x: x + 1)(1)\n"
-             "uncached = notice.compiled\n"
-             "plus_one(1)\n"
-             "print(loaded, uncached, notice.compiled)\n"
-             "notice.stop()\n"
-             # A compile that starts after the delay has passed is announced then, once.
-             "import time\n"
-             "late = renderer._CompileNotice(delay=0.0)\n"
-             "time.sleep(0.1)\n"
-             "twice(3)\n"
-             "thrice(3)\n"
-             "late.stop()\n")
-    return renders + [subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True,
-                                     timeout=600)]
-
-
-@pytest.mark.slow  # every kernel compiled into an empty cache
-@pytest.mark.early(job=_first_runs_into_an_empty_cache)
+@pytest.mark.slow  # processes that compile kernels into a cache of their own
+@pytest.mark.early(job=first_frames_into_an_empty_cache)
 def test_first_ever_compile_says_so(early):
-    """With an empty kernel cache the first frame compiles for a while, and says so."""
-    first, second, probe = early
+    """A first frame whose kernels are not in the cache compiles for a while, and says
+    so: tests/cold_cache.py's third step, ``shadelab render`` of a wireframe frame into its
+    cache, filled from empty by shaded frames only (the line kernels are compiled there)."""
+    first, second, probe = early["notice"]
     assert first.returncode == 0, first.stderr
     assert "compiling the rendering kernels" in first.stderr
     # The second process finds them cached and is quiet.
