@@ -117,7 +117,11 @@ def _stages_part() -> None:
             scenes.append({"render.shading": shading, "render.mode": mode})
     scenes += [{"render.srgb": True}, {"render.ssaa": 2}, {"render.ssaa": 3}, {"render.tonemap": "reinhard"},
                {"render.tonemap": "aces"}, {"render.side_interpolation": "triangle"},
-               {"camera.projection": "orthographic"}, {"render.cull": False}]
+               {"camera.projection": "orthographic"}, {"render.cull": False},
+               # the eye near the body: triangles cross the near plane, so the set-up's
+               # clipping kernels (_assemble, _clip_polygon), which the 23:00 profile saw
+               # compiled in both workers (tests/test_hostile*.py, test_single.py)
+               {"camera.distance": 0.6}]
     scenes += [{"render.show": show} for show in SHOWS if show != "colour"]
     for changes in scenes:
         scene = base.updated({"render.width": 8, "render.height": 6, **changes})

@@ -7,7 +7,7 @@ import re
 import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
-from numba import njit
+from numba import njit, typeof, types
 
 from shadelab.shading.models import shade_samples as _shade_samples
 from shadelab.jit.twins import single as _single
@@ -41,9 +41,27 @@ def _single(n, p, params):
 # Keys that between them hold every term function (D: Beckmann text and normalised, GGX;
 # G: V-cavity, Smith-Beckmann, Smith-GGX; F: Schlick on n.v and v.h, simple; S: text,
 # physical) and every model's own (Lambert has none): a term's twin is the same code in
-# whichever key holds it.
-EVERY_TERM = ("phong", "blinn_phong", "cook_torrance/beckmann/v_cavity/schlick/text",
-              "cook_torrance/beckmann/smith/schlick_vh/physical", "cook_torrance/ggx/smith/simple/text")
+# whichever key holds it. The Cook-Torrance ones are keys whose float32 row kernel the
+# suite's frames never draw (tests/fill_kernel_cache.py's LIT_KEYS leaves them out): the
+# tests here compile them in this process, and keep their LLVM IR to be inspected.
+EVERY_TERM = ("phong", "blinn_phong", "cook_torrance/beckmann/v_cavity/simple/text",
+              "cook_torrance/beckmann/smith/schlick_vh/physical", "cook_torrance/ggx/smith/schlick/text")
+
+
+def machine_code(kernel, key, params, n, p, rows):
+    """The LLVM IR of ``kernel``'s specialisation for ``key`` and these arrays: the
+    dispatcher's own where this process compiled it (for the twins: the very code the
+    other tests here and the frames run), else a fresh uncached copy of it compiled to be
+    inspected (numba keeps no IR of a specialisation it loaded from the disk cache)."""
+    out = np.empty((rows, n.shape[1]), n.dtype)
+    call_keyed(kernel, 0, key, params, n.shape[1], n, p, out)
+    arg_types = (types.literal(key),) + tuple(typeof(a) for a in (params, n.shape[1], n, p, out))
+    if arg_types in kernel.overloads and not kernel.stats.cache_hits.get(arg_types):
+        return kernel.inspect_llvm(arg_types)
+    fresh = njit(**uncached(kernel))(kernel.py_func)
+    _rows(fresh, key, params, n, p, rows)
+    (ir,) = fresh.inspect_llvm().values()
+    return ir
 
 
 @pytest.mark.slow  # seconds of work: left out of `make test-fast`
@@ -51,26 +69,20 @@ EVERY_TERM = ("phong", "blinn_phong", "cook_torrance/beckmann/v_cavity/schlick/t
 def test_the_twins_compute_in_float32(key):
     """No double-precision arithmetic or math call in the row kernel's twin (and in the
     term kernel's, for two keys), over keys that hold every term: a float literal or
-    constant left float64 would promote its whole formula. (Each is compiled afresh,
-    uncached, to be inspected: a few seconds a key.)"""
+    constant left float64 would promote its whole formula. (A kernel loaded from the disk
+    cache is compiled afresh, uncached, to be inspected: a few seconds a key.)"""
     shader = shader_for(material_of(key), LIGHT, (0.0, 0.0, 5.0))
     n, p = samples(np.random.default_rng(0), LIGHT["position"], (0.0, 0.0, 5.0), 8)
     n, p, params = _single(n, p, shader.params)
-
-    def machine_code(kernel, params, n, p, rows):
-        fresh = njit(**uncached(kernel))(kernel.py_func)  # cached code cannot be inspected
-        _rows(fresh, key, params, n, p, rows)
-        (ir,) = fresh.inspect_llvm().values()
-        return ir
 
     twins = [(shade_samples_single, 3)]
     if key in ("phong", "cook_torrance/beckmann/smith/schlick_vh/physical"):
         twins.append((single(shade_terms), N_TERM_ROWS))
     for kernel, rows in twins:
-        ir = machine_code(kernel, params, n, p, rows)
+        ir = machine_code(kernel, key, params, n, p, rows)
         assert "float" in ir and not _DOUBLE_OP.findall(ir), _DOUBLE_OP.findall(ir)[:5]
     if key == "phong":  # not vacuous: the float64 kernel on float64 rows does have them
-        assert _DOUBLE_OP.findall(machine_code(shade_samples, shader.params, n.astype(float), p.astype(float), 3))
+        assert _DOUBLE_OP.findall(machine_code(shade_samples, key, shader.params, n.astype(float), p.astype(float), 3))
 
 
 def uncached(kernel):

@@ -54,8 +54,17 @@ def _call(kernel, key_at, args, fingerprint=None):
     if companion.claimed():  # a kernel the companion process compiles is loaded, not compiled twice
         companion.wait_for(companion.kernel_name(kernel))
     with _LOCK:  # the first call compiles (or loads) the specialisation
-        result = kernel(*args)
         arg_types = tuple(types.literal(a) if i == key_at else typeof(a) for i, a in enumerate(args))
+        if key_at >= 0:
+            # The literal key's specialisation, asked for by its types: called with a plain
+            # str, numba first types the kernel with the key as any str, is stopped by its
+            # ``literally`` and starts again (0.1-0.2 s a kernel and key; about 15 s over
+            # the test suite's keys).
+            kernel.compile(arg_types)
+            compiled = kernel.overloads[arg_types]
+            _ENTRIES[kernel, fingerprint] = (compiled.entry_point, arg_types)
+            return compiled.entry_point(*args)
+        result = kernel(*args)
         for sig, compiled in kernel.overloads.items():
             if tuple(sig) == arg_types:  # else (numba converted an argument): not cached, still correct
                 _ENTRIES[kernel, fingerprint] = (compiled.entry_point, arg_types)
