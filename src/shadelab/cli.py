@@ -142,18 +142,19 @@ def _cmd_scene(args) -> None:
 
 def _cmd_render(args) -> None:
     from .files import check_targets, write_files
-    from .image_io import encode_png
-    from .pipeline.frame_record import frame_record
-    from .pipeline.renderer import Renderer
 
     out = Path(args.output)
-    # Everything about the outputs that can be checked is checked before the frame is drawn.
+    # Everything about the outputs that can be checked is checked before the frame is drawn,
+    # and before the pipeline (numba, the kernels) is imported: an error is quick.
     check_targets([("-o", args.output), ("--frame-json", args.frame_json)], [("the scene file", args.scene)])
     kind = out.suffix.lower()
     if kind not in (".png", ".npz"):
         raise SceneError(f"output {quote(args.output)}: unknown extension {quote(out.suffix)}; "
                          "allowed are .png (the image), .npz (the float buffers)")
     scene = _load_scene(args)
+    from .image_io import encode_png
+    from .pipeline.frame_record import frame_record
+    from .pipeline.renderer import Renderer
     from .pipeline.warmup import start_companion
 
     start_companion(scene)  # a cold cache: the per-pixel shading compiles on the other core (jit/companion.py)
@@ -178,10 +179,10 @@ def _npz_bytes(buffers: dict) -> bytes:
 
 
 def _cmd_probe(args) -> None:
+    scene = _load_scene(args)  # before the pipeline is imported: an error is quick
     from .pipeline.renderer import Renderer
     from .probe import format_record, parse_pixel, probe_pixel
 
-    scene = _load_scene(args)
     renderer = Renderer()
     frame = renderer.frame_for(scene)
     x, y = parse_pixel(args.pixel, frame.width, frame.height)

@@ -6,10 +6,12 @@ from __future__ import annotations
 import io
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator
+
+if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn: --json needs none
+    from matplotlib.figure import Figure
 
 from ..errors import SceneError, quote
 from .albedo import OVER_ONE_MARGIN
@@ -53,6 +55,8 @@ def material_summary(material) -> str:
 def draw_lobe(polar_ax, cart_ax, theta_l: float, theta_v, curves: dict) -> None:
     """S against the signed view angle: polar (radius S, the normal up) and, unless
     ``cart_ax`` is None, Cartesian."""
+    from matplotlib.ticker import MaxNLocator
+
     theta_v = np.asarray(theta_v, dtype=np.float64)
     polar_ax.set_theta_zero_location("N")
     polar_ax.set_theta_direction(-1)  # positive theta_v to the right, the light on the left
@@ -113,6 +117,8 @@ def draw_albedo(ax, theta_v, curves: dict, flag_over_one: bool = False) -> None:
 
 
 def lobe_figure(theta_l: float, theta_v, curves: dict, material, title: str = "") -> Figure:
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(12, 4.8), layout="constrained")
     grid = fig.add_gridspec(1, 2, width_ratios=(1.15, 1))
     polar = fig.add_subplot(grid[0], projection="polar")
@@ -124,6 +130,8 @@ def lobe_figure(theta_l: float, theta_v, curves: dict, material, title: str = ""
 
 
 def albedo_figure(theta_v, curves: dict, material, method: str, title: str = "") -> Figure:
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(8, 5), layout="constrained")
     ax = fig.add_subplot(1, 1, 1)
     draw_albedo(ax, theta_v, curves, flag_over_one=True)
@@ -135,6 +143,8 @@ def albedo_figure(theta_v, curves: dict, material, method: str, title: str = "")
 
 def comparison_figure(a: np.ndarray, b: np.ndarray, comparison, map_kind: str, titles=("A", "B")) -> Figure:
     """A | B | the difference in false colour with its colour bar, the measures beneath."""
+    from matplotlib.figure import Figure
+
     h, w, _ = a.shape
     dpi = 100
     fig = Figure(figsize=(max(3 * w + 120, 900) / dpi, (h + 150) / dpi), dpi=dpi, layout="constrained")
