@@ -61,6 +61,11 @@ TEST_JOBS ?= 2
 PYTEST_ARGS ?=
 PYTEST := QT_QPA_PLATFORM=offscreen $(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadfile --durations=40 $(PYTEST_ARGS)
 
+# Python writes its bytecode (.pyc) for the tests: with PYTHONDONTWRITEBYTECODE set (as
+# some containers do) every worker and every shadelab subprocess compiled every module it
+# imported from source again, half of each worker's collection (docs/testing.md).
+test test-fast: export PYTHONDONTWRITEBYTECODE :=
+
 # First the kernel cache is filled on both cores, each kernel compiled once
 # (tests/fill_kernel_cache.py: on a clean clone both workers compiled the same kernels at
 # once), then pytest; the recipe's wall time is printed at the end, pass or fail.

@@ -3,7 +3,6 @@ written; special files, the scene file itself, another output and the empty path
 refused as targets; and a signal at any moment of a write, the replacing of two files
 included, leaves both new or both old and no temporary or backup file."""
 import os
-import random
 import signal
 import socket
 import subprocess
@@ -183,13 +182,24 @@ def test_the_scene_named_like_an_image_is_not_overwritten(tmp_path):
 
 # Signals during a write ---------------------------------------------------------------------------
 def _python(code: str, *args, **kwargs):
-    return subprocess.Popen([sys.executable, "-c", textwrap.dedent(code), *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=dict(os.environ, PYTHONPATH=SRC), **kwargs)
+    return subprocess.Popen([sys.executable, "-c", textwrap.dedent(code), *args], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ, PYTHONPATH=SRC), **kwargs)
 
 
-# The replace of the second file waits, after the first file's rename, for the signal.
+def _go_on(p, timeout: float = 30):
+    """The paused child's go-ahead (a line on its stdin), sent after the signal; then its
+    end. The pause lasts until the signal has come however late this process sends it
+    (a fixed sleep in the child ran out under a heavy load, and the signal then came after
+    the window it was meant for). Returns the child's stderr."""
+    _, err = p.communicate("go\n", timeout=timeout)  # a child the signal ended: nothing to read it
+    return err
+
+
+# The replace of the second file waits, after the first file's rename (or after the second),
+# until the signal has come (the parent's line on stdin, sent after the signal).
 _PAUSED_COMMIT = """
-    import os, sys, time
+    import os, sys
     from shadelab import files
     real_replace, count = os.replace, [0]
     pause_after = int(sys.argv[3])
@@ -198,7 +208,7 @@ _PAUSED_COMMIT = """
         count[0] += 1
         if count[0] == pause_after:
             print("replaced", flush=True)
-            time.sleep(float(sys.argv[4]))
+            sys.stdin.readline()
     os.replace = replace
     try:
         files.write_files([(sys.argv[1], b"new image"), (sys.argv[2], b"new record")])
@@ -210,9 +220,8 @@ _PAUSED_COMMIT = """
 @pytest.mark.slow  # real processes or many frames: left out of `make test-fast`
 def test_a_signal_while_two_files_are_replaced_leaves_both_new_or_both_old(tmp_path):
     """Signalled right after the first of the two renames, many times over (SIGTERM,
-    SIGHUP, SIGINT, at several moments): both files new (the signal waits for the pair) or
-    both old, never one of each, and never a .tmp or .old file."""
-    rng = random.Random(33)
+    SIGHUP, SIGINT, after the first and after the second): both files new (the signal waits
+    for the pair) or both old, never one of each, and never a .tmp or .old file."""
     outcomes = []
     for i in range(12):
         folder = tmp_path / str(i)
@@ -221,21 +230,17 @@ def test_a_signal_while_two_files_are_replaced_leaves_both_new_or_both_old(tmp_p
         image.write_bytes(b"old image")
         record.write_bytes(b"old record")
         signum = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)[i % 3]
-        p = _python(_PAUSED_COMMIT, str(image), str(record), str(1 + i % 2), "0.3")
+        p = _python(_PAUSED_COMMIT, str(image), str(record), str(1 + i % 2))
         try:
             assert p.stdout.readline() == "replaced\n"
-            if rng.random() < 0.5:
-                import time
-
-                time.sleep(rng.random() * 0.2)
             p.send_signal(signum)
-            p.wait(timeout=30)
+            err = _go_on(p)
         finally:
             p.kill()
         pair = (image.read_bytes(), record.read_bytes())
         assert pair in ((b"new image", b"new record"), (b"old image", b"old record")), (i, signum, pair)
         assert sorted(os.listdir(folder)) == ["x.json", "x.png"], os.listdir(folder)
-        assert "Traceback" not in p.stderr.read()
+        assert "Traceback" not in err
         outcomes.append(pair[0])
     assert b"new image" in outcomes  # the signal waited for the pair (it landed after a rename)
 
@@ -248,9 +253,9 @@ _DOUBLE_SIGNAL = """
         real_fsync(fd)
         print("writing", flush=True)
         time.sleep(30)
-    def unlink(path):  # the cleanup is under way: the second signal comes now
+    def unlink(path):  # the cleanup is under way: the second signal comes now (then a line on stdin)
         print("unlinking", flush=True)
-        time.sleep(0.5)
+        sys.stdin.readline()
         real_unlink(path)
     os.fsync, os.unlink = fsync, unlink
     files.write_atomic(sys.argv[1], b"new contents")
@@ -268,11 +273,10 @@ def test_a_doubled_signal_leaves_no_temporary_file_and_no_traceback(tmp_path, si
         p.send_signal(signum)
         assert p.stdout.readline() == "unlinking\n"
         p.send_signal(signum)  # while the first one's cleanup runs
-        p.wait(timeout=30)
+        err = _go_on(p)
     finally:
         p.kill()
     assert os.listdir(tmp_path) == ["out.png"] and target.read_bytes() == b"old contents"
-    err = p.stderr.read()
     if signum == signal.SIGTERM:
         assert p.returncode == -signum and err == ""
     else:  # Python's SIGINT: KeyboardInterrupt, which this bare script does not catch (Python then
@@ -289,7 +293,7 @@ _CLI_SLOW_WRITE = """
         time.sleep(30)
     def unlink(path):
         print("unlinking", flush=True)
-        time.sleep(0.5)
+        sys.stdin.readline()  # the second Ctrl-C comes first
         real_unlink(path)
     os.fsync, os.unlink = fsync, unlink
     from shadelab.cli import main
@@ -307,10 +311,10 @@ def test_a_doubled_ctrl_c_in_the_command_line_is_status_130_without_a_traceback(
         p.send_signal(signal.SIGINT)
         assert p.stdout.readline() == "unlinking\n"
         p.send_signal(signal.SIGINT)
-        p.wait(timeout=60)
+        err = _go_on(p, timeout=60)
     finally:
         p.kill()
-    err = p.stderr.read().replace("shadelab: compiling the rendering kernels (first run only; cached on disk "
+    err = err.replace("shadelab: compiling the rendering kernels (first run only; cached on disk "
                                   "afterwards)...\n", "")
     assert p.returncode == 130 and err == "", err
     assert os.listdir(tmp_path) == []
