@@ -172,3 +172,56 @@ def test_python_dash_m_shadelab_is_the_command_with_its_exit_status(tmp_path):
                         "-o", str(tmp_path / "a.png")], capture_output=True, text=True, env=env, timeout=300)
     assert_user_error(r, "material.shininess", "-3", ">= 0")
     assert not (tmp_path / "a.png").exists()
+
+
+# ---- what a shadelab process imports before it does anything -------------------------------
+SRC = str(Path(__file__).resolve().parents[1] / "src")
+HEAVY = ("numba", "matplotlib", "trimesh", "PySide6", "scipy", "shadelab.pipeline", "shadelab.shading.shader")
+
+
+def _fresh_python(code: str) -> str:
+    env = dict(os.environ, PYTHONPATH=SRC + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    return r.stdout.strip()
+
+
+@pytest.mark.slow  # real processes: left out of `make test-fast`
+def test_help_scene_and_an_error_import_no_numba_matplotlib_trimesh_scipy_or_qt(tmp_path):
+    """``shadelab --help``, ``scene`` and a bad ``--set`` of ``render`` import none of the
+    heavy modules (they cost most of a second of CPU at every start; docs/testing.md): fails
+    when cli.py or what it imports at the top (the scene, its schema) pulls one in again."""
+    out = _fresh_python(f"""
+import contextlib, io, sys
+from shadelab.cli import main
+for argv in (["--help"], ["scene"], ["render", "--set", "foo=1", "-o", {str(tmp_path / 'x.png')!r}]):
+    with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+        try:
+            status = main(argv)
+        except SystemExit as end:  # --help
+            status = end.code
+    assert status == (2 if "foo=1" in argv else 0), (argv, status)
+print(sorted(m for m in {HEAVY!r} if m in sys.modules))
+""")
+    assert out == "[]"
+
+
+@pytest.mark.slow  # real processes
+@pytest.mark.parametrize("numba_first", [False, True])
+def test_the_cache_locators_are_in_place_before_any_kernel_whoever_imports_numba(numba_first):
+    """A kernel is stamped by shadelab's locators (jit/kernel_cache.py) whether numba was
+    imported before shadelab or, later, by the first kernel module: fails when the
+    locators are installed too late (the kernel then keeps numba's own per-file stamp)."""
+    out = _fresh_python(f"""
+import sys
+if {numba_first!r}:
+    import numba
+import shadelab
+assert ("numba" in sys.modules) == {numba_first!r}
+from shadelab.shading import terms  # defines kernels (cache=True)
+from numba.core.dispatcher import Dispatcher
+kernels = [v for v in vars(terms).values() if isinstance(v, Dispatcher)]
+print(len(kernels), sorted({{type(k._cache._impl._locator).__name__ for k in kernels}}))
+""")
+    count, locators = out.split(" ", 1)
+    assert int(count) >= 10 and locators == "['InTreeLocator']", out  # shadelab's, not numba's _InTreeCacheLocator
