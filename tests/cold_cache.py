@@ -15,7 +15,8 @@ The order is what each test's assertions need from the cache before it:
    twice through the console script (the first compiles the line kernels, which nothing
    before drew, and says so; the second loads them and is quiet), then the notice's own
    probe. (That test had an empty cache of its own, whose first wireframe frame compiled
-   every stage again: about 24 CPU-s.)
+   every stage again: the three files' processes took 56.2 CPU-s with it, 49.2 without,
+   one run each on the loaded VM.)
 The job runs once per test run (conftest.py's ``early`` marker), whichever of the
 files asks first; under pytest-xdist the other worker reads its result."""
 from __future__ import annotations
