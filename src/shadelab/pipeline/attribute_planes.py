@@ -97,10 +97,14 @@ class PlaneKeys(NamedTuple):
     representative: np.ndarray  # (K,) int64: per key, the triangle its planes are solved from
 
 
-def plane_keys(mesh, normals: np.ndarray) -> PlaneKeys:
+def plane_keys(mesh, normals: np.ndarray, field_triangles: np.ndarray | None = None) -> PlaneKeys:
     """The PlaneKeys of ``mesh`` (a geometry.mesh.Mesh) with vertex ``normals`` (N, 3):
     one key per polygon over which the normals and points are affine (checked against
-    the polygon's largest triangle), one key per triangle elsewhere."""
+    the polygon's largest triangle), one key per triangle elsewhere. ``field_triangles``
+    ((T,) bool, or None): triangles on a normal field (normal_field.py: the torus hull's
+    tube), whose interpolated normals the gather never reads: only their points need be
+    affine. So each planar quad of the tube is one key, not two: half the rows to solve,
+    and runs of samples twice as long."""
     tris, poly = mesh.triangles, mesh.triangle_polygon
     n_tris, n_polys = len(tris), len(mesh.polygon_offsets) - 1
     if n_tris == 0:
@@ -130,6 +134,8 @@ def plane_keys(mesh, normals: np.ndarray) -> PlaneKeys:
     nv, nr = normals[tris], normals[tris[rep]]
     scale = np.abs(nr).max(axis=(1, 2))
     off_normals = np.abs(np.einsum("tkj,tjc->tkc", w, nr) - nv).max(axis=(1, 2)) > _AFFINE_TOL * np.maximum(scale, 1e-300)
+    if field_triangles is not None:
+        off_normals &= ~field_triangles
     bad = ~(det > 0) | off_points | off_normals
     affine = np.ones(n_polys, bool)
     affine[poly[bad]] = False

@@ -131,7 +131,10 @@ class MeshData:
         keys = self._keys.get(weighted)
         if keys is None:
             mesh = self.mesh
-            keys = self._keys[weighted] = plane_keys(mesh, mesh.interpolation_normals if weighted else mesh.normals)
+            # a normal field (the torus's tube) is evaluated per pixel where the weighted normals are (Frame.normal_field)
+            field = mesh.normal_field.triangles if weighted and mesh.normal_field is not None else None
+            keys = self._keys[weighted] = plane_keys(mesh, mesh.interpolation_normals if weighted else mesh.normals,
+                                                     field)
         return keys
 
     @classmethod
