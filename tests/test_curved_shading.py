@@ -13,6 +13,7 @@ from hypothesis import given, strategies as st
 
 from shadelab import Scene
 from shadelab.geometry.normal_field import TorusTube
+from shadelab.pipeline.attribute_planes import plane_keys
 from shadelab.pipeline.buffers import encode_colour
 from pixels import seen_world_points
 from test_side_interpolation import _phong_colour
@@ -223,12 +224,19 @@ def test_torus_normal_field_is_per_pixel_only(renderer, shading, side, field_use
         assert difference == 0
 
 
-def test_torus_buffers_hold_the_normal_the_image_used(renderer):
+# From inside (the eye 0.1 from the centre, inside the hull's central slab): only back
+# faces are seen, whose normals the gather flips.
+_INSIDE = {"camera.distance": 0.1, "render.cull": False}
+
+
+@pytest.mark.parametrize("view, flip", [("outside", 1.0), ("inside", -1.0)])
+def test_torus_buffers_hold_the_normal_the_image_used(renderer, view, flip):
     """One source of truth: the float buffers (and the probe, term views and report read
     them) hold the tube's field normal at every tube pixel, the closed form at the
-    buffer's own point to float32 rounding, and not the interpolated one (the control:
-    that is up to 0.018 rad off at 1e-2); their colour encodes to the image exactly."""
-    scene = Scene.default().updated(TORUS)
+    buffer's own point to float32 rounding (negated on the back faces seen from inside),
+    and not the interpolated one (the control: that is up to 0.018 rad off at 1e-2);
+    their colour encodes to the image exactly."""
+    scene = Scene.default().updated(TORUS | (_INSIDE if view == "inside" else {}))
     image = renderer.render(scene)
     b = renderer.render_buffers(scene)
     mesh, frame = renderer.mesh, renderer.frame
@@ -240,7 +248,7 @@ def test_torus_buffers_hold_the_normal_the_image_used(renderer):
     m = frame.world_from_model
     p_world = b["position"][tube].astype(float)
     x = (p_world - m[:3, 3]) @ np.linalg.inv(m[:3, :3]).T
-    want = _tube_normals(x, 1.0) @ m[:3, :3].T
+    want = flip * _tube_normals(x, 1.0) @ m[:3, :3].T
     want /= np.linalg.norm(want, axis=1, keepdims=True)
     got = b["normal"][tube].astype(float)
     assert np.abs(np.linalg.norm(got, axis=1) - 1).max() < 1e-5
@@ -249,9 +257,29 @@ def test_torus_buffers_hold_the_normal_the_image_used(renderer):
     corners = mesh.triangles[triangle[tube]]
     q = b["weights"][tube].astype(float)
     n_model = np.einsum("kc,kcd->kd", q, mesh.normals[corners])
-    interpolated = n_model @ m[:3, :3].T
+    interpolated = flip * n_model @ m[:3, :3].T
     interpolated /= np.linalg.norm(interpolated, axis=1, keepdims=True)
     assert np.linalg.norm(interpolated - want, axis=1).max() > 5e-3
+
+
+def test_torus_tube_quads_are_one_plane_key_each(renderer):
+    """The gather never reads a tube triangle's interpolated normal, so only its points
+    need be affine: each planar quad of the tube is one attribute-plane key (two
+    triangles, one run of samples), where without the field each triangle is a key of its
+    own (its vertex normals are not affine over the quad: the crease); off the tube the
+    keys are the same."""
+    renderer.render(Scene.default().updated(TORUS))
+    mesh = renderer.mesh
+    field, polygon = mesh.normal_field.triangles, mesh.triangle_polygon
+    keys = plane_keys(mesh, mesh.interpolation_normals, field).key
+    plain = plane_keys(mesh, mesh.interpolation_normals).key
+    assert np.bincount(polygon[field]).max() == 2  # the tube's polygons: quads, two triangles each
+    pairs = np.unique(np.c_[keys[field], polygon[field]], axis=0)
+    assert len(pairs) == len(np.unique(keys[field])) == len(np.unique(polygon[field]))  # one key a quad
+    assert len(np.unique(plain[field])) == field.sum()
+    off = np.unique(np.c_[keys[~field], plain[~field]], axis=0)
+    assert len(off) == len(np.unique(keys[~field])) == len(np.unique(plain[~field]))
+    assert not set(keys[field]) & set(keys[~field])
 
 
 @given(st.floats(0.5, 4.0), st.floats(0.05, 0.95), st.floats(0.0, 2 * np.pi), st.floats(-np.pi / 2, np.pi / 2),
