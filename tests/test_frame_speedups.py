@@ -37,7 +37,7 @@ def test_parallel_and_serial_attribute_planes_are_identical(drawn_ellipsoid, mon
     for rows in (1, 10 ** 9):  # every solve parallel, then every solve serial
         monkeypatch.setattr(ap, "PARALLEL_ROWS", rows)
         results.append(per_pixel_inputs(frame, drawn, surface)[1])
-    (par_row, par_planes, _), (ser_row, ser_planes, _) = results  # (the third: the normal field, None here)
+    (par_row, par_planes, *_), (ser_row, ser_planes, *_) = results  # (then the normal field's arrays, None here)
     assert len(par_planes) > 2000  # the parallel path had rows to share out
     assert np.array_equal(par_row, ser_row)
     assert np.array_equal(par_planes, ser_planes)
