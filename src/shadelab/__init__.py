@@ -17,7 +17,7 @@ def _install_kernel_cache() -> None:
     from .jit import kernel_cache, wrappers
 
     kernel_cache.install()
-    wrappers.install()  # no C-callback wrapper for the kernels (jit/wrappers.py)
+    wrappers.install()  # fewer wrappers: none for C callbacks, none for Python on callees (jit/wrappers.py)
 
 
 class _InstallAfterNumba:
