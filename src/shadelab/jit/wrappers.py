@@ -15,8 +15,9 @@ machine code, besides the function itself,
   gather's and the set-up's helpers are large). A helper that only other kernels call
   (``gather_span``, ``_solve_key``, ``_raster_triangle``, a twin's terms, ...) never uses
   it. ``install`` compiles a kernel that is first reached as another kernel's callee
-  (numba asks for it while typing the caller: ``Dispatcher.get_call_template``) without
-  it; should Python call that specialisation later (a test, say), it is compiled again,
+  (numba asks for it while typing the caller: ``Dispatcher.get_call_template``) with an
+  array, a tuple or another non-scalar among its arguments without it (a callee of
+  scalars alone keeps its small wrapper: the terms, which tests call from Python too); should Python call that specialisation later (a test, say), it is compiled again,
   with its wrapper, once, in that process, and the disk cache keeps the wrapped one.
   The row and term kernels (``keep_python_wrapper``: called from Python with the C entry
   points' types) keep it. A specialisation without its wrapper is never entered from Python: it is not put in
@@ -97,7 +98,7 @@ def install() -> None:
         from numba.core.caching import NullCache
         from numba.core.compiler_lock import global_compiler_lock
         from numba.core.dispatcher import Dispatcher, _FunctionCompiler
-        from numba.core import sigutils
+        from numba.core import sigutils, types
     except ImportError:  # numba moved them: wrappers as before
         return
     if getattr(_FunctionCompiler._customize_flags, "shadelab_wrappers", False):
@@ -119,7 +120,9 @@ def install() -> None:
 
     def typing_a_call(self, args, kws):
         stack = _stack()
-        stack.append(self)
+        # Only where unboxing costs: a callee of scalars alone keeps its wrapper (a few
+        # conversions), which is also what tests and the scalar path call from Python.
+        stack.append(self if not all(isinstance(a, (types.Number, types.Boolean)) for a in args) else None)
         try:
             return get_call_template(self, args, kws)
         finally:
