@@ -26,7 +26,7 @@ def _instructions(function_asm: str) -> list[str]:
         line = line.split("#")[0].strip()
         if not line or line.startswith(".") or line.endswith(":"):
             continue
-        kept.append(re.sub(r"\.LBB\S+|\.LCPI\S+|_ZN\S+|\.Ltmp\S+", "SYM", line))
+        kept.append(re.sub(r"\.LBB\S+|\.LCPI\S+|_ZN\S+|\.Ltmp\S+|\.const\.\S+", "SYM", line))
     return kept
 
 
