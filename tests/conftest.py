@@ -1,6 +1,13 @@
 import os
 
 os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+# Model files' kernels (usermodel/disk_cache.py) are cached inside the clone while the
+# suite runs, not in the user's cache folder (~/.cache/numba/shadelab-user-models): a
+# clean clone's run then compiles every model file as a fresh machine does, and no run's
+# figures or results depend on what an earlier run of any checkout left there. (Tests of
+# a cold model cache set their own folder.)
+os.environ.setdefault("SHADELAB_MODEL_CACHE_DIR", os.path.join(
+    os.path.dirname(os.path.dirname(os.path.abspath(__file__))), ".pytest_cache", "shadelab-user-models"))
 
 import json
 import math
