@@ -168,18 +168,24 @@ def main() -> None:
                         "auto (the default, the library's own choice: the pool while the machine is busy), twins "
                         "(numba's threads whatever the load: what an idle machine's frames run, to compare them on "
                         "a busy one with --clock cpu), pool")
+    parser.add_argument("--block", choices=("median", "fastest"), default="median",
+                        help="a block's figure: its median frame (the default, the table's), or its fastest frame "
+                        "(on a busy machine, the frame the other processes disturbed least: with --clock cpu it "
+                        "resolves a few percent where the medians swing by tens)")
     parser.add_argument("--json", help="write the figures here")
     parser.add_argument("--page", default=None, help="the page whose marked block gets the table (default: "
                         "docs/performance.md for a run of every row with the wall clock; '' for none)")
     args = parser.parse_args()
     if args.page is None:
-        args.page = str(PAGE) if not (args.segments or args.only) and args.clock == "wall" and args.launch == "auto" else ""
+        every_row = not (args.segments or args.only)
+        table_setting = args.clock == "wall" and args.launch == "auto" and args.block == "median"
+        args.page = str(PAGE) if every_row and table_setting else ""
     workers = {"old": Worker(args.old_src), "new": Worker(args.new_src)}
     load = os.getloadavg()[0]
     threads = os.environ.get("NUMBA_NUM_THREADS", "numba's default")
     started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
     machine = f"{_cpu_name()}, {os.cpu_count()} cores"
-    setting = (f"{args.clock} clock, launch {args.launch}, NUMBA_NUM_THREADS={threads}, "
+    setting = (f"{args.clock} clock, {args.block} frame of a block, launch {args.launch}, NUMBA_NUM_THREADS={threads}, "
                f"OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY', 'unset')}")
     print(f"{machine}, load {load:.2f} at start; {setting}")
     header = ["| frame | segments | model | old ms | new ms | new / old (per round) | CPU ms a frame, old / new "
@@ -197,7 +203,7 @@ def main() -> None:
         for _ in range(args.rounds):
             for name, worker in workers.items():
                 block = worker.block(row, args.frames, 2, args.clock, args.launch)
-                medians[name].append(statistics.median(block["ms"]))
+                medians[name].append((min if args.block == "fastest" else statistics.median)(block["ms"]))
                 cpu[name].append(block["cpu_ms"])
                 if name == "new":
                     for k, v in block.get("launches", {}).items():
