@@ -62,6 +62,7 @@ def hand_offs(calls: int, rounds: int) -> None:
         pool = _per_call(lambda: run_shared(_items, 64, out), calls, rounds)
         use_parallel(True)
         twin = _per_call(lambda: run_shared(_items, 64, out), calls, rounds)
+        use_parallel(False)  # one item: the caller alone only without the twin (with it, the twin's)
         alone = _per_call(lambda: run_shared(_items, 1, out), calls, rounds)
         cells = " | ".join(f"{best:.1f} (median {median:.1f})" for best, median in (pool, twin, alone))
         print(f"| {n} multiply-adds x 64 | {cells} |", flush=True)
