@@ -112,7 +112,11 @@ def test_the_pool_launches_until_compile_parallel_then_the_twin(monkeypatch):
 
         use_parallel(True)
         times[:] = 0
-        run_shared(_count_items, 1, n, times)  # one item with a twin: the twin (its code is faster)
+        run_shared(_count_items, 1, n, times)  # one item, a twin that calls the kernel: the caller alone
+        assert (times == 1).all() and twin_calls == [n] and pool.submitted == 2
+        launch.one = 1  # as for a twin that holds its kernel's body (work_queue.INLINED_TWINS)
+        times[:] = 0
+        run_shared(_count_items, 1, n, times)  # one item: the twin (its code the faster)
         assert (times == 1).all() and twin_calls == [n, 1] and pool.submitted == 2
     finally:
         use_parallel("auto")

@@ -106,17 +106,22 @@ def _pool(helpers: int) -> ThreadPoolExecutor:
 # numba caches it on disk like any kernel (stamped with every kernel source,
 # jit/kernel_cache.py).
 #
-# The kernel's body is inlined into the loop (an ``inline="always"`` copy of its Python
-# function: numba's IR inlining), not called, so that the twin is the parfor the pass was
-# before it became a pool kernel, and runs as fast. Called instead, the serial kernel's
-# machine code ran the same work slower than the parfor body did (one thread, the same
-# inputs in one process, minima of 30-300 calls, three rounds, **loaded** 2-core VM):
-# Gouraud's rows at 800 x 600 / 512 segments 1.76-1.95 ms called, 1.39-1.50 inlined (the
-# old parfor 1.31-1.55); the vertex stage of 2,048 vertices 51-55 us, 25-27 as a parfor.
-# (Not understood: the parfor's gufunc gets its arrays as noalias arguments where numba
-# finds no alias, but that flag alone made the serial vertex stage only 6% faster;
-# docs/jit.md.) The cost: the twin types and lowers the body once more (it is compiled
-# after the first frame, by compile_parallel, never by a frame).
+# For the kernels in INLINED_TWINS the kernel's body is inlined into the loop (an
+# ``inline="always"`` copy of its Python function: numba's IR inlining), not called, so
+# that the twin is the parfor the pass was before it became a pool kernel, and runs as
+# fast. Called instead, their serial kernels' machine code ran the same work slower than
+# the parfor body did (one thread, the same inputs in one process, minima of 30-300 calls,
+# three rounds, **loaded** 2-core VM): Gouraud's rows at 800 x 600 / 512 segments
+# 1.76-1.95 ms called, 1.39-1.50 inlined (the old parfor 1.31-1.55); the vertex stage of
+# 2,048 vertices 51-55 us, 25-27 as a parfor. (Not understood: the parfor's gufunc gets
+# its arrays as noalias arguments where numba finds no alias, but that flag alone made
+# the serial vertex stage only 6% faster; docs/jit.md.) The others call their kernel: the
+# per-pixel shading (shade_chunks_plain: 2.28-2.34 ms called, 2.25-2.32 inlined) and the
+# raster (1.54-1.66 called, 1.59-1.72 inlined) ran no faster inlined, and an inlined twin
+# compiles 1.2-2.4 times as long (launch_costs.py; the twins are compiled after the first
+# frame, by compile_parallel, never by a frame). Unmeasured kernels call theirs.
+INLINED_TWINS = frozenset({"shadelab.pipeline.vertex_stage._vertex_stage",
+                           "shadelab.pipeline.shade_pass.shade_interpolated_rows"})
 _TWIN_SOURCE = """
 def {name}(items, {args}):
     queue = new_queue()
@@ -125,6 +130,12 @@ def {name}(items, {args}):
 """
 _TWINS: dict = {}  # serial kernel -> its parallel twin (a numba dispatcher, compiled only by compile_parallel)
 _TWINS_LOCK = threading.Lock()
+
+
+def _inlined(kernel) -> bool:
+    """Whether the kernel's twin holds its body (INLINED_TWINS) rather than calling it."""
+    py_func = getattr(kernel, "py_func", None)
+    return py_func is not None and f"{py_func.__module__}.{py_func.__name__}" in INLINED_TWINS
 
 
 def _twin(kernel):
@@ -137,9 +148,7 @@ def _twin(kernel):
             for option in ("parallel", "nopython", "boundscheck", "inline"):
                 options.pop(option, None)
             options["nogil"] = True
-            # The kernel's body inlined into the parallel loop (numba's IR inlining), not
-            # called: see _TWIN_SOURCE.
-            body = njit(inline="always", **options)(kernel.py_func)
+            body = njit(inline="always", **options)(kernel.py_func) if _inlined(kernel) else kernel
             namespace = {"kernel": body, "new_queue": new_queue, "prange": prange}
             exec(compile(_TWIN_SOURCE.format(name=name, args=", ".join(names)), __file__, "exec"), namespace)
             function = namespace[name]
@@ -154,12 +163,15 @@ class Launch:
     """How run_shared launches one kernel for one argument fingerprint: ``parallel`` the
     twin's compiled entry point (numba's threads) or None (the pool); ``arg_types`` the
     numba types of the arguments after the queue, for compile_parallel; ``serial`` the
-    serial kernel's fingerprint with the queue first (for call_fingerprinted)."""
+    serial kernel's fingerprint with the queue first (for call_fingerprinted); ``one``
+    the smallest number of items the twin launches (1 where the twin holds the kernel's
+    faster body, INLINED_TWINS; else 2: one item is the caller's, with no launch)."""
 
-    __slots__ = ("kernel", "arg_types", "parallel", "no_twin", "serial")
+    __slots__ = ("kernel", "arg_types", "parallel", "no_twin", "serial", "one")
 
     def __init__(self, kernel, arg_types, parallel, serial=()):
         self.kernel, self.arg_types, self.parallel, self.serial = kernel, arg_types, parallel, serial
+        self.one = 1 if _inlined(kernel) else 2
         self.no_twin = False  # numba cannot make a parallel loop of these arguments: the pool always
 
     @property
@@ -305,13 +317,15 @@ def run_shared(kernel, items: int, *args) -> None:
     disk cache (compile_parallel made it) and the machine is not busy (use_parallel), else
     by the calling thread and a small thread pool (tens of microseconds a launch, but
     nothing more to compile), where one item, or one thread, is done by the caller alone.
-    With a twin, even one item or one thread is the twin's: its code is the faster
-    (_TWIN_SOURCE), by more than its launch costs (the vertex stage of 2,048 vertices: 25
-    us the twin's body, 52 the serial kernel's, one thread, **loaded** VM). The results
-    do not depend on which: each item is computed the same whichever thread takes it."""
+    Where the twin holds the kernel's body (INLINED_TWINS), even one item or one thread is
+    the twin's: its code is the faster, by more than its launch costs (the vertex stage of
+    2,048 vertices: 25 us the twin's body, 52 the serial kernel's, one thread, **loaded**
+    VM). The results do not depend on which: each item is computed the same whichever
+    thread takes it."""
     fingerprint = fingerprint_of(args)
     launch = _LAUNCHES.get((kernel, fingerprint)) or _launch(kernel, fingerprint, args)
-    if launch.parallel is not None and _USE_PARALLEL and (_USE_PARALLEL is True or not _busy()):
+    if (launch.parallel is not None and items >= launch.one and _USE_PARALLEL
+            and (_USE_PARALLEL is True or not _busy())):
         LAUNCH_COUNTS["parallel"] += 1
         launch.parallel(max(items, 1), *args)  # the kernel runs at least once, as below
         return
