@@ -2,8 +2,12 @@
 
     .venv/bin/python benchmarks/bench_versions.py OLD_SRC [NEW_SRC] [--frames 15] [--rounds 5]
 
-A full run (every row) writes its table into docs/performance.md's versions table
-(``--page PATH`` for another page, ``--page ''`` for none).
+A full run (every row, the wall clock, each block's median, the library's own launch
+choice) writes its table into docs/performance.md's versions table (``--page PATH`` for
+another page, ``--page ''`` for none). On a busy machine: ``--clock cpu`` (CPU time),
+``--launch twins`` (the new version's parallel twins whatever the load, as an idle
+machine's frames run), ``--block fastest`` (each block's least disturbed frame);
+``--only TEXT`` keeps the rows whose label contains TEXT.
 
 OLD_SRC and NEW_SRC are the ``src`` folders of two checkouts (NEW_SRC defaults to this
 one's), e.g. ``git worktree add /tmp/before REV`` then ``/tmp/before/src``. Each version
