@@ -80,6 +80,7 @@ def test_the_pool_launches_until_compile_parallel_then_the_twin(monkeypatch):
     compiles = _Compiles()
     try:
         n = 5000
+        most = min(n, numba.config.NUMBA_NUM_THREADS)  # the twin's iterations: one a thread at most
         with event.install_listener("numba:compile", compiles):
             times = np.zeros(n, np.int64)
             run_shared(_count_items, n, n, times)
@@ -98,26 +99,26 @@ def test_the_pool_launches_until_compile_parallel_then_the_twin(monkeypatch):
         launch.parallel = lambda *args: twin_calls.append(args[0]) or entry(*args)
         times[:] = 0
         run_shared(_count_items, n, n, times)
-        assert (times == 1).all() and twin_calls == [n] and pool.submitted == 1  # the twin over the n items, no pool
+        assert (times == 1).all() and twin_calls == [most] and pool.submitted == 1  # the twin, no pool
         assert launch not in work_queue.pending_parallel()
 
         use_parallel(False)
         times[:] = 0
         run_shared(_count_items, n, n, times)
-        assert (times == 1).all() and twin_calls == [n] and pool.submitted == 2
+        assert (times == 1).all() and twin_calls == [most] and pool.submitted == 2
 
         times[:] = 0
         run_shared(_count_items, 1, n, times)  # one item, no twin allowed: the caller alone, neither
-        assert (times == 1).all() and twin_calls == [n] and pool.submitted == 2
+        assert (times == 1).all() and twin_calls == [most] and pool.submitted == 2
 
         use_parallel(True)
         times[:] = 0
         run_shared(_count_items, 1, n, times)  # one item, a twin that calls the kernel: the caller alone
-        assert (times == 1).all() and twin_calls == [n] and pool.submitted == 2
+        assert (times == 1).all() and twin_calls == [most] and pool.submitted == 2
         launch.one = 1  # as for a twin that holds its kernel's body (work_queue.INLINED_TWINS)
         times[:] = 0
         run_shared(_count_items, 1, n, times)  # one item: the twin (its code the faster)
-        assert (times == 1).all() and twin_calls == [n, 1] and pool.submitted == 2
+        assert (times == 1).all() and twin_calls == [most, 1] and pool.submitted == 2
     finally:
         use_parallel("auto")
         numba.set_num_threads(before)
@@ -151,12 +152,12 @@ def test_auto_takes_the_pool_while_the_machine_is_busy(monkeypatch):
         assert (times == 1).all() and pool.submitted == 1 and not twin_calls
         use_parallel(True)
         run_shared(_count_items, 10, 10, times)  # the twin (a stand-in here) whatever the load
-        assert twin_calls == [10] and pool.submitted == 1
+        assert twin_calls == [min(10, numba.config.NUMBA_NUM_THREADS)] and pool.submitted == 1
         use_parallel("auto")
         load[0] = 0.5
         clock[0] += 1.0
         run_shared(_count_items, 10, 10, times)  # idle again: the twin
-        assert twin_calls == [10, 10] and pool.submitted == 1
+        assert twin_calls == [min(10, numba.config.NUMBA_NUM_THREADS)] * 2 and pool.submitted == 1
     finally:
         use_parallel(previous)
 

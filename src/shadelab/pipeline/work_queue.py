@@ -98,11 +98,13 @@ def _pool(helpers: int) -> ThreadPoolExecutor:
 
 
 # The parallel twin of a serial kernel ``kernel(queue, *args)``: numba's parallel loop
-# over the items, each iteration running the kernel's own take-loop on one shared queue
-# (the form the passes had before they became pool kernels: the first iteration a thread
-# runs does the work, its others find the queue empty at once; numba's launch is the
-# hand-off, and numba's scheduler, not a Python question of 2 us a launch, decides how
-# many threads take part). Made from this source, with this file as its file, so that
+# over min(items, NUMBA_NUM_THREADS) iterations, each running the kernel's own take-loop
+# on one shared queue (the form the passes had before they became pool kernels: the first
+# iteration a thread runs does the work, any others find the queue empty at once; numba's
+# launch is the hand-off). The count is numba's largest thread count, a constant, not
+# numba.get_num_threads() (2 us a question, each launch); nor the items themselves: an
+# iteration of a twin that holds its kernel's body (INLINED_TWINS) first unpacks the
+# bundles and makes its views, and Gouraud's 600 rows made that 600 times a frame. Made from this source, with this file as its file, so that
 # numba caches it on disk like any kernel (stamped with every kernel source,
 # jit/kernel_cache.py).
 #
@@ -123,11 +125,12 @@ def _pool(helpers: int) -> ThreadPoolExecutor:
 INLINED_TWINS = frozenset({"shadelab.pipeline.vertex_stage._vertex_stage",
                            "shadelab.pipeline.shade_pass.shade_interpolated_rows"})
 _TWIN_SOURCE = """
-def {name}(items, {args}):
+def {name}(iterations, {args}):
     queue = new_queue()
-    for _ in prange(items):
+    for _ in prange(iterations):
         kernel(queue, {args})
 """
+_MOST_THREADS = max(1, int(numba.config.NUMBA_NUM_THREADS))  # numba.set_num_threads goes no higher
 _TWINS: dict = {}  # serial kernel -> its parallel twin (a numba dispatcher, compiled only by compile_parallel)
 _TWINS_LOCK = threading.Lock()
 
@@ -327,7 +330,7 @@ def run_shared(kernel, items: int, *args) -> None:
     if (launch.parallel is not None and items >= launch.one and _USE_PARALLEL
             and (_USE_PARALLEL is True or not _busy())):
         LAUNCH_COUNTS["parallel"] += 1
-        launch.parallel(max(items, 1), *args)  # the kernel runs at least once, as below
+        launch.parallel(min(max(items, 1), _MOST_THREADS), *args)  # at least once, as below; _TWIN_SOURCE
         return
     threads = min(items, numba.get_num_threads()) if items > 1 else 1
     queue = np.zeros(1, np.int64)
