@@ -104,9 +104,9 @@ def _pool(helpers: int) -> ThreadPoolExecutor:
 # launch is the hand-off). The count is numba's largest thread count, a constant, not
 # numba.get_num_threads() (2 us a question, each launch); nor the items themselves: an
 # iteration of a twin that holds its kernel's body (INLINED_TWINS) first unpacks the
-# bundles and makes its views, and Gouraud's 600 rows made that 600 times a frame. Made from this source, with this file as its file, so that
-# numba caches it on disk like any kernel (stamped with every kernel source,
-# jit/kernel_cache.py).
+# bundles and makes its views, and Gouraud's 600 rows made that 600 times a frame. Made
+# from this source, with this file as its file, so that numba caches it on disk like any
+# kernel (stamped with every kernel source, jit/kernel_cache.py).
 #
 # For the kernels in INLINED_TWINS the kernel's body is inlined into the loop (an
 # ``inline="always"`` copy of its Python function: numba's IR inlining), not called, so
