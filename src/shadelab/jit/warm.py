@@ -22,7 +22,10 @@ __all__ = ["cached_kernels", "cache_is_warm"]
 _CALLEE_MODULES = ("warmup", "terms", "models", "tonemap", "shader")
 # Modules of the instruments (float buffers, probe, term views): compiled the first time
 # one is used, a few seconds, never by a first frame, so not part of "warm".
-_INSTRUMENT_MODULES = ("term_kernel", "buffers")
+# And the torus hull's tube field (pipeline/normal_field.py), compiled only for that body:
+# counted, the cone's warm cache read as cold (a companion started and "compiling, first
+# run only" shown at every start until a torus hull was drawn once).
+_INSTRUMENT_MODULES = ("term_kernel", "buffers", "normal_field")
 _PACKAGES = ("shadelab.pipeline", "shadelab.shading")
 
 
