@@ -224,8 +224,12 @@ def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_
         # the torus hull's per-pixel pass is a launch of its own (its planes hold the tube's arrays)
         tube_launches = [launch for launch in launches() if launch.kernel.py_func.__name__.startswith("shade_chunks")
                          and str(launch.arg_types[1].types[2]) != "none"]  # AttributePlanes.tube
-        assert [launch.kernel.py_func.__name__ for launch in tube_launches] == ["shade_chunks_plain"]
-        assert tube_launches[0].parallel is not None
+        # The torus frame drawn here launches the plain pass with the tube; a test before this
+        # one in the same process (a torus hull's float buffers, say) may have launched the
+        # pass with terms too: launches() is the process's. Each has its twin, and the plain
+        # one is drawn by its twin below ("shade_chunks_plain tube" in shared).
+        assert "shade_chunks_plain" in [launch.kernel.py_func.__name__ for launch in tube_launches]
+        assert all(launch.parallel is not None for launch in tube_launches)
         for launch in launches():
             entry, name = launch.parallel, launch.kernel.py_func.__name__ + (" tube" if launch in tube_launches else "")
             used.setdefault(name, 0)
