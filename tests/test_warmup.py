@@ -85,3 +85,23 @@ def test_an_empty_cache_is_cold(tmp_path):
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "False"
     assert not any(p.is_file() for p in tmp_path.rglob("*"))  # asking compiled and cached nothing
+
+
+@pytest.mark.slow  # two processes: the first compiles a first frame into an empty cache
+def test_after_the_viewers_first_frame_the_cache_reads_warm(tmp_path):
+    """The viewer's first frame (its steps, the supersampling left to later as the viewer
+    leaves it) into an empty kernel cache; then a new process asks cache_is_warm, as the
+    next start does: True, or every start would begin a companion and show the first
+    run's overlay (a kernel module the default body never draws, the torus hull's tube
+    field, once made it False)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), PYTHONPATH=os.pathsep.join(sys.path))
+    steps = ("from shadelab import Scene\nfrom shadelab.pipeline import Renderer\n"
+             "from shadelab.pipeline.warmup import compile_steps\n"
+             "for name, step in compile_steps(Scene.default(), Renderer()):\n"
+             "    if name != 'supersampling':\n        step()\n")
+    r = subprocess.run([sys.executable, "-c", steps], capture_output=True, text=True, env=env, timeout=600)
+    assert r.returncode == 0, r.stderr
+    code = "from shadelab.pipeline.warmup import cache_is_warm; print(cache_is_warm())"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "True"
