@@ -14,7 +14,7 @@ from shadelab import MAX_SEGMENTS, Renderer, Scene, SceneError, TruncatedEllipti
 from shadelab.camera import fit_near_far
 from shadelab.pipeline.frame_record import frame_record
 from shadelab.scene import LENGTH_MAX, LENGTH_MIN, MAX_SAMPLES, SCHEMA
-from shadelab.scene_io import MAX_SCENE_BYTES
+from shadelab.scene_io import MAX_SCENE_BYTES, MAX_SET_CHARACTERS
 
 FLOAT_KEYS = [k for k in SCHEMA.values() if k.kind == "float"]
 LIST_KEYS = [k for k in SCHEMA.values() if k.kind in ("vec3", "rgb", "rgb_hdr", "plane")]
@@ -302,10 +302,33 @@ def test_error_lines_quote_at_most_about_80_characters():
     big = "[" + ", ".join(["1.0"] * 1_000_000) + "]"
     line = error_line("scene", "--set", f"body.plane={big}")
     assert len(line) < 300 and "1,000,000 elements" in line
+    assert line.startswith('shadelab: error: --set body.plane="[1.0, 1.0') and f"{MAX_SET_CHARACTERS:,}" in line
+    # The same list given to the library (no --set text to refuse unparsed): cut where shown.
+    with pytest.raises(SceneError, match="1,000,000 elements") as refused:
+        Scene.default().updated({"body.plane": [1.0] * 1_000_000})
+    assert len(str(refused.value)) < 300
     line = error_line("scene", "--set", "material.model=" + "q" * 100_000)
     assert len(line) < 300 and "100,000 characters" in line
     line = error_line("scene", "--set", 'material.model="a\nb\u2028c"')  # line breaks are escaped
     assert "\\n" in line and "\\u2028" in line
+
+
+def test_a_set_value_up_to_the_limit_is_parsed_and_a_longer_one_refused_unparsed():
+    """At MAX_SET_CHARACTERS the value is parsed and checked as any other (the key's own
+    refusal); one character more and it is refused for its length, before parsing, with
+    its elements counted only where it is one flat list (a string could hold commas)."""
+    def plane(n):  # a flat list of n TOML values written with n - 1 commas, exactly that long
+        text = "[" + ", ".join(["1.0"] * ((n - 2) // 5)) + "]"
+        return text[:-1] + " " * (n - len(text)) + "]"
+
+    at, over = plane(MAX_SET_CHARACTERS), plane(MAX_SET_CHARACTERS + 1)
+    assert (len(at), len(over)) == (MAX_SET_CHARACTERS, MAX_SET_CHARACTERS + 1)
+    line = error_line("scene", "--set", f"body.plane={at}")
+    assert line.startswith("shadelab: error: body.plane = [1.0, ") and "must be a list of 4 finite numbers" in line
+    line = error_line("scene", "--set", f"body.plane={over}")
+    assert f"a list of {(MAX_SET_CHARACTERS - 2) // 5:,} elements, longer than the" in line
+    line = error_line("scene", "--set", "material.model=" + '["a,b", ' * 20_000 + '"c"]')
+    assert f"longer than the {MAX_SET_CHARACTERS:,} characters" in line and "elements" not in line
 
 
 # The last lines of defence: should a non-finite number still arise, it is refused, not written.

@@ -18,9 +18,14 @@ from typing import Any
 
 from .errors import SceneError, one_line, quote
 
-__all__ = ["read_scene_file", "parse_assignment", "parse_toml", "MAX_SCENE_BYTES"]
+__all__ = ["read_scene_file", "parse_assignment", "parse_toml", "MAX_SCENE_BYTES", "MAX_SET_CHARACTERS"]
 
 MAX_SCENE_BYTES = 1 << 20  # a scene is a few hundred bytes; a megabyte is a mistake, not a scene
+# The longest --set value: the longest single argument Linux passes to a program
+# (MAX_ARG_STRLEN, 128 KiB), some twenty times the longest a key can take (64 planes of
+# four 25-digit numbers). Longer text is refused before it is parsed: tomllib is pure
+# Python, and a million-element list took over 3 CPU-s to parse only to be refused.
+MAX_SET_CHARACTERS = 1 << 17
 
 _KINDS = ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISCHR, "a character device"),
           (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
@@ -111,6 +116,18 @@ def read_scene_file(path: str | os.PathLike) -> dict[str, Any]:
         raise SceneError(f"scene file {shown}: {e}") from None
 
 
+def _flat_list_length(raw: str) -> str:
+    """"a list of N elements, " when ``raw`` is one flat array (no string, table, comment or
+    inner array that could hold a comma), counted by its commas without parsing it; else "".
+    """
+    inner = raw[1:-1]
+    if not (raw.startswith("[") and raw.endswith("]")) or any(c in inner for c in "[]{}\"'#\n\r"):
+        return ""
+    body = inner.strip()
+    count = body.count(",") + 1 - body.endswith(",") if body else 0
+    return f"a list of {count:,} elements, "
+
+
 def parse_assignment(text: str) -> tuple[str, Any]:
     """``section.key=value`` with one TOML value; a bare word is taken as a string."""
     name, sep, raw = text.partition("=")
@@ -119,6 +136,9 @@ def parse_assignment(text: str) -> tuple[str, Any]:
         raise SceneError(f"--set {quote(text)}: expected section.key=value")
     raw = raw.strip()
     shown = f"--set {quote(name, marks='')}={quote(raw)}"
+    if len(raw) > MAX_SET_CHARACTERS:
+        raise SceneError(f"{shown}: {_flat_list_length(raw)}longer than the {MAX_SET_CHARACTERS:,} characters "
+                         "a --set value may have")
     try:
         parsed = parse_toml(f"v = {raw}", placed=False)  # a place in "v = ..." would mislead
     except _NotToml:
