@@ -129,30 +129,36 @@ def test_the_viewers_refinement_is_render_frames_supersampled_frame(qtbot, name)
 
 _BYTES = r"""
 import hashlib, io, json, sys
-import numpy as np
-from shadelab.cli import main
-out = {}
-for kind in ("png", "npz"):
-    path = sys.argv[1] + "." + kind
-    assert main(["render", "-o", path, "--set", "render.width=96", "--set", "render.height=72",
-                 "--set", "tessellation.segments=48", "--set", "render.ssaa=2"]) == 0
-    out[kind] = hashlib.sha256(open(path, "rb").read()).hexdigest()
 import numba
-out["threads"] = numba.get_num_threads()
-print(json.dumps(out))
+from shadelab.cli import main
+runs = []
+for threads in map(int, sys.argv[2:]):  # numba.set_num_threads: up to NUMBA_NUM_THREADS, between frames
+    numba.set_num_threads(threads)
+    out = {"threads": numba.get_num_threads()}
+    for kind in ("png", "npz"):
+        path = f"{sys.argv[1]}-{threads}.{kind}"
+        assert main(["render", "-o", path, "--set", "render.width=96", "--set", "render.height=72",
+                     "--set", "tessellation.segments=48", "--set", "render.ssaa=2"]) == 0
+        out[kind] = hashlib.sha256(open(path, "rb").read()).hexdigest()
+    runs.append(out)
+print(json.dumps(runs))
 """
 
 
 @pytest.mark.slow
 def test_png_and_npz_are_byte_identical_across_thread_counts_and_runs(tmp_path):
+    """Four frames at 1, 4, 2 and 2 threads in three processes: NUMBA_NUM_THREADS=1, then
+    4 (that process draws at 4 threads, then at 2 by numba.set_num_threads, over
+    work_queue's launches sized for 4), then 2; the two frames at 2 threads are in
+    different processes (another hash seed, other addresses), as a second run is."""
     src = str(Path(__file__).resolve().parents[1] / "src")
     seen = []
-    for i, threads in enumerate((1, 2, 4, 2)):
-        env = dict(os.environ, NUMBA_NUM_THREADS=str(threads), PYTHONPATH=src)
-        r = subprocess.run([sys.executable, "-c", _BYTES, str(tmp_path / f"run{i}")], env=env,
+    for i, (most, threads) in enumerate(((1, [1]), (4, [4, 2]), (2, [2]))):
+        env = dict(os.environ, NUMBA_NUM_THREADS=str(most), PYTHONPATH=src)
+        r = subprocess.run([sys.executable, "-c", _BYTES, str(tmp_path / f"run{i}"), *map(str, threads)], env=env,
                            capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr
-        seen.append(json.loads(r.stdout.strip().splitlines()[-1]))
-    assert [s["threads"] for s in seen] == [1, 2, 4, 2]  # the thread counts took effect
+        seen += json.loads(r.stdout.strip().splitlines()[-1])
+    assert [s["threads"] for s in seen] == [1, 4, 2, 2]  # the thread counts took effect
     assert len({s["png"] for s in seen}) == 1 and len({s["npz"] for s in seen}) == 1
     assert seen[0]["png"] != seen[0]["npz"]
