@@ -29,16 +29,55 @@ METALS = {"gold", "copper", "silver", "brass", "chrome"}  # conductors, by what 
 SCENE = Scene.default().updated({"tessellation.segments": 12})
 
 
+_MESHLAB: list = []  # the one reader process (meshlab_read.py on standard input), once started
+
+
+def _meshlab_reader() -> subprocess.Popen:
+    if not _MESHLAB or _MESHLAB[0].poll() is not None:
+        # stderr to a file: a pipe nobody reads could fill and stop the reader
+        err = tempfile.TemporaryFile("w+")
+        p = subprocess.Popen([sys.executable, str(ROOT / "tests" / "meshlab_read.py")], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, stderr=err, text=True)
+        p.err = err
+        if p.stdout.readline().strip() != "ready":
+            p.wait(timeout=60)
+            if p.returncode == 3:
+                pytest.skip(_said(p))
+            raise AssertionError(f"meshlab_read.py did not start: {_said(p)}")
+        _MESHLAB[:] = [p]
+    return _MESHLAB[0]
+
+
+def _said(p: subprocess.Popen) -> str:
+    p.err.seek(0)
+    return p.err.read().strip()
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _end_the_meshlab_reader():
+    yield
+    for p in _MESHLAB:
+        p.stdin.close()
+        assert p.wait(timeout=60) == 0, _said(p)
+    _MESHLAB.clear()
+
+
 def meshlab(*paths):
     """What MeshLab makes of each file: counts, topology, volume, polygons, positions
-    (read in a process of its own, see meshlab_read.py)."""
-    r = subprocess.run([sys.executable, str(ROOT / "tests" / "meshlab_read.py"), *map(str, paths)],
-                       capture_output=True, text=True, timeout=300)
-    if r.returncode == 3:
-        pytest.skip(r.stderr.strip())
-    assert r.returncode == 0, r.stderr
-    found = [json.loads(line) for line in r.stdout.splitlines() if line.startswith("{")]
-    assert len(found) == len(paths)
+    (read in a process of its own, meshlab_read.py, one for the whole module: each file
+    into a MeshSet of its own)."""
+    reader = _meshlab_reader()
+    found = []
+    for path in paths:
+        assert "\n" not in str(path)
+        reader.stdin.write(f"{path}\n")
+        reader.stdin.flush()
+        line = reader.stdout.readline()
+        while line and not line.startswith("{"):  # anything else pymeshlab itself prints
+            line = reader.stdout.readline()
+        assert line, f"meshlab_read.py ended: {_said(reader)}"
+        found.append(json.loads(line))
+        assert "error" not in found[-1], found[-1]["error"]
     for f in found:
         f["positions"] = np.array(f["positions"], dtype=float).reshape(-1, 3)
         f["polygons"] = [np.array(p, dtype=np.int64) for p in f["polygons"]]
