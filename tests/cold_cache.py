@@ -1,10 +1,13 @@
 """One empty kernel cache, filled step by step by fresh processes, for the tests that check
-what a cold cache does: tests/test_prefill.py (the companion's split of a first frame)
-and tests/test_kernel_cache.py (each choice compiles its own kernels only, and a second
-process compiles nothing). Each first frame into an empty cache compiles the stages, about
-30 CPU-s; one cache serves both files, so the stages are compiled once instead of twice.
+what a cold cache does: tests/test_prefill.py (the companion's split of a first frame),
+tests/test_kernel_cache.py (each choice compiles its own kernels only, and a second
+process compiles nothing), tests/test_cli_render.py (the compile notice) and
+tests/test_warmup.py (an empty cache reads cold, the viewer's first frame leaves it warm).
+Each first frame into an empty cache compiles the stages, about 30 CPU-s; one cache serves
+all four files, so the stages are compiled once instead of four times.
 
 The order is what each test's assertions need from the cache before it:
+0. cache_is_warm in a fresh process, on the cache still empty: False, and no file made;
 1. the companion's work alone (``pipeline/prefill.py``'s main, the default kernel key),
    then a first frame of the default scene: this frame must load what the companion
    compiled and compile the rest (the vertex stage, the set-up) itself, so nothing before
@@ -17,6 +20,14 @@ The order is what each test's assertions need from the cache before it:
    probe. (That test had an empty cache of its own, whose first wireframe frame compiled
    every stage again: the three files' processes took 56.2 CPU-s with it, 49.2 without,
    one run each on the loaded VM.)
+4. the viewer's first frame (pipeline/warmup.py's steps, the supersampling left to later
+   as the viewer leaves it), then cache_is_warm in a fresh process, as the viewer's next
+   start asks: True. Last, because its light marker draws lines (step 3 needs them
+   uncompiled). What the steps before drew adds no kernel module that frame leaves out:
+   no torus (pipeline/normal_field.py, the tube field, whose module once counted made a
+   warm cache read cold), no instrument; so a module that warm.py should not count but
+   does still reads cold here. (That test had an empty cache of its own: 21.5 CPU-s in
+   the clean-clone profile of 453a661.)
 The job runs once per test run (conftest.py's ``early`` marker), whichever of the
 files asks first; under pytest-xdist the other worker reads its result."""
 from __future__ import annotations
@@ -120,12 +131,32 @@ def first_frames_into_an_empty_cache(folder: Path) -> dict:
     cache = folder / "cache"
     env = _environment(cache)
     key = kernel_key(Scene.default().material())
+    cache.mkdir()
+    cold = subprocess.run([sys.executable, "-c", IS_WARM], capture_output=True, text=True, env=env, timeout=600)
+    cold_files = sorted(str(p.relative_to(cache)) for p in cache.rglob("*") if p.is_file())
     prefill = subprocess.run([sys.executable, "-c", PREFILL, key], capture_output=True, text=True, env=env,
                              timeout=1200)
     frame = subprocess.run([sys.executable, "-c", FRAME_AFTER], capture_output=True, text=True, env=env,
                            timeout=1200)
     choices = {tuple(choice): (probe(cache, *choice), probe(cache, *choice)) for choice, _, _ in CHOICES}
-    return {"prefill": prefill, "frame": frame, "choices": choices, "notice": _notice_runs(folder, env)}
+    notice = _notice_runs(folder, env)
+    viewer = subprocess.run([sys.executable, "-c", VIEWER_FIRST_FRAME], capture_output=True, text=True, env=env,
+                            timeout=1200)
+    warm = subprocess.run([sys.executable, "-c", IS_WARM], capture_output=True, text=True, env=env, timeout=600)
+    return {"cold": (cold, cold_files), "prefill": prefill, "frame": frame, "choices": choices, "notice": notice,
+            "viewer_first_frame": viewer, "warm_after": warm}
+
+
+# Steps 0 and 4: what the viewer asks at its start (jit/warm.py), and its first frame.
+IS_WARM = "from shadelab.pipeline.warmup import cache_is_warm; print(cache_is_warm())"
+VIEWER_FIRST_FRAME = """
+from shadelab import Scene
+from shadelab.pipeline import Renderer
+from shadelab.pipeline.warmup import compile_steps
+for name, step in compile_steps(Scene.default(), Renderer()):
+    if name != 'supersampling':
+        step()
+"""
 
 
 # The compile notice's probe (renderer._CompileNotice), in a cache that holds the wireframe

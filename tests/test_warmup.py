@@ -9,6 +9,8 @@ import pytest
 from shadelab import Scene
 from shadelab.pipeline.warmup import compile_steps
 
+from cold_cache import first_frames_into_an_empty_cache
+
 _PROBE = r"""
 import json, sys
 from shadelab import Scene
@@ -77,31 +79,27 @@ def test_after_the_steps_the_viewers_frames_compile_nothing_more(changes):
     assert out["warm"] is True  # this checkout's cache holds them now
 
 
-@pytest.mark.slow  # a subprocess
-def test_an_empty_cache_is_cold(tmp_path):
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), PYTHONPATH=os.pathsep.join(sys.path))
-    code = "from shadelab.pipeline.warmup import cache_is_warm; print(cache_is_warm())"
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+@pytest.mark.slow  # a subprocess, in the empty cache of tests/cold_cache.py (its step 0)
+@pytest.mark.early(job=first_frames_into_an_empty_cache)
+def test_an_empty_cache_is_cold(early):
+    r, files = early["cold"]
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "False"
-    assert not any(p.is_file() for p in tmp_path.rglob("*"))  # asking compiled and cached nothing
+    assert files == []  # asking compiled and cached nothing
 
 
-@pytest.mark.slow  # two processes: the first compiles a first frame into an empty cache
-def test_after_the_viewers_first_frame_the_cache_reads_warm(tmp_path):
+@pytest.mark.slow  # processes that compile a first frame into an empty cache
+@pytest.mark.early(job=first_frames_into_an_empty_cache)
+def test_after_the_viewers_first_frame_the_cache_reads_warm(early):
     """The viewer's first frame (its steps, the supersampling left to later as the viewer
-    leaves it) into an empty kernel cache; then a new process asks cache_is_warm, as the
-    next start does: True, or every start would begin a companion and show the first
-    run's overlay (a kernel module the default body never draws, the torus hull's tube
-    field, once made it False)."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), PYTHONPATH=os.pathsep.join(sys.path))
-    steps = ("from shadelab import Scene\nfrom shadelab.pipeline import Renderer\n"
-             "from shadelab.pipeline.warmup import compile_steps\n"
-             "for name, step in compile_steps(Scene.default(), Renderer()):\n"
-             "    if name != 'supersampling':\n        step()\n")
-    r = subprocess.run([sys.executable, "-c", steps], capture_output=True, text=True, env=env, timeout=600)
+    leaves it) into a kernel cache that was empty (tests/cold_cache.py's step 4: after the
+    companion's work and the other cold-cache readers' frames, none of which draws a torus
+    or an instrument); then a new process asks cache_is_warm, as the next start does:
+    True, or every start would begin a companion and show the first run's overlay (a
+    kernel module the default body never draws, the torus hull's tube field, once made
+    it False)."""
+    r = early["viewer_first_frame"]
     assert r.returncode == 0, r.stderr
-    code = "from shadelab.pipeline.warmup import cache_is_warm; print(cache_is_warm())"
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120)
+    r = early["warm_after"]
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "True"
