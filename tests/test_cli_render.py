@@ -1,19 +1,20 @@
-"""`shadelab render` and its frame record, through the console script."""
+"""`shadelab render` and its frame record; its compile notice through the console script."""
 import json
-import sys
 
 import numpy as np
 import pytest
 from PIL import Image
 
 from cold_cache import first_frames_into_an_empty_cache
-from test_cli import SCRIPT, assert_user_error, run, run_script
+from test_cli import assert_user_error, run
 
 
-@pytest.mark.slow  # seconds of work: left out of `make test-fast`
+@pytest.mark.slow  # a frame and its record: left out of `make test-fast`
 def test_render_writes_a_png_and_a_frame_record(tmp_path):
+    """In this process (test_cli.run: the command's main, as the console script runs it;
+    the console script itself renders in test_first_ever_compile_says_so's step)."""
     out, record = tmp_path / "f.png", tmp_path / "f.json"
-    r = run_script("render", "-o", str(out), "--frame-json", str(record),
+    r = run("render", "-o", str(out), "--frame-json", str(record),
             "--set", "render.width=160", "--set", "render.height=120", "--set", "tessellation.segments=20")
     assert r.returncode == 0, r.stderr
     img = np.asarray(Image.open(out).convert("RGB"))
