@@ -12,8 +12,12 @@ The order is what each test's assertions need from the cache before it:
    then a first frame of the default scene: this frame must load what the companion
    compiled and compile the rest (the vertex stage, the set-up) itself, so nothing before
    it may have drawn a frame;
-2. per choice, a 48 x 36 frame twice: the first compiles that choice's own kernels (the
-   stages are cached by step 1, which test_kernel_cache checks too), the second nothing;
+2. per choice, a 48 x 36 frame in a fresh process, which compiles that choice's own kernels
+   (the stages are cached by step 1, which test_kernel_cache checks too); then one more
+   fresh process draws every choice's frame again, in turn, and each compiles nothing (a
+   kernel one of them still needed is compiled, and counted, by the first frame that
+   needs it: one process for the second frames fails as one each would, and cost one
+   process less, about 1.7 CPU-s);
 3. tests/test_cli_render.py's compile notice: ``shadelab render`` of a wireframe frame
    twice through the console script (the first compiles the line kernels, which nothing
    before drew, and says so; the second loads them and is quiet), then the notice's own
@@ -38,9 +42,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-# Renders one small frame, then lists every shadelab kernel (float32 twin, entry point) numba had to
-# compile (cache misses; the aborted first try of a literal-keyed kernel, typed with a plain str, is not
-# a compilation) and which terms got compiled at all.
+# Renders one small frame per choice (argv: a JSON list of assignment lists), in turn, and after
+# each lists every shadelab kernel (float32 twin, entry point) numba had to compile for it (cache
+# misses; the aborted first try of a literal-keyed kernel, typed with a plain str, is not a
+# compilation) and which terms got compiled at all: a JSON list, one result a choice.
 PROBE = r"""
 import json, sys
 import numba
@@ -48,27 +53,36 @@ from numba.core.registry import CPUDispatcher
 from shadelab import Renderer, Scene
 from shadelab.scene import apply_assignments
 import shadelab.shading.terms as terms
-scene = apply_assignments(Scene.default(), sys.argv[1:] + ["render.width=48", "render.height=36"])
-Renderer().render(scene)
 from shadelab.jit.twins import made_twins
-twins = made_twins()  # the per-pixel pass's float32 twins (jit/twins.py), counted as their kernels
-compiled, misses = [], []
-for name, mod in list(sys.modules.items()):
-    if not name.startswith("shadelab"):
-        continue
-    for attr, f in vars(mod).items():
-        if isinstance(f, CPUDispatcher) and f.py_func.__module__ == name:
-            for g in (f, twins.get(f)):
-                if not isinstance(g, CPUDispatcher):
-                    continue
-                real = [s for s in g.stats.cache_misses if not any(t == numba.types.unicode_type for t in s)]
-                misses += [f"{name}.{g.py_func.__name__}"] * len(real)
-                if g.signatures and mod is terms:
-                    compiled.append(attr)
 from shadelab.shading.entry_points import made_entries  # the row kernels' entry points, compiled on their own
-misses += [f"shadelab.shading.entry_points.{kind}_entry({key})" for (kind, key), entry in made_entries().items()
-           if entry.cache_hits == 0]
-print(json.dumps({"misses": sorted(set(misses)), "terms": sorted(set(compiled))}))
+
+def compiled_so_far():
+    twins = made_twins()  # the per-pixel pass's float32 twins (jit/twins.py), counted as their kernels
+    compiled, misses = set(), set()
+    for name, mod in list(sys.modules.items()):
+        if not name.startswith("shadelab"):
+            continue
+        for attr, f in vars(mod).items():
+            if isinstance(f, CPUDispatcher) and f.py_func.__module__ == name:
+                for g in (f, twins.get(f)):
+                    if not isinstance(g, CPUDispatcher):
+                        continue
+                    real = [s for s in g.stats.cache_misses if not any(t == numba.types.unicode_type for t in s)]
+                    misses |= {(f"{name}.{g.py_func.__name__}", str(s)) for s in real}
+                    if g.signatures and mod is terms:
+                        compiled.add(attr)
+    misses |= {(f"shadelab.shading.entry_points.{kind}_entry({key})", "") for (kind, key), entry in made_entries().items()
+               if entry.cache_hits == 0}
+    return misses, compiled
+
+results, before = [], (set(), set())
+for choice in json.loads(sys.argv[1]):
+    scene = apply_assignments(Scene.default(), choice + ["render.width=48", "render.height=36"])
+    Renderer().render(scene)
+    now = compiled_so_far()
+    results.append({"misses": sorted({name for name, _ in now[0] - before[0]}), "terms": sorted(now[1] - before[1])})
+    before = now
+print(json.dumps(results))
 """
 
 # (assignments, the terms it must compile, terms it must not): test_kernel_cache.py's choices.
@@ -115,9 +129,10 @@ def _environment(cache: Path) -> dict:
     return dict(os.environ, NUMBA_CACHE_DIR=str(cache), PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
 
 
-def probe(cache: Path, *assignments) -> dict:
-    r = subprocess.run([sys.executable, "-c", PROBE, *assignments], env=_environment(cache), capture_output=True,
-                       text=True, timeout=1200)
+def probe(cache: Path, *choices: list) -> list:
+    """PROBE's results for ``choices`` (assignment lists), drawn in turn in one fresh process."""
+    r = subprocess.run([sys.executable, "-c", PROBE, json.dumps(list(choices))], env=_environment(cache),
+                       capture_output=True, text=True, timeout=1200)
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout.strip().splitlines()[-1])
 
@@ -138,7 +153,9 @@ def first_frames_into_an_empty_cache(folder: Path) -> dict:
                              timeout=1200)
     frame = subprocess.run([sys.executable, "-c", FRAME_AFTER], capture_output=True, text=True, env=env,
                            timeout=1200)
-    choices = {tuple(choice): (probe(cache, *choice), probe(cache, *choice)) for choice, _, _ in CHOICES}
+    firsts = [probe(cache, choice)[0] for choice, _, _ in CHOICES]
+    seconds = probe(cache, *(choice for choice, _, _ in CHOICES))
+    choices = {tuple(choice): (first, second) for (choice, _, _), first, second in zip(CHOICES, firsts, seconds)}
     notice = _notice_runs(folder, env)
     viewer = subprocess.run([sys.executable, "-c", VIEWER_FIRST_FRAME], capture_output=True, text=True, env=env,
                             timeout=1200)

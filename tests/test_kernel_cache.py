@@ -16,9 +16,9 @@ pytestmark = pytest.mark.slow  # every kernel compiled into empty caches, in sub
 @pytest.mark.early(job=first_frames_into_an_empty_cache)
 @pytest.mark.parametrize("choice, wanted, unwanted", CHOICES)
 def test_only_the_chosen_kernel_compiles_and_the_cache_holds_it(early, choice, wanted, unwanted):
-    """Per choice, two fresh processes draw a frame into one kernel cache, empty before
+    """Per choice, a fresh process draws a frame into one kernel cache, empty before
     tests/cold_cache.py's steps (the companion's work and a first frame of the default
-    scene, then the choices in turn)."""
+    scene, then the choices in turn); then one more draws every choice's frame again."""
     first, second = early["choices"][tuple(choice)]
     assert first["misses"], "a new choice must compile something"
     assert any(".entry_points.lit_entry(" in m for m in first["misses"]), first["misses"]  # counted, so checked below
