@@ -82,6 +82,17 @@ def _product(c, d):
     raise ValueError("neither sinusoid is constant")
 
 
+def _cross(u, v):
+    """u x v over the last axis (np.cross's arithmetic, without its axis bookkeeping,
+    which cost more than the products on the short arrays a body's build passes)."""
+    u, v = np.asarray(u, float), np.asarray(v, float)
+    out = np.empty(np.broadcast_shapes(u.shape, v.shape))
+    out[..., 0] = u[..., 1] * v[..., 2] - u[..., 2] * v[..., 1]
+    out[..., 1] = u[..., 2] * v[..., 0] - u[..., 0] * v[..., 2]
+    out[..., 2] = u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+    return out
+
+
 def _sinusoid_max(c1, c2, c0, t0, t1):
     """max over [t0, t1] of c1 cos t + c2 sin t + c0 (arrays), closed form."""
     r = np.hypot(c1, c2)
@@ -329,18 +340,53 @@ class ConvexBody:
         t = np.asarray(t, dtype=float)
         if plane == APEX:
             return np.full(t.shape, self.quadric.s_min), np.zeros(t.shape)
-        k, e = self.quadric.constraint(self.planes[plane, :3], self.planes[plane, 3])
-        kv, ev = _sin_eval(k, t), _sin_eval(e, t)
+        return self._s_ds(plane, np.cos(t), np.sin(t))
+
+    def _s_ds(self, plane: int, cos_t, sin_t, deriv: bool = True):
+        """s and ds/dt of the rim on ``plane`` (not APEX) from cos t and sin t: one pair of
+        trig evaluations for the sinusoids k, e and their derivatives (a body's build
+        evaluates them some hundred times)."""
+        k, e = self._plane_constraint(plane)
+        kv = k[0] * cos_t + k[1] * sin_t + k[2]
+        ev = e[0] * cos_t + e[1] * sin_t + e[2]
         s = ev / kv
-        return s, (_sin_deriv(e, t) * kv - ev * _sin_deriv(k, t)) / (kv * kv)
+        if not deriv:
+            return s, None
+        de = -e[0] * sin_t + e[1] * cos_t
+        dk = -k[0] * sin_t + k[1] * cos_t
+        return s, (de * kv - ev * dk) / (kv * kv)
+
+    def _plane_constraint(self, plane: int):
+        cons = self.__dict__.get("_cons")
+        if cons is None:
+            cons = self._cons = self._constraints()
+        return cons[plane]
+
+    def rim_curve(self, plane: int, t):
+        """The rim on ``plane`` (not APEX) at angles t: its points and dX/dt, (..., 3) each."""
+        t = np.asarray(t, dtype=float)
+        c, sn = np.cos(t), np.sin(t)
+        s, ds = self._s_ds(plane, c, sn)
+        return self.quadric.curve(c, sn, s, ds)
+
+    def _s_only(self, plane: int, t):
+        """s(t) of the rim on ``plane`` (APEX: s_min), without its derivative."""
+        t = np.asarray(t, dtype=float)
+        if plane == APEX:
+            return np.full(t.shape, self.quadric.s_min)
+        return self._s_ds(plane, np.cos(t), np.sin(t), deriv=False)[0]
 
     def rim_point(self, plane: int, t):
-        s, _ = self.s_on(plane, t)
-        return self.quadric.points(t, s)
+        if plane == APEX:
+            s, _ = self.s_on(plane, t)
+            return self.quadric.points(t, s)
+        return self.rim_curve(plane, t)[0]
 
     def rim_tangent(self, plane: int, t):
-        s, ds = self.s_on(plane, t)
-        return self.quadric.tangent(t, s, ds)
+        if plane == APEX:
+            s, ds = self.s_on(plane, t)
+            return self.quadric.tangent(t, s, ds)
+        return self.rim_curve(plane, t)[1]
 
     def _plane_corners(self) -> np.ndarray:
         """Points where three planes meet inside every half-space and Q."""
@@ -389,7 +435,7 @@ class ConvexBody:
             d1 = self.rim_tangent(plane, t)
             d2 = (self.rim_tangent(plane, t + step) - self.rim_tangent(plane, t - step)) / (2 * step)
             speed = np.maximum(np.linalg.norm(d1, axis=-1), 1e-300)
-            w = np.maximum(w, np.sqrt(np.linalg.norm(np.cross(d1, d2), axis=-1) / speed))
+            w = np.maximum(w, np.sqrt(np.linalg.norm(_cross(d1, d2), axis=-1) / speed))
         return w
 
     def weight_integrals(self):
@@ -468,7 +514,7 @@ class ConvexBody:
         d_unit = np.maximum(np.abs(_sinusoid_max(q.a * nu[:, 0], q.b * nu[:, 1], -c, t0, t1)), 0.0)
         n_side = q.ruling_plane_normal(u0, u1)
         n_side = n_side / np.maximum(np.linalg.norm(n_side, axis=1, keepdims=True), 1e-300)
-        sin_unit = np.linalg.norm(np.cross(n_side, [0.0, 0.0, 1.0]), axis=1)
+        sin_unit = np.linalg.norm(_cross(n_side, [0.0, 0.0, 1.0]), axis=1)
         out = np.zeros(len(t0))
         for plane in (pc.lo, pc.hi):
             if plane == APEX:
@@ -481,7 +527,7 @@ class ConvexBody:
                 s_max = e[2] / -_sinusoid_max(-k[0], -k[1], -k[2], t0, t1)
             else:
                 s_max = e[2] / _sinusoid_max(k[0], k[1], k[2], t0, t1)
-            sin_rim = np.linalg.norm(np.cross(n_side, self.planes[plane, :3]), axis=1)
+            sin_rim = np.linalg.norm(_cross(n_side, self.planes[plane, :3]), axis=1)
             bound = q.scale_max(s_max) * d_unit * sin_unit / np.maximum(sin_rim, 1e-300)
             bad = ~self._projects_inside(plane, t0, t1)
             if bad.any():
@@ -500,8 +546,8 @@ class ConvexBody:
         chord = x1 - x0
         n = self.planes[plane, :3]
         forward = (np.einsum("ij,ij->i", tan0, chord) > 0) & (np.einsum("ij,ij->i", tan1, chord) > 0)
-        turn = np.cross(tan0, tan1) @ n
-        bulge = np.cross(chord, xm - x0) @ n
+        turn = _cross(tan0, tan1) @ n
+        bulge = _cross(chord, xm - x0) @ n
         return forward & (turn * bulge < 0) & (t1 - t0 < 0.5 * math.pi)
 
     def _subdivided_bound(self, plane, pc, t0, t1, parts: int = 64):
@@ -579,23 +625,30 @@ class ConvexBody:
             is_boundary = np.zeros(n, bool)
             is_boundary[[b % n for b in boundary]] = True
             lo_id, hi_id = np.zeros(n, int), np.zeros(n, int)
-            lo_s, hi_s = np.zeros(n), np.zeros(n)
+            # Each sample's two rims are those of the piece of the segment ending at it;
+            # their s and points for all samples at once, per plane (the loop below only
+            # numbers the vertices).
+            owner = [seg_piece[k - 1] if k > 0 else (seg_piece[-1] if closed else seg_piece[0]) for k in range(n)]
+            rims = (np.array([pc.lo for pc in owner]), np.array([pc.hi for pc in owner]))
+            ss, xs = (np.empty(n), np.empty(n)), (np.empty((n, 3)), np.empty((n, 3)))
+            for side in (0, 1):
+                for plane in np.unique(rims[side]).tolist():
+                    at = rims[side] == plane
+                    ss[side][at] = self._s_only(plane, ts[at])
+                    xs[side][at] = apex if plane == APEX else q.points(ts[at], ss[side][at])
+            lo_s, hi_s = ss
             for k in range(n):
-                pc = seg_piece[k - 1] if k > 0 else (seg_piece[-1] if closed else seg_piece[0])
-                t = ts[k]
-                ids, ss = [], []
-                for plane in (pc.lo, pc.hi):
-                    s = float(self.s_on(plane, np.array([t]))[0][0])
-                    ss.append(s)
+                ids = []
+                for side in (0, 1):
+                    plane = int(rims[side][k])
                     if plane == APEX:
                         ids.append(add(apex))
                     else:
-                        x = q.points(np.array([t]), np.array([s]))[0]
+                        x = xs[side][k]
                         ids.append(add(x) if is_boundary[k] else add(x, {plane}))
                 if ids[0] != ids[1] and np.linalg.norm(positions[ids[0]] - positions[ids[1]]) <= self._tol:
                     ids[1] = ids[0]
                 lo_id[k], hi_id[k] = ids
-                lo_s[k], hi_s[k] = ss
             for k in range(n if closed else n - 1):
                 k1 = (k + 1) % n
                 t0, t1 = ts[k], ts[k1] + (2 * math.pi if k1 < k else 0.0)
@@ -622,15 +675,15 @@ class ConvexBody:
             if len(ids) < 3:
                 continue
             n = pl[:3]
-            u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+            u = _cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
             u /= np.linalg.norm(u)
-            v = np.cross(n, u)
+            v = _cross(n, u)
             x = pos[ids]
             c = x.mean(axis=0)
             ang = np.arctan2((x - c) @ v, (x - c) @ u)
             ids = [ids[j] for j in np.argsort(ang, kind="stable")]
             poly = pos[ids]
-            newell = np.cross(poly, np.roll(poly, -1, axis=0)).sum(axis=0) @ n  # twice its area
+            newell = _cross(poly, np.roll(poly, -1, axis=0)).sum(axis=0) @ n  # twice its area
             extent = float(np.max(np.linalg.norm(poly - poly[0], axis=1)))
             if newell <= 2.0 * self._tol * extent:
                 # The plane only touches K (an edge or a point): its corners lie within the
@@ -668,7 +721,7 @@ class ConvexBody:
                                              float(q.interpolation_weight(np.array([s]))[0]))
                 ids.append(side_cache[key])
             p = pos_geo[[r[0] for r in ring]]
-            newell = np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
+            newell = _cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
             if newell @ n_mid < 0:
                 ids = ids[::-1]
             polygons.append(ids)
@@ -732,7 +785,7 @@ class ConvexBody:
         face_area = np.zeros(len(self.planes))
         for plane, ring in self._faces(build):
             p = pos[ring] - pos[ring[0]]  # about a corner: no cancellation for a face far from 0
-            face_area[plane] += 0.5 * np.cross(p, np.roll(p, -1, axis=0)).sum(axis=0) @ self.planes[plane, :3]
+            face_area[plane] += 0.5 * _cross(p, np.roll(p, -1, axis=0)).sum(axis=0) @ self.planes[plane, :3]
         lateral_area = lateral_volume = 0.0
         if self.quadric is not None:
             segs = np.array([(plane, t0, t1) for plane, t0, t1 in build.rim_segments]).reshape(-1, 3)
@@ -742,18 +795,20 @@ class ConvexBody:
                 x0 = self.rim_point(plane, mine[:, 1])
 
                 def fan(t, plane=plane, n=n, x0=x0):  # t: (segments, nodes)
-                    return 0.5 * np.cross(self.rim_point(plane, t) - x0[:, None], self.rim_tangent(plane, t)) @ n
+                    x, dx = self.rim_curve(plane, t)
+                    return 0.5 * _cross(x - x0[:, None], dx) @ n
 
                 face_area[plane] += np.abs(_integrate(fan, mine[:, 1], mine[:, 2], atol=1e-16 * self.size ** 2)).sum()
             q = self.quadric
             for pc in self._live():
                 def lo_hi(t, pc=pc):
-                    return self.s_on(pc.lo, t)[0], self.s_on(pc.hi, t)[0]
+                    return self._s_only(pc.lo, t), self._s_only(pc.hi, t)
 
                 lateral_area += _integrate(lambda t: q.lateral_area_density(t, *lo_hi(t)), pc.t0, pc.t1,
                                            atol=1e-16 * self.size ** 2)
-                lateral_volume += _integrate(lambda t: q.lateral_volume_density(t, *lo_hi(t)), pc.t0, pc.t1,
-                                             atol=1e-16 * self.size ** 3)
+                if not q.lateral_volume_vanishes:  # (the cone's is 0 about its apex)
+                    lateral_volume += _integrate(lambda t: q.lateral_volume_density(t, *lo_hi(t)), pc.t0, pc.t1,
+                                                 atol=1e-16 * self.size ** 3)
         if self.quadric is not None and self._live():
             ref = self.quadric.volume_reference()
         else:  # no side: about the body's own middle (far from it, h . A cancels: a small body lost digits)

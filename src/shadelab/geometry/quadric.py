@@ -29,13 +29,23 @@ __all__ = ["EllipticCone", "EllipticCylinder"]
 
 
 def _unit(a, b, t):
+    # Filled in place rather than np.stack'ed: a body's construction calls these some
+    # hundred times on short arrays, where stack's bookkeeping cost more than the trig.
     t = np.asarray(t, dtype=float)
-    return np.stack([a * np.cos(t), b * np.sin(t), np.zeros_like(t)], axis=-1)
+    out = np.empty(t.shape + (3,))
+    np.multiply(a, np.cos(t), out=out[..., 0])
+    np.multiply(b, np.sin(t), out=out[..., 1])
+    out[..., 2] = 0.0
+    return out
 
 
 def _unit_d1(a, b, t):
     t = np.asarray(t, dtype=float)
-    return np.stack([-a * np.sin(t), b * np.cos(t), np.zeros_like(t)], axis=-1)
+    out = np.empty(t.shape + (3,))
+    np.multiply(-a, np.sin(t), out=out[..., 0])
+    np.multiply(b, np.cos(t), out=out[..., 1])
+    out[..., 2] = 0.0
+    return out
 
 
 @dataclass(frozen=True)
@@ -72,6 +82,20 @@ class EllipticCone:
         s = np.asarray(s, dtype=float)[..., None]
         return ds * (self.unit(t) - self.apex) + s * _unit_d1(self.a, self.b, t)
 
+    def curve(self, cos_t, sin_t, s, ds):
+        """X(t, s(t)) and dX/dt along a curve s(t) on the surface, (..., 3) each, from
+        cos t and sin t (computed once by the caller for s, ds and both of these)."""
+        a, b, h = self.a, self.b, self.h
+        x = np.empty(np.shape(s) + (3,))
+        x[..., 0] = s * (a * cos_t)
+        x[..., 1] = s * (b * sin_t)
+        x[..., 2] = h - s * h
+        d = np.empty_like(x)
+        d[..., 0] = ds * (a * cos_t) - s * (a * sin_t)
+        d[..., 1] = ds * (b * sin_t) + s * (b * cos_t)
+        d[..., 2] = -ds * h
+        return x, d
+
     def constraint(self, n, d):
         """(k, e) sinusoid coefficients (c1, c2, c0) of plane n . X + d <= 0 along generatrices."""
         k = (n[0] * self.a, n[1] * self.b, -n[2] * self.h)
@@ -106,14 +130,20 @@ class EllipticCone:
 
     # ---- exact measures: densities along t of the side between s = lo and s = hi ----------
     def lateral_area_density(self, t, lo, hi):
-        """dA = s |(U - P) x U'| ds dt, integrated over s."""
-        cross = np.cross(self.unit(t) - self.apex, _unit_d1(self.a, self.b, t))
-        return 0.5 * np.linalg.norm(cross, axis=-1) * (hi * hi - lo * lo)
+        """dA = s |(U - P) x U'| ds dt, integrated over s; (U - P) x U' = (h b cos t,
+        h a sin t, a b)."""
+        a, b, h = self.a, self.b, self.h
+        cross = np.hypot(np.hypot((h * b) * np.cos(t), (h * a) * np.sin(t)), a * b)
+        return 0.5 * cross * (hi * hi - lo * lo)
 
     def volume_reference(self) -> np.ndarray:
         """The point the divergence theorem is taken about: the apex, where the side's
         X . N term vanishes (every generatrix passes through it)."""
         return self.apex
+
+    # The side adds nothing to the volume about the apex (every generatrix passes through
+    # it): convex_body.py skips integrating this zero.
+    lateral_volume_vanishes = True
 
     def lateral_volume_density(self, t, lo, hi):
         return np.zeros_like(np.asarray(t, dtype=float))
@@ -147,6 +177,18 @@ class EllipticCylinder:
         x[..., 2] = ds
         return x
 
+    def curve(self, cos_t, sin_t, s, ds):
+        """X(t, s(t)) and dX/dt (the cone's, above)."""
+        x = np.empty(np.shape(s) + (3,))
+        x[..., 0] = self.a * cos_t
+        x[..., 1] = self.b * sin_t
+        x[..., 2] = s
+        d = np.empty_like(x)
+        d[..., 0] = -self.a * sin_t
+        d[..., 1] = self.b * cos_t
+        d[..., 2] = ds
+        return x, d
+
     def constraint(self, n, d):
         return (0.0, 0.0, n[2]), (-n[0] * self.a, -n[1] * self.b, -d)
 
@@ -175,6 +217,8 @@ class EllipticCylinder:
 
     def volume_reference(self) -> np.ndarray:
         return np.zeros(3)
+
+    lateral_volume_vanishes = False
 
     def lateral_volume_density(self, t, lo, hi):
         """X . (X_t x X_s) = a b: the side's divergence term about the origin."""
