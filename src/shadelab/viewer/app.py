@@ -67,7 +67,9 @@ def run_viewer(scene, scene_path: str | None = None, screenshot: str | None = No
     app = QApplication.instance() or QApplication(sys.argv[:1])
     app.setApplicationName("shadelab")
     app.setOrganizationName("shadelab")
-    window = MainWindow(scene, scene_path)
+    # A screenshot is one picture and the process ends: warming the kernels of frames it will
+    # never draw cost 2-4 CPU-s and put "preparing the other kernels" in its status line.
+    window = MainWindow(scene, scene_path, background_warmup=False if screenshot else None)
     window.show()
     if screenshot:
         return save_screenshot(window, screenshot)

@@ -58,8 +58,10 @@ class MainWindow(QMainWindow):
     # their windows would load every kernel, seconds of the suite's two cores.
     background_warmup = True
 
-    def __init__(self, scene: Scene, path: str | None = None):
+    def __init__(self, scene: Scene, path: str | None = None, background_warmup: bool | None = None):
         super().__init__()
+        if background_warmup is not None:  # (the screenshot mode: one picture, then the process ends)
+            self.background_warmup = background_warmup
         self.scene = scene
         self.docs = Documents(self, path)
         self.mark_saved()  # also the view and light that R and Shift+L go back to
