@@ -53,6 +53,7 @@ _LABEL_TOL = 1e-9  # a vertex within this (x size) of a plane lies on it
 _GRID = 1 << 12  # weight samples per full turn (at least 257 a piece)
 _MIN_REFERENCE = 16  # segments a piece has in the reference polyhedron the measures use
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(20)
+_TRIANGLE, _QUAD = np.array([[0, 1, 2]]), np.array([[0, 1, 2], [0, 2, 3]])
 
 
 def _sin_eval(c, t):
@@ -708,30 +709,41 @@ class ConvexBody:
             return len(positions) - 1
 
         side_cache = {}
-        for ring, t_mid in build.side_polys:
-            n_mid = q.normal(np.array([t_mid]))[0]
+        side = build.side_polys
+        # The side's normals, weights and windings for every polygon at once (per vertex
+        # they were some 20,000 numpy calls at a fine tolerance); the loop only numbers them.
+        if side:  # (a polyhedron has none)
+            n_mid_all = q.normal(np.array([t_mid for _, t_mid in side], float))
+            ring_ts = np.array([t for ring, _ in side for _, t, _, is_apex in ring if not is_apex], float)
+            ring_ss = np.array([s for ring, _ in side for _, _, s, is_apex in ring if not is_apex], float)
+            n_ring, w_ring = q.normal(ring_ts), q.interpolation_weight(ring_ss).tolist()
+        flip = np.zeros(len(side), bool)
+        sizes = np.array([len(ring) for ring, _ in side], int)
+        for size in np.unique(sizes).tolist():
+            which = np.nonzero(sizes == size)[0]
+            p = pos_geo[np.array([[r[0] for r in side[i][0]] for i in which.tolist()], int).reshape(-1, size)]
+            newell = _cross(p, np.roll(p, -1, axis=1)).sum(axis=1)
+            flip[which] = np.einsum("ij,ij->i", newell, n_mid_all[which]) < 0
+        j = 0
+        for i, (ring, _) in enumerate(side):
+            n_mid = n_mid_all[i]
             ids = []
-            for gid, t, s, is_apex in ring:
+            for gid, t, _, is_apex in ring:
                 if is_apex:  # one copy per triangle: its normal there is weighted to 0
                     ids.append(render(gid, n_mid, 0.0))
                     continue
                 key = (gid, t)
                 if key not in side_cache:
-                    side_cache[key] = render(gid, q.normal(np.array([t]))[0],
-                                             float(q.interpolation_weight(np.array([s]))[0]))
+                    side_cache[key] = render(gid, n_ring[j], float(w_ring[j]))
+                j += 1
                 ids.append(side_cache[key])
-            p = pos_geo[[r[0] for r in ring]]
-            newell = _cross(p, np.roll(p, -1, axis=0)).sum(axis=0)
-            if newell @ n_mid < 0:
-                ids = ids[::-1]
-            polygons.append(ids)
+            polygons.append(ids[::-1] if flip[i] else ids)
         for plane, ring in self._faces(build):
             n = self.planes[plane, :3]
             polygons.append([render(g, n, 1.0) for g in ring])
         for k, poly in enumerate(polygons):
             poly = np.array(poly)
-            corner = balanced_triangulation(len(poly)) if len(poly) > 4 else (
-                np.array([[0, 1, 2], [0, 2, 3]]) if len(poly) == 4 else np.array([[0, 1, 2]]))
+            corner = balanced_triangulation(len(poly)) if len(poly) > 4 else (_QUAD if len(poly) == 4 else _TRIANGLE)
             tris.append(poly[corner])
             tri_poly.append(np.full(len(corner), k))
         offsets = np.concatenate([[0], np.cumsum([len(p) for p in polygons])])
