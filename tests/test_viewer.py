@@ -234,6 +234,10 @@ def new_value(editor, name, current):
 def test_every_panel_control_changes_the_scene_and_the_image(window, monkeypatch):
     from shadelab.viewer.controls import ColourEditor
 
+    # The Plots dock closed: this test is of the scene and the image, and every material
+    # control redrew the curves (matplotlib's constrained layout, most of the test's CPU).
+    # The curves' own tests are in test_viewer_instruments.py and test_viewer_probe.py.
+    window.plots.close()
     for name, editor in window.panel.editors.items():
         window.set_scene(Scene.default().updated({"tessellation.segments": 32}).updated(CONTEXT.get(name, {})), None)
         if name.startswith("material.") and name not in ("material.model", "material.preset") \
