@@ -184,11 +184,20 @@ def test_bound_is_exact_at_the_base_rim():
 
 
 def _fewest_uniform(body, eps):
-    lo, hi = 3, 1 << 20
+    """The fewest uniform segments within eps: doubling from 3 to the first count within
+    it, then bisection above the count before it (the deviation falls as the count grows).
+    (A bisection over [3, 2^20] evaluated half a million segments first: seconds a call.)"""
+    def within(n):
+        d_base, d_top = segment_deviations(body, uniform_angles(n))
+        return max(d_base.max(), d_top.max()) <= eps
+
+    hi = 3
+    while not within(hi):
+        hi *= 2
+    lo = hi // 2 + 1 if hi > 3 else 3  # hi // 2 was not within eps
     while lo < hi:
         mid = (lo + hi) // 2
-        d_base, d_top = segment_deviations(body, uniform_angles(mid))
-        if max(d_base.max(), d_top.max()) <= eps:
+        if within(mid):
             hi = mid
         else:
             lo = mid + 1
