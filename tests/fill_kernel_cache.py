@@ -10,13 +10,16 @@ specialises on types, never on sizes, pipeline/warmup.py) through the one way in
 ``Renderer.render_frame``, in two processes whose work does not overlap:
 
 - this process: the stages (vertex stage, set-up, raster, attribute planes, the float
-  buffers' read-back, term views, edges, the light marker, supersampling, tone maps) with
-  the default scene's material, at every interpolation and mode;
+  buffers' read-back, term views, edges, the light marker, supersampling, tone maps, the
+  torus hull's normal field) with the default scene's material, at every interpolation
+  and mode, then the numba-parallel twins of the passes it launched (compile_parallel,
+  as the viewer's background warm-up does last);
 - the second (the companion of jit/companion.py, which this process waits for where
   it claimed a kernel, as a cold viewer does): pipeline/prefill.py's steps (the binning,
   the raster, the per-pixel pass) and the default key's buffers entry point, then
   the row kernels' entry points (``lit`` for the image, ``terms`` for the buffers) of
-  the kernel keys the suite draws (LIT_KEYS, TERMS_KEYS), which need no stage at all.
+  the kernel keys the suite draws (LIT_KEYS, TERMS_KEYS), which need no stage at all,
+  and the float64 row kernels.
 
 What it leaves out (model files, the float64 test-only kernels, other array types) is
 compiled by the tests that use it, as before. It asserts nothing: the tests do. The
@@ -52,10 +55,15 @@ def _keys_part(argv: list[str]) -> int:
     for key in LIT_KEYS:
         if key != first:
             lit_entry(key)
-    for key in TERMS_KEYS[:_TERMS_HERE]:
+    for key in TERMS_KEYS:
         if key != first:
             terms_entry(key)
     _float64_rows("lit", slice(_ROWS_HERE, None))
+    # The buffers' entry points and the term rows all here since the partner compiles the
+    # passes' twins (about 30 CPU-s): with the twins there, that one took 92 CPU-s and this
+    # one 46; with the term rows moved here, 83 and 64 (loaded VM, one run each). The
+    # partner's frames (drawn first) compiled the default key's term rows: found here.
+    _float64_rows("terms", slice(None))
     return 0
 
 
@@ -71,7 +79,6 @@ LIT_KEYS = ["lambert", "phong", "blinn_phong"] + [_CT + k for k in (
     "ggx/v_cavity/schlick/physical", "ggx/v_cavity/schlick/text", "ggx/v_cavity/simple/text")]
 TERMS_KEYS = [k for k in LIT_KEYS if k not in (_CT + "beckmann/smith/schlick/text",
                                                 _CT + "beckmann/v_cavity/schlick_vh/text")]
-_TERMS_HERE = 7  # TERMS_KEYS[:7] in the companion (the default key's among them), the rest in the first process
 
 # The float64 row kernels (shading/models.py's shade_samples, term_kernel.py's shade_terms),
 # which the renderer calls only for the float buffers and the probe, and tests for every key
@@ -121,21 +128,29 @@ def _stages_part() -> None:
                # the eye near the body: triangles cross the near plane, so the set-up's
                # clipping kernels (_assemble, _clip_polygon), which the 23:00 profile saw
                # compiled in both workers (tests/test_hostile*.py, test_single.py)
-               {"camera.distance": 0.6}]
+               {"camera.distance": 0.6},
+               # the torus hull: its tube's normal field rides in the per-pixel pass's planes
+               # (normal_field.py), kernels of their own (the viewer's warm-up and
+               # tests/test_parallel_launch.py draw it; the general pass below)
+               {"body.preset": "torus_hull"}]
     scenes += [{"render.show": show} for show in SHOWS if show != "colour"]
     for changes in scenes:
         scene = base.updated({"render.width": 8, "render.height": 6, **changes})
         renderer.render_frame(renderer.frame_for(scene, 8, 6), FrameRequest(buffers=True))
     # The light marker's lines (the viewer's frames), once.
     renderer.render_frame(renderer.frame_for(base, 8, 6, None, True), FrameRequest())
-    # Then the second half of the buffers' entry points: alone, the companion's part took
-    # 44 s of CPU and this one about 28 (loaded VM, 2026-12-24), so this one takes some.
-    from shadelab.shading.entry_points import terms_entry
-
-    for key in TERMS_KEYS[_TERMS_HERE:]:
-        terms_entry(key)
     _float64_rows("lit", slice(None, _ROWS_HERE))
-    _float64_rows("terms", slice(None))
+    # The passes' numba-parallel twins (pipeline/work_queue.py) of every launch drawn above:
+    # what the viewer's background warm-up makes last, and tests/test_parallel_launch.py
+    # compiled in its worker (25-30 CPU-s); there it now loads them from the disk cache.
+    from shadelab.pipeline.work_queue import compile_parallel
+
+    compile_parallel()
+    # The torus hull's general per-pixel pass (a supersampled colour frame; the buffers'
+    # frames above take the plain one), which the viewer's warm-up draws (field_items):
+    # after compile_parallel, since no test draws its twin.
+    torus = base.updated({"render.width": 8, "render.height": 6, "body.preset": "torus_hull", "render.ssaa": 2})
+    renderer.render_frame(renderer.frame_for(torus, 8, 6), FrameRequest())
 
 
 def main(argv: list[str]) -> int:
@@ -158,8 +173,10 @@ def main(argv: list[str]) -> int:
     process = companion._current._process
     status = process.wait() if process is not None else 0
     me, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (me.ru_utime + me.ru_stime - cpu0.ru_utime - cpu0.ru_stime) + children.ru_utime + children.ru_stime
-    print(f"fill_kernel_cache: {time.perf_counter() - start:.0f} s wall, {cpu:.0f} s CPU (both processes)"
+    mine = me.ru_utime + me.ru_stime - cpu0.ru_utime - cpu0.ru_stime
+    theirs = children.ru_utime + children.ru_stime
+    print(f"fill_kernel_cache: {time.perf_counter() - start:.0f} s wall, {mine + theirs:.0f} s CPU (both processes:"
+          f" this one {mine:.0f}, the second {theirs:.0f}; the wall is the larger while each has a core)"
           + ("" if status == 0 else f"; the second process failed ({status}): the tests compile what it left"))
     return 0
 

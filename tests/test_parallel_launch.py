@@ -18,7 +18,7 @@ from numba.core import event
 
 from shadelab import Renderer, Scene
 from shadelab.pipeline import FrameRequest, work_queue
-from shadelab.pipeline.work_queue import compile_parallel, launches, run_shared, take, use_parallel
+from shadelab.pipeline.work_queue import LAUNCH_COUNTS, compile_parallel, launches, run_shared, take, use_parallel
 
 from cold_cache import LISTEN
 
@@ -170,24 +170,33 @@ def _frames():
     (over 8192 vertices and triangles, 2048 plane rows)."""
     base = Scene.default().updated({"render.width": 160, "render.height": 120, "tessellation.segments": 48})
     big = base.updated({"tessellation.segments": 4096})  # 16,380 triangles, over 2048 plane rows
-    return [("per-pixel", base, False, True), ("4096 segments", big, False, True),
+    # The two frames of the big mesh side by side: the renderer keeps the last body's mesh
+    # (Renderer.mesh_for), and its tessellation is most of this test's own CPU time.
+    return [("4096 segments", big, False, True),
+            # the set-up with clipping and the tone-mapped per-pixel pass are kernels of their own
+            ("clipped aces", big.updated({"camera.distance": 0.6, "render.tonemap": "aces"}), False, False),
+            ("per-pixel", base, False, True),
             ("gouraud", base.updated({"render.shading": "gouraud"}), False, False),
             ("flat", base.updated({"render.shading": "flat"}), False, False),
             ("edges", base.updated({"render.mode": "shaded_edges"}), False, False),
             ("wireframe", base.updated({"render.mode": "wireframe"}), False, False),
             ("ssaa sRGB marker", base.updated({"render.ssaa": 2, "render.srgb": True}), True, False),
             ("term view", base.updated({"render.show": "normal"}), False, False),
-            # the set-up with clipping and the tone-mapped per-pixel pass are kernels of their own
-            ("clipped aces", big.updated({"camera.distance": 0.6, "render.tonemap": "aces"}), False, False),
             # the tube's normal field rides in the per-pixel pass's planes as two plain arrays
             # (normal_field.py): that pass's twin, too, is made and used
             ("torus hull", base.updated({"body.preset": "torus_hull", "tessellation.tolerance": 0.01}), False, True)]
 
 
-def _draw(renderer):
+def _typed_frames(renderer):
+    """(name, Frame, buffers) of _frames(): made once, each drawn by the pool and then by the
+    twins (a Frame holds its mesh; nothing in a frame's drawing reads the scene)."""
+    return [(name, renderer.frame_for(scene, None, None, None, marker), buffers)
+            for name, scene, marker, buffers in _frames()]
+
+
+def _draw(renderer, frames):
     out = {}
-    for name, scene, marker, buffers in _frames():
-        frame = renderer.frame_for(scene, None, None, None, marker)
+    for name, frame, buffers in frames:
         result = renderer.render_frame(frame, FrameRequest(buffers=buffers))
         out[name] = (result.image.copy(), {k: v.copy() for k, v in (result.buffers or {}).items()})
     return out
@@ -210,13 +219,20 @@ def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_
     """Every frame kind (images and float buffers) drawn with every pass launched by the
     pool, then by the twins (compile_parallel): byte-identical, and every twin was used.
     Then a fresh process finds the twins in the disk cache: it launches by them and
-    compiles nothing."""
+    compiles nothing. (tests/fill_kernel_cache.py, run before the suite, makes these twins
+    by compile_parallel after drawing the same passes, and this process then loads them
+    from the disk cache at their first launch; without the fill, compile_parallel here
+    compiles them, 25-30 CPU-s. The pool's own case, a kernel whose twin is in no cache,
+    is the first test's.)"""
     renderer = Renderer()
     before = numba.get_num_threads()
     numba.set_num_threads(2)
     previous = use_parallel(False)
     try:
-        by_pool = _draw(renderer)
+        frames = _typed_frames(renderer)
+        by_twin_before = LAUNCH_COUNTS["parallel"]
+        by_pool = _draw(renderer, frames)
+        assert LAUNCH_COUNTS["parallel"] == by_twin_before  # use_parallel(False): the pool (or the caller) only
         use_parallel(True)  # whatever the load
         compile_parallel()
         used = {}
@@ -238,7 +254,7 @@ def test_pool_and_parallel_launches_draw_the_same_bytes_and_a_new_process_loads_
                 used[name] += 1
                 return entry(*args)
             launch.parallel = counted
-        by_twins = _draw(renderer)
+        by_twins = _draw(renderer, frames)
     finally:
         use_parallel(previous)
         numba.set_num_threads(before)

@@ -44,8 +44,41 @@ def _single(n, p, params):
 # whichever key holds it. The Cook-Torrance ones are keys whose float32 row kernel the
 # suite's frames never draw (tests/fill_kernel_cache.py's LIT_KEYS leaves them out): the
 # tests here compile them in this process, and keep their LLVM IR to be inspected.
-EVERY_TERM = ("phong", "blinn_phong", "cook_torrance/beckmann/v_cavity/simple/text",
+# Why these keys check every key's twin: a twin is one source rewriting (jit/twins.py) of
+# the functions a key's kernel is composed of, each rewritten the same whichever key holds
+# it, and a key's kernel holds nothing but them: the row kernel's own loop (shade_samples:
+# the same in every key), the composition _terms_of(key) returns (Cook-Torrance's
+# _terms_with, _no_microfacets for Phong and Blinn-Phong, Lambert's own) and the term
+# functions it calls (D, G, F, S, or the model's S). A float64 operation in some key's
+# twin is in one of these, so it is in the twin of a key below that holds the same one.
+# Three Cook-Torrance keys are the fewest that hold the three F's; the test below computes
+# the cover from _terms_of, so a term function added later fails it until a key here holds it.
+EVERY_TERM = ("lambert", "phong", "blinn_phong", "cook_torrance/beckmann/v_cavity/simple/text",
               "cook_torrance/beckmann/smith/schlick_vh/physical", "cook_torrance/ggx/smith/schlick/text")
+
+
+def _parts_of(key):
+    """The names of the functions key's row kernel is composed of: the composition
+    _terms_of(key) returns and the term functions its closure holds (numba dispatchers)."""
+    from shadelab.shading import models
+
+    composition = models._terms_of(key)
+    parts = {composition.__qualname__}
+    for cell in composition.__closure__ or ():
+        term = cell.cell_contents
+        parts.add(getattr(term, "py_func", term).__qualname__)
+    return parts
+
+
+def test_the_keys_inspected_hold_every_term_function_of_every_key():
+    """EVERY_TERM's kernels hold between them every function any key's kernel is made of."""
+    every = set().union(*(_parts_of(key) for key in KERNEL_KEYS))
+    held = set().union(*(_parts_of(key) for key in EVERY_TERM))
+    assert every - held == set(), f"no key of EVERY_TERM holds {sorted(every - held)}"
+    # not vacuous: the parts are the cited terms and the three compositions
+    assert {"_d_beckmann_text", "_d_beckmann", "_d_ggx", "_g_v_cavity", "_g_smith_beckmann", "_g_smith_ggx",
+            "_f_schlick_nv", "_f_schlick_vh", "_f_simple", "_s_text", "_s_physical", "_phong", "_blinn_phong",
+            "_lambert_terms", "_terms_with.<locals>.t", "_no_microfacets.<locals>.t"} <= every
 
 
 def machine_code(kernel, key, params, n, p, rows):
