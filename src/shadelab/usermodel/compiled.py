@@ -27,6 +27,8 @@ the parameters' ranges (parameter_corners), on a thread with a time limit
 from __future__ import annotations
 
 import ast
+import contextlib
+import linecache
 import math
 import os
 import re
@@ -65,13 +67,14 @@ disk_cache.install()
 # The grid check (7,332 directions: milliseconds) must return within this many seconds;
 # SHADELAB_MODEL_CHECK_S sets another (a very slow machine; the tests: a short one).
 CHECK_LIMIT_S = float(os.environ.get("SHADELAB_MODEL_CHECK_S", "") or 10.0)
-_COMPILED: dict = {}  # digest -> CompiledModel
+_COMPILED: dict = {}  # (digest, path) -> CompiledModel: one path's view
+_MODELS: dict = {}  # digest -> _Model: what the text compiled to, whatever its path
 _LOCK = threading.RLock()
 _COUNT = [0]  # models compiled in this process (tests: an unchanged file is not compiled again)
 
 
 def compiled_count() -> int:
-    """How many model files this process has compiled (each digest once)."""
+    """How many model texts this process has compiled (each digest once, whatever its path)."""
     return _COUNT[0]
 
 
@@ -195,11 +198,25 @@ def _module_dict(name: str, values: dict) -> dict:
     return module.__dict__
 
 
-def _execute(source: ModelSource, single_precision: bool) -> dict:
-    """The file run into a fresh namespace, every function it defines njit-ed there."""
+def _code_file(source: ModelSource, module: str) -> str:
+    """The file name a model file's text is compiled under: its module's, the same for the
+    same text wherever the file lies (numba names its disk cache's files after it, so a
+    copy of the file in another folder loads what the first compiled). Its lines are put
+    in linecache, so numba's messages quote them as from the file itself; every message
+    the student reads names the file as they named it (compiled_model's per-path view)."""
+    where = f"{module}.py"
+    lines = source.text.splitlines(keepends=True)
+    linecache.cache[where] = (len(source.text), None, lines, where)
+    return where
+
+
+def _execute(source: ModelSource, single_precision: bool) -> tuple[dict, str]:
+    """The file run into a fresh namespace, every function it defines njit-ed there, and the
+    file name its code was compiled under."""
     shown = str(source.model.path)
-    tree = ast.parse(source.text, filename=shown)
     module = _module(source, 'f32' if single_precision else 'f64')
+    where = _code_file(source, module)
+    tree = ast.parse(source.text, filename=shown)
     if single_precision:
         tree = ast.fix_missing_locations(_Single(shown).visit(tree))
     namespace = _module_dict(module, {"__file__": shown, _F32: np.float32})
@@ -208,25 +225,27 @@ def _execute(source: ModelSource, single_precision: bool) -> dict:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            exec(compile(tree, shown, "exec"), namespace)
+            exec(compile(tree, where, "exec"), namespace)
     except (KeyboardInterrupt, MemoryError):
         raise
     except BaseException as e:  # the file's own code failed as it ran (an import, a NameError, ...)
-        raise UserModelError(shown, _python_line(e, shown), f"running the file: {e.__class__.__name__}: "
+        raise UserModelError(shown, _python_line(e, where), f"running the file: {e.__class__.__name__}: "
                                                             f"{str(e).splitlines()[0] if str(e) else ''}") from None
     for fname in MODEL_FUNCTIONS:
         if fname in source.arguments and not callable(namespace.get(fname)):
             raise UserModelError(shown, source.lines[fname], f"{fname} is not a function once the file has run")
     for name, value in list(namespace.items()):
         code = getattr(value, "__code__", None)
-        if isinstance(value, type(_execute)) and code is not None and code.co_filename == shown:
+        if isinstance(value, type(_execute)) and code is not None and code.co_filename == where:
             namespace[name] = njit(**_USER_OPTIONS)(value)
-    return namespace
+    return namespace, where
 
 
-def _compile_function(namespace: dict, source: ModelSource, fname: str, float_type) -> None:
+def _compile_function(namespace: dict, source: ModelSource, fname: str, float_type, where: str) -> None:
     """Compile ``fname`` for float arguments, or a UserModelError naming the line numba
-    points at; it must return one number."""
+    points at (``where``: the file name its code was compiled under); it must return one
+    number. Each function compiled so in both precisions is what the row kernels call
+    (the same argument types), so a file that gets through here compiles into them."""
     shown = str(source.model.path)
     n_args = 4 + len(source.arguments[fname])
     dispatcher = namespace[fname]
@@ -235,7 +254,7 @@ def _compile_function(namespace: dict, source: ModelSource, fname: str, float_ty
             warnings.simplefilter("ignore")
             dispatcher.compile((float_type,) * n_args)
     except numba_errors.NumbaError as e:
-        line = _numba_line(str(e), shown) or _line_naming(source, fname, str(e))
+        line = _numba_line(str(e), where) or _line_naming(source, fname, str(e))
         raise UserModelError(shown, line, f"numba cannot compile {fname}: {_numba_reason(str(e))}") from None
     except (KeyboardInterrupt, MemoryError):
         raise
@@ -372,8 +391,81 @@ def {name}(params_at, count, normals_at, points_at, out_at, width):
 '''
 
 
-def _kernels(namespace: dict, source: ModelSource, single_precision: bool) -> dict:
-    """lit_rows, terms_rows, raw_values, s_frame njit-ed over the file's functions."""
+# The float64 kernels' argument types: those the shader (shader.py), the grid check and
+# the plots (analysis.py) pass. Each is compiled for them when first asked for
+# (_Kernels): a frame in per-pixel interpolation runs none of them, the grid check only
+# raw_values. The float32 kernels are compiled as the C entry points' callees.
+_VECTOR, _ROWS = types.float64[::1], types.float64[:, ::1]
+_SIGNATURES64 = {
+    "lit_rows": (_VECTOR, types.int64, _ROWS, _ROWS, _ROWS),
+    "terms_rows": (_VECTOR, types.int64, _ROWS, _ROWS, _ROWS),
+    "raw_values": (_VECTOR, _ROWS, _ROWS, types.int64[::1]),
+    "bad_rows": (_VECTOR, types.int64, _ROWS, _ROWS, _VECTOR),
+    "s_frame": (_VECTOR,) + (types.float64,) * 6,
+}
+
+
+@contextlib.contextmanager
+def _compiling(source: ModelSource, what: str):
+    """Warnings kept in, and any failure of numba one UserModelError naming the file (as
+    this caller named it) at S's line. Every function of the file has compiled alone in
+    both precisions, for the argument types the kernels pass it, before any kernel is
+    made (_compile_function: what a student's file can get wrong is reported at load);
+    this is a guard, so that even a failure of the generated code is one line, not a
+    traceback."""
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            yield
+    except (KeyboardInterrupt, MemoryError):
+        raise
+    except Exception as e:
+        reason = _numba_reason(str(e)) if isinstance(e, numba_errors.NumbaError) else \
+            f"{e.__class__.__name__}: {str(e).splitlines()[0] if str(e) else ''}"
+        raise UserModelError(str(source.model.path), source.lines["S"],
+                             f"numba cannot compile {what} over the file's functions: {reason}") from None
+
+
+class _Kernels:
+    """A model's row kernels in one precision, njit-ed over the file's functions (cheap)
+    and compiled each when first asked for (seconds each)."""
+
+    def __init__(self, namespace: dict, source: ModelSource, single_precision: bool, lock):
+        self._made = _kernel_dispatchers(namespace, source, single_precision)
+        self._lock = lock  # the model's: a compile here holds up no other model's frame
+        self._signatures = {} if single_precision else _SIGNATURES64
+        self._ready: set = set()
+
+    def get(self, name: str, source: ModelSource):
+        """The kernel ``name``, compiled for its arguments (errors name ``source``'s path)."""
+        kernel = self._made[name]
+        if name not in self._ready:
+            with self._lock:
+                if name not in self._ready:
+                    signature = self._signatures.get(name)
+                    if signature is not None:
+                        with _compiling(source, name):
+                            kernel.compile(signature)
+                    self._ready.add(name)
+        return kernel
+
+    def dispatchers(self) -> list:
+        return list(self._made.values())
+
+
+class _KernelView:
+    """``kernels64["lit_rows"]``: one precision's kernels, as one path's view asks for them."""
+
+    def __init__(self, kernels: _Kernels, source: ModelSource):
+        self._kernels, self._source = kernels, source
+
+    def __getitem__(self, name: str):
+        return self._kernels.get(name, self._source)
+
+
+def _kernel_dispatchers(namespace: dict, source: ModelSource, single_precision: bool) -> dict:
+    """lit_rows, terms_rows, bad_rows, raw_values, s_frame njit-ed over the file's
+    functions (not compiled)."""
     f = np.float32 if single_precision else np.float64
     names = {"math": math, "to_fixed_tuple": to_fixed_tuple, "FLOAT": f, "ZERO": f(0.0), "ONE": f(1.0),
              "NAN": f(math.nan), "S_MAX": f(S_MAX), "ERROR_R": f(ERROR_COLOUR[0]), "ERROR_G": f(ERROR_COLOUR[1]),
@@ -390,15 +482,6 @@ def _kernels(namespace: dict, source: ModelSource, single_precision: bool) -> di
     names["lit_rows_guarded"] = njit(**_ROW_OPTIONS)(names["lit_rows_guarded"])
     made = {k: njit(**_ROW_OPTIONS)(names[k]) for k in ("lit_rows", "bad_rows", "terms_rows", "raw_values", "s_frame")}
     made["lit_rows_guarded"] = names["lit_rows_guarded"]
-    if not single_precision:  # compiled now, for the arrays the shader passes (no warning escapes)
-        vector, rows = types.float64[::1], types.float64[:, ::1]
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            for k in ("lit_rows", "terms_rows"):
-                made[k].compile((vector, types.int64, rows, rows, rows))
-            made["raw_values"].compile((vector, rows, rows, types.int64[::1]))
-            made["bad_rows"].compile((vector, types.int64, rows, rows, vector))
-            made["s_frame"].compile((vector,) + (types.float64,) * 6)
     return made
 
 
@@ -426,59 +509,108 @@ def grid_directions() -> np.ndarray:
 _GRID = grid_directions()
 
 
+class _Model:
+    """What one text compiles to, shared by every path it is loaded from: the file's
+    namespaces (its njit-ed functions) in float64 and float32, the row kernels (each
+    compiled when first asked for), the C entry points, the parameter values the grid
+    check has passed. It names no path: CompiledModel, one per path, does."""
+
+    def __init__(self, source: ModelSource):
+        self.double, where64 = _execute(source, False)
+        self.single_ns, where32 = _execute(source, True)
+        for fname in source.arguments:
+            _compile_function(self.double, source, fname, types.float64, where64)
+        for fname in source.arguments:
+            _compile_function(self.single_ns, source, fname, types.float32, where32)
+        self.checked: dict = {}  # parameter values -> None (checked fine)
+        # Held while a kernel of this model compiles (not the module's _LOCK: the viewer's
+        # frames of the model on screen look theirs up meanwhile).
+        self.lock = threading.RLock()
+        self._kernels: dict = {}  # single_precision -> _Kernels
+        self._entries: dict = {}  # kind -> the C entry point (a numba CFunc)
+
+    def kernels(self, single_precision: bool, source: ModelSource) -> _Kernels:
+        with self.lock:
+            made = self._kernels.get(single_precision)
+            if made is None:
+                with _compiling(source, "the row kernels"):
+                    made = self._kernels[single_precision] = _Kernels(
+                        self.single_ns if single_precision else self.double, source, single_precision, self.lock)
+            return made
+
+    def entry(self, kind: str, rows: int, source: ModelSource):
+        """The float32 C entry point of ``kind``_rows (compiling the kernel with it)."""
+        with self.lock:
+            made = self._entries.get(kind)
+            if made is None:
+                kernel = self.kernels(True, source).get(f"{kind}_rows", source)
+                n_block = N_PARAMS + len(source.model.parameters)
+                name = f"user_{kind}_entry__{source.model.digest[:16]}"
+                module = _module(source, f"entry_{kind}")
+                namespace = _module_dict(module, {"kernel": kernel, "carray": carray})
+                exec(compile(_ENTRY_SOURCE.format(name=name, n_block=n_block, rows=rows), f"{module}.py", "exec"),
+                     namespace)
+                with _compiling(source, f"the per-pixel {kind} kernel"):
+                    made = cfunc(SIGNATURE, nogil=True, error_model="numpy", cache=True)(namespace[name])
+                self._entries[kind] = made
+            return made
+
+    def cache_counts(self) -> tuple[int, int]:
+        hits = misses = 0
+        dispatchers = [v for ns in (self.double, self.single_ns) for v in ns.values()
+                       if getattr(getattr(v, "py_func", None), "__module__", "").startswith(disk_cache.MODULE_PREFIX)]
+        for made in self._kernels.values():
+            dispatchers += made.dispatchers()
+        for d in dispatchers:
+            hits += sum(d.stats.cache_hits.values())
+            misses += sum(d.stats.cache_misses.values())
+        for made in self._entries.values():
+            hits += made.cache_hits
+            misses += 0 if made.cache_hits else 1
+        return hits, misses
+
+
 @dataclass(eq=False)
 class CompiledModel:
-    """A model file's compiled functions and kernels (float64 and float32)."""
+    """A model file's compiled functions and kernels (float64 and float32), as loaded from
+    one path: the compiled code is the text's (_Model, shared by every path of the same
+    text), every message names this path."""
 
     source: ModelSource
-    double: dict  # the float64 namespace (the file's njit-ed functions)
-    single_ns: dict  # the float32 namespace
-    _checked: dict = field(default_factory=dict)  # parameter values -> None (checked fine)
+    model: _Model
+
+    @property
+    def double(self) -> dict:
+        return self.model.double
+
+    @property
+    def single_ns(self) -> dict:
+        return self.model.single_ns
+
+    @property
+    def _checked(self) -> dict:
+        return self.model.checked
 
     @cached_property
-    def kernels64(self) -> dict:
-        return _kernels(self.double, self.source, False)
+    def kernels64(self) -> _KernelView:
+        return _KernelView(self.model.kernels(False, self.source), self.source)
 
     @cached_property
-    def kernels32(self) -> dict:
-        return _kernels(self.single_ns, self.source, True)
-
-    def _entry(self, kind: str, rows: int):
-        n_block = N_PARAMS + len(self.source.model.parameters)
-        name = f"user_{kind}_entry__{self.source.model.digest[:16]}"
-        module = _module(self.source, f"entry_{kind}")
-        namespace = _module_dict(module, {"kernel": self.kernels32[f"{kind}_rows"], "carray": carray})
-        exec(compile(_ENTRY_SOURCE.format(name=name, n_block=n_block, rows=rows), f"{module}.py", "exec"), namespace)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            return cfunc(SIGNATURE, nogil=True, error_model="numpy", cache=True)(namespace[name])
+    def kernels32(self) -> _KernelView:
+        return _KernelView(self.model.kernels(True, self.source), self.source)
 
     def cache_counts(self) -> tuple[int, int]:
         """(loaded from disk, compiled) over every function of this model compiled so far
         in this process (numba's own counts: tests of the disk cache)."""
-        hits = misses = 0
-        dispatchers = [v for ns in (self.double, self.single_ns) for v in ns.values()
-                       if getattr(getattr(v, "py_func", None), "__module__", "").startswith(disk_cache.MODULE_PREFIX)]
-        for name in ("kernels64", "kernels32"):
-            if name in self.__dict__:
-                dispatchers += list(self.__dict__[name].values())
-        for d in dispatchers:
-            hits += sum(d.stats.cache_hits.values())
-            misses += sum(d.stats.cache_misses.values())
-        for name in ("lit_cfunc", "terms_cfunc"):
-            if name in self.__dict__:
-                made = self.__dict__[name]
-                hits += made.cache_hits
-                misses += 0 if made.cache_hits else 1
-        return hits, misses
+        return self.model.cache_counts()
 
-    @cached_property
+    @property
     def lit_cfunc(self):
-        return self._entry("lit", 3)
+        return self.model.entry("lit", 3, self.source)
 
-    @cached_property
+    @property
     def terms_cfunc(self):
-        return self._entry("terms", N_TERM_ROWS)
+        return self.model.entry("terms", N_TERM_ROWS, self.source)
 
     def raw_values(self, params: np.ndarray, dots: np.ndarray, limit: float | None = None) -> np.ndarray:
         """(4, k) S, D, F, G (NaN where the file has no D, F, G) as the file's float64
@@ -567,24 +699,26 @@ def parameter_corners(model) -> list[dict[str, float]]:
 
 
 def compiled_model(source: ModelSource) -> CompiledModel:
-    """The compiled model of a checked file (kept by digest), its functions compiled in
-    float64 and float32 and checked over the grid at the default parameters."""
+    """The compiled model of a checked file, its functions compiled in float64 and float32
+    and checked over the grid at the default parameters and the ends of their ranges. The
+    compiled code is kept by the text's digest (the same text at another path compiles
+    nothing), the view naming the path by (digest, path)."""
     key = (source.model.digest, str(source.model.path))
     with _LOCK:
         made = _COMPILED.get(key)
         if made is not None:
             return made
-        double = _execute(source, False)
-        single_ns = _execute(source, True)
-        for fname in source.arguments:
-            _compile_function(double, source, fname, types.float64)
-        for fname in source.arguments:
-            _compile_function(single_ns, source, fname, types.float32)
-        made = CompiledModel(source, double, single_ns)
+        model = _MODELS.get(source.model.digest)
+        if model is None:
+            model = _Model(source)
+            # Kept before the grid check: a text the check refuses is refused again from
+            # any path (its own message) without compiling again.
+            _MODELS[source.model.digest] = model
+            _COUNT[0] += 1
+        made = CompiledModel(source, model)
         for values in parameter_corners(source.model):
             made.check_directions(values)
         _COMPILED[key] = made
-        _COUNT[0] += 1
         return made
 
 
