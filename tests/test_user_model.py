@@ -409,6 +409,93 @@ def test_an_edit_recompiles_and_an_unchanged_file_does_not(tmp_path):
     assert compiled_count() == count + 1
 
 
+# Finite at the defaults and at every end of b's range, inf at b = 50 only (a scene's value).
+_ONE_TEXT = """
+    PARAMETERS = {"b": (32.0, 0.0, 100.0, "exponent")}
+
+    def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h, b):
+        return max(n_dot_h, 0.0) ** b / (b - 50.0)
+"""
+
+
+class _CompileEvents:
+    """numba's own compile events (numba.core.event: a real compile, not a load from the
+    disk cache) of the functions of model texts, as (module, function) pairs."""
+
+    def __init__(self):
+        from numba.core import event
+
+        outer = self
+
+        class Listener(event.Listener):
+            def on_start(self, ev):
+                module = getattr(ev.data["dispatcher"].py_func, "__module__", "") or ""
+                if module.startswith("shadelab_user_model_"):
+                    outer.seen.append((module, ev.data["dispatcher"].py_func.__name__))
+
+            def on_end(self, ev):
+                pass
+
+        self.seen: list = []
+        self.listener = Listener()
+        self.context = event.install_listener("numba:compile", self.listener)
+
+    def __enter__(self):
+        self.context.__enter__()
+        return self.seen
+
+    def __exit__(self, *exc):
+        return self.context.__exit__(*exc)
+
+
+def test_one_text_compiles_once_whatever_its_path_and_a_per_pixel_frame_needs_no_float64_row_kernel(
+        renderer, tmp_path, capsys, monkeypatch):
+    """A per-pixel frame of a model file has only the float32 lit kernel (and its C entry)
+    and the grid check's raw_values compiled (numba's dispatchers hold no signature of the
+    other float64 kernels); the same text at another path, under another name, compiles
+    nothing more in this process (numba's compile events) and is the same compiled model,
+    while every message names the path it was given from (here b = 50, where S is inf);
+    a Gouraud frame then compiles the float64 lit kernel, and only it. (A fresh process
+    with the same model cache loading a third path: the disk-cache test below.)"""
+    from shadelab.usermodel.compiled import compiled_count, compiled_model
+    from shadelab.usermodel.model_file import read_model_file
+
+    first, second = tmp_path / "a" / "model.py", tmp_path / "b" / "another_name.py"
+    for path in (first, second):
+        path.parent.mkdir()
+        path.write_text(textwrap.dedent(_ONE_TEXT))
+    scene = Scene.default().updated(SMALL | {"render.shading": "phong"})
+    renderer.render(scene.updated(_user(first)))
+    made = compiled_model(read_model_file(first))
+    compiled = made.compiled_kernels()
+    assert {k for k in compiled if k[0] == "f64"} == {("f64", "raw_values")} and ("f32", "lit_entry") in compiled
+    assert ("f32", "terms_entry") not in compiled and ("f32", "terms_rows") not in compiled
+    count = compiled_count()
+    with _CompileEvents() as seen:
+        image = renderer.render(scene.updated(_user(second)))
+        again = compiled_model(read_model_file(second))
+    assert seen == [] and compiled_count() == count, seen
+    assert again.model is made.model and again.source.model.path == second
+    assert (image != renderer.render(scene.updated({"material.model": "lambert"}))).any()  # S drew something
+    for path in (first, second):
+        monkeypatch.chdir(path.parent)
+        rc = main(["render", "--set", "material.model=user", "--set", f"material.user_model={path.name}",
+                   "--set", "material.user.b=50", "--set", "render.width=8", "--set", "render.height=6",
+                   "-o", str(tmp_path / "out.png")])
+        err = capsys.readouterr().err
+        (shown,) = err.splitlines() or [err]
+        assert rc == 2 and shown.startswith(f"shadelab: error: {path.name}:4: S returns "), err
+        assert "(b = 50)" in shown, shown
+    assert compiled_count() == count
+    with _CompileEvents() as seen:
+        renderer.render(scene.updated(_user(second) | {"render.shading": "gouraud"}))
+    # (lit_rows_guarded, which lit_rows calls, has a signature only where it was compiled
+    # here: loaded from disk, it comes inside lit_rows)
+    assert {k for k in made.compiled_kernels() if k[0] == "f64"} - {("f64", "lit_rows_guarded")} == {
+        ("f64", "raw_values"), ("f64", "lit_rows")}
+    assert {name for _, name in seen} <= {"lit_rows", "lit_rows_guarded"}
+
+
 # ---- the float32 power the per-pixel pass uses in place of libm's ---------------------------------
 @given(x=st.one_of(st.floats(-20.0, 20.0), st.sampled_from([0.0, -0.0, 1.0, -1.0, -2.0, math.nan])),
        y=st.one_of(st.floats(-6.0, 6.0), st.integers(-6, 6).map(float), st.sampled_from([0.0, 0.5, math.nan])))
@@ -486,40 +573,54 @@ from shadelab.scene import Scene
 from shadelab.pipeline.renderer import Renderer
 from shadelab.usermodel.compiled import compiled_model
 from shadelab.usermodel.model_file import read_model_file
-scene = Scene.default().updated({"render.width": 24, "render.height": 16, "material.model": "user",
-                                 "material.user_model": sys.argv[1]})
-for shading in ("phong", "gouraud", "flat"):
-    Renderer().render(scene.updated({"render.shading": shading}))
-print(*compiled_model(read_model_file(sys.argv[1])).cache_counts())
+paths = [p for p in sys.argv[1:] if p != "edit"]
+for k, path in enumerate(paths):
+    if "edit" in sys.argv and k == len(paths) - 1:  # the file edited, then drawn again
+        with open(path) as f:
+            text = f.read()
+        with open(path, "w") as f:
+            f.write(text.replace("** b", "** (b + 1)"))
+    scene = Scene.default().updated({"render.width": 24, "render.height": 16, "material.model": "user",
+                                     "material.user_model": path})
+    for shading in ("phong", "gouraud", "flat"):
+        Renderer().render(scene.updated({"render.shading": shading}))
+    print(*compiled_model(read_model_file(path)).cache_counts(), flush=True)
 """
 
 
-@pytest.mark.slow  # three processes, one compiling twice (seconds each)
+@pytest.mark.slow  # two processes, one compiling twice (seconds each)
 def test_a_second_process_loads_the_model_from_disk_and_an_edit_compiles(tmp_path):
     """numba's own counts of each function's cache hits and misses, in fresh processes
-    sharing one model cache folder: the first compiles everything (no hit), the second
-    loads everything (no miss), and after an edit of the file the third compiles again."""
+    sharing one model cache folder: the first compiles everything (no hit); the second
+    loads everything (no miss) from the same path and from a copy of the text in another
+    folder under another name (the cache is the text's, not the path's); and after an
+    edit of the file the second compiles it again (no hit for the new text)."""
     import os
     import subprocess
     import sys
 
     path = _write(tmp_path, "m.py", _GOOD_S)
+    elsewhere = tmp_path / "elsewhere" / "renamed.py"
+    elsewhere.parent.mkdir()
+    elsewhere.write_text(path.read_text())
     env = dict(os.environ, SHADELAB_MODEL_CACHE_DIR=str(tmp_path / "cache"),
                PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
 
-    def counts():
-        done = subprocess.run([sys.executable, "-c", _CACHE_PROBE, str(path)], capture_output=True, text=True,
-                              env=env, timeout=600)
+    def counts(*paths, edit=False):
+        done = subprocess.run([sys.executable, "-c", _CACHE_PROBE, *map(str, paths)] + (["edit"] if edit else []),
+                              capture_output=True, text=True, env=env, timeout=600)
         assert done.returncode == 0, done.stderr
-        return tuple(int(x) for x in done.stdout.split()[-2:])
+        return [tuple(int(x) for x in line.split()) for line in done.stdout.splitlines()[-len(paths):]]
 
-    hits, misses = counts()
+    ((hits, misses),) = counts(path)
     assert hits == 0 and misses >= 6
-    hits, misses = counts()
-    assert misses == 0 and hits >= 6
-    path.write_text(path.read_text().replace("** b", "** (b + 1)"))
-    hits, misses = counts()
-    assert hits == 0 and misses >= 6
+    (at_path, at_copy, edited) = counts(path, elsewhere, path, edit=True)
+    # loaded: S in float64 and float32, raw_values, the float64 lit_rows (lit_rows_guarded
+    # inside it), the float32 lit entry point (its kernels inside it)
+    assert at_path[1] == 0 and at_path[0] >= 5, at_path
+    assert at_copy == at_path  # the same compiled model: nothing more loaded, nothing compiled
+    hits, misses = edited
+    assert hits == 0 and misses >= 6, edited
     assert len([p for p in (tmp_path / "cache").iterdir() if p.is_dir()]) == 2  # a folder per text
 
 
@@ -537,9 +638,10 @@ _ENDLESS = """
 
 @pytest.mark.slow  # a process of its own (the check's thread spins until it exits), 2 s limit
 def test_an_s_that_never_returns_is_one_error_line_naming_a_direction(tmp_path):
-    """The CLI in a child process, with the check's limit at 2 s: exit 2 within the time,
+    """The CLI in a child process, with the check's limit at 1 s: exit 2 within the time,
     one line naming the file, S's line and the first direction of the grid with n.l < 0.5
-    (the grid runs n.l from 1 down: 0.4); and the viewer's child check says the same."""
+    (the grid runs n.l from 1 down: 0.4); and the viewer's child check says the same (the
+    two children share the suite's model cache: the second loads what the first compiled)."""
     import os
     import re
     import subprocess
@@ -549,8 +651,7 @@ def test_an_s_that_never_returns_is_one_error_line_naming_a_direction(tmp_path):
     from shadelab.top_level_check import run_top_level
 
     path = _write(tmp_path, "endless.py", _ENDLESS)
-    env = dict(os.environ, SHADELAB_MODEL_CHECK_S="2", SHADELAB_MODEL_CACHE_DIR=str(tmp_path / "cache"),
-               PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    env = dict(os.environ, SHADELAB_MODEL_CHECK_S="1", PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
     start = time.monotonic()
     done = subprocess.run([sys.executable, "-c", "from shadelab.cli import main; raise SystemExit(main())", "render",
                            "--set", "material.model=user", "--set", "material.user_model=endless.py",
@@ -558,15 +659,15 @@ def test_an_s_that_never_returns_is_one_error_line_naming_a_direction(tmp_path):
                           timeout=300)
     assert done.returncode == 2 and time.monotonic() - start < 290
     (shown,) = done.stderr.splitlines()
-    assert re.fullmatch(r"shadelab: error: endless\.py:4: S did not return within 2 s at n\.l = 0\.4, n\.v = [-0-9.e]+, "
+    assert re.fullmatch(r"shadelab: error: endless\.py:4: S did not return within 1 s at n\.l = 0\.4, n\.v = [-0-9.e]+, "
                         r"n\.h = [-0-9.e]+, v\.h = [-0-9.e]+ \(b = 32\): an endless loop\?", shown), shown
     assert not (tmp_path / "out.png").exists()
-    os.environ["SHADELAB_MODEL_CHECK_S"] = "2"  # the child of run_top_level reads it
+    os.environ["SHADELAB_MODEL_CHECK_S"] = "1"  # the child of run_top_level reads it
     try:
         reason = run_top_level(path, compile=True)
     finally:
         del os.environ["SHADELAB_MODEL_CHECK_S"]
-    assert reason.startswith(f"{path}:4: S did not return within 2 s at n.l = 0.4"), reason
+    assert reason.startswith(f"{path}:4: S did not return within 1 s at n.l = 0.4"), reason
 
 
 def test_the_grid_check_runs_at_each_parameters_ends(tmp_path, capsys, monkeypatch):

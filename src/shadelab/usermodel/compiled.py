@@ -452,6 +452,9 @@ class _Kernels:
     def dispatchers(self) -> list:
         return list(self._made.values())
 
+    def named(self) -> dict:
+        return dict(self._made)
+
 
 class _KernelView:
     """``kernels64["lit_rows"]``: one precision's kernels, as one path's view asks for them."""
@@ -603,6 +606,15 @@ class CompiledModel:
         """(loaded from disk, compiled) over every function of this model compiled so far
         in this process (numba's own counts: tests of the disk cache)."""
         return self.model.cache_counts()
+
+    def compiled_kernels(self) -> set[tuple[str, str]]:
+        """("f64" or "f32", name) of every row kernel of this text compiled or loaded in this
+        process (numba's dispatchers' signatures), and ("f32", "lit_entry" / "terms_entry")
+        of its C entry points made (a float32 kernel loaded from disk inside its entry point
+        has no signature of its own): tests of what a frame needs."""
+        made = {("f32" if single else "f64", name) for single, kernels in self.model._kernels.items()
+                for name, kernel in kernels.named().items() if kernel.signatures}
+        return made | {("f32", f"{kind}_entry") for kind in self.model._entries}
 
     @property
     def lit_cfunc(self):
