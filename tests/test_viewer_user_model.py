@@ -17,6 +17,7 @@ from PySide6.QtWidgets import QApplication, QFileDialog
 
 from shadelab import Scene
 from shadelab.viewer import user_model_panel
+from shadelab.top_level_check import run_top_level
 from shadelab.viewer.user_model_panel import USER_ITEM
 from shadelab.viewer.window import MainWindow
 
@@ -171,6 +172,12 @@ def test_a_parameter_edit_redraws_and_an_out_of_range_one_is_refused(qtbot, wind
 
 def test_an_edit_on_disk_reloads_a_broken_one_keeps_the_last_good_and_a_fix_recovers(qtbot, window, tmp_path,
                                                                                        monkeypatch):
+    checked = []  # the texts the load checked in a child process
+
+    def in_child(copy, **options):
+        checked.append(Path(copy).read_text())
+        return run_top_level(copy, **options)
+    monkeypatch.setattr(user_model_panel, "run_top_level", in_child)
     path = tmp_path / "blinn_test.py"
     path.write_text(model_text(k=1.0, default=16.0))
     choose(qtbot, window, path, monkeypatch)
@@ -198,14 +205,20 @@ def test_an_edit_on_disk_reloads_a_broken_one_keeps_the_last_good_and_a_fix_reco
     window.apply({"object.rotation": [10.0, 20.0, 0.0]})
     assert window.render_now() and not window.refused
     window.apply({"object.rotation": list(Scene.default()["object.rotation"])})
-    # Fixed, saved by rename again: the watcher was given the path back, the new version loads.
-    tripled = model_text(k=3.0, default=16.0)
-    tmp.write_text(tripled)
+    # Fixed, saved by rename again: the watcher was given the path back, the new version
+    # loads (the first text again: another version than the one on screen, one this process
+    # has compiled, so that nothing but the reload itself is tried here).
+    fixed = model_text(k=1.0, default=16.0)
+    assert checked[-2:] == [doubled, BROKEN.format(k=2.0, default=16.0)]  # new texts: checked in a child
+    del checked[:]
+    tmp.write_text(fixed)
     os.replace(tmp, path)
-    loaded(qtbot, window, sha(tripled))
+    loaded(qtbot, window, sha(fixed))
+    assert checked == []  # a text loaded in this process before: no child started for it again
     assert group.error is None and not group.problem.isVisibleTo(group) and not group.status_note.text()
     assert window.scene.material().user_values() == {"b": 10.0}
-    assert level_difference(picture(window), built_in(window, 30.0)) <= 1
+    at_10 = picture(window)
+    assert level_difference(at_10, built_in(window, 10.0)) <= 1 and level_difference(at_10, at_20) > 8
 
 
 def test_a_top_level_that_never_ends_is_stopped_and_the_scene_kept(qtbot, window, tmp_path, monkeypatch):

@@ -53,7 +53,7 @@ from . import disk_cache
 from .fast import FAST, half_dots_f32
 from .model_file import DOT_PRODUCTS, MODEL_FUNCTIONS, TERM_FUNCTIONS, ModelSource, UserModelError
 
-__all__ = ["compiled_model", "CompiledModel", "ERROR_COLOUR", "check_directions", "grid_directions",
+__all__ = ["compiled_model", "CompiledModel", "ERROR_COLOUR", "check_directions", "grid_directions", "loaded_here",
            "compiled_count"]
 
 # The colour (before the tone map) of a pixel whose S is NaN or inf: magenta, large
@@ -69,6 +69,7 @@ disk_cache.install()
 CHECK_LIMIT_S = float(os.environ.get("SHADELAB_MODEL_CHECK_S", "") or 10.0)
 _COMPILED: dict = {}  # (digest, path) -> CompiledModel: one path's view
 _MODELS: dict = {}  # digest -> _Model: what the text compiled to, whatever its path
+_LOADED: set = set()  # digests whose grid check at the defaults and ends has passed here
 _LOCK = threading.RLock()
 _COUNT = [0]  # models compiled in this process (tests: an unchanged file is not compiled again)
 
@@ -731,7 +732,15 @@ def compiled_model(source: ModelSource) -> CompiledModel:
         for values in parameter_corners(source.model):
             made.check_directions(values)
         _COMPILED[key] = made
+        _LOADED.add(source.model.digest)
         return made
+
+
+def loaded_here(digest: str) -> bool:
+    """Whether a text of this digest has loaded in this process: run, compiled and passed
+    the grid check at its defaults and the ends of its ranges (the viewer starts no child
+    to check it again)."""
+    return digest in _LOADED
 
 
 def check_directions(source: ModelSource, values: dict[str, float]) -> None:

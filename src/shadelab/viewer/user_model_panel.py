@@ -146,7 +146,7 @@ class ModelLoader(QObject):
         except OSError as e:
             return None, None, f"{path}:0: cannot be read ({e.strerror or e.__class__.__name__})"
         copy = self.snapshots.keep(path, data)
-        if CHECK_TOP_LEVEL:
+        if CHECK_TOP_LEVEL and not _loaded_here(copy):
             # The child also compiles (into the disk cache: this process then only loads)
             # and checks it, so that an S that never returns stops there, not here.
             reason = run_top_level(copy, compile=True)
@@ -167,6 +167,20 @@ class ModelLoader(QObject):
         except SceneError as e:
             return copy, None, f"{path}:0: {e}"
         return copy, model, ""
+
+
+def _loaded_here(copy: Path) -> bool:
+    """Whether this very text has loaded in this process before (its top level run here
+    and its grid check passed): the child would guard against nothing this text has not
+    already done in this process, so it is not started again (2-3 CPU-s a child)."""
+    from ..usermodel import UserModelError
+    from ..usermodel.compiled import loaded_here
+    from ..usermodel.model_file import read_model_file
+
+    try:
+        return loaded_here(read_model_file(copy).model.digest)
+    except UserModelError:
+        return False
 
 
 def _model_changes(scene, model, copy: Path) -> dict:
