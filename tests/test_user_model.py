@@ -163,18 +163,23 @@ def _buffers_request():
     return FrameRequest(buffers=True)
 
 
+def _hole(limit: float) -> str:
+    """S NaN where n.h > limit (one text for the tests that draw it at 0.995: compiled once)."""
+    return f"""
+        import math
+
+        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h):
+            return math.nan if n_dot_h > {limit} else max(n_dot_h, 0.0) ** 40
+    """
+
+
 def test_a_nan_draws_magenta_and_stays_out_of_the_buffers(renderer, tmp_path, monkeypatch):
     from shadelab.probe import probe_record
     from shadelab.usermodel.compiled import CompiledModel
 
     # The grid check would refuse this file; the pixels' own guard is what is tested.
     monkeypatch.setattr(CompiledModel, "check_directions", lambda self, values: None)
-    path = _write(tmp_path, "hole.py", """
-        import math
-
-        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h):
-            return math.nan if n_dot_h > 0.995 else n_dot_h ** 40
-    """)
+    path = _write(tmp_path, "hole.py", _hole(0.995))
     scene = Scene.default().updated(SMALL | _user(path))
     result = renderer.render_frame(renderer.frame_for(scene), _buffers_request())
     image, buffers = result.colour_image, result.buffers
@@ -709,12 +714,7 @@ def test_the_probe_notes_a_non_finite_s_in_every_interpolation(renderer, tmp_pat
 
     monkeypatch.setattr(CompiledModel, "check_directions", lambda self, values: None)
     limit = 0.9 if interpolation == "flat" else 0.995
-    path = _write(tmp_path, "hole.py", f"""
-        import math
-
-        def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h):
-            return math.nan if n_dot_h > {limit} else max(n_dot_h, 0.0) ** 40
-    """)
+    path = _write(tmp_path, "hole.py", _hole(limit))
     scene = Scene.default().updated({"render.width": 64, "render.height": 48, "render.shading": interpolation}
                                     | _user(path))
     result = renderer.render_frame(renderer.frame_for(scene), _buffers_request())
