@@ -19,7 +19,7 @@ specialises on types, never on sizes, pipeline/warmup.py) through the one way in
   the raster, the per-pixel pass) and the default key's buffers entry point, then
   the row kernels' entry points (``lit`` for the image, ``terms`` for the buffers) of
   the kernel keys the suite draws (LIT_KEYS, TERMS_KEYS), which need no stage at all,
-  and the float64 row kernels.
+  the float64 row kernels and the built-in albedo kernel (the viewer's Plots dock).
 
 What it leaves out (model files, the float64 test-only kernels, other array types) is
 compiled by the tests that use it, as before. It asserts nothing: the tests do. The
@@ -64,6 +64,14 @@ def _keys_part(argv: list[str]) -> int:
     # one 46; with the term rows moved here, 83 and 64 (loaded VM, one run each). The
     # partner's frames (drawn first) compiled the default key's term rows: found here.
     _float64_rows("terms", slice(None))
+    # The built-in albedo kernel (analysis/albedo.py), which the viewer's Plots dock computes
+    # in a thread of its own: compiled there, inside a viewer test, it held numba's compiler
+    # lock for 13-25 s (loaded VM) and a frame's compile in the render thread waited past
+    # tests/test_viewer_session.py's 10 s (test_a_frame_that_compiles_a_kernel_no_use_...).
+    from shadelab import Scene
+    from shadelab.analysis import albedo
+
+    albedo.albedo(Scene.default().material(), [45.0])
     return 0
 
 
