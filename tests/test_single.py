@@ -40,11 +40,10 @@ def _single(n, p, params):
 
 # Keys that between them hold every term function (D: Beckmann text and normalised, GGX;
 # G: V-cavity, Smith-Beckmann, Smith-GGX; F: Schlick on n.v and v.h, simple; S: text,
-# physical) and every model's own (Lambert has none): a term's twin is the same code in
-# whichever key holds it. The Cook-Torrance ones are keys whose float32 row kernel the
-# suite's frames never draw (tests/fill_kernel_cache.py's LIT_KEYS leaves them out): the
-# tests here compile them in this process, and keep their LLVM IR to be inspected.
-# Why these keys check every key's twin: a twin is one source rewriting (jit/twins.py) of
+# physical), every model's own and every composition (Lambert's among them). The
+# Cook-Torrance ones are keys whose float32 row kernel the suite's frames never draw
+# (tests/fill_kernel_cache.py's LIT_KEYS leaves them out): the tests here compile them in
+# this process, and keep their LLVM IR to be inspected. Why these keys check every key's twin: a twin is one source rewriting (jit/twins.py) of
 # the functions a key's kernel is composed of, each rewritten the same whichever key holds
 # it, and a key's kernel holds nothing but them: the row kernel's own loop (shade_samples:
 # the same in every key), the composition _terms_of(key) returns (Cook-Torrance's
