@@ -164,25 +164,6 @@ def shade_interpolated_rows(queue, vis, setup, surface, target, flat, background
         y = take(queue)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _store_8bit(flat_8bit, y, columns, lit, count, codes):
-    """put_rgb's direct store of ``count`` lit samples (lit: (3, >= count) float32) into
-    row y (flat_rows' view) at ``columns``, each rounded as put_rgb rounds it: quantised
-    channel by channel into ``codes`` first, in loops LLVM vectorises, then interleaved
-    into the row. With put_rgb per sample (three conversions between three scattered
-    stores) the pass took 2.0-2.3 ms at 800 x 600 / 64 segments, this way 1.5-1.9 (the
-    round medians of 3 alternated processes on the benchmark's frames, 2-core VM,
-    2026-12-20)."""
-    for c in range(3):
-        for i in range(count):
-            codes[c, i] = to_8bit(np.float32(clamp01(lit[c, i])))
-    for i in range(count):
-        at = np.uint64(3) * np.uint64(columns[i])  # unsigned, as the gather's slots (no wrap check)
-        flat_8bit[y, at] = codes[0, i]
-        flat_8bit[y, at + np.uint64(1)] = codes[1, i]
-        flat_8bit[y, at + np.uint64(2)] = codes[2, i]
-
-
 def shade_per_pixel(vis, planes, target, entry, params, tone, background, chunks) -> None:
     """Per-sample lighting with the float32 row kernel at ``entry`` (the frame's
     Shader.lit_entry, shading/shader.py: a C entry point, so this pass is compiled once
@@ -240,23 +221,52 @@ def _shade_chunks_kernel(general: bool, name: str):
                 # samples over it: per sample, the background cost the gather's listing
                 # loop a store and a branch across the whole row (at 1920 x 1080 and 512
                 # segments, 10% covered, the pass took 7.5 ms that way and 6.7 ms this).
-                fill_row(flat_8bit, flat_float, direct, row_8bit, row_float, y)
+                # (framebuffer.fill_row's copy and the 8-bit store written out here, not
+                # called: see the note below the kernel.)
+                if direct:
+                    for i in range(flat_8bit.shape[1]):
+                        flat_8bit[y, i] = row_8bit[i]
+                else:
+                    for i in range(flat_float.shape[1]):
+                        flat_float[y, i] = row_float[i]
                 x, last = spans[y, 0], spans[y, 1]
                 while x <= last:
                     count, x = gather_span(vis, planes, y, x, last, scratch)
                     call_rows(entry, params, count, normals, points, lit)
-                    if not general:  # plain clamp, direct: the store's clamp is the tone map
-                        _store_8bit(flat_8bit, y, columns, lit, count, codes)
-                        continue
-                    if not plain_clamp:  # in place; the store's clamp then changes nothing
+                    # The plain kernel: plain clamp into an 8-bit target, the store's clamp
+                    # is the tone map.
+                    if general and not plain_clamp:  # in place; the store's clamp then changes nothing
                         tone_map_rows(lit, count, tone)
-                    if direct:
-                        _store_8bit(flat_8bit, y, columns, lit, count, codes)
+                    if general and not direct:
+                        for i in range(count):
+                            put_rgb(colour, image, False, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
+                                    clamp01(lit[2, i]))
                         continue
+                    # put_rgb's direct store of the count lit samples, each rounded as put_rgb
+                    # rounds it: quantised channel by channel into ``codes`` first, in loops
+                    # LLVM vectorises, then interleaved into the row. (With put_rgb per sample,
+                    # three conversions between three scattered stores, the pass took 2.0-2.3
+                    # ms at 800 x 600 / 64 segments, this way 1.5-1.9: the round medians of 3
+                    # alternated processes on the benchmark's frames, 2-core VM, 2026-12-20.)
+                    for c in range(3):
+                        for i in range(count):
+                            codes[c, i] = to_8bit(np.float32(clamp01(lit[c, i])))
                     for i in range(count):
-                        put_rgb(colour, image, False, y, columns[i], clamp01(lit[0, i]), clamp01(lit[1, i]),
-                                clamp01(lit[2, i]))
+                        at = np.uint64(3) * np.uint64(columns[i])  # unsigned, as the gather's slots (no wrap check)
+                        flat_8bit[y, at] = codes[0, i]
+                        flat_8bit[y, at + np.uint64(1)] = codes[1, i]
+                        flat_8bit[y, at + np.uint64(2)] = codes[2, i]
             chunk = take(queue)
+
+    # Why the row's copy and the 8-bit store are written out in the loop rather than called
+    # (fill_row, put_rgb's store, inline="always"): numba's inlined copy of a function
+    # increfs and decrefs each array argument at every call, and in this serial take-loop
+    # kernel numba's pruning missed them (in the numba-parallel loop this pass was up to
+    # 89963dd it had removed them); so both threads
+    # updated the frame's and the background's shared reference counts atomically on
+    # every row and every gather: 3,660 increfs and as many decrefs a frame at 800 x 600 /
+    # 512 segments (callgrind, one thread), the frame 5-7% slower than 89963dd's with two
+    # threads (docs/performance.md). LLVM's inlining (forceinline) kept them too.
 
     kernel.__name__ = kernel.__qualname__ = name  # its own name, in the disk cache and in claims
     return njit(cache=True, error_model="numpy", nogil=True)(kernel)
