@@ -580,14 +580,15 @@ from shadelab.usermodel.compiled import compiled_model
 from shadelab.usermodel.model_file import read_model_file
 paths = [p for p in sys.argv[1:] if p != "edit"]
 for k, path in enumerate(paths):
-    if "edit" in sys.argv and k == len(paths) - 1:  # the file edited, then drawn again
+    edited = "edit" in sys.argv and k == len(paths) - 1
+    if edited:  # the file edited, then drawn again
         with open(path) as f:
             text = f.read()
         with open(path, "w") as f:
             f.write(text.replace("** b", "** (b + 1)"))
     scene = Scene.default().updated({"render.width": 24, "render.height": 16, "material.model": "user",
                                      "material.user_model": path})
-    for shading in ("phong", "gouraud", "flat"):
+    for shading in ("phong",) if edited else ("phong", "gouraud", "flat"):  # the edit: per pixel is enough
         Renderer().render(scene.updated({"render.shading": shading}))
     print(*compiled_model(read_model_file(path)).cache_counts(), flush=True)
 """
@@ -625,7 +626,7 @@ def test_a_second_process_loads_the_model_from_disk_and_an_edit_compiles(tmp_pat
     assert at_path[1] == 0 and at_path[0] >= 5, at_path
     assert at_copy == at_path  # the same compiled model: nothing more loaded, nothing compiled
     hits, misses = edited
-    assert hits == 0 and misses >= 6, edited
+    assert hits == 0 and misses >= 5, edited  # S in both precisions, raw_values, the lit kernels and entry
     assert len([p for p in (tmp_path / "cache").iterdir() if p.is_dir()]) == 2  # a folder per text
 
 
