@@ -20,7 +20,12 @@ and G over GRID directions, one bad direction named in the error.
 
 Compiled models are kept by the file's digest (sha256 of its text): an unchanged file is
 not compiled again in this process, nor in the next (every function is cached on disk,
-disk_cache.py), an edited one is. The grid check runs at the defaults and the ends of
+disk_cache.py), an edited one is. The same text at another path is the same compiled
+model (_Model, compiled under a file name of the digest's, so that numba's disk cache
+names its files after the text, not the path), seen through a CompiledModel per path
+that names that path in every message. At load only the file's functions (alone, in both
+precisions: where every mistake of the file is found) and the grid check's kernel are
+compiled; each row kernel when a frame first asks for it (_Kernels). The grid check runs at the defaults and the ends of
 the parameters' ranges (parameter_corners), on a thread with a time limit
 (CHECK_LIMIT_S) that turns a function that never returns into an error naming it.
 """

@@ -162,6 +162,12 @@ class ModelLoader(QObject):
             trial = scene.updated(_model_changes(scene, model, copy) | {
                 "render.width": _PROBE_SIZE[0], "render.height": _PROBE_SIZE[1], "render.ssaa": 1})
             Renderer().render(trial)
+            # The float64 terms kernel too: the probe panel's arrows read it in the GUI
+            # thread while a pinned probe is carried through a drag (probe_dock.carried);
+            # a model's kernels compile when first asked for, so it is asked for here.
+            from ..usermodel.shader import compiled_for
+
+            compiled_for(trial.material()).kernels64["terms_rows"]
         except UserModelError as e:
             return copy, None, f"{path}:{e.line}: {e.reason}"
         except SceneError as e:
