@@ -25,9 +25,10 @@ model (_Model, compiled under a file name of the digest's, so that numba's disk 
 names its files after the text, not the path), seen through a CompiledModel per path
 that names that path in every message. At load only the file's functions (alone, in both
 precisions: where every mistake of the file is found) and the grid check's kernel are
-compiled; each row kernel when a frame first asks for it (_Kernels). The grid check runs at the defaults and the ends of
-the parameters' ranges (parameter_corners), on a thread with a time limit
-(CHECK_LIMIT_S) that turns a function that never returns into an error naming it.
+compiled; each row kernel when a frame first asks for it (_Kernels). The grid check runs
+at the defaults and the ends of the parameters' ranges (parameter_corners), on a thread
+with a time limit (CHECK_LIMIT_S) that turns a function that never returns into an error
+naming it.
 """
 from __future__ import annotations
 
