@@ -86,7 +86,9 @@ def gl_image(gl, renderer, scene: Scene, mistake: str | None, shift=(0.0, 0.0), 
     renderer with other pixel-centre or raster conventions would draw it. ``records``: the
     record texts already made, by (scene, mistake); a shift changes only what OpenGL
     draws, so the shifts of one scene share them."""
-    key = (scene.to_toml(), mistake)
+    # The scene's values themselves as the key (its TOML text, commented by tomlkit, cost
+    # 7 ms a call, some 400 calls a corpus run).
+    key = (repr(sorted(scene.values.items())), mistake)
     if records is None or key not in records:
         text = record_text(renderer, scene, mistake)
         if records is not None:

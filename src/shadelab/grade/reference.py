@@ -30,6 +30,7 @@ class Reference:
         self._maker, self.scene, self.key = maker, scene, key
         self.image, self.mask = image, mask
         self._variants = known
+        self._shown = None  # the names of the variants this scene can tell from the reference
         self._context = None
         self.result = None  # the FrameResult with the float buffers (the probe reads it), made with the context
 
@@ -52,6 +53,15 @@ class Reference:
             self._variants = variants(self.context)
             self._maker.save(self)
         return self._variants
+
+    def shown_variants(self, visible: float, distance) -> set[str]:
+        """The variants at least ``visible`` levels from the reference by ``distance``: the
+        same for every submission, so measured once per reference (a class's submissions
+        against one reference each measured every variant's distance again)."""
+        if self._shown is None or self._shown[0] != visible:
+            images = self.variants()
+            self._shown = (visible, {n for n, image in images.items() if distance(self.image, image) >= visible})
+        return self._shown[1]
 
 
 class ReferenceMaker:

@@ -74,10 +74,9 @@ def diagnose(reference, submission: np.ndarray) -> Diagnosis:
     apart) is left out, as it names nothing."""
     ref_d = forgiving_distance(reference.image, submission)
     ranked, images = [], reference.variants()
+    shown = reference.shown_variants(VISIBLE, forgiving_distance)
     for name, image in images.items():
-        if image.shape != submission.shape:
-            continue
-        if forgiving_distance(reference.image, image) < VISIBLE:
+        if image.shape != submission.shape or name not in shown:
             continue
         ranked.append((name, mistake_named(name).title, forgiving_distance(image, submission)))
     ranked.sort(key=lambda r: r[2])
