@@ -818,7 +818,7 @@ class ConvexBody:
 
                 lateral_area += _integrate(lambda t: q.lateral_area_density(t, *lo_hi(t)), pc.t0, pc.t1,
                                            atol=1e-16 * self.size ** 2)
-                if not q.lateral_volume_vanishes:  # (the cone's is 0 about its apex)
+                if not getattr(q, "lateral_volume_vanishes", False):  # (the cone's is 0 about its apex)
                     lateral_volume += _integrate(lambda t: q.lateral_volume_density(t, *lo_hi(t)), pc.t0, pc.t1,
                                                  atol=1e-16 * self.size ** 3)
         if self.quadric is not None and self._live():
