@@ -18,13 +18,14 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from machine_line import machine_line, write_between
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "examples" / "blinn_phong_model.py"
@@ -33,16 +34,6 @@ BEGIN, END = "<!-- model_first_render: begin (benchmarks/model_first_render.py w
 _COUNTER = [0]
 
 
-def _machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{platform.node()}: {cpu}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}"
 
 
 def first_render(src: str, shading: str) -> float:
@@ -87,7 +78,7 @@ def main(argv=None) -> int:
     load_after = os.getloadavg()[0]
     base, mine = trees
     lines = [BEGIN, "",
-             f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {_machine()}; 1-minute load "
+             f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {machine_line()}; 1-minute load "
              f"average {load_before:.1f} before, {load_after:.1f} after"
              + (" (busy: other work shared the CPUs)" if max(load_before, load_after) > 0.5 * (os.cpu_count() or 1)
                 else "") + f". {args.rounds} rounds, the two trees alternating first.",
@@ -101,16 +92,7 @@ def main(argv=None) -> int:
                      f"{statistics.median(b) / statistics.median(a):.2f} |")
     lines += ["", END]
     table = "\n".join(lines)
-    out = Path(args.out)
-    text = out.read_text() if out.exists() else ""
-    if BEGIN in text and END in text:
-        head, rest = text.split(BEGIN, 1)
-        text = head + table + rest.split(END, 1)[1]
-    else:
-        text = text.rstrip("\n") + "\n\n" + table + "\n"
-    tmp = out.with_suffix(out.suffix + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(out)
+    write_between(Path(args.out), BEGIN, END, table)
     print(table)
     return 0
 

@@ -22,11 +22,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import sys
 import time
 from pathlib import Path
+
+from machine_line import machine_line, write_between
 
 import numpy as np
 
@@ -43,16 +44,6 @@ WHO = ("built-in blinn_phong", "model file")
 EXTRA_ROWS = ("built-in lambert", "model file, S of n.l (no half vector)")
 
 
-def _machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{platform.node()}: {cpu}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}"
 
 
 def _block(renderer, scene, frames: int, start: float) -> tuple[float, float]:
@@ -150,7 +141,7 @@ def main(argv=None) -> int:
     load_after = os.getloadavg()[0]
 
     lines = [BEGIN, "",
-             f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {_machine()}; 1-minute load "
+             f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {machine_line()}; 1-minute load "
              f"average {load_before:.1f} before, {load_after:.1f} after "
              f"({'busy: other work shared the CPUs' if max(load_before, load_after) > 0.5 * (os.cpu_count() or 1) else 'idle'}). "
              f"{width} x {height}, the default scene turning 1 degree a frame, {args.rounds} rounds x "
@@ -180,16 +171,7 @@ def main(argv=None) -> int:
     lines += ["", END]
     table = "\n".join(lines)
     print(table)
-    out = Path(args.out)
-    text = out.read_text() if out.exists() else ""
-    if BEGIN in text and END in text:
-        head, rest = text.split(BEGIN, 1)
-        text = head + table + rest.split(END, 1)[1]
-    else:
-        text = text + ("\n" if text else "") + table + "\n"
-    tmp = out.with_suffix(out.suffix + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(out)
+    write_between(Path(args.out), BEGIN, END, table)
     return 0
 
 
