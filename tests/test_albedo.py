@@ -121,3 +121,22 @@ def test_text_cook_torrance_exceeds_one_at_grazing_angles():
 def test_angles_outside_the_hemisphere_are_refused():
     with pytest.raises(ValueError):
         albedo(material(), [90.0])
+
+
+@given(st.lists(st.sampled_from([0.0, -0.0, 0.5, 1e-300, math.pi, 2.0]) | st.floats(-1e6, 1e6, allow_nan=False),
+                max_size=70))
+def test_the_kernels_sort_gives_np_sorts_values(values):
+    """The albedo kernels' own sort (analysis/albedo.py's _sorted, used for numba's
+    compile time instead of np.sort's quicksort) returns np.sort's values, in place of
+    the slice it was given; being stable, it keeps equal values in their order, signed
+    zeros included, as Python's sorted does (numpy's own SIMD sort does not keep the
+    signs of zeros: [0, 0, 0, 0, -0] came back with four -0)."""
+    from shadelab.analysis.albedo import _sorted
+
+    a = np.array(values, dtype=np.float64)
+    view = np.concatenate([a, [7.0]])[: a.size]  # a slice, as the kernels pass
+    got = _sorted(view)
+    assert np.array_equal(got, np.sort(a))
+    stable = np.array(sorted(values), dtype=np.float64)
+    assert np.array_equal(np.signbit(got), np.signbit(stable))
+    assert np.array_equal(view, got) and (a.size == 0 or np.shares_memory(got, view))

@@ -70,6 +70,23 @@ def lobe_width(material) -> float:
     return 1.0 / math.sqrt(max(float(material.exponent), 1.0))
 
 
+@njit(cache=True, error_model="numpy")
+def _sorted(values):
+    """``values`` (a few dozen panel edges or levels, finite) sorted ascending in place and
+    returned: the values np.sort returns. An insertion sort, because numba compiles
+    np.sort's quicksort (five functions, 2-4 CPU-s) anew in every process that compiles a
+    kernel calling it, and each model file's albedo kernel is such a kernel
+    (usermodel/analysis.py); at these sizes it sorts as fast."""
+    for i in range(1, values.size):
+        x = values[i]
+        j = i - 1
+        while j >= 0 and values[j] > x:
+            values[j + 1] = values[j]
+            j -= 1
+        values[j + 1] = x
+    return values
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _phi_panel(params, sv, cv, sth, cth, a, b, x_p, w_p):
     """Integral over phi in [a, b] of S * 4 (v.h), the half vector at polar angle th."""
@@ -113,7 +130,7 @@ def _phi_integral(params, sv, cv, th, floor, x_p, w_p):
             levels[k] = level
             k += 1
         level *= 2.0
-    levels = np.sort(levels[:k])[::-1]  # decreasing n.l = increasing phi
+    levels = _sorted(levels[:k])[::-1]  # decreasing n.l = increasing phi
     total = 0.0
     lo = 0.0
     for q in range(levels.size + 1):
@@ -151,7 +168,7 @@ def _albedo_kernel(params, theta_v, w0, kinks, x_t, w_t, x_p, w_p, out):
                 k += 1
         edges[k] = t_start
         edges[k + 1] = t_top
-        edges = np.sort(edges[:k + 2])
+        edges = _sorted(edges[:k + 2])
         total = 0.0
         for e in range(edges.size - 1):
             a, b = edges[e], edges[e + 1]
@@ -214,7 +231,7 @@ def _albedo_mirror_kernel(params, theta_v, w0, x_t, w_t, x_p, w_p, out):
             edges[k], edges[k + 1] = 0.5 * math.pi - d, 0.5 * math.pi + d
             k += 2
             d *= 2.0
-        edges = np.sort(edges[:k])
+        edges = _sorted(edges[:k])
         total = 0.0
         for e in range(edges.size - 1):
             a, b = edges[e], edges[e + 1]
