@@ -81,15 +81,20 @@ def test_the_keys_inspected_hold_every_term_function_of_every_key():
 
 
 def machine_code(kernel, key, params, n, p, rows):
-    """The LLVM IR of ``kernel``'s specialisation for ``key`` and these arrays: the
-    dispatcher's own where this process compiled it (for the twins: the very code the
-    other tests here and the frames run), else a fresh uncached copy of it compiled to be
-    inspected (numba keeps no IR of a specialisation it loaded from the disk cache)."""
+    """The optimised LLVM IR of ``kernel``'s specialisation for ``key`` and these arrays:
+    the very code the other tests here and the frames run. numba's inspect_llvm has none
+    for a specialisation loaded from the disk cache, but the cache holds the optimised
+    module beside the object code (numba's CodeLibrary keeps it as the module other
+    libraries link and inline), and that module is what is read here, compiled or loaded
+    alike. Where a numba version keeps no such module, a fresh uncached copy is compiled
+    to be inspected (a few CPU-seconds a key)."""
     out = np.empty((rows, n.shape[1]), n.dtype)
     call_keyed(kernel, 0, key, params, n.shape[1], n, p, out)
     arg_types = (types.literal(key),) + tuple(typeof(a) for a in (params, n.shape[1], n, p, out))
-    if arg_types in kernel.overloads and not kernel.stats.cache_hits.get(arg_types):
-        return kernel.inspect_llvm(arg_types)
+    library = kernel.overloads[arg_types].library
+    linked = getattr(library, "_get_module_for_linking", None)
+    if linked is not None:
+        return str(linked())
     fresh = njit(**uncached(kernel))(kernel.py_func)
     _rows(fresh, key, params, n, p, rows)
     (ir,) = fresh.inspect_llvm().values()
@@ -102,7 +107,7 @@ def test_the_twins_compute_in_float32(key):
     """No double-precision arithmetic or math call in the row kernel's twin (and in the
     term kernel's, for two keys), over keys that hold every term: a float literal or
     constant left float64 would promote its whole formula. (A kernel loaded from the disk
-    cache is compiled afresh, uncached, to be inspected: a few seconds a key.)"""
+    cache is inspected as loaded: machine_code.)"""
     shader = shader_for(material_of(key), LIGHT, (0.0, 0.0, 5.0))
     n, p = samples(np.random.default_rng(0), LIGHT["position"], (0.0, 0.0, 5.0), 8)
     n, p, params = _single(n, p, shader.params)
