@@ -148,12 +148,53 @@ def test_toml_output_is_valid_toml_for_every_preset():
 
 def test_turning_the_body_does_not_revalidate_it(monkeypatch):
     # A drag updates the rotation dozens of times a second; the body was checked already.
+    from shadelab import scene as scene_module
     from shadelab.geometry.convex_body import ConvexBody
 
     scene = Scene.default()
+    monkeypatch.setattr(scene_module, "_CHECKED_BODIES", {})  # nothing checked before in this process
     calls = []
     monkeypatch.setattr(ConvexBody, "check_tolerance", lambda self, tol: calls.append(tol))
     scene.updated({"object.rotation": [1.0, 2.0, 3.0], "light.position": [0.0, 1.0, 2.0]})
     assert calls == []
     scene.updated({"body.a": 1.1})
     assert calls == [0.002]
+
+
+def test_a_body_that_passed_is_not_checked_again_but_what_it_depends_on_is(monkeypatch, tmp_path):
+    """The bodies that passed the check are remembered with their tolerance: the same body
+    again is not rebuilt, another tolerance, plane or shape of it is checked, a refused one
+    is refused every time, and a mesh file's body is read again (its file may change)."""
+    import trimesh
+
+    from shadelab import scene as scene_module
+    from shadelab.geometry.convex_body import ConvexBody
+
+    monkeypatch.setattr(scene_module, "_CHECKED_BODIES", {})
+    real = ConvexBody.check_tolerance
+    calls = []
+    monkeypatch.setattr(ConvexBody, "check_tolerance", lambda self, tol: calls.append(tol) or real(self, tol))
+    Scene.default()
+    Scene.default()
+    Scene.from_dict({"render": {"width": 64}})
+    assert calls == [0.002]
+    Scene.from_dict({"tessellation": {"tolerance": 0.004}})
+    Scene.from_dict({"body": {"plane": [0.1, 0.3, 1.0, -1.2]}})
+    Scene.from_dict({"body": {"a": 1.25}})
+    assert calls == [0.002, 0.004, 0.002, 0.002]
+    for _ in range(2):  # refused, and still refused the second time
+        with pytest.raises(SceneError, match="would need"):
+            Scene.from_dict({"tessellation": {"tolerance": 1e-15}})
+    with pytest.raises(SceneError, match="above the apex"):
+        Scene.from_dict({"body": {"plane": [0, 0, 1, -3]}})
+    # The default body came back first in the last four checks: still remembered.
+    Scene.default()
+    assert calls == [0.002, 0.004, 0.002, 0.002, 1e-15, 1e-15]
+    # A mesh file's body: an unreadable file after a good one is refused.
+    path = tmp_path / "box.obj"
+    trimesh.creation.box(extents=(1.0, 1.0, 1.0)).export(path)
+    mesh = {"body": {"kind": "mesh", "file": str(path)}}
+    Scene.from_dict(mesh)
+    path.write_text("not a mesh\n")
+    with pytest.raises(SceneError, match="body.file"):
+        Scene.from_dict(mesh)

@@ -9,6 +9,7 @@ value is refused the same way wherever it comes from.
 from __future__ import annotations
 
 import os
+import threading
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Callable, Iterable, Mapping
@@ -320,15 +321,36 @@ def _checked(flat: Mapping[Any, Any], check_body: bool) -> dict[str, Any]:
     return values
 
 
-def _check_body(values: Mapping[str, Any]) -> None:
-    from .solid import body_of  # geometry never imports scene
+# The bodies (with their tolerance) that passed _check_body, most recent last: checking one
+# builds it and its certificate's integrals (5-10 ms for the default cone, 0.65 s for the
+# torus hull), and the same body comes back again and again: every Scene.default(), a
+# scene file loaded twice, the viewer's way back to a body it showed. A mesh file's body
+# is always checked (its file may have changed). What fails is checked again each time.
+_CHECKED_BODIES: dict[tuple, None] = {}
+_CHECKED_KEPT = 64
+_CHECKED_LOCK = threading.Lock()
 
+
+def _check_body(values: Mapping[str, Any]) -> None:
+    from .solid import body_key, body_of  # geometry never imports scene
+
+    tol = values.get("tessellation.tolerance")
+    key = body_key(values)
+    key = None if key is None else (key, tol)
+    with _CHECKED_LOCK:
+        if key in _CHECKED_BODIES:
+            _CHECKED_BODIES[key] = _CHECKED_BODIES.pop(key)  # the most recent last
+            return
     body = body_of(values)
     if values.get("body.kind") == "mesh":
         return
-    tol = values.get("tessellation.tolerance")
     if tol is not None:
         body.check_tolerance(tol)
+    if key is not None:
+        with _CHECKED_LOCK:
+            _CHECKED_BODIES[key] = None
+            while len(_CHECKED_BODIES) > _CHECKED_KEPT:
+                del _CHECKED_BODIES[next(iter(_CHECKED_BODIES))]
 
 
 class _Section:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from .geometry import Mesh
 from .geometry.bodies import build_body
 
-__all__ = ["body_of", "mesh_of", "cone_of"]
+__all__ = ["body_of", "body_key", "mesh_of", "cone_of"]
 
 _BODY_KEYS = ("body.kind", "body.a", "body.b", "body.height", "body.plane", "body.planes", "body.angle",
               "body.sides", "body.cut", "body.file")
@@ -14,6 +14,18 @@ _BODY_KEYS = ("body.kind", "body.a", "body.b", "body.height", "body.plane", "bod
 def body_of(scene):
     """The scene's body: a geometry.ConvexBody (or MeshBody for body.kind = "mesh")."""
     return build_body({name: _get(scene, name) for name in _BODY_KEYS})
+
+
+def body_key(scene) -> tuple | None:
+    """What ``body_of(scene)`` depends on, as a hashable tuple (lists made tuples), or None
+    for a mesh file's body, which depends on the file's contents too."""
+    if _get(scene, "body.kind") == "mesh":
+        return None
+    return tuple(_frozen(_get(scene, name)) for name in _BODY_KEYS)
+
+
+def _frozen(value):
+    return tuple(map(_frozen, value)) if isinstance(value, (list, tuple)) else value
 
 
 def _get(scene, name):
