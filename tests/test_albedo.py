@@ -140,3 +140,24 @@ def test_the_kernels_sort_gives_np_sorts_values(values):
     stable = np.array(sorted(values), dtype=np.float64)
     assert np.array_equal(np.signbit(got), np.signbit(stable))
     assert np.array_equal(view, got) and (a.size == 0 or np.shares_memory(got, view))
+
+
+_MODELS = st.sampled_from(["phong", "blinn_phong", "cook_torrance", "lambert"])
+
+
+@settings(max_examples=30)
+@given(st.lists(st.tuples(_MODELS, st.sampled_from([0.05, 0.3]), st.sampled_from([5.0, 80.0]),
+                          st.sampled_from(["beckmann", "ggx"]), st.sampled_from([(10.0,), (10.0, 70.0)])),
+                min_size=2, max_size=8))
+def test_a_remembered_curve_is_the_quadratures_own_for_that_material_and_those_angles(calls):
+    """albedo keeps its last curves (albedo._CURVES): whatever order the materials and
+    angles come in, each answer is what the quadrature computes afresh for them, and
+    changing the answer given changes nothing kept."""
+    from shadelab.analysis import albedo as module
+
+    for model, roughness, shininess, d, angles in calls:
+        mat = material(model=model, roughness=roughness, shininess=shininess, distribution=d)
+        got = albedo(mat, list(angles))
+        assert np.array_equal(got, module._albedo(mat, np.radians(np.asarray(angles))))
+        got[:] = -1.0
+    assert all((kept >= 0).all() for kept in module._CURVES.values())

@@ -33,6 +33,7 @@ every D, G, F and normalisation, theta_v 0..89.5 deg (README; tests/test_albedo.
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 from numba import njit
@@ -278,11 +279,38 @@ def _theta_kinks(material, theta_v: np.ndarray) -> np.ndarray:
     return np.nan_to_num(out[:, keep], nan=-1.0)
 
 
+# The curves last computed, by material and angles, most recent last: one curve over the
+# default grid is 6 million evaluations of S (0.2-0.6 CPU-s), and the same ones are asked
+# for again and again (the Plots dock when a material comes back or "all models" is
+# toggled, a report's every model, each command of a session). A model file's curves are
+# always computed: its S is the file's text, which can change under the same path.
+_CURVES: dict[tuple, np.ndarray] = {}
+_CURVES_KEPT = 64
+_CURVES_LOCK = threading.Lock()
+
+
 def albedo(material, theta_v_deg) -> np.ndarray:
     """A(theta_v) for the resolved material at each angle (degrees, in [0, 90))."""
     theta = np.radians(np.atleast_1d(np.asarray(theta_v_deg, dtype=np.float64)))
     if np.any(theta < 0) or np.any(theta >= 0.5 * math.pi):
         raise ValueError("theta_v must lie in [0, 90) degrees")
+    key = None if material.model == "user" else (material, theta.tobytes())
+    with _CURVES_LOCK:
+        kept = _CURVES.pop(key, None)
+        if kept is not None:
+            _CURVES[key] = kept
+            return kept.copy()
+    out = _albedo(material, theta)
+    if key is not None:
+        with _CURVES_LOCK:
+            _CURVES[key] = out.copy()
+            while len(_CURVES) > _CURVES_KEPT:
+                del _CURVES[next(iter(_CURVES))]
+    return out
+
+
+def _albedo(material, theta: np.ndarray) -> np.ndarray:
+    """albedo's quadrature at theta (radians)."""
     x_t, w_t = np.polynomial.legendre.leggauss(_NODES_THETA)
     x_p, w_p = np.polynomial.legendre.leggauss(_NODES_PHI)
     out = np.empty(theta.size)
