@@ -162,3 +162,32 @@ def test_png_and_npz_are_byte_identical_across_thread_counts_and_runs(tmp_path):
     assert [s["threads"] for s in seen] == [1, 4, 2, 2]  # the thread counts took effect
     assert len({s["png"] for s in seen}) == 1 and len({s["npz"] for s in seen}) == 1
     assert seen[0]["png"] != seen[0]["npz"]
+
+
+def test_renderers_share_a_bodys_polyhedron_and_a_changed_body_is_made_anew(tmp_path):
+    """Renderer.mesh_for keeps the last polyhedra of the process (renderer._MESHES): the same
+    body and accuracy is the same MeshData in any renderer; another accuracy, shape or
+    body is tessellated again, equal to a fresh tessellation; a mesh file is read again."""
+    import trimesh
+
+    from shadelab.pipeline.vertex_stage import MeshData
+    from shadelab.solid import body_of, mesh_of
+
+    base = Scene.default().updated({"tessellation.segments": 24})
+    first = Renderer().mesh_for(base)
+    assert Renderer().mesh_for(base) is first
+    for changes in ({"tessellation.segments": 25}, {"body.a": 1.3}, {"body.preset": "prism"}):
+        other = base.updated(changes)
+        got = Renderer().mesh_for(other)
+        body = body_of(other)
+        fresh = MeshData.of(mesh_of(other, body), body.centre())
+        assert got is not first and got.mesh.positions.shape == fresh.mesh.positions.shape
+        for name in ("polygon_normals", "polygon_centroids", "edges", "centre"):
+            assert np.array_equal(getattr(got, name), getattr(fresh, name)), (changes, name)
+        assert np.array_equal(got.mesh.positions, fresh.mesh.positions)
+    path = tmp_path / "box.obj"
+    trimesh.creation.box(extents=(1.0, 1.0, 1.0)).export(path)
+    scene = Scene.default().updated({"body.kind": "mesh", "body.file": str(path)})
+    small = Renderer().mesh_for(scene).radius
+    trimesh.creation.box(extents=(2.0, 2.0, 2.0)).export(path)
+    assert Renderer().mesh_for(scene).radius == pytest.approx(2 * small)

@@ -46,6 +46,36 @@ TILE_SAMPLES = 1 << 24  # larger frames are rendered in tiles of at most this ma
 TILE_SIDE = 4096  # samples: the side of those tiles
 
 
+# The polyhedra last tessellated in this process, by body key, most recent last: every
+# Renderer of the scene's body and accuracy shares one (tessellating and the MeshData took
+# 5-50 ms for the lab's bodies, seconds for the torus hull at 1e-4), as do the grader's
+# submissions of one variant and a notebook's views. Nothing changes a MeshData once made
+# (its plane keys are filled once, under this lock's caller's renderer lock or none: the
+# same values either way). A mesh file's body is read again each time its key changes, as
+# before, since its file can change under the same path.
+_MESHES: dict[tuple, MeshData] = {}
+_MESHES_KEPT = 8
+_MESHES_LOCK = threading.Lock()
+
+
+def _shared_mesh(scene, key: tuple) -> MeshData:
+    shared = scene["body.kind"] != "mesh"
+    if shared:
+        with _MESHES_LOCK:
+            data = _MESHES.pop(key, None)
+            if data is not None:
+                _MESHES[key] = data
+                return data
+    body = body_of(scene)
+    data = MeshData.of(mesh_of(scene, body), body.centre())
+    if shared:
+        with _MESHES_LOCK:
+            _MESHES[key] = data
+            while len(_MESHES) > _MESHES_KEPT:
+                del _MESHES[next(iter(_MESHES))]
+    return data
+
+
 @dataclass(frozen=True)
 class FrameRequest:
     """What a caller asks of a frame; every way of drawing is one of these.
@@ -199,8 +229,7 @@ class Renderer:
             return self.mesh_data
         key = scene.body_key()
         if key != self._body_key:
-            body = body_of(scene)
-            self.mesh_data = MeshData.of(mesh_of(scene, body), body.centre())
+            self.mesh_data = _shared_mesh(scene, key)
             self._body_key = key
         return self.mesh_data
 
