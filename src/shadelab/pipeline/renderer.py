@@ -30,7 +30,7 @@ from numba.core.caching import NullCache
 
 from ..errors import SceneError
 from ..scene import WORLD_MAX, check_tile, frame_size
-from ..solid import body_of, mesh_of
+from ..solid import body_key, body_of, mesh_of
 from ..threading_layer import renderer_lock
 from .buffers import MAX_BUFFER_PIXELS, encode_view, read_buffers
 from .draw import Drawn, draw
@@ -59,7 +59,7 @@ _MESHES_LOCK = threading.Lock()
 
 
 def _shared_mesh(scene, key: tuple) -> MeshData:
-    shared = scene["body.kind"] != "mesh"
+    shared = body_key(scene) is not None  # None: a mesh file's body
     if shared:
         with _MESHES_LOCK:
             data = _MESHES.pop(key, None)
