@@ -553,8 +553,15 @@ def test_bad_output_is_one_error_line(tmp_path):
 
 
 @pytest.mark.slow
-def test_reruns_are_byte_identical(folder, html_en, pdf_ru):
-    """The same command (the report shows it, -o included) gives the same bytes."""
+def test_reruns_are_byte_identical(folder, html_en, pdf_ru, monkeypatch):
+    """The same command (the report shows it, -o included) gives the same bytes, computed
+    again: the process's kept albedo curves, checked bodies and polyhedra are set aside."""
+    from shadelab import scene
+    from shadelab.analysis import albedo
+    from shadelab.pipeline import renderer
+
+    for module, name in ((albedo, "_CURVES"), (scene, "_CHECKED_BODIES"), (renderer, "_MESHES")):
+        monkeypatch.setattr(module, name, {})
     assert _report(folder, "report.html").decode("utf-8") == html_en
     assert _report(folder, "report.pdf", "--lang", "ru") == pdf_ru
 
