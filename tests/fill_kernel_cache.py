@@ -89,15 +89,23 @@ TERMS_KEYS = [k for k in LIT_KEYS if k not in (_CT + "beckmann/smith/schlick/tex
                                                 _CT + "beckmann/v_cavity/schlick_vh/text")]
 
 # The float64 row kernels (shading/models.py's shade_samples, term_kernel.py's shade_terms),
-# which the renderer calls only for the float buffers and the probe, and tests for every key
-# (tests/test_single.py and tests/test_shading_kernels.py each loop over all 27 keys, in the
-# same order, and the buffers' tests over the models: run side by side on two workers they
-# can meet the same key at the same moment, and each compiles it for itself). Keyed by a
-# literal, so compiled once per key: about 1-2 s of CPU each.
-_ROWS_HERE = 13  # KERNEL_KEYS[:13] in the first process, the rest in the companion
-_TERM_ROW_KEYS = list(dict.fromkeys(TERMS_KEYS + [  # the buffers' keys and test_shading_kernels' TERM_KEYS
-    _CT + "beckmann/v_cavity/schlick/text", _CT + "beckmann/smith/schlick_vh/physical", _CT + "ggx/smith/simple/text",
-    _CT + "ggx/v_cavity/schlick/physical"]))
+# which the renderer calls for flat polygons, Gouraud's vertices, their float buffers and
+# the probe, and tests for every key (tests/test_single.py and tests/test_shading_kernels.py
+# each loop over all 27 keys, in the same order, and the buffers' tests over the models: run
+# side by side on two workers they can meet the same key at the same moment, and each
+# compiles it for itself). shade_samples is keyed by a literal, so compiled once per key
+# (0.6-1 CPU-s each); shade_terms has four keys (shader.term_rows_key).
+_ROWS_HERE = 3  # KERNEL_KEYS[:3] in the first process, the rest in the companion (with its
+# four term row keys, the companion was the lighter one)
+
+
+def _term_row_keys() -> list[str]:
+    """The float64 term kernel's keys (shader.term_rows_key): the three models' own and
+    Cook-Torrance's one run-time choice."""
+    from shadelab.shading.models import KERNEL_KEYS
+    from shadelab.shading.shader import term_rows_key
+
+    return list(dict.fromkeys(map(term_rows_key, KERNEL_KEYS)))
 
 
 def _float64_rows(kind: str, keys: slice) -> None:
@@ -111,7 +119,7 @@ def _float64_rows(kind: str, keys: slice) -> None:
     from shadelab.shading.term_kernel import N_TERM_ROWS, shade_terms
 
     kernel, rows, listed = ((shade_samples, 3, list(KERNEL_KEYS)) if kind == "lit"
-                            else (shade_terms, N_TERM_ROWS, _TERM_ROW_KEYS))
+                            else (shade_terms, N_TERM_ROWS, _term_row_keys()))
     n, p, out = np.zeros((3, 0)), np.zeros((3, 0)), np.zeros((rows, 0))
     for key in listed[keys]:
         call_keyed(kernel, 0, key, np.zeros(N_PARAMS), 0, n, p, out)

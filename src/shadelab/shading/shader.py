@@ -7,7 +7,7 @@ parameter block or its kernel key:
 - ``lit_points(normals, points, flip)``: (3, k) colours before the tone map, float64
   (flat polygons, Gouraud vertices);
 - ``term_points(normals, points)``: (N_TERM_ROWS, k) terms as TERM_ROWS lays them out,
-  float64 (the float buffers of flat and Gouraud frames, the probe);
+  float64 (the float buffers of flat and Gouraud frames, the probe; ``term_rows_key``);
 - ``eye``: where the float32 pass puts its origin, and ``single_params(origin, scale)``:
   the float32 parameter block in that frame (world points p as (p - origin) * scale);
 - ``lit_entry`` and ``terms_entry``: addresses of C functions
@@ -34,11 +34,11 @@ from functools import cached_property
 import numpy as np
 
 from .entry_points import call_rows, lit_entry, terms_entry
-from .models import EYE, KERNEL_KEYS, LIGHT, N_PARAMS, kernel_key, pack_params, shade_samples
+from .models import CHOSEN_KEY, EYE, KERNEL_KEYS, LIGHT, N_PARAMS, kernel_key, pack_params, shade_samples
 from ..jit.specialise import call_keyed
 from .term_kernel import N_TERM_ROWS, TERM_ROWS, shade_terms
 
-__all__ = ["Shader", "shader_for", "built_in_key", "built_in_lit_entry", "BUILT_IN_KEYS", "PARAMS_LENGTH", "call_rows", "N_TERM_ROWS", "TERM_ROWS", "LIGHT_FAR"]
+__all__ = ["Shader", "shader_for", "term_rows_key", "built_in_key", "built_in_lit_entry", "BUILT_IN_KEYS", "PARAMS_LENGTH", "call_rows", "N_TERM_ROWS", "TERM_ROWS", "LIGHT_FAR"]
 
 # A light this far (in the float32 frame's units: times the body's reach) is taken as
 # this far: its direction from any vertex then changes by under 1e-12 rad, far below
@@ -69,7 +69,7 @@ class Shader:
         """(N_TERM_ROWS, k) terms (TERM_ROWS) of points (k, 3) with unit normals (k, 3)."""
         n = np.ascontiguousarray(normals.T, dtype=np.float64)
         out = np.empty((N_TERM_ROWS, n.shape[1]))
-        call_keyed(shade_terms, 0, self.key, self.params, n.shape[1], n,
+        call_keyed(shade_terms, 0, term_rows_key(self.key), self.params, n.shape[1], n,
                    np.ascontiguousarray(points.T, dtype=np.float64), out)
         return out
 
@@ -99,6 +99,18 @@ class Shader:
     def terms_entry(self) -> int:
         """The float32 term kernel's C entry point (N_TERM_ROWS rows out)."""
         return terms_entry(self.key)
+
+
+def term_rows_key(key: str) -> str:
+    """The key of the float64 term kernel ``Shader.term_points`` runs for a row kernel's
+    ``key``: Cook-Torrance's composition with its terms chosen from the parameter block at
+    run time (models.CHOSEN_KEY, the scalar path's), one compile for all 24 choices of D,
+    G, F and normalisation; the other models' own key. Its rows are few (flat polygons'
+    centroids, Gouraud's vertices, the probe's point) and no image is made of them: the
+    colour is ``lit_points``' keyed kernel, and the per-pixel terms the keyed float32
+    ``terms_entry``. Keyed per choice they were 24 compiles of 0.6-0.9 CPU-s each (2-core
+    VM); the chosen terms cost the float64 rows about a seventh more time a sample."""
+    return CHOSEN_KEY if key.startswith("cook_torrance/") else key
 
 
 def shader_for(material, light, eye_world, view_dir_world=None) -> Shader:

@@ -1,5 +1,8 @@
 """The term kernel: every intermediate quantity of the lighting, per sample, from the same
-functions and the same specialisation as the row kernel ``models.shade_samples``.
+functions as the row kernel ``models.shade_samples``: its float32 twin (the per-pixel
+buffers, the term views) with the row kernel's own literal key, the float64 kernel (flat
+and Gouraud points, the probe) with ``shader.term_rows_key``'s (Cook-Torrance's terms
+chosen at run time: one compile for every choice).
 
 ``shade_terms(key, ...)`` is ``shade_samples`` with its intermediate values kept: the
 directions come from ``models.directions``, the half vector from ``models.half_vector``,
