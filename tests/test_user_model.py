@@ -197,6 +197,58 @@ def test_a_nan_draws_magenta_and_stays_out_of_the_buffers(renderer, tmp_path, mo
     assert "not finite" in probe_record(result, int(x), int(y))["error"]
 
 
+_BANDS = """
+    import math
+
+    def S(n_dot_l, n_dot_v, n_dot_h, v_dot_h):
+        if n_dot_h > 0.9:
+            return math.nan
+        if n_dot_h > 0.8:
+            return math.inf
+        if n_dot_h > 0.7:
+            return -math.inf
+        if n_dot_h > 0.6:
+            return 1e35
+        if n_dot_h > 0.5:
+            return -1e35
+        return max(n_dot_h, 0.0) ** 4
+"""
+
+
+def test_every_non_finite_s_draws_the_error_colour_and_no_finite_one_does(renderer, tmp_path, monkeypatch):
+    """The row kernel finds a sample to mark by its colour alone (NaN where S is not finite):
+    S NaN, +inf and -inf at a lit sample draw the error colour; a finite S, however large
+    (1e35, capped) or negative, does not. In both precisions: float32 (the per-pixel pass's
+    kernel) and float64 (flat polygons and Gouraud's vertices), with normals turned from
+    the half vector so that n.h falls in each band of S."""
+    from shadelab.shading.models import EYE, LIGHT
+    from shadelab.usermodel.compiled import CompiledModel, ERROR_COLOUR
+
+    monkeypatch.setattr(CompiledModel, "check_directions", lambda self, values: None)
+    path = _write(tmp_path, "bands.py", _BANDS)
+    shader = renderer.frame_for(Scene.default().updated(SMALL | _user(path))).shader
+    light, eye = shader.params[LIGHT:LIGHT + 3], shader.params[EYE:EYE + 3]
+    l, v = light / np.linalg.norm(light), eye / np.linalg.norm(eye)  # at the point 0
+    h = (l + v) / np.linalg.norm(l + v)
+    side = np.cross(h, np.cross(l, v))
+    side /= np.linalg.norm(side)
+    n_dot_h = np.array([0.95, 0.85, 0.75, 0.65, 0.55, 0.3, 0.99, 0.82, 0.72])
+    normals = n_dot_h[:, None] * h + np.sqrt(1 - n_dot_h ** 2)[:, None] * side
+    assert (normals @ l > 0).all()  # every sample lit
+    bad = n_dot_h > 0.7
+    error = np.array(ERROR_COLOUR)
+    points = np.zeros_like(normals)
+    wide = shader.lit_points(normals, points)  # (3, k) float64
+    n32, p32 = np.ascontiguousarray(normals.T, np.float32), np.zeros((3, len(normals)), np.float32)
+    narrow = np.empty_like(n32)
+    shader.made.kernels32["lit_rows"](shader.single_params(np.zeros(3), 1.0), len(normals), n32, p32, narrow)
+    for out in (wide, narrow):
+        marked = np.all(out.T == error.astype(out.dtype), axis=1)
+        assert (marked == bad).all(), (out.T, bad)
+        assert np.isfinite(out).all()
+        assert (out[:, n_dot_h == 0.65] > 1e20).all()  # the capped 1e35: lit, not an error
+
+
 # ---- errors the student can act on, from the real CLI ------------------------------------------
 _GOOD_S = """
     PARAMETERS = {"b": (32.0, 0.0, 10000.0, "exponent")}
@@ -494,11 +546,8 @@ def test_one_text_compiles_once_whatever_its_path_and_a_per_pixel_frame_needs_no
     assert compiled_count() == count
     with _CompileEvents() as seen:
         renderer.render(scene.updated(_user(second) | {"render.shading": "gouraud"}))
-    # (lit_rows_guarded, which lit_rows calls, has a signature only where it was compiled
-    # here: loaded from disk, it comes inside lit_rows)
-    assert {k for k in made.compiled_kernels() if k[0] == "f64"} - {("f64", "lit_rows_guarded")} == {
-        ("f64", "raw_values"), ("f64", "lit_rows")}
-    assert {name for _, name in seen} <= {"lit_rows", "lit_rows_guarded"}
+    assert {k for k in made.compiled_kernels() if k[0] == "f64"} == {("f64", "raw_values"), ("f64", "lit_rows")}
+    assert {name for _, name in seen} <= {"lit_rows"}
 
 
 # ---- the float32 power the per-pixel pass uses in place of libm's ---------------------------------
@@ -621,8 +670,8 @@ def test_a_second_process_loads_the_model_from_disk_and_an_edit_compiles(tmp_pat
     ((hits, misses),) = counts(path)
     assert hits == 0 and misses >= 6
     (at_path, at_copy, edited) = counts(path, elsewhere, path, edit=True)
-    # loaded: S in float64 and float32, raw_values, the float64 lit_rows (lit_rows_guarded
-    # inside it), the float32 lit entry point (its kernels inside it)
+    # loaded: S in float64 and float32, raw_values, the float64 lit_rows, the float32 lit
+    # entry point (its kernels inside it)
     assert at_path[1] == 0 and at_path[0] >= 5, at_path
     assert at_copy == at_path  # the same compiled model: nothing more loaded, nothing compiled
     hits, misses = edited

@@ -301,15 +301,17 @@ def _kernel_source(source: ModelSource) -> str:
 """
     return f'''
 def lit_rows(params, count, n, p, out):
-    """The colours; where the file's S is not finite at a lit sample, the error colour
-    (lit_rows_guarded, over the whole row again: a row with an error is rare)."""
-{loop}        # The guard costs one fused multiply-add a sample here: S * 0 is NaN exactly
-        # where S is NaN or inf (no "no NaNs" flag, so LLVM keeps it), and the sum is NaN
-        # once any sample's is. The error colour's selects (about 10 instructions a
-        # sample) run only on a row that needs them.
+    """The colours; where the file's S is not finite at a lit sample, the error colour."""
+{loop}        # The guard costs two fused multiply-adds and a clamp a sample: S * 0 is NaN
+        # exactly where S is NaN or inf (no "no NaNs" flag, so LLVM keeps it). The row's sum
+        # is NaN once any sample's is, and the colour is NaN exactly where S is not finite:
+        # a finite S is kept (capped at +-S_MAX), and the summands of a finite S, products
+        # of finite factors >= 0 and S, are never NaN. Only a row with an error looks at its
+        # samples again, without calling S: a second loop over S with the error colour's
+        # selects was about two fifths of the kernel's compile.
         s = s if nl > ZERO else ZERO
         not_finite += s * ZERO
-        s = min(s, S_MAX)
+        s = max(min(s, S_MAX), -S_MAX) + s * ZERO
         diffuse = max(ZERO, nl)
         a0, d0, s0 = summands(block, 0, diffuse, s)
         a1, d1, s1 = summands(block, 1, diffuse, s)
@@ -318,25 +320,11 @@ def lit_rows(params, count, n, p, out):
         out[1, i] = a1 + d1 + s1
         out[2, i] = a2 + d2 + s2
     if not_finite != not_finite:
-        lit_rows_guarded(params, count, n, p, out)
-
-
-def lit_rows_guarded(params, count, n, p, out):
-    """lit_rows with the error colour where S is not finite at a lit sample."""
-{loop}        # Selects only, no branch (bitwise &, the channels written out): LLVM vectorises
-        # the loop as it does the built-in one; a short-circuit "and" or a tuple indexed by
-        # the channel kept it scalar, 7 times slower a sample.
-        lit = nl > ZERO
-        finite = math.isfinite(s)
-        bad = lit & (not finite)
-        s = min(s, S_MAX) if lit & finite else ZERO
-        diffuse = max(ZERO, nl)
-        a0, d0, s0 = summands(block, 0, diffuse, s)
-        a1, d1, s1 = summands(block, 1, diffuse, s)
-        a2, d2, s2 = summands(block, 2, diffuse, s)
-        out[0, i] = ERROR_R if bad else a0 + d0 + s0
-        out[1, i] = ERROR_G if bad else a1 + d1 + s1
-        out[2, i] = ERROR_B if bad else a2 + d2 + s2
+        for i in range(count):
+            if out[0, i] != out[0, i]:
+                out[0, i] = ERROR_R
+                out[1, i] = ERROR_G
+                out[2, i] = ERROR_B
 
 
 def bad_rows(params, count, n, p, out):
@@ -488,11 +476,7 @@ def _kernel_dispatchers(namespace: dict, source: ModelSource, single_precision: 
     names = _module_dict(_module(source, f"kernels_{'f32' if single_precision else 'f64'}"), names)
     where = f"{names['__name__']}.py"  # no such file: the disk cache's locator keys it by digest
     exec(compile(_kernel_source(source), where, "exec"), names)
-    # lit_rows calls lit_rows_guarded by its global name: njit-ed first, in the namespace.
-    names["lit_rows_guarded"] = njit(**_ROW_OPTIONS)(names["lit_rows_guarded"])
-    made = {k: njit(**_ROW_OPTIONS)(names[k]) for k in ("lit_rows", "bad_rows", "terms_rows", "raw_values", "s_frame")}
-    made["lit_rows_guarded"] = names["lit_rows_guarded"]
-    return made
+    return {k: njit(**_ROW_OPTIONS)(names[k]) for k in ("lit_rows", "bad_rows", "terms_rows", "raw_values", "s_frame")}
 
 
 # ---- the grid of directions ---------------------------------------------------------------
