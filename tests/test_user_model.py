@@ -96,30 +96,40 @@ def test_blinn_phong_albedo_equals_the_builtin():
     np.testing.assert_allclose(albedo.albedo(mine, theta), albedo.albedo(builtin, theta), atol=1e-8)
 
 
-def test_the_plots_copy_of_a_kernel_is_made_once_per_text_and_cached_with_the_model(tmp_path):
-    """The albedo kernel over a file's S (usermodel/analysis.py) is made once per text: a
-    copy of the Blinn-Phong file under another name gets the very same kernel, not a second
-    compile (the suite drew the example from several folders and compiled it each time,
-    2-3 CPU-s each). It is cached on disk in the model's own folder, whose key holds the
-    file's digest and the code of analysis/ and usermodel/ (disk_cache.py): a second
-    process loads it."""
-    from shadelab.analysis.albedo import _albedo_kernel
-    from shadelab.usermodel import disk_cache
-    from shadelab.usermodel.analysis import user_kernel
+def test_the_plots_quadrature_is_one_for_every_model_file_and_a_new_text_compiles_only_its_s(tmp_path):
+    """The albedo kernel over a file's S (usermodel/analysis.py) is one copy for every
+    model file, which calls the file's S through its C function's address: cached on disk
+    under a key of its own, no model's. Another text (here the Blinn-Phong file with its
+    exponent written otherwise) compiles its functions and its S's C function, and no
+    part of the quadrature; its albedo is the built-in Blinn-Phong's."""
+    from shadelab.analysis import albedo
+    from shadelab.usermodel import analysis, disk_cache
     from shadelab.usermodel.shader import compiled_for
 
-    copy = tmp_path / "same_text.py"
-    copy.write_text(BLINN.read_text())
-    example, copied = (Scene.default().updated(_user(p, b=B)).material() for p in (BLINN, copy))
-    kernel = user_kernel(_albedo_kernel, example)  # made, not compiled (numba compiles at the first call)
-    assert user_kernel(_albedo_kernel, copied) is kernel
-    locator = kernel._cache._impl.locator  # an uncached dispatcher has a NullCache, without _impl
+    import uuid
+
+    other = tmp_path / "other_text.py"  # a text no run has compiled before (not in the model cache)
+    other.write_text(BLINN.read_text().replace("** b", "** (b + 0.0)") + f"# {uuid.uuid4()}\n")
+    assert other.read_text() != BLINN.read_text()
+    example, edited = (Scene.default().updated(_user(p, b=B)).material() for p in (BLINN, other))
+    theta = [0.0, 45.0, 80.0]
+    albedo.albedo(example, theta)
+    through = analysis._MADE[albedo._albedo_kernel]
+    locator = through._cache._impl.locator  # an uncached dispatcher has a NullCache, without _impl
     assert isinstance(locator, disk_cache.ModelFileLocator)
-    digest = compiled_for(example).source.model.digest
-    assert locator.get_cache_path() == str(disk_cache.cache_root() / disk_cache.cache_key(digest))
+    assert locator.get_cache_path() == str(disk_cache.cache_root() / disk_cache.cache_key(analysis._THROUGH))
+    with _CompileEvents() as seen:
+        got = albedo.albedo(edited, theta)
+    assert analysis._MADE[albedo._albedo_kernel] is through
+    digest = compiled_for(edited).source.model.digest[:16]
+    assert seen and all(module.startswith(f"shadelab_user_model_{digest}") for module, _ in seen), seen
+    assert not {name for _, name in seen} & {"_albedo_kernel", "_phi_integral", "_phi_panel"}, seen
+    assert ("f64", "s_entry") in compiled_for(edited).compiled_kernels()
+    builtin = Scene.default().updated({"material.model": "blinn_phong", "material.blinn_shininess": B}).material()
+    np.testing.assert_allclose(got, albedo.albedo(builtin, theta), atol=1e-8)
 
 
-@pytest.mark.slow  # the albedo quadrature compiled over the file's S
+@pytest.mark.slow  # the albedo quadrature over the file's S (a full curve)
 def test_an_albedo_over_one_is_flagged(tmp_path, capsys):
     import json
 

@@ -1,13 +1,18 @@
 """The plots' kernels for a user model: analysis/'s own kernels with the renderer's S
 (analysis.factor._s) replaced by the model file's (compiled.py's ``s_frame``, guarded as
 the row kernels guard S), so a lobe or an albedo of a model file runs the very
-quadrature of the built-in models. Each kernel that calls ``_s``, directly or through
-other kernels, is made again from its own Python function with that one global
-replaced (numba.njit over a copy of the function with new globals), once per model
-file's text (its digest) and process, and cached on disk with the model's own
-functions (disk_cache.py: the key covers the file's text and the code of analysis/,
-usermodel/ and every kernel module), so a second process, or a copy of the file under
-another name, loads it instead of compiling it again (2-3 CPU-s a kernel)."""
+quadrature of the built-in models.
+
+Each kernel that calls ``_s``, directly or through other kernels, is made again from its
+own Python function with that one global replaced by ``_s_through`` (numba.njit over a
+copy of the function with new globals), which calls the model's S through the address of
+a C function (``CompiledModel.s_cfunc``: s_frame of the block's address) carried in the
+block's first element. So the copies are the same for every model file: compiled once,
+and cached on disk with shadelab's code (disk_cache.py, under a key of their own), while a
+new model text compiles only its S's C function (a few tenths of a CPU-s). Made for each
+text, with its S inlined, the albedo's quadrature took 2-3.6 CPU-s for every edit of a
+file, before its plots could change. The call through the address costs the quadrature
+no inlining of S; the numbers are the same (the same S, the same quadrature)."""
 from __future__ import annotations
 
 import math
@@ -15,8 +20,10 @@ import threading
 import types as pytypes
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
 from numba.core.registry import CPUDispatcher
+from numba.extending import intrinsic
 
 from . import disk_cache
 from .compiled import _module_dict
@@ -24,9 +31,33 @@ from .shader import compiled_for, user_params
 
 __all__ = ["user_kernel", "user_lobe_width", "analysis_params"]
 
-_MADE: dict = {}  # (the model file's digest, kernel) -> rebound kernel
-_MEMO: dict = {}  # digest -> _rebound's memo (the copies and namespaces made for that model)
+_MADE: dict = {}  # kernel -> its copy calling _s_through
+_MEMO: dict = {}  # _rebound's memo (the copies and namespaces made)
 _LOCK = threading.Lock()
+# The copies' cache key (disk_cache.register): no model file's, the same for every model.
+_THROUGH = "0" * 16 + "-plots-through-an-address"
+
+
+@intrinsic
+def _call_s(typingctx, address, block, lx, ly, lz, vx, vy, vz):
+    """The C function at ``address`` (compiled.S_SIGNATURE) called with the address of
+    ``block``'s data and the six direction components."""
+    signature = types.float64(types.int64, block, *(types.float64,) * 6)
+
+    def codegen(context, builder, sig, args):
+        double = ir.DoubleType()
+        function = builder.inttoptr(args[0], ir.FunctionType(double, [double.as_pointer()] + [double] * 6).as_pointer())
+        data = context.make_array(sig.args[1])(context, builder, args[1]).data
+        return builder.call(function, [data, *args[2:]])
+
+    return signature, codegen
+
+
+@njit(error_model="numpy")
+def _s_through(params, lx, ly, lz, vx, vy, vz):
+    """_s of a model file: params[0] holds the address of its S's C function (a user
+    address, below 2^53, exact as a float64), params[1:] its block."""
+    return _call_s(np.int64(params[0]), params[1:], lx, ly, lz, vx, vy, vz)
 _NO_LIGHT = {"position": (0.0, 0.0, 1.0), "ambient": (0.0,) * 3, "diffuse": (0.0,) * 3, "specular": (1.0,) * 3}
 
 
@@ -80,17 +111,20 @@ def _rebound(dispatcher, target, replacement, memo: dict, digest: str):
 
 
 def user_kernel(kernel, material):
-    """``kernel`` (an analysis kernel calling factor._s) with the material's model file's
-    S in place of the renderer's built-in one."""
+    """``kernel`` (an analysis kernel calling factor._s, its first argument the block)
+    with the material's model file's S in place of the renderer's built-in one: a
+    function of the same arguments."""
     from ..analysis.factor import _s
 
-    made = compiled_for(material)
-    digest = made.source.model.digest
+    address = float(compiled_for(material).s_cfunc.address)
     with _LOCK:
-        key = (digest, kernel)  # the same text is the same S, whatever the file's name
-        if key not in _MADE:
-            _MADE[key] = _rebound(kernel, _s, made.kernels64["s_frame"], _MEMO.setdefault(digest, {}), digest)
-        return _MADE[key]
+        through = _MADE.get(kernel)
+        if through is None:
+            through = _MADE[kernel] = _rebound(kernel, _s, _s_through, _MEMO, _THROUGH)
+
+    def run(params, *args):
+        return through(np.concatenate(([address], np.asarray(params, np.float64))), *args)
+    return run
 
 
 def user_lobe_width(material) -> float:

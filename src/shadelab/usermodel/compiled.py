@@ -379,6 +379,13 @@ def _half_dots(nx, ny, nz, lx, ly, lz, vx, vy, vz):
     return hx, hy, hz, nx * hx + ny * hy + nz * hz, vx * hx + vy * hy + vz * hz
 
 
+# The analysis' S (s_frame) as a C function of the block's address, for the plots' one
+# quadrature of every model file (usermodel/analysis.py calls it through its address).
+S_SIGNATURE = types.float64(types.CPointer(types.float64), *(types.float64,) * 6)
+_S_ENTRY_SOURCE = '''
+def {name}(block_at, lx, ly, lz, vx, vy, vz):
+    return kernel(carray(block_at, ({n_block},)), lx, ly, lz, vx, vy, vz)
+'''
 _ENTRY_SOURCE = '''
 def {name}(params_at, count, normals_at, points_at, out_at, width):
     kernel(carray(params_at, ({n_block},)), count, carray(normals_at, (3, width)),
@@ -533,19 +540,25 @@ class _Model:
             return made
 
     def entry(self, kind: str, rows: int, source: ModelSource):
-        """The float32 C entry point of ``kind``_rows (compiling the kernel with it)."""
+        """The float32 C entry point of ``kind``_rows (compiling the kernel with it); kind
+        "s": the float64 s_frame as a C function of the block's address (S_SIGNATURE)."""
         with self.lock:
             made = self._entries.get(kind)
             if made is None:
-                kernel = self.kernels(True, source).get(f"{kind}_rows", source)
+                single_precision = kind != "s"
+                kernel = self.kernels(single_precision, source).get("s_frame" if kind == "s" else f"{kind}_rows",
+                                                                    source)
                 n_block = N_PARAMS + len(source.model.parameters)
                 name = f"user_{kind}_entry__{source.model.digest[:16]}"
                 module = _module(source, f"entry_{kind}")
                 namespace = _module_dict(module, {"kernel": kernel, "carray": carray})
-                exec(compile(_ENTRY_SOURCE.format(name=name, n_block=n_block, rows=rows), f"{module}.py", "exec"),
-                     namespace)
-                with _compiling(source, f"the per-pixel {kind} kernel"):
-                    made = cfunc(SIGNATURE, nogil=True, error_model="numpy", cache=True)(namespace[name])
+                text = (_S_ENTRY_SOURCE.format(name=name, n_block=n_block) if kind == "s" else
+                        _ENTRY_SOURCE.format(name=name, n_block=n_block, rows=rows))
+                exec(compile(text, f"{module}.py", "exec"), namespace)
+                what = "the plots' S" if kind == "s" else f"the per-pixel {kind} kernel"
+                with _compiling(source, what):
+                    made = cfunc(S_SIGNATURE if kind == "s" else SIGNATURE, nogil=True, error_model="numpy",
+                                 cache=True)(namespace[name])
                 self._entries[kind] = made
             return made
 
@@ -600,12 +613,12 @@ class CompiledModel:
 
     def compiled_kernels(self) -> set[tuple[str, str]]:
         """("f64" or "f32", name) of every row kernel of this text compiled or loaded in this
-        process (numba's dispatchers' signatures), and ("f32", "lit_entry" / "terms_entry")
-        of its C entry points made (a float32 kernel loaded from disk inside its entry point
+        process (numba's dispatchers' signatures), and ("f32", "lit_entry" / "terms_entry"),
+        ("f64", "s_entry") of its C entry points made (a float32 kernel loaded from disk inside its entry point
         has no signature of its own): tests of what a frame needs."""
         made = {("f32" if single else "f64", name) for single, kernels in self.model._kernels.items()
                 for name, kernel in kernels.named().items() if kernel.signatures}
-        return made | {("f32", f"{kind}_entry") for kind in self.model._entries}
+        return made | {("f64" if kind == "s" else "f32", f"{kind}_entry") for kind in self.model._entries}
 
     @property
     def lit_cfunc(self):
@@ -614,6 +627,11 @@ class CompiledModel:
     @property
     def terms_cfunc(self):
         return self.model.entry("terms", N_TERM_ROWS, self.source)
+
+    @property
+    def s_cfunc(self):
+        """The analysis' S as a C function (S_SIGNATURE) of the block's address."""
+        return self.model.entry("s", 0, self.source)
 
     def raw_values(self, params: np.ndarray, dots: np.ndarray, limit: float | None = None) -> np.ndarray:
         """(4, k) S, D, F, G (NaN where the file has no D, F, G) as the file's float64
