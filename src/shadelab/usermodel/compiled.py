@@ -361,12 +361,13 @@ def raw_values(params, dots, out, progress):
 
 def s_frame(params, lx, ly, lz, vx, vy, vz):
     """S about the normal n = +z for unit l and v: the analysis' S (plots), guarded as
-    the row kernels guard it (0 where n.l <= 0 or where it is not finite)."""
-    block = to_fixed_tuple(params, {n_block})
+    the row kernels guard it (0 where n.l <= 0 or where it is not finite). The file's
+    parameters are read from the array itself: a call is one S, and copying the block into
+    a tuple (the row kernels' way, once a row) cost 750 ns a call, 15 times S itself."""
     hx, hy, hz = half_vector(ZERO, ZERO, ONE, lx, ly, lz, vx, vy, vz)
     nl, nv, nh = lz, vz, hz
     vh = vx * hx + vy * hy + vz * hz
-    s = FLOAT({_call(source, "S", "block")})
+    s = FLOAT({_call(source, "S", "params")})
     return min(s, S_MAX) if (nl > ZERO) & math.isfinite(s) else ZERO
 '''
 
