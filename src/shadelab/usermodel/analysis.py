@@ -116,7 +116,10 @@ def user_kernel(kernel, material):
     function of the same arguments."""
     from ..analysis.factor import _s
 
-    address = float(compiled_for(material).s_cfunc.address)
+    address = compiled_for(material).s_cfunc.address
+    if not 0 < address < 1 << 53:  # carried as a float64: exact below 2^53 (user addresses are below 2^48)
+        raise RuntimeError(f"the model file's S lies at {address:#x}, which a float64 cannot carry exactly")
+    address = float(address)
     with _LOCK:
         through = _MADE.get(kernel)
         if through is None:
