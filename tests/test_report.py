@@ -560,9 +560,13 @@ def test_reruns_are_byte_identical(folder, html_en, pdf_ru, monkeypatch):
     from shadelab.analysis import albedo
     from shadelab.pipeline import renderer
 
-    for module, name in ((albedo, "_CURVES"), (scene, "_CHECKED_BODIES"), (renderer, "_MESHES")):
-        monkeypatch.setattr(module, name, {})
+    def fresh():
+        for module, name in ((albedo, "_CURVES"), (scene, "_CHECKED_BODIES"), (renderer, "_MESHES")):
+            monkeypatch.setattr(module, name, {})
+
+    fresh()
     assert _report(folder, "report.html").decode("utf-8") == html_en
+    fresh()
     assert _report(folder, "report.pdf", "--lang", "ru") == pdf_ru
 
 

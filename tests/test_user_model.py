@@ -129,6 +129,25 @@ def test_the_plots_quadrature_is_one_for_every_model_file_and_a_new_text_compile
     np.testing.assert_allclose(got, albedo.albedo(builtin, theta), atol=1e-8)
 
 
+def test_the_plots_refuse_a_block_that_is_not_their_texts():
+    """A plot's block and its S are read from the file separately: a block of another
+    length (the file edited in between) is refused, not read past (S reads its parameters
+    by index, unchecked)."""
+    from shadelab.analysis.factor import _s_rows
+    from shadelab.usermodel.analysis import analysis_params, user_kernel
+
+    material = Scene.default().updated(_user(BLINN, b=B)).material()
+    rows = user_kernel(_s_rows, material)
+    params = analysis_params(material)
+    l = v = np.array([[0.0, 0.0, 1.0]])
+    out = np.zeros(1)
+    rows(params, l, v, out)
+    assert out[0] == 1.0  # n.h = 1: S = 1 ** b
+    for wrong in (params[:-1], np.append(params, 2.0)):
+        with pytest.raises(SceneError, match="changed while its plots were computed"):
+            rows(wrong, l, v, out)
+
+
 @pytest.mark.slow  # the albedo quadrature over the file's S (a full curve)
 def test_an_albedo_over_one_is_flagged(tmp_path, capsys):
     import json
@@ -257,6 +276,20 @@ def test_every_non_finite_s_draws_the_error_colour_and_no_finite_one_does(render
         assert (marked == bad).all(), (out.T, bad)
         assert np.isfinite(out).all()
         assert (out[:, n_dot_h == 0.65] > 1e20).all()  # the capped 1e35: lit, not an error
+    # The terms' S row: 0 where S is not finite, +-S_MAX (as the colour's) for +-1e35; every row
+    # finite but D, F and G, which a file without them leaves NaN (the buffers put 0 there).
+    from shadelab.shading.models import S_MAX
+    from shadelab.shading.term_kernel import N_TERM_ROWS, TERM_ROWS
+
+    row = TERM_ROWS["S"][0]
+    narrow_terms = np.empty((N_TERM_ROWS, len(normals)), np.float32)
+    shader.made.kernels32["terms_rows"](shader.single_params(np.zeros(3), 1.0), len(normals), n32, p32, narrow_terms)
+    kept = [r for r in range(N_TERM_ROWS) if r not in [TERM_ROWS[k][0] for k in ("D", "F", "G")]]
+    for terms in (shader.term_points(normals, points), narrow_terms):
+        assert np.isfinite(terms[kept]).all()
+        expected = np.where(bad, 0.0, np.where(n_dot_h == 0.65, S_MAX, np.where(n_dot_h == 0.55, -S_MAX, 0.0)))
+        plain = ~bad & (n_dot_h < 0.5)
+        assert (terms[row][~plain] == expected[~plain].astype(terms.dtype)).all(), terms[row]
 
 
 # ---- errors the student can act on, from the real CLI ------------------------------------------
@@ -544,6 +577,7 @@ def test_one_text_compiles_once_whatever_its_path_and_a_per_pixel_frame_needs_no
     assert seen == [] and compiled_count() == count, seen
     assert again.model is made.model and again.source.model.path == second
     assert (image != renderer.render(scene.updated({"material.model": "lambert"}))).any()  # S drew something
+    capsys.readouterr()  # the first frame's compile notice, where its compile took long enough to say so
     for path in (first, second):
         monkeypatch.chdir(path.parent)
         rc = main(["render", "--set", "material.model=user", "--set", f"material.user_model={path.name}",

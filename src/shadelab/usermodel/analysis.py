@@ -26,7 +26,9 @@ from numba.core.registry import CPUDispatcher
 from numba.extending import intrinsic
 
 from . import disk_cache
+from ..shading.models import N_PARAMS
 from .compiled import _module_dict
+from .model_file import UserModelError
 from .shader import compiled_for, user_params
 
 __all__ = ["user_kernel", "user_lobe_width", "analysis_params"]
@@ -84,9 +86,9 @@ def _calls(dispatcher, target, seen=None) -> bool:
 def _rebound(dispatcher, target, replacement, memo: dict, digest: str):
     """``dispatcher`` made again with ``target`` replaced by ``replacement`` wherever it,
     or a kernel it calls, names it. The copies of one module's functions share one
-    namespace, a module of the model file's (``<prefix><digest>_an_<module>``) that numba
-    finds by name when it loads them from the model's cache folder: the replacement of a
-    name is the same for every function that names it."""
+    namespace, a module (``<prefix><digest>_an_<module>``, ``digest`` the key's: here
+    _THROUGH, no model file's) that numba finds by name when it loads them from their
+    cache folder: the replacement of a name is the same for every function that names it."""
     if dispatcher in memo:
         return memo[dispatcher]
     f = dispatcher.py_func
@@ -104,7 +106,7 @@ def _rebound(dispatcher, target, replacement, memo: dict, digest: str):
             g[name] = _rebound(value, target, replacement, memo, digest)
     copy = pytypes.FunctionType(f.__code__, g, f.__name__, f.__defaults__, f.__closure__)
     copy.__qualname__, copy.__doc__ = f.__qualname__ + "_user", f.__doc__
-    copy.__module__ = module  # the disk cache's locator keys it by the model's digest
+    copy.__module__ = module  # the disk cache's locator keys it by ``digest``
     options = {k: v for k, v in dispatcher.targetoptions.items() if k not in ("nopython", "cache")}
     memo[dispatcher] = njit(cache=True, **options)(copy)
     return memo[dispatcher]
@@ -116,16 +118,24 @@ def user_kernel(kernel, material):
     function of the same arguments."""
     from ..analysis.factor import _s
 
-    address = compiled_for(material).s_cfunc.address
+    made = compiled_for(material)
+    address = made.s_cfunc.address
     if not 0 < address < 1 << 53:  # carried as a float64: exact below 2^53 (user addresses are below 2^48)
         raise RuntimeError(f"the model file's S lies at {address:#x}, which a float64 cannot carry exactly")
     address = float(address)
+    n_block = N_PARAMS + len(made.source.model.parameters)
     with _LOCK:
         through = _MADE.get(kernel)
         if through is None:
             through = _MADE[kernel] = _rebound(kernel, _s, _s_through, _MEMO, _THROUGH)
 
     def run(params, *args):
+        # The caller made the block from its own read of the file: edited in between, the
+        # file's S could read past it (it reads its parameters unchecked, by index).
+        if len(params) != n_block:
+            raise UserModelError(str(made.source.model.path), made.source.lines["S"],
+                                 "the file changed while its plots were computed; they are computed again "
+                                 "when it is next read")
         return through(np.concatenate(([address], np.asarray(params, np.float64))), *args)
     return run
 

@@ -10,8 +10,10 @@ kernels, without "no NaNs" and "no infinities"; forceinline, so that S is inline
 the row loop as the built-in terms are), then the row kernels are made from generated
 source in the built-in kernels' shape (models.shade_samples, term_kernel.shade_terms):
 the same ``directions`` and ``half_vector``, the same colour ka Ia + kd Id max(0, n.l) +
-ks Is S, S zero where n.l <= 0. The float32 ones become C entry points of the signature
-jit/entry_points.SIGNATURE, which the per-pixel pass and the float buffers call.
+ks Is S, S zero where n.l <= 0 and clamped to +-S_MAX. The float32 ones become C entry
+points of the signature jit/entry_points.SIGNATURE, which the per-pixel pass and the float
+buffers call; the plots' S (``s_frame``) a float64 C function of the block's address
+(S_SIGNATURE), which analysis.py's one quadrature for every model calls.
 
 A value of S that is not finite where n.l > 0 draws the pixel in ERROR_COLOUR (magenta,
 saturating under every tone map) and puts 0 in the S and specular rows; a D, F or G that
@@ -334,7 +336,7 @@ def bad_rows(params, count, n, p, out):
 
 
 def terms_rows(params, count, n, p, out):
-{loop}        s = min(s, S_MAX) if (nl > ZERO) & math.isfinite(s) else ZERO
+{loop}        s = max(min(s, S_MAX), -S_MAX) if (nl > ZERO) & math.isfinite(s) else ZERO
 {terms}
         out[0, i], out[1, i], out[2, i] = lx, ly, lz
         out[3, i], out[4, i], out[5, i] = vx, vy, vz
@@ -368,7 +370,7 @@ def s_frame(params, lx, ly, lz, vx, vy, vz):
     nl, nv, nh = lz, vz, hz
     vh = vx * hx + vy * hy + vz * hz
     s = FLOAT({_call(source, "S", "params")})
-    return min(s, S_MAX) if (nl > ZERO) & math.isfinite(s) else ZERO
+    return max(min(s, S_MAX), -S_MAX) if (nl > ZERO) & math.isfinite(s) else ZERO
 '''
 
 

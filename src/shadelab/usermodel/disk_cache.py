@@ -15,7 +15,9 @@ code that turns a file into kernels: shadelab's kernel stamp (jit/kernel_cache.p
 kernel module numba inlines into them) and this package's own files (the generated
 kernels' template, the float32 rewriting, fast.py's functions), numba's and Python's
 versions. An edited file has another digest, so another key: it is compiled. Nothing
-else is ever read from there: a stale folder is simply never used again.
+else is ever read from there: a stale folder is simply never used again. One folder is no
+file's: the plots' one quadrature for every model file (analysis.py, keyed by its
+``_THROUGH`` in place of a file's digest), which depends on that code alone.
 """
 from __future__ import annotations
 
