@@ -194,10 +194,13 @@ def test_a_compiled_frame_is_not_a_frame_time_for_the_sizer(window, monkeypatch)
     compiles a kernel (counted by numba's compile events in the render thread) is not."""
     seen = []
     monkeypatch.setattr(window.sizer, "observe", lambda *a: seen.append(a))
-    original, kernel = window.worker.renderer.render_frame, _fresh_kernel()
-    monkeypatch.setattr(window.worker.renderer, "render_frame", lambda *a, **k: (kernel(1.0), original(*a, **k))[1])
+    # Listened to before the kernel goes in: a refinement of the fixture's frame may still
+    # be drawing in the render thread, and its next strip then compiles the kernel (whose
+    # result came before the listener, once, on a loaded machine: no frame seemed compiled).
     results = []
     window.worker.finished.connect(results.append)
+    original, kernel = window.worker.renderer.render_frame, _fresh_kernel()
+    monkeypatch.setattr(window.worker.renderer, "render_frame", lambda *a, **k: (kernel(1.0), original(*a, **k))[1])
     window.apply({"material.model": "blinn_phong"})
     assert window.render_now()
     compiled = [r for r in results if r.compiled]
