@@ -740,12 +740,16 @@ def test_the_default_mesh_name_is_a_gltf_binary(window, monkeypatch):
 
 def test_the_plots_dock_says_computing_and_names_the_model_it_draws(window, qtbot):
     plots = window.plots
+    # The note as the request leaves for the worker. Read in a slot connected after the
+    # dock's own, so it runs straight after _compute, before the worker's queued answer can
+    # be delivered: waiting for the transient text by polling missed it whenever Lambert's
+    # curves (memoised) came back within one poll.
+    asked = []
+    plots._timer.timeout.connect(lambda: asked.append(plots.note.text()))
     qtbot.keyClick(window.viewport, Qt.Key_1)
     assert window.render_now()
-    qtbot.waitUntil(lambda: plots._timer.isActive() is False and plots.note.text().startswith("computing"),
-                    timeout=5000)
-    assert "Lambert" in plots.note.text()
     assert plots.wait_drawn()
+    assert asked and asked[-1].startswith("computing") and "Lambert" in asked[-1]
     note = plots.note.text()
     assert "Lambert" in note and "beckmann" not in note and "Cook-Torrance" not in note
     assert "S = 0" in note and max(max(v) for v in plots.lobe_curves.values()) == 0.0  # why the curves lie flat
