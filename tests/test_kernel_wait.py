@@ -92,6 +92,41 @@ def test_a_frame_that_is_in_before_the_notice_shows_no_overlay(wait, qtbot):
     assert wait.viewport.waits == [(None, True)]  # only the (idle) take-away, never a notice
 
 
+def test_a_frame_shown_with_the_kernels_a_newer_frame_waits_for_ends_that_wait(wait, qtbot):
+    """A frame asked for behind one that waits (render_now after a key, or the light marker's
+    frame after the warm-up) waits for the same kernels; the first frame's arrival draws
+    them. The overlay and the status line then no longer say that kernels are prepared
+    (before, they said so over the finished frame until the newer one came)."""
+    scene = Scene.default()
+    wait.frame_shown(_request(1, scene))
+    term_view = scene.updated({"render.show": "normal"})
+    assert wait.missing_for(2, uses_of(term_view)) and wait.missing_for(3, uses_of(term_view))
+    wait.frame_done(2)
+    assert wait.waiting  # frame 3 is still to come
+    wait.frame_shown(_request(2, term_view))
+    assert not wait.waiting
+    qtbot.wait(3 * WAIT_NOTICE_MS)
+    assert all(what is None for what, _ in wait.viewport.waits) and not wait.lines
+    # A wait for kernels the shown frame did not draw goes on, for those only.
+    lambert = scene.updated({"material.model": "lambert"})
+    assert wait.missing_for(4, uses_of(lambert)) and wait.missing_for(5, uses_of(lambert.updated(
+        {"render.shading": "gouraud"})))
+    wait.frame_done(4)
+    wait.frame_shown(_request(4, lambert))
+    assert wait.waiting
+    qtbot.waitUntil(lambda: bool(wait.lines), timeout=10 * WAIT_NOTICE_MS)
+    assert "Gouraud interpolation" in wait.lines[-1] and "per-pixel" not in wait.lines[-1]
+    # With the overlay up, a frame that draws part of what it names leaves it naming the rest.
+    wait.frame_done(5)
+    flat = lambert.updated({"render.shading": "flat"})
+    assert wait.missing_for(6, uses_of(flat)) and wait.missing_for(7, uses_of(flat.updated({"render.mode": "shaded_edges"})))
+    qtbot.waitUntil(lambda: "flat" in (wait.viewport.waits[-1][0] or ""), timeout=10 * WAIT_NOTICE_MS)
+    assert wait.viewport.waits[-1][0] == "edges, the Lambert model, flat interpolation"
+    wait.frame_done(6)
+    wait.frame_shown(_request(6, flat))
+    assert wait.waiting and wait.viewport.waits[-1][0] == "edges" and "flat" not in wait.lines[-1]
+
+
 @pytest.mark.parametrize("compiled, elsewhere, waits_for, expected", [
     (1, 0, frozenset(), True),  # compiled in its own thread
     (0, 2, frozenset({("edges",)}), True),  # needed new kernels while another thread compiled

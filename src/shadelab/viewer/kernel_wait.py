@@ -125,15 +125,29 @@ class KernelWait(QObject):
         """A frame (image or failure) of ``serial`` came back: a wait it ends is over."""
         self._done_serial = max(self._done_serial, serial)
         if self._waiting is not None and serial >= self._waiting[0]:
-            self._waiting = None
-            self._notice.stop()
-            self.viewport.show_waiting(None)
-            self.warmup.nudge()
+            self._end_wait()
+
+    def _end_wait(self) -> None:
+        self._waiting = None
+        self._notice.stop()
+        self.viewport.show_waiting(None)
+        self.warmup.nudge()
 
     def frame_shown(self, request) -> None:
         """A frame of ``request`` (render_worker.RenderRequest) is on screen: its uses are
-        ready; after the first, the background warm-up starts."""
+        ready; after the first, the background warm-up starts. A newer frame asked for
+        behind it (the same scene asked again, or with the light marker once its kernels
+        are in) waited for the same kernels: now drawn, so it waits only for those still
+        missing, if any, and the overlay and status line name only those."""
         self.ready_uses.add(uses_of(request.scene, request.samples, request.light_marker > 0))
+        if self._waiting is not None:
+            remaining = self.ready_uses.missing(self._waiting[1])
+            if not remaining:
+                self._end_wait()
+            elif remaining != self._waiting[1]:
+                self._waiting = (self._waiting[0], remaining)
+                if not self._notice.isActive():  # the overlay is up: it names the rest
+                    self._show_waiting()
         if not self._frames_shown:
             if self.background:
                 self.warmup.start(request.scene)
