@@ -119,7 +119,8 @@ def test_a_frame_shown_with_the_kernels_a_newer_frame_waits_for_ends_that_wait(w
     # With the overlay up, a frame that draws part of what it names leaves it naming the rest.
     wait.frame_done(5)
     flat = lambert.updated({"render.shading": "flat"})
-    assert wait.missing_for(6, uses_of(flat)) and wait.missing_for(7, uses_of(flat.updated({"render.mode": "shaded_edges"})))
+    with_edges = flat.updated({"render.mode": "shaded_edges"})
+    assert wait.missing_for(6, uses_of(flat)) and wait.missing_for(7, uses_of(with_edges))
     qtbot.waitUntil(lambda: "flat" in (wait.viewport.waits[-1][0] or ""), timeout=10 * WAIT_NOTICE_MS)
     assert wait.viewport.waits[-1][0] == "edges, the Lambert model, flat interpolation"
     wait.frame_done(6)
