@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 import trimesh
-from hypothesis import given, settings, strategies as st
+from hypothesis import example, given, settings, strategies as st
 from scipy import integrate
 
 from shadelab import Scene, TruncatedEllipticCone
@@ -751,6 +751,10 @@ def torus_hulls_with_planes(draw):
 @pytest.mark.slow  # 4-17 s in a warm-cache `make test-fast` (loaded VM): left out of it
 @settings(max_examples=6)
 @given(torus_hulls_with_planes())
+# Found by hypothesis: a slab 0.1 r thick (its normal the strategy's fallback, the point at
+# phi = -pi/2). The certification's step by the excess landed at a quarter of the coarse
+# tolerance, finer than the fine tolerance's mesh (113 and 107 segments).
+@example((1.0, 0.375, [(0.0, 0.0, 1.0, 0.3366545579788684)]))
 def test_random_planes_on_random_torus_hulls_give_certified_bodies(case):
     """Every cut torus hull is a solid or a refusal with its reason; a solid's meshes are
     watertight, convex, Euler 2, outward (positive volume); the true surface (dense samples
@@ -758,7 +762,7 @@ def test_random_planes_on_random_torus_hulls_give_certified_bodies(case):
     max_deviation of the polyhedron, and the polyhedron's surface (trimesh's samples, their
     exact distance to the body's surface) within it of the body; the volume and area lie
     within what a convex P inside K with Hausdorff distance d allows (K in P + dB: Steiner),
-    and their errors fall with the tolerance."""
+    and the volume's error and the certified distance fall with the tolerance."""
     from shadelab.geometry.torus_hull import TorusHull
 
     R, r, planes = case
@@ -769,7 +773,7 @@ def test_random_planes_on_random_torus_hulls_give_certified_bodies(case):
         return
     rng = np.random.default_rng(5)
     V, A, D = body.volume(), body.area(), body.size
-    errors = []
+    errors, deviations = [], []
     for tol in (1e-2 * D, 3e-3 * D):
         try:
             mesh = body.tessellate(tolerance=tol)
@@ -780,6 +784,7 @@ def test_random_planes_on_random_torus_hulls_give_certified_bodies(case):
         assert stats["watertight"] and stats["convex"] and stats["euler_characteristic"] == 2
         d = mesh.max_deviation
         assert 0 < d <= tol
+        deviations.append(d)
         v, a = mesh.volume(), mesh.area()
         assert -1e-9 * V <= V - v <= A * d + 2 * math.pi * D * d * d + 4.2 * d ** 3
         assert -1e-9 * A <= A - a <= 4 * math.pi * D * d + 4 * math.pi * d * d
@@ -794,7 +799,35 @@ def test_random_planes_on_random_torus_hulls_give_certified_bodies(case):
         assert _distance_inside_cut_torus_hull(R, r, body.planes, mesh_pts).max() <= d * (1 + 1e-9)
         assert _distance_inside_cut_torus_hull(R, r, body.planes, mesh_pts).min() >= -1e-9 * D  # inside K
     if len(errors) == 2 and errors[0][0] > 1e-9 * V:  # (not a polyhedron inside T: exact at both)
-        assert errors[1][0] < errors[0][0] and errors[1][1] < errors[0][1]
+        # The area's error need not fall, only keep within its bound above: the cut face's
+        # rim crosses the grid's chords wherever the plane lies, and its area's shortfall
+        # depends on where. Of 324 slabs 0.1 r thick (r/R from 0.1 to 0.9), 16 had a larger
+        # area error at 3e-3 D than at 1e-2 D; none a larger volume error or distance.
+        assert errors[1][0] < errors[0][0] and deviations[1] < deviations[0]
+
+
+@pytest.mark.slow
+@settings(max_examples=8)
+@given(st.floats(0.1, 0.9), st.sampled_from([-1.0, 1.0]), st.floats(0.05, 0.1))
+@example(0.375, -1.0, 0.05)
+def test_a_thin_slab_of_a_torus_hull_is_meshed_coarser_at_a_larger_tolerance(ratio, side, thickness):
+    """A slab of the torus hull at its top or bottom disc, ``thickness`` x 2r thick: at the
+    larger of two tolerances (1e-2 and 3e-3 of the size) the certified distance and the
+    volume's error are larger and the mesh has fewer triangles. Before the coarsening
+    (r/R from 0.1 to 0.9 in 41 steps, both discs), 30 of 82 slabs 0.1 r thick failed this,
+    10 of 82 at 0.15 r and 8 at 0.2 r; none after, nor at 0.3 r and 0.4 r. The volumes are
+    the quadrature's (checked against closed forms below)."""
+    from shadelab.geometry.torus_hull import TorusHull
+
+    R, r = 1.0, ratio
+    z0 = side * r * (1 - 2 * thickness)  # keeps side * z >= side * z0: the slab at that disc
+    body = TorusHull(R, r, [(0.0, 0.0, -side, side * z0)])
+    V, D = body.volume(), body.size
+    meshes = [body.tessellate(tolerance=f * D) for f in (1e-2, 3e-3)]
+    coarse, fine = meshes
+    assert fine.max_deviation < coarse.max_deviation <= 1e-2 * D
+    assert V - fine.volume() < V - coarse.volume()
+    assert len(coarse.triangles) < len(fine.triangles)
 
 
 def test_cut_torus_hull_measures_against_closed_forms():

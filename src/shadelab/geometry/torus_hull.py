@@ -45,7 +45,9 @@ D_c the largest distance from c of a vertex of P_T clipped by the planes moved o
 (which holds every such Y). So that is max_deviation, and the grid is refined (b down by
 the factor 1 + D_c / (b + rho), about the body's diameter over its clearance) until it is
 within the tolerance. The margin is that factor: a cut body needs about that many times
-the cells of the uncut hull at the same tolerance.
+the cells of the uncut hull at the same tolerance. Where the refinement's step lands
+below half the tolerance (the bound grows faster than the grid's on a thin cut), the grid
+is coarsened back by bisection between the last grid refused and the one certified.
 
 Exact measures, uncut (Pappus): volume 2 pi (r R^2 + pi r^2 R / 2 + 2 r^3 / 3), area
 2 pi R^2 + 2 pi^2 r R + 4 pi r^2. Cut: by horizontal sections (torus_sections.py: an
@@ -65,6 +67,13 @@ from .tessellate import MAX_SEGMENTS, balanced_triangulation
 from .torus_sections import SectionMeasures
 
 __all__ = ["TorusHull"]
+
+# A certified grid within this share of the tolerance is coarse enough; below it, up to
+# _COARSEN_STEPS bisections (each a clip and a bound, a few ms to tens) look for a coarser
+# one until within _CLOSE_ENOUGH of it.
+_COARSE_ENOUGH = 0.5
+_CLOSE_ENOUGH = 0.8
+_COARSEN_STEPS = 6
 
 
 class TorusHull:
@@ -287,6 +296,7 @@ class TorusHull:
         target = tolerance
         if len(self.planes):
             target = min(tolerance, 2.0 * self.volume() / self.area())
+        refused = None  # the last target whose grid was not within the tolerance
         for _ in range(12):
             n_theta, n_phi = self.counts(target)
             if n_theta > MAX_SEGMENTS or n_theta * n_phi > 4 * MAX_SEGMENTS:
@@ -295,11 +305,38 @@ class TorusHull:
             poly = self._clipped(n_theta, n_phi)
             worst = self._cut_bound(n_theta, n_phi, poly)
             if worst <= tolerance:
-                return n_theta, n_phi, poly, worst
+                return self._coarsest(tolerance, (target, refused), (n_theta, n_phi, poly, worst))
+            refused = target
             # The bound is about proportional to the grid's: scale the grid's target by the excess.
             target = min(0.98 * target, 0.98 * target * tolerance / worst) if math.isfinite(worst) else 0.25 * target
         raise SceneError(f"tessellation.tolerance = {tolerance!r}: could not be certified for this cut "
                          "(use a larger tolerance)")
+
+    def _coarsest(self, tolerance, targets, found):
+        """The coarsest grid certified between the target that was (``found``) and the last
+        one refused before it, by bisection of the target (on a log scale). The step by the
+        excess lands well below the tolerance where the bound grows faster than the grid's:
+        on a thin cut, as about target^1.5, so a first try 16 times over gave a mesh at a
+        quarter of the tolerance, finer than a smaller tolerance's (found by hypothesis: a
+        slab 0.1 r thick, 113 segments at tolerance 0.0275 and 107 at 0.00825)."""
+        low, high = targets
+        if found[3] >= _COARSE_ENOUGH * tolerance:
+            return found
+        for _ in range(_COARSEN_STEPS):
+            if high is None or found[3] >= _CLOSE_ENOUGH * tolerance:
+                break
+            mid = math.sqrt(low * high)
+            n_theta, n_phi = self.counts(mid)
+            if n_theta * n_phi >= found[0] * found[1]:  # no coarser grid there
+                low = mid
+                continue
+            poly = self._clipped(n_theta, n_phi)
+            worst = self._cut_bound(n_theta, n_phi, poly)
+            if worst <= tolerance:
+                low, found = mid, (n_theta, n_phi, poly, worst)
+            else:
+                high = mid
+        return found
 
     def check_tolerance(self, tolerance) -> None:
         n_theta, n_phi = self.counts(tolerance)
