@@ -801,8 +801,9 @@ def test_random_planes_on_random_torus_hulls_give_certified_bodies(case):
     if len(errors) == 2 and errors[0][0] > 1e-9 * V:  # (not a polyhedron inside T: exact at both)
         # The area's error need not fall, only keep within its bound above: the cut face's
         # rim crosses the grid's chords wherever the plane lies, and its area's shortfall
-        # depends on where. Of 324 slabs 0.1 r thick (r/R from 0.1 to 0.9), 16 had a larger
-        # area error at 3e-3 D than at 1e-2 D; none a larger volume error or distance.
+        # depends on where. Of 162 slabs 0.1 r thick (r/R from 0.1 to 0.9, at either disc)
+        # and the 162 hulls less such a slab, 16 slabs had a larger area error at 3e-3 D than
+        # at 1e-2 D; none of the 324 a larger volume error or distance.
         assert errors[1][0] < errors[0][0] and deviations[1] < deviations[0]
 
 
