@@ -68,9 +68,9 @@ from .torus_sections import SectionMeasures
 
 __all__ = ["TorusHull"]
 
-# A certified grid within this share of the tolerance is coarse enough; below it, up to
-# _COARSEN_STEPS bisections (each a clip and a bound, a few ms to tens) look for a coarser
-# one until within _CLOSE_ENOUGH of it.
+# A certified grid whose bound is at or above this share of the tolerance is kept as it
+# is; below it, up to _COARSEN_STEPS bisections (each a clip and a bound, a few ms to tens)
+# look for a coarser one, until one is within _CLOSE_ENOUGH of the tolerance.
 _COARSE_ENOUGH = 0.5
 _CLOSE_ENOUGH = 0.8
 _COARSEN_STEPS = 6
@@ -296,7 +296,9 @@ class TorusHull:
         target = tolerance
         if len(self.planes):
             target = min(tolerance, 2.0 * self.volume() / self.area())
-        refused = None  # the last target whose grid was not within the tolerance
+        # The last target whose grid was not within the tolerance; at first the tolerance
+        # itself where the thickness capped the target (a grid up to it may do).
+        refused = tolerance if target < tolerance else None
         for _ in range(12):
             n_theta, n_phi = self.counts(target)
             if n_theta > MAX_SEGMENTS or n_theta * n_phi > 4 * MAX_SEGMENTS:
@@ -314,11 +316,11 @@ class TorusHull:
 
     def _coarsest(self, tolerance, targets, found):
         """The coarsest grid certified between the target that was (``found``) and the last
-        one refused before it, by bisection of the target (on a log scale). The step by the
-        excess lands well below the tolerance where the bound grows faster than the grid's:
-        on a thin cut, as about target^1.5, so a first try 16 times over gave a mesh at a
-        quarter of the tolerance, finer than a smaller tolerance's (found by hypothesis: a
-        slab 0.1 r thick, 113 segments at tolerance 0.0275 and 107 at 0.00825)."""
+        one refused before it (or the tolerance), by bisection of the target on a log scale.
+        The step by the excess lands well below the tolerance where the bound grows faster
+        than the grid's: on a thin cut, as about target^1.5, so a first try 26 times over
+        gave a mesh at a quarter of the tolerance, finer than a smaller tolerance's (found
+        by hypothesis: a slab 0.1 r thick, 113 segments at tolerance 0.0275, 107 at 0.00825)."""
         low, high = targets
         if found[3] >= _COARSE_ENOUGH * tolerance:
             return found

@@ -137,8 +137,9 @@ class KernelWait(QObject):
         """A frame of ``request`` (render_worker.RenderRequest) is on screen: its uses are
         ready; after the first, the background warm-up starts. A newer frame asked for
         behind it (the same scene asked again, or with the light marker once its kernels
-        are in) waited for the same kernels: now drawn, so it waits only for those still
-        missing, if any, and the overlay and status line name only those."""
+        are in) waited for the same kernels. It now waits only for those no frame or
+        warm-up item has drawn yet, if any, and the overlay names only those (the window
+        then writes the shown frame's state in the status line)."""
         self.ready_uses.add(uses_of(request.scene, request.samples, request.light_marker > 0))
         if self._waiting is not None:
             remaining = self.ready_uses.missing(self._waiting[1])
