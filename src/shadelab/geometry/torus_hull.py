@@ -304,10 +304,10 @@ class TorusHull:
             if n_theta > MAX_SEGMENTS or n_theta * n_phi > 4 * MAX_SEGMENTS:
                 raise SceneError(f"tessellation.tolerance = {tolerance!r}: would need {n_theta * n_phi:,} cells; "
                                  f"at most {4 * MAX_SEGMENTS:,} are allowed (use a larger tolerance)")
-            poly = self._clipped(n_theta, n_phi)
-            worst = self._cut_bound(n_theta, n_phi, poly)
+            tried = self._tried(n_theta, n_phi)
+            worst = tried[3]
             if worst <= tolerance:
-                return self._coarsest(tolerance, (target, refused), (n_theta, n_phi, poly, worst))
+                return self._coarsest(tolerance, (target, refused), tried)
             refused = target
             # The bound is about proportional to the grid's: scale the grid's target by the excess.
             target = min(0.98 * target, 0.98 * target * tolerance / worst) if math.isfinite(worst) else 0.25 * target
@@ -332,13 +332,17 @@ class TorusHull:
             if n_theta * n_phi >= found[0] * found[1]:  # no coarser grid there
                 low = mid
                 continue
-            poly = self._clipped(n_theta, n_phi)
-            worst = self._cut_bound(n_theta, n_phi, poly)
-            if worst <= tolerance:
-                low, found = mid, (n_theta, n_phi, poly, worst)
+            tried = self._tried(n_theta, n_phi)
+            if tried[3] <= tolerance:
+                low, found = mid, tried
             else:
                 high = mid
         return found
+
+    def _tried(self, n_theta, n_phi):
+        """(n_theta, n_phi, P, its bound): the grid clipped by the planes, and what it certifies."""
+        poly = self._clipped(n_theta, n_phi)
+        return n_theta, n_phi, poly, self._cut_bound(n_theta, n_phi, poly)
 
     def check_tolerance(self, tolerance) -> None:
         n_theta, n_phi = self.counts(tolerance)
@@ -350,9 +354,7 @@ class TorusHull:
 
     def tessellate(self, tolerance=None, segments=None) -> Mesh:
         if segments is not None:
-            n_theta, n_phi = int(segments), max(2, int(segments) // 4)
-            poly = self._clipped(n_theta, n_phi)
-            worst = self._cut_bound(n_theta, n_phi, poly)
+            n_theta, n_phi, poly, worst = self._tried(int(segments), max(2, int(segments) // 4))
             if not poly.faces:
                 raise SceneError(f"tessellation.segments = {segments!r}: too coarse for this cut, nothing of its "
                                  "polyhedron is left (use more segments or a tolerance)")
